@@ -1,0 +1,46 @@
+//! The one error type of the library.
+
+use std::fmt;
+
+/// Everything that can go wrong in the library, with a message that names the cause.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Error {
+    /// A robot parameter is out of its physical range. `field` is e.g. `link[2].mass`.
+    InvalidParameter { field: String, message: String },
+    /// The input has the wrong number of joints for this robot.
+    DimensionMismatch { expected: usize, got: usize, what: String },
+    /// An input number is not finite.
+    NotFinite { what: String },
+    /// The operation needs a robot with exactly three links.
+    NeedsThreeLinks { links: usize },
+    /// The end-effector pose cannot be reached (for this base attitude, or at all).
+    Unreachable { reason: String },
+    /// A configuration is (numerically) singular where a regular one is needed.
+    Singular { reason: String },
+    /// An iterative solver did not converge.
+    NoConvergence { what: String },
+    /// Any other invalid argument.
+    InvalidArgument { what: String },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::InvalidParameter { field, message } => write!(f, "{field} {message}"),
+            Error::DimensionMismatch { expected, got, what } => {
+                write!(f, "{what}: expected {expected} values, got {got}")
+            }
+            Error::NotFinite { what } => write!(f, "{what} must be a finite number"),
+            Error::NeedsThreeLinks { links } => write!(
+                f,
+                "this analysis is defined for robots with exactly 3 links; this robot has {links}"
+            ),
+            Error::Unreachable { reason } => write!(f, "unreachable: {reason}"),
+            Error::Singular { reason } => write!(f, "singular configuration: {reason}"),
+            Error::NoConvergence { what } => write!(f, "no convergence: {what}"),
+            Error::InvalidArgument { what } => write!(f, "{what}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}

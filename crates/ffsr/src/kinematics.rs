@@ -1,0 +1,318 @@
+//! Kinematics with zero linear and angular momentum (paper Sec. 2).
+//!
+//! With the system centre of mass at the origin, the CoM of body `k` is
+//! `r_k = Σ_j g_kj u_j`, `u_j = (cos φ_j, sin φ_j)`, with constants `g_kj` from [`Robot`].
+//! Differentiating, `ṙ_k = Σ_j g_kj φ̇_j u_j^⊥` (`u^⊥ = (−sin φ, cos φ)`), so the angular
+//! momentum about the origin (Eq. 9) is
+//!
+//! `L_z = Σ_j H_j φ̇_j`, `H_j = I_j + Σ_i w_ij cos(φ_i − φ_j)`, `w_ij = Σ_k m_k g_ki g_kj`.
+//!
+//! Substituting `φ̇_j = φ̇_0 + θ̇_1 + … + θ̇_j` gives Eq. 10, `L_z = I_ω φ̇_0 + I_θ·θ̇`, with
+//! `I_ω = Σ_{j≥0} H_j` and `I_θi = Σ_{j≥i} H_j` (kg m²). Only angle *differences* appear, so
+//! `I_ω` and `I_θ` depend on `θ` alone.
+
+use crate::error::Error;
+use crate::model::{MAX_BODIES, Robot};
+use nalgebra::{Matrix3, Matrix3xX};
+
+/// Configuration of the robot: base attitude `φ0` and joint angles `θ1..θn`, rad.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Base attitude `φ0`, rad.
+    pub base_attitude: f64,
+    /// Joint angles `θ1..θn`, rad.
+    pub joints: Vec<f64>,
+}
+
+impl State {
+    pub fn new(base_attitude: f64, joints: Vec<f64>) -> State {
+        State { base_attitude, joints }
+    }
+}
+
+/// End-effector pose `X_e = (φ_e, x_e, y_e)` in the inertial frame (origin at the system CoM).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// End-effector attitude `φ_e = φ0 + Σ θ`, rad.
+    pub attitude: f64,
+    /// m.
+    pub x: f64,
+    /// m.
+    pub y: f64,
+}
+
+impl Pose {
+    pub fn new(attitude: f64, x: f64, y: f64) -> Pose {
+        Pose { attitude, x, y }
+    }
+    /// The pose as the vector `(φ_e, x, y)`, the row order of `J_g`.
+    pub fn to_vector(self) -> nalgebra::Vector3<f64> {
+        nalgebra::Vector3::new(self.attitude, self.x, self.y)
+    }
+}
+
+/// The angular-momentum row of Eq. 10: `L_z = base · φ̇0 + joints · θ̇`, kg m².
+#[derive(Debug, Clone, PartialEq)]
+pub struct MomentumRow {
+    /// `I_ω`, always > 0.
+    pub base: f64,
+    /// `I_θ1..I_θn`.
+    pub joints: Vec<f64>,
+}
+
+/// Sines and cosines of the absolute body angles `φ_0..φ_n` of one configuration.
+#[derive(Clone, Copy)]
+pub(crate) struct Frame {
+    pub(crate) n: usize,
+    pub(crate) c: [f64; MAX_BODIES],
+    pub(crate) s: [f64; MAX_BODIES],
+}
+
+impl Robot {
+    pub(crate) fn frame(&self, base_attitude: f64, joints: &[f64]) -> Frame {
+        let n = self.dof();
+        assert_eq!(
+            joints.len(),
+            n,
+            "state has {} joint angles, robot has {n} joints",
+            joints.len()
+        );
+        let mut c = [0.0; MAX_BODIES];
+        let mut s = [0.0; MAX_BODIES];
+        let mut phi = base_attitude;
+        (s[0], c[0]) = phi.sin_cos();
+        for j in 0..n {
+            phi += joints[j];
+            (s[j + 1], c[j + 1]) = phi.sin_cos();
+        }
+        Frame { n, c, s }
+    }
+
+    /// Checks that a state fits this robot and holds finite numbers.
+    pub fn check_state(&self, state: &State) -> Result<(), Error> {
+        if state.joints.len() != self.dof() {
+            return Err(Error::DimensionMismatch {
+                expected: self.dof(),
+                got: state.joints.len(),
+                what: "joint angles".into(),
+            });
+        }
+        if !state.base_attitude.is_finite() {
+            return Err(Error::NotFinite { what: "base attitude".into() });
+        }
+        if state.joints.iter().any(|v| !v.is_finite()) {
+            return Err(Error::NotFinite { what: "joint angles".into() });
+        }
+        Ok(())
+    }
+
+    /// `H_j = I_j + Σ_i w_ij cos(φ_i − φ_j)`, the momentum coefficient of each absolute rate.
+    fn absolute_momentum(&self, f: &Frame) -> [f64; MAX_BODIES] {
+        let nb = f.n + 1;
+        let mut h = [0.0; MAX_BODIES];
+        for j in 0..nb {
+            let mut acc = self.inertias[j];
+            for i in 0..nb {
+                acc += self.w[i][j] * (f.c[i] * f.c[j] + f.s[i] * f.s[j]);
+            }
+            h[j] = acc;
+        }
+        h
+    }
+
+    /// Returns `(I_ω, [I_θ1..I_θn])` as stack arrays (`I_θ` at indices `1..=n`).
+    pub(crate) fn momentum_terms(&self, f: &Frame) -> (f64, [f64; MAX_BODIES]) {
+        let h = self.absolute_momentum(f);
+        let mut tail = [0.0; MAX_BODIES];
+        let mut acc = 0.0;
+        for j in (0..=f.n).rev() {
+            acc += h[j];
+            tail[j] = acc;
+        }
+        (tail[0], tail)
+    }
+
+    /// The momentum row of Eq. 10, `(I_ω, I_θ)`, kg m².
+    pub fn momentum_row(&self, state: &State) -> MomentumRow {
+        let f = self.frame(state.base_attitude, &state.joints);
+        let (iw, it) = self.momentum_terms(&f);
+        MomentumRow { base: iw, joints: it[1..=f.n].to_vec() }
+    }
+
+    /// Base angular rate forced by zero angular momentum: `φ̇0 = −(I_θ·θ̇)/I_ω`, rad/s.
+    pub fn base_rate(&self, state: &State, joint_rates: &[f64]) -> f64 {
+        let f = self.frame(state.base_attitude, &state.joints);
+        let (iw, it) = self.momentum_terms(&f);
+        -(1..=f.n).map(|i| it[i] * joint_rates[i - 1]).sum::<f64>() / iw
+    }
+
+    /// Angular momentum about the origin from the body sum of Eq. 9,
+    /// `Σ_k I_k ω_k + m_k r_k × ṙ_k`, for the given base and joint rates, kg m²/s.
+    ///
+    /// Independent of the reduced row of Eq. 10; used to check it.
+    pub fn angular_momentum(&self, state: &State, base_rate: f64, joint_rates: &[f64]) -> f64 {
+        let f = self.frame(state.base_attitude, &state.joints);
+        let nb = f.n + 1;
+        let mut rates = [0.0; MAX_BODIES];
+        rates[0] = base_rate;
+        for j in 1..nb {
+            rates[j] = rates[j - 1] + joint_rates[j - 1];
+        }
+        let mut total = 0.0;
+        for k in 0..nb {
+            let (mut rx, mut ry, mut vx, mut vy) = (0.0, 0.0, 0.0, 0.0);
+            for j in 0..nb {
+                let g = self.g[k][j];
+                rx += g * f.c[j];
+                ry += g * f.s[j];
+                vx -= g * rates[j] * f.s[j];
+                vy += g * rates[j] * f.c[j];
+            }
+            total += self.inertias[k] * rates[k] + self.masses[k] * (rx * vy - ry * vx);
+        }
+        total
+    }
+
+    /// Centres of mass of `B0..Bn` in the inertial frame, m.
+    pub fn body_positions(&self, state: &State) -> Vec<[f64; 2]> {
+        let f = self.frame(state.base_attitude, &state.joints);
+        (0..=f.n)
+            .map(|k| {
+                let mut p = [0.0, 0.0];
+                for j in 0..=f.n {
+                    p[0] += self.g[k][j] * f.c[j];
+                    p[1] += self.g[k][j] * f.s[j];
+                }
+                p
+            })
+            .collect()
+    }
+
+    /// Joint positions `J1..Jn` followed by the end-effector, m, by walking the chain from the
+    /// base CoM `r0 = −Σ_k m_k (r_k − r0) / M` (direct kinematics, Eqs. 3 and 7).
+    pub fn joint_positions(&self, state: &State) -> Vec<[f64; 2]> {
+        let f = self.frame(state.base_attitude, &state.joints);
+        let links = self.links();
+        let base = self.base();
+        // Relative CoM positions along the chain, then shift by r0.
+        let mut rel_sum = [0.0, 0.0];
+        let mut joint = [base.joint_offset * f.c[0], base.joint_offset * f.s[0]];
+        let mut joints_rel = Vec::with_capacity(f.n + 1);
+        for (j, l) in links.iter().enumerate() {
+            joints_rel.push(joint);
+            let (c, s) = (f.c[j + 1], f.s[j + 1]);
+            rel_sum[0] += l.mass * (joint[0] + l.com * l.length * c);
+            rel_sum[1] += l.mass * (joint[1] + l.com * l.length * s);
+            joint = [joint[0] + l.length * c, joint[1] + l.length * s];
+        }
+        joints_rel.push(joint);
+        let r0 = [-rel_sum[0] / self.total_mass, -rel_sum[1] / self.total_mass];
+        joints_rel.into_iter().map(|p| [p[0] + r0[0], p[1] + r0[1]]).collect()
+    }
+
+    /// End-effector pose by direct kinematics (Eqs. 5 and 7).
+    pub fn pose(&self, state: &State) -> Pose {
+        let p = *self.joint_positions(state).last().expect("at least one link");
+        Pose { attitude: state.base_attitude + state.joints.iter().sum::<f64>(), x: p[0], y: p[1] }
+    }
+
+    /// End-effector pose by the virtual manipulator (Eqs. 48 and 52):
+    /// `r_e = r_g + b̂0 u_0 + Σ L̂_j u_j`, `r_g = 0`. Allocation-free.
+    pub fn vm_pose(&self, state: &State) -> Pose {
+        let f = self.frame(state.base_attitude, &state.joints);
+        self.vm_pose_frame(state.base_attitude + state.joints.iter().sum::<f64>(), &f)
+    }
+
+    pub(crate) fn vm_pose_frame(&self, attitude: f64, f: &Frame) -> Pose {
+        let (mut x, mut y) = (0.0, 0.0);
+        for j in 0..=f.n {
+            x += self.vm[j] * f.c[j];
+            y += self.vm[j] * f.s[j];
+        }
+        Pose { attitude, x, y }
+    }
+
+    /// Fills `cols[i] = ∂X_e/∂θ_i` of the generalized Jacobian (Eqs. 15–19):
+    /// attitude row `1 − I_θi/I_ω` (Eq. 16) and position rows `P_i − (I_θi/I_ω) P_0` with
+    /// `P_i = Σ_{j≥i} b̂/L̂_j u_j^⊥` (the VM links outboard of joint `i`; `P_0 = r_e^⊥`).
+    fn jacobian_columns(&self, f: &Frame, cols: &mut [[f64; 3]]) {
+        let (iw, it) = self.momentum_terms(f);
+        let mut px = [0.0; MAX_BODIES];
+        let mut py = [0.0; MAX_BODIES];
+        let (mut ax, mut ay) = (0.0, 0.0);
+        for j in (0..=f.n).rev() {
+            ax -= self.vm[j] * f.s[j];
+            ay += self.vm[j] * f.c[j];
+            px[j] = ax;
+            py[j] = ay;
+        }
+        for i in 1..=f.n {
+            let r = it[i] / iw;
+            cols[i - 1] = [1.0 - r, px[i] - r * px[0], py[i] - r * py[0]];
+        }
+    }
+
+    /// The generalized Jacobian `J_g` (3×n; rows `φ_e, x, y`; columns joints), so that
+    /// `Ẋ_e = J_g θ̇` (Eq. 15). Units rad/s and m/s per rad/s.
+    pub fn jacobian(&self, state: &State) -> Matrix3xX<f64> {
+        let f = self.frame(state.base_attitude, &state.joints);
+        let mut cols = vec![[0.0; 3]; f.n];
+        self.jacobian_columns(&f, &mut cols);
+        Matrix3xX::from_fn(f.n, |r, c| cols[c][r])
+    }
+
+    /// `J_g` of a three-link robot as a fixed-size matrix (allocation-free).
+    pub fn jacobian3(&self, state: &State) -> Result<Matrix3<f64>, Error> {
+        self.require_three_links()?;
+        let f = self.frame(state.base_attitude, &state.joints);
+        Ok(self.jacobian3_frame(&f))
+    }
+
+    pub(crate) fn jacobian3_frame(&self, f: &Frame) -> Matrix3<f64> {
+        let mut cols = [[0.0; 3]; 3];
+        self.jacobian_columns(f, &mut cols);
+        Matrix3::new(
+            cols[0][0], cols[1][0], cols[2][0], //
+            cols[0][1], cols[1][1], cols[2][1], //
+            cols[0][2], cols[1][2], cols[2][2],
+        )
+    }
+
+    /// `det J_g` of a three-link robot (Eq. 30), with the row order `φ_e, x, y`.
+    pub fn jacobian_det(&self, state: &State) -> Result<f64, Error> {
+        Ok(self.jacobian3(state)?.determinant())
+    }
+
+    /// Singularity measure `κ = |det J_g|` (Eq. 36).
+    pub fn kappa(&self, state: &State) -> Result<f64, Error> {
+        Ok(self.jacobian_det(state)?.abs())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn deg(v: f64) -> f64 {
+        v.to_radians()
+    }
+
+    #[test]
+    fn paper_start_pose_matches_notes() {
+        let r = Robot::paper();
+        let s = State::new(deg(18.0), vec![deg(-35.0), deg(27.0), deg(-5.0)]);
+        let p = r.pose(&s);
+        assert!((p.attitude.to_degrees() - 5.0).abs() < 1e-12);
+        assert!((p.x - 14.151).abs() < 1e-3, "x = {}", p.x);
+        assert!((p.y - 0.513).abs() < 1e-3, "y = {}", p.y);
+    }
+
+    #[test]
+    fn vm_pose_equals_direct_pose() {
+        let r = Robot::paper();
+        let s = State::new(0.3, vec![-1.1, 2.0, 0.7]);
+        let a = r.pose(&s);
+        let b = r.vm_pose(&s);
+        assert!((a.x - b.x).abs() < 1e-13 && (a.y - b.y).abs() < 1e-13);
+    }
+}

@@ -1,0 +1,242 @@
+//! The robot model: a planar free-floating chain `B0` (base) – `B1..Bn` (links).
+//!
+//! Geometry (paper Sec. 2, Fig. 1): joint `J1` sits at distance `L0` from the base centre of
+//! mass along the base x-axis; link `j` runs from `Jj` to `J(j+1)` (the last one to the
+//! end-effector) with its centre of mass at `c_j1 · L_j` from `Jj`.
+//!
+//! Because the system centre of mass is fixed at the origin, every body position is a constant
+//! linear combination of the unit vectors `u_j = (cos φ_j, sin φ_j)` of the absolute body angles
+//! (`φ_0` = base attitude, `φ_j = φ_0 + θ_1 + … + θ_j`). [`Robot`] precomputes those constants
+//! once, so kinematics needs only `n + 1` sine/cosine pairs per evaluation.
+
+use crate::error::Error;
+
+/// Largest number of links supported (kinematics works on stack arrays of this size).
+pub const MAX_LINKS: usize = 12;
+/// Largest number of bodies (base + links).
+pub const MAX_BODIES: usize = MAX_LINKS + 1;
+
+/// The base body `B0`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Base {
+    /// Mass `m0`, kg.
+    pub mass: f64,
+    /// Moment of inertia about the base centre of mass, kg m².
+    pub inertia: f64,
+    /// `L0`: distance from the base centre of mass to joint 1 along the base x-axis, m.
+    pub joint_offset: f64,
+}
+
+/// A revolute link `Bj`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Link {
+    /// Mass `m_j`, kg.
+    pub mass: f64,
+    /// Moment of inertia about the link centre of mass, kg m².
+    pub inertia: f64,
+    /// `L_j`: distance from joint `j` to joint `j+1` (last link: to the end-effector), m.
+    pub length: f64,
+    /// `c_j1`: centre of mass at `com · length` from the inner joint, in `[0, 1]`.
+    pub com: f64,
+}
+
+/// A validated robot with its constant derived quantities.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    name: Option<String>,
+    base: Base,
+    links: Vec<Link>,
+    /// Body masses `m_0..m_n`.
+    pub(crate) masses: [f64; MAX_BODIES],
+    /// Body inertias `I_0..I_n`.
+    pub(crate) inertias: [f64; MAX_BODIES],
+    /// Total mass `M`.
+    pub(crate) total_mass: f64,
+    /// `g[k][j]`: coefficient of `u_j` in the CoM position `r_k` (system CoM at the origin).
+    pub(crate) g: [[f64; MAX_BODIES]; MAX_BODIES],
+    /// `w[i][j] = Σ_k m_k g[k][i] g[k][j]`: the inertia coupling of the absolute angles.
+    pub(crate) w: [[f64; MAX_BODIES]; MAX_BODIES],
+    /// Virtual-manipulator lengths `b̂0, L̂1..L̂n` (Eqs. 46–50): the coefficient of `u_j` in `r_e`.
+    pub(crate) vm: [f64; MAX_BODIES],
+}
+
+fn check(field: String, value: f64, ok: bool, rule: &str) -> Result<(), Error> {
+    if !value.is_finite() {
+        return Err(Error::InvalidParameter {
+            field,
+            message: format!("must be a finite number, got {value}"),
+        });
+    }
+    if !ok {
+        return Err(Error::InvalidParameter {
+            field,
+            message: format!("must be {rule}, got {value}"),
+        });
+    }
+    Ok(())
+}
+
+impl Robot {
+    /// Validates the parameters and precomputes the constant mass-distribution coefficients.
+    ///
+    /// Field names in errors are `base.mass`, `link[j].length`, … with `j` counted from 1 like
+    /// the paper's `B1..Bn` (`link[1]` is the first link).
+    pub fn new(name: Option<String>, base: Base, links: Vec<Link>) -> Result<Robot, Error> {
+        check("base.mass".into(), base.mass, base.mass > 0.0, "> 0")?;
+        check("base.inertia".into(), base.inertia, base.inertia > 0.0, "> 0")?;
+        check("base.joint_offset".into(), base.joint_offset, base.joint_offset >= 0.0, ">= 0")?;
+        if links.is_empty() {
+            return Err(Error::InvalidParameter {
+                field: "link".into(),
+                message: "must list at least one link ([[link]] table)".into(),
+            });
+        }
+        if links.len() > MAX_LINKS {
+            return Err(Error::InvalidParameter {
+                field: "link".into(),
+                message: format!("has {} entries; at most {MAX_LINKS} are supported", links.len()),
+            });
+        }
+        for (i, l) in links.iter().enumerate() {
+            let j = i + 1;
+            check(format!("link[{j}].mass"), l.mass, l.mass > 0.0, "> 0")?;
+            check(format!("link[{j}].inertia"), l.inertia, l.inertia >= 0.0, ">= 0")?;
+            check(format!("link[{j}].length"), l.length, l.length > 0.0, "> 0")?;
+            check(format!("link[{j}].com"), l.com, (0.0..=1.0).contains(&l.com), "in [0, 1]")?;
+        }
+
+        let n = links.len();
+        let nb = n + 1;
+        let mut masses = [0.0; MAX_BODIES];
+        let mut inertias = [0.0; MAX_BODIES];
+        masses[0] = base.mass;
+        inertias[0] = base.inertia;
+        for (j, l) in links.iter().enumerate() {
+            masses[j + 1] = l.mass;
+            inertias[j + 1] = l.inertia;
+        }
+        let total_mass: f64 = masses[..nb].iter().sum();
+
+        // Positions relative to the base CoM: body k gets L0 u0 for k ≥ 1, L_j u_j from every
+        // link j < k and c_j L_j u_j from its own link.
+        let mut rel = [[0.0; MAX_BODIES]; MAX_BODIES];
+        for (k, row) in rel.iter_mut().enumerate().take(nb) {
+            if k >= 1 {
+                row[0] = base.joint_offset;
+            }
+            for j in 1..nb {
+                let l = &links[j - 1];
+                if j < k {
+                    row[j] = l.length;
+                } else if j == k {
+                    row[j] = l.com * l.length;
+                }
+            }
+        }
+        // The system CoM at the origin fixes r0 = −Σ m_k rel_k / M.
+        let mut g = [[0.0; MAX_BODIES]; MAX_BODIES];
+        for j in 0..nb {
+            let mean: f64 = (0..nb).map(|k| masses[k] * rel[k][j]).sum::<f64>() / total_mass;
+            for k in 0..nb {
+                g[k][j] = rel[k][j] - mean;
+            }
+        }
+        let mut w = [[0.0; MAX_BODIES]; MAX_BODIES];
+        for i in 0..nb {
+            for j in 0..nb {
+                w[i][j] = (0..nb).map(|k| masses[k] * g[k][i] * g[k][j]).sum();
+            }
+        }
+        // Virtual manipulator (Eqs. 46–50, mass sums from the base, i = 0):
+        // b̂0 = m0 L0 / M, L̂j = (Σ_{i<j} m_i · c_j + Σ_{i≤j} m_i · (1 − c_j)) L_j / M.
+        let mut vm = [0.0; MAX_BODIES];
+        vm[0] = base.mass * base.joint_offset / total_mass;
+        let mut inner = base.mass;
+        for j in 1..nb {
+            let l = &links[j - 1];
+            let outer = inner + l.mass;
+            vm[j] = (inner * l.com + outer * (1.0 - l.com)) * l.length / total_mass;
+            inner = outer;
+        }
+
+        Ok(Robot { name, base, links, masses, inertias, total_mass, g, w, vm })
+    }
+
+    /// The robot of the paper's Section 6 (Table 1 as reconstructed in `notes.md`: only round
+    /// values; a disc base of radius 0.5 m with `J1` on its rim and three slender rods).
+    pub fn paper() -> Robot {
+        let rod = |mass: f64, length: f64| Link {
+            mass,
+            inertia: mass * length * length / 12.0,
+            length,
+            com: 0.5,
+        };
+        Robot::new(
+            Some("paper (Table 1, reconstructed)".into()),
+            Base { mass: 500.0, inertia: 62.5, joint_offset: 0.5 },
+            vec![rod(100.0, 5.0), rod(120.0, 6.0), rod(150.0, 7.0)],
+        )
+        .expect("the paper preset is valid")
+    }
+
+    /// Optional human-readable name.
+    pub fn name(&self) -> Option<&str> {
+        self.name.as_deref()
+    }
+    /// The base parameters.
+    pub fn base(&self) -> &Base {
+        &self.base
+    }
+    /// The link parameters, from the base outwards.
+    pub fn links(&self) -> &[Link] {
+        &self.links
+    }
+    /// Number of links (= joints) `n`.
+    pub fn dof(&self) -> usize {
+        self.links.len()
+    }
+    /// Total mass `M`, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.total_mass
+    }
+    /// Virtual-manipulator lengths `[b̂0, L̂1, …, L̂n]`, m (Eqs. 46–50).
+    pub fn virtual_lengths(&self) -> Vec<f64> {
+        self.vm[..=self.dof()].to_vec()
+    }
+    /// Errors unless the robot has exactly three links.
+    pub fn require_three_links(&self) -> Result<(), Error> {
+        if self.dof() == 3 { Ok(()) } else { Err(Error::NeedsThreeLinks { links: self.dof() }) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_virtual_lengths_match_notes() {
+        let r = Robot::paper();
+        let v = r.virtual_lengths();
+        // notes.md: 0.2874, 3.1609, 4.5517, 6.3966 m; exact: 0.5·500/870, 2.5·1100/870, …
+        assert!((v[0] - 0.5 * 500.0 / 870.0).abs() < 1e-15);
+        assert!((v[1] - 2.5 * (500.0 + 600.0) / 870.0).abs() < 1e-15);
+        assert!((v[2] - 3.0 * (600.0 + 720.0) / 870.0).abs() < 1e-15);
+        assert!((v[3] - 3.5 * (720.0 + 870.0) / 870.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let base = Base { mass: 1.0, inertia: 1.0, joint_offset: 0.1 };
+        let good = Link { mass: 1.0, inertia: 0.1, length: 1.0, com: 0.5 };
+        let bad = Link { mass: -1.0, ..good };
+        let e = Robot::new(None, base, vec![good, bad]).unwrap_err();
+        assert_eq!(e.to_string(), "link[2].mass must be > 0, got -1");
+        let e = Robot::new(None, base, vec![Link { com: 1.5, ..good }]).unwrap_err();
+        assert_eq!(e.to_string(), "link[1].com must be in [0, 1], got 1.5");
+        let e = Robot::new(None, Base { inertia: 0.0, ..base }, vec![good]).unwrap_err();
+        assert!(e.to_string().starts_with("base.inertia"));
+        let e = Robot::new(None, base, vec![Link { length: f64::NAN, ..good }]).unwrap_err();
+        assert!(e.to_string().contains("link[1].length must be a finite number"));
+        assert!(Robot::new(None, base, vec![]).is_err());
+    }
+}

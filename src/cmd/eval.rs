@@ -1,0 +1,113 @@
+//! `ffsr eval`: pose, momentum row, generalized Jacobian and κ of one configuration.
+
+use crate::args::{finite, paper_initial_state, parse_joints_deg};
+use crate::robot_file::load_robot;
+use crate::{Format, RobotArg};
+use anyhow::Result;
+use clap::Args;
+use ffsr::State;
+use serde_json::json;
+
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// Base attitude φ0, degrees [default: the paper's initial state, 18]
+    #[arg(long, allow_hyphen_values = true, value_name = "DEG")]
+    pub base_attitude: Option<f64>,
+    /// Joint angles θ1..θn, degrees, comma-separated [default: the paper's -35,27,-5]
+    #[arg(long, allow_hyphen_values = true, value_name = "DEG,DEG,DEG")]
+    pub joints: Option<String>,
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+pub fn run(args: &EvalArgs) -> Result<()> {
+    let robot = load_robot(args.robot.robot.as_deref())?;
+    let initial = paper_initial_state();
+    let base_attitude = match args.base_attitude {
+        Some(v) => finite(v, "--base-attitude")?.to_radians(),
+        None => initial.base_attitude,
+    };
+    let joints = match &args.joints {
+        Some(text) => parse_joints_deg(text, robot.dof(), "--joints")?,
+        None if robot.dof() == 3 => initial.joints.clone(),
+        None => anyhow::bail!(
+            "this robot has {} joints: give --joints with {} angles in degrees",
+            robot.dof(),
+            robot.dof()
+        ),
+    };
+    let state = State::new(base_attitude, joints);
+    robot.check_state(&state)?;
+
+    let pose = robot.pose(&state);
+    let jac = robot.jacobian(&state);
+    let row = robot.momentum_row(&state);
+    let det =
+        if robot.dof() == 3 { Some(jac.fixed_view::<3, 3>(0, 0).determinant()) } else { None };
+    let rows: Vec<Vec<f64>> =
+        (0..3).map(|r| (0..robot.dof()).map(|c| jac[(r, c)]).collect()).collect();
+    let vl = robot.virtual_lengths();
+
+    match args.format {
+        Format::Json => {
+            let value = json!({
+                "robot": robot.name(),
+                "state": {
+                    "base_attitude_deg": state.base_attitude.to_degrees(),
+                    "joints_deg": state.joints.iter().map(|v| v.to_degrees()).collect::<Vec<_>>(),
+                },
+                "pose": { "attitude_deg": pose.attitude.to_degrees(), "x": pose.x, "y": pose.y },
+                "jacobian": rows,
+                "det": det,
+                "kappa": det.map(f64::abs),
+                "momentum_row": { "base": row.base, "joints": row.joints },
+                "virtual_lengths": vl,
+            });
+            print!("{}", crate::output::json_text(&value));
+        }
+        Format::Text => {
+            println!("robot: {}", robot.name().unwrap_or("(unnamed)"));
+            println!(
+                "state: base attitude {:.6}°, joints [{}]°",
+                state.base_attitude.to_degrees(),
+                state
+                    .joints
+                    .iter()
+                    .map(|v| format!("{:.6}", v.to_degrees()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            println!(
+                "end-effector pose: attitude {:.6}°, x {:.6} m, y {:.6} m",
+                pose.attitude.to_degrees(),
+                pose.x,
+                pose.y
+            );
+            println!(
+                "generalized Jacobian J_g (rows φ_e [rad/s], x, y [m/s]; per rad/s of each joint):"
+            );
+            for (label, r) in ["φ_e", "x  ", "y  "].iter().zip(&rows) {
+                println!(
+                    "  {label} [{}]",
+                    r.iter().map(|v| format!("{v:>12.6}")).collect::<Vec<_>>().join(" ")
+                );
+            }
+            if let Some(d) = det {
+                println!("det J_g = {d:.9}, κ = |det J_g| = {:.9}", d.abs());
+            }
+            println!(
+                "momentum row (kg m²): I_ω = {:.6}, I_θ = [{}]",
+                row.base,
+                row.joints.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", ")
+            );
+            println!(
+                "virtual lengths (m): b̂0 = {:.6}, L̂ = [{}]",
+                vl[0],
+                vl[1..].iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", ")
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,59 @@
+//! `ffsr`: command-line front end of the ffsr library.
+
+mod args;
+mod cmd;
+mod output;
+mod robot_file;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::process::ExitCode;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "ffsr",
+    version,
+    about = "Singularity analysis and quasi-self-motion path planning for planar free-floating space robots",
+    long_about = "Angles on the command line and in files are degrees; lengths metres. \
+                  Without --robot, the paper's robot (Table 1, reconstructed) is used."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Pose, momentum row, generalized Jacobian and κ of one configuration
+    Eval(cmd::eval::EvalArgs),
+}
+
+/// `--robot FILE`, shared by every command that works on a robot.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RobotArg {
+    /// Robot file (TOML) or a built-in preset name [default: paper]
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<String>,
+}
+
+/// Output format of commands that print results.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// For people
+    Text,
+    /// One JSON object on stdout
+    Json,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Eval(a) => cmd::eval::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

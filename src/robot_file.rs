@@ -1,0 +1,136 @@
+//! The robot file (TOML) and the built-in presets.
+
+use anyhow::{Context, Result, bail};
+use ffsr::{Base, Link, Robot};
+use serde::Deserialize;
+use std::path::Path;
+
+/// The robot file, exactly as documented in the README; unknown keys are errors.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    pub name: Option<String>,
+    pub base: BaseFile,
+    #[serde(default)]
+    pub link: Vec<LinkFile>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaseFile {
+    pub mass: f64,
+    pub inertia: f64,
+    pub joint_offset: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkFile {
+    pub mass: f64,
+    pub inertia: f64,
+    pub length: f64,
+    pub com: f64,
+}
+
+impl RobotFile {
+    /// Validates the parameters (messages name the field, e.g. `link[2].mass`).
+    pub fn into_robot(self) -> Result<Robot> {
+        let base = Base {
+            mass: self.base.mass,
+            inertia: self.base.inertia,
+            joint_offset: self.base.joint_offset,
+        };
+        let links = self
+            .link
+            .iter()
+            .map(|l| Link { mass: l.mass, inertia: l.inertia, length: l.length, com: l.com })
+            .collect();
+        Ok(Robot::new(self.name, base, links)?)
+    }
+}
+
+/// Names of the built-in robots.
+pub const PRESETS: &[&str] = &["paper"];
+
+/// A built-in robot by name.
+pub fn preset(name: &str) -> Option<Robot> {
+    match name {
+        "paper" => Some(Robot::paper()),
+        _ => None,
+    }
+}
+
+/// Parses a robot from TOML text; `origin` names the source in messages.
+pub fn parse_robot(text: &str, origin: &str) -> Result<Robot> {
+    let file: RobotFile =
+        toml::from_str(text).with_context(|| format!("invalid robot file {origin}"))?;
+    file.into_robot().with_context(|| format!("invalid robot file {origin}"))
+}
+
+/// `--robot` argument: a file path, or a preset name; `None` is the paper preset.
+pub fn load_robot(arg: Option<&str>) -> Result<Robot> {
+    let Some(arg) = arg else { return Ok(Robot::paper()) };
+    let path = Path::new(arg);
+    if !path.exists() {
+        if let Some(r) = preset(arg) {
+            return Ok(r);
+        }
+        bail!("robot file {arg} does not exist (built-in presets: {})", PRESETS.join(", "));
+    }
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read robot file {arg}"))?;
+    parse_robot(&text, arg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PAPER: &str = r#"
+name = "paper"
+[base]
+mass = 500.0
+inertia = 62.5
+joint_offset = 0.5
+[[link]]
+mass = 100.0
+inertia = 208.33333333333334
+length = 5.0
+com = 0.5
+[[link]]
+mass = 120.0
+inertia = 360.0
+length = 6.0
+com = 0.5
+[[link]]
+mass = 150.0
+inertia = 612.5
+length = 7.0
+com = 0.5
+"#;
+
+    #[test]
+    fn paper_file_equals_preset() {
+        let r = parse_robot(PAPER, "test").unwrap();
+        assert_eq!(r.virtual_lengths(), Robot::paper().virtual_lengths());
+    }
+
+    #[test]
+    fn unknown_key_is_rejected() {
+        let e = parse_robot(
+            &PAPER.replace(
+                "com = 0.5\n[[link]]\nmass = 120",
+                "com = 0.5\ncolour = 1\n[[link]]\nmass = 120",
+            ),
+            "t",
+        )
+        .unwrap_err();
+        assert!(format!("{e:#}").contains("colour"), "{e:#}");
+    }
+
+    #[test]
+    fn bad_value_names_field() {
+        let e = parse_robot(&PAPER.replace("mass = 120.0", "mass = -1.0"), "t").unwrap_err();
+        assert!(format!("{e:#}").contains("link[2].mass must be > 0, got -1"), "{e:#}");
+    }
+}
