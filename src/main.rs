@@ -3,6 +3,7 @@
 mod args;
 mod cmd;
 mod output;
+mod plot;
 mod robot_file;
 
 use clap::{Parser, Subcommand, ValueEnum};
