@@ -8,6 +8,8 @@
 //! - [`model`]: the robot (masses, inertias, lengths) and its constant derived quantities;
 //! - [`kinematics`]: poses, momentum constraint, generalized Jacobian, virtual manipulator;
 //! - [`nonholonomic`]: base attitude integrated along a joint path (angular momentum);
+//! - [`path`]: desired end-effector paths `X_d(τ)` (trapezoidal profiles, waypoints);
+//! - [`planner`]: resolved motion rate control with none / DLS / quasi-self-motion;
 //!
 //! Angles are radians, lengths metres, masses kilograms, inertias kg m², everywhere in the
 //! library. Conversion to degrees belongs to front ends.
@@ -16,6 +18,8 @@ pub mod error;
 pub mod kinematics;
 pub mod model;
 pub mod nonholonomic;
+pub mod path;
+pub mod planner;
 
 pub use error::Error;
 pub use kinematics::{Pose, State};

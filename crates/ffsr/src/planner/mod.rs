@@ -1,0 +1,700 @@
+//! Continuous end-effector path planning by resolved motion rate control (Sec. 2, Eq. 20) with
+//! three ways of handling singularities (Sec. 5): none, damped least squares (Sec. 5.2) and the
+//! quasi-self-motion method (Sec. 5.3.2).
+//!
+//! # The core
+//! The state is `y = (φ0, θ1, θ2, θ3)`. At each evaluation
+//! `θ̇ = J_g⁻¹ (Ẋ_d(τ) + K (X_d(τ) − X_e))` (or its damped form, [`Method::Dls`]) and
+//! `φ̇0 = −(I_θ·θ̇)/I_ω` (Eq. 10), where the base rate is read off the attitude row of `J_g`
+//! (`J_0i = 1 − I_θi/I_ω`, Eq. 16, so `φ̇0 = Σ_i (J_0i − 1) θ̇_i`) and `X_e` comes from the
+//! virtual manipulator. `K` (1/s) is the closed-loop correction gain; `K = 0` is the paper's
+//! open loop. The ODE is integrated with classic RK4 (default) or explicit Euler at a fixed step;
+//! the evaluation at each step's start is the one recorded (and reused as RK4's first stage),
+//! so the hot loop evaluates `J_g` four times per step and allocates nothing but the record.
+//!
+//! # Time
+//! `τ` is path time, `t` global time. They coincide until a reconfiguration (QSM), which runs
+//! in global time while `τ` stands still (notes.md: K2 at t = 16.31 s is τ = 9.13 s).
+
+pub mod dls;
+mod qsm;
+
+pub use dls::damping_factors;
+
+use crate::error::Error;
+use crate::kinematics::{Pose, State};
+use crate::model::Robot;
+use crate::path::DesiredPath;
+
+/// Fixed-step integrator of the planner ODE.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Integrator {
+    /// Classic fourth-order Runge–Kutta.
+    Rk4,
+    /// Explicit Euler (first order); with a 10 ms step it reproduces the paper's printed digits
+    /// (notes.md).
+    Euler,
+}
+
+impl Integrator {
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Rk4 => "rk4",
+            Integrator::Euler => "euler",
+        }
+    }
+}
+
+/// Settings shared by all methods.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanOptions {
+    pub integrator: Integrator,
+    /// Fixed integration step, s (path time while tracking, global time while reconfiguring).
+    pub step: f64,
+    /// Closed-loop correction gain `K`, 1/s (`0` = the paper's open loop).
+    pub feedback_gain: f64,
+    /// Joint-rate limit, rad/s: reconfigurations are time-scaled to it; tracking rates are
+    /// reported against it.
+    pub max_joint_rate: f64,
+}
+
+impl Default for PlanOptions {
+    /// RK4, 1 ms, `K = 10` 1/s, 50 °/s.
+    fn default() -> PlanOptions {
+        PlanOptions {
+            integrator: Integrator::Rk4,
+            step: 1e-3,
+            feedback_gain: 10.0,
+            max_joint_rate: 50f64.to_radians(),
+        }
+    }
+}
+
+/// How the planner treats singularities.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Method {
+    /// Plain RMRC (Eq. 20). Stops at the singular blow-up: `κ < kappa_floor` or any
+    /// `|θ̇_i| > blowup_rate` (rad/s) or a non-finite rate; the plan is then incomplete with
+    /// [`Plan::singular_at`] set.
+    None { kappa_floor: f64, blowup_rate: f64 },
+    /// Damped least squares with the adaptive half-cosine damping of Eq. 40.
+    Dls {
+        /// `κ0`.
+        threshold: f64,
+        /// `λ²_m,i` for the rows `φ_e, x, y` (units of `J_g J_gᵀ`: rad², m²).
+        max_damping: [f64; 3],
+    },
+    /// Quasi-self-motion (Sec. 5.3.2): when `κ < κ0` pause the path, move to the max-κ state at
+    /// the current pose by a Basis-Algorithm reconfiguration, resume.
+    Qsm {
+        /// `κ0`.
+        threshold: f64,
+        /// Grid step of the max-κ search over base attitudes, rad.
+        grid_step: f64,
+        /// Number of sine harmonics of the reconfiguration path (`None`: the module default).
+        harmonics: Option<usize>,
+        /// Upper bound on the number of reconfigurations (guards endless re-triggering).
+        max_reconfigurations: usize,
+    },
+}
+
+impl Method {
+    /// The method names accepted by [`Method::paper`]: `none`, `dls`, `qsm`.
+    pub const NAMES: [&'static str; 3] = ["none", "dls", "qsm"];
+
+    /// `none`, `dls` or `qsm`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::None { .. } => "none",
+            Method::Dls { .. } => "dls",
+            Method::Qsm { .. } => "qsm",
+        }
+    }
+
+    /// The method with the paper's parameters (Sec. 6): `none` stops at κ < 1e-3 or
+    /// |θ̇| > 1e4 °/s; `dls` κ0 = 0.05, λ²_m = (1e-4, 0.05, 0.08); `qsm` κ0 = 0.05, 1° grid,
+    /// at most 20 reconfigurations.
+    pub fn paper(name: &str) -> Option<Method> {
+        match name {
+            "none" => Some(Method::None { kappa_floor: 1e-3, blowup_rate: 1e4f64.to_radians() }),
+            "dls" => Some(Method::Dls { threshold: 0.05, max_damping: [1e-4, 0.05, 0.08] }),
+            "qsm" => Some(Method::Qsm {
+                threshold: 0.05,
+                grid_step: 1f64.to_radians(),
+                harmonics: None,
+                max_reconfigurations: 20,
+            }),
+            _ => None,
+        }
+    }
+
+    /// `κ0` of `dls` and `qsm`.
+    pub fn threshold(&self) -> Option<f64> {
+        match self {
+            Method::None { .. } => None,
+            Method::Dls { threshold, .. } | Method::Qsm { threshold, .. } => Some(*threshold),
+        }
+    }
+
+    fn validate(&self) -> Result<(), Error> {
+        let bad = |field: &str, message: String| {
+            Err(Error::InvalidParameter { field: format!("method.{field}"), message })
+        };
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                bad(field, format!("must be a finite number > 0, got {v}"))
+            }
+        };
+        match self {
+            Method::None { kappa_floor, blowup_rate } => {
+                positive("kappa_floor", *kappa_floor)?;
+                positive("blowup_rate", *blowup_rate)
+            }
+            Method::Dls { threshold, max_damping } => {
+                positive("threshold", *threshold)?;
+                for (i, d) in max_damping.iter().enumerate() {
+                    if !(d.is_finite() && *d >= 0.0) {
+                        return bad(
+                            &format!("max_damping[{}]", i + 1),
+                            format!("must be a finite number >= 0, got {d}"),
+                        );
+                    }
+                }
+                Ok(())
+            }
+            Method::Qsm { threshold, grid_step, harmonics, max_reconfigurations } => {
+                positive("threshold", *threshold)?;
+                positive("grid_step", *grid_step)?;
+                if *harmonics == Some(0) {
+                    return bad("harmonics", "must be >= 1, got 0".into());
+                }
+                if *max_reconfigurations == 0 {
+                    return bad("max_reconfigurations", "must be >= 1, got 0".into());
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// What the robot is doing at a record.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Following the desired path (RMRC).
+    Track,
+    /// A quasi-self-motion reconfiguration (path time paused).
+    Reconfigure,
+}
+
+impl Phase {
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Track => "track",
+            Phase::Reconfigure => "reconfigure",
+        }
+    }
+}
+
+/// One sample of a plan. Angles rad, rates rad/s, positions m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Record {
+    /// Global time, s.
+    pub t: f64,
+    /// Path time, s.
+    pub tau: f64,
+    pub phase: Phase,
+    /// `φ0`.
+    pub base_attitude: f64,
+    /// `θ1..θ3`.
+    pub joints: [f64; 3],
+    /// `θ̇1..θ̇3` commanded at this state (for the first sample of a reconfiguration: the
+    /// reconfiguration's rates, the motion that leaves this state).
+    pub rates: [f64; 3],
+    /// `φ̇0` from the momentum constraint.
+    pub base_rate: f64,
+    /// Actual end-effector pose `X_e`.
+    pub pose: Pose,
+    /// Desired pose `X_d(τ)`.
+    pub desired: Pose,
+    /// Tracking error `X_e − X_d` (actual minus desired; attitude as a plain difference).
+    pub error: [f64; 3],
+    /// `κ = |det J_g|`.
+    pub kappa: f64,
+    /// DLS damping factors `λ_i²` (zero for the other methods).
+    pub damping: [f64; 3],
+}
+
+impl Record {
+    /// The state `(φ0, θ)`.
+    pub fn state(&self) -> State {
+        State::new(self.base_attitude, self.joints.to_vec())
+    }
+}
+
+/// Report of one quasi-self-motion reconfiguration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReconfigReport {
+    /// Global start and end time, s.
+    pub t_start: f64,
+    pub t_end: f64,
+    /// `t_end − t_start`, s (time-scaled to the joint-rate limit).
+    pub duration: f64,
+    /// Path time at which the path was paused, s.
+    pub tau: f64,
+    /// `max_i |θ*_i − θ_start,i|`, rad.
+    pub max_amplitude: f64,
+    /// `κ` at the trigger state and at the reached state.
+    pub kappa_before: f64,
+    pub kappa_after: f64,
+    /// `|X_e(after) − X_e(before)|_∞` (rad and m mixed; both must be tiny), the loop closure.
+    pub loop_closure_error: f64,
+    /// Largest joint rate of the reconfiguration, rad/s.
+    pub max_joint_rate: f64,
+    /// Trigger state and reached state.
+    pub start: State,
+    pub end: State,
+}
+
+/// The result of a planning run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// `none`, `dls` or `qsm`.
+    pub method: &'static str,
+    pub records: Vec<Record>,
+    /// The whole path was tracked.
+    pub completed: bool,
+    /// Global time of the singular stop (`none` only).
+    pub singular_at: Option<f64>,
+    /// Why the plan stopped early, for people.
+    pub stop_reason: Option<String>,
+    pub reconfigurations: Vec<ReconfigReport>,
+    /// `κ0` of `dls`/`qsm`.
+    pub threshold: Option<f64>,
+    /// The options the plan was made with.
+    pub options: PlanOptions,
+}
+
+impl Plan {
+    fn last(&self) -> &Record {
+        self.records.last().expect("a plan has at least its initial record")
+    }
+    /// Global time at the last record, s.
+    pub fn total_time(&self) -> f64 {
+        self.last().t
+    }
+    /// Path time at the last record, s.
+    pub fn path_time(&self) -> f64 {
+        self.last().tau
+    }
+    /// Smallest `κ` over all records.
+    pub fn min_kappa(&self) -> f64 {
+        self.records.iter().map(|r| r.kappa).fold(f64::INFINITY, f64::min)
+    }
+    /// Smallest `κ` over tracking records.
+    pub fn min_tracking_kappa(&self) -> f64 {
+        self.tracking().map(|r| r.kappa).fold(f64::INFINITY, f64::min)
+    }
+    /// Largest `|θ̇_i|` over all records, rad/s.
+    pub fn max_joint_rate(&self) -> f64 {
+        self.records.iter().flat_map(|r| r.rates.iter().map(|v| v.abs())).fold(0.0, f64::max)
+    }
+    fn tracking(&self) -> impl Iterator<Item = &Record> {
+        self.records.iter().filter(|r| r.phase == Phase::Track)
+    }
+    /// Largest `|X_e − X_d|` per coordinate over the tracking records (rad, m, m).
+    pub fn max_tracking_error(&self) -> [f64; 3] {
+        let mut m = [0.0f64; 3];
+        for r in self.tracking() {
+            for (m, e) in m.iter_mut().zip(r.error) {
+                *m = m.max(e.abs());
+            }
+        }
+        m
+    }
+    /// `X_e − X_d` at the last record (rad, m, m).
+    pub fn final_error(&self) -> [f64; 3] {
+        self.last().error
+    }
+    /// Global time of the first record with `κ < threshold` (the paper's K1), if any.
+    pub fn first_below(&self, threshold: f64) -> Option<&Record> {
+        self.records.iter().find(|r| r.kappa < threshold)
+    }
+    /// Total time spent reconfiguring, s.
+    pub fn reconfiguration_time(&self) -> f64 {
+        self.reconfigurations.iter().map(|r| r.duration).sum()
+    }
+}
+
+/// A complete planning problem: robot, initial state, desired path, method and settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub robot: Robot,
+    pub initial: State,
+    pub path: DesiredPath,
+    pub method: Method,
+    pub options: PlanOptions,
+}
+
+impl Scenario {
+    /// The paper's initial state S (Sec. 6): `φ0 = 18°`, `θ = (−35°, 27°, −5°)`.
+    pub fn paper_initial_state() -> State {
+        State::new(
+            18f64.to_radians(),
+            vec![(-35f64).to_radians(), 27f64.to_radians(), (-5f64).to_radians()],
+        )
+    }
+
+    /// The paper's Section 6 study: paper robot, state S, the Eqs. 85–90 path from S's pose,
+    /// the given method with the paper's parameters, default options (RK4, 1 ms, `K = 10`,
+    /// 50 °/s). `--feedback-gain 0` gives the paper's open loop.
+    pub fn paper(method: &str) -> Option<Scenario> {
+        let robot = Robot::paper();
+        let initial = Scenario::paper_initial_state();
+        let path = DesiredPath::paper(robot.pose(&initial)).expect("the paper path is valid");
+        Some(Scenario {
+            robot,
+            initial,
+            path,
+            method: Method::paper(method)?,
+            options: PlanOptions::default(),
+        })
+    }
+
+    /// Runs the planner.
+    pub fn run(&self) -> Result<Plan, Error> {
+        plan(&self.robot, &self.initial, &self.path, &self.method, &self.options)
+    }
+}
+
+/// Whether some base attitude and elbow branch reach `pose` (Sec. 5.3.3): with
+/// `J3 = r_e − L̂3 u(φ_e)` the distance `|J3 − b̂0 u(φ0)|` sweeps `[| |J3| − b̂0 |, |J3| + b̂0]`,
+/// which must meet the two-link annulus `[|L̂1 − L̂2|, L̂1 + L̂2]`.
+fn pose_reachable(vm: &[f64], pose: Pose) -> bool {
+    let (b0, l1, l2, l3) = (vm[0], vm[1], vm[2], vm[3]);
+    let (s, c) = pose.attitude.sin_cos();
+    let (jx, jy) = (pose.x - l3 * c, pose.y - l3 * s);
+    let rho = (jx * jx + jy * jy).sqrt();
+    (rho - b0).abs() <= l1 + l2 && rho + b0 >= (l1 - l2).abs()
+}
+
+/// Number of steps over a path of length `duration` at `step`: the last step ends exactly at
+/// `duration` and may be shorter (a relative 1e-9 slack avoids a sliver step from rounding).
+fn step_count(duration: f64, step: f64) -> usize {
+    ((duration / step) * (1.0 - 1e-12) - 1e-9).ceil().max(1.0) as usize
+}
+
+/// One evaluation of the planner ODE at a state.
+#[derive(Debug, Clone, Copy)]
+struct Eval {
+    /// `(φ̇0, θ̇1, θ̇2, θ̇3)`.
+    deriv: [f64; 4],
+    pose: Pose,
+    /// `det J_g` (signed: a sign change between steps means the singular surface was crossed).
+    det: f64,
+    kappa: f64,
+    damping: [f64; 3],
+}
+
+impl Eval {
+    fn finite(&self) -> bool {
+        self.deriv.iter().all(|v| v.is_finite())
+    }
+    fn max_rate(&self) -> f64 {
+        self.deriv[1..].iter().fold(0.0f64, |m, v| m.max(v.abs()))
+    }
+}
+
+/// The tracking law, shared by all methods.
+struct Core<'a> {
+    robot: &'a Robot,
+    path: &'a DesiredPath,
+    gain: f64,
+    /// `Some((κ0, λ²_m))` for DLS.
+    damping: Option<(f64, [f64; 3])>,
+}
+
+impl Core<'_> {
+    /// `θ̇ = J_g⁻¹ (Ẋ_d + K (X_d − X_e))` (or damped) and `φ̇0` at state `y`, path time `tau`.
+    fn eval(&self, y: &[f64; 4], tau: f64) -> Eval {
+        let (xd, vd) = self.path.sample(tau);
+        self.eval_with(y, xd, vd)
+    }
+
+    fn eval_with(&self, y: &[f64; 4], xd: Pose, vd: [f64; 3]) -> Eval {
+        let f = self.robot.frame(y[0], &y[1..]);
+        let j = self.robot.jacobian3_frame(&f);
+        let pose = self.robot.vm_pose_frame(y[0] + y[1] + y[2] + y[3], &f);
+        let k = self.gain;
+        let v = [
+            vd[0] + k * (xd.attitude - pose.attitude),
+            vd[1] + k * (xd.x - pose.x),
+            vd[2] + k * (xd.y - pose.y),
+        ];
+        let (det, rates, damping) = match self.damping {
+            None => {
+                let (det, r) = dls::solve3(&j, v);
+                (det, r, [0.0; 3])
+            }
+            Some((k0, max)) => {
+                let det = j.determinant();
+                let d = dls::damping_factors(det.abs(), k0, max);
+                (det, dls::damped_solve(&j, v, d), d)
+            }
+        };
+        // Eq. 16: J_0i − 1 = −I_θi/I_ω, so φ̇0 = Σ (J_0i − 1) θ̇_i (Eq. 10).
+        let base_rate = (0..3).map(|i| (j[(0, i)] - 1.0) * rates[i]).sum::<f64>();
+        Eval {
+            deriv: [base_rate, rates[0], rates[1], rates[2]],
+            pose,
+            det,
+            kappa: det.abs(),
+            damping,
+        }
+    }
+
+    /// One integrator step from `y` at path time `tau` over `h`, with `k1 = eval(y, tau)`.
+    /// `None` when a stage is not finite (the singular blow-up).
+    fn step(
+        &self,
+        integrator: Integrator,
+        y: &[f64; 4],
+        tau: f64,
+        h: f64,
+        k1: &Eval,
+    ) -> Option<[f64; 4]> {
+        let add = |a: &[f64; 4], s: f64, d: &[f64; 4]| -> [f64; 4] {
+            [a[0] + s * d[0], a[1] + s * d[1], a[2] + s * d[2], a[3] + s * d[3]]
+        };
+        match integrator {
+            Integrator::Euler => Some(add(y, h, &k1.deriv)),
+            Integrator::Rk4 => {
+                let (xm, vm) = self.path.sample(tau + 0.5 * h);
+                let k2 = self.eval_with(&add(y, 0.5 * h, &k1.deriv), xm, vm);
+                let k3 = self.eval_with(&add(y, 0.5 * h, &k2.deriv), xm, vm);
+                let k4 = self.eval(&add(y, h, &k3.deriv), tau + h);
+                if !(k2.finite() && k3.finite() && k4.finite()) {
+                    return None;
+                }
+                let mut out = *y;
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o += h / 6.0
+                        * (k1.deriv[i] + 2.0 * k2.deriv[i] + 2.0 * k3.deriv[i] + k4.deriv[i]);
+                }
+                Some(out)
+            }
+        }
+    }
+}
+
+fn record(t: f64, tau: f64, phase: Phase, y: &[f64; 4], e: &Eval, desired: Pose) -> Record {
+    Record {
+        t,
+        tau,
+        phase,
+        base_attitude: y[0],
+        joints: [y[1], y[2], y[3]],
+        rates: [e.deriv[1], e.deriv[2], e.deriv[3]],
+        base_rate: e.deriv[0],
+        pose: e.pose,
+        desired,
+        error: [e.pose.attitude - desired.attitude, e.pose.x - desired.x, e.pose.y - desired.y],
+        kappa: e.kappa,
+        damping: e.damping,
+    }
+}
+
+fn validate(
+    robot: &Robot,
+    initial: &State,
+    path: &DesiredPath,
+    method: &Method,
+    options: &PlanOptions,
+) -> Result<(), Error> {
+    robot.require_three_links()?;
+    robot.check_state(initial)?;
+    method.validate()?;
+    let bad = |field: &str, message: String| {
+        Err(Error::InvalidParameter { field: field.into(), message })
+    };
+    let PlanOptions { step, feedback_gain, max_joint_rate, .. } = *options;
+    if !(step.is_finite() && step > 0.0) {
+        return bad("step", format!("must be a finite number > 0 s, got {step}"));
+    }
+    if step > path.duration() {
+        return bad(
+            "step",
+            format!("must not exceed the path length {} s, got {step}", path.duration()),
+        );
+    }
+    if !(feedback_gain.is_finite() && feedback_gain >= 0.0) {
+        return bad("feedback_gain", format!("must be a finite number >= 0, got {feedback_gain}"));
+    }
+    if !(max_joint_rate.is_finite() && max_joint_rate > 0.0) {
+        return bad(
+            "max_joint_rate",
+            format!("must be a finite number > 0, got {} °/s", max_joint_rate.to_degrees()),
+        );
+    }
+    // Every pose the integrator will ask for must be reachable at all.
+    let vm = robot.virtual_lengths();
+    let n = step_count(path.duration(), step);
+    for k in 0..=n {
+        let tau = if k == n { path.duration() } else { k as f64 * step };
+        let p = path.pose(tau);
+        if !pose_reachable(&vm, p) {
+            return Err(Error::Unreachable {
+                reason: format!(
+                    "the desired pose at τ = {tau} s (attitude {:.4}°, x {:.4} m, y {:.4} m) is \
+                     outside the workspace of this robot",
+                    p.attitude.to_degrees(),
+                    p.x,
+                    p.y
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Plans the desired `path` from `initial` with `method`.
+///
+/// Errors (never a silently wrong number): a robot without exactly three links, an invalid
+/// state, method parameter or option (message names the field), an unreachable desired pose,
+/// a singular start (`κ < 1e-12`, or below `none`'s floor), and for `dls`/`qsm` a non-finite
+/// rate or a failing reconfiguration. The singular blow-up of `none` is a result, not an error.
+pub fn plan(
+    robot: &Robot,
+    initial: &State,
+    path: &DesiredPath,
+    method: &Method,
+    options: &PlanOptions,
+) -> Result<Plan, Error> {
+    validate(robot, initial, path, method, options)?;
+    let core = Core {
+        robot,
+        path,
+        gain: options.feedback_gain,
+        damping: match method {
+            Method::Dls { threshold, max_damping } => Some((*threshold, *max_damping)),
+            _ => None,
+        },
+    };
+    let h = options.step;
+    let duration = path.duration();
+    let n = step_count(duration, h);
+    let tau_at = |k: usize| if k >= n { duration } else { k as f64 * h };
+
+    let mut y = [initial.base_attitude, initial.joints[0], initial.joints[1], initial.joints[2]];
+    let mut e = core.eval(&y, 0.0);
+    // Written so that a NaN κ also counts as singular.
+    if e.kappa.partial_cmp(&1e-12) != Some(std::cmp::Ordering::Greater) || !e.finite() {
+        return Err(Error::Singular {
+            reason: format!("the initial state is singular (κ = {:e})", e.kappa),
+        });
+    }
+    if let Method::None { kappa_floor, .. } = method
+        && e.kappa < *kappa_floor
+    {
+        return Err(Error::Singular {
+            reason: format!(
+                "the initial state has κ = {:e}, below the floor {kappa_floor:e} of method 'none'",
+                e.kappa
+            ),
+        });
+    }
+
+    let det_start = e.det;
+    let extra = if matches!(method, Method::Qsm { .. }) { n } else { 0 };
+    let mut records = Vec::with_capacity(n + 1 + extra);
+    records.push(record(0.0, 0.0, Phase::Track, &y, &e, path.pose(0.0)));
+    let mut plan = Plan {
+        method: method.name(),
+        records: Vec::new(),
+        completed: false,
+        singular_at: None,
+        stop_reason: None,
+        reconfigurations: Vec::new(),
+        threshold: method.threshold(),
+        options: *options,
+    };
+    // Global time = path time + time spent reconfiguring.
+    let mut t_offset = 0.0;
+    let mut k = 0;
+    loop {
+        let tau = tau_at(k);
+        let t = tau + t_offset;
+        match method {
+            Method::None { kappa_floor, blowup_rate } => {
+                let rate = e.max_rate();
+                // A sign change of det J_g means the step jumped over the singular surface
+                // (a coarse explicit step can do that without ever landing below the floor).
+                let crossed = e.det * det_start < 0.0;
+                if e.kappa < *kappa_floor || rate > *blowup_rate || !e.finite() || crossed {
+                    plan.singular_at = Some(t);
+                    plan.stop_reason = Some(format!(
+                        "singular at t = {t:.3} s: κ = {:.3e} (floor {kappa_floor:e}), largest \
+                         joint rate {:.4e} °/s (limit {:e} °/s){}",
+                        e.kappa,
+                        rate.to_degrees(),
+                        blowup_rate.to_degrees(),
+                        if crossed { ", det J_g changed sign" } else { "" }
+                    ));
+                    break;
+                }
+            }
+            Method::Qsm { threshold, .. } if e.kappa < *threshold => {
+                if plan.reconfigurations.len() >= qsm::max_count(method) {
+                    return Err(Error::InvalidArgument {
+                        what: format!(
+                            "qsm: κ = {:.4} fell below κ0 = {threshold} again at t = {t:.3} s \
+                             after {} reconfigurations (method.max_reconfigurations); the path \
+                             keeps returning to the singular region",
+                            e.kappa,
+                            plan.reconfigurations.len()
+                        ),
+                    });
+                }
+                let report = qsm::reconfigure(robot, method, options, &mut records, t, tau)?;
+                t_offset += report.duration;
+                let last = records.last().expect("reconfiguration records");
+                y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
+                plan.reconfigurations.push(report);
+                e = core.eval(&y, tau);
+            }
+            _ => {}
+        }
+        if !e.finite() {
+            return Err(Error::Singular {
+                reason: format!("joint rates are not finite at t = {t:.4} s"),
+            });
+        }
+        if k >= n {
+            plan.completed = true;
+            break;
+        }
+        let tau_next = tau_at(k + 1);
+        let Some(next) = core.step(options.integrator, &y, tau, tau_next - tau, &e) else {
+            if let Method::None { .. } = method {
+                plan.singular_at = Some(t);
+                plan.stop_reason =
+                    Some(format!("singular at t = {t:.3} s: joint rates blew up within the step"));
+                break;
+            }
+            return Err(Error::Singular {
+                reason: format!("joint rates are not finite in the step after t = {t:.4} s"),
+            });
+        };
+        y = next;
+        k += 1;
+        let (xd, vd) = path.sample(tau_next);
+        e = core.eval_with(&y, xd, vd);
+        records.push(record(tau_next + t_offset, tau_next, Phase::Track, &y, &e, xd));
+    }
+    plan.records = records;
+    Ok(plan)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,171 @@
+use super::*;
+use crate::path::Trapezoid;
+
+fn paper_path_of(duration: f64) -> DesiredPath {
+    let robot = Robot::paper();
+    let start = robot.pose(&Scenario::paper_initial_state());
+    let mut p = DesiredPath::paper_profiles();
+    for prof in &mut p {
+        prof.duration = duration;
+    }
+    DesiredPath::trapezoid(start, p).unwrap()
+}
+
+fn run(path: &DesiredPath, method: &Method, options: PlanOptions) -> Plan {
+    plan(&Robot::paper(), &Scenario::paper_initial_state(), path, method, &options).unwrap()
+}
+
+fn final_state(p: &Plan) -> [f64; 4] {
+    let r = p.records.last().unwrap();
+    [r.base_attitude, r.joints[0], r.joints[1], r.joints[2]]
+}
+
+fn max_diff(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn rk4_is_fourth_order_and_euler_first_order() {
+    // 2 s of the paper path (κ stays well above 0.05), open loop. Steps of 0.05/0.025/0.0125 s
+    // put every ramp join (0.2, 0.25, 0.35, 1.65, 1.75, 1.8 s) on a step boundary, so the
+    // right-hand side is smooth inside every step and the classical orders apply.
+    let path = paper_path_of(2.0);
+    let method = Method::paper("none").unwrap();
+    let opts = |integrator, step| PlanOptions {
+        integrator,
+        step,
+        feedback_gain: 0.0,
+        ..PlanOptions::default()
+    };
+    let reference = final_state(&run(&path, &method, opts(Integrator::Rk4, 0.05 / 64.0)));
+    let e: Vec<f64> = [0.05, 0.025, 0.0125]
+        .iter()
+        .map(|&h| {
+            max_diff(&final_state(&run(&path, &method, opts(Integrator::Rk4, h))), &reference)
+        })
+        .collect();
+    for w in e.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!((12.0..20.0).contains(&ratio), "RK4 error ratio {ratio} ({e:?})");
+    }
+    let reference = final_state(&run(&path, &method, opts(Integrator::Rk4, 0.05 / 16.0)));
+    let e: Vec<f64> = [0.01, 0.005, 0.0025]
+        .iter()
+        .map(|&h| {
+            max_diff(&final_state(&run(&path, &method, opts(Integrator::Euler, h))), &reference)
+        })
+        .collect();
+    for w in e.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!((1.7..2.3).contains(&ratio), "Euler error ratio {ratio} ({e:?})");
+    }
+}
+
+#[test]
+fn records_agree_with_direct_kinematics_and_momentum() {
+    let path = paper_path_of(2.0);
+    let p = run(&path, &Method::paper("dls").unwrap(), PlanOptions::default());
+    let robot = Robot::paper();
+    assert_eq!(p.records.len(), 2001);
+    for r in p.records.iter().step_by(97) {
+        let s = r.state();
+        // Direct kinematics (chain walk), independent of the VM pose the planner uses.
+        let q = robot.pose(&s);
+        assert!((q.attitude - r.pose.attitude).abs() < 1e-13);
+        assert!((q.x - r.pose.x).abs() < 1e-12 && (q.y - r.pose.y).abs() < 1e-12);
+        // φ̇0 from the momentum row, and zero angular momentum of the body sum (Eq. 9).
+        let br = robot.base_rate(&s, &r.rates);
+        assert!((br - r.base_rate).abs() < 1e-14, "{br} vs {}", r.base_rate);
+        assert!(robot.angular_momentum(&s, r.base_rate, &r.rates).abs() < 1e-9);
+        // κ from the public API.
+        assert!((robot.kappa(&s).unwrap() - r.kappa).abs() < 1e-15);
+        // J_g θ̇ = commanded velocity (no damping above κ0): check against the desired velocity
+        // plus the feedback term.
+        let v = path.velocity(r.tau);
+        let j = robot.jacobian3(&s).unwrap();
+        let got = j * nalgebra::Vector3::from(r.rates);
+        let k = p.options.feedback_gain;
+        for c in 0..3 {
+            assert!((got[c] - (v[c] - k * r.error[c])).abs() < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn closed_loop_removes_an_initial_offset() {
+    // Start the path 1 cm off the actual pose: with K = 10 1/s the error decays like e^{−Kt}.
+    let robot = Robot::paper();
+    let s = Scenario::paper_initial_state();
+    let mut start = robot.pose(&s);
+    start.x += 0.01;
+    let mut prof = DesiredPath::paper_profiles();
+    for p in &mut prof {
+        p.duration = 2.0;
+    }
+    let path = DesiredPath::trapezoid(start, prof).unwrap();
+    let opts = PlanOptions { feedback_gain: 10.0, ..PlanOptions::default() };
+    let p = plan(&robot, &s, &path, &Method::paper("none").unwrap(), &opts).unwrap();
+    let at = |t: f64| p.records.iter().find(|r| (r.t - t).abs() < 1e-9).unwrap();
+    // The closed loop is linear in the error: e(t) = e(0)·exp(−K t) exactly (to O(h⁴)).
+    for t in [0.1f64, 0.5, 1.0] {
+        let expected = -0.01 * (-10.0 * t).exp();
+        assert!((at(t).error[1] - expected).abs() < 1e-10, "t={t}");
+    }
+    assert!(p.final_error().iter().all(|e| e.abs() < 1e-9));
+}
+
+#[test]
+fn validation_errors_name_the_cause() {
+    let path = paper_path_of(2.0);
+    let robot = Robot::paper();
+    let s = Scenario::paper_initial_state();
+    let m = Method::paper("dls").unwrap();
+    let err =
+        |opts: PlanOptions, m: &Method| plan(&robot, &s, &path, m, &opts).unwrap_err().to_string();
+    let d = PlanOptions::default();
+    assert!(err(PlanOptions { step: 0.0, ..d }, &m).starts_with("step must be a finite number"));
+    assert!(err(PlanOptions { step: 3.0, ..d }, &m).contains("must not exceed the path length"));
+    assert!(err(PlanOptions { feedback_gain: -1.0, ..d }, &m).starts_with("feedback_gain"));
+    let bad = Method::Dls { threshold: 0.0, max_damping: [0.0; 3] };
+    assert!(err(d, &bad).starts_with("method.threshold must be a finite number > 0"));
+    let bad = Method::Dls { threshold: 0.05, max_damping: [0.0, -1.0, 0.0] };
+    assert!(err(d, &bad).starts_with("method.max_damping[2]"));
+    // Singular start: θ1 = θ2 = 0 is on the singular surface (M is odd, M(0, 0) = 0).
+    let sing = State::new(0.0, vec![0.0, 0.0, 0.3]);
+    let e = plan(&robot, &sing, &path, &m, &d).unwrap_err().to_string();
+    assert!(e.contains("initial state is singular"), "{e}");
+    // Unreachable: a path that runs 40 m away.
+    let start = robot.pose(&s);
+    let far = [
+        Trapezoid { rate: 0.0, ramp: 0.0, duration: 2.0 },
+        Trapezoid { rate: 20.0, ramp: 0.5, duration: 2.0 },
+        Trapezoid { rate: 0.0, ramp: 0.0, duration: 2.0 },
+    ];
+    let p = DesiredPath::trapezoid(start, far).unwrap();
+    let e = plan(&robot, &s, &p, &m, &d).unwrap_err().to_string();
+    assert!(e.starts_with("unreachable: the desired pose at τ ="), "{e}");
+}
+
+#[test]
+fn step_count_lands_on_the_end() {
+    assert_eq!(step_count(15.0, 1e-3), 15000);
+    assert_eq!(step_count(15.0, 0.01), 1500);
+    assert_eq!(step_count(15.0, 0.007), 2143);
+    assert_eq!(step_count(1.0, 1.0), 1);
+}
+
+#[test]
+fn reachability_matches_the_workspace_boundary() {
+    let robot = Robot::paper();
+    let vm = robot.virtual_lengths();
+    // Fully stretched arm along x: reachable exactly at the outer radius, not beyond.
+    let reach = vm.iter().sum::<f64>();
+    assert!(pose_reachable(&vm, Pose::new(0.0, reach - 1e-9, 0.0)));
+    assert!(!pose_reachable(&vm, Pose::new(0.0, reach + 1e-6, 0.0)));
+    // Every pose of an actual configuration is reachable.
+    for k in 0..50 {
+        let a = k as f64 * 0.37;
+        let s = State::new(a, vec![(2.0 * a).sin() * 3.0, (3.0 * a).cos() * 3.0, a]);
+        assert!(pose_reachable(&vm, robot.pose(&s)));
+    }
+}
