@@ -8,13 +8,21 @@
 //! - [`model`]: the robot (masses, inertias, lengths) and its constant derived quantities;
 //! - [`kinematics`]: poses, momentum constraint, generalized Jacobian, virtual manipulator;
 //! - [`nonholonomic`]: base attitude integrated along a joint path (angular momentum);
+//! - [`ik`]: virtual-manipulator position IK for a given base attitude (Eqs. 46–69);
+//! - [`max_kappa`]: the base attitude that maximises κ for a fixed pose (Sec. 5.3.2);
+//! - [`no_qsm`]: poses without quasi-self-motion and the reachable base attitudes (Sec. 5.3.3);
+//! - [`angle`]: wrapping and unwrapping of angles;
 //!
 //! Angles are radians, lengths metres, masses kilograms, inertias kg m², everywhere in the
 //! library. Conversion to degrees belongs to front ends.
 
+pub mod angle;
 pub mod error;
+pub mod ik;
 pub mod kinematics;
+pub mod max_kappa;
 pub mod model;
+pub mod no_qsm;
 pub mod nonholonomic;
 
 pub use error::Error;
