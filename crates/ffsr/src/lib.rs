@@ -8,14 +8,20 @@
 //! - [`model`]: the robot (masses, inertias, lengths) and its constant derived quantities;
 //! - [`kinematics`]: poses, momentum constraint, generalized Jacobian, virtual manipulator;
 //! - [`nonholonomic`]: base attitude integrated along a joint path (angular momentum);
+//! - [`reconfigure`]: the Basis-Algorithm joint reconfiguration behind a quasi-self-motion;
 //!
 //! Angles are radians, lengths metres, masses kilograms, inertias kg m², everywhere in the
 //! library. Conversion to degrees belongs to front ends.
+
+// Index loops mirror the sums of the equations (Σ_i w_ij …); iterator chains would hide them.
+#![allow(clippy::needless_range_loop)]
 
 pub mod error;
 pub mod kinematics;
 pub mod model;
 pub mod nonholonomic;
+mod quadrature;
+pub mod reconfigure;
 
 pub use error::Error;
 pub use kinematics::{Pose, State};

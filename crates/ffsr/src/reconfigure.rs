@@ -1,0 +1,746 @@
+//! Nonholonomic joint reconfiguration by the Basis Algorithm (Fernandes, Gurvits & Li 1994),
+//! the motion that realises a quasi-self-motion (paper Sec. 5.3.2).
+//!
+//! Given a start state `(φ0ˢ, θˢ)` and a target `(φ0*, θ*)` with the same end-effector pose,
+//! the joints follow
+//!
+//! `θ(s) = θˢ + (θ* − θˢ) s + Σ_{k=1..K} a_k sin(kπs)`, `s ∈ [0, 1]`,
+//!
+//! which fixes both end points for any coefficients `a_k ∈ ℝⁿ`. The base attitude is the line
+//! integral `φ0(1) = φ0ˢ + ∫₀¹ F(θ)·θ' ds`, `F = −I_θ/I_ω` (Eq. 45), and the coefficients
+//! minimise the joint-path energy `E = ∫₀¹ |θ'|² ds = |Δ|² + Σ_k (kπ)²/2 |a_k|²` subject to
+//! `φ0(1) = φ0*`. The solver iterates the minimum-energy correction of the linearised
+//! constraint, `a ← μ W⁻¹∇g` with `μ` chosen so `g + ∇g·(a_new − a) = 0`, whose fixed points
+//! are exactly the KKT points `W a = μ ∇g, g = 0`. `∇g` is exact (analytic `∂F/∂θ`), the
+//! integrals are composite Gauss–Legendre, so the constraint is met to ~1e-13 rad.
+//!
+//! When `φ0` reaches `φ0*` and `θ` reaches `θ*`, the end-effector is back where it started
+//! (the target is an IK solution of the same pose): the end-effector motion is a closed loop.
+//!
+//! Time scaling: the geometric path is traversed as fast as the joint-rate limit allows,
+//! `ds/dt = ω_max / max_i |θ_i'(s)|` (time-optimal for a pure rate bound: at every instant one
+//! joint runs at the limit), or uniformly (`s = t/T`, `T = max_s max_i |θ'_i| / ω_max`).
+
+use crate::error::Error;
+use crate::kinematics::State;
+use crate::model::{MAX_BODIES, Robot};
+use crate::nonholonomic::JointPath;
+use crate::quadrature::{for_each_node, gauss4, gauss8};
+use std::f64::consts::PI;
+
+/// How the geometric path is mapped to time under the joint-rate limit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TimeScaling {
+    /// One joint at the rate limit at every instant (shortest duration for this path).
+    RateOptimal,
+    /// Constant path speed; the fastest joint touches the limit once.
+    Uniform,
+}
+
+/// Options of [`plan_reconfiguration`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReconfigOptions {
+    /// Number of sine harmonics `K` per joint.
+    pub harmonics: usize,
+    /// Joint-rate limit `ω_max`, rad/s (paper: 50°/s).
+    pub max_joint_rate: f64,
+    /// Tolerance on the reached base attitude `|φ0(1) − φ0*|`, rad.
+    pub tolerance: f64,
+    /// Iteration cap of the constraint solver.
+    pub max_iterations: usize,
+    pub time_scaling: TimeScaling,
+}
+
+impl Default for ReconfigOptions {
+    fn default() -> Self {
+        ReconfigOptions {
+            harmonics: 3,
+            max_joint_rate: 50f64.to_radians(),
+            tolerance: 1e-12,
+            max_iterations: 200,
+            time_scaling: TimeScaling::RateOptimal,
+        }
+    }
+}
+
+/// A planned reconfiguration: the joint path, its time scaling and diagnostics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reconfiguration {
+    start: State,
+    target: State,
+    delta: Vec<f64>,
+    /// `coeffs[(k − 1)·n + i]` = `a_k` of joint `i`.
+    coeffs: Vec<f64>,
+    harmonics: usize,
+    max_joint_rate: f64,
+    scaling: TimeScaling,
+    /// `t(s)` at the table nodes `s_j = j / TABLE` (rate-optimal scaling).
+    time_table: Vec<f64>,
+    duration: f64,
+    attitude_error: f64,
+    iterations: usize,
+}
+
+/// One time sample of a reconfiguration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReconfigSample {
+    /// Time since the start of the reconfiguration, s.
+    pub t: f64,
+    pub state: State,
+    /// Joint rates, rad/s.
+    pub joint_rates: Vec<f64>,
+}
+
+const TABLE: usize = 512;
+
+impl Reconfiguration {
+    fn n(&self) -> usize {
+        self.start.joints.len()
+    }
+    /// Duration after time scaling to the rate limit, s.
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+    pub fn start(&self) -> &State {
+        &self.start
+    }
+    pub fn target(&self) -> &State {
+        &self.target
+    }
+    /// The sine coefficients, `[k][joint]`, rad.
+    pub fn coefficients(&self) -> Vec<Vec<f64>> {
+        self.coeffs.chunks(self.n()).map(<[f64]>::to_vec).collect()
+    }
+    /// `max_i |θ*_i − θˢ_i|`, rad (the paper's "maximum joint angle amplitude").
+    pub fn max_amplitude(&self) -> f64 {
+        self.delta.iter().fold(0.0, |m, d| m.max(d.abs()))
+    }
+    /// `|φ0(1) − φ0*|` reached by the solver, rad.
+    pub fn attitude_error(&self) -> f64 {
+        self.attitude_error
+    }
+    /// Solver iterations used.
+    pub fn iterations(&self) -> usize {
+        self.iterations
+    }
+    /// Joint-path energy `∫₀¹ |θ'|² ds`, rad².
+    pub fn energy(&self) -> f64 {
+        let n = self.n();
+        let mut e: f64 = self.delta.iter().map(|d| d * d).sum();
+        for k in 1..=self.harmonics {
+            let w = (k as f64 * PI).powi(2) / 2.0;
+            e += w * self.coeffs[(k - 1) * n..k * n].iter().map(|a| a * a).sum::<f64>();
+        }
+        e
+    }
+
+    fn speed(&self, s: f64) -> f64 {
+        let mut d = [0.0; MAX_BODIES];
+        self.rates(s, &mut d[..self.n()]);
+        d[..self.n()].iter().fold(0.0, |m: f64, v| m.max(v.abs()))
+    }
+
+    /// `t(s)`, s, for the chosen scaling.
+    fn time_at(&self, s: f64) -> f64 {
+        match self.scaling {
+            TimeScaling::Uniform => s * self.duration,
+            TimeScaling::RateOptimal => {
+                let j = ((s * TABLE as f64).floor() as usize).min(TABLE - 1);
+                let s0 = j as f64 / TABLE as f64;
+                self.time_table[j] + gauss8(s0, s, |x| self.speed(x)) / self.max_joint_rate
+            }
+        }
+    }
+
+    /// `s(t)` by a safeguarded Newton iteration on `t(s) − t = 0` (`dt/ds = speed/ω_max`).
+    fn path_parameter(&self, t: f64, guess: f64) -> f64 {
+        if self.duration <= 0.0 {
+            return 1.0;
+        }
+        if self.scaling == TimeScaling::Uniform {
+            return (t / self.duration).clamp(0.0, 1.0);
+        }
+        // Bracket from the monotone table.
+        let j = self.time_table.partition_point(|&v| v <= t).clamp(1, TABLE) - 1;
+        let (mut lo, mut hi) = (j as f64 / TABLE as f64, (j + 1) as f64 / TABLE as f64);
+        let mut s = guess.clamp(lo, hi);
+        for _ in 0..60 {
+            let r = self.time_at(s) - t;
+            if r > 0.0 {
+                hi = s;
+            } else {
+                lo = s;
+            }
+            let slope = self.speed(s) / self.max_joint_rate;
+            let mut next = if slope > 0.0 { s - r / slope } else { f64::NAN };
+            if !(next > lo && next < hi) {
+                next = 0.5 * (lo + hi);
+            }
+            if (next - s).abs() <= 1e-14 || hi - lo <= 1e-14 || r.abs() <= 1e-13 {
+                return next;
+            }
+            s = next;
+        }
+        s
+    }
+
+    /// Samples at `t = 0, dt, 2dt, …` and exactly at `t = duration` (the last sample, which
+    /// is the target joints). The base attitude comes from the accurate line integral between
+    /// consecutive samples, so its error does not depend on `dt`.
+    pub fn sample(&self, robot: &Robot, dt: f64) -> Vec<ReconfigSample> {
+        let n = self.n();
+        let mut out = Vec::with_capacity((self.duration / dt.max(1e-9)) as usize + 2);
+        let mut q = vec![0.0; n];
+        let mut d = vec![0.0; n];
+        let mut phi = self.start.base_attitude;
+        let mut s_prev = 0.0;
+        let mut k = 0usize;
+        let steps =
+            if dt > 0.0 && dt.is_finite() { (self.duration / dt).ceil() as usize } else { 0 };
+        loop {
+            let t = k as f64 * dt;
+            let last = k >= steps || t >= self.duration;
+            let guess = s_prev + dt * self.max_joint_rate / self.speed(s_prev).max(1e-300);
+            let (t, s) =
+                if last { (self.duration, 1.0) } else { (t, self.path_parameter(t, guess)) };
+            // Signed increment: φ0(s) stays the line integral even if s(t) were not monotone.
+            if s != s_prev {
+                phi += gauss4(s_prev, s, |x| self.attitude_integrand(robot, x));
+            }
+            self.joints(s, &mut q);
+            self.rates(s, &mut d);
+            let speed = d.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+            let ds_dt = match self.scaling {
+                _ if self.duration <= 0.0 => 0.0,
+                TimeScaling::Uniform => 1.0 / self.duration,
+                TimeScaling::RateOptimal if speed > 0.0 => self.max_joint_rate / speed,
+                TimeScaling::RateOptimal => 0.0,
+            };
+            let joints = if last { self.target.joints.clone() } else { q.clone() };
+            out.push(ReconfigSample {
+                t,
+                state: State::new(phi, joints),
+                joint_rates: d.iter().map(|v| v * ds_dt).collect(),
+            });
+            if last {
+                break;
+            }
+            s_prev = s;
+            k += 1;
+        }
+        out
+    }
+
+    fn attitude_integrand(&self, robot: &Robot, s: f64) -> f64 {
+        let n = self.n();
+        let mut q = [0.0; MAX_BODIES];
+        let mut d = [0.0; MAX_BODIES];
+        self.joints(s, &mut q[..n]);
+        self.rates(s, &mut d[..n]);
+        robot.attitude_slope(&q[..n], &d[..n])
+    }
+}
+
+impl JointPath for Reconfiguration {
+    fn joints(&self, s: f64, out: &mut [f64]) {
+        path_joints(&self.start.joints, &self.delta, &self.coeffs, self.harmonics, s, out);
+    }
+    fn rates(&self, s: f64, out: &mut [f64]) {
+        path_rates(&self.delta, &self.coeffs, self.harmonics, s, out);
+    }
+}
+
+fn path_joints(start: &[f64], delta: &[f64], a: &[f64], harmonics: usize, s: f64, out: &mut [f64]) {
+    let n = start.len();
+    for i in 0..n {
+        out[i] = start[i] + delta[i] * s;
+    }
+    for k in 1..=harmonics {
+        let sk = (k as f64 * PI * s).sin();
+        for i in 0..n {
+            out[i] += a[(k - 1) * n + i] * sk;
+        }
+    }
+}
+
+fn path_rates(delta: &[f64], a: &[f64], harmonics: usize, s: f64, out: &mut [f64]) {
+    let n = delta.len();
+    out[..n].copy_from_slice(delta);
+    for k in 1..=harmonics {
+        let w = k as f64 * PI;
+        let ck = w * (w * s).cos();
+        for i in 0..n {
+            out[i] += a[(k - 1) * n + i] * ck;
+        }
+    }
+}
+
+/// Subintervals of the 8-point rule for the constraint integral. The integrand is a smooth
+/// trigonometric composition whose highest frequency grows with the harmonics; 8 + 4K
+/// subintervals reach machine precision on the paper case (checked against 16× more in the
+/// tests).
+fn solve_intervals(harmonics: usize) -> usize {
+    8 + 4 * harmonics
+}
+
+/// `g(a) = ∫₀¹ F(θ)·θ' ds` and its exact gradient with respect to the coefficients.
+fn constraint(
+    robot: &Robot,
+    start: &[f64],
+    delta: &[f64],
+    a: &[f64],
+    harmonics: usize,
+    grad: &mut [f64],
+) -> f64 {
+    let n = start.len();
+    let mut q = [0.0; MAX_BODIES];
+    let mut d = [0.0; MAX_BODIES];
+    let mut field = [0.0; MAX_BODIES];
+    let mut df = [[0.0; MAX_BODIES]; MAX_BODIES];
+    grad.iter_mut().for_each(|g| *g = 0.0);
+    let mut g = 0.0;
+    for_each_node(0.0, 1.0, solve_intervals(harmonics), |s, w| {
+        path_joints(start, delta, a, harmonics, s, &mut q[..n]);
+        path_rates(delta, a, harmonics, s, &mut d[..n]);
+        robot.attitude_field(&q[..n], &mut field, &mut df);
+        let mut value = 0.0;
+        for i in 0..n {
+            value += field[i + 1] * d[i];
+        }
+        g += w * value;
+        // ∂(F·θ')/∂a_{k,i} = sin(kπs) Σ_m ∂F_m/∂θ_i θ'_m + F_i kπ cos(kπs).
+        let mut dfd = [0.0; MAX_BODIES];
+        for i in 0..n {
+            dfd[i] = (0..n).map(|m| df[m + 1][i + 1] * d[m]).sum();
+        }
+        for k in 1..=harmonics {
+            let kp = k as f64 * PI;
+            let (sk, ck) = (kp * s).sin_cos();
+            for i in 0..n {
+                grad[(k - 1) * n + i] += w * (sk * dfd[i] + field[i + 1] * kp * ck);
+            }
+        }
+    });
+    g
+}
+
+fn wanted_change(start: &State, target: &State) -> f64 {
+    target.base_attitude - start.base_attitude
+}
+
+/// Energy weights `w_k = (kπ)²/2` per coefficient (`E = |Δ|² + Σ w_k a_k²`).
+fn energy_weights(harmonics: usize, n: usize) -> Vec<f64> {
+    (0..harmonics * n).map(|idx| ((idx / n + 1) as f64 * PI).powi(2) / 2.0).collect()
+}
+
+/// Finds the coefficients: minimum-energy corrections of the linearised constraint until
+/// near the solution, then Newton on the KKT system `W a − μ∇g = 0, g = wanted` (Hessian of
+/// `g` by differences of the exact gradient) for quadratic convergence.
+fn solve_coefficients(
+    robot: &Robot,
+    start: &State,
+    delta: &[f64],
+    wanted: f64,
+    opts: &ReconfigOptions,
+) -> Result<(Vec<f64>, f64, usize), Error> {
+    let n = delta.len();
+    let k_max = opts.harmonics;
+    let m = k_max * n;
+    let w = energy_weights(k_max, n);
+    let eval = |a: &[f64], grad: &mut [f64]| {
+        constraint(robot, &start.joints, delta, a, k_max, grad) - wanted
+    };
+    let no_convergence = |r: f64, it: usize| Error::NoConvergence {
+        what: format!(
+            "reconfiguration reached base attitude error {:.3e} rad after {it} iterations",
+            r.abs()
+        ),
+    };
+    let mut a = vec![0.0; m];
+    let mut grad = vec![0.0; m];
+    let mut r = eval(&a, &mut grad);
+    let mut iterations = 0;
+
+    // Phase 1: a ← μ W⁻¹∇g (fixed points are KKT points), with backtracking on |r|.
+    let mut trial_grad = vec![0.0; m];
+    while r.abs() > 1e-3_f64.max(opts.tolerance) {
+        if iterations >= opts.max_iterations {
+            return Err(no_convergence(r, iterations));
+        }
+        iterations += 1;
+        let gwg: f64 = grad.iter().zip(&w).map(|(g, wk)| g * g / wk).sum();
+        if gwg.is_nan() || gwg <= 0.0 {
+            return Err(Error::NoConvergence {
+                what: "reconfiguration: the base attitude does not respond to the joint path"
+                    .into(),
+            });
+        }
+        let ga: f64 = grad.iter().zip(&a).map(|(g, x)| g * x).sum();
+        let mu = (ga - r) / gwg;
+        let step: Vec<f64> = (0..m).map(|i| mu * grad[i] / w[i] - a[i]).collect();
+        let mut lambda = 1.0;
+        loop {
+            let trial: Vec<f64> = a.iter().zip(&step).map(|(x, d)| x + lambda * d).collect();
+            let rt = eval(&trial, &mut trial_grad);
+            if rt.abs() < r.abs() || lambda < 1e-3 {
+                a = trial;
+                r = rt;
+                std::mem::swap(&mut grad, &mut trial_grad);
+                break;
+            }
+            lambda *= 0.5;
+        }
+        if !r.is_finite() {
+            return Err(Error::NoConvergence { what: "reconfiguration solver diverged".into() });
+        }
+    }
+
+    // Phase 2: Newton on the KKT system in z = (a, μ).
+    let gg: f64 = grad.iter().map(|g| g * g).sum();
+    let mut mu = grad.iter().zip(&a).zip(&w).map(|((g, x), wk)| g * wk * x).sum::<f64>() / gg;
+    let kkt = |a: &[f64], mu: f64, grad: &[f64], r: f64| -> f64 {
+        let stat: f64 = (0..m).map(|i| (w[i] * a[i] - mu * grad[i]).powi(2)).sum();
+        stat + r * r
+    };
+    let mut merit = kkt(&a, mu, &grad, r);
+    let scale: f64 =
+        w.iter().zip(&a).map(|(wk, x)| (wk * x).powi(2)).sum::<f64>().sqrt().max(1e-12);
+    let mut hess: Option<nalgebra::DMatrix<f64>> = None;
+    let mut since_refresh = 0;
+    loop {
+        let stationarity = (merit - r * r).max(0.0).sqrt();
+        if r.abs() <= opts.tolerance && stationarity <= 1e-10 * scale {
+            break;
+        }
+        if iterations >= opts.max_iterations {
+            return Err(no_convergence(r, iterations));
+        }
+        iterations += 1;
+        // The Hessian of g changes little near the solution: refresh it every few steps
+        // (chord Newton), since each refresh costs one gradient per coefficient.
+        if hess.is_none() || since_refresh >= 3 {
+            hess = Some(constraint_hessian(&a, &grad, &eval, m));
+            since_refresh = 0;
+        }
+        since_refresh += 1;
+        let hess = hess.as_ref().expect("set above");
+        let mut jac = nalgebra::DMatrix::<f64>::zeros(m + 1, m + 1);
+        let mut rhs = nalgebra::DVector::<f64>::zeros(m + 1);
+        for i in 0..m {
+            for j in 0..m {
+                jac[(i, j)] = -mu * hess[(i, j)];
+            }
+            jac[(i, i)] += w[i];
+            jac[(i, m)] = -grad[i];
+            jac[(m, i)] = grad[i];
+            rhs[i] = -(w[i] * a[i] - mu * grad[i]);
+        }
+        rhs[m] = -r;
+        let Some(step) = jac.lu().solve(&rhs) else {
+            return Err(no_convergence(r, iterations));
+        };
+        let mut lambda = 1.0;
+        loop {
+            let trial: Vec<f64> = (0..m).map(|i| a[i] + lambda * step[i]).collect();
+            let mu_t = mu + lambda * step[m];
+            let rt = eval(&trial, &mut trial_grad);
+            let mt = kkt(&trial, mu_t, &trial_grad, rt);
+            if mt < merit || lambda < 1e-4 {
+                a = trial;
+                mu = mu_t;
+                r = rt;
+                merit = mt;
+                std::mem::swap(&mut grad, &mut trial_grad);
+                break;
+            }
+            lambda *= 0.5;
+        }
+        if !r.is_finite() {
+            return Err(Error::NoConvergence { what: "reconfiguration solver diverged".into() });
+        }
+    }
+    Ok((a, r, iterations))
+}
+
+/// Hessian of the constraint by forward differences of its exact gradient, symmetrised.
+fn constraint_hessian(
+    a: &[f64],
+    grad: &[f64],
+    eval: &impl Fn(&[f64], &mut [f64]) -> f64,
+    m: usize,
+) -> nalgebra::DMatrix<f64> {
+    let h = 1e-7;
+    let mut hess = nalgebra::DMatrix::<f64>::zeros(m, m);
+    let mut gp = vec![0.0; m];
+    let mut ap = a.to_vec();
+    for j in 0..m {
+        ap[j] = a[j] + h;
+        eval(&ap, &mut gp);
+        ap[j] = a[j];
+        for i in 0..m {
+            hess[(i, j)] = (gp[i] - grad[i]) / h;
+        }
+    }
+    (&hess + hess.transpose()) * 0.5
+}
+
+/// Plans the reconfiguration from `start` to `target` (Basis Algorithm, see module docs).
+///
+/// Errors: dimension or finiteness problems, fewer than two joints (a single joint has no
+/// holonomy to exploit), bad options, or no convergence of the constraint solver.
+pub fn plan_reconfiguration(
+    robot: &Robot,
+    start: &State,
+    target: &State,
+    opts: &ReconfigOptions,
+) -> Result<Reconfiguration, Error> {
+    robot.check_state(start)?;
+    robot.check_state(target)?;
+    let n = robot.dof();
+    if n < 2 {
+        return Err(Error::InvalidArgument {
+            what: "a reconfiguration needs at least two joints".into(),
+        });
+    }
+    if opts.harmonics == 0 {
+        return Err(Error::InvalidArgument {
+            what: "reconfiguration harmonics must be ≥ 1".into(),
+        });
+    }
+    if !(opts.max_joint_rate.is_finite() && opts.max_joint_rate > 0.0) {
+        return Err(Error::InvalidArgument {
+            what: format!("joint-rate limit must be > 0, got {}", opts.max_joint_rate),
+        });
+    }
+    if !(opts.tolerance.is_finite() && opts.tolerance > 0.0) {
+        return Err(Error::InvalidArgument {
+            what: format!("reconfiguration tolerance must be > 0, got {}", opts.tolerance),
+        });
+    }
+    let k_max = opts.harmonics;
+    let delta: Vec<f64> = target.joints.iter().zip(&start.joints).map(|(b, a)| b - a).collect();
+    let (a, r, iterations) =
+        solve_coefficients(robot, start, &delta, wanted_change(start, target), opts)?;
+
+    let mut plan = Reconfiguration {
+        start: start.clone(),
+        target: target.clone(),
+        delta,
+        coeffs: a,
+        harmonics: k_max,
+        max_joint_rate: opts.max_joint_rate,
+        scaling: opts.time_scaling,
+        time_table: Vec::new(),
+        duration: 0.0,
+        attitude_error: r.abs(),
+        iterations,
+    };
+    match opts.time_scaling {
+        TimeScaling::RateOptimal => {
+            let mut table = Vec::with_capacity(TABLE + 1);
+            let mut t = 0.0;
+            table.push(0.0);
+            for j in 0..TABLE {
+                let (s0, s1) = (j as f64 / TABLE as f64, (j + 1) as f64 / TABLE as f64);
+                t += gauss8(s0, s1, |x| plan.speed(x)) / opts.max_joint_rate;
+                table.push(t);
+            }
+            plan.duration = t;
+            plan.time_table = table;
+        }
+        TimeScaling::Uniform => {
+            // Dense scan, then golden-section refinement of the fastest cell.
+            let m = 4096;
+            let (mut best, mut at) = (0.0, 0usize);
+            for j in 0..=m {
+                let v = plan.speed(j as f64 / m as f64);
+                if v > best {
+                    best = v;
+                    at = j;
+                }
+            }
+            let (mut lo, mut hi) =
+                ((at.max(1) - 1) as f64 / m as f64, ((at + 1).min(m)) as f64 / m as f64);
+            let g = 0.5 * (5f64.sqrt() - 1.0);
+            for _ in 0..80 {
+                let (x1, x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+                if plan.speed(x1) > plan.speed(x2) { hi = x2 } else { lo = x1 }
+            }
+            best = best.max(plan.speed(0.5 * (lo + hi)));
+            plan.duration = best / opts.max_joint_rate;
+        }
+    }
+    Ok(plan)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::Pose;
+
+    fn deg(v: f64) -> f64 {
+        v.to_radians()
+    }
+
+    /// The K1 state of reference.json and the branch +1 maximum of κ at its pose.
+    fn k1_to_m1() -> (Robot, State, State) {
+        let robot = Robot::paper();
+        let k1 = State::new(deg(-10.1), vec![deg(-9.6), deg(34.6), deg(-10.2)]);
+        let m1 = State::new(
+            deg(64.27800022640352),
+            vec![deg(-80.63379286612823), deg(25.02030038504425), deg(-3.964507745319548)],
+        );
+        (robot, k1, m1)
+    }
+
+    fn pose_distance(a: Pose, b: Pose) -> f64 {
+        (a.attitude - b.attitude).abs().max((a.x - b.x).abs()).max((a.y - b.y).abs())
+    }
+
+    #[test]
+    fn paper_reconfiguration_closes_the_loop() {
+        let (robot, k1, m1) = k1_to_m1();
+        // The reference maximum is rounded to ~1e-9 rad: take the exact target pose from K1
+        // by moving only θ3 so both states have the same end-effector attitude.
+        let mut target = m1.clone();
+        let phi_e: f64 = k1.base_attitude + k1.joints.iter().sum::<f64>();
+        target.joints[2] = phi_e - target.base_attitude - target.joints[0] - target.joints[1];
+        let plan = plan_reconfiguration(&robot, &k1, &target, &ReconfigOptions::default()).unwrap();
+        assert!(plan.attitude_error() <= 1e-12, "{}", plan.attitude_error());
+
+        // Independent check: the library's RK4/Simpson integrator along the same path.
+        let check = robot.integrate_base_attitude(k1.base_attitude, &plan, 0.0, 1.0, 4000).unwrap();
+        assert!(
+            (check.base_attitude - target.base_attitude).abs() < 1e-11,
+            "{:e}",
+            check.base_attitude - target.base_attitude
+        );
+        assert!(check.momentum_residual < 1e-9 * 3e4);
+
+        let samples = plan.sample(&robot, 1e-3);
+        let last = samples.last().unwrap();
+        assert_eq!(last.t, plan.duration());
+        assert!(
+            (last.state.base_attitude - target.base_attitude).abs() < 1e-12,
+            "{:e}",
+            last.state.base_attitude - target.base_attitude
+        );
+        // Loop closure: the pose after equals the pose before (both by direct kinematics).
+        // The reference target is a rounded IK solution, so the closure is limited by how
+        // well it reproduces the K1 pose; compare with that.
+        let ik_mismatch = pose_distance(robot.pose(&target), robot.pose(&k1));
+        let closure = pose_distance(robot.pose(&last.state), robot.pose(&k1));
+        // A base-attitude error δ moves the end-effector by at most |r_e|·δ (|r_e| < 20 m).
+        let attitude_miss = (last.state.base_attitude - target.base_attitude).abs();
+        assert!(
+            closure <= ik_mismatch + 20.0 * attitude_miss + 1e-13 && closure < 1e-10,
+            "closure {closure:e}, ik {ik_mismatch:e}, attitude miss {attitude_miss:e}"
+        );
+        eprintln!(
+            "K1→M1: duration {:.3} s, iterations {}, energy {:.4}, attitude error {:e}",
+            plan.duration(),
+            plan.iterations(),
+            plan.energy(),
+            plan.attitude_error()
+        );
+        // Rate limit respected everywhere, and reached (rate-optimal scaling).
+        let limit = 50f64.to_radians();
+        let peak =
+            samples.iter().flat_map(|s| s.joint_rates.iter()).fold(0.0, |m: f64, v| m.max(v.abs()));
+        assert!(peak <= limit * (1.0 + 1e-12) && peak >= limit * (1.0 - 1e-9), "peak {peak}");
+        // Uniform time steps, with the last one partial.
+        for w in samples.windows(2).take(samples.len() - 2) {
+            assert!((w[1].t - w[0].t - 1e-3).abs() < 1e-12);
+        }
+        // Duration: must beat the paper's 7.18 s for this reconfiguration.
+        assert!(plan.duration() < 7.18, "duration {}", plan.duration());
+        // Amplitude as the paper defines it (notes.md: 71.0° for RK4).
+        assert!((plan.max_amplitude().to_degrees() - 71.03).abs() < 0.1);
+    }
+
+    #[test]
+    fn solution_is_a_kkt_point_of_the_energy() {
+        let (robot, k1, m1) = k1_to_m1();
+        let plan = plan_reconfiguration(&robot, &k1, &m1, &ReconfigOptions::default()).unwrap();
+        // The constraint quadrature is converged: 16× more subintervals agree.
+        let mut acc = 0.0;
+        let (mut q, mut dq) = ([0.0; 3], [0.0; 3]);
+        for_each_node(0.0, 1.0, 16 * solve_intervals(3), |s, w| {
+            plan.joints(s, &mut q);
+            plan.rates(s, &mut dq);
+            acc += w * robot.attitude_slope(&q, &dq);
+        });
+        assert!((k1.base_attitude + acc - m1.base_attitude).abs() < 2e-12);
+        // Gradient of g by central finite differences of the constraint itself.
+        let n = 3;
+        let a = plan.coeffs.clone();
+        let mut scratch = vec![0.0; a.len()];
+        let h = 1e-6;
+        let fd: Vec<f64> = (0..a.len())
+            .map(|i| {
+                let (mut p, mut m) = (a.clone(), a.clone());
+                p[i] += h;
+                m[i] -= h;
+                (constraint(&robot, &k1.joints, &plan.delta, &p, 3, &mut scratch)
+                    - constraint(&robot, &k1.joints, &plan.delta, &m, 3, &mut scratch))
+                    / (2.0 * h)
+            })
+            .collect();
+        let mut exact = vec![0.0; a.len()];
+        constraint(&robot, &k1.joints, &plan.delta, &a, 3, &mut exact);
+        for (x, y) in fd.iter().zip(&exact) {
+            assert!((x - y).abs() < 1e-7, "gradient {x} vs {y}");
+        }
+        // KKT: W a ∥ ∇g (energy gradient parallel to the constraint gradient).
+        let wa: Vec<f64> = (0..a.len()).map(|i| a[i] * ((i / n + 1) as f64 * PI).powi(2)).collect();
+        let dot: f64 = wa.iter().zip(&fd).map(|(x, y)| x * y).sum();
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let cos = dot.abs() / (norm(&wa) * norm(&fd));
+        assert!(cos > 1.0 - 1e-9, "cos = {cos}");
+        // Any other path meeting the constraint costs more energy: perturb along the
+        // constraint's tangent, then restore the constraint along ∇g.
+        for i in 0..a.len() {
+            let mut t = vec![0.0; a.len()];
+            t[i] = 1.0;
+            let proj: f64 = t.iter().zip(&fd).map(|(x, y)| x * y).sum::<f64>() / norm(&fd).powi(2);
+            let mut b: Vec<f64> =
+                t.iter().zip(&fd).zip(&a).map(|((x, y), z)| z + 0.05 * (x - proj * y)).collect();
+            for _ in 0..30 {
+                let mut gb = vec![0.0; a.len()];
+                let r = constraint(&robot, &k1.joints, &plan.delta, &b, 3, &mut gb)
+                    - (m1.base_attitude - k1.base_attitude);
+                let gg: f64 = gb.iter().map(|x| x * x).sum();
+                b.iter_mut().zip(&gb).for_each(|(x, g)| *x -= r * g / gg);
+            }
+            let other = Reconfiguration { coeffs: b, ..plan.clone() };
+            assert!(other.energy() > plan.energy(), "perturbation {i} lowered the energy");
+        }
+    }
+
+    #[test]
+    fn uniform_scaling_is_slower_but_within_the_limit() {
+        let (robot, k1, m1) = k1_to_m1();
+        let fast = plan_reconfiguration(&robot, &k1, &m1, &ReconfigOptions::default()).unwrap();
+        let opts = ReconfigOptions { time_scaling: TimeScaling::Uniform, ..Default::default() };
+        let uni = plan_reconfiguration(&robot, &k1, &m1, &opts).unwrap();
+        assert!(uni.duration() >= fast.duration());
+        let peak = uni
+            .sample(&robot, 1e-3)
+            .iter()
+            .flat_map(|s| s.joint_rates.clone())
+            .fold(0.0, |m: f64, v| m.max(v.abs()));
+        assert!(peak <= opts.max_joint_rate * (1.0 + 1e-9));
+    }
+
+    #[test]
+    fn trivial_and_bad_requests() {
+        let (robot, k1, _) = k1_to_m1();
+        let same = plan_reconfiguration(&robot, &k1, &k1, &ReconfigOptions::default()).unwrap();
+        assert_eq!(same.duration(), 0.0);
+        assert_eq!(same.sample(&robot, 1e-3).len(), 1);
+        let bad = ReconfigOptions { max_joint_rate: 0.0, ..Default::default() };
+        assert!(plan_reconfiguration(&robot, &k1, &k1, &bad).is_err());
+        let short = State::new(0.0, vec![0.0, 0.0]);
+        assert!(plan_reconfiguration(&robot, &k1, &short, &ReconfigOptions::default()).is_err());
+    }
+}
