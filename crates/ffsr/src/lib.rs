@@ -11,10 +11,14 @@
 //! - [`ik`]: virtual-manipulator position IK for a given base attitude (Eqs. 46–69);
 //! - [`max_kappa`]: the base attitude that maximises κ for a fixed pose (Sec. 5.3.2);
 //! - [`no_qsm`]: poses without quasi-self-motion and the reachable base attitudes (Sec. 5.3.3);
+//! - [`reconfigure`]: the Basis-Algorithm joint reconfiguration behind a quasi-self-motion;
 //! - [`angle`]: wrapping and unwrapping of angles;
 //!
 //! Angles are radians, lengths metres, masses kilograms, inertias kg m², everywhere in the
 //! library. Conversion to degrees belongs to front ends.
+
+// Index loops mirror the sums of the equations (Σ_i w_ij …); iterator chains would hide them.
+#![allow(clippy::needless_range_loop)]
 
 pub mod angle;
 pub mod error;
@@ -24,6 +28,8 @@ pub mod max_kappa;
 pub mod model;
 pub mod no_qsm;
 pub mod nonholonomic;
+mod quadrature;
+pub mod reconfigure;
 
 pub use error::Error;
 pub use kinematics::{Pose, State};
