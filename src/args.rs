@@ -42,10 +42,7 @@ pub fn parse_joints_deg(text: &str, n: usize, what: &str) -> Result<Vec<f64>> {
 
 /// The paper's initial state S (Sec. 6): φ0 = 18°, θ = (−35°, 27°, −5°).
 pub fn paper_initial_state() -> State {
-    State::new(
-        18f64.to_radians(),
-        vec![(-35f64).to_radians(), 27f64.to_radians(), (-5f64).to_radians()],
-    )
+    ffsr::planner::Scenario::paper_initial_state()
 }
 
 #[cfg(test)]

@@ -3,8 +3,10 @@
 mod args;
 mod cmd;
 mod output;
+mod plan_figures;
 mod plot;
 mod robot_file;
+mod scenario;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
@@ -26,6 +28,8 @@ struct Cli {
 enum Command {
     /// Pose, momentum row, generalized Jacobian and κ of one configuration
     Eval(cmd::eval::EvalArgs),
+    /// Plan a desired end-effector path with none / dls / qsm singularity handling
+    Plan(cmd::plan::PlanArgs),
 }
 
 /// `--robot FILE`, shared by every command that works on a robot.
@@ -49,6 +53,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Eval(a) => cmd::eval::run(a),
+        Command::Plan(a) => cmd::plan::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

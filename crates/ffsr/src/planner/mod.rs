@@ -25,6 +25,7 @@ use crate::error::Error;
 use crate::kinematics::{Pose, State};
 use crate::model::Robot;
 use crate::path::DesiredPath;
+pub use crate::reconfigure::TimeScaling;
 
 /// Fixed-step integrator of the planner ODE.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -95,6 +96,16 @@ pub enum Method {
         harmonics: Option<usize>,
         /// Upper bound on the number of reconfigurations (guards endless re-triggering).
         max_reconfigurations: usize,
+        /// Also reconfigure when the next tracking step would take a joint rate above the
+        /// joint-rate limit ([`PlanOptions::max_joint_rate`]) while `κ ≥ κ0`. The paper triggers on `κ` only;
+        /// near `κ0` the RMRC rates grow like `1/κ` and on the paper path reach ≈ 51.4 °/s just
+        /// before the third trigger, so with this on the limit holds on every phase.
+        rate_trigger: bool,
+        /// Time scaling of the reconfiguration path to the joint-rate limit. Default
+        /// [`TimeScaling::Uniform`]: `Reconfiguration::sample` with `RateOptimal` currently
+        /// returns states whose spacing implies rates up to ≈ 4× the limit (see the planner
+        /// notes), which `Uniform` does not.
+        time_scaling: TimeScaling,
     },
 }
 
@@ -123,6 +134,8 @@ impl Method {
                 grid_step: 1f64.to_radians(),
                 harmonics: None,
                 max_reconfigurations: 20,
+                rate_trigger: true,
+                time_scaling: TimeScaling::Uniform,
             }),
             _ => None,
         }
@@ -164,7 +177,7 @@ impl Method {
                 }
                 Ok(())
             }
-            Method::Qsm { threshold, grid_step, harmonics, max_reconfigurations } => {
+            Method::Qsm { threshold, grid_step, harmonics, max_reconfigurations, .. } => {
                 positive("threshold", *threshold)?;
                 positive("grid_step", *grid_step)?;
                 if *harmonics == Some(0) {
@@ -233,6 +246,24 @@ impl Record {
     }
 }
 
+/// What started a reconfiguration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Trigger {
+    /// `κ < κ0` (the paper's rule).
+    Kappa,
+    /// The next tracking step would exceed the joint-rate limit (`Method::Qsm::rate_trigger`).
+    Rate,
+}
+
+impl Trigger {
+    pub fn name(self) -> &'static str {
+        match self {
+            Trigger::Kappa => "kappa",
+            Trigger::Rate => "joint_rate",
+        }
+    }
+}
+
 /// Report of one quasi-self-motion reconfiguration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReconfigReport {
@@ -243,6 +274,7 @@ pub struct ReconfigReport {
     pub duration: f64,
     /// Path time at which the path was paused, s.
     pub tau: f64,
+    pub trigger: Trigger,
     /// `max_i |θ*_i − θ_start,i|`, rad.
     pub max_amplitude: f64,
     /// `κ` at the trigger state and at the reached state.
@@ -622,6 +654,10 @@ pub fn plan(
     // Global time = path time + time spent reconfiguring.
     let mut t_offset = 0.0;
     let mut k = 0;
+    // QSM triggers: κ < κ0 at the current state (the paper's rule), or, with `rate_trigger`, a
+    // step that would end above the joint-rate limit (`pending`).
+    let rate_trigger = matches!(method, Method::Qsm { rate_trigger: true, .. });
+    let mut pending: Option<Trigger> = None;
     loop {
         let tau = tau_at(k);
         let t = tau + t_offset;
@@ -644,27 +680,33 @@ pub fn plan(
                     break;
                 }
             }
-            Method::Qsm { threshold, .. } if e.kappa < *threshold => {
-                if plan.reconfigurations.len() >= qsm::max_count(method) {
-                    return Err(Error::InvalidArgument {
-                        what: format!(
-                            "qsm: κ = {:.4} fell below κ0 = {threshold} again at t = {t:.3} s \
-                             after {} reconfigurations (method.max_reconfigurations); the path \
-                             keeps returning to the singular region",
-                            e.kappa,
-                            plan.reconfigurations.len()
-                        ),
-                    });
+            Method::Qsm { threshold, .. } => {
+                let trigger = if e.kappa < *threshold { Some(Trigger::Kappa) } else { pending };
+                if let Some(trigger) = trigger {
+                    if plan.reconfigurations.len() >= qsm::max_count(method) {
+                        return Err(Error::InvalidArgument {
+                            what: format!(
+                                "qsm: a reconfiguration is needed again at t = {t:.3} s (κ = \
+                                 {:.4}, κ0 = {threshold}) after {} reconfigurations \
+                                 (method.max_reconfigurations); the path keeps returning to the \
+                                 singular region",
+                                e.kappa,
+                                plan.reconfigurations.len()
+                            ),
+                        });
+                    }
+                    let report =
+                        qsm::reconfigure(robot, method, options, &mut records, t, tau, trigger)?;
+                    t_offset += report.duration;
+                    let last = records.last().expect("reconfiguration records");
+                    y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
+                    plan.reconfigurations.push(report);
+                    e = core.eval(&y, tau);
                 }
-                let report = qsm::reconfigure(robot, method, options, &mut records, t, tau)?;
-                t_offset += report.duration;
-                let last = records.last().expect("reconfiguration records");
-                y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
-                plan.reconfigurations.push(report);
-                e = core.eval(&y, tau);
             }
             _ => {}
         }
+        pending = None;
         if !e.finite() {
             return Err(Error::Singular {
                 reason: format!("joint rates are not finite at t = {t:.4} s"),
@@ -686,10 +728,29 @@ pub fn plan(
                 reason: format!("joint rates are not finite in the step after t = {t:.4} s"),
             });
         };
+        let (xd, vd) = path.sample(tau_next);
+        let e_next = core.eval_with(&next, xd, vd);
+        if rate_trigger && e_next.max_rate() > options.max_joint_rate {
+            // Predictive: the step would end above the limit, so reconfigure here instead
+            // (the rates grow monotonically towards the singular surface, so every tracking
+            // interval then stays within the limit).
+            if records.last().map(|r| r.phase) == Some(Phase::Reconfigure) {
+                return Err(Error::InvalidArgument {
+                    what: format!(
+                        "qsm: tracking would need a joint rate of {:.3} °/s, above the limit \
+                         {:.3} °/s, at t = {t:.3} s even right after a reconfiguration to the \
+                         max-κ configuration; the path is too fast for this limit",
+                        e_next.max_rate().to_degrees(),
+                        options.max_joint_rate.to_degrees()
+                    ),
+                });
+            }
+            pending = Some(Trigger::Rate);
+            continue;
+        }
         y = next;
         k += 1;
-        let (xd, vd) = path.sample(tau_next);
-        e = core.eval_with(&y, xd, vd);
+        e = e_next;
         records.push(record(tau_next + t_offset, tau_next, Phase::Track, &y, &e, xd));
     }
     plan.records = records;

@@ -169,3 +169,71 @@ fn reachability_matches_the_workspace_boundary() {
         assert!(pose_reachable(&vm, robot.pose(&s)));
     }
 }
+
+fn paper_qsm(threshold: f64, max_reconfigurations: usize, duration: f64) -> Result<Plan, Error> {
+    let mut m = Method::paper("qsm").unwrap();
+    if let Method::Qsm { threshold: t, max_reconfigurations: r, .. } = &mut m {
+        *t = threshold;
+        *r = max_reconfigurations;
+    }
+    let path = paper_path_of(duration);
+    plan(&Robot::paper(), &Scenario::paper_initial_state(), &path, &m, &PlanOptions::default())
+}
+
+#[test]
+fn qsm_reconfiguration_records_are_consistent() {
+    // 4 s of the paper path: one reconfiguration at K1 ≈ 2.51 s.
+    let p = paper_qsm(0.05, 20, 4.0).unwrap();
+    assert!(p.completed);
+    assert_eq!(p.reconfigurations.len(), 1);
+    let r = &p.reconfigurations[0];
+    let robot = Robot::paper();
+    let first = p.records.iter().position(|x| x.phase == Phase::Reconfigure).unwrap();
+    let last = p.records.iter().rposition(|x| x.phase == Phase::Reconfigure).unwrap();
+    // The trigger state starts the reconfiguration; the path time stands still through it.
+    assert_eq!(p.records[first].t, r.t_start);
+    assert_eq!(p.records[first].state(), r.start);
+    assert!(p.records[first].kappa < 0.05 && p.records[first - 1].kappa >= 0.05);
+    assert!(p.records[first..=last].iter().all(|x| x.tau == r.tau));
+    assert!((p.records[last].t - r.t_end).abs() < 1e-12);
+    assert_eq!(p.records[last].state(), r.end);
+    // Tracking resumes one step later from the reached state, at the paused path time.
+    assert_eq!(p.records[last + 1].phase, Phase::Track);
+    assert!((p.records[last + 1].tau - (r.tau + 1e-3)).abs() < 1e-12);
+    // κ after = κ of the reached state, the max-κ state of the pose (checked against a scan).
+    assert!((robot.kappa(&r.end).unwrap() - r.kappa_after).abs() < 1e-15);
+    let pose = robot.pose(&r.start);
+    let mut best: f64 = 0.0;
+    for k in 0..3600 {
+        let phi0 = (k as f64 * 0.1 - 180.0).to_radians();
+        for b in crate::ik::Branch::BOTH {
+            if let Ok(s) = crate::ik::position_ik(&robot, &pose, phi0, b) {
+                best = best.max(robot.kappa(&s).unwrap());
+            }
+        }
+    }
+    assert!(r.kappa_after >= best - 1e-6, "{} vs scan {best}", r.kappa_after);
+    // Same end-effector pose before and after (the quasi-self-motion closes the loop).
+    let after = robot.pose(&r.end);
+    assert!((after.x - pose.x).abs() < 1e-9 && (after.y - pose.y).abs() < 1e-9);
+    assert!((after.attitude - pose.attitude).abs() < 1e-9);
+    // Time stamps increase; the sampled joint motion respects the rate limit.
+    for w in p.records.windows(2) {
+        assert!(w[1].t > w[0].t);
+        let dt = w[1].t - w[0].t;
+        for j in 0..3 {
+            let chord = (w[1].joints[j] - w[0].joints[j]).abs() / dt;
+            assert!(chord <= 50f64.to_radians() * (1.0 + 1e-6), "{chord} at t = {}", w[0].t);
+        }
+    }
+}
+
+#[test]
+fn qsm_failures_are_clear() {
+    // κ0 above every reachable κ at the start pose.
+    let e = paper_qsm(0.2, 20, 2.0).unwrap_err().to_string();
+    assert!(e.contains("threshold κ0 = 0.2 cannot be met at t = 0.000 s"), "{e}");
+    // The paper path needs three reconfigurations; allow one.
+    let e = paper_qsm(0.05, 1, 15.0).unwrap_err().to_string();
+    assert!(e.contains("after 1 reconfigurations (method.max_reconfigurations)"), "{e}");
+}

@@ -1,0 +1,463 @@
+//! The scenario file (TOML) of `ffsr plan`, and the built-in `paper` scenario.
+//!
+//! ```toml
+//! robot = "paper"            # preset, robot file (relative to this file), or a [robot] table
+//! integrator = "rk4"         # rk4 | euler                       [rk4]
+//! step = 0.001               # s                                 [0.001]
+//! feedback_gain = 10.0       # 1/s, 0 = the paper's open loop    [10]
+//! max_joint_rate_deg_s = 50  # joint-rate limit                  [50]
+//!
+//! [initial]
+//! base_attitude_deg = 18.0
+//! joints_deg = [-35.0, 27.0, -5.0]
+//!
+//! [path]                     # a trapezoidal velocity profile per coordinate …
+//! attitude = { rate_deg_s = -0.07, ramp = 0.35, duration = 15.0 }
+//! x = { rate = -0.05, ramp = 0.25, duration = 15.0 }
+//! y = { rate = 0.04, ramp = 0.20, duration = 15.0 }
+//! # … or waypoints from the initial pose (τ = 0):
+//! # interpolation = "cubic"  # cubic | linear
+//! # waypoints = [{ t = 5.0, attitude_deg = 4.0, x = 14.0, y = 0.8 }, …]
+//!
+//! [method]
+//! name = "qsm"               # none | dls | qsm; parameters default to the paper's
+//! threshold = 0.05
+//! time_scaling = "uniform"  # qsm reconfigurations: uniform | rate_optimal
+//! ```
+//! Unknown keys anywhere are errors; messages name the field.
+
+use crate::robot_file::{RobotFile, load_robot};
+use anyhow::{Context, Result, anyhow, bail};
+use ffsr::State;
+use ffsr::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
+use ffsr::planner::{Integrator, Method, PlanOptions, Scenario, TimeScaling};
+use ffsr::{Pose, Robot};
+use serde::Deserialize;
+use std::path::Path;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    robot: Option<toml::Value>,
+    integrator: Option<String>,
+    step: Option<f64>,
+    feedback_gain: Option<f64>,
+    max_joint_rate_deg_s: Option<f64>,
+    initial: InitialFile,
+    path: PathFile,
+    method: Option<MethodFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct InitialFile {
+    base_attitude_deg: f64,
+    joints_deg: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AttitudeProfile {
+    rate_deg_s: f64,
+    ramp: f64,
+    duration: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LinearProfile {
+    rate: f64,
+    ramp: f64,
+    duration: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WaypointFile {
+    t: f64,
+    attitude_deg: f64,
+    x: f64,
+    y: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PathFile {
+    attitude: Option<AttitudeProfile>,
+    x: Option<LinearProfile>,
+    y: Option<LinearProfile>,
+    interpolation: Option<String>,
+    waypoints: Option<Vec<WaypointFile>>,
+}
+
+/// Every parameter of every method; which ones apply is checked per method.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MethodFile {
+    name: String,
+    threshold: Option<f64>,
+    kappa_floor: Option<f64>,
+    blowup_rate_deg_s: Option<f64>,
+    max_damping: Option<Vec<f64>>,
+    grid_step_deg: Option<f64>,
+    harmonics: Option<i64>,
+    max_reconfigurations: Option<i64>,
+    rate_trigger: Option<bool>,
+    time_scaling: Option<String>,
+}
+
+/// The built-in scenario names.
+pub const BUILT_IN: &[&str] = &["paper"];
+
+/// `--scenario` argument: a file, or a built-in name (`paper`, also the default).
+pub fn load_scenario(arg: Option<&str>) -> Result<Scenario> {
+    let arg = arg.unwrap_or("paper");
+    let path = Path::new(arg);
+    if !path.exists() {
+        if arg == "paper" {
+            return Ok(Scenario::paper("qsm").expect("qsm is a method"));
+        }
+        bail!("scenario file {arg} does not exist (built-in scenarios: {})", BUILT_IN.join(", "));
+    }
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read scenario file {arg}"))?;
+    parse_scenario(&text, path.parent().unwrap_or(Path::new(".")))
+        .with_context(|| format!("invalid scenario file {arg}"))
+}
+
+fn finite(v: f64, field: &str) -> Result<f64> {
+    if !v.is_finite() {
+        bail!("{field} must be a finite number, got {v}");
+    }
+    Ok(v)
+}
+
+fn positive(v: f64, field: &str) -> Result<f64> {
+    if !(v.is_finite() && v > 0.0) {
+        bail!("{field} must be a finite number > 0, got {v}");
+    }
+    Ok(v)
+}
+
+/// Parses scenario TOML; relative robot file paths are resolved against `base_dir`.
+pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
+    let file: ScenarioFile = toml::from_str(text)?;
+    let robot = match file.robot {
+        None => Robot::paper(),
+        Some(toml::Value::String(name)) => {
+            let p = Path::new(&name);
+            let resolved = if p.is_relative() { base_dir.join(p) } else { p.to_path_buf() };
+            if resolved.exists() {
+                load_robot(Some(&resolved.to_string_lossy()))?
+            } else {
+                load_robot(Some(&name)).context("robot")?
+            }
+        }
+        Some(v @ toml::Value::Table(_)) => {
+            let rf = RobotFile::deserialize(v).map_err(|e| anyhow!("robot: {e}"))?;
+            rf.into_robot().context("robot")?
+        }
+        Some(other) => bail!(
+            "robot must be a preset name, a robot file path or a table, got {}",
+            other.type_str()
+        ),
+    };
+
+    let ini = &file.initial;
+    finite(ini.base_attitude_deg, "initial.base_attitude_deg")?;
+    if ini.joints_deg.len() != robot.dof() {
+        bail!(
+            "initial.joints_deg needs {} values for this robot, got {}",
+            robot.dof(),
+            ini.joints_deg.len()
+        );
+    }
+    for (i, v) in ini.joints_deg.iter().enumerate() {
+        finite(*v, &format!("initial.joints_deg[{}]", i + 1))?;
+    }
+    let initial = State::new(
+        ini.base_attitude_deg.to_radians(),
+        ini.joints_deg.iter().map(|v| v.to_radians()).collect(),
+    );
+    robot.check_state(&initial).context("initial")?;
+
+    let path = parse_path(&file.path, robot.pose(&initial))?;
+
+    let defaults = PlanOptions::default();
+    let integrator = match file.integrator.as_deref() {
+        None => defaults.integrator,
+        Some(name) => parse_integrator(name).map_err(|e| anyhow!("integrator: {e}"))?,
+    };
+    let options = PlanOptions {
+        integrator,
+        step: file.step.unwrap_or(defaults.step),
+        feedback_gain: file.feedback_gain.unwrap_or(defaults.feedback_gain),
+        max_joint_rate: match file.max_joint_rate_deg_s {
+            None => defaults.max_joint_rate,
+            Some(v) => positive(v, "max_joint_rate_deg_s")?.to_radians(),
+        },
+    };
+    let method = match file.method {
+        None => Method::paper("qsm").expect("qsm is a method"),
+        Some(m) => parse_method(&m)?,
+    };
+    Ok(Scenario { robot, initial, path, method, options })
+}
+
+/// `rk4` or `euler`.
+pub fn parse_integrator(name: &str) -> Result<Integrator> {
+    match name {
+        "rk4" => Ok(Integrator::Rk4),
+        "euler" => Ok(Integrator::Euler),
+        other => bail!("unknown integrator '{other}' (expected rk4 or euler)"),
+    }
+}
+
+fn parse_path(p: &PathFile, start: Pose) -> Result<DesiredPath> {
+    let any_profile = p.attitude.is_some() || p.x.is_some() || p.y.is_some();
+    match (&p.waypoints, any_profile) {
+        (Some(_), true) => {
+            bail!("path: give either trapezoid profiles (attitude, x, y) or waypoints, not both")
+        }
+        (None, false) => {
+            bail!("path: give trapezoid profiles (path.attitude, path.x, path.y) or path.waypoints")
+        }
+        (None, true) => {
+            if p.interpolation.is_some() {
+                bail!("path.interpolation applies to waypoints only");
+            }
+            let a = p.attitude.as_ref().ok_or_else(|| anyhow!("path.attitude is missing"))?;
+            let x = p.x.as_ref().ok_or_else(|| anyhow!("path.x is missing"))?;
+            let y = p.y.as_ref().ok_or_else(|| anyhow!("path.y is missing"))?;
+            let rate = finite(a.rate_deg_s, "path.attitude.rate_deg_s")?.to_radians();
+            let profiles = [
+                Trapezoid { rate, ramp: a.ramp, duration: a.duration },
+                Trapezoid { rate: x.rate, ramp: x.ramp, duration: x.duration },
+                Trapezoid { rate: y.rate, ramp: y.ramp, duration: y.duration },
+            ];
+            Ok(DesiredPath::trapezoid(start, profiles)?)
+        }
+        (Some(w), false) => {
+            let interp = match p.interpolation.as_deref() {
+                None | Some("cubic") => Interpolation::Cubic,
+                Some("linear") => Interpolation::Linear,
+                Some(other) => {
+                    bail!("path.interpolation: unknown '{other}' (expected cubic or linear)")
+                }
+            };
+            let mut knots = Vec::with_capacity(w.len());
+            for (i, k) in w.iter().enumerate() {
+                let f = |name: &str| format!("path.waypoints[{}].{name}", i + 1);
+                knots.push(Waypoint {
+                    time: finite(k.t, &f("t"))?,
+                    pose: Pose::new(
+                        finite(k.attitude_deg, &f("attitude_deg"))?.to_radians(),
+                        finite(k.x, &f("x"))?,
+                        finite(k.y, &f("y"))?,
+                    ),
+                });
+            }
+            Ok(DesiredPath::waypoints(start, &knots, interp)?)
+        }
+    }
+}
+
+fn parse_method(m: &MethodFile) -> Result<Method> {
+    let mut method = Method::paper(&m.name).ok_or_else(|| {
+        anyhow!("method.name: unknown method '{}' (expected none, dls or qsm)", m.name)
+    })?;
+    // Parameters given but not used by this method are mistakes, not silently ignored.
+    let given: [(&str, bool); 9] = [
+        ("threshold", m.threshold.is_some()),
+        ("kappa_floor", m.kappa_floor.is_some()),
+        ("blowup_rate_deg_s", m.blowup_rate_deg_s.is_some()),
+        ("max_damping", m.max_damping.is_some()),
+        ("grid_step_deg", m.grid_step_deg.is_some()),
+        ("harmonics", m.harmonics.is_some()),
+        ("max_reconfigurations", m.max_reconfigurations.is_some()),
+        ("rate_trigger", m.rate_trigger.is_some()),
+        ("time_scaling", m.time_scaling.is_some()),
+    ];
+    let allowed: &[&str] = match &method {
+        Method::None { .. } => &["kappa_floor", "blowup_rate_deg_s"],
+        Method::Dls { .. } => &["threshold", "max_damping"],
+        Method::Qsm { .. } => &[
+            "threshold",
+            "grid_step_deg",
+            "harmonics",
+            "max_reconfigurations",
+            "rate_trigger",
+            "time_scaling",
+        ],
+    };
+    for (key, present) in given {
+        if present && !allowed.contains(&key) {
+            bail!(
+                "method.{key} is not a parameter of method '{}' (its parameters: {})",
+                m.name,
+                allowed.join(", ")
+            );
+        }
+    }
+    let count = |v: i64, field: &str| -> Result<usize> {
+        if v < 1 {
+            bail!("method.{field} must be >= 1, got {v}");
+        }
+        Ok(v as usize)
+    };
+    match &mut method {
+        Method::None { kappa_floor, blowup_rate } => {
+            if let Some(v) = m.kappa_floor {
+                *kappa_floor = positive(v, "method.kappa_floor")?;
+            }
+            if let Some(v) = m.blowup_rate_deg_s {
+                *blowup_rate = positive(v, "method.blowup_rate_deg_s")?.to_radians();
+            }
+        }
+        Method::Dls { threshold, max_damping } => {
+            if let Some(v) = m.threshold {
+                *threshold = positive(v, "method.threshold")?;
+            }
+            if let Some(v) = &m.max_damping {
+                if v.len() != 3 {
+                    bail!(
+                        "method.max_damping needs 3 values (λ²_m for φ_e, x, y), got {}",
+                        v.len()
+                    );
+                }
+                for (i, d) in v.iter().enumerate() {
+                    if !(d.is_finite() && *d >= 0.0) {
+                        bail!(
+                            "method.max_damping[{}] must be a finite number >= 0, got {d}",
+                            i + 1
+                        );
+                    }
+                }
+                *max_damping = [v[0], v[1], v[2]];
+            }
+        }
+        Method::Qsm {
+            threshold,
+            grid_step,
+            harmonics,
+            max_reconfigurations,
+            rate_trigger,
+            time_scaling,
+        } => {
+            if let Some(v) = m.threshold {
+                *threshold = positive(v, "method.threshold")?;
+            }
+            if let Some(v) = m.grid_step_deg {
+                *grid_step = positive(v, "method.grid_step_deg")?.to_radians();
+            }
+            if let Some(v) = m.harmonics {
+                *harmonics = Some(count(v, "harmonics")?);
+            }
+            if let Some(v) = m.max_reconfigurations {
+                *max_reconfigurations = count(v, "max_reconfigurations")?;
+            }
+            if let Some(v) = m.rate_trigger {
+                *rate_trigger = v;
+            }
+            if let Some(v) = &m.time_scaling {
+                *time_scaling = match v.as_str() {
+                    "uniform" => TimeScaling::Uniform,
+                    "rate_optimal" => TimeScaling::RateOptimal,
+                    other => bail!(
+                        "method.time_scaling: unknown '{other}' (expected uniform or rate_optimal)"
+                    ),
+                };
+            }
+        }
+    }
+    Ok(method)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const EXAMPLE: &str = include_str!("../examples/paper.toml");
+
+    #[test]
+    fn example_file_equals_the_built_in_paper_scenario() {
+        let s = parse_scenario(EXAMPLE, Path::new(".")).unwrap();
+        assert_eq!(s, Scenario::paper("qsm").unwrap());
+    }
+
+    fn err(text: &str) -> String {
+        format!("{:#}", parse_scenario(text, Path::new(".")).unwrap_err())
+    }
+
+    #[test]
+    fn bad_scenarios_name_the_field() {
+        let with = |from: &str, to: &str| {
+            assert!(EXAMPLE.contains(from), "{from}");
+            EXAMPLE.replacen(from, to, 1)
+        };
+        let e = err(&with("name = \"qsm\"", "name = \"magic\""));
+        assert!(e.contains("unknown method 'magic'"), "{e}");
+        let e = err(&with("threshold = 0.05", "threshold = 0.0"));
+        assert!(e.contains("method.threshold must be a finite number > 0"), "{e}");
+        let e = err(&with("threshold = 0.05", "threshold = 0.05\ncolour = 1"));
+        assert!(e.contains("colour"), "{e}");
+        let e = err(&with("name = \"qsm\"", "name = \"none\""));
+        assert!(e.contains("method.threshold is not a parameter of method 'none'"), "{e}");
+        let e = err(&with("joints_deg = [-35.0, 27.0, -5.0]", "joints_deg = [-35.0, 27.0]"));
+        assert!(e.contains("initial.joints_deg needs 3 values"), "{e}");
+        let e = err(&with("integrator = \"rk4\"", "integrator = \"rk5\""));
+        assert!(e.contains("unknown integrator 'rk5'"), "{e}");
+        let e = err(&with("ramp = 0.25", "ramp = 9.0"));
+        assert!(e.contains("path.x.ramp must be in [0, duration/2]"), "{e}");
+        let e = err(&with("robot = \"paper\"", "robot = \"no-such-robot\""));
+        assert!(e.contains("no-such-robot"), "{e}");
+        let e = err(&with("max_joint_rate_deg_s = 50.0", "max_joint_rate_deg_s = -5.0"));
+        assert!(e.contains("max_joint_rate_deg_s must be a finite number > 0"), "{e}");
+    }
+
+    #[test]
+    fn inline_robot_and_waypoints() {
+        let text = r#"
+integrator = "euler"
+step = 0.01
+[robot]
+[robot.base]
+mass = 500.0
+inertia = 62.5
+joint_offset = 0.5
+[[robot.link]]
+mass = 100.0
+inertia = 208.33333333333334
+length = 5.0
+com = 0.5
+[[robot.link]]
+mass = 120.0
+inertia = 360.0
+length = 6.0
+com = 0.5
+[[robot.link]]
+mass = 150.0
+inertia = 612.5
+length = 7.0
+com = 0.5
+[initial]
+base_attitude_deg = 18.0
+joints_deg = [-35.0, 27.0, -5.0]
+[path]
+interpolation = "linear"
+waypoints = [{ t = 2.0, attitude_deg = 4.9, x = 14.1, y = 0.55 }]
+[method]
+name = "dls"
+max_damping = [0.0, 0.01, 0.01]
+"#;
+        let s = parse_scenario(text, Path::new(".")).unwrap();
+        assert_eq!(s.robot.virtual_lengths(), Robot::paper().virtual_lengths());
+        assert_eq!(s.options.integrator, Integrator::Euler);
+        assert_eq!(s.path.duration(), 2.0);
+        assert_eq!(s.method, Method::Dls { threshold: 0.05, max_damping: [0.0, 0.01, 0.01] });
+        let e = err(&text.replace("mass = 120.0", "mass = -120.0"));
+        assert!(e.contains("link[2].mass must be > 0"), "{e}");
+        let e = err(&text.replace("t = 2.0", "t = -2.0"));
+        assert!(e.contains("path.waypoints[1].t must be finite and greater"), "{e}");
+    }
+}
