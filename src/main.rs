@@ -26,6 +26,8 @@ struct Cli {
 enum Command {
     /// Pose, momentum row, generalized Jacobian and κ of one configuration
     Eval(cmd::eval::EvalArgs),
+    /// Singular surface M(θ1, θ2) = 0 (every θ3) as CSV and figures
+    Surface(cmd::surface::SurfaceArgs),
 }
 
 /// `--robot FILE`, shared by every command that works on a robot.
@@ -49,6 +51,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Eval(a) => cmd::eval::run(a),
+        Command::Surface(a) => cmd::surface::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -8,6 +8,7 @@ use anyhow::{Context, Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 use std::sync::Once;
 
@@ -33,6 +34,13 @@ pub enum Style {
     Thin,
     /// Dots of the given radius in pixels.
     Points(u32),
+    /// Filled polygons (a `NaN` point separates polygons), opaque, in the series colour
+    /// lightened towards white by the given percentage (0 = full colour). Series are drawn in
+    /// order, so a caller can sort polygons far-to-near for a 3-D look.
+    Fill(u8),
+    /// The series label written, centred, at each point, in the given font size (px); not in
+    /// the legend. For annotations and the axes of projected (3-D) views.
+    Text(u32),
 }
 
 /// One data series of a panel.
@@ -66,6 +74,8 @@ pub struct Panel {
     pub series: Vec<Series>,
     pub x_range: Option<(f64, f64)>,
     pub y_range: Option<(f64, f64)>,
+    /// No axes, grid or tick labels (for projected views that draw their own axes).
+    pub hide_axes: bool,
 }
 
 /// A figure: panels on a `rows × cols` grid, `size` in pixels.
@@ -132,22 +142,25 @@ where
     let y = p
         .y_range
         .unwrap_or_else(|| bounds(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1))));
+    let (x_area, y_area) = if p.hide_axes { (0, 0) } else { (42, 70) };
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, (FONT, 18))
         .margin(12)
-        .x_label_area_size(42)
-        .y_label_area_size(70)
+        .x_label_area_size(x_area)
+        .y_label_area_size(y_area)
         .build_cartesian_2d(x.0..x.1, y.0..y.1)
         .map_err(|e| anyhow!("drawing failed: {e:?}"))?;
-    chart
-        .configure_mesh()
-        .x_desc(&p.x_label)
-        .y_desc(&p.y_label)
-        .label_style((FONT, 13))
-        .axis_desc_style((FONT, 14))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|e| anyhow!("drawing failed: {e:?}"))?;
+    if !p.hide_axes {
+        chart
+            .configure_mesh()
+            .x_desc(&p.x_label)
+            .y_desc(&p.y_label)
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|e| anyhow!("drawing failed: {e:?}"))?;
+    }
     let mut legend = false;
     for s in &p.series {
         let c = color(s.color);
@@ -188,6 +201,34 @@ where
                         .legend(move |(x, y)| Circle::new((x + 9, y), 4, c.filled()));
                     legend = true;
                 }
+            }
+            Style::Fill(lightness) => {
+                let t = f64::from(lightness.min(100)) / 100.0;
+                let mix = |v: u8| (f64::from(v) + (255.0 - f64::from(v)) * t).round() as u8;
+                let fill = RGBColor(mix(c.0), mix(c.1), mix(c.2));
+                for poly in s.points.split(|q| !in_x(q.0) || !in_x(q.1)) {
+                    if poly.len() >= 3 {
+                        chart
+                            .draw_series(std::iter::once(Polygon::new(
+                                poly.to_vec(),
+                                fill.filled(),
+                            )))
+                            .map_err(|e| anyhow!("drawing failed: {e:?}"))?;
+                    }
+                }
+            }
+            Style::Text(size) => {
+                let font = TextStyle::from((FONT, size).into_font())
+                    .color(&c)
+                    .pos(Pos::new(HPos::Center, VPos::Center));
+                chart
+                    .draw_series(
+                        s.points
+                            .iter()
+                            .filter(|q| in_x(q.0) && in_x(q.1))
+                            .map(|&q| Text::new(s.label.clone(), q, font.clone())),
+                    )
+                    .map_err(|e| anyhow!("drawing failed: {e:?}"))?;
             }
         }
     }

@@ -8,6 +8,7 @@
 //! - [`model`]: the robot (masses, inertias, lengths) and its constant derived quantities;
 //! - [`kinematics`]: poses, momentum constraint, generalized Jacobian, virtual manipulator;
 //! - [`nonholonomic`]: base attitude integrated along a joint path (angular momentum);
+//! - [`singularity`]: the singular surface `M(θ1, θ2) = 0` of a three-link robot (Sec. 4);
 //!
 //! Angles are radians, lengths metres, masses kilograms, inertias kg m², everywhere in the
 //! library. Conversion to degrees belongs to front ends.
@@ -16,6 +17,7 @@ pub mod error;
 pub mod kinematics;
 pub mod model;
 pub mod nonholonomic;
+pub mod singularity;
 
 pub use error::Error;
 pub use kinematics::{Pose, State};
