@@ -26,6 +26,13 @@ struct Cli {
 enum Command {
     /// Pose, momentum row, generalized Jacobian and κ of one configuration
     Eval(cmd::eval::EvalArgs),
+    /// Joint angles of a pose at a given base attitude, both elbow branches (virtual manipulator;
+    /// an unreachable pose prints no solutions and the reason, exit 0)
+    Ik(cmd::ik::IkArgs),
+    /// Base attitude and joints of a pose that maximise κ (the max-κ module)
+    BestAttitude(cmd::best_attitude::BestAttitudeArgs),
+    /// Poses without quasi-self-motion: figures and CSV, or the base attitudes of one pose
+    NoQsmRegion(cmd::no_qsm_region::NoQsmRegionArgs),
 }
 
 /// `--robot FILE`, shared by every command that works on a robot.
@@ -49,6 +56,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Eval(a) => cmd::eval::run(a),
+        Command::Ik(a) => cmd::ik::run(a),
+        Command::BestAttitude(a) => cmd::best_attitude::run(a),
+        Command::NoQsmRegion(a) => cmd::no_qsm_region::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

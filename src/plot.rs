@@ -33,6 +33,9 @@ pub enum Style {
     Thin,
     /// Dots of the given radius in pixels.
     Points(u32),
+    /// Filled polygon (the points in order, closed automatically), drawn translucent so what
+    /// lies under it stays visible; a `NaN` point starts a new polygon. For shading regions.
+    Fill,
 }
 
 /// One data series of a panel.
@@ -54,6 +57,9 @@ impl Series {
     }
     pub fn points(label: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Series {
         Series { label: label.into(), points, style: Style::Points(2), color }
+    }
+    pub fn fill(label: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Series {
+        Series { label: label.into(), points, style: Style::Fill, color }
     }
 }
 
@@ -173,6 +179,25 @@ where
                     first = false;
                 }
             }
+            Style::Fill => {
+                let shade = c.mix(0.22);
+                let mut first = true;
+                for seg in s.points.split(|q| !in_x(q.0) || !in_x(q.1)) {
+                    if seg.len() < 3 {
+                        continue;
+                    }
+                    let drawn = chart
+                        .draw_series(std::iter::once(Polygon::new(seg.to_vec(), shade.filled())))
+                        .map_err(|e| anyhow!("drawing failed: {e:?}"))?;
+                    if first && !s.label.is_empty() {
+                        drawn.label(&s.label).legend(move |(x, y)| {
+                            Rectangle::new([(x, y - 5), (x + 18, y + 5)], shade.filled())
+                        });
+                        legend = true;
+                    }
+                    first = false;
+                }
+            }
             Style::Points(r) => {
                 let drawn = chart
                     .draw_series(
@@ -236,10 +261,11 @@ pub fn save(fig: &Figure, dir: &Path, stem: &str) -> Result<()> {
     crate::output::write_atomic(&dir.join(format!("{stem}.svg")), svg.as_bytes())?;
     let png = dir.join(format!("{stem}.png"));
     let tmp = dir.join(format!(".{stem}.tmp-{}.png", std::process::id()));
-    let drawn = (|| {
+    // The backend is consumed (and the file flushed) inside the block, before the rename.
+    let drawn = {
         let root = BitMapBackend::new(&tmp, fig.size).into_drawing_area();
         draw_figure(root, fig)
-    })();
+    };
     let result = drawn.and_then(|_| {
         std::fs::rename(&tmp, &png).with_context(|| format!("cannot write {}", png.display()))
     });

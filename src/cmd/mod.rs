@@ -1,3 +1,6 @@
 //! One module per subcommand.
 
+pub mod best_attitude;
 pub mod eval;
+pub mod ik;
+pub mod no_qsm_region;

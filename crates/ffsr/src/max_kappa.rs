@@ -381,10 +381,8 @@ mod tests {
             let pts: Vec<&KappaSample> = curve.iter().filter(|s| s.branch == branch).collect();
             let mut best = (f64::NAN, -1.0);
             for (i, s) in pts.iter().enumerate() {
-                if let Some(k) = s.kappa {
-                    if k > best.1 {
-                        best = (s.base_attitude, k);
-                    }
+                if let Some(k) = s.kappa.filter(|&k| k > best.1) {
+                    best = (s.base_attitude, k);
                 }
                 // Reachability changes between two samples: bisect to the arc end.
                 let next = pts[(i + 1) % pts.len()];

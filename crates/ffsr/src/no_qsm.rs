@@ -456,7 +456,7 @@ mod tests {
                         for &(phi0, ok) in &samples {
                             let inside = region.arcs.iter().any(|a| a.contains(phi0, 1e-7));
                             let outside = !region.arcs.iter().any(|a| a.contains(phi0, -1e-7));
-                            assert!(!(inside && !ok), "φ0 {phi0} in {region:?} but IK fails");
+                            assert!(!inside || ok, "φ0 {phi0} in {region:?} but IK fails");
                             assert!(!(outside && ok), "φ0 {phi0} outside {region:?} but IK ok");
                         }
                         // Mid-arc and just beyond each end (where the ends are not joined).

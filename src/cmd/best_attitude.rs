@@ -1,0 +1,256 @@
+//! `ffsr best-attitude`: the max-κ module (paper Sec. 5.3.2) for one end-effector pose.
+//!
+//! The current configuration (optional) breaks the tie between the two elbow branches (which
+//! reach the same maximum) by the smallest reconfiguration amplitude, and the answer is
+//! unwrapped towards it. Its rule:
+//! - `--current-joints` and `--current-base-attitude`: that state; `--pose` may be left out
+//!   (it is then the state's own pose) and, if given, must be the state's pose;
+//! - `--current-joints` alone: the base attitude follows from the pose,
+//!   `φ0 = φ_e − Σθ`, and the joints must then put the end-effector at the pose's position;
+//! - a mismatch of more than 1e-6 m (relative to 1 + |r_e|) or 1e-6 rad is an error (exit 2):
+//!   a reconfiguration keeps the pose, so the current state must already be at it.
+
+use crate::args::{finite, parse_joints_deg, parse_pose};
+use crate::plot::{Figure, Panel, Series, save};
+use crate::robot_file::load_robot;
+use crate::{Format, RobotArg};
+use anyhow::{Result, bail};
+use clap::Args;
+use ffsr::ik::Branch;
+use ffsr::max_kappa::{MaxKappaOptions, best_attitude, kappa_curve, local_maxima};
+use ffsr::{Pose, State};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Args)]
+pub struct BestAttitudeArgs {
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// End-effector pose: attitude (degrees), x, y (m) [default: the pose of the current state]
+    #[arg(long, allow_hyphen_values = true, value_name = "DEG,X,Y")]
+    pub pose: Option<String>,
+    /// Current joint angles θ1,θ2,θ3, degrees (breaks ties, unwraps the answer)
+    #[arg(long, allow_hyphen_values = true, value_name = "DEG,DEG,DEG")]
+    pub current_joints: Option<String>,
+    /// Current base attitude φ0, degrees [default: φ_e − Σθ from --pose]
+    #[arg(long, allow_hyphen_values = true, value_name = "DEG", requires = "current_joints")]
+    pub current_base_attitude: Option<f64>,
+    /// Coarse grid step of the base attitude, degrees
+    #[arg(long, default_value_t = 1.0, value_name = "DEG")]
+    pub grid_step: f64,
+    /// Write κ(φ0) of both branches to this CSV file, and its plot beside it (same name,
+    /// .png and .svg)
+    #[arg(long, value_name = "FILE.csv")]
+    pub curve: Option<PathBuf>,
+    /// Base-attitude step of the --curve file, degrees
+    #[arg(long, default_value_t = 0.1, value_name = "DEG")]
+    pub curve_step: f64,
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+fn deg_list(v: &[f64]) -> Vec<f64> {
+    v.iter().map(|a| a.to_degrees()).collect()
+}
+
+fn fmt_list(v: &[f64]) -> String {
+    v.iter().map(|a| format!("{:.6}", a.to_degrees())).collect::<Vec<_>>().join(", ")
+}
+
+/// Degrees rounded to 1e-9 so the grid prints as typed (−179.9, not −179.89999999999998).
+fn grid_deg(rad: f64) -> f64 {
+    (rad.to_degrees() * 1e9).round() / 1e9
+}
+
+/// The κ(φ0) CSV: one row per base attitude, an empty cell where a branch does not reach.
+pub fn curve_csv(robot: &ffsr::Robot, pose: &Pose, step: f64) -> String {
+    let mut out = String::from("base_attitude_deg,kappa_branch_pos,kappa_branch_neg\n");
+    let samples = kappa_curve(robot, pose, step);
+    for pair in samples.chunks(2) {
+        let cell = |b: Branch| {
+            pair.iter()
+                .find(|s| s.branch == b)
+                .and_then(|s| s.kappa)
+                .map_or(String::new(), |k| k.to_string())
+        };
+        out.push_str(&format!(
+            "{},{},{}\n",
+            grid_deg(pair[0].base_attitude),
+            cell(Branch::Positive),
+            cell(Branch::Negative)
+        ));
+    }
+    out
+}
+
+/// The κ(φ0) plot next to the CSV: `FILE.png` and `FILE.svg`, both branches, the optimum and
+/// (if given) the current configuration.
+fn curve_figure(
+    robot: &ffsr::Robot,
+    pose: &Pose,
+    step: f64,
+    best: &ffsr::max_kappa::Optimum,
+    current: Option<&State>,
+    csv: &std::path::Path,
+) -> Result<()> {
+    let samples = kappa_curve(robot, pose, step);
+    let branch_line = |b: Branch| -> Vec<(f64, f64)> {
+        samples
+            .iter()
+            .filter(|s| s.branch == b)
+            .map(|s| (s.base_attitude.to_degrees(), s.kappa.unwrap_or(f64::NAN)))
+            .collect()
+    };
+    let wrap_deg = |rad: f64| ffsr::angle::wrap_pi(rad).to_degrees();
+    let mut series = vec![
+        Series::line("branch +1 (θ2 ≥ 0)", branch_line(Branch::Positive), 0),
+        Series::line("branch −1 (θ2 ≤ 0)", branch_line(Branch::Negative), 1),
+    ];
+    if let Some(c) = current {
+        series.push(Series::points(
+            "current configuration",
+            vec![(wrap_deg(c.base_attitude), robot.kappa(c)?)],
+            7,
+        ));
+    }
+    let mut star = Series::points(
+        format!("max κ = {:.4} (branch {:+})", best.kappa, best.branch.sign()),
+        vec![(wrap_deg(best.state.base_attitude), best.kappa)],
+        2,
+    );
+    star.style = crate::plot::Style::Points(5);
+    series.push(star);
+    let panel = Panel {
+        title: format!(
+            "κ(φ0) at the pose ({:.3}°, {:.3} m, {:.3} m); gaps: unreachable",
+            pose.attitude.to_degrees(),
+            pose.x,
+            pose.y
+        ),
+        x_label: "base attitude φ0 (°)".into(),
+        y_label: "κ = |det J_g|".into(),
+        series,
+        x_range: Some((-180.0, 180.0)),
+        // Head room for the legend above the maximum.
+        y_range: Some((0.0, 1.3 * best.kappa)),
+    };
+    let dir = csv.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let stem = csv.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    if stem.is_empty() {
+        bail!("--curve needs a file name, got {}", csv.display());
+    }
+    save(&Figure::single(panel), dir, &stem)
+}
+
+pub fn run(args: &BestAttitudeArgs) -> Result<()> {
+    let robot = load_robot(args.robot.robot.as_deref())?;
+    robot.require_three_links()?;
+    let given = args.pose.as_deref().map(parse_pose).transpose()?;
+    let joints = args.current_joints.as_deref().map(|t| parse_joints_deg(t, 3, "--current-joints"));
+    let current = match (joints.transpose()?, args.current_base_attitude) {
+        (None, _) => None,
+        (Some(q), Some(phi0)) => {
+            Some(State::new(finite(phi0, "--current-base-attitude")?.to_radians(), q))
+        }
+        (Some(q), None) => {
+            let Some(p) = given else {
+                bail!("--current-joints needs --pose or --current-base-attitude");
+            };
+            Some(State::new(p.attitude - q.iter().sum::<f64>(), q))
+        }
+    };
+    let pose = match (given, &current) {
+        (Some(p), _) => p,
+        (None, Some(c)) => robot.pose(c),
+        (None, None) => bail!("give --pose DEG,X,Y (or a full current state)"),
+    };
+    let step = finite(args.grid_step, "--grid-step")?.to_radians();
+    let opts = MaxKappaOptions { grid_step: step, ..MaxKappaOptions::default() };
+    let best = best_attitude(&robot, &pose, current.as_ref(), &opts)?;
+    let maxima = local_maxima(&robot, &pose, &opts)?;
+
+    if let Some(path) = &args.curve {
+        let cs = finite(args.curve_step, "--curve-step")?;
+        if !(cs > 0.0 && cs <= 360.0) {
+            bail!("--curve-step must be in (0, 360] degrees, got {cs}");
+        }
+        crate::output::write_atomic(path, curve_csv(&robot, &pose, cs.to_radians()).as_bytes())?;
+        curve_figure(&robot, &pose, cs.to_radians(), &best, current.as_ref(), path)?;
+    }
+
+    match args.format {
+        Format::Json => {
+            let mut value = json!({
+                "robot": robot.name(),
+                "pose": { "attitude_deg": pose.attitude.to_degrees(), "x": pose.x, "y": pose.y },
+                "base_attitude_deg": best.state.base_attitude.to_degrees(),
+                "joints_deg": deg_list(&best.state.joints),
+                "branch": best.branch.sign(),
+                "kappa": best.kappa,
+            });
+            if let (Some(c), Some(a)) = (&current, best.amplitude) {
+                value["amplitude_deg"] = json!(a.to_degrees());
+                value["current"] = json!({
+                    "base_attitude_deg": c.base_attitude.to_degrees(),
+                    "joints_deg": deg_list(&c.joints),
+                    "kappa": robot.kappa(c)?,
+                });
+            }
+            value["local_maxima"] = maxima
+                .iter()
+                .map(|m| {
+                    json!({
+                        "branch": m.branch.sign(),
+                        "base_attitude_deg": m.state.base_attitude.to_degrees(),
+                        "joints_deg": deg_list(&m.state.joints),
+                        "kappa": m.kappa,
+                    })
+                })
+                .collect();
+            if let Some(p) = &args.curve {
+                value["curve_file"] = json!(p.display().to_string());
+            }
+            print!("{}", crate::output::json_text(&value));
+        }
+        Format::Text => {
+            println!(
+                "pose: attitude {:.6}°, x {:.6} m, y {:.6} m",
+                pose.attitude.to_degrees(),
+                pose.x,
+                pose.y
+            );
+            if let Some(c) = &current {
+                println!(
+                    "current: base attitude {:.6}°, joints [{}]°, κ = {:.9}",
+                    c.base_attitude.to_degrees(),
+                    fmt_list(&c.joints),
+                    robot.kappa(c)?
+                );
+            }
+            println!(
+                "best: base attitude {:.6}°, joints [{}]°, branch {:+}, κ = {:.9}",
+                best.state.base_attitude.to_degrees(),
+                fmt_list(&best.state.joints),
+                best.branch.sign(),
+                best.kappa
+            );
+            if let Some(a) = best.amplitude {
+                println!("reconfiguration amplitude max|Δθ| = {:.6}°", a.to_degrees());
+            }
+            println!("local maxima of κ(φ0):");
+            for m in &maxima {
+                println!(
+                    "  branch {:+}: base attitude {:>11.6}°, joints [{}]°, κ = {:.9}",
+                    m.branch.sign(),
+                    m.state.base_attitude.to_degrees(),
+                    fmt_list(&m.state.joints),
+                    m.kappa
+                );
+            }
+            if let Some(p) = &args.curve {
+                println!("κ(φ0) written to {}", p.display());
+            }
+        }
+    }
+    Ok(())
+}

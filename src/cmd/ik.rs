@@ -1,0 +1,91 @@
+//! `ffsr ik`: virtual-manipulator position IK of a pose at a given base attitude, both elbow
+//! branches (paper Eqs. 46–69).
+//!
+//! An unreachable pose is an answer, not an error: the command prints no solutions and the
+//! reason, and exits with 0. Bad input exits with 2.
+
+use crate::args::{finite, parse_pose};
+use crate::robot_file::load_robot;
+use crate::{Format, RobotArg};
+use anyhow::Result;
+use clap::Args;
+use ffsr::Error;
+use ffsr::ik::{Branch, position_ik};
+use serde_json::json;
+
+#[derive(Debug, Args)]
+pub struct IkArgs {
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// End-effector pose: attitude (degrees), x, y (m)
+    #[arg(long, allow_hyphen_values = true, value_name = "DEG,X,Y")]
+    pub pose: String,
+    /// Base attitude φ0, degrees
+    #[arg(long, allow_hyphen_values = true, value_name = "DEG")]
+    pub base_attitude: f64,
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+pub fn run(args: &IkArgs) -> Result<()> {
+    let robot = load_robot(args.robot.robot.as_deref())?;
+    robot.require_three_links()?;
+    let pose = parse_pose(&args.pose)?;
+    let phi0 = finite(args.base_attitude, "--base-attitude")?.to_radians();
+
+    let mut solutions = Vec::new();
+    let mut reason = None;
+    for branch in Branch::BOTH {
+        match position_ik(&robot, &pose, phi0, branch) {
+            Ok(state) => {
+                let kappa = robot.kappa(&state)?;
+                solutions.push((branch, state, kappa));
+            }
+            // Both branches share the reach condition, so one reason serves both.
+            Err(Error::Unreachable { reason: r }) => reason = Some(r),
+            Err(e) => return Err(e.into()),
+        }
+    }
+
+    match args.format {
+        Format::Json => {
+            let value = json!({
+                "robot": robot.name(),
+                "pose": { "attitude_deg": pose.attitude.to_degrees(), "x": pose.x, "y": pose.y },
+                "base_attitude_deg": args.base_attitude,
+                "reachable": !solutions.is_empty(),
+                "solutions": solutions.iter().map(|(b, s, k)| json!({
+                    "branch": b.sign(),
+                    "joints_deg": s.joints.iter().map(|v| v.to_degrees()).collect::<Vec<_>>(),
+                    "kappa": k,
+                })).collect::<Vec<_>>(),
+                "reason": reason,
+            });
+            print!("{}", crate::output::json_text(&value));
+        }
+        Format::Text => {
+            println!(
+                "pose: attitude {:.6}°, x {:.6} m, y {:.6} m; base attitude {:.6}°",
+                pose.attitude.to_degrees(),
+                pose.x,
+                pose.y,
+                args.base_attitude
+            );
+            if let Some(r) = &reason {
+                println!("no solution: {r}");
+            }
+            for (b, s, k) in &solutions {
+                println!(
+                    "branch {:+}: joints [{}]°, κ = {k:.9}",
+                    b.sign(),
+                    s.joints
+                        .iter()
+                        .map(|v| format!("{:.6}", v.to_degrees()))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            }
+        }
+    }
+    Ok(())
+}
