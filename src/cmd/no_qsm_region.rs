@@ -333,6 +333,12 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
         .map(|a| (a.start.to_degrees(), a.end().to_degrees(), a.length.to_degrees()))
         .collect();
     let unique = (region.class == QsmClass::UniqueBaseAttitude).then(|| ranges[0].0);
+    // How far the pose is from having a unique base attitude: ρ minus the nearest surface
+    // radius (m; the classification counts |ρ − radius| ≤ REACH_TOLERANCE·(L̂1+L̂2) as on it).
+    let nearest = surfaces(robot)?
+        .into_iter()
+        .map(|(s, r)| (s, region.rho - r))
+        .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
     match format {
         Format::Json => {
             let value = json!({
@@ -346,6 +352,9 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
                 "base_attitude_ranges_deg": ranges.iter().map(|r| json!({
                     "start_deg": r.0, "end_deg": r.1, "length_deg": r.2,
                 })).collect::<Vec<_>>(),
+                "nearest_surface": nearest.map(|(s, d)| json!({
+                    "surface": s.name(), "rho_minus_radius": d,
+                })),
                 "rho": region.rho,
                 "distance_range": [region.distance_range.0, region.distance_range.1],
                 "arm_range": [region.arm_range.0, region.arm_range.1],
@@ -360,6 +369,9 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
                 pose.y,
                 region.rho
             );
+            if let Some((s, d)) = nearest {
+                println!("nearest no-QSM surface: {} (ρ − radius = {d:.9} m)", s.name());
+            }
             match region.class {
                 QsmClass::Unreachable => println!(
                     "unreachable: |Ĵ1Ĵ3| ranges over [{:.9}, {:.9}] m, the arm spans \
@@ -374,6 +386,9 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
                     region.surface.map_or("?", Surface::name),
                     ranges[0].0
                 ),
+                QsmClass::QuasiSelfMotion if region.arcs.iter().any(|a| a.is_full()) => {
+                    println!("quasi-self-motion exists; every base attitude reaches the pose");
+                }
                 QsmClass::QuasiSelfMotion => {
                     println!(
                         "quasi-self-motion exists; base attitudes reaching the pose ({:.6}° in all):",

@@ -237,8 +237,9 @@ pub fn local_maxima(
     Ok(found)
 }
 
-/// Largest allowed mismatch between the current configuration's pose and the given pose
-/// (m, and rad on the attitude).
+/// Largest allowed mismatch between the current configuration's pose and the given pose:
+/// relative to `1 + |r_e|` on the position (m), absolute on the attitude (rad). A guard against
+/// passing a state that is not at the pose, not a precision setting.
 pub const CURRENT_POSE_TOLERANCE: f64 = 1e-6;
 
 /// Unwraps `m` towards `current`: `φ0*`, `θ1*`, `θ2*` within π of the current values and
@@ -262,7 +263,8 @@ fn unwrap_towards(m: &LocalMaximum, current: &State) -> (State, f64) {
 /// (κ within [`TIE_RELATIVE`]) the positive branch, then the smallest `φ0`, is taken.
 ///
 /// With `current` (which must have the pose `pose`: positions within
-/// [`CURRENT_POSE_TOLERANCE`] m, attitude within as many rad mod 2π — else
+/// [`CURRENT_POSE_TOLERANCE`]`·(1 + |r_e|)` m, attitude within [`CURRENT_POSE_TOLERANCE`] rad
+/// mod 2π — else
 /// [`Error::InvalidArgument`]): ties are broken by the smallest amplitude
 /// `max_i |θ*_i − θ_cur,i|`, and the returned state is unwrapped towards the current one:
 /// `φ0*` within π of the current `φ0`, `θ1*`, `θ2*` within π of the current `θ1`, `θ2`, and
@@ -469,6 +471,45 @@ mod tests {
             }
             // Mirror symmetry: the branches tie (notes.md).
             assert!((b[0].2 - b[1].2).abs() <= 1e-9 * b[0].2, "{b:?}");
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+
+        /// Random robots and poses: the module against a 0.01° scan (plus local rescan), and
+        /// the branch tie of notes.md, which must hold beyond the paper robot too.
+        #[test]
+        fn random_robots_agree_with_brute_scan(
+            masses in proptest::collection::vec(1.0..500.0f64, 4),
+            lengths in proptest::collection::vec(0.3..6.0f64, 4),
+            coms in proptest::collection::vec(0.0..1.0f64, 3),
+            base_inertia in 1.0..200.0f64,
+            q in proptest::collection::vec(-PI..PI, 4),
+        ) {
+            let links = (0..3)
+                .map(|j| Link {
+                    mass: masses[j + 1],
+                    inertia: masses[j + 1] * lengths[j + 1].powi(2) / 12.0,
+                    length: lengths[j + 1],
+                    com: coms[j],
+                })
+                .collect();
+            let base = Base { mass: masses[0], inertia: base_inertia, joint_offset: lengths[0] };
+            let r = Robot::new(None, base, links).unwrap();
+            let pose = r.pose(&State::new(q[0], q[1..].to_vec()));
+            let step = deg(0.01);
+            let best = best_attitude(&r, &pose, None, &MaxKappaOptions::default()).unwrap();
+            let b = brute(&r, &pose, step);
+            let global = b.iter().map(|x| x.2).fold(0.0, f64::max);
+            proptest::prop_assert!(
+                (best.kappa - global).abs() <= 1e-9 * global,
+                "module {} vs brute {global}", best.kappa
+            );
+            proptest::prop_assert!(
+                (b[0].2 - b[1].2).abs() <= 1e-9 * global,
+                "branch maxima {} vs {}", b[0].2, b[1].2
+            );
         }
     }
 

@@ -197,9 +197,10 @@ fn arcs_between(vm: &VmPose, lo: f64, hi: f64) -> Vec<Arc> {
     let rho = vm.rho();
     let b0 = vm.b0;
     if rho == 0.0 || b0 == 0.0 {
-        // Concentric: every base attitude gives the same distance √(ρ² + b̂0²).
+        // Concentric: every base attitude gives the same distance √(ρ² + b̂0²), so it is all
+        // or nothing; judge it with the IK's reach tolerance so both agree on a boundary.
         let d = rho.hypot(b0);
-        return if d >= lo && d <= hi { vec![Arc::full()] } else { Vec::new() };
+        return if d >= lo - vm.tol && d <= hi + vm.tol { vec![Arc::full()] } else { Vec::new() };
     }
     let alpha = vm.j3[1].atan2(vm.j3[0]);
     let base = rho * rho + b0 * b0;
@@ -225,7 +226,8 @@ fn arcs_between(vm: &VmPose, lo: f64, hi: f64) -> Vec<Arc> {
 }
 
 /// Base attitudes that reach `pose` (either elbow branch: both reach the same ones): the arcs
-/// with `|Ĵ1Ĵ3| ∈ [|L̂1−L̂2|, L̂1+L̂2]` exactly (module doc), sorted by start. Empty when the pose
+/// with `|Ĵ1Ĵ3| ∈ [|L̂1−L̂2|, L̂1+L̂2]` exactly (module doc; in the all-or-nothing cases `ρ = 0`
+/// or `b̂0 = 0` with the IK's reach tolerance), sorted by start. Empty when the pose
 /// is unreachable. A pose on a no-QSM surface may give an empty list or a hair-thin arc through
 /// rounding; [`classify_pose`] handles that case.
 pub fn reachable_base_attitudes(robot: &Robot, pose: &Pose) -> Result<Vec<Arc>, Error> {
@@ -491,6 +493,38 @@ mod tests {
             }
         }
         assert_eq!(seen.len(), 3);
+    }
+
+    /// `L0 = 0`: the base attitude does not move `Ĵ1`, so a reachable pose is reached at every
+    /// base attitude and no surface exists (the reachable region still has its boundary).
+    #[test]
+    fn zero_joint_offset_has_no_unique_poses() {
+        let link = Link { mass: 5.0, inertia: 1.0, length: 1.0, com: 0.5 };
+        let r = Robot::new(
+            None,
+            Base { mass: 50.0, inertia: 5.0, joint_offset: 0.0 },
+            vec![link, Link { length: 1.5, ..link }, link],
+        )
+        .unwrap();
+        assert!(surfaces(&r).unwrap().is_empty());
+        let (lo, hi) = reachable_rho(&r).unwrap();
+        assert!(lo > 0.0 && hi > lo);
+        let v = r.virtual_lengths();
+        for (rho, reachable) in [(0.5 * (lo + hi), true), (hi, true), (hi + 1e-6, false)] {
+            let pose = Pose::new(0.2, v[3] * 0.2f64.cos() + rho, v[3] * 0.2f64.sin());
+            let region = classify_pose(&r, &pose).unwrap();
+            if reachable {
+                assert_eq!(region.class, QsmClass::QuasiSelfMotion);
+                assert_eq!(region.arcs, vec![Arc::full()]);
+                for k in 0..12 {
+                    let phi0 = -PI + k as f64 * TAU / 12.0;
+                    assert!(position_ik(&r, &pose, phi0, Branch::Negative).is_ok());
+                }
+            } else {
+                assert_eq!(region.class, QsmClass::Unreachable);
+                assert!(position_ik(&r, &pose, 0.3, Branch::Positive).is_err());
+            }
+        }
     }
 
     #[test]
