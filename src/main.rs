@@ -1,8 +1,12 @@
 //! `ffsr`: command-line front end of the ffsr library.
 
+// Shared helpers that not every command uses yet.
+#[allow(dead_code)]
 mod args;
 mod cmd;
+#[allow(dead_code)]
 mod output;
+#[allow(dead_code)]
 mod plot;
 mod robot_file;
 

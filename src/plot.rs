@@ -236,10 +236,7 @@ pub fn save(fig: &Figure, dir: &Path, stem: &str) -> Result<()> {
     crate::output::write_atomic(&dir.join(format!("{stem}.svg")), svg.as_bytes())?;
     let png = dir.join(format!("{stem}.png"));
     let tmp = dir.join(format!(".{stem}.tmp-{}.png", std::process::id()));
-    let drawn = (|| {
-        let root = BitMapBackend::new(&tmp, fig.size).into_drawing_area();
-        draw_figure(root, fig)
-    })();
+    let drawn = draw_figure(BitMapBackend::new(&tmp, fig.size).into_drawing_area(), fig);
     let result = drawn.and_then(|_| {
         std::fs::rename(&tmp, &png).with_context(|| format!("cannot write {}", png.display()))
     });

@@ -1,0 +1,136 @@
+//! End-to-end tests of `ffsr eval`.
+
+use serde_json::Value;
+use std::process::Command;
+
+fn ffsr(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_ffsr")).args(args).output().unwrap()
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = ffsr(args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn paper_initial_state_pose() {
+    let v = json(&["eval", "--format", "json"]);
+    // notes.md: X_e(t0) = 5.0°, 14.151 m, 0.513 m (printed rounded).
+    assert!((v["pose"]["attitude_deg"].as_f64().unwrap() - 5.0).abs() < 0.01);
+    assert!((v["pose"]["x"].as_f64().unwrap() - 14.151).abs() < 1e-3);
+    assert!((v["pose"]["y"].as_f64().unwrap() - 0.513).abs() < 1e-3);
+    let j = v["jacobian"].as_array().unwrap();
+    assert_eq!(j.len(), 3);
+    assert!(j.iter().all(|r| r.as_array().unwrap().len() == 3));
+    assert_eq!(v["momentum_row"]["joints"].as_array().unwrap().len(), 3);
+    assert_eq!(v["virtual_lengths"].as_array().unwrap().len(), 4);
+    let det = v["det"].as_f64().unwrap();
+    assert_eq!(v["kappa"].as_f64().unwrap(), det.abs());
+}
+
+#[test]
+fn json_is_full_precision_and_matches_the_library() {
+    let v = json(&["eval", "--format", "json", "--base-attitude", "-10", "--joints", "-35,27,-5"]);
+    let robot = ffsr::Robot::paper();
+    let d = f64::to_radians;
+    let s = ffsr::State::new(d(-10.0), vec![d(-35.0), d(27.0), d(-5.0)]);
+    let j = robot.jacobian(&s);
+    for r in 0..3 {
+        for c in 0..3 {
+            // Shortest round-trip formatting: the printed number parses back to the same f64.
+            assert_eq!(v["jacobian"][r][c].as_f64().unwrap(), j[(r, c)]);
+        }
+    }
+    assert_eq!(v["pose"]["x"].as_f64().unwrap(), robot.pose(&s).x);
+}
+
+#[test]
+fn output_is_deterministic() {
+    let a = ffsr(&["eval", "--format", "json"]).stdout;
+    let b = ffsr(&["eval", "--format", "json"]).stdout;
+    assert_eq!(a, b);
+}
+
+#[test]
+fn text_output_is_labelled() {
+    let out = ffsr(&["eval"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("κ") && text.contains("°") && text.contains(" m"), "{text}");
+}
+
+#[test]
+fn bad_input_exits_2_with_a_message() {
+    for args in [
+        vec!["eval", "--joints", "1,2"],
+        vec!["eval", "--joints", "1,x,2"],
+        vec!["eval", "--base-attitude", "NaN"],
+        vec!["eval", "--robot", "/nonexistent/robot.toml"],
+        vec!["eval", "--format", "xml"],
+    ] {
+        let out = ffsr(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.is_empty() && !err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn robot_file_errors_name_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_string_lossy().into_owned()
+    };
+    let good = "[base]\nmass = 400.0\ninertia = 66.7\njoint_offset = 1.0\n\
+                [[link]]\nmass = 40.0\ninertia = 30.0\nlength = 3.0\ncom = 0.5\n\
+                [[link]]\nmass = 30.0\ninertia = 20.0\nlength = 2.5\ncom = 0.5\n\
+                [[link]]\nmass = 20.0\ninertia = 5.0\nlength = 1.5\ncom = 0.4\n";
+    let ok = write("good.toml", good);
+    let v = json(&["eval", "--robot", &ok, "--format", "json", "--joints", "10,20,30"]);
+    assert!(v["kappa"].as_f64().unwrap() > 0.0);
+
+    let cases = [
+        (
+            "neg.toml",
+            good.replacen("mass = 30.0", "mass = -1", 1),
+            "link[2].mass must be > 0, got -1",
+        ),
+        ("com.toml", good.replacen("com = 0.4", "com = 1.2", 1), "link[3].com must be in [0, 1]"),
+        ("key.toml", format!("colour = 3\n{good}"), "colour"),
+        ("syntax.toml", good.replacen("mass = 400.0", "mass = ", 1), "invalid robot file"),
+        (
+            "nolinks.toml",
+            "[base]\nmass = 1.0\ninertia = 1.0\njoint_offset = 0.0\n".to_string(),
+            "at least one link",
+        ),
+    ];
+    for (name, text, expected) in cases {
+        let p = write(name, &text);
+        let out = ffsr(&["eval", "--robot", &p]);
+        assert_eq!(out.status.code(), Some(2), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(expected), "{name}: {err}");
+    }
+}
+
+#[test]
+fn other_link_counts_work_without_det() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("two.toml");
+    std::fs::write(
+        &p,
+        "[base]\nmass = 100.0\ninertia = 10.0\njoint_offset = 0.5\n\
+         [[link]]\nmass = 10.0\ninertia = 1.0\nlength = 1.0\ncom = 0.5\n\
+         [[link]]\nmass = 10.0\ninertia = 1.0\nlength = 1.0\ncom = 0.5\n",
+    )
+    .unwrap();
+    let v =
+        json(&["eval", "--robot", p.to_str().unwrap(), "--joints", "10,-20", "--format", "json"]);
+    assert_eq!(v["jacobian"][0].as_array().unwrap().len(), 2);
+    assert!(v["det"].is_null());
+    let out = ffsr(&["eval", "--robot", p.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+}
