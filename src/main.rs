@@ -8,6 +8,8 @@ mod cmd;
 mod output;
 #[allow(dead_code)]
 mod plot;
+#[allow(dead_code)]
+mod report;
 mod robot_file;
 
 use clap::{Parser, Subcommand, ValueEnum};

@@ -1,0 +1,415 @@
+//! The HTML report of `ffsr demo`: one self-contained page (inline SVG figures, inline
+//! script and an embedded font; nothing is fetched from the network).
+
+use std::fmt::Write as _;
+
+/// One row of the method comparison table.
+#[derive(Debug, Clone)]
+pub struct MethodRow {
+    pub method: String,
+    pub completed: bool,
+    /// s, when the plain RMRC stopped at the singular blow-up.
+    pub singular_at: Option<f64>,
+    pub min_kappa: f64,
+    /// Time spent tracking with κ < κ0, s.
+    pub time_below_kappa0: f64,
+    pub max_joint_rate_deg_s: f64,
+    /// Over tracking phases: (attitude °, x m, y m), absolute values.
+    pub max_tracking_error: [f64; 3],
+    /// At the end: (attitude °, x m, y m), signed.
+    pub final_error: [f64; 3],
+    pub reconfigurations: usize,
+    /// Total time minus path time, s.
+    pub added_time: f64,
+}
+
+/// A captioned figure, as SVG text.
+#[derive(Debug, Clone)]
+pub struct FigureBlock {
+    pub id: String,
+    pub caption: String,
+    pub svg: String,
+}
+
+/// One animation frame: the robot drawn at time `t`.
+#[derive(Debug, Clone)]
+pub struct AnimFrame {
+    pub t: f64,
+    pub tau: f64,
+    pub reconfiguring: bool,
+    /// Corners of the base (a square of side 2·L0 centred on the base CoM, turned by φ0).
+    pub base: [[f64; 2]; 4],
+    /// Joint positions J1..Jn, then the end-effector, m.
+    pub chain: Vec<[f64; 2]>,
+}
+
+/// The animation of one method.
+#[derive(Debug, Clone)]
+pub struct Animation {
+    pub method: String,
+    pub frames: Vec<AnimFrame>,
+    /// The desired end-effector path, m.
+    pub desired: Vec<[f64; 2]>,
+}
+
+/// Everything the page shows.
+#[derive(Debug, Clone)]
+pub struct Report {
+    pub title: String,
+    pub intro: String,
+    pub robot: Vec<(String, String)>,
+    pub scenario: Vec<(String, String)>,
+    pub kappa0: f64,
+    pub methods: Vec<MethodRow>,
+    pub figures: Vec<FigureBlock>,
+    pub animations: Vec<Animation>,
+    pub notes: Vec<String>,
+}
+
+/// Escapes text for HTML.
+pub fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// An SVG document made embeddable: no XML prolog, scales to its container.
+fn inline_svg(svg: &str) -> String {
+    let body = match svg.find("<svg") {
+        Some(i) => &svg[i..],
+        None => svg,
+    };
+    body.replacen("<svg ", "<svg class=\"fig\" role=\"img\" ", 1)
+}
+
+fn num(v: f64, digits: usize) -> String {
+    if v.is_finite() { format!("{v:.digits$}") } else { "–".into() }
+}
+
+fn sci(v: f64) -> String {
+    if !v.is_finite() {
+        "–".into()
+    } else if v == 0.0 || (v.abs() >= 1e-3 && v.abs() < 1e4) {
+        format!("{v:.4}")
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+fn animation_json(a: &Animation) -> String {
+    // Compact hand-written JSON: fixed 4-decimal metres keep the page small and deterministic.
+    let pt = |p: &[f64; 2]| format!("[{:.4},{:.4}]", p[0], p[1]);
+    let mut s = String::from("{\"frames\":[");
+    for (i, f) in a.frames.iter().enumerate() {
+        if i > 0 {
+            s.push(',');
+        }
+        let chain: Vec<String> = f.chain.iter().map(pt).collect();
+        let base: Vec<String> = f.base.iter().map(pt).collect();
+        let _ = write!(
+            s,
+            "{{\"t\":{:.3},\"tau\":{:.3},\"r\":{},\"b\":[{}],\"c\":[{}]}}",
+            f.t,
+            f.tau,
+            u8::from(f.reconfiguring),
+            base.join(","),
+            chain.join(",")
+        );
+    }
+    s.push_str("],\"desired\":[");
+    s.push_str(&a.desired.iter().map(pt).collect::<Vec<_>>().join(","));
+    s.push_str("]}");
+    s
+}
+
+const STYLE: &str = r##"
+@font-face { font-family: "FfsrSans"; src: url(data:font/ttf;base64,FONT_DATA) format("truetype"); }
+:root { --ink: #1d2330; --muted: #5b6475; --line: #d9dde5; --track: #0072b2; --reconf: #d55e00; --bg: #f7f8fa; }
+* { box-sizing: border-box; }
+body { margin: 0; font-family: "FfsrSans", sans-serif; color: var(--ink); background: var(--bg); line-height: 1.5; }
+header { background: #14213d; color: #fff; padding: 28px 40px 22px; }
+header h1 { margin: 0 0 6px; font-size: 26px; font-weight: bold; }
+header p { margin: 0; max-width: 980px; color: #d7def0; }
+main { max-width: 1180px; margin: 0 auto; padding: 10px 40px 60px; }
+section { background: #fff; border: 1px solid var(--line); border-radius: 8px; padding: 18px 24px; margin: 22px 0; }
+h2 { font-size: 20px; margin: 4px 0 12px; }
+table { border-collapse: collapse; width: 100%; font-size: 14px; }
+th, td { border-bottom: 1px solid var(--line); padding: 6px 8px; text-align: right; white-space: nowrap; }
+th:first-child, td:first-child { text-align: left; }
+th { background: #eef1f6; font-weight: bold; }
+td.yes { color: #0a7d45; font-weight: bold; } td.no { color: #b3261e; font-weight: bold; }
+.kv { display: grid; grid-template-columns: 1fr 1fr; gap: 24px; }
+.kv table td { text-align: left; white-space: normal; }
+figure { margin: 18px 0 26px; }
+figure svg.fig { width: 100%; height: auto; border: 1px solid var(--line); border-radius: 6px; background: #fff; }
+figcaption { color: var(--muted); font-size: 14px; margin-top: 6px; }
+figcaption b { color: var(--ink); }
+.anim { border: 1px solid var(--line); border-radius: 6px; padding: 10px; margin: 12px 0 20px; }
+.anim h3 { margin: 0 0 6px; font-size: 16px; }
+.anim svg { width: 100%; height: 460px; background: #fbfcfe; border-radius: 4px; }
+.controls { display: flex; gap: 12px; align-items: center; font-size: 14px; margin-top: 6px; }
+.controls input[type=range] { flex: 1; }
+.legend span { display: inline-block; margin-right: 14px; font-size: 13px; color: var(--muted); }
+.legend i { display: inline-block; width: 18px; height: 4px; margin-right: 5px; vertical-align: middle; }
+ul.notes { color: var(--muted); font-size: 14px; }
+"##;
+
+const PLAYER: &str = r##"
+(function () {
+  const NS = "http://www.w3.org/2000/svg";
+  function el(name, attrs, parent) {
+    const e = document.createElementNS(NS, name);
+    for (const k in attrs) e.setAttribute(k, attrs[k]);
+    if (parent) parent.appendChild(e);
+    return e;
+  }
+  document.querySelectorAll(".anim").forEach(function (box) {
+    const data = JSON.parse(box.querySelector("script[type='application/json']").textContent);
+    const svg = box.querySelector("svg");
+    const frames = data.frames;
+    if (!frames.length) return;
+    let xs = [], ys = [];
+    frames.forEach(f => { f.c.concat(f.b).forEach(p => { xs.push(p[0]); ys.push(p[1]); }); });
+    data.desired.forEach(p => { xs.push(p[0]); ys.push(p[1]); });
+    const pad = 1.0;
+    const x0 = Math.min(...xs) - pad, x1 = Math.max(...xs) + pad;
+    const y0 = Math.min(...ys) - pad, y1 = Math.max(...ys) + pad;
+    // y up: flip with a group transform.
+    svg.setAttribute("viewBox", x0 + " " + (-y1) + " " + (x1 - x0) + " " + (y1 - y0));
+    svg.setAttribute("preserveAspectRatio", "xMidYMid meet");
+    const g = el("g", { transform: "scale(1,-1)" }, svg);
+    const w = (x1 - x0) / 400;
+    el("circle", { cx: 0, cy: 0, r: 3 * w, fill: "#888" }, g);
+    el("polyline", { points: data.desired.map(p => p.join(",")).join(" "), fill: "none",
+      stroke: "#9aa3b2", "stroke-width": 2.5 * w, "stroke-dasharray": (6 * w) + "," + (4 * w) }, g);
+    const traceGroup = el("g", {}, g);
+    const base = el("polygon", { fill: "#c9d3e6", stroke: "#44506a", "stroke-width": 1.5 * w }, g);
+    const arm = el("polyline", { fill: "none", "stroke-width": 5 * w, "stroke-linecap": "round", "stroke-linejoin": "round" }, g);
+    const joints = el("g", {}, g);
+    const slider = box.querySelector("input[type=range]");
+    const label = box.querySelector(".time");
+    const button = box.querySelector("button");
+    const speed = box.querySelector("select");
+    slider.max = frames.length - 1;
+    let traces = [];
+    function rebuildTrace(upTo) {
+      traceGroup.innerHTML = "";
+      let cur = null, phase = -1;
+      for (let i = 0; i <= upTo; i++) {
+        const f = frames[i], p = f.c[f.c.length - 1];
+        if (f.r !== phase) {
+          const keep = cur ? cur.getAttribute("points").split(" ").slice(-1)[0] : null;
+          phase = f.r;
+          cur = el("polyline", { fill: "none", stroke: phase ? "#d55e00" : "#0072b2", "stroke-width": 2.5 * w }, traceGroup);
+          cur.setAttribute("points", keep ? keep : "");
+        }
+        const pts = cur.getAttribute("points");
+        cur.setAttribute("points", (pts ? pts + " " : "") + p[0] + "," + p[1]);
+      }
+    }
+    function show(i) {
+      const f = frames[i];
+      base.setAttribute("points", f.b.map(p => p.join(",")).join(" "));
+      const start = [ (f.b[0][0] + f.b[2][0]) / 2, (f.b[0][1] + f.b[2][1]) / 2 ];
+      arm.setAttribute("points", [start].concat(f.c).map(p => p.join(",")).join(" "));
+      arm.setAttribute("stroke", f.r ? "#d55e00" : "#0072b2");
+      joints.innerHTML = "";
+      f.c.forEach((p, k) => el("circle", { cx: p[0], cy: p[1], r: (k === f.c.length - 1 ? 5 : 4) * w,
+        fill: k === f.c.length - 1 ? "#111" : "#fff", stroke: "#111", "stroke-width": 1.2 * w }, joints));
+      rebuildTrace(i);
+      label.textContent = "t = " + f.t.toFixed(2) + " s · path time τ = " + f.tau.toFixed(2) + " s · " + (f.r ? "reconfiguring (quasi-self-motion)" : "tracking");
+      slider.value = i;
+    }
+    let timer = null, idx = 0;
+    function step() {
+      idx = Math.min(frames.length - 1, idx + parseInt(speed.value, 10));
+      show(idx);
+      if (idx >= frames.length - 1) stop();
+    }
+    function stop() { if (timer) clearInterval(timer); timer = null; button.textContent = "Play"; }
+    button.addEventListener("click", function () {
+      if (timer) { stop(); return; }
+      if (idx >= frames.length - 1) idx = 0;
+      timer = setInterval(step, 40); button.textContent = "Pause";
+    });
+    slider.addEventListener("input", function () { stop(); idx = parseInt(slider.value, 10); show(idx); });
+    idx = frames.length - 1;
+    show(idx);
+  });
+})();
+"##;
+
+/// The whole page. Deterministic: the same report gives the same bytes.
+pub fn render(report: &Report, font_base64: &str) -> String {
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
+         <title>{}</title>\n<style>{}</style>\n</head>\n<body>\n",
+        esc(&report.title),
+        STYLE.replace("FONT_DATA", font_base64)
+    );
+    let _ = write!(
+        h,
+        "<header><h1>{}</h1><p>{}</p></header>\n<main>\n",
+        esc(&report.title),
+        esc(&report.intro)
+    );
+
+    // Robot and scenario.
+    h.push_str("<section id=\"setup\"><h2>Robot and scenario</h2><div class=\"kv\">");
+    for (title, rows) in [("Robot", &report.robot), ("Scenario", &report.scenario)] {
+        let _ = write!(h, "<div><h3>{title}</h3><table>");
+        for (k, v) in rows {
+            let _ = write!(h, "<tr><td>{}</td><td>{}</td></tr>", esc(k), esc(v));
+        }
+        h.push_str("</table></div>");
+    }
+    h.push_str("</div></section>\n");
+
+    // Comparison table.
+    let _ = write!(
+        h,
+        "<section id=\"comparison\"><h2>Methods compared</h2><table id=\"methods\">\
+         <thead><tr><th>method</th><th>completed</th><th>singular at (s)</th><th>min κ</th>\
+         <th>time below κ0 = {} (s)</th><th>max joint rate (°/s)</th>\
+         <th>max tracking error φ_e (°) / x (m) / y (m)</th><th>final error φ_e (°) / x (m) / y (m)</th>\
+         <th>reconfigurations</th><th>added time (s)</th></tr></thead><tbody>",
+        report.kappa0
+    );
+    for m in &report.methods {
+        let _ = write!(
+            h,
+            "<tr class=\"method\" data-method=\"{}\"><td>{}</td><td class=\"{}\">{}</td><td>{}</td><td>{}</td>\
+             <td>{}</td><td>{}</td><td>{} / {} / {}</td><td>{} / {} / {}</td><td>{}</td><td>{}</td></tr>",
+            esc(&m.method),
+            esc(&m.method),
+            if m.completed { "yes" } else { "no" },
+            if m.completed { "yes" } else { "no" },
+            m.singular_at.map(|t| num(t, 3)).unwrap_or_else(|| "–".into()),
+            num(m.min_kappa, 4),
+            num(m.time_below_kappa0, 2),
+            num(m.max_joint_rate_deg_s, 1),
+            sci(m.max_tracking_error[0]),
+            sci(m.max_tracking_error[1]),
+            sci(m.max_tracking_error[2]),
+            sci(m.final_error[0]),
+            sci(m.final_error[1]),
+            sci(m.final_error[2]),
+            m.reconfigurations,
+            num(m.added_time, 2),
+        );
+    }
+    h.push_str("</tbody></table>");
+    if !report.notes.is_empty() {
+        h.push_str("<ul class=\"notes\">");
+        for n in &report.notes {
+            let _ = write!(h, "<li>{}</li>", esc(n));
+        }
+        h.push_str("</ul>");
+    }
+    h.push_str("</section>\n");
+
+    // Animations.
+    if !report.animations.is_empty() {
+        h.push_str(
+            "<section id=\"animations\"><h2>Animations</h2>\
+             <div class=\"legend\"><span><i style=\"background:#0072b2\"></i>tracking</span>\
+             <span><i style=\"background:#d55e00\"></i>reconfiguring (quasi-self-motion)</span>\
+             <span><i style=\"background:#9aa3b2\"></i>desired end-effector path</span>\
+             <span>grey dot: system centre of mass (inertial origin)</span></div>",
+        );
+        for a in &report.animations {
+            let _ = write!(
+                h,
+                "<div class=\"anim\" data-method=\"{m}\"><h3>{m}</h3><svg xmlns=\"http://www.w3.org/2000/svg\"></svg>\
+                 <div class=\"controls\"><button type=\"button\">Play</button>\
+                 <select aria-label=\"speed\"><option value=\"1\">1×</option><option value=\"3\" selected>3×</option>\
+                 <option value=\"10\">10×</option></select><input type=\"range\" min=\"0\" value=\"0\">\
+                 <span class=\"time\"></span></div>\
+                 <script type=\"application/json\">{json}</script></div>",
+                m = esc(&a.method),
+                json = animation_json(a)
+            );
+        }
+        h.push_str("</section>\n");
+    }
+
+    // Figures.
+    h.push_str("<section id=\"figures\"><h2>Figures</h2>");
+    for f in &report.figures {
+        let _ = write!(
+            h,
+            "<figure id=\"{}\">{}<figcaption>{}</figcaption></figure>\n",
+            esc(&f.id),
+            inline_svg(&f.svg),
+            f.caption // captions are trusted HTML written by ffsr (may hold <b>)
+        );
+    }
+    h.push_str("</section>\n</main>\n");
+    let _ = write!(h, "<script>{PLAYER}</script>\n</body>\n</html>\n");
+    h
+}
+
+/// Base64 of `bytes`, for the embedded font.
+pub fn base64(bytes: &[u8]) -> String {
+    use base64::Engine as _;
+    base64::engine::general_purpose::STANDARD.encode(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_known_values() {
+        assert_eq!(base64(b""), "");
+        assert_eq!(base64(b"f"), "Zg==");
+        assert_eq!(base64(b"fo"), "Zm8=");
+        assert_eq!(base64(b"foo"), "Zm9v");
+        assert_eq!(base64(b"foobar"), "Zm9vYmFy");
+    }
+
+    #[test]
+    fn page_is_self_contained() {
+        let r = Report {
+            title: "t <1>".into(),
+            intro: "i".into(),
+            robot: vec![("mass".into(), "1 kg".into())],
+            scenario: vec![],
+            kappa0: 0.05,
+            methods: vec![MethodRow {
+                method: "qsm".into(),
+                completed: true,
+                singular_at: None,
+                min_kappa: 0.05,
+                time_below_kappa0: 0.0,
+                max_joint_rate_deg_s: 50.0,
+                max_tracking_error: [1e-12, 1e-11, 2e-11],
+                final_error: [0.0, 0.0, 0.0],
+                reconfigurations: 3,
+                added_time: 9.0,
+            }],
+            figures: vec![FigureBlock {
+                id: "f".into(),
+                caption: "c".into(),
+                svg: "<?xml version=\"1.0\"?><svg width=\"10\" height=\"10\" viewBox=\"0 0 10 10\"></svg>".into(),
+            }],
+            animations: vec![Animation {
+                method: "qsm".into(),
+                frames: vec![AnimFrame { t: 0.0, tau: 0.0, reconfiguring: false, base: [[0.0; 2]; 4], chain: vec![[1.0, 2.0]] }],
+                desired: vec![[1.0, 2.0]],
+            }],
+            notes: vec![],
+        };
+        let html = render(&r, "AAAA");
+        assert!(html.contains("t &lt;1&gt;"));
+        assert!(!html.contains("<?xml"));
+        assert!(html.contains("<svg class=\"fig\""));
+        assert!(html.contains("data-method=\"qsm\""));
+        // No resource is loaded from elsewhere (the only URL is the SVG namespace name).
+        for bad in ["src=\"http", "href=\"http", "url(http", "<link", "<script src"] {
+            assert!(!html.contains(bad), "{bad}");
+        }
+        assert_eq!(html, render(&r, "AAAA"));
+    }
+}
