@@ -337,9 +337,9 @@ pub fn render(report: &Report, font_base64: &str) -> String {
     // Figures.
     h.push_str("<section id=\"figures\"><h2>Figures</h2>");
     for f in &report.figures {
-        let _ = write!(
+        let _ = writeln!(
             h,
-            "<figure id=\"{}\">{}<figcaption>{}</figcaption></figure>\n",
+            "<figure id=\"{}\">{}<figcaption>{}</figcaption></figure>",
             esc(&f.id),
             inline_svg(&f.svg),
             f.caption // captions are trusted HTML written by ffsr (may hold <b>)
