@@ -74,8 +74,6 @@ pub struct Reconfiguration {
     harmonics: usize,
     max_joint_rate: f64,
     scaling: TimeScaling,
-    /// `t(s)` at the table nodes `s_j = j / TABLE` (rate-optimal scaling).
-    time_table: Vec<f64>,
     duration: f64,
     attitude_error: f64,
     iterations: usize,
@@ -91,7 +89,7 @@ pub struct ReconfigSample {
     pub joint_rates: Vec<f64>,
 }
 
-const TABLE: usize = 512;
+const TIME_PANELS: usize = 512;
 
 impl Reconfiguration {
     fn n(&self) -> usize {
@@ -140,43 +138,36 @@ impl Reconfiguration {
         d[..self.n()].iter().fold(0.0, |m: f64, v| m.max(v.abs()))
     }
 
-    /// `t(s)`, s, for the chosen scaling.
-    fn time_at(&self, s: f64) -> f64 {
-        match self.scaling {
-            TimeScaling::Uniform => s * self.duration,
-            TimeScaling::RateOptimal => {
-                let j = ((s * TABLE as f64).floor() as usize).min(TABLE - 1);
-                let s0 = j as f64 / TABLE as f64;
-                self.time_table[j] + gauss8(s0, s, |x| self.speed(x)) / self.max_joint_rate
-            }
-        }
-    }
-
-    /// `s(t)` by a safeguarded Newton iteration on `t(s) − t = 0` (`dt/ds = speed/ω_max`).
-    fn path_parameter(&self, t: f64, guess: f64) -> f64 {
+    /// `s(t)` from the previous sample `(t_prev, s_prev)`: a safeguarded Newton iteration on
+    /// `t_prev + ∫_{s_prev}^{s} speed/ω_max − t = 0` (`dt/ds = speed/ω_max`). The short
+    /// integral keeps each sample cheap; `t(s)` is continuous and increasing, so the bracket
+    /// `[s_prev, 1]` always holds the root.
+    fn path_parameter(&self, t: f64, t_prev: f64, s_prev: f64) -> f64 {
         if self.duration <= 0.0 {
             return 1.0;
         }
         if self.scaling == TimeScaling::Uniform {
             return (t / self.duration).clamp(0.0, 1.0);
         }
-        // Bracket from the monotone table.
-        let j = self.time_table.partition_point(|&v| v <= t).clamp(1, TABLE) - 1;
-        let (mut lo, mut hi) = (j as f64 / TABLE as f64, (j + 1) as f64 / TABLE as f64);
-        let mut s = guess.clamp(lo, hi);
+        let (mut lo, mut hi) = (s_prev, 1.0);
+        let w = self.max_joint_rate;
+        let mut s = (s_prev + (t - t_prev) * w / self.speed(s_prev).max(1e-300)).clamp(lo, hi);
         for _ in 0..60 {
-            let r = self.time_at(s) - t;
+            let r = t_prev + gauss4(s_prev, s, |x| self.speed(x)) / w - t;
             if r > 0.0 {
                 hi = s;
             } else {
                 lo = s;
             }
-            let slope = self.speed(s) / self.max_joint_rate;
+            if r.abs() <= 1e-13 {
+                return s;
+            }
+            let slope = self.speed(s) / w;
             let mut next = if slope > 0.0 { s - r / slope } else { f64::NAN };
             if !(next > lo && next < hi) {
                 next = 0.5 * (lo + hi);
             }
-            if (next - s).abs() <= 1e-14 || hi - lo <= 1e-14 || r.abs() <= 1e-13 {
+            if (next - s).abs() <= 1e-15 || hi - lo <= 1e-15 {
                 return next;
             }
             s = next;
@@ -200,9 +191,12 @@ impl Reconfiguration {
         loop {
             let t = k as f64 * dt;
             let last = k >= steps || t >= self.duration;
-            let guess = s_prev + dt * self.max_joint_rate / self.speed(s_prev).max(1e-300);
-            let (t, s) =
-                if last { (self.duration, 1.0) } else { (t, self.path_parameter(t, guess)) };
+            let t_prev = k.saturating_sub(1) as f64 * dt;
+            let (t, s) = if last {
+                (self.duration, 1.0)
+            } else {
+                (t, self.path_parameter(t, t_prev, s_prev))
+            };
             // Signed increment: φ0(s) stays the line integral even if s(t) were not monotone.
             if s != s_prev {
                 phi += gauss4(s_prev, s, |x| self.attitude_integrand(robot, x));
@@ -530,23 +524,20 @@ pub fn plan_reconfiguration(
         harmonics: k_max,
         max_joint_rate: opts.max_joint_rate,
         scaling: opts.time_scaling,
-        time_table: Vec::new(),
         duration: 0.0,
         attitude_error: r.abs(),
         iterations,
     };
     match opts.time_scaling {
         TimeScaling::RateOptimal => {
-            let mut table = Vec::with_capacity(TABLE + 1);
+            // T = ∫ max_i |θ'_i| ds / ω_max; the integrand has kinks where the fastest joint
+            // changes, so use many short panels (error O(h²) per kink, ~1e-7 s in all).
             let mut t = 0.0;
-            table.push(0.0);
-            for j in 0..TABLE {
-                let (s0, s1) = (j as f64 / TABLE as f64, (j + 1) as f64 / TABLE as f64);
+            for j in 0..TIME_PANELS {
+                let (s0, s1) = (j as f64 / TIME_PANELS as f64, (j + 1) as f64 / TIME_PANELS as f64);
                 t += gauss8(s0, s1, |x| plan.speed(x)) / opts.max_joint_rate;
-                table.push(t);
             }
             plan.duration = t;
-            plan.time_table = table;
         }
         TimeScaling::Uniform => {
             // Dense scan, then golden-section refinement of the fastest cell.
