@@ -1,9 +1,15 @@
 //! `ffsr`: command-line front end of the ffsr library.
 
+// Shared helpers that not every command uses yet.
+#[allow(dead_code)]
 mod args;
 mod cmd;
+#[allow(dead_code)]
 mod output;
+#[allow(dead_code)]
 mod plot;
+#[allow(dead_code)]
+mod report;
 mod robot_file;
 
 use clap::{Parser, Subcommand, ValueEnum};
