@@ -1,9 +1,15 @@
 //! `ffsr`: command-line front end of the ffsr library.
 
+// Shared helpers that not every command uses yet.
+#[allow(dead_code)]
 mod args;
 mod cmd;
+#[allow(dead_code)]
 mod output;
+#[allow(dead_code)]
 mod plot;
+#[allow(dead_code)]
+mod report;
 mod robot_file;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -26,6 +32,13 @@ struct Cli {
 enum Command {
     /// Pose, momentum row, generalized Jacobian and κ of one configuration
     Eval(cmd::eval::EvalArgs),
+    /// Joint angles of a pose at a given base attitude, both elbow branches (virtual manipulator;
+    /// an unreachable pose prints no solutions and the reason, exit 0)
+    Ik(cmd::ik::IkArgs),
+    /// Base attitude and joints of a pose that maximise κ (the max-κ module)
+    BestAttitude(cmd::best_attitude::BestAttitudeArgs),
+    /// Poses without quasi-self-motion: figures and CSV, or the base attitudes of one pose
+    NoQsmRegion(cmd::no_qsm_region::NoQsmRegionArgs),
     /// Singular surface M(θ1, θ2) = 0 (every θ3) as CSV and figures
     Surface(cmd::surface::SurfaceArgs),
 }
@@ -51,6 +64,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Eval(a) => cmd::eval::run(a),
+        Command::Ik(a) => cmd::ik::run(a),
+        Command::BestAttitude(a) => cmd::best_attitude::run(a),
+        Command::NoQsmRegion(a) => cmd::no_qsm_region::run(a),
         Command::Surface(a) => cmd::surface::run(a),
     };
     match result {

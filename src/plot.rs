@@ -34,10 +34,13 @@ pub enum Style {
     Thin,
     /// Dots of the given radius in pixels.
     Points(u32),
-    /// Filled polygons (a `NaN` point separates polygons), opaque, in the series colour
-    /// lightened towards white by the given percentage (0 = full colour). Series are drawn in
-    /// order, so a caller can sort polygons far-to-near for a 3-D look.
-    Fill(u8),
+    /// Filled polygon (the points in order, closed automatically), drawn translucent so what
+    /// lies under it stays visible; a `NaN` point starts a new polygon. For shading regions.
+    Fill,
+    /// Filled polygons like [`Style::Fill`] but opaque, in the series colour lightened towards
+    /// white by the given percentage (0 = full colour); not in the legend. Series are drawn in
+    /// order, so a caller can sort polygons far to near for a shaded 3-D look.
+    Shaded(u8),
     /// The series label written, centred, at each point, in the given font size (px); not in
     /// the legend. For annotations and the axes of projected (3-D) views.
     Text(u32),
@@ -62,6 +65,9 @@ impl Series {
     }
     pub fn points(label: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Series {
         Series { label: label.into(), points, style: Style::Points(2), color }
+    }
+    pub fn fill(label: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Series {
+        Series { label: label.into(), points, style: Style::Fill, color }
     }
 }
 
@@ -186,6 +192,25 @@ where
                     first = false;
                 }
             }
+            Style::Fill => {
+                let shade = c.mix(0.22);
+                let mut first = true;
+                for seg in s.points.split(|q| !in_x(q.0) || !in_x(q.1)) {
+                    if seg.len() < 3 {
+                        continue;
+                    }
+                    let drawn = chart
+                        .draw_series(std::iter::once(Polygon::new(seg.to_vec(), shade.filled())))
+                        .map_err(|e| anyhow!("drawing failed: {e:?}"))?;
+                    if first && !s.label.is_empty() {
+                        drawn.label(&s.label).legend(move |(x, y)| {
+                            Rectangle::new([(x, y - 5), (x + 18, y + 5)], shade.filled())
+                        });
+                        legend = true;
+                    }
+                    first = false;
+                }
+            }
             Style::Points(r) => {
                 let drawn = chart
                     .draw_series(
@@ -202,7 +227,7 @@ where
                     legend = true;
                 }
             }
-            Style::Fill(lightness) => {
+            Style::Shaded(lightness) => {
                 let t = f64::from(lightness.min(100)) / 100.0;
                 let mix = |v: u8| (f64::from(v) + (255.0 - f64::from(v)) * t).round() as u8;
                 let fill = RGBColor(mix(c.0), mix(c.1), mix(c.2));
@@ -277,10 +302,7 @@ pub fn save(fig: &Figure, dir: &Path, stem: &str) -> Result<()> {
     crate::output::write_atomic(&dir.join(format!("{stem}.svg")), svg.as_bytes())?;
     let png = dir.join(format!("{stem}.png"));
     let tmp = dir.join(format!(".{stem}.tmp-{}.png", std::process::id()));
-    let drawn = (|| {
-        let root = BitMapBackend::new(&tmp, fig.size).into_drawing_area();
-        draw_figure(root, fig)
-    })();
+    let drawn = draw_figure(BitMapBackend::new(&tmp, fig.size).into_drawing_area(), fig);
     let result = drawn.and_then(|_| {
         std::fs::rename(&tmp, &png).with_context(|| format!("cannot write {}", png.display()))
     });

@@ -213,9 +213,8 @@ pub fn surface_3d_figure(surface: &Surface) -> Figure {
 
     // Quads between consecutive branch points about 2° apart, full θ3 height.
     let light = {
-        let l = [-0.45, -0.75, 0.5];
-        let n = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]) as f64;
-        let n = n.sqrt();
+        let l = [-0.45f64, -0.75, 0.5];
+        let n = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
         [l[0] / n, l[1] / n, l[2] / n]
     };
     let eye = v.toward_viewer();
@@ -228,7 +227,7 @@ pub fn surface_3d_figure(surface: &Surface) -> Figure {
                 pts.push(p);
             }
         }
-        if let (Some(&last), true) = (b.last(), pts.len() >= 1) {
+        if let Some(&last) = b.last() {
             let last = (unit(last.0), unit(last.1));
             if pts.last() != Some(&last) {
                 pts.push(last);
@@ -252,7 +251,7 @@ pub fn surface_3d_figure(surface: &Surface) -> Figure {
             let quad = Series {
                 label: String::new(),
                 points: pts3.iter().map(|&r| v.project(r)).collect(),
-                style: Style::Fill(lightness),
+                style: Style::Shaded(lightness),
                 color: 0,
             };
             let rim = |z: f64| {

@@ -8,15 +8,29 @@
 //! - [`model`]: the robot (masses, inertias, lengths) and its constant derived quantities;
 //! - [`kinematics`]: poses, momentum constraint, generalized Jacobian, virtual manipulator;
 //! - [`nonholonomic`]: base attitude integrated along a joint path (angular momentum);
+//! - [`ik`]: virtual-manipulator position IK for a given base attitude (Eqs. 46–69);
+//! - [`max_kappa`]: the base attitude that maximises κ for a fixed pose (Sec. 5.3.2);
+//! - [`no_qsm`]: poses without quasi-self-motion and the reachable base attitudes (Sec. 5.3.3);
+//! - [`reconfigure`]: the Basis-Algorithm joint reconfiguration behind a quasi-self-motion;
+//! - [`angle`]: wrapping and unwrapping of angles;
 //! - [`singularity`]: the singular surface `M(θ1, θ2) = 0` of a three-link robot (Sec. 4);
 //!
 //! Angles are radians, lengths metres, masses kilograms, inertias kg m², everywhere in the
 //! library. Conversion to degrees belongs to front ends.
 
+// Index loops mirror the sums of the equations (Σ_i w_ij …); iterator chains would hide them.
+#![allow(clippy::needless_range_loop)]
+
+pub mod angle;
 pub mod error;
+pub mod ik;
 pub mod kinematics;
+pub mod max_kappa;
 pub mod model;
+pub mod no_qsm;
 pub mod nonholonomic;
+mod quadrature;
+pub mod reconfigure;
 pub mod singularity;
 
 pub use error::Error;

@@ -38,10 +38,26 @@
 //! safeguard. The paper asks for a `θ2` step "such that the curve is monotonic in each
 //! subinterval"; a uniform grid can never promise that near a tangency (two roots arbitrarily
 //! close). We insert the two stationary points of `M` in `θ2` (`θ2 = atan2(γ, β)` and that `+ π`)
-//! into the sub-grid, so every subinterval *is* monotone: each holds at most one root, and a root
-//! is missed only if it is a double root exactly at a stationary point, which is caught as a
-//! (near-)zero there. The uniform sub-grid therefore only shortens the brackets.
+//! into the sub-grid, so every subinterval *is* monotone and holds at most one root; a double
+//! root sits at a stationary point itself. A breakpoint value within the rounding bound
+//! `4ε(|α| + |β| + |γ|)` counts as an exact zero and is kept once, never also bracketed: that
+//! covers double roots, roots on grid points (`M(0, 0) = 0`) and roots on the `±π` seam (where
+//! the computed `M(θ1, π)` and `M(θ1, −π)` can differ in sign). So the uniform sub-grid only
+//! shortens the brackets; completeness does not depend on it.
+//!
+//! Grids: `n = ⌈2π/step⌉` columns `θ1 = π·((2j − n)/n)` and likewise for the `θ2` sub-grid, a
+//! form that is exactly symmetric (`θ → −θ` maps grid points onto grid points) and contains
+//! `−π` (and `0` for even `n`), so Property 2 holds for the computed roots, not only for `M`.
+//!
+//! # Branches
+//!
+//! The zero set is a union of closed curves on the torus. Each is traced from a not yet visited
+//! sweep root by predictor–corrector continuation (tangent predictor, Newton projection onto
+//! `M = 0`, arclength step halved on a large correction or a sharp turn), marking the sweep
+//! roots on the columns it crosses, until it returns to its seed; then it is cut at the `±π`
+//! seams for drawing.
 
+use crate::angle::{angle_diff, wrap_pi};
 use crate::error::Error;
 use crate::kinematics::State;
 use crate::model::Robot;
@@ -49,7 +65,7 @@ use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Newton/bisection stops when the last step is at most this, rad.
+/// A root is accepted when Newton's correction `|M/M'|` is at most this, rad.
 pub const ROOT_TOLERANCE: f64 = 1e-12;
 
 /// `I_ω(θ) · det J_g(θ)` straight from the kinematics (Eqs. 10, 15–19, 30), kg m⁴.
@@ -208,18 +224,10 @@ impl Section {
     }
 }
 
-/// Angle into `[−π, π)`.
+/// Angle into `[−π, π)`, the sweep's range ([`crate::angle::wrap_pi`] gives `(−π, π]`); exact
+/// for angles already in range, so mirrored grid columns stay bit-exact.
 fn wrap(a: f64) -> f64 {
-    if (-PI..PI).contains(&a) {
-        return a; // exact for angles already in range (keeps grid columns bit-exact)
-    }
-    let w = (a + PI).rem_euclid(2.0 * PI) - PI;
-    if w >= PI { w - 2.0 * PI } else { w }
-}
-
-/// Signed difference `a − b` on the circle, in `[−π, π)`.
-fn angle_diff(a: f64, b: f64) -> f64 {
-    wrap(a - b)
+    if (-PI..PI).contains(&a) { a } else { -wrap_pi(-a) }
 }
 
 /// Number of grid points of a periodic grid over `[−π, π)` with spacing at most `step`.
@@ -286,10 +294,26 @@ impl Subgrid {
 }
 
 /// Roots `θ2 ∈ [−π, π)` of `M(θ1, ·)` on one column, sorted (Sec. 4, Steps 2–3), with a
-/// `θ2` sub-grid of spacing at most `subgrid_step` (rad, > 0). See the module docs for why no
-/// root is missed.
-pub fn section_roots(m: &SingularFunction, theta1: f64, subgrid_step: f64) -> Vec<f64> {
-    Subgrid::new(subgrid_step).roots(&m.section(theta1))
+/// `θ2` sub-grid of spacing at most `subgrid_step` (rad, in `(0, π]`). See the module docs for
+/// why no root is missed.
+pub fn section_roots(
+    m: &SingularFunction,
+    theta1: f64,
+    subgrid_step: f64,
+) -> Result<Vec<f64>, Error> {
+    if !theta1.is_finite() {
+        return Err(Error::NotFinite { what: "θ1".into() });
+    }
+    check_step(subgrid_step, PI, "surface sub-grid step")?;
+    Ok(Subgrid::new(subgrid_step).roots(&m.section(theta1)))
+}
+
+fn check_step(v: f64, max: f64, what: &str) -> Result<(), Error> {
+    if v.is_finite() && v > 0.0 && v <= max {
+        Ok(())
+    } else {
+        Err(Error::InvalidArgument { what: format!("{what} must be in (0, {max}] rad, got {v}") })
+    }
 }
 
 /// Settings of [`singular_surface`]. All angles in rad.
@@ -317,18 +341,9 @@ impl Default for SurfaceOptions {
 
 impl SurfaceOptions {
     fn validate(&self) -> Result<(), Error> {
-        let check = |v: f64, max: f64, what: &str| {
-            if v.is_finite() && v > 0.0 && v <= max {
-                Ok(())
-            } else {
-                Err(Error::InvalidArgument {
-                    what: format!("{what} must be in (0, {max}] rad, got {v}"),
-                })
-            }
-        };
-        check(self.step, PI, "surface step")?;
-        check(self.subgrid_step, PI, "surface sub-grid step")?;
-        check(self.trace_step, 5f64.to_radians(), "surface trace step")
+        check_step(self.step, PI, "surface step")?;
+        check_step(self.subgrid_step, PI, "surface sub-grid step")?;
+        check_step(self.trace_step, 5f64.to_radians(), "surface trace step")
     }
 }
 
@@ -340,8 +355,9 @@ pub struct Surface {
     /// The `θ1` column step actually used (divides `2π`), rad.
     pub step: f64,
     /// Roots `(θ1, θ2)` found by the sweep, `θ1` on the column grid, `θ2 ∈ [−π, π)`, sorted by
-    /// `θ1` then `θ2`; each satisfies `|M| ≲ 1e-15 · max|M|` and lies within `ROOT_TOLERANCE`
-    /// of the exact root.
+    /// `θ1` then `θ2`, each once. Each is within `ROOT_TOLERANCE` of the exact root (a last
+    /// Newton correction that small), and the closed form gives `|M| ≲ 1e-15 · Σ|c_i|` there
+    /// (the kinematic `I_ω det J_g` ≲ 1e-13 · Σ|c_i|, its own rounding).
     pub roots: Vec<(f64, f64)>,
     /// Connected polylines along `M = 0` traced by continuation, in `[−π, π]²`. A closed curve
     /// of the torus is cut where it crosses `θ1 = ±π` or `θ2 = ±π` (the cut points lie on the
@@ -845,9 +861,10 @@ mod tests {
         // Every 4th column of the default 2° grid (the ±180° and 0° columns among them), plus
         // off-grid columns.
         let mut cols: Vec<f64> = (0..180).step_by(4).map(|j| grid_point(j, 180)).collect();
-        cols.extend([0.0123, -1.9876, 2.71828, -3.14159, 3.14159]);
+        // (near ±π: off-grid columns just inside the seam)
+        cols.extend([0.0123, -1.9876, 2.7, -PI + 2e-6, PI - 2e-6]);
         for t1 in cols {
-            let roots = section_roots(&m, t1, sub);
+            let roots = section_roots(&m, t1, sub).unwrap();
             let changes = brute_sign_changes(&r, t1, 36000); // 0.01°
             for iv in &changes {
                 assert!(
@@ -997,7 +1014,7 @@ mod tests {
             if excess(mid) < 0.0 { lo = mid } else { hi = mid }
         }
         for t1 in [lo - 1e-12, lo - 1e-8, -(lo - 1e-8)] {
-            let roots = section_roots(&m, t1, opts.subgrid_step);
+            let roots = section_roots(&m, t1, opts.subgrid_step).unwrap();
             let exact = closed_form_roots(&m.section(t1));
             assert_eq!(roots.len(), 2, "θ1 = {t1}: {roots:?}");
             // Both roots in one sub-grid interval: a sign test on the grid alone misses them.
@@ -1009,7 +1026,9 @@ mod tests {
                 assert!(roots.iter().any(|&x| in_interval(x, iv)), "θ1 = {t1}: missed {iv:?}");
             }
         }
-        assert!(section_roots(&m, hi + 1e-8, opts.subgrid_step).is_empty());
+        assert!(section_roots(&m, hi + 1e-8, opts.subgrid_step).unwrap().is_empty());
+        assert!(section_roots(&m, 0.1, 0.0).is_err());
+        assert!(section_roots(&m, f64::NAN, 0.1).is_err());
     }
 
     #[test]
