@@ -1,10 +1,11 @@
 //! Figures of a plan, after the paper's Figs. 7–9: κ(t) with κ0, the θ1–θ2 joint trajectory
-//! (over the singular surface, once `ffsr::singularity` is available), joint rates, end-effector
-//! pose and pose errors, and for DLS the damping factors (Fig. 8b).
+//! over the singular surface, joint rates, end-effector pose and pose errors, and for DLS the
+//! damping factors (Fig. 8b).
 
 use crate::plot::{Figure, Panel, Series};
 use ffsr::Robot;
 use ffsr::planner::{Phase, Plan, Record, Scenario};
+use ffsr::singularity::{Surface, SurfaceOptions, singular_surface};
 
 /// Most points drawn per series: plenty for a 1 000-pixel-wide panel, and it keeps the SVGs
 /// small. Phase boundaries and the last record are always kept.
@@ -123,23 +124,125 @@ pub fn kappa_figure(plan: &Plan) -> Figure {
         series,
         x_range: Some((0.0, t_end.max(1e-9))),
         y_range: Some((0.0, y_max.max(1e-9))),
+        ..Panel::default()
     })
 }
 
-/// Singular curves `M(θ1, θ2) = 0` in degrees over the given ranges.
-///
-/// HOOK: the singular-surface module `ffsr::singularity` (branch `surface`) is not merged into
-/// this build yet, so this draws nothing and [`joint_space_figure`] shows the trajectory alone.
-/// Once it lands, return its zero curves here as `Series::points(.., 6)`.
-pub fn singular_surface_series(
-    _robot: &Robot,
-    _theta1_deg: (f64, f64),
-    _theta2_deg: (f64, f64),
-) -> Vec<Series> {
-    Vec::new()
+/// The parts of a polyline inside the box `xr × yr`, separated by NaN points (plotters clamps
+/// points outside the chart to its edges instead of clipping, so we clip: Liang–Barsky).
+fn clip_polyline(pts: &[(f64, f64)], xr: (f64, f64), yr: (f64, f64)) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut pen_at: Option<(f64, f64)> = None;
+    for w in pts.windows(2) {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        let (dx, dy) = (x1 - x0, y1 - y0);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        let mut inside = true;
+        for (p, q) in [(-dx, x0 - xr.0), (dx, xr.1 - x0), (-dy, y0 - yr.0), (dy, yr.1 - y0)] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    inside = false;
+                }
+            } else {
+                let r = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(r);
+                } else {
+                    t1 = t1.min(r);
+                }
+            }
+        }
+        if !inside || t0 > t1 {
+            pen_at = None;
+            continue;
+        }
+        let a = (x0 + t0 * dx, y0 + t0 * dy);
+        let b = (x0 + t1 * dx, y0 + t1 * dy);
+        if pen_at != Some(a) {
+            if !out.is_empty() {
+                out.push((f64::NAN, f64::NAN));
+            }
+            out.push(a);
+        }
+        out.push(b);
+        pen_at = if t1 < 1.0 { None } else { Some(b) };
+    }
+    out
 }
 
-/// The joint trajectory in the θ1–θ2 plane (Figs. 7b, 8c, 9b), over the singular surface.
+/// The singular surface of the robot for the joint figure (`None` if it cannot be computed,
+/// e.g. for a robot without three links; the figure then shows the trajectory alone).
+pub fn plan_surface(robot: &Robot) -> Option<Surface> {
+    singular_surface(robot, &SurfaceOptions::default(), None).ok()
+}
+
+/// Singular curves `M(θ1, θ2) = 0` (any θ3; [`ffsr::singularity`]) in degrees inside the box
+/// `θ1 ∈ theta1_deg`, `θ2 ∈ theta2_deg`, repeated by multiples of 360° (the surface is
+/// 2π-periodic and a trajectory need not stay in [−180°, 180°]).
+pub fn singular_surface_series(
+    surface: &Surface,
+    theta1_deg: (f64, f64),
+    theta2_deg: (f64, f64),
+) -> Vec<Series> {
+    // Periods k with [−180 + 360k, 180 + 360k] meeting the range.
+    let periods = |(lo, hi): (f64, f64)| {
+        let first = ((lo - 180.0) / 360.0).ceil() as i64;
+        let last = ((hi + 180.0) / 360.0).floor() as i64;
+        first..=last
+    };
+    let mut out = Vec::new();
+    for k1 in periods(theta1_deg) {
+        for k2 in periods(theta2_deg) {
+            let (o1, o2) = (360.0 * k1 as f64, 360.0 * k2 as f64);
+            for b in &surface.branches {
+                let pts: Vec<(f64, f64)> =
+                    b.iter().map(|p| (p.0.to_degrees() + o1, p.1.to_degrees() + o2)).collect();
+                let clipped = clip_polyline(&pts, theta1_deg, theta2_deg);
+                if !clipped.is_empty() {
+                    let label = if out.is_empty() { "singular surface M = 0" } else { "" };
+                    out.push(Series::line(label, clipped, 6));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// One θ1–θ2 panel: surface, trajectory by phase, start and end.
+/// The view is `xr × yr`; the surface is drawn inside `clip` (a part of the view).
+fn joint_panel(
+    plan: &Plan,
+    surface: Option<&Surface>,
+    (xr, yr): ((f64, f64), (f64, f64)),
+    clip: ((f64, f64), (f64, f64)),
+    title: String,
+) -> Panel {
+    let r = &plan.records;
+    let mut series =
+        surface.map(|s| singular_surface_series(s, clip.0, clip.1)).unwrap_or_default();
+    let mut traj = by_phase(plan, ["tracking", "reconfiguration"], 0, |q| {
+        (q.joints[0].to_degrees(), q.joints[1].to_degrees())
+    });
+    if traj.len() == 1 {
+        traj[0].label = "trajectory".into();
+    }
+    series.extend(traj);
+    let deg = |q: &Record| (q.joints[0].to_degrees(), q.joints[1].to_degrees());
+    series.push(Series::points("start S", vec![deg(&r[0])], 2));
+    series.push(Series::points("end", vec![deg(r.last().expect("records"))], 7));
+    Panel {
+        title,
+        x_label: "θ1 (°)".into(),
+        y_label: "θ2 (°)".into(),
+        series,
+        x_range: Some(xr),
+        y_range: Some(yr),
+        ..Panel::default()
+    }
+}
+
+/// The joint trajectory in the θ1–θ2 plane over the singular surface (Figs. 7b, 8c, 9b–c):
+/// the whole torus [−180°, 180°]² (widened if the trajectory leaves it) and a close-up.
 pub fn joint_space_figure(robot: &Robot, plan: &Plan) -> Figure {
     let r = &plan.records;
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
@@ -154,37 +257,28 @@ pub fn joint_space_figure(robot: &Robot, plan: &Plan) -> Figure {
         let p = 0.08 * (hi - lo).max(1.0);
         (lo - p, hi + p)
     };
-    let (xr, yr) = (pad(x0, x1), pad(y0, y1));
-    let mut series = singular_surface_series(robot, xr, yr);
-    let has_surface = !series.is_empty();
-    series.extend(by_phase(plan, ["tracking", "reconfiguration"], 0, |q| {
-        (q.joints[0].to_degrees(), q.joints[1].to_degrees())
-    }));
-    let first = &r[0];
-    let last = r.last().expect("records");
-    series.push(Series::points(
-        "start S",
-        vec![(first.joints[0].to_degrees(), first.joints[1].to_degrees())],
-        2,
-    ));
-    series.push(Series::points(
-        "end",
-        vec![(last.joints[0].to_degrees(), last.joints[1].to_degrees())],
-        7,
-    ));
-    let what = if has_surface {
-        "Joint trajectory over the singular surface"
-    } else {
-        "Joint trajectory (θ1, θ2)"
-    };
-    Figure::single(Panel {
-        title: title(plan, what),
-        x_label: "θ1 (°)".into(),
-        y_label: "θ2 (°)".into(),
-        series,
-        x_range: Some(xr),
-        y_range: Some(yr),
-    })
+    let (xr, mut yr) = (pad(x0, x1), pad(y0, y1));
+    // Room above the trajectory for the legend.
+    yr.1 += 0.3 * (yr.1 - yr.0);
+    let surface = plan_surface(robot);
+    // The torus [−180°, 180°]² (or wider if the trajectory leaves it), with room on top for
+    // the legend; the surface is drawn on the torus part only.
+    let full = ((x0.min(-180.0), x1.max(180.0)), (y0.min(-180.0), y1.max(180.0)));
+    let full_view = (full.0, (full.1.0, full.1.1 + 0.3 * (full.1.1 - full.1.0)));
+    let what = if surface.is_some() { "over the singular surface" } else { "(θ1, θ2)" };
+    let panels = vec![
+        joint_panel(
+            plan,
+            surface.as_ref(),
+            full_view,
+            full,
+            title(plan, &format!("Joint trajectory {what}")),
+        ),
+        joint_panel(plan, surface.as_ref(), (xr, yr), (xr, yr), "Close-up".into()),
+    ];
+    let mut fig = Figure::grid(panels, 2);
+    fig.size = (1600, 680);
+    fig
 }
 
 /// Joint rate commands (Figs. 7c, 8d, 9d), with the joint-rate limit.
@@ -213,6 +307,7 @@ pub fn rates_figure(plan: &Plan) -> Figure {
         series,
         x_range: Some((0.0, t_end.max(1e-9))),
         y_range,
+        ..Panel::default()
     })
 }
 
@@ -242,6 +337,7 @@ pub fn pose_figure(plan: &Plan) -> Figure {
             y_range: Some(with_headroom(&series)),
             series,
             x_range: Some((0.0, t_end)),
+            ..Panel::default()
         });
     }
     for (name, unit, f) in coords {
@@ -253,6 +349,7 @@ pub fn pose_figure(plan: &Plan) -> Figure {
             y_range: Some(with_headroom(&series)),
             series,
             x_range: Some((0.0, t_end)),
+            ..Panel::default()
         });
     }
     let mut fig = Figure::grid(panels, 3);
@@ -272,5 +369,6 @@ pub fn damping_figure(plan: &Plan) -> Figure {
         y_range: Some(with_headroom(&series)),
         series,
         x_range: Some((0.0, plan.total_time().max(1e-9))),
+        ..Panel::default()
     })
 }

@@ -1,4 +1,8 @@
 //! One module per subcommand.
 
+pub mod best_attitude;
 pub mod eval;
+pub mod ik;
+pub mod no_qsm_region;
 pub mod plan;
+pub mod surface;

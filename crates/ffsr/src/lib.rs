@@ -13,6 +13,7 @@
 //! - [`no_qsm`]: poses without quasi-self-motion and the reachable base attitudes (Sec. 5.3.3);
 //! - [`reconfigure`]: the Basis-Algorithm joint reconfiguration behind a quasi-self-motion;
 //! - [`angle`]: wrapping and unwrapping of angles;
+//! - [`singularity`]: the singular surface `M(θ1, θ2) = 0` of a three-link robot (Sec. 4);
 //! - [`path`]: desired end-effector paths `X_d(τ)` (trapezoidal profiles, waypoints);
 //! - [`planner`]: resolved motion rate control with none / DLS / quasi-self-motion;
 //!
@@ -34,6 +35,7 @@ pub mod path;
 pub mod planner;
 mod quadrature;
 pub mod reconfigure;
+pub mod singularity;
 
 pub use error::Error;
 pub use kinematics::{Pose, State};
