@@ -6,8 +6,8 @@ mod args;
 mod cmd;
 #[allow(dead_code)]
 mod output;
-#[allow(dead_code)]
 mod plan_figures;
+#[allow(dead_code)]
 mod plot;
 #[allow(dead_code)]
 mod report;

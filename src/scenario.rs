@@ -416,6 +416,21 @@ mod tests {
     }
 
     #[test]
+    fn robot_file_is_relative_to_the_scenario() {
+        let dir = tempfile::tempdir().unwrap();
+        let robot = "[base]\nmass = 500.0\ninertia = 62.5\njoint_offset = 0.5\n\
+            [[link]]\nmass = 100.0\ninertia = 200.0\nlength = 5.0\ncom = 0.5\n\
+            [[link]]\nmass = 120.0\ninertia = 360.0\nlength = 6.0\ncom = 0.5\n\
+            [[link]]\nmass = 150.0\ninertia = 612.5\nlength = 7.0\ncom = 0.5\n";
+        std::fs::write(dir.path().join("arm.toml"), robot).unwrap();
+        let text = EXAMPLE.replace("robot = \"paper\"", "robot = \"arm.toml\"");
+        let s = parse_scenario(&text, dir.path()).unwrap();
+        assert_eq!(s.robot.links()[0].inertia, 200.0);
+        // Relative to the scenario's folder, not the working directory.
+        assert!(parse_scenario(&text, Path::new("/nonexistent")).is_err());
+    }
+
+    #[test]
     fn inline_robot_and_waypoints() {
         let text = r#"
 integrator = "euler"

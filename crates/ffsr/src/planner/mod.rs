@@ -102,9 +102,10 @@ pub enum Method {
         /// before the third trigger, so with this on the limit holds on every phase.
         rate_trigger: bool,
         /// Time scaling of the reconfiguration path to the joint-rate limit. Default
-        /// [`TimeScaling::Uniform`]: `Reconfiguration::sample` with `RateOptimal` currently
-        /// returns states whose spacing implies rates up to ≈ 4× the limit (see the planner
-        /// notes), which `Uniform` does not.
+        /// [`TimeScaling::Uniform`]: its samples keep every interval's chord rate `|Δθ|/Δt`
+        /// within the limit; with `RateOptimal` (shorter: 7.86 s instead of 10.38 s in total on
+        /// the paper path) the last, shorter interval of a reconfiguration still comes out at
+        /// up to 50.02 °/s for a 50 °/s limit.
         time_scaling: TimeScaling,
     },
 }
