@@ -3,7 +3,7 @@
 //!
 //! The pieces are public so other commands (e.g. a demo) can run plans and write the same
 //! outputs without going through the process boundary: [`run_plan`], [`write_outputs`],
-//! [`summary_json`], [`trajectory_csv`], [`print_text`] and `crate::plan_figures`.
+//! [`summary_json`], [`trajectory_csv`], [`text_summary`] and `crate::plan_figures`.
 
 use crate::Format;
 use crate::output::{ensure_dir, json_text, write_atomic};
@@ -14,6 +14,7 @@ use ffsr::State;
 use ffsr::planner::{Integrator, Method, Plan, Scenario, TimeScaling};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -103,11 +104,15 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
     let plan = run_plan(&scenario)?;
     let summary = write_outputs(&args.out, &label, &scenario, &plan)?;
-    match args.format {
-        Format::Json => print!("{}", json_text(&summary)),
-        Format::Text => print_text(&label, &scenario, &plan, &args.out),
+    let text = match args.format {
+        Format::Json => json_text(&summary),
+        Format::Text => text_summary(&label, &scenario, &plan, &args.out),
+    };
+    // A closed pipe (`| head`) is the reader's choice, not an error.
+    match std::io::stdout().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 /// Names of the files [`write_outputs`] writes (figures as PNG and SVG).
@@ -285,9 +290,11 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
 }
 
 /// The human-readable summary.
-pub fn print_text(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) {
+pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -> String {
+    let mut out = String::new();
     let o = &plan.options;
-    println!(
+    let _ = writeln!(
+        out,
         "scenario {label}: method {}, {} at {} s, feedback gain {} 1/s, joint-rate limit {} °/s",
         plan.method,
         o.integrator.name(),
@@ -296,13 +303,15 @@ pub fn print_text(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) {
         o.max_joint_rate.to_degrees()
     );
     if plan.completed {
-        println!(
+        let _ = writeln!(
+            out,
             "completed the {:.3} s path in {:.3} s",
             scenario.path.duration(),
             plan.total_time()
         );
     } else {
-        println!(
+        let _ = writeln!(
+            out,
             "stopped at t = {:.3} s (path time {:.3} of {:.3} s)",
             plan.total_time(),
             plan.path_time(),
@@ -310,40 +319,51 @@ pub fn print_text(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) {
         );
     }
     if let Some(reason) = &plan.stop_reason {
-        println!("{reason}");
+        let _ = writeln!(out, "{reason}");
     }
     match plan.threshold {
         Some(k0) => {
-            print!(
+            let _ = write!(
+                out,
                 "κ: min {:.5} overall, {:.5} while tracking (κ0 = {k0})",
                 plan.min_kappa(),
                 plan.min_tracking_kappa()
             );
             match plan.first_below(k0) {
-                Some(r) => println!("; first below κ0 at t = {:.3} s (κ = {:.5})", r.t, r.kappa),
-                None => println!("; never below κ0"),
+                Some(r) => {
+                    let _ =
+                        writeln!(out, "; first below κ0 at t = {:.3} s (κ = {:.5})", r.t, r.kappa);
+                }
+                None => {
+                    let _ = writeln!(out, "; never below κ0");
+                }
             }
         }
-        None => println!("κ: min {:.5}", plan.min_kappa()),
+        None => {
+            let _ = writeln!(out, "κ: min {:.5}", plan.min_kappa());
+        }
     }
-    println!("largest joint rate: {:.3} °/s", plan.max_joint_rate().to_degrees());
+    let _ = writeln!(out, "largest joint rate: {:.3} °/s", plan.max_joint_rate().to_degrees());
     let m = plan.max_tracking_error();
     let f = plan.final_error();
-    println!(
+    let _ = writeln!(
+        out,
         "tracking error X_e − X_d, largest while tracking: {:.3e}°, {:.3e} m, {:.3e} m",
         m[0].to_degrees(),
         m[1],
         m[2]
     );
-    println!("final error: {:.6}°, {:.6} m, {:.6} m", f[0].to_degrees(), f[1], f[2]);
+    let _ = writeln!(out, "final error: {:.6}°, {:.6} m, {:.6} m", f[0].to_degrees(), f[1], f[2]);
     if !plan.reconfigurations.is_empty() {
-        println!(
+        let _ = writeln!(
+            out,
             "reconfigurations: {} (total {:.3} s)",
             plan.reconfigurations.len(),
             plan.reconfiguration_time()
         );
         for (i, r) in plan.reconfigurations.iter().enumerate() {
-            println!(
+            let _ = writeln!(
+                out,
                 "  {}. t {:.3} → {:.3} s ({:.3} s) at τ = {:.3} s, trigger {}, amplitude {:.2}°, \
                  κ {:.4} → {:.4}, loop closure {:.1e}",
                 i + 1,
@@ -359,5 +379,6 @@ pub fn print_text(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) {
             );
         }
     }
-    println!("wrote {} files to {}", output_files(plan).len(), dir.display());
+    let _ = writeln!(out, "wrote {} files to {}", output_files(plan).len(), dir.display());
+    out
 }

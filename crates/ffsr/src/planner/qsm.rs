@@ -43,7 +43,11 @@ pub(super) fn reconfigure(
     let start = at.state();
     let before = at.pose;
     let mk = MaxKappaOptions { grid_step, ..MaxKappaOptions::default() };
-    let best = best_attitude(robot, &before, Some(&start), &mk)?;
+    // Library errors get the time of the trigger, so a failing run says where it failed.
+    let at_t = |e: Error| Error::InvalidArgument {
+        what: format!("qsm: reconfiguration at t = {t:.3} s (τ = {tau:.3} s) failed: {e}"),
+    };
+    let best = best_attitude(robot, &before, Some(&start), &mk).map_err(at_t)?;
     if best.kappa <= threshold {
         return Err(Error::InvalidArgument {
             what: format!(
@@ -61,7 +65,7 @@ pub(super) fn reconfigure(
     if let Some(h) = harmonics {
         ro.harmonics = h;
     }
-    let rec = plan_reconfiguration(robot, &start, &best.state, &ro)?;
+    let rec = plan_reconfiguration(robot, &start, &best.state, &ro).map_err(at_t)?;
     let samples = rec.sample(robot, options.step);
 
     let desired = at.desired;
