@@ -1,15 +1,10 @@
 //! `ffsr`: command-line front end of the ffsr library.
 
-// Shared helpers that not every command uses yet.
-#[allow(dead_code)]
 mod args;
 mod cmd;
-#[allow(dead_code)]
 mod output;
 mod plan_figures;
-#[allow(dead_code)]
 mod plot;
-#[allow(dead_code)]
 mod report;
 mod robot_file;
 mod scenario;
@@ -32,6 +27,9 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// The paper's whole study in one command: surface, no-QSM region, the three planners,
+    /// and an HTML report (DIR/index.html)
+    Demo(cmd::demo::DemoArgs),
     /// Pose, momentum row, generalized Jacobian and κ of one configuration
     Eval(cmd::eval::EvalArgs),
     /// Joint angles of a pose at a given base attitude, both elbow branches (virtual manipulator;
@@ -67,6 +65,7 @@ pub enum Format {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Demo(a) => cmd::demo::run(a),
         Command::Eval(a) => cmd::eval::run(a),
         Command::Ik(a) => cmd::ik::run(a),
         Command::BestAttitude(a) => cmd::best_attitude::run(a),

@@ -132,20 +132,25 @@ main { max-width: 1180px; margin: 0 auto; padding: 10px 40px 60px; }
 section { background: #fff; border: 1px solid var(--line); border-radius: 8px; padding: 18px 24px; margin: 22px 0; }
 h2 { font-size: 20px; margin: 4px 0 12px; }
 table { border-collapse: collapse; width: 100%; font-size: 14px; }
-th, td { border-bottom: 1px solid var(--line); padding: 6px 8px; text-align: right; white-space: nowrap; }
+th, td { border-bottom: 1px solid var(--line); padding: 6px 8px; text-align: right; vertical-align: top; }
+td { white-space: nowrap; } th { vertical-align: bottom; }
+.scroll { overflow-x: auto; }
 th:first-child, td:first-child { text-align: left; }
 th { background: #eef1f6; font-weight: bold; }
 td.yes { color: #0a7d45; font-weight: bold; } td.no { color: #b3261e; font-weight: bold; }
 .kv { display: grid; grid-template-columns: 1fr 1fr; gap: 24px; }
 .kv table td { text-align: left; white-space: normal; }
-figure { margin: 18px 0 26px; }
+figure { margin: 18px auto 30px; max-width: 1040px; }
 figure svg.fig { width: 100%; height: auto; border: 1px solid var(--line); border-radius: 6px; background: #fff; }
 figcaption { color: var(--muted); font-size: 14px; margin-top: 6px; }
 figcaption b { color: var(--ink); }
-.anim { border: 1px solid var(--line); border-radius: 6px; padding: 10px; margin: 12px 0 20px; }
+.anims { display: grid; grid-template-columns: repeat(auto-fit, minmax(320px, 1fr)); gap: 14px; margin-top: 10px; }
+.anim { border: 1px solid var(--line); border-radius: 6px; padding: 10px; }
 .anim h3 { margin: 0 0 6px; font-size: 16px; }
-.anim svg { width: 100%; height: 460px; background: #fbfcfe; border-radius: 4px; }
-.controls { display: flex; gap: 12px; align-items: center; font-size: 14px; margin-top: 6px; }
+.anim svg { width: 100%; display: block; background: #fbfcfe; border-radius: 4px; }
+.anim svg.whole { height: 260px; } .anim svg.zoom { height: 180px; margin-top: 6px; border-top: 1px dashed var(--line); }
+.anim .time { font-size: 13px; color: var(--muted); min-height: 2.6em; }
+.controls { display: flex; gap: 10px; align-items: center; font-size: 14px; margin-top: 6px; }
 .controls input[type=range] { flex: 1; }
 .legend span { display: inline-block; margin-right: 14px; font-size: 13px; color: var(--muted); }
 .legend i { display: inline-block; width: 18px; height: 4px; margin-right: 5px; vertical-align: middle; }
@@ -155,76 +160,88 @@ ul.notes { color: var(--muted); font-size: 14px; }
 const PLAYER: &str = r##"
 (function () {
   const NS = "http://www.w3.org/2000/svg";
+  const TRACK = "#0072b2", RECONF = "#d55e00";
   function el(name, attrs, parent) {
     const e = document.createElementNS(NS, name);
     for (const k in attrs) e.setAttribute(k, attrs[k]);
     if (parent) parent.appendChild(e);
     return e;
   }
-  document.querySelectorAll(".anim").forEach(function (box) {
-    const data = JSON.parse(box.querySelector("script[type='application/json']").textContent);
-    const svg = box.querySelector("svg");
-    const frames = data.frames;
-    if (!frames.length) return;
-    let xs = [], ys = [];
-    frames.forEach(f => { f.c.concat(f.b).forEach(p => { xs.push(p[0]); ys.push(p[1]); }); });
-    data.desired.forEach(p => { xs.push(p[0]); ys.push(p[1]); });
-    const pad = 1.0;
-    const x0 = Math.min(...xs) - pad, x1 = Math.max(...xs) + pad;
-    const y0 = Math.min(...ys) - pad, y1 = Math.max(...ys) + pad;
-    // y up: flip with a group transform.
+  function bounds(points, pad) {
+    let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
+    points.forEach(p => { x0 = Math.min(x0, p[0]); x1 = Math.max(x1, p[0]); y0 = Math.min(y0, p[1]); y1 = Math.max(y1, p[1]); });
+    const d = Math.max(x1 - x0, y1 - y0, 1e-6) * pad + 0.05;
+    return [x0 - d, x1 + d, y0 - d, y1 + d];
+  }
+  // One view of the robot: draws into `svg` within bounds `b`; returns show(i).
+  function scene(svg, frames, desired, b, robot) {
+    const [x0, x1, y0, y1] = b;
     svg.setAttribute("viewBox", x0 + " " + (-y1) + " " + (x1 - x0) + " " + (y1 - y0));
     svg.setAttribute("preserveAspectRatio", "xMidYMid meet");
     const g = el("g", { transform: "scale(1,-1)" }, svg);
-    const w = (x1 - x0) / 400;
+    const w = Math.max(x1 - x0, y1 - y0) / 300;
     el("circle", { cx: 0, cy: 0, r: 3 * w, fill: "#888" }, g);
-    el("polyline", { points: data.desired.map(p => p.join(",")).join(" "), fill: "none",
-      stroke: "#9aa3b2", "stroke-width": 2.5 * w, "stroke-dasharray": (6 * w) + "," + (4 * w) }, g);
     const traceGroup = el("g", {}, g);
-    const base = el("polygon", { fill: "#c9d3e6", stroke: "#44506a", "stroke-width": 1.5 * w }, g);
-    const arm = el("polyline", { fill: "none", "stroke-width": 5 * w, "stroke-linecap": "round", "stroke-linejoin": "round" }, g);
+    // The desired path on top of the trace: where tracking is exact its dashes sit on the trace.
+    el("polyline", { points: desired.map(p => p.join(",")).join(" "), fill: "none",
+      stroke: "#5b6475", "stroke-width": 1.5 * w, "stroke-dasharray": (5 * w) + "," + (4 * w) }, g);
+    const base = robot ? el("polygon", { fill: "#c9d3e6", stroke: "#44506a", "stroke-width": 1.5 * w }, g) : null;
+    const arm = el("polyline", { fill: "none", "stroke-width": (robot ? 5 : 3) * w, "stroke-linecap": "round", "stroke-linejoin": "round" }, g);
     const joints = el("g", {}, g);
+    return function (i) {
+      const f = frames[i];
+      if (base) base.setAttribute("points", f.b.map(p => p.join(",")).join(" "));
+      const start = [(f.b[0][0] + f.b[2][0]) / 2, (f.b[0][1] + f.b[2][1]) / 2];
+      arm.setAttribute("points", [start].concat(f.c).map(p => p.join(",")).join(" "));
+      arm.setAttribute("stroke", f.r ? RECONF : TRACK);
+      joints.innerHTML = "";
+      f.c.forEach((p, k) => el("circle", { cx: p[0], cy: p[1], r: (k === f.c.length - 1 ? 5 : 4) * w,
+        fill: k === f.c.length - 1 ? "#111" : "#fff", stroke: "#111", "stroke-width": 1.2 * w }, joints));
+      traceGroup.innerHTML = "";
+      let cur = null, phase = -1, pts = [];
+      for (let k = 0; k <= i; k++) {
+        const fk = frames[k], p = fk.c[fk.c.length - 1];
+        if (fk.r !== phase) {
+          if (cur) cur.setAttribute("points", pts.join(" "));
+          pts = pts.length ? [pts[pts.length - 1]] : [];
+          phase = fk.r;
+          cur = el("polyline", { fill: "none", stroke: phase ? RECONF : TRACK, "stroke-width": 2.5 * w }, traceGroup);
+        }
+        pts.push(p[0] + "," + p[1]);
+      }
+      if (cur) cur.setAttribute("points", pts.join(" "));
+    };
+  }
+  document.querySelectorAll(".anim").forEach(function (box) {
+    const data = JSON.parse(box.querySelector("script[type='application/json']").textContent);
+    const frames = data.frames;
+    if (!frames.length) return;
+    let all = data.desired.slice(), tips = data.desired.slice();
+    frames.forEach(f => { all = all.concat(f.c, f.b); tips.push(f.c[f.c.length - 1]); });
+    all.push([0, 0]);
+    const views = [
+      scene(box.querySelector("svg.whole"), frames, data.desired, bounds(all, 0.04), true),
+      scene(box.querySelector("svg.zoom"), frames, data.desired, bounds(tips, 0.12), false),
+    ];
     const slider = box.querySelector("input[type=range]");
     const label = box.querySelector(".time");
     const button = box.querySelector("button");
     const speed = box.querySelector("select");
     slider.max = frames.length - 1;
-    let traces = [];
-    function rebuildTrace(upTo) {
-      traceGroup.innerHTML = "";
-      let cur = null, phase = -1;
-      for (let i = 0; i <= upTo; i++) {
-        const f = frames[i], p = f.c[f.c.length - 1];
-        if (f.r !== phase) {
-          const keep = cur ? cur.getAttribute("points").split(" ").slice(-1)[0] : null;
-          phase = f.r;
-          cur = el("polyline", { fill: "none", stroke: phase ? "#d55e00" : "#0072b2", "stroke-width": 2.5 * w }, traceGroup);
-          cur.setAttribute("points", keep ? keep : "");
-        }
-        const pts = cur.getAttribute("points");
-        cur.setAttribute("points", (pts ? pts + " " : "") + p[0] + "," + p[1]);
-      }
-    }
     function show(i) {
+      views.forEach(v => v(i));
       const f = frames[i];
-      base.setAttribute("points", f.b.map(p => p.join(",")).join(" "));
-      const start = [ (f.b[0][0] + f.b[2][0]) / 2, (f.b[0][1] + f.b[2][1]) / 2 ];
-      arm.setAttribute("points", [start].concat(f.c).map(p => p.join(",")).join(" "));
-      arm.setAttribute("stroke", f.r ? "#d55e00" : "#0072b2");
-      joints.innerHTML = "";
-      f.c.forEach((p, k) => el("circle", { cx: p[0], cy: p[1], r: (k === f.c.length - 1 ? 5 : 4) * w,
-        fill: k === f.c.length - 1 ? "#111" : "#fff", stroke: "#111", "stroke-width": 1.2 * w }, joints));
-      rebuildTrace(i);
-      label.textContent = "t = " + f.t.toFixed(2) + " s · path time τ = " + f.tau.toFixed(2) + " s · " + (f.r ? "reconfiguring (quasi-self-motion)" : "tracking");
+      label.textContent = "t = " + f.t.toFixed(2) + " s, path time τ = " + f.tau.toFixed(2) + " s: " +
+        (f.r ? "reconfiguring (quasi-self-motion)" : "tracking");
       slider.value = i;
     }
     let timer = null, idx = 0;
+    function stop() { if (timer) clearInterval(timer); timer = null; button.textContent = "Play"; }
     function step() {
       idx = Math.min(frames.length - 1, idx + parseInt(speed.value, 10));
       show(idx);
       if (idx >= frames.length - 1) stop();
     }
-    function stop() { if (timer) clearInterval(timer); timer = null; button.textContent = "Play"; }
     button.addEventListener("click", function () {
       if (timer) { stop(); return; }
       if (idx >= frames.length - 1) idx = 0;
@@ -236,6 +253,107 @@ const PLAYER: &str = r##"
   });
 })();
 "##;
+
+fn setup_section(h: &mut String, report: &Report) {
+    h.push_str("<section id=\"setup\"><h2>Robot and scenario</h2><div class=\"kv\">");
+    for (title, rows) in [("Robot", &report.robot), ("Scenario", &report.scenario)] {
+        let _ = write!(h, "<div><h3>{title}</h3><table>");
+        for (k, v) in rows {
+            let _ = write!(h, "<tr><td>{}</td><td>{}</td></tr>", esc(k), esc(v));
+        }
+        h.push_str("</table></div>");
+    }
+    h.push_str("</div></section>\n");
+}
+
+/// Three numbers (attitude °, x m, y m) as labelled lines of one cell.
+fn triple(v: &[f64; 3]) -> String {
+    format!("φ_e {}°<br>x {} m<br>y {} m", sci(v[0]), sci(v[1]), sci(v[2]))
+}
+
+fn comparison_section(h: &mut String, report: &Report) {
+    let _ = write!(
+        h,
+        "<section id=\"comparison\"><h2>Methods compared</h2><div class=\"scroll\"><table id=\"methods\">\
+         <thead><tr><th>method</th><th>completed</th><th>singular at (s)</th><th>min κ</th>\
+         <th>time with κ &lt; κ0 = {} (s)</th><th>max joint rate (°/s)</th>\
+         <th>max tracking error</th><th>final error</th>\
+         <th>reconfig&shy;urations</th><th>added time (s)</th></tr></thead><tbody>",
+        report.kappa0
+    );
+    for m in &report.methods {
+        let _ = write!(
+            h,
+            "<tr class=\"method\" data-method=\"{}\"><td><b>{}</b></td><td class=\"{}\">{}</td><td>{}</td><td>{}</td>\
+             <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(&m.method),
+            esc(&m.method),
+            if m.completed { "yes" } else { "no" },
+            if m.completed { "yes" } else { "no" },
+            m.singular_at.map(|t| num(t, 3)).unwrap_or_else(|| "–".into()),
+            num(m.min_kappa, 4),
+            num(m.time_below_kappa0, 2),
+            num(m.max_joint_rate_deg_s, 1),
+            triple(&m.max_tracking_error),
+            triple(&m.final_error),
+            m.reconfigurations,
+            num(m.added_time, 2),
+        );
+    }
+    h.push_str("</tbody></table></div>");
+    if !report.notes.is_empty() {
+        h.push_str("<ul class=\"notes\">");
+        for n in &report.notes {
+            let _ = write!(h, "<li>{}</li>", esc(n));
+        }
+        h.push_str("</ul>");
+    }
+    h.push_str("</section>\n");
+}
+
+fn animation_section(h: &mut String, report: &Report) {
+    if report.animations.is_empty() {
+        return;
+    }
+    h.push_str(
+        "<section id=\"animations\"><h2>Animations</h2>\
+         <div class=\"legend\"><span><i style=\"background:#0072b2\"></i>tracking</span>\
+         <span><i style=\"background:#d55e00\"></i>reconfiguring (quasi-self-motion)</span>\
+         <span><i style=\"background:#5b6475\"></i>desired end-effector path (dashed)</span>\
+         <span>grey dot: system centre of mass (inertial origin); lower view: close-up of the \
+         end-effector</span></div><div class=\"anims\">",
+    );
+    for a in &report.animations {
+        let _ = write!(
+            h,
+            "<div class=\"anim\" data-method=\"{m}\"><h3>{m}</h3>\
+             <svg class=\"whole\" xmlns=\"http://www.w3.org/2000/svg\"></svg>\
+             <svg class=\"zoom\" xmlns=\"http://www.w3.org/2000/svg\"></svg>\
+             <div class=\"controls\"><button type=\"button\">Play</button>\
+             <select aria-label=\"speed\"><option value=\"1\">1×</option><option value=\"3\" selected>3×</option>\
+             <option value=\"10\">10×</option></select><input type=\"range\" min=\"0\" value=\"0\"></div>\
+             <div class=\"time\"></div>\
+             <script type=\"application/json\">{json}</script></div>",
+            m = esc(&a.method),
+            json = animation_json(a)
+        );
+    }
+    h.push_str("</div></section>\n");
+}
+
+fn figure_section(h: &mut String, report: &Report) {
+    h.push_str("<section id=\"figures\"><h2>Figures</h2>");
+    for f in &report.figures {
+        let _ = writeln!(
+            h,
+            "<figure id=\"{}\">{}<figcaption>{}</figcaption></figure>",
+            esc(&f.id),
+            inline_svg(&f.svg),
+            f.caption // captions are trusted HTML written by ffsr (may hold <b>)
+        );
+    }
+    h.push_str("</section>\n");
+}
 
 /// The whole page. Deterministic: the same report gives the same bytes.
 pub fn render(report: &Report, font_base64: &str) -> String {
@@ -254,98 +372,11 @@ pub fn render(report: &Report, font_base64: &str) -> String {
         esc(&report.title),
         esc(&report.intro)
     );
-
-    // Robot and scenario.
-    h.push_str("<section id=\"setup\"><h2>Robot and scenario</h2><div class=\"kv\">");
-    for (title, rows) in [("Robot", &report.robot), ("Scenario", &report.scenario)] {
-        let _ = write!(h, "<div><h3>{title}</h3><table>");
-        for (k, v) in rows {
-            let _ = write!(h, "<tr><td>{}</td><td>{}</td></tr>", esc(k), esc(v));
-        }
-        h.push_str("</table></div>");
-    }
-    h.push_str("</div></section>\n");
-
-    // Comparison table.
-    let _ = write!(
-        h,
-        "<section id=\"comparison\"><h2>Methods compared</h2><table id=\"methods\">\
-         <thead><tr><th>method</th><th>completed</th><th>singular at (s)</th><th>min κ</th>\
-         <th>time below κ0 = {} (s)</th><th>max joint rate (°/s)</th>\
-         <th>max tracking error φ_e (°) / x (m) / y (m)</th><th>final error φ_e (°) / x (m) / y (m)</th>\
-         <th>reconfigurations</th><th>added time (s)</th></tr></thead><tbody>",
-        report.kappa0
-    );
-    for m in &report.methods {
-        let _ = write!(
-            h,
-            "<tr class=\"method\" data-method=\"{}\"><td>{}</td><td class=\"{}\">{}</td><td>{}</td><td>{}</td>\
-             <td>{}</td><td>{}</td><td>{} / {} / {}</td><td>{} / {} / {}</td><td>{}</td><td>{}</td></tr>",
-            esc(&m.method),
-            esc(&m.method),
-            if m.completed { "yes" } else { "no" },
-            if m.completed { "yes" } else { "no" },
-            m.singular_at.map(|t| num(t, 3)).unwrap_or_else(|| "–".into()),
-            num(m.min_kappa, 4),
-            num(m.time_below_kappa0, 2),
-            num(m.max_joint_rate_deg_s, 1),
-            sci(m.max_tracking_error[0]),
-            sci(m.max_tracking_error[1]),
-            sci(m.max_tracking_error[2]),
-            sci(m.final_error[0]),
-            sci(m.final_error[1]),
-            sci(m.final_error[2]),
-            m.reconfigurations,
-            num(m.added_time, 2),
-        );
-    }
-    h.push_str("</tbody></table>");
-    if !report.notes.is_empty() {
-        h.push_str("<ul class=\"notes\">");
-        for n in &report.notes {
-            let _ = write!(h, "<li>{}</li>", esc(n));
-        }
-        h.push_str("</ul>");
-    }
-    h.push_str("</section>\n");
-
-    // Animations.
-    if !report.animations.is_empty() {
-        h.push_str(
-            "<section id=\"animations\"><h2>Animations</h2>\
-             <div class=\"legend\"><span><i style=\"background:#0072b2\"></i>tracking</span>\
-             <span><i style=\"background:#d55e00\"></i>reconfiguring (quasi-self-motion)</span>\
-             <span><i style=\"background:#9aa3b2\"></i>desired end-effector path</span>\
-             <span>grey dot: system centre of mass (inertial origin)</span></div>",
-        );
-        for a in &report.animations {
-            let _ = write!(
-                h,
-                "<div class=\"anim\" data-method=\"{m}\"><h3>{m}</h3><svg xmlns=\"http://www.w3.org/2000/svg\"></svg>\
-                 <div class=\"controls\"><button type=\"button\">Play</button>\
-                 <select aria-label=\"speed\"><option value=\"1\">1×</option><option value=\"3\" selected>3×</option>\
-                 <option value=\"10\">10×</option></select><input type=\"range\" min=\"0\" value=\"0\">\
-                 <span class=\"time\"></span></div>\
-                 <script type=\"application/json\">{json}</script></div>",
-                m = esc(&a.method),
-                json = animation_json(a)
-            );
-        }
-        h.push_str("</section>\n");
-    }
-
-    // Figures.
-    h.push_str("<section id=\"figures\"><h2>Figures</h2>");
-    for f in &report.figures {
-        let _ = writeln!(
-            h,
-            "<figure id=\"{}\">{}<figcaption>{}</figcaption></figure>",
-            esc(&f.id),
-            inline_svg(&f.svg),
-            f.caption // captions are trusted HTML written by ffsr (may hold <b>)
-        );
-    }
-    h.push_str("</section>\n</main>\n");
+    comparison_section(&mut h, report);
+    animation_section(&mut h, report);
+    setup_section(&mut h, report);
+    figure_section(&mut h, report);
+    h.push_str("</main>\n");
     let _ = write!(h, "<script>{PLAYER}</script>\n</body>\n</html>\n");
     h
 }

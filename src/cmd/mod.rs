@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod best_attitude;
+pub mod demo;
 pub mod eval;
 pub mod ik;
 pub mod no_qsm_region;

@@ -1,0 +1,492 @@
+//! `ffsr demo`: the paper's whole study in one command — singular surface, poses without
+//! quasi-self-motion, the three planners — written under one folder with an HTML report.
+
+use crate::plot::{Figure, Panel, Series};
+use crate::report::{AnimFrame, Animation, FigureBlock, MethodRow, Report};
+use crate::scenario::load_scenario;
+use anyhow::{Context, Result};
+use clap::Args;
+use ffsr::planner::{Method, Phase, Plan, Scenario};
+use ffsr::singularity::{SurfaceOptions, singular_surface};
+use ffsr::{Robot, State};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// Scenario file (TOML) or a built-in name [default: paper]
+    #[arg(long, value_name = "FILE|paper")]
+    pub scenario: Option<String>,
+    /// Output folder of the report
+    #[arg(long, value_name = "DIR", default_value = "ffsr-report")]
+    pub out: PathBuf,
+}
+
+/// The methods compared, in table order.
+const METHODS: [&str; 3] = ["none", "dls", "qsm"];
+/// At most this many animation frames per method (the page stays small and smooth).
+const MAX_FRAMES: usize = 900;
+
+/// One stage of the run, shown on the terminal (hidden when stdout is not a terminal).
+struct Stages {
+    bar: ProgressBar,
+}
+
+impl Stages {
+    fn new(total: u64) -> Stages {
+        let bar = if std::io::stdout().is_terminal() {
+            let b = ProgressBar::new(total);
+            if let Ok(style) =
+                ProgressStyle::with_template("{prefix:>6} [{bar:30}] {pos}/{len} {msg}")
+            {
+                b.set_style(style.progress_chars("=> "));
+            }
+            b.set_prefix("demo");
+            b
+        } else {
+            ProgressBar::hidden()
+        };
+        Stages { bar }
+    }
+    fn start(&self, what: &str) {
+        self.bar.set_message(what.to_string());
+    }
+    fn done(&self) {
+        self.bar.inc(1);
+    }
+}
+
+/// The scenario with another method: the scenario's own parameters when it names this
+/// method, the paper's otherwise.
+fn with_method(base: &Scenario, name: &str) -> Scenario {
+    let mut s = base.clone();
+    if s.method.name() != name {
+        s.method = Method::paper(name).expect("a built-in method");
+    }
+    s
+}
+
+fn read_svg(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
+}
+
+pub fn run(args: &DemoArgs) -> Result<()> {
+    let started = Instant::now();
+    let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
+    let scenario = load_scenario(args.scenario.as_deref())?;
+    let robot = scenario.robot.clone();
+    robot.require_three_links()?;
+    let out = &args.out;
+    crate::output::ensure_dir(out)?;
+    let stages = Stages::new(7);
+    let mut figures = Vec::new();
+
+    // Fig. 2: singular surface.
+    stages.start("singular surface");
+    let surface = singular_surface(&robot, &SurfaceOptions::default(), None)?;
+    let surface_dir = out.join("surface");
+    crate::cmd::surface::write_outputs(&surface, &surface_dir)?;
+    figures.push(FigureBlock {
+        id: "fig2b".into(),
+        caption: format!(
+            "<b>Singular surface, θ1–θ2 view (cf. Fig. 2b).</b> det J_g = 0 ⇔ M(θ1, θ2) = 0 for every θ3 \
+             (Property 1: independent of the base attitude); {} roots on a 2° θ1 grid, refined to \
+             1e-12 rad, and the traced curves. The set is symmetric about the origin (Property 2).",
+            surface.roots.len()
+        ),
+        svg: read_svg(&surface_dir.join("surface.svg"))?,
+    });
+    figures.push(FigureBlock {
+        id: "fig2a".into(),
+        caption:
+            "<b>Singular surface in joint space (cf. Fig. 2a).</b> The curves of M = 0 extruded \
+                  along θ3."
+                .into(),
+        svg: read_svg(&surface_dir.join("surface_3d.svg"))?,
+    });
+    stages.done();
+
+    // Fig. 5: poses without quasi-self-motion.
+    stages.start("poses without quasi-self-motion");
+    let region_dir = out.join("no_qsm_region");
+    crate::output::ensure_dir(&region_dir)?;
+    let csv = crate::cmd::no_qsm_region::region_csv(&robot, 5f64.to_radians(), 72)?;
+    crate::output::write_atomic(&region_dir.join("no_qsm_region.csv"), csv.as_bytes())?;
+    crate::cmd::no_qsm_region::region_figures(&robot, &region_dir)?;
+    figures.push(FigureBlock {
+        id: "fig5".into(),
+        caption:
+            "<b>End-effector poses without quasi-self-motion (cf. Fig. 5).</b> On these surfaces \
+                  the base attitude that reaches the pose is unique, so no reconfiguration exists; \
+                  they bound the reachable poses (shaded: unreachable). Besides the paper's Eq. 84 \
+                  (outer), the inner surface ρ = |L̂1 − L̂2| − b̂0 exists for this robot."
+                .into(),
+        svg: read_svg(&region_dir.join("no_qsm_region.svg"))?,
+    });
+    stages.done();
+
+    // Fig. 6: the desired path.
+    stages.start("desired path");
+    crate::plot::save(&path_figure(&scenario), out, "desired_path")?;
+    figures.push(FigureBlock {
+        id: "fig6".into(),
+        caption: format!(
+            "<b>Desired end-effector path (cf. Fig. 6).</b> Velocity and displacement of each pose \
+             coordinate over the path time τ ∈ [0, {:.2}] s.",
+            scenario.path.duration()
+        ),
+        svg: read_svg(&out.join("desired_path.svg"))?,
+    });
+    stages.done();
+
+    // Figs. 7–9: the three planners.
+    let mut rows = Vec::new();
+    let mut animations = Vec::new();
+    let mut plans = Vec::new();
+    for name in METHODS {
+        stages.start(&format!("planning with {name}"));
+        let s = with_method(&scenario, name);
+        let plan = crate::cmd::plan::run_plan(&s)?;
+        let dir = out.join(name);
+        crate::cmd::plan::write_outputs(&dir, &label, &s, &plan)?;
+        let fig_no = match name {
+            "none" => 7,
+            "dls" => 8,
+            _ => 9,
+        };
+        for stem in crate::plan_figures::figure_stems(&plan) {
+            figures.push(FigureBlock {
+                id: format!("{name}-{stem}"),
+                caption: plan_caption(name, stem, fig_no, &plan),
+                svg: read_svg(&dir.join(format!("{stem}.svg")))?,
+            });
+        }
+        rows.push(method_row(&plan));
+        animations.push(animation(&robot, &s, &plan));
+        plans.push((name, plan));
+        stages.done();
+    }
+
+    // The closed-loop term fights the damping of DLS; show the paper's open-loop DLS beside it.
+    let mut extra_notes = Vec::new();
+    if scenario.options.feedback_gain != 0.0 {
+        let mut open = with_method(&scenario, "dls");
+        open.options.feedback_gain = 0.0;
+        let p = crate::cmd::plan::run_plan(&open)?;
+        let f = p.final_error();
+        extra_notes.push(format!(
+            "dls with the paper's open loop (feedback gain 0) instead of K = {} 1/s: min κ {:.4}, \
+             final error {:.4}°, {:.4} m, {:.4} m — the feedback pulls DLS closer to the singular \
+             surface for little gain in accuracy.",
+            scenario.options.feedback_gain,
+            p.min_kappa(),
+            f[0].to_degrees(),
+            f[1],
+            f[2]
+        ));
+    }
+
+    stages.start("report");
+    let font = crate::report::base64(dejavu::sans::regular());
+    let report = Report {
+        title: format!("ffsr report — {}", scenario_title(&label, &robot)),
+        intro: "Singularity analysis and continuous-path planning of a planar free-floating space \
+                robot: plain resolved motion rate control (none), damped least squares with adaptive \
+                damping (dls), and the quasi-self-motion method (qsm), on the same desired path."
+            .into(),
+        robot: robot_rows(&robot),
+        scenario: scenario_rows(&label, &scenario),
+        kappa0: scenario.method.threshold().or_else(|| Method::paper("qsm").and_then(|m| m.threshold())).unwrap_or(0.05),
+        methods: rows,
+        figures,
+        animations,
+        notes: notes(&plans).into_iter().chain(extra_notes).collect(),
+    };
+    let html = crate::report::render(&report, &font);
+    let index = out.join("index.html");
+    crate::output::write_atomic(&index, html.as_bytes())?;
+    stages.done();
+    stages.bar.finish_and_clear();
+
+    print_summary(&report, &index, started.elapsed().as_secs_f64());
+    Ok(())
+}
+
+fn scenario_title(label: &str, robot: &Robot) -> String {
+    match robot.name() {
+        Some(n) => format!("scenario {label}, robot {n}"),
+        None => format!("scenario {label}"),
+    }
+}
+
+fn robot_rows(robot: &Robot) -> Vec<(String, String)> {
+    let b = robot.base();
+    let mut rows = vec![
+        ("name".to_string(), robot.name().unwrap_or("(unnamed)").to_string()),
+        (
+            "base B0".into(),
+            format!("m = {} kg, I = {} kg m², L0 = {} m", b.mass, b.inertia, b.joint_offset),
+        ),
+    ];
+    for (j, l) in robot.links().iter().enumerate() {
+        rows.push((
+            format!("link B{}", j + 1),
+            format!(
+                "m = {} kg, I = {:.3} kg m², L = {} m, CoM at {}·L",
+                l.mass, l.inertia, l.length, l.com
+            ),
+        ));
+    }
+    let v = robot.virtual_lengths();
+    rows.push((
+        "virtual lengths".into(),
+        format!(
+            "b̂0 = {:.4} m, L̂ = {} m",
+            v[0],
+            v[1..].iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(", ")
+        ),
+    ));
+    rows.push(("total mass".into(), format!("{} kg", robot.total_mass())));
+    rows
+}
+
+fn deg_list(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{:.2}", x.to_degrees())).collect::<Vec<_>>().join(", ")
+}
+
+fn scenario_rows(label: &str, s: &Scenario) -> Vec<(String, String)> {
+    let start = s.robot.pose(&s.initial);
+    vec![
+        ("scenario".into(), label.to_string()),
+        (
+            "initial state".into(),
+            format!(
+                "φ0 = {:.2}°, θ = ({})°",
+                s.initial.base_attitude.to_degrees(),
+                deg_list(&s.initial.joints)
+            ),
+        ),
+        (
+            "initial pose".into(),
+            format!(
+                "φ_e = {:.3}°, x = {:.4} m, y = {:.4} m",
+                start.attitude.to_degrees(),
+                start.x,
+                start.y
+            ),
+        ),
+        ("desired path".into(), format!("{:.2} s of path time", s.path.duration())),
+        ("methods".into(), METHODS.map(|m| describe(&with_method(s, m).method)).join("; ")),
+        (
+            "integration".into(),
+            format!("{}, step {} s", s.options.integrator.name(), s.options.step),
+        ),
+        (
+            "feedback gain".into(),
+            if s.options.feedback_gain == 0.0 {
+                "0 (open loop, as in the paper)".into()
+            } else {
+                format!("{} 1/s (closed-loop correction K·(X_d − X_e))", s.options.feedback_gain)
+            },
+        ),
+        ("joint-rate limit".into(), format!("{:.1} °/s", s.options.max_joint_rate.to_degrees())),
+    ]
+}
+
+/// The method and its parameters, for people.
+fn describe(m: &Method) -> String {
+    match m {
+        Method::None { kappa_floor, blowup_rate } => format!(
+            "none (stop when κ < {kappa_floor} or a joint rate > {:.0} °/s)",
+            blowup_rate.to_degrees()
+        ),
+        Method::Dls { threshold, max_damping } => format!(
+            "dls (κ0 = {threshold}, λ²_m = {}, {}, {})",
+            max_damping[0], max_damping[1], max_damping[2]
+        ),
+        Method::Qsm { threshold, rate_trigger, .. } => format!(
+            "qsm (κ0 = {threshold}{})",
+            if *rate_trigger { ", also before a joint rate would exceed the limit" } else { "" }
+        ),
+    }
+}
+
+fn method_row(plan: &Plan) -> MethodRow {
+    let k0 = plan.threshold.unwrap_or(0.05);
+    let mut below = 0.0;
+    for w in plan.records.windows(2) {
+        if w[0].phase == Phase::Track && w[0].kappa < k0 {
+            below += w[1].t - w[0].t;
+        }
+    }
+    let e = plan.max_tracking_error();
+    let f = plan.final_error();
+    MethodRow {
+        method: plan.method.to_string(),
+        completed: plan.completed,
+        singular_at: plan.singular_at,
+        min_kappa: plan.min_kappa(),
+        time_below_kappa0: below,
+        max_joint_rate_deg_s: plan.max_joint_rate().to_degrees(),
+        max_tracking_error: [e[0].to_degrees(), e[1], e[2]],
+        final_error: [f[0].to_degrees(), f[1], f[2]],
+        reconfigurations: plan.reconfigurations.len(),
+        added_time: plan.total_time() - plan.path_time(),
+    }
+}
+
+fn plan_caption(name: &str, stem: &str, fig: u32, plan: &Plan) -> String {
+    let what = match stem {
+        "kappa" => "singularity measure κ(t) with the threshold κ0",
+        "joints" => "joint trajectory in the θ1–θ2 plane over the singular surface",
+        "rates" => "joint rates",
+        "pose" => "end-effector pose and its tracking error",
+        "damping" => "damping factors λ²_i of Eq. 40",
+        other => other,
+    };
+    let outcome = if let Some(t) = plan.singular_at {
+        format!(" Stopped at the singular blow-up at t = {t:.3} s.")
+    } else if !plan.reconfigurations.is_empty() {
+        format!(
+            " {} reconfigurations (orange) adding {:.2} s.",
+            plan.reconfigurations.len(),
+            plan.reconfiguration_time()
+        )
+    } else {
+        String::new()
+    };
+    format!("<b>{name}: {what} (cf. Fig. {fig}).</b>{outcome}")
+}
+
+/// Frames of the animation: records decimated to at most [`MAX_FRAMES`], phase changes kept.
+fn animation(robot: &Robot, s: &Scenario, plan: &Plan) -> Animation {
+    let n = plan.records.len();
+    let stride = n.div_ceil(MAX_FRAMES).max(1);
+    let l0 = robot.base().joint_offset;
+    let reach: f64 = robot.links().iter().map(|l| l.length).sum();
+    let half = if l0 > 0.0 { l0 } else { 0.05 * reach };
+    let frames = plan
+        .records
+        .iter()
+        .enumerate()
+        .filter(|(i, r)| {
+            i % stride == 0 || *i + 1 == n || (*i > 0 && plan.records[i - 1].phase != r.phase)
+        })
+        .map(|(_, r)| {
+            let state = State::new(r.base_attitude, r.joints.to_vec());
+            let chain = robot.joint_positions(&state);
+            let (sn, cs) = r.base_attitude.sin_cos();
+            let c = [chain[0][0] - l0 * cs, chain[0][1] - l0 * sn];
+            let corner =
+                |a: f64, b: f64| [c[0] + half * (a * cs - b * sn), c[1] + half * (a * sn + b * cs)];
+            AnimFrame {
+                t: r.t,
+                tau: r.tau,
+                reconfiguring: r.phase == Phase::Reconfigure,
+                base: [corner(1.0, 1.0), corner(-1.0, 1.0), corner(-1.0, -1.0), corner(1.0, -1.0)],
+                chain,
+            }
+        })
+        .collect();
+    let duration = s.path.duration();
+    let desired = (0..=300)
+        .map(|k| {
+            let p = s.path.pose(duration * k as f64 / 300.0);
+            [p.x, p.y]
+        })
+        .collect();
+    Animation { method: plan.method.to_string(), frames, desired }
+}
+
+/// Fig. 6: desired velocity and displacement of each coordinate over path time.
+/// One sample of the desired path: path time, pose, velocity.
+type PathSample = (f64, ffsr::Pose, [f64; 3]);
+
+fn path_figure(s: &Scenario) -> Figure {
+    let duration = s.path.duration();
+    let samples: Vec<PathSample> = (0..=600)
+        .map(|k| {
+            let tau = duration * k as f64 / 600.0;
+            let (p, v) = s.path.sample(tau);
+            (tau, p, v)
+        })
+        .collect();
+    let panel = |title: &str, y: &str, f: &dyn Fn(&PathSample) -> f64, c: usize| Panel {
+        title: title.into(),
+        x_label: "path time τ (s)".into(),
+        y_label: y.into(),
+        series: vec![Series::line("", samples.iter().map(|x| (x.0, f(x))).collect(), c)],
+        ..Panel::default()
+    };
+    Figure::grid(
+        vec![
+            panel("(a) attitude rate ω_e", "ω_e (°/s)", &|x| x.2[0].to_degrees(), 0),
+            panel("(a) velocity v_x", "v_x (m/s)", &|x| x.2[1], 1),
+            panel("(a) velocity v_y", "v_y (m/s)", &|x| x.2[2], 2),
+            panel("(b) attitude φ_e", "φ_e (°)", &|x| x.1.attitude.to_degrees(), 0),
+            panel("(b) position x_e", "x_e (m)", &|x| x.1.x, 1),
+            panel("(b) position y_e", "y_e (m)", &|x| x.1.y, 2),
+        ],
+        3,
+    )
+}
+
+fn notes(plans: &[(&str, Plan)]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (name, plan) in plans {
+        if let Some(reason) = &plan.stop_reason {
+            out.push(format!("{name}: {reason}"));
+        }
+        for (i, r) in plan.reconfigurations.iter().enumerate() {
+            out.push(format!(
+                "{name} reconfiguration {}: t = {:.3} → {:.3} s ({:.2} s), amplitude {:.1}°, κ {:.4} → {:.4}, \
+                 loop closure error {:.1e}",
+                i + 1,
+                r.t_start,
+                r.t_end,
+                r.duration,
+                r.max_amplitude.to_degrees(),
+                r.kappa_before,
+                r.kappa_after,
+                r.loop_closure_error
+            ));
+        }
+    }
+    out.push(
+        "The paper reports reconfiguration durations of 7.18, 7.99 and 8.26 s at ≤ 50 °/s; \
+         ffsr's Basis-Algorithm paths are time-scaled so one joint runs at the limit throughout."
+            .into(),
+    );
+    out
+}
+
+fn print_summary(report: &Report, index: &Path, seconds: f64) {
+    println!("{}", report.title);
+    println!(
+        "{:<6} {:>9} {:>11} {:>8} {:>13} {:>24} {:>8} {:>9}",
+        "method",
+        "completed",
+        "singular s",
+        "min κ",
+        "max rate °/s",
+        "final error °, m, m",
+        "reconf",
+        "added s"
+    );
+    for m in &report.methods {
+        println!(
+            "{:<6} {:>9} {:>11} {:>8.4} {:>13.1} {:>24} {:>8} {:>9.2}",
+            m.method,
+            if m.completed { "yes" } else { "no" },
+            m.singular_at.map(|t| format!("{t:.3}")).unwrap_or_else(|| "–".into()),
+            m.min_kappa,
+            m.max_joint_rate_deg_s,
+            format!("{:.3}, {:.4}, {:.4}", m.final_error[0], m.final_error[1], m.final_error[2]),
+            m.reconfigurations,
+            m.added_time
+        );
+    }
+    println!("report: {} ({seconds:.1} s)", index.display());
+}
