@@ -22,7 +22,7 @@
 //! [method]
 //! name = "qsm"               # none | dls | qsm; parameters default to the paper's
 //! threshold = 0.05
-//! time_scaling = "uniform"  # qsm reconfigurations: uniform | rate_optimal
+//! time_scaling = "rate_optimal"  # qsm reconfigurations: rate_optimal | uniform
 //! ```
 //! Unknown keys anywhere are errors; messages name the field.
 

@@ -74,6 +74,9 @@ pub struct Reconfiguration {
     harmonics: usize,
     max_joint_rate: f64,
     scaling: TimeScaling,
+    /// Rate-optimal scaling: `(s, t(s))` at nodes that include every point where the fastest
+    /// joint changes (the kinks of `max_i |θ'_i|`), so `t(s)` is integrated exactly piecewise.
+    time_nodes: Vec<(f64, f64)>,
     duration: f64,
     attitude_error: f64,
     iterations: usize,
@@ -89,7 +92,8 @@ pub struct ReconfigSample {
     pub joint_rates: Vec<f64>,
 }
 
-const TIME_PANELS: usize = 512;
+/// Uniform panels of the rate-optimal time table (kinks are added to them).
+const TIME_PANELS: usize = 256;
 
 impl Reconfiguration {
     fn n(&self) -> usize {
@@ -138,36 +142,95 @@ impl Reconfiguration {
         d[..self.n()].iter().fold(0.0, |m: f64, v| m.max(v.abs()))
     }
 
-    /// `s(t)` from the previous sample `(t_prev, s_prev)`: a safeguarded Newton iteration on
-    /// `t_prev + ∫_{s_prev}^{s} speed/ω_max − t = 0` (`dt/ds = speed/ω_max`). The short
-    /// integral keeps each sample cheap; `t(s)` is continuous and increasing, so the bracket
-    /// `[s_prev, 1]` always holds the root.
-    fn path_parameter(&self, t: f64, t_prev: f64, s_prev: f64) -> f64 {
+    /// Index of the joint with the largest `|θ'_i(s)|`.
+    fn fastest_joint(&self, s: f64) -> usize {
+        let mut d = [0.0; MAX_BODIES];
+        self.rates(s, &mut d[..self.n()]);
+        (0..self.n()).fold(0, |best, i| if d[i].abs() > d[best].abs() { i } else { best })
+    }
+
+    /// `(s, t)` nodes of the rate-optimal time law: a fine uniform grid plus the kinks of
+    /// `max_i |θ'_i|` (located by bisection on `|θ'_i| − |θ'_j|` to 1e-15), with
+    /// `t = ∫ max_i |θ'_i| ds / ω_max` integrated piecewise by Gauss–Legendre (smooth pieces,
+    /// so exact to rounding).
+    fn build_time_nodes(&self) -> Vec<(f64, f64)> {
+        let mut cuts: Vec<f64> = (0..=TIME_PANELS).map(|j| j as f64 / TIME_PANELS as f64).collect();
+        let mut kinks = Vec::new();
+        let mut d = [0.0; MAX_BODIES];
+        for w in cuts.windows(2) {
+            let (i, j) = (self.fastest_joint(w[0]), self.fastest_joint(w[1]));
+            if i == j {
+                continue;
+            }
+            let gap = |s: f64, d: &mut [f64; MAX_BODIES]| {
+                self.rates(s, &mut d[..self.n()]);
+                d[i].abs() - d[j].abs()
+            };
+            let (mut lo, mut hi) = (w[0], w[1]);
+            for _ in 0..80 {
+                let mid = 0.5 * (lo + hi);
+                if gap(mid, &mut d) > 0.0 {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+                if hi - lo <= 1e-15 {
+                    break;
+                }
+            }
+            kinks.push(0.5 * (lo + hi));
+        }
+        cuts.extend(kinks);
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup();
+        let mut nodes = Vec::with_capacity(cuts.len());
+        let mut t = 0.0;
+        nodes.push((0.0, 0.0));
+        for w in cuts.windows(2) {
+            t += gauss8(w[0], w[1], |x| self.speed(x)) / self.max_joint_rate;
+            nodes.push((w[1], t));
+        }
+        nodes
+    }
+
+    /// `t(s)` from the node table (exact: no kink inside a piece).
+    fn time_at(&self, s: f64) -> f64 {
+        let j = self.time_nodes.partition_point(|n| n.0 <= s).clamp(1, self.time_nodes.len()) - 1;
+        let (s0, t0) = self.time_nodes[j];
+        t0 + gauss4(s0, s, |x| self.speed(x)) / self.max_joint_rate
+    }
+
+    /// `s(t)`: a safeguarded Newton iteration on `t(s) − t = 0` (`dt/ds = speed/ω_max`)
+    /// inside the table piece that holds `t`.
+    fn path_parameter(&self, t: f64) -> f64 {
         if self.duration <= 0.0 {
             return 1.0;
         }
         if self.scaling == TimeScaling::Uniform {
             return (t / self.duration).clamp(0.0, 1.0);
         }
-        let (mut lo, mut hi) = (s_prev, 1.0);
+        let nodes = &self.time_nodes;
+        let j = nodes.partition_point(|n| n.1 <= t).clamp(1, nodes.len() - 1) - 1;
+        let (mut lo, mut hi) = (nodes[j].0, nodes[j + 1].0);
         let w = self.max_joint_rate;
-        let mut s = (s_prev + (t - t_prev) * w / self.speed(s_prev).max(1e-300)).clamp(lo, hi);
+        let frac = (t - nodes[j].1) / (nodes[j + 1].1 - nodes[j].1).max(1e-300);
+        let mut s = lo + frac.clamp(0.0, 1.0) * (hi - lo);
         for _ in 0..60 {
-            let r = t_prev + gauss4(s_prev, s, |x| self.speed(x)) / w - t;
+            let r = self.time_at(s) - t;
+            if r.abs() <= 1e-14 {
+                return s;
+            }
             if r > 0.0 {
                 hi = s;
             } else {
                 lo = s;
-            }
-            if r.abs() <= 1e-13 {
-                return s;
             }
             let slope = self.speed(s) / w;
             let mut next = if slope > 0.0 { s - r / slope } else { f64::NAN };
             if !(next > lo && next < hi) {
                 next = 0.5 * (lo + hi);
             }
-            if (next - s).abs() <= 1e-15 || hi - lo <= 1e-15 {
+            if hi - lo <= 1e-16 {
                 return next;
             }
             s = next;
@@ -191,12 +254,7 @@ impl Reconfiguration {
         loop {
             let t = k as f64 * dt;
             let last = k >= steps || t >= self.duration;
-            let t_prev = k.saturating_sub(1) as f64 * dt;
-            let (t, s) = if last {
-                (self.duration, 1.0)
-            } else {
-                (t, self.path_parameter(t, t_prev, s_prev))
-            };
+            let (t, s) = if last { (self.duration, 1.0) } else { (t, self.path_parameter(t)) };
             // Signed increment: φ0(s) stays the line integral even if s(t) were not monotone.
             if s != s_prev {
                 phi += gauss4(s_prev, s, |x| self.attitude_integrand(robot, x));
@@ -524,20 +582,15 @@ pub fn plan_reconfiguration(
         harmonics: k_max,
         max_joint_rate: opts.max_joint_rate,
         scaling: opts.time_scaling,
+        time_nodes: Vec::new(),
         duration: 0.0,
         attitude_error: r.abs(),
         iterations,
     };
     match opts.time_scaling {
         TimeScaling::RateOptimal => {
-            // T = ∫ max_i |θ'_i| ds / ω_max; the integrand has kinks where the fastest joint
-            // changes, so use many short panels (error O(h²) per kink, ~1e-7 s in all).
-            let mut t = 0.0;
-            for j in 0..TIME_PANELS {
-                let (s0, s1) = (j as f64 / TIME_PANELS as f64, (j + 1) as f64 / TIME_PANELS as f64);
-                t += gauss8(s0, s1, |x| plan.speed(x)) / opts.max_joint_rate;
-            }
-            plan.duration = t;
+            plan.time_nodes = plan.build_time_nodes();
+            plan.duration = plan.time_nodes.last().map_or(0.0, |n| n.1);
         }
         TimeScaling::Uniform => {
             // Dense scan, then golden-section refinement of the fastest cell.
@@ -639,6 +692,18 @@ mod tests {
         let peak =
             samples.iter().flat_map(|s| s.joint_rates.iter()).fold(0.0, |m: f64, v| m.max(v.abs()));
         assert!(peak <= limit * (1.0 + 1e-12) && peak >= limit * (1.0 - 1e-9), "peak {peak}");
+        // The time law is exact: between any two samples (the last, partial interval too)
+        // no joint moves faster on average than the limit allows.
+        for w in samples.windows(2) {
+            let dt = w[1].t - w[0].t;
+            for (a, b) in w[0].state.joints.iter().zip(&w[1].state.joints) {
+                assert!(
+                    (b - a).abs() <= limit * dt * (1.0 + 1e-9),
+                    "chord rate {} > limit",
+                    (b - a).abs() / dt
+                );
+            }
+        }
         // Uniform time steps, with the last one partial.
         for w in samples.windows(2).take(samples.len() - 2) {
             assert!((w[1].t - w[0].t - 1e-3).abs() < 1e-12);

@@ -102,10 +102,9 @@ pub enum Method {
         /// before the third trigger, so with this on the limit holds on every phase.
         rate_trigger: bool,
         /// Time scaling of the reconfiguration path to the joint-rate limit. Default
-        /// [`TimeScaling::Uniform`]: its samples keep every interval's chord rate `|Δθ|/Δt`
-        /// within the limit; with `RateOptimal` (shorter: 7.86 s instead of 10.38 s in total on
-        /// the paper path) the last, shorter interval of a reconfiguration still comes out at
-        /// up to 50.02 °/s for a 50 °/s limit.
+        /// [`TimeScaling::RateOptimal`]: one joint at the limit throughout (7.9 s instead of
+        /// 10.4 s of reconfiguration in total on the paper path with `Uniform`); both keep every
+        /// sample interval's chord rate `|Δθ|/Δt` within the limit.
         time_scaling: TimeScaling,
     },
 }
@@ -136,7 +135,7 @@ impl Method {
                 harmonics: None,
                 max_reconfigurations: 20,
                 rate_trigger: true,
-                time_scaling: TimeScaling::Uniform,
+                time_scaling: TimeScaling::RateOptimal,
             }),
             _ => None,
         }
