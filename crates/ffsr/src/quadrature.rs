@@ -27,6 +27,15 @@ pub(crate) fn gauss8(a: f64, b: f64, mut f: impl FnMut(f64) -> f64) -> f64 {
     acc * half
 }
 
+/// `∫_a^b f(s) ds` by the 2-point Gauss–Legendre rule (exact to degree 3; error
+/// `h⁵ f⁽⁴⁾/4320`), for the very short steps between time samples of a smooth integrand.
+pub(crate) fn gauss2(a: f64, b: f64, mut f: impl FnMut(f64) -> f64) -> f64 {
+    let mid = 0.5 * (a + b);
+    let half = 0.5 * (b - a);
+    let x = half / 3f64.sqrt();
+    (f(mid - x) + f(mid + x)) * half
+}
+
 /// `∫_a^b f(s) ds` by one 4-point Gauss–Legendre rule (exact to degree 7), for the short
 /// steps between time samples.
 pub(crate) fn gauss4(a: f64, b: f64, mut f: impl FnMut(f64) -> f64) -> f64 {
@@ -65,6 +74,8 @@ mod tests {
         // ∫_0^2 s^15 ds = 2^16/16.
         let v = gauss8(0.0, 2.0, |s| s.powi(15));
         assert!((v - 65536.0 / 16.0).abs() < 1e-9);
+        let v = gauss2(0.0, 2.0, |s| s.powi(3) + s * s);
+        assert!((v - (4.0 + 8.0 / 3.0)).abs() < 1e-14);
         let v = gauss4(0.0, 2.0, |s| s.powi(7));
         assert!((v - 256.0 / 8.0).abs() < 1e-12);
         let mut acc = 0.0;

@@ -25,7 +25,7 @@ use crate::error::Error;
 use crate::kinematics::State;
 use crate::model::{MAX_BODIES, Robot};
 use crate::nonholonomic::JointPath;
-use crate::quadrature::{for_each_node, gauss4, gauss8};
+use crate::quadrature::{for_each_node, gauss2, gauss4, gauss8};
 use std::f64::consts::PI;
 
 /// How the geometric path is mapped to time under the joint-rate limit.
@@ -201,8 +201,10 @@ impl Reconfiguration {
     }
 
     /// `s(t)`: a safeguarded Newton iteration on `t(s) − t = 0` (`dt/ds = speed/ω_max`)
-    /// inside the table piece that holds `t`.
-    fn path_parameter(&self, t: f64) -> f64 {
+    /// inside the table piece that holds `t`, started from `guess` (the previous sample's
+    /// prediction). Newton converges quadratically, so once a correction is below 1e-8 the
+    /// corrected value is exact to rounding and is returned without another evaluation.
+    fn path_parameter(&self, t: f64, guess: f64) -> f64 {
         if self.duration <= 0.0 {
             return 1.0;
         }
@@ -213,8 +215,12 @@ impl Reconfiguration {
         let j = nodes.partition_point(|n| n.1 <= t).clamp(1, nodes.len() - 1) - 1;
         let (mut lo, mut hi) = (nodes[j].0, nodes[j + 1].0);
         let w = self.max_joint_rate;
-        let frac = (t - nodes[j].1) / (nodes[j + 1].1 - nodes[j].1).max(1e-300);
-        let mut s = lo + frac.clamp(0.0, 1.0) * (hi - lo);
+        let mut s = if guess > lo && guess < hi {
+            guess
+        } else {
+            let frac = (t - nodes[j].1) / (nodes[j + 1].1 - nodes[j].1).max(1e-300);
+            lo + frac.clamp(0.0, 1.0) * (hi - lo)
+        };
         for _ in 0..60 {
             let r = self.time_at(s) - t;
             if r.abs() <= 1e-14 {
@@ -229,6 +235,8 @@ impl Reconfiguration {
             let mut next = if slope > 0.0 { s - r / slope } else { f64::NAN };
             if !(next > lo && next < hi) {
                 next = 0.5 * (lo + hi);
+            } else if (next - s).abs() < 1e-8 {
+                return next;
             }
             if hi - lo <= 1e-16 {
                 return next;
@@ -248,16 +256,19 @@ impl Reconfiguration {
         let mut d = vec![0.0; n];
         let mut phi = self.start.base_attitude;
         let mut s_prev = 0.0;
+        let mut ds_dt_prev = 0.0;
         let mut k = 0usize;
         let steps =
             if dt > 0.0 && dt.is_finite() { (self.duration / dt).ceil() as usize } else { 0 };
         loop {
             let t = k as f64 * dt;
             let last = k >= steps || t >= self.duration;
-            let (t, s) = if last { (self.duration, 1.0) } else { (t, self.path_parameter(t)) };
+            let guess = s_prev + dt * ds_dt_prev;
+            let (t, s) =
+                if last { (self.duration, 1.0) } else { (t, self.path_parameter(t, guess)) };
             // Signed increment: φ0(s) stays the line integral even if s(t) were not monotone.
             if s != s_prev {
-                phi += gauss4(s_prev, s, |x| self.attitude_integrand(robot, x));
+                phi += gauss2(s_prev, s, |x| self.attitude_integrand(robot, x));
             }
             self.joints(s, &mut q);
             self.rates(s, &mut d);
@@ -268,6 +279,7 @@ impl Reconfiguration {
                 TimeScaling::RateOptimal if speed > 0.0 => self.max_joint_rate / speed,
                 TimeScaling::RateOptimal => 0.0,
             };
+            ds_dt_prev = ds_dt;
             let joints = if last { self.target.joints.clone() } else { q.clone() };
             out.push(ReconfigSample {
                 t,
@@ -302,13 +314,31 @@ impl JointPath for Reconfiguration {
     }
 }
 
+/// `sin(kπs)` and `cos(kπs)` for `k = 1..=K` from one `sin_cos` by the angle-addition
+/// recurrence (K is small, so the rounding growth is negligible).
+fn harmonics_at(s: f64, harmonics: usize, sin: &mut [f64], cos: &mut [f64]) {
+    let (s1, c1) = (PI * s).sin_cos();
+    let (mut sk, mut ck) = (s1, c1);
+    for k in 0..harmonics {
+        sin[k] = sk;
+        cos[k] = ck;
+        (sk, ck) = (sk * c1 + ck * s1, ck * c1 - sk * s1);
+    }
+}
+
+/// Most harmonics evaluated on the stack (more fall back to the direct formula).
+const MAX_HARMONICS: usize = 16;
+
 fn path_joints(start: &[f64], delta: &[f64], a: &[f64], harmonics: usize, s: f64, out: &mut [f64]) {
     let n = start.len();
     for i in 0..n {
         out[i] = start[i] + delta[i] * s;
     }
+    let (mut sin, mut cos) = ([0.0; MAX_HARMONICS], [0.0; MAX_HARMONICS]);
+    let stacked = harmonics.min(MAX_HARMONICS);
+    harmonics_at(s, stacked, &mut sin, &mut cos);
     for k in 1..=harmonics {
-        let sk = (k as f64 * PI * s).sin();
+        let sk = if k <= stacked { sin[k - 1] } else { (k as f64 * PI * s).sin() };
         for i in 0..n {
             out[i] += a[(k - 1) * n + i] * sk;
         }
@@ -318,9 +348,12 @@ fn path_joints(start: &[f64], delta: &[f64], a: &[f64], harmonics: usize, s: f64
 fn path_rates(delta: &[f64], a: &[f64], harmonics: usize, s: f64, out: &mut [f64]) {
     let n = delta.len();
     out[..n].copy_from_slice(delta);
+    let (mut sin, mut cos) = ([0.0; MAX_HARMONICS], [0.0; MAX_HARMONICS]);
+    let stacked = harmonics.min(MAX_HARMONICS);
+    harmonics_at(s, stacked, &mut sin, &mut cos);
     for k in 1..=harmonics {
         let w = k as f64 * PI;
-        let ck = w * (w * s).cos();
+        let ck = w * if k <= stacked { cos[k - 1] } else { (w * s).cos() };
         for i in 0..n {
             out[i] += a[(k - 1) * n + i] * ck;
         }
@@ -328,11 +361,11 @@ fn path_rates(delta: &[f64], a: &[f64], harmonics: usize, s: f64, out: &mut [f64
 }
 
 /// Subintervals of the 8-point rule for the constraint integral. The integrand is a smooth
-/// trigonometric composition whose highest frequency grows with the harmonics; 8 + 4K
+/// trigonometric composition whose highest frequency grows with the harmonics; 4 + 2K
 /// subintervals reach machine precision on the paper case (checked against 16× more in the
 /// tests).
 fn solve_intervals(harmonics: usize) -> usize {
-    8 + 4 * harmonics
+    4 + 2 * harmonics
 }
 
 /// `g(a) = ∫₀¹ F(θ)·θ' ds` and its exact gradient with respect to the coefficients.
