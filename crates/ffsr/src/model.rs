@@ -40,6 +40,13 @@ pub struct Link {
     pub com: f64,
 }
 
+impl Link {
+    /// A uniform slender rod: CoM at mid-length, inertia `m L²/12` about it.
+    pub fn slender_rod(mass: f64, length: f64) -> Link {
+        Link { mass, inertia: mass * length * length / 12.0, length, com: 0.5 }
+    }
+}
+
 /// A validated robot with its constant derived quantities.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Robot {
@@ -165,12 +172,7 @@ impl Robot {
     /// The robot of the paper's Section 6 (Table 1 as reconstructed in `notes.md`: only round
     /// values; a disc base of radius 0.5 m with `J1` on its rim and three slender rods).
     pub fn paper() -> Robot {
-        let rod = |mass: f64, length: f64| Link {
-            mass,
-            inertia: mass * length * length / 12.0,
-            length,
-            com: 0.5,
-        };
+        let rod = Link::slender_rod;
         Robot::new(
             Some("paper (Table 1, reconstructed)".into()),
             Base { mass: 500.0, inertia: 62.5, joint_offset: 0.5 },

@@ -354,12 +354,7 @@ mod tests {
 
     /// A robot with a long base offset: b̂0 > L̂1 + L̂2 gives the inner stretched surface.
     fn long_base() -> Robot {
-        let rod = |mass: f64, length: f64| Link {
-            mass,
-            inertia: mass * length * length / 12.0,
-            length,
-            com: 0.5,
-        };
+        let rod = Link::slender_rod;
         Robot::new(
             None,
             Base { mass: 1000.0, inertia: 500.0, joint_offset: 6.0 },
