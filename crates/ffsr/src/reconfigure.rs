@@ -57,7 +57,7 @@ impl Default for ReconfigOptions {
             harmonics: 3,
             max_joint_rate: 50f64.to_radians(),
             tolerance: 1e-12,
-            max_iterations: 200,
+            max_iterations: 1000,
             time_scaling: TimeScaling::RateOptimal,
         }
     }
@@ -418,9 +418,13 @@ fn energy_weights(harmonics: usize, n: usize) -> Vec<f64> {
     (0..harmonics * n).map(|idx| ((idx / n + 1) as f64 * PI).powi(2) / 2.0).collect()
 }
 
-/// Finds the coefficients: minimum-energy corrections of the linearised constraint until
-/// near the solution, then Newton on the KKT system `W a − μ∇g = 0, g = wanted` (Hessian of
-/// `g` by differences of the exact gradient) for quadratic convergence.
+/// Finds the coefficients. Phase 1 iterates the minimum-energy correction of the linearised
+/// constraint, `a ← μ W⁻¹∇g` (its fixed points are the KKT points), with backtracking on |r|:
+/// robust, but only linearly convergent. Once its steps have settled, phase 2 runs Newton on
+/// the KKT system `W a − μ∇g = 0, g = wanted` (Hessian of `g` by differences of the exact
+/// gradient) for quadratic convergence. If Newton stalls — strong curvature with a large
+/// multiplier, as for tiny reconfigurations whose base rotation must come from holonomy alone —
+/// phase 1 resumes with a stricter settling test, and so on within the iteration budget.
 fn solve_coefficients(
     robot: &Robot,
     start: &State,
@@ -441,70 +445,109 @@ fn solve_coefficients(
             r.abs()
         ),
     };
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
     let mut a = vec![0.0; m];
     let mut grad = vec![0.0; m];
+    let mut trial_grad = vec![0.0; m];
     let mut r = eval(&a, &mut grad);
     let mut iterations = 0;
+    // Phase 1 hands over when |r| ≤ 1e-3 and its last step moved `a` by less than this
+    // fraction; each failed Newton attempt divides it by 10.
+    let mut settled = 0.05;
 
-    // Phase 1: a ← μ W⁻¹∇g (fixed points are KKT points), with backtracking on |r|.
-    let mut trial_grad = vec![0.0; m];
-    while r.abs() > 1e-3_f64.max(opts.tolerance) {
-        if iterations >= opts.max_iterations {
-            return Err(no_convergence(r, iterations));
-        }
-        iterations += 1;
-        let gwg: f64 = grad.iter().zip(&w).map(|(g, wk)| g * g / wk).sum();
-        if gwg.is_nan() || gwg <= 0.0 {
-            return Err(Error::NoConvergence {
-                what: "reconfiguration: the base attitude does not respond to the joint path"
-                    .into(),
-            });
-        }
-        let ga: f64 = grad.iter().zip(&a).map(|(g, x)| g * x).sum();
-        let mu = (ga - r) / gwg;
-        let step: Vec<f64> = (0..m).map(|i| mu * grad[i] / w[i] - a[i]).collect();
-        let mut lambda = 1.0;
+    loop {
+        // Phase 1.
         loop {
-            let trial: Vec<f64> = a.iter().zip(&step).map(|(x, d)| x + lambda * d).collect();
-            let rt = eval(&trial, &mut trial_grad);
-            if rt.abs() < r.abs() || lambda < 1e-3 {
-                a = trial;
-                r = rt;
-                std::mem::swap(&mut grad, &mut trial_grad);
+            let stationary_enough = r.abs() <= 1e-3 || r.abs() <= opts.tolerance;
+            if iterations >= opts.max_iterations {
+                return Err(no_convergence(r, iterations));
+            }
+            let gwg: f64 = grad.iter().zip(&w).map(|(g, wk)| g * g / wk).sum();
+            if gwg.is_nan() || gwg <= 0.0 {
+                return Err(Error::NoConvergence {
+                    what: "reconfiguration: the base attitude does not respond to the joint path"
+                        .into(),
+                });
+            }
+            let ga: f64 = grad.iter().zip(&a).map(|(g, x)| g * x).sum();
+            let mu = (ga - r) / gwg;
+            let step: Vec<f64> = (0..m).map(|i| mu * grad[i] / w[i] - a[i]).collect();
+            if stationary_enough && norm(&step) <= settled * norm(&a).max(1e-12) {
                 break;
             }
-            lambda *= 0.5;
+            iterations += 1;
+            let mut lambda = 1.0;
+            loop {
+                let trial: Vec<f64> = a.iter().zip(&step).map(|(x, d)| x + lambda * d).collect();
+                let rt = eval(&trial, &mut trial_grad);
+                if rt.abs() < r.abs() || lambda < 1e-3 {
+                    a = trial;
+                    r = rt;
+                    std::mem::swap(&mut grad, &mut trial_grad);
+                    break;
+                }
+                lambda *= 0.5;
+            }
+            if !r.is_finite() {
+                return Err(Error::NoConvergence {
+                    what: "reconfiguration solver diverged".into(),
+                });
+            }
         }
-        if !r.is_finite() {
-            return Err(Error::NoConvergence { what: "reconfiguration solver diverged".into() });
+
+        // Phase 2: Newton on the KKT system in z = (a, μ).
+        let (a0, r0, grad0) = (a.clone(), r, grad.clone());
+        match kkt_newton(&eval, &w, &mut a, &mut grad, &mut r, &mut iterations, opts) {
+            Ok(()) => return Ok((a, r, iterations)),
+            Err(()) if iterations < opts.max_iterations => {
+                // Back to the settled phase-1 iterate, with a stricter hand-over.
+                (a, r, grad) = (a0, r0, grad0);
+                settled *= 0.1;
+            }
+            Err(()) => return Err(no_convergence(r, iterations)),
         }
     }
+}
 
-    // Phase 2: Newton on the KKT system in z = (a, μ).
+/// Newton on `W a − μ∇g = 0, g = wanted` from `a` (with the least-squares multiplier), with
+/// backtracking on `|W a − μ∇g|² + r²`. `Err` when it stalls or runs out of iterations; the
+/// arguments then hold wherever it stopped.
+fn kkt_newton(
+    eval: &impl Fn(&[f64], &mut [f64]) -> f64,
+    w: &[f64],
+    a: &mut Vec<f64>,
+    grad: &mut Vec<f64>,
+    r: &mut f64,
+    iterations: &mut usize,
+    opts: &ReconfigOptions,
+) -> Result<(), ()> {
+    let m = a.len();
     let gg: f64 = grad.iter().map(|g| g * g).sum();
-    let mut mu = grad.iter().zip(&a).zip(&w).map(|((g, x), wk)| g * wk * x).sum::<f64>() / gg;
+    let mut mu = grad.iter().zip(a.iter()).zip(w).map(|((g, x), wk)| g * wk * x).sum::<f64>() / gg;
     let kkt = |a: &[f64], mu: f64, grad: &[f64], r: f64| -> f64 {
         let stat: f64 = (0..m).map(|i| (w[i] * a[i] - mu * grad[i]).powi(2)).sum();
         stat + r * r
     };
-    let mut merit = kkt(&a, mu, &grad, r);
+    let mut merit = kkt(a, mu, grad, *r);
     let scale: f64 =
-        w.iter().zip(&a).map(|(wk, x)| (wk * x).powi(2)).sum::<f64>().sqrt().max(1e-12);
+        w.iter().zip(a.iter()).map(|(wk, x)| (wk * x).powi(2)).sum::<f64>().sqrt().max(1e-12);
     let mut hess: Option<nalgebra::DMatrix<f64>> = None;
     let mut since_refresh = 0;
-    loop {
-        let stationarity = (merit - r * r).max(0.0).sqrt();
+    let mut stalls = 0;
+    let mut trial_grad = vec![0.0; m];
+    for _ in 0..40 {
+        let stationarity = (merit - *r * *r).max(0.0).sqrt();
         if r.abs() <= opts.tolerance && stationarity <= 1e-10 * scale {
-            break;
+            return Ok(());
         }
-        if iterations >= opts.max_iterations {
-            return Err(no_convergence(r, iterations));
+        if *iterations >= opts.max_iterations || !r.is_finite() {
+            return Err(());
         }
-        iterations += 1;
+        *iterations += 1;
         // The Hessian of g changes little near the solution: refresh it every few steps
         // (chord Newton), since each refresh costs one gradient per coefficient.
         if hess.is_none() || since_refresh >= 3 {
-            hess = Some(constraint_hessian(&a, &grad, &eval, m));
+            hess = Some(constraint_hessian(a, grad, eval, m));
             since_refresh = 0;
         }
         since_refresh += 1;
@@ -520,10 +563,8 @@ fn solve_coefficients(
             jac[(m, i)] = grad[i];
             rhs[i] = -(w[i] * a[i] - mu * grad[i]);
         }
-        rhs[m] = -r;
-        let Some(step) = jac.lu().solve(&rhs) else {
-            return Err(no_convergence(r, iterations));
-        };
+        rhs[m] = -*r;
+        let step = jac.lu().solve(&rhs).ok_or(())?;
         let mut lambda = 1.0;
         loop {
             let trial: Vec<f64> = (0..m).map(|i| a[i] + lambda * step[i]).collect();
@@ -531,20 +572,23 @@ fn solve_coefficients(
             let rt = eval(&trial, &mut trial_grad);
             let mt = kkt(&trial, mu_t, &trial_grad, rt);
             if mt < merit || lambda < 1e-4 {
-                a = trial;
+                if lambda < 1e-4 {
+                    stalls += 1;
+                }
+                *a = trial;
                 mu = mu_t;
-                r = rt;
+                *r = rt;
                 merit = mt;
-                std::mem::swap(&mut grad, &mut trial_grad);
+                std::mem::swap(grad, &mut trial_grad);
                 break;
             }
             lambda *= 0.5;
         }
-        if !r.is_finite() {
-            return Err(Error::NoConvergence { what: "reconfiguration solver diverged".into() });
+        if stalls >= 2 {
+            return Err(());
         }
     }
-    Ok((a, r, iterations))
+    Err(())
 }
 
 /// Hessian of the constraint by forward differences of its exact gradient, symmetrised.
@@ -831,5 +875,31 @@ mod tests {
         assert!(plan_reconfiguration(&robot, &k1, &k1, &bad).is_err());
         let short = State::new(0.0, vec![0.0, 0.0]);
         assert!(plan_reconfiguration(&robot, &k1, &short, &ReconfigOptions::default()).is_err());
+    }
+}
+#[cfg(test)]
+mod small_loop {
+    use super::*;
+
+    /// A tiny reconfiguration (1.5° of joint motion, 1.7° of base turn) met on a waypoint path:
+    /// the base turn must come almost entirely from holonomy, which is second order in the
+    /// coefficients, so Newton alone stalls; the solver must still converge.
+    #[test]
+    fn tiny_reconfiguration_converges() {
+        let robot = Robot::paper();
+        let start = State::new(
+            1.0728030763104237,
+            vec![-1.3944044594515521, 0.49673732216493716, -0.018086556681494944],
+        );
+        let target = State::new(
+            1.1032471945699664,
+            vec![-1.4202092115081824, 0.48808681860947023, -0.01407541932894052],
+        );
+        let plan =
+            plan_reconfiguration(&robot, &start, &target, &ReconfigOptions::default()).unwrap();
+        assert!(plan.attitude_error() <= 1e-12);
+        let check =
+            robot.integrate_base_attitude(start.base_attitude, &plan, 0.0, 1.0, 4000).unwrap();
+        assert!((check.base_attitude - target.base_attitude).abs() < 1e-11);
     }
 }
