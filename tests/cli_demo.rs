@@ -1,0 +1,68 @@
+//! End-to-end tests of `ffsr demo` (the browser rendering is in `report_browser.rs`).
+
+use std::process::Command;
+
+fn demo(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_ffsr")).arg("demo").args(args).output().unwrap()
+}
+
+#[test]
+fn writes_everything_and_is_deterministic() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    for out in [&a, &b] {
+        let r = demo(&["--out", out.to_str().unwrap()]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        // Not a terminal: the summary only, no progress bar.
+        let text = String::from_utf8(r.stdout).unwrap();
+        assert!(text.contains("report:") && text.lines().count() < 12, "{text}");
+        assert!(!text.contains('\r'));
+    }
+    for f in [
+        "index.html",
+        "desired_path.svg",
+        "surface/surface.csv",
+        "surface/surface.png",
+        "no_qsm_region/no_qsm_region.csv",
+        "no_qsm_region/no_qsm_region.svg",
+        "none/trajectory.csv",
+        "dls/summary.json",
+        "qsm/summary.json",
+        "qsm/kappa.png",
+    ] {
+        assert!(a.join(f).exists(), "missing {f}");
+    }
+    let page = std::fs::read(a.join("index.html")).unwrap();
+    assert_eq!(
+        page,
+        std::fs::read(b.join("index.html")).unwrap(),
+        "index.html differs between runs"
+    );
+    let page = String::from_utf8(page).unwrap();
+    for bad in ["src=\"http", "href=\"http", "url(http", "<link", "<script src"] {
+        assert!(!page.contains(bad), "external reference {bad}");
+    }
+    // The table's numbers are the planners' own: the qsm row matches its summary.json.
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.join("qsm/summary.json")).unwrap()).unwrap();
+    let n = s["reconfigurations"].as_array().unwrap().len();
+    assert!(n >= 1);
+    let row = page.split("data-method=\"qsm\"").nth(1).unwrap();
+    let row = &row[..row.find("</tr>").unwrap()];
+    assert!(row.contains(&format!("<td>{n}</td>")), "{row}");
+}
+
+#[test]
+fn bad_scenario_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "robot = \"paper\"\n[method]\nname = \"magic\"\n").unwrap();
+    let out = dir.path().join("out");
+    let r = demo(&["--scenario", bad.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("error:") && !err.contains("panicked"), "{err}");
+    assert!(!out.join("index.html").exists());
+    let r = demo(&["--scenario", "/nonexistent.toml", "--out", out.to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(2));
+}
