@@ -111,11 +111,14 @@ impl Robot {
         let nb = f.n + 1;
         let mut h = [0.0; MAX_BODIES];
         for j in 0..nb {
-            let mut acc = self.inertias[j];
+            // cos(φ_i − φ_j) = c_i c_j + s_i s_j; w is symmetric, so row j is contiguous.
+            let row = &self.w[j];
+            let (mut wc, mut ws) = (0.0, 0.0);
             for i in 0..nb {
-                acc += self.w[i][j] * (f.c[i] * f.c[j] + f.s[i] * f.s[j]);
+                wc += row[i] * f.c[i];
+                ws += row[i] * f.s[i];
             }
-            h[j] = acc;
+            h[j] = self.inertias[j] + f.c[j] * wc + f.s[j] * ws;
         }
         h
     }
