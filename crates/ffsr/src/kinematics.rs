@@ -68,6 +68,87 @@ pub(crate) struct Frame {
     pub(crate) s: [f64; MAX_BODIES],
 }
 
+/// Sines and cosines of the absolute angles `φ0..φ3` of a three-link robot.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Trig3 {
+    pub(crate) c: [f64; 4],
+    pub(crate) s: [f64; 4],
+}
+
+impl Trig3 {
+    /// Largest angle increment [`Trig3::rotated`] accepts, rad: there the Taylor series below
+    /// are exact to far below rounding (first dropped terms `Δ⁹/9!`, `Δ¹⁰/10!` < 1e-19 Δ).
+    pub(crate) const MAX_ROTATION: f64 = 1.0 / 32.0;
+
+    /// `φ_e` and the frame at `y = (φ0, θ1, θ2, θ3)` (`φ_j = φ0 + θ1 + … + θj`, summed as in
+    /// [`Robot::frame`]).
+    #[inline(always)]
+    pub(crate) fn at(y: &[f64; 4]) -> (f64, Trig3) {
+        let p1 = y[0] + y[1];
+        let p2 = p1 + y[2];
+        let p3 = p2 + y[3];
+        let mut c = [0.0; 4];
+        let mut s = [0.0; 4];
+        (s[0], c[0]) = y[0].sin_cos();
+        (s[1], c[1]) = p1.sin_cos();
+        (s[2], c[2]) = p2.sin_cos();
+        (s[3], c[3]) = p3.sin_cos();
+        (p3, Trig3 { c, s })
+    }
+
+    /// The frame at the state `y + d` (`d` increments of `(φ0, θ1, θ2, θ3)`) by the angle-sum
+    /// formulas from this frame (at `y`): `sin(φ+Δ) = s + (s (cos Δ − 1) + c sin Δ)`,
+    /// `cos(φ+Δ) = c + (c (cos Δ − 1) − s sin Δ)` with short Taylor series for the small
+    /// `Δ_j = d_0 + … + d_j` — within a couple of ulps of `sin_cos` and without a libm call.
+    /// `None` when some `|Δ_j|` exceeds [`Trig3::MAX_ROTATION`] (or is not finite).
+    #[inline(always)]
+    pub(crate) fn rotated(&self, d: &[f64; 4]) -> Option<Trig3> {
+        let a1 = d[0] + d[1];
+        let a2 = a1 + d[2];
+        let a3 = a2 + d[3];
+        let delta = [d[0], a1, a2, a3];
+        if !delta.iter().all(|v| v.abs() <= Self::MAX_ROTATION) {
+            return None;
+        }
+        let mut c = [0.0; 4];
+        let mut s = [0.0; 4];
+        for k in 0..4 {
+            let x = delta[k];
+            let x2 = x * x;
+            // sin x = x (1 − x²/6 (1 − x²/20 (1 − x²/42))),
+            // cos x − 1 = −x²/2 (1 − x²/12 (1 − x²/30 (1 − x²/56))).
+            let sin = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)));
+            let cm1 = -0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
+            let (c0, s0) = (self.c[k], self.s[k]);
+            c[k] = c0 + (c0 * cm1 - s0 * sin);
+            s[k] = s0 + (s0 * cm1 + c0 * sin);
+        }
+        Some(Trig3 { c, s })
+    }
+}
+
+/// `J_g` and pose of a three-link robot at one state ([`Robot::kin3`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Kin3 {
+    /// `J_g`, row-major (rows `φ_e, x, y`; columns joints).
+    pub(crate) j: [[f64; 3]; 3],
+    /// `X_e` (virtual manipulator).
+    pub(crate) pose: Pose,
+    /// The frame it was computed from.
+    pub(crate) trig: Trig3,
+}
+
+impl Kin3 {
+    /// Eq. 16: `J_0i − 1 = −I_θi/I_ω`, so `φ̇0 = Σ_i (J_0i − 1) θ̇_i` (Eq. 10), rad/s.
+    #[inline(always)]
+    pub(crate) fn base_rate(&self, joint_rates: &[f64; 3]) -> f64 {
+        let a = &self.j[0];
+        (a[0] - 1.0) * joint_rates[0]
+            + (a[1] - 1.0) * joint_rates[1]
+            + (a[2] - 1.0) * joint_rates[2]
+    }
+}
+
 impl Robot {
     pub(crate) fn frame(&self, base_attitude: f64, joints: &[f64]) -> Frame {
         let n = self.dof();
@@ -281,6 +362,62 @@ impl Robot {
         )
     }
 
+    /// The three-link specialisation of [`Robot::frame`] + [`Robot::jacobian3_frame`] +
+    /// [`Robot::vm_pose_frame`], for the planner's hot loop: one unrolled pass over four bodies
+    /// at `y = (φ0, θ1, θ2, θ3)` on stack arrays of four. It performs the general path's
+    /// floating-point operations in the same order, so `J_g` and the pose are bit-identical to
+    /// it. The caller guarantees `dof() == 3`.
+    #[inline(always)]
+    pub(crate) fn kin3(&self, y: &[f64; 4]) -> Kin3 {
+        let (attitude, trig) = Trig3::at(y);
+        self.kin3_trig(attitude, trig)
+    }
+
+    /// [`Robot::kin3`] from the sines and cosines of the absolute angles `φ0..φ3` and
+    /// `φ_e = φ3`.
+    #[inline(always)]
+    pub(crate) fn kin3_trig(&self, attitude: f64, trig: Trig3) -> Kin3 {
+        debug_assert_eq!(self.dof(), 3);
+        let Trig3 { c, s } = trig;
+        // H_j = I_j + c_j Σ_i w_ji c_i + s_j Σ_i w_ji s_i ([`Robot::absolute_momentum`]).
+        #[inline(always)]
+        fn h(row: &[f64], inertia: f64, c: &[f64; 4], s: &[f64; 4], j: usize) -> f64 {
+            let wc = row[0] * c[0] + row[1] * c[1] + row[2] * c[2] + row[3] * c[3];
+            let ws = row[0] * s[0] + row[1] * s[1] + row[2] * s[2] + row[3] * s[3];
+            inertia + c[j] * wc + s[j] * ws
+        }
+        let (w, i) = (&self.w, &self.inertias);
+        let h0 = h(&w[0], i[0], &c, &s, 0);
+        let h1 = h(&w[1], i[1], &c, &s, 1);
+        let h2 = h(&w[2], i[2], &c, &s, 2);
+        let h3 = h(&w[3], i[3], &c, &s, 3);
+        // I_θi = Σ_{j≥i} H_j, I_ω = Σ_j H_j.
+        let it3 = h3;
+        let it2 = it3 + h2;
+        let it1 = it2 + h1;
+        let iw = it1 + h0;
+        let (r1, r2, r3) = (it1 / iw, it2 / iw, it3 / iw);
+        // P_i = Σ_{j≥i} vm_j u_j^⊥, outboard first.
+        let vm = &self.vm;
+        let px3 = -(vm[3] * s[3]);
+        let py3 = vm[3] * c[3];
+        let px2 = px3 - vm[2] * s[2];
+        let py2 = py3 + vm[2] * c[2];
+        let px1 = px2 - vm[1] * s[1];
+        let py1 = py2 + vm[1] * c[1];
+        let px0 = px1 - vm[0] * s[0];
+        let py0 = py1 + vm[0] * c[0];
+        let j = [
+            [1.0 - r1, 1.0 - r2, 1.0 - r3],
+            [px1 - r1 * px0, px2 - r2 * px0, px3 - r3 * px0],
+            [py1 - r1 * py0, py2 - r2 * py0, py3 - r3 * py0],
+        ];
+        // r_e = Σ_j vm_j u_j, summed inboard first as in [`Robot::vm_pose_frame`].
+        let x = vm[0] * c[0] + vm[1] * c[1] + vm[2] * c[2] + vm[3] * c[3];
+        let y = vm[0] * s[0] + vm[1] * s[1] + vm[2] * s[2] + vm[3] * s[3];
+        Kin3 { j, pose: Pose { attitude, x, y }, trig }
+    }
+
     /// `det J_g` of a three-link robot (Eq. 30), with the row order `φ_e, x, y`.
     pub fn jacobian_det(&self, state: &State) -> Result<f64, Error> {
         Ok(self.jacobian3(state)?.determinant())
@@ -295,6 +432,7 @@ impl Robot {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::{Base, Link};
 
     fn deg(v: f64) -> f64 {
         v.to_radians()
@@ -308,6 +446,83 @@ mod tests {
         assert!((p.attitude.to_degrees() - 5.0).abs() < 1e-12);
         assert!((p.x - 14.151).abs() < 1e-3, "x = {}", p.x);
         assert!((p.y - 0.513).abs() < 1e-3, "y = {}", p.y);
+    }
+
+    #[test]
+    fn kin3_fast_path_equals_general_path() {
+        // Random states (xorshift, deterministic) on the paper robot and an asymmetric one.
+        let odd = Robot::new(
+            None,
+            Base { mass: 320.0, inertia: 41.0, joint_offset: 0.8 },
+            vec![
+                Link { mass: 40.0, inertia: 9.0, length: 3.5, com: 0.3 },
+                Link { mass: 75.0, inertia: 31.0, length: 4.2, com: 0.7 },
+                Link { mass: 20.0, inertia: 2.5, length: 2.0, com: 0.45 },
+            ],
+        )
+        .unwrap();
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = move |lo: f64, hi: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            lo + (hi - lo) * (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for robot in [Robot::paper(), odd] {
+            for _ in 0..2000 {
+                let y = [0; 4].map(|_| uniform(-7.0, 7.0));
+                let state = State::new(y[0], y[1..].to_vec());
+                let fast = robot.kin3(&y);
+                let j = robot.jacobian3(&state).unwrap();
+                for r in 0..3 {
+                    for c in 0..3 {
+                        let (a, b) = (fast.j[r][c], j[(r, c)]);
+                        assert!((a - b).abs() < 1e-13 * (1.0 + b.abs()), "J[{r}{c}] {a} vs {b}");
+                    }
+                }
+                let det = j.determinant();
+                let fast_det = crate::planner::dls::det3(&fast.j);
+                assert!((fast_det - det).abs() < 1e-13 * (1.0 + det.abs()), "{fast_det} vs {det}");
+                let p = robot.vm_pose(&state);
+                assert!((fast.pose.attitude - p.attitude).abs() < 1e-13 * (1.0 + p.attitude.abs()));
+                assert!((fast.pose.x - p.x).abs() < 1e-13 * (1.0 + p.x.abs()));
+                assert!((fast.pose.y - p.y).abs() < 1e-13 * (1.0 + p.y.abs()));
+                let rates = [0; 3].map(|_| uniform(-2.0, 2.0));
+                let (a, b) = (fast.base_rate(&rates), robot.base_rate(&state, &rates));
+                assert!((a - b).abs() < 1e-13 * (1.0 + b.abs()), "base rate {a} vs {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn rotated_frame_equals_sin_cos() {
+        // The angle-sum update against libm at the rotated state, over the whole accepted range.
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move |lo: f64, hi: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            lo + (hi - lo) * (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // Dyadic angles (multiples of 2^-20) and increments (of 2^-40) so that every angle sum
+        // is exact and libm sees the very angle the rotation represents.
+        let dyadic = |v: f64, bits: i32| (v * 2f64.powi(bits)).round() / 2f64.powi(bits);
+        let m = Trig3::MAX_ROTATION / 4.0;
+        for _ in 0..20000 {
+            let y = [0; 4].map(|_| dyadic(uniform(-7.0, 7.0), 20));
+            let d = [0; 4].map(|_| dyadic(uniform(-m, m), 40));
+            let (_, base) = Trig3::at(&y);
+            let rotated = base.rotated(&d).expect("within the accepted range");
+            let (_, direct) = Trig3::at(&[0, 1, 2, 3].map(|i| y[i] + d[i]));
+            for k in 0..4 {
+                // A few ulps of a value of at most 1.
+                assert!((rotated.c[k] - direct.c[k]).abs() < 5e-16, "{k}: {rotated:?} {direct:?}");
+                assert!((rotated.s[k] - direct.s[k]).abs() < 5e-16, "{k}: {rotated:?} {direct:?}");
+            }
+        }
+        let (_, base) = Trig3::at(&[0.1, 0.2, 0.3, 0.4]);
+        assert!(base.rotated(&[0.0, 0.0, 0.0, 1.5 * Trig3::MAX_ROTATION]).is_none());
+        assert!(base.rotated(&[f64::NAN, 0.0, 0.0, 0.0]).is_none());
     }
 
     #[test]

@@ -1,23 +1,25 @@
 //! The robust pseudo-inverse (damped least squares) of Sec. 5.2 and the small fixed-size linear
 //! algebra the planner's hot loop needs (no allocation).
 
-use nalgebra::Matrix3;
+/// A 3×3 matrix as rows.
+pub(crate) type Rows3 = [[f64; 3]; 3];
 
 /// Solves `A x = b` for a 3×3 `A` by the adjugate (Cramer's rule); returns `(det A, x)`.
 /// `x` is not finite when `det A = 0`; the caller checks.
-pub(crate) fn solve3(a: &Matrix3<f64>, b: [f64; 3]) -> (f64, [f64; 3]) {
-    let m = |r: usize, c: usize| a[(r, c)];
+#[inline(always)]
+pub(crate) fn solve3(a: &Rows3, b: [f64; 3]) -> (f64, [f64; 3]) {
+    let [[a00, a01, a02], [a10, a11, a12], [a20, a21, a22]] = *a;
     // Cofactors C_rc.
-    let c00 = m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1);
-    let c01 = m(1, 2) * m(2, 0) - m(1, 0) * m(2, 2);
-    let c02 = m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0);
-    let c10 = m(0, 2) * m(2, 1) - m(0, 1) * m(2, 2);
-    let c11 = m(0, 0) * m(2, 2) - m(0, 2) * m(2, 0);
-    let c12 = m(0, 1) * m(2, 0) - m(0, 0) * m(2, 1);
-    let c20 = m(0, 1) * m(1, 2) - m(0, 2) * m(1, 1);
-    let c21 = m(0, 2) * m(1, 0) - m(0, 0) * m(1, 2);
-    let c22 = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
-    let det = m(0, 0) * c00 + m(0, 1) * c01 + m(0, 2) * c02;
+    let c00 = a11 * a22 - a12 * a21;
+    let c01 = a12 * a20 - a10 * a22;
+    let c02 = a10 * a21 - a11 * a20;
+    let c10 = a02 * a21 - a01 * a22;
+    let c11 = a00 * a22 - a02 * a20;
+    let c12 = a01 * a20 - a00 * a21;
+    let c20 = a01 * a12 - a02 * a11;
+    let c21 = a02 * a10 - a00 * a12;
+    let c22 = a00 * a11 - a01 * a10;
+    let det = a00 * c00 + a01 * c01 + a02 * c02;
     // A⁻¹ = adj(A)/det, adj(A)_rc = C_cr.
     let x = [
         (c00 * b[0] + c10 * b[1] + c20 * b[2]) / det,
@@ -25,6 +27,17 @@ pub(crate) fn solve3(a: &Matrix3<f64>, b: [f64; 3]) -> (f64, [f64; 3]) {
         (c02 * b[0] + c12 * b[1] + c22 * b[2]) / det,
     ];
     (det, x)
+}
+
+/// `det A` of a 3×3 `A`, expanded along the first row in the operation order of nalgebra's
+/// `Matrix3::determinant` (so the planner's `κ` equals [`crate::model::Robot::kappa`] exactly).
+#[inline(always)]
+pub(crate) fn det3(a: &Rows3) -> f64 {
+    let [[m11, m12, m13], [m21, m22, m23], [m31, m32, m33]] = *a;
+    let minor_m12_m23 = m22 * m33 - m32 * m23;
+    let minor_m11_m23 = m21 * m33 - m31 * m23;
+    let minor_m11_m22 = m21 * m32 - m31 * m22;
+    m11 * minor_m12_m23 - m12 * minor_m11_m23 + m13 * minor_m11_m22
 }
 
 /// The adaptive damping factors of Eq. 40:
@@ -41,27 +54,44 @@ pub fn damping_factors(kappa: f64, threshold: f64, max_damping: [f64; 3]) -> [f6
 
 /// Damped least squares (Eq. 39): `θ̇ = J_gᵀ (J_g J_gᵀ + D)⁻¹ v`, `D = diag(λ²)`.
 /// With `D = 0` this is `J_g⁻¹ v` (a square non-singular `J_g`), computed as such.
-pub(crate) fn damped_solve(j: &Matrix3<f64>, v: [f64; 3], damping: [f64; 3]) -> [f64; 3] {
+/// `A = J_g J_gᵀ + D` is symmetric, so six products and six cofactors suffice.
+#[inline(always)]
+pub(crate) fn damped_solve(j: &Rows3, v: [f64; 3], damping: [f64; 3]) -> [f64; 3] {
     if damping == [0.0; 3] {
         return solve3(j, v).1;
     }
-    let mut a = j * j.transpose();
-    for i in 0..3 {
-        a[(i, i)] += damping[i];
-    }
-    let (_, w) = solve3(&a, v);
-    let t = j.transpose();
+    let dot = |p: &[f64; 3], q: &[f64; 3]| p[0] * q[0] + p[1] * q[1] + p[2] * q[2];
+    let a00 = dot(&j[0], &j[0]) + damping[0];
+    let a11 = dot(&j[1], &j[1]) + damping[1];
+    let a22 = dot(&j[2], &j[2]) + damping[2];
+    let a01 = dot(&j[0], &j[1]);
+    let a02 = dot(&j[0], &j[2]);
+    let a12 = dot(&j[1], &j[2]);
+    // Symmetric cofactors (C_rc = C_cr).
+    let c00 = a11 * a22 - a12 * a12;
+    let c01 = a12 * a02 - a01 * a22;
+    let c02 = a01 * a12 - a11 * a02;
+    let c11 = a00 * a22 - a02 * a02;
+    let c12 = a01 * a02 - a00 * a12;
+    let c22 = a00 * a11 - a01 * a01;
+    let det = a00 * c00 + a01 * c01 + a02 * c02;
+    let w = [
+        (c00 * v[0] + c01 * v[1] + c02 * v[2]) / det,
+        (c01 * v[0] + c11 * v[1] + c12 * v[2]) / det,
+        (c02 * v[0] + c12 * v[1] + c22 * v[2]) / det,
+    ];
+    // θ̇ = J_gᵀ w.
     [
-        t[(0, 0)] * w[0] + t[(0, 1)] * w[1] + t[(0, 2)] * w[2],
-        t[(1, 0)] * w[0] + t[(1, 1)] * w[1] + t[(1, 2)] * w[2],
-        t[(2, 0)] * w[0] + t[(2, 1)] * w[1] + t[(2, 2)] * w[2],
+        j[0][0] * w[0] + j[1][0] * w[1] + j[2][0] * w[2],
+        j[0][1] * w[0] + j[1][1] * w[1] + j[2][1] * w[2],
+        j[0][2] * w[0] + j[1][2] * w[1] + j[2][2] * w[2],
     ]
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector3;
+    use nalgebra::{Matrix3, Vector3};
 
     #[test]
     fn damping_law_eq_40() {
@@ -93,6 +123,10 @@ mod tests {
         assert!((v - expected).abs() < 1e-15);
     }
 
+    fn rows(a: &Matrix3<f64>) -> Rows3 {
+        [0, 1, 2].map(|r| [a[(r, 0)], a[(r, 1)], a[(r, 2)]])
+    }
+
     fn sample_matrix() -> Matrix3<f64> {
         Matrix3::new(0.03, 0.39, 0.78, 0.07, -1.03, -0.45, 0.22, 2.20, 3.31)
     }
@@ -101,7 +135,8 @@ mod tests {
     fn solve3_inverts() {
         let a = sample_matrix();
         let b = [0.3, -0.2, 0.9];
-        let (det, x) = solve3(&a, b);
+        let (det, x) = solve3(&rows(&a), b);
+        assert!((det3(&rows(&a)) - a.determinant()).abs() < 1e-15);
         assert!((det - a.determinant()).abs() < 1e-15);
         let r = a * Vector3::from(x) - Vector3::from(b);
         assert!(r.norm() < 1e-12, "{r}");
@@ -115,13 +150,13 @@ mod tests {
         let j = sample_matrix();
         let v = [0.001, -0.05, 0.04];
         let d = [1e-4, 0.05, 0.08];
-        let x = damped_solve(&j, v, d);
+        let x = damped_solve(&rows(&j), v, d);
         let dinv = Matrix3::from_diagonal(&Vector3::new(1.0 / d[0], 1.0 / d[1], 1.0 / d[2]));
         let lhs = (Matrix3::identity() + j.transpose() * dinv * j) * Vector3::from(x);
         let rhs = j.transpose() * dinv * Vector3::from(v);
         assert!((lhs - rhs).norm() < 1e-12 * rhs.norm().max(1.0), "{lhs} vs {rhs}");
         // Zero damping is the plain inverse.
-        let y = damped_solve(&j, v, [0.0; 3]);
+        let y = damped_solve(&rows(&j), v, [0.0; 3]);
         let r = j * Vector3::from(y) - Vector3::from(v);
         assert!(r.norm() < 1e-13);
     }

@@ -22,7 +22,7 @@ mod qsm;
 pub use dls::damping_factors;
 
 use crate::error::Error;
-use crate::kinematics::{Pose, State};
+use crate::kinematics::{Kin3, Pose, State, Trig3};
 use crate::model::Robot;
 use crate::path::DesiredPath;
 pub use crate::reconfigure::TimeScaling;
@@ -427,6 +427,8 @@ struct Eval {
     det: f64,
     kappa: f64,
     damping: [f64; 3],
+    /// The frame of the state it was evaluated at.
+    trig: Trig3,
 }
 
 impl Eval {
@@ -454,10 +456,38 @@ impl Core<'_> {
         self.eval_with(y, xd, vd)
     }
 
+    #[inline(always)]
     fn eval_with(&self, y: &[f64; 4], xd: Pose, vd: [f64; 3]) -> Eval {
-        let f = self.robot.frame(y[0], &y[1..]);
-        let j = self.robot.jacobian3_frame(&f);
-        let pose = self.robot.vm_pose_frame(y[0] + y[1] + y[2] + y[3], &f);
+        // The planner requires three links (validate), so the unrolled kinematics applies.
+        self.eval_kin(self.robot.kin3(y), xd, vd)
+    }
+
+    /// An RK4 stage at `y + s·d` with `base = k.trig` the frame at `y`: the stage's sines and
+    /// cosines come from `base` by the angle-sum formulas ([`Trig3::rotated`], a few ulps of
+    /// `sin_cos`) — three of the four evaluations per step then need no libm call. The
+    /// recorded evaluations (step ends) always take `sin_cos` directly.
+    #[inline(always)]
+    fn eval_stage(
+        &self,
+        y: &[f64; 4],
+        s: f64,
+        d: &[f64; 4],
+        base: &Trig3,
+        x: Pose,
+        v: [f64; 3],
+    ) -> Eval {
+        let inc = [s * d[0], s * d[1], s * d[2], s * d[3]];
+        let ys = [y[0] + inc[0], y[1] + inc[1], y[2] + inc[2], y[3] + inc[3]];
+        let kin = match base.rotated(&inc) {
+            Some(trig) => self.robot.kin3_trig(ys[0] + ys[1] + ys[2] + ys[3], trig),
+            None => self.robot.kin3(&ys),
+        };
+        self.eval_kin(kin, x, v)
+    }
+
+    #[inline(always)]
+    fn eval_kin(&self, kin: Kin3, xd: Pose, vd: [f64; 3]) -> Eval {
+        let pose = kin.pose;
         let k = self.gain;
         let v = [
             vd[0] + k * (xd.attitude - pose.attitude),
@@ -466,36 +496,39 @@ impl Core<'_> {
         ];
         let (det, rates, damping) = match self.damping {
             None => {
-                let (det, r) = dls::solve3(&j, v);
+                let (det, r) = dls::solve3(&kin.j, v);
                 (det, r, [0.0; 3])
             }
             Some((k0, max)) => {
-                let det = j.determinant();
+                let det = dls::det3(&kin.j);
                 let d = dls::damping_factors(det.abs(), k0, max);
-                (det, dls::damped_solve(&j, v, d), d)
+                (det, dls::damped_solve(&kin.j, v, d), d)
             }
         };
-        // Eq. 16: J_0i − 1 = −I_θi/I_ω, so φ̇0 = Σ (J_0i − 1) θ̇_i (Eq. 10).
-        let base_rate = (0..3).map(|i| (j[(0, i)] - 1.0) * rates[i]).sum::<f64>();
+        let base_rate = kin.base_rate(&rates);
         Eval {
             deriv: [base_rate, rates[0], rates[1], rates[2]],
             pose,
             det,
             kappa: det.abs(),
             damping,
+            trig: kin.trig,
         }
     }
 
-    /// One integrator step from `y` at path time `tau` over `h`, with `k1 = eval(y, tau)`.
+    /// One integrator step from `y` at path time `tau` to `tau_next`, with `k1 = eval(y, tau)`
+    /// and `end = path.sample(tau_next)` (the caller needs it again for the step's record).
     /// `None` when a stage is not finite (the singular blow-up).
     fn step(
         &self,
         integrator: Integrator,
         y: &[f64; 4],
         tau: f64,
-        h: f64,
+        tau_next: f64,
+        end: (Pose, [f64; 3]),
         k1: &Eval,
     ) -> Option<[f64; 4]> {
+        let h = tau_next - tau;
         let add = |a: &[f64; 4], s: f64, d: &[f64; 4]| -> [f64; 4] {
             [a[0] + s * d[0], a[1] + s * d[1], a[2] + s * d[2], a[3] + s * d[3]]
         };
@@ -503,9 +536,10 @@ impl Core<'_> {
             Integrator::Euler => Some(add(y, h, &k1.deriv)),
             Integrator::Rk4 => {
                 let (xm, vm) = self.path.sample(tau + 0.5 * h);
-                let k2 = self.eval_with(&add(y, 0.5 * h, &k1.deriv), xm, vm);
-                let k3 = self.eval_with(&add(y, 0.5 * h, &k2.deriv), xm, vm);
-                let k4 = self.eval(&add(y, h, &k3.deriv), tau + h);
+                let base = &k1.trig;
+                let k2 = self.eval_stage(y, 0.5 * h, &k1.deriv, base, xm, vm);
+                let k3 = self.eval_stage(y, 0.5 * h, &k2.deriv, base, xm, vm);
+                let k4 = self.eval_stage(y, h, &k3.deriv, base, end.0, end.1);
                 if !(k2.finite() && k3.finite() && k4.finite()) {
                     return None;
                 }
@@ -717,7 +751,8 @@ pub fn plan(
             break;
         }
         let tau_next = tau_at(k + 1);
-        let Some(next) = core.step(options.integrator, &y, tau, tau_next - tau, &e) else {
+        let (xd, vd) = path.sample(tau_next);
+        let Some(next) = core.step(options.integrator, &y, tau, tau_next, (xd, vd), &e) else {
             if let Method::None { .. } = method {
                 plan.singular_at = Some(t);
                 plan.stop_reason =
@@ -728,7 +763,6 @@ pub fn plan(
                 reason: format!("joint rates are not finite in the step after t = {t:.4} s"),
             });
         };
-        let (xd, vd) = path.sample(tau_next);
         let e_next = core.eval_with(&next, xd, vd);
         if rate_trigger && e_next.max_rate() > options.max_joint_rate {
             // Predictive: the step would end above the limit, so reconfigure here instead
