@@ -68,6 +68,24 @@ pub(crate) struct Frame {
     pub(crate) s: [f64; MAX_BODIES],
 }
 
+/// `(sin x, cos x − 1)` of a small angle (`|x| ≤` [`Trig3::MAX_ROTATION`]) by Taylor series:
+/// `sin x = x − x³/3! + x⁵/5! − x⁷/7!`, `cos x − 1 = −x²/2! + x⁴/4! − x⁶/6! + x⁸/8!`, Horner in
+/// `x²` with multiplications only (the hot loop must not divide here). The first dropped terms,
+/// `x⁹/9!` and `x¹⁰/10!`, are below 1e-19 `|x|` there.
+#[inline(always)]
+pub(crate) fn small_sin_cm1(x: f64) -> (f64, f64) {
+    const S3: f64 = -1.0 / 6.0;
+    const S5: f64 = 1.0 / 120.0;
+    const S7: f64 = -1.0 / 5040.0;
+    const C4: f64 = 1.0 / 24.0;
+    const C6: f64 = -1.0 / 720.0;
+    const C8: f64 = 1.0 / 40320.0;
+    let x2 = x * x;
+    let sin = x + x * x2 * (S3 + x2 * (S5 + x2 * S7));
+    let cm1 = x2 * (-0.5 + x2 * (C4 + x2 * (C6 + x2 * C8)));
+    (sin, cm1)
+}
+
 /// Sines and cosines of the absolute angles `φ0..φ3` of a three-link robot.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Trig3 {
@@ -114,11 +132,7 @@ impl Trig3 {
         let mut s = [0.0; 4];
         for k in 0..4 {
             let x = delta[k];
-            let x2 = x * x;
-            // sin x = x (1 − x²/6 (1 − x²/20 (1 − x²/42))),
-            // cos x − 1 = −x²/2 (1 − x²/12 (1 − x²/30 (1 − x²/56))).
-            let sin = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)));
-            let cm1 = -0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
+            let (sin, cm1) = small_sin_cm1(x);
             let (c0, s0) = (self.c[k], self.s[k]);
             c[k] = c0 + (c0 * cm1 - s0 * sin);
             s[k] = s0 + (s0 * cm1 + c0 * sin);
