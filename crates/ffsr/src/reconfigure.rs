@@ -25,7 +25,7 @@ use crate::error::Error;
 use crate::kinematics::State;
 use crate::model::{MAX_BODIES, Robot};
 use crate::nonholonomic::JointPath;
-use crate::quadrature::{for_each_node, gauss2, gauss4, gauss8};
+use crate::quadrature::{ChebIntegral, for_each_node};
 use std::f64::consts::PI;
 
 /// How the geometric path is mapped to time under the joint-rate limit.
@@ -74,9 +74,10 @@ pub struct Reconfiguration {
     harmonics: usize,
     max_joint_rate: f64,
     scaling: TimeScaling,
-    /// Rate-optimal scaling: `(s, t(s))` at nodes that include every point where the fastest
-    /// joint changes (the kinks of `max_i |θ'_i|`), so `t(s)` is integrated exactly piecewise.
-    time_nodes: Vec<(f64, f64)>,
+    /// Rate-optimal scaling: `t(s)` on pieces whose ends include every point where the
+    /// fastest joint changes (the kinks of `max_i |θ'_i|`), so each piece is smooth and its
+    /// Chebyshev integral exact to rounding: `(s_start, t_start, ∫ speed/ω_max)`.
+    time_pieces: Vec<(f64, f64, ChebIntegral)>,
     duration: f64,
     attitude_error: f64,
     iterations: usize,
@@ -92,6 +93,8 @@ pub struct ReconfigSample {
     pub joint_rates: Vec<f64>,
 }
 
+/// Uniform panels of the base-attitude integral when sampling.
+const ATTITUDE_PANELS: usize = 32;
 /// Uniform panels of the rate-optimal time table (kinks are added to them).
 const TIME_PANELS: usize = 256;
 
@@ -149,11 +152,10 @@ impl Reconfiguration {
         (0..self.n()).fold(0, |best, i| if d[i].abs() > d[best].abs() { i } else { best })
     }
 
-    /// `(s, t)` nodes of the rate-optimal time law: a fine uniform grid plus the kinks of
-    /// `max_i |θ'_i|` (located by bisection on `|θ'_i| − |θ'_j|` to 1e-15), with
-    /// `t = ∫ max_i |θ'_i| ds / ω_max` integrated piecewise by Gauss–Legendre (smooth pieces,
-    /// so exact to rounding).
-    fn build_time_nodes(&self) -> Vec<(f64, f64)> {
+    /// Pieces of the rate-optimal time law: a uniform grid plus the kinks of
+    /// `max_i |θ'_i|` (located by bisection on `|θ'_i| − |θ'_j|` to 1e-15), each with the
+    /// Chebyshev integral of `speed/ω_max`; returns the pieces and the duration.
+    fn build_time_pieces(&self) -> (Vec<(f64, f64, ChebIntegral)>, f64) {
         let mut cuts: Vec<f64> = (0..=TIME_PANELS).map(|j| j as f64 / TIME_PANELS as f64).collect();
         let mut kinks = Vec::new();
         let mut d = [0.0; MAX_BODIES];
@@ -183,21 +185,22 @@ impl Reconfiguration {
         cuts.extend(kinks);
         cuts.sort_by(f64::total_cmp);
         cuts.dedup();
-        let mut nodes = Vec::with_capacity(cuts.len());
+        let w = self.max_joint_rate;
+        let mut pieces = Vec::with_capacity(cuts.len());
         let mut t = 0.0;
-        nodes.push((0.0, 0.0));
-        for w in cuts.windows(2) {
-            t += gauss8(w[0], w[1], |x| self.speed(x)) / self.max_joint_rate;
-            nodes.push((w[1], t));
+        for c in cuts.windows(2) {
+            let cheb = ChebIntegral::new(c[0], c[1], |x| self.speed(x) / w);
+            pieces.push((c[0], t, cheb));
+            t += cheb.integral_to(c[1]);
         }
-        nodes
+        (pieces, t)
     }
 
-    /// `t(s)` from the node table (exact: no kink inside a piece).
+    /// `t(s)` from the pieces (exact: no kink inside a piece).
     fn time_at(&self, s: f64) -> f64 {
-        let j = self.time_nodes.partition_point(|n| n.0 <= s).clamp(1, self.time_nodes.len()) - 1;
-        let (s0, t0) = self.time_nodes[j];
-        t0 + gauss4(s0, s, |x| self.speed(x)) / self.max_joint_rate
+        let j = self.time_pieces.partition_point(|p| p.0 <= s).clamp(1, self.time_pieces.len()) - 1;
+        let (_, t0, cheb) = &self.time_pieces[j];
+        t0 + cheb.integral_to(s)
     }
 
     /// `s(t)`: a safeguarded Newton iteration on `t(s) − t = 0` (`dt/ds = speed/ω_max`)
@@ -211,14 +214,15 @@ impl Reconfiguration {
         if self.scaling == TimeScaling::Uniform {
             return (t / self.duration).clamp(0.0, 1.0);
         }
-        let nodes = &self.time_nodes;
-        let j = nodes.partition_point(|n| n.1 <= t).clamp(1, nodes.len() - 1) - 1;
-        let (mut lo, mut hi) = (nodes[j].0, nodes[j + 1].0);
+        let pieces = &self.time_pieces;
+        let j = pieces.partition_point(|p| p.1 <= t).clamp(1, pieces.len()) - 1;
+        let (mut lo, mut hi) = (pieces[j].0, pieces.get(j + 1).map_or(1.0, |p| p.0));
+        let (t_lo, t_hi) = (pieces[j].1, pieces.get(j + 1).map_or(self.duration, |p| p.1));
         let w = self.max_joint_rate;
         let mut s = if guess > lo && guess < hi {
             guess
         } else {
-            let frac = (t - nodes[j].1) / (nodes[j + 1].1 - nodes[j].1).max(1e-300);
+            let frac = (t - t_lo) / (t_hi - t_lo).max(1e-300);
             lo + frac.clamp(0.0, 1.0) * (hi - lo)
         };
         for _ in 0..60 {
@@ -254,7 +258,21 @@ impl Reconfiguration {
         let mut out = Vec::with_capacity((self.duration / dt.max(1e-9)) as usize + 2);
         let mut q = vec![0.0; n];
         let mut d = vec![0.0; n];
-        let mut phi = self.start.base_attitude;
+        // φ0(s) = φ0ˢ + ∫₀ˢ F·θ' from Chebyshev integrals on uniform panels (the integrand
+        // is smooth everywhere), so each sample costs a polynomial evaluation.
+        let mut panels = Vec::with_capacity(ATTITUDE_PANELS);
+        let mut phi0 = self.start.base_attitude;
+        for j in 0..ATTITUDE_PANELS {
+            let (a, b) =
+                (j as f64 / ATTITUDE_PANELS as f64, (j + 1) as f64 / ATTITUDE_PANELS as f64);
+            let cheb = ChebIntegral::new(a, b, |x| self.attitude_integrand(robot, x));
+            panels.push((phi0, cheb));
+            phi0 += cheb.integral_to(b);
+        }
+        let attitude_at = |s: f64| {
+            let j = ((s * ATTITUDE_PANELS as f64) as usize).min(ATTITUDE_PANELS - 1);
+            panels[j].0 + panels[j].1.integral_to(s)
+        };
         let mut s_prev = 0.0;
         let mut ds_dt_prev = 0.0;
         let mut k = 0usize;
@@ -266,10 +284,7 @@ impl Reconfiguration {
             let guess = s_prev + dt * ds_dt_prev;
             let (t, s) =
                 if last { (self.duration, 1.0) } else { (t, self.path_parameter(t, guess)) };
-            // Signed increment: φ0(s) stays the line integral even if s(t) were not monotone.
-            if s != s_prev {
-                phi += gauss2(s_prev, s, |x| self.attitude_integrand(robot, x));
-            }
+            let phi = if last { phi0 } else { attitude_at(s) };
             self.joints(s, &mut q);
             self.rates(s, &mut d);
             let speed = d.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
@@ -659,15 +674,16 @@ pub fn plan_reconfiguration(
         harmonics: k_max,
         max_joint_rate: opts.max_joint_rate,
         scaling: opts.time_scaling,
-        time_nodes: Vec::new(),
+        time_pieces: Vec::new(),
         duration: 0.0,
         attitude_error: r.abs(),
         iterations,
     };
     match opts.time_scaling {
         TimeScaling::RateOptimal => {
-            plan.time_nodes = plan.build_time_nodes();
-            plan.duration = plan.time_nodes.last().map_or(0.0, |n| n.1);
+            let (pieces, duration) = plan.build_time_pieces();
+            plan.time_pieces = pieces;
+            plan.duration = duration;
         }
         TimeScaling::Uniform => {
             // Dense scan, then golden-section refinement of the fastest cell.
