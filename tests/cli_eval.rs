@@ -36,13 +36,25 @@ fn json_is_full_precision_and_matches_the_library() {
     let d = f64::to_radians;
     let s = ffsr::State::new(d(-10.0), vec![d(-35.0), d(27.0), d(-5.0)]);
     let j = robot.jacobian(&s);
+    // Full precision: the printed numbers agree with the library to a few ulp. (Not bit for
+    // bit: the binary and this test are separate compilations, and libm's sin/cos vs sincos
+    // may differ in the last bit.) Six or ten printed digits would fail this by far.
+    let close =
+        |a: f64, b: f64| (a - b).abs() <= 4.0 * f64::EPSILON * a.abs().max(b.abs()).max(1e-3);
     for r in 0..3 {
         for c in 0..3 {
-            // Shortest round-trip formatting: the printed number parses back to the same f64.
-            assert_eq!(v["jacobian"][r][c].as_f64().unwrap(), j[(r, c)]);
+            let printed = v["jacobian"][r][c].as_f64().unwrap();
+            assert!(close(printed, j[(r, c)]), "J[{r},{c}]: {printed} vs {}", j[(r, c)]);
         }
     }
-    assert_eq!(v["pose"]["x"].as_f64().unwrap(), robot.pose(&s).x);
+    let x = v["pose"]["x"].as_f64().unwrap();
+    assert!(close(x, robot.pose(&s).x), "{x}");
+    // The printed text is the shortest form that round-trips (serde_json/ryu).
+    let text = String::from_utf8(ffsr(&["eval", "--format", "json"]).stdout).unwrap();
+    let line = text.lines().find(|l| l.contains("\"x\"")).unwrap();
+    let printed = line.split(':').nth(1).unwrap().trim().trim_end_matches(',');
+    let value: f64 = printed.parse().unwrap();
+    assert_eq!(printed, format!("{value}"), "not the shortest round-trip form");
 }
 
 #[test]

@@ -553,7 +553,11 @@ impl Tracer<'_> {
         let mut pieces = Vec::new();
         let Some(&first) = curve.first() else { return pieces };
         let mut c = (cell(first.0), cell(first.1));
-        let shift = |p: P, c: (f64, f64)| (p.0 - 2.0 * PI * c.0, p.1 - 2.0 * PI * c.1);
+        // Clamped to the square: a boundary point found by Newton next to a corner can land
+        // a rounding step (~1e-12) outside it.
+        let shift = |p: P, c: (f64, f64)| {
+            ((p.0 - 2.0 * PI * c.0).clamp(-PI, PI), (p.1 - 2.0 * PI * c.1).clamp(-PI, PI))
+        };
         let mut piece = vec![shift(first, c)];
         for w in curve.windows(2) {
             let (p, q) = (w[0], w[1]);
