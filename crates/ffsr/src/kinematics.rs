@@ -80,7 +80,8 @@ impl Robot {
         let mut c = [0.0; MAX_BODIES];
         let mut s = [0.0; MAX_BODIES];
         let mut phi = base_attitude;
-        (s[0], c[0]) = phi.sin_cos();
+        // φ0 = 0 is the common case of the φ0-free quantities (Property 1): skip its sin_cos.
+        (s[0], c[0]) = if phi == 0.0 { (0.0, 1.0) } else { phi.sin_cos() };
         for j in 0..n {
             phi += joints[j];
             (s[j + 1], c[j + 1]) = phi.sin_cos();

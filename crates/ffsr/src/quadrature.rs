@@ -34,6 +34,28 @@ pub(crate) fn for_each_node(a: f64, b: f64, intervals: usize, mut f: impl FnMut(
 /// Chebyshev interpolation points per [`ChebIntegral`].
 pub(crate) const CHEB_NODES: usize = 12;
 
+/// Chebyshev points `cos(π(k + ½)/N)` and the transform matrix `cos(πj(k + ½)/N)`,
+/// computed once.
+struct ChebTable {
+    nodes: [f64; CHEB_NODES],
+    cos: [[f64; CHEB_NODES]; CHEB_NODES],
+}
+
+fn cheb_table() -> &'static ChebTable {
+    static TABLE: std::sync::OnceLock<ChebTable> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let n = CHEB_NODES as f64;
+        let mut t = ChebTable { nodes: [0.0; CHEB_NODES], cos: [[0.0; CHEB_NODES]; CHEB_NODES] };
+        for k in 0..CHEB_NODES {
+            t.nodes[k] = (std::f64::consts::PI * (k as f64 + 0.5) / n).cos();
+            for j in 0..CHEB_NODES {
+                t.cos[j][k] = (std::f64::consts::PI * j as f64 * (k as f64 + 0.5) / n).cos();
+            }
+        }
+        t
+    })
+}
+
 /// `∫_a^s f` for `s ∈ [a, b]` from the Chebyshev interpolant of `f` at [`CHEB_NODES`] points
 /// (Clenshaw–Curtis accuracy for smooth `f`: spectral in the number of points), evaluated by
 /// the Clenshaw recurrence. Built with `CHEB_NODES` evaluations of `f`; each query is a few
@@ -50,19 +72,15 @@ impl ChebIntegral {
     pub(crate) fn new(a: f64, b: f64, mut f: impl FnMut(f64) -> f64) -> ChebIntegral {
         const N: usize = CHEB_NODES;
         let (half, mid) = (0.5 * (b - a), 0.5 * (b + a));
+        let table = cheb_table();
         let mut fx = [0.0; N];
         for (k, v) in fx.iter_mut().enumerate() {
-            let y = (std::f64::consts::PI * (k as f64 + 0.5) / N as f64).cos();
-            *v = f(y * half + mid);
+            *v = f(table.nodes[k] * half + mid);
         }
         // Coefficients of f (convention f ≈ Σ c_j T_j − c_0/2).
         let mut cf = [0.0; N];
         for (j, c) in cf.iter_mut().enumerate() {
-            let sum: f64 = (0..N)
-                .map(|k| {
-                    fx[k] * (std::f64::consts::PI * j as f64 * (k as f64 + 0.5) / N as f64).cos()
-                })
-                .sum();
+            let sum: f64 = (0..N).map(|k| fx[k] * table.cos[j][k]).sum();
             *c = 2.0 * sum / N as f64;
         }
         // Antiderivative: C_j = (b − a)/4 · (c_{j−1} − c_{j+1})/j, C_0 so that F(a) = 0.

@@ -314,8 +314,15 @@ impl Reconfiguration {
         let n = self.n();
         let mut q = [0.0; MAX_BODIES];
         let mut d = [0.0; MAX_BODIES];
-        self.joints(s, &mut q[..n]);
-        self.rates(s, &mut d[..n]);
+        path_joints_rates(
+            &self.start.joints,
+            &self.delta,
+            &self.coeffs,
+            self.harmonics,
+            s,
+            &mut q[..n],
+            &mut d[..n],
+        );
         robot.attitude_slope(&q[..n], &d[..n])
     }
 }
@@ -360,6 +367,38 @@ fn path_joints(start: &[f64], delta: &[f64], a: &[f64], harmonics: usize, s: f64
     }
 }
 
+/// `θ(s)` and `θ'(s)` together (one harmonic evaluation for both).
+fn path_joints_rates(
+    start: &[f64],
+    delta: &[f64],
+    a: &[f64],
+    harmonics: usize,
+    s: f64,
+    q: &mut [f64],
+    d: &mut [f64],
+) {
+    if harmonics > MAX_HARMONICS {
+        path_joints(start, delta, a, harmonics, s, q);
+        path_rates(delta, a, harmonics, s, d);
+        return;
+    }
+    let n = start.len();
+    for i in 0..n {
+        q[i] = start[i] + delta[i] * s;
+        d[i] = delta[i];
+    }
+    let (mut sin, mut cos) = ([0.0; MAX_HARMONICS], [0.0; MAX_HARMONICS]);
+    harmonics_at(s, harmonics, &mut sin, &mut cos);
+    for k in 1..=harmonics {
+        let w = k as f64 * PI;
+        for i in 0..n {
+            let c = a[(k - 1) * n + i];
+            q[i] += c * sin[k - 1];
+            d[i] += c * w * cos[k - 1];
+        }
+    }
+}
+
 fn path_rates(delta: &[f64], a: &[f64], harmonics: usize, s: f64, out: &mut [f64]) {
     let n = delta.len();
     out[..n].copy_from_slice(delta);
@@ -400,8 +439,7 @@ fn constraint(
     grad.iter_mut().for_each(|g| *g = 0.0);
     let mut g = 0.0;
     for_each_node(0.0, 1.0, solve_intervals(harmonics), |s, w| {
-        path_joints(start, delta, a, harmonics, s, &mut q[..n]);
-        path_rates(delta, a, harmonics, s, &mut d[..n]);
+        path_joints_rates(start, delta, a, harmonics, s, &mut q[..n], &mut d[..n]);
         robot.attitude_field(&q[..n], &mut field, &mut df);
         let mut value = 0.0;
         for i in 0..n {

@@ -610,6 +610,29 @@ impl Tracer<'_> {
         if piece.len() >= 2 {
             pieces.push(piece);
         }
+        // Every corner of the square is a root (M(±π, ±π) = 0), so curves run through corners,
+        // where the two seams are crossed at once; rounding decides which first and can leave
+        // two consecutive points on opposite sides of the square. Cut pieces there.
+        let mut cut = Vec::with_capacity(pieces.len());
+        for pc in pieces {
+            let mut cur: Vec<P> = Vec::with_capacity(pc.len());
+            for p in pc {
+                if let Some(&q) = cur.last() {
+                    if (p.0 - q.0).abs() > PI || (p.1 - q.1).abs() > PI {
+                        if cur.len() >= 2 {
+                            cut.push(std::mem::take(&mut cur));
+                        } else {
+                            cur.clear();
+                        }
+                    }
+                }
+                cur.push(p);
+            }
+            if cur.len() >= 2 {
+                cut.push(cur);
+            }
+        }
+        let mut pieces = cut;
         // A curve through a corner of the square, or starting on a seam, leaves pieces of
         // zero extent: nothing to draw.
         pieces.retain(|pc| pc.iter().any(|q| (q.0 - pc[0].0).hypot(q.1 - pc[0].1) > 1e-9));
