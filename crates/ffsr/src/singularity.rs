@@ -617,13 +617,13 @@ impl Tracer<'_> {
         for pc in pieces {
             let mut cur: Vec<P> = Vec::with_capacity(pc.len());
             for p in pc {
-                if let Some(&q) = cur.last() {
-                    if (p.0 - q.0).abs() > PI || (p.1 - q.1).abs() > PI {
-                        if cur.len() >= 2 {
-                            cut.push(std::mem::take(&mut cur));
-                        } else {
-                            cur.clear();
-                        }
+                if let Some(&q) = cur.last()
+                    && ((p.0 - q.0).abs() > PI || (p.1 - q.1).abs() > PI)
+                {
+                    if cur.len() >= 2 {
+                        cut.push(std::mem::take(&mut cur));
+                    } else {
+                        cur.clear();
                     }
                 }
                 cur.push(p);
