@@ -553,7 +553,11 @@ impl Tracer<'_> {
         let mut pieces = Vec::new();
         let Some(&first) = curve.first() else { return pieces };
         let mut c = (cell(first.0), cell(first.1));
-        let shift = |p: P, c: (f64, f64)| (p.0 - 2.0 * PI * c.0, p.1 - 2.0 * PI * c.1);
+        // Clamped to the square: a boundary point found by Newton next to a corner can land
+        // a rounding step (~1e-12) outside it.
+        let shift = |p: P, c: (f64, f64)| {
+            ((p.0 - 2.0 * PI * c.0).clamp(-PI, PI), (p.1 - 2.0 * PI * c.1).clamp(-PI, PI))
+        };
         let mut piece = vec![shift(first, c)];
         for w in curve.windows(2) {
             let (p, q) = (w[0], w[1]);
@@ -606,6 +610,29 @@ impl Tracer<'_> {
         if piece.len() >= 2 {
             pieces.push(piece);
         }
+        // Every corner of the square is a root (M(±π, ±π) = 0), so curves run through corners,
+        // where the two seams are crossed at once; rounding decides which first and can leave
+        // two consecutive points on opposite sides of the square. Cut pieces there.
+        let mut cut = Vec::with_capacity(pieces.len());
+        for pc in pieces {
+            let mut cur: Vec<P> = Vec::with_capacity(pc.len());
+            for p in pc {
+                if let Some(&q) = cur.last()
+                    && ((p.0 - q.0).abs() > PI || (p.1 - q.1).abs() > PI)
+                {
+                    if cur.len() >= 2 {
+                        cut.push(std::mem::take(&mut cur));
+                    } else {
+                        cur.clear();
+                    }
+                }
+                cur.push(p);
+            }
+            if cur.len() >= 2 {
+                cut.push(cur);
+            }
+        }
+        let mut pieces = cut;
         // A curve through a corner of the square, or starting on a seam, leaves pieces of
         // zero extent: nothing to draw.
         pieces.retain(|pc| pc.iter().any(|q| (q.0 - pc[0].0).hypot(q.1 - pc[0].1) > 1e-9));
