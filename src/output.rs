@@ -1,6 +1,8 @@
 //! Writing results: atomic files (no half-written output) and JSON.
 
 use anyhow::{Context, Result};
+use ffsr::{Pose, State};
+use serde_json::{Value, json};
 use std::path::Path;
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder, then a rename,
@@ -34,4 +36,19 @@ pub fn json_text(value: &serde_json::Value) -> String {
 pub fn ensure_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output folder {}", dir.display()))
+}
+
+/// Angles in radians as a list of degrees (JSON fields `…_deg`).
+pub fn degrees(v: &[f64]) -> Vec<f64> {
+    v.iter().map(|a| a.to_degrees()).collect()
+}
+
+/// `{attitude_deg, x, y}` of a pose.
+pub fn pose_json(p: &Pose) -> Value {
+    json!({ "attitude_deg": p.attitude.to_degrees(), "x": p.x, "y": p.y })
+}
+
+/// `{base_attitude_deg, joints_deg}` of a state.
+pub fn state_json(s: &State) -> Value {
+    json!({ "base_attitude_deg": s.base_attitude.to_degrees(), "joints_deg": degrees(&s.joints) })
 }

@@ -330,9 +330,6 @@ mod tests {
             ..Panel::default()
         };
         save(&Figure::single(panel), dir.path(), "t").unwrap();
-        if let Ok(p) = std::env::var("FFSR_PLOT_PEEK") {
-            std::fs::copy(dir.path().join("t.png"), p).unwrap();
-        }
         let svg = std::fs::read_to_string(dir.path().join("t.svg")).unwrap();
         assert!(svg.contains("<svg") && svg.contains("t (s)"));
         let png = std::fs::read(dir.path().join("t.png")).unwrap();

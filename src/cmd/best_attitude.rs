@@ -49,10 +49,6 @@ pub struct BestAttitudeArgs {
     pub format: Format,
 }
 
-fn deg_list(v: &[f64]) -> Vec<f64> {
-    v.iter().map(|a| a.to_degrees()).collect()
-}
-
 fn fmt_list(v: &[f64]) -> String {
     v.iter().map(|a| format!("{:.6}", a.to_degrees())).collect::<Vec<_>>().join(", ")
 }
@@ -183,9 +179,9 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
         Format::Json => {
             let mut value = json!({
                 "robot": robot.name(),
-                "pose": { "attitude_deg": pose.attitude.to_degrees(), "x": pose.x, "y": pose.y },
+                "pose": crate::output::pose_json(&pose),
                 "base_attitude_deg": best.state.base_attitude.to_degrees(),
-                "joints_deg": deg_list(&best.state.joints),
+                "joints_deg": crate::output::degrees(&best.state.joints),
                 "branch": best.branch.sign(),
                 "kappa": best.kappa,
             });
@@ -193,7 +189,7 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
                 value["amplitude_deg"] = json!(a.to_degrees());
                 value["current"] = json!({
                     "base_attitude_deg": c.base_attitude.to_degrees(),
-                    "joints_deg": deg_list(&c.joints),
+                    "joints_deg": crate::output::degrees(&c.joints),
                     "kappa": robot.kappa(c)?,
                 });
             }
@@ -203,7 +199,7 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
                     json!({
                         "branch": m.branch.sign(),
                         "base_attitude_deg": m.state.base_attitude.to_degrees(),
-                        "joints_deg": deg_list(&m.state.joints),
+                        "joints_deg": crate::output::degrees(&m.state.joints),
                         "kappa": m.kappa,
                     })
                 })

@@ -141,7 +141,8 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     });
     stages.done();
 
-    // Figs. 7–9: the three planners.
+    // Figs. 7–9: the three planners. κ0 of the table: the scenario's qsm threshold.
+    let kappa0 = with_method(&scenario, "qsm").method.threshold().expect("qsm has a threshold");
     let mut rows = Vec::new();
     let mut animations = Vec::new();
     let mut plans = Vec::new();
@@ -163,7 +164,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
                 svg: read_svg(&dir.join(format!("{stem}.svg")))?,
             });
         }
-        rows.push(method_row(&plan));
+        rows.push(method_row(&plan, kappa0));
         animations.push(animation(&robot, &s, &plan));
         plans.push((name, plan));
         stages.done();
@@ -198,7 +199,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
             .into(),
         robot: robot_rows(&robot),
         scenario: scenario_rows(&label, &scenario),
-        kappa0: scenario.method.threshold().or_else(|| Method::paper("qsm").and_then(|m| m.threshold())).unwrap_or(0.05),
+        kappa0,
         methods: rows,
         figures,
         animations,
@@ -313,8 +314,9 @@ fn describe(m: &Method) -> String {
     }
 }
 
-fn method_row(plan: &Plan) -> MethodRow {
-    let k0 = plan.threshold.unwrap_or(0.05);
+/// One table row; `k0` is the report's κ0 (the same for every row, so `none` is measured
+/// against the threshold the other methods use).
+fn method_row(plan: &Plan, k0: f64) -> MethodRow {
     let mut below = 0.0;
     for w in plan.records.windows(2) {
         if w[0].phase == Phase::Track && w[0].kappa < k0 {

@@ -54,11 +54,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         Format::Json => {
             let value = json!({
                 "robot": robot.name(),
-                "state": {
-                    "base_attitude_deg": state.base_attitude.to_degrees(),
-                    "joints_deg": state.joints.iter().map(|v| v.to_degrees()).collect::<Vec<_>>(),
-                },
-                "pose": { "attitude_deg": pose.attitude.to_degrees(), "x": pose.x, "y": pose.y },
+                "state": crate::output::state_json(&state),
+                "pose": crate::output::pose_json(&pose),
                 "jacobian": rows,
                 "det": det,
                 "kappa": det.map(f64::abs),

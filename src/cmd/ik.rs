@@ -51,12 +51,12 @@ pub fn run(args: &IkArgs) -> Result<()> {
         Format::Json => {
             let value = json!({
                 "robot": robot.name(),
-                "pose": { "attitude_deg": pose.attitude.to_degrees(), "x": pose.x, "y": pose.y },
+                "pose": crate::output::pose_json(&pose),
                 "base_attitude_deg": args.base_attitude,
                 "reachable": !solutions.is_empty(),
                 "solutions": solutions.iter().map(|(b, s, k)| json!({
                     "branch": b.sign(),
-                    "joints_deg": s.joints.iter().map(|v| v.to_degrees()).collect::<Vec<_>>(),
+                    "joints_deg": crate::output::degrees(&s.joints),
                     "kappa": k,
                 })).collect::<Vec<_>>(),
                 "reason": reason,

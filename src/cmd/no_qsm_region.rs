@@ -346,7 +346,7 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
         Format::Json => {
             let value = json!({
                 "robot": robot.name(),
-                "pose": { "attitude_deg": pose.attitude.to_degrees(), "x": pose.x, "y": pose.y },
+                "pose": crate::output::pose_json(&pose),
                 "reachable": region.class != QsmClass::Unreachable,
                 "quasi_self_motion": region.class == QsmClass::QuasiSelfMotion,
                 "class": region.class.name(),

@@ -10,7 +10,6 @@ use crate::output::{ensure_dir, json_text, write_atomic};
 use crate::scenario::load_scenario;
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
-use ffsr::State;
 use ffsr::planner::{Integrator, Method, Plan, Scenario, TimeScaling};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
@@ -228,13 +227,6 @@ pub fn method_settings(m: &Method) -> Value {
     }
 }
 
-fn state_json(s: &State) -> Value {
-    json!({
-        "base_attitude_deg": s.base_attitude.to_degrees(),
-        "joints_deg": s.joints.iter().map(|v| v.to_degrees()).collect::<Vec<_>>(),
-    })
-}
-
 fn error_json(e: [f64; 3]) -> Value {
     json!({ "attitude_deg": e[0].to_degrees(), "x": e[1], "y": e[2] })
 }
@@ -274,15 +266,15 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
             "kappa_after": r.kappa_after,
             "loop_closure_error": r.loop_closure_error,
             "max_joint_rate_deg_s": r.max_joint_rate.to_degrees(),
-            "start": state_json(&r.start),
-            "end": state_json(&r.end),
+            "start": crate::output::state_json(&r.start),
+            "end": crate::output::state_json(&r.end),
         })).collect::<Vec<_>>(),
         "settings": {
             "method": method_settings(&scenario.method),
             "integrator": o.integrator.name(),
             "step": o.step,
             "feedback_gain": o.feedback_gain,
-            "initial": state_json(&scenario.initial),
+            "initial": crate::output::state_json(&scenario.initial),
         },
         "records": plan.records.len(),
         "files": output_files(plan),

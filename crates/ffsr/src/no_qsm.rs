@@ -235,6 +235,15 @@ pub fn reachable_base_attitudes(robot: &Robot, pose: &Pose) -> Result<Vec<Arc>, 
     Ok(arcs_between(&vm, vm.lo, vm.hi))
 }
 
+/// Whether some base attitude (and either elbow branch) reaches `pose`: the distances
+/// `|Ĵ1Ĵ3| ∈ [|ρ − b̂0|, ρ + b̂0]` swept by the base meet the arm's `[|L̂1−L̂2|, L̂1+L̂2]`, with the
+/// IK's reach tolerance. Cheap (one `sin_cos`, one `hypot`); agrees with [`classify_pose`].
+pub fn is_reachable(robot: &Robot, pose: &Pose) -> Result<bool, Error> {
+    let vm = VmPose::new(robot, pose)?;
+    let rho = vm.rho();
+    Ok((rho - vm.b0).abs() <= vm.hi + vm.tol && rho + vm.b0 >= vm.lo - vm.tol)
+}
+
 /// Classifies a pose: unreachable, unique base attitude (on a no-QSM [`Surface`], within the
 /// IK reach tolerance `REACH_TOLERANCE·(L̂1+L̂2)` on `ρ`), or quasi-self-motion, with the
 /// reachable base attitudes.
@@ -426,6 +435,11 @@ mod tests {
                 );
                 let region = classify_pose(robot, &pose).unwrap();
                 seen.insert(region.class);
+                assert_eq!(
+                    is_reachable(robot, &pose).unwrap(),
+                    region.class != QsmClass::Unreachable,
+                    "ρ = {rho}"
+                );
                 let samples = scan(robot, &pose, 20000);
                 let hits = samples.iter().filter(|s| s.1).count();
                 match region.class {

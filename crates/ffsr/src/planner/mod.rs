@@ -400,17 +400,6 @@ impl Scenario {
     }
 }
 
-/// Whether some base attitude and elbow branch reach `pose` (Sec. 5.3.3): with
-/// `J3 = r_e − L̂3 u(φ_e)` the distance `|J3 − b̂0 u(φ0)|` sweeps `[| |J3| − b̂0 |, |J3| + b̂0]`,
-/// which must meet the two-link annulus `[|L̂1 − L̂2|, L̂1 + L̂2]`.
-fn pose_reachable(vm: &[f64], pose: Pose) -> bool {
-    let (b0, l1, l2, l3) = (vm[0], vm[1], vm[2], vm[3]);
-    let (s, c) = pose.attitude.sin_cos();
-    let (jx, jy) = (pose.x - l3 * c, pose.y - l3 * s);
-    let rho = (jx * jx + jy * jy).sqrt();
-    (rho - b0).abs() <= l1 + l2 && rho + b0 >= (l1 - l2).abs()
-}
-
 /// Number of steps over a path of length `duration` at `step`: the last step ends exactly at
 /// `duration` and may be shorter (a relative 1e-9 slack avoids a sliver step from rounding).
 fn step_count(duration: f64, step: f64) -> usize {
@@ -604,12 +593,11 @@ fn validate(
         );
     }
     // Every pose the integrator will ask for must be reachable at all.
-    let vm = robot.virtual_lengths();
     let n = step_count(path.duration(), step);
     for k in 0..=n {
         let tau = if k == n { path.duration() } else { k as f64 * step };
         let p = path.pose(tau);
-        if !pose_reachable(&vm, p) {
+        if !crate::no_qsm::is_reachable(robot, &p)? {
             return Err(Error::Unreachable {
                 reason: format!(
                     "the desired pose at τ = {tau} s (attitude {:.4}°, x {:.4} m, y {:.4} m) is \

@@ -158,15 +158,16 @@ fn step_count_lands_on_the_end() {
 fn reachability_matches_the_workspace_boundary() {
     let robot = Robot::paper();
     let vm = robot.virtual_lengths();
+    let reachable = |p: Pose| crate::no_qsm::is_reachable(&robot, &p).unwrap();
     // Fully stretched arm along x: reachable exactly at the outer radius, not beyond.
     let reach = vm.iter().sum::<f64>();
-    assert!(pose_reachable(&vm, Pose::new(0.0, reach - 1e-9, 0.0)));
-    assert!(!pose_reachable(&vm, Pose::new(0.0, reach + 1e-6, 0.0)));
+    assert!(reachable(Pose::new(0.0, reach - 1e-9, 0.0)));
+    assert!(!reachable(Pose::new(0.0, reach + 1e-6, 0.0)));
     // Every pose of an actual configuration is reachable.
     for k in 0..50 {
         let a = k as f64 * 0.37;
         let s = State::new(a, vec![(2.0 * a).sin() * 3.0, (3.0 * a).cos() * 3.0, a]);
-        assert!(pose_reachable(&vm, robot.pose(&s)));
+        assert!(reachable(robot.pose(&s)));
     }
 }
 
