@@ -1,0 +1,560 @@
+//! Random planning cases — the project's benchmark of the methods (`ffsr study`).
+//!
+//! [`generate_case`] is a pure function of `(seed, index)`: a random three-link robot, a random
+//! start state with `κ ≥ 2κ0` and a random desired path inside the workspace. [`run_case`]
+//! plans one case with one method and measures the outcome ([`Outcome`]); [`summarize`]
+//! aggregates the outcomes of one method. No I/O: the front end writes the files.
+//!
+//! # Determinism
+//! Case `i` of seed `s` draws from its own ChaCha8 stream (`seed_from_u64(s)`, stream `i`),
+//! and every number is derived from the raw 64-bit outputs by the formulas below (not by a
+//! library distribution whose algorithm could change), so a case does not depend on how many
+//! cases are generated, in which order, or on how many threads: the same seed gives the same
+//! cases. The scenario inputs are kept in the units of the scenario file (degrees for angles),
+//! and the library values are made from them exactly as the scenario parser does
+//! (`deg.to_radians()`), so a case written as a scenario file replays bit for bit.
+//!
+//! # Robots
+//! Base mass log-uniform in 50–5000 kg, a disc of radius log-uniform 0.3–2 m with inertia
+//! `m r²/2 · f`, `f ∈ [0.5, 1.5]`, joint 1 at `r · [0.5, 1]` from its centre. Links: mass
+//! log-uniform 5–300 kg, length log-uniform 0.5–8 m, CoM fraction 0.3–0.7, inertia
+//! `m L²/12 · f` (slender rod times `f ∈ [0.5, 1.5]`). Values are rounded to 0.1 kg, 1 mm,
+//! 0.001 and 0.001 kg m² so the files read well (the rounded values *are* the robot).
+//!
+//! # Start states and paths
+//! The start is drawn uniformly (`θ2` kept 15°–165° from the stretched and folded arm) until
+//! `κ ≥ 2κ0` and the start pose has quasi-self-motion. The desired path is built from a
+//! straight joint-space motion `θ(s) = θ_s + s (θ_t − θ_s)`, `s ∈ [0, 1]`, with the base
+//! attitude integrated along it (zero angular momentum, [`Robot::integrate_base_attitude`]):
+//! the poses of that motion at `s = k/K` are the waypoints, so the path is one the robot can
+//! follow. Two kinds of target (fixed by the case index, so every seed gets the same mix):
+//! - [`Aim::Singular`] (indices `i mod 3 ∈ {0, 1}`): `θ_t` lies beyond the singular surface
+//!   `M(θ1, θ2) = 0` ([`crate::singularity`]): `θ1` moves by up to ±30°, `θ2` goes to the
+//!   nearest root of `M(θ1_t, ·)` and 25–60 % of that distance past it, and the joint motion
+//!   must change the sign of `M` at `s ∈ [0.2, 0.85]`. Plain RMRC (`none`) on such a path goes
+//!   below `κ0` (the study prints the fraction).
+//! - [`Aim::Free`] (`i mod 3 = 2`): every joint moves by up to ±60°.
+//!
+//! Path shapes: `i mod 3 = 0` cubic waypoints (`K ∈ 2..=5` knots, a `C²` rest-to-rest spline),
+//! `i mod 3 = 1` a straight line in pose space to the end pose (linear interpolation, constant
+//! velocity), `i mod 3 = 2` either. Duration: with `Δ = max_i |θ_t,i − θ_s,i|` and a peak joint
+//! rate `f ω_max`, `f ∈ [0.25, 0.5]` of the limit `ω_max` (50 °/s), `T = c Δ / (f ω_max)` with
+//! `c = 1` for the line and `1.5` for the spline (the peak-to-mean speed ratio of a rest-to-rest
+//! cubic), so away from singularities tracking stays well within the rate limit. Every pose
+//! the planner will ask for (every 1 ms step) is checked with [`is_reachable`].
+
+use crate::error::Error;
+use crate::kinematics::{Pose, State};
+use crate::model::{Base, Link, Robot};
+use crate::no_qsm::{QsmClass, classify_pose, is_reachable};
+use crate::nonholonomic::JointPath;
+use crate::path::{DesiredPath, Interpolation, Waypoint};
+use crate::planner::{Method, Plan, PlanOptions, Scenario};
+use crate::singularity::{SingularFunction, section_roots};
+use rand::rngs::ChaCha8Rng;
+use rand::{Rng, SeedableRng};
+
+/// `κ0` of the study: the paper's threshold, which `dls` and `qsm` use ([`Method::paper`]) and
+/// against which `went_below_threshold` is measured for every method.
+pub const THRESHOLD: f64 = 0.05;
+
+/// The stop classes, in the order the study reports them.
+pub const STOP_CLASSES: [&str; 6] =
+    ["singular", "no_escape", "workspace", "limit", "reconfiguration_limit", "solver"];
+
+/// What the desired path of a case aims at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Aim {
+    /// Through the singular surface.
+    Singular,
+    /// A random joint motion.
+    Free,
+}
+
+impl Aim {
+    pub fn name(self) -> &'static str {
+        match self {
+            Aim::Singular => "singular",
+            Aim::Free => "free",
+        }
+    }
+}
+
+/// A waypoint in the units of the scenario file: `t` s, attitude degrees, `x`, `y` m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WaypointDeg {
+    pub t: f64,
+    pub attitude_deg: f64,
+    pub x: f64,
+    pub y: f64,
+}
+
+/// One random planning problem. The scenario-file values (degrees) are the definition; the
+/// library state and path are derived from them exactly as the scenario parser derives them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    index: usize,
+    robot: Robot,
+    base_attitude_deg: f64,
+    joints_deg: [f64; 3],
+    interpolation: Interpolation,
+    waypoints: Vec<WaypointDeg>,
+    aim: Aim,
+    initial: State,
+    path: DesiredPath,
+}
+
+impl Case {
+    /// Index of the case in its study (0-based).
+    pub fn index(&self) -> usize {
+        self.index
+    }
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+    /// Initial base attitude, degrees (as written to the scenario file).
+    pub fn base_attitude_deg(&self) -> f64 {
+        self.base_attitude_deg
+    }
+    /// Initial joint angles, degrees (as written to the scenario file).
+    pub fn joints_deg(&self) -> [f64; 3] {
+        self.joints_deg
+    }
+    pub fn interpolation(&self) -> Interpolation {
+        self.interpolation
+    }
+    /// The waypoints after the initial pose, in scenario-file units.
+    pub fn waypoints(&self) -> &[WaypointDeg] {
+        &self.waypoints
+    }
+    pub fn aim(&self) -> Aim {
+        self.aim
+    }
+    /// `line` (one waypoint, linear) or `waypoints` (cubic spline).
+    pub fn shape(&self) -> &'static str {
+        match self.interpolation {
+            Interpolation::Linear => "line",
+            Interpolation::Cubic => "waypoints",
+        }
+    }
+    /// The initial state, rad.
+    pub fn initial(&self) -> &State {
+        &self.initial
+    }
+    /// The desired path.
+    pub fn path(&self) -> &DesiredPath {
+        &self.path
+    }
+    /// The planning problem with `method` (`none`, `dls`, `qsm`) at the paper's parameters and
+    /// the default options (RK4, 1 ms, `K = 10`, 50 °/s); `None` for an unknown method name.
+    pub fn scenario(&self, method: &str) -> Option<Scenario> {
+        Some(Scenario {
+            robot: self.robot.clone(),
+            initial: self.initial.clone(),
+            path: self.path.clone(),
+            method: Method::paper(method)?,
+            options: PlanOptions::default(),
+        })
+    }
+}
+
+/// The draws of one case: uniform numbers from the raw outputs of its ChaCha8 stream.
+struct Draw(ChaCha8Rng);
+
+impl Draw {
+    fn new(seed: u64, index: usize) -> Draw {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(index as u64);
+        Draw(rng)
+    }
+    /// Uniform in `[0, 1)`: the top 53 bits of one output times `2⁻⁵³`.
+    fn unit(&mut self) -> f64 {
+        (self.0.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+    /// Uniform in `[lo, hi)`.
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+    /// Log-uniform in `[lo, hi)` (`lo > 0`): every decade equally likely.
+    fn log_uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        (lo.ln() + (hi.ln() - lo.ln()) * self.unit()).exp()
+    }
+    /// Uniform integer in `lo..=hi`.
+    fn integer(&mut self, lo: usize, hi: usize) -> usize {
+        let n = hi - lo + 1;
+        lo + ((self.unit() * n as f64) as usize).min(n - 1)
+    }
+    /// `±1` with equal probability.
+    fn sign(&mut self) -> f64 {
+        if self.unit() < 0.5 { -1.0 } else { 1.0 }
+    }
+}
+
+/// `x` rounded to `decimals` decimal places (the nearest double to the decimal number, so it
+/// prints as that short decimal).
+fn round_dec(x: f64, decimals: i32) -> f64 {
+    let s = 10f64.powi(decimals);
+    (x * s).round() / s
+}
+
+/// A random robot of the ranges in the module doc.
+fn random_robot(d: &mut Draw) -> Robot {
+    let mass = round_dec(d.log_uniform(50.0, 5000.0), 1);
+    let radius = d.log_uniform(0.3, 2.0);
+    let inertia = round_dec(0.5 * mass * radius * radius * d.uniform(0.5, 1.5), 3).max(0.001);
+    let joint_offset = round_dec(radius * d.uniform(0.5, 1.0), 3);
+    let links = (0..3)
+        .map(|_| {
+            let mass = round_dec(d.log_uniform(5.0, 300.0), 1);
+            let length = round_dec(d.log_uniform(0.5, 8.0), 3);
+            let com = round_dec(d.uniform(0.3, 0.7), 3);
+            let rod = mass * length * length / 12.0;
+            let inertia = round_dec(rod * d.uniform(0.5, 1.5), 3);
+            Link { mass, inertia, length, com }
+        })
+        .collect();
+    Robot::new(None, Base { mass, inertia, joint_offset }, links)
+        .expect("the drawn parameters are within the validated ranges")
+}
+
+fn state_from_deg(base_deg: f64, joints_deg: [f64; 3]) -> State {
+    State::new(base_deg.to_radians(), joints_deg.iter().map(|v| v.to_radians()).collect())
+}
+
+/// A random start in degrees (rounded to 0.01°) with `κ ≥ 2κ0` and quasi-self-motion.
+fn random_start(robot: &Robot, d: &mut Draw) -> Option<(f64, [f64; 3])> {
+    let base = round_dec(d.uniform(-180.0, 180.0), 2);
+    let joints = [
+        round_dec(d.uniform(-180.0, 180.0), 2),
+        round_dec(d.sign() * d.uniform(15.0, 165.0), 2),
+        round_dec(d.uniform(-180.0, 180.0), 2),
+    ];
+    let s = state_from_deg(base, joints);
+    let kappa = robot.kappa(&s).ok()?;
+    let class = classify_pose(robot, &robot.pose(&s)).ok()?.class;
+    (kappa >= 2.0 * THRESHOLD && class == QsmClass::QuasiSelfMotion).then_some((base, joints))
+}
+
+/// The straight joint motion `θ(s) = a + s·(b − a)`.
+struct Segment {
+    a: [f64; 3],
+    delta: [f64; 3],
+}
+
+impl JointPath for Segment {
+    fn joints(&self, s: f64, out: &mut [f64]) {
+        for i in 0..3 {
+            out[i] = self.a[i] + s * self.delta[i];
+        }
+    }
+    fn rates(&self, _s: f64, out: &mut [f64]) {
+        out[..3].copy_from_slice(&self.delta);
+    }
+}
+
+/// The joint target of an [`Aim::Singular`] case: beyond the nearest root of `M(θ1_t, ·)`,
+/// with a sign change of `M` along the motion at `s ∈ [0.2, 0.85]`.
+fn singular_target(m: &SingularFunction, start: &[f64; 3], d: &mut Draw) -> Option<[f64; 3]> {
+    let t1 = start[0] + d.uniform(-30.0, 30.0).to_radians();
+    let roots = section_roots(m, t1, 0.1).ok()?;
+    // Nearest root, unwrapped next to θ2.
+    let root = roots
+        .iter()
+        .map(|r| start[1] + crate::angle::angle_diff(*r, start[1]))
+        .min_by(|a, b| (a - start[1]).abs().total_cmp(&(b - start[1]).abs()))?;
+    let gap = root - start[1];
+    if !(10f64.to_radians()..=110f64.to_radians()).contains(&gap.abs()) {
+        return None;
+    }
+    let target = [t1, root + gap * d.uniform(0.25, 0.6), start[2] + d.uniform(-40.0, 40.0).to_radians()];
+    // The first sign change of M along the motion.
+    let value = |s: f64| m.value(start[0] + s * (target[0] - start[0]), start[1] + s * (target[1] - start[1]));
+    let m0 = value(0.0);
+    let first = (1..=200).map(|k| k as f64 / 200.0).find(|&s| value(s) * m0 < 0.0)?;
+    (0.2..=0.85).contains(&first).then_some(target)
+}
+
+/// The planner's default step, s: the poses its validation asks for.
+const STEP: f64 = 1e-3;
+/// Steps of the probe run that sets a path's duration.
+const PROBE_STEPS: f64 = 1000.0;
+/// Longest path drawn, s (a longer one is drawn again).
+const MAX_DURATION: f64 = 40.0;
+
+/// The desired path of a case from the start (degrees), or `None` to draw again.
+fn random_path(
+    robot: &Robot,
+    m: &SingularFunction,
+    start_deg: (f64, [f64; 3]),
+    aim: Aim,
+    line: bool,
+    d: &mut Draw,
+) -> Option<(Vec<WaypointDeg>, Interpolation, DesiredPath)> {
+    let initial = state_from_deg(start_deg.0, start_deg.1);
+    let a = [initial.joints[0], initial.joints[1], initial.joints[2]];
+    let b = match aim {
+        Aim::Singular => singular_target(m, &a, d)?,
+        Aim::Free => std::array::from_fn(|i| a[i] + d.uniform(-60.0, 60.0).to_radians()),
+    };
+    let delta: [f64; 3] = std::array::from_fn(|i| b[i] - a[i]);
+    let span = delta.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if span < 10f64.to_radians() {
+        return None;
+    }
+    let segments = if line { 1 } else { d.integer(3, 8) };
+    let fraction = d.uniform(0.25, 0.5);
+    let options = PlanOptions::default();
+    let limit = options.max_joint_rate;
+
+    // The knot poses of the joint motion (base attitude by the momentum integral).
+    let seg = Segment { a, delta };
+    let mut poses = Vec::with_capacity(segments);
+    let mut phi0 = initial.base_attitude;
+    for k in 1..=segments {
+        let (s0, s1) = ((k - 1) as f64 / segments as f64, k as f64 / segments as f64);
+        phi0 = robot.integrate_base_attitude(phi0, &seg, s0, s1, 32).ok()?.base_attitude;
+        let mut q = [0.0; 3];
+        seg.joints(s1, &mut q);
+        poses.push(robot.pose(&State::new(phi0, q.to_vec())));
+    }
+    let interpolation = if line { Interpolation::Linear } else { Interpolation::Cubic };
+    let start_pose = robot.pose(&initial);
+    let build = |duration: f64| -> Option<(Vec<WaypointDeg>, DesiredPath)> {
+        let waypoints: Vec<WaypointDeg> = poses
+            .iter()
+            .enumerate()
+            .map(|(k, p)| WaypointDeg {
+                t: round_dec(duration * (k + 1) as f64 / segments as f64, 3),
+                attitude_deg: p.attitude.to_degrees(),
+                x: p.x,
+                y: p.y,
+            })
+            .collect();
+        let knots: Vec<Waypoint> = waypoints
+            .iter()
+            .map(|w| Waypoint { time: w.t, pose: Pose::new(w.attitude_deg.to_radians(), w.x, w.y) })
+            .collect();
+        let path = DesiredPath::waypoints(start_pose, &knots, interpolation).ok()?;
+        Some((waypoints, path))
+    };
+
+    // Probe: plain RMRC on the path at a nominal duration. Its joint motion is the same curve
+    // at any duration (open loop; the closed loop's error stays at rounding level), with the
+    // rates scaled by 1/duration, so the probe's peak rate away from singularities (κ ≥ 2κ0)
+    // sets the duration that puts that peak at `fraction` of the limit.
+    let nominal = span / (0.4 * limit);
+    let (_, probe_path) = build(nominal)?;
+    let probe_options = PlanOptions { step: nominal / PROBE_STEPS, ..options };
+    let probe = crate::planner::plan(
+        robot,
+        &initial,
+        &probe_path,
+        &Method::paper("none").expect("none is a method"),
+        &probe_options,
+    )
+    .ok()?;
+    if aim == Aim::Singular && probe.min_tracking_kappa() >= 0.5 * THRESHOLD {
+        return None;
+    }
+    let peak = probe
+        .records
+        .iter()
+        .filter(|r| r.kappa >= 2.0 * THRESHOLD)
+        .flat_map(|r| r.rates.iter().map(|v| v.abs()))
+        .fold(0.0f64, f64::max);
+    // Round up to 10 ms, at least 2 s.
+    let duration = ((nominal * peak / (fraction * limit)) * 100.0).ceil().max(200.0) / 100.0;
+    if !(duration <= MAX_DURATION) {
+        return None;
+    }
+    let (waypoints, path) = build(duration)?;
+    let n = (path.duration() / STEP).ceil() as usize;
+    for k in 0..=n {
+        let tau = (k as f64 * STEP).min(path.duration());
+        if !is_reachable(robot, &path.pose(tau)).ok()? {
+            return None;
+        }
+    }
+    Some((waypoints, interpolation, path))
+}
+
+/// Case `index` of the study with `seed` (see the module doc). Pure and deterministic.
+pub fn generate_case(seed: u64, index: usize) -> Case {
+    let mut d = Draw::new(seed, index);
+    let aim = if index % 3 == 2 { Aim::Free } else { Aim::Singular };
+    loop {
+        let line = match index % 3 {
+            0 => false,
+            1 => true,
+            _ => d.unit() < 0.5,
+        };
+        let robot = random_robot(&mut d);
+        let m = SingularFunction::new(&robot).expect("three links");
+        for _ in 0..20 {
+            let Some(start) = random_start(&robot, &mut d) else { continue };
+            for _ in 0..10 {
+                if let Some((waypoints, interpolation, path)) =
+                    random_path(&robot, &m, start, aim, line, &mut d)
+                {
+                    return Case {
+                        index,
+                        initial: state_from_deg(start.0, start.1),
+                        robot,
+                        base_attitude_deg: start.0,
+                        joints_deg: start.1,
+                        interpolation,
+                        waypoints,
+                        aim,
+                        path,
+                    };
+                }
+            }
+        }
+    }
+}
+
+/// Cases `0..count` of the study with `seed`.
+pub fn generate(seed: u64, count: usize) -> Vec<Case> {
+    (0..count).map(|i| generate_case(seed, i)).collect()
+}
+
+/// The measured numbers of a plan (also of a partial one). Angles rad, rates rad/s, times s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Metrics {
+    /// Some tracking record had `κ <` [`THRESHOLD`].
+    pub went_below_threshold: bool,
+    pub min_tracking_kappa: f64,
+    /// Largest position error over the tracking records, `max(|e_x|, |e_y|)`, m.
+    pub max_tracking_error_position: f64,
+    /// Largest attitude error over the tracking records, rad.
+    pub max_tracking_error_attitude: f64,
+    pub reconfigurations: usize,
+    /// Global time minus path time at the last record (time spent reconfiguring), s.
+    pub added_time: f64,
+    pub total_time: f64,
+    pub max_joint_rate: f64,
+}
+
+impl Metrics {
+    pub fn of(plan: &Plan) -> Metrics {
+        let e = plan.max_tracking_error();
+        let min_kappa = plan.min_tracking_kappa();
+        Metrics {
+            went_below_threshold: min_kappa < THRESHOLD,
+            min_tracking_kappa: min_kappa,
+            max_tracking_error_position: e[1].max(e[2]),
+            max_tracking_error_attitude: e[0],
+            reconfigurations: plan.reconfigurations.len(),
+            added_time: plan.total_time() - plan.path_time(),
+            total_time: plan.total_time(),
+            max_joint_rate: plan.max_joint_rate(),
+        }
+    }
+}
+
+/// The result of one case with one method.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    pub method: &'static str,
+    pub completed: bool,
+    /// One of [`STOP_CLASSES`] when not completed.
+    pub stop_class: Option<&'static str>,
+    /// Why it stopped, for people.
+    pub stop_reason: Option<String>,
+    /// `None` when the planner returned no plan at all.
+    pub metrics: Option<Metrics>,
+}
+
+/// Plans `case` with `method` (`none`, `dls` or `qsm`) and measures it.
+pub fn run_case(case: &Case, method: &str) -> Result<Outcome, Error> {
+    let scenario = case.scenario(method).ok_or_else(|| Error::InvalidArgument {
+        what: format!("unknown method '{method}' (expected none, dls or qsm)"),
+    })?;
+    let name = scenario.method.name();
+    Ok(match scenario.run() {
+        Ok(plan) => Outcome {
+            method: name,
+            completed: plan.completed,
+            // Today only `none` stops with a plan, at the singular blow-up.
+            stop_class: (!plan.completed).then_some("singular"),
+            stop_reason: plan.stop_reason.clone(),
+            metrics: Some(Metrics::of(&plan)),
+        },
+        Err(e) => Outcome {
+            method: name,
+            completed: false,
+            stop_class: Some("solver"),
+            stop_reason: Some(e.to_string()),
+            metrics: None,
+        },
+    })
+}
+
+/// Median and 95th percentile of a sample (`None` when empty).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quantiles {
+    pub median: f64,
+    pub p95: f64,
+}
+
+impl Quantiles {
+    /// Linear interpolation between order statistics (`q (n − 1)`, the common "type 7").
+    pub fn of(values: &[f64]) -> Option<Quantiles> {
+        if values.is_empty() {
+            return None;
+        }
+        let mut v = values.to_vec();
+        v.sort_by(f64::total_cmp);
+        let at = |q: f64| {
+            let x = q * (v.len() - 1) as f64;
+            let (lo, hi) = (x.floor() as usize, x.ceil() as usize);
+            v[lo] + (v[hi] - v[lo]) * (x - lo as f64)
+        };
+        Some(Quantiles { median: at(0.5), p95: at(0.95) })
+    }
+}
+
+/// The outcomes of one method over a study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodSummary {
+    pub method: String,
+    pub cases: usize,
+    pub completed: usize,
+    pub completion_rate: f64,
+    /// Count per stop class, in [`STOP_CLASSES`] order (zeros included).
+    pub stop_classes: Vec<(&'static str, usize)>,
+    /// Cases whose tracking went below [`THRESHOLD`].
+    pub went_below_threshold: usize,
+    /// Over the completed cases: added time (s), position error (m), attitude error (rad).
+    pub added_time: Option<Quantiles>,
+    pub tracking_error_position: Option<Quantiles>,
+    pub tracking_error_attitude: Option<Quantiles>,
+}
+
+/// Aggregates the outcomes of one method (all `outcomes` must be of `method`).
+pub fn summarize(method: &str, outcomes: &[&Outcome]) -> MethodSummary {
+    let cases = outcomes.len();
+    let completed = outcomes.iter().filter(|o| o.completed).count();
+    let stop_classes =
+        STOP_CLASSES.iter().map(|c| (*c, outcomes.iter().filter(|o| o.stop_class == Some(c)).count())).collect();
+    let done: Vec<&Metrics> =
+        outcomes.iter().filter(|o| o.completed).filter_map(|o| o.metrics.as_ref()).collect();
+    let pick = |f: fn(&Metrics) -> f64| Quantiles::of(&done.iter().map(|m| f(m)).collect::<Vec<_>>());
+    MethodSummary {
+        method: method.to_string(),
+        cases,
+        completed,
+        completion_rate: if cases == 0 { 0.0 } else { completed as f64 / cases as f64 },
+        stop_classes,
+        went_below_threshold: outcomes
+            .iter()
+            .filter(|o| o.metrics.is_some_and(|m| m.went_below_threshold))
+            .count(),
+        added_time: pick(|m| m.added_time),
+        tracking_error_position: pick(|m| m.max_tracking_error_position),
+        tracking_error_attitude: pick(|m| m.max_tracking_error_attitude),
+    }
+}
+
+#[cfg(test)]
+mod tests;
