@@ -43,6 +43,9 @@ enum Command {
     Surface(cmd::surface::SurfaceArgs),
     /// Plan a desired end-effector path with none / dls / qsm singularity handling
     Plan(cmd::plan::PlanArgs),
+    /// The planners on random cases: completion, stop classes, added time and tracking error
+    /// per method (DIR/cases.csv, DIR/cases/NNNN.toml, DIR/summary.json, DIR/index.html)
+    Study(cmd::study::StudyArgs),
 }
 
 /// `--robot FILE`, shared by every command that works on a robot.
@@ -79,6 +82,7 @@ fn main() -> ExitCode {
         Command::NoQsmRegion(a) => cmd::no_qsm_region::run(a),
         Command::Surface(a) => cmd::surface::run(a),
         Command::Plan(a) => cmd::plan::run(a),
+        Command::Study(a) => cmd::study::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

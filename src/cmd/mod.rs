@@ -6,4 +6,5 @@ pub mod eval;
 pub mod ik;
 pub mod no_qsm_region;
 pub mod plan;
+pub mod study;
 pub mod surface;

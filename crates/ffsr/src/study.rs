@@ -198,7 +198,7 @@ fn round_dec(x: f64, decimals: i32) -> f64 {
 }
 
 /// A random robot of the ranges in the module doc.
-fn random_robot(d: &mut Draw) -> Robot {
+fn random_robot(name: String, d: &mut Draw) -> Robot {
     let mass = round_dec(d.log_uniform(50.0, 5000.0), 1);
     let radius = d.log_uniform(0.3, 2.0);
     let inertia = round_dec(0.5 * mass * radius * radius * d.uniform(0.5, 1.5), 3).max(0.001);
@@ -213,7 +213,7 @@ fn random_robot(d: &mut Draw) -> Robot {
             Link { mass, inertia, length, com }
         })
         .collect();
-    Robot::new(None, Base { mass, inertia, joint_offset }, links)
+    Robot::new(Some(name), Base { mass, inertia, joint_offset }, links)
         .expect("the drawn parameters are within the validated ranges")
 }
 
@@ -388,7 +388,7 @@ pub fn generate_case(seed: u64, index: usize) -> Case {
             1 => true,
             _ => d.unit() < 0.5,
         };
-        let robot = random_robot(&mut d);
+        let robot = random_robot(format!("study-{seed}-{index:04}"), &mut d);
         let m = SingularFunction::new(&robot).expect("three links");
         for _ in 0..20 {
             let Some(start) = random_start(&robot, &mut d) else { continue };

@@ -1,0 +1,685 @@
+//! `ffsr study`: the planners on random cases — the project's own benchmark of the methods.
+//!
+//! The cases come from [`ffsr::study`] (a pure function of the seed); this command runs them in
+//! parallel on a local thread pool, and writes `DIR/cases.csv` (one row per case and method),
+//! `DIR/cases/NNNN.toml` (each case as a replayable scenario file), `DIR/summary.json` and the
+//! self-contained page `DIR/index.html`. Every output is a function of the seed, the case count
+//! and the methods only: the same arguments give the same bytes for any `--threads`.
+
+use crate::Format;
+use crate::output::{ensure_dir, json_text, write_atomic};
+use crate::plot::{Figure, Panel, Series};
+use crate::report::esc;
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use ffsr::path::Interpolation;
+use ffsr::study::{Case, MethodSummary, Outcome, Quantiles, STOP_CLASSES, THRESHOLD};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde_json::{Value, json};
+use std::fmt::Write as _;
+use std::io::{IsTerminal, Write as _};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Debug, Args)]
+pub struct StudyArgs {
+    /// Number of random cases
+    #[arg(long, default_value_t = 100, value_name = "N")]
+    pub cases: usize,
+    /// Seed of the case generator (same seed ⇒ same cases and byte-identical outputs)
+    #[arg(long, default_value_t = 1, value_name = "S")]
+    pub seed: u64,
+    /// Methods to run, comma-separated, from none, dls, qsm
+    #[arg(long, default_value = "none,dls,qsm", value_name = "LIST")]
+    pub methods: String,
+    /// Worker threads [default: all cores]
+    #[arg(long, value_name = "T")]
+    pub threads: Option<usize>,
+    /// Output folder
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+/// `none,dls,qsm` → the method names, each once, in the order given.
+pub fn parse_methods(text: &str) -> Result<Vec<&'static str>> {
+    let mut out: Vec<&'static str> = Vec::new();
+    for part in text.split(',').map(str::trim) {
+        let name = ffsr::planner::Method::NAMES
+            .iter()
+            .find(|n| **n == part)
+            .ok_or_else(|| anyhow!("--methods: unknown method '{part}' (expected none, dls, qsm)"))?;
+        if out.contains(name) {
+            bail!("--methods: '{part}' is listed twice");
+        }
+        out.push(name);
+    }
+    Ok(out)
+}
+
+/// One case with its outcome per method (in the order of the methods).
+pub struct CaseResult {
+    pub case: Case,
+    pub outcomes: Vec<Outcome>,
+}
+
+/// Runs the study on a local pool of `threads` workers (all cores when `None`); `tick` is
+/// called once per finished case, from the workers.
+pub fn run_study(
+    seed: u64,
+    cases: usize,
+    methods: &[&'static str],
+    threads: Option<usize>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<CaseResult>> {
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        pool = pool.num_threads(t);
+    }
+    let pool = pool.build().context("cannot start the worker threads")?;
+    pool.install(|| {
+        (0..cases)
+            .into_par_iter()
+            .map(|i| {
+                let case = ffsr::study::generate_case(seed, i);
+                let outcomes = methods
+                    .iter()
+                    .map(|m| ffsr::study::run_case(&case, m))
+                    .collect::<Result<Vec<_>, _>>()?;
+                tick();
+                Ok(CaseResult { case, outcomes })
+            })
+            .collect()
+    })
+}
+
+/// File name of case `i` in `DIR/cases/`.
+pub fn case_file_name(i: usize) -> String {
+    format!("{i:04}.toml")
+}
+
+/// A float for TOML and CSV: Rust's shortest round-trip form (`{:?}`, always with a `.` or an
+/// exponent, so TOML reads it back as the same float).
+fn f(v: f64) -> String {
+    format!("{v:?}")
+}
+
+/// The case as a scenario file: robot inline, initial state, waypoint path, method `qsm`
+/// (`ffsr plan --scenario FILE --method none|dls` replays the other methods, which take the
+/// paper's parameters just like the study). Parsing it gives back the case's scenario exactly.
+pub fn case_toml(seed: u64, case: &Case) -> String {
+    let mut s = String::new();
+    let r = case.robot();
+    let _ = writeln!(
+        s,
+        "# ffsr study, seed {seed}, case {}: {} path, aimed {}.\n\
+         # Replay: ffsr plan --scenario {} [--method none|dls|qsm] --out DIR",
+        case.index(),
+        case.shape(),
+        case.aim().name(),
+        case_file_name(case.index())
+    );
+    let b = r.base();
+    let _ = writeln!(
+        s,
+        "\n[robot]\nname = \"{}\"\n[robot.base]\nmass = {}\ninertia = {}\njoint_offset = {}",
+        r.name().unwrap_or(""),
+        f(b.mass),
+        f(b.inertia),
+        f(b.joint_offset)
+    );
+    for l in r.links() {
+        let _ = writeln!(
+            s,
+            "[[robot.link]]\nmass = {}\ninertia = {}\nlength = {}\ncom = {}",
+            f(l.mass),
+            f(l.inertia),
+            f(l.length),
+            f(l.com)
+        );
+    }
+    let j = case.joints_deg();
+    let _ = writeln!(
+        s,
+        "\n[initial]\nbase_attitude_deg = {}\njoints_deg = [{}, {}, {}]",
+        f(case.base_attitude_deg()),
+        f(j[0]),
+        f(j[1]),
+        f(j[2])
+    );
+    let interp = match case.interpolation() {
+        Interpolation::Linear => "linear",
+        Interpolation::Cubic => "cubic",
+    };
+    let _ = writeln!(s, "\n[path]\ninterpolation = \"{interp}\"\nwaypoints = [");
+    for w in case.waypoints() {
+        let _ = writeln!(
+            s,
+            "  {{ t = {}, attitude_deg = {}, x = {}, y = {} }},",
+            f(w.t),
+            f(w.attitude_deg),
+            f(w.x),
+            f(w.y)
+        );
+    }
+    s.push_str("]\n\n[method]\nname = \"qsm\"\n");
+    s
+}
+
+/// The columns of `cases.csv`.
+pub const CSV_COLUMNS: [&str; 16] = [
+    "case",
+    "method",
+    "completed",
+    "stop_class",
+    "stop_reason",
+    "went_below_threshold",
+    "min_tracking_kappa",
+    "max_tracking_error_m",
+    "max_tracking_error_deg",
+    "reconfigurations",
+    "added_time",
+    "total_time",
+    "max_joint_rate_deg_s",
+    "aim",
+    "shape",
+    "path_duration",
+];
+
+/// A CSV field: quoted (with doubled quotes) when it holds a comma, quote or line break.
+fn csv_text(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// One row per case and method; floats full precision, empty cells where there is no plan.
+pub fn cases_csv(results: &[CaseResult]) -> String {
+    let mut out = CSV_COLUMNS.join(",");
+    out.push('\n');
+    for r in results {
+        for o in &r.outcomes {
+            let m = o.metrics;
+            let num = |g: &dyn Fn(&ffsr::study::Metrics) -> String| m.as_ref().map(g).unwrap_or_default();
+            let cells = [
+                r.case.index().to_string(),
+                o.method.to_string(),
+                o.completed.to_string(),
+                o.stop_class.unwrap_or("").to_string(),
+                csv_text(o.stop_reason.as_deref().unwrap_or("")),
+                num(&|m| m.went_below_threshold.to_string()),
+                num(&|m| f(m.min_tracking_kappa)),
+                num(&|m| f(m.max_tracking_error_position)),
+                num(&|m| f(m.max_tracking_error_attitude.to_degrees())),
+                num(&|m| m.reconfigurations.to_string()),
+                num(&|m| f(m.added_time)),
+                num(&|m| f(m.total_time)),
+                num(&|m| f(m.max_joint_rate.to_degrees())),
+                r.case.aim().name().to_string(),
+                r.case.shape().to_string(),
+                f(r.case.path().duration()),
+            ];
+            out.push_str(&cells.join(","));
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// The summaries per method, in the order of the methods.
+pub fn summaries(results: &[CaseResult], methods: &[&'static str]) -> Vec<MethodSummary> {
+    methods
+        .iter()
+        .enumerate()
+        .map(|(k, m)| {
+            let outs: Vec<&Outcome> = results.iter().map(|r| &r.outcomes[k]).collect();
+            ffsr::study::summarize(m, &outs)
+        })
+        .collect()
+}
+
+fn quantiles_json(q: Option<Quantiles>, scale: f64) -> Value {
+    match q {
+        Some(q) => json!({ "median": q.median * scale, "p95": q.p95 * scale }),
+        None => Value::Null,
+    }
+}
+
+/// Cases in which plain RMRC (`none`) went below κ0: `(count, fraction)`, when `none` ran.
+pub fn none_below(results: &[CaseResult], methods: &[&str]) -> Option<(usize, f64)> {
+    let k = methods.iter().position(|m| *m == "none")?;
+    let n = results
+        .iter()
+        .filter(|r| r.outcomes[k].metrics.is_some_and(|m| m.went_below_threshold))
+        .count();
+    Some((n, if results.is_empty() { 0.0 } else { n as f64 / results.len() as f64 }))
+}
+
+/// `DIR/summary.json`.
+pub fn summary_json(seed: u64, results: &[CaseResult], methods: &[&'static str]) -> Value {
+    let sums = summaries(results, methods);
+    let mut per = serde_json::Map::new();
+    for s in &sums {
+        let classes: serde_json::Map<String, Value> =
+            s.stop_classes.iter().map(|(c, n)| (c.to_string(), json!(n))).collect();
+        per.insert(
+            s.method.clone(),
+            json!({
+                "cases": s.cases,
+                "completed": s.completed,
+                "completion_rate": s.completion_rate,
+                "stop_classes": classes,
+                "went_below_threshold": s.went_below_threshold,
+                "added_time": quantiles_json(s.added_time, 1.0),
+                "max_tracking_error_m": quantiles_json(s.tracking_error_position, 1.0),
+                "max_tracking_error_deg": quantiles_json(s.tracking_error_attitude, 1f64.to_degrees()),
+            }),
+        );
+    }
+    let count = |p: &dyn Fn(&Case) -> bool| results.iter().filter(|r| p(&r.case)).count();
+    json!({
+        "seed": seed,
+        "cases": results.len(),
+        "methods": methods,
+        "threshold": THRESHOLD,
+        "none_below_threshold": none_below(results, methods)
+            .map(|(n, fr)| json!({ "cases": n, "fraction": fr })),
+        "generator": {
+            "aim_singular": count(&|c| c.aim() == ffsr::study::Aim::Singular),
+            "aim_free": count(&|c| c.aim() == ffsr::study::Aim::Free),
+            "line": count(&|c| c.shape() == "line"),
+            "waypoints": count(&|c| c.shape() == "waypoints"),
+        },
+        "quantiles_over": "completed cases",
+        "results": per,
+        "files": ["cases.csv", "cases/NNNN.toml", "summary.json", "index.html", "distributions.png", "distributions.svg"],
+    })
+}
+
+/// Empirical CDF points `(value, fraction ≤ value)` of `values`.
+fn cdf(mut values: Vec<f64>) -> Vec<(f64, f64)> {
+    values.retain(|v| v.is_finite());
+    values.sort_by(f64::total_cmp);
+    let n = values.len() as f64;
+    values.iter().enumerate().map(|(i, v)| (*v, (i + 1) as f64 / n)).collect()
+}
+
+/// The distribution figure: stop classes per method, and CDFs of added time, tracking error
+/// and the smallest tracking κ.
+pub fn distribution_figure(results: &[CaseResult], methods: &[&'static str]) -> Figure {
+    let sums = summaries(results, methods);
+    // Stacked bars: completed, then each stop class, one column per method.
+    let mut bars = Vec::new();
+    let groups: Vec<&str> = std::iter::once("completed").chain(STOP_CLASSES).collect();
+    for (g, name) in groups.iter().enumerate() {
+        let mut pts = Vec::new();
+        for (k, s) in sums.iter().enumerate() {
+            let below: usize = if g == 0 {
+                0
+            } else {
+                s.completed + s.stop_classes[..g - 1].iter().map(|c| c.1).sum::<usize>()
+            };
+            let n = if g == 0 { s.completed } else { s.stop_classes[g - 1].1 };
+            if n == 0 {
+                continue;
+            }
+            let (x0, x1) = (k as f64 - 0.35, k as f64 + 0.35);
+            let (y0, y1) = (below as f64, (below + n) as f64);
+            pts.extend([(x0, y0), (x1, y0), (x1, y1), (x0, y1), (f64::NAN, f64::NAN)]);
+        }
+        if !pts.is_empty() {
+            bars.push(Series::fill(*name, pts, g));
+        }
+    }
+    let classes = Panel {
+        title: format!("Outcomes per method ({})", methods.join(", ")),
+        x_label: "method (left to right)".into(),
+        y_label: "cases".into(),
+        series: bars,
+        x_range: Some((-0.6, methods.len() as f64 - 0.4 + 0.8)),
+        y_range: Some((0.0, results.len().max(1) as f64 * 1.05)),
+        ..Panel::default()
+    };
+    let per_method = |pick: &dyn Fn(&Outcome) -> Option<f64>| -> Vec<Series> {
+        methods
+            .iter()
+            .enumerate()
+            .map(|(k, m)| {
+                let v = results.iter().filter_map(|r| pick(&r.outcomes[k])).collect();
+                Series::line(*m, cdf(v), k)
+            })
+            .collect()
+    };
+    let done = |o: &Outcome| if o.completed { o.metrics } else { None };
+    let added = Panel {
+        title: "Added time (completed cases)".into(),
+        x_label: "added time (s)".into(),
+        y_label: "fraction of completed cases".into(),
+        series: per_method(&|o| done(o).map(|m| m.added_time)),
+        y_range: Some((0.0, 1.02)),
+        ..Panel::default()
+    };
+    let log = |v: f64| v.max(1e-16).log10();
+    let error = Panel {
+        title: "Max tracking error (completed cases)".into(),
+        x_label: "log10 max position error (m)".into(),
+        y_label: "fraction of completed cases".into(),
+        series: per_method(&|o| done(o).map(|m| log(m.max_tracking_error_position))),
+        y_range: Some((0.0, 1.02)),
+        ..Panel::default()
+    };
+    let kappa = Panel {
+        title: format!("Smallest tracking κ (all cases; κ0 = {THRESHOLD})"),
+        x_label: "log10 min κ".into(),
+        y_label: "fraction of cases".into(),
+        series: {
+            let mut s = per_method(&|o| o.metrics.map(|m| log(m.min_tracking_kappa)));
+            s.push(Series::thin("κ0", vec![(THRESHOLD.log10(), 0.0), (THRESHOLD.log10(), 1.0)], 6));
+            s
+        },
+        y_range: Some((0.0, 1.02)),
+        ..Panel::default()
+    };
+    Figure::grid(vec![classes, added, error, kappa], 2)
+}
+
+fn cell_num(v: Option<f64>, digits: usize) -> String {
+    match v {
+        Some(v) if v.is_finite() => {
+            if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
+                format!("{v:.2e}")
+            } else {
+                format!("{v:.digits$}")
+            }
+        }
+        _ => "–".into(),
+    }
+}
+
+/// The page: summary table, distribution figure, one row per case. Self-contained.
+pub fn index_html(seed: u64, results: &[CaseResult], methods: &[&'static str], figure_svg: &str) -> String {
+    let sums = summaries(results, methods);
+    let mut h = String::new();
+    let font = crate::report::base64(dejavu::sans::regular());
+    let title = format!("ffsr study — seed {seed}, {} cases", results.len());
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
+         <title>{t}</title>\n<style>{style}</style>\n</head>\n<body>\n<header><h1>{t}</h1>\
+         <p>Random three-link free-floating robots, start states with κ ≥ 2κ0 and desired paths \
+         inside the workspace (two thirds aimed through the singular surface), each planned with \
+         {m}. κ0 = {THRESHOLD}. Every case is replayable: <code>ffsr plan --scenario \
+         cases/NNNN.toml --method M</code>.</p></header>\n<main>\n",
+        t = esc(&title),
+        style = crate::report::STYLE.replace("FONT_DATA", &font),
+        m = esc(&methods.join(", "))
+    );
+    h.push_str("<section id=\"summary\"><h2>Methods</h2><div class=\"scroll\"><table id=\"methods\"><thead><tr><th>method</th><th>cases</th><th>completed</th><th>completion</th>");
+    for c in STOP_CLASSES {
+        let _ = write!(h, "<th>{c}</th>");
+    }
+    h.push_str("<th>below κ0</th><th>added time median / p95 (s)</th><th>max position error median / p95 (m)</th><th>max attitude error median / p95 (°)</th></tr></thead><tbody>");
+    for s in &sums {
+        let q = |q: Option<Quantiles>, scale: f64| {
+            format!(
+                "{} / {}",
+                cell_num(q.map(|q| q.median * scale), 3),
+                cell_num(q.map(|q| q.p95 * scale), 3)
+            )
+        };
+        let _ = write!(
+            h,
+            "<tr class=\"method\" data-method=\"{m}\"><td><b>{m}</b></td><td>{}</td><td>{}</td><td>{:.1} %</td>",
+            s.cases,
+            s.completed,
+            100.0 * s.completion_rate,
+            m = esc(&s.method)
+        );
+        for (_, n) in &s.stop_classes {
+            let _ = write!(h, "<td>{n}</td>");
+        }
+        let _ = write!(
+            h,
+            "<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            s.went_below_threshold,
+            q(s.added_time, 1.0),
+            q(s.tracking_error_position, 1.0),
+            q(s.tracking_error_attitude, 1f64.to_degrees())
+        );
+    }
+    h.push_str("</tbody></table></div><ul class=\"notes\">");
+    if let Some((n, fr)) = none_below(results, methods) {
+        let _ = write!(
+            h,
+            "<li>Plain RMRC (none) went below κ0 in {n} of {} cases ({:.1} %): the study tests \
+             avoidance.</li>",
+            results.len(),
+            100.0 * fr
+        );
+    }
+    h.push_str(
+        "<li>Medians and 95th percentiles are over the completed cases of each method; tracking \
+         errors over tracking phases (not reconfigurations).</li></ul></section>\n",
+    );
+    let _ = write!(
+        h,
+        "<section id=\"distributions\"><h2>Distributions</h2><figure>{}<figcaption><b>Outcomes and \
+         distributions.</b> Stacked outcome counts per method; empirical distribution functions \
+         of the added time, the largest tracking error and the smallest tracking κ (vertical \
+         line: κ0).</figcaption></figure></section>\n",
+        crate::report::inline_svg(figure_svg)
+    );
+    h.push_str("<section id=\"cases\"><h2>Cases</h2><div class=\"scroll\"><table id=\"case-table\"><thead><tr><th>case</th><th>path</th><th>duration (s)</th>");
+    for m in methods {
+        let _ = write!(h, "<th>{m}</th><th>{m} min κ</th><th>{m} max error (m)</th><th>{m} added (s)</th>");
+    }
+    h.push_str("</tr></thead><tbody>");
+    for r in results {
+        let c = &r.case;
+        let file = case_file_name(c.index());
+        let _ = write!(
+            h,
+            "<tr><td><a href=\"cases/{file}\">{}</a></td><td>{} {}</td><td>{:.2}</td>",
+            c.index(),
+            c.shape(),
+            c.aim().name(),
+            c.path().duration()
+        );
+        for o in &r.outcomes {
+            let (class, text) = if o.completed { ("yes", "completed".to_string()) } else { ("no", o.stop_class.unwrap_or("").to_string()) };
+            let reason = esc(o.stop_reason.as_deref().unwrap_or(""));
+            let m = o.metrics;
+            let _ = write!(
+                h,
+                "<td class=\"{class}\" title=\"{reason}\">{text}</td><td>{}</td><td>{}</td><td>{}</td>",
+                cell_num(m.map(|m| m.min_tracking_kappa), 4),
+                cell_num(m.map(|m| m.max_tracking_error_position), 4),
+                cell_num(m.map(|m| m.added_time), 2)
+            );
+        }
+        h.push_str("</tr>");
+    }
+    h.push_str("</tbody></table></div></section>\n</main>\n</body>\n</html>\n");
+    h
+}
+
+/// The text summary for people.
+pub fn text_summary(
+    seed: u64,
+    results: &[CaseResult],
+    methods: &[&'static str],
+    dir: &Path,
+    seconds: f64,
+    threads: usize,
+) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "study: seed {seed}, {} cases × {} in {seconds:.2} s on {threads} thread(s)",
+        results.len(),
+        methods.join(", ")
+    );
+    match none_below(results, methods) {
+        Some((n, fr)) => {
+            let _ = writeln!(
+                out,
+                "none went below κ0 = {THRESHOLD} in {n}/{} cases ({:.1} %)",
+                results.len(),
+                100.0 * fr
+            );
+        }
+        None => {
+            let _ = writeln!(out, "none was not run: its fraction below κ0 is not measured");
+        }
+    }
+    let _ = writeln!(
+        out,
+        "{:<6} {:>9} {:>11}  {:<44} {:>18} {:>22}",
+        "method", "completed", "rate", "stop classes", "added time med/p95", "pos. error med/p95 (m)"
+    );
+    for s in summaries(results, methods) {
+        let classes: Vec<String> = s
+            .stop_classes
+            .iter()
+            .filter(|c| c.1 > 0)
+            .map(|(c, n)| format!("{c} {n}"))
+            .collect();
+        let q = |q: Option<Quantiles>| {
+            format!("{} / {}", cell_num(q.map(|q| q.median), 3), cell_num(q.map(|q| q.p95), 3))
+        };
+        let _ = writeln!(
+            out,
+            "{:<6} {:>4}/{:<4} {:>10.1}%  {:<44} {:>18} {:>22}",
+            s.method,
+            s.completed,
+            s.cases,
+            100.0 * s.completion_rate,
+            if classes.is_empty() { "-".into() } else { classes.join(", ") },
+            q(s.added_time),
+            q(s.tracking_error_position)
+        );
+    }
+    let _ = writeln!(out, "wrote {}/{{cases.csv, cases/, summary.json, index.html}}", dir.display());
+    out
+}
+
+/// Removes case files of an earlier, larger study from `dir` (names `NNNN.toml` only).
+fn remove_stale_cases(dir: &Path, count: usize) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(stem) = name.strip_suffix(".toml") else { continue };
+        if stem.len() >= 4
+            && stem.bytes().all(|b| b.is_ascii_digit())
+            && stem.parse::<usize>().is_ok_and(|i| i >= count)
+        {
+            std::fs::remove_file(e.path())
+                .with_context(|| format!("cannot remove stale case file {}", e.path().display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes every output of the study under `dir`; returns the summary.
+pub fn write_outputs(
+    dir: &Path,
+    seed: u64,
+    results: &[CaseResult],
+    methods: &[&'static str],
+) -> Result<Value> {
+    ensure_dir(dir)?;
+    let cases_dir = dir.join("cases");
+    ensure_dir(&cases_dir)?;
+    remove_stale_cases(&cases_dir, results.len())?;
+    results.par_iter().try_for_each(|r| {
+        write_atomic(
+            &cases_dir.join(case_file_name(r.case.index())),
+            case_toml(seed, &r.case).as_bytes(),
+        )
+    })?;
+    write_atomic(&dir.join("cases.csv"), cases_csv(results).as_bytes())?;
+    let fig = distribution_figure(results, methods);
+    crate::plot::save(&fig, dir, "distributions")?;
+    let svg = crate::plot::svg_string(&fig)?;
+    write_atomic(&dir.join("index.html"), index_html(seed, results, methods, &svg).as_bytes())?;
+    let summary = summary_json(seed, results, methods);
+    write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
+    Ok(summary)
+}
+
+pub fn run(args: &StudyArgs) -> Result<()> {
+    if args.cases == 0 {
+        bail!("--cases must be at least 1, got 0");
+    }
+    if args.threads == Some(0) {
+        bail!("--threads must be at least 1, got 0");
+    }
+    let methods = parse_methods(&args.methods)?;
+    let started = Instant::now();
+    let bar = if std::io::stdout().is_terminal() {
+        let b = ProgressBar::new(args.cases as u64);
+        if let Ok(style) =
+            ProgressStyle::with_template("study [{bar:30}] {pos}/{len} cases, {elapsed} (eta {eta})")
+        {
+            b.set_style(style.progress_chars("=> "));
+        }
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let results = run_study(args.seed, args.cases, &methods, args.threads, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let summary = write_outputs(&args.out, args.seed, &results, &methods)?;
+    let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
+    let text = match args.format {
+        Format::Json => json_text(&summary),
+        Format::Text => text_summary(
+            args.seed,
+            &results,
+            &methods,
+            &args.out,
+            started.elapsed().as_secs_f64(),
+            threads,
+        ),
+    };
+    match std::io::stdout().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn methods_parse() {
+        assert_eq!(parse_methods("none,dls,qsm").unwrap(), vec!["none", "dls", "qsm"]);
+        assert_eq!(parse_methods("qsm, none").unwrap(), vec!["qsm", "none"]);
+        assert!(parse_methods("qsm,magic").unwrap_err().to_string().contains("'magic'"));
+        assert!(parse_methods("qsm,qsm").unwrap_err().to_string().contains("twice"));
+    }
+
+    #[test]
+    fn case_files_round_trip_exactly() {
+        for i in 0..6 {
+            let case = ffsr::study::generate_case(3, i);
+            let text = case_toml(3, &case);
+            let s = crate::scenario::parse_scenario(&text, Path::new(".")).unwrap();
+            assert_eq!(s, case.scenario("qsm").unwrap(), "case {i}:\n{text}");
+        }
+    }
+
+    #[test]
+    fn csv_quotes_text() {
+        assert_eq!(csv_text("a, b"), "\"a, b\"");
+        assert_eq!(csv_text("say \"x\""), "\"say \"\"x\"\"\"");
+        assert_eq!(csv_text("plain"), "plain");
+    }
+}
