@@ -31,17 +31,22 @@
 //! - [`Aim::Singular`] (indices `i mod 3 ∈ {0, 1}`): `θ_t` lies beyond the singular surface
 //!   `M(θ1, θ2) = 0` ([`crate::singularity`]): `θ1` moves by up to ±30°, `θ2` goes to the
 //!   nearest root of `M(θ1_t, ·)` and 25–60 % of that distance past it, and the joint motion
-//!   must change the sign of `M` at `s ∈ [0.2, 0.85]`. Plain RMRC (`none`) on such a path goes
-//!   below `κ0` (the study prints the fraction).
+//!   must change the sign of `M` at `s ∈ [0.2, 0.85]`; plain RMRC on the path must go below
+//!   `κ0/2` (see the probe below), so `none` goes below `κ0` in at least two thirds of the
+//!   cases for any seed.
 //! - [`Aim::Free`] (`i mod 3 = 2`): every joint moves by up to ±60°.
 //!
-//! Path shapes: `i mod 3 = 0` cubic waypoints (`K ∈ 2..=5` knots, a `C²` rest-to-rest spline),
-//! `i mod 3 = 1` a straight line in pose space to the end pose (linear interpolation, constant
-//! velocity), `i mod 3 = 2` either. Duration: with `Δ = max_i |θ_t,i − θ_s,i|` and a peak joint
-//! rate `f ω_max`, `f ∈ [0.25, 0.5]` of the limit `ω_max` (50 °/s), `T = c Δ / (f ω_max)` with
-//! `c = 1` for the line and `1.5` for the spline (the peak-to-mean speed ratio of a rest-to-rest
-//! cubic), so away from singularities tracking stays well within the rate limit. Every pose
-//! the planner will ask for (every 1 ms step) is checked with [`is_reachable`].
+//! Path shapes (cubic interpolation, `C²`, rest to rest): `i mod 3 = 0` waypoints (`K ∈ 3..=8`
+//! knots), `i mod 3 = 1` a straight line in pose space to the end pose (one waypoint),
+//! `i mod 3 = 2` either.
+//!
+//! Duration: a probe run of plain RMRC on the path at a nominal duration (1000 steps) gives
+//! the peak joint rate away from singularities (records with `κ ≥ 2κ0`); the joint motion of
+//! RMRC on a time-scaled path is the same curve with rates scaled by the inverse factor, so
+//! the duration is set to put that peak at `f ∈ [0.25, 0.5]` of the limit (50 °/s), rounded up
+//! to 10 ms, at least 2 s, at most 40 s. The probe also makes the aim sure: an
+//! [`Aim::Singular`] path whose probe stays above `κ0/2` is drawn again. Every pose the
+//! planner will ask for (every 1 ms step) is checked with [`is_reachable`].
 
 use crate::error::Error;
 use crate::kinematics::{Pose, State};
@@ -130,12 +135,9 @@ impl Case {
     pub fn aim(&self) -> Aim {
         self.aim
     }
-    /// `line` (one waypoint, linear) or `waypoints` (cubic spline).
+    /// `line` (one waypoint: a straight line in pose space) or `waypoints` (several).
     pub fn shape(&self) -> &'static str {
-        match self.interpolation {
-            Interpolation::Linear => "line",
-            Interpolation::Cubic => "waypoints",
-        }
+        if self.waypoints.len() == 1 { "line" } else { "waypoints" }
     }
     /// The initial state, rad.
     pub fn initial(&self) -> &State {
@@ -317,7 +319,10 @@ fn random_path(
         seg.joints(s1, &mut q);
         poses.push(robot.pose(&State::new(phi0, q.to_vec())));
     }
-    let interpolation = if line { Interpolation::Linear } else { Interpolation::Cubic };
+    // Cubic also for the line: with one waypoint every coordinate follows the same
+    // rest-to-rest time law, so the path is straight in pose space and starts and ends at
+    // rest (a constant-velocity line would jump in velocity at τ = 0 and at the end).
+    let interpolation = Interpolation::Cubic;
     let start_pose = robot.pose(&initial);
     let build = |duration: f64| -> Option<(Vec<WaypointDeg>, DesiredPath)> {
         let waypoints: Vec<WaypointDeg> = poses

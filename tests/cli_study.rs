@@ -1,0 +1,335 @@
+//! End-to-end tests of `ffsr study`: a fixed-seed study of 50 cases whose every stop is checked
+//! against an independent computation (e.g. `no_escape` by a brute-force scan of the fiber),
+//! replays of case files through `ffsr plan` that reproduce their rows exactly, and
+//! byte-identical outputs for different thread counts.
+
+use ffsr::ik::{Branch, position_ik};
+use ffsr::{Pose, Robot, State};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+fn ffsr(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ffsr")).args(args).output().expect("runs")
+}
+
+const SEED: u64 = 11;
+const CASES: usize = 50;
+const KAPPA0: f64 = 0.05;
+
+/// The fixed-seed study, run once for all tests: (folder, summary printed with --format json).
+fn study() -> &'static (PathBuf, Value) {
+    static STUDY: OnceLock<(PathBuf, Value)> = OnceLock::new();
+    STUDY.get_or_init(|| {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("study-{SEED}"));
+        let _ = std::fs::remove_dir_all(&dir);
+        let (seed, cases) = (SEED.to_string(), CASES.to_string());
+        let o = ffsr(&[
+            "study",
+            "--cases",
+            &cases,
+            "--seed",
+            &seed,
+            "--threads",
+            "2",
+            "--out",
+            dir.to_str().unwrap(),
+            "--format",
+            "json",
+        ]);
+        assert!(o.status.success(), "study failed: {}", String::from_utf8_lossy(&o.stderr));
+        let summary: Value = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+        let file: Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary, file, "stdout is summary.json");
+        (dir, summary)
+    })
+}
+
+/// A CSV with quoted fields (`"…"`, doubled quotes inside).
+fn parse_csv(text: &str) -> Vec<Vec<String>> {
+    let mut rows = Vec::new();
+    for line in text.lines() {
+        let mut fields = Vec::new();
+        let mut cur = String::new();
+        let mut quoted = false;
+        let mut chars = line.chars().peekable();
+        while let Some(c) = chars.next() {
+            match (c, quoted) {
+                ('"', true) if chars.peek() == Some(&'"') => {
+                    cur.push('"');
+                    chars.next();
+                }
+                ('"', _) => quoted = !quoted,
+                (',', false) => fields.push(std::mem::take(&mut cur)),
+                _ => cur.push(c),
+            }
+        }
+        fields.push(cur);
+        rows.push(fields);
+    }
+    rows
+}
+
+/// `cases.csv` as maps from column name to field.
+fn rows(dir: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    let table = parse_csv(&std::fs::read_to_string(dir.join("cases.csv")).unwrap());
+    let header = table[0].clone();
+    table[1..]
+        .iter()
+        .map(|r| {
+            assert_eq!(r.len(), header.len(), "{r:?}");
+            header.iter().cloned().zip(r.iter().cloned()).collect()
+        })
+        .collect()
+}
+
+fn num(row: &std::collections::HashMap<String, String>, col: &str) -> f64 {
+    row[col].parse().unwrap_or_else(|_| panic!("{col} = '{}' is not a number", row[col]))
+}
+
+/// The largest κ over the fiber of `pose`, by brute force: base attitudes every 0.01°, both
+/// elbow branches of the position IK, each solution checked against direct kinematics.
+fn brute_max_kappa(robot: &Robot, pose: &Pose) -> f64 {
+    let mut best = f64::NEG_INFINITY;
+    let n = 36_000;
+    for k in 0..n {
+        let phi0 = -std::f64::consts::PI + std::f64::consts::TAU * k as f64 / n as f64;
+        for b in Branch::BOTH {
+            if let Ok(s) = position_ik(robot, pose, phi0, b) {
+                let p = robot.pose(&s);
+                assert!((p.x - pose.x).abs() < 1e-9 && (p.y - pose.y).abs() < 1e-9);
+                best = best.max(robot.kappa(&s).unwrap());
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn summary_counts_and_avoidance_fraction() {
+    let (dir, s) = study();
+    assert_eq!(s["cases"], CASES);
+    assert_eq!(s["seed"], SEED);
+    let all = rows(dir);
+    assert_eq!(all.len(), 3 * CASES);
+    for m in ["none", "dls", "qsm"] {
+        let r = &s["results"][m];
+        let mine: Vec<_> = all.iter().filter(|r| r["method"] == m).collect();
+        assert_eq!(r["cases"], mine.len());
+        let done = mine.iter().filter(|r| r["completed"] == "true").count();
+        assert_eq!(r["completed"], done);
+        let classes = r["stop_classes"].as_object().unwrap();
+        let total: u64 = classes.values().map(|v| v.as_u64().unwrap()).sum();
+        assert_eq!(total as usize + done, mine.len(), "{m}: classes {classes:?}");
+        for (c, n) in classes {
+            assert_eq!(mine.iter().filter(|r| r["stop_class"] == *c).count() as u64, n.as_u64().unwrap());
+        }
+    }
+    // The study tests avoidance: plain RMRC goes below κ0 in at least a third of the cases.
+    let below = all
+        .iter()
+        .filter(|r| r["method"] == "none" && r["went_below_threshold"] == "true")
+        .count();
+    assert_eq!(s["none_below_threshold"]["cases"], below);
+    assert!(3 * below >= CASES, "none went below κ0 in only {below} of {CASES} cases");
+    // Every case file exists.
+    for i in 0..CASES {
+        assert!(dir.join("cases").join(format!("{i:04}.toml")).is_file());
+    }
+}
+
+#[test]
+fn qsm_has_no_solver_failures() {
+    let (dir, s) = study();
+    let failures: Vec<String> = rows(dir)
+        .into_iter()
+        .filter(|r| r["method"] == "qsm" && r["stop_class"] == "solver")
+        .map(|r| format!("case {}: {}", r["case"], r["stop_reason"]))
+        .collect();
+    assert!(failures.is_empty(), "qsm solver failures:\n{}", failures.join("\n"));
+    assert_eq!(s["results"]["qsm"]["stop_classes"]["solver"], 0);
+}
+
+/// Every stop is what its class says, checked on the replanned case by computations that do
+/// not use the planner's own classification.
+#[test]
+fn every_stop_class_is_true() {
+    let (dir, _) = study();
+    for r in rows(dir) {
+        if r["completed"] == "true" {
+            assert_eq!(r["stop_class"], "", "{r:?}");
+            continue;
+        }
+        let i: usize = r["case"].parse().unwrap();
+        let case = ffsr::study::generate_case(SEED, i);
+        let scenario = case.scenario(&r["method"]).unwrap();
+        let plan = scenario.run();
+        let robot = &scenario.robot;
+        match r["stop_class"].as_str() {
+            "singular" => {
+                // The singular blow-up: κ at the last state (from J_g itself) below the floor,
+                // or joint rates beyond the blow-up limit, or det J_g changed sign.
+                let plan = plan.expect("a singular stop is a plan");
+                let last = plan.records.last().unwrap();
+                let state = State::new(last.base_attitude, last.joints.to_vec());
+                let det = robot.jacobian_det(&state).unwrap();
+                let det0 = robot.jacobian_det(&scenario.initial).unwrap();
+                let rate = last.rates.iter().fold(0.0f64, |m, v| m.max(v.abs())).to_degrees();
+                assert!(
+                    det.abs() < 1e-3 || rate > 1e4 || det * det0 < 0.0 || !rate.is_finite(),
+                    "case {i} {}: κ = {}, rate {rate} °/s",
+                    r["method"],
+                    det.abs()
+                );
+            }
+            "no_escape" => {
+                let plan = plan.expect("a stop is a plan");
+                let last = plan.records.last().unwrap();
+                let best = brute_max_kappa(robot, &last.pose);
+                assert!(best < KAPPA0, "case {i}: the fiber reaches κ = {best} ≥ κ0");
+            }
+            "workspace" => {
+                let plan = plan.expect("a stop is a plan");
+                let tau = plan.path_time();
+                let step = scenario.options.step;
+                // Some desired pose just after the stop is outside the workspace: no base
+                // attitude of the 0.01° scan reaches it.
+                let unreachable = (0..=2).any(|k| {
+                    let p = scenario.path.pose(tau + k as f64 * step);
+                    brute_max_kappa(robot, &p) == f64::NEG_INFINITY
+                });
+                assert!(unreachable, "case {i}: the path after τ = {tau} is reachable");
+            }
+            other => panic!("case {i} {}: stop class '{other}' ({})", r["method"], r["stop_reason"]),
+        }
+    }
+}
+
+#[test]
+fn replaying_a_case_file_reproduces_its_rows() {
+    let (dir, _) = study();
+    let all = rows(dir);
+    // For each method: the first completed case with a reconfiguration (else any completed
+    // one) and the first stopped one.
+    let mut picked = Vec::new();
+    for m in ["none", "dls", "qsm"] {
+        let mine: Vec<_> = all.iter().filter(|r| r["method"] == m).collect();
+        let done = mine
+            .iter()
+            .find(|r| r["completed"] == "true" && r["reconfigurations"] != "0")
+            .or_else(|| mine.iter().find(|r| r["completed"] == "true"));
+        picked.extend(done.copied());
+        picked.extend(mine.iter().find(|r| r["completed"] == "false").copied());
+    }
+    assert!(picked.len() >= 3);
+    for r in picked {
+        let file = dir.join("cases").join(format!("{:0>4}.toml", r["case"]));
+        let out = tempfile::tempdir().unwrap();
+        let o = ffsr(&[
+            "plan",
+            "--scenario",
+            file.to_str().unwrap(),
+            "--method",
+            &r["method"],
+            "--out",
+            out.path().to_str().unwrap(),
+            "--format",
+            "json",
+        ]);
+        if r["min_tracking_kappa"].is_empty() {
+            // No plan at all (a planner error): the replay fails the same way.
+            assert!(!o.status.success());
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(err.contains(r["stop_reason"].as_str()), "{err} vs {}", r["stop_reason"]);
+            continue;
+        }
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let s: Value = serde_json::from_slice(&o.stdout).unwrap();
+        let g = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", s[k]));
+        let what = format!("case {} {}", r["case"], r["method"]);
+        assert_eq!(s["completed"].as_bool().unwrap().to_string(), r["completed"], "{what}");
+        assert_eq!(g("min_tracking_kappa"), num(r, "min_tracking_kappa"), "{what}");
+        assert_eq!(g("total_time"), num(r, "total_time"), "{what}");
+        assert_eq!(g("total_time") - g("path_time"), num(r, "added_time"), "{what}");
+        assert_eq!(g("max_joint_rate_deg_s"), num(r, "max_joint_rate_deg_s"), "{what}");
+        let e = &s["max_tracking_error"];
+        let pos = e["x"].as_f64().unwrap().max(e["y"].as_f64().unwrap());
+        assert_eq!(pos, num(r, "max_tracking_error_m"), "{what}");
+        assert_eq!(e["attitude_deg"].as_f64().unwrap(), num(r, "max_tracking_error_deg"), "{what}");
+        assert_eq!(
+            s["reconfigurations"].as_array().unwrap().len().to_string(),
+            r["reconfigurations"],
+            "{what}"
+        );
+    }
+}
+
+/// Every file of a study folder, relative path → bytes.
+fn tree(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn outputs_are_byte_identical_for_any_thread_count() {
+    let runs: Vec<_> = ["1", "3"]
+        .iter()
+        .map(|t| {
+            let dir = tempfile::tempdir().unwrap();
+            let o = ffsr(&[
+                "study",
+                "--cases",
+                "9",
+                "--seed",
+                "5",
+                "--threads",
+                t,
+                "--out",
+                dir.path().to_str().unwrap(),
+            ]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            (tree(dir.path()), dir)
+        })
+        .collect();
+    let (a, b) = (&runs[0].0, &runs[1].0);
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    assert!(a.contains_key("cases.csv") && a.contains_key("index.html"));
+    assert_eq!(a.keys().filter(|k| k.starts_with("cases/")).count(), 9);
+    for (k, v) in a {
+        assert!(v == &b[k], "{k} differs between 1 and 3 threads");
+    }
+}
+
+#[test]
+fn bad_arguments_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    for (args, msg) in [
+        (vec!["--cases", "0"], "--cases must be at least 1"),
+        (vec!["--threads", "0"], "--threads must be at least 1"),
+        (vec!["--methods", "none,magic"], "unknown method 'magic'"),
+    ] {
+        let mut all = vec!["study", "--out", out];
+        all.extend(args);
+        let o = ffsr(&all);
+        assert_eq!(o.status.code(), Some(2), "{all:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(msg), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
