@@ -449,10 +449,19 @@ fn bad_input_gets_clear_errors() {
         example.replace("joints_deg = [-35.0, 27.0, -5.0]", "joints_deg = [0.0, 0.0, 10.0]"),
     );
     fails(&["--scenario", &f3, "--out", out], "initial state is singular");
-    let f4 = write("u.toml", example.replace("rate = -0.05,", "rate = 3.0,"));
-    fails(&["--scenario", &f4, "--out", out], "outside the workspace");
     let f5 = write("k.toml", example.replace("step = 0.001", "step = 0.001\nspeed = 2"));
     fails(&["--scenario", &f5, "--out", out], "speed");
     // Nothing was written for failed runs.
     assert!(!Path::new(out).exists());
+
+    // A path that leaves the workspace is a failed plan, not bad input: the partial plan is
+    // written, the reason printed, exit 0.
+    let f4 = write("u.toml", example.replace("rate = -0.05,", "rate = 3.0,"));
+    let o = ffsr(&["plan", "--scenario", &f4, "--method", "dls", "--out", out, "--format", "json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(s["completed"], false);
+    assert_eq!(s["stop_class"], "workspace");
+    assert!(s["stop_reason"].as_str().unwrap().contains("outside the workspace"));
+    assert!(Path::new(out).join("trajectory.csv").exists());
 }

@@ -350,6 +350,8 @@ fn plan_caption(name: &str, stem: &str, fig: u32, plan: &Plan) -> String {
     };
     let outcome = if let Some(t) = plan.singular_at {
         format!(" Stopped at the singular blow-up at t = {t:.3} s.")
+    } else if let Some(class) = plan.stop_class() {
+        format!(" Failed ({class}) at t = {:.3} s: see the notes.", plan.total_time())
     } else if !plan.reconfigurations.is_empty() {
         format!(
             " {} reconfigurations (orange) adding {:.2} s.",
@@ -438,7 +440,7 @@ fn path_figure(s: &Scenario) -> Figure {
 fn notes(plans: &[(&str, Plan)]) -> Vec<String> {
     let mut out = Vec::new();
     for (name, plan) in plans {
-        if let Some(reason) = &plan.stop_reason {
+        if let Some(reason) = plan.stop_reason() {
             out.push(format!("{name}: {reason}"));
         }
         for (i, r) in plan.reconfigurations.iter().enumerate() {

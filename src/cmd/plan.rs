@@ -242,7 +242,8 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
         "method": plan.method,
         "completed": plan.completed,
         "singular_at": plan.singular_at,
-        "stop_reason": plan.stop_reason,
+        "stop_class": plan.stop_class().map(|c| c.name()),
+        "stop_reason": plan.stop_reason(),
         "total_time": plan.total_time(),
         "path_time": plan.path_time(),
         "path_duration": scenario.path.duration(),
@@ -266,6 +267,8 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
             "kappa_after": r.kappa_after,
             "loop_closure_error": r.loop_closure_error,
             "max_joint_rate_deg_s": r.max_joint_rate.to_degrees(),
+            "harmonics": r.harmonics,
+            "target_rank": r.target_rank,
             "start": crate::output::state_json(&r.start),
             "end": crate::output::state_json(&r.end),
         })).collect::<Vec<_>>(),
@@ -310,7 +313,7 @@ pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -
             scenario.path.duration()
         );
     }
-    if let Some(reason) = &plan.stop_reason {
+    if let Some(reason) = plan.stop_reason() {
         let _ = writeln!(out, "{reason}");
     }
     match plan.threshold {

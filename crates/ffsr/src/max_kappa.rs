@@ -337,6 +337,79 @@ pub fn best_attitude(
     }
 }
 
+/// Reconfiguration targets on the fiber of `current`'s end-effector pose, best first: every
+/// configuration with that pose and `κ ≥ min_kappa` is a valid target of a quasi-self-motion,
+/// and when the max-κ one is hard to reach (a large base rotation must come from joint loops)
+/// a nearer one may be easy.
+///
+/// The list starts with [`best_attitude`]'s answer, then the other local maxima of κ with
+/// `κ ≥ min_kappa`, then the grid configurations (`opts.grid_step` over the reachable arcs,
+/// both branches) with `κ ≥ min_kappa` in order of increasing amplitude
+/// `max_i |θ_i − θ_cur,i|`, at most `count` entries in all, none within 8 grid steps of
+/// an earlier one of the same branch (so the alternatives differ). Every state is unwrapped towards `current` as in
+/// [`best_attitude`] (so a reconfiguration to it closes the end-effector loop exactly).
+/// Errors as [`best_attitude`].
+pub fn fiber_targets(
+    robot: &Robot,
+    current: &State,
+    min_kappa: f64,
+    count: usize,
+    opts: &MaxKappaOptions,
+) -> Result<Vec<Optimum>, Error> {
+    robot.require_three_links()?;
+    robot.check_state(current)?;
+    let pose = robot.pose(current);
+    let best = best_attitude(robot, &pose, Some(current), opts)?;
+    let mut out = vec![best];
+    let mut near: Vec<(f64, LocalMaximum)> = Vec::new();
+    for m in local_maxima(robot, &pose, opts)? {
+        if m.kappa >= min_kappa {
+            near.push((-1.0, m));
+        }
+    }
+    let vm = VmPose::new(robot, &pose)?;
+    let mut grid: Vec<(f64, LocalMaximum)> = Vec::new();
+    for arc in &classify_pose(robot, &pose)?.arcs {
+        for &phi0 in &arc_samples(arc, opts.grid_step).0 {
+            for branch in Branch::BOTH {
+                if let Some((kappa, q)) = kappa_at(robot, &vm, phi0, branch)
+                    && kappa >= min_kappa
+                {
+                    let q3 = pose.attitude - phi0 - q[0] - q[1];
+                    let m = LocalMaximum {
+                        state: State::new(phi0, vec![q[0], q[1], q3]),
+                        branch,
+                        kappa,
+                    };
+                    grid.push((unwrap_towards(&m, current).1, m));
+                }
+            }
+        }
+    }
+    grid.sort_by(|a, b| a.0.total_cmp(&b.0));
+    near.extend(grid);
+    for (_, m) in near {
+        if out.len() >= count {
+            break;
+        }
+        let (state, amplitude) = unwrap_towards(&m, current);
+        let close = out.iter().any(|o| {
+            o.branch == m.branch
+                && angle_diff(o.state.base_attitude, state.base_attitude).abs()
+                    < 8.0 * opts.grid_step
+        });
+        if !close {
+            out.push(Optimum {
+                state,
+                branch: m.branch,
+                kappa: m.kappa,
+                amplitude: Some(amplitude),
+            });
+        }
+    }
+    Ok(out)
+}
+
 /// The curve `κ(φ0)` for plots: `φ0 = −π + k·step` for `k = 0, 1, …` while `φ0 < π`, each
 /// with both branches (positive first). Empty for a robot without three links, a non-finite
 /// pose, or a step outside `(0, 2π]`.

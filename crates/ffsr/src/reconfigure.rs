@@ -40,13 +40,16 @@ pub enum TimeScaling {
 /// Options of [`plan_reconfiguration`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReconfigOptions {
-    /// Number of sine harmonics `K` per joint.
+    /// Number of sine harmonics `K` per joint to start with.
     pub harmonics: usize,
+    /// Grow the basis when the solve fails at `harmonics` (through [`HARMONICS_SCHEDULE`]);
+    /// `false` keeps exactly `harmonics` (a user's override).
+    pub grow_harmonics: bool,
     /// Joint-rate limit `ω_max`, rad/s (paper: 50°/s).
     pub max_joint_rate: f64,
     /// Tolerance on the reached base attitude `|φ0(1) − φ0*|`, rad.
     pub tolerance: f64,
-    /// Iteration cap of the constraint solver.
+    /// Iteration cap of each attempt of the constraint solver (one basis size, one strategy).
     pub max_iterations: usize,
     pub time_scaling: TimeScaling,
 }
@@ -55,9 +58,13 @@ impl Default for ReconfigOptions {
     fn default() -> Self {
         ReconfigOptions {
             harmonics: 3,
+            grow_harmonics: true,
             max_joint_rate: 50f64.to_radians(),
             tolerance: 1e-12,
-            max_iterations: 1000,
+            // The minimum-energy iteration converges within ~100 iterations when it converges
+            // at all (paper path: 30–120); past that it is cheaper to project (see
+            // `solve_all_strategies`).
+            max_iterations: 200,
             time_scaling: TimeScaling::RateOptimal,
         }
     }
@@ -93,7 +100,8 @@ pub struct ReconfigSample {
     pub joint_rates: Vec<f64>,
 }
 
-/// Uniform panels of the base-attitude integral when sampling.
+/// Uniform panels of the base-attitude integral when sampling, at least (more for larger
+/// bases: the integrand's frequency grows with the harmonics, [`Reconfiguration::sample`]).
 const ATTITUDE_PANELS: usize = 32;
 /// Uniform panels of the rate-optimal time table (kinks are added to them).
 const TIME_PANELS: usize = 256;
@@ -123,6 +131,10 @@ impl Reconfiguration {
     /// `|φ0(1) − φ0*|` reached by the solver, rad.
     pub fn attitude_error(&self) -> f64 {
         self.attitude_error
+    }
+    /// Sine harmonics `K` of the solved path (the basis may have grown past the starting size).
+    pub fn harmonics(&self) -> usize {
+        self.harmonics
     }
     /// Solver iterations used.
     pub fn iterations(&self) -> usize {
@@ -260,17 +272,17 @@ impl Reconfiguration {
         let mut d = vec![0.0; n];
         // φ0(s) = φ0ˢ + ∫₀ˢ F·θ' from Chebyshev integrals on uniform panels (the integrand
         // is smooth everywhere), so each sample costs a polynomial evaluation.
-        let mut panels = Vec::with_capacity(ATTITUDE_PANELS);
+        let count = ATTITUDE_PANELS.max(8 * self.harmonics);
+        let mut panels = Vec::with_capacity(count);
         let mut phi0 = self.start.base_attitude;
-        for j in 0..ATTITUDE_PANELS {
-            let (a, b) =
-                (j as f64 / ATTITUDE_PANELS as f64, (j + 1) as f64 / ATTITUDE_PANELS as f64);
+        for j in 0..count {
+            let (a, b) = (j as f64 / count as f64, (j + 1) as f64 / count as f64);
             let cheb = ChebIntegral::new(a, b, |x| self.attitude_integrand(robot, x));
             panels.push((phi0, cheb));
             phi0 += cheb.integral_to(b);
         }
         let attitude_at = |s: f64| {
-            let j = ((s * ATTITUDE_PANELS as f64) as usize).min(ATTITUDE_PANELS - 1);
+            let j = ((s * count as f64) as usize).min(count - 1);
             panels[j].0 + panels[j].1.integral_to(s)
         };
         let mut s_prev = 0.0;
@@ -348,6 +360,10 @@ fn harmonics_at(s: f64, harmonics: usize, sin: &mut [f64], cos: &mut [f64]) {
     }
 }
 
+/// Most harmonics a solve accepts (the Newton system has `n·K + 1` unknowns; the budget keeps
+/// one reconfiguration within milliseconds).
+pub const MAX_SOLVE_HARMONICS: usize = 64;
+
 /// Most harmonics evaluated on the stack (more fall back to the direct formula).
 const MAX_HARMONICS: usize = 16;
 
@@ -417,10 +433,14 @@ fn path_rates(delta: &[f64], a: &[f64], harmonics: usize, s: f64, out: &mut [f64
 /// Subintervals of the 8-point rule for the constraint integral. The integrand is a smooth
 /// trigonometric composition whose highest frequency grows with the harmonics; 4 + 2K
 /// subintervals reach machine precision on the paper case (checked against 16× more in the
-/// tests).
+/// tests). Large loops raise the frequency further: every solution is checked against twice
+/// the subintervals and re-solved on a finer rule when they disagree ([`solve_checked`]).
 fn solve_intervals(harmonics: usize) -> usize {
     4 + 2 * harmonics
 }
+
+/// Most subintervals the accuracy check may ask for (a bound on the work of one solve).
+const MAX_INTERVALS: usize = 512;
 
 /// `g(a) = ∫₀¹ F(θ)·θ' ds` and its exact gradient with respect to the coefficients.
 fn constraint(
@@ -429,6 +449,7 @@ fn constraint(
     delta: &[f64],
     a: &[f64],
     harmonics: usize,
+    intervals: usize,
     grad: &mut [f64],
 ) -> f64 {
     let n = start.len();
@@ -438,7 +459,7 @@ fn constraint(
     let mut df = [[0.0; MAX_BODIES]; MAX_BODIES];
     grad.iter_mut().for_each(|g| *g = 0.0);
     let mut g = 0.0;
-    for_each_node(0.0, 1.0, solve_intervals(harmonics), |s, w| {
+    for_each_node(0.0, 1.0, intervals, |s, w| {
         path_joints_rates(start, delta, a, harmonics, s, &mut q[..n], &mut d[..n]);
         robot.attitude_field(&q[..n], &mut field, &mut df);
         let mut value = 0.0;
@@ -479,31 +500,20 @@ fn energy_weights(harmonics: usize, n: usize) -> Vec<f64> {
 /// multiplier, as for tiny reconfigurations whose base rotation must come from holonomy alone —
 /// phase 1 resumes with a stricter settling test, and so on within the iteration budget.
 fn solve_coefficients(
-    robot: &Robot,
-    start: &State,
-    delta: &[f64],
-    wanted: f64,
+    eval: &impl Fn(&[f64], &mut [f64]) -> f64,
+    w: &[f64],
+    warm: &[f64],
     opts: &ReconfigOptions,
-) -> Result<(Vec<f64>, f64, usize), Error> {
-    let n = delta.len();
-    let k_max = opts.harmonics;
-    let m = k_max * n;
-    let w = energy_weights(k_max, n);
-    let eval = |a: &[f64], grad: &mut [f64]| {
-        constraint(robot, &start.joints, delta, a, k_max, grad) - wanted
-    };
-    let no_convergence = |r: f64, it: usize| Error::NoConvergence {
-        what: format!(
-            "reconfiguration reached base attitude error {:.3e} rad after {it} iterations",
-            r.abs()
-        ),
-    };
+) -> Result<Solve, Solve> {
+    let m = w.len();
     let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let mut a = vec![0.0; m];
+    let mut a = warm.to_vec();
     let mut grad = vec![0.0; m];
     let mut trial_grad = vec![0.0; m];
     let mut r = eval(&a, &mut grad);
     let mut iterations = 0;
+    let mut best = Solve { a: a.clone(), r, iterations: 0 };
+    let fail = |best: Solve, iterations: usize| Err(Solve { iterations, ..best });
     // Phase 1 hands over when |r| ≤ 1e-3 and its last step moved `a` by less than this
     // fraction; each failed Newton attempt divides it by 10.
     let mut settled = 0.05;
@@ -513,14 +523,12 @@ fn solve_coefficients(
         loop {
             let stationary_enough = r.abs() <= 1e-3 || r.abs() <= opts.tolerance;
             if iterations >= opts.max_iterations {
-                return Err(no_convergence(r, iterations));
+                return fail(best, iterations);
             }
-            let gwg: f64 = grad.iter().zip(&w).map(|(g, wk)| g * g / wk).sum();
+            let gwg: f64 = grad.iter().zip(w).map(|(g, wk)| g * g / wk).sum();
             if gwg.is_nan() || gwg <= 0.0 {
-                return Err(Error::NoConvergence {
-                    what: "reconfiguration: the base attitude does not respond to the joint path"
-                        .into(),
-                });
+                // The base attitude does not respond to the joint path here.
+                return fail(best, iterations);
             }
             let ga: f64 = grad.iter().zip(&a).map(|(g, x)| g * x).sum();
             let mu = (ga - r) / gwg;
@@ -542,24 +550,256 @@ fn solve_coefficients(
                 lambda *= 0.5;
             }
             if !r.is_finite() {
-                return Err(Error::NoConvergence {
-                    what: "reconfiguration solver diverged".into(),
-                });
+                return fail(best, iterations);
+            }
+            if r.abs() < best.r.abs() {
+                best = Solve { a: a.clone(), r, iterations };
+            } else if iterations - best.iterations > STAGNATION {
+                // Cycling without getting closer: let the other strategies take over.
+                return fail(best, iterations);
             }
         }
 
         // Phase 2: Newton on the KKT system in z = (a, μ).
         let (a0, r0, grad0) = (a.clone(), r, grad.clone());
-        match kkt_newton(&eval, &w, &mut a, &mut grad, &mut r, &mut iterations, opts) {
-            Ok(()) => return Ok((a, r, iterations)),
-            Err(()) if iterations < opts.max_iterations => {
+        match kkt_newton(eval, w, &mut a, &mut grad, &mut r, &mut iterations, opts) {
+            Ok(()) => return Ok(Solve { a, r, iterations }),
+            Err(()) => {
+                if r.is_finite() && r.abs() < best.r.abs() {
+                    best = Solve { a: a.clone(), r, iterations };
+                }
+                if iterations >= opts.max_iterations {
+                    return fail(best, iterations);
+                }
                 // Back to the settled phase-1 iterate, with a stricter hand-over.
                 (a, r, grad) = (a0, r0, grad0);
                 settled *= 0.1;
             }
-            Err(()) => return Err(no_convergence(r, iterations)),
         }
     }
+}
+
+/// Phase-1 iterations without a new smallest residual after which it gives up.
+const STAGNATION: usize = 40;
+
+/// Coefficients of one solve and the residual `g(a) − wanted` they reach (rad); on failure,
+/// the iterate with the smallest residual.
+#[derive(Debug, Clone)]
+struct Solve {
+    a: Vec<f64>,
+    r: f64,
+    iterations: usize,
+}
+
+/// Newton's method for the underdetermined equation `g(a) = wanted`: each step is the
+/// minimum-energy correction `Δa = −r W⁻¹∇g / (∇gᵀW⁻¹∇g)` of the linearised constraint (the
+/// Gauss–Newton step in the energy metric), with backtracking on `|r|`. Quadratically
+/// convergent wherever `∇g ≠ 0`; it does not minimise the energy, only moves as little as the
+/// energy metric allows, so from a near-optimal iterate it lands on a near-optimal solution.
+fn project_feasible(
+    eval: &impl Fn(&[f64], &mut [f64]) -> f64,
+    w: &[f64],
+    from: Solve,
+    tolerance: f64,
+    max_iterations: usize,
+) -> Result<Solve, Solve> {
+    let m = w.len();
+    let Solve { mut a, mut iterations, .. } = from;
+    let mut grad = vec![0.0; m];
+    let mut trial_grad = vec![0.0; m];
+    let mut r = eval(&a, &mut grad);
+    for _ in 0..max_iterations {
+        if r.abs() <= tolerance {
+            return Ok(Solve { a, r, iterations });
+        }
+        let gwg: f64 = grad.iter().zip(w).map(|(g, wk)| g * g / wk).sum();
+        if !(gwg.is_finite() && gwg > 0.0) {
+            break;
+        }
+        iterations += 1;
+        let mut lambda = 1.0;
+        let mut moved = false;
+        while lambda >= 1e-6 {
+            let trial: Vec<f64> =
+                (0..m).map(|i| a[i] - lambda * r * grad[i] / (w[i] * gwg)).collect();
+            let rt = eval(&trial, &mut trial_grad);
+            if rt.abs() < r.abs() {
+                (a, r) = (trial, rt);
+                std::mem::swap(&mut grad, &mut trial_grad);
+                moved = true;
+                break;
+            }
+            lambda *= 0.5;
+        }
+        if !moved {
+            break;
+        }
+    }
+    if r.abs() <= tolerance {
+        Ok(Solve { a, r, iterations })
+    } else {
+        Err(Solve { a, r, iterations })
+    }
+}
+
+/// One basis size, every strategy, from the warm start `warm` (coefficients of this basis):
+/// (1) the minimum-energy KKT solve; (2) if it fails, Newton projection onto the constraint
+/// from its best iterate; (3) if that fails too, continuation in the target — the attitude
+/// change is raised from what the warm start gives to the wanted one in steps, each solved
+/// by projection from the previous solution (halving the step when one fails), so a far
+/// target is reached through near ones; then a last KKT solve from the feasible point for the
+/// energy, kept only if it converges.
+fn solve_all_strategies(
+    eval: &impl Fn(&[f64], &mut [f64]) -> f64,
+    w: &[f64],
+    warm: &[f64],
+    opts: &ReconfigOptions,
+) -> Result<Solve, Solve> {
+    let best = match solve_coefficients(eval, w, warm, opts) {
+        Ok(s) => return Ok(s),
+        Err(best) => best,
+    };
+    let best = match project_feasible(eval, w, best, opts.tolerance, 60) {
+        Ok(s) => return Ok(polish(eval, w, s, opts)),
+        Err(best) => best,
+    };
+    // Continuation: g_λ = g(warm) + λ (wanted − g(warm)), i.e. a shifted residual.
+    let mut scratch = vec![0.0; w.len()];
+    let r0 = eval(warm, &mut scratch);
+    if !r0.is_finite() {
+        return Err(best);
+    }
+    let mut current = Solve { a: warm.to_vec(), r: r0, iterations: best.iterations };
+    let (mut lambda, mut dl) = (0.0f64, 0.125f64);
+    while lambda < 1.0 {
+        let next = (lambda + dl).min(1.0);
+        let shift = (1.0 - next) * r0;
+        let shifted = |a: &[f64], g: &mut [f64]| eval(a, g) - shift;
+        let tol = if next >= 1.0 { opts.tolerance } else { 1e-10 };
+        match project_feasible(&shifted, w, current.clone(), tol, 40) {
+            Ok(s) => {
+                current = s;
+                lambda = next;
+                dl = (dl * 1.5).min(0.25);
+            }
+            Err(_) if dl > 1e-3 => dl *= 0.5,
+            Err(_) => {
+                let r = eval(&current.a, &mut scratch);
+                let reached = Solve { r, ..current };
+                return Err(if reached.r.abs() < best.r.abs() { reached } else { best });
+            }
+        }
+    }
+    Ok(polish(eval, w, current, opts))
+}
+
+/// From a feasible point, the minimum-energy KKT solve once more; its result is kept when it
+/// converges with less energy, else the feasible point is.
+fn polish(
+    eval: &impl Fn(&[f64], &mut [f64]) -> f64,
+    w: &[f64],
+    feasible: Solve,
+    opts: &ReconfigOptions,
+) -> Solve {
+    let energy = |a: &[f64]| a.iter().zip(w).map(|(x, wk)| wk * x * x).sum::<f64>();
+    let spent = feasible.iterations;
+    let short = ReconfigOptions { max_iterations: opts.max_iterations.min(60), ..*opts };
+    match solve_coefficients(eval, w, &feasible.a, &short) {
+        Ok(s) if energy(&s.a) < energy(&feasible.a) => {
+            Solve { iterations: spent + s.iterations, ..s }
+        }
+        Ok(s) => Solve { iterations: spent + s.iterations, ..feasible },
+        Err(s) => Solve { iterations: spent + s.iterations, ..feasible },
+    }
+}
+
+/// [`solve_all_strategies`] with a converged quadrature: the solution is accepted only when
+/// twice the subintervals give the same `g` within a tenth of the tolerance; otherwise the
+/// rule is doubled and the solve continues from the last coefficients.
+fn solve_checked(
+    robot: &Robot,
+    start: &State,
+    delta: &[f64],
+    wanted: f64,
+    harmonics: usize,
+    warm: &[f64],
+    opts: &ReconfigOptions,
+) -> Result<Solve, Solve> {
+    let n = delta.len();
+    let w = energy_weights(harmonics, n);
+    let mut intervals = solve_intervals(harmonics);
+    let mut warm = warm.to_vec();
+    let mut scratch = vec![0.0; w.len()];
+    let mut spent = 0;
+    loop {
+        let eval = |a: &[f64], grad: &mut [f64]| {
+            constraint(robot, &start.joints, delta, a, harmonics, intervals, grad) - wanted
+        };
+        let solved = solve_all_strategies(&eval, &w, &warm, opts)
+            .map(|s| Solve { iterations: spent + s.iterations, ..s })
+            .map_err(|s| Solve { iterations: spent + s.iterations, ..s })?;
+        spent = solved.iterations;
+        let fine = 2 * intervals;
+        let r_fine =
+            constraint(robot, &start.joints, delta, &solved.a, harmonics, fine, &mut scratch)
+                - wanted;
+        if (r_fine - solved.r).abs() <= 0.1 * opts.tolerance {
+            return Ok(solved);
+        }
+        if fine > MAX_INTERVALS {
+            return Err(Solve { r: r_fine, ..solved });
+        }
+        intervals = fine;
+        warm = solved.a;
+    }
+}
+
+/// The basis sizes tried, in order, when [`ReconfigOptions::grow_harmonics`] is on (those
+/// above the starting size): more harmonics allow the longer, multi-loop paths a large
+/// holonomy needs.
+pub const HARMONICS_SCHEDULE: [usize; 5] = [3, 5, 8, 12, 16];
+
+/// Finds the coefficients: [`solve_checked`] at the starting basis size, then (when allowed)
+/// at each larger size of [`HARMONICS_SCHEDULE`], warm-started from the best iterate of the
+/// previous size (its coefficients padded with zero harmonics). Returns the coefficients, the
+/// basis size, the residual and the iterations used.
+fn solve_growing(
+    robot: &Robot,
+    start: &State,
+    delta: &[f64],
+    wanted: f64,
+    opts: &ReconfigOptions,
+) -> Result<(Solve, usize), Error> {
+    let n = delta.len();
+    let mut sizes = vec![opts.harmonics];
+    if opts.grow_harmonics {
+        sizes.extend(HARMONICS_SCHEDULE.iter().copied().filter(|&k| k > opts.harmonics));
+    }
+    let mut warm: Vec<f64> = vec![0.0; opts.harmonics * n];
+    let mut total = 0;
+    let mut last = f64::NAN;
+    for &k in &sizes {
+        warm.resize(k * n, 0.0);
+        match solve_checked(robot, start, delta, wanted, k, &warm, opts) {
+            Ok(s) => {
+                let iterations = total + s.iterations;
+                return Ok((Solve { iterations, ..s }, k));
+            }
+            Err(best) => {
+                total += best.iterations;
+                last = best.r;
+                warm = best.a;
+            }
+        }
+    }
+    Err(Error::NoConvergence {
+        what: format!(
+            "reconfiguration reached base attitude error {:.3e} rad after {total} iterations \
+             (harmonics {})",
+            last.abs(),
+            sizes.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", ")
+        ),
+    })
 }
 
 /// Newton on `W a − μ∇g = 0, g = wanted` from `a` (with the least-squares multiplier), with
@@ -699,10 +939,17 @@ pub fn plan_reconfiguration(
             what: format!("reconfiguration tolerance must be > 0, got {}", opts.tolerance),
         });
     }
-    let k_max = opts.harmonics;
+    if opts.harmonics > MAX_SOLVE_HARMONICS {
+        return Err(Error::InvalidArgument {
+            what: format!(
+                "reconfiguration harmonics must be ≤ {MAX_SOLVE_HARMONICS}, got {}",
+                opts.harmonics
+            ),
+        });
+    }
     let delta: Vec<f64> = target.joints.iter().zip(&start.joints).map(|(b, a)| b - a).collect();
-    let (a, r, iterations) =
-        solve_coefficients(robot, start, &delta, wanted_change(start, target), opts)?;
+    let (Solve { a, r, iterations }, k_max) =
+        solve_growing(robot, start, &delta, wanted_change(start, target), opts)?;
 
     let mut plan = Reconfiguration {
         start: start.clone(),
@@ -868,13 +1115,13 @@ mod tests {
                 let (mut p, mut m) = (a.clone(), a.clone());
                 p[i] += h;
                 m[i] -= h;
-                (constraint(&robot, &k1.joints, &plan.delta, &p, 3, &mut scratch)
-                    - constraint(&robot, &k1.joints, &plan.delta, &m, 3, &mut scratch))
+                (constraint(&robot, &k1.joints, &plan.delta, &p, 3, solve_intervals(3), &mut scratch)
+                    - constraint(&robot, &k1.joints, &plan.delta, &m, 3, solve_intervals(3), &mut scratch))
                     / (2.0 * h)
             })
             .collect();
         let mut exact = vec![0.0; a.len()];
-        constraint(&robot, &k1.joints, &plan.delta, &a, 3, &mut exact);
+        constraint(&robot, &k1.joints, &plan.delta, &a, 3, solve_intervals(3), &mut exact);
         for (x, y) in fd.iter().zip(&exact) {
             assert!((x - y).abs() < 1e-7, "gradient {x} vs {y}");
         }
@@ -894,7 +1141,7 @@ mod tests {
                 t.iter().zip(&fd).zip(&a).map(|((x, y), z)| z + 0.05 * (x - proj * y)).collect();
             for _ in 0..30 {
                 let mut gb = vec![0.0; a.len()];
-                let r = constraint(&robot, &k1.joints, &plan.delta, &b, 3, &mut gb)
+                let r = constraint(&robot, &k1.joints, &plan.delta, &b, 3, solve_intervals(3), &mut gb)
                     - (m1.base_attitude - k1.base_attitude);
                 let gg: f64 = gb.iter().map(|x| x * x).sum();
                 b.iter_mut().zip(&gb).for_each(|(x, g)| *x -= r * g / gg);

@@ -18,8 +18,10 @@
 
 pub mod dls;
 mod qsm;
+mod stop;
 
 pub use dls::damping_factors;
+pub use stop::{Stop, StopClass};
 
 use crate::error::Error;
 use crate::kinematics::{Kin3, Pose, State, Trig3};
@@ -287,6 +289,11 @@ pub struct ReconfigReport {
     /// Trigger state and reached state.
     pub start: State,
     pub end: State,
+    /// Sine harmonics of the reconfiguration path (the basis grows when a solve needs it).
+    pub harmonics: usize,
+    /// Which target of the pose's fiber was reached: 0 = the max-κ configuration, `i > 0` =
+    /// the `i`-th fallback of [`crate::max_kappa::fiber_targets`] (the ones before failed).
+    pub target_rank: usize,
 }
 
 /// The result of a planning run.
@@ -299,8 +306,8 @@ pub struct Plan {
     pub completed: bool,
     /// Global time of the singular stop (`none` only).
     pub singular_at: Option<f64>,
-    /// Why the plan stopped early, for people.
-    pub stop_reason: Option<String>,
+    /// Why the plan stopped early (`None` when completed).
+    pub stop: Option<Stop>,
     pub reconfigurations: Vec<ReconfigReport>,
     /// `κ0` of `dls`/`qsm`.
     pub threshold: Option<f64>,
@@ -309,6 +316,14 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// Why the plan stopped early, for people (the [`Stop`]'s text).
+    pub fn stop_reason(&self) -> Option<String> {
+        self.stop.as_ref().map(Stop::to_string)
+    }
+    /// The class of the stop, if the plan stopped early.
+    pub fn stop_class(&self) -> Option<StopClass> {
+        self.stop.as_ref().map(Stop::class)
+    }
     fn last(&self) -> &Record {
         self.records.last().expect("a plan has at least its initial record")
     }
@@ -566,7 +581,7 @@ fn validate(
     path: &DesiredPath,
     method: &Method,
     options: &PlanOptions,
-) -> Result<(), Error> {
+) -> Result<Option<usize>, Error> {
     robot.require_three_links()?;
     robot.check_state(initial)?;
     method.validate()?;
@@ -592,32 +607,25 @@ fn validate(
             format!("must be a finite number > 0, got {} °/s", max_joint_rate.to_degrees()),
         );
     }
-    // Every pose the integrator will ask for must be reachable at all.
+    // The first sample whose desired pose is outside the workspace: tracking stops before it.
     let n = step_count(path.duration(), step);
     for k in 0..=n {
         let tau = if k == n { path.duration() } else { k as f64 * step };
-        let p = path.pose(tau);
-        if !crate::no_qsm::is_reachable(robot, &p)? {
-            return Err(Error::Unreachable {
-                reason: format!(
-                    "the desired pose at τ = {tau} s (attitude {:.4}°, x {:.4} m, y {:.4} m) is \
-                     outside the workspace of this robot",
-                    p.attitude.to_degrees(),
-                    p.x,
-                    p.y
-                ),
-            });
+        if !crate::no_qsm::is_reachable(robot, &path.pose(tau))? {
+            return Ok(Some(k));
         }
     }
-    Ok(())
+    Ok(None)
 }
 
 /// Plans the desired `path` from `initial` with `method`.
 ///
-/// Errors (never a silently wrong number): a robot without exactly three links, an invalid
-/// state, method parameter or option (message names the field), an unreachable desired pose,
-/// a singular start (`κ < 1e-12`, or below `none`'s floor), and for `dls`/`qsm` a non-finite
-/// rate or a failing reconfiguration. The singular blow-up of `none` is a result, not an error.
+/// Errors (never a silently wrong number) are bad input only: a robot without exactly three
+/// links, an invalid state, method parameter or option (the message names the field), a
+/// singular start (`κ < 1e-12`, or below `none`'s floor). When the method cannot go on — the
+/// singular blow-up of `none`, a desired pose outside the workspace, no escape at a QSM trigger,
+/// a limit, a failed reconfiguration — the plan up to that point is returned with
+/// `completed = false` and [`Plan::stop`] saying why.
 pub fn plan(
     robot: &Robot,
     initial: &State,
@@ -625,7 +633,7 @@ pub fn plan(
     method: &Method,
     options: &PlanOptions,
 ) -> Result<Plan, Error> {
-    validate(robot, initial, path, method, options)?;
+    let unreachable_from = validate(robot, initial, path, method, options)?;
     let core = Core {
         robot,
         path,
@@ -668,11 +676,17 @@ pub fn plan(
         records: Vec::new(),
         completed: false,
         singular_at: None,
-        stop_reason: None,
+        stop: None,
         reconfigurations: Vec::new(),
         threshold: method.threshold(),
         options: *options,
     };
+    if unreachable_from == Some(0) {
+        // Not even the start of the desired path is reachable: a plan of one record.
+        plan.stop = Some(Stop::Workspace { tau: 0.0, pose: path.pose(0.0) });
+        plan.records = records;
+        return Ok(plan);
+    }
     // Global time = path time + time spent reconfiguring.
     let mut t_offset = 0.0;
     let mut k = 0;
@@ -691,14 +705,15 @@ pub fn plan(
                 let crossed = e.det * det_start < 0.0;
                 if e.kappa < *kappa_floor || rate > *blowup_rate || !e.finite() || crossed {
                     plan.singular_at = Some(t);
-                    plan.stop_reason = Some(format!(
-                        "singular at t = {t:.3} s: κ = {:.3e} (floor {kappa_floor:e}), largest \
-                         joint rate {:.4e} °/s (limit {:e} °/s){}",
-                        e.kappa,
-                        rate.to_degrees(),
-                        blowup_rate.to_degrees(),
-                        if crossed { ", det J_g changed sign" } else { "" }
-                    ));
+                    plan.stop = Some(Stop::Singular {
+                        t,
+                        kappa: e.kappa,
+                        kappa_floor: *kappa_floor,
+                        max_rate: rate,
+                        blowup_rate: *blowup_rate,
+                        crossed,
+                        within_step: false,
+                    });
                     break;
                 }
             }
@@ -706,19 +721,29 @@ pub fn plan(
                 let trigger = if e.kappa < *threshold { Some(Trigger::Kappa) } else { pending };
                 if let Some(trigger) = trigger {
                     if plan.reconfigurations.len() >= qsm::max_count(method) {
-                        return Err(Error::InvalidArgument {
-                            what: format!(
-                                "qsm: a reconfiguration is needed again at t = {t:.3} s (κ = \
-                                 {:.4}, κ0 = {threshold}) after {} reconfigurations \
-                                 (method.max_reconfigurations); the path keeps returning to the \
-                                 singular region",
-                                e.kappa,
-                                plan.reconfigurations.len()
-                            ),
+                        plan.stop = Some(Stop::ReconfigurationLimit {
+                            t,
+                            kappa: e.kappa,
+                            threshold: *threshold,
+                            count: plan.reconfigurations.len(),
                         });
+                        break;
                     }
-                    let report =
-                        qsm::reconfigure(robot, method, options, &mut records, t, tau, trigger)?;
+                    let report = match qsm::reconfigure(
+                        robot,
+                        method,
+                        options,
+                        &mut records,
+                        t,
+                        tau,
+                        trigger,
+                    ) {
+                        Ok(report) => report,
+                        Err(stop) => {
+                            plan.stop = Some(stop);
+                            break;
+                        }
+                    };
                     t_offset += report.duration;
                     let last = records.last().expect("reconfiguration records");
                     y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
@@ -730,26 +755,36 @@ pub fn plan(
         }
         pending = None;
         if !e.finite() {
-            return Err(Error::Singular {
-                reason: format!("joint rates are not finite at t = {t:.4} s"),
-            });
+            plan.stop = Some(Stop::Diverged { t, max_rate: e.max_rate() });
+            break;
         }
         if k >= n {
             plan.completed = true;
             break;
         }
+        if unreachable_from == Some(k + 1) {
+            plan.stop =
+                Some(Stop::Workspace { tau: tau_at(k + 1), pose: path.pose(tau_at(k + 1)) });
+            break;
+        }
         let tau_next = tau_at(k + 1);
         let (xd, vd) = path.sample(tau_next);
         let Some(next) = core.step(options.integrator, &y, tau, tau_next, (xd, vd), &e) else {
-            if let Method::None { .. } = method {
+            if let Method::None { kappa_floor, blowup_rate } = method {
                 plan.singular_at = Some(t);
-                plan.stop_reason =
-                    Some(format!("singular at t = {t:.3} s: joint rates blew up within the step"));
+                plan.stop = Some(Stop::Singular {
+                    t,
+                    kappa: e.kappa,
+                    kappa_floor: *kappa_floor,
+                    max_rate: e.max_rate(),
+                    blowup_rate: *blowup_rate,
+                    crossed: false,
+                    within_step: true,
+                });
                 break;
             }
-            return Err(Error::Singular {
-                reason: format!("joint rates are not finite in the step after t = {t:.4} s"),
-            });
+            plan.stop = Some(Stop::Diverged { t, max_rate: f64::INFINITY });
+            break;
         };
         let e_next = core.eval_with(&next, xd, vd);
         if rate_trigger && e_next.max_rate() > options.max_joint_rate {
@@ -757,15 +792,13 @@ pub fn plan(
             // (the rates grow monotonically towards the singular surface, so every tracking
             // interval then stays within the limit).
             if records.last().map(|r| r.phase) == Some(Phase::Reconfigure) {
-                return Err(Error::InvalidArgument {
-                    what: format!(
-                        "qsm: tracking would need a joint rate of {:.3} °/s, above the limit \
-                         {:.3} °/s, at t = {t:.3} s even right after a reconfiguration to the \
-                         max-κ configuration; the path is too fast for this limit",
-                        e_next.max_rate().to_degrees(),
-                        options.max_joint_rate.to_degrees()
-                    ),
+                plan.stop = Some(Stop::JointRateLimit {
+                    t,
+                    tau,
+                    rate: e_next.max_rate(),
+                    limit: options.max_joint_rate,
                 });
+                break;
             }
             pending = Some(Trigger::Rate);
             continue;

@@ -5,11 +5,12 @@
 //! reconfiguration ([`crate::reconfigure::plan_reconfiguration`], time-scaled to the joint-rate
 //! limit), check that the end-effector came back to where it left the path, resume.
 
-use super::{Method, Phase, PlanOptions, ReconfigReport, Record, Trigger};
+use super::{Method, Phase, PlanOptions, ReconfigReport, Record, Stop, Trigger};
 use crate::error::Error;
-use crate::max_kappa::{MaxKappaOptions, best_attitude};
+use crate::kinematics::State;
+use crate::max_kappa::{MaxKappaOptions, best_attitude, fiber_targets};
 use crate::model::Robot;
-use crate::reconfigure::{ReconfigOptions, plan_reconfiguration};
+use crate::reconfigure::{ReconfigOptions, Reconfiguration, plan_reconfiguration};
 
 /// Largest accepted `|X_e(after) − X_e(before)|_∞` of a reconfiguration (rad and m). The
 /// reconfiguration meets its base-attitude target to ~1e-12 rad; with lever arms of ~15 m that
@@ -35,7 +36,7 @@ pub(super) fn reconfigure(
     t: f64,
     tau: f64,
     trigger: Trigger,
-) -> Result<ReconfigReport, Error> {
+) -> Result<ReconfigReport, Stop> {
     let Method::Qsm { threshold, grid_step, harmonics, time_scaling, .. } = *method else {
         unreachable!("reconfigure is only called for qsm");
     };
@@ -43,19 +44,10 @@ pub(super) fn reconfigure(
     let start = at.state();
     let before = at.pose;
     let mk = MaxKappaOptions { grid_step, ..MaxKappaOptions::default() };
-    // Library errors get the time of the trigger, so a failing run says where it failed.
-    let at_t = |e: Error| Error::InvalidArgument {
-        what: format!("qsm: reconfiguration at t = {t:.3} s (τ = {tau:.3} s) failed: {e}"),
-    };
-    let best = best_attitude(robot, &before, Some(&start), &mk).map_err(at_t)?;
+    let solver = |cause: Error| Stop::Solver { t, tau, cause };
+    let best = best_attitude(robot, &before, Some(&start), &mk).map_err(solver)?;
     if best.kappa <= threshold {
-        return Err(Error::InvalidArgument {
-            what: format!(
-                "qsm: the threshold κ0 = {threshold} cannot be met at t = {t:.3} s (τ = {tau:.3} \
-                 s): the largest κ at the current end-effector pose is {:.6}",
-                best.kappa
-            ),
-        });
+        return Err(Stop::NoEscape { t, tau, best_kappa: best.kappa, threshold });
     }
     let mut ro = ReconfigOptions {
         max_joint_rate: options.max_joint_rate,
@@ -63,17 +55,65 @@ pub(super) fn reconfigure(
         ..Default::default()
     };
     if let Some(h) = harmonics {
+        // A user's basis size is kept as given.
         ro.harmonics = h;
+        ro.grow_harmonics = false;
     }
-    let rec = plan_reconfiguration(robot, &start, &best.state, &ro).map_err(at_t)?;
-    let samples = rec.sample(robot, options.step);
+    // The max-κ configuration first (the paper's choice); when it cannot be reached, other
+    // configurations of the same pose with κ well above κ0, nearest first.
+    let min_kappa = threshold + TARGET_MARGIN * (best.kappa - threshold);
+    let mut failure = None;
+    for (i, target) in std::iter::once(best.clone())
+        .chain(
+            fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk)
+                .map_err(solver)?
+                .into_iter()
+                .skip(1),
+        )
+        .enumerate()
+    {
+        match attempt(robot, options, records, t, tau, &at, &target.state, &ro) {
+            Ok((rec, closure)) => {
+                return Ok(report(records, t, tau, trigger, &at, rec, closure, i));
+            }
+            Err(e) => failure = Some(e),
+        }
+    }
+    Err(solver(failure.expect("at least the max-κ target was tried")))
+}
 
+/// Share of the gap `κ* − κ0` a fallback target must keep above `κ0` (so tracking does not
+/// re-trigger at once).
+const TARGET_MARGIN: f64 = 0.5;
+/// Most targets tried per trigger (the max-κ one included).
+const MAX_TARGETS: usize = 6;
+
+/// Plans, samples and appends one reconfiguration from the trigger record `at` (the last of
+/// `records`) to `target`; checks the loop closure on the sampled path. On failure `records`
+/// is as it was.
+#[allow(clippy::too_many_arguments)]
+fn attempt(
+    robot: &Robot,
+    options: &PlanOptions,
+    records: &mut Vec<Record>,
+    t: f64,
+    tau: f64,
+    at: &Record,
+    target: &State,
+    ro: &ReconfigOptions,
+) -> Result<(Reconfiguration, f64), Error> {
+    let start = at.state();
+    let before = at.pose;
+    let rec = plan_reconfiguration(robot, &start, target, ro)?;
+    let samples = rec.sample(robot, options.step);
     let desired = at.desired;
-    let mut max_rate: f64 = 0.0;
     let first = records.len() - 1;
+    let restore = |records: &mut Vec<Record>| {
+        records.truncate(first + 1);
+        records[first] = *at;
+    };
     for (i, s) in samples.iter().enumerate() {
         let rates = [s.joint_rates[0], s.joint_rates[1], s.joint_rates[2]];
-        max_rate = rates.iter().fold(max_rate, |m, v| m.max(v.abs()));
         if i == 0 {
             // Sample 0 is the trigger state itself: it now starts the reconfiguration, and the
             // motion leaving it is the reconfiguration's.
@@ -85,6 +125,13 @@ pub(super) fn reconfigure(
         }
         let pose = robot.vm_pose(&s.state);
         let j = &s.state.joints;
+        let kappa = match robot.kappa(&s.state) {
+            Ok(k) => k,
+            Err(e) => {
+                restore(records);
+                return Err(e);
+            }
+        };
         records.push(Record {
             t: t + s.t,
             tau,
@@ -96,7 +143,7 @@ pub(super) fn reconfigure(
             pose,
             desired,
             error: [pose.attitude - desired.attitude, pose.x - desired.x, pose.y - desired.y],
-            kappa: robot.kappa(&s.state)?,
+            kappa,
             damping: [0.0; 3],
         });
     }
@@ -106,14 +153,36 @@ pub(super) fn reconfigure(
             .iter()
             .fold(0.0f64, |m, v| m.max(v.abs()));
     if closure.is_nan() || closure > LOOP_CLOSURE_TOLERANCE {
+        restore(records);
         return Err(Error::NoConvergence {
             what: format!(
-                "qsm: the reconfiguration at t = {t:.3} s does not close the end-effector loop: \
-                 the pose moved by {closure:e} (tolerance {LOOP_CLOSURE_TOLERANCE:e})"
+                "the end-effector loop does not close: the pose moved by {closure:e} (tolerance \
+                 {LOOP_CLOSURE_TOLERANCE:e})"
             ),
         });
     }
-    Ok(ReconfigReport {
+    Ok((rec, closure))
+}
+
+/// The report of a reconfiguration [`attempt`] appended to `records`.
+#[allow(clippy::too_many_arguments)]
+fn report(
+    records: &[Record],
+    t: f64,
+    tau: f64,
+    trigger: Trigger,
+    at: &Record,
+    rec: Reconfiguration,
+    closure: f64,
+    target_rank: usize,
+) -> ReconfigReport {
+    let end = *records.last().expect("at least the trigger");
+    let first = records.len() - 1 - records.iter().rev().take_while(|r| r.t > t).count();
+    let max_rate = records[first..]
+        .iter()
+        .flat_map(|r| r.rates.iter().map(|v| v.abs()))
+        .fold(0.0f64, f64::max);
+    ReconfigReport {
         t_start: t,
         t_end: t + rec.duration(),
         duration: rec.duration(),
@@ -124,7 +193,9 @@ pub(super) fn reconfigure(
         kappa_after: end.kappa,
         loop_closure_error: closure,
         max_joint_rate: max_rate,
-        start,
+        start: at.state(),
         end: end.state(),
-    })
+        harmonics: rec.harmonics(),
+        target_rank,
+    }
 }

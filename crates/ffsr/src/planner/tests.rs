@@ -142,8 +142,15 @@ fn validation_errors_name_the_cause() {
         Trapezoid { rate: 0.0, ramp: 0.0, duration: 2.0 },
     ];
     let p = DesiredPath::trapezoid(start, far).unwrap();
-    let e = plan(&robot, &s, &p, &m, &d).unwrap_err().to_string();
-    assert!(e.starts_with("unreachable: the desired pose at τ ="), "{e}");
+    // A path that leaves the workspace is a result: tracked up to the last reachable sample.
+    let out = plan(&robot, &s, &p, &m, &d).unwrap();
+    assert!(!out.completed);
+    let Some(Stop::Workspace { tau, pose }) = out.stop else { panic!("{:?}", out.stop) };
+    assert_eq!(out.stop_class(), Some(StopClass::Workspace));
+    assert!(!crate::no_qsm::is_reachable(&robot, &pose).unwrap());
+    assert!((out.path_time() - (tau - 1e-3)).abs() < 1e-12, "{} vs {tau}", out.path_time());
+    assert!(crate::no_qsm::is_reachable(&robot, &p.pose(out.path_time())).unwrap());
+    assert!(out.stop_reason().unwrap().starts_with("the desired pose at τ ="));
 }
 
 #[test]
@@ -231,10 +238,31 @@ fn qsm_reconfiguration_records_are_consistent() {
 
 #[test]
 fn qsm_failures_are_clear() {
-    // κ0 above every reachable κ at the start pose.
-    let e = paper_qsm(0.2, 20, 2.0).unwrap_err().to_string();
-    assert!(e.contains("threshold κ0 = 0.2 cannot be met at t = 0.000 s"), "{e}");
+    // κ0 above every reachable κ at the start pose: a result with the diagnosis.
+    let p = paper_qsm(0.2, 20, 2.0).unwrap();
+    assert!(!p.completed && p.records.len() == 1);
+    let Some(Stop::NoEscape { t, best_kappa, threshold, .. }) = p.stop else { panic!() };
+    assert_eq!((t, threshold, p.stop_class()), (0.0, 0.2, Some(StopClass::NoEscape)));
+    // κ* is the largest κ on the fiber of the start pose (an independent scan finds no more).
+    let robot = Robot::paper();
+    let pose = robot.pose(&Scenario::paper_initial_state());
+    let mut scan: f64 = 0.0;
+    for k in 0..3600 {
+        let phi0 = (k as f64 * 0.1 - 180.0).to_radians();
+        for b in crate::ik::Branch::BOTH {
+            if let Ok(s) = crate::ik::position_ik(&robot, &pose, phi0, b) {
+                scan = scan.max(robot.kappa(&s).unwrap());
+            }
+        }
+    }
+    assert!(best_kappa < 0.2 && (best_kappa - scan).abs() < 1e-6, "{best_kappa} vs {scan}");
+    assert!(p.stop_reason().unwrap().contains("no escape at t = 0.000 s"));
     // The paper path needs three reconfigurations; allow one.
-    let e = paper_qsm(0.05, 1, 15.0).unwrap_err().to_string();
+    let p = paper_qsm(0.05, 1, 15.0).unwrap();
+    assert_eq!(p.reconfigurations.len(), 1);
+    assert_eq!(p.stop_class(), Some(StopClass::ReconfigurationLimit));
+    let e = p.stop_reason().unwrap();
     assert!(e.contains("after 1 reconfigurations (method.max_reconfigurations)"), "{e}");
+    // It stopped at a trigger: the last record is a tracking record below κ0 or at the limit.
+    assert_eq!(p.records.last().unwrap().phase, Phase::Track);
 }

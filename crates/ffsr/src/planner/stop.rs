@@ -1,0 +1,162 @@
+//! Why a plan ended before the end of its path.
+//!
+//! A plan that cannot go on is a result, not an error: [`super::plan`] returns what it
+//! computed up to that point with `completed = false` and a [`Stop`] saying why. Only bad input
+//! (a malformed robot, an invalid option, a singular start) is an [`crate::Error`].
+
+use crate::error::Error;
+use crate::kinematics::Pose;
+use std::fmt;
+
+/// The class of a [`Stop`], for tables and statistics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[non_exhaustive]
+pub enum StopClass {
+    /// The method met a singularity it cannot handle (`none`'s blow-up, diverging rates).
+    Singular,
+    /// No configuration with the current end-effector pose has `κ ≥ κ0`: no quasi-self-motion
+    /// can escape (a property of the pose, not of the solver).
+    NoEscape,
+    /// The desired path leaves the workspace of the robot.
+    Workspace,
+    /// A declared limit cannot be kept (e.g. tracking needs a joint rate above the limit even at
+    /// the best configuration of the pose).
+    Limit,
+    /// `max_reconfigurations` was reached.
+    ReconfigurationLimit,
+    /// A numerical solver failed where an answer exists (a defect to be fixed).
+    Solver,
+}
+
+impl StopClass {
+    /// Every class, in the order of the tables.
+    pub const ALL: [StopClass; 6] = [
+        StopClass::Singular,
+        StopClass::NoEscape,
+        StopClass::Workspace,
+        StopClass::Limit,
+        StopClass::ReconfigurationLimit,
+        StopClass::Solver,
+    ];
+
+    /// `singular`, `no_escape`, `workspace`, `limit`, `reconfiguration_limit` or `solver`.
+    pub fn name(self) -> &'static str {
+        match self {
+            StopClass::Singular => "singular",
+            StopClass::NoEscape => "no_escape",
+            StopClass::Workspace => "workspace",
+            StopClass::Limit => "limit",
+            StopClass::ReconfigurationLimit => "reconfiguration_limit",
+            StopClass::Solver => "solver",
+        }
+    }
+}
+
+impl fmt::Display for StopClass {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Why a plan stopped early. Times `t` are global, `tau` path time, s; rates rad/s.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Stop {
+    /// `none` reached the singular blow-up: `κ` below its floor, a rate above `blowup_rate`,
+    /// non-finite rates, or a sign change of `det J_g` within a step.
+    Singular {
+        t: f64,
+        kappa: f64,
+        kappa_floor: f64,
+        max_rate: f64,
+        blowup_rate: f64,
+        /// `det J_g` changed sign over the last step (the step jumped the surface).
+        crossed: bool,
+        /// The rates blew up inside an integrator step rather than at a sample.
+        within_step: bool,
+    },
+    /// Joint rates grew without bound or became non-finite (the integration diverged).
+    Diverged { t: f64, max_rate: f64 },
+    /// The best `κ*` over every configuration with the trigger's end-effector pose is below
+    /// the threshold (or the pose has no quasi-self-motion at all).
+    NoEscape { t: f64, tau: f64, best_kappa: f64, threshold: f64 },
+    /// The desired pose at path time `tau` is outside the workspace.
+    Workspace { tau: f64, pose: Pose },
+    /// Tracking needs a joint rate above the limit even right after a reconfiguration.
+    JointRateLimit { t: f64, tau: f64, rate: f64, limit: f64 },
+    /// A reconfiguration is needed again after `count` = `max_reconfigurations`.
+    ReconfigurationLimit { t: f64, kappa: f64, threshold: f64, count: usize },
+    /// A reconfiguration could not be planned or did not close the end-effector loop.
+    Solver { t: f64, tau: f64, cause: Error },
+}
+
+impl Stop {
+    /// The class of this stop.
+    pub fn class(&self) -> StopClass {
+        match self {
+            Stop::Singular { .. } | Stop::Diverged { .. } => StopClass::Singular,
+            Stop::NoEscape { .. } => StopClass::NoEscape,
+            Stop::Workspace { .. } => StopClass::Workspace,
+            Stop::JointRateLimit { .. } => StopClass::Limit,
+            Stop::ReconfigurationLimit { .. } => StopClass::ReconfigurationLimit,
+            Stop::Solver { .. } => StopClass::Solver,
+        }
+    }
+}
+
+impl fmt::Display for Stop {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let deg = f64::to_degrees;
+        match self {
+            Stop::Singular { t, within_step: true, .. } => {
+                write!(f, "singular at t = {t:.3} s: joint rates blew up within the step")
+            }
+            Stop::Singular { t, kappa, kappa_floor, max_rate, blowup_rate, crossed, .. } => {
+                write!(
+                    f,
+                    "singular at t = {t:.3} s: κ = {kappa:.3e} (floor {kappa_floor:e}), largest \
+                     joint rate {:.4e} °/s (limit {:e} °/s){}",
+                    deg(*max_rate),
+                    deg(*blowup_rate),
+                    if *crossed { ", det J_g changed sign" } else { "" }
+                )
+            }
+            Stop::Diverged { t, max_rate } => write!(
+                f,
+                "diverged at t = {t:.3} s: the joint rates grew without bound (largest {:.4e} °/s)",
+                deg(*max_rate)
+            ),
+            Stop::NoEscape { t, tau, best_kappa, threshold } => write!(
+                f,
+                "no escape at t = {t:.3} s (τ = {tau:.3} s): the largest κ at the current \
+                 end-effector pose is {best_kappa:.6}, not above κ0 = {threshold}; no \
+                 quasi-self-motion can leave the singular region here"
+            ),
+            Stop::Workspace { tau, pose } => write!(
+                f,
+                "the desired pose at τ = {tau} s (attitude {:.4}°, x {:.4} m, y {:.4} m) is outside \
+                 the workspace of this robot",
+                deg(pose.attitude),
+                pose.x,
+                pose.y
+            ),
+            Stop::JointRateLimit { t, tau, rate, limit } => write!(
+                f,
+                "tracking would need a joint rate of {:.3} °/s, above the limit {:.3} °/s, at t = \
+                 {t:.3} s (τ = {tau:.3} s) even right after a reconfiguration to the max-κ \
+                 configuration; the path is too fast for this limit",
+                deg(*rate),
+                deg(*limit)
+            ),
+            Stop::ReconfigurationLimit { t, kappa, threshold, count } => write!(
+                f,
+                "a reconfiguration is needed again at t = {t:.3} s (κ = {kappa:.4}, κ0 = \
+                 {threshold}) after {count} reconfigurations (method.max_reconfigurations); the \
+                 path keeps returning to the singular region"
+            ),
+            Stop::Solver { t, tau, cause } => {
+                write!(f, "the reconfiguration at t = {t:.3} s (τ = {tau:.3} s) failed: {cause}")
+            }
+        }
+    }
+}
