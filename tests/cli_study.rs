@@ -153,59 +153,124 @@ fn qsm_has_no_solver_failures() {
     assert_eq!(s["results"]["qsm"]["stop_classes"]["solver"], 0);
 }
 
+/// The RMRC joint rates `θ̇ = J_g⁻¹ (Ẋ_d + K (X_d − X_e))` at `state` and path time `tau`,
+/// from the general `J_g` (not the planner's unrolled kernel) by Cramer's rule, rad/s.
+fn rmrc_rates(scenario: &ffsr::planner::Scenario, state: &State, tau: f64) -> [f64; 3] {
+    let (xd, vd) = scenario.path.sample(tau);
+    let p = scenario.robot.pose(state);
+    let k = scenario.options.feedback_gain;
+    let v = [
+        vd[0] + k * (xd.attitude - p.attitude),
+        vd[1] + k * (xd.x - p.x),
+        vd[2] + k * (xd.y - p.y),
+    ];
+    let j = scenario.robot.jacobian3(state).unwrap();
+    let det3 = |c: [[f64; 3]; 3]| {
+        c[0][0] * (c[1][1] * c[2][2] - c[1][2] * c[2][1])
+            - c[0][1] * (c[1][0] * c[2][2] - c[1][2] * c[2][0])
+            + c[0][2] * (c[1][0] * c[2][1] - c[1][1] * c[2][0])
+    };
+    let m: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| j[(r, c)]));
+    let d = det3(m);
+    std::array::from_fn(|col| {
+        let mut a = m;
+        for (row, vr) in v.iter().enumerate() {
+            a[row][col] = *vr;
+        }
+        det3(a) / d
+    })
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, r| if r.is_nan() { f64::INFINITY } else { m.max(r.abs()) })
+}
+
+fn rmrc_rate(scenario: &ffsr::planner::Scenario, state: &State, tau: f64) -> f64 {
+    max_abs(&rmrc_rates(scenario, state, tau))
+}
+
 /// Every stop is what its class says, checked on the replanned case by computations that do
-/// not use the planner's own classification.
+/// not use the planner's classification: κ from `J_g` itself, a brute-force scan of the fiber
+/// (IK over 36 000 base attitudes, both branches), RMRC rates from the general Jacobian.
 #[test]
 fn every_stop_class_is_true() {
+    use ffsr::planner::Stop;
     let (dir, _) = study();
+    let mut seen = std::collections::BTreeMap::new();
     for r in rows(dir) {
         if r["completed"] == "true" {
             assert_eq!(r["stop_class"], "", "{r:?}");
             continue;
         }
+        *seen.entry((r["method"].clone(), r["stop_class"].clone())).or_insert(0) += 1;
         let i: usize = r["case"].parse().unwrap();
         let case = ffsr::study::generate_case(SEED, i);
         let scenario = case.scenario(&r["method"]).unwrap();
-        let plan = scenario.run();
+        let plan = scenario.run().expect("a stop is a plan");
         let robot = &scenario.robot;
-        match r["stop_class"].as_str() {
-            "singular" => {
-                // The singular blow-up: κ at the last state (from J_g itself) below the floor,
-                // or joint rates beyond the blow-up limit, or det J_g changed sign.
-                let plan = plan.expect("a singular stop is a plan");
-                let last = plan.records.last().unwrap();
-                let state = State::new(last.base_attitude, last.joints.to_vec());
+        let stop = plan.stop.clone().expect("a stopped plan says why");
+        assert_eq!(stop.class().name(), r["stop_class"], "case {i}");
+        assert_eq!(stop.to_string(), r["stop_reason"], "case {i}");
+        let what = format!("case {i} {}: {stop}", r["method"]);
+        let last = plan.records.last().unwrap();
+        let state = last.state();
+        match &stop {
+            Stop::Singular { .. } | Stop::Diverged { .. } => {
+                // The singular blow-up: κ at the last state (from J_g) below none's floor, or
+                // RMRC rates there beyond the blow-up limit, or det J_g changed sign.
                 let det = robot.jacobian_det(&state).unwrap();
                 let det0 = robot.jacobian_det(&scenario.initial).unwrap();
-                let rate = last.rates.iter().fold(0.0f64, |m, v| m.max(v.abs())).to_degrees();
+                let rate = rmrc_rate(&scenario, &state, last.tau).to_degrees();
                 assert!(
-                    det.abs() < 1e-3 || rate > 1e4 || det * det0 < 0.0 || !rate.is_finite(),
-                    "case {i} {}: κ = {}, rate {rate} °/s",
-                    r["method"],
+                    det.abs() < 1e-3 || !(rate <= 1e4) || det * det0 < 0.0,
+                    "{what}: κ = {}, rate {rate} °/s",
                     det.abs()
                 );
             }
-            "no_escape" => {
-                let plan = plan.expect("a stop is a plan");
-                let last = plan.records.last().unwrap();
+            Stop::NoEscape { .. } => {
+                // At the trigger (the last record) no configuration of the pose has κ ≥ κ0.
+                assert!(robot.kappa(&state).unwrap() < KAPPA0, "{what}");
                 let best = brute_max_kappa(robot, &last.pose);
-                assert!(best < KAPPA0, "case {i}: the fiber reaches κ = {best} ≥ κ0");
+                assert!(best < KAPPA0, "{what}: the fiber reaches κ = {best} ≥ κ0");
             }
-            "workspace" => {
-                let plan = plan.expect("a stop is a plan");
-                let tau = plan.path_time();
-                let step = scenario.options.step;
-                // Some desired pose just after the stop is outside the workspace: no base
-                // attitude of the 0.01° scan reaches it.
-                let unreachable = (0..=2).any(|k| {
-                    let p = scenario.path.pose(tau + k as f64 * step);
-                    brute_max_kappa(robot, &p) == f64::NEG_INFINITY
-                });
-                assert!(unreachable, "case {i}: the path after τ = {tau} is reachable");
+            Stop::Workspace { tau, .. } => {
+                // No base attitude of the scan reaches the desired pose there.
+                let p = scenario.path.pose(*tau);
+                assert_eq!(brute_max_kappa(robot, &p), f64::NEG_INFINITY, "{what}");
             }
-            other => panic!("case {i} {}: stop class '{other}' ({})", r["method"], r["stop_reason"]),
+            Stop::JointRateLimit { limit, .. } => {
+                // Right after a reconfiguration to the best configuration of the pose, the
+                // RMRC rate within the next step passes the limit (the planner predicts the
+                // step end; here: the rate at the state after one explicit Euler step, an
+                // O(h²) estimate of it, or at the state itself).
+                assert_eq!(plan.records[plan.records.len() - 1].phase, ffsr::planner::Phase::Reconfigure);
+                let h = scenario.options.step;
+                let q = rmrc_rates(&scenario, &state, last.tau);
+                let r_now = max_abs(&q);
+                let base = robot.base_rate(&state, &q);
+                let next = State::new(
+                    state.base_attitude + h * base,
+                    (0..3).map(|j| state.joints[j] + h * q[j]).collect(),
+                );
+                let r_next = rmrc_rate(&scenario, &next, last.tau + h);
+                assert!(r_now.max(r_next) > limit * (1.0 - 1e-3), "{what}: {r_now} {r_next}");
+            }
+            Stop::ReconfigurationLimit { count, .. } => {
+                assert_eq!(plan.reconfigurations.len(), *count, "{what}");
+                let ffsr::planner::Method::Qsm { max_reconfigurations, .. } = scenario.method
+                else {
+                    panic!("{what}: only qsm reconfigures")
+                };
+                assert_eq!(*count, max_reconfigurations, "{what}");
+            }
+            Stop::Solver { .. } => {
+                assert_ne!(r["method"], "qsm", "qsm solver failures are checked elsewhere");
+                panic!("{what}: a solver stop outside qsm");
+            }
+            other => panic!("{what}: unknown stop {other:?}"),
         }
     }
+    eprintln!("stops checked: {seen:?}");
 }
 
 #[test]
@@ -239,18 +304,13 @@ fn replaying_a_case_file_reproduces_its_rows() {
             "--format",
             "json",
         ]);
-        if r["min_tracking_kappa"].is_empty() {
-            // No plan at all (a planner error): the replay fails the same way.
-            assert!(!o.status.success());
-            let err = String::from_utf8_lossy(&o.stderr);
-            assert!(err.contains(r["stop_reason"].as_str()), "{err} vs {}", r["stop_reason"]);
-            continue;
-        }
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let s: Value = serde_json::from_slice(&o.stdout).unwrap();
         let g = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", s[k]));
         let what = format!("case {} {}", r["case"], r["method"]);
         assert_eq!(s["completed"].as_bool().unwrap().to_string(), r["completed"], "{what}");
+        assert_eq!(s["stop_class"].as_str().unwrap_or(""), r["stop_class"], "{what}");
+        assert_eq!(s["stop_reason"].as_str().unwrap_or(""), r["stop_reason"], "{what}");
         assert_eq!(g("min_tracking_kappa"), num(r, "min_tracking_kappa"), "{what}");
         assert_eq!(g("total_time"), num(r, "total_time"), "{what}");
         assert_eq!(g("total_time") - g("path_time"), num(r, "added_time"), "{what}");

@@ -13,7 +13,8 @@ use crate::report::esc;
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use ffsr::path::Interpolation;
-use ffsr::study::{Case, MethodSummary, Outcome, Quantiles, STOP_CLASSES, THRESHOLD};
+use ffsr::planner::StopClass;
+use ffsr::study::{Case, MethodSummary, Outcome, Quantiles, THRESHOLD};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::{Value, json};
@@ -197,28 +198,28 @@ fn csv_text(s: &str) -> String {
     }
 }
 
-/// One row per case and method; floats full precision, empty cells where there is no plan.
+/// One row per case and method; floats in full precision. The numbers of a stopped plan are
+/// those of the part it planned.
 pub fn cases_csv(results: &[CaseResult]) -> String {
     let mut out = CSV_COLUMNS.join(",");
     out.push('\n');
     for r in results {
         for o in &r.outcomes {
-            let m = o.metrics;
-            let num = |g: &dyn Fn(&ffsr::study::Metrics) -> String| m.as_ref().map(g).unwrap_or_default();
+            let m = &o.metrics;
             let cells = [
                 r.case.index().to_string(),
                 o.method.to_string(),
                 o.completed.to_string(),
-                o.stop_class.unwrap_or("").to_string(),
-                csv_text(o.stop_reason.as_deref().unwrap_or("")),
-                num(&|m| m.went_below_threshold.to_string()),
-                num(&|m| f(m.min_tracking_kappa)),
-                num(&|m| f(m.max_tracking_error_position)),
-                num(&|m| f(m.max_tracking_error_attitude.to_degrees())),
-                num(&|m| m.reconfigurations.to_string()),
-                num(&|m| f(m.added_time)),
-                num(&|m| f(m.total_time)),
-                num(&|m| f(m.max_joint_rate.to_degrees())),
+                o.stop_class().map(|c| c.name()).unwrap_or("").to_string(),
+                csv_text(&o.stop_reason().unwrap_or_default()),
+                m.went_below_threshold.to_string(),
+                f(m.min_tracking_kappa),
+                f(m.max_tracking_error_position),
+                f(m.max_tracking_error_attitude.to_degrees()),
+                m.reconfigurations.to_string(),
+                f(m.added_time),
+                f(m.total_time),
+                f(m.max_joint_rate.to_degrees()),
                 r.case.aim().name().to_string(),
                 r.case.shape().to_string(),
                 f(r.case.path().duration()),
@@ -254,7 +255,7 @@ pub fn none_below(results: &[CaseResult], methods: &[&str]) -> Option<(usize, f6
     let k = methods.iter().position(|m| *m == "none")?;
     let n = results
         .iter()
-        .filter(|r| r.outcomes[k].metrics.is_some_and(|m| m.went_below_threshold))
+        .filter(|r| r.outcomes[k].metrics.went_below_threshold)
         .count();
     Some((n, if results.is_empty() { 0.0 } else { n as f64 / results.len() as f64 }))
 }
@@ -265,7 +266,7 @@ pub fn summary_json(seed: u64, results: &[CaseResult], methods: &[&'static str])
     let mut per = serde_json::Map::new();
     for s in &sums {
         let classes: serde_json::Map<String, Value> =
-            s.stop_classes.iter().map(|(c, n)| (c.to_string(), json!(n))).collect();
+            s.stop_classes.iter().map(|(c, n)| (c.name().to_string(), json!(n))).collect();
         per.insert(
             s.method.clone(),
             json!({
@@ -314,7 +315,8 @@ pub fn distribution_figure(results: &[CaseResult], methods: &[&'static str]) -> 
     let sums = summaries(results, methods);
     // Stacked bars: completed, then each stop class, one column per method.
     let mut bars = Vec::new();
-    let groups: Vec<&str> = std::iter::once("completed").chain(STOP_CLASSES).collect();
+    let groups: Vec<&str> =
+        std::iter::once("completed").chain(StopClass::ALL.iter().map(|c| c.name())).collect();
     for (g, name) in groups.iter().enumerate() {
         let mut pts = Vec::new();
         for (k, s) in sums.iter().enumerate() {
@@ -354,7 +356,7 @@ pub fn distribution_figure(results: &[CaseResult], methods: &[&'static str]) -> 
             })
             .collect()
     };
-    let done = |o: &Outcome| if o.completed { o.metrics } else { None };
+    let done = |o: &Outcome| o.completed.then_some(o.metrics);
     let added = Panel {
         title: "Added time (completed cases)".into(),
         x_label: "added time (s)".into(),
@@ -377,7 +379,7 @@ pub fn distribution_figure(results: &[CaseResult], methods: &[&'static str]) -> 
         x_label: "log10 min κ".into(),
         y_label: "fraction of cases".into(),
         series: {
-            let mut s = per_method(&|o| o.metrics.map(|m| log(m.min_tracking_kappa)));
+            let mut s = per_method(&|o| Some(log(o.metrics.min_tracking_kappa)));
             s.push(Series::thin("κ0", vec![(THRESHOLD.log10(), 0.0), (THRESHOLD.log10(), 1.0)], 6));
             s
         },
@@ -420,8 +422,8 @@ pub fn index_html(seed: u64, results: &[CaseResult], methods: &[&'static str], f
         m = esc(&methods.join(", "))
     );
     h.push_str("<section id=\"summary\"><h2>Methods</h2><div class=\"scroll\"><table id=\"methods\"><thead><tr><th>method</th><th>cases</th><th>completed</th><th>completion</th>");
-    for c in STOP_CLASSES {
-        let _ = write!(h, "<th>{c}</th>");
+    for c in StopClass::ALL {
+        let _ = write!(h, "<th>{}</th>", c.name());
     }
     h.push_str("<th>below κ0</th><th>added time median / p95 (s)</th><th>max position error median / p95 (m)</th><th>max attitude error median / p95 (°)</th></tr></thead><tbody>");
     for s in &sums {
@@ -491,9 +493,12 @@ pub fn index_html(seed: u64, results: &[CaseResult], methods: &[&'static str], f
             c.path().duration()
         );
         for o in &r.outcomes {
-            let (class, text) = if o.completed { ("yes", "completed".to_string()) } else { ("no", o.stop_class.unwrap_or("").to_string()) };
-            let reason = esc(o.stop_reason.as_deref().unwrap_or(""));
-            let m = o.metrics;
+            let (class, text) = match o.stop_class() {
+                None => ("yes", "completed"),
+                Some(c) => ("no", c.name()),
+            };
+            let reason = esc(&o.stop_reason().unwrap_or_default());
+            let m = Some(o.metrics);
             let _ = write!(
                 h,
                 "<td class=\"{class}\" title=\"{reason}\">{text}</td><td>{}</td><td>{}</td><td>{}</td>",
@@ -547,7 +552,7 @@ pub fn text_summary(
             .stop_classes
             .iter()
             .filter(|c| c.1 > 0)
-            .map(|(c, n)| format!("{c} {n}"))
+            .map(|(c, n)| format!("{} {n}", c.name()))
             .collect();
         let q = |q: Option<Quantiles>| {
             format!("{} / {}", cell_num(q.map(|q| q.median), 3), cell_num(q.map(|q| q.p95), 3))

@@ -54,7 +54,7 @@ use crate::model::{Base, Link, Robot};
 use crate::no_qsm::{QsmClass, classify_pose, is_reachable};
 use crate::nonholonomic::JointPath;
 use crate::path::{DesiredPath, Interpolation, Waypoint};
-use crate::planner::{Method, Plan, PlanOptions, Scenario};
+use crate::planner::{Method, Plan, PlanOptions, Scenario, Stop, StopClass};
 use crate::singularity::{SingularFunction, section_roots};
 use rand::rngs::ChaCha8Rng;
 use rand::{Rng, SeedableRng};
@@ -63,9 +63,6 @@ use rand::{Rng, SeedableRng};
 /// against which `went_below_threshold` is measured for every method.
 pub const THRESHOLD: f64 = 0.05;
 
-/// The stop classes, in the order the study reports them.
-pub const STOP_CLASSES: [&str; 6] =
-    ["singular", "no_escape", "workspace", "limit", "reconfiguration_limit", "solver"];
 
 /// What the desired path of a case aims at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -462,36 +459,37 @@ impl Metrics {
 pub struct Outcome {
     pub method: &'static str,
     pub completed: bool,
-    /// One of [`STOP_CLASSES`] when not completed.
-    pub stop_class: Option<&'static str>,
-    /// Why it stopped, for people.
-    pub stop_reason: Option<String>,
-    /// `None` when the planner returned no plan at all.
-    pub metrics: Option<Metrics>,
+    /// Why the plan stopped early (`None` when completed).
+    pub stop: Option<Stop>,
+    /// The numbers of the plan, partial or complete.
+    pub metrics: Metrics,
 }
 
-/// Plans `case` with `method` (`none`, `dls` or `qsm`) and measures it.
+impl Outcome {
+    pub fn stop_class(&self) -> Option<StopClass> {
+        self.stop.as_ref().map(Stop::class)
+    }
+    /// The stop's text, for people.
+    pub fn stop_reason(&self) -> Option<String> {
+        self.stop.as_ref().map(Stop::to_string)
+    }
+}
+
+/// Plans `case` with `method` (`none`, `dls` or `qsm`) and measures it. A method that cannot
+/// go on is an outcome with its [`Stop`]; an error means the case itself is invalid (an unknown
+/// method name, or a defect of the generator: it only makes valid cases).
 pub fn run_case(case: &Case, method: &str) -> Result<Outcome, Error> {
     let scenario = case.scenario(method).ok_or_else(|| Error::InvalidArgument {
         what: format!("unknown method '{method}' (expected none, dls or qsm)"),
     })?;
-    let name = scenario.method.name();
-    Ok(match scenario.run() {
-        Ok(plan) => Outcome {
-            method: name,
-            completed: plan.completed,
-            // Today only `none` stops with a plan, at the singular blow-up.
-            stop_class: (!plan.completed).then_some("singular"),
-            stop_reason: plan.stop_reason.clone(),
-            metrics: Some(Metrics::of(&plan)),
-        },
-        Err(e) => Outcome {
-            method: name,
-            completed: false,
-            stop_class: Some("solver"),
-            stop_reason: Some(e.to_string()),
-            metrics: None,
-        },
+    let plan = scenario.run().map_err(|e| Error::InvalidArgument {
+        what: format!("study case {} is not a valid {method} problem: {e}", case.index()),
+    })?;
+    Ok(Outcome {
+        method: scenario.method.name(),
+        completed: plan.completed,
+        stop: plan.stop.clone(),
+        metrics: Metrics::of(&plan),
     })
 }
 
@@ -526,8 +524,8 @@ pub struct MethodSummary {
     pub cases: usize,
     pub completed: usize,
     pub completion_rate: f64,
-    /// Count per stop class, in [`STOP_CLASSES`] order (zeros included).
-    pub stop_classes: Vec<(&'static str, usize)>,
+    /// Count per stop class, in [`StopClass::ALL`] order (zeros included).
+    pub stop_classes: Vec<(StopClass, usize)>,
     /// Cases whose tracking went below [`THRESHOLD`].
     pub went_below_threshold: usize,
     /// Over the completed cases: added time (s), position error (m), attitude error (rad).
@@ -540,10 +538,11 @@ pub struct MethodSummary {
 pub fn summarize(method: &str, outcomes: &[&Outcome]) -> MethodSummary {
     let cases = outcomes.len();
     let completed = outcomes.iter().filter(|o| o.completed).count();
-    let stop_classes =
-        STOP_CLASSES.iter().map(|c| (*c, outcomes.iter().filter(|o| o.stop_class == Some(c)).count())).collect();
-    let done: Vec<&Metrics> =
-        outcomes.iter().filter(|o| o.completed).filter_map(|o| o.metrics.as_ref()).collect();
+    let stop_classes = StopClass::ALL
+        .iter()
+        .map(|c| (*c, outcomes.iter().filter(|o| o.stop_class() == Some(*c)).count()))
+        .collect();
+    let done: Vec<&Metrics> = outcomes.iter().filter(|o| o.completed).map(|o| &o.metrics).collect();
     let pick = |f: fn(&Metrics) -> f64| Quantiles::of(&done.iter().map(|m| f(m)).collect::<Vec<_>>());
     MethodSummary {
         method: method.to_string(),
@@ -551,10 +550,7 @@ pub fn summarize(method: &str, outcomes: &[&Outcome]) -> MethodSummary {
         completed,
         completion_rate: if cases == 0 { 0.0 } else { completed as f64 / cases as f64 },
         stop_classes,
-        went_below_threshold: outcomes
-            .iter()
-            .filter(|o| o.metrics.is_some_and(|m| m.went_below_threshold))
-            .count(),
+        went_below_threshold: outcomes.iter().filter(|o| o.metrics.went_below_threshold).count(),
         added_time: pick(|m| m.added_time),
         tracking_error_position: pick(|m| m.max_tracking_error_position),
         tracking_error_attitude: pick(|m| m.max_tracking_error_attitude),

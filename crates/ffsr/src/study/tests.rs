@@ -96,27 +96,24 @@ fn summaries_count_classes_and_completed_cases() {
         total_time: 10.0 + added,
         max_joint_rate: 0.5,
     };
-    let done = |added| Outcome {
-        method: "qsm",
-        completed: true,
-        stop_class: None,
-        stop_reason: None,
-        metrics: Some(metrics(added)),
+    let done = |added| Outcome { method: "qsm", completed: true, stop: None, metrics: metrics(added) };
+    let stopped = |stop| Outcome { method: "qsm", completed: false, stop: Some(stop), metrics: metrics(100.0) };
+    let no_escape = Stop::NoEscape { t: 1.0, tau: 1.0, best_kappa: 0.01, threshold: THRESHOLD };
+    let solver = Stop::Solver {
+        t: 2.0,
+        tau: 1.0,
+        cause: Error::NoConvergence { what: "x".into() },
     };
-    let stopped = |class| Outcome {
-        method: "qsm",
-        completed: false,
-        stop_class: Some(class),
-        stop_reason: Some("x".into()),
-        metrics: Some(metrics(100.0)),
-    };
-    let all = [done(1.0), done(3.0), stopped("no_escape"), stopped("solver"), stopped("no_escape")];
+    let all = [done(1.0), done(3.0), stopped(no_escape.clone()), stopped(solver), stopped(no_escape)];
     let s = summarize("qsm", &all.iter().collect::<Vec<_>>());
     assert_eq!((s.cases, s.completed), (5, 2));
     assert_eq!(s.completion_rate, 0.4);
-    let count = |c: &str| s.stop_classes.iter().find(|x| x.0 == c).unwrap().1;
-    assert_eq!((count("no_escape"), count("solver"), count("singular")), (2, 1, 0));
-    assert_eq!(s.stop_classes.len(), STOP_CLASSES.len());
+    let count = |c: StopClass| s.stop_classes.iter().find(|x| x.0 == c).unwrap().1;
+    assert_eq!(
+        (count(StopClass::NoEscape), count(StopClass::Solver), count(StopClass::Singular)),
+        (2, 1, 0)
+    );
+    assert_eq!(s.stop_classes.len(), StopClass::ALL.len());
     // Quantiles over the completed cases only.
     assert_eq!(s.added_time.unwrap().median, 2.0);
     assert_eq!(s.went_below_threshold, 5);
