@@ -44,7 +44,7 @@
 //! the peak joint rate away from singularities (records with `κ ≥ 2κ0`); the joint motion of
 //! RMRC on a time-scaled path is the same curve with rates scaled by the inverse factor, so
 //! the duration is set to put that peak at `f ∈ [0.25, 0.5]` of the limit (50 °/s), rounded up
-//! to 10 ms, at least 2 s, at most 40 s. The probe also makes the aim sure: an
+//! to 10 ms, at least 2 s, at most 15 s (the paper path's length). The probe also makes the aim sure: an
 //! [`Aim::Singular`] path whose probe stays above `κ0/2` is drawn again. Every pose the
 //! planner will ask for (every 1 ms step) is checked with [`is_reachable`].
 
@@ -278,7 +278,7 @@ const STEP: f64 = 1e-3;
 /// Steps of the probe run that sets a path's duration.
 const PROBE_STEPS: f64 = 1000.0;
 /// Longest path drawn, s (a longer one is drawn again).
-const MAX_DURATION: f64 = 40.0;
+const MAX_DURATION: f64 = 15.0;
 
 /// The desired path of a case from the start (degrees), or `None` to draw again.
 fn random_path(
