@@ -337,13 +337,22 @@ pub fn distribution_figure(results: &[CaseResult], methods: &[&'static str]) -> 
             bars.push(Series::fill(*name, pts, g));
         }
     }
+    // The method names above their bars (the axis itself is numeric).
+    for (k, m) in methods.iter().enumerate() {
+        bars.push(Series {
+            label: m.to_string(),
+            points: vec![(k as f64, results.len() as f64 * 1.03)],
+            style: crate::plot::Style::Text(15),
+            color: 7,
+        });
+    }
     let classes = Panel {
-        title: format!("Outcomes per method ({})", methods.join(", ")),
-        x_label: "method (left to right)".into(),
+        title: "Outcomes per method".into(),
+        x_label: "method".into(),
         y_label: "cases".into(),
         series: bars,
         x_range: Some((-0.6, methods.len() as f64 - 0.4 + 0.8)),
-        y_range: Some((0.0, results.len().max(1) as f64 * 1.05)),
+        y_range: Some((0.0, results.len().max(1) as f64 * 1.08)),
         ..Panel::default()
     };
     let per_method = |pick: &dyn Fn(&Outcome) -> Option<f64>| -> Vec<Series> {
