@@ -125,14 +125,15 @@ fn summary_counts_and_avoidance_fraction() {
         let total: u64 = classes.values().map(|v| v.as_u64().unwrap()).sum();
         assert_eq!(total as usize + done, mine.len(), "{m}: classes {classes:?}");
         for (c, n) in classes {
-            assert_eq!(mine.iter().filter(|r| r["stop_class"] == *c).count() as u64, n.as_u64().unwrap());
+            assert_eq!(
+                mine.iter().filter(|r| r["stop_class"] == *c).count() as u64,
+                n.as_u64().unwrap()
+            );
         }
     }
     // The study tests avoidance: plain RMRC goes below κ0 in at least a third of the cases.
-    let below = all
-        .iter()
-        .filter(|r| r["method"] == "none" && r["went_below_threshold"] == "true")
-        .count();
+    let below =
+        all.iter().filter(|r| r["method"] == "none" && r["went_below_threshold"] == "true").count();
     assert_eq!(s["none_below_threshold"]["cases"], below);
     assert!(3 * below >= CASES, "none went below κ0 in only {below} of {CASES} cases");
     // Every case file exists.
@@ -222,7 +223,7 @@ fn every_stop_class_is_true() {
                 let det0 = robot.jacobian_det(&scenario.initial).unwrap();
                 let rate = rmrc_rate(&scenario, &state, last.tau).to_degrees();
                 assert!(
-                    det.abs() < 1e-3 || !(rate <= 1e4) || det * det0 < 0.0,
+                    det.abs() < 1e-3 || rate > 1e4 || det * det0 < 0.0,
                     "{what}: κ = {}, rate {rate} °/s",
                     det.abs()
                 );
@@ -243,7 +244,10 @@ fn every_stop_class_is_true() {
                 // RMRC rate within the next step passes the limit (the planner predicts the
                 // step end; here: the rate at the state after one explicit Euler step, an
                 // O(h²) estimate of it, or at the state itself).
-                assert_eq!(plan.records[plan.records.len() - 1].phase, ffsr::planner::Phase::Reconfigure);
+                assert_eq!(
+                    plan.records[plan.records.len() - 1].phase,
+                    ffsr::planner::Phase::Reconfigure
+                );
                 let h = scenario.options.step;
                 let q = rmrc_rates(&scenario, &state, last.tau);
                 let r_now = max_abs(&q);

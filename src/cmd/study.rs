@@ -48,10 +48,9 @@ pub struct StudyArgs {
 pub fn parse_methods(text: &str) -> Result<Vec<&'static str>> {
     let mut out: Vec<&'static str> = Vec::new();
     for part in text.split(',').map(str::trim) {
-        let name = ffsr::planner::Method::NAMES
-            .iter()
-            .find(|n| **n == part)
-            .ok_or_else(|| anyhow!("--methods: unknown method '{part}' (expected none, dls, qsm)"))?;
+        let name = ffsr::planner::Method::NAMES.iter().find(|n| **n == part).ok_or_else(|| {
+            anyhow!("--methods: unknown method '{part}' (expected none, dls, qsm)")
+        })?;
         if out.contains(name) {
             bail!("--methods: '{part}' is listed twice");
         }
@@ -253,10 +252,7 @@ fn quantiles_json(q: Option<Quantiles>, scale: f64) -> Value {
 /// Cases in which plain RMRC (`none`) went below κ0: `(count, fraction)`, when `none` ran.
 pub fn none_below(results: &[CaseResult], methods: &[&str]) -> Option<(usize, f64)> {
     let k = methods.iter().position(|m| *m == "none")?;
-    let n = results
-        .iter()
-        .filter(|r| r.outcomes[k].metrics.went_below_threshold)
-        .count();
+    let n = results.iter().filter(|r| r.outcomes[k].metrics.went_below_threshold).count();
     Some((n, if results.is_empty() { 0.0 } else { n as f64 / results.len() as f64 }))
 }
 
@@ -412,7 +408,12 @@ fn cell_num(v: Option<f64>, digits: usize) -> String {
 }
 
 /// The page: summary table, distribution figure, one row per case. Self-contained.
-pub fn index_html(seed: u64, results: &[CaseResult], methods: &[&'static str], figure_svg: &str) -> String {
+pub fn index_html(
+    seed: u64,
+    results: &[CaseResult],
+    methods: &[&'static str],
+    figure_svg: &str,
+) -> String {
     let sums = summaries(results, methods);
     let mut h = String::new();
     let font = crate::report::base64(dejavu::sans::regular());
@@ -477,17 +478,20 @@ pub fn index_html(seed: u64, results: &[CaseResult], methods: &[&'static str], f
         "<li>Medians and 95th percentiles are over the completed cases of each method; tracking \
          errors over tracking phases (not reconfigurations).</li></ul></section>\n",
     );
-    let _ = write!(
+    let _ = writeln!(
         h,
         "<section id=\"distributions\"><h2>Distributions</h2><figure>{}<figcaption><b>Outcomes and \
          distributions.</b> Stacked outcome counts per method; empirical distribution functions \
          of the added time, the largest tracking error and the smallest tracking κ (vertical \
-         line: κ0).</figcaption></figure></section>\n",
+         line: κ0).</figcaption></figure></section>",
         crate::report::inline_svg(figure_svg)
     );
     h.push_str("<section id=\"cases\"><h2>Cases</h2><div class=\"scroll\"><table id=\"case-table\"><thead><tr><th>case</th><th>path</th><th>duration (s)</th>");
     for m in methods {
-        let _ = write!(h, "<th>{m}</th><th>{m} min κ</th><th>{m} max error (m)</th><th>{m} added (s)</th>");
+        let _ = write!(
+            h,
+            "<th>{m}</th><th>{m} min κ</th><th>{m} max error (m)</th><th>{m} added (s)</th>"
+        );
     }
     h.push_str("</tr></thead><tbody>");
     for r in results {
@@ -554,7 +558,12 @@ pub fn text_summary(
     let _ = writeln!(
         out,
         "{:<6} {:>9} {:>11}  {:<44} {:>18} {:>22}",
-        "method", "completed", "rate", "stop classes", "added time med/p95", "pos. error med/p95 (m)"
+        "method",
+        "completed",
+        "rate",
+        "stop classes",
+        "added time med/p95",
+        "pos. error med/p95 (m)"
     );
     for s in summaries(results, methods) {
         let classes: Vec<String> = s
@@ -578,7 +587,8 @@ pub fn text_summary(
             q(s.tracking_error_position)
         );
     }
-    let _ = writeln!(out, "wrote {}/{{cases.csv, cases/, summary.json, index.html}}", dir.display());
+    let _ =
+        writeln!(out, "wrote {}/{{cases.csv, cases/, summary.json, index.html}}", dir.display());
     out
 }
 
@@ -637,9 +647,9 @@ pub fn run(args: &StudyArgs) -> Result<()> {
     let started = Instant::now();
     let bar = if std::io::stdout().is_terminal() {
         let b = ProgressBar::new(args.cases as u64);
-        if let Ok(style) =
-            ProgressStyle::with_template("study [{bar:30}] {pos}/{len} cases, {elapsed} (eta {eta})")
-        {
+        if let Ok(style) = ProgressStyle::with_template(
+            "study [{bar:30}] {pos}/{len} cases, {elapsed} (eta {eta})",
+        ) {
             b.set_style(style.progress_chars("=> "));
         }
         b

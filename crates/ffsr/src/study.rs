@@ -63,7 +63,6 @@ use rand::{Rng, SeedableRng};
 /// against which `went_below_threshold` is measured for every method.
 pub const THRESHOLD: f64 = 0.05;
 
-
 /// What the desired path of a case aims at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Aim {
@@ -265,9 +264,12 @@ fn singular_target(m: &SingularFunction, start: &[f64; 3], d: &mut Draw) -> Opti
     if !(10f64.to_radians()..=110f64.to_radians()).contains(&gap.abs()) {
         return None;
     }
-    let target = [t1, root + gap * d.uniform(0.25, 0.6), start[2] + d.uniform(-40.0, 40.0).to_radians()];
+    let target =
+        [t1, root + gap * d.uniform(0.25, 0.6), start[2] + d.uniform(-40.0, 40.0).to_radians()];
     // The first sign change of M along the motion.
-    let value = |s: f64| m.value(start[0] + s * (target[0] - start[0]), start[1] + s * (target[1] - start[1]));
+    let value = |s: f64| {
+        m.value(start[0] + s * (target[0] - start[0]), start[1] + s * (target[1] - start[1]))
+    };
     let m0 = value(0.0);
     let first = (1..=200).map(|k| k as f64 / 200.0).find(|&s| value(s) * m0 < 0.0)?;
     (0.2..=0.85).contains(&first).then_some(target)
@@ -366,7 +368,7 @@ fn random_path(
         .fold(0.0f64, f64::max);
     // Round up to 10 ms, at least 2 s.
     let duration = ((nominal * peak / (fraction * limit)) * 100.0).ceil().max(200.0) / 100.0;
-    if !(duration <= MAX_DURATION) {
+    if !duration.is_finite() || duration > MAX_DURATION {
         return None;
     }
     let (waypoints, path) = build(duration)?;
@@ -543,7 +545,8 @@ pub fn summarize(method: &str, outcomes: &[&Outcome]) -> MethodSummary {
         .map(|c| (*c, outcomes.iter().filter(|o| o.stop_class() == Some(*c)).count()))
         .collect();
     let done: Vec<&Metrics> = outcomes.iter().filter(|o| o.completed).map(|o| &o.metrics).collect();
-    let pick = |f: fn(&Metrics) -> f64| Quantiles::of(&done.iter().map(|m| f(m)).collect::<Vec<_>>());
+    let pick =
+        |f: fn(&Metrics) -> f64| Quantiles::of(&done.iter().map(|m| f(m)).collect::<Vec<_>>());
     MethodSummary {
         method: method.to_string(),
         cases,

@@ -56,7 +56,9 @@ fn cases_meet_the_generator_contract() {
         assert_eq!(p.duration(), last.t);
         assert!((2.0..=MAX_DURATION).contains(&p.duration()));
         let n = (p.duration() / STEP).ceil() as usize;
-        assert!((0..=n).all(|k| is_reachable(r, &p.pose((k as f64 * STEP).min(p.duration()))).unwrap()));
+        assert!(
+            (0..=n).all(|k| is_reachable(r, &p.pose((k as f64 * STEP).min(p.duration()))).unwrap())
+        );
         // Away from singularities (κ ≥ 2κ0) plain RMRC stays within the joint-rate limit.
         let plan = c.scenario("none").unwrap().run().unwrap();
         let fast = plan
@@ -96,15 +98,19 @@ fn summaries_count_classes_and_completed_cases() {
         total_time: 10.0 + added,
         max_joint_rate: 0.5,
     };
-    let done = |added| Outcome { method: "qsm", completed: true, stop: None, metrics: metrics(added) };
-    let stopped = |stop| Outcome { method: "qsm", completed: false, stop: Some(stop), metrics: metrics(100.0) };
-    let no_escape = Stop::NoEscape { t: 1.0, tau: 1.0, best_kappa: 0.01, threshold: THRESHOLD };
-    let solver = Stop::Solver {
-        t: 2.0,
-        tau: 1.0,
-        cause: Error::NoConvergence { what: "x".into() },
+    let done =
+        |added| Outcome { method: "qsm", completed: true, stop: None, metrics: metrics(added) };
+    let stopped = |stop| Outcome {
+        method: "qsm",
+        completed: false,
+        stop: Some(stop),
+        metrics: metrics(100.0),
     };
-    let all = [done(1.0), done(3.0), stopped(no_escape.clone()), stopped(solver), stopped(no_escape)];
+    let no_escape = Stop::NoEscape { t: 1.0, tau: 1.0, best_kappa: 0.01, threshold: THRESHOLD };
+    let solver =
+        Stop::Solver { t: 2.0, tau: 1.0, cause: Error::NoConvergence { what: "x".into() } };
+    let all =
+        [done(1.0), done(3.0), stopped(no_escape.clone()), stopped(solver), stopped(no_escape)];
     let s = summarize("qsm", &all.iter().collect::<Vec<_>>());
     assert_eq!((s.cases, s.completed), (5, 2));
     assert_eq!(s.completion_rate, 0.4);
