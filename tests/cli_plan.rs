@@ -465,3 +465,21 @@ fn bad_input_gets_clear_errors() {
     assert!(s["stop_reason"].as_str().unwrap().contains("outside the workspace"));
     assert!(Path::new(out).join("trajectory.csv").exists());
 }
+
+#[test]
+fn the_servicer_case_completes_from_the_command_line() {
+    // examples/smallsat-paperpath.toml: the case of issue 8 that used to fail with "no
+    // convergence"; its robot file is found relative to the scenario.
+    let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/smallsat-paperpath.toml");
+    let (s, _dir) = plan(&["--scenario", scenario]);
+    assert_eq!(s["completed"], true, "{s}");
+    assert_eq!(s["stop_class"], Value::Null);
+    let recs = s["reconfigurations"].as_array().unwrap();
+    assert!(!recs.is_empty());
+    for r in recs {
+        assert!(r["loop_closure_error"].as_f64().unwrap() <= 1e-9, "{r}");
+    }
+    for k in ["attitude_deg", "x", "y"] {
+        assert!(s["max_tracking_error"][k].as_f64().unwrap().abs() <= 1e-9, "{s}");
+    }
+}

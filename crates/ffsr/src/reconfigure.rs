@@ -1115,9 +1115,23 @@ mod tests {
                 let (mut p, mut m) = (a.clone(), a.clone());
                 p[i] += h;
                 m[i] -= h;
-                (constraint(&robot, &k1.joints, &plan.delta, &p, 3, solve_intervals(3), &mut scratch)
-                    - constraint(&robot, &k1.joints, &plan.delta, &m, 3, solve_intervals(3), &mut scratch))
-                    / (2.0 * h)
+                (constraint(
+                    &robot,
+                    &k1.joints,
+                    &plan.delta,
+                    &p,
+                    3,
+                    solve_intervals(3),
+                    &mut scratch,
+                ) - constraint(
+                    &robot,
+                    &k1.joints,
+                    &plan.delta,
+                    &m,
+                    3,
+                    solve_intervals(3),
+                    &mut scratch,
+                )) / (2.0 * h)
             })
             .collect();
         let mut exact = vec![0.0; a.len()];
@@ -1141,8 +1155,9 @@ mod tests {
                 t.iter().zip(&fd).zip(&a).map(|((x, y), z)| z + 0.05 * (x - proj * y)).collect();
             for _ in 0..30 {
                 let mut gb = vec![0.0; a.len()];
-                let r = constraint(&robot, &k1.joints, &plan.delta, &b, 3, solve_intervals(3), &mut gb)
-                    - (m1.base_attitude - k1.base_attitude);
+                let r =
+                    constraint(&robot, &k1.joints, &plan.delta, &b, 3, solve_intervals(3), &mut gb)
+                        - (m1.base_attitude - k1.base_attitude);
                 let gg: f64 = gb.iter().map(|x| x * x).sum();
                 b.iter_mut().zip(&gb).for_each(|(x, g)| *x -= r * g / gg);
             }

@@ -347,6 +347,10 @@ impl Plan {
     pub fn max_joint_rate(&self) -> f64 {
         self.records.iter().flat_map(|r| r.rates.iter().map(|v| v.abs())).fold(0.0, f64::max)
     }
+    /// The records of the tracking phases.
+    pub fn tracking_records(&self) -> impl Iterator<Item = &Record> {
+        self.tracking()
+    }
     fn tracking(&self) -> impl Iterator<Item = &Record> {
         self.records.iter().filter(|r| r.phase == Phase::Track)
     }
