@@ -512,7 +512,7 @@ fn solve_coefficients(
     let mut trial_grad = vec![0.0; m];
     let mut r = eval(&a, &mut grad);
     let mut iterations = 0;
-    let mut best = Solve { a: a.clone(), r, iterations: 0 };
+    let mut best = Solve { a: a.clone(), r, iterations: 0, optimal: false };
     let fail = |best: Solve, iterations: usize| Err(Solve { iterations, ..best });
     // Phase 1 hands over when |r| ≤ 1e-3 and its last step moved `a` by less than this
     // fraction; each failed Newton attempt divides it by 10.
@@ -553,7 +553,7 @@ fn solve_coefficients(
                 return fail(best, iterations);
             }
             if r.abs() < best.r.abs() {
-                best = Solve { a: a.clone(), r, iterations };
+                best = Solve { a: a.clone(), r, iterations, optimal: false };
             } else if iterations - best.iterations > STAGNATION {
                 // Cycling without getting closer: let the other strategies take over.
                 return fail(best, iterations);
@@ -563,10 +563,10 @@ fn solve_coefficients(
         // Phase 2: Newton on the KKT system in z = (a, μ).
         let (a0, r0, grad0) = (a.clone(), r, grad.clone());
         match kkt_newton(eval, w, &mut a, &mut grad, &mut r, &mut iterations, opts) {
-            Ok(()) => return Ok(Solve { a, r, iterations }),
+            Ok(()) => return Ok(Solve { a, r, iterations, optimal: true }),
             Err(()) => {
                 if r.is_finite() && r.abs() < best.r.abs() {
-                    best = Solve { a: a.clone(), r, iterations };
+                    best = Solve { a: a.clone(), r, iterations, optimal: false };
                 }
                 if iterations >= opts.max_iterations {
                     return fail(best, iterations);
@@ -589,6 +589,8 @@ struct Solve {
     a: Vec<f64>,
     r: f64,
     iterations: usize,
+    /// A converged KKT point (minimum energy), not only a feasible point.
+    optimal: bool,
 }
 
 /// Newton's method for the underdetermined equation `g(a) = wanted`: each step is the
@@ -605,12 +607,13 @@ fn project_feasible(
 ) -> Result<Solve, Solve> {
     let m = w.len();
     let Solve { mut a, mut iterations, .. } = from;
+    let optimal = false;
     let mut grad = vec![0.0; m];
     let mut trial_grad = vec![0.0; m];
     let mut r = eval(&a, &mut grad);
     for _ in 0..max_iterations {
         if r.abs() <= tolerance {
-            return Ok(Solve { a, r, iterations });
+            return Ok(Solve { a, r, iterations, optimal });
         }
         let gwg: f64 = grad.iter().zip(w).map(|(g, wk)| g * g / wk).sum();
         if !(gwg.is_finite() && gwg > 0.0) {
@@ -635,11 +638,8 @@ fn project_feasible(
             break;
         }
     }
-    if r.abs() <= tolerance {
-        Ok(Solve { a, r, iterations })
-    } else {
-        Err(Solve { a, r, iterations })
-    }
+    let out = Solve { a, r, iterations, optimal };
+    if r.abs() <= tolerance { Ok(out) } else { Err(out) }
 }
 
 /// One basis size, every strategy, from the warm start `warm` (coefficients of this basis):
@@ -669,7 +669,8 @@ fn solve_all_strategies(
     if !r0.is_finite() {
         return Err(best);
     }
-    let mut current = Solve { a: warm.to_vec(), r: r0, iterations: best.iterations };
+    let mut current =
+        Solve { a: warm.to_vec(), r: r0, iterations: best.iterations, optimal: false };
     let (mut lambda, mut dl) = (0.0f64, 0.125f64);
     while lambda < 1.0 {
         let next = (lambda + dl).min(1.0);
@@ -778,19 +779,44 @@ fn solve_growing(
     let mut warm: Vec<f64> = vec![0.0; opts.harmonics * n];
     let mut total = 0;
     let mut last = f64::NAN;
+    // A feasible but not optimal solution (found by projection or continuation): one larger
+    // basis is tried too, and the lower-energy of the two is kept.
+    let mut feasible: Option<(Solve, usize)> = None;
+    let energy = |s: &Solve, k: usize| {
+        s.a.iter().zip(energy_weights(k, n)).map(|(x, w)| w * x * x).sum::<f64>()
+    };
     for &k in &sizes {
         warm.resize(k * n, 0.0);
         match solve_checked(robot, start, delta, wanted, k, &warm, opts) {
             Ok(s) => {
-                let iterations = total + s.iterations;
-                return Ok((Solve { iterations, ..s }, k));
+                total += s.iterations;
+                let s = Solve { iterations: total, ..s };
+                match feasible.take() {
+                    Some((f, kf)) if energy(&f, kf) <= energy(&s, k) => {
+                        return Ok((Solve { iterations: total, ..f }, kf));
+                    }
+                    Some(_) => return Ok((s, k)),
+                    None if s.optimal => return Ok((s, k)),
+                    None => {
+                        // From rest again: the feasible point came from projection, and the
+                        // minimum-energy iteration converges better from zero than from it.
+                        warm.iter_mut().for_each(|x| *x = 0.0);
+                        feasible = Some((s, k));
+                    }
+                }
             }
             Err(best) => {
                 total += best.iterations;
                 last = best.r;
                 warm = best.a;
+                if let Some((f, kf)) = feasible.take() {
+                    return Ok((Solve { iterations: total, ..f }, kf));
+                }
             }
         }
+    }
+    if let Some((f, kf)) = feasible {
+        return Ok((Solve { iterations: total, ..f }, kf));
     }
     Err(Error::NoConvergence {
         what: format!(
@@ -948,7 +974,7 @@ pub fn plan_reconfiguration(
         });
     }
     let delta: Vec<f64> = target.joints.iter().zip(&start.joints).map(|(b, a)| b - a).collect();
-    let (Solve { a, r, iterations }, k_max) =
+    let (Solve { a, r, iterations, .. }, k_max) =
         solve_growing(robot, start, &delta, wanted_change(start, target), opts)?;
 
     let mut plan = Reconfiguration {
