@@ -8,6 +8,8 @@ use std::fmt::Write as _;
 pub struct MethodRow {
     pub method: String,
     pub completed: bool,
+    /// `stop_class` of a plan that did not complete (`singular`, `no_escape`, …).
+    pub stop_class: Option<String>,
     /// s, when the plain RMRC stopped at the singular blow-up.
     pub singular_at: Option<f64>,
     pub min_kappa: f64,
@@ -289,7 +291,11 @@ fn comparison_section(h: &mut String, report: &Report) {
             esc(&m.method),
             esc(&m.method),
             if m.completed { "yes" } else { "no" },
-            if m.completed { "yes" } else { "no" },
+            match (&m.completed, &m.stop_class) {
+                (true, _) => "yes".to_string(),
+                (false, Some(c)) => format!("no ({})", esc(c)),
+                (false, None) => "no".to_string(),
+            },
             m.singular_at.map(|t| num(t, 3)).unwrap_or_else(|| "–".into()),
             num(m.min_kappa, 4),
             num(m.time_below_kappa0, 2),
@@ -411,6 +417,7 @@ mod tests {
             methods: vec![MethodRow {
                 method: "qsm".into(),
                 completed: true,
+                stop_class: None,
                 singular_at: None,
                 min_kappa: 0.05,
                 time_below_kappa0: 0.0,

@@ -66,3 +66,31 @@ fn bad_scenario_exits_2() {
     let r = demo(&["--scenario", "/nonexistent.toml", "--out", out.to_str().unwrap()]);
     assert_eq!(r.status.code(), Some(2));
 }
+
+#[test]
+fn a_failed_method_is_a_failed_row_not_a_lost_report() {
+    // κ0 = 0.5 is above every κ of the servicer's start pose: qsm stops at once (no_escape).
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/smallsat-paperpath.toml"
+    ))
+    .unwrap()
+    .replace(
+        "robot = \"smallsat.toml\"",
+        &format!("robot = {:?}", concat!(env!("CARGO_MANIFEST_DIR"), "/examples/smallsat.toml")),
+    )
+    .replace("name = \"qsm\"", "name = \"qsm\"\nthreshold = 0.5");
+    let scenario = dir.path().join("fail.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.path().join("report");
+    let r = demo(&["--scenario", scenario.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(page.contains("no (no_escape)"), "the qsm row shows its stop class");
+    assert!(page.contains("no escape at t = 0.000 s"), "the notes give the reason");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("qsm/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(s["stop_class"], "no_escape");
+}

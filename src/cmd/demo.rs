@@ -328,6 +328,7 @@ fn method_row(plan: &Plan, k0: f64) -> MethodRow {
     MethodRow {
         method: plan.method.to_string(),
         completed: plan.completed,
+        stop_class: plan.stop_class().map(|c| c.name().to_string()),
         singular_at: plan.singular_at,
         min_kappa: plan.min_kappa(),
         time_below_kappa0: below,
