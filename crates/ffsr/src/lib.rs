@@ -7,6 +7,7 @@
 //! The crate follows the domain:
 //! - [`model`]: the robot (masses, inertias, lengths) and its constant derived quantities;
 //! - [`kinematics`]: poses, momentum constraint, generalized Jacobian, virtual manipulator;
+//! - [`dynamics`]: free-floating inverse dynamics with zero momentum (reduced inertia `H*`, torques);
 //! - [`nonholonomic`]: base attitude integrated along a joint path (angular momentum);
 //! - [`ik`]: virtual-manipulator position IK for a given base attitude (Eqs. 46–69);
 //! - [`max_kappa`]: the base attitude that maximises κ for a fixed pose (Sec. 5.3.2);
@@ -24,6 +25,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod angle;
+pub mod dynamics;
 pub mod error;
 pub mod ik;
 pub mod kinematics;
