@@ -35,8 +35,9 @@
 //! `I_θ`): a state's `φ_0` is accepted and ignored.
 
 use crate::error::Error;
-use crate::kinematics::{Frame, State};
-use crate::model::{MAX_BODIES, Robot};
+use crate::kinematics::{Frame, Pose, State};
+use crate::model::{MAX_BODIES, MAX_LINKS, Robot};
+use crate::planner::Plan;
 use nalgebra::{DMatrix, DVector};
 
 type Square = [[f64; MAX_BODIES]; MAX_BODIES];
@@ -54,8 +55,41 @@ fn suffix_sums(x: &Square, nb: usize) -> Square {
     q
 }
 
-/// The reduced inertia `H*(θ)`, its exact partial derivatives `∂H*/∂θ_m` and the velocity
-/// terms at one joint configuration. Build with [`Robot::reduced_dynamics`].
+/// `H*` and `∂H*/∂θ_m` on stack arrays (indices `0..n` for the joints `1..n`).
+struct Terms {
+    n: usize,
+    h: Square,
+    dh: [Square; MAX_LINKS],
+}
+
+impl Terms {
+    /// `τ = H* θ̈ + c*`, `c*_i = Σ_m θ̇_m (∂_m H* θ̇)_i − ½ θ̇ᵀ ∂_i H* θ̇`.
+    fn torques(&self, rates: &[f64], acc: &[f64]) -> [f64; MAX_LINKS] {
+        let n = self.n;
+        let mut tau = [0.0; MAX_LINKS];
+        for i in 0..n {
+            tau[i] = (0..n).map(|k| self.h[i][k] * acc[k]).sum();
+        }
+        for m in 0..n {
+            let dm = &self.dh[m];
+            let mut dv = [0.0; MAX_LINKS];
+            for i in 0..n {
+                dv[i] = (0..n).map(|k| dm[i][k] * rates[k]).sum();
+            }
+            let quad: f64 = (0..n).map(|i| rates[i] * dv[i]).sum();
+            // Ḣ* θ̇ = Σ_m θ̇_m ∂_m H* θ̇ …
+            for i in 0..n {
+                tau[i] += rates[m] * dv[i];
+            }
+            // … minus ∂T*/∂θ_m = ½ θ̇ᵀ ∂_m H* θ̇.
+            tau[m] -= 0.5 * quad;
+        }
+        tau
+    }
+}
+
+/// The reduced inertia `H*(θ)` and its exact partial derivatives `∂H*/∂θ_m` at one joint
+/// configuration. Build with [`Robot::reduced_dynamics`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReducedDynamics {
     /// `H*` (n×n), kg m².
@@ -80,11 +114,9 @@ impl ReducedDynamics {
         let v = DVector::from_column_slice(rates);
         let mut c = DVector::zeros(n);
         for m in 0..n {
-            let dm = &self.inertia_derivatives[m];
-            // Ḣ* θ̇ = Σ_m θ̇_m ∂_m H* θ̇ …
-            c.axpy(rates[m], &(dm * &v), 1.0);
-            // … minus ∂T*/∂θ_m = ½ θ̇ᵀ ∂_m H* θ̇.
-            c[m] -= 0.5 * v.dot(&(dm * &v));
+            let dv = &self.inertia_derivatives[m] * &v;
+            c.axpy(rates[m], &dv, 1.0);
+            c[m] -= 0.5 * v.dot(&dv);
         }
         c
     }
@@ -110,6 +142,24 @@ impl Robot {
     ///
     /// Panics unless `joints.len() == dof()` (like the other unchecked kinematics entry points).
     pub fn reduced_dynamics(&self, joints: &[f64]) -> ReducedDynamics {
+        let t = self.reduced_terms(joints);
+        let n = t.n;
+        ReducedDynamics {
+            inertia: DMatrix::from_fn(n, n, |r, c| t.h[r][c]),
+            inertia_derivatives: (0..n)
+                .map(|m| DMatrix::from_fn(n, n, |r, c| t.dh[m][r][c]))
+                .collect(),
+        }
+    }
+
+    /// The reduced joint-space inertia `H*(θ)` (n×n, kg m², symmetric positive definite):
+    /// `T = ½ θ̇ᵀ H* θ̇` is the kinetic energy of the whole robot when its linear and angular
+    /// momentum are zero. Independent of `φ0`. Panics unless `joints.len() == dof()`.
+    pub fn reduced_inertia(&self, joints: &[f64]) -> DMatrix<f64> {
+        self.reduced_dynamics(joints).inertia
+    }
+
+    fn reduced_terms(&self, joints: &[f64]) -> Terms {
         // φ0 does not enter D, so the frame is taken at φ0 = 0.
         let f = self.frame(0.0, joints);
         let n = f.n;
@@ -118,11 +168,13 @@ impl Robot {
         let q = suffix_sums(&d, nb);
         // Reuse the momentum row of Eq. 10 for I_θ and I_ω (they equal Q[i][0] and Q[0][0]).
         let (iw, it) = self.momentum_terms(&f);
-        let inertia = DMatrix::from_fn(n, n, |r, c| {
-            let (i, k) = (r + 1, c + 1);
-            q[i][k] - it[i] * it[k] / iw
-        });
-        let mut inertia_derivatives = Vec::with_capacity(n);
+        let mut h = [[0.0; MAX_BODIES]; MAX_BODIES];
+        for i in 1..=n {
+            for k in 1..=n {
+                h[i - 1][k - 1] = q[i][k] - it[i] * it[k] / iw;
+            }
+        }
+        let mut dh = [[[0.0; MAX_BODIES]; MAX_BODIES]; MAX_LINKS];
         let mut dm = [[0.0; MAX_BODIES]; MAX_BODIES];
         for m in 1..=n {
             // ∂D_jl/∂θ_m = E_jl ([m ≤ j] − [m ≤ l]): nonzero only across the cut at m.
@@ -137,20 +189,14 @@ impl Robot {
             }
             let qm = suffix_sums(&dm, nb);
             let iw_m = qm[0][0];
-            inertia_derivatives.push(DMatrix::from_fn(n, n, |r, c| {
-                let (i, k) = (r + 1, c + 1);
-                qm[i][k] - (qm[i][0] * it[k] + it[i] * qm[k][0]) / iw
-                    + it[i] * it[k] * iw_m / (iw * iw)
-            }));
+            for i in 1..=n {
+                for k in 1..=n {
+                    dh[m - 1][i - 1][k - 1] = qm[i][k] - (qm[i][0] * it[k] + it[i] * qm[k][0]) / iw
+                        + it[i] * it[k] * iw_m / (iw * iw);
+                }
+            }
         }
-        ReducedDynamics { inertia, inertia_derivatives }
-    }
-
-    /// The reduced joint-space inertia `H*(θ)` (n×n, kg m², symmetric positive definite):
-    /// `T = ½ θ̇ᵀ H* θ̇` is the kinetic energy of the whole robot when its linear and angular
-    /// momentum are zero. Independent of `φ0`. Panics unless `joints.len() == dof()`.
-    pub fn reduced_inertia(&self, joints: &[f64]) -> DMatrix<f64> {
-        self.reduced_dynamics(joints).inertia
+        Terms { n, h, dh }
     }
 
     /// `D_jl = I_j δ_jl + w_jl cos(φ_j − φ_l)` and `E_jl = −w_jl sin(φ_j − φ_l)` over the
@@ -197,8 +243,287 @@ pub fn joint_torques(
             return Err(Error::NotFinite { what: what.into() });
         }
     }
-    let dynamics = robot.reduced_dynamics(&state.joints);
-    Ok(dynamics.torques(rates, accelerations).iter().copied().collect())
+    let tau = robot.reduced_terms(&state.joints).torques(rates, accelerations);
+    Ok(tau[..robot.dof()].to_vec())
+}
+
+/// The end-effector motion wanted at one instant, as derivatives in global time `t`:
+/// `X_d` (rad, m), `Ẋ_d` (rad/s, m/s), `Ẍ_d` (rad/s², m/s²), rows `(φ_e, x, y)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DesiredMotion {
+    pub pose: Pose,
+    pub velocity: [f64; 3],
+    pub acceleration: [f64; 3],
+}
+
+/// Joint rates and their exact time derivative under the planner's tracking law
+/// (three links), `(θ̇, θ̈)` in rad/s and rad/s².
+///
+/// Undamped (`damping = None`, or `κ ≥ κ0`): `θ̇ = J_g⁻¹ v`, `v = Ẋ_d + K (X_d − X_e)`, so
+/// `θ̈ = J_g⁻¹ (v̇ − J̇_g θ̇)`, `v̇ = Ẍ_d + K (Ẋ_d − J_g θ̇)`, with `J̇_g` exact
+/// ([`Robot::jacobian_rate`]).
+///
+/// Damped least squares (`damping = Some((κ0, λ²_m))`, Eqs. 39–40): `θ̇ = J_gᵀ w`,
+/// `A w = v`, `A = J_g J_gᵀ + Λ(κ)`, so `θ̈ = J̇_gᵀ w + J_gᵀ A⁻¹ (v̇ − Ȧ w)`,
+/// `Ȧ = J̇_g J_gᵀ + J_g J̇_gᵀ + Λ'(κ) κ̇`, `κ̇ = sgn(det J_g) tr(adj(J_g) J̇_g)`,
+/// `Λ'_i = −(λ²_m,i π / 2κ0) sin(π κ/κ0)` for `κ < κ0`.
+///
+/// The pose `X_e` is the virtual manipulator's ([`Robot::vm_pose`]), as in the planner. Errors:
+/// not three links, an invalid state, a singular `J_g` (undamped) or a non-finite result.
+pub fn tracking_motion(
+    robot: &Robot,
+    state: &State,
+    desired: &DesiredMotion,
+    gain: f64,
+    damping: Option<(f64, [f64; 3])>,
+) -> Result<([f64; 3], [f64; 3]), Error> {
+    use nalgebra::{Matrix3, Vector3};
+    robot.require_three_links()?;
+    robot.check_state(state)?;
+    let j = robot.jacobian3(state)?;
+    let pose = robot.vm_pose(state);
+    let xd = desired.pose;
+    let v = Vector3::from(desired.velocity)
+        + gain * Vector3::new(xd.attitude - pose.attitude, xd.x - pose.x, xd.y - pose.y);
+    let det = j.determinant();
+    let kappa = det.abs();
+    let lambda = match damping {
+        Some((k0, max)) => crate::planner::damping_factors(kappa, k0, max),
+        None => [0.0; 3],
+    };
+    let singular = || Error::Singular {
+        reason: format!("J_g is singular (κ = {kappa:e}); the tracking law has no rates here"),
+    };
+    let (rates, w, a_inv) = if lambda == [0.0; 3] {
+        let inv = j.try_inverse().ok_or_else(singular)?;
+        (inv * v, None, None)
+    } else {
+        let a = j * j.transpose() + Matrix3::from_diagonal(&Vector3::from(lambda));
+        let a_inv = a.try_inverse().ok_or_else(singular)?;
+        let w = a_inv * v;
+        (j.transpose() * w, Some(w), Some(a_inv))
+    };
+    let rates_arr = [rates[0], rates[1], rates[2]];
+    let jd = robot.jacobian_rate(state, &rates_arr).fixed_view::<3, 3>(0, 0).into_owned();
+    let vd =
+        Vector3::from(desired.acceleration) + gain * (Vector3::from(desired.velocity) - j * rates);
+    let acc = match (w, a_inv) {
+        (Some(w), Some(a_inv)) => {
+            let (k0, max) = damping.expect("damped branch");
+            // d det/dt = tr(adj(J) J̇) = det · tr(J⁻¹ J̇) without inverting a near-singular J.
+            let adj = adjugate3(&j);
+            let ddet = (adj * jd).trace();
+            let dkappa = det.signum() * ddet;
+            let shape_rate = if kappa < k0 {
+                -0.5 * std::f64::consts::PI / k0 * (std::f64::consts::PI * kappa / k0).sin()
+            } else {
+                0.0
+            };
+            let dlambda = Vector3::from(max.map(|m| m * shape_rate * dkappa));
+            let da = jd * j.transpose() + j * jd.transpose() + Matrix3::from_diagonal(&dlambda);
+            jd.transpose() * w + j.transpose() * (a_inv * (vd - da * w))
+        }
+        _ => {
+            let inv = j.try_inverse().ok_or_else(singular)?;
+            inv * (vd - jd * rates)
+        }
+    };
+    let acc = [acc[0], acc[1], acc[2]];
+    if !(rates_arr.iter().chain(&acc).all(|x| x.is_finite())) {
+        return Err(Error::NotFinite { what: "tracking joint rates or accelerations".into() });
+    }
+    Ok((rates_arr, acc))
+}
+
+/// `adj(M)` of a 3×3 matrix (`M adj(M) = det M · 1`).
+fn adjugate3(m: &nalgebra::Matrix3<f64>) -> nalgebra::Matrix3<f64> {
+    nalgebra::Matrix3::from_fn(|r, c| {
+        // adj_rc = cofactor C_cr = (−1)^{c+r} minor_cr.
+        let rows: Vec<usize> = (0..3).filter(|&i| i != c).collect();
+        let cols: Vec<usize> = (0..3).filter(|&i| i != r).collect();
+        let minor = m[(rows[0], cols[0])] * m[(rows[1], cols[1])]
+            - m[(rows[0], cols[1])] * m[(rows[1], cols[0])];
+        if (r + c) % 2 == 0 { minor } else { -minor }
+    })
+}
+
+/// A phase boundary of a plan (e.g. a QSM trigger or resume) and what the motion does across
+/// it. Today's QSM steps the joint rates there; a C¹ plan does not.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RateStep {
+    /// Index of the first record after the boundary.
+    pub record: usize,
+    /// Global time of that record, s.
+    pub t: f64,
+    /// `Δθ̇` between the two records, rad/s.
+    pub rate_change: [f64; 3],
+    /// The chord acceleration `Δθ̇/Δt` over the boundary interval, rad/s² — what a controller
+    /// sampling at the plan's step must deliver to follow the recorded rates.
+    pub chord_acceleration: [f64; 3],
+    /// The torque of that chord, `H* Δθ̇/Δt + c*` at the interval's mid state and mean rates, N·m.
+    pub chord_torques: [f64; 3],
+    /// `H* Δθ̇`, the joint-torque impulse a true rate step needs, N·m·s.
+    pub impulse: [f64; 3],
+}
+
+/// Joint accelerations and torques along a plan ([`plan_dynamics`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanDynamics {
+    /// `θ̈` per record, rad/s².
+    pub accelerations: Vec<[f64; 3]>,
+    /// `τ = H* θ̈ + c*` per record, N·m.
+    pub torques: Vec<[f64; 3]>,
+    /// Every phase boundary, in order.
+    pub steps: Vec<RateStep>,
+    /// Largest `|Δθ̇_i/Δt|` over all consecutive record pairs, rad/s².
+    max_chord: f64,
+}
+
+fn max_abs<'a>(values: impl Iterator<Item = &'a [f64; 3]>) -> f64 {
+    values.flat_map(|v| v.iter()).fold(0.0, |m: f64, v| m.max(v.abs()))
+}
+
+impl PlanDynamics {
+    /// Peak `|θ̈_i|`, rad/s²: over the records and over every sample interval's chord
+    /// `|Δθ̇_i|/Δt` (so a rate step shows as `Δθ̇/h`, never as a small number).
+    pub fn max_joint_accel(&self) -> f64 {
+        max_abs(self.accelerations.iter()).max(self.max_chord)
+    }
+    /// Peak `|τ_i|`, N·m: over the records and the chord torques of the phase boundaries.
+    pub fn max_joint_torque(&self) -> f64 {
+        max_abs(self.torques.iter()).max(max_abs(self.steps.iter().map(|s| &s.chord_torques)))
+    }
+    /// Peak `|τ_i|` over the records only (each phase's own smooth motion), N·m.
+    pub fn max_record_torque(&self) -> f64 {
+        max_abs(self.torques.iter())
+    }
+    /// Largest joint-torque impulse `|H* Δθ̇|_i` at a phase boundary, N·m·s.
+    pub fn max_impulse(&self) -> f64 {
+        max_abs(self.steps.iter().map(|s| &s.impulse))
+    }
+}
+
+/// `d/dt` at `x` of the quadratic through `(t_a, t_b, t_c)`: Lagrange weights.
+fn derivative_weights(t: [f64; 3], x: f64) -> [f64; 3] {
+    let [a, b, c] = t;
+    [
+        ((x - b) + (x - c)) / ((a - b) * (a - c)),
+        ((x - a) + (x - c)) / ((b - a) * (b - c)),
+        ((x - a) + (x - b)) / ((c - a) * (c - b)),
+    ]
+}
+
+/// The stencil for record `k` inside `lo..hi`: neighbours at least `gap` apart in time
+/// (closer ones are the same instant to rounding). Central if possible, else one-sided; two
+/// points give the chord. `None` with fewer than two distinct times.
+fn stencil(t: &[f64], k: usize, lo: usize, hi: usize, gap: f64) -> Option<Vec<usize>> {
+    let before = |from: usize, at: f64| (lo..from).rev().find(|&j| at - t[j] >= gap);
+    let after = |from: usize, at: f64| (from + 1..hi).find(|&j| t[j] - at >= gap);
+    match (before(k, t[k]), after(k, t[k])) {
+        (Some(a), Some(b)) => Some(vec![a, k, b]),
+        (None, Some(b)) => Some(match after(b, t[b]) {
+            Some(c) => vec![k, b, c],
+            None => vec![k, b],
+        }),
+        (Some(a), None) => Some(match before(a, t[a]) {
+            Some(z) => vec![z, a, k],
+            None => vec![a, k],
+        }),
+        (None, None) => None,
+    }
+}
+
+/// Joint accelerations and torques for every record of a three-link `plan` of `robot`.
+///
+/// Accelerations are differentiated from the recorded joint rates — the exact commanded rates
+/// at each sample — by the second-order three-point rule on the (possibly uneven) sample
+/// times, central inside each phase (a maximal run of records with the same [`crate::planner::Phase`]) and
+/// one-sided at its ends, so a rate step at a trigger or resume never smears into the
+/// neighbouring phase. This does not depend on how the planner made the rates (tracking law,
+/// damping, path clock, time law). On smooth motion its error is `h²/6 · |d³θ̇/dt³|`; measured
+/// against the exact accelerations ([`tracking_motion`],
+/// [`crate::reconfigure::Reconfiguration::motion_at`]) on the paper plans at `h` = 1 ms it is
+/// below 1e-4 of the peak acceleration (tests/plan_dynamics.rs: ≈ 5e-5 in the reconfigurations,
+/// 9e-5 in DLS tracking, 4e-6 in QSM tracking). Where `θ̈` jumps or has a kink inside a phase
+/// (the corners of a trapezoidal path, the DLS damping switching on at `κ0`, a switch of the
+/// fastest joint in a rate-optimal reconfiguration) the record there gets a value between the
+/// two sides — never outside them, so a declared acceleration limit met on both sides is met
+/// by the record too (a wider, higher-order stencil would overshoot there).
+///
+/// Torques are exact for those accelerations: `τ = H*(θ) θ̈ + c*(θ, θ̇)` at each record.
+/// Each phase boundary is reported as a [`RateStep`].
+///
+/// Errors: a robot without three links, or a plan without two records at distinct times.
+pub fn plan_dynamics(robot: &Robot, plan: &Plan) -> Result<PlanDynamics, Error> {
+    robot.require_three_links()?;
+    let recs = &plan.records;
+    let t: Vec<f64> = recs.iter().map(|r| r.t).collect();
+    // Samples closer than this are the same instant to rounding (e.g. a reconfiguration's
+    // final sample a few ulps after the last full step).
+    let gap = 1e-3 * plan.options.step;
+    let mut accelerations = Vec::with_capacity(recs.len());
+    let mut lo = 0;
+    while lo < recs.len() {
+        let mut hi = lo + 1;
+        while hi < recs.len() && recs[hi].phase == recs[lo].phase {
+            hi += 1;
+        }
+        for k in lo..hi {
+            // A phase of a single instant borrows its neighbours.
+            let idx = stencil(&t, k, lo, hi, gap)
+                .or_else(|| stencil(&t, k, 0, recs.len(), gap))
+                .ok_or_else(|| Error::InvalidArgument {
+                    what: "plan dynamics need at least two records at distinct times".into(),
+                })?;
+            let mut acc = [0.0; 3];
+            if idx.len() == 2 {
+                let (a, b) = (idx[0], idx[1]);
+                for i in 0..3 {
+                    acc[i] = (recs[b].rates[i] - recs[a].rates[i]) / (t[b] - t[a]);
+                }
+            } else {
+                let w = derivative_weights([t[idx[0]], t[idx[1]], t[idx[2]]], t[k]);
+                for i in 0..3 {
+                    acc[i] = (0..3).map(|p| w[p] * recs[idx[p]].rates[i]).sum();
+                }
+            }
+            accelerations.push(acc);
+        }
+        lo = hi;
+    }
+    let torques: Vec<[f64; 3]> = recs
+        .iter()
+        .zip(&accelerations)
+        .map(|(r, a)| {
+            let tau = robot.reduced_terms(&r.joints).torques(&r.rates, a);
+            [tau[0], tau[1], tau[2]]
+        })
+        .collect();
+    let mut steps = Vec::new();
+    let mut max_chord: f64 = 0.0;
+    for k in 1..recs.len() {
+        let (a, b) = (&recs[k - 1], &recs[k]);
+        let dt = (t[k] - t[k - 1]).max(gap);
+        let rate_change = [0, 1, 2].map(|i| b.rates[i] - a.rates[i]);
+        let chord = rate_change.map(|d| d / dt);
+        max_chord = chord.iter().fold(max_chord, |m, v| m.max(v.abs()));
+        if a.phase != b.phase {
+            let mid = [0, 1, 2].map(|i| 0.5 * (a.joints[i] + b.joints[i]));
+            let mean = [0, 1, 2].map(|i| 0.5 * (a.rates[i] + b.rates[i]));
+            let tau = robot.reduced_terms(&mid).torques(&mean, &chord);
+            let h = robot.reduced_terms(&b.joints).h;
+            let impulse = [0, 1, 2].map(|i| (0..3).map(|c| h[i][c] * rate_change[c]).sum());
+            steps.push(RateStep {
+                record: k,
+                t: b.t,
+                rate_change,
+                chord_acceleration: chord,
+                chord_torques: [tau[0], tau[1], tau[2]],
+                impulse,
+            });
+        }
+    }
+    Ok(PlanDynamics { accelerations, torques, steps, max_chord })
 }
 
 #[cfg(test)]
@@ -252,6 +577,19 @@ mod tests {
             let fd = (r.reduced_inertia(&up) - r.reduced_inertia(&down)) / (2.0 * h);
             let err = (&fd - &dynamics.inertia_derivatives[m]).amax();
             assert!(err < 1e-6 * (1.0 + fd.amax()), "m = {m}: {err}");
+        }
+    }
+
+    #[test]
+    fn matrix_form_equals_stack_form() {
+        // The public DMatrix form and the allocation-free form behind joint_torques.
+        let r = Robot::paper();
+        let s = State::new(0.2, vec![1.1, -0.4, 2.5]);
+        let (v, a) = ([0.3, -0.9, 0.5], [1.5, 0.2, -0.7]);
+        let m = r.reduced_dynamics(&s.joints).torques(&v, &a);
+        let t = joint_torques(&r, &s, &v, &a).unwrap();
+        for i in 0..3 {
+            assert!((m[i] - t[i]).abs() < 1e-9 * (1.0 + t[i].abs()), "{m} vs {t:?}");
         }
     }
 

@@ -360,6 +360,59 @@ impl Robot {
         Matrix3xX::from_fn(f.n, |r, c| cols[c][r])
     }
 
+    /// `J̇_g = dJ_g/dt` (3×n) along the zero-momentum motion with joint rates `θ̇` (rad/s; the
+    /// base turns at `φ̇0` of Eq. 10), exact. With `r_i = I_θi/I_ω` and the columns of
+    /// [`Robot::jacobian`], `(1 − r_i, P_i − r_i P_0)`:
+    ///
+    /// `ṙ_i = (İ_θi − r_i İ_ω)/I_ω`, `İ_θi = Σ_{j≥i} Ḣ_j`, `İ_ω = Σ_j Ḣ_j`,
+    /// `Ḣ_j = −Σ_l w_jl sin(φ_j − φ_l)(φ̇_j − φ̇_l)`, `Ṗ_i = −Σ_{j≥i} b̂/L̂_j φ̇_j u_j`,
+    ///
+    /// so column `i` of `J̇_g` is `(−ṙ_i, Ṗ_i − ṙ_i P_0 − r_i Ṗ_0)` (1/s per rad/s).
+    /// Panics unless `joint_rates.len() == dof()`.
+    pub fn jacobian_rate(&self, state: &State, joint_rates: &[f64]) -> Matrix3xX<f64> {
+        let f = self.frame(state.base_attitude, &state.joints);
+        let n = f.n;
+        assert_eq!(joint_rates.len(), n, "{} joint rates for {n} joints", joint_rates.len());
+        let (iw, it) = self.momentum_terms(&f);
+        // Absolute rates φ̇_j, φ̇0 from zero angular momentum.
+        let mut w = [0.0; MAX_BODIES];
+        w[0] = -(1..=n).map(|i| it[i] * joint_rates[i - 1]).sum::<f64>() / iw;
+        for j in 1..=n {
+            w[j] = w[j - 1] + joint_rates[j - 1];
+        }
+        let mut dh = [0.0; MAX_BODIES];
+        for j in 0..=n {
+            for l in 0..=n {
+                let sin = f.s[j] * f.c[l] - f.c[j] * f.s[l];
+                dh[j] -= self.w[j][l] * sin * (w[j] - w[l]);
+            }
+        }
+        // Suffix sums: İ_θi (index i), İ_ω (index 0); P_i, Ṗ_i likewise.
+        let (mut dit, mut p, mut dp) =
+            ([0.0; MAX_BODIES], [[0.0; 2]; MAX_BODIES], [[0.0; 2]; MAX_BODIES]);
+        let (mut acc, mut pa, mut dpa) = (0.0, [0.0; 2], [0.0; 2]);
+        for j in (0..=n).rev() {
+            acc += dh[j];
+            dit[j] = acc;
+            pa = [pa[0] - self.vm[j] * f.s[j], pa[1] + self.vm[j] * f.c[j]];
+            dpa = [dpa[0] - self.vm[j] * w[j] * f.c[j], dpa[1] - self.vm[j] * w[j] * f.s[j]];
+            p[j] = pa;
+            dp[j] = dpa;
+        }
+        Matrix3xX::from_fn(n, |row, col| {
+            let i = col + 1;
+            let r = it[i] / iw;
+            let dr = (dit[i] - r * dit[0]) / iw;
+            match row {
+                0 => -dr,
+                _ => {
+                    let c = row - 1;
+                    dp[i][c] - dr * p[0][c] - r * dp[0][c]
+                }
+            }
+        })
+    }
+
     /// `J_g` of a three-link robot as a fixed-size matrix (allocation-free).
     pub fn jacobian3(&self, state: &State) -> Result<Matrix3<f64>, Error> {
         self.require_three_links()?;

@@ -327,6 +327,76 @@ impl Reconfiguration {
     }
 }
 
+/// The joint motion of a reconfiguration at one instant ([`Reconfiguration::motion_at`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointMotion {
+    /// Path parameter `s ∈ [0, 1]`.
+    pub s: f64,
+    /// `θ(s)`, rad.
+    pub joints: Vec<f64>,
+    /// `θ̇ = θ'(s) ṡ`, rad/s.
+    pub rates: Vec<f64>,
+    /// `θ̈ = θ''(s) ṡ² + θ'(s) s̈`, rad/s².
+    pub accelerations: Vec<f64>,
+}
+
+impl Reconfiguration {
+    /// The exact joint motion at time `t` (s, since the start; clamped to `[0, duration]`):
+    /// `s(t)` from the time law, `θ' = Δ + Σ_k kπ a_k cos(kπs)`, `θ'' = −Σ_k (kπ)² a_k sin(kπs)`,
+    /// and the path speed
+    /// - rate-optimal: `ṡ = ω_max/σ(s)`, `σ = max_i |θ'_i| = sgn(θ'_f) θ'_f` for the fastest
+    ///   joint `f`, so `s̈ = (dṡ/ds) ṡ = −ṡ² σ'/σ` with `σ' = sgn(θ'_f) θ''_f` (at a switch of the
+    ///   fastest joint `s̈` jumps; the value there is that of the joint found fastest at `s`);
+    /// - uniform: `ṡ = 1/T`, `s̈ = 0`.
+    ///
+    /// The joint rates equal those of [`Reconfiguration::sample`] at the same time.
+    pub fn motion_at(&self, t: f64) -> JointMotion {
+        let n = self.n();
+        let t = t.clamp(0.0, self.duration);
+        let s = if t >= self.duration { 1.0 } else { self.path_parameter(t, f64::NAN) };
+        let mut q = vec![0.0; n];
+        let mut d = vec![0.0; n];
+        let mut dd = vec![0.0; n];
+        self.joints(s, &mut q);
+        self.rates(s, &mut d);
+        path_curvature(&self.delta, &self.coeffs, self.harmonics, s, &mut dd);
+        let (ds, dds) = match self.scaling {
+            _ if self.duration <= 0.0 => (0.0, 0.0),
+            TimeScaling::Uniform => (1.0 / self.duration, 0.0),
+            TimeScaling::RateOptimal => {
+                let f = self.fastest_joint(s);
+                let sigma = d[f].abs();
+                if sigma > 0.0 {
+                    let ds = self.max_joint_rate / sigma;
+                    let dsigma = d[f].signum() * dd[f];
+                    (ds, -ds * ds * dsigma / sigma)
+                } else {
+                    (0.0, 0.0)
+                }
+            }
+        };
+        JointMotion {
+            s,
+            rates: d.iter().map(|v| v * ds).collect(),
+            accelerations: (0..n).map(|i| dd[i] * ds * ds + d[i] * dds).collect(),
+            joints: q,
+        }
+    }
+}
+
+/// `θ''(s) = −Σ_k (kπ)² a_k sin(kπs)` (the linear part has no curvature).
+fn path_curvature(delta: &[f64], a: &[f64], harmonics: usize, s: f64, out: &mut [f64]) {
+    let n = delta.len();
+    out[..n].fill(0.0);
+    for k in 1..=harmonics {
+        let w = k as f64 * PI;
+        let sk = (w * s).sin();
+        for i in 0..n {
+            out[i] -= a[(k - 1) * n + i] * w * w * sk;
+        }
+    }
+}
+
 impl JointPath for Reconfiguration {
     fn joints(&self, s: f64, out: &mut [f64]) {
         path_joints(&self.start.joints, &self.delta, &self.coeffs, self.harmonics, s, out);
