@@ -49,6 +49,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let rows: Vec<Vec<f64>> =
         (0..3).map(|r| (0..robot.dof()).map(|c| jac[(r, c)]).collect()).collect();
     let vl = robot.virtual_lengths();
+    let inertia = robot.reduced_inertia(&state.joints);
+    let inertia_rows: Vec<Vec<f64>> =
+        inertia.row_iter().map(|r| r.iter().copied().collect()).collect();
 
     match args.format {
         Format::Json => {
@@ -61,6 +64,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 "kappa": det.map(f64::abs),
                 "momentum_row": { "base": row.base, "joints": row.joints },
                 "virtual_lengths": vl,
+                "reduced_inertia": inertia_rows,
             });
             print!("{}", crate::output::json_text(&value));
         }
@@ -103,6 +107,17 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 "virtual lengths (m): b̂0 = {:.6}, L̂ = [{}]",
                 vl[0],
                 vl[1..].iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", ")
+            );
+            println!(
+                "reduced inertia H* (kg m², zero momentum; τ = H* θ̈ + c*): [{}]",
+                inertia_rows
+                    .iter()
+                    .map(|r| format!(
+                        "[{}]",
+                        r.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", ")
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
         }
     }

@@ -127,11 +127,13 @@ pub fn output_files(plan: &Plan) -> Vec<String> {
 /// Writes `dir/trajectory.csv`, `dir/summary.json` and the figures; returns the summary.
 pub fn write_outputs(dir: &Path, label: &str, scenario: &Scenario, plan: &Plan) -> Result<Value> {
     ensure_dir(dir)?;
-    write_atomic(&dir.join("trajectory.csv"), trajectory_csv(plan).as_bytes())?;
+    let dynamics = ffsr::dynamics::plan_dynamics(&scenario.robot, plan)?;
+    write_atomic(&dir.join("trajectory.csv"), trajectory_csv(plan, &dynamics.torques).as_bytes())?;
     for (stem, fig) in crate::plan_figures::figures(scenario, plan) {
         crate::plot::save(&fig, dir, &stem)?;
     }
-    let summary = summary_json(label, scenario, plan);
+    let mut summary = summary_json(label, scenario, plan);
+    add_dynamics_json(&mut summary, &dynamics);
     write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
     Ok(summary)
 }
@@ -158,15 +160,17 @@ pub fn csv_header(n: usize) -> String {
         cols.push(c.into());
     }
     cols.extend((1..=n).map(|i| format!("damping{i}")));
+    cols.extend((1..=n).map(|i| format!("torque{i}_nm")));
     cols.join(",")
 }
 
 /// One row per record; floats in Rust's shortest round-trip form (full precision).
-pub fn trajectory_csv(plan: &Plan) -> String {
+/// `torques`: the joint torques of each record, N·m ([`ffsr::dynamics::plan_dynamics`]).
+pub fn trajectory_csv(plan: &Plan, torques: &[[f64; 3]]) -> String {
     let mut out = String::with_capacity(plan.records.len() * 400);
     out.push_str(&csv_header(3));
     out.push('\n');
-    for r in &plan.records {
+    for (r, tau) in plan.records.iter().zip(torques) {
         let d = f64::to_degrees;
         let _ = write!(out, "{:?},{:?},{}", r.t, r.tau, r.phase.name());
         let mut num = |v: f64| {
@@ -187,6 +191,7 @@ pub fn trajectory_csv(plan: &Plan) -> String {
         num(r.error[1]);
         num(r.error[2]);
         r.damping.iter().for_each(|v| num(*v));
+        tau.iter().for_each(|v| num(*v));
         out.push('\n');
     }
     out
@@ -279,6 +284,18 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
         "records": plan.records.len(),
         "files": output_files(plan),
     })
+}
+
+/// Adds the free-floating inverse dynamics of the plan to its summary:
+/// `max_joint_accel_deg_s2` (records and every sample interval's chord `|Δθ̇|/Δt`, so a rate
+/// step counts as `Δθ̇/h`), `max_joint_torque_nm` (records and the chord torques of phase
+/// boundaries) and `max_joint_impulse_nm_s` (`|H* Δθ̇|` at phase boundaries; 0 for C¹ motion).
+pub fn add_dynamics_json(summary: &mut Value, dynamics: &ffsr::dynamics::PlanDynamics) {
+    if let Some(map) = summary.as_object_mut() {
+        map.insert("max_joint_accel_deg_s2".into(), json!(dynamics.max_joint_accel().to_degrees()));
+        map.insert("max_joint_torque_nm".into(), json!(dynamics.max_joint_torque()));
+        map.insert("max_joint_impulse_nm_s".into(), json!(dynamics.max_impulse()));
+    }
 }
 
 /// The human-readable summary.

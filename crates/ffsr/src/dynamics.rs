@@ -169,9 +169,11 @@ impl Robot {
         // Reuse the momentum row of Eq. 10 for I_θ and I_ω (they equal Q[i][0] and Q[0][0]).
         let (iw, it) = self.momentum_terms(&f);
         let mut h = [[0.0; MAX_BODIES]; MAX_BODIES];
+        // Upper triangle, mirrored: H* is symmetric to the last bit.
         for i in 1..=n {
-            for k in 1..=n {
+            for k in i..=n {
                 h[i - 1][k - 1] = q[i][k] - it[i] * it[k] / iw;
+                h[k - 1][i - 1] = h[i - 1][k - 1];
             }
         }
         let mut dh = [[[0.0; MAX_BODIES]; MAX_BODIES]; MAX_LINKS];
@@ -190,9 +192,10 @@ impl Robot {
             let qm = suffix_sums(&dm, nb);
             let iw_m = qm[0][0];
             for i in 1..=n {
-                for k in 1..=n {
+                for k in i..=n {
                     dh[m - 1][i - 1][k - 1] = qm[i][k] - (qm[i][0] * it[k] + it[i] * qm[k][0]) / iw
                         + it[i] * it[k] * iw_m / (iw * iw);
+                    dh[m - 1][k - 1][i - 1] = dh[m - 1][i - 1][k - 1];
                 }
             }
         }

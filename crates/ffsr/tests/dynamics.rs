@@ -336,7 +336,7 @@ proptest! {
         prop_assert!((t - body).abs() <= 1e-7 * body.max(1e-300) + 1e-12 * d.inertia.amax(),
             "{t} vs {body}");
         let h = &d.inertia;
-        prop_assert!((h - h.transpose()).amax() <= 1e-12 * h.amax());
+        prop_assert!(h == &h.transpose(), "H* must be exactly symmetric");
         prop_assert!(h.clone().cholesky().is_some(), "H* not positive definite: {h}");
         // φ0 only enters through the state; the torques must not see it.
         let acc = vec![0.5; n];
