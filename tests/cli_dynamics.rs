@@ -3,6 +3,9 @@
 //! against the written numbers themselves by independent routes (the work–energy identity on
 //! the CSV, chords of the rate columns, a two-link closed form).
 
+// Index loops mirror the matrix indices.
+#![allow(clippy::needless_range_loop)]
+
 use serde_json::Value;
 use std::process::Command;
 
