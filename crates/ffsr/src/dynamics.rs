@@ -55,37 +55,16 @@ fn suffix_sums(x: &Square, nb: usize) -> Square {
     q
 }
 
-/// `H*` and `∂H*/∂θ_m` on stack arrays (indices `0..n` for the joints `1..n`).
-struct Terms {
-    n: usize,
-    h: Square,
-    dh: [Square; MAX_LINKS],
-}
-
-impl Terms {
-    /// `τ = H* θ̈ + c*`, `c*_i = Σ_m θ̇_m (∂_m H* θ̇)_i − ½ θ̇ᵀ ∂_i H* θ̇`.
-    fn torques(&self, rates: &[f64], acc: &[f64]) -> [f64; MAX_LINKS] {
-        let n = self.n;
-        let mut tau = [0.0; MAX_LINKS];
-        for i in 0..n {
-            tau[i] = (0..n).map(|k| self.h[i][k] * acc[k]).sum();
-        }
-        for m in 0..n {
-            let dm = &self.dh[m];
-            let mut dv = [0.0; MAX_LINKS];
-            for i in 0..n {
-                dv[i] = (0..n).map(|k| dm[i][k] * rates[k]).sum();
-            }
-            let quad: f64 = (0..n).map(|i| rates[i] * dv[i]).sum();
-            // Ḣ* θ̇ = Σ_m θ̇_m ∂_m H* θ̇ …
-            for i in 0..n {
-                tau[i] += rates[m] * dv[i];
-            }
-            // … minus ∂T*/∂θ_m = ½ θ̇ᵀ ∂_m H* θ̇.
-            tau[m] -= 0.5 * quad;
-        }
-        tau
+/// `τ += Ḣ*θ̇ − ∂T*/∂θ` contribution of one `∂H*/∂θ_m` (index `m`, 0-based):
+/// `τ_i += θ̇_m (∂_m H* θ̇)_i` and `τ_m −= ½ θ̇ᵀ ∂_m H* θ̇`.
+fn add_velocity_terms(n: usize, m: usize, dm: &Square, rates: &[f64], tau: &mut [f64]) {
+    let mut quad = 0.0;
+    for i in 0..n {
+        let dv: f64 = (0..n).map(|k| dm[i][k] * rates[k]).sum();
+        quad += rates[i] * dv;
+        tau[i] += rates[m] * dv;
     }
+    tau[m] -= 0.5 * quad;
 }
 
 /// The reduced inertia `H*(θ)` and its exact partial derivatives `∂H*/∂θ_m` at one joint
@@ -142,14 +121,12 @@ impl Robot {
     ///
     /// Panics unless `joints.len() == dof()` (like the other unchecked kinematics entry points).
     pub fn reduced_dynamics(&self, joints: &[f64]) -> ReducedDynamics {
-        let t = self.reduced_terms(joints);
-        let n = t.n;
-        ReducedDynamics {
-            inertia: DMatrix::from_fn(n, n, |r, c| t.h[r][c]),
-            inertia_derivatives: (0..n)
-                .map(|m| DMatrix::from_fn(n, n, |r, c| t.dh[m][r][c]))
-                .collect(),
-        }
+        let n = self.dof();
+        let mut inertia_derivatives = Vec::with_capacity(n);
+        let h = self.reduced_terms(joints, |_, dm| {
+            inertia_derivatives.push(DMatrix::from_fn(n, n, |r, c| dm[r][c]));
+        });
+        ReducedDynamics { inertia: DMatrix::from_fn(n, n, |r, c| h[r][c]), inertia_derivatives }
     }
 
     /// The reduced joint-space inertia `H*(θ)` (n×n, kg m², symmetric positive definite):
@@ -159,7 +136,9 @@ impl Robot {
         self.reduced_dynamics(joints).inertia
     }
 
-    fn reduced_terms(&self, joints: &[f64]) -> Terms {
+    /// Returns `H*` (indices `0..n`) and hands each `∂H*/∂θ_m` to `visit(m − 1, ·)` in turn
+    /// (one matrix at a time on the stack: the torques need no more).
+    fn reduced_terms(&self, joints: &[f64], mut visit: impl FnMut(usize, &Square)) -> Square {
         // φ0 does not enter D, so the frame is taken at φ0 = 0.
         let f = self.frame(0.0, joints);
         let n = f.n;
@@ -176,7 +155,7 @@ impl Robot {
                 h[k - 1][i - 1] = h[i - 1][k - 1];
             }
         }
-        let mut dh = [[[0.0; MAX_BODIES]; MAX_BODIES]; MAX_LINKS];
+        let mut dh = [[0.0; MAX_BODIES]; MAX_BODIES];
         let mut dm = [[0.0; MAX_BODIES]; MAX_BODIES];
         for m in 1..=n {
             // ∂D_jl/∂θ_m = E_jl ([m ≤ j] − [m ≤ l]): nonzero only across the cut at m.
@@ -193,13 +172,25 @@ impl Robot {
             let iw_m = qm[0][0];
             for i in 1..=n {
                 for k in i..=n {
-                    dh[m - 1][i - 1][k - 1] = qm[i][k] - (qm[i][0] * it[k] + it[i] * qm[k][0]) / iw
+                    dh[i - 1][k - 1] = qm[i][k] - (qm[i][0] * it[k] + it[i] * qm[k][0]) / iw
                         + it[i] * it[k] * iw_m / (iw * iw);
-                    dh[m - 1][k - 1][i - 1] = dh[m - 1][i - 1][k - 1];
+                    dh[k - 1][i - 1] = dh[i - 1][k - 1];
                 }
             }
+            visit(m - 1, &dh);
         }
-        Terms { n, h, dh }
+        h
+    }
+
+    /// `τ = H* θ̈ + c*(θ, θ̇)` on the stack (entries `0..n`).
+    fn torques_at(&self, joints: &[f64], rates: &[f64], acc: &[f64]) -> [f64; MAX_LINKS] {
+        let n = self.dof();
+        let mut tau = [0.0; MAX_LINKS];
+        let h = self.reduced_terms(joints, |m, dm| add_velocity_terms(n, m, dm, rates, &mut tau));
+        for i in 0..n {
+            tau[i] += (0..n).map(|k| h[i][k] * acc[k]).sum::<f64>();
+        }
+        tau
     }
 
     /// `D_jl = I_j δ_jl + w_jl cos(φ_j − φ_l)` and `E_jl = −w_jl sin(φ_j − φ_l)` over the
@@ -246,7 +237,7 @@ pub fn joint_torques(
             return Err(Error::NotFinite { what: what.into() });
         }
     }
-    let tau = robot.reduced_terms(&state.joints).torques(rates, accelerations);
+    let tau = robot.torques_at(&state.joints, rates, accelerations);
     Ok(tau[..robot.dof()].to_vec())
 }
 
@@ -498,7 +489,7 @@ pub fn plan_dynamics(robot: &Robot, plan: &Plan) -> Result<PlanDynamics, Error> 
         .iter()
         .zip(&accelerations)
         .map(|(r, a)| {
-            let tau = robot.reduced_terms(&r.joints).torques(&r.rates, a);
+            let tau = robot.torques_at(&r.joints, &r.rates, a);
             [tau[0], tau[1], tau[2]]
         })
         .collect();
@@ -513,8 +504,8 @@ pub fn plan_dynamics(robot: &Robot, plan: &Plan) -> Result<PlanDynamics, Error> 
         if a.phase != b.phase {
             let mid = [0, 1, 2].map(|i| 0.5 * (a.joints[i] + b.joints[i]));
             let mean = [0, 1, 2].map(|i| 0.5 * (a.rates[i] + b.rates[i]));
-            let tau = robot.reduced_terms(&mid).torques(&mean, &chord);
-            let h = robot.reduced_terms(&b.joints).h;
+            let tau = robot.torques_at(&mid, &mean, &chord);
+            let h = robot.reduced_terms(&b.joints, |_, _| {});
             let impulse = [0, 1, 2].map(|i| (0..3).map(|c| h[i][c] * rate_change[c]).sum());
             steps.push(RateStep {
                 record: k,
