@@ -431,18 +431,20 @@ fn stencil(t: &[f64], k: usize, lo: usize, hi: usize, gap: f64) -> Option<Vec<us
 ///
 /// Accelerations are differentiated from the recorded joint rates — the exact commanded rates
 /// at each sample — by the second-order three-point rule on the (possibly uneven) sample
-/// times, central inside each phase (a maximal run of records with the same [`crate::planner::Phase`]) and
-/// one-sided at its ends, so a rate step at a trigger or resume never smears into the
-/// neighbouring phase. This does not depend on how the planner made the rates (tracking law,
-/// damping, path clock, time law). On smooth motion its error is `h²/6 · |d³θ̇/dt³|`; measured
-/// against the exact accelerations ([`tracking_motion`],
+/// times, central inside each phase (a maximal run of records with the same
+/// [`crate::planner::Phase`]) and one-sided at its ends, so a rate step at a trigger or resume
+/// never smears into the neighbouring phase. This does not depend on how the planner made the
+/// rates (tracking law, damping, path clock, time law). On smooth motion its error is
+/// `h²/6 · |d³θ̇/dt³|`; measured against the exact accelerations ([`tracking_motion`],
 /// [`crate::reconfigure::Reconfiguration::motion_at`]) on the paper plans at `h` = 1 ms it is
-/// below 1e-4 of the peak acceleration (tests/plan_dynamics.rs: ≈ 5e-5 in the reconfigurations,
-/// 9e-5 in DLS tracking, 4e-6 in QSM tracking). Where `θ̈` jumps or has a kink inside a phase
-/// (the corners of a trapezoidal path, the DLS damping switching on at `κ0`, a switch of the
-/// fastest joint in a rate-optimal reconfiguration) the record there gets a value between the
-/// two sides — never outside them, so a declared acceleration limit met on both sides is met
-/// by the record too (a wider, higher-order stencil would overshoot there).
+/// below 1e-4 of the peak acceleration (tests/plan_dynamics.rs: ≈ 5e-5 in the
+/// reconfigurations, 9e-5 in DLS tracking, 4e-6 in QSM tracking). Where `θ̈` jumps or has a
+/// kink inside a phase (the corners of a trapezoidal path, the DLS damping switching on at
+/// `κ0`, a switch of the fastest joint in a rate-optimal reconfiguration) the central rule
+/// gives the record there a convex combination of the two sides' chords — never outside them,
+/// so an acceleration limit met on both sides is met there too (a wider, higher-order stencil
+/// would overshoot). The one-sided rule at a phase end extrapolates: it can overshoot only if
+/// `θ̈` also jumps within two samples of that end.
 ///
 /// Torques are exact for those accelerations: `τ = H*(θ) θ̈ + c*(θ, θ̇)` at each record.
 /// Each phase boundary is reported as a [`RateStep`].
