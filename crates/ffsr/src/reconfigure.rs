@@ -339,6 +339,76 @@ impl Reconfiguration {
     }
 }
 
+/// The joint motion of a reconfiguration at one instant ([`Reconfiguration::motion_at`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointMotion {
+    /// Path parameter `s ∈ [0, 1]`.
+    pub s: f64,
+    /// `θ(s)`, rad.
+    pub joints: Vec<f64>,
+    /// `θ̇ = θ'(s) ṡ`, rad/s.
+    pub rates: Vec<f64>,
+    /// `θ̈ = θ''(s) ṡ² + θ'(s) s̈`, rad/s².
+    pub accelerations: Vec<f64>,
+}
+
+impl Reconfiguration {
+    /// The exact joint motion at time `t` (s, since the start; clamped to `[0, duration]`):
+    /// `s(t)` from the time law, `θ' = Δ + Σ_k kπ a_k cos(kπs)`, `θ'' = −Σ_k (kπ)² a_k sin(kπs)`,
+    /// and the path speed
+    /// - rate-optimal: `ṡ = ω_max/σ(s)`, `σ = max_i |θ'_i| = sgn(θ'_f) θ'_f` for the fastest
+    ///   joint `f`, so `s̈ = (dṡ/ds) ṡ = −ṡ² σ'/σ` with `σ' = sgn(θ'_f) θ''_f` (at a switch of the
+    ///   fastest joint `s̈` jumps; the value there is that of the joint found fastest at `s`);
+    /// - uniform: `ṡ = 1/T`, `s̈ = 0`.
+    ///
+    /// The joint rates equal those of [`Reconfiguration::sample`] at the same time.
+    pub fn motion_at(&self, t: f64) -> JointMotion {
+        let n = self.n();
+        let t = t.clamp(0.0, self.duration);
+        let s = if t >= self.duration { 1.0 } else { self.path_parameter(t, f64::NAN) };
+        let mut q = vec![0.0; n];
+        let mut d = vec![0.0; n];
+        let mut dd = vec![0.0; n];
+        self.joints(s, &mut q);
+        self.rates(s, &mut d);
+        path_curvature(&self.delta, &self.coeffs, self.harmonics, s, &mut dd);
+        let (ds, dds) = match self.scaling {
+            _ if self.duration <= 0.0 => (0.0, 0.0),
+            TimeScaling::Uniform => (1.0 / self.duration, 0.0),
+            TimeScaling::RateOptimal => {
+                let f = self.fastest_joint(s);
+                let sigma = d[f].abs();
+                if sigma > 0.0 {
+                    let ds = self.max_joint_rate / sigma;
+                    let dsigma = d[f].signum() * dd[f];
+                    (ds, -ds * ds * dsigma / sigma)
+                } else {
+                    (0.0, 0.0)
+                }
+            }
+        };
+        JointMotion {
+            s,
+            rates: d.iter().map(|v| v * ds).collect(),
+            accelerations: (0..n).map(|i| dd[i] * ds * ds + d[i] * dds).collect(),
+            joints: q,
+        }
+    }
+}
+
+/// `θ''(s) = −Σ_k (kπ)² a_k sin(kπs)` (the linear part has no curvature).
+fn path_curvature(delta: &[f64], a: &[f64], harmonics: usize, s: f64, out: &mut [f64]) {
+    let n = delta.len();
+    out[..n].fill(0.0);
+    for k in 1..=harmonics {
+        let w = k as f64 * PI;
+        let sk = (w * s).sin();
+        for i in 0..n {
+            out[i] -= a[(k - 1) * n + i] * w * w * sk;
+        }
+    }
+}
+
 impl JointPath for Reconfiguration {
     fn joints(&self, s: f64, out: &mut [f64]) {
         path_joints(&self.start.joints, &self.delta, &self.coeffs, self.harmonics, s, out);
@@ -512,7 +582,7 @@ fn solve_coefficients(
     let mut trial_grad = vec![0.0; m];
     let mut r = eval(&a, &mut grad);
     let mut iterations = 0;
-    let mut best = Solve { a: a.clone(), r, iterations: 0 };
+    let mut best = Solve { a: a.clone(), r, iterations: 0, optimal: false };
     let fail = |best: Solve, iterations: usize| Err(Solve { iterations, ..best });
     // Phase 1 hands over when |r| ≤ 1e-3 and its last step moved `a` by less than this
     // fraction; each failed Newton attempt divides it by 10.
@@ -553,7 +623,7 @@ fn solve_coefficients(
                 return fail(best, iterations);
             }
             if r.abs() < best.r.abs() {
-                best = Solve { a: a.clone(), r, iterations };
+                best = Solve { a: a.clone(), r, iterations, optimal: false };
             } else if iterations - best.iterations > STAGNATION {
                 // Cycling without getting closer: let the other strategies take over.
                 return fail(best, iterations);
@@ -563,10 +633,10 @@ fn solve_coefficients(
         // Phase 2: Newton on the KKT system in z = (a, μ).
         let (a0, r0, grad0) = (a.clone(), r, grad.clone());
         match kkt_newton(eval, w, &mut a, &mut grad, &mut r, &mut iterations, opts) {
-            Ok(()) => return Ok(Solve { a, r, iterations }),
+            Ok(()) => return Ok(Solve { a, r, iterations, optimal: true }),
             Err(()) => {
                 if r.is_finite() && r.abs() < best.r.abs() {
-                    best = Solve { a: a.clone(), r, iterations };
+                    best = Solve { a: a.clone(), r, iterations, optimal: false };
                 }
                 if iterations >= opts.max_iterations {
                     return fail(best, iterations);
@@ -589,6 +659,8 @@ struct Solve {
     a: Vec<f64>,
     r: f64,
     iterations: usize,
+    /// A converged KKT point (minimum energy), not only a feasible point.
+    optimal: bool,
 }
 
 /// Newton's method for the underdetermined equation `g(a) = wanted`: each step is the
@@ -605,12 +677,13 @@ fn project_feasible(
 ) -> Result<Solve, Solve> {
     let m = w.len();
     let Solve { mut a, mut iterations, .. } = from;
+    let optimal = false;
     let mut grad = vec![0.0; m];
     let mut trial_grad = vec![0.0; m];
     let mut r = eval(&a, &mut grad);
     for _ in 0..max_iterations {
         if r.abs() <= tolerance {
-            return Ok(Solve { a, r, iterations });
+            return Ok(Solve { a, r, iterations, optimal });
         }
         let gwg: f64 = grad.iter().zip(w).map(|(g, wk)| g * g / wk).sum();
         if !(gwg.is_finite() && gwg > 0.0) {
@@ -635,11 +708,8 @@ fn project_feasible(
             break;
         }
     }
-    if r.abs() <= tolerance {
-        Ok(Solve { a, r, iterations })
-    } else {
-        Err(Solve { a, r, iterations })
-    }
+    let out = Solve { a, r, iterations, optimal };
+    if r.abs() <= tolerance { Ok(out) } else { Err(out) }
 }
 
 /// One basis size, every strategy, from the warm start `warm` (coefficients of this basis):
@@ -669,7 +739,8 @@ fn solve_all_strategies(
     if !r0.is_finite() {
         return Err(best);
     }
-    let mut current = Solve { a: warm.to_vec(), r: r0, iterations: best.iterations };
+    let mut current =
+        Solve { a: warm.to_vec(), r: r0, iterations: best.iterations, optimal: false };
     let (mut lambda, mut dl) = (0.0f64, 0.125f64);
     while lambda < 1.0 {
         let next = (lambda + dl).min(1.0);
@@ -778,19 +849,44 @@ fn solve_growing(
     let mut warm: Vec<f64> = vec![0.0; opts.harmonics * n];
     let mut total = 0;
     let mut last = f64::NAN;
+    // A feasible but not optimal solution (found by projection or continuation): one larger
+    // basis is tried too, and the lower-energy of the two is kept.
+    let mut feasible: Option<(Solve, usize)> = None;
+    let energy = |s: &Solve, k: usize| {
+        s.a.iter().zip(energy_weights(k, n)).map(|(x, w)| w * x * x).sum::<f64>()
+    };
     for &k in &sizes {
         warm.resize(k * n, 0.0);
         match solve_checked(robot, start, delta, wanted, k, &warm, opts) {
             Ok(s) => {
-                let iterations = total + s.iterations;
-                return Ok((Solve { iterations, ..s }, k));
+                total += s.iterations;
+                let s = Solve { iterations: total, ..s };
+                match feasible.take() {
+                    Some((f, kf)) if energy(&f, kf) <= energy(&s, k) => {
+                        return Ok((Solve { iterations: total, ..f }, kf));
+                    }
+                    Some(_) => return Ok((s, k)),
+                    None if s.optimal => return Ok((s, k)),
+                    None => {
+                        // From rest again: the feasible point came from projection, and the
+                        // minimum-energy iteration converges better from zero than from it.
+                        warm.iter_mut().for_each(|x| *x = 0.0);
+                        feasible = Some((s, k));
+                    }
+                }
             }
             Err(best) => {
                 total += best.iterations;
                 last = best.r;
                 warm = best.a;
+                if let Some((f, kf)) = feasible.take() {
+                    return Ok((Solve { iterations: total, ..f }, kf));
+                }
             }
         }
+    }
+    if let Some((f, kf)) = feasible {
+        return Ok((Solve { iterations: total, ..f }, kf));
     }
     Err(Error::NoConvergence {
         what: format!(
@@ -948,7 +1044,7 @@ pub fn plan_reconfiguration(
         });
     }
     let delta: Vec<f64> = target.joints.iter().zip(&start.joints).map(|(b, a)| b - a).collect();
-    let (Solve { a, r, iterations }, k_max) =
+    let (Solve { a, r, iterations, .. }, k_max) =
         solve_growing(robot, start, &delta, wanted_change(start, target), opts)?;
 
     let mut plan = Reconfiguration {
