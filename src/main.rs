@@ -1,5 +1,15 @@
 //! `ffsr`: command-line front end of the ffsr library.
 
+/// `outln!(buf, …)`: a line of a command's stdout text into `buf` (a `String`); the text is
+/// written by `output::emit`, which reports a failed write instead of panicking like
+/// `println!`.
+macro_rules! outln {
+    ($o:expr, $($t:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($o, $($t)*);
+    }};
+}
+
 mod args;
 mod cmd;
 mod output;
@@ -70,7 +80,21 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    let cli = Cli::parse();
+    output::install_interrupt_cleanup();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version go to stdout, usage errors to stderr; a failed write of either
+        // is an error like any other.
+        Err(e) => {
+            return match e.print() {
+                Err(io) if io.kind() != std::io::ErrorKind::BrokenPipe => {
+                    fail(&anyhow::anyhow!("cannot write to standard output: {io}"))
+                }
+                _ if e.use_stderr() => ExitCode::from(2),
+                _ => ExitCode::SUCCESS,
+            };
+        }
+    };
     let result = match &cli.command {
         Command::Demo(a) => cmd::demo::run(a),
         Command::Eval(a) => cmd::eval::run(a),
@@ -82,9 +106,13 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(2)
-        }
+        Err(e) => fail(&e),
     }
+}
+
+/// `error: …` on stderr (a failing stderr cannot be reported anywhere), exit 2.
+fn fail(e: &anyhow::Error) -> ExitCode {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr(), "error: {e:#}");
+    ExitCode::from(2)
 }

@@ -4,7 +4,7 @@
 //! A [`Figure`] is one or more [`Panel`]s laid out on a grid; each panel is an x–y chart
 //! with line and point series. Every command builds its figures as data and calls [`save`].
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -294,22 +294,15 @@ pub fn svg_string(fig: &Figure) -> Result<String> {
     Ok(buf)
 }
 
-/// Writes `dir/stem.png` and `dir/stem.svg` (each atomically).
+/// Writes `dir/stem.png` and `dir/stem.svg` (each atomically, `crate::output`).
 pub fn save(fig: &Figure, dir: &Path, stem: &str) -> Result<()> {
     register_font();
     crate::output::ensure_dir(dir)?;
     let svg = svg_string(fig)?;
     crate::output::write_atomic(&dir.join(format!("{stem}.svg")), svg.as_bytes())?;
-    let png = dir.join(format!("{stem}.png"));
-    let tmp = dir.join(format!(".{stem}.tmp-{}.png", std::process::id()));
-    let drawn = draw_figure(BitMapBackend::new(&tmp, fig.size).into_drawing_area(), fig);
-    let result = drawn.and_then(|_| {
-        std::fs::rename(&tmp, &png).with_context(|| format!("cannot write {}", png.display()))
-    });
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    crate::output::write_atomic_via_path(&dir.join(format!("{stem}.png")), |tmp| {
+        draw_figure(BitMapBackend::new(tmp, fig.size).into_drawing_area(), fig)
+    })
 }
 
 #[cfg(test)]

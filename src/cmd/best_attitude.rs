@@ -14,7 +14,7 @@ use crate::args::{finite, parse_joints_deg, parse_pose};
 use crate::plot::{Figure, Panel, Series, save};
 use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use ffsr::ik::Branch;
 use ffsr::max_kappa::{MaxKappaOptions, best_attitude, kappa_curve, local_maxima};
@@ -89,7 +89,9 @@ fn curve_figure(
     current: Option<&State>,
     csv: &std::path::Path,
 ) -> Result<()> {
-    let samples = kappa_curve(robot, pose, step);
+    // The plot's cost is bounded by its pixels, not by --curve-step: at most 3600 samples
+    // for a 900-pixel-wide figure.
+    let samples = kappa_curve(robot, pose, step.max(FIGURE_STEP_DEG.to_radians()));
     let branch_line = |b: Branch| -> Vec<(f64, f64)> {
         samples
             .iter()
@@ -131,12 +133,39 @@ fn curve_figure(
         y_range: Some((0.0, 1.3 * best.kappa)),
         ..Panel::default()
     };
+    let (dir, stem) = curve_files(csv)?;
+    save(&Figure::single(panel), &dir, &stem)
+}
+
+/// Finest base-attitude step of the κ(φ0) plot, degrees.
+const FIGURE_STEP_DEG: f64 = 0.1;
+
+/// Folder and stem of the plot beside the `--curve` CSV (`FILE.png`, `FILE.svg`).
+fn curve_files(csv: &Path) -> Result<(PathBuf, String)> {
     let dir = csv.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let stem = csv.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     if stem.is_empty() {
         bail!("--curve needs a file name, got {}", csv.display());
     }
-    save(&Figure::single(panel), dir, &stem)
+    Ok((dir.to_path_buf(), stem))
+}
+
+/// Checks up front that the `--curve` CSV and its plots may be written: each absent or a
+/// regular file (never a device such as `/dev/null`, a FIFO, a folder or a symbolic link).
+fn check_curve_targets(csv: &Path) -> Result<()> {
+    let (dir, stem) = curve_files(csv)?;
+    let targets =
+        [csv.to_path_buf(), dir.join(format!("{stem}.png")), dir.join(format!("{stem}.svg"))];
+    for t in &targets {
+        crate::output::check_file_target(t).context("--curve")?;
+    }
+    if targets[0] == targets[1] || targets[0] == targets[2] {
+        bail!(
+            "--curve {}: the CSV would be overwritten by its plot; use a .csv name",
+            csv.display()
+        );
+    }
+    Ok(())
 }
 
 pub fn run(args: &BestAttitudeArgs) -> Result<()> {
@@ -161,6 +190,9 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
         (None, Some(c)) => robot.pose(c),
         (None, None) => bail!("give --pose DEG,X,Y (or a full current state)"),
     };
+    if let Some(path) = &args.curve {
+        check_curve_targets(path)?;
+    }
     let step = finite(args.grid_step, "--grid-step")?.to_radians();
     let opts = MaxKappaOptions { grid_step: step, ..MaxKappaOptions::default() };
     let best = best_attitude(&robot, &pose, current.as_ref(), &opts)?;
@@ -175,6 +207,7 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
         curve_figure(&robot, &pose, cs.to_radians(), &best, current.as_ref(), path)?;
     }
 
+    let mut o = String::new();
     match args.format {
         Format::Json => {
             let mut value = json!({
@@ -207,24 +240,27 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
             if let Some(p) = &args.curve {
                 value["curve_file"] = json!(p.display().to_string());
             }
-            print!("{}", crate::output::json_text(&value));
+            o.push_str(&crate::output::json_text(&value));
         }
         Format::Text => {
-            println!(
+            outln!(
+                o,
                 "pose: attitude {:.6}°, x {:.6} m, y {:.6} m",
                 pose.attitude.to_degrees(),
                 pose.x,
                 pose.y
             );
             if let Some(c) = &current {
-                println!(
+                outln!(
+                    o,
                     "current: base attitude {:.6}°, joints [{}]°, κ = {:.9}",
                     c.base_attitude.to_degrees(),
                     fmt_list(&c.joints),
                     robot.kappa(c)?
                 );
             }
-            println!(
+            outln!(
+                o,
                 "best: base attitude {:.6}°, joints [{}]°, branch {:+}, κ = {:.9}",
                 best.state.base_attitude.to_degrees(),
                 fmt_list(&best.state.joints),
@@ -232,11 +268,12 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
                 best.kappa
             );
             if let Some(a) = best.amplitude {
-                println!("reconfiguration amplitude max|Δθ| = {:.6}°", a.to_degrees());
+                outln!(o, "reconfiguration amplitude max|Δθ| = {:.6}°", a.to_degrees());
             }
-            println!("local maxima of κ(φ0):");
+            outln!(o, "local maxima of κ(φ0):");
             for m in &maxima {
-                println!(
+                outln!(
+                    o,
                     "  branch {:+}: base attitude {:>11.6}°, joints [{}]°, κ = {:.9}",
                     m.branch.sign(),
                     m.state.base_attitude.to_degrees(),
@@ -245,9 +282,9 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
                 );
             }
             if let Some(p) = &args.curve {
-                println!("κ(φ0) written to {}", p.display());
+                outln!(o, "κ(φ0) written to {}", p.display());
             }
         }
     }
-    Ok(())
+    crate::output::emit(&o)
 }

@@ -78,8 +78,9 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let scenario = load_scenario(args.scenario.as_deref())?;
     let robot = scenario.robot.clone();
     robot.require_three_links()?;
-    let out = &args.out;
-    crate::output::ensure_dir(out)?;
+    // The report is built in a temporary folder beside --out and swapped in at the end.
+    let set = crate::output::OutputSet::new(&args.out, "--out")?;
+    let out = set.path();
     let stages = Stages::new(7);
     let mut figures = Vec::new();
 
@@ -206,13 +207,13 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         notes: notes(&plans).into_iter().chain(extra_notes).collect(),
     };
     let html = crate::report::render(&report, &font);
-    let index = out.join("index.html");
-    crate::output::write_atomic(&index, html.as_bytes())?;
+    crate::output::write_atomic(&out.join("index.html"), html.as_bytes())?;
+    let index = set.final_path(&out.join("index.html"));
+    set.commit()?;
     stages.done();
     stages.bar.finish_and_clear();
 
-    print_summary(&report, &index, started.elapsed().as_secs_f64());
-    Ok(())
+    crate::output::emit(&print_summary(&report, &index, started.elapsed().as_secs_f64()))
 }
 
 fn scenario_title(label: &str, robot: &Robot) -> String {
@@ -464,9 +465,12 @@ fn notes(plans: &[(&str, Plan)]) -> Vec<String> {
     out
 }
 
-fn print_summary(report: &Report, index: &Path, seconds: f64) {
-    println!("{}", report.title);
-    println!(
+/// The table printed at the end of the run.
+fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
+    let mut o = String::new();
+    outln!(o, "{}", report.title);
+    outln!(
+        o,
         "{:<6} {:>9} {:>11} {:>8} {:>13} {:>24} {:>8} {:>9}",
         "method",
         "completed",
@@ -478,7 +482,8 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) {
         "added s"
     );
     for m in &report.methods {
-        println!(
+        outln!(
+            o,
             "{:<6} {:>9} {:>11} {:>8.4} {:>13.1} {:>24} {:>8} {:>9.2}",
             m.method,
             if m.completed { "yes" } else { "no" },
@@ -490,5 +495,6 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) {
             m.added_time
         );
     }
-    println!("report: {} ({seconds:.1} s)", index.display());
+    outln!(o, "report: {} ({seconds:.1} s)", index.display());
+    o
 }

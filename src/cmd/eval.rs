@@ -50,6 +50,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         (0..3).map(|r| (0..robot.dof()).map(|c| jac[(r, c)]).collect()).collect();
     let vl = robot.virtual_lengths();
 
+    let mut o = String::new();
     match args.format {
         Format::Json => {
             let value = json!({
@@ -62,11 +63,12 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 "momentum_row": { "base": row.base, "joints": row.joints },
                 "virtual_lengths": vl,
             });
-            print!("{}", crate::output::json_text(&value));
+            o.push_str(&crate::output::json_text(&value));
         }
         Format::Text => {
-            println!("robot: {}", robot.name().unwrap_or("(unnamed)"));
-            println!(
+            outln!(o, "robot: {}", robot.name().unwrap_or("(unnamed)"));
+            outln!(
+                o,
                 "state: base attitude {:.6}°, joints [{}]°",
                 state.base_attitude.to_degrees(),
                 state
@@ -76,35 +78,40 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                     .collect::<Vec<_>>()
                     .join(", ")
             );
-            println!(
+            outln!(
+                o,
                 "end-effector pose: attitude {:.6}°, x {:.6} m, y {:.6} m",
                 pose.attitude.to_degrees(),
                 pose.x,
                 pose.y
             );
-            println!(
+            outln!(
+                o,
                 "generalized Jacobian J_g (rows φ_e [rad/s], x, y [m/s]; per rad/s of each joint):"
             );
             for (label, r) in ["φ_e", "x  ", "y  "].iter().zip(&rows) {
-                println!(
+                outln!(
+                    o,
                     "  {label} [{}]",
                     r.iter().map(|v| format!("{v:>12.6}")).collect::<Vec<_>>().join(" ")
                 );
             }
             if let Some(d) = det {
-                println!("det J_g = {d:.9}, κ = |det J_g| = {:.9}", d.abs());
+                outln!(o, "det J_g = {d:.9}, κ = |det J_g| = {:.9}", d.abs());
             }
-            println!(
+            outln!(
+                o,
                 "momentum row (kg m²): I_ω = {:.6}, I_θ = [{}]",
                 row.base,
                 row.joints.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", ")
             );
-            println!(
+            outln!(
+                o,
                 "virtual lengths (m): b̂0 = {:.6}, L̂ = [{}]",
                 vl[0],
                 vl[1..].iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", ")
             );
         }
     }
-    Ok(())
+    crate::output::emit(&o)
 }

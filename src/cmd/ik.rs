@@ -47,6 +47,7 @@ pub fn run(args: &IkArgs) -> Result<()> {
         }
     }
 
+    let mut o = String::new();
     match args.format {
         Format::Json => {
             let value = json!({
@@ -61,10 +62,11 @@ pub fn run(args: &IkArgs) -> Result<()> {
                 })).collect::<Vec<_>>(),
                 "reason": reason,
             });
-            print!("{}", crate::output::json_text(&value));
+            o.push_str(&crate::output::json_text(&value));
         }
         Format::Text => {
-            println!(
+            outln!(
+                o,
                 "pose: attitude {:.6}°, x {:.6} m, y {:.6} m; base attitude {:.6}°",
                 pose.attitude.to_degrees(),
                 pose.x,
@@ -72,10 +74,11 @@ pub fn run(args: &IkArgs) -> Result<()> {
                 args.base_attitude
             );
             if let Some(r) = &reason {
-                println!("no solution: {r}");
+                outln!(o, "no solution: {r}");
             }
             for (b, s, k) in &solutions {
-                println!(
+                outln!(
+                    o,
                     "branch {:+}: joints [{}]°, κ = {k:.9}",
                     b.sign(),
                     s.joints
@@ -87,5 +90,5 @@ pub fn run(args: &IkArgs) -> Result<()> {
             }
         }
     }
-    Ok(())
+    crate::output::emit(&o)
 }

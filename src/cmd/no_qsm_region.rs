@@ -290,14 +290,17 @@ pub fn run(args: &NoQsmRegionArgs) -> Result<()> {
         bail!("--circle-step must be in (0, 120] degrees, got {c_step}");
     }
     let circle_points = (360.0 / c_step - 1e-9).ceil() as usize;
-    crate::output::ensure_dir(dir)?;
+    let set = crate::output::OutputSet::new(dir, "--out")?;
     let csv = region_csv(&robot, a_step.to_radians(), circle_points)?;
-    let csv_path = dir.join("no_qsm_region.csv");
+    let csv_path = set.path().join("no_qsm_region.csv");
     crate::output::write_atomic(&csv_path, csv.as_bytes())?;
     let mut files = vec![csv_path];
-    files.extend(region_figures(&robot, dir)?);
+    files.extend(region_figures(&robot, set.path())?);
+    let files: Vec<PathBuf> = files.iter().map(|f| set.final_path(f)).collect();
+    set.commit()?;
     let found = surfaces(&robot)?;
     let (rmin, rmax) = reachable_rho(&robot)?;
+    let mut o = String::new();
     match args.format {
         Format::Json => {
             let value = json!({
@@ -308,23 +311,23 @@ pub fn run(args: &NoQsmRegionArgs) -> Result<()> {
                 "reachable_rho": [rmin, rmax],
                 "files": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
             });
-            print!("{}", crate::output::json_text(&value));
+            o.push_str(&crate::output::json_text(&value));
         }
         Format::Text => {
-            println!("poses without quasi-self-motion: ρ = |r_e − L̂3 u_e| on");
+            outln!(o, "poses without quasi-self-motion: ρ = |r_e − L̂3 u_e| on");
             for (s, r) in &found {
-                println!("  {:<16} {}  (ρ = {r:.9} m)", s.name(), s.equation());
+                outln!(o, "  {:<16} {}  (ρ = {r:.9} m)", s.name(), s.equation());
             }
             if found.is_empty() {
-                println!("  (none: b̂0 = 0, the base attitude never moves Ĵ1)");
+                outln!(o, "  (none: b̂0 = 0, the base attitude never moves Ĵ1)");
             }
-            println!("reachable for ρ ∈ [{rmin:.9}, {rmax:.9}] m");
+            outln!(o, "reachable for ρ ∈ [{rmin:.9}, {rmax:.9}] m");
             for f in &files {
-                println!("wrote {}", f.display());
+                outln!(o, "wrote {}", f.display());
             }
         }
     }
-    Ok(())
+    crate::output::emit(&o)
 }
 
 fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
@@ -342,6 +345,7 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
         .into_iter()
         .map(|(s, r)| (s, region.rho - r))
         .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
+    let mut o = String::new();
     match format {
         Format::Json => {
             let value = json!({
@@ -362,10 +366,11 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
                 "distance_range": [region.distance_range.0, region.distance_range.1],
                 "arm_range": [region.arm_range.0, region.arm_range.1],
             });
-            print!("{}", crate::output::json_text(&value));
+            o.push_str(&crate::output::json_text(&value));
         }
         Format::Text => {
-            println!(
+            outln!(
+                o,
                 "pose: attitude {:.6}°, x {:.6} m, y {:.6} m; ρ = |r_e − L̂3 u_e| = {:.9} m",
                 pose.attitude.to_degrees(),
                 pose.x,
@@ -373,10 +378,11 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
                 region.rho
             );
             if let Some((s, d)) = nearest {
-                println!("nearest no-QSM surface: {} (ρ − radius = {d:.9} m)", s.name());
+                outln!(o, "nearest no-QSM surface: {} (ρ − radius = {d:.9} m)", s.name());
             }
             match region.class {
-                QsmClass::Unreachable => println!(
+                QsmClass::Unreachable => outln!(
+                    o,
                     "unreachable: |Ĵ1Ĵ3| ranges over [{:.9}, {:.9}] m, the arm spans \
                      [{:.9}, {:.9}] m",
                     region.distance_range.0,
@@ -384,28 +390,33 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
                     region.arm_range.0,
                     region.arm_range.1
                 ),
-                QsmClass::UniqueBaseAttitude => println!(
+                QsmClass::UniqueBaseAttitude => outln!(
+                    o,
                     "no quasi-self-motion ({} surface): the only base attitude is {:.6}°",
                     region.surface.map_or("?", Surface::name),
                     ranges[0].0
                 ),
                 QsmClass::QuasiSelfMotion if region.arcs.iter().any(|a| a.is_full()) => {
-                    println!("quasi-self-motion exists; every base attitude reaches the pose");
+                    outln!(o, "quasi-self-motion exists; every base attitude reaches the pose");
                 }
                 QsmClass::QuasiSelfMotion => {
-                    println!(
+                    outln!(
+                        o,
                         "quasi-self-motion exists; base attitudes reaching the pose ({:.6}° in all):",
                         region.total_length().to_degrees()
                     );
                     for r in &ranges {
-                        println!(
+                        outln!(
+                            o,
                             "  from {:.6}° to {:.6}° counter-clockwise ({:.6}°)",
-                            r.0, r.1, r.2
+                            r.0,
+                            r.1,
+                            r.2
                         );
                     }
                 }
             }
         }
     }
-    Ok(())
+    crate::output::emit(&o)
 }

@@ -3,7 +3,7 @@
 //!
 //! The pieces are public so other commands (e.g. a demo) can run plans and write the same
 //! outputs without going through the process boundary: [`run_plan`], [`write_outputs`],
-//! [`summary_json`], [`trajectory_csv`], [`text_summary`] and `crate::plan_figures`.
+//! [`summary_json`], [`write_trajectory_csv`], [`text_summary`] and `crate::plan_figures`.
 
 use crate::Format;
 use crate::output::{ensure_dir, json_text, write_atomic};
@@ -13,7 +13,6 @@ use clap::{Args, ValueEnum};
 use ffsr::planner::{Integrator, Method, Plan, Scenario, TimeScaling};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -101,17 +100,16 @@ pub fn run_plan(scenario: &Scenario) -> Result<Plan> {
 pub fn run(args: &PlanArgs) -> Result<()> {
     let scenario = scenario_from_args(args)?;
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
+    // Checked before planning; the folder is swapped in only once every file is written.
+    let set = crate::output::OutputSet::new(&args.out, "--out")?;
     let plan = run_plan(&scenario)?;
-    let summary = write_outputs(&args.out, &label, &scenario, &plan)?;
+    let summary = write_outputs(set.path(), &label, &scenario, &plan)?;
+    set.commit()?;
     let text = match args.format {
         Format::Json => json_text(&summary),
         Format::Text => text_summary(&label, &scenario, &plan, &args.out),
     };
-    // A closed pipe (`| head`) is the reader's choice, not an error.
-    match std::io::stdout().write_all(text.as_bytes()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
-        _ => Ok(()),
-    }
+    crate::output::emit(&text)
 }
 
 /// Names of the files [`write_outputs`] writes (figures as PNG and SVG).
@@ -124,10 +122,13 @@ pub fn output_files(plan: &Plan) -> Vec<String> {
     files
 }
 
-/// Writes `dir/trajectory.csv`, `dir/summary.json` and the figures; returns the summary.
+/// Writes `dir/trajectory.csv`, `dir/summary.json` and the figures into a folder (an
+/// [`crate::output::OutputSet`]'s); returns the summary.
 pub fn write_outputs(dir: &Path, label: &str, scenario: &Scenario, plan: &Plan) -> Result<Value> {
     ensure_dir(dir)?;
-    write_atomic(&dir.join("trajectory.csv"), trajectory_csv(plan).as_bytes())?;
+    crate::output::write_atomic_with(&dir.join("trajectory.csv"), |w| {
+        write_trajectory_csv(plan, w)
+    })?;
     for (stem, fig) in crate::plan_figures::figures(scenario, plan) {
         crate::plot::save(&fig, dir, &stem)?;
     }
@@ -161,16 +162,18 @@ pub fn csv_header(n: usize) -> String {
     cols.join(",")
 }
 
-/// One row per record; floats in Rust's shortest round-trip form (full precision).
-pub fn trajectory_csv(plan: &Plan) -> String {
-    let mut out = String::with_capacity(plan.records.len() * 400);
-    out.push_str(&csv_header(3));
-    out.push('\n');
+/// The trajectory CSV, one row per record, streamed to a writer (a long plan's CSV is never
+/// held in memory); floats in Rust's shortest round-trip form (full precision).
+pub fn write_trajectory_csv(plan: &Plan, out: &mut dyn std::io::Write) -> std::io::Result<()> {
+    writeln!(out, "{}", csv_header(3))?;
     for r in &plan.records {
         let d = f64::to_degrees;
-        let _ = write!(out, "{:?},{:?},{}", r.t, r.tau, r.phase.name());
+        write!(out, "{:?},{:?},{}", r.t, r.tau, r.phase.name())?;
+        let mut result = Ok(());
         let mut num = |v: f64| {
-            let _ = write!(out, ",{v:?}");
+            if result.is_ok() {
+                result = write!(out, ",{v:?}");
+            }
         };
         num(d(r.base_attitude));
         r.joints.iter().for_each(|v| num(d(*v)));
@@ -187,9 +190,10 @@ pub fn trajectory_csv(plan: &Plan) -> String {
         num(r.error[1]);
         num(r.error[2]);
         r.damping.iter().for_each(|v| num(*v));
-        out.push('\n');
+        result?;
+        writeln!(out)?;
     }
-    out
+    Ok(())
 }
 
 /// The method's parameters, in the units of the scenario file.

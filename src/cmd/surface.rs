@@ -32,6 +32,7 @@ pub fn run(args: &SurfaceArgs) -> Result<()> {
     }
     let robot = load_robot(args.robot.robot.as_deref())?;
     robot.require_three_links()?;
+    let set = crate::output::OutputSet::new(&args.out, "--out")?;
     let opts = SurfaceOptions { step: step.to_radians(), ..SurfaceOptions::default() };
 
     let bar = std::io::stderr().is_terminal().then(|| {
@@ -52,10 +53,13 @@ pub fn run(args: &SurfaceArgs) -> Result<()> {
         b.finish_and_clear();
     }
 
-    let files = write_outputs(&surface, &args.out)?;
+    let files = write_outputs(&surface, set.path())?;
+    let files: Vec<PathBuf> = files.iter().map(|f| set.final_path(f)).collect();
+    set.commit()?;
     let c = surface.function.coefficients();
     let columns = (2.0 * std::f64::consts::PI / surface.step).round() as usize;
     let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
+    let mut o = String::new();
     match args.format {
         Format::Json => {
             let value = json!({
@@ -67,28 +71,31 @@ pub fn run(args: &SurfaceArgs) -> Result<()> {
                 "coefficients": c,
                 "files": names,
             });
-            print!("{}", crate::output::json_text(&value));
+            o.push_str(&crate::output::json_text(&value));
         }
         Format::Text => {
-            println!(
+            outln!(
+                o,
                 "singular surface of {}: M(θ1, θ2) = I_ω·det J_g = 0, for every θ3",
                 robot.name().unwrap_or("(unnamed robot)")
             );
-            println!(
+            outln!(
+                o,
                 "  M = c1 sin θ1 + c2 sin θ2 + c3 sin(θ1+θ2) + c4 sin(θ1−θ2) + c5 sin(2θ1+θ2), \
                  c = [{}] kg m⁴",
                 c.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", ")
             );
-            println!(
+            outln!(
+                o,
                 "  θ1 step {}° ({columns} columns): {} roots, {} traced branch pieces",
                 surface.step.to_degrees(),
                 surface.roots.len(),
                 surface.branches.len()
             );
-            println!("wrote {}", names.join(", "));
+            outln!(o, "wrote {}", names.join(", "));
         }
     }
-    Ok(())
+    crate::output::emit(&o)
 }
 
 /// Writes `dir/surface.csv` and the figures `surface` (θ1–θ2 view) and `surface_3d`; returns
