@@ -44,3 +44,14 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// A number for a message: as typed for ordinary magnitudes (`-1`, `0.05`), in exponent form
+/// for the extremes (`1e308`, `1e-300`) instead of hundreds of digits.
+pub fn show_number(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}

@@ -113,10 +113,19 @@ fn golden_max(f: &mut dyn FnMut(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -
     best
 }
 
+/// Smallest accepted grid step (of [`MaxKappaOptions::grid_step`] and of [`kappa_curve`]),
+/// rad: 0.001°, at most 360 000 base attitudes per branch (the work budget).
+pub const MIN_GRID_STEP: f64 = 0.001 * PI / 180.0;
+
 fn check_options(opts: &MaxKappaOptions) -> Result<(), Error> {
-    if !(opts.grid_step.is_finite() && opts.grid_step > 0.0 && opts.grid_step <= PI / 4.0) {
+    let g = opts.grid_step;
+    if !(g.is_finite() && g >= MIN_GRID_STEP * (1.0 - 1e-9) && g <= PI / 4.0) {
         return Err(Error::InvalidArgument {
-            what: format!("grid step must be in (0°, 45°], got {}°", opts.grid_step.to_degrees()),
+            what: format!(
+                "grid step must be in [{}°, 45°], got {}°",
+                MIN_GRID_STEP.to_degrees(),
+                g.to_degrees()
+            ),
         });
     }
     if !(opts.tolerance.is_finite() && opts.tolerance > 0.0 && opts.tolerance < opts.grid_step) {
@@ -339,10 +348,10 @@ pub fn best_attitude(
 
 /// The curve `κ(φ0)` for plots: `φ0 = −π + k·step` for `k = 0, 1, …` while `φ0 < π`, each
 /// with both branches (positive first). Empty for a robot without three links, a non-finite
-/// pose, or a step outside `(0, 2π]`.
+/// pose, or a step outside `[MIN_GRID_STEP, 2π]` (the work budget).
 pub fn kappa_curve(robot: &Robot, pose: &Pose, step: f64) -> Vec<KappaSample> {
     let Ok(vm) = VmPose::new(robot, pose) else { return Vec::new() };
-    if !(step.is_finite() && step > 0.0 && step <= TAU) {
+    if !(step.is_finite() && step >= MIN_GRID_STEP * (1.0 - 1e-9) && step <= TAU) {
         return Vec::new();
     }
     let n = ((TAU / step) - 1e-9).ceil() as usize;

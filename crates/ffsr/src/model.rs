@@ -16,6 +16,16 @@ pub const MAX_LINKS: usize = 12;
 /// Largest number of bodies (base + links).
 pub const MAX_BODIES: usize = MAX_LINKS + 1;
 
+/// Accepted masses, kg (every body). Like the other ranges below, wide enough for any robot
+/// (a gram to a million tonnes) and narrow enough that every derived quantity stays finite:
+/// the largest, the surface coefficients of `M(θ1, θ2)` (~ m² L⁴, kg² m⁴ over kg), stay
+/// below ~1e60 and ratios such as `I_θ/I_ω` below ~1e40.
+pub const MASS_RANGE: (f64, f64) = (1e-9, 1e9);
+/// Accepted inertias, kg m²: the base's in this range, a link's also 0 (a point mass).
+pub const INERTIA_RANGE: (f64, f64) = (1e-9, 1e15);
+/// Accepted link lengths, m; the base's joint offset is in `{0} ∪ LENGTH_RANGE`.
+pub const LENGTH_RANGE: (f64, f64) = (1e-6, 1e4);
+
 /// The base body `B0`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Base {
@@ -77,21 +87,39 @@ fn check(field: String, value: f64, ok: bool, rule: &str) -> Result<(), Error> {
     if !ok {
         return Err(Error::InvalidParameter {
             field,
-            message: format!("must be {rule}, got {value}"),
+            message: format!("must be {rule}, got {}", crate::error::show_number(value)),
         });
     }
     Ok(())
 }
 
 impl Robot {
-    /// Validates the parameters and precomputes the constant mass-distribution coefficients.
+    /// Validates the parameters (ranges [`MASS_RANGE`], [`INERTIA_RANGE`], [`LENGTH_RANGE`],
+    /// `com ∈ [0, 1]`, 1..=[`MAX_LINKS`] links) and precomputes the constant
+    /// mass-distribution coefficients.
     ///
     /// Field names in errors are `base.mass`, `link[j].length`, … with `j` counted from 1 like
     /// the paper's `B1..Bn` (`link[1]` is the first link).
     pub fn new(name: Option<String>, base: Base, links: Vec<Link>) -> Result<Robot, Error> {
-        check("base.mass".into(), base.mass, base.mass > 0.0, "> 0")?;
-        check("base.inertia".into(), base.inertia, base.inertia > 0.0, "> 0")?;
-        check("base.joint_offset".into(), base.joint_offset, base.joint_offset >= 0.0, ">= 0")?;
+        let (m0, m1) = MASS_RANGE;
+        let (i0, i1) = INERTIA_RANGE;
+        let (l0, l1) = LENGTH_RANGE;
+        let within = |v: f64, lo: f64, hi: f64| (lo..=hi).contains(&v);
+        let mass_rule = format!("in [{m0:e}, {m1:e}] kg");
+        let length_rule = format!("in [{l0:e}, {l1:e}] m");
+        check("base.mass".into(), base.mass, within(base.mass, m0, m1), &mass_rule)?;
+        check(
+            "base.inertia".into(),
+            base.inertia,
+            within(base.inertia, i0, i1),
+            &format!("in [{i0:e}, {i1:e}] kg m²"),
+        )?;
+        check(
+            "base.joint_offset".into(),
+            base.joint_offset,
+            base.joint_offset == 0.0 || within(base.joint_offset, l0, l1),
+            &format!("0 or {length_rule}"),
+        )?;
         if links.is_empty() {
             return Err(Error::InvalidParameter {
                 field: "link".into(),
@@ -106,9 +134,14 @@ impl Robot {
         }
         for (i, l) in links.iter().enumerate() {
             let j = i + 1;
-            check(format!("link[{j}].mass"), l.mass, l.mass > 0.0, "> 0")?;
-            check(format!("link[{j}].inertia"), l.inertia, l.inertia >= 0.0, ">= 0")?;
-            check(format!("link[{j}].length"), l.length, l.length > 0.0, "> 0")?;
+            check(format!("link[{j}].mass"), l.mass, within(l.mass, m0, m1), &mass_rule)?;
+            check(
+                format!("link[{j}].inertia"),
+                l.inertia,
+                l.inertia == 0.0 || within(l.inertia, i0, i1),
+                &format!("0 or in [{i0:e}, {i1:e}] kg m²"),
+            )?;
+            check(format!("link[{j}].length"), l.length, within(l.length, l0, l1), &length_rule)?;
             check(format!("link[{j}].com"), l.com, (0.0..=1.0).contains(&l.com), "in [0, 1]")?;
         }
 
@@ -232,7 +265,7 @@ mod tests {
         let good = Link { mass: 1.0, inertia: 0.1, length: 1.0, com: 0.5 };
         let bad = Link { mass: -1.0, ..good };
         let e = Robot::new(None, base, vec![good, bad]).unwrap_err();
-        assert_eq!(e.to_string(), "link[2].mass must be > 0, got -1");
+        assert_eq!(e.to_string(), "link[2].mass must be in [1e-9, 1e9] kg, got -1");
         let e = Robot::new(None, base, vec![Link { com: 1.5, ..good }]).unwrap_err();
         assert_eq!(e.to_string(), "link[1].com must be in [0, 1], got 1.5");
         let e = Robot::new(None, Base { inertia: 0.0, ..base }, vec![good]).unwrap_err();
@@ -240,5 +273,37 @@ mod tests {
         let e = Robot::new(None, base, vec![Link { length: f64::NAN, ..good }]).unwrap_err();
         assert!(e.to_string().contains("link[1].length must be a finite number"));
         assert!(Robot::new(None, base, vec![]).is_err());
+        // Extreme but finite values are out of range, not overflowing numbers later on.
+        let e = Robot::new(None, base, vec![Link { length: 1e308, ..good }]).unwrap_err();
+        assert_eq!(e.to_string(), "link[1].length must be in [1e-6, 1e4] m, got 1e308");
+        let e = Robot::new(None, Base { inertia: 1e-300, ..base }, vec![good]).unwrap_err();
+        assert!(e.to_string().starts_with("base.inertia must be in [1e-9, 1e15]"), "{e}");
+        assert!(Robot::new(None, Base { joint_offset: 0.0, ..base }, vec![good]).is_ok());
+        assert!(Robot::new(None, base, vec![Link { inertia: 0.0, ..good }]).is_ok());
+    }
+
+    #[test]
+    fn extreme_robots_in_range_stay_finite() {
+        // Corners of the accepted ranges: the surface coefficients and the Jacobian are
+        // finite (the ranges are chosen for this).
+        use crate::kinematics::State;
+        let (m0, m1) = MASS_RANGE;
+        let (l0, l1) = LENGTH_RANGE;
+        for (mb, ib, ml, il, len) in [
+            (m1, INERTIA_RANGE.0, m1, INERTIA_RANGE.1, l1),
+            (m0, INERTIA_RANGE.1, m1, 0.0, l1),
+            (m1, INERTIA_RANGE.0, m0, 0.0, l0),
+        ] {
+            let link = Link { mass: ml, inertia: il, length: len, com: 0.5 };
+            let r =
+                Robot::new(None, Base { mass: mb, inertia: ib, joint_offset: len }, vec![link; 3])
+                    .unwrap();
+            let m = crate::singularity::SingularFunction::new(&r).unwrap();
+            assert!(m.coefficients().iter().all(|c| c.is_finite()), "{:?}", m.coefficients());
+            let s = State::new(0.3, vec![0.1, 0.7, -0.4]);
+            let j = r.jacobian(&s);
+            assert!(j.iter().all(|v| v.is_finite()), "{j}");
+            assert!(r.kappa(&s).unwrap().is_finite());
+        }
     }
 }

@@ -196,6 +196,11 @@ impl PoseRegion {
 fn arcs_between(vm: &VmPose, lo: f64, hi: f64) -> Vec<Arc> {
     let rho = vm.rho();
     let b0 = vm.b0;
+    // |Ĵ1Ĵ3| ranges over [|ρ − b̂0|, ρ + b̂0]: outside [lo, hi] nothing reaches. Decided first,
+    // so a pose far away (ρ ~ 1e308, where ρ² overflows) is unreachable, not a NaN arc.
+    if (rho - b0).abs() > hi + vm.tol || rho + b0 < lo - vm.tol || rho.is_nan() {
+        return Vec::new();
+    }
     if rho == 0.0 || b0 == 0.0 {
         // Concentric: every base attitude gives the same distance √(ρ² + b̂0²), so it is all
         // or nothing; judge it with the IK's reach tolerance so both agree on a boundary.
@@ -289,8 +294,12 @@ pub struct SurfaceCircle {
     pub points: Vec<[f64; 2]>,
 }
 
+/// Most points [`sample_surfaces`] returns per surface (attitudes × circle points; the work
+/// and memory budget: ~50 MB of CSV for the three surfaces).
+pub const MAX_SURFACE_SAMPLES: usize = 1_000_000;
+
 /// Samples every no-QSM surface: for `φ_e = −π + k·attitude_step` (k = 0, 1, … while < π), one
-/// circle of `circle_points` points.
+/// circle of `circle_points` points; at most [`MAX_SURFACE_SAMPLES`] points per surface.
 pub fn sample_surfaces(
     robot: &Robot,
     attitude_step: f64,
@@ -309,9 +318,17 @@ pub fn sample_surfaces(
             what: format!("circle points must be at least 3, got {circle_points}"),
         });
     }
+    let count = (TAU / attitude_step - 1e-9).ceil() as usize;
+    if count.saturating_mul(circle_points) > MAX_SURFACE_SAMPLES {
+        return Err(Error::InvalidArgument {
+            what: format!(
+                "{count} attitudes × {circle_points} circle points exceed the budget of \
+                 {MAX_SURFACE_SAMPLES} samples per surface"
+            ),
+        });
+    }
     let l3 = robot.vm[3];
     let found = surfaces(robot)?;
-    let count = (TAU / attitude_step - 1e-9).ceil() as usize;
     let mut out = Vec::with_capacity(found.len() * count);
     for &(surface, radius) in &found {
         for k in 0..count {
@@ -550,5 +567,15 @@ mod tests {
         }
         assert!(sample_surfaces(&r, 0.0, 24).is_err());
         assert!(sample_surfaces(&r, 0.1, 2).is_err());
+    }
+
+    #[test]
+    fn far_poses_are_unreachable_even_where_squares_overflow() {
+        let r = Robot::paper();
+        for (x, y) in [(1e308, 0.0), (1.7e308, 0.0), (-1.7e308, 1.7e308), (1e6, 0.0)] {
+            let p = Pose::new(0.3, x, y);
+            assert_eq!(classify_pose(&r, &p).unwrap().class, QsmClass::Unreachable, "{x}, {y}");
+            assert!(!is_reachable(&r, &p).unwrap());
+        }
     }
 }

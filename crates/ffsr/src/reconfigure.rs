@@ -37,6 +37,10 @@ pub enum TimeScaling {
     Uniform,
 }
 
+/// Most sine harmonics per joint ([`ReconfigOptions::harmonics`]): the constraint solver's
+/// work grows with the cube of `harmonics × joints`; 32 keeps one solve well below a second.
+pub const HARMONICS_LIMIT: usize = 32;
+
 /// Options of [`plan_reconfiguration`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReconfigOptions {
@@ -684,9 +688,12 @@ pub fn plan_reconfiguration(
             what: "a reconfiguration needs at least two joints".into(),
         });
     }
-    if opts.harmonics == 0 {
+    if !(1..=HARMONICS_LIMIT).contains(&opts.harmonics) {
         return Err(Error::InvalidArgument {
-            what: "reconfiguration harmonics must be ≥ 1".into(),
+            what: format!(
+                "reconfiguration harmonics must be in [1, {HARMONICS_LIMIT}], got {}",
+                opts.harmonics
+            ),
         });
     }
     if !(opts.max_joint_rate.is_finite() && opts.max_joint_rate > 0.0) {

@@ -316,16 +316,36 @@ fn check_step(v: f64, max: f64, what: &str) -> Result<(), Error> {
     }
 }
 
+/// Smallest accepted steps of [`SurfaceOptions`], rad (0.01°: at most 36 000 columns or
+/// sub-grid points per column, and tracing of ~1e6 points — the work budget of a sweep:
+/// columns × sub-grid points ≤ [`MAX_SWEEP_EVALUATIONS`]).
+pub const MIN_STEP: f64 = 0.01 * PI / 180.0;
+/// Most evaluations of `M` on the sweep grid (columns × sub-grid points), a few seconds.
+pub const MAX_SWEEP_EVALUATIONS: usize = 50_000_000;
+
+fn check_min(v: f64, what: &str) -> Result<(), Error> {
+    if v < MIN_STEP * (1.0 - 1e-9) {
+        return Err(Error::InvalidArgument {
+            what: format!(
+                "{what} must be at least {}° (the work budget), got {}°",
+                MIN_STEP.to_degrees(),
+                v.to_degrees()
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Settings of [`singular_surface`]. All angles in rad.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurfaceOptions {
-    /// `θ1` column step (Step 1), in `(0, π]`; rounded down so that it divides `2π`
+    /// `θ1` column step (Step 1), in `[MIN_STEP, π]`; rounded down so that it divides `2π`
     /// (`n = ⌈2π/step⌉` columns at `θ1 = π (2j − n)/n`). Default 2° (the paper's).
     pub step: f64,
-    /// `θ2` sub-grid step (Step 2), in `(0, π]`. Completeness does not depend on it (module
+    /// `θ2` sub-grid step (Step 2), in `[MIN_STEP, π]`. Completeness does not depend on it (module
     /// docs); it only shortens the Newton brackets. Default 1°.
     pub subgrid_step: f64,
-    /// Arclength step of the branch tracing (predictor–corrector), in `(0, 5°]`. Default 0.5°.
+    /// Arclength step of the branch tracing (predictor–corrector), in `[MIN_STEP, 5°]`. Default 0.5°.
     pub trace_step: f64,
 }
 
@@ -343,7 +363,20 @@ impl SurfaceOptions {
     fn validate(&self) -> Result<(), Error> {
         check_step(self.step, PI, "surface step")?;
         check_step(self.subgrid_step, PI, "surface sub-grid step")?;
-        check_step(self.trace_step, 5f64.to_radians(), "surface trace step")
+        check_step(self.trace_step, 5f64.to_radians(), "surface trace step")?;
+        check_min(self.step, "surface step")?;
+        check_min(self.subgrid_step, "surface sub-grid step")?;
+        check_min(self.trace_step, "surface trace step")?;
+        let evaluations = grid_count(self.step).saturating_mul(grid_count(self.subgrid_step));
+        if evaluations > MAX_SWEEP_EVALUATIONS {
+            return Err(Error::InvalidArgument {
+                what: format!(
+                    "surface step and sub-grid step give {evaluations} evaluations; at most \
+                     {MAX_SWEEP_EVALUATIONS} (the work budget)"
+                ),
+            });
+        }
+        Ok(())
     }
 }
 

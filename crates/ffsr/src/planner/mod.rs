@@ -27,6 +27,44 @@ use crate::model::Robot;
 use crate::path::DesiredPath;
 pub use crate::reconfigure::TimeScaling;
 
+/// Most integration steps over the path, `⌈duration/step⌉` (the work budget: 200 000 steps are
+/// 200 s of path at the default 1 ms, ~40 MB of records and ~80 MB of CSV).
+pub const MAX_STEPS: usize = 200_000;
+/// Most records of a plan, tracking steps and reconfiguration samples together.
+pub const MAX_RECORDS: usize = 2 * MAX_STEPS;
+/// Most reconfigurations a `qsm` plan may be allowed (`max_reconfigurations`).
+pub const MAX_RECONFIGURATIONS: usize = 1000;
+/// Largest feedback gain `K`, 1/s (larger gains only make the explicit integrators unstable).
+pub const MAX_FEEDBACK_GAIN: f64 = 1e6;
+/// Accepted joint-rate limits, rad/s (0.001 °/s to 1e6 °/s).
+pub const JOINT_RATE_LIMIT_RANGE: (f64, f64) =
+    (1e-3 * std::f64::consts::PI / 180.0, 1e6 * std::f64::consts::PI / 180.0);
+/// Divergence: a tracking step that moves a joint or the base by more than this (rad, 45°)
+/// is not resolved by the integrator; the plan stops there with a reason instead of
+/// integrating on to meaningless angles.
+pub const MAX_STEP_CHANGE: f64 = std::f64::consts::FRAC_PI_4;
+
+/// The number of steps of a path of `duration` s at `step` s, checked against [`MAX_STEPS`]
+/// (messages name the field `step`).
+pub fn step_budget(duration: f64, step: f64) -> Result<usize, Error> {
+    let bad = |message: String| Err(Error::InvalidParameter { field: "step".into(), message });
+    if !(step.is_finite() && step > 0.0) {
+        return bad(format!("must be a finite number > 0 s, got {step}"));
+    }
+    if step > duration {
+        return bad(format!("must not exceed the path length {duration} s, got {step}"));
+    }
+    let steps = duration / step;
+    if steps > MAX_STEPS as f64 {
+        return bad(format!(
+            "gives {steps:.4e} steps over the {duration} s path; at most {MAX_STEPS} (the work \
+             budget): use a step of at least {:e} s",
+            duration / MAX_STEPS as f64
+        ));
+    }
+    Ok(step_count(duration, step))
+}
+
 /// Fixed-step integrator of the planner ODE.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Integrator {
@@ -180,11 +218,31 @@ impl Method {
             Method::Qsm { threshold, grid_step, harmonics, max_reconfigurations, .. } => {
                 positive("threshold", *threshold)?;
                 positive("grid_step", *grid_step)?;
-                if *harmonics == Some(0) {
-                    return bad("harmonics", "must be >= 1, got 0".into());
+                let min_grid = crate::max_kappa::MIN_GRID_STEP;
+                if *grid_step < min_grid * (1.0 - 1e-9) || *grid_step > std::f64::consts::FRAC_PI_4
+                {
+                    return bad(
+                        "grid_step",
+                        format!(
+                            "must be in [{}°, 45°] (the work budget), got {}°",
+                            min_grid.to_degrees(),
+                            grid_step.to_degrees()
+                        ),
+                    );
                 }
-                if *max_reconfigurations == 0 {
-                    return bad("max_reconfigurations", "must be >= 1, got 0".into());
+                let max_h = crate::reconfigure::HARMONICS_LIMIT;
+                if let Some(h) = *harmonics
+                    && !(1..=max_h).contains(&h)
+                {
+                    return bad("harmonics", format!("must be in [1, {max_h}], got {h}"));
+                }
+                if !(1..=MAX_RECONFIGURATIONS).contains(max_reconfigurations) {
+                    return bad(
+                        "max_reconfigurations",
+                        format!(
+                            "must be in [1, {MAX_RECONFIGURATIONS}], got {max_reconfigurations}"
+                        ),
+                    );
                 }
                 Ok(())
             }
@@ -394,6 +452,12 @@ impl Scenario {
         })
     }
 
+    /// Checks everything [`Scenario::run`] checks before it starts (ranges, the work budget
+    /// [`MAX_STEPS`], reachability of the desired path) without planning.
+    pub fn validate(&self) -> Result<(), Error> {
+        validate(&self.robot, &self.initial, &self.path, &self.method, &self.options)
+    }
+
     /// Runs the planner.
     pub fn run(&self) -> Result<Plan, Error> {
         plan(&self.robot, &self.initial, &self.path, &self.method, &self.options)
@@ -574,26 +638,26 @@ fn validate(
         Err(Error::InvalidParameter { field: field.into(), message })
     };
     let PlanOptions { step, feedback_gain, max_joint_rate, .. } = *options;
-    if !(step.is_finite() && step > 0.0) {
-        return bad("step", format!("must be a finite number > 0 s, got {step}"));
-    }
-    if step > path.duration() {
+    let n = step_budget(path.duration(), step)?;
+    if !(feedback_gain.is_finite() && (0.0..=MAX_FEEDBACK_GAIN).contains(&feedback_gain)) {
         return bad(
-            "step",
-            format!("must not exceed the path length {} s, got {step}", path.duration()),
+            "feedback_gain",
+            format!("must be a number in [0, {MAX_FEEDBACK_GAIN:e}] 1/s, got {feedback_gain}"),
         );
     }
-    if !(feedback_gain.is_finite() && feedback_gain >= 0.0) {
-        return bad("feedback_gain", format!("must be a finite number >= 0, got {feedback_gain}"));
-    }
-    if !(max_joint_rate.is_finite() && max_joint_rate > 0.0) {
+    let (r0, r1) = JOINT_RATE_LIMIT_RANGE;
+    if !(max_joint_rate.is_finite() && (r0..=r1).contains(&max_joint_rate)) {
         return bad(
             "max_joint_rate",
-            format!("must be a finite number > 0, got {} °/s", max_joint_rate.to_degrees()),
+            format!(
+                "must be in [{:e}, {:e}] °/s, got {} °/s",
+                r0.to_degrees(),
+                r1.to_degrees(),
+                max_joint_rate.to_degrees()
+            ),
         );
     }
     // Every pose the integrator will ask for must be reachable at all.
-    let n = step_count(path.duration(), step);
     for k in 0..=n {
         let tau = if k == n { path.duration() } else { k as f64 * step };
         let p = path.pose(tau);
@@ -751,6 +815,18 @@ pub fn plan(
                 reason: format!("joint rates are not finite in the step after t = {t:.4} s"),
             });
         };
+        // (`none` has its own stop at the blow-up, which bounds its steps.)
+        let change = (0..4).fold(0.0f64, |m, i| m.max((next[i] - y[i]).abs()));
+        if !matches!(method, Method::None { .. }) && !(change <= MAX_STEP_CHANGE) {
+            plan.stop_reason = Some(format!(
+                "diverged at t = {t:.3} s: the step to τ = {tau_next:.3} s would move a joint or \
+                 the base by {:.3}° (more than {}° per step), so the integrator no longer \
+                 resolves the motion; use a smaller step",
+                change.to_degrees(),
+                MAX_STEP_CHANGE.to_degrees()
+            ));
+            break;
+        }
         let e_next = core.eval_with(&next, xd, vd);
         if rate_trigger && e_next.max_rate() > options.max_joint_rate {
             // Predictive: the step would end above the limit, so reconfigure here instead

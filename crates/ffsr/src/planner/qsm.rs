@@ -66,6 +66,22 @@ pub(super) fn reconfigure(
         ro.harmonics = h;
     }
     let rec = plan_reconfiguration(robot, &start, &best.state, &ro).map_err(at_t)?;
+    // The record budget, checked before sampling (a slow joint-rate limit makes long
+    // reconfigurations).
+    let count = rec.duration() / options.step;
+    if !(count + records.len() as f64 <= super::MAX_RECORDS as f64) {
+        return Err(Error::InvalidArgument {
+            what: format!(
+                "qsm: the reconfiguration at t = {t:.3} s takes {:.4e} s, {count:.4e} samples at \
+                 the {} s step; with the {} records so far that exceeds the budget of {} records \
+                 (raise the joint-rate limit or the step)",
+                rec.duration(),
+                options.step,
+                records.len(),
+                super::MAX_RECORDS
+            ),
+        });
+    }
     let samples = rec.sample(robot, options.step);
 
     let desired = at.desired;
