@@ -1,6 +1,7 @@
 //! Parsing of the comma-separated numbers people type on the command line.
 
 use anyhow::{Result, bail};
+use ffsr::error::show_number;
 use ffsr::{Pose, State};
 
 /// Parses `a,b,c` into exactly `n` finite numbers; `what` names the flag in messages.
@@ -21,23 +22,54 @@ pub fn parse_list(text: &str, n: usize, what: &str) -> Result<Vec<f64>> {
         .collect()
 }
 
-/// A single finite number.
-pub fn finite(v: f64, what: &str) -> Result<f64> {
-    if !v.is_finite() {
-        bail!("{what} must be a finite number, got {v}");
+/// Largest accepted angle on the command line and in scenario files, degrees (±1e6°, about
+/// 2800 turns: far beyond any plan, and small enough that sines and sums stay accurate).
+pub const MAX_ANGLE_DEG: f64 = 1e6;
+/// Largest accepted position coordinate, m (the robot's reach is at most 12 × 1e4 m).
+pub const MAX_POSITION_M: f64 = 1e6;
+
+/// A number within `±limit` (`unit` for the message).
+pub fn within(v: f64, limit: f64, unit: &str, what: &str) -> Result<f64> {
+    if !(v.is_finite() && v.abs() <= limit) {
+        bail!("{what} must be a number in [-{limit:e}, {limit:e}] {unit}, got {}", show_number(v));
     }
     Ok(v)
 }
 
-/// `DEG,X,Y` → pose (attitude converted to radians).
+/// An angle in degrees within `±MAX_ANGLE_DEG`.
+pub fn angle_deg(v: f64, what: &str) -> Result<f64> {
+    within(v, MAX_ANGLE_DEG, "degrees", what)
+}
+
+/// A step in degrees within `[min, max]`; the message names the flag and the budget.
+pub fn step_deg(v: f64, min: f64, max: f64, what: &str) -> Result<f64> {
+    if !(v.is_finite() && v >= min * (1.0 - 1e-9) && v <= max) {
+        bail!(
+            "{what} must be a number of degrees in [{min}, {max}] (the work budget), got {}",
+            show_number(v)
+        );
+    }
+    Ok(v)
+}
+
+/// `DEG,X,Y` → pose (attitude converted to radians); attitude within ±[`MAX_ANGLE_DEG`],
+/// position within ±[`MAX_POSITION_M`].
 pub fn parse_pose(text: &str) -> Result<Pose> {
-    let v = parse_list(text, 3, "--pose (attitude_deg,x_m,y_m)")?;
+    let what = "--pose (attitude_deg,x_m,y_m)";
+    let v = parse_list(text, 3, what)?;
+    angle_deg(v[0], &format!("{what}: the attitude"))?;
+    within(v[1], MAX_POSITION_M, "m", &format!("{what}: x"))?;
+    within(v[2], MAX_POSITION_M, "m", &format!("{what}: y"))?;
     Ok(Pose::new(v[0].to_radians(), v[1], v[2]))
 }
 
-/// Joint angles in degrees → radians.
+/// Joint angles in degrees (each within ±[`MAX_ANGLE_DEG`]) → radians.
 pub fn parse_joints_deg(text: &str, n: usize, what: &str) -> Result<Vec<f64>> {
-    Ok(parse_list(text, n, what)?.into_iter().map(f64::to_radians).collect())
+    let v = parse_list(text, n, what)?;
+    for (i, a) in v.iter().enumerate() {
+        angle_deg(*a, &format!("{what}: angle {}", i + 1))?;
+    }
+    Ok(v.into_iter().map(f64::to_radians).collect())
 }
 
 /// The paper's initial state S (Sec. 6): φ0 = 18°, θ = (−35°, 27°, −5°).

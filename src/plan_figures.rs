@@ -176,23 +176,37 @@ pub fn plan_surface(robot: &Robot) -> Option<Surface> {
     singular_surface(robot, &SurfaceOptions::default(), None).ok()
 }
 
+/// Most 360° × 360° copies of the singular surface drawn in one panel. The cost of the figure
+/// is then bounded by its size, not by the range of the data (a diverging trajectory may span
+/// 1e17°; one copy is then a dot, so more would only cost time and memory).
+const MAX_SURFACE_TILES: usize = 36;
+
 /// Singular curves `M(θ1, θ2) = 0` (any θ3; [`ffsr::singularity`]) in degrees inside the box
 /// `θ1 ∈ theta1_deg`, `θ2 ∈ theta2_deg`, repeated by multiples of 360° (the surface is
-/// 2π-periodic and a trajectory need not stay in [−180°, 180°]).
+/// 2π-periodic and a trajectory need not stay in [−180°, 180°]) — at most
+/// [`MAX_SURFACE_TILES`] copies; a wider box gets the copy at the origin only.
 pub fn singular_surface_series(
     surface: &Surface,
     theta1_deg: (f64, f64),
     theta2_deg: (f64, f64),
 ) -> Vec<Series> {
-    // Periods k with [−180 + 360k, 180 + 360k] meeting the range.
+    // Periods k with [−180 + 360k, 180 + 360k] meeting the range (in f64: the range may be
+    // huge; `as i64` saturates).
     let periods = |(lo, hi): (f64, f64)| {
-        let first = ((lo - 180.0) / 360.0).ceil() as i64;
-        let last = ((hi + 180.0) / 360.0).floor() as i64;
-        first..=last
+        let first = ((lo - 180.0) / 360.0).ceil();
+        let last = ((hi + 180.0) / 360.0).floor();
+        (first, last)
+    };
+    let ((a1, b1), (a2, b2)) = (periods(theta1_deg), periods(theta2_deg));
+    let tiles = (b1 - a1 + 1.0).max(0.0) * (b2 - a2 + 1.0).max(0.0);
+    let (r1, r2) = if tiles.is_finite() && tiles <= MAX_SURFACE_TILES as f64 {
+        (a1 as i64..=b1 as i64, a2 as i64..=b2 as i64)
+    } else {
+        (0..=0, 0..=0)
     };
     let mut out = Vec::new();
-    for k1 in periods(theta1_deg) {
-        for k2 in periods(theta2_deg) {
+    for k1 in r1 {
+        for k2 in r2.clone() {
             let (o1, o2) = (360.0 * k1 as f64, 360.0 * k2 as f64);
             for b in &surface.branches {
                 let pts: Vec<(f64, f64)> =
@@ -371,4 +385,23 @@ pub fn damping_figure(plan: &Plan) -> Figure {
         x_range: Some((0.0, plan.total_time().max(1e-9))),
         ..Panel::default()
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn surface_copies_are_bounded_by_the_figure_not_the_data_range() {
+        let surface = plan_surface(&Robot::paper()).expect("the paper robot has three links");
+        let points = |series: &[Series]| series.iter().map(|s| s.points.len()).sum::<usize>();
+        let one = points(&singular_surface_series(&surface, (-180.0, 180.0), (-180.0, 180.0)));
+        assert!(one > 0);
+        // Three periods per axis: nine copies.
+        let nine = points(&singular_surface_series(&surface, (-540.0, 540.0), (-540.0, 540.0)));
+        assert!(nine > 5 * one && nine < 12 * one, "{one} {nine}");
+        // A diverged trajectory spanning 1e17°: one copy, not 1e29.
+        let huge = singular_surface_series(&surface, (-1e17, 1e17), (-1e17, 1e17));
+        assert!(points(&huge) <= one + 16, "{} points", points(&huge));
+    }
 }

@@ -67,18 +67,60 @@ pub fn parse_robot(text: &str, origin: &str) -> Result<Robot> {
     file.into_robot().with_context(|| format!("invalid robot file {origin}"))
 }
 
-/// `--robot` argument: a file path, or a preset name; `None` is the paper preset.
+/// Largest robot or scenario file read, bytes (1 MiB: the paper's files are under 2 KiB; the
+/// cap keeps `--robot /dev/zero`-like inputs from filling memory).
+pub const MAX_INPUT_BYTES: u64 = 1 << 20;
+
+/// Reads an input file (`what` names it in messages: `robot file`, `scenario file`): regular
+/// files only (a FIFO, device or folder is refused before it is read, so nothing blocks), at
+/// most [`MAX_INPUT_BYTES`], UTF-8.
+pub fn read_input_file(path: &Path, what: &str) -> Result<String> {
+    use std::io::Read as _;
+    let shown = path.display();
+    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => anyhow::anyhow!("{what} {shown} does not exist"),
+        _ => anyhow::anyhow!("cannot read {what} {shown}: {e}"),
+    })?;
+    if !meta.is_file() {
+        bail!("{what} {shown} is not a regular file");
+    }
+    let mut opts = std::fs::OpenOptions::new();
+    opts.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        // Never block in open() if the path was swapped for a FIFO after the check above.
+        opts.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = opts.open(path).with_context(|| format!("cannot read {what} {shown}"))?;
+    let meta = file.metadata().with_context(|| format!("cannot read {what} {shown}"))?;
+    if !meta.is_file() {
+        bail!("{what} {shown} is not a regular file");
+    }
+    if meta.len() > MAX_INPUT_BYTES {
+        bail!("{what} {shown} has {} bytes; at most {MAX_INPUT_BYTES} are read", meta.len());
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .with_context(|| format!("cannot read {what} {shown}"))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        bail!("{what} {shown} has more than {MAX_INPUT_BYTES} bytes");
+    }
+    String::from_utf8(bytes).map_err(|_| anyhow::anyhow!("{what} {shown} is not UTF-8 text"))
+}
+
+/// `--robot` argument: a built-in name (exactly one of [`PRESETS`]) or else a file path;
+/// `None` is the paper preset. Built-in names win, so a stray file or folder called `paper` in
+/// the working directory changes nothing; such a file is read as `./paper`.
 pub fn load_robot(arg: Option<&str>) -> Result<Robot> {
     let Some(arg) = arg else { return Ok(Robot::paper()) };
-    let path = Path::new(arg);
-    if !path.exists() {
-        if let Some(r) = preset(arg) {
-            return Ok(r);
-        }
-        bail!("robot file {arg} does not exist (built-in presets: {})", PRESETS.join(", "));
+    if let Some(r) = preset(arg) {
+        return Ok(r);
     }
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read robot file {arg}"))?;
+    let text = read_input_file(Path::new(arg), "robot file").with_context(|| {
+        format!("--robot takes a robot file or a built-in name ({})", PRESETS.join(", "))
+    })?;
     parse_robot(&text, arg)
 }
 
@@ -131,6 +173,9 @@ com = 0.5
     #[test]
     fn bad_value_names_field() {
         let e = parse_robot(&PAPER.replace("mass = 120.0", "mass = -1.0"), "t").unwrap_err();
-        assert!(format!("{e:#}").contains("link[2].mass must be > 0, got -1"), "{e:#}");
+        assert!(
+            format!("{e:#}").contains("link[2].mass must be in [1e-9, 1e9] kg, got -1"),
+            "{e:#}"
+        );
     }
 }

@@ -26,7 +26,8 @@
 //! ```
 //! Unknown keys anywhere are errors; messages name the field.
 
-use crate::robot_file::{RobotFile, load_robot};
+use crate::args::{MAX_ANGLE_DEG, MAX_POSITION_M, angle_deg, within};
+use crate::robot_file::{PRESETS, RobotFile, parse_robot, preset, read_input_file};
 use anyhow::{Context, Result, anyhow, bail};
 use ffsr::State;
 use ffsr::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
@@ -109,18 +110,18 @@ struct MethodFile {
 /// The built-in scenario names.
 pub const BUILT_IN: &[&str] = &["paper"];
 
-/// `--scenario` argument: a file, or a built-in name (`paper`, also the default).
+/// `--scenario` argument: a built-in name (exactly one of [`BUILT_IN`]; `paper` is also the
+/// default) or else a file path. Built-in names win, so a stray file or folder called `paper`
+/// in the working directory changes nothing; such a file is read as `./paper`.
 pub fn load_scenario(arg: Option<&str>) -> Result<Scenario> {
     let arg = arg.unwrap_or("paper");
-    let path = Path::new(arg);
-    if !path.exists() {
-        if arg == "paper" {
-            return Ok(Scenario::paper("qsm").expect("qsm is a method"));
-        }
-        bail!("scenario file {arg} does not exist (built-in scenarios: {})", BUILT_IN.join(", "));
+    if arg == "paper" {
+        return Ok(Scenario::paper("qsm").expect("qsm is a method"));
     }
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read scenario file {arg}"))?;
+    let path = Path::new(arg);
+    let text = read_input_file(path, "scenario file").with_context(|| {
+        format!("--scenario takes a scenario file or a built-in name ({})", BUILT_IN.join(", "))
+    })?;
     parse_scenario(&text, path.parent().unwrap_or(Path::new(".")))
         .with_context(|| format!("invalid scenario file {arg}"))
 }
@@ -144,15 +145,22 @@ pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
     let file: ScenarioFile = toml::from_str(text)?;
     let robot = match file.robot {
         None => Robot::paper(),
-        Some(toml::Value::String(name)) => {
-            let p = Path::new(&name);
-            let resolved = if p.is_relative() { base_dir.join(p) } else { p.to_path_buf() };
-            if resolved.exists() {
-                load_robot(Some(&resolved.to_string_lossy()))?
-            } else {
-                load_robot(Some(&name)).context("robot")?
+        // A built-in name, else a file relative to the scenario's folder (the rule of
+        // `--robot`, so a file called `paper` beside the scenario is `./paper`).
+        Some(toml::Value::String(name)) => match preset(&name) {
+            Some(r) => r,
+            None => {
+                let p = Path::new(&name);
+                let resolved = if p.is_relative() { base_dir.join(p) } else { p.to_path_buf() };
+                let text = read_input_file(&resolved, "robot file").with_context(|| {
+                    format!(
+                        "robot: a robot file (relative to the scenario) or a built-in name ({})",
+                        PRESETS.join(", ")
+                    )
+                })?;
+                parse_robot(&text, &resolved.display().to_string())?
             }
-        }
+        },
         Some(v @ toml::Value::Table(_)) => {
             let rf = RobotFile::deserialize(v).map_err(|e| anyhow!("robot: {e}"))?;
             rf.into_robot().context("robot")?
@@ -164,7 +172,7 @@ pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
     };
 
     let ini = &file.initial;
-    finite(ini.base_attitude_deg, "initial.base_attitude_deg")?;
+    angle_deg(ini.base_attitude_deg, "initial.base_attitude_deg")?;
     if ini.joints_deg.len() != robot.dof() {
         bail!(
             "initial.joints_deg needs {} values for this robot, got {}",
@@ -173,7 +181,7 @@ pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
         );
     }
     for (i, v) in ini.joints_deg.iter().enumerate() {
-        finite(*v, &format!("initial.joints_deg[{}]", i + 1))?;
+        angle_deg(*v, &format!("initial.joints_deg[{}]", i + 1))?;
     }
     let initial = State::new(
         ini.base_attitude_deg.to_radians(),
@@ -201,7 +209,10 @@ pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
         None => Method::paper("qsm").expect("qsm is a method"),
         Some(m) => parse_method(&m)?,
     };
-    Ok(Scenario { robot, initial, path, method, options })
+    let scenario = Scenario { robot, initial, path, method, options };
+    // Ranges and the work budget up front, so no command starts work on a bad scenario.
+    scenario.validate()?;
+    Ok(scenario)
 }
 
 /// `rk4` or `euler`.
@@ -229,11 +240,20 @@ fn parse_path(p: &PathFile, start: Pose) -> Result<DesiredPath> {
             let a = p.attitude.as_ref().ok_or_else(|| anyhow!("path.attitude is missing"))?;
             let x = p.x.as_ref().ok_or_else(|| anyhow!("path.x is missing"))?;
             let y = p.y.as_ref().ok_or_else(|| anyhow!("path.y is missing"))?;
-            let rate = finite(a.rate_deg_s, "path.attitude.rate_deg_s")?.to_radians();
+            let rate = within(a.rate_deg_s, MAX_ANGLE_DEG, "°/s", "path.attitude.rate_deg_s")?;
+            let speed = |v: f64, f: &str| within(v, MAX_POSITION_M, "m/s", f);
             let profiles = [
-                Trapezoid { rate, ramp: a.ramp, duration: a.duration },
-                Trapezoid { rate: x.rate, ramp: x.ramp, duration: x.duration },
-                Trapezoid { rate: y.rate, ramp: y.ramp, duration: y.duration },
+                Trapezoid { rate: rate.to_radians(), ramp: a.ramp, duration: a.duration },
+                Trapezoid {
+                    rate: speed(x.rate, "path.x.rate")?,
+                    ramp: x.ramp,
+                    duration: x.duration,
+                },
+                Trapezoid {
+                    rate: speed(y.rate, "path.y.rate")?,
+                    ramp: y.ramp,
+                    duration: y.duration,
+                },
             ];
             Ok(DesiredPath::trapezoid(start, profiles)?)
         }
@@ -251,9 +271,9 @@ fn parse_path(p: &PathFile, start: Pose) -> Result<DesiredPath> {
                 knots.push(Waypoint {
                     time: finite(k.t, &f("t"))?,
                     pose: Pose::new(
-                        finite(k.attitude_deg, &f("attitude_deg"))?.to_radians(),
-                        finite(k.x, &f("x"))?,
-                        finite(k.y, &f("y"))?,
+                        angle_deg(k.attitude_deg, &f("attitude_deg"))?.to_radians(),
+                        within(k.x, MAX_POSITION_M, "m", &f("x"))?,
+                        within(k.y, MAX_POSITION_M, "m", &f("y"))?,
                     ),
                 });
             }
@@ -471,7 +491,7 @@ max_damping = [0.0, 0.01, 0.01]
         assert_eq!(s.path.duration(), 2.0);
         assert_eq!(s.method, Method::Dls { threshold: 0.05, max_damping: [0.0, 0.01, 0.01] });
         let e = err(&text.replace("mass = 120.0", "mass = -120.0"));
-        assert!(e.contains("link[2].mass must be > 0"), "{e}");
+        assert!(e.contains("link[2].mass must be in [1e-9, 1e9] kg"), "{e}");
         let e = err(&text.replace("t = 2.0", "t = -2.0"));
         assert!(e.contains("path.waypoints[1].t must be finite and greater"), "{e}");
     }

@@ -10,7 +10,7 @@
 //! - a mismatch of more than 1e-6 m (relative to 1 + |r_e|) or 1e-6 rad is an error (exit 2):
 //!   a reconfiguration keeps the pose, so the current state must already be at it.
 
-use crate::args::{finite, parse_joints_deg, parse_pose};
+use crate::args::{angle_deg, parse_joints_deg, parse_pose, step_deg};
 use crate::plot::{Figure, Panel, Series, save};
 use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
@@ -36,14 +36,14 @@ pub struct BestAttitudeArgs {
     #[arg(long, allow_hyphen_values = true, value_name = "DEG", requires = "current_joints")]
     pub current_base_attitude: Option<f64>,
     /// Coarse grid step of the base attitude, degrees
-    #[arg(long, default_value_t = 1.0, value_name = "DEG")]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true, value_name = "DEG")]
     pub grid_step: f64,
     /// Write κ(φ0) of both branches to this CSV file, and its plot beside it (same name,
     /// .png and .svg)
     #[arg(long, value_name = "FILE.csv")]
     pub curve: Option<PathBuf>,
     /// Base-attitude step of the --curve file, degrees
-    #[arg(long, default_value_t = 0.1, value_name = "DEG")]
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true, value_name = "DEG")]
     pub curve_step: f64,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
@@ -176,7 +176,7 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
     let current = match (joints.transpose()?, args.current_base_attitude) {
         (None, _) => None,
         (Some(q), Some(phi0)) => {
-            Some(State::new(finite(phi0, "--current-base-attitude")?.to_radians(), q))
+            Some(State::new(angle_deg(phi0, "--current-base-attitude")?.to_radians(), q))
         }
         (Some(q), None) => {
             let Some(p) = given else {
@@ -193,16 +193,14 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
     if let Some(path) = &args.curve {
         check_curve_targets(path)?;
     }
-    let step = finite(args.grid_step, "--grid-step")?.to_radians();
+    let min = ffsr::max_kappa::MIN_GRID_STEP.to_degrees();
+    let step = step_deg(args.grid_step, min, 45.0, "--grid-step")?.to_radians();
     let opts = MaxKappaOptions { grid_step: step, ..MaxKappaOptions::default() };
     let best = best_attitude(&robot, &pose, current.as_ref(), &opts)?;
     let maxima = local_maxima(&robot, &pose, &opts)?;
 
     if let Some(path) = &args.curve {
-        let cs = finite(args.curve_step, "--curve-step")?;
-        if !(cs > 0.0 && cs <= 360.0) {
-            bail!("--curve-step must be in (0, 360] degrees, got {cs}");
-        }
+        let cs = step_deg(args.curve_step, min, 360.0, "--curve-step")?;
         crate::output::write_atomic(path, curve_csv(&robot, &pose, cs.to_radians()).as_bytes())?;
         curve_figure(&robot, &pose, cs.to_radians(), &best, current.as_ref(), path)?;
     }

@@ -1,6 +1,6 @@
 //! `ffsr eval`: pose, momentum row, generalized Jacobian and κ of one configuration.
 
-use crate::args::{finite, paper_initial_state, parse_joints_deg};
+use crate::args::{angle_deg, paper_initial_state, parse_joints_deg};
 use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
 use anyhow::Result;
@@ -26,7 +26,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let robot = load_robot(args.robot.robot.as_deref())?;
     let initial = paper_initial_state();
     let base_attitude = match args.base_attitude {
-        Some(v) => finite(v, "--base-attitude")?.to_radians(),
+        Some(v) => angle_deg(v, "--base-attitude")?.to_radians(),
         None => initial.base_attitude,
     };
     let joints = match &args.joints {
@@ -49,6 +49,16 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let rows: Vec<Vec<f64>> =
         (0..3).map(|r| (0..robot.dof()).map(|c| jac[(r, c)]).collect()).collect();
     let vl = robot.virtual_lengths();
+    // The robot's ranges keep these finite; never print an overflow as `null`.
+    crate::output::ensure_finite(
+        "the evaluation",
+        [pose.attitude, pose.x, pose.y, row.base]
+            .into_iter()
+            .chain(rows.iter().flatten().copied())
+            .chain(row.joints.iter().copied())
+            .chain(vl.iter().copied())
+            .chain(det),
+    )?;
 
     let mut o = String::new();
     match args.format {

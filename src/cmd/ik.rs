@@ -4,7 +4,7 @@
 //! An unreachable pose is an answer, not an error: the command prints no solutions and the
 //! reason, and exits with 0. Bad input exits with 2.
 
-use crate::args::{finite, parse_pose};
+use crate::args::{angle_deg, parse_pose};
 use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
 use anyhow::Result;
@@ -31,7 +31,7 @@ pub fn run(args: &IkArgs) -> Result<()> {
     let robot = load_robot(args.robot.robot.as_deref())?;
     robot.require_three_links()?;
     let pose = parse_pose(&args.pose)?;
-    let phi0 = finite(args.base_attitude, "--base-attitude")?.to_radians();
+    let phi0 = angle_deg(args.base_attitude, "--base-attitude")?.to_radians();
 
     let mut solutions = Vec::new();
     let mut reason = None;

@@ -8,14 +8,16 @@
 //! - `--pose DEG,X,Y`: whether the pose is reachable, has quasi-self-motion, and the ranges of
 //!   base attitude it allows (degrees).
 
-use crate::args::{finite, parse_pose};
+use crate::args::{parse_pose, step_deg};
 use crate::plot::{Figure, Panel, Series, save};
 use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
 use anyhow::{Result, bail};
 use clap::Args;
 use ffsr::Robot;
-use ffsr::no_qsm::{QsmClass, Surface, classify_pose, reachable_rho, sample_surfaces, surfaces};
+use ffsr::no_qsm::{
+    MAX_SURFACE_SAMPLES, QsmClass, Surface, classify_pose, reachable_rho, sample_surfaces, surfaces,
+};
 use serde_json::json;
 use std::f64::consts::{PI, TAU};
 use std::path::{Path, PathBuf};
@@ -31,14 +33,18 @@ pub struct NoQsmRegionArgs {
     #[arg(long, allow_hyphen_values = true, value_name = "DEG,X,Y")]
     pub pose: Option<String>,
     /// End-effector attitude step of the sampled surfaces, degrees
-    #[arg(long, default_value_t = 5.0, value_name = "DEG")]
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true, value_name = "DEG")]
     pub attitude_step: f64,
     /// Angular step around each sampled circle, degrees
-    #[arg(long, default_value_t = 5.0, value_name = "DEG")]
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true, value_name = "DEG")]
     pub circle_step: f64,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
 }
+
+/// Smallest --attitude-step and --circle-step, degrees (with [`MAX_SURFACE_SAMPLES`], the
+/// work budget).
+const MIN_STEP_DEG: f64 = 0.01;
 
 /// Degrees rounded to 1e-9 so grid values print as typed.
 fn grid_deg(rad: f64) -> f64 {
@@ -281,15 +287,17 @@ pub fn run(args: &NoQsmRegionArgs) -> Result<()> {
         return query(&robot, text, args.format);
     }
     let Some(dir) = &args.out else { bail!("give --out DIR or --pose DEG,X,Y") };
-    let a_step = finite(args.attitude_step, "--attitude-step")?;
-    let c_step = finite(args.circle_step, "--circle-step")?;
-    if !(a_step > 0.0 && a_step <= 360.0) {
-        bail!("--attitude-step must be in (0, 360] degrees, got {a_step}");
-    }
-    if !(c_step > 0.0 && c_step <= 120.0) {
-        bail!("--circle-step must be in (0, 120] degrees, got {c_step}");
-    }
+    let a_step = step_deg(args.attitude_step, MIN_STEP_DEG, 360.0, "--attitude-step")?;
+    let c_step = step_deg(args.circle_step, MIN_STEP_DEG, 120.0, "--circle-step")?;
     let circle_points = (360.0 / c_step - 1e-9).ceil() as usize;
+    let attitudes = (360.0 / a_step - 1e-9).ceil() as usize;
+    if attitudes * circle_points > MAX_SURFACE_SAMPLES {
+        bail!(
+            "--attitude-step {a_step} and --circle-step {c_step} give {attitudes} × \
+             {circle_points} points per surface; at most {MAX_SURFACE_SAMPLES} (the work budget): \
+             use larger steps"
+        );
+    }
     let set = crate::output::OutputSet::new(dir, "--out")?;
     let csv = region_csv(&robot, a_step.to_radians(), circle_points)?;
     let csv_path = set.path().join("no_qsm_region.csv");

@@ -72,8 +72,12 @@ pub fn scenario_from_args(args: &PlanArgs) -> Result<Scenario> {
         }
     }
     if let Some(k) = args.feedback_gain {
-        if !k.is_finite() {
-            bail!("--feedback-gain must be a finite number, got {k}");
+        let max = ffsr::planner::MAX_FEEDBACK_GAIN;
+        if !(k.is_finite() && (0.0..=max).contains(&k)) {
+            bail!(
+                "--feedback-gain must be a number in [0, {max:e}] 1/s, got {}",
+                ffsr::error::show_number(k)
+            );
         }
         s.options.feedback_gain = k;
     }
@@ -84,12 +88,21 @@ pub fn scenario_from_args(args: &PlanArgs) -> Result<Scenario> {
         };
     }
     if let Some(h) = args.step {
-        if !h.is_finite() {
-            bail!("--step must be a finite number, got {h}");
+        // The work budget, with the flag's name in the message.
+        if let Err(ffsr::Error::InvalidParameter { message, .. }) =
+            ffsr::planner::step_budget(s.path.duration(), h)
+        {
+            bail!("--step {message}");
         }
         s.options.step = h;
     }
+    s.validate()?;
     Ok(s)
+}
+
+/// The number of tracking steps of a scenario (for the progress message).
+fn scenario_steps(s: &Scenario) -> usize {
+    ffsr::planner::step_budget(s.path.duration(), s.options.step).unwrap_or(0)
 }
 
 /// Runs the planner on a scenario (a singular stop of `none` is a result, not an error).
@@ -102,8 +115,25 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
     // Checked before planning; the folder is swapped in only once every file is written.
     let set = crate::output::OutputSet::new(&args.out, "--out")?;
-    let plan = run_plan(&scenario)?;
-    let summary = write_outputs(set.path(), &label, &scenario, &plan)?;
+    // Progress on a terminal: a long (legal) plan shows that it is running.
+    let spinner = std::io::IsTerminal::is_terminal(&std::io::stderr()).then(|| {
+        let bar = indicatif::ProgressBar::new_spinner();
+        if let Ok(style) = indicatif::ProgressStyle::with_template("{spinner} {msg} {elapsed}") {
+            bar.set_style(style);
+        }
+        bar.set_message(format!("planning {} steps, then writing", scenario_steps(&scenario)));
+        bar.enable_steady_tick(std::time::Duration::from_millis(120));
+        bar
+    });
+    let plan = run_plan(&scenario);
+    let summary = plan.and_then(|plan| {
+        let summary = write_outputs(set.path(), &label, &scenario, &plan)?;
+        Ok((plan, summary))
+    });
+    if let Some(bar) = spinner {
+        bar.finish_and_clear();
+    }
+    let (plan, summary) = summary?;
     set.commit()?;
     let text = match args.format {
         Format::Json => json_text(&summary),

@@ -3,7 +3,7 @@
 use crate::plot::{Figure, Panel, Series, Style};
 use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
-use anyhow::{Result, bail};
+use anyhow::Result;
 use clap::Args;
 use ffsr::singularity::{Surface, SurfaceOptions, singular_surface};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 pub struct SurfaceArgs {
     #[command(flatten)]
     pub robot: RobotArg,
-    /// θ1 column step of the sweep, degrees, in (0, 180]; rounded down to divide 360
+    /// θ1 column step of the sweep, degrees, in [0.01, 180]; rounded down to divide 360
     #[arg(long, default_value_t = 2.0, allow_hyphen_values = true, value_name = "DEG")]
     pub step: f64,
     /// Output folder for surface.csv, surface.png/.svg and surface_3d.png/.svg
@@ -26,10 +26,8 @@ pub struct SurfaceArgs {
 }
 
 pub fn run(args: &SurfaceArgs) -> Result<()> {
-    let step = args.step;
-    if !(step.is_finite() && step > 0.0 && step <= 180.0) {
-        bail!("--step must be a number of degrees in (0, 180], got {step}");
-    }
+    let min = ffsr::singularity::MIN_STEP.to_degrees();
+    let step = crate::args::step_deg(args.step, min, 180.0, "--step")?;
     let robot = load_robot(args.robot.robot.as_deref())?;
     robot.require_three_links()?;
     let set = crate::output::OutputSet::new(&args.out, "--out")?;
@@ -57,6 +55,7 @@ pub fn run(args: &SurfaceArgs) -> Result<()> {
     let files: Vec<PathBuf> = files.iter().map(|f| set.final_path(f)).collect();
     set.commit()?;
     let c = surface.function.coefficients();
+    crate::output::ensure_finite("the surface coefficients", c)?;
     let columns = (2.0 * std::f64::consts::PI / surface.step).round() as usize;
     let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
     let mut o = String::new();
