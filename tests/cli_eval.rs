@@ -108,7 +108,7 @@ fn robot_file_errors_name_the_field() {
         (
             "neg.toml",
             good.replacen("mass = 30.0", "mass = -1", 1),
-            "link[2].mass must be > 0, got -1",
+            "link[2].mass must be in [1e-9, 1e9] kg, got -1",
         ),
         ("com.toml", good.replacen("com = 0.4", "com = 1.2", 1), "link[3].com must be in [0, 1]"),
         ("key.toml", format!("colour = 3\n{good}"), "colour"),

@@ -428,7 +428,7 @@ fn bad_input_gets_clear_errors() {
     fails(&["--method", "magic", "--out", out], "magic");
     fails(&["--step", "0", "--out", out], "step must be a finite number > 0");
     fails(&["--step", "20", "--out", out], "must not exceed the path length 15 s");
-    fails(&["--feedback-gain", "-1", "--out", out], "feedback_gain");
+    fails(&["--feedback-gain", "-1", "--out", out], "--feedback-gain must be a number in [0, 1e6]");
     fails(&["--scenario", "/no/such.toml", "--out", out], "does not exist");
 
     let example =
