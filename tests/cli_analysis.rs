@@ -138,7 +138,10 @@ fn bad_input_exits_2() {
         &["best-attitude", "--pose", "0,10,0", "--current-base-attitude", "3"],
         "--current-joints",
     );
-    assert_exit_2(&["best-attitude", "--pose", "5,14,0.5", "--grid-step", "0"], "grid step");
+    assert_exit_2(
+        &["best-attitude", "--pose", "5,14,0.5", "--grid-step", "0"],
+        "--grid-step must be a number of degrees in [0.001, 45]",
+    );
     assert_exit_2(&["no-qsm-region"], "--out");
     assert_exit_2(&["no-qsm-region", "--out", "/tmp/x", "--pose", "0,1,2"], "cannot be used with");
     assert_exit_2(&["no-qsm-region", "--pose", "0,1"], "--pose");

@@ -573,11 +573,51 @@ proptest! {
         let e = stderr(&o);
         prop_assert!(matches!(o.status.code(), Some(0) | Some(2)), "ffsr {:?}: {:?} {}", refs, o.status, e);
         prop_assert!(!e.contains("panicked"), "ffsr {:?}: {}", refs, e);
-        if o.status.success() && refs.contains(&"json") {
-            if let Ok(v) = serde_json::from_slice::<Value>(&o.stdout) {
-                assert_numbers_not_null(&v, &refs);
-            }
+        if o.status.success()
+            && refs.contains(&"json")
+            && let Ok(v) = serde_json::from_slice::<Value>(&o.stdout)
+        {
+            assert_numbers_not_null(&v, &refs);
         }
         no_temporaries(dir.path());
+    }
+}
+
+// Found by the `plan` fuzz target: a path far too fast for `none` with a huge blow-up rate
+// overflowed the state in one step and recorded ±inf/NaN. Now the blow-up rate is bounded
+// and a step that overflows is never recorded.
+#[test]
+fn plans_never_record_non_finite_numbers() {
+    use ffsr::path::{DesiredPath, Trapezoid};
+    use ffsr::planner::{MAX_BLOWUP_RATE_DEG_S, Method, Scenario};
+    let mut s = Scenario::paper("none").unwrap();
+    let start = s.robot.pose(&s.initial);
+    let t = |rate: f64| Trapezoid { rate, ramp: 0.0, duration: 1.0 };
+    // 1e6 turns per 10 ms step: every sampled desired pose is the reachable start pose.
+    let turns = std::f64::consts::TAU * 1e6 / 0.01;
+    s.path = DesiredPath::trapezoid(start, [t(turns), t(0.0), t(0.0)]).unwrap();
+    s.options.step = 0.01;
+    s.options.integrator = ffsr::planner::Integrator::Euler;
+    s.method = Method::None { kappa_floor: 1e-3, blowup_rate: 1e12 };
+    let e = s.run().unwrap_err();
+    assert!(e.to_string().contains("blowup_rate must be at most 1e8"), "{e}");
+    for method in [
+        Method::None { kappa_floor: 1e-3, blowup_rate: MAX_BLOWUP_RATE_DEG_S.to_radians() },
+        Method::paper("dls").unwrap(),
+        Method::paper("qsm").unwrap(),
+    ] {
+        let is_none = method.name() == "none";
+        s.method = method;
+        let result = s.run();
+        // `none` stops at its blow-up at once; the others stop (or fail) with a reason.
+        assert!(result.is_ok() || !is_none, "{result:?}");
+        if let Ok(plan) = result {
+            assert!(!plan.completed && plan.stop_reason.is_some());
+            for r in &plan.records {
+                let all = [r.t, r.base_attitude, r.kappa, r.pose.x, r.pose.y, r.pose.attitude];
+                assert!(all.iter().all(|v| v.is_finite()), "{r:?}");
+                assert!(r.joints.iter().chain(&r.rates).all(|v| v.is_finite()), "{r:?}");
+            }
+        }
     }
 }

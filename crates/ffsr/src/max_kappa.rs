@@ -119,7 +119,7 @@ pub const MIN_GRID_STEP: f64 = 0.001 * PI / 180.0;
 
 fn check_options(opts: &MaxKappaOptions) -> Result<(), Error> {
     let g = opts.grid_step;
-    if !(g.is_finite() && g >= MIN_GRID_STEP * (1.0 - 1e-9) && g <= PI / 4.0) {
+    if !(MIN_GRID_STEP * (1.0 - 1e-9)..=PI / 4.0).contains(&g) {
         return Err(Error::InvalidArgument {
             what: format!(
                 "grid step must be in [{}°, 45°], got {}°",
@@ -351,7 +351,7 @@ pub fn best_attitude(
 /// pose, or a step outside `[MIN_GRID_STEP, 2π]` (the work budget).
 pub fn kappa_curve(robot: &Robot, pose: &Pose, step: f64) -> Vec<KappaSample> {
     let Ok(vm) = VmPose::new(robot, pose) else { return Vec::new() };
-    if !(step.is_finite() && step >= MIN_GRID_STEP * (1.0 - 1e-9) && step <= TAU) {
+    if !(MIN_GRID_STEP * (1.0 - 1e-9)..=TAU).contains(&step) {
         return Vec::new();
     }
     let n = ((TAU / step) - 1e-9).ceil() as usize;

@@ -36,9 +36,10 @@ pub const MAX_RECORDS: usize = 2 * MAX_STEPS;
 pub const MAX_RECONFIGURATIONS: usize = 1000;
 /// Largest feedback gain `K`, 1/s (larger gains only make the explicit integrators unstable).
 pub const MAX_FEEDBACK_GAIN: f64 = 1e6;
-/// Accepted joint-rate limits, rad/s (0.001 °/s to 1e6 °/s).
-pub const JOINT_RATE_LIMIT_RANGE: (f64, f64) =
-    (1e-3 * std::f64::consts::PI / 180.0, 1e6 * std::f64::consts::PI / 180.0);
+/// Accepted joint-rate limits, °/s (the option itself is rad/s).
+pub const JOINT_RATE_LIMIT_RANGE_DEG_S: (f64, f64) = (1e-3, 1e6);
+/// Largest blow-up rate of method `none`, °/s (the paper's is 1e4 °/s).
+pub const MAX_BLOWUP_RATE_DEG_S: f64 = 1e8;
 /// Divergence: a tracking step that moves a joint or the base by more than this (rad, 45°)
 /// is not resolved by the integrator; the plan stops there with a reason instead of
 /// integrating on to meaningless angles.
@@ -47,12 +48,16 @@ pub const MAX_STEP_CHANGE: f64 = std::f64::consts::FRAC_PI_4;
 /// The number of steps of a path of `duration` s at `step` s, checked against [`MAX_STEPS`]
 /// (messages name the field `step`).
 pub fn step_budget(duration: f64, step: f64) -> Result<usize, Error> {
+    use crate::error::show_number;
     let bad = |message: String| Err(Error::InvalidParameter { field: "step".into(), message });
     if !(step.is_finite() && step > 0.0) {
-        return bad(format!("must be a finite number > 0 s, got {step}"));
+        return bad(format!("must be a finite number > 0 s, got {}", show_number(step)));
     }
     if step > duration {
-        return bad(format!("must not exceed the path length {duration} s, got {step}"));
+        return bad(format!(
+            "must not exceed the path length {duration} s, got {}",
+            show_number(step)
+        ));
     }
     let steps = duration / step;
     if steps > MAX_STEPS as f64 {
@@ -201,7 +206,18 @@ impl Method {
         match self {
             Method::None { kappa_floor, blowup_rate } => {
                 positive("kappa_floor", *kappa_floor)?;
-                positive("blowup_rate", *blowup_rate)
+                positive("blowup_rate", *blowup_rate)?;
+                // Bounded, so a step of `none` moves its joints by a finite amount.
+                if blowup_rate.to_degrees() > MAX_BLOWUP_RATE_DEG_S {
+                    return bad(
+                        "blowup_rate",
+                        format!(
+                            "must be at most {MAX_BLOWUP_RATE_DEG_S:e} °/s, got {} °/s",
+                            crate::error::show_number(blowup_rate.to_degrees())
+                        ),
+                    );
+                }
+                Ok(())
             }
             Method::Dls { threshold, max_damping } => {
                 positive("threshold", *threshold)?;
@@ -642,18 +658,21 @@ fn validate(
     if !(feedback_gain.is_finite() && (0.0..=MAX_FEEDBACK_GAIN).contains(&feedback_gain)) {
         return bad(
             "feedback_gain",
-            format!("must be a number in [0, {MAX_FEEDBACK_GAIN:e}] 1/s, got {feedback_gain}"),
+            format!(
+                "must be a number in [0, {MAX_FEEDBACK_GAIN:e}] 1/s, got {}",
+                crate::error::show_number(feedback_gain)
+            ),
         );
     }
-    let (r0, r1) = JOINT_RATE_LIMIT_RANGE;
-    if !(max_joint_rate.is_finite() && (r0..=r1).contains(&max_joint_rate)) {
+    let (r0, r1) = JOINT_RATE_LIMIT_RANGE_DEG_S;
+    let rate_deg = max_joint_rate.to_degrees();
+    // A relative slack so the ends typed in °/s pass their round trip through radians.
+    if !(rate_deg.is_finite() && rate_deg >= r0 * (1.0 - 1e-12) && rate_deg <= r1 * (1.0 + 1e-12)) {
         return bad(
             "max_joint_rate",
             format!(
-                "must be in [{:e}, {:e}] °/s, got {} °/s",
-                r0.to_degrees(),
-                r1.to_degrees(),
-                max_joint_rate.to_degrees()
+                "must be in [{r0}, {r1:e}] °/s, got {} °/s",
+                crate::error::show_number(rate_deg)
             ),
         );
     }
@@ -804,7 +823,11 @@ pub fn plan(
         }
         let tau_next = tau_at(k + 1);
         let (xd, vd) = path.sample(tau_next);
-        let Some(next) = core.step(options.integrator, &y, tau, tau_next, (xd, vd), &e) else {
+        let step = core.step(options.integrator, &y, tau, tau_next, (xd, vd), &e);
+        // A step that overflows (or whose end cannot be evaluated) is never recorded.
+        let step = step.map(|next| (next, core.eval_with(&next, xd, vd)));
+        let step = step.filter(|(next, e)| next.iter().all(|v| v.is_finite()) && e.finite());
+        let Some((next, e_next)) = step else {
             if let Method::None { .. } = method {
                 plan.singular_at = Some(t);
                 plan.stop_reason =
@@ -817,7 +840,8 @@ pub fn plan(
         };
         // (`none` has its own stop at the blow-up, which bounds its steps.)
         let change = (0..4).fold(0.0f64, |m, i| m.max((next[i] - y[i]).abs()));
-        if !matches!(method, Method::None { .. }) && !(change <= MAX_STEP_CHANGE) {
+        // (`next` is finite here, so `change` is a number.)
+        if !matches!(method, Method::None { .. }) && change > MAX_STEP_CHANGE {
             plan.stop_reason = Some(format!(
                 "diverged at t = {t:.3} s: the step to τ = {tau_next:.3} s would move a joint or \
                  the base by {:.3}° (more than {}° per step), so the integrator no longer \
@@ -827,7 +851,6 @@ pub fn plan(
             ));
             break;
         }
-        let e_next = core.eval_with(&next, xd, vd);
         if rate_trigger && e_next.max_rate() > options.max_joint_rate {
             // Predictive: the step would end above the limit, so reconfigure here instead
             // (the rates grow monotonically towards the singular surface, so every tracking

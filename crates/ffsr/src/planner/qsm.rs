@@ -69,7 +69,10 @@ pub(super) fn reconfigure(
     // The record budget, checked before sampling (a slow joint-rate limit makes long
     // reconfigurations).
     let count = rec.duration() / options.step;
-    if !(count + records.len() as f64 <= super::MAX_RECORDS as f64) {
+    // (NaN counts as over the budget.)
+    if (count + records.len() as f64).partial_cmp(&(super::MAX_RECORDS as f64))
+        != Some(std::cmp::Ordering::Less)
+    {
         return Err(Error::InvalidArgument {
             what: format!(
                 "qsm: the reconfiguration at t = {t:.3} s takes {:.4e} s, {count:.4e} samples at \
