@@ -67,15 +67,16 @@ struct Input {
 }
 
 /// At most this many steps per run, and in-range values chosen for cheap runs (steps ≥ 5 ms,
-/// joint-rate limits ≥ 10 °/s, max-κ grids ≥ 1°, ≤ 3 reconfigurations), so the fuzzer runs
-/// many scenarios per second; the work budgets themselves are tested in the CLI and library
-/// tests, and `Num::Any` still reaches every value.
+/// joint-rate limits ≥ 10 °/s, max-κ grids ≥ 1°, ≤ 2 reconfigurations of ≤ 5 harmonics,
+/// inertias ≥ 1 kg m²: some thin-link robots make one reconfiguration solve take seconds), so
+/// the fuzzer runs many scenarios per second; the work budgets themselves are tested in the
+/// CLI and library tests, and `Num::Any` still reaches every value.
 const STEPS_PER_RUN: f64 = 600.0;
 
 fn build(i: &Input) -> Option<Scenario> {
     let base = Base {
         mass: i.base.0.log(1.0, 1e4),
-        inertia: i.base.1.log(1.0, 1e4),
+        inertia: i.base.1.log(10.0, 1e4),
         joint_offset: i.base.2.lin(0.0, 2.0),
     };
     let links = i
@@ -83,7 +84,7 @@ fn build(i: &Input) -> Option<Scenario> {
         .iter()
         .map(|l| Link {
             mass: l.mass.log(1.0, 1e3),
-            inertia: l.inertia.log(1e-2, 1e3),
+            inertia: l.inertia.log(1.0, 1e3),
             length: l.length.log(0.5, 10.0),
             com: l.com.lin(0.0, 1.0),
         })
@@ -135,8 +136,8 @@ fn build(i: &Input) -> Option<Scenario> {
         MethodIn::Qsm { threshold, grid, harmonics, max, rate, uniform } => Method::Qsm {
             threshold: threshold.log(1e-3, 1.0),
             grid_step: grid.log(1f64.to_radians(), 20f64.to_radians()),
-            harmonics: harmonics.map(|h| usize::from(h % 12)),
-            max_reconfigurations: usize::from(*max % 4),
+            harmonics: harmonics.map(|h| usize::from(h % 6)),
+            max_reconfigurations: usize::from(*max % 3),
             rate_trigger: *rate,
             time_scaling: if *uniform { TimeScaling::Uniform } else { TimeScaling::RateOptimal },
         },
