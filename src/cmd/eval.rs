@@ -1,6 +1,6 @@
 //! `ffsr eval`: pose, momentum row, generalized Jacobian and κ of one configuration.
 
-use crate::args::{finite, paper_initial_state, parse_joints_deg};
+use crate::args::{angle_deg, paper_initial_state, parse_joints_deg};
 use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
 use anyhow::Result;
@@ -26,7 +26,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let robot = load_robot(args.robot.robot.as_deref())?;
     let initial = paper_initial_state();
     let base_attitude = match args.base_attitude {
-        Some(v) => finite(v, "--base-attitude")?.to_radians(),
+        Some(v) => angle_deg(v, "--base-attitude")?.to_radians(),
         None => initial.base_attitude,
     };
     let joints = match &args.joints {
@@ -52,7 +52,19 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let inertia = robot.reduced_inertia(&state.joints);
     let inertia_rows: Vec<Vec<f64>> =
         inertia.row_iter().map(|r| r.iter().copied().collect()).collect();
+    // The robot's ranges keep these finite; never print an overflow as `null`.
+    crate::output::ensure_finite(
+        "the evaluation",
+        [pose.attitude, pose.x, pose.y, row.base]
+            .into_iter()
+            .chain(rows.iter().flatten().copied())
+            .chain(row.joints.iter().copied())
+            .chain(vl.iter().copied())
+            .chain(det)
+            .chain(inertia.iter().copied()),
+    )?;
 
+    let mut o = String::new();
     match args.format {
         Format::Json => {
             let value = json!({
@@ -66,11 +78,12 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 "virtual_lengths": vl,
                 "reduced_inertia": inertia_rows,
             });
-            print!("{}", crate::output::json_text(&value));
+            o.push_str(&crate::output::json_text(&value));
         }
         Format::Text => {
-            println!("robot: {}", robot.name().unwrap_or("(unnamed)"));
-            println!(
+            outln!(o, "robot: {}", robot.name().unwrap_or("(unnamed)"));
+            outln!(
+                o,
                 "state: base attitude {:.6}°, joints [{}]°",
                 state.base_attitude.to_degrees(),
                 state
@@ -80,30 +93,35 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                     .collect::<Vec<_>>()
                     .join(", ")
             );
-            println!(
+            outln!(
+                o,
                 "end-effector pose: attitude {:.6}°, x {:.6} m, y {:.6} m",
                 pose.attitude.to_degrees(),
                 pose.x,
                 pose.y
             );
-            println!(
+            outln!(
+                o,
                 "generalized Jacobian J_g (rows φ_e [rad/s], x, y [m/s]; per rad/s of each joint):"
             );
             for (label, r) in ["φ_e", "x  ", "y  "].iter().zip(&rows) {
-                println!(
+                outln!(
+                    o,
                     "  {label} [{}]",
                     r.iter().map(|v| format!("{v:>12.6}")).collect::<Vec<_>>().join(" ")
                 );
             }
             if let Some(d) = det {
-                println!("det J_g = {d:.9}, κ = |det J_g| = {:.9}", d.abs());
+                outln!(o, "det J_g = {d:.9}, κ = |det J_g| = {:.9}", d.abs());
             }
-            println!(
+            outln!(
+                o,
                 "momentum row (kg m²): I_ω = {:.6}, I_θ = [{}]",
                 row.base,
                 row.joints.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", ")
             );
-            println!(
+            outln!(
+                o,
                 "virtual lengths (m): b̂0 = {:.6}, L̂ = [{}]",
                 vl[0],
                 vl[1..].iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", ")
@@ -121,5 +139,5 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             );
         }
     }
-    Ok(())
+    crate::output::emit(&o)
 }

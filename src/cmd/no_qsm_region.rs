@@ -8,14 +8,16 @@
 //! - `--pose DEG,X,Y`: whether the pose is reachable, has quasi-self-motion, and the ranges of
 //!   base attitude it allows (degrees).
 
-use crate::args::{finite, parse_pose};
+use crate::args::{parse_pose, step_deg};
 use crate::plot::{Figure, Panel, Series, save};
 use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
 use anyhow::{Result, bail};
 use clap::Args;
 use ffsr::Robot;
-use ffsr::no_qsm::{QsmClass, Surface, classify_pose, reachable_rho, sample_surfaces, surfaces};
+use ffsr::no_qsm::{
+    MAX_SURFACE_SAMPLES, QsmClass, Surface, classify_pose, reachable_rho, sample_surfaces, surfaces,
+};
 use serde_json::json;
 use std::f64::consts::{PI, TAU};
 use std::path::{Path, PathBuf};
@@ -31,14 +33,18 @@ pub struct NoQsmRegionArgs {
     #[arg(long, allow_hyphen_values = true, value_name = "DEG,X,Y")]
     pub pose: Option<String>,
     /// End-effector attitude step of the sampled surfaces, degrees
-    #[arg(long, default_value_t = 5.0, value_name = "DEG")]
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true, value_name = "DEG")]
     pub attitude_step: f64,
     /// Angular step around each sampled circle, degrees
-    #[arg(long, default_value_t = 5.0, value_name = "DEG")]
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true, value_name = "DEG")]
     pub circle_step: f64,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
 }
+
+/// Smallest --attitude-step and --circle-step, degrees (with [`MAX_SURFACE_SAMPLES`], the
+/// work budget).
+const MIN_STEP_DEG: f64 = 0.01;
 
 /// Degrees rounded to 1e-9 so grid values print as typed.
 fn grid_deg(rad: f64) -> f64 {
@@ -281,23 +287,28 @@ pub fn run(args: &NoQsmRegionArgs) -> Result<()> {
         return query(&robot, text, args.format);
     }
     let Some(dir) = &args.out else { bail!("give --out DIR or --pose DEG,X,Y") };
-    let a_step = finite(args.attitude_step, "--attitude-step")?;
-    let c_step = finite(args.circle_step, "--circle-step")?;
-    if !(a_step > 0.0 && a_step <= 360.0) {
-        bail!("--attitude-step must be in (0, 360] degrees, got {a_step}");
-    }
-    if !(c_step > 0.0 && c_step <= 120.0) {
-        bail!("--circle-step must be in (0, 120] degrees, got {c_step}");
-    }
+    let a_step = step_deg(args.attitude_step, MIN_STEP_DEG, 360.0, "--attitude-step")?;
+    let c_step = step_deg(args.circle_step, MIN_STEP_DEG, 120.0, "--circle-step")?;
     let circle_points = (360.0 / c_step - 1e-9).ceil() as usize;
-    crate::output::ensure_dir(dir)?;
+    let attitudes = (360.0 / a_step - 1e-9).ceil() as usize;
+    if attitudes * circle_points > MAX_SURFACE_SAMPLES {
+        bail!(
+            "--attitude-step {a_step} and --circle-step {c_step} give {attitudes} × \
+             {circle_points} points per surface; at most {MAX_SURFACE_SAMPLES} (the work budget): \
+             use larger steps"
+        );
+    }
+    let set = crate::output::OutputSet::new(dir, "--out")?;
     let csv = region_csv(&robot, a_step.to_radians(), circle_points)?;
-    let csv_path = dir.join("no_qsm_region.csv");
+    let csv_path = set.path().join("no_qsm_region.csv");
     crate::output::write_atomic(&csv_path, csv.as_bytes())?;
     let mut files = vec![csv_path];
-    files.extend(region_figures(&robot, dir)?);
+    files.extend(region_figures(&robot, set.path())?);
+    let files: Vec<PathBuf> = files.iter().map(|f| set.final_path(f)).collect();
+    set.commit()?;
     let found = surfaces(&robot)?;
     let (rmin, rmax) = reachable_rho(&robot)?;
+    let mut o = String::new();
     match args.format {
         Format::Json => {
             let value = json!({
@@ -308,23 +319,23 @@ pub fn run(args: &NoQsmRegionArgs) -> Result<()> {
                 "reachable_rho": [rmin, rmax],
                 "files": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
             });
-            print!("{}", crate::output::json_text(&value));
+            o.push_str(&crate::output::json_text(&value));
         }
         Format::Text => {
-            println!("poses without quasi-self-motion: ρ = |r_e − L̂3 u_e| on");
+            outln!(o, "poses without quasi-self-motion: ρ = |r_e − L̂3 u_e| on");
             for (s, r) in &found {
-                println!("  {:<16} {}  (ρ = {r:.9} m)", s.name(), s.equation());
+                outln!(o, "  {:<16} {}  (ρ = {r:.9} m)", s.name(), s.equation());
             }
             if found.is_empty() {
-                println!("  (none: b̂0 = 0, the base attitude never moves Ĵ1)");
+                outln!(o, "  (none: b̂0 = 0, the base attitude never moves Ĵ1)");
             }
-            println!("reachable for ρ ∈ [{rmin:.9}, {rmax:.9}] m");
+            outln!(o, "reachable for ρ ∈ [{rmin:.9}, {rmax:.9}] m");
             for f in &files {
-                println!("wrote {}", f.display());
+                outln!(o, "wrote {}", f.display());
             }
         }
     }
-    Ok(())
+    crate::output::emit(&o)
 }
 
 fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
@@ -342,6 +353,7 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
         .into_iter()
         .map(|(s, r)| (s, region.rho - r))
         .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
+    let mut o = String::new();
     match format {
         Format::Json => {
             let value = json!({
@@ -362,10 +374,11 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
                 "distance_range": [region.distance_range.0, region.distance_range.1],
                 "arm_range": [region.arm_range.0, region.arm_range.1],
             });
-            print!("{}", crate::output::json_text(&value));
+            o.push_str(&crate::output::json_text(&value));
         }
         Format::Text => {
-            println!(
+            outln!(
+                o,
                 "pose: attitude {:.6}°, x {:.6} m, y {:.6} m; ρ = |r_e − L̂3 u_e| = {:.9} m",
                 pose.attitude.to_degrees(),
                 pose.x,
@@ -373,10 +386,11 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
                 region.rho
             );
             if let Some((s, d)) = nearest {
-                println!("nearest no-QSM surface: {} (ρ − radius = {d:.9} m)", s.name());
+                outln!(o, "nearest no-QSM surface: {} (ρ − radius = {d:.9} m)", s.name());
             }
             match region.class {
-                QsmClass::Unreachable => println!(
+                QsmClass::Unreachable => outln!(
+                    o,
                     "unreachable: |Ĵ1Ĵ3| ranges over [{:.9}, {:.9}] m, the arm spans \
                      [{:.9}, {:.9}] m",
                     region.distance_range.0,
@@ -384,28 +398,33 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
                     region.arm_range.0,
                     region.arm_range.1
                 ),
-                QsmClass::UniqueBaseAttitude => println!(
+                QsmClass::UniqueBaseAttitude => outln!(
+                    o,
                     "no quasi-self-motion ({} surface): the only base attitude is {:.6}°",
                     region.surface.map_or("?", Surface::name),
                     ranges[0].0
                 ),
                 QsmClass::QuasiSelfMotion if region.arcs.iter().any(|a| a.is_full()) => {
-                    println!("quasi-self-motion exists; every base attitude reaches the pose");
+                    outln!(o, "quasi-self-motion exists; every base attitude reaches the pose");
                 }
                 QsmClass::QuasiSelfMotion => {
-                    println!(
+                    outln!(
+                        o,
                         "quasi-self-motion exists; base attitudes reaching the pose ({:.6}° in all):",
                         region.total_length().to_degrees()
                     );
                     for r in &ranges {
-                        println!(
+                        outln!(
+                            o,
                             "  from {:.6}° to {:.6}° counter-clockwise ({:.6}°)",
-                            r.0, r.1, r.2
+                            r.0,
+                            r.1,
+                            r.2
                         );
                     }
                 }
             }
         }
     }
-    Ok(())
+    crate::output::emit(&o)
 }

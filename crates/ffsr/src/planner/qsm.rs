@@ -76,7 +76,8 @@ pub(super) fn reconfigure(
             Ok((rec, closure)) => {
                 return Ok(report(records, t, tau, trigger, &at, rec, closure, i));
             }
-            Err(e) => failure = Some(e),
+            Err(Attempt::Failed(e)) => failure = Some(e),
+            Err(Attempt::Stop(stop)) => return Err(stop),
         }
     }
     Err(solver(failure.expect("at least the max-κ target was tried")))
@@ -87,6 +88,18 @@ pub(super) fn reconfigure(
 const TARGET_MARGIN: f64 = 0.5;
 /// Most targets tried per trigger (the max-κ one included).
 const MAX_TARGETS: usize = 6;
+
+/// Why an [`attempt`] failed: the solver (another target may do) or a stop of the plan.
+enum Attempt {
+    Failed(Error),
+    Stop(Stop),
+}
+
+impl From<Error> for Attempt {
+    fn from(e: Error) -> Attempt {
+        Attempt::Failed(e)
+    }
+}
 
 /// Plans, samples and appends one reconfiguration from the trigger record `at` (the last of
 /// `records`) to `target`; checks the loop closure on the sampled path. On failure `records`
@@ -101,10 +114,23 @@ fn attempt(
     at: &Record,
     target: &State,
     ro: &ReconfigOptions,
-) -> Result<(Reconfiguration, f64), Error> {
+) -> Result<(Reconfiguration, f64), Attempt> {
     let start = at.state();
     let before = at.pose;
     let rec = plan_reconfiguration(robot, &start, target, ro)?;
+    // The record budget, checked before sampling (a slow joint-rate limit makes long
+    // reconfigurations); NaN counts as over the budget.
+    let count = rec.duration() / options.step;
+    if (count + records.len() as f64).partial_cmp(&(super::MAX_RECORDS as f64))
+        != Some(std::cmp::Ordering::Less)
+    {
+        return Err(Attempt::Stop(Stop::RecordBudget {
+            t,
+            duration: rec.duration(),
+            records: records.len(),
+            budget: super::MAX_RECORDS,
+        }));
+    }
     let samples = rec.sample(robot, options.step);
     let desired = at.desired;
     let first = records.len() - 1;
@@ -129,7 +155,7 @@ fn attempt(
             Ok(k) => k,
             Err(e) => {
                 restore(records);
-                return Err(e);
+                return Err(e.into());
             }
         };
         records.push(Record {
@@ -154,12 +180,12 @@ fn attempt(
             .fold(0.0f64, |m, v| m.max(v.abs()));
     if closure.is_nan() || closure > LOOP_CLOSURE_TOLERANCE {
         restore(records);
-        return Err(Error::NoConvergence {
+        return Err(Attempt::Failed(Error::NoConvergence {
             what: format!(
                 "the end-effector loop does not close: the pose moved by {closure:e} (tolerance \
                  {LOOP_CLOSURE_TOLERANCE:e})"
             ),
-        });
+        }));
     }
     Ok((rec, closure))
 }

@@ -20,7 +20,7 @@ pub enum StopClass {
     /// The desired path leaves the workspace of the robot.
     Workspace,
     /// A declared limit cannot be kept (e.g. tracking needs a joint rate above the limit even at
-    /// the best configuration of the pose).
+    /// the best configuration of the pose), or the plan would exceed its record budget.
     Limit,
     /// `max_reconfigurations` was reached.
     ReconfigurationLimit,
@@ -77,6 +77,9 @@ pub enum Stop {
     },
     /// Joint rates grew without bound or became non-finite (the integration diverged).
     Diverged { t: f64, max_rate: f64 },
+    /// One integrator step would move a joint or the base by more than `max_change` (rad):
+    /// the fixed step no longer resolves the motion (diverging explicit integration).
+    Unresolved { t: f64, tau_next: f64, change: f64, max_change: f64 },
     /// The best `κ*` over every configuration with the trigger's end-effector pose is below
     /// the threshold (or the pose has no quasi-self-motion at all).
     NoEscape { t: f64, tau: f64, best_kappa: f64, threshold: f64 },
@@ -86,6 +89,8 @@ pub enum Stop {
     JointRateLimit { t: f64, tau: f64, rate: f64, limit: f64 },
     /// A reconfiguration is needed again after `count` = `max_reconfigurations`.
     ReconfigurationLimit { t: f64, kappa: f64, threshold: f64, count: usize },
+    /// The next reconfiguration would take the plan past its record budget.
+    RecordBudget { t: f64, duration: f64, records: usize, budget: usize },
     /// A reconfiguration could not be planned or did not close the end-effector loop.
     Solver { t: f64, tau: f64, cause: Error },
 }
@@ -94,10 +99,12 @@ impl Stop {
     /// The class of this stop.
     pub fn class(&self) -> StopClass {
         match self {
-            Stop::Singular { .. } | Stop::Diverged { .. } => StopClass::Singular,
+            Stop::Singular { .. } | Stop::Diverged { .. } | Stop::Unresolved { .. } => {
+                StopClass::Singular
+            }
             Stop::NoEscape { .. } => StopClass::NoEscape,
             Stop::Workspace { .. } => StopClass::Workspace,
-            Stop::JointRateLimit { .. } => StopClass::Limit,
+            Stop::JointRateLimit { .. } | Stop::RecordBudget { .. } => StopClass::Limit,
             Stop::ReconfigurationLimit { .. } => StopClass::ReconfigurationLimit,
             Stop::Solver { .. } => StopClass::Solver,
         }
@@ -126,6 +133,14 @@ impl fmt::Display for Stop {
                 "diverged at t = {t:.3} s: the joint rates grew without bound (largest {:.4e} °/s)",
                 deg(*max_rate)
             ),
+            Stop::Unresolved { t, tau_next, change, max_change } => write!(
+                f,
+                "diverged at t = {t:.3} s: the step to τ = {tau_next:.3} s would move a joint or \
+                 the base by {:.3}° (more than {}° per step), so the integrator no longer \
+                 resolves the motion; use a smaller step",
+                deg(*change),
+                deg(*max_change)
+            ),
             Stop::NoEscape { t, tau, best_kappa, threshold } => write!(
                 f,
                 "no escape at t = {t:.3} s (τ = {tau:.3} s): the largest κ at the current \
@@ -153,6 +168,12 @@ impl fmt::Display for Stop {
                 "a reconfiguration is needed again at t = {t:.3} s (κ = {kappa:.4}, κ0 = \
                  {threshold}) after {count} reconfigurations (method.max_reconfigurations); the \
                  path keeps returning to the singular region"
+            ),
+            Stop::RecordBudget { t, duration, records, budget } => write!(
+                f,
+                "the reconfiguration at t = {t:.3} s takes {duration:.4e} s; with the {records} \
+                 records so far its samples exceed the budget of {budget} records (raise the \
+                 joint-rate limit or the step)"
             ),
             Stop::Solver { t, tau, cause } => {
                 write!(f, "the reconfiguration at t = {t:.3} s (τ = {tau:.3} s) failed: {cause}")
