@@ -16,6 +16,7 @@
 //! - [`singularity`]: the singular surface `M(θ1, θ2) = 0` of a three-link robot (Sec. 4);
 //! - [`path`]: desired end-effector paths `X_d(τ)` (trapezoidal profiles, waypoints);
 //! - [`planner`]: resolved motion rate control with none / DLS / quasi-self-motion;
+//! - [`spatial`]: 3-D free-floating chains from URDF: zero-momentum kinematics, `J_g`, κ;
 //!
 //! Angles are radians, lengths metres, masses kilograms, inertias kg m², everywhere in the
 //! library. Conversion to degrees belongs to front ends.
@@ -36,6 +37,7 @@ pub mod planner;
 mod quadrature;
 pub mod reconfigure;
 pub mod singularity;
+pub mod spatial;
 
 pub use error::Error;
 pub use kinematics::{Pose, State};

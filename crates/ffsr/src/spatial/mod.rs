@@ -1,0 +1,23 @@
+//! Spatial (3-D) free-floating robots: a free-flying base and a serial chain of revolute and
+//! prismatic joints, with zero linear and angular momentum and the system centre of mass at
+//! the inertial origin.
+//!
+//! - [`model`]: the typed chain ([`SpatialRobot`]), mass properties and fixed-joint welding;
+//! - [`urdf`]: a [`SpatialRobot`] from URDF text (the caller reads the file: the library does
+//!   no I/O);
+//! - [`kinematics`]: base and body poses, momentum matrices, the base-velocity map `B`, the
+//!   generalized Jacobian `J_g` (world and base axes) and κ, all from one O(n) pass.
+//!
+//! Orientations are unit quaternions (base to world); angles rad, lengths m, masses kg,
+//! inertias kg m². Conversion to degrees belongs to front ends.
+
+pub mod kinematics;
+pub mod model;
+pub mod urdf;
+
+#[cfg(test)]
+mod tests;
+
+pub use kinematics::SpatialKinematics;
+pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
+pub use urdf::robot_from_urdf;

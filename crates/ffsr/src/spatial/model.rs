@@ -1,0 +1,355 @@
+//! The spatial robot model: a free-flying base `B0` and a serial chain of rigid bodies
+//! `B1..Bn`, each behind one revolute or prismatic joint.
+//!
+//! Frames: body `k` has a frame `F_k` (for the base: the URDF root link's frame). Joint `i`
+//! sits at the constant transform `origin_i` from `F_{i−1}`; at `q_i = 0` the body frame `F_i`
+//! equals the joint frame, and the joint moves it by `Rot(a_i, q_i)` (revolute, about the unit
+//! axis `a_i` of the joint frame) or `Trans(a_i q_i)` (prismatic). Each body carries its mass,
+//! its centre of mass `c_k` in `F_k` and its inertia tensor about that centre of mass in `F_k`
+//! axes. The end-effector frame is a constant transform from the frame of the last body.
+//!
+//! Units: metres, kilograms, kg m², radians (prismatic coordinates in metres).
+
+use crate::error::Error;
+use crate::model::{MAX_BODIES, MAX_LINKS};
+use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
+
+/// Largest number of joints of a spatial chain (kinematics works on stack arrays).
+pub const MAX_JOINTS: usize = MAX_LINKS;
+
+/// Mass properties of one rigid body.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MassProperties {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass in the body frame, m.
+    pub com: Vector3<f64>,
+    /// Inertia tensor about the centre of mass, body-frame axes, kg m².
+    pub inertia: Matrix3<f64>,
+}
+
+impl MassProperties {
+    /// No mass (the neutral element of [`MassProperties::combine`]).
+    pub fn zero() -> MassProperties {
+        MassProperties { mass: 0.0, com: Vector3::zeros(), inertia: Matrix3::zeros() }
+    }
+
+    /// These properties expressed in a frame `F'` where this body's frame sits at `pose`
+    /// (`x_F' = pose · x_F`): `c' = t + R c`, `I' = R I Rᵀ` (still about the centre of mass).
+    pub fn transformed(&self, pose: &Isometry3<f64>) -> MassProperties {
+        let r = pose.rotation.to_rotation_matrix().into_inner();
+        MassProperties {
+            mass: self.mass,
+            com: pose.translation.vector + r * self.com,
+            inertia: r * self.inertia * r.transpose(),
+        }
+    }
+
+    /// Two bodies in the same frame welded into one: `m = m1 + m2`,
+    /// `c = (m1 c1 + m2 c2)/m`, `I = Σ_k I_k + m_k (|d_k|² E − d_k d_kᵀ)` with `d_k = c_k − c`
+    /// (parallel-axis theorem). A massless result keeps a zero centre of mass.
+    pub fn combine(&self, other: &MassProperties) -> MassProperties {
+        let mass = self.mass + other.mass;
+        if mass == 0.0 {
+            return MassProperties {
+                mass,
+                com: Vector3::zeros(),
+                inertia: self.inertia + other.inertia,
+            };
+        }
+        let com = (self.com * self.mass + other.com * other.mass) / mass;
+        let shift = |p: &MassProperties| {
+            let d = p.com - com;
+            p.inertia + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * p.mass
+        };
+        MassProperties { mass, com, inertia: shift(self) + shift(other) }
+    }
+}
+
+/// Kind of a moving joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis, coordinate in rad (URDF `revolute` and `continuous`).
+    Revolute,
+    /// Translation along the axis, coordinate in m.
+    Prismatic,
+}
+
+/// One moving joint `i` between body `i−1` and body `i`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Name (for messages and output).
+    pub name: String,
+    pub kind: JointKind,
+    /// Joint frame in the frame of body `i−1` (at `q_i = 0` it is the frame of body `i`).
+    pub origin: Isometry3<f64>,
+    /// Unit axis in the joint frame.
+    pub axis: Unit<Vector3<f64>>,
+}
+
+/// One rigid body of the chain (index 0 is the base).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    /// Name of the URDF link whose frame is the body frame.
+    pub name: String,
+    pub mass: MassProperties,
+}
+
+/// A validated spatial free-floating robot with its constant derived quantities.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialRobot {
+    name: Option<String>,
+    bodies: Vec<Body>,
+    joints: Vec<Joint>,
+    ee_name: String,
+    ee_offset: Isometry3<f64>,
+    // Derived constants, stack arrays indexed by body / joint (hot path).
+    pub(crate) n: usize,
+    pub(crate) total_mass: f64,
+    pub(crate) mass: [f64; MAX_BODIES],
+    pub(crate) com: [Vector3<f64>; MAX_BODIES],
+    pub(crate) inertia: [Matrix3<f64>; MAX_BODIES],
+    /// Rotation part of `origin_i` (index `i − 1`).
+    pub(crate) joint_rot: [Matrix3<f64>; MAX_JOINTS],
+    /// Translation part of `origin_i`.
+    pub(crate) joint_pos: [Vector3<f64>; MAX_JOINTS],
+    /// Axis in the joint frame.
+    pub(crate) joint_axis: [Vector3<f64>; MAX_JOINTS],
+    pub(crate) prismatic: [bool; MAX_JOINTS],
+    pub(crate) ee_rot: Matrix3<f64>,
+    pub(crate) ee_pos: Vector3<f64>,
+}
+
+fn invalid(field: String, message: String) -> Error {
+    Error::InvalidParameter { field, message }
+}
+
+fn all_finite<'a>(values: impl IntoIterator<Item = &'a f64>) -> bool {
+    values.into_iter().all(|v| v.is_finite())
+}
+
+fn check_isometry(field: String, iso: &Isometry3<f64>) -> Result<(), Error> {
+    let q = iso.rotation.coords;
+    if !all_finite(iso.translation.vector.iter()) || !all_finite(q.iter()) {
+        return Err(invalid(field, "must have finite numbers".into()));
+    }
+    Ok(())
+}
+
+/// Smallest eigenvalue of a symmetric 3×3 matrix.
+fn min_eigenvalue(m: &Matrix3<f64>) -> f64 {
+    m.symmetric_eigenvalues().min()
+}
+
+impl SpatialRobot {
+    /// Validates the chain and precomputes the constants.
+    ///
+    /// Rules: 1 to [`MAX_JOINTS`] joints and one more body than joints; every body's mass
+    /// finite and > 0; inertia tensors finite, symmetric and positive semi-definite, the base's
+    /// positive definite (so the composite inertia of the system is invertible at every
+    /// configuration); transforms finite. Field names in errors are the body/joint names.
+    pub fn new(
+        name: Option<String>,
+        bodies: Vec<Body>,
+        joints: Vec<Joint>,
+        ee_name: String,
+        ee_offset: Isometry3<f64>,
+    ) -> Result<SpatialRobot, Error> {
+        let n = joints.len();
+        if n == 0 {
+            return Err(invalid("joints".into(), "the chain has no moving joint".into()));
+        }
+        if n > MAX_JOINTS {
+            return Err(invalid(
+                "joints".into(),
+                format!("the chain has {n} moving joints; at most {MAX_JOINTS} are supported"),
+            ));
+        }
+        if bodies.len() != n + 1 {
+            return Err(invalid(
+                "bodies".into(),
+                format!("need {} bodies for {n} joints, got {}", n + 1, bodies.len()),
+            ));
+        }
+        for (k, b) in bodies.iter().enumerate() {
+            let field = format!("link '{}'", b.name);
+            let m = &b.mass;
+            if !m.mass.is_finite() || !all_finite(m.com.iter()) || !all_finite(m.inertia.iter()) {
+                return Err(invalid(
+                    field,
+                    "has a non-finite mass, centre of mass or inertia".into(),
+                ));
+            }
+            if m.mass <= 0.0 {
+                return Err(invalid(
+                    field,
+                    format!(
+                        "has mass {} (with the links welded to it by fixed joints): every moving \
+                         body needs an <inertial> with mass > 0",
+                        m.mass
+                    ),
+                ));
+            }
+            let asym = (m.inertia - m.inertia.transpose()).abs().max();
+            let scale = m.inertia.abs().max().max(f64::MIN_POSITIVE);
+            if asym > 1e-12 * scale {
+                return Err(invalid(field, "has a non-symmetric inertia tensor".into()));
+            }
+            let lmin = min_eigenvalue(&m.inertia);
+            if k == 0 && lmin <= 0.0 {
+                return Err(invalid(
+                    field,
+                    format!(
+                        "is the free-flying base: its inertia tensor must be positive definite \
+                         (smallest principal moment {lmin})"
+                    ),
+                ));
+            }
+            if lmin < -1e-12 * scale {
+                return Err(invalid(
+                    field,
+                    format!(
+                        "has an inertia tensor that is not positive semi-definite (principal moment {lmin})"
+                    ),
+                ));
+            }
+        }
+        for j in &joints {
+            check_isometry(format!("joint '{}' origin", j.name), &j.origin)?;
+            if !all_finite(j.axis.iter()) {
+                return Err(invalid(format!("joint '{}' axis", j.name), "must be finite".into()));
+            }
+        }
+        check_isometry("end-effector frame".into(), &ee_offset)?;
+
+        let mut mass = [0.0; MAX_BODIES];
+        let mut com = [Vector3::zeros(); MAX_BODIES];
+        let mut inertia = [Matrix3::zeros(); MAX_BODIES];
+        for (k, b) in bodies.iter().enumerate() {
+            mass[k] = b.mass.mass;
+            com[k] = b.mass.com;
+            // Symmetrise exactly: the momentum matrices inherit the symmetry.
+            inertia[k] = (b.mass.inertia + b.mass.inertia.transpose()) * 0.5;
+        }
+        let total_mass = mass[..=n].iter().sum();
+        let mut joint_rot = [Matrix3::identity(); MAX_JOINTS];
+        let mut joint_pos = [Vector3::zeros(); MAX_JOINTS];
+        let mut joint_axis = [Vector3::z(); MAX_JOINTS];
+        let mut prismatic = [false; MAX_JOINTS];
+        for (i, j) in joints.iter().enumerate() {
+            joint_rot[i] = j.origin.rotation.to_rotation_matrix().into_inner();
+            joint_pos[i] = j.origin.translation.vector;
+            joint_axis[i] = j.axis.into_inner();
+            prismatic[i] = j.kind == JointKind::Prismatic;
+        }
+        Ok(SpatialRobot {
+            name,
+            n,
+            total_mass,
+            mass,
+            com,
+            inertia,
+            joint_rot,
+            joint_pos,
+            joint_axis,
+            prismatic,
+            ee_rot: ee_offset.rotation.to_rotation_matrix().into_inner(),
+            ee_pos: ee_offset.translation.vector,
+            bodies,
+            joints,
+            ee_name,
+            ee_offset,
+        })
+    }
+
+    /// Optional human-readable name.
+    pub fn name(&self) -> Option<&str> {
+        self.name.as_deref()
+    }
+    /// Number of moving joints `n`.
+    pub fn dof(&self) -> usize {
+        self.n
+    }
+    /// The bodies, base first.
+    pub fn bodies(&self) -> &[Body] {
+        &self.bodies
+    }
+    /// The moving joints, from the base outwards.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+    /// Total mass `M`, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.total_mass
+    }
+    /// Name of the end-effector frame (a URDF link).
+    pub fn ee_name(&self) -> &str {
+        &self.ee_name
+    }
+    /// End-effector frame in the frame of the last body.
+    pub fn ee_offset(&self) -> &Isometry3<f64> {
+        &self.ee_offset
+    }
+
+    /// Errors unless `q` has `n` finite entries.
+    pub fn check_joints(&self, q: &[f64]) -> Result<(), Error> {
+        if q.len() != self.n {
+            return Err(Error::DimensionMismatch {
+                expected: self.n,
+                got: q.len(),
+                what: "joint coordinates".into(),
+            });
+        }
+        if !all_finite(q) {
+            return Err(Error::NotFinite { what: "every joint coordinate".into() });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Translation3, UnitQuaternion};
+
+    fn point(m: f64, x: f64, y: f64, z: f64) -> MassProperties {
+        MassProperties { mass: m, com: Vector3::new(x, y, z), inertia: Matrix3::zeros() }
+    }
+
+    #[test]
+    fn combine_matches_point_mass_sum() {
+        // Independent route: the inertia of point masses about their common CoM,
+        // Σ m (|r|² E − r rᵀ) with r measured from the CoM, summed directly.
+        let pts =
+            [point(2.0, 1.0, 0.0, 0.5), point(3.0, -0.5, 2.0, 0.0), point(1.5, 0.3, -1.0, 2.0)];
+        let total = pts.iter().fold(MassProperties::zero(), |a, p| a.combine(p));
+        let m: f64 = pts.iter().map(|p| p.mass).sum();
+        let c: Vector3<f64> = pts.iter().map(|p| p.com * p.mass).sum::<Vector3<f64>>() / m;
+        let mut i = Matrix3::zeros();
+        for p in &pts {
+            let r = p.com - c;
+            i += (Matrix3::identity() * r.dot(&r) - r * r.transpose()) * p.mass;
+        }
+        assert!((total.mass - m).abs() < 1e-15);
+        assert!((total.com - c).norm() < 1e-14);
+        assert!((total.inertia - i).norm() < 1e-13, "{} vs {}", total.inertia, i);
+    }
+
+    #[test]
+    fn transformed_rotates_the_tensor() {
+        // A thin rod along x (I = diag(0, 1, 1)) turned 90° about z lies along y.
+        let rod = MassProperties {
+            mass: 1.0,
+            com: Vector3::new(1.0, 0.0, 0.0),
+            inertia: Matrix3::from_diagonal(&Vector3::new(0.0, 1.0, 1.0)),
+        };
+        let pose = Isometry3::from_parts(
+            Translation3::new(0.0, 0.0, 2.0),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2),
+        );
+        let t = rod.transformed(&pose);
+        assert!((t.com - Vector3::new(0.0, 1.0, 2.0)).norm() < 1e-15);
+        let want = Matrix3::from_diagonal(&Vector3::new(1.0, 0.0, 1.0));
+        assert!((t.inertia - want).norm() < 1e-15);
+    }
+}
