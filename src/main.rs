@@ -8,6 +8,7 @@ mod plot;
 mod report;
 mod robot_file;
 mod scenario;
+mod spatial_io;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;

@@ -6,7 +6,7 @@ use crate::{Format, RobotArg};
 use anyhow::Result;
 use clap::Args;
 use ffsr::State;
-use serde_json::json;
+use serde_json::{Value, json};
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -15,14 +15,30 @@ pub struct EvalArgs {
     /// Base attitude φ0, degrees [default: the paper's initial state, 18]
     #[arg(long, allow_hyphen_values = true, value_name = "DEG")]
     pub base_attitude: Option<f64>,
-    /// Joint angles θ1..θn, degrees, comma-separated [default: the paper's -35,27,-5]
+    /// Joint angles θ1..θn, degrees, comma-separated [default: the paper's -35,27,-5; URDF
+    /// robots: zeros, prismatic joints in metres]
     #[arg(long, allow_hyphen_values = true, value_name = "DEG,DEG,DEG")]
     pub joints: Option<String>,
+    /// URDF robots: end-effector frame (a link name) [default: the chain's last link]
+    #[arg(long, value_name = "NAME")]
+    pub ee_frame: Option<String>,
+    /// URDF robots: base orientation as a unit quaternion W,X,Y,Z [default: 1,0,0,0]
+    #[arg(long, allow_hyphen_values = true, value_name = "W,X,Y,Z")]
+    pub base_orientation: Option<String>,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
 }
 
 pub fn run(args: &EvalArgs) -> Result<()> {
+    if crate::spatial_io::is_urdf(args.robot.robot.as_deref()) {
+        return run_urdf(args);
+    }
+    if args.ee_frame.is_some() || args.base_orientation.is_some() {
+        anyhow::bail!(
+            "--ee-frame and --base-orientation are for URDF robots (--robot FILE.urdf); \
+             planar robots take --base-attitude"
+        );
+    }
     let robot = load_robot(args.robot.robot.as_deref())?;
     let initial = paper_initial_state();
     let base_attitude = match args.base_attitude {
@@ -104,6 +120,99 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 vl[0],
                 vl[1..].iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", ")
             );
+        }
+    }
+    Ok(())
+}
+
+/// `ffsr eval --robot FILE.urdf`: the spatial evaluation (world axes unless `_base`).
+fn run_urdf(args: &EvalArgs) -> Result<()> {
+    use crate::spatial_io::{frame_json, load_urdf, parse_joints, parse_quaternion, rows, vec3};
+    let path = args.robot.robot.as_deref().expect("a URDF path");
+    if args.base_attitude.is_some() {
+        anyhow::bail!(
+            "--base-attitude is for planar robots; URDF robots take --base-orientation W,X,Y,Z"
+        );
+    }
+    let robot = load_urdf(path, args.ee_frame.as_deref())?;
+    let orientation = match &args.base_orientation {
+        Some(t) => parse_quaternion(t, "--base-orientation")?,
+        None => nalgebra::UnitQuaternion::identity(),
+    };
+    let (q, given) = parse_joints(&robot, args.joints.as_deref(), "--joints")?;
+    let k = robot.kinematics(&orientation, &q)?;
+    let joints: Vec<Value> = robot
+        .joints()
+        .iter()
+        .zip(&given)
+        .map(|(j, v)| {
+            let kind =
+                if j.kind == ffsr::spatial::JointKind::Revolute { "revolute" } else { "prismatic" };
+            let unit = if j.kind == ffsr::spatial::JointKind::Revolute { "deg" } else { "m" };
+            json!({ "name": j.name, "kind": kind, "value": v, "unit": unit })
+        })
+        .collect();
+    match args.format {
+        Format::Json => {
+            let value = json!({
+                "robot": robot.name(),
+                "ee_frame": robot.ee_name(),
+                "joints": joints,
+                "pose": frame_json(&k.ee_pose),
+                "base_pose": frame_json(&k.base_pose),
+                "jacobian": rows(&k.jacobian),
+                "jacobian_base": rows(&k.jacobian_base),
+                "kappa": k.kappa,
+                "base_velocity_map": rows(&k.base_velocity_map),
+                "com": vec3(&k.com),
+                "total_mass": robot.total_mass(),
+            });
+            print!("{}", crate::output::json_text(&value));
+        }
+        Format::Text => {
+            let fmt =
+                |v: &[f64]| v.iter().map(|x| format!("{x:.6}")).collect::<Vec<_>>().join(", ");
+            let frame = |f: &nalgebra::Isometry3<f64>| {
+                format!(
+                    "position [{}] m, orientation (w,x,y,z) [{}]",
+                    fmt(&vec3(&f.translation.vector)),
+                    fmt(&crate::spatial_io::wxyz(&f.rotation))
+                )
+            };
+            println!(
+                "robot: {} ({} joints, {:.6} kg)",
+                robot.name().unwrap_or("(unnamed)"),
+                robot.dof(),
+                robot.total_mass()
+            );
+            for j in &joints {
+                let unit = if j["kind"] == "revolute" { "°" } else { " m" };
+                println!(
+                    "  {} = {:.6}{unit}",
+                    j["name"].as_str().unwrap_or(""),
+                    j["value"].as_f64().unwrap_or(f64::NAN)
+                );
+            }
+            println!("end-effector '{}': {}", robot.ee_name(), frame(&k.ee_pose));
+            println!("base: {}", frame(&k.base_pose));
+            let matrix = |title: &str, m: &nalgebra::Matrix6xX<f64>| {
+                println!("{title}");
+                for (label, r) in ["ω_x", "ω_y", "ω_z", "v_x", "v_y", "v_z"].iter().zip(rows(m))
+                {
+                    println!(
+                        "  {label} [{}]",
+                        r.iter().map(|v| format!("{v:>10.6}")).collect::<Vec<_>>().join(" ")
+                    );
+                }
+            };
+            matrix(
+                "generalized Jacobian J_g (world axes; rad/s, m/s per unit joint rate):",
+                &k.jacobian,
+            );
+            matrix("J_g in base axes:", &k.jacobian_base);
+            matrix("base-velocity map B ([ω0; ṗ0] = B q̇, world axes):", &k.base_velocity_map);
+            println!("κ = {:.9e}", k.kappa);
+            println!("system centre of mass [{}] m", fmt(&vec3(&k.com)));
         }
     }
     Ok(())

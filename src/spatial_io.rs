@@ -1,0 +1,90 @@
+//! Command-line side of the spatial (URDF) robots: reading the file, parsing orientations and
+//! joint lists in interface units, and JSON of poses and matrices.
+//!
+//! Interface units: revolute joints in degrees (rates degrees/s), prismatic joints in metres
+//! (m/s); quaternions `W,X,Y,Z`, base to world.
+
+use crate::args::parse_list;
+use anyhow::{Context, Result, bail};
+use ffsr::spatial::{JointKind, SpatialRobot, robot_from_urdf};
+use nalgebra::{Isometry3, Matrix6xX, Quaternion, UnitQuaternion, Vector3};
+use serde_json::{Value, json};
+use std::path::Path;
+
+/// Whether a `--robot` argument names a URDF file (by its extension).
+pub fn is_urdf(arg: Option<&str>) -> bool {
+    arg.is_some_and(|a| Path::new(a).extension().is_some_and(|e| e.eq_ignore_ascii_case("urdf")))
+}
+
+/// Reads and parses a URDF robot; `ee_frame` names the end-effector link.
+pub fn load_urdf(path: &str, ee_frame: Option<&str>) -> Result<SpatialRobot> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read robot file {path}"))?;
+    robot_from_urdf(&text, ee_frame).with_context(|| format!("invalid robot file {path}"))
+}
+
+/// `W,X,Y,Z` → unit quaternion. The norm must be 1 to 1e-6 (printed values round); it is
+/// then normalised. Anything else is an error, not a silent normalisation.
+pub fn parse_quaternion(text: &str, what: &str) -> Result<UnitQuaternion<f64>> {
+    let v = parse_list(text, 4, what)?;
+    let q = Quaternion::new(v[0], v[1], v[2], v[3]);
+    let norm = q.norm();
+    if (norm - 1.0).abs() > 1e-6 {
+        bail!("{what} must be a unit quaternion W,X,Y,Z (norm 1), got norm {norm}");
+    }
+    Ok(UnitQuaternion::from_quaternion(q))
+}
+
+/// Factor from interface units to SI per joint: π/180 for revolute, 1 for prismatic.
+pub fn joint_scales(robot: &SpatialRobot) -> Vec<f64> {
+    robot
+        .joints()
+        .iter()
+        .map(|j| if j.kind == JointKind::Revolute { 1f64.to_radians() } else { 1.0 })
+        .collect()
+}
+
+/// Joint coordinates in interface units (degrees / metres) → `(SI, as given)`; default zeros.
+pub fn parse_joints(
+    robot: &SpatialRobot,
+    text: Option<&str>,
+    what: &str,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let Some(text) = text else { return Ok((vec![0.0; robot.dof()], vec![0.0; robot.dof()])) };
+    let v = parse_list(text, robot.dof(), what)
+        .with_context(|| format!("{what}: this robot's joints are {}", joint_names(robot)))?;
+    Ok((v.iter().zip(joint_scales(robot)).map(|(a, s)| a * s).collect(), v))
+}
+
+/// `name (unit), …` of the joints, for messages.
+pub fn joint_names(robot: &SpatialRobot) -> String {
+    robot
+        .joints()
+        .iter()
+        .map(|j| {
+            format!("{} ({})", j.name, if j.kind == JointKind::Revolute { "deg" } else { "m" })
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A quaternion as `[w, x, y, z]` with `w ≥ 0` (q and −q are one rotation; one is printed).
+pub fn wxyz(q: &UnitQuaternion<f64>) -> [f64; 4] {
+    let c = q.quaternion();
+    let s = if c.w < 0.0 { -1.0 } else { 1.0 };
+    [s * c.w, s * c.i, s * c.j, s * c.k]
+}
+
+pub fn vec3(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// `{position, orientation_wxyz}` of a frame.
+pub fn frame_json(f: &Isometry3<f64>) -> Value {
+    json!({ "position": vec3(&f.translation.vector), "orientation_wxyz": wxyz(&f.rotation) })
+}
+
+/// Rows of a 6×n matrix.
+pub fn rows(m: &Matrix6xX<f64>) -> Vec<Vec<f64>> {
+    (0..6).map(|r| m.row(r).iter().copied().collect()).collect()
+}
