@@ -44,6 +44,8 @@ enum Command {
     Surface(cmd::surface::SurfaceArgs),
     /// Plan a desired end-effector path with none / dls / qsm singularity handling
     Plan(cmd::plan::PlanArgs),
+    /// URDF robots: the base pose along a joint path (zero momentum, SO(3) × R³ integration)
+    BaseMotion(cmd::base_motion::BaseMotionArgs),
 }
 
 /// `--robot FILE`, shared by every command that works on a robot.
@@ -80,6 +82,7 @@ fn main() -> ExitCode {
         Command::NoQsmRegion(a) => cmd::no_qsm_region::run(a),
         Command::Surface(a) => cmd::surface::run(a),
         Command::Plan(a) => cmd::plan::run(a),
+        Command::BaseMotion(a) => cmd::base_motion::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -173,3 +173,113 @@ fn eval_urdf_errors_name_the_cause() {
     std::fs::write(&bad, "<robot name=\"t\"><link name=\"b\">").unwrap();
     fails_with(&["eval", "--robot", bad.to_str().unwrap()], "invalid URDF");
 }
+
+/// A closed joint loop for the UR5 (degrees, degrees/s) over `period` s, `k` + 1 samples;
+/// `reverse` writes the same loop backwards in time.
+fn loop_csv(period: f64, k: usize, reverse: bool) -> String {
+    let w = std::f64::consts::TAU / period;
+    let q0 = [0.0, -60.0, 80.0, -30.0, 45.0, 20.0];
+    let amp = [30.0, 20.0, -25.0, 40.0, -30.0, 35.0];
+    let mut rows = vec!["t,q1,q2,q3,q4,q5,q6,qd1,qd2,qd3,qd4,qd5,qd6".to_string()];
+    for j in 0..=k {
+        let t = period * j as f64 / k as f64;
+        let tp = if reverse { period - t } else { t };
+        let (s, c) = (w * tp).sin_cos();
+        let sign = if reverse { -1.0 } else { 1.0 };
+        let mut row = vec![t];
+        row.extend((0..6).map(|i| q0[i] + amp[i] * if i % 2 == 0 { 1.0 - c } else { s }));
+        row.extend((0..6).map(|i| sign * amp[i] * w * if i % 2 == 0 { s } else { c }));
+        rows.push(row.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(","));
+    }
+    rows.join("\n") + "\n"
+}
+
+#[test]
+fn base_motion_closed_loop_and_its_reverse() {
+    let dir = tempfile::tempdir().unwrap();
+    let (fwd, back) = (dir.path().join("fwd.csv"), dir.path().join("back.csv"));
+    std::fs::write(&fwd, loop_csv(4.0, 40, false)).unwrap();
+    std::fs::write(&back, loop_csv(4.0, 40, true)).unwrap();
+    let robot = data("ur5_on_satellite.urdf");
+    let out = dir.path().join("out");
+    let v = json(&[
+        "base-motion",
+        "--robot",
+        &robot,
+        "--joint-path",
+        fwd.to_str().unwrap(),
+        "--step",
+        "0.01",
+        "--out",
+        out.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    let net = v["net_rotation_deg"].as_f64().unwrap();
+    assert!(net > 1.0, "a joint loop turns the base: {net}°");
+    assert!(v["momentum_residual"]["linear_kg_m_s"].as_f64().unwrap() < 1e-10);
+    assert!(v["momentum_residual"]["angular_kg_m2_s"].as_f64().unwrap() < 1e-10);
+    assert!(v["error_estimate"]["rotation_deg"].as_f64().unwrap() < 1e-7);
+    assert_eq!(v["samples"], 41);
+    let end = floats(&v["final_base_pose"]["orientation_wxyz"]);
+    let arg = end.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
+    let r = json(&[
+        "base-motion",
+        "--robot",
+        &robot,
+        "--joint-path",
+        back.to_str().unwrap(),
+        "--step",
+        "0.01",
+        "--base-orientation",
+        &arg,
+        "--format",
+        "json",
+    ]);
+    let home = floats(&r["final_base_pose"]["orientation_wxyz"]);
+    // Angle between home and identity: 2 acos(|w|).
+    let angle = 2.0 * home[0].abs().min(1.0).acos();
+    assert!(angle < 1e-9, "{angle}");
+    let p0 = floats(&v["start_base_pose"]["position"]);
+    let p1 = floats(&r["final_base_pose"]["position"]);
+    let d: f64 = p0.iter().zip(&p1).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+    assert!(d < 1e-9, "{d}");
+    // The per-sample file: header and one row per sample, ending at the final pose.
+    let csv = std::fs::read_to_string(out.join("base_motion.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert!(lines[0].starts_with("t,base_x,base_y,base_z,base_qw,base_qx,base_qy,base_qz,ee_x"));
+    assert_eq!(lines.len(), 42);
+    let last: Vec<f64> = lines[41].split(',').map(|x| x.parse().unwrap()).collect();
+    // (serde_json's default float parser may be 1 ulp off the shortest round-trip text.)
+    assert!(last[4..8].iter().zip(&end).all(|(a, b)| (a - b).abs() < 1e-15), "{last:?} vs {end:?}");
+}
+
+#[test]
+fn base_motion_errors_name_the_cause() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = data("ur5_on_satellite.urdf");
+    let csv = dir.path().join("p.csv");
+    let run = |text: &str, needle: &str| {
+        std::fs::write(&csv, text).unwrap();
+        fails_with(
+            &["base-motion", "--robot", &robot, "--joint-path", csv.to_str().unwrap()],
+            needle,
+        );
+    };
+    run("0,1,2,3\n", "expected 13 columns");
+    run(
+        "t,q\n0,0,0,0,0,0,0,0,0,0,0,0,0\n0,0,0,0,0,0,0,0,0,0,0,0,x\n",
+        "line 3: 'x' is not a finite number",
+    );
+    run("0,0,0,0,0,0,0,0,0,0,0,0,0\n0,0,0,0,0,0,0,0,0,0,0,0,0\n", "increase strictly");
+    run("0,0,0,0,0,0,0,0,0,0,0,0,0\n", "at least 2 samples");
+    let good = dir.path().join("good.csv");
+    std::fs::write(&good, loop_csv(1.0, 4, false)).unwrap();
+    let g = good.to_str().unwrap();
+    fails_with(&["base-motion", "--robot", "paper", "--joint-path", g], "URDF");
+    fails_with(&["base-motion", "--robot", &robot, "--joint-path", g, "--step", "0"], "--step");
+    fails_with(
+        &["base-motion", "--robot", &robot, "--joint-path", "/no/such.csv"],
+        "cannot read joint path",
+    );
+}

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod base_motion;
 pub mod best_attitude;
 pub mod demo;
 pub mod eval;

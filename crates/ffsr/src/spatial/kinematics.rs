@@ -80,6 +80,9 @@ pub(crate) struct Core {
     pub(crate) pos: [Vector3<f64>; MAX_BODIES],
     /// `s̃_k`: body centres of mass in the base frame.
     pub(crate) s: [Vector3<f64>; MAX_BODIES],
+    /// `ẑ_i`, `õ_i`: joint axes and origins in the base frame.
+    pub(crate) z: [Vector3<f64>; MAX_JOINTS],
+    pub(crate) o: [Vector3<f64>; MAX_JOINTS],
     /// `ρ̃`: system centre of mass in the base frame.
     pub(crate) rho: Vector3<f64>,
     /// End-effector frame in the base frame.
@@ -170,7 +173,7 @@ impl SpatialRobot {
             jw[i] = zi + bw[i];
             jv[i] = je - jt[i] * inv_m - re.cross(&bw[i]);
         }
-        Ok(Core { n, rot, pos, s, rho, ee_rot, ee_pos, hw, hq, jt, bw, bp, jw, jv })
+        Ok(Core { n, rot, pos, s, z, o, rho, ee_rot, ee_pos, hw, hq, jt, bw, bp, jw, jv })
     }
 
     fn checked_core(&self, q: &[f64]) -> Result<Core, Error> {

@@ -6,11 +6,13 @@
 //! - [`urdf`]: a [`SpatialRobot`] from URDF text (the caller reads the file: the library does
 //!   no I/O);
 //! - [`kinematics`]: base and body poses, momentum matrices, the base-velocity map `B`, the
-//!   generalized Jacobian `J_g` (world and base axes) and κ, all from one O(n) pass.
+//!   generalized Jacobian `J_g` (world and base axes) and κ, all from one O(n) pass;
+//! - [`base_motion`]: the base pose along a joint path (Lie-group RK4 on SO(3) × R³).
 //!
 //! Orientations are unit quaternions (base to world); angles rad, lengths m, masses kg,
 //! inertias kg m². Conversion to degrees belongs to front ends.
 
+pub mod base_motion;
 pub mod kinematics;
 pub mod model;
 pub mod urdf;
@@ -18,6 +20,7 @@ pub mod urdf;
 #[cfg(test)]
 mod tests;
 
+pub use base_motion::{BaseMotion, BasePose, HermiteJointPath};
 pub use kinematics::SpatialKinematics;
 pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
 pub use urdf::robot_from_urdf;

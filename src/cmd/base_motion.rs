@@ -1,0 +1,204 @@
+//! `ffsr base-motion`: the base pose of a URDF robot along a joint path (zero momentum),
+//! integrated on SO(3) × R³.
+//!
+//! The joint path is a CSV of samples `t,q1..qn,qd1..qdn` (s; degrees or metres for
+//! prismatic joints; degrees/s or m/s), optionally with a header line and `#` comments; the
+//! path between samples is their cubic Hermite interpolant.
+
+use crate::Format;
+use crate::output::{ensure_dir, json_text, write_atomic};
+use crate::spatial_io::{frame_json, joint_names, joint_scales, load_urdf, parse_quaternion, wxyz};
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use ffsr::spatial::{HermiteJointPath, SpatialRobot};
+use nalgebra::UnitQuaternion;
+use serde_json::json;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+#[derive(Debug, Args)]
+pub struct BaseMotionArgs {
+    /// Robot file (URDF)
+    #[arg(long, value_name = "FILE.urdf")]
+    pub robot: String,
+    /// End-effector frame (a link name) [default: the chain's last link]
+    #[arg(long, value_name = "NAME")]
+    pub ee_frame: Option<String>,
+    /// Joint path: CSV rows t,q1..qn,qd1..qdn (s, degrees or metres, degrees/s or m/s)
+    #[arg(long, value_name = "FILE.csv")]
+    pub joint_path: PathBuf,
+    /// Base orientation at the first sample, unit quaternion W,X,Y,Z [default: 1,0,0,0]
+    #[arg(long, allow_hyphen_values = true, value_name = "W,X,Y,Z")]
+    pub base_orientation: Option<String>,
+    /// Largest integration step, s (steps never straddle a sample)
+    #[arg(long, default_value_t = 0.005, allow_hyphen_values = true, value_name = "S")]
+    pub step: f64,
+    /// Output folder for base_motion.csv (the base and end-effector pose at every sample)
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+/// Parses the joint-path CSV (interface units) into a path in SI units.
+pub fn parse_joint_path(
+    text: &str,
+    robot: &SpatialRobot,
+    origin: &str,
+) -> Result<HermiteJointPath> {
+    let n = robot.dof();
+    let scales = joint_scales(robot);
+    let (mut times, mut q, mut qd) = (Vec::new(), Vec::new(), Vec::new());
+    let mut first_data = true;
+    for (lineno, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let parsed: Vec<Option<f64>> = fields.iter().map(|f| f.parse::<f64>().ok()).collect();
+        if first_data && parsed.iter().any(Option::is_none) {
+            // A header line (t,q1,…): names, not numbers.
+            first_data = false;
+            continue;
+        }
+        first_data = false;
+        let at = format!("{origin} line {}", lineno + 1);
+        if fields.len() != 1 + 2 * n {
+            bail!(
+                "{at}: expected {} columns t,q1..q{n},qd1..qd{n} for the joints {}, got {}",
+                1 + 2 * n,
+                joint_names(robot),
+                fields.len()
+            );
+        }
+        let mut row = Vec::with_capacity(fields.len());
+        for (f, v) in fields.iter().zip(&parsed) {
+            match v {
+                Some(x) if x.is_finite() => row.push(*x),
+                _ => bail!("{at}: '{f}' is not a finite number"),
+            }
+        }
+        times.push(row[0]);
+        q.push((0..n).map(|i| row[1 + i] * scales[i]).collect());
+        qd.push((0..n).map(|i| row[1 + n + i] * scales[i]).collect());
+    }
+    HermiteJointPath::new(times, q, qd).with_context(|| format!("joint path {origin}"))
+}
+
+pub fn run(args: &BaseMotionArgs) -> Result<()> {
+    if !crate::spatial_io::is_urdf(Some(&args.robot)) {
+        bail!("base-motion needs a URDF robot (--robot FILE.urdf), got {}", args.robot);
+    }
+    let robot = load_urdf(&args.robot, args.ee_frame.as_deref())?;
+    let origin = args.joint_path.display().to_string();
+    let text = std::fs::read_to_string(&args.joint_path)
+        .with_context(|| format!("cannot read joint path {origin}"))?;
+    let path = parse_joint_path(&text, &robot, &origin)?;
+    let start = match &args.base_orientation {
+        Some(t) => parse_quaternion(t, "--base-orientation")?,
+        None => UnitQuaternion::identity(),
+    };
+    if !(args.step.is_finite() && args.step > 0.0) {
+        bail!("--step must be a number of seconds > 0, got {}", args.step);
+    }
+    let motion = robot.integrate_base_motion(&start, &path, args.step)?;
+
+    let mut files = Vec::new();
+    if let Some(dir) = &args.out {
+        ensure_dir(dir)?;
+        let mut csv = String::from(
+            "t,base_x,base_y,base_z,base_qw,base_qx,base_qy,base_qz,ee_x,ee_y,ee_z,ee_qw,ee_qx,ee_qy,ee_qz\n",
+        );
+        for (k, pose) in motion.poses.iter().enumerate() {
+            // The end effector from the integrated base pose: base frame ∘ chain at q(t_k).
+            let chain = robot.kinematics(&pose.orientation, path.sample_joints(k))?;
+            let base_now = chain.base_pose;
+            let ee_in_base = base_now.inverse() * chain.ee_pose;
+            let base = nalgebra::Isometry3::from_parts(pose.position.into(), pose.orientation);
+            let ee = base * ee_in_base;
+            let (b, e) = (wxyz(&pose.orientation), wxyz(&ee.rotation));
+            let (p, x) = (pose.position, ee.translation.vector);
+            let _ = writeln!(
+                csv,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                pose.time,
+                p.x,
+                p.y,
+                p.z,
+                b[0],
+                b[1],
+                b[2],
+                b[3],
+                x.x,
+                x.y,
+                x.z,
+                e[0],
+                e[1],
+                e[2],
+                e[3]
+            );
+        }
+        let file = dir.join("base_motion.csv");
+        write_atomic(&file, csv.as_bytes())?;
+        files.push(file.display().to_string());
+    }
+
+    let last = motion.poses.last().expect("at least two samples");
+    let final_pose = nalgebra::Isometry3::from_parts(last.position.into(), last.orientation);
+    let first = &motion.poses[0];
+    let start_pose = nalgebra::Isometry3::from_parts(first.position.into(), first.orientation);
+    match args.format {
+        Format::Json => {
+            let value = json!({
+                "robot": robot.name(),
+                "ee_frame": robot.ee_name(),
+                "samples": path.times().len(),
+                "duration_s": last.time - first.time,
+                "start_base_pose": frame_json(&start_pose),
+                "final_base_pose": frame_json(&final_pose),
+                "net_rotation_deg": motion.net_rotation.to_degrees(),
+                "error_estimate": {
+                    "rotation_deg": motion.error_rotation.to_degrees(),
+                    "position_m": motion.error_position,
+                },
+                "momentum_residual": {
+                    "linear_kg_m_s": motion.momentum_residual_linear,
+                    "angular_kg_m2_s": motion.momentum_residual_angular,
+                },
+                "com_drift_m": motion.com_drift,
+                "files": files,
+            });
+            print!("{}", json_text(&value));
+        }
+        Format::Text => {
+            let f = |v: &[f64]| v.iter().map(|x| format!("{x:.9}")).collect::<Vec<_>>().join(", ");
+            println!(
+                "robot: {} ({} joints), {} samples over {:.6} s",
+                robot.name().unwrap_or("(unnamed)"),
+                robot.dof(),
+                path.times().len(),
+                last.time - first.time
+            );
+            println!(
+                "final base pose: position [{}] m, orientation (w,x,y,z) [{}]",
+                f(last.position.as_slice()),
+                f(&wxyz(&last.orientation))
+            );
+            println!("net rotation {:.9}°", motion.net_rotation.to_degrees());
+            println!(
+                "error estimate: {:.3e}° rotation, {:.3e} m position",
+                motion.error_rotation.to_degrees(),
+                motion.error_position
+            );
+            println!(
+                "momentum residual: {:.3e} kg m/s linear, {:.3e} kg m²/s angular; CoM drift {:.3e} m",
+                motion.momentum_residual_linear, motion.momentum_residual_angular, motion.com_drift
+            );
+            for file in &files {
+                println!("wrote {file}");
+            }
+        }
+    }
+    Ok(())
+}
