@@ -330,7 +330,8 @@ impl SpatialRobot {
     ) -> Result<(Vector3<f64>, Vector3<f64>), Error> {
         self.check_joints(q)?;
         self.check_joints(qd)?;
-        let c = self.core(q)?;
+        let mut c = super::kinematics::Core::ZERO;
+        self.fill(q, &mut c)?;
         let r0 = orientation.to_rotation_matrix().into_inner();
         let (mut lin, mut ang) = (Vector3::zeros(), Vector3::zeros());
         for k in 0..=self.n {

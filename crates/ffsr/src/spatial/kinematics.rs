@@ -34,8 +34,8 @@ use super::model::{MAX_JOINTS, SpatialRobot};
 use crate::error::Error;
 use crate::model::MAX_BODIES;
 use nalgebra::{
-    DMatrix, Isometry3, Matrix3, Matrix6, Matrix6xX, Rotation3, SMatrix, Translation3,
-    UnitQuaternion, Vector3,
+    DMatrix, Isometry3, Matrix3, Matrix6, Matrix6xX, Rotation3, Translation3, UnitQuaternion,
+    Vector3,
 };
 
 /// `[v]ₓ`, the cross-product matrix (`[v]ₓ w = v × w`).
@@ -49,6 +49,47 @@ fn point_inertia(m: f64, g: &Vector3<f64>) -> Matrix3<f64> {
     let (x, y, z) = (g.x, g.y, g.z);
     let (xx, yy, zz) = (x * x, y * y, z * z);
     Matrix3::new(yy + zz, -x * y, -x * z, -x * y, xx + zz, -y * z, -x * z, -y * z, xx + yy) * m
+}
+
+/// `R I Rᵀ` of a symmetric `I`: `A = R I`, then the six distinct entries of `A Rᵀ`.
+#[inline(always)]
+fn similarity(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
+    let a = r * i;
+    let e =
+        |p: usize, q: usize| a[(p, 0)] * r[(q, 0)] + a[(p, 1)] * r[(q, 1)] + a[(p, 2)] * r[(q, 2)];
+    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+}
+
+/// Determinant of a 6×6 matrix (rows) by Gaussian elimination with partial pivoting.
+#[inline(always)]
+fn det6(mut a: [[f64; 6]; 6]) -> f64 {
+    let mut det = 1.0;
+    for col in 0..6 {
+        let mut p = col;
+        for r in col + 1..6 {
+            if a[r][col].abs() > a[p][col].abs() {
+                p = r;
+            }
+        }
+        if a[p][col] == 0.0 {
+            return 0.0;
+        }
+        if p != col {
+            a.swap(p, col);
+            det = -det;
+        }
+        let pivot = a[col][col];
+        det *= pivot;
+        let inv = 1.0 / pivot;
+        for r in col + 1..6 {
+            let f = a[r][col] * inv;
+            for k in col + 1..6 {
+                a[r][k] -= f * a[col][k];
+            }
+        }
+    }
+    det
 }
 
 /// Rotation by `angle` about the unit `axis` (Rodrigues): `R = cos θ E + sin θ [a]ₓ +
@@ -100,102 +141,107 @@ pub(crate) struct Core {
 }
 
 impl SpatialRobot {
-    /// The base-axes quantities of `q` (the caller checked `q`).
-    pub(crate) fn core(&self, q: &[f64]) -> Result<Core, Error> {
+    /// Fills `c` with the base-axes quantities of `q` (the caller checked `q`). Written into a
+    /// caller's `Core` rather than returned: the struct is a few kB and moving it costs as much
+    /// as a good part of the arithmetic.
+    pub(crate) fn fill(&self, q: &[f64], c: &mut Core) -> Result<(), Error> {
         let n = self.n;
-        let zero = Vector3::zeros();
-        let mut rot = [Matrix3::identity(); MAX_BODIES];
-        let mut pos = [zero; MAX_BODIES];
-        let mut z = [zero; MAX_JOINTS];
-        let mut o = [zero; MAX_JOINTS];
+        c.n = n;
+        c.rot[0] = Matrix3::identity();
+        c.pos[0] = Vector3::zeros();
         for i in 0..n {
-            let rj = rot[i] * self.joint_rot[i];
-            o[i] = pos[i] + rot[i] * self.joint_pos[i];
-            z[i] = rj * self.joint_axis[i];
+            let (rp, pp) = (c.rot[i], c.pos[i]);
+            let rj = rp * self.joint_rot[i];
+            c.o[i] = pp + rp * self.joint_pos[i];
+            c.z[i] = rp * self.joint_axis_parent[i];
             if self.prismatic[i] {
-                rot[i + 1] = rj;
-                pos[i + 1] = o[i] + z[i] * q[i];
+                c.rot[i + 1] = rj;
+                c.pos[i + 1] = c.o[i] + c.z[i] * q[i];
             } else {
-                rot[i + 1] = rj * axis_rotation(&self.joint_axis[i], q[i]);
-                pos[i + 1] = o[i];
+                c.rot[i + 1] = rj * axis_rotation(&self.joint_axis[i], q[i]);
+                c.pos[i + 1] = c.o[i];
             }
         }
-        let mut s = [zero; MAX_BODIES];
-        let mut first = zero;
+        let mut first = Vector3::zeros();
         for k in 0..=n {
-            s[k] = pos[k] + rot[k] * self.com[k];
-            first += s[k] * self.mass[k];
+            c.s[k] = c.pos[k] + c.rot[k] * self.com[k];
+            first += c.s[k] * self.mass[k];
         }
         let rho = first / self.total_mass;
-        let ee_rot = rot[n] * self.ee_rot;
-        let ee_pos = pos[n] + rot[n] * self.ee_pos;
+        c.rho = rho;
+        c.ee_rot = c.rot[n] * self.ee_rot;
+        c.ee_pos = c.pos[n] + c.rot[n] * self.ee_pos;
 
         // Suffix sums over the bodies outboard of each joint (joint i moves bodies i+1..n).
-        let mut hq = [zero; MAX_JOINTS];
-        let mut jt = [zero; MAX_JOINTS];
-        let mut c = Matrix3::zeros();
-        let mut g_sum = zero;
+        let mut comp = Matrix3::zeros();
+        let mut g_sum = Vector3::zeros();
         let mut m_sum = 0.0;
         for k in (0..=n).rev() {
-            let g = s[k] - rho;
-            let ik = rot[k] * self.inertia[k] * rot[k].transpose();
-            c += ik + point_inertia(self.mass[k], &g);
+            let g = c.s[k] - rho;
+            comp += similarity(&c.rot[k], &self.inertia[k]) + point_inertia(self.mass[k], &g);
             g_sum += g * self.mass[k];
             m_sum += self.mass[k];
             if k == 0 {
                 break;
             }
             let i = k - 1;
+            let z = c.z[i];
             if self.prismatic[i] {
-                hq[i] = g_sum.cross(&z[i]);
-                jt[i] = z[i] * m_sum;
+                c.hq[i] = g_sum.cross(&z);
+                c.jt[i] = z * m_sum;
             } else {
-                let d = o[i] - rho;
-                hq[i] = c * z[i] + g_sum.cross(&d.cross(&z[i]));
-                jt[i] = z[i].cross(&(g_sum - d * m_sum));
+                let d = c.o[i] - rho;
+                c.hq[i] = comp * z + g_sum.cross(&d.cross(&z));
+                c.jt[i] = z.cross(&(g_sum - d * m_sum));
             }
         }
-        let hw = c;
-        let hw_inv = hw.try_inverse().ok_or_else(|| Error::Singular {
+        c.hw = comp;
+        let hw_inv = comp.try_inverse().ok_or_else(|| Error::Singular {
             reason: "the composite inertia of the system is not invertible".into(),
         })?;
         let inv_m = 1.0 / self.total_mass;
-        let re = ee_pos - rho;
-        let mut bw = [zero; MAX_JOINTS];
-        let mut bp = [zero; MAX_JOINTS];
-        let mut jw = [zero; MAX_JOINTS];
-        let mut jv = [zero; MAX_JOINTS];
+        let re = c.ee_pos - rho;
         for i in 0..n {
-            bw[i] = -(hw_inv * hq[i]);
-            bp[i] = rho.cross(&bw[i]) - jt[i] * inv_m;
-            let (zi, je) =
-                if self.prismatic[i] { (zero, z[i]) } else { (z[i], z[i].cross(&(ee_pos - o[i]))) };
-            jw[i] = zi + bw[i];
-            jv[i] = je - jt[i] * inv_m - re.cross(&bw[i]);
+            let bw = -(hw_inv * c.hq[i]);
+            c.bw[i] = bw;
+            c.bp[i] = rho.cross(&bw) - c.jt[i] * inv_m;
+            let z = c.z[i];
+            let (zi, je) = if self.prismatic[i] {
+                (Vector3::zeros(), z)
+            } else {
+                (z, z.cross(&(c.ee_pos - c.o[i])))
+            };
+            c.jw[i] = zi + bw;
+            c.jv[i] = je - c.jt[i] * inv_m - re.cross(&bw);
         }
-        Ok(Core { n, rot, pos, s, z, o, rho, ee_rot, ee_pos, hw, hq, jt, bw, bp, jw, jv })
+        Ok(())
     }
 
-    fn checked_core(&self, q: &[f64]) -> Result<Core, Error> {
+    /// [`SpatialRobot::fill`] after checking `q`.
+    pub(crate) fn checked_fill(&self, q: &[f64], c: &mut Core) -> Result<(), Error> {
         self.check_joints(q)?;
-        self.core(q)
+        self.fill(q, c)
     }
 
     /// Generalized Jacobian in base axes `J̃_g` (6×n, rows ω then v), a function of `q` only.
     pub fn jacobian_base(&self, q: &[f64]) -> Result<Matrix6xX<f64>, Error> {
-        let c = self.checked_core(q)?;
+        let mut c = Core::ZERO;
+        self.checked_fill(q, &mut c)?;
         Ok(c.jacobian_base())
     }
 
     /// Singularity measure κ of `J_g` (see the module docs); depends on `q` only.
     pub fn kappa(&self, q: &[f64]) -> Result<f64, Error> {
-        Ok(self.checked_core(q)?.kappa())
+        let mut c = Core::ZERO;
+        self.checked_fill(q, &mut c)?;
+        Ok(c.kappa())
     }
 
     /// `J̃_g` and κ without allocation into `cols` (column `i` = `[ω; v]` per unit `q̇_i`).
     /// `cols` must hold at least `n` entries. Returns κ.
     pub fn jacobian_base_kappa_into(&self, q: &[f64], cols: &mut [[f64; 6]]) -> Result<f64, Error> {
-        let c = self.checked_core(q)?;
+        let mut c = Core::ZERO;
+        self.checked_fill(q, &mut c)?;
         for i in 0..self.n {
             cols[i] = [c.jw[i].x, c.jw[i].y, c.jw[i].z, c.jv[i].x, c.jv[i].y, c.jv[i].z];
         }
@@ -209,7 +255,8 @@ impl SpatialRobot {
         q: &[f64],
         qd: &[f64],
     ) -> Result<(Vector3<f64>, Vector3<f64>), Error> {
-        let c = self.checked_core(q)?;
+        let mut c = Core::ZERO;
+        self.checked_fill(q, &mut c)?;
         if qd.len() != self.n || !qd.iter().all(|v| v.is_finite()) {
             return Err(Error::InvalidArgument {
                 what: format!("joint rates: need {} finite values, got {}", self.n, qd.len()),
@@ -230,7 +277,8 @@ impl SpatialRobot {
         orientation: &UnitQuaternion<f64>,
         q: &[f64],
     ) -> Result<Isometry3<f64>, Error> {
-        let c = self.checked_core(q)?;
+        let mut c = Core::ZERO;
+        self.checked_fill(q, &mut c)?;
         Ok(c.base_pose(orientation))
     }
 
@@ -244,7 +292,8 @@ impl SpatialRobot {
         if !orientation.coords.iter().all(|v| v.is_finite()) {
             return Err(Error::NotFinite { what: "the base orientation".into() });
         }
-        let c = self.checked_core(q)?;
+        let mut c = Core::ZERO;
+        self.checked_fill(q, &mut c)?;
         let n = self.n;
         let r0 = orientation.to_rotation_matrix().into_inner();
         let base_pose = c.base_pose(orientation);
@@ -292,6 +341,29 @@ impl SpatialRobot {
 }
 
 impl Core {
+    pub(crate) const ZERO: Core = {
+        let v = Vector3::new(0.0, 0.0, 0.0);
+        let m = Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        Core {
+            n: 0,
+            rot: [m; MAX_BODIES],
+            pos: [v; MAX_BODIES],
+            s: [v; MAX_BODIES],
+            z: [v; MAX_JOINTS],
+            o: [v; MAX_JOINTS],
+            rho: v,
+            ee_rot: m,
+            ee_pos: v,
+            hw: m,
+            hq: [v; MAX_JOINTS],
+            jt: [v; MAX_JOINTS],
+            bw: [v; MAX_JOINTS],
+            bp: [v; MAX_JOINTS],
+            jw: [v; MAX_JOINTS],
+            jv: [v; MAX_JOINTS],
+        }
+    };
+
     pub(crate) fn base_pose(&self, orientation: &UnitQuaternion<f64>) -> Isometry3<f64> {
         Isometry3::from_parts(Translation3::from(-(orientation * self.rho)), *orientation)
     }
@@ -304,10 +376,14 @@ impl Core {
     pub(crate) fn kappa(&self) -> f64 {
         let n = self.n;
         if n == 6 {
-            let m = SMatrix::<f64, 6, 6>::from_fn(|r, i| {
-                if r < 3 { self.jw[i][r] } else { self.jv[i][r - 3] }
-            });
-            return m.determinant().abs();
+            let mut a = [[0.0; 6]; 6];
+            for i in 0..6 {
+                for r in 0..3 {
+                    a[r][i] = self.jw[i][r];
+                    a[r + 3][i] = self.jv[i][r];
+                }
+            }
+            return det6(a).abs();
         }
         let j = self.jacobian_base();
         let gram: DMatrix<f64> = if n > 6 {
@@ -346,4 +422,34 @@ pub struct SpatialKinematics {
     /// (kg m/s and kg m²/s, `L` about the inertial origin).
     pub momentum_base: Matrix6<f64>,
     pub momentum_joints: Matrix6xX<f64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn det6_and_similarity_match_nalgebra() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut u = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..50 {
+            let a: [[f64; 6]; 6] = std::array::from_fn(|_| std::array::from_fn(|_| u()));
+            let m = nalgebra::Matrix6::from_fn(|r, c| a[r][c]);
+            let (d, want) = (det6(a), m.determinant());
+            assert!((d - want).abs() < 1e-13 * (1.0 + want.abs()), "{d} vs {want}");
+            let r = nalgebra::Rotation3::from_scaled_axis(Vector3::new(u(), u(), u())).into_inner();
+            let s = Matrix3::new(u(), u(), u(), 0.0, u(), u(), 0.0, 0.0, u());
+            let i = s + s.transpose();
+            assert!((similarity(&r, &i) - r * i * r.transpose()).norm() < 1e-14);
+        }
+        // A singular matrix (two equal rows) has determinant 0 up to rounding.
+        let mut a: [[f64; 6]; 6] = std::array::from_fn(|_| std::array::from_fn(|_| u()));
+        a[4] = a[1];
+        assert!(det6(a).abs() < 1e-14);
+    }
 }

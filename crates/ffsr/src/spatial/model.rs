@@ -115,6 +115,8 @@ pub struct SpatialRobot {
     pub(crate) joint_pos: [Vector3<f64>; MAX_JOINTS],
     /// Axis in the joint frame.
     pub(crate) joint_axis: [Vector3<f64>; MAX_JOINTS],
+    /// Axis in the parent body's frame (`origin_i` rotation times the axis).
+    pub(crate) joint_axis_parent: [Vector3<f64>; MAX_JOINTS],
     pub(crate) prismatic: [bool; MAX_JOINTS],
     pub(crate) ee_rot: Matrix3<f64>,
     pub(crate) ee_pos: Vector3<f64>,
@@ -235,11 +237,13 @@ impl SpatialRobot {
         let mut joint_rot = [Matrix3::identity(); MAX_JOINTS];
         let mut joint_pos = [Vector3::zeros(); MAX_JOINTS];
         let mut joint_axis = [Vector3::z(); MAX_JOINTS];
+        let mut joint_axis_parent = [Vector3::z(); MAX_JOINTS];
         let mut prismatic = [false; MAX_JOINTS];
         for (i, j) in joints.iter().enumerate() {
             joint_rot[i] = j.origin.rotation.to_rotation_matrix().into_inner();
             joint_pos[i] = j.origin.translation.vector;
             joint_axis[i] = j.axis.into_inner();
+            joint_axis_parent[i] = joint_rot[i] * joint_axis[i];
             prismatic[i] = j.kind == JointKind::Prismatic;
         }
         Ok(SpatialRobot {
@@ -252,6 +256,7 @@ impl SpatialRobot {
             joint_rot,
             joint_pos,
             joint_axis,
+            joint_axis_parent,
             prismatic,
             ee_rot: ee_offset.rotation.to_rotation_matrix().into_inner(),
             ee_pos: ee_offset.translation.vector,
