@@ -162,7 +162,7 @@ pub struct BaseMotion {
 }
 
 /// `dexp⁻¹_{−θ}(v) = v + ½ θ × v + c(|θ|) θ × (θ × v)`, `c(a) = (1 − (a/2)cot(a/2))/a²`.
-fn dexp_inv_neg(theta: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+pub(crate) fn dexp_inv_neg(theta: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
     let a2 = theta.norm_squared();
     let c = if a2 < 1e-4 {
         // Series 1/12 + a²/720 + a⁴/30240: the next term (a⁶/1209600) is below 1e-18 here.

@@ -7,7 +7,8 @@
 //!   no I/O);
 //! - [`kinematics`]: base and body poses, momentum matrices, the base-velocity map `B`, the
 //!   generalized Jacobian `J_g` (world and base axes) and κ, all from one O(n) pass;
-//! - [`base_motion`]: the base pose along a joint path (Lie-group RK4 on SO(3) × R³).
+//! - [`base_motion`]: the base pose along a joint path (Lie-group RK4 on SO(3) × R³);
+//! - [`tracking`]: 6-D end-effector path tracking (waypoints, `none` / `dls`).
 //!
 //! Orientations are unit quaternions (base to world); angles rad, lengths m, masses kg,
 //! inertias kg m². Conversion to degrees belongs to front ends.
@@ -15,6 +16,7 @@
 pub mod base_motion;
 pub mod kinematics;
 pub mod model;
+pub mod tracking;
 pub mod urdf;
 
 #[cfg(test)]
@@ -23,4 +25,7 @@ mod tests;
 pub use base_motion::{BaseMotion, BasePose, HermiteJointPath};
 pub use kinematics::SpatialKinematics;
 pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
+pub use tracking::{
+    PosePath, PoseWaypoint, Tracking, TrackingMethod, TrackingRecord, TrackingScenario,
+};
 pub use urdf::robot_from_urdf;
