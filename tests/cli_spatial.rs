@@ -283,3 +283,150 @@ fn base_motion_errors_name_the_cause() {
         "cannot read joint path",
     );
 }
+
+fn scenario_file(dir: &std::path::Path, method: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(format!(
+        "{}/examples/ur5_satellite.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+    .replace("../tests/data/ur5_on_satellite.urdf", &data("ur5_on_satellite.urdf"))
+    .replace("[method]\nname = \"dls\"\n", &format!("[method]\nname = \"{method}\"\n"));
+    let file = dir.join(format!("{method}.toml"));
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
+#[test]
+fn plan_urdf_none_stops_at_the_wrist_singularity_and_dls_passes() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = scenario_file(dir.path(), "dls");
+    let (none_out, dls_out) = (dir.path().join("none"), dir.path().join("dls"));
+    let f = file.to_str().unwrap();
+    let none = json(&[
+        "plan",
+        "--scenario",
+        f,
+        "--method",
+        "none",
+        "--step",
+        "0.01",
+        "--out",
+        none_out.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    let dls = json(&[
+        "plan",
+        "--scenario",
+        f,
+        "--step",
+        "0.01",
+        "--out",
+        dls_out.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(none["method"], "none");
+    assert_eq!(none["completed"], false);
+    assert!(none["singular_at"].as_f64().unwrap() > 1.0);
+    assert_eq!(dls["method"], "dls");
+    assert_eq!(dls["completed"], true);
+    assert!(dls["min_kappa"].as_f64().unwrap() < 0.003, "the path passes below κ0");
+    // DLS trades accuracy near the singularity: millimetres and tenths of a degree here.
+    assert!(dls["max_tracking_error"]["position_m"].as_f64().unwrap() < 0.01);
+    assert!(dls["max_tracking_error"]["orientation_deg"].as_f64().unwrap() < 0.5);
+    // The closed loop recovers once past the singular region.
+    assert!(dls["final_error"]["position_m"].as_f64().unwrap() < 1e-4);
+    for key in [
+        "total_time",
+        "path_duration",
+        "max_joint_rate_deg_s",
+        "records",
+        "settings",
+        "final_base_pose",
+    ] {
+        assert!(!dls[key].is_null(), "{key}");
+    }
+    // trajectory.csv: the columns, and its numbers agree with an independent
+    // evaluation of the recorded state (library kinematics at the recorded base orientation
+    // and joints).
+    let csv = std::fs::read_to_string(dls_out.join("trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let want: Vec<String> = ["t"]
+        .into_iter()
+        .map(String::from)
+        .chain((1..=6).map(|i| format!("q{i}_deg")))
+        .chain((1..=6).map(|i| format!("qd{i}_deg_s")))
+        .chain(
+            ["base", "ee", "desired"]
+                .iter()
+                .flat_map(|p| ["x", "y", "z", "qw", "qx", "qy", "qz"].map(|c| format!("{p}_{c}"))),
+        )
+        .chain(["kappa", "error_position_m", "error_orientation_deg", "damping"].map(String::from))
+        .collect();
+    assert_eq!(header, want);
+    let rows: Vec<Vec<f64>> =
+        lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len() as u64, dls["records"].as_u64().unwrap());
+    assert_eq!(rows.len(), 1001);
+    let text = std::fs::read_to_string(data("ur5_on_satellite.urdf")).unwrap();
+    let robot = ffsr::spatial::robot_from_urdf(&text, Some("tool0")).unwrap();
+    for row in rows.iter().step_by(97) {
+        let q: Vec<f64> = row[1..7].iter().map(|d| d.to_radians()).collect();
+        let r0 = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            row[16], row[17], row[18], row[19],
+        ));
+        let k = robot.kinematics(&r0, &q).unwrap();
+        let p = k.ee_pose.translation.vector;
+        assert!((p - nalgebra::Vector3::new(row[20], row[21], row[22])).norm() < 1e-12);
+        assert!((k.kappa - row[34]).abs() <= 1e-12 * k.kappa.max(1e-9));
+        let err = (nalgebra::Vector3::new(row[27], row[28], row[29]) - p).norm();
+        assert!((err - row[35]).abs() < 1e-12);
+    }
+    assert!(dls_out.join("tracking.png").exists() && dls_out.join("tracking.svg").exists());
+}
+
+#[test]
+fn plan_urdf_scenario_errors_name_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = scenario_file(dir.path(), "dls");
+    let f = file.to_str().unwrap();
+    let out = dir.path().join("o");
+    let o = out.to_str().unwrap();
+    fails_with(&["plan", "--scenario", f, "--method", "qsm", "--out", o], "qsm is not available");
+    fails_with(&["plan", "--scenario", f, "--integrator", "euler", "--out", o], "rk4");
+    let edit = |from: &str, to: &str| {
+        let t = std::fs::read_to_string(&file).unwrap().replace(from, to);
+        let g = dir.path().join("edited.toml");
+        std::fs::write(&g, t).unwrap();
+        g.to_str().unwrap().to_string()
+    };
+    fails_with(
+        &["plan", "--scenario", &edit("threshold = 0.003\n", ""), "--out", o],
+        "method.threshold",
+    );
+    fails_with(
+        &["plan", "--scenario", &edit("step = 0.001", "step = 0.001\ncolour = 1"), "--out", o],
+        "colour",
+    );
+    fails_with(
+        &["plan", "--scenario", &edit("110.0, 30.0, 0.0]", "110.0, 30.0]"), "--out", o],
+        "initial.joints_deg needs 6",
+    );
+    fails_with(&["plan", "--scenario", &edit("t = 10.0", "t = -1.0"), "--out", o], "waypoint 1");
+    fails_with(
+        &[
+            "plan",
+            "--scenario",
+            &edit(
+                "displacement = [-0.04, 0.0, 0.0]",
+                "displacement = [-0.04, 0.0, 0.0], position = [0.0, 0.0, 0.0]",
+            ),
+            "--out",
+            o,
+        ],
+        "not both",
+    );
+}

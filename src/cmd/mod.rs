@@ -7,4 +7,5 @@ pub mod eval;
 pub mod ik;
 pub mod no_qsm_region;
 pub mod plan;
+pub mod plan_spatial;
 pub mod surface;

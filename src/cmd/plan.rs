@@ -99,6 +99,10 @@ pub fn run_plan(scenario: &Scenario) -> Result<Plan> {
 }
 
 pub fn run(args: &PlanArgs) -> Result<()> {
+    // A scenario whose robot is a URDF file: the spatial (6-D) planner.
+    if super::plan_spatial::is_spatial_scenario(args.scenario.as_deref()) {
+        return super::plan_spatial::run(args);
+    }
     let scenario = scenario_from_args(args)?;
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
     let plan = run_plan(&scenario)?;

@@ -1,0 +1,486 @@
+//! `ffsr plan` with a URDF robot: 6-D end-effector path tracking (`none`, `dls`).
+//!
+//! Scenario file (TOML; unknown keys are errors; paths relative to the scenario file):
+//! ```toml
+//! robot = "ur5_on_satellite.urdf"   # a URDF file (this is what selects the spatial planner)
+//! ee_frame = "tool0"                # [the chain's last link]
+//! step = 0.001                      # s                     [0.001]
+//! feedback_gain = 10.0              # 1/s                   [10]
+//!
+//! [initial]
+//! base_orientation_wxyz = [1.0, 0.0, 0.0, 0.0]   # [identity]
+//! joints_deg = [10, -60, 80, -30, 45, 20]        # prismatic joints in metres
+//!
+//! [path]   # waypoints from the start pose (t = 0), rest to rest
+//! waypoints = [
+//!   { t = 5.0, displacement = [0.10, 0.0, 0.05], rotation_deg = [0, 0, 20] },  # relative
+//!   { t = 10.0, position = [0.4, 0.1, -0.3], orientation_wxyz = [1, 0, 0, 0] }, # absolute
+//! ]
+//!
+//! [method]
+//! name = "dls"          # none | dls
+//! threshold = 0.002     # dls: κ0
+//! max_damping = 1e-4    # dls: λ²_m
+//! # none: kappa_floor = 1e-6, blowup_rate_deg_s = 1e4
+//! ```
+//! `displacement` is added to the start position; `rotation_deg` is a rotation vector
+//! (degrees, world axes) applied to the start orientation.
+
+use super::plan::{MethodName, PlanArgs};
+use crate::Format;
+use crate::output::{ensure_dir, json_text, write_atomic};
+use crate::plot::{Figure, Panel, Series};
+use crate::spatial_io::{joint_scales, load_urdf, wxyz};
+use anyhow::{Context, Result, anyhow, bail};
+use ffsr::spatial::{
+    JointKind, PosePath, PoseWaypoint, SpatialRobot, Tracking, TrackingMethod, TrackingScenario,
+};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use serde::Deserialize;
+use serde_json::{Value, json};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpatialScenarioFile {
+    robot: String,
+    ee_frame: Option<String>,
+    step: Option<f64>,
+    feedback_gain: Option<f64>,
+    initial: InitialFile,
+    path: PathFile,
+    method: Option<MethodFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct InitialFile {
+    base_orientation_wxyz: Option<[f64; 4]>,
+    joints_deg: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PathFile {
+    waypoints: Vec<WaypointFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WaypointFile {
+    t: f64,
+    position: Option<[f64; 3]>,
+    displacement: Option<[f64; 3]>,
+    orientation_wxyz: Option<[f64; 4]>,
+    rotation_deg: Option<[f64; 3]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MethodFile {
+    name: String,
+    threshold: Option<f64>,
+    max_damping: Option<f64>,
+    kappa_floor: Option<f64>,
+    blowup_rate_deg_s: Option<f64>,
+}
+
+/// A loaded spatial scenario.
+pub struct SpatialScenario {
+    pub robot: SpatialRobot,
+    pub tracking: TrackingScenario,
+}
+
+/// Whether `--scenario ARG` is a scenario file whose `robot` is a URDF file.
+pub fn is_spatial_scenario(arg: Option<&str>) -> bool {
+    let Some(arg) = arg else { return false };
+    let Ok(text) = std::fs::read_to_string(arg) else { return false };
+    let Ok(value) = toml::from_str::<toml::Value>(&text) else { return false };
+    value.get("robot").and_then(|r| r.as_str()).is_some_and(|r| crate::spatial_io::is_urdf(Some(r)))
+}
+
+fn unit_quaternion(v: [f64; 4], field: &str) -> Result<UnitQuaternion<f64>> {
+    if !v.iter().all(|x| x.is_finite()) {
+        bail!("{field} must be finite numbers");
+    }
+    let q = Quaternion::new(v[0], v[1], v[2], v[3]);
+    if (q.norm() - 1.0).abs() > 1e-6 {
+        bail!("{field} must be a unit quaternion [w, x, y, z] (norm 1), got norm {}", q.norm());
+    }
+    Ok(UnitQuaternion::from_quaternion(q))
+}
+
+fn positive(v: f64, field: &str) -> Result<f64> {
+    if !(v.is_finite() && v > 0.0) {
+        bail!("{field} must be a finite number > 0, got {v}");
+    }
+    Ok(v)
+}
+
+fn method(m: Option<MethodFile>, over: Option<MethodName>) -> Result<TrackingMethod> {
+    let none_default = TrackingMethod::None { kappa_floor: 1e-6, blowup_rate: 1e4f64.to_radians() };
+    let name = match (over, &m) {
+        (Some(MethodName::Qsm), _) => {
+            bail!("method qsm is not available for URDF robots (none, dls)")
+        }
+        (Some(MethodName::None), _) => "none".to_string(),
+        (Some(MethodName::Dls), _) => "dls".to_string(),
+        (None, Some(f)) => f.name.clone(),
+        (None, None) => "none".to_string(),
+    };
+    // The file's parameters apply when it names the same method.
+    let f = m.filter(|f| f.name == name);
+    match name.as_str() {
+        "none" => {
+            if let Some(f) = &f
+                && (f.threshold.is_some() || f.max_damping.is_some())
+            {
+                bail!("method.threshold and method.max_damping belong to method dls");
+            }
+            let TrackingMethod::None { kappa_floor, blowup_rate } = none_default else {
+                unreachable!()
+            };
+            Ok(TrackingMethod::None {
+                kappa_floor: match f.as_ref().and_then(|f| f.kappa_floor) {
+                    Some(v) => positive(v, "method.kappa_floor")?,
+                    None => kappa_floor,
+                },
+                blowup_rate: match f.as_ref().and_then(|f| f.blowup_rate_deg_s) {
+                    Some(v) => positive(v, "method.blowup_rate_deg_s")?.to_radians(),
+                    None => blowup_rate,
+                },
+            })
+        }
+        "dls" => {
+            let f = f.ok_or_else(|| {
+                anyhow!("method dls needs its threshold κ0 in the scenario ([method] name = \"dls\", threshold = …)")
+            })?;
+            if f.kappa_floor.is_some() || f.blowup_rate_deg_s.is_some() {
+                bail!("method.kappa_floor and method.blowup_rate_deg_s belong to method none");
+            }
+            let threshold = positive(
+                f.threshold.ok_or_else(|| anyhow!("method.threshold (κ0) is required for dls"))?,
+                "method.threshold",
+            )?;
+            let max_damping = positive(f.max_damping.unwrap_or(1e-4), "method.max_damping")?;
+            Ok(TrackingMethod::Dls { threshold, max_damping })
+        }
+        other => bail!("method.name must be none or dls for URDF robots, got '{other}'"),
+    }
+}
+
+/// Parses a spatial scenario; relative paths are resolved against `base_dir`.
+pub fn parse_spatial_scenario(
+    text: &str,
+    base_dir: &Path,
+    over: Option<MethodName>,
+) -> Result<SpatialScenario> {
+    let file: SpatialScenarioFile = toml::from_str(text)?;
+    let robot_path = base_dir.join(&file.robot);
+    let robot =
+        load_urdf(&robot_path.to_string_lossy(), file.ee_frame.as_deref()).context("robot")?;
+    let n = robot.dof();
+    if file.initial.joints_deg.len() != n {
+        bail!(
+            "initial.joints_deg needs {n} values for this robot ({}), got {}",
+            crate::spatial_io::joint_names(&robot),
+            file.initial.joints_deg.len()
+        );
+    }
+    if !file.initial.joints_deg.iter().all(|v| v.is_finite()) {
+        bail!("initial.joints_deg must be finite numbers");
+    }
+    let joints: Vec<f64> =
+        file.initial.joints_deg.iter().zip(joint_scales(&robot)).map(|(v, s)| v * s).collect();
+    let base_orientation = match file.initial.base_orientation_wxyz {
+        Some(v) => unit_quaternion(v, "initial.base_orientation_wxyz")?,
+        None => UnitQuaternion::identity(),
+    };
+    let start = robot.kinematics(&base_orientation, &joints).context("initial")?.ee_pose;
+    let mut waypoints = Vec::new();
+    for (k, w) in file.path.waypoints.iter().enumerate() {
+        let field = format!("path.waypoints[{}]", k + 1);
+        let position = match (w.position, w.displacement) {
+            (Some(_), Some(_)) => bail!("{field}: give position or displacement, not both"),
+            (Some(p), None) => Vector3::from(p),
+            (None, d) => start.translation.vector + Vector3::from(d.unwrap_or([0.0; 3])),
+        };
+        let orientation = match (w.orientation_wxyz, w.rotation_deg) {
+            (Some(_), Some(_)) => bail!("{field}: give orientation_wxyz or rotation_deg, not both"),
+            (Some(q), None) => unit_quaternion(q, &format!("{field}.orientation_wxyz"))?,
+            (None, r) => {
+                let r = Vector3::from(r.unwrap_or([0.0; 3])).map(f64::to_radians);
+                UnitQuaternion::from_scaled_axis(r) * start.rotation
+            }
+        };
+        if !position.iter().all(|v| v.is_finite())
+            || !orientation.coords.iter().all(|v| v.is_finite())
+        {
+            bail!("{field}: pose must be finite numbers");
+        }
+        waypoints.push(PoseWaypoint { time: w.t, position, orientation });
+    }
+    let path = PosePath::new(start, &waypoints).context("path")?;
+    let step = positive(file.step.unwrap_or(0.001), "step")?;
+    let feedback_gain = file.feedback_gain.unwrap_or(10.0);
+    if !(feedback_gain.is_finite() && feedback_gain >= 0.0) {
+        bail!("feedback_gain must be a finite number >= 0, got {feedback_gain}");
+    }
+    let method = method(file.method, over)?;
+    Ok(SpatialScenario {
+        robot,
+        tracking: TrackingScenario { base_orientation, joints, path, method, step, feedback_gain },
+    })
+}
+
+/// `ffsr plan --scenario FILE` for a scenario whose robot is a URDF file.
+pub fn run(args: &PlanArgs) -> Result<()> {
+    let arg = args.scenario.as_deref().expect("a scenario file");
+    if args.integrator.is_some_and(|i| i != super::plan::IntegratorName::Rk4) {
+        bail!("URDF robots are integrated with rk4 (joints) and RKMK4 (base orientation) only");
+    }
+    let text =
+        std::fs::read_to_string(arg).with_context(|| format!("cannot read scenario file {arg}"))?;
+    let mut s = parse_spatial_scenario(
+        &text,
+        Path::new(arg).parent().unwrap_or(Path::new(".")),
+        args.method,
+    )
+    .with_context(|| format!("invalid scenario file {arg}"))?;
+    if let Some(k) = args.feedback_gain {
+        if !(k.is_finite() && k >= 0.0) {
+            bail!("--feedback-gain must be a finite number >= 0, got {k}");
+        }
+        s.tracking.feedback_gain = k;
+    }
+    if let Some(h) = args.step {
+        s.tracking.step = positive(h, "--step")?;
+    }
+    let plan = s.robot.track(&s.tracking)?;
+    let summary = write_outputs(&args.out, arg, &s, &plan)?;
+    let text = match args.format {
+        Format::Json => json_text(&summary),
+        Format::Text => text_summary(arg, &s, &plan, &args.out),
+    };
+    match std::io::stdout().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
+/// Column labels of one joint: `q{i}_deg`, `qd{i}_deg_s` (prismatic `q{i}_m`, `qd{i}_m_s`).
+fn joint_columns(robot: &SpatialRobot) -> (Vec<String>, Vec<String>) {
+    robot
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(i, j)| {
+            let k = i + 1;
+            if j.kind == JointKind::Revolute {
+                (format!("q{k}_deg"), format!("qd{k}_deg_s"))
+            } else {
+                (format!("q{k}_m"), format!("qd{k}_m_s"))
+            }
+        })
+        .unzip()
+}
+
+/// trajectory.csv: one row per step, full precision.
+pub fn trajectory_csv(robot: &SpatialRobot, plan: &Tracking) -> String {
+    let (qc, qdc) = joint_columns(robot);
+    let mut cols = vec!["t".to_string()];
+    cols.extend(qc);
+    cols.extend(qdc);
+    for prefix in ["base", "ee", "desired"] {
+        for c in ["x", "y", "z", "qw", "qx", "qy", "qz"] {
+            cols.push(format!("{prefix}_{c}"));
+        }
+    }
+    cols.extend(
+        ["kappa", "error_position_m", "error_orientation_deg", "damping"].map(String::from),
+    );
+    let scales = joint_scales(robot);
+    let mut out = cols.join(",");
+    out.push('\n');
+    for r in &plan.records {
+        let _ = write!(out, "{:?}", r.t);
+        let mut num = |v: f64| {
+            let _ = write!(out, ",{v:?}");
+        };
+        r.joints.iter().zip(&scales).for_each(|(v, s)| num(v / s));
+        r.rates.iter().zip(&scales).for_each(|(v, s)| num(v / s));
+        for f in [&r.base, &r.ee, &r.desired] {
+            f.translation.vector.iter().for_each(|v| num(*v));
+            wxyz(&f.rotation).iter().for_each(|v| num(*v));
+        }
+        num(r.kappa);
+        num(r.error_position);
+        num(r.error_orientation.to_degrees());
+        num(r.damping);
+        out.push('\n');
+    }
+    out
+}
+
+fn method_json(m: &TrackingMethod) -> Value {
+    match m {
+        TrackingMethod::None { kappa_floor, blowup_rate } => json!({
+            "name": "none", "kappa_floor": kappa_floor, "blowup_rate_deg_s": blowup_rate.to_degrees(),
+        }),
+        TrackingMethod::Dls { threshold, max_damping } => json!({
+            "name": "dls", "threshold": threshold, "max_damping": max_damping,
+        }),
+    }
+}
+
+/// summary.json: the keys of the planar plan that apply here.
+pub fn summary_json(label: &str, s: &SpatialScenario, plan: &Tracking) -> Value {
+    let t = &s.tracking;
+    let last = plan.records.last();
+    let total = last.map_or(0.0, |r| r.t);
+    // Joint rates in interface units: the largest over revolute joints in °/s.
+    let scales = joint_scales(&s.robot);
+    let max_rate_deg = plan
+        .records
+        .iter()
+        .flat_map(|r| {
+            r.rates.iter().zip(&scales).filter(|(_, s)| **s != 1.0).map(|(v, s)| (v / s).abs())
+        })
+        .fold(0.0, f64::max);
+    json!({
+        "scenario": label,
+        "robot": s.robot.name(),
+        "ee_frame": s.robot.ee_name(),
+        "method": t.method.name(),
+        "completed": plan.completed,
+        "singular_at": plan.singular_at,
+        "stop_reason": plan.stop_reason,
+        "total_time": total,
+        "path_time": total,
+        "path_duration": t.path.duration(),
+        "min_kappa": plan.min_kappa(),
+        "threshold": match t.method { TrackingMethod::Dls { threshold, .. } => Some(threshold), _ => None },
+        "max_joint_rate_deg_s": max_rate_deg,
+        "max_tracking_error": {
+            "position_m": plan.max_error_position(),
+            "orientation_deg": plan.max_error_orientation().to_degrees(),
+        },
+        "final_error": {
+            "position_m": last.map_or(0.0, |r| r.error_position),
+            "orientation_deg": last.map_or(0.0, |r| r.error_orientation.to_degrees()),
+        },
+        "final_base_pose": last.map(|r| crate::spatial_io::frame_json(&r.base)),
+        "settings": {
+            "method": method_json(&t.method),
+            "integrator": "rk4",
+            "step": t.step,
+            "feedback_gain": t.feedback_gain,
+            "initial": {
+                "base_orientation_wxyz": wxyz(&t.base_orientation),
+                "joints": t.joints.iter().zip(&scales).map(|(v, s)| v / s).collect::<Vec<_>>(),
+            },
+        },
+        "records": plan.records.len(),
+        "files": ["trajectory.csv", "summary.json", "tracking.png", "tracking.svg"],
+    })
+}
+
+/// κ(t), the tracking errors and the base rotation, one panel each.
+fn figure(plan: &Tracking, method: &str, scales: &[f64]) -> Figure {
+    let r = &plan.records;
+    let series = |f: &dyn Fn(&ffsr::spatial::TrackingRecord) -> f64| -> Vec<(f64, f64)> {
+        r.iter().map(|x| (x.t, f(x))).collect()
+    };
+    let start = r.first().map(|x| x.base.rotation).unwrap_or_else(UnitQuaternion::identity);
+    let panel = |title: &str, y: &str, s: Vec<Series>| Panel {
+        title: format!("{title} ({method})"),
+        x_label: "t (s)".into(),
+        y_label: y.into(),
+        series: s,
+        ..Panel::default()
+    };
+    Figure::grid(
+        vec![
+            panel(
+                "Singularity measure κ(t)",
+                "κ",
+                vec![Series::line("κ", series(&|x| x.kappa), 0)],
+            ),
+            panel(
+                "Tracking error",
+                "mm, mrad",
+                vec![
+                    Series::line("position (mm)", series(&|x| x.error_position * 1e3), 1),
+                    Series::line("orientation (mrad)", series(&|x| x.error_orientation * 1e3), 2),
+                ],
+            ),
+            panel(
+                "Base rotation from its start",
+                "deg",
+                vec![Series::line(
+                    "angle",
+                    series(&|x| x.base.rotation.angle_to(&start).to_degrees()),
+                    3,
+                )],
+            ),
+            panel(
+                "Joint rates",
+                "°/s (prismatic m/s)",
+                (0..scales.len())
+                    .map(|i| {
+                        Series::thin(format!("q{}", i + 1), series(&|x| x.rates[i] / scales[i]), i)
+                    })
+                    .collect(),
+            ),
+        ],
+        2,
+    )
+}
+
+pub fn write_outputs(
+    dir: &Path,
+    label: &str,
+    s: &SpatialScenario,
+    plan: &Tracking,
+) -> Result<Value> {
+    ensure_dir(dir)?;
+    write_atomic(&dir.join("trajectory.csv"), trajectory_csv(&s.robot, plan).as_bytes())?;
+    let fig = figure(plan, s.tracking.method.name(), &joint_scales(&s.robot));
+    crate::plot::save(&fig, dir, "tracking")?;
+    let summary = summary_json(label, s, plan);
+    write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
+    Ok(summary)
+}
+
+fn text_summary(label: &str, s: &SpatialScenario, plan: &Tracking, dir: &Path) -> String {
+    let mut out = String::new();
+    let t = &s.tracking;
+    let _ = writeln!(
+        out,
+        "scenario {label}: {} ({} joints), method {}, rk4 at {} s, feedback gain {} 1/s",
+        s.robot.name().unwrap_or("(unnamed)"),
+        s.robot.dof(),
+        t.method.name(),
+        t.step,
+        t.feedback_gain
+    );
+    match &plan.stop_reason {
+        None => {
+            let _ = writeln!(out, "completed the {:.3} s path", t.path.duration());
+        }
+        Some(reason) => {
+            let _ = writeln!(out, "stopped: {reason}");
+        }
+    }
+    let _ = writeln!(
+        out,
+        "min κ {:.6e}; max tracking error {:.3e} m, {:.3e}°",
+        plan.min_kappa(),
+        plan.max_error_position(),
+        plan.max_error_orientation().to_degrees()
+    );
+    let _ = writeln!(out, "wrote {}", PathBuf::from(dir).join("trajectory.csv").display());
+    out
+}
