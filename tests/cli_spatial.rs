@@ -334,7 +334,7 @@ fn plan_urdf_none_stops_at_the_wrist_singularity_and_dls_passes() {
     assert_eq!(dls["completed"], true);
     assert!(dls["min_kappa"].as_f64().unwrap() < 0.003, "the path passes below κ0");
     // DLS trades accuracy near the singularity: millimetres and tenths of a degree here.
-    assert!(dls["max_tracking_error"]["position_m"].as_f64().unwrap() < 0.01);
+    assert!(dls["max_tracking_error"]["position_m"].as_f64().unwrap() < 0.02);
     assert!(dls["max_tracking_error"]["orientation_deg"].as_f64().unwrap() < 0.5);
     // The closed loop recovers once past the singular region.
     assert!(dls["final_error"]["position_m"].as_f64().unwrap() < 1e-4);

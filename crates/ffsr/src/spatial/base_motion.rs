@@ -13,6 +13,7 @@
 //! distance of the integrated `p0` from the constrained one (`−R0 ρ̃(q)`) is a check of the
 //! whole integration. The error estimate is Richardson's: the steps halved, `|fine − coarse|/15`.
 
+use super::kinematics::Workspace;
 use super::model::{MAX_JOINTS, SpatialRobot};
 use crate::error::Error;
 use crate::nonholonomic::JointPath;
@@ -180,13 +181,14 @@ struct Stepper<'a> {
     path: &'a dyn JointPath,
     q: Vec<f64>,
     qd: Vec<f64>,
+    ws: Workspace,
 }
 
 impl Stepper<'_> {
     fn twist(&mut self, t: f64) -> Result<(Vector3<f64>, Vector3<f64>), Error> {
         self.path.joints(t, &mut self.q);
         self.path.rates(t, &mut self.qd);
-        self.robot.base_twist_base_axes(&self.q, &self.qd)
+        self.robot.base_twist_base_axes_with(&mut self.ws, &self.q, &self.qd)
     }
 
     /// One RKMK4 step of length `h` from `(r, p)` at `t`; `end` is `t + h`, passed so the
@@ -271,7 +273,8 @@ impl SpatialRobot {
         }
         let knots = path.times();
         let n = self.dof();
-        let mut stepper = Stepper { robot: self, path, q: vec![0.0; n], qd: vec![0.0; n] };
+        let mut stepper =
+            Stepper { robot: self, path, q: vec![0.0; n], qd: vec![0.0; n], ws: Workspace::new() };
         path.joints(knots[0], &mut stepper.q);
         let p_start = self.base_pose(start, &stepper.q)?.translation.vector;
         let first = BasePose { time: knots[0], orientation: *start, position: p_start };

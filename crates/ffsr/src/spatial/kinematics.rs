@@ -237,15 +237,46 @@ impl SpatialRobot {
         Ok(c.kappa())
     }
 
-    /// `J̃_g` and κ without allocation into `cols` (column `i` = `[ω; v]` per unit `q̇_i`).
-    /// `cols` must hold at least `n` entries. Returns κ.
-    pub fn jacobian_base_kappa_into(&self, q: &[f64], cols: &mut [[f64; 6]]) -> Result<f64, Error> {
-        let mut c = Core::ZERO;
-        self.checked_fill(q, &mut c)?;
+    /// `J̃_g` and κ without allocation into `cols` (column `i` = `[ω; v]` per unit `q̇_i`),
+    /// using the caller's workspace (hot loops keep one: setting up its few kB costs as much as
+    /// a good part of the arithmetic). `cols` must hold at least `n` entries. Returns κ.
+    pub fn jacobian_base_kappa_into(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        cols: &mut [[f64; 6]],
+    ) -> Result<f64, Error> {
+        if cols.len() < self.n {
+            return Err(Error::InvalidArgument {
+                what: format!("need room for {} Jacobian columns, got {}", self.n, cols.len()),
+            });
+        }
+        let c = &mut ws.core;
+        self.checked_fill(q, c)?;
         for i in 0..self.n {
             cols[i] = [c.jw[i].x, c.jw[i].y, c.jw[i].z, c.jv[i].x, c.jv[i].y, c.jv[i].z];
         }
         Ok(c.kappa())
+    }
+
+    /// [`SpatialRobot::base_twist_base_axes`] in the caller's workspace.
+    pub fn base_twist_base_axes_with(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Result<(Vector3<f64>, Vector3<f64>), Error> {
+        self.check_joints(qd).map_err(|_| Error::InvalidArgument {
+            what: format!("joint rates: need {} finite values, got {}", self.n, qd.len()),
+        })?;
+        let c = &mut ws.core;
+        self.checked_fill(q, c)?;
+        let (mut w, mut v) = (Vector3::zeros(), Vector3::zeros());
+        for i in 0..self.n {
+            w += c.bw[i] * qd[i];
+            v += c.bp[i] * qd[i];
+        }
+        Ok((w, v))
     }
 
     /// The base twist in base axes of the joint rates `qd`: `(ω̃0, ṗ̃0) = (B̃_ω q̇, B̃_p q̇)`
@@ -255,19 +286,7 @@ impl SpatialRobot {
         q: &[f64],
         qd: &[f64],
     ) -> Result<(Vector3<f64>, Vector3<f64>), Error> {
-        let mut c = Core::ZERO;
-        self.checked_fill(q, &mut c)?;
-        if qd.len() != self.n || !qd.iter().all(|v| v.is_finite()) {
-            return Err(Error::InvalidArgument {
-                what: format!("joint rates: need {} finite values, got {}", self.n, qd.len()),
-            });
-        }
-        let (mut w, mut v) = (Vector3::zeros(), Vector3::zeros());
-        for i in 0..self.n {
-            w += c.bw[i] * qd[i];
-            v += c.bp[i] * qd[i];
-        }
-        Ok((w, v))
+        self.base_twist_base_axes_with(&mut Workspace::new(), q, qd)
     }
 
     /// Pose of the base frame in the inertial frame (`p0 = −R0 ρ̃(q)`) for the base
@@ -394,6 +413,24 @@ impl Core {
         // A Gram matrix is positive semi-definite; rounding can make a singular one's
         // determinant slightly negative, which is κ = 0.
         gram.determinant().max(0.0).sqrt()
+    }
+}
+
+/// Scratch space of one evaluation (a few kB), for loops that evaluate many configurations.
+#[derive(Clone)]
+pub struct Workspace {
+    pub(crate) core: Core,
+}
+
+impl Workspace {
+    pub fn new() -> Workspace {
+        Workspace { core: Core::ZERO }
+    }
+}
+
+impl Default for Workspace {
+    fn default() -> Workspace {
+        Workspace::new()
     }
 }
 

@@ -23,7 +23,7 @@ pub mod urdf;
 mod tests;
 
 pub use base_motion::{BaseMotion, BasePose, HermiteJointPath};
-pub use kinematics::SpatialKinematics;
+pub use kinematics::{SpatialKinematics, Workspace};
 pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
 pub use tracking::{
     PosePath, PoseWaypoint, Tracking, TrackingMethod, TrackingRecord, TrackingScenario,

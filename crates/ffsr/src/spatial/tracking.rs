@@ -376,7 +376,8 @@ impl SpatialRobot {
                 out.completed = false;
                 out.singular_at = Some(t);
                 out.stop_reason = Some(format!(
-                    "singular at t = {t:.3} s: κ = {:.3e} (floor {kappa_floor:e}), largest joint rate {rate:.3e}",
+                    "singular at t = {t:.3} s: κ = {:.3e} (floor {kappa_floor:e}), largest joint \
+                     rate {rate:.3e} rad/s or m/s (limit {blowup_rate:e})",
                     e.kappa
                 ));
                 if finite {
