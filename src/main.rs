@@ -51,7 +51,8 @@ enum Command {
 /// `--robot FILE`, shared by every command that works on a robot.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RobotArg {
-    /// Robot file (TOML) or a built-in preset name [default: paper]
+    /// Robot file (TOML; `eval` also takes a URDF file, FILE.urdf) or a built-in preset name
+    /// [default: paper]
     #[arg(long, value_name = "FILE")]
     pub robot: Option<String>,
 }

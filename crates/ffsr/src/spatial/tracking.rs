@@ -285,34 +285,44 @@ impl SpatialRobot {
             d.twist[4] + k * e_p.y,
             d.twist[5] + k * e_p.z,
         );
-        // J_g in world axes.
-        let rot = r0.to_rotation_matrix().into_inner();
-        let j = DMatrix::from_fn(6, n, |r, i| {
-            let v = if r < 3 { rot * core.jw[i] } else { rot * core.jv[i] };
-            v[r % 3]
-        });
         let damping = match s.method {
             TrackingMethod::Dls { threshold, max_damping } if kappa < threshold => {
                 max_damping * 0.5 * (1.0 + (std::f64::consts::PI * kappa / threshold).cos())
             }
             _ => 0.0,
         };
-        let svd = j.svd(true, true);
-        let (u, vt) = (svd.u.as_ref().expect("u"), svd.v_t.as_ref().expect("v_t"));
-        let cmd = DVector::from_column_slice(cmd.as_slice());
-        let ut_cmd = u.transpose() * cmd;
+        // J_g in world axes.
+        let rot = r0.to_rotation_matrix().into_inner();
+        let entry = |r: usize, i: usize| {
+            let v = if r < 3 { rot * core.jw[i] } else { rot * core.jv[i] };
+            v[r % 3]
+        };
         let mut qd = [0.0; MAX_JOINTS];
-        for (i, sigma) in svd.singular_values.iter().enumerate() {
-            let gain = if damping > 0.0 {
-                sigma / (sigma * sigma + damping)
-            } else if *sigma > 0.0 {
-                1.0 / sigma
-            } else {
-                f64::INFINITY
-            };
-            let c = gain * ut_cmd[i];
-            for m in 0..n {
-                qd[m] += c * vt[(i, m)];
+        if n == 6 && damping == 0.0 {
+            // Square and undamped: J_g⁺ = J_g⁻¹, an LU solve (no allocation); a singular
+            // J_g gives non-finite rates, which the caller reports.
+            let j = nalgebra::Matrix6::from_fn(entry);
+            match j.lu().solve(&cmd) {
+                Some(x) => qd[..6].copy_from_slice(x.as_slice()),
+                None => qd[..6].fill(f64::INFINITY),
+            }
+        } else {
+            let j = DMatrix::from_fn(6, n, entry);
+            let svd = j.svd(true, true);
+            let (u, vt) = (svd.u.as_ref().expect("u"), svd.v_t.as_ref().expect("v_t"));
+            let ut_cmd = u.transpose() * DVector::from_column_slice(cmd.as_slice());
+            for (i, sigma) in svd.singular_values.iter().enumerate() {
+                let gain = if damping > 0.0 {
+                    sigma / (sigma * sigma + damping)
+                } else if *sigma > 0.0 {
+                    1.0 / sigma
+                } else {
+                    f64::INFINITY
+                };
+                let c = gain * ut_cmd[i];
+                for m in 0..n {
+                    qd[m] += c * vt[(i, m)];
+                }
             }
         }
         let mut omega_base = Vector3::zeros();
@@ -604,5 +614,38 @@ mod tests {
         let out = robot.track(&s).unwrap();
         assert!(!out.completed && out.singular_at == Some(0.0));
         assert!(out.stop_reason.unwrap().contains("singular"));
+    }
+
+    #[test]
+    fn redundant_chain_tracks_with_the_pseudo_inverse() {
+        // 7 joints: J_g⁺ by SVD (the minimum-norm rates), open loop.
+        let text =
+            crate::spatial::tests::random_urdf(&mut crate::spatial::tests::Rng::new(5), 7, false);
+        let robot = robot_from_urdf(&text, Some("tool")).unwrap();
+        let q = vec![0.3, -0.8, 1.1, 0.4, -0.6, 0.9, 0.2];
+        let r0 = UnitQuaternion::from_euler_angles(0.1, 0.2, -0.3);
+        let start = robot.kinematics(&r0, &q).unwrap().ee_pose;
+        let target = PoseWaypoint {
+            time: 1.0,
+            position: start.translation.vector + Vector3::new(0.01, 0.02, -0.01),
+            orientation: UnitQuaternion::from_scaled_axis(Vector3::new(0.02, 0.0, -0.03))
+                * start.rotation,
+        };
+        let s = TrackingScenario {
+            base_orientation: r0,
+            joints: q,
+            path: PosePath::new(start, &[target]).unwrap(),
+            method: TrackingMethod::None { kappa_floor: 1e-9, blowup_rate: 100.0 },
+            step: 0.01,
+            feedback_gain: 0.0,
+        };
+        let out = robot.track(&s).unwrap();
+        assert!(out.completed);
+        assert!(
+            out.max_error_position() < 1e-8 && out.max_error_orientation() < 1e-8,
+            "{} {}",
+            out.max_error_position(),
+            out.max_error_orientation()
+        );
     }
 }
