@@ -18,6 +18,7 @@ mod plot;
 mod report;
 mod robot_file;
 mod scenario;
+mod spatial_io;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
@@ -56,12 +57,15 @@ enum Command {
     /// The planners on random cases: completion, stop classes, added time and tracking error
     /// per method (DIR/cases.csv, DIR/cases/NNNN.toml, DIR/summary.json, DIR/index.html)
     Study(cmd::study::StudyArgs),
+    /// URDF robots: the base pose along a joint path (zero momentum, SO(3) × R³ integration)
+    BaseMotion(cmd::base_motion::BaseMotionArgs),
 }
 
 /// `--robot FILE`, shared by every command that works on a robot.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RobotArg {
-    /// Robot file (TOML) or a built-in preset name [default: paper]
+    /// Robot file (TOML; `eval` also takes a URDF file, FILE.urdf) or a built-in preset name
+    /// [default: paper]
     #[arg(long, value_name = "FILE")]
     pub robot: Option<String>,
 }
@@ -107,6 +111,7 @@ fn main() -> ExitCode {
         Command::Surface(a) => cmd::surface::run(a),
         Command::Plan(a) => cmd::plan::run(a),
         Command::Study(a) => cmd::study::run(a),
+        Command::BaseMotion(a) => cmd::base_motion::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

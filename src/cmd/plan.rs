@@ -111,6 +111,10 @@ pub fn run_plan(scenario: &Scenario) -> Result<Plan> {
 }
 
 pub fn run(args: &PlanArgs) -> Result<()> {
+    // A scenario whose robot is a URDF file: the spatial (6-D) planner.
+    if super::plan_spatial::is_spatial_scenario(args.scenario.as_deref()) {
+        return super::plan_spatial::run(args);
+    }
     let scenario = scenario_from_args(args)?;
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
     // Checked before planning; the folder is swapped in only once every file is written.
