@@ -620,12 +620,12 @@ pub fn write_outputs(
     let cases_dir = dir.join("cases");
     ensure_dir(&cases_dir)?;
     remove_stale_cases(&cases_dir, results.len())?;
-    results.par_iter().try_for_each(|r| {
+    for r in results {
         write_atomic(
             &cases_dir.join(case_file_name(r.case.index())),
             case_toml(seed, &r.case).as_bytes(),
-        )
-    })?;
+        )?;
+    }
     write_atomic(&dir.join("cases.csv"), cases_csv(results).as_bytes())?;
     let fig = distribution_figure(results, methods);
     crate::plot::save(&fig, dir, "distributions")?;
