@@ -790,7 +790,9 @@ fn polish(
 
 /// [`solve_all_strategies`] with a converged quadrature: the solution is accepted only when
 /// twice the subintervals give the same `g` within a tenth of the tolerance; otherwise the
-/// rule is doubled and the solve continues from the last coefficients.
+/// rule is doubled and the solve continues from the last coefficients. `work` counts the
+/// subintervals evaluated against [`WORK_BUDGET`].
+#[allow(clippy::too_many_arguments)]
 fn solve_checked(
     robot: &Robot,
     start: &State,
@@ -799,6 +801,7 @@ fn solve_checked(
     harmonics: usize,
     warm: &[f64],
     opts: &ReconfigOptions,
+    work: &std::cell::Cell<usize>,
 ) -> Result<Solve, Solve> {
     let n = delta.len();
     let w = energy_weights(harmonics, n);
@@ -808,6 +811,13 @@ fn solve_checked(
     let mut spent = 0;
     loop {
         let eval = |a: &[f64], grad: &mut [f64]| {
+            // Past the work budget every evaluation is NaN, which ends each strategy at once.
+            let spent = work.get() + intervals;
+            work.set(spent);
+            if spent > WORK_BUDGET {
+                grad.iter_mut().for_each(|g| *g = f64::NAN);
+                return f64::NAN;
+            }
             constraint(robot, &start.joints, delta, a, harmonics, intervals, grad) - wanted
         };
         let solved = solve_all_strategies(&eval, &w, &warm, opts)
@@ -828,6 +838,11 @@ fn solve_checked(
         warm = solved.a;
     }
 }
+
+/// Most quadrature subintervals (8 nodes each) all the attempts of one reconfiguration may
+/// evaluate: a bound on its work (≈ 1–2 s on one core). The paper's reconfigurations use
+/// ≈ 1e3; a hard servicer case ≈ 1e5.
+const WORK_BUDGET: usize = 2_000_000;
 
 /// The basis sizes tried, in order, when [`ReconfigOptions::grow_harmonics`] is on (those
 /// above the starting size): more harmonics allow the longer, multi-loop paths a large
@@ -853,6 +868,7 @@ fn solve_growing(
     let mut warm: Vec<f64> = vec![0.0; opts.harmonics * n];
     let mut total = 0;
     let mut last = f64::NAN;
+    let work = std::cell::Cell::new(0usize);
     // A feasible but not optimal solution (found by projection or continuation): one larger
     // basis is tried too, and the lower-energy of the two is kept.
     let mut feasible: Option<(Solve, usize)> = None;
@@ -860,8 +876,11 @@ fn solve_growing(
         s.a.iter().zip(energy_weights(k, n)).map(|(x, w)| w * x * x).sum::<f64>()
     };
     for &k in &sizes {
+        if work.get() > WORK_BUDGET {
+            break;
+        }
         warm.resize(k * n, 0.0);
-        match solve_checked(robot, start, delta, wanted, k, &warm, opts) {
+        match solve_checked(robot, start, delta, wanted, k, &warm, opts, &work) {
             Ok(s) => {
                 total += s.iterations;
                 let s = Solve { iterations: total, ..s };
@@ -881,8 +900,10 @@ fn solve_growing(
             }
             Err(best) => {
                 total += best.iterations;
-                last = best.r;
-                warm = best.a;
+                if best.r.is_finite() {
+                    last = best.r;
+                }
+                warm = best.a.iter().map(|x| if x.is_finite() { *x } else { 0.0 }).collect();
                 if let Some((f, kf)) = feasible.take() {
                     return Ok((Solve { iterations: total, ..f }, kf));
                 }
@@ -895,9 +916,14 @@ fn solve_growing(
     Err(Error::NoConvergence {
         what: format!(
             "reconfiguration reached base attitude error {:.3e} rad after {total} iterations \
-             (harmonics {})",
+             (harmonics {}){}",
             last.abs(),
-            sizes.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", ")
+            sizes.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
+            if work.get() > WORK_BUDGET {
+                format!("; the work budget of {WORK_BUDGET} quadrature subintervals was used up")
+            } else {
+                String::new()
+            }
         ),
     })
 }
