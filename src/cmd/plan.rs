@@ -160,15 +160,23 @@ pub fn output_files(plan: &Plan) -> Vec<String> {
 /// [`crate::output::OutputSet`]'s); returns the summary.
 pub fn write_outputs(dir: &Path, label: &str, scenario: &Scenario, plan: &Plan) -> Result<Value> {
     ensure_dir(dir)?;
-    let dynamics = ffsr::dynamics::plan_dynamics(&scenario.robot, plan)?;
+    // A plan that stopped at its first record has no motion to take torques from: its torque
+    // cells are left empty and the summary has no dynamics figures.
+    let dynamics = if plan.records.len() >= 2 {
+        Some(ffsr::dynamics::plan_dynamics(&scenario.robot, plan)?)
+    } else {
+        None
+    };
     crate::output::write_atomic_with(&dir.join("trajectory.csv"), |w| {
-        write_trajectory_csv(plan, &dynamics.torques, w)
+        write_trajectory_csv(plan, dynamics.as_ref().map(|d| d.torques.as_slice()), w)
     })?;
     for (stem, fig) in crate::plan_figures::figures(scenario, plan) {
         crate::plot::save(&fig, dir, &stem)?;
     }
     let mut summary = summary_json(label, scenario, plan);
-    add_dynamics_json(&mut summary, &dynamics);
+    if let Some(dynamics) = &dynamics {
+        add_dynamics_json(&mut summary, dynamics);
+    }
     write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
     Ok(summary)
 }
@@ -201,14 +209,16 @@ pub fn csv_header(n: usize) -> String {
 
 /// The trajectory CSV, one row per record, streamed to a writer (a long plan's CSV is never
 /// held in memory); floats in Rust's shortest round-trip form (full precision).
-/// `torques`: the joint torques of each record, N·m ([`ffsr::dynamics::plan_dynamics`]).
+/// `torques`: the joint torques of each record, N·m ([`ffsr::dynamics::plan_dynamics`]);
+/// `None` leaves the torque cells empty.
 pub fn write_trajectory_csv(
     plan: &Plan,
-    torques: &[[f64; 3]],
+    torques: Option<&[[f64; 3]]>,
     out: &mut dyn std::io::Write,
 ) -> std::io::Result<()> {
     writeln!(out, "{}", csv_header(3))?;
-    for (r, tau) in plan.records.iter().zip(torques) {
+    for (i, r) in plan.records.iter().enumerate() {
+        let tau = torques.map(|t| t[i]);
         let d = f64::to_degrees;
         write!(out, "{:?},{:?},{}", r.t, r.tau, r.phase.name())?;
         let mut result = Ok(());
@@ -232,7 +242,14 @@ pub fn write_trajectory_csv(
         num(r.error[1]);
         num(r.error[2]);
         r.damping.iter().for_each(|v| num(*v));
-        tau.iter().for_each(|v| num(*v));
+        match tau {
+            Some(tau) => tau.iter().for_each(|v| num(*v)),
+            None => {
+                if result.is_ok() {
+                    result = write!(out, ",,,");
+                }
+            }
+        }
         result?;
         writeln!(out)?;
     }
