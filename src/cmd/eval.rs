@@ -142,7 +142,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 vl[0],
                 vl[1..].iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", ")
             );
-            println!(
+            outln!(
+                o,
                 "reduced inertia H* (kg m², zero momentum; τ = H* θ̈ + c*): [{}]",
                 inertia_rows
                     .iter()

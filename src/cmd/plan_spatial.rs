@@ -96,6 +96,12 @@ pub struct SpatialScenario {
 /// Whether `--scenario ARG` is a scenario file whose `robot` is a URDF file.
 pub fn is_spatial_scenario(arg: Option<&str>) -> bool {
     let Some(arg) = arg else { return false };
+    // Only a small regular file is probed (a FIFO or device must not block or flood here; the
+    // planar loader gives the error for those).
+    let Ok(meta) = std::fs::metadata(arg) else { return false };
+    if !meta.is_file() || meta.len() > 1 << 20 {
+        return false;
+    }
     let Ok(text) = std::fs::read_to_string(arg) else { return false };
     let Ok(value) = toml::from_str::<toml::Value>(&text) else { return false };
     value.get("robot").and_then(|r| r.as_str()).is_some_and(|r| crate::spatial_io::is_urdf(Some(r)))
