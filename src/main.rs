@@ -1,5 +1,15 @@
 //! `ffsr`: command-line front end of the ffsr library.
 
+/// `outln!(buf, …)`: a line of a command's stdout text into `buf` (a `String`); the text is
+/// written by `output::emit`, which reports a failed write instead of panicking like
+/// `println!`.
+macro_rules! outln {
+    ($o:expr, $($t:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($o, $($t)*);
+    }};
+}
+
 mod args;
 mod cmd;
 mod output;
@@ -8,6 +18,7 @@ mod plot;
 mod report;
 mod robot_file;
 mod scenario;
+mod spatial_io;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
@@ -46,12 +57,15 @@ enum Command {
     /// The planners on random cases: completion, stop classes, added time and tracking error
     /// per method (DIR/cases.csv, DIR/cases/NNNN.toml, DIR/summary.json, DIR/index.html)
     Study(cmd::study::StudyArgs),
+    /// URDF robots: the base pose along a joint path (zero momentum, SO(3) × R³ integration)
+    BaseMotion(cmd::base_motion::BaseMotionArgs),
 }
 
 /// `--robot FILE`, shared by every command that works on a robot.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RobotArg {
-    /// Robot file (TOML) or a built-in preset name [default: paper]
+    /// Robot file (TOML; `eval` also takes a URDF file, FILE.urdf) or a built-in preset name
+    /// [default: paper]
     #[arg(long, value_name = "FILE")]
     pub robot: Option<String>,
 }
@@ -73,7 +87,21 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    let cli = Cli::parse();
+    output::install_interrupt_cleanup();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version go to stdout, usage errors to stderr; a failed write of either
+        // is an error like any other.
+        Err(e) => {
+            return match e.print() {
+                Err(io) if io.kind() != std::io::ErrorKind::BrokenPipe => {
+                    fail(&anyhow::anyhow!("cannot write to standard output: {io}"))
+                }
+                _ if e.use_stderr() => ExitCode::from(2),
+                _ => ExitCode::SUCCESS,
+            };
+        }
+    };
     let result = match &cli.command {
         Command::Demo(a) => cmd::demo::run(a),
         Command::Eval(a) => cmd::eval::run(a),
@@ -83,12 +111,17 @@ fn main() -> ExitCode {
         Command::Surface(a) => cmd::surface::run(a),
         Command::Plan(a) => cmd::plan::run(a),
         Command::Study(a) => cmd::study::run(a),
+        Command::BaseMotion(a) => cmd::base_motion::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(2)
-        }
+        Err(e) => fail(&e),
     }
+}
+
+/// `error: …` on stderr (a failing stderr cannot be reported anywhere), exit 2.
+fn fail(e: &anyhow::Error) -> ExitCode {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr(), "error: {e:#}");
+    ExitCode::from(2)
 }

@@ -3,7 +3,7 @@
 //!
 //! The pieces are public so other commands (e.g. a demo) can run plans and write the same
 //! outputs without going through the process boundary: [`run_plan`], [`write_outputs`],
-//! [`summary_json`], [`trajectory_csv`], [`text_summary`] and `crate::plan_figures`.
+//! [`summary_json`], [`write_trajectory_csv`], [`text_summary`] and `crate::plan_figures`.
 
 use crate::Format;
 use crate::output::{ensure_dir, json_text, write_atomic};
@@ -13,7 +13,6 @@ use clap::{Args, ValueEnum};
 use ffsr::planner::{Integrator, Method, Plan, Scenario, TimeScaling};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -73,8 +72,12 @@ pub fn scenario_from_args(args: &PlanArgs) -> Result<Scenario> {
         }
     }
     if let Some(k) = args.feedback_gain {
-        if !k.is_finite() {
-            bail!("--feedback-gain must be a finite number, got {k}");
+        let max = ffsr::planner::MAX_FEEDBACK_GAIN;
+        if !(k.is_finite() && (0.0..=max).contains(&k)) {
+            bail!(
+                "--feedback-gain must be a number in [0, {max:e}] 1/s, got {}",
+                ffsr::error::show_number(k)
+            );
         }
         s.options.feedback_gain = k;
     }
@@ -85,12 +88,21 @@ pub fn scenario_from_args(args: &PlanArgs) -> Result<Scenario> {
         };
     }
     if let Some(h) = args.step {
-        if !h.is_finite() {
-            bail!("--step must be a finite number, got {h}");
+        // The work budget, with the flag's name in the message.
+        if let Err(ffsr::Error::InvalidParameter { message, .. }) =
+            ffsr::planner::step_budget(s.path.duration(), h)
+        {
+            bail!("--step {message}");
         }
         s.options.step = h;
     }
+    s.validate()?;
     Ok(s)
+}
+
+/// The number of tracking steps of a scenario (for the progress message).
+fn scenario_steps(s: &Scenario) -> usize {
+    ffsr::planner::step_budget(s.path.duration(), s.options.step).unwrap_or(0)
 }
 
 /// Runs the planner on a scenario (a singular stop of `none` is a result, not an error).
@@ -99,19 +111,39 @@ pub fn run_plan(scenario: &Scenario) -> Result<Plan> {
 }
 
 pub fn run(args: &PlanArgs) -> Result<()> {
+    // A scenario whose robot is a URDF file: the spatial (6-D) planner.
+    if super::plan_spatial::is_spatial_scenario(args.scenario.as_deref()) {
+        return super::plan_spatial::run(args);
+    }
     let scenario = scenario_from_args(args)?;
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
-    let plan = run_plan(&scenario)?;
-    let summary = write_outputs(&args.out, &label, &scenario, &plan)?;
+    // Checked before planning; the folder is swapped in only once every file is written.
+    let set = crate::output::OutputSet::new(&args.out, "--out")?;
+    // Progress on a terminal: a long (legal) plan shows that it is running.
+    let spinner = std::io::IsTerminal::is_terminal(&std::io::stderr()).then(|| {
+        let bar = indicatif::ProgressBar::new_spinner();
+        if let Ok(style) = indicatif::ProgressStyle::with_template("{spinner} {msg} {elapsed}") {
+            bar.set_style(style);
+        }
+        bar.set_message(format!("planning {} steps, then writing", scenario_steps(&scenario)));
+        bar.enable_steady_tick(std::time::Duration::from_millis(120));
+        bar
+    });
+    let plan = run_plan(&scenario);
+    let summary = plan.and_then(|plan| {
+        let summary = write_outputs(set.path(), &label, &scenario, &plan)?;
+        Ok((plan, summary))
+    });
+    if let Some(bar) = spinner {
+        bar.finish_and_clear();
+    }
+    let (plan, summary) = summary?;
+    set.commit()?;
     let text = match args.format {
         Format::Json => json_text(&summary),
         Format::Text => text_summary(&label, &scenario, &plan, &args.out),
     };
-    // A closed pipe (`| head`) is the reader's choice, not an error.
-    match std::io::stdout().write_all(text.as_bytes()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
-        _ => Ok(()),
-    }
+    crate::output::emit(&text)
 }
 
 /// Names of the files [`write_outputs`] writes (figures as PNG and SVG).
@@ -124,11 +156,14 @@ pub fn output_files(plan: &Plan) -> Vec<String> {
     files
 }
 
-/// Writes `dir/trajectory.csv`, `dir/summary.json` and the figures; returns the summary.
+/// Writes `dir/trajectory.csv`, `dir/summary.json` and the figures into a folder (an
+/// [`crate::output::OutputSet`]'s); returns the summary.
 pub fn write_outputs(dir: &Path, label: &str, scenario: &Scenario, plan: &Plan) -> Result<Value> {
     ensure_dir(dir)?;
     let dynamics = ffsr::dynamics::plan_dynamics(&scenario.robot, plan)?;
-    write_atomic(&dir.join("trajectory.csv"), trajectory_csv(plan, &dynamics.torques).as_bytes())?;
+    crate::output::write_atomic_with(&dir.join("trajectory.csv"), |w| {
+        write_trajectory_csv(plan, &dynamics.torques, w)
+    })?;
     for (stem, fig) in crate::plan_figures::figures(scenario, plan) {
         crate::plot::save(&fig, dir, &stem)?;
     }
@@ -164,17 +199,23 @@ pub fn csv_header(n: usize) -> String {
     cols.join(",")
 }
 
-/// One row per record; floats in Rust's shortest round-trip form (full precision).
+/// The trajectory CSV, one row per record, streamed to a writer (a long plan's CSV is never
+/// held in memory); floats in Rust's shortest round-trip form (full precision).
 /// `torques`: the joint torques of each record, N·m ([`ffsr::dynamics::plan_dynamics`]).
-pub fn trajectory_csv(plan: &Plan, torques: &[[f64; 3]]) -> String {
-    let mut out = String::with_capacity(plan.records.len() * 400);
-    out.push_str(&csv_header(3));
-    out.push('\n');
+pub fn write_trajectory_csv(
+    plan: &Plan,
+    torques: &[[f64; 3]],
+    out: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
+    writeln!(out, "{}", csv_header(3))?;
     for (r, tau) in plan.records.iter().zip(torques) {
         let d = f64::to_degrees;
-        let _ = write!(out, "{:?},{:?},{}", r.t, r.tau, r.phase.name());
+        write!(out, "{:?},{:?},{}", r.t, r.tau, r.phase.name())?;
+        let mut result = Ok(());
         let mut num = |v: f64| {
-            let _ = write!(out, ",{v:?}");
+            if result.is_ok() {
+                result = write!(out, ",{v:?}");
+            }
         };
         num(d(r.base_attitude));
         r.joints.iter().for_each(|v| num(d(*v)));
@@ -192,9 +233,10 @@ pub fn trajectory_csv(plan: &Plan, torques: &[[f64; 3]]) -> String {
         num(r.error[2]);
         r.damping.iter().for_each(|v| num(*v));
         tau.iter().for_each(|v| num(*v));
-        out.push('\n');
+        result?;
+        writeln!(out)?;
     }
-    out
+    Ok(())
 }
 
 /// The method's parameters, in the units of the scenario file.

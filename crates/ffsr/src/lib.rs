@@ -18,6 +18,7 @@
 //! - [`path`]: desired end-effector paths `X_d(τ)` (trapezoidal profiles, waypoints);
 //! - [`planner`]: resolved motion rate control with none / DLS / quasi-self-motion;
 //! - [`study`]: random planning cases and their outcomes (the benchmark of the methods);
+//! - [`spatial`]: 3-D free-floating chains from URDF: zero-momentum kinematics, `J_g`, κ;
 //!
 //! Angles are radians, lengths metres, masses kilograms, inertias kg m², everywhere in the
 //! library. Conversion to degrees belongs to front ends.
@@ -39,6 +40,7 @@ pub mod planner;
 mod quadrature;
 pub mod reconfigure;
 pub mod singularity;
+pub mod spatial;
 pub mod study;
 
 pub use error::Error;

@@ -29,6 +29,49 @@ use crate::model::Robot;
 use crate::path::DesiredPath;
 pub use crate::reconfigure::TimeScaling;
 
+/// Most integration steps over the path, `⌈duration/step⌉` (the work budget: 200 000 steps are
+/// 200 s of path at the default 1 ms, ~40 MB of records and ~80 MB of CSV).
+pub const MAX_STEPS: usize = 200_000;
+/// Most records of a plan, tracking steps and reconfiguration samples together.
+pub const MAX_RECORDS: usize = 2 * MAX_STEPS;
+/// Most reconfigurations a `qsm` plan may be allowed (`max_reconfigurations`).
+pub const MAX_RECONFIGURATIONS: usize = 1000;
+/// Largest feedback gain `K`, 1/s (larger gains only make the explicit integrators unstable).
+pub const MAX_FEEDBACK_GAIN: f64 = 1e6;
+/// Accepted joint-rate limits, °/s (the option itself is rad/s).
+pub const JOINT_RATE_LIMIT_RANGE_DEG_S: (f64, f64) = (1e-3, 1e6);
+/// Largest blow-up rate of method `none`, °/s (the paper's is 1e4 °/s).
+pub const MAX_BLOWUP_RATE_DEG_S: f64 = 1e8;
+/// Divergence: a tracking step that moves a joint or the base by more than this (rad, 45°)
+/// is not resolved by the integrator; the plan stops there with a reason instead of
+/// integrating on to meaningless angles.
+pub const MAX_STEP_CHANGE: f64 = std::f64::consts::FRAC_PI_4;
+
+/// The number of steps of a path of `duration` s at `step` s, checked against [`MAX_STEPS`]
+/// (messages name the field `step`).
+pub fn step_budget(duration: f64, step: f64) -> Result<usize, Error> {
+    use crate::error::show_number;
+    let bad = |message: String| Err(Error::InvalidParameter { field: "step".into(), message });
+    if !(step.is_finite() && step > 0.0) {
+        return bad(format!("must be a finite number > 0 s, got {}", show_number(step)));
+    }
+    if step > duration {
+        return bad(format!(
+            "must not exceed the path length {duration} s, got {}",
+            show_number(step)
+        ));
+    }
+    let steps = duration / step;
+    if steps > MAX_STEPS as f64 {
+        return bad(format!(
+            "gives {steps:.4e} steps over the {duration} s path; at most {MAX_STEPS} (the work \
+             budget): use a step of at least {:e} s",
+            duration / MAX_STEPS as f64
+        ));
+    }
+    Ok(step_count(duration, step))
+}
+
 /// Fixed-step integrator of the planner ODE.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Integrator {
@@ -165,7 +208,18 @@ impl Method {
         match self {
             Method::None { kappa_floor, blowup_rate } => {
                 positive("kappa_floor", *kappa_floor)?;
-                positive("blowup_rate", *blowup_rate)
+                positive("blowup_rate", *blowup_rate)?;
+                // Bounded, so a step of `none` moves its joints by a finite amount.
+                if blowup_rate.to_degrees() > MAX_BLOWUP_RATE_DEG_S {
+                    return bad(
+                        "blowup_rate",
+                        format!(
+                            "must be at most {MAX_BLOWUP_RATE_DEG_S:e} °/s, got {} °/s",
+                            crate::error::show_number(blowup_rate.to_degrees())
+                        ),
+                    );
+                }
+                Ok(())
             }
             Method::Dls { threshold, max_damping } => {
                 positive("threshold", *threshold)?;
@@ -182,11 +236,31 @@ impl Method {
             Method::Qsm { threshold, grid_step, harmonics, max_reconfigurations, .. } => {
                 positive("threshold", *threshold)?;
                 positive("grid_step", *grid_step)?;
-                if *harmonics == Some(0) {
-                    return bad("harmonics", "must be >= 1, got 0".into());
+                let min_grid = crate::max_kappa::MIN_GRID_STEP;
+                if *grid_step < min_grid * (1.0 - 1e-9) || *grid_step > std::f64::consts::FRAC_PI_4
+                {
+                    return bad(
+                        "grid_step",
+                        format!(
+                            "must be in [{}°, 45°] (the work budget), got {}°",
+                            min_grid.to_degrees(),
+                            grid_step.to_degrees()
+                        ),
+                    );
                 }
-                if *max_reconfigurations == 0 {
-                    return bad("max_reconfigurations", "must be >= 1, got 0".into());
+                let max_h = crate::reconfigure::HARMONICS_LIMIT;
+                if let Some(h) = *harmonics
+                    && !(1..=max_h).contains(&h)
+                {
+                    return bad("harmonics", format!("must be in [1, {max_h}], got {h}"));
+                }
+                if !(1..=MAX_RECONFIGURATIONS).contains(max_reconfigurations) {
+                    return bad(
+                        "max_reconfigurations",
+                        format!(
+                            "must be in [1, {MAX_RECONFIGURATIONS}], got {max_reconfigurations}"
+                        ),
+                    );
                 }
                 Ok(())
             }
@@ -413,6 +487,13 @@ impl Scenario {
         })
     }
 
+    /// Checks everything [`Scenario::run`] rejects as bad input before it starts (ranges, the
+    /// work budget [`MAX_STEPS`]) without planning. (A desired path that leaves the workspace
+    /// is not bad input: the plan stops there with [`Stop::Workspace`].)
+    pub fn validate(&self) -> Result<(), Error> {
+        validate(&self.robot, &self.initial, &self.path, &self.method, &self.options).map(|_| ())
+    }
+
     /// Runs the planner.
     pub fn run(&self) -> Result<Plan, Error> {
         plan(&self.robot, &self.initial, &self.path, &self.method, &self.options)
@@ -593,26 +674,29 @@ fn validate(
         Err(Error::InvalidParameter { field: field.into(), message })
     };
     let PlanOptions { step, feedback_gain, max_joint_rate, .. } = *options;
-    if !(step.is_finite() && step > 0.0) {
-        return bad("step", format!("must be a finite number > 0 s, got {step}"));
-    }
-    if step > path.duration() {
+    let n = step_budget(path.duration(), step)?;
+    if !(feedback_gain.is_finite() && (0.0..=MAX_FEEDBACK_GAIN).contains(&feedback_gain)) {
         return bad(
-            "step",
-            format!("must not exceed the path length {} s, got {step}", path.duration()),
+            "feedback_gain",
+            format!(
+                "must be a number in [0, {MAX_FEEDBACK_GAIN:e}] 1/s, got {}",
+                crate::error::show_number(feedback_gain)
+            ),
         );
     }
-    if !(feedback_gain.is_finite() && feedback_gain >= 0.0) {
-        return bad("feedback_gain", format!("must be a finite number >= 0, got {feedback_gain}"));
-    }
-    if !(max_joint_rate.is_finite() && max_joint_rate > 0.0) {
+    let (r0, r1) = JOINT_RATE_LIMIT_RANGE_DEG_S;
+    let rate_deg = max_joint_rate.to_degrees();
+    // A relative slack so the ends typed in °/s pass their round trip through radians.
+    if !(rate_deg.is_finite() && rate_deg >= r0 * (1.0 - 1e-12) && rate_deg <= r1 * (1.0 + 1e-12)) {
         return bad(
             "max_joint_rate",
-            format!("must be a finite number > 0, got {} °/s", max_joint_rate.to_degrees()),
+            format!(
+                "must be in [{r0}, {r1:e}] °/s, got {} °/s",
+                crate::error::show_number(rate_deg)
+            ),
         );
     }
     // The first sample whose desired pose is outside the workspace: tracking stops before it.
-    let n = step_count(path.duration(), step);
     for k in 0..=n {
         let tau = if k == n { path.duration() } else { k as f64 * step };
         if !crate::no_qsm::is_reachable(robot, &path.pose(tau))? {
@@ -773,7 +857,11 @@ pub fn plan(
         }
         let tau_next = tau_at(k + 1);
         let (xd, vd) = path.sample(tau_next);
-        let Some(next) = core.step(options.integrator, &y, tau, tau_next, (xd, vd), &e) else {
+        let step = core.step(options.integrator, &y, tau, tau_next, (xd, vd), &e);
+        // A step that overflows (or whose end cannot be evaluated) is never recorded.
+        let step = step.map(|next| (next, core.eval_with(&next, xd, vd)));
+        let step = step.filter(|(next, e)| next.iter().all(|v| v.is_finite()) && e.finite());
+        let Some((next, e_next)) = step else {
             if let Method::None { kappa_floor, blowup_rate } = method {
                 plan.singular_at = Some(t);
                 plan.stop = Some(Stop::Singular {
@@ -790,7 +878,13 @@ pub fn plan(
             plan.stop = Some(Stop::Diverged { t, max_rate: f64::INFINITY });
             break;
         };
-        let e_next = core.eval_with(&next, xd, vd);
+        // (`none` has its own stop at the blow-up, which bounds its steps.)
+        let change = (0..4).fold(0.0f64, |m, i| m.max((next[i] - y[i]).abs()));
+        // (`next` is finite here, so `change` is a number.)
+        if !matches!(method, Method::None { .. }) && change > MAX_STEP_CHANGE {
+            plan.stop = Some(Stop::Unresolved { t, tau_next, change, max_change: MAX_STEP_CHANGE });
+            break;
+        }
         if rate_trigger && e_next.max_rate() > options.max_joint_rate {
             // Predictive: the step would end above the limit, so reconfigure here instead
             // (the rates grow monotonically towards the singular surface, so every tracking
