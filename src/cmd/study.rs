@@ -19,7 +19,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
-use std::io::{IsTerminal, Write as _};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -592,24 +592,8 @@ pub fn text_summary(
     out
 }
 
-/// Removes case files of an earlier, larger study from `dir` (names `NNNN.toml` only).
-fn remove_stale_cases(dir: &Path, count: usize) -> Result<()> {
-    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
-    for e in entries.flatten() {
-        let name = e.file_name().to_string_lossy().into_owned();
-        let Some(stem) = name.strip_suffix(".toml") else { continue };
-        if stem.len() >= 4
-            && stem.bytes().all(|b| b.is_ascii_digit())
-            && stem.parse::<usize>().is_ok_and(|i| i >= count)
-        {
-            std::fs::remove_file(e.path())
-                .with_context(|| format!("cannot remove stale case file {}", e.path().display()))?;
-        }
-    }
-    Ok(())
-}
-
-/// Writes every output of the study under `dir`; returns the summary.
+/// Writes every output of the study into `dir` (an [`crate::output::OutputSet`]'s folder);
+/// returns the summary.
 pub fn write_outputs(
     dir: &Path,
     seed: u64,
@@ -619,7 +603,6 @@ pub fn write_outputs(
     ensure_dir(dir)?;
     let cases_dir = dir.join("cases");
     ensure_dir(&cases_dir)?;
-    remove_stale_cases(&cases_dir, results.len())?;
     for r in results {
         write_atomic(
             &cases_dir.join(case_file_name(r.case.index())),
@@ -644,6 +627,9 @@ pub fn run(args: &StudyArgs) -> Result<()> {
         bail!("--threads must be at least 1, got 0");
     }
     let methods = parse_methods(&args.methods)?;
+    // Checked before the study runs; the folder is swapped in whole once every file is
+    // written (no stale case files of an earlier, larger study survive).
+    let set = crate::output::OutputSet::new(&args.out, "--out")?;
     let started = Instant::now();
     let bar = if std::io::stdout().is_terminal() {
         let b = ProgressBar::new(args.cases as u64);
@@ -658,7 +644,8 @@ pub fn run(args: &StudyArgs) -> Result<()> {
     };
     let results = run_study(args.seed, args.cases, &methods, args.threads, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let summary = write_outputs(&args.out, args.seed, &results, &methods)?;
+    let summary = write_outputs(set.path(), args.seed, &results, &methods)?;
+    set.commit()?;
     let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
     let text = match args.format {
         Format::Json => json_text(&summary),
@@ -671,10 +658,7 @@ pub fn run(args: &StudyArgs) -> Result<()> {
             threads,
         ),
     };
-    match std::io::stdout().write_all(text.as_bytes()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
-        _ => Ok(()),
-    }
+    crate::output::emit(&text)
 }
 
 #[cfg(test)]
