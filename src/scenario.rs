@@ -5,7 +5,15 @@
 //! integrator = "rk4"         # rk4 | euler                       [rk4]
 //! step = 0.001               # s                                 [0.001]
 //! feedback_gain = 10.0       # 1/s, 0 = the paper's open loop    [10]
-//! max_joint_rate_deg_s = 50  # joint-rate limit                  [50]
+//! max_joint_rate_deg_s = 50  # joint-rate limit (or limits.joint_rate_deg_s) [50]
+//!
+//! [limits]                   # all optional; none declared = the paper's settings
+//! joint_rate_deg_s = 50      # the joint-rate limit (not with max_joint_rate_deg_s)
+//! joint_accel_deg_s2 = 100   # joint accelerations; set = C¹ motion
+//! joint_torque_nm = 500      # one value, or one per joint: [500, 300, 100]
+//! base_rate_deg_s = 10       # base rotation rate
+//! excursion_m = 1.0          # end-effector distance from the trigger pose while reconfiguring
+//! excursion_deg = 10         # end-effector rotation from the trigger pose while reconfiguring
 //!
 //! [initial]
 //! base_attitude_deg = 18.0
@@ -31,7 +39,7 @@ use crate::robot_file::{PRESETS, RobotFile, parse_robot, preset, read_input_file
 use anyhow::{Context, Result, anyhow, bail};
 use ffsr::State;
 use ffsr::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
-use ffsr::planner::{Integrator, Method, PlanOptions, Scenario, TimeScaling};
+use ffsr::planner::{Integrator, Limits, Method, PlanOptions, Scenario, TimeScaling};
 use ffsr::{Pose, Robot};
 use serde::Deserialize;
 use std::path::Path;
@@ -44,9 +52,29 @@ struct ScenarioFile {
     step: Option<f64>,
     feedback_gain: Option<f64>,
     max_joint_rate_deg_s: Option<f64>,
+    limits: Option<LimitsFile>,
     initial: InitialFile,
     path: PathFile,
     method: Option<MethodFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimitsFile {
+    joint_rate_deg_s: Option<f64>,
+    joint_accel_deg_s2: Option<f64>,
+    joint_torque_nm: Option<TorqueLimit>,
+    base_rate_deg_s: Option<f64>,
+    excursion_m: Option<f64>,
+    excursion_deg: Option<f64>,
+}
+
+/// One torque limit for every joint, or one per joint.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum TorqueLimit {
+    All(f64),
+    PerJoint(Vec<f64>),
 }
 
 #[derive(Debug, Deserialize)]
@@ -196,13 +224,24 @@ pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
         None => defaults.integrator,
         Some(name) => parse_integrator(name).map_err(|e| anyhow!("integrator: {e}"))?,
     };
+    let lf = file.limits.as_ref();
+    let rate = match (file.max_joint_rate_deg_s, lf.and_then(|l| l.joint_rate_deg_s)) {
+        (Some(_), Some(_)) => bail!(
+            "max_joint_rate_deg_s and limits.joint_rate_deg_s both give the joint-rate limit: \
+             keep one"
+        ),
+        (Some(v), None) => Some(positive(v, "max_joint_rate_deg_s")?),
+        (None, Some(v)) => Some(positive(v, "limits.joint_rate_deg_s")?),
+        (None, None) => None,
+    };
     let options = PlanOptions {
         integrator,
         step: file.step.unwrap_or(defaults.step),
         feedback_gain: file.feedback_gain.unwrap_or(defaults.feedback_gain),
-        max_joint_rate: match file.max_joint_rate_deg_s {
-            None => defaults.max_joint_rate,
-            Some(v) => positive(v, "max_joint_rate_deg_s")?.to_radians(),
+        max_joint_rate: rate.map_or(defaults.max_joint_rate, f64::to_radians),
+        limits: match lf {
+            None => Limits::none(),
+            Some(l) => parse_limits(l, robot.dof())?,
         },
     };
     let method = match file.method {
@@ -213,6 +252,36 @@ pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
     // Ranges and the work budget up front, so no command starts work on a bad scenario.
     scenario.validate()?;
     Ok(scenario)
+}
+
+/// The `[limits]` table in the library's units (ranges are checked by
+/// [`Limits::validate`], through [`Scenario::validate`]).
+fn parse_limits(l: &LimitsFile, dof: usize) -> Result<Limits> {
+    let rad = |v: Option<f64>| v.map(f64::to_radians);
+    let joint_torque = match &l.joint_torque_nm {
+        None => None,
+        Some(TorqueLimit::All(v)) => Some([*v; 3]),
+        Some(TorqueLimit::PerJoint(v)) => {
+            if v.len() != dof {
+                bail!(
+                    "limits.joint_torque_nm needs one value or {dof} (one per joint), got {}",
+                    v.len()
+                );
+            }
+            let mut t = [f64::NAN; 3];
+            for (t, v) in t.iter_mut().zip(v) {
+                *t = *v;
+            }
+            Some(t)
+        }
+    };
+    Ok(Limits {
+        joint_accel: rad(l.joint_accel_deg_s2),
+        joint_torque,
+        base_rate: rad(l.base_rate_deg_s),
+        excursion_m: l.excursion_m,
+        excursion_rad: rad(l.excursion_deg),
+    })
 }
 
 /// `rk4` or `euler`.
@@ -433,6 +502,45 @@ mod tests {
         assert!(e.contains("no-such-robot"), "{e}");
         let e = err(&with("max_joint_rate_deg_s = 50.0", "max_joint_rate_deg_s = -5.0"));
         assert!(e.contains("max_joint_rate_deg_s must be a finite number > 0"), "{e}");
+    }
+
+    #[test]
+    fn limits_table() {
+        let with = |limits: &str| {
+            EXAMPLE.replacen("max_joint_rate_deg_s = 50.0", "", 1).replacen(
+                "[initial]",
+                &format!("[limits]\n{limits}\n\n[initial]"),
+                1,
+            )
+        };
+        let s = parse_scenario(
+            &with(
+                "joint_rate_deg_s = 40\njoint_accel_deg_s2 = 100\njoint_torque_nm = [5, 6, 7]\n\
+                 base_rate_deg_s = 10\nexcursion_m = 1.0\nexcursion_deg = 10",
+            ),
+            Path::new("."),
+        )
+        .unwrap();
+        let l = s.options.limits;
+        assert!((s.options.max_joint_rate - 40f64.to_radians()).abs() < 1e-15);
+        assert!((l.joint_accel.unwrap() - 100f64.to_radians()).abs() < 1e-15);
+        assert_eq!(l.joint_torque, Some([5.0, 6.0, 7.0]));
+        assert!((l.base_rate.unwrap() - 10f64.to_radians()).abs() < 1e-15);
+        assert_eq!(l.excursion_m, Some(1.0));
+        assert!((l.excursion_rad.unwrap() - 10f64.to_radians()).abs() < 1e-15);
+        let s = parse_scenario(&with("joint_torque_nm = 9"), Path::new(".")).unwrap();
+        assert_eq!(s.options.limits.joint_torque, Some([9.0; 3]));
+        let e = err(&with("joint_torque_nm = [1, 2]"));
+        assert!(e.contains("limits.joint_torque_nm needs one value or 3"), "{e}");
+        let e = err(&with("joint_accel_deg_s2 = -1"));
+        assert!(e.contains("limits.joint_accel_deg_s2 must be in"), "{e}");
+        let e = err(&with("excursion_deg = 400"));
+        assert!(e.contains("limits.excursion_deg must be in"), "{e}");
+        let e = err(&with("jerk = 1"));
+        assert!(e.contains("jerk"), "{e}");
+        let e =
+            err(&EXAMPLE.replacen("[initial]", "[limits]\njoint_rate_deg_s = 3\n\n[initial]", 1));
+        assert!(e.contains("keep one"), "{e}");
     }
 
     #[test]

@@ -17,10 +17,15 @@
 //! in global time while `τ` stands still (notes.md: K2 at t = 16.31 s is τ = 9.13 s).
 
 pub mod dls;
+mod limits;
 mod qsm;
 mod stop;
 
 pub use dls::damping_factors;
+pub use limits::{
+    BASE_RATE_LIMIT_RANGE_DEG_S, EXCURSION_DEG_RANGE, EXCURSION_M_RANGE,
+    JOINT_ACCEL_LIMIT_RANGE_DEG_S2, JOINT_TORQUE_LIMIT_RANGE_NM, Limits,
+};
 pub use stop::{Stop, StopClass};
 
 use crate::error::Error;
@@ -102,6 +107,8 @@ pub struct PlanOptions {
     /// Joint-rate limit, rad/s: reconfigurations are time-scaled to it; tracking rates are
     /// reported against it.
     pub max_joint_rate: f64,
+    /// The other declared limits (none by default: the paper's settings).
+    pub limits: Limits,
 }
 
 impl Default for PlanOptions {
@@ -112,6 +119,7 @@ impl Default for PlanOptions {
             step: 1e-3,
             feedback_gain: 10.0,
             max_joint_rate: 50f64.to_radians(),
+            limits: Limits::none(),
         }
     }
 }
@@ -673,8 +681,9 @@ fn validate(
     let bad = |field: &str, message: String| {
         Err(Error::InvalidParameter { field: field.into(), message })
     };
-    let PlanOptions { step, feedback_gain, max_joint_rate, .. } = *options;
+    let PlanOptions { step, feedback_gain, max_joint_rate, limits, .. } = *options;
     let n = step_budget(path.duration(), step)?;
+    limits.validate()?;
     if !(feedback_gain.is_finite() && (0.0..=MAX_FEEDBACK_GAIN).contains(&feedback_gain)) {
         return bad(
             "feedback_gain",
