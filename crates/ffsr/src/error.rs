@@ -4,6 +4,7 @@ use std::fmt;
 
 /// Everything that can go wrong in the library, with a message that names the cause.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Error {
     /// A robot parameter is out of its physical range. `field` is e.g. `link[2].mass`.
     InvalidParameter { field: String, message: String },

@@ -14,7 +14,7 @@
 //!
 //! reachable iff `|d| ∈ [|L̂1 − L̂2|, L̂1 + L̂2]`, with the elbow branches `θ2 ≥ 0`
 //! ([`Branch::Positive`], `J2` to the right of `Ĵ1Ĵ3` in Fig. 4) and `θ2 ≤ 0`. Then (Eqs. 62–66,
-//! signs restored in `notes.md`) with `p1 = L̂1 + L̂2 cos θ2`, `p2 = L̂2 sin θ2`,
+//! signs restored in `docs/paper-notes.md`) with `p1 = L̂1 + L̂2 cos θ2`, `p2 = L̂2 sin θ2`,
 //!
 //! `[[p1, −p2], [p2, p1]]·(cos x, sin x) = d`, `x = φ0 + θ1 = atan2(p1 d_y − p2 d_x, p1 d_x + p2 d_y)`,
 //!

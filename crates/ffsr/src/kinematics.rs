@@ -232,6 +232,9 @@ impl Robot {
     }
 
     /// The momentum row of Eq. 10, `(I_ω, I_θ)`, kg m².
+    ///
+    /// # Panics
+    /// When `state` has not [`Robot::dof`] joint angles (check with [`Robot::check_state`]).
     pub fn momentum_row(&self, state: &State) -> MomentumRow {
         let f = self.frame(state.base_attitude, &state.joints);
         let (iw, it) = self.momentum_terms(&f);
@@ -239,6 +242,9 @@ impl Robot {
     }
 
     /// Base angular rate forced by zero angular momentum: `φ̇0 = −(I_θ·θ̇)/I_ω`, rad/s.
+    ///
+    /// # Panics
+    /// When `state` has not [`Robot::dof`] joint angles (check with [`Robot::check_state`]).
     pub fn base_rate(&self, state: &State, joint_rates: &[f64]) -> f64 {
         let f = self.frame(state.base_attitude, &state.joints);
         let (iw, it) = self.momentum_terms(&f);
@@ -249,6 +255,9 @@ impl Robot {
     /// `Σ_k I_k ω_k + m_k r_k × ṙ_k`, for the given base and joint rates, kg m²/s.
     ///
     /// Independent of the reduced row of Eq. 10; used to check it.
+    ///
+    /// # Panics
+    /// When `state` has not [`Robot::dof`] joint angles (check with [`Robot::check_state`]).
     pub fn angular_momentum(&self, state: &State, base_rate: f64, joint_rates: &[f64]) -> f64 {
         let f = self.frame(state.base_attitude, &state.joints);
         let nb = f.n + 1;
@@ -273,6 +282,9 @@ impl Robot {
     }
 
     /// Centres of mass of `B0..Bn` in the inertial frame, m.
+    ///
+    /// # Panics
+    /// When `state` has not [`Robot::dof`] joint angles (check with [`Robot::check_state`]).
     pub fn body_positions(&self, state: &State) -> Vec<[f64; 2]> {
         let f = self.frame(state.base_attitude, &state.joints);
         (0..=f.n)
@@ -289,6 +301,9 @@ impl Robot {
 
     /// Joint positions `J1..Jn` followed by the end-effector, m, by walking the chain from the
     /// base CoM `r0 = −Σ_k m_k (r_k − r0) / M` (direct kinematics, Eqs. 3 and 7).
+    ///
+    /// # Panics
+    /// When `state` has not [`Robot::dof`] joint angles (check with [`Robot::check_state`]).
     pub fn joint_positions(&self, state: &State) -> Vec<[f64; 2]> {
         let f = self.frame(state.base_attitude, &state.joints);
         let links = self.links();
@@ -310,6 +325,9 @@ impl Robot {
     }
 
     /// End-effector pose by direct kinematics (Eqs. 5 and 7).
+    ///
+    /// # Panics
+    /// When `state` has not [`Robot::dof`] joint angles (check with [`Robot::check_state`]).
     pub fn pose(&self, state: &State) -> Pose {
         let p = *self.joint_positions(state).last().expect("at least one link");
         Pose { attitude: state.base_attitude + state.joints.iter().sum::<f64>(), x: p[0], y: p[1] }
@@ -317,6 +335,9 @@ impl Robot {
 
     /// End-effector pose by the virtual manipulator (Eqs. 48 and 52):
     /// `r_e = r_g + b̂0 u_0 + Σ L̂_j u_j`, `r_g = 0`. Allocation-free.
+    ///
+    /// # Panics
+    /// When `state` has not [`Robot::dof`] joint angles (check with [`Robot::check_state`]).
     pub fn vm_pose(&self, state: &State) -> Pose {
         let f = self.frame(state.base_attitude, &state.joints);
         self.vm_pose_frame(state.base_attitude + state.joints.iter().sum::<f64>(), &f)
@@ -353,6 +374,9 @@ impl Robot {
 
     /// The generalized Jacobian `J_g` (3×n; rows `φ_e, x, y`; columns joints), so that
     /// `Ẋ_e = J_g θ̇` (Eq. 15). Units rad/s and m/s per rad/s.
+    ///
+    /// # Panics
+    /// When `state` has not [`Robot::dof`] joint angles (check with [`Robot::check_state`]).
     pub fn jacobian(&self, state: &State) -> Matrix3xX<f64> {
         let f = self.frame(state.base_attitude, &state.joints);
         let mut cols = vec![[0.0; 3]; f.n];
@@ -369,6 +393,9 @@ impl Robot {
     ///
     /// so column `i` of `J̇_g` is `(−ṙ_i, Ṗ_i − ṙ_i P_0 − r_i Ṗ_0)` (1/s per rad/s).
     /// Panics unless `joint_rates.len() == dof()`.
+    ///
+    /// # Panics
+    /// When `state` has not [`Robot::dof`] joint angles (check with [`Robot::check_state`]).
     pub fn jacobian_rate(&self, state: &State, joint_rates: &[f64]) -> Matrix3xX<f64> {
         let f = self.frame(state.base_attitude, &state.joints);
         let n = f.n;
@@ -414,8 +441,17 @@ impl Robot {
     }
 
     /// `J_g` of a three-link robot as a fixed-size matrix (allocation-free).
+    ///
+    /// Errors: not three links, or `state` without three joint angles.
     pub fn jacobian3(&self, state: &State) -> Result<Matrix3<f64>, Error> {
         self.require_three_links()?;
+        if state.joints.len() != 3 {
+            return Err(Error::DimensionMismatch {
+                expected: 3,
+                got: state.joints.len(),
+                what: "joint angles".into(),
+            });
+        }
         let f = self.frame(state.base_attitude, &state.joints);
         Ok(self.jacobian3_frame(&f))
     }
@@ -504,6 +540,19 @@ mod tests {
 
     fn deg(v: f64) -> f64 {
         v.to_radians()
+    }
+
+    #[test]
+    fn kappa_of_a_state_with_the_wrong_joint_count_is_an_error() {
+        let r = Robot::paper();
+        for joints in [vec![0.1, 0.2], vec![0.1, 0.2, 0.3, 0.4], vec![]] {
+            let n = joints.len();
+            let e = r.kappa(&State::new(0.0, joints)).unwrap_err();
+            assert!(
+                matches!(e, Error::DimensionMismatch { expected: 3, got, .. } if got == n),
+                "{e}"
+            );
+        }
     }
 
     #[test]

@@ -1,4 +1,6 @@
-//! # ffsr — free-floating space robots, singularities and quasi-self-motion
+#![doc = include_str!("../README.md")]
+//!
+//! # The model and the modules
 //!
 //! A planar free-floating space robot is a chain of rigid bodies — a base `B0` and `n` revolute
 //! links `B1..Bn` — with no external force or torque and zero linear and angular momentum. The

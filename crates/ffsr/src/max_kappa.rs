@@ -7,7 +7,7 @@
 //! on a coarse grid, refines every sampled local maximum (interior or at an arc end) by
 //! golden-section search, and compares them all.
 //!
-//! **Ties.** The two elbow branches reach the same maximum κ (`notes.md`: the mirror
+//! **Ties.** The two elbow branches reach the same maximum κ (`docs/paper-notes.md`: the mirror
 //! configuration has the same `|M|` and `I_ω`); given the current configuration the module takes
 //! the tied maximum with the smallest reconfiguration amplitude, as the paper's M1 does.
 
@@ -551,7 +551,7 @@ mod tests {
                 });
                 assert!(near, "{branch:?}: brute argmax {}° not found", phi.to_degrees());
             }
-            // Mirror symmetry: the branches tie (notes.md).
+            // Mirror symmetry: the branches tie (docs/paper-notes.md).
             assert!((b[0].2 - b[1].2).abs() <= 1e-9 * b[0].2, "{b:?}");
         }
     }
@@ -560,7 +560,7 @@ mod tests {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
 
         /// Random robots and poses: the module against a 0.01° scan (plus local rescan), and
-        /// the branch tie of notes.md, which must hold beyond the paper robot too.
+        /// the branch tie of docs/paper-notes.md, which must hold beyond the paper robot too.
         #[test]
         fn random_robots_agree_with_brute_scan(
             masses in proptest::collection::vec(1.0..500.0f64, 4),

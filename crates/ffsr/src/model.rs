@@ -202,7 +202,7 @@ impl Robot {
         Ok(Robot { name, base, links, masses, inertias, total_mass, g, w, vm })
     }
 
-    /// The robot of the paper's Section 6 (Table 1 as reconstructed in `notes.md`: only round
+    /// The robot of the paper's Section 6 (Table 1 as reconstructed in `docs/paper-notes.md`: only round
     /// values; a disc base of radius 0.5 m with `J1` on its rim and three slender rods).
     pub fn paper() -> Robot {
         let rod = Link::slender_rod;
@@ -252,7 +252,7 @@ mod tests {
     fn paper_virtual_lengths_match_notes() {
         let r = Robot::paper();
         let v = r.virtual_lengths();
-        // notes.md: 0.2874, 3.1609, 4.5517, 6.3966 m; exact: 0.5·500/870, 2.5·1100/870, …
+        // docs/paper-notes.md: 0.2874, 3.1609, 4.5517, 6.3966 m; exact: 0.5·500/870, 2.5·1100/870, …
         assert!((v[0] - 0.5 * 500.0 / 870.0).abs() < 1e-15);
         assert!((v[1] - 2.5 * (500.0 + 600.0) / 870.0).abs() < 1e-15);
         assert!((v[2] - 3.0 * (600.0 + 720.0) / 870.0).abs() < 1e-15);

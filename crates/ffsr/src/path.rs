@@ -187,7 +187,7 @@ impl DesiredPath {
         Ok(DesiredPath { start, kind: Kind::Trapezoid(profiles), duration })
     }
 
-    /// The paper's profiles (Eqs. 85–90 as corrected in notes.md: `v_y` = 0.04 m/s): 15 s,
+    /// The paper's profiles (Eqs. 85–90 as corrected in docs/paper-notes.md: `v_y` = 0.04 m/s): 15 s,
     /// attitude −0.07 °/s with 0.35 s ramps, x −0.05 m/s with 0.25 s ramps, y +0.04 m/s with
     /// 0.20 s ramps (all ramps at 0.2 °/s² or 0.2 m/s²).
     pub fn paper_profiles() -> [Trapezoid; 3] {

@@ -1217,7 +1217,7 @@ mod tests {
         }
         // Duration: must beat the paper's 7.18 s for this reconfiguration.
         assert!(plan.duration() < 7.18, "duration {}", plan.duration());
-        // Amplitude as the paper defines it (notes.md: 71.0° for RK4).
+        // Amplitude as the paper defines it (docs/paper-notes.md: 71.0° for RK4).
         assert!((plan.max_amplitude().to_degrees() - 71.03).abs() < 0.1);
     }
 

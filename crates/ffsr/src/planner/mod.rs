@@ -14,7 +14,7 @@
 //!
 //! # Time
 //! `τ` is path time, `t` global time. They coincide until a reconfiguration (QSM), which runs
-//! in global time while `τ` stands still (notes.md: K2 at t = 16.31 s is τ = 9.13 s).
+//! in global time while `τ` stands still (docs/paper-notes.md: K2 at t = 16.31 s is τ = 9.13 s).
 
 pub mod dls;
 mod limits;
@@ -83,7 +83,7 @@ pub enum Integrator {
     /// Classic fourth-order Runge–Kutta.
     Rk4,
     /// Explicit Euler (first order); with a 10 ms step it reproduces the paper's printed digits
-    /// (notes.md).
+    /// (docs/paper-notes.md).
     Euler,
 }
 
