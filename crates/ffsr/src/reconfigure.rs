@@ -56,6 +56,9 @@ pub struct ReconfigOptions {
     /// Iteration cap of each attempt of the constraint solver (one basis size, one strategy).
     pub max_iterations: usize,
     pub time_scaling: TimeScaling,
+    /// Most quadrature subintervals (8 nodes each) all the attempts of this reconfiguration may
+    /// evaluate (default [`WORK_BUDGET`]); past it the solve fails with the budget named.
+    pub work_budget: usize,
 }
 
 impl Default for ReconfigOptions {
@@ -70,6 +73,7 @@ impl Default for ReconfigOptions {
             // `solve_all_strategies`).
             max_iterations: 200,
             time_scaling: TimeScaling::RateOptimal,
+            work_budget: WORK_BUDGET,
         }
     }
 }
@@ -791,7 +795,7 @@ fn polish(
 /// [`solve_all_strategies`] with a converged quadrature: the solution is accepted only when
 /// twice the subintervals give the same `g` within a tenth of the tolerance; otherwise the
 /// rule is doubled and the solve continues from the last coefficients. `work` counts the
-/// subintervals evaluated against [`WORK_BUDGET`].
+/// subintervals evaluated against [`ReconfigOptions::work_budget`].
 #[allow(clippy::too_many_arguments)]
 fn solve_checked(
     robot: &Robot,
@@ -814,7 +818,7 @@ fn solve_checked(
             // Past the work budget every evaluation is NaN, which ends each strategy at once.
             let spent = work.get() + intervals;
             work.set(spent);
-            if spent > WORK_BUDGET {
+            if spent > opts.work_budget {
                 grad.iter_mut().for_each(|g| *g = f64::NAN);
                 return f64::NAN;
             }
@@ -839,10 +843,10 @@ fn solve_checked(
     }
 }
 
-/// Most quadrature subintervals (8 nodes each) all the attempts of one reconfiguration may
-/// evaluate: a bound on its work (≈ 1–2 s on one core). The paper's reconfigurations use
-/// ≈ 1e3; a hard servicer case ≈ 1e5.
-const WORK_BUDGET: usize = 2_000_000;
+/// The default [`ReconfigOptions::work_budget`]: most quadrature subintervals (8 nodes each)
+/// all the attempts of one reconfiguration may evaluate, a bound on its work (≈ 1–2 s on one
+/// core). The paper's reconfigurations use ≈ 1e3; a hard servicer case ≈ 1e5.
+pub const WORK_BUDGET: usize = 2_000_000;
 
 /// The basis sizes tried, in order, when [`ReconfigOptions::grow_harmonics`] is on (those
 /// above the starting size): more harmonics allow the longer, multi-loop paths a large
@@ -876,7 +880,7 @@ fn solve_growing(
         s.a.iter().zip(energy_weights(k, n)).map(|(x, w)| w * x * x).sum::<f64>()
     };
     for &k in &sizes {
-        if work.get() > WORK_BUDGET {
+        if work.get() > opts.work_budget {
             break;
         }
         warm.resize(k * n, 0.0);
@@ -919,8 +923,11 @@ fn solve_growing(
              (harmonics {}){}",
             last.abs(),
             sizes.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
-            if work.get() > WORK_BUDGET {
-                format!("; the work budget of {WORK_BUDGET} quadrature subintervals was used up")
+            if work.get() > opts.work_budget {
+                format!(
+                    "; the work budget of {} quadrature subintervals was used up",
+                    opts.work_budget
+                )
             } else {
                 String::new()
             }

@@ -62,22 +62,28 @@ pub(super) fn reconfigure(
     // The max-κ configuration first (the paper's choice); when it cannot be reached, other
     // configurations of the same pose with κ well above κ0, nearest first.
     let min_kappa = threshold + TARGET_MARGIN * (best.kappa - threshold);
-    let mut failure = None;
-    for (i, target) in std::iter::once(best.clone())
+    let targets: Vec<_> = std::iter::once(best.clone())
         .chain(
             fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk)
                 .map_err(solver)?
                 .into_iter()
                 .skip(1),
         )
-        .enumerate()
-    {
-        match attempt(robot, options, records, t, tau, &at, &target.state, &ro) {
-            Ok((rec, closure)) => {
-                return Ok(report(records, t, tau, trigger, &at, rec, closure, i));
+        .collect();
+    // Two passes: every target first with a small share of the work budget (a hard max-κ
+    // target must not spend seconds before an easy fallback is tried), then each again with
+    // the whole budget — so whatever one full attempt per target finds is still found.
+    let mut failure = None;
+    for budget in [ro.work_budget / QUICK_PASS_SHARE, ro.work_budget] {
+        let ro = ReconfigOptions { work_budget: budget, ..ro };
+        for (i, target) in targets.iter().enumerate() {
+            match attempt(robot, options, records, t, tau, &at, &target.state, &ro) {
+                Ok((rec, closure)) => {
+                    return Ok(report(records, t, tau, trigger, &at, rec, closure, i));
+                }
+                Err(Attempt::Failed(e)) => failure = Some(e),
+                Err(Attempt::Stop(stop)) => return Err(stop),
             }
-            Err(Attempt::Failed(e)) => failure = Some(e),
-            Err(Attempt::Stop(stop)) => return Err(stop),
         }
     }
     Err(solver(failure.expect("at least the max-κ target was tried")))
@@ -88,6 +94,9 @@ pub(super) fn reconfigure(
 const TARGET_MARGIN: f64 = 0.5;
 /// Most targets tried per trigger (the max-κ one included).
 const MAX_TARGETS: usize = 6;
+/// The quick first pass over the targets gets `1/QUICK_PASS_SHARE` of the work budget
+/// (≈ 0.1–0.2 s; the paper's reconfigurations need < 1 % of it).
+const QUICK_PASS_SHARE: usize = 8;
 
 /// Why an [`attempt`] failed: the solver (another target may do) or a stop of the plan.
 enum Attempt {
