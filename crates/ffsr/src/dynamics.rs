@@ -245,8 +245,11 @@ pub fn joint_torques(
 /// `X_d` (rad, m), `Ẋ_d` (rad/s, m/s), `Ẍ_d` (rad/s², m/s²), rows `(φ_e, x, y)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DesiredMotion {
+    /// `X_d`: the desired pose (rad, m).
     pub pose: Pose,
+    /// `Ẋ_d = (φ̇_e, ẋ, ẏ)`, rad/s and m/s.
     pub velocity: [f64; 3],
+    /// `Ẍ_d = (φ̈_e, ẍ, ÿ)`, rad/s² and m/s².
     pub acceleration: [f64; 3],
 }
 

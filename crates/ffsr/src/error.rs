@@ -7,21 +7,51 @@ use std::fmt;
 #[non_exhaustive]
 pub enum Error {
     /// A robot parameter is out of its physical range. `field` is e.g. `link[2].mass`.
-    InvalidParameter { field: String, message: String },
+    InvalidParameter {
+        /// The offending field, as written in the input (`link[2].mass`, `limits.excursion_m`).
+        field: String,
+        /// What is wrong, phrased to follow the field name (`must be in [1e-9, 1e9] kg, got -1`).
+        message: String,
+    },
     /// The input has the wrong number of joints for this robot.
-    DimensionMismatch { expected: usize, got: usize, what: String },
+    DimensionMismatch {
+        /// The number of values the robot needs (its joint count).
+        expected: usize,
+        /// The number of values given.
+        got: usize,
+        /// Which input was wrong (`joint angles`, `joint rates`, …).
+        what: String,
+    },
     /// An input number is not finite.
-    NotFinite { what: String },
+    NotFinite {
+        /// Which input holds the NaN or infinity (`base attitude`, `joint angles`, …).
+        what: String,
+    },
     /// The operation needs a robot with exactly three links.
-    NeedsThreeLinks { links: usize },
+    NeedsThreeLinks {
+        /// The number of links of the robot that was given.
+        links: usize,
+    },
     /// The end-effector pose cannot be reached (for this base attitude, or at all).
-    Unreachable { reason: String },
+    Unreachable {
+        /// Why: the distance that misses, and the interval it must lie in.
+        reason: String,
+    },
     /// A configuration is (numerically) singular where a regular one is needed.
-    Singular { reason: String },
+    Singular {
+        /// Which matrix or state is singular, with κ when known.
+        reason: String,
+    },
     /// An iterative solver did not converge.
-    NoConvergence { what: String },
+    NoConvergence {
+        /// What did not converge or was not found, with the residual when known.
+        what: String,
+    },
     /// Any other invalid argument.
-    InvalidArgument { what: String },
+    InvalidArgument {
+        /// The whole message: the argument, its valid range and the value given.
+        what: String,
+    },
 }
 
 impl fmt::Display for Error {

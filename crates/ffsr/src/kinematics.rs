@@ -25,6 +25,8 @@ pub struct State {
 }
 
 impl State {
+    /// The state with base attitude `φ0` and joint angles `θ1..θn`, rad (not checked here;
+    /// the robot's functions check the count and finiteness).
     pub fn new(base_attitude: f64, joints: Vec<f64>) -> State {
         State { base_attitude, joints }
     }
@@ -42,6 +44,7 @@ pub struct Pose {
 }
 
 impl Pose {
+    /// The pose with attitude `φ_e` (rad) and position `(x, y)` (m, inertial frame).
     pub fn new(attitude: f64, x: f64, y: f64) -> Pose {
         Pose { attitude, x, y }
     }

@@ -44,6 +44,7 @@ pub struct Optimum {
     /// The configuration `q* = (φ0*, θ*)`, rad. With a current configuration it is unwrapped
     /// towards it (see [`best_attitude`]).
     pub state: State,
+    /// The elbow branch of the virtual arm that gives `θ*`.
     pub branch: Branch,
     /// `κ* = |det J_g(θ*)|`.
     pub kappa: f64,
@@ -56,7 +57,9 @@ pub struct Optimum {
 pub struct LocalMaximum {
     /// The IK state at the maximum: `φ0 ∈ [−π, π)`, as [`crate::ik::position_ik`] returns it.
     pub state: State,
+    /// The elbow branch the maximum lies on.
     pub branch: Branch,
+    /// `κ = |det J_g|` at the maximum.
     pub kappa: f64,
 }
 
@@ -65,6 +68,7 @@ pub struct LocalMaximum {
 pub struct KappaSample {
     /// `φ0`, rad.
     pub base_attitude: f64,
+    /// The elbow branch the sample is computed on.
     pub branch: Branch,
     /// `κ`, or `None` where this base attitude does not reach the pose.
     pub kappa: Option<f64>,

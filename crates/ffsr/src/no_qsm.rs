@@ -171,6 +171,7 @@ impl QsmClass {
 /// The analysis of one pose.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PoseRegion {
+    /// Whether the pose is unreachable, has a unique base attitude, or admits quasi-self-motion.
     pub class: QsmClass,
     /// Reachable base attitudes, sorted by start: empty when unreachable, one zero-length arc
     /// at the unique attitude when unique.
@@ -283,6 +284,7 @@ pub fn classify_pose(robot: &Robot, pose: &Pose) -> Result<PoseRegion, Error> {
 /// form the circle of radius `radius` about `centre = L̂3 u_e` in the `x–y` plane.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SurfaceCircle {
+    /// The no-QSM surface the circle lies on.
     pub surface: Surface,
     /// `φ_e`, rad.
     pub attitude: f64,

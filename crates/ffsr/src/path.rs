@@ -96,7 +96,9 @@ pub enum Interpolation {
 /// One knot of a waypoint path: pose reached at path time `time` (s, > 0).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Waypoint {
+    /// Path time `τ` of the knot, s (after the previous knot; the start is at `τ = 0`).
     pub time: f64,
+    /// The end-effector pose at the knot (rad, m).
     pub pose: Pose,
 }
 

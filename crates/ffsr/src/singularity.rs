@@ -91,8 +91,11 @@ pub struct SingularFunction {
 pub struct Section {
     /// The column, rad.
     pub theta1: f64,
+    /// `α = c1 sin θ1`, kg m⁴.
     pub alpha: f64,
+    /// `β = (c3 + c4) sin θ1 + c5 sin 2θ1`, kg m⁴.
     pub beta: f64,
+    /// `γ = c2 + (c3 − c4) cos θ1 + c5 cos 2θ1`, kg m⁴.
     pub gamma: f64,
 }
 

@@ -73,6 +73,7 @@ pub enum Aim {
 }
 
 impl Aim {
+    /// Short machine-readable name (`singular`, `free`), as in the study's tables.
     pub fn name(self) -> &'static str {
         match self {
             Aim::Singular => "singular",
@@ -84,9 +85,13 @@ impl Aim {
 /// A waypoint in the units of the scenario file: `t` s, attitude degrees, `x`, `y` m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WaypointDeg {
+    /// Path time `τ` of the knot, s.
     pub t: f64,
+    /// End-effector attitude `φ_e`, degrees.
     pub attitude_deg: f64,
+    /// End-effector `x`, m.
     pub x: f64,
+    /// End-effector `y`, m.
     pub y: f64,
 }
 
@@ -110,6 +115,7 @@ impl Case {
     pub fn index(&self) -> usize {
         self.index
     }
+    /// The random three-link robot.
     pub fn robot(&self) -> &Robot {
         &self.robot
     }
@@ -121,6 +127,7 @@ impl Case {
     pub fn joints_deg(&self) -> [f64; 3] {
         self.joints_deg
     }
+    /// How the path interpolates the waypoints (always [`Interpolation::Cubic`] here).
     pub fn interpolation(&self) -> Interpolation {
         self.interpolation
     }
@@ -128,6 +135,7 @@ impl Case {
     pub fn waypoints(&self) -> &[WaypointDeg] {
         &self.waypoints
     }
+    /// What the path aims at (fixed by the index: see the module doc).
     pub fn aim(&self) -> Aim {
         self.aim
     }
@@ -427,19 +435,24 @@ pub fn generate(seed: u64, count: usize) -> Vec<Case> {
 pub struct Metrics {
     /// Some tracking record had `κ <` [`THRESHOLD`].
     pub went_below_threshold: bool,
+    /// Smallest `κ = |det J_g|` over the tracking records.
     pub min_tracking_kappa: f64,
     /// Largest position error over the tracking records, `max(|e_x|, |e_y|)`, m.
     pub max_tracking_error_position: f64,
     /// Largest attitude error over the tracking records, rad.
     pub max_tracking_error_attitude: f64,
+    /// Number of reconfigurations (quasi-self-motions) the plan made.
     pub reconfigurations: usize,
     /// Global time minus path time at the last record (time spent reconfiguring), s.
     pub added_time: f64,
+    /// Global time at the last record, s.
     pub total_time: f64,
+    /// Largest `|θ̇_i|` over all records (tracking and reconfiguring), rad/s.
     pub max_joint_rate: f64,
 }
 
 impl Metrics {
+    /// The metrics of `plan`.
     pub fn of(plan: &Plan) -> Metrics {
         let e = plan.max_tracking_error();
         let min_kappa = plan.min_tracking_kappa();
@@ -459,7 +472,9 @@ impl Metrics {
 /// The result of one case with one method.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
+    /// The method's name (`none`, `dls`, `qsm`).
     pub method: &'static str,
+    /// Whether the plan reached the end of the path.
     pub completed: bool,
     /// Why the plan stopped early (`None` when completed).
     pub stop: Option<Stop>,
@@ -468,6 +483,7 @@ pub struct Outcome {
 }
 
 impl Outcome {
+    /// The class of the stop (`None` when completed).
     pub fn stop_class(&self) -> Option<StopClass> {
         self.stop.as_ref().map(Stop::class)
     }
@@ -498,7 +514,9 @@ pub fn run_case(case: &Case, method: &str) -> Result<Outcome, Error> {
 /// Median and 95th percentile of a sample (`None` when empty).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Quantiles {
+    /// The 0.5 quantile.
     pub median: f64,
+    /// The 0.95 quantile.
     pub p95: f64,
 }
 
@@ -522,9 +540,13 @@ impl Quantiles {
 /// The outcomes of one method over a study.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MethodSummary {
+    /// The method's name (`none`, `dls`, `qsm`).
     pub method: String,
+    /// Number of cases run.
     pub cases: usize,
+    /// Number of cases that reached the end of the path.
     pub completed: usize,
+    /// `completed / cases` (0 without cases).
     pub completion_rate: f64,
     /// Count per stop class, in [`StopClass::ALL`] order (zeros included).
     pub stop_classes: Vec<(StopClass, usize)>,
@@ -532,7 +554,9 @@ pub struct MethodSummary {
     pub went_below_threshold: usize,
     /// Over the completed cases: added time (s), position error (m), attitude error (rad).
     pub added_time: Option<Quantiles>,
+    /// Of [`Metrics::max_tracking_error_position`], m.
     pub tracking_error_position: Option<Quantiles>,
+    /// Of [`Metrics::max_tracking_error_attitude`], rad.
     pub tracking_error_attitude: Option<Quantiles>,
 }
 

@@ -137,6 +137,7 @@ impl JointPath for HermiteJointPath {
 pub struct BasePose {
     /// s.
     pub time: f64,
+    /// Base orientation `R0` (base axes to inertial axes).
     pub orientation: UnitQuaternion<f64>,
     /// Origin of the base frame, m.
     pub position: Vector3<f64>,

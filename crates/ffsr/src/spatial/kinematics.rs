@@ -423,6 +423,7 @@ pub struct Workspace {
 }
 
 impl Workspace {
+    /// Zeroed scratch space; reuse one per thread across evaluations.
     pub fn new() -> Workspace {
         Workspace { core: Core::ZERO }
     }
@@ -458,6 +459,7 @@ pub struct SpatialKinematics {
     /// Momentum matrices: `[P; L] = momentum_base [ω0; ṗ0] + momentum_joints q̇`
     /// (kg m/s and kg m²/s, `L` about the inertial origin).
     pub momentum_base: Matrix6<f64>,
+    /// The 6×n joint part of the momentum map (see `momentum_base`).
     pub momentum_joints: Matrix6xX<f64>,
 }
 

@@ -80,6 +80,7 @@ pub enum JointKind {
 pub struct Joint {
     /// Name (for messages and output).
     pub name: String,
+    /// Revolute (coordinate in rad) or prismatic (coordinate in m).
     pub kind: JointKind,
     /// Joint frame in the frame of body `i−1` (at `q_i = 0` it is the frame of body `i`).
     pub origin: Isometry3<f64>,
@@ -92,6 +93,7 @@ pub struct Joint {
 pub struct Body {
     /// Name of the URDF link whose frame is the body frame.
     pub name: String,
+    /// Mass, centre of mass and inertia, in the body frame.
     pub mass: MassProperties,
 }
 

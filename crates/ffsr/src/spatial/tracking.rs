@@ -44,9 +44,11 @@ fn dexp_neg(xi: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
 /// One waypoint of a 6-D path: the end-effector pose reached at time `time` (s, > 0).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoseWaypoint {
+    /// Time the pose is reached, s (after the previous waypoint; the start is at `t = 0`).
     pub time: f64,
     /// m, world axes.
     pub position: Vector3<f64>,
+    /// End-effector orientation `R_k` (end-effector axes to world axes).
     pub orientation: UnitQuaternion<f64>,
 }
 
@@ -67,6 +69,7 @@ pub struct PosePath {
 /// A sample of the desired path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathSample {
+    /// The desired end-effector pose `(p_d, R_d)` in the world frame (m).
     pub pose: Isometry3<f64>,
     /// `[ω; v]`, world axes (rad/s, m/s).
     pub twist: Vector6<f64>,
@@ -171,12 +174,23 @@ impl PosePath {
 pub enum TrackingMethod {
     /// Plain (pseudo-)inverse; stops when `κ < kappa_floor` or a joint rate exceeds
     /// `blowup_rate` (rad/s or m/s) or is not finite.
-    None { kappa_floor: f64, blowup_rate: f64 },
+    None {
+        /// Smallest `κ` tracked through; below it the run stops.
+        kappa_floor: f64,
+        /// Largest `|q̇_i|` tracked through, rad/s (revolute) or m/s (prismatic).
+        blowup_rate: f64,
+    },
     /// Damped least squares: `λ² = max_damping · (1 + cos(π κ/κ0))/2` for `κ < threshold`.
-    Dls { threshold: f64, max_damping: f64 },
+    Dls {
+        /// `κ0`: damping acts for `κ < κ0`.
+        threshold: f64,
+        /// `λ²_m`, the damping `λ²` at `κ = 0` (units of `σ²`).
+        max_damping: f64,
+    },
 }
 
 impl TrackingMethod {
+    /// Short machine-readable name (`none`, `dls`), as in scenario files and JSON.
     pub fn name(&self) -> &'static str {
         match self {
             TrackingMethod::None { .. } => "none",
@@ -192,7 +206,9 @@ pub struct TrackingScenario {
     pub base_orientation: UnitQuaternion<f64>,
     /// Initial joints (rad, m).
     pub joints: Vec<f64>,
+    /// The desired end-effector path.
     pub path: PosePath,
+    /// Singularity handling.
     pub method: TrackingMethod,
     /// Fixed step, s.
     pub step: f64,
@@ -203,12 +219,19 @@ pub struct TrackingScenario {
 /// One record of a tracking run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackingRecord {
+    /// Time, s.
     pub t: f64,
+    /// Joint coordinates `q` (rad, m).
     pub joints: Vec<f64>,
+    /// Commanded joint rates `q̇` at this state (rad/s, m/s).
     pub rates: Vec<f64>,
+    /// Base frame in the inertial frame (origin at the system CoM), m.
     pub base: Isometry3<f64>,
+    /// End-effector frame `(p_e, R_e)` in the inertial frame, m.
     pub ee: Isometry3<f64>,
+    /// Desired end-effector frame `(p_d, R_d)` at `t`, m.
     pub desired: Isometry3<f64>,
+    /// `κ = |det J_g|` (n = 6) or `√det` of the Gram matrix of `J_g` (otherwise).
     pub kappa: f64,
     /// `|p_d − p_e|`, m.
     pub error_position: f64,
@@ -221,21 +244,27 @@ pub struct TrackingRecord {
 /// Result of a tracking run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tracking {
+    /// One record per step from `t = 0`; after a singular stop the last is the stopping state
+    /// (left out when its rates are not finite).
     pub records: Vec<TrackingRecord>,
     /// Whether the whole path was tracked.
     pub completed: bool,
     /// Time of a singular stop (`none`), s.
     pub singular_at: Option<f64>,
+    /// Why a singular stop happened (`κ` and the largest rate against their limits).
     pub stop_reason: Option<String>,
 }
 
 impl Tracking {
+    /// Smallest `κ` over the records (`+∞` without records).
     pub fn min_kappa(&self) -> f64 {
         self.records.iter().map(|r| r.kappa).fold(f64::INFINITY, f64::min)
     }
+    /// Largest `|p_d − p_e|` over the records, m.
     pub fn max_error_position(&self) -> f64 {
         self.records.iter().map(|r| r.error_position).fold(0.0, f64::max)
     }
+    /// Largest angle of `R_d R_eᵀ` over the records, rad.
     pub fn max_error_orientation(&self) -> f64 {
         self.records.iter().map(|r| r.error_orientation).fold(0.0, f64::max)
     }
