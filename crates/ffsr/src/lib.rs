@@ -13,6 +13,7 @@
 //! - [`max_kappa`]: the base attitude that maximises κ for a fixed pose (Sec. 5.3.2);
 //! - [`no_qsm`]: poses without quasi-self-motion and the reachable base attitudes (Sec. 5.3.3);
 //! - [`reconfigure`]: the Basis-Algorithm joint reconfiguration behind a quasi-self-motion;
+//! - [`timelaw`]: time-optimal time laws along a geometric path under rate / acceleration / torque limits;
 //! - [`angle`]: wrapping and unwrapping of angles;
 //! - [`singularity`]: the singular surface `M(θ1, θ2) = 0` of a three-link robot (Sec. 4);
 //! - [`path`]: desired end-effector paths `X_d(τ)` (trapezoidal profiles, waypoints);
@@ -42,6 +43,7 @@ pub mod reconfigure;
 pub mod singularity;
 pub mod spatial;
 pub mod study;
+pub mod timelaw;
 
 pub use error::Error;
 pub use kinematics::{Pose, State};
