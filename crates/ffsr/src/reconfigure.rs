@@ -26,6 +26,7 @@ use crate::kinematics::State;
 use crate::model::{MAX_BODIES, Robot};
 use crate::nonholonomic::JointPath;
 use crate::quadrature::{ChebIntegral, for_each_node};
+use crate::timelaw::{Boundary, Bounds, POINTWISE_MARGIN, Problem, TimeLaw, sampled_bound};
 use std::f64::consts::PI;
 
 /// How the geometric path is mapped to time under the joint-rate limit.
@@ -274,21 +275,9 @@ impl Reconfiguration {
         let mut out = Vec::with_capacity((self.duration / dt.max(1e-9)) as usize + 2);
         let mut q = vec![0.0; n];
         let mut d = vec![0.0; n];
-        // φ0(s) = φ0ˢ + ∫₀ˢ F·θ' from Chebyshev integrals on uniform panels (the integrand
-        // is smooth everywhere), so each sample costs a polynomial evaluation.
-        let count = ATTITUDE_PANELS.max(8 * self.harmonics);
-        let mut panels = Vec::with_capacity(count);
-        let mut phi0 = self.start.base_attitude;
-        for j in 0..count {
-            let (a, b) = (j as f64 / count as f64, (j + 1) as f64 / count as f64);
-            let cheb = ChebIntegral::new(a, b, |x| self.attitude_integrand(robot, x));
-            panels.push((phi0, cheb));
-            phi0 += cheb.integral_to(b);
-        }
-        let attitude_at = |s: f64| {
-            let j = ((s * count as f64) as usize).min(count - 1);
-            panels[j].0 + panels[j].1.integral_to(s)
-        };
+        let table = self.attitude_table(robot);
+        let phi0 = table.end;
+        let attitude_at = |s: f64| table.at(s);
         let mut s_prev = 0.0;
         let mut ds_dt_prev = 0.0;
         let mut k = 0usize;
@@ -326,6 +315,21 @@ impl Reconfiguration {
         out
     }
 
+    /// `φ0(s) = φ0ˢ + ∫₀ˢ F·θ'` from Chebyshev integrals on uniform panels (the integrand
+    /// is smooth everywhere), so each evaluation costs a polynomial evaluation.
+    fn attitude_table(&self, robot: &Robot) -> AttitudeTable {
+        let count = ATTITUDE_PANELS.max(8 * self.harmonics);
+        let mut panels = Vec::with_capacity(count);
+        let mut phi0 = self.start.base_attitude;
+        for j in 0..count {
+            let (a, b) = (j as f64 / count as f64, (j + 1) as f64 / count as f64);
+            let cheb = ChebIntegral::new(a, b, |x| self.attitude_integrand(robot, x));
+            panels.push((phi0, cheb));
+            phi0 += cheb.integral_to(b);
+        }
+        AttitudeTable { panels, end: phi0 }
+    }
+
     fn attitude_integrand(&self, robot: &Robot, s: f64) -> f64 {
         let n = self.n();
         let mut q = [0.0; MAX_BODIES];
@@ -340,6 +344,22 @@ impl Reconfiguration {
             &mut d[..n],
         );
         robot.attitude_slope(&q[..n], &d[..n])
+    }
+}
+
+/// The base attitude along a reconfiguration path ([`Reconfiguration::attitude_table`]).
+struct AttitudeTable {
+    /// `(φ0 at the panel start, ∫ over the panel)` on uniform panels of `[0, 1]`.
+    panels: Vec<(f64, ChebIntegral)>,
+    /// `φ0(1)`.
+    end: f64,
+}
+
+impl AttitudeTable {
+    fn at(&self, s: f64) -> f64 {
+        let count = self.panels.len();
+        let j = ((s * count as f64) as usize).min(count - 1);
+        self.panels[j].0 + self.panels[j].1.integral_to(s)
     }
 }
 
@@ -397,6 +417,164 @@ impl Reconfiguration {
             accelerations: (0..n).map(|i| dd[i] * ds * ds + d[i] * dds).collect(),
             joints: q,
         }
+    }
+}
+
+/// Uniform grid intervals of `s ∈ [0, 1]` of a reconfiguration's phase-plane time law
+/// ([`Reconfiguration::time_optimal`]); a few times more than the samples of a typical
+/// reconfiguration at 1 ms, so the law's grid costs ≲ 0.1 % of the duration.
+pub const TIME_LAW_INTERVALS: usize = 4096;
+
+impl Reconfiguration {
+    /// `Σ_k (kπ)^p |a_kj|` per joint, a bound on `|θ_j^(p)(s)|` for `p ≥ 2` (the linear part
+    /// has no derivative beyond the first).
+    fn derivative_bound(&self, p: i32) -> Vec<f64> {
+        let n = self.n();
+        (0..n)
+            .map(|j| {
+                (1..=self.harmonics)
+                    .map(|k| (k as f64 * PI).powi(p) * self.coeffs[(k - 1) * n + j].abs())
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// The time-optimal law of this geometric path under `bounds` ([`crate::timelaw`]), on
+    /// `intervals` uniform intervals of `s`, from `start` to `end`. The path is unchanged (the
+    /// zero-momentum constraint is Pfaffian, so any time law of `θ(s)` reaches the same base
+    /// attitude). Per joint `j` and interval `[s_i, s_i + Δ]`, with `Q_p = Σ_k (kπ)^p |a_kj|`:
+    /// - rate: `x ≤ ω²/M²`, `M = max(|θ_j'(s_i)|, |θ_j'(s_i + Δ)|) + Δ²/8 · Q_3 ≥ max |θ_j'|`;
+    /// - acceleration `g = θ_j' u + θ_j'' x`: `|g| ≤ α` at both ends with the interior allowance
+    ///   `Δ²/8 (5 Q_3 |u| + Q_4 (x_i + x_{i+1})) ≥ Δ²/8 max|g''|` (`g'' = 5 θ_j''' u + θ_j'''' x`);
+    /// - torque: `|A_j u + B_j x| ≤ τ_j (1 − m)` at both ends and the midpoint, `A = H* θ'`,
+    ///   `B = H* θ'' + c*(θ, θ')` (from [`crate::dynamics`]: `τ(θ, 0, θ')` and `τ(θ, θ', θ'')`);
+    /// - base rate: `|φ0'| √x ≤ Ω (1 − m)`, `φ0' = F(θ)·θ'`, bounded by the parabola through its
+    ///   values at the ends and the midpoint;
+    ///
+    /// with `m` = [`crate::timelaw::POINTWISE_MARGIN`]. A path of zero length takes no time.
+    pub fn time_optimal(
+        &self,
+        robot: &Robot,
+        bounds: &Bounds,
+        intervals: usize,
+        start: Boundary,
+        end: Boundary,
+    ) -> Result<TimeLaw, Error> {
+        let n = self.n();
+        if robot.dof() != n {
+            return Err(Error::DimensionMismatch {
+                expected: n,
+                got: robot.dof(),
+                what: "robot joints for the reconfiguration".into(),
+            });
+        }
+        if self.delta.iter().chain(&self.coeffs).all(|v| *v == 0.0) {
+            return Ok(TimeLaw::instant(0.0, 1.0));
+        }
+        let m = intervals.max(1);
+        let grid: Vec<f64> = (0..=m).map(|k| k as f64 / m as f64).collect();
+        let mut problem = Problem::new(grid, f64::INFINITY)?;
+        let delta = 1.0 / m as f64;
+        let e = delta * delta / 8.0;
+        let (q3, q4) = (self.derivative_bound(3), self.derivative_bound(4));
+        let torque_limit: Option<Vec<f64>> = bounds
+            .joint_torque
+            .as_ref()
+            .map(|t| t.iter().map(|v| v * (1.0 - POINTWISE_MARGIN)).collect());
+        let base_limit = bounds.base_rate.map(|v| v * (1.0 - POINTWISE_MARGIN));
+        // Path data at a point: θ', θ'', torque coefficients (A, B), φ0'.
+        struct Point {
+            d: [f64; MAX_BODIES],
+            dd: [f64; MAX_BODIES],
+            a: [f64; MAX_BODIES],
+            b: [f64; MAX_BODIES],
+            base: f64,
+        }
+        let zero = [0.0; MAX_BODIES];
+        let point = |s: f64| {
+            let (mut q, mut d, mut dd) = ([0.0; MAX_BODIES], [0.0; MAX_BODIES], [0.0; MAX_BODIES]);
+            path_joints_rates(
+                &self.start.joints,
+                &self.delta,
+                &self.coeffs,
+                self.harmonics,
+                s,
+                &mut q[..n],
+                &mut d[..n],
+            );
+            path_curvature(&self.delta, &self.coeffs, self.harmonics, s, &mut dd[..n]);
+            let (mut a, mut b) = ([0.0; MAX_BODIES], [0.0; MAX_BODIES]);
+            if torque_limit.is_some() {
+                let ta = robot.torques_at(&q[..n], &zero[..n], &d[..n]);
+                let tb = robot.torques_at(&q[..n], &d[..n], &dd[..n]);
+                a[..n].copy_from_slice(&ta[..n]);
+                b[..n].copy_from_slice(&tb[..n]);
+            }
+            let base = if base_limit.is_some() { robot.attitude_slope(&q[..n], &d[..n]) } else { 0.0 };
+            Point { d, dd, a, b, base }
+        };
+        let mut left = point(0.0);
+        for i in 0..m {
+            let right = point(problem.grid()[i + 1]);
+            let mid = (torque_limit.is_some() || base_limit.is_some())
+                .then(|| point(0.5 * (problem.grid()[i] + problem.grid()[i + 1])));
+            for j in 0..n {
+                let bound = left.d[j].abs().max(right.d[j].abs()) + e * q3[j];
+                problem.first_order(i, bound, bounds.joint_rate);
+                if let Some(alpha) = bounds.joint_accel {
+                    problem.second_order(
+                        i,
+                        [left.d[j], left.dd[j]],
+                        [right.d[j], right.dd[j]],
+                        [5.0 * e * q3[j], e * q4[j]],
+                        alpha,
+                    );
+                }
+                if let (Some(limit), Some(mid)) = (&torque_limit, &mid) {
+                    for (frac, p) in [(0.0, &left), (0.5, mid), (1.0, &right)] {
+                        problem.second_order_at(i, frac, [p.a[j], p.b[j]], limit[j]);
+                    }
+                }
+            }
+            if let (Some(limit), Some(mid)) = (base_limit, &mid) {
+                problem.first_order(i, sampled_bound(left.base, mid.base, right.base), limit);
+            }
+            left = right;
+        }
+        problem.solve(start, end)
+    }
+
+    /// Samples of the motion under `law` (a law of this path's `s ∈ [0, 1]`, e.g.
+    /// [`Reconfiguration::time_optimal`]) at [`TimeLaw::sample_times`]: joints and base attitude
+    /// at `s(t)`, rates `θ'(s) ṡ`. The last sample is exactly the target joints at the accurate
+    /// end attitude, as in [`Reconfiguration::sample`].
+    pub fn sample_law(&self, robot: &Robot, law: &TimeLaw, dt: f64) -> Vec<ReconfigSample> {
+        let n = self.n();
+        let table = self.attitude_table(robot);
+        let times = law.sample_times(dt);
+        let last = times.len() - 1;
+        let mut q = vec![0.0; n];
+        let mut d = vec![0.0; n];
+        times
+            .iter()
+            .enumerate()
+            .map(|(k, &t)| {
+                let at = law.at(t);
+                let s = if k == last { 1.0 } else { at.s };
+                self.joints(s, &mut q);
+                self.rates(s, &mut d);
+                let (phi, joints) = if k == last {
+                    (table.end, self.target.joints.clone())
+                } else {
+                    (table.at(s), q.clone())
+                };
+                ReconfigSample {
+                    t,
+                    state: State::new(phi, joints),
+                    joint_rates: d.iter().map(|v| v * at.speed).collect(),
+                }
+            })
+            .collect()
     }
 }
 

@@ -50,6 +50,35 @@ pub const POINTWISE_MARGIN: f64 = 1e-3;
 /// Relative slack of the controllable sets for rounding (an empty set by less is a point).
 const SET_SLACK: f64 = 1e-12;
 
+/// The limits a time law keeps. Units: rad/s, rad/s², N·m, rad/s.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bounds {
+    /// `|q̇_j| ≤ joint_rate`.
+    pub joint_rate: f64,
+    /// `|q̈_j| ≤ joint_accel`.
+    pub joint_accel: Option<f64>,
+    /// `|τ_j| ≤ joint_torque[j]` (one per joint).
+    pub joint_torque: Option<Vec<f64>>,
+    /// `|φ̇0| ≤ base_rate`.
+    pub base_rate: Option<f64>,
+}
+
+/// The largest `|p|` on `[0, 1]` of the parabola through `(0, f0)`, `(½, fm)`, `(1, f1)`: the
+/// bound of a smooth function sampled at an interval's ends and midpoint (its error is
+/// `O(Δ³ max|f‴|)`, which [`POINTWISE_MARGIN`] covers).
+pub fn sampled_bound(f0: f64, fm: f64, f1: f64) -> f64 {
+    let c = 2.0 * (f0 - 2.0 * fm + f1);
+    let b = f1 - f0 - c;
+    let mut m = f0.abs().max(f1.abs()).max(fm.abs());
+    if c != 0.0 {
+        let at = -b / (2.0 * c);
+        if at > 0.0 && at < 1.0 {
+            m = m.max((f0 + b * at + c * at * at).abs());
+        }
+    }
+    m
+}
+
 /// The speed at an end of the path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Boundary {
@@ -294,6 +323,11 @@ pub struct TimeLaw {
 }
 
 impl TimeLaw {
+    /// A law of zero duration from `s0` to `s1` (a path of zero length).
+    pub fn instant(s0: f64, s1: f64) -> TimeLaw {
+        TimeLaw { s: vec![s0, s1], x: vec![0.0; 2], t: vec![0.0; 2] }
+    }
+
     /// Total time, s.
     pub fn duration(&self) -> f64 {
         *self.t.last().expect("a grid has two points")

@@ -76,6 +76,23 @@ impl Limits {
         Ok(())
     }
 
+    /// Whether the plan moves C¹ (an acceleration or torque limit is declared: a rate step
+    /// would need an infinite acceleration, an impulsive torque). Then tracking runs on a
+    /// slowed path clock and reconfigurations are rest to rest.
+    pub fn smooth(&self) -> bool {
+        self.joint_accel.is_some() || self.joint_torque.is_some()
+    }
+
+    /// These limits and the joint-rate limit `joint_rate` (rad/s) for a time law.
+    pub fn time_law_bounds(&self, joint_rate: f64) -> crate::timelaw::Bounds {
+        crate::timelaw::Bounds {
+            joint_rate,
+            joint_accel: self.joint_accel,
+            joint_torque: self.joint_torque.map(|t| t.to_vec()),
+            base_rate: self.base_rate,
+        }
+    }
+
     /// Whether an excursion bound is declared.
     pub fn bounds_excursion(&self) -> bool {
         self.excursion_m.is_some() || self.excursion_rad.is_some()

@@ -10,7 +10,10 @@ use crate::error::Error;
 use crate::kinematics::State;
 use crate::max_kappa::{MaxKappaOptions, best_attitude, fiber_targets};
 use crate::model::Robot;
-use crate::reconfigure::{ReconfigOptions, Reconfiguration, plan_reconfiguration};
+use crate::reconfigure::{
+    ReconfigOptions, Reconfiguration, TIME_LAW_INTERVALS, plan_reconfiguration,
+};
+use crate::timelaw::{Boundary, TimeLaw};
 
 /// Largest accepted `|X_e(after) − X_e(before)|_∞` of a reconfiguration (rad and m). The
 /// reconfiguration meets its base-attitude target to ~1e-12 rad; with lever arms of ~15 m that
@@ -73,8 +76,8 @@ pub(super) fn reconfigure(
         .enumerate()
     {
         match attempt(robot, options, records, t, tau, &at, &target.state, &ro) {
-            Ok((rec, closure)) => {
-                return Ok(report(records, t, tau, trigger, &at, rec, closure, i));
+            Ok((rec, duration, closure)) => {
+                return Ok(report(records, t, tau, trigger, &at, rec, duration, closure, i));
             }
             Err(Attempt::Failed(e)) => failure = Some(e),
             Err(Attempt::Stop(stop)) => return Err(stop),
@@ -102,8 +105,13 @@ impl From<Error> for Attempt {
 }
 
 /// Plans, samples and appends one reconfiguration from the trigger record `at` (the last of
-/// `records`) to `target`; checks the loop closure on the sampled path. On failure `records`
-/// is as it was.
+/// `records`) to `target`; checks the loop closure on the sampled path. Returns the path, its
+/// duration and the closure. On failure `records` is as it was.
+///
+/// With an acceleration or torque limit ([`super::Limits::smooth`]) the path is traversed
+/// rest to rest by the time-optimal law under every declared limit ([`time_law`]); with only a
+/// base-rate limit by the fastest law under the rate and base-rate limits; otherwise by the
+/// path's own time scaling (the paper's settings).
 #[allow(clippy::too_many_arguments)]
 fn attempt(
     robot: &Robot,
@@ -114,24 +122,29 @@ fn attempt(
     at: &Record,
     target: &State,
     ro: &ReconfigOptions,
-) -> Result<(Reconfiguration, f64), Attempt> {
+) -> Result<(Reconfiguration, f64, f64), Attempt> {
     let start = at.state();
     let before = at.pose;
     let rec = plan_reconfiguration(robot, &start, target, ro)?;
+    let law = time_law(robot, options, &rec)?;
+    let duration = law.as_ref().map_or(rec.duration(), TimeLaw::duration);
     // The record budget, checked before sampling (a slow joint-rate limit makes long
     // reconfigurations); NaN counts as over the budget.
-    let count = rec.duration() / options.step;
+    let count = duration / options.step;
     if (count + records.len() as f64).partial_cmp(&(super::MAX_RECORDS as f64))
         != Some(std::cmp::Ordering::Less)
     {
         return Err(Attempt::Stop(Stop::RecordBudget {
             t,
-            duration: rec.duration(),
+            duration,
             records: records.len(),
             budget: super::MAX_RECORDS,
         }));
     }
-    let samples = rec.sample(robot, options.step);
+    let samples = match &law {
+        Some(law) => rec.sample_law(robot, law, options.step),
+        None => rec.sample(robot, options.step),
+    };
     let desired = at.desired;
     let first = records.len() - 1;
     let restore = |records: &mut Vec<Record>| {
@@ -187,7 +200,24 @@ fn attempt(
             ),
         }));
     }
-    Ok((rec, closure))
+    Ok((rec, duration, closure))
+}
+
+/// The phase-plane time law of a reconfiguration under the plan's declared limits, if any
+/// limit beyond the joint rate is declared: rest to rest with an acceleration or torque limit
+/// (C¹ motion), free ends with only a base-rate limit.
+fn time_law(
+    robot: &Robot,
+    options: &PlanOptions,
+    rec: &Reconfiguration,
+) -> Result<Option<TimeLaw>, Error> {
+    let limits = &options.limits;
+    if !(limits.smooth() || limits.base_rate.is_some()) {
+        return Ok(None);
+    }
+    let ends = if limits.smooth() { Boundary::Rest } else { Boundary::Free };
+    let bounds = limits.time_law_bounds(options.max_joint_rate);
+    rec.time_optimal(robot, &bounds, TIME_LAW_INTERVALS, ends, ends).map(Some)
 }
 
 /// The report of a reconfiguration [`attempt`] appended to `records`.
@@ -199,6 +229,7 @@ fn report(
     trigger: Trigger,
     at: &Record,
     rec: Reconfiguration,
+    duration: f64,
     closure: f64,
     target_rank: usize,
 ) -> ReconfigReport {
@@ -210,8 +241,8 @@ fn report(
         .fold(0.0f64, f64::max);
     ReconfigReport {
         t_start: t,
-        t_end: t + rec.duration(),
-        duration: rec.duration(),
+        t_end: t + duration,
+        duration,
         tau,
         trigger,
         max_amplitude: rec.max_amplitude(),
