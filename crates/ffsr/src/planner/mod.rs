@@ -19,6 +19,7 @@
 pub mod dls;
 mod limits;
 mod qsm;
+mod smooth;
 mod stop;
 
 pub use dls::damping_factors;
@@ -781,6 +782,12 @@ pub fn plan(
     if unreachable_from == Some(0) {
         // Not even the start of the desired path is reachable: a plan of one record.
         plan.stop = Some(Stop::Workspace { tau: 0.0, pose: path.pose(0.0) });
+        plan.records = records;
+        return Ok(plan);
+    }
+    if options.limits.smooth() {
+        // C¹ motion: the same tracking law on a slowed path clock (smooth.rs).
+        smooth::run(&core, robot, path, method, options, unreachable_from, e, &mut plan, &mut records);
         plan.records = records;
         return Ok(plan);
     }

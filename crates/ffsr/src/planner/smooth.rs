@@ -1,0 +1,389 @@
+//! C¹ plans: tracking on a slowed path clock, rest-to-rest pauses ([`super::Limits::smooth`]).
+//!
+//! With exact tracking the joint motion along the desired path is a function of path time `τ`
+//! alone, `y(τ) = (φ0, θ)(τ)`, whatever the clock: the tracking law is integrated in `τ` with
+//! the clock at 1 exactly as in [`super::plan`] (RK4/Euler at `step`, closed loop), which gives
+//! the *geometric* tracking path on the grid `τ_k` with its slopes `y'(τ_k)` (the rates at
+//! clock 1). A segment of it — from the start or a resume to the end or a pause — is then
+//! traversed by the time-optimal law `τ(t)` ([`crate::timelaw`]) under the declared limits with
+//! the ceiling `τ̇ ≤ 1` (never ahead of the desired path): where tracking at full speed would
+//! exceed the rate, acceleration, torque or base-rate limit the clock slows down instead.
+//!
+//! - Between grid points `y(τ)` is the cubic Hermite interpolant of the samples and slopes
+//!   (error `h⁴/384 · max|y''''|`, far below the tracking error), so the records at uniform
+//!   global time `t = k·step` have `θ̇ = θ'(τ) τ̇` and track the desired path as exactly as the
+//!   grid does. On one interval the interpolant is a cubic `P`, so the acceleration
+//!   `g = P' u + P'' x` is a quadratic in `τ` with `g'' = 5 P''' u`: the acceleration limit
+//!   holds between grid points with the allowance `5 h²/8 |P'''| |u|`, and the rate limit with
+//!   the exact maximum of the quadratic `|P'|`.
+//! - A segment starts at rest (the plan's start, unless its rates are zero there, and every
+//!   resume) and ends at rest (every pause and stop, and the plan's end unless its rates are
+//!   zero there), so the joint rates are continuous everywhere.
+//! - The QSM trigger is anticipated: a segment ends at the last grid sample with `κ ≥ κ0` (the
+//!   first sample below is never tracked), so the robot comes to rest with `κ ≥ κ0` and every
+//!   tracking record has `κ ≥ κ0`. The joint-rate trigger is not needed (the clock keeps the
+//!   rate limit).
+//!
+//! `Record::tau` is the slowed clock; the plan's added time is `t − τ` at the end.
+
+use super::{
+    Core, Eval, MAX_RECORDS, MAX_STEP_CHANGE, Method, Phase, Plan, PlanOptions,
+    Record, Stop, Trigger, dls, qsm, step_count,
+};
+use crate::error::Error;
+use crate::model::Robot;
+use crate::path::DesiredPath;
+use crate::timelaw::{Boundary, POINTWISE_MARGIN, Problem, sampled_bound};
+
+/// One grid sample of the geometric tracking path.
+#[derive(Clone, Copy)]
+struct Sample {
+    tau: f64,
+    y: [f64; 4],
+    e: Eval,
+}
+
+/// The cubic Hermite interpolant of one coordinate on `[τ_i, τ_i + h]`:
+/// `P(σ) = y0 + d0 σ + c2 σ² + c3 σ³` with `P(0) = y0`, `P(h) = y1`, `P'(0) = d0`, `P'(h) = d1`.
+#[derive(Clone, Copy)]
+struct Cubic {
+    y0: f64,
+    d0: f64,
+    c2: f64,
+    c3: f64,
+}
+
+impl Cubic {
+    fn new(h: f64, y0: f64, y1: f64, d0: f64, d1: f64) -> Cubic {
+        let m = (y1 - y0) / h;
+        Cubic { y0, d0, c2: (3.0 * m - 2.0 * d0 - d1) / h, c3: (d0 + d1 - 2.0 * m) / (h * h) }
+    }
+    fn value(&self, s: f64) -> f64 {
+        self.y0 + s * (self.d0 + s * (self.c2 + s * self.c3))
+    }
+    fn slope(&self, s: f64) -> f64 {
+        self.d0 + s * (2.0 * self.c2 + 3.0 * s * self.c3)
+    }
+    fn curvature(&self, s: f64) -> f64 {
+        2.0 * self.c2 + 6.0 * self.c3 * s
+    }
+    /// `max |P'|` on `[0, h]` (`P'` is a quadratic: its ends and its vertex).
+    fn max_slope(&self, h: f64) -> f64 {
+        let mut m = self.slope(0.0).abs().max(self.slope(h).abs());
+        if self.c3 != 0.0 {
+            let at = -self.c2 / (3.0 * self.c3);
+            if at > 0.0 && at < h {
+                m = m.max(self.slope(at).abs());
+            }
+        }
+        m
+    }
+}
+
+fn cubics(a: &Sample, b: &Sample) -> [Cubic; 4] {
+    let h = b.tau - a.tau;
+    [0, 1, 2, 3].map(|c| Cubic::new(h, a.y[c], b.y[c], a.e.deriv[c], b.e.deriv[c]))
+}
+
+fn at_rest(e: &Eval) -> bool {
+    e.deriv[1..].iter().all(|v| *v == 0.0)
+}
+
+/// The C¹ counterpart of the loop of [`super::plan`]: same tracking law, grid and stops; the
+/// plan's records are rebuilt (`records` holds the initial record on entry).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn run(
+    core: &Core,
+    robot: &Robot,
+    path: &DesiredPath,
+    method: &Method,
+    options: &PlanOptions,
+    unreachable_from: Option<usize>,
+    e: Eval,
+    plan: &mut Plan,
+    records: &mut Vec<Record>,
+) {
+    let h = options.step;
+    let duration = path.duration();
+    let n = step_count(duration, h);
+    let tau_at = |k: usize| if k >= n { duration } else { k as f64 * h };
+    let det_start = e.det;
+    let first = records[0];
+    records.clear();
+    let y0 = [first.base_attitude, first.joints[0], first.joints[1], first.joints[2]];
+    let mut seg = vec![Sample { tau: 0.0, y: y0, e }];
+    // The start is at rest unless the rates are zero there anyway.
+    let mut start = if at_rest(&e) { Boundary::Free } else { Boundary::Rest };
+    let mut k = 0;
+    let flush = |seg: &[Sample], start: Boundary, end: Boundary, records: &mut Vec<Record>| {
+        traverse(core, robot, path, options, seg, start, end, records)
+    };
+    let stop = loop {
+        let cur = *seg.last().expect("a segment has its first sample");
+        let e = cur.e;
+        if let Method::None { kappa_floor, blowup_rate } = method {
+            let rate = e.max_rate();
+            let crossed = e.det * det_start < 0.0;
+            if e.kappa < *kappa_floor || rate > *blowup_rate || !e.finite() || crossed {
+                if let Err(s) = flush(&seg, start, Boundary::Rest, records) {
+                    break Some(s);
+                }
+                let t = records.last().map_or(0.0, |r| r.t);
+                plan.singular_at = Some(t);
+                break Some(Stop::Singular {
+                    t,
+                    kappa: e.kappa,
+                    kappa_floor: *kappa_floor,
+                    max_rate: rate,
+                    blowup_rate: *blowup_rate,
+                    crossed,
+                    within_step: false,
+                });
+            }
+        }
+        if !e.finite() {
+            let r = flush(&seg, start, Boundary::Rest, records).err();
+            let t = records.last().map_or(0.0, |r| r.t);
+            break r.or(Some(Stop::Diverged { t, max_rate: e.max_rate() }));
+        }
+        if k >= n {
+            let end = if at_rest(&e) { Boundary::Free } else { Boundary::Rest };
+            match flush(&seg, start, end, records) {
+                Ok(()) => {
+                    plan.completed = true;
+                    break None;
+                }
+                Err(s) => break Some(s),
+            }
+        }
+        let end_rest = |records: &mut Vec<Record>| flush(&seg, start, Boundary::Rest, records);
+        if unreachable_from == Some(k + 1) {
+            let r = end_rest(records).err();
+            break r.or(Some(Stop::Workspace { tau: tau_at(k + 1), pose: path.pose(tau_at(k + 1)) }));
+        }
+        let tau_next = tau_at(k + 1);
+        let (xd, vd) = path.sample(tau_next);
+        let step = core.step(options.integrator, &cur.y, cur.tau, tau_next, (xd, vd), &e);
+        let step = step.map(|next| (next, core.eval_with(&next, xd, vd)));
+        let step = step.filter(|(next, e)| next.iter().all(|v| v.is_finite()) && e.finite());
+        let Some((next, e_next)) = step else {
+            let r = end_rest(records).err();
+            let t = records.last().map_or(0.0, |r| r.t);
+            if let Method::None { kappa_floor, blowup_rate } = method {
+                plan.singular_at = Some(t);
+                break r.or(Some(Stop::Singular {
+                    t,
+                    kappa: e.kappa,
+                    kappa_floor: *kappa_floor,
+                    max_rate: e.max_rate(),
+                    blowup_rate: *blowup_rate,
+                    crossed: false,
+                    within_step: true,
+                }));
+            }
+            break r.or(Some(Stop::Diverged { t, max_rate: f64::INFINITY }));
+        };
+        let change = (0..4).fold(0.0f64, |m, i| m.max((next[i] - cur.y[i]).abs()));
+        if !matches!(method, Method::None { .. }) && change > MAX_STEP_CHANGE {
+            let r = end_rest(records).err();
+            let t = records.last().map_or(0.0, |r| r.t);
+            break r.or(Some(Stop::Unresolved {
+                t,
+                tau_next,
+                change,
+                max_change: MAX_STEP_CHANGE,
+            }));
+        }
+        if let Method::Qsm { threshold, .. } = method
+            && e_next.kappa < *threshold
+        {
+            // Anticipated trigger: come to rest at the current sample (κ ≥ κ0) and reconfigure.
+            if let Err(s) = end_rest(records) {
+                break Some(s);
+            }
+            let at = *records.last().expect("the segment's records");
+            if plan.reconfigurations.len() >= qsm::max_count(method) {
+                break Some(Stop::ReconfigurationLimit {
+                    t: at.t,
+                    kappa: e_next.kappa,
+                    threshold: *threshold,
+                    count: plan.reconfigurations.len(),
+                });
+            }
+            let report = match qsm::reconfigure(
+                robot,
+                method,
+                options,
+                records,
+                at.t,
+                cur.tau,
+                Trigger::Kappa,
+            ) {
+                Ok(report) => report,
+                Err(s) => break Some(s),
+            };
+            plan.reconfigurations.push(report);
+            let last = records.last().expect("reconfiguration records");
+            let y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
+            seg = vec![Sample { tau: cur.tau, y, e: core.eval(&y, cur.tau) }];
+            start = Boundary::Rest;
+            continue;
+        }
+        seg.push(Sample { tau: tau_next, y: next, e: e_next });
+        k += 1;
+    };
+    plan.stop = stop;
+}
+
+/// Times the tracking segment `seg` (grid samples of the geometric path) by the time-optimal
+/// law under the plan's limits and appends its records at `t_0 + j·step` and at its end, `t_0`
+/// being the last record's time (or 0 for the plan's first segment, whose first sample is then
+/// recorded too; otherwise that sample is the last record already).
+#[allow(clippy::too_many_arguments)]
+fn traverse(
+    core: &Core,
+    robot: &Robot,
+    path: &DesiredPath,
+    options: &PlanOptions,
+    seg: &[Sample],
+    start: Boundary,
+    end: Boundary,
+    records: &mut Vec<Record>,
+) -> Result<(), Stop> {
+    let t0 = records.last().map_or(0.0, |r| r.t);
+    let include_first = records.is_empty();
+    let first = &seg[0];
+    if seg.len() == 1 {
+        if include_first {
+            let speed = if start == Boundary::Free { 1.0 } else { 0.0 };
+            records.push(track_record(core, robot, path, t0, first.tau, &first.y, first.e.deriv, speed));
+        }
+        return Ok(());
+    }
+    let solver = |cause: Error| Stop::Solver { t: t0, tau: first.tau, cause };
+    let law = time_law(robot, options, seg, start, end).map_err(solver)?;
+    let count = law.duration() / options.step;
+    if (count + records.len() as f64).partial_cmp(&(MAX_RECORDS as f64))
+        != Some(std::cmp::Ordering::Less)
+    {
+        return Err(Stop::RecordBudget {
+            t: t0,
+            duration: law.duration(),
+            records: records.len(),
+            budget: MAX_RECORDS,
+        });
+    }
+    let taus: Vec<f64> = seg.iter().map(|s| s.tau).collect();
+    let times = law.sample_times(options.step);
+    let last = times.len() - 1;
+    for (j, &t) in times.iter().enumerate() {
+        if j == 0 && !include_first {
+            continue;
+        }
+        let at = law.at(t);
+        let (y, slope) = if j == last {
+            let s = seg.last().expect("two samples");
+            (s.y, s.e.deriv)
+        } else {
+            let i = (taus.partition_point(|&v| v <= at.s).max(1) - 1).min(seg.len() - 2);
+            let p = cubics(&seg[i], &seg[i + 1]);
+            let sig = at.s - seg[i].tau;
+            (p.map(|c| c.value(sig)), p.map(|c| c.slope(sig)))
+        };
+        let tau = if j == last { seg.last().expect("two samples").tau } else { at.s };
+        records.push(track_record(core, robot, path, t0 + t, tau, &y, slope, at.speed));
+    }
+    Ok(())
+}
+
+/// A tracking record at state `y`, path time `tau`, with rates `θ'(τ) τ̇` (`slope` = `y'(τ)`).
+#[allow(clippy::too_many_arguments)]
+fn track_record(
+    core: &Core,
+    robot: &Robot,
+    path: &DesiredPath,
+    t: f64,
+    tau: f64,
+    y: &[f64; 4],
+    slope: [f64; 4],
+    speed: f64,
+) -> Record {
+    let kin = robot.kin3(y);
+    let rates = [slope[1] * speed, slope[2] * speed, slope[3] * speed];
+    let kappa = dls::det3(&kin.j).abs();
+    let desired = path.pose(tau);
+    let pose = kin.pose;
+    Record {
+        t,
+        tau,
+        phase: Phase::Track,
+        base_attitude: y[0],
+        joints: [y[1], y[2], y[3]],
+        rates,
+        base_rate: kin.base_rate(&rates),
+        pose,
+        desired,
+        error: [pose.attitude - desired.attitude, pose.x - desired.x, pose.y - desired.y],
+        kappa,
+        damping: match core.damping {
+            Some((k0, max)) => dls::damping_factors(kappa, k0, max),
+            None => [0.0; 3],
+        },
+    }
+}
+
+/// The time-optimal clock `τ(t)` of a tracking segment (ceiling `τ̇ ≤ 1`). Per interval and
+/// joint, on the Hermite cubic `P` of the interval (see the module docs): the rate limit with
+/// `max|P'|`, the acceleration limit at both ends with the allowance `5h²/8 |P'''| |u|`, the
+/// torque limit (less [`POINTWISE_MARGIN`]) at both ends and the midpoint with `A = H* P'`,
+/// `B = H* P'' + c*(θ, P')`, the base-rate limit (less the margin) with the parabola bound of
+/// the momentum-constraint base rate `φ0' = F(θ)·θ'` at the ends and the midpoint.
+fn time_law(
+    robot: &Robot,
+    options: &PlanOptions,
+    seg: &[Sample],
+    start: Boundary,
+    end: Boundary,
+) -> Result<crate::timelaw::TimeLaw, Error> {
+    let limits = &options.limits;
+    let mut problem = Problem::new(seg.iter().map(|s| s.tau).collect(), 1.0)?;
+    let torque = limits.joint_torque.map(|t| t.map(|v| v * (1.0 - POINTWISE_MARGIN)));
+    let base = limits.base_rate.map(|v| v * (1.0 - POINTWISE_MARGIN));
+    for (i, w) in seg.windows(2).enumerate() {
+        let h = w[1].tau - w[0].tau;
+        let p = cubics(&w[0], &w[1]);
+        let joints = |s: f64| [p[1].value(s), p[2].value(s), p[3].value(s)];
+        let slopes = |s: f64| [p[1].slope(s), p[2].slope(s), p[3].slope(s)];
+        // One-sided curvatures: P'' of this interval at its ends and midpoint.
+        let curv = |s: f64| [p[1].curvature(s), p[2].curvature(s), p[3].curvature(s)];
+        let pts = [0.0, 0.5 * h, h];
+        for j in 1..4 {
+            problem.first_order(i, p[j].max_slope(h), options.max_joint_rate);
+            if let Some(alpha) = limits.joint_accel {
+                let jerk = 6.0 * p[j].c3;
+                problem.second_order(
+                    i,
+                    [p[j].slope(0.0), p[j].curvature(0.0)],
+                    [p[j].slope(h), p[j].curvature(h)],
+                    [5.0 * h * h / 8.0 * jerk.abs(), 0.0],
+                    alpha,
+                );
+            }
+        }
+        if let Some(limit) = torque {
+            for (frac, s) in [0.0, 0.5, 1.0].into_iter().zip(pts) {
+                let (q, d, dd) = (joints(s), slopes(s), curv(s));
+                let a = robot.torques_at(&q, &[0.0; 3], &d);
+                let b = robot.torques_at(&q, &d, &dd);
+                for j in 0..3 {
+                    problem.second_order_at(i, frac, [a[j], b[j]], limit[j]);
+                }
+            }
+        }
+        if let Some(limit) = base {
+            let f = pts.map(|s| robot.attitude_slope(&joints(s), &slopes(s)));
+            problem.first_order(i, sampled_bound(f[0], f[1], f[2]), limit);
+        }
+    }
+    problem.solve(start, end)
+}
