@@ -183,7 +183,12 @@ impl Robot {
     }
 
     /// `τ = H* θ̈ + c*(θ, θ̇)` on the stack (entries `0..n`).
-    pub(crate) fn torques_at(&self, joints: &[f64], rates: &[f64], acc: &[f64]) -> [f64; MAX_LINKS] {
+    pub(crate) fn torques_at(
+        &self,
+        joints: &[f64],
+        rates: &[f64],
+        acc: &[f64],
+    ) -> [f64; MAX_LINKS] {
         let n = self.dof();
         let mut tau = [0.0; MAX_LINKS];
         let h = self.reduced_terms(joints, |m, dm| add_velocity_terms(n, m, dm, rates, &mut tau));

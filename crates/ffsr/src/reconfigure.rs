@@ -510,7 +510,8 @@ impl Reconfiguration {
                 a[..n].copy_from_slice(&ta[..n]);
                 b[..n].copy_from_slice(&tb[..n]);
             }
-            let base = if base_limit.is_some() { robot.attitude_slope(&q[..n], &d[..n]) } else { 0.0 };
+            let base =
+                if base_limit.is_some() { robot.attitude_slope(&q[..n], &d[..n]) } else { 0.0 };
             Point { d, dd, a, b, base }
         };
         let mut left = point(0.0);
@@ -1486,6 +1487,81 @@ mod tests {
             .flat_map(|s| s.joint_rates.clone())
             .fold(0.0, |m: f64, v| m.max(v.abs()));
         assert!(peak <= opts.max_joint_rate * (1.0 + 1e-9));
+    }
+
+    #[test]
+    fn phase_plane_law_keeps_every_limit_between_samples_and_is_rate_optimal_without_others() {
+        use crate::timelaw::{Boundary, Bounds};
+        let (robot, k1, m1) = k1_to_m1();
+        let plan = plan_reconfiguration(&robot, &k1, &m1, &ReconfigOptions::default()).unwrap();
+        let w = 50f64.to_radians();
+        // Only the rate limit, free ends: the fastest law is the rate-optimal one (one joint at
+        // the limit throughout), up to the grid's conservatism.
+        let only_rate =
+            Bounds { joint_rate: w, joint_accel: None, joint_torque: None, base_rate: None };
+        let law = plan
+            .time_optimal(&robot, &only_rate, TIME_LAW_INTERVALS, Boundary::Free, Boundary::Free)
+            .unwrap();
+        let r = law.duration() / plan.duration();
+        assert!((1.0..1.002).contains(&r), "{} vs {}", law.duration(), plan.duration());
+        // Acceleration, torque and base-rate limits, rest to rest.
+        let (alpha, torque, base) = (100f64.to_radians(), 2000.0, 40f64.to_radians());
+        let bounds = Bounds {
+            joint_rate: w,
+            joint_accel: Some(alpha),
+            joint_torque: Some(vec![torque; 3]),
+            base_rate: Some(base),
+        };
+        let law = plan
+            .time_optimal(&robot, &bounds, TIME_LAW_INTERVALS, Boundary::Rest, Boundary::Rest)
+            .unwrap();
+        assert!(law.duration() > plan.duration());
+        let (mut q, mut d, mut dd) = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 3]);
+        let mut peak = [0.0f64; 4];
+        let mut slack = 0usize;
+        let m = 200_000;
+        for k in 0..=m {
+            let st = law.at(law.duration() * k as f64 / m as f64);
+            plan.joints(st.s, &mut q);
+            plan.rates(st.s, &mut d);
+            path_curvature(&plan.delta, &plan.coeffs, plan.harmonics, st.s, &mut dd);
+            let rates: Vec<f64> = d.iter().map(|v| v * st.speed).collect();
+            let acc: Vec<f64> =
+                (0..3).map(|i| d[i] * st.accel + dd[i] * st.speed * st.speed).collect();
+            // Torques from the public inverse dynamics at the exact motion.
+            let state = State::new(0.0, q.clone());
+            let tau = crate::dynamics::joint_torques(&robot, &state, &rates, &acc).unwrap();
+            let mut here = [0.0f64; 4];
+            for i in 0..3 {
+                here[0] = here[0].max(rates[i].abs() / w);
+                here[1] = here[1].max(acc[i].abs() / alpha);
+                here[2] = here[2].max(tau[i].abs() / torque);
+            }
+            here[3] = robot.base_rate(&state, &rates).abs() / base;
+            for i in 0..4 {
+                peak[i] = peak[i].max(here[i]);
+            }
+            if here.iter().all(|v| *v < 0.99) {
+                slack += 1;
+            }
+        }
+        eprintln!(
+            "K1→M1 limited: {:.4} s (rate-optimal {:.4} s), peaks {peak:?}",
+            law.duration(),
+            plan.duration()
+        );
+        assert!(peak.iter().all(|p| *p <= 1.0 + 1e-12), "{peak:?}");
+        // Time-optimal: some limit binds (within 1 %: the torque and base-rate margins are
+        // 0.1 %) at almost every instant.
+        assert!(slack < m / 100, "{slack} of {m} samples with every limit slack");
+        // Rest to rest, and the samples end exactly at the target.
+        assert_eq!(law.at(0.0).speed, 0.0);
+        assert_eq!(law.at(law.duration()).speed, 0.0);
+        let samples = plan.sample_law(&robot, &law, 1e-3);
+        let last = samples.last().unwrap();
+        assert_eq!(last.t, law.duration());
+        assert!((last.state.base_attitude - m1.base_attitude).abs() < 1e-11);
+        assert!(samples[0].joint_rates.iter().chain(&last.joint_rates).all(|v| *v == 0.0));
     }
 
     #[test]

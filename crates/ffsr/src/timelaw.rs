@@ -109,8 +109,7 @@ impl Problem {
     /// A problem on the grid `s` (strictly increasing, at least two points) with the ceiling
     /// `x ≤ ceiling` (`f64::INFINITY`: none).
     pub fn new(s: Vec<f64>, ceiling: f64) -> Result<Problem, Error> {
-        if s.len() < 2 || s.windows(2).any(|w| !(w[1] > w[0])) || s.iter().any(|v| !v.is_finite())
-        {
+        if s.len() < 2 || s.windows(2).any(|w| !(w[1] > w[0])) || s.iter().any(|v| !v.is_finite()) {
             return Err(Error::InvalidArgument {
                 what: "a time-law grid needs at least two finite, strictly increasing points"
                     .into(),
@@ -359,8 +358,7 @@ impl TimeLaw {
     pub fn sample_times(&self, dt: f64) -> Vec<f64> {
         let d = self.duration();
         let steps = if dt > 0.0 && dt.is_finite() { (d / dt).ceil() as usize } else { 0 };
-        let mut out: Vec<f64> =
-            (0..steps).map(|k| k as f64 * dt).take_while(|&t| t < d).collect();
+        let mut out: Vec<f64> = (0..steps).map(|k| k as f64 * dt).take_while(|&t| t < d).collect();
         out.push(d);
         out
     }

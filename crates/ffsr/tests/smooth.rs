@@ -81,7 +81,12 @@ fn check_c1(sc: &Scenario, plan: &Plan) {
             .abs()
             .max((pose.x - want.x).abs())
             .max((pose.y - want.y).abs());
-        assert!(err <= 1e-9, "record {k} (t = {:.4}, τ = {:.4}): tracking error {err:e}", r.t, r.tau);
+        assert!(
+            err <= 1e-9,
+            "record {k} (t = {:.4}, τ = {:.4}): tracking error {err:e}",
+            r.t,
+            r.tau
+        );
         if let Method::Qsm { threshold, .. } = sc.method {
             let kappa = robot.kappa(&r.state()).unwrap();
             assert!(kappa >= threshold, "record {k} (t = {:.4}): κ = {kappa} < κ0", r.t);
@@ -95,10 +100,8 @@ fn check_c1(sc: &Scenario, plan: &Plan) {
         assert_eq!(first.rates.map(f64::abs), [0.0; 3], "reconfiguration at {}", rc.t_start);
         assert_eq!(last.rates.map(f64::abs), [0.0; 3], "reconfiguration at {}", rc.t_start);
         let (p0, p1) = (robot.vm_pose(&first.state()), robot.vm_pose(&last.state()));
-        let closure = (p1.attitude - p0.attitude)
-            .abs()
-            .max((p1.x - p0.x).abs())
-            .max((p1.y - p0.y).abs());
+        let closure =
+            (p1.attitude - p0.attitude).abs().max((p1.x - p0.x).abs()).max((p1.y - p0.y).abs());
         assert!(closure <= 1e-9, "loop closure {closure:e}");
         assert!(rc.kappa_before >= sc.method.threshold().unwrap());
     }
@@ -128,7 +131,9 @@ fn qsm_with_an_acceleration_limit_is_c1_exact_and_limited() {
     let peak = plan
         .records
         .windows(2)
-        .flat_map(|w| (0..3).map(move |i| (w[1].rates[i] - w[0].rates[i]).abs() / (w[1].t - w[0].t)))
+        .flat_map(|w| {
+            (0..3).map(move |i| (w[1].rates[i] - w[0].rates[i]).abs() / (w[1].t - w[0].t))
+        })
         .fold(0.0f64, f64::max);
     assert!(peak >= 0.999 * alpha && peak <= alpha * (1.0 + 1e-9), "{}", peak / DEG);
 }
@@ -147,7 +152,10 @@ fn a_torque_limit_holds_on_every_record() {
     // Also the chord torques over the phase boundaries, and the limit binds.
     let peak = dynamics.max_joint_torque();
     assert!(peak <= limit && peak >= 0.99 * limit, "peak {peak}");
-    eprintln!("paper qsm, 100 °/s², 500 N·m: added {:.3} s, peak torque {peak:.3} N·m", added_time(&plan));
+    eprintln!(
+        "paper qsm, 100 °/s², 500 N·m: added {:.3} s, peak torque {peak:.3} N·m",
+        added_time(&plan)
+    );
 
     // A torque limit alone also makes the motion C¹ (a rate step is an impulsive torque).
     let (sc, plan) = paper("qsm", None, Some(limit));

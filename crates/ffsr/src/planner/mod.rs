@@ -787,7 +787,17 @@ pub fn plan(
     }
     if options.limits.smooth() {
         // C¹ motion: the same tracking law on a slowed path clock (smooth.rs).
-        smooth::run(&core, robot, path, method, options, unreachable_from, e, &mut plan, &mut records);
+        smooth::run(
+            &core,
+            robot,
+            path,
+            method,
+            options,
+            unreachable_from,
+            e,
+            &mut plan,
+            &mut records,
+        );
         plan.records = records;
         return Ok(plan);
     }

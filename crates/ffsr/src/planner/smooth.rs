@@ -27,8 +27,8 @@
 //! `Record::tau` is the slowed clock; the plan's added time is `t − τ` at the end.
 
 use super::{
-    Core, Eval, MAX_RECORDS, MAX_STEP_CHANGE, Method, Phase, Plan, PlanOptions,
-    Record, Stop, Trigger, dls, qsm, step_count,
+    Core, Eval, MAX_RECORDS, MAX_STEP_CHANGE, Method, Phase, Plan, PlanOptions, Record, Stop,
+    Trigger, dls, qsm, step_count,
 };
 use crate::error::Error;
 use crate::model::Robot;
@@ -159,7 +159,8 @@ pub(super) fn run(
         let end_rest = |records: &mut Vec<Record>| flush(&seg, start, Boundary::Rest, records);
         if unreachable_from == Some(k + 1) {
             let r = end_rest(records).err();
-            break r.or(Some(Stop::Workspace { tau: tau_at(k + 1), pose: path.pose(tau_at(k + 1)) }));
+            break r
+                .or(Some(Stop::Workspace { tau: tau_at(k + 1), pose: path.pose(tau_at(k + 1)) }));
         }
         let tau_next = tau_at(k + 1);
         let (xd, vd) = path.sample(tau_next);
@@ -256,7 +257,16 @@ fn traverse(
     if seg.len() == 1 {
         if include_first {
             let speed = if start == Boundary::Free { 1.0 } else { 0.0 };
-            records.push(track_record(core, robot, path, t0, first.tau, &first.y, first.e.deriv, speed));
+            records.push(track_record(
+                core,
+                robot,
+                path,
+                t0,
+                first.tau,
+                &first.y,
+                first.e.deriv,
+                speed,
+            ));
         }
         return Ok(());
     }
@@ -386,4 +396,32 @@ fn time_law(
         }
     }
     problem.solve(start, end)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Cubic;
+
+    #[test]
+    fn hermite_cubic_matches_its_data_and_its_slope_bound_is_the_maximum() {
+        let h = 1e-3;
+        let (y0, y1, d0, d1) = (0.3, 0.3 + 1.2e-3, 0.5, 1.4);
+        let c = Cubic::new(h, y0, y1, d0, d1);
+        assert!((c.value(0.0) - y0).abs() < 1e-16);
+        assert!((c.value(h) - y1).abs() < 1e-15);
+        assert!((c.slope(0.0) - d0).abs() < 1e-12 && (c.slope(h) - d1).abs() < 1e-12);
+        // Slope and curvature are the derivatives of the value (central differences).
+        let e = 1e-7;
+        for k in 1..10 {
+            let s = h * k as f64 / 10.0;
+            assert!(((c.value(s + e) - c.value(s - e)) / (2.0 * e) - c.slope(s)).abs() < 1e-6);
+            let fd = (c.slope(s + e) - c.slope(s - e)) / (2.0 * e);
+            assert!((fd - c.curvature(s)).abs() < 1e-3 * (1.0 + fd.abs()));
+        }
+        // max |P'| over a dense sample, with an interior maximum (slopes 0.5 → 1.4 under a
+        // chord slope of 1.2: P' peaks at 1.46 at 0.8 h).
+        let dense = (0..=10_000).map(|k| c.slope(h * k as f64 / 1e4).abs()).fold(0.0, f64::max);
+        assert!(c.max_slope(h) >= dense && c.max_slope(h) <= dense * (1.0 + 1e-8));
+        assert!(c.max_slope(h) > 1.4 + 1e-3);
+    }
 }
