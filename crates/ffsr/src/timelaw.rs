@@ -40,6 +40,7 @@
 //! (ibid., Theorem 2). Both passes cost `O(N m²)` for `m` constraints per interval.
 
 use crate::error::Error;
+use std::cmp::Ordering;
 
 /// Relative margin on the torque and base-rate limits ([`Problem::second_order_at`] samples
 /// them at points; between the points they vary smoothly). 1e-3 also covers the
@@ -109,13 +110,16 @@ impl Problem {
     /// A problem on the grid `s` (strictly increasing, at least two points) with the ceiling
     /// `x ≤ ceiling` (`f64::INFINITY`: none).
     pub fn new(s: Vec<f64>, ceiling: f64) -> Result<Problem, Error> {
-        if s.len() < 2 || s.windows(2).any(|w| !(w[1] > w[0])) || s.iter().any(|v| !v.is_finite()) {
+        if s.len() < 2
+            || s.windows(2).any(|w| w[1].partial_cmp(&w[0]) != Some(Ordering::Greater))
+            || s.iter().any(|v| !v.is_finite())
+        {
             return Err(Error::InvalidArgument {
                 what: "a time-law grid needs at least two finite, strictly increasing points"
                     .into(),
             });
         }
-        if !(ceiling > 0.0) {
+        if ceiling.partial_cmp(&0.0) != Some(Ordering::Greater) {
             return Err(Error::InvalidArgument {
                 what: format!("the time-law speed ceiling must be > 0, got {ceiling}"),
             });
@@ -275,7 +279,7 @@ impl Problem {
         let mut t = vec![0.0; n + 1];
         for i in 0..n {
             let v = x[i].sqrt() + x[i + 1].sqrt();
-            if !(v > 0.0) {
+            if v.partial_cmp(&0.0) != Some(Ordering::Greater) {
                 return Err(Error::NoConvergence {
                     what: format!(
                         "no admissible time law: the path speed is zero at s = {} inside the \
