@@ -201,3 +201,34 @@ fn tracking_that_would_exceed_the_rate_limit_slows_the_clock() {
         added_time(&plan)
     );
 }
+
+#[test]
+fn a_stopped_plan_and_a_coarse_euler_plan_are_c1_too() {
+    let alpha = 100.0 * DEG;
+    let steps_ok = |sc: &Scenario, plan: &Plan| {
+        let h = sc.options.step;
+        for (k, w) in plan.records.windows(2).enumerate() {
+            for i in 0..3 {
+                let step = (w[1].rates[i] - w[0].rates[i]).abs();
+                assert!(step <= alpha * h * (1.0 + 1e-9), "record {k}: {step:e}");
+            }
+        }
+        assert_eq!(plan.records[0].rates.map(f64::abs), [0.0; 3]);
+        assert_eq!(plan.records.last().unwrap().rates.map(f64::abs), [0.0; 3]);
+    };
+    // `none` stops at the singular blow-up: it comes to rest at the last sample it tracked,
+    // slowing down as the rates grow (the clock keeps 50 °/s up to the blow-up).
+    let (sc, plan) = paper("none", Some(100.0), None);
+    assert!(!plan.completed && plan.singular_at.is_some(), "{:?}", plan.stop_reason());
+    steps_ok(&sc, &plan);
+    assert!(plan.max_joint_rate() <= sc.options.max_joint_rate * (1.0 + 1e-9));
+    // Euler at 10 ms (the paper's printed digits): the same goals on the coarse grid.
+    let mut sc = Scenario::paper("qsm").unwrap();
+    sc.options.integrator = ffsr::planner::Integrator::Euler;
+    sc.options.step = 0.01;
+    sc.options.limits.joint_accel = Some(alpha);
+    let plan = sc.run().unwrap();
+    assert!(plan.completed, "{:?}", plan.stop_reason());
+    steps_ok(&sc, &plan);
+    assert!(plan.min_tracking_kappa() >= 0.05);
+}
