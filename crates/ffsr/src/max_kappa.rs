@@ -346,6 +346,22 @@ pub fn best_attitude(
     }
 }
 
+/// Margin a reconfiguration target keeps from the ends of each declared joint range, rad
+/// (5°, or a tenth of a narrower range): tracking resumes with room before the next
+/// `joint_range` trigger.
+pub const JOINT_RANGE_TARGET_MARGIN: f64 = 5.0 * PI / 180.0;
+
+/// Whether every joint of `state` lies inside its declared range shrunk by
+/// `min(`[`JOINT_RANGE_TARGET_MARGIN`]`, width/10)` at both ends (true without ranges).
+pub fn within_joint_ranges(robot: &Robot, state: &State) -> bool {
+    robot.joint_ranges().iter().zip(&state.joints).all(|(r, &q)| {
+        r.is_none_or(|r| {
+            let m = JOINT_RANGE_TARGET_MARGIN.min(0.1 * r.width());
+            r.min + m <= q && q <= r.max - m
+        })
+    })
+}
+
 /// Reconfiguration targets on the fiber of `current`'s end-effector pose, best first: every
 /// configuration with that pose and `κ ≥ min_kappa` is a valid target of a quasi-self-motion,
 /// and when the max-κ one is hard to reach (a large base rotation must come from joint loops)
@@ -357,6 +373,9 @@ pub fn best_attitude(
 /// `max_i |θ_i − θ_cur,i|`, at most `count` entries in all, none within 8 grid steps of
 /// an earlier one of the same branch (so the alternatives differ). Every state is unwrapped towards `current` as in
 /// [`best_attitude`] (so a reconfiguration to it closes the end-effector loop exactly).
+/// When the robot declares joint ranges only states inside them ([`within_joint_ranges`]) are
+/// listed: the list then starts with [`best_attitude`]'s answer only if that one is inside,
+/// and may be empty.
 /// Errors as [`best_attitude`].
 pub fn fiber_targets(
     robot: &Robot,
@@ -369,7 +388,8 @@ pub fn fiber_targets(
     robot.check_state(current)?;
     let pose = robot.pose(current);
     let best = best_attitude(robot, &pose, Some(current), opts)?;
-    let mut out = vec![best];
+    let inside = |s: &State| within_joint_ranges(robot, s);
+    let mut out = if inside(&best.state) { vec![best] } else { Vec::new() };
     let mut near: Vec<(f64, LocalMaximum)> = Vec::new();
     for m in local_maxima(robot, &pose, opts)? {
         if m.kappa >= min_kappa {
@@ -402,6 +422,9 @@ pub fn fiber_targets(
             break;
         }
         let (state, amplitude) = unwrap_towards(&m, current);
+        if !inside(&state) {
+            continue;
+        }
         let close = out.iter().any(|o| {
             o.branch == m.branch
                 && angle_diff(o.state.base_attitude, state.base_attitude).abs()

@@ -57,12 +57,44 @@ impl Link {
     }
 }
 
+/// Largest magnitude of a joint-range end, rad (±360°).
+pub const JOINT_RANGE_LIMIT: f64 = std::f64::consts::TAU;
+
+/// The allowed interval `min ≤ θ_j ≤ max` of one joint angle, rad (closed). Joint angles are
+/// the planner's continuous (unwrapped) angles, so a range may span up to 720°.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointRange {
+    pub min: f64,
+    pub max: f64,
+}
+
+impl JointRange {
+    /// Whether `min ≤ angle ≤ max` (a NaN angle is outside).
+    pub fn contains(&self, angle: f64) -> bool {
+        self.min <= angle && angle <= self.max
+    }
+    /// `max − min`, rad.
+    pub fn width(&self) -> f64 {
+        self.max - self.min
+    }
+    /// How far `angle` lies outside the range, rad (0 inside; `∞` for NaN).
+    pub fn overshoot(&self, angle: f64) -> f64 {
+        if angle.is_nan() { f64::INFINITY } else { (self.min - angle).max(angle - self.max).max(0.0) }
+    }
+    /// The range end nearest to `angle` (the one an outside angle has crossed).
+    pub fn nearest_end(&self, angle: f64) -> f64 {
+        if (angle - self.min).abs() <= (angle - self.max).abs() { self.min } else { self.max }
+    }
+}
+
 /// A validated robot with its constant derived quantities.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Robot {
     name: Option<String>,
     base: Base,
     links: Vec<Link>,
+    /// Optional range of each joint angle `θ_j` (`None`: unbounded), one entry per link.
+    joint_ranges: Vec<Option<JointRange>>,
     /// Body masses `m_0..m_n`.
     pub(crate) masses: [f64; MAX_BODIES],
     /// Body inertias `I_0..I_n`.
@@ -199,7 +231,8 @@ impl Robot {
             inner = outer;
         }
 
-        Ok(Robot { name, base, links, masses, inertias, total_mass, g, w, vm })
+        let joint_ranges = vec![None; n];
+        Ok(Robot { name, base, links, joint_ranges, masses, inertias, total_mass, g, w, vm })
     }
 
     /// The robot of the paper's Section 6 (Table 1 as reconstructed in `notes.md`: only round
@@ -237,6 +270,72 @@ impl Robot {
     /// Virtual-manipulator lengths `[b̂0, L̂1, …, L̂n]`, m (Eqs. 46–50).
     pub fn virtual_lengths(&self) -> Vec<f64> {
         self.vm[..=self.dof()].to_vec()
+    }
+    /// The robot with ranges of its joint angles, one entry per link (`None`: unbounded), rad.
+    /// Each end must be finite and within ±360° ([`JOINT_RANGE_LIMIT`]) and `min < max`;
+    /// messages name the robot-file field `link[j].angle_range_deg` (`j` from 1).
+    pub fn with_joint_ranges(mut self, ranges: Vec<Option<JointRange>>) -> Result<Robot, Error> {
+        if ranges.len() != self.dof() {
+            return Err(Error::DimensionMismatch {
+                expected: self.dof(),
+                got: ranges.len(),
+                what: "joint ranges".into(),
+            });
+        }
+        for (i, r) in ranges.iter().enumerate() {
+            let Some(r) = r else { continue };
+            let field = format!("link[{}].angle_range_deg", i + 1);
+            let (lo, hi) = (r.min.to_degrees(), r.max.to_degrees());
+            let limit = JOINT_RANGE_LIMIT.to_degrees();
+            let shown = |v: f64| crate::error::show_number(v);
+            let message = if !(lo.is_finite() && hi.is_finite()) {
+                Some(format!("must be two finite numbers [min, max] in °, got [{lo}, {hi}]"))
+            } else if lo.abs() > limit * (1.0 + 1e-12) || hi.abs() > limit * (1.0 + 1e-12) {
+                Some(format!("must lie within [-360, 360]°, got [{}, {}]", shown(lo), shown(hi)))
+            } else if r.min >= r.max {
+                Some(format!("must have min < max, got [{}, {}]", shown(lo), shown(hi)))
+            } else {
+                None
+            };
+            if let Some(message) = message {
+                return Err(Error::InvalidParameter { field, message });
+            }
+        }
+        self.joint_ranges = ranges;
+        Ok(self)
+    }
+    /// The range of each joint angle (`None`: unbounded), one entry per link, rad.
+    pub fn joint_ranges(&self) -> &[Option<JointRange>] {
+        &self.joint_ranges
+    }
+    /// Whether any joint has a declared range.
+    pub fn has_joint_ranges(&self) -> bool {
+        self.joint_ranges.iter().any(Option::is_some)
+    }
+    /// The first joint (0-based index, angle, range) of `joints` outside its range, if any.
+    pub fn joint_range_exit(&self, joints: &[f64]) -> Option<(usize, f64, JointRange)> {
+        self.joint_ranges
+            .iter()
+            .zip(joints)
+            .enumerate()
+            .find_map(|(i, (r, &q))| r.filter(|r| !r.contains(q)).map(|r| (i, q, r)))
+    }
+    /// Errors unless every joint of `state` is inside its range; the message names
+    /// `{what}[j]` (e.g. `initial.joints_deg[2]`) and the robot field.
+    pub fn check_joint_ranges(&self, state: &crate::kinematics::State, what: &str) -> Result<(), Error> {
+        match self.joint_range_exit(&state.joints) {
+            None => Ok(()),
+            Some((i, q, r)) => Err(Error::InvalidParameter {
+                field: format!("{what}[{}]", i + 1),
+                message: format!(
+                    "is {}°, outside link[{}].angle_range_deg = [{}, {}]°",
+                    crate::error::show_number(q.to_degrees()),
+                    i + 1,
+                    crate::error::show_number(r.min.to_degrees()),
+                    crate::error::show_number(r.max.to_degrees())
+                ),
+            }),
+        }
     }
     /// Errors unless the robot has exactly three links.
     pub fn require_three_links(&self) -> Result<(), Error> {
@@ -280,6 +379,47 @@ mod tests {
         assert!(e.to_string().starts_with("base.inertia must be in [1e-9, 1e15]"), "{e}");
         assert!(Robot::new(None, Base { joint_offset: 0.0, ..base }, vec![good]).is_ok());
         assert!(Robot::new(None, base, vec![Link { inertia: 0.0, ..good }]).is_ok());
+    }
+
+    #[test]
+    fn joint_ranges_are_validated_and_checked() {
+        use crate::kinematics::State;
+        let d = f64::to_radians;
+        let range = |a: f64, b: f64| Some(JointRange { min: d(a), max: d(b) });
+        let r = Robot::paper();
+        assert!(!r.has_joint_ranges());
+        assert_eq!(r.joint_ranges(), &[None, None, None]);
+        let r = Robot::paper().with_joint_ranges(vec![None, range(-150.0, 150.0), None]).unwrap();
+        assert!(r.has_joint_ranges());
+        let inside = State::new(0.0, vec![d(400.0), d(150.0), d(-720.0)]);
+        assert!(r.check_joint_ranges(&inside, "initial.joints_deg").is_ok());
+        let outside = State::new(0.0, vec![0.0, d(151.0), 0.0]);
+        let e = r.check_joint_ranges(&outside, "initial.joints_deg").unwrap_err().to_string();
+        assert!(e.starts_with("initial.joints_deg[2] is 151"), "{e}");
+        assert!(e.contains("link[2].angle_range_deg = [-150, 150]"), "{e}");
+        let (j, q, _) = r.joint_range_exit(&outside.joints).unwrap();
+        assert_eq!(j, 1);
+        assert_eq!(q, d(151.0));
+        for (bad, why) in [
+            (range(10.0, 10.0), "min < max"),
+            (range(20.0, 10.0), "min < max"),
+            (range(-361.0, 0.0), "within [-360, 360]"),
+            (range(0.0, f64::INFINITY), "finite"),
+            (range(f64::NAN, 1.0), "finite"),
+        ] {
+            let e = Robot::paper().with_joint_ranges(vec![None, None, bad]).unwrap_err();
+            let e = e.to_string();
+            assert!(e.starts_with("link[3].angle_range_deg must"), "{e}");
+            assert!(e.contains(why), "{e}");
+        }
+        assert!(Robot::paper().with_joint_ranges(vec![range(-360.0, 360.0); 3]).is_ok());
+        assert!(Robot::paper().with_joint_ranges(vec![None; 2]).is_err());
+        let jr = JointRange { min: -1.0, max: 2.0 };
+        assert_eq!(jr.overshoot(3.5), 1.5);
+        assert_eq!(jr.overshoot(-1.25), 0.25);
+        assert_eq!(jr.overshoot(0.0), 0.0);
+        assert_eq!(jr.nearest_end(3.0), 2.0);
+        assert!(!jr.contains(f64::NAN));
     }
 
     #[test]

@@ -20,6 +20,7 @@ pub mod dls;
 mod limits;
 mod qsm;
 mod stop;
+mod violations;
 
 pub use dls::damping_factors;
 pub use limits::{
@@ -27,6 +28,10 @@ pub use limits::{
     JOINT_ACCEL_LIMIT_RANGE_DEG_S2, JOINT_TORQUE_LIMIT_RANGE_NM, Limits,
 };
 pub use stop::{Stop, StopClass};
+pub use violations::{
+    Excursion, LIMIT_TOLERANCE, LimitKind, LimitViolation, PlanMetrics, limit_violations,
+    plan_metrics,
+};
 
 use crate::error::Error;
 use crate::kinematics::{Kin3, Pose, State, Trig3};
@@ -337,6 +342,10 @@ pub enum Trigger {
     Kappa,
     /// The next tracking step would exceed the joint-rate limit (`Method::Qsm::rate_trigger`).
     Rate,
+    /// The next tracking step would take a joint outside its range
+    /// ([`crate::model::Robot::joint_ranges`]): reconfigure to a configuration of the same
+    /// pose inside the ranges.
+    JointRange,
 }
 
 impl Trigger {
@@ -344,6 +353,7 @@ impl Trigger {
         match self {
             Trigger::Kappa => "kappa",
             Trigger::Rate => "joint_rate",
+            Trigger::JointRange => "joint_range",
         }
     }
 }
@@ -677,6 +687,7 @@ fn validate(
 ) -> Result<Option<usize>, Error> {
     robot.require_three_links()?;
     robot.check_state(initial)?;
+    robot.check_joint_ranges(initial, "initial.joints_deg")?;
     method.validate()?;
     let bad = |field: &str, message: String| {
         Err(Error::InvalidParameter { field: field.into(), message })
@@ -893,6 +904,24 @@ pub fn plan(
         if !matches!(method, Method::None { .. }) && change > MAX_STEP_CHANGE {
             plan.stop = Some(Stop::Unresolved { t, tau_next, change, max_change: MAX_STEP_CHANGE });
             break;
+        }
+        if let Some((joint, angle, range)) = robot.joint_range_exit(&next[1..]) {
+            // The step would leave a joint range: `qsm` reconfigures here (a configuration of
+            // the same pose inside the ranges), unless it just did; the others stop.
+            let just_reconfigured = records.last().map(|r| r.phase) == Some(Phase::Reconfigure);
+            if !matches!(method, Method::Qsm { .. }) || just_reconfigured {
+                plan.stop = Some(Stop::JointRange {
+                    t,
+                    tau,
+                    joint,
+                    angle,
+                    min: range.min,
+                    max: range.max,
+                });
+                break;
+            }
+            pending = Some(Trigger::JointRange);
+            continue;
         }
         if rate_trigger && e_next.max_rate() > options.max_joint_rate {
             // Predictive: the step would end above the limit, so reconfigure here instead

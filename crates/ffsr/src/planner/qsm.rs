@@ -62,16 +62,26 @@ pub(super) fn reconfigure(
     // The max-κ configuration first (the paper's choice); when it cannot be reached, other
     // configurations of the same pose with κ well above κ0, nearest first.
     let min_kappa = threshold + TARGET_MARGIN * (best.kappa - threshold);
+    // With joint ranges every target must lie inside them: the fiber's list is filtered
+    // (it starts with the max-κ configuration when that one is inside).
+    let targets: Vec<_> = if robot.has_joint_ranges() {
+        let targets = fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk).map_err(solver)?;
+        if targets.is_empty() {
+            return Err(Stop::NoTargetInRanges { t, tau, best_kappa: best.kappa, threshold });
+        }
+        targets
+    } else {
+        std::iter::once(best.clone())
+            .chain(
+                fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk)
+                    .map_err(solver)?
+                    .into_iter()
+                    .skip(1),
+            )
+            .collect()
+    };
     let mut failure = None;
-    for (i, target) in std::iter::once(best.clone())
-        .chain(
-            fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk)
-                .map_err(solver)?
-                .into_iter()
-                .skip(1),
-        )
-        .enumerate()
-    {
+    for (i, target) in targets.into_iter().enumerate() {
         match attempt(robot, options, records, t, tau, &at, &target.state, &ro) {
             Ok((rec, closure)) => {
                 return Ok(report(records, t, tau, trigger, &at, rec, closure, i));
@@ -151,6 +161,20 @@ fn attempt(
         }
         let pose = robot.vm_pose(&s.state);
         let j = &s.state.joints;
+        if let Some((joint, angle, _)) = robot.joint_range_exit(j) {
+            // A path that leaves a joint range is no reconfiguration: try the next target.
+            restore(records);
+            return Err(Attempt::Failed(Error::InvalidArgument {
+                what: format!(
+                    "the reconfiguration path leaves link[{}].angle_range_deg (θ{} = {:.3}° at \
+                     t = {:.3} s of the reconfiguration)",
+                    joint + 1,
+                    joint + 1,
+                    angle.to_degrees(),
+                    s.t
+                ),
+            }));
+        }
         let kappa = match robot.kappa(&s.state) {
             Ok(k) => k,
             Err(e) => {

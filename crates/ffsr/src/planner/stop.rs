@@ -87,6 +87,13 @@ pub enum Stop {
     Workspace { tau: f64, pose: Pose },
     /// Tracking needs a joint rate above the limit even right after a reconfiguration.
     JointRateLimit { t: f64, tau: f64, rate: f64, limit: f64 },
+    /// The next tracking step would take joint `joint` (0-based) to `angle` outside its range
+    /// `[min, max]` (rad): `none` and `dls` stop there; `qsm` only if that happens right after
+    /// a reconfiguration.
+    JointRange { t: f64, tau: f64, joint: usize, angle: f64, min: f64, max: f64 },
+    /// At a trigger no configuration of the end-effector pose inside the joint ranges has `κ`
+    /// well above κ0 (`best_kappa` is the largest κ of the pose, ranges ignored).
+    NoTargetInRanges { t: f64, tau: f64, best_kappa: f64, threshold: f64 },
     /// A reconfiguration is needed again after `count` = `max_reconfigurations`.
     ReconfigurationLimit { t: f64, kappa: f64, threshold: f64, count: usize },
     /// The next reconfiguration would take the plan past its record budget.
@@ -104,7 +111,10 @@ impl Stop {
             }
             Stop::NoEscape { .. } => StopClass::NoEscape,
             Stop::Workspace { .. } => StopClass::Workspace,
-            Stop::JointRateLimit { .. } | Stop::RecordBudget { .. } => StopClass::Limit,
+            Stop::JointRateLimit { .. }
+            | Stop::RecordBudget { .. }
+            | Stop::JointRange { .. }
+            | Stop::NoTargetInRanges { .. } => StopClass::Limit,
             Stop::ReconfigurationLimit { .. } => StopClass::ReconfigurationLimit,
             Stop::Solver { .. } => StopClass::Solver,
         }
@@ -162,6 +172,23 @@ impl fmt::Display for Stop {
                  configuration; the path is too fast for this limit",
                 deg(*rate),
                 deg(*limit)
+            ),
+            Stop::JointRange { t, tau, joint, angle, min, max } => write!(
+                f,
+                "joint {} would leave its range at t = {t:.3} s (τ = {tau:.3} s): the next step \
+                 takes θ{} to {:.3}°, outside [{:.3}, {:.3}]° (link[{}].angle_range_deg)",
+                joint + 1,
+                joint + 1,
+                deg(*angle),
+                deg(*min),
+                deg(*max),
+                joint + 1
+            ),
+            Stop::NoTargetInRanges { t, tau, best_kappa, threshold } => write!(
+                f,
+                "no reconfiguration target at t = {t:.3} s (τ = {tau:.3} s): no configuration of \
+                 the end-effector pose inside the joint ranges has κ well above κ0 = {threshold} \
+                 (the largest κ of the pose, ranges ignored, is {best_kappa:.6})"
             ),
             Stop::ReconfigurationLimit { t, kappa, threshold, count } => write!(
                 f,
