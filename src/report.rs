@@ -23,6 +23,36 @@ pub struct MethodRow {
     pub reconfigurations: usize,
     /// Total time minus path time, s.
     pub added_time: f64,
+    /// Peak joint acceleration, °/s², and torque, N·m (`None` for a plan without motion).
+    pub max_joint_accel_deg_s2: Option<f64>,
+    pub max_joint_torque_nm: Option<f64>,
+    /// Largest end-effector excursion from the trigger pose in a reconfiguration: (m, °).
+    pub max_excursion: [f64; 2],
+    /// Smallest and largest base attitude, °.
+    pub base_attitude_range_deg: [f64; 2],
+    pub max_base_rate_deg_s: f64,
+    /// Every declared limit the plan does not keep, for people (empty: all held).
+    pub limit_violations: Vec<String>,
+}
+
+impl MethodRow {
+    /// `yes`, `yes (limits)` (completed but a declared limit was not kept), `no (class)`.
+    pub fn completed_text(&self) -> String {
+        match (self.completed, &self.stop_class) {
+            (true, _) if !self.limit_violations.is_empty() => "yes (limits)".into(),
+            (true, _) => "yes".into(),
+            (false, Some(c)) => format!("no ({c})"),
+            (false, None) => "no".into(),
+        }
+    }
+    /// The style class of the completed cell: `yes`, `warn` or `no`.
+    pub fn completed_class(&self) -> &'static str {
+        match (self.completed, self.limit_violations.is_empty()) {
+            (true, true) => "yes",
+            (true, false) => "warn",
+            (false, _) => "no",
+        }
+    }
 }
 
 /// A captioned figure, as SVG text.
@@ -140,6 +170,8 @@ td { white-space: nowrap; } th { vertical-align: bottom; }
 th:first-child, td:first-child { text-align: left; }
 th { background: #eef1f6; font-weight: bold; }
 td.yes { color: #0a7d45; font-weight: bold; } td.no { color: #b3261e; font-weight: bold; }
+td.warn { color: #9a5b00; font-weight: bold; background: #fff4e0; }
+td.violations { white-space: normal; min-width: 16em; text-align: left; font-size: 13px; }
 .kv { display: grid; grid-template-columns: 1fr 1fr; gap: 24px; }
 .kv table td { text-align: left; white-space: normal; }
 figure { margin: 18px auto 30px; max-width: 1040px; }
@@ -280,22 +312,22 @@ fn comparison_section(h: &mut String, report: &Report) {
          <thead><tr><th>method</th><th>completed</th><th>singular at (s)</th><th>min κ</th>\
          <th>time with κ &lt; κ0 = {} (s)</th><th>max joint rate (°/s)</th>\
          <th>max tracking error</th><th>final error</th>\
-         <th>reconfig&shy;urations</th><th>added time (s)</th></tr></thead><tbody>",
+         <th>reconfig&shy;urations</th><th>added time (s)</th>\
+         <th>max joint accel (°/s²)</th><th>max joint torque (N·m)</th>\
+         <th>max excursion (m, °)</th><th>base attitude (°)</th><th>max base rate (°/s)</th>\
+         <th>declared limits</th></tr></thead><tbody>",
         report.kappa0
     );
     for m in &report.methods {
         let _ = write!(
             h,
             "<tr class=\"method\" data-method=\"{}\"><td><b>{}</b></td><td class=\"{}\">{}</td><td>{}</td><td>{}</td>\
-             <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+             <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
+             <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"violations\">{}</td></tr>",
             esc(&m.method),
             esc(&m.method),
-            if m.completed { "yes" } else { "no" },
-            match (&m.completed, &m.stop_class) {
-                (true, _) => "yes".to_string(),
-                (false, Some(c)) => format!("no ({})", esc(c)),
-                (false, None) => "no".to_string(),
-            },
+            m.completed_class(),
+            esc(&m.completed_text()),
             m.singular_at.map(|t| num(t, 3)).unwrap_or_else(|| "–".into()),
             num(m.min_kappa, 4),
             num(m.time_below_kappa0, 2),
@@ -304,6 +336,20 @@ fn comparison_section(h: &mut String, report: &Report) {
             triple(&m.final_error),
             m.reconfigurations,
             num(m.added_time, 2),
+            m.max_joint_accel_deg_s2.map_or("–".into(), sci),
+            m.max_joint_torque_nm.map_or("–".into(), sci),
+            format!("{}, {}", num(m.max_excursion[0], 2), num(m.max_excursion[1], 1)),
+            format!(
+                "{} … {}",
+                num(m.base_attitude_range_deg[0], 1),
+                num(m.base_attitude_range_deg[1], 1)
+            ),
+            num(m.max_base_rate_deg_s, 1),
+            if m.limit_violations.is_empty() {
+                "all held".to_string()
+            } else {
+                m.limit_violations.iter().map(|v| esc(v)).collect::<Vec<_>>().join("<br>")
+            },
         );
     }
     h.push_str("</tbody></table></div>");
@@ -426,6 +472,12 @@ mod tests {
                 final_error: [0.0, 0.0, 0.0],
                 reconfigurations: 3,
                 added_time: 9.0,
+                max_joint_accel_deg_s2: Some(8e4),
+                max_joint_torque_nm: None,
+                max_excursion: [5.4, 50.0],
+                base_attitude_range_deg: [-26.0, 64.0],
+                max_base_rate_deg_s: 63.0,
+                limit_violations: vec!["joint_accel <over>".into()],
             }],
             figures: vec![FigureBlock {
                 id: "f".into(),
@@ -444,6 +496,9 @@ mod tests {
         assert!(!html.contains("<?xml"));
         assert!(html.contains("<svg class=\"fig\""));
         assert!(html.contains("data-method=\"qsm\""));
+        // A completed plan over a declared limit is a warning, never a plain green yes.
+        assert!(html.contains("<td class=\"warn\">yes (limits)</td>"), "{html}");
+        assert!(html.contains("joint_accel &lt;over&gt;"));
         // No resource is loaded from elsewhere (the only URL is the SVG namespace name).
         for bad in ["src=\"http", "href=\"http", "url(http", "<link", "<script src"] {
             assert!(!html.contains(bad), "{bad}");

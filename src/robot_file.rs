@@ -30,6 +30,9 @@ pub struct LinkFile {
     pub inertia: f64,
     pub length: f64,
     pub com: f64,
+    /// Optional range of the joint angle θ_j, `[min, max]` in degrees.
+    #[serde(default)]
+    pub angle_range_deg: Option<[f64; 2]>,
 }
 
 impl RobotFile {
@@ -45,7 +48,21 @@ impl RobotFile {
             .iter()
             .map(|l| Link { mass: l.mass, inertia: l.inertia, length: l.length, com: l.com })
             .collect();
-        Ok(Robot::new(self.name, base, links)?)
+        let ranges: Vec<_> = self
+            .link
+            .iter()
+            .map(|l| {
+                l.angle_range_deg.map(|[a, b]| ffsr::model::JointRange {
+                    min: a.to_radians(),
+                    max: b.to_radians(),
+                })
+            })
+            .collect();
+        let robot = Robot::new(self.name, base, links)?;
+        if ranges.iter().any(Option::is_some) {
+            return Ok(robot.with_joint_ranges(ranges)?);
+        }
+        Ok(robot)
     }
 }
 
@@ -168,6 +185,29 @@ com = 0.5
         )
         .unwrap_err();
         assert!(format!("{e:#}").contains("colour"), "{e:#}");
+    }
+
+    #[test]
+    fn joint_ranges_are_read_and_checked() {
+        let ranged = PAPER.replace(
+            "length = 6.0\ncom = 0.5",
+            "length = 6.0\ncom = 0.5\nangle_range_deg = [-150.0, 150.0]",
+        );
+        let r = parse_robot(&ranged, "t").unwrap();
+        let expected =
+            ffsr::model::JointRange { min: (-150f64).to_radians(), max: 150f64.to_radians() };
+        assert_eq!(r.joint_ranges(), &[None, Some(expected), None]);
+        for (bad, why) in [
+            ("[10.0, -10.0]", "min < max"),
+            ("[0.0, 400.0]", "within [-360, 360]"),
+            ("[0.0, nan]", "finite"),
+        ] {
+            let text = ranged.replace("[-150.0, 150.0]", bad);
+            let e = format!("{:#}", parse_robot(&text, "t").unwrap_err());
+            assert!(e.contains("link[2].angle_range_deg must") && e.contains(why), "{e}");
+        }
+        let e = parse_robot(&ranged.replace("[-150.0, 150.0]", "[1.0]"), "t").unwrap_err();
+        assert!(format!("{e:#}").contains("angle_range_deg"), "{e:#}");
     }
 
     #[test]

@@ -216,6 +216,7 @@ pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
         ini.joints_deg.iter().map(|v| v.to_radians()).collect(),
     );
     robot.check_state(&initial).context("initial")?;
+    robot.check_joint_ranges(&initial, "initial.joints_deg")?;
 
     let path = parse_path(&file.path, robot.pose(&initial))?;
 

@@ -165,7 +165,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
                 svg: read_svg(&dir.join(format!("{stem}.svg")))?,
             });
         }
-        rows.push(method_row(&plan, kappa0));
+        rows.push(method_row(&robot, &plan, kappa0));
         animations.push(animation(&robot, &s, &plan));
         plans.push((name, plan));
         stages.done();
@@ -317,7 +317,7 @@ fn describe(m: &Method) -> String {
 
 /// One table row; `k0` is the report's κ0 (the same for every row, so `none` is measured
 /// against the threshold the other methods use).
-fn method_row(plan: &Plan, k0: f64) -> MethodRow {
+fn method_row(robot: &Robot, plan: &Plan, k0: f64) -> MethodRow {
     let mut below = 0.0;
     for w in plan.records.windows(2) {
         if w[0].phase == Phase::Track && w[0].kappa < k0 {
@@ -326,6 +326,10 @@ fn method_row(plan: &Plan, k0: f64) -> MethodRow {
     }
     let e = plan.max_tracking_error();
     let f = plan.final_error();
+    // One dynamics pass for the metrics and the checks (a plan without motion has none).
+    let dynamics = ffsr::dynamics::plan_dynamics(robot, plan).ok();
+    let m = ffsr::planner::plan_metrics(robot, plan, dynamics.as_ref());
+    let violations = ffsr::planner::limit_violations(robot, plan, dynamics.as_ref());
     MethodRow {
         method: plan.method.to_string(),
         completed: plan.completed,
@@ -338,6 +342,15 @@ fn method_row(plan: &Plan, k0: f64) -> MethodRow {
         final_error: [f[0].to_degrees(), f[1], f[2]],
         reconfigurations: plan.reconfigurations.len(),
         added_time: plan.total_time() - plan.path_time(),
+        max_joint_accel_deg_s2: m.max_joint_accel.map(f64::to_degrees),
+        max_joint_torque_nm: m.max_joint_torque,
+        max_excursion: [m.max_excursion.position, m.max_excursion.attitude.to_degrees()],
+        base_attitude_range_deg: [
+            m.base_attitude_range.0.to_degrees(),
+            m.base_attitude_range.1.to_degrees(),
+        ],
+        max_base_rate_deg_s: m.max_base_rate.to_degrees(),
+        limit_violations: violations.iter().map(|v| v.to_string()).collect(),
     }
 }
 
@@ -474,7 +487,7 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
     outln!(o, "{}", report.title);
     outln!(
         o,
-        "{:<6} {:>9} {:>11} {:>8} {:>13} {:>24} {:>8} {:>9}",
+        "{:<6} {:>16} {:>11} {:>8} {:>13} {:>24} {:>8} {:>9} {:>11} {:>15} {:>6}",
         "method",
         "completed",
         "singular s",
@@ -482,20 +495,30 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
         "max rate °/s",
         "final error °, m, m",
         "reconf",
-        "added s"
+        "added s",
+        "max τ N·m",
+        "excursion m, °",
+        "limits"
     );
     for m in &report.methods {
         outln!(
             o,
-            "{:<6} {:>9} {:>11} {:>8.4} {:>13.1} {:>24} {:>8} {:>9.2}",
+            "{:<6} {:>16} {:>11} {:>8.4} {:>13.1} {:>24} {:>8} {:>9.2} {:>11} {:>15} {:>6}",
             m.method,
-            if m.completed { "yes" } else { "no" },
+            m.completed_text(),
             m.singular_at.map(|t| format!("{t:.3}")).unwrap_or_else(|| "–".into()),
             m.min_kappa,
             m.max_joint_rate_deg_s,
             format!("{:.3}, {:.4}, {:.4}", m.final_error[0], m.final_error[1], m.final_error[2]),
             m.reconfigurations,
-            m.added_time
+            m.added_time,
+            m.max_joint_torque_nm.map_or("–".into(), |v| format!("{v:.4e}")),
+            format!("{:.2}, {:.1}", m.max_excursion[0], m.max_excursion[1]),
+            if m.limit_violations.is_empty() {
+                "held".to_string()
+            } else {
+                format!("{} over", m.limit_violations.len())
+            }
         );
     }
     outln!(o, "report: {} ({seconds:.1} s)", index.display());

@@ -10,7 +10,7 @@ use crate::output::{ensure_dir, json_text, write_atomic};
 use crate::scenario::load_scenario;
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
-use ffsr::planner::{Integrator, Method, Plan, Scenario, TimeScaling};
+use ffsr::planner::{Excursion, Integrator, LimitViolation, Method, Plan, Scenario, TimeScaling};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -177,6 +177,7 @@ pub fn write_outputs(dir: &Path, label: &str, scenario: &Scenario, plan: &Plan) 
     if let Some(dynamics) = &dynamics {
         add_dynamics_json(&mut summary, dynamics);
     }
+    add_limits_json(&mut summary, scenario, plan, dynamics.as_ref());
     write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
     Ok(summary)
 }
@@ -360,6 +361,86 @@ pub fn add_dynamics_json(summary: &mut Value, dynamics: &ffsr::dynamics::PlanDyn
     }
 }
 
+/// A violation for the JSON summary: the limit, its interface unit, the bound and the worst
+/// value in that unit, where (`t`, `tau`, `joint` from 1, `phase`, `reconfiguration` from 1)
+/// and how many samples exceed the bound.
+pub fn violation_json(v: &LimitViolation) -> Value {
+    let show = |x: f64| if v.limit.is_angular() { x.to_degrees() } else { x };
+    json!({
+        "limit": v.limit.name(),
+        "unit": v.limit.unit(),
+        "bound": show(v.bound),
+        "worst": show(v.worst),
+        "t": v.t,
+        "tau": v.tau,
+        "joint": v.joint.map(|j| j + 1),
+        "phase": v.phase.name(),
+        "reconfiguration": v.reconfiguration.map(|i| i + 1),
+        "samples": v.samples,
+        "text": v.to_string(),
+    })
+}
+
+fn excursion_json(e: &Excursion) -> Value {
+    json!({ "m": e.position, "deg": e.attitude.to_degrees() })
+}
+
+/// The declared limits in the scenario's units (`null` where not declared).
+pub fn limits_json(scenario: &Scenario) -> Value {
+    let l = &scenario.options.limits;
+    let deg = |v: Option<f64>| v.map(f64::to_degrees);
+    let ranges: Vec<Value> = scenario
+        .robot
+        .joint_ranges()
+        .iter()
+        .map(|r| r.map_or(Value::Null, |r| json!([r.min.to_degrees(), r.max.to_degrees()])))
+        .collect();
+    json!({
+        "joint_rate_deg_s": scenario.options.max_joint_rate.to_degrees(),
+        "joint_accel_deg_s2": deg(l.joint_accel),
+        "joint_torque_nm": l.joint_torque,
+        "base_rate_deg_s": deg(l.base_rate),
+        "excursion_m": l.excursion_m,
+        "excursion_deg": deg(l.excursion_rad),
+        "angle_range_deg": ranges,
+    })
+}
+
+/// Adds what the declared limits bound and every limit the plan does not keep
+/// ([`ffsr::planner::plan_metrics`], [`ffsr::planner::limit_violations`]):
+/// `max_excursion` {`m`, `deg`} (overall and in each `reconfigurations[i]`),
+/// `base_attitude_range_deg` [min, max], `max_base_rate_deg_s`, `limit_violations` (a list,
+/// empty when every declared limit held) and `settings.limits`.
+pub fn add_limits_json(
+    summary: &mut Value,
+    scenario: &Scenario,
+    plan: &Plan,
+    dynamics: Option<&ffsr::dynamics::PlanDynamics>,
+) {
+    let robot = &scenario.robot;
+    let m = ffsr::planner::plan_metrics(robot, plan, dynamics);
+    let violations = ffsr::planner::limit_violations(robot, plan, dynamics);
+    let Some(map) = summary.as_object_mut() else { return };
+    map.insert("max_excursion".into(), excursion_json(&m.max_excursion));
+    let (lo, hi) = m.base_attitude_range;
+    map.insert("base_attitude_range_deg".into(), json!([lo.to_degrees(), hi.to_degrees()]));
+    map.insert("max_base_rate_deg_s".into(), json!(m.max_base_rate.to_degrees()));
+    map.insert(
+        "limit_violations".into(),
+        Value::Array(violations.iter().map(violation_json).collect()),
+    );
+    if let Some(Value::Array(list)) = map.get_mut("reconfigurations") {
+        for (r, e) in list.iter_mut().zip(&m.reconfiguration_excursions) {
+            if let Some(r) = r.as_object_mut() {
+                r.insert("max_excursion".into(), excursion_json(e));
+            }
+        }
+    }
+    if let Some(Value::Object(settings)) = map.get_mut("settings") {
+        settings.insert("limits".into(), limits_json(scenario));
+    }
+}
+
 /// The human-readable summary.
 pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -> String {
     let mut out = String::new();
@@ -448,6 +529,15 @@ pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -
                 r.kappa_after,
                 r.loop_closure_error
             );
+        }
+    }
+    let violations = ffsr::planner::limit_violations(&scenario.robot, plan, None);
+    if violations.is_empty() {
+        let _ = writeln!(out, "every declared limit held");
+    } else {
+        let _ = writeln!(out, "declared limits not kept: {}", violations.len());
+        for v in &violations {
+            let _ = writeln!(out, "  {v}");
         }
     }
     let _ = writeln!(out, "wrote {} files to {}", output_files(plan).len(), dir.display());

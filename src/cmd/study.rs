@@ -169,7 +169,7 @@ pub fn case_toml(seed: u64, case: &Case) -> String {
 }
 
 /// The columns of `cases.csv`.
-pub const CSV_COLUMNS: [&str; 16] = [
+pub const CSV_COLUMNS: [&str; 17] = [
     "case",
     "method",
     "completed",
@@ -186,6 +186,7 @@ pub const CSV_COLUMNS: [&str; 16] = [
     "aim",
     "shape",
     "path_duration",
+    "limit_violations",
 ];
 
 /// A CSV field: quoted (with doubled quotes) when it holds a comma, quote or line break.
@@ -222,6 +223,7 @@ pub fn cases_csv(results: &[CaseResult]) -> String {
                 r.case.aim().name().to_string(),
                 r.case.shape().to_string(),
                 f(r.case.path().duration()),
+                m.limit_violations.to_string(),
             ];
             out.push_str(&cells.join(","));
             out.push('\n');

@@ -79,7 +79,11 @@ impl JointRange {
     }
     /// How far `angle` lies outside the range, rad (0 inside; `∞` for NaN).
     pub fn overshoot(&self, angle: f64) -> f64 {
-        if angle.is_nan() { f64::INFINITY } else { (self.min - angle).max(angle - self.max).max(0.0) }
+        if angle.is_nan() {
+            f64::INFINITY
+        } else {
+            (self.min - angle).max(angle - self.max).max(0.0)
+        }
     }
     /// The range end nearest to `angle` (the one an outside angle has crossed).
     pub fn nearest_end(&self, angle: f64) -> f64 {
@@ -322,7 +326,11 @@ impl Robot {
     }
     /// Errors unless every joint of `state` is inside its range; the message names
     /// `{what}[j]` (e.g. `initial.joints_deg[2]`) and the robot field.
-    pub fn check_joint_ranges(&self, state: &crate::kinematics::State, what: &str) -> Result<(), Error> {
+    pub fn check_joint_ranges(
+        &self,
+        state: &crate::kinematics::State,
+        what: &str,
+    ) -> Result<(), Error> {
         match self.joint_range_exit(&state.joints) {
             None => Ok(()),
             Some((i, q, r)) => Err(Error::InvalidParameter {

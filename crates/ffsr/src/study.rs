@@ -437,10 +437,13 @@ pub struct Metrics {
     pub added_time: f64,
     pub total_time: f64,
     pub max_joint_rate: f64,
+    /// Number of declared limits the plan does not keep
+    /// ([`crate::planner::limit_violations`]; 0 when every one held).
+    pub limit_violations: usize,
 }
 
 impl Metrics {
-    pub fn of(plan: &Plan) -> Metrics {
+    pub fn of(robot: &Robot, plan: &Plan) -> Metrics {
         let e = plan.max_tracking_error();
         let min_kappa = plan.min_tracking_kappa();
         Metrics {
@@ -452,6 +455,7 @@ impl Metrics {
             added_time: plan.total_time() - plan.path_time(),
             total_time: plan.total_time(),
             max_joint_rate: plan.max_joint_rate(),
+            limit_violations: crate::planner::limit_violations(robot, plan, None).len(),
         }
     }
 }
@@ -491,7 +495,7 @@ pub fn run_case(case: &Case, method: &str) -> Result<Outcome, Error> {
         method: scenario.method.name(),
         completed: plan.completed,
         stop: plan.stop.clone(),
-        metrics: Metrics::of(&plan),
+        metrics: Metrics::of(&scenario.robot, &plan),
     })
 }
 

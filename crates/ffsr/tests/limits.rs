@@ -80,9 +80,10 @@ fn paper_qsm_keeps_the_rate_limit_and_measures_its_swings() {
     // The numbers: up to 5.4 m and 50°.
     assert!((5.0..6.0).contains(&m.max_excursion.position), "{:?}", m.max_excursion);
     let (lo, hi) = m.base_attitude_range;
-    let (blo, bhi) = plan.records.iter().fold((f64::MAX, f64::MIN), |(a, b), r| {
-        (a.min(r.base_attitude), b.max(r.base_attitude))
-    });
+    let (blo, bhi) = plan
+        .records
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), r| (a.min(r.base_attitude), b.max(r.base_attitude)));
     assert_eq!((lo, hi), (blo, bhi));
     let d = plan_dynamics(&s.robot, &plan).unwrap();
     assert_eq!(m.max_joint_accel, Some(d.max_joint_accel()));
@@ -204,8 +205,8 @@ fn fiber_targets_lie_inside_the_ranges() {
     // excludes it; every listed target is inside (with the margin) and at the same pose.
     let k1 = State::new(deg(-9.862), vec![deg(-9.720), deg(34.586), deg(-10.167)]);
     let free = Robot::paper();
-    let best = best_attitude(&free, &free.pose(&k1), Some(&k1), &MaxKappaOptions::default())
-        .unwrap();
+    let best =
+        best_attitude(&free, &free.pose(&k1), Some(&k1), &MaxKappaOptions::default()).unwrap();
     assert!(best.state.joints[0] < deg(-60.0), "{:?}", best.state);
     let robot = Robot::paper()
         .with_joint_ranges(vec![Some(JointRange { min: deg(-60.0), max: deg(60.0) }), None, None])

@@ -910,14 +910,8 @@ pub fn plan(
             // the same pose inside the ranges), unless it just did; the others stop.
             let just_reconfigured = records.last().map(|r| r.phase) == Some(Phase::Reconfigure);
             if !matches!(method, Method::Qsm { .. }) || just_reconfigured {
-                plan.stop = Some(Stop::JointRange {
-                    t,
-                    tau,
-                    joint,
-                    angle,
-                    min: range.min,
-                    max: range.max,
-                });
+                plan.stop =
+                    Some(Stop::JointRange { t, tau, joint, angle, min: range.min, max: range.max });
                 break;
             }
             pending = Some(Trigger::JointRange);

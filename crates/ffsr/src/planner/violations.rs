@@ -174,7 +174,10 @@ impl Excursion {
         Excursion { position: r.error[1].hypot(r.error[2]), attitude: r.error[0].abs() }
     }
     fn max(self, o: Excursion) -> Excursion {
-        Excursion { position: self.position.max(o.position), attitude: self.attitude.max(o.attitude) }
+        Excursion {
+            position: self.position.max(o.position),
+            attitude: self.attitude.max(o.attitude),
+        }
     }
 }
 
@@ -261,7 +264,14 @@ impl Worst {
     }
 
     /// Counts `value` (a magnitude) against `bound` at record `r`.
-    fn check(&mut self, value: f64, bound: f64, r: &Record, joint: Option<usize>, rc: Option<usize>) {
+    fn check(
+        &mut self,
+        value: f64,
+        bound: f64,
+        r: &Record,
+        joint: Option<usize>,
+        rc: Option<usize>,
+    ) {
         // NaN counts as over the bound: an undefined motion keeps no limit.
         if value <= bound * (1.0 + LIMIT_TOLERANCE) {
             return;
@@ -451,7 +461,12 @@ mod tests {
             stop: None,
             reconfigurations: Vec::new(),
             threshold: None,
-            options: PlanOptions { step: 0.1, max_joint_rate: rate, limits, ..PlanOptions::default() },
+            options: PlanOptions {
+                step: 0.1,
+                max_joint_rate: rate,
+                limits,
+                ..PlanOptions::default()
+            },
         }
     }
 
@@ -528,7 +543,13 @@ mod tests {
         assert!((m.max_joint_accel.unwrap() - 3.0).abs() < 1e-12);
         assert_eq!(m.max_base_rate, 0.7);
         // A limit above the chord holds.
-        let p = Plan { options: PlanOptions { limits: Limits { joint_accel: Some(3.1), ..limits }, ..p.options }, ..p };
+        let p = Plan {
+            options: PlanOptions {
+                limits: Limits { joint_accel: Some(3.1), ..limits },
+                ..p.options
+            },
+            ..p
+        };
         assert_eq!(limit_violations(&Robot::paper(), &p, None).len(), 1);
     }
 
@@ -563,7 +584,8 @@ mod tests {
         // Records 1..=3 are a reconfiguration from t = 0.1 to 0.3; the end-effector leaves the
         // held trigger pose by (3, 4) m and 0.2 rad at t = 0.2. A tracking record far off the
         // path (record 4) is a tracking error, not an excursion.
-        let mut recs: Vec<Record> = (0..5).map(|k| rec(0.1 * k as f64, [0.0; 3], [0.0; 3])).collect();
+        let mut recs: Vec<Record> =
+            (0..5).map(|k| rec(0.1 * k as f64, [0.0; 3], [0.0; 3])).collect();
         for r in &mut recs[1..=3] {
             r.phase = Phase::Reconfigure;
         }

@@ -97,6 +97,7 @@ fn summaries_count_classes_and_completed_cases() {
         added_time: added,
         total_time: 10.0 + added,
         max_joint_rate: 0.5,
+        limit_violations: 0,
     };
     let done =
         |added| Outcome { method: "qsm", completed: true, stop: None, metrics: metrics(added) };
