@@ -94,3 +94,30 @@ fn a_failed_method_is_a_failed_row_not_a_lost_report() {
             .unwrap();
     assert_eq!(s["stop_class"], "no_escape");
 }
+
+#[test]
+fn a_plan_over_a_declared_limit_is_never_a_plain_yes() {
+    // DLS peaks at ≈ 21 °/s on the paper path: over a 15 °/s limit it completes, but the table
+    // shows a warning and names the limit.
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("s.toml");
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper.toml"))
+        .unwrap()
+        .replace("max_joint_rate_deg_s = 50.0", "max_joint_rate_deg_s = 15.0");
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.path().join("out");
+    let r = demo(&["--scenario", scenario.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("dls/summary.json")).unwrap()).unwrap();
+    assert_eq!(s["completed"], true);
+    assert_eq!(s["limit_violations"][0]["limit"], "joint_rate");
+    let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let row = page.split("data-method=\"dls\"").nth(1).unwrap();
+    let row = &row[..row.find("</tr>").unwrap()];
+    assert!(row.contains("<td class=\"warn\">yes (limits)</td>"), "{row}");
+    assert!(!row.contains("<td class=\"yes\">"), "{row}");
+    assert!(row.contains("joint_rate of joint"), "{row}");
+    let text = String::from_utf8(r.stdout).unwrap();
+    assert!(text.lines().any(|l| l.starts_with("dls") && l.contains("yes (limits)")), "{text}");
+}

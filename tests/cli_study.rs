@@ -143,6 +143,17 @@ fn summary_counts_and_avoidance_fraction() {
 }
 
 #[test]
+fn limit_violations_column_counts_the_rate_limit() {
+    // Study cases declare only the 50 °/s joint-rate limit (no other limit, no joint ranges):
+    // a row has one violation exactly when its largest joint rate is above it.
+    let (dir, _) = study();
+    for r in rows(dir) {
+        let over = num(&r, "max_joint_rate_deg_s") > 50.0 * (1.0 + 1e-9);
+        assert_eq!(r["limit_violations"], if over { "1" } else { "0" }, "{r:?}");
+    }
+}
+
+#[test]
 fn qsm_has_no_solver_failures() {
     let (dir, s) = study();
     let failures: Vec<String> = rows(dir)
