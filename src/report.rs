@@ -319,6 +319,12 @@ fn comparison_section(h: &mut String, report: &Report) {
         report.kappa0
     );
     for m in &report.methods {
+        let excursion = format!("{}, {}", num(m.max_excursion[0], 2), num(m.max_excursion[1], 1));
+        let base = format!(
+            "{} … {}",
+            num(m.base_attitude_range_deg[0], 1),
+            num(m.base_attitude_range_deg[1], 1)
+        );
         let _ = write!(
             h,
             "<tr class=\"method\" data-method=\"{}\"><td><b>{}</b></td><td class=\"{}\">{}</td><td>{}</td><td>{}</td>\
@@ -338,12 +344,8 @@ fn comparison_section(h: &mut String, report: &Report) {
             num(m.added_time, 2),
             m.max_joint_accel_deg_s2.map_or("–".into(), sci),
             m.max_joint_torque_nm.map_or("–".into(), sci),
-            format!("{}, {}", num(m.max_excursion[0], 2), num(m.max_excursion[1], 1)),
-            format!(
-                "{} … {}",
-                num(m.base_attitude_range_deg[0], 1),
-                num(m.base_attitude_range_deg[1], 1)
-            ),
+            excursion,
+            base,
             num(m.max_base_rate_deg_s, 1),
             if m.limit_violations.is_empty() {
                 "all held".to_string()
