@@ -233,10 +233,16 @@ fn robot_rows(robot: &Robot) -> Vec<(String, String)> {
         ),
     ];
     for (j, l) in robot.links().iter().enumerate() {
+        let range = match robot.joint_ranges()[j] {
+            Some(r) => {
+                format!(", θ{} ∈ [{:.1}°, {:.1}°]", j + 1, r.min.to_degrees(), r.max.to_degrees())
+            }
+            None => String::new(),
+        };
         rows.push((
             format!("link B{}", j + 1),
             format!(
-                "m = {} kg, I = {:.3} kg m², L = {} m, CoM at {}·L",
+                "m = {} kg, I = {:.3} kg m², L = {} m, CoM at {}·L{range}",
                 l.mass, l.inertia, l.length, l.com
             ),
         ));
