@@ -225,3 +225,53 @@ fn fiber_targets_lie_inside_the_ranges() {
     let all = fiber_targets(&free, &k1, 0.06, 6, &MaxKappaOptions::default()).unwrap();
     assert_eq!(all[0], best);
 }
+
+/// The small servicer of issue 8 (150 kg base, 4.8 m arm); its unconstrained first
+/// reconfiguration on the paper path swings θ1 to 236°, through the base.
+fn servicer(range: Option<JointRange>) -> Robot {
+    use ffsr::{Base, Link};
+    Robot::new(
+        Some("smallsat-150".into()),
+        Base { mass: 150.0, inertia: 25.0, joint_offset: 0.5 },
+        vec![
+            Link { mass: 20.0, inertia: 6.6667, length: 2.0, com: 0.5 },
+            Link { mass: 15.0, inertia: 4.05, length: 1.8, com: 0.5 },
+            Link { mass: 10.0, inertia: 0.8333, length: 1.0, com: 0.5 },
+        ],
+    )
+    .unwrap()
+    .with_joint_ranges(vec![range, None, None])
+    .unwrap()
+}
+
+#[test]
+fn a_range_no_path_keeps_is_a_limit_stop_not_a_solver_failure() {
+    use ffsr::path::{DesiredPath, Trapezoid};
+    use ffsr::planner::{Method, PlanOptions, plan};
+    let initial = State::new(0.0, vec![deg(80.0), deg(60.0), deg(-60.0)]);
+    let run = |robot: &Robot| {
+        let tr = |rate, ramp| Trapezoid { rate, ramp, duration: 15.0 };
+        let path = DesiredPath::trapezoid(
+            robot.pose(&initial),
+            [tr(deg(-0.07), 0.35), tr(-0.05, 0.25), tr(0.04, 0.2)],
+        )
+        .unwrap();
+        plan(robot, &initial, &path, &Method::paper("qsm").unwrap(), &PlanOptions::default())
+            .unwrap()
+    };
+    let free = run(&servicer(None));
+    assert!(free.completed);
+    let peak = free.records.iter().map(|r| r.joints[0]).fold(f64::MIN, f64::max);
+    assert!(peak > deg(180.0), "{}", peak.to_degrees());
+    let robot = servicer(Some(JointRange { min: deg(-150.0), max: deg(150.0) }));
+    let p = run(&robot);
+    assert!(inside(&robot, &p));
+    if p.completed {
+        assert!(limit_violations(&robot, &p, None).is_empty());
+    } else {
+        // Today every Basis-Algorithm path of the first trigger swings θ1 past 150°.
+        assert_eq!(p.stop_class(), Some(StopClass::Limit), "{:?}", p.stop_reason());
+        assert!(matches!(p.stop, Some(Stop::JointRangePath { targets, .. }) if targets >= 1));
+        assert!(p.stop_reason().unwrap().contains("link[1].angle_range_deg"));
+    }
+}

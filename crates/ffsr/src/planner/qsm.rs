@@ -81,16 +81,30 @@ pub(super) fn reconfigure(
             .collect()
     };
     let mut failure = None;
+    // Whether some target failed for another reason than a path leaving a joint range.
+    let mut solver_failed = false;
+    let count = targets.len();
     for (i, target) in targets.into_iter().enumerate() {
         match attempt(robot, options, records, t, tau, &at, &target.state, &ro) {
             Ok((rec, closure)) => {
                 return Ok(report(records, t, tau, trigger, &at, rec, closure, i));
             }
-            Err(Attempt::Failed(e)) => failure = Some(e),
+            Err(Attempt::Failed(e)) => {
+                solver_failed = true;
+                failure = Some(e);
+            }
+            Err(Attempt::OutOfRange(e)) => failure = Some(e),
             Err(Attempt::Stop(stop)) => return Err(stop),
         }
     }
-    Err(solver(failure.expect("at least the max-κ target was tried")))
+    let cause = failure.expect("at least the max-κ target was tried");
+    if solver_failed {
+        Err(solver(cause))
+    } else {
+        // Every path was planned and closed its loop, but left a joint range: a limit of
+        // this robot at this pose, not a solver defect.
+        Err(Stop::JointRangePath { t, tau, targets: count, cause })
+    }
 }
 
 /// Share of the gap `κ* − κ0` a fallback target must keep above `κ0` (so tracking does not
@@ -99,9 +113,11 @@ const TARGET_MARGIN: f64 = 0.5;
 /// Most targets tried per trigger (the max-κ one included).
 const MAX_TARGETS: usize = 6;
 
-/// Why an [`attempt`] failed: the solver (another target may do) or a stop of the plan.
+/// Why an [`attempt`] failed: the solver or a path leaving a joint range (another target may
+/// do), or a stop of the plan.
 enum Attempt {
     Failed(Error),
+    OutOfRange(Error),
     Stop(Stop),
 }
 
@@ -164,7 +180,7 @@ fn attempt(
         if let Some((joint, angle, _)) = robot.joint_range_exit(j) {
             // A path that leaves a joint range is no reconfiguration: try the next target.
             restore(records);
-            return Err(Attempt::Failed(Error::InvalidArgument {
+            return Err(Attempt::OutOfRange(Error::InvalidArgument {
                 what: format!(
                     "the reconfiguration path leaves link[{}].angle_range_deg (θ{} = {:.3}° at \
                      t = {:.3} s of the reconfiguration)",

@@ -94,6 +94,9 @@ pub enum Stop {
     /// At a trigger no configuration of the end-effector pose inside the joint ranges has `κ`
     /// well above κ0 (`best_kappa` is the largest κ of the pose, ranges ignored).
     NoTargetInRanges { t: f64, tau: f64, best_kappa: f64, threshold: f64 },
+    /// Every one of the `targets` reconfiguration paths tried at this trigger leaves a joint
+    /// range (`cause`: the last one's).
+    JointRangePath { t: f64, tau: f64, targets: usize, cause: Error },
     /// A reconfiguration is needed again after `count` = `max_reconfigurations`.
     ReconfigurationLimit { t: f64, kappa: f64, threshold: f64, count: usize },
     /// The next reconfiguration would take the plan past its record budget.
@@ -114,7 +117,8 @@ impl Stop {
             Stop::JointRateLimit { .. }
             | Stop::RecordBudget { .. }
             | Stop::JointRange { .. }
-            | Stop::NoTargetInRanges { .. } => StopClass::Limit,
+            | Stop::NoTargetInRanges { .. }
+            | Stop::JointRangePath { .. } => StopClass::Limit,
             Stop::ReconfigurationLimit { .. } => StopClass::ReconfigurationLimit,
             Stop::Solver { .. } => StopClass::Solver,
         }
@@ -189,6 +193,11 @@ impl fmt::Display for Stop {
                 "no reconfiguration target at t = {t:.3} s (τ = {tau:.3} s): no configuration of \
                  the end-effector pose inside the joint ranges has κ well above κ0 = {threshold} \
                  (the largest κ of the pose, ranges ignored, is {best_kappa:.6})"
+            ),
+            Stop::JointRangePath { t, tau, targets, cause } => write!(
+                f,
+                "no reconfiguration inside the joint ranges at t = {t:.3} s (τ = {tau:.3} s): \
+                 the paths to all {targets} targets of the pose leave a range (last: {cause})"
             ),
             Stop::ReconfigurationLimit { t, kappa, threshold, count } => write!(
                 f,
