@@ -165,3 +165,17 @@ fn bad_ranges_and_initial_states_exit_2_naming_the_field() {
         assert!(e.contains(want), "{e}");
     }
 }
+
+#[test]
+fn the_joint_range_example_completes_by_joint_range_reconfigurations() {
+    let dir = tempfile::tempdir().unwrap();
+    let example = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper-joint-range.toml");
+    let sum = plan(example, &dir.path().join("o"));
+    assert_eq!(sum["completed"], true);
+    let rc = sum["reconfigurations"].as_array().unwrap();
+    assert!(!rc.is_empty() && rc.iter().all(|r| r["trigger"] == "joint_range"), "{rc:?}");
+    assert_eq!(sum["limit_violations"], serde_json::json!([]));
+    assert!(
+        column(&dir.path().join("o"), "theta1_deg").iter().all(|t| (-120.0..=-20.0).contains(t))
+    );
+}
