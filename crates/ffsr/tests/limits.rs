@@ -275,3 +275,48 @@ fn a_range_no_path_keeps_is_a_limit_stop_not_a_solver_failure() {
         assert!(p.stop_reason().unwrap().contains("link[1].angle_range_deg"));
     }
 }
+
+mod ranges_hold {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A range around the paper's initial joint angle `q0` (degrees): `q0 − below … q0 + above`,
+    /// or none.
+    fn range(q0: f64) -> impl Strategy<Value = Option<JointRange>> {
+        prop_oneof![
+            1 => Just(None),
+            3 => (3.0..90.0f64, 3.0..90.0f64).prop_map(move |(a, b)| Some(JointRange {
+                min: deg(q0 - a),
+                max: deg(q0 + b),
+            })),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+        /// Whatever the ranges, no method's plan ever leaves them: qsm reconfigures (or stops
+        /// with a limit), none and dls stop before the step that would leave.
+        #[test]
+        fn no_plan_leaves_its_ranges(r1 in range(-35.0), r2 in range(27.0), r3 in range(-5.0)) {
+            let robot = Robot::paper().with_joint_ranges(vec![r1, r2, r3]).unwrap();
+            for method in ["none", "dls", "qsm"] {
+                let mut s = Scenario::paper(method).unwrap();
+                s.robot = robot.clone();
+                let plan = s.run().unwrap();
+                prop_assert!(inside(&robot, &plan), "{method} left a range");
+                let v = limit_violations(&robot, &plan, None);
+                prop_assert!(v.iter().all(|v| v.limit != LimitKind::JointRange), "{v:?}");
+                if let Some(Stop::JointRange { joint, angle, .. }) = plan.stop {
+                    // The step it refused does leave the range.
+                    let r = robot.joint_ranges()[joint].unwrap();
+                    prop_assert!(!r.contains(angle));
+                    prop_assert_eq!(plan.stop_class(), Some(StopClass::Limit));
+                }
+                for rc in &plan.reconfigurations {
+                    prop_assert!(within_joint_ranges(&robot, &rc.end), "{:?}", rc.end);
+                }
+            }
+        }
+    }
+}
