@@ -385,6 +385,8 @@ pub struct ReconfigReport {
     pub harmonics: usize,
     /// Which target of the pose's fiber was reached: 0 = the max-κ configuration, `i > 0` =
     /// the `i`-th fallback of [`crate::max_kappa::fiber_targets`] (the ones before failed).
+    /// With joint ranges the list is the range-filtered fiber targets (0 = the max-κ
+    /// configuration only when it lies inside the ranges).
     pub target_rank: usize,
 }
 

@@ -4,6 +4,11 @@
 //! amplitude, unwrapped towards the current state), move there with a Basis-Algorithm
 //! reconfiguration ([`crate::reconfigure::plan_reconfiguration`], time-scaled to the joint-rate
 //! limit), check that the end-effector came back to where it left the path, resume.
+//!
+//! With joint ranges ([`crate::model::Robot::joint_ranges`]) every target lies inside them
+//! ([`crate::max_kappa::within_joint_ranges`]) and a sampled path that leaves a range is
+//! rejected for the next target; a `joint_range` trigger (the next tracking step would leave a
+//! range) runs the same step.
 
 use super::{Method, Phase, PlanOptions, ReconfigReport, Record, Stop, Trigger};
 use crate::error::Error;
