@@ -4,6 +4,11 @@
 //! amplitude, unwrapped towards the current state), move there with a Basis-Algorithm
 //! reconfiguration ([`crate::reconfigure::plan_reconfiguration`], time-scaled to the joint-rate
 //! limit), check that the end-effector came back to where it left the path, resume.
+//!
+//! With joint ranges ([`crate::model::Robot::joint_ranges`]) every target lies inside them
+//! ([`crate::max_kappa::within_joint_ranges`]) and a sampled path that leaves a range is
+//! rejected for the next target; a `joint_range` trigger (the next tracking step would leave a
+//! range) runs the same step.
 
 use super::{Method, Phase, PlanOptions, ReconfigReport, Record, Stop, Trigger};
 use crate::error::Error;
@@ -65,31 +70,57 @@ pub(super) fn reconfigure(
     // The max-κ configuration first (the paper's choice); when it cannot be reached, other
     // configurations of the same pose with κ well above κ0, nearest first.
     let min_kappa = threshold + TARGET_MARGIN * (best.kappa - threshold);
-    let targets: Vec<_> = std::iter::once(best.clone())
-        .chain(
-            fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk)
-                .map_err(solver)?
-                .into_iter()
-                .skip(1),
-        )
-        .collect();
+    // With joint ranges every target must lie inside them: the fiber's list is filtered
+    // (it starts with the max-κ configuration when that one is inside).
+    let targets: Vec<_> = if robot.has_joint_ranges() {
+        let targets = fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk).map_err(solver)?;
+        if targets.is_empty() {
+            return Err(Stop::NoTargetInRanges { t, tau, best_kappa: best.kappa, threshold });
+        }
+        targets
+    } else {
+        std::iter::once(best.clone())
+            .chain(
+                fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk)
+                    .map_err(solver)?
+                    .into_iter()
+                    .skip(1),
+            )
+            .collect()
+    };
+    let mut failure = None;
+    // Whether some target failed for another reason than a path leaving a joint range.
+    let mut solver_failed = false;
+    let count = targets.len();
     // Two passes: every target first with a small share of the work budget (a hard max-κ
     // target must not spend seconds before an easy fallback is tried), then each again with
     // the whole budget — so whatever one full attempt per target finds is still found.
-    let mut failure = None;
     for budget in [ro.work_budget / QUICK_PASS_SHARE, ro.work_budget] {
         let ro = ReconfigOptions { work_budget: budget, ..ro };
+        // The stop is classified by the full-budget pass alone.
+        solver_failed = false;
         for (i, target) in targets.iter().enumerate() {
             match attempt(robot, options, records, t, tau, &at, &target.state, &ro) {
                 Ok((rec, duration, closure)) => {
                     return Ok(report(records, t, tau, trigger, &at, rec, duration, closure, i));
                 }
-                Err(Attempt::Failed(e)) => failure = Some(e),
+                Err(Attempt::Failed(e)) => {
+                    solver_failed = true;
+                    failure = Some(e);
+                }
+                Err(Attempt::OutOfRange(e)) => failure = Some(e),
                 Err(Attempt::Stop(stop)) => return Err(stop),
             }
         }
     }
-    Err(solver(failure.expect("at least the max-κ target was tried")))
+    let cause = failure.expect("at least the max-κ target was tried");
+    if solver_failed {
+        Err(solver(cause))
+    } else {
+        // Every path was planned and closed its loop, but left a joint range: a limit of
+        // this robot at this pose, not a solver defect.
+        Err(Stop::JointRangePath { t, tau, targets: count, cause })
+    }
 }
 
 /// Share of the gap `κ* − κ0` a fallback target must keep above `κ0` (so tracking does not
@@ -101,9 +132,11 @@ const MAX_TARGETS: usize = 6;
 /// (≈ 0.1–0.2 s; the paper's reconfigurations need < 1 % of it).
 const QUICK_PASS_SHARE: usize = 8;
 
-/// Why an [`attempt`] failed: the solver (another target may do) or a stop of the plan.
+/// Why an [`attempt`] failed: the solver or a path leaving a joint range (another target may
+/// do), or a stop of the plan.
 enum Attempt {
     Failed(Error),
+    OutOfRange(Error),
     Stop(Stop),
 }
 
@@ -173,6 +206,20 @@ fn attempt(
         }
         let pose = robot.vm_pose(&s.state);
         let j = &s.state.joints;
+        if let Some((joint, angle, _)) = robot.joint_range_exit(j) {
+            // A path that leaves a joint range is no reconfiguration: try the next target.
+            restore(records);
+            return Err(Attempt::OutOfRange(Error::InvalidArgument {
+                what: format!(
+                    "the reconfiguration path leaves link[{}].angle_range_deg (θ{} = {:.3}° at \
+                     t = {:.3} s of the reconfiguration)",
+                    joint + 1,
+                    joint + 1,
+                    angle.to_degrees(),
+                    s.t
+                ),
+            }));
+        }
         let kappa = match robot.kappa(&s.state) {
             Ok(k) => k,
             Err(e) => {
