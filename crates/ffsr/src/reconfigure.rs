@@ -729,9 +729,13 @@ fn constraint(
         for i in 0..n {
             dfd[i] = (0..n).map(|m| df[m + 1][i + 1] * d[m]).sum();
         }
+        // The basis at this node once, by recurrence (the gradient needs every harmonic).
+        let (mut sin, mut cos) = ([0.0; MAX_HARMONICS], [0.0; MAX_HARMONICS]);
+        let stacked = harmonics.min(MAX_HARMONICS);
+        harmonics_at(s, stacked, &mut sin, &mut cos);
         for k in 1..=harmonics {
             let kp = k as f64 * PI;
-            let (sk, ck) = (kp * s).sin_cos();
+            let (sk, ck) = if k <= stacked { (sin[k - 1], cos[k - 1]) } else { (kp * s).sin_cos() };
             for i in 0..n {
                 grad[(k - 1) * n + i] += w * (sk * dfd[i] + field[i + 1] * kp * ck);
             }
