@@ -1,70 +1,11 @@
 //! The robot file (TOML) and the built-in presets.
 
 use anyhow::{Context, Result, bail};
-use ffsr::{Base, Link, Robot};
-use serde::Deserialize;
+use ffsr::Robot;
 use std::path::Path;
 
-/// The robot file, exactly as documented in the README; unknown keys are errors.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RobotFile {
-    pub name: Option<String>,
-    pub base: BaseFile,
-    #[serde(default)]
-    pub link: Vec<LinkFile>,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BaseFile {
-    pub mass: f64,
-    pub inertia: f64,
-    pub joint_offset: f64,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LinkFile {
-    pub mass: f64,
-    pub inertia: f64,
-    pub length: f64,
-    pub com: f64,
-    /// Optional range of the joint angle θ_j, `[min, max]` in degrees.
-    #[serde(default)]
-    pub angle_range_deg: Option<[f64; 2]>,
-}
-
-impl RobotFile {
-    /// Validates the parameters (messages name the field, e.g. `link[2].mass`).
-    pub fn into_robot(self) -> Result<Robot> {
-        let base = Base {
-            mass: self.base.mass,
-            inertia: self.base.inertia,
-            joint_offset: self.base.joint_offset,
-        };
-        let links = self
-            .link
-            .iter()
-            .map(|l| Link { mass: l.mass, inertia: l.inertia, length: l.length, com: l.com })
-            .collect();
-        let ranges: Vec<_> = self
-            .link
-            .iter()
-            .map(|l| {
-                l.angle_range_deg.map(|[a, b]| ffsr::model::JointRange {
-                    min: a.to_radians(),
-                    max: b.to_radians(),
-                })
-            })
-            .collect();
-        let robot = Robot::new(self.name, base, links)?;
-        if ranges.iter().any(Option::is_some) {
-            return Ok(robot.with_joint_ranges(ranges)?);
-        }
-        Ok(robot)
-    }
-}
+/// The robot file, exactly as documented in the README (the library's reader, feature `serde`).
+pub use ffsr::robot_file::RobotFile;
 
 /// Names of the built-in robots.
 pub const PRESETS: &[&str] = &["paper"];
@@ -79,9 +20,7 @@ pub fn preset(name: &str) -> Option<Robot> {
 
 /// Parses a robot from TOML text; `origin` names the source in messages.
 pub fn parse_robot(text: &str, origin: &str) -> Result<Robot> {
-    let file: RobotFile =
-        toml::from_str(text).with_context(|| format!("invalid robot file {origin}"))?;
-    file.into_robot().with_context(|| format!("invalid robot file {origin}"))
+    Robot::from_toml_str(text).with_context(|| format!("invalid robot file {origin}"))
 }
 
 /// Largest robot or scenario file read, bytes (1 MiB: the paper's files are under 2 KiB; the

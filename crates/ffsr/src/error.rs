@@ -47,6 +47,12 @@ pub enum Error {
         /// What did not converge or was not found, with the residual when known.
         what: String,
     },
+    /// Text that is not a valid input file (TOML syntax, a missing or unknown key, a wrong
+    /// type); values that parse are checked by the model's own validation instead.
+    Parse {
+        /// The parser's message, with the line and key when it knows them.
+        message: String,
+    },
     /// Any other invalid argument.
     InvalidArgument {
         /// The whole message: the argument, its valid range and the value given.
@@ -69,6 +75,7 @@ impl fmt::Display for Error {
             Error::Unreachable { reason } => write!(f, "unreachable: {reason}"),
             Error::Singular { reason } => write!(f, "singular configuration: {reason}"),
             Error::NoConvergence { what } => write!(f, "no convergence: {what}"),
+            Error::Parse { message } => write!(f, "{message}"),
             Error::InvalidArgument { what } => write!(f, "{what}"),
         }
     }

@@ -42,6 +42,8 @@ pub mod path;
 pub mod planner;
 mod quadrature;
 pub mod reconfigure;
+#[cfg(feature = "serde")]
+pub mod robot_file;
 pub mod singularity;
 pub mod spatial;
 pub mod study;
