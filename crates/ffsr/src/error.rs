@@ -47,6 +47,15 @@ pub enum Error {
         /// What did not converge or was not found, with the residual when known.
         what: String,
     },
+    /// A planned reconfiguration path leaves a joint's range (`link[joint+1].angle_range_deg`).
+    LeavesJointRange {
+        /// The joint, 0-based.
+        joint: usize,
+        /// Its angle where the path leaves the range, rad.
+        angle: f64,
+        /// Time into the reconfiguration, s.
+        t: f64,
+    },
     /// Text that is not a valid input file (TOML syntax, a missing or unknown key, a wrong
     /// type); values that parse are checked by the model's own validation instead.
     Parse {
@@ -75,6 +84,14 @@ impl fmt::Display for Error {
             Error::Unreachable { reason } => write!(f, "unreachable: {reason}"),
             Error::Singular { reason } => write!(f, "singular configuration: {reason}"),
             Error::NoConvergence { what } => write!(f, "no convergence: {what}"),
+            Error::LeavesJointRange { joint, angle, t } => write!(
+                f,
+                "the reconfiguration path leaves link[{}].angle_range_deg (θ{} = {:.3}° at t = \
+                 {t:.3} s of the reconfiguration)",
+                joint + 1,
+                joint + 1,
+                angle.to_degrees()
+            ),
             Error::Parse { message } => write!(f, "{message}"),
             Error::InvalidArgument { what } => write!(f, "{what}"),
         }

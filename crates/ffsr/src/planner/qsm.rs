@@ -209,16 +209,7 @@ fn attempt(
         if let Some((joint, angle, _)) = robot.joint_range_exit(j) {
             // A path that leaves a joint range is no reconfiguration: try the next target.
             restore(records);
-            return Err(Attempt::OutOfRange(Error::InvalidArgument {
-                what: format!(
-                    "the reconfiguration path leaves link[{}].angle_range_deg (θ{} = {:.3}° at \
-                     t = {:.3} s of the reconfiguration)",
-                    joint + 1,
-                    joint + 1,
-                    angle.to_degrees(),
-                    s.t
-                ),
-            }));
+            return Err(Attempt::OutOfRange(Error::LeavesJointRange { joint, angle, t: s.t }));
         }
         let kappa = match robot.kappa(&s.state) {
             Ok(k) => k,

@@ -217,3 +217,31 @@ impl fmt::Display for Stop {
         }
     }
 }
+
+/// A stop is an error a caller may propagate with `?`; the solver's own error, when there is
+/// one, is its [`source`](std::error::Error::source).
+impl std::error::Error for Stop {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Stop::Solver { cause, .. } | Stop::JointRangePath { cause, .. } => Some(cause),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod error_tests {
+    use super::*;
+    use std::error::Error as _;
+
+    #[test]
+    fn a_solver_stop_carries_its_cause_as_source() {
+        let cause = Error::NoConvergence { what: "residual 1e-3 rad".into() };
+        let stop = Stop::Solver { t: 1.0, tau: 1.0, cause: cause.clone() };
+        let source = stop.source().expect("a solver stop has a source");
+        assert_eq!(source.to_string(), cause.to_string());
+        assert!(stop.to_string().ends_with(&cause.to_string()), "{stop}");
+        let stop = Stop::Workspace { tau: 2.0, pose: crate::Pose::new(0.0, 1.0, 2.0) };
+        assert!(stop.source().is_none());
+    }
+}
