@@ -287,11 +287,7 @@ fn parse_limits(l: &LimitsFile, dof: usize) -> Result<Limits> {
 
 /// `rk4` or `euler`.
 pub fn parse_integrator(name: &str) -> Result<Integrator> {
-    match name {
-        "rk4" => Ok(Integrator::Rk4),
-        "euler" => Ok(Integrator::Euler),
-        other => bail!("unknown integrator '{other}' (expected rk4 or euler)"),
-    }
+    Ok(name.parse()?)
 }
 
 fn parse_path(p: &PathFile, start: Pose) -> Result<DesiredPath> {

@@ -94,11 +94,25 @@ pub enum Integrator {
 }
 
 impl Integrator {
+    /// `rk4` or `euler` (the names [`FromStr`](std::str::FromStr) reads).
     pub fn name(self) -> &'static str {
         match self {
             Integrator::Rk4 => "rk4",
             Integrator::Euler => "euler",
         }
+    }
+}
+
+impl std::str::FromStr for Integrator {
+    type Err = Error;
+
+    /// `rk4` or `euler`.
+    fn from_str(name: &str) -> Result<Integrator, Error> {
+        [Integrator::Rk4, Integrator::Euler].into_iter().find(|i| i.name() == name).ok_or_else(
+            || Error::InvalidArgument {
+                what: format!("unknown integrator '{name}' (expected rk4 or euler)"),
+            },
+        )
     }
 }
 
@@ -166,6 +180,17 @@ pub enum Method {
         /// sample interval's chord rate `|Δθ|/Δt` within the limit.
         time_scaling: TimeScaling,
     },
+}
+
+impl std::str::FromStr for Method {
+    type Err = Error;
+
+    /// A method by name with the paper's parameters ([`Method::paper`]).
+    fn from_str(name: &str) -> Result<Method, Error> {
+        Method::paper(name).ok_or_else(|| Error::InvalidArgument {
+            what: format!("unknown method '{name}' (expected {})", Method::NAMES.join(", ")),
+        })
+    }
 }
 
 impl Method {

@@ -266,3 +266,19 @@ fn qsm_failures_are_clear() {
     // It stopped at a trigger: the last record is a tracking record below κ0 or at the limit.
     assert_eq!(p.records.last().unwrap().phase, Phase::Track);
 }
+
+#[test]
+fn methods_and_integrators_parse_by_name() {
+    for name in Method::NAMES {
+        let m: Method = name.parse().unwrap();
+        assert_eq!(m.name(), name);
+        assert_eq!(Some(m), Method::paper(name));
+    }
+    let e = "qsn".parse::<Method>().unwrap_err().to_string();
+    assert!(e.contains("unknown method 'qsn'") && e.contains("qsm"), "{e}");
+    for i in [Integrator::Rk4, Integrator::Euler] {
+        assert_eq!(i.name().parse::<Integrator>().unwrap(), i);
+    }
+    let e = "rk5".parse::<Integrator>().unwrap_err().to_string();
+    assert_eq!(e, "unknown integrator 'rk5' (expected rk4 or euler)");
+}
