@@ -1,15 +1,7 @@
 //! `ffsr`: command-line front end of the ffsr library.
 
-mod args;
-mod cmd;
-mod output;
-mod plan_figures;
-mod plot;
-mod report;
-mod robot_file;
-mod scenario;
-
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
+use ffsr_cli::cmd;
 use std::process::ExitCode;
 
 #[derive(Debug, Parser)]
@@ -43,23 +35,8 @@ enum Command {
     Surface(cmd::surface::SurfaceArgs),
     /// Plan a desired end-effector path with none / dls / qsm singularity handling
     Plan(cmd::plan::PlanArgs),
-}
-
-/// `--robot FILE`, shared by every command that works on a robot.
-#[derive(Debug, Clone, clap::Args)]
-pub struct RobotArg {
-    /// Robot file (TOML) or a built-in preset name [default: paper]
-    #[arg(long, value_name = "FILE")]
-    pub robot: Option<String>,
-}
-
-/// Output format of commands that print results.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Format {
-    /// For people
-    Text,
-    /// One JSON object on stdout
-    Json,
+    /// The robot as a MuJoCo (MJCF) or URDF model: free planar base, exact inertials
+    Export(cmd::export::ExportArgs),
 }
 
 fn main() -> ExitCode {
@@ -79,6 +56,7 @@ fn main() -> ExitCode {
         Command::NoQsmRegion(a) => cmd::no_qsm_region::run(a),
         Command::Surface(a) => cmd::surface::run(a),
         Command::Plan(a) => cmd::plan::run(a),
+        Command::Export(a) => cmd::export::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

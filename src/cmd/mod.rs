@@ -3,6 +3,7 @@
 pub mod best_attitude;
 pub mod demo;
 pub mod eval;
+pub mod export;
 pub mod ik;
 pub mod no_qsm_region;
 pub mod plan;

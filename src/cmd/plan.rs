@@ -62,6 +62,13 @@ pub struct PlanArgs {
 /// The scenario of `args` with the command-line overrides applied.
 pub fn scenario_from_args(args: &PlanArgs) -> Result<Scenario> {
     let mut s = load_scenario(args.scenario.as_deref())?;
+    apply_overrides(&mut s, args)?;
+    Ok(s)
+}
+
+/// Applies the command-line overrides of `args` (method, gain, integrator, step) to a scenario
+/// (`args.scenario` and `args.out` are not used).
+pub fn apply_overrides(s: &mut Scenario, args: &PlanArgs) -> Result<()> {
     if let Some(m) = args.method {
         let name = match m {
             MethodName::None => "none",
@@ -90,7 +97,7 @@ pub fn scenario_from_args(args: &PlanArgs) -> Result<Scenario> {
         }
         s.options.step = h;
     }
-    Ok(s)
+    Ok(())
 }
 
 /// Runs the planner on a scenario (a singular stop of `none` is a result, not an error).
@@ -166,30 +173,32 @@ pub fn trajectory_csv(plan: &Plan) -> String {
     let mut out = String::with_capacity(plan.records.len() * 400);
     out.push_str(&csv_header(3));
     out.push('\n');
+    let mut numbers = Vec::new();
     for r in &plan.records {
-        let d = f64::to_degrees;
-        let _ = write!(out, "{:?},{:?},{}", r.t, r.tau, r.phase.name());
-        let mut num = |v: f64| {
+        record_numbers(r, &mut numbers);
+        // Columns t, tau, then the text column phase, then the rest.
+        let _ = write!(out, "{:?},{:?},{}", numbers[0], numbers[1], r.phase.name());
+        for v in &numbers[2..] {
             let _ = write!(out, ",{v:?}");
-        };
-        num(d(r.base_attitude));
-        r.joints.iter().for_each(|v| num(d(*v)));
-        r.rates.iter().for_each(|v| num(d(*v)));
-        num(d(r.pose.attitude));
-        num(r.pose.x);
-        num(r.pose.y);
-        num(d(r.desired.attitude));
-        num(r.desired.x);
-        num(r.desired.y);
-        num(r.kappa);
-        num(d(r.base_rate));
-        num(d(r.error[0]));
-        num(r.error[1]);
-        num(r.error[2]);
-        r.damping.iter().for_each(|v| num(*v));
+        }
         out.push('\n');
     }
     out
+}
+
+/// The numeric cells of one trajectory row in the order of [`csv_header`], without the text
+/// column `phase` (the third): `t`, `tau`, base attitude, … (angles in degrees). Replaces the
+/// contents of `out`.
+pub fn record_numbers(r: &ffsr::planner::Record, out: &mut Vec<f64>) {
+    let d = f64::to_degrees;
+    out.clear();
+    out.extend([r.t, r.tau, d(r.base_attitude)]);
+    out.extend(r.joints.iter().map(|v| d(*v)));
+    out.extend(r.rates.iter().map(|v| d(*v)));
+    out.extend([d(r.pose.attitude), r.pose.x, r.pose.y]);
+    out.extend([d(r.desired.attitude), r.desired.x, r.desired.y]);
+    out.extend([r.kappa, d(r.base_rate), d(r.error[0]), r.error[1], r.error[2]]);
+    out.extend(r.damping);
 }
 
 /// The method's parameters, in the units of the scenario file.

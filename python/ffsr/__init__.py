@@ -1,0 +1,50 @@
+"""ffsr: singularity analysis and quasi-self-motion path planning for planar free-floating
+space robots, from Python.
+
+A thin layer over the Rust library and the ``ffsr`` CLI's file formats: the same numbers,
+the same validation messages. Angles are degrees at this interface (names end in ``_deg``),
+lengths metres, masses kg, inertias kg m², times seconds.
+
+>>> import ffsr
+>>> robot = ffsr.Robot.paper()
+>>> e = robot.eval(18.0, [-35.0, 27.0, -5.0])
+>>> round(e.kappa, 6) > 0
+True
+>>> p = ffsr.plan("paper")          # the paper's QSM study, like `ffsr plan`
+>>> p.summary["completed"]
+True
+
+Bad input raises ``ValueError``; a planner failure raises ``ffsr.PlanError``.
+"""
+
+from ._ffsr import (
+    Eval,
+    EvalBatch,
+    Plan,
+    PlanError,
+    Robot,
+    __version__,
+    best_attitude,
+    classify_pose,
+    ik,
+    mjcf,
+    plan,
+    singular_surface,
+    urdf,
+)
+
+__all__ = [
+    "Eval",
+    "EvalBatch",
+    "Plan",
+    "PlanError",
+    "Robot",
+    "__version__",
+    "best_attitude",
+    "classify_pose",
+    "ik",
+    "mjcf",
+    "plan",
+    "singular_surface",
+    "urdf",
+]

@@ -1,0 +1,159 @@
+"""Type stubs of the ffsr extension module (Rust, pyo3). Angles in degrees, lengths m."""
+
+import os
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, TypedDict, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+FloatArray = npt.NDArray[np.float64]
+PoseLike = Union[Sequence[float], Mapping[str, float], FloatArray]
+StrPath = Union[str, "os.PathLike[str]"]
+
+class PoseDict(TypedDict):
+    attitude_deg: float
+    x: float
+    y: float
+
+class PlanError(RuntimeError):
+    """The planner failed on a valid scenario (e.g. a reconfiguration did not converge)."""
+
+class Robot:
+    """A planar free-floating space robot: a base and a chain of revolute links (kg, kg m², m).
+
+    ``Robot(base={"mass", "inertia", "joint_offset"}, links=[{"mass", "inertia", "length",
+    "com"}, ...], name=None)``; invalid parameters raise ``ValueError`` naming the field.
+    """
+
+    def __init__(
+        self,
+        base: Mapping[str, float],
+        links: Sequence[Mapping[str, float]],
+        name: Optional[str] = None,
+    ) -> None: ...
+    @staticmethod
+    def paper() -> "Robot":
+        """The paper's robot (Table 1, reconstructed)."""
+    @staticmethod
+    def from_toml(path_or_text: StrPath) -> "Robot":
+        """A robot from a robot file path, a preset name (``"paper"``) or TOML text."""
+    @property
+    def name(self) -> Optional[str]: ...
+    @property
+    def dof(self) -> int:
+        """Number of joints n."""
+    @property
+    def total_mass(self) -> float:
+        """Total mass, kg."""
+    @property
+    def base(self) -> Dict[str, float]:
+        """``{"mass", "inertia", "joint_offset"}``."""
+    @property
+    def links(self) -> List[Dict[str, float]]:
+        """``[{"mass", "inertia", "length", "com"}, ...]``, base outwards."""
+    @property
+    def virtual_lengths(self) -> FloatArray:
+        """Virtual-manipulator lengths b̂0, L̂1..L̂n, m, shape (n+1,)."""
+    def eval(self, base_attitude_deg: float, joints_deg: Sequence[float] | FloatArray) -> "Eval":
+        """Pose, generalized Jacobian, κ and momentum row of one configuration (degrees)."""
+    def eval_many(
+        self,
+        base_attitude_deg: Union[float, Sequence[float], FloatArray],
+        joints_deg: Union[Sequence[Sequence[float]], FloatArray],
+    ) -> "EvalBatch":
+        """``eval`` over m configurations: joints_deg (m, n), base_attitude_deg scalar or (m,)."""
+
+class Eval:
+    """One configuration's kinematics (``Robot.eval``)."""
+
+    @property
+    def base_attitude_deg(self) -> float: ...
+    @property
+    def joints_deg(self) -> FloatArray: ...
+    @property
+    def pose(self) -> PoseDict:
+        """End-effector pose (degrees, m)."""
+    @property
+    def jacobian(self) -> FloatArray:
+        """J_g, shape (3, n): rows φ_e [rad/s], x, y [m/s] per rad/s of each joint."""
+    @property
+    def det(self) -> Optional[float]:
+        """det J_g (three-link robots; else None)."""
+    @property
+    def kappa(self) -> Optional[float]:
+        """κ = |det J_g| (three-link robots; else None)."""
+    @property
+    def momentum_row(self) -> Dict[str, Any]:
+        """``{"base": I_ω (float), "joints": I_θ (array (n,))}``, kg m²."""
+    @property
+    def virtual_lengths(self) -> FloatArray: ...
+
+class EvalBatch:
+    """``Robot.eval_many``'s result: numpy arrays with a leading axis of length m."""
+
+    @property
+    def pose(self) -> Dict[str, FloatArray]:
+        """``{"attitude_deg", "x", "y"}``, each (m,)."""
+    @property
+    def jacobian(self) -> FloatArray:
+        """Shape (m, 3, n)."""
+    @property
+    def det(self) -> Optional[FloatArray]:
+        """Shape (m,) (three-link robots; else None)."""
+    @property
+    def kappa(self) -> Optional[FloatArray]:
+        """Shape (m,) (three-link robots; else None)."""
+    @property
+    def momentum_row(self) -> Dict[str, FloatArray]:
+        """``{"base": (m,), "joints": (m, n)}``."""
+    def __len__(self) -> int: ...
+
+class Plan:
+    """``ffsr.plan``'s result."""
+
+    @property
+    def trajectory(self) -> Dict[str, npt.NDArray[Any]]:
+        """numpy columns named like trajectory.csv's (``phase`` is a str array)."""
+    @property
+    def summary(self) -> Dict[str, Any]:
+        """Equal to ``ffsr plan``'s summary.json."""
+    @property
+    def reconfigurations(self) -> List[Dict[str, Any]]:
+        """``summary["reconfigurations"]``."""
+    def write(self, out_dir: StrPath) -> Dict[str, Any]:
+        """Writes trajectory.csv, summary.json and the figures like ``ffsr plan --out``."""
+
+def plan(
+    scenario: Union[None, StrPath, Mapping[str, Any]] = None,
+    method: Optional[str] = None,
+    *,
+    feedback_gain: Optional[float] = None,
+    integrator: Optional[str] = None,
+    step: Optional[float] = None,
+) -> Plan:
+    """Plans a scenario (built-in name, path, TOML text or dict) like ``ffsr plan``."""
+
+def singular_surface(robot: Robot, step_deg: float = 2.0) -> Dict[str, Any]:
+    """The singular surface M(θ1, θ2) = 0: roots (k, 2) and branches, degrees."""
+
+def ik(robot: Robot, pose: PoseLike, base_attitude_deg: float) -> Dict[str, Any]:
+    """Joint angles of a pose at a base attitude, both elbow branches."""
+
+def best_attitude(
+    robot: Robot,
+    pose: Optional[PoseLike] = None,
+    current: Optional[Tuple[float, Sequence[float]]] = None,
+    grid_step_deg: float = 1.0,
+) -> Dict[str, Any]:
+    """Base attitude and joints of a pose that maximise κ."""
+
+def classify_pose(robot: Robot, pose: PoseLike) -> Dict[str, Any]:
+    """Unreachable, unique base attitude (no quasi-self-motion) or quasi-self-motion."""
+
+def mjcf(robot: Robot) -> str:
+    """The robot as a MuJoCo MJCF model (free planar base, gravity and contacts off)."""
+
+def urdf(robot: Robot) -> str:
+    """The robot as URDF (planar base joint, the same inertials)."""

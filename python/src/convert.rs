@@ -1,0 +1,173 @@
+//! Conversions between Python objects and the library's types, and error mapping.
+
+use ffsr::{Error, Pose};
+use numpy::PyReadonlyArray1;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+
+/// A front-end error (`anyhow`, with its context chain, as the CLI prints it) as `ValueError`.
+pub fn value_error(e: anyhow::Error) -> PyErr {
+    PyValueError::new_err(format!("{e:#}"))
+}
+
+/// A library error as `ValueError` (all of them are caused by the input outside the planner).
+pub fn lib_error(e: Error) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// A JSON value (the CLI's output) as the equal Python object: dicts keep the key order.
+pub fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use serde_json::Value;
+    Ok(match v {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
+        Value::Number(n) => match (n.as_i64(), n.as_u64()) {
+            (Some(i), _) => i.into_pyobject(py)?.into_any(),
+            (None, Some(u)) => u.into_pyobject(py)?.into_any(),
+            _ => PyFloat::new(py, n.as_f64().unwrap_or(f64::NAN)).into_any(),
+        },
+        Value::String(s) => PyString::new(py, s).into_any(),
+        Value::Array(a) => {
+            let list = PyList::empty(py);
+            for x in a {
+                list.append(json_to_py(py, x)?)?;
+            }
+            list.into_any()
+        }
+        Value::Object(o) => {
+            let dict = PyDict::new(py);
+            for (k, x) in o {
+                dict.set_item(k, json_to_py(py, x)?)?;
+            }
+            dict.into_any()
+        }
+    })
+}
+
+/// A Python value (dict, list, str, bool, int, float, numpy array/scalar) as a TOML value, so
+/// dicts go through exactly the parsers of the TOML files. `at` names the place in messages.
+pub fn py_to_toml(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
+    let here = |key: &str| if at.is_empty() { key.to_string() } else { format!("{at}.{key}") };
+    if obj.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(obj.extract()?));
+    }
+    if obj.is_instance_of::<PyInt>() {
+        return match obj.extract::<i64>() {
+            Ok(i) => Ok(toml::Value::Integer(i)),
+            Err(_) => Err(PyValueError::new_err(format!("{at}: integer out of range"))),
+        };
+    }
+    if obj.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(obj.extract()?));
+    }
+    if let Ok(s) = obj.cast::<PyString>() {
+        return Ok(toml::Value::String(s.to_cow()?.into_owned()));
+    }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut table = toml::Table::new();
+        for (k, v) in d.iter() {
+            let Ok(key) = k.extract::<String>() else {
+                return Err(PyTypeError::new_err(format!(
+                    "{}: keys must be strings, got {}",
+                    if at.is_empty() { "dict" } else { at },
+                    k.repr()?
+                )));
+            };
+            let value = py_to_toml(&v, &here(&key))?;
+            table.insert(key, value);
+        }
+        return Ok(toml::Value::Table(table));
+    }
+    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        let mut items = Vec::new();
+        for (i, v) in obj.try_iter()?.enumerate() {
+            items.push(py_to_toml(&v?, &format!("{at}[{}]", i + 1))?);
+        }
+        return Ok(toml::Value::Array(items));
+    }
+    // numpy arrays and scalars: through their Python equivalents.
+    if obj.hasattr("tolist")? {
+        return py_to_toml(&obj.call_method0("tolist")?, at);
+    }
+    Err(PyTypeError::new_err(format!(
+        "{at}: unsupported value {} (expected a dict, list, str, bool, int or float)",
+        obj.repr()?
+    )))
+}
+
+/// A sequence of numbers (list, tuple, 1-D numpy array) as `Vec<f64>`; `what` names it.
+pub fn floats(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+    if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f64>>() {
+        return Ok(a.as_array().to_vec());
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Err(PyTypeError::new_err(format!("{what} must be a sequence of numbers, not str")));
+    }
+    let iter = obj.try_iter().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{what} must be a sequence of numbers, got {}",
+            obj.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+        ))
+    })?;
+    iter.enumerate()
+        .map(|(i, v)| {
+            v?.extract::<f64>()
+                .map_err(|_| PyTypeError::new_err(format!("{what}[{}] must be a number", i + 1)))
+        })
+        .collect()
+}
+
+/// One number, finite.
+pub fn finite(v: f64, what: &str) -> PyResult<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(PyValueError::new_err(format!("{what} must be a finite number, got {v}")))
+    }
+}
+
+/// A pose given as `(attitude_deg, x, y)` or `{"attitude_deg", "x", "y"}` (the form of
+/// `Eval.pose`); attitude converted to radians.
+pub fn pose_arg(obj: &Bound<'_, PyAny>) -> PyResult<Pose> {
+    let v = if let Ok(d) = obj.cast::<PyDict>() {
+        let get = |k: &str| -> PyResult<f64> {
+            let item = d.get_item(k)?.ok_or_else(|| {
+                PyValueError::new_err(format!("pose needs the key '{k}' (attitude_deg, x, y)"))
+            })?;
+            item.extract::<f64>()
+                .map_err(|_| PyTypeError::new_err(format!("pose['{k}'] must be a number")))
+        };
+        vec![get("attitude_deg")?, get("x")?, get("y")?]
+    } else {
+        floats(obj, "pose")?
+    };
+    if v.len() != 3 {
+        return Err(PyValueError::new_err(format!(
+            "pose needs 3 numbers (attitude_deg, x, y), got {}",
+            v.len()
+        )));
+    }
+    Ok(Pose::new(
+        finite(v[0], "pose attitude_deg")?.to_radians(),
+        finite(v[1], "pose x")?,
+        finite(v[2], "pose y")?,
+    ))
+}
+
+/// `{"attitude_deg", "x", "y"}` of a pose.
+pub fn pose_dict<'py>(py: Python<'py>, p: &Pose) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("attitude_deg", p.attitude.to_degrees())?;
+    d.set_item("x", p.x)?;
+    d.set_item("y", p.y)?;
+    Ok(d)
+}
+
+/// A string argument or an `os.PathLike` (its `__fspath__`).
+pub fn str_or_path(obj: &Bound<'_, PyAny>) -> Option<String> {
+    if let Ok(s) = obj.extract::<String>() {
+        return Some(s);
+    }
+    obj.call_method0("__fspath__").ok()?.extract::<String>().ok()
+}

@@ -1,0 +1,40 @@
+//! `ffsr._ffsr`: the Python extension module of ffsr (re-exported by the `ffsr` package).
+//!
+//! A thin layer over the Rust library (`crates/ffsr`) and the CLI's file formats (`ffsr_cli`):
+//! every number comes from those crates, nothing is computed twice. Degrees at the interface,
+//! as in the CLI (`*_deg` names); radians inside.
+//!
+//! Errors: bad input raises `ValueError` with the library's message (naming the field);
+//! a planner failure raises `ffsr.PlanError`.
+
+mod analysis;
+mod convert;
+mod plan;
+mod robot;
+
+use pyo3::prelude::*;
+
+pyo3::create_exception!(
+    ffsr,
+    PlanError,
+    pyo3::exceptions::PyRuntimeError,
+    "The planner failed on a valid scenario (e.g. a reconfiguration did not converge)."
+);
+
+#[pymodule]
+fn _ffsr(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("PlanError", m.py().get_type::<PlanError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<robot::Robot>()?;
+    m.add_class::<robot::Eval>()?;
+    m.add_class::<robot::EvalBatch>()?;
+    m.add_class::<plan::Plan>()?;
+    m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::singular_surface, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::ik, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::best_attitude, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::classify_pose, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::mjcf, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::urdf, m)?)?;
+    Ok(())
+}

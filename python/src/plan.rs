@@ -1,0 +1,194 @@
+//! `ffsr.plan`: plan a scenario; the trajectory and summary exactly as `ffsr plan` writes them.
+
+use crate::PlanError;
+use crate::convert::{json_to_py, py_to_toml, str_or_path, value_error};
+use clap::ValueEnum;
+use ffsr::Error;
+use ffsr::planner::{Plan as RustPlan, Scenario};
+use ffsr_cli::cmd::plan::{
+    IntegratorName, MethodName, PlanArgs, apply_overrides, csv_header, record_numbers,
+    summary_json, write_outputs,
+};
+use ffsr_cli::scenario::{BUILT_IN, load_scenario, parse_scenario};
+use numpy::{PyArray1, PyFixedUnicode};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+use std::path::{Path, PathBuf};
+
+/// Longest phase name (`reconfigure`): the width of the phase column's unicode dtype.
+const PHASE_WIDTH: usize = 11;
+
+/// The result of `ffsr.plan`.
+///
+/// Attributes: `trajectory` (dict of numpy columns named exactly like trajectory.csv's:
+/// `t`, `tau`, `phase` (str), `base_attitude_deg`, `theta1_deg`…; degrees, m, s), `summary`
+/// (dict equal to `ffsr plan`'s summary.json), `reconfigurations` (`summary
+/// ["reconfigurations"]`). `write(out_dir)` writes the CLI's files (CSV, JSON, figures).
+#[pyclass(frozen, module = "ffsr", name = "Plan")]
+pub struct Plan {
+    #[pyo3(get)]
+    trajectory: Py<PyDict>,
+    #[pyo3(get)]
+    summary: Py<PyDict>,
+    label: String,
+    scenario: Scenario,
+    plan: RustPlan,
+}
+
+#[pymethods]
+impl Plan {
+    /// The reconfigurations of a `qsm` plan (list of dicts, as in summary.json).
+    #[getter]
+    fn reconfigurations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.summary.bind(py).as_any().get_item("reconfigurations")
+    }
+
+    /// Writes trajectory.csv, summary.json and the figures to `out_dir`, byte-identical to
+    /// `ffsr plan --out out_dir`; returns the summary (dict).
+    fn write<'py>(
+        &self,
+        py: Python<'py>,
+        out_dir: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let dir = str_or_path(out_dir)
+            .ok_or_else(|| PyTypeError::new_err("out_dir must be a str or an os.PathLike"))?;
+        let summary = py
+            .detach(|| write_outputs(Path::new(&dir), &self.label, &self.scenario, &self.plan))
+            .map_err(value_error)?;
+        json_to_py(py, &summary)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Plan(scenario={:?}, method={:?}, completed={}, records={}, reconfigurations={})",
+            self.label,
+            self.plan.method,
+            self.plan.completed,
+            self.plan.records.len(),
+            self.plan.reconfigurations.len()
+        )
+    }
+}
+
+/// The scenario of the `scenario` argument and its label (summary.json's `scenario`).
+fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<(Scenario, String)> {
+    if obj.is_none() {
+        return Ok((load_scenario(None).map_err(value_error)?, "paper".into()));
+    }
+    if obj.cast::<PyDict>().is_ok() {
+        let value = py_to_toml(obj, "")?;
+        let text = toml::to_string(&value)
+            .map_err(|e| PyValueError::new_err(format!("scenario dict: {e}")))?;
+        let s = parse_scenario(&text, Path::new("."))
+            .map_err(|e| value_error(e.context("invalid scenario")))?;
+        return Ok((s, "dict".into()));
+    }
+    let is_str = obj.is_instance_of::<PyString>();
+    let text = str_or_path(obj).ok_or_else(|| {
+        PyTypeError::new_err("scenario must be a built-in name, a path, TOML text or a dict")
+    })?;
+    let looks_like_toml = text.contains('\n') || text.contains('=');
+    if is_str && looks_like_toml && !BUILT_IN.contains(&text.as_str()) && !Path::new(&text).exists()
+    {
+        let s = parse_scenario(&text, Path::new("."))
+            .map_err(|e| value_error(e.context("invalid scenario")))?;
+        return Ok((s, "text".into()));
+    }
+    Ok((load_scenario(Some(&text)).map_err(value_error)?, text))
+}
+
+/// A planner error: bad settings are `ValueError`, a failure of the planner `PlanError`.
+fn run_error(e: Error) -> PyErr {
+    match e {
+        Error::InvalidParameter { .. }
+        | Error::DimensionMismatch { .. }
+        | Error::NotFinite { .. }
+        | Error::NeedsThreeLinks { .. }
+        | Error::InvalidArgument { .. } => PyValueError::new_err(e.to_string()),
+        Error::Unreachable { .. } | Error::Singular { .. } | Error::NoConvergence { .. } => {
+            PlanError::new_err(e.to_string())
+        }
+    }
+}
+
+fn enum_arg<T: ValueEnum>(name: Option<&str>, what: &str) -> PyResult<Option<T>> {
+    let Some(name) = name else { return Ok(None) };
+    T::from_str(name, false).map(Some).map_err(|_| {
+        let names: Vec<String> = T::value_variants()
+            .iter()
+            .filter_map(|v| v.to_possible_value().map(|p| p.get_name().to_string()))
+            .collect();
+        PyValueError::new_err(format!("{what} must be one of {}, got '{name}'", names.join(", ")))
+    })
+}
+
+/// Plans the end-effector path of a scenario, like `ffsr plan`.
+///
+/// `scenario`: a built-in name (`"paper"`, also for `None`), a scenario file path (`str` or
+/// `os.PathLike`; a relative robot file in it is relative to the file), scenario TOML text, or
+/// a dict with the file's structure. `method` (`"none"`, `"dls"`, `"qsm"`), `feedback_gain`
+/// (1/s), `integrator` (`"rk4"`, `"euler"`) and `step` (s) override the scenario like the
+/// CLI's flags. Raises `ValueError` for a bad scenario, `PlanError` when planning fails.
+#[pyfunction]
+#[pyo3(signature = (scenario = None, method = None, *, feedback_gain = None, integrator = None, step = None))]
+pub fn plan(
+    py: Python<'_>,
+    scenario: Option<&Bound<'_, PyAny>>,
+    method: Option<&str>,
+    feedback_gain: Option<f64>,
+    integrator: Option<&str>,
+    step: Option<f64>,
+) -> PyResult<Plan> {
+    let none = py.None().into_bound(py);
+    let (mut scenario, label) = scenario_arg(scenario.unwrap_or(&none))?;
+    let args = PlanArgs {
+        scenario: None,
+        method: enum_arg::<MethodName>(method, "method")?,
+        feedback_gain,
+        integrator: enum_arg::<IntegratorName>(integrator, "integrator")?,
+        step,
+        out: PathBuf::new(),
+        format: ffsr_cli::Format::Json,
+    };
+    apply_overrides(&mut scenario, &args).map_err(value_error)?;
+    let plan = py.detach(|| scenario.run()).map_err(run_error)?;
+    let summary = summary_json(&label, &scenario, &plan);
+    let summary = json_to_py(py, &summary)?.cast_into::<PyDict>()?.unbind();
+    let trajectory = trajectory_columns(py, &plan)?.unbind();
+    Ok(Plan { trajectory, summary, label, scenario, plan })
+}
+
+/// The trajectory as numpy columns under the CSV header's names, filled from the same row
+/// function as the CSV ([`record_numbers`]).
+fn trajectory_columns<'py>(py: Python<'py>, plan: &RustPlan) -> PyResult<Bound<'py, PyDict>> {
+    let names: Vec<String> = csv_header(3).split(',').map(str::to_string).collect();
+    let rows = plan.records.len();
+    let numeric = names.len() - 1;
+    let mut cols: Vec<Vec<f64>> = (0..numeric).map(|_| Vec::with_capacity(rows)).collect();
+    let mut phase = Vec::with_capacity(rows);
+    let mut numbers = Vec::new();
+    for r in &plan.records {
+        record_numbers(r, &mut numbers);
+        assert_eq!(numbers.len(), numeric, "record_numbers fills every numeric column");
+        for (c, v) in cols.iter_mut().zip(&numbers) {
+            c.push(*v);
+        }
+        let mut cell = [0u32; PHASE_WIDTH];
+        for (d, ch) in cell.iter_mut().zip(r.phase.name().chars()) {
+            *d = ch as u32;
+        }
+        phase.push(PyFixedUnicode::<PHASE_WIDTH>(cell));
+    }
+    let d = PyDict::new(py);
+    let mut numeric_cols = cols.into_iter();
+    for name in &names {
+        if name == "phase" {
+            d.set_item(name, PyArray1::from_vec(py, std::mem::take(&mut phase)))?;
+        } else {
+            let c = numeric_cols.next().expect("one numeric column per other name");
+            d.set_item(name, PyArray1::from_vec(py, c))?;
+        }
+    }
+    Ok(d)
+}

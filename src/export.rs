@@ -1,0 +1,213 @@
+//! The robot as a model for other simulators: MuJoCo MJCF and URDF (`ffsr export`, and
+//! `ffsr.mjcf` / `ffsr.urdf` in Python).
+//!
+//! Both describe the same planar chain as the library (`ffsr::model`): the base `B0` with its
+//! centre of mass at the body origin, joint `J1` at `L0` along the base x-axis, link `j` from
+//! `Jj` along its x-axis to `J(j+1)` (`L_j`), centre of mass at `c_j1·L_j`, and an end-effector
+//! site/link at the tip of the last link. All joints turn about z; the plane of motion is x–y.
+//!
+//! Inertia: the model is planar, so only `I_zz = I_j` enters the motion. MuJoCo requires every
+//! body's principal inertias to satisfy the triangle inequality (`xx + yy ≥ zz`), so the export
+//! uses `xx = yy = zz = I_j`; off-plane inertia never couples into planar motion (every joint
+//! axis is z). Numbers are printed in Rust's shortest round-trip form, i.e. exactly.
+
+use anyhow::{Result, bail};
+use ffsr::Robot;
+use std::fmt::Write as _;
+
+/// The file formats of [`export`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ExportFormat {
+    /// MuJoCo MJCF (XML)
+    Mjcf,
+    /// URDF (XML)
+    Urdf,
+}
+
+/// The robot in the given format.
+pub fn export(robot: &Robot, format: ExportFormat) -> Result<String> {
+    match format {
+        ExportFormat::Mjcf => mjcf(robot),
+        ExportFormat::Urdf => urdf(robot),
+    }
+}
+
+/// A number exactly (shortest round trip), without a trailing `.0`.
+fn num(v: f64) -> String {
+    let s = format!("{v:?}");
+    s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
+}
+
+/// XML-escaped model name (`robot` when unnamed).
+fn model_name(robot: &Robot) -> String {
+    let name = robot.name().unwrap_or("robot");
+    name.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// MuJoCo needs strictly positive inertias on moving bodies; the library allows a link
+/// inertia of 0 (a point mass). Refuse rather than write a different robot.
+fn check_inertias(robot: &Robot, what: &str) -> Result<()> {
+    for (i, l) in robot.links().iter().enumerate() {
+        if l.inertia <= 0.0 {
+            bail!(
+                "link[{}].inertia is {}: {what} needs a positive inertia on every body",
+                i + 1,
+                l.inertia
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The MuJoCo model: a `base` body with joints `base_x`, `base_y` (slide) and `base_yaw`
+/// (hinge z) — the free planar base, `qpos = (x0, y0, φ0, θ1..θn)` with `(x0, y0)` the base
+/// centre of mass — bodies `link1..linkN` with hinge joints `joint1..jointN`, a site
+/// `end_effector`, gravity and contacts off, explicit inertials (geoms are visual only).
+pub fn mjcf(robot: &Robot) -> Result<String> {
+    check_inertias(robot, "MuJoCo")?;
+    let base = robot.base();
+    let links = robot.links();
+    let scale = links.iter().map(|l| l.length).fold(base.joint_offset, f64::max).max(1e-3);
+    let r = num(0.02 * scale);
+    let mut x = String::new();
+    let _ = writeln!(x, "<!-- Planar free-floating robot exported by ffsr (x-y plane, z up). -->");
+    let _ = writeln!(x, "<mujoco model=\"{}\">", model_name(robot));
+    let _ =
+        writeln!(x, "  <compiler angle=\"radian\" inertiafromgeom=\"false\" autolimits=\"true\"/>");
+    let _ = writeln!(x, "  <option gravity=\"0 0 0\" timestep=\"0.001\">");
+    let _ = writeln!(x, "    <flag contact=\"disable\"/>");
+    let _ = writeln!(x, "  </option>");
+    let _ = writeln!(x, "  <worldbody>");
+    let _ = writeln!(x, "    <body name=\"base\">");
+    let _ = writeln!(x, "      <joint name=\"base_x\" type=\"slide\" axis=\"1 0 0\"/>");
+    let _ = writeln!(x, "      <joint name=\"base_y\" type=\"slide\" axis=\"0 1 0\"/>");
+    let _ = writeln!(x, "      <joint name=\"base_yaw\" type=\"hinge\" axis=\"0 0 1\"/>");
+    let i0 = num(base.inertia);
+    let _ = writeln!(
+        x,
+        "      <inertial pos=\"0 0 0\" mass=\"{}\" diaginertia=\"{i0} {i0} {i0}\"/>",
+        num(base.mass)
+    );
+    // A box whose edge holds J1 (visual only).
+    let half = num(base.joint_offset.max(0.05 * scale));
+    let _ = writeln!(
+        x,
+        "      <geom name=\"base\" type=\"box\" size=\"{half} {half} {r}\" contype=\"0\" conaffinity=\"0\"/>"
+    );
+    let mut indent = String::from("      ");
+    let mut offset = base.joint_offset;
+    for (i, l) in links.iter().enumerate() {
+        let j = i + 1;
+        let _ = writeln!(x, "{indent}<body name=\"link{j}\" pos=\"{} 0 0\">", num(offset));
+        let inner = format!("{indent}  ");
+        let ij = num(l.inertia);
+        let _ = writeln!(x, "{inner}<joint name=\"joint{j}\" type=\"hinge\" axis=\"0 0 1\"/>");
+        let _ = writeln!(
+            x,
+            "{inner}<inertial pos=\"{} 0 0\" mass=\"{}\" diaginertia=\"{ij} {ij} {ij}\"/>",
+            num(l.com * l.length),
+            num(l.mass)
+        );
+        let _ = writeln!(
+            x,
+            "{inner}<geom name=\"link{j}\" type=\"capsule\" fromto=\"0 0 0 {} 0 0\" size=\"{r}\" contype=\"0\" conaffinity=\"0\"/>",
+            num(l.length)
+        );
+        if j == links.len() {
+            let _ = writeln!(
+                x,
+                "{inner}<site name=\"end_effector\" pos=\"{} 0 0\" size=\"{r}\"/>",
+                num(l.length)
+            );
+        }
+        indent = inner;
+        offset = l.length;
+    }
+    for _ in 0..links.len() {
+        indent.truncate(indent.len() - 2);
+        let _ = writeln!(x, "{indent}</body>");
+    }
+    let _ = writeln!(x, "    </body>");
+    let _ = writeln!(x, "  </worldbody>");
+    let _ = writeln!(x, "</mujoco>");
+    Ok(x)
+}
+
+/// The URDF model: a `planar` joint `base_planar` (x, y and rotation about z) from `world` to
+/// `base`, `continuous` joints `joint1..jointN` about z, a fixed `end_effector` link at the
+/// tip; the same inertials as [`mjcf`].
+pub fn urdf(robot: &Robot) -> Result<String> {
+    check_inertias(robot, "URDF export")?;
+    let base = robot.base();
+    let links = robot.links();
+    let inertial = |x: &mut String, com: f64, mass: f64, inertia: f64| {
+        let i = num(inertia);
+        let _ = writeln!(x, "    <inertial>");
+        let _ = writeln!(x, "      <origin xyz=\"{} 0 0\" rpy=\"0 0 0\"/>", num(com));
+        let _ = writeln!(x, "      <mass value=\"{}\"/>", num(mass));
+        let _ = writeln!(
+            x,
+            "      <inertia ixx=\"{i}\" ixy=\"0\" ixz=\"0\" iyy=\"{i}\" iyz=\"0\" izz=\"{i}\"/>"
+        );
+        let _ = writeln!(x, "    </inertial>");
+    };
+    let mut x = String::new();
+    let _ = writeln!(x, "<?xml version=\"1.0\"?>");
+    let _ = writeln!(x, "<!-- Planar free-floating robot exported by ffsr (x-y plane, z up). -->");
+    let _ = writeln!(x, "<robot name=\"{}\">", model_name(robot));
+    let _ = writeln!(x, "  <link name=\"world\"/>");
+    let _ = writeln!(x, "  <link name=\"base\">");
+    inertial(&mut x, 0.0, base.mass, base.inertia);
+    let _ = writeln!(x, "  </link>");
+    let _ = writeln!(x, "  <joint name=\"base_planar\" type=\"planar\">");
+    let _ = writeln!(x, "    <parent link=\"world\"/>");
+    let _ = writeln!(x, "    <child link=\"base\"/>");
+    let _ = writeln!(x, "    <axis xyz=\"0 0 1\"/>");
+    let _ = writeln!(x, "  </joint>");
+    let mut parent = "base".to_string();
+    let mut offset = base.joint_offset;
+    for (i, l) in links.iter().enumerate() {
+        let j = i + 1;
+        let _ = writeln!(x, "  <link name=\"link{j}\">");
+        inertial(&mut x, l.com * l.length, l.mass, l.inertia);
+        let _ = writeln!(x, "  </link>");
+        let _ = writeln!(x, "  <joint name=\"joint{j}\" type=\"continuous\">");
+        let _ = writeln!(x, "    <parent link=\"{parent}\"/>");
+        let _ = writeln!(x, "    <child link=\"link{j}\"/>");
+        let _ = writeln!(x, "    <origin xyz=\"{} 0 0\" rpy=\"0 0 0\"/>", num(offset));
+        let _ = writeln!(x, "    <axis xyz=\"0 0 1\"/>");
+        let _ = writeln!(x, "  </joint>");
+        parent = format!("link{j}");
+        offset = l.length;
+    }
+    let _ = writeln!(x, "  <link name=\"end_effector\"/>");
+    let _ = writeln!(x, "  <joint name=\"end_effector\" type=\"fixed\">");
+    let _ = writeln!(x, "    <parent link=\"{parent}\"/>");
+    let _ = writeln!(x, "    <child link=\"end_effector\"/>");
+    let _ = writeln!(x, "    <origin xyz=\"{} 0 0\" rpy=\"0 0 0\"/>", num(offset));
+    let _ = writeln!(x, "  </joint>");
+    let _ = writeln!(x, "</robot>");
+    Ok(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_exact() {
+        assert_eq!(num(500.0), "500");
+        assert_eq!(num(208.33333333333334), "208.33333333333334");
+        assert_eq!(num(0.1 + 0.2).parse::<f64>().unwrap(), 0.1 + 0.2);
+    }
+
+    #[test]
+    fn zero_inertia_is_refused() {
+        let mut links = Robot::paper().links().to_vec();
+        links[1].inertia = 0.0;
+        let r = Robot::new(None, *Robot::paper().base(), links).unwrap();
+        let e = mjcf(&r).unwrap_err().to_string();
+        assert!(e.contains("link[2].inertia is 0"), "{e}");
+        assert!(urdf(&r).is_err());
+    }
+}

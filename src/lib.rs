@@ -1,0 +1,32 @@
+//! The front-end library of `ffsr`: the CLI's commands and the file formats (robot and scenario
+//! TOML, trajectory CSV, summary JSON, figures), shared by the `ffsr` binary and the Python
+//! package (`python/`), so both read and write exactly the same things.
+
+pub mod args;
+pub mod cmd;
+pub mod export;
+pub mod output;
+pub mod plan_figures;
+pub mod plot;
+pub mod report;
+pub mod robot_file;
+pub mod scenario;
+
+use clap::ValueEnum;
+
+/// `--robot FILE`, shared by every command that works on a robot.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RobotArg {
+    /// Robot file (TOML) or a built-in preset name [default: paper]
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<String>,
+}
+
+/// Output format of commands that print results.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// For people
+    Text,
+    /// One JSON object on stdout
+    Json,
+}
