@@ -98,17 +98,19 @@ fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<(Scenario, String)> {
     Ok((load_scenario(Some(&text)).map_err(value_error)?, text))
 }
 
-/// A planner error: bad settings are `ValueError`, a failure of the planner `PlanError`.
+/// A planner error. Settings the planner validates (step, gain, …) are bad input,
+/// `ValueError`; everything else — the path leaving the workspace, a singular start, too many
+/// reconfigurations, a reconfiguration that fails — is a failure of the plan, `PlanError`.
 fn run_error(e: Error) -> PyErr {
     match e {
         Error::InvalidParameter { .. }
         | Error::DimensionMismatch { .. }
         | Error::NotFinite { .. }
-        | Error::NeedsThreeLinks { .. }
-        | Error::InvalidArgument { .. } => PyValueError::new_err(e.to_string()),
-        Error::Unreachable { .. } | Error::Singular { .. } | Error::NoConvergence { .. } => {
-            PlanError::new_err(e.to_string())
-        }
+        | Error::NeedsThreeLinks { .. } => PyValueError::new_err(e.to_string()),
+        Error::InvalidArgument { .. }
+        | Error::Unreachable { .. }
+        | Error::Singular { .. }
+        | Error::NoConvergence { .. } => PlanError::new_err(e.to_string()),
     }
 }
 

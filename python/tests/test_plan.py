@@ -1,0 +1,148 @@
+"""ffsr.plan against `ffsr plan`: the same columns, the same summary, the same errors."""
+
+import csv
+import json
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ffsr
+
+REPO = Path(__file__).resolve().parents[2]
+EXAMPLE = REPO / "examples" / "paper.toml"
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], rows[1:]
+
+
+def test_trajectory_columns_equal_the_cli_csv(paper_plan, paper_cli_dir):
+    header, rows = read_csv(paper_cli_dir / "trajectory.csv")
+    traj = paper_plan.trajectory
+    assert list(traj) == header
+    n = len(rows)
+    for j, name in enumerate(header):
+        col = traj[name]
+        assert col.shape == (n,), name
+        if name == "phase":
+            assert col.dtype.kind == "U"
+            assert col.tolist() == [r[j] for r in rows]
+        else:
+            assert col.dtype == np.float64, name
+            # The CSV holds shortest round-trip floats: parsing gives the exact numbers.
+            np.testing.assert_array_equal(col, np.array([float(r[j]) for r in rows]), err_msg=name)
+
+
+def test_summary_equals_summary_json(paper_plan, paper_cli_dir):
+    ref = json.loads((paper_cli_dir / "summary.json").read_text())
+    assert paper_plan.summary == ref
+    assert paper_plan.reconfigurations == ref["reconfigurations"]
+    assert len(paper_plan.reconfigurations) == 3
+
+
+def test_write_is_byte_identical_to_the_cli(paper_plan, paper_cli_dir, tmp_path):
+    summary = paper_plan.write(tmp_path)
+    assert summary == paper_plan.summary
+    for name in ("trajectory.csv", "summary.json"):
+        assert (tmp_path / name).read_bytes() == (paper_cli_dir / name).read_bytes(), name
+
+
+def test_trajectory_is_physically_consistent(paper_plan):
+    """Independent of the planner's bookkeeping: the recorded poses are the robot's poses at
+    the recorded states, and κ is |det J_g| there."""
+    t = paper_plan.trajectory
+    r = ffsr.Robot.paper()
+    q = np.column_stack([t["theta1_deg"], t["theta2_deg"], t["theta3_deg"]])
+    b = r.eval_many(t["base_attitude_deg"], q)
+    np.testing.assert_allclose(b.pose["x"], t["pose_x"], atol=1e-9)
+    np.testing.assert_allclose(b.pose["y"], t["pose_y"], atol=1e-9)
+    np.testing.assert_allclose(b.kappa, t["kappa"], rtol=1e-9, atol=1e-12)
+    assert np.all(np.diff(t["t"]) >= 0)
+
+
+def scenario_dict():
+    return {
+        "robot": "paper",
+        "integrator": "rk4",
+        "step": 0.01,
+        "initial": {"base_attitude_deg": 18.0, "joints_deg": [-35.0, 27.0, -5.0]},
+        "path": {
+            "attitude": {"rate_deg_s": -0.07, "ramp": 0.35, "duration": 15.0},
+            "x": {"rate": -0.05, "ramp": 0.25, "duration": 15.0},
+            "y": {"rate": 0.04, "ramp": 0.20, "duration": 15.0},
+        },
+        "method": {"name": "dls"},
+    }
+
+
+def test_scenario_forms_agree(cli_bin, tmp_path):
+    """A dict, TOML text and a file give the same plan; the file equals the CLI's."""
+    text = EXAMPLE.read_text()
+    from_file = ffsr.plan(EXAMPLE, method="dls", step=0.01)
+    from_text = ffsr.plan(text, method="dls", step=0.01)
+    from_dict = ffsr.plan(scenario_dict())
+    for p in (from_text, from_dict):
+        a = {k: v for k, v in p.summary.items() if k != "scenario"}
+        b = {k: v for k, v in from_file.summary.items() if k != "scenario"}
+        assert a == b
+        np.testing.assert_array_equal(p.trajectory["kappa"], from_file.trajectory["kappa"])
+    subprocess.run([cli_bin, "plan", "--scenario", str(EXAMPLE), "--method", "dls", "--step",
+                    "0.01", "--out", str(tmp_path)], check=True, capture_output=True)
+    assert from_file.summary == json.loads((tmp_path / "summary.json").read_text())
+    assert from_file.summary["method"] == "dls"
+
+
+def test_method_none_stops_at_the_singularity():
+    p = ffsr.plan("paper", method="none")
+    assert p.summary["completed"] is False and p.summary["singular_at"] is not None
+    assert p.reconfigurations == []
+
+
+@pytest.mark.parametrize(
+    "kwargs,message",
+    [
+        ({"scenario": "no-such-scenario"}, "does not exist (built-in scenarios: paper)"),
+        ({"scenario": "paper", "method": "magic"}, "method must be one of none, dls, qsm"),
+        ({"scenario": "paper", "integrator": "rk5"}, "integrator must be one of rk4, euler"),
+        ({"scenario": "paper", "feedback_gain": float("nan")}, "--feedback-gain must be a finite"),
+        ({"scenario": "paper", "step": -1.0}, "step"),
+    ],
+)
+def test_bad_input_raises_value_error(kwargs, message):
+    with pytest.raises(ValueError) as err:
+        ffsr.plan(**kwargs)
+    assert message in str(err.value)
+
+
+def test_bad_scenario_messages_match_the_cli(cli_bin, tmp_path):
+    text = EXAMPLE.read_text().replace("threshold = 0.05", "threshold = 0.0")
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    out = subprocess.run([cli_bin, "plan", "--scenario", str(path), "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True)
+    assert out.returncode == 2
+    with pytest.raises(ValueError) as err:
+        ffsr.plan(path)
+    assert out.stderr.strip() == "error: " + str(err.value)
+    assert "method.threshold must be a finite number > 0" in str(err.value)
+    with pytest.raises(ValueError, match="method.threshold must be a finite number > 0"):
+        ffsr.plan(text)
+    d = scenario_dict()
+    d["method"] = {"name": "qsm", "colour": 1}
+    with pytest.raises(ValueError, match="colour"):
+        ffsr.plan(d)
+    d["method"] = {"name": "qsm", "threshold": None}
+    with pytest.raises(TypeError, match="method.threshold"):
+        ffsr.plan(d)
+
+
+def test_planner_failure_raises_plan_error():
+    d = scenario_dict()
+    d["method"] = {"name": "qsm", "max_reconfigurations": 1}
+    with pytest.raises(ffsr.PlanError, match="after 1 reconfigurations"):
+        ffsr.plan(d)
+    assert issubclass(ffsr.PlanError, RuntimeError)
