@@ -120,6 +120,9 @@ class Plan:
     def summary(self) -> Dict[str, Any]:
         """Equal to ``ffsr plan``'s summary.json."""
     @property
+    def robot(self) -> Robot:
+        """The scenario's robot."""
+    @property
     def reconfigurations(self) -> List[Dict[str, Any]]:
         """``summary["reconfigurations"]``."""
     def write(self, out_dir: StrPath) -> Dict[str, Any]:

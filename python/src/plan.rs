@@ -38,6 +38,12 @@ pub struct Plan {
 
 #[pymethods]
 impl Plan {
+    /// The robot of the scenario.
+    #[getter]
+    fn robot(&self) -> crate::robot::Robot {
+        crate::robot::Robot { inner: self.scenario.robot.clone() }
+    }
+
     /// The reconfigurations of a `qsm` plan (list of dicts, as in summary.json).
     #[getter]
     fn reconfigurations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
