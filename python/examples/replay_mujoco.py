@@ -1,0 +1,318 @@
+"""Replay an ffsr plan in MuJoCo, with the base free.
+
+    python python/examples/replay_mujoco.py [--scenario paper] [--method qsm]
+
+ffsr plans joint motions θ(t) of a free-floating robot and predicts what the free base does
+(its attitude φ0 from angular-momentum conservation) and where the end-effector goes. MuJoCo
+knows nothing of that: it only gets the exported model (`ffsr.mjcf`), and its own mass matrix
+and bias forces decide how the base moves. Two replays:
+
+(a) Prescribed motion. The joints follow the plan exactly: θ(t) is the cubic Hermite
+    interpolant of the plan's samples (θ and θ̇ at each record, so θ̈ comes from the plan too).
+    The base accelerations follow from MuJoCo's equations of motion with zero base forces,
+        M_bb q̈_b = −(M_bj θ̈ + c_b),
+    and are integrated (RK4, one step per plan interval). Where the plan's joint rates jump
+    (a reconfiguration starts or ends), the base velocity jumps by the impulse balance
+    M_bb Δq̇_b = −M_bj Δθ̇. Deviations of φ0 and of the end-effector pose from ffsr's plan must
+    stay ≤ 1e-9 (rad, m); the script exits with 1 otherwise.
+
+(b) Stiff joint servos. Position and velocity actuators on the joints track the plan's θ(t),
+    θ̇(t), and MuJoCo simulates the whole robot. This is what a controller would see: at each
+    rate step the servo lags for a moment, the momentum exchanged with the base differs from
+    the plan's and the base attitude keeps the difference — a drift that never comes back.
+    That is why the flyable-plan limits (joint-rate limit, smooth reconfiguration starts)
+    matter.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+import ffsr
+
+TOLERANCE = 1e-9
+
+
+@dataclass
+class Samples:
+    """The plan's joint samples in SI units (rad, rad/s)."""
+
+    t: np.ndarray
+    q: np.ndarray  # (N, n)
+    # Joint rates leaving sample k (valid on [t_k, t_k+1]) and arriving at sample k+1.
+    v_out: np.ndarray  # (N-1, n)
+    v_in: np.ndarray  # (N-1, n)
+
+
+def plan_samples(plan: ffsr.Plan) -> Samples:
+    """θ and the one-sided joint rates of every plan interval.
+
+    A record's rates are those of the motion at that state; at a phase switch they belong to
+    one side only: the first record of a reconfiguration carries the reconfiguration's rates
+    (the motion leaving it), its last record the reconfiguration's rates too (the motion
+    arriving). The tracking rate on the other side is not recorded; for that one interval the
+    interpolant is the quadratic through both positions and the known end rate.
+    """
+    tr = plan.trajectory
+    n = plan.robot.dof
+    t = tr["t"]
+    q = np.radians(np.column_stack([tr[f"theta{i + 1}_deg"] for i in range(n)]))
+    rates = np.radians(np.column_stack([tr[f"rate{i + 1}_deg_s"] for i in range(n)]))
+    phase = tr["phase"]
+    v_out = rates[:-1].copy()
+    v_in = rates[1:].copy()
+    h = np.diff(t)[:, None]
+    chord = (q[1:] - q[:-1]) / h
+    # Tracking step into the first reconfiguration record: arrival rate unknown.
+    into = (phase[:-1] == "track") & (phase[1:] == "reconfigure")
+    # Tracking step out of the last reconfiguration record: departure rate unknown.
+    out_of = (phase[:-1] == "reconfigure") & (phase[1:] == "track")
+    # Quadratic with θ(0), θ(h) and one end slope: the other end slope is 2·chord − slope.
+    v_in[into] = 2 * chord[into] - v_out[into]
+    v_out[out_of] = 2 * chord[out_of] - v_in[out_of]
+    return Samples(t, q, v_out, v_in)
+
+
+def hermite(q0, q1, v0, v1, h, s):
+    """Cubic Hermite θ, θ̇, θ̈ at s ∈ [0, h] on one interval."""
+    u = s / h
+    d = q1 - q0
+    # θ(u) = q0 + h v0 u + (3d − h(2v0 + v1)) u² + (h(v0 + v1) − 2d) u³
+    a2 = 3 * d - h * (2 * v0 + v1)
+    a3 = h * (v0 + v1) - 2 * d
+    q = q0 + h * v0 * u + a2 * u**2 + a3 * u**3
+    v = v0 + (2 * a2 * u + 3 * a3 * u**2) / h
+    a = (2 * a2 + 6 * a3 * u) / h**2
+    return q, v, a
+
+
+class Model:
+    """MuJoCo model of the robot with helpers on qpos = (x0, y0, φ0, θ), qvel alike."""
+
+    def __init__(self, robot: ffsr.Robot, xml: str | None = None):
+        import mujoco
+
+        self.mj = mujoco
+        self.model = mujoco.MjModel.from_xml_string(xml or ffsr.mjcf(robot))
+        self.data = mujoco.MjData(self.model)
+        self.nv = self.model.nv
+        self.site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "end_effector")
+        self.M = np.zeros((self.nv, self.nv))
+
+    def forward(self, qb, vb, q, v):
+        d = self.data
+        d.qpos[:3], d.qpos[3:] = qb, q
+        d.qvel[:3], d.qvel[3:] = vb, v
+        self.mj.mj_forward(self.model, d)
+        self._full_mass_matrix()
+        return self.M, d.qfrc_bias
+
+    def _full_mass_matrix(self):
+        try:  # MuJoCo ≥ 3.3: mj_fullM(m, d, dst)
+            self.mj.mj_fullM(self.model, self.data, self.M)
+        except TypeError:  # older: mj_fullM(m, dst, qM)
+            self.mj.mj_fullM(self.model, self.M, self.data.qM)
+
+    def base_acceleration(self, qb, vb, q, v, a):
+        """q̈_b with no force on the base: M_bb q̈_b = −(M_bj θ̈ + c_b)."""
+        M, bias = self.forward(qb, vb, q, v)
+        return -np.linalg.solve(M[:3, :3], M[:3, 3:] @ a + bias[:3])
+
+    def base_velocity_jump(self, qb, q, dv):
+        """Δq̇_b of a joint-rate jump Δθ̇ (impulse balance of the unforced base rows)."""
+        M, _ = self.forward(qb, np.zeros(3), q, np.zeros(len(q)))
+        return -np.linalg.solve(M[:3, :3], M[:3, 3:] @ dv)
+
+    def centred_base(self, phi0, q):
+        """Base position that puts the system centre of mass at the origin (as ffsr does)."""
+        self.forward(np.array([0.0, 0.0, phi0]), np.zeros(3), q, np.zeros(len(q)))
+        com = self.data.subtree_com[0]
+        return np.array([-com[0], -com[1], phi0])
+
+    def end_effector(self):
+        """(attitude, x, y) of the end-effector site after the last forward()."""
+        xmat = self.data.site_xmat[self.site]
+        x, y = self.data.site_xpos[self.site][:2]
+        return np.arctan2(xmat[3], xmat[0]), x, y
+
+
+def deviations(plan: ffsr.Plan, base, ee) -> dict:
+    """Largest |MuJoCo − ffsr| of φ0 (rad) and of the end-effector pose (rad, m, m)."""
+    tr = plan.trajectory
+    wrap = lambda a: (a + np.pi) % (2 * np.pi) - np.pi  # noqa: E731
+    return {
+        "base_attitude": np.max(np.abs(wrap(base - np.radians(tr["base_attitude_deg"])))),
+        "ee_attitude": np.max(np.abs(wrap(ee[:, 0] - np.radians(tr["pose_attitude_deg"])))),
+        "ee_x": np.max(np.abs(ee[:, 1] - tr["pose_x"])),
+        "ee_y": np.max(np.abs(ee[:, 2] - tr["pose_y"])),
+    }
+
+
+def replay_prescribed(plan: ffsr.Plan) -> dict:
+    """(a): joints prescribed, base from MuJoCo's dynamics. Returns the deviations and the
+    base attitude and end-effector pose at every record."""
+    s = plan_samples(plan)
+    m = Model(plan.robot)
+    n_rec, n = s.q.shape
+    qb = m.centred_base(np.radians(plan.trajectory["base_attitude_deg"][0]), s.q[0])
+    vb = m.base_velocity_jump(qb, s.q[0], s.v_out[0])  # from rest: zero momentum
+    base = np.empty(n_rec)
+    ee = np.empty((n_rec, 3))
+
+    def record(k, qb):
+        m.forward(qb, np.zeros(3), s.q[k], np.zeros(n))
+        base[k] = qb[2]
+        ee[k] = m.end_effector()
+
+    record(0, qb)
+    substeps = rk4_substeps(s)
+    for k in range(n_rec - 1):
+        if k > 0:
+            # Joint-rate jump between the previous interval's arrival and this departure.
+            dv = s.v_out[k] - s.v_in[k - 1]
+            if np.any(dv != 0.0):
+                vb = vb + m.base_velocity_jump(qb, s.q[k], dv)
+        h = s.t[k + 1] - s.t[k]
+        q0, q1, v0, v1 = s.q[k], s.q[k + 1], s.v_out[k], s.v_in[k]
+
+        def f(tau, x):
+            q, v, a = hermite(q0, q1, v0, v1, h, tau)
+            return np.concatenate([x[3:], m.base_acceleration(x[:3], x[3:], q, v, a)])
+
+        x = np.concatenate([qb, vb])
+        for j in range(substeps[k]):
+            x = rk4_step(f, j * h / substeps[k], x, h / substeps[k])
+        qb, vb = x[:3], x[3:]
+        record(k + 1, qb)
+    return {"deviations": deviations(plan, base, ee), "base": base, "ee": ee}
+
+
+def rk4_step(f, t, x, h):
+    """One classic RK4 step of x' = f(t, x)."""
+    k1 = f(t, x)
+    k2 = f(t + h / 2, x + h / 2 * k1)
+    k3 = f(t + h / 2, x + h / 2 * k2)
+    k4 = f(t + h, x + h * k3)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def rk4_substeps(s: Samples) -> np.ndarray:
+    """RK4 steps per plan interval: 1, or 16 where the interpolant's jerk is large.
+
+    A rate-optimal reconfiguration switches the joint at the rate limit at kinks of its time
+    law; an interval containing one is the only place where the Hermite cubic bends hard
+    (chord rate and mean end rate differ by ~3e-4 rad/s instead of ~1e-7), and one RK4 step
+    there would change the momentum by ~1e-7 (it is conserved exactly by the dynamics).
+    """
+    h = np.diff(s.t)[:, None]
+    residual = np.abs((s.q[1:] - s.q[:-1]) / h - 0.5 * (s.v_out + s.v_in)).max(axis=1)
+    return np.where(residual > 1e-5, 16, 1)
+
+
+def servo_xml(robot: ffsr.Robot, kp, kv, timestep: float) -> str:
+    """The exported model with a position and a velocity actuator on every joint."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(ffsr.mjcf(robot))
+    root.find("option").set("timestep", repr(timestep))
+    root.find("option").set("integrator", "implicitfast")
+    act = ET.SubElement(root, "actuator")
+    for j in range(robot.dof):
+        ET.SubElement(act, "position", joint=f"joint{j + 1}", kp=repr(kp[j]))
+        ET.SubElement(act, "velocity", joint=f"joint{j + 1}", kv=repr(kv[j]))
+    return ET.tostring(root, encoding="unicode")
+
+
+def simulate_servos(plan: ffsr.Plan, bandwidth_hz: float = 20.0, timestep: float = 1e-4) -> dict:
+    """(b): critically damped joint servos of the given bandwidth track the plan; MuJoCo
+    integrates everything. Returns the deviations and the base-attitude drift left by each
+    joint-rate step (phase switch)."""
+    robot = plan.robot
+    s = plan_samples(plan)
+    n = robot.dof
+    probe = Model(robot)
+    qb0 = probe.centred_base(np.radians(plan.trajectory["base_attitude_deg"][0]), s.q[0])
+    M, _ = probe.forward(qb0, np.zeros(3), s.q[0], np.zeros(n))
+    w = 2 * np.pi * bandwidth_hz
+    inertia = np.diag(M)[3:]
+    m = Model(robot, servo_xml(robot, inertia * w**2, 2 * inertia * w, timestep))
+    d = m.data
+    d.qpos[:3], d.qpos[3:] = qb0, s.q[0]
+    vb0 = probe.base_velocity_jump(qb0, s.q[0], s.v_out[0])
+    d.qvel[:3], d.qvel[3:] = vb0, s.v_out[0]
+    m.mj.mj_forward(m.model, d)
+
+    t_end = s.t[-1]
+    steps = int(np.ceil(t_end / timestep))
+    times = np.minimum(np.arange(steps + 1) * timestep, t_end)
+    # References at every simulation step: the same Hermite interpolant as (a).
+    idx = np.clip(np.searchsorted(s.t, times, side="right") - 1, 0, len(s.t) - 2)
+    h = (s.t[idx + 1] - s.t[idx])[:, None]
+    ref_q, ref_v, _ = hermite(s.q[idx], s.q[idx + 1], s.v_out[idx], s.v_in[idx], h,
+                              (times - s.t[idx])[:, None])
+    base = np.empty(steps + 1)
+    base[0] = d.qpos[2]
+    ee = np.empty((steps + 1, 3))
+    ee[0] = m.end_effector()
+    for k in range(steps):
+        d.ctrl[0::2] = ref_q[k + 1]
+        d.ctrl[1::2] = ref_v[k + 1]
+        m.mj.mj_step(m.model, d)
+        base[k + 1] = d.qpos[2]
+        ee[k + 1] = m.end_effector()
+    # Compare at the plan's records (nearest simulation step).
+    at = np.clip(np.rint(s.t / timestep).astype(int), 0, steps)
+    dev = deviations(plan, base[at], ee[at])
+    error = base[at] - np.radians(plan.trajectory["base_attitude_deg"])
+    phase = plan.trajectory["phase"]
+    switches = np.nonzero(phase[1:] != phase[:-1])[0] + 1
+    drift = []
+    for i in switches:
+        before = error[max(i - 1, 0)]
+        after = error[min(i + int(0.5 / max(np.median(np.diff(s.t)), 1e-6)), len(error) - 1)]
+        drift.append((s.t[i], str(phase[i]), after - before))
+    return {"deviations": dev, "drift": drift, "final_base_error": error[-1]}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scenario", default="paper", help="built-in name or scenario file")
+    ap.add_argument("--method", default=None, help="none | dls | qsm (default: the scenario's)")
+    ap.add_argument("--bandwidth", type=float, default=20.0, help="servo bandwidth, Hz")
+    ap.add_argument("--no-servo", action="store_true", help="skip the servo simulation (b)")
+    args = ap.parse_args(argv)
+
+    plan = ffsr.plan(args.scenario, method=args.method)
+    sm = plan.summary
+    print(f"plan: {sm['scenario']}, method {sm['method']}, {sm['records']} records over "
+          f"{sm['total_time']:.3f} s, {len(plan.reconfigurations)} reconfigurations")
+
+    a = replay_prescribed(plan)["deviations"]
+    print("(a) prescribed joint motion, base free in MuJoCo — largest |MuJoCo − ffsr|:")
+    print(f"    base attitude {a['base_attitude']:.2e} rad; end-effector attitude "
+          f"{a['ee_attitude']:.2e} rad, x {a['ee_x']:.2e} m, y {a['ee_y']:.2e} m")
+    worst = max(a.values())
+    ok = worst <= TOLERANCE
+    print(f"    {'agrees' if ok else 'DISAGREES'} within {TOLERANCE:g} (worst {worst:.2e})")
+
+    if not args.no_servo:
+        b = simulate_servos(plan, bandwidth_hz=args.bandwidth)
+        dv = b["deviations"]
+        print(f"(b) stiff joint servos ({args.bandwidth:g} Hz, critically damped), MuJoCo "
+              "simulates everything — largest |MuJoCo − ffsr|:")
+        print(f"    base attitude {np.degrees(dv['base_attitude']):.4f}°; end-effector attitude "
+              f"{np.degrees(dv['ee_attitude']):.4f}°, x {dv['ee_x'] * 1e3:.3f} mm, "
+              f"y {dv['ee_y'] * 1e3:.3f} mm")
+        for t, phase, drift in b["drift"]:
+            print(f"    rate step at t = {t:7.3f} s (start of {phase:<11}) leaves a base-attitude "
+                  f"drift of {np.degrees(drift):+.5f}°")
+        print(f"    base-attitude error at the end: {np.degrees(b['final_base_error']):+.5f}°")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
