@@ -152,11 +152,12 @@ def deviations(plan: ffsr.Plan, base, ee) -> dict:
     }
 
 
-def replay_prescribed(plan: ffsr.Plan) -> dict:
+def replay_prescribed(plan: ffsr.Plan, model_robot: ffsr.Robot | None = None) -> dict:
     """(a): joints prescribed, base from MuJoCo's dynamics. Returns the deviations and the
-    base attitude and end-effector pose at every record."""
+    base attitude and end-effector pose at every record. `model_robot` replaces the plan's
+    robot in MuJoCo (to see that a different robot does not agree)."""
     s = plan_samples(plan)
-    m = Model(plan.robot)
+    m = Model(model_robot or plan.robot)
     n_rec, n = s.q.shape
     qb = m.centred_base(np.radians(plan.trajectory["base_attitude_deg"][0]), s.q[0])
     vb = m.base_velocity_jump(qb, s.q[0], s.v_out[0])  # from rest: zero momentum
@@ -218,12 +219,12 @@ def servo_xml(robot: ffsr.Robot, kp, kv, timestep: float) -> str:
     import xml.etree.ElementTree as ET
 
     root = ET.fromstring(ffsr.mjcf(robot))
-    root.find("option").set("timestep", repr(timestep))
+    root.find("option").set("timestep", repr(float(timestep)))
     root.find("option").set("integrator", "implicitfast")
     act = ET.SubElement(root, "actuator")
     for j in range(robot.dof):
-        ET.SubElement(act, "position", joint=f"joint{j + 1}", kp=repr(kp[j]))
-        ET.SubElement(act, "velocity", joint=f"joint{j + 1}", kv=repr(kv[j]))
+        ET.SubElement(act, "position", joint=f"joint{j + 1}", kp=repr(float(kp[j])))
+        ET.SubElement(act, "velocity", joint=f"joint{j + 1}", kv=repr(float(kv[j])))
     return ET.tostring(root, encoding="unicode")
 
 
@@ -308,8 +309,9 @@ def main(argv=None) -> int:
               f"{np.degrees(dv['ee_attitude']):.4f}°, x {dv['ee_x'] * 1e3:.3f} mm, "
               f"y {dv['ee_y'] * 1e3:.3f} mm")
         for t, phase, drift in b["drift"]:
-            print(f"    rate step at t = {t:7.3f} s (start of {phase:<11}) leaves a base-attitude "
-                  f"drift of {np.degrees(drift):+.5f}°")
+            what = "a reconfiguration starts" if phase == "reconfigure" else "tracking resumes"
+            print(f"    rate step at t = {t:7.3f} s ({what:<24}): base-attitude drift "
+                  f"{np.degrees(drift):+.5f}°")
         print(f"    base-attitude error at the end: {np.degrees(b['final_base_error']):+.5f}°")
     return 0 if ok else 1
 
