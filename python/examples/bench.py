@@ -1,4 +1,4 @@
-"""Speed of the Python interface (not a test: prints numbers).
+"""Speed of the Python interface (not a test: prints numbers; CPU time, best of several).
 
     python python/examples/bench.py
 
@@ -6,6 +6,8 @@ Goals (issue 12): robot.eval ≤ 2 µs per call; eval_many ≥ 1e6 states/s; ffs
 numpy columns (no per-row Python objects), so a plan costs little beyond the Rust planner.
 """
 
+import os
+import time
 import timeit
 
 import numpy as np
@@ -13,8 +15,13 @@ import numpy as np
 import ffsr
 
 
+# CPU time of this process (all its threads), so other work on a shared machine does not count;
+# the machine's other load still slows caches and memory a little.
+TIMER = time.process_time
+
+
 def best_of(stmt, number, repeat=7):
-    return min(timeit.repeat(stmt, number=number, repeat=repeat, globals=globals())) / number
+    return min(timeit.repeat(stmt, number=number, repeat=repeat, timer=TIMER)) / number
 
 
 robot = ffsr.Robot.paper()
@@ -31,7 +38,9 @@ m = 1_000_000
 Q = rng.uniform(-180, 180, size=(m, 3))
 base = rng.uniform(-180, 180, size=m)
 t_many = best_of(lambda: robot.eval_many(base, Q), 1, repeat=3)
-print(f"robot.eval_many, {m} states:    {t_many * 1e3:.1f} ms = {m / t_many:.3g} states/s")
+threads = os.environ.get("RAYON_NUM_THREADS", "all cores")
+print(f"robot.eval_many, {m} states:    {t_many * 1e3:.1f} ms CPU = {m / t_many:.3g} states "
+      f"per CPU-second (threads: {threads}; wall rate ≈ that × cores used)")
 
 t_plan = best_of(lambda: ffsr.plan("paper"), 1, repeat=3)
 p = ffsr.plan("paper")

@@ -98,6 +98,17 @@ pub fn py_to_toml(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
 
 /// A sequence of numbers (list, tuple, 1-D numpy array) as `Vec<f64>`; `what` names it.
 pub fn floats(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+    let item = |i: usize, v: Bound<'_, PyAny>| {
+        v.extract::<f64>()
+            .map_err(|_| PyTypeError::new_err(format!("{what}[{}] must be a number", i + 1)))
+    };
+    // Lists and tuples first: the common case, without a failed (and costly) array cast.
+    if let Ok(l) = obj.cast::<PyList>() {
+        return l.iter().enumerate().map(|(i, v)| item(i, v)).collect();
+    }
+    if let Ok(t) = obj.cast::<PyTuple>() {
+        return t.iter().enumerate().map(|(i, v)| item(i, v)).collect();
+    }
     if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f64>>() {
         return Ok(a.as_array().to_vec());
     }
@@ -110,12 +121,7 @@ pub fn floats(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
             obj.get_type().name().map(|n| n.to_string()).unwrap_or_default()
         ))
     })?;
-    iter.enumerate()
-        .map(|(i, v)| {
-            v?.extract::<f64>()
-                .map_err(|_| PyTypeError::new_err(format!("{what}[{}] must be a number", i + 1)))
-        })
-        .collect()
+    iter.enumerate().map(|(i, v)| item(i, v?)).collect()
 }
 
 /// One number, finite.

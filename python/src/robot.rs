@@ -126,11 +126,15 @@ impl Robot {
     /// `base_attitude_deg`: φ0 in degrees; `joints_deg`: θ1..θn in degrees (a sequence or
     /// 1-D array). Returns an `Eval`. Raises `ValueError` for a wrong number of joints or
     /// non-finite numbers.
-    fn eval(&self, base_attitude_deg: f64, joints_deg: &Bound<'_, PyAny>) -> PyResult<Eval> {
+    fn eval(
+        slf: &Bound<'_, Self>,
+        base_attitude_deg: f64,
+        joints_deg: &Bound<'_, PyAny>,
+    ) -> PyResult<Eval> {
         let joints: Vec<f64> =
             floats(joints_deg, "joints_deg")?.into_iter().map(f64::to_radians).collect();
         let state = State::new(base_attitude_deg.to_radians(), joints);
-        Eval::new(&self.inner, state)
+        Eval::new(slf, state)
     }
 
     /// `eval` over many configurations at once (numpy in, numpy out, no per-row Python
@@ -200,16 +204,19 @@ pub struct Eval {
     det: Option<f64>,
     row_base: f64,
     row_joints: Vec<f64>,
-    virtual_lengths: Vec<f64>,
+    /// The robot (for `virtual_lengths`, built on access).
+    robot: Py<Robot>,
 }
 
 impl Eval {
-    fn new(robot: &ffsr::Robot, state: State) -> PyResult<Eval> {
+    fn new(owner: &Bound<'_, Robot>, state: State) -> PyResult<Eval> {
+        let robot = &owner.get().inner;
         robot.check_state(&state).map_err(lib_error)?;
         let n = robot.dof();
         let jac = robot.jacobian(&state);
         let jacobian = (0..3).flat_map(|r| (0..n).map(move |c| (r, c))).map(|i| jac[i]).collect();
-        let det = if n == 3 { Some(robot.jacobian_det(&state).map_err(lib_error)?) } else { None };
+        // As `ffsr eval`: the determinant of the 3×3 J_g just computed.
+        let det = (n == 3).then(|| jac.fixed_view::<3, 3>(0, 0).determinant());
         let row = robot.momentum_row(&state);
         Ok(Eval {
             pose: robot.pose(&state),
@@ -217,7 +224,7 @@ impl Eval {
             det,
             row_base: row.base,
             row_joints: row.joints,
-            virtual_lengths: robot.virtual_lengths(),
+            robot: owner.clone().unbind(),
             state,
         })
     }
@@ -266,7 +273,7 @@ impl Eval {
     /// Virtual-manipulator lengths `b̂0, L̂1..L̂n`, m (numpy).
     #[getter]
     fn virtual_lengths<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.virtual_lengths)
+        PyArray1::from_vec(py, self.robot.get().inner.virtual_lengths())
     }
     fn __repr__(&self) -> String {
         format!(
@@ -365,7 +372,7 @@ fn batch(
                     }
                 }
                 if three {
-                    det[i] = robot.jacobian_det(&state).map_err(|e| (row, e))?;
+                    det[i] = j.fixed_view::<3, 3>(0, 0).determinant();
                 }
                 let mr = robot.momentum_row(&state);
                 rb[i] = mr.base;
