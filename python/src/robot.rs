@@ -250,7 +250,7 @@ impl Eval {
     /// Generalized Jacobian J_g, numpy (3, n).
     #[getter]
     fn jacobian<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-        Ok(PyArray1::from_slice(py, &self.jacobian).reshape([3, self.state.joints.len()])?)
+        PyArray1::from_slice(py, &self.jacobian).reshape([3, self.state.joints.len()])
     }
     /// det J_g (three-link robots; else `None`).
     #[getter]
