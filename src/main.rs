@@ -1,7 +1,7 @@
 //! `ffsr`: command-line front end of the ffsr library.
 
 use clap::{Parser, Subcommand};
-use ffsr_cli::cmd;
+use ffsr_cli::{cmd, output};
 use std::process::ExitCode;
 
 #[derive(Debug, Parser)]
@@ -35,6 +35,11 @@ enum Command {
     Surface(cmd::surface::SurfaceArgs),
     /// Plan a desired end-effector path with none / dls / qsm singularity handling
     Plan(cmd::plan::PlanArgs),
+    /// The planners on random cases: completion, stop classes, added time and tracking error
+    /// per method (DIR/cases.csv, DIR/cases/NNNN.toml, DIR/summary.json, DIR/index.html)
+    Study(cmd::study::StudyArgs),
+    /// URDF robots: the base pose along a joint path (zero momentum, SO(3) × R³ integration)
+    BaseMotion(cmd::base_motion::BaseMotionArgs),
     /// The robot as a MuJoCo (MJCF) or URDF model: free planar base, exact inertials
     Export(cmd::export::ExportArgs),
 }
@@ -47,7 +52,21 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    let cli = Cli::parse();
+    output::install_interrupt_cleanup();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version go to stdout, usage errors to stderr; a failed write of either
+        // is an error like any other.
+        Err(e) => {
+            return match e.print() {
+                Err(io) if io.kind() != std::io::ErrorKind::BrokenPipe => {
+                    fail(&anyhow::anyhow!("cannot write to standard output: {io}"))
+                }
+                _ if e.use_stderr() => ExitCode::from(2),
+                _ => ExitCode::SUCCESS,
+            };
+        }
+    };
     let result = match &cli.command {
         Command::Demo(a) => cmd::demo::run(a),
         Command::Eval(a) => cmd::eval::run(a),
@@ -56,13 +75,19 @@ fn main() -> ExitCode {
         Command::NoQsmRegion(a) => cmd::no_qsm_region::run(a),
         Command::Surface(a) => cmd::surface::run(a),
         Command::Plan(a) => cmd::plan::run(a),
+        Command::Study(a) => cmd::study::run(a),
+        Command::BaseMotion(a) => cmd::base_motion::run(a),
         Command::Export(a) => cmd::export::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(2)
-        }
+        Err(e) => fail(&e),
     }
+}
+
+/// `error: …` on stderr (a failing stderr cannot be reported anywhere), exit 2.
+fn fail(e: &anyhow::Error) -> ExitCode {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr(), "error: {e:#}");
+    ExitCode::from(2)
 }

@@ -5,7 +5,15 @@
 //! integrator = "rk4"         # rk4 | euler                       [rk4]
 //! step = 0.001               # s                                 [0.001]
 //! feedback_gain = 10.0       # 1/s, 0 = the paper's open loop    [10]
-//! max_joint_rate_deg_s = 50  # joint-rate limit                  [50]
+//! max_joint_rate_deg_s = 50  # joint-rate limit (or limits.joint_rate_deg_s) [50]
+//!
+//! [limits]                   # all optional; none declared = the paper's settings
+//! joint_rate_deg_s = 50      # the joint-rate limit (not with max_joint_rate_deg_s)
+//! joint_accel_deg_s2 = 100   # joint accelerations; set = C¹ motion
+//! joint_torque_nm = 500      # one value, or one per joint: [500, 300, 100]
+//! base_rate_deg_s = 10       # base rotation rate
+//! excursion_m = 1.0          # end-effector distance from the trigger pose while reconfiguring
+//! excursion_deg = 10         # end-effector rotation from the trigger pose while reconfiguring
 //!
 //! [initial]
 //! base_attitude_deg = 18.0
@@ -26,11 +34,12 @@
 //! ```
 //! Unknown keys anywhere are errors; messages name the field.
 
-use crate::robot_file::{RobotFile, load_robot};
+use crate::args::{MAX_ANGLE_DEG, MAX_POSITION_M, angle_deg, within};
+use crate::robot_file::{PRESETS, RobotFile, parse_robot, preset, read_input_file};
 use anyhow::{Context, Result, anyhow, bail};
 use ffsr::State;
 use ffsr::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
-use ffsr::planner::{Integrator, Method, PlanOptions, Scenario, TimeScaling};
+use ffsr::planner::{Integrator, Limits, Method, PlanOptions, Scenario, TimeScaling};
 use ffsr::{Pose, Robot};
 use serde::Deserialize;
 use std::path::Path;
@@ -43,9 +52,29 @@ struct ScenarioFile {
     step: Option<f64>,
     feedback_gain: Option<f64>,
     max_joint_rate_deg_s: Option<f64>,
+    limits: Option<LimitsFile>,
     initial: InitialFile,
     path: PathFile,
     method: Option<MethodFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimitsFile {
+    joint_rate_deg_s: Option<f64>,
+    joint_accel_deg_s2: Option<f64>,
+    joint_torque_nm: Option<TorqueLimit>,
+    base_rate_deg_s: Option<f64>,
+    excursion_m: Option<f64>,
+    excursion_deg: Option<f64>,
+}
+
+/// One torque limit for every joint, or one per joint.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum TorqueLimit {
+    All(f64),
+    PerJoint(Vec<f64>),
 }
 
 #[derive(Debug, Deserialize)]
@@ -109,18 +138,18 @@ struct MethodFile {
 /// The built-in scenario names.
 pub const BUILT_IN: &[&str] = &["paper"];
 
-/// `--scenario` argument: a file, or a built-in name (`paper`, also the default).
+/// `--scenario` argument: a built-in name (exactly one of [`BUILT_IN`]; `paper` is also the
+/// default) or else a file path. Built-in names win, so a stray file or folder called `paper`
+/// in the working directory changes nothing; such a file is read as `./paper`.
 pub fn load_scenario(arg: Option<&str>) -> Result<Scenario> {
     let arg = arg.unwrap_or("paper");
-    let path = Path::new(arg);
-    if !path.exists() {
-        if arg == "paper" {
-            return Ok(Scenario::paper("qsm").expect("qsm is a method"));
-        }
-        bail!("scenario file {arg} does not exist (built-in scenarios: {})", BUILT_IN.join(", "));
+    if arg == "paper" {
+        return Ok(Scenario::paper("qsm").expect("qsm is a method"));
     }
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read scenario file {arg}"))?;
+    let path = Path::new(arg);
+    let text = read_input_file(path, "scenario file").with_context(|| {
+        format!("--scenario takes a scenario file or a built-in name ({})", BUILT_IN.join(", "))
+    })?;
     parse_scenario(&text, path.parent().unwrap_or(Path::new(".")))
         .with_context(|| format!("invalid scenario file {arg}"))
 }
@@ -144,15 +173,22 @@ pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
     let file: ScenarioFile = toml::from_str(text)?;
     let robot = match file.robot {
         None => Robot::paper(),
-        Some(toml::Value::String(name)) => {
-            let p = Path::new(&name);
-            let resolved = if p.is_relative() { base_dir.join(p) } else { p.to_path_buf() };
-            if resolved.exists() {
-                load_robot(Some(&resolved.to_string_lossy()))?
-            } else {
-                load_robot(Some(&name)).context("robot")?
+        // A built-in name, else a file relative to the scenario's folder (the rule of
+        // `--robot`, so a file called `paper` beside the scenario is `./paper`).
+        Some(toml::Value::String(name)) => match preset(&name) {
+            Some(r) => r,
+            None => {
+                let p = Path::new(&name);
+                let resolved = if p.is_relative() { base_dir.join(p) } else { p.to_path_buf() };
+                let text = read_input_file(&resolved, "robot file").with_context(|| {
+                    format!(
+                        "robot: a robot file (relative to the scenario) or a built-in name ({})",
+                        PRESETS.join(", ")
+                    )
+                })?;
+                parse_robot(&text, &resolved.display().to_string())?
             }
-        }
+        },
         Some(v @ toml::Value::Table(_)) => {
             let rf = RobotFile::deserialize(v).map_err(|e| anyhow!("robot: {e}"))?;
             rf.into_robot().context("robot")?
@@ -164,7 +200,7 @@ pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
     };
 
     let ini = &file.initial;
-    finite(ini.base_attitude_deg, "initial.base_attitude_deg")?;
+    angle_deg(ini.base_attitude_deg, "initial.base_attitude_deg")?;
     if ini.joints_deg.len() != robot.dof() {
         bail!(
             "initial.joints_deg needs {} values for this robot, got {}",
@@ -173,7 +209,7 @@ pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
         );
     }
     for (i, v) in ini.joints_deg.iter().enumerate() {
-        finite(*v, &format!("initial.joints_deg[{}]", i + 1))?;
+        angle_deg(*v, &format!("initial.joints_deg[{}]", i + 1))?;
     }
     let initial = State::new(
         ini.base_attitude_deg.to_radians(),
@@ -188,20 +224,64 @@ pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
         None => defaults.integrator,
         Some(name) => parse_integrator(name).map_err(|e| anyhow!("integrator: {e}"))?,
     };
+    let lf = file.limits.as_ref();
+    let rate = match (file.max_joint_rate_deg_s, lf.and_then(|l| l.joint_rate_deg_s)) {
+        (Some(_), Some(_)) => bail!(
+            "max_joint_rate_deg_s and limits.joint_rate_deg_s both give the joint-rate limit: \
+             keep one"
+        ),
+        (Some(v), None) => Some(positive(v, "max_joint_rate_deg_s")?),
+        (None, Some(v)) => Some(positive(v, "limits.joint_rate_deg_s")?),
+        (None, None) => None,
+    };
     let options = PlanOptions {
         integrator,
         step: file.step.unwrap_or(defaults.step),
         feedback_gain: file.feedback_gain.unwrap_or(defaults.feedback_gain),
-        max_joint_rate: match file.max_joint_rate_deg_s {
-            None => defaults.max_joint_rate,
-            Some(v) => positive(v, "max_joint_rate_deg_s")?.to_radians(),
+        max_joint_rate: rate.map_or(defaults.max_joint_rate, f64::to_radians),
+        limits: match lf {
+            None => Limits::none(),
+            Some(l) => parse_limits(l, robot.dof())?,
         },
     };
     let method = match file.method {
         None => Method::paper("qsm").expect("qsm is a method"),
         Some(m) => parse_method(&m)?,
     };
-    Ok(Scenario { robot, initial, path, method, options })
+    let scenario = Scenario { robot, initial, path, method, options };
+    // Ranges and the work budget up front, so no command starts work on a bad scenario.
+    scenario.validate()?;
+    Ok(scenario)
+}
+
+/// The `[limits]` table in the library's units (ranges are checked by
+/// [`Limits::validate`], through [`Scenario::validate`]).
+fn parse_limits(l: &LimitsFile, dof: usize) -> Result<Limits> {
+    let rad = |v: Option<f64>| v.map(f64::to_radians);
+    let joint_torque = match &l.joint_torque_nm {
+        None => None,
+        Some(TorqueLimit::All(v)) => Some([*v; 3]),
+        Some(TorqueLimit::PerJoint(v)) => {
+            if v.len() != dof {
+                bail!(
+                    "limits.joint_torque_nm needs one value or {dof} (one per joint), got {}",
+                    v.len()
+                );
+            }
+            let mut t = [f64::NAN; 3];
+            for (t, v) in t.iter_mut().zip(v) {
+                *t = *v;
+            }
+            Some(t)
+        }
+    };
+    Ok(Limits {
+        joint_accel: rad(l.joint_accel_deg_s2),
+        joint_torque,
+        base_rate: rad(l.base_rate_deg_s),
+        excursion_m: l.excursion_m,
+        excursion_rad: rad(l.excursion_deg),
+    })
 }
 
 /// `rk4` or `euler`.
@@ -229,11 +309,20 @@ fn parse_path(p: &PathFile, start: Pose) -> Result<DesiredPath> {
             let a = p.attitude.as_ref().ok_or_else(|| anyhow!("path.attitude is missing"))?;
             let x = p.x.as_ref().ok_or_else(|| anyhow!("path.x is missing"))?;
             let y = p.y.as_ref().ok_or_else(|| anyhow!("path.y is missing"))?;
-            let rate = finite(a.rate_deg_s, "path.attitude.rate_deg_s")?.to_radians();
+            let rate = within(a.rate_deg_s, MAX_ANGLE_DEG, "°/s", "path.attitude.rate_deg_s")?;
+            let speed = |v: f64, f: &str| within(v, MAX_POSITION_M, "m/s", f);
             let profiles = [
-                Trapezoid { rate, ramp: a.ramp, duration: a.duration },
-                Trapezoid { rate: x.rate, ramp: x.ramp, duration: x.duration },
-                Trapezoid { rate: y.rate, ramp: y.ramp, duration: y.duration },
+                Trapezoid { rate: rate.to_radians(), ramp: a.ramp, duration: a.duration },
+                Trapezoid {
+                    rate: speed(x.rate, "path.x.rate")?,
+                    ramp: x.ramp,
+                    duration: x.duration,
+                },
+                Trapezoid {
+                    rate: speed(y.rate, "path.y.rate")?,
+                    ramp: y.ramp,
+                    duration: y.duration,
+                },
             ];
             Ok(DesiredPath::trapezoid(start, profiles)?)
         }
@@ -251,9 +340,9 @@ fn parse_path(p: &PathFile, start: Pose) -> Result<DesiredPath> {
                 knots.push(Waypoint {
                     time: finite(k.t, &f("t"))?,
                     pose: Pose::new(
-                        finite(k.attitude_deg, &f("attitude_deg"))?.to_radians(),
-                        finite(k.x, &f("x"))?,
-                        finite(k.y, &f("y"))?,
+                        angle_deg(k.attitude_deg, &f("attitude_deg"))?.to_radians(),
+                        within(k.x, MAX_POSITION_M, "m", &f("x"))?,
+                        within(k.y, MAX_POSITION_M, "m", &f("y"))?,
                     ),
                 });
             }
@@ -416,6 +505,45 @@ mod tests {
     }
 
     #[test]
+    fn limits_table() {
+        let with = |limits: &str| {
+            EXAMPLE.replacen("max_joint_rate_deg_s = 50.0", "", 1).replacen(
+                "[initial]",
+                &format!("[limits]\n{limits}\n\n[initial]"),
+                1,
+            )
+        };
+        let s = parse_scenario(
+            &with(
+                "joint_rate_deg_s = 40\njoint_accel_deg_s2 = 100\njoint_torque_nm = [5, 6, 7]\n\
+                 base_rate_deg_s = 10\nexcursion_m = 1.0\nexcursion_deg = 10",
+            ),
+            Path::new("."),
+        )
+        .unwrap();
+        let l = s.options.limits;
+        assert!((s.options.max_joint_rate - 40f64.to_radians()).abs() < 1e-15);
+        assert!((l.joint_accel.unwrap() - 100f64.to_radians()).abs() < 1e-15);
+        assert_eq!(l.joint_torque, Some([5.0, 6.0, 7.0]));
+        assert!((l.base_rate.unwrap() - 10f64.to_radians()).abs() < 1e-15);
+        assert_eq!(l.excursion_m, Some(1.0));
+        assert!((l.excursion_rad.unwrap() - 10f64.to_radians()).abs() < 1e-15);
+        let s = parse_scenario(&with("joint_torque_nm = 9"), Path::new(".")).unwrap();
+        assert_eq!(s.options.limits.joint_torque, Some([9.0; 3]));
+        let e = err(&with("joint_torque_nm = [1, 2]"));
+        assert!(e.contains("limits.joint_torque_nm needs one value or 3"), "{e}");
+        let e = err(&with("joint_accel_deg_s2 = -1"));
+        assert!(e.contains("limits.joint_accel_deg_s2 must be in"), "{e}");
+        let e = err(&with("excursion_deg = 400"));
+        assert!(e.contains("limits.excursion_deg must be in"), "{e}");
+        let e = err(&with("jerk = 1"));
+        assert!(e.contains("jerk"), "{e}");
+        let e =
+            err(&EXAMPLE.replacen("[initial]", "[limits]\njoint_rate_deg_s = 3\n\n[initial]", 1));
+        assert!(e.contains("keep one"), "{e}");
+    }
+
+    #[test]
     fn robot_file_is_relative_to_the_scenario() {
         let dir = tempfile::tempdir().unwrap();
         let robot = "[base]\nmass = 500.0\ninertia = 62.5\njoint_offset = 0.5\n\
@@ -471,7 +599,7 @@ max_damping = [0.0, 0.01, 0.01]
         assert_eq!(s.path.duration(), 2.0);
         assert_eq!(s.method, Method::Dls { threshold: 0.05, max_damping: [0.0, 0.01, 0.01] });
         let e = err(&text.replace("mass = 120.0", "mass = -120.0"));
-        assert!(e.contains("link[2].mass must be > 0"), "{e}");
+        assert!(e.contains("link[2].mass must be in [1e-9, 1e9] kg"), "{e}");
         let e = err(&text.replace("t = 2.0", "t = -2.0"));
         assert!(e.contains("path.waypoints[1].t must be finite and greater"), "{e}");
     }

@@ -428,7 +428,7 @@ fn bad_input_gets_clear_errors() {
     fails(&["--method", "magic", "--out", out], "magic");
     fails(&["--step", "0", "--out", out], "step must be a finite number > 0");
     fails(&["--step", "20", "--out", out], "must not exceed the path length 15 s");
-    fails(&["--feedback-gain", "-1", "--out", out], "feedback_gain");
+    fails(&["--feedback-gain", "-1", "--out", out], "--feedback-gain must be a number in [0, 1e6]");
     fails(&["--scenario", "/no/such.toml", "--out", out], "does not exist");
 
     let example =
@@ -449,10 +449,37 @@ fn bad_input_gets_clear_errors() {
         example.replace("joints_deg = [-35.0, 27.0, -5.0]", "joints_deg = [0.0, 0.0, 10.0]"),
     );
     fails(&["--scenario", &f3, "--out", out], "initial state is singular");
-    let f4 = write("u.toml", example.replace("rate = -0.05,", "rate = 3.0,"));
-    fails(&["--scenario", &f4, "--out", out], "outside the workspace");
     let f5 = write("k.toml", example.replace("step = 0.001", "step = 0.001\nspeed = 2"));
     fails(&["--scenario", &f5, "--out", out], "speed");
     // Nothing was written for failed runs.
     assert!(!Path::new(out).exists());
+
+    // A path that leaves the workspace is a failed plan, not bad input: the partial plan is
+    // written, the reason printed, exit 0.
+    let f4 = write("u.toml", example.replace("rate = -0.05,", "rate = 3.0,"));
+    let o = ffsr(&["plan", "--scenario", &f4, "--method", "dls", "--out", out, "--format", "json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(s["completed"], false);
+    assert_eq!(s["stop_class"], "workspace");
+    assert!(s["stop_reason"].as_str().unwrap().contains("outside the workspace"));
+    assert!(Path::new(out).join("trajectory.csv").exists());
+}
+
+#[test]
+fn the_servicer_case_completes_from_the_command_line() {
+    // examples/smallsat-paperpath.toml: the case of issue 8 that used to fail with "no
+    // convergence"; its robot file is found relative to the scenario.
+    let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/smallsat-paperpath.toml");
+    let (s, _dir) = plan(&["--scenario", scenario]);
+    assert_eq!(s["completed"], true, "{s}");
+    assert_eq!(s["stop_class"], Value::Null);
+    let recs = s["reconfigurations"].as_array().unwrap();
+    assert!(!recs.is_empty());
+    for r in recs {
+        assert!(r["loop_closure_error"].as_f64().unwrap() <= 1e-9, "{r}");
+    }
+    for k in ["attitude_deg", "x", "y"] {
+        assert!(s["max_tracking_error"][k].as_f64().unwrap().abs() <= 1e-9, "{s}");
+    }
 }

@@ -14,7 +14,9 @@ True
 >>> p.summary["completed"]
 True
 
-Bad input raises ``ValueError``; a planner failure raises ``ffsr.PlanError``.
+Bad input raises ``ValueError``; a plan that cannot start raises ``ffsr.PlanError`` (a plan
+that stops on the way is a result: ``completed`` is False and ``stop_reason`` says why, as
+in the CLI; ``plan(..., strict=True)`` raises ``PlanError`` instead).
 """
 
 from ._ffsr import (
@@ -23,6 +25,7 @@ from ._ffsr import (
     Plan,
     PlanError,
     Robot,
+    Study,
     __version__,
     best_attitude,
     classify_pose,
@@ -30,6 +33,7 @@ from ._ffsr import (
     mjcf,
     plan,
     singular_surface,
+    study,
     urdf,
 )
 
@@ -39,6 +43,7 @@ __all__ = [
     "Plan",
     "PlanError",
     "Robot",
+    "Study",
     "__version__",
     "best_attitude",
     "classify_pose",
@@ -46,5 +51,6 @@ __all__ = [
     "mjcf",
     "plan",
     "singular_surface",
+    "study",
     "urdf",
 ]

@@ -18,7 +18,7 @@ class PoseDict(TypedDict):
     y: float
 
 class PlanError(RuntimeError):
-    """The planner failed on a valid scenario (e.g. a reconfiguration did not converge)."""
+    """Planning could not start (a singular initial state), or a ``strict`` plan stopped."""
 
 class Robot:
     """A planar free-floating space robot: a base and a chain of revolute links (kg, kg m², m).
@@ -89,6 +89,9 @@ class Eval:
         """``{"base": I_ω (float), "joints": I_θ (array (n,))}``, kg m²."""
     @property
     def virtual_lengths(self) -> FloatArray: ...
+    @property
+    def reduced_inertia(self) -> FloatArray:
+        """H*(θ), shape (n, n), kg m²: the joint-space inertia under zero momentum."""
 
 class EvalBatch:
     """``Robot.eval_many``'s result: numpy arrays with a leading axis of length m."""
@@ -108,6 +111,9 @@ class EvalBatch:
     @property
     def momentum_row(self) -> Dict[str, FloatArray]:
         """``{"base": (m,), "joints": (m, n)}``."""
+    @property
+    def reduced_inertia(self) -> FloatArray:
+        """H* of every state, shape (m, n, n), kg m² (computed on first access)."""
     def __len__(self) -> int: ...
 
 class Plan:
@@ -123,6 +129,15 @@ class Plan:
     def robot(self) -> Robot:
         """The scenario's robot."""
     @property
+    def completed(self) -> bool:
+        """Whether the plan reached the end of its path."""
+    @property
+    def stop_class(self) -> Optional[str]:
+        """Why it stopped early (summary.json's ``stop_class``), else None."""
+    @property
+    def stop_reason(self) -> Optional[str]:
+        """The library's message for an early stop, else None."""
+    @property
     def reconfigurations(self) -> List[Dict[str, Any]]:
         """``summary["reconfigurations"]``."""
     def write(self, out_dir: StrPath) -> Dict[str, Any]:
@@ -135,8 +150,39 @@ def plan(
     feedback_gain: Optional[float] = None,
     integrator: Optional[str] = None,
     step: Optional[float] = None,
+    strict: bool = False,
 ) -> Plan:
-    """Plans a scenario (built-in name, path, TOML text or dict) like ``ffsr plan``."""
+    """Plans a scenario (built-in name, path, TOML text or dict) like ``ffsr plan``.
+
+    A plan that stops early is returned (``completed`` False); ``strict=True`` raises
+    ``PlanError`` with its stop reason instead."""
+
+class Study:
+    """``ffsr.study``'s result."""
+
+    @property
+    def summary(self) -> Dict[str, Any]:
+        """Equal to ``ffsr study``'s summary.json."""
+    @property
+    def cases_csv(self) -> str:
+        """The text of cases.csv (one row per case and method)."""
+    @property
+    def seed(self) -> int: ...
+    @property
+    def methods(self) -> List[str]: ...
+    def case_scenario(self, index: int) -> str:
+        """Case ``index`` as scenario TOML text (cases/NNNN.toml)."""
+    def write(self, out_dir: StrPath) -> Dict[str, Any]:
+        """Writes the folder like ``ffsr study --out``."""
+    def __len__(self) -> int: ...
+
+def study(
+    cases: int = 100,
+    seed: int = 1,
+    methods: Union[None, str, Sequence[str]] = None,
+    threads: Optional[int] = None,
+) -> Study:
+    """The planners on random cases, like ``ffsr study`` (same cases for any ``threads``)."""
 
 def singular_surface(robot: Robot, step_deg: float = 2.0) -> Dict[str, Any]:
     """The singular surface M(θ1, θ2) = 0: roots (k, 2) and branches, degrees."""

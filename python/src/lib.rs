@@ -11,6 +11,7 @@ mod analysis;
 mod convert;
 mod plan;
 mod robot;
+mod study;
 
 use pyo3::prelude::*;
 
@@ -29,7 +30,9 @@ fn _ffsr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::Eval>()?;
     m.add_class::<robot::EvalBatch>()?;
     m.add_class::<plan::Plan>()?;
+    m.add_class::<study::Study>()?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::singular_surface, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::ik, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::best_attitude, m)?)?;

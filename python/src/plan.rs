@@ -6,8 +6,8 @@ use clap::ValueEnum;
 use ffsr::Error;
 use ffsr::planner::{Plan as RustPlan, Scenario};
 use ffsr_cli::cmd::plan::{
-    IntegratorName, MethodName, PlanArgs, apply_overrides, csv_header, record_numbers,
-    summary_json, write_outputs,
+    IntegratorName, MethodName, PlanArgs, apply_overrides, csv_header, full_summary_json,
+    plan_torques, record_numbers, write_outputs,
 };
 use ffsr_cli::scenario::{BUILT_IN, load_scenario, parse_scenario};
 use numpy::{PyArray1, PyFixedUnicode};
@@ -22,9 +22,11 @@ const PHASE_WIDTH: usize = 11;
 /// The result of `ffsr.plan`.
 ///
 /// Attributes: `trajectory` (dict of numpy columns named exactly like trajectory.csv's:
-/// `t`, `tau`, `phase` (str), `base_attitude_deg`, `theta1_deg`…; degrees, m, s), `summary`
-/// (dict equal to `ffsr plan`'s summary.json), `reconfigurations` (`summary
-/// ["reconfigurations"]`). `write(out_dir)` writes the CLI's files (CSV, JSON, figures).
+/// `t`, `tau`, `phase` (str), `base_attitude_deg`, `theta1_deg`…, `torque1_nm`…; degrees, m,
+/// s, N·m; the torque columns are NaN where the CSV's cells are empty), `summary` (dict equal
+/// to `ffsr plan`'s summary.json), `reconfigurations` (`summary["reconfigurations"]`),
+/// `completed`, `stop_class` and `stop_reason` (why a plan stopped early, else `None`).
+/// `write(out_dir)` writes the CLI's files (CSV, JSON, figures).
 #[pyclass(frozen, module = "ffsr", name = "Plan")]
 pub struct Plan {
     #[pyo3(get)]
@@ -42,6 +44,25 @@ impl Plan {
     #[getter]
     fn robot(&self) -> crate::robot::Robot {
         crate::robot::Robot { inner: self.scenario.robot.clone() }
+    }
+
+    /// Whether the plan reached the end of its path.
+    #[getter]
+    fn completed(&self) -> bool {
+        self.plan.completed
+    }
+
+    /// Why the plan stopped early (`"singular"`, `"no_escape"`, `"workspace"`, `"limit"`,
+    /// `"reconfiguration_limit"`, `"solver"`, as summary.json's `stop_class`), else `None`.
+    #[getter]
+    fn stop_class(&self) -> Option<&'static str> {
+        self.plan.stop_class().map(|c| c.name())
+    }
+
+    /// The library's message for an early stop (summary.json's `stop_reason`), else `None`.
+    #[getter]
+    fn stop_reason(&self) -> Option<String> {
+        self.plan.stop_reason()
     }
 
     /// The reconfigurations of a `qsm` plan (list of dicts, as in summary.json).
@@ -105,8 +126,9 @@ fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<(Scenario, String)> {
 }
 
 /// A planner error. Settings the planner validates (step, gain, …) are bad input,
-/// `ValueError`; everything else — the path leaving the workspace, a singular start, too many
-/// reconfigurations, a reconfiguration that fails — is a failure of the plan, `PlanError`.
+/// `ValueError`; a start the planner cannot leave (a singular initial state) is `PlanError`.
+/// (A plan that stops on the way — singular blow-up, workspace, limits, too many
+/// reconfigurations — is a result with `completed = False`, as in the CLI.)
 fn run_error(e: Error) -> PyErr {
     match e {
         Error::InvalidParameter { .. }
@@ -137,9 +159,12 @@ fn enum_arg<T: ValueEnum>(name: Option<&str>, what: &str) -> PyResult<Option<T>>
 /// `os.PathLike`; a relative robot file in it is relative to the file), scenario TOML text, or
 /// a dict with the file's structure. `method` (`"none"`, `"dls"`, `"qsm"`), `feedback_gain`
 /// (1/s), `integrator` (`"rk4"`, `"euler"`) and `step` (s) override the scenario like the
-/// CLI's flags. Raises `ValueError` for a bad scenario, `PlanError` when planning fails.
+/// CLI's flags. A plan that stops early is returned like the CLI writes it (`completed`
+/// False, `stop_class`, `stop_reason`); with `strict=True` it raises `PlanError` with the
+/// stop reason instead. Raises `ValueError` for a bad scenario, `PlanError` when planning
+/// cannot start (a singular initial state).
 #[pyfunction]
-#[pyo3(signature = (scenario = None, method = None, *, feedback_gain = None, integrator = None, step = None))]
+#[pyo3(signature = (scenario = None, method = None, *, feedback_gain = None, integrator = None, step = None, strict = false))]
 pub fn plan(
     py: Python<'_>,
     scenario: Option<&Bound<'_, PyAny>>,
@@ -147,6 +172,7 @@ pub fn plan(
     feedback_gain: Option<f64>,
     integrator: Option<&str>,
     step: Option<f64>,
+    strict: bool,
 ) -> PyResult<Plan> {
     let none = py.None().into_bound(py);
     let (mut scenario, label) = scenario_arg(scenario.unwrap_or(&none))?;
@@ -161,24 +187,35 @@ pub fn plan(
     };
     apply_overrides(&mut scenario, &args).map_err(value_error)?;
     let plan = py.detach(|| scenario.run()).map_err(run_error)?;
-    let summary = summary_json(&label, &scenario, &plan);
+    if strict && let Some(reason) = plan.stop_reason() {
+        return Err(PlanError::new_err(reason));
+    }
+    let dynamics = py.detach(|| plan_torques(&scenario, &plan)).map_err(value_error)?;
+    let torques = dynamics.as_ref().map(|d| d.torques.as_slice());
+    let summary = full_summary_json(&label, &scenario, &plan, dynamics.as_ref());
     let summary = json_to_py(py, &summary)?.cast_into::<PyDict>()?.unbind();
-    let trajectory = trajectory_columns(py, &plan)?.unbind();
+    let trajectory = trajectory_columns(py, &plan, torques)?.unbind();
     Ok(Plan { trajectory, summary, label, scenario, plan })
 }
 
 /// The trajectory as numpy columns under the CSV header's names, filled from the same row
-/// function as the CSV ([`record_numbers`]).
-fn trajectory_columns<'py>(py: Python<'py>, plan: &RustPlan) -> PyResult<Bound<'py, PyDict>> {
+/// function as the CSV ([`record_numbers`]) and the same torques (NaN where the CSV's torque
+/// cells are empty: a plan that stopped at its first record).
+fn trajectory_columns<'py>(
+    py: Python<'py>,
+    plan: &RustPlan,
+    torques: Option<&[[f64; 3]]>,
+) -> PyResult<Bound<'py, PyDict>> {
     let names: Vec<String> = csv_header(3).split(',').map(str::to_string).collect();
     let rows = plan.records.len();
     let numeric = names.len() - 1;
     let mut cols: Vec<Vec<f64>> = (0..numeric).map(|_| Vec::with_capacity(rows)).collect();
     let mut phase = Vec::with_capacity(rows);
     let mut numbers = Vec::new();
-    for r in &plan.records {
+    for (i, r) in plan.records.iter().enumerate() {
         record_numbers(r, &mut numbers);
-        assert_eq!(numbers.len(), numeric, "record_numbers fills every numeric column");
+        numbers.extend(torques.map_or([f64::NAN; 3], |t| t[i]));
+        assert_eq!(numbers.len(), numeric, "record_numbers and the torques fill every column");
         for (c, v) in cols.iter_mut().zip(&numbers) {
             c.push(*v);
         }

@@ -3,7 +3,7 @@
 use crate::convert::{finite, floats, lib_error, pose_dict, py_to_toml, str_or_path, value_error};
 use ffsr::State;
 use ffsr_cli::robot_file::{RobotFile, load_robot, parse_robot};
-use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyArrayLike2, PyArrayMethods};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -176,7 +176,8 @@ impl Robot {
         let out = py
             .detach(|| batch(robot, &base, &joints, m, n))
             .map_err(|(row, e)| PyValueError::new_err(format!("row {row}: {}", e)))?;
-        EvalBatch::from_columns(py, out, m, n)
+        let radians = joints.iter().map(|v| v.to_radians()).collect();
+        EvalBatch::from_columns(py, out, m, n, robot.clone(), radians)
     }
 
     fn __repr__(&self) -> String {
@@ -194,7 +195,9 @@ impl Robot {
 /// Attributes: `base_attitude_deg`, `joints_deg`, `pose` (`{"attitude_deg", "x", "y"}`, the
 /// end-effector), `jacobian` (numpy (3, n): rows φ_e [rad/s], x, y [m/s] per rad/s of each
 /// joint), `det` (det J_g, three-link robots, else `None`), `kappa` (|det J_g| or `None`),
-/// `momentum_row` (`{"base": I_ω, "joints": I_θ}`, kg m²), `virtual_lengths` (m).
+/// `momentum_row` (`{"base": I_ω, "joints": I_θ}`, kg m²), `virtual_lengths` (m),
+/// `reduced_inertia` (numpy (n, n), kg m²: `H*`, the joint-space inertia under zero momentum).
+/// The values of `ffsr eval --format json`.
 #[pyclass(frozen, module = "ffsr", name = "Eval")]
 pub struct Eval {
     state: State,
@@ -275,6 +278,17 @@ impl Eval {
     fn virtual_lengths<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, self.robot.get().inner.virtual_lengths())
     }
+    /// Reduced joint-space inertia `H*(θ)`, numpy (n, n), kg m² (symmetric positive definite;
+    /// `T = ½ θ̇ᵀ H* θ̇` under zero momentum, `τ = H* θ̈ + c*`). Computed on access.
+    #[getter]
+    fn reduced_inertia<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let h = self.robot.get().inner.reduced_inertia(&self.state.joints);
+        let n = self.state.joints.len();
+        // nalgebra stores column-major; H* is symmetric, but keep the row order explicit.
+        let rows: Vec<f64> =
+            (0..n).flat_map(|r| (0..n).map(move |c| (r, c))).map(|i| h[i]).collect();
+        PyArray1::from_vec(py, rows).reshape([n, n])
+    }
     fn __repr__(&self) -> String {
         format!(
             "Eval(pose=({:.6}°, {:.6} m, {:.6} m), kappa={})",
@@ -290,7 +304,8 @@ impl Eval {
 ///
 /// Attributes: `pose` (`{"attitude_deg", "x", "y"}` of shape (m,) each), `jacobian`
 /// (m, 3, n), `det` and `kappa` ((m,), three-link robots, else `None`), `momentum_row`
-/// (`{"base": (m,), "joints": (m, n)}`).
+/// (`{"base": (m,), "joints": (m, n)}`), `reduced_inertia` ((m, n, n), kg m²; computed in
+/// parallel on first access, so sweeps that do not need it do not pay for it).
 #[pyclass(frozen, module = "ffsr", name = "EvalBatch")]
 pub struct EvalBatch {
     #[pyo3(get)]
@@ -303,12 +318,41 @@ pub struct EvalBatch {
     kappa: Option<Py<PyAny>>,
     #[pyo3(get)]
     momentum_row: Py<PyDict>,
+    robot: ffsr::Robot,
+    /// Row-major m×n joint angles, rad (for `reduced_inertia`).
+    joints: Vec<f64>,
+    inertia: std::sync::OnceLock<Py<PyAny>>,
 }
 
 #[pymethods]
 impl EvalBatch {
     fn __len__(&self, py: Python<'_>) -> PyResult<usize> {
         self.jacobian.bind(py).len()
+    }
+
+    /// `H*` of every state, numpy (m, n, n), kg m² (as `Eval.reduced_inertia`).
+    #[getter]
+    fn reduced_inertia(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        if let Some(a) = self.inertia.get() {
+            return Ok(a.clone_ref(py));
+        }
+        let n = self.robot.dof();
+        let m = if n == 0 { 0 } else { self.joints.len() / n };
+        let (robot, joints) = (&self.robot, &self.joints);
+        let data = py.detach(|| {
+            let mut out = vec![0.0; m * n * n];
+            out.par_chunks_mut((n * n).max(1)).enumerate().for_each(|(i, o)| {
+                let h = robot.reduced_inertia(&joints[i * n..(i + 1) * n]);
+                for r in 0..n {
+                    for c in 0..n {
+                        o[r * n + c] = h[(r, c)];
+                    }
+                }
+            });
+            out
+        });
+        let a = PyArray1::from_vec(py, data).reshape([m, n, n])?.into_any().unbind();
+        Ok(self.inertia.get_or_init(|| a).clone_ref(py))
     }
 }
 
@@ -384,7 +428,14 @@ fn batch(
 }
 
 impl EvalBatch {
-    fn from_columns(py: Python<'_>, c: Columns, m: usize, n: usize) -> PyResult<EvalBatch> {
+    fn from_columns(
+        py: Python<'_>,
+        c: Columns,
+        m: usize,
+        n: usize,
+        robot: ffsr::Robot,
+        joints: Vec<f64>,
+    ) -> PyResult<EvalBatch> {
         let pose = PyDict::new(py);
         pose.set_item("attitude_deg", PyArray1::from_vec(py, c.attitude_deg))?;
         pose.set_item("x", PyArray1::from_vec(py, c.x))?;
@@ -402,7 +453,16 @@ impl EvalBatch {
         let row = PyDict::new(py);
         row.set_item("base", PyArray1::from_vec(py, c.row_base))?;
         row.set_item("joints", PyArray1::from_vec(py, c.row_joints).reshape([m, n])?)?;
-        Ok(EvalBatch { pose: pose.unbind(), jacobian, det, kappa, momentum_row: row.unbind() })
+        Ok(EvalBatch {
+            pose: pose.unbind(),
+            jacobian,
+            det,
+            kappa,
+            momentum_row: row.unbind(),
+            robot,
+            joints,
+            inertia: std::sync::OnceLock::new(),
+        })
     }
 }
 

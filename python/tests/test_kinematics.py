@@ -60,6 +60,8 @@ def test_eval_matches_cli(cli, phi0, q):
     close(e.momentum_row["base"], ref["momentum_row"]["base"])
     close(e.momentum_row["joints"], ref["momentum_row"]["joints"])
     close(e.virtual_lengths, ref["virtual_lengths"])
+    close(e.reduced_inertia, ref["reduced_inertia"])
+    assert e.reduced_inertia.shape == (3, 3) and e.reduced_inertia.dtype == np.float64
     assert e.base_attitude_deg == phi0
     close(e.joints_deg, q)
 
@@ -77,6 +79,7 @@ def test_four_link_robot_matches_cli(cli, tmp_path):
     close(e.jacobian, ref["jacobian"])
     assert e.det is None and e.kappa is None and ref["det"] is None
     close(e.momentum_row["joints"], ref["momentum_row"]["joints"])
+    close(e.reduced_inertia, ref["reduced_inertia"])
     # The same robot from text and from keyword arguments.
     r2 = ffsr.Robot.from_toml(ROBOT_4)
     r3 = ffsr.Robot(base=r.base, links=r.links, name="four")
@@ -122,6 +125,8 @@ def test_eval_many_equals_eval_row_by_row():
         assert b.det[i] == e.det and b.kappa[i] == e.kappa
         assert b.pose["x"][i] == e.pose["x"] and b.pose["attitude_deg"][i] == e.pose["attitude_deg"]
         np.testing.assert_array_equal(b.momentum_row["joints"][i], e.momentum_row["joints"])
+        np.testing.assert_array_equal(b.reduced_inertia[i], e.reduced_inertia)
+    assert b.reduced_inertia.shape == (257, 3, 3) and b.reduced_inertia is b.reduced_inertia
     # A scalar base attitude broadcasts; lists and integer arrays are accepted.
     b2 = r.eval_many(18, [[-35, 27, -5], [0, 0, 0]])
     assert b2.kappa[0] == r.eval(18.0, [-35.0, 27.0, -5.0]).kappa
@@ -146,7 +151,7 @@ PAPER_LINK = {"mass": 100.0, "inertia": 208.33333333333334, "length": 5.0, "com"
 @pytest.mark.parametrize(
     "base,links,message",
     [
-        ({**PAPER_BASE, "mass": -1.0}, [PAPER_LINK], "base.mass must be > 0, got -1"),
+        ({**PAPER_BASE, "mass": -1.0}, [PAPER_LINK], "base.mass must be in [1e-9, 1e9] kg, got -1"),
         (PAPER_BASE, [PAPER_LINK, {**PAPER_LINK, "com": 1.5}], "link[2].com must be in [0, 1], got 1.5"),
         (PAPER_BASE, [{**PAPER_LINK, "colour": 1}], "colour"),
         (PAPER_BASE, [{"mass": 1.0}], "missing field"),
@@ -173,7 +178,7 @@ def test_robot_file_errors_match_the_cli(cli_bin, tmp_path):
         ffsr.Robot.from_toml(str(path))
     # The same message as the CLI's, after its "error: " prefix.
     assert out.stderr.strip() == "error: " + str(err.value)
-    with pytest.raises(ValueError, match="link\\[2\\].mass must be > 0"):
+    with pytest.raises(ValueError, match=r"link\[2\]\.mass must be in \[1e-9, 1e9\] kg, got -60"):
         ffsr.Robot.from_toml(bad)
     with pytest.raises(ValueError, match="does not exist"):
         ffsr.Robot.from_toml("no-such-robot.toml")

@@ -61,3 +61,78 @@ def test_replay_detects_a_different_robot():
     other = ffsr.Robot(base=r.base, links=links)
     bad = replay.replay_prescribed(plan, model_robot=other)["deviations"]
     assert max(bad.values()) > 1e-6, bad
+
+
+def _zero_momentum_dynamics(model, phi0, q, v):
+    """MuJoCo's mass matrix M and bias c at a state with zero linear and angular momentum
+    (base velocities q̇_b = −M_bb⁻¹ M_bj θ̇, system centre of mass at the origin)."""
+    qb = model.centred_base(phi0, q)
+    M, _ = model.forward(qb, np.zeros(3), q, np.zeros(len(q)))
+    vb = -np.linalg.solve(M[:3, :3], M[:3, 3:] @ v)
+    M, bias = model.forward(qb, vb, q, v)
+    return M.copy(), bias.copy()
+
+
+def test_reduced_inertia_is_mujocos_schur_complement():
+    """H* = M_jj − M_jb M_bb⁻¹ M_bj: the joint-space inertia with the base free and momentum
+    zero, from MuJoCo's independent mass matrix."""
+    for r in (ffsr.Robot.paper(), ffsr.Robot.from_toml(_FOUR)):
+        model = replay.Model(r)
+        rng = np.random.default_rng(7)
+        for _ in range(5):
+            q = rng.uniform(-180, 180, size=r.dof)
+            M, _ = _zero_momentum_dynamics(model, 0.3, np.radians(q), np.zeros(r.dof))
+            schur = M[3:, 3:] - M[3:, :3] @ np.linalg.solve(M[:3, :3], M[:3, 3:])
+            h = r.eval(17.0, q).reduced_inertia
+            np.testing.assert_allclose(h, schur, rtol=1e-10, atol=1e-9 * np.abs(schur).max())
+
+
+def test_torque_columns_are_mujocos_inverse_dynamics():
+    """The plan's torque columns against MuJoCo: τ = M_jb q̈_b + M_jj θ̈ + c_j with the base
+    unforced (M_bb q̈_b = −(M_bj θ̈ + c_b)), θ̈ by the central difference of the recorded rates
+    (the rule ffsr uses inside a phase, so the two agree to rounding)."""
+    plan = ffsr.plan("paper", method="dls", step=0.002)
+    t = plan.trajectory
+    r = plan.robot
+    model = replay.Model(r)
+    q = np.radians(np.column_stack([t[f"theta{i}_deg"] for i in (1, 2, 3)]))
+    v = np.radians(np.column_stack([t[f"rate{i}_deg_s"] for i in (1, 2, 3)]))
+    tau = np.column_stack([t[f"torque{i}_nm"] for i in (1, 2, 3)])
+    h = np.diff(t["t"])
+    assert np.allclose(h, 0.002, rtol=1e-9)
+    peak = np.abs(tau).max()
+    assert peak > 1.0
+    for k in np.linspace(1, len(h) - 1, 40).astype(int):
+        a = (v[k + 1] - v[k - 1]) / (t["t"][k + 1] - t["t"][k - 1])
+        M, c = _zero_momentum_dynamics(model, np.radians(t["base_attitude_deg"][k]), q[k], v[k])
+        ab = -np.linalg.solve(M[:3, :3], M[:3, 3:] @ a + c[:3])
+        ref = M[3:, :3] @ ab + M[3:, 3:] @ a + c[3:]
+        np.testing.assert_allclose(tau[k], ref, rtol=1e-8, atol=1e-9 * peak, err_msg=f"row {k}")
+
+
+_FOUR = """
+[base]
+mass = 400.0
+inertia = 50.0
+joint_offset = 0.4
+[[link]]
+mass = 80.0
+inertia = 100.0
+length = 3.0
+com = 0.4
+[[link]]
+mass = 60.0
+inertia = 90.0
+length = 4.0
+com = 0.5
+[[link]]
+mass = 40.0
+inertia = 30.0
+length = 2.5
+com = 0.6
+[[link]]
+mass = 20.0
+inertia = 5.0
+length = 1.5
+com = 0.5
+"""

@@ -24,6 +24,9 @@ def test_trajectory_columns_equal_the_cli_csv(paper_plan, paper_cli_dir):
     header, rows = read_csv(paper_cli_dir / "trajectory.csv")
     traj = paper_plan.trajectory
     assert list(traj) == header
+    # The free-floating dynamics' columns are there (and filled: the plan has motion).
+    assert header[-3:] == ["torque1_nm", "torque2_nm", "torque3_nm"]
+    assert np.all(np.isfinite(traj["torque2_nm"]))
     n = len(rows)
     for j, name in enumerate(header):
         col = traj[name]
@@ -34,12 +37,17 @@ def test_trajectory_columns_equal_the_cli_csv(paper_plan, paper_cli_dir):
         else:
             assert col.dtype == np.float64, name
             # The CSV holds shortest round-trip floats: parsing gives the exact numbers.
-            np.testing.assert_array_equal(col, np.array([float(r[j]) for r in rows]), err_msg=name)
+            # An empty cell (torques of a plan without motion) is NaN in the column.
+            ref = np.array([float(r[j]) if r[j] else np.nan for r in rows])
+            np.testing.assert_array_equal(col, ref, err_msg=name)
 
 
 def test_summary_equals_summary_json(paper_plan, paper_cli_dir):
     ref = json.loads((paper_cli_dir / "summary.json").read_text())
     assert paper_plan.summary == ref
+    # The dynamics figures of main's summary.json are part of it.
+    assert {"max_joint_accel_deg_s2", "max_joint_torque_nm", "max_joint_impulse_nm_s"} <= set(ref)
+    assert paper_plan.completed is True and paper_plan.stop_class is None
     assert paper_plan.reconfigurations == ref["reconfigurations"]
     assert len(paper_plan.reconfigurations) == 3
 
@@ -99,16 +107,18 @@ def test_scenario_forms_agree(cli_bin, tmp_path):
 def test_method_none_stops_at_the_singularity():
     p = ffsr.plan("paper", method="none")
     assert p.summary["completed"] is False and p.summary["singular_at"] is not None
+    assert p.completed is False and p.stop_class == "singular" == p.summary["stop_class"]
+    assert p.stop_reason == p.summary["stop_reason"] and p.stop_reason
     assert p.reconfigurations == []
 
 
 @pytest.mark.parametrize(
     "kwargs,message",
     [
-        ({"scenario": "no-such-scenario"}, "does not exist (built-in scenarios: paper)"),
+        ({"scenario": "no-such-scenario"}, "built-in name (paper): scenario file no-such-scenario does not exist"),
         ({"scenario": "paper", "method": "magic"}, "method must be one of none, dls, qsm"),
         ({"scenario": "paper", "integrator": "rk5"}, "integrator must be one of rk4, euler"),
-        ({"scenario": "paper", "feedback_gain": float("nan")}, "--feedback-gain must be a finite"),
+        ({"scenario": "paper", "feedback_gain": float("nan")}, "--feedback-gain must be a number in [0, 1e6] 1/s, got NaN"),
         ({"scenario": "paper", "step": -1.0}, "step"),
     ],
 )
@@ -140,9 +150,32 @@ def test_bad_scenario_messages_match_the_cli(cli_bin, tmp_path):
         ffsr.plan(d)
 
 
-def test_planner_failure_raises_plan_error():
+def test_a_stopped_plan_is_a_result_like_the_cli(cli_bin, tmp_path):
+    """Too many reconfigurations stop the plan (a typed stop, exit 0 in the CLI): the same
+    summary as the CLI's; strict=True raises PlanError with the stop reason."""
     d = scenario_dict()
     d["method"] = {"name": "qsm", "max_reconfigurations": 1}
-    with pytest.raises(ffsr.PlanError, match="after 1 reconfigurations"):
-        ffsr.plan(d)
+    p = ffsr.plan(d)
+    assert p.completed is False and p.stop_class == "reconfiguration_limit"
+    path = tmp_path / "s.toml"
+    text = EXAMPLE.read_text()
+    assert text.count("max_reconfigurations = 20") == 1
+    path.write_text(text.replace("max_reconfigurations = 20", "max_reconfigurations = 1"))
+    from_file = ffsr.plan(path, step=0.01)
+    out = subprocess.run([cli_bin, "plan", "--scenario", str(path), "--step", "0.01", "--out",
+                          str(tmp_path / "o")], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert from_file.summary == json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert from_file.stop_class == "reconfiguration_limit"
+    with pytest.raises(ffsr.PlanError) as err:
+        ffsr.plan(d, strict=True)
+    assert str(err.value) == p.stop_reason
     assert issubclass(ffsr.PlanError, RuntimeError)
+
+
+def test_singular_start_raises_plan_error():
+    d = scenario_dict()
+    # θ2 = 0 with θ3 = 0: the arm is stretched, J_g is singular.
+    d["initial"] = {"base_attitude_deg": 0.0, "joints_deg": [0.0, 0.0, 0.0]}
+    with pytest.raises(ffsr.PlanError, match="initial state"):
+        ffsr.plan(d)

@@ -78,8 +78,9 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     let scenario = load_scenario(args.scenario.as_deref())?;
     let robot = scenario.robot.clone();
     robot.require_three_links()?;
-    let out = &args.out;
-    crate::output::ensure_dir(out)?;
+    // The report is built in a temporary folder beside --out and swapped in at the end.
+    let set = crate::output::OutputSet::new(&args.out, "--out")?;
+    let out = set.path();
     let stages = Stages::new(7);
     let mut figures = Vec::new();
 
@@ -206,13 +207,13 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         notes: notes(&plans).into_iter().chain(extra_notes).collect(),
     };
     let html = crate::report::render(&report, &font);
-    let index = out.join("index.html");
-    crate::output::write_atomic(&index, html.as_bytes())?;
+    crate::output::write_atomic(&out.join("index.html"), html.as_bytes())?;
+    let index = set.final_path(&out.join("index.html"));
+    set.commit()?;
     stages.done();
     stages.bar.finish_and_clear();
 
-    print_summary(&report, &index, started.elapsed().as_secs_f64());
-    Ok(())
+    crate::output::emit(&print_summary(&report, &index, started.elapsed().as_secs_f64()))
 }
 
 fn scenario_title(label: &str, robot: &Robot) -> String {
@@ -328,6 +329,7 @@ fn method_row(plan: &Plan, k0: f64) -> MethodRow {
     MethodRow {
         method: plan.method.to_string(),
         completed: plan.completed,
+        stop_class: plan.stop_class().map(|c| c.name().to_string()),
         singular_at: plan.singular_at,
         min_kappa: plan.min_kappa(),
         time_below_kappa0: below,
@@ -350,6 +352,8 @@ fn plan_caption(name: &str, stem: &str, fig: u32, plan: &Plan) -> String {
     };
     let outcome = if let Some(t) = plan.singular_at {
         format!(" Stopped at the singular blow-up at t = {t:.3} s.")
+    } else if let Some(class) = plan.stop_class() {
+        format!(" Failed ({class}) at t = {:.3} s: see the notes.", plan.total_time())
     } else if !plan.reconfigurations.is_empty() {
         format!(
             " {} reconfigurations (orange) adding {:.2} s.",
@@ -438,7 +442,7 @@ fn path_figure(s: &Scenario) -> Figure {
 fn notes(plans: &[(&str, Plan)]) -> Vec<String> {
     let mut out = Vec::new();
     for (name, plan) in plans {
-        if let Some(reason) = &plan.stop_reason {
+        if let Some(reason) = plan.stop_reason() {
             out.push(format!("{name}: {reason}"));
         }
         for (i, r) in plan.reconfigurations.iter().enumerate() {
@@ -464,9 +468,12 @@ fn notes(plans: &[(&str, Plan)]) -> Vec<String> {
     out
 }
 
-fn print_summary(report: &Report, index: &Path, seconds: f64) {
-    println!("{}", report.title);
-    println!(
+/// The table printed at the end of the run.
+fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
+    let mut o = String::new();
+    outln!(o, "{}", report.title);
+    outln!(
+        o,
         "{:<6} {:>9} {:>11} {:>8} {:>13} {:>24} {:>8} {:>9}",
         "method",
         "completed",
@@ -478,7 +485,8 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) {
         "added s"
     );
     for m in &report.methods {
-        println!(
+        outln!(
+            o,
             "{:<6} {:>9} {:>11} {:>8.4} {:>13.1} {:>24} {:>8} {:>9.2}",
             m.method,
             if m.completed { "yes" } else { "no" },
@@ -490,5 +498,6 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) {
             m.added_time
         );
     }
-    println!("report: {} ({seconds:.1} s)", index.display());
+    outln!(o, "report: {} ({seconds:.1} s)", index.display());
+    o
 }

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod base_motion;
 pub mod best_attitude;
 pub mod demo;
 pub mod eval;
@@ -7,4 +8,6 @@ pub mod export;
 pub mod ik;
 pub mod no_qsm_region;
 pub mod plan;
+pub mod plan_spatial;
+pub mod study;
 pub mod surface;

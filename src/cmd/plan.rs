@@ -3,7 +3,7 @@
 //!
 //! The pieces are public so other commands (e.g. a demo) can run plans and write the same
 //! outputs without going through the process boundary: [`run_plan`], [`write_outputs`],
-//! [`summary_json`], [`trajectory_csv`], [`text_summary`] and `crate::plan_figures`.
+//! [`summary_json`], [`write_trajectory_csv`], [`text_summary`] and `crate::plan_figures`.
 
 use crate::Format;
 use crate::output::{ensure_dir, json_text, write_atomic};
@@ -13,7 +13,6 @@ use clap::{Args, ValueEnum};
 use ffsr::planner::{Integrator, Method, Plan, Scenario, TimeScaling};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -67,7 +66,7 @@ pub fn scenario_from_args(args: &PlanArgs) -> Result<Scenario> {
 }
 
 /// Applies the command-line overrides of `args` (method, gain, integrator, step) to a scenario
-/// (`args.scenario` and `args.out` are not used).
+/// and validates the result (`args.scenario` and `args.out` are not used).
 pub fn apply_overrides(s: &mut Scenario, args: &PlanArgs) -> Result<()> {
     if let Some(m) = args.method {
         let name = match m {
@@ -80,8 +79,12 @@ pub fn apply_overrides(s: &mut Scenario, args: &PlanArgs) -> Result<()> {
         }
     }
     if let Some(k) = args.feedback_gain {
-        if !k.is_finite() {
-            bail!("--feedback-gain must be a finite number, got {k}");
+        let max = ffsr::planner::MAX_FEEDBACK_GAIN;
+        if !(k.is_finite() && (0.0..=max).contains(&k)) {
+            bail!(
+                "--feedback-gain must be a number in [0, {max:e}] 1/s, got {}",
+                ffsr::error::show_number(k)
+            );
         }
         s.options.feedback_gain = k;
     }
@@ -92,12 +95,21 @@ pub fn apply_overrides(s: &mut Scenario, args: &PlanArgs) -> Result<()> {
         };
     }
     if let Some(h) = args.step {
-        if !h.is_finite() {
-            bail!("--step must be a finite number, got {h}");
+        // The work budget, with the flag's name in the message.
+        if let Err(ffsr::Error::InvalidParameter { message, .. }) =
+            ffsr::planner::step_budget(s.path.duration(), h)
+        {
+            bail!("--step {message}");
         }
         s.options.step = h;
     }
+    s.validate()?;
     Ok(())
+}
+
+/// The number of tracking steps of a scenario (for the progress message).
+fn scenario_steps(s: &Scenario) -> usize {
+    ffsr::planner::step_budget(s.path.duration(), s.options.step).unwrap_or(0)
 }
 
 /// Runs the planner on a scenario (a singular stop of `none` is a result, not an error).
@@ -106,19 +118,39 @@ pub fn run_plan(scenario: &Scenario) -> Result<Plan> {
 }
 
 pub fn run(args: &PlanArgs) -> Result<()> {
+    // A scenario whose robot is a URDF file: the spatial (6-D) planner.
+    if super::plan_spatial::is_spatial_scenario(args.scenario.as_deref()) {
+        return super::plan_spatial::run(args);
+    }
     let scenario = scenario_from_args(args)?;
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
-    let plan = run_plan(&scenario)?;
-    let summary = write_outputs(&args.out, &label, &scenario, &plan)?;
+    // Checked before planning; the folder is swapped in only once every file is written.
+    let set = crate::output::OutputSet::new(&args.out, "--out")?;
+    // Progress on a terminal: a long (legal) plan shows that it is running.
+    let spinner = std::io::IsTerminal::is_terminal(&std::io::stderr()).then(|| {
+        let bar = indicatif::ProgressBar::new_spinner();
+        if let Ok(style) = indicatif::ProgressStyle::with_template("{spinner} {msg} {elapsed}") {
+            bar.set_style(style);
+        }
+        bar.set_message(format!("planning {} steps, then writing", scenario_steps(&scenario)));
+        bar.enable_steady_tick(std::time::Duration::from_millis(120));
+        bar
+    });
+    let plan = run_plan(&scenario);
+    let summary = plan.and_then(|plan| {
+        let summary = write_outputs(set.path(), &label, &scenario, &plan)?;
+        Ok((plan, summary))
+    });
+    if let Some(bar) = spinner {
+        bar.finish_and_clear();
+    }
+    let (plan, summary) = summary?;
+    set.commit()?;
     let text = match args.format {
         Format::Json => json_text(&summary),
         Format::Text => text_summary(&label, &scenario, &plan, &args.out),
     };
-    // A closed pipe (`| head`) is the reader's choice, not an error.
-    match std::io::stdout().write_all(text.as_bytes()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
-        _ => Ok(()),
-    }
+    crate::output::emit(&text)
 }
 
 /// Names of the files [`write_outputs`] writes (figures as PNG and SVG).
@@ -131,16 +163,49 @@ pub fn output_files(plan: &Plan) -> Vec<String> {
     files
 }
 
-/// Writes `dir/trajectory.csv`, `dir/summary.json` and the figures; returns the summary.
+/// Writes `dir/trajectory.csv`, `dir/summary.json` and the figures into a folder (an
+/// [`crate::output::OutputSet`]'s); returns the summary.
 pub fn write_outputs(dir: &Path, label: &str, scenario: &Scenario, plan: &Plan) -> Result<Value> {
     ensure_dir(dir)?;
-    write_atomic(&dir.join("trajectory.csv"), trajectory_csv(plan).as_bytes())?;
+    let dynamics = plan_torques(scenario, plan)?;
+    crate::output::write_atomic_with(&dir.join("trajectory.csv"), |w| {
+        write_trajectory_csv(plan, dynamics.as_ref().map(|d| d.torques.as_slice()), w)
+    })?;
     for (stem, fig) in crate::plan_figures::figures(scenario, plan) {
         crate::plot::save(&fig, dir, &stem)?;
     }
-    let summary = summary_json(label, scenario, plan);
+    let summary = full_summary_json(label, scenario, plan, dynamics.as_ref());
     write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
     Ok(summary)
+}
+
+/// The free-floating inverse dynamics of a plan (torque columns and summary figures), or
+/// `None` for a plan that stopped at its first record: it has no motion to take torques from,
+/// so its torque cells are left empty and the summary has no dynamics figures.
+pub fn plan_torques(
+    scenario: &Scenario,
+    plan: &Plan,
+) -> Result<Option<ffsr::dynamics::PlanDynamics>> {
+    if plan.records.len() >= 2 {
+        Ok(Some(ffsr::dynamics::plan_dynamics(&scenario.robot, plan)?))
+    } else {
+        Ok(None)
+    }
+}
+
+/// summary.json as [`write_outputs`] writes it: [`summary_json`] plus, when the plan has
+/// dynamics ([`plan_torques`]), [`add_dynamics_json`].
+pub fn full_summary_json(
+    label: &str,
+    scenario: &Scenario,
+    plan: &Plan,
+    dynamics: Option<&ffsr::dynamics::PlanDynamics>,
+) -> Value {
+    let mut summary = summary_json(label, scenario, plan);
+    if let Some(dynamics) = dynamics {
+        add_dynamics_json(&mut summary, dynamics);
+    }
+    summary
 }
 
 /// The CSV header: the columns of issue 4, then extras (base rate, errors, damping).
@@ -165,30 +230,44 @@ pub fn csv_header(n: usize) -> String {
         cols.push(c.into());
     }
     cols.extend((1..=n).map(|i| format!("damping{i}")));
+    cols.extend((1..=n).map(|i| format!("torque{i}_nm")));
     cols.join(",")
 }
 
-/// One row per record; floats in Rust's shortest round-trip form (full precision).
-pub fn trajectory_csv(plan: &Plan) -> String {
-    let mut out = String::with_capacity(plan.records.len() * 400);
-    out.push_str(&csv_header(3));
-    out.push('\n');
+/// The trajectory CSV, one row per record, streamed to a writer (a long plan's CSV is never
+/// held in memory); floats in Rust's shortest round-trip form (full precision).
+/// `torques`: the joint torques of each record, N·m ([`ffsr::dynamics::plan_dynamics`]);
+/// `None` leaves the torque cells empty.
+pub fn write_trajectory_csv(
+    plan: &Plan,
+    torques: Option<&[[f64; 3]]>,
+    out: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
+    writeln!(out, "{}", csv_header(3))?;
     let mut numbers = Vec::new();
-    for r in &plan.records {
+    for (i, r) in plan.records.iter().enumerate() {
         record_numbers(r, &mut numbers);
         // Columns t, tau, then the text column phase, then the rest.
-        let _ = write!(out, "{:?},{:?},{}", numbers[0], numbers[1], r.phase.name());
+        write!(out, "{:?},{:?},{}", numbers[0], numbers[1], r.phase.name())?;
         for v in &numbers[2..] {
-            let _ = write!(out, ",{v:?}");
+            write!(out, ",{v:?}")?;
         }
-        out.push('\n');
+        match torques {
+            Some(t) => {
+                for v in &t[i] {
+                    write!(out, ",{v:?}")?;
+                }
+            }
+            None => write!(out, ",,,")?,
+        }
+        writeln!(out)?;
     }
-    out
+    Ok(())
 }
 
 /// The numeric cells of one trajectory row in the order of [`csv_header`], without the text
-/// column `phase` (the third): `t`, `tau`, base attitude, … (angles in degrees). Replaces the
-/// contents of `out`.
+/// column `phase` (the third) and the torque columns (the last n, from the plan's dynamics):
+/// `t`, `tau`, base attitude, … (angles in degrees). Replaces the contents of `out`.
 pub fn record_numbers(r: &ffsr::planner::Record, out: &mut Vec<f64>) {
     let d = f64::to_degrees;
     out.clear();
@@ -251,7 +330,8 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
         "method": plan.method,
         "completed": plan.completed,
         "singular_at": plan.singular_at,
-        "stop_reason": plan.stop_reason,
+        "stop_class": plan.stop_class().map(|c| c.name()),
+        "stop_reason": plan.stop_reason(),
         "total_time": plan.total_time(),
         "path_time": plan.path_time(),
         "path_duration": scenario.path.duration(),
@@ -275,6 +355,8 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
             "kappa_after": r.kappa_after,
             "loop_closure_error": r.loop_closure_error,
             "max_joint_rate_deg_s": r.max_joint_rate.to_degrees(),
+            "harmonics": r.harmonics,
+            "target_rank": r.target_rank,
             "start": crate::output::state_json(&r.start),
             "end": crate::output::state_json(&r.end),
         })).collect::<Vec<_>>(),
@@ -288,6 +370,18 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
         "records": plan.records.len(),
         "files": output_files(plan),
     })
+}
+
+/// Adds the free-floating inverse dynamics of the plan to its summary:
+/// `max_joint_accel_deg_s2` (records and every sample interval's chord `|Δθ̇|/Δt`, so a rate
+/// step counts as `Δθ̇/h`), `max_joint_torque_nm` (records and the chord torques of phase
+/// boundaries) and `max_joint_impulse_nm_s` (`|H* Δθ̇|` at phase boundaries; 0 for C¹ motion).
+pub fn add_dynamics_json(summary: &mut Value, dynamics: &ffsr::dynamics::PlanDynamics) {
+    if let Some(map) = summary.as_object_mut() {
+        map.insert("max_joint_accel_deg_s2".into(), json!(dynamics.max_joint_accel().to_degrees()));
+        map.insert("max_joint_torque_nm".into(), json!(dynamics.max_joint_torque()));
+        map.insert("max_joint_impulse_nm_s".into(), json!(dynamics.max_impulse()));
+    }
 }
 
 /// The human-readable summary.
@@ -319,7 +413,7 @@ pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -
             scenario.path.duration()
         );
     }
-    if let Some(reason) = &plan.stop_reason {
+    if let Some(reason) = plan.stop_reason() {
         let _ = writeln!(out, "{reason}");
     }
     match plan.threshold {

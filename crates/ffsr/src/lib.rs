@@ -7,6 +7,7 @@
 //! The crate follows the domain:
 //! - [`model`]: the robot (masses, inertias, lengths) and its constant derived quantities;
 //! - [`kinematics`]: poses, momentum constraint, generalized Jacobian, virtual manipulator;
+//! - [`dynamics`]: free-floating inverse dynamics with zero momentum (reduced inertia `H*`, torques);
 //! - [`nonholonomic`]: base attitude integrated along a joint path (angular momentum);
 //! - [`ik`]: virtual-manipulator position IK for a given base attitude (Eqs. 46–69);
 //! - [`max_kappa`]: the base attitude that maximises κ for a fixed pose (Sec. 5.3.2);
@@ -16,6 +17,8 @@
 //! - [`singularity`]: the singular surface `M(θ1, θ2) = 0` of a three-link robot (Sec. 4);
 //! - [`path`]: desired end-effector paths `X_d(τ)` (trapezoidal profiles, waypoints);
 //! - [`planner`]: resolved motion rate control with none / DLS / quasi-self-motion;
+//! - [`study`]: random planning cases and their outcomes (the benchmark of the methods);
+//! - [`spatial`]: 3-D free-floating chains from URDF: zero-momentum kinematics, `J_g`, κ;
 //!
 //! Angles are radians, lengths metres, masses kilograms, inertias kg m², everywhere in the
 //! library. Conversion to degrees belongs to front ends.
@@ -24,6 +27,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod angle;
+pub mod dynamics;
 pub mod error;
 pub mod ik;
 pub mod kinematics;
@@ -36,6 +40,8 @@ pub mod planner;
 mod quadrature;
 pub mod reconfigure;
 pub mod singularity;
+pub mod spatial;
+pub mod study;
 
 pub use error::Error;
 pub use kinematics::{Pose, State};

@@ -17,15 +17,65 @@
 //! in global time while `τ` stands still (notes.md: K2 at t = 16.31 s is τ = 9.13 s).
 
 pub mod dls;
+mod limits;
 mod qsm;
+mod stop;
 
 pub use dls::damping_factors;
+pub use limits::{
+    BASE_RATE_LIMIT_RANGE_DEG_S, EXCURSION_DEG_RANGE, EXCURSION_M_RANGE,
+    JOINT_ACCEL_LIMIT_RANGE_DEG_S2, JOINT_TORQUE_LIMIT_RANGE_NM, Limits,
+};
+pub use stop::{Stop, StopClass};
 
 use crate::error::Error;
 use crate::kinematics::{Kin3, Pose, State, Trig3};
 use crate::model::Robot;
 use crate::path::DesiredPath;
 pub use crate::reconfigure::TimeScaling;
+
+/// Most integration steps over the path, `⌈duration/step⌉` (the work budget: 200 000 steps are
+/// 200 s of path at the default 1 ms, ~40 MB of records and ~80 MB of CSV).
+pub const MAX_STEPS: usize = 200_000;
+/// Most records of a plan, tracking steps and reconfiguration samples together.
+pub const MAX_RECORDS: usize = 2 * MAX_STEPS;
+/// Most reconfigurations a `qsm` plan may be allowed (`max_reconfigurations`).
+pub const MAX_RECONFIGURATIONS: usize = 1000;
+/// Largest feedback gain `K`, 1/s (larger gains only make the explicit integrators unstable).
+pub const MAX_FEEDBACK_GAIN: f64 = 1e6;
+/// Accepted joint-rate limits, °/s (the option itself is rad/s).
+pub const JOINT_RATE_LIMIT_RANGE_DEG_S: (f64, f64) = (1e-3, 1e6);
+/// Largest blow-up rate of method `none`, °/s (the paper's is 1e4 °/s).
+pub const MAX_BLOWUP_RATE_DEG_S: f64 = 1e8;
+/// Divergence: a tracking step that moves a joint or the base by more than this (rad, 45°)
+/// is not resolved by the integrator; the plan stops there with a reason instead of
+/// integrating on to meaningless angles.
+pub const MAX_STEP_CHANGE: f64 = std::f64::consts::FRAC_PI_4;
+
+/// The number of steps of a path of `duration` s at `step` s, checked against [`MAX_STEPS`]
+/// (messages name the field `step`).
+pub fn step_budget(duration: f64, step: f64) -> Result<usize, Error> {
+    use crate::error::show_number;
+    let bad = |message: String| Err(Error::InvalidParameter { field: "step".into(), message });
+    if !(step.is_finite() && step > 0.0) {
+        return bad(format!("must be a finite number > 0 s, got {}", show_number(step)));
+    }
+    if step > duration {
+        return bad(format!(
+            "must not exceed the path length {duration} s, got {}",
+            show_number(step)
+        ));
+    }
+    let steps = duration / step;
+    if steps > MAX_STEPS as f64 {
+        return bad(format!(
+            "gives {steps:.4e} steps over the {duration} s path; at most {MAX_STEPS} (the work \
+             budget): use a step of at least {:e} s",
+            duration / MAX_STEPS as f64
+        ));
+    }
+    Ok(step_count(duration, step))
+}
 
 /// Fixed-step integrator of the planner ODE.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -57,6 +107,8 @@ pub struct PlanOptions {
     /// Joint-rate limit, rad/s: reconfigurations are time-scaled to it; tracking rates are
     /// reported against it.
     pub max_joint_rate: f64,
+    /// The other declared limits (none by default: the paper's settings).
+    pub limits: Limits,
 }
 
 impl Default for PlanOptions {
@@ -67,6 +119,7 @@ impl Default for PlanOptions {
             step: 1e-3,
             feedback_gain: 10.0,
             max_joint_rate: 50f64.to_radians(),
+            limits: Limits::none(),
         }
     }
 }
@@ -163,7 +216,18 @@ impl Method {
         match self {
             Method::None { kappa_floor, blowup_rate } => {
                 positive("kappa_floor", *kappa_floor)?;
-                positive("blowup_rate", *blowup_rate)
+                positive("blowup_rate", *blowup_rate)?;
+                // Bounded, so a step of `none` moves its joints by a finite amount.
+                if blowup_rate.to_degrees() > MAX_BLOWUP_RATE_DEG_S {
+                    return bad(
+                        "blowup_rate",
+                        format!(
+                            "must be at most {MAX_BLOWUP_RATE_DEG_S:e} °/s, got {} °/s",
+                            crate::error::show_number(blowup_rate.to_degrees())
+                        ),
+                    );
+                }
+                Ok(())
             }
             Method::Dls { threshold, max_damping } => {
                 positive("threshold", *threshold)?;
@@ -180,11 +244,31 @@ impl Method {
             Method::Qsm { threshold, grid_step, harmonics, max_reconfigurations, .. } => {
                 positive("threshold", *threshold)?;
                 positive("grid_step", *grid_step)?;
-                if *harmonics == Some(0) {
-                    return bad("harmonics", "must be >= 1, got 0".into());
+                let min_grid = crate::max_kappa::MIN_GRID_STEP;
+                if *grid_step < min_grid * (1.0 - 1e-9) || *grid_step > std::f64::consts::FRAC_PI_4
+                {
+                    return bad(
+                        "grid_step",
+                        format!(
+                            "must be in [{}°, 45°] (the work budget), got {}°",
+                            min_grid.to_degrees(),
+                            grid_step.to_degrees()
+                        ),
+                    );
                 }
-                if *max_reconfigurations == 0 {
-                    return bad("max_reconfigurations", "must be >= 1, got 0".into());
+                let max_h = crate::reconfigure::HARMONICS_LIMIT;
+                if let Some(h) = *harmonics
+                    && !(1..=max_h).contains(&h)
+                {
+                    return bad("harmonics", format!("must be in [1, {max_h}], got {h}"));
+                }
+                if !(1..=MAX_RECONFIGURATIONS).contains(max_reconfigurations) {
+                    return bad(
+                        "max_reconfigurations",
+                        format!(
+                            "must be in [1, {MAX_RECONFIGURATIONS}], got {max_reconfigurations}"
+                        ),
+                    );
                 }
                 Ok(())
             }
@@ -287,6 +371,11 @@ pub struct ReconfigReport {
     /// Trigger state and reached state.
     pub start: State,
     pub end: State,
+    /// Sine harmonics of the reconfiguration path (the basis grows when a solve needs it).
+    pub harmonics: usize,
+    /// Which target of the pose's fiber was reached: 0 = the max-κ configuration, `i > 0` =
+    /// the `i`-th fallback of [`crate::max_kappa::fiber_targets`] (the ones before failed).
+    pub target_rank: usize,
 }
 
 /// The result of a planning run.
@@ -299,8 +388,8 @@ pub struct Plan {
     pub completed: bool,
     /// Global time of the singular stop (`none` only).
     pub singular_at: Option<f64>,
-    /// Why the plan stopped early, for people.
-    pub stop_reason: Option<String>,
+    /// Why the plan stopped early (`None` when completed).
+    pub stop: Option<Stop>,
     pub reconfigurations: Vec<ReconfigReport>,
     /// `κ0` of `dls`/`qsm`.
     pub threshold: Option<f64>,
@@ -309,6 +398,14 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// Why the plan stopped early, for people (the [`Stop`]'s text).
+    pub fn stop_reason(&self) -> Option<String> {
+        self.stop.as_ref().map(Stop::to_string)
+    }
+    /// The class of the stop, if the plan stopped early.
+    pub fn stop_class(&self) -> Option<StopClass> {
+        self.stop.as_ref().map(Stop::class)
+    }
     fn last(&self) -> &Record {
         self.records.last().expect("a plan has at least its initial record")
     }
@@ -331,6 +428,10 @@ impl Plan {
     /// Largest `|θ̇_i|` over all records, rad/s.
     pub fn max_joint_rate(&self) -> f64 {
         self.records.iter().flat_map(|r| r.rates.iter().map(|v| v.abs())).fold(0.0, f64::max)
+    }
+    /// The records of the tracking phases.
+    pub fn tracking_records(&self) -> impl Iterator<Item = &Record> {
+        self.tracking()
     }
     fn tracking(&self) -> impl Iterator<Item = &Record> {
         self.records.iter().filter(|r| r.phase == Phase::Track)
@@ -392,6 +493,13 @@ impl Scenario {
             method: Method::paper(method)?,
             options: PlanOptions::default(),
         })
+    }
+
+    /// Checks everything [`Scenario::run`] rejects as bad input before it starts (ranges, the
+    /// work budget [`MAX_STEPS`]) without planning. (A desired path that leaves the workspace
+    /// is not bad input: the plan stops there with [`Stop::Workspace`].)
+    pub fn validate(&self) -> Result<(), Error> {
+        validate(&self.robot, &self.initial, &self.path, &self.method, &self.options).map(|_| ())
     }
 
     /// Runs the planner.
@@ -566,58 +674,55 @@ fn validate(
     path: &DesiredPath,
     method: &Method,
     options: &PlanOptions,
-) -> Result<(), Error> {
+) -> Result<Option<usize>, Error> {
     robot.require_three_links()?;
     robot.check_state(initial)?;
     method.validate()?;
     let bad = |field: &str, message: String| {
         Err(Error::InvalidParameter { field: field.into(), message })
     };
-    let PlanOptions { step, feedback_gain, max_joint_rate, .. } = *options;
-    if !(step.is_finite() && step > 0.0) {
-        return bad("step", format!("must be a finite number > 0 s, got {step}"));
-    }
-    if step > path.duration() {
+    let PlanOptions { step, feedback_gain, max_joint_rate, limits, .. } = *options;
+    let n = step_budget(path.duration(), step)?;
+    limits.validate()?;
+    if !(feedback_gain.is_finite() && (0.0..=MAX_FEEDBACK_GAIN).contains(&feedback_gain)) {
         return bad(
-            "step",
-            format!("must not exceed the path length {} s, got {step}", path.duration()),
+            "feedback_gain",
+            format!(
+                "must be a number in [0, {MAX_FEEDBACK_GAIN:e}] 1/s, got {}",
+                crate::error::show_number(feedback_gain)
+            ),
         );
     }
-    if !(feedback_gain.is_finite() && feedback_gain >= 0.0) {
-        return bad("feedback_gain", format!("must be a finite number >= 0, got {feedback_gain}"));
-    }
-    if !(max_joint_rate.is_finite() && max_joint_rate > 0.0) {
+    let (r0, r1) = JOINT_RATE_LIMIT_RANGE_DEG_S;
+    let rate_deg = max_joint_rate.to_degrees();
+    // A relative slack so the ends typed in °/s pass their round trip through radians.
+    if !(rate_deg.is_finite() && rate_deg >= r0 * (1.0 - 1e-12) && rate_deg <= r1 * (1.0 + 1e-12)) {
         return bad(
             "max_joint_rate",
-            format!("must be a finite number > 0, got {} °/s", max_joint_rate.to_degrees()),
+            format!(
+                "must be in [{r0}, {r1:e}] °/s, got {} °/s",
+                crate::error::show_number(rate_deg)
+            ),
         );
     }
-    // Every pose the integrator will ask for must be reachable at all.
-    let n = step_count(path.duration(), step);
+    // The first sample whose desired pose is outside the workspace: tracking stops before it.
     for k in 0..=n {
         let tau = if k == n { path.duration() } else { k as f64 * step };
-        let p = path.pose(tau);
-        if !crate::no_qsm::is_reachable(robot, &p)? {
-            return Err(Error::Unreachable {
-                reason: format!(
-                    "the desired pose at τ = {tau} s (attitude {:.4}°, x {:.4} m, y {:.4} m) is \
-                     outside the workspace of this robot",
-                    p.attitude.to_degrees(),
-                    p.x,
-                    p.y
-                ),
-            });
+        if !crate::no_qsm::is_reachable(robot, &path.pose(tau))? {
+            return Ok(Some(k));
         }
     }
-    Ok(())
+    Ok(None)
 }
 
 /// Plans the desired `path` from `initial` with `method`.
 ///
-/// Errors (never a silently wrong number): a robot without exactly three links, an invalid
-/// state, method parameter or option (message names the field), an unreachable desired pose,
-/// a singular start (`κ < 1e-12`, or below `none`'s floor), and for `dls`/`qsm` a non-finite
-/// rate or a failing reconfiguration. The singular blow-up of `none` is a result, not an error.
+/// Errors (never a silently wrong number) are bad input only: a robot without exactly three
+/// links, an invalid state, method parameter or option (the message names the field), a
+/// singular start (`κ < 1e-12`, or below `none`'s floor). When the method cannot go on — the
+/// singular blow-up of `none`, a desired pose outside the workspace, no escape at a QSM trigger,
+/// a limit, a failed reconfiguration — the plan up to that point is returned with
+/// `completed = false` and [`Plan::stop`] saying why.
 pub fn plan(
     robot: &Robot,
     initial: &State,
@@ -625,7 +730,7 @@ pub fn plan(
     method: &Method,
     options: &PlanOptions,
 ) -> Result<Plan, Error> {
-    validate(robot, initial, path, method, options)?;
+    let unreachable_from = validate(robot, initial, path, method, options)?;
     let core = Core {
         robot,
         path,
@@ -668,11 +773,17 @@ pub fn plan(
         records: Vec::new(),
         completed: false,
         singular_at: None,
-        stop_reason: None,
+        stop: None,
         reconfigurations: Vec::new(),
         threshold: method.threshold(),
         options: *options,
     };
+    if unreachable_from == Some(0) {
+        // Not even the start of the desired path is reachable: a plan of one record.
+        plan.stop = Some(Stop::Workspace { tau: 0.0, pose: path.pose(0.0) });
+        plan.records = records;
+        return Ok(plan);
+    }
     // Global time = path time + time spent reconfiguring.
     let mut t_offset = 0.0;
     let mut k = 0;
@@ -691,14 +802,15 @@ pub fn plan(
                 let crossed = e.det * det_start < 0.0;
                 if e.kappa < *kappa_floor || rate > *blowup_rate || !e.finite() || crossed {
                     plan.singular_at = Some(t);
-                    plan.stop_reason = Some(format!(
-                        "singular at t = {t:.3} s: κ = {:.3e} (floor {kappa_floor:e}), largest \
-                         joint rate {:.4e} °/s (limit {:e} °/s){}",
-                        e.kappa,
-                        rate.to_degrees(),
-                        blowup_rate.to_degrees(),
-                        if crossed { ", det J_g changed sign" } else { "" }
-                    ));
+                    plan.stop = Some(Stop::Singular {
+                        t,
+                        kappa: e.kappa,
+                        kappa_floor: *kappa_floor,
+                        max_rate: rate,
+                        blowup_rate: *blowup_rate,
+                        crossed,
+                        within_step: false,
+                    });
                     break;
                 }
             }
@@ -706,19 +818,29 @@ pub fn plan(
                 let trigger = if e.kappa < *threshold { Some(Trigger::Kappa) } else { pending };
                 if let Some(trigger) = trigger {
                     if plan.reconfigurations.len() >= qsm::max_count(method) {
-                        return Err(Error::InvalidArgument {
-                            what: format!(
-                                "qsm: a reconfiguration is needed again at t = {t:.3} s (κ = \
-                                 {:.4}, κ0 = {threshold}) after {} reconfigurations \
-                                 (method.max_reconfigurations); the path keeps returning to the \
-                                 singular region",
-                                e.kappa,
-                                plan.reconfigurations.len()
-                            ),
+                        plan.stop = Some(Stop::ReconfigurationLimit {
+                            t,
+                            kappa: e.kappa,
+                            threshold: *threshold,
+                            count: plan.reconfigurations.len(),
                         });
+                        break;
                     }
-                    let report =
-                        qsm::reconfigure(robot, method, options, &mut records, t, tau, trigger)?;
+                    let report = match qsm::reconfigure(
+                        robot,
+                        method,
+                        options,
+                        &mut records,
+                        t,
+                        tau,
+                        trigger,
+                    ) {
+                        Ok(report) => report,
+                        Err(stop) => {
+                            plan.stop = Some(stop);
+                            break;
+                        }
+                    };
                     t_offset += report.duration;
                     let last = records.last().expect("reconfiguration records");
                     y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
@@ -730,42 +852,60 @@ pub fn plan(
         }
         pending = None;
         if !e.finite() {
-            return Err(Error::Singular {
-                reason: format!("joint rates are not finite at t = {t:.4} s"),
-            });
+            plan.stop = Some(Stop::Diverged { t, max_rate: e.max_rate() });
+            break;
         }
         if k >= n {
             plan.completed = true;
             break;
         }
+        if unreachable_from == Some(k + 1) {
+            plan.stop =
+                Some(Stop::Workspace { tau: tau_at(k + 1), pose: path.pose(tau_at(k + 1)) });
+            break;
+        }
         let tau_next = tau_at(k + 1);
         let (xd, vd) = path.sample(tau_next);
-        let Some(next) = core.step(options.integrator, &y, tau, tau_next, (xd, vd), &e) else {
-            if let Method::None { .. } = method {
+        let step = core.step(options.integrator, &y, tau, tau_next, (xd, vd), &e);
+        // A step that overflows (or whose end cannot be evaluated) is never recorded.
+        let step = step.map(|next| (next, core.eval_with(&next, xd, vd)));
+        let step = step.filter(|(next, e)| next.iter().all(|v| v.is_finite()) && e.finite());
+        let Some((next, e_next)) = step else {
+            if let Method::None { kappa_floor, blowup_rate } = method {
                 plan.singular_at = Some(t);
-                plan.stop_reason =
-                    Some(format!("singular at t = {t:.3} s: joint rates blew up within the step"));
+                plan.stop = Some(Stop::Singular {
+                    t,
+                    kappa: e.kappa,
+                    kappa_floor: *kappa_floor,
+                    max_rate: e.max_rate(),
+                    blowup_rate: *blowup_rate,
+                    crossed: false,
+                    within_step: true,
+                });
                 break;
             }
-            return Err(Error::Singular {
-                reason: format!("joint rates are not finite in the step after t = {t:.4} s"),
-            });
+            plan.stop = Some(Stop::Diverged { t, max_rate: f64::INFINITY });
+            break;
         };
-        let e_next = core.eval_with(&next, xd, vd);
+        // (`none` has its own stop at the blow-up, which bounds its steps.)
+        let change = (0..4).fold(0.0f64, |m, i| m.max((next[i] - y[i]).abs()));
+        // (`next` is finite here, so `change` is a number.)
+        if !matches!(method, Method::None { .. }) && change > MAX_STEP_CHANGE {
+            plan.stop = Some(Stop::Unresolved { t, tau_next, change, max_change: MAX_STEP_CHANGE });
+            break;
+        }
         if rate_trigger && e_next.max_rate() > options.max_joint_rate {
             // Predictive: the step would end above the limit, so reconfigure here instead
             // (the rates grow monotonically towards the singular surface, so every tracking
             // interval then stays within the limit).
             if records.last().map(|r| r.phase) == Some(Phase::Reconfigure) {
-                return Err(Error::InvalidArgument {
-                    what: format!(
-                        "qsm: tracking would need a joint rate of {:.3} °/s, above the limit \
-                         {:.3} °/s, at t = {t:.3} s even right after a reconfiguration to the \
-                         max-κ configuration; the path is too fast for this limit",
-                        e_next.max_rate().to_degrees(),
-                        options.max_joint_rate.to_degrees()
-                    ),
+                plan.stop = Some(Stop::JointRateLimit {
+                    t,
+                    tau,
+                    rate: e_next.max_rate(),
+                    limit: options.max_joint_rate,
                 });
+                break;
             }
             pending = Some(Trigger::Rate);
             continue;
