@@ -337,7 +337,7 @@ impl EvalBatch {
             return Ok(a.clone_ref(py));
         }
         let n = self.robot.dof();
-        let m = if n == 0 { 0 } else { self.joints.len() / n };
+        let m = self.joints.len().checked_div(n).unwrap_or(0);
         let (robot, joints) = (&self.robot, &self.joints);
         let data = py.detach(|| {
             let mut out = vec![0.0; m * n * n];
