@@ -139,6 +139,9 @@ fn run_error(e: Error) -> PyErr {
         | Error::Unreachable { .. }
         | Error::Singular { .. }
         | Error::NoConvergence { .. } => PlanError::new_err(e.to_string()),
+        // `Error` is non-exhaustive: a kind added later is a planner failure until it is
+        // classified here.
+        _ => PlanError::new_err(e.to_string()),
     }
 }
 

@@ -96,7 +96,9 @@ pub enum Interpolation {
 /// One knot of a waypoint path: pose reached at path time `time` (s, > 0).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Waypoint {
+    /// Path time `τ` of the knot, s (after the previous knot; the start is at `τ = 0`).
     pub time: f64,
+    /// The end-effector pose at the knot (rad, m).
     pub pose: Pose,
 }
 
@@ -187,7 +189,7 @@ impl DesiredPath {
         Ok(DesiredPath { start, kind: Kind::Trapezoid(profiles), duration })
     }
 
-    /// The paper's profiles (Eqs. 85–90 as corrected in notes.md: `v_y` = 0.04 m/s): 15 s,
+    /// The paper's profiles (Eqs. 85–90 as corrected in docs/paper-notes.md: `v_y` = 0.04 m/s): 15 s,
     /// attitude −0.07 °/s with 0.35 s ramps, x −0.05 m/s with 0.25 s ramps, y +0.04 m/s with
     /// 0.20 s ramps (all ramps at 0.2 °/s² or 0.2 m/s²).
     pub fn paper_profiles() -> [Trapezoid; 3] {

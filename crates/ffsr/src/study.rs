@@ -73,6 +73,7 @@ pub enum Aim {
 }
 
 impl Aim {
+    /// Short machine-readable name (`singular`, `free`), as in the study's tables.
     pub fn name(self) -> &'static str {
         match self {
             Aim::Singular => "singular",
@@ -84,9 +85,13 @@ impl Aim {
 /// A waypoint in the units of the scenario file: `t` s, attitude degrees, `x`, `y` m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WaypointDeg {
+    /// Path time `τ` of the knot, s.
     pub t: f64,
+    /// End-effector attitude `φ_e`, degrees.
     pub attitude_deg: f64,
+    /// End-effector `x`, m.
     pub x: f64,
+    /// End-effector `y`, m.
     pub y: f64,
 }
 
@@ -110,6 +115,7 @@ impl Case {
     pub fn index(&self) -> usize {
         self.index
     }
+    /// The random three-link robot.
     pub fn robot(&self) -> &Robot {
         &self.robot
     }
@@ -121,6 +127,7 @@ impl Case {
     pub fn joints_deg(&self) -> [f64; 3] {
         self.joints_deg
     }
+    /// How the path interpolates the waypoints (always [`Interpolation::Cubic`] here).
     pub fn interpolation(&self) -> Interpolation {
         self.interpolation
     }
@@ -128,6 +135,7 @@ impl Case {
     pub fn waypoints(&self) -> &[WaypointDeg] {
         &self.waypoints
     }
+    /// What the path aims at (fixed by the index: see the module doc).
     pub fn aim(&self) -> Aim {
         self.aim
     }
@@ -427,20 +435,28 @@ pub fn generate(seed: u64, count: usize) -> Vec<Case> {
 pub struct Metrics {
     /// Some tracking record had `κ <` [`THRESHOLD`].
     pub went_below_threshold: bool,
+    /// Smallest `κ = |det J_g|` over the tracking records.
     pub min_tracking_kappa: f64,
     /// Largest position error over the tracking records, `max(|e_x|, |e_y|)`, m.
     pub max_tracking_error_position: f64,
     /// Largest attitude error over the tracking records, rad.
     pub max_tracking_error_attitude: f64,
+    /// Number of reconfigurations (quasi-self-motions) the plan made.
     pub reconfigurations: usize,
     /// Global time minus path time at the last record (time spent reconfiguring), s.
     pub added_time: f64,
+    /// Global time at the last record, s.
     pub total_time: f64,
+    /// Largest `|θ̇_i|` over all records (tracking and reconfiguring), rad/s.
     pub max_joint_rate: f64,
+    /// Number of declared limits the plan does not keep
+    /// ([`crate::planner::limit_violations`]; 0 when every one held).
+    pub limit_violations: usize,
 }
 
 impl Metrics {
-    pub fn of(plan: &Plan) -> Metrics {
+    /// The metrics of `plan` for `robot` (which the limit check needs).
+    pub fn of(robot: &Robot, plan: &Plan) -> Metrics {
         let e = plan.max_tracking_error();
         let min_kappa = plan.min_tracking_kappa();
         Metrics {
@@ -452,6 +468,7 @@ impl Metrics {
             added_time: plan.total_time() - plan.path_time(),
             total_time: plan.total_time(),
             max_joint_rate: plan.max_joint_rate(),
+            limit_violations: crate::planner::limit_violations(robot, plan, None).len(),
         }
     }
 }
@@ -459,7 +476,9 @@ impl Metrics {
 /// The result of one case with one method.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
+    /// The method's name (`none`, `dls`, `qsm`).
     pub method: &'static str,
+    /// Whether the plan reached the end of the path.
     pub completed: bool,
     /// Why the plan stopped early (`None` when completed).
     pub stop: Option<Stop>,
@@ -468,6 +487,7 @@ pub struct Outcome {
 }
 
 impl Outcome {
+    /// The class of the stop (`None` when completed).
     pub fn stop_class(&self) -> Option<StopClass> {
         self.stop.as_ref().map(Stop::class)
     }
@@ -491,14 +511,16 @@ pub fn run_case(case: &Case, method: &str) -> Result<Outcome, Error> {
         method: scenario.method.name(),
         completed: plan.completed,
         stop: plan.stop.clone(),
-        metrics: Metrics::of(&plan),
+        metrics: Metrics::of(&scenario.robot, &plan),
     })
 }
 
 /// Median and 95th percentile of a sample (`None` when empty).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Quantiles {
+    /// The 0.5 quantile.
     pub median: f64,
+    /// The 0.95 quantile.
     pub p95: f64,
 }
 
@@ -522,9 +544,13 @@ impl Quantiles {
 /// The outcomes of one method over a study.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MethodSummary {
+    /// The method's name (`none`, `dls`, `qsm`).
     pub method: String,
+    /// Number of cases run.
     pub cases: usize,
+    /// Number of cases that reached the end of the path.
     pub completed: usize,
+    /// `completed / cases` (0 without cases).
     pub completion_rate: f64,
     /// Count per stop class, in [`StopClass::ALL`] order (zeros included).
     pub stop_classes: Vec<(StopClass, usize)>,
@@ -532,7 +558,9 @@ pub struct MethodSummary {
     pub went_below_threshold: usize,
     /// Over the completed cases: added time (s), position error (m), attitude error (rad).
     pub added_time: Option<Quantiles>,
+    /// Of [`Metrics::max_tracking_error_position`], m.
     pub tracking_error_position: Option<Quantiles>,
+    /// Of [`Metrics::max_tracking_error_attitude`], rad.
     pub tracking_error_attitude: Option<Quantiles>,
 }
 

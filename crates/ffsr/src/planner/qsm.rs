@@ -4,13 +4,21 @@
 //! amplitude, unwrapped towards the current state), move there with a Basis-Algorithm
 //! reconfiguration ([`crate::reconfigure::plan_reconfiguration`], time-scaled to the joint-rate
 //! limit), check that the end-effector came back to where it left the path, resume.
+//!
+//! With joint ranges ([`crate::model::Robot::joint_ranges`]) every target lies inside them
+//! ([`crate::max_kappa::within_joint_ranges`]) and a sampled path that leaves a range is
+//! rejected for the next target; a `joint_range` trigger (the next tracking step would leave a
+//! range) runs the same step.
 
 use super::{Method, Phase, PlanOptions, ReconfigReport, Record, Stop, Trigger};
 use crate::error::Error;
 use crate::kinematics::State;
 use crate::max_kappa::{MaxKappaOptions, best_attitude, fiber_targets};
 use crate::model::Robot;
-use crate::reconfigure::{ReconfigOptions, Reconfiguration, plan_reconfiguration};
+use crate::reconfigure::{
+    ReconfigOptions, Reconfiguration, TIME_LAW_INTERVALS, plan_reconfiguration,
+};
+use crate::timelaw::{Boundary, TimeLaw};
 
 /// Largest accepted `|X_e(after) − X_e(before)|_∞` of a reconfiguration (rad and m). The
 /// reconfiguration meets its base-attitude target to ~1e-12 rad; with lever arms of ~15 m that
@@ -62,25 +70,57 @@ pub(super) fn reconfigure(
     // The max-κ configuration first (the paper's choice); when it cannot be reached, other
     // configurations of the same pose with κ well above κ0, nearest first.
     let min_kappa = threshold + TARGET_MARGIN * (best.kappa - threshold);
+    // With joint ranges every target must lie inside them: the fiber's list is filtered
+    // (it starts with the max-κ configuration when that one is inside).
+    let targets: Vec<_> = if robot.has_joint_ranges() {
+        let targets = fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk).map_err(solver)?;
+        if targets.is_empty() {
+            return Err(Stop::NoTargetInRanges { t, tau, best_kappa: best.kappa, threshold });
+        }
+        targets
+    } else {
+        std::iter::once(best.clone())
+            .chain(
+                fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk)
+                    .map_err(solver)?
+                    .into_iter()
+                    .skip(1),
+            )
+            .collect()
+    };
     let mut failure = None;
-    for (i, target) in std::iter::once(best.clone())
-        .chain(
-            fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk)
-                .map_err(solver)?
-                .into_iter()
-                .skip(1),
-        )
-        .enumerate()
-    {
-        match attempt(robot, options, records, t, tau, &at, &target.state, &ro) {
-            Ok((rec, closure)) => {
-                return Ok(report(records, t, tau, trigger, &at, rec, closure, i));
+    // Whether some target failed for another reason than a path leaving a joint range.
+    let mut solver_failed = false;
+    let count = targets.len();
+    // Two passes: every target first with a small share of the work budget (a hard max-κ
+    // target must not spend seconds before an easy fallback is tried), then each again with
+    // the whole budget — so whatever one full attempt per target finds is still found.
+    for budget in [ro.work_budget / QUICK_PASS_SHARE, ro.work_budget] {
+        let ro = ReconfigOptions { work_budget: budget, ..ro };
+        // The stop is classified by the full-budget pass alone.
+        solver_failed = false;
+        for (i, target) in targets.iter().enumerate() {
+            match attempt(robot, options, records, t, tau, &at, &target.state, &ro) {
+                Ok((rec, duration, closure)) => {
+                    return Ok(report(records, t, tau, trigger, &at, rec, duration, closure, i));
+                }
+                Err(Attempt::Failed(e)) => {
+                    solver_failed = true;
+                    failure = Some(e);
+                }
+                Err(Attempt::OutOfRange(e)) => failure = Some(e),
+                Err(Attempt::Stop(stop)) => return Err(stop),
             }
-            Err(Attempt::Failed(e)) => failure = Some(e),
-            Err(Attempt::Stop(stop)) => return Err(stop),
         }
     }
-    Err(solver(failure.expect("at least the max-κ target was tried")))
+    let cause = failure.expect("at least the max-κ target was tried");
+    if solver_failed {
+        Err(solver(cause))
+    } else {
+        // Every path was planned and closed its loop, but left a joint range: a limit of
+        // this robot at this pose, not a solver defect.
+        Err(Stop::JointRangePath { t, tau, targets: count, cause })
+    }
 }
 
 /// Share of the gap `κ* − κ0` a fallback target must keep above `κ0` (so tracking does not
@@ -88,10 +128,15 @@ pub(super) fn reconfigure(
 const TARGET_MARGIN: f64 = 0.5;
 /// Most targets tried per trigger (the max-κ one included).
 const MAX_TARGETS: usize = 6;
+/// The quick first pass over the targets gets `1/QUICK_PASS_SHARE` of the work budget
+/// (≈ 0.1–0.2 s; the paper's reconfigurations need < 1 % of it).
+const QUICK_PASS_SHARE: usize = 8;
 
-/// Why an [`attempt`] failed: the solver (another target may do) or a stop of the plan.
+/// Why an [`attempt`] failed: the solver or a path leaving a joint range (another target may
+/// do), or a stop of the plan.
 enum Attempt {
     Failed(Error),
+    OutOfRange(Error),
     Stop(Stop),
 }
 
@@ -102,8 +147,13 @@ impl From<Error> for Attempt {
 }
 
 /// Plans, samples and appends one reconfiguration from the trigger record `at` (the last of
-/// `records`) to `target`; checks the loop closure on the sampled path. On failure `records`
-/// is as it was.
+/// `records`) to `target`; checks the loop closure on the sampled path. Returns the path, its
+/// duration and the closure. On failure `records` is as it was.
+///
+/// With an acceleration or torque limit ([`super::Limits::smooth`]) the path is traversed
+/// rest to rest by the time-optimal law under every declared limit ([`time_law`]); with only a
+/// base-rate limit by the fastest law under the rate and base-rate limits; otherwise by the
+/// path's own time scaling (the paper's settings).
 #[allow(clippy::too_many_arguments)]
 fn attempt(
     robot: &Robot,
@@ -114,24 +164,29 @@ fn attempt(
     at: &Record,
     target: &State,
     ro: &ReconfigOptions,
-) -> Result<(Reconfiguration, f64), Attempt> {
+) -> Result<(Reconfiguration, f64, f64), Attempt> {
     let start = at.state();
     let before = at.pose;
     let rec = plan_reconfiguration(robot, &start, target, ro)?;
+    let law = time_law(robot, options, &rec)?;
+    let duration = law.as_ref().map_or(rec.duration(), TimeLaw::duration);
     // The record budget, checked before sampling (a slow joint-rate limit makes long
     // reconfigurations); NaN counts as over the budget.
-    let count = rec.duration() / options.step;
+    let count = duration / options.step;
     if (count + records.len() as f64).partial_cmp(&(super::MAX_RECORDS as f64))
         != Some(std::cmp::Ordering::Less)
     {
         return Err(Attempt::Stop(Stop::RecordBudget {
             t,
-            duration: rec.duration(),
+            duration,
             records: records.len(),
             budget: super::MAX_RECORDS,
         }));
     }
-    let samples = rec.sample(robot, options.step);
+    let samples = match &law {
+        Some(law) => rec.sample_law(robot, law, options.step),
+        None => rec.sample(robot, options.step),
+    };
     let desired = at.desired;
     let first = records.len() - 1;
     let restore = |records: &mut Vec<Record>| {
@@ -151,6 +206,20 @@ fn attempt(
         }
         let pose = robot.vm_pose(&s.state);
         let j = &s.state.joints;
+        if let Some((joint, angle, _)) = robot.joint_range_exit(j) {
+            // A path that leaves a joint range is no reconfiguration: try the next target.
+            restore(records);
+            return Err(Attempt::OutOfRange(Error::InvalidArgument {
+                what: format!(
+                    "the reconfiguration path leaves link[{}].angle_range_deg (θ{} = {:.3}° at \
+                     t = {:.3} s of the reconfiguration)",
+                    joint + 1,
+                    joint + 1,
+                    angle.to_degrees(),
+                    s.t
+                ),
+            }));
+        }
         let kappa = match robot.kappa(&s.state) {
             Ok(k) => k,
             Err(e) => {
@@ -187,7 +256,24 @@ fn attempt(
             ),
         }));
     }
-    Ok((rec, closure))
+    Ok((rec, duration, closure))
+}
+
+/// The phase-plane time law of a reconfiguration under the plan's declared limits, if any
+/// limit beyond the joint rate is declared: rest to rest with an acceleration or torque limit
+/// (C¹ motion), free ends with only a base-rate limit.
+fn time_law(
+    robot: &Robot,
+    options: &PlanOptions,
+    rec: &Reconfiguration,
+) -> Result<Option<TimeLaw>, Error> {
+    let limits = &options.limits;
+    if !(limits.smooth() || limits.base_rate.is_some()) {
+        return Ok(None);
+    }
+    let ends = if limits.smooth() { Boundary::Rest } else { Boundary::Free };
+    let bounds = limits.time_law_bounds(options.max_joint_rate);
+    rec.time_optimal(robot, &bounds, TIME_LAW_INTERVALS, ends, ends).map(Some)
 }
 
 /// The report of a reconfiguration [`attempt`] appended to `records`.
@@ -199,6 +285,7 @@ fn report(
     trigger: Trigger,
     at: &Record,
     rec: Reconfiguration,
+    duration: f64,
     closure: f64,
     target_rank: usize,
 ) -> ReconfigReport {
@@ -210,8 +297,8 @@ fn report(
         .fold(0.0f64, f64::max);
     ReconfigReport {
         t_start: t,
-        t_end: t + rec.duration(),
-        duration: rec.duration(),
+        t_end: t + duration,
+        duration,
         tau,
         trigger,
         max_amplitude: rec.max_amplitude(),
