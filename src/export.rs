@@ -62,7 +62,9 @@ fn check_inertias(robot: &Robot, what: &str) -> Result<()> {
 /// The MuJoCo model: a `base` body with joints `base_x`, `base_y` (slide) and `base_yaw`
 /// (hinge z) — the free planar base, `qpos = (x0, y0, φ0, θ1..θn)` with `(x0, y0)` the base
 /// centre of mass — bodies `link1..linkN` with hinge joints `joint1..jointN`, a site
-/// `end_effector`, gravity and contacts off, explicit inertials (geoms are visual only).
+/// `end_effector`, gravity and contacts off, explicit inertials (geoms are visual only). A
+/// joint with a range (`link[j].angle_range_deg`) gets it as its `range` (rad), a MuJoCo
+/// joint limit.
 pub fn mjcf(robot: &Robot) -> Result<String> {
     check_inertias(robot, "MuJoCo")?;
     let base = robot.base();
@@ -101,7 +103,11 @@ pub fn mjcf(robot: &Robot) -> Result<String> {
         let _ = writeln!(x, "{indent}<body name=\"link{j}\" pos=\"{} 0 0\">", num(offset));
         let inner = format!("{indent}  ");
         let ij = num(l.inertia);
-        let _ = writeln!(x, "{inner}<joint name=\"joint{j}\" type=\"hinge\" axis=\"0 0 1\"/>");
+        // A joint range is a MuJoCo joint limit (`autolimits`: a range makes it limited).
+        let range = robot.joint_ranges()[i]
+            .map_or(String::new(), |r| format!(" range=\"{} {}\"", num(r.min), num(r.max)));
+        let _ =
+            writeln!(x, "{inner}<joint name=\"joint{j}\" type=\"hinge\" axis=\"0 0 1\"{range}/>");
         let _ = writeln!(
             x,
             "{inner}<inertial pos=\"{} 0 0\" mass=\"{}\" diaginertia=\"{ij} {ij} {ij}\"/>",
@@ -135,7 +141,9 @@ pub fn mjcf(robot: &Robot) -> Result<String> {
 
 /// The URDF model: a `planar` joint `base_planar` (x, y and rotation about z) from `world` to
 /// `base`, `continuous` joints `joint1..jointN` about z, a fixed `end_effector` link at the
-/// tip; the same inertials as [`mjcf`].
+/// tip; the same inertials as [`mjcf`]. Joint ranges are written as comments before their
+/// joints (a bounded URDF joint needs effort and velocity limits, which a robot file does not
+/// have).
 pub fn urdf(robot: &Robot) -> Result<String> {
     check_inertias(robot, "URDF export")?;
     let base = robot.base();
@@ -171,6 +179,17 @@ pub fn urdf(robot: &Robot) -> Result<String> {
         let _ = writeln!(x, "  <link name=\"link{j}\">");
         inertial(&mut x, l.com * l.length, l.mass, l.inertia);
         let _ = writeln!(x, "  </link>");
+        // URDF bounds a joint only as `revolute` with effort and velocity limits too, which
+        // are not robot properties here (they are a scenario's `[limits]`): the joint stays
+        // `continuous` and its range is written as a comment.
+        if let Some(r) = robot.joint_ranges()[i] {
+            let _ = writeln!(
+                x,
+                "  <!-- joint{j} range [{}, {}] rad (ffsr link[{j}].angle_range_deg) -->",
+                num(r.min),
+                num(r.max)
+            );
+        }
         let _ = writeln!(x, "  <joint name=\"joint{j}\" type=\"continuous\">");
         let _ = writeln!(x, "    <parent link=\"{parent}\"/>");
         let _ = writeln!(x, "    <child link=\"link{j}\"/>");
@@ -199,6 +218,22 @@ mod tests {
         assert_eq!(num(500.0), "500");
         assert_eq!(num(208.33333333333334), "208.33333333333334");
         assert_eq!(num(0.1 + 0.2).parse::<f64>().unwrap(), 0.1 + 0.2);
+    }
+
+    #[test]
+    fn joint_ranges_are_mujoco_limits() {
+        use ffsr::model::JointRange;
+        let range = JointRange { min: (-120f64).to_radians(), max: (-20f64).to_radians() };
+        let r = Robot::paper().with_joint_ranges(vec![Some(range), None, None]).unwrap();
+        let x = mjcf(&r).unwrap();
+        let joint1 = x.lines().find(|l| l.contains("name=\"joint1\"")).unwrap();
+        let want = format!("range=\"{} {}\"", num(range.min), num(range.max));
+        assert!(joint1.contains(&want), "{joint1}");
+        assert_eq!(x.matches("range=").count(), 1);
+        assert!(!mjcf(&Robot::paper()).unwrap().contains("range="));
+        let u = urdf(&r).unwrap();
+        assert!(u.contains(&format!("joint1 range [{}, {}] rad", num(range.min), num(range.max))));
+        assert_eq!(u.matches("type=\"continuous\"").count(), 3);
     }
 
     #[test]

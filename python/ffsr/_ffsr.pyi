@@ -24,13 +24,15 @@ class Robot:
     """A planar free-floating space robot: a base and a chain of revolute links (kg, kg m², m).
 
     ``Robot(base={"mass", "inertia", "joint_offset"}, links=[{"mass", "inertia", "length",
-    "com"}, ...], name=None)``; invalid parameters raise ``ValueError`` naming the field.
+    "com"}, ...], name=None)``; a link may have ``"angle_range_deg": [min, max]`` (the range of
+    its joint angle, degrees). Invalid parameters raise ``ValueError`` naming the field, with
+    the CLI's message.
     """
 
     def __init__(
         self,
         base: Mapping[str, float],
-        links: Sequence[Mapping[str, float]],
+        links: Sequence[Mapping[str, Any]],
         name: Optional[str] = None,
     ) -> None: ...
     @staticmethod
@@ -51,8 +53,17 @@ class Robot:
     def base(self) -> Dict[str, float]:
         """``{"mass", "inertia", "joint_offset"}``."""
     @property
-    def links(self) -> List[Dict[str, float]]:
-        """``[{"mass", "inertia", "length", "com"}, ...]``, base outwards."""
+    def links(self) -> List[Dict[str, Any]]:
+        """``[{"mass", "inertia", "length", "com"}, ...]``, base outwards; ``"angle_range_deg":
+        [min, max]`` on a link whose joint has a range."""
+    @property
+    def joint_ranges_deg(self) -> List[Optional[List[float]]]:
+        """``[min, max]`` of each joint angle in degrees, ``None`` where unbounded."""
+    def with_joint_ranges(
+        self, ranges_deg: Sequence[Optional[Sequence[float]]]
+    ) -> "Robot":
+        """The robot with these joint ranges (one ``[min, max]`` in degrees or ``None`` per
+        joint); ``ValueError`` like the robot file's ``link[j].angle_range_deg``."""
     @property
     def virtual_lengths(self) -> FloatArray:
         """Virtual-manipulator lengths b̂0, L̂1..L̂n, m, shape (n+1,)."""
@@ -140,6 +151,9 @@ class Plan:
     @property
     def reconfigurations(self) -> List[Dict[str, Any]]:
         """``summary["reconfigurations"]``."""
+    @property
+    def limit_violations(self) -> List[Dict[str, Any]]:
+        """``summary["limit_violations"]``: every declared limit the plan does not keep."""
     def write(self, out_dir: StrPath) -> Dict[str, Any]:
         """Writes trajectory.csv, summary.json and the figures like ``ffsr plan --out``."""
 

@@ -24,7 +24,10 @@ const PHASE_WIDTH: usize = 11;
 /// Attributes: `trajectory` (dict of numpy columns named exactly like trajectory.csv's:
 /// `t`, `tau`, `phase` (str), `base_attitude_deg`, `theta1_deg`…, `torque1_nm`…; degrees, m,
 /// s, N·m; the torque columns are NaN where the CSV's cells are empty), `summary` (dict equal
-/// to `ffsr plan`'s summary.json), `reconfigurations` (`summary["reconfigurations"]`),
+/// to `ffsr plan`'s summary.json, built by the same functions: dynamics figures, declared
+/// limits under `settings.limits`, `max_excursion`, `base_attitude_range_deg`,
+/// `max_base_rate_deg_s`, `limit_violations`), `reconfigurations`
+/// (`summary["reconfigurations"]`), `limit_violations` (`summary["limit_violations"]`),
 /// `completed`, `stop_class` and `stop_reason` (why a plan stopped early, else `None`).
 /// `write(out_dir)` writes the CLI's files (CSV, JSON, figures).
 #[pyclass(frozen, module = "ffsr", name = "Plan")]
@@ -63,6 +66,16 @@ impl Plan {
     #[getter]
     fn stop_reason(&self) -> Option<String> {
         self.plan.stop_reason()
+    }
+
+    /// Every declared limit the plan does not keep (summary.json's `limit_violations`: a list
+    /// of dicts `limit`, `unit`, `bound`, `worst`, `t`, `tau`, `joint`, `phase`,
+    /// `reconfiguration`, `samples`, `text`; empty when every declared limit held). The
+    /// limits are the scenario's `[limits]` table, the joint-rate limit and the robot's joint
+    /// ranges; a violation does not stop a completed plan (it is a warning, as in the CLI).
+    #[getter]
+    fn limit_violations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.summary.bind(py).as_any().get_item("limit_violations")
     }
 
     /// The reconfigurations of a `qsm` plan (list of dicts, as in summary.json).

@@ -16,8 +16,11 @@ use std::path::Path;
 /// Units: kg, kg m², m; the robot file format of the CLI (README "Robot file").
 /// Build one with `Robot.paper()`, `Robot.from_toml(path_or_text)` or
 /// `Robot(base={"mass": …, "inertia": …, "joint_offset": …},
-/// links=[{"mass": …, "inertia": …, "length": …, "com": …}, …], name=None)`.
-/// Invalid parameters raise `ValueError` naming the field (e.g. `link[2].mass must be > 0`).
+/// links=[{"mass": …, "inertia": …, "length": …, "com": …}, …], name=None)`; a link may
+/// have `"angle_range_deg": [min, max]` (degrees), the range of its joint angle.
+/// Invalid parameters raise `ValueError` naming the field, with the CLI's message (e.g.
+/// `link[2].mass must be in [1e-9, 1e9] kg, got -1`,
+/// `link[2].angle_range_deg must have min < max, got [10, -10]`).
 #[pyclass(frozen, module = "ffsr", name = "Robot")]
 pub struct Robot {
     pub inner: ffsr::Robot,
@@ -100,19 +103,74 @@ impl Robot {
         Ok(d)
     }
 
-    /// `[{"mass", "inertia", "length", "com"}, …]` of the links, base outwards.
+    /// `[{"mass", "inertia", "length", "com"}, …]` of the links, base outwards, with
+    /// `"angle_range_deg": [min, max]` on a link whose joint has a range (the robot file's
+    /// fields, so `Robot(base=r.base, links=r.links)` rebuilds the robot).
     #[getter]
     fn links<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let list = PyList::empty(py);
-        for l in self.inner.links() {
+        for (l, range) in self.inner.links().iter().zip(self.inner.joint_ranges()) {
             let d = PyDict::new(py);
             d.set_item("mass", l.mass)?;
             d.set_item("inertia", l.inertia)?;
             d.set_item("length", l.length)?;
             d.set_item("com", l.com)?;
+            if let Some(r) = range {
+                d.set_item("angle_range_deg", range_deg(py, r)?)?;
+            }
             list.append(d)?;
         }
         Ok(list)
+    }
+
+    /// The range of each joint angle θ_j, `[min, max]` in degrees, or `None` where the joint
+    /// is unbounded; one entry per joint (the robot file's `link[j].angle_range_deg`).
+    #[getter]
+    fn joint_ranges_deg<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for r in self.inner.joint_ranges() {
+            match r {
+                Some(r) => list.append(range_deg(py, r)?)?,
+                None => list.append(py.None())?,
+            }
+        }
+        Ok(list)
+    }
+
+    /// The robot with ranges of its joint angles: `ranges_deg` has one entry per joint,
+    /// `[min, max]` in degrees or `None` (unbounded); the ranges replace any the robot had.
+    /// The library's checks (ends finite, within ±360°, `min < max`) raise `ValueError`
+    /// with the robot file's field name, e.g. `link[2].angle_range_deg must have min < max,
+    /// got [10, -10]`. The planner keeps every plan inside the ranges (README "Joint ranges").
+    fn with_joint_ranges(&self, ranges_deg: &Bound<'_, PyAny>) -> PyResult<Robot> {
+        if ranges_deg.is_instance_of::<pyo3::types::PyString>() {
+            return Err(PyTypeError::new_err("ranges_deg must be a sequence, not str"));
+        }
+        let items: Vec<Bound<'_, PyAny>> = ranges_deg
+            .try_iter()
+            .map_err(|_| {
+                PyTypeError::new_err("ranges_deg must be a sequence (one entry per joint)")
+            })?
+            .collect::<PyResult<_>>()?;
+        let mut ranges = Vec::with_capacity(items.len());
+        for (j, item) in items.iter().enumerate() {
+            if item.is_none() {
+                ranges.push(None);
+                continue;
+            }
+            let what = format!("ranges_deg[{}]", j + 1);
+            let v = floats(item, &what)?;
+            let [lo, hi] = v[..] else {
+                return Err(PyValueError::new_err(format!(
+                    "{what} must be None or [min, max] in degrees, got {} values",
+                    v.len()
+                )));
+            };
+            ranges
+                .push(Some(ffsr::model::JointRange { min: lo.to_radians(), max: hi.to_radians() }));
+        }
+        let inner = self.inner.clone().with_joint_ranges(ranges).map_err(lib_error)?;
+        Ok(Robot { inner })
     }
 
     /// Virtual-manipulator lengths `b̂0, L̂1..L̂n`, m (numpy, shape (n+1,)).
@@ -464,6 +522,11 @@ impl EvalBatch {
             inertia: std::sync::OnceLock::new(),
         })
     }
+}
+
+/// A joint range as `[min, max]` in degrees.
+fn range_deg<'py>(py: Python<'py>, r: &ffsr::model::JointRange) -> PyResult<Bound<'py, PyList>> {
+    PyList::new(py, [r.min.to_degrees(), r.max.to_degrees()])
 }
 
 /// Extracts the robot of a `Robot` argument.
