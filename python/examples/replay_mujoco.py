@@ -21,7 +21,12 @@ and bias forces decide how the base moves. Two replays:
     rate step the servo lags for a moment, the momentum exchanged with the base differs from
     the plan's and the base attitude keeps the difference — a drift that never comes back.
     That is why the flyable-plan limits (joint-rate limit, smooth reconfiguration starts)
-    matter.
+    matter. A C¹ plan (a scenario with `[limits] joint_accel_deg_s2` or `joint_torque_nm`)
+    has no rate steps: it is at rest at every phase switch, and the drift that is left comes
+    from the servo's lag under the acceleration limit (smaller than the paper plan's; the
+    README has both on the paper path).
+
+    python python/examples/replay_mujoco.py --scenario my-c1-scenario.toml
 """
 
 from __future__ import annotations
@@ -48,14 +53,23 @@ class Samples:
     v_in: np.ndarray  # (N-1, n)
 
 
+def is_c1(plan: ffsr.Plan) -> bool:
+    """Whether the plan moves C¹: an acceleration or a torque limit is declared (the
+    library's rule; the joint rates are then continuous, at rest at every phase switch)."""
+    limits = plan.summary["settings"]["limits"]
+    return limits["joint_accel_deg_s2"] is not None or limits["joint_torque_nm"] is not None
+
+
 def plan_samples(plan: ffsr.Plan) -> Samples:
     """θ and the one-sided joint rates of every plan interval.
 
-    A record's rates are those of the motion at that state; at a phase switch they belong to
-    one side only: the first record of a reconfiguration carries the reconfiguration's rates
-    (the motion leaving it), its last record the reconfiguration's rates too (the motion
-    arriving). The tracking rate on the other side is not recorded; for that one interval the
-    interpolant is the quadratic through both positions and the known end rate.
+    A record's rates are those of the motion at that state. In a plan with rate steps (the
+    paper's settings) they belong to one side only at a phase switch: the first record of a
+    reconfiguration carries the reconfiguration's rates (the motion leaving it), its last
+    record the reconfiguration's rates too (the motion arriving). The tracking rate on the
+    other side is not recorded; for that one interval the interpolant is the quadratic
+    through both positions and the known end rate. In a C¹ plan (`is_c1`) every record's
+    rates are those of both sides.
     """
     tr = plan.trajectory
     n = plan.robot.dof
@@ -65,6 +79,8 @@ def plan_samples(plan: ffsr.Plan) -> Samples:
     phase = tr["phase"]
     v_out = rates[:-1].copy()
     v_in = rates[1:].copy()
+    if is_c1(plan):
+        return Samples(t, q, v_out, v_in)
     h = np.diff(t)[:, None]
     chord = (q[1:] - q[:-1]) / h
     # Tracking step into the first reconfiguration record: arrival rate unknown.
@@ -308,9 +324,13 @@ def main(argv=None) -> int:
         print(f"    base attitude {np.degrees(dv['base_attitude']):.4f}°; end-effector attitude "
               f"{np.degrees(dv['ee_attitude']):.4f}°, x {dv['ee_x'] * 1e3:.3f} mm, "
               f"y {dv['ee_y'] * 1e3:.3f} mm")
+        # With rate steps (the paper's settings) each switch is a velocity step the servo
+        # lags behind; a C¹ plan is at rest there, and what is left is the servo's lag under
+        # the acceleration limit.
+        switch = "switch at rest" if is_c1(plan) else "rate step"
         for t, phase, drift in b["drift"]:
             what = "a reconfiguration starts" if phase == "reconfigure" else "tracking resumes"
-            print(f"    rate step at t = {t:7.3f} s ({what:<24}): base-attitude drift "
+            print(f"    {switch} at t = {t:7.3f} s ({what:<24}): base-attitude drift "
                   f"{np.degrees(drift):+.5f}°")
         print(f"    base-attitude error at the end: {np.degrees(b['final_base_error']):+.5f}°")
     return 0 if ok else 1

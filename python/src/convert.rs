@@ -6,9 +6,11 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
-/// A front-end error (`anyhow`, with its context chain, as the CLI prints it) as `ValueError`.
+/// A front-end error (`anyhow`, with its context chain, as the CLI prints it after `error: `)
+/// as `ValueError`.
 pub fn value_error(e: anyhow::Error) -> PyErr {
-    PyValueError::new_err(format!("{e:#}"))
+    // TOML parse errors end with a line break; the CLI's line ends there too.
+    PyValueError::new_err(format!("{e:#}").trim_end().to_string())
 }
 
 /// A library error as `ValueError` (all of them are caused by the input outside the planner).

@@ -45,8 +45,9 @@ impl Robot {
         }
         // The robot file names the list `link` (one `[[link]]` table per link).
         table.insert("link".into(), py_to_toml(links, "link")?);
-        let file = RobotFile::deserialize(toml::Value::Table(table))
-            .map_err(|e| PyValueError::new_err(format!("invalid robot: {e}")))?;
+        let file = RobotFile::deserialize(toml::Value::Table(table)).map_err(|e| {
+            PyValueError::new_err(format!("invalid robot: {}", e.to_string().trim_end()))
+        })?;
         let inner = file.into_robot().map_err(value_error)?;
         Ok(Robot { inner })
     }

@@ -47,6 +47,19 @@ def cli(cli_bin):
     return run
 
 
+def c1_text() -> str:
+    """examples/paper.toml with an acceleration limit, `[limits] joint_rate_deg_s = 50,
+    joint_accel_deg_s2 = 100`: a C¹ plan (README "C¹ motion")."""
+    text = (REPO / "examples" / "paper.toml").read_text()
+    line = next(l for l in text.splitlines() if l.startswith("max_joint_rate_deg_s"))
+    return text.replace(line, "[limits]\njoint_rate_deg_s = 50\njoint_accel_deg_s2 = 100\n")
+
+
+@pytest.fixture(scope="session")
+def c1_plan():
+    return ffsr.plan(c1_text())
+
+
 @pytest.fixture(scope="session")
 def paper_plan():
     return ffsr.plan("paper")

@@ -200,3 +200,73 @@ def test_eval_input_errors():
         r.eval_many(0.0, [[0, 0, 0], [1, 1, 1], [0, np.nan, 0]])
     with pytest.raises(ValueError, match="2 values for 3 joint rows"):
         r.eval_many([1.0, 2.0], np.zeros((3, 3)))
+
+
+RANGED = ROBOT_4.replace("length = 4.0\ncom = 0.5", "length = 4.0\ncom = 0.5\nangle_range_deg = [-150.0, 150.0]")
+
+
+def test_joint_ranges_from_every_constructor():
+    assert RANGED != ROBOT_4
+    r = ffsr.Robot.from_toml(RANGED)
+    assert r.joint_ranges_deg == [None, [-150.0, 150.0], None, None]
+    assert "angle_range_deg" not in r.links[0] and r.links[1]["angle_range_deg"] == [-150.0, 150.0]
+    # The links' dicts are the robot file's fields: they rebuild the same robot.
+    again = ffsr.Robot(base=r.base, links=r.links)
+    assert again.joint_ranges_deg == r.joint_ranges_deg
+    plain = ffsr.Robot.from_toml(ROBOT_4)
+    assert plain.joint_ranges_deg == [None] * 4
+    ranged = plain.with_joint_ranges([None, (-150, 150), None, None])
+    assert ranged.joint_ranges_deg == r.joint_ranges_deg
+    # with_joint_ranges replaces the ranges; the original robot is unchanged.
+    assert r.with_joint_ranges([None] * 4).joint_ranges_deg == [None] * 4
+    assert plain.joint_ranges_deg == [None] * 4
+    # A range changes no kinematics.
+    a, b = r.eval(10.0, [1, 2, 3, 4]), plain.eval(10.0, [1, 2, 3, 4])
+    np.testing.assert_array_equal(a.jacobian, b.jacobian)
+
+
+@pytest.mark.parametrize(
+    "range_line,message",
+    [
+        ("[10.0, -10.0]", "link[2].angle_range_deg must have min < max, got [10, -10]"),
+        ("[0.0, 400.0]", "link[2].angle_range_deg must lie within [-360, 360]°, got [0, 400]"),
+        ("[0.0, nan]", "link[2].angle_range_deg must be two finite numbers [min, max] in °"),
+    ],
+)
+def test_joint_range_errors_match_the_cli(cli_bin, tmp_path, range_line, message):
+    import subprocess
+
+    text = RANGED.replace("[-150.0, 150.0]", range_line)
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    out = subprocess.run([cli_bin, "eval", "--robot", str(path), "--joints", "1,2,3,4"],
+                         capture_output=True, text=True)
+    assert out.returncode == 2
+    with pytest.raises(ValueError) as err:
+        ffsr.Robot.from_toml(path)
+    assert out.stderr.strip() == "error: " + str(err.value)
+    assert message in str(err.value)
+    # The same check from a dict and from with_joint_ranges (the library's message).
+    lo, hi = (float(v) for v in range_line.strip("[]").split(","))
+    links = ffsr.Robot.from_toml(ROBOT_4).links
+    links[1]["angle_range_deg"] = [lo, hi]
+    with pytest.raises(ValueError) as err:
+        ffsr.Robot(base=ffsr.Robot.from_toml(ROBOT_4).base, links=links)
+    assert message in str(err.value)
+    with pytest.raises(ValueError) as err:
+        ffsr.Robot.from_toml(ROBOT_4).with_joint_ranges([None, [lo, hi], None, None])
+    assert str(err.value).startswith(message)
+
+
+def test_with_joint_ranges_input_errors():
+    r = ffsr.Robot.paper()
+    with pytest.raises(ValueError, match="joint ranges: expected 3 values, got 2"):
+        r.with_joint_ranges([None, None])
+    with pytest.raises(ValueError, match=r"ranges_deg\[2\] must be None or \[min, max\] in degrees, got 3 values"):
+        r.with_joint_ranges([None, [1, 2, 3], None])
+    with pytest.raises(TypeError, match=r"ranges_deg\[1\]\[2\] must be a number"):
+        r.with_joint_ranges([[1, "x"], None, None])
+    with pytest.raises(TypeError, match="not str"):
+        r.with_joint_ranges("none")
+    with pytest.raises(ValueError, match=r"invalid length 1, expected an array of length 2\nin `link.angle_range_deg`$"):
+        ffsr.Robot(base=r.base, links=[{**r.links[0], "angle_range_deg": [1.0]}])

@@ -49,6 +49,25 @@ def test_prescribed_replay_of_the_paper_qsm_plan_agrees(paper_plan):
     assert max(dev.values()) <= replay.TOLERANCE, dev
 
 
+def test_prescribed_replay_of_a_c1_plan_agrees(c1_plan):
+    """The paper path with [limits] joint_accel_deg_s2 = 100: rates continuous, at rest at
+    every phase switch (no impulse balance, no one-sided rates)."""
+    assert replay.is_c1(c1_plan) and not replay.is_c1(ffsr.plan("paper", method="dls", step=0.01))
+    s = replay.plan_samples(c1_plan)
+    # Every interval's end rates are the recorded ones: no jumps to balance.
+    np.testing.assert_array_equal(s.v_out[1:], s.v_in[:-1])
+    dev = replay.replay_prescribed(c1_plan)["deviations"]
+    assert max(dev.values()) <= replay.TOLERANCE, dev
+
+
+def test_joint_ranges_are_mujoco_joint_limits():
+    r = ffsr.Robot.paper().with_joint_ranges([[-120.0, -20.0], None, None])
+    m = mujoco.MjModel.from_xml_string(ffsr.mjcf(r))
+    # Joints: base_x, base_y, base_yaw, joint1..3.
+    assert m.jnt_limited.tolist() == [0, 0, 0, 1, 0, 0]
+    np.testing.assert_array_equal(m.jnt_range[3], np.radians([-120.0, -20.0]))
+
+
 def test_replay_detects_a_different_robot():
     """The check can fail: a 1 % heavier last link in MuJoCo moves the base differently."""
     # A plan without singular blow-up or reconfiguration kinks, 2 ms steps (fast to replay).

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import ffsr
+from conftest import c1_text
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLE = REPO / "examples" / "paper.toml"
@@ -179,3 +180,117 @@ def test_singular_start_raises_plan_error():
     d["initial"] = {"base_attitude_deg": 0.0, "joints_deg": [0.0, 0.0, 0.0]}
     with pytest.raises(ffsr.PlanError, match="initial state"):
         ffsr.plan(d)
+
+
+def cli_plan_dir(cli_bin, scenario_path, out, *extra):
+    o = subprocess.run([cli_bin, "plan", "--scenario", str(scenario_path), *extra, "--out",
+                        str(out), "--format", "json"], capture_output=True, text=True)
+    assert o.returncode == 0, o.stderr
+    return json.loads((out / "summary.json").read_text())
+
+
+LIMIT_FIELDS = {"max_excursion", "base_attitude_range_deg", "max_base_rate_deg_s", "limit_violations"}
+
+
+def test_c1_plan_equals_the_cli_and_is_c1(c1_plan, cli_bin, tmp_path):
+    path = tmp_path / "c1.toml"
+    path.write_text(c1_text())
+    ref = cli_plan_dir(cli_bin, path, tmp_path / "cli")
+    from_file = ffsr.plan(path)
+    assert from_file.summary == ref
+    assert {k: v for k, v in c1_plan.summary.items() if k != "scenario"} == \
+        {k: v for k, v in ref.items() if k != "scenario"}
+    assert LIMIT_FIELDS <= set(ref)
+    assert ref["settings"]["limits"]["joint_accel_deg_s2"] == pytest.approx(100.0, rel=1e-15)
+    assert c1_plan.limit_violations == ref["limit_violations"]
+    from_file.write(tmp_path / "py")
+    for name in ("trajectory.csv", "summary.json"):
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+    # Independently of the summary: the rates are continuous, |Δθ̇| ≤ α·Δt on every record
+    # interval (α = 100 °/s²) up to a relative 1e-5, and at rest at every phase switch.
+    t = c1_plan.trajectory
+    dt = np.diff(t["t"])
+    assert c1_plan.completed and len(c1_plan.reconfigurations) == 3
+    for i in (1, 2, 3):
+        rate = t[f"rate{i}_deg_s"]
+        assert np.all(np.abs(np.diff(rate)) <= 100.0 * dt * (1 + 1e-5)), i
+        assert np.all(np.abs(rate) <= 50.0 * (1 + 1e-9)), i
+        # The reconfiguration's first and last records are the rests.
+        switch = np.nonzero(t["phase"][1:] != t["phase"][:-1])[0]
+        assert len(switch) == 6
+        rest = np.where(t["phase"][switch + 1] == "reconfigure", switch + 1, switch)
+        assert np.all(rate[rest] == 0.0), i
+
+
+def test_limit_fields_of_a_paper_plan_are_recomputed_from_the_columns(paper_plan):
+    """The summary's new measures against the trajectory columns (every method carries them)."""
+    s, t = paper_plan.summary, paper_plan.trajectory
+    assert LIMIT_FIELDS <= set(s)
+    lo, hi = s["base_attitude_range_deg"]
+    assert lo == pytest.approx(t["base_attitude_deg"].min(), abs=1e-9)
+    assert hi == pytest.approx(t["base_attitude_deg"].max(), abs=1e-9)
+    assert s["settings"]["limits"]["joint_accel_deg_s2"] is None
+    assert s["settings"]["limits"]["angle_range_deg"] == [None, None, None]
+    for r in paper_plan.reconfigurations:
+        assert set(r["max_excursion"]) == {"m", "deg"}
+
+
+def test_violations_of_a_low_rate_limit_equal_the_cli(cli_bin, tmp_path):
+    """dls over a 10 °/s limit: a completed plan with joint_rate violations, as the CLI's."""
+    path = tmp_path / "low.toml"
+    text = EXAMPLE.read_text()
+    assert text.count("max_joint_rate_deg_s = 50.0") == 1
+    path.write_text(text.replace("max_joint_rate_deg_s = 50.0", "max_joint_rate_deg_s = 10.0"))
+    ref = cli_plan_dir(cli_bin, path, tmp_path / "o", "--method", "dls", "--step", "0.01")
+    p = ffsr.plan(path, method="dls", step=0.01)
+    assert p.summary == ref
+    assert p.completed
+    assert p.limit_violations and {v["limit"] for v in p.limit_violations} == {"joint_rate"}
+    worst = max(v["worst"] for v in p.limit_violations)
+    rates = np.abs(np.column_stack([p.trajectory[f"rate{i}_deg_s"] for i in (1, 2, 3)]))
+    assert worst == pytest.approx(rates.max(), rel=1e-12)
+    assert worst > 10.0
+
+
+def test_joint_range_scenario_equals_the_cli(cli_bin, tmp_path):
+    """examples/paper-joint-range.toml: qsm reconfigures on joint_range triggers; dls stops."""
+    path = REPO / "examples" / "paper-joint-range.toml"
+    for method, extra in (("qsm", ()), ("dls", ("--method", "dls"))):
+        ref = cli_plan_dir(cli_bin, path, tmp_path / method, "--step", "0.01", *extra)
+        p = ffsr.plan(path, method=method, step=0.01)
+        assert p.summary == ref, method
+        # Degrees → radians → degrees: equal to rounding.
+        assert p.robot.joint_ranges_deg[0] == pytest.approx([-120.0, -20.0], rel=1e-15)
+        assert ref["settings"]["limits"]["angle_range_deg"][0] == p.robot.joint_ranges_deg[0]
+        theta1 = p.trajectory["theta1_deg"]
+        assert np.all((theta1 >= -120.0 - 1e-9) & (theta1 <= -20.0 + 1e-9)), method
+    assert p.completed is False and p.stop_class == "limit"
+
+
+@pytest.mark.parametrize(
+    "line,limits,message",
+    [
+        ("joint_accel_deg_s2 = -1.0", {"joint_accel_deg_s2": -1.0}, "limits.joint_accel_deg_s2"),
+        ("joint_torque_nm = [1.0, 2.0]", {"joint_torque_nm": [1.0, 2.0]},
+         "limits.joint_torque_nm needs one value or 3 (one per joint), got 2"),
+        ("colour = 1.0", {"colour": 1.0}, "colour"),
+    ],
+)
+def test_bad_limits_raise_value_error_like_the_cli(cli_bin, tmp_path, line, limits, message):
+    text = EXAMPLE.read_text()
+    old = next(l for l in text.splitlines() if l.startswith("max_joint_rate_deg_s"))
+    text = text.replace(old, f"[limits]\n{line}\n")
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    out = subprocess.run([cli_bin, "plan", "--scenario", str(path), "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True)
+    assert out.returncode == 2
+    with pytest.raises(ValueError) as err:
+        ffsr.plan(path)
+    assert out.stderr.strip() == "error: " + str(err.value)
+    assert message in str(err.value)
+    d = scenario_dict()
+    d["limits"] = limits
+    with pytest.raises(ValueError) as err:
+        ffsr.plan(d)
+    assert message in str(err.value)
