@@ -32,8 +32,11 @@ const PHASE_WIDTH: usize = 11;
 /// `write(out_dir)` writes the CLI's files (CSV, JSON, figures).
 #[pyclass(frozen, module = "ffsr", name = "Plan")]
 pub struct Plan {
+    /// The trajectory as numpy columns named like trajectory.csv's (`phase` a str array;
+    /// torque columns NaN where the CSV's cells are empty).
     #[pyo3(get)]
     trajectory: Py<PyDict>,
+    /// A dict equal to `ffsr plan`'s summary.json.
     #[pyo3(get)]
     summary: Py<PyDict>,
     label: String,

@@ -367,14 +367,19 @@ impl Eval {
 /// parallel on first access, so sweeps that do not need it do not pay for it).
 #[pyclass(frozen, module = "ffsr", name = "EvalBatch")]
 pub struct EvalBatch {
+    /// End-effector poses `{"attitude_deg", "x", "y"}`, numpy (m,) each (degrees, m).
     #[pyo3(get)]
     pose: Py<PyDict>,
+    /// Generalized Jacobians J_g, numpy (m, 3, n) (rows φ_e, x, y per rad/s of each joint).
     #[pyo3(get)]
     jacobian: Py<PyAny>,
+    /// det J_g, numpy (m,) (three-link robots; else `None`).
     #[pyo3(get)]
     det: Option<Py<PyAny>>,
+    /// κ = |det J_g|, numpy (m,) (three-link robots; else `None`).
     #[pyo3(get)]
     kappa: Option<Py<PyAny>>,
+    /// Momentum rows `{"base": I_ω (m,), "joints": I_θ (m, n)}`, kg m².
     #[pyo3(get)]
     momentum_row: Py<PyDict>,
     robot: ffsr::Robot,

@@ -18,8 +18,10 @@ use std::path::Path;
 /// figures).
 #[pyclass(frozen, module = "ffsr", name = "Study")]
 pub struct Study {
+    /// A dict equal to `ffsr study`'s summary.json.
     #[pyo3(get)]
     summary: Py<PyDict>,
+    /// The study's random seed (the cases are a function of it alone).
     #[pyo3(get)]
     seed: u64,
     methods: Vec<&'static str>,

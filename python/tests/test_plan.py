@@ -294,3 +294,16 @@ def test_bad_limits_raise_value_error_like_the_cli(cli_bin, tmp_path, line, limi
     with pytest.raises(ValueError) as err:
         ffsr.plan(d)
     assert message in str(err.value)
+
+
+def test_limits_in_a_dict_equal_the_file():
+    """A dict's "limits" key is the [limits] table (here: a C¹ dls plan at 10 ms)."""
+    d = scenario_dict()
+    d["limits"] = {"joint_rate_deg_s": 50.0, "joint_accel_deg_s2": 100.0}
+    from_dict = ffsr.plan(d)
+    from_text = ffsr.plan(c1_text(), method="dls", step=0.01)
+    a = {k: v for k, v in from_dict.summary.items() if k != "scenario"}
+    b = {k: v for k, v in from_text.summary.items() if k != "scenario"}
+    assert a == b
+    assert a["settings"]["limits"]["joint_accel_deg_s2"] == pytest.approx(100.0, rel=1e-15)
+    np.testing.assert_array_equal(from_dict.trajectory["rate1_deg_s"], from_text.trajectory["rate1_deg_s"])
