@@ -1,26 +1,7 @@
 //! `ffsr`: command-line front end of the ffsr library.
 
-/// `outln!(buf, …)`: a line of a command's stdout text into `buf` (a `String`); the text is
-/// written by `output::emit`, which reports a failed write instead of panicking like
-/// `println!`.
-macro_rules! outln {
-    ($o:expr, $($t:tt)*) => {{
-        use std::fmt::Write as _;
-        let _ = writeln!($o, $($t)*);
-    }};
-}
-
-mod args;
-mod cmd;
-mod output;
-mod plan_figures;
-mod plot;
-mod report;
-mod robot_file;
-mod scenario;
-mod spatial_io;
-
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
+use ffsr_cli::{cmd, output};
 use std::process::ExitCode;
 
 #[derive(Debug, Parser)]
@@ -59,24 +40,8 @@ enum Command {
     Study(cmd::study::StudyArgs),
     /// URDF robots: the base pose along a joint path (zero momentum, SO(3) × R³ integration)
     BaseMotion(cmd::base_motion::BaseMotionArgs),
-}
-
-/// `--robot FILE`, shared by every command that works on a robot.
-#[derive(Debug, Clone, clap::Args)]
-pub struct RobotArg {
-    /// Robot file (TOML; `eval` also takes a URDF file, FILE.urdf) or a built-in preset name
-    /// [default: paper]
-    #[arg(long, value_name = "FILE")]
-    pub robot: Option<String>,
-}
-
-/// Output format of commands that print results.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Format {
-    /// For people
-    Text,
-    /// One JSON object on stdout
-    Json,
+    /// The robot as a MuJoCo (MJCF) or URDF model: free planar base, exact inertials
+    Export(cmd::export::ExportArgs),
 }
 
 fn main() -> ExitCode {
@@ -112,6 +77,7 @@ fn main() -> ExitCode {
         Command::Plan(a) => cmd::plan::run(a),
         Command::Study(a) => cmd::study::run(a),
         Command::BaseMotion(a) => cmd::base_motion::run(a),
+        Command::Export(a) => cmd::export::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
