@@ -48,7 +48,7 @@ impl Robot {
         let file = RobotFile::deserialize(toml::Value::Table(table)).map_err(|e| {
             PyValueError::new_err(format!("invalid robot: {}", e.to_string().trim_end()))
         })?;
-        let inner = file.into_robot().map_err(value_error)?;
+        let inner = file.into_robot().map_err(lib_error)?;
         Ok(Robot { inner })
     }
 
