@@ -376,6 +376,12 @@ pub struct ReconfigReport {
     /// Which target of the pose's fiber was reached: 0 = the max-κ configuration, `i > 0` =
     /// the `i`-th fallback of [`crate::max_kappa::fiber_targets`] (the ones before failed).
     pub target_rank: usize,
+    /// Pieces of the reconfiguration: 1, or more when an excursion bound split it into a
+    /// chain of smaller loops through configurations of the same pose
+    /// ([`crate::reconfigure::plan_bounded`]).
+    pub pieces: usize,
+    /// The largest end-effector excursion from the trigger pose over the recorded samples.
+    pub excursion: crate::reconfigure::Excursion,
 }
 
 /// The result of a planning run.

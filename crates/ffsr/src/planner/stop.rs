@@ -93,6 +93,16 @@ pub enum Stop {
     RecordBudget { t: f64, duration: f64, records: usize, budget: usize },
     /// A reconfiguration could not be planned or did not close the end-effector loop.
     Solver { t: f64, tau: f64, cause: Error },
+    /// No reconfiguration to any target found keeps the end-effector within the declared
+    /// excursion bound (`limits.excursion_m` m, `limits.excursion_deg` as rad here);
+    /// `smallest` is the least excursion reached (m, rad), if any chain was planned at all.
+    Excursion {
+        t: f64,
+        tau: f64,
+        bound_m: Option<f64>,
+        bound_rad: Option<f64>,
+        smallest: Option<crate::reconfigure::Excursion>,
+    },
 }
 
 impl Stop {
@@ -104,7 +114,9 @@ impl Stop {
             }
             Stop::NoEscape { .. } => StopClass::NoEscape,
             Stop::Workspace { .. } => StopClass::Workspace,
-            Stop::JointRateLimit { .. } | Stop::RecordBudget { .. } => StopClass::Limit,
+            Stop::JointRateLimit { .. } | Stop::RecordBudget { .. } | Stop::Excursion { .. } => {
+                StopClass::Limit
+            }
             Stop::ReconfigurationLimit { .. } => StopClass::ReconfigurationLimit,
             Stop::Solver { .. } => StopClass::Solver,
         }
@@ -175,6 +187,32 @@ impl fmt::Display for Stop {
                  records so far its samples exceed the budget of {budget} records (raise the \
                  joint-rate limit or the step)"
             ),
+            Stop::Excursion { t, tau, bound_m, bound_rad, smallest } => {
+                let show = |m: Option<f64>, r: Option<f64>| {
+                    let mut parts = Vec::new();
+                    if let Some(m) = m {
+                        parts.push(format!("{m:.3} m"));
+                    }
+                    if let Some(r) = r {
+                        parts.push(format!("{:.3}°", deg(r)));
+                    }
+                    parts.join(" and ")
+                };
+                write!(
+                    f,
+                    "no reconfiguration at t = {t:.3} s (τ = {tau:.3} s) keeps the end-effector \
+                     within {} of its trigger pose (limits.excursion_m / limits.excursion_deg)",
+                    show(*bound_m, *bound_rad)
+                )?;
+                match smallest {
+                    Some(e) => write!(
+                        f,
+                        "; the smallest excursion found is {}",
+                        show(bound_m.map(|_| e.position), bound_rad.map(|_| e.attitude))
+                    ),
+                    None => Ok(()),
+                }
+            }
             Stop::Solver { t, tau, cause } => {
                 write!(f, "the reconfiguration at t = {t:.3} s (τ = {tau:.3} s) failed: {cause}")
             }
