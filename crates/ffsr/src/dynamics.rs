@@ -183,7 +183,12 @@ impl Robot {
     }
 
     /// `τ = H* θ̈ + c*(θ, θ̇)` on the stack (entries `0..n`).
-    fn torques_at(&self, joints: &[f64], rates: &[f64], acc: &[f64]) -> [f64; MAX_LINKS] {
+    pub(crate) fn torques_at(
+        &self,
+        joints: &[f64],
+        rates: &[f64],
+        acc: &[f64],
+    ) -> [f64; MAX_LINKS] {
         let n = self.dof();
         let mut tau = [0.0; MAX_LINKS];
         let h = self.reduced_terms(joints, |m, dm| add_velocity_terms(n, m, dm, rates, &mut tau));
@@ -245,8 +250,11 @@ pub fn joint_torques(
 /// `X_d` (rad, m), `Ẋ_d` (rad/s, m/s), `Ẍ_d` (rad/s², m/s²), rows `(φ_e, x, y)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DesiredMotion {
+    /// `X_d`: the desired pose (rad, m).
     pub pose: Pose,
+    /// `Ẋ_d = (φ̇_e, ẋ, ẏ)`, rad/s and m/s.
     pub velocity: [f64; 3],
+    /// `Ẍ_d = (φ̈_e, ẍ, ÿ)`, rad/s² and m/s².
     pub acceleration: [f64; 3],
 }
 

@@ -1,4 +1,6 @@
-//! # ffsr — free-floating space robots, singularities and quasi-self-motion
+#![doc = include_str!("../README.md")]
+//!
+//! # The model and the modules
 //!
 //! A planar free-floating space robot is a chain of rigid bodies — a base `B0` and `n` revolute
 //! links `B1..Bn` — with no external force or torque and zero linear and angular momentum. The
@@ -13,6 +15,7 @@
 //! - [`max_kappa`]: the base attitude that maximises κ for a fixed pose (Sec. 5.3.2);
 //! - [`no_qsm`]: poses without quasi-self-motion and the reachable base attitudes (Sec. 5.3.3);
 //! - [`reconfigure`]: the Basis-Algorithm joint reconfiguration behind a quasi-self-motion;
+//! - [`timelaw`]: time-optimal time laws along a geometric path under rate / acceleration / torque limits;
 //! - [`angle`]: wrapping and unwrapping of angles;
 //! - [`singularity`]: the singular surface `M(θ1, θ2) = 0` of a three-link robot (Sec. 4);
 //! - [`path`]: desired end-effector paths `X_d(τ)` (trapezoidal profiles, waypoints);
@@ -42,6 +45,7 @@ pub mod reconfigure;
 pub mod singularity;
 pub mod spatial;
 pub mod study;
+pub mod timelaw;
 
 pub use error::Error;
 pub use kinematics::{Pose, State};

@@ -7,7 +7,7 @@
 //! on a coarse grid, refines every sampled local maximum (interior or at an arc end) by
 //! golden-section search, and compares them all.
 //!
-//! **Ties.** The two elbow branches reach the same maximum κ (`notes.md`: the mirror
+//! **Ties.** The two elbow branches reach the same maximum κ (`docs/paper-notes.md`: the mirror
 //! configuration has the same `|M|` and `I_ω`); given the current configuration the module takes
 //! the tied maximum with the smallest reconfiguration amplitude, as the paper's M1 does.
 
@@ -44,6 +44,7 @@ pub struct Optimum {
     /// The configuration `q* = (φ0*, θ*)`, rad. With a current configuration it is unwrapped
     /// towards it (see [`best_attitude`]).
     pub state: State,
+    /// The elbow branch of the virtual arm that gives `θ*`.
     pub branch: Branch,
     /// `κ* = |det J_g(θ*)|`.
     pub kappa: f64,
@@ -56,7 +57,9 @@ pub struct Optimum {
 pub struct LocalMaximum {
     /// The IK state at the maximum: `φ0 ∈ [−π, π)`, as [`crate::ik::position_ik`] returns it.
     pub state: State,
+    /// The elbow branch the maximum lies on.
     pub branch: Branch,
+    /// `κ = |det J_g|` at the maximum.
     pub kappa: f64,
 }
 
@@ -65,6 +68,7 @@ pub struct LocalMaximum {
 pub struct KappaSample {
     /// `φ0`, rad.
     pub base_attitude: f64,
+    /// The elbow branch the sample is computed on.
     pub branch: Branch,
     /// `κ`, or `None` where this base attitude does not reach the pose.
     pub kappa: Option<f64>,
@@ -346,6 +350,22 @@ pub fn best_attitude(
     }
 }
 
+/// Margin a reconfiguration target keeps from the ends of each declared joint range, rad
+/// (5°, or a tenth of a narrower range): tracking resumes with room before the next
+/// `joint_range` trigger.
+pub const JOINT_RANGE_TARGET_MARGIN: f64 = 5.0 * PI / 180.0;
+
+/// Whether every joint of `state` lies inside its declared range shrunk by
+/// `min(`[`JOINT_RANGE_TARGET_MARGIN`]`, width/10)` at both ends (true without ranges).
+pub fn within_joint_ranges(robot: &Robot, state: &State) -> bool {
+    robot.joint_ranges().iter().zip(&state.joints).all(|(r, &q)| {
+        r.is_none_or(|r| {
+            let m = JOINT_RANGE_TARGET_MARGIN.min(0.1 * r.width());
+            r.min + m <= q && q <= r.max - m
+        })
+    })
+}
+
 /// Reconfiguration targets on the fiber of `current`'s end-effector pose, best first: every
 /// configuration with that pose and `κ ≥ min_kappa` is a valid target of a quasi-self-motion,
 /// and when the max-κ one is hard to reach (a large base rotation must come from joint loops)
@@ -357,6 +377,9 @@ pub fn best_attitude(
 /// `max_i |θ_i − θ_cur,i|`, at most `count` entries in all, none within 8 grid steps of
 /// an earlier one of the same branch (so the alternatives differ). Every state is unwrapped towards `current` as in
 /// [`best_attitude`] (so a reconfiguration to it closes the end-effector loop exactly).
+/// When the robot declares joint ranges only states inside them ([`within_joint_ranges`]) are
+/// listed: the list then starts with [`best_attitude`]'s answer only if that one is inside,
+/// and may be empty.
 /// Errors as [`best_attitude`].
 pub fn fiber_targets(
     robot: &Robot,
@@ -369,7 +392,8 @@ pub fn fiber_targets(
     robot.check_state(current)?;
     let pose = robot.pose(current);
     let best = best_attitude(robot, &pose, Some(current), opts)?;
-    let mut out = vec![best];
+    let inside = |s: &State| within_joint_ranges(robot, s);
+    let mut out = if inside(&best.state) { vec![best] } else { Vec::new() };
     let mut near: Vec<(f64, LocalMaximum)> = Vec::new();
     for m in local_maxima(robot, &pose, opts)? {
         if m.kappa >= min_kappa {
@@ -402,6 +426,9 @@ pub fn fiber_targets(
             break;
         }
         let (state, amplitude) = unwrap_towards(&m, current);
+        if !inside(&state) {
+            continue;
+        }
         let close = out.iter().any(|o| {
             o.branch == m.branch
                 && angle_diff(o.state.base_attitude, state.base_attitude).abs()
@@ -551,7 +578,7 @@ mod tests {
                 });
                 assert!(near, "{branch:?}: brute argmax {}° not found", phi.to_degrees());
             }
-            // Mirror symmetry: the branches tie (notes.md).
+            // Mirror symmetry: the branches tie (docs/paper-notes.md).
             assert!((b[0].2 - b[1].2).abs() <= 1e-9 * b[0].2, "{b:?}");
         }
     }
@@ -560,7 +587,7 @@ mod tests {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
 
         /// Random robots and poses: the module against a 0.01° scan (plus local rescan), and
-        /// the branch tie of notes.md, which must hold beyond the paper robot too.
+        /// the branch tie of docs/paper-notes.md, which must hold beyond the paper robot too.
         #[test]
         fn random_robots_agree_with_brute_scan(
             masses in proptest::collection::vec(1.0..500.0f64, 4),

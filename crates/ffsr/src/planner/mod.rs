@@ -14,12 +14,14 @@
 //!
 //! # Time
 //! `τ` is path time, `t` global time. They coincide until a reconfiguration (QSM), which runs
-//! in global time while `τ` stands still (notes.md: K2 at t = 16.31 s is τ = 9.13 s).
+//! in global time while `τ` stands still (docs/paper-notes.md: K2 at t = 16.31 s is τ = 9.13 s).
 
 pub mod dls;
 mod limits;
 mod qsm;
+mod smooth;
 mod stop;
+mod violations;
 
 pub use dls::damping_factors;
 pub use limits::{
@@ -27,6 +29,10 @@ pub use limits::{
     JOINT_ACCEL_LIMIT_RANGE_DEG_S2, JOINT_TORQUE_LIMIT_RANGE_NM, Limits,
 };
 pub use stop::{Stop, StopClass};
+pub use violations::{
+    Excursion, LIMIT_TOLERANCE, LimitKind, LimitViolation, PlanMetrics, limit_violations,
+    plan_metrics,
+};
 
 use crate::error::Error;
 use crate::kinematics::{Kin3, Pose, State, Trig3};
@@ -83,7 +89,7 @@ pub enum Integrator {
     /// Classic fourth-order Runge–Kutta.
     Rk4,
     /// Explicit Euler (first order); with a 10 ms step it reproduces the paper's printed digits
-    /// (notes.md).
+    /// (docs/paper-notes.md).
     Euler,
 }
 
@@ -337,6 +343,10 @@ pub enum Trigger {
     Kappa,
     /// The next tracking step would exceed the joint-rate limit (`Method::Qsm::rate_trigger`).
     Rate,
+    /// The next tracking step would take a joint outside its range
+    /// ([`crate::model::Robot::joint_ranges`]): reconfigure to a configuration of the same
+    /// pose inside the ranges.
+    JointRange,
 }
 
 impl Trigger {
@@ -344,6 +354,7 @@ impl Trigger {
         match self {
             Trigger::Kappa => "kappa",
             Trigger::Rate => "joint_rate",
+            Trigger::JointRange => "joint_range",
         }
     }
 }
@@ -375,13 +386,13 @@ pub struct ReconfigReport {
     pub harmonics: usize,
     /// Which target of the pose's fiber was reached: 0 = the max-κ configuration, `i > 0` =
     /// the `i`-th fallback of [`crate::max_kappa::fiber_targets`] (the ones before failed).
+    /// With joint ranges the list is the range-filtered fiber targets (0 = the max-κ
+    /// configuration only when it lies inside the ranges).
     pub target_rank: usize,
     /// Pieces of the reconfiguration: 1, or more when an excursion bound split it into a
     /// chain of smaller loops through configurations of the same pose
     /// ([`crate::reconfigure::plan_bounded`]).
     pub pieces: usize,
-    /// The largest end-effector excursion from the trigger pose over the recorded samples.
-    pub excursion: crate::reconfigure::Excursion,
 }
 
 /// The result of a planning run.
@@ -683,6 +694,7 @@ fn validate(
 ) -> Result<Option<usize>, Error> {
     robot.require_three_links()?;
     robot.check_state(initial)?;
+    robot.check_joint_ranges(initial, "initial.joints_deg")?;
     method.validate()?;
     let bad = |field: &str, message: String| {
         Err(Error::InvalidParameter { field: field.into(), message })
@@ -787,6 +799,22 @@ pub fn plan(
     if unreachable_from == Some(0) {
         // Not even the start of the desired path is reachable: a plan of one record.
         plan.stop = Some(Stop::Workspace { tau: 0.0, pose: path.pose(0.0) });
+        plan.records = records;
+        return Ok(plan);
+    }
+    if options.limits.smooth() {
+        // C¹ motion: the same tracking law on a slowed path clock (smooth.rs).
+        smooth::run(
+            &core,
+            robot,
+            path,
+            method,
+            options,
+            unreachable_from,
+            e,
+            &mut plan,
+            &mut records,
+        );
         plan.records = records;
         return Ok(plan);
     }
@@ -899,6 +927,18 @@ pub fn plan(
         if !matches!(method, Method::None { .. }) && change > MAX_STEP_CHANGE {
             plan.stop = Some(Stop::Unresolved { t, tau_next, change, max_change: MAX_STEP_CHANGE });
             break;
+        }
+        if let Some((joint, angle, range)) = robot.joint_range_exit(&next[1..]) {
+            // The step would leave a joint range: `qsm` reconfigures here (a configuration of
+            // the same pose inside the ranges), unless it just did; the others stop.
+            let just_reconfigured = records.last().map(|r| r.phase) == Some(Phase::Reconfigure);
+            if !matches!(method, Method::Qsm { .. }) || just_reconfigured {
+                plan.stop =
+                    Some(Stop::JointRange { t, tau, joint, angle, min: range.min, max: range.max });
+                break;
+            }
+            pending = Some(Trigger::JointRange);
+            continue;
         }
         if rate_trigger && e_next.max_rate() > options.max_joint_rate {
             // Predictive: the step would end above the limit, so reconfigure here instead

@@ -4,6 +4,11 @@
 //! amplitude, unwrapped towards the current state), move there with a Basis-Algorithm
 //! reconfiguration ([`crate::reconfigure::plan_reconfiguration`], time-scaled to the joint-rate
 //! limit), check that the end-effector came back to where it left the path, resume.
+//!
+//! With joint ranges ([`crate::model::Robot::joint_ranges`]) every target lies inside them
+//! ([`crate::max_kappa::within_joint_ranges`]) and a sampled path that leaves a range is
+//! rejected for the next target; a `joint_range` trigger (the next tracking step would leave a
+//! range) runs the same step.
 
 use super::{Method, Phase, PlanOptions, ReconfigReport, Record, Stop, Trigger};
 use crate::error::Error;
@@ -11,9 +16,10 @@ use crate::kinematics::State;
 use crate::max_kappa::{MaxKappaOptions, best_attitude, fiber_targets};
 use crate::model::Robot;
 use crate::reconfigure::{
-    BoundedOptions, Excursion, ExcursionBound, ReconfigOptions, Reconfiguration, Unmet, plan_bounded,
-    plan_reconfiguration,
+    BoundedOptions, Excursion, ExcursionBound, ReconfigOptions, Reconfiguration,
+    TIME_LAW_INTERVALS, Unmet, plan_bounded, plan_reconfiguration,
 };
+use crate::timelaw::{Boundary, TimeLaw};
 
 /// Largest accepted `|X_e(after) − X_e(before)|_∞` of a reconfiguration (rad and m). The
 /// reconfiguration meets its base-attitude target to ~1e-12 rad; with lever arms of ~15 m that
@@ -65,51 +71,91 @@ pub(super) fn reconfigure(
     // The max-κ configuration first (the paper's choice); when it cannot be reached, other
     // configurations of the same pose with κ well above κ0, nearest first.
     let min_kappa = threshold + TARGET_MARGIN * (best.kappa - threshold);
+    // With joint ranges every target must lie inside them: the fiber's list is filtered
+    // (it starts with the max-κ configuration when that one is inside).
+    let targets: Vec<_> = if robot.has_joint_ranges() {
+        let targets = fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk).map_err(solver)?;
+        if targets.is_empty() {
+            return Err(Stop::NoTargetInRanges { t, tau, best_kappa: best.kappa, threshold });
+        }
+        targets
+    } else {
+        std::iter::once(best.clone())
+            .chain(
+                fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk)
+                    .map_err(solver)?
+                    .into_iter()
+                    .skip(1),
+            )
+            .collect()
+    };
     let mut failure = None;
-    // With an excursion bound: the smallest excursion any target reached, for the stop.
+    // Whether some target failed for another reason than a path leaving a joint range.
+    let mut solver_failed = false;
+    let count = targets.len();
+    // With an excursion bound: the smallest excursion any target reached, for the stop, and
+    // the targets whose bounded search is settled (it does not depend on the work budget).
+    let bound = bound(options);
     let mut unmet: Option<Unmet> = None;
+    let mut settled = vec![false; count];
     // The excursion solves of all targets of this trigger share one budget.
     let mut solves_left = crate::reconfigure::excursion::MAX_PIECE_SOLVES;
-    for (i, target) in std::iter::once(best.clone())
-        .chain(
-            fiber_targets(robot, &start, min_kappa, MAX_TARGETS, &mk)
-                .map_err(solver)?
-                .into_iter()
-                .skip(1),
-        )
-        .enumerate()
-    {
-        match attempt(robot, options, records, t, tau, &at, &target.state, &ro, &mut solves_left) {
-            Ok((pieces, closure)) => {
-                return Ok(report(records, t, tau, trigger, &at, &pieces, closure, i));
+    // Two passes: every target first with a small share of the work budget (a hard max-κ
+    // target must not spend seconds before an easy fallback is tried), then each again with
+    // the whole budget — so whatever one full attempt per target finds is still found.
+    for budget in [ro.work_budget / QUICK_PASS_SHARE, ro.work_budget] {
+        let ro = ReconfigOptions { work_budget: budget, ..ro };
+        // The stop is classified by the full-budget pass alone.
+        solver_failed = false;
+        for (i, target) in targets.iter().enumerate() {
+            if settled[i] {
+                continue;
             }
-            Err(Attempt::Failed(e)) => failure = Some(e),
-            Err(Attempt::Unmet(u)) => {
-                solves_left = solves_left.saturating_sub(u.solves);
-                let better = match (&u.smallest, unmet.as_ref().and_then(|x| x.smallest)) {
-                    (Some(a), Some(b)) => a.ratio(&bound(options)) < b.ratio(&bound(options)),
-                    (Some(_), None) => true,
-                    _ => unmet.is_none(),
-                };
-                if better {
-                    unmet = Some(u);
+            match attempt(robot, options, records, t, tau, &at, &target.state, &ro, &mut solves_left)
+            {
+                Ok((pieces, duration, closure)) => {
+                    return Ok(report(
+                        records, t, tau, trigger, &at, &pieces, duration, closure, i,
+                    ));
                 }
+                Err(Attempt::Failed(e)) => {
+                    solver_failed = true;
+                    failure = Some(e);
+                }
+                Err(Attempt::OutOfRange(e)) => failure = Some(e),
+                Err(Attempt::Unmet(u)) => {
+                    settled[i] = u.cause.is_none();
+                    let better = match (&u.smallest, unmet.as_ref().and_then(|x| x.smallest)) {
+                        (Some(a), Some(b)) => a.ratio(&bound) < b.ratio(&bound),
+                        (Some(_), None) => true,
+                        _ => unmet.is_none(),
+                    };
+                    if better {
+                        unmet = Some(u);
+                    }
+                }
+                Err(Attempt::Stop(stop)) => return Err(stop),
             }
-            Err(Attempt::Stop(stop)) => return Err(stop),
         }
     }
     if let Some(u) = unmet {
         // Some target could be reached, only not within the bound: a limit, not a defect.
-        let b = bound(options);
         return Err(Stop::Excursion {
             t,
             tau,
-            bound_m: b.position,
-            bound_rad: b.attitude,
+            bound_m: bound.position,
+            bound_rad: bound.attitude,
             smallest: u.smallest,
         });
     }
-    Err(solver(failure.expect("at least the max-κ target was tried")))
+    let cause = failure.expect("at least the max-κ target was tried");
+    if solver_failed {
+        Err(solver(cause))
+    } else {
+        // Every path was planned and closed its loop, but left a joint range: a limit of
+        // this robot at this pose, not a solver defect.
+        Err(Stop::JointRangePath { t, tau, targets: count, cause })
+    }
 }
 
 /// The excursion bound of a plan's limits.
@@ -122,11 +168,15 @@ fn bound(options: &PlanOptions) -> ExcursionBound {
 const TARGET_MARGIN: f64 = 0.5;
 /// Most targets tried per trigger (the max-κ one included).
 const MAX_TARGETS: usize = 6;
+/// The quick first pass over the targets gets `1/QUICK_PASS_SHARE` of the work budget
+/// (≈ 0.1–0.2 s; the paper's reconfigurations need < 1 % of it).
+const QUICK_PASS_SHARE: usize = 8;
 
-/// Why an [`attempt`] failed: the solver (another target may do), the excursion bound (another
-/// target may do) or a stop of the plan.
+/// Why an [`attempt`] failed: the solver, a path leaving a joint range or the excursion bound
+/// (another target may do), or a stop of the plan.
 enum Attempt {
     Failed(Error),
+    OutOfRange(Error),
     Unmet(Unmet),
     Stop(Stop),
 }
@@ -138,11 +188,18 @@ impl From<Error> for Attempt {
 }
 
 /// Plans, samples and appends one reconfiguration from the trigger record `at` (the last of
-/// `records`) to `target`; checks the loop closure on the sampled path. With an excursion bound
-/// ([`super::Limits::excursion_m`], [`super::Limits::excursion_rad`]) the reconfiguration is a
-/// chain of pieces ([`plan_bounded`]) appended one after the other, each piece's end is checked
-/// like the loop closure, and the recorded poses are checked against the bound. On failure
-/// `records` is as it was.
+/// `records`) to `target`; checks the loop closure on the sampled path. Returns the pieces of
+/// the path, the duration and the closure. On failure `records` is as it was.
+///
+/// With an acceleration or torque limit ([`super::Limits::smooth`]) each piece is traversed
+/// rest to rest by the time-optimal law under every declared limit ([`time_law`]); with only a
+/// base-rate limit by the fastest law under the rate and base-rate limits; otherwise by the
+/// path's own time scaling (the paper's settings).
+///
+/// With an excursion bound ([`super::Limits::excursion_m`], [`super::Limits::excursion_rad`])
+/// the path is [`plan_bounded`]'s: one loop or a chain of loops through configurations of the
+/// same pose, each certified within the bound along its whole geometric path (so under any
+/// time law); the recorded poses are checked against the bound once more.
 #[allow(clippy::too_many_arguments)]
 fn attempt(
     robot: &Robot,
@@ -154,25 +211,38 @@ fn attempt(
     target: &State,
     ro: &ReconfigOptions,
     solves_left: &mut usize,
-) -> Result<(Vec<Reconfiguration>, f64), Attempt> {
+) -> Result<(Vec<Reconfiguration>, f64, f64), Attempt> {
     let start = at.state();
     let before = at.pose;
     let bound = bound(options);
     let pieces = if bound.is_bounded() {
-        if *solves_left == 0 {
-            return Err(Attempt::Unmet(Unmet { smallest: None, cause: None, solves: 0 }));
+        let bo = BoundedOptions { max_solves: *solves_left, ..BoundedOptions::new(bound, options.step) };
+        match plan_bounded(robot, &start, target, ro, &bo) {
+            Ok(chain) => {
+                *solves_left = solves_left.saturating_sub(chain.solves);
+                chain.pieces
+            }
+            Err(u) => {
+                *solves_left = solves_left.saturating_sub(u.solves);
+                return Err(match (&u.cause, u.smallest) {
+                    // No piece could be planned at all: a solver failure like the unbounded one.
+                    (Some(e), None) => Attempt::Failed(e.clone()),
+                    _ => Attempt::Unmet(u),
+                });
+            }
         }
-        let bo = BoundedOptions {
-            max_solves: *solves_left,
-            ..BoundedOptions::new(bound, options.step)
-        };
-        let chain = plan_bounded(robot, &start, target, ro, &bo).map_err(Attempt::Unmet)?;
-        *solves_left = solves_left.saturating_sub(chain.solves);
-        chain.pieces
     } else {
         vec![plan_reconfiguration(robot, &start, target, ro)?]
     };
-    let duration: f64 = pieces.iter().map(Reconfiguration::duration).sum();
+    let mut laws = Vec::with_capacity(pieces.len());
+    for rec in &pieces {
+        laws.push(time_law(robot, options, rec)?);
+    }
+    let duration: f64 = pieces
+        .iter()
+        .zip(&laws)
+        .map(|(rec, law)| law.as_ref().map_or(rec.duration(), TimeLaw::duration))
+        .sum();
     // The record budget, checked before sampling (a slow joint-rate limit makes long
     // reconfigurations); NaN counts as over the budget.
     let count = duration / options.step;
@@ -200,8 +270,11 @@ fn attempt(
     // Start time of the current piece, since the trigger.
     let mut offset = 0.0;
     let mut closure = 0.0f64;
-    for rec in &pieces {
-        let samples = rec.sample(robot, options.step);
+    for (rec, law) in pieces.iter().zip(&laws) {
+        let samples = match law {
+            Some(law) => rec.sample_law(robot, law, options.step),
+            None => rec.sample(robot, options.step),
+        };
         for (i, s) in samples.iter().enumerate() {
             let rates = [s.joint_rates[0], s.joint_rates[1], s.joint_rates[2]];
             if i == 0 {
@@ -215,6 +288,20 @@ fn attempt(
             }
             let pose = robot.vm_pose(&s.state);
             let j = &s.state.joints;
+            if let Some((joint, angle, _)) = robot.joint_range_exit(j) {
+                // A path that leaves a joint range is no reconfiguration: try the next target.
+                restore(records);
+                return Err(Attempt::OutOfRange(Error::InvalidArgument {
+                    what: format!(
+                        "the reconfiguration path leaves link[{}].angle_range_deg (θ{} = {:.3}° \
+                         at t = {:.3} s of the reconfiguration)",
+                        joint + 1,
+                        joint + 1,
+                        angle.to_degrees(),
+                        offset + s.t
+                    ),
+                }));
+            }
             let kappa = match robot.kappa(&s.state) {
                 Ok(k) => k,
                 Err(e) => {
@@ -237,10 +324,11 @@ fn attempt(
                 damping: [0.0; 3],
             });
         }
-        offset += rec.duration();
+        offset += samples.last().map_or(0.0, |s| s.t);
+        // Every piece ends on the trigger pose: its closure counts like the loop's.
         let end = records.last().expect("at least the trigger");
-        // NaN-propagating maximum: a NaN closure must fail below.
         let c = closure_of(&end.pose);
+        // NaN-propagating maximum: a NaN closure must fail below.
         closure = if c.is_nan() || closure.is_nan() { f64::NAN } else { closure.max(c) };
     }
     if closure.is_nan() || closure > LOOP_CLOSURE_TOLERANCE {
@@ -260,7 +348,24 @@ fn attempt(
             return Err(Attempt::Unmet(Unmet { smallest: Some(reached), cause: None, solves: 0 }));
         }
     }
-    Ok((pieces, closure))
+    Ok((pieces, duration, closure))
+}
+
+/// The phase-plane time law of a reconfiguration under the plan's declared limits, if any
+/// limit beyond the joint rate is declared: rest to rest with an acceleration or torque limit
+/// (C¹ motion), free ends with only a base-rate limit.
+fn time_law(
+    robot: &Robot,
+    options: &PlanOptions,
+    rec: &Reconfiguration,
+) -> Result<Option<TimeLaw>, Error> {
+    let limits = &options.limits;
+    if !(limits.smooth() || limits.base_rate.is_some()) {
+        return Ok(None);
+    }
+    let ends = if limits.smooth() { Boundary::Rest } else { Boundary::Free };
+    let bounds = limits.time_law_bounds(options.max_joint_rate);
+    rec.time_optimal(robot, &bounds, TIME_LAW_INTERVALS, ends, ends).map(Some)
 }
 
 /// The report of a reconfiguration [`attempt`] appended to `records`.
@@ -272,6 +377,7 @@ fn report(
     trigger: Trigger,
     at: &Record,
     pieces: &[Reconfiguration],
+    duration: f64,
     closure: f64,
     target_rank: usize,
 ) -> ReconfigReport {
@@ -281,13 +387,11 @@ fn report(
         .iter()
         .flat_map(|r| r.rates.iter().map(|v| v.abs()))
         .fold(0.0f64, f64::max);
-    let duration: f64 = pieces.iter().map(Reconfiguration::duration).sum();
     let start = at.state();
     let end_state = end.state();
-    let max_amplitude = match pieces {
-        [one] => one.max_amplitude(),
-        _ => start.joints.iter().zip(&end_state.joints).fold(0.0f64, |m, (a, b)| m.max((b - a).abs())),
-    };
+    // `max_i |θ_i(end) − θ_i(trigger)|` (for one piece its own amplitude, exactly).
+    let max_amplitude =
+        start.joints.iter().zip(&end_state.joints).fold(0.0f64, |m, (a, b)| m.max((b - a).abs()));
     ReconfigReport {
         t_start: t,
         t_end: t + duration,
@@ -304,6 +408,5 @@ fn report(
         harmonics: pieces.iter().map(Reconfiguration::harmonics).max().unwrap_or(0),
         target_rank,
         pieces: pieces.len(),
-        excursion: Excursion::of_poses(&at.pose, records[first..].iter().map(|r| &r.pose)),
     }
 }
