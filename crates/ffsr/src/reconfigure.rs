@@ -32,7 +32,7 @@ use std::f64::consts::PI;
 pub mod excursion;
 pub use excursion::{
     BoundedOptions, BoundedReconfiguration, Excursion, ExcursionBound, Unmet, minimise_excursion,
-    plan_bounded, sampled_excursion,
+    path_excursion, plan_bounded,
 };
 
 /// How the geometric path is mapped to time under the joint-rate limit.
@@ -623,95 +623,6 @@ fn harmonics_at(s: f64, harmonics: usize, sin: &mut [f64], cos: &mut [f64]) {
     }
 }
 
-/// A constant symmetric positive definite joint-space metric `M = L Lᵀ` (Cholesky factor `L`)
-/// for [`plan_reconfiguration_in`]. The solver works on `b_k = Lᵀ a_k`, in which the energy is
-/// the plain weighted sum `Σ_k (kπ)²/2 |b_k|²` of the Basis Algorithm, with
-/// `a_k = L⁻ᵀ b_k` and `∂g/∂b_k = L⁻¹ ∂g/∂a_k`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct JointMetric {
-    n: usize,
-    /// `L`, row-major `n × n`, lower triangular.
-    l: Vec<f64>,
-}
-
-impl JointMetric {
-    /// From `M` (`n × n`, row-major); `None` unless `M` is symmetric positive definite.
-    pub fn new(n: usize, m: &[f64]) -> Option<JointMetric> {
-        if n == 0 || m.len() != n * n || m.iter().any(|v| !v.is_finite()) {
-            return None;
-        }
-        let mat = nalgebra::DMatrix::from_row_slice(n, n, m);
-        if (&mat - mat.transpose()).abs().max() > 1e-12 * mat.abs().max() {
-            return None;
-        }
-        let l = nalgebra::linalg::Cholesky::new(mat)?.l();
-        Some(JointMetric { n, l: (0..n * n).map(|idx| l[(idx / n, idx % n)]).collect() })
-    }
-
-    /// `M = α I + Σ_j J_jᵀ W J_j / count`: joint travel (weight `α`, 1/rad² per rad²) plus the
-    /// end-effector motion `J_j θ'` the joints cause at the given states (`J_j` the
-    /// generalized Jacobian, rows `φ_e, x, y`), weighted by `W = diag(w_attitude, w_position,
-    /// w_position)` (1/rad², 1/m²). `None` if `α ≤ 0` or not finite, or a Jacobian is not.
-    pub fn end_effector(
-        robot: &Robot,
-        states: &[State],
-        alpha: f64,
-        w_attitude: f64,
-        w_position: f64,
-    ) -> Option<JointMetric> {
-        let n = robot.dof();
-        if !(alpha.is_finite() && alpha > 0.0) || states.is_empty() {
-            return None;
-        }
-        let w = [w_attitude, w_position, w_position];
-        let mut m = vec![0.0; n * n];
-        for st in states {
-            let j = robot.jacobian(st);
-            for a in 0..n {
-                for b in 0..n {
-                    m[a * n + b] +=
-                        (0..3).map(|r| w[r] * j[(r, a)] * j[(r, b)]).sum::<f64>() / states.len() as f64;
-                }
-            }
-        }
-        for a in 0..n {
-            m[a * n + a] += alpha;
-        }
-        JointMetric::new(n, &m)
-    }
-
-    /// `a_k = L⁻ᵀ b_k` for every harmonic (back substitution on `Lᵀ a_k = b_k`).
-    fn coefficients(&self, b: &[f64]) -> Vec<f64> {
-        let n = self.n;
-        let mut a = b.to_vec();
-        for chunk in a.chunks_mut(n) {
-            for i in (0..n).rev() {
-                let mut v = chunk[i];
-                for j in i + 1..n {
-                    v -= self.l[j * n + i] * chunk[j];
-                }
-                chunk[i] = v / self.l[i * n + i];
-            }
-        }
-        a
-    }
-
-    /// `∂g/∂b_k = L⁻¹ ∂g/∂a_k` for every harmonic (forward substitution).
-    fn gradient(&self, ga: &[f64], gb: &mut [f64]) {
-        let n = self.n;
-        gb.copy_from_slice(ga);
-        for chunk in gb.chunks_mut(n) {
-            for i in 0..n {
-                let mut v = chunk[i];
-                for j in 0..i {
-                    v -= self.l[i * n + j] * chunk[j];
-                }
-                chunk[i] = v / self.l[i * n + i];
-            }
-        }
-    }
-}
-
 /// Most harmonics a solve accepts (the Newton system has `n·K + 1` unknowns; the budget keeps
 /// one reconfiguration within milliseconds).
 pub const MAX_SOLVE_HARMONICS: usize = 64;
@@ -1080,12 +991,9 @@ fn solve_checked(
     warm: &[f64],
     opts: &ReconfigOptions,
     work: &std::cell::Cell<usize>,
-    metric: Option<&JointMetric>,
 ) -> Result<Solve, Solve> {
     let n = delta.len();
     let w = energy_weights(harmonics, n);
-    // In a metric the solver works on `b_k = Lᵀ a_k` (see [`JointMetric`]).
-    let coeffs = |b: &[f64]| metric.map_or_else(|| b.to_vec(), |m| m.coefficients(b));
     let mut intervals = solve_intervals(harmonics);
     let mut warm = warm.to_vec();
     let mut scratch = vec![0.0; w.len()];
@@ -1099,25 +1007,7 @@ fn solve_checked(
                 grad.iter_mut().for_each(|g| *g = f64::NAN);
                 return f64::NAN;
             }
-            match metric {
-                None => {
-                    constraint(robot, &start.joints, delta, a, harmonics, intervals, grad) - wanted
-                }
-                Some(m) => {
-                    let mut ga = vec![0.0; grad.len()];
-                    let g = constraint(
-                        robot,
-                        &start.joints,
-                        delta,
-                        &m.coefficients(a),
-                        harmonics,
-                        intervals,
-                        &mut ga,
-                    );
-                    m.gradient(&ga, grad);
-                    g - wanted
-                }
-            }
+            constraint(robot, &start.joints, delta, a, harmonics, intervals, grad) - wanted
         };
         let solved = solve_all_strategies(&eval, &w, &warm, opts)
             .map(|s| Solve { iterations: spent + s.iterations, ..s })
@@ -1125,7 +1015,7 @@ fn solve_checked(
         spent = solved.iterations;
         let fine = 2 * intervals;
         let r_fine =
-            constraint(robot, &start.joints, delta, &coeffs(&solved.a), harmonics, fine, &mut scratch)
+            constraint(robot, &start.joints, delta, &solved.a, harmonics, fine, &mut scratch)
                 - wanted;
         if (r_fine - solved.r).abs() <= 0.1 * opts.tolerance {
             return Ok(solved);
@@ -1158,7 +1048,6 @@ fn solve_growing(
     delta: &[f64],
     wanted: f64,
     opts: &ReconfigOptions,
-    metric: Option<&JointMetric>,
 ) -> Result<(Solve, usize), Error> {
     let n = delta.len();
     let mut sizes = vec![opts.harmonics];
@@ -1180,7 +1069,7 @@ fn solve_growing(
             break;
         }
         warm.resize(k * n, 0.0);
-        match solve_checked(robot, start, delta, wanted, k, &warm, opts, &work, metric) {
+        match solve_checked(robot, start, delta, wanted, k, &warm, opts, &work) {
             Ok(s) => {
                 total += s.iterations;
                 let s = Solve { iterations: total, ..s };
@@ -1380,22 +1269,6 @@ pub fn plan_reconfiguration(
     target: &State,
     opts: &ReconfigOptions,
 ) -> Result<Reconfiguration, Error> {
-    plan_reconfiguration_in(robot, start, target, opts, None)
-}
-
-/// [`plan_reconfiguration`] with the path energy measured in a constant joint-space metric:
-/// the coefficients minimise `∫₀¹ θ'ᵀ M θ' ds = ΔᵀMΔ + Σ_k (kπ)²/2 a_kᵀ M a_k` (the
-/// cross terms vanish since `∫₀¹ cos(kπs) ds = 0`) subject to the same attitude constraint.
-/// With `M = I` (or `None`) this is [`plan_reconfiguration`]. A metric that charges the
-/// end-effector motion `J_g θ'` (see [`JointMetric`]) gives loops that stay closer to the
-/// trigger pose, at the price of more joint travel.
-pub fn plan_reconfiguration_in(
-    robot: &Robot,
-    start: &State,
-    target: &State,
-    opts: &ReconfigOptions,
-    metric: Option<&JointMetric>,
-) -> Result<Reconfiguration, Error> {
     robot.check_state(start)?;
     robot.check_state(target)?;
     let n = robot.dof();
@@ -1431,16 +1304,8 @@ pub fn plan_reconfiguration_in(
         });
     }
     let delta: Vec<f64> = target.joints.iter().zip(&start.joints).map(|(b, a)| b - a).collect();
-    if let Some(m) = metric
-        && m.n != n
-    {
-        return Err(Error::InvalidArgument {
-            what: format!("the joint metric is {0}×{0}, the robot has {n} joints", m.n),
-        });
-    }
     let (Solve { a, r, iterations, .. }, k_max) =
-        solve_growing(robot, start, &delta, wanted_change(start, target), opts, metric)?;
-    let a = metric.map_or(a.clone(), |m| m.coefficients(&a));
+        solve_growing(robot, start, &delta, wanted_change(start, target), opts)?;
 
     let mut plan = Reconfiguration {
         start: start.clone(),

@@ -1,15 +1,14 @@
 //! Bounded end-effector excursion during reconfigurations (issue 9, item 4): with
 //! `limits.excursion_m` / `limits.excursion_rad` every reconfiguration keeps the end-effector
-//! within those bounds of its trigger pose at every recorded sample. Checked from outside the
-//! planner: poses by the direct kinematics (joint positions, not the virtual manipulator the
-//! planner uses), base attitudes by the nonholonomic module's RK4 integration of each piece.
+//! within those bounds of its trigger pose at every instant. Checked from outside the planner:
+//! poses by the direct kinematics (joint positions, not the virtual manipulator the planner
+//! uses), between records by the end-effector speed from the generalized Jacobian and the
+//! recorded rates, base attitudes by the nonholonomic module's RK4 integration of each piece.
 
 use ffsr::kinematics::Pose;
 use ffsr::path::{DesiredPath, Trapezoid};
 use ffsr::planner::{Limits, Method, Phase, Plan, PlanOptions, Stop, StopClass, plan};
-use ffsr::reconfigure::{
-    BoundedOptions, ExcursionBound, ReconfigOptions, plan_bounded, plan_reconfiguration,
-};
+use ffsr::reconfigure::{BoundedOptions, ExcursionBound, ReconfigOptions, plan_bounded};
 use ffsr::{Base, Link, Robot, State};
 
 fn deg_state(phi0: f64, q: [f64; 3]) -> State {
@@ -57,8 +56,34 @@ fn excursion(o: &Pose, p: &Pose) -> (f64, f64) {
     ((p.x - o.x).hypot(p.y - o.y), (p.attitude - o.attitude).abs())
 }
 
-/// Every reconfiguration record of `p` within the bound of its trigger pose (direct
-/// kinematics); each reconfiguration's loop closed; tracking exact. Returns the durations.
+/// The largest excursion of the records of one reconfiguration from `origin`, between records
+/// too: the distance `d` and attitude change `a` of each record (direct kinematics) and the
+/// end-effector speed `v = |J_g θ̇|` (`J_g` the generalized Jacobian, `θ̇` the recorded rates);
+/// on `[t_a, t_b]` a function with `|f'| ≤ L` stays below `(f_a + f_b + L Δt)/2`, with `L`
+/// the larger end speed plus 10 %.
+fn dense_excursion(robot: &Robot, origin: &Pose, records: &[&ffsr::planner::Record]) -> (f64, f64) {
+    let at = |r: &ffsr::planner::Record| {
+        let s = r.state();
+        let (dm, da) = excursion(origin, &robot.pose(&s));
+        let v = robot.jacobian(&s) * nalgebra::Vector3::from_column_slice(&r.rates);
+        (dm, da, v[1].hypot(v[2]), v[0].abs())
+    };
+    let (mut m, mut a) = (0.0f64, 0.0f64);
+    let mut prev = at(records[0]);
+    (m, a) = (m.max(prev.0), a.max(prev.1));
+    for w in records.windows(2) {
+        let next = at(w[1]);
+        let dt = w[1].t - w[0].t;
+        m = m.max(next.0).max(0.5 * (prev.0 + next.0 + 1.1 * prev.2.max(next.2) * dt));
+        a = a.max(next.1).max(0.5 * (prev.1 + next.1 + 1.1 * prev.3.max(next.3) * dt));
+        prev = next;
+    }
+    (m, a)
+}
+
+/// Every reconfiguration of `p` within the bound of its trigger pose at every instant
+/// ([`dense_excursion`]); each reconfiguration's loop closed; tracking exact. Returns the
+/// durations.
 fn check_plan(robot: &Robot, p: &Plan, bound_m: f64, bound_rad: f64, label: &str) -> Vec<f64> {
     assert!(p.completed, "{label}: {:?}", p.stop_reason());
     assert!(!p.reconfigurations.is_empty(), "{label}: must exercise QSM");
@@ -72,14 +97,11 @@ fn check_plan(robot: &Robot, p: &Plan, bound_m: f64, bound_rad: f64, label: &str
             .filter(|x| x.phase == Phase::Reconfigure && x.t >= r.t_start && x.t <= r.t_end)
             .collect();
         assert!(inside.len() as f64 >= r.duration / 1e-3, "{label}: loop {i} records");
-        let (mut m, mut a) = (0.0f64, 0.0f64);
-        for x in &inside {
-            let (dm, da) = excursion(&origin, &robot.pose(&x.state()));
-            m = m.max(dm);
-            a = a.max(da);
-        }
+        let (m, a) = dense_excursion(robot, &origin, &inside);
         assert!(m <= bound_m && a <= bound_rad, "{label}: loop {i}: {m} m, {}°", a.to_degrees());
-        assert!((m - r.excursion.position).abs() < 1e-9, "{label}: reported excursion");
+        // The plan's own measure (records only) agrees to the 1 ms sampling.
+        let reported = ffsr::planner::plan_metrics(robot, p, None).reconfiguration_excursions[i];
+        assert!(reported.position <= m && m - reported.position < 1e-3, "{label}: {reported:?}");
         let (cm, ca) = excursion(&origin, &robot.pose(&r.end));
         assert!(cm <= 1e-9 && ca <= 1e-9, "{label}: loop {i} closure {cm:e} m {ca:e} rad");
         assert!(r.loop_closure_error <= 1e-9);
@@ -104,8 +126,10 @@ fn paper_first_reconfiguration_within_one_metre_and_ten_degrees() {
     let k1 = &free.reconfigurations[0];
     let bound = ExcursionBound { position: Some(1.0), attitude: Some(10f64.to_radians()) };
     let ro = ReconfigOptions::default();
+    let timing = |r: &ffsr::reconfigure::Reconfiguration| Ok(r.duration());
     let chain =
-        plan_bounded(&robot, &k1.start, &k1.end, &ro, &BoundedOptions::new(bound, 1e-3)).unwrap();
+        plan_bounded(&robot, &k1.start, &k1.end, &ro, &BoundedOptions::new(bound), &timing)
+            .unwrap();
     let origin = robot.pose(&k1.start);
     let mut at = k1.start.clone();
     for (i, piece) in chain.pieces.iter().enumerate() {
@@ -128,20 +152,23 @@ fn paper_first_reconfiguration_within_one_metre_and_ten_degrees() {
     }
     assert_eq!(&at, &k1.end, "the chain ends at the target");
     let free_duration = k1.duration;
+    let free_excursion = ffsr::planner::plan_metrics(&robot, &free, None).reconfiguration_excursions[0];
     eprintln!(
         "K1 → max-κ: unbounded {free_duration:.3} s ({:.3} m, {:.2}°); ≤ 1 m / 10°: {} piece(s), \
          {:.3} s ({:.3} m, {:.2}°)",
-        k1.excursion.position,
-        k1.excursion.attitude.to_degrees(),
+        free_excursion.position,
+        free_excursion.attitude.to_degrees(),
         chain.pieces.len(),
-        chain.duration(),
+        chain.duration,
         chain.excursion.position,
         chain.excursion.attitude.to_degrees()
     );
     // The unbounded loop really is outside the bound (the test exercises the bounded path),
     // and the bounded one costs time but stays of the order of the unbounded one.
-    assert!(k1.excursion.position > 1.0);
-    assert!(chain.duration() > free_duration && chain.duration() < 4.0 * free_duration);
+    assert!(free_excursion.position > 1.0);
+    let total: f64 = chain.pieces.iter().map(|p| p.duration()).sum();
+    assert_eq!(total, chain.duration);
+    assert!(chain.duration > free_duration && chain.duration < 4.0 * free_duration);
 }
 
 #[test]

@@ -38,6 +38,17 @@ impl Limits {
         Limits::default()
     }
 
+    /// The limits of the built-in `paper-smooth` scenario: `joint_accel = 100 °/s²`,
+    /// `excursion_m = 1 m`, `excursion_rad = 10°`.
+    pub fn paper_smooth() -> Limits {
+        Limits {
+            joint_accel: Some(100f64.to_radians()),
+            excursion_m: Some(1.0),
+            excursion_rad: Some(10f64.to_radians()),
+            ..Limits::none()
+        }
+    }
+
     /// Checks every declared limit against its range (messages name the field in the
     /// scenario's units: `limits.joint_accel_deg_s2`, …).
     pub fn validate(&self) -> Result<(), Error> {

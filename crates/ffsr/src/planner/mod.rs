@@ -512,6 +512,15 @@ impl Scenario {
         })
     }
 
+    /// The paper's study made flyable (issue 9): [`Scenario::paper`] with C¹ motion under
+    /// `|θ̈_i| ≤ 100 °/s²` and every reconfiguration keeping the end-effector within 1 m and
+    /// 10° of its trigger pose ([`Limits::paper_smooth`]).
+    pub fn paper_smooth(method: &str) -> Option<Scenario> {
+        let mut s = Scenario::paper(method)?;
+        s.options.limits = Limits::paper_smooth();
+        Some(s)
+    }
+
     /// Checks everything [`Scenario::run`] rejects as bad input before it starts (ranges, the
     /// work budget [`MAX_STEPS`]) without planning. (A desired path that leaves the workspace
     /// is not bad input: the plan stops there with [`Stop::Workspace`].)

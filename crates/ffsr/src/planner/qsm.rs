@@ -215,29 +215,37 @@ fn attempt(
     let start = at.state();
     let before = at.pose;
     let bound = bound(options);
-    let pieces = if bound.is_bounded() {
-        let bo = BoundedOptions { max_solves: *solves_left, ..BoundedOptions::new(bound, options.step) };
-        match plan_bounded(robot, &start, target, ro, &bo) {
+    let (pieces, laws) = if bound.is_bounded() {
+        let bo = BoundedOptions {
+            max_solves: *solves_left,
+            ..BoundedOptions::new(bound)
+        };
+        let timing = |rec: &Reconfiguration| {
+            Ok(time_law(robot, options, rec)?.map_or(rec.duration(), |l| l.duration()))
+        };
+        match plan_bounded(robot, &start, target, ro, &bo, &timing) {
             Ok(chain) => {
                 *solves_left = solves_left.saturating_sub(chain.solves);
-                chain.pieces
+                let mut laws = Vec::with_capacity(chain.pieces.len());
+                for rec in &chain.pieces {
+                    laws.push(time_law(robot, options, rec)?);
+                }
+                (chain.pieces, laws)
             }
             Err(u) => {
                 *solves_left = solves_left.saturating_sub(u.solves);
                 return Err(match (&u.cause, u.smallest) {
-                    // No piece could be planned at all: a solver failure like the unbounded one.
+                    // No path could be planned at all: a solver failure like the unbounded one.
                     (Some(e), None) => Attempt::Failed(e.clone()),
                     _ => Attempt::Unmet(u),
                 });
             }
         }
     } else {
-        vec![plan_reconfiguration(robot, &start, target, ro)?]
+        let rec = plan_reconfiguration(robot, &start, target, ro)?;
+        let law = time_law(robot, options, &rec)?;
+        (vec![rec], vec![law])
     };
-    let mut laws = Vec::with_capacity(pieces.len());
-    for rec in &pieces {
-        laws.push(time_law(robot, options, rec)?);
-    }
     let duration: f64 = pieces
         .iter()
         .zip(&laws)

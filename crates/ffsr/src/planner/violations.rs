@@ -476,6 +476,7 @@ mod tests {
             end: s,
             harmonics: 1,
             target_rank: 0,
+            pieces: 1,
         }
     }
 

@@ -1,24 +1,30 @@
-//! The end-effector excursion of a reconfiguration and a Basis-Algorithm solve that keeps it
-//! small.
+//! The end-effector excursion of a reconfiguration, a Basis-Algorithm solve that keeps it
+//! small, and reconfigurations that keep it within a bound.
 //!
 //! During a reconfiguration the end-effector leaves its trigger pose `X0` and comes back. Its
 //! excursion at path parameter `s` is `X(s) − X0` with `X(s)` the pose of `(φ0(s), θ(s))` by the
 //! virtual manipulator (`r_e = Σ_j L̂_j u_j`, `φ_e = φ0 + Σθ`) and `φ0(s) = φ0ˢ + ∫₀ˢ F·θ'`.
 //! [`Excursion`] measures it as the largest distance `|r_e − r_e0|` (m) and the largest
-//! attitude change `|φ_e − φ_e0|` (rad).
+//! attitude change `|φ_e − φ_e0|` (rad). The path is geometric — the zero-momentum constraint
+//! is Pfaffian, so every time law of the same `θ(s)` traces the same end-effector loop — and
+//! [`path_excursion`] bounds the excursion over the whole path, between its check points too.
 //!
 //! [`minimise_excursion`] re-solves a reconfiguration's coefficients for
 //!
-//! `Φ(a) = (1/S) Σ_{j=1..S} |W (X(s_j) − X0)|² + α Σ_k (kπ)²/2 |a_k|²`  s.t. `φ0(1) = φ0*`,
+//! `Φ(a) = Σ_j μ (h_j(a))² + Σ_k (kπ)²/2 |a_k|²`  s.t. `φ0(1) = φ0*`,
 //!
-//! `s_j = j/S`, `W = diag(1/b_rad, 1/b_m, 1/b_m)` (a missing bound weighs 0), by Gauss–Newton
-//! with the linearised constraint: `[[JᵀJ + αD, ∇g], [∇gᵀ, 0]] (δ, ν) = (−JᵀR − αDa, −r)`,
-//! with backtracking on `Φ + ρ r²`, then a projection onto the constraint (Newton in the
-//! energy metric, [`project_feasible`]) to the solver tolerance. The residual Jacobian is
-//! exact: `∂X(s)/∂a_{k,i} = ∂X/∂θ_i sin(kπs) + ∂X/∂φ0 ∂φ0(s)/∂a_{k,i}` with
+//! with hinge residuals `h_j = max(0, |e_j| − level)` of the excursion `e_j = W (X(s_j) − X0)`
+//! in units of the bound (`W = diag(1/b_rad, 1/b_m, 1/b_m)`, attitude and distance separately)
+//! at `s_j = j/S`, by Gauss–Newton with the linearised constraint,
+//! `[[JᵀJ + D, ∇g], [∇gᵀ, 0]] (δ, ν) = (−Jᵀh − Da, 0)`, every trial projected back onto the
+//! constraint, for a rising penalty weight `μ` (continuation). The residual Jacobian is exact:
+//! `∂X(s)/∂a_{k,i} = ∂X/∂θ_i sin(kπs) + ∂X/∂φ0 ∂φ0(s)/∂a_{k,i}` with
 //! `∂φ0(s)/∂a_{k,i} = ∫₀ˢ (sin(kπσ) Σ_m ∂F_m/∂θ_i θ'_m + F_i kπ cos(kπσ)) dσ` accumulated by the
 //! same composite Gauss rule as the constraint, `∂r_e/∂φ0 = Σ_{j≥0} L̂_j u_j^⊥` and
 //! `∂r_e/∂θ_i = Σ_{j≥i} L̂_j u_j^⊥`, `u^⊥ = (−sin, cos)`.
+//!
+//! [`plan_bounded`] uses it on one loop and, when one loop cannot stay within the bound, on
+//! chains of smaller loops through configurations of the same pose.
 
 use super::*;
 use crate::kinematics::Pose;
@@ -53,17 +59,6 @@ impl Excursion {
     /// The largest excursion of `poses` from `origin`.
     pub fn of_poses<'a>(origin: &Pose, poses: impl IntoIterator<Item = &'a Pose>) -> Excursion {
         poses.into_iter().fold(Excursion::default(), |m, p| m.max(Excursion::between(origin, p)))
-    }
-
-    /// The largest excursion of `states` from `origin` (poses by the virtual manipulator).
-    pub fn of_states<'a>(
-        robot: &Robot,
-        origin: &Pose,
-        states: impl IntoIterator<Item = &'a State>,
-    ) -> Excursion {
-        states
-            .into_iter()
-            .fold(Excursion::default(), |m, s| m.max(Excursion::between(origin, &robot.vm_pose(s))))
     }
 
     /// `max(position/b_m, attitude/b_rad)` over the declared bounds (0 when none is); `≤ 1`
@@ -109,8 +104,90 @@ impl ExcursionBound {
     }
 }
 
-/// Most Gauss–Newton iterations of [`minimise_excursion`] per round.
+/// Check intervals of [`path_excursion`] for a path of `harmonics` sines: at least 4096, and
+/// 128 per harmonic (so one interval spans less than 1/40 of the shortest half-wave).
+fn dense_intervals(harmonics: usize) -> usize {
+    4096.max(128 * harmonics)
+}
+
+/// Allowance on the node speeds in [`path_excursion`]: the speed of the end-effector changes
+/// across one check interval by far less than 10 % (an interval is < 1/40 of a half-wave).
+const SPEED_SLACK: f64 = 1.1;
+
+/// An upper bound on the excursion of `rec`'s end-effector from `origin` over the whole
+/// geometric path `s ∈ [0, 1]` (hence under any time law), m and rad.
+///
+/// At `M + 1` points `s_j = j/M` ([`dense_intervals`]) it evaluates the distance `d_j` and
+/// the speed `v_j = |dX/ds|` (`dr_e/ds = Σ_l L̂_l φ_l' u_l^⊥`, `φ_l' = φ0' + Σ_{i≤l} θ_i'`,
+/// `φ0' = F·θ'`; `dφ_e/ds = φ_e'`); on each interval a function with `|f'| ≤ L` that takes
+/// `d_a`, `d_b` at the ends stays below `(d_a + d_b + L Δs)/2`, with
+/// `L = 1.1 max(v_a, v_b)` ([`SPEED_SLACK`]). The base attitude is the accurate line integral
+/// of [`Reconfiguration::sample`].
+pub fn path_excursion(robot: &Robot, rec: &Reconfiguration, origin: &Pose) -> Excursion {
+    let n = rec.n();
+    let m = dense_intervals(rec.harmonics);
+    let table = rec.attitude_table(robot);
+    let vm = &robot.vm;
+    let mut q = [0.0; MAX_BODIES];
+    let mut d = [0.0; MAX_BODIES];
+    // (position distance, attitude distance, position speed, attitude speed) at s.
+    let mut node = |s: f64| {
+        path_joints_rates(
+            &rec.start.joints,
+            &rec.delta,
+            &rec.coeffs,
+            rec.harmonics,
+            s,
+            &mut q[..n],
+            &mut d[..n],
+        );
+        let phi0 = if s >= 1.0 { table.end } else { table.at(s) };
+        let f = robot.frame(phi0, &q[..n]);
+        let mut rate = robot.attitude_slope(&q[..n], &d[..n]);
+        let (mut x, mut y, mut vx, mut vy) = (0.0, 0.0, 0.0, 0.0);
+        for l in 0..=n {
+            if l > 0 {
+                rate += d[l - 1];
+            }
+            x += vm[l] * f.c[l];
+            y += vm[l] * f.s[l];
+            vx -= vm[l] * rate * f.s[l];
+            vy += vm[l] * rate * f.c[l];
+        }
+        let attitude = phi0 + q[..n].iter().sum::<f64>();
+        [
+            (x - origin.x).hypot(y - origin.y),
+            (attitude - origin.attitude).abs(),
+            vx.hypot(vy),
+            rate.abs(),
+        ]
+    };
+    let h = 1.0 / m as f64;
+    let mut prev = node(0.0);
+    // NaN-propagating maxima: a NaN anywhere makes the bound NaN (never within a bound).
+    let mut out = [0.0f64; 2];
+    let raise = |o: &mut f64, v: f64| *o = if v.is_nan() || o.is_nan() { f64::NAN } else { o.max(v) };
+    for (o, v) in out.iter_mut().zip(&prev[..2]) {
+        raise(o, *v);
+    }
+    for j in 1..=m {
+        let next = node(j as f64 * h);
+        for c in 0..2 {
+            let lip = SPEED_SLACK * prev[c + 2].max(next[c + 2]);
+            raise(&mut out[c], next[c]);
+            raise(&mut out[c], 0.5 * (prev[c] + next[c] + lip * h));
+        }
+        prev = next;
+    }
+    Excursion { position: out[0], attitude: out[1] }
+}
+
+/// Most Gauss–Newton iterations of [`minimise_excursion`] per penalty weight.
 const MAX_GN_ITERATIONS: usize = 30;
+
+/// Most Levenberg–Marquardt damping increases per Gauss–Newton step of
+/// [`minimise_excursion`] (×4 each: up to 4⁸ ≈ 6.6e4 times the start).
+const MAX_DAMPING_TRIES: usize = 8;
 
 /// Excursion residual points `S` per harmonic (at least 48): the residual must resolve the
 /// highest frequency of the path.
@@ -118,9 +195,9 @@ fn residual_points(harmonics: usize) -> usize {
     48.max(12 * harmonics)
 }
 
-/// The weighted residuals `R_j = W (X(s_j) − X0) / √S` at `s_j = j/S`, their Jacobian with
-/// respect to the coefficients (rows `3S`, columns `n·K`), and the constraint `g(a) − wanted`
-/// with its gradient. Gauss rule: 8 points on each `[s_{j−1}, s_j]`, `sub` subintervals each.
+/// The weighted excursions `e_j = W (X(s_j) − X0)` at `s_j = j/S` (rows attitude, x, y), their
+/// Jacobian with respect to the coefficients (rows `3S`, columns `n·K`), and the constraint
+/// `g(a) = ∫₀¹ F·θ'` with its gradient, by one 8-point Gauss interval per `[s_{j−1}, s_j]`.
 #[allow(clippy::too_many_arguments)]
 fn residuals(
     robot: &Robot,
@@ -129,7 +206,6 @@ fn residuals(
     a: &[f64],
     harmonics: usize,
     points: usize,
-    sub: usize,
     origin: &Pose,
     weight: [f64; 3],
 ) -> (f64, Vec<f64>, Vec<f64>, nalgebra::DMatrix<f64>) {
@@ -139,15 +215,15 @@ fn residuals(
     let mut d = [0.0; MAX_BODIES];
     let mut field = [0.0; MAX_BODIES];
     let mut df = [[0.0; MAX_BODIES]; MAX_BODIES];
+    let (mut sin, mut cos) = ([0.0; MAX_SOLVE_HARMONICS], [0.0; MAX_SOLVE_HARMONICS]);
     let mut g = 0.0;
     let mut grad = vec![0.0; m];
     let mut res = vec![0.0; 3 * points];
     let mut jac = nalgebra::DMatrix::<f64>::zeros(3 * points, m);
-    let scale = 1.0 / (points as f64).sqrt();
     let vm = &robot.vm;
     for j in 0..points {
         let (lo, hi) = (j as f64 / points as f64, (j + 1) as f64 / points as f64);
-        for_each_node(lo, hi, sub, |s, w| {
+        for_each_node(lo, hi, 1, |s, w| {
             path_joints_rates(&start.joints, delta, a, harmonics, s, &mut q[..n], &mut d[..n]);
             robot.attitude_field(&q[..n], &mut field, &mut df);
             let mut value = 0.0;
@@ -159,9 +235,10 @@ fn residuals(
             for i in 0..n {
                 dfd[i] = (0..n).map(|mm| df[mm + 1][i + 1] * d[mm]).sum();
             }
+            harmonics_at(s, harmonics, &mut sin, &mut cos);
             for k in 1..=harmonics {
                 let kp = k as f64 * PI;
-                let (sk, ck) = (kp * s).sin_cos();
+                let (sk, ck) = (sin[k - 1], cos[k - 1]);
                 for i in 0..n {
                     grad[(k - 1) * n + i] += w * (sk * dfd[i] + field[i + 1] * kp * ck);
                 }
@@ -187,39 +264,100 @@ fn residuals(
         }
         let att = phi0 + q[..n].iter().sum::<f64>();
         let row = 3 * j;
-        res[row] = scale * weight[0] * (att - origin.attitude);
-        res[row + 1] = scale * weight[1] * (x - origin.x);
-        res[row + 2] = scale * weight[2] * (y - origin.y);
+        res[row] = weight[0] * (att - origin.attitude);
+        res[row + 1] = weight[1] * (x - origin.x);
+        res[row + 2] = weight[2] * (y - origin.y);
+        harmonics_at(s, harmonics, &mut sin, &mut cos);
         for k in 1..=harmonics {
-            let sk = (k as f64 * PI * s).sin();
+            let sk = sin[k - 1];
             for i in 0..n {
                 let c = (k - 1) * n + i;
                 let dphi = grad[c];
                 // ∂φ_e = ∂φ0 + ∂θ_i; ∂r = perp[0] ∂φ0 + perp[i+1] ∂θ_i.
-                jac[(row, c)] = scale * weight[0] * (dphi + sk);
-                jac[(row + 1, c)] = scale * weight[1] * (perp[0][0] * dphi + perp[i + 1][0] * sk);
-                jac[(row + 2, c)] = scale * weight[2] * (perp[0][1] * dphi + perp[i + 1][1] * sk);
+                jac[(row, c)] = weight[0] * (dphi + sk);
+                jac[(row + 1, c)] = weight[1] * (perp[0][0] * dphi + perp[i + 1][0] * sk);
+                jac[(row + 2, c)] = weight[2] * (perp[0][1] * dphi + perp[i + 1][1] * sk);
             }
         }
     }
     (g, grad, res, jac)
 }
 
+/// Least-squares normal equations `N = Σ ∇r ∇rᵀ`, `b = Σ r ∇r` and `Σ r²` of some residuals.
+struct Normal {
+    m: usize,
+    mat: Vec<f64>,
+    rhs: Vec<f64>,
+    sum: f64,
+}
+
+impl Normal {
+    fn new(m: usize) -> Normal {
+        Normal { m, mat: vec![0.0; m * m], rhs: vec![0.0; m], sum: 0.0 }
+    }
+
+    /// Adds the residual `r` with gradient `row`.
+    fn add(&mut self, row: &[f64], r: f64) {
+        let m = self.m;
+        for i in 0..m {
+            if row[i] == 0.0 {
+                continue;
+            }
+            self.rhs[i] += r * row[i];
+            for k in 0..m {
+                self.mat[i * m + k] += row[i] * row[k];
+            }
+        }
+        self.sum += r * r;
+    }
+}
+
+/// A smooth term of [`minimise_excursion`]'s objective: its value, half its gradient and half
+/// its (approximate, positive semidefinite) Hessian, row-major.
+struct Cost {
+    value: f64,
+    rhs: Vec<f64>,
+    mat: Vec<f64>,
+}
+
+impl Cost {
+    fn new(m: usize) -> Cost {
+        Cost { value: 0.0, rhs: vec![0.0; m], mat: vec![0.0; m * m] }
+    }
+}
+
+/// Attitude tolerance of the projections between Gauss–Newton steps, rad (the result is
+/// projected to [`ReconfigOptions::tolerance`] at the end).
+const RESTORE_TOLERANCE: f64 = 1e-10;
+
+/// Ratios of consecutive levels of [`minimise_excursion`]'s homotopy that [`plan_bounded`]
+/// tries on each piece (∞: straight to the level). The loops a local solve finds depend on the
+/// way there — on the paper path the three give durations up to 40 % apart, none always
+/// the best — so each is tried and the fastest loop within the bound is kept.
+pub const STAGE_RATIOS: [f64; 3] = [1.5, 2.0, f64::INFINITY];
+
+/// Penalty weights `μ` of the hinge rows, in order (continuation from soft to hard).
+const PENALTY_SCHEDULE: [f64; 3] = [1e1, 1e3, 1e5];
+
 /// A re-solve of [`Reconfiguration`] `from` (same start, target and time scaling) in a basis
 /// of `harmonics ≥ from.harmonics()` sines that keeps the excursion within `level` (a
 /// fraction, ≤ 1) of `bound` at the residual points with the least joint-path energy, by the
-/// penalty method of the module docs. Returns `None` when it does not converge to the
-/// attitude tolerance or the bound declares nothing. The excursion of the result is not
-/// guaranteed: the caller measures it on the samples.
+/// penalty method of the module docs; then projected onto the attitude constraint to
+/// `opts.tolerance` with the solver's quadrature check. `None` when it does not converge, the
+/// work budget `opts.work_budget` runs out, or the bound declares nothing. The excursion of the
+/// result is not guaranteed between the residual points: the caller measures it
+/// ([`path_excursion`]).
 pub fn minimise_excursion(
     robot: &Robot,
     from: &Reconfiguration,
     harmonics: usize,
     level: f64,
     bound: &ExcursionBound,
+    stage_ratio: f64,
     opts: &ReconfigOptions,
 ) -> Option<Reconfiguration> {
     if !bound.is_bounded()
+        || !(stage_ratio > 1.0)
         || harmonics < from.harmonics
         || harmonics > MAX_SOLVE_HARMONICS
         || !(level.is_finite() && level > 0.0)
@@ -241,129 +379,161 @@ pub fn minimise_excursion(
     let mut a = from.coeffs.clone();
     a.resize(m, 0.0);
     let points = residual_points(harmonics);
-    let sub = 2;
-    // Hinge rows: per point `√μ max(0, |e_att| − τ)` and `√μ max(0, |e_pos| − τ)`, with `e` the
-    // excursion in units of the bound; their gradients where active, zero elsewhere.
-    let hinge = |a: &[f64], mu: f64| {
+    // Every evaluation is counted against the work budget (in quadrature subintervals).
+    let work = std::cell::Cell::new(0usize);
+    let spend = |intervals: usize| {
+        work.set(work.get() + intervals);
+        work.get() <= opts.work_budget
+    };
+    // Hinge rows: per point `√μ max(0, |e_att| − level)` and `√μ max(0, |e_pos| − level)`,
+    // their gradients where active (the others are zero), as normal equations.
+    let hinge = |a: &[f64], mu: f64, level: f64| {
+        if !spend(points) {
+            return None;
+        }
         let (g, grad, res, jac) =
-            residuals(robot, start, delta, a, harmonics, points, sub, &origin, weight);
-        let unscale = (points as f64).sqrt();
+            residuals(robot, start, delta, a, harmonics, points, &origin, weight);
         let sm = mu.sqrt();
-        let mut h = vec![0.0; 2 * points];
-        let mut hj = nalgebra::DMatrix::<f64>::zeros(2 * points, m);
+        let mut normal = Normal::new(m);
+        let mut row = vec![0.0; m];
         for j in 0..points {
-            let (ea, ex, ey) = (res[3 * j] * unscale, res[3 * j + 1] * unscale, res[3 * j + 2] * unscale);
+            let (ea, ex, ey) = (res[3 * j], res[3 * j + 1], res[3 * j + 2]);
             if weight[0] > 0.0 && ea.abs() > level {
-                h[2 * j] = sm * (ea.abs() - level);
-                for c in 0..m {
-                    hj[(2 * j, c)] = sm * ea.signum() * jac[(3 * j, c)] * unscale;
+                for (c, v) in row.iter_mut().enumerate() {
+                    *v = sm * ea.signum() * jac[(3 * j, c)];
                 }
+                normal.add(&row, sm * (ea.abs() - level));
             }
             let ep = ex.hypot(ey);
             if weight[1] > 0.0 && ep > level {
-                h[2 * j + 1] = sm * (ep - level);
-                for c in 0..m {
-                    hj[(2 * j + 1, c)] = sm
-                        * (ex * jac[(3 * j + 1, c)] + ey * jac[(3 * j + 2, c)])
-                        * unscale
-                        / ep;
+                for (c, v) in row.iter_mut().enumerate() {
+                    *v = sm * (ex * jac[(3 * j + 1, c)] + ey * jac[(3 * j + 2, c)]) / ep;
                 }
+                normal.add(&row, sm * (ep - level));
             }
         }
-        (g, grad, h, hj)
+        Some((g, grad, normal))
     };
-    let energy = |a: &[f64]| a.iter().zip(&w).map(|(x, wk)| wk * x * x).sum::<f64>();
-    let objective = |a: &[f64], h: &[f64]| h.iter().map(|r| r * r).sum::<f64>() + energy(a);
-    // Newton projection onto `g = wanted` (minimum-norm corrections, the quadrature of the
-    // residuals): a few steps from a nearby point reach 1e-12 rad.
-    let restore = |mut x: Vec<f64>| -> Option<Vec<f64>> {
-        let mut gr = vec![0.0; m];
-        for _ in 0..8 {
-            let r = constraint(robot, &start.joints, delta, &x, harmonics, sub * points, &mut gr)
-                - wanted;
-            if !r.is_finite() {
-                return None;
-            }
-            if r.abs() <= 1e-12 {
-                return Some(x);
-            }
-            let gg: f64 = gr.iter().map(|v| v * v).sum();
-            if !(gg > 0.0) {
-                return None;
-            }
-            x.iter_mut().zip(&gr).for_each(|(v, g)| *v -= r * g / gg);
+    // Φ = Σ h² + E(a)/E0: the energy in units of the start path's (so the penalty weights
+    // mean the same for small and large loops).
+    let e0 = a.iter().zip(&w).map(|(x, wk)| wk * x * x).sum::<f64>()
+        + delta.iter().map(|v| v * v).sum::<f64>();
+    if !(e0.is_finite() && e0 > 0.0) {
+        return None;
+    }
+    let ew: Vec<f64> = w.iter().map(|v| v / e0).collect();
+    // The energy as (value, ½∇, ½∇²).
+    let cost = |a: &[f64]| {
+        let mut c = Cost::new(m);
+        for i in 0..m {
+            c.value += ew[i] * a[i] * a[i];
+            c.rhs[i] = ew[i] * a[i];
+            c.mat[i * m + i] = ew[i];
         }
-        None
+        c
     };
-    let mut r = f64::NAN;
+    // Back onto `g = wanted` by the solver's own projection (minimum-energy corrections) on
+    // the solver's rule: a few Newton steps from a nearby point.
+    let rule = solve_intervals(harmonics);
+    let eval = |x: &[f64], gr: &mut [f64]| {
+        if !spend(rule) {
+            gr.iter_mut().for_each(|v| *v = f64::NAN);
+            return f64::NAN;
+        }
+        constraint(robot, &start.joints, delta, x, harmonics, rule, gr) - wanted
+    };
+    let unit = vec![1.0; m];
+    let restore = |x: Vec<f64>| {
+        let from = Solve { a: x, r: f64::NAN, iterations: 0, optimal: false };
+        project_feasible(&eval, &unit, from, RESTORE_TOLERANCE, 8).ok().map(|s| s.a)
+    };
+    let mut a = restore(a)?;
     // Continuation in the penalty weight: each round starts from the last one's solution.
-    for mu in PENALTY_SCHEDULE {
-        let (_, mut grad, mut h, mut hj) = hinge(&a, mu);
-        let mut phi = objective(&a, &h);
+    // Homotopy in the level: from the start path's own excursion down to `level` in
+    // geometric stages (each warm-started from the last), so the solution follows one
+    // continuous family of loops instead of jumping into whichever basin a hard penalty
+    // finds first; the last stage raises the penalty weight.
+    let r0 = {
+        let (_, _, res, _) = residuals(robot, start, delta, &a, harmonics, points, &origin, weight);
+        (0..points).fold(0.0f64, |m, j| {
+            m.max(res[3 * j].abs()).max(res[3 * j + 1].hypot(res[3 * j + 2]))
+        })
+    };
+    let stages = if r0 > level {
+        ((r0 / level).ln() / stage_ratio.ln()).ceil().max(1.0) as usize
+    } else {
+        1
+    };
+    let schedule = (1..=stages).flat_map(|j| {
+        let stage = level * (r0.max(level) / level).powf(1.0 - j as f64 / stages as f64);
+        let mus: &[f64] = if j == stages { &PENALTY_SCHEDULE } else { &PENALTY_SCHEDULE[1..2] };
+        mus.iter().map(move |mu| (*mu, stage))
+    });
+    for (mu, stage) in schedule {
+        let (_, mut grad, mut h) = hinge(&a, mu, stage)?;
+        let mut c = cost(&a);
+        let mut phi = h.sum + c.value;
+        let mut damping = 1e-3;
         for _ in 0..MAX_GN_ITERATIONS {
             if !phi.is_finite() {
                 return None;
             }
-            // Gauss–Newton with the linearised constraint; the trial is projected back onto
+            // Gauss–Newton with the linearised constraint; each trial is projected back onto
             // the constraint (a feasible-point method: the merit is `Φ` alone).
-            let jtj = hj.transpose() * &hj;
-            let jtr = hj.transpose() * nalgebra::DVector::from_column_slice(&h);
-            let mut kkt = nalgebra::DMatrix::<f64>::zeros(m + 1, m + 1);
-            let mut rhs = nalgebra::DVector::<f64>::zeros(m + 1);
-            for i in 0..m {
-                for k in 0..m {
-                    kkt[(i, k)] = jtj[(i, k)];
-                }
-                kkt[(i, i)] += w[i];
-                kkt[(i, m)] = grad[i];
-                kkt[(m, i)] = grad[i];
-                rhs[i] = -(jtr[i] + w[i] * a[i]);
-            }
-            let Some(step) = kkt.lu().solve(&rhs) else { break };
-            let mut lambda = 1.0;
             let mut accepted = None;
-            while lambda >= 1e-3 {
-                let trial: Vec<f64> = (0..m).map(|i| a[i] + lambda * step[i]).collect();
+            // Levenberg–Marquardt: the diagonal is raised until the step lowers `Φ` (the
+            // hinge rows switch on and off, so full Gauss–Newton steps often overshoot).
+            for _ in 0..MAX_DAMPING_TRIES {
+                let mut kkt = nalgebra::DMatrix::<f64>::zeros(m + 1, m + 1);
+                let mut rhs = nalgebra::DVector::<f64>::zeros(m + 1);
+                for i in 0..m {
+                    for k in 0..m {
+                        kkt[(i, k)] = h.mat[i * m + k] + c.mat[i * m + k];
+                    }
+                    kkt[(i, i)] *= 1.0 + damping;
+                    kkt[(i, m)] = grad[i];
+                    kkt[(m, i)] = grad[i];
+                    rhs[i] = -(h.rhs[i] + c.rhs[i]);
+                }
+                let Some(step) = kkt.lu().solve(&rhs) else { break };
+                let trial: Vec<f64> = (0..m).map(|i| a[i] + step[i]).collect();
                 if let Some(trial) = restore(trial) {
-                    let e = hinge(&trial, mu);
-                    let pt = objective(&trial, &e.2);
+                    let e = hinge(&trial, mu, stage)?;
+                    let ct = cost(&trial);
+                    let pt = e.2.sum + ct.value;
                     if pt < phi {
-                        accepted = Some((trial, e, pt));
+                        accepted = Some((trial, e, ct, pt));
+                        damping = (damping / 3.0).max(1e-9);
                         break;
                     }
                 }
-                lambda *= 0.5;
+                damping *= 4.0;
             }
-            let Some((trial, e, pt)) = accepted else { break };
+            let Some((trial, e, ct, pt)) = accepted else { break };
             let gain = phi - pt;
             a = trial;
-            r = e.0 - wanted;
-            (grad, h, hj) = (e.1, e.2, e.3);
+            (grad, h) = (e.1, e.2);
+            c = ct;
             phi = pt;
-            if gain <= 1e-9 * phi {
+            if gain <= 1e-7 * phi {
                 break;
             }
         }
     }
-    if !r.is_finite() {
-        // No step was taken: nothing better than `from`.
-        return None;
-    }
-    // Onto the constraint to the solver's tolerance, with the solver's own quadrature check.
-    let work = std::cell::Cell::new(0usize);
+    // Onto the constraint to the solver's tolerance, with the solver's own quadrature check:
+    // the solution must give the same `g` on twice the subintervals.
     let mut intervals = solve_intervals(harmonics);
+    let mut scratch = vec![0.0; m];
     loop {
-        let constraint_eval = |x: &[f64], gr: &mut [f64]| {
-            work.set(work.get() + intervals);
-            if work.get() > WORK_BUDGET {
+        let eval = |x: &[f64], gr: &mut [f64]| {
+            if !spend(intervals) {
                 gr.iter_mut().for_each(|v| *v = f64::NAN);
                 return f64::NAN;
             }
             constraint(robot, &start.joints, delta, x, harmonics, intervals, gr) - wanted
         };
-        let from_solve = Solve { a: a.clone(), r, iterations: 0, optimal: false };
-        let solved = project_feasible(&constraint_eval, &w, from_solve, opts.tolerance, 60).ok()?;
-        let mut scratch = vec![0.0; m];
+        let from_solve = Solve { a: a.clone(), r: f64::NAN, iterations: 0, optimal: false };
+        let solved = project_feasible(&eval, &w, from_solve, opts.tolerance, 60).ok()?;
         let fine = 2 * intervals;
         let r_fine =
             constraint(robot, &start.joints, delta, &solved.a, harmonics, fine, &mut scratch)
@@ -386,62 +556,59 @@ pub fn minimise_excursion(
         }
         intervals = fine;
         a = solved.a;
-        r = r_fine;
     }
 }
-
-/// Penalty weights `μ` of the hinge rows, in order (continuation from soft to hard).
-const PENALTY_SCHEDULE: [f64; 3] = [1e1, 1e3, 1e5];
 
 /// Settings of [`plan_bounded`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BoundedOptions {
+    /// The excursion bound every piece keeps along its whole path.
     pub bound: ExcursionBound,
-    /// Sample step at which the excursion is measured (the plan's step), s.
-    pub sample_step: f64,
     /// Most pieces of a chain ([`MAX_PIECES`] by default).
     pub max_pieces: usize,
-    /// Most excursion solves ([`MAX_PIECE_SOLVES`] by default): the work budget.
+    /// Most excursion solves ([`MAX_PIECE_SOLVES`] by default): the work budget, with
+    /// [`ReconfigOptions::work_budget`] per solve.
     pub max_solves: usize,
 }
 
 impl BoundedOptions {
-    pub fn new(bound: ExcursionBound, sample_step: f64) -> BoundedOptions {
-        BoundedOptions { bound, sample_step, max_pieces: MAX_PIECES, max_solves: MAX_PIECE_SOLVES }
+    /// `bound` with the default budgets.
+    pub fn new(bound: ExcursionBound) -> BoundedOptions {
+        BoundedOptions {
+            bound,
+            max_pieces: MAX_PIECES,
+            max_solves: MAX_PIECE_SOLVES,
+        }
     }
 }
 
-/// Most pieces of a bounded reconfiguration (the work budget: each piece is one Basis solve
-/// and one excursion solve, ≈ 0.5–3 s).
+/// Most pieces of a bounded reconfiguration (a bound on the work: each piece is one Basis
+/// solve and up to two excursion solves).
 pub const MAX_PIECES: usize = 6;
-/// Most excursion solves (pieces of all candidate chains) of one [`plan_bounded`] call.
+/// Most excursion solves ([`minimise_excursion`]) of one [`plan_bounded`] call.
 pub const MAX_PIECE_SOLVES: usize = 24;
 /// A chain of one more piece that still fails and lowers the excursion ratio by less than this
 /// factor ends the search (the bound is out of reach of more pieces).
 const HOPELESS: f64 = 0.9;
 /// Basis size of the excursion solve (at least the unbounded solve's).
 pub const EXCURSION_HARMONICS: usize = 6;
-/// The excursion solve aims at this fraction of the bound (the samples between its residual
-/// points may peak a little higher); a piece whose samples still exceed the bound is solved
+/// The excursion solve aims at this fraction of the bound (the path between its residual
+/// points may peak a little higher); a piece whose path still exceeds the bound is solved
 /// once more at a level lowered by the measured overshoot.
-pub const EXCURSION_LEVEL: f64 = 0.97;
+pub const EXCURSION_LEVEL: f64 = 0.985;
 
 /// A reconfiguration as a chain of pieces, each a closed end-effector loop between two
 /// configurations of the trigger pose's fiber, run one after the other.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoundedReconfiguration {
     pub pieces: Vec<Reconfiguration>,
-    /// The largest excursion from the trigger pose over the samples of every piece.
+    /// The bound on the excursion from the trigger pose over every piece's whole path
+    /// ([`path_excursion`]).
     pub excursion: Excursion,
-    /// Excursion solves spent (of [`MAX_PIECE_SOLVES`]).
+    /// Total duration by the caller's timing of the pieces, s.
+    pub duration: f64,
+    /// Excursion solves spent (of [`BoundedOptions::max_solves`]).
     pub solves: usize,
-}
-
-impl BoundedReconfiguration {
-    /// Total duration, s.
-    pub fn duration(&self) -> f64 {
-        self.pieces.iter().map(Reconfiguration::duration).sum()
-    }
 }
 
 /// Why [`plan_bounded`] found no chain within the bound.
@@ -455,22 +622,23 @@ pub struct Unmet {
     pub solves: usize,
 }
 
-/// The largest excursion from `origin` over the samples of `rec` at `step`.
-pub fn sampled_excursion(robot: &Robot, rec: &Reconfiguration, origin: &Pose, step: f64) -> Excursion {
-    let samples = rec.sample(robot, step);
-    Excursion::of_states(robot, origin, samples.iter().map(|s| &s.state))
-}
-
 /// `n + 1` configurations of the fiber of `start`'s pose from `start` to `target`: base
 /// attitudes evenly spaced, joints from the virtual-manipulator IK on `start`'s elbow branch,
 /// `θ1, θ2` unwrapped towards the previous configuration and `θ3 = φ_e − φ0 − θ1 − θ2` with
 /// `start`'s exact end-effector attitude (so each piece closes its loop exactly); the last is
 /// `target`. `None` when the fiber leaves the reach between them, the branches differ, or a
-/// step between neighbours is not small (the fiber is not one continuous arc there).
+/// step between neighbours is larger than the whole move (the fiber is not one continuous arc
+/// there). Three-joint robots only (`None` otherwise, for `n > 1`).
 fn fiber_points(robot: &Robot, start: &State, target: &State, n: usize) -> Option<Vec<State>> {
     use crate::ik::{Branch, position_ik};
+    if n <= 1 {
+        return Some(vec![start.clone(), target.clone()]);
+    }
+    if robot.dof() != 3 {
+        return None;
+    }
     let branch = |s: &State| if s.joints[1] >= 0.0 { Branch::Positive } else { Branch::Negative };
-    if n > 1 && branch(start) != branch(target) {
+    if branch(start) != branch(target) {
         return None;
     }
     let pose = robot.vm_pose(start);
@@ -488,33 +656,33 @@ fn fiber_points(robot: &Robot, start: &State, target: &State, n: usize) -> Optio
         out.push(s);
     }
     out.push(target.clone());
-    // Neighbours no farther apart than the whole move: no jump to another arc.
     let span = start
         .joints
         .iter()
         .zip(&target.joints)
         .map(|(a, b)| (a - b).abs())
         .fold(dphi.abs(), f64::max);
-    let jump = out.windows(2).any(|w| {
-        w[0].joints.iter().zip(&w[1].joints).any(|(a, b)| (a - b).abs() > span + 1e-9)
-    });
+    let jump = out
+        .windows(2)
+        .any(|w| w[0].joints.iter().zip(&w[1].joints).any(|(a, b)| (a - b).abs() > span + 1e-9));
     if jump { None } else { Some(out) }
 }
 
 /// A reconfiguration from `start` to `target` (the same end-effector pose) whose end-effector
-/// stays within `opts.bound` of the pose at every sample (measured at `opts.sample_step` on
-/// [`Reconfiguration::sample`], the samples a plan records), with the shortest total duration
-/// found.
+/// stays within `opts.bound` of the pose along the whole path ([`path_excursion`]), hence
+/// under any time law; `duration` times a piece (the caller's time law, e.g. rest to rest
+/// under acceleration limits, or [`Reconfiguration::duration`]).
 ///
-/// First the unbounded reconfiguration ([`plan_reconfiguration`]): when its samples are within
+/// First the unbounded reconfiguration ([`plan_reconfiguration`]): when its path is within
 /// the bound it is the answer (one piece, unchanged). Otherwise chains of `n = 1, 2, …,
 /// max_pieces` pieces through evenly spaced configurations of the fiber ([`fiber_points`]):
 /// the base-attitude change of a small loop is second order in its size while the excursion is
 /// first order, so more pieces allow smaller loops. Each piece is solved unbounded, then, when
-/// its samples leave the bound, by [`minimise_excursion`] at [`EXCURSION_LEVEL`] (once more at
-/// a lower level after an overshoot); a chain is abandoned at its first piece outside the
-/// bound. The search stops when a chain is feasible and the next `n` is slower or infeasible,
-/// when one more piece improves a failing chain's excursion by less than 10 %, or after
+/// its path leaves the bound, by [`minimise_excursion`] with [`EXCURSION_HARMONICS`] sines at
+/// [`EXCURSION_LEVEL`] (once more at a lower level after an overshoot); a chain is abandoned at
+/// its first piece outside the bound. The first chain within the bound is the answer (the
+/// fewest pieces: each piece adds its own start and stop). The search stops early when one
+/// more piece improves a failing chain's excursion by less than 10 %, or after
 /// `opts.max_solves` excursion solves.
 pub fn plan_bounded(
     robot: &Robot,
@@ -522,25 +690,31 @@ pub fn plan_bounded(
     target: &State,
     ro: &ReconfigOptions,
     opts: &BoundedOptions,
+    duration: &dyn Fn(&Reconfiguration) -> Result<f64, Error>,
 ) -> Result<BoundedReconfiguration, Unmet> {
     let bound = &opts.bound;
     let origin = robot.vm_pose(start);
-    let step = opts.sample_step;
-    let first = plan_reconfiguration(robot, start, target, ro)
-        .map_err(|e| Unmet { smallest: None, cause: Some(e), solves: 0 })?;
-    let e0 = sampled_excursion(robot, &first, &origin, step);
+    let fail = |cause: Error, smallest, solves| Unmet { smallest, cause: Some(cause), solves };
+    let first = plan_reconfiguration(robot, start, target, ro).map_err(|e| fail(e, None, 0))?;
+    let e0 = path_excursion(robot, &first, &origin);
+    let timed = |pieces: Vec<Reconfiguration>, excursion, solves| {
+        let mut total = 0.0;
+        for p in &pieces {
+            total += duration(p).map_err(|e| fail(e, Some(excursion), solves))?;
+        }
+        Ok(BoundedReconfiguration { pieces, excursion, duration: total, solves })
+    };
     if !bound.is_bounded() || e0.within(bound) {
-        return Ok(BoundedReconfiguration { pieces: vec![first], excursion: e0, solves: 0 });
+        return timed(vec![first], e0, 0);
     }
-    let mut smallest = Some(e0);
+    let mut smallest = e0;
     let mut cause = None;
-    let mut best: Option<BoundedReconfiguration> = None;
     let mut solves = 0;
     // The excursion ratio of the last infeasible chain (its failing piece).
     let mut previous_ratio: Option<f64> = None;
-    let keep_smallest = |smallest: &mut Option<Excursion>, e: Excursion| {
-        if smallest.is_none_or(|s: Excursion| e.ratio(bound) < s.ratio(bound)) {
-            *smallest = Some(e);
+    let mut keep_smallest = |e: Excursion| {
+        if e.ratio(bound) < smallest.ratio(bound) {
+            smallest = e;
         }
     };
     'count: for n in 1..=opts.max_pieces.max(1) {
@@ -559,31 +733,51 @@ pub fn plan_bounded(
                     }
                 }
             };
-            let mut e = if n == 1 { e0 } else { sampled_excursion(robot, &base, &origin, step) };
-            let mut piece = base.clone();
-            let mut level = EXCURSION_LEVEL;
-            for _ in 0..2 {
-                if e.within(bound) {
-                    break;
+            let e_base = if n == 1 { e0 } else { path_excursion(robot, &base, &origin) };
+            // The fastest piece within the bound (by `duration`), and the least excursion
+            // reached by any try (for the failure report).
+            let (mut piece, mut e) = (base.clone(), e_base);
+            let mut fastest: Option<(Reconfiguration, Excursion, f64)> = None;
+            if !e_base.within(bound) {
+                for ratio in STAGE_RATIOS {
+                    let mut level = EXCURSION_LEVEL;
+                    for _ in 0..2 {
+                        if solves >= opts.max_solves {
+                            break 'count;
+                        }
+                        solves += 1;
+                        let k = EXCURSION_HARMONICS.max(base.harmonics);
+                        let Some(r) = minimise_excursion(robot, &base, k, level, bound, ratio, ro)
+                        else {
+                            break;
+                        };
+                        let er = path_excursion(robot, &r, &origin);
+                        if er.within(bound) {
+                            match duration(&r) {
+                                Ok(d) if fastest.as_ref().is_none_or(|f| d < f.2) => {
+                                    fastest = Some((r, er, d));
+                                }
+                                Ok(_) => {}
+                                Err(err) => cause = Some(err),
+                            }
+                            break;
+                        }
+                        if er.ratio(bound) < e.ratio(bound) {
+                            (piece, e) = (r, er);
+                        }
+                        // A second try lowers the level by the overshoot the path shows.
+                        level *= 0.99 / er.ratio(bound).max(1.0);
+                    }
                 }
-                if solves >= opts.max_solves {
-                    break 'count;
-                }
-                solves += 1;
-                let k = EXCURSION_HARMONICS.max(base.harmonics);
-                let Some(r) = minimise_excursion(robot, &base, k, level, bound, ro) else { break };
-                let er = sampled_excursion(robot, &r, &origin, step);
-                if er.ratio(bound) < e.ratio(bound) {
+                if let Some((r, er, _)) = fastest {
                     (piece, e) = (r, er);
                 }
-                // A second try lowers the level by the overshoot the samples show.
-                level *= 0.99 / er.ratio(bound).max(1.0);
             }
             excursion = excursion.max(e);
             pieces.push(piece);
             if !e.within(bound) {
                 // This chain already fails; the rest of its pieces would not help.
-                keep_smallest(&mut smallest, excursion);
+                keep_smallest(excursion);
                 if previous_ratio.is_some_and(|p| e.ratio(bound) > HOPELESS * p) {
                     // More pieces no longer help either: the bound is out of reach.
                     break 'count;
@@ -592,24 +786,30 @@ pub fn plan_bounded(
                 continue 'count;
             }
         }
-        keep_smallest(&mut smallest, excursion);
-        let chain = BoundedReconfiguration { pieces, excursion, solves };
-        let feasible = excursion.within(bound);
-        match &best {
-            Some(b) if !feasible || chain.duration() >= b.duration() => break,
-            _ if feasible => best = Some(chain),
-            _ => {}
-        }
+        return timed(pieces, excursion, solves);
     }
-    match best {
-        Some(b) => Ok(BoundedReconfiguration { solves, ..b }),
-        None => Err(Unmet { smallest, cause, solves }),
-    }
+    Err(Unmet { smallest: Some(smallest), cause, solves })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The paper robot at a state near its first trigger and the max-κ configuration of the
+    /// same pose (unbounded loop: a few metres of excursion).
+    fn paper_case() -> (Robot, State, State) {
+        let robot = Robot::paper();
+        let start = State::new(0.2877, vec![-0.7395, 0.7104, -0.0935]);
+        let pose = robot.vm_pose(&start);
+        let best = crate::max_kappa::best_attitude(
+            &robot,
+            &pose,
+            Some(&start),
+            &crate::max_kappa::MaxKappaOptions::default(),
+        )
+        .unwrap();
+        (robot, start, best.state)
+    }
 
     /// The residual Jacobian against central differences of the residuals.
     #[test]
@@ -620,18 +820,70 @@ mod tests {
         let a = vec![0.3, -0.2, 0.1, -0.05, 0.12, 0.02];
         let origin = robot.vm_pose(&start);
         let wt = [3.0, 1.0, 1.0];
-        let (_, _, _, jac) = residuals(&robot, &start, &delta, &a, 2, 16, 2, &origin, wt);
+        let (_, _, _, jac) = residuals(&robot, &start, &delta, &a, 2, 16, &origin, wt);
         let h = 1e-6;
         for c in 0..a.len() {
             let (mut p, mut mm) = (a.clone(), a.clone());
             p[c] += h;
             mm[c] -= h;
-            let rp = residuals(&robot, &start, &delta, &p, 2, 16, 2, &origin, wt).2;
-            let rm = residuals(&robot, &start, &delta, &mm, 2, 16, 2, &origin, wt).2;
+            let rp = residuals(&robot, &start, &delta, &p, 2, 16, &origin, wt).2;
+            let rm = residuals(&robot, &start, &delta, &mm, 2, 16, &origin, wt).2;
             for row in 0..rp.len() {
                 let fd = (rp[row] - rm[row]) / (2.0 * h);
-                assert!((fd - jac[(row, c)]).abs() < 1e-7, "row {row} col {c}: {fd} vs {}", jac[(row, c)]);
+                let an = jac[(row, c)];
+                assert!((fd - an).abs() < 1e-7, "row {row} col {c}: {fd} vs {an}");
             }
         }
+    }
+
+    /// The dense bound against a brute-force maximum over 200 001 points of the sampled path
+    /// (poses by the direct kinematics of the joint positions, not the virtual manipulator):
+    /// never below it, and above it by less than 1 mm / 0.01°.
+    #[test]
+    fn path_excursion_bounds_a_brute_force_maximum() {
+        let (robot, start, target) = paper_case();
+        let rec = plan_reconfiguration(&robot, &start, &target, &ReconfigOptions::default())
+            .unwrap();
+        let origin = robot.pose(&start);
+        let table = rec.attitude_table(&robot);
+        let mut q = vec![0.0; 3];
+        let (mut pm, mut am) = (0.0f64, 0.0f64);
+        let count = 200_000;
+        for j in 0..=count {
+            let s = j as f64 / count as f64;
+            rec.joints(s, &mut q);
+            let p = robot.pose(&State::new(table.at(s), q.clone()));
+            pm = pm.max((p.x - origin.x).hypot(p.y - origin.y));
+            am = am.max((p.attitude - origin.attitude).abs());
+        }
+        let e = path_excursion(&robot, &rec, &origin);
+        assert!(pm > 1.0, "the unbounded loop swings: {pm} m");
+        assert!(e.position >= pm && e.position - pm < 1e-3, "{} vs {pm}", e.position);
+        assert!(e.attitude >= am && e.attitude - am < 1e-4, "{} vs {am}", e.attitude);
+    }
+
+    /// The excursion solve keeps the loop's end points and its attitude target, and pulls the
+    /// excursion in to about the level asked for.
+    #[test]
+    fn minimise_excursion_meets_the_constraint_and_shrinks_the_loop() {
+        let (robot, start, target) = paper_case();
+        let ro = ReconfigOptions::default();
+        let free = plan_reconfiguration(&robot, &start, &target, &ro).unwrap();
+        let origin = robot.vm_pose(&start);
+        let e_free = path_excursion(&robot, &free, &origin);
+        let bound = ExcursionBound { position: Some(1.5), attitude: Some(15f64.to_radians()) };
+        assert!(!e_free.within(&bound), "{e_free:?}");
+        let r = minimise_excursion(&robot, &free, 6, 0.97, &bound, 1.5, &ro).unwrap();
+        assert!(r.attitude_error() <= 1e-12);
+        assert_eq!(r.harmonics(), 6);
+        // The reached base attitude by an independent integration of the joint path.
+        let int = robot.integrate_base_attitude(start.base_attitude, &r, 0.0, 1.0, 4000).unwrap();
+        assert!((int.base_attitude - target.base_attitude).abs() <= 1e-10 + int.error_estimate);
+        let e = path_excursion(&robot, &r, &origin);
+        assert!(e.ratio(&bound) < 1.0, "{e:?}");
+        assert!(e.ratio(&bound) > 0.9, "the level is used, not undershot: {e:?}");
+        // The samples end on the target.
+        let last = r.sample(&robot, 1e-3).pop().unwrap();
+        assert_eq!(last.state.joints, target.joints);
     }
 }
