@@ -5,6 +5,8 @@
 //! uses), between records by the end-effector speed from the generalized Jacobian and the
 //! recorded rates, base attitudes by the nonholonomic module's RK4 integration of each piece.
 
+mod common;
+
 use ffsr::kinematics::Pose;
 use ffsr::path::{DesiredPath, Trapezoid};
 use ffsr::planner::{Limits, Method, Phase, Plan, PlanOptions, Stop, StopClass, plan};
@@ -56,33 +58,8 @@ fn excursion(o: &Pose, p: &Pose) -> (f64, f64) {
     ((p.x - o.x).hypot(p.y - o.y), (p.attitude - o.attitude).abs())
 }
 
-/// The largest excursion of the records of one reconfiguration from `origin`, between records
-/// too: the distance `d` and attitude change `a` of each record (direct kinematics) and the
-/// end-effector speed `v = |J_g θ̇|` (`J_g` the generalized Jacobian, `θ̇` the recorded rates);
-/// on `[t_a, t_b]` a function with `|f'| ≤ L` stays below `(f_a + f_b + L Δt)/2`, with `L`
-/// the larger end speed plus 10 %.
-fn dense_excursion(robot: &Robot, origin: &Pose, records: &[&ffsr::planner::Record]) -> (f64, f64) {
-    let at = |r: &ffsr::planner::Record| {
-        let s = r.state();
-        let (dm, da) = excursion(origin, &robot.pose(&s));
-        let v = robot.jacobian(&s) * nalgebra::Vector3::from_column_slice(&r.rates);
-        (dm, da, v[1].hypot(v[2]), v[0].abs())
-    };
-    let (mut m, mut a) = (0.0f64, 0.0f64);
-    let mut prev = at(records[0]);
-    (m, a) = (m.max(prev.0), a.max(prev.1));
-    for w in records.windows(2) {
-        let next = at(w[1]);
-        let dt = w[1].t - w[0].t;
-        m = m.max(next.0).max(0.5 * (prev.0 + next.0 + 1.1 * prev.2.max(next.2) * dt));
-        a = a.max(next.1).max(0.5 * (prev.1 + next.1 + 1.1 * prev.3.max(next.3) * dt));
-        prev = next;
-    }
-    (m, a)
-}
-
 /// Every reconfiguration of `p` within the bound of its trigger pose at every instant
-/// ([`dense_excursion`]); each reconfiguration's loop closed; tracking exact. Returns the
+/// ([`common::dense_excursion`]); each reconfiguration's loop closed; tracking exact. Returns the
 /// durations.
 fn check_plan(robot: &Robot, p: &Plan, bound_m: f64, bound_rad: f64, label: &str) -> Vec<f64> {
     assert!(p.completed, "{label}: {:?}", p.stop_reason());
@@ -97,7 +74,7 @@ fn check_plan(robot: &Robot, p: &Plan, bound_m: f64, bound_rad: f64, label: &str
             .filter(|x| x.phase == Phase::Reconfigure && x.t >= r.t_start && x.t <= r.t_end)
             .collect();
         assert!(inside.len() as f64 >= r.duration / 1e-3, "{label}: loop {i} records");
-        let (m, a) = dense_excursion(robot, &origin, &inside);
+        let (m, a) = common::dense_excursion(robot, &origin, &inside);
         assert!(m <= bound_m && a <= bound_rad, "{label}: loop {i}: {m} m, {}°", a.to_degrees());
         // The plan's own measure (records only) agrees to the 1 ms sampling.
         let reported = ffsr::planner::plan_metrics(robot, p, None).reconfiguration_excursions[i];

@@ -3,6 +3,8 @@
 //! inverse dynamics of `ffsr::dynamics` on the written records), never with the planner's own
 //! numbers.
 
+mod common;
+
 use ffsr::dynamics::plan_dynamics;
 use ffsr::planner::{Method, Phase, Plan, Record, Scenario};
 
@@ -231,4 +233,60 @@ fn a_stopped_plan_and_a_coarse_euler_plan_are_c1_too() {
     assert!(plan.completed, "{:?}", plan.stop_reason());
     steps_ok(&sc, &plan);
     assert!(plan.min_tracking_kappa() >= 0.05);
+}
+
+/// The built-in `paper-smooth` scenario (issue 9's goals): C¹ under 100 °/s² and 50 °/s
+/// (`check_c1`: every sample), the end-effector within 1 m and 10° of each trigger pose
+/// throughout each reconfiguration (between the records too), at most 25 s added in total.
+#[test]
+fn paper_smooth_meets_the_goals() {
+    let sc = Scenario::paper_smooth("qsm").unwrap();
+    assert_eq!(sc.options.limits.joint_accel, Some(100.0 * DEG));
+    assert_eq!(sc.options.limits.excursion_m, Some(1.0));
+    assert_eq!(sc.options.limits.excursion_rad, Some(10.0 * DEG));
+    let plan = sc.run().unwrap();
+    check_c1(&sc, &plan);
+    assert!(!plan.reconfigurations.is_empty());
+    let robot = &sc.robot;
+    for (i, rc) in plan.reconfigurations.iter().enumerate() {
+        let inside: Vec<&Record> = plan
+            .records
+            .iter()
+            .filter(|r| r.phase == Phase::Reconfigure && r.t >= rc.t_start && r.t <= rc.t_end)
+            .collect();
+        let origin = robot.pose(&rc.start);
+        let (m, a) = common::dense_excursion(robot, &origin, &inside);
+        eprintln!(
+            "paper-smooth: reconfiguration {} at t = {:.3} s: {:.3} s, {} piece(s), excursion \
+             {m:.3} m {:.2}°",
+            i + 1,
+            rc.t_start,
+            rc.duration,
+            rc.pieces,
+            a / DEG
+        );
+        assert!(m <= 1.0 && a <= 10.0 * DEG, "reconfiguration {}: {m} m, {}°", i + 1, a / DEG);
+    }
+    // The planner's own check agrees on the excursion and the rates. (Its acceleration measure
+    // is the three-point rule on the records, one-sided at phase ends, which extrapolates past
+    // the chords by a few ppm where the path clock's deceleration ends at a trigger; the
+    // chords themselves are within the limit, checked above.)
+    let violations = ffsr::planner::limit_violations(robot, &plan, None);
+    for v in &violations {
+        use ffsr::planner::LimitKind::*;
+        assert!(!matches!(v.limit, ExcursionPosition | ExcursionAttitude | JointRate), "{v}");
+        assert!(v.limit != JointAccel || v.excess() <= 1.0 + 1e-5, "{v}");
+    }
+    let (_, unbounded) = paper("qsm", Some(100.0), None);
+    let added = added_time(&plan);
+    eprintln!(
+        "paper-smooth: total {:.3} s, added {added:.3} s ({} reconfigurations, {:.3} s); \
+         unbounded excursion (100 °/s² only) added {:.3} s",
+        plan.total_time(),
+        plan.reconfigurations.len(),
+        plan.reconfiguration_time(),
+        added_time(&unbounded)
+    );
+    assert!(added <= 25.0, "added {added} s");
+    assert!(added > added_time(&unbounded));
 }

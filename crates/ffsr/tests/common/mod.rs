@@ -1,0 +1,35 @@
+//! Checks shared by the integration tests.
+
+use ffsr::planner::Record;
+use ffsr::{Pose, Robot};
+
+/// The largest end-effector excursion (distance m, attitude change rad) of `records` from
+/// `origin`, between the records too: the distance `d` and attitude change `a` of each record
+/// by the direct kinematics (joint positions) and the end-effector speed `v = |J_g θ̇|` (`J_g`
+/// the generalized Jacobian, `θ̇` the recorded rates); on `[t_a, t_b]` a function with
+/// `|f'| ≤ L` stays below `(f_a + f_b + L Δt)/2`, with `L` the larger end speed plus 10 %
+/// (the speed changes by far less within 1 ms).
+#[allow(dead_code)]
+pub fn dense_excursion(robot: &Robot, origin: &Pose, records: &[&Record]) -> (f64, f64) {
+    let at = |r: &Record| {
+        let s = r.state();
+        let p = robot.pose(&s);
+        let v = robot.jacobian(&s) * nalgebra::Vector3::from_column_slice(&r.rates);
+        (
+            (p.x - origin.x).hypot(p.y - origin.y),
+            (p.attitude - origin.attitude).abs(),
+            v[1].hypot(v[2]),
+            v[0].abs(),
+        )
+    };
+    let mut prev = at(records[0]);
+    let (mut m, mut a) = (prev.0, prev.1);
+    for w in records.windows(2) {
+        let next = at(w[1]);
+        let dt = w[1].t - w[0].t;
+        m = m.max(next.0).max(0.5 * (prev.0 + next.0 + 1.1 * prev.2.max(next.2) * dt));
+        a = a.max(next.1).max(0.5 * (prev.1 + next.1 + 1.1 * prev.3.max(next.3) * dt));
+        prev = next;
+    }
+    (m, a)
+}
