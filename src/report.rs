@@ -75,6 +75,20 @@ pub struct AnimFrame {
     pub chain: Vec<[f64; 2]>,
 }
 
+/// One reconfiguration in an animation: where the end-effector left the path and how far it
+/// may go (drawn while the reconfiguration runs).
+#[derive(Debug, Clone)]
+pub struct AnimLoop {
+    /// Global times of the reconfiguration, s.
+    pub t_start: f64,
+    pub t_end: f64,
+    /// End-effector position at the trigger, m.
+    pub trigger: [f64; 2],
+    /// The excursion bound (`bounded`), or the excursion reached, m.
+    pub radius: f64,
+    pub bounded: bool,
+}
+
 /// The animation of one method.
 #[derive(Debug, Clone)]
 pub struct Animation {
@@ -82,6 +96,8 @@ pub struct Animation {
     pub frames: Vec<AnimFrame>,
     /// The desired end-effector path, m.
     pub desired: Vec<[f64; 2]>,
+    /// The reconfigurations, in order.
+    pub loops: Vec<AnimLoop>,
 }
 
 /// Everything the page shows.
@@ -148,6 +164,21 @@ fn animation_json(a: &Animation) -> String {
     }
     s.push_str("],\"desired\":[");
     s.push_str(&a.desired.iter().map(pt).collect::<Vec<_>>().join(","));
+    s.push_str("],\"loops\":[");
+    for (i, l) in a.loops.iter().enumerate() {
+        if i > 0 {
+            s.push(',');
+        }
+        let _ = write!(
+            s,
+            "{{\"t0\":{:.3},\"t1\":{:.3},\"p\":{},\"rad\":{:.4},\"bound\":{}}}",
+            l.t_start,
+            l.t_end,
+            pt(&l.trigger),
+            l.radius,
+            u8::from(l.bounded)
+        );
+    }
     s.push_str("]}");
     s
 }
@@ -208,7 +239,7 @@ const PLAYER: &str = r##"
     return [x0 - d, x1 + d, y0 - d, y1 + d];
   }
   // One view of the robot: draws into `svg` within bounds `b`; returns show(i).
-  function scene(svg, frames, desired, b, robot) {
+  function scene(svg, frames, desired, loops, b, robot) {
     const [x0, x1, y0, y1] = b;
     svg.setAttribute("viewBox", x0 + " " + (-y1) + " " + (x1 - x0) + " " + (y1 - y0));
     svg.setAttribute("preserveAspectRatio", "xMidYMid meet");
@@ -219,11 +250,23 @@ const PLAYER: &str = r##"
     // The desired path on top of the trace: where tracking is exact its dashes sit on the trace.
     el("polyline", { points: desired.map(p => p.join(",")).join(" "), fill: "none",
       stroke: "#5b6475", "stroke-width": 1.5 * w, "stroke-dasharray": (5 * w) + "," + (4 * w) }, g);
+    // While a reconfiguration runs: its trigger position and the excursion bound around it
+    // (dashed: no bound declared, the excursion reached).
+    const ring = el("circle", { fill: "none", stroke: RECONF, "stroke-width": 1.5 * w, visibility: "hidden" }, g);
+    const mark = el("path", { fill: "none", stroke: RECONF, "stroke-width": 1.5 * w, visibility: "hidden" }, g);
     const base = robot ? el("polygon", { fill: "#c9d3e6", stroke: "#44506a", "stroke-width": 1.5 * w }, g) : null;
     const arm = el("polyline", { fill: "none", "stroke-width": (robot ? 5 : 3) * w, "stroke-linecap": "round", "stroke-linejoin": "round" }, g);
     const joints = el("g", {}, g);
     return function (i) {
       const f = frames[i];
+      const lp = f.r ? loops.find(l => f.t >= l.t0 - 1e-6 && f.t <= l.t1 + 1e-6) : null;
+      [ring, mark].forEach(e => e.setAttribute("visibility", lp ? "visible" : "hidden"));
+      if (lp) {
+        ring.setAttribute("cx", lp.p[0]); ring.setAttribute("cy", lp.p[1]); ring.setAttribute("r", lp.rad);
+        ring.setAttribute("stroke-dasharray", lp.bound ? "none" : (4 * w) + "," + (3 * w));
+        const d = 6 * w;
+        mark.setAttribute("d", "M" + (lp.p[0] - d) + "," + lp.p[1] + "h" + 2 * d + "M" + lp.p[0] + "," + (lp.p[1] - d) + "v" + 2 * d);
+      }
       if (base) base.setAttribute("points", f.b.map(p => p.join(",")).join(" "));
       const start = [(f.b[0][0] + f.b[2][0]) / 2, (f.b[0][1] + f.b[2][1]) / 2];
       arm.setAttribute("points", [start].concat(f.c).map(p => p.join(",")).join(" "));
@@ -253,9 +296,10 @@ const PLAYER: &str = r##"
     let all = data.desired.slice(), tips = data.desired.slice();
     frames.forEach(f => { all = all.concat(f.c, f.b); tips.push(f.c[f.c.length - 1]); });
     all.push([0, 0]);
+    const loops = data.loops || [];
     const views = [
-      scene(box.querySelector("svg.whole"), frames, data.desired, bounds(all, 0.04), true),
-      scene(box.querySelector("svg.zoom"), frames, data.desired, bounds(tips, 0.12), false),
+      scene(box.querySelector("svg.whole"), frames, data.desired, loops, bounds(all, 0.04), true),
+      scene(box.querySelector("svg.zoom"), frames, data.desired, loops, bounds(tips, 0.12), false),
     ];
     const slider = box.querySelector("input[type=range]");
     const label = box.querySelector(".time");
@@ -374,6 +418,8 @@ fn animation_section(h: &mut String, report: &Report) {
          <div class=\"legend\"><span><i style=\"background:#0072b2\"></i>tracking</span>\
          <span><i style=\"background:#d55e00\"></i>reconfiguring (quasi-self-motion)</span>\
          <span><i style=\"background:#5b6475\"></i>desired end-effector path (dashed)</span>\
+         <span>orange ring while reconfiguring: the excursion bound around the trigger position \
+         (dashed: no bound declared, the excursion reached)</span>\
          <span>grey dot: system centre of mass (inertial origin); lower view: close-up of the \
          end-effector</span></div><div class=\"anims\">",
     );
@@ -490,6 +536,7 @@ mod tests {
                 method: "qsm".into(),
                 frames: vec![AnimFrame { t: 0.0, tau: 0.0, reconfiguring: false, base: [[0.0; 2]; 4], chain: vec![[1.0, 2.0]] }],
                 desired: vec![[1.0, 2.0]],
+                loops: vec![AnimLoop { t_start: 0.0, t_end: 1.0, trigger: [1.0, 2.0], radius: 1.0, bounded: true }],
             }],
             notes: vec![],
         };
@@ -498,6 +545,7 @@ mod tests {
         assert!(!html.contains("<?xml"));
         assert!(html.contains("<svg class=\"fig\""));
         assert!(html.contains("data-method=\"qsm\""));
+        assert!(html.contains("\"loops\":[{\"t0\":0.000,\"t1\":1.000,\"p\":[1.0000,2.0000],\"rad\":1.0000,\"bound\":1}]"));
         // A completed plan over a declared limit is a warning, never a plain green yes.
         assert!(html.contains("<td class=\"warn\">yes (limits)</td>"), "{html}");
         assert!(html.contains("joint_accel &lt;over&gt;"));

@@ -1,4 +1,5 @@
-//! The scenario file (TOML) of `ffsr plan`, and the built-in `paper` scenario.
+//! The scenario file (TOML) of `ffsr plan`, and the built-in `paper` and `paper-smooth`
+//! scenarios.
 //!
 //! ```toml
 //! robot = "paper"            # preset, robot file (relative to this file), or a [robot] table
@@ -135,16 +136,27 @@ struct MethodFile {
     time_scaling: Option<String>,
 }
 
-/// The built-in scenario names.
-pub const BUILT_IN: &[&str] = &["paper"];
+/// The built-in scenario names: `paper` (the paper's Section 6 study, its settings) and
+/// `paper-smooth` (the same with `joint_accel_deg_s2 = 100`, `excursion_m = 1`,
+/// `excursion_deg = 10`; examples/paper-smooth.toml).
+pub const BUILT_IN: &[&str] = &["paper", "paper-smooth"];
+
+/// A built-in scenario by name (qsm).
+pub fn built_in(name: &str) -> Option<Scenario> {
+    match name {
+        "paper" => Scenario::paper("qsm"),
+        "paper-smooth" => Scenario::paper_smooth("qsm"),
+        _ => None,
+    }
+}
 
 /// `--scenario` argument: a built-in name (exactly one of [`BUILT_IN`]; `paper` is also the
 /// default) or else a file path. Built-in names win, so a stray file or folder called `paper`
 /// in the working directory changes nothing; such a file is read as `./paper`.
 pub fn load_scenario(arg: Option<&str>) -> Result<Scenario> {
     let arg = arg.unwrap_or("paper");
-    if arg == "paper" {
-        return Ok(Scenario::paper("qsm").expect("qsm is a method"));
+    if let Some(s) = built_in(arg) {
+        return Ok(s);
     }
     let path = Path::new(arg);
     let text = read_input_file(path, "scenario file").with_context(|| {
@@ -473,6 +485,20 @@ mod tests {
     fn example_file_equals_the_built_in_paper_scenario() {
         let s = parse_scenario(EXAMPLE, Path::new(".")).unwrap();
         assert_eq!(s, Scenario::paper("qsm").unwrap());
+        assert_eq!(load_scenario(Some("paper")).unwrap(), s);
+    }
+
+    #[test]
+    fn example_file_equals_the_built_in_paper_smooth_scenario() {
+        let text = include_str!("../examples/paper-smooth.toml");
+        let s = parse_scenario(text, Path::new(".")).unwrap();
+        assert_eq!(s, Scenario::paper_smooth("qsm").unwrap());
+        assert_eq!(load_scenario(Some("paper-smooth")).unwrap(), s);
+        // The paper's settings with three limits added, nothing else.
+        let mut paper = Scenario::paper("qsm").unwrap();
+        assert_ne!(paper, s);
+        paper.options.limits = s.options.limits;
+        assert_eq!(paper, s);
     }
 
     fn err(text: &str) -> String {

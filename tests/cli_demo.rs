@@ -16,6 +16,7 @@ fn writes_everything_and_is_deterministic() {
         // Not a terminal: the summary only, no progress bar.
         let text = String::from_utf8(r.stdout).unwrap();
         assert!(text.contains("report:") && text.lines().count() < 12, "{text}");
+        assert!(text.lines().any(|l| l.starts_with("qsm-smooth")), "{text}");
         assert!(!text.contains('\r'));
     }
     for f in [
@@ -50,6 +51,24 @@ fn writes_everything_and_is_deterministic() {
     let row = page.split("data-method=\"qsm\"").nth(1).unwrap();
     let row = &row[..row.find("</tr>").unwrap()];
     assert!(row.contains(&format!("<td>{n}</td>")), "{row}");
+
+    // qsm under the paper-smooth limits beside it: its own row, files and animation, every
+    // reconfiguration within 1 m of its trigger (from its summary.json), the bound drawn.
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.join("qsm-smooth/summary.json")).unwrap()).unwrap();
+    assert_eq!(s["completed"], true);
+    assert_eq!(s["settings"]["limits"]["excursion_m"], 1.0);
+    let loops = s["reconfigurations"].as_array().unwrap();
+    assert!(!loops.is_empty());
+    for r in loops {
+        assert!(r["max_excursion"]["m"].as_f64().unwrap() <= 1.0, "{r}");
+        assert!(r["max_excursion"]["deg"].as_f64().unwrap() <= 10.0, "{r}");
+    }
+    assert!(page.contains("data-method=\"qsm-smooth\""), "no qsm-smooth row");
+    let anim = page.split("<div class=\"anim\" data-method=\"qsm-smooth\">").nth(1).unwrap();
+    let json = &anim[anim.find("<script type=\"application/json\">").unwrap()..];
+    assert_eq!(json.matches("\"bound\":1").count(), loops.len(), "one bounded ring per loop");
+    assert!(json.contains("\"rad\":1.0000"));
 }
 
 #[test]

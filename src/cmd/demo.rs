@@ -2,11 +2,11 @@
 //! quasi-self-motion, the three planners — written under one folder with an HTML report.
 
 use crate::plot::{Figure, Panel, Series};
-use crate::report::{AnimFrame, Animation, FigureBlock, MethodRow, Report};
+use crate::report::{AnimFrame, AnimLoop, Animation, FigureBlock, MethodRow, Report};
 use crate::scenario::load_scenario;
 use anyhow::{Context, Result};
 use clap::Args;
-use ffsr::planner::{Method, Phase, Plan, Scenario};
+use ffsr::planner::{Limits, Method, Phase, Plan, Scenario};
 use ffsr::singularity::{SurfaceOptions, singular_surface};
 use ffsr::{Robot, State};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -16,8 +16,8 @@ use std::time::Instant;
 
 #[derive(Debug, Args)]
 pub struct DemoArgs {
-    /// Scenario file (TOML) or a built-in name [default: paper]
-    #[arg(long, value_name = "FILE|paper")]
+    /// Scenario file (TOML) or a built-in name (paper, paper-smooth) [default: paper]
+    #[arg(long, value_name = "FILE|paper|paper-smooth")]
     pub scenario: Option<String>,
     /// Output folder of the report
     #[arg(long, value_name = "DIR", default_value = "ffsr-report")]
@@ -68,6 +68,29 @@ fn with_method(base: &Scenario, name: &str) -> Scenario {
     s
 }
 
+/// Name of the extra row: qsm on the scenario's smooth variant ([`smooth_variant`]).
+const SMOOTH: &str = "qsm-smooth";
+
+/// qsm on the scenario with the limits of the built-in `paper-smooth` scenario
+/// ([`Limits::paper_smooth`]: 100 °/s², 1 m, 10°) wherever the scenario declares none of its
+/// own; `None` when it already declares all three (then its qsm row is the smooth one).
+fn smooth_variant(base: &Scenario) -> Option<Scenario> {
+    let mut s = with_method(base, "qsm");
+    let own = s.options.limits;
+    let smooth = Limits::paper_smooth();
+    let limits = Limits {
+        joint_accel: own.joint_accel.or(smooth.joint_accel),
+        excursion_m: own.excursion_m.or(smooth.excursion_m),
+        excursion_rad: own.excursion_rad.or(smooth.excursion_rad),
+        ..own
+    };
+    if limits == own {
+        return None;
+    }
+    s.options.limits = limits;
+    Some(s)
+}
+
 fn read_svg(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
 }
@@ -81,7 +104,8 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     // The report is built in a temporary folder beside --out and swapped in at the end.
     let set = crate::output::OutputSet::new(&args.out, "--out")?;
     let out = set.path();
-    let stages = Stages::new(7);
+    let smooth = smooth_variant(&scenario);
+    let stages = Stages::new(7 + u64::from(smooth.is_some()));
     let mut figures = Vec::new();
 
     // Fig. 2: singular surface.
@@ -165,9 +189,20 @@ pub fn run(args: &DemoArgs) -> Result<()> {
                 svg: read_svg(&dir.join(format!("{stem}.svg")))?,
             });
         }
-        rows.push(method_row(&robot, &plan, kappa0));
-        animations.push(animation(&robot, &s, &plan));
+        rows.push(method_row(name, &robot, &plan, kappa0));
+        animations.push(animation(name, &robot, &s, &plan));
         plans.push((name, plan));
+        stages.done();
+    }
+    // qsm once more under the paper-smooth limits, beside the scenario's own qsm: the table
+    // row, the animation (with the excursion bound) and the plan's files; no figures.
+    if let Some(s) = &smooth {
+        stages.start(&format!("planning with {SMOOTH}"));
+        let plan = crate::cmd::plan::run_plan(s)?;
+        crate::cmd::plan::write_outputs(&out.join(SMOOTH), &format!("{label}, smooth"), s, &plan)?;
+        rows.push(method_row(SMOOTH, &robot, &plan, kappa0));
+        animations.push(animation(SMOOTH, &robot, s, &plan));
+        plans.push((SMOOTH, plan));
         stages.done();
     }
 
@@ -199,12 +234,12 @@ pub fn run(args: &DemoArgs) -> Result<()> {
                 damping (dls), and the quasi-self-motion method (qsm), on the same desired path."
             .into(),
         robot: robot_rows(&robot),
-        scenario: scenario_rows(&label, &scenario),
+        scenario: scenario_rows(&label, &scenario, smooth.as_ref()),
         kappa0,
         methods: rows,
         figures,
         animations,
-        notes: notes(&plans).into_iter().chain(extra_notes).collect(),
+        notes: notes(&robot, &plans).into_iter().chain(extra_notes).collect(),
     };
     let html = crate::report::render(&report, &font);
     crate::output::write_atomic(&out.join("index.html"), html.as_bytes())?;
@@ -264,9 +299,30 @@ fn deg_list(v: &[f64]) -> String {
     v.iter().map(|x| format!("{:.2}", x.to_degrees())).collect::<Vec<_>>().join(", ")
 }
 
-fn scenario_rows(label: &str, s: &Scenario) -> Vec<(String, String)> {
+/// The declared limits beyond the joint rate, for people.
+fn describe_limits(l: &Limits) -> String {
+    let mut parts = Vec::new();
+    if let Some(a) = l.joint_accel {
+        parts.push(format!("joint accel ≤ {:.1} °/s²", a.to_degrees()));
+    }
+    if let Some(t) = l.joint_torque {
+        parts.push(format!("joint torque ≤ {}, {}, {} N·m", t[0], t[1], t[2]));
+    }
+    if let Some(b) = l.base_rate {
+        parts.push(format!("base rate ≤ {:.1} °/s", b.to_degrees()));
+    }
+    if let Some(m) = l.excursion_m {
+        parts.push(format!("excursion ≤ {m} m"));
+    }
+    if let Some(r) = l.excursion_rad {
+        parts.push(format!("excursion ≤ {:.1}°", r.to_degrees()));
+    }
+    if parts.is_empty() { "none (the paper's settings)".into() } else { parts.join(", ") }
+}
+
+fn scenario_rows(label: &str, s: &Scenario, smooth: Option<&Scenario>) -> Vec<(String, String)> {
     let start = s.robot.pose(&s.initial);
-    vec![
+    let mut rows = vec![
         ("scenario".into(), label.to_string()),
         (
             "initial state".into(),
@@ -300,7 +356,15 @@ fn scenario_rows(label: &str, s: &Scenario) -> Vec<(String, String)> {
             },
         ),
         ("joint-rate limit".into(), format!("{:.1} °/s", s.options.max_joint_rate.to_degrees())),
-    ]
+        ("other limits".into(), describe_limits(&s.options.limits)),
+    ];
+    if let Some(v) = smooth {
+        rows.push((
+            SMOOTH.into(),
+            format!("qsm with {} (the paper-smooth limits)", describe_limits(&v.options.limits)),
+        ));
+    }
+    rows
 }
 
 /// The method and its parameters, for people.
@@ -323,7 +387,7 @@ fn describe(m: &Method) -> String {
 
 /// One table row; `k0` is the report's κ0 (the same for every row, so `none` is measured
 /// against the threshold the other methods use).
-fn method_row(robot: &Robot, plan: &Plan, k0: f64) -> MethodRow {
+fn method_row(name: &str, robot: &Robot, plan: &Plan, k0: f64) -> MethodRow {
     let mut below = 0.0;
     for w in plan.records.windows(2) {
         if w[0].phase == Phase::Track && w[0].kappa < k0 {
@@ -337,7 +401,7 @@ fn method_row(robot: &Robot, plan: &Plan, k0: f64) -> MethodRow {
     let m = ffsr::planner::plan_metrics(robot, plan, dynamics.as_ref());
     let violations = ffsr::planner::limit_violations(robot, plan, dynamics.as_ref());
     MethodRow {
-        method: plan.method.to_string(),
+        method: name.to_string(),
         completed: plan.completed,
         stop_class: plan.stop_class().map(|c| c.name().to_string()),
         singular_at: plan.singular_at,
@@ -385,8 +449,10 @@ fn plan_caption(name: &str, stem: &str, fig: u32, plan: &Plan) -> String {
     format!("<b>{name}: {what} (cf. Fig. {fig}).</b>{outcome}")
 }
 
-/// Frames of the animation: records decimated to at most [`MAX_FRAMES`], phase changes kept.
-fn animation(robot: &Robot, s: &Scenario, plan: &Plan) -> Animation {
+/// Frames of the animation: records decimated to at most [`MAX_FRAMES`], phase changes kept;
+/// each reconfiguration's trigger position with the excursion bound around it (or, without a
+/// bound, the excursion it reached).
+fn animation(name: &str, robot: &Robot, s: &Scenario, plan: &Plan) -> Animation {
     let n = plan.records.len();
     let stride = n.div_ceil(MAX_FRAMES).max(1);
     let l0 = robot.base().joint_offset;
@@ -422,7 +488,24 @@ fn animation(robot: &Robot, s: &Scenario, plan: &Plan) -> Animation {
             [p.x, p.y]
         })
         .collect();
-    Animation { method: plan.method.to_string(), frames, desired }
+    let reached = ffsr::planner::plan_metrics(robot, plan, None).reconfiguration_excursions;
+    let bound = s.options.limits.excursion_m;
+    let loops = plan
+        .reconfigurations
+        .iter()
+        .zip(&reached)
+        .map(|(r, e)| {
+            let p = robot.pose(&r.start);
+            AnimLoop {
+                t_start: r.t_start,
+                t_end: r.t_end,
+                trigger: [p.x, p.y],
+                radius: bound.unwrap_or(e.position),
+                bounded: bound.is_some(),
+            }
+        })
+        .collect();
+    Animation { method: name.to_string(), frames, desired, loops }
 }
 
 /// Fig. 6: desired velocity and displacement of each coordinate over path time.
@@ -458,16 +541,19 @@ fn path_figure(s: &Scenario) -> Figure {
     )
 }
 
-fn notes(plans: &[(&str, Plan)]) -> Vec<String> {
+fn notes(robot: &Robot, plans: &[(&str, Plan)]) -> Vec<String> {
     let mut out = Vec::new();
     for (name, plan) in plans {
         if let Some(reason) = plan.stop_reason() {
             out.push(format!("{name}: {reason}"));
         }
-        for (i, r) in plan.reconfigurations.iter().enumerate() {
+        let reached = ffsr::planner::plan_metrics(robot, plan, None).reconfiguration_excursions;
+        for (i, (r, e)) in plan.reconfigurations.iter().zip(&reached).enumerate() {
+            let pieces =
+                if r.pieces > 1 { format!(" in {} loops", r.pieces) } else { String::new() };
             out.push(format!(
-                "{name} reconfiguration {}: t = {:.3} → {:.3} s ({:.2} s), amplitude {:.1}°, κ {:.4} → {:.4}, \
-                 loop closure error {:.1e}",
+                "{name} reconfiguration {}: t = {:.3} → {:.3} s ({:.2} s{pieces}), amplitude {:.1}°, \
+                 κ {:.4} → {:.4}, loop closure error {:.1e}, end-effector excursion {:.3} m, {:.2}°",
                 i + 1,
                 r.t_start,
                 r.t_end,
@@ -475,7 +561,9 @@ fn notes(plans: &[(&str, Plan)]) -> Vec<String> {
                 r.max_amplitude.to_degrees(),
                 r.kappa_before,
                 r.kappa_after,
-                r.loop_closure_error
+                r.loop_closure_error,
+                e.position,
+                e.attitude.to_degrees()
             ));
         }
     }
