@@ -57,6 +57,9 @@ enum Command {
     /// The planners on random cases: completion, stop classes, added time and tracking error
     /// per method (DIR/cases.csv, DIR/cases/NNNN.toml, DIR/summary.json, DIR/index.html)
     Study(cmd::study::StudyArgs),
+    /// Duration of the scenario's first reconfiguration against the end-effector excursion
+    /// bound, from unbounded to the smallest bound met (DIR/tradeoff.csv, DIR/tradeoff.png/.svg)
+    Tradeoff(cmd::tradeoff::TradeoffArgs),
     /// URDF robots: the base pose along a joint path (zero momentum, SO(3) × R³ integration)
     BaseMotion(cmd::base_motion::BaseMotionArgs),
 }
@@ -111,6 +114,7 @@ fn main() -> ExitCode {
         Command::Surface(a) => cmd::surface::run(a),
         Command::Plan(a) => cmd::plan::run(a),
         Command::Study(a) => cmd::study::run(a),
+        Command::Tradeoff(a) => cmd::tradeoff::run(a),
         Command::BaseMotion(a) => cmd::base_motion::run(a),
     };
     match result {

@@ -10,3 +10,4 @@ pub mod plan;
 pub mod plan_spatial;
 pub mod study;
 pub mod surface;
+pub mod tradeoff;

@@ -21,6 +21,7 @@ mod limits;
 mod qsm;
 mod smooth;
 mod stop;
+pub mod tradeoff;
 mod violations;
 
 pub use dls::damping_factors;

@@ -362,7 +362,7 @@ fn attempt(
 /// The phase-plane time law of a reconfiguration under the plan's declared limits, if any
 /// limit beyond the joint rate is declared: rest to rest with an acceleration or torque limit
 /// (C¹ motion), free ends with only a base-rate limit.
-fn time_law(
+pub(super) fn time_law(
     robot: &Robot,
     options: &PlanOptions,
     rec: &Reconfiguration,
