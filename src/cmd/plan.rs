@@ -35,8 +35,9 @@ pub enum IntegratorName {
 
 #[derive(Debug, Args)]
 pub struct PlanArgs {
-    /// Scenario file (TOML, see examples/paper.toml) or a built-in name [default: paper]
-    #[arg(long, value_name = "FILE|paper")]
+    /// Scenario file (TOML, see examples/paper.toml) or a built-in name (paper,
+    /// paper-smooth) [default: paper]
+    #[arg(long, value_name = "FILE|paper|paper-smooth")]
     pub scenario: Option<String>,
     /// Singularity handling; overrides the scenario's method (the scenario's parameters are
     /// kept when it names the same method, else the paper's values are used)
