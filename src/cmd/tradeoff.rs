@@ -75,9 +75,7 @@ pub fn run(args: &TradeoffArgs) -> Result<()> {
 
 /// The points ordered by decreasing bound, the unbounded one first.
 fn sorted(t: &Tradeoff) -> Vec<&TradeoffPoint> {
-    let size = |p: &TradeoffPoint| {
-        p.bound.position.or(p.bound.attitude).unwrap_or(f64::INFINITY)
-    };
+    let size = |p: &TradeoffPoint| p.bound.position.or(p.bound.attitude).unwrap_or(f64::INFINITY);
     let mut rows: Vec<&TradeoffPoint> = t.points.iter().collect();
     rows.sort_by(|a, b| size(b).total_cmp(&size(a)));
     rows
@@ -116,10 +114,8 @@ fn figure(label: &str, t: &Tradeoff, rows: &[&TradeoffPoint]) -> Figure {
     let x = |p: &TradeoffPoint| {
         if by_position { p.bound.position } else { p.bound.attitude.map(f64::to_degrees) }
     };
-    let mut met: Vec<(f64, f64)> = rows
-        .iter()
-        .filter_map(|p| Some((x(p)?, p.found.as_ref()?.duration)))
-        .collect();
+    let mut met: Vec<(f64, f64)> =
+        rows.iter().filter_map(|p| Some((x(p)?, p.found.as_ref()?.duration))).collect();
     met.sort_by(|a, b| a.0.total_cmp(&b.0));
     let missed: Vec<(f64, f64)> =
         rows.iter().filter(|p| p.found.is_none()).filter_map(|p| Some((x(p)?, 0.0))).collect();
@@ -139,7 +135,8 @@ fn figure(label: &str, t: &Tradeoff, rows: &[&TradeoffPoint]) -> Figure {
         Series::thin(format!("unbounded: {free:.2} s"), vec![(0.0, free), (x_max, free)], 2),
     ];
     if let Some(x) = free_at {
-        let mut p = Series::points(format!("unbounded loop at its excursion ({x:.2})"), vec![(x, free)], 2);
+        let mut p =
+            Series::points(format!("unbounded loop at its excursion ({x:.2})"), vec![(x, free)], 2);
         p.style = Style::Points(5);
         series.push(p);
     }
@@ -250,8 +247,8 @@ fn summary_text(label: &str, t: &Tradeoff, rows: &[&TradeoffPoint], files: &[Str
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ffsr::reconfigure::{Excursion, ExcursionBound};
     use ffsr::planner::tradeoff::TradeoffFound;
+    use ffsr::reconfigure::{Excursion, ExcursionBound};
 
     #[test]
     fn csv_rows_and_empty_cells() {

@@ -104,9 +104,8 @@ fn paper_first_reconfiguration_within_one_metre_and_ten_degrees() {
     let bound = ExcursionBound { position: Some(1.0), attitude: Some(10f64.to_radians()) };
     let ro = ReconfigOptions::default();
     let timing = |r: &ffsr::reconfigure::Reconfiguration| Ok(r.duration());
-    let chain =
-        plan_bounded(&robot, &k1.start, &k1.end, &ro, &BoundedOptions::new(bound), &timing)
-            .unwrap();
+    let chain = plan_bounded(&robot, &k1.start, &k1.end, &ro, &BoundedOptions::new(bound), &timing)
+        .unwrap();
     let origin = robot.pose(&k1.start);
     let mut at = k1.start.clone();
     for (i, piece) in chain.pieces.iter().enumerate() {
@@ -129,7 +128,8 @@ fn paper_first_reconfiguration_within_one_metre_and_ten_degrees() {
     }
     assert_eq!(&at, &k1.end, "the chain ends at the target");
     let free_duration = k1.duration;
-    let free_excursion = ffsr::planner::plan_metrics(&robot, &free, None).reconfiguration_excursions[0];
+    let free_excursion =
+        ffsr::planner::plan_metrics(&robot, &free, None).reconfiguration_excursions[0];
     eprintln!(
         "K1 → max-κ: unbounded {free_duration:.3} s ({:.3} m, {:.2}°); ≤ 1 m / 10°: {} piece(s), \
          {:.3} s ({:.3} m, {:.2}°)",

@@ -111,8 +111,17 @@ pub(super) fn reconfigure(
             if settled[i] {
                 continue;
             }
-            match attempt(robot, options, records, t, tau, &at, &target.state, &ro, &mut solves_left)
-            {
+            match attempt(
+                robot,
+                options,
+                records,
+                t,
+                tau,
+                &at,
+                &target.state,
+                &ro,
+                &mut solves_left,
+            ) {
                 Ok((pieces, duration, closure)) => {
                     return Ok(report(
                         records, t, tau, trigger, &at, &pieces, duration, closure, i,
@@ -216,10 +225,7 @@ fn attempt(
     let before = at.pose;
     let bound = bound(options);
     let (pieces, laws) = if bound.is_bounded() {
-        let bo = BoundedOptions {
-            max_solves: *solves_left,
-            ..BoundedOptions::new(bound)
-        };
+        let bo = BoundedOptions { max_solves: *solves_left, ..BoundedOptions::new(bound) };
         let timing = |rec: &Reconfiguration| {
             Ok(time_law(robot, options, rec)?.map_or(rec.duration(), |l| l.duration()))
         };

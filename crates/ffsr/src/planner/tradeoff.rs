@@ -53,7 +53,7 @@ pub struct TradeoffPoint {
 pub struct TradeoffFound {
     /// Under the scenario's time law, s.
     pub duration: f64,
-    /// Over the whole path ([`path_excursion`]), m and rad.
+    /// Over the whole path ([`crate::reconfigure::path_excursion`]), m and rad.
     pub excursion: Excursion,
     /// Loops of the chain.
     pub pieces: usize,
@@ -129,8 +129,7 @@ pub fn excursion_tradeoff(scenario: &Scenario, opts: &TradeoffOptions) -> Result
     };
     s.options.limits.excursion_m = None;
     s.options.limits.excursion_rad = None;
-    let Method::Qsm { ref mut max_reconfigurations, harmonics, time_scaling, .. } = s.method
-    else {
+    let Method::Qsm { ref mut max_reconfigurations, harmonics, time_scaling, .. } = s.method else {
         unreachable!("qsm")
     };
     *max_reconfigurations = 1;

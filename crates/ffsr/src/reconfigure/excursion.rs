@@ -11,17 +11,26 @@
 //!
 //! [`minimise_excursion`] re-solves a reconfiguration's coefficients for
 //!
-//! `Φ(a) = Σ_j μ (h_j(a))² + Σ_k (kπ)²/2 |a_k|²`  s.t. `φ0(1) = φ0*`,
+//! `Φ(a) = Σ_j μ h_j(a)² + E(a)/E0`  s.t. `φ0(1) = φ0*`,
 //!
-//! with hinge residuals `h_j = max(0, |e_j| − level)` of the excursion `e_j = W (X(s_j) − X0)`
-//! in units of the bound (`W = diag(1/b_rad, 1/b_m, 1/b_m)`, attitude and distance separately)
-//! at `s_j = j/S`, by Gauss–Newton with the linearised constraint,
-//! `[[JᵀJ + D, ∇g], [∇gᵀ, 0]] (δ, ν) = (−Jᵀh − Da, 0)`, every trial projected back onto the
-//! constraint, for a rising penalty weight `μ` (continuation). The residual Jacobian is exact:
+//! `E = Σ_k (kπ)²/2 |a_k|²` the joint-path energy of the Basis Algorithm (`E0` the start
+//! path's, with `|Δ|²`), with hinge residuals `h_j = max(0, |e_j| − ℓ)` of the excursion
+//! `e_j = W (X(s_j) − X0)` in units of the bound (`W = diag(1/b_rad, 1/b_m, 1/b_m)`, attitude
+//! and distance separately) at `s_j = j/S`. Levenberg–Marquardt steps of the linearised KKT
+//! system `[[JᵀJ + D, ∇g], [∇gᵀ, 0]] (δ, ν) = (−Jᵀh − Da, 0)` (`D = diag(w/E0)`, the diagonal
+//! raised until `Φ` decreases), each trial projected back onto the constraint (minimum-norm
+//! Newton corrections). A homotopy lowers the level `ℓ` from the start path's excursion to the
+//! one asked for in geometric stages, the penalty weight `μ` rising in the last. The residual
+//! Jacobian is exact:
 //! `∂X(s)/∂a_{k,i} = ∂X/∂θ_i sin(kπs) + ∂X/∂φ0 ∂φ0(s)/∂a_{k,i}` with
 //! `∂φ0(s)/∂a_{k,i} = ∫₀ˢ (sin(kπσ) Σ_m ∂F_m/∂θ_i θ'_m + F_i kπ cos(kπσ)) dσ` accumulated by the
 //! same composite Gauss rule as the constraint, `∂r_e/∂φ0 = Σ_{j≥0} L̂_j u_j^⊥` and
 //! `∂r_e/∂θ_i = Σ_{j≥i} L̂_j u_j^⊥`, `u^⊥ = (−sin, cos)`.
+//!
+//! The energy is a stand-in for the duration (a time-optimal loop is not an energy-optimal
+//! one: the independent estimate for the paper's first reconfiguration has 1 m / 10° in
+//! 7.25 s at 50 °/s, this solve 8.7 s at 0.91 m / 8.3°), and the problem has many local
+//! minima; [`plan_bounded`] therefore keeps the fastest of several continuations.
 //!
 //! [`plan_bounded`] uses it on one loop and, when one loop cannot stay within the bound, on
 //! chains of smaller loops through configurations of the same pose.
@@ -69,7 +78,11 @@ impl Excursion {
             r = if self.position.is_nan() { f64::NAN } else { r.max(self.position / b) };
         }
         if let Some(b) = bound.attitude {
-            r = if self.attitude.is_nan() || r.is_nan() { f64::NAN } else { r.max(self.attitude / b) };
+            r = if self.attitude.is_nan() || r.is_nan() {
+                f64::NAN
+            } else {
+                r.max(self.attitude / b)
+            };
         }
         r
     }
@@ -117,11 +130,12 @@ const SPEED_SLACK: f64 = 1.1;
 /// An upper bound on the excursion of `rec`'s end-effector from `origin` over the whole
 /// geometric path `s ∈ [0, 1]` (hence under any time law), m and rad.
 ///
-/// At `M + 1` points `s_j = j/M` ([`dense_intervals`]) it evaluates the distance `d_j` and
+/// At `M + 1` points `s_j = j/M` (`M = max(4096, 128 K)` for `K` harmonics) it evaluates the distance `d_j` and
 /// the speed `v_j = |dX/ds|` (`dr_e/ds = Σ_l L̂_l φ_l' u_l^⊥`, `φ_l' = φ0' + Σ_{i≤l} θ_i'`,
 /// `φ0' = F·θ'`; `dφ_e/ds = φ_e'`); on each interval a function with `|f'| ≤ L` that takes
 /// `d_a`, `d_b` at the ends stays below `(d_a + d_b + L Δs)/2`, with
-/// `L = 1.1 max(v_a, v_b)` ([`SPEED_SLACK`]). The base attitude is the accurate line integral
+/// `L = 1.1 max(v_a, v_b)` (the speed changes by far less than 10 % across an interval, which
+/// spans under 1/40 of the shortest half-wave). The base attitude is the accurate line integral
 /// of [`Reconfiguration::sample`].
 pub fn path_excursion(robot: &Robot, rec: &Reconfiguration, origin: &Pose) -> Excursion {
     let n = rec.n();
@@ -166,7 +180,8 @@ pub fn path_excursion(robot: &Robot, rec: &Reconfiguration, origin: &Pose) -> Ex
     let mut prev = node(0.0);
     // NaN-propagating maxima: a NaN anywhere makes the bound NaN (never within a bound).
     let mut out = [0.0f64; 2];
-    let raise = |o: &mut f64, v: f64| *o = if v.is_nan() || o.is_nan() { f64::NAN } else { o.max(v) };
+    let raise =
+        |o: &mut f64, v: f64| *o = if v.is_nan() || o.is_nan() { f64::NAN } else { o.max(v) };
     for (o, v) in out.iter_mut().zip(&prev[..2]) {
         raise(o, *v);
     }
@@ -312,20 +327,6 @@ impl Normal {
     }
 }
 
-/// A smooth term of [`minimise_excursion`]'s objective: its value, half its gradient and half
-/// its (approximate, positive semidefinite) Hessian, row-major.
-struct Cost {
-    value: f64,
-    rhs: Vec<f64>,
-    mat: Vec<f64>,
-}
-
-impl Cost {
-    fn new(m: usize) -> Cost {
-        Cost { value: 0.0, rhs: vec![0.0; m], mat: vec![0.0; m * m] }
-    }
-}
-
 /// Attitude tolerance of the projections between Gauss–Newton steps, rad (the result is
 /// projected to [`ReconfigOptions::tolerance`] at the end).
 const RESTORE_TOLERANCE: f64 = 1e-10;
@@ -342,11 +343,12 @@ const PENALTY_SCHEDULE: [f64; 3] = [1e1, 1e3, 1e5];
 /// A re-solve of [`Reconfiguration`] `from` (same start, target and time scaling) in a basis
 /// of `harmonics ≥ from.harmonics()` sines that keeps the excursion within `level` (a
 /// fraction, ≤ 1) of `bound` at the residual points with the least joint-path energy, by the
-/// penalty method of the module docs; then projected onto the attitude constraint to
+/// penalty method of the module docs, with homotopy stages `stage_ratio` apart (`∞`: one
+/// stage, straight to `level`); then projected onto the attitude constraint to
 /// `opts.tolerance` with the solver's quadrature check. `None` when it does not converge, the
-/// work budget `opts.work_budget` runs out, or the bound declares nothing. The excursion of the
-/// result is not guaranteed between the residual points: the caller measures it
-/// ([`path_excursion`]).
+/// work budget `opts.work_budget` runs out, `stage_ratio ≤ 1`, or the bound declares nothing.
+/// The excursion of the result is not guaranteed between the residual points: the caller
+/// measures it ([`path_excursion`]).
 pub fn minimise_excursion(
     robot: &Robot,
     from: &Reconfiguration,
@@ -357,7 +359,8 @@ pub fn minimise_excursion(
     opts: &ReconfigOptions,
 ) -> Option<Reconfiguration> {
     if !bound.is_bounded()
-        || !(stage_ratio > 1.0)
+        || stage_ratio.is_nan()
+        || stage_ratio <= 1.0
         || harmonics < from.harmonics
         || harmonics > MAX_SOLVE_HARMONICS
         || !(level.is_finite() && level > 0.0)
@@ -422,16 +425,7 @@ pub fn minimise_excursion(
         return None;
     }
     let ew: Vec<f64> = w.iter().map(|v| v / e0).collect();
-    // The energy as (value, ½∇, ½∇²).
-    let cost = |a: &[f64]| {
-        let mut c = Cost::new(m);
-        for i in 0..m {
-            c.value += ew[i] * a[i] * a[i];
-            c.rhs[i] = ew[i] * a[i];
-            c.mat[i * m + i] = ew[i];
-        }
-        c
-    };
+    let energy = |a: &[f64]| a.iter().zip(&ew).map(|(x, w)| w * x * x).sum::<f64>();
     // Back onto `g = wanted` by the solver's own projection (minimum-energy corrections) on
     // the solver's rule: a few Newton steps from a nearby point.
     let rule = solve_intervals(harmonics);
@@ -455,9 +449,8 @@ pub fn minimise_excursion(
     // finds first; the last stage raises the penalty weight.
     let r0 = {
         let (_, _, res, _) = residuals(robot, start, delta, &a, harmonics, points, &origin, weight);
-        (0..points).fold(0.0f64, |m, j| {
-            m.max(res[3 * j].abs()).max(res[3 * j + 1].hypot(res[3 * j + 2]))
-        })
+        (0..points)
+            .fold(0.0f64, |m, j| m.max(res[3 * j].abs()).max(res[3 * j + 1].hypot(res[3 * j + 2])))
     };
     let stages = if r0 > level {
         ((r0 / level).ln() / stage_ratio.ln()).ceil().max(1.0) as usize
@@ -471,8 +464,7 @@ pub fn minimise_excursion(
     });
     for (mu, stage) in schedule {
         let (_, mut grad, mut h) = hinge(&a, mu, stage)?;
-        let mut c = cost(&a);
-        let mut phi = h.sum + c.value;
+        let mut phi = h.sum + energy(&a);
         let mut damping = 1e-3;
         for _ in 0..MAX_GN_ITERATIONS {
             if !phi.is_finite() {
@@ -488,32 +480,30 @@ pub fn minimise_excursion(
                 let mut rhs = nalgebra::DVector::<f64>::zeros(m + 1);
                 for i in 0..m {
                     for k in 0..m {
-                        kkt[(i, k)] = h.mat[i * m + k] + c.mat[i * m + k];
+                        kkt[(i, k)] = h.mat[i * m + k];
                     }
-                    kkt[(i, i)] *= 1.0 + damping;
+                    kkt[(i, i)] = (kkt[(i, i)] + ew[i]) * (1.0 + damping);
                     kkt[(i, m)] = grad[i];
                     kkt[(m, i)] = grad[i];
-                    rhs[i] = -(h.rhs[i] + c.rhs[i]);
+                    rhs[i] = -(h.rhs[i] + ew[i] * a[i]);
                 }
                 let Some(step) = kkt.lu().solve(&rhs) else { break };
                 let trial: Vec<f64> = (0..m).map(|i| a[i] + step[i]).collect();
                 if let Some(trial) = restore(trial) {
                     let e = hinge(&trial, mu, stage)?;
-                    let ct = cost(&trial);
-                    let pt = e.2.sum + ct.value;
+                    let pt = e.2.sum + energy(&trial);
                     if pt < phi {
-                        accepted = Some((trial, e, ct, pt));
+                        accepted = Some((trial, e, pt));
                         damping = (damping / 3.0).max(1e-9);
                         break;
                     }
                 }
                 damping *= 4.0;
             }
-            let Some((trial, e, ct, pt)) = accepted else { break };
+            let Some((trial, e, pt)) = accepted else { break };
             let gain = phi - pt;
             a = trial;
             (grad, h) = (e.1, e.2);
-            c = ct;
             phi = pt;
             if gain <= 1e-7 * phi {
                 break;
@@ -574,11 +564,7 @@ pub struct BoundedOptions {
 impl BoundedOptions {
     /// `bound` with the default budgets.
     pub fn new(bound: ExcursionBound) -> BoundedOptions {
-        BoundedOptions {
-            bound,
-            max_pieces: MAX_PIECES,
-            max_solves: MAX_PIECE_SOLVES,
-        }
+        BoundedOptions { bound, max_pieces: MAX_PIECES, max_solves: MAX_PIECE_SOLVES }
     }
 }
 
@@ -675,7 +661,8 @@ fn fiber_points(robot: &Robot, start: &State, target: &State, n: usize) -> Optio
 ///
 /// First the unbounded reconfiguration ([`plan_reconfiguration`]): when its path is within
 /// the bound it is the answer (one piece, unchanged). Otherwise chains of `n = 1, 2, …,
-/// max_pieces` pieces through evenly spaced configurations of the fiber ([`fiber_points`]):
+/// max_pieces` pieces through evenly spaced configurations of the fiber (base attitudes evenly
+/// spaced, joints by the virtual-manipulator IK on the start's elbow branch):
 /// the base-attitude change of a small loop is second order in its size while the excursion is
 /// first order, so more pieces allow smaller loops. Each piece is solved unbounded, then, when
 /// its path leaves the bound, by [`minimise_excursion`] with [`EXCURSION_HARMONICS`] sines at
@@ -842,8 +829,8 @@ mod tests {
     #[test]
     fn path_excursion_bounds_a_brute_force_maximum() {
         let (robot, start, target) = paper_case();
-        let rec = plan_reconfiguration(&robot, &start, &target, &ReconfigOptions::default())
-            .unwrap();
+        let rec =
+            plan_reconfiguration(&robot, &start, &target, &ReconfigOptions::default()).unwrap();
         let origin = robot.pose(&start);
         let table = rec.attitude_table(&robot);
         let mut q = vec![0.0; 3];
