@@ -335,6 +335,7 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
             "max_joint_rate_deg_s": r.max_joint_rate.to_degrees(),
             "harmonics": r.harmonics,
             "target_rank": r.target_rank,
+            "pieces": r.pieces,
             "start": crate::output::state_json(&r.start),
             "end": crate::output::state_json(&r.end),
         })).collect::<Vec<_>>(),
