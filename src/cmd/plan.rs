@@ -35,8 +35,9 @@ pub enum IntegratorName {
 
 #[derive(Debug, Args)]
 pub struct PlanArgs {
-    /// Scenario file (TOML, see examples/paper.toml) or a built-in name [default: paper]
-    #[arg(long, value_name = "FILE|paper")]
+    /// Scenario file (TOML, see examples/paper.toml) or a built-in name (paper,
+    /// paper-smooth) [default: paper]
+    #[arg(long, value_name = "FILE|paper|paper-smooth")]
     pub scenario: Option<String>,
     /// Singularity handling; overrides the scenario's method (the scenario's parameters are
     /// kept when it names the same method, else the paper's values are used)
@@ -358,6 +359,7 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
             "max_joint_rate_deg_s": r.max_joint_rate.to_degrees(),
             "harmonics": r.harmonics,
             "target_rank": r.target_rank,
+            "pieces": r.pieces,
             "start": crate::output::state_json(&r.start),
             "end": crate::output::state_json(&r.end),
         })).collect::<Vec<_>>(),

@@ -29,6 +29,12 @@ use crate::quadrature::{ChebIntegral, for_each_node};
 use crate::timelaw::{Boundary, Bounds, POINTWISE_MARGIN, Problem, TimeLaw, sampled_bound};
 use std::f64::consts::PI;
 
+pub mod excursion;
+pub use excursion::{
+    BoundedOptions, BoundedReconfiguration, Excursion, ExcursionBound, Unmet, minimise_excursion,
+    path_excursion, plan_bounded,
+};
+
 /// How the geometric path is mapped to time under the joint-rate limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TimeScaling {
@@ -1222,6 +1228,41 @@ fn constraint_hessian(
     (&hess + hess.transpose()) * 0.5
 }
 
+impl Reconfiguration {
+    /// Sets the time law of the solved path ([`TimeScaling`]): the rate-optimal time table
+    /// and duration, or the uniform duration `max_s max_i |θ'_i| / ω_max`.
+    fn apply_time_scaling(&mut self) {
+        match self.scaling {
+            TimeScaling::RateOptimal => {
+                let (pieces, duration) = self.build_time_pieces();
+                self.time_pieces = pieces;
+                self.duration = duration;
+            }
+            TimeScaling::Uniform => {
+                // Dense scan, then golden-section refinement of the fastest cell.
+                let m = 4096;
+                let (mut best, mut at) = (0.0, 0usize);
+                for j in 0..=m {
+                    let v = self.speed(j as f64 / m as f64);
+                    if v > best {
+                        best = v;
+                        at = j;
+                    }
+                }
+                let (mut lo, mut hi) =
+                    ((at.max(1) - 1) as f64 / m as f64, ((at + 1).min(m)) as f64 / m as f64);
+                let g = 0.5 * (5f64.sqrt() - 1.0);
+                for _ in 0..80 {
+                    let (x1, x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+                    if self.speed(x1) > self.speed(x2) { hi = x2 } else { lo = x1 }
+                }
+                best = best.max(self.speed(0.5 * (lo + hi)));
+                self.duration = best / self.max_joint_rate;
+            }
+        }
+    }
+}
+
 /// Plans the reconfiguration from `start` to `target` (Basis Algorithm, see module docs).
 ///
 /// Errors: dimension or finiteness problems, fewer than two joints (a single joint has no
@@ -1283,34 +1324,7 @@ pub fn plan_reconfiguration(
         attitude_error: r.abs(),
         iterations,
     };
-    match opts.time_scaling {
-        TimeScaling::RateOptimal => {
-            let (pieces, duration) = plan.build_time_pieces();
-            plan.time_pieces = pieces;
-            plan.duration = duration;
-        }
-        TimeScaling::Uniform => {
-            // Dense scan, then golden-section refinement of the fastest cell.
-            let m = 4096;
-            let (mut best, mut at) = (0.0, 0usize);
-            for j in 0..=m {
-                let v = plan.speed(j as f64 / m as f64);
-                if v > best {
-                    best = v;
-                    at = j;
-                }
-            }
-            let (mut lo, mut hi) =
-                ((at.max(1) - 1) as f64 / m as f64, ((at + 1).min(m)) as f64 / m as f64);
-            let g = 0.5 * (5f64.sqrt() - 1.0);
-            for _ in 0..80 {
-                let (x1, x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
-                if plan.speed(x1) > plan.speed(x2) { hi = x2 } else { lo = x1 }
-            }
-            best = best.max(plan.speed(0.5 * (lo + hi)));
-            plan.duration = best / opts.max_joint_rate;
-        }
-    }
+    plan.apply_time_scaling();
     Ok(plan)
 }
 

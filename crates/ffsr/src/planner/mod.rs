@@ -21,6 +21,7 @@ mod limits;
 mod qsm;
 mod smooth;
 mod stop;
+pub mod tradeoff;
 mod violations;
 
 pub use dls::damping_factors;
@@ -414,6 +415,10 @@ pub struct ReconfigReport {
     /// With joint ranges the list is the range-filtered fiber targets (0 = the max-κ
     /// configuration only when it lies inside the ranges).
     pub target_rank: usize,
+    /// Pieces of the reconfiguration: 1, or more when an excursion bound split it into a
+    /// chain of smaller loops through configurations of the same pose
+    /// ([`crate::reconfigure::plan_bounded`]).
+    pub pieces: usize,
 }
 
 /// The result of a planning run.
@@ -531,6 +536,15 @@ impl Scenario {
             method: Method::paper(method)?,
             options: PlanOptions::default(),
         })
+    }
+
+    /// The paper's study made flyable (issue 9): [`Scenario::paper`] with C¹ motion under
+    /// `|θ̈_i| ≤ 100 °/s²` and every reconfiguration keeping the end-effector within 1 m and
+    /// 10° of its trigger pose ([`Limits::paper_smooth`]).
+    pub fn paper_smooth(method: &str) -> Option<Scenario> {
+        let mut s = Scenario::paper(method)?;
+        s.options.limits = Limits::paper_smooth();
+        Some(s)
     }
 
     /// Checks everything [`Scenario::run`] rejects as bad input before it starts (ranges, the

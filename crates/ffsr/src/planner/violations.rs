@@ -160,24 +160,13 @@ impl fmt::Display for LimitViolation {
     }
 }
 
-/// How far the end-effector is from its trigger pose: `|r_e − r_d|` (m) and `|φ_e − φ_d|` (rad).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Excursion {
-    pub position: f64,
-    pub attitude: f64,
-}
+pub use crate::reconfigure::Excursion;
 
 impl Excursion {
     /// The excursion of one record: its `pose − desired` (during a reconfiguration `desired`
     /// is the trigger pose, held while the path is paused).
     pub fn of(r: &Record) -> Excursion {
         Excursion { position: r.error[1].hypot(r.error[2]), attitude: r.error[0].abs() }
-    }
-    fn max(self, o: Excursion) -> Excursion {
-        Excursion {
-            position: self.position.max(o.position),
-            attitude: self.attitude.max(o.attitude),
-        }
     }
 }
 
@@ -487,6 +476,7 @@ mod tests {
             end: s,
             harmonics: 1,
             target_rank: 0,
+            pieces: 1,
         }
     }
 
