@@ -150,11 +150,13 @@ fn run_error(e: Error) -> PyErr {
         Error::InvalidParameter { .. }
         | Error::DimensionMismatch { .. }
         | Error::NotFinite { .. }
-        | Error::NeedsThreeLinks { .. } => PyValueError::new_err(e.to_string()),
+        | Error::NeedsThreeLinks { .. }
+        | Error::Parse { .. } => PyValueError::new_err(e.to_string()),
         Error::InvalidArgument { .. }
         | Error::Unreachable { .. }
         | Error::Singular { .. }
-        | Error::NoConvergence { .. } => PlanError::new_err(e.to_string()),
+        | Error::NoConvergence { .. }
+        | Error::LeavesJointRange { .. } => PlanError::new_err(e.to_string()),
         // `Error` is non-exhaustive: a kind added later is a planner failure until it is
         // classified here.
         _ => PlanError::new_err(e.to_string()),

@@ -2,7 +2,8 @@
 
 use crate::convert::{finite, floats, lib_error, pose_dict, py_to_toml, str_or_path, value_error};
 use ffsr::State;
-use ffsr_cli::robot_file::{RobotFile, load_robot, parse_robot};
+use ffsr::robot_file::RobotFile;
+use ffsr_cli::robot_file::{load_robot, parse_robot};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -48,7 +49,7 @@ impl Robot {
         let file = RobotFile::deserialize(toml::Value::Table(table)).map_err(|e| {
             PyValueError::new_err(format!("invalid robot: {}", e.to_string().trim_end()))
         })?;
-        let inner = file.into_robot().map_err(value_error)?;
+        let inner = file.into_robot().map_err(lib_error)?;
         Ok(Robot { inner })
     }
 
