@@ -1,6 +1,9 @@
 //! Continuous end-effector path planning by resolved motion rate control (Sec. 2, Eq. 20) with
 //! three ways of handling singularities (Sec. 5): none, damped least squares (Sec. 5.2) and the
-//! quasi-self-motion method (Sec. 5.3.2).
+//! quasi-self-motion method (Sec. 5.3.2); its look-ahead form, which plans the reconfigurations
+//! with the whole path in view ([`Method::Lookahead`], [`feasible_attitudes`]); and the two
+//! strategies the paper's introduction compares against: time scaling of the path
+//! ([`Method::Timescale`]) and RMRC with the fixed-base Jacobian ([`Method::FixedBase`]).
 //!
 //! # The core
 //! The state is `y = (φ0, θ1, θ2, θ3)`. At each evaluation
@@ -17,13 +20,19 @@
 //! in global time while `τ` stands still (docs/paper-notes.md: K2 at t = 16.31 s is τ = 9.13 s).
 
 pub mod dls;
+mod feasible;
 mod limits;
+mod lookahead;
 mod qsm;
 mod smooth;
 mod stop;
 mod violations;
 
 pub use dls::damping_factors;
+pub use feasible::{
+    FEASIBLE_STEP_RANGE_DEG, FeasibleAttitudes, FeasibleInterval, FeasibleOptions, FeasibleSample,
+    MAX_SCREEN_WORK, StartChoice, feasible_attitudes,
+};
 pub use limits::{
     BASE_RATE_LIMIT_RANGE_DEG_S, EXCURSION_DEG_RANGE, EXCURSION_M_RANGE,
     JOINT_ACCEL_LIMIT_RANGE_DEG_S2, JOINT_TORQUE_LIMIT_RANGE_NM, Limits,
@@ -166,24 +175,75 @@ pub enum Method {
         /// sample interval's chord rate `|Δθ|/Δt` within the limit.
         time_scaling: TimeScaling,
     },
+    /// Look-ahead quasi-self-motion: the motion along the given path is fixed by its start, so
+    /// `κ` over the rest of the path is a function of the start on the fiber of `X_d(τ)` (base
+    /// attitude and elbow branch). Before the motion starts the fiber of `X_d(0)` is screened by
+    /// simulated tracking; if the current state's future keeps `κ ≥ κ0 + margin` the path is
+    /// just tracked, otherwise the robot reconfigures at `τ = 0` (a *preparatory*
+    /// reconfiguration, [`Trigger::Preparatory`]) to the cheapest start that clears the whole
+    /// path (least reconfiguration time, then the largest margin). When no start clears it, the
+    /// start that carries the path furthest is taken and every later trigger (the qsm triggers,
+    /// with `κ < κ0` anticipated by one step) screens its own fiber the same way, so each pause
+    /// goes as far as possible (see `planner/lookahead.rs`). The reconfigurations are qsm's
+    /// (same solver, fallbacks, time laws).
+    Lookahead {
+        /// `κ0`.
+        threshold: f64,
+        /// Margin above `κ0` that a start's whole future must keep to count as clearing the
+        /// path without doubt (`min(margin, ½(best − κ0))` when no start keeps the full margin).
+        margin: f64,
+        /// Grid step of the screening over base attitudes (both branches), rad.
+        screen_step: f64,
+        /// Integration step of the screening simulations, s (the plan's step when coarser; the
+        /// plan itself runs at its own step).
+        screen_dt: f64,
+        /// As [`Method::Qsm`].
+        harmonics: Option<usize>,
+        /// Upper bound on the number of reconfigurations, the preparatory one included.
+        max_reconfigurations: usize,
+        /// As [`Method::Qsm`].
+        time_scaling: TimeScaling,
+    },
+    /// Exact tracking with the path clock slowed so that no joint rate exceeds the limit (the
+    /// time-scaling strategy, the paper's refs. 27–28): the tracking law is integrated in path
+    /// time `τ` and traversed by the fastest clock `τ̇ ≤ 1` under the declared limits (as the
+    /// C¹ plans do, `planner/smooth.rs`). Near a singularity `|θ'(τ)| ~ 1/κ`, so the clock
+    /// slows without bound and the added time grows; the plan stops with
+    /// [`Stop::ClockStalled`] where `κ < kappa_floor`.
+    Timescale {
+        /// `κ` below which the clock is taken to have stalled (the singularity).
+        kappa_floor: f64,
+    },
+    /// RMRC with the fixed-base manipulator Jacobian `J_m` in place of `J_g` (the paper's
+    /// ref. 24): `θ̇ = J_m⁻¹ (Ẋ_d + K (X_d − X_e))` with `J_m = ∂X_e/∂θ` at fixed base
+    /// (attitude row `1, 1, 1`; position rows `Σ_{i≥j} l_i (−sin φ_i, cos φ_i)` with the real
+    /// link lengths `l_i`). The base still moves by the momentum constraint, so the end-effector
+    /// leaves the path (tracking error; no guarantee), and `J_m` is singular where
+    /// `det J_m = l1 l2 sin θ2 = 0` (the rates then diverge: [`Stop::Diverged`]).
+    FixedBase,
 }
 
 impl Method {
-    /// The method names accepted by [`Method::paper`]: `none`, `dls`, `qsm`.
-    pub const NAMES: [&'static str; 3] = ["none", "dls", "qsm"];
+    /// The method names accepted by [`Method::paper`].
+    pub const NAMES: [&'static str; 6] = ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase"];
 
-    /// `none`, `dls` or `qsm`.
+    /// `none`, `dls`, `qsm`, `lookahead`, `timescale` or `fixedbase`.
     pub fn name(&self) -> &'static str {
         match self {
             Method::None { .. } => "none",
             Method::Dls { .. } => "dls",
             Method::Qsm { .. } => "qsm",
+            Method::Lookahead { .. } => "lookahead",
+            Method::Timescale { .. } => "timescale",
+            Method::FixedBase => "fixedbase",
         }
     }
 
     /// The method with the paper's parameters (Sec. 6): `none` stops at κ < 1e-3 or
     /// |θ̇| > 1e4 °/s; `dls` κ0 = 0.05, λ²_m = (1e-4, 0.05, 0.08); `qsm` κ0 = 0.05, 1° grid,
-    /// at most 20 reconfigurations.
+    /// at most 20 reconfigurations; `lookahead` κ0 = 0.05, margin 0.02, a 1° screening grid
+    /// integrated at 10 ms, at most 20 reconfigurations; `timescale` stalls at κ < 1e-3;
+    /// `fixedbase` has no parameter.
     pub fn paper(name: &str) -> Option<Method> {
         match name {
             "none" => Some(Method::None { kappa_floor: 1e-3, blowup_rate: 1e4f64.to_radians() }),
@@ -196,16 +256,34 @@ impl Method {
                 rate_trigger: true,
                 time_scaling: TimeScaling::RateOptimal,
             }),
+            "lookahead" => Some(Method::Lookahead {
+                threshold: 0.05,
+                margin: 0.02,
+                screen_step: 1f64.to_radians(),
+                screen_dt: 0.01,
+                harmonics: None,
+                max_reconfigurations: 20,
+                time_scaling: TimeScaling::RateOptimal,
+            }),
+            "timescale" => Some(Method::Timescale { kappa_floor: 1e-3 }),
+            "fixedbase" => Some(Method::FixedBase),
             _ => None,
         }
     }
 
-    /// `κ0` of `dls` and `qsm`.
+    /// `κ0` of `dls`, `qsm` and `lookahead`.
     pub fn threshold(&self) -> Option<f64> {
         match self {
-            Method::None { .. } => None,
-            Method::Dls { threshold, .. } | Method::Qsm { threshold, .. } => Some(*threshold),
+            Method::None { .. } | Method::Timescale { .. } | Method::FixedBase => None,
+            Method::Dls { threshold, .. }
+            | Method::Qsm { threshold, .. }
+            | Method::Lookahead { threshold, .. } => Some(*threshold),
         }
+    }
+
+    /// Whether the method reconfigures (`qsm`, `lookahead`).
+    pub fn reconfigures(&self) -> bool {
+        matches!(self, Method::Qsm { .. } | Method::Lookahead { .. })
     }
 
     fn validate(&self) -> Result<(), Error> {
@@ -278,9 +356,57 @@ impl Method {
                 }
                 Ok(())
             }
+            Method::Lookahead {
+                threshold,
+                margin,
+                screen_step,
+                screen_dt,
+                harmonics,
+                max_reconfigurations,
+                ..
+            } => {
+                positive("threshold", *threshold)?;
+                if !(margin.is_finite() && *margin >= 0.0) {
+                    return bad("margin", format!("must be a finite number >= 0, got {margin}"));
+                }
+                let (s0, s1) = LOOKAHEAD_SCREEN_STEP_RANGE_DEG;
+                let deg = screen_step.to_degrees();
+                if !(deg.is_finite() && deg >= s0 * (1.0 - 1e-9) && deg <= s1 * (1.0 + 1e-9)) {
+                    return bad(
+                        "screen_step",
+                        format!("must be in [{s0}°, {s1}°] (the work budget), got {deg}°"),
+                    );
+                }
+                let (d0, d1) = SCREEN_DT_RANGE_S;
+                if !(screen_dt.is_finite() && *screen_dt >= d0 && *screen_dt <= d1) {
+                    return bad("screen_dt", format!("must be in [{d0}, {d1}] s, got {screen_dt}"));
+                }
+                let max_h = crate::reconfigure::HARMONICS_LIMIT;
+                if let Some(h) = *harmonics
+                    && !(1..=max_h).contains(&h)
+                {
+                    return bad("harmonics", format!("must be in [1, {max_h}], got {h}"));
+                }
+                if !(1..=MAX_RECONFIGURATIONS).contains(max_reconfigurations) {
+                    return bad(
+                        "max_reconfigurations",
+                        format!(
+                            "must be in [1, {MAX_RECONFIGURATIONS}], got {max_reconfigurations}"
+                        ),
+                    );
+                }
+                Ok(())
+            }
+            Method::Timescale { kappa_floor } => positive("kappa_floor", *kappa_floor),
+            Method::FixedBase => Ok(()),
         }
     }
 }
+
+/// Accepted screening grid steps of `lookahead` over base attitudes, °.
+pub const LOOKAHEAD_SCREEN_STEP_RANGE_DEG: (f64, f64) = (0.1, 10.0);
+/// Accepted screening integration steps of `lookahead` and `feasible-attitudes`, s.
+pub const SCREEN_DT_RANGE_S: (f64, f64) = (1e-4, 0.1);
 
 /// What the robot is doing at a record.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -347,14 +473,19 @@ pub enum Trigger {
     /// ([`crate::model::Robot::joint_ranges`]): reconfigure to a configuration of the same
     /// pose inside the ranges.
     JointRange,
+    /// `lookahead`: the reconfiguration before the motion starts (`τ = 0`), to a start whose
+    /// future along the path is clear (or goes furthest).
+    Preparatory,
 }
 
 impl Trigger {
+    /// `kappa`, `joint_rate`, `joint_range` or `preparatory`.
     pub fn name(self) -> &'static str {
         match self {
             Trigger::Kappa => "kappa",
             Trigger::Rate => "joint_rate",
             Trigger::JointRange => "joint_range",
+            Trigger::Preparatory => "preparatory",
         }
     }
 }
@@ -471,6 +602,15 @@ impl Plan {
     pub fn reconfiguration_time(&self) -> f64 {
         self.reconfigurations.iter().map(|r| r.duration).sum()
     }
+    /// Number of pauses: reconfigurations during tracking (path time `τ > 0`); a
+    /// reconfiguration at `τ = 0` prepares the motion and interrupts nothing.
+    pub fn pauses(&self) -> usize {
+        self.reconfigurations.iter().filter(|r| r.tau > 0.0).count()
+    }
+    /// The reconfiguration at `τ = 0` (before the motion starts), if any.
+    pub fn preparatory(&self) -> Option<&ReconfigReport> {
+        self.reconfigurations.first().filter(|r| r.tau == 0.0)
+    }
 }
 
 /// A complete planning problem: robot, initial state, desired path, method and settings.
@@ -557,6 +697,8 @@ struct Core<'a> {
     gain: f64,
     /// `Some((κ0, λ²_m))` for DLS.
     damping: Option<(f64, [f64; 3])>,
+    /// `Some(l)` (the real link lengths, m) for [`Method::FixedBase`]: the rates solve `J_m`.
+    fixed_base: Option<[f64; 3]>,
 }
 
 impl Core<'_> {
@@ -605,10 +747,16 @@ impl Core<'_> {
             vd[2] + k * (xd.y - pose.y),
         ];
         let (det, rates, damping) = match self.damping {
-            None => {
-                let (det, r) = dls::solve3(&kin.j, v);
-                (det, r, [0.0; 3])
-            }
+            None => match self.fixed_base {
+                None => {
+                    let (det, r) = dls::solve3(&kin.j, v);
+                    (det, r, [0.0; 3])
+                }
+                Some(lengths) => {
+                    let (_, r) = dls::solve3(&fixed_base_jacobian(&kin.trig, lengths), v);
+                    (dls::det3(&kin.j), r, [0.0; 3])
+                }
+            },
             Some((k0, max)) => {
                 let det = dls::det3(&kin.j);
                 let d = dls::damping_factors(det.abs(), k0, max);
@@ -662,6 +810,21 @@ impl Core<'_> {
             }
         }
     }
+}
+
+/// The fixed-base manipulator Jacobian `J_m = ∂X_e/∂θ` (base attitude and position held
+/// fixed) of a three-link arm with real link lengths `l`, rows `φ_e, x, y`: column `j` is
+/// `(1, −Σ_{i≥j} l_i sin φ_i, Σ_{i≥j} l_i cos φ_i)` with the absolute link angles `φ_i` of
+/// `trig`. `det J_m = l1 l2 sin θ2`.
+fn fixed_base_jacobian(trig: &Trig3, l: [f64; 3]) -> [[f64; 3]; 3] {
+    let (c, s) = (&trig.c, &trig.s);
+    let px3 = -(l[2] * s[3]);
+    let py3 = l[2] * c[3];
+    let px2 = px3 - l[1] * s[2];
+    let py2 = py3 + l[1] * c[2];
+    let px1 = px2 - l[0] * s[1];
+    let py1 = py2 + l[0] * c[1];
+    [[1.0, 1.0, 1.0], [px1, px2, px3], [py1, py2, py3]]
 }
 
 fn record(t: f64, tau: f64, phase: Phase, y: &[f64; 4], e: &Eval, desired: Pose) -> Record {
@@ -719,6 +882,23 @@ fn validate(
             ),
         );
     }
+    if let Method::Lookahead { screen_step, screen_dt, .. } = method {
+        // The screening's work: grid samples (both branches) times integration steps.
+        let samples = 2.0 * (std::f64::consts::TAU / screen_step).ceil() + 2.0;
+        let work = samples * (path.duration() / screen_dt.max(step)).ceil();
+        if work > MAX_SCREEN_WORK {
+            return bad(
+                "method.screen_dt",
+                format!(
+                    "with screen_step {}° over the {} s path gives {work:.3e} screening steps \
+                     per fiber; at most {MAX_SCREEN_WORK:e} (the work budget): use a coarser \
+                     screen_step or screen_dt",
+                    screen_step.to_degrees(),
+                    path.duration()
+                ),
+            );
+        }
+    }
     // The first sample whose desired pose is outside the workspace: tracking stops before it.
     for k in 0..=n {
         let tau = if k == n { path.duration() } else { k as f64 * step };
@@ -753,6 +933,13 @@ pub fn plan(
             Method::Dls { threshold, max_damping } => Some((*threshold, *max_damping)),
             _ => None,
         },
+        fixed_base: match method {
+            Method::FixedBase => {
+                let l = robot.links();
+                Some([l[0].length, l[1].length, l[2].length])
+            }
+            _ => None,
+        },
     };
     let h = options.step;
     let duration = path.duration();
@@ -779,7 +966,7 @@ pub fn plan(
     }
 
     let det_start = e.det;
-    let extra = if matches!(method, Method::Qsm { .. }) { n } else { 0 };
+    let extra = if method.reconfigures() { n } else { 0 };
     let mut records = Vec::with_capacity(n + 1 + extra);
     records.push(record(0.0, 0.0, Phase::Track, &y, &e, path.pose(0.0)));
     let mut plan = Plan {
@@ -798,7 +985,26 @@ pub fn plan(
         plan.records = records;
         return Ok(plan);
     }
-    if options.limits.smooth() {
+    let workspace_end = unreachable_from.map(tau_at);
+    if let Method::Lookahead { .. } = method {
+        // Plan the start with the whole path in view: reconfigure before the motion if the
+        // current state's future is not clear (lookahead.rs).
+        match lookahead::prepare(&core, method, options, workspace_end, &mut records) {
+            Ok(None) => {}
+            Ok(Some(report)) => {
+                let last = records.last().expect("reconfiguration records");
+                y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
+                e = core.eval(&y, 0.0);
+                plan.reconfigurations.push(report);
+            }
+            Err(stop) => {
+                plan.stop = Some(stop);
+                plan.records = records;
+                return Ok(plan);
+            }
+        }
+    }
+    if options.limits.smooth() || matches!(method, Method::Timescale { .. }) {
         // C¹ motion: the same tracking law on a slowed path clock (smooth.rs).
         smooth::run(
             &core,
@@ -815,11 +1021,18 @@ pub fn plan(
         return Ok(plan);
     }
     // Global time = path time + time spent reconfiguring.
-    let mut t_offset = 0.0;
+    let mut t_offset = plan.preparatory().map_or(0.0, |r| r.duration);
     let mut k = 0;
     // QSM triggers: κ < κ0 at the current state (the paper's rule), or, with `rate_trigger`, a
     // step that would end above the joint-rate limit (`pending`).
-    let rate_trigger = matches!(method, Method::Qsm { rate_trigger: true, .. });
+    let rate_trigger =
+        matches!(method, Method::Qsm { rate_trigger: true, .. } | Method::Lookahead { .. });
+    // `lookahead` anticipates the κ trigger by one step (it knows the path ahead): every
+    // tracking record keeps `κ ≥ κ0`.
+    let anticipate = match method {
+        Method::Lookahead { threshold, .. } => Some(*threshold),
+        _ => None,
+    };
     let mut pending: Option<Trigger> = None;
     loop {
         let tau = tau_at(k);
@@ -844,7 +1057,7 @@ pub fn plan(
                     break;
                 }
             }
-            Method::Qsm { threshold, .. } => {
+            Method::Qsm { threshold, .. } | Method::Lookahead { threshold, .. } => {
                 let trigger = if e.kappa < *threshold { Some(Trigger::Kappa) } else { pending };
                 if let Some(trigger) = trigger {
                     if plan.reconfigurations.len() >= qsm::max_count(method) {
@@ -856,10 +1069,11 @@ pub fn plan(
                         });
                         break;
                     }
-                    let report = match qsm::reconfigure(
-                        robot,
+                    let report = match reconfigure_at(
+                        &core,
                         method,
                         options,
+                        workspace_end,
                         &mut records,
                         t,
                         tau,
@@ -928,12 +1142,21 @@ pub fn plan(
             // The step would leave a joint range: `qsm` reconfigures here (a configuration of
             // the same pose inside the ranges), unless it just did; the others stop.
             let just_reconfigured = records.last().map(|r| r.phase) == Some(Phase::Reconfigure);
-            if !matches!(method, Method::Qsm { .. }) || just_reconfigured {
+            if !method.reconfigures() || just_reconfigured {
                 plan.stop =
                     Some(Stop::JointRange { t, tau, joint, angle, min: range.min, max: range.max });
                 break;
             }
             pending = Some(Trigger::JointRange);
+            continue;
+        }
+        if let Some(k0) = anticipate
+            && e_next.kappa < k0
+            && records.last().map(|r| r.phase) != Some(Phase::Reconfigure)
+        {
+            // (Right after a reconfiguration the step is taken: the trigger then comes at the
+            // next record, as in qsm, so the loop cannot stall.)
+            pending = Some(Trigger::Kappa);
             continue;
         }
         if rate_trigger && e_next.max_rate() > options.max_joint_rate {
@@ -959,6 +1182,27 @@ pub fn plan(
     }
     plan.records = records;
     Ok(plan)
+}
+
+/// The reconfiguration of a trigger of a reconfiguring method: qsm's max-κ target
+/// ([`qsm::reconfigure`]) or lookahead's screened one ([`lookahead::reconfigure`]).
+#[allow(clippy::too_many_arguments)]
+fn reconfigure_at(
+    core: &Core,
+    method: &Method,
+    options: &PlanOptions,
+    workspace_end: Option<f64>,
+    records: &mut Vec<Record>,
+    t: f64,
+    tau: f64,
+    trigger: Trigger,
+) -> Result<ReconfigReport, Stop> {
+    match method {
+        Method::Lookahead { .. } => {
+            lookahead::reconfigure(core, method, options, workspace_end, records, t, tau, trigger)
+        }
+        _ => qsm::reconfigure(core.robot, method, options, records, t, tau, trigger),
+    }
 }
 
 #[cfg(test)]

@@ -27,36 +27,19 @@ pub const LOOP_CLOSURE_TOLERANCE: f64 = 1e-9;
 
 pub(super) fn max_count(method: &Method) -> usize {
     match method {
-        Method::Qsm { max_reconfigurations, .. } => *max_reconfigurations,
+        Method::Qsm { max_reconfigurations, .. }
+        | Method::Lookahead { max_reconfigurations, .. } => *max_reconfigurations,
         _ => 0,
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-/// Runs one reconfiguration from the state of the last record (the trigger, global time `t`,
-/// path time `tau`): relabels that record as the reconfiguration's first sample and appends
-/// the others, the last one exactly at the reached state.
-pub(super) fn reconfigure(
-    robot: &Robot,
-    method: &Method,
+/// The reconfiguration solver's options of a plan: the joint-rate limit, the method's time
+/// scaling and (when given) its fixed basis size.
+pub(super) fn reconfig_options(
     options: &PlanOptions,
-    records: &mut Vec<Record>,
-    t: f64,
-    tau: f64,
-    trigger: Trigger,
-) -> Result<ReconfigReport, Stop> {
-    let Method::Qsm { threshold, grid_step, harmonics, time_scaling, .. } = *method else {
-        unreachable!("reconfigure is only called for qsm");
-    };
-    let at = *records.last().expect("the trigger record");
-    let start = at.state();
-    let before = at.pose;
-    let mk = MaxKappaOptions { grid_step, ..MaxKappaOptions::default() };
-    let solver = |cause: Error| Stop::Solver { t, tau, cause };
-    let best = best_attitude(robot, &before, Some(&start), &mk).map_err(solver)?;
-    if best.kappa <= threshold {
-        return Err(Stop::NoEscape { t, tau, best_kappa: best.kappa, threshold });
-    }
+    harmonics: Option<usize>,
+    time_scaling: crate::reconfigure::TimeScaling,
+) -> ReconfigOptions {
     let mut ro = ReconfigOptions {
         max_joint_rate: options.max_joint_rate,
         time_scaling,
@@ -67,6 +50,43 @@ pub(super) fn reconfigure(
         ro.harmonics = h;
         ro.grow_harmonics = false;
     }
+    ro
+}
+
+#[allow(clippy::too_many_arguments)]
+/// Runs one reconfiguration from the state of the last record (the trigger, global time `t`,
+/// path time `tau`) to the max-κ configuration of its pose or a fallback of its fiber
+/// ([`reach`]): relabels that record as the reconfiguration's first sample and appends
+/// the others, the last one exactly at the reached state.
+pub(super) fn reconfigure(
+    robot: &Robot,
+    method: &Method,
+    options: &PlanOptions,
+    records: &mut Vec<Record>,
+    t: f64,
+    tau: f64,
+    trigger: Trigger,
+) -> Result<ReconfigReport, Stop> {
+    let (threshold, grid_step, harmonics, time_scaling) = match *method {
+        Method::Qsm { threshold, grid_step, harmonics, time_scaling, .. } => {
+            (threshold, grid_step, harmonics, time_scaling)
+        }
+        // lookahead's fallback when no screened target carries the path further.
+        Method::Lookahead { threshold, harmonics, time_scaling, .. } => {
+            (threshold, MaxKappaOptions::default().grid_step, harmonics, time_scaling)
+        }
+        _ => unreachable!("reconfigure is only called for qsm and lookahead"),
+    };
+    let at = *records.last().expect("the trigger record");
+    let start = at.state();
+    let before = at.pose;
+    let mk = MaxKappaOptions { grid_step, ..MaxKappaOptions::default() };
+    let solver = |cause: Error| Stop::Solver { t, tau, cause };
+    let best = best_attitude(robot, &before, Some(&start), &mk).map_err(solver)?;
+    if best.kappa <= threshold {
+        return Err(Stop::NoEscape { t, tau, best_kappa: best.kappa, threshold });
+    }
+    let ro = reconfig_options(options, harmonics, time_scaling);
     // The max-κ configuration first (the paper's choice); when it cannot be reached, other
     // configurations of the same pose with κ well above κ0, nearest first.
     let min_kappa = threshold + TARGET_MARGIN * (best.kappa - threshold);
@@ -88,6 +108,28 @@ pub(super) fn reconfigure(
             )
             .collect()
     };
+    let targets: Vec<State> = targets.into_iter().map(|o| o.state).collect();
+    reach(robot, options, &ro, records, t, tau, trigger, &targets)
+}
+
+/// Reconfigures from the state of the last record (the trigger, global time `t`, path time
+/// `tau`) to the first of `targets` (configurations of the trigger's end-effector pose,
+/// unwrapped towards it, in order of preference) that can be reached: relabels that record as
+/// the reconfiguration's first sample and appends the others, the last one exactly at the
+/// reached state. The report's `target_rank` is the index of the reached target.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn reach(
+    robot: &Robot,
+    options: &PlanOptions,
+    ro: &ReconfigOptions,
+    records: &mut Vec<Record>,
+    t: f64,
+    tau: f64,
+    trigger: Trigger,
+    targets: &[State],
+) -> Result<ReconfigReport, Stop> {
+    let at = *records.last().expect("the trigger record");
+    let solver = |cause: Error| Stop::Solver { t, tau, cause };
     let mut failure = None;
     // Whether some target failed for another reason than a path leaving a joint range.
     let mut solver_failed = false;
@@ -96,11 +138,11 @@ pub(super) fn reconfigure(
     // target must not spend seconds before an easy fallback is tried), then each again with
     // the whole budget — so whatever one full attempt per target finds is still found.
     for budget in [ro.work_budget / QUICK_PASS_SHARE, ro.work_budget] {
-        let ro = ReconfigOptions { work_budget: budget, ..ro };
+        let ro = ReconfigOptions { work_budget: budget, ..*ro };
         // The stop is classified by the full-budget pass alone.
         solver_failed = false;
         for (i, target) in targets.iter().enumerate() {
-            match attempt(robot, options, records, t, tau, &at, &target.state, &ro) {
+            match attempt(robot, options, records, t, tau, &at, target, &ro) {
                 Ok((rec, duration, closure)) => {
                     return Ok(report(records, t, tau, trigger, &at, rec, duration, closure, i));
                 }
@@ -113,7 +155,7 @@ pub(super) fn reconfigure(
             }
         }
     }
-    let cause = failure.expect("at least the max-κ target was tried");
+    let cause = failure.expect("at least one target was tried");
     if solver_failed {
         Err(solver(cause))
     } else {
@@ -257,6 +299,21 @@ fn attempt(
         }));
     }
     Ok((rec, duration, closure))
+}
+
+/// The duration of a reconfiguration from `start` to `target` under the plan's limits (the
+/// solved path on its time law, as [`attempt`] would run it), without sampling it: the cost of
+/// a candidate target.
+pub(super) fn duration(
+    robot: &Robot,
+    options: &PlanOptions,
+    ro: &ReconfigOptions,
+    start: &State,
+    target: &State,
+) -> Result<f64, Error> {
+    let rec = plan_reconfiguration(robot, start, target, ro)?;
+    let law = time_law(robot, options, &rec)?;
+    Ok(law.as_ref().map_or(rec.duration(), TimeLaw::duration))
 }
 
 /// The phase-plane time law of a reconfiguration under the plan's declared limits, if any

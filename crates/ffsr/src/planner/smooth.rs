@@ -28,7 +28,7 @@
 
 use super::{
     Core, Eval, MAX_RECORDS, MAX_STEP_CHANGE, Method, Phase, Plan, PlanOptions, Record, Stop,
-    Trigger, dls, qsm, step_count,
+    Trigger, dls, qsm, reconfigure_at, step_count,
 };
 use crate::error::Error;
 use crate::model::Robot;
@@ -90,7 +90,11 @@ fn at_rest(e: &Eval) -> bool {
 }
 
 /// The C¹ counterpart of the loop of [`super::plan`]: same tracking law, grid and stops; the
-/// plan's records are rebuilt (`records` holds the initial record on entry).
+/// plan's records are rebuilt (`records` holds the initial record on entry, or the records of
+/// a preparatory reconfiguration of `lookahead`, which the tracking then resumes from at rest).
+///
+/// Also the loop of [`Method::Timescale`] without acceleration or torque limits: the clock then
+/// keeps only the rate limits (and `τ̇ ≤ 1`), and the plan's ends are free (no rest).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn run(
     core: &Core,
@@ -108,12 +112,25 @@ pub(super) fn run(
     let n = step_count(duration, h);
     let tau_at = |k: usize| if k >= n { duration } else { k as f64 * h };
     let det_start = e.det;
-    let first = records[0];
-    records.clear();
+    let first = *records.last().expect("the initial record");
+    // After a preparatory reconfiguration its records stay and tracking resumes from them.
+    let prepared = records.len() > 1;
+    if !prepared {
+        records.clear();
+    }
     let y0 = [first.base_attitude, first.joints[0], first.joints[1], first.joints[2]];
     let mut seg = vec![Sample { tau: 0.0, y: y0, e }];
-    // The start is at rest unless the rates are zero there anyway.
-    let mut start = if at_rest(&e) { Boundary::Free } else { Boundary::Rest };
+    // Rate steps are allowed at the ends unless the motion is C¹ (timescale without
+    // acceleration or torque limits).
+    let free_ends = !options.limits.smooth();
+    // The start is at rest unless the rates are zero there anyway (or free).
+    let mut start = if prepared {
+        Boundary::Rest
+    } else if at_rest(&e) || free_ends {
+        Boundary::Free
+    } else {
+        Boundary::Rest
+    };
     let mut k = 0;
     let flush = |seg: &[Sample], start: Boundary, end: Boundary, records: &mut Vec<Record>| {
         traverse(core, robot, path, options, seg, start, end, records)
@@ -141,13 +158,32 @@ pub(super) fn run(
                 });
             }
         }
+        if let Method::Timescale { kappa_floor } = method {
+            let crossed = e.det * det_start < 0.0;
+            if e.kappa < *kappa_floor || !e.finite() || crossed {
+                // The clock would have to stop: the singularity.
+                if let Err(s) = flush(&seg, start, Boundary::Rest, records) {
+                    break Some(s);
+                }
+                let at = records.last().expect("the segment's records");
+                break Some(Stop::ClockStalled {
+                    t: at.t,
+                    tau: cur.tau,
+                    kappa: e.kappa,
+                    kappa_floor: *kappa_floor,
+                    clock_rate: (options.max_joint_rate / e.max_rate()).min(1.0),
+                    crossed,
+                });
+            }
+        }
         if !e.finite() {
             let r = flush(&seg, start, Boundary::Rest, records).err();
             let t = records.last().map_or(0.0, |r| r.t);
             break r.or(Some(Stop::Diverged { t, max_rate: e.max_rate() }));
         }
         if k >= n {
-            let end = if at_rest(&e) { Boundary::Free } else { Boundary::Rest };
+            let end =
+                if at_rest(&e) || free_ends { Boundary::Free } else { Boundary::Rest };
             match flush(&seg, start, end, records) {
                 Ok(()) => {
                     plan.completed = true;
@@ -195,7 +231,7 @@ pub(super) fn run(
                 max_change: MAX_STEP_CHANGE,
             }));
         }
-        if let Method::Qsm { threshold, .. } = method
+        if let Method::Qsm { threshold, .. } | Method::Lookahead { threshold, .. } = method
             && e_next.kappa < *threshold
         {
             // Anticipated trigger: come to rest at the current sample (κ ≥ κ0) and reconfigure.
@@ -211,10 +247,12 @@ pub(super) fn run(
                     count: plan.reconfigurations.len(),
                 });
             }
-            let report = match qsm::reconfigure(
-                robot,
+            let workspace_end = unreachable_from.map(tau_at);
+            let report = match reconfigure_at(
+                core,
                 method,
                 options,
+                workspace_end,
                 records,
                 at.t,
                 cur.tau,

@@ -77,6 +77,12 @@ pub enum Stop {
     },
     /// Joint rates grew without bound or became non-finite (the integration diverged).
     Diverged { t: f64, max_rate: f64 },
+    /// `timescale`: at path time `tau` the tracking needs `κ` below `kappa_floor` (or `det J_g`
+    /// changed sign over a step: the path crosses the singular surface), where the joint rates
+    /// of the path grow like `1/κ` and the clock that keeps them at the limit tends to zero
+    /// (`clock_rate`, the largest `τ̇` the joint-rate limit allows there): the time scaling
+    /// cannot pass the singularity.
+    ClockStalled { t: f64, tau: f64, kappa: f64, kappa_floor: f64, clock_rate: f64, crossed: bool },
     /// One integrator step would move a joint or the base by more than `max_change` (rad):
     /// the fixed step no longer resolves the motion (diverging explicit integration).
     Unresolved { t: f64, tau_next: f64, change: f64, max_change: f64 },
@@ -109,9 +115,10 @@ impl Stop {
     /// The class of this stop.
     pub fn class(&self) -> StopClass {
         match self {
-            Stop::Singular { .. } | Stop::Diverged { .. } | Stop::Unresolved { .. } => {
-                StopClass::Singular
-            }
+            Stop::Singular { .. }
+            | Stop::Diverged { .. }
+            | Stop::Unresolved { .. }
+            | Stop::ClockStalled { .. } => StopClass::Singular,
             Stop::NoEscape { .. } => StopClass::NoEscape,
             Stop::Workspace { .. } => StopClass::Workspace,
             Stop::JointRateLimit { .. }
@@ -146,6 +153,14 @@ impl fmt::Display for Stop {
                 f,
                 "diverged at t = {t:.3} s: the joint rates grew without bound (largest {:.4e} °/s)",
                 deg(*max_rate)
+            ),
+            Stop::ClockStalled { t, tau, kappa, kappa_floor, clock_rate, crossed } => write!(
+                f,
+                "the path clock stalled at t = {t:.3} s (τ = {tau:.4} s): κ = {kappa:.3e}{} \
+                 (floor {kappa_floor:e}); keeping the joint-rate limit would need τ̇ ≤ {:.3e}, \
+                 so time scaling cannot pass this singularity",
+                if *crossed { " and det J_g changed sign" } else { "" },
+                clock_rate
             ),
             Stop::Unresolved { t, tau_next, change, max_change } => write!(
                 f,

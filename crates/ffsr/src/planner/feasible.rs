@@ -1,0 +1,402 @@
+//! The feasible start attitudes of a path (`ffsr feasible-attitudes`): for every base attitude
+//! on the reachable arcs of the path's first pose `X_d(0)`, both elbow branches, the tracking
+//! of the whole path from that start (the plan's tracking law and integrator, at a screening
+//! step), its smallest `κ`, the first path time with `κ < κ0`, and whether it completes; the
+//! ranges of base attitudes that keep `κ ≥ κ0` over the whole path, their ends refined by
+//! bisection.
+//!
+//! This is the look-ahead method's view of the path ([`super::Method::Lookahead`], see
+//! `planner/lookahead.rs`): with exact tracking the motion is fixed by its start, so `κ(τ)` is
+//! a function of `(φ0, branch)` at `X_d(0)`. Nanos & Papadopoulos (IEEE T-AES 51(3), 2015)
+//! compute such ranges of initial spacecraft attitudes for base actuators; here a
+//! quasi-self-motion reaches any of them with the manipulator alone.
+
+use super::lookahead::{self, Reach, Screen, Start, runs};
+use super::{Core, Method, Record, Scenario, step_count, validate};
+use crate::angle::wrap_pi;
+use crate::error::{Error, show_number};
+use crate::ik::{Branch, VmPose};
+use crate::kinematics::{Pose, State};
+use crate::no_qsm::{Arc, reachable_base_attitudes};
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// Accepted grid steps over base attitudes, ° (the work budget, with [`MAX_SCREEN_WORK`]).
+pub const FEASIBLE_STEP_RANGE_DEG: (f64, f64) = (0.01, 10.0);
+/// Most integration steps of one screening: grid samples (both branches) times the steps of
+/// the path at the screening step (5e7 ≈ 20 s of one core).
+pub const MAX_SCREEN_WORK: f64 = 5e7;
+/// Default bisection tolerance of the interval ends, rad (1e-6°).
+pub const DEFAULT_TOLERANCE: f64 = 1e-6 * PI / 180.0;
+
+/// Settings of [`feasible_attitudes`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeasibleOptions {
+    /// Grid step over base attitudes, rad.
+    pub step: f64,
+    /// Integration step of the simulated tracking, s; `None`: the look-ahead method's
+    /// screening step (the scenario's lookahead `screen_dt`, else 10 ms), or the scenario's
+    /// own step when that is coarser.
+    pub dt: Option<f64>,
+    /// Bisection tolerance of the interval ends, rad (default 1e-6°).
+    pub tolerance: f64,
+}
+
+impl Default for FeasibleOptions {
+    /// 1° grid, the lookahead screening step, ends to 1e-6°.
+    fn default() -> FeasibleOptions {
+        FeasibleOptions { step: 1f64.to_radians(), dt: None, tolerance: DEFAULT_TOLERANCE }
+    }
+}
+
+/// The simulated tracking from one start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeasibleSample {
+    pub branch: Branch,
+    /// `φ0` on the arc's parameterization (from the arc's start, may exceed π), rad.
+    pub base_attitude: f64,
+    /// Smallest `κ` over the tracked part (the whole path when it completes).
+    pub min_kappa: f64,
+    /// First path time with `κ < κ0`, s.
+    pub first_below: Option<f64>,
+    /// The whole path is tracked: no singular blow-up (`κ < 1e-3`, a sign change of
+    /// `det J_g`, rates above 1e4 °/s), no joint leaves its range, the desired path stays in the
+    /// workspace, and (without acceleration or torque limits, where the path clock does not
+    /// slow down) no joint rate exceeds the limit.
+    pub completes: bool,
+    /// Path time where the simulated tracking ended (the path's duration when it completes).
+    pub tracked_until: f64,
+}
+
+impl FeasibleSample {
+    /// Completes with `κ ≥ κ0` throughout.
+    pub fn feasible(&self) -> bool {
+        self.completes && self.first_below.is_none()
+    }
+}
+
+/// A range of feasible start attitudes on one branch, rad (on the arc's parameterization:
+/// `start ≤ end`, `end` may exceed π; a range across the seam of a full circle has its start
+/// below and end above it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeasibleInterval {
+    pub branch: Branch,
+    pub start: f64,
+    pub end: f64,
+    /// Whether each end was refined by bisection (not at the end of an arc).
+    pub start_refined: bool,
+    pub end_refined: bool,
+    /// The grid start with the largest smallest `κ`, and that `κ`.
+    pub best_attitude: f64,
+    pub best_min_kappa: f64,
+}
+
+/// A start of the path: the current state, or the one the look-ahead method chooses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartChoice {
+    /// The state (unwrapped towards the current one).
+    pub state: State,
+    pub branch: Branch,
+    /// `φ0` on the arcs' parameterization (as [`FeasibleSample::base_attitude`]), rad.
+    pub base_attitude: f64,
+    /// Its simulated tracking.
+    pub sample: FeasibleSample,
+    /// Whether it needs a reconfiguration (false: the current state is kept).
+    pub reconfigure: bool,
+}
+
+/// The result of [`feasible_attitudes`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeasibleAttitudes {
+    /// `κ0` (the scenario method's threshold, else 0.05).
+    pub threshold: f64,
+    /// Grid step, rad; integration step, s; bisection tolerance, rad.
+    pub step: f64,
+    pub dt: f64,
+    pub tolerance: f64,
+    /// `X_d(0)`.
+    pub pose: Pose,
+    /// The reachable arcs of `X_d(0)`.
+    pub arcs: Vec<Arc>,
+    /// Every grid start, positive branch first, in arc and grid order.
+    pub samples: Vec<FeasibleSample>,
+    /// The feasible ranges, positive branch first, by start.
+    pub intervals: Vec<FeasibleInterval>,
+    /// The scenario's initial state.
+    pub current: StartChoice,
+    /// The look-ahead method's start (the scenario's lookahead parameters, else the paper's).
+    pub chosen: StartChoice,
+}
+
+impl FeasibleAttitudes {
+    /// Total length of the feasible ranges of one branch, rad.
+    pub fn feasible_length(&self, branch: Branch) -> f64 {
+        self.intervals.iter().filter(|i| i.branch == branch).map(|i| i.end - i.start).sum()
+    }
+}
+
+/// The feasible start attitudes of `scenario`'s path (module docs). The scenario is checked
+/// as for planning; the grid step must be in [`FEASIBLE_STEP_RANGE_DEG`], the integration step
+/// in [`super::SCREEN_DT_RANGE_S`], the tolerance in `(0, step]`, and grid samples times
+/// integration steps at most [`MAX_SCREEN_WORK`] (errors name the field: `step`, `dt`,
+/// `tolerance`). Parallel over the grid (rayon); the result does not depend on the number of
+/// threads.
+pub fn feasible_attitudes(
+    scenario: &Scenario,
+    opts: &FeasibleOptions,
+) -> Result<FeasibleAttitudes, Error> {
+    let Scenario { robot, initial, path, method, options } = scenario;
+    let unreachable_from = validate(robot, initial, path, method, options)?;
+    let bad = |field: &str, message: String| {
+        Err(Error::InvalidParameter { field: field.into(), message })
+    };
+    let (s0, s1) = FEASIBLE_STEP_RANGE_DEG;
+    let deg = opts.step.to_degrees();
+    if !(deg.is_finite() && deg >= s0 * (1.0 - 1e-9) && deg <= s1 * (1.0 + 1e-9)) {
+        return bad("step", format!("must be in [{s0}, {s1}]°, got {}°", show_number(deg)));
+    }
+    let la = match method {
+        Method::Lookahead { .. } => method.clone(),
+        _ => Method::paper("lookahead").expect("lookahead is a method"),
+    };
+    let Method::Lookahead { screen_dt, .. } = la else { unreachable!() };
+    let dt = opts.dt.unwrap_or(screen_dt.max(options.step));
+    let (d0, d1) = super::SCREEN_DT_RANGE_S;
+    if !(dt.is_finite() && (d0..=d1).contains(&dt)) {
+        return bad("dt", format!("must be in [{d0}, {d1}] s, got {}", show_number(dt)));
+    }
+    if !(opts.tolerance.is_finite() && opts.tolerance > 0.0 && opts.tolerance <= opts.step) {
+        return bad(
+            "tolerance",
+            format!(
+                "must be in (0, step] rad, got {}",
+                show_number(opts.tolerance)
+            ),
+        );
+    }
+    let duration = path.duration();
+    let samples_budget = 2.0 * (2.0 * PI / opts.step).ceil() + 2.0;
+    let work = samples_budget * (duration / dt).ceil();
+    if work > MAX_SCREEN_WORK {
+        return bad(
+            "step",
+            format!(
+                "with dt = {dt} s over the {duration} s path gives {work:.3e} integration steps; \
+                 at most {MAX_SCREEN_WORK:e} (the work budget): use a coarser step or dt"
+            ),
+        );
+    }
+    let threshold = method.threshold().unwrap_or(crate::study::THRESHOLD);
+    let core = Core { robot, path, gain: options.feedback_gain, damping: None, fixed_base: None };
+    let n = step_count(duration, options.step);
+    let tau_at = |k: usize| if k >= n { duration } else { k as f64 * options.step };
+    let workspace_end = unreachable_from.map(tau_at);
+    let screen = Screen { core: &core, options, threshold, dt, workspace_end };
+    let current_y =
+        [initial.base_attitude, initial.joints[0], initial.joints[1], initial.joints[2]];
+    let pose = robot.pose(initial);
+    let arcs = reachable_base_attitudes(robot, &pose)?;
+    let starts = lookahead::screen_fiber(&screen, &pose, 0.0, &current_y, opts.step, None)?;
+    let mut order: Vec<&Start> = starts.iter().collect();
+    // Positive branch first (the screening's order already is), then arc and grid order.
+    order.sort_by_key(|s| (s.branch != Branch::Positive, s.arc, s.index));
+    let samples: Vec<FeasibleSample> =
+        order.iter().map(|s| sample(s.branch, s.phi0, &s.reach, duration)).collect();
+
+    // The feasible runs, their ends refined.
+    let vm = VmPose::new(robot, &pose)?;
+    let ok = |y: [f64; 4]| screen.simulate(y, 0.0, Some(threshold)).clears();
+    let mut found = runs(&starts, |s| s.reach.clears());
+    merge_seam(&starts, &mut found);
+    let ends: Vec<(usize, i32)> = found
+        .iter()
+        .enumerate()
+        .flat_map(|(r, run)| {
+            let whole = starts[run[0]].full && run.len() == starts[run[0]].count;
+            if whole { Vec::new() } else { vec![(r, -1), (r, 1)] }
+        })
+        .collect();
+    let refined: Vec<((usize, i32), Option<f64>)> = ends
+        .par_iter()
+        .map(|&(r, dir)| {
+            let run = &found[r];
+            let s = &starts[if dir < 0 { run[0] } else { *run.last().expect("a run") }];
+            ((r, dir), refine(&vm, &starts, s, dir, &current_y, opts.tolerance, &ok))
+        })
+        .collect();
+    let mut intervals = Vec::new();
+    for (r, run) in found.iter().enumerate() {
+        let (first, last) = (&starts[run[0]], &starts[*run.last().expect("a run")]);
+        let end_of = |dir: i32, s: &Start| {
+            refined.iter().find(|(k, _)| *k == (r, dir)).and_then(|(_, v)| *v).map_or(
+                (s.phi0, false),
+                |v| (v, true),
+            )
+        };
+        let (mut start, start_refined) = end_of(-1, first);
+        let (mut end, end_refined) = end_of(1, last);
+        if first.full && run.len() == first.count {
+            // The whole circle.
+            start = -PI;
+            end = PI;
+        }
+        // Across the seam of a full circle: the start below the end.
+        while end < start {
+            end += 2.0 * PI;
+        }
+        let best = run
+            .iter()
+            .map(|&i| &starts[i])
+            .max_by(|a, b| a.reach.min_kappa.total_cmp(&b.reach.min_kappa))
+            .expect("a run");
+        intervals.push(FeasibleInterval {
+            branch: first.branch,
+            start,
+            end,
+            start_refined,
+            end_refined,
+            best_attitude: best.phi0,
+            best_min_kappa: best.reach.min_kappa,
+        });
+    }
+    intervals.sort_by(|a, b| {
+        (a.branch != Branch::Positive)
+            .cmp(&(b.branch != Branch::Positive))
+            .then(a.start.total_cmp(&b.start))
+    });
+
+    // The current state and lookahead's choice.
+    let full = |y: [f64; 4]| screen.simulate(y, 0.0, None);
+    let branch_of = |y: &[f64; 4]| {
+        if wrap_pi(y[2]) >= 0.0 { Branch::Positive } else { Branch::Negative }
+    };
+    let choice = |y: [f64; 4], reconfigure: bool| {
+        let branch = branch_of(&y);
+        let phi = on_arcs(&arcs, y[0]);
+        StartChoice {
+            state: lookahead::state_of(&y),
+            branch,
+            base_attitude: phi,
+            sample: sample(branch, phi, &full(y), duration),
+            reconfigure,
+        }
+    };
+    let current = choice(current_y, false);
+    let at = initial_record(robot, initial, path);
+    let la_options = *options;
+    let targets = lookahead::preparatory_targets(&core, &la, &la_options, workspace_end, &at);
+    let chosen = match targets.first() {
+        Some(y) => choice(*y, true),
+        None => current.clone(),
+    };
+    Ok(FeasibleAttitudes {
+        threshold,
+        step: opts.step,
+        dt,
+        tolerance: opts.tolerance,
+        pose,
+        arcs,
+        samples,
+        intervals,
+        current,
+        chosen,
+    })
+}
+
+fn sample(branch: Branch, phi0: f64, r: &Reach, duration: f64) -> FeasibleSample {
+    FeasibleSample {
+        branch,
+        base_attitude: phi0,
+        min_kappa: r.min_kappa,
+        first_below: r.first_below,
+        completes: r.completes(),
+        tracked_until: if r.completes() { duration } else { r.tau },
+    }
+}
+
+/// A full circle's run that ends at its last sample and one that starts at its first are one
+/// range across the seam at ±π: merged (the later one first).
+fn merge_seam(starts: &[Start], runs: &mut Vec<Vec<usize>>) {
+    let mut i = 0;
+    while i < runs.len() {
+        let last = &starts[*runs[i].last().expect("a run")];
+        if last.full && last.index + 1 == last.count {
+            let head = runs.iter().position(|r| {
+                let f = &starts[r[0]];
+                f.arc == last.arc && f.branch == last.branch && f.index == 0
+            });
+            if let Some(h) = head
+                && h != i
+            {
+                let head = runs.remove(h);
+                let i = if h < i { i - 1 } else { i };
+                runs[i].extend(head);
+            }
+        }
+        i += 1;
+    }
+}
+
+/// The end of a feasible run at grid sample `s` towards `dir`, refined by bisection to
+/// `tolerance` between `s` and its infeasible neighbour (`None` at the end of an arc: the arc
+/// ends there).
+fn refine(
+    vm: &VmPose,
+    starts: &[Start],
+    s: &Start,
+    dir: i32,
+    current: &[f64; 4],
+    tolerance: f64,
+    ok: &(dyn Fn([f64; 4]) -> bool + Sync),
+) -> Option<f64> {
+    let want = s.index as i64 + dir as i64;
+    let want = if s.full { want.rem_euclid(s.count as i64) } else { want };
+    let out = starts
+        .iter()
+        .find(|o| o.arc == s.arc && o.branch == s.branch && o.index as i64 == want)?;
+    let (mut a, mut b) = (s.phi0, s.phi0 + crate::angle::angle_diff(out.phi0, s.phi0));
+    while (b - a).abs() > tolerance {
+        let m = 0.5 * (a + b);
+        match Screen::start(vm, m, s.branch, current) {
+            Some(y) if ok(y) => a = m,
+            _ => b = m,
+        }
+    }
+    Some(a)
+}
+
+/// `phi` (any turn) on the arcs' parameterization: in `[start, start + length]` of the arc that
+/// holds it (else wrapped to `[−π, π)`).
+fn on_arcs(arcs: &[Arc], phi: f64) -> f64 {
+    for arc in arcs {
+        let d = (phi - arc.start).rem_euclid(2.0 * PI);
+        if d <= arc.length + 1e-12 {
+            return arc.start + d;
+        }
+    }
+    wrap_pi(phi)
+}
+
+/// The plan's initial record at `initial` (what the look-ahead choice starts from).
+fn initial_record(robot: &crate::model::Robot, initial: &State, path: &crate::path::DesiredPath) -> Record {
+    let pose = robot.pose(initial);
+    let desired = path.pose(0.0);
+    Record {
+        t: 0.0,
+        tau: 0.0,
+        phase: super::Phase::Track,
+        base_attitude: initial.base_attitude,
+        joints: [initial.joints[0], initial.joints[1], initial.joints[2]],
+        rates: [0.0; 3],
+        base_rate: 0.0,
+        pose,
+        desired,
+        error: [
+            pose.attitude - desired.attitude,
+            pose.x - desired.x,
+            pose.y - desired.y,
+        ],
+        kappa: robot.kappa(initial).unwrap_or(0.0),
+        damping: [0.0; 3],
+    }
+}
