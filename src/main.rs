@@ -38,8 +38,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// The paper's whole study in one command: surface, no-QSM region, the three planners,
-    /// and an HTML report (DIR/index.html)
+    /// The paper's whole study in one command: surface, no-QSM region, the planners, the
+    /// feasible start attitudes, and an HTML report (DIR/index.html)
     Demo(cmd::demo::DemoArgs),
     /// Pose, momentum row, generalized Jacobian and κ of one configuration
     Eval(cmd::eval::EvalArgs),
@@ -52,8 +52,13 @@ enum Command {
     NoQsmRegion(cmd::no_qsm_region::NoQsmRegionArgs),
     /// Singular surface M(θ1, θ2) = 0 (every θ3) as CSV and figures
     Surface(cmd::surface::SurfaceArgs),
-    /// Plan a desired end-effector path with none / dls / qsm singularity handling
+    /// Plan a desired end-effector path with none / dls / qsm / lookahead / timescale /
+    /// fixedbase singularity handling
     Plan(cmd::plan::PlanArgs),
+    /// The start attitudes that keep a path clear of singularities: min κ and the first
+    /// singular path time per start, the feasible ranges, a figure (DIR/feasible.csv,
+    /// DIR/summary.json, DIR/feasible.png/.svg)
+    FeasibleAttitudes(cmd::feasible_attitudes::FeasibleAttitudesArgs),
     /// The planners on random cases: completion, stop classes, added time and tracking error
     /// per method (DIR/cases.csv, DIR/cases/NNNN.toml, DIR/summary.json, DIR/index.html)
     Study(cmd::study::StudyArgs),
@@ -110,6 +115,7 @@ fn main() -> ExitCode {
         Command::NoQsmRegion(a) => cmd::no_qsm_region::run(a),
         Command::Surface(a) => cmd::surface::run(a),
         Command::Plan(a) => cmd::plan::run(a),
+        Command::FeasibleAttitudes(a) => cmd::feasible_attitudes::run(a),
         Command::Study(a) => cmd::study::run(a),
         Command::BaseMotion(a) => cmd::base_motion::run(a),
     };

@@ -21,6 +21,8 @@ pub struct MethodRow {
     /// At the end: (attitude °, x m, y m), signed.
     pub final_error: [f64; 3],
     pub reconfigurations: usize,
+    /// Reconfigurations during tracking (path time τ > 0; one at τ = 0 prepares the motion).
+    pub pauses: usize,
     /// Total time minus path time, s.
     pub added_time: f64,
     /// Peak joint acceleration, °/s², and torque, N·m (`None` for a plan without motion).
@@ -312,7 +314,7 @@ fn comparison_section(h: &mut String, report: &Report) {
          <thead><tr><th>method</th><th>completed</th><th>singular at (s)</th><th>min κ</th>\
          <th>time with κ &lt; κ0 = {} (s)</th><th>max joint rate (°/s)</th>\
          <th>max tracking error</th><th>final error</th>\
-         <th>reconfig&shy;urations</th><th>added time (s)</th>\
+         <th>reconfig&shy;urations</th><th>pauses (τ &gt; 0)</th><th>added time (s)</th>\
          <th>max joint accel (°/s²)</th><th>max joint torque (N·m)</th>\
          <th>max excursion (m, °)</th><th>base attitude (°)</th><th>max base rate (°/s)</th>\
          <th>declared limits</th></tr></thead><tbody>",
@@ -328,7 +330,7 @@ fn comparison_section(h: &mut String, report: &Report) {
         let _ = write!(
             h,
             "<tr class=\"method\" data-method=\"{}\"><td><b>{}</b></td><td class=\"{}\">{}</td><td>{}</td><td>{}</td>\
-             <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
+             <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
              <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"violations\">{}</td></tr>",
             esc(&m.method),
             esc(&m.method),
@@ -341,6 +343,7 @@ fn comparison_section(h: &mut String, report: &Report) {
             triple(&m.max_tracking_error),
             triple(&m.final_error),
             m.reconfigurations,
+            m.pauses,
             num(m.added_time, 2),
             m.max_joint_accel_deg_s2.map_or("–".into(), sci),
             m.max_joint_torque_nm.map_or("–".into(), sci),
@@ -473,6 +476,7 @@ mod tests {
                 max_tracking_error: [1e-12, 1e-11, 2e-11],
                 final_error: [0.0, 0.0, 0.0],
                 reconfigurations: 3,
+                pauses: 3,
                 added_time: 9.0,
                 max_joint_accel_deg_s2: Some(8e4),
                 max_joint_torque_nm: None,

@@ -28,7 +28,8 @@
 //! # waypoints = [{ t = 5.0, attitude_deg = 4.0, x = 14.0, y = 0.8 }, …]
 //!
 //! [method]
-//! name = "qsm"               # none | dls | qsm; parameters default to the paper's
+//! name = "qsm"               # none | dls | qsm | lookahead | timescale | fixedbase
+//!                            # (parameters default to the paper's)
 //! threshold = 0.05
 //! time_scaling = "rate_optimal"  # qsm reconfigurations: rate_optimal | uniform
 //! ```
@@ -133,6 +134,9 @@ struct MethodFile {
     max_reconfigurations: Option<i64>,
     rate_trigger: Option<bool>,
     time_scaling: Option<String>,
+    margin: Option<f64>,
+    screen_step_deg: Option<f64>,
+    screen_dt: Option<f64>,
 }
 
 /// The built-in scenario names.
@@ -354,10 +358,14 @@ fn parse_path(p: &PathFile, start: Pose) -> Result<DesiredPath> {
 
 fn parse_method(m: &MethodFile) -> Result<Method> {
     let mut method = Method::paper(&m.name).ok_or_else(|| {
-        anyhow!("method.name: unknown method '{}' (expected none, dls or qsm)", m.name)
+        anyhow!(
+            "method.name: unknown method '{}' (expected {})",
+            m.name,
+            Method::NAMES.join(", ")
+        )
     })?;
     // Parameters given but not used by this method are mistakes, not silently ignored.
-    let given: [(&str, bool); 9] = [
+    let given: [(&str, bool); 12] = [
         ("threshold", m.threshold.is_some()),
         ("kappa_floor", m.kappa_floor.is_some()),
         ("blowup_rate_deg_s", m.blowup_rate_deg_s.is_some()),
@@ -367,6 +375,9 @@ fn parse_method(m: &MethodFile) -> Result<Method> {
         ("max_reconfigurations", m.max_reconfigurations.is_some()),
         ("rate_trigger", m.rate_trigger.is_some()),
         ("time_scaling", m.time_scaling.is_some()),
+        ("margin", m.margin.is_some()),
+        ("screen_step_deg", m.screen_step_deg.is_some()),
+        ("screen_dt", m.screen_dt.is_some()),
     ];
     let allowed: &[&str] = match &method {
         Method::None { .. } => &["kappa_floor", "blowup_rate_deg_s"],
@@ -379,16 +390,36 @@ fn parse_method(m: &MethodFile) -> Result<Method> {
             "rate_trigger",
             "time_scaling",
         ],
+        Method::Lookahead { .. } => &[
+            "threshold",
+            "margin",
+            "screen_step_deg",
+            "screen_dt",
+            "harmonics",
+            "max_reconfigurations",
+            "time_scaling",
+        ],
+        Method::Timescale { .. } => &["kappa_floor"],
+        Method::FixedBase => &[],
     };
     for (key, present) in given {
         if present && !allowed.contains(&key) {
+            let list = if allowed.is_empty() { "none".to_string() } else { allowed.join(", ") };
             bail!(
-                "method.{key} is not a parameter of method '{}' (its parameters: {})",
+                "method.{key} is not a parameter of method '{}' (its parameters: {list})",
                 m.name,
-                allowed.join(", ")
             );
         }
     }
+    let scaling = |v: &str| -> Result<TimeScaling> {
+        match v {
+            "uniform" => Ok(TimeScaling::Uniform),
+            "rate_optimal" => Ok(TimeScaling::RateOptimal),
+            other => {
+                bail!("method.time_scaling: unknown '{other}' (expected uniform or rate_optimal)")
+            }
+        }
+    };
     let count = |v: i64, field: &str| -> Result<usize> {
         if v < 1 {
             bail!("method.{field} must be >= 1, got {v}");
@@ -450,15 +481,49 @@ fn parse_method(m: &MethodFile) -> Result<Method> {
                 *rate_trigger = v;
             }
             if let Some(v) = &m.time_scaling {
-                *time_scaling = match v.as_str() {
-                    "uniform" => TimeScaling::Uniform,
-                    "rate_optimal" => TimeScaling::RateOptimal,
-                    other => bail!(
-                        "method.time_scaling: unknown '{other}' (expected uniform or rate_optimal)"
-                    ),
-                };
+                *time_scaling = scaling(v)?;
             }
         }
+        Method::Lookahead {
+            threshold,
+            margin,
+            screen_step,
+            screen_dt,
+            harmonics,
+            max_reconfigurations,
+            time_scaling,
+        } => {
+            if let Some(v) = m.threshold {
+                *threshold = positive(v, "method.threshold")?;
+            }
+            if let Some(v) = m.margin {
+                if !(v.is_finite() && v >= 0.0) {
+                    bail!("method.margin must be a finite number >= 0, got {v}");
+                }
+                *margin = v;
+            }
+            if let Some(v) = m.screen_step_deg {
+                *screen_step = positive(v, "method.screen_step_deg")?.to_radians();
+            }
+            if let Some(v) = m.screen_dt {
+                *screen_dt = positive(v, "method.screen_dt")?;
+            }
+            if let Some(v) = m.harmonics {
+                *harmonics = Some(count(v, "harmonics")?);
+            }
+            if let Some(v) = m.max_reconfigurations {
+                *max_reconfigurations = count(v, "max_reconfigurations")?;
+            }
+            if let Some(v) = &m.time_scaling {
+                *time_scaling = scaling(v)?;
+            }
+        }
+        Method::Timescale { kappa_floor } => {
+            if let Some(v) = m.kappa_floor {
+                *kappa_floor = positive(v, "method.kappa_floor")?;
+            }
+        }
+        Method::FixedBase => {}
     }
     Ok(method)
 }

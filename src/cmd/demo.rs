@@ -1,5 +1,7 @@
 //! `ffsr demo`: the paper's whole study in one command — singular surface, poses without
-//! quasi-self-motion, the three planners — written under one folder with an HTML report.
+//! quasi-self-motion, the planners (the paper's three, lookahead, and the time-scaling and
+//! fixed-base comparisons), the feasible start attitudes — written under one folder with an
+//! HTML report.
 
 use crate::plot::{Figure, Panel, Series};
 use crate::report::{AnimFrame, Animation, FigureBlock, MethodRow, Report};
@@ -25,7 +27,9 @@ pub struct DemoArgs {
 }
 
 /// The methods compared, in table order.
-const METHODS: [&str; 3] = ["none", "dls", "qsm"];
+const METHODS: [&str; 6] = ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase"];
+/// Grid step of the feasible-attitude figure, degrees.
+const FEASIBLE_STEP_DEG: f64 = 0.1;
 /// At most this many animation frames per method (the page stays small and smooth).
 const MAX_FRAMES: usize = 900;
 
@@ -81,7 +85,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     // The report is built in a temporary folder beside --out and swapped in at the end.
     let set = crate::output::OutputSet::new(&args.out, "--out")?;
     let out = set.path();
-    let stages = Stages::new(7);
+    let stages = Stages::new(5 + METHODS.len() as u64);
     let mut figures = Vec::new();
 
     // Fig. 2: singular surface.
@@ -154,9 +158,10 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         let dir = out.join(name);
         crate::cmd::plan::write_outputs(&dir, &label, &s, &plan)?;
         let fig_no = match name {
-            "none" => 7,
-            "dls" => 8,
-            _ => 9,
+            "none" => Some(7),
+            "dls" => Some(8),
+            "qsm" => Some(9),
+            _ => None,
         };
         for stem in crate::plan_figures::figure_stems(&plan) {
             figures.push(FigureBlock {
@@ -170,6 +175,23 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         plans.push((name, plan));
         stages.done();
     }
+
+    // The feasible start attitudes of the path (what lookahead chooses from).
+    stages.start("feasible start attitudes");
+    let feasible_dir = out.join("feasible");
+    let fopts = ffsr::planner::FeasibleOptions {
+        step: FEASIBLE_STEP_DEG.to_radians(),
+        ..ffsr::planner::FeasibleOptions::default()
+    };
+    let la = with_method(&scenario, "lookahead");
+    let feasible = ffsr::planner::feasible_attitudes(&la, &fopts)?;
+    crate::cmd::feasible_attitudes::write_outputs(&feasible_dir, &label, &la, &feasible)?;
+    figures.push(FigureBlock {
+        id: "feasible".into(),
+        caption: feasible_caption(&feasible),
+        svg: read_svg(&feasible_dir.join("feasible.svg"))?,
+    });
+    stages.done();
 
     // The closed-loop term fights the damping of DLS; show the paper's open-loop DLS beside it.
     let mut extra_notes = Vec::new();
@@ -196,7 +218,10 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         title: format!("ffsr report — {}", scenario_title(&label, &robot)),
         intro: "Singularity analysis and continuous-path planning of a planar free-floating space \
                 robot: plain resolved motion rate control (none), damped least squares with adaptive \
-                damping (dls), and the quasi-self-motion method (qsm), on the same desired path."
+                damping (dls), the quasi-self-motion method (qsm) and its look-ahead form, which \
+                chooses the start with the whole path in view (lookahead), against the time scaling \
+                of the path (timescale) and RMRC with the fixed-base Jacobian (fixedbase), on the \
+                same desired path."
             .into(),
         robot: robot_rows(&robot),
         scenario: scenario_rows(&label, &scenario),
@@ -318,7 +343,51 @@ fn describe(m: &Method) -> String {
             "qsm (κ0 = {threshold}{})",
             if *rate_trigger { ", also before a joint rate would exceed the limit" } else { "" }
         ),
+        Method::Lookahead { threshold, margin, screen_step, .. } => format!(
+            "lookahead (κ0 = {threshold}, margin {margin}, starts screened every {}°)",
+            screen_step.to_degrees()
+        ),
+        Method::Timescale { kappa_floor } => {
+            format!("timescale (path clock slowed to the rate limit; stalls at κ < {kappa_floor})")
+        }
+        Method::FixedBase => "fixedbase (RMRC with the fixed-base Jacobian)".into(),
     }
+}
+
+fn feasible_caption(f: &ffsr::planner::FeasibleAttitudes) -> String {
+    let ranges: Vec<String> = f
+        .intervals
+        .iter()
+        .map(|i| {
+            format!(
+                "[{:.3}°, {:.3}°] on branch {:+} (best min κ {:.4})",
+                i.start.to_degrees(),
+                i.end.to_degrees(),
+                i.branch.sign(),
+                i.best_min_kappa
+            )
+        })
+        .collect();
+    format!(
+        "<b>Feasible start attitudes.</b> Along a given path the motion is fixed by its start, so κ \
+         over the whole path is a function of the base attitude φ0 and the elbow branch at X_d(0): \
+         {} starts simulated (every {}°, both branches). {} The current state (φ0 = {:.2}°) goes below \
+         κ0 = {}{}; lookahead reconfigures once before the motion to φ0 = {:.2}° (branch {:+}, min κ \
+         {:.4}).",
+        f.samples.len(),
+        f.step.to_degrees(),
+        if ranges.is_empty() {
+            "No start keeps κ ≥ κ0 over the whole path.".to_string()
+        } else {
+            format!("κ ≥ κ0 throughout for φ0 in {}.", ranges.join(", "))
+        },
+        f.current.state.base_attitude.to_degrees(),
+        f.threshold,
+        f.current.sample.first_below.map_or(" never".into(), |t| format!(" at τ = {t:.2} s")),
+        f.chosen.state.base_attitude.to_degrees(),
+        f.chosen.branch.sign(),
+        f.chosen.sample.min_kappa
+    )
 }
 
 /// One table row; `k0` is the report's κ0 (the same for every row, so `none` is measured
@@ -347,6 +416,7 @@ fn method_row(robot: &Robot, plan: &Plan, k0: f64) -> MethodRow {
         max_tracking_error: [e[0].to_degrees(), e[1], e[2]],
         final_error: [f[0].to_degrees(), f[1], f[2]],
         reconfigurations: plan.reconfigurations.len(),
+        pauses: plan.pauses(),
         added_time: plan.total_time() - plan.path_time(),
         max_joint_accel_deg_s2: m.max_joint_accel.map(f64::to_degrees),
         max_joint_torque_nm: m.max_joint_torque,
@@ -360,7 +430,7 @@ fn method_row(robot: &Robot, plan: &Plan, k0: f64) -> MethodRow {
     }
 }
 
-fn plan_caption(name: &str, stem: &str, fig: u32, plan: &Plan) -> String {
+fn plan_caption(name: &str, stem: &str, fig: Option<u32>, plan: &Plan) -> String {
     let what = match stem {
         "kappa" => "singularity measure κ(t) with the threshold κ0",
         "joints" => "joint trajectory in the θ1–θ2 plane over the singular surface",
@@ -375,14 +445,18 @@ fn plan_caption(name: &str, stem: &str, fig: u32, plan: &Plan) -> String {
         format!(" Failed ({class}) at t = {:.3} s: see the notes.", plan.total_time())
     } else if !plan.reconfigurations.is_empty() {
         format!(
-            " {} reconfigurations (orange) adding {:.2} s.",
+            " {} reconfigurations (orange, {} of them pauses during tracking) adding {:.2} s.",
             plan.reconfigurations.len(),
+            plan.pauses(),
             plan.reconfiguration_time()
         )
     } else {
         String::new()
     };
-    format!("<b>{name}: {what} (cf. Fig. {fig}).</b>{outcome}")
+    match fig {
+        Some(fig) => format!("<b>{name}: {what} (cf. Fig. {fig}).</b>{outcome}"),
+        None => format!("<b>{name}: {what}.</b>{outcome}"),
+    }
 }
 
 /// Frames of the animation: records decimated to at most [`MAX_FRAMES`], phase changes kept.
@@ -493,7 +567,7 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
     outln!(o, "{}", report.title);
     outln!(
         o,
-        "{:<6} {:>16} {:>11} {:>8} {:>13} {:>24} {:>8} {:>9} {:>11} {:>15} {:>6}",
+        "{:<9} {:>16} {:>11} {:>8} {:>13} {:>24} {:>6} {:>6} {:>9} {:>11} {:>15} {:>6}",
         "method",
         "completed",
         "singular s",
@@ -501,6 +575,7 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
         "max rate °/s",
         "final error °, m, m",
         "reconf",
+        "pauses",
         "added s",
         "max τ N·m",
         "excursion m, °",
@@ -509,7 +584,7 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
     for m in &report.methods {
         outln!(
             o,
-            "{:<6} {:>16} {:>11} {:>8.4} {:>13.1} {:>24} {:>8} {:>9.2} {:>11} {:>15} {:>6}",
+            "{:<9} {:>16} {:>11} {:>8.4} {:>13.1} {:>24} {:>6} {:>6} {:>9.2} {:>11} {:>15} {:>6}",
             m.method,
             m.completed_text(),
             m.singular_at.map(|t| format!("{t:.3}")).unwrap_or_else(|| "–".into()),
@@ -517,6 +592,7 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
             m.max_joint_rate_deg_s,
             format!("{:.3}, {:.4}, {:.4}", m.final_error[0], m.final_error[1], m.final_error[2]),
             m.reconfigurations,
+            m.pauses,
             m.added_time,
             m.max_joint_torque_nm.map_or("–".into(), |v| format!("{v:.4e}")),
             format!("{:.2}, {:.1}", m.max_excursion[0], m.max_excursion[1]),

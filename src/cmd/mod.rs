@@ -4,6 +4,7 @@ pub mod base_motion;
 pub mod best_attitude;
 pub mod demo;
 pub mod eval;
+pub mod feasible_attitudes;
 pub mod ik;
 pub mod no_qsm_region;
 pub mod plan;

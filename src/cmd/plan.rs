@@ -1,4 +1,5 @@
-//! `ffsr plan`: plan a desired end-effector path with `none`, `dls` or `qsm` and write the
+//! `ffsr plan`: plan a desired end-effector path with any method (`none`, `dls`, `qsm`,
+//! `lookahead`, `timescale`, `fixedbase`) and write the
 //! trajectory (CSV), a summary (JSON) and figures like the paper's Figs. 7–9.
 //!
 //! The pieces are public so other commands (e.g. a demo) can run plans and write the same
@@ -23,6 +24,26 @@ pub enum MethodName {
     Dls,
     /// Quasi-self-motion: pause, reconfigure to max κ, resume (Sec. 5.3.2)
     Qsm,
+    /// Look-ahead QSM: choose the start (and any later target) with the whole path in view
+    Lookahead,
+    /// Exact tracking on a path clock slowed to the joint-rate limit (fails in a singularity)
+    Timescale,
+    /// RMRC with the fixed-base manipulator Jacobian (tracking error, no guarantee)
+    Fixedbase,
+}
+
+impl MethodName {
+    /// The library's method name.
+    pub fn name(self) -> &'static str {
+        match self {
+            MethodName::None => "none",
+            MethodName::Dls => "dls",
+            MethodName::Qsm => "qsm",
+            MethodName::Lookahead => "lookahead",
+            MethodName::Timescale => "timescale",
+            MethodName::Fixedbase => "fixedbase",
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -62,11 +83,7 @@ pub struct PlanArgs {
 pub fn scenario_from_args(args: &PlanArgs) -> Result<Scenario> {
     let mut s = load_scenario(args.scenario.as_deref())?;
     if let Some(m) = args.method {
-        let name = match m {
-            MethodName::None => "none",
-            MethodName::Dls => "dls",
-            MethodName::Qsm => "qsm",
-        };
+        let name = m.name();
         if s.method.name() != name {
             s.method = Method::paper(name).expect("a known method");
         }
@@ -284,11 +301,38 @@ pub fn method_settings(m: &Method) -> Value {
             "harmonics": harmonics.unwrap_or(ffsr::reconfigure::ReconfigOptions::default().harmonics),
             "max_reconfigurations": max_reconfigurations,
             "rate_trigger": rate_trigger,
-            "time_scaling": match time_scaling {
-                TimeScaling::Uniform => "uniform",
-                TimeScaling::RateOptimal => "rate_optimal",
-            },
+            "time_scaling": time_scaling_name(*time_scaling),
         }),
+        Method::Lookahead {
+            threshold,
+            margin,
+            screen_step,
+            screen_dt,
+            harmonics,
+            max_reconfigurations,
+            time_scaling,
+        } => json!({
+            "name": "lookahead",
+            "threshold": threshold,
+            "margin": margin,
+            "screen_step_deg": screen_step.to_degrees(),
+            "screen_dt": screen_dt,
+            "harmonics": harmonics.unwrap_or(ffsr::reconfigure::ReconfigOptions::default().harmonics),
+            "max_reconfigurations": max_reconfigurations,
+            "time_scaling": time_scaling_name(*time_scaling),
+        }),
+        Method::Timescale { kappa_floor } => json!({
+            "name": "timescale",
+            "kappa_floor": kappa_floor,
+        }),
+        Method::FixedBase => json!({ "name": "fixedbase" }),
+    }
+}
+
+fn time_scaling_name(t: TimeScaling) -> &'static str {
+    match t {
+        TimeScaling::Uniform => "uniform",
+        TimeScaling::RateOptimal => "rate_optimal",
     }
 }
 
@@ -321,6 +365,14 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
         "max_tracking_error": error_json(plan.max_tracking_error()),
         "final_error": error_json(plan.final_error()),
         "reconfiguration_time": plan.reconfiguration_time(),
+        "pauses": plan.pauses(),
+        "preparatory_reconfiguration": plan.preparatory().map(|r| json!({
+            "duration": r.duration,
+            "max_amplitude_deg": r.max_amplitude.to_degrees(),
+            "kappa_before": r.kappa_before,
+            "kappa_after": r.kappa_after,
+            "end": crate::output::state_json(&r.end),
+        })),
         "reconfigurations": plan.reconfigurations.iter().map(|r| json!({
             "t_start": r.t_start,
             "t_end": r.t_end,
@@ -509,9 +561,11 @@ pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -
     if !plan.reconfigurations.is_empty() {
         let _ = writeln!(
             out,
-            "reconfigurations: {} (total {:.3} s)",
+            "reconfigurations: {} (total {:.3} s); pauses during tracking: {}{}",
             plan.reconfigurations.len(),
-            plan.reconfiguration_time()
+            plan.reconfiguration_time(),
+            plan.pauses(),
+            if plan.preparatory().is_some() { ", one before the motion (τ = 0)" } else { "" }
         );
         for (i, r) in plan.reconfigurations.iter().enumerate() {
             let _ = writeln!(

@@ -128,11 +128,11 @@ fn positive(v: f64, field: &str) -> Result<f64> {
 fn method(m: Option<MethodFile>, over: Option<MethodName>) -> Result<TrackingMethod> {
     let none_default = TrackingMethod::None { kappa_floor: 1e-6, blowup_rate: 1e4f64.to_radians() };
     let name = match (over, &m) {
-        (Some(MethodName::Qsm), _) => {
-            bail!("method qsm is not available for URDF robots (none, dls)")
-        }
         (Some(MethodName::None), _) => "none".to_string(),
         (Some(MethodName::Dls), _) => "dls".to_string(),
+        (Some(m), _) => {
+            bail!("method {} is not available for URDF robots (none, dls)", m.name())
+        }
         (None, Some(f)) => f.name.clone(),
         (None, None) => "none".to_string(),
     };
