@@ -31,7 +31,7 @@ pub struct StudyArgs {
     /// Seed of the case generator (same seed ⇒ same cases and byte-identical outputs)
     #[arg(long, default_value_t = 1, value_name = "S")]
     pub seed: u64,
-    /// Methods to run, comma-separated, from none, dls, qsm
+    /// Methods to run, comma-separated, from none, dls, qsm, lookahead, timescale, fixedbase
     #[arg(long, default_value = "none,dls,qsm", value_name = "LIST")]
     pub methods: String,
     /// Worker threads [default: all cores]
@@ -49,7 +49,10 @@ pub fn parse_methods(text: &str) -> Result<Vec<&'static str>> {
     let mut out: Vec<&'static str> = Vec::new();
     for part in text.split(',').map(str::trim) {
         let name = ffsr::planner::Method::NAMES.iter().find(|n| **n == part).ok_or_else(|| {
-            anyhow!("--methods: unknown method '{part}' (expected none, dls, qsm)")
+            anyhow!(
+                "--methods: unknown method '{part}' (expected {})",
+                ffsr::planner::Method::NAMES.join(", ")
+            )
         })?;
         if out.contains(name) {
             bail!("--methods: '{part}' is listed twice");
@@ -169,7 +172,7 @@ pub fn case_toml(seed: u64, case: &Case) -> String {
 }
 
 /// The columns of `cases.csv`.
-pub const CSV_COLUMNS: [&str; 17] = [
+pub const CSV_COLUMNS: [&str; 18] = [
     "case",
     "method",
     "completed",
@@ -180,6 +183,7 @@ pub const CSV_COLUMNS: [&str; 17] = [
     "max_tracking_error_m",
     "max_tracking_error_deg",
     "reconfigurations",
+    "pauses",
     "added_time",
     "total_time",
     "max_joint_rate_deg_s",
@@ -217,6 +221,7 @@ pub fn cases_csv(results: &[CaseResult]) -> String {
                 f(m.max_tracking_error_position),
                 f(m.max_tracking_error_attitude.to_degrees()),
                 m.reconfigurations.to_string(),
+                m.pauses.to_string(),
                 f(m.added_time),
                 f(m.total_time),
                 f(m.max_joint_rate.to_degrees()),
@@ -273,6 +278,8 @@ pub fn summary_json(seed: u64, results: &[CaseResult], methods: &[&'static str])
                 "completion_rate": s.completion_rate,
                 "stop_classes": classes,
                 "went_below_threshold": s.went_below_threshold,
+                "paused_cases": s.paused,
+                "pauses": s.pauses,
                 "added_time": quantiles_json(s.added_time, 1.0),
                 "max_tracking_error_m": quantiles_json(s.tracking_error_position, 1.0),
                 "max_tracking_error_deg": quantiles_json(s.tracking_error_attitude, 1f64.to_degrees()),
@@ -280,6 +287,24 @@ pub fn summary_json(seed: u64, results: &[CaseResult], methods: &[&'static str])
         );
     }
     let count = |p: &dyn Fn(&Case) -> bool| results.iter().filter(|r| p(&r.case)).count();
+    let versus: serde_json::Map<String, Value> = versus_qsm(results, methods)
+        .into_iter()
+        .map(|(m, c)| {
+            (
+                m.to_string(),
+                json!({
+                    "cases": c.cases,
+                    "more_pauses": c.more_pauses,
+                    "qsm_paused": c.reference_paused,
+                    "fewer_pauses_where_qsm_paused": c.fewer_pauses_where_reference_paused,
+                    "both_completed": c.both_completed,
+                    "total_time_not_longer": c.total_time_not_longer,
+                    "only_this_completed": c.only_method_completed,
+                    "only_qsm_completed": c.only_reference_completed,
+                }),
+            )
+        })
+        .collect();
     json!({
         "seed": seed,
         "cases": results.len(),
@@ -295,8 +320,25 @@ pub fn summary_json(seed: u64, results: &[CaseResult], methods: &[&'static str])
         },
         "quantiles_over": "completed cases",
         "results": per,
+        "versus_qsm": versus,
         "files": ["cases.csv", "cases/NNNN.toml", "summary.json", "index.html", "distributions.png", "distributions.svg"],
     })
+}
+
+/// Every other method against `qsm` ([`ffsr::study::compare`]), when `qsm` ran.
+pub fn versus_qsm(
+    results: &[CaseResult],
+    methods: &[&'static str],
+) -> Vec<(&'static str, ffsr::study::Comparison)> {
+    let Some(q) = methods.iter().position(|m| *m == "qsm") else { return Vec::new() };
+    let column = |k: usize| results.iter().map(|r| &r.outcomes[k]).collect::<Vec<_>>();
+    let reference = column(q);
+    methods
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| *k != q)
+        .map(|(k, m)| (*m, ffsr::study::compare(&column(k), &reference)))
+        .collect()
 }
 
 /// Empirical CDF points `(value, fraction ≤ value)` of `values`.
@@ -437,7 +479,7 @@ pub fn index_html(
     for c in StopClass::ALL {
         let _ = write!(h, "<th>{}</th>", c.name());
     }
-    h.push_str("<th>below κ0</th><th>added time median / p95 (s)</th><th>max position error median / p95 (m)</th><th>max attitude error median / p95 (°)</th></tr></thead><tbody>");
+    h.push_str("<th>below κ0</th><th>paused cases</th><th>added time median / p95 (s)</th><th>max position error median / p95 (m)</th><th>max attitude error median / p95 (°)</th></tr></thead><tbody>");
     for s in &sums {
         let q = |q: Option<Quantiles>, scale: f64| {
             format!(
@@ -459,8 +501,9 @@ pub fn index_html(
         }
         let _ = write!(
             h,
-            "<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             s.went_below_threshold,
+            s.paused,
             q(s.added_time, 1.0),
             q(s.tracking_error_position, 1.0),
             q(s.tracking_error_attitude, 1f64.to_degrees())
@@ -476,9 +519,30 @@ pub fn index_html(
             100.0 * fr
         );
     }
+    for (m, c) in versus_qsm(results, methods) {
+        if m != "lookahead" {
+            continue;
+        }
+        let _ = write!(
+            h,
+            "<li>{m} against qsm: pauses more often in {} of {} cases, less often in {} of the {} \
+             cases where qsm pauses; total time at most qsm's in {} of the {} cases both \
+             completed (only {m} completed: {}, only qsm: {}).</li>",
+            c.more_pauses,
+            c.cases,
+            c.fewer_pauses_where_reference_paused,
+            c.reference_paused,
+            c.total_time_not_longer,
+            c.both_completed,
+            c.only_method_completed,
+            c.only_reference_completed,
+            m = esc(m)
+        );
+    }
     h.push_str(
         "<li>Medians and 95th percentiles are over the completed cases of each method; tracking \
-         errors over tracking phases (not reconfigurations).</li></ul></section>\n",
+         errors over tracking phases (not reconfigurations). A pause is a reconfiguration during \
+         tracking (τ &gt; 0); lookahead's preparatory one at τ = 0 is not.</li></ul></section>\n",
     );
     let _ = writeln!(
         h,
@@ -559,11 +623,12 @@ pub fn text_summary(
     }
     let _ = writeln!(
         out,
-        "{:<6} {:>9} {:>11}  {:<44} {:>18} {:>22}",
+        "{:<9} {:>9} {:>11}  {:<44} {:>7} {:>18} {:>22}",
         "method",
         "completed",
         "rate",
         "stop classes",
+        "paused",
         "added time med/p95",
         "pos. error med/p95 (m)"
     );
@@ -579,14 +644,31 @@ pub fn text_summary(
         };
         let _ = writeln!(
             out,
-            "{:<6} {:>4}/{:<4} {:>10.1}%  {:<44} {:>18} {:>22}",
+            "{:<9} {:>4}/{:<4} {:>10.1}%  {:<44} {:>7} {:>18} {:>22}",
             s.method,
             s.completed,
             s.cases,
             100.0 * s.completion_rate,
             if classes.is_empty() { "-".into() } else { classes.join(", ") },
+            s.paused,
             q(s.added_time),
             q(s.tracking_error_position)
+        );
+    }
+    for (m, c) in versus_qsm(results, methods) {
+        if m != "lookahead" {
+            continue;
+        }
+        let _ = writeln!(
+            out,
+            "{m} vs qsm: more pauses in {}/{} cases; fewer in {}/{} where qsm pauses; total time \
+             ≤ qsm's in {}/{} both completed",
+            c.more_pauses,
+            c.cases,
+            c.fewer_pauses_where_reference_paused,
+            c.reference_paused,
+            c.total_time_not_longer,
+            c.both_completed
         );
     }
     let _ =

@@ -151,7 +151,7 @@ impl Case {
     pub fn path(&self) -> &DesiredPath {
         &self.path
     }
-    /// The planning problem with `method` (`none`, `dls`, `qsm`) at the paper's parameters and
+    /// The planning problem with `method` (one of [`Method::NAMES`]) at the paper's parameters and
     /// the default options (RK4, 1 ms, `K = 10`, 50 °/s); `None` for an unknown method name.
     pub fn scenario(&self, method: &str) -> Option<Scenario> {
         Some(Scenario {
@@ -443,6 +443,9 @@ pub struct Metrics {
     pub max_tracking_error_attitude: f64,
     /// Number of reconfigurations (quasi-self-motions) the plan made.
     pub reconfigurations: usize,
+    /// Of these, the pauses: reconfigurations during tracking (path time `τ > 0`;
+    /// [`Plan::pauses`]).
+    pub pauses: usize,
     /// Global time minus path time at the last record (time spent reconfiguring), s.
     pub added_time: f64,
     /// Global time at the last record, s.
@@ -465,6 +468,7 @@ impl Metrics {
             max_tracking_error_position: e[1].max(e[2]),
             max_tracking_error_attitude: e[0],
             reconfigurations: plan.reconfigurations.len(),
+            pauses: plan.pauses(),
             added_time: plan.total_time() - plan.path_time(),
             total_time: plan.total_time(),
             max_joint_rate: plan.max_joint_rate(),
@@ -497,12 +501,12 @@ impl Outcome {
     }
 }
 
-/// Plans `case` with `method` (`none`, `dls` or `qsm`) and measures it. A method that cannot
+/// Plans `case` with `method` (one of [`Method::NAMES`]) and measures it. A method that cannot
 /// go on is an outcome with its [`Stop`]; an error means the case itself is invalid (an unknown
 /// method name, or a defect of the generator: it only makes valid cases).
 pub fn run_case(case: &Case, method: &str) -> Result<Outcome, Error> {
     let scenario = case.scenario(method).ok_or_else(|| Error::InvalidArgument {
-        what: format!("unknown method '{method}' (expected none, dls or qsm)"),
+        what: format!("unknown method '{method}' (expected {})", Method::NAMES.join(", ")),
     })?;
     let plan = scenario.run().map_err(|e| Error::InvalidArgument {
         what: format!("study case {} is not a valid {method} problem: {e}", case.index()),
@@ -556,6 +560,10 @@ pub struct MethodSummary {
     pub stop_classes: Vec<(StopClass, usize)>,
     /// Cases whose tracking went below [`THRESHOLD`].
     pub went_below_threshold: usize,
+    /// Cases with at least one pause (a reconfiguration during tracking), and the pauses of
+    /// all cases.
+    pub paused: usize,
+    pub pauses: usize,
     /// Over the completed cases: added time (s), position error (m), attitude error (rad).
     pub added_time: Option<Quantiles>,
     /// Of [`Metrics::max_tracking_error_position`], m.
@@ -582,10 +590,68 @@ pub fn summarize(method: &str, outcomes: &[&Outcome]) -> MethodSummary {
         completion_rate: if cases == 0 { 0.0 } else { completed as f64 / cases as f64 },
         stop_classes,
         went_below_threshold: outcomes.iter().filter(|o| o.metrics.went_below_threshold).count(),
+        paused: outcomes.iter().filter(|o| o.metrics.pauses > 0).count(),
+        pauses: outcomes.iter().map(|o| o.metrics.pauses).sum(),
         added_time: pick(|m| m.added_time),
         tracking_error_position: pick(|m| m.max_tracking_error_position),
         tracking_error_attitude: pick(|m| m.max_tracking_error_attitude),
     }
+}
+
+/// One method against a reference method over the same cases (e.g. `lookahead` against
+/// `qsm`): how often it pauses more or less and whether it takes longer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Comparison {
+    /// Cases compared.
+    pub cases: usize,
+    /// Cases where the method pauses more often than the reference.
+    pub more_pauses: usize,
+    /// Cases where the reference pauses at all, and of those the ones where the method pauses
+    /// less often.
+    pub reference_paused: usize,
+    pub fewer_pauses_where_reference_paused: usize,
+    /// Cases both completed, and of those the ones where the method's total time is at most
+    /// the reference's.
+    pub both_completed: usize,
+    pub total_time_not_longer: usize,
+    /// Cases only the method completed, and only the reference.
+    pub only_method_completed: usize,
+    pub only_reference_completed: usize,
+}
+
+/// Compares the outcomes of a method with those of a reference, case by case (the two slices
+/// in the same case order; extra entries of the longer one are ignored).
+pub fn compare(method: &[&Outcome], reference: &[&Outcome]) -> Comparison {
+    let mut c = Comparison {
+        cases: 0,
+        more_pauses: 0,
+        reference_paused: 0,
+        fewer_pauses_where_reference_paused: 0,
+        both_completed: 0,
+        total_time_not_longer: 0,
+        only_method_completed: 0,
+        only_reference_completed: 0,
+    };
+    for (m, r) in method.iter().zip(reference) {
+        c.cases += 1;
+        let (pm, pr) = (m.metrics.pauses, r.metrics.pauses);
+        c.more_pauses += usize::from(pm > pr);
+        if pr > 0 {
+            c.reference_paused += 1;
+            c.fewer_pauses_where_reference_paused += usize::from(pm < pr);
+        }
+        match (m.completed, r.completed) {
+            (true, true) => {
+                c.both_completed += 1;
+                let ok = m.metrics.total_time <= r.metrics.total_time;
+                c.total_time_not_longer += usize::from(ok);
+            }
+            (true, false) => c.only_method_completed += 1,
+            (false, true) => c.only_reference_completed += 1,
+            (false, false) => {}
+        }
+    }
+    c
 }
 
 #[cfg(test)]

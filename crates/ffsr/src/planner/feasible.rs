@@ -131,7 +131,7 @@ pub struct FeasibleAttitudes {
 impl FeasibleAttitudes {
     /// Total length of the feasible ranges of one branch, rad.
     pub fn feasible_length(&self, branch: Branch) -> f64 {
-        self.intervals.iter().filter(|i| i.branch == branch).map(|i| i.end - i.start).sum()
+        self.intervals.iter().filter(|i| i.branch == branch).fold(0.0, |a, i| a + (i.end - i.start))
     }
 }
 

@@ -94,6 +94,7 @@ fn summaries_count_classes_and_completed_cases() {
         max_tracking_error_position: 1e-12,
         max_tracking_error_attitude: 1e-13,
         reconfigurations: 1,
+        pauses: usize::from(added > 0.0),
         added_time: added,
         total_time: 10.0 + added,
         max_joint_rate: 0.5,
