@@ -266,3 +266,64 @@ fn qsm_failures_are_clear() {
     // It stopped at a trigger: the last record is a tracking record below κ0 or at the limit.
     assert_eq!(p.records.last().unwrap().phase, Phase::Track);
 }
+
+/// `J_m` against central differences of the real chain from joint 1 to the end-effector
+/// (`joint_positions`, base held fixed: the chain relative to `J1` does not involve the CoM),
+/// and `det J_m = l1 l2 sin θ2`.
+#[test]
+fn fixed_base_jacobian_is_the_derivative_of_the_chain() {
+    let robot = Robot::paper();
+    let l = robot.links();
+    let lengths = [l[0].length, l[1].length, l[2].length];
+    let chain = |y: &[f64; 4]| {
+        let p = robot.joint_positions(&State::new(y[0], y[1..].to_vec()));
+        let (j1, e) = (p[0], p[3]);
+        [y[0] + y[1] + y[2] + y[3], e[0] - j1[0], e[1] - j1[1]]
+    };
+    for y in [[0.3, -0.6, 0.47, -0.09], [1.2, 2.0, -0.3, 0.8], [-2.0, 0.1, 2.9, -1.5]] {
+        let (_, trig) = Trig3::at(&y);
+        let jm = fixed_base_jacobian(&trig, lengths);
+        let h = 1e-6;
+        for c in 0..3 {
+            let (mut a, mut b) = (y, y);
+            a[c + 1] += h;
+            b[c + 1] -= h;
+            let (pa, pb) = (chain(&a), chain(&b));
+            for r in 0..3 {
+                let fd = (pa[r] - pb[r]) / (2.0 * h);
+                assert!((jm[r][c] - fd).abs() < 1e-7 * (1.0 + fd.abs()), "J_m[{r}][{c}]");
+            }
+        }
+        let det = dls::det3(&jm);
+        let expect = lengths[0] * lengths[1] * y[2].sin();
+        assert!((det - expect).abs() < 1e-12 * (1.0 + expect.abs()), "{det} vs {expect}");
+    }
+}
+
+/// fixedbase's rates solve `J_m θ̇ = Ẋ_d + K (X_d − X_e)` (not `J_g`).
+#[test]
+fn fixedbase_rates_solve_the_fixed_base_jacobian() {
+    let path = paper_path_of(2.0);
+    let p = run(&path, &Method::FixedBase, PlanOptions::default());
+    assert!(p.completed);
+    let robot = Robot::paper();
+    let l = robot.links();
+    let lengths = [l[0].length, l[1].length, l[2].length];
+    for r in p.records.iter().step_by(250) {
+        let y = [r.base_attitude, r.joints[0], r.joints[1], r.joints[2]];
+        let (_, trig) = Trig3::at(&y);
+        let jm = fixed_base_jacobian(&trig, lengths);
+        let (xd, vd) = path.sample(r.tau);
+        let pose = robot.pose(&r.state());
+        let k = PlanOptions::default().feedback_gain;
+        let v = [
+            vd[0] + k * (xd.attitude - pose.attitude),
+            vd[1] + k * (xd.x - pose.x),
+            vd[2] + k * (xd.y - pose.y),
+        ];
+        for (row, want) in jm.iter().zip(v) {
+            let got: f64 = row.iter().zip(&r.rates).map(|(a, b)| a * b).sum();
+            assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+        }
+    }
+}
