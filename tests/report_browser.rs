@@ -66,14 +66,15 @@ fn demo_report_renders_in_chromium() {
     assert!(dom.status.success(), "chromium: {}", String::from_utf8_lossy(&dom.stderr));
     let dom = String::from_utf8_lossy(&dom.stdout).into_owned();
     assert!(dom.contains("id=\"methods\""), "no comparison table in the DOM");
-    for m in ["none", "dls", "qsm"] {
+    let methods = ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase"];
+    for m in methods {
         assert!(dom.contains(&format!("class=\"method\" data-method=\"{m}\"")), "no row for {m}");
     }
     let figures = dom.matches("<svg class=\"fig\"").count();
     assert!(figures >= 6, "only {figures} inline SVG figures");
     // The animation player drew the robot (elements it creates at load time).
     let anims = dom.matches("class=\"anim\"").count();
-    assert_eq!(anims, 3, "animations: {anims}");
+    assert_eq!(anims, methods.len(), "animations: {anims}");
     assert!(dom.contains("<polygon") && dom.contains("tracking"), "animation not drawn");
 
     // 2. A screenshot that is not blank.
