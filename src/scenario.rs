@@ -358,11 +358,7 @@ fn parse_path(p: &PathFile, start: Pose) -> Result<DesiredPath> {
 
 fn parse_method(m: &MethodFile) -> Result<Method> {
     let mut method = Method::paper(&m.name).ok_or_else(|| {
-        anyhow!(
-            "method.name: unknown method '{}' (expected {})",
-            m.name,
-            Method::NAMES.join(", ")
-        )
+        anyhow!("method.name: unknown method '{}' (expected {})", m.name, Method::NAMES.join(", "))
     })?;
     // Parameters given but not used by this method are mistakes, not silently ignored.
     let given: [(&str, bool); 12] = [

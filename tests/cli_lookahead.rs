@@ -132,7 +132,10 @@ fn feasible_attitudes_rejects_bad_input() {
     fails_with(&["feasible-attitudes", "--step", "45", "--out", o], "--step");
     fails_with(&["feasible-attitudes", "--dt", "1", "--out", o], "--dt");
     fails_with(&["feasible-attitudes", "--dt", "0", "--out", o], "--dt");
-    fails_with(&["feasible-attitudes", "--step", "0.01", "--dt", "0.0001", "--out", o], "work budget");
+    fails_with(
+        &["feasible-attitudes", "--step", "0.01", "--dt", "0.0001", "--out", o],
+        "work budget",
+    );
     fails_with(&["feasible-attitudes", "--scenario", "no-such.toml", "--out", o], "no-such.toml");
     // Nothing was written.
     assert!(!out.exists());
@@ -192,8 +195,9 @@ fn plan_with_timescale_and_fixedbase() {
 #[test]
 fn scenario_files_name_the_new_methods() {
     let dir = tempfile::tempdir().unwrap();
-    let example = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper.toml"))
-        .unwrap();
+    let example =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper.toml"))
+            .unwrap();
     let method = example.find("[method]").unwrap();
     let with = |m: &str| {
         let p = dir.path().join("s.toml");
@@ -229,12 +233,20 @@ fn study_compares_lookahead_with_qsm() {
     let dir = tempfile::tempdir().unwrap();
     let o = dir.path().to_str().unwrap();
     let s = ok(&[
-        "study", "--cases", "3", "--methods", "qsm,lookahead,timescale,fixedbase", "--out", o,
-        "--format", "json",
+        "study",
+        "--cases",
+        "3",
+        "--methods",
+        "qsm,lookahead,timescale,fixedbase",
+        "--out",
+        o,
+        "--format",
+        "json",
     ]);
     let v = &s["versus_qsm"]["lookahead"];
     assert_eq!(v["cases"], 3);
-    for k in ["more_pauses", "qsm_paused", "fewer_pauses_where_qsm_paused", "total_time_not_longer"] {
+    for k in ["more_pauses", "qsm_paused", "fewer_pauses_where_qsm_paused", "total_time_not_longer"]
+    {
         assert!(v[k].is_u64(), "{k}");
     }
     for m in ["qsm", "lookahead", "timescale", "fixedbase"] {

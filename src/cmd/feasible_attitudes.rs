@@ -11,7 +11,9 @@ use crate::scenario::load_scenario;
 use anyhow::Result;
 use clap::Args;
 use ffsr::ik::Branch;
-use ffsr::planner::{FeasibleAttitudes, FeasibleOptions, Scenario, StartChoice, feasible_attitudes};
+use ffsr::planner::{
+    FeasibleAttitudes, FeasibleOptions, Scenario, StartChoice, feasible_attitudes,
+};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -159,7 +161,11 @@ pub fn figure(scenario: &Scenario, f: &FeasibleAttitudes) -> Figure {
     let mut kappa = vec![
         Series::line("branch +1 (θ2 ≥ 0)", line(Branch::Positive, &|s| s.min_kappa), 0),
         Series::line("branch −1 (θ2 ≤ 0)", line(Branch::Negative, &|s| s.min_kappa), 1),
-        Series::thin(format!("κ0 = {}", f.threshold), vec![(x0, f.threshold), (x1, f.threshold)], 4),
+        Series::thin(
+            format!("κ0 = {}", f.threshold),
+            vec![(x0, f.threshold), (x1, f.threshold)],
+            4,
+        ),
     ];
     kappa.extend(marks(&|c| c.sample.min_kappa));
     let first = |s: &ffsr::planner::FeasibleSample| s.first_below.unwrap_or(duration);
@@ -257,7 +263,11 @@ fn text(label: &str, f: &FeasibleAttitudes, dir: &Path) -> String {
     };
     show("current state", &f.current, &mut o);
     show(
-        if f.chosen.reconfigure { "lookahead start (reconfigure at τ = 0)" } else { "lookahead keeps the current state" },
+        if f.chosen.reconfigure {
+            "lookahead start (reconfigure at τ = 0)"
+        } else {
+            "lookahead keeps the current state"
+        },
         &f.chosen,
         &mut o,
     );
@@ -281,11 +291,14 @@ pub fn run(args: &FeasibleAttitudesArgs) -> Result<()> {
         }
     }
     let set = crate::output::OutputSet::new(&args.out, "--out")?;
-    let opts = FeasibleOptions { step: step.to_radians(), dt: args.dt, ..FeasibleOptions::default() };
+    let opts =
+        FeasibleOptions { step: step.to_radians(), dt: args.dt, ..FeasibleOptions::default() };
     let f = match feasible_attitudes(&scenario, &opts) {
         Ok(f) => f,
         // The work budget, with the flags' names.
-        Err(ffsr::Error::InvalidParameter { field, message }) if field == "step" || field == "dt" => {
+        Err(ffsr::Error::InvalidParameter { field, message })
+            if field == "step" || field == "dt" =>
+        {
             anyhow::bail!("--{field} {message}")
         }
         Err(e) => return Err(e.into()),

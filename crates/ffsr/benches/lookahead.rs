@@ -3,8 +3,8 @@
 //! and the `jacobian3` kernel alongside as references for the machine's load.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use ffsr::planner::{FeasibleOptions, Scenario, feasible_attitudes};
 use ffsr::Robot;
+use ffsr::planner::{FeasibleOptions, Scenario, feasible_attitudes};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {

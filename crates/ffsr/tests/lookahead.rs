@@ -3,11 +3,11 @@
 //! plain RMRC (`none`) at the plan's own step for the feasible ranges, the time derivative of
 //! the written joints for the rates.
 
+use ffsr::Pose;
 use ffsr::ik::{Branch, position_ik};
 use ffsr::planner::{
     FeasibleOptions, Method, Phase, Plan, Scenario, Stop, StopClass, Trigger, feasible_attitudes,
 };
-use ffsr::Pose;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 

@@ -168,10 +168,7 @@ pub fn feasible_attitudes(
     if !(opts.tolerance.is_finite() && opts.tolerance > 0.0 && opts.tolerance <= opts.step) {
         return bad(
             "tolerance",
-            format!(
-                "must be in (0, step] rad, got {}",
-                show_number(opts.tolerance)
-            ),
+            format!("must be in (0, step] rad, got {}", show_number(opts.tolerance)),
         );
     }
     let duration = path.duration();
@@ -228,10 +225,11 @@ pub fn feasible_attitudes(
     for (r, run) in found.iter().enumerate() {
         let (first, last) = (&starts[run[0]], &starts[*run.last().expect("a run")]);
         let end_of = |dir: i32, s: &Start| {
-            refined.iter().find(|(k, _)| *k == (r, dir)).and_then(|(_, v)| *v).map_or(
-                (s.phi0, false),
-                |v| (v, true),
-            )
+            refined
+                .iter()
+                .find(|(k, _)| *k == (r, dir))
+                .and_then(|(_, v)| *v)
+                .map_or((s.phi0, false), |v| (v, true))
         };
         let (mut start, start_refined) = end_of(-1, first);
         let (mut end, end_refined) = end_of(1, last);
@@ -351,9 +349,8 @@ fn refine(
 ) -> Option<f64> {
     let want = s.index as i64 + dir as i64;
     let want = if s.full { want.rem_euclid(s.count as i64) } else { want };
-    let out = starts
-        .iter()
-        .find(|o| o.arc == s.arc && o.branch == s.branch && o.index as i64 == want)?;
+    let out =
+        starts.iter().find(|o| o.arc == s.arc && o.branch == s.branch && o.index as i64 == want)?;
     let (mut a, mut b) = (s.phi0, s.phi0 + crate::angle::angle_diff(out.phi0, s.phi0));
     while (b - a).abs() > tolerance {
         let m = 0.5 * (a + b);
@@ -378,7 +375,11 @@ fn on_arcs(arcs: &[Arc], phi: f64) -> f64 {
 }
 
 /// The plan's initial record at `initial` (what the look-ahead choice starts from).
-fn initial_record(robot: &crate::model::Robot, initial: &State, path: &crate::path::DesiredPath) -> Record {
+fn initial_record(
+    robot: &crate::model::Robot,
+    initial: &State,
+    path: &crate::path::DesiredPath,
+) -> Record {
     let pose = robot.pose(initial);
     let desired = path.pose(0.0);
     Record {
@@ -391,11 +392,7 @@ fn initial_record(robot: &crate::model::Robot, initial: &State, path: &crate::pa
         base_rate: 0.0,
         pose,
         desired,
-        error: [
-            pose.attitude - desired.attitude,
-            pose.x - desired.x,
-            pose.y - desired.y,
-        ],
+        error: [pose.attitude - desired.attitude, pose.x - desired.x, pose.y - desired.y],
         kappa: robot.kappa(initial).unwrap_or(0.0),
         damping: [0.0; 3],
     }

@@ -307,8 +307,15 @@ struct Params {
 
 impl Params {
     fn of(method: &Method, options: &PlanOptions) -> Params {
-        let Method::Lookahead { threshold, margin, screen_step, screen_dt, harmonics, time_scaling, .. } =
-            *method
+        let Method::Lookahead {
+            threshold,
+            margin,
+            screen_step,
+            screen_dt,
+            harmonics,
+            time_scaling,
+            ..
+        } = *method
         else {
             unreachable!("lookahead parameters of another method");
         };
@@ -366,8 +373,7 @@ pub(super) fn preparatory_targets(
     at: &Record,
 ) -> Vec<[f64; 4]> {
     let p = Params::of(method, options);
-    let screen =
-        Screen { core, options, threshold: p.threshold, dt: p.screen_dt, workspace_end };
+    let screen = Screen { core, options, threshold: p.threshold, dt: p.screen_dt, workspace_end };
     let own = screen.simulate(y_of(at), 0.0, Some(p.threshold));
     if own.clears() && own.min_kappa >= p.threshold + p.margin {
         return Vec::new();
@@ -394,8 +400,7 @@ pub(super) fn reconfigure(
     trigger: Trigger,
 ) -> Result<ReconfigReport, Stop> {
     let p = Params::of(method, options);
-    let screen =
-        Screen { core, options, threshold: p.threshold, dt: p.screen_dt, workspace_end };
+    let screen = Screen { core, options, threshold: p.threshold, dt: p.screen_dt, workspace_end };
     let at = *records.last().expect("the trigger record");
     if let Choice::Targets(targets) = choose(&screen, &p, &at, tau, None) {
         let targets: Vec<State> = targets.iter().map(state_of).collect();
@@ -438,7 +443,11 @@ fn choose(screen: &Screen, p: &Params, at: &Record, tau0: f64, own: Option<Reach
         qsm::duration(
             robot,
             screen.options,
-            &ReconfigOptions { work_budget: p.ro.work_budget / RANKING_SHARE, tolerance: RANKING_TOLERANCE, ..p.ro },
+            &ReconfigOptions {
+                work_budget: p.ro.work_budget / RANKING_SHARE,
+                tolerance: RANKING_TOLERANCE,
+                ..p.ro
+            },
             &start_state,
             &state_of(y),
         )
@@ -500,9 +509,7 @@ fn choose(screen: &Screen, p: &Params, at: &Record, tau0: f64, own: Option<Reach
             keep: i == 0,
         })
         .collect();
-    if own.is_some_and(|r| {
-        candidates.iter().all(|c| r.reach() >= c.reach.reach() - tie)
-    }) {
+    if own.is_some_and(|r| candidates.iter().all(|c| r.reach() >= c.reach.reach() - tie)) {
         return Choice::Stay;
     }
     rank(&current, candidates, cost, |c| c.reach.reach())
@@ -522,8 +529,7 @@ fn rank(
     if candidates.is_empty() {
         return Choice::Nothing;
     }
-    let amplitude =
-        |c: &Candidate| (1..4).map(|i| (c.y[i] - current[i]).abs()).fold(0.0, f64::max);
+    let amplitude = |c: &Candidate| (1..4).map(|i| (c.y[i] - current[i]).abs()).fold(0.0, f64::max);
     candidates.sort_by(|a, b| b.keep.cmp(&a.keep).then(amplitude(a).total_cmp(&amplitude(b))));
     candidates.truncate(MAX_RANKED);
     for c in &mut candidates {
@@ -625,9 +631,8 @@ pub(crate) fn refine_end(
     // On a full circle the grid wraps: the neighbour of the last sample is the first.
     let want = s.index as i64 + dir as i64;
     let want = if s.full { want.rem_euclid(s.count as i64) } else { want };
-    let neighbour = starts
-        .iter()
-        .find(|o| o.arc == s.arc && o.branch == s.branch && o.index as i64 == want);
+    let neighbour =
+        starts.iter().find(|o| o.arc == s.arc && o.branch == s.branch && o.index as i64 == want);
     let Some(out) = neighbour else { return s.y };
     let (mut a, mut b) = (s.phi0, s.phi0 + crate::angle::angle_diff(out.phi0, s.phi0));
     let mut best = s.y;

@@ -225,7 +225,8 @@ pub enum Method {
 
 impl Method {
     /// The method names accepted by [`Method::paper`].
-    pub const NAMES: [&'static str; 6] = ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase"];
+    pub const NAMES: [&'static str; 6] =
+        ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase"];
 
     /// `none`, `dls`, `qsm`, `lookahead`, `timescale` or `fixedbase`.
     pub fn name(&self) -> &'static str {

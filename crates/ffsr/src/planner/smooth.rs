@@ -182,8 +182,7 @@ pub(super) fn run(
             break r.or(Some(Stop::Diverged { t, max_rate: e.max_rate() }));
         }
         if k >= n {
-            let end =
-                if at_rest(&e) || free_ends { Boundary::Free } else { Boundary::Rest };
+            let end = if at_rest(&e) || free_ends { Boundary::Free } else { Boundary::Rest };
             match flush(&seg, start, end, records) {
                 Ok(()) => {
                     plan.completed = true;
