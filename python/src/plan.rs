@@ -176,13 +176,14 @@ fn enum_arg<T: ValueEnum>(name: Option<&str>, what: &str) -> PyResult<Option<T>>
 
 /// Plans the end-effector path of a scenario, like `ffsr plan`.
 ///
-/// `scenario`: a built-in name (`"paper"`, also for `None`), a scenario file path (`str` or
-/// `os.PathLike`; a relative robot file in it is relative to the file), scenario TOML text, or
-/// a dict with the file's structure. `method` (`"none"`, `"dls"`, `"qsm"`), `feedback_gain`
-/// (1/s), `integrator` (`"rk4"`, `"euler"`) and `step` (s) override the scenario like the
-/// CLI's flags. A plan that stops early is returned like the CLI writes it (`completed`
-/// False, `stop_class`, `stop_reason`); with `strict=True` it raises `PlanError` with the
-/// stop reason instead. Raises `ValueError` for a bad scenario, `PlanError` when planning
+/// `scenario`: a built-in name (`"paper"`, also for `None`, or `"paper-smooth"`), a scenario
+/// file path (`str` or `os.PathLike`; a relative robot file in it is relative to the file),
+/// scenario TOML text, or a dict with the file's structure. `method` (`"none"`, `"dls"`,
+/// `"qsm"`, `"lookahead"`, `"timescale"`, `"fixedbase"`), `feedback_gain` (1/s),
+/// `integrator` (`"rk4"`, `"euler"`) and `step` (s) override the scenario like the CLI's
+/// flags. A plan that stops early is returned like the CLI writes it (`completed` False,
+/// `stop_class`, `stop_reason`); with `strict=True` it raises `PlanError` with the stop
+/// reason instead. Raises `ValueError` for a bad scenario, `PlanError` when planning
 /// cannot start (a singular initial state).
 #[pyfunction]
 #[pyo3(signature = (scenario = None, method = None, *, feedback_gain = None, integrator = None, step = None, strict = false))]

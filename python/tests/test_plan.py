@@ -116,8 +116,8 @@ def test_method_none_stops_at_the_singularity():
 @pytest.mark.parametrize(
     "kwargs,message",
     [
-        ({"scenario": "no-such-scenario"}, "built-in name (paper): scenario file no-such-scenario does not exist"),
-        ({"scenario": "paper", "method": "magic"}, "method must be one of none, dls, qsm"),
+        ({"scenario": "no-such-scenario"}, "scenario file no-such-scenario does not exist"),
+        ({"scenario": "paper", "method": "magic"}, "method must be one of none, dls, qsm, lookahead, timescale, fixedbase"),
         ({"scenario": "paper", "integrator": "rk5"}, "integrator must be one of rk4, euler"),
         ({"scenario": "paper", "feedback_gain": float("nan")}, "--feedback-gain must be a number in [0, 1e6] 1/s, got NaN"),
         ({"scenario": "paper", "step": -1.0}, "step"),
