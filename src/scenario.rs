@@ -1,4 +1,5 @@
-//! The scenario file (TOML) of `ffsr plan`, and the built-in `paper` scenario.
+//! The scenario file (TOML) of `ffsr plan`, and the built-in `paper` and `paper-smooth`
+//! scenarios.
 //!
 //! ```toml
 //! robot = "paper"            # preset, robot file (relative to this file), or a [robot] table
@@ -28,7 +29,8 @@
 //! # waypoints = [{ t = 5.0, attitude_deg = 4.0, x = 14.0, y = 0.8 }, …]
 //!
 //! [method]
-//! name = "qsm"               # none | dls | qsm; parameters default to the paper's
+//! name = "qsm"               # none | dls | qsm | lookahead | timescale | fixedbase
+//!                            # (parameters default to the paper's)
 //! threshold = 0.05
 //! time_scaling = "rate_optimal"  # qsm reconfigurations: rate_optimal | uniform
 //! ```
@@ -133,18 +135,32 @@ struct MethodFile {
     max_reconfigurations: Option<i64>,
     rate_trigger: Option<bool>,
     time_scaling: Option<String>,
+    margin: Option<f64>,
+    screen_step_deg: Option<f64>,
+    screen_dt: Option<f64>,
 }
 
-/// The built-in scenario names.
-pub const BUILT_IN: &[&str] = &["paper"];
+/// The built-in scenario names: `paper` (the paper's Section 6 study, its settings) and
+/// `paper-smooth` (the same with `joint_accel_deg_s2 = 100`, `excursion_m = 1`,
+/// `excursion_deg = 10`; examples/paper-smooth.toml).
+pub const BUILT_IN: &[&str] = &["paper", "paper-smooth"];
+
+/// A built-in scenario by name (qsm).
+pub fn built_in(name: &str) -> Option<Scenario> {
+    match name {
+        "paper" => Scenario::paper("qsm"),
+        "paper-smooth" => Scenario::paper_smooth("qsm"),
+        _ => None,
+    }
+}
 
 /// `--scenario` argument: a built-in name (exactly one of [`BUILT_IN`]; `paper` is also the
 /// default) or else a file path. Built-in names win, so a stray file or folder called `paper`
 /// in the working directory changes nothing; such a file is read as `./paper`.
 pub fn load_scenario(arg: Option<&str>) -> Result<Scenario> {
     let arg = arg.unwrap_or("paper");
-    if arg == "paper" {
-        return Ok(Scenario::paper("qsm").expect("qsm is a method"));
+    if let Some(s) = built_in(arg) {
+        return Ok(s);
     }
     let path = Path::new(arg);
     let text = read_input_file(path, "scenario file").with_context(|| {
@@ -350,10 +366,10 @@ fn parse_path(p: &PathFile, start: Pose) -> Result<DesiredPath> {
 
 fn parse_method(m: &MethodFile) -> Result<Method> {
     let mut method = Method::paper(&m.name).ok_or_else(|| {
-        anyhow!("method.name: unknown method '{}' (expected none, dls or qsm)", m.name)
+        anyhow!("method.name: unknown method '{}' (expected {})", m.name, Method::NAMES.join(", "))
     })?;
     // Parameters given but not used by this method are mistakes, not silently ignored.
-    let given: [(&str, bool); 9] = [
+    let given: [(&str, bool); 12] = [
         ("threshold", m.threshold.is_some()),
         ("kappa_floor", m.kappa_floor.is_some()),
         ("blowup_rate_deg_s", m.blowup_rate_deg_s.is_some()),
@@ -363,6 +379,9 @@ fn parse_method(m: &MethodFile) -> Result<Method> {
         ("max_reconfigurations", m.max_reconfigurations.is_some()),
         ("rate_trigger", m.rate_trigger.is_some()),
         ("time_scaling", m.time_scaling.is_some()),
+        ("margin", m.margin.is_some()),
+        ("screen_step_deg", m.screen_step_deg.is_some()),
+        ("screen_dt", m.screen_dt.is_some()),
     ];
     let allowed: &[&str] = match &method {
         Method::None { .. } => &["kappa_floor", "blowup_rate_deg_s"],
@@ -375,16 +394,36 @@ fn parse_method(m: &MethodFile) -> Result<Method> {
             "rate_trigger",
             "time_scaling",
         ],
+        Method::Lookahead { .. } => &[
+            "threshold",
+            "margin",
+            "screen_step_deg",
+            "screen_dt",
+            "harmonics",
+            "max_reconfigurations",
+            "time_scaling",
+        ],
+        Method::Timescale { .. } => &["kappa_floor"],
+        Method::FixedBase => &[],
     };
     for (key, present) in given {
         if present && !allowed.contains(&key) {
+            let list = if allowed.is_empty() { "none".to_string() } else { allowed.join(", ") };
             bail!(
-                "method.{key} is not a parameter of method '{}' (its parameters: {})",
+                "method.{key} is not a parameter of method '{}' (its parameters: {list})",
                 m.name,
-                allowed.join(", ")
             );
         }
     }
+    let scaling = |v: &str| -> Result<TimeScaling> {
+        match v {
+            "uniform" => Ok(TimeScaling::Uniform),
+            "rate_optimal" => Ok(TimeScaling::RateOptimal),
+            other => {
+                bail!("method.time_scaling: unknown '{other}' (expected uniform or rate_optimal)")
+            }
+        }
+    };
     let count = |v: i64, field: &str| -> Result<usize> {
         if v < 1 {
             bail!("method.{field} must be >= 1, got {v}");
@@ -446,15 +485,49 @@ fn parse_method(m: &MethodFile) -> Result<Method> {
                 *rate_trigger = v;
             }
             if let Some(v) = &m.time_scaling {
-                *time_scaling = match v.as_str() {
-                    "uniform" => TimeScaling::Uniform,
-                    "rate_optimal" => TimeScaling::RateOptimal,
-                    other => bail!(
-                        "method.time_scaling: unknown '{other}' (expected uniform or rate_optimal)"
-                    ),
-                };
+                *time_scaling = scaling(v)?;
             }
         }
+        Method::Lookahead {
+            threshold,
+            margin,
+            screen_step,
+            screen_dt,
+            harmonics,
+            max_reconfigurations,
+            time_scaling,
+        } => {
+            if let Some(v) = m.threshold {
+                *threshold = positive(v, "method.threshold")?;
+            }
+            if let Some(v) = m.margin {
+                if !(v.is_finite() && v >= 0.0) {
+                    bail!("method.margin must be a finite number >= 0, got {v}");
+                }
+                *margin = v;
+            }
+            if let Some(v) = m.screen_step_deg {
+                *screen_step = positive(v, "method.screen_step_deg")?.to_radians();
+            }
+            if let Some(v) = m.screen_dt {
+                *screen_dt = positive(v, "method.screen_dt")?;
+            }
+            if let Some(v) = m.harmonics {
+                *harmonics = Some(count(v, "harmonics")?);
+            }
+            if let Some(v) = m.max_reconfigurations {
+                *max_reconfigurations = count(v, "max_reconfigurations")?;
+            }
+            if let Some(v) = &m.time_scaling {
+                *time_scaling = scaling(v)?;
+            }
+        }
+        Method::Timescale { kappa_floor } => {
+            if let Some(v) = m.kappa_floor {
+                *kappa_floor = positive(v, "method.kappa_floor")?;
+            }
+        }
+        Method::FixedBase => {}
     }
     Ok(method)
 }
@@ -469,6 +542,20 @@ mod tests {
     fn example_file_equals_the_built_in_paper_scenario() {
         let s = parse_scenario(EXAMPLE, Path::new(".")).unwrap();
         assert_eq!(s, Scenario::paper("qsm").unwrap());
+        assert_eq!(load_scenario(Some("paper")).unwrap(), s);
+    }
+
+    #[test]
+    fn example_file_equals_the_built_in_paper_smooth_scenario() {
+        let text = include_str!("../examples/paper-smooth.toml");
+        let s = parse_scenario(text, Path::new(".")).unwrap();
+        assert_eq!(s, Scenario::paper_smooth("qsm").unwrap());
+        assert_eq!(load_scenario(Some("paper-smooth")).unwrap(), s);
+        // The paper's settings with three limits added, nothing else.
+        let mut paper = Scenario::paper("qsm").unwrap();
+        assert_ne!(paper, s);
+        paper.options.limits = s.options.limits;
+        assert_eq!(paper, s);
     }
 
     fn err(text: &str) -> String {

@@ -1,12 +1,14 @@
 //! `ffsr demo`: the paper's whole study in one command — singular surface, poses without
-//! quasi-self-motion, the three planners — written under one folder with an HTML report.
+//! quasi-self-motion, the planners (the paper's three, lookahead, and the time-scaling and
+//! fixed-base comparisons), the feasible start attitudes — written under one folder with an
+//! HTML report.
 
 use crate::plot::{Figure, Panel, Series};
-use crate::report::{AnimFrame, Animation, FigureBlock, MethodRow, Report};
+use crate::report::{AnimFrame, AnimLoop, Animation, FigureBlock, MethodRow, Report};
 use crate::scenario::load_scenario;
 use anyhow::{Context, Result};
 use clap::Args;
-use ffsr::planner::{Method, Phase, Plan, Scenario};
+use ffsr::planner::{Limits, Method, Phase, Plan, Scenario};
 use ffsr::singularity::{SurfaceOptions, singular_surface};
 use ffsr::{Robot, State};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -16,8 +18,8 @@ use std::time::Instant;
 
 #[derive(Debug, Args)]
 pub struct DemoArgs {
-    /// Scenario file (TOML) or a built-in name [default: paper]
-    #[arg(long, value_name = "FILE|paper")]
+    /// Scenario file (TOML) or a built-in name (paper, paper-smooth) [default: paper]
+    #[arg(long, value_name = "FILE|paper|paper-smooth")]
     pub scenario: Option<String>,
     /// Output folder of the report
     #[arg(long, value_name = "DIR", default_value = "ffsr-report")]
@@ -25,7 +27,9 @@ pub struct DemoArgs {
 }
 
 /// The methods compared, in table order.
-const METHODS: [&str; 3] = ["none", "dls", "qsm"];
+const METHODS: [&str; 6] = ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase"];
+/// Grid step of the feasible-attitude figure, degrees.
+const FEASIBLE_STEP_DEG: f64 = 0.1;
 /// At most this many animation frames per method (the page stays small and smooth).
 const MAX_FRAMES: usize = 900;
 
@@ -68,6 +72,29 @@ fn with_method(base: &Scenario, name: &str) -> Scenario {
     s
 }
 
+/// Name of the extra row: qsm on the scenario's smooth variant ([`smooth_variant`]).
+const SMOOTH: &str = "qsm-smooth";
+
+/// qsm on the scenario with the limits of the built-in `paper-smooth` scenario
+/// ([`Limits::paper_smooth`]: 100 °/s², 1 m, 10°) wherever the scenario declares none of its
+/// own; `None` when it already declares all three (then its qsm row is the smooth one).
+fn smooth_variant(base: &Scenario) -> Option<Scenario> {
+    let mut s = with_method(base, "qsm");
+    let own = s.options.limits;
+    let smooth = Limits::paper_smooth();
+    let limits = Limits {
+        joint_accel: own.joint_accel.or(smooth.joint_accel),
+        excursion_m: own.excursion_m.or(smooth.excursion_m),
+        excursion_rad: own.excursion_rad.or(smooth.excursion_rad),
+        ..own
+    };
+    if limits == own {
+        return None;
+    }
+    s.options.limits = limits;
+    Some(s)
+}
+
 fn read_svg(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
 }
@@ -81,7 +108,8 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     // The report is built in a temporary folder beside --out and swapped in at the end.
     let set = crate::output::OutputSet::new(&args.out, "--out")?;
     let out = set.path();
-    let stages = Stages::new(7);
+    let smooth = smooth_variant(&scenario);
+    let stages = Stages::new(5 + METHODS.len() as u64 + u64::from(smooth.is_some()));
     let mut figures = Vec::new();
 
     // Fig. 2: singular surface.
@@ -154,9 +182,10 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         let dir = out.join(name);
         crate::cmd::plan::write_outputs(&dir, &label, &s, &plan)?;
         let fig_no = match name {
-            "none" => 7,
-            "dls" => 8,
-            _ => 9,
+            "none" => Some(7),
+            "dls" => Some(8),
+            "qsm" => Some(9),
+            _ => None,
         };
         for stem in crate::plan_figures::figure_stems(&plan) {
             figures.push(FigureBlock {
@@ -165,11 +194,39 @@ pub fn run(args: &DemoArgs) -> Result<()> {
                 svg: read_svg(&dir.join(format!("{stem}.svg")))?,
             });
         }
-        rows.push(method_row(&robot, &plan, kappa0));
-        animations.push(animation(&robot, &s, &plan));
+        rows.push(method_row(name, &robot, &plan, kappa0));
+        animations.push(animation(name, &robot, &s, &plan));
         plans.push((name, plan));
         stages.done();
     }
+    // qsm once more under the paper-smooth limits, beside the scenario's own qsm: the table
+    // row, the animation (with the excursion bound) and the plan's files; no figures.
+    if let Some(s) = &smooth {
+        stages.start(&format!("planning with {SMOOTH}"));
+        let plan = crate::cmd::plan::run_plan(s)?;
+        crate::cmd::plan::write_outputs(&out.join(SMOOTH), &format!("{label}, smooth"), s, &plan)?;
+        rows.push(method_row(SMOOTH, &robot, &plan, kappa0));
+        animations.push(animation(SMOOTH, &robot, s, &plan));
+        plans.push((SMOOTH, plan));
+        stages.done();
+    }
+
+    // The feasible start attitudes of the path (what lookahead chooses from).
+    stages.start("feasible start attitudes");
+    let feasible_dir = out.join("feasible");
+    let fopts = ffsr::planner::FeasibleOptions {
+        step: FEASIBLE_STEP_DEG.to_radians(),
+        ..ffsr::planner::FeasibleOptions::default()
+    };
+    let la = with_method(&scenario, "lookahead");
+    let feasible = ffsr::planner::feasible_attitudes(&la, &fopts)?;
+    crate::cmd::feasible_attitudes::write_outputs(&feasible_dir, &label, &la, &feasible)?;
+    figures.push(FigureBlock {
+        id: "feasible".into(),
+        caption: feasible_caption(&feasible),
+        svg: read_svg(&feasible_dir.join("feasible.svg"))?,
+    });
+    stages.done();
 
     // The closed-loop term fights the damping of DLS; show the paper's open-loop DLS beside it.
     let mut extra_notes = Vec::new();
@@ -196,15 +253,18 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         title: format!("ffsr report — {}", scenario_title(&label, &robot)),
         intro: "Singularity analysis and continuous-path planning of a planar free-floating space \
                 robot: plain resolved motion rate control (none), damped least squares with adaptive \
-                damping (dls), and the quasi-self-motion method (qsm), on the same desired path."
+                damping (dls), the quasi-self-motion method (qsm) and its look-ahead form, which \
+                chooses the start with the whole path in view (lookahead), against the time scaling \
+                of the path (timescale) and RMRC with the fixed-base Jacobian (fixedbase), on the \
+                same desired path."
             .into(),
         robot: robot_rows(&robot),
-        scenario: scenario_rows(&label, &scenario),
+        scenario: scenario_rows(&label, &scenario, smooth.as_ref()),
         kappa0,
         methods: rows,
         figures,
         animations,
-        notes: notes(&plans).into_iter().chain(extra_notes).collect(),
+        notes: notes(&robot, &plans).into_iter().chain(extra_notes).collect(),
     };
     let html = crate::report::render(&report, &font);
     crate::output::write_atomic(&out.join("index.html"), html.as_bytes())?;
@@ -264,9 +324,30 @@ fn deg_list(v: &[f64]) -> String {
     v.iter().map(|x| format!("{:.2}", x.to_degrees())).collect::<Vec<_>>().join(", ")
 }
 
-fn scenario_rows(label: &str, s: &Scenario) -> Vec<(String, String)> {
+/// The declared limits beyond the joint rate, for people.
+fn describe_limits(l: &Limits) -> String {
+    let mut parts = Vec::new();
+    if let Some(a) = l.joint_accel {
+        parts.push(format!("joint accel ≤ {:.1} °/s²", a.to_degrees()));
+    }
+    if let Some(t) = l.joint_torque {
+        parts.push(format!("joint torque ≤ {}, {}, {} N·m", t[0], t[1], t[2]));
+    }
+    if let Some(b) = l.base_rate {
+        parts.push(format!("base rate ≤ {:.1} °/s", b.to_degrees()));
+    }
+    if let Some(m) = l.excursion_m {
+        parts.push(format!("excursion ≤ {m} m"));
+    }
+    if let Some(r) = l.excursion_rad {
+        parts.push(format!("excursion ≤ {:.1}°", r.to_degrees()));
+    }
+    if parts.is_empty() { "none (the paper's settings)".into() } else { parts.join(", ") }
+}
+
+fn scenario_rows(label: &str, s: &Scenario, smooth: Option<&Scenario>) -> Vec<(String, String)> {
     let start = s.robot.pose(&s.initial);
-    vec![
+    let mut rows = vec![
         ("scenario".into(), label.to_string()),
         (
             "initial state".into(),
@@ -300,7 +381,15 @@ fn scenario_rows(label: &str, s: &Scenario) -> Vec<(String, String)> {
             },
         ),
         ("joint-rate limit".into(), format!("{:.1} °/s", s.options.max_joint_rate.to_degrees())),
-    ]
+        ("other limits".into(), describe_limits(&s.options.limits)),
+    ];
+    if let Some(v) = smooth {
+        rows.push((
+            SMOOTH.into(),
+            format!("qsm with {} (the paper-smooth limits)", describe_limits(&v.options.limits)),
+        ));
+    }
+    rows
 }
 
 /// The method and its parameters, for people.
@@ -318,12 +407,56 @@ fn describe(m: &Method) -> String {
             "qsm (κ0 = {threshold}{})",
             if *rate_trigger { ", also before a joint rate would exceed the limit" } else { "" }
         ),
+        Method::Lookahead { threshold, margin, screen_step, .. } => format!(
+            "lookahead (κ0 = {threshold}, margin {margin}, starts screened every {}°)",
+            screen_step.to_degrees()
+        ),
+        Method::Timescale { kappa_floor } => {
+            format!("timescale (path clock slowed to the rate limit; stalls at κ < {kappa_floor})")
+        }
+        Method::FixedBase => "fixedbase (RMRC with the fixed-base Jacobian)".into(),
     }
+}
+
+fn feasible_caption(f: &ffsr::planner::FeasibleAttitudes) -> String {
+    let ranges: Vec<String> = f
+        .intervals
+        .iter()
+        .map(|i| {
+            format!(
+                "[{:.3}°, {:.3}°] on branch {:+} (best min κ {:.4})",
+                i.start.to_degrees(),
+                i.end.to_degrees(),
+                i.branch.sign(),
+                i.best_min_kappa
+            )
+        })
+        .collect();
+    format!(
+        "<b>Feasible start attitudes.</b> Along a given path the motion is fixed by its start, so κ \
+         over the whole path is a function of the base attitude φ0 and the elbow branch at X_d(0): \
+         {} starts simulated (every {}°, both branches). {} The current state (φ0 = {:.2}°) goes below \
+         κ0 = {}{}; lookahead reconfigures once before the motion to φ0 = {:.2}° (branch {:+}, min κ \
+         {:.4}).",
+        f.samples.len(),
+        f.step.to_degrees(),
+        if ranges.is_empty() {
+            "No start keeps κ ≥ κ0 over the whole path.".to_string()
+        } else {
+            format!("κ ≥ κ0 throughout for φ0 in {}.", ranges.join(", "))
+        },
+        f.current.state.base_attitude.to_degrees(),
+        f.threshold,
+        f.current.sample.first_below.map_or(" never".into(), |t| format!(" at τ = {t:.2} s")),
+        f.chosen.state.base_attitude.to_degrees(),
+        f.chosen.branch.sign(),
+        f.chosen.sample.min_kappa
+    )
 }
 
 /// One table row; `k0` is the report's κ0 (the same for every row, so `none` is measured
 /// against the threshold the other methods use).
-fn method_row(robot: &Robot, plan: &Plan, k0: f64) -> MethodRow {
+fn method_row(name: &str, robot: &Robot, plan: &Plan, k0: f64) -> MethodRow {
     let mut below = 0.0;
     for w in plan.records.windows(2) {
         if w[0].phase == Phase::Track && w[0].kappa < k0 {
@@ -337,7 +470,7 @@ fn method_row(robot: &Robot, plan: &Plan, k0: f64) -> MethodRow {
     let m = ffsr::planner::plan_metrics(robot, plan, dynamics.as_ref());
     let violations = ffsr::planner::limit_violations(robot, plan, dynamics.as_ref());
     MethodRow {
-        method: plan.method.to_string(),
+        method: name.to_string(),
         completed: plan.completed,
         stop_class: plan.stop_class().map(|c| c.name().to_string()),
         singular_at: plan.singular_at,
@@ -347,6 +480,7 @@ fn method_row(robot: &Robot, plan: &Plan, k0: f64) -> MethodRow {
         max_tracking_error: [e[0].to_degrees(), e[1], e[2]],
         final_error: [f[0].to_degrees(), f[1], f[2]],
         reconfigurations: plan.reconfigurations.len(),
+        pauses: plan.pauses(),
         added_time: plan.total_time() - plan.path_time(),
         max_joint_accel_deg_s2: m.max_joint_accel.map(f64::to_degrees),
         max_joint_torque_nm: m.max_joint_torque,
@@ -360,7 +494,7 @@ fn method_row(robot: &Robot, plan: &Plan, k0: f64) -> MethodRow {
     }
 }
 
-fn plan_caption(name: &str, stem: &str, fig: u32, plan: &Plan) -> String {
+fn plan_caption(name: &str, stem: &str, fig: Option<u32>, plan: &Plan) -> String {
     let what = match stem {
         "kappa" => "singularity measure κ(t) with the threshold κ0",
         "joints" => "joint trajectory in the θ1–θ2 plane over the singular surface",
@@ -375,18 +509,24 @@ fn plan_caption(name: &str, stem: &str, fig: u32, plan: &Plan) -> String {
         format!(" Failed ({class}) at t = {:.3} s: see the notes.", plan.total_time())
     } else if !plan.reconfigurations.is_empty() {
         format!(
-            " {} reconfigurations (orange) adding {:.2} s.",
+            " {} reconfigurations (orange, {} of them pauses during tracking) adding {:.2} s.",
             plan.reconfigurations.len(),
+            plan.pauses(),
             plan.reconfiguration_time()
         )
     } else {
         String::new()
     };
-    format!("<b>{name}: {what} (cf. Fig. {fig}).</b>{outcome}")
+    match fig {
+        Some(fig) => format!("<b>{name}: {what} (cf. Fig. {fig}).</b>{outcome}"),
+        None => format!("<b>{name}: {what}.</b>{outcome}"),
+    }
 }
 
-/// Frames of the animation: records decimated to at most [`MAX_FRAMES`], phase changes kept.
-fn animation(robot: &Robot, s: &Scenario, plan: &Plan) -> Animation {
+/// Frames of the animation: records decimated to at most [`MAX_FRAMES`], phase changes kept;
+/// each reconfiguration's trigger position with the excursion bound around it (or, without a
+/// bound, the excursion it reached).
+fn animation(name: &str, robot: &Robot, s: &Scenario, plan: &Plan) -> Animation {
     let n = plan.records.len();
     let stride = n.div_ceil(MAX_FRAMES).max(1);
     let l0 = robot.base().joint_offset;
@@ -422,7 +562,24 @@ fn animation(robot: &Robot, s: &Scenario, plan: &Plan) -> Animation {
             [p.x, p.y]
         })
         .collect();
-    Animation { method: plan.method.to_string(), frames, desired }
+    let reached = ffsr::planner::plan_metrics(robot, plan, None).reconfiguration_excursions;
+    let bound = s.options.limits.excursion_m;
+    let loops = plan
+        .reconfigurations
+        .iter()
+        .zip(&reached)
+        .map(|(r, e)| {
+            let p = robot.pose(&r.start);
+            AnimLoop {
+                t_start: r.t_start,
+                t_end: r.t_end,
+                trigger: [p.x, p.y],
+                radius: bound.unwrap_or(e.position),
+                bounded: bound.is_some(),
+            }
+        })
+        .collect();
+    Animation { method: name.to_string(), frames, desired, loops }
 }
 
 /// Fig. 6: desired velocity and displacement of each coordinate over path time.
@@ -458,16 +615,19 @@ fn path_figure(s: &Scenario) -> Figure {
     )
 }
 
-fn notes(plans: &[(&str, Plan)]) -> Vec<String> {
+fn notes(robot: &Robot, plans: &[(&str, Plan)]) -> Vec<String> {
     let mut out = Vec::new();
     for (name, plan) in plans {
         if let Some(reason) = plan.stop_reason() {
             out.push(format!("{name}: {reason}"));
         }
-        for (i, r) in plan.reconfigurations.iter().enumerate() {
+        let reached = ffsr::planner::plan_metrics(robot, plan, None).reconfiguration_excursions;
+        for (i, (r, e)) in plan.reconfigurations.iter().zip(&reached).enumerate() {
+            let pieces =
+                if r.pieces > 1 { format!(" in {} loops", r.pieces) } else { String::new() };
             out.push(format!(
-                "{name} reconfiguration {}: t = {:.3} → {:.3} s ({:.2} s), amplitude {:.1}°, κ {:.4} → {:.4}, \
-                 loop closure error {:.1e}",
+                "{name} reconfiguration {}: t = {:.3} → {:.3} s ({:.2} s{pieces}), amplitude {:.1}°, \
+                 κ {:.4} → {:.4}, loop closure error {:.1e}, end-effector excursion {:.3} m, {:.2}°",
                 i + 1,
                 r.t_start,
                 r.t_end,
@@ -475,7 +635,9 @@ fn notes(plans: &[(&str, Plan)]) -> Vec<String> {
                 r.max_amplitude.to_degrees(),
                 r.kappa_before,
                 r.kappa_after,
-                r.loop_closure_error
+                r.loop_closure_error,
+                e.position,
+                e.attitude.to_degrees()
             ));
         }
     }
@@ -493,7 +655,7 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
     outln!(o, "{}", report.title);
     outln!(
         o,
-        "{:<6} {:>16} {:>11} {:>8} {:>13} {:>24} {:>8} {:>9} {:>11} {:>15} {:>6}",
+        "{:<9} {:>16} {:>11} {:>8} {:>13} {:>24} {:>6} {:>6} {:>9} {:>11} {:>15} {:>6}",
         "method",
         "completed",
         "singular s",
@@ -501,6 +663,7 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
         "max rate °/s",
         "final error °, m, m",
         "reconf",
+        "pauses",
         "added s",
         "max τ N·m",
         "excursion m, °",
@@ -509,7 +672,7 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
     for m in &report.methods {
         outln!(
             o,
-            "{:<6} {:>16} {:>11} {:>8.4} {:>13.1} {:>24} {:>8} {:>9.2} {:>11} {:>15} {:>6}",
+            "{:<9} {:>16} {:>11} {:>8.4} {:>13.1} {:>24} {:>6} {:>6} {:>9.2} {:>11} {:>15} {:>6}",
             m.method,
             m.completed_text(),
             m.singular_at.map(|t| format!("{t:.3}")).unwrap_or_else(|| "–".into()),
@@ -517,6 +680,7 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
             m.max_joint_rate_deg_s,
             format!("{:.3}, {:.4}, {:.4}", m.final_error[0], m.final_error[1], m.final_error[2]),
             m.reconfigurations,
+            m.pauses,
             m.added_time,
             m.max_joint_torque_nm.map_or("–".into(), |v| format!("{v:.4e}")),
             format!("{:.2}, {:.1}", m.max_excursion[0], m.max_excursion[1]),

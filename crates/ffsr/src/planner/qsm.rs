@@ -16,7 +16,8 @@ use crate::kinematics::State;
 use crate::max_kappa::{MaxKappaOptions, best_attitude, fiber_targets};
 use crate::model::Robot;
 use crate::reconfigure::{
-    ReconfigOptions, Reconfiguration, TIME_LAW_INTERVALS, plan_reconfiguration,
+    BoundedOptions, Excursion, ExcursionBound, ReconfigOptions, Reconfiguration,
+    TIME_LAW_INTERVALS, Unmet, plan_bounded, plan_reconfiguration,
 };
 use crate::timelaw::{Boundary, TimeLaw};
 
@@ -27,36 +28,19 @@ pub const LOOP_CLOSURE_TOLERANCE: f64 = 1e-9;
 
 pub(super) fn max_count(method: &Method) -> usize {
     match method {
-        Method::Qsm { max_reconfigurations, .. } => *max_reconfigurations,
+        Method::Qsm { max_reconfigurations, .. }
+        | Method::Lookahead { max_reconfigurations, .. } => *max_reconfigurations,
         _ => 0,
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-/// Runs one reconfiguration from the state of the last record (the trigger, global time `t`,
-/// path time `tau`): relabels that record as the reconfiguration's first sample and appends
-/// the others, the last one exactly at the reached state.
-pub(super) fn reconfigure(
-    robot: &Robot,
-    method: &Method,
+/// The reconfiguration solver's options of a plan: the joint-rate limit, the method's time
+/// scaling and (when given) its fixed basis size.
+pub(super) fn reconfig_options(
     options: &PlanOptions,
-    records: &mut Vec<Record>,
-    t: f64,
-    tau: f64,
-    trigger: Trigger,
-) -> Result<ReconfigReport, Stop> {
-    let Method::Qsm { threshold, grid_step, harmonics, time_scaling, .. } = *method else {
-        unreachable!("reconfigure is only called for qsm");
-    };
-    let at = *records.last().expect("the trigger record");
-    let start = at.state();
-    let before = at.pose;
-    let mk = MaxKappaOptions { grid_step, ..MaxKappaOptions::default() };
-    let solver = |cause: Error| Stop::Solver { t, tau, cause };
-    let best = best_attitude(robot, &before, Some(&start), &mk).map_err(solver)?;
-    if best.kappa <= threshold {
-        return Err(Stop::NoEscape { t, tau, best_kappa: best.kappa, threshold });
-    }
+    harmonics: Option<usize>,
+    time_scaling: crate::reconfigure::TimeScaling,
+) -> ReconfigOptions {
     let mut ro = ReconfigOptions {
         max_joint_rate: options.max_joint_rate,
         time_scaling,
@@ -67,6 +51,43 @@ pub(super) fn reconfigure(
         ro.harmonics = h;
         ro.grow_harmonics = false;
     }
+    ro
+}
+
+#[allow(clippy::too_many_arguments)]
+/// Runs one reconfiguration from the state of the last record (the trigger, global time `t`,
+/// path time `tau`) to the max-κ configuration of its pose or a fallback of its fiber
+/// ([`reach`]): relabels that record as the reconfiguration's first sample and appends
+/// the others, the last one exactly at the reached state.
+pub(super) fn reconfigure(
+    robot: &Robot,
+    method: &Method,
+    options: &PlanOptions,
+    records: &mut Vec<Record>,
+    t: f64,
+    tau: f64,
+    trigger: Trigger,
+) -> Result<ReconfigReport, Stop> {
+    let (threshold, grid_step, harmonics, time_scaling) = match *method {
+        Method::Qsm { threshold, grid_step, harmonics, time_scaling, .. } => {
+            (threshold, grid_step, harmonics, time_scaling)
+        }
+        // lookahead's fallback when no screened target carries the path further.
+        Method::Lookahead { threshold, harmonics, time_scaling, .. } => {
+            (threshold, MaxKappaOptions::default().grid_step, harmonics, time_scaling)
+        }
+        _ => unreachable!("reconfigure is only called for qsm and lookahead"),
+    };
+    let at = *records.last().expect("the trigger record");
+    let start = at.state();
+    let before = at.pose;
+    let mk = MaxKappaOptions { grid_step, ..MaxKappaOptions::default() };
+    let solver = |cause: Error| Stop::Solver { t, tau, cause };
+    let best = best_attitude(robot, &before, Some(&start), &mk).map_err(solver)?;
+    if best.kappa <= threshold {
+        return Err(Stop::NoEscape { t, tau, best_kappa: best.kappa, threshold });
+    }
+    let ro = reconfig_options(options, harmonics, time_scaling);
     // The max-κ configuration first (the paper's choice); when it cannot be reached, other
     // configurations of the same pose with κ well above κ0, nearest first.
     let min_kappa = threshold + TARGET_MARGIN * (best.kappa - threshold);
@@ -88,32 +109,87 @@ pub(super) fn reconfigure(
             )
             .collect()
     };
+    let targets: Vec<State> = targets.into_iter().map(|o| o.state).collect();
+    reach(robot, options, &ro, records, t, tau, trigger, &targets)
+}
+
+/// Reconfigures from the state of the last record (the trigger, global time `t`, path time
+/// `tau`) to the first of `targets` (configurations of the trigger's end-effector pose,
+/// unwrapped towards it, in order of preference) that can be reached: relabels that record as
+/// the reconfiguration's first sample and appends the others, the last one exactly at the
+/// reached state. The report's `target_rank` is the index of the reached target.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn reach(
+    robot: &Robot,
+    options: &PlanOptions,
+    ro: &ReconfigOptions,
+    records: &mut Vec<Record>,
+    t: f64,
+    tau: f64,
+    trigger: Trigger,
+    targets: &[State],
+) -> Result<ReconfigReport, Stop> {
+    let at = *records.last().expect("the trigger record");
+    let solver = |cause: Error| Stop::Solver { t, tau, cause };
     let mut failure = None;
     // Whether some target failed for another reason than a path leaving a joint range.
     let mut solver_failed = false;
     let count = targets.len();
+    // With an excursion bound: the smallest excursion any target reached, for the stop, and
+    // the targets whose bounded search is settled (it does not depend on the work budget).
+    let bound = bound(options);
+    let mut unmet: Option<Unmet> = None;
+    let mut settled = vec![false; count];
+    // The excursion solves of all targets of this trigger share one budget.
+    let mut solves_left = crate::reconfigure::excursion::MAX_PIECE_SOLVES;
     // Two passes: every target first with a small share of the work budget (a hard max-κ
     // target must not spend seconds before an easy fallback is tried), then each again with
     // the whole budget — so whatever one full attempt per target finds is still found.
     for budget in [ro.work_budget / QUICK_PASS_SHARE, ro.work_budget] {
-        let ro = ReconfigOptions { work_budget: budget, ..ro };
+        let ro = ReconfigOptions { work_budget: budget, ..*ro };
         // The stop is classified by the full-budget pass alone.
         solver_failed = false;
         for (i, target) in targets.iter().enumerate() {
-            match attempt(robot, options, records, t, tau, &at, &target.state, &ro) {
-                Ok((rec, duration, closure)) => {
-                    return Ok(report(records, t, tau, trigger, &at, rec, duration, closure, i));
+            if settled[i] {
+                continue;
+            }
+            match attempt(robot, options, records, t, tau, &at, target, &ro, &mut solves_left) {
+                Ok((pieces, duration, closure)) => {
+                    return Ok(report(
+                        records, t, tau, trigger, &at, &pieces, duration, closure, i,
+                    ));
                 }
                 Err(Attempt::Failed(e)) => {
                     solver_failed = true;
                     failure = Some(e);
                 }
                 Err(Attempt::OutOfRange(e)) => failure = Some(e),
+                Err(Attempt::Unmet(u)) => {
+                    settled[i] = u.cause.is_none();
+                    let better = match (&u.smallest, unmet.as_ref().and_then(|x| x.smallest)) {
+                        (Some(a), Some(b)) => a.ratio(&bound) < b.ratio(&bound),
+                        (Some(_), None) => true,
+                        _ => unmet.is_none(),
+                    };
+                    if better {
+                        unmet = Some(u);
+                    }
+                }
                 Err(Attempt::Stop(stop)) => return Err(stop),
             }
         }
     }
-    let cause = failure.expect("at least the max-κ target was tried");
+    if let Some(u) = unmet {
+        // Some target could be reached, only not within the bound: a limit, not a defect.
+        return Err(Stop::Excursion {
+            t,
+            tau,
+            bound_m: bound.position,
+            bound_rad: bound.attitude,
+            smallest: u.smallest,
+        });
+    }
+    let cause = failure.expect("at least one target was tried");
     if solver_failed {
         Err(solver(cause))
     } else {
@@ -121,6 +197,11 @@ pub(super) fn reconfigure(
         // this robot at this pose, not a solver defect.
         Err(Stop::JointRangePath { t, tau, targets: count, cause })
     }
+}
+
+/// The excursion bound of a plan's limits.
+fn bound(options: &PlanOptions) -> ExcursionBound {
+    ExcursionBound { position: options.limits.excursion_m, attitude: options.limits.excursion_rad }
 }
 
 /// Share of the gap `κ* − κ0` a fallback target must keep above `κ0` (so tracking does not
@@ -132,11 +213,12 @@ const MAX_TARGETS: usize = 6;
 /// (≈ 0.1–0.2 s; the paper's reconfigurations need < 1 % of it).
 const QUICK_PASS_SHARE: usize = 8;
 
-/// Why an [`attempt`] failed: the solver or a path leaving a joint range (another target may
-/// do), or a stop of the plan.
+/// Why an [`attempt`] failed: the solver, a path leaving a joint range or the excursion bound
+/// (another target may do), or a stop of the plan.
 enum Attempt {
     Failed(Error),
     OutOfRange(Error),
+    Unmet(Unmet),
     Stop(Stop),
 }
 
@@ -147,13 +229,18 @@ impl From<Error> for Attempt {
 }
 
 /// Plans, samples and appends one reconfiguration from the trigger record `at` (the last of
-/// `records`) to `target`; checks the loop closure on the sampled path. Returns the path, its
-/// duration and the closure. On failure `records` is as it was.
+/// `records`) to `target`; checks the loop closure on the sampled path. Returns the pieces of
+/// the path, the duration and the closure. On failure `records` is as it was.
 ///
-/// With an acceleration or torque limit ([`super::Limits::smooth`]) the path is traversed
+/// With an acceleration or torque limit ([`super::Limits::smooth`]) each piece is traversed
 /// rest to rest by the time-optimal law under every declared limit ([`time_law`]); with only a
 /// base-rate limit by the fastest law under the rate and base-rate limits; otherwise by the
 /// path's own time scaling (the paper's settings).
+///
+/// With an excursion bound ([`super::Limits::excursion_m`], [`super::Limits::excursion_rad`])
+/// the path is [`plan_bounded`]'s: one loop or a chain of loops through configurations of the
+/// same pose, each certified within the bound along its whole geometric path (so under any
+/// time law); the recorded poses are checked against the bound once more.
 #[allow(clippy::too_many_arguments)]
 fn attempt(
     robot: &Robot,
@@ -164,12 +251,44 @@ fn attempt(
     at: &Record,
     target: &State,
     ro: &ReconfigOptions,
-) -> Result<(Reconfiguration, f64, f64), Attempt> {
+    solves_left: &mut usize,
+) -> Result<(Vec<Reconfiguration>, f64, f64), Attempt> {
     let start = at.state();
     let before = at.pose;
-    let rec = plan_reconfiguration(robot, &start, target, ro)?;
-    let law = time_law(robot, options, &rec)?;
-    let duration = law.as_ref().map_or(rec.duration(), TimeLaw::duration);
+    let bound = bound(options);
+    let (pieces, laws) = if bound.is_bounded() {
+        let bo = BoundedOptions { max_solves: *solves_left, ..BoundedOptions::new(bound) };
+        let timing = |rec: &Reconfiguration| {
+            Ok(time_law(robot, options, rec)?.map_or(rec.duration(), |l| l.duration()))
+        };
+        match plan_bounded(robot, &start, target, ro, &bo, &timing) {
+            Ok(chain) => {
+                *solves_left = solves_left.saturating_sub(chain.solves);
+                let mut laws = Vec::with_capacity(chain.pieces.len());
+                for rec in &chain.pieces {
+                    laws.push(time_law(robot, options, rec)?);
+                }
+                (chain.pieces, laws)
+            }
+            Err(u) => {
+                *solves_left = solves_left.saturating_sub(u.solves);
+                return Err(match (&u.cause, u.smallest) {
+                    // No path could be planned at all: a solver failure like the unbounded one.
+                    (Some(e), None) => Attempt::Failed(e.clone()),
+                    _ => Attempt::Unmet(u),
+                });
+            }
+        }
+    } else {
+        let rec = plan_reconfiguration(robot, &start, target, ro)?;
+        let law = time_law(robot, options, &rec)?;
+        (vec![rec], vec![law])
+    };
+    let duration: f64 = pieces
+        .iter()
+        .zip(&laws)
+        .map(|(rec, law)| law.as_ref().map_or(rec.duration(), TimeLaw::duration))
+        .sum();
     // The record budget, checked before sampling (a slow joint-rate limit makes long
     // reconfigurations); NaN counts as over the budget.
     let count = duration / options.step;
@@ -183,61 +302,76 @@ fn attempt(
             budget: super::MAX_RECORDS,
         }));
     }
-    let samples = match &law {
-        Some(law) => rec.sample_law(robot, law, options.step),
-        None => rec.sample(robot, options.step),
-    };
     let desired = at.desired;
     let first = records.len() - 1;
     let restore = |records: &mut Vec<Record>| {
         records.truncate(first + 1);
         records[first] = *at;
     };
-    for (i, s) in samples.iter().enumerate() {
-        let rates = [s.joint_rates[0], s.joint_rates[1], s.joint_rates[2]];
-        if i == 0 {
-            // Sample 0 is the trigger state itself: it now starts the reconfiguration, and the
-            // motion leaving it is the reconfiguration's.
-            let r = &mut records[first];
-            r.phase = Phase::Reconfigure;
-            r.rates = rates;
-            r.base_rate = robot.base_rate(&s.state, &s.joint_rates);
-            continue;
-        }
-        let pose = robot.vm_pose(&s.state);
-        let j = &s.state.joints;
-        if let Some((joint, angle, _)) = robot.joint_range_exit(j) {
-            // A path that leaves a joint range is no reconfiguration: try the next target.
-            restore(records);
-            return Err(Attempt::OutOfRange(Error::LeavesJointRange { joint, angle, t: s.t }));
-        }
-        let kappa = match robot.kappa(&s.state) {
-            Ok(k) => k,
-            Err(e) => {
-                restore(records);
-                return Err(e.into());
-            }
-        };
-        records.push(Record {
-            t: t + s.t,
-            tau,
-            phase: Phase::Reconfigure,
-            base_attitude: s.state.base_attitude,
-            joints: [j[0], j[1], j[2]],
-            rates,
-            base_rate: robot.base_rate(&s.state, &s.joint_rates),
-            pose,
-            desired,
-            error: [pose.attitude - desired.attitude, pose.x - desired.x, pose.y - desired.y],
-            kappa,
-            damping: [0.0; 3],
-        });
-    }
-    let end = *records.last().expect("at least the trigger");
-    let closure =
-        [end.pose.attitude - before.attitude, end.pose.x - before.x, end.pose.y - before.y]
+    let closure_of = |pose: &crate::kinematics::Pose| {
+        [pose.attitude - before.attitude, pose.x - before.x, pose.y - before.y]
             .iter()
-            .fold(0.0f64, |m, v| m.max(v.abs()));
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+    };
+    // Start time of the current piece, since the trigger.
+    let mut offset = 0.0;
+    let mut closure = 0.0f64;
+    for (rec, law) in pieces.iter().zip(&laws) {
+        let samples = match law {
+            Some(law) => rec.sample_law(robot, law, options.step),
+            None => rec.sample(robot, options.step),
+        };
+        for (i, s) in samples.iter().enumerate() {
+            let rates = [s.joint_rates[0], s.joint_rates[1], s.joint_rates[2]];
+            if i == 0 {
+                // Sample 0 is the trigger state itself (or the previous piece's end): it now
+                // starts this piece, and the motion leaving it is this piece's.
+                let r = records.last_mut().expect("the trigger record");
+                r.phase = Phase::Reconfigure;
+                r.rates = rates;
+                r.base_rate = robot.base_rate(&s.state, &s.joint_rates);
+                continue;
+            }
+            let pose = robot.vm_pose(&s.state);
+            let j = &s.state.joints;
+            if let Some((joint, angle, _)) = robot.joint_range_exit(j) {
+                // A path that leaves a joint range is no reconfiguration: try the next target.
+                restore(records);
+                return Err(Attempt::OutOfRange(Error::LeavesJointRange {
+                    joint,
+                    angle,
+                    t: offset + s.t,
+                }));
+            }
+            let kappa = match robot.kappa(&s.state) {
+                Ok(k) => k,
+                Err(e) => {
+                    restore(records);
+                    return Err(e.into());
+                }
+            };
+            records.push(Record {
+                t: t + offset + s.t,
+                tau,
+                phase: Phase::Reconfigure,
+                base_attitude: s.state.base_attitude,
+                joints: [j[0], j[1], j[2]],
+                rates,
+                base_rate: robot.base_rate(&s.state, &s.joint_rates),
+                pose,
+                desired,
+                error: [pose.attitude - desired.attitude, pose.x - desired.x, pose.y - desired.y],
+                kappa,
+                damping: [0.0; 3],
+            });
+        }
+        offset += samples.last().map_or(0.0, |s| s.t);
+        // Every piece ends on the trigger pose: its closure counts like the loop's.
+        let end = records.last().expect("at least the trigger");
+        let c = closure_of(&end.pose);
+        // NaN-propagating maximum: a NaN closure must fail below.
+        closure = if c.is_nan() || closure.is_nan() { f64::NAN } else { closure.max(c) };
+    }
     if closure.is_nan() || closure > LOOP_CLOSURE_TOLERANCE {
         restore(records);
         return Err(Attempt::Failed(Error::NoConvergence {
@@ -247,13 +381,36 @@ fn attempt(
             ),
         }));
     }
-    Ok((rec, duration, closure))
+    if bound.is_bounded() {
+        // The bound holds on the recorded samples themselves, not only inside the planner.
+        let reached = Excursion::of_poses(&before, records[first..].iter().map(|r| &r.pose));
+        if !reached.within(&bound) {
+            restore(records);
+            return Err(Attempt::Unmet(Unmet { smallest: Some(reached), cause: None, solves: 0 }));
+        }
+    }
+    Ok((pieces, duration, closure))
+}
+
+/// The duration of a reconfiguration from `start` to `target` under the plan's limits (the
+/// solved path on its time law, as [`attempt`] would run it), without sampling it: the cost of
+/// a candidate target.
+pub(super) fn duration(
+    robot: &Robot,
+    options: &PlanOptions,
+    ro: &ReconfigOptions,
+    start: &State,
+    target: &State,
+) -> Result<f64, Error> {
+    let rec = plan_reconfiguration(robot, start, target, ro)?;
+    let law = time_law(robot, options, &rec)?;
+    Ok(law.as_ref().map_or(rec.duration(), TimeLaw::duration))
 }
 
 /// The phase-plane time law of a reconfiguration under the plan's declared limits, if any
 /// limit beyond the joint rate is declared: rest to rest with an acceleration or torque limit
 /// (C¹ motion), free ends with only a base-rate limit.
-fn time_law(
+pub(super) fn time_law(
     robot: &Robot,
     options: &PlanOptions,
     rec: &Reconfiguration,
@@ -275,7 +432,7 @@ fn report(
     tau: f64,
     trigger: Trigger,
     at: &Record,
-    rec: Reconfiguration,
+    pieces: &[Reconfiguration],
     duration: f64,
     closure: f64,
     target_rank: usize,
@@ -286,20 +443,26 @@ fn report(
         .iter()
         .flat_map(|r| r.rates.iter().map(|v| v.abs()))
         .fold(0.0f64, f64::max);
+    let start = at.state();
+    let end_state = end.state();
+    // `max_i |θ_i(end) − θ_i(trigger)|` (for one piece its own amplitude, exactly).
+    let max_amplitude =
+        start.joints.iter().zip(&end_state.joints).fold(0.0f64, |m, (a, b)| m.max((b - a).abs()));
     ReconfigReport {
         t_start: t,
         t_end: t + duration,
         duration,
         tau,
         trigger,
-        max_amplitude: rec.max_amplitude(),
+        max_amplitude,
         kappa_before: at.kappa,
         kappa_after: end.kappa,
         loop_closure_error: closure,
         max_joint_rate: max_rate,
-        start: at.state(),
-        end: end.state(),
-        harmonics: rec.harmonics(),
+        start,
+        end: end_state,
+        harmonics: pieces.iter().map(Reconfiguration::harmonics).max().unwrap_or(0),
         target_rank,
+        pieces: pieces.len(),
     }
 }

@@ -77,6 +77,12 @@ pub enum Stop {
     },
     /// Joint rates grew without bound or became non-finite (the integration diverged).
     Diverged { t: f64, max_rate: f64 },
+    /// `timescale`: at path time `tau` the tracking needs `κ` below `kappa_floor` (or `det J_g`
+    /// changed sign over a step: the path crosses the singular surface), where the joint rates
+    /// of the path grow like `1/κ` and the clock that keeps them at the limit tends to zero
+    /// (`clock_rate`, the largest `τ̇` the joint-rate limit allows there): the time scaling
+    /// cannot pass the singularity.
+    ClockStalled { t: f64, tau: f64, kappa: f64, kappa_floor: f64, clock_rate: f64, crossed: bool },
     /// One integrator step would move a joint or the base by more than `max_change` (rad):
     /// the fixed step no longer resolves the motion (diverging explicit integration).
     Unresolved { t: f64, tau_next: f64, change: f64, max_change: f64 },
@@ -103,22 +109,34 @@ pub enum Stop {
     RecordBudget { t: f64, duration: f64, records: usize, budget: usize },
     /// A reconfiguration could not be planned or did not close the end-effector loop.
     Solver { t: f64, tau: f64, cause: Error },
+    /// No reconfiguration to any target found keeps the end-effector within the declared
+    /// excursion bound (`limits.excursion_m` m, `limits.excursion_deg` as rad here);
+    /// `smallest` is the least excursion reached (m, rad), if any chain was planned at all.
+    Excursion {
+        t: f64,
+        tau: f64,
+        bound_m: Option<f64>,
+        bound_rad: Option<f64>,
+        smallest: Option<crate::reconfigure::Excursion>,
+    },
 }
 
 impl Stop {
     /// The class of this stop.
     pub fn class(&self) -> StopClass {
         match self {
-            Stop::Singular { .. } | Stop::Diverged { .. } | Stop::Unresolved { .. } => {
-                StopClass::Singular
-            }
+            Stop::Singular { .. }
+            | Stop::Diverged { .. }
+            | Stop::Unresolved { .. }
+            | Stop::ClockStalled { .. } => StopClass::Singular,
             Stop::NoEscape { .. } => StopClass::NoEscape,
             Stop::Workspace { .. } => StopClass::Workspace,
             Stop::JointRateLimit { .. }
             | Stop::RecordBudget { .. }
             | Stop::JointRange { .. }
             | Stop::NoTargetInRanges { .. }
-            | Stop::JointRangePath { .. } => StopClass::Limit,
+            | Stop::JointRangePath { .. }
+            | Stop::Excursion { .. } => StopClass::Limit,
             Stop::ReconfigurationLimit { .. } => StopClass::ReconfigurationLimit,
             Stop::Solver { .. } => StopClass::Solver,
         }
@@ -146,6 +164,14 @@ impl fmt::Display for Stop {
                 f,
                 "diverged at t = {t:.3} s: the joint rates grew without bound (largest {:.4e} °/s)",
                 deg(*max_rate)
+            ),
+            Stop::ClockStalled { t, tau, kappa, kappa_floor, clock_rate, crossed } => write!(
+                f,
+                "the path clock stalled at t = {t:.3} s (τ = {tau:.4} s): κ = {kappa:.3e}{} \
+                 (floor {kappa_floor:e}); keeping the joint-rate limit would need τ̇ ≤ {:.3e}, \
+                 so time scaling cannot pass this singularity",
+                if *crossed { " and det J_g changed sign" } else { "" },
+                clock_rate
             ),
             Stop::Unresolved { t, tau_next, change, max_change } => write!(
                 f,
@@ -211,6 +237,32 @@ impl fmt::Display for Stop {
                  records so far its samples exceed the budget of {budget} records (raise the \
                  joint-rate limit or the step)"
             ),
+            Stop::Excursion { t, tau, bound_m, bound_rad, smallest } => {
+                let show = |m: Option<f64>, r: Option<f64>| {
+                    let mut parts = Vec::new();
+                    if let Some(m) = m {
+                        parts.push(format!("{m:.3} m"));
+                    }
+                    if let Some(r) = r {
+                        parts.push(format!("{:.3}°", deg(r)));
+                    }
+                    parts.join(" and ")
+                };
+                write!(
+                    f,
+                    "no reconfiguration at t = {t:.3} s (τ = {tau:.3} s) keeps the end-effector \
+                     within {} of its trigger pose (limits.excursion_m / limits.excursion_deg)",
+                    show(*bound_m, *bound_rad)
+                )?;
+                match smallest {
+                    Some(e) => write!(
+                        f,
+                        "; the smallest excursion found is {}",
+                        show(bound_m.map(|_| e.position), bound_rad.map(|_| e.attitude))
+                    ),
+                    None => Ok(()),
+                }
+            }
             Stop::Solver { t, tau, cause } => {
                 write!(f, "the reconfiguration at t = {t:.3} s (τ = {tau:.3} s) failed: {cause}")
             }
