@@ -298,7 +298,7 @@ def simulate_servos(plan: ffsr.Plan, bandwidth_hz: float = 20.0, timestep: float
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenario", default="paper", help="built-in name or scenario file")
-    ap.add_argument("--method", default=None, help="none | dls | qsm (default: the scenario's)")
+    ap.add_argument("--method", default=None, help="none | dls | qsm | lookahead | timescale | fixedbase (default: the scenario's)")
     ap.add_argument("--bandwidth", type=float, default=20.0, help="servo bandwidth, Hz")
     ap.add_argument("--no-servo", action="store_true", help="skip the servo simulation (b)")
     args = ap.parse_args(argv)

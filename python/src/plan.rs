@@ -176,10 +176,11 @@ fn enum_arg<T: ValueEnum>(name: Option<&str>, what: &str) -> PyResult<Option<T>>
 
 /// Plans the end-effector path of a scenario, like `ffsr plan`.
 ///
-/// `scenario`: a built-in name (`"paper"`, also for `None`), a scenario file path (`str` or
-/// `os.PathLike`; a relative robot file in it is relative to the file), scenario TOML text, or
-/// a dict with the file's structure. `method` (`"none"`, `"dls"`, `"qsm"`), `feedback_gain`
-/// (1/s), `integrator` (`"rk4"`, `"euler"`) and `step` (s) override the scenario like the
+/// `scenario`: a built-in name (`ffsr plan --scenario`'s: `"paper"`, also for `None`,
+/// `"paper-smooth"`), a scenario file path (`str` or `os.PathLike`; a relative robot file in
+/// it is relative to the file), scenario TOML text, or a dict with the file's structure.
+/// `method` (`"none"`, `"dls"`, `"qsm"`, `"lookahead"`, `"timescale"`, `"fixedbase"`, as
+/// `ffsr plan --method`), `feedback_gain` (1/s), `integrator` (`"rk4"`, `"euler"`) and `step` (s) override the scenario like the
 /// CLI's flags. A plan that stops early is returned like the CLI writes it (`completed`
 /// False, `stop_class`, `stop_reason`); with `strict=True` it raises `PlanError` with the
 /// stop reason instead. Raises `ValueError` for a bad scenario, `PlanError` when planning

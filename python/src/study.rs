@@ -85,7 +85,8 @@ impl Study {
 /// Runs the planners on `cases` random three-link cases of generator seed `seed`, like
 /// `ffsr study` (same cases, same numbers for any `threads`).
 ///
-/// `methods`: a comma-separated string or a sequence of `"none"`, `"dls"`, `"qsm"`;
+/// `methods`: a comma-separated string or a sequence of method names (`"none"`, `"dls"`,
+/// `"qsm"`, `"lookahead"`, `"timescale"`, `"fixedbase"`; default: `ffsr study`'s);
 /// `threads`: worker threads (default: all cores). Raises `ValueError` for bad arguments.
 #[pyfunction]
 #[pyo3(signature = (cases = 100, seed = 1, methods = None, threads = None))]

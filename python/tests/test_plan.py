@@ -116,7 +116,7 @@ def test_method_none_stops_at_the_singularity():
 @pytest.mark.parametrize(
     "kwargs,message",
     [
-        ({"scenario": "no-such-scenario"}, "built-in name (paper): scenario file no-such-scenario does not exist"),
+        ({"scenario": "no-such-scenario"}, "built-in name (paper, paper-smooth): scenario file no-such-scenario does not exist"),
         ({"scenario": "paper", "method": "magic"}, "method must be one of none, dls, qsm"),
         ({"scenario": "paper", "integrator": "rk5"}, "integrator must be one of rk4, euler"),
         ({"scenario": "paper", "feedback_gain": float("nan")}, "--feedback-gain must be a number in [0, 1e6] 1/s, got NaN"),
@@ -307,3 +307,22 @@ def test_limits_in_a_dict_equal_the_file():
     assert a == b
     assert a["settings"]["limits"]["joint_accel_deg_s2"] == pytest.approx(100.0, rel=1e-15)
     np.testing.assert_array_equal(from_dict.trajectory["rate1_deg_s"], from_text.trajectory["rate1_deg_s"])
+
+
+@pytest.mark.parametrize(
+    "scenario,extra",
+    [
+        ("paper", ("--method", "lookahead", "--step", "0.01")),
+        ("paper", ("--method", "timescale", "--step", "0.01")),
+        ("paper", ("--method", "fixedbase", "--step", "0.01")),
+        ("paper-smooth", ()),
+    ],
+)
+def test_every_method_and_built_in_equals_the_cli(cli_bin, tmp_path, scenario, extra):
+    """The methods and built-in scenarios the CLI has are the package's, with the same summary."""
+    ref = cli_plan_dir(cli_bin, scenario, tmp_path, *extra)
+    kwargs = {"method": extra[1], "step": float(extra[3])} if extra else {}
+    p = ffsr.plan(scenario, **kwargs)
+    assert p.summary == ref
+    assert p.summary["method"] == (extra[1] if extra else "qsm")
+    assert len(p.trajectory["t"]) == ref["records"]
