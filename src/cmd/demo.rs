@@ -581,7 +581,7 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
     outln!(o, "{}", report.title);
     outln!(
         o,
-        "{:<6} {:>16} {:>11} {:>8} {:>13} {:>24} {:>8} {:>9} {:>11} {:>15} {:>6}",
+        "{:<10} {:>16} {:>11} {:>8} {:>13} {:>24} {:>8} {:>9} {:>11} {:>15} {:>6}",
         "method",
         "completed",
         "singular s",
@@ -597,7 +597,7 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
     for m in &report.methods {
         outln!(
             o,
-            "{:<6} {:>16} {:>11} {:>8.4} {:>13.1} {:>24} {:>8} {:>9.2} {:>11} {:>15} {:>6}",
+            "{:<10} {:>16} {:>11} {:>8.4} {:>13.1} {:>24} {:>8} {:>9.2} {:>11} {:>15} {:>6}",
             m.method,
             m.completed_text(),
             m.singular_at.map(|t| format!("{t:.3}")).unwrap_or_else(|| "–".into()),

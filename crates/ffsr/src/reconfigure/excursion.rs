@@ -337,6 +337,10 @@ const RESTORE_TOLERANCE: f64 = 1e-10;
 /// the best — so each is tried and the fastest loop within the bound is kept.
 pub const STAGE_RATIOS: [f64; 3] = [1.5, 2.0, f64::INFINITY];
 
+/// Most homotopy stages of [`minimise_excursion`] (the work budget of one solve:
+/// `MAX_STAGES + 2` penalty rounds of at most [`MAX_GN_ITERATIONS`] steps).
+const MAX_STAGES: usize = 8;
+
 /// Penalty weights `μ` of the hinge rows, in order (continuation from soft to hard).
 const PENALTY_SCHEDULE: [f64; 3] = [1e1, 1e3, 1e5];
 
@@ -452,8 +456,9 @@ pub fn minimise_excursion(
         (0..points)
             .fold(0.0f64, |m, j| m.max(res[3 * j].abs()).max(res[3 * j + 1].hypot(res[3 * j + 2])))
     };
+    // (At most MAX_STAGES: a bound far below the start's excursion takes larger stages.)
     let stages = if r0 > level {
-        ((r0 / level).ln() / stage_ratio.ln()).ceil().max(1.0) as usize
+        ((r0 / level).ln() / stage_ratio.ln()).ceil().clamp(1.0, MAX_STAGES as f64) as usize
     } else {
         1
     };
@@ -576,6 +581,9 @@ pub const MAX_PIECE_SOLVES: usize = 24;
 /// A chain of one more piece that still fails and lowers the excursion ratio by less than this
 /// factor ends the search (the bound is out of reach of more pieces).
 const HOPELESS: f64 = 0.9;
+/// A piece whose path exceeds the bound by at most this factor is solved once more at a lower
+/// level; one farther out is not (a lower level would not bring it in).
+const RETRY_OVERSHOOT: f64 = 1.2;
 /// Basis size of the excursion solve (at least the unbounded solve's).
 pub const EXCURSION_HARMONICS: usize = 6;
 /// The excursion solve aims at this fraction of the bound (the path between its residual
@@ -668,9 +676,11 @@ fn fiber_points(robot: &Robot, start: &State, target: &State, n: usize) -> Optio
 /// its path leaves the bound, by [`minimise_excursion`] with [`EXCURSION_HARMONICS`] sines at
 /// [`EXCURSION_LEVEL`] (once more at a lower level after an overshoot); a chain is abandoned at
 /// its first piece outside the bound. The first chain within the bound is the answer (the
-/// fewest pieces: each piece adds its own start and stop). The search stops early when one
-/// more piece improves a failing chain's excursion by less than 10 %, or after
-/// `opts.max_solves` excursion solves.
+/// fewest pieces: each piece adds its own start and stop). A piece just outside the bound
+/// (≤ 1.2×) is solved once more at a level lowered by its overshoot. The search stops early
+/// when one loop is more than `2√max_pieces` times outside the bound (`n` loops of the same
+/// base rotation can each be about `1/√n` the size of one), when one more piece improves a
+/// failing chain's excursion by less than 10 %, or after `opts.max_solves` excursion solves.
 pub fn plan_bounded(
     robot: &Robot,
     start: &State,
@@ -749,11 +759,16 @@ pub fn plan_bounded(
                             }
                             break;
                         }
-                        if er.ratio(bound) < e.ratio(bound) {
+                        let over = er.ratio(bound);
+                        if over < e.ratio(bound) {
                             (piece, e) = (r, er);
                         }
+                        if !(over <= RETRY_OVERSHOOT) {
+                            // Far outside: a lower level would not bring it in.
+                            break;
+                        }
                         // A second try lowers the level by the overshoot the path shows.
-                        level *= 0.99 / er.ratio(bound).max(1.0);
+                        level *= 0.99 / over.max(1.0);
                     }
                 }
                 if let Some((r, er, _)) = fastest {
@@ -765,11 +780,18 @@ pub fn plan_bounded(
             if !e.within(bound) {
                 // This chain already fails; the rest of its pieces would not help.
                 keep_smallest(excursion);
-                if previous_ratio.is_some_and(|p| e.ratio(bound) > HOPELESS * p) {
+                let ratio = e.ratio(bound);
+                // n loops of the same total base rotation can each be about 1/√n the size of
+                // one (the rotation of a loop is second order in its size): a single loop
+                // this far outside the bound is out of reach of every chain.
+                if n == 1 && !(ratio <= 2.0 * (opts.max_pieces.max(1) as f64).sqrt()) {
+                    break 'count;
+                }
+                if previous_ratio.is_some_and(|p| ratio > HOPELESS * p) {
                     // More pieces no longer help either: the bound is out of reach.
                     break 'count;
                 }
-                previous_ratio = Some(e.ratio(bound));
+                previous_ratio = Some(ratio);
                 continue 'count;
             }
         }
