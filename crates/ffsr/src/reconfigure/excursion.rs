@@ -763,7 +763,8 @@ pub fn plan_bounded(
                         if over < e.ratio(bound) {
                             (piece, e) = (r, er);
                         }
-                        if !(over <= RETRY_OVERSHOOT) {
+                        // (NaN counts as far outside.)
+                        if over.is_nan() || over > RETRY_OVERSHOOT {
                             // Far outside: a lower level would not bring it in.
                             break;
                         }
@@ -784,7 +785,8 @@ pub fn plan_bounded(
                 // n loops of the same total base rotation can each be about 1/√n the size of
                 // one (the rotation of a loop is second order in its size): a single loop
                 // this far outside the bound is out of reach of every chain.
-                if n == 1 && !(ratio <= 2.0 * (opts.max_pieces.max(1) as f64).sqrt()) {
+                let reach = 2.0 * (opts.max_pieces.max(1) as f64).sqrt();
+                if n == 1 && (ratio.is_nan() || ratio > reach) {
                     break 'count;
                 }
                 if previous_ratio.is_some_and(|p| ratio > HOPELESS * p) {
