@@ -1,26 +1,7 @@
 //! `ffsr`: command-line front end of the ffsr library.
 
-/// `outln!(buf, …)`: a line of a command's stdout text into `buf` (a `String`); the text is
-/// written by `output::emit`, which reports a failed write instead of panicking like
-/// `println!`.
-macro_rules! outln {
-    ($o:expr, $($t:tt)*) => {{
-        use std::fmt::Write as _;
-        let _ = writeln!($o, $($t)*);
-    }};
-}
-
-mod args;
-mod cmd;
-mod output;
-mod plan_figures;
-mod plot;
-mod report;
-mod robot_file;
-mod scenario;
-mod spatial_io;
-
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
+use ffsr_cli::{cmd, output};
 use std::process::ExitCode;
 
 #[derive(Debug, Parser)]
@@ -38,8 +19,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// The paper's whole study in one command: surface, no-QSM region, the three planners,
-    /// and an HTML report (DIR/index.html)
+    /// The paper's whole study in one command: surface, no-QSM region, the planners, the
+    /// feasible start attitudes, and an HTML report (DIR/index.html)
     Demo(cmd::demo::DemoArgs),
     /// Pose, momentum row, generalized Jacobian and κ of one configuration
     Eval(cmd::eval::EvalArgs),
@@ -52,8 +33,13 @@ enum Command {
     NoQsmRegion(cmd::no_qsm_region::NoQsmRegionArgs),
     /// Singular surface M(θ1, θ2) = 0 (every θ3) as CSV and figures
     Surface(cmd::surface::SurfaceArgs),
-    /// Plan a desired end-effector path with none / dls / qsm singularity handling
+    /// Plan a desired end-effector path with none / dls / qsm / lookahead / timescale /
+    /// fixedbase singularity handling
     Plan(cmd::plan::PlanArgs),
+    /// The start attitudes that keep a path clear of singularities: min κ and the first
+    /// singular path time per start, the feasible ranges, a figure (DIR/feasible.csv,
+    /// DIR/summary.json, DIR/feasible.png/.svg)
+    FeasibleAttitudes(cmd::feasible_attitudes::FeasibleAttitudesArgs),
     /// The planners on random cases: completion, stop classes, added time and tracking error
     /// per method (DIR/cases.csv, DIR/cases/NNNN.toml, DIR/summary.json, DIR/index.html)
     Study(cmd::study::StudyArgs),
@@ -62,24 +48,8 @@ enum Command {
     Tradeoff(cmd::tradeoff::TradeoffArgs),
     /// URDF robots: the base pose along a joint path (zero momentum, SO(3) × R³ integration)
     BaseMotion(cmd::base_motion::BaseMotionArgs),
-}
-
-/// `--robot FILE`, shared by every command that works on a robot.
-#[derive(Debug, Clone, clap::Args)]
-pub struct RobotArg {
-    /// Robot file (TOML; `eval` also takes a URDF file, FILE.urdf) or a built-in preset name
-    /// [default: paper]
-    #[arg(long, value_name = "FILE")]
-    pub robot: Option<String>,
-}
-
-/// Output format of commands that print results.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Format {
-    /// For people
-    Text,
-    /// One JSON object on stdout
-    Json,
+    /// The robot as a MuJoCo (MJCF) or URDF model: free planar base, exact inertials
+    Export(cmd::export::ExportArgs),
 }
 
 fn main() -> ExitCode {
@@ -113,9 +83,11 @@ fn main() -> ExitCode {
         Command::NoQsmRegion(a) => cmd::no_qsm_region::run(a),
         Command::Surface(a) => cmd::surface::run(a),
         Command::Plan(a) => cmd::plan::run(a),
+        Command::FeasibleAttitudes(a) => cmd::feasible_attitudes::run(a),
         Command::Study(a) => cmd::study::run(a),
         Command::Tradeoff(a) => cmd::tradeoff::run(a),
         Command::BaseMotion(a) => cmd::base_motion::run(a),
+        Command::Export(a) => cmd::export::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

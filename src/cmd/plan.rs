@@ -1,4 +1,5 @@
-//! `ffsr plan`: plan a desired end-effector path with `none`, `dls` or `qsm` and write the
+//! `ffsr plan`: plan a desired end-effector path with any method (`none`, `dls`, `qsm`,
+//! `lookahead`, `timescale`, `fixedbase`) and write the
 //! trajectory (CSV), a summary (JSON) and figures like the paper's Figs. 7–9.
 //!
 //! The pieces are public so other commands (e.g. a demo) can run plans and write the same
@@ -23,6 +24,26 @@ pub enum MethodName {
     Dls,
     /// Quasi-self-motion: pause, reconfigure to max κ, resume (Sec. 5.3.2)
     Qsm,
+    /// Look-ahead QSM: choose the start (and any later target) with the whole path in view
+    Lookahead,
+    /// Exact tracking on a path clock slowed to the joint-rate limit (fails in a singularity)
+    Timescale,
+    /// RMRC with the fixed-base manipulator Jacobian (tracking error, no guarantee)
+    Fixedbase,
+}
+
+impl MethodName {
+    /// The library's method name.
+    pub fn name(self) -> &'static str {
+        match self {
+            MethodName::None => "none",
+            MethodName::Dls => "dls",
+            MethodName::Qsm => "qsm",
+            MethodName::Lookahead => "lookahead",
+            MethodName::Timescale => "timescale",
+            MethodName::Fixedbase => "fixedbase",
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -62,12 +83,15 @@ pub struct PlanArgs {
 /// The scenario of `args` with the command-line overrides applied.
 pub fn scenario_from_args(args: &PlanArgs) -> Result<Scenario> {
     let mut s = load_scenario(args.scenario.as_deref())?;
+    apply_overrides(&mut s, args)?;
+    Ok(s)
+}
+
+/// Applies the command-line overrides of `args` (method, gain, integrator, step) to a scenario
+/// and validates the result (`args.scenario` and `args.out` are not used).
+pub fn apply_overrides(s: &mut Scenario, args: &PlanArgs) -> Result<()> {
     if let Some(m) = args.method {
-        let name = match m {
-            MethodName::None => "none",
-            MethodName::Dls => "dls",
-            MethodName::Qsm => "qsm",
-        };
+        let name = m.name();
         if s.method.name() != name {
             s.method = Method::paper(name).expect("a known method");
         }
@@ -98,7 +122,7 @@ pub fn scenario_from_args(args: &PlanArgs) -> Result<Scenario> {
         s.options.step = h;
     }
     s.validate()?;
-    Ok(s)
+    Ok(())
 }
 
 /// The number of tracking steps of a scenario (for the progress message).
@@ -161,26 +185,46 @@ pub fn output_files(plan: &Plan) -> Vec<String> {
 /// [`crate::output::OutputSet`]'s); returns the summary.
 pub fn write_outputs(dir: &Path, label: &str, scenario: &Scenario, plan: &Plan) -> Result<Value> {
     ensure_dir(dir)?;
-    // A plan that stopped at its first record has no motion to take torques from: its torque
-    // cells are left empty and the summary has no dynamics figures.
-    let dynamics = if plan.records.len() >= 2 {
-        Some(ffsr::dynamics::plan_dynamics(&scenario.robot, plan)?)
-    } else {
-        None
-    };
+    let dynamics = plan_torques(scenario, plan)?;
     crate::output::write_atomic_with(&dir.join("trajectory.csv"), |w| {
         write_trajectory_csv(plan, dynamics.as_ref().map(|d| d.torques.as_slice()), w)
     })?;
     for (stem, fig) in crate::plan_figures::figures(scenario, plan) {
         crate::plot::save(&fig, dir, &stem)?;
     }
-    let mut summary = summary_json(label, scenario, plan);
-    if let Some(dynamics) = &dynamics {
-        add_dynamics_json(&mut summary, dynamics);
-    }
-    add_limits_json(&mut summary, scenario, plan, dynamics.as_ref());
+    let summary = full_summary_json(label, scenario, plan, dynamics.as_ref());
     write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
     Ok(summary)
+}
+
+/// The free-floating inverse dynamics of a plan (torque columns and summary figures), or
+/// `None` for a plan that stopped at its first record: it has no motion to take torques from,
+/// so its torque cells are left empty and the summary has no dynamics figures.
+pub fn plan_torques(
+    scenario: &Scenario,
+    plan: &Plan,
+) -> Result<Option<ffsr::dynamics::PlanDynamics>> {
+    if plan.records.len() >= 2 {
+        Ok(Some(ffsr::dynamics::plan_dynamics(&scenario.robot, plan)?))
+    } else {
+        Ok(None)
+    }
+}
+
+/// summary.json as [`write_outputs`] writes it: [`summary_json`] plus, when the plan has
+/// dynamics ([`plan_torques`]), [`add_dynamics_json`].
+pub fn full_summary_json(
+    label: &str,
+    scenario: &Scenario,
+    plan: &Plan,
+    dynamics: Option<&ffsr::dynamics::PlanDynamics>,
+) -> Value {
+    let mut summary = summary_json(label, scenario, plan);
+    if let Some(dynamics) = dynamics {
+        add_dynamics_json(&mut summary, dynamics);
+    }
+    add_limits_json(&mut summary, scenario, plan, dynamics);
+    summary
 }
 
 /// The CSV header: the columns of issue 4, then extras (base rate, errors, damping).
@@ -219,43 +263,40 @@ pub fn write_trajectory_csv(
     out: &mut dyn std::io::Write,
 ) -> std::io::Result<()> {
     writeln!(out, "{}", csv_header(3))?;
+    let mut numbers = Vec::new();
     for (i, r) in plan.records.iter().enumerate() {
-        let tau = torques.map(|t| t[i]);
-        let d = f64::to_degrees;
-        write!(out, "{:?},{:?},{}", r.t, r.tau, r.phase.name())?;
-        let mut result = Ok(());
-        let mut num = |v: f64| {
-            if result.is_ok() {
-                result = write!(out, ",{v:?}");
-            }
-        };
-        num(d(r.base_attitude));
-        r.joints.iter().for_each(|v| num(d(*v)));
-        r.rates.iter().for_each(|v| num(d(*v)));
-        num(d(r.pose.attitude));
-        num(r.pose.x);
-        num(r.pose.y);
-        num(d(r.desired.attitude));
-        num(r.desired.x);
-        num(r.desired.y);
-        num(r.kappa);
-        num(d(r.base_rate));
-        num(d(r.error[0]));
-        num(r.error[1]);
-        num(r.error[2]);
-        r.damping.iter().for_each(|v| num(*v));
-        match tau {
-            Some(tau) => tau.iter().for_each(|v| num(*v)),
-            None => {
-                if result.is_ok() {
-                    result = write!(out, ",,,");
+        record_numbers(r, &mut numbers);
+        // Columns t, tau, then the text column phase, then the rest.
+        write!(out, "{:?},{:?},{}", numbers[0], numbers[1], r.phase.name())?;
+        for v in &numbers[2..] {
+            write!(out, ",{v:?}")?;
+        }
+        match torques {
+            Some(t) => {
+                for v in &t[i] {
+                    write!(out, ",{v:?}")?;
                 }
             }
+            None => write!(out, ",,,")?,
         }
-        result?;
         writeln!(out)?;
     }
     Ok(())
+}
+
+/// The numeric cells of one trajectory row in the order of [`csv_header`], without the text
+/// column `phase` (the third) and the torque columns (the last n, from the plan's dynamics):
+/// `t`, `tau`, base attitude, … (angles in degrees). Replaces the contents of `out`.
+pub fn record_numbers(r: &ffsr::planner::Record, out: &mut Vec<f64>) {
+    let d = f64::to_degrees;
+    out.clear();
+    out.extend([r.t, r.tau, d(r.base_attitude)]);
+    out.extend(r.joints.iter().map(|v| d(*v)));
+    out.extend(r.rates.iter().map(|v| d(*v)));
+    out.extend([d(r.pose.attitude), r.pose.x, r.pose.y]);
+    out.extend([d(r.desired.attitude), r.desired.x, r.desired.y]);
+    out.extend([r.kappa, d(r.base_rate), d(r.error[0]), r.error[1], r.error[2]]);
+    out.extend(r.damping);
 }
 
 /// The method's parameters, in the units of the scenario file.
@@ -285,11 +326,38 @@ pub fn method_settings(m: &Method) -> Value {
             "harmonics": harmonics.unwrap_or(ffsr::reconfigure::ReconfigOptions::default().harmonics),
             "max_reconfigurations": max_reconfigurations,
             "rate_trigger": rate_trigger,
-            "time_scaling": match time_scaling {
-                TimeScaling::Uniform => "uniform",
-                TimeScaling::RateOptimal => "rate_optimal",
-            },
+            "time_scaling": time_scaling_name(*time_scaling),
         }),
+        Method::Lookahead {
+            threshold,
+            margin,
+            screen_step,
+            screen_dt,
+            harmonics,
+            max_reconfigurations,
+            time_scaling,
+        } => json!({
+            "name": "lookahead",
+            "threshold": threshold,
+            "margin": margin,
+            "screen_step_deg": screen_step.to_degrees(),
+            "screen_dt": screen_dt,
+            "harmonics": harmonics.unwrap_or(ffsr::reconfigure::ReconfigOptions::default().harmonics),
+            "max_reconfigurations": max_reconfigurations,
+            "time_scaling": time_scaling_name(*time_scaling),
+        }),
+        Method::Timescale { kappa_floor } => json!({
+            "name": "timescale",
+            "kappa_floor": kappa_floor,
+        }),
+        Method::FixedBase => json!({ "name": "fixedbase" }),
+    }
+}
+
+fn time_scaling_name(t: TimeScaling) -> &'static str {
+    match t {
+        TimeScaling::Uniform => "uniform",
+        TimeScaling::RateOptimal => "rate_optimal",
     }
 }
 
@@ -322,6 +390,14 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
         "max_tracking_error": error_json(plan.max_tracking_error()),
         "final_error": error_json(plan.final_error()),
         "reconfiguration_time": plan.reconfiguration_time(),
+        "pauses": plan.pauses(),
+        "preparatory_reconfiguration": plan.preparatory().map(|r| json!({
+            "duration": r.duration,
+            "max_amplitude_deg": r.max_amplitude.to_degrees(),
+            "kappa_before": r.kappa_before,
+            "kappa_after": r.kappa_after,
+            "end": crate::output::state_json(&r.end),
+        })),
         "reconfigurations": plan.reconfigurations.iter().map(|r| json!({
             "t_start": r.t_start,
             "t_end": r.t_end,
@@ -511,9 +587,11 @@ pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -
     if !plan.reconfigurations.is_empty() {
         let _ = writeln!(
             out,
-            "reconfigurations: {} (total {:.3} s)",
+            "reconfigurations: {} (total {:.3} s); pauses during tracking: {}{}",
             plan.reconfigurations.len(),
-            plan.reconfiguration_time()
+            plan.reconfiguration_time(),
+            plan.pauses(),
+            if plan.preparatory().is_some() { ", one before the motion (τ = 0)" } else { "" }
         );
         for (i, r) in plan.reconfigurations.iter().enumerate() {
             let _ = writeln!(
