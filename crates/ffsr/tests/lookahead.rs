@@ -345,3 +345,27 @@ fn without_a_clear_start_lookahead_pauses_no_more_than_qsm() {
         assert!(r.loop_closure_error <= 1e-9);
     }
 }
+
+/// Study case 36 of seed 1 runs into poses whose best κ is below κ0 (no escape): qsm pauses
+/// once and stops there; lookahead sees, one step before, that even the max-κ configuration
+/// goes below κ0 within the next step and stops without a useless second pause.
+#[test]
+fn a_path_into_no_escape_is_stopped_a_step_ahead() {
+    let case = ffsr::study::generate_case(1, 36);
+    let q = case.scenario("qsm").unwrap().run().unwrap();
+    let la = case.scenario("lookahead").unwrap();
+    let p = la.run().unwrap();
+    assert_eq!(q.stop_class(), Some(StopClass::NoEscape), "{:?}", q.stop_reason());
+    let Some(Stop::NoEscapeAhead { tau, best_kappa, threshold, .. }) = p.stop else {
+        panic!("{:?}", p.stop_reason());
+    };
+    assert_eq!(p.stop_class(), Some(StopClass::NoEscape));
+    assert!(best_kappa > threshold, "{best_kappa}");
+    assert!(p.pauses() <= q.pauses(), "{} vs {}", p.pauses(), q.pauses());
+    // The same place, one step apart.
+    assert!((tau - q.path_time()).abs() <= 2.0 * la.options.step, "{tau} vs {}", q.path_time());
+    // Independently: the max-κ configuration of the desired pose one step ahead is below κ0.
+    let pose = la.path.pose(tau + la.options.step);
+    let best = ffsr::max_kappa::best_attitude(&la.robot, &pose, None, &Default::default()).unwrap();
+    assert!(best.kappa < threshold, "{}", best.kappa);
+}

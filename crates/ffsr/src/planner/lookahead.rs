@@ -10,19 +10,26 @@
 //! the start carries the path — the first `τ` with `κ < κ0`, or a stop (singular blow-up, a
 //! joint range, the joint-rate limit, the workspace) — and the smallest `κ` on the way.
 //!
-//! Before the motion starts ([`prepare`]): if the current state's own future keeps
-//! `κ ≥ κ0 + margin` to the end, the path is just tracked. Otherwise the starts that *clear*
-//! the whole path are the candidates, kept at `κ ≥ level`, `level = κ0 + min(margin, ½(κ_best
-//! − κ0))` (`κ_best` the best clearing start's smallest κ), their runs on the grid refined at
+//! Before the motion starts ([`prepare`]): the current state's own future is simulated at the
+//! plan's own step — exactly the motion the plan would make — and if it keeps `κ ≥ κ0` to the
+//! end (and the limits), the path is just tracked: no start is cheaper. Otherwise the screened
+//! starts that *clear* the whole path are the candidates, kept at `κ ≥ level` (a margin against
+//! the screening's coarser step), `level = κ0 + min(margin, ½(κ_best − κ0))` (`κ_best` the best
+//! clearing start's smallest κ), their runs on the grid refined at
 //! both ends by bisection ([`REFINE_TOLERANCE`]); of the ends, the best start of each run and
 //! the points half-way between, the cheapest is taken — least reconfiguration time under the
 //! plan's limits ([`super::qsm::duration`], the Basis-Algorithm path on its time law), times
 //! within [`TIME_TIE`] counting as equal, then the largest smallest κ. When no start clears the
 //! path the one that carries it furthest is taken (furthest reach first makes the fewest
 //! pauses), the same way among those within [`REACH_TIE`] of the furthest; the current state
-//! is kept when it goes as far. Every later trigger (the qsm triggers; `κ < κ0` anticipated by
-//! one step, so tracking keeps `κ ≥ κ0`) screens its own fiber and chooses the same way; when
-//! no start there carries the path beyond the trigger, qsm's max-κ target is used.
+//! is kept when it goes as far, or when one reconfiguration where its own future triggers
+//! clears the rest of the path (then staying makes one pause, as few as moving first would,
+//! with one reconfiguration less). Every later trigger (the qsm triggers; `κ < κ0` anticipated by
+//! one step, so tracking keeps `κ ≥ κ0`) screens its own fiber and chooses the same way, with
+//! qsm's max-κ target as a candidate, taken when nothing goes clearly further; when no start
+//! carries the path beyond the trigger, qsm's reconfiguration is made — unless even the max-κ
+//! configuration goes below κ0 within the next step, where the plan stops
+//! ([`Stop::NoEscapeAhead`]: the path enters poses without escape).
 //!
 //! The reconfigurations themselves are qsm's ([`super::qsm::reach`]: the solver, the quick and
 //! full passes, the fallbacks to the next target, the time laws under the declared limits), so
@@ -37,7 +44,8 @@ use crate::angle::unwrap_near;
 use crate::error::Error;
 use crate::ik::{Branch, VmPose};
 use crate::kinematics::{Pose, State};
-use crate::max_kappa::within_joint_ranges;
+use crate::max_kappa::{MaxKappaOptions, best_attitude, within_joint_ranges};
+use crate::model::Robot;
 use crate::no_qsm::{Arc, reachable_base_attitudes};
 use crate::reconfigure::ReconfigOptions;
 use rayon::prelude::*;
@@ -102,6 +110,10 @@ pub(crate) struct Reach {
     /// torque limits, where the clock does not slow down).
     pub(crate) over_rate: Option<f64>,
     pub(crate) end: ReachEnd,
+    /// Where a lookahead plan from this start would pause (with `stop_below`): the last sample
+    /// before the trigger (κ below the level, the joint-rate limit, a joint range), state and
+    /// path time.
+    pub(crate) pause: Option<([f64; 4], f64)>,
 }
 
 impl Reach {
@@ -154,6 +166,7 @@ impl Screen<'_> {
             first_below: None,
             over_rate: None,
             end: ReachEnd::Completed,
+            pause: None,
         };
         if !e.finite() || e.kappa.is_nan() || e.kappa < SCREEN_KAPPA_FLOOR {
             reach.end = ReachEnd::Singular;
@@ -190,6 +203,7 @@ impl Screen<'_> {
             }
             if core.robot.joint_range_exit(&next[1..]).is_some() {
                 reach.end = ReachEnd::JointRange;
+                reach.pause = Some((y, tau));
                 return reach;
             }
             let rate = e_next.max_rate();
@@ -197,9 +211,11 @@ impl Screen<'_> {
                 reach.over_rate = Some(tau);
                 if stop_below.is_some() {
                     // (A lookahead plan would pause here: the reach ends.)
+                    reach.pause = Some((y, tau));
                     return reach;
                 }
             }
+            let before = (y, tau);
             y = next;
             tau = tau_next;
             e = e_next;
@@ -215,6 +231,7 @@ impl Screen<'_> {
             }
             if stop_below.is_some_and(|level| e.kappa < level) {
                 reach.end = ReachEnd::Below;
+                reach.pause = Some(before);
                 return reach;
             }
         }
@@ -374,14 +391,45 @@ pub(super) fn preparatory_targets(
 ) -> Vec<[f64; 4]> {
     let p = Params::of(method, options);
     let screen = Screen { core, options, threshold: p.threshold, dt: p.screen_dt, workspace_end };
-    let own = screen.simulate(y_of(at), 0.0, Some(p.threshold));
-    if own.clears() && own.min_kappa >= p.threshold + p.margin {
+    // The current state's future at the plan's own step: exactly the motion the plan would
+    // make, so a start that clears κ0 here needs no margin — it is the cheapest start.
+    let exact = Screen { dt: options.step, ..screen };
+    let own = exact.simulate(y_of(at), 0.0, Some(p.threshold));
+    if own.clears() {
         return Vec::new();
     }
-    match choose(&screen, &p, at, 0.0, Some(own)) {
+    let targets = match choose(&screen, &p, at, 0.0, Some(own)) {
         Choice::Targets(t) => t,
-        Choice::Stay | Choice::Nothing => Vec::new(),
+        Choice::Stay | Choice::Nothing => return Vec::new(),
+    };
+    // No start may clear the path: then staying costs one pause where the current state's
+    // future triggers. If one reconfiguration there clears the rest, staying makes as few
+    // pauses as any start can (one) and one reconfiguration less than moving first.
+    let moved = screen.simulate(targets[0], 0.0, Some(p.threshold));
+    if !moved.clears()
+        && let Some((y, tau)) = own.pause
+        && tau > 0.0
+        && clears_from(&screen, &p, &y, tau)
+    {
+        return Vec::new();
     }
+    targets
+}
+
+/// Whether some start of the fiber of state `y`'s pose at path time `tau` clears the rest of
+/// the path (screened as [`choose`] does).
+fn clears_from(screen: &Screen, p: &Params, y: &[f64; 4], tau: f64) -> bool {
+    let coarse = Screen { dt: coarse_dt(screen), ..*screen };
+    let pose = screen.core.robot.kin3(y).pose;
+    let robot = screen.core.robot;
+    screen_fiber(&coarse, &pose, tau, y, p.screen_step, Some(p.threshold)).is_ok_and(|starts| {
+        starts.iter().any(|s| s.reach.clears() && within_joint_ranges(robot, &state_of(&s.y)))
+    })
+}
+
+/// The step of the coarse first screening of a fiber.
+fn coarse_dt(screen: &Screen) -> f64 {
+    (COARSE_FACTOR * screen.dt).min(super::SCREEN_DT_RANGE_S.1).max(screen.dt)
 }
 
 /// The reconfiguration of a lookahead trigger at global time `t`, path time `tau` (the state
@@ -402,13 +450,35 @@ pub(super) fn reconfigure(
     let p = Params::of(method, options);
     let screen = Screen { core, options, threshold: p.threshold, dt: p.screen_dt, workspace_end };
     let at = *records.last().expect("the trigger record");
-    if let Choice::Targets(targets) = choose(&screen, &p, &at, tau, None) {
-        let targets: Vec<State> = targets.iter().map(state_of).collect();
-        match qsm::reach(core.robot, options, &p.ro, records, t, tau, trigger, &targets) {
-            Ok(report) => return Ok(report),
-            Err(Stop::Solver { .. } | Stop::JointRangePath { .. }) => {}
-            Err(stop) => return Err(stop),
+    match choose(&screen, &p, &at, tau, None) {
+        Choice::Targets(targets) => {
+            let targets: Vec<State> = targets.iter().map(state_of).collect();
+            match qsm::reach(core.robot, options, &p.ro, records, t, tau, trigger, &targets) {
+                Ok(report) => return Ok(report),
+                Err(Stop::Solver { .. } | Stop::JointRangePath { .. }) => {}
+                Err(stop) => return Err(stop),
+            }
         }
+        Choice::Nothing => {
+            // Does even qsm's target carry the path past the next step (at the plan's own
+            // step, exactly)? If not, reconfiguring only postpones the stop.
+            let robot = core.robot;
+            if let Some(y) = max_kappa_target(robot, &at.pose, &y_of(&at)) {
+                let exact = Screen { dt: options.step, ..screen };
+                let r = exact.simulate(y, tau, Some(p.threshold));
+                if r.end != ReachEnd::Completed && r.reach() <= tau + options.step * (1.0 + 1e-9)
+                {
+                    let best_kappa = robot.kappa(&state_of(&y)).unwrap_or(0.0);
+                    return Err(Stop::NoEscapeAhead {
+                        t,
+                        tau,
+                        best_kappa,
+                        threshold: p.threshold,
+                    });
+                }
+            }
+        }
+        Choice::Stay => {}
     }
     qsm::reconfigure(core.robot, method, options, records, t, tau, trigger)
 }
@@ -421,10 +491,7 @@ pub(super) fn reconfigure(
 fn choose(screen: &Screen, p: &Params, at: &Record, tau0: f64, own: Option<Reach>) -> Choice {
     let robot = screen.core.robot;
     let current = y_of(at);
-    let coarse = Screen {
-        dt: (COARSE_FACTOR * screen.dt).min(super::SCREEN_DT_RANGE_S.1).max(screen.dt),
-        ..*screen
-    };
+    let coarse = Screen { dt: coarse_dt(screen), ..*screen };
     let Ok(starts) =
         screen_fiber(&coarse, &at.pose, tau0, &current, p.screen_step, Some(p.threshold))
     else {
@@ -485,8 +552,19 @@ fn choose(screen: &Screen, p: &Params, at: &Record, tau0: f64, own: Option<Reach
         }
         return rank(&current, candidates, cost, |c| c.reach.min_kappa);
     }
-    // No start clears the path: the furthest reach.
-    let far = starts.iter().map(|s| s.reach.reach()).fold(f64::NEG_INFINITY, f64::max);
+    // No start clears the path: the furthest reach. qsm's own target (the max-κ configuration
+    // of the pose) is a candidate too, so the furthest is never short of where qsm would go.
+    let max_kappa = max_kappa_target(robot, &at.pose, &current).map(|y| Candidate {
+        y,
+        reach: screen.simulate(y, tau0, Some(p.threshold)),
+        duration: None,
+        keep: true,
+    });
+    let far = starts
+        .iter()
+        .map(|s| s.reach.reach())
+        .chain(max_kappa.iter().map(|c| c.reach.reach()))
+        .fold(f64::NEG_INFINITY, f64::max);
     let duration = screen.core.path.duration();
     let tie = (REACH_TIE * (duration - tau0)).max(2.0 * coarse.dt);
     if !far.is_finite() || far <= tau0 + coarse.dt {
@@ -498,7 +576,7 @@ fn choose(screen: &Screen, p: &Params, at: &Record, tau0: f64, own: Option<Reach
     let mut near: Vec<&Start> = starts.iter().filter(|s| s.reach.reach() >= far - tie).collect();
     // The furthest first (the candidates are then re-simulated at the screening step).
     near.sort_by(|a, b| b.reach.reach().total_cmp(&a.reach.reach()));
-    let candidates: Vec<Candidate> = near
+    let mut candidates: Vec<Candidate> = near
         .iter()
         .take(2 * MAX_RANKED)
         .enumerate()
@@ -509,10 +587,36 @@ fn choose(screen: &Screen, p: &Params, at: &Record, tau0: f64, own: Option<Reach
             keep: i == 0,
         })
         .collect();
-    if own.is_some_and(|r| candidates.iter().all(|c| r.reach() >= c.reach.reach() - tie)) {
+    let best = candidates
+        .iter()
+        .chain(max_kappa.iter())
+        .map(|c| c.reach.reach())
+        .fold(f64::NEG_INFINITY, f64::max);
+    if own.is_some_and(|r| r.reach() >= best - tie) {
         return Choice::Stay;
     }
+    if let Some(m) = max_kappa
+        && m.reach.reach() >= best - tie
+    {
+        // Nothing goes clearly further than qsm's target: take it (a start a little short of
+        // it may only trigger again a little earlier).
+        candidates.retain(|c| c.reach.reach() >= best - tie);
+        let mut out = vec![m.y];
+        out.extend(candidates.iter().take(MAX_TARGETS - 1).map(|c| c.y));
+        return Choice::Targets(out);
+    }
+    candidates.retain(|c| c.reach.reach() >= best - tie);
     rank(&current, candidates, cost, |c| c.reach.reach())
+}
+
+/// The max-κ configuration of `pose` (qsm's target, [`best_attitude`]), unwrapped towards
+/// `current`, if it lies inside the joint ranges.
+fn max_kappa_target(robot: &Robot, pose: &Pose, current: &[f64; 4]) -> Option<[f64; 4]> {
+    let cur = state_of(current);
+    let best = best_attitude(robot, pose, Some(&cur), &MaxKappaOptions::default()).ok()?;
+    let s = &best.state;
+    let y = [s.base_attitude, s.joints[0], s.joints[1], s.joints[2]];
+    within_joint_ranges(robot, s).then_some(y)
 }
 
 /// Orders the candidates: the ones nearest to `current` in joint space (the reconfiguration

@@ -178,8 +178,8 @@ pub enum Method {
     /// Look-ahead quasi-self-motion: the motion along the given path is fixed by its start, so
     /// `κ` over the rest of the path is a function of the start on the fiber of `X_d(τ)` (base
     /// attitude and elbow branch). Before the motion starts the fiber of `X_d(0)` is screened by
-    /// simulated tracking; if the current state's future keeps `κ ≥ κ0 + margin` the path is
-    /// just tracked, otherwise the robot reconfigures at `τ = 0` (a *preparatory*
+    /// simulated tracking; if the current state's own future (at the plan's step) keeps
+    /// `κ ≥ κ0` the path is just tracked, otherwise the robot reconfigures at `τ = 0` (a *preparatory*
     /// reconfiguration, [`Trigger::Preparatory`]) to the cheapest start that clears the whole
     /// path (least reconfiguration time, then the largest margin). When no start clears it, the
     /// start that carries the path furthest is taken and every later trigger (the qsm triggers,
@@ -189,8 +189,9 @@ pub enum Method {
     Lookahead {
         /// `κ0`.
         threshold: f64,
-        /// Margin above `κ0` that a start's whole future must keep to count as clearing the
-        /// path without doubt (`min(margin, ½(best − κ0))` when no start keeps the full margin).
+        /// Margin above `κ0` that a screened start's whole future must keep to count as
+        /// clearing the path (`min(margin, ½(best − κ0))` when no start keeps the full margin;
+        /// the current state, simulated at the plan's own step, needs none).
         margin: f64,
         /// Grid step of the screening over base attitudes (both branches), rad.
         screen_step: f64,

@@ -89,6 +89,11 @@ pub enum Stop {
     /// The best `κ*` over every configuration with the trigger's end-effector pose is below
     /// the threshold (or the pose has no quasi-self-motion at all).
     NoEscape { t: f64, tau: f64, best_kappa: f64, threshold: f64 },
+    /// `lookahead` at a trigger: no configuration of the pose carries the path beyond the next
+    /// step — even the max-κ one (`best_kappa`) goes below `threshold` there — so the path is
+    /// entering poses without escape, and a reconfiguration would only postpone the stop by a
+    /// step (qsm would make it and then stop with [`Stop::NoEscape`]).
+    NoEscapeAhead { t: f64, tau: f64, best_kappa: f64, threshold: f64 },
     /// The desired pose at path time `tau` is outside the workspace.
     Workspace { tau: f64, pose: Pose },
     /// Tracking needs a joint rate above the limit even right after a reconfiguration.
@@ -119,7 +124,7 @@ impl Stop {
             | Stop::Diverged { .. }
             | Stop::Unresolved { .. }
             | Stop::ClockStalled { .. } => StopClass::Singular,
-            Stop::NoEscape { .. } => StopClass::NoEscape,
+            Stop::NoEscape { .. } | Stop::NoEscapeAhead { .. } => StopClass::NoEscape,
             Stop::Workspace { .. } => StopClass::Workspace,
             Stop::JointRateLimit { .. }
             | Stop::RecordBudget { .. }
@@ -175,6 +180,13 @@ impl fmt::Display for Stop {
                 "no escape at t = {t:.3} s (τ = {tau:.3} s): the largest κ at the current \
                  end-effector pose is {best_kappa:.6}, not above κ0 = {threshold}; no \
                  quasi-self-motion can leave the singular region here"
+            ),
+            Stop::NoEscapeAhead { t, tau, best_kappa, threshold } => write!(
+                f,
+                "no escape ahead at t = {t:.3} s (τ = {tau:.3} s): every configuration of the \
+                 current end-effector pose, the max-κ one (κ = {best_kappa:.6}) included, goes \
+                 below κ0 = {threshold} within the next step; the path enters poses without \
+                 quasi-self-motion out of the singular region"
             ),
             Stop::Workspace { tau, pose } => write!(
                 f,
