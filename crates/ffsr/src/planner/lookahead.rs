@@ -466,15 +466,9 @@ pub(super) fn reconfigure(
             if let Some(y) = max_kappa_target(robot, &at.pose, &y_of(&at)) {
                 let exact = Screen { dt: options.step, ..screen };
                 let r = exact.simulate(y, tau, Some(p.threshold));
-                if r.end != ReachEnd::Completed && r.reach() <= tau + options.step * (1.0 + 1e-9)
-                {
+                if r.end != ReachEnd::Completed && r.reach() <= tau + options.step * (1.0 + 1e-9) {
                     let best_kappa = robot.kappa(&state_of(&y)).unwrap_or(0.0);
-                    return Err(Stop::NoEscapeAhead {
-                        t,
-                        tau,
-                        best_kappa,
-                        threshold: p.threshold,
-                    });
+                    return Err(Stop::NoEscapeAhead { t, tau, best_kappa, threshold: p.threshold });
                 }
             }
         }
