@@ -397,3 +397,61 @@ fn initial_record(
         damping: [0.0; 3],
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::lookahead::{Reach, ReachEnd};
+
+    fn start(index: usize, count: usize, clear: bool) -> Start {
+        let phi0 = -PI + 2.0 * PI * index as f64 / count as f64;
+        Start {
+            arc: 0,
+            index,
+            count,
+            full: true,
+            branch: Branch::Positive,
+            phi0,
+            y: [phi0, 0.0, 0.0, 0.0],
+            reach: Reach {
+                tau: 1.0,
+                min_kappa: 0.1,
+                first_below: (!clear).then_some(0.5),
+                over_rate: None,
+                end: ReachEnd::Completed,
+                pause: None,
+            },
+        }
+    }
+
+    /// On a full circle a feasible range across ±π is one range: the run at the end of the grid
+    /// and the one at its start are merged, in that order.
+    #[test]
+    fn runs_across_the_seam_are_one() {
+        let clear = [true, true, false, false, true, true];
+        let starts: Vec<Start> = (0..6).map(|i| start(i, 6, clear[i])).collect();
+        let mut found = runs(&starts, |s| s.reach.clears());
+        assert_eq!(found, vec![vec![0, 1], vec![4, 5]]);
+        merge_seam(&starts, &mut found);
+        assert_eq!(found, vec![vec![4, 5, 0, 1]]);
+        // A run inside the circle is left alone.
+        let clear = [false, true, true, false, false, false];
+        let starts: Vec<Start> = (0..6).map(|i| start(i, 6, clear[i])).collect();
+        let mut found = runs(&starts, |s| s.reach.clears());
+        merge_seam(&starts, &mut found);
+        assert_eq!(found, vec![vec![1, 2]]);
+    }
+
+    #[test]
+    fn attitudes_map_onto_the_arcs() {
+        let deg = f64::to_radians;
+        // An arc from 170° over 40°: −170° is 190° on it, 175° is 175°.
+        let arc = Arc { start: deg(170.0), length: deg(40.0) };
+        let on = on_arcs(&[arc], deg(-170.0));
+        assert!((on - deg(190.0)).abs() < 1e-12, "{}", on.to_degrees());
+        let on = on_arcs(&[arc], deg(175.0) + 2.0 * PI);
+        assert!((on - deg(175.0)).abs() < 1e-12, "{}", on.to_degrees());
+        // Off every arc: wrapped to (−π, π].
+        assert!((on_arcs(&[arc], deg(450.0)) - deg(90.0)).abs() < 1e-12);
+    }
+}
