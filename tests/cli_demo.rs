@@ -58,6 +58,7 @@ fn writes_everything_and_is_deterministic() {
         serde_json::from_slice(&std::fs::read(a.join("qsm-smooth/summary.json")).unwrap()).unwrap();
     assert_eq!(s["completed"], true);
     assert_eq!(s["settings"]["limits"]["excursion_m"], 1.0);
+    assert_eq!(s["limit_violations"], serde_json::json!([]), "{}", s["limit_violations"]);
     let loops = s["reconfigurations"].as_array().unwrap();
     assert!(!loops.is_empty());
     for r in loops {

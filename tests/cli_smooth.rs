@@ -85,10 +85,10 @@ fn paper_smooth_keeps_its_limits_in_the_written_trajectory() {
     }
     let added = s["total_time"].as_f64().unwrap() - 15.0;
     assert!(added > 0.0 && added <= 25.0, "added {added} s");
-    // No excursion limit among the reported violations.
-    for v in s["limit_violations"].as_array().unwrap() {
-        assert!(!v["limit"].as_str().unwrap().starts_with("excursion"), "{v}");
-    }
+    // The plan keeps every declared limit, by the planner's own check too.
+    assert_eq!(s["limit_violations"], serde_json::json!([]), "{}", s["limit_violations"]);
+    let peak = s["max_joint_accel_deg_s2"].as_f64().unwrap();
+    assert!(peak <= 100.0 * (1.0 + 1e-9), "max_joint_accel_deg_s2 {peak}");
 
     let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     let mut lines = csv.lines();

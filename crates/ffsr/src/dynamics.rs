@@ -377,6 +377,9 @@ pub struct PlanDynamics {
     pub torques: Vec<[f64; 3]>,
     /// Every phase boundary, in order.
     pub steps: Vec<RateStep>,
+    /// Per record: its `θ̈` is the one-sided three-point rule at a phase end, an
+    /// extrapolation past the last chord rather than an interpolation (see [`plan_dynamics`]).
+    pub extrapolated: Vec<bool>,
     /// Largest `|Δθ̇_i/Δt|` over all consecutive record pairs, rad/s².
     max_chord: f64,
 }
@@ -386,10 +389,17 @@ fn max_abs<'a>(values: impl Iterator<Item = &'a [f64; 3]>) -> f64 {
 }
 
 impl PlanDynamics {
-    /// Peak `|θ̈_i|`, rad/s²: over the records and over every sample interval's chord
-    /// `|Δθ̇_i|/Δt` (so a rate step shows as `Δθ̇/h`, never as a small number).
+    /// Peak `|θ̈_i|`, rad/s²: over every sample interval's chord `|Δθ̇_i|/Δt` (so a rate
+    /// step shows as `Δθ̇/h`, never as a small number) and over the records whose `θ̈` is
+    /// interpolated. A phase end's one-sided value is left to the chord of its interval: it
+    /// extrapolates, and where `θ̈` has a kink within two samples of the end (a time law
+    /// coming to rest at its acceleration limit) it overshoots the motion's true peak, while a
+    /// chord is the mean of the true `θ̈` over its interval.
     pub fn max_joint_accel(&self) -> f64 {
-        max_abs(self.accelerations.iter()).max(self.max_chord)
+        max_abs(
+            self.accelerations.iter().zip(&self.extrapolated).filter(|(_, e)| !**e).map(|(a, _)| a),
+        )
+        .max(self.max_chord)
     }
     /// Peak `|τ_i|`, N·m: over the records and the chord torques of the phase boundaries.
     pub fn max_joint_torque(&self) -> f64 {
@@ -466,6 +476,7 @@ pub fn plan_dynamics(robot: &Robot, plan: &Plan) -> Result<PlanDynamics, Error> 
     // final sample a few ulps after the last full step).
     let gap = 1e-3 * plan.options.step;
     let mut accelerations = Vec::with_capacity(recs.len());
+    let mut extrapolated = Vec::with_capacity(recs.len());
     let mut lo = 0;
     while lo < recs.len() {
         let mut hi = lo + 1;
@@ -480,6 +491,7 @@ pub fn plan_dynamics(robot: &Robot, plan: &Plan) -> Result<PlanDynamics, Error> 
                     what: "plan dynamics need at least two records at distinct times".into(),
                 })?;
             let mut acc = [0.0; 3];
+            extrapolated.push(idx.len() == 3 && idx[1] != k);
             if idx.len() == 2 {
                 let (a, b) = (idx[0], idx[1]);
                 for i in 0..3 {
@@ -527,7 +539,7 @@ pub fn plan_dynamics(robot: &Robot, plan: &Plan) -> Result<PlanDynamics, Error> 
             });
         }
     }
-    Ok(PlanDynamics { accelerations, torques, steps, max_chord })
+    Ok(PlanDynamics { accelerations, torques, steps, extrapolated, max_chord })
 }
 
 #[cfg(test)]

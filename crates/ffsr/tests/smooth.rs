@@ -267,16 +267,15 @@ fn paper_smooth_meets_the_goals() {
         );
         assert!(m <= 1.0 && a <= 10.0 * DEG, "reconfiguration {}: {m} m, {}°", i + 1, a / DEG);
     }
-    // The planner's own check agrees on the excursion and the rates. (Its acceleration measure
-    // is the three-point rule on the records, one-sided at phase ends, which extrapolates past
-    // the chords by a few ppm where the path clock's deceleration ends at a trigger; the
-    // chords themselves are within the limit, checked above.)
+    // The planner's own check agrees: no declared limit is exceeded (its acceleration measure
+    // is the chords and the interpolated record values; a phase end's one-sided three-point
+    // value, which overshoots by a few ppm where the path clock's deceleration ends at a
+    // trigger, is not a measurement of the motion).
     let violations = ffsr::planner::limit_violations(robot, &plan, None);
-    for v in &violations {
-        use ffsr::planner::LimitKind::*;
-        assert!(!matches!(v.limit, ExcursionPosition | ExcursionAttitude | JointRate), "{v}");
-        assert!(v.limit != JointAccel || v.excess() <= 1.0 + 1e-5, "{v}");
-    }
+    assert!(violations.is_empty(), "{violations:?}");
+    let m = ffsr::planner::plan_metrics(robot, &plan, None);
+    let peak = m.max_joint_accel.unwrap();
+    assert!(peak <= 100.0 * DEG * (1.0 + 1e-9) && peak >= 0.999 * 100.0 * DEG, "{}", peak / DEG);
     let (_, unbounded) = paper("qsm", Some(100.0), None);
     let added = added_time(&plan);
     eprintln!(

@@ -306,8 +306,9 @@ impl Worst {
 /// Every declared limit `plan` does not keep, one [`LimitViolation`] per limit at its worst
 /// sample (empty when every declared limit held), in the order of [`LimitKind::ALL`].
 ///
-/// Checked on every record (and, for the joint acceleration, on every sample interval's chord
-/// `|Δθ̇_i|/Δt`; for the torque, also on the chord torques of phase boundaries): the joint
+/// Checked on every record (for the joint acceleration: on every sample interval's chord
+/// `|Δθ̇_i|/Δt` and the records' interpolated `θ̈`, see [`PlanDynamics::max_joint_accel`];
+/// for the torque, also on the chord torques of phase boundaries): the joint
 /// rates against [`super::PlanOptions::max_joint_rate`], the declared [`super::Limits`]
 /// (joint acceleration and torque, base rate; the excursion on the records of each
 /// reconfiguration, from the trigger pose the record holds as `desired`) and the robot's joint
@@ -345,7 +346,11 @@ pub fn limit_violations(
     };
     if let (Some(a), Some(d)) = (limits.joint_accel, dynamics) {
         let mut w = Worst::new(LimitKind::JointAccel);
-        for ((r, c), acc) in recs.iter().zip(&rc).zip(&d.accelerations) {
+        // A phase end's one-sided `θ̈` extrapolates past its chord (checked below), as in
+        // `PlanDynamics::max_joint_accel`.
+        for (((r, c), acc), _) in
+            recs.iter().zip(&rc).zip(&d.accelerations).zip(&d.extrapolated).filter(|(_, e)| !**e)
+        {
             for (i, v) in acc.iter().enumerate() {
                 w.check(v.abs(), a, r, Some(i), *c);
             }
