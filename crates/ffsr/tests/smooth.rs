@@ -275,7 +275,7 @@ fn paper_smooth_meets_the_goals() {
     assert!(violations.is_empty(), "{violations:?}");
     let m = ffsr::planner::plan_metrics(robot, &plan, None);
     let peak = m.max_joint_accel.unwrap();
-    assert!(peak <= 100.0 * DEG * (1.0 + 1e-9) && peak >= 0.999 * 100.0 * DEG, "{}", peak / DEG);
+    assert!((0.999 * 100.0 * DEG..=100.0 * DEG * (1.0 + 1e-9)).contains(&peak), "{}", peak / DEG);
     let (_, unbounded) = paper("qsm", Some(100.0), None);
     let added = added_time(&plan);
     eprintln!(
