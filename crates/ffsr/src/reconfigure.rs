@@ -118,6 +118,11 @@ pub struct ReconfigSample {
 /// Uniform panels of the base-attitude integral when sampling, at least (more for larger
 /// bases: the integrand's frequency grows with the harmonics, [`Reconfiguration::sample`]).
 const ATTITUDE_PANELS: usize = 32;
+/// How far the sampling table's `φ0(1)` may be from the attitude the solver reached before
+/// its panels are refined ([`Reconfiguration::attitude_table`]), rad.
+const ATTITUDE_TABLE_AGREEMENT: f64 = 1e-11;
+/// Most panels of the sampling table (12 Chebyshev points each).
+const MAX_ATTITUDE_PANELS: usize = 8192;
 /// Uniform panels of the rate-optimal time table (kinks are added to them).
 const TIME_PANELS: usize = 256;
 
@@ -327,8 +332,35 @@ impl Reconfiguration {
 
     /// `φ0(s) = φ0ˢ + ∫₀ˢ F·θ'` from Chebyshev integrals on uniform panels (the integrand
     /// is smooth everywhere), so each evaluation costs a polynomial evaluation.
+    ///
+    /// The panels start at `max(32, 8K)`. Large loops (many revolutions of a joint, as a heavy
+    /// base needs to turn at all) raise the integrand's frequency past what they resolve, so
+    /// when the table's end misses the attitude the solver reached (`φ0*` within
+    /// [`Reconfiguration::attitude_error`], on its own converged rule) by more than
+    /// [`ATTITUDE_TABLE_AGREEMENT`], the panels are doubled until two successive tables agree
+    /// (at most [`MAX_ATTITUDE_PANELS`]). The sampled end then is the accurate integral, and a
+    /// remaining miss is the solver's, which the planner's loop-closure check reports.
     fn attitude_table(&self, robot: &Robot) -> AttitudeTable {
-        let count = ATTITUDE_PANELS.max(8 * self.harmonics);
+        let mut count = ATTITUDE_PANELS.max(8 * self.harmonics);
+        let mut table = self.attitude_table_with(robot, count);
+        let reached = self.target.base_attitude;
+        let allowed = ATTITUDE_TABLE_AGREEMENT + self.attitude_error;
+        if (table.end - reached).abs() <= allowed {
+            return table;
+        }
+        while count < MAX_ATTITUDE_PANELS {
+            count *= 2;
+            let finer = self.attitude_table_with(robot, count);
+            let settled = (finer.end - table.end).abs() <= 0.1 * ATTITUDE_TABLE_AGREEMENT;
+            table = finer;
+            if settled || (table.end - reached).abs() <= allowed {
+                break;
+            }
+        }
+        table
+    }
+
+    fn attitude_table_with(&self, robot: &Robot, count: usize) -> AttitudeTable {
         let mut panels = Vec::with_capacity(count);
         let mut phi0 = self.start.base_attitude;
         for j in 0..count {
@@ -1350,6 +1382,42 @@ mod tests {
 
     fn pose_distance(a: Pose, b: Pose) -> f64 {
         (a.attitude - b.attitude).abs().max((a.x - b.x).abs()).max((a.y - b.y).abs())
+    }
+
+    /// A path with large loops (a joint swinging through many revolutions, as a heavy base
+    /// needs to turn at all): the sampling table refines its panels until its end is the
+    /// accurate integral (found in study case 688 of seed 1, where 32 panels missed the solved
+    /// attitude by ~1e-5 rad and the loop failed to close).
+    #[test]
+    fn sampling_table_resolves_large_loops() {
+        let (robot, k1, m1) = k1_to_m1();
+        let mut target = m1.clone();
+        let phi_e: f64 = k1.base_attitude + k1.joints.iter().sum::<f64>();
+        target.joints[2] = phi_e - target.base_attitude - target.joints[0] - target.joints[1];
+        let mut plan =
+            plan_reconfiguration(&robot, &k1, &target, &ReconfigOptions::default()).unwrap();
+        // Loops of 40 and 25 rad on joints 2 and 3 in the highest harmonic.
+        let (n, k) = (plan.n(), plan.harmonics);
+        plan.coeffs[(k - 1) * n + 1] += 40.0;
+        plan.coeffs[(k - 1) * n + 2] -= 25.0;
+        // The attitude this path reaches, by the independent RK4/Simpson integrator.
+        let fine = robot.integrate_base_attitude(k1.base_attitude, &plan, 0.0, 1.0, 200_000);
+        let fine = fine.unwrap();
+        assert!(fine.error_estimate < 1e-12, "{:e}", fine.error_estimate);
+        plan.target.base_attitude = fine.base_attitude;
+        plan.attitude_error = 0.0;
+        let coarse = plan.attitude_table_with(&robot, ATTITUDE_PANELS.max(8 * k));
+        assert!(
+            (coarse.end - fine.base_attitude).abs() > 1e-9,
+            "the test needs a path the first panels do not resolve: {:e}",
+            coarse.end - fine.base_attitude
+        );
+        let table = plan.attitude_table(&robot);
+        assert!(
+            (table.end - fine.base_attitude).abs() < 1e-11,
+            "{:e}",
+            table.end - fine.base_attitude
+        );
     }
 
     #[test]
