@@ -28,6 +28,7 @@
 
 // Index loops mirror the sums of the equations (Σ_i w_ij …); iterator chains would hide them.
 #![allow(clippy::needless_range_loop)]
+#![warn(missing_docs)]
 
 pub mod angle;
 pub mod dynamics;

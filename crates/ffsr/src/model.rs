@@ -64,7 +64,9 @@ pub const JOINT_RANGE_LIMIT: f64 = std::f64::consts::TAU;
 /// the planner's continuous (unwrapped) angles, so a range may span up to 720°.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointRange {
+    /// Lower end, rad.
     pub min: f64,
+    /// Upper end, rad (`> min`).
     pub max: f64,
 }
 

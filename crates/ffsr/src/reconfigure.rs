@@ -62,6 +62,7 @@ pub struct ReconfigOptions {
     pub tolerance: f64,
     /// Iteration cap of each attempt of the constraint solver (one basis size, one strategy).
     pub max_iterations: usize,
+    /// How the path is timed to the joint-rate limit.
     pub time_scaling: TimeScaling,
     /// Most quadrature subintervals (8 nodes each) all the attempts of this reconfiguration may
     /// evaluate (default [`WORK_BUDGET`]); past it the solve fails with the budget named.
@@ -110,6 +111,7 @@ pub struct Reconfiguration {
 pub struct ReconfigSample {
     /// Time since the start of the reconfiguration, s.
     pub t: f64,
+    /// The state `(φ0, θ)` at `t`.
     pub state: State,
     /// Joint rates, rad/s.
     pub joint_rates: Vec<f64>,
@@ -129,9 +131,11 @@ impl Reconfiguration {
     pub fn duration(&self) -> f64 {
         self.duration
     }
+    /// The state the reconfiguration starts from.
     pub fn start(&self) -> &State {
         &self.start
     }
+    /// The state it reaches (the target configuration of the same end-effector pose).
     pub fn target(&self) -> &State {
         &self.target
     }

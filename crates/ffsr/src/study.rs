@@ -560,9 +560,9 @@ pub struct MethodSummary {
     pub stop_classes: Vec<(StopClass, usize)>,
     /// Cases whose tracking went below [`THRESHOLD`].
     pub went_below_threshold: usize,
-    /// Cases with at least one pause (a reconfiguration during tracking), and the pauses of
-    /// all cases.
+    /// Cases with at least one pause (a reconfiguration during tracking).
     pub paused: usize,
+    /// The pauses of all cases.
     pub pauses: usize,
     /// Over the completed cases: added time (s), position error (m), attitude error (rad).
     pub added_time: Option<Quantiles>,
@@ -606,16 +606,17 @@ pub struct Comparison {
     pub cases: usize,
     /// Cases where the method pauses more often than the reference.
     pub more_pauses: usize,
-    /// Cases where the reference pauses at all, and of those the ones where the method pauses
-    /// less often.
+    /// Cases where the reference pauses at all.
     pub reference_paused: usize,
+    /// Of those, the cases where the method pauses less often.
     pub fewer_pauses_where_reference_paused: usize,
-    /// Cases both completed, and of those the ones where the method's total time is at most
-    /// the reference's.
+    /// Cases both completed.
     pub both_completed: usize,
+    /// Of those, the cases where the method's total time is at most the reference's.
     pub total_time_not_longer: usize,
-    /// Cases only the method completed, and only the reference.
+    /// Cases only the method completed.
     pub only_method_completed: usize,
+    /// Cases only the reference completed.
     pub only_reference_completed: usize,
 }
 

@@ -52,6 +52,7 @@ impl Default for FeasibleOptions {
 /// The simulated tracking from one start.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FeasibleSample {
+    /// The elbow branch of the start.
     pub branch: Branch,
     /// `φ0` on the arc's parameterization (from the arc's start, may exceed π), rad.
     pub base_attitude: f64,
@@ -80,14 +81,19 @@ impl FeasibleSample {
 /// below and end above it).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FeasibleInterval {
+    /// The elbow branch.
     pub branch: Branch,
+    /// Lowest feasible `φ0`, rad.
     pub start: f64,
+    /// Highest feasible `φ0`, rad.
     pub end: f64,
-    /// Whether each end was refined by bisection (not at the end of an arc).
+    /// Whether `start` was refined by bisection (not at the end of an arc).
     pub start_refined: bool,
+    /// Whether `end` was refined by bisection.
     pub end_refined: bool,
-    /// The grid start with the largest smallest `κ`, and that `κ`.
+    /// The grid start with the largest smallest `κ`, rad.
     pub best_attitude: f64,
+    /// That largest smallest `κ` over the path.
     pub best_min_kappa: f64,
 }
 
@@ -96,6 +102,7 @@ pub struct FeasibleInterval {
 pub struct StartChoice {
     /// The state (unwrapped towards the current one).
     pub state: State,
+    /// Its elbow branch.
     pub branch: Branch,
     /// `φ0` on the arcs' parameterization (as [`FeasibleSample::base_attitude`]), rad.
     pub base_attitude: f64,
@@ -110,9 +117,11 @@ pub struct StartChoice {
 pub struct FeasibleAttitudes {
     /// `κ0` (the scenario method's threshold, else 0.05).
     pub threshold: f64,
-    /// Grid step, rad; integration step, s; bisection tolerance, rad.
+    /// Grid step of the screening over base attitudes, rad.
     pub step: f64,
+    /// Integration step of the simulated tracking, s.
     pub dt: f64,
+    /// Bisection tolerance on the interval ends, rad.
     pub tolerance: f64,
     /// `X_d(0)`.
     pub pose: Pose,

@@ -129,6 +129,7 @@ impl std::str::FromStr for Integrator {
 /// Settings shared by all methods.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanOptions {
+    /// The fixed-step integrator of the planner ODE (RK4 by default).
     pub integrator: Integrator,
     /// Fixed integration step, s (path time while tracking, global time while reconfiguring).
     pub step: f64,
@@ -160,7 +161,12 @@ pub enum Method {
     /// Plain RMRC (Eq. 20). Stops at the singular blow-up: `κ < kappa_floor` or any
     /// `|θ̇_i| > blowup_rate` (rad/s) or a non-finite rate; the plan is then incomplete with
     /// [`Plan::singular_at`] set.
-    None { kappa_floor: f64, blowup_rate: f64 },
+    None {
+        /// `κ` below which the plan stops as singular.
+        kappa_floor: f64,
+        /// Joint rate above which the plan stops as singular, rad/s.
+        blowup_rate: f64,
+    },
     /// Damped least squares with the adaptive half-cosine damping of Eq. 40.
     Dls {
         /// `κ0`.
@@ -446,6 +452,7 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// `track` or `reconfigure`.
     pub fn name(self) -> &'static str {
         match self {
             Phase::Track => "track",
@@ -461,6 +468,7 @@ pub struct Record {
     pub t: f64,
     /// Path time, s.
     pub tau: f64,
+    /// Tracking or reconfiguring.
     pub phase: Phase,
     /// `φ0`.
     pub base_attitude: f64,
@@ -521,25 +529,29 @@ impl Trigger {
 /// Report of one quasi-self-motion reconfiguration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReconfigReport {
-    /// Global start and end time, s.
+    /// Global start time, s.
     pub t_start: f64,
+    /// Global end time, s.
     pub t_end: f64,
     /// `t_end − t_start`, s (time-scaled to the joint-rate limit).
     pub duration: f64,
     /// Path time at which the path was paused, s.
     pub tau: f64,
+    /// What started it.
     pub trigger: Trigger,
     /// `max_i |θ*_i − θ_start,i|`, rad.
     pub max_amplitude: f64,
-    /// `κ` at the trigger state and at the reached state.
+    /// `κ` at the trigger state.
     pub kappa_before: f64,
+    /// `κ` at the reached state.
     pub kappa_after: f64,
     /// `|X_e(after) − X_e(before)|_∞` (rad and m mixed; both must be tiny), the loop closure.
     pub loop_closure_error: f64,
     /// Largest joint rate of the reconfiguration, rad/s.
     pub max_joint_rate: f64,
-    /// Trigger state and reached state.
+    /// The trigger state.
     pub start: State,
+    /// The reached state (same end-effector pose up to `loop_closure_error`).
     pub end: State,
     /// Sine harmonics of the reconfiguration path (the basis grows when a solve needs it).
     pub harmonics: usize,
@@ -559,6 +571,8 @@ pub struct ReconfigReport {
 pub struct Plan {
     /// `none`, `dls` or `qsm`.
     pub method: &'static str,
+    /// The samples in time order, the initial state first: the state after each tracking step
+    /// and the samples of each reconfiguration.
     pub records: Vec<Record>,
     /// The whole path was tracked.
     pub completed: bool,
@@ -566,6 +580,8 @@ pub struct Plan {
     pub singular_at: Option<f64>,
     /// Why the plan stopped early (`None` when completed).
     pub stop: Option<Stop>,
+    /// The reconfigurations made, in time order (empty for the methods that do not
+    /// reconfigure).
     pub reconfigurations: Vec<ReconfigReport>,
     /// `κ0` of `dls`/`qsm`.
     pub threshold: Option<f64>,
@@ -648,10 +664,15 @@ impl Plan {
 /// A complete planning problem: robot, initial state, desired path, method and settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
+    /// The robot (three links for the planar planner).
     pub robot: Robot,
+    /// The state at `t = 0`; the desired path should start at its pose.
     pub initial: State,
+    /// The desired end-effector path `X_d(τ)`.
     pub path: DesiredPath,
+    /// How singularities are treated.
     pub method: Method,
+    /// Integrator, step, gain and limits.
     pub options: PlanOptions,
 }
 

@@ -65,10 +65,15 @@ pub enum Stop {
     /// `none` reached the singular blow-up: `κ` below its floor, a rate above `blowup_rate`,
     /// non-finite rates, or a sign change of `det J_g` within a step.
     Singular {
+        /// Global time of the stop, s.
         t: f64,
+        /// `κ = |det J_g|` there.
         kappa: f64,
+        /// The method's `kappa_floor`.
         kappa_floor: f64,
+        /// Largest `|θ̇_i|` there, rad/s.
         max_rate: f64,
+        /// The method's blow-up rate, rad/s.
         blowup_rate: f64,
         /// `det J_g` changed sign over the last step (the step jumped the surface).
         crossed: bool,
@@ -76,52 +81,173 @@ pub enum Stop {
         within_step: bool,
     },
     /// Joint rates grew without bound or became non-finite (the integration diverged).
-    Diverged { t: f64, max_rate: f64 },
+    Diverged {
+        /// Global time of the stop, s.
+        t: f64,
+        /// Largest `|θ̇_i|` there, rad/s (may be infinite).
+        max_rate: f64,
+    },
     /// `timescale`: at path time `tau` the tracking needs `κ` below `kappa_floor` (or `det J_g`
     /// changed sign over a step: the path crosses the singular surface), where the joint rates
     /// of the path grow like `1/κ` and the clock that keeps them at the limit tends to zero
     /// (`clock_rate`, the largest `τ̇` the joint-rate limit allows there): the time scaling
     /// cannot pass the singularity.
-    ClockStalled { t: f64, tau: f64, kappa: f64, kappa_floor: f64, clock_rate: f64, crossed: bool },
+    ClockStalled {
+        /// Global time of the stop, s.
+        t: f64,
+        /// Path time of the stop, s.
+        tau: f64,
+        /// `κ` of the tracking state there.
+        kappa: f64,
+        /// The method's floor.
+        kappa_floor: f64,
+        /// Largest clock rate `τ̇` (dimensionless) the joint-rate limit allows there:
+        /// `min(limit / max_i |θ'_i(τ)|, 1)` with `θ' = dθ/dτ`.
+        clock_rate: f64,
+        /// `det J_g` changed sign over the step.
+        crossed: bool,
+    },
     /// One integrator step would move a joint or the base by more than `max_change` (rad):
     /// the fixed step no longer resolves the motion (diverging explicit integration).
-    Unresolved { t: f64, tau_next: f64, change: f64, max_change: f64 },
+    Unresolved {
+        /// Global time of the step's start, s.
+        t: f64,
+        /// Path time at the step's end, s.
+        tau_next: f64,
+        /// Largest change of a joint or the base over the step, rad.
+        change: f64,
+        /// The bound, rad ([`MAX_STEP_CHANGE`](super::MAX_STEP_CHANGE)).
+        max_change: f64,
+    },
     /// The best `κ*` over every configuration with the trigger's end-effector pose is below
     /// the threshold (or the pose has no quasi-self-motion at all).
-    NoEscape { t: f64, tau: f64, best_kappa: f64, threshold: f64 },
+    NoEscape {
+        /// Global time of the trigger, s.
+        t: f64,
+        /// Path time of the trigger, s.
+        tau: f64,
+        /// `κ*`, the largest `κ` over the configurations of the trigger pose.
+        best_kappa: f64,
+        /// `κ0`.
+        threshold: f64,
+    },
     /// `lookahead` at a trigger: no configuration of the pose carries the path beyond the next
     /// step — even the max-κ one (`best_kappa`) goes below `threshold` there — so the path is
     /// entering poses without escape, and a reconfiguration would only postpone the stop by a
     /// step (qsm would make it and then stop with [`Stop::NoEscape`]).
-    NoEscapeAhead { t: f64, tau: f64, best_kappa: f64, threshold: f64 },
+    NoEscapeAhead {
+        /// Global time of the trigger, s.
+        t: f64,
+        /// Path time of the trigger, s.
+        tau: f64,
+        /// `κ` of the max-κ configuration of the trigger pose.
+        best_kappa: f64,
+        /// `κ0`.
+        threshold: f64,
+    },
     /// The desired pose at path time `tau` is outside the workspace.
-    Workspace { tau: f64, pose: Pose },
+    Workspace {
+        /// Path time of the unreachable pose, s.
+        tau: f64,
+        /// The desired pose `X_d(τ)` there (rad, m, m).
+        pose: Pose,
+    },
     /// Tracking needs a joint rate above the limit even right after a reconfiguration.
-    JointRateLimit { t: f64, tau: f64, rate: f64, limit: f64 },
+    JointRateLimit {
+        /// Global time of the stop, s.
+        t: f64,
+        /// Path time of the stop, s.
+        tau: f64,
+        /// The largest joint rate tracking needs there, rad/s.
+        rate: f64,
+        /// The joint-rate limit, rad/s ([`PlanOptions::max_joint_rate`](super::PlanOptions)).
+        limit: f64,
+    },
     /// The next tracking step would take joint `joint` (0-based) to `angle` outside its range
     /// `[min, max]` (rad): `none` and `dls` stop there; `qsm` only if that happens right after
     /// a reconfiguration.
-    JointRange { t: f64, tau: f64, joint: usize, angle: f64, min: f64, max: f64 },
+    JointRange {
+        /// Global time of the stop, s.
+        t: f64,
+        /// Path time of the stop, s.
+        tau: f64,
+        /// The joint, 0-based.
+        joint: usize,
+        /// Its angle after the next step, rad.
+        angle: f64,
+        /// The range's lower end, rad.
+        min: f64,
+        /// The range's upper end, rad.
+        max: f64,
+    },
     /// At a trigger no configuration of the end-effector pose inside the joint ranges has `κ`
     /// well above κ0 (`best_kappa` is the largest κ of the pose, ranges ignored).
-    NoTargetInRanges { t: f64, tau: f64, best_kappa: f64, threshold: f64 },
+    NoTargetInRanges {
+        /// Global time of the trigger, s.
+        t: f64,
+        /// Path time of the trigger, s.
+        tau: f64,
+        /// The largest `κ` of the pose, joint ranges ignored.
+        best_kappa: f64,
+        /// `κ0`.
+        threshold: f64,
+    },
     /// Every one of the `targets` reconfiguration paths tried at this trigger leaves a joint
     /// range (`cause`: the last one's).
-    JointRangePath { t: f64, tau: f64, targets: usize, cause: Error },
+    JointRangePath {
+        /// Global time of the trigger, s.
+        t: f64,
+        /// Path time of the trigger, s.
+        tau: f64,
+        /// How many reconfiguration targets were tried.
+        targets: usize,
+        /// Why the last one failed (usually [`Error::LeavesJointRange`]).
+        cause: Error,
+    },
     /// A reconfiguration is needed again after `count` = `max_reconfigurations`.
-    ReconfigurationLimit { t: f64, kappa: f64, threshold: f64, count: usize },
+    ReconfigurationLimit {
+        /// Global time of the trigger that found the limit reached, s.
+        t: f64,
+        /// `κ` there.
+        kappa: f64,
+        /// `κ0`.
+        threshold: f64,
+        /// Reconfigurations made (= `max_reconfigurations`).
+        count: usize,
+    },
     /// The next reconfiguration would take the plan past its record budget.
-    RecordBudget { t: f64, duration: f64, records: usize, budget: usize },
+    RecordBudget {
+        /// Global time of the trigger, s.
+        t: f64,
+        /// Duration of the reconfiguration that does not fit, s.
+        duration: f64,
+        /// Records of the plan so far.
+        records: usize,
+        /// The budget, [`MAX_RECORDS`](super::MAX_RECORDS).
+        budget: usize,
+    },
     /// A reconfiguration could not be planned or did not close the end-effector loop.
-    Solver { t: f64, tau: f64, cause: Error },
+    Solver {
+        /// Global time of the trigger, s.
+        t: f64,
+        /// Path time of the trigger, s.
+        tau: f64,
+        /// The solver's error (also [`source`](std::error::Error::source)).
+        cause: Error,
+    },
     /// No reconfiguration to any target found keeps the end-effector within the declared
     /// excursion bound (`limits.excursion_m` m, `limits.excursion_deg` as rad here);
     /// `smallest` is the least excursion reached (m, rad), if any chain was planned at all.
     Excursion {
+        /// Global time of the trigger, s.
         t: f64,
+        /// Path time of the trigger, s.
         tau: f64,
+        /// The position bound, m (`limits.excursion_m`), if declared.
         bound_m: Option<f64>,
+        /// The attitude bound, rad (`limits.excursion_deg`), if declared.
         bound_rad: Option<f64>,
+        /// The least excursion of any planned chain (m, rad), if any was planned.
         smallest: Option<crate::reconfigure::Excursion>,
     },
 }

@@ -86,6 +86,7 @@ impl LimitKind {
 /// One declared limit that a plan does not keep, at its worst sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LimitViolation {
+    /// Which limit.
     pub limit: LimitKind,
     /// The bound at the worst sample (library units, see [`LimitKind`]); for a joint range the
     /// end that was crossed.
@@ -93,11 +94,13 @@ pub struct LimitViolation {
     /// The worst value: the magnitude (`|θ̇_i|`, `|τ_i|`, a distance, …); for a joint range the
     /// angle itself.
     pub worst: f64,
-    /// Global and path time of the worst sample, s.
+    /// Global time of the worst sample, s.
     pub t: f64,
+    /// Path time of the worst sample, s.
     pub tau: f64,
     /// The joint, 0-based (`None` for the base rate and the excursion).
     pub joint: Option<usize>,
+    /// Whether the worst sample is tracking or reconfiguring.
     pub phase: Phase,
     /// Index into [`Plan::reconfigurations`] when the worst sample is in a reconfiguration.
     pub reconfiguration: Option<usize>,

@@ -595,6 +595,7 @@ pub const EXCURSION_LEVEL: f64 = 0.985;
 /// configurations of the trigger pose's fiber, run one after the other.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoundedReconfiguration {
+    /// The pieces in the order they are run, each starting where the previous one ends.
     pub pieces: Vec<Reconfiguration>,
     /// The bound on the excursion from the trigger pose over every piece's whole path
     /// ([`path_excursion`]).
