@@ -4,7 +4,7 @@
 
 use crate::plot::{Figure, Panel, Series};
 use ffsr::Robot;
-use ffsr::planner::{Phase, Plan, Record, Scenario};
+use ffsr::planner::{Method, Phase, Plan, Record, Scenario};
 use ffsr::singularity::{Surface, SurfaceOptions, singular_surface};
 
 /// Most points drawn per series: plenty for a 1 000-pixel-wide panel, and it keeps the SVGs
@@ -14,7 +14,7 @@ const MAX_POINTS: usize = 4000;
 /// Figure file stems written for this plan.
 pub fn figure_stems(plan: &Plan) -> Vec<&'static str> {
     let mut s = vec!["kappa", "joints", "rates", "pose"];
-    if plan.method == "dls" {
+    if matches!(plan.method, Method::Dls(_)) {
         s.push("damping");
     }
     s
@@ -28,7 +28,7 @@ pub fn figures(scenario: &Scenario, plan: &Plan) -> Vec<(String, Figure)> {
         ("rates".to_string(), rates_figure(plan)),
         ("pose".to_string(), pose_figure(plan)),
     ];
-    if plan.method == "dls" {
+    if matches!(plan.method, Method::Dls(_)) {
         out.push(("damping".to_string(), damping_figure(plan)));
     }
     out
@@ -97,7 +97,7 @@ fn line(plan: &Plan, label: &str, color: usize, f: impl Fn(&Record) -> (f64, f64
 }
 
 fn title(plan: &Plan, what: &str) -> String {
-    let m = match plan.method {
+    let m = match plan.method.name() {
         "none" => "plain RMRC",
         "dls" => "robust pseudo-inverse (DLS)",
         _ => "quasi-self-motion",

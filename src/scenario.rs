@@ -41,6 +41,8 @@ use crate::robot_file::{PRESETS, RobotFile, parse_robot, preset, read_input_file
 use anyhow::{Context, Result, anyhow, bail};
 use ffsr::State;
 use ffsr::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
+#[cfg(test)]
+use ffsr::planner::DlsOptions;
 use ffsr::planner::{Integrator, Limits, Method, PlanOptions, Scenario, TimeScaling};
 use ffsr::{Pose, Robot};
 use serde::Deserialize;
@@ -384,9 +386,9 @@ fn parse_method(m: &MethodFile) -> Result<Method> {
         ("screen_dt", m.screen_dt.is_some()),
     ];
     let allowed: &[&str] = match &method {
-        Method::None { .. } => &["kappa_floor", "blowup_rate_deg_s"],
-        Method::Dls { .. } => &["threshold", "max_damping"],
-        Method::Qsm { .. } => &[
+        Method::None(_) => &["kappa_floor", "blowup_rate_deg_s"],
+        Method::Dls(_) => &["threshold", "max_damping"],
+        Method::Qsm(_) => &[
             "threshold",
             "grid_step_deg",
             "harmonics",
@@ -394,7 +396,7 @@ fn parse_method(m: &MethodFile) -> Result<Method> {
             "rate_trigger",
             "time_scaling",
         ],
-        Method::Lookahead { .. } => &[
+        Method::Lookahead(_) => &[
             "threshold",
             "margin",
             "screen_step_deg",
@@ -403,7 +405,7 @@ fn parse_method(m: &MethodFile) -> Result<Method> {
             "max_reconfigurations",
             "time_scaling",
         ],
-        Method::Timescale { .. } => &["kappa_floor"],
+        Method::Timescale(_) => &["kappa_floor"],
         Method::FixedBase => &[],
     };
     for (key, present) in given {
@@ -424,111 +426,98 @@ fn parse_method(m: &MethodFile) -> Result<Method> {
             }
         }
     };
+    // TOML integers are i64; the range itself is the library's to check.
     let count = |v: i64, field: &str| -> Result<usize> {
-        if v < 1 {
-            bail!("method.{field} must be >= 1, got {v}");
-        }
-        Ok(v as usize)
+        usize::try_from(v)
+            .map_err(|_| anyhow!("method.{field} must be a whole number >= 0, got {v}"))
     };
     match &mut method {
-        Method::None { kappa_floor, blowup_rate } => {
+        Method::None(o) => {
             if let Some(v) = m.kappa_floor {
-                *kappa_floor = positive(v, "method.kappa_floor")?;
+                o.kappa_floor = v;
             }
             if let Some(v) = m.blowup_rate_deg_s {
-                *blowup_rate = positive(v, "method.blowup_rate_deg_s")?.to_radians();
+                o.blowup_rate = v.to_radians();
             }
         }
-        Method::Dls { threshold, max_damping } => {
+        Method::Dls(o) => {
             if let Some(v) = m.threshold {
-                *threshold = positive(v, "method.threshold")?;
+                o.threshold = v;
             }
             if let Some(v) = &m.max_damping {
-                if v.len() != 3 {
-                    bail!(
+                o.max_damping = v.as_slice().try_into().map_err(|_| {
+                    anyhow!(
                         "method.max_damping needs 3 values (λ²_m for φ_e, x, y), got {}",
                         v.len()
-                    );
-                }
-                for (i, d) in v.iter().enumerate() {
-                    if !(d.is_finite() && *d >= 0.0) {
-                        bail!(
-                            "method.max_damping[{}] must be a finite number >= 0, got {d}",
-                            i + 1
-                        );
-                    }
-                }
-                *max_damping = [v[0], v[1], v[2]];
+                    )
+                })?;
             }
         }
-        Method::Qsm {
-            threshold,
-            grid_step,
-            harmonics,
-            max_reconfigurations,
-            rate_trigger,
-            time_scaling,
-        } => {
+        Method::Qsm(o) => {
             if let Some(v) = m.threshold {
-                *threshold = positive(v, "method.threshold")?;
+                o.threshold = v;
             }
             if let Some(v) = m.grid_step_deg {
-                *grid_step = positive(v, "method.grid_step_deg")?.to_radians();
+                o.grid_step = v.to_radians();
             }
             if let Some(v) = m.harmonics {
-                *harmonics = Some(count(v, "harmonics")?);
+                o.harmonics = Some(count(v, "harmonics")?);
             }
             if let Some(v) = m.max_reconfigurations {
-                *max_reconfigurations = count(v, "max_reconfigurations")?;
+                o.max_reconfigurations = count(v, "max_reconfigurations")?;
             }
             if let Some(v) = m.rate_trigger {
-                *rate_trigger = v;
+                o.rate_trigger = v;
             }
             if let Some(v) = &m.time_scaling {
-                *time_scaling = scaling(v)?;
+                o.time_scaling = scaling(v)?;
             }
         }
-        Method::Lookahead {
-            threshold,
-            margin,
-            screen_step,
-            screen_dt,
-            harmonics,
-            max_reconfigurations,
-            time_scaling,
-        } => {
+        Method::Lookahead(o) => {
             if let Some(v) = m.threshold {
-                *threshold = positive(v, "method.threshold")?;
+                o.threshold = v;
             }
             if let Some(v) = m.margin {
-                if !(v.is_finite() && v >= 0.0) {
-                    bail!("method.margin must be a finite number >= 0, got {v}");
-                }
-                *margin = v;
+                o.margin = v;
             }
             if let Some(v) = m.screen_step_deg {
-                *screen_step = positive(v, "method.screen_step_deg")?.to_radians();
+                o.screen_step = v.to_radians();
             }
             if let Some(v) = m.screen_dt {
-                *screen_dt = positive(v, "method.screen_dt")?;
+                o.screen_dt = v;
             }
             if let Some(v) = m.harmonics {
-                *harmonics = Some(count(v, "harmonics")?);
+                o.harmonics = Some(count(v, "harmonics")?);
             }
             if let Some(v) = m.max_reconfigurations {
-                *max_reconfigurations = count(v, "max_reconfigurations")?;
+                o.max_reconfigurations = count(v, "max_reconfigurations")?;
             }
             if let Some(v) = &m.time_scaling {
-                *time_scaling = scaling(v)?;
+                o.time_scaling = scaling(v)?;
             }
         }
-        Method::Timescale { kappa_floor } => {
+        Method::Timescale(o) => {
             if let Some(v) = m.kappa_floor {
-                *kappa_floor = positive(v, "method.kappa_floor")?;
+                o.kappa_floor = v;
             }
         }
         Method::FixedBase => {}
     }
+    // The library's validation (one place), its messages naming the file's fields: the
+    // library's angles are radians, the file's degrees (the library reports them in degrees).
+    method.validate().map_err(|e| match e {
+        ffsr::Error::InvalidParameter { field, message } => {
+            let key = field.strip_prefix("method.").unwrap_or(&field);
+            let key = match key {
+                "blowup_rate" => "blowup_rate_deg_s",
+                "grid_step" => "grid_step_deg",
+                "screen_step" => "screen_step_deg",
+                k => k,
+            };
+            anyhow!("method.{key} {message}")
+        }
+        e => e.into(),
+    })?;
     Ok(method)
 }
 
@@ -681,7 +670,10 @@ max_damping = [0.0, 0.01, 0.01]
         assert_eq!(s.robot.virtual_lengths(), Robot::paper().virtual_lengths());
         assert_eq!(s.options.integrator, Integrator::Euler);
         assert_eq!(s.path.duration(), 2.0);
-        assert_eq!(s.method, Method::Dls { threshold: 0.05, max_damping: [0.0, 0.01, 0.01] });
+        assert_eq!(
+            s.method,
+            Method::Dls(DlsOptions { max_damping: [0.0, 0.01, 0.01], ..Default::default() })
+        );
         let e = err(&text.replace("mass = 120.0", "mass = -120.0"));
         assert!(e.contains("link[2].mass must be in [1e-9, 1e9] kg"), "{e}");
         let e = err(&text.replace("t = 2.0", "t = -2.0"));

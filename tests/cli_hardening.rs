@@ -589,7 +589,7 @@ proptest! {
 #[test]
 fn plans_never_record_non_finite_numbers() {
     use ffsr::path::{DesiredPath, Trapezoid};
-    use ffsr::planner::{MAX_BLOWUP_RATE_DEG_S, Method, Scenario};
+    use ffsr::planner::{MAX_BLOWUP_RATE_DEG_S, Method, NoneOptions, Scenario};
     let mut s = Scenario::paper("none").unwrap();
     let start = s.robot.pose(&s.initial);
     let t = |rate: f64| Trapezoid { rate, ramp: 0.0, duration: 1.0 };
@@ -598,11 +598,14 @@ fn plans_never_record_non_finite_numbers() {
     s.path = DesiredPath::trapezoid(start, [t(turns), t(0.0), t(0.0)]).unwrap();
     s.options.step = 0.01;
     s.options.integrator = ffsr::planner::Integrator::Euler;
-    s.method = Method::None { kappa_floor: 1e-3, blowup_rate: 1e12 };
+    s.method = Method::None(NoneOptions { kappa_floor: 1e-3, blowup_rate: 1e12 });
     let e = s.run().unwrap_err();
     assert!(e.to_string().contains("blowup_rate must be at most 1e8"), "{e}");
     for method in [
-        Method::None { kappa_floor: 1e-3, blowup_rate: MAX_BLOWUP_RATE_DEG_S.to_radians() },
+        Method::None(NoneOptions {
+            kappa_floor: 1e-3,
+            blowup_rate: MAX_BLOWUP_RATE_DEG_S.to_radians(),
+        }),
         Method::paper("dls").unwrap(),
         Method::paper("qsm").unwrap(),
     ] {

@@ -272,7 +272,10 @@ fn every_stop_class_is_true() {
             }
             Stop::ReconfigurationLimit { count, .. } => {
                 assert_eq!(plan.reconfigurations.len(), *count, "{what}");
-                let ffsr::planner::Method::Qsm { max_reconfigurations, .. } = scenario.method
+                let ffsr::planner::Method::Qsm(ffsr::planner::QsmOptions {
+                    max_reconfigurations,
+                    ..
+                }) = scenario.method
                 else {
                     panic!("{what}: only qsm reconfigures")
                 };

@@ -6,7 +6,9 @@
 
 use arbitrary::Arbitrary;
 use ffsr::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
-use ffsr::planner::{Integrator, Method, PlanOptions, Scenario, TimeScaling};
+use ffsr::planner::{
+    DlsOptions, Integrator, Method, NoneOptions, PlanOptions, QsmOptions, Scenario, TimeScaling,
+};
 use ffsr::{Base, Link, Pose, Robot, State};
 use libfuzzer_sys::fuzz_target;
 
@@ -126,27 +128,35 @@ fn build(i: &Input) -> Option<Scenario> {
         }
     };
     let method = match &i.method {
-        MethodIn::None(floor, blowup) => {
-            Method::None { kappa_floor: floor.log(1e-6, 0.1), blowup_rate: blowup.log(1.0, 1e4) }
-        }
-        MethodIn::Dls(k0, d) => Method::Dls {
+        MethodIn::None(floor, blowup) => Method::None(NoneOptions {
+            kappa_floor: floor.log(1e-6, 0.1),
+            blowup_rate: blowup.log(1.0, 1e4),
+        }),
+        MethodIn::Dls(k0, d) => Method::Dls(DlsOptions {
             threshold: k0.log(1e-3, 1.0),
             max_damping: [d[0].log(1e-6, 1.0), d[1].log(1e-6, 1.0), d[2].log(1e-6, 1.0)],
-        },
-        MethodIn::Qsm { threshold, grid, harmonics, max, rate, uniform } => Method::Qsm {
-            threshold: threshold.log(1e-3, 1.0),
-            grid_step: grid.log(1f64.to_radians(), 20f64.to_radians()),
-            harmonics: harmonics.map(|h| usize::from(h % 6)),
-            max_reconfigurations: usize::from(*max % 3),
-            rate_trigger: *rate,
-            time_scaling: if *uniform { TimeScaling::Uniform } else { TimeScaling::RateOptimal },
-        },
+        }),
+        MethodIn::Qsm { threshold, grid, harmonics, max, rate, uniform } => {
+            Method::Qsm(QsmOptions {
+                threshold: threshold.log(1e-3, 1.0),
+                grid_step: grid.log(1f64.to_radians(), 20f64.to_radians()),
+                harmonics: harmonics.map(|h| usize::from(h % 6)),
+                max_reconfigurations: usize::from(*max % 3),
+                rate_trigger: *rate,
+                time_scaling: if *uniform {
+                    TimeScaling::Uniform
+                } else {
+                    TimeScaling::RateOptimal
+                },
+            })
+        }
     };
     let options = PlanOptions {
         integrator: if i.euler { Integrator::Euler } else { Integrator::Rk4 },
         step: i.step.log(5e-3, 1.0),
         feedback_gain: i.gain.lin(0.0, 50.0),
         max_joint_rate: i.rate.log(10.0, 500.0).to_radians(),
+        limits: ffsr::planner::Limits::none(),
     };
     Some(Scenario { robot, initial, path, method, options })
 }

@@ -106,7 +106,7 @@ impl Plan {
         format!(
             "Plan(scenario={:?}, method={:?}, completed={}, records={}, reconfigurations={})",
             self.label,
-            self.plan.method,
+            self.plan.method.name(),
             self.plan.completed,
             self.plan.records.len(),
             self.plan.reconfigurations.len()

@@ -8,7 +8,10 @@ use crate::report::{AnimFrame, AnimLoop, Animation, FigureBlock, MethodRow, Repo
 use crate::scenario::load_scenario;
 use anyhow::{Context, Result};
 use clap::Args;
-use ffsr::planner::{Limits, Method, Phase, Plan, Scenario};
+use ffsr::planner::{
+    DlsOptions, Limits, LookaheadOptions, Method, NoneOptions, Phase, Plan, QsmOptions, Scenario,
+    TimescaleOptions,
+};
 use ffsr::singularity::{SurfaceOptions, singular_surface};
 use ffsr::{Robot, State};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -395,23 +398,23 @@ fn scenario_rows(label: &str, s: &Scenario, smooth: Option<&Scenario>) -> Vec<(S
 /// The method and its parameters, for people.
 fn describe(m: &Method) -> String {
     match m {
-        Method::None { kappa_floor, blowup_rate } => format!(
+        Method::None(NoneOptions { kappa_floor, blowup_rate }) => format!(
             "none (stop when κ < {kappa_floor} or a joint rate > {:.0} °/s)",
             blowup_rate.to_degrees()
         ),
-        Method::Dls { threshold, max_damping } => format!(
+        Method::Dls(DlsOptions { threshold, max_damping }) => format!(
             "dls (κ0 = {threshold}, λ²_m = {}, {}, {})",
             max_damping[0], max_damping[1], max_damping[2]
         ),
-        Method::Qsm { threshold, rate_trigger, .. } => format!(
+        Method::Qsm(QsmOptions { threshold, rate_trigger, .. }) => format!(
             "qsm (κ0 = {threshold}{})",
             if *rate_trigger { ", also before a joint rate would exceed the limit" } else { "" }
         ),
-        Method::Lookahead { threshold, margin, screen_step, .. } => format!(
+        Method::Lookahead(LookaheadOptions { threshold, margin, screen_step, .. }) => format!(
             "lookahead (κ0 = {threshold}, margin {margin}, starts screened every {}°)",
             screen_step.to_degrees()
         ),
-        Method::Timescale { kappa_floor } => {
+        Method::Timescale(TimescaleOptions { kappa_floor }) => {
             format!("timescale (path clock slowed to the rate limit; stalls at κ < {kappa_floor})")
         }
         Method::FixedBase => "fixedbase (RMRC with the fixed-base Jacobian)".into(),

@@ -11,7 +11,10 @@ use crate::output::{ensure_dir, json_text, write_atomic};
 use crate::scenario::load_scenario;
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
-use ffsr::planner::{Excursion, Integrator, LimitViolation, Method, Plan, Scenario, TimeScaling};
+use ffsr::planner::{
+    DlsOptions, Excursion, Integrator, LimitViolation, LookaheadOptions, Method, NoneOptions, Plan,
+    QsmOptions, Scenario, TimeScaling, TimescaleOptions,
+};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -302,24 +305,24 @@ pub fn record_numbers(r: &ffsr::planner::Record, out: &mut Vec<f64>) {
 /// The method's parameters, in the units of the scenario file.
 pub fn method_settings(m: &Method) -> Value {
     match m {
-        Method::None { kappa_floor, blowup_rate } => json!({
+        Method::None(NoneOptions { kappa_floor, blowup_rate }) => json!({
             "name": "none",
             "kappa_floor": kappa_floor,
             "blowup_rate_deg_s": blowup_rate.to_degrees(),
         }),
-        Method::Dls { threshold, max_damping } => json!({
+        Method::Dls(DlsOptions { threshold, max_damping }) => json!({
             "name": "dls",
             "threshold": threshold,
             "max_damping": max_damping,
         }),
-        Method::Qsm {
+        Method::Qsm(QsmOptions {
             threshold,
             grid_step,
             harmonics,
             max_reconfigurations,
             rate_trigger,
             time_scaling,
-        } => json!({
+        }) => json!({
             "name": "qsm",
             "threshold": threshold,
             "grid_step_deg": grid_step.to_degrees(),
@@ -328,7 +331,7 @@ pub fn method_settings(m: &Method) -> Value {
             "rate_trigger": rate_trigger,
             "time_scaling": time_scaling_name(*time_scaling),
         }),
-        Method::Lookahead {
+        Method::Lookahead(LookaheadOptions {
             threshold,
             margin,
             screen_step,
@@ -336,7 +339,7 @@ pub fn method_settings(m: &Method) -> Value {
             harmonics,
             max_reconfigurations,
             time_scaling,
-        } => json!({
+        }) => json!({
             "name": "lookahead",
             "threshold": threshold,
             "margin": margin,
@@ -346,7 +349,7 @@ pub fn method_settings(m: &Method) -> Value {
             "max_reconfigurations": max_reconfigurations,
             "time_scaling": time_scaling_name(*time_scaling),
         }),
-        Method::Timescale { kappa_floor } => json!({
+        Method::Timescale(TimescaleOptions { kappa_floor }) => json!({
             "name": "timescale",
             "kappa_floor": kappa_floor,
         }),
@@ -373,7 +376,7 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
     let first = plan.threshold.and_then(|k0| plan.first_below(k0));
     json!({
         "scenario": label,
-        "method": plan.method,
+        "method": plan.method.name(),
         "completed": plan.completed,
         "singular_at": plan.singular_at,
         "stop_class": plan.stop_class().map(|c| c.name()),

@@ -39,7 +39,9 @@ fn bench(c: &mut Criterion) {
     let start = plan.reconfigurations[0].start.clone();
     let robot = &qsm.robot;
     let pose = robot.pose(&start);
-    let Method::Qsm { time_scaling, .. } = qsm.method else { unreachable!() };
+    let Method::Qsm(ffsr::planner::QsmOptions { time_scaling, .. }) = qsm.method else {
+        unreachable!()
+    };
     let mk = MaxKappaOptions::default();
     let target = best_attitude(robot, &pose, Some(&start), &mk).unwrap().state;
     let opts = ReconfigOptions { time_scaling, ..ReconfigOptions::default() };

@@ -6,7 +6,8 @@
 use ffsr::Pose;
 use ffsr::ik::{Branch, position_ik};
 use ffsr::planner::{
-    FeasibleOptions, Method, Phase, Plan, Scenario, Stop, StopClass, Trigger, feasible_attitudes,
+    FeasibleOptions, LookaheadOptions, Method, Phase, Plan, QsmOptions, Scenario, Stop, StopClass,
+    TimescaleOptions, Trigger, feasible_attitudes,
 };
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -288,31 +289,31 @@ fn lookahead_parameters_are_checked() {
         s.validate().err().map(|e| e.to_string()).unwrap_or_default()
     };
     let e = with(&|m| {
-        if let Method::Lookahead { margin, .. } = m {
+        if let Method::Lookahead(LookaheadOptions { margin, .. }) = m {
             *margin = -1.0;
         }
     });
     assert!(e.contains("method.margin"), "{e}");
     let e = with(&|m| {
-        if let Method::Lookahead { screen_step, .. } = m {
+        if let Method::Lookahead(LookaheadOptions { screen_step, .. }) = m {
             *screen_step = 0.0;
         }
     });
     assert!(e.contains("method.screen_step"), "{e}");
     let e = with(&|m| {
-        if let Method::Lookahead { screen_dt, .. } = m {
+        if let Method::Lookahead(LookaheadOptions { screen_dt, .. }) = m {
             *screen_dt = 1.0;
         }
     });
     assert!(e.contains("method.screen_dt"), "{e}");
     let e = with(&|m| {
-        if let Method::Lookahead { screen_step, screen_dt, .. } = m {
+        if let Method::Lookahead(LookaheadOptions { screen_step, screen_dt, .. }) = m {
             *screen_step = 0.1 * DEG;
             *screen_dt = 1e-4;
         }
     });
     assert!(e.contains("work budget"), "{e}");
-    let e = with(&|m| *m = Method::Timescale { kappa_floor: 0.0 });
+    let e = with(&|m| *m = Method::Timescale(TimescaleOptions { kappa_floor: 0.0 }));
     assert!(e.contains("method.kappa_floor"), "{e}");
 }
 
@@ -325,7 +326,8 @@ fn without_a_clear_start_lookahead_pauses_no_more_than_qsm() {
     let with = |name: &str| {
         let mut s = Scenario::paper(name).unwrap();
         match &mut s.method {
-            Method::Qsm { threshold, .. } | Method::Lookahead { threshold, .. } => *threshold = k0,
+            Method::Qsm(QsmOptions { threshold, .. })
+            | Method::Lookahead(LookaheadOptions { threshold, .. }) => *threshold = k0,
             _ => unreachable!(),
         }
         s

@@ -129,7 +129,9 @@ fn tracking_accuracy(method: &str) -> (Plan, f64, f64, usize) {
     let plan = scenario.run().unwrap();
     let dynamics = plan_dynamics(&scenario.robot, &plan).unwrap();
     let damping = match &scenario.method {
-        ffsr::planner::Method::Dls { threshold, max_damping } => Some((*threshold, *max_damping)),
+        ffsr::planner::Method::Dls(ffsr::planner::DlsOptions { threshold, max_damping }) => {
+            Some((*threshold, *max_damping))
+        }
         _ => None,
     };
     let h = scenario.options.step;
@@ -371,7 +373,7 @@ fn synthetic_plan_with_a_rate_step() {
         })
         .collect();
     let plan = Plan {
-        method: "qsm",
+        method: ffsr::planner::Method::paper("qsm").unwrap(),
         records,
         completed: true,
         singular_at: None,
@@ -419,7 +421,7 @@ fn synthetic_plan_with_a_rate_step() {
 fn single_record_plan_is_an_error() {
     let robot = Robot::paper();
     let plan = Plan {
-        method: "none",
+        method: ffsr::planner::Method::paper("none").unwrap(),
         records: vec![synthetic_record(0.0, Phase::Track, [0.1, 0.2, 0.3], [0.0; 3])],
         completed: false,
         singular_at: None,

@@ -6,7 +6,7 @@
 mod common;
 
 use ffsr::dynamics::plan_dynamics;
-use ffsr::planner::{Method, Phase, Plan, Record, Scenario};
+use ffsr::planner::{Method, Phase, Plan, QsmOptions, Record, Scenario};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -74,7 +74,7 @@ fn check_c1(sc: &Scenario, plan: &Plan) {
         }
     }
     let robot = &sc.robot;
-    let exact = matches!(sc.method, Method::Qsm { .. });
+    let exact = matches!(sc.method, Method::Qsm(_));
     for (k, r) in recs.iter().enumerate().filter(|(_, r)| exact && r.phase == Phase::Track) {
         // Tracking error from the kinematics and the desired path at the record's τ.
         let pose = robot.vm_pose(&r.state());
@@ -89,7 +89,7 @@ fn check_c1(sc: &Scenario, plan: &Plan) {
             r.t,
             r.tau
         );
-        if let Method::Qsm { threshold, .. } = sc.method {
+        if let Method::Qsm(QsmOptions { threshold, .. }) = sc.method {
             let kappa = robot.kappa(&r.state()).unwrap();
             assert!(kappa >= threshold, "record {k} (t = {:.4}): κ = {kappa} < κ0", r.t);
         }

@@ -12,7 +12,7 @@
 //! quasi-self-motion reaches any of them with the manipulator alone.
 
 use super::lookahead::{self, Reach, Screen, Start, runs};
-use super::{Core, Method, Record, Scenario, step_count, validate};
+use super::{Core, LookaheadOptions, Method, Record, Scenario, step_count, validate};
 use crate::angle::wrap_pi;
 use crate::error::{Error, show_number};
 use crate::ik::{Branch, VmPose};
@@ -165,10 +165,10 @@ pub fn feasible_attitudes(
         return bad("step", format!("must be in [{s0}, {s1}]°, got {}°", show_number(deg)));
     }
     let la = match method {
-        Method::Lookahead { .. } => method.clone(),
+        Method::Lookahead(_) => method.clone(),
         _ => Method::paper("lookahead").expect("lookahead is a method"),
     };
-    let Method::Lookahead { screen_dt, .. } = la else { unreachable!() };
+    let Method::Lookahead(LookaheadOptions { screen_dt, .. }) = la else { unreachable!() };
     let dt = opts.dt.unwrap_or(screen_dt.max(options.step));
     let (d0, d1) = super::SCREEN_DT_RANGE_S;
     if !(dt.is_finite() && (d0..=d1).contains(&dt)) {

@@ -37,8 +37,8 @@
 //! run at its own step, and if its `κ` still drops below `κ0` the trigger fires as usual.
 
 use super::{
-    Core, MAX_STEP_CHANGE, Method, PlanOptions, ReconfigReport, Record, Stop, Trigger, qsm,
-    step_count,
+    Core, LookaheadOptions, MAX_STEP_CHANGE, Method, PlanOptions, ReconfigReport, Record, Stop,
+    Trigger, qsm, step_count,
 };
 use crate::angle::unwrap_near;
 use crate::error::Error;
@@ -324,7 +324,7 @@ struct Params {
 
 impl Params {
     fn of(method: &Method, options: &PlanOptions) -> Params {
-        let Method::Lookahead {
+        let Method::Lookahead(LookaheadOptions {
             threshold,
             margin,
             screen_step,
@@ -332,7 +332,7 @@ impl Params {
             harmonics,
             time_scaling,
             ..
-        } = *method
+        }) = *method
         else {
             unreachable!("lookahead parameters of another method");
         };

@@ -23,6 +23,7 @@ pub mod dls;
 mod feasible;
 mod limits;
 mod lookahead;
+mod method;
 mod qsm;
 mod smooth;
 mod stop;
@@ -37,6 +38,10 @@ pub use feasible::{
 pub use limits::{
     BASE_RATE_LIMIT_RANGE_DEG_S, EXCURSION_DEG_RANGE, EXCURSION_M_RANGE,
     JOINT_ACCEL_LIMIT_RANGE_DEG_S2, JOINT_TORQUE_LIMIT_RANGE_NM, Limits,
+};
+pub use method::{
+    DlsOptions, LOOKAHEAD_SCREEN_STEP_RANGE_DEG, LookaheadOptions, MAX_BLOWUP_RATE_DEG_S, Method,
+    NoneOptions, QsmOptions, SCREEN_DT_RANGE_S, TimescaleOptions,
 };
 pub use stop::{Stop, StopClass};
 pub use violations::{
@@ -61,8 +66,6 @@ pub const MAX_RECONFIGURATIONS: usize = 1000;
 pub const MAX_FEEDBACK_GAIN: f64 = 1e6;
 /// Accepted joint-rate limits, °/s (the option itself is rad/s).
 pub const JOINT_RATE_LIMIT_RANGE_DEG_S: (f64, f64) = (1e-3, 1e6);
-/// Largest blow-up rate of method `none`, °/s (the paper's is 1e4 °/s).
-pub const MAX_BLOWUP_RATE_DEG_S: f64 = 1e8;
 /// Divergence: a tracking step that moves a joint or the base by more than this (rad, 45°)
 /// is not resolved by the integrator; the plan stops there with a reason instead of
 /// integrating on to meaningless angles.
@@ -154,293 +157,6 @@ impl Default for PlanOptions {
         }
     }
 }
-
-/// How the planner treats singularities.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Method {
-    /// Plain RMRC (Eq. 20). Stops at the singular blow-up: `κ < kappa_floor` or any
-    /// `|θ̇_i| > blowup_rate` (rad/s) or a non-finite rate; the plan is then incomplete with
-    /// [`Plan::singular_at`] set.
-    None {
-        /// `κ` below which the plan stops as singular.
-        kappa_floor: f64,
-        /// Joint rate above which the plan stops as singular, rad/s.
-        blowup_rate: f64,
-    },
-    /// Damped least squares with the adaptive half-cosine damping of Eq. 40.
-    Dls {
-        /// `κ0`.
-        threshold: f64,
-        /// `λ²_m,i` for the rows `φ_e, x, y` (units of `J_g J_gᵀ`: rad², m²).
-        max_damping: [f64; 3],
-    },
-    /// Quasi-self-motion (Sec. 5.3.2): when `κ < κ0` pause the path, move to the max-κ state at
-    /// the current pose by a Basis-Algorithm reconfiguration, resume.
-    Qsm {
-        /// `κ0`.
-        threshold: f64,
-        /// Grid step of the max-κ search over base attitudes, rad.
-        grid_step: f64,
-        /// Number of sine harmonics of the reconfiguration path (`None`: the module default).
-        harmonics: Option<usize>,
-        /// Upper bound on the number of reconfigurations (guards endless re-triggering).
-        max_reconfigurations: usize,
-        /// Also reconfigure when the next tracking step would take a joint rate above the
-        /// joint-rate limit ([`PlanOptions::max_joint_rate`]) while `κ ≥ κ0`. The paper triggers on `κ` only;
-        /// near `κ0` the RMRC rates grow like `1/κ` and on the paper path reach ≈ 51.4 °/s just
-        /// before the third trigger, so with this on the limit holds on every phase.
-        rate_trigger: bool,
-        /// Time scaling of the reconfiguration path to the joint-rate limit. Default
-        /// [`TimeScaling::RateOptimal`]: one joint at the limit throughout (7.9 s instead of
-        /// 10.4 s of reconfiguration in total on the paper path with `Uniform`); both keep every
-        /// sample interval's chord rate `|Δθ|/Δt` within the limit.
-        time_scaling: TimeScaling,
-    },
-    /// Look-ahead quasi-self-motion: the motion along the given path is fixed by its start, so
-    /// `κ` over the rest of the path is a function of the start on the fiber of `X_d(τ)` (base
-    /// attitude and elbow branch). Before the motion starts the fiber of `X_d(0)` is screened by
-    /// simulated tracking; if the current state's own future (at the plan's step) keeps
-    /// `κ ≥ κ0` the path is just tracked, otherwise the robot reconfigures at `τ = 0` (a *preparatory*
-    /// reconfiguration, [`Trigger::Preparatory`]) to the cheapest start that clears the whole
-    /// path (least reconfiguration time, then the largest margin). When no start clears it, the
-    /// start that carries the path furthest is taken and every later trigger (the qsm triggers,
-    /// with `κ < κ0` anticipated by one step) screens its own fiber the same way, so each pause
-    /// goes as far as possible (see `planner/lookahead.rs`). The reconfigurations are qsm's
-    /// (same solver, fallbacks, time laws).
-    Lookahead {
-        /// `κ0`.
-        threshold: f64,
-        /// Margin above `κ0` that a screened start's whole future must keep to count as
-        /// clearing the path (`min(margin, ½(best − κ0))` when no start keeps the full margin;
-        /// the current state, simulated at the plan's own step, needs none).
-        margin: f64,
-        /// Grid step of the screening over base attitudes (both branches), rad.
-        screen_step: f64,
-        /// Integration step of the screening simulations, s (the plan's step when coarser; the
-        /// plan itself runs at its own step).
-        screen_dt: f64,
-        /// As [`Method::Qsm`].
-        harmonics: Option<usize>,
-        /// Upper bound on the number of reconfigurations, the preparatory one included.
-        max_reconfigurations: usize,
-        /// As [`Method::Qsm`].
-        time_scaling: TimeScaling,
-    },
-    /// Exact tracking with the path clock slowed so that no joint rate exceeds the limit (the
-    /// time-scaling strategy, the paper's refs. 27–28): the tracking law is integrated in path
-    /// time `τ` and traversed by the fastest clock `τ̇ ≤ 1` under the declared limits (as the
-    /// C¹ plans do, `planner/smooth.rs`). Near a singularity `|θ'(τ)| ~ 1/κ`, so the clock
-    /// slows without bound and the added time grows; the plan stops with
-    /// [`Stop::ClockStalled`] where `κ < kappa_floor`.
-    Timescale {
-        /// `κ` below which the clock is taken to have stalled (the singularity).
-        kappa_floor: f64,
-    },
-    /// RMRC with the fixed-base manipulator Jacobian `J_m` in place of `J_g` (the paper's
-    /// ref. 24): `θ̇ = J_m⁻¹ (Ẋ_d + K (X_d − X_e))` with `J_m = ∂X_e/∂θ` at fixed base
-    /// (attitude row `1, 1, 1`; position rows `Σ_{i≥j} l_i (−sin φ_i, cos φ_i)` with the real
-    /// link lengths `l_i`). The base still moves by the momentum constraint, so the end-effector
-    /// leaves the path (tracking error; no guarantee), and `J_m` is singular where
-    /// `det J_m = l1 l2 sin θ2 = 0` (the rates then diverge: [`Stop::Diverged`]).
-    FixedBase,
-}
-
-impl std::str::FromStr for Method {
-    type Err = Error;
-
-    /// A method by name with the paper's parameters ([`Method::paper`]).
-    fn from_str(name: &str) -> Result<Method, Error> {
-        Method::paper(name).ok_or_else(|| Error::InvalidArgument {
-            what: format!("unknown method '{name}' (expected {})", Method::NAMES.join(", ")),
-        })
-    }
-}
-
-impl Method {
-    /// The method names accepted by [`Method::paper`].
-    pub const NAMES: [&'static str; 6] =
-        ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase"];
-
-    /// `none`, `dls`, `qsm`, `lookahead`, `timescale` or `fixedbase`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Method::None { .. } => "none",
-            Method::Dls { .. } => "dls",
-            Method::Qsm { .. } => "qsm",
-            Method::Lookahead { .. } => "lookahead",
-            Method::Timescale { .. } => "timescale",
-            Method::FixedBase => "fixedbase",
-        }
-    }
-
-    /// The method with the paper's parameters (Sec. 6): `none` stops at κ < 1e-3 or
-    /// |θ̇| > 1e4 °/s; `dls` κ0 = 0.05, λ²_m = (1e-4, 0.05, 0.08); `qsm` κ0 = 0.05, 1° grid,
-    /// at most 20 reconfigurations; `lookahead` κ0 = 0.05, margin 0.02, a 1° screening grid
-    /// integrated at 10 ms, at most 20 reconfigurations; `timescale` stalls at κ < 1e-3;
-    /// `fixedbase` has no parameter.
-    pub fn paper(name: &str) -> Option<Method> {
-        match name {
-            "none" => Some(Method::None { kappa_floor: 1e-3, blowup_rate: 1e4f64.to_radians() }),
-            "dls" => Some(Method::Dls { threshold: 0.05, max_damping: [1e-4, 0.05, 0.08] }),
-            "qsm" => Some(Method::Qsm {
-                threshold: 0.05,
-                grid_step: 1f64.to_radians(),
-                harmonics: None,
-                max_reconfigurations: 20,
-                rate_trigger: true,
-                time_scaling: TimeScaling::RateOptimal,
-            }),
-            "lookahead" => Some(Method::Lookahead {
-                threshold: 0.05,
-                margin: 0.02,
-                screen_step: 1f64.to_radians(),
-                screen_dt: 0.01,
-                harmonics: None,
-                max_reconfigurations: 20,
-                time_scaling: TimeScaling::RateOptimal,
-            }),
-            "timescale" => Some(Method::Timescale { kappa_floor: 1e-3 }),
-            "fixedbase" => Some(Method::FixedBase),
-            _ => None,
-        }
-    }
-
-    /// `κ0` of `dls`, `qsm` and `lookahead`.
-    pub fn threshold(&self) -> Option<f64> {
-        match self {
-            Method::None { .. } | Method::Timescale { .. } | Method::FixedBase => None,
-            Method::Dls { threshold, .. }
-            | Method::Qsm { threshold, .. }
-            | Method::Lookahead { threshold, .. } => Some(*threshold),
-        }
-    }
-
-    /// Whether the method reconfigures (`qsm`, `lookahead`).
-    pub fn reconfigures(&self) -> bool {
-        matches!(self, Method::Qsm { .. } | Method::Lookahead { .. })
-    }
-
-    fn validate(&self) -> Result<(), Error> {
-        let bad = |field: &str, message: String| {
-            Err(Error::InvalidParameter { field: format!("method.{field}"), message })
-        };
-        let positive = |field: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                bad(field, format!("must be a finite number > 0, got {v}"))
-            }
-        };
-        match self {
-            Method::None { kappa_floor, blowup_rate } => {
-                positive("kappa_floor", *kappa_floor)?;
-                positive("blowup_rate", *blowup_rate)?;
-                // Bounded, so a step of `none` moves its joints by a finite amount.
-                if blowup_rate.to_degrees() > MAX_BLOWUP_RATE_DEG_S {
-                    return bad(
-                        "blowup_rate",
-                        format!(
-                            "must be at most {MAX_BLOWUP_RATE_DEG_S:e} °/s, got {} °/s",
-                            crate::error::show_number(blowup_rate.to_degrees())
-                        ),
-                    );
-                }
-                Ok(())
-            }
-            Method::Dls { threshold, max_damping } => {
-                positive("threshold", *threshold)?;
-                for (i, d) in max_damping.iter().enumerate() {
-                    if !(d.is_finite() && *d >= 0.0) {
-                        return bad(
-                            &format!("max_damping[{}]", i + 1),
-                            format!("must be a finite number >= 0, got {d}"),
-                        );
-                    }
-                }
-                Ok(())
-            }
-            Method::Qsm { threshold, grid_step, harmonics, max_reconfigurations, .. } => {
-                positive("threshold", *threshold)?;
-                positive("grid_step", *grid_step)?;
-                let min_grid = crate::max_kappa::MIN_GRID_STEP;
-                if *grid_step < min_grid * (1.0 - 1e-9) || *grid_step > std::f64::consts::FRAC_PI_4
-                {
-                    return bad(
-                        "grid_step",
-                        format!(
-                            "must be in [{}°, 45°] (the work budget), got {}°",
-                            min_grid.to_degrees(),
-                            grid_step.to_degrees()
-                        ),
-                    );
-                }
-                let max_h = crate::reconfigure::HARMONICS_LIMIT;
-                if let Some(h) = *harmonics
-                    && !(1..=max_h).contains(&h)
-                {
-                    return bad("harmonics", format!("must be in [1, {max_h}], got {h}"));
-                }
-                if !(1..=MAX_RECONFIGURATIONS).contains(max_reconfigurations) {
-                    return bad(
-                        "max_reconfigurations",
-                        format!(
-                            "must be in [1, {MAX_RECONFIGURATIONS}], got {max_reconfigurations}"
-                        ),
-                    );
-                }
-                Ok(())
-            }
-            Method::Lookahead {
-                threshold,
-                margin,
-                screen_step,
-                screen_dt,
-                harmonics,
-                max_reconfigurations,
-                ..
-            } => {
-                positive("threshold", *threshold)?;
-                if !(margin.is_finite() && *margin >= 0.0) {
-                    return bad("margin", format!("must be a finite number >= 0, got {margin}"));
-                }
-                let (s0, s1) = LOOKAHEAD_SCREEN_STEP_RANGE_DEG;
-                let deg = screen_step.to_degrees();
-                if !(deg.is_finite() && deg >= s0 * (1.0 - 1e-9) && deg <= s1 * (1.0 + 1e-9)) {
-                    return bad(
-                        "screen_step",
-                        format!("must be in [{s0}°, {s1}°] (the work budget), got {deg}°"),
-                    );
-                }
-                let (d0, d1) = SCREEN_DT_RANGE_S;
-                if !(screen_dt.is_finite() && *screen_dt >= d0 && *screen_dt <= d1) {
-                    return bad("screen_dt", format!("must be in [{d0}, {d1}] s, got {screen_dt}"));
-                }
-                let max_h = crate::reconfigure::HARMONICS_LIMIT;
-                if let Some(h) = *harmonics
-                    && !(1..=max_h).contains(&h)
-                {
-                    return bad("harmonics", format!("must be in [1, {max_h}], got {h}"));
-                }
-                if !(1..=MAX_RECONFIGURATIONS).contains(max_reconfigurations) {
-                    return bad(
-                        "max_reconfigurations",
-                        format!(
-                            "must be in [1, {MAX_RECONFIGURATIONS}], got {max_reconfigurations}"
-                        ),
-                    );
-                }
-                Ok(())
-            }
-            Method::Timescale { kappa_floor } => positive("kappa_floor", *kappa_floor),
-            Method::FixedBase => Ok(()),
-        }
-    }
-}
-
-/// Accepted screening grid steps of `lookahead` over base attitudes, °.
-pub const LOOKAHEAD_SCREEN_STEP_RANGE_DEG: (f64, f64) = (0.1, 10.0);
-/// Accepted screening integration steps of `lookahead` and `feasible-attitudes`, s.
-pub const SCREEN_DT_RANGE_S: (f64, f64) = (1e-4, 0.1);
 
 /// What the robot is doing at a record.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -569,8 +285,8 @@ pub struct ReconfigReport {
 /// The result of a planning run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
-    /// `none`, `dls` or `qsm`.
-    pub method: &'static str,
+    /// The method the plan was made with, options included (its name: [`Method::name`]).
+    pub method: Method,
     /// The samples in time order, the initial state first: the state after each tracking step
     /// and the samples of each reconfiguration.
     pub records: Vec<Record>,
@@ -583,7 +299,7 @@ pub struct Plan {
     /// The reconfigurations made, in time order (empty for the methods that do not
     /// reconfigure).
     pub reconfigurations: Vec<ReconfigReport>,
-    /// `κ0` of `dls`/`qsm`.
+    /// `κ0` of `dls`, `qsm` and `lookahead` ([`Method::threshold`]).
     pub threshold: Option<f64>,
     /// The options the plan was made with.
     pub options: PlanOptions,
@@ -944,7 +660,7 @@ fn validate(
             ),
         );
     }
-    if let Method::Lookahead { screen_step, screen_dt, .. } = method {
+    if let Method::Lookahead(LookaheadOptions { screen_step, screen_dt, .. }) = method {
         // The screening's work: grid samples (both branches) times integration steps.
         let samples = 2.0 * (std::f64::consts::TAU / screen_step).ceil() + 2.0;
         let work = samples * (path.duration() / screen_dt.max(step)).ceil();
@@ -992,7 +708,7 @@ pub fn plan(
         path,
         gain: options.feedback_gain,
         damping: match method {
-            Method::Dls { threshold, max_damping } => Some((*threshold, *max_damping)),
+            Method::Dls(DlsOptions { threshold, max_damping }) => Some((*threshold, *max_damping)),
             _ => None,
         },
         fixed_base: match method {
@@ -1016,7 +732,7 @@ pub fn plan(
             reason: format!("the initial state is singular (κ = {:e})", e.kappa),
         });
     }
-    if let Method::None { kappa_floor, .. } = method
+    if let Method::None(NoneOptions { kappa_floor, .. }) = method
         && e.kappa < *kappa_floor
     {
         return Err(Error::Singular {
@@ -1032,7 +748,7 @@ pub fn plan(
     let mut records = Vec::with_capacity(n + 1 + extra);
     records.push(record(0.0, 0.0, Phase::Track, &y, &e, path.pose(0.0)));
     let mut plan = Plan {
-        method: method.name(),
+        method: method.clone(),
         records: Vec::new(),
         completed: false,
         singular_at: None,
@@ -1048,7 +764,7 @@ pub fn plan(
         return Ok(plan);
     }
     let workspace_end = unreachable_from.map(tau_at);
-    if let Method::Lookahead { .. } = method {
+    if let Method::Lookahead(_) = method {
         // Plan the start with the whole path in view: reconfigure before the motion if the
         // current state's future is not clear (lookahead.rs).
         match lookahead::prepare(&core, method, options, workspace_end, &mut records) {
@@ -1066,7 +782,7 @@ pub fn plan(
             }
         }
     }
-    if options.limits.smooth() || matches!(method, Method::Timescale { .. }) {
+    if options.limits.smooth() || matches!(method, Method::Timescale(_)) {
         // C¹ motion: the same tracking law on a slowed path clock (smooth.rs).
         smooth::run(
             &core,
@@ -1088,11 +804,11 @@ pub fn plan(
     // QSM triggers: κ < κ0 at the current state (the paper's rule), or, with `rate_trigger`, a
     // step that would end above the joint-rate limit (`pending`).
     let rate_trigger =
-        matches!(method, Method::Qsm { rate_trigger: true, .. } | Method::Lookahead { .. });
+        matches!(method, Method::Qsm(QsmOptions { rate_trigger: true, .. }) | Method::Lookahead(_));
     // `lookahead` anticipates the κ trigger by one step (it knows the path ahead): every
     // tracking record keeps `κ ≥ κ0`.
     let anticipate = match method {
-        Method::Lookahead { threshold, .. } => Some(*threshold),
+        Method::Lookahead(LookaheadOptions { threshold, .. }) => Some(*threshold),
         _ => None,
     };
     let mut pending: Option<Trigger> = None;
@@ -1100,7 +816,7 @@ pub fn plan(
         let tau = tau_at(k);
         let t = tau + t_offset;
         match method {
-            Method::None { kappa_floor, blowup_rate } => {
+            Method::None(NoneOptions { kappa_floor, blowup_rate }) => {
                 let rate = e.max_rate();
                 // A sign change of det J_g means the step jumped over the singular surface
                 // (a coarse explicit step can do that without ever landing below the floor).
@@ -1119,7 +835,8 @@ pub fn plan(
                     break;
                 }
             }
-            Method::Qsm { threshold, .. } | Method::Lookahead { threshold, .. } => {
+            Method::Qsm(QsmOptions { threshold, .. })
+            | Method::Lookahead(LookaheadOptions { threshold, .. }) => {
                 let trigger = if e.kappa < *threshold { Some(Trigger::Kappa) } else { pending };
                 if let Some(trigger) = trigger {
                     if plan.reconfigurations.len() >= qsm::max_count(method) {
@@ -1177,7 +894,7 @@ pub fn plan(
         let step = step.map(|next| (next, core.eval_with(&next, xd, vd)));
         let step = step.filter(|(next, e)| next.iter().all(|v| v.is_finite()) && e.finite());
         let Some((next, e_next)) = step else {
-            if let Method::None { kappa_floor, blowup_rate } = method {
+            if let Method::None(NoneOptions { kappa_floor, blowup_rate }) = method {
                 plan.singular_at = Some(t);
                 plan.stop = Some(Stop::Singular {
                     t,
@@ -1196,7 +913,7 @@ pub fn plan(
         // (`none` has its own stop at the blow-up, which bounds its steps.)
         let change = (0..4).fold(0.0f64, |m, i| m.max((next[i] - y[i]).abs()));
         // (`next` is finite here, so `change` is a number.)
-        if !matches!(method, Method::None { .. }) && change > MAX_STEP_CHANGE {
+        if !matches!(method, Method::None(_)) && change > MAX_STEP_CHANGE {
             plan.stop = Some(Stop::Unresolved { t, tau_next, change, max_change: MAX_STEP_CHANGE });
             break;
         }
@@ -1260,7 +977,7 @@ fn reconfigure_at(
     trigger: Trigger,
 ) -> Result<ReconfigReport, Stop> {
     match method {
-        Method::Lookahead { .. } => {
+        Method::Lookahead(_) => {
             lookahead::reconfigure(core, method, options, workspace_end, records, t, tau, trigger)
         }
         _ => qsm::reconfigure(core.robot, method, options, records, t, tau, trigger),

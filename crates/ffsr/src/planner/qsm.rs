@@ -10,7 +10,9 @@
 //! rejected for the next target; a `joint_range` trigger (the next tracking step would leave a
 //! range) runs the same step.
 
-use super::{Method, Phase, PlanOptions, ReconfigReport, Record, Stop, Trigger};
+use super::{
+    LookaheadOptions, Method, Phase, PlanOptions, QsmOptions, ReconfigReport, Record, Stop, Trigger,
+};
 use crate::error::Error;
 use crate::kinematics::State;
 use crate::max_kappa::{MaxKappaOptions, best_attitude, fiber_targets};
@@ -28,8 +30,8 @@ pub const LOOP_CLOSURE_TOLERANCE: f64 = 1e-9;
 
 pub(super) fn max_count(method: &Method) -> usize {
     match method {
-        Method::Qsm { max_reconfigurations, .. }
-        | Method::Lookahead { max_reconfigurations, .. } => *max_reconfigurations,
+        Method::Qsm(QsmOptions { max_reconfigurations, .. })
+        | Method::Lookahead(LookaheadOptions { max_reconfigurations, .. }) => *max_reconfigurations,
         _ => 0,
     }
 }
@@ -69,11 +71,11 @@ pub(super) fn reconfigure(
     trigger: Trigger,
 ) -> Result<ReconfigReport, Stop> {
     let (threshold, grid_step, harmonics, time_scaling) = match *method {
-        Method::Qsm { threshold, grid_step, harmonics, time_scaling, .. } => {
+        Method::Qsm(QsmOptions { threshold, grid_step, harmonics, time_scaling, .. }) => {
             (threshold, grid_step, harmonics, time_scaling)
         }
         // lookahead's fallback when no screened target carries the path further.
-        Method::Lookahead { threshold, harmonics, time_scaling, .. } => {
+        Method::Lookahead(LookaheadOptions { threshold, harmonics, time_scaling, .. }) => {
             (threshold, MaxKappaOptions::default().grid_step, harmonics, time_scaling)
         }
         _ => unreachable!("reconfigure is only called for qsm and lookahead"),

@@ -27,8 +27,9 @@
 //! `Record::tau` is the slowed clock; the plan's added time is `t − τ` at the end.
 
 use super::{
-    Core, Eval, MAX_RECORDS, MAX_STEP_CHANGE, Method, Phase, Plan, PlanOptions, Record, Stop,
-    Trigger, dls, qsm, reconfigure_at, step_count,
+    Core, Eval, LookaheadOptions, MAX_RECORDS, MAX_STEP_CHANGE, Method, NoneOptions, Phase, Plan,
+    PlanOptions, QsmOptions, Record, Stop, TimescaleOptions, Trigger, dls, qsm, reconfigure_at,
+    step_count,
 };
 use crate::error::Error;
 use crate::model::Robot;
@@ -138,7 +139,7 @@ pub(super) fn run(
     let stop = loop {
         let cur = *seg.last().expect("a segment has its first sample");
         let e = cur.e;
-        if let Method::None { kappa_floor, blowup_rate } = method {
+        if let Method::None(NoneOptions { kappa_floor, blowup_rate }) = method {
             let rate = e.max_rate();
             let crossed = e.det * det_start < 0.0;
             if e.kappa < *kappa_floor || rate > *blowup_rate || !e.finite() || crossed {
@@ -158,7 +159,7 @@ pub(super) fn run(
                 });
             }
         }
-        if let Method::Timescale { kappa_floor } = method {
+        if let Method::Timescale(TimescaleOptions { kappa_floor }) = method {
             let crossed = e.det * det_start < 0.0;
             if e.kappa < *kappa_floor || !e.finite() || crossed {
                 // The clock would have to stop: the singularity.
@@ -205,7 +206,7 @@ pub(super) fn run(
         let Some((next, e_next)) = step else {
             let r = end_rest(records).err();
             let t = records.last().map_or(0.0, |r| r.t);
-            if let Method::None { kappa_floor, blowup_rate } = method {
+            if let Method::None(NoneOptions { kappa_floor, blowup_rate }) = method {
                 plan.singular_at = Some(t);
                 break r.or(Some(Stop::Singular {
                     t,
@@ -220,7 +221,7 @@ pub(super) fn run(
             break r.or(Some(Stop::Diverged { t, max_rate: f64::INFINITY }));
         };
         let change = (0..4).fold(0.0f64, |m, i| m.max((next[i] - cur.y[i]).abs()));
-        if !matches!(method, Method::None { .. }) && change > MAX_STEP_CHANGE {
+        if !matches!(method, Method::None(_)) && change > MAX_STEP_CHANGE {
             let r = end_rest(records).err();
             let t = records.last().map_or(0.0, |r| r.t);
             break r.or(Some(Stop::Unresolved {
@@ -230,7 +231,8 @@ pub(super) fn run(
                 max_change: MAX_STEP_CHANGE,
             }));
         }
-        if let Method::Qsm { threshold, .. } | Method::Lookahead { threshold, .. } = method
+        if let Method::Qsm(QsmOptions { threshold, .. })
+        | Method::Lookahead(LookaheadOptions { threshold, .. }) = method
             && e_next.kappa < *threshold
         {
             // Anticipated trigger: come to rest at the current sample (κ ≥ κ0) and reconfigure.

@@ -126,9 +126,9 @@ fn validation_errors_name_the_cause() {
     assert!(err(PlanOptions { step: 0.0, ..d }, &m).starts_with("step must be a finite number"));
     assert!(err(PlanOptions { step: 3.0, ..d }, &m).contains("must not exceed the path length"));
     assert!(err(PlanOptions { feedback_gain: -1.0, ..d }, &m).starts_with("feedback_gain"));
-    let bad = Method::Dls { threshold: 0.0, max_damping: [0.0; 3] };
+    let bad = Method::Dls(DlsOptions { threshold: 0.0, max_damping: [0.0; 3] });
     assert!(err(d, &bad).starts_with("method.threshold must be a finite number > 0"));
-    let bad = Method::Dls { threshold: 0.05, max_damping: [0.0, -1.0, 0.0] };
+    let bad = Method::Dls(DlsOptions { threshold: 0.05, max_damping: [0.0, -1.0, 0.0] });
     assert!(err(d, &bad).starts_with("method.max_damping[2]"));
     // Singular start: θ1 = θ2 = 0 is on the singular surface (M is odd, M(0, 0) = 0).
     let sing = State::new(0.0, vec![0.0, 0.0, 0.3]);
@@ -180,7 +180,7 @@ fn reachability_matches_the_workspace_boundary() {
 
 fn paper_qsm(threshold: f64, max_reconfigurations: usize, duration: f64) -> Result<Plan, Error> {
     let mut m = Method::paper("qsm").unwrap();
-    if let Method::Qsm { threshold: t, max_reconfigurations: r, .. } = &mut m {
+    if let Method::Qsm(QsmOptions { threshold: t, max_reconfigurations: r, .. }) = &mut m {
         *t = threshold;
         *r = max_reconfigurations;
     }

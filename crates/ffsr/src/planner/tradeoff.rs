@@ -8,7 +8,7 @@
 //! max-κ configuration, or the fallback the unbounded plan reached), timed by the time law the
 //! plan would use (the scenario's joint-rate, acceleration, torque and base-rate limits).
 
-use super::{Method, ReconfigReport, Scenario, qsm};
+use super::{Method, QsmOptions, ReconfigReport, Scenario, qsm};
 use crate::error::Error;
 use crate::reconfigure::{
     BoundedOptions, Excursion, ExcursionBound, ReconfigOptions, Reconfiguration, plan_bounded,
@@ -129,7 +129,9 @@ pub fn excursion_tradeoff(scenario: &Scenario, opts: &TradeoffOptions) -> Result
     };
     s.options.limits.excursion_m = None;
     s.options.limits.excursion_rad = None;
-    let Method::Qsm { ref mut max_reconfigurations, harmonics, time_scaling, .. } = s.method else {
+    let Method::Qsm(QsmOptions { ref mut max_reconfigurations, harmonics, time_scaling, .. }) =
+        s.method
+    else {
         unreachable!("qsm")
     };
     *max_reconfigurations = 1;

@@ -446,7 +446,7 @@ mod tests {
 
     fn plan_of(records: Vec<Record>, limits: Limits, rate: f64) -> Plan {
         Plan {
-            method: "dls",
+            method: super::super::Method::paper("dls").unwrap(),
             records,
             completed: true,
             singular_at: None,
