@@ -22,18 +22,13 @@ pub fn parse_list(text: &str, n: usize, what: &str) -> Result<Vec<f64>> {
         .collect()
 }
 
-/// Largest accepted angle on the command line and in scenario files, degrees (±1e6°, about
-/// 2800 turns: far beyond any plan, and small enough that sines and sums stay accurate).
-pub const MAX_ANGLE_DEG: f64 = 1e6;
-/// Largest accepted position coordinate, m (the robot's reach is at most 12 × 1e4 m).
-pub const MAX_POSITION_M: f64 = 1e6;
+/// Largest accepted angle and position on the command line, as in scenario files (the
+/// library's ranges).
+pub use ffsr::scenario_file::{MAX_ANGLE_DEG, MAX_POSITION_M};
 
-/// A number within `±limit` (`unit` for the message).
+/// A number within `±limit` (`unit` for the message; the library's check).
 pub fn within(v: f64, limit: f64, unit: &str, what: &str) -> Result<f64> {
-    if !(v.is_finite() && v.abs() <= limit) {
-        bail!("{what} must be a number in [-{limit:e}, {limit:e}] {unit}, got {}", show_number(v));
-    }
-    Ok(v)
+    Ok(ffsr::scenario_file::within(v, limit, unit, what)?)
 }
 
 /// An angle in degrees within `±MAX_ANGLE_DEG`.

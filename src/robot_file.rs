@@ -7,16 +7,8 @@ use std::path::Path;
 /// The robot file, exactly as documented in the README (the library's reader, feature `serde`).
 pub use ffsr::robot_file::RobotFile;
 
-/// Names of the built-in robots.
-pub const PRESETS: &[&str] = &["paper"];
-
-/// A built-in robot by name.
-pub fn preset(name: &str) -> Option<Robot> {
-    match name {
-        "paper" => Some(Robot::paper()),
-        _ => None,
-    }
-}
+/// The built-in robots (the library's).
+pub use ffsr::robot_file::{PRESETS, preset};
 
 /// Parses a robot from TOML text; `origin` names the source in messages.
 pub fn parse_robot(text: &str, origin: &str) -> Result<Robot> {

@@ -22,6 +22,8 @@
 //! - [`planner`]: resolved motion rate control with none / DLS / quasi-self-motion;
 //! - [`study`]: random planning cases and their outcomes (the benchmark of the methods);
 //! - [`spatial`]: 3-D free-floating chains from URDF: zero-momentum kinematics, `J_g`, κ;
+//! - `robot_file`, `scenario_file` (feature `serde`): the CLI's robot and scenario TOML files
+//!   from Rust (`Robot::from_toml_str`, `Scenario::from_toml_str`);
 //!
 //! Angles are radians, lengths metres, masses kilograms, inertias kg m², everywhere in the
 //! library. Conversion to degrees belongs to front ends.
@@ -45,6 +47,8 @@ mod quadrature;
 pub mod reconfigure;
 #[cfg(feature = "serde")]
 pub mod robot_file;
+#[cfg(feature = "serde")]
+pub mod scenario_file;
 pub mod singularity;
 pub mod spatial;
 pub mod study;

@@ -21,6 +21,17 @@ use crate::error::Error;
 use crate::model::{Base, JointRange, Link, Robot};
 use serde::{Deserialize, Serialize};
 
+/// Names of the built-in robots ([`preset`]): `paper`, the paper's robot ([`Robot::paper`]).
+pub const PRESETS: &[&str] = &["paper"];
+
+/// A built-in robot by name (one of [`PRESETS`]).
+pub fn preset(name: &str) -> Option<Robot> {
+    match name {
+        "paper" => Some(Robot::paper()),
+        _ => None,
+    }
+}
+
 /// The robot file, field for field.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]

@@ -1,0 +1,689 @@
+//! The scenario file (TOML) of `ffsr plan`, readable from Rust as the CLI reads it (feature
+//! `serde`): [`Scenario::from_toml_str`] (robots inline or built in) and
+//! [`Scenario::from_toml_str_with`] (robot files resolved by the caller, e.g. relative to the
+//! scenario's folder, as the CLI does). Angles are degrees and rates °/s in the file (the
+//! field names say so), radians inside.
+//!
+//! ```toml
+//! robot = "paper"            # preset, robot file (relative to this file), or a [robot] table
+//! integrator = "rk4"         # rk4 | euler                       [rk4]
+//! step = 0.001               # s                                 [0.001]
+//! feedback_gain = 10.0       # 1/s, 0 = the paper's open loop    [10]
+//! max_joint_rate_deg_s = 50  # joint-rate limit (or limits.joint_rate_deg_s) [50]
+//!
+//! [limits]                   # all optional; none declared = the paper's settings
+//! joint_rate_deg_s = 50      # the joint-rate limit (not with max_joint_rate_deg_s)
+//! joint_accel_deg_s2 = 100   # joint accelerations; set = C¹ motion
+//! joint_torque_nm = 500      # one value, or one per joint: [500, 300, 100]
+//! base_rate_deg_s = 10       # base rotation rate
+//! excursion_m = 1.0          # end-effector distance from the trigger pose while reconfiguring
+//! excursion_deg = 10         # end-effector rotation from the trigger pose while reconfiguring
+//!
+//! [initial]
+//! base_attitude_deg = 18.0
+//! joints_deg = [-35.0, 27.0, -5.0]
+//!
+//! [path]                     # a trapezoidal velocity profile per coordinate …
+//! attitude = { rate_deg_s = -0.07, ramp = 0.35, duration = 15.0 }
+//! x = { rate = -0.05, ramp = 0.25, duration = 15.0 }
+//! y = { rate = 0.04, ramp = 0.20, duration = 15.0 }
+//! # … or waypoints from the initial pose (τ = 0):
+//! # interpolation = "cubic"  # cubic | linear
+//! # waypoints = [{ t = 5.0, attitude_deg = 4.0, x = 14.0, y = 0.8 }, …]
+//!
+//! [method]
+//! name = "qsm"               # none | dls | qsm | lookahead | timescale | fixedbase
+//!                            # (parameters default to the paper's)
+//! threshold = 0.05
+//! time_scaling = "rate_optimal"  # qsm reconfigurations: rate_optimal | uniform
+//! ```
+//! Unknown keys anywhere are errors; every value is checked (ranges, the work budget
+//! [`MAX_STEPS`](crate::planner::MAX_STEPS)) and messages name the field as written in the file
+//! (`initial.joints_deg[2]`, `method.grid_step_deg`, `robot.link[2].mass`).
+//!
+//! ```
+//! use ffsr::planner::{Method, Scenario};
+//! let text = r#"
+//! robot = "paper"
+//! [initial]
+//! base_attitude_deg = 18.0
+//! joints_deg = [-35.0, 27.0, -5.0]
+//! [path]
+//! attitude = { rate_deg_s = -0.07, ramp = 0.35, duration = 15.0 }
+//! x = { rate = -0.05, ramp = 0.25, duration = 15.0 }
+//! y = { rate = 0.04, ramp = 0.20, duration = 15.0 }
+//! [method]
+//! name = "qsm"
+//! "#;
+//! let scenario = Scenario::from_toml_str(text)?;
+//! assert_eq!(scenario, Scenario::paper("qsm").unwrap());
+//! let e = Scenario::from_toml_str(&text.replace("name = \"qsm\"", "name = \"dls\"\ngrid_step_deg = 1"));
+//! assert!(e.unwrap_err().to_string().starts_with("method.grid_step_deg is not a parameter"));
+//! # Ok::<(), ffsr::Error>(())
+//! ```
+
+use crate::error::{Error, show_number};
+use crate::kinematics::{Pose, State};
+use crate::model::Robot;
+use crate::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
+use crate::planner::{Integrator, Limits, Method, PlanOptions, Scenario, TimeScaling};
+use crate::robot_file::{PRESETS, RobotFile, preset};
+use serde::Deserialize;
+
+/// Largest accepted angle in scenario files (and on the CLI's command line), degrees (±1e6°,
+/// about 2800 turns: far beyond any plan, and small enough that sines and sums stay accurate).
+pub const MAX_ANGLE_DEG: f64 = 1e6;
+/// Largest accepted position coordinate, m (the robot's reach is at most 12 × 1e4 m).
+pub const MAX_POSITION_M: f64 = 1e6;
+
+/// `v` if it is finite and within `±limit` (`unit` for the message), else an
+/// [`Error::InvalidParameter`] naming `field`.
+pub fn within(v: f64, limit: f64, unit: &str, field: &str) -> Result<f64, Error> {
+    if !(v.is_finite() && v.abs() <= limit) {
+        return Err(Error::InvalidParameter {
+            field: field.into(),
+            message: format!(
+                "must be a number in [-{limit:e}, {limit:e}] {unit}, got {}",
+                show_number(v)
+            ),
+        });
+    }
+    Ok(v)
+}
+
+/// An angle in degrees within `±`[`MAX_ANGLE_DEG`].
+pub fn angle_deg(v: f64, field: &str) -> Result<f64, Error> {
+    within(v, MAX_ANGLE_DEG, "degrees", field)
+}
+
+fn invalid(field: &str, message: String) -> Error {
+    Error::InvalidParameter { field: field.into(), message }
+}
+
+fn finite(v: f64, field: &str) -> Result<f64, Error> {
+    if !v.is_finite() {
+        return Err(invalid(field, format!("must be a finite number, got {v}")));
+    }
+    Ok(v)
+}
+
+fn positive(v: f64, field: &str) -> Result<f64, Error> {
+    if !(v.is_finite() && v > 0.0) {
+        return Err(invalid(field, format!("must be a finite number > 0, got {v}")));
+    }
+    Ok(v)
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    robot: Option<toml::Value>,
+    integrator: Option<String>,
+    step: Option<f64>,
+    feedback_gain: Option<f64>,
+    max_joint_rate_deg_s: Option<f64>,
+    limits: Option<LimitsFile>,
+    initial: InitialFile,
+    path: PathFile,
+    method: Option<MethodFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimitsFile {
+    joint_rate_deg_s: Option<f64>,
+    joint_accel_deg_s2: Option<f64>,
+    joint_torque_nm: Option<TorqueLimit>,
+    base_rate_deg_s: Option<f64>,
+    excursion_m: Option<f64>,
+    excursion_deg: Option<f64>,
+}
+
+/// One torque limit for every joint, or one per joint.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum TorqueLimit {
+    All(f64),
+    PerJoint(Vec<f64>),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct InitialFile {
+    base_attitude_deg: f64,
+    joints_deg: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AttitudeProfile {
+    rate_deg_s: f64,
+    ramp: f64,
+    duration: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LinearProfile {
+    rate: f64,
+    ramp: f64,
+    duration: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WaypointFile {
+    t: f64,
+    attitude_deg: f64,
+    x: f64,
+    y: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PathFile {
+    attitude: Option<AttitudeProfile>,
+    x: Option<LinearProfile>,
+    y: Option<LinearProfile>,
+    interpolation: Option<String>,
+    waypoints: Option<Vec<WaypointFile>>,
+}
+
+/// Every parameter of every method; which ones apply is checked per method.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MethodFile {
+    name: String,
+    threshold: Option<f64>,
+    kappa_floor: Option<f64>,
+    blowup_rate_deg_s: Option<f64>,
+    max_damping: Option<Vec<f64>>,
+    grid_step_deg: Option<f64>,
+    harmonics: Option<i64>,
+    max_reconfigurations: Option<i64>,
+    rate_trigger: Option<bool>,
+    time_scaling: Option<String>,
+    margin: Option<f64>,
+    screen_step_deg: Option<f64>,
+    screen_dt: Option<f64>,
+}
+
+impl Scenario {
+    /// Reads a scenario from the text of a scenario file (the format above, as the CLI's
+    /// `ffsr plan --scenario` reads it) whose robot is inline (a `[robot]` table), a built-in
+    /// name ([`PRESETS`]) or absent (the paper's robot). A robot *file* needs
+    /// [`Scenario::from_toml_str_with`], which lets the caller read it.
+    ///
+    /// Errors: [`Error::Parse`] for text that is not a scenario file (TOML syntax, a missing or
+    /// unknown key, a wrong type), else the error of the first invalid value, naming its field.
+    pub fn from_toml_str(text: &str) -> Result<Scenario, Error> {
+        Scenario::from_toml_str_with(text, |name: &str| {
+            Err(invalid(
+                "robot",
+                format!(
+                    "'{name}' is not a built-in robot ({}); a robot file needs \
+                     Scenario::from_toml_str_with to read it",
+                    PRESETS.join(", ")
+                ),
+            ))
+        })
+    }
+
+    /// [`Scenario::from_toml_str`] with robot files: a `robot = "NAME"` that is not a built-in
+    /// name ([`PRESETS`]: built-in names win, so a file called `paper` must be written
+    /// `./paper`) is given to `resolve_robot`, which returns the robot (typically by reading
+    /// the file relative to the scenario's folder and calling [`Robot::from_toml_str`]). Its
+    /// error type is the result's, so a caller keeps its own errors (with `anyhow`, its
+    /// context); every other error is a library [`Error`] converted by `From`.
+    ///
+    /// ```
+    /// use ffsr::planner::Scenario;
+    /// let robot = "[base]\nmass = 500.0\ninertia = 62.5\njoint_offset = 0.5\n\
+    ///     [[link]]\nmass = 100.0\ninertia = 200.0\nlength = 5.0\ncom = 0.5\n\
+    ///     [[link]]\nmass = 120.0\ninertia = 360.0\nlength = 6.0\ncom = 0.5\n\
+    ///     [[link]]\nmass = 150.0\ninertia = 612.5\nlength = 7.0\ncom = 0.5\n";
+    /// let text = "robot = \"arm.toml\"\n[initial]\nbase_attitude_deg = 18.0\n\
+    ///     joints_deg = [-35.0, 27.0, -5.0]\n[path]\n\
+    ///     attitude = { rate_deg_s = -0.07, ramp = 0.35, duration = 15.0 }\n\
+    ///     x = { rate = -0.05, ramp = 0.25, duration = 15.0 }\n\
+    ///     y = { rate = 0.04, ramp = 0.20, duration = 15.0 }\n";
+    /// let s = Scenario::from_toml_str_with(text, |name| {
+    ///     assert_eq!(name, "arm.toml");
+    ///     ffsr::Robot::from_toml_str(robot)
+    /// })?;
+    /// assert_eq!(s.robot.links()[0].inertia, 200.0);
+    /// # Ok::<(), ffsr::Error>(())
+    /// ```
+    pub fn from_toml_str_with<E: From<Error>>(
+        text: &str,
+        mut resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
+    ) -> Result<Scenario, E> {
+        let file: ScenarioFile =
+            toml::from_str(text).map_err(|e| Error::Parse { message: e.to_string() })?;
+        let robot = match &file.robot {
+            Some(toml::Value::String(name)) if preset(name).is_none() => resolve_robot(name)?,
+            other => robot_of(other.as_ref())?,
+        };
+        Ok(build(&file, robot)?)
+    }
+}
+
+/// The robot of the file's `robot` key, except a file name: absent (the paper's), a built-in
+/// name or a table.
+fn robot_of(value: Option<&toml::Value>) -> Result<Robot, Error> {
+    match value {
+        None => Ok(Robot::paper()),
+        Some(toml::Value::String(name)) => {
+            Ok(preset(name).expect("files are resolved by the caller"))
+        }
+        Some(v @ toml::Value::Table(_)) => {
+            let rf = RobotFile::deserialize(v.clone())
+                .map_err(|e| Error::Parse { message: format!("robot: {e}") })?;
+            // The robot's own field names are the table's keys: `robot.link[2].mass`.
+            rf.into_robot().map_err(|e| match e {
+                Error::InvalidParameter { field, message } => {
+                    Error::InvalidParameter { field: format!("robot.{field}"), message }
+                }
+                e => Error::InvalidArgument { what: format!("robot: {e}") },
+            })
+        }
+        Some(other) => Err(invalid(
+            "robot",
+            format!(
+                "must be a preset name, a robot file path or a table, got {}",
+                other.type_str()
+            ),
+        )),
+    }
+}
+
+/// The scenario of a parsed file and its robot, validated ([`Scenario::validate`]).
+fn build(file: &ScenarioFile, robot: Robot) -> Result<Scenario, Error> {
+    let ini = &file.initial;
+    angle_deg(ini.base_attitude_deg, "initial.base_attitude_deg")?;
+    if ini.joints_deg.len() != robot.dof() {
+        return Err(invalid(
+            "initial.joints_deg",
+            format!("needs {} values for this robot, got {}", robot.dof(), ini.joints_deg.len()),
+        ));
+    }
+    for (i, v) in ini.joints_deg.iter().enumerate() {
+        angle_deg(*v, &format!("initial.joints_deg[{}]", i + 1))?;
+    }
+    let initial = State::new(
+        ini.base_attitude_deg.to_radians(),
+        ini.joints_deg.iter().map(|v| v.to_radians()).collect(),
+    );
+    robot.check_state(&initial)?;
+    robot.check_joint_ranges(&initial, "initial.joints_deg")?;
+
+    let path = parse_path(&file.path, robot.pose(&initial))?;
+
+    let defaults = PlanOptions::default();
+    let integrator = match file.integrator.as_deref() {
+        None => defaults.integrator,
+        Some(name) => name
+            .parse::<Integrator>()
+            .map_err(|e| Error::InvalidArgument { what: format!("integrator: {e}") })?,
+    };
+    let lf = file.limits.as_ref();
+    let rate = match (file.max_joint_rate_deg_s, lf.and_then(|l| l.joint_rate_deg_s)) {
+        (Some(_), Some(_)) => {
+            return Err(Error::InvalidArgument {
+                what: "max_joint_rate_deg_s and limits.joint_rate_deg_s both give the joint-rate \
+                       limit: keep one"
+                    .into(),
+            });
+        }
+        (Some(v), None) => Some(positive(v, "max_joint_rate_deg_s")?),
+        (None, Some(v)) => Some(positive(v, "limits.joint_rate_deg_s")?),
+        (None, None) => None,
+    };
+    let options = PlanOptions {
+        integrator,
+        step: file.step.unwrap_or(defaults.step),
+        feedback_gain: file.feedback_gain.unwrap_or(defaults.feedback_gain),
+        max_joint_rate: rate.map_or(defaults.max_joint_rate, f64::to_radians),
+        limits: match lf {
+            None => Limits::none(),
+            Some(l) => parse_limits(l, robot.dof())?,
+        },
+    };
+    let method = match &file.method {
+        None => Method::paper("qsm").expect("qsm is a method"),
+        Some(m) => parse_method(m)?,
+    };
+    let scenario = Scenario { robot, initial, path, method, options };
+    // Ranges and the work budget up front, so no caller starts work on a bad scenario.
+    scenario.validate()?;
+    Ok(scenario)
+}
+
+/// The `[limits]` table in the library's units (ranges are checked by
+/// [`Limits::validate`], through [`Scenario::validate`]).
+fn parse_limits(l: &LimitsFile, dof: usize) -> Result<Limits, Error> {
+    let rad = |v: Option<f64>| v.map(f64::to_radians);
+    let joint_torque = match &l.joint_torque_nm {
+        None => None,
+        Some(TorqueLimit::All(v)) => Some([*v; 3]),
+        Some(TorqueLimit::PerJoint(v)) => {
+            if v.len() != dof {
+                return Err(invalid(
+                    "limits.joint_torque_nm",
+                    format!("needs one value or {dof} (one per joint), got {}", v.len()),
+                ));
+            }
+            let mut t = [f64::NAN; 3];
+            for (t, v) in t.iter_mut().zip(v) {
+                *t = *v;
+            }
+            Some(t)
+        }
+    };
+    Ok(Limits {
+        joint_accel: rad(l.joint_accel_deg_s2),
+        joint_torque,
+        base_rate: rad(l.base_rate_deg_s),
+        excursion_m: l.excursion_m,
+        excursion_rad: rad(l.excursion_deg),
+    })
+}
+
+fn parse_path(p: &PathFile, start: Pose) -> Result<DesiredPath, Error> {
+    let any_profile = p.attitude.is_some() || p.x.is_some() || p.y.is_some();
+    let missing = |field: &str| invalid(field, "is missing".into());
+    match (&p.waypoints, any_profile) {
+        (Some(_), true) => Err(Error::InvalidArgument {
+            what: "path: give either trapezoid profiles (attitude, x, y) or waypoints, not both"
+                .into(),
+        }),
+        (None, false) => Err(Error::InvalidArgument {
+            what: "path: give trapezoid profiles (path.attitude, path.x, path.y) or path.waypoints"
+                .into(),
+        }),
+        (None, true) => {
+            if p.interpolation.is_some() {
+                return Err(invalid("path.interpolation", "applies to waypoints only".into()));
+            }
+            let a = p.attitude.as_ref().ok_or_else(|| missing("path.attitude"))?;
+            let x = p.x.as_ref().ok_or_else(|| missing("path.x"))?;
+            let y = p.y.as_ref().ok_or_else(|| missing("path.y"))?;
+            let rate = within(a.rate_deg_s, MAX_ANGLE_DEG, "°/s", "path.attitude.rate_deg_s")?;
+            let speed = |v: f64, f: &str| within(v, MAX_POSITION_M, "m/s", f);
+            let profiles = [
+                Trapezoid { rate: rate.to_radians(), ramp: a.ramp, duration: a.duration },
+                Trapezoid {
+                    rate: speed(x.rate, "path.x.rate")?,
+                    ramp: x.ramp,
+                    duration: x.duration,
+                },
+                Trapezoid {
+                    rate: speed(y.rate, "path.y.rate")?,
+                    ramp: y.ramp,
+                    duration: y.duration,
+                },
+            ];
+            DesiredPath::trapezoid(start, profiles)
+        }
+        (Some(w), false) => {
+            let interp = match p.interpolation.as_deref() {
+                None | Some("cubic") => Interpolation::Cubic,
+                Some("linear") => Interpolation::Linear,
+                Some(other) => {
+                    return Err(Error::InvalidArgument {
+                        what: format!(
+                            "path.interpolation: unknown '{other}' (expected cubic or linear)"
+                        ),
+                    });
+                }
+            };
+            let mut knots = Vec::with_capacity(w.len());
+            for (i, k) in w.iter().enumerate() {
+                let f = |name: &str| format!("path.waypoints[{}].{name}", i + 1);
+                knots.push(Waypoint {
+                    time: finite(k.t, &f("t"))?,
+                    pose: Pose::new(
+                        angle_deg(k.attitude_deg, &f("attitude_deg"))?.to_radians(),
+                        within(k.x, MAX_POSITION_M, "m", &f("x"))?,
+                        within(k.y, MAX_POSITION_M, "m", &f("y"))?,
+                    ),
+                });
+            }
+            DesiredPath::waypoints(start, &knots, interp)
+        }
+    }
+}
+
+/// The `[method]` table: the paper's method of that name with the given parameters, checked
+/// by [`Method::validate`] with its messages naming the file's fields (`grid_step_deg` for the
+/// library's `grid_step`: the file's angles are degrees).
+fn parse_method(m: &MethodFile) -> Result<Method, Error> {
+    let mut method = Method::paper(&m.name).ok_or_else(|| Error::InvalidArgument {
+        what: format!(
+            "method.name: unknown method '{}' (expected {})",
+            m.name,
+            Method::NAMES.join(", ")
+        ),
+    })?;
+    // Parameters given but not used by this method are mistakes, not silently ignored.
+    let given: [(&str, bool); 12] = [
+        ("threshold", m.threshold.is_some()),
+        ("kappa_floor", m.kappa_floor.is_some()),
+        ("blowup_rate_deg_s", m.blowup_rate_deg_s.is_some()),
+        ("max_damping", m.max_damping.is_some()),
+        ("grid_step_deg", m.grid_step_deg.is_some()),
+        ("harmonics", m.harmonics.is_some()),
+        ("max_reconfigurations", m.max_reconfigurations.is_some()),
+        ("rate_trigger", m.rate_trigger.is_some()),
+        ("time_scaling", m.time_scaling.is_some()),
+        ("margin", m.margin.is_some()),
+        ("screen_step_deg", m.screen_step_deg.is_some()),
+        ("screen_dt", m.screen_dt.is_some()),
+    ];
+    let allowed: &[&str] = match &method {
+        Method::None(_) => &["kappa_floor", "blowup_rate_deg_s"],
+        Method::Dls(_) => &["threshold", "max_damping"],
+        Method::Qsm(_) => &[
+            "threshold",
+            "grid_step_deg",
+            "harmonics",
+            "max_reconfigurations",
+            "rate_trigger",
+            "time_scaling",
+        ],
+        Method::Lookahead(_) => &[
+            "threshold",
+            "margin",
+            "screen_step_deg",
+            "screen_dt",
+            "harmonics",
+            "max_reconfigurations",
+            "time_scaling",
+        ],
+        Method::Timescale(_) => &["kappa_floor"],
+        Method::FixedBase => &[],
+    };
+    for (key, present) in given {
+        if present && !allowed.contains(&key) {
+            let list = if allowed.is_empty() { "none".to_string() } else { allowed.join(", ") };
+            return Err(invalid(
+                &format!("method.{key}"),
+                format!("is not a parameter of method '{}' (its parameters: {list})", m.name),
+            ));
+        }
+    }
+    let scaling = |v: &str| -> Result<TimeScaling, Error> {
+        match v {
+            "uniform" => Ok(TimeScaling::Uniform),
+            "rate_optimal" => Ok(TimeScaling::RateOptimal),
+            other => Err(Error::InvalidArgument {
+                what: format!(
+                    "method.time_scaling: unknown '{other}' (expected uniform or rate_optimal)"
+                ),
+            }),
+        }
+    };
+    // TOML integers are i64; the range itself is the library's to check.
+    let count = |v: i64, field: &str| -> Result<usize, Error> {
+        usize::try_from(v).map_err(|_| {
+            invalid(&format!("method.{field}"), format!("must be a whole number >= 0, got {v}"))
+        })
+    };
+    match &mut method {
+        Method::None(o) => {
+            if let Some(v) = m.kappa_floor {
+                o.kappa_floor = v;
+            }
+            if let Some(v) = m.blowup_rate_deg_s {
+                o.blowup_rate = v.to_radians();
+            }
+        }
+        Method::Dls(o) => {
+            if let Some(v) = m.threshold {
+                o.threshold = v;
+            }
+            if let Some(v) = &m.max_damping {
+                o.max_damping = v.as_slice().try_into().map_err(|_| {
+                    invalid(
+                        "method.max_damping",
+                        format!("needs 3 values (λ²_m for φ_e, x, y), got {}", v.len()),
+                    )
+                })?;
+            }
+        }
+        Method::Qsm(o) => {
+            if let Some(v) = m.threshold {
+                o.threshold = v;
+            }
+            if let Some(v) = m.grid_step_deg {
+                o.grid_step = v.to_radians();
+            }
+            if let Some(v) = m.harmonics {
+                o.harmonics = Some(count(v, "harmonics")?);
+            }
+            if let Some(v) = m.max_reconfigurations {
+                o.max_reconfigurations = count(v, "max_reconfigurations")?;
+            }
+            if let Some(v) = m.rate_trigger {
+                o.rate_trigger = v;
+            }
+            if let Some(v) = &m.time_scaling {
+                o.time_scaling = scaling(v)?;
+            }
+        }
+        Method::Lookahead(o) => {
+            if let Some(v) = m.threshold {
+                o.threshold = v;
+            }
+            if let Some(v) = m.margin {
+                o.margin = v;
+            }
+            if let Some(v) = m.screen_step_deg {
+                o.screen_step = v.to_radians();
+            }
+            if let Some(v) = m.screen_dt {
+                o.screen_dt = v;
+            }
+            if let Some(v) = m.harmonics {
+                o.harmonics = Some(count(v, "harmonics")?);
+            }
+            if let Some(v) = m.max_reconfigurations {
+                o.max_reconfigurations = count(v, "max_reconfigurations")?;
+            }
+            if let Some(v) = &m.time_scaling {
+                o.time_scaling = scaling(v)?;
+            }
+        }
+        Method::Timescale(o) => {
+            if let Some(v) = m.kappa_floor {
+                o.kappa_floor = v;
+            }
+        }
+        Method::FixedBase => {}
+    }
+    // The library reports these angles in degrees already; only the names differ.
+    method.validate().map_err(|e| match e {
+        Error::InvalidParameter { field, message } => {
+            let field = match field.as_str() {
+                "method.blowup_rate" => "method.blowup_rate_deg_s".into(),
+                "method.grid_step" => "method.grid_step_deg".into(),
+                "method.screen_step" => "method.screen_step_deg".into(),
+                _ => field,
+            };
+            Error::InvalidParameter { field, message }
+        }
+        e => e,
+    })?;
+    Ok(method)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PAPER: &str = "[initial]\nbase_attitude_deg = 18.0\njoints_deg = [-35.0, 27.0, -5.0]\n\
+        [path]\nattitude = { rate_deg_s = -0.07, ramp = 0.35, duration = 15.0 }\n\
+        x = { rate = -0.05, ramp = 0.25, duration = 15.0 }\n\
+        y = { rate = 0.04, ramp = 0.20, duration = 15.0 }\n";
+
+    fn err(text: &str) -> String {
+        Scenario::from_toml_str(text).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn defaults_are_the_paper_scenario() {
+        assert_eq!(Scenario::from_toml_str(PAPER).unwrap(), Scenario::paper("qsm").unwrap());
+    }
+
+    #[test]
+    fn method_errors_name_the_file_field() {
+        let with = |method: &str| format!("{PAPER}[method]\n{method}\n");
+        let e = err(&with("name = \"qsm\"\ngrid_step_deg = 90"));
+        assert!(e.starts_with("method.grid_step_deg must be in ["), "{e}");
+        assert!(e.ends_with("got 90°"), "{e}");
+        let e = err(&with("name = \"lookahead\"\nscreen_step_deg = 0.0"));
+        assert!(e.starts_with("method.screen_step_deg must be in [0.1°, 10°]"), "{e}");
+        let e = err(&with("name = \"none\"\nblowup_rate_deg_s = 1e9"));
+        assert!(e.starts_with("method.blowup_rate_deg_s must be at most 1e8 °/s"), "{e}");
+        let e = err(&with("name = \"qsm\"\nharmonics = -3"));
+        assert_eq!(e, "method.harmonics must be a whole number >= 0, got -3");
+        let e = err(&with("name = \"qsm\"\nharmonics = 0"));
+        assert!(e.starts_with("method.harmonics must be in [1, "), "{e}");
+        let e = err(&with("name = \"dls\"\nmax_damping = [1, 2]"));
+        assert!(e.starts_with("method.max_damping needs 3 values"), "{e}");
+        let e = err(&with("name = \"fixedbase\"\nthreshold = 1"));
+        assert!(e.contains("its parameters: none"), "{e}");
+    }
+
+    #[test]
+    fn robots_inline_built_in_or_resolved() {
+        let e = err(&format!("robot = \"arm.toml\"\n{PAPER}"));
+        assert!(e.starts_with("robot 'arm.toml' is not a built-in robot"), "{e}");
+        let e = err(&format!("robot = 3\n{PAPER}"));
+        assert_eq!(e, "robot must be a preset name, a robot file path or a table, got integer");
+        // A resolver's own error type comes back unchanged.
+        #[derive(Debug, PartialEq)]
+        enum Mine {
+            NoFile(String),
+            Lib(Error),
+        }
+        impl From<Error> for Mine {
+            fn from(e: Error) -> Mine {
+                Mine::Lib(e)
+            }
+        }
+        let r = Scenario::from_toml_str_with(&format!("robot = \"x.toml\"\n{PAPER}"), |n| {
+            Err::<Robot, _>(Mine::NoFile(n.into()))
+        });
+        assert_eq!(r.unwrap_err(), Mine::NoFile("x.toml".into()));
+        // Built-in names never reach the resolver.
+        let r = Scenario::from_toml_str_with(&format!("robot = \"paper\"\n{PAPER}"), |_| {
+            Err::<Robot, _>(Mine::NoFile("called".into()))
+        });
+        assert!(r.is_ok());
+        let r = Scenario::from_toml_str_with(&format!("robot = \"paper\"\n{PAPER}x = 1\n"), |_| {
+            Err::<Robot, _>(Mine::NoFile("called".into()))
+        });
+        assert!(matches!(r, Err(Mine::Lib(Error::Parse { .. }))), "{r:?}");
+    }
+}
