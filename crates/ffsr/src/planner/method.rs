@@ -104,8 +104,8 @@ impl Default for DlsOptions {
 pub struct QsmOptions {
     /// `κ0`: a reconfiguration starts when `κ < κ0`.
     pub threshold: f64,
-    /// Grid step of the max-κ search over base attitudes, rad (in
-    /// `[`[`MIN_GRID_STEP`](crate::max_kappa::MIN_GRID_STEP)`, π/4]`, the work budget).
+    /// Grid step of the max-κ search over base attitudes, rad (from
+    /// [`MIN_GRID_STEP`](crate::max_kappa::MIN_GRID_STEP) to π/4, the work budget).
     pub grid_step: f64,
     /// Number of sine harmonics of the reconfiguration path (`None`: the module default; at
     /// most [`HARMONICS_LIMIT`](crate::reconfigure::HARMONICS_LIMIT)).
