@@ -23,10 +23,12 @@ pub mod dls;
 mod feasible;
 mod limits;
 mod lookahead;
+mod method;
 mod qsm;
 mod smooth;
 mod stop;
 pub mod tradeoff;
+mod types;
 mod violations;
 
 pub use dls::damping_factors;
@@ -38,7 +40,12 @@ pub use limits::{
     BASE_RATE_LIMIT_RANGE_DEG_S, EXCURSION_DEG_RANGE, EXCURSION_M_RANGE,
     JOINT_ACCEL_LIMIT_RANGE_DEG_S2, JOINT_TORQUE_LIMIT_RANGE_NM, Limits,
 };
+pub use method::{
+    DlsOptions, LOOKAHEAD_SCREEN_STEP_RANGE_DEG, LookaheadOptions, MAX_BLOWUP_RATE_DEG_S, Method,
+    NoneOptions, QsmOptions, SCREEN_DT_RANGE_S, TimescaleOptions,
+};
 pub use stop::{Stop, StopClass};
+pub use types::{Integrator, Phase, Plan, PlanOptions, ReconfigReport, Record, Scenario, Trigger};
 pub use violations::{
     Excursion, LIMIT_TOLERANCE, LimitKind, LimitViolation, PlanMetrics, limit_violations,
     plan_metrics,
@@ -61,8 +68,6 @@ pub const MAX_RECONFIGURATIONS: usize = 1000;
 pub const MAX_FEEDBACK_GAIN: f64 = 1e6;
 /// Accepted joint-rate limits, °/s (the option itself is rad/s).
 pub const JOINT_RATE_LIMIT_RANGE_DEG_S: (f64, f64) = (1e-3, 1e6);
-/// Largest blow-up rate of method `none`, °/s (the paper's is 1e4 °/s).
-pub const MAX_BLOWUP_RATE_DEG_S: f64 = 1e8;
 /// Divergence: a tracking step that moves a joint or the base by more than this (rad, 45°)
 /// is not resolved by the integrator; the plan stops there with a reason instead of
 /// integrating on to meaningless angles.
@@ -91,615 +96,6 @@ pub fn step_budget(duration: f64, step: f64) -> Result<usize, Error> {
         ));
     }
     Ok(step_count(duration, step))
-}
-
-/// Fixed-step integrator of the planner ODE.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Integrator {
-    /// Classic fourth-order Runge–Kutta.
-    Rk4,
-    /// Explicit Euler (first order); with a 10 ms step it reproduces the paper's printed digits
-    /// (docs/paper-notes.md).
-    Euler,
-}
-
-impl Integrator {
-    /// `rk4` or `euler` (the names [`FromStr`](std::str::FromStr) reads).
-    pub fn name(self) -> &'static str {
-        match self {
-            Integrator::Rk4 => "rk4",
-            Integrator::Euler => "euler",
-        }
-    }
-}
-
-impl std::str::FromStr for Integrator {
-    type Err = Error;
-
-    /// `rk4` or `euler`.
-    fn from_str(name: &str) -> Result<Integrator, Error> {
-        [Integrator::Rk4, Integrator::Euler].into_iter().find(|i| i.name() == name).ok_or_else(
-            || Error::InvalidArgument {
-                what: format!("unknown integrator '{name}' (expected rk4 or euler)"),
-            },
-        )
-    }
-}
-
-/// Settings shared by all methods.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlanOptions {
-    pub integrator: Integrator,
-    /// Fixed integration step, s (path time while tracking, global time while reconfiguring).
-    pub step: f64,
-    /// Closed-loop correction gain `K`, 1/s (`0` = the paper's open loop).
-    pub feedback_gain: f64,
-    /// Joint-rate limit, rad/s: reconfigurations are time-scaled to it; tracking rates are
-    /// reported against it.
-    pub max_joint_rate: f64,
-    /// The other declared limits (none by default: the paper's settings).
-    pub limits: Limits,
-}
-
-impl Default for PlanOptions {
-    /// RK4, 1 ms, `K = 10` 1/s, 50 °/s.
-    fn default() -> PlanOptions {
-        PlanOptions {
-            integrator: Integrator::Rk4,
-            step: 1e-3,
-            feedback_gain: 10.0,
-            max_joint_rate: 50f64.to_radians(),
-            limits: Limits::none(),
-        }
-    }
-}
-
-/// How the planner treats singularities.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Method {
-    /// Plain RMRC (Eq. 20). Stops at the singular blow-up: `κ < kappa_floor` or any
-    /// `|θ̇_i| > blowup_rate` (rad/s) or a non-finite rate; the plan is then incomplete with
-    /// [`Plan::singular_at`] set.
-    None { kappa_floor: f64, blowup_rate: f64 },
-    /// Damped least squares with the adaptive half-cosine damping of Eq. 40.
-    Dls {
-        /// `κ0`.
-        threshold: f64,
-        /// `λ²_m,i` for the rows `φ_e, x, y` (units of `J_g J_gᵀ`: rad², m²).
-        max_damping: [f64; 3],
-    },
-    /// Quasi-self-motion (Sec. 5.3.2): when `κ < κ0` pause the path, move to the max-κ state at
-    /// the current pose by a Basis-Algorithm reconfiguration, resume.
-    Qsm {
-        /// `κ0`.
-        threshold: f64,
-        /// Grid step of the max-κ search over base attitudes, rad.
-        grid_step: f64,
-        /// Number of sine harmonics of the reconfiguration path (`None`: the module default).
-        harmonics: Option<usize>,
-        /// Upper bound on the number of reconfigurations (guards endless re-triggering).
-        max_reconfigurations: usize,
-        /// Also reconfigure when the next tracking step would take a joint rate above the
-        /// joint-rate limit ([`PlanOptions::max_joint_rate`]) while `κ ≥ κ0`. The paper triggers on `κ` only;
-        /// near `κ0` the RMRC rates grow like `1/κ` and on the paper path reach ≈ 51.4 °/s just
-        /// before the third trigger, so with this on the limit holds on every phase.
-        rate_trigger: bool,
-        /// Time scaling of the reconfiguration path to the joint-rate limit. Default
-        /// [`TimeScaling::RateOptimal`]: one joint at the limit throughout (7.9 s instead of
-        /// 10.4 s of reconfiguration in total on the paper path with `Uniform`); both keep every
-        /// sample interval's chord rate `|Δθ|/Δt` within the limit.
-        time_scaling: TimeScaling,
-    },
-    /// Look-ahead quasi-self-motion: the motion along the given path is fixed by its start, so
-    /// `κ` over the rest of the path is a function of the start on the fiber of `X_d(τ)` (base
-    /// attitude and elbow branch). Before the motion starts the fiber of `X_d(0)` is screened by
-    /// simulated tracking; if the current state's own future (at the plan's step) keeps
-    /// `κ ≥ κ0` the path is just tracked, otherwise the robot reconfigures at `τ = 0` (a *preparatory*
-    /// reconfiguration, [`Trigger::Preparatory`]) to the cheapest start that clears the whole
-    /// path (least reconfiguration time, then the largest margin). When no start clears it, the
-    /// start that carries the path furthest is taken and every later trigger (the qsm triggers,
-    /// with `κ < κ0` anticipated by one step) screens its own fiber the same way, so each pause
-    /// goes as far as possible (see `planner/lookahead.rs`). The reconfigurations are qsm's
-    /// (same solver, fallbacks, time laws).
-    Lookahead {
-        /// `κ0`.
-        threshold: f64,
-        /// Margin above `κ0` that a screened start's whole future must keep to count as
-        /// clearing the path (`min(margin, ½(best − κ0))` when no start keeps the full margin;
-        /// the current state, simulated at the plan's own step, needs none).
-        margin: f64,
-        /// Grid step of the screening over base attitudes (both branches), rad.
-        screen_step: f64,
-        /// Integration step of the screening simulations, s (the plan's step when coarser; the
-        /// plan itself runs at its own step).
-        screen_dt: f64,
-        /// As [`Method::Qsm`].
-        harmonics: Option<usize>,
-        /// Upper bound on the number of reconfigurations, the preparatory one included.
-        max_reconfigurations: usize,
-        /// As [`Method::Qsm`].
-        time_scaling: TimeScaling,
-    },
-    /// Exact tracking with the path clock slowed so that no joint rate exceeds the limit (the
-    /// time-scaling strategy, the paper's refs. 27–28): the tracking law is integrated in path
-    /// time `τ` and traversed by the fastest clock `τ̇ ≤ 1` under the declared limits (as the
-    /// C¹ plans do, `planner/smooth.rs`). Near a singularity `|θ'(τ)| ~ 1/κ`, so the clock
-    /// slows without bound and the added time grows; the plan stops with
-    /// [`Stop::ClockStalled`] where `κ < kappa_floor`.
-    Timescale {
-        /// `κ` below which the clock is taken to have stalled (the singularity).
-        kappa_floor: f64,
-    },
-    /// RMRC with the fixed-base manipulator Jacobian `J_m` in place of `J_g` (the paper's
-    /// ref. 24): `θ̇ = J_m⁻¹ (Ẋ_d + K (X_d − X_e))` with `J_m = ∂X_e/∂θ` at fixed base
-    /// (attitude row `1, 1, 1`; position rows `Σ_{i≥j} l_i (−sin φ_i, cos φ_i)` with the real
-    /// link lengths `l_i`). The base still moves by the momentum constraint, so the end-effector
-    /// leaves the path (tracking error; no guarantee), and `J_m` is singular where
-    /// `det J_m = l1 l2 sin θ2 = 0` (the rates then diverge: [`Stop::Diverged`]).
-    FixedBase,
-}
-
-impl std::str::FromStr for Method {
-    type Err = Error;
-
-    /// A method by name with the paper's parameters ([`Method::paper`]).
-    fn from_str(name: &str) -> Result<Method, Error> {
-        Method::paper(name).ok_or_else(|| Error::InvalidArgument {
-            what: format!("unknown method '{name}' (expected {})", Method::NAMES.join(", ")),
-        })
-    }
-}
-
-impl Method {
-    /// The method names accepted by [`Method::paper`].
-    pub const NAMES: [&'static str; 6] =
-        ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase"];
-
-    /// `none`, `dls`, `qsm`, `lookahead`, `timescale` or `fixedbase`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Method::None { .. } => "none",
-            Method::Dls { .. } => "dls",
-            Method::Qsm { .. } => "qsm",
-            Method::Lookahead { .. } => "lookahead",
-            Method::Timescale { .. } => "timescale",
-            Method::FixedBase => "fixedbase",
-        }
-    }
-
-    /// The method with the paper's parameters (Sec. 6): `none` stops at κ < 1e-3 or
-    /// |θ̇| > 1e4 °/s; `dls` κ0 = 0.05, λ²_m = (1e-4, 0.05, 0.08); `qsm` κ0 = 0.05, 1° grid,
-    /// at most 20 reconfigurations; `lookahead` κ0 = 0.05, margin 0.02, a 1° screening grid
-    /// integrated at 10 ms, at most 20 reconfigurations; `timescale` stalls at κ < 1e-3;
-    /// `fixedbase` has no parameter.
-    pub fn paper(name: &str) -> Option<Method> {
-        match name {
-            "none" => Some(Method::None { kappa_floor: 1e-3, blowup_rate: 1e4f64.to_radians() }),
-            "dls" => Some(Method::Dls { threshold: 0.05, max_damping: [1e-4, 0.05, 0.08] }),
-            "qsm" => Some(Method::Qsm {
-                threshold: 0.05,
-                grid_step: 1f64.to_radians(),
-                harmonics: None,
-                max_reconfigurations: 20,
-                rate_trigger: true,
-                time_scaling: TimeScaling::RateOptimal,
-            }),
-            "lookahead" => Some(Method::Lookahead {
-                threshold: 0.05,
-                margin: 0.02,
-                screen_step: 1f64.to_radians(),
-                screen_dt: 0.01,
-                harmonics: None,
-                max_reconfigurations: 20,
-                time_scaling: TimeScaling::RateOptimal,
-            }),
-            "timescale" => Some(Method::Timescale { kappa_floor: 1e-3 }),
-            "fixedbase" => Some(Method::FixedBase),
-            _ => None,
-        }
-    }
-
-    /// `κ0` of `dls`, `qsm` and `lookahead`.
-    pub fn threshold(&self) -> Option<f64> {
-        match self {
-            Method::None { .. } | Method::Timescale { .. } | Method::FixedBase => None,
-            Method::Dls { threshold, .. }
-            | Method::Qsm { threshold, .. }
-            | Method::Lookahead { threshold, .. } => Some(*threshold),
-        }
-    }
-
-    /// Whether the method reconfigures (`qsm`, `lookahead`).
-    pub fn reconfigures(&self) -> bool {
-        matches!(self, Method::Qsm { .. } | Method::Lookahead { .. })
-    }
-
-    fn validate(&self) -> Result<(), Error> {
-        let bad = |field: &str, message: String| {
-            Err(Error::InvalidParameter { field: format!("method.{field}"), message })
-        };
-        let positive = |field: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                bad(field, format!("must be a finite number > 0, got {v}"))
-            }
-        };
-        match self {
-            Method::None { kappa_floor, blowup_rate } => {
-                positive("kappa_floor", *kappa_floor)?;
-                positive("blowup_rate", *blowup_rate)?;
-                // Bounded, so a step of `none` moves its joints by a finite amount.
-                if blowup_rate.to_degrees() > MAX_BLOWUP_RATE_DEG_S {
-                    return bad(
-                        "blowup_rate",
-                        format!(
-                            "must be at most {MAX_BLOWUP_RATE_DEG_S:e} °/s, got {} °/s",
-                            crate::error::show_number(blowup_rate.to_degrees())
-                        ),
-                    );
-                }
-                Ok(())
-            }
-            Method::Dls { threshold, max_damping } => {
-                positive("threshold", *threshold)?;
-                for (i, d) in max_damping.iter().enumerate() {
-                    if !(d.is_finite() && *d >= 0.0) {
-                        return bad(
-                            &format!("max_damping[{}]", i + 1),
-                            format!("must be a finite number >= 0, got {d}"),
-                        );
-                    }
-                }
-                Ok(())
-            }
-            Method::Qsm { threshold, grid_step, harmonics, max_reconfigurations, .. } => {
-                positive("threshold", *threshold)?;
-                positive("grid_step", *grid_step)?;
-                let min_grid = crate::max_kappa::MIN_GRID_STEP;
-                if *grid_step < min_grid * (1.0 - 1e-9) || *grid_step > std::f64::consts::FRAC_PI_4
-                {
-                    return bad(
-                        "grid_step",
-                        format!(
-                            "must be in [{}°, 45°] (the work budget), got {}°",
-                            min_grid.to_degrees(),
-                            grid_step.to_degrees()
-                        ),
-                    );
-                }
-                let max_h = crate::reconfigure::HARMONICS_LIMIT;
-                if let Some(h) = *harmonics
-                    && !(1..=max_h).contains(&h)
-                {
-                    return bad("harmonics", format!("must be in [1, {max_h}], got {h}"));
-                }
-                if !(1..=MAX_RECONFIGURATIONS).contains(max_reconfigurations) {
-                    return bad(
-                        "max_reconfigurations",
-                        format!(
-                            "must be in [1, {MAX_RECONFIGURATIONS}], got {max_reconfigurations}"
-                        ),
-                    );
-                }
-                Ok(())
-            }
-            Method::Lookahead {
-                threshold,
-                margin,
-                screen_step,
-                screen_dt,
-                harmonics,
-                max_reconfigurations,
-                ..
-            } => {
-                positive("threshold", *threshold)?;
-                if !(margin.is_finite() && *margin >= 0.0) {
-                    return bad("margin", format!("must be a finite number >= 0, got {margin}"));
-                }
-                let (s0, s1) = LOOKAHEAD_SCREEN_STEP_RANGE_DEG;
-                let deg = screen_step.to_degrees();
-                if !(deg.is_finite() && deg >= s0 * (1.0 - 1e-9) && deg <= s1 * (1.0 + 1e-9)) {
-                    return bad(
-                        "screen_step",
-                        format!("must be in [{s0}°, {s1}°] (the work budget), got {deg}°"),
-                    );
-                }
-                let (d0, d1) = SCREEN_DT_RANGE_S;
-                if !(screen_dt.is_finite() && *screen_dt >= d0 && *screen_dt <= d1) {
-                    return bad("screen_dt", format!("must be in [{d0}, {d1}] s, got {screen_dt}"));
-                }
-                let max_h = crate::reconfigure::HARMONICS_LIMIT;
-                if let Some(h) = *harmonics
-                    && !(1..=max_h).contains(&h)
-                {
-                    return bad("harmonics", format!("must be in [1, {max_h}], got {h}"));
-                }
-                if !(1..=MAX_RECONFIGURATIONS).contains(max_reconfigurations) {
-                    return bad(
-                        "max_reconfigurations",
-                        format!(
-                            "must be in [1, {MAX_RECONFIGURATIONS}], got {max_reconfigurations}"
-                        ),
-                    );
-                }
-                Ok(())
-            }
-            Method::Timescale { kappa_floor } => positive("kappa_floor", *kappa_floor),
-            Method::FixedBase => Ok(()),
-        }
-    }
-}
-
-/// Accepted screening grid steps of `lookahead` over base attitudes, °.
-pub const LOOKAHEAD_SCREEN_STEP_RANGE_DEG: (f64, f64) = (0.1, 10.0);
-/// Accepted screening integration steps of `lookahead` and `feasible-attitudes`, s.
-pub const SCREEN_DT_RANGE_S: (f64, f64) = (1e-4, 0.1);
-
-/// What the robot is doing at a record.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Phase {
-    /// Following the desired path (RMRC).
-    Track,
-    /// A quasi-self-motion reconfiguration (path time paused).
-    Reconfigure,
-}
-
-impl Phase {
-    pub fn name(self) -> &'static str {
-        match self {
-            Phase::Track => "track",
-            Phase::Reconfigure => "reconfigure",
-        }
-    }
-}
-
-/// One sample of a plan. Angles rad, rates rad/s, positions m.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Record {
-    /// Global time, s.
-    pub t: f64,
-    /// Path time, s.
-    pub tau: f64,
-    pub phase: Phase,
-    /// `φ0`.
-    pub base_attitude: f64,
-    /// `θ1..θ3`.
-    pub joints: [f64; 3],
-    /// `θ̇1..θ̇3` commanded at this state (for the first sample of a reconfiguration: the
-    /// reconfiguration's rates, the motion that leaves this state).
-    pub rates: [f64; 3],
-    /// `φ̇0` from the momentum constraint.
-    pub base_rate: f64,
-    /// Actual end-effector pose `X_e`.
-    pub pose: Pose,
-    /// Desired pose `X_d(τ)`.
-    pub desired: Pose,
-    /// Tracking error `X_e − X_d` (actual minus desired; attitude as a plain difference).
-    pub error: [f64; 3],
-    /// `κ = |det J_g|`.
-    pub kappa: f64,
-    /// DLS damping factors `λ_i²` (zero for the other methods).
-    pub damping: [f64; 3],
-}
-
-impl Record {
-    /// The state `(φ0, θ)`.
-    pub fn state(&self) -> State {
-        State::new(self.base_attitude, self.joints.to_vec())
-    }
-}
-
-/// What started a reconfiguration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Trigger {
-    /// `κ < κ0` (the paper's rule).
-    Kappa,
-    /// The next tracking step would exceed the joint-rate limit (`Method::Qsm::rate_trigger`).
-    Rate,
-    /// The next tracking step would take a joint outside its range
-    /// ([`crate::model::Robot::joint_ranges`]): reconfigure to a configuration of the same
-    /// pose inside the ranges.
-    JointRange,
-    /// `lookahead`: the reconfiguration before the motion starts (`τ = 0`), to a start whose
-    /// future along the path is clear (or goes furthest).
-    Preparatory,
-}
-
-impl Trigger {
-    /// `kappa`, `joint_rate`, `joint_range` or `preparatory`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Trigger::Kappa => "kappa",
-            Trigger::Rate => "joint_rate",
-            Trigger::JointRange => "joint_range",
-            Trigger::Preparatory => "preparatory",
-        }
-    }
-}
-
-/// Report of one quasi-self-motion reconfiguration.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ReconfigReport {
-    /// Global start and end time, s.
-    pub t_start: f64,
-    pub t_end: f64,
-    /// `t_end − t_start`, s (time-scaled to the joint-rate limit).
-    pub duration: f64,
-    /// Path time at which the path was paused, s.
-    pub tau: f64,
-    pub trigger: Trigger,
-    /// `max_i |θ*_i − θ_start,i|`, rad.
-    pub max_amplitude: f64,
-    /// `κ` at the trigger state and at the reached state.
-    pub kappa_before: f64,
-    pub kappa_after: f64,
-    /// `|X_e(after) − X_e(before)|_∞` (rad and m mixed; both must be tiny), the loop closure.
-    pub loop_closure_error: f64,
-    /// Largest joint rate of the reconfiguration, rad/s.
-    pub max_joint_rate: f64,
-    /// Trigger state and reached state.
-    pub start: State,
-    pub end: State,
-    /// Sine harmonics of the reconfiguration path (the basis grows when a solve needs it).
-    pub harmonics: usize,
-    /// Which target of the pose's fiber was reached: 0 = the max-κ configuration, `i > 0` =
-    /// the `i`-th fallback of [`crate::max_kappa::fiber_targets`] (the ones before failed).
-    /// With joint ranges the list is the range-filtered fiber targets (0 = the max-κ
-    /// configuration only when it lies inside the ranges).
-    pub target_rank: usize,
-    /// Pieces of the reconfiguration: 1, or more when an excursion bound split it into a
-    /// chain of smaller loops through configurations of the same pose
-    /// ([`crate::reconfigure::plan_bounded`]).
-    pub pieces: usize,
-}
-
-/// The result of a planning run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Plan {
-    /// `none`, `dls` or `qsm`.
-    pub method: &'static str,
-    pub records: Vec<Record>,
-    /// The whole path was tracked.
-    pub completed: bool,
-    /// Global time of the singular stop (`none` only).
-    pub singular_at: Option<f64>,
-    /// Why the plan stopped early (`None` when completed).
-    pub stop: Option<Stop>,
-    pub reconfigurations: Vec<ReconfigReport>,
-    /// `κ0` of `dls`/`qsm`.
-    pub threshold: Option<f64>,
-    /// The options the plan was made with.
-    pub options: PlanOptions,
-}
-
-impl Plan {
-    /// Why the plan stopped early, for people (the [`Stop`]'s text).
-    pub fn stop_reason(&self) -> Option<String> {
-        self.stop.as_ref().map(Stop::to_string)
-    }
-    /// The class of the stop, if the plan stopped early.
-    pub fn stop_class(&self) -> Option<StopClass> {
-        self.stop.as_ref().map(Stop::class)
-    }
-    fn last(&self) -> &Record {
-        self.records.last().expect("a plan has at least its initial record")
-    }
-    /// Global time at the last record, s.
-    pub fn total_time(&self) -> f64 {
-        self.last().t
-    }
-    /// Path time at the last record, s.
-    pub fn path_time(&self) -> f64 {
-        self.last().tau
-    }
-    /// Smallest `κ` over all records.
-    pub fn min_kappa(&self) -> f64 {
-        self.records.iter().map(|r| r.kappa).fold(f64::INFINITY, f64::min)
-    }
-    /// Smallest `κ` over tracking records.
-    pub fn min_tracking_kappa(&self) -> f64 {
-        self.tracking().map(|r| r.kappa).fold(f64::INFINITY, f64::min)
-    }
-    /// Largest `|θ̇_i|` over all records, rad/s.
-    pub fn max_joint_rate(&self) -> f64 {
-        self.records.iter().flat_map(|r| r.rates.iter().map(|v| v.abs())).fold(0.0, f64::max)
-    }
-    /// The records of the tracking phases.
-    pub fn tracking_records(&self) -> impl Iterator<Item = &Record> {
-        self.tracking()
-    }
-    fn tracking(&self) -> impl Iterator<Item = &Record> {
-        self.records.iter().filter(|r| r.phase == Phase::Track)
-    }
-    /// Largest `|X_e − X_d|` per coordinate over the tracking records (rad, m, m).
-    pub fn max_tracking_error(&self) -> [f64; 3] {
-        let mut m = [0.0f64; 3];
-        for r in self.tracking() {
-            for (m, e) in m.iter_mut().zip(r.error) {
-                *m = m.max(e.abs());
-            }
-        }
-        m
-    }
-    /// `X_e − X_d` at the last record (rad, m, m).
-    pub fn final_error(&self) -> [f64; 3] {
-        self.last().error
-    }
-    /// Global time of the first record with `κ < threshold` (the paper's K1), if any.
-    pub fn first_below(&self, threshold: f64) -> Option<&Record> {
-        self.records.iter().find(|r| r.kappa < threshold)
-    }
-    /// Total time spent reconfiguring, s.
-    pub fn reconfiguration_time(&self) -> f64 {
-        self.reconfigurations.iter().map(|r| r.duration).sum()
-    }
-    /// Number of pauses: reconfigurations during tracking (path time `τ > 0`); a
-    /// reconfiguration at `τ = 0` prepares the motion and interrupts nothing.
-    pub fn pauses(&self) -> usize {
-        self.reconfigurations.iter().filter(|r| r.tau > 0.0).count()
-    }
-    /// The reconfiguration at `τ = 0` (before the motion starts), if any.
-    pub fn preparatory(&self) -> Option<&ReconfigReport> {
-        self.reconfigurations.first().filter(|r| r.tau == 0.0)
-    }
-}
-
-/// A complete planning problem: robot, initial state, desired path, method and settings.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Scenario {
-    pub robot: Robot,
-    pub initial: State,
-    pub path: DesiredPath,
-    pub method: Method,
-    pub options: PlanOptions,
-}
-
-impl Scenario {
-    /// The paper's initial state S (Sec. 6): `φ0 = 18°`, `θ = (−35°, 27°, −5°)`.
-    pub fn paper_initial_state() -> State {
-        State::new(
-            18f64.to_radians(),
-            vec![(-35f64).to_radians(), 27f64.to_radians(), (-5f64).to_radians()],
-        )
-    }
-
-    /// The paper's Section 6 study: paper robot, state S, the Eqs. 85–90 path from S's pose,
-    /// the given method with the paper's parameters, default options (RK4, 1 ms, `K = 10`,
-    /// 50 °/s). `--feedback-gain 0` gives the paper's open loop.
-    pub fn paper(method: &str) -> Option<Scenario> {
-        let robot = Robot::paper();
-        let initial = Scenario::paper_initial_state();
-        let path = DesiredPath::paper(robot.pose(&initial)).expect("the paper path is valid");
-        Some(Scenario {
-            robot,
-            initial,
-            path,
-            method: Method::paper(method)?,
-            options: PlanOptions::default(),
-        })
-    }
-
-    /// The paper's study made flyable (issue 9): [`Scenario::paper`] with C¹ motion under
-    /// `|θ̈_i| ≤ 100 °/s²` and every reconfiguration keeping the end-effector within 1 m and
-    /// 10° of its trigger pose ([`Limits::paper_smooth`]).
-    pub fn paper_smooth(method: &str) -> Option<Scenario> {
-        let mut s = Scenario::paper(method)?;
-        s.options.limits = Limits::paper_smooth();
-        Some(s)
-    }
-
-    /// Checks everything [`Scenario::run`] rejects as bad input before it starts (ranges, the
-    /// work budget [`MAX_STEPS`]) without planning. (A desired path that leaves the workspace
-    /// is not bad input: the plan stops there with [`Stop::Workspace`].)
-    pub fn validate(&self) -> Result<(), Error> {
-        validate(&self.robot, &self.initial, &self.path, &self.method, &self.options).map(|_| ())
-    }
-
-    /// Runs the planner.
-    pub fn run(&self) -> Result<Plan, Error> {
-        plan(&self.robot, &self.initial, &self.path, &self.method, &self.options)
-    }
 }
 
 /// Number of steps over a path of length `duration` at `step`: the last step ends exactly at
@@ -923,7 +319,7 @@ fn validate(
             ),
         );
     }
-    if let Method::Lookahead { screen_step, screen_dt, .. } = method {
+    if let Method::Lookahead(LookaheadOptions { screen_step, screen_dt, .. }) = method {
         // The screening's work: grid samples (both branches) times integration steps.
         let samples = 2.0 * (std::f64::consts::TAU / screen_step).ceil() + 2.0;
         let work = samples * (path.duration() / screen_dt.max(step)).ceil();
@@ -971,7 +367,7 @@ pub fn plan(
         path,
         gain: options.feedback_gain,
         damping: match method {
-            Method::Dls { threshold, max_damping } => Some((*threshold, *max_damping)),
+            Method::Dls(DlsOptions { threshold, max_damping }) => Some((*threshold, *max_damping)),
             _ => None,
         },
         fixed_base: match method {
@@ -995,7 +391,7 @@ pub fn plan(
             reason: format!("the initial state is singular (κ = {:e})", e.kappa),
         });
     }
-    if let Method::None { kappa_floor, .. } = method
+    if let Method::None(NoneOptions { kappa_floor, .. }) = method
         && e.kappa < *kappa_floor
     {
         return Err(Error::Singular {
@@ -1011,7 +407,7 @@ pub fn plan(
     let mut records = Vec::with_capacity(n + 1 + extra);
     records.push(record(0.0, 0.0, Phase::Track, &y, &e, path.pose(0.0)));
     let mut plan = Plan {
-        method: method.name(),
+        method: method.clone(),
         records: Vec::new(),
         completed: false,
         singular_at: None,
@@ -1027,7 +423,7 @@ pub fn plan(
         return Ok(plan);
     }
     let workspace_end = unreachable_from.map(tau_at);
-    if let Method::Lookahead { .. } = method {
+    if let Method::Lookahead(_) = method {
         // Plan the start with the whole path in view: reconfigure before the motion if the
         // current state's future is not clear (lookahead.rs).
         match lookahead::prepare(&core, method, options, workspace_end, &mut records) {
@@ -1045,7 +441,7 @@ pub fn plan(
             }
         }
     }
-    if options.limits.smooth() || matches!(method, Method::Timescale { .. }) {
+    if options.limits.smooth() || matches!(method, Method::Timescale(_)) {
         // C¹ motion: the same tracking law on a slowed path clock (smooth.rs).
         smooth::run(
             &core,
@@ -1067,11 +463,11 @@ pub fn plan(
     // QSM triggers: κ < κ0 at the current state (the paper's rule), or, with `rate_trigger`, a
     // step that would end above the joint-rate limit (`pending`).
     let rate_trigger =
-        matches!(method, Method::Qsm { rate_trigger: true, .. } | Method::Lookahead { .. });
+        matches!(method, Method::Qsm(QsmOptions { rate_trigger: true, .. }) | Method::Lookahead(_));
     // `lookahead` anticipates the κ trigger by one step (it knows the path ahead): every
     // tracking record keeps `κ ≥ κ0`.
     let anticipate = match method {
-        Method::Lookahead { threshold, .. } => Some(*threshold),
+        Method::Lookahead(LookaheadOptions { threshold, .. }) => Some(*threshold),
         _ => None,
     };
     let mut pending: Option<Trigger> = None;
@@ -1079,7 +475,7 @@ pub fn plan(
         let tau = tau_at(k);
         let t = tau + t_offset;
         match method {
-            Method::None { kappa_floor, blowup_rate } => {
+            Method::None(NoneOptions { kappa_floor, blowup_rate }) => {
                 let rate = e.max_rate();
                 // A sign change of det J_g means the step jumped over the singular surface
                 // (a coarse explicit step can do that without ever landing below the floor).
@@ -1098,7 +494,8 @@ pub fn plan(
                     break;
                 }
             }
-            Method::Qsm { threshold, .. } | Method::Lookahead { threshold, .. } => {
+            Method::Qsm(QsmOptions { threshold, .. })
+            | Method::Lookahead(LookaheadOptions { threshold, .. }) => {
                 let trigger = if e.kappa < *threshold { Some(Trigger::Kappa) } else { pending };
                 if let Some(trigger) = trigger {
                     if plan.reconfigurations.len() >= qsm::max_count(method) {
@@ -1156,7 +553,7 @@ pub fn plan(
         let step = step.map(|next| (next, core.eval_with(&next, xd, vd)));
         let step = step.filter(|(next, e)| next.iter().all(|v| v.is_finite()) && e.finite());
         let Some((next, e_next)) = step else {
-            if let Method::None { kappa_floor, blowup_rate } = method {
+            if let Method::None(NoneOptions { kappa_floor, blowup_rate }) = method {
                 plan.singular_at = Some(t);
                 plan.stop = Some(Stop::Singular {
                     t,
@@ -1175,7 +572,7 @@ pub fn plan(
         // (`none` has its own stop at the blow-up, which bounds its steps.)
         let change = (0..4).fold(0.0f64, |m, i| m.max((next[i] - y[i]).abs()));
         // (`next` is finite here, so `change` is a number.)
-        if !matches!(method, Method::None { .. }) && change > MAX_STEP_CHANGE {
+        if !matches!(method, Method::None(_)) && change > MAX_STEP_CHANGE {
             plan.stop = Some(Stop::Unresolved { t, tau_next, change, max_change: MAX_STEP_CHANGE });
             break;
         }
@@ -1239,7 +636,7 @@ fn reconfigure_at(
     trigger: Trigger,
 ) -> Result<ReconfigReport, Stop> {
     match method {
-        Method::Lookahead { .. } => {
+        Method::Lookahead(_) => {
             lookahead::reconfigure(core, method, options, workspace_end, records, t, tau, trigger)
         }
         _ => qsm::reconfigure(core.robot, method, options, records, t, tau, trigger),
