@@ -16,7 +16,7 @@ use crate::kinematics::State;
 use crate::max_kappa::{MaxKappaOptions, best_attitude, fiber_targets};
 use crate::model::Robot;
 use crate::reconfigure::{
-    BoundedOptions, Excursion, ExcursionBound, ReconfigOptions, Reconfiguration,
+    BoundedOptions, Excursion, ExcursionBound, Objective, ReconfigOptions, Reconfiguration,
     TIME_LAW_INTERVALS, Unmet, plan_bounded, plan_reconfiguration,
 };
 use crate::timelaw::{Boundary, TimeLaw};
@@ -44,6 +44,8 @@ pub(super) fn reconfig_options(
     let mut ro = ReconfigOptions {
         max_joint_rate: options.max_joint_rate,
         time_scaling,
+        // The faster of the time-objective and the energy path.
+        objective: Objective::Time,
         ..Default::default()
     };
     if let Some(h) = harmonics {
