@@ -1355,7 +1355,7 @@ pub fn plan_reconfiguration(
         objective: Objective::Energy,
     };
     plan.apply_time_scaling();
-    if opts.objective == Objective::Time && plan.duration > 0.0 {
+    if opts.objective == Objective::Time {
         if let Some(fast) = time_objective_path(robot, &plan, opts) {
             if fast.duration < plan.duration {
                 return Ok(fast);
@@ -1370,11 +1370,18 @@ pub fn plan_reconfiguration(
 /// fixed, [`ReconfigOptions::grow_harmonics`] off) warm-started from the
 /// energy coefficients, met to `opts.tolerance`, time-scaled as `opts` asks. Its work is
 /// counted against its own `opts.work_budget`. `None` when the solve fails.
-fn time_objective_path(
+///
+/// [`plan_reconfiguration`] with [`Objective::Time`] returns the faster of the two by the
+/// options' time scaling; a caller that times paths otherwise (a phase-plane law under
+/// acceleration limits) solves the energy path and this one and compares.
+pub fn time_objective_path(
     robot: &Robot,
     energy: &Reconfiguration,
     opts: &ReconfigOptions,
 ) -> Option<Reconfiguration> {
+    if energy.duration <= 0.0 || robot.dof() != energy.n() {
+        return None;
+    }
     let n = energy.n();
     // A fixed basis (a user's override) is kept as given.
     let k = if opts.grow_harmonics {
@@ -1386,8 +1393,7 @@ fn time_objective_path(
     let work = std::cell::Cell::new(0usize);
     let mut warm = energy.coeffs.clone();
     warm.resize(k * n, 0.0);
-    let s =
-        time::solve_time(robot, &energy.start, &energy.delta, wanted, k, &warm, opts, &work)?;
+    let s = time::solve_time(robot, &energy.start, &energy.delta, wanted, k, &warm, opts, &work)?;
     let mut plan = Reconfiguration {
         coeffs: s.a,
         harmonics: k,

@@ -17,7 +17,7 @@ use crate::max_kappa::{MaxKappaOptions, best_attitude, fiber_targets};
 use crate::model::Robot;
 use crate::reconfigure::{
     BoundedOptions, Excursion, ExcursionBound, Objective, ReconfigOptions, Reconfiguration,
-    TIME_LAW_INTERVALS, Unmet, plan_bounded, plan_reconfiguration,
+    TIME_LAW_INTERVALS, Unmet, plan_bounded, plan_reconfiguration, time_objective_path,
 };
 use crate::timelaw::{Boundary, TimeLaw};
 
@@ -282,8 +282,7 @@ fn attempt(
             }
         }
     } else {
-        let rec = plan_reconfiguration(robot, &start, target, ro)?;
-        let law = time_law(robot, options, &rec)?;
+        let (rec, law) = solve_timed(robot, options, ro, &start, target)?;
         (vec![rec], vec![law])
     };
     let duration: f64 = pieces
@@ -404,9 +403,41 @@ pub(super) fn duration(
     start: &State,
     target: &State,
 ) -> Result<f64, Error> {
-    let rec = plan_reconfiguration(robot, start, target, ro)?;
-    let law = time_law(robot, options, &rec)?;
+    let (rec, law) = solve_timed(robot, options, ro, start, target)?;
     Ok(law.as_ref().map_or(rec.duration(), TimeLaw::duration))
+}
+
+/// The reconfiguration from `start` to `target` and its time law under the plan's limits
+/// ([`time_law`]). The time objective ([`Objective::Time`]) is chosen by the rate-optimal
+/// duration; under a phase-plane law (acceleration, torque or base-rate limits) the energy path
+/// is timed too and the faster of the two kept, so the limited plans are never slower for it.
+fn solve_timed(
+    robot: &Robot,
+    options: &PlanOptions,
+    ro: &ReconfigOptions,
+    start: &State,
+    target: &State,
+) -> Result<(Reconfiguration, Option<TimeLaw>), Error> {
+    if ro.objective != Objective::Time {
+        let rec = plan_reconfiguration(robot, start, target, ro)?;
+        let law = time_law(robot, options, &rec)?;
+        return Ok((rec, law));
+    }
+    let energy_ro = ReconfigOptions { objective: Objective::Energy, ..*ro };
+    let energy = plan_reconfiguration(robot, start, target, &energy_ro)?;
+    let Some(fast) = time_objective_path(robot, &energy, ro) else {
+        let law = time_law(robot, options, &energy)?;
+        return Ok((energy, law));
+    };
+    let (law_e, law_f) = (time_law(robot, options, &energy)?, time_law(robot, options, &fast)?);
+    let timed = |rec: &Reconfiguration, law: &Option<TimeLaw>| {
+        law.as_ref().map_or(rec.duration(), TimeLaw::duration)
+    };
+    if timed(&fast, &law_f) < timed(&energy, &law_e) {
+        Ok((fast, law_f))
+    } else {
+        Ok((energy, law_e))
+    }
 }
 
 /// The phase-plane time law of a reconfiguration under the plan's declared limits, if any

@@ -20,7 +20,7 @@
 //! `∂‖v‖/∂v_i = ρ_i^{p−2} v_i / N`, `∂²‖v‖/∂v_i∂v_j = (1 − p) ∂_i ∂_j / N + δ_ij ρ_i^{p−2}
 //! (1 + (p − 2) v_i²/u_i²) / N`, with `u_i = (v_i² + ε²)^{1/2}`, `N = ‖v‖_{p,ε}`, `ρ_i = u_i/N`.
 //!
-//! Sequential quadratic programming on `p = 4, 8, 16, 32, 64` (each level warm-started from the
+//! Sequential quadratic programming on `p = 16, 64` (each level warm-started from the
 //! last, the first from the energy solution): the Lagrangian Hessian `∇²J − ν∇²g` (that of `g`
 //! by differences of its exact gradient, as the energy solver's Newton phase) made positive
 //! definite by taking the absolute values of its eigenvalues (floored), the KKT step of the
@@ -32,11 +32,14 @@
 use super::*;
 
 /// The `p` of the surrogate's continuation: `n^{1/p}` overestimates `max` by at most 1.7 % at
-/// the last level for three joints, and far less where one joint dominates.
-const P_LEVELS: [f64; 5] = [4.0, 8.0, 16.0, 32.0, 64.0];
+/// the last level for three joints, and far less where one joint dominates. (On the paper's
+/// reconfigurations `4, 8, 16, 32, 64` reach the same path with three times the work.)
+const P_LEVELS: [f64; 2] = [16.0, 64.0];
 /// `ε` of the surrogate, rad per unit `s` (keeps `‖v‖` smooth where every rate is zero; far below
 /// the rates of a real reconfiguration, ≈ 0.5–2 rad).
 const EPS: f64 = 1e-4;
+/// SQP iterations between refreshes of the constraint Hessian.
+const HESSIAN_REFRESH: usize = 5;
 /// SQP iterations per level of `p` at most.
 const LEVEL_ITERATIONS: usize = 25;
 /// Largest change of one coefficient per SQP step, rad (a trust region for the quadratic
@@ -156,6 +159,7 @@ pub(super) fn minimise_surrogate(
     warm: &[f64],
 ) -> Option<(Vec<f64>, usize)> {
     let m = warm.len();
+    let refresh = HESSIAN_REFRESH;
     let mut a = warm.to_vec();
     let mut gg = vec![0.0; m];
     let mut trial_gg = vec![0.0; m];
@@ -169,14 +173,22 @@ pub(super) fn minimise_surrogate(
     let mut iterations = 0;
     let mut nu = 0.0f64;
     let mut penalty = 0.0f64;
+    let mut hg = nalgebra::DMatrix::<f64>::zeros(m, m);
+    let mut since = usize::MAX;
     for p in P_LEVELS {
         let mut j = surrogate(delta, &a, harmonics, p, &mut gj, Some(&mut hj));
         for _ in 0..LEVEL_ITERATIONS {
             iterations += 1;
-            let hg = constraint_hessian(&a, &gg, eval, m);
-            if hg.iter().any(|x| !x.is_finite()) {
-                return None;
+            // The constraint's Hessian costs one gradient per coefficient and changes slowly
+            // between steps: refreshed every few (chord steps between).
+            if since >= refresh {
+                hg = constraint_hessian(&a, &gg, eval, m);
+                if hg.iter().any(|x| !x.is_finite()) {
+                    return None;
+                }
+                since = 0;
             }
+            since += 1;
             let h = convexified(&hj - &hg * nu);
             // KKT of the quadratic model: H d − ν∇g = −∇J, ∇g·d = −r.
             let mut kkt = nalgebra::DMatrix::<f64>::zeros(m + 1, m + 1);
@@ -199,8 +211,7 @@ pub(super) fn minimise_surrogate(
             }
             penalty = penalty.max(2.0 * nu_new.abs() + 1e-6);
             let merit = j + penalty * r.abs();
-            let slope: f64 =
-                gj.iter().zip(&d).map(|(g, x)| g * x).sum::<f64>() - penalty * r.abs();
+            let slope: f64 = gj.iter().zip(&d).map(|(g, x)| g * x).sum::<f64>() - penalty * r.abs();
             let mut lambda = 1.0;
             let mut accepted = false;
             while lambda >= 1e-4 {
@@ -277,8 +288,9 @@ pub(super) fn solve_time(
         let from = Solve { a: a.clone(), r: f64::NAN, iterations, optimal: false };
         let s = project_feasible(&eval, &w, from, opts.tolerance, 60).ok()?;
         iterations = s.iterations;
-        let r_fine = constraint(robot, &start.joints, delta, &s.a, harmonics, 2 * intervals, &mut scratch)
-            - wanted;
+        let r_fine =
+            constraint(robot, &start.joints, delta, &s.a, harmonics, 2 * intervals, &mut scratch)
+                - wanted;
         if (r_fine - s.r).abs() <= 0.1 * opts.tolerance {
             return Some(s);
         }
@@ -349,68 +361,117 @@ mod tests {
 }
 
 #[cfg(test)]
-mod explore {
+mod paper_cases {
     use super::*;
 
-    fn true_time(robot: &Robot, start: &State, target: &State, a: &[f64], k: usize) -> (f64, f64) {
-        let delta: Vec<f64> = target.joints.iter().zip(&start.joints).map(|(b, a)| b - a).collect();
-        let mut plan = Reconfiguration {
-            start: start.clone(),
-            target: target.clone(),
-            delta: delta.clone(),
-            coeffs: a.to_vec(),
-            harmonics: k,
-            max_joint_rate: 50f64.to_radians(),
-            scaling: TimeScaling::RateOptimal,
-            time_pieces: Vec::new(),
-            duration: 0.0,
-            attitude_error: 0.0,
-            iterations: 0,
-            objective: Objective::Time,
-        };
-        plan.apply_time_scaling();
-        let mut g = vec![0.0; a.len()];
-        let r = constraint(robot, &start.joints, &delta, a, k, 4 * solve_intervals(k), &mut g)
-            - wanted_change(start, target);
-        (plan.duration(), r)
+    fn deg(v: f64) -> f64 {
+        v.to_radians()
     }
 
-    #[test]
-    fn explore_lookahead() {
-        let robot = Robot::paper();
-        let deg = f64::to_radians;
+    /// The paper's first reconfiguration (K1 to the max-κ state, θ3 adjusted to the K1 pose)
+    /// and lookahead's preparatory one on the paper path (S to φ0 = 60.394°, branch −1).
+    fn cases() -> Vec<(&'static str, State, State)> {
+        let k1 = State::new(deg(-10.1), vec![deg(-9.6), deg(34.6), deg(-10.2)]);
+        let mut m1 = State::new(
+            deg(64.27800022640352),
+            vec![deg(-80.63379286612823), deg(25.02030038504425), deg(-3.964507745319548)],
+        );
+        let phi_e: f64 = k1.base_attitude + k1.joints.iter().sum::<f64>();
+        m1.joints[2] = phi_e - m1.base_attitude - m1.joints[0] - m1.joints[1];
         let s = State::new(deg(18.0), vec![deg(-35.0), deg(27.0), deg(-5.0)]);
-        let t = State::new(
+        let start = State::new(
             deg(60.394372995426515),
             vec![deg(-53.308607465256316), deg(-15.737700481048263), deg(13.651934950878065)],
         );
-        let e = plan_reconfiguration(&robot, &s, &t, &ReconfigOptions::default()).unwrap();
-        eprintln!("energy {:.3} s K {}", e.duration(), e.harmonics());
-        let n = 3;
-        let delta: Vec<f64> = t.joints.iter().zip(&s.joints).map(|(b, a)| b - a).collect();
-        let wanted = wanted_change(&s, &t);
-        let ks: Vec<usize> = std::env::var("KS")
-            .unwrap_or("3,6,10".into())
-            .split(',')
-            .map(|x| x.parse().unwrap())
-            .collect();
-        for k in ks {
-            let intervals = solve_intervals(k);
-            let eval = |a: &[f64], grad: &mut [f64]| {
-                constraint(&robot, &s.joints, &delta, a, k, intervals, grad) - wanted
-            };
-            let mut warm = e.coeffs.clone();
-            warm.resize(k * n, 0.0);
-            for (name, w0) in [("energy", warm.clone()), ("zero", vec![0.0; k * n])] {
-                let t0 = std::time::Instant::now();
-                let (a, it) = minimise_surrogate(&eval, &delta, k, &w0).unwrap();
-                let (tt, r) = true_time(&robot, &s, &t, &a, k);
-                eprintln!(
-                    "K {k} from {name}: time {tt:.3} s r {r:.2e} it {it} in {:?} a {:?}",
-                    t0.elapsed(),
-                    a.iter().map(|x| (x.to_degrees() * 10.0).round() / 10.0).collect::<Vec<_>>()
-                );
+        vec![("K1 to M1", k1, m1), ("S to the lookahead start", s, start)]
+    }
+
+    #[test]
+    fn time_objective_paths_are_exact_and_faster_than_the_energy_paths() {
+        let robot = Robot::paper();
+        let w = 50f64.to_radians();
+        for (name, start, target) in cases() {
+            let energy =
+                plan_reconfiguration(&robot, &start, &target, &ReconfigOptions::default()).unwrap();
+            let opts = ReconfigOptions { objective: Objective::Time, ..Default::default() };
+            let fast = plan_reconfiguration(&robot, &start, &target, &opts).unwrap();
+            eprintln!(
+                "{name}: energy path {:.3} s (K {}), time path {:.3} s (K {}), {} iterations",
+                energy.duration(),
+                energy.harmonics(),
+                fast.duration(),
+                fast.harmonics(),
+                fast.iterations()
+            );
+            assert_eq!(fast.objective(), Objective::Time, "{name}");
+            // Faster by more than the surrogate's slack (a real improvement, not rounding).
+            assert!(fast.duration() < 0.9 * energy.duration(), "{name}");
+            // The constraint to the solver's tolerance, and independently: the momentum
+            // constraint integrated along the path by the library's RK4/Simpson integrator.
+            assert!(fast.attitude_error() <= 1e-12, "{name}: {:e}", fast.attitude_error());
+            let check =
+                robot.integrate_base_attitude(start.base_attitude, &fast, 0.0, 1.0, 8000).unwrap();
+            let miss = check.base_attitude - target.base_attitude;
+            assert!(miss.abs() < 1e-11, "{name}: integrated base attitude misses by {miss:e}");
+            // The body-sum angular momentum along the path stays zero (kg m²/s, |H| ~ 3e4).
+            assert!(check.momentum_residual < 1e-9 * 3e4, "{name}: {:e}", check.momentum_residual);
+            // The duration is ∫ max_i |θ_i'| ds / ω, by an independent midpoint rule.
+            let m = 400_000;
+            let mut d = [0.0; 3];
+            let mut t = 0.0;
+            for j in 0..m {
+                fast.rates((j as f64 + 0.5) / m as f64, &mut d);
+                t += d.iter().fold(0.0f64, |x, v| x.max(v.abs())) / (w * m as f64);
             }
+            assert!((t - fast.duration()).abs() < 1e-6 * t, "{name}: {t} vs {}", fast.duration());
+            // Sampled: the last sample is the target at the reached attitude, the base attitude
+            // of every sample agrees with the RK4 integral to that sample's s, no joint rate or
+            // chord exceeds the limit.
+            let samples = fast.sample(&robot, 1e-3);
+            let last = samples.last().unwrap();
+            assert_eq!(last.t, fast.duration());
+            assert!((last.state.base_attitude - target.base_attitude).abs() < 1e-12, "{name}");
+            for pair in samples.windows(2) {
+                let dt = pair[1].t - pair[0].t;
+                for i in 0..3 {
+                    assert!(pair[1].joint_rates[i].abs() <= w * (1.0 + 1e-12), "{name}");
+                    let chord = (pair[1].state.joints[i] - pair[0].state.joints[i]).abs();
+                    assert!(chord <= w * dt * (1.0 + 1e-9), "{name}: chord rate");
+                }
+            }
+            let mid = &samples[samples.len() / 2];
+            let s_mid = fast.motion_at(mid.t).s;
+            let part = robot
+                .integrate_base_attitude(start.base_attitude, &fast, 0.0, s_mid, 8000)
+                .unwrap();
+            assert!((part.base_attitude - mid.state.base_attitude).abs() < 1e-10, "{name}");
         }
+    }
+
+    #[test]
+    fn uniform_scaling_and_a_fixed_basis_are_respected() {
+        let robot = Robot::paper();
+        let (_, start, target) = cases().swap_remove(0);
+        let fixed = ReconfigOptions {
+            objective: Objective::Time,
+            harmonics: 4,
+            grow_harmonics: false,
+            ..Default::default()
+        };
+        let p = plan_reconfiguration(&robot, &start, &target, &fixed).unwrap();
+        assert_eq!(p.harmonics(), 4);
+        assert!(p.attitude_error() <= 1e-12);
+        // Uniform scaling: the time path is kept only when its uniform duration is shorter.
+        let uni = ReconfigOptions { time_scaling: TimeScaling::Uniform, ..Default::default() };
+        let e = plan_reconfiguration(&robot, &start, &target, &uni).unwrap();
+        let t = plan_reconfiguration(
+            &robot,
+            &start,
+            &target,
+            &ReconfigOptions { objective: Objective::Time, ..uni },
+        )
+        .unwrap();
+        assert!(t.duration() <= e.duration());
+        assert!(t.attitude_error() <= 1e-12);
     }
 }
