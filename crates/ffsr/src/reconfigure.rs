@@ -14,6 +14,11 @@
 //! are exactly the KKT points `W a = μ ∇g, g = 0`. `∇g` is exact (analytic `∂F/∂θ`), the
 //! integrals are composite Gauss–Legendre, so the constraint is met to ~1e-13 rad.
 //!
+//! With [`Objective::Time`] the same basis is solved once more for the rate-optimal traversal
+//! time `∫₀¹ max_i |θ_i'| ds / ω_max` instead of the energy (`reconfigure/time.rs`: SQP on a
+//! smooth surrogate from the energy solution, projected onto the constraint to the same
+//! tolerance), and the faster of the two paths is kept.
+//!
 //! When `φ0` reaches `φ0*` and `θ` reaches `θ*`, the end-effector is back where it started
 //! (the target is an IK solution of the same pose): the end-effector motion is a closed loop.
 //!
