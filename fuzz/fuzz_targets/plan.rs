@@ -7,7 +7,8 @@
 use arbitrary::Arbitrary;
 use ffsr::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
 use ffsr::planner::{
-    DlsOptions, Integrator, Method, NoneOptions, PlanOptions, QsmOptions, Scenario, TimeScaling,
+    DlsOptions, Integrator, Limits, LookaheadOptions, Method, NoneOptions, PlanOptions, QsmOptions,
+    Scenario, TimeScaling, TimescaleOptions,
 };
 use ffsr::{Base, Link, Pose, Robot, State};
 use libfuzzer_sys::fuzz_target;
@@ -53,6 +54,17 @@ enum MethodIn {
     None(Num, Num),
     Dls(Num, [Num; 3]),
     Qsm { threshold: Num, grid: Num, harmonics: Option<u8>, max: u8, rate: bool, uniform: bool },
+    Lookahead { threshold: Num, margin: Num, screen: Num, max: u8 },
+    Timescale(Num),
+    FixedBase,
+}
+
+#[derive(Debug, Arbitrary)]
+struct LimitsIn {
+    accel: Option<Num>,
+    torque: Option<Num>,
+    base_rate: Option<Num>,
+    excursion: Option<(Num, Num)>,
 }
 
 #[derive(Debug, Arbitrary)]
@@ -62,6 +74,7 @@ struct Input {
     initial: (Num, [Num; 3]),
     path: PathIn,
     method: MethodIn,
+    limits: LimitsIn,
     euler: bool,
     step: Num,
     gain: Num,
@@ -150,13 +163,36 @@ fn build(i: &Input) -> Option<Scenario> {
                 },
             })
         }
+        // Coarse screening (≥ 5°, 20 ms) keeps a run cheap; `Num::Any` reaches the rest.
+        MethodIn::Lookahead { threshold, margin, screen, max } => {
+            Method::Lookahead(LookaheadOptions {
+                threshold: threshold.log(1e-3, 1.0),
+                margin: margin.lin(0.0, 0.1),
+                screen_step: screen.log(5f64.to_radians(), 30f64.to_radians()),
+                screen_dt: 0.02,
+                max_reconfigurations: usize::from(*max % 3),
+                ..LookaheadOptions::default()
+            })
+        }
+        MethodIn::Timescale(floor) => {
+            Method::Timescale(TimescaleOptions { kappa_floor: floor.log(1e-6, 0.1) })
+        }
+        MethodIn::FixedBase => Method::FixedBase,
+    };
+    let l = &i.limits;
+    let limits = Limits {
+        joint_accel: l.accel.as_ref().map(|a| a.log(20.0, 1e4).to_radians()),
+        joint_torque: l.torque.as_ref().map(|t| [t.log(1.0, 1e5); 3]),
+        base_rate: l.base_rate.as_ref().map(|b| b.log(1.0, 1e3).to_radians()),
+        excursion_m: l.excursion.as_ref().map(|e| e.0.log(0.5, 20.0)),
+        excursion_rad: l.excursion.as_ref().map(|e| e.1.log(5.0, 180.0).to_radians()),
     };
     let options = PlanOptions {
         integrator: if i.euler { Integrator::Euler } else { Integrator::Rk4 },
         step: i.step.log(5e-3, 1.0),
         feedback_gain: i.gain.lin(0.0, 50.0),
         max_joint_rate: i.rate.log(10.0, 500.0).to_radians(),
-        limits: ffsr::planner::Limits::none(),
+        limits,
     };
     Some(Scenario { robot, initial, path, method, options })
 }
@@ -172,7 +208,7 @@ fuzz_target!(|input: Input| {
     }
     let Ok(plan) = s.run() else { return };
     assert!(!plan.records.is_empty() && plan.records.len() <= ffsr::planner::MAX_RECORDS);
-    assert!(plan.completed || plan.stop_reason.is_some(), "an early stop has a reason");
+    assert!(plan.completed || plan.stop_reason().is_some(), "an early stop has a reason");
     for r in &plan.records {
         let nums = [r.t, r.tau, r.base_attitude, r.kappa, r.pose.x, r.pose.y, r.pose.attitude];
         assert!(nums.iter().all(|v| v.is_finite()), "{r:?}");
