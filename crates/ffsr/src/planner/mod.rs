@@ -354,7 +354,63 @@ fn validate(
 /// singular blow-up of `none`, a desired pose outside the workspace, no escape at a QSM trigger,
 /// a limit, a failed reconfiguration — the plan up to that point is returned with
 /// `completed = false` and [`Plan::stop`] saying why.
+///
+/// `lookahead` returns the better of its screened schedule and the reactive schedule qsm
+/// would fly with the same threshold, basis and time scaling ([`reactive_alternative`]): a
+/// planner that sees the whole path can simulate the reactive rule too, so it never pauses
+/// more often than qsm where both get equally far.
 pub fn plan(
+    robot: &Robot,
+    initial: &State,
+    path: &DesiredPath,
+    method: &Method,
+    options: &PlanOptions,
+) -> Result<Plan, Error> {
+    let screened = plan_once(robot, initial, path, method, options)?;
+    let Some(reactive) = reactive_alternative(method) else { return Ok(screened) };
+    let Ok(mut reactive) = plan_once(robot, initial, path, &reactive, options) else {
+        return Ok(screened);
+    };
+    if better_than(&reactive, &screened) {
+        reactive.method = method.clone();
+        return Ok(reactive);
+    }
+    Ok(screened)
+}
+
+/// The qsm method whose reactive schedule `lookahead` weighs against its own: the same
+/// threshold, harmonics, reconfiguration cap and time scaling, with the rate trigger
+/// (lookahead's triggers) and qsm's max-κ grid. `None` for the other methods.
+pub fn reactive_alternative(method: &Method) -> Option<Method> {
+    let Method::Lookahead(la) = method else { return None };
+    Some(Method::Qsm(QsmOptions {
+        threshold: la.threshold,
+        harmonics: la.harmonics,
+        max_reconfigurations: la.max_reconfigurations,
+        rate_trigger: true,
+        time_scaling: la.time_scaling,
+        ..QsmOptions::default()
+    }))
+}
+
+/// Whether plan `a` is better than `b` for `lookahead`'s choice: a completed plan beats an
+/// incomplete one; then fewer pauses; then, both completed, less total time, and both
+/// stopped, more of the path (a tie keeps `b`).
+fn better_than(a: &Plan, b: &Plan) -> bool {
+    use std::cmp::Ordering::*;
+    if a.completed != b.completed {
+        return a.completed;
+    }
+    match a.pauses().cmp(&b.pauses()) {
+        Less => return true,
+        Greater => return false,
+        Equal => {}
+    }
+    if a.completed { a.total_time() < b.total_time() } else { a.path_time() > b.path_time() }
+}
+
+/// [`plan`] with one schedule: the method's own.
+fn plan_once(
     robot: &Robot,
     initial: &State,
     path: &DesiredPath,

@@ -343,3 +343,24 @@ fn fixedbase_rates_solve_the_fixed_base_jacobian() {
         }
     }
 }
+
+/// `lookahead` weighs its screened schedule against the reactive one: on study case 378 of
+/// seed 1 the screened start leads to more pauses than qsm's single one, and the plan it returns
+/// pauses no more often than qsm's (both complete).
+#[test]
+fn lookahead_never_pauses_more_than_the_reactive_schedule() {
+    let case = crate::study::generate_case(1, 378);
+    let la = case.scenario("lookahead").unwrap();
+    let qsm = case.scenario("qsm").unwrap();
+    let (r, i, p, o) = (&la.robot, &la.initial, &la.path, &la.options);
+    let screened = plan_once(r, i, p, &la.method, o).unwrap();
+    let reactive = plan_once(r, i, p, &reactive_alternative(&la.method).unwrap(), o).unwrap();
+    let chosen = plan(r, i, p, &la.method, o).unwrap();
+    let q = qsm.run().unwrap();
+    assert!(screened.completed && reactive.completed && chosen.completed && q.completed);
+    assert!(screened.pauses() > reactive.pauses(), "{} {}", screened.pauses(), reactive.pauses());
+    assert!(chosen.pauses() <= q.pauses(), "{} > {}", chosen.pauses(), q.pauses());
+    assert_eq!(chosen.method.name(), "lookahead");
+    assert_eq!(chosen.records, reactive.records);
+    assert!(reactive_alternative(&qsm.method).is_none());
+}
