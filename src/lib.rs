@@ -14,10 +14,11 @@ macro_rules! outln {
 
 pub mod args;
 pub mod cmd;
+mod counts;
 pub mod export;
 pub mod output;
-pub mod plan_figures;
 pub mod plot;
+pub mod render;
 pub mod report;
 pub mod robot_file;
 pub mod scenario;

@@ -198,15 +198,6 @@ pub fn write_atomic_with(
     tmp.persist(path)
 }
 
-/// Like [`write_atomic`] for writers that need a path (the PNG encoder): `write` fills the
-/// temporary file at the path it is given.
-pub fn write_atomic_via_path(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
-    check_file_target(path)?;
-    let tmp = TempFile::beside(path)?;
-    write(&tmp.path)?;
-    tmp.persist(path)
-}
-
 /// Pretty JSON text of a value, with a trailing newline. serde_json prints f64 in the
 /// shortest form that round-trips.
 pub fn json_text(value: &serde_json::Value) -> String {

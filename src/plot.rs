@@ -2,7 +2,9 @@
 //! plotters' `ab_glyph`), so no system font is needed.
 //!
 //! A [`Figure`] is one or more [`Panel`]s laid out on a grid; each panel is an x–y chart
-//! with line and point series. Every command builds its figures as data and calls [`save`].
+//! with line and point series. The commands build their figures as data ([`crate::render`]
+//! for the figures of computed results) and render them to SVG text ([`svg_string`]) and PNG
+//! bytes ([`png_bytes`]), or write both ([`save`]).
 
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
@@ -294,15 +296,25 @@ pub fn svg_string(fig: &Figure) -> Result<String> {
     Ok(buf)
 }
 
+/// The figure as a PNG file: 8-bit RGB pixels encoded by the `image` crate's PNG encoder with
+/// its default settings — what plotters' own file output (`BitMapBackend::new(path, …)`)
+/// writes, byte for byte.
+pub fn png_bytes(fig: &Figure) -> Result<Vec<u8>> {
+    use image::ImageEncoder as _;
+    register_font();
+    let (w, h) = fig.size;
+    let mut pixels = vec![0u8; 3 * w as usize * h as usize];
+    draw_figure(BitMapBackend::with_buffer(&mut pixels, fig.size).into_drawing_area(), fig)?;
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(&pixels, w, h, image::ColorType::Rgb8)
+        .map_err(|e| anyhow!("PNG encoding failed: {e}"))?;
+    Ok(png)
+}
+
 /// Writes `dir/stem.png` and `dir/stem.svg` (each atomically, `crate::output`).
 pub fn save(fig: &Figure, dir: &Path, stem: &str) -> Result<()> {
-    register_font();
-    crate::output::ensure_dir(dir)?;
-    let svg = svg_string(fig)?;
-    crate::output::write_atomic(&dir.join(format!("{stem}.svg")), svg.as_bytes())?;
-    crate::output::write_atomic_via_path(&dir.join(format!("{stem}.png")), |tmp| {
-        draw_figure(BitMapBackend::new(tmp, fig.size).into_drawing_area(), fig)
-    })
+    crate::render::render(stem, fig)?.write(dir).map(|_| ())
 }
 
 #[cfg(test)]

@@ -3,13 +3,13 @@
 //! fixed-base comparisons), the feasible start attitudes — written under one folder with an
 //! HTML report.
 
-use crate::plot::{Figure, Panel, Series};
+use crate::render::Rendered;
 use crate::report::{AnimFrame, AnimLoop, Animation, FigureBlock, MethodRow, Report};
 use crate::scenario::load_scenario;
-use anyhow::{Context, Result};
+use anyhow::{Result, anyhow};
 use clap::Args;
-use ffsr::planner::{Limits, Method, Phase, Plan, Scenario};
-use ffsr::singularity::{SurfaceOptions, singular_surface};
+use ffsr::planner::{Limits, Method, Phase, Plan, PlanMetrics, Scenario};
+use ffsr::singularity::SurfaceOptions;
 use ffsr::{Robot, State};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -95,12 +95,41 @@ fn smooth_variant(base: &Scenario) -> Option<Scenario> {
     Some(s)
 }
 
-fn read_svg(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
+/// The SVG text of a rendered figure for the report (moved out: the file is written already).
+fn take_svg(figures: &mut [Rendered], stem: &str) -> Result<String> {
+    let f = figures.iter_mut().find(|f| f.stem == stem);
+    f.map(|f| std::mem::take(&mut f.svg)).ok_or_else(|| anyhow!("no figure {stem}"))
+}
+
+/// What the report says of one plan, computed once: the inverse dynamics
+/// ([`crate::cmd::plan::plan_torques`]; `None` for a plan without motion) and the metrics
+/// derived from them.
+struct Analysed {
+    name: &'static str,
+    plan: Plan,
+    dynamics: Option<ffsr::dynamics::PlanDynamics>,
+    metrics: PlanMetrics,
+}
+
+impl Analysed {
+    fn new(name: &'static str, s: &Scenario, plan: Plan) -> Result<Analysed> {
+        let dynamics = crate::cmd::plan::plan_torques(s, &plan)?;
+        let metrics = ffsr::planner::plan_metrics(&s.robot, &plan, dynamics.as_ref());
+        Ok(Analysed { name, plan, dynamics, metrics })
+    }
 }
 
 pub fn run(args: &DemoArgs) -> Result<()> {
     let started = Instant::now();
+    let (report, index) = build(args)?;
+    crate::output::emit(&print_summary(&report, &index, started.elapsed().as_secs_f64()))
+}
+
+/// Computes, renders and writes the report; returns it and the final path of its index.html.
+/// Each thing is computed once: the singular surface (drawn by the surface figures and the
+/// joint-space figure of every plan), each plan and its dynamics (for its files, its table
+/// row, its animation and the notes); the report's figures are the SVG text just rendered.
+fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
     let scenario = load_scenario(args.scenario.as_deref())?;
     let robot = scenario.robot.clone();
@@ -114,9 +143,9 @@ pub fn run(args: &DemoArgs) -> Result<()> {
 
     // Fig. 2: singular surface.
     stages.start("singular surface");
-    let surface = singular_surface(&robot, &SurfaceOptions::default(), None)?;
-    let surface_dir = out.join("surface");
-    crate::cmd::surface::write_outputs(&surface, &surface_dir)?;
+    let surface = crate::cmd::surface::compute(&robot, &SurfaceOptions::default(), None)?;
+    let mut rendered = crate::render::surface::figures(&surface)?;
+    crate::cmd::surface::write_outputs(&surface, &rendered, &out.join("surface"))?;
     figures.push(FigureBlock {
         id: "fig2b".into(),
         caption: format!(
@@ -125,7 +154,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
              1e-12 rad, and the traced curves. The set is symmetric about the origin (Property 2).",
             surface.roots.len()
         ),
-        svg: read_svg(&surface_dir.join("surface.svg"))?,
+        svg: take_svg(&mut rendered, "surface")?,
     });
     figures.push(FigureBlock {
         id: "fig2a".into(),
@@ -133,7 +162,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
             "<b>Singular surface in joint space (cf. Fig. 2a).</b> The curves of M = 0 extruded \
                   along θ3."
                 .into(),
-        svg: read_svg(&surface_dir.join("surface_3d.svg"))?,
+        svg: take_svg(&mut rendered, "surface_3d")?,
     });
     stages.done();
 
@@ -143,7 +172,8 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     crate::output::ensure_dir(&region_dir)?;
     let csv = crate::cmd::no_qsm_region::region_csv(&robot, 5f64.to_radians(), 72)?;
     crate::output::write_atomic(&region_dir.join("no_qsm_region.csv"), csv.as_bytes())?;
-    crate::cmd::no_qsm_region::region_figures(&robot, &region_dir)?;
+    let mut region = crate::cmd::no_qsm_region::Region::of(&robot)?.render()?;
+    region.write(&region_dir)?;
     figures.push(FigureBlock {
         id: "fig5".into(),
         caption:
@@ -152,13 +182,14 @@ pub fn run(args: &DemoArgs) -> Result<()> {
                   they bound the reachable poses (shaded: unreachable). Besides the paper's Eq. 84 \
                   (outer), the inner surface ρ = |L̂1 − L̂2| − b̂0 exists for this robot."
                 .into(),
-        svg: read_svg(&region_dir.join("no_qsm_region.svg"))?,
+        svg: std::mem::take(&mut region.svg),
     });
     stages.done();
 
     // Fig. 6: the desired path.
     stages.start("desired path");
-    crate::plot::save(&path_figure(&scenario), out, "desired_path")?;
+    let mut path = crate::render::desired_path::render(&scenario)?;
+    path.write(out)?;
     figures.push(FigureBlock {
         id: "fig6".into(),
         caption: format!(
@@ -166,7 +197,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
              coordinate over the path time τ ∈ [0, {:.2}] s.",
             scenario.path.duration()
         ),
-        svg: read_svg(&out.join("desired_path.svg"))?,
+        svg: std::mem::take(&mut path.svg),
     });
     stages.done();
 
@@ -178,53 +209,78 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     for name in METHODS {
         stages.start(&format!("planning with {name}"));
         let s = with_method(&scenario, name);
-        let plan = crate::cmd::plan::run_plan(&s)?;
+        let a = Analysed::new(name, &s, crate::cmd::plan::run_plan(&s)?)?;
+        let rendered = crate::render::plan::render(&a.plan, Some(&surface))?;
         let dir = out.join(name);
-        crate::cmd::plan::write_outputs(&dir, &label, &s, &plan)?;
+        crate::cmd::plan::write_computed(
+            &dir,
+            &label,
+            &s,
+            &a.plan,
+            a.dynamics.as_ref(),
+            &rendered,
+        )?;
         let fig_no = match name {
             "none" => Some(7),
             "dls" => Some(8),
             "qsm" => Some(9),
             _ => None,
         };
-        for stem in crate::plan_figures::figure_stems(&plan) {
+        for r in rendered {
             figures.push(FigureBlock {
-                id: format!("{name}-{stem}"),
-                caption: plan_caption(name, stem, fig_no, &plan),
-                svg: read_svg(&dir.join(format!("{stem}.svg")))?,
+                id: format!("{name}-{}", r.stem),
+                caption: plan_caption(name, &r.stem, fig_no, &a.plan),
+                svg: r.svg,
             });
         }
-        rows.push(method_row(name, &robot, &plan, kappa0));
-        animations.push(animation(name, &robot, &s, &plan));
-        plans.push((name, plan));
+        rows.push(method_row(&robot, &a, kappa0));
+        animations.push(animation(&robot, &s, &a));
+        plans.push(a);
         stages.done();
     }
     // qsm once more under the paper-smooth limits, beside the scenario's own qsm: the table
     // row, the animation (with the excursion bound) and the plan's files; no figures.
     if let Some(s) = &smooth {
         stages.start(&format!("planning with {SMOOTH}"));
-        let plan = crate::cmd::plan::run_plan(s)?;
-        crate::cmd::plan::write_outputs(&out.join(SMOOTH), &format!("{label}, smooth"), s, &plan)?;
-        rows.push(method_row(SMOOTH, &robot, &plan, kappa0));
-        animations.push(animation(SMOOTH, &robot, s, &plan));
-        plans.push((SMOOTH, plan));
+        let a = Analysed::new(SMOOTH, s, crate::cmd::plan::run_plan(s)?)?;
+        let rendered = crate::render::plan::render(&a.plan, Some(&surface))?;
+        let smooth_label = format!("{label}, smooth");
+        let dir = out.join(SMOOTH);
+        crate::cmd::plan::write_computed(
+            &dir,
+            &smooth_label,
+            s,
+            &a.plan,
+            a.dynamics.as_ref(),
+            &rendered,
+        )?;
+        rows.push(method_row(&robot, &a, kappa0));
+        animations.push(animation(&robot, s, &a));
+        plans.push(a);
         stages.done();
     }
 
     // The feasible start attitudes of the path (what lookahead chooses from).
     stages.start("feasible start attitudes");
-    let feasible_dir = out.join("feasible");
     let fopts = ffsr::planner::FeasibleOptions {
         step: FEASIBLE_STEP_DEG.to_radians(),
         ..ffsr::planner::FeasibleOptions::default()
     };
     let la = with_method(&scenario, "lookahead");
     let feasible = ffsr::planner::feasible_attitudes(&la, &fopts)?;
-    crate::cmd::feasible_attitudes::write_outputs(&feasible_dir, &label, &la, &feasible)?;
+    let mut rendered = crate::render::feasible::render(&la, &feasible)?;
+    let feasible_dir = out.join("feasible");
+    crate::cmd::feasible_attitudes::write_outputs(
+        &feasible_dir,
+        &label,
+        &la,
+        &feasible,
+        &rendered,
+    )?;
     figures.push(FigureBlock {
         id: "feasible".into(),
         caption: feasible_caption(&feasible),
-        svg: read_svg(&feasible_dir.join("feasible.svg"))?,
+        svg: std::mem::take(&mut rendered.svg),
     });
     stages.done();
 
@@ -264,7 +320,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
         methods: rows,
         figures,
         animations,
-        notes: notes(&robot, &plans).into_iter().chain(extra_notes).collect(),
+        notes: notes(&plans).into_iter().chain(extra_notes).collect(),
     };
     let html = crate::report::render(&report, &font);
     crate::output::write_atomic(&out.join("index.html"), html.as_bytes())?;
@@ -272,8 +328,7 @@ pub fn run(args: &DemoArgs) -> Result<()> {
     set.commit()?;
     stages.done();
     stages.bar.finish_and_clear();
-
-    crate::output::emit(&print_summary(&report, &index, started.elapsed().as_secs_f64()))
+    Ok((report, index))
 }
 
 fn scenario_title(label: &str, robot: &Robot) -> String {
@@ -456,7 +511,8 @@ fn feasible_caption(f: &ffsr::planner::FeasibleAttitudes) -> String {
 
 /// One table row; `k0` is the report's κ0 (the same for every row, so `none` is measured
 /// against the threshold the other methods use).
-fn method_row(name: &str, robot: &Robot, plan: &Plan, k0: f64) -> MethodRow {
+fn method_row(robot: &Robot, a: &Analysed, k0: f64) -> MethodRow {
+    let (name, plan, m) = (a.name, &a.plan, &a.metrics);
     let mut below = 0.0;
     for w in plan.records.windows(2) {
         if w[0].phase == Phase::Track && w[0].kappa < k0 {
@@ -465,10 +521,7 @@ fn method_row(name: &str, robot: &Robot, plan: &Plan, k0: f64) -> MethodRow {
     }
     let e = plan.max_tracking_error();
     let f = plan.final_error();
-    // One dynamics pass for the metrics and the checks (a plan without motion has none).
-    let dynamics = ffsr::dynamics::plan_dynamics(robot, plan).ok();
-    let m = ffsr::planner::plan_metrics(robot, plan, dynamics.as_ref());
-    let violations = ffsr::planner::limit_violations(robot, plan, dynamics.as_ref());
+    let violations = ffsr::planner::limit_violations(robot, plan, a.dynamics.as_ref());
     MethodRow {
         method: name.to_string(),
         completed: plan.completed,
@@ -526,7 +579,8 @@ fn plan_caption(name: &str, stem: &str, fig: Option<u32>, plan: &Plan) -> String
 /// Frames of the animation: records decimated to at most [`MAX_FRAMES`], phase changes kept;
 /// each reconfiguration's trigger position with the excursion bound around it (or, without a
 /// bound, the excursion it reached).
-fn animation(name: &str, robot: &Robot, s: &Scenario, plan: &Plan) -> Animation {
+fn animation(robot: &Robot, s: &Scenario, a: &Analysed) -> Animation {
+    let (name, plan) = (a.name, &a.plan);
     let n = plan.records.len();
     let stride = n.div_ceil(MAX_FRAMES).max(1);
     let l0 = robot.base().joint_offset;
@@ -562,12 +616,11 @@ fn animation(name: &str, robot: &Robot, s: &Scenario, plan: &Plan) -> Animation 
             [p.x, p.y]
         })
         .collect();
-    let reached = ffsr::planner::plan_metrics(robot, plan, None).reconfiguration_excursions;
     let bound = s.options.limits.excursion_m;
     let loops = plan
         .reconfigurations
         .iter()
-        .zip(&reached)
+        .zip(&a.metrics.reconfiguration_excursions)
         .map(|(r, e)| {
             let p = robot.pose(&r.start);
             AnimLoop {
@@ -582,47 +635,14 @@ fn animation(name: &str, robot: &Robot, s: &Scenario, plan: &Plan) -> Animation 
     Animation { method: name.to_string(), frames, desired, loops }
 }
 
-/// Fig. 6: desired velocity and displacement of each coordinate over path time.
-/// One sample of the desired path: path time, pose, velocity.
-type PathSample = (f64, ffsr::Pose, [f64; 3]);
-
-fn path_figure(s: &Scenario) -> Figure {
-    let duration = s.path.duration();
-    let samples: Vec<PathSample> = (0..=600)
-        .map(|k| {
-            let tau = duration * k as f64 / 600.0;
-            let (p, v) = s.path.sample(tau);
-            (tau, p, v)
-        })
-        .collect();
-    let panel = |title: &str, y: &str, f: &dyn Fn(&PathSample) -> f64, c: usize| Panel {
-        title: title.into(),
-        x_label: "path time τ (s)".into(),
-        y_label: y.into(),
-        series: vec![Series::line("", samples.iter().map(|x| (x.0, f(x))).collect(), c)],
-        ..Panel::default()
-    };
-    Figure::grid(
-        vec![
-            panel("(a) attitude rate ω_e", "ω_e (°/s)", &|x| x.2[0].to_degrees(), 0),
-            panel("(a) velocity v_x", "v_x (m/s)", &|x| x.2[1], 1),
-            panel("(a) velocity v_y", "v_y (m/s)", &|x| x.2[2], 2),
-            panel("(b) attitude φ_e", "φ_e (°)", &|x| x.1.attitude.to_degrees(), 0),
-            panel("(b) position x_e", "x_e (m)", &|x| x.1.x, 1),
-            panel("(b) position y_e", "y_e (m)", &|x| x.1.y, 2),
-        ],
-        3,
-    )
-}
-
-fn notes(robot: &Robot, plans: &[(&str, Plan)]) -> Vec<String> {
+fn notes(plans: &[Analysed]) -> Vec<String> {
     let mut out = Vec::new();
-    for (name, plan) in plans {
+    for Analysed { name, plan, metrics, .. } in plans {
         if let Some(reason) = plan.stop_reason() {
             out.push(format!("{name}: {reason}"));
         }
-        let reached = ffsr::planner::plan_metrics(robot, plan, None).reconfiguration_excursions;
-        for (i, (r, e)) in plan.reconfigurations.iter().zip(&reached).enumerate() {
+        let reached = &metrics.reconfiguration_excursions;
+        for (i, (r, e)) in plan.reconfigurations.iter().zip(reached).enumerate() {
             let pieces =
                 if r.pieces > 1 { format!(" in {} loops", r.pieces) } else { String::new() };
             out.push(format!(
@@ -693,4 +713,64 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
     }
     outln!(o, "report: {} ({seconds:.1} s)", index.display());
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_demo_computes_each_thing_once_and_reports_what_it_wrote() {
+        // The paper's scenario on a 5 s path at a 10 ms step (every stage, a third of the work).
+        let dir = tempfile::tempdir().unwrap();
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper.toml"))
+                .unwrap()
+                .replace("step = 0.001 ", "step = 0.01 ")
+                .replace("duration = 15.0", "duration = 5.0");
+        let file = dir.path().join("short.toml");
+        std::fs::write(&file, text).unwrap();
+        let scenario = load_scenario(file.to_str()).unwrap();
+        assert_eq!((scenario.options.step, scenario.path.duration()), (0.01, 5.0));
+        let out = dir.path().join("report");
+        // Counted on this thread only, so tests running beside this one do not count.
+        let before = crate::counts::counts();
+        let args = DemoArgs { scenario: Some(file.to_str().unwrap().into()), out: out.clone() };
+        let (report, index) = build(&args).unwrap();
+        let after = crate::counts::counts();
+        let done = |w: crate::counts::Work| after[w as usize] - before[w as usize];
+        // The six methods and qsm under the smooth limits, each planned once with its
+        // dynamics once, plus the open-loop dls of the notes (the scenario's feedback gain is
+        // not 0; no dynamics); one singular surface for the two surface figures and the
+        // seven joint-space figures.
+        assert!(smooth_variant(&scenario).is_some());
+        assert_ne!(scenario.options.feedback_gain, 0.0);
+        let plans = METHODS.len() + 1;
+        assert_eq!(done(crate::counts::Work::Plan), plans + 1);
+        assert_eq!(done(crate::counts::Work::Dynamics), plans);
+        assert_eq!(done(crate::counts::Work::Surface), 1);
+        assert_eq!(index, out.join("index.html"));
+        for m in METHODS.iter().copied().chain([SMOOTH]) {
+            assert!(out.join(m).join("joints.svg").is_file(), "{m}: no joints.svg");
+        }
+        // The report's figures are the files written (taken from memory, not re-read).
+        let page = std::fs::read_to_string(&index).unwrap();
+        let files = [
+            ("fig2b", "surface/surface.svg"),
+            ("fig2a", "surface/surface_3d.svg"),
+            ("fig5", "no_qsm_region/no_qsm_region.svg"),
+            ("fig6", "desired_path.svg"),
+            ("qsm-joints", "qsm/joints.svg"),
+            ("dls-damping", "dls/damping.svg"),
+            ("feasible", "feasible/feasible.svg"),
+        ];
+        assert_eq!(report.figures.len(), 4 + 4 * METHODS.len() + 1 + 1);
+        for (id, file) in files {
+            let block = report.figures.iter().find(|f| f.id == id).expect(id);
+            let svg = std::fs::read_to_string(out.join(file)).unwrap();
+            assert_eq!(block.svg, svg, "{id} is not {file}");
+            let inline = crate::report::inline_svg(&svg);
+            assert!(svg.starts_with("<svg") && page.contains(&inline), "{file} not in the page");
+        }
+    }
 }

@@ -3,8 +3,9 @@
 //! trajectory (CSV), a summary (JSON) and figures like the paper's Figs. 7–9.
 //!
 //! The pieces are public so other commands (e.g. a demo) can run plans and write the same
-//! outputs without going through the process boundary: [`run_plan`], [`write_outputs`],
-//! [`summary_json`], [`write_trajectory_csv`], [`text_summary`] and `crate::plan_figures`.
+//! outputs without going through the process boundary: [`run_plan`], [`write_outputs`] (or,
+//! from what the caller computed, [`write_computed`]), [`summary_json`],
+//! [`write_trajectory_csv`], [`text_summary`] and the figures of [`crate::render::plan`].
 
 use crate::Format;
 use crate::output::{ensure_dir, json_text, write_atomic};
@@ -132,7 +133,17 @@ fn scenario_steps(s: &Scenario) -> usize {
 
 /// Runs the planner on a scenario (a singular stop of `none` is a result, not an error).
 pub fn run_plan(scenario: &Scenario) -> Result<Plan> {
+    crate::counts::count(crate::counts::Work::Plan);
     Ok(scenario.run()?)
+}
+
+/// The singular surface drawn under a plan's joint trajectory
+/// ([`crate::render::plan::joint_space_figure`]), at the default resolution; `None` if it
+/// cannot be computed (e.g. for a robot without three links: the figure then shows the
+/// trajectory alone).
+pub fn plan_surface(robot: &ffsr::Robot) -> Option<ffsr::singularity::Surface> {
+    let opts = ffsr::singularity::SurfaceOptions::default();
+    super::surface::compute(robot, &opts, None).ok()
 }
 
 pub fn run(args: &PlanArgs) -> Result<()> {
@@ -174,7 +185,7 @@ pub fn run(args: &PlanArgs) -> Result<()> {
 /// Names of the files [`write_outputs`] writes (figures as PNG and SVG).
 pub fn output_files(plan: &Plan) -> Vec<String> {
     let mut files = vec!["trajectory.csv".to_string(), "summary.json".to_string()];
-    for stem in crate::plan_figures::figure_stems(plan) {
+    for stem in crate::render::plan::figure_stems(plan) {
         files.push(format!("{stem}.png"));
         files.push(format!("{stem}.svg"));
     }
@@ -182,17 +193,33 @@ pub fn output_files(plan: &Plan) -> Vec<String> {
 }
 
 /// Writes `dir/trajectory.csv`, `dir/summary.json` and the figures into a folder (an
-/// [`crate::output::OutputSet`]'s); returns the summary.
+/// [`crate::output::OutputSet`]'s); returns the summary. Computes what the files need (the
+/// plan's dynamics, the singular surface of the robot), renders the figures and writes them
+/// ([`write_computed`]).
 pub fn write_outputs(dir: &Path, label: &str, scenario: &Scenario, plan: &Plan) -> Result<Value> {
-    ensure_dir(dir)?;
     let dynamics = plan_torques(scenario, plan)?;
+    let surface = plan_surface(&scenario.robot);
+    let figures = crate::render::plan::render(plan, surface.as_ref())?;
+    write_computed(dir, label, scenario, plan, dynamics.as_ref(), &figures)
+}
+
+/// Writes the files of [`write_outputs`] from what was computed and rendered: the trajectory
+/// CSV with the torques of `dynamics` ([`plan_torques`]), the `figures`
+/// ([`crate::render::plan::render`]) and the summary; returns the summary.
+pub fn write_computed(
+    dir: &Path,
+    label: &str,
+    scenario: &Scenario,
+    plan: &Plan,
+    dynamics: Option<&ffsr::dynamics::PlanDynamics>,
+    figures: &[crate::render::Rendered],
+) -> Result<Value> {
+    ensure_dir(dir)?;
     crate::output::write_atomic_with(&dir.join("trajectory.csv"), |w| {
-        write_trajectory_csv(plan, dynamics.as_ref().map(|d| d.torques.as_slice()), w)
+        write_trajectory_csv(plan, dynamics.map(|d| d.torques.as_slice()), w)
     })?;
-    for (stem, fig) in crate::plan_figures::figures(scenario, plan) {
-        crate::plot::save(&fig, dir, &stem)?;
-    }
-    let summary = full_summary_json(label, scenario, plan, dynamics.as_ref());
+    crate::render::write_all(figures, dir)?;
+    let summary = full_summary_json(label, scenario, plan, dynamics);
     write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
     Ok(summary)
 }
@@ -205,6 +232,7 @@ pub fn plan_torques(
     plan: &Plan,
 ) -> Result<Option<ffsr::dynamics::PlanDynamics>> {
     if plan.records.len() >= 2 {
+        crate::counts::count(crate::counts::Work::Dynamics);
         Ok(Some(ffsr::dynamics::plan_dynamics(&scenario.robot, plan)?))
     } else {
         Ok(None)

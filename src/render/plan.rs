@@ -1,11 +1,15 @@
 //! Figures of a plan, after the paper's Figs. 7–9: κ(t) with κ0, the θ1–θ2 joint trajectory
 //! over the singular surface, joint rates, end-effector pose and pose errors, and for DLS the
 //! damping factors (Fig. 8b).
+//!
+//! The singular surface drawn under the joint trajectory is an input ([`figures`]): it does
+//! not depend on the plan, so a caller drawing several plans of one robot computes it once.
 
+use super::Rendered;
 use crate::plot::{Figure, Panel, Series};
-use ffsr::Robot;
-use ffsr::planner::{Phase, Plan, Record, Scenario};
-use ffsr::singularity::{Surface, SurfaceOptions, singular_surface};
+use anyhow::Result;
+use ffsr::planner::{Phase, Plan, Record};
+use ffsr::singularity::Surface;
 
 /// Most points drawn per series: plenty for a 1 000-pixel-wide panel, and it keeps the SVGs
 /// small. Phase boundaries and the last record are always kept.
@@ -20,18 +24,24 @@ pub fn figure_stems(plan: &Plan) -> Vec<&'static str> {
     s
 }
 
-/// All figures of a plan, with their file stems.
-pub fn figures(scenario: &Scenario, plan: &Plan) -> Vec<(String, Figure)> {
+/// All figures of a plan, with their file stems ([`figure_stems`]); `surface`: the singular
+/// surface of the plan's robot for the joint-space figure ([`joint_space_figure`]).
+pub fn figures(plan: &Plan, surface: Option<&Surface>) -> Vec<(&'static str, Figure)> {
     let mut out = vec![
-        ("kappa".to_string(), kappa_figure(plan)),
-        ("joints".to_string(), joint_space_figure(&scenario.robot, plan)),
-        ("rates".to_string(), rates_figure(plan)),
-        ("pose".to_string(), pose_figure(plan)),
+        ("kappa", kappa_figure(plan)),
+        ("joints", joint_space_figure(plan, surface)),
+        ("rates", rates_figure(plan)),
+        ("pose", pose_figure(plan)),
     ];
     if plan.method == "dls" {
-        out.push(("damping".to_string(), damping_figure(plan)));
+        out.push(("damping", damping_figure(plan)));
     }
     out
+}
+
+/// The figures of a plan ([`figures`]) rendered, in the order of [`figure_stems`].
+pub fn render(plan: &Plan, surface: Option<&Surface>) -> Result<Vec<Rendered>> {
+    super::render_all(&figures(plan, surface))
 }
 
 /// Indices of the records to draw.
@@ -170,12 +180,6 @@ fn clip_polyline(pts: &[(f64, f64)], xr: (f64, f64), yr: (f64, f64)) -> Vec<(f64
     out
 }
 
-/// The singular surface of the robot for the joint figure (`None` if it cannot be computed,
-/// e.g. for a robot without three links; the figure then shows the trajectory alone).
-pub fn plan_surface(robot: &Robot) -> Option<Surface> {
-    singular_surface(robot, &SurfaceOptions::default(), None).ok()
-}
-
 /// Most 360° × 360° copies of the singular surface drawn in one panel. The cost of the figure
 /// is then bounded by its size, not by the range of the data (a diverging trajectory may span
 /// 1e17°; one copy is then a dot, so more would only cost time and memory).
@@ -257,7 +261,9 @@ fn joint_panel(
 
 /// The joint trajectory in the θ1–θ2 plane over the singular surface (Figs. 7b, 8c, 9b–c):
 /// the whole torus [−180°, 180°]² (widened if the trajectory leaves it) and a close-up.
-pub fn joint_space_figure(robot: &Robot, plan: &Plan) -> Figure {
+/// `surface`: the singular surface of the plan's robot (`None`: the trajectory alone, e.g.
+/// when the surface could not be computed).
+pub fn joint_space_figure(plan: &Plan, surface: Option<&Surface>) -> Figure {
     let r = &plan.records;
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for rec in r {
@@ -274,7 +280,6 @@ pub fn joint_space_figure(robot: &Robot, plan: &Plan) -> Figure {
     let (xr, mut yr) = (pad(x0, x1), pad(y0, y1));
     // Room above the trajectory for the legend.
     yr.1 += 0.3 * (yr.1 - yr.0);
-    let surface = plan_surface(robot);
     // The torus [−180°, 180°]² (or wider if the trajectory leaves it), with room on top for
     // the legend; the surface is drawn on the torus part only.
     let full = ((x0.min(-180.0), x1.max(180.0)), (y0.min(-180.0), y1.max(180.0)));
@@ -283,12 +288,12 @@ pub fn joint_space_figure(robot: &Robot, plan: &Plan) -> Figure {
     let panels = vec![
         joint_panel(
             plan,
-            surface.as_ref(),
+            surface,
             full_view,
             full,
             title(plan, &format!("Joint trajectory {what}")),
         ),
-        joint_panel(plan, surface.as_ref(), (xr, yr), (xr, yr), "Close-up".into()),
+        joint_panel(plan, surface, (xr, yr), (xr, yr), "Close-up".into()),
     ];
     let mut fig = Figure::grid(panels, 2);
     fig.size = (1600, 680);
@@ -393,7 +398,9 @@ mod tests {
 
     #[test]
     fn surface_copies_are_bounded_by_the_figure_not_the_data_range() {
-        let surface = plan_surface(&Robot::paper()).expect("the paper robot has three links");
+        let opts = ffsr::singularity::SurfaceOptions::default();
+        let surface = ffsr::singularity::singular_surface(&ffsr::Robot::paper(), &opts, None)
+            .expect("the paper robot has three links");
         let points = |series: &[Series]| series.iter().map(|s| s.points.len()).sum::<usize>();
         let one = points(&singular_surface_series(&surface, (-180.0, 180.0), (-180.0, 180.0)));
         assert!(one > 0);
