@@ -183,7 +183,7 @@ fn clip_polyline(pts: &[(f64, f64)], xr: (f64, f64), yr: (f64, f64)) -> Vec<(f64
 /// Most 360° × 360° copies of the singular surface drawn in one panel. The cost of the figure
 /// is then bounded by its size, not by the range of the data (a diverging trajectory may span
 /// 1e17°; one copy is then a dot, so more would only cost time and memory).
-const MAX_SURFACE_TILES: usize = 36;
+pub const MAX_SURFACE_TILES: usize = 36;
 
 /// Singular curves `M(θ1, θ2) = 0` (any θ3; [`ffsr::singularity`]) in degrees inside the box
 /// `θ1 ∈ theta1_deg`, `θ2 ∈ theta2_deg`, repeated by multiples of 360° (the surface is
