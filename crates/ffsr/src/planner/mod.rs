@@ -357,8 +357,8 @@ fn validate(
 ///
 /// `lookahead` returns the better of its screened schedule and the reactive schedule qsm
 /// would fly with the same threshold, basis and time scaling ([`reactive_alternative`]): a
-/// planner that sees the whole path can simulate the reactive rule too, so it never pauses
-/// more often than qsm where both get equally far.
+/// planner that sees the whole path can simulate the reactive rule too, so it pauses more
+/// often than qsm only where it completes the path and qsm does not.
 pub fn plan(
     robot: &Robot,
     initial: &State,
