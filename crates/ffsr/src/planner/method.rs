@@ -44,7 +44,8 @@ pub enum Method {
     /// taken and every later trigger (the qsm triggers, with `κ < κ0` anticipated by one step)
     /// screens its own fiber the same way, so each pause goes as far as possible (see
     /// `planner/lookahead.rs`). The reconfigurations are qsm's (same solver, fallbacks, time
-    /// laws).
+    /// laws). The plan returned is the better of this schedule and qsm's reactive one
+    /// ([`super::reactive_alternative`], [`super::plan`]).
     Lookahead(LookaheadOptions),
     /// Exact tracking with the path clock slowed so that no joint rate exceeds the limit (the
     /// time-scaling strategy, the paper's refs. 27–28): the tracking law is integrated in path
