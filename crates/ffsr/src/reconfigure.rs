@@ -14,11 +14,6 @@
 //! are exactly the KKT points `W a = μ ∇g, g = 0`. `∇g` is exact (analytic `∂F/∂θ`), the
 //! integrals are composite Gauss–Legendre, so the constraint is met to ~1e-13 rad.
 //!
-//! With [`Objective::Time`] the same basis is solved once more for the rate-optimal traversal
-//! time `∫₀¹ max_i |θ_i'| ds / ω_max` instead of the energy (`reconfigure/time.rs`: SQP on a
-//! smooth surrogate from the energy solution, projected onto the constraint to the same
-//! tolerance), and the faster of the two paths is kept.
-//!
 //! When `φ0` reaches `φ0*` and `θ` reaches `θ*`, the end-effector is back where it started
 //! (the target is an IK solution of the same pose): the end-effector motion is a closed loop.
 //!
@@ -35,7 +30,6 @@ use crate::timelaw::{Boundary, Bounds, POINTWISE_MARGIN, Problem, TimeLaw, sampl
 use std::f64::consts::PI;
 
 pub mod excursion;
-mod time;
 pub use excursion::{
     BoundedOptions, BoundedReconfiguration, Excursion, ExcursionBound, Unmet, minimise_excursion,
     path_excursion, plan_bounded,
@@ -49,24 +43,6 @@ pub enum TimeScaling {
     /// Constant path speed; the fastest joint touches the limit once.
     Uniform,
 }
-
-/// What the coefficients of a reconfiguration path minimise (subject to reaching the target
-/// base attitude).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Objective {
-    /// The joint-path energy `∫₀¹ |θ'|² ds` (the Basis Algorithm's; module docs).
-    #[default]
-    Energy,
-    /// The rate-optimal traversal time `∫₀¹ max_i |θ_i'| ds / ω_max` (by a smooth surrogate,
-    /// `reconfigure::time` module docs), started from the energy solution; the energy path is
-    /// kept when it is not slower under the options' time scaling.
-    Time,
-}
-
-/// Harmonics of the time-objective basis at least ([`Objective::Time`]): the fastest paths
-/// concentrate each joint's detour where it is not the fastest joint, which takes more terms
-/// than the minimum-energy loop.
-pub const TIME_HARMONICS: usize = 6;
 
 /// Most sine harmonics per joint ([`ReconfigOptions::harmonics`]): the constraint solver's
 /// work grows with the cube of `harmonics × joints`; 32 keeps one solve well below a second.
@@ -91,8 +67,6 @@ pub struct ReconfigOptions {
     /// Most quadrature subintervals (8 nodes each) all the attempts of this reconfiguration may
     /// evaluate (default [`WORK_BUDGET`]); past it the solve fails with the budget named.
     pub work_budget: usize,
-    /// What the path minimises (default [`Objective::Energy`]).
-    pub objective: Objective,
 }
 
 impl Default for ReconfigOptions {
@@ -108,7 +82,6 @@ impl Default for ReconfigOptions {
             max_iterations: 200,
             time_scaling: TimeScaling::RateOptimal,
             work_budget: WORK_BUDGET,
-            objective: Objective::Energy,
         }
     }
 }
@@ -131,8 +104,6 @@ pub struct Reconfiguration {
     duration: f64,
     attitude_error: f64,
     iterations: usize,
-    /// What the coefficients minimise (the time objective falls back to the energy path).
-    objective: Objective,
 }
 
 /// One time sample of a reconfiguration.
@@ -192,11 +163,6 @@ impl Reconfiguration {
     /// Solver iterations used.
     pub fn iterations(&self) -> usize {
         self.iterations
-    }
-    /// The objective the path's coefficients minimise: [`Objective::Time`] only when the
-    /// time-objective path was solved and is faster than the energy path.
-    pub fn objective(&self) -> Objective {
-        self.objective
     }
     /// Joint-path energy `∫₀¹ |θ'|² ds`, rad².
     pub fn energy(&self) -> f64 {
@@ -1393,60 +1359,9 @@ pub fn plan_reconfiguration(
         duration: 0.0,
         attitude_error: r.abs(),
         iterations,
-        objective: Objective::Energy,
     };
     plan.apply_time_scaling();
-    if opts.objective == Objective::Time {
-        if let Some(fast) = time_objective_path(robot, &plan, opts) {
-            if fast.duration < plan.duration {
-                return Ok(fast);
-            }
-        }
-    }
     Ok(plan)
-}
-
-/// The time-objective path ([`Objective::Time`]) from the energy path `energy`: the surrogate
-/// solve (`reconfigure::time`) on `max(K, TIME_HARMONICS)` harmonics (`K` when the basis is
-/// fixed, [`ReconfigOptions::grow_harmonics`] off) warm-started from the
-/// energy coefficients, met to `opts.tolerance`, time-scaled as `opts` asks. Its work is
-/// counted against its own `opts.work_budget`. `None` when the solve fails.
-///
-/// [`plan_reconfiguration`] with [`Objective::Time`] returns the faster of the two by the
-/// options' time scaling; a caller that times paths otherwise (a phase-plane law under
-/// acceleration limits) solves the energy path and this one and compares.
-pub fn time_objective_path(
-    robot: &Robot,
-    energy: &Reconfiguration,
-    opts: &ReconfigOptions,
-) -> Option<Reconfiguration> {
-    if energy.duration <= 0.0 || robot.dof() != energy.n() {
-        return None;
-    }
-    let n = energy.n();
-    // A fixed basis (a user's override) is kept as given.
-    let k = if opts.grow_harmonics {
-        energy.harmonics.max(TIME_HARMONICS).min(MAX_SOLVE_HARMONICS)
-    } else {
-        energy.harmonics
-    };
-    let wanted = wanted_change(&energy.start, &energy.target);
-    let work = std::cell::Cell::new(0usize);
-    let mut warm = energy.coeffs.clone();
-    warm.resize(k * n, 0.0);
-    let s = time::solve_time(robot, &energy.start, &energy.delta, wanted, k, &warm, opts, &work)?;
-    let mut plan = Reconfiguration {
-        coeffs: s.a,
-        harmonics: k,
-        attitude_error: s.r.abs(),
-        iterations: energy.iterations + s.iterations,
-        objective: Objective::Time,
-        time_pieces: Vec::new(),
-        duration: 0.0,
-        ..energy.clone()
-    };
-    plan.apply_time_scaling();
-    Some(plan)
 }
 
 #[cfg(test)]

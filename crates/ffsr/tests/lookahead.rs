@@ -60,20 +60,6 @@ fn lookahead_on_the_paper_path_never_pauses() {
     let (_, q) = paper("qsm");
     assert_eq!(q.pauses(), 3);
     assert!(plan.total_time() < q.total_time(), "{} vs {}", plan.total_time(), q.total_time());
-    // The reconfiguration is the time-objective path: faster than the minimum-energy path
-    // between the same states (solved here, rate-optimal at the same limit) by ≥ 10 %. (The
-    // issue's goal, ≤ 2.5 s, is not met: README "Look-ahead QSM".)
-    let energy = ffsr::reconfigure::plan_reconfiguration(
-        &sc.robot,
-        &prep.start,
-        &prep.end,
-        &ffsr::reconfigure::ReconfigOptions {
-            max_joint_rate: sc.options.max_joint_rate,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    assert!(added <= 0.9 * energy.duration(), "{added} s vs energy path {} s", energy.duration());
     // Rates within the limit everywhere, chords included.
     let w = sc.options.max_joint_rate;
     for pair in plan.records.windows(2) {

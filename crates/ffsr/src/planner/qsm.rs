@@ -18,8 +18,8 @@ use crate::kinematics::State;
 use crate::max_kappa::{MaxKappaOptions, best_attitude, fiber_targets};
 use crate::model::Robot;
 use crate::reconfigure::{
-    BoundedOptions, Excursion, ExcursionBound, Objective, ReconfigOptions, Reconfiguration,
-    TIME_LAW_INTERVALS, Unmet, plan_bounded, plan_reconfiguration, time_objective_path,
+    BoundedOptions, Excursion, ExcursionBound, ReconfigOptions, Reconfiguration,
+    TIME_LAW_INTERVALS, Unmet, plan_bounded, plan_reconfiguration,
 };
 use crate::timelaw::{Boundary, TimeLaw};
 
@@ -46,8 +46,6 @@ pub(super) fn reconfig_options(
     let mut ro = ReconfigOptions {
         max_joint_rate: options.max_joint_rate,
         time_scaling,
-        // The faster of the time-objective and the energy path.
-        objective: Objective::Time,
         ..Default::default()
     };
     if let Some(h) = harmonics {
@@ -284,7 +282,8 @@ fn attempt(
             }
         }
     } else {
-        let (rec, law) = solve_timed(robot, options, ro, &start, target)?;
+        let rec = plan_reconfiguration(robot, &start, target, ro)?;
+        let law = time_law(robot, options, &rec)?;
         (vec![rec], vec![law])
     };
     let duration: f64 = pieces
@@ -405,41 +404,9 @@ pub(super) fn duration(
     start: &State,
     target: &State,
 ) -> Result<f64, Error> {
-    let (rec, law) = solve_timed(robot, options, ro, start, target)?;
+    let rec = plan_reconfiguration(robot, start, target, ro)?;
+    let law = time_law(robot, options, &rec)?;
     Ok(law.as_ref().map_or(rec.duration(), TimeLaw::duration))
-}
-
-/// The reconfiguration from `start` to `target` and its time law under the plan's limits
-/// ([`time_law`]). The time objective ([`Objective::Time`]) is chosen by the rate-optimal
-/// duration; under a phase-plane law (acceleration, torque or base-rate limits) the energy path
-/// is timed too and the faster of the two kept, so the limited plans are never slower for it.
-fn solve_timed(
-    robot: &Robot,
-    options: &PlanOptions,
-    ro: &ReconfigOptions,
-    start: &State,
-    target: &State,
-) -> Result<(Reconfiguration, Option<TimeLaw>), Error> {
-    if ro.objective != Objective::Time {
-        let rec = plan_reconfiguration(robot, start, target, ro)?;
-        let law = time_law(robot, options, &rec)?;
-        return Ok((rec, law));
-    }
-    let energy_ro = ReconfigOptions { objective: Objective::Energy, ..*ro };
-    let energy = plan_reconfiguration(robot, start, target, &energy_ro)?;
-    let Some(fast) = time_objective_path(robot, &energy, ro) else {
-        let law = time_law(robot, options, &energy)?;
-        return Ok((energy, law));
-    };
-    let (law_e, law_f) = (time_law(robot, options, &energy)?, time_law(robot, options, &fast)?);
-    let timed = |rec: &Reconfiguration, law: &Option<TimeLaw>| {
-        law.as_ref().map_or(rec.duration(), TimeLaw::duration)
-    };
-    if timed(&fast, &law_f) < timed(&energy, &law_e) {
-        Ok((fast, law_f))
-    } else {
-        Ok((energy, law_e))
-    }
 }
 
 /// The phase-plane time law of a reconfiguration under the plan's declared limits, if any

@@ -539,8 +539,6 @@ pub fn minimise_excursion(
                 harmonics,
                 attitude_error: solved.r.abs(),
                 iterations: from.iterations + solved.iterations,
-                // Energy plus the excursion penalty: not the time objective.
-                objective: Objective::Energy,
                 time_pieces: Vec::new(),
                 duration: 0.0,
                 ..from.clone()
@@ -707,20 +705,6 @@ pub fn plan_bounded(
     if !bound.is_bounded() || e0.within(bound) {
         return timed(vec![first], e0, 0);
     }
-    // Past the first loop the search is the energy solver's (the excursion solve minimises
-    // the energy with its penalty, from a minimum-energy path): a time-objective first loop
-    // outside the bound is replaced by the energy loop.
-    let ro = &ReconfigOptions { objective: Objective::Energy, ..*ro };
-    let (first, e0) = if first.objective() == Objective::Energy {
-        (first, e0)
-    } else {
-        let e = plan_reconfiguration(robot, start, target, ro).map_err(|e| fail(e, None, 0))?;
-        let ex = path_excursion(robot, &e, &origin);
-        if ex.within(bound) {
-            return timed(vec![e], ex, 0);
-        }
-        (e, ex)
-    };
     let mut smallest = e0;
     let mut cause = None;
     let mut solves = 0;
