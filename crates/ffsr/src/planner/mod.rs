@@ -357,8 +357,8 @@ fn validate(
 ///
 /// `lookahead` returns the better of its screened schedule and the reactive schedule qsm
 /// would fly with the same threshold, basis and time scaling ([`reactive_alternative`]): a
-/// planner that sees the whole path can simulate the reactive rule too, so it pauses more
-/// often than qsm only where it completes the path and qsm does not.
+/// planner that sees the whole path can simulate the reactive rule too, so where both
+/// complete it never pauses more often than qsm.
 pub fn plan(
     robot: &Robot,
     initial: &State,
@@ -393,20 +393,23 @@ pub fn reactive_alternative(method: &Method) -> Option<Method> {
     }))
 }
 
-/// Whether plan `a` is better than `b` for `lookahead`'s choice: a completed plan beats an
-/// incomplete one; then fewer pauses; then, both completed, less total time, and both
-/// stopped, more of the path (a tie keeps `b`).
+/// Whether the reactive plan `a` is better than the screened plan `b` for `lookahead`'s
+/// choice: a completed plan beats an incomplete one; between two completed plans, fewer
+/// pauses, then less total time. Between two stopped plans the screened one stays: it gets
+/// further, or stops a step early on purpose ([`Stop::NoEscapeAhead`]).
 fn better_than(a: &Plan, b: &Plan) -> bool {
     use std::cmp::Ordering::*;
     if a.completed != b.completed {
         return a.completed;
     }
-    match a.pauses().cmp(&b.pauses()) {
-        Less => return true,
-        Greater => return false,
-        Equal => {}
+    if !a.completed {
+        return false;
     }
-    if a.completed { a.total_time() < b.total_time() } else { a.path_time() > b.path_time() }
+    match a.pauses().cmp(&b.pauses()) {
+        Less => true,
+        Greater => false,
+        Equal => a.total_time() < b.total_time(),
+    }
 }
 
 /// [`plan`] with one schedule: the method's own.
