@@ -751,29 +751,46 @@ fn constraint(
     intervals: usize,
     grad: &mut [f64],
 ) -> f64 {
+    grad.iter_mut().for_each(|g| *g = 0.0);
+    let mut g = 0.0;
+    add_constraint(robot, start, delta, a, harmonics, (0.0, 1.0, intervals), &mut g, grad);
+    g
+}
+
+/// Adds `∫_lo^hi F(θ)·θ' ds` to `g` and its gradient with respect to the coefficients to
+/// `grad`, by the composite 8-point rule with `intervals` subintervals of `[lo, hi]`:
+/// `∂(F·θ')/∂a_{k,i} = sin(kπs) Σ_m ∂F_m/∂θ_i θ'_m + F_i kπ cos(kπs)`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn add_constraint(
+    robot: &Robot,
+    start: &[f64],
+    delta: &[f64],
+    a: &[f64],
+    harmonics: usize,
+    (lo, hi, intervals): (f64, f64, usize),
+    g: &mut f64,
+    grad: &mut [f64],
+) {
     let n = start.len();
     let mut q = [0.0; MAX_BODIES];
     let mut d = [0.0; MAX_BODIES];
     let mut field = [0.0; MAX_BODIES];
     let mut df = [[0.0; MAX_BODIES]; MAX_BODIES];
-    grad.iter_mut().for_each(|g| *g = 0.0);
-    let mut g = 0.0;
-    for_each_node(0.0, 1.0, intervals, |s, w| {
+    // The basis at each node once, by recurrence (the gradient needs every harmonic).
+    let (mut sin, mut cos) = ([0.0; MAX_SOLVE_HARMONICS], [0.0; MAX_SOLVE_HARMONICS]);
+    let stacked = harmonics.min(MAX_SOLVE_HARMONICS);
+    for_each_node(lo, hi, intervals, |s, w| {
         path_joints_rates(start, delta, a, harmonics, s, &mut q[..n], &mut d[..n]);
         robot.attitude_field(&q[..n], &mut field, &mut df);
         let mut value = 0.0;
         for i in 0..n {
             value += field[i + 1] * d[i];
         }
-        g += w * value;
-        // ∂(F·θ')/∂a_{k,i} = sin(kπs) Σ_m ∂F_m/∂θ_i θ'_m + F_i kπ cos(kπs).
+        *g += w * value;
         let mut dfd = [0.0; MAX_BODIES];
         for i in 0..n {
             dfd[i] = (0..n).map(|m| df[m + 1][i + 1] * d[m]).sum();
         }
-        // The basis at this node once, by recurrence (the gradient needs every harmonic).
-        let (mut sin, mut cos) = ([0.0; MAX_HARMONICS], [0.0; MAX_HARMONICS]);
-        let stacked = harmonics.min(MAX_HARMONICS);
         harmonics_at(s, stacked, &mut sin, &mut cos);
         for k in 1..=harmonics {
             let kp = k as f64 * PI;
@@ -783,7 +800,6 @@ fn constraint(
             }
         }
     });
-    g
 }
 
 fn wanted_change(start: &State, target: &State) -> f64 {

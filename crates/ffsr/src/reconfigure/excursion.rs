@@ -228,8 +228,6 @@ fn residuals(
     let m = a.len();
     let mut q = [0.0; MAX_BODIES];
     let mut d = [0.0; MAX_BODIES];
-    let mut field = [0.0; MAX_BODIES];
-    let mut df = [[0.0; MAX_BODIES]; MAX_BODIES];
     let (mut sin, mut cos) = ([0.0; MAX_SOLVE_HARMONICS], [0.0; MAX_SOLVE_HARMONICS]);
     let mut g = 0.0;
     let mut grad = vec![0.0; m];
@@ -238,27 +236,7 @@ fn residuals(
     let vm = &robot.vm;
     for j in 0..points {
         let (lo, hi) = (j as f64 / points as f64, (j + 1) as f64 / points as f64);
-        for_each_node(lo, hi, 1, |s, w| {
-            path_joints_rates(&start.joints, delta, a, harmonics, s, &mut q[..n], &mut d[..n]);
-            robot.attitude_field(&q[..n], &mut field, &mut df);
-            let mut value = 0.0;
-            for i in 0..n {
-                value += field[i + 1] * d[i];
-            }
-            g += w * value;
-            let mut dfd = [0.0; MAX_BODIES];
-            for i in 0..n {
-                dfd[i] = (0..n).map(|mm| df[mm + 1][i + 1] * d[mm]).sum();
-            }
-            harmonics_at(s, harmonics, &mut sin, &mut cos);
-            for k in 1..=harmonics {
-                let kp = k as f64 * PI;
-                let (sk, ck) = (sin[k - 1], cos[k - 1]);
-                for i in 0..n {
-                    grad[(k - 1) * n + i] += w * (sk * dfd[i] + field[i + 1] * kp * ck);
-                }
-            }
-        });
+        add_constraint(robot, &start.joints, delta, a, harmonics, (lo, hi, 1), &mut g, &mut grad);
         // The pose at s = hi and its partial derivatives.
         let s = hi;
         path_joints_rates(&start.joints, delta, a, harmonics, s, &mut q[..n], &mut d[..n]);
