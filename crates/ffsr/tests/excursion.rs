@@ -6,12 +6,13 @@
 //! recorded rates, base attitudes by the nonholonomic module's RK4 integration of each piece.
 
 mod common;
+use common::servicer;
 
 use ffsr::kinematics::Pose;
 use ffsr::path::{DesiredPath, Trapezoid};
 use ffsr::planner::{Limits, Method, Phase, Plan, PlanOptions, Stop, StopClass, plan};
 use ffsr::reconfigure::{BoundedOptions, ExcursionBound, ReconfigOptions, plan_bounded};
-use ffsr::{Base, Link, Robot, State};
+use ffsr::{Robot, State};
 
 fn deg_state(phi0: f64, q: [f64; 3]) -> State {
     State::new(phi0.to_radians(), q.iter().map(|v| v.to_radians()).collect())
@@ -19,19 +20,6 @@ fn deg_state(phi0: f64, q: [f64; 3]) -> State {
 
 fn paper_start() -> State {
     deg_state(18.0, [-35.0, 27.0, -5.0])
-}
-
-fn servicer() -> Robot {
-    Robot::new(
-        Some("smallsat-150".into()),
-        Base { mass: 150.0, inertia: 25.0, joint_offset: 0.5 },
-        vec![
-            Link { mass: 20.0, inertia: 6.6667, length: 2.0, com: 0.5 },
-            Link { mass: 15.0, inertia: 4.05, length: 1.8, com: 0.5 },
-            Link { mass: 10.0, inertia: 0.8333, length: 1.0, com: 0.5 },
-        ],
-    )
-    .unwrap()
 }
 
 fn paper_profile(start: Pose) -> DesiredPath {

@@ -2,6 +2,8 @@
 //! every method (measures recomputed here from the records and the direct kinematics), and
 //! joint ranges: qsm keeps them by `joint_range` reconfigurations, none/dls stop at them.
 
+mod common;
+
 use ffsr::dynamics::plan_dynamics;
 use ffsr::max_kappa::{MaxKappaOptions, best_attitude, fiber_targets, within_joint_ranges};
 use ffsr::model::JointRange;
@@ -229,19 +231,7 @@ fn fiber_targets_lie_inside_the_ranges() {
 /// The small servicer of issue 8 (150 kg base, 4.8 m arm); its unconstrained first
 /// reconfiguration on the paper path swings θ1 to 236°, through the base.
 fn servicer(range: Option<JointRange>) -> Robot {
-    use ffsr::{Base, Link};
-    Robot::new(
-        Some("smallsat-150".into()),
-        Base { mass: 150.0, inertia: 25.0, joint_offset: 0.5 },
-        vec![
-            Link { mass: 20.0, inertia: 6.6667, length: 2.0, com: 0.5 },
-            Link { mass: 15.0, inertia: 4.05, length: 1.8, com: 0.5 },
-            Link { mass: 10.0, inertia: 0.8333, length: 1.0, com: 0.5 },
-        ],
-    )
-    .unwrap()
-    .with_joint_ranges(vec![range, None, None])
-    .unwrap()
+    common::servicer().with_joint_ranges(vec![range, None, None]).unwrap()
 }
 
 #[test]

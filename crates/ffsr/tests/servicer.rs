@@ -4,26 +4,16 @@
 //! such cases failed; every one here must complete with exact tracking and closed loops, and
 //! each reconfiguration's end attitude is checked by an independent integration.
 
+mod common;
+use common::servicer;
+
 use ffsr::ik::{Branch, position_ik};
 use ffsr::kinematics::Pose;
 use ffsr::nonholonomic::JointPath;
 use ffsr::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
 use ffsr::planner::{Method, Phase, Plan, PlanOptions, Stop, plan};
 use ffsr::reconfigure::{ReconfigOptions, plan_reconfiguration};
-use ffsr::{Base, Link, Robot, State};
-
-fn servicer() -> Robot {
-    Robot::new(
-        Some("smallsat-150".into()),
-        Base { mass: 150.0, inertia: 25.0, joint_offset: 0.5 },
-        vec![
-            Link { mass: 20.0, inertia: 6.6667, length: 2.0, com: 0.5 },
-            Link { mass: 15.0, inertia: 4.05, length: 1.8, com: 0.5 },
-            Link { mass: 10.0, inertia: 0.8333, length: 1.0, com: 0.5 },
-        ],
-    )
-    .unwrap()
-}
+use ffsr::{Robot, State};
 
 fn deg_state(phi0: f64, q: [f64; 3]) -> State {
     State::new(phi0.to_radians(), q.iter().map(|v| v.to_radians()).collect())

@@ -1,7 +1,7 @@
 //! Checks shared by the integration tests.
 
 use ffsr::planner::Record;
-use ffsr::{Pose, Robot};
+use ffsr::{Base, Link, Pose, Robot};
 
 /// The largest end-effector excursion (distance m, attitude change rad) of `records` from
 /// `origin`, between the records too: the distance `d` and attitude change `a` of each record
@@ -32,4 +32,19 @@ pub fn dense_excursion(robot: &Robot, origin: &Pose, records: &[&Record]) -> (f6
         prev = next;
     }
     (m, a)
+}
+
+/// The small servicer of issue 8 (150 kg base, 4.8 m arm; `examples/smallsat.toml`).
+#[allow(dead_code)]
+pub fn servicer() -> Robot {
+    Robot::new(
+        Some("smallsat-150".into()),
+        Base { mass: 150.0, inertia: 25.0, joint_offset: 0.5 },
+        vec![
+            Link { mass: 20.0, inertia: 6.6667, length: 2.0, com: 0.5 },
+            Link { mass: 15.0, inertia: 4.05, length: 1.8, com: 0.5 },
+            Link { mass: 10.0, inertia: 0.8333, length: 1.0, com: 0.5 },
+        ],
+    )
+    .unwrap()
 }
