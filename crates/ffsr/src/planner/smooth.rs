@@ -192,7 +192,12 @@ pub(super) fn run(
                 Err(s) => break Some(s),
             }
         }
-        let end_rest = |records: &mut Vec<Record>| flush(&seg, start, Boundary::Rest, records);
+        // Coming to rest: one interval from rest to rest has no admissible law on its grid
+        // (zero speed at both knots), so such a segment ends at its first sample instead.
+        let end_rest = |records: &mut Vec<Record>| {
+            let one_step = seg.len() == 2 && start == Boundary::Rest;
+            flush(if one_step { &seg[..1] } else { &seg }, start, Boundary::Rest, records)
+        };
         if unreachable_from == Some(k + 1) {
             let r = end_rest(records).err();
             break r
@@ -239,6 +244,7 @@ pub(super) fn run(
             if let Err(s) = end_rest(records) {
                 break Some(s);
             }
+            // At the last record (the segment's end, or its start when it could not move).
             let at = *records.last().expect("the segment's records");
             if plan.reconfigurations.len() >= qsm::max_count(method) {
                 break Some(Stop::ReconfigurationLimit {
@@ -248,6 +254,10 @@ pub(super) fn run(
                     count: plan.reconfigurations.len(),
                 });
             }
+            if at.tau < cur.tau {
+                // The segment could not move: the trigger is at its first sample.
+                k -= 1;
+            }
             let workspace_end = unreachable_from.map(tau_at);
             let report = match reconfigure_at(
                 core,
@@ -256,7 +266,7 @@ pub(super) fn run(
                 workspace_end,
                 records,
                 at.t,
-                cur.tau,
+                at.tau,
                 Trigger::Kappa,
             ) {
                 Ok(report) => report,
@@ -265,13 +275,17 @@ pub(super) fn run(
             plan.reconfigurations.push(report);
             let last = records.last().expect("reconfiguration records");
             let y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
-            seg = vec![Sample { tau: cur.tau, y, e: core.eval(&y, cur.tau) }];
+            seg = vec![Sample { tau: at.tau, y, e: core.eval(&y, at.tau) }];
             start = Boundary::Rest;
             continue;
         }
         seg.push(Sample { tau: tau_next, y: next, e: e_next });
         k += 1;
     };
+    if records.is_empty() {
+        // Not even the first segment could be timed: the plan keeps its initial record.
+        records.push(first);
+    }
     plan.stop = stop;
 }
 
@@ -309,8 +323,8 @@ fn traverse(
         }
         return Ok(());
     }
-    let solver = |cause: Error| Stop::Solver { t: t0, tau: first.tau, cause };
-    let law = time_law(robot, options, seg, start, end).map_err(solver)?;
+    let infeasible = |cause: Error| Stop::TimeLaw { t: t0, tau: first.tau, cause };
+    let law = time_law(robot, options, seg, start, end).map_err(infeasible)?;
     let count = law.duration() / options.step;
     if (count + records.len() as f64).partial_cmp(&(MAX_RECORDS as f64))
         != Some(std::cmp::Ordering::Less)

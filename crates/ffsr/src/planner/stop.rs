@@ -235,6 +235,17 @@ pub enum Stop {
         /// The solver's error (also [`source`](std::error::Error::source)).
         cause: Error,
     },
+    /// No time law of a tracking segment keeps the declared acceleration or torque limits (a
+    /// C¹ plan, [`Limits::smooth`](super::Limits::smooth)): the geometric path is followed from
+    /// `tau` but the limits cannot be kept along it.
+    TimeLaw {
+        /// Global time of the segment's start, s.
+        t: f64,
+        /// Path time of the segment's start, s.
+        tau: f64,
+        /// The time-law solver's error (also [`source`](std::error::Error::source)).
+        cause: Error,
+    },
     /// No reconfiguration to any target found keeps the end-effector within the declared
     /// excursion bound (`limits.excursion_m` m, `limits.excursion_deg` as rad here);
     /// `smallest` is the least excursion reached (m, rad), if any chain was planned at all.
@@ -267,7 +278,8 @@ impl Stop {
             | Stop::JointRange { .. }
             | Stop::NoTargetInRanges { .. }
             | Stop::JointRangePath { .. }
-            | Stop::Excursion { .. } => StopClass::Limit,
+            | Stop::Excursion { .. }
+            | Stop::TimeLaw { .. } => StopClass::Limit,
             Stop::ReconfigurationLimit { .. } => StopClass::ReconfigurationLimit,
             Stop::Solver { .. } => StopClass::Solver,
         }
@@ -404,6 +416,11 @@ impl fmt::Display for Stop {
             Stop::Solver { t, tau, cause } => {
                 write!(f, "the reconfiguration at t = {t:.3} s (τ = {tau:.3} s) failed: {cause}")
             }
+            Stop::TimeLaw { t, tau, cause } => write!(
+                f,
+                "the declared limits cannot be kept along the tracking from t = {t:.3} s (τ = \
+                 {tau:.3} s): {cause}"
+            ),
         }
     }
 }
@@ -413,7 +430,9 @@ impl fmt::Display for Stop {
 impl std::error::Error for Stop {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
-            Stop::Solver { cause, .. } | Stop::JointRangePath { cause, .. } => Some(cause),
+            Stop::Solver { cause, .. }
+            | Stop::JointRangePath { cause, .. }
+            | Stop::TimeLaw { cause, .. } => Some(cause),
             _ => None,
         }
     }

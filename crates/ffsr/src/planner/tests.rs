@@ -1,4 +1,5 @@
 use super::*;
+use crate::model::{Base, Link};
 use crate::path::Trapezoid;
 
 fn paper_path_of(duration: f64) -> DesiredPath {
@@ -363,4 +364,58 @@ fn lookahead_never_pauses_more_than_the_reactive_schedule() {
     assert_eq!(chosen.method.name(), "lookahead");
     assert_eq!(chosen.records, reactive.records);
     assert!(reactive_alternative(&qsm.method).is_none());
+}
+
+/// Found by the `plan` fuzz target: a torque limit of 1 N m on a 687 kg, 8.5 m link admits no
+/// time law for the first tracking segment. The plan stops, but with what it computed (the
+/// initial record), not with no records at all, and the stop does not blame a reconfiguration
+/// the fixed-base method never makes.
+#[test]
+fn a_tracking_segment_without_a_time_law_keeps_the_initial_record() {
+    let robot = Robot::new(
+        None,
+        Base { mass: 2.2950085811539056, inertia: 10.27351191181393, joint_offset: 0.0 },
+        vec![
+            Link { mass: 1.0, inertia: 2.9427756422164277, length: 0.5, com: 0.0 },
+            Link { mass: 1.0, inertia: 1.0, length: 0.5010753854908776, com: 0.09019607843137255 },
+            Link {
+                mass: 687.121671403634,
+                inertia: 1.8646109714269565,
+                length: 8.498167661959975,
+                com: 0.09019607843137255,
+            },
+        ],
+    )
+    .unwrap();
+    let initial = State::new(-2.622745098039216, vec![-2.622745098039216, -3.2, -3.2]);
+    let start = robot.pose(&initial);
+    let path = DesiredPath::trapezoid(
+        start,
+        [
+            Trapezoid { rate: -0.049661249713893345, ramp: 0.0, duration: 0.16096680289085108 },
+            Trapezoid { rate: -0.41015487907225145, ramp: 0.0045098039215686276, duration: 0.1 },
+            Trapezoid { rate: -0.5, ramp: 3.937227962632577e-5, duration: 0.1612663965819537 },
+        ],
+    )
+    .unwrap();
+    let options = PlanOptions {
+        integrator: Integrator::Rk4,
+        step: 0.005,
+        feedback_gain: 0.0,
+        max_joint_rate: 10f64.to_radians(),
+        limits: Limits { joint_torque: Some([1.0; 3]), ..Limits::default() },
+    };
+    let p = plan(&robot, &initial, &path, &Method::FixedBase, &options).unwrap();
+    eprintln!("{} records, completed {}, stop {:?}", p.records.len(), p.completed, p.stop);
+    assert!(!p.records.is_empty());
+    let r = &p.records[0];
+    assert_eq!((r.t, r.tau), (0.0, 0.0));
+    assert_eq!(
+        [r.base_attitude, r.joints[0], r.joints[1], r.joints[2]],
+        [initial.base_attitude, initial.joints[0], initial.joints[1], initial.joints[2]]
+    );
+    if !p.completed {
+        let why = p.stop_reason().unwrap();
+        assert!(!why.contains("reconfiguration"), "{why}");
+    }
 }
