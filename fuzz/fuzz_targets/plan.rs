@@ -199,6 +199,10 @@ fn build(i: &Input) -> Option<Scenario> {
 
 fuzz_target!(|input: Input| {
     let Some(s) = build(&input) else { return };
+    if std::env::var_os("FFSR_FUZZ_PRINT").is_some() {
+        // Reproducing a finding: the scenario as the library sees it.
+        eprintln!("{s:#?}");
+    }
     if s.validate().is_err() {
         assert!(s.run().is_err(), "validate and run disagree");
         return;
