@@ -22,7 +22,7 @@ for target in parse_files plan; do
     seeds=()
     if [ -d "seeds/$target" ]; then seeds=("seeds/$target"); fi
     echo "== $target: $runs runs (log: fuzz/logs/$target.log)"
-    if ! cargo fuzz run -s none -O "$target" "corpus/$target" "${seeds[@]}" -- \
+    if ! cargo fuzz run -s none -O --no-trace-compares "$target" "corpus/$target" "${seeds[@]}" -- \
         -runs="$runs" -timeout=300 -rss_limit_mb=2048 -max_len=4096 -print_final_stats=1 \
         > "logs/$target.log" 2>&1; then
         status=1
