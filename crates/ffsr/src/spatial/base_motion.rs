@@ -352,7 +352,7 @@ impl SpatialRobot {
             let wk = w0 + r0 * w_rel;
             let vk = v0 + w0.cross(&sk) + r0 * v_rel;
             let rk = position + sk;
-            let rot = r0 * c.rot[k];
+            let rot = r0 * c.body_rot(self, k);
             let ik = rot * self.inertia[k] * rot.transpose();
             lin += vk * self.mass[k];
             ang += ik * wk + rk.cross(&vk) * self.mass[k];

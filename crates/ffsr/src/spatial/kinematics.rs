@@ -34,8 +34,7 @@ use super::model::{MAX_JOINTS, SpatialRobot};
 use crate::error::Error;
 use crate::model::MAX_BODIES;
 use nalgebra::{
-    DMatrix, Isometry3, Matrix3, Matrix6, Matrix6xX, Rotation3, Translation3, UnitQuaternion,
-    Vector3,
+    Isometry3, Matrix3, Matrix6, Matrix6xX, Rotation3, Translation3, UnitQuaternion, Vector3,
 };
 
 /// `[v]ₓ`, the cross-product matrix (`[v]ₓ w = v × w`).
@@ -43,81 +42,85 @@ pub(crate) fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
-/// `−m [g]ₓ² = m (|g|² E − g gᵀ)`: the parallel-axis term of a point mass at `g`.
-#[inline(always)]
-fn point_inertia(m: f64, g: &Vector3<f64>) -> Matrix3<f64> {
-    let (x, y, z) = (g.x, g.y, g.z);
-    let (xx, yy, zz) = (x * x, y * y, z * z);
-    Matrix3::new(yy + zz, -x * y, -x * z, -x * y, xx + zz, -y * z, -x * z, -y * z, xx + yy) * m
+/// `R I Rᵀ` of a symmetric `I` through [`add_similarity`].
+#[cfg(test)]
+fn similarity(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
+    let mut e = [0.0; 6];
+    add_similarity(&mut e, r, &[i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)]]);
+    let [xx, xy, xz, yy, yz, zz] = e;
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
-/// `R I Rᵀ` of a symmetric `I`: `A = R I`, then the six distinct entries of `A Rᵀ`.
+/// One column of [`det6`]'s elimination, with the column index a constant so that every
+/// loop has fixed bounds (unrolled, no bounds checks). Returns false for a zero pivot column.
 #[inline(always)]
-fn similarity(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
-    let a = r * i;
-    let e =
-        |p: usize, q: usize| a[(p, 0)] * r[(q, 0)] + a[(p, 1)] * r[(q, 1)] + a[(p, 2)] * r[(q, 2)];
-    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
-    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+fn eliminate6<const COL: usize>(a: &mut [[f64; 6]; 6], det: &mut f64) -> bool {
+    let (mut p, mut best) = (COL, a[COL][COL].abs());
+    for r in COL + 1..6 {
+        let v = a[r][COL].abs();
+        if v > best {
+            (p, best) = (r, v);
+        }
+    }
+    if best == 0.0 {
+        return false;
+    }
+    if p != COL {
+        a.swap(p, COL);
+        *det = -*det;
+    }
+    let prow = a[COL];
+    *det *= prow[COL];
+    let inv = 1.0 / prow[COL];
+    for row in a.iter_mut().skip(COL + 1) {
+        let f = row[COL] * inv;
+        for k in COL + 1..6 {
+            row[k] -= f * prow[k];
+        }
+    }
+    true
 }
 
 /// Determinant of a 6×6 matrix (rows) by Gaussian elimination with partial pivoting.
 #[inline(always)]
 fn det6(mut a: [[f64; 6]; 6]) -> f64 {
     let mut det = 1.0;
-    for col in 0..6 {
-        let mut p = col;
-        for r in col + 1..6 {
-            if a[r][col].abs() > a[p][col].abs() {
-                p = r;
-            }
-        }
-        if a[p][col] == 0.0 {
-            return 0.0;
-        }
-        if p != col {
-            a.swap(p, col);
-            det = -det;
-        }
-        let pivot = a[col][col];
-        det *= pivot;
-        let inv = 1.0 / pivot;
-        for r in col + 1..6 {
-            let f = a[r][col] * inv;
-            for k in col + 1..6 {
-                a[r][k] -= f * a[col][k];
-            }
-        }
-    }
-    det
+    let ok = eliminate6::<0>(&mut a, &mut det)
+        && eliminate6::<1>(&mut a, &mut det)
+        && eliminate6::<2>(&mut a, &mut det)
+        && eliminate6::<3>(&mut a, &mut det)
+        && eliminate6::<4>(&mut a, &mut det)
+        && eliminate6::<5>(&mut a, &mut det);
+    if ok { det } else { 0.0 }
 }
 
-/// Rotation by `angle` about the unit `axis` (Rodrigues): `R = cos θ E + sin θ [a]ₓ +
-/// (1 − cos θ) a aᵀ`.
-#[inline(always)]
-fn axis_rotation(a: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = angle.sin_cos();
-    let t = 1.0 - c;
-    let (x, y, z) = (a.x, a.y, a.z);
-    Matrix3::new(
-        c + t * x * x,
-        t * x * y - s * z,
-        t * x * z + s * y,
-        t * x * y + s * z,
-        c + t * y * y,
-        t * y * z - s * x,
-        t * x * z - s * y,
-        t * y * z + s * x,
-        c + t * z * z,
-    )
+/// `√det G` of a symmetric positive semi-definite `m`×`m` matrix `G` (`m ≤ 6`, the leading
+/// block of `g`) by Cholesky, `G = L Lᵀ`, `√det G = Π L_jj`. A pivot that rounding leaves
+/// ≤ 0 means `G` is singular to working precision: 0.
+fn sqrt_det_psd(g: &[[f64; 6]; 6], m: usize) -> f64 {
+    let mut l = [[0.0; 6]; 6];
+    let mut prod = 1.0;
+    for j in 0..m {
+        let d = g[j][j] - (0..j).map(|k| l[j][k] * l[j][k]).sum::<f64>();
+        if d.is_nan() || d <= 0.0 {
+            return 0.0;
+        }
+        let ljj = d.sqrt();
+        prod *= ljj;
+        for i in j + 1..m {
+            l[i][j] = (g[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>()) / ljj;
+        }
+    }
+    prod
 }
 
 /// Everything of one configuration `q`, in base axes, on the stack.
 #[derive(Clone)]
 pub(crate) struct Core {
     pub(crate) n: usize,
-    /// `R̃_k`, `p̃_k`: body frames in the base frame.
-    pub(crate) rot: [Matrix3<f64>; MAX_BODIES],
+    /// `R̃_k P_k`, `p̃_k`: the axis-aligned body frames (see [`SpatialRobot`]'s `align`) in
+    /// the base frame; [`Core::body_rot`] gives `R̃_k`.
+    pub(crate) frame: [Matrix3<f64>; MAX_BODIES],
     pub(crate) pos: [Vector3<f64>; MAX_BODIES],
     /// `s̃_k`: body centres of mass in the base frame.
     pub(crate) s: [Vector3<f64>; MAX_BODIES],
@@ -126,61 +129,126 @@ pub(crate) struct Core {
     pub(crate) o: [Vector3<f64>; MAX_JOINTS],
     /// `ρ̃`: system centre of mass in the base frame.
     pub(crate) rho: Vector3<f64>,
-    /// End-effector frame in the base frame.
-    pub(crate) ee_rot: Matrix3<f64>,
+    /// End-effector position in the base frame (the rotation: [`Core::ee_rot`]).
     pub(crate) ee_pos: Vector3<f64>,
     /// `H̃_ω`.
     pub(crate) hw: Matrix3<f64>,
-    /// Columns of `H̃_q`, `J̃_T`, `B̃_ω`, `B̃_p`, and of `J̃_g` (`jw` rows ω, `jv` rows v).
+    /// Columns of `H̃_q`, `J̃_T`, `B̃_ω`, and of `J̃_g` (`jw` rows ω, `jv` rows v); `B̃_p`
+    /// from [`Core::bp`].
     pub(crate) hq: [Vector3<f64>; MAX_JOINTS],
     pub(crate) jt: [Vector3<f64>; MAX_JOINTS],
     pub(crate) bw: [Vector3<f64>; MAX_JOINTS],
-    pub(crate) bp: [Vector3<f64>; MAX_JOINTS],
     pub(crate) jw: [Vector3<f64>; MAX_JOINTS],
     pub(crate) jv: [Vector3<f64>; MAX_JOINTS],
+}
+
+/// `A B` of 3×3 matrices, written out (the hot path's one matrix product per joint).
+#[inline(always)]
+fn mul3(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::from_fn(|r, c| a[(r, 0)] * b[(0, c)] + a[(r, 1)] * b[(1, c)] + a[(r, 2)] * b[(2, c)])
+}
+
+/// `A v` of a 3×3 matrix, written out.
+#[inline(always)]
+fn mul3v(a: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::from_fn(|r, _| a[(r, 0)] * v.x + a[(r, 1)] * v.y + a[(r, 2)] * v.z)
+}
+
+/// Adds `R I Rᵀ` of the symmetric `I` (upper triangle `[xx, xy, xz, yy, yz, zz]`) to the
+/// upper triangle `acc`: `A = R I`, then the six distinct entries of `A Rᵀ`.
+#[inline(always)]
+fn add_similarity(acc: &mut [f64; 6], r: &Matrix3<f64>, i: &[f64; 6]) {
+    let [xx, xy, xz, yy, yz, zz] = *i;
+    let a = |p: usize| {
+        let (r0, r1, r2) = (r[(p, 0)], r[(p, 1)], r[(p, 2)]);
+        [r0 * xx + r1 * xy + r2 * xz, r0 * xy + r1 * yy + r2 * yz, r0 * xz + r1 * yz + r2 * zz]
+    };
+    let (a0, a1, a2) = (a(0), a(1), a(2));
+    let e = |a: &[f64; 3], q: usize| a[0] * r[(q, 0)] + a[1] * r[(q, 1)] + a[2] * r[(q, 2)];
+    acc[0] += e(&a0, 0);
+    acc[1] += e(&a0, 1);
+    acc[2] += e(&a0, 2);
+    acc[3] += e(&a1, 1);
+    acc[4] += e(&a1, 2);
+    acc[5] += e(&a2, 2);
+}
+
+/// `S v` of a symmetric `S` stored as its upper triangle `[xx, xy, xz, yy, yz, zz]`.
+#[inline(always)]
+fn sym_mul(s: &[f64; 6], v: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        s[0] * v.x + s[1] * v.y + s[2] * v.z,
+        s[1] * v.x + s[3] * v.y + s[4] * v.z,
+        s[2] * v.x + s[4] * v.y + s[5] * v.z,
+    )
 }
 
 impl SpatialRobot {
     /// Fills `c` with the base-axes quantities of `q` (the caller checked `q`). Written into a
     /// caller's `Core` rather than returned: the struct is a few kB and moving it costs as much
     /// as a good part of the arithmetic.
+    ///
+    /// One forward pass (axis-aligned frames `F'_{i+1} = F'_i T_i Rz(q_i)`, joint axes and
+    /// origins, body centres of mass), one backward pass (the suffix sums `C_i`, `G_i` with
+    /// the precomputed `M_i`; `H̃_q`, `J̃_T`), and one pass over the joints for `B̃_ω` and
+    /// `J̃_g` with the adjugate of the symmetric `H̃_ω`. No allocation, one `sin_cos` per
+    /// revolute joint.
     pub(crate) fn fill(&self, q: &[f64], c: &mut Core) -> Result<(), Error> {
         let n = self.n;
+        let q = &q[..n];
         c.n = n;
-        c.rot[0] = Matrix3::identity();
+        c.frame[0] = Matrix3::identity();
         c.pos[0] = Vector3::zeros();
+        c.s[0] = self.com_aligned[0];
+        let mut first = c.s[0] * self.mass[0];
         for i in 0..n {
-            let (rp, pp) = (c.rot[i], c.pos[i]);
-            let rj = rp * self.joint_rot[i];
-            c.o[i] = pp + rp * self.joint_pos[i];
-            c.z[i] = rp * self.joint_axis_parent[i];
-            if self.prismatic[i] {
-                c.rot[i + 1] = rj;
-                c.pos[i + 1] = c.o[i] + c.z[i] * q[i];
+            let (r, p) = (c.frame[i], c.pos[i]);
+            let o = p + mul3v(&r, &self.link_pos[i]);
+            let m = mul3(&r, &self.link_rot[i]);
+            let z = Vector3::new(m[(0, 2)], m[(1, 2)], m[(2, 2)]);
+            let (f, p_next) = if self.prismatic[i] {
+                (m, o + z * q[i])
             } else {
-                c.rot[i + 1] = rj * axis_rotation(&self.joint_axis[i], q[i]);
-                c.pos[i + 1] = c.o[i];
-            }
-        }
-        let mut first = Vector3::zeros();
-        for k in 0..=n {
-            c.s[k] = c.pos[k] + c.rot[k] * self.com[k];
-            first += c.s[k] * self.mass[k];
+                // `M Rz(q)`: the first two columns turn by q, the third (the axis) stays.
+                let (sn, cs) = q[i].sin_cos();
+                let mut f = m;
+                for row in 0..3 {
+                    let (x, y) = (m[(row, 0)], m[(row, 1)]);
+                    f[(row, 0)] = cs * x + sn * y;
+                    f[(row, 1)] = cs * y - sn * x;
+                }
+                (f, o)
+            };
+            let s_next = p_next + mul3v(&f, &self.com_aligned[i + 1]);
+            first += s_next * self.mass[i + 1];
+            c.o[i] = o;
+            c.z[i] = z;
+            c.frame[i + 1] = f;
+            c.pos[i + 1] = p_next;
+            c.s[i + 1] = s_next;
         }
         let rho = first / self.total_mass;
         c.rho = rho;
-        c.ee_rot = c.rot[n] * self.ee_rot;
-        c.ee_pos = c.pos[n] + c.rot[n] * self.ee_pos;
+        c.ee_pos = c.pos[n] + mul3v(&c.frame[n], &self.ee_pos_aligned);
 
-        // Suffix sums over the bodies outboard of each joint (joint i moves bodies i+1..n).
-        let mut comp = Matrix3::zeros();
+        // Suffix sums over the bodies outboard of each joint (joint i moves bodies i+1..n):
+        // `comp` the upper triangle of C_i, `g_sum` = G_i.
+        let mut comp = [0.0; 6];
         let mut g_sum = Vector3::zeros();
-        let mut m_sum = 0.0;
         for k in (0..=n).rev() {
             let g = c.s[k] - rho;
-            comp += similarity(&c.rot[k], &self.inertia[k]) + point_inertia(self.mass[k], &g);
-            g_sum += g * self.mass[k];
-            m_sum += self.mass[k];
+            let mk = self.mass[k];
+            add_similarity(&mut comp, &c.frame[k], &self.inertia_aligned[k]);
+            // −m [g]ₓ² = m (|g|² E − g gᵀ).
+            let w = g * mk;
+            let (wxx, wyy, wzz) = (w.x * g.x, w.y * g.y, w.z * g.z);
+            comp[0] += wyy + wzz;
+            comp[1] -= w.x * g.y;
+            comp[2] -= w.x * g.z;
+            comp[3] += wxx + wzz;
+            comp[4] -= w.y * g.z;
+            comp[5] += wxx + wyy;
+            g_sum += w;
             if k == 0 {
                 break;
             }
@@ -188,23 +256,36 @@ impl SpatialRobot {
             let z = c.z[i];
             if self.prismatic[i] {
                 c.hq[i] = g_sum.cross(&z);
-                c.jt[i] = z * m_sum;
+                c.jt[i] = z * self.suffix_mass[k];
             } else {
                 let d = c.o[i] - rho;
-                c.hq[i] = comp * z + g_sum.cross(&d.cross(&z));
-                c.jt[i] = z.cross(&(g_sum - d * m_sum));
+                c.hq[i] = sym_mul(&comp, &z) + g_sum.cross(&d.cross(&z));
+                c.jt[i] = z.cross(&(g_sum - d * self.suffix_mass[k]));
             }
         }
-        c.hw = comp;
-        let hw_inv = comp.try_inverse().ok_or_else(|| Error::Singular {
-            reason: "the composite inertia of the system is not invertible".into(),
-        })?;
+        let [a, b, cc, d, e, f] = comp;
+        c.hw = Matrix3::new(a, b, cc, b, d, e, cc, e, f);
+        // H̃_ω⁻¹ = adj(H̃_ω)/det, the adjugate symmetric like H̃_ω.
+        let adj = [
+            d * f - e * e,
+            cc * e - b * f,
+            b * e - cc * d,
+            a * f - cc * cc,
+            b * cc - a * e,
+            a * d - b * b,
+        ];
+        let det = a * adj[0] + b * adj[1] + cc * adj[2];
+        if det == 0.0 || !det.is_finite() {
+            return Err(Error::Singular {
+                reason: "the composite inertia of the system is not invertible".into(),
+            });
+        }
+        let neg_inv_det = -1.0 / det;
         let inv_m = 1.0 / self.total_mass;
         let re = c.ee_pos - rho;
         for i in 0..n {
-            let bw = -(hw_inv * c.hq[i]);
+            let bw = sym_mul(&adj, &c.hq[i]) * neg_inv_det;
             c.bw[i] = bw;
-            c.bp[i] = rho.cross(&bw) - c.jt[i] * inv_m;
             let z = c.z[i];
             let (zi, je) = if self.prismatic[i] {
                 (Vector3::zeros(), z)
@@ -274,7 +355,7 @@ impl SpatialRobot {
         let (mut w, mut v) = (Vector3::zeros(), Vector3::zeros());
         for i in 0..self.n {
             w += c.bw[i] * qd[i];
-            v += c.bp[i] * qd[i];
+            v += c.bp(self, i) * qd[i];
         }
         Ok((w, v))
     }
@@ -324,8 +405,9 @@ impl SpatialRobot {
                 UnitQuaternion::from_rotation_matrix(&r),
             )
         };
-        let ee_pose = to_world(&c.ee_rot, &c.ee_pos);
-        let body_poses: Vec<_> = (0..=n).map(|k| to_world(&c.rot[k], &c.pos[k])).collect();
+        let ee_pose = to_world(&c.ee_rot(self), &c.ee_pos);
+        let body_poses: Vec<_> =
+            (0..=n).map(|k| to_world(&c.body_rot(self, k), &c.pos[k])).collect();
         let body_coms: Vec<_> = (0..=n).map(|k| p0 + r0 * c.s[k]).collect();
         let com = body_coms.iter().zip(&self.mass).map(|(r, m)| r * *m).sum::<Vector3<f64>>()
             / self.total_mass;
@@ -334,7 +416,7 @@ impl SpatialRobot {
             [a.x, a.y, a.z, b.x, b.y, b.z]
         };
         let mat = |cols: &dyn Fn(usize) -> [f64; 6]| Matrix6xX::from_fn(n, |r, i| cols(i)[r]);
-        let base_velocity_map = mat(&|i| col6(&c.bw[i], &c.bp[i]));
+        let base_velocity_map = mat(&|i| col6(&c.bw[i], &c.bp(self, i)));
         let jacobian = mat(&|i| col6(&c.jw[i], &c.jv[i]));
         let jacobian_base = c.jacobian_base();
         let momentum_joints = mat(&|i| col6(&c.jt[i], &c.hq[i]));
@@ -365,23 +447,36 @@ impl Core {
         let m = Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         Core {
             n: 0,
-            rot: [m; MAX_BODIES],
+            frame: [m; MAX_BODIES],
             pos: [v; MAX_BODIES],
             s: [v; MAX_BODIES],
             z: [v; MAX_JOINTS],
             o: [v; MAX_JOINTS],
             rho: v,
-            ee_rot: m,
             ee_pos: v,
             hw: m,
             hq: [v; MAX_JOINTS],
             jt: [v; MAX_JOINTS],
             bw: [v; MAX_JOINTS],
-            bp: [v; MAX_JOINTS],
             jw: [v; MAX_JOINTS],
             jv: [v; MAX_JOINTS],
         }
     };
+
+    /// `R̃_k`, body frame `k`'s rotation in the base frame (`F'_k P_kᵀ`).
+    pub(crate) fn body_rot(&self, robot: &SpatialRobot, k: usize) -> Matrix3<f64> {
+        self.frame[k] * robot.align[k].transpose()
+    }
+
+    /// The end-effector rotation in the base frame.
+    pub(crate) fn ee_rot(&self, robot: &SpatialRobot) -> Matrix3<f64> {
+        self.frame[self.n] * robot.ee_rot_aligned
+    }
+
+    /// Column `i` of `B̃_p = [ρ̃]ₓ B̃_ω − J̃_T/M`.
+    pub(crate) fn bp(&self, robot: &SpatialRobot, i: usize) -> Vector3<f64> {
+        self.rho.cross(&self.bw[i]) - self.jt[i] * (1.0 / robot.total_mass)
+    }
 
     pub(crate) fn base_pose(&self, orientation: &UnitQuaternion<f64>) -> Isometry3<f64> {
         Isometry3::from_parts(Translation3::from(-(orientation * self.rho)), *orientation)
@@ -391,28 +486,36 @@ impl Core {
         Matrix6xX::from_fn(self.n, |r, i| if r < 3 { self.jw[i][r] } else { self.jv[i][r - 3] })
     }
 
-    /// κ of `J̃_g` (the world-axes rotation does not change it).
+    /// κ of `J̃_g` (the world-axes rotation does not change it): `|det|` by partial-pivot
+    /// elimination for n = 6, else the square root of the Gram determinant by Cholesky.
     pub(crate) fn kappa(&self) -> f64 {
         let n = self.n;
-        if n == 6 {
-            let mut a = [[0.0; 6]; 6];
-            for i in 0..6 {
-                for r in 0..3 {
-                    a[r][i] = self.jw[i][r];
-                    a[r + 3][i] = self.jv[i][r];
-                }
-            }
-            return det6(a).abs();
-        }
-        let j = self.jacobian_base();
-        let gram: DMatrix<f64> = if n > 6 {
-            DMatrix::from_fn(6, 6, |a, b| j.row(a).dot(&j.row(b)))
-        } else {
-            DMatrix::from_fn(n, n, |a, b| j.column(a).dot(&j.column(b)))
+        let col = |i: usize| {
+            let (w, v) = (&self.jw[i], &self.jv[i]);
+            [w.x, w.y, w.z, v.x, v.y, v.z]
         };
-        // A Gram matrix is positive semi-definite; rounding can make a singular one's
-        // determinant slightly negative, which is κ = 0.
-        gram.determinant().max(0.0).sqrt()
+        if n == 6 {
+            // det J = det Jᵀ: eliminate the columns as rows.
+            return det6(std::array::from_fn(col)).abs();
+        }
+        let cols: [[f64; 6]; MAX_JOINTS] =
+            std::array::from_fn(|i| if i < n { col(i) } else { [0.0; 6] });
+        let mut gram = [[0.0; 6]; 6];
+        let m = n.min(6);
+        for a in 0..m {
+            for b in 0..=a {
+                let g = if n > 6 {
+                    // J Jᵀ (6×6): rows of J.
+                    cols[..n].iter().map(|c| c[a] * c[b]).sum()
+                } else {
+                    // Jᵀ J (n×n): columns of J.
+                    (0..6).map(|r| cols[a][r] * cols[b][r]).sum()
+                };
+                gram[a][b] = g;
+                gram[b][a] = g;
+            }
+        }
+        sqrt_det_psd(&gram, m)
     }
 }
 
@@ -466,6 +569,7 @@ pub struct SpatialKinematics {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::spatial::JointKind;
 
     #[test]
     fn det6_and_similarity_match_nalgebra() {
@@ -490,5 +594,192 @@ mod tests {
         let mut a: [[f64; 6]; 6] = std::array::from_fn(|_| std::array::from_fn(|_| u()));
         a[4] = a[1];
         assert!(det6(a).abs() < 1e-14);
+    }
+
+    /// `−m [g]ₓ² = m (|g|² E − g gᵀ)`: the parallel-axis term of a point mass at `g`.
+    fn point_inertia(m: f64, g: &Vector3<f64>) -> Matrix3<f64> {
+        let (x, y, z) = (g.x, g.y, g.z);
+        let (xx, yy, zz) = (x * x, y * y, z * z);
+        Matrix3::new(yy + zz, -x * y, -x * z, -x * y, xx + zz, -y * z, -x * z, -y * z, xx + yy) * m
+    }
+
+    /// Rotation by `angle` about the unit `axis` (Rodrigues): `R = cos θ E + sin θ [a]ₓ +
+    /// (1 − cos θ) a aᵀ`.
+    fn axis_rotation(a: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+        let (s, c) = angle.sin_cos();
+        let t = 1.0 - c;
+        let (x, y, z) = (a.x, a.y, a.z);
+        Matrix3::new(
+            c + t * x * x,
+            t * x * y - s * z,
+            t * x * z + s * y,
+            t * x * y + s * z,
+            c + t * y * y,
+            t * y * z - s * x,
+            t * x * z - s * y,
+            t * y * z + s * x,
+            c + t * z * z,
+        )
+    }
+
+    /// The outputs of the evaluation before the aligned frames (kept as the reference).
+    struct Previous {
+        rot: Vec<Matrix3<f64>>,
+        pos: Vec<Vector3<f64>>,
+        rho: Vector3<f64>,
+        ee_rot: Matrix3<f64>,
+        ee_pos: Vector3<f64>,
+        hw: Matrix3<f64>,
+        hq: Vec<Vector3<f64>>,
+        jt: Vec<Vector3<f64>>,
+        bw: Vec<Vector3<f64>>,
+        bp: Vec<Vector3<f64>>,
+        jw: Vec<Vector3<f64>>,
+        jv: Vec<Vector3<f64>>,
+        kappa: f64,
+    }
+
+    /// The previous evaluation, from the robot's public joints and bodies: Rodrigues
+    /// rotations in the URDF body frames, full 3×3 composite sums, `try_inverse`, and κ by
+    /// nalgebra's LU determinant (of the Gram matrix for n ≠ 6).
+    fn previous(robot: &SpatialRobot, q: &[f64]) -> Previous {
+        let n = robot.dof();
+        let (joints, bodies) = (robot.joints(), robot.bodies());
+        let mass: Vec<f64> = bodies.iter().map(|b| b.mass.mass).collect();
+        let total: f64 = mass.iter().sum();
+        let inertia: Vec<Matrix3<f64>> =
+            bodies.iter().map(|b| (b.mass.inertia + b.mass.inertia.transpose()) * 0.5).collect();
+        let mut rot = vec![Matrix3::identity()];
+        let mut pos = vec![Vector3::zeros()];
+        let (mut z, mut o) = (vec![], vec![]);
+        for (i, j) in joints.iter().enumerate() {
+            let (rp, pp) = (rot[i], pos[i]);
+            let jr = j.origin.rotation.to_rotation_matrix().into_inner();
+            let rj = rp * jr;
+            o.push(pp + rp * j.origin.translation.vector);
+            z.push(rp * (jr * j.axis.into_inner()));
+            if j.kind == JointKind::Prismatic {
+                rot.push(rj);
+                pos.push(o[i] + z[i] * q[i]);
+            } else {
+                rot.push(rj * axis_rotation(&j.axis, q[i]));
+                pos.push(o[i]);
+            }
+        }
+        let s: Vec<Vector3<f64>> = (0..=n).map(|k| pos[k] + rot[k] * bodies[k].mass.com).collect();
+        let rho = (0..=n).map(|k| s[k] * mass[k]).sum::<Vector3<f64>>() / total;
+        let ee = robot.ee_offset();
+        let ee_rot = rot[n] * ee.rotation.to_rotation_matrix().into_inner();
+        let ee_pos = pos[n] + rot[n] * ee.translation.vector;
+        let (mut hq, mut jt) = (vec![Vector3::zeros(); n], vec![Vector3::zeros(); n]);
+        let mut comp = Matrix3::zeros();
+        let mut g_sum = Vector3::zeros();
+        let mut m_sum = 0.0;
+        for k in (0..=n).rev() {
+            let g = s[k] - rho;
+            comp += rot[k] * inertia[k] * rot[k].transpose() + point_inertia(mass[k], &g);
+            g_sum += g * mass[k];
+            m_sum += mass[k];
+            if k == 0 {
+                break;
+            }
+            let i = k - 1;
+            if joints[i].kind == JointKind::Prismatic {
+                hq[i] = g_sum.cross(&z[i]);
+                jt[i] = z[i] * m_sum;
+            } else {
+                let d = o[i] - rho;
+                hq[i] = comp * z[i] + g_sum.cross(&d.cross(&z[i]));
+                jt[i] = z[i].cross(&(g_sum - d * m_sum));
+            }
+        }
+        let hw_inv = comp.try_inverse().unwrap();
+        let re = ee_pos - rho;
+        let (mut bw, mut bp, mut jw, mut jv) = (vec![], vec![], vec![], vec![]);
+        for i in 0..n {
+            bw.push(-(hw_inv * hq[i]));
+            bp.push(rho.cross(&bw[i]) - jt[i] / total);
+            let (zi, je) = if joints[i].kind == JointKind::Prismatic {
+                (Vector3::zeros(), z[i])
+            } else {
+                (z[i], z[i].cross(&(ee_pos - o[i])))
+            };
+            jw.push(zi + bw[i]);
+            jv.push(je - jt[i] / total - re.cross(&bw[i]));
+        }
+        let j = Matrix6xX::from_fn(n, |r, i| if r < 3 { jw[i][r] } else { jv[i][r - 3] });
+        let kappa = if n == 6 {
+            nalgebra::Matrix6::from_fn(|r, c| j[(r, c)]).determinant().abs()
+        } else if n > 6 {
+            (&j * j.transpose()).determinant().max(0.0).sqrt()
+        } else {
+            (j.transpose() * &j).determinant().max(0.0).sqrt()
+        };
+        Previous { rot, pos, rho, ee_rot, ee_pos, hw: comp, hq, jt, bw, bp, jw, jv, kappa }
+    }
+
+    #[test]
+    fn aligned_evaluation_equals_the_previous_one_on_random_chains() {
+        use crate::spatial::tests::{Rng, UR5_SATELLITE, random_urdf};
+        let mut robots =
+            vec![crate::spatial::robot_from_urdf(UR5_SATELLITE, Some("tool0")).unwrap()];
+        for (seed, n) in [
+            (11u64, 1usize),
+            (12, 2),
+            (13, 3),
+            (14, 5),
+            (15, 6),
+            (16, 6),
+            (17, 7),
+            (18, 9),
+            (19, 12),
+        ] {
+            let mut rng = Rng::new(seed);
+            let text = random_urdf(&mut rng, n, seed % 2 == 0);
+            robots.push(crate::spatial::robot_from_urdf(&text, Some("tool")).unwrap());
+        }
+        let mut rng = Rng::new(77);
+        let mut ws = Workspace::new();
+        for robot in &robots {
+            let n = robot.dof();
+            for _ in 0..20 {
+                let q: Vec<f64> = (0..n).map(|_| rng.range(-3.0, 3.0)).collect();
+                let want = previous(robot, &q);
+                robot.checked_fill(&q, &mut ws.core).unwrap();
+                let c = &ws.core;
+                // Scales: lengths by the largest body position, J̃_g columns by their norms.
+                let len = want.pos.iter().map(|p| p.norm()).fold(1.0, f64::max);
+                let close = |a: &Vector3<f64>, b: &Vector3<f64>, scale: f64, what: &str| {
+                    assert!((a - b).norm() <= 1e-12 * scale, "{what}: {a} vs {b} (scale {scale})");
+                };
+                for k in 0..=n {
+                    let r = c.body_rot(robot, k);
+                    assert!((r - want.rot[k]).norm() < 1e-13, "body {k} rotation");
+                    close(&c.pos[k], &want.pos[k], len, "body position");
+                }
+                close(&c.rho, &want.rho, len, "rho");
+                close(&c.ee_pos, &want.ee_pos, len, "ee position");
+                assert!((c.ee_rot(robot) - want.ee_rot).norm() < 1e-13, "ee rotation");
+                assert!((c.hw - want.hw).norm() <= 1e-12 * want.hw.norm(), "H_w");
+                let mut col_norms = 1.0;
+                for i in 0..n {
+                    let hq_scale = want.hq[i].norm() + want.hw.norm();
+                    close(&c.hq[i], &want.hq[i], hq_scale, "H_q");
+                    close(&c.jt[i], &want.jt[i], robot.total_mass() * len, "J_T");
+                    // |B̃_ω| ≤ |H̃_ω⁻¹| |H̃_q|.
+                    let bw_scale = want.hw.try_inverse().unwrap().norm() * hq_scale;
+                    close(&c.bw[i], &want.bw[i], bw_scale, "B_w");
+                    let bp_scale = len * bw_scale + want.jt[i].norm() / robot.total_mass();
+                    close(&c.bp(robot, i), &want.bp[i], bp_scale, "B_p");
+                    let norm = (want.jw[i].norm_squared() + want.jv[i].norm_squared()).sqrt();
+                    close(&c.jw[i], &want.jw[i], norm, "J_g rows ω");
+                    close(&c.jv[i], &want.jv[i], norm, "J_g rows v");
+                    col_norms *= norm;
+                }
+                // κ relative to its Hadamard bound Π |column| (≥ κ for every n).
+                let k = c.kappa();
+                assert!((k - want.kappa).abs() <= 1e-12 * col_norms, "κ {k} vs {}", want.kappa);
+            }
+        }
     }
 }

@@ -109,19 +109,29 @@ pub struct SpatialRobot {
     pub(crate) n: usize,
     pub(crate) total_mass: f64,
     pub(crate) mass: [f64; MAX_BODIES],
-    pub(crate) com: [Vector3<f64>; MAX_BODIES],
+    /// `M_k = Σ_{j≥k} m_j`, the mass outboard of joint `k − 1` (body `k` and beyond).
+    pub(crate) suffix_mass: [f64; MAX_BODIES],
+    /// Inertia tensors in the body frames (symmetrised).
     pub(crate) inertia: [Matrix3<f64>; MAX_BODIES],
-    /// Rotation part of `origin_i` (index `i − 1`).
-    pub(crate) joint_rot: [Matrix3<f64>; MAX_JOINTS],
-    /// Translation part of `origin_i`.
-    pub(crate) joint_pos: [Vector3<f64>; MAX_JOINTS],
-    /// Axis in the joint frame.
-    pub(crate) joint_axis: [Vector3<f64>; MAX_JOINTS],
-    /// Axis in the parent body's frame (`origin_i` rotation times the axis).
-    pub(crate) joint_axis_parent: [Vector3<f64>; MAX_JOINTS],
     pub(crate) prismatic: [bool; MAX_JOINTS],
-    pub(crate) ee_rot: Matrix3<f64>,
-    pub(crate) ee_pos: Vector3<f64>,
+    // The kinematics works in *axis-aligned* body frames `F'_k = F_k P_k`, where the constant
+    // rotation `P_k` (exact for coordinate axes, see `axis_frame`) takes `e_z` to the axis of
+    // joint `k − 1` (`P_0 = E`). Then `Rot(a, q) P_k = P_k Rz(q)`, so a body frame is its
+    // parent's times one constant matrix times `Rz(q)`, whose product costs two column
+    // rotations, and the joint axis is the frame's third column.
+    /// `P_k`.
+    pub(crate) align: [Matrix3<f64>; MAX_BODIES],
+    /// `T_i = P_iᵀ O_i P_{i+1}` (`O_i` the rotation of `origin_i`): `F'_{i+1} = F'_i T_i Rz(q_i)`.
+    pub(crate) link_rot: [Matrix3<f64>; MAX_JOINTS],
+    /// `P_iᵀ t_i` (`t_i` the translation of `origin_i`): the joint origin in `F'_i`.
+    pub(crate) link_pos: [Vector3<f64>; MAX_JOINTS],
+    /// `P_kᵀ c_k`: centre of mass in `F'_k`.
+    pub(crate) com_aligned: [Vector3<f64>; MAX_BODIES],
+    /// `P_kᵀ I_k P_k` in `F'_k`, upper triangle `[xx, xy, xz, yy, yz, zz]`.
+    pub(crate) inertia_aligned: [[f64; 6]; MAX_BODIES],
+    /// End-effector frame in `F'_n`: rotation `P_nᵀ R_ee`, position `P_nᵀ t_ee`.
+    pub(crate) ee_rot_aligned: Matrix3<f64>,
+    pub(crate) ee_pos_aligned: Vector3<f64>,
 }
 
 fn invalid(field: String, message: String) -> Error {
@@ -138,6 +148,24 @@ fn check_isometry(field: String, iso: &Isometry3<f64>) -> Result<(), Error> {
         return Err(invalid(field, "must have finite numbers".into()));
     }
     Ok(())
+}
+
+/// A rotation `P = [u v a]` whose third column is the unit axis `a`: `u` is the coordinate
+/// axis least aligned with `a`, made orthogonal to it (Gram–Schmidt), `v = a × u`. For an
+/// axis along ±x, ±y or ±z every entry is 0 or ±1, so aligning adds no rounding.
+pub(crate) fn axis_frame(a: &Unit<Vector3<f64>>) -> Matrix3<f64> {
+    let a = a.into_inner();
+    let m = a.abs();
+    let e = if m.x <= m.y && m.x <= m.z {
+        Vector3::x()
+    } else if m.y <= m.z {
+        Vector3::y()
+    } else {
+        Vector3::z()
+    };
+    let u = (e - a * a.dot(&e)).normalize();
+    let v = a.cross(&u);
+    Matrix3::from_columns(&[u, v, a])
 }
 
 /// Smallest eigenvalue of a symmetric 3×3 matrix.
@@ -227,41 +255,58 @@ impl SpatialRobot {
         check_isometry("end-effector frame".into(), &ee_offset)?;
 
         let mut mass = [0.0; MAX_BODIES];
-        let mut com = [Vector3::zeros(); MAX_BODIES];
         let mut inertia = [Matrix3::zeros(); MAX_BODIES];
         for (k, b) in bodies.iter().enumerate() {
             mass[k] = b.mass.mass;
-            com[k] = b.mass.com;
             // Symmetrise exactly: the momentum matrices inherit the symmetry.
             inertia[k] = (b.mass.inertia + b.mass.inertia.transpose()) * 0.5;
         }
         let total_mass = mass[..=n].iter().sum();
-        let mut joint_rot = [Matrix3::identity(); MAX_JOINTS];
-        let mut joint_pos = [Vector3::zeros(); MAX_JOINTS];
-        let mut joint_axis = [Vector3::z(); MAX_JOINTS];
-        let mut joint_axis_parent = [Vector3::z(); MAX_JOINTS];
+        // Summed from the tip inwards, the order in which the composite sums accumulate.
+        let mut suffix_mass = [0.0; MAX_BODIES];
+        let mut m_sum = 0.0;
+        for k in (0..=n).rev() {
+            m_sum += mass[k];
+            suffix_mass[k] = m_sum;
+        }
+        let mut align = [Matrix3::identity(); MAX_BODIES];
         let mut prismatic = [false; MAX_JOINTS];
         for (i, j) in joints.iter().enumerate() {
-            joint_rot[i] = j.origin.rotation.to_rotation_matrix().into_inner();
-            joint_pos[i] = j.origin.translation.vector;
-            joint_axis[i] = j.axis.into_inner();
-            joint_axis_parent[i] = joint_rot[i] * joint_axis[i];
+            align[i + 1] = axis_frame(&j.axis);
             prismatic[i] = j.kind == JointKind::Prismatic;
         }
+        let mut link_rot = [Matrix3::identity(); MAX_JOINTS];
+        let mut link_pos = [Vector3::zeros(); MAX_JOINTS];
+        for (i, j) in joints.iter().enumerate() {
+            let o = j.origin.rotation.to_rotation_matrix().into_inner();
+            link_rot[i] = align[i].transpose() * o * align[i + 1];
+            link_pos[i] = align[i].transpose() * j.origin.translation.vector;
+        }
+        let mut com_aligned = [Vector3::zeros(); MAX_BODIES];
+        let mut inertia_aligned = [[0.0; 6]; MAX_BODIES];
+        for k in 0..=n {
+            let p = &align[k];
+            com_aligned[k] = p.transpose() * bodies[k].mass.com;
+            let t = p.transpose() * inertia[k] * p;
+            let t = (t + t.transpose()) * 0.5;
+            inertia_aligned[k] = [t[(0, 0)], t[(0, 1)], t[(0, 2)], t[(1, 1)], t[(1, 2)], t[(2, 2)]];
+        }
+        let ee_rot = ee_offset.rotation.to_rotation_matrix().into_inner();
         Ok(SpatialRobot {
             name,
             n,
             total_mass,
             mass,
-            com,
+            suffix_mass,
             inertia,
-            joint_rot,
-            joint_pos,
-            joint_axis,
-            joint_axis_parent,
             prismatic,
-            ee_rot: ee_offset.rotation.to_rotation_matrix().into_inner(),
-            ee_pos: ee_offset.translation.vector,
+            ee_rot_aligned: align[n].transpose() * ee_rot,
+            ee_pos_aligned: align[n].transpose() * ee_offset.translation.vector,
+            align,
+            link_rot,
+            link_pos,
+            com_aligned,
+            inertia_aligned,
             bodies,
             joints,
             ee_name,

@@ -299,7 +299,7 @@ impl SpatialRobot {
         let base = core.base_pose(r0);
         let ee = base
             * Isometry3::from_parts(Translation3::from(core.ee_pos), {
-                let m = nalgebra::Rotation3::from_matrix_unchecked(core.ee_rot);
+                let m = nalgebra::Rotation3::from_matrix_unchecked(core.ee_rot(self));
                 UnitQuaternion::from_rotation_matrix(&m)
             });
         let d = s.path.sample(t);
