@@ -133,19 +133,14 @@ pub(crate) struct Core {
     pub(crate) ee_pos: Vector3<f64>,
     /// `H̃_ω`.
     pub(crate) hw: Matrix3<f64>,
-    /// Columns of `H̃_q`, `J̃_T`, `B̃_ω`, and of `J̃_g` (`jw` rows ω, `jv` rows v); `B̃_p`
-    /// from [`Core::bp`].
+    /// Columns of `H̃_q`, `B̃_ω`, and of `J̃_g` (`jw` rows ω, `jv` rows v); `J̃_T` and
+    /// `B̃_p` from [`Core::jt`] and [`Core::bp`].
     pub(crate) hq: [Vector3<f64>; MAX_JOINTS],
-    pub(crate) jt: [Vector3<f64>; MAX_JOINTS],
+    /// `w_i = G_i − M_i d_i` of a revolute joint, `J̃_T,i = ẑ_i × w_i`.
+    pub(crate) lever: [Vector3<f64>; MAX_JOINTS],
     pub(crate) bw: [Vector3<f64>; MAX_JOINTS],
     pub(crate) jw: [Vector3<f64>; MAX_JOINTS],
     pub(crate) jv: [Vector3<f64>; MAX_JOINTS],
-}
-
-/// `A B` of 3×3 matrices, written out (the hot path's one matrix product per joint).
-#[inline(always)]
-fn mul3(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
-    Matrix3::from_fn(|r, c| a[(r, 0)] * b[(0, c)] + a[(r, 1)] * b[(1, c)] + a[(r, 2)] * b[(2, c)])
 }
 
 /// `A v` of a 3×3 matrix, written out.
@@ -204,21 +199,42 @@ impl SpatialRobot {
         for i in 0..n {
             let (r, p) = (c.frame[i], c.pos[i]);
             let o = p + mul3v(&r, &self.link_pos[i]);
-            let m = mul3(&r, &self.link_rot[i]);
-            let z = Vector3::new(m[(0, 2)], m[(1, 2)], m[(2, 2)]);
-            let (f, p_next) = if self.prismatic[i] {
-                (m, o + z * q[i])
+            // M = F'_i T_i: the constant T_0 for the first joint (F'_0 = E), else
+            // F'_i Rx(β_i) (two columns turn by β_i) before the turn by θ_i (+ q_i).
+            let [cb, sb, ct, st] = self.twist[i];
+            let m = if i == 0 {
+                self.link_rot[0]
             } else {
-                // `M Rz(q)`: the first two columns turn by q, the third (the axis) stays.
-                let (sn, cs) = q[i].sin_cos();
-                let mut f = m;
+                let mut m = r;
                 for row in 0..3 {
-                    let (x, y) = (m[(row, 0)], m[(row, 1)]);
-                    f[(row, 0)] = cs * x + sn * y;
-                    f[(row, 1)] = cs * y - sn * x;
+                    let (y, z) = (r[(row, 1)], r[(row, 2)]);
+                    m[(row, 1)] = cb * y + sb * z;
+                    m[(row, 2)] = cb * z - sb * y;
                 }
-                (f, o)
+                m
             };
+            let z = Vector3::new(m[(0, 2)], m[(1, 2)], m[(2, 2)]);
+            let (cs, sn, p_next) = if i == 0 {
+                if self.prismatic[0] {
+                    (1.0, 0.0, o + z * q[0])
+                } else {
+                    let (sn, cs) = q[0].sin_cos();
+                    (cs, sn, o)
+                }
+            } else if self.prismatic[i] {
+                (ct, st, o + z * q[i])
+            } else {
+                // cos, sin of θ_i + q_i by the angle sum (exact for θ_i = 0).
+                let (sq, cq) = q[i].sin_cos();
+                (ct * cq - st * sq, st * cq + ct * sq, o)
+            };
+            // F'_{i+1} = M Rz: the first two columns turn, the third (the axis) stays.
+            let mut f = m;
+            for row in 0..3 {
+                let (x, y) = (m[(row, 0)], m[(row, 1)]);
+                f[(row, 0)] = cs * x + sn * y;
+                f[(row, 1)] = cs * y - sn * x;
+            }
             let s_next = p_next + mul3v(&f, &self.com_aligned[i + 1]);
             first += s_next * self.mass[i + 1];
             c.o[i] = o;
@@ -256,11 +272,11 @@ impl SpatialRobot {
             let z = c.z[i];
             if self.prismatic[i] {
                 c.hq[i] = g_sum.cross(&z);
-                c.jt[i] = z * self.suffix_mass[k];
+                c.lever[i] = Vector3::zeros();
             } else {
                 let d = c.o[i] - rho;
                 c.hq[i] = sym_mul(&comp, &z) + g_sum.cross(&d.cross(&z));
-                c.jt[i] = z.cross(&(g_sum - d * self.suffix_mass[k]));
+                c.lever[i] = g_sum - d * self.suffix_mass[k];
             }
         }
         let [a, b, cc, d, e, f] = comp;
@@ -287,13 +303,15 @@ impl SpatialRobot {
             let bw = sym_mul(&adj, &c.hq[i]) * neg_inv_det;
             c.bw[i] = bw;
             let z = c.z[i];
+            // J̃_e,i − J̃_T,i/M in one product: ẑ × (x̃_e − õ_i − w_i/M) (prismatic:
+            // ẑ (1 − M_{i+1}/M)).
             let (zi, je) = if self.prismatic[i] {
-                (Vector3::zeros(), z)
+                (Vector3::zeros(), z * (1.0 - self.suffix_mass[i + 1] * inv_m))
             } else {
-                (z, z.cross(&(c.ee_pos - c.o[i])))
+                (z, z.cross(&(c.ee_pos - c.o[i] - c.lever[i] * inv_m)))
             };
             c.jw[i] = zi + bw;
-            c.jv[i] = je - c.jt[i] * inv_m - re.cross(&bw);
+            c.jv[i] = je - re.cross(&bw);
         }
         Ok(())
     }
@@ -419,7 +437,7 @@ impl SpatialRobot {
         let base_velocity_map = mat(&|i| col6(&c.bw[i], &c.bp(self, i)));
         let jacobian = mat(&|i| col6(&c.jw[i], &c.jv[i]));
         let jacobian_base = c.jacobian_base();
-        let momentum_joints = mat(&|i| col6(&c.jt[i], &c.hq[i]));
+        let momentum_joints = mat(&|i| col6(&c.jt(self, i), &c.hq[i]));
         let mut momentum_base = Matrix6::zeros();
         let m = self.total_mass;
         momentum_base.fixed_view_mut::<3, 3>(0, 0).copy_from(&(skew(&p0) * m));
@@ -456,7 +474,7 @@ impl Core {
             ee_pos: v,
             hw: m,
             hq: [v; MAX_JOINTS],
-            jt: [v; MAX_JOINTS],
+            lever: [v; MAX_JOINTS],
             bw: [v; MAX_JOINTS],
             jw: [v; MAX_JOINTS],
             jv: [v; MAX_JOINTS],
@@ -473,9 +491,18 @@ impl Core {
         self.frame[self.n] * robot.ee_rot_aligned
     }
 
+    /// Column `i` of `J̃_T = Σ_k m_k J_k`: `ẑ_i × w_i`, prismatic `M_{i+1} ẑ_i`.
+    pub(crate) fn jt(&self, robot: &SpatialRobot, i: usize) -> Vector3<f64> {
+        if robot.prismatic[i] {
+            self.z[i] * robot.suffix_mass[i + 1]
+        } else {
+            self.z[i].cross(&self.lever[i])
+        }
+    }
+
     /// Column `i` of `B̃_p = [ρ̃]ₓ B̃_ω − J̃_T/M`.
     pub(crate) fn bp(&self, robot: &SpatialRobot, i: usize) -> Vector3<f64> {
-        self.rho.cross(&self.bw[i]) - self.jt[i] * (1.0 / robot.total_mass)
+        self.rho.cross(&self.bw[i]) - self.jt(robot, i) * (1.0 / robot.total_mass)
     }
 
     pub(crate) fn base_pose(&self, orientation: &UnitQuaternion<f64>) -> Isometry3<f64> {
@@ -765,7 +792,7 @@ mod tests {
                 for i in 0..n {
                     let hq_scale = want.hq[i].norm() + want.hw.norm();
                     close(&c.hq[i], &want.hq[i], hq_scale, "H_q");
-                    close(&c.jt[i], &want.jt[i], robot.total_mass() * len, "J_T");
+                    close(&c.jt(robot, i), &want.jt[i], robot.total_mass() * len, "J_T");
                     // |B̃_ω| ≤ |H̃_ω⁻¹| |H̃_q|.
                     let bw_scale = want.hw.try_inverse().unwrap().norm() * hq_scale;
                     close(&c.bw[i], &want.bw[i], bw_scale, "B_w");

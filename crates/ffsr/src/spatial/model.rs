@@ -122,7 +122,12 @@ pub struct SpatialRobot {
     /// `P_k`.
     pub(crate) align: [Matrix3<f64>; MAX_BODIES],
     /// `T_i = P_iᵀ O_i P_{i+1}` (`O_i` the rotation of `origin_i`): `F'_{i+1} = F'_i T_i Rz(q_i)`.
+    /// The free turn of each `P_k` about its axis is chosen so that every `T_i` but the first
+    /// is `Rx(β_i) Rz(θ_i)` (the Denavit–Hartenberg form: a twist, then a turn about the
+    /// joint axis).
     pub(crate) link_rot: [Matrix3<f64>; MAX_JOINTS],
+    /// `[cos β_i, sin β_i, cos θ_i, sin θ_i]` of `T_i = Rx(β_i) Rz(θ_i)` (`i ≥ 1`).
+    pub(crate) twist: [[f64; 4]; MAX_JOINTS],
     /// `P_iᵀ t_i` (`t_i` the translation of `origin_i`): the joint origin in `F'_i`.
     pub(crate) link_pos: [Vector3<f64>; MAX_JOINTS],
     /// `P_kᵀ c_k`: centre of mass in `F'_k`.
@@ -275,12 +280,35 @@ impl SpatialRobot {
             align[i + 1] = axis_frame(&j.axis);
             prismatic[i] = j.kind == JointKind::Prismatic;
         }
+        let origin_rot: Vec<Matrix3<f64>> =
+            joints.iter().map(|j| j.origin.rotation.to_rotation_matrix().into_inner()).collect();
+        // Turn P_k (k = 1..n−1) about its axis by α_k of T_k = Rz(α_k) Rx(β_k) Rz(γ_k): the
+        // turn that brings the next axis, T_k e_z = (x, y, ·), into the y-z plane
+        // (`(cos α, sin α) = (−y, x)/√(x² + y²)`; any α when the axes are parallel). Turning
+        // P_k changes only T_{k−1} (on the right, where a Rz commutes with the joint's turn)
+        // and T_k (on the left).
+        for k in 1..n {
+            let t = align[k].transpose() * origin_rot[k] * align[k + 1];
+            let (x, y) = (t[(0, 2)], t[(1, 2)]);
+            let r = x.hypot(y);
+            if r > 0.0 {
+                let (ca, sa) = (-y / r, x / r);
+                let turn = Matrix3::new(ca, -sa, 0.0, sa, ca, 0.0, 0.0, 0.0, 1.0);
+                align[k] *= turn;
+            }
+        }
         let mut link_rot = [Matrix3::identity(); MAX_JOINTS];
+        let mut twist = [[1.0, 0.0, 1.0, 0.0]; MAX_JOINTS];
         let mut link_pos = [Vector3::zeros(); MAX_JOINTS];
         for (i, j) in joints.iter().enumerate() {
-            let o = j.origin.rotation.to_rotation_matrix().into_inner();
-            link_rot[i] = align[i].transpose() * o * align[i + 1];
+            let t = align[i].transpose() * origin_rot[i] * align[i + 1];
+            link_rot[i] = t;
             link_pos[i] = align[i].transpose() * j.origin.translation.vector;
+            // Rx(β) Rz(θ) = [[cθ, −sθ, 0], [cβ sθ, cβ cθ, −sβ], [sβ sθ, sβ cθ, cβ]].
+            let (cb, sb) = (t[(2, 2)], -t[(1, 2)]);
+            let (ct, st) = (t[(0, 0)], -t[(0, 1)]);
+            let (nb, nt) = (cb.hypot(sb), ct.hypot(st));
+            twist[i] = [cb / nb, sb / nb, ct / nt, st / nt];
         }
         let mut com_aligned = [Vector3::zeros(); MAX_BODIES];
         let mut inertia_aligned = [[0.0; 6]; MAX_BODIES];
@@ -304,6 +332,7 @@ impl SpatialRobot {
             ee_pos_aligned: align[n].transpose() * ee_offset.translation.vector,
             align,
             link_rot,
+            twist,
             link_pos,
             com_aligned,
             inertia_aligned,
@@ -403,5 +432,36 @@ mod tests {
         assert!((t.com - Vector3::new(0.0, 1.0, 2.0)).norm() < 1e-15);
         let want = Matrix3::from_diagonal(&Vector3::new(1.0, 0.0, 1.0));
         assert!((t.inertia - want).norm() < 1e-15);
+    }
+
+    #[test]
+    fn aligned_frames_carry_the_axes_and_the_links_are_twist_then_turn() {
+        use crate::spatial::tests::{Rng, random_urdf};
+        for seed in 0..8u64 {
+            let mut rng = Rng::new(seed + 40);
+            let text = random_urdf(&mut rng, 7, seed % 2 == 1);
+            let r = crate::spatial::robot_from_urdf(&text, Some("tool")).unwrap();
+            for (i, j) in r.joints().iter().enumerate() {
+                let p = r.align[i + 1];
+                assert!((p.transpose() * p - Matrix3::identity()).norm() < 1e-15);
+                assert!((p.determinant() - 1.0).abs() < 1e-15);
+                assert!((p.column(2) - j.axis.into_inner()).norm() < 1e-15);
+                // T_i = P_iᵀ O_i P_{i+1} as built, and Rx(β) Rz(θ) from the stored twist.
+                let o = j.origin.rotation.to_rotation_matrix().into_inner();
+                let t = r.align[i].transpose() * o * p;
+                assert!((t - r.link_rot[i]).norm() < 1e-15);
+                if i > 0 {
+                    let [cb, sb, ct, st] = r.twist[i];
+                    let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cb, -sb, 0.0, sb, cb);
+                    let rz = Matrix3::new(ct, -st, 0.0, st, ct, 0.0, 0.0, 0.0, 1.0);
+                    assert!((rx * rz - t).norm() < 1e-14, "joint {i}: {t} vs {}", rx * rz);
+                }
+            }
+        }
+        // Coordinate axes give frames of 0 and ±1 only.
+        for a in [Vector3::x(), -Vector3::y(), Vector3::z(), -Vector3::z()] {
+            let p = axis_frame(&Unit::new_normalize(a));
+            assert!(p.iter().all(|v| *v == 0.0 || v.abs() == 1.0), "{p}");
+        }
     }
 }
