@@ -29,6 +29,13 @@
 //! The sums over outboard bodies are suffix sums (composite inertia `C_i = Σ_{k≥i} Ĩ_k −
 //! m_k[g̃_k]ₓ²`, first moment `G_i = Σ_{k≥i} m_k g̃_k`, mass `M_i`), so one evaluation is O(n):
 //! `H̃_q,i = C_i ẑ_i + G_i × (d_i × ẑ_i)`, `J̃_T,i = ẑ_i × (G_i − M_i d_i)`, `d_i = õ_i − ρ̃`.
+//!
+//! **Evaluation.** The pass runs in axis-aligned body frames `F'_k = F_k P_k` (constant `P_k`
+//! with the joint axis as third column, turned about it so that each link after the first is
+//! `Rx(β_i) Rz(θ_i)`): a body frame is its parent's with two column pairs turned (by `β_i`,
+//! then by `θ_i + q_i`), the joint axis is its third column, and the inertias, centres of
+//! mass and joint origins are stored in those frames at construction. Cost per joint: one
+//! `sin_cos`, a few dozen multiplications; no allocation.
 
 use super::model::{MAX_JOINTS, SpatialRobot};
 use crate::error::Error;
