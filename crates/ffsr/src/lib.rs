@@ -41,6 +41,7 @@ pub mod max_kappa;
 pub mod model;
 pub mod no_qsm;
 pub mod nonholonomic;
+mod numeric;
 pub mod path;
 pub mod planner;
 mod quadrature;

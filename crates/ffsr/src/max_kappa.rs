@@ -17,6 +17,7 @@ use crate::ik::{Branch, VmPose};
 use crate::kinematics::{Pose, State};
 use crate::model::Robot;
 use crate::no_qsm::{Arc, QsmClass, classify_pose};
+use crate::numeric::golden_max;
 use std::f64::consts::{PI, TAU};
 
 /// Settings of [`best_attitude`].
@@ -79,42 +80,6 @@ fn kappa_at(robot: &Robot, vm: &VmPose, phi0: f64, branch: Branch) -> Option<(f6
     let q = vm.joints(phi0, branch).ok()?;
     let f = robot.frame(phi0, &q);
     Some((robot.jacobian3_frame(&f).determinant().abs(), q))
-}
-
-/// Golden-section search for a maximum of `f` on `[a, b]`, to a bracket of width `tol`.
-/// Returns `(x, f(x))` of the best point evaluated, ends included.
-fn golden_max(f: &mut dyn FnMut(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> (f64, f64) {
-    const R: f64 = 0.618_033_988_749_894_9; // (√5 − 1)/2
-    let (fa0, fb0) = (f(a), f(b));
-    let mut best = if fa0 >= fb0 { (a, fa0) } else { (b, fb0) };
-    let mut c = b - R * (b - a);
-    let mut d = a + R * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
-    // 200 iterations shrink any bracket by 1e-41: a guard, never reached in practice.
-    for _ in 0..200 {
-        if (b - a).abs() <= tol {
-            break;
-        }
-        if fc >= fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - R * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + R * (b - a);
-            fd = f(d);
-        }
-    }
-    for (x, v) in [(c, fc), (d, fd)] {
-        if v > best.1 {
-            best = (x, v);
-        }
-    }
-    best
 }
 
 /// Smallest accepted grid step (of [`MaxKappaOptions::grid_step`] and of [`kappa_curve`]),

@@ -25,6 +25,7 @@ use crate::error::Error;
 use crate::kinematics::State;
 use crate::model::{MAX_BODIES, Robot};
 use crate::nonholonomic::JointPath;
+use crate::numeric::{NewtonStop, bisect_boundary, golden_max, newton_bracketed};
 use crate::quadrature::{ChebIntegral, for_each_node};
 use crate::timelaw::{Boundary, Bounds, POINTWISE_MARGIN, Problem, TimeLaw, sampled_bound};
 use std::f64::consts::PI;
@@ -200,23 +201,13 @@ impl Reconfiguration {
             if i == j {
                 continue;
             }
-            let gap = |s: f64, d: &mut [f64; MAX_BODIES]| {
+            // Joint i is the fastest at w[0], not at w[1].
+            let faster = |s: f64| {
                 self.rates(s, &mut d[..self.n()]);
-                d[i].abs() - d[j].abs()
+                (d[i].abs() - d[j].abs() > 0.0).then_some(())
             };
-            let (mut lo, mut hi) = (w[0], w[1]);
-            for _ in 0..80 {
-                let mid = 0.5 * (lo + hi);
-                if gap(mid, &mut d) > 0.0 {
-                    lo = mid
-                } else {
-                    hi = mid
-                }
-                if hi - lo <= 1e-15 {
-                    break;
-                }
-            }
-            kinks.push(0.5 * (lo + hi));
+            let kink = bisect_boundary(w[0], w[1], 1e-15, faster);
+            kinks.push(0.5 * (kink.inside + kink.outside));
         }
         cuts.extend(kinks);
         cuts.sort_by(f64::total_cmp);
@@ -252,38 +243,18 @@ impl Reconfiguration {
         }
         let pieces = &self.time_pieces;
         let j = pieces.partition_point(|p| p.1 <= t).clamp(1, pieces.len()) - 1;
-        let (mut lo, mut hi) = (pieces[j].0, pieces.get(j + 1).map_or(1.0, |p| p.0));
+        let (lo, hi) = (pieces[j].0, pieces.get(j + 1).map_or(1.0, |p| p.0));
         let (t_lo, t_hi) = (pieces[j].1, pieces.get(j + 1).map_or(self.duration, |p| p.1));
         let w = self.max_joint_rate;
-        let mut s = if guess > lo && guess < hi {
+        let s = if guess > lo && guess < hi {
             guess
         } else {
             let frac = (t - t_lo) / (t_hi - t_lo).max(1e-300);
             lo + frac.clamp(0.0, 1.0) * (hi - lo)
         };
-        for _ in 0..60 {
-            let r = self.time_at(s) - t;
-            if r.abs() <= 1e-14 {
-                return s;
-            }
-            if r > 0.0 {
-                hi = s;
-            } else {
-                lo = s;
-            }
-            let slope = self.speed(s) / w;
-            let mut next = if slope > 0.0 { s - r / slope } else { f64::NAN };
-            if !(next > lo && next < hi) {
-                next = 0.5 * (lo + hi);
-            } else if (next - s).abs() < 1e-8 {
-                return next;
-            }
-            if hi - lo <= 1e-16 {
-                return next;
-            }
-            s = next;
-        }
-        s
+        let stop = NewtonStop { value: 1e-14, step: 1e-8, width: 1e-16, max_iterations: 60 };
+        // t(s) increases: negative below the root, positive above.
+        newton_bracketed(|s| self.time_at(s) - t, |s| self.speed(s) / w, lo, hi, s, stop)
     }
 
     /// Samples at `t = 0, dt, 2dt, …` and exactly at `t = duration` (the last sample, which
@@ -1301,14 +1272,9 @@ impl Reconfiguration {
                         at = j;
                     }
                 }
-                let (mut lo, mut hi) =
+                let (lo, hi) =
                     ((at.max(1) - 1) as f64 / m as f64, ((at + 1).min(m)) as f64 / m as f64);
-                let g = 0.5 * (5f64.sqrt() - 1.0);
-                for _ in 0..80 {
-                    let (x1, x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
-                    if self.speed(x1) > self.speed(x2) { hi = x2 } else { lo = x1 }
-                }
-                best = best.max(self.speed(0.5 * (lo + hi)));
+                best = best.max(golden_max(|s| self.speed(s), lo, hi, 1e-15).1);
                 self.duration = best / self.max_joint_rate;
             }
         }

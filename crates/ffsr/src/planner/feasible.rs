@@ -13,11 +13,12 @@
 
 use super::lookahead::{self, Reach, Screen, Start, runs};
 use super::{Core, LookaheadOptions, Method, Record, Scenario, step_count, validate};
-use crate::angle::wrap_pi;
+use crate::angle::{angle_diff, wrap_pi};
 use crate::error::{Error, show_number};
 use crate::ik::{Branch, VmPose};
 use crate::kinematics::{Pose, State};
 use crate::no_qsm::{Arc, reachable_base_attitudes};
+use crate::numeric::bisect_boundary;
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
@@ -356,19 +357,11 @@ fn refine(
     tolerance: f64,
     ok: &(dyn Fn([f64; 4]) -> bool + Sync),
 ) -> Option<f64> {
-    let want = s.index as i64 + dir as i64;
-    let want = if s.full { want.rem_euclid(s.count as i64) } else { want };
-    let out =
-        starts.iter().find(|o| o.arc == s.arc && o.branch == s.branch && o.index as i64 == want)?;
-    let (mut a, mut b) = (s.phi0, s.phi0 + crate::angle::angle_diff(out.phi0, s.phi0));
-    while (b - a).abs() > tolerance {
-        let m = 0.5 * (a + b);
-        match Screen::start(vm, m, s.branch, current) {
-            Some(y) if ok(y) => a = m,
-            _ => b = m,
-        }
-    }
-    Some(a)
+    let out = s.neighbour(starts, dir)?;
+    let end = bisect_boundary(s.phi0, s.phi0 + angle_diff(out.phi0, s.phi0), tolerance, |m| {
+        Screen::start(vm, m, s.branch, current).filter(|&y| ok(y))
+    });
+    Some(end.inside)
 }
 
 /// `phi` (any turn) on the arcs' parameterization: in `[start, start + length]` of the arc that

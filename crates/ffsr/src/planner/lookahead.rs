@@ -40,13 +40,14 @@ use super::{
     Core, LookaheadOptions, MAX_STEP_CHANGE, Method, PlanOptions, ReconfigReport, Record, Stop,
     Trigger, qsm, step_count,
 };
-use crate::angle::unwrap_near;
+use crate::angle::{angle_diff, unwrap_near};
 use crate::error::Error;
 use crate::ik::{Branch, VmPose};
 use crate::kinematics::{Pose, State};
 use crate::max_kappa::{MaxKappaOptions, best_attitude, within_joint_ranges};
 use crate::model::Robot;
 use crate::no_qsm::{Arc, reachable_base_attitudes};
+use crate::numeric::bisect_boundary;
 use crate::reconfigure::ReconfigOptions;
 use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
@@ -291,6 +292,19 @@ pub(crate) struct Start {
     /// The start, unwrapped towards the current state.
     pub(crate) y: [f64; 4],
     pub(crate) reach: Reach,
+}
+
+impl Start {
+    /// Its grid neighbour on the same arc and branch among `starts`, towards `dir` (−1:
+    /// smaller φ0); `None` past an end of the arc. On a full circle the grid wraps: the
+    /// neighbour of the last sample is the first.
+    pub(crate) fn neighbour<'a>(&self, starts: &'a [Start], dir: i32) -> Option<&'a Start> {
+        let want = self.index as i64 + dir as i64;
+        let want = if self.full { want.rem_euclid(self.count as i64) } else { want };
+        starts
+            .iter()
+            .find(|o| o.arc == self.arc && o.branch == self.branch && o.index as i64 == want)
+    }
 }
 
 /// A candidate target with its cost.
@@ -726,25 +740,12 @@ pub(crate) fn refine_end(
     ok: impl Fn([f64; 4]) -> bool,
 ) -> [f64; 4] {
     let Ok(vm) = VmPose::new(screen.core.robot, pose) else { return s.y };
-    // On a full circle the grid wraps: the neighbour of the last sample is the first.
-    let want = s.index as i64 + dir as i64;
-    let want = if s.full { want.rem_euclid(s.count as i64) } else { want };
-    let neighbour =
-        starts.iter().find(|o| o.arc == s.arc && o.branch == s.branch && o.index as i64 == want);
-    let Some(out) = neighbour else { return s.y };
-    let (mut a, mut b) = (s.phi0, s.phi0 + crate::angle::angle_diff(out.phi0, s.phi0));
-    let mut best = s.y;
-    while (b - a).abs() > REFINE_TOLERANCE {
-        let m = 0.5 * (a + b);
-        match Screen::start(&vm, m, s.branch, current) {
-            Some(y) if ok(y) => {
-                a = m;
-                best = y;
-            }
-            _ => b = m,
-        }
-    }
-    best
+    let Some(out) = s.neighbour(starts, dir) else { return s.y };
+    let end =
+        bisect_boundary(s.phi0, s.phi0 + angle_diff(out.phi0, s.phi0), REFINE_TOLERANCE, |m| {
+            Screen::start(&vm, m, s.branch, current).filter(|&y| ok(y))
+        });
+    end.value.unwrap_or(s.y)
 }
 
 /// The start half-way (in `φ0`) between two starts of one branch.

@@ -5,6 +5,7 @@ use super::sweep::wrap;
 use crate::error::Error;
 use crate::kinematics::State;
 use crate::model::Robot;
+use crate::numeric::{NewtonStop, newton_bracketed};
 use std::f64::consts::PI;
 
 /// A root is accepted when Newton's correction `|M/M'|` is at most this, rad.
@@ -135,36 +136,16 @@ impl Section {
 
     /// The root in the monotone bracket `(a, b)` with `M(a)`, `M(b)` of opposite signs:
     /// Newton from the midpoint, falling back to bisection whenever a step would leave the
-    /// current bracket. Converged when the Newton correction `|M/M'|` is `≤ ROOT_TOLERANCE`
+    /// current bracket (`numeric::newton_bracketed`). Converged when the Newton correction `|M/M'|` is `≤ ROOT_TOLERANCE`
     /// (the root is then within that of the returned point), or `M` is exactly zero.
     pub(super) fn refine(&self, a: f64, b: f64, fa: f64) -> f64 {
-        let (mut neg, mut pos) = if fa < 0.0 { (a, b) } else { (b, a) };
-        let mut x = 0.5 * (a + b);
-        for _ in 0..200 {
-            let f = self.value(x);
-            if f == 0.0 {
-                return x;
-            }
-            if f < 0.0 {
-                neg = x;
-            } else {
-                pos = x;
-            }
-            let (lo, hi) = (neg.min(pos), neg.max(pos));
-            // A zero derivative gives an infinite correction: bisection then.
-            let dx = f / self.d_theta2(x);
-            let newton = x - dx;
-            if dx.abs() <= ROOT_TOLERANCE {
-                // (The corrected point may round onto x or, near a bracket end, past it.)
-                return if newton >= lo && newton <= hi { newton } else { x };
-            }
-            let next = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
-            let step = next - x;
-            x = next;
-            if step.abs() <= ROOT_TOLERANCE {
-                break; // bisection alone has shrunk the bracket to the tolerance
-            }
-        }
-        x
+        let (neg, pos) = if fa < 0.0 { (a, b) } else { (b, a) };
+        let stop = NewtonStop {
+            value: 0.0,
+            step: ROOT_TOLERANCE,
+            width: ROOT_TOLERANCE, // bisection alone has shrunk the bracket to the tolerance
+            max_iterations: 200,
+        };
+        newton_bracketed(|x| self.value(x), |x| self.d_theta2(x), neg, pos, 0.5 * (a + b), stop)
     }
 }
