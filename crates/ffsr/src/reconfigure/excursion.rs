@@ -35,8 +35,14 @@
 //! [`plan_bounded`] uses it on one loop and, when one loop cannot stay within the bound, on
 //! chains of smaller loops through configurations of the same pose.
 
+use super::harmonic::{energy_weights, harmonics_at, path_joints_rates};
+use super::solver::{
+    MAX_INTERVALS, MAX_SOLVE_HARMONICS, Solve, add_constraint, constraint, project_feasible,
+    solve_intervals, wanted_change,
+};
 use super::*;
 use crate::kinematics::Pose;
+use crate::model::MAX_BODIES;
 
 /// The largest end-effector excursion from a pose: distance (m) and attitude change (rad).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -146,15 +152,7 @@ pub fn path_excursion(robot: &Robot, rec: &Reconfiguration, origin: &Pose) -> Ex
     let mut d = [0.0; MAX_BODIES];
     // (position distance, attitude distance, position speed, attitude speed) at s.
     let mut node = |s: f64| {
-        path_joints_rates(
-            &rec.start.joints,
-            &rec.delta,
-            &rec.coeffs,
-            rec.harmonics,
-            s,
-            &mut q[..n],
-            &mut d[..n],
-        );
+        rec.joints_rates(s, &mut q[..n], &mut d[..n]);
         let phi0 = if s >= 1.0 { table.end } else { table.at(s) };
         let f = robot.frame(phi0, &q[..n]);
         let mut rate = robot.attitude_slope(&q[..n], &d[..n]);
@@ -784,6 +782,7 @@ pub fn plan_bounded(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::nonholonomic::JointPath;
 
     /// The paper robot at a state near its first trigger and the max-κ configuration of the
     /// same pose (unbounded loop: a few metres of excursion).
