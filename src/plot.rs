@@ -2,16 +2,15 @@
 //! plotters' `ab_glyph`), so no system font is needed.
 //!
 //! A [`Figure`] is one or more [`Panel`]s laid out on a grid; each panel is an x–y chart
-//! with line and point series. The commands build their figures as data ([`crate::render`]
-//! for the figures of computed results) and render them to SVG text ([`svg_string`]) and PNG
-//! bytes ([`png_bytes`]), or write both ([`save`]).
+//! with line and point series. The rendering layer ([`crate::render`]) builds the figures of
+//! computed results as data; this module draws them as SVG text ([`svg_string`]) and PNG
+//! bytes ([`png_bytes`]), which the rendering layer writes.
 
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use std::path::Path;
 use std::sync::Once;
 
 /// Font family name under which the embedded font is registered.
@@ -310,38 +309,4 @@ pub fn png_bytes(fig: &Figure) -> Result<Vec<u8>> {
         .write_image(&pixels, w, h, image::ColorType::Rgb8)
         .map_err(|e| anyhow!("PNG encoding failed: {e}"))?;
     Ok(png)
-}
-
-/// Writes `dir/stem.png` and `dir/stem.svg` (each atomically, `crate::output`).
-pub fn save(fig: &Figure, dir: &Path, stem: &str) -> Result<()> {
-    crate::render::render(stem, fig)?.write(dir).map(|_| ())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn renders_png_and_svg_with_text() {
-        let dir = tempfile::tempdir().unwrap();
-        let panel = Panel {
-            title: "κ(t)".into(),
-            x_label: "t (s)".into(),
-            y_label: "κ".into(),
-            series: vec![
-                Series::line("κ", (0..50).map(|i| (i as f64, (i as f64 / 5.0).sin())).collect(), 0),
-                Series::points("pts", vec![(1.0, 0.5), (f64::NAN, 1.0)], 1),
-            ],
-            ..Panel::default()
-        };
-        save(&Figure::single(panel), dir.path(), "t").unwrap();
-        let svg = std::fs::read_to_string(dir.path().join("t.svg")).unwrap();
-        assert!(svg.contains("<svg") && svg.contains("t (s)"));
-        let png = std::fs::read(dir.path().join("t.png")).unwrap();
-        assert_eq!(&png[1..4], b"PNG");
-        // Nothing temporary left behind.
-        let names: Vec<_> =
-            std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-        assert_eq!(names.len(), 2, "{names:?}");
-    }
 }

@@ -11,7 +11,7 @@
 //!   a reconfiguration keeps the pose, so the current state must already be at it.
 
 use crate::args::{angle_deg, parse_joints_deg, parse_pose, step_deg};
-use crate::plot::{Figure, Panel, Series, save};
+use crate::render::kappa_curve as kappa_figure;
 use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
 use anyhow::{Context, Result, bail};
@@ -79,67 +79,6 @@ pub fn curve_csv(robot: &ffsr::Robot, pose: &Pose, step: f64) -> String {
     out
 }
 
-/// The κ(φ0) plot next to the CSV: `FILE.png` and `FILE.svg`, both branches, the optimum and
-/// (if given) the current configuration.
-fn curve_figure(
-    robot: &ffsr::Robot,
-    pose: &Pose,
-    step: f64,
-    best: &ffsr::max_kappa::Optimum,
-    current: Option<&State>,
-    csv: &std::path::Path,
-) -> Result<()> {
-    // The plot's cost is bounded by its pixels, not by --curve-step: at most 3600 samples
-    // for a 900-pixel-wide figure.
-    let samples = kappa_curve(robot, pose, step.max(FIGURE_STEP_DEG.to_radians()));
-    let branch_line = |b: Branch| -> Vec<(f64, f64)> {
-        samples
-            .iter()
-            .filter(|s| s.branch == b)
-            .map(|s| (s.base_attitude.to_degrees(), s.kappa.unwrap_or(f64::NAN)))
-            .collect()
-    };
-    let wrap_deg = |rad: f64| ffsr::angle::wrap_pi(rad).to_degrees();
-    let mut series = vec![
-        Series::line("branch +1 (θ2 ≥ 0)", branch_line(Branch::Positive), 0),
-        Series::line("branch −1 (θ2 ≤ 0)", branch_line(Branch::Negative), 1),
-    ];
-    if let Some(c) = current {
-        series.push(Series::points(
-            "current configuration",
-            vec![(wrap_deg(c.base_attitude), robot.kappa(c)?)],
-            7,
-        ));
-    }
-    let mut star = Series::points(
-        format!("max κ = {:.4} (branch {:+})", best.kappa, best.branch.sign()),
-        vec![(wrap_deg(best.state.base_attitude), best.kappa)],
-        2,
-    );
-    star.style = crate::plot::Style::Points(5);
-    series.push(star);
-    let panel = Panel {
-        title: format!(
-            "κ(φ0) at the pose ({:.3}°, {:.3} m, {:.3} m); gaps: unreachable",
-            pose.attitude.to_degrees(),
-            pose.x,
-            pose.y
-        ),
-        x_label: "base attitude φ0 (°)".into(),
-        y_label: "κ = |det J_g|".into(),
-        series,
-        x_range: Some((-180.0, 180.0)),
-        // Head room for the legend above the maximum.
-        y_range: Some((0.0, 1.3 * best.kappa)),
-        ..Panel::default()
-    };
-    let (dir, stem) = curve_files(csv)?;
-    save(&Figure::single(panel), &dir, &stem)
-}
-
-/// Finest base-attitude step of the κ(φ0) plot, degrees.
-const FIGURE_STEP_DEG: f64 = 0.1;
-
 /// Folder and stem of the plot beside the `--curve` CSV (`FILE.png`, `FILE.svg`).
 fn curve_files(csv: &Path) -> Result<(PathBuf, String)> {
     let dir = csv.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
@@ -202,7 +141,11 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
     if let Some(path) = &args.curve {
         let cs = step_deg(args.curve_step, min, 360.0, "--curve-step")?;
         crate::output::write_atomic(path, curve_csv(&robot, &pose, cs.to_radians()).as_bytes())?;
-        curve_figure(&robot, &pose, cs.to_radians(), &best, current.as_ref(), path)?;
+        let fine = cs.to_radians().max(kappa_figure::FIGURE_STEP_DEG.to_radians());
+        let samples = kappa_curve(&robot, &pose, fine);
+        let marked = current.as_ref().map(|c| robot.kappa(c).map(|k| (c, k))).transpose()?;
+        let (dir, stem) = curve_files(path)?;
+        kappa_figure::render(&stem, &pose, &samples, &best, marked)?.write(&dir)?;
     }
 
     let mut o = String::new();

@@ -29,7 +29,6 @@
 use super::plan::{MethodName, PlanArgs};
 use crate::Format;
 use crate::output::{ensure_dir, json_text, write_atomic};
-use crate::plot::{Figure, Panel, Series};
 use crate::spatial_io::{joint_scales, load_urdf, wxyz};
 use anyhow::{Context, Result, anyhow, bail};
 use ffsr::spatial::{
@@ -393,58 +392,6 @@ pub fn summary_json(label: &str, s: &SpatialScenario, plan: &Tracking) -> Value 
     })
 }
 
-/// κ(t), the tracking errors and the base rotation, one panel each.
-fn figure(plan: &Tracking, method: &str, scales: &[f64]) -> Figure {
-    let r = &plan.records;
-    let series = |f: &dyn Fn(&ffsr::spatial::TrackingRecord) -> f64| -> Vec<(f64, f64)> {
-        r.iter().map(|x| (x.t, f(x))).collect()
-    };
-    let start = r.first().map(|x| x.base.rotation).unwrap_or_else(UnitQuaternion::identity);
-    let panel = |title: &str, y: &str, s: Vec<Series>| Panel {
-        title: format!("{title} ({method})"),
-        x_label: "t (s)".into(),
-        y_label: y.into(),
-        series: s,
-        ..Panel::default()
-    };
-    Figure::grid(
-        vec![
-            panel(
-                "Singularity measure κ(t)",
-                "κ",
-                vec![Series::line("κ", series(&|x| x.kappa), 0)],
-            ),
-            panel(
-                "Tracking error",
-                "mm, mrad",
-                vec![
-                    Series::line("position (mm)", series(&|x| x.error_position * 1e3), 1),
-                    Series::line("orientation (mrad)", series(&|x| x.error_orientation * 1e3), 2),
-                ],
-            ),
-            panel(
-                "Base rotation from its start",
-                "deg",
-                vec![Series::line(
-                    "angle",
-                    series(&|x| x.base.rotation.angle_to(&start).to_degrees()),
-                    3,
-                )],
-            ),
-            panel(
-                "Joint rates",
-                "°/s (prismatic m/s)",
-                (0..scales.len())
-                    .map(|i| {
-                        Series::thin(format!("q{}", i + 1), series(&|x| x.rates[i] / scales[i]), i)
-                    })
-                    .collect(),
-            ),
-        ],
-        2,
-    )
-}
-
 pub fn write_outputs(
     dir: &Path,
     label: &str,
@@ -453,8 +400,8 @@ pub fn write_outputs(
 ) -> Result<Value> {
     ensure_dir(dir)?;
     write_atomic(&dir.join("trajectory.csv"), trajectory_csv(&s.robot, plan).as_bytes())?;
-    let fig = figure(plan, s.tracking.method.name(), &joint_scales(&s.robot));
-    crate::plot::save(&fig, dir, "tracking")?;
+    let scales = joint_scales(&s.robot);
+    crate::render::spatial::render(plan, s.tracking.method.name(), &scales)?.write(dir)?;
     let summary = summary_json(label, s, plan);
     write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
     Ok(summary)

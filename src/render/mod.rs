@@ -12,9 +12,13 @@
 
 pub mod desired_path;
 pub mod feasible;
+pub mod kappa_curve;
 pub mod no_qsm;
 pub mod plan;
+pub mod spatial;
+pub mod study;
 pub mod surface;
+pub mod tradeoff;
 
 use crate::plot::Figure;
 use anyhow::{Context, Result};
@@ -98,6 +102,10 @@ mod tests {
         assert_eq!(files, [dir.path().join("t.png"), dir.path().join("t.svg")]);
         assert_eq!(std::fs::read(&files[0]).unwrap(), r.png);
         assert_eq!(std::fs::read_to_string(&files[1]).unwrap(), r.svg);
+        // Nothing temporary left behind.
+        let names: Vec<_> =
+            std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(names.len(), 2, "{names:?}");
         // Deterministic: the same figure renders to the same bytes.
         assert_eq!(render("t", &figure()).unwrap(), render("t", &figure()).unwrap());
     }

@@ -1,0 +1,114 @@
+//! The figure of `ffsr study`: outcomes per method and the distributions of added time,
+//! tracking error and the smallest tracking κ over the cases.
+
+use super::Rendered;
+use crate::cmd::study::{CaseResult, summaries};
+use crate::plot::{Figure, Panel, Series};
+use anyhow::Result;
+use ffsr::planner::StopClass;
+use ffsr::study::{Outcome, THRESHOLD};
+
+/// Stem of the figure.
+pub const STEM: &str = "distributions";
+
+/// The rendered figure ([`distribution_figure`]).
+pub fn render(results: &[CaseResult], methods: &[&'static str]) -> Result<Rendered> {
+    super::render(STEM, &distribution_figure(results, methods))
+}
+
+/// Empirical CDF points `(value, fraction ≤ value)` of `values`.
+fn cdf(mut values: Vec<f64>) -> Vec<(f64, f64)> {
+    values.retain(|v| v.is_finite());
+    values.sort_by(f64::total_cmp);
+    let n = values.len() as f64;
+    values.iter().enumerate().map(|(i, v)| (*v, (i + 1) as f64 / n)).collect()
+}
+
+/// The distribution figure: stop classes per method, and CDFs of added time, tracking error
+/// and the smallest tracking κ.
+pub fn distribution_figure(results: &[CaseResult], methods: &[&'static str]) -> Figure {
+    let sums = summaries(results, methods);
+    // Stacked bars: completed, then each stop class, one column per method.
+    let mut bars = Vec::new();
+    let groups: Vec<&str> =
+        std::iter::once("completed").chain(StopClass::ALL.iter().map(|c| c.name())).collect();
+    for (g, name) in groups.iter().enumerate() {
+        let mut pts = Vec::new();
+        for (k, s) in sums.iter().enumerate() {
+            let below: usize = if g == 0 {
+                0
+            } else {
+                s.completed + s.stop_classes[..g - 1].iter().map(|c| c.1).sum::<usize>()
+            };
+            let n = if g == 0 { s.completed } else { s.stop_classes[g - 1].1 };
+            if n == 0 {
+                continue;
+            }
+            let (x0, x1) = (k as f64 - 0.35, k as f64 + 0.35);
+            let (y0, y1) = (below as f64, (below + n) as f64);
+            pts.extend([(x0, y0), (x1, y0), (x1, y1), (x0, y1), (f64::NAN, f64::NAN)]);
+        }
+        if !pts.is_empty() {
+            bars.push(Series::fill(*name, pts, g));
+        }
+    }
+    // The method names above their bars (the axis itself is numeric).
+    for (k, m) in methods.iter().enumerate() {
+        bars.push(Series {
+            label: m.to_string(),
+            points: vec![(k as f64, results.len() as f64 * 1.03)],
+            style: crate::plot::Style::Text(15),
+            color: 7,
+        });
+    }
+    let classes = Panel {
+        title: "Outcomes per method".into(),
+        x_label: "method".into(),
+        y_label: "cases".into(),
+        series: bars,
+        x_range: Some((-0.6, methods.len() as f64 - 0.4 + 0.8)),
+        y_range: Some((0.0, results.len().max(1) as f64 * 1.08)),
+        ..Panel::default()
+    };
+    let per_method = |pick: &dyn Fn(&Outcome) -> Option<f64>| -> Vec<Series> {
+        methods
+            .iter()
+            .enumerate()
+            .map(|(k, m)| {
+                let v = results.iter().filter_map(|r| pick(&r.outcomes[k])).collect();
+                Series::line(*m, cdf(v), k)
+            })
+            .collect()
+    };
+    let done = |o: &Outcome| o.completed.then_some(o.metrics);
+    let added = Panel {
+        title: "Added time (completed cases)".into(),
+        x_label: "added time (s)".into(),
+        y_label: "fraction of completed cases".into(),
+        series: per_method(&|o| done(o).map(|m| m.added_time)),
+        y_range: Some((0.0, 1.02)),
+        ..Panel::default()
+    };
+    let log = |v: f64| v.max(1e-16).log10();
+    let error = Panel {
+        title: "Max tracking error (completed cases)".into(),
+        x_label: "log10 max position error (m)".into(),
+        y_label: "fraction of completed cases".into(),
+        series: per_method(&|o| done(o).map(|m| log(m.max_tracking_error_position))),
+        y_range: Some((0.0, 1.02)),
+        ..Panel::default()
+    };
+    let kappa = Panel {
+        title: format!("Smallest tracking κ (all cases; κ0 = {THRESHOLD})"),
+        x_label: "log10 min κ".into(),
+        y_label: "fraction of cases".into(),
+        series: {
+            let mut s = per_method(&|o| Some(log(o.metrics.min_tracking_kappa)));
+            s.push(Series::thin("κ0", vec![(THRESHOLD.log10(), 0.0), (THRESHOLD.log10(), 1.0)], 6));
+            s
+        },
+        y_range: Some((0.0, 1.02)),
+        ..Panel::default()
+    };
+    Figure::grid(vec![classes, added, error, kappa], 2)
+}
