@@ -368,6 +368,12 @@ pub fn plan(
 ) -> Result<Plan, Error> {
     let screened = plan_once(robot, initial, path, method, options)?;
     let Some(reactive) = reactive_alternative(method) else { return Ok(screened) };
+    if screened.completed && screened.pauses() == 0 {
+        // Nothing can beat it, so the reactive schedule is not flown: it pauses at least once
+        // unless the current state's own future keeps κ ≥ κ0 to the end — and then lookahead
+        // tracks from the current state too, the same plan (`lookahead::prepare`).
+        return Ok(screened);
+    }
     let Ok(mut reactive) = plan_once(robot, initial, path, &reactive, options) else {
         return Ok(screened);
     };

@@ -366,6 +366,32 @@ fn lookahead_never_pauses_more_than_the_reactive_schedule() {
     assert!(reactive_alternative(&qsm.method).is_none());
 }
 
+/// `plan` skips the reactive schedule when the screened plan completes without a pause: the
+/// reactive one is then never better (fewer pauses is impossible, and with none it is the
+/// current state's own tracking, which lookahead takes itself). Checked on study cases.
+#[test]
+fn a_completed_plan_without_pauses_is_never_beaten_by_the_reactive_schedule() {
+    let mut checked = 0;
+    for i in 0..12 {
+        let case = crate::study::generate_case(1, i);
+        let la = case.scenario("lookahead").unwrap();
+        let (r, init, p, o) = (&la.robot, &la.initial, &la.path, &la.options);
+        let screened = plan_once(r, init, p, &la.method, o).unwrap();
+        if !(screened.completed && screened.pauses() == 0) {
+            continue;
+        }
+        let reactive = reactive_alternative(&la.method).unwrap();
+        let reactive = plan_once(r, init, p, &reactive, o).unwrap();
+        assert!(!better_than(&reactive, &screened), "case {i}");
+        if reactive.completed && reactive.pauses() == 0 {
+            // Both tracked from the current state: the same motion.
+            assert_eq!(reactive.records, screened.records, "case {i}");
+        }
+        checked += 1;
+    }
+    assert!(checked >= 4, "{checked} cases checked");
+}
+
 /// Found by the `plan` fuzz target: a torque limit of 1 N m on a 687 kg, 8.5 m link admits no
 /// time law for the first tracking segment. The plan stops, but with what it computed (the
 /// initial record), not with no records at all, and the stop does not blame a reconfiguration
