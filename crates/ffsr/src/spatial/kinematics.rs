@@ -58,6 +58,25 @@ fn similarity(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
     Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
+/// `dispatch_avx2!(fast, portable)`: `fast` (an `unsafe fn` with `#[target_feature(enable =
+/// "avx2")]`) when the CPU has AVX2, else `portable`. The hot evaluations are written once as
+/// `#[inline(always)]` bodies and compiled twice: the AVX2 copy has three-operand (VEX)
+/// instructions and wider vectors, about a quarter fewer instructions per call. It computes
+/// the same numbers: Rust never contracts `a * b + c` into a fused multiply-add nor
+/// reorders floating-point operations, whatever the target features.
+macro_rules! dispatch_avx2 {
+    ($fast:expr, $portable:expr) => {{
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: AVX2 was detected at run time.
+                return unsafe { $fast };
+            }
+        }
+        $portable
+    }};
+}
+
 /// One column of [`det6`]'s elimination, with the column index a constant so that every
 /// loop has fixed bounds (unrolled, no bounds checks). Returns false for a zero pivot column.
 #[inline(always)]
@@ -175,6 +194,21 @@ fn add_similarity(acc: &mut [f64; 6], r: &Matrix3<f64>, i: &[f64; 6]) {
     acc[5] += e(&a2, 2);
 }
 
+/// [`add_similarity`] of a diagonal `I = diag(xx, yy, zz)`: `R I Rᵀ = Σ_j I_jj r_j r_jᵀ`
+/// (`r_j` the columns of `R`), half the multiplications of the general case.
+#[inline(always)]
+fn add_similarity_diag(acc: &mut [f64; 6], r: &Matrix3<f64>, d: &[f64; 3]) {
+    let a = |p: usize| [r[(p, 0)] * d[0], r[(p, 1)] * d[1], r[(p, 2)] * d[2]];
+    let (a0, a1, a2) = (a(0), a(1), a(2));
+    let e = |a: &[f64; 3], q: usize| a[0] * r[(q, 0)] + a[1] * r[(q, 1)] + a[2] * r[(q, 2)];
+    acc[0] += e(&a0, 0);
+    acc[1] += e(&a0, 1);
+    acc[2] += e(&a0, 2);
+    acc[3] += e(&a1, 1);
+    acc[4] += e(&a1, 2);
+    acc[5] += e(&a2, 2);
+}
+
 /// `S v` of a symmetric `S` stored as its upper triangle `[xx, xy, xz, yy, yz, zz]`.
 #[inline(always)]
 fn sym_mul(s: &[f64; 6], v: &Vector3<f64>) -> Vector3<f64> {
@@ -195,7 +229,25 @@ impl SpatialRobot {
     /// the precomputed `M_i`; `H̃_q`, `J̃_T`), and one pass over the joints for `B̃_ω` and
     /// `J̃_g` with the adjugate of the symmetric `H̃_ω`. No allocation, one `sin_cos` per
     /// revolute joint.
+    ///
+    /// On x86-64 with AVX2 (detected at run time) the same code runs compiled for it; see
+    /// [`dispatch_avx2`].
     pub(crate) fn fill(&self, q: &[f64], c: &mut Core) -> Result<(), Error> {
+        dispatch_avx2!(self.fill_avx2(q, c), self.fill_impl(q, c))
+    }
+
+    /// [`SpatialRobot::fill_impl`] compiled with AVX2 enabled.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn fill_avx2(&self, q: &[f64], c: &mut Core) -> Result<(), Error> {
+        self.fill_impl(q, c)
+    }
+
+    #[inline(always)]
+    fn fill_impl(&self, q: &[f64], c: &mut Core) -> Result<(), Error> {
         let n = self.n;
         let q = &q[..n];
         c.n = n;
@@ -261,7 +313,12 @@ impl SpatialRobot {
         for k in (0..=n).rev() {
             let g = c.s[k] - rho;
             let mk = self.mass[k];
-            add_similarity(&mut comp, &c.frame[k], &self.inertia_aligned[k]);
+            let ik = &self.inertia_aligned[k];
+            if self.inertia_diagonal[k] {
+                add_similarity_diag(&mut comp, &c.frame[k], &[ik[0], ik[3], ik[5]]);
+            } else {
+                add_similarity(&mut comp, &c.frame[k], ik);
+            }
             // −m [g]ₓ² = m (|g|² E − g gᵀ).
             let w = g * mk;
             let (wxx, wyy, wzz) = (w.x * g.x, w.y * g.y, w.z * g.z);
@@ -359,10 +416,12 @@ impl SpatialRobot {
         }
         let c = &mut ws.core;
         self.checked_fill(q, c)?;
-        for i in 0..self.n {
-            cols[i] = [c.jw[i].x, c.jw[i].y, c.jw[i].z, c.jv[i].x, c.jv[i].y, c.jv[i].z];
+        let cols = &mut cols[..self.n];
+        for (i, col) in cols.iter_mut().enumerate() {
+            *col = c.column(i);
         }
-        Ok(c.kappa())
+        // κ from the columns just written rather than a second copy out of the core.
+        Ok(kappa_of_columns(cols))
     }
 
     /// [`SpatialRobot::base_twist_base_axes`] in the caller's workspace.
@@ -520,37 +579,61 @@ impl Core {
         Matrix6xX::from_fn(self.n, |r, i| if r < 3 { self.jw[i][r] } else { self.jv[i][r - 3] })
     }
 
-    /// κ of `J̃_g` (the world-axes rotation does not change it): `|det|` by partial-pivot
-    /// elimination for n = 6, else the square root of the Gram determinant by Cholesky.
+    /// Column `i` of `J̃_g`, `[ω; v]` per unit `q̇_i`.
+    #[inline(always)]
+    pub(crate) fn column(&self, i: usize) -> [f64; 6] {
+        let (w, v) = (&self.jw[i], &self.jv[i]);
+        [w.x, w.y, w.z, v.x, v.y, v.z]
+    }
+
+    /// κ of `J̃_g` (the world-axes rotation does not change it), see [`kappa_of_columns`].
     pub(crate) fn kappa(&self) -> f64 {
         let n = self.n;
-        let col = |i: usize| {
-            let (w, v) = (&self.jw[i], &self.jv[i]);
-            [w.x, w.y, w.z, v.x, v.y, v.z]
-        };
-        if n == 6 {
-            // det J = det Jᵀ: eliminate the columns as rows.
-            return det6(std::array::from_fn(col)).abs();
-        }
         let cols: [[f64; 6]; MAX_JOINTS] =
-            std::array::from_fn(|i| if i < n { col(i) } else { [0.0; 6] });
-        let mut gram = [[0.0; 6]; 6];
-        let m = n.min(6);
-        for a in 0..m {
-            for b in 0..=a {
-                let g = if n > 6 {
-                    // J Jᵀ (6×6): rows of J.
-                    cols[..n].iter().map(|c| c[a] * c[b]).sum()
-                } else {
-                    // Jᵀ J (n×n): columns of J.
-                    (0..6).map(|r| cols[a][r] * cols[b][r]).sum()
-                };
-                gram[a][b] = g;
-                gram[b][a] = g;
-            }
-        }
-        sqrt_det_psd(&gram, m)
+            std::array::from_fn(|i| if i < n { self.column(i) } else { [0.0; 6] });
+        kappa_of_columns(&cols[..n])
     }
+}
+
+/// κ of the 6×n matrix with columns `cols`: `|det|` by partial-pivot elimination for n = 6,
+/// else the square root of the Gram determinant by Cholesky (AVX2 copy as for `fill`).
+fn kappa_of_columns(cols: &[[f64; 6]]) -> f64 {
+    dispatch_avx2!(kappa_of_columns_avx2(cols), kappa_of_columns_impl(cols))
+}
+
+/// [`kappa_of_columns_impl`] compiled with AVX2 enabled.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn kappa_of_columns_avx2(cols: &[[f64; 6]]) -> f64 {
+    kappa_of_columns_impl(cols)
+}
+
+#[inline(always)]
+fn kappa_of_columns_impl(cols: &[[f64; 6]]) -> f64 {
+    let n = cols.len();
+    if let Ok(square) = <&[[f64; 6]; 6]>::try_from(cols) {
+        // det J = det Jᵀ: eliminate the columns as rows.
+        return det6(*square).abs();
+    }
+    let mut gram = [[0.0; 6]; 6];
+    let m = n.min(6);
+    for a in 0..m {
+        for b in 0..=a {
+            let g = if n > 6 {
+                // J Jᵀ (6×6): rows of J.
+                cols.iter().map(|c| c[a] * c[b]).sum()
+            } else {
+                // Jᵀ J (n×n): columns of J.
+                (0..6).map(|r| cols[a][r] * cols[b][r]).sum()
+            };
+            gram[a][b] = g;
+            gram[b][a] = g;
+        }
+    }
+    sqrt_det_psd(&gram, m)
 }
 
 /// Scratch space of one evaluation (a few kB), for loops that evaluate many configurations.
@@ -623,6 +706,13 @@ mod tests {
             let s = Matrix3::new(u(), u(), u(), 0.0, u(), u(), 0.0, 0.0, u());
             let i = s + s.transpose();
             assert!((similarity(&r, &i) - r * i * r.transpose()).norm() < 1e-14);
+            let d = Vector3::new(u(), u(), u()).abs();
+            let mut e = [0.0; 6];
+            add_similarity_diag(&mut e, &r, &[d.x, d.y, d.z]);
+            let want = r * Matrix3::from_diagonal(&d) * r.transpose();
+            let [xx, xy, xz, yy, yz, zz] = e;
+            let got = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
+            assert!((got - want).norm() < 1e-14, "{got} vs {want}");
         }
         // A singular matrix (two equal rows) has determinant 0 up to rounding.
         let mut a: [[f64; 6]; 6] = std::array::from_fn(|_| std::array::from_fn(|_| u()));
@@ -750,6 +840,46 @@ mod tests {
             (j.transpose() * &j).determinant().max(0.0).sqrt()
         };
         Previous { rot, pos, rho, ee_rot, ee_pos, hw: comp, hq, jt, bw, bp, jw, jv, kappa }
+    }
+
+    /// The AVX2 copy of the evaluation computes bit for bit what the portable one does.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn avx2_copy_is_bitwise_the_portable_one() {
+        use crate::spatial::tests::{Rng, UR5_SATELLITE, random_urdf};
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let mut robots =
+            vec![crate::spatial::robot_from_urdf(UR5_SATELLITE, Some("tool0")).unwrap()];
+        for (seed, n) in [(21u64, 3usize), (22, 6), (23, 7), (24, 9)] {
+            let mut rng = Rng::new(seed);
+            let text = random_urdf(&mut rng, n, seed % 2 == 0);
+            robots.push(crate::spatial::robot_from_urdf(&text, Some("tool")).unwrap());
+        }
+        let mut rng = Rng::new(78);
+        let (mut a, mut b) = (Core::ZERO, Core::ZERO);
+        for robot in &robots {
+            for _ in 0..20 {
+                let q: Vec<f64> = (0..robot.dof()).map(|_| rng.range(-3.0, 3.0)).collect();
+                robot.fill_impl(&q, &mut a).unwrap();
+                // SAFETY: AVX2 was detected above.
+                unsafe { robot.fill_avx2(&q, &mut b).unwrap() };
+                let bits = |c: &Core| {
+                    let mut v: Vec<u64> = vec![];
+                    for i in 0..c.n {
+                        v.extend(c.column(i).iter().chain(c.hq[i].iter()).map(|x| x.to_bits()));
+                    }
+                    v.extend(c.hw.iter().chain(c.rho.iter()).map(|x| x.to_bits()));
+                    v
+                };
+                assert_eq!(bits(&a), bits(&b));
+                let cols: Vec<[f64; 6]> = (0..a.n).map(|i| a.column(i)).collect();
+                // SAFETY: as above.
+                let fast = unsafe { kappa_of_columns_avx2(&cols) };
+                assert_eq!(fast.to_bits(), kappa_of_columns_impl(&cols).to_bits());
+            }
+        }
     }
 
     #[test]

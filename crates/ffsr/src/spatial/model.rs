@@ -134,6 +134,10 @@ pub struct SpatialRobot {
     pub(crate) com_aligned: [Vector3<f64>; MAX_BODIES],
     /// `P_kᵀ I_k P_k` in `F'_k`, upper triangle `[xx, xy, xz, yy, yz, zz]`.
     pub(crate) inertia_aligned: [[f64; 6]; MAX_BODIES],
+    /// Whether `inertia_aligned[k]` is diagonal (off-diagonal entries exactly 0, as for the
+    /// usual URDF principal-axes inertias with coordinate-axis joints): its rotation then
+    /// needs half the multiplications.
+    pub(crate) inertia_diagonal: [bool; MAX_BODIES],
     /// End-effector frame in `F'_n`: rotation `P_nᵀ R_ee`, position `P_nᵀ t_ee`.
     pub(crate) ee_rot_aligned: Matrix3<f64>,
     pub(crate) ee_pos_aligned: Vector3<f64>,
@@ -319,6 +323,8 @@ impl SpatialRobot {
             let t = (t + t.transpose()) * 0.5;
             inertia_aligned[k] = [t[(0, 0)], t[(0, 1)], t[(0, 2)], t[(1, 1)], t[(1, 2)], t[(2, 2)]];
         }
+        let inertia_diagonal =
+            std::array::from_fn(|k| [1, 2, 4].iter().all(|&j| inertia_aligned[k][j] == 0.0));
         let ee_rot = ee_offset.rotation.to_rotation_matrix().into_inner();
         Ok(SpatialRobot {
             name,
@@ -336,6 +342,7 @@ impl SpatialRobot {
             link_pos,
             com_aligned,
             inertia_aligned,
+            inertia_diagonal,
             bodies,
             joints,
             ee_name,
