@@ -231,7 +231,7 @@ impl SpatialRobot {
     /// revolute joint.
     ///
     /// On x86-64 with AVX2 (detected at run time) the same code runs compiled for it; see
-    /// [`dispatch_avx2`].
+    /// `dispatch_avx2!`.
     pub(crate) fn fill(&self, q: &[f64], c: &mut Core) -> Result<(), Error> {
         dispatch_avx2!(self.fill_avx2(q, c), self.fill_impl(q, c))
     }
