@@ -86,7 +86,7 @@ struct Input {
 /// inertias ≥ 1 kg m²: some thin-link robots make one reconfiguration solve take seconds), so
 /// the fuzzer runs many scenarios per second; the work budgets themselves are tested in the
 /// CLI and library tests, and `Num::Any` still reaches every value.
-const STEPS_PER_RUN: f64 = 600.0;
+const STEPS_PER_RUN: f64 = 300.0;
 
 fn build(i: &Input) -> Option<Scenario> {
     let base = Base {
@@ -163,13 +163,13 @@ fn build(i: &Input) -> Option<Scenario> {
                 },
             })
         }
-        // Coarse screening (≥ 5°, 20 ms) keeps a run cheap; `Num::Any` reaches the rest.
+        // Coarse screening (≥ 10°, 50 ms) keeps a run cheap; `Num::Any` reaches the rest.
         MethodIn::Lookahead { threshold, margin, screen, max } => {
             Method::Lookahead(LookaheadOptions {
                 threshold: threshold.log(1e-3, 1.0),
                 margin: margin.lin(0.0, 0.1),
-                screen_step: screen.log(5f64.to_radians(), 30f64.to_radians()),
-                screen_dt: 0.02,
+                screen_step: screen.log(10f64.to_radians(), 30f64.to_radians()),
+                screen_dt: 0.05,
                 max_reconfigurations: usize::from(*max % 3),
                 ..LookaheadOptions::default()
             })

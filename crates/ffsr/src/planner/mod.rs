@@ -357,8 +357,8 @@ fn validate(
 ///
 /// `lookahead` returns the better of its screened schedule and the reactive schedule qsm
 /// would fly with the same threshold, basis and time scaling ([`reactive_alternative`]): a
-/// planner that sees the whole path can simulate the reactive rule too, so where both
-/// complete it never pauses more often than qsm.
+/// planner that sees the whole path can simulate the reactive rule too, so it never pauses
+/// more often than qsm unless it completes where qsm stops.
 pub fn plan(
     robot: &Robot,
     initial: &State,
@@ -401,15 +401,17 @@ pub fn reactive_alternative(method: &Method) -> Option<Method> {
 
 /// Whether the reactive plan `a` is better than the screened plan `b` for `lookahead`'s
 /// choice: a completed plan beats an incomplete one; between two completed plans, fewer
-/// pauses, then less total time. Between two stopped plans the screened one stays: it gets
-/// further, or stops a step early on purpose ([`Stop::NoEscapeAhead`]).
+/// pauses, then less total time. Between two stopped plans, fewer pauses, and at equal pauses
+/// the screened one stays (it gets further, or stops a step early on purpose,
+/// [`Stop::NoEscapeAhead`]): a plan that fails either way should not interrupt the tracking
+/// more often than qsm's for the few extra seconds of path the extra pauses buy.
 fn better_than(a: &Plan, b: &Plan) -> bool {
     use std::cmp::Ordering::*;
     if a.completed != b.completed {
         return a.completed;
     }
     if !a.completed {
-        return false;
+        return a.pauses() < b.pauses();
     }
     match a.pauses().cmp(&b.pauses()) {
         Less => true,

@@ -366,6 +366,27 @@ fn lookahead_never_pauses_more_than_the_reactive_schedule() {
     assert!(reactive_alternative(&qsm.method).is_none());
 }
 
+/// Where both schedules stop, `lookahead` takes the one with fewer pauses: on study case 234
+/// of seed 1 the screened start gets further along the path than qsm, with more pauses, and
+/// stops at a limit all the same; the plan returned is qsm's schedule, with its single pause.
+#[test]
+fn a_lookahead_plan_that_stops_pauses_no_more_than_qsm() {
+    let case = crate::study::generate_case(1, 234);
+    let la = case.scenario("lookahead").unwrap();
+    let qsm = case.scenario("qsm").unwrap();
+    let (r, i, p, o) = (&la.robot, &la.initial, &la.path, &la.options);
+    let screened = plan_once(r, i, p, &la.method, o).unwrap();
+    let chosen = plan(r, i, p, &la.method, o).unwrap();
+    let q = qsm.run().unwrap();
+    assert!(!screened.completed && !q.completed && !chosen.completed);
+    assert!(screened.pauses() > q.pauses(), "{} {}", screened.pauses(), q.pauses());
+    let last_tau = |plan: &Plan| plan.records.last().unwrap().tau;
+    assert!(last_tau(&screened) > last_tau(&q), "the screened schedule gets further");
+    assert_eq!(chosen.pauses(), q.pauses());
+    assert_eq!(chosen.records, q.records);
+    assert_eq!(chosen.method.name(), "lookahead");
+}
+
 /// `plan` skips the reactive schedule when the screened plan completes without a pause: the
 /// reactive one is then never better (fewer pauses is impossible, and with none it is the
 /// current state's own tracking, which lookahead takes itself). Checked on study cases.
