@@ -28,11 +28,15 @@ use crate::quadrature::ChebIntegral;
 use solver::{Solve, solve_growing, wanted_change};
 use std::f64::consts::PI;
 
+pub mod bound;
 pub mod excursion;
 mod harmonic;
 mod sampling;
 mod solver;
 mod timing;
+pub use bound::{
+    LATTICE_STEP_RANGE, MAX_LATTICE_CELLS, MinTime, MinTimeOptions, min_reconfiguration_time,
+};
 pub use excursion::{
     BoundedOptions, BoundedReconfiguration, Excursion, ExcursionBound, Unmet, minimise_excursion,
     path_excursion, plan_bounded,
