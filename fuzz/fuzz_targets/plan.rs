@@ -82,11 +82,11 @@ struct Input {
 }
 
 /// At most this many steps per run, and in-range values chosen for cheap runs (steps ≥ 5 ms,
-/// joint-rate limits ≥ 10 °/s, max-κ grids ≥ 1°, ≤ 2 reconfigurations of ≤ 5 harmonics,
+/// joint-rate limits ≥ 10 °/s, max-κ grids ≥ 1°, ≤ 1 reconfiguration of ≤ 5 harmonics,
 /// inertias ≥ 1 kg m²: some thin-link robots make one reconfiguration solve take seconds), so
 /// the fuzzer runs many scenarios per second; the work budgets themselves are tested in the
 /// CLI and library tests, and `Num::Any` still reaches every value.
-const STEPS_PER_RUN: f64 = 300.0;
+const STEPS_PER_RUN: f64 = 200.0;
 
 fn build(i: &Input) -> Option<Scenario> {
     let base = Base {
@@ -154,7 +154,7 @@ fn build(i: &Input) -> Option<Scenario> {
                 threshold: threshold.log(1e-3, 1.0),
                 grid_step: grid.log(1f64.to_radians(), 20f64.to_radians()),
                 harmonics: harmonics.map(|h| usize::from(h % 6)),
-                max_reconfigurations: usize::from(*max % 3),
+                max_reconfigurations: usize::from(*max % 2),
                 rate_trigger: *rate,
                 time_scaling: if *uniform {
                     TimeScaling::Uniform
@@ -170,7 +170,7 @@ fn build(i: &Input) -> Option<Scenario> {
                 margin: margin.lin(0.0, 0.1),
                 screen_step: screen.log(10f64.to_radians(), 30f64.to_radians()),
                 screen_dt: 0.05,
-                max_reconfigurations: usize::from(*max % 3),
+                max_reconfigurations: usize::from(*max % 2),
                 ..LookaheadOptions::default()
             })
         }

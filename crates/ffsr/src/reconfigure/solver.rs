@@ -370,10 +370,10 @@ fn solve_checked(
 /// core). The paper's reconfigurations use ≈ 1e3; a hard servicer case ≈ 1e5.
 ///
 /// Built for the libFuzzer targets of `fuzz/` (`cfg(fuzzing)`, set by `cargo fuzz`) the budget
-/// is ≈ 1300 times smaller (still ≈ 1.5 paper reconfigurations): the fuzzer then spends its time on
+/// is 2000 times smaller (≈ 1 paper reconfiguration): the fuzzer then spends its time on
 /// many scenarios instead of a few hard solves (one full budget is ≈ 20 s under coverage
 /// instrumentation), and the budget's end, handled the same way, is reached far more often.
-pub const WORK_BUDGET: usize = if cfg!(fuzzing) { 1_500 } else { 2_000_000 };
+pub const WORK_BUDGET: usize = if cfg!(fuzzing) { 1_000 } else { 2_000_000 };
 
 /// The basis sizes tried, in order, when [`ReconfigOptions::grow_harmonics`] is on (those
 /// above the starting size): more harmonics allow the longer, multi-loop paths a large
