@@ -16,9 +16,14 @@
 //! `hi_{t+1}(θ) = max_δ hi_t(θ − δh) + ΔF(θ − δh → θ)`, and `lo` with `min`.
 //!
 //! A target is reached at the first step where its base attitude lies in the trilinear
-//! interpolation of `[lo, hi]` at its joints. The result approximates the minimum time to
-//! within a few `dt`, converging as `h → 0`; it is not a certified bound. It answers what no
-//! single solver run can: whether a duration is out of reach for *every* joint path. On the
+//! interpolation of `[lo, hi]` at its joints. Every lattice walk is an admissible joint motion,
+//! so apart from the quadrature along each move and the interpolation at the target the
+//! lattice time is that of a real path: it approaches the minimum from above, to within a few
+//! `dt`, converging as `h → 0` (fine joint zig-zags reproduce any path's base rotation, since
+//! the holonomy between two nearby paths is the curl of `F` over the thin strip between
+//! them). It is not a certified bound; its change with `h` shows how far from converged it is.
+//! It answers what no single solver run can: whether a duration is out of reach for *every*
+//! joint path. On the
 //! paper path, lookahead's preparatory reconfiguration needs ≈ 3.9 s to any start whose future
 //! keeps `κ ≥ 0.07` (3.92 / 3.96 / 3.92 s on 4° / 3° / 2° lattices; the example
 //! `reconfiguration_time_bound`).
