@@ -38,6 +38,7 @@
 //! `sin_cos`, a few dozen multiplications; no allocation.
 
 use super::model::{MAX_JOINTS, SpatialRobot};
+use super::sincos::sin_cos_block;
 use crate::error::Error;
 use crate::model::MAX_BODIES;
 use nalgebra::{
@@ -255,6 +256,9 @@ impl SpatialRobot {
         c.pos[0] = Vector3::zeros();
         c.s[0] = self.com_aligned[0];
         let mut first = c.s[0] * self.mass[0];
+        // sin q_i, cos q_i of all joints in one vectorised pass (prismatic ones unused).
+        let (mut sin_q, mut cos_q) = ([0.0; MAX_JOINTS], [0.0; MAX_JOINTS]);
+        sin_cos_block(q, &mut sin_q, &mut cos_q);
         for i in 0..n {
             let (r, p) = (c.frame[i], c.pos[i]);
             let o = p + mul3v(&r, &self.link_pos[i]);
@@ -274,17 +278,12 @@ impl SpatialRobot {
             };
             let z = Vector3::new(m[(0, 2)], m[(1, 2)], m[(2, 2)]);
             let (cs, sn, p_next) = if i == 0 {
-                if self.prismatic[0] {
-                    (1.0, 0.0, o + z * q[0])
-                } else {
-                    let (sn, cs) = q[0].sin_cos();
-                    (cs, sn, o)
-                }
+                if self.prismatic[0] { (1.0, 0.0, o + z * q[0]) } else { (cos_q[0], sin_q[0], o) }
             } else if self.prismatic[i] {
                 (ct, st, o + z * q[i])
             } else {
                 // cos, sin of θ_i + q_i by the angle sum (exact for θ_i = 0).
-                let (sq, cq) = q[i].sin_cos();
+                let (sq, cq) = (sin_q[i], cos_q[i]);
                 (ct * cq - st * sq, st * cq + ct * sq, o)
             };
             // F'_{i+1} = M Rz: the first two columns turn, the third (the axis) stays.

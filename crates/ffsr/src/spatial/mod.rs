@@ -16,6 +16,7 @@
 pub mod base_motion;
 pub mod kinematics;
 pub mod model;
+mod sincos;
 pub mod tracking;
 pub mod urdf;
 
