@@ -78,10 +78,10 @@ macro_rules! dispatch_avx2 {
     }};
 }
 
-/// One column of [`det6`]'s elimination, with the column index a constant so that every
-/// loop has fixed bounds (unrolled, no bounds checks). Returns false for a zero pivot column.
+/// The pivot of column `COL` of [`det6`]'s elimination: the row `≥ COL` of the largest
+/// `|a[r][COL]|`, and that magnitude.
 #[inline(always)]
-fn eliminate6<const COL: usize>(a: &mut [[f64; 6]; 6], det: &mut f64) -> bool {
+fn pivot6<const COL: usize>(a: &[[f64; 6]; 6]) -> (usize, f64) {
     let (mut p, mut best) = (COL, a[COL][COL].abs());
     for r in COL + 1..6 {
         let v = a[r][COL].abs();
@@ -89,13 +89,13 @@ fn eliminate6<const COL: usize>(a: &mut [[f64; 6]; 6], det: &mut f64) -> bool {
             (p, best) = (r, v);
         }
     }
-    if best == 0.0 {
-        return false;
-    }
-    if p != COL {
-        a.swap(p, COL);
-        *det = -*det;
-    }
+    (p, best)
+}
+
+/// Column `COL` of [`det6`]'s elimination once its pivot is in row `COL`: `det *= pivot`,
+/// and the rows below lose their `COL` entries.
+#[inline(always)]
+fn reduce6<const COL: usize>(a: &mut [[f64; 6]; 6], det: &mut f64) {
     let prow = a[COL];
     *det *= prow[COL];
     let inv = 1.0 / prow[COL];
@@ -105,15 +105,49 @@ fn eliminate6<const COL: usize>(a: &mut [[f64; 6]; 6], det: &mut f64) -> bool {
             row[k] -= f * prow[k];
         }
     }
+}
+
+/// One column of [`det6`]'s elimination, with the column index a constant so that every
+/// loop has fixed bounds (unrolled, no bounds checks). Returns false for a zero pivot column.
+#[inline(always)]
+fn eliminate6<const COL: usize>(a: &mut [[f64; 6]; 6], det: &mut f64) -> bool {
+    let (p, best) = pivot6::<COL>(a);
+    if best == 0.0 {
+        return false;
+    }
+    if p != COL {
+        a.swap(p, COL);
+        *det = -*det;
+    }
+    reduce6::<COL>(a, det);
     true
 }
 
-/// Determinant of a 6×6 matrix (rows) by Gaussian elimination with partial pivoting.
+/// Determinant of a 6×6 matrix (rows) by Gaussian elimination with partial pivoting. The
+/// first column is eliminated straight from `src` into the working copy (a separate copy of
+/// the 288 bytes would be a `memcpy` call); the arithmetic is that of swapping the pivot row
+/// up and eliminating.
 #[inline(always)]
-fn det6(mut a: [[f64; 6]; 6]) -> f64 {
-    let mut det = 1.0;
-    let ok = eliminate6::<0>(&mut a, &mut det)
-        && eliminate6::<1>(&mut a, &mut det)
+fn det6(src: &[[f64; 6]; 6]) -> f64 {
+    let (p, best) = pivot6::<0>(src);
+    if best == 0.0 {
+        return 0.0;
+    }
+    let prow = src[p];
+    let mut det = if p != 0 { -1.0 } else { 1.0 };
+    det *= prow[0];
+    let inv = 1.0 / prow[0];
+    let mut a = [[0.0; 6]; 6];
+    a[0] = prow;
+    for (r, out) in a.iter_mut().enumerate().skip(1) {
+        // Row r after the swap of rows 0 and p.
+        let row = if r == p { &src[0] } else { &src[r] };
+        let f = row[0] * inv;
+        for k in 1..6 {
+            out[k] = row[k] - f * prow[k];
+        }
+    }
+    let ok = eliminate6::<1>(&mut a, &mut det)
         && eliminate6::<2>(&mut a, &mut det)
         && eliminate6::<3>(&mut a, &mut det)
         && eliminate6::<4>(&mut a, &mut det)
@@ -615,7 +649,7 @@ fn kappa_of_columns_impl(cols: &[[f64; 6]]) -> f64 {
     let n = cols.len();
     if let Ok(square) = <&[[f64; 6]; 6]>::try_from(cols) {
         // det J = det Jᵀ: eliminate the columns as rows.
-        return det6(*square).abs();
+        return det6(square).abs();
     }
     let mut gram = [[0.0; 6]; 6];
     let m = n.min(6);
@@ -699,7 +733,7 @@ mod tests {
         for _ in 0..50 {
             let a: [[f64; 6]; 6] = std::array::from_fn(|_| std::array::from_fn(|_| u()));
             let m = nalgebra::Matrix6::from_fn(|r, c| a[r][c]);
-            let (d, want) = (det6(a), m.determinant());
+            let (d, want) = (det6(&a), m.determinant());
             assert!((d - want).abs() < 1e-13 * (1.0 + want.abs()), "{d} vs {want}");
             let r = nalgebra::Rotation3::from_scaled_axis(Vector3::new(u(), u(), u())).into_inner();
             let s = Matrix3::new(u(), u(), u(), 0.0, u(), u(), 0.0, 0.0, u());
@@ -716,7 +750,7 @@ mod tests {
         // A singular matrix (two equal rows) has determinant 0 up to rounding.
         let mut a: [[f64; 6]; 6] = std::array::from_fn(|_| std::array::from_fn(|_| u()));
         a[4] = a[1];
-        assert!(det6(a).abs() < 1e-14);
+        assert!(det6(&a).abs() < 1e-14);
     }
 
     /// `−m [g]ₓ² = m (|g|² E − g gᵀ)`: the parallel-axis term of a point mass at `g`.

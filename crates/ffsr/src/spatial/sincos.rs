@@ -69,14 +69,15 @@ fn reduced(x: f64) -> (f64, f64) {
 pub(crate) fn sin_cos_block<const N: usize>(x: &[f64], sin: &mut [f64; N], cos: &mut [f64; N]) {
     let n = x.len();
     assert!(n <= N);
-    let mut xs = [0.0; N];
-    xs[..n].copy_from_slice(x);
     let mut wide = false;
     // Groups of four lanes (one AVX2 vector, two SSE2 vectors); only the groups that hold
-    // angles are computed.
+    // angles are computed, a last partial group padded with zeros.
     for g in 0..n.div_ceil(4) {
         let base = 4 * g;
-        let lanes: &[f64; 4] = (&xs[base..base + 4]).try_into().unwrap();
+        let lanes: [f64; 4] = match x.get(base..base + 4) {
+            Some(full) => full.try_into().unwrap(),
+            None => std::array::from_fn(|l| x.get(base + l).copied().unwrap_or(0.0)),
+        };
         let mut s4 = [0.0; 4];
         let mut c4 = [0.0; 4];
         for l in 0..4 {
