@@ -342,13 +342,13 @@ impl SpatialRobot {
             let (mut w_rel, mut v_rel) = (Vector3::zeros(), Vector3::zeros());
             for i in 0..k {
                 if self.prismatic[i] {
-                    v_rel += c.z[i] * qd[i];
+                    v_rel += c.z(i) * qd[i];
                 } else {
-                    w_rel += c.z[i] * qd[i];
-                    v_rel += c.z[i].cross(&(c.s[k] - c.o[i])) * qd[i];
+                    w_rel += c.z(i) * qd[i];
+                    v_rel += c.z(i).cross(&(c.s(k) - c.o(i))) * qd[i];
                 }
             }
-            let sk = r0 * c.s[k];
+            let sk = r0 * c.s(k);
             let wk = w0 + r0 * w_rel;
             let vk = v0 + w0.cross(&sk) + r0 * v_rel;
             let rk = position + sk;

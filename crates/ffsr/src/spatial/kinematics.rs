@@ -37,6 +37,9 @@
 //! mass and joint origins are stored in those frames at construction. Cost per joint: one
 //! `sin_cos`, a few dozen multiplications; no allocation.
 
+#[cfg(target_arch = "x86_64")]
+use super::lanes::Avx2;
+use super::lanes::{Lanes, Portable, V4};
 use super::model::{MAX_JOINTS, SpatialRobot};
 use super::sincos::sin_cos_block;
 use crate::error::Error;
@@ -48,15 +51,6 @@ use nalgebra::{
 /// `[v]ₓ`, the cross-product matrix (`[v]ₓ w = v × w`).
 pub(crate) fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
-}
-
-/// `R I Rᵀ` of a symmetric `I` through [`add_similarity`].
-#[cfg(test)]
-fn similarity(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
-    let mut e = [0.0; 6];
-    add_similarity(&mut e, r, &[i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)]]);
-    let [xx, xy, xz, yy, yz, zz] = e;
-    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
 /// `dispatch_avx2!(fast, portable)`: `fast` (an `unsafe fn` with `#[target_feature(enable =
@@ -175,19 +169,29 @@ fn sqrt_det_psd(g: &[[f64; 6]; 6], m: usize) -> f64 {
     prod
 }
 
-/// Everything of one configuration `q`, in base axes, on the stack.
+#[cfg(test)]
+fn v4(v: &Vector3<f64>) -> V4 {
+    [v.x, v.y, v.z, 0.0]
+}
+#[inline(always)]
+fn v3(a: V4) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+/// Everything of one configuration `q`, in base axes, in the caller's workspace. The
+/// vectors are stored as [`V4`] (read them with the accessors of the same names).
 #[derive(Clone)]
 pub(crate) struct Core {
     pub(crate) n: usize,
-    /// `R̃_k P_k`, `p̃_k`: the axis-aligned body frames (see [`SpatialRobot`]'s `align`) in
-    /// the base frame; [`Core::body_rot`] gives `R̃_k`.
-    pub(crate) frame: [Matrix3<f64>; MAX_BODIES],
-    pub(crate) pos: [Vector3<f64>; MAX_BODIES],
+    /// Columns of `R̃_k P_k` and `p̃_k`: the axis-aligned body frames (see
+    /// [`SpatialRobot`]'s `align`) in the base frame; [`Core::body_rot`] gives `R̃_k`.
+    pub(crate) frame: [[V4; 3]; MAX_BODIES],
+    pub(crate) pos: [V4; MAX_BODIES],
     /// `s̃_k`: body centres of mass in the base frame.
-    pub(crate) s: [Vector3<f64>; MAX_BODIES],
+    pub(crate) s: [V4; MAX_BODIES],
     /// `ẑ_i`, `õ_i`: joint axes and origins in the base frame.
-    pub(crate) z: [Vector3<f64>; MAX_JOINTS],
-    pub(crate) o: [Vector3<f64>; MAX_JOINTS],
+    pub(crate) z: [V4; MAX_JOINTS],
+    pub(crate) o: [V4; MAX_JOINTS],
     /// `ρ̃`: system centre of mass in the base frame.
     pub(crate) rho: Vector3<f64>,
     /// End-effector position in the base frame (the rotation: [`Core::ee_rot`]).
@@ -196,62 +200,32 @@ pub(crate) struct Core {
     pub(crate) hw: Matrix3<f64>,
     /// Columns of `H̃_q`, `B̃_ω`, and of `J̃_g` (`jw` rows ω, `jv` rows v); `J̃_T` and
     /// `B̃_p` from [`Core::jt`] and [`Core::bp`].
-    pub(crate) hq: [Vector3<f64>; MAX_JOINTS],
+    pub(crate) hq: [V4; MAX_JOINTS],
     /// `w_i = G_i − M_i d_i` of a revolute joint, `J̃_T,i = ẑ_i × w_i`.
-    pub(crate) lever: [Vector3<f64>; MAX_JOINTS],
-    pub(crate) bw: [Vector3<f64>; MAX_JOINTS],
-    pub(crate) jw: [Vector3<f64>; MAX_JOINTS],
-    pub(crate) jv: [Vector3<f64>; MAX_JOINTS],
+    pub(crate) lever: [V4; MAX_JOINTS],
+    pub(crate) bw: [V4; MAX_JOINTS],
+    pub(crate) jw: [V4; MAX_JOINTS],
+    pub(crate) jv: [V4; MAX_JOINTS],
 }
 
-/// `A v` of a 3×3 matrix, written out.
+/// `R I Rᵀ` (columns) of the frame `f` (columns) and the symmetric `I` (upper triangle
+/// `[xx, xy, xz, yy, yz, zz]`): `A = R I`, then column `q` of `A Rᵀ` is `Σ_j A_j R_qj`. A
+/// diagonal `I` (`diagonal`, the off-diagonal entries exactly 0) takes `A_j = I_jj R_j`.
 #[inline(always)]
-fn mul3v(a: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
-    Vector3::from_fn(|r, _| a[(r, 0)] * v.x + a[(r, 1)] * v.y + a[(r, 2)] * v.z)
-}
-
-/// Adds `R I Rᵀ` of the symmetric `I` (upper triangle `[xx, xy, xz, yy, yz, zz]`) to the
-/// upper triangle `acc`: `A = R I`, then the six distinct entries of `A Rᵀ`.
-#[inline(always)]
-fn add_similarity(acc: &mut [f64; 6], r: &Matrix3<f64>, i: &[f64; 6]) {
-    let [xx, xy, xz, yy, yz, zz] = *i;
-    let a = |p: usize| {
-        let (r0, r1, r2) = (r[(p, 0)], r[(p, 1)], r[(p, 2)]);
-        [r0 * xx + r1 * xy + r2 * xz, r0 * xy + r1 * yy + r2 * yz, r0 * xz + r1 * yz + r2 * zz]
+fn rotated_inertia<B: Lanes>(b: B, f: &[B::V; 3], ik: &[f64; 6], diagonal: bool) -> [B::V; 3] {
+    let a: [B::V; 3] = if diagonal {
+        [b.scale(f[0], ik[0]), b.scale(f[1], ik[3]), b.scale(f[2], ik[5])]
+    } else {
+        let [xx, xy, xz, yy, yz, zz] = *ik;
+        [b.mat_vec3(f, &[xx, xy, xz]), b.mat_vec3(f, &[xy, yy, yz]), b.mat_vec3(f, &[xz, yz, zz])]
     };
-    let (a0, a1, a2) = (a(0), a(1), a(2));
-    let e = |a: &[f64; 3], q: usize| a[0] * r[(q, 0)] + a[1] * r[(q, 1)] + a[2] * r[(q, 2)];
-    acc[0] += e(&a0, 0);
-    acc[1] += e(&a0, 1);
-    acc[2] += e(&a0, 2);
-    acc[3] += e(&a1, 1);
-    acc[4] += e(&a1, 2);
-    acc[5] += e(&a2, 2);
-}
-
-/// [`add_similarity`] of a diagonal `I = diag(xx, yy, zz)`: `R I Rᵀ = Σ_j I_jj r_j r_jᵀ`
-/// (`r_j` the columns of `R`), half the multiplications of the general case.
-#[inline(always)]
-fn add_similarity_diag(acc: &mut [f64; 6], r: &Matrix3<f64>, d: &[f64; 3]) {
-    let a = |p: usize| [r[(p, 0)] * d[0], r[(p, 1)] * d[1], r[(p, 2)] * d[2]];
-    let (a0, a1, a2) = (a(0), a(1), a(2));
-    let e = |a: &[f64; 3], q: usize| a[0] * r[(q, 0)] + a[1] * r[(q, 1)] + a[2] * r[(q, 2)];
-    acc[0] += e(&a0, 0);
-    acc[1] += e(&a0, 1);
-    acc[2] += e(&a0, 2);
-    acc[3] += e(&a1, 1);
-    acc[4] += e(&a1, 2);
-    acc[5] += e(&a2, 2);
-}
-
-/// `S v` of a symmetric `S` stored as its upper triangle `[xx, xy, xz, yy, yz, zz]`.
-#[inline(always)]
-fn sym_mul(s: &[f64; 6], v: &Vector3<f64>) -> Vector3<f64> {
-    Vector3::new(
-        s[0] * v.x + s[1] * v.y + s[2] * v.z,
-        s[1] * v.x + s[3] * v.y + s[4] * v.z,
-        s[2] * v.x + s[4] * v.y + s[5] * v.z,
-    )
+    // Column q of A Rᵀ: Σ_j A_j R_qj, R_qj lane q of column j.
+    let col = |q: [B::V; 3]| b.add(b.add(b.mul(a[0], q[0]), b.mul(a[1], q[1])), b.mul(a[2], q[2]));
+    [
+        col([b.lane::<0>(f[0]), b.lane::<0>(f[1]), b.lane::<0>(f[2])]),
+        col([b.lane::<1>(f[0]), b.lane::<1>(f[1]), b.lane::<1>(f[2])]),
+        col([b.lane::<2>(f[0]), b.lane::<2>(f[1]), b.lane::<2>(f[2])]),
+    ]
 }
 
 impl SpatialRobot {
@@ -268,148 +242,157 @@ impl SpatialRobot {
     /// On x86-64 with AVX2 (detected at run time) the same code runs compiled for it; see
     /// `dispatch_avx2!`.
     pub(crate) fn fill(&self, q: &[f64], c: &mut Core) -> Result<(), Error> {
-        dispatch_avx2!(self.fill_avx2(q, c), self.fill_impl(q, c))
+        dispatch_avx2!(self.fill_avx2(q, c), self.fill_with(Portable, q, c))
     }
 
-    /// [`SpatialRobot::fill_impl`] compiled with AVX2 enabled.
+    /// [`SpatialRobot::fill_with`] compiled with AVX2 enabled, on AVX2 lanes.
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn fill_avx2(&self, q: &[f64], c: &mut Core) -> Result<(), Error> {
-        self.fill_impl(q, c)
+        // SAFETY: the caller promises AVX2.
+        self.fill_with(unsafe { Avx2::new() }, q, c)
     }
 
     #[inline(always)]
-    fn fill_impl(&self, q: &[f64], c: &mut Core) -> Result<(), Error> {
+    fn fill_with<B: Lanes>(&self, b: B, q: &[f64], c: &mut Core) -> Result<(), Error> {
         let n = self.n;
         let q = &q[..n];
         c.n = n;
-        c.frame[0] = Matrix3::identity();
-        c.pos[0] = Vector3::zeros();
-        c.s[0] = self.com_aligned[0];
-        let mut first = c.s[0] * self.mass[0];
+        let [e0, e1, e2] = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]];
+        c.frame[0] = [e0, e1, e2];
+        c.pos[0] = [0.0; 4];
+        let mut r = [b.load(&e0), b.load(&e1), b.load(&e2)];
+        let mut p = b.splat(0.0);
+        let s0 = b.mat_vec3(&r, &self.com_aligned[0].into());
+        c.s[0] = b.store(s0);
+        let mut first = b.scale(s0, self.mass[0]);
         // sin q_i, cos q_i of all joints in one vectorised pass (prismatic ones unused).
         let (mut sin_q, mut cos_q) = ([0.0; MAX_JOINTS], [0.0; MAX_JOINTS]);
         sin_cos_block(q, &mut sin_q, &mut cos_q);
         for i in 0..n {
-            let (r, p) = (c.frame[i], c.pos[i]);
-            let o = p + mul3v(&r, &self.link_pos[i]);
+            let o = b.add(p, b.mat_vec3(&r, &self.link_pos[i].into()));
             // M = F'_i T_i: the constant T_0 for the first joint (F'_0 = E), else
             // F'_i Rx(β_i) (two columns turn by β_i) before the turn by θ_i (+ q_i).
             let [cb, sb, ct, st] = self.twist[i];
             let m = if i == 0 {
-                self.link_rot[0]
+                let t = &self.link_rot[0];
+                [0, 1, 2].map(|col| b.load(&[t[(0, col)], t[(1, col)], t[(2, col)], 0.0]))
             } else {
-                let mut m = r;
-                for row in 0..3 {
-                    let (y, z) = (r[(row, 1)], r[(row, 2)]);
-                    m[(row, 1)] = cb * y + sb * z;
-                    m[(row, 2)] = cb * z - sb * y;
-                }
-                m
+                let m1 = b.add(b.scale(r[1], cb), b.scale(r[2], sb));
+                let m2 = b.sub(b.scale(r[2], cb), b.scale(r[1], sb));
+                [r[0], m1, m2]
             };
-            let z = Vector3::new(m[(0, 2)], m[(1, 2)], m[(2, 2)]);
-            let (cs, sn, p_next) = if i == 0 {
-                if self.prismatic[0] { (1.0, 0.0, o + z * q[0]) } else { (cos_q[0], sin_q[0], o) }
-            } else if self.prismatic[i] {
-                (ct, st, o + z * q[i])
+            let z = m[2];
+            let (cs, sn, p_next) = if self.prismatic[i] {
+                let (cs, sn) = if i == 0 { (1.0, 0.0) } else { (ct, st) };
+                (cs, sn, b.add(o, b.scale(z, q[i])))
+            } else if i == 0 {
+                (cos_q[0], sin_q[0], o)
             } else {
                 // cos, sin of θ_i + q_i by the angle sum (exact for θ_i = 0).
                 let (sq, cq) = (sin_q[i], cos_q[i]);
                 (ct * cq - st * sq, st * cq + ct * sq, o)
             };
             // F'_{i+1} = M Rz: the first two columns turn, the third (the axis) stays.
-            let mut f = m;
-            for row in 0..3 {
-                let (x, y) = (m[(row, 0)], m[(row, 1)]);
-                f[(row, 0)] = cs * x + sn * y;
-                f[(row, 1)] = cs * y - sn * x;
-            }
-            let s_next = p_next + mul3v(&f, &self.com_aligned[i + 1]);
-            first += s_next * self.mass[i + 1];
-            c.o[i] = o;
-            c.z[i] = z;
-            c.frame[i + 1] = f;
-            c.pos[i + 1] = p_next;
-            c.s[i + 1] = s_next;
+            let f0 = b.add(b.scale(m[0], cs), b.scale(m[1], sn));
+            let f1 = b.sub(b.scale(m[1], cs), b.scale(m[0], sn));
+            r = [f0, f1, z];
+            p = p_next;
+            let s_next = b.add(p_next, b.mat_vec3(&r, &self.com_aligned[i + 1].into()));
+            first = b.add(first, b.scale(s_next, self.mass[i + 1]));
+            c.o[i] = b.store(o);
+            c.z[i] = b.store(z);
+            c.frame[i + 1] = r.map(|col| b.store(col));
+            c.pos[i + 1] = b.store(p_next);
+            c.s[i + 1] = b.store(s_next);
         }
-        let rho = first / self.total_mass;
-        c.rho = rho;
-        c.ee_pos = c.pos[n] + mul3v(&c.frame[n], &self.ee_pos_aligned);
+        let rho = b.div(first, b.splat(self.total_mass));
+        let ee = b.add(p, b.mat_vec3(&r, &self.ee_pos_aligned.into()));
 
         // Suffix sums over the bodies outboard of each joint (joint i moves bodies i+1..n):
-        // `comp` the upper triangle of C_i, `g_sum` = G_i.
-        let mut comp = [0.0; 6];
-        let mut g_sum = Vector3::zeros();
+        // `comp` the columns of C_i, `g_sum` = G_i.
+        let zero = b.sub(rho, rho);
+        let mut comp = [zero; 3];
+        let mut g_sum = zero;
         for k in (0..=n).rev() {
-            let g = c.s[k] - rho;
-            let mk = self.mass[k];
-            let ik = &self.inertia_aligned[k];
-            if self.inertia_diagonal[k] {
-                add_similarity_diag(&mut comp, &c.frame[k], &[ik[0], ik[3], ik[5]]);
-            } else {
-                add_similarity(&mut comp, &c.frame[k], ik);
-            }
-            // −m [g]ₓ² = m (|g|² E − g gᵀ).
-            let w = g * mk;
-            let (wxx, wyy, wzz) = (w.x * g.x, w.y * g.y, w.z * g.z);
-            comp[0] += wyy + wzz;
-            comp[1] -= w.x * g.y;
-            comp[2] -= w.x * g.z;
-            comp[3] += wxx + wzz;
-            comp[4] -= w.y * g.z;
-            comp[5] += wxx + wyy;
-            g_sum += w;
+            let f = c.frame[k].map(|col| b.load(&col));
+            let ri = rotated_inertia(b, &f, &self.inertia_aligned[k], self.inertia_diagonal[k]);
+            let g = b.sub(b.load(&c.s[k]), rho);
+            // −m [g]ₓ² = m (|g|² E − g gᵀ): off the diagonal −w g_q (w = m g), on it the
+            // sum of the two other squares.
+            let wv = b.scale(g, self.mass[k]);
+            let wg = b.mul(wv, g);
+            let diag = b.add(b.yzx(wg), b.zxy(wg));
+            let point = |u: B::V| b.neg(b.mul(wv, u));
+            let u0 = b.with_lane::<0>(point(b.lane::<0>(g)), diag);
+            let u1 = b.with_lane::<1>(point(b.lane::<1>(g)), diag);
+            let u2 = b.with_lane::<2>(point(b.lane::<2>(g)), diag);
+            comp[0] = b.add(b.add(comp[0], ri[0]), u0);
+            comp[1] = b.add(b.add(comp[1], ri[1]), u1);
+            comp[2] = b.add(b.add(comp[2], ri[2]), u2);
+            g_sum = b.add(g_sum, wv);
             if k == 0 {
                 break;
             }
             let i = k - 1;
-            let z = c.z[i];
+            let z = b.load(&c.z[i]);
             if self.prismatic[i] {
-                c.hq[i] = g_sum.cross(&z);
-                c.lever[i] = Vector3::zeros();
+                c.hq[i] = b.store(b.cross(g_sum, z));
+                c.lever[i] = [0.0; 4];
             } else {
-                let d = c.o[i] - rho;
-                c.hq[i] = sym_mul(&comp, &z) + g_sum.cross(&d.cross(&z));
-                c.lever[i] = g_sum - d * self.suffix_mass[k];
+                let d = b.sub(b.load(&c.o[i]), rho);
+                c.hq[i] = b.store(b.add(b.mat_vec(&comp, z), b.cross(g_sum, b.cross(d, z))));
+                c.lever[i] = b.store(b.sub(g_sum, b.scale(d, self.suffix_mass[k])));
             }
         }
-        let [a, b, cc, d, e, f] = comp;
-        c.hw = Matrix3::new(a, b, cc, b, d, e, cc, e, f);
+        // H̃_ω from the upper triangle (the lower one can differ by rounding).
+        let comp = comp.map(|col| b.store(col));
+        let (a, bb, cc, d, e, f) =
+            (comp[0][0], comp[1][0], comp[2][0], comp[1][1], comp[2][1], comp[2][2]);
+        c.hw = Matrix3::new(a, bb, cc, bb, d, e, cc, e, f);
         // H̃_ω⁻¹ = adj(H̃_ω)/det, the adjugate symmetric like H̃_ω.
         let adj = [
             d * f - e * e,
-            cc * e - b * f,
-            b * e - cc * d,
+            cc * e - bb * f,
+            bb * e - cc * d,
             a * f - cc * cc,
-            b * cc - a * e,
-            a * d - b * b,
+            bb * cc - a * e,
+            a * d - bb * bb,
         ];
-        let det = a * adj[0] + b * adj[1] + cc * adj[2];
+        let det = a * adj[0] + bb * adj[1] + cc * adj[2];
         if det == 0.0 || !det.is_finite() {
             return Err(Error::Singular {
                 reason: "the composite inertia of the system is not invertible".into(),
             });
         }
+        let adj_cols = [
+            b.load(&[adj[0], adj[1], adj[2], 0.0]),
+            b.load(&[adj[1], adj[3], adj[4], 0.0]),
+            b.load(&[adj[2], adj[4], adj[5], 0.0]),
+        ];
         let neg_inv_det = -1.0 / det;
         let inv_m = 1.0 / self.total_mass;
-        let re = c.ee_pos - rho;
+        let re = b.sub(ee, rho);
         for i in 0..n {
-            let bw = sym_mul(&adj, &c.hq[i]) * neg_inv_det;
-            c.bw[i] = bw;
-            let z = c.z[i];
+            let bw = b.scale(b.mat_vec(&adj_cols, b.load(&c.hq[i])), neg_inv_det);
+            c.bw[i] = b.store(bw);
+            let z = b.load(&c.z[i]);
             // J̃_e,i − J̃_T,i/M in one product: ẑ × (x̃_e − õ_i − w_i/M) (prismatic:
             // ẑ (1 − M_{i+1}/M)).
             let (zi, je) = if self.prismatic[i] {
-                (Vector3::zeros(), z * (1.0 - self.suffix_mass[i + 1] * inv_m))
+                (zero, b.scale(z, 1.0 - self.suffix_mass[i + 1] * inv_m))
             } else {
-                (z, z.cross(&(c.ee_pos - c.o[i] - c.lever[i] * inv_m)))
+                let arm = b.sub(b.sub(ee, b.load(&c.o[i])), b.scale(b.load(&c.lever[i]), inv_m));
+                (z, b.cross(z, arm))
             };
-            c.jw[i] = zi + bw;
-            c.jv[i] = je - re.cross(&bw);
+            c.jw[i] = b.store(b.add(zi, bw));
+            c.jv[i] = b.store(b.sub(je, b.cross(re, bw)));
         }
+        c.rho = v3(b.store(rho));
+        c.ee_pos = v3(b.store(ee));
         Ok(())
     }
 
@@ -471,7 +454,7 @@ impl SpatialRobot {
         self.checked_fill(q, c)?;
         let (mut w, mut v) = (Vector3::zeros(), Vector3::zeros());
         for i in 0..self.n {
-            w += c.bw[i] * qd[i];
+            w += c.bw(i) * qd[i];
             v += c.bp(self, i) * qd[i];
         }
         Ok((w, v))
@@ -524,8 +507,8 @@ impl SpatialRobot {
         };
         let ee_pose = to_world(&c.ee_rot(self), &c.ee_pos);
         let body_poses: Vec<_> =
-            (0..=n).map(|k| to_world(&c.body_rot(self, k), &c.pos[k])).collect();
-        let body_coms: Vec<_> = (0..=n).map(|k| p0 + r0 * c.s[k]).collect();
+            (0..=n).map(|k| to_world(&c.body_rot(self, k), &c.pos(k))).collect();
+        let body_coms: Vec<_> = (0..=n).map(|k| p0 + r0 * c.s(k)).collect();
         let com = body_coms.iter().zip(&self.mass).map(|(r, m)| r * *m).sum::<Vector3<f64>>()
             / self.total_mass;
         let col6 = |a: &Vector3<f64>, b: &Vector3<f64>| {
@@ -533,10 +516,10 @@ impl SpatialRobot {
             [a.x, a.y, a.z, b.x, b.y, b.z]
         };
         let mat = |cols: &dyn Fn(usize) -> [f64; 6]| Matrix6xX::from_fn(n, |r, i| cols(i)[r]);
-        let base_velocity_map = mat(&|i| col6(&c.bw[i], &c.bp(self, i)));
-        let jacobian = mat(&|i| col6(&c.jw[i], &c.jv[i]));
+        let base_velocity_map = mat(&|i| col6(&c.bw(i), &c.bp(self, i)));
+        let jacobian = mat(&|i| col6(&c.jw(i), &c.jv(i)));
         let jacobian_base = c.jacobian_base();
-        let momentum_joints = mat(&|i| col6(&c.jt(self, i), &c.hq[i]));
+        let momentum_joints = mat(&|i| col6(&c.jt(self, i), &c.hq(i)));
         let mut momentum_base = Matrix6::zeros();
         let m = self.total_mass;
         momentum_base.fixed_view_mut::<3, 3>(0, 0).copy_from(&(skew(&p0) * m));
@@ -560,17 +543,17 @@ impl SpatialRobot {
 
 impl Core {
     pub(crate) const ZERO: Core = {
-        let v = Vector3::new(0.0, 0.0, 0.0);
+        let v = [0.0; 4];
         let m = Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         Core {
             n: 0,
-            frame: [m; MAX_BODIES],
+            frame: [[v; 3]; MAX_BODIES],
             pos: [v; MAX_BODIES],
             s: [v; MAX_BODIES],
             z: [v; MAX_JOINTS],
             o: [v; MAX_JOINTS],
-            rho: v,
-            ee_pos: v,
+            rho: Vector3::new(0.0, 0.0, 0.0),
+            ee_pos: Vector3::new(0.0, 0.0, 0.0),
             hw: m,
             hq: [v; MAX_JOINTS],
             lever: [v; MAX_JOINTS],
@@ -580,28 +563,65 @@ impl Core {
         }
     };
 
+    /// `R̃_k P_k`, the axis-aligned frame of body `k` in the base frame.
+    pub(crate) fn frame(&self, k: usize) -> Matrix3<f64> {
+        let f = &self.frame[k];
+        Matrix3::from_columns(&[v3(f[0]), v3(f[1]), v3(f[2])])
+    }
+    /// `p̃_k`.
+    pub(crate) fn pos(&self, k: usize) -> Vector3<f64> {
+        v3(self.pos[k])
+    }
+    /// `s̃_k`.
+    pub(crate) fn s(&self, k: usize) -> Vector3<f64> {
+        v3(self.s[k])
+    }
+    /// `ẑ_i`.
+    pub(crate) fn z(&self, i: usize) -> Vector3<f64> {
+        v3(self.z[i])
+    }
+    /// `õ_i`.
+    pub(crate) fn o(&self, i: usize) -> Vector3<f64> {
+        v3(self.o[i])
+    }
+    /// Column `i` of `H̃_q`.
+    pub(crate) fn hq(&self, i: usize) -> Vector3<f64> {
+        v3(self.hq[i])
+    }
+    /// Column `i` of `B̃_ω`.
+    pub(crate) fn bw(&self, i: usize) -> Vector3<f64> {
+        v3(self.bw[i])
+    }
+    /// Rows ω and v of column `i` of `J̃_g`.
+    pub(crate) fn jw(&self, i: usize) -> Vector3<f64> {
+        v3(self.jw[i])
+    }
+    pub(crate) fn jv(&self, i: usize) -> Vector3<f64> {
+        v3(self.jv[i])
+    }
+
     /// `R̃_k`, body frame `k`'s rotation in the base frame (`F'_k P_kᵀ`).
     pub(crate) fn body_rot(&self, robot: &SpatialRobot, k: usize) -> Matrix3<f64> {
-        self.frame[k] * robot.align[k].transpose()
+        self.frame(k) * robot.align[k].transpose()
     }
 
     /// The end-effector rotation in the base frame.
     pub(crate) fn ee_rot(&self, robot: &SpatialRobot) -> Matrix3<f64> {
-        self.frame[self.n] * robot.ee_rot_aligned
+        self.frame(self.n) * robot.ee_rot_aligned
     }
 
     /// Column `i` of `J̃_T = Σ_k m_k J_k`: `ẑ_i × w_i`, prismatic `M_{i+1} ẑ_i`.
     pub(crate) fn jt(&self, robot: &SpatialRobot, i: usize) -> Vector3<f64> {
         if robot.prismatic[i] {
-            self.z[i] * robot.suffix_mass[i + 1]
+            self.z(i) * robot.suffix_mass[i + 1]
         } else {
-            self.z[i].cross(&self.lever[i])
+            self.z(i).cross(&v3(self.lever[i]))
         }
     }
 
     /// Column `i` of `B̃_p = [ρ̃]ₓ B̃_ω − J̃_T/M`.
     pub(crate) fn bp(&self, robot: &SpatialRobot, i: usize) -> Vector3<f64> {
-        self.rho.cross(&self.bw[i]) - self.jt(robot, i) * (1.0 / robot.total_mass)
+        self.rho.cross(&self.bw(i)) - self.jt(robot, i) * (1.0 / robot.total_mass)
     }
 
     pub(crate) fn base_pose(&self, orientation: &UnitQuaternion<f64>) -> Isometry3<f64> {
@@ -616,7 +636,7 @@ impl Core {
     #[inline(always)]
     pub(crate) fn column(&self, i: usize) -> [f64; 6] {
         let (w, v) = (&self.jw[i], &self.jv[i]);
-        [w.x, w.y, w.z, v.x, v.y, v.z]
+        [w[0], w[1], w[2], v[0], v[1], v[2]]
     }
 
     /// κ of `J̃_g` (the world-axes rotation does not change it), see [`kappa_of_columns`].
@@ -736,15 +756,17 @@ mod tests {
             let (d, want) = (det6(&a), m.determinant());
             assert!((d - want).abs() < 1e-13 * (1.0 + want.abs()), "{d} vs {want}");
             let r = nalgebra::Rotation3::from_scaled_axis(Vector3::new(u(), u(), u())).into_inner();
+            let cols: [V4; 3] = std::array::from_fn(|j| v4(&r.column(j).into_owned()));
+            let as_matrix = |c: [V4; 3]| Matrix3::from_columns(&[v3(c[0]), v3(c[1]), v3(c[2])]);
             let s = Matrix3::new(u(), u(), u(), 0.0, u(), u(), 0.0, 0.0, u());
             let i = s + s.transpose();
-            assert!((similarity(&r, &i) - r * i * r.transpose()).norm() < 1e-14);
+            let upper = [i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)]];
+            let got = as_matrix(rotated_inertia(Portable, &cols, &upper, false));
+            assert!((got - r * i * r.transpose()).norm() < 1e-14);
             let d = Vector3::new(u(), u(), u()).abs();
-            let mut e = [0.0; 6];
-            add_similarity_diag(&mut e, &r, &[d.x, d.y, d.z]);
+            let got =
+                as_matrix(rotated_inertia(Portable, &cols, &[d.x, 0.0, 0.0, d.y, 0.0, d.z], true));
             let want = r * Matrix3::from_diagonal(&d) * r.transpose();
-            let [xx, xy, xz, yy, yz, zz] = e;
-            let got = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
             assert!((got - want).norm() < 1e-14, "{got} vs {want}");
         }
         // A singular matrix (two equal rows) has determinant 0 up to rounding.
@@ -895,7 +917,7 @@ mod tests {
         for robot in &robots {
             for _ in 0..20 {
                 let q: Vec<f64> = (0..robot.dof()).map(|_| rng.range(-3.0, 3.0)).collect();
-                robot.fill_impl(&q, &mut a).unwrap();
+                robot.fill_with(Portable, &q, &mut a).unwrap();
                 // SAFETY: AVX2 was detected above.
                 unsafe { robot.fill_avx2(&q, &mut b).unwrap() };
                 let bits = |c: &Core| {
@@ -952,7 +974,7 @@ mod tests {
                 for k in 0..=n {
                     let r = c.body_rot(robot, k);
                     assert!((r - want.rot[k]).norm() < 1e-13, "body {k} rotation");
-                    close(&c.pos[k], &want.pos[k], len, "body position");
+                    close(&c.pos(k), &want.pos[k], len, "body position");
                 }
                 close(&c.rho, &want.rho, len, "rho");
                 close(&c.ee_pos, &want.ee_pos, len, "ee position");
@@ -961,16 +983,16 @@ mod tests {
                 let mut col_norms = 1.0;
                 for i in 0..n {
                     let hq_scale = want.hq[i].norm() + want.hw.norm();
-                    close(&c.hq[i], &want.hq[i], hq_scale, "H_q");
+                    close(&c.hq(i), &want.hq[i], hq_scale, "H_q");
                     close(&c.jt(robot, i), &want.jt[i], robot.total_mass() * len, "J_T");
                     // |B̃_ω| ≤ |H̃_ω⁻¹| |H̃_q|.
                     let bw_scale = want.hw.try_inverse().unwrap().norm() * hq_scale;
-                    close(&c.bw[i], &want.bw[i], bw_scale, "B_w");
+                    close(&c.bw(i), &want.bw[i], bw_scale, "B_w");
                     let bp_scale = len * bw_scale + want.jt[i].norm() / robot.total_mass();
                     close(&c.bp(robot, i), &want.bp[i], bp_scale, "B_p");
                     let norm = (want.jw[i].norm_squared() + want.jv[i].norm_squared()).sqrt();
-                    close(&c.jw[i], &want.jw[i], norm, "J_g rows ω");
-                    close(&c.jv[i], &want.jv[i], norm, "J_g rows v");
+                    close(&c.jw(i), &want.jw[i], norm, "J_g rows ω");
+                    close(&c.jv(i), &want.jv[i], norm, "J_g rows v");
                     col_norms *= norm;
                 }
                 // κ relative to its Hadamard bound Π |column| (≥ κ for every n).

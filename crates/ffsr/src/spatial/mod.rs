@@ -15,6 +15,7 @@
 
 pub mod base_motion;
 pub mod kinematics;
+mod lanes;
 pub mod model;
 mod sincos;
 pub mod tracking;

@@ -323,7 +323,7 @@ impl SpatialRobot {
         // J_g in world axes.
         let rot = r0.to_rotation_matrix().into_inner();
         let entry = |r: usize, i: usize| {
-            let v = if r < 3 { rot * core.jw[i] } else { rot * core.jv[i] };
+            let v = if r < 3 { rot * core.jw(i) } else { rot * core.jv(i) };
             v[r % 3]
         };
         let mut qd = [0.0; MAX_JOINTS];
@@ -356,7 +356,7 @@ impl SpatialRobot {
         }
         let mut omega_base = Vector3::zeros();
         for i in 0..n {
-            omega_base += core.bw[i] * qd[i];
+            omega_base += core.bw(i) * qd[i];
         }
         Ok((Eval { qd, omega_base, kappa, damping, ee, base }, d))
     }
