@@ -72,40 +72,43 @@ macro_rules! dispatch_avx2 {
     }};
 }
 
-/// The pivot of column `COL` of [`det6`]'s elimination: the row `≥ COL` of the largest
-/// `|a[r][COL]|`, and that magnitude.
+/// Determinant of a 6×6 matrix (rows) by Gaussian elimination with partial pivoting, on
+/// four-lane vectors: each row as two of them (entries 0–3 and 4–5), so that subtracting a
+/// multiple of the pivot row is a few vector operations (the entries left of the pivot
+/// column are updated too, but never read again).
 #[inline(always)]
-fn pivot6<const COL: usize>(a: &[[f64; 6]; 6]) -> (usize, f64) {
-    let (mut p, mut best) = (COL, a[COL][COL].abs());
+fn det6_lanes<B: Lanes>(b: B, src: &[[f64; 6]; 6]) -> f64 {
+    let mut a: [[B::V; 2]; 6] = std::array::from_fn(|r| {
+        let x = &src[r];
+        [b.load(&[x[0], x[1], x[2], x[3]]), b.load(&[x[4], x[5], 0.0, 0.0])]
+    });
+    let mut det = 1.0;
+    let ok = eliminate6_lanes::<B, 0>(b, &mut a, &mut det)
+        && eliminate6_lanes::<B, 1>(b, &mut a, &mut det)
+        && eliminate6_lanes::<B, 2>(b, &mut a, &mut det)
+        && eliminate6_lanes::<B, 3>(b, &mut a, &mut det)
+        && eliminate6_lanes::<B, 4>(b, &mut a, &mut det)
+        && eliminate6_lanes::<B, 5>(b, &mut a, &mut det);
+    if ok { det } else { 0.0 }
+}
+
+/// Column `COL` of [`det6_lanes`]: partial pivoting, then the rows below lose their `COL`
+/// entries. Returns false for a zero pivot column.
+#[inline(always)]
+fn eliminate6_lanes<B: Lanes, const COL: usize>(
+    b: B,
+    a: &mut [[B::V; 2]; 6],
+    det: &mut f64,
+) -> bool {
+    let (half, lane) = (COL / 4, COL % 4);
+    let entry = |row: &[B::V; 2]| b.get(row[half], lane);
+    let (mut p, mut best) = (COL, entry(&a[COL]).abs());
     for r in COL + 1..6 {
-        let v = a[r][COL].abs();
+        let v = entry(&a[r]).abs();
         if v > best {
             (p, best) = (r, v);
         }
     }
-    (p, best)
-}
-
-/// Column `COL` of [`det6`]'s elimination once its pivot is in row `COL`: `det *= pivot`,
-/// and the rows below lose their `COL` entries.
-#[inline(always)]
-fn reduce6<const COL: usize>(a: &mut [[f64; 6]; 6], det: &mut f64) {
-    let prow = a[COL];
-    *det *= prow[COL];
-    let inv = 1.0 / prow[COL];
-    for row in a.iter_mut().skip(COL + 1) {
-        let f = row[COL] * inv;
-        for k in COL + 1..6 {
-            row[k] -= f * prow[k];
-        }
-    }
-}
-
-/// One column of [`det6`]'s elimination, with the column index a constant so that every
-/// loop has fixed bounds (unrolled, no bounds checks). Returns false for a zero pivot column.
-#[inline(always)]
-fn eliminate6<const COL: usize>(a: &mut [[f64; 6]; 6], det: &mut f64) -> bool {
-    let (p, best) = pivot6::<COL>(a);
     if best == 0.0 {
         return false;
     }
@@ -113,40 +116,18 @@ fn eliminate6<const COL: usize>(a: &mut [[f64; 6]; 6], det: &mut f64) -> bool {
         a.swap(p, COL);
         *det = -*det;
     }
-    reduce6::<COL>(a, det);
-    true
-}
-
-/// Determinant of a 6×6 matrix (rows) by Gaussian elimination with partial pivoting. The
-/// first column is eliminated straight from `src` into the working copy (a separate copy of
-/// the 288 bytes would be a `memcpy` call); the arithmetic is that of swapping the pivot row
-/// up and eliminating.
-#[inline(always)]
-fn det6(src: &[[f64; 6]; 6]) -> f64 {
-    let (p, best) = pivot6::<0>(src);
-    if best == 0.0 {
-        return 0.0;
-    }
-    let prow = src[p];
-    let mut det = if p != 0 { -1.0 } else { 1.0 };
-    det *= prow[0];
-    let inv = 1.0 / prow[0];
-    let mut a = [[0.0; 6]; 6];
-    a[0] = prow;
-    for (r, out) in a.iter_mut().enumerate().skip(1) {
-        // Row r after the swap of rows 0 and p.
-        let row = if r == p { &src[0] } else { &src[r] };
-        let f = row[0] * inv;
-        for k in 1..6 {
-            out[k] = row[k] - f * prow[k];
+    let prow = a[COL];
+    let pivot = entry(&prow);
+    *det *= pivot;
+    let inv = 1.0 / pivot;
+    for row in a.iter_mut().skip(COL + 1) {
+        let f = b.splat(entry(row) * inv);
+        if COL < 4 {
+            row[0] = b.sub(row[0], b.mul(f, prow[0]));
         }
+        row[1] = b.sub(row[1], b.mul(f, prow[1]));
     }
-    let ok = eliminate6::<1>(&mut a, &mut det)
-        && eliminate6::<2>(&mut a, &mut det)
-        && eliminate6::<3>(&mut a, &mut det)
-        && eliminate6::<4>(&mut a, &mut det)
-        && eliminate6::<5>(&mut a, &mut det);
-    if ok { det } else { 0.0 }
+    true
 }
 
 /// `√det G` of a symmetric positive semi-definite `m`×`m` matrix `G` (`m ≤ 6`, the leading
@@ -651,25 +632,26 @@ impl Core {
 /// κ of the 6×n matrix with columns `cols`: `|det|` by partial-pivot elimination for n = 6,
 /// else the square root of the Gram determinant by Cholesky (AVX2 copy as for `fill`).
 fn kappa_of_columns(cols: &[[f64; 6]]) -> f64 {
-    dispatch_avx2!(kappa_of_columns_avx2(cols), kappa_of_columns_impl(cols))
+    dispatch_avx2!(kappa_of_columns_avx2(cols), kappa_of_columns_with(Portable, cols))
 }
 
-/// [`kappa_of_columns_impl`] compiled with AVX2 enabled.
+/// [`kappa_of_columns_with`] compiled with AVX2 enabled, on AVX2 lanes.
 ///
 /// # Safety
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn kappa_of_columns_avx2(cols: &[[f64; 6]]) -> f64 {
-    kappa_of_columns_impl(cols)
+    // SAFETY: the caller promises AVX2.
+    kappa_of_columns_with(unsafe { Avx2::new() }, cols)
 }
 
 #[inline(always)]
-fn kappa_of_columns_impl(cols: &[[f64; 6]]) -> f64 {
+fn kappa_of_columns_with<B: Lanes>(b: B, cols: &[[f64; 6]]) -> f64 {
     let n = cols.len();
     if let Ok(square) = <&[[f64; 6]; 6]>::try_from(cols) {
         // det J = det Jᵀ: eliminate the columns as rows.
-        return det6(square).abs();
+        return det6_lanes(b, square).abs();
     }
     let mut gram = [[0.0; 6]; 6];
     let m = n.min(6);
@@ -742,7 +724,7 @@ mod tests {
     use crate::spatial::JointKind;
 
     #[test]
-    fn det6_and_similarity_match_nalgebra() {
+    fn det6_and_rotated_inertia_match_nalgebra() {
         let mut seed = 0x2545_f491_4f6c_dd1d_u64;
         let mut u = move || {
             seed ^= seed << 13;
@@ -753,7 +735,7 @@ mod tests {
         for _ in 0..50 {
             let a: [[f64; 6]; 6] = std::array::from_fn(|_| std::array::from_fn(|_| u()));
             let m = nalgebra::Matrix6::from_fn(|r, c| a[r][c]);
-            let (d, want) = (det6(&a), m.determinant());
+            let (d, want) = (det6_lanes(Portable, &a), m.determinant());
             assert!((d - want).abs() < 1e-13 * (1.0 + want.abs()), "{d} vs {want}");
             let r = nalgebra::Rotation3::from_scaled_axis(Vector3::new(u(), u(), u())).into_inner();
             let cols: [V4; 3] = std::array::from_fn(|j| v4(&r.column(j).into_owned()));
@@ -772,7 +754,7 @@ mod tests {
         // A singular matrix (two equal rows) has determinant 0 up to rounding.
         let mut a: [[f64; 6]; 6] = std::array::from_fn(|_| std::array::from_fn(|_| u()));
         a[4] = a[1];
-        assert!(det6(&a).abs() < 1e-14);
+        assert!(det6_lanes(Portable, &a).abs() < 1e-14);
     }
 
     /// `−m [g]ₓ² = m (|g|² E − g gᵀ)`: the parallel-axis term of a point mass at `g`.
@@ -932,7 +914,7 @@ mod tests {
                 let cols: Vec<[f64; 6]> = (0..a.n).map(|i| a.column(i)).collect();
                 // SAFETY: as above.
                 let fast = unsafe { kappa_of_columns_avx2(&cols) };
-                assert_eq!(fast.to_bits(), kappa_of_columns_impl(&cols).to_bits());
+                assert_eq!(fast.to_bits(), kappa_of_columns_with(Portable, &cols).to_bits());
             }
         }
     }

@@ -28,6 +28,11 @@ pub(crate) trait Lanes: Copy {
     fn lane<const I: usize>(self, a: Self::V) -> Self::V;
     /// `a` with lane `I` replaced by lane `I` of `b`.
     fn with_lane<const I: usize>(self, a: Self::V, b: Self::V) -> Self::V;
+    /// Lane `i` of `a` (`i` a constant after inlining).
+    #[inline(always)]
+    fn get(self, a: Self::V, i: usize) -> f64 {
+        self.store(a)[i]
+    }
 
     #[inline(always)]
     fn scale(self, a: Self::V, s: f64) -> Self::V {
