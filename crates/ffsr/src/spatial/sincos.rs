@@ -15,26 +15,27 @@
 pub(crate) const REDUCED_LIMIT: f64 = 1.0e5;
 
 /// `π/2` in three parts: `PIO2_1 + PIO2_2 + PIO2_2T` (musl's `pio2_1`, `pio2_2`, `pio2_2t`).
-const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
-const PIO2_2: f64 = 6.077_100_506_303_965_976_6e-11;
-const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
+/// All constants by their bits, as musl gives them (the decimal value in the comment).
+const PIO2_1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000); // 1.57079632673412561417e0
+const PIO2_2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000); // 6.0771005063039659766e-11
+const PIO2_2T: f64 = f64::from_bits(0x3BA3_198A_2E03_7073); // 2.02226624879595063154e-21
 const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
 /// `x + ROUND - ROUND` rounds `x` to the nearest integer for `|x| < 2⁵¹`, and that integer
 /// sits in the low bits of `x + ROUND`.
 const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5 · 2⁵²
 
-const S1: f64 = -1.666_666_666_666_663_243_48e-01;
-const S2: f64 = 8.333_333_333_322_489_461_24e-03;
-const S3: f64 = -1.984_126_982_985_794_931_34e-04;
-const S4: f64 = 2.755_731_370_707_006_767_89e-06;
-const S5: f64 = -2.505_076_025_340_686_341_95e-08;
-const S6: f64 = 1.589_690_995_211_550_102_21e-10;
-const C1: f64 = 4.166_666_666_666_660_190_37e-02;
-const C2: f64 = -1.388_888_888_887_410_957_49e-03;
-const C3: f64 = 2.480_158_728_947_672_941_78e-05;
-const C4: f64 = -2.755_731_435_139_066_330_35e-07;
-const C5: f64 = 2.087_572_321_298_174_827_90e-09;
-const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+const S1: f64 = f64::from_bits(0xBFC5_5555_5555_5549); // -1.66666666666666324348e-01
+const S2: f64 = f64::from_bits(0x3F81_1111_1110_F8A6); // 8.33333333332248946124e-03
+const S3: f64 = f64::from_bits(0xBF2A_01A0_19C1_61D5); // -1.98412698298579493134e-04
+const S4: f64 = f64::from_bits(0x3EC7_1DE3_57B1_FE7D); // 2.75573137070700676789e-06
+const S5: f64 = f64::from_bits(0xBE5A_E5E6_8A2B_9CEB); // -2.50507602534068634195e-08
+const S6: f64 = f64::from_bits(0x3DE5_D93A_5ACF_D57C); // 1.58969099521155010221e-10
+const C1: f64 = f64::from_bits(0x3FA5_5555_5555_554C); // 4.16666666666666019037e-02
+const C2: f64 = f64::from_bits(0xBF56_C16C_16C1_5177); // -1.38888888888741095749e-03
+const C3: f64 = f64::from_bits(0x3EFA_01A0_19CB_1590); // 2.48015872894767294178e-05
+const C4: f64 = f64::from_bits(0xBE92_7E4F_809C_52AD); // -2.75573143513906633035e-07
+const C5: f64 = f64::from_bits(0x3E21_EE9E_BDB4_B1C4); // 2.08757232129817482790e-09
+const C6: f64 = f64::from_bits(0xBDA8_FAE9_BE88_38D4); // -1.13596475577881948265e-11
 
 /// `(sin x, cos x)` of one angle with `|x| ≤` [`REDUCED_LIMIT`] by the reduction and kernels
 /// (no check; the block function routes the others to libm).
@@ -62,6 +63,12 @@ fn reduced(x: f64) -> (f64, f64) {
     (f64::from_bits(a.to_bits() ^ sin_sign), f64::from_bits(b.to_bits() ^ cos_sign))
 }
 
+/// Whether `x` is left to libm: `|x| >` [`REDUCED_LIMIT`] or NaN.
+#[inline(always)]
+fn outside(x: f64) -> bool {
+    x.is_nan() || x.abs() > REDUCED_LIMIT
+}
+
 /// `sin[i], cos[i]` of `x[i]` for `i < x.len()` (`x.len() ≤ N`, `N` a multiple of 4). The
 /// work is done in groups of four: entries from `x.len()` to the next multiple of four get
 /// `sin 0 = 0`, `cos 0 = 1`; later ones are left as they are.
@@ -82,14 +89,14 @@ pub(crate) fn sin_cos_block<const N: usize>(x: &[f64], sin: &mut [f64; N], cos: 
         let mut c4 = [0.0; 4];
         for l in 0..4 {
             (s4[l], c4[l]) = reduced(lanes[l]);
-            wide |= !(lanes[l].abs() <= REDUCED_LIMIT);
+            wide |= outside(lanes[l]);
         }
         sin[base..base + 4].copy_from_slice(&s4);
         cos[base..base + 4].copy_from_slice(&c4);
     }
     if wide {
         for i in 0..n {
-            if !(x[i].abs() <= REDUCED_LIMIT) {
+            if outside(x[i]) {
                 (sin[i], cos[i]) = x[i].sin_cos();
             }
         }
