@@ -64,9 +64,11 @@ fn reduced(x: f64) -> (f64, f64) {
 }
 
 /// Whether `x` is left to libm: `|x| >` [`REDUCED_LIMIT`] or NaN.
+/// One comparison, false for NaN, negated (cheaper in the vector loop than two tests).
 #[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn outside(x: f64) -> bool {
-    x.is_nan() || x.abs() > REDUCED_LIMIT
+    !(x.abs() <= REDUCED_LIMIT)
 }
 
 /// `sin[i], cos[i]` of `x[i]` for `i < x.len()` (`x.len() ≤ N`, `N` a multiple of 4). The
