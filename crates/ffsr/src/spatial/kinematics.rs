@@ -34,8 +34,9 @@
 //! with the joint axis as third column, turned about it so that each link after the first is
 //! `Rx(β_i) Rz(θ_i)`): a body frame is its parent's with two column pairs turned (by `β_i`,
 //! then by `θ_i + q_i`), the joint axis is its third column, and the inertias, centres of
-//! mass and joint origins are stored in those frames at construction. Cost per joint: one
-//! `sin_cos`, a few dozen multiplications; no allocation.
+//! mass and joint origins are stored in those frames at construction. Cost per joint: its
+//! sine and cosine (all joints in one vectorised pass, `spatial::sincos`) and a few dozen
+//! four-lane vector operations (`spatial::lanes`); no allocation.
 
 #[cfg(target_arch = "x86_64")]
 use super::lanes::Avx2;
@@ -217,11 +218,12 @@ impl SpatialRobot {
     /// One forward pass (axis-aligned frames `F'_{i+1} = F'_i T_i Rz(q_i)`, joint axes and
     /// origins, body centres of mass), one backward pass (the suffix sums `C_i`, `G_i` with
     /// the precomputed `M_i`; `H̃_q`, `J̃_T`), and one pass over the joints for `B̃_ω` and
-    /// `J̃_g` with the adjugate of the symmetric `H̃_ω`. No allocation, one `sin_cos` per
-    /// revolute joint.
+    /// `J̃_g` with the adjugate of the symmetric `H̃_ω`. No allocation; the joints' sines and
+    /// cosines in one vectorised pass.
     ///
-    /// On x86-64 with AVX2 (detected at run time) the same code runs compiled for it; see
-    /// `dispatch_avx2!`.
+    /// On x86-64 with AVX2 (detected at run time) the same code runs on AVX2 lanes, else on
+    /// plain arrays, with the same numbers bit for bit; see `dispatch_avx2!` and
+    /// `spatial::lanes`.
     pub(crate) fn fill(&self, q: &[f64], c: &mut Core) -> Result<(), Error> {
         dispatch_avx2!(self.fill_avx2(q, c), self.fill_with(Portable, q, c))
     }
