@@ -10,6 +10,11 @@
 //! [`REDUCED_LIMIT`] (or not finite) are taken by `f64::sin_cos` instead. The results are
 //! within about one ulp of libm's, not always equal to them; `sin 0 = 0` and `cos 0 = 1`
 //! exactly.
+//!
+//! Why not a crate: the `wide` crate's `f64x4::sin_cos` in place of this pass (same tests
+//! pass) made the whole `J_g` + κ call 2.96k instructions instead of 2.43k by callgrind (its
+//! vectors are fixed at compile time to SSE2 pairs, so the AVX2 copy gains nothing there),
+//! which takes away the margin below the 1 µs target; libm has no vector form.
 
 /// Largest `|x|` (rad) of the reduction; larger or non-finite angles go to `f64::sin_cos`.
 pub(crate) const REDUCED_LIMIT: f64 = 1.0e5;
