@@ -15,7 +15,9 @@
 
 pub mod base_motion;
 pub mod kinematics;
+mod lanes;
 pub mod model;
+mod sincos;
 pub mod tracking;
 pub mod urdf;
 
