@@ -14,7 +14,8 @@
 //! - [`ik`]: virtual-manipulator position IK for a given base attitude (Eqs. 46–69);
 //! - [`max_kappa`]: the base attitude that maximises κ for a fixed pose (Sec. 5.3.2);
 //! - [`no_qsm`]: poses without quasi-self-motion and the reachable base attitudes (Sec. 5.3.3);
-//! - [`reconfigure`]: the Basis-Algorithm joint reconfiguration behind a quasi-self-motion;
+//! - [`reconfigure`]: the Basis-Algorithm joint reconfiguration behind a quasi-self-motion, and
+//!   the least time any reconfiguration can take under a joint-rate limit (`reconfigure::bound`);
 //! - [`timelaw`]: time-optimal time laws along a geometric path under rate / acceleration / torque limits;
 //! - [`angle`]: wrapping and unwrapping of angles;
 //! - [`singularity`]: the singular surface `M(θ1, θ2) = 0` of a three-link robot (Sec. 4);
