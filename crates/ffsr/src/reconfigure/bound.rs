@@ -304,20 +304,38 @@ mod tests {
     #[test]
     fn a_straight_diagonal_move_takes_its_travel_time() {
         // Every joint moves 24° at once: no path is faster than 24° / ω, and the lattice
-        // walks the diagonal exactly, arriving with the straight line's base attitude.
-        let robot = Robot::paper();
-        let s = paper_start();
-        let omega = 50f64.to_radians();
-        let d = 24f64.to_radians();
-        let delta = [d, -d, d];
-        let target = State::new(
-            straight_line_attitude(&robot, &s, delta),
-            (0..3).map(|i| s.joints[i] + delta[i]).collect(),
-        );
-        let opts = MinTimeOptions { grid_step: 2f64.to_radians(), max_time: 1.0 };
-        let t = min_reconfiguration_time(&robot, &s, &[target], omega, &opts).unwrap().unwrap();
-        let travel = d / omega;
-        assert!(t.time >= travel - 1e-12 && t.time <= travel + t.dt + 1e-12, "{t:?} vs {travel}");
+        // walks the diagonal exactly, arriving with the straight line's base attitude. On the
+        // paper robot at 50 °/s and on a light base with a heavy arm at 20 °/s.
+        use crate::model::{Base, Link};
+        let light_base = Robot::new(
+            None,
+            Base { mass: 60.0, inertia: 25.0, joint_offset: 0.4 },
+            vec![
+                Link { mass: 40.0, inertia: 8.0, length: 1.6, com: 0.5 },
+                Link { mass: 30.0, inertia: 5.0, length: 1.3, com: 0.4 },
+                Link { mass: 15.0, inertia: 1.5, length: 0.8, com: 0.6 },
+            ],
+        )
+        .unwrap();
+        let light_start = State::new(0.3, vec![0.4, 1.1, -0.7]);
+        for (robot, s, rate_deg) in
+            [(Robot::paper(), paper_start(), 50.0), (light_base, light_start, 20.0f64)]
+        {
+            let omega = rate_deg.to_radians();
+            let d = 24f64.to_radians();
+            let delta = [d, -d, d];
+            let target = State::new(
+                straight_line_attitude(&robot, &s, delta),
+                (0..3).map(|i| s.joints[i] + delta[i]).collect(),
+            );
+            let opts = MinTimeOptions { grid_step: 2f64.to_radians(), max_time: d / omega + 0.5 };
+            let t = min_reconfiguration_time(&robot, &s, &[target], omega, &opts).unwrap().unwrap();
+            let travel = d / omega;
+            assert!(
+                t.time >= travel - 1e-12 && t.time <= travel + t.dt + 1e-12,
+                "{t:?} vs {travel}"
+            );
+        }
     }
 
     #[test]
