@@ -250,8 +250,10 @@ fn every_stop_class_is_true() {
                 let p = scenario.path.pose(*tau);
                 assert_eq!(brute_max_kappa(robot, &p), f64::NEG_INFINITY, "{what}");
             }
-            Stop::JointRateLimit { limit, .. } => {
-                // Right after a reconfiguration to the best configuration of the pose, the
+            Stop::JointRateLimit { t, limit, .. } => {
+                // Dated at the plan's end, after the reconfiguration's time.
+                assert_eq!(*t, last.t, "{what}");
+                // Right after a reconfiguration (no target that resumes could be reached), the
                 // RMRC rate within the next step passes the limit (the planner predicts the
                 // step end; here: the rate at the state after one explicit Euler step, an
                 // O(h²) estimate of it, or at the state itself).

@@ -460,6 +460,7 @@ pub(super) fn reconfigure(
     t: f64,
     tau: f64,
     trigger: Trigger,
+    resumes: &dyn Fn(&State) -> bool,
 ) -> Result<ReconfigReport, Stop> {
     let p = Params::of(method, options);
     let screen = Screen { core, options, threshold: p.threshold, dt: p.screen_dt, workspace_end };
@@ -488,7 +489,7 @@ pub(super) fn reconfigure(
         }
         Choice::Stay => {}
     }
-    qsm::reconfigure(core.robot, method, options, records, t, tau, trigger)
+    qsm::reconfigure(core.robot, method, options, records, t, tau, trigger, resumes)
 }
 
 /// Screens the fiber of the record `at`'s pose at path time `tau0` from `at`'s state and

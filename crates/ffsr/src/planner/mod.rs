@@ -540,7 +540,7 @@ fn plan_once(
     let mut pending: Option<Trigger> = None;
     loop {
         let tau = tau_at(k);
-        let t = tau + t_offset;
+        let mut t = tau + t_offset;
         match method {
             Method::None(NoneOptions { kappa_floor, blowup_rate }) => {
                 let rate = e.max_rate();
@@ -574,6 +574,22 @@ fn plan_once(
                         });
                         break;
                     }
+                    // Whether tracking can go on from a reconfiguration's end state: its next
+                    // step stays within the joint-rate limit (else the plan stops below), so
+                    // qsm tries such targets first. The max-κ configuration is not always
+                    // one: a larger `det J_g` does not bound every joint rate.
+                    let resumes = |s: &State| -> bool {
+                        if !rate_trigger || k >= n {
+                            return true;
+                        }
+                        let y = [s.base_attitude, s.joints[0], s.joints[1], s.joints[2]];
+                        let e = core.eval(&y, tau);
+                        let tau_next = tau_at(k + 1);
+                        let end = path.sample(tau_next);
+                        core.step(options.integrator, &y, tau, tau_next, end, &e)
+                            .map(|next| core.eval_with(&next, end.0, end.1))
+                            .is_some_and(|e| e.finite() && e.max_rate() <= options.max_joint_rate)
+                    };
                     let report = match reconfigure_at(
                         &core,
                         method,
@@ -583,6 +599,7 @@ fn plan_once(
                         t,
                         tau,
                         trigger,
+                        &resumes,
                     ) {
                         Ok(report) => report,
                         Err(stop) => {
@@ -591,6 +608,8 @@ fn plan_once(
                         }
                     };
                     t_offset += report.duration;
+                    // (A stop after the reconfiguration is dated after it.)
+                    t = tau + t_offset;
                     let last = records.last().expect("reconfiguration records");
                     y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
                     plan.reconfigurations.push(report);
@@ -691,6 +710,7 @@ fn plan_once(
 
 /// The reconfiguration of a trigger of a reconfiguring method: qsm's max-κ target
 /// ([`qsm::reconfigure`]) or lookahead's screened one ([`lookahead::reconfigure`]).
+/// `resumes`: whether tracking can go on from a target state (qsm tries those first).
 #[allow(clippy::too_many_arguments)]
 fn reconfigure_at(
     core: &Core,
@@ -701,12 +721,21 @@ fn reconfigure_at(
     t: f64,
     tau: f64,
     trigger: Trigger,
+    resumes: &dyn Fn(&State) -> bool,
 ) -> Result<ReconfigReport, Stop> {
     match method {
-        Method::Lookahead(_) => {
-            lookahead::reconfigure(core, method, options, workspace_end, records, t, tau, trigger)
-        }
-        _ => qsm::reconfigure(core.robot, method, options, records, t, tau, trigger),
+        Method::Lookahead(_) => lookahead::reconfigure(
+            core,
+            method,
+            options,
+            workspace_end,
+            records,
+            t,
+            tau,
+            trigger,
+            resumes,
+        ),
+        _ => qsm::reconfigure(core.robot, method, options, records, t, tau, trigger, resumes),
     }
 }
 

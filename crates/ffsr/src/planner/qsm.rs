@@ -61,6 +61,11 @@ pub(super) fn reconfig_options(
 /// path time `tau`) to the max-κ configuration of its pose or a fallback of its fiber
 /// ([`reach`]): relabels that record as the reconfiguration's first sample and appends
 /// the others, the last one exactly at the reached state.
+///
+/// The targets from which tracking can go on (`resumes`: the next step within the joint-rate
+/// limit) are tried first, each group in the paper's order (max κ, then the fallbacks nearest
+/// first): a target with the largest `κ` can still need a joint rate above the limit at once
+/// (`θ̇ = J_g⁻¹ v` is not bounded by `1/κ` alone), and reaching it only moves the stop.
 pub(super) fn reconfigure(
     robot: &Robot,
     method: &Method,
@@ -69,6 +74,7 @@ pub(super) fn reconfigure(
     t: f64,
     tau: f64,
     trigger: Trigger,
+    resumes: &dyn Fn(&State) -> bool,
 ) -> Result<ReconfigReport, Stop> {
     let (threshold, grid_step, harmonics, time_scaling) = match *method {
         Method::Qsm(QsmOptions { threshold, grid_step, harmonics, time_scaling, .. }) => {
@@ -111,8 +117,14 @@ pub(super) fn reconfigure(
             )
             .collect()
     };
-    let targets: Vec<State> = targets.into_iter().map(|o| o.state).collect();
-    reach(robot, options, &ro, records, t, tau, trigger, &targets)
+    let (mut order, held): (Vec<usize>, Vec<usize>) =
+        (0..targets.len()).partition(|&i| resumes(&targets[i].state));
+    order.extend(held);
+    let tried: Vec<State> = order.iter().map(|&i| targets[i].state.clone()).collect();
+    let mut report = reach(robot, options, &ro, records, t, tau, trigger, &tried)?;
+    // The rank names the target in the fiber's order (0 = max κ), not in the order tried.
+    report.target_rank = order[report.target_rank];
+    Ok(report)
 }
 
 /// Reconfigures from the state of the last record (the trigger, global time `t`, path time

@@ -268,6 +268,8 @@ pub(super) fn run(
                 at.t,
                 at.tau,
                 Trigger::Kappa,
+                // (On a slowed clock the joint-rate limit never stops tracking.)
+                &|_| true,
             ) {
                 Ok(report) => report,
                 Err(s) => break Some(s),

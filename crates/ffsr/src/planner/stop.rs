@@ -152,7 +152,9 @@ pub enum Stop {
         /// The desired pose `X_d(τ)` there (rad, m, m).
         pose: Pose,
     },
-    /// Tracking needs a joint rate above the limit even right after a reconfiguration.
+    /// Tracking needs a joint rate above the limit even right after a reconfiguration (qsm
+    /// tries the targets from which the next step stays within the limit first; none of them
+    /// could be reached, or there were none).
     JointRateLimit {
         /// Global time of the stop, s.
         t: f64,
@@ -348,8 +350,10 @@ impl fmt::Display for Stop {
             Stop::JointRateLimit { t, tau, rate, limit } => write!(
                 f,
                 "tracking would need a joint rate of {:.3} °/s, above the limit {:.3} °/s, at t = \
-                 {t:.3} s (τ = {tau:.3} s) even right after a reconfiguration to the max-κ \
-                 configuration; the path is too fast for this limit",
+                 {t:.3} s (τ = {tau:.3} s) even right after a reconfiguration (no configuration \
+                 of this pose that lets tracking go on within the limit could be reached: the \
+                 max-κ one and the fallbacks were tried); the path is too fast for this limit \
+                 here",
                 deg(*rate),
                 deg(*limit)
             ),

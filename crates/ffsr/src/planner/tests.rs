@@ -366,24 +366,35 @@ fn lookahead_never_pauses_more_than_the_reactive_schedule() {
     assert!(reactive_alternative(&qsm.method).is_none());
 }
 
-/// Where both schedules stop, `lookahead` takes the one with fewer pauses: on study case 234
-/// of seed 1 the screened start gets further along the path than qsm, with more pauses, and
-/// stops at a limit all the same; the plan returned is qsm's schedule, with its single pause.
+/// Where both schedules stop, `lookahead` takes the one with fewer pauses, and at equal
+/// pauses its own. Since qsm tries first the targets from which tracking goes on, no stopped
+/// case of seed 1 has a screened schedule with more pauses than qsm's (at the rule's
+/// introduction cases 234, 388, 406 and 457 did), so the order is checked on real plans of
+/// both kinds: case 388 (both stop; screened 2 pauses, qsm 8) in both argument orders, and
+/// case 234 (both stop after 3 pauses; the screened plan is returned).
 #[test]
 fn a_lookahead_plan_that_stops_pauses_no_more_than_qsm() {
-    let case = crate::study::generate_case(1, 234);
-    let la = case.scenario("lookahead").unwrap();
-    let qsm = case.scenario("qsm").unwrap();
-    let (r, i, p, o) = (&la.robot, &la.initial, &la.path, &la.options);
-    let screened = plan_once(r, i, p, &la.method, o).unwrap();
-    let chosen = plan(r, i, p, &la.method, o).unwrap();
-    let q = qsm.run().unwrap();
+    let schedules = |i: usize| {
+        let case = crate::study::generate_case(1, i);
+        let la = case.scenario("lookahead").unwrap();
+        let qsm = case.scenario("qsm").unwrap();
+        let (r, init, p, o) = (&la.robot, &la.initial, &la.path, &la.options);
+        let screened = plan_once(r, init, p, &la.method, o).unwrap();
+        let chosen = plan(r, init, p, &la.method, o).unwrap();
+        (screened, chosen, qsm.run().unwrap())
+    };
+    let (screened, chosen, q) = schedules(388);
     assert!(!screened.completed && !q.completed && !chosen.completed);
-    assert!(screened.pauses() > q.pauses(), "{} {}", screened.pauses(), q.pauses());
-    let last_tau = |plan: &Plan| plan.records.last().unwrap().tau;
-    assert!(last_tau(&screened) > last_tau(&q), "the screened schedule gets further");
-    assert_eq!(chosen.pauses(), q.pauses());
-    assert_eq!(chosen.records, q.records);
+    assert!(screened.pauses() < q.pauses(), "{} {}", screened.pauses(), q.pauses());
+    assert!(better_than(&screened, &q) && !better_than(&q, &screened));
+    assert_eq!(chosen.records, screened.records);
+
+    let (screened, chosen, q) = schedules(234);
+    assert!(!screened.completed && !q.completed && !chosen.completed);
+    assert_eq!(screened.pauses(), q.pauses());
+    assert_ne!(screened.records, q.records);
+    assert!(!better_than(&q, &screened) && !better_than(&screened, &q));
+    assert_eq!(chosen.records, screened.records);
     assert_eq!(chosen.method.name(), "lookahead");
 }
 
@@ -465,4 +476,38 @@ fn a_tracking_segment_without_a_time_law_keeps_the_initial_record() {
         let why = p.stop_reason().unwrap();
         assert!(!why.contains("reconfiguration"), "{why}");
     }
+}
+
+/// Study case 225 of seed 1 (issue 8's follow-up): at the trigger the max-κ configuration
+/// needs ≈ 158 °/s at once (computed here from `J_g` itself, not the planner's tracking law),
+/// so reaching it only moved the stop to right after the pause. qsm now tries first the
+/// targets from which tracking goes on within the limit: it reaches a fallback and completes,
+/// keeping the joint-rate limit on every record, with zero tracking error after the pause.
+#[test]
+fn qsm_prefers_a_target_from_which_tracking_goes_on_within_the_rate_limit() {
+    let case = crate::study::generate_case(1, 225);
+    let s = case.scenario("qsm").unwrap();
+    let plan = s.run().unwrap();
+    assert!(plan.completed, "{:?}", plan.stop_reason());
+    assert_eq!(plan.reconfigurations.len(), 1);
+    let rc = &plan.reconfigurations[0];
+    assert!(rc.target_rank > 0, "a fallback of the fiber was reached");
+    assert!(limit_violations(&s.robot, &plan, None).is_empty());
+    assert!(plan.max_tracking_error().iter().all(|e| e.abs() < 1e-9));
+
+    // The max-κ configuration of the trigger pose: θ̇ = J_g⁻¹ Ẋ_d(τ) there.
+    let trigger = &plan.records.iter().find(|r| r.phase == Phase::Reconfigure).unwrap();
+    let best = crate::max_kappa::best_attitude(
+        &s.robot,
+        &trigger.pose,
+        Some(&trigger.state()),
+        &crate::max_kappa::MaxKappaOptions::default(),
+    )
+    .unwrap();
+    assert!(best.kappa > s.robot.kappa(&rc.end).unwrap(), "the fallback has a smaller κ");
+    let j = s.robot.jacobian3(&best.state).unwrap();
+    let v = s.path.velocity(rc.tau);
+    let rates = j.lu().solve(&nalgebra::Vector3::new(v[0], v[1], v[2])).unwrap();
+    let need = rates.amax();
+    assert!(need > 2.0 * s.options.max_joint_rate, "max-κ needs {} °/s", need.to_degrees());
 }
