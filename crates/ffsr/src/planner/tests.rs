@@ -478,11 +478,13 @@ fn a_tracking_segment_without_a_time_law_keeps_the_initial_record() {
     }
 }
 
-/// Study case 225 of seed 1 (issue 8's follow-up): at the trigger the max-κ configuration
-/// needs ≈ 158 °/s at once (computed here from `J_g` itself, not the planner's tracking law),
-/// so reaching it only moved the stop to right after the pause. qsm now tries first the
-/// targets from which tracking goes on within the limit: it reaches a fallback and completes,
-/// keeping the joint-rate limit on every record, with zero tracking error after the pause.
+/// Study case 225 of seed 1 (issue 8's follow-up): the trigger pose's fiber has two
+/// configurations of the largest `κ` (θ1 ≈ ±92.7°, equal κ = 1.757). The one qsm took, the
+/// smaller amplitude away, needs ≈ 158 °/s at once (computed here from `J_g` itself, not the
+/// planner's tracking law), so reaching it only moved the stop to right after the pause. qsm
+/// now tries first the targets from which tracking goes on within the limit: it reaches the
+/// other one and completes, keeping the joint-rate limit on every record, with zero tracking
+/// error after the pause.
 #[test]
 fn qsm_prefers_a_target_from_which_tracking_goes_on_within_the_rate_limit() {
     let case = crate::study::generate_case(1, 225);
@@ -495,7 +497,12 @@ fn qsm_prefers_a_target_from_which_tracking_goes_on_within_the_rate_limit() {
     assert!(limit_violations(&s.robot, &plan, None).is_empty());
     assert!(plan.max_tracking_error().iter().all(|e| e.abs() < 1e-9));
 
-    // The max-κ configuration of the trigger pose: θ̇ = J_g⁻¹ Ẋ_d(τ) there.
+    // θ̇ = J_g⁻¹ Ẋ_d(τ) at a configuration of the trigger pose (on the path: no feedback).
+    let need = |state: &State| {
+        let j = s.robot.jacobian3(state).unwrap();
+        let v = s.path.velocity(rc.tau);
+        j.lu().solve(&nalgebra::Vector3::new(v[0], v[1], v[2])).unwrap().amax()
+    };
     let trigger = &plan.records.iter().find(|r| r.phase == Phase::Reconfigure).unwrap();
     let best = crate::max_kappa::best_attitude(
         &s.robot,
@@ -504,10 +511,12 @@ fn qsm_prefers_a_target_from_which_tracking_goes_on_within_the_rate_limit() {
         &crate::max_kappa::MaxKappaOptions::default(),
     )
     .unwrap();
-    assert!(best.kappa > s.robot.kappa(&rc.end).unwrap(), "the fallback has a smaller κ");
-    let j = s.robot.jacobian3(&best.state).unwrap();
-    let v = s.path.velocity(rc.tau);
-    let rates = j.lu().solve(&nalgebra::Vector3::new(v[0], v[1], v[2])).unwrap();
-    let need = rates.amax();
-    assert!(need > 2.0 * s.options.max_joint_rate, "max-κ needs {} °/s", need.to_degrees());
+    let limit = s.options.max_joint_rate;
+    assert!(need(&best.state) > 2.0 * limit, "max-κ needs {} °/s", need(&best.state).to_degrees());
+    assert!(need(&rc.end) < limit, "the reached one needs {} °/s", need(&rc.end).to_degrees());
+    // Another configuration, not the same one unwrapped differently.
+    let d = crate::angle::angle_diff(rc.end.joints[0], best.state.joints[0]).abs();
+    assert!(d > 1.0, "θ1 differs by {d} rad");
+    let kappa_end = s.robot.kappa(&rc.end).unwrap();
+    assert!((kappa_end - best.kappa).abs() < 1e-9 * best.kappa, "{kappa_end} {}", best.kappa);
 }
