@@ -5,6 +5,9 @@
 //! reconfiguration ([`crate::reconfigure::plan_reconfiguration`], time-scaled to the joint-rate
 //! limit), check that the end-effector came back to where it left the path, resume.
 //!
+//! When the max-κ configuration cannot be reached, or tracking could not go on from it within
+//! the joint-rate limit, other configurations of the same pose are tried ([`reconfigure`]).
+//!
 //! With joint ranges ([`crate::model::Robot::joint_ranges`]) every target lies inside them
 //! ([`crate::max_kappa::within_joint_ranges`]) and a sampled path that leaves a range is
 //! rejected for the next target; a `joint_range` trigger (the next tracking step would leave a
