@@ -43,7 +43,7 @@ pub use excursion::{
 };
 pub use sampling::{JointMotion, ReconfigSample};
 pub use solver::{HARMONICS_SCHEDULE, MAX_SOLVE_HARMONICS, WORK_BUDGET};
-pub use timing::TIME_LAW_INTERVALS;
+pub use timing::{NEGLIGIBLE_PATH, TIME_LAW_INTERVALS};
 
 /// How the geometric path is mapped to time under the joint-rate limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -362,5 +362,80 @@ mod small_loop {
         let check =
             robot.integrate_base_attitude(start.base_attitude, &plan, 0.0, 1.0, 4000).unwrap();
         assert!((check.base_attitude - target.base_attitude).abs() < 1e-11);
+    }
+
+    /// A reconfiguration shorter than ω_max/f64::MAX (one subnormal joint step, as the plan
+    /// fuzzer met at a trigger already at its best configuration): its path speed is
+    /// subnormal, so `ṡ = ω_max/σ` overflows. Its samples and exact motion must still carry
+    /// finite rates, the fastest joint at the limit, under both time scalings.
+    #[test]
+    fn a_reconfiguration_of_subnormal_length_has_finite_rates() {
+        let robot = Robot::paper();
+        let start = State::new(0.0, vec![-0.17, 0.6, 2.3031e-319]);
+        let target = State::new(0.0, vec![-0.17, 0.6, 0.0]);
+        for time_scaling in [TimeScaling::RateOptimal, TimeScaling::Uniform] {
+            let opts = ReconfigOptions { time_scaling, ..ReconfigOptions::default() };
+            let w = opts.max_joint_rate;
+            let plan = plan_reconfiguration(&robot, &start, &target, &opts).unwrap();
+            assert!(plan.duration() > 0.0 && plan.duration() < 1e-300, "{:e}", plan.duration());
+            let samples = plan.sample(&robot, 1e-3);
+            assert!(samples.len() >= 2);
+            for s in &samples {
+                assert!(s.joint_rates.iter().all(|v| v.is_finite()), "{time_scaling:?} {s:?}");
+                let fastest = s.joint_rates.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                assert!((fastest - w).abs() <= 1e-3 * w, "{time_scaling:?}: {fastest} vs {w}");
+            }
+            let m = plan.motion_at(0.0);
+            assert!(m.rates.iter().all(|v| v.is_finite()), "{time_scaling:?} {m:?}");
+            assert!(m.accelerations.iter().all(|a| !a.is_nan()), "{time_scaling:?} {m:?}");
+        }
+    }
+
+    /// The phase-plane law of a path far shorter than one ulp of its angles: below
+    /// [`NEGLIGIBLE_PATH`] it takes no time (`ṡ² ≈ ω²/|θ'|²` would overflow); just above it, a
+    /// law of positive, finite duration. Either way the samples carry finite rates within the
+    /// limit, under each declared limit alone and all together, free or resting ends.
+    #[test]
+    fn the_time_law_of_a_negligible_path_is_finite() {
+        use crate::timelaw::{Boundary, Bounds};
+        let robot = Robot::paper();
+        let w = 50f64.to_radians();
+        let all = Bounds {
+            joint_rate: w,
+            joint_accel: Some(100f64.to_radians()),
+            joint_torque: Some(vec![10.0; 3]),
+            base_rate: Some(40f64.to_radians()),
+        };
+        let only = |f: fn(&mut Bounds)| {
+            let mut b = Bounds { joint_accel: None, joint_torque: None, base_rate: None, ..all };
+            f(&mut b);
+            b
+        };
+        let cases = [
+            only(|b| b.joint_accel = Some(100f64.to_radians())),
+            only(|b| b.joint_torque = Some(vec![10.0; 3])),
+            only(|b| b.base_rate = Some(40f64.to_radians())),
+            all.clone(),
+        ];
+        let target = State::new(0.0, vec![-0.17, 0.6, 0.0]);
+        for step in [2.3031e-319, 1e-120, 1e-90] {
+            let start = State::new(0.0, vec![-0.17, 0.6, step]);
+            let opts = ReconfigOptions { max_joint_rate: w, ..ReconfigOptions::default() };
+            let plan = plan_reconfiguration(&robot, &start, &target, &opts).unwrap();
+            for bounds in &cases {
+                for ends in [Boundary::Free, Boundary::Rest] {
+                    let law = plan.time_optimal(&robot, bounds, 64, ends, ends).unwrap();
+                    let d = law.duration();
+                    assert!(
+                        d.is_finite() && (d > 0.0) == (step > NEGLIGIBLE_PATH),
+                        "{step:e}: {d:e}"
+                    );
+                    for s in plan.sample_law(&robot, &law, 1e-3) {
+                        let ok = s.joint_rates.iter().all(|v| v.is_finite() && v.abs() <= w);
+                        assert!(ok, "{step:e} {bounds:?} {ends:?}: {s:?}");
+                    }
+                }
+            }
+        }
     }
 }

@@ -63,11 +63,18 @@ impl Reconfiguration {
                 TimeScaling::RateOptimal => 0.0,
             };
             ds_dt_prev = ds_dt;
+            // `θ'_i ṡ` as `(θ'_i/σ)·ω_max` (or `θ'_i/T`): `ṡ` alone overflows when the path
+            // is shorter than ω_max·f64::MAX⁻¹ (subnormal speeds), the ratio never does.
+            let rate = |v: f64| match self.scaling {
+                _ if ds_dt == 0.0 => 0.0,
+                TimeScaling::Uniform => v / self.duration,
+                TimeScaling::RateOptimal => v / speed * self.max_joint_rate,
+            };
             let joints = if last { self.target.joints.clone() } else { q.clone() };
             out.push(ReconfigSample {
                 t,
                 state: State::new(phi, joints),
-                joint_rates: d.iter().map(|v| v * ds_dt).collect(),
+                joint_rates: d.iter().map(|&v| rate(v)).collect(),
             });
             if last {
                 break;
@@ -178,27 +185,33 @@ impl Reconfiguration {
         self.joints(s, &mut q);
         self.rates(s, &mut d);
         self.curvature(s, &mut dd);
-        let (ds, dds) = match self.scaling {
-            _ if self.duration <= 0.0 => (0.0, 0.0),
-            TimeScaling::Uniform => (1.0 / self.duration, 0.0),
+        let w = self.max_joint_rate;
+        // Ratios first (`θ'_i/σ`, bounded by 1), so a path shorter than ω_max·f64::MAX⁻¹
+        // (subnormal speeds) gives finite rates; its accelerations (∝ 1/σ) may be ±∞.
+        let (rates, accelerations): (Vec<f64>, Vec<f64>) = match self.scaling {
+            _ if self.duration <= 0.0 => (vec![0.0; n], vec![0.0; n]),
+            TimeScaling::Uniform => {
+                let t = self.duration;
+                (d.iter().map(|v| v / t).collect(), dd.iter().map(|a| a / t / t).collect())
+            }
             TimeScaling::RateOptimal => {
                 let f = self.fastest_joint(s);
                 let sigma = d[f].abs();
                 if sigma > 0.0 {
-                    let ds = self.max_joint_rate / sigma;
+                    // θ̈_i = θ''_i ṡ² + θ'_i s̈ = ω²(θ''_i − (θ'_i/σ) σ')/σ².
                     let dsigma = d[f].signum() * dd[f];
-                    (ds, -ds * ds * dsigma / sigma)
+                    (0..n)
+                        .map(|i| {
+                            let rho = d[i] / sigma;
+                            (rho * w, w * w * ((dd[i] - rho * dsigma) / sigma / sigma))
+                        })
+                        .unzip()
                 } else {
-                    (0.0, 0.0)
+                    (vec![0.0; n], vec![0.0; n])
                 }
             }
         };
-        JointMotion {
-            s,
-            rates: d.iter().map(|v| v * ds).collect(),
-            accelerations: (0..n).map(|i| dd[i] * ds * ds + d[i] * dds).collect(),
-            joints: q,
-        }
+        JointMotion { s, rates, accelerations, joints: q }
     }
 }
 

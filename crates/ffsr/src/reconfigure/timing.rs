@@ -13,6 +13,12 @@ use crate::timelaw::{Boundary, Bounds, POINTWISE_MARGIN, Problem, TimeLaw, sampl
 /// Uniform panels of the rate-optimal time table (kinks are added to them).
 const TIME_PANELS: usize = 256;
 
+/// A joint path on which every `|θ'_j(s)| < NEGLIGIBLE_PATH` (rad per unit `s`) has zero length
+/// for [`Reconfiguration::time_optimal`]: its law would need `ṡ² ≈ ω²/|θ'|²` beyond f64's
+/// range (from `|θ'| ≈ 1e-154`). Such a path moves no joint by a representable amount next to
+/// angles of order 1, so it takes no time.
+pub const NEGLIGIBLE_PATH: f64 = 1e-100;
+
 impl Reconfiguration {
     pub(super) fn speed(&self, s: f64) -> f64 {
         let mut d = [0.0; MAX_BODIES];
@@ -142,7 +148,8 @@ impl Reconfiguration {
     /// - base rate: `|φ0'| √x ≤ Ω (1 − m)`, `φ0' = F(θ)·θ'`, bounded by the parabola through its
     ///   values at the ends and the midpoint;
     ///
-    /// with `m` = [`crate::timelaw::POINTWISE_MARGIN`]. A path of zero length takes no time.
+    /// with `m` = [`crate::timelaw::POINTWISE_MARGIN`]. A path of zero length (every `|θ'_j|`
+    /// below [`NEGLIGIBLE_PATH`]) takes no time.
     pub fn time_optimal(
         &self,
         robot: &Robot,
@@ -159,7 +166,8 @@ impl Reconfiguration {
                 what: "robot joints for the reconfiguration".into(),
             });
         }
-        if self.delta.iter().chain(&self.coeffs).all(|v| *v == 0.0) {
+        let q1 = self.derivative_bound(1);
+        if self.delta.iter().zip(&q1).all(|(d, q)| d.abs() + q < NEGLIGIBLE_PATH) {
             return Ok(TimeLaw::instant(0.0, 1.0));
         }
         let m = intervals.max(1);
