@@ -416,7 +416,7 @@ impl PlanDynamics {
 }
 
 /// `d/dt` at `x` of the quadratic through `(t_a, t_b, t_c)`: Lagrange weights.
-fn derivative_weights(t: [f64; 3], x: f64) -> [f64; 3] {
+pub(crate) fn derivative_weights(t: [f64; 3], x: f64) -> [f64; 3] {
     let [a, b, c] = t;
     [
         ((x - b) + (x - c)) / ((a - b) * (a - c)),
@@ -428,7 +428,7 @@ fn derivative_weights(t: [f64; 3], x: f64) -> [f64; 3] {
 /// The stencil for record `k` inside `lo..hi`: neighbours at least `gap` apart in time
 /// (closer ones are the same instant to rounding). Central if possible, else one-sided; two
 /// points give the chord. `None` with fewer than two distinct times.
-fn stencil(t: &[f64], k: usize, lo: usize, hi: usize, gap: f64) -> Option<Vec<usize>> {
+pub(crate) fn stencil(t: &[f64], k: usize, lo: usize, hi: usize, gap: f64) -> Option<Vec<usize>> {
     let before = |from: usize, at: f64| (lo..from).rev().find(|&j| at - t[j] >= gap);
     let after = |from: usize, at: f64| (from + 1..hi).find(|&j| t[j] - at >= gap);
     match (before(k, t[k]), after(k, t[k])) {

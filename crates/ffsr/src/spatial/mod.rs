@@ -8,12 +8,15 @@
 //! - [`kinematics`]: base and body poses, momentum matrices, the base-velocity map `B`, the
 //!   generalized Jacobian `J_g` (world and base axes) and κ, all from one O(n) pass;
 //! - [`base_motion`]: the base pose along a joint path (Lie-group RK4 on SO(3) × R³);
+//! - [`dynamics`]: joint torques of a joint motion (free-floating Newton–Euler, zero
+//!   momentum, unforced base) and along a tracking run;
 //! - [`tracking`]: 6-D end-effector path tracking (waypoints, `none` / `dls`).
 //!
 //! Orientations are unit quaternions (base to world); angles rad, lengths m, masses kg,
 //! inertias kg m². Conversion to degrees belongs to front ends.
 
 pub mod base_motion;
+pub mod dynamics;
 pub mod kinematics;
 mod lanes;
 pub mod model;
@@ -25,6 +28,7 @@ pub mod urdf;
 mod tests;
 
 pub use base_motion::{BaseMotion, BasePose, HermiteJointPath};
+pub use dynamics::{InverseDynamics, TrackingDynamics, tracking_dynamics};
 pub use kinematics::{SpatialKinematics, Workspace};
 pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
 pub use tracking::{
