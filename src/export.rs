@@ -33,7 +33,7 @@ pub fn export(robot: &Robot, format: ExportFormat) -> Result<String> {
 }
 
 /// A number exactly (shortest round trip), without a trailing `.0`.
-fn num(v: f64) -> String {
+pub(crate) fn num(v: f64) -> String {
     let s = format!("{v:?}");
     s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
 }

@@ -16,6 +16,7 @@ pub mod args;
 pub mod cmd;
 mod counts;
 pub mod export;
+pub mod export_spatial;
 pub mod output;
 pub mod plot;
 pub mod render;
@@ -23,6 +24,7 @@ pub mod report;
 pub mod robot_file;
 pub mod scenario;
 pub mod spatial_io;
+pub mod spatial_torques;
 
 use clap::ValueEnum;
 

@@ -23,6 +23,20 @@ pub fn load_urdf(path: &str, ee_frame: Option<&str>) -> Result<SpatialRobot> {
     robot_from_urdf(&text, ee_frame).with_context(|| format!("invalid robot file {path}"))
 }
 
+/// [`load_urdf`] and the `<limit>` of each moving joint.
+pub fn load_urdf_with_limits(
+    path: &str,
+    ee_frame: Option<&str>,
+) -> Result<(SpatialRobot, Vec<ffsr::spatial::JointLimits>)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read robot file {path}"))?;
+    let robot =
+        robot_from_urdf(&text, ee_frame).with_context(|| format!("invalid robot file {path}"))?;
+    let limits = ffsr::spatial::urdf_joint_limits(&text, &robot)
+        .with_context(|| format!("invalid robot file {path}"))?;
+    Ok((robot, limits))
+}
+
 /// `W,X,Y,Z` → unit quaternion. The norm must be 1 to 1e-6 (printed values round); it is
 /// then normalised. Anything else is an error, not a silent normalisation.
 pub fn parse_quaternion(text: &str, what: &str) -> Result<UnitQuaternion<f64>> {

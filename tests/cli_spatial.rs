@@ -365,6 +365,7 @@ fn plan_urdf_none_stops_at_the_wrist_singularity_and_dls_passes() {
                 .flat_map(|p| ["x", "y", "z", "qw", "qx", "qy", "qz"].map(|c| format!("{p}_{c}"))),
         )
         .chain(["kappa", "error_position_m", "error_orientation_deg", "damping"].map(String::from))
+        .chain((1..=6).map(|i| format!("torque{i}_nm")))
         .collect();
     assert_eq!(header, want);
     let rows: Vec<Vec<f64>> =

@@ -1,6 +1,12 @@
 """Replay an ffsr plan in MuJoCo, with the base free.
 
     python python/examples/replay_mujoco.py [--scenario paper] [--method qsm]
+    python python/examples/replay_mujoco.py --scenario examples/ur5_satellite.toml --method dls
+
+A scenario whose `robot` is a URDF file is a spatial plan: it is planned with the `ffsr` CLI
+($FFSR_BIN, else target/{debug,release}/ffsr, else PATH) and replayed with the model of
+`ffsr export --robot X.urdf --format mjcf` (prescribed replay (a) only; see `replay_spatial`).
+Planar plans use the Python package (`import ffsr`).
 
 ffsr plans joint motions θ(t) of a free-floating robot and predicts what the free base does
 (its attitude φ0 from angular-momentum conservation) and where the end-effector goes. MuJoCo
@@ -36,8 +42,6 @@ import sys
 from dataclasses import dataclass
 
 import numpy as np
-
-import ffsr
 
 TOLERANCE = 1e-9
 
@@ -111,6 +115,8 @@ class Model:
 
     def __init__(self, robot: ffsr.Robot, xml: str | None = None):
         import mujoco
+
+        import ffsr
 
         self.mj = mujoco
         self.model = mujoco.MjModel.from_xml_string(xml or ffsr.mjcf(robot))
@@ -234,6 +240,8 @@ def servo_xml(robot: ffsr.Robot, kp, kv, timestep: float) -> str:
     """The exported model with a position and a velocity actuator on every joint."""
     import xml.etree.ElementTree as ET
 
+    import ffsr
+
     root = ET.fromstring(ffsr.mjcf(robot))
     root.find("option").set("timestep", repr(float(timestep)))
     root.find("option").set("integrator", "implicitfast")
@@ -303,6 +311,12 @@ def main(argv=None) -> int:
     ap.add_argument("--no-servo", action="store_true", help="skip the servo simulation (b)")
     args = ap.parse_args(argv)
 
+    spatial = spatial_scenario(args.scenario)
+    if spatial is not None:
+        return main_spatial(args.scenario, spatial, args.method)
+
+    import ffsr
+
     plan = ffsr.plan(args.scenario, method=args.method)
     sm = plan.summary
     print(f"plan: {sm['scenario']}, method {sm['method']}, {sm['records']} records over "
@@ -333,6 +347,225 @@ def main(argv=None) -> int:
             print(f"    {switch} at t = {t:7.3f} s ({what:<24}): base-attitude drift "
                   f"{np.degrees(drift):+.5f}°")
         print(f"    base-attitude error at the end: {np.degrees(b['final_base_error']):+.5f}°")
+    return 0 if ok else 1
+
+
+# ---------------------------------------------------------------- spatial (URDF) plans
+
+
+def find_cli() -> str:
+    """The ffsr binary: $FFSR_BIN, else the repository's target/{debug,release}, else PATH."""
+    import os
+    import shutil
+    from pathlib import Path
+
+    env = os.environ.get("FFSR_BIN")
+    if env:
+        return env
+    repo = Path(__file__).resolve().parents[2]
+    for profile in ("debug", "release"):
+        p = repo / "target" / profile / "ffsr"
+        if p.exists():
+            return str(p)
+    found = shutil.which("ffsr")
+    if found:
+        return found
+    raise RuntimeError("ffsr CLI not found: build it (cargo build --bin ffsr) or set FFSR_BIN")
+
+
+def spatial_scenario(arg: str) -> dict | None:
+    """The parsed scenario file if its `robot` is a URDF file, else None."""
+    import tomllib
+    from pathlib import Path
+
+    p = Path(arg)
+    if not p.is_file():
+        return None
+    try:
+        text = tomllib.loads(p.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError):
+        return None
+    robot = text.get("robot")
+    if isinstance(robot, str) and robot.lower().endswith(".urdf"):
+        text["robot_path"] = str((p.parent / robot).resolve())
+        return text
+    return None
+
+
+@dataclass
+class SpatialSamples:
+    """A spatial plan's trajectory.csv in SI units: joints (rad, m) and rates, base and
+    end-effector poses (position, quaternion w x y z)."""
+
+    t: np.ndarray
+    q: np.ndarray  # (N, n)
+    v: np.ndarray  # (N, n)
+    base: np.ndarray  # (N, 7)
+    ee: np.ndarray  # (N, 7)
+
+
+def read_spatial_csv(path) -> SpatialSamples:
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    names = data.dtype.names
+    n = sum(1 for c in names if c.startswith("qd") and c[2].isdigit())
+    q, v = [], []
+    for i in range(1, n + 1):
+        if f"q{i}_deg" in names:
+            q.append(np.radians(data[f"q{i}_deg"]))
+            v.append(np.radians(data[f"qd{i}_deg_s"]))
+        else:
+            q.append(data[f"q{i}_m"])
+            v.append(data[f"qd{i}_m_s"])
+    pose = lambda p: np.column_stack(  # noqa: E731
+        [data[f"{p}_{c}"] for c in ("x", "y", "z", "qw", "qx", "qy", "qz")])
+    return SpatialSamples(np.atleast_1d(data["t"]), np.column_stack(q), np.column_stack(v),
+                          pose("base"), pose("ee"))
+
+
+def quat_mul(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+
+def quat_angle(a, b):
+    """Angle of the rotation between two unit quaternions, rad: 2·atan2(|vec(a⁻¹ b)|,
+    |scalar(a⁻¹ b)|), accurate for small angles too."""
+    c = quat_mul(a * np.array([1, -1, -1, -1]), b)
+    return float(2 * np.arctan2(np.linalg.norm(c[1:]), abs(c[0])))
+
+
+class SpatialModel:
+    """MuJoCo model of a URDF robot (the exported MJCF): qpos = (base position, base
+    quaternion w x y z, joints), qvel = (base linear velocity in world axes, base angular
+    velocity in base axes, joint rates)."""
+
+    def __init__(self, xml: str):
+        import mujoco
+
+        self.mj = mujoco
+        self.model = mujoco.MjModel.from_xml_string(xml)
+        self.data = mujoco.MjData(self.model)
+        self.nv = self.model.nv
+        self.site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "end_effector")
+        self.M = np.zeros((self.nv, self.nv))
+
+    def forward(self, base, vb, q, v):
+        d = self.data
+        d.qpos[:7], d.qpos[7:] = base, q
+        d.qvel[:6], d.qvel[6:] = vb, v
+        self.mj.mj_forward(self.model, d)
+        try:  # MuJoCo ≥ 3.3: mj_fullM(m, d, dst)
+            self.mj.mj_fullM(self.model, d, self.M)
+        except TypeError:
+            self.mj.mj_fullM(self.model, self.M, d.qM)
+        return self.M, d.qfrc_bias
+
+    def base_velocity(self, base, q, v):
+        """Base velocities of zero momentum: M_bb q̇_b + M_bj θ̇ = 0 (the generalized momentum
+        of the free joint is the system's linear and angular momentum)."""
+        M, _ = self.forward(base, np.zeros(6), q, np.zeros(len(q)))
+        return -np.linalg.solve(M[:6, :6], M[:6, 6:] @ v)
+
+    def base_acceleration(self, base, vb, q, v, a):
+        """q̈_b with no force on the base: M_bb q̈_b = −(M_bj θ̈ + c_b)."""
+        M, bias = self.forward(base, vb, q, v)
+        return -np.linalg.solve(M[:6, :6], M[:6, 6:] @ a + bias[:6])
+
+    def end_effector(self):
+        """(position, quaternion w x y z) of the site after the last forward()."""
+        d = self.data
+        quat = np.zeros(4)
+        self.mj.mju_mat2Quat(quat, d.site_xmat[self.site])
+        return d.site_xpos[self.site].copy(), quat
+
+
+def replay_spatial(csv, urdf, ee_frame: str | None, cli: str | None = None, xml: str | None = None):
+    """(a) for a spatial plan: the joints follow the cubic Hermite interpolant of the recorded
+    (q, q̇); the base starts at the plan's first pose with the zero-momentum velocity and
+    moves by MuJoCo's dynamics with zero base forces (RK4 on position, quaternion and
+    velocity, one step per plan interval, the quaternion renormalised after each). Returns the
+    largest deviations from the plan's base and end-effector poses (rad, m) and the replayed
+    poses. `xml` replaces the exported model (to see that a different robot does not agree)."""
+    import subprocess
+
+    if xml is None:
+        cmd = [cli or find_cli(), "export", "--robot", str(urdf), "--format", "mjcf", "--out", "-"]
+        if ee_frame:
+            cmd += ["--ee-frame", ee_frame]
+        xml = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    s = read_spatial_csv(csv)
+    m = SpatialModel(xml)
+    n_rec = len(s.t)
+    base = s.base[0].copy()
+    vb = m.base_velocity(base, s.q[0], s.v[0])
+    out_base = np.empty((n_rec, 7))
+    out_ee = np.empty((n_rec, 7))
+
+    def record(k, base):
+        m.forward(base, np.zeros(6), s.q[k], np.zeros(s.q.shape[1]))
+        p, quat = m.end_effector()
+        out_base[k] = base
+        out_ee[k, :3], out_ee[k, 3:] = p, quat
+
+    def deriv(x, q, v, a):
+        pos, quat, vel = x[:7], x[7:11], x[11:]
+        full = np.concatenate([pos[:3], quat / np.linalg.norm(quat)])
+        acc = m.base_acceleration(full, vel, q, v, a)
+        # ṗ = v (world), q̇uat = ½ quat ⊗ (0, ω_base).
+        dq = 0.5 * quat_mul(quat, np.concatenate([[0.0], vel[3:]]))
+        return np.concatenate([vel[:3], [0.0] * 4, dq, acc])
+
+    record(0, base)
+    for k in range(n_rec - 1):
+        h = s.t[k + 1] - s.t[k]
+        q0, q1, v0, v1 = s.q[k], s.q[k + 1], s.v[k], s.v[k + 1]
+
+        def f(tau, x):
+            q, v, a = hermite(q0, q1, v0, v1, h, tau)
+            return deriv(x, q, v, a)
+
+        # State: position (3), 4 unused slots, quaternion (4), velocity (6).
+        x = np.concatenate([base[:3], np.zeros(4), base[3:], vb])
+        x = rk4_step(f, 0.0, x, h)
+        quat = x[7:11] / np.linalg.norm(x[7:11])
+        base = np.concatenate([x[:3], quat])
+        vb = x[11:]
+        record(k + 1, base)
+    dev = {
+        "base_position": np.max(np.linalg.norm(out_base[:, :3] - s.base[:, :3], axis=1)),
+        "base_orientation": max(quat_angle(a, b) for a, b in zip(out_base[:, 3:], s.base[:, 3:])),
+        "ee_position": np.max(np.linalg.norm(out_ee[:, :3] - s.ee[:, :3], axis=1)),
+        "ee_orientation": max(quat_angle(a, b) for a, b in zip(out_ee[:, 3:], s.ee[:, 3:])),
+    }
+    return {"deviations": dev, "base": out_base, "ee": out_ee}
+
+
+def main_spatial(scenario: str, text: dict, method: str | None) -> int:
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    cli = find_cli()
+    with tempfile.TemporaryDirectory() as out:
+        cmd = [cli, "plan", "--scenario", scenario, "--out", out, "--format", "json"]
+        if method:
+            cmd += ["--method", method]
+        import json
+
+        sm = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+        print(f"plan: {sm['scenario']} ({sm['robot']}), method {sm['method']}, {sm['records']} "
+              f"records over {sm['total_time']:.3f} s, completed {sm['completed']}")
+        a = replay_spatial(Path(out) / "trajectory.csv", text["robot_path"], text.get("ee_frame"),
+                           cli)["deviations"]
+    print("(a) prescribed joint motion, base free in MuJoCo — largest |MuJoCo − ffsr|:")
+    print(f"    base orientation {a['base_orientation']:.2e} rad, position "
+          f"{a['base_position']:.2e} m; end-effector orientation {a['ee_orientation']:.2e} rad, "
+          f"position {a['ee_position']:.2e} m")
+    worst = max(a.values())
+    ok = worst <= TOLERANCE
+    print(f"    {'agrees' if ok else 'DISAGREES'} within {TOLERANCE:g} (worst {worst:.2e})")
     return 0 if ok else 1
 
 

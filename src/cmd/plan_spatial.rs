@@ -29,7 +29,7 @@
 use super::plan::{MethodName, PlanArgs};
 use crate::Format;
 use crate::output::{ensure_dir, json_text, write_atomic};
-use crate::spatial_io::{joint_scales, load_urdf, wxyz};
+use crate::spatial_io::{joint_scales, load_urdf_with_limits, wxyz};
 use anyhow::{Context, Result, anyhow, bail};
 use ffsr::spatial::{
     JointKind, PosePath, PoseWaypoint, SpatialRobot, Tracking, TrackingMethod, TrackingScenario,
@@ -90,6 +90,8 @@ struct MethodFile {
 pub struct SpatialScenario {
     pub robot: SpatialRobot,
     pub tracking: TrackingScenario,
+    /// The URDF `<limit>` of each joint (the torque check uses the efforts).
+    pub limits: Vec<ffsr::spatial::JointLimits>,
 }
 
 /// Whether `--scenario ARG` is a scenario file whose `robot` is a URDF file.
@@ -184,8 +186,9 @@ pub fn parse_spatial_scenario(
 ) -> Result<SpatialScenario> {
     let file: SpatialScenarioFile = toml::from_str(text)?;
     let robot_path = base_dir.join(&file.robot);
-    let robot =
-        load_urdf(&robot_path.to_string_lossy(), file.ee_frame.as_deref()).context("robot")?;
+    let (robot, limits) =
+        load_urdf_with_limits(&robot_path.to_string_lossy(), file.ee_frame.as_deref())
+            .context("robot")?;
     let n = robot.dof();
     if file.initial.joints_deg.len() != n {
         bail!(
@@ -237,6 +240,7 @@ pub fn parse_spatial_scenario(
     Ok(SpatialScenario {
         robot,
         tracking: TrackingScenario { base_orientation, joints, path, method, step, feedback_gain },
+        limits,
     })
 }
 
@@ -293,7 +297,11 @@ fn joint_columns(robot: &SpatialRobot) -> (Vec<String>, Vec<String>) {
 }
 
 /// trajectory.csv: one row per step, full precision.
-pub fn trajectory_csv(robot: &SpatialRobot, plan: &Tracking) -> String {
+pub fn trajectory_csv(
+    robot: &SpatialRobot,
+    plan: &Tracking,
+    dynamics: Option<&ffsr::spatial::TrackingDynamics>,
+) -> String {
     let (qc, qdc) = joint_columns(robot);
     let mut cols = vec!["t".to_string()];
     cols.extend(qc);
@@ -306,10 +314,11 @@ pub fn trajectory_csv(robot: &SpatialRobot, plan: &Tracking) -> String {
     cols.extend(
         ["kappa", "error_position_m", "error_orientation_deg", "damping"].map(String::from),
     );
+    cols.extend(crate::spatial_torques::columns(robot));
     let scales = joint_scales(robot);
     let mut out = cols.join(",");
     out.push('\n');
-    for r in &plan.records {
+    for (k, r) in plan.records.iter().enumerate() {
         let _ = write!(out, "{:?}", r.t);
         let mut num = |v: f64| {
             let _ = write!(out, ",{v:?}");
@@ -324,6 +333,7 @@ pub fn trajectory_csv(robot: &SpatialRobot, plan: &Tracking) -> String {
         num(r.error_position);
         num(r.error_orientation.to_degrees());
         num(r.damping);
+        crate::spatial_torques::write_cells(&mut out, dynamics, k, robot.dof());
         out.push('\n');
     }
     out
@@ -399,10 +409,13 @@ pub fn write_outputs(
     plan: &Tracking,
 ) -> Result<Value> {
     ensure_dir(dir)?;
-    write_atomic(&dir.join("trajectory.csv"), trajectory_csv(&s.robot, plan).as_bytes())?;
+    let dynamics = crate::spatial_torques::plan_dynamics(&s.robot, plan, s.tracking.step)?;
+    let csv = trajectory_csv(&s.robot, plan, dynamics.as_ref());
+    write_atomic(&dir.join("trajectory.csv"), csv.as_bytes())?;
     let scales = joint_scales(&s.robot);
     crate::render::spatial::render(plan, s.tracking.method.name(), &scales)?.write(dir)?;
-    let summary = summary_json(label, s, plan);
+    let mut summary = summary_json(label, s, plan);
+    crate::spatial_torques::add_json(&mut summary, &s.robot, plan, dynamics.as_ref(), &s.limits);
     write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
     Ok(summary)
 }

@@ -10,6 +10,7 @@
 //! - [`base_motion`]: the base pose along a joint path (Lie-group RK4 on SO(3) × R³);
 //! - [`dynamics`]: joint torques of a joint motion (free-floating Newton–Euler, zero
 //!   momentum, unforced base) and along a tracking run;
+//! - [`limits`]: the URDF `<limit>` of each moving joint (range, effort, velocity);
 //! - [`tracking`]: 6-D end-effector path tracking (waypoints, `none` / `dls`).
 //!
 //! Orientations are unit quaternions (base to world); angles rad, lengths m, masses kg,
@@ -19,6 +20,7 @@ pub mod base_motion;
 pub mod dynamics;
 pub mod kinematics;
 mod lanes;
+pub mod limits;
 pub mod model;
 mod sincos;
 pub mod tracking;
@@ -30,6 +32,7 @@ mod tests;
 pub use base_motion::{BaseMotion, BasePose, HermiteJointPath};
 pub use dynamics::{InverseDynamics, TrackingDynamics, tracking_dynamics};
 pub use kinematics::{SpatialKinematics, Workspace};
+pub use limits::{JointLimits, urdf_joint_limits};
 pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
 pub use tracking::{
     PosePath, PoseWaypoint, Tracking, TrackingMethod, TrackingRecord, TrackingScenario,
