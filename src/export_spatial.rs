@@ -10,7 +10,7 @@
 use crate::export::{ExportFormat, num};
 use anyhow::{Result, bail};
 use ffsr::spatial::{JointKind, JointLimits, SpatialRobot};
-use nalgebra::{Isometry3, Matrix3, Vector3};
+use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
 use std::fmt::Write as _;
 
 /// The robot in the given format.
@@ -184,9 +184,25 @@ pub fn mjcf(robot: &SpatialRobot, limits: &[JointLimits]) -> Result<String> {
     Ok(x)
 }
 
-/// `xyz` and `rpy` (URDF: `R = Rz(yaw) Ry(pitch) Rx(roll)`) of a pose.
+/// URDF `rpy` of a rotation (`R = Rz(yaw) Ry(pitch) Rx(roll)`), backward stable near
+/// `pitch = ±π/2` too: pitch by `atan2` (not `asin`), yaw from the first column, and roll fitted
+/// to what is left, `Rx(roll) = (Rz(yaw) Ry(pitch))ᵀ R`, so that the three angles rebuild `R`
+/// to rounding even where yaw and roll separately are ill-conditioned.
+fn rpy(r: &UnitQuaternion<f64>) -> (f64, f64, f64) {
+    let m = r.to_rotation_matrix().into_inner();
+    let pitch = (-m[(2, 0)]).atan2(m[(0, 0)].hypot(m[(1, 0)]));
+    let yaw = m[(1, 0)].atan2(m[(0, 0)]);
+    let rest = UnitQuaternion::from_euler_angles(0.0, pitch, yaw)
+        .to_rotation_matrix()
+        .into_inner()
+        .transpose()
+        * m;
+    (rest[(2, 1)].atan2(rest[(2, 2)]), pitch, yaw)
+}
+
+/// `xyz` and `rpy` of a pose.
 fn origin(pose: &Isometry3<f64>) -> String {
-    let (roll, pitch, yaw) = pose.rotation.euler_angles();
+    let (roll, pitch, yaw) = rpy(&pose.rotation);
     format!(
         "<origin xyz=\"{}\" rpy=\"{} {} {}\"/>",
         vec3(&pose.translation.vector),
@@ -268,4 +284,26 @@ pub fn urdf(robot: &SpatialRobot, limits: &[JointLimits]) -> Result<String> {
     }
     let _ = writeln!(x, "</robot>");
     Ok(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rpy_rebuilds_the_rotation_near_gimbal_lock() {
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        for (r, p, y) in [
+            (0.3, 1.570796325, -0.2),
+            (0.0, half_pi, 0.0),
+            (1.0, -half_pi + 1e-9, 2.0),
+            (-2.5, 0.4, 3.0),
+            (0.1, -1.570796325, 0.7),
+        ] {
+            let q = UnitQuaternion::from_euler_angles(r, p, y);
+            let (a, b, c) = rpy(&q);
+            let back = UnitQuaternion::from_euler_angles(a, b, c);
+            assert!(q.angle_to(&back) < 1e-15, "{r} {p} {y}: {}", q.angle_to(&back));
+        }
+    }
 }
