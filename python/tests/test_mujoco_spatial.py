@@ -98,6 +98,7 @@ def own_urdf(tmp_path_factory) -> Path:
     return p
 
 
+# (URDF, end-effector link); None: the own chain (a file written per test module).
 ROBOTS = [(UR5, "tool0"), (None, "tool")]
 
 
@@ -118,9 +119,9 @@ def rpy_matrix(rpy):
 
 
 def _floats(el, attr, default):
-    return np.array([float(v) for v in el.get(attr, default).split()]) if el is not None else np.array(
-        [float(v) for v in default.split()]
-    )
+    """The numbers of attribute `attr` of `el` (`default` without the element or attribute)."""
+    text = el.get(attr, default) if el is not None else default
+    return np.array([float(v) for v in text.split()])
 
 
 def welded_bodies(path: Path) -> dict:
@@ -394,3 +395,12 @@ def test_replay_detects_a_different_robot(tmp_path):
               "--out", "-")
     bad = replay.replay_spatial(tmp_path / "trajectory.csv", UR5, "tool0", xml=xml)["deviations"]
     assert max(bad.values()) > 1e-6, bad
+
+
+def test_prescribed_replay_of_the_own_chain_agrees(tmp_path, own_urdf):
+    """A prismatic joint and welded fixed links in the replay too (10 ms steps)."""
+    spatial_plan(own_scenario(tmp_path, own_urdf), tmp_path / "own")
+    dev = replay.replay_spatial(tmp_path / "own" / "trajectory.csv", own_urdf, "tool",
+                                ffsr_bin())["deviations"]
+    print(f"own chain replay: {dev}")
+    assert max(dev.values()) <= replay.TOLERANCE, dev
