@@ -7,7 +7,6 @@ Uses only the CLI binary (`FFSR_BIN`, else target/{debug,release}/ffsr), not the
 
 import importlib.util
 import json
-import os
 import subprocess
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -75,14 +74,8 @@ OWN = """<robot name="own &amp; odd">
 
 
 def ffsr_bin() -> str:
-    env = os.environ.get("FFSR_BIN")
-    if env:
-        return env
-    for profile in ("debug", "release"):
-        p = REPO / "target" / profile / "ffsr"
-        if p.exists():
-            return str(p)
-    pytest.skip("ffsr CLI not found: build it (cargo build --bin ffsr) or set FFSR_BIN")
+    """The CLI as the replay example finds it ($FFSR_BIN, target/{debug,release}, PATH)."""
+    return replay.find_cli()
 
 
 def run(*args: str) -> str:
