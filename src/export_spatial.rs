@@ -85,7 +85,8 @@ fn check_mujoco_inertias(robot: &SpatialRobot) -> Result<()> {
     Ok(())
 }
 
-/// The MuJoCo model: the base body with a free joint (`qpos` = base position, base
+/// The MuJoCo model: bodies named after their URDF links (`world`, MuJoCo's own, becomes
+/// `world_link`), the base body with a free joint (`qpos` = base position, base
 /// orientation `w x y z`, joints; `qvel` = base linear velocity in world axes, base angular
 /// velocity in base axes, joint rates), one nested body per moving joint with a `hinge`
 /// (revolute) or `slide` (prismatic) joint of the URDF name and axis and its URDF range as a
@@ -98,7 +99,15 @@ pub fn mjcf(robot: &SpatialRobot, limits: &[JointLimits]) -> Result<String> {
     let bodies = robot.bodies();
     let joints = robot.joints();
     let joint_names: Vec<&str> = joints.iter().map(|j| j.name.as_str()).collect();
-    let free = unique(&format!("{}_free", bodies[0].name), &joint_names);
+    // MuJoCo names its world body `world`: a URDF link of that name (a common massless root)
+    // gets another name.
+    let mut taken: Vec<&str> = bodies.iter().map(|b| b.name.as_str()).collect();
+    taken.push("world");
+    let body_names: Vec<String> = bodies
+        .iter()
+        .map(|b| if b.name == "world" { unique("world_link", &taken) } else { b.name.clone() })
+        .collect();
+    let free = unique(&format!("{}_free", body_names[0]), &joint_names);
     let reach = joints.iter().map(|j| j.origin.translation.vector.norm()).fold(0.0, f64::max);
     let r = num((0.02 * reach).max(1e-3));
     let name = attr(robot.name().unwrap_or("robot"));
@@ -120,7 +129,7 @@ pub fn mjcf(robot: &SpatialRobot, limits: &[JointLimits]) -> Result<String> {
             let o = &joints[k - 1].origin;
             format!(" pos=\"{}\" quat=\"{}\"", vec3(&o.translation.vector), quat(o))
         };
-        let _ = writeln!(x, "{indent}<body name=\"{}\"{pose}>", attr(&b.name));
+        let _ = writeln!(x, "{indent}<body name=\"{}\"{pose}>", attr(&body_names[k]));
         let inner = format!("{indent}  ");
         if k == 0 {
             let _ = writeln!(x, "{inner}<freejoint name=\"{}\"/>", attr(&free));

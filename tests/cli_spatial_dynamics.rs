@@ -97,6 +97,10 @@ fn mjcf_export_has_a_free_base_full_inertias_and_the_site() {
         "link 'l1'",
     );
     fails_with(&["export", "--ee-frame", "tool0", "--format", "mjcf", "--out", "-"], "URDF robots");
+    // The verbatim UR5's root link is `world`, MuJoCo's name for its world body.
+    let x =
+        stdout(&["export", "--robot", &data("ur5_robot.urdf"), "--format", "mjcf", "--out", "-"]);
+    assert!(!x.contains("<body name=\"world\"") && x.contains("<body name=\"world_link\">"));
 }
 
 fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {

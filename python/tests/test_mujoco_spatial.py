@@ -18,6 +18,8 @@ mujoco = pytest.importorskip("mujoco", reason="mujoco is not installed (pip inst
 
 REPO = Path(__file__).resolve().parents[2]
 UR5 = REPO / "tests" / "data" / "ur5_on_satellite.urdf"
+# The verbatim UR5: its massless root link is `world` (MuJoCo's world body's name).
+UR5_PLAIN = REPO / "tests" / "data" / "ur5_robot.urdf"
 UR5_SCENARIO = REPO / "examples" / "ur5_satellite.toml"
 EXAMPLE = REPO / "python" / "examples" / "replay_mujoco.py"
 spec = importlib.util.spec_from_file_location("replay_mujoco", EXAMPLE)
@@ -96,7 +98,7 @@ ROBOTS = [(UR5, "tool0"), (None, "tool")]
 
 
 def _path(urdf, own):
-    return UR5 if urdf is not None else own
+    return urdf if urdf is not None else own
 
 
 # ---------- URDF mass properties, welded here independently of ffsr ----------
@@ -181,7 +183,7 @@ def quat_matrix(q):
                      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
-@pytest.mark.parametrize("urdf,ee", ROBOTS)
+@pytest.mark.parametrize("urdf,ee", ROBOTS + [(UR5_PLAIN, "tool0")])
 def test_exported_model_has_the_urdf_mass_properties(urdf, ee, own_urdf):
     path = _path(urdf, own_urdf)
     m = export_model(path, ee)
@@ -191,7 +193,7 @@ def test_exported_model_has_the_urdf_mass_properties(urdf, ee, own_urdf):
     assert m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
     worst = 0.0
     for name, (mass, com, inertia) in want.items():
-        b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+        b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "world_link" if name == "world" else name)
         assert b > 0, name
         r = quat_matrix(m.body_iquat[b])
         got = r @ np.diag(m.body_inertia[b]) @ r.T
