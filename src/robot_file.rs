@@ -4,7 +4,7 @@ use anyhow::{Context, Result, bail};
 use ffsr::Robot;
 use std::path::Path;
 
-/// The robot file, exactly as documented in the README (the library's reader, feature `serde`).
+/// The robot file, exactly as documented in docs/src/file-formats.md (the library's reader, feature `serde`).
 pub use ffsr::robot_file::RobotFile;
 
 /// The built-in robots (the library's).

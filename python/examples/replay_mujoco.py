@@ -23,8 +23,8 @@ and bias forces decide how the base moves. Two replays:
     That is why the flyable-plan limits (joint-rate limit, smooth reconfiguration starts)
     matter. A C¹ plan (a scenario with `[limits] joint_accel_deg_s2` or `joint_torque_nm`)
     has no rate steps: it is at rest at every phase switch, and the drift that is left comes
-    from the servo's lag under the acceleration limit (smaller than the paper plan's; the
-    README has both on the paper path).
+    from the servo's lag under the acceleration limit (smaller than the paper plan's;
+    python/README.md has both on the paper path).
 
     python python/examples/replay_mujoco.py --scenario my-c1-scenario.toml
 """

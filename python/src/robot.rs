@@ -14,7 +14,7 @@ use std::path::Path;
 
 /// A planar free-floating space robot: a base and a chain of revolute links.
 ///
-/// Units: kg, kg m², m; the robot file format of the CLI (README "Robot file").
+/// Units: kg, kg m², m; the robot file format of the CLI (docs/src/file-formats.md, "Robot file").
 /// Build one with `Robot.paper()`, `Robot.from_toml(path_or_text)` or
 /// `Robot(base={"mass": …, "inertia": …, "joint_offset": …},
 /// links=[{"mass": …, "inertia": …, "length": …, "com": …}, …], name=None)`; a link may
@@ -143,7 +143,7 @@ impl Robot {
     /// `[min, max]` in degrees or `None` (unbounded); the ranges replace any the robot had.
     /// The library's checks (ends finite, within ±360°, `min < max`) raise `ValueError`
     /// with the robot file's field name, e.g. `link[2].angle_range_deg must have min < max,
-    /// got [10, -10]`. The planner keeps every plan inside the ranges (README "Joint ranges").
+    /// got [10, -10]`. The planner keeps every plan inside the ranges (docs/src/limits.md, "Joint ranges in the planner").
     fn with_joint_ranges(&self, ranges_deg: &Bound<'_, PyAny>) -> PyResult<Robot> {
         if ranges_deg.is_instance_of::<pyo3::types::PyString>() {
             return Err(PyTypeError::new_err("ranges_deg must be a sequence, not str"));

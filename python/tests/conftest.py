@@ -49,7 +49,7 @@ def cli(cli_bin):
 
 def c1_text() -> str:
     """examples/paper.toml with an acceleration limit, `[limits] joint_rate_deg_s = 50,
-    joint_accel_deg_s2 = 100`: a C¹ plan (README "C¹ motion")."""
+    joint_accel_deg_s2 = 100`: a C¹ plan (docs/src/limits.md, "C¹ motion")."""
     text = (REPO / "examples" / "paper.toml").read_text()
     line = next(l for l in text.splitlines() if l.startswith("max_joint_rate_deg_s"))
     return text.replace(line, "[limits]\njoint_rate_deg_s = 50\njoint_accel_deg_s2 = 100\n")

@@ -28,9 +28,10 @@
 //! `∂r_e/∂θ_i = Σ_{j≥i} L̂_j u_j^⊥`, `u^⊥ = (−sin, cos)`.
 //!
 //! The energy is a stand-in for the duration (a time-optimal loop is not an energy-optimal
-//! one: the independent estimate for the paper's first reconfiguration has 1 m / 10° in
-//! 7.25 s at 50 °/s, this solve 8.7 s at 0.91 m / 8.3°), and the problem has many local
-//! minima; [`plan_bounded`] therefore keeps the fastest of several continuations.
+//! one: an independent estimate of a time-optimal loop for the paper's first reconfiguration
+//! has 1 m / 10° in 7.25 s at 50 °/s; the qsm plan with that bound takes 8.32 s, reaching
+//! 0.989 m / 9.86°), and the problem has many local minima; [`plan_bounded`] therefore keeps
+//! the fastest of several continuations.
 //!
 //! [`plan_bounded`] uses it on one loop and, when one loop cannot stay within the bound, on
 //! chains of smaller loops through configurations of the same pose.
