@@ -36,6 +36,10 @@ const NOT_RUN: &[(&str, &str)] = &[
         "600 plans (its shown output is that of the book's measured run)",
     ),
     (
+        "ffsr study --cases 1000 --seed 1 --methods qsm,lookahead,timescale,fixedbase,dls,none --out out/all",
+        "6000 plans (its shown output is that of the book's measured run)",
+    ),
+    (
         "ffsr tradeoff --scenario paper-smooth --out out/tradeoff",
         "15 bounded-excursion solves under C¹ motion; the 2-point tradeoff in cli.md runs instead",
     ),
