@@ -12,7 +12,7 @@ python3 -m venv "$venv"
 # Wall and CPU time of the install (the build dominates; goal < 3 min on a fresh machine).
 TIMEFORMAT='python/ci.sh: pip install ./python took %R s wall, %U s user + %S s sys CPU'
 time "$venv/bin/pip" install --quiet ./python
-"$venv/bin/pip" install --quiet pytest mujoco
+"$venv/bin/pip" install --quiet pytest mujoco dask distributed
 
 # The tests compare the package with the CLI's JSON and files.
 cargo build --quiet --bin ffsr

@@ -33,9 +33,9 @@ from ._ffsr import (
     mjcf,
     plan,
     singular_surface,
-    study,
     urdf,
 )
+from ._study import study
 
 __all__ = [
     "Eval",

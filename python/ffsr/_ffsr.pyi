@@ -189,6 +189,9 @@ class Study:
     def write(self, out_dir: StrPath) -> Dict[str, Any]:
         """Writes the folder like ``ffsr study --out``."""
     def __len__(self) -> int: ...
+    @staticmethod
+    def from_records(seed: int, methods: Union[str, Sequence[str]], records: Sequence[str]) -> Study:
+        """The study from ``study_case`` records of cases 0..n-1 (any order)."""
 
 def study(
     cases: int = 100,
@@ -196,7 +199,14 @@ def study(
     methods: Union[None, str, Sequence[str]] = None,
     threads: Optional[int] = None,
 ) -> Study:
-    """The planners on random cases, like ``ffsr study`` (same cases for any ``threads``)."""
+    """The planners on random cases on a local thread pool, like ``ffsr study``
+    (``ffsr.study`` adds ``executor=``)."""
+
+def study_methods(cases: int, methods: Union[None, str, Sequence[str]] = None) -> List[str]:
+    """The checked method names of a study of ``cases`` cases."""
+
+def study_case(seed: int, index: int, methods: Union[str, Sequence[str]]) -> str:
+    """Case ``index`` of study ``seed`` with each method, as a text record (one executor task)."""
 
 def singular_surface(robot: Robot, step_deg: float = 2.0) -> Dict[str, Any]:
     """The singular surface M(θ1, θ2) = 0: roots (k, 2) and branches, degrees."""

@@ -33,6 +33,8 @@ fn _ffsr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<study::Study>()?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add_function(wrap_pyfunction!(study::study, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study_case, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study_methods, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::singular_surface, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::ik, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::best_attitude, m)?)?;

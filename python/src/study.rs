@@ -1,8 +1,15 @@
 //! `ffsr.study`: the planners on random cases, exactly as `ffsr study` runs and writes them.
+//!
+//! Two ways to run: on a local thread pool (`_ffsr.study`), or case by case through any
+//! `concurrent.futures.Executor` (the package's `ffsr.study(..., executor=...)`, in Python):
+//! each task calls [`study_case`] — the CLI's own per-case function — and returns the case's
+//! result as a text record; [`Study::from_records`] joins them in case order.
 
 use crate::convert::{json_to_py, str_or_path, value_error};
+use ffsr_cli::cmd::study::shard::{record_from_json, record_json};
 use ffsr_cli::cmd::study::{
-    CaseResult, case_toml, cases_csv, parse_methods, run_study, summary_json, write_outputs,
+    CaseResult, StudySpec, cases_csv, parse_methods, run_case, run_study, summary_json,
+    write_outputs,
 };
 use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -28,6 +35,18 @@ pub struct Study {
     results: Vec<CaseResult>,
 }
 
+impl Study {
+    fn spec(&self) -> StudySpec {
+        StudySpec { seed: self.seed, cases: self.results.len(), methods: self.methods.clone() }
+    }
+
+    fn new(py: Python<'_>, spec: StudySpec, results: Vec<CaseResult>) -> PyResult<Study> {
+        let summary =
+            json_to_py(py, &summary_json(&spec, None, &results))?.cast_into::<PyDict>()?.unbind();
+        Ok(Study { summary, seed: spec.seed, methods: spec.methods, results })
+    }
+}
+
 #[pymethods]
 impl Study {
     /// The methods run, in order.
@@ -50,7 +69,40 @@ impl Study {
                 self.results.len()
             ))
         })?;
-        Ok(case_toml(self.seed, &r.case))
+        Ok(r.scenario.clone())
+    }
+
+    /// The study from the records of its cases (`study_case`'s results, one per case
+    /// 0..len-1, in any order): what `ffsr.study(..., executor=...)` returns.
+    #[staticmethod]
+    #[pyo3(signature = (seed, methods, records))]
+    fn from_records(
+        py: Python<'_>,
+        seed: u64,
+        methods: &Bound<'_, PyAny>,
+        records: Vec<String>,
+    ) -> PyResult<Study> {
+        let methods = methods_of(Some(methods))?;
+        let mut results = records
+            .iter()
+            .map(|text| {
+                let v: serde_json::Value = serde_json::from_str(text)
+                    .map_err(|e| PyValueError::new_err(format!("not a study_case record: {e}")))?;
+                record_from_json(&v, &methods, None).map_err(value_error)
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        results.sort_by_key(|r| r.index);
+        if results.is_empty() {
+            return Err(PyValueError::new_err("no records: a study has at least one case"));
+        }
+        if let Some((k, r)) = results.iter().enumerate().find(|(k, r)| r.index != *k) {
+            return Err(PyValueError::new_err(format!(
+                "records of cases 0..{} expected, case {k} is {} (a case missing or given twice)",
+                results.len() - 1,
+                if r.index > k { "missing" } else { "given twice" }
+            )));
+        }
+        Study::new(py, StudySpec { seed, cases: results.len(), methods }, results)
     }
 
     /// Writes the study's folder like `ffsr study --out out_dir` (into an existing or new
@@ -63,7 +115,7 @@ impl Study {
         let dir = str_or_path(out_dir)
             .ok_or_else(|| PyTypeError::new_err("out_dir must be a str or an os.PathLike"))?;
         let summary = py
-            .detach(|| write_outputs(Path::new(&dir), self.seed, &self.results, &self.methods))
+            .detach(|| write_outputs(Path::new(&dir), &self.spec(), None, &self.results))
             .map_err(value_error)?;
         json_to_py(py, &summary)
     }
@@ -82,8 +134,31 @@ impl Study {
     }
 }
 
+/// `methods` as `ffsr study --methods` takes it: `None` (the default set), a comma-separated
+/// string or a sequence of names; checked.
+fn methods_of(methods: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<&'static str>> {
+    let text = match methods {
+        None => "none,dls,qsm".to_string(),
+        Some(m) if m.is_instance_of::<PyString>() => m.extract::<String>()?,
+        Some(m) => m
+            .extract::<Vec<String>>()
+            .map_err(|_| {
+                PyTypeError::new_err("methods must be a str or a sequence of method names")
+            })?
+            .join(","),
+    };
+    parse_methods(&text).map_err(value_error)
+}
+
+fn check_cases(cases: usize) -> PyResult<()> {
+    if cases == 0 {
+        return Err(PyValueError::new_err("cases must be at least 1, got 0"));
+    }
+    Ok(())
+}
+
 /// Runs the planners on `cases` random three-link cases of generator seed `seed`, like
-/// `ffsr study` (same cases, same numbers for any `threads`).
+/// `ffsr study` (same cases, same numbers for any `threads`), on a local thread pool.
 ///
 /// `methods`: a comma-separated string or a sequence of method names (`"none"`, `"dls"`,
 /// `"qsm"`, `"lookahead"`, `"timescale"`, `"fixedbase"`; default: `ffsr study`'s);
@@ -97,26 +172,38 @@ pub fn study(
     methods: Option<&Bound<'_, PyAny>>,
     threads: Option<usize>,
 ) -> PyResult<Study> {
-    if cases == 0 {
-        return Err(PyValueError::new_err("cases must be at least 1, got 0"));
-    }
+    check_cases(cases)?;
     if threads == Some(0) {
         return Err(PyValueError::new_err("threads must be at least 1, got 0"));
     }
-    let text = match methods {
-        None => "none,dls,qsm".to_string(),
-        Some(m) if m.is_instance_of::<PyString>() => m.extract::<String>()?,
-        Some(m) => m
-            .extract::<Vec<String>>()
-            .map_err(|_| {
-                PyTypeError::new_err("methods must be a str or a sequence of method names")
-            })?
-            .join(","),
-    };
-    let methods = parse_methods(&text).map_err(value_error)?;
-    let results =
-        py.detach(|| run_study(seed, cases, &methods, threads, &|| {})).map_err(value_error)?;
-    let summary =
-        json_to_py(py, &summary_json(seed, &results, &methods))?.cast_into::<PyDict>()?.unbind();
-    Ok(Study { summary, seed, methods, results })
+    let spec = StudySpec { seed, cases, methods: methods_of(methods)? };
+    let results = py.detach(|| run_study(&spec, None, threads, &|| {})).map_err(value_error)?;
+    Study::new(py, spec, results)
+}
+
+/// The checked method names of a study of `cases` cases (what an executor's tasks take).
+#[pyfunction]
+#[pyo3(signature = (cases, methods = None))]
+pub fn study_methods(
+    cases: usize,
+    methods: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Vec<&'static str>> {
+    check_cases(cases)?;
+    methods_of(methods)
+}
+
+/// Case `index` of the study `seed` planned with each of `methods`, as a text record (JSON
+/// with floats as exact text, and the case file): the task an executor runs, the same
+/// per-case function as `ffsr study`'s. Releases the GIL while planning.
+#[pyfunction]
+#[pyo3(signature = (seed, index, methods))]
+pub fn study_case(
+    py: Python<'_>,
+    seed: u64,
+    index: usize,
+    methods: &Bound<'_, PyAny>,
+) -> PyResult<String> {
+    let methods = methods_of(Some(methods))?;
+    let r = py.detach(|| run_case(seed, index, &methods)).map_err(value_error)?;
+    Ok(record_json(&r, true).to_string())
 }

@@ -3,17 +3,23 @@
 //! The cases come from [`ffsr::study`] (a pure function of the seed); this command runs them in
 //! parallel on a local thread pool, and writes `DIR/cases.csv` (one row per case and method),
 //! `DIR/cases/NNNN.toml` (each case as a replayable scenario file), `DIR/summary.json` and the
-//! self-contained page `DIR/index.html`. Every output is a function of the seed, the case count
-//! and the methods only: the same arguments give the same bytes for any `--threads`.
+//! self-contained report `DIR/index.html` with its figures. Every output is a function of the
+//! [`StudySpec`] only (seed, case count, methods): the same arguments give the same bytes for
+//! any `--threads`.
+//!
+//! # Shards
+//! `--shard K/M` runs only the cases `i` with `i mod M = K` (`0 ≤ K < M`, so a Slurm array
+//! `--array=0-(M-1)` passes its task id as `K`). A shard folder is a study of its own cases
+//! plus `shard.json` ([`shard`]): the spec, the shard, the ffsr version and every result in
+//! exact form. `ffsr study merge DIR… --out DIR` checks that the shards belong together and
+//! are complete, and writes the whole study: every file byte-identical to the unsharded run's.
 
 use crate::Format;
 use crate::output::{ensure_dir, json_text, write_atomic};
-use crate::report::esc;
 use anyhow::{Context, Result, anyhow, bail};
-use clap::Args;
+use clap::{Args, Subcommand};
 use ffsr::path::Interpolation;
-use ffsr::planner::StopClass;
-use ffsr::study::{Case, MethodSummary, Outcome, Quantiles, THRESHOLD};
+use ffsr::study::{Aim, Case, MethodSummary, Outcome, Quantiles, THRESHOLD};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::{Value, json};
@@ -22,8 +28,16 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod page;
+pub mod shard;
+
+pub use shard::Shard;
+
 #[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct StudyArgs {
+    #[command(subcommand)]
+    pub command: Option<StudyCommand>,
     /// Number of random cases
     #[arg(long, default_value_t = 100, value_name = "N")]
     pub cases: usize,
@@ -36,11 +50,59 @@ pub struct StudyArgs {
     /// Worker threads [default: all cores]
     #[arg(long, value_name = "T")]
     pub threads: Option<usize>,
+    /// Run only shard K of M: the cases i with i mod M = K (0 ≤ K < M ≤ N); merge the shard
+    /// folders with `ffsr study merge`
+    #[arg(long, value_name = "K/M", value_parser = shard::parse_shard)]
+    pub shard: Option<Shard>,
     /// Output folder
+    #[arg(long, value_name = "DIR", required = true)]
+    pub out: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum StudyCommand {
+    /// Merge the folders of `ffsr study --shard K/M` runs into the whole study (the same files
+    /// as one unsharded run, byte for byte)
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shard folders, one per shard K = 0..M-1, in any order
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Output folder of the merged study
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
+}
+
+/// What defines a study: every output is a function of it alone (plus, for a shard, the
+/// shard). Shards merge only when their specs are equal ([`StudySpec::json`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StudySpec {
+    /// Seed of the case generator.
+    pub seed: u64,
+    /// Number of cases of the whole study.
+    pub cases: usize,
+    /// The methods, in order.
+    pub methods: Vec<&'static str>,
+}
+
+impl StudySpec {
+    /// The spec as the JSON object that shard manifests hold and `merge` compares key by key
+    /// (every input that changes a result belongs here).
+    pub fn json(&self) -> Value {
+        json!({
+            "seed": self.seed,
+            "cases": self.cases,
+            "methods": self.methods,
+            "threshold": THRESHOLD,
+        })
+    }
 }
 
 /// `none,dls,qsm` → the method names, each once, in the order given.
@@ -61,18 +123,47 @@ pub fn parse_methods(text: &str) -> Result<Vec<&'static str>> {
     Ok(out)
 }
 
-/// One case with its outcome per method (in the order of the methods).
+/// One case with its outcome per method (in the order of the methods): plain data, so it can
+/// be written to a shard manifest or sent from a worker process and read back unchanged
+/// ([`shard::record_json`]).
+#[derive(Debug, Clone, PartialEq)]
 pub struct CaseResult {
-    pub case: Case,
+    /// Index of the case in its study.
+    pub index: usize,
+    /// [`Case::aim`].
+    pub aim: Aim,
+    /// [`Case::shape`].
+    pub shape: &'static str,
+    /// Duration of the desired path, s.
+    pub path_duration: f64,
+    /// The case as a scenario file (`cases/NNNN.toml`, [`case_toml`]).
+    pub scenario: String,
+    /// One outcome per method.
     pub outcomes: Vec<Outcome>,
 }
 
-/// Runs the study on a local pool of `threads` workers (all cores when `None`); `tick` is
-/// called once per finished case, from the workers.
+/// Case `index` of the study `seed`, planned with each of `methods`: the unit of work of a
+/// study, the same wherever it runs (a thread here, a shard, a worker of a Python executor).
+pub fn run_case(seed: u64, index: usize, methods: &[&'static str]) -> Result<CaseResult> {
+    let case = ffsr::study::generate_case(seed, index);
+    let outcomes =
+        methods.iter().map(|m| ffsr::study::run_case(&case, m)).collect::<Result<Vec<_>, _>>()?;
+    Ok(CaseResult {
+        index,
+        aim: case.aim(),
+        shape: case.shape(),
+        path_duration: case.path().duration(),
+        scenario: case_toml(seed, &case),
+        outcomes,
+    })
+}
+
+/// Runs the cases of `spec` (those of `shard` only, when given) on a local pool of `threads`
+/// workers (all cores when `None`), in case order; `tick` is called once per finished case,
+/// from the workers.
 pub fn run_study(
-    seed: u64,
-    cases: usize,
-    methods: &[&'static str],
+    spec: &StudySpec,
+    shard: Option<Shard>,
     threads: Option<usize>,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<CaseResult>> {
@@ -81,17 +172,17 @@ pub fn run_study(
         pool = pool.num_threads(t);
     }
     let pool = pool.build().context("cannot start the worker threads")?;
+    let indices: Vec<usize> = match shard {
+        Some(s) => s.cases(spec.cases).collect(),
+        None => (0..spec.cases).collect(),
+    };
     pool.install(|| {
-        (0..cases)
+        indices
             .into_par_iter()
             .map(|i| {
-                let case = ffsr::study::generate_case(seed, i);
-                let outcomes = methods
-                    .iter()
-                    .map(|m| ffsr::study::run_case(&case, m))
-                    .collect::<Result<Vec<_>, _>>()?;
+                let r = run_case(spec.seed, i, &spec.methods)?;
                 tick();
-                Ok(CaseResult { case, outcomes })
+                Ok(r)
             })
             .collect()
     })
@@ -210,7 +301,7 @@ pub fn cases_csv(results: &[CaseResult]) -> String {
         for o in &r.outcomes {
             let m = &o.metrics;
             let cells = [
-                r.case.index().to_string(),
+                r.index.to_string(),
                 o.method.to_string(),
                 o.completed.to_string(),
                 o.stop_class().map(|c| c.name()).unwrap_or("").to_string(),
@@ -224,9 +315,9 @@ pub fn cases_csv(results: &[CaseResult]) -> String {
                 f(m.added_time),
                 f(m.total_time),
                 f(m.max_joint_rate.to_degrees()),
-                r.case.aim().name().to_string(),
-                r.case.shape().to_string(),
-                f(r.case.path().duration()),
+                r.aim.name().to_string(),
+                r.shape.to_string(),
+                f(r.path_duration),
                 m.limit_violations.to_string(),
             ];
             out.push_str(&cells.join(","));
@@ -262,8 +353,9 @@ pub fn none_below(results: &[CaseResult], methods: &[&str]) -> Option<(usize, f6
     Some((n, if results.is_empty() { 0.0 } else { n as f64 / results.len() as f64 }))
 }
 
-/// `DIR/summary.json`.
-pub fn summary_json(seed: u64, results: &[CaseResult], methods: &[&'static str]) -> Value {
+/// `DIR/summary.json` of `results` (the whole study, or the cases of `shard`).
+pub fn summary_json(spec: &StudySpec, shard: Option<Shard>, results: &[CaseResult]) -> Value {
+    let (seed, methods) = (spec.seed, &spec.methods[..]);
     let sums = summaries(results, methods);
     let mut per = serde_json::Map::new();
     for s in &sums {
@@ -285,7 +377,7 @@ pub fn summary_json(seed: u64, results: &[CaseResult], methods: &[&'static str])
             }),
         );
     }
-    let count = |p: &dyn Fn(&Case) -> bool| results.iter().filter(|r| p(&r.case)).count();
+    let count = |p: &dyn Fn(&CaseResult) -> bool| results.iter().filter(|r| p(r)).count();
     let versus: serde_json::Map<String, Value> = versus_qsm(results, methods)
         .into_iter()
         .map(|(m, c)| {
@@ -304,7 +396,7 @@ pub fn summary_json(seed: u64, results: &[CaseResult], methods: &[&'static str])
             )
         })
         .collect();
-    json!({
+    let mut out = json!({
         "seed": seed,
         "cases": results.len(),
         "methods": methods,
@@ -312,16 +404,34 @@ pub fn summary_json(seed: u64, results: &[CaseResult], methods: &[&'static str])
         "none_below_threshold": none_below(results, methods)
             .map(|(n, fr)| json!({ "cases": n, "fraction": fr })),
         "generator": {
-            "aim_singular": count(&|c| c.aim() == ffsr::study::Aim::Singular),
-            "aim_free": count(&|c| c.aim() == ffsr::study::Aim::Free),
-            "line": count(&|c| c.shape() == "line"),
-            "waypoints": count(&|c| c.shape() == "waypoints"),
+            "aim_singular": count(&|c| c.aim == Aim::Singular),
+            "aim_free": count(&|c| c.aim == Aim::Free),
+            "line": count(&|c| c.shape == "line"),
+            "waypoints": count(&|c| c.shape == "waypoints"),
         },
         "quantiles_over": "completed cases",
         "results": per,
         "versus_qsm": versus,
-        "files": ["cases.csv", "cases/NNNN.toml", "summary.json", "index.html", "distributions.png", "distributions.svg"],
-    })
+        "files": files(shard.is_some()),
+    });
+    if let Some(sh) = shard {
+        out["shard"] = json!({ "index": sh.index, "count": sh.count, "of_cases": spec.cases });
+    }
+    out
+}
+
+/// The files of a study folder (a shard's adds [`shard::MANIFEST`]).
+fn files(sharded: bool) -> Vec<String> {
+    let mut v: Vec<String> =
+        ["cases.csv", "cases/NNNN.toml", "summary.json", "index.html"].map(String::from).into();
+    for stem in crate::render::study::STEMS {
+        v.push(format!("{stem}.png"));
+        v.push(format!("{stem}.svg"));
+    }
+    if sharded {
+        v.push(shard::MANIFEST.to_string());
+    }
+    v
 }
 
 /// Every other method against `qsm` ([`ffsr::study::compare`]), when `qsm` ran.
@@ -340,7 +450,7 @@ pub fn versus_qsm(
         .collect()
 }
 
-fn cell_num(v: Option<f64>, digits: usize) -> String {
+pub(crate) fn cell_num(v: Option<f64>, digits: usize) -> String {
     match v {
         Some(v) if v.is_finite() => {
             if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
@@ -353,160 +463,23 @@ fn cell_num(v: Option<f64>, digits: usize) -> String {
     }
 }
 
-/// The page: summary table, distribution figure, one row per case. Self-contained.
-pub fn index_html(
-    seed: u64,
-    results: &[CaseResult],
-    methods: &[&'static str],
-    figure_svg: &str,
-) -> String {
-    let sums = summaries(results, methods);
-    let mut h = String::new();
-    let font = crate::report::base64(dejavu::sans::regular());
-    let title = format!("ffsr study — seed {seed}, {} cases", results.len());
-    let _ = write!(
-        h,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
-         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
-         <title>{t}</title>\n<style>{style}</style>\n</head>\n<body>\n<header><h1>{t}</h1>\
-         <p>Random three-link free-floating robots, start states with κ ≥ 2κ0 and desired paths \
-         inside the workspace (two thirds aimed through the singular surface), each planned with \
-         {m}. κ0 = {THRESHOLD}. Every case is replayable: <code>ffsr plan --scenario \
-         cases/NNNN.toml --method M</code>.</p></header>\n<main>\n",
-        t = esc(&title),
-        style = crate::report::STYLE.replace("FONT_DATA", &font),
-        m = esc(&methods.join(", "))
-    );
-    h.push_str("<section id=\"summary\"><h2>Methods</h2><div class=\"scroll\"><table id=\"methods\"><thead><tr><th>method</th><th>cases</th><th>completed</th><th>completion</th>");
-    for c in StopClass::ALL {
-        let _ = write!(h, "<th>{}</th>", c.name());
-    }
-    h.push_str("<th>below κ0</th><th>paused cases</th><th>added time median / p95 (s)</th><th>max position error median / p95 (m)</th><th>max attitude error median / p95 (°)</th></tr></thead><tbody>");
-    for s in &sums {
-        let q = |q: Option<Quantiles>, scale: f64| {
-            format!(
-                "{} / {}",
-                cell_num(q.map(|q| q.median * scale), 3),
-                cell_num(q.map(|q| q.p95 * scale), 3)
-            )
-        };
-        let _ = write!(
-            h,
-            "<tr class=\"method\" data-method=\"{m}\"><td><b>{m}</b></td><td>{}</td><td>{}</td><td>{:.1} %</td>",
-            s.cases,
-            s.completed,
-            100.0 * s.completion_rate,
-            m = esc(&s.method)
-        );
-        for (_, n) in &s.stop_classes {
-            let _ = write!(h, "<td>{n}</td>");
-        }
-        let _ = write!(
-            h,
-            "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            s.went_below_threshold,
-            s.paused,
-            q(s.added_time, 1.0),
-            q(s.tracking_error_position, 1.0),
-            q(s.tracking_error_attitude, 1f64.to_degrees())
-        );
-    }
-    h.push_str("</tbody></table></div><ul class=\"notes\">");
-    if let Some((n, fr)) = none_below(results, methods) {
-        let _ = write!(
-            h,
-            "<li>Plain RMRC (none) went below κ0 in {n} of {} cases ({:.1} %): the study tests \
-             avoidance.</li>",
-            results.len(),
-            100.0 * fr
-        );
-    }
-    for (m, c) in versus_qsm(results, methods) {
-        if m != "lookahead" {
-            continue;
-        }
-        let _ = write!(
-            h,
-            "<li>{m} against qsm: pauses more often in {} of {} cases, less often in {} of the {} \
-             cases where qsm pauses; total time at most qsm's in {} of the {} cases both \
-             completed (only {m} completed: {}, only qsm: {}).</li>",
-            c.more_pauses,
-            c.cases,
-            c.fewer_pauses_where_reference_paused,
-            c.reference_paused,
-            c.total_time_not_longer,
-            c.both_completed,
-            c.only_method_completed,
-            c.only_reference_completed,
-            m = esc(m)
-        );
-    }
-    h.push_str(
-        "<li>Medians and 95th percentiles are over the completed cases of each method; tracking \
-         errors over tracking phases (not reconfigurations). A pause is a reconfiguration during \
-         tracking (τ &gt; 0); lookahead's preparatory one at τ = 0 is not.</li></ul></section>\n",
-    );
-    let _ = writeln!(
-        h,
-        "<section id=\"distributions\"><h2>Distributions</h2><figure>{}<figcaption><b>Outcomes and \
-         distributions.</b> Stacked outcome counts per method; empirical distribution functions \
-         of the added time, the largest tracking error and the smallest tracking κ (vertical \
-         line: κ0).</figcaption></figure></section>",
-        crate::report::inline_svg(figure_svg)
-    );
-    h.push_str("<section id=\"cases\"><h2>Cases</h2><div class=\"scroll\"><table id=\"case-table\"><thead><tr><th>case</th><th>path</th><th>duration (s)</th>");
-    for m in methods {
-        let _ = write!(
-            h,
-            "<th>{m}</th><th>{m} min κ</th><th>{m} max error (m)</th><th>{m} added (s)</th>"
-        );
-    }
-    h.push_str("</tr></thead><tbody>");
-    for r in results {
-        let c = &r.case;
-        let file = case_file_name(c.index());
-        let _ = write!(
-            h,
-            "<tr><td><a href=\"cases/{file}\">{}</a></td><td>{} {}</td><td>{:.2}</td>",
-            c.index(),
-            c.shape(),
-            c.aim().name(),
-            c.path().duration()
-        );
-        for o in &r.outcomes {
-            let (class, text) = match o.stop_class() {
-                None => ("yes", "completed"),
-                Some(c) => ("no", c.name()),
-            };
-            let reason = esc(&o.stop_reason().unwrap_or_default());
-            let m = Some(o.metrics);
-            let _ = write!(
-                h,
-                "<td class=\"{class}\" title=\"{reason}\">{text}</td><td>{}</td><td>{}</td><td>{}</td>",
-                cell_num(m.map(|m| m.min_tracking_kappa), 4),
-                cell_num(m.map(|m| m.max_tracking_error_position), 4),
-                cell_num(m.map(|m| m.added_time), 2)
-            );
-        }
-        h.push_str("</tr>");
-    }
-    h.push_str("</tbody></table></div></section>\n</main>\n</body>\n</html>\n");
-    h
-}
-
 /// The text summary for people.
 pub fn text_summary(
-    seed: u64,
+    spec: &StudySpec,
+    shard: Option<Shard>,
     results: &[CaseResult],
-    methods: &[&'static str],
     dir: &Path,
-    seconds: f64,
-    threads: usize,
+    timing: &str,
 ) -> String {
+    let (seed, methods) = (spec.seed, &spec.methods[..]);
     let mut out = String::new();
+    let of = match shard {
+        Some(s) => format!(" (shard {}/{} of {} cases)", s.index, s.count, spec.cases),
+        None => String::new(),
+    };
     let _ = writeln!(
         out,
-        "study: seed {seed}, {} cases × {} in {seconds:.2} s on {threads} thread(s)",
+        "study: seed {seed}, {} cases{of} × {}{timing}",
         results.len(),
         methods.join(", ")
     );
@@ -573,74 +546,100 @@ pub fn text_summary(
             c.both_completed
         );
     }
-    let _ =
-        writeln!(out, "wrote {}/{{cases.csv, cases/, summary.json, index.html}}", dir.display());
+    let shard_file = if shard.is_some() { ", shard.json" } else { "" };
+    let _ = writeln!(
+        out,
+        "wrote {}/{{cases.csv, cases/, summary.json, index.html{shard_file}}}",
+        dir.display()
+    );
     out
 }
 
-/// Writes every output of the study into `dir` (an [`crate::output::OutputSet`]'s folder);
-/// returns the summary.
+/// Writes every output of the study into `dir` (an [`crate::output::OutputSet`]'s folder):
+/// those of the whole study, or of the cases of `shard` with its manifest. Returns the
+/// summary.
 pub fn write_outputs(
     dir: &Path,
-    seed: u64,
+    spec: &StudySpec,
+    shard: Option<Shard>,
     results: &[CaseResult],
-    methods: &[&'static str],
 ) -> Result<Value> {
     ensure_dir(dir)?;
     let cases_dir = dir.join("cases");
     ensure_dir(&cases_dir)?;
     for r in results {
-        write_atomic(
-            &cases_dir.join(case_file_name(r.case.index())),
-            case_toml(seed, &r.case).as_bytes(),
-        )?;
+        write_atomic(&cases_dir.join(case_file_name(r.index)), r.scenario.as_bytes())?;
     }
     write_atomic(&dir.join("cases.csv"), cases_csv(results).as_bytes())?;
-    let fig = crate::render::study::render(results, methods)?;
-    fig.write(dir)?;
-    write_atomic(&dir.join("index.html"), index_html(seed, results, methods, &fig.svg).as_bytes())?;
-    let summary = summary_json(seed, results, methods);
+    let figures = crate::render::study::render(results, &spec.methods)?;
+    crate::render::write_all(&figures, dir)?;
+    let html = page::index_html(spec, shard, results, &figures);
+    write_atomic(&dir.join("index.html"), html.as_bytes())?;
+    if let Some(sh) = shard {
+        let manifest = shard::manifest_json(spec, sh, results);
+        write_atomic(&dir.join(shard::MANIFEST), json_text(&manifest).as_bytes())?;
+    }
+    let summary = summary_json(spec, shard, results);
     write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
     Ok(summary)
 }
 
+/// A progress bar on a terminal, hidden otherwise.
+fn progress(len: usize) -> ProgressBar {
+    if !std::io::stdout().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(len as u64);
+    if let Ok(style) =
+        ProgressStyle::with_template("study [{bar:30}] {pos}/{len} cases, {elapsed} (eta {eta})")
+    {
+        b.set_style(style.progress_chars("=> "));
+    }
+    b
+}
+
 pub fn run(args: &StudyArgs) -> Result<()> {
+    if let Some(StudyCommand::Merge(m)) = &args.command {
+        return shard::run_merge(m);
+    }
+    let out = args.out.as_deref().ok_or_else(|| anyhow!("--out DIR is required"))?;
     if args.cases == 0 {
         bail!("--cases must be at least 1, got 0");
     }
     if args.threads == Some(0) {
         bail!("--threads must be at least 1, got 0");
     }
-    let methods = parse_methods(&args.methods)?;
+    if let Some(s) = args.shard
+        && s.count > args.cases
+    {
+        bail!(
+            "--shard {}/{}: more shards than cases (--cases {}): every shard must hold a case",
+            s.index,
+            s.count,
+            args.cases
+        );
+    }
+    let spec =
+        StudySpec { seed: args.seed, cases: args.cases, methods: parse_methods(&args.methods)? };
     // Checked before the study runs; the folder is swapped in whole once every file is
     // written (no stale case files of an earlier, larger study survive).
-    let set = crate::output::OutputSet::new(&args.out, "--out")?;
+    let set = crate::output::OutputSet::new(out, "--out")?;
     let started = Instant::now();
-    let bar = if std::io::stdout().is_terminal() {
-        let b = ProgressBar::new(args.cases as u64);
-        if let Ok(style) = ProgressStyle::with_template(
-            "study [{bar:30}] {pos}/{len} cases, {elapsed} (eta {eta})",
-        ) {
-            b.set_style(style.progress_chars("=> "));
-        }
-        b
-    } else {
-        ProgressBar::hidden()
-    };
-    let results = run_study(args.seed, args.cases, &methods, args.threads, &|| bar.inc(1))?;
+    let len = args.shard.map_or(args.cases, |s| s.cases(args.cases).count());
+    let bar = progress(len);
+    let results = run_study(&spec, args.shard, args.threads, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let summary = write_outputs(set.path(), args.seed, &results, &methods)?;
+    let summary = write_outputs(set.path(), &spec, args.shard, &results)?;
     set.commit()?;
     let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
     let text = match args.format {
         Format::Json => json_text(&summary),
         Format::Text => text_summary(
-            args.seed,
+            &spec,
+            args.shard,
             &results,
-            &methods,
-            &args.out,
-            started.elapsed().as_secs_f64(),
-            threads,
+            out,
+            &format!(" in {:.2} s on {threads} thread(s)", started.elapsed().as_secs_f64()),
         ),
     };
     crate::output::emit(&text)

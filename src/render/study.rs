@@ -1,5 +1,5 @@
-//! The figure of `ffsr study`: outcomes per method and the distributions of added time,
-//! tracking error and the smallest tracking κ over the cases.
+//! The figures of `ffsr study`: outcomes per method, the number of pauses per case, and the
+//! distributions of added time, tracking error and the smallest tracking κ over the cases.
 
 use super::Rendered;
 use crate::cmd::study::{CaseResult, summaries};
@@ -8,12 +8,16 @@ use anyhow::Result;
 use ffsr::planner::StopClass;
 use ffsr::study::{Outcome, THRESHOLD};
 
-/// Stem of the figure.
-pub const STEM: &str = "distributions";
+/// Stems of the figures, in page order.
+pub const STEMS: [&str; 3] = ["outcomes", "pauses", "distributions"];
 
-/// The rendered figure ([`distribution_figure`]).
-pub fn render(results: &[CaseResult], methods: &[&'static str]) -> Result<Rendered> {
-    super::render(STEM, &distribution_figure(results, methods))
+/// The rendered figures, in the order of [`STEMS`].
+pub fn render(results: &[CaseResult], methods: &[&'static str]) -> Result<Vec<Rendered>> {
+    super::render_all(&[
+        (STEMS[0], outcome_figure(results, methods)),
+        (STEMS[1], pause_figure(results, methods)),
+        (STEMS[2], distribution_figure(results, methods)),
+    ])
 }
 
 /// Empirical CDF points `(value, fraction ≤ value)` of `values`.
@@ -24,11 +28,14 @@ fn cdf(mut values: Vec<f64>) -> Vec<(f64, f64)> {
     values.iter().enumerate().map(|(i, v)| (*v, (i + 1) as f64 / n)).collect()
 }
 
-/// The distribution figure: stop classes per method, and CDFs of added time, tracking error
-/// and the smallest tracking κ.
-pub fn distribution_figure(results: &[CaseResult], methods: &[&'static str]) -> Figure {
+/// A one-panel figure of the page's width and a modest height.
+fn small(panel: Panel) -> Figure {
+    Figure { size: (900, 400), ..Figure::single(panel) }
+}
+
+/// Stacked bars per method: completed, then each stop class; the completion rate above.
+pub fn outcome_figure(results: &[CaseResult], methods: &[&'static str]) -> Figure {
     let sums = summaries(results, methods);
-    // Stacked bars: completed, then each stop class, one column per method.
     let mut bars = Vec::new();
     let groups: Vec<&str> =
         std::iter::once("completed").chain(StopClass::ALL.iter().map(|c| c.name())).collect();
@@ -52,16 +59,16 @@ pub fn distribution_figure(results: &[CaseResult], methods: &[&'static str]) -> 
             bars.push(Series::fill(*name, pts, g));
         }
     }
-    // The method names above their bars (the axis itself is numeric).
-    for (k, m) in methods.iter().enumerate() {
+    // The method names and completion rates above their bars (the axis itself is numeric).
+    for (k, s) in sums.iter().enumerate() {
         bars.push(Series {
-            label: m.to_string(),
+            label: format!("{} {:.0} %", s.method, 100.0 * s.completion_rate),
             points: vec![(k as f64, results.len() as f64 * 1.03)],
             style: crate::plot::Style::Text(15),
             color: 7,
         });
     }
-    let classes = Panel {
+    small(Panel {
         title: "Outcomes per method".into(),
         x_label: "method".into(),
         y_label: "cases".into(),
@@ -69,7 +76,57 @@ pub fn distribution_figure(results: &[CaseResult], methods: &[&'static str]) -> 
         x_range: Some((-0.6, methods.len() as f64 - 0.4 + 0.8)),
         y_range: Some((0.0, results.len().max(1) as f64 * 1.08)),
         ..Panel::default()
+    })
+}
+
+/// Bins of the pause histogram: 0, 1, …, `PAUSE_BINS − 1` pauses, and one for more.
+const PAUSE_BINS: usize = 8;
+
+/// Side-by-side bars: per number of pauses, the fraction of each method's cases.
+pub fn pause_figure(results: &[CaseResult], methods: &[&'static str]) -> Figure {
+    let most = results.iter().flat_map(|r| r.outcomes.iter().map(|o| o.metrics.pauses)).max();
+    let bins = most.unwrap_or(0).min(PAUSE_BINS) + 1;
+    let width = 0.8 / methods.len().max(1) as f64;
+    let n = results.len().max(1) as f64;
+    let series = methods
+        .iter()
+        .enumerate()
+        .map(|(k, m)| {
+            let mut count = vec![0usize; bins];
+            for r in results {
+                count[r.outcomes[k].metrics.pauses.min(bins - 1)] += 1;
+            }
+            let mut pts = Vec::new();
+            for (b, c) in count.iter().enumerate() {
+                if *c == 0 {
+                    continue;
+                }
+                let x0 = b as f64 - 0.4 + k as f64 * width;
+                let y = *c as f64 / n;
+                pts.extend([(x0, 0.0), (x0 + width, 0.0), (x0 + width, y), (x0, y)]);
+                pts.push((f64::NAN, f64::NAN));
+            }
+            Series::fill(*m, pts, k)
+        })
+        .collect();
+    let last = if most.unwrap_or(0) > PAUSE_BINS {
+        format!(" (last bin: ≥ {PAUSE_BINS})")
+    } else {
+        String::new()
     };
+    small(Panel {
+        title: format!("Pauses per case{last}"),
+        x_label: "pauses (reconfigurations during tracking)".into(),
+        y_label: "fraction of cases".into(),
+        series,
+        x_range: Some((-0.6, bins as f64 - 0.4)),
+        y_range: Some((0.0, 1.05)),
+        ..Panel::default()
+    })
+}
+
+/// CDFs of added time and tracking error (completed cases) and of the smallest tracking κ.
+pub fn distribution_figure(results: &[CaseResult], methods: &[&'static str]) -> Figure {
     let per_method = |pick: &dyn Fn(&Outcome) -> Option<f64>| -> Vec<Series> {
         methods
             .iter()
@@ -110,5 +167,5 @@ pub fn distribution_figure(results: &[CaseResult], methods: &[&'static str]) -> 
         y_range: Some((0.0, 1.02)),
         ..Panel::default()
     };
-    Figure::grid(vec![classes, added, error, kappa], 2)
+    Figure { size: (1350, 450), ..Figure::grid(vec![added, kappa, error], 3) }
 }

@@ -477,15 +477,32 @@ impl Metrics {
     }
 }
 
+/// Why a plan stopped, as data: its class and its text. (The typed [`Stop`] stays with the
+/// plan; an outcome is plain data so it can cross processes — shards of a study, workers of an
+/// executor — and be read back unchanged.)
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StopRecord {
+    /// [`Stop::class`].
+    pub class: StopClass,
+    /// The stop's text for people ([`Stop`]'s `Display`).
+    pub reason: String,
+}
+
+impl From<&Stop> for StopRecord {
+    fn from(stop: &Stop) -> StopRecord {
+        StopRecord { class: stop.class(), reason: stop.to_string() }
+    }
+}
+
 /// The result of one case with one method.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
-    /// The method's name (`none`, `dls`, `qsm`).
+    /// The method's name (one of [`Method::NAMES`]).
     pub method: &'static str,
     /// Whether the plan reached the end of the path.
     pub completed: bool,
     /// Why the plan stopped early (`None` when completed).
-    pub stop: Option<Stop>,
+    pub stop: Option<StopRecord>,
     /// The numbers of the plan, partial or complete.
     pub metrics: Metrics,
 }
@@ -493,11 +510,11 @@ pub struct Outcome {
 impl Outcome {
     /// The class of the stop (`None` when completed).
     pub fn stop_class(&self) -> Option<StopClass> {
-        self.stop.as_ref().map(Stop::class)
+        self.stop.as_ref().map(|s| s.class)
     }
     /// The stop's text, for people.
     pub fn stop_reason(&self) -> Option<String> {
-        self.stop.as_ref().map(Stop::to_string)
+        self.stop.as_ref().map(|s| s.reason.clone())
     }
 }
 
@@ -514,7 +531,7 @@ pub fn run_case(case: &Case, method: &str) -> Result<Outcome, Error> {
     Ok(Outcome {
         method: scenario.method.name(),
         completed: plan.completed,
-        stop: plan.stop.clone(),
+        stop: plan.stop.as_ref().map(StopRecord::from),
         metrics: Metrics::of(&scenario.robot, &plan),
     })
 }

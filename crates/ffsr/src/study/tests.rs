@@ -105,7 +105,7 @@ fn summaries_count_classes_and_completed_cases() {
     let stopped = |stop| Outcome {
         method: "qsm",
         completed: false,
-        stop: Some(stop),
+        stop: Some(StopRecord::from(&stop)),
         metrics: metrics(100.0),
     };
     let no_escape = Stop::NoEscape { t: 1.0, tau: 1.0, best_kappa: 0.01, threshold: THRESHOLD };
