@@ -11,6 +11,7 @@ runs them. Dask schedules the tasks; ffsr only submits them (ffsr.study(..., exe
 """
 
 import argparse
+import contextlib
 import sys
 import time
 
@@ -32,14 +33,10 @@ def main() -> None:
     from distributed import Client, LocalCluster  # pip install dask distributed
 
     if args.scheduler:
-        client = Client(args.scheduler)
-        cluster = None
+        cluster = contextlib.nullcontext(args.scheduler)
     else:
-        cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True)
-        client = Client(cluster)
-    print(f"dask: {len(client.scheduler_info()['workers'])} workers, "
-          f"dashboard {client.dashboard_link}", file=sys.stderr)
-
+        cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
     started = time.perf_counter()
 
     def progress(done: int, total: int) -> None:
@@ -49,14 +46,14 @@ def main() -> None:
         bar = "=" * filled + " " * (width - filled)
         print(f"\rstudy [{bar}] {done}/{total} cases, {elapsed:.0f} s", end="", file=sys.stderr)
 
-    try:
-        study = ffsr.study(args.cases, args.seed, args.methods, executor=client.get_executor(),
-                           chunksize=args.chunksize, progress=progress)
-    finally:
-        print(file=sys.stderr)
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    with cluster as c, Client(c) as client:
+        print(f"dask: {len(client.scheduler_info()['workers'])} workers", file=sys.stderr)
+        try:
+            study = ffsr.study(args.cases, args.seed, args.methods,
+                               executor=client.get_executor(), chunksize=args.chunksize,
+                               progress=progress)
+        finally:
+            print(file=sys.stderr)
     summary = study.write(args.out)
     for method, r in summary["results"].items():
         print(f"{method:<10} completed {r['completed']}/{r['cases']} "
