@@ -387,12 +387,14 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(StudySpec, Vec<CaseResult>)> {
     if count > spec.cases {
         bail!("{}: {count} shards of {} cases", first.dir.display(), spec.cases);
     }
-    let mut results = Vec::with_capacity(spec.cases);
+    let mut results = Vec::new();
     for s in &shards {
-        let want: Vec<usize> = s.shard.cases(spec.cases).collect();
+        // The count first, so a manifest's case count sizes nothing beyond its own records.
+        let holds = s.records.len() == (spec.cases - s.shard.index).div_ceil(count);
+        let want: Vec<usize> = if holds { s.shard.cases(spec.cases).collect() } else { Vec::new() };
         let got: Vec<usize> =
             s.records.iter().map(|r| read_usize(r, "case").unwrap_or(usize::MAX)).collect();
-        if got != want {
+        if !holds || got != want {
             bail!(
                 "{}: {MANIFEST} holds cases that are not those of shard {}/{count} of {} cases \
                  (the folder was changed after the run?)",
