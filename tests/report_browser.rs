@@ -1,5 +1,5 @@
-//! Browser test of the `ffsr demo` report: headless Chromium loads `index.html`, runs its
-//! script, and we check the rendered DOM and a screenshot.
+//! Browser tests of the `ffsr demo` and `ffsr study` reports: headless Chromium loads
+//! `index.html`, runs its script, and we check the rendered DOM and a screenshot.
 //!
 //! `.ci/run` installs Debian's `chromium`. Without a Chromium on the machine the test fails in
 //! CI (`CI` set) and is skipped with a message elsewhere.
@@ -103,6 +103,138 @@ fn demo_report_renders_in_chromium() {
     }
     assert!(colours.len() > 50, "screenshot has only {} colours", colours.len());
     assert!(non_white > 1200 * 900 / 20, "screenshot is nearly blank");
+    if let Ok(keep) = std::env::var("FFSR_KEEP_SCREENSHOT") {
+        std::fs::copy(&shot, keep).unwrap();
+    }
+}
+
+/// The case numbers of the case table's rows, in DOM order.
+fn row_cases(dom: &str) -> Vec<usize> {
+    let body = dom.split("id=\"case-table\"").nth(1).expect("case table");
+    let body = body.split("<tbody>").nth(1).unwrap().split("</tbody>").next().unwrap();
+    body.split("<tr>")
+        .skip(1)
+        .map(|row| {
+            let cell = row.split("data-v=\"").nth(1).unwrap();
+            cell[..cell.find('"').unwrap()].parse().unwrap()
+        })
+        .collect()
+}
+
+/// The `ffsr study` report: every figure in the DOM and drawn in the methods' colours, and the
+/// case table sorted as the address asks, against an order computed from `cases.csv`.
+#[test]
+fn study_report_renders_and_sorts_in_chromium() {
+    let Some(chrome) = chromium() else {
+        if std::env::var_os("CI").is_some() {
+            panic!("chromium is required for the browser test in CI");
+        }
+        eprintln!("SKIPPED: no chromium found (apt-get install chromium, or set FFSR_CHROMIUM)");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    let methods = ["none", "dls", "qsm"];
+    let run = Command::new(env!("CARGO_BIN_EXE_ffsr"))
+        .args(["study", "--cases", "9", "--seed", "3", "--methods", "none,dls,qsm", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "study failed: {}", String::from_utf8_lossy(&run.stderr));
+    let index = out.join("index.html");
+    let html = std::fs::read_to_string(&index).unwrap();
+    let url = format!("file://{}", index.display());
+
+    // qsm's added time and the path duration per case, from cases.csv.
+    let csv = std::fs::read_to_string(out.join("cases.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (c_case, c_method, c_added, c_dur) =
+        (col("case"), col("method"), col("added_time"), col("path_duration"));
+    let mut added = Vec::new();
+    let mut duration = Vec::new();
+    for line in csv.lines().skip(1) {
+        // The stop reason may hold quoted commas: read the columns before it and from the end.
+        let f: Vec<&str> = line.split(',').collect();
+        let case: usize = f[c_case].parse().unwrap();
+        let from_end = |c: usize| f[f.len() - (header.len() - c)];
+        if f[c_method] == "qsm" {
+            added.push((case, from_end(c_added).parse::<f64>().unwrap()));
+            duration.push((case, from_end(c_dur).parse::<f64>().unwrap()));
+        }
+    }
+    assert_eq!(added.len(), 9);
+
+    // 1. Sorted by qsm's added time, descending, as the address asks; ties in case order.
+    let tall = "--window-size=1200,3200".to_string();
+    let load = |extra: &[String], url: &str| {
+        let profile = tempfile::tempdir().unwrap();
+        let mut args = vec![tall.clone(), "--hide-scrollbars".into()];
+        args.extend_from_slice(extra);
+        headless(&chrome, profile.path(), &args, url)
+    };
+    let dom = load(&["--dump-dom".into()], &format!("{url}#sort=-qsm-added"));
+    assert!(dom.status.success(), "chromium: {}", String::from_utf8_lossy(&dom.stderr));
+    let dom = String::from_utf8_lossy(&dom.stdout).into_owned();
+    let mut want = added.clone();
+    want.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    let want: Vec<usize> = want.into_iter().map(|(c, _)| c).collect();
+    assert_eq!(row_cases(&dom), want, "rows not sorted by qsm added time, descending");
+    assert_ne!(want, (0..9).collect::<Vec<_>>(), "the test needs an order to change");
+    let th = dom.split("<th ").find(|t| t.contains("data-key=\"qsm-added\"")).unwrap();
+    let th = &th[..th.find('>').unwrap()];
+    assert!(th.contains("aria-sort=\"descending\""), "header not marked: {th}");
+    // The page as written lists the cases in order (the script sorted them).
+    assert_eq!(row_cases(&html), (0..9).collect::<Vec<_>>());
+    // Every figure is in the DOM as inline SVG with its drawing: the outcome bars, the pause
+    // bars (one polygon per non-empty bin and method), the CDF lines of every method.
+    let figs: Vec<&str> = dom.split("<svg class=\"fig\"").skip(1).collect();
+    assert_eq!(figs.len(), 3, "figures: {}", figs.len());
+    for (k, id) in ["fig-outcomes", "fig-pauses", "fig-distributions"].iter().enumerate() {
+        assert!(dom.contains(&format!("<figure id=\"{id}\">")), "{id}");
+        let fig = &figs[k][..figs[k].find("</svg>").unwrap()];
+        let drawn = fig.matches("<polygon").count() + fig.matches("<polyline").count();
+        assert!(drawn >= 3, "{id}: only {drawn} shapes");
+    }
+    for m in methods {
+        assert!(dom.contains(&format!("class=\"method\" data-method=\"{m}\"")), "no row for {m}");
+    }
+    // Every case links its file, which exists.
+    for i in 0..9 {
+        assert!(dom.contains(&format!("href=\"cases/{i:04}.toml\"")));
+        assert!(out.join(format!("cases/{i:04}.toml")).is_file());
+    }
+
+    // 2. Sorted by path duration, ascending.
+    let dom = load(&["--dump-dom".into()], &format!("{url}#sort=duration"));
+    let dom = String::from_utf8_lossy(&dom.stdout).into_owned();
+    let mut want = duration.clone();
+    want.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+    assert_eq!(row_cases(&dom), want.into_iter().map(|(c, _)| c).collect::<Vec<_>>());
+
+    // 3. A screenshot of the whole page: the CDF lines of the three methods are drawn, in
+    // their palette colours (Okabe–Ito blue, vermillion, green).
+    let shot = dir.path().join("shot.png");
+    let r = load(&[format!("--screenshot={}", shot.display())], &url);
+    assert!(r.status.success() && shot.exists(), "{}", String::from_utf8_lossy(&r.stderr));
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&shot).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (1200, 3200), "the tall window");
+    let px = info.color_type.samples();
+    let palette = [(0u8, 114u8, 178u8), (213, 94, 0), (0, 158, 115)];
+    for (k, c) in palette.iter().enumerate() {
+        let near = buf[..info.buffer_size()]
+            .chunks(px)
+            .filter(|p| {
+                (p[0] as i32 - c.0 as i32).abs() <= 12
+                    && (p[1] as i32 - c.1 as i32).abs() <= 12
+                    && (p[2] as i32 - c.2 as i32).abs() <= 12
+            })
+            .count();
+        assert!(near > 40, "{}: only {near} pixels of its colour", methods[k]);
+    }
     if let Ok(keep) = std::env::var("FFSR_KEEP_SCREENSHOT") {
         std::fs::copy(&shot, keep).unwrap();
     }
