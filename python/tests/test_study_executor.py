@@ -1,6 +1,7 @@
 """ffsr.study through a concurrent.futures.Executor: the same study as the CLI's."""
 
 import json
+import os
 import subprocess
 import time
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
@@ -84,9 +85,12 @@ def test_records_must_be_every_case_once():
 
 def test_dask_cluster_equals_the_cli(cli_bin, tmp_path):
     """50 cases on a local Dask cluster of 2 worker processes == `ffsr study`, with qsm."""
-    distributed = pytest.importorskip(
-        "distributed", reason="dask.distributed is not installed (pip install dask distributed)"
-    )
+    try:
+        import distributed
+    except ImportError:
+        if os.environ.get("CI"):
+            pytest.fail("dask.distributed is required in CI (python/ci.sh installs it)")
+        pytest.skip("SKIPPED: dask.distributed is not installed (pip install dask distributed)")
     cases, seed, methods = 50, 7, "none,dls,qsm"
     started = time.perf_counter()
     summary, csv = cli_study(cli_bin, tmp_path / "cli", cases, seed, methods)
@@ -98,8 +102,8 @@ def test_dask_cluster_equals_the_cli(cli_bin, tmp_path):
         s = ffsr.study(cases, seed, methods, executor=client.get_executor())
         dask_seconds = time.perf_counter() - started
         # Two worker processes, each with its own pid, none of them this one.
-        pids = client.run(lambda: __import__("os").getpid())
-        assert len(set(pids.values())) == 2 and __import__("os").getpid() not in pids.values()
+        pids = client.run(os.getpid)
+        assert len(set(pids.values())) == 2 and os.getpid() not in pids.values()
     print(f"\n50 cases: CLI {cli_seconds:.1f} s, Dask (2 workers) {dask_seconds:.1f} s")
     assert s.summary == summary
     assert s.cases_csv == csv
