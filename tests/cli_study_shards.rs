@@ -189,6 +189,13 @@ fn merge_refuses_shards_that_are_not_one_study() {
     for (text, message) in [
         ("{".to_string(), "shard.json is not valid JSON"),
         (good.replace("ffsr-study-shard", "other"), "has no \"format\""),
+        (
+            good.replace(
+                &format!("\"ffsr_version\": \"{}\"", env!("CARGO_PKG_VERSION")),
+                "\"ffsr_version\": \"0.0.1-other\"",
+            ),
+            "written by different ffsr versions",
+        ),
         (good.replace("\"case\": 2", "\"case\": 1"), "holds cases that are not those of shard 2/3"),
         (good.replacen("\"method\": \"none\"", "\"method\": \"nine\"", 1), "unknown method 'nine'"),
     ] {
