@@ -20,12 +20,21 @@ pub fn render(results: &[CaseResult], methods: &[&'static str]) -> Result<Vec<Re
     ])
 }
 
-/// Empirical CDF points `(value, fraction ≤ value)` of `values`.
+/// Most points drawn of one distribution function: a million-case study draws the order
+/// statistics at evenly spaced ranks (the curve to within 1/`CDF_POINTS` in fraction) instead
+/// of a million-point line.
+const CDF_POINTS: usize = 2000;
+
+/// Empirical CDF points `(value, fraction ≤ value)` of `values` (at most [`CDF_POINTS`]).
 fn cdf(mut values: Vec<f64>) -> Vec<(f64, f64)> {
     values.retain(|v| v.is_finite());
     values.sort_by(f64::total_cmp);
-    let n = values.len() as f64;
-    values.iter().enumerate().map(|(i, v)| (*v, (i + 1) as f64 / n)).collect()
+    let n = values.len();
+    let point = |i: usize| (values[i], (i + 1) as f64 / n as f64);
+    if n <= CDF_POINTS {
+        return (0..n).map(point).collect();
+    }
+    (0..CDF_POINTS).map(|j| point(j * (n - 1) / (CDF_POINTS - 1))).collect()
 }
 
 /// A one-panel figure of the page's width and a modest height.
@@ -168,4 +177,25 @@ pub fn distribution_figure(results: &[CaseResult], methods: &[&'static str]) -> 
         ..Panel::default()
     };
     Figure { size: (1350, 450), ..Figure::grid(vec![added, kappa, error], 3) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cdf_is_exact_when_small_and_sampled_when_large() {
+        assert_eq!(
+            cdf(vec![3.0, f64::NAN, 1.0, 2.0]),
+            vec![(1.0, 1.0 / 3.0), (2.0, 2.0 / 3.0), (3.0, 1.0)]
+        );
+        let big: Vec<f64> = (0..100_000).rev().map(f64::from).collect();
+        let c = cdf(big);
+        assert_eq!(c.len(), CDF_POINTS);
+        assert_eq!(c[0], (0.0, 1e-5));
+        assert_eq!(*c.last().unwrap(), (99_999.0, 1.0));
+        // Every drawn point is on the exact CDF: value v has fraction (v + 1)/n.
+        assert!(c.iter().all(|(v, f)| (f - (v + 1.0) / 1e5).abs() < 1e-15));
+        assert!(c.windows(2).all(|w| w[0].0 < w[1].0));
+    }
 }

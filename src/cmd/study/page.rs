@@ -16,6 +16,10 @@ use ffsr::planner::StopClass;
 use ffsr::study::{Quantiles, THRESHOLD};
 use std::fmt::Write as _;
 
+/// Most cases listed in the page's table: a larger study lists its first `CASE_ROWS` cases and
+/// says so (every case is in `cases.csv`), so the page of a million-case study stays a page.
+pub const CASE_ROWS: usize = 5000;
+
 /// The sorting script (see the module doc).
 const SORTER: &str = r##"
 (function () {
@@ -205,14 +209,25 @@ pub fn index_html(
         );
     }
     h.push_str("</section>\n");
-    h.push_str(
+    let listed = &results[..results.len().min(CASE_ROWS)];
+    let more = if listed.len() < results.len() {
+        format!(
+            " The table lists the first {} of the {} cases; cases.csv holds them all.",
+            listed.len(),
+            results.len()
+        )
+    } else {
+        String::new()
+    };
+    let _ = write!(
+        h,
         "<section id=\"cases\"><h2>Cases</h2><p class=\"notes\">Click a column to sort by it \
          (again: reversed). Each case file replays with the command in its row (its method is \
-         qsm; add <code>--method none</code>, <code>dls</code>, … for the others).</p>\
+         qsm; add <code>--method none</code>, <code>dls</code>, … for the others).{more}</p>\
          <div class=\"scroll\"><table id=\"case-table\"><thead><tr>\
          <th data-key=\"case\" data-type=\"num\">case</th>\
          <th data-key=\"path\" data-type=\"text\">path</th>\
-         <th data-key=\"duration\" data-type=\"num\">duration (s)</th>",
+         <th data-key=\"duration\" data-type=\"num\">duration (s)</th>"
     );
     for m in methods {
         let m = esc(m);
@@ -229,7 +244,7 @@ pub fn index_html(
     // A number cell: the full value for sorting, the rounded one to read.
     let num =
         |v: f64, digits: usize| format!("<td data-v=\"{v:?}\">{}</td>", cell_num(Some(v), digits));
-    for r in results {
+    for r in listed {
         let file = case_file_name(r.index);
         let _ = write!(
             h,
@@ -265,4 +280,25 @@ pub fn index_html(
     h.push_str("</tbody></table></div></section>\n</main>\n");
     let _ = write!(h, "<script>{SORTER}</script>\n</body>\n</html>\n");
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_case_table_is_capped_and_says_so() {
+        let methods = vec!["none"];
+        let one = super::super::run_case(2, 0, &methods).unwrap();
+        let spec = StudySpec { seed: 2, cases: CASE_ROWS + 1, methods };
+        let results: Vec<CaseResult> =
+            (0..=CASE_ROWS).map(|i| CaseResult { index: i, ..one.clone() }).collect();
+        let rows = |html: &str| html.matches("<tr><td data-v=").count();
+        let html = index_html(&spec, None, &results, &[]);
+        assert_eq!(rows(&html), CASE_ROWS);
+        assert!(html.contains(&format!("the first {CASE_ROWS} of the {} cases", CASE_ROWS + 1)));
+        let few = index_html(&StudySpec { cases: 3, ..spec }, None, &results[..3], &[]);
+        assert_eq!(rows(&few), 3);
+        assert!(!few.contains("cases.csv holds them all"));
+    }
 }
