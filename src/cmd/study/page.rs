@@ -222,8 +222,9 @@ pub fn index_html(
     let _ = write!(
         h,
         "<section id=\"cases\"><h2>Cases</h2><p class=\"notes\">Click a column to sort by it \
-         (again: reversed). Each case file replays with the command in its row (its method is \
-         qsm; add <code>--method none</code>, <code>dls</code>, … for the others).{more}</p>\
+         (again: reversed). Each case file replays with the command in its row, run in this \
+         folder (its method is qsm; add <code>--method none</code>, <code>dls</code>, … for \
+         the others).{more}</p>\
          <div class=\"scroll\"><table id=\"case-table\"><thead><tr>\
          <th data-key=\"case\" data-type=\"num\">case</th>\
          <th data-key=\"path\" data-type=\"text\">path</th>\
