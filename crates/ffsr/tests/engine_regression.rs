@@ -16,10 +16,11 @@ use serde_json::{Value, json};
 
 /// The cases: a name and its scenario.
 fn cases() -> Vec<(String, Scenario)> {
-    let mut out: Vec<(String, Scenario)> = ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase"]
-        .into_iter()
-        .map(|m| (m.to_string(), Scenario::paper(m).unwrap()))
-        .collect();
+    let mut out: Vec<(String, Scenario)> =
+        ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase"]
+            .into_iter()
+            .map(|m| (m.to_string(), Scenario::paper(m).unwrap()))
+            .collect();
     out.push(("qsm paper-smooth".into(), Scenario::paper_smooth("qsm").unwrap()));
     out
 }

@@ -1,5 +1,19 @@
-//! The robust pseudo-inverse (damped least squares) of Sec. 5.2 and the small fixed-size linear
-//! algebra the planner's hot loop needs (no allocation).
+//! The robust pseudo-inverse (damped least squares) of Sec. 5.2 ([`Method::Dls`](super::Method::Dls))
+//! and the small fixed-size linear algebra the planner's hot loop needs (no allocation).
+
+use super::DlsOptions;
+use super::engine::{Law, Policy};
+
+/// The damped law; no stop rule of its own.
+pub(super) fn policy(o: &DlsOptions) -> Policy {
+    Policy {
+        law: Law::Damped { threshold: o.threshold, max_damping: o.max_damping },
+        state_rule: None,
+        reconfigures: None,
+        resolve: true,
+        clocked: false,
+    }
+}
 
 /// A 3×3 matrix as rows.
 pub(crate) type Rows3 = [[f64; 3]; 3];

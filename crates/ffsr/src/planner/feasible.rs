@@ -11,8 +11,9 @@
 //! compute such ranges of initial spacecraft attitudes for base actuators; here a
 //! quasi-self-motion reaches any of them with the manipulator alone.
 
+use super::engine::{Core, Law, step_count};
 use super::lookahead::{self, Reach, Screen, Start, runs};
-use super::{Core, LookaheadOptions, Method, Record, Scenario, step_count, validate};
+use super::{LookaheadOptions, Method, Record, Scenario, validate};
 use crate::angle::{angle_diff, wrap_pi};
 use crate::error::{Error, show_number};
 use crate::ik::{Branch, VmPose};
@@ -194,7 +195,7 @@ pub fn feasible_attitudes(
         );
     }
     let threshold = method.threshold().unwrap_or(crate::study::THRESHOLD);
-    let core = Core { robot, path, gain: options.feedback_gain, damping: None, fixed_base: None };
+    let core = Core { robot, path, gain: options.feedback_gain, law: Law::Rmrc };
     let n = step_count(duration, options.step);
     let tau_at = |k: usize| if k >= n { duration } else { k as f64 * options.step };
     let workspace_end = unreachable_from.map(tau_at);

@@ -36,10 +36,9 @@
 //! they compose with everything qsm's do. The screening only chooses targets: the plan is then
 //! run at its own step, and if its `κ` still drops below `κ0` the trigger fires as usual.
 
-use super::{
-    Core, LookaheadOptions, MAX_STEP_CHANGE, Method, PlanOptions, ReconfigReport, Record, Stop,
-    Trigger, qsm, step_count,
-};
+use super::engine::{Advance, Law, Policy, Reconfigures};
+use super::engine::{Core, step_count};
+use super::{LookaheadOptions, Method, PlanOptions, ReconfigReport, Record, Stop, Trigger, qsm};
 use crate::angle::{angle_diff, unwrap_near};
 use crate::error::Error;
 use crate::ik::{Branch, VmPose};
@@ -51,6 +50,24 @@ use crate::numeric::bisect_boundary;
 use crate::reconfigure::ReconfigOptions;
 use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
+
+/// qsm's triggers with `κ < κ0` anticipated by one step and the rate trigger always on; the
+/// targets screened along the path ahead.
+pub(super) fn policy(o: &LookaheadOptions) -> Policy {
+    Policy {
+        law: Law::Rmrc,
+        state_rule: None,
+        reconfigures: Some(Reconfigures {
+            threshold: o.threshold,
+            max_count: o.max_reconfigurations,
+            rate_trigger: true,
+            anticipate: true,
+            screened: true,
+        }),
+        resolve: true,
+        clocked: false,
+    }
+}
 
 /// The screening's singular stop: `κ` below this (the paper's floor of plain RMRC) ends a
 /// simulated tracking as singular.
@@ -189,24 +206,19 @@ impl Screen<'_> {
                 reach.end = ReachEnd::Workspace;
                 return reach;
             }
-            let (xd, vd) = path.sample(tau_next);
-            let step = core.step(self.options.integrator, &y, tau, tau_next, (xd, vd), &e);
-            let step = step.map(|next| (next, core.eval_with(&next, xd, vd)));
-            let step = step.filter(|(next, e)| next.iter().all(|v| v.is_finite()) && e.finite());
-            let Some((next, e_next)) = step else {
-                reach.end = ReachEnd::Singular;
-                return reach;
+            let advance = core.advance(self.options.integrator, &y, (tau, tau_next), &e, true);
+            let (next, e_next) = match advance {
+                Advance::Blowup | Advance::Unresolved { .. } => {
+                    reach.end = ReachEnd::Singular;
+                    return reach;
+                }
+                Advance::Moved { range_exit: Some(_), .. } => {
+                    reach.end = ReachEnd::JointRange;
+                    reach.pause = Some((y, tau));
+                    return reach;
+                }
+                Advance::Moved { next, e, range_exit: None, .. } => (next, e),
             };
-            let change = (0..4).fold(0.0f64, |m, i| m.max((next[i] - y[i]).abs()));
-            if change > MAX_STEP_CHANGE {
-                reach.end = ReachEnd::Singular;
-                return reach;
-            }
-            if core.robot.joint_range_exit(&next[1..]).is_some() {
-                reach.end = ReachEnd::JointRange;
-                reach.pause = Some((y, tau));
-                return reach;
-            }
             let rate = e_next.max_rate();
             if check_rate && reach.over_rate.is_none() && rate > self.options.max_joint_rate {
                 reach.over_rate = Some(tau);

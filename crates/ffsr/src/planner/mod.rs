@@ -20,13 +20,17 @@
 //! in global time while `τ` stands still (docs/paper-notes.md: K2 at t = 16.31 s is τ = 9.13 s).
 
 pub mod dls;
+mod engine;
 mod feasible;
+mod fixedbase;
 mod limits;
 mod lookahead;
 mod method;
+mod none;
 mod qsm;
 mod smooth;
 mod stop;
+mod timescale;
 pub mod tradeoff;
 mod types;
 mod violations;
@@ -52,10 +56,11 @@ pub use violations::{
 };
 
 use crate::error::Error;
-use crate::kinematics::{Kin3, Pose, State, Trig3};
+use crate::kinematics::State;
 use crate::model::Robot;
 use crate::path::DesiredPath;
 pub use crate::reconfigure::TimeScaling;
+use engine::{Advance, Core, Policy, Reconfigures, record, step_count};
 
 /// Most integration steps over the path, `⌈duration/step⌉` (the work budget: 200 000 steps are
 /// 200 s of path at the default 1 ms, ~40 MB of records and ~80 MB of CSV).
@@ -96,189 +101,6 @@ pub fn step_budget(duration: f64, step: f64) -> Result<usize, Error> {
         ));
     }
     Ok(step_count(duration, step))
-}
-
-/// Number of steps over a path of length `duration` at `step`: the last step ends exactly at
-/// `duration` and may be shorter (a relative 1e-9 slack avoids a sliver step from rounding).
-fn step_count(duration: f64, step: f64) -> usize {
-    ((duration / step) * (1.0 - 1e-12) - 1e-9).ceil().max(1.0) as usize
-}
-
-/// One evaluation of the planner ODE at a state.
-#[derive(Debug, Clone, Copy)]
-struct Eval {
-    /// `(φ̇0, θ̇1, θ̇2, θ̇3)`.
-    deriv: [f64; 4],
-    pose: Pose,
-    /// `det J_g` (signed: a sign change between steps means the singular surface was crossed).
-    det: f64,
-    kappa: f64,
-    damping: [f64; 3],
-    /// The frame of the state it was evaluated at.
-    trig: Trig3,
-}
-
-impl Eval {
-    fn finite(&self) -> bool {
-        self.deriv.iter().all(|v| v.is_finite())
-    }
-    fn max_rate(&self) -> f64 {
-        self.deriv[1..].iter().fold(0.0f64, |m, v| m.max(v.abs()))
-    }
-}
-
-/// The tracking law, shared by all methods.
-struct Core<'a> {
-    robot: &'a Robot,
-    path: &'a DesiredPath,
-    gain: f64,
-    /// `Some((κ0, λ²_m))` for DLS.
-    damping: Option<(f64, [f64; 3])>,
-    /// `Some(l)` (the real link lengths, m) for [`Method::FixedBase`]: the rates solve `J_m`.
-    fixed_base: Option<[f64; 3]>,
-}
-
-impl Core<'_> {
-    /// `θ̇ = J_g⁻¹ (Ẋ_d + K (X_d − X_e))` (or damped) and `φ̇0` at state `y`, path time `tau`.
-    fn eval(&self, y: &[f64; 4], tau: f64) -> Eval {
-        let (xd, vd) = self.path.sample(tau);
-        self.eval_with(y, xd, vd)
-    }
-
-    #[inline(always)]
-    fn eval_with(&self, y: &[f64; 4], xd: Pose, vd: [f64; 3]) -> Eval {
-        // The planner requires three links (validate), so the unrolled kinematics applies.
-        self.eval_kin(self.robot.kin3(y), xd, vd)
-    }
-
-    /// An RK4 stage at `y + s·d` with `base = k.trig` the frame at `y`: the stage's sines and
-    /// cosines come from `base` by the angle-sum formulas ([`Trig3::rotated`], a few ulps of
-    /// `sin_cos`) — three of the four evaluations per step then need no libm call. The
-    /// recorded evaluations (step ends) always take `sin_cos` directly.
-    #[inline(always)]
-    fn eval_stage(
-        &self,
-        y: &[f64; 4],
-        s: f64,
-        d: &[f64; 4],
-        base: &Trig3,
-        x: Pose,
-        v: [f64; 3],
-    ) -> Eval {
-        let inc = [s * d[0], s * d[1], s * d[2], s * d[3]];
-        let ys = [y[0] + inc[0], y[1] + inc[1], y[2] + inc[2], y[3] + inc[3]];
-        let kin = match base.rotated(&inc) {
-            Some(trig) => self.robot.kin3_trig(ys[0] + ys[1] + ys[2] + ys[3], trig),
-            None => self.robot.kin3(&ys),
-        };
-        self.eval_kin(kin, x, v)
-    }
-
-    #[inline(always)]
-    fn eval_kin(&self, kin: Kin3, xd: Pose, vd: [f64; 3]) -> Eval {
-        let pose = kin.pose;
-        let k = self.gain;
-        let v = [
-            vd[0] + k * (xd.attitude - pose.attitude),
-            vd[1] + k * (xd.x - pose.x),
-            vd[2] + k * (xd.y - pose.y),
-        ];
-        let (det, rates, damping) = match self.damping {
-            None => match self.fixed_base {
-                None => {
-                    let (det, r) = dls::solve3(&kin.j, v);
-                    (det, r, [0.0; 3])
-                }
-                Some(lengths) => {
-                    let (_, r) = dls::solve3(&fixed_base_jacobian(&kin.trig, lengths), v);
-                    (dls::det3(&kin.j), r, [0.0; 3])
-                }
-            },
-            Some((k0, max)) => {
-                let det = dls::det3(&kin.j);
-                let d = dls::damping_factors(det.abs(), k0, max);
-                (det, dls::damped_solve(&kin.j, v, d), d)
-            }
-        };
-        let base_rate = kin.base_rate(&rates);
-        Eval {
-            deriv: [base_rate, rates[0], rates[1], rates[2]],
-            pose,
-            det,
-            kappa: det.abs(),
-            damping,
-            trig: kin.trig,
-        }
-    }
-
-    /// One integrator step from `y` at path time `tau` to `tau_next`, with `k1 = eval(y, tau)`
-    /// and `end = path.sample(tau_next)` (the caller needs it again for the step's record).
-    /// `None` when a stage is not finite (the singular blow-up).
-    fn step(
-        &self,
-        integrator: Integrator,
-        y: &[f64; 4],
-        tau: f64,
-        tau_next: f64,
-        end: (Pose, [f64; 3]),
-        k1: &Eval,
-    ) -> Option<[f64; 4]> {
-        let h = tau_next - tau;
-        let add = |a: &[f64; 4], s: f64, d: &[f64; 4]| -> [f64; 4] {
-            [a[0] + s * d[0], a[1] + s * d[1], a[2] + s * d[2], a[3] + s * d[3]]
-        };
-        match integrator {
-            Integrator::Euler => Some(add(y, h, &k1.deriv)),
-            Integrator::Rk4 => {
-                let (xm, vm) = self.path.sample(tau + 0.5 * h);
-                let base = &k1.trig;
-                let k2 = self.eval_stage(y, 0.5 * h, &k1.deriv, base, xm, vm);
-                let k3 = self.eval_stage(y, 0.5 * h, &k2.deriv, base, xm, vm);
-                let k4 = self.eval_stage(y, h, &k3.deriv, base, end.0, end.1);
-                if !(k2.finite() && k3.finite() && k4.finite()) {
-                    return None;
-                }
-                let mut out = *y;
-                for (i, o) in out.iter_mut().enumerate() {
-                    *o += h / 6.0
-                        * (k1.deriv[i] + 2.0 * k2.deriv[i] + 2.0 * k3.deriv[i] + k4.deriv[i]);
-                }
-                Some(out)
-            }
-        }
-    }
-}
-
-/// The fixed-base manipulator Jacobian `J_m = ∂X_e/∂θ` (base attitude and position held
-/// fixed) of a three-link arm with real link lengths `l`, rows `φ_e, x, y`: column `j` is
-/// `(1, −Σ_{i≥j} l_i sin φ_i, Σ_{i≥j} l_i cos φ_i)` with the absolute link angles `φ_i` of
-/// `trig`. `det J_m = l1 l2 sin θ2`.
-fn fixed_base_jacobian(trig: &Trig3, l: [f64; 3]) -> [[f64; 3]; 3] {
-    let (c, s) = (&trig.c, &trig.s);
-    let px3 = -(l[2] * s[3]);
-    let py3 = l[2] * c[3];
-    let px2 = px3 - l[1] * s[2];
-    let py2 = py3 + l[1] * c[2];
-    let px1 = px2 - l[0] * s[1];
-    let py1 = py2 + l[0] * c[1];
-    [[1.0, 1.0, 1.0], [px1, px2, px3], [py1, py2, py3]]
-}
-
-fn record(t: f64, tau: f64, phase: Phase, y: &[f64; 4], e: &Eval, desired: Pose) -> Record {
-    Record {
-        t,
-        tau,
-        phase,
-        base_attitude: y[0],
-        joints: [y[1], y[2], y[3]],
-        rates: [e.deriv[1], e.deriv[2], e.deriv[3]],
-        base_rate: e.deriv[0],
-        pose: e.pose,
-        desired,
-        error: [e.pose.attitude - desired.attitude, e.pose.x - desired.x, e.pose.y - desired.y],
-        kappa: e.kappa,
-        damping: e.damping,
-    }
 }
 
 fn validate(
@@ -429,22 +251,8 @@ fn plan_once(
     options: &PlanOptions,
 ) -> Result<Plan, Error> {
     let unreachable_from = validate(robot, initial, path, method, options)?;
-    let core = Core {
-        robot,
-        path,
-        gain: options.feedback_gain,
-        damping: match method {
-            Method::Dls(DlsOptions { threshold, max_damping }) => Some((*threshold, *max_damping)),
-            _ => None,
-        },
-        fixed_base: match method {
-            Method::FixedBase => {
-                let l = robot.links();
-                Some([l[0].length, l[1].length, l[2].length])
-            }
-            _ => None,
-        },
-    };
+    let policy = Policy::of(method, robot);
+    let core = Core { robot, path, gain: options.feedback_gain, law: policy.law };
     let h = options.step;
     let duration = path.duration();
     let n = step_count(duration, h);
@@ -490,7 +298,7 @@ fn plan_once(
         return Ok(plan);
     }
     let workspace_end = unreachable_from.map(tau_at);
-    if let Method::Lookahead(_) = method {
+    if policy.reconfigures.is_some_and(|r| r.screened) {
         // Plan the start with the whole path in view: reconfigure before the motion if the
         // current state's future is not clear (lookahead.rs).
         match lookahead::prepare(&core, method, options, workspace_end, &mut records) {
@@ -508,115 +316,78 @@ fn plan_once(
             }
         }
     }
-    if options.limits.smooth() || matches!(method, Method::Timescale(_)) {
+    if options.limits.smooth() || policy.clocked {
         // C¹ motion: the same tracking law on a slowed path clock (smooth.rs).
-        smooth::run(
-            &core,
-            robot,
-            path,
-            method,
-            options,
-            unreachable_from,
-            e,
-            &mut plan,
-            &mut records,
-        );
+        let run = smooth::Run { core: &core, policy: &policy, method, options, unreachable_from };
+        run.run(e, &mut plan, &mut records);
         plan.records = records;
+        plan.singular_at = singular_time(&plan.stop);
         return Ok(plan);
     }
     // Global time = path time + time spent reconfiguring.
     let mut t_offset = plan.preparatory().map_or(0.0, |r| r.duration);
     let mut k = 0;
     // QSM triggers: κ < κ0 at the current state (the paper's rule), or, with `rate_trigger`, a
-    // step that would end above the joint-rate limit (`pending`).
-    let rate_trigger =
-        matches!(method, Method::Qsm(QsmOptions { rate_trigger: true, .. }) | Method::Lookahead(_));
-    // `lookahead` anticipates the κ trigger by one step (it knows the path ahead): every
-    // tracking record keeps `κ ≥ κ0`.
-    let anticipate = match method {
-        Method::Lookahead(LookaheadOptions { threshold, .. }) => Some(*threshold),
-        _ => None,
-    };
+    // step that would end above the joint-rate limit (`pending`); `lookahead` anticipates the
+    // κ trigger by one step (it knows the path ahead): every tracking record keeps `κ ≥ κ0`.
     let mut pending: Option<Trigger> = None;
     loop {
         let tau = tau_at(k);
         let mut t = tau + t_offset;
-        match method {
-            Method::None(NoneOptions { kappa_floor, blowup_rate }) => {
-                let rate = e.max_rate();
-                // A sign change of det J_g means the step jumped over the singular surface
-                // (a coarse explicit step can do that without ever landing below the floor).
-                let crossed = e.det * det_start < 0.0;
-                if e.kappa < *kappa_floor || rate > *blowup_rate || !e.finite() || crossed {
-                    plan.singular_at = Some(t);
-                    plan.stop = Some(Stop::Singular {
-                        t,
-                        kappa: e.kappa,
-                        kappa_floor: *kappa_floor,
-                        max_rate: rate,
-                        blowup_rate: *blowup_rate,
-                        crossed,
-                        within_step: false,
-                    });
+        if let Some(stop) = policy.state_stop(&e, det_start, (t, tau), options.max_joint_rate) {
+            plan.stop = Some(stop);
+            break;
+        }
+        if let Some(Reconfigures { threshold, rate_trigger, .. }) = policy.reconfigures {
+            let trigger = if e.kappa < threshold { Some(Trigger::Kappa) } else { pending };
+            if let Some(trigger) = trigger {
+                if let Some(stop) =
+                    policy.reconfiguration_limit(plan.reconfigurations.len(), t, e.kappa)
+                {
+                    plan.stop = Some(stop);
                     break;
                 }
-            }
-            Method::Qsm(QsmOptions { threshold, .. })
-            | Method::Lookahead(LookaheadOptions { threshold, .. }) => {
-                let trigger = if e.kappa < *threshold { Some(Trigger::Kappa) } else { pending };
-                if let Some(trigger) = trigger {
-                    if plan.reconfigurations.len() >= qsm::max_count(method) {
-                        plan.stop = Some(Stop::ReconfigurationLimit {
-                            t,
-                            kappa: e.kappa,
-                            threshold: *threshold,
-                            count: plan.reconfigurations.len(),
-                        });
+                // Whether tracking can go on from a reconfiguration's end state: its next
+                // step stays within the joint-rate limit (else the plan stops below), so
+                // qsm tries such targets first. The max-κ configuration is not always
+                // one: a larger `det J_g` does not bound every joint rate.
+                let resumes = |s: &State| -> bool {
+                    if !rate_trigger || k >= n {
+                        return true;
+                    }
+                    let y = [s.base_attitude, s.joints[0], s.joints[1], s.joints[2]];
+                    let e = core.eval(&y, tau);
+                    let tau_next = tau_at(k + 1);
+                    let end = path.sample(tau_next);
+                    core.step(options.integrator, &y, (tau, tau_next), end, &e)
+                        .map(|next| core.eval_with(&next, end.0, end.1))
+                        .is_some_and(|e| e.finite() && e.max_rate() <= options.max_joint_rate)
+                };
+                let at = TriggerAt { t, tau, trigger };
+                let report = match reconfigure_at(
+                    &core,
+                    &policy,
+                    method,
+                    options,
+                    workspace_end,
+                    &mut records,
+                    at,
+                    &resumes,
+                ) {
+                    Ok(report) => report,
+                    Err(stop) => {
+                        plan.stop = Some(stop);
                         break;
                     }
-                    // Whether tracking can go on from a reconfiguration's end state: its next
-                    // step stays within the joint-rate limit (else the plan stops below), so
-                    // qsm tries such targets first. The max-κ configuration is not always
-                    // one: a larger `det J_g` does not bound every joint rate.
-                    let resumes = |s: &State| -> bool {
-                        if !rate_trigger || k >= n {
-                            return true;
-                        }
-                        let y = [s.base_attitude, s.joints[0], s.joints[1], s.joints[2]];
-                        let e = core.eval(&y, tau);
-                        let tau_next = tau_at(k + 1);
-                        let end = path.sample(tau_next);
-                        core.step(options.integrator, &y, tau, tau_next, end, &e)
-                            .map(|next| core.eval_with(&next, end.0, end.1))
-                            .is_some_and(|e| e.finite() && e.max_rate() <= options.max_joint_rate)
-                    };
-                    let report = match reconfigure_at(
-                        &core,
-                        method,
-                        options,
-                        workspace_end,
-                        &mut records,
-                        t,
-                        tau,
-                        trigger,
-                        &resumes,
-                    ) {
-                        Ok(report) => report,
-                        Err(stop) => {
-                            plan.stop = Some(stop);
-                            break;
-                        }
-                    };
-                    t_offset += report.duration;
-                    // (A stop after the reconfiguration is dated after it.)
-                    t = tau + t_offset;
-                    let last = records.last().expect("reconfiguration records");
-                    y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
-                    plan.reconfigurations.push(report);
-                    e = core.eval(&y, tau);
-                }
+                };
+                t_offset += report.duration;
+                // (A stop after the reconfiguration is dated after it.)
+                t = tau + t_offset;
+                let last = records.last().expect("reconfiguration records");
+                y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
+                plan.reconfigurations.push(report);
+                e = core.eval(&y, tau);
             }
-            _ => {}
         }
         pending = None;
         if !e.finite() {
@@ -633,71 +404,58 @@ fn plan_once(
             break;
         }
         let tau_next = tau_at(k + 1);
-        let (xd, vd) = path.sample(tau_next);
-        let step = core.step(options.integrator, &y, tau, tau_next, (xd, vd), &e);
-        // A step that overflows (or whose end cannot be evaluated) is never recorded.
-        let step = step.map(|next| (next, core.eval_with(&next, xd, vd)));
-        let step = step.filter(|(next, e)| next.iter().all(|v| v.is_finite()) && e.finite());
-        let Some((next, e_next)) = step else {
-            if let Method::None(NoneOptions { kappa_floor, blowup_rate }) = method {
-                plan.singular_at = Some(t);
-                plan.stop = Some(Stop::Singular {
-                    t,
-                    kappa: e.kappa,
-                    kappa_floor: *kappa_floor,
-                    max_rate: e.max_rate(),
-                    blowup_rate: *blowup_rate,
-                    crossed: false,
-                    within_step: true,
-                });
-                break;
+        let (next, e_next, xd) =
+            match core.advance(options.integrator, &y, (tau, tau_next), &e, policy.resolve) {
+                Advance::Blowup => {
+                    plan.stop = Some(policy.blowup_stop(&e, t));
+                    break;
+                }
+                Advance::Unresolved { change } => {
+                    let max_change = MAX_STEP_CHANGE;
+                    plan.stop = Some(Stop::Unresolved { t, tau_next, change, max_change });
+                    break;
+                }
+                Advance::Moved { next, e, desired, range_exit: Some((joint, angle, range)) } => {
+                    // The step would leave a joint range: `qsm` reconfigures here (a
+                    // configuration of the same pose inside the ranges), unless it just did;
+                    // the others stop.
+                    let _ = (next, e, desired);
+                    let just_reconfigured =
+                        records.last().map(|r| r.phase) == Some(Phase::Reconfigure);
+                    if policy.reconfigures.is_none() || just_reconfigured {
+                        let (min, max) = (range.min, range.max);
+                        plan.stop = Some(Stop::JointRange { t, tau, joint, angle, min, max });
+                        break;
+                    }
+                    pending = Some(Trigger::JointRange);
+                    continue;
+                }
+                Advance::Moved { next, e, desired, range_exit: None } => (next, e, desired),
+            };
+        let just_reconfigured = || records.last().map(|r| r.phase) == Some(Phase::Reconfigure);
+        if let Some(r) = policy.reconfigures {
+            if r.anticipate && e_next.kappa < r.threshold && !just_reconfigured() {
+                // (Right after a reconfiguration the step is taken: the trigger then comes at
+                // the next record, as in qsm, so the loop cannot stall.)
+                pending = Some(Trigger::Kappa);
+                continue;
             }
-            plan.stop = Some(Stop::Diverged { t, max_rate: f64::INFINITY });
-            break;
-        };
-        // (`none` has its own stop at the blow-up, which bounds its steps.)
-        let change = (0..4).fold(0.0f64, |m, i| m.max((next[i] - y[i]).abs()));
-        // (`next` is finite here, so `change` is a number.)
-        if !matches!(method, Method::None(_)) && change > MAX_STEP_CHANGE {
-            plan.stop = Some(Stop::Unresolved { t, tau_next, change, max_change: MAX_STEP_CHANGE });
-            break;
-        }
-        if let Some((joint, angle, range)) = robot.joint_range_exit(&next[1..]) {
-            // The step would leave a joint range: `qsm` reconfigures here (a configuration of
-            // the same pose inside the ranges), unless it just did; the others stop.
-            let just_reconfigured = records.last().map(|r| r.phase) == Some(Phase::Reconfigure);
-            if !method.reconfigures() || just_reconfigured {
-                plan.stop =
-                    Some(Stop::JointRange { t, tau, joint, angle, min: range.min, max: range.max });
-                break;
+            if r.rate_trigger && e_next.max_rate() > options.max_joint_rate {
+                // Predictive: the step would end above the limit, so reconfigure here instead
+                // (the rates grow monotonically towards the singular surface, so every
+                // tracking interval then stays within the limit).
+                if just_reconfigured() {
+                    plan.stop = Some(Stop::JointRateLimit {
+                        t,
+                        tau,
+                        rate: e_next.max_rate(),
+                        limit: options.max_joint_rate,
+                    });
+                    break;
+                }
+                pending = Some(Trigger::Rate);
+                continue;
             }
-            pending = Some(Trigger::JointRange);
-            continue;
-        }
-        if let Some(k0) = anticipate
-            && e_next.kappa < k0
-            && records.last().map(|r| r.phase) != Some(Phase::Reconfigure)
-        {
-            // (Right after a reconfiguration the step is taken: the trigger then comes at the
-            // next record, as in qsm, so the loop cannot stall.)
-            pending = Some(Trigger::Kappa);
-            continue;
-        }
-        if rate_trigger && e_next.max_rate() > options.max_joint_rate {
-            // Predictive: the step would end above the limit, so reconfigure here instead
-            // (the rates grow monotonically towards the singular surface, so every tracking
-            // interval then stays within the limit).
-            if records.last().map(|r| r.phase) == Some(Phase::Reconfigure) {
-                plan.stop = Some(Stop::JointRateLimit {
-                    t,
-                    tau,
-                    rate: e_next.max_rate(),
-                    limit: options.max_joint_rate,
-                });
-                break;
-            }
-            pending = Some(Trigger::Rate);
-            continue;
         }
         y = next;
         k += 1;
@@ -705,7 +463,24 @@ fn plan_once(
         records.push(record(tau_next + t_offset, tau_next, Phase::Track, &y, &e, xd));
     }
     plan.records = records;
+    plan.singular_at = singular_time(&plan.stop);
     Ok(plan)
+}
+
+/// Global time of a singular stop (`none`'s).
+fn singular_time(stop: &Option<Stop>) -> Option<f64> {
+    match stop {
+        Some(Stop::Singular { t, .. }) => Some(*t),
+        _ => None,
+    }
+}
+
+/// Where and why a reconfiguration starts: global time `t`, path time `tau`.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct TriggerAt {
+    pub(super) t: f64,
+    pub(super) tau: f64,
+    pub(super) trigger: Trigger,
 }
 
 /// The reconfiguration of a trigger of a reconfiguring method: qsm's max-κ target
@@ -714,17 +489,17 @@ fn plan_once(
 #[allow(clippy::too_many_arguments)]
 fn reconfigure_at(
     core: &Core,
+    policy: &Policy,
     method: &Method,
     options: &PlanOptions,
     workspace_end: Option<f64>,
     records: &mut Vec<Record>,
-    t: f64,
-    tau: f64,
-    trigger: Trigger,
+    at: TriggerAt,
     resumes: &dyn Fn(&State) -> bool,
 ) -> Result<ReconfigReport, Stop> {
-    match method {
-        Method::Lookahead(_) => lookahead::reconfigure(
+    let TriggerAt { t, tau, trigger } = at;
+    if policy.reconfigures.is_some_and(|r| r.screened) {
+        lookahead::reconfigure(
             core,
             method,
             options,
@@ -734,8 +509,9 @@ fn reconfigure_at(
             tau,
             trigger,
             resumes,
-        ),
-        _ => qsm::reconfigure(core.robot, method, options, records, t, tau, trigger, resumes),
+        )
+    } else {
+        qsm::reconfigure(core.robot, method, options, records, t, tau, trigger, resumes)
     }
 }
 

@@ -13,6 +13,7 @@
 //! rejected for the next target; a `joint_range` trigger (the next tracking step would leave a
 //! range) runs the same step.
 
+use super::engine::{Law, Policy, Reconfigures};
 use super::{
     LookaheadOptions, Method, Phase, PlanOptions, QsmOptions, ReconfigReport, Record, Stop, Trigger,
 };
@@ -31,11 +32,21 @@ use crate::timelaw::{Boundary, TimeLaw};
 /// is ~1e-11 m, so 1e-9 only fails on a real defect.
 pub const LOOP_CLOSURE_TOLERANCE: f64 = 1e-9;
 
-pub(super) fn max_count(method: &Method) -> usize {
-    match method {
-        Method::Qsm(QsmOptions { max_reconfigurations, .. })
-        | Method::Lookahead(LookaheadOptions { max_reconfigurations, .. }) => *max_reconfigurations,
-        _ => 0,
+/// RMRC with a reconfiguration at `κ < κ0` (and, with `rate_trigger`, before a step that would
+/// end above the joint-rate limit) to the max-κ configuration of the pose.
+pub(super) fn policy(o: &QsmOptions) -> Policy {
+    Policy {
+        law: Law::Rmrc,
+        state_rule: None,
+        reconfigures: Some(Reconfigures {
+            threshold: o.threshold,
+            max_count: o.max_reconfigurations,
+            rate_trigger: o.rate_trigger,
+            anticipate: false,
+            screened: false,
+        }),
+        resolve: true,
+        clocked: false,
     }
 }
 

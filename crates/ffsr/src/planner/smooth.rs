@@ -26,14 +26,13 @@
 //!
 //! `Record::tau` is the slowed clock; the plan's added time is `t − τ` at the end.
 
+use super::engine::{Advance, Core, Eval, Policy, step_count};
 use super::{
-    Core, Eval, LookaheadOptions, MAX_RECORDS, MAX_STEP_CHANGE, Method, NoneOptions, Phase, Plan,
-    PlanOptions, QsmOptions, Record, Stop, TimescaleOptions, Trigger, dls, qsm, reconfigure_at,
-    step_count,
+    MAX_RECORDS, MAX_STEP_CHANGE, Method, Phase, Plan, PlanOptions, Record, Stop, Trigger,
+    TriggerAt, dls, reconfigure_at,
 };
 use crate::error::Error;
 use crate::model::Robot;
-use crate::path::DesiredPath;
 use crate::timelaw::{Boundary, POINTWISE_MARGIN, Problem, sampled_bound};
 
 /// One grid sample of the geometric tracking path.
@@ -90,238 +89,187 @@ fn at_rest(e: &Eval) -> bool {
     e.deriv[1..].iter().all(|v| *v == 0.0)
 }
 
-/// The C¹ counterpart of the loop of [`super::plan`]: same tracking law, grid and stops; the
-/// plan's records are rebuilt (`records` holds the initial record on entry, or the records of
-/// a preparatory reconfiguration of `lookahead`, which the tracking then resumes from at rest).
+/// The C¹ counterpart of the loop of [`super::plan`]: same tracking law, grid, step and
+/// policy; the plan's records are rebuilt (`records` holds the initial record on entry, or the
+/// records of a preparatory reconfiguration of `lookahead`, which the tracking then resumes
+/// from at rest).
 ///
 /// Also the loop of [`Method::Timescale`] without acceleration or torque limits: the clock then
 /// keeps only the rate limits (and `τ̇ ≤ 1`), and the plan's ends are free (no rest).
-#[allow(clippy::too_many_arguments)]
-pub(super) fn run(
-    core: &Core,
-    robot: &Robot,
-    path: &DesiredPath,
-    method: &Method,
-    options: &PlanOptions,
-    unreachable_from: Option<usize>,
-    e: Eval,
-    plan: &mut Plan,
-    records: &mut Vec<Record>,
-) {
-    let h = options.step;
-    let duration = path.duration();
-    let n = step_count(duration, h);
-    let tau_at = |k: usize| if k >= n { duration } else { k as f64 * h };
-    let det_start = e.det;
-    let first = *records.last().expect("the initial record");
-    // After a preparatory reconfiguration its records stay and tracking resumes from them.
-    let prepared = records.len() > 1;
-    if !prepared {
-        records.clear();
-    }
-    let y0 = [first.base_attitude, first.joints[0], first.joints[1], first.joints[2]];
-    let mut seg = vec![Sample { tau: 0.0, y: y0, e }];
-    // Rate steps are allowed at the ends unless the motion is C¹ (timescale without
-    // acceleration or torque limits).
-    let free_ends = !options.limits.smooth();
-    // The start is at rest unless the rates are zero there anyway (or free).
-    let mut start = if prepared {
-        Boundary::Rest
-    } else if at_rest(&e) || free_ends {
-        Boundary::Free
-    } else {
-        Boundary::Rest
-    };
-    let mut k = 0;
-    let flush = |seg: &[Sample], start: Boundary, end: Boundary, records: &mut Vec<Record>| {
-        traverse(core, robot, path, options, seg, start, end, records)
-    };
-    let stop = loop {
-        let cur = *seg.last().expect("a segment has its first sample");
-        let e = cur.e;
-        if let Method::None(NoneOptions { kappa_floor, blowup_rate }) = method {
-            let rate = e.max_rate();
-            let crossed = e.det * det_start < 0.0;
-            if e.kappa < *kappa_floor || rate > *blowup_rate || !e.finite() || crossed {
+pub(super) struct Run<'a> {
+    pub(super) core: &'a Core<'a>,
+    pub(super) policy: &'a Policy,
+    pub(super) method: &'a Method,
+    pub(super) options: &'a PlanOptions,
+    /// The first grid sample whose desired pose is outside the workspace.
+    pub(super) unreachable_from: Option<usize>,
+}
+
+impl Run<'_> {
+    /// Tracks from the last of `records` (evaluated as `e`) into `plan` and `records`.
+    pub(super) fn run(&self, e: Eval, plan: &mut Plan, records: &mut Vec<Record>) {
+        let Run { core, policy, method, options, unreachable_from } = *self;
+        let path = core.path;
+        let h = options.step;
+        let duration = path.duration();
+        let n = step_count(duration, h);
+        let tau_at = |k: usize| if k >= n { duration } else { k as f64 * h };
+        let det_start = e.det;
+        let first = *records.last().expect("the initial record");
+        // After a preparatory reconfiguration its records stay and tracking resumes from them.
+        let prepared = records.len() > 1;
+        if !prepared {
+            records.clear();
+        }
+        let y0 = [first.base_attitude, first.joints[0], first.joints[1], first.joints[2]];
+        let mut seg = vec![Sample { tau: 0.0, y: y0, e }];
+        // Rate steps are allowed at the ends unless the motion is C¹ (timescale without
+        // acceleration or torque limits).
+        let free_ends = !options.limits.smooth();
+        // The start is at rest unless the rates are zero there anyway (or free).
+        let mut start = if prepared {
+            Boundary::Rest
+        } else if at_rest(&e) || free_ends {
+            Boundary::Free
+        } else {
+            Boundary::Rest
+        };
+        let mut k = 0;
+        let flush = |seg: &[Sample], start: Boundary, end: Boundary, records: &mut Vec<Record>| {
+            traverse(core, options, seg, (start, end), records)
+        };
+        let last_t = |records: &Vec<Record>| records.last().map_or(0.0, |r| r.t);
+        let stop = loop {
+            let cur = *seg.last().expect("a segment has its first sample");
+            let e = cur.e;
+            // The state rule is dated at the end of the segment's records (it is timed first).
+            if policy.state_stop(&e, det_start, (0.0, cur.tau), options.max_joint_rate).is_some() {
                 if let Err(s) = flush(&seg, start, Boundary::Rest, records) {
                     break Some(s);
                 }
-                let t = records.last().map_or(0.0, |r| r.t);
-                plan.singular_at = Some(t);
-                break Some(Stop::Singular {
-                    t,
-                    kappa: e.kappa,
-                    kappa_floor: *kappa_floor,
-                    max_rate: rate,
-                    blowup_rate: *blowup_rate,
-                    crossed,
-                    within_step: false,
-                });
+                let t = last_t(records);
+                break policy.state_stop(&e, det_start, (t, cur.tau), options.max_joint_rate);
             }
-        }
-        if let Method::Timescale(TimescaleOptions { kappa_floor }) = method {
-            let crossed = e.det * det_start < 0.0;
-            if e.kappa < *kappa_floor || !e.finite() || crossed {
-                // The clock would have to stop: the singularity.
-                if let Err(s) = flush(&seg, start, Boundary::Rest, records) {
-                    break Some(s);
+            if !e.finite() {
+                let r = flush(&seg, start, Boundary::Rest, records).err();
+                break r.or(Some(Stop::Diverged { t: last_t(records), max_rate: e.max_rate() }));
+            }
+            if k >= n {
+                let end = if at_rest(&e) || free_ends { Boundary::Free } else { Boundary::Rest };
+                match flush(&seg, start, end, records) {
+                    Ok(()) => {
+                        plan.completed = true;
+                        break None;
+                    }
+                    Err(s) => break Some(s),
                 }
-                let at = records.last().expect("the segment's records");
-                break Some(Stop::ClockStalled {
-                    t: at.t,
-                    tau: cur.tau,
-                    kappa: e.kappa,
-                    kappa_floor: *kappa_floor,
-                    clock_rate: (options.max_joint_rate / e.max_rate()).min(1.0),
-                    crossed,
-                });
             }
-        }
-        if !e.finite() {
-            let r = flush(&seg, start, Boundary::Rest, records).err();
-            let t = records.last().map_or(0.0, |r| r.t);
-            break r.or(Some(Stop::Diverged { t, max_rate: e.max_rate() }));
-        }
-        if k >= n {
-            let end = if at_rest(&e) || free_ends { Boundary::Free } else { Boundary::Rest };
-            match flush(&seg, start, end, records) {
-                Ok(()) => {
-                    plan.completed = true;
-                    break None;
-                }
-                Err(s) => break Some(s),
-            }
-        }
-        // Coming to rest: one interval from rest to rest has no admissible law on its grid
-        // (zero speed at both knots), so such a segment ends at its first sample instead.
-        let end_rest = |records: &mut Vec<Record>| {
-            let one_step = seg.len() == 2 && start == Boundary::Rest;
-            flush(if one_step { &seg[..1] } else { &seg }, start, Boundary::Rest, records)
-        };
-        if unreachable_from == Some(k + 1) {
-            let r = end_rest(records).err();
-            break r
-                .or(Some(Stop::Workspace { tau: tau_at(k + 1), pose: path.pose(tau_at(k + 1)) }));
-        }
-        let tau_next = tau_at(k + 1);
-        let (xd, vd) = path.sample(tau_next);
-        let step = core.step(options.integrator, &cur.y, cur.tau, tau_next, (xd, vd), &e);
-        let step = step.map(|next| (next, core.eval_with(&next, xd, vd)));
-        let step = step.filter(|(next, e)| next.iter().all(|v| v.is_finite()) && e.finite());
-        let Some((next, e_next)) = step else {
-            let r = end_rest(records).err();
-            let t = records.last().map_or(0.0, |r| r.t);
-            if let Method::None(NoneOptions { kappa_floor, blowup_rate }) = method {
-                plan.singular_at = Some(t);
-                break r.or(Some(Stop::Singular {
-                    t,
-                    kappa: e.kappa,
-                    kappa_floor: *kappa_floor,
-                    max_rate: e.max_rate(),
-                    blowup_rate: *blowup_rate,
-                    crossed: false,
-                    within_step: true,
-                }));
-            }
-            break r.or(Some(Stop::Diverged { t, max_rate: f64::INFINITY }));
-        };
-        let change = (0..4).fold(0.0f64, |m, i| m.max((next[i] - cur.y[i]).abs()));
-        if !matches!(method, Method::None(_)) && change > MAX_STEP_CHANGE {
-            let r = end_rest(records).err();
-            let t = records.last().map_or(0.0, |r| r.t);
-            break r.or(Some(Stop::Unresolved {
-                t,
-                tau_next,
-                change,
-                max_change: MAX_STEP_CHANGE,
-            }));
-        }
-        if let Method::Qsm(QsmOptions { threshold, .. })
-        | Method::Lookahead(LookaheadOptions { threshold, .. }) = method
-            && e_next.kappa < *threshold
-        {
-            // Anticipated trigger: come to rest at the current sample (κ ≥ κ0) and reconfigure.
-            if let Err(s) = end_rest(records) {
-                break Some(s);
-            }
-            // At the last record (the segment's end, or its start when it could not move).
-            let at = *records.last().expect("the segment's records");
-            if plan.reconfigurations.len() >= qsm::max_count(method) {
-                break Some(Stop::ReconfigurationLimit {
-                    t: at.t,
-                    kappa: e_next.kappa,
-                    threshold: *threshold,
-                    count: plan.reconfigurations.len(),
-                });
-            }
-            if at.tau < cur.tau {
-                // The segment could not move: the trigger is at its first sample.
-                k -= 1;
-            }
-            let workspace_end = unreachable_from.map(tau_at);
-            let report = match reconfigure_at(
-                core,
-                method,
-                options,
-                workspace_end,
-                records,
-                at.t,
-                at.tau,
-                Trigger::Kappa,
-                // (On a slowed clock the joint-rate limit never stops tracking.)
-                &|_| true,
-            ) {
-                Ok(report) => report,
-                Err(s) => break Some(s),
+            // Coming to rest: one interval from rest to rest has no admissible law on its grid
+            // (zero speed at both knots), so such a segment ends at its first sample instead.
+            let end_rest = |records: &mut Vec<Record>| {
+                let one_step = seg.len() == 2 && start == Boundary::Rest;
+                flush(if one_step { &seg[..1] } else { &seg }, start, Boundary::Rest, records)
             };
-            plan.reconfigurations.push(report);
-            let last = records.last().expect("reconfiguration records");
-            let y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
-            seg = vec![Sample { tau: at.tau, y, e: core.eval(&y, at.tau) }];
-            start = Boundary::Rest;
-            continue;
+            if unreachable_from == Some(k + 1) {
+                let r = end_rest(records).err();
+                let tau = tau_at(k + 1);
+                break r.or(Some(Stop::Workspace { tau, pose: path.pose(tau) }));
+            }
+            let tau_next = tau_at(k + 1);
+            // (On the C¹ clock a joint-range exit does not stop the segment.)
+            let (next, e_next) = match core.advance(
+                options.integrator,
+                &cur.y,
+                (cur.tau, tau_next),
+                &e,
+                policy.resolve,
+            ) {
+                Advance::Blowup => {
+                    let r = end_rest(records).err();
+                    break r.or(Some(policy.blowup_stop(&e, last_t(records))));
+                }
+                Advance::Unresolved { change } => {
+                    let r = end_rest(records).err();
+                    break r.or(Some(Stop::Unresolved {
+                        t: last_t(records),
+                        tau_next,
+                        change,
+                        max_change: MAX_STEP_CHANGE,
+                    }));
+                }
+                Advance::Moved { next, e, .. } => (next, e),
+            };
+            if let Some(r) = policy.reconfigures
+                && e_next.kappa < r.threshold
+            {
+                // Anticipated trigger: come to rest at the current sample (κ ≥ κ0) and
+                // reconfigure.
+                if let Err(s) = end_rest(records) {
+                    break Some(s);
+                }
+                // At the last record (the segment's end, or its start when it could not move).
+                let at = *records.last().expect("the segment's records");
+                let count = plan.reconfigurations.len();
+                if let Some(stop) = policy.reconfiguration_limit(count, at.t, e_next.kappa) {
+                    break Some(stop);
+                }
+                if at.tau < cur.tau {
+                    // The segment could not move: the trigger is at its first sample.
+                    k -= 1;
+                }
+                let workspace_end = unreachable_from.map(tau_at);
+                let report = match reconfigure_at(
+                    core,
+                    policy,
+                    method,
+                    options,
+                    workspace_end,
+                    records,
+                    TriggerAt { t: at.t, tau: at.tau, trigger: Trigger::Kappa },
+                    // (On a slowed clock the joint-rate limit never stops tracking.)
+                    &|_| true,
+                ) {
+                    Ok(report) => report,
+                    Err(s) => break Some(s),
+                };
+                plan.reconfigurations.push(report);
+                let last = records.last().expect("reconfiguration records");
+                let y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
+                seg = vec![Sample { tau: at.tau, y, e: core.eval(&y, at.tau) }];
+                start = Boundary::Rest;
+                continue;
+            }
+            seg.push(Sample { tau: tau_next, y: next, e: e_next });
+            k += 1;
+        };
+        if records.is_empty() {
+            // Not even the first segment could be timed: the plan keeps its initial record.
+            records.push(first);
         }
-        seg.push(Sample { tau: tau_next, y: next, e: e_next });
-        k += 1;
-    };
-    if records.is_empty() {
-        // Not even the first segment could be timed: the plan keeps its initial record.
-        records.push(first);
+        plan.stop = stop;
     }
-    plan.stop = stop;
 }
 
 /// Times the tracking segment `seg` (grid samples of the geometric path) by the time-optimal
 /// law under the plan's limits and appends its records at `t_0 + j·step` and at its end, `t_0`
 /// being the last record's time (or 0 for the plan's first segment, whose first sample is then
 /// recorded too; otherwise that sample is the last record already).
-#[allow(clippy::too_many_arguments)]
 fn traverse(
     core: &Core,
-    robot: &Robot,
-    path: &DesiredPath,
     options: &PlanOptions,
     seg: &[Sample],
-    start: Boundary,
-    end: Boundary,
+    (start, end): (Boundary, Boundary),
     records: &mut Vec<Record>,
 ) -> Result<(), Stop> {
+    let robot = core.robot;
     let t0 = records.last().map_or(0.0, |r| r.t);
     let include_first = records.is_empty();
     let first = &seg[0];
     if seg.len() == 1 {
         if include_first {
             let speed = if start == Boundary::Free { 1.0 } else { 0.0 };
-            records.push(track_record(
-                core,
-                robot,
-                path,
-                t0,
-                first.tau,
-                &first.y,
-                first.e.deriv,
-                speed,
-            ));
+            let at = Clocked { tau: first.tau, y: &first.y, slope: first.e.deriv, speed };
+            records.push(track_record(core, t0, at));
         }
         return Ok(());
     }
@@ -356,27 +304,27 @@ fn traverse(
             (p.map(|c| c.value(sig)), p.map(|c| c.slope(sig)))
         };
         let tau = if j == last { seg.last().expect("two samples").tau } else { at.s };
-        records.push(track_record(core, robot, path, t0 + t, tau, &y, slope, at.speed));
+        records.push(track_record(core, t0 + t, Clocked { tau, y: &y, slope, speed: at.speed }));
     }
     Ok(())
 }
 
-/// A tracking record at state `y`, path time `tau`, with rates `θ'(τ) τ̇` (`slope` = `y'(τ)`).
-#[allow(clippy::too_many_arguments)]
-fn track_record(
-    core: &Core,
-    robot: &Robot,
-    path: &DesiredPath,
-    t: f64,
+/// A state on the clocked geometric path: path time `tau`, state `y`, its slope `y'(τ)` and
+/// the clock rate `τ̇`.
+struct Clocked<'a> {
     tau: f64,
-    y: &[f64; 4],
+    y: &'a [f64; 4],
     slope: [f64; 4],
     speed: f64,
-) -> Record {
-    let kin = robot.kin3(y);
+}
+
+/// The tracking record at global time `t` of a clocked state, with rates `θ'(τ) τ̇`.
+fn track_record(core: &Core, t: f64, at: Clocked) -> Record {
+    let Clocked { tau, y, slope, speed } = at;
+    let kin = core.robot.kin3(y);
     let rates = [slope[1] * speed, slope[2] * speed, slope[3] * speed];
     let kappa = dls::det3(&kin.j).abs();
-    let desired = path.pose(tau);
+    let desired = core.path.pose(tau);
     let pose = kin.pose;
     Record {
         t,
@@ -390,10 +338,7 @@ fn track_record(
         desired,
         error: [pose.attitude - desired.attitude, pose.x - desired.x, pose.y - desired.y],
         kappa,
-        damping: match core.damping {
-            Some((k0, max)) => dls::damping_factors(kappa, k0, max),
-            None => [0.0; 3],
-        },
+        damping: core.damping_at(kappa),
     }
 }
 

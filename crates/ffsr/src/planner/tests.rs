@@ -1,4 +1,7 @@
+use super::engine::step_count;
+use super::fixedbase::jacobian as fixed_base_jacobian;
 use super::*;
+use crate::kinematics::{Pose, Trig3};
 use crate::model::{Base, Link};
 use crate::path::Trapezoid;
 
