@@ -615,7 +615,7 @@ fn plans_never_record_non_finite_numbers() {
         // `none` stops at its blow-up at once; the others stop (or fail) with a reason.
         assert!(result.is_ok() || !is_none, "{result:?}");
         if let Ok(plan) = result {
-            assert!(!plan.completed && plan.stop_reason().is_some());
+            assert!(!plan.completed() && plan.stop_reason().is_some());
             for r in &plan.records {
                 let all = [r.t, r.base_attitude, r.kappa, r.pose.x, r.pose.y, r.pose.attitude];
                 assert!(all.iter().all(|v| v.is_finite()), "{r:?}");

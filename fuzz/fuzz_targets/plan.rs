@@ -212,7 +212,7 @@ fuzz_target!(|input: Input| {
     }
     let Ok(plan) = s.run() else { return };
     assert!(!plan.records.is_empty() && plan.records.len() <= ffsr::planner::MAX_RECORDS);
-    assert!(plan.completed || plan.stop_reason().is_some(), "an early stop has a reason");
+    assert!(plan.completed() || plan.stop_reason().is_some(), "an early stop has a reason");
     for r in &plan.records {
         let nums = [r.t, r.tau, r.base_attitude, r.kappa, r.pose.x, r.pose.y, r.pose.attitude];
         assert!(nums.iter().all(|v| v.is_finite()), "{r:?}");

@@ -55,7 +55,7 @@ impl Plan {
     /// Whether the plan reached the end of its path.
     #[getter]
     fn completed(&self) -> bool {
-        self.plan.completed
+        self.plan.completed()
     }
 
     /// Why the plan stopped early (`"singular"`, `"no_escape"`, `"workspace"`, `"limit"`,
@@ -107,7 +107,7 @@ impl Plan {
             "Plan(scenario={:?}, method={:?}, completed={}, records={}, reconfigurations={})",
             self.label,
             self.plan.method.name(),
-            self.plan.completed,
+            self.plan.completed(),
             self.plan.records.len(),
             self.plan.reconfigurations.len()
         )

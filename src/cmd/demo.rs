@@ -527,9 +527,9 @@ fn method_row(robot: &Robot, a: &Analysed, k0: f64) -> MethodRow {
     let violations = ffsr::planner::limit_violations(robot, plan, a.dynamics.as_ref());
     MethodRow {
         method: name.to_string(),
-        completed: plan.completed,
+        completed: plan.completed(),
         stop_class: plan.stop_class().map(|c| c.name().to_string()),
-        singular_at: plan.singular_at,
+        singular_at: plan.singular_at(),
         min_kappa: plan.min_kappa(),
         time_below_kappa0: below,
         max_joint_rate_deg_s: plan.max_joint_rate().to_degrees(),
@@ -559,7 +559,7 @@ fn plan_caption(name: &str, stem: &str, fig: Option<u32>, plan: &Plan) -> String
         "damping" => "damping factors λ²_i of Eq. 40",
         other => other,
     };
-    let outcome = if let Some(t) = plan.singular_at {
+    let outcome = if let Some(t) = plan.singular_at() {
         format!(" Stopped at the singular blow-up at t = {t:.3} s.")
     } else if let Some(class) = plan.stop_class() {
         format!(" Failed ({class}) at t = {:.3} s: see the notes.", plan.total_time())

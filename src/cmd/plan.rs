@@ -401,12 +401,12 @@ fn error_json(e: [f64; 3]) -> Value {
 /// `reconfigurations`) plus the settings and a few diagnostics.
 pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
     let o = &plan.options;
-    let first = plan.threshold.and_then(|k0| plan.first_below(k0));
+    let first = plan.threshold().and_then(|k0| plan.first_below(k0));
     json!({
         "scenario": label,
         "method": plan.method.name(),
-        "completed": plan.completed,
-        "singular_at": plan.singular_at,
+        "completed": plan.completed(),
+        "singular_at": plan.singular_at(),
         "stop_class": plan.stop_class().map(|c| c.name()),
         "stop_reason": plan.stop_reason(),
         "total_time": plan.total_time(),
@@ -414,7 +414,7 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
         "path_duration": scenario.path.duration(),
         "min_kappa": plan.min_kappa(),
         "min_tracking_kappa": plan.min_tracking_kappa(),
-        "threshold": plan.threshold,
+        "threshold": plan.threshold(),
         "first_below_threshold": first.map(|r| json!({ "t": r.t, "tau": r.tau, "kappa": r.kappa })),
         "max_joint_rate_deg_s": plan.max_joint_rate().to_degrees(),
         "joint_rate_limit_deg_s": o.max_joint_rate.to_degrees(),
@@ -563,7 +563,7 @@ pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -
         o.feedback_gain,
         o.max_joint_rate.to_degrees()
     );
-    if plan.completed {
+    if plan.completed() {
         let _ = writeln!(
             out,
             "completed the {:.3} s path in {:.3} s",
@@ -582,7 +582,7 @@ pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -
     if let Some(reason) = plan.stop_reason() {
         let _ = writeln!(out, "{reason}");
     }
-    match plan.threshold {
+    match plan.threshold() {
         Some(k0) => {
             let _ = write!(
                 out,

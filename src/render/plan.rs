@@ -119,10 +119,10 @@ fn title(plan: &Plan, what: &str) -> String {
 pub fn kappa_figure(plan: &Plan) -> Figure {
     let mut series = by_phase(plan, ["κ, tracking", "κ, reconfiguration"], 0, |r| (r.t, r.kappa));
     let t_end = plan.total_time();
-    if let Some(k0) = plan.threshold {
+    if let Some(k0) = plan.threshold() {
         series.push(Series::thin(format!("κ0 = {k0}"), vec![(0.0, k0), (t_end, k0)], 6));
     }
-    if let Some(t) = plan.singular_at {
+    if let Some(t) = plan.singular_at() {
         let k = plan.records.last().map(|r| r.kappa).unwrap_or(0.0);
         series.push(Series::points(format!("singular stop, t = {t:.3} s"), vec![(t, k)], 3));
     }

@@ -11,7 +11,7 @@ fn main() -> Result<(), ffsr::Error> {
         println!(
             "{method:>4}: completed {:5}  min κ {:.4}  max error {:.2e}° {:.2e} m  \
              reconfigurations {}  added {:.2} s",
-            plan.completed,
+            plan.completed(),
             plan.min_kappa(),
             e[0].to_degrees(),
             e[1].max(e[2]),

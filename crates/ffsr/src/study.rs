@@ -513,7 +513,7 @@ pub fn run_case(case: &Case, method: &str) -> Result<Outcome, Error> {
     })?;
     Ok(Outcome {
         method: scenario.method.name(),
-        completed: plan.completed,
+        completed: plan.completed(),
         stop: plan.stop.clone(),
         metrics: Metrics::of(&scenario.robot, &plan),
     })

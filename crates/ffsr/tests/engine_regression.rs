@@ -72,13 +72,13 @@ fn summary(plan: &Plan) -> Value {
     let picks: Vec<usize> = (0..SAMPLES).map(|i| i * (n - 1) / (SAMPLES - 1)).collect();
     let last = plan.records.last().unwrap();
     json!({
-        "completed": plan.completed,
+        "completed": plan.completed(),
         "stop_kind": plan.stop.as_ref().map(stop_kind),
         "stop_class": plan.stop_class().map(|c| c.name()),
         "stop_text": plan.stop_reason(),
         "stop_t": plan.stop.as_ref().and_then(stop_time),
-        "singular_at": plan.singular_at,
-        "threshold": plan.threshold,
+        "singular_at": plan.singular_at(),
+        "threshold": plan.threshold(),
         "records": n,
         "min_kappa": plan.min_kappa(),
         "min_tracking_kappa": plan.min_tracking_kappa(),

@@ -50,7 +50,7 @@ fn excursion(o: &Pose, p: &Pose) -> (f64, f64) {
 /// ([`common::dense_excursion`]); each reconfiguration's loop closed; tracking exact. Returns the
 /// durations.
 fn check_plan(robot: &Robot, p: &Plan, bound_m: f64, bound_rad: f64, label: &str) -> Vec<f64> {
-    assert!(p.completed, "{label}: {:?}", p.stop_reason());
+    assert!(p.completed(), "{label}: {:?}", p.stop_reason());
     assert!(!p.reconfigurations.is_empty(), "{label}: must exercise QSM");
     let e = p.max_tracking_error();
     assert!(e.iter().all(|v| *v <= 1e-9), "{label}: tracking error {e:?}");
@@ -163,7 +163,7 @@ fn servicer_plan_keeps_every_reconfiguration_within_the_bound() {
 fn an_unreachable_bound_is_a_limit_stop() {
     let robot = Robot::paper();
     let p = qsm(&robot, &paper_start(), limits(1e-3, 0.01));
-    assert!(!p.completed);
+    assert!(!p.completed());
     let stop = p.stop.as_ref().unwrap();
     assert_eq!(stop.class(), StopClass::Limit, "{stop}");
     assert!(matches!(stop, Stop::Excursion { .. }), "{stop}");

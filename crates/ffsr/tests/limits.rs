@@ -35,7 +35,7 @@ fn dls_on_the_paper_path_exceeds_a_low_rate_limit() {
     // DLS peaks at ≈ 21 °/s on this path (K = 10 1/s).
     s.options.max_joint_rate = deg(10.0);
     let plan = s.run().unwrap();
-    assert!(plan.completed);
+    assert!(plan.completed());
     let v = limit_violations(&s.robot, &plan, None);
     assert_eq!(v.len(), 1, "{v:?}");
     let v = v[0];
@@ -58,7 +58,7 @@ fn dls_on_the_paper_path_exceeds_a_low_rate_limit() {
 fn paper_qsm_keeps_the_rate_limit_and_measures_its_swings() {
     let s = Scenario::paper("qsm").unwrap();
     let plan = s.run().unwrap();
-    assert!(plan.completed);
+    assert!(plan.completed());
     // The rate trigger and the rate-optimal time law keep 50 °/s on every record.
     assert!(limit_violations(&s.robot, &plan, None).is_empty());
 
@@ -129,7 +129,7 @@ fn paper_qsm_keeps_the_rate_limit_and_measures_its_swings() {
 fn none_exceeds_the_rate_limit_before_its_blow_up() {
     let s = Scenario::paper("none").unwrap();
     let plan = s.run().unwrap();
-    assert!(!plan.completed);
+    assert!(!plan.completed());
     let v = limit_violations(&s.robot, &plan, None);
     assert_eq!(v.len(), 1, "{v:?}");
     assert_eq!(v[0].worst, max_rate(&plan).0);
@@ -157,7 +157,7 @@ fn inside(robot: &Robot, plan: &Plan) -> bool {
 fn qsm_keeps_a_joint_range_by_joint_range_reconfigurations() {
     let s = ranged("qsm");
     let plan = s.run().unwrap();
-    assert!(plan.completed, "{:?}", plan.stop_reason());
+    assert!(plan.completed(), "{:?}", plan.stop_reason());
     assert!(inside(&s.robot, &plan));
     let first = &plan.reconfigurations[0];
     assert_eq!(first.trigger, Trigger::JointRange);
@@ -179,7 +179,7 @@ fn none_and_dls_stop_at_a_joint_range() {
     for method in ["none", "dls"] {
         let s = ranged(method);
         let plan = s.run().unwrap();
-        assert!(!plan.completed);
+        assert!(!plan.completed());
         assert_eq!(plan.stop_class(), Some(StopClass::Limit), "{method}");
         let Some(Stop::JointRange { joint, angle, max, .. }) = plan.stop else {
             panic!("{method}: {:?}", plan.stop)
@@ -250,13 +250,13 @@ fn a_range_no_path_keeps_is_a_limit_stop_not_a_solver_failure() {
             .unwrap()
     };
     let free = run(&servicer(None));
-    assert!(free.completed);
+    assert!(free.completed());
     let peak = free.records.iter().map(|r| r.joints[0]).fold(f64::MIN, f64::max);
     assert!(peak > deg(180.0), "{}", peak.to_degrees());
     let robot = servicer(Some(JointRange { min: deg(-150.0), max: deg(150.0) }));
     let p = run(&robot);
     assert!(inside(&robot, &p));
-    if p.completed {
+    if p.completed() {
         assert!(limit_violations(&robot, &p, None).is_empty());
     } else {
         // Today every Basis-Algorithm path of the first trigger swings θ1 past 150°.

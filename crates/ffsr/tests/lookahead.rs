@@ -35,7 +35,7 @@ fn kappa(sc: &Scenario, r: &ffsr::planner::Record) -> f64 {
 #[test]
 fn lookahead_on_the_paper_path_never_pauses() {
     let (sc, plan) = paper("lookahead");
-    assert!(plan.completed, "{:?}", plan.stop_reason());
+    assert!(plan.completed(), "{:?}", plan.stop_reason());
     assert_eq!(plan.pauses(), 0);
     // At most one reconfiguration, before the motion.
     assert!(plan.reconfigurations.len() <= 1);
@@ -82,12 +82,12 @@ fn a_clear_start_is_just_tracked() {
     la.initial = start.clone();
     la.path = ffsr::path::DesiredPath::paper(la.robot.pose(&start)).unwrap();
     let p = la.run().unwrap();
-    assert!(p.completed);
+    assert!(p.completed());
     assert!(p.reconfigurations.is_empty());
     let mut none = la.clone();
     none.method = Method::paper("none").unwrap();
     let n = none.run().unwrap();
-    assert!(n.completed);
+    assert!(n.completed());
     assert_eq!(p.records, n.records);
 }
 
@@ -96,7 +96,7 @@ fn lookahead_with_an_acceleration_limit_never_pauses() {
     let mut sc = Scenario::paper("lookahead").unwrap();
     sc.options.limits.joint_accel = Some(100.0 * DEG);
     let plan = sc.run().unwrap();
-    assert!(plan.completed, "{:?}", plan.stop_reason());
+    assert!(plan.completed(), "{:?}", plan.stop_reason());
     assert_eq!(plan.pauses(), 0);
     assert_eq!(plan.reconfigurations.len(), 1);
     let h = sc.options.step;
@@ -134,7 +134,7 @@ fn feasible_ranges_of_the_paper_path() {
         s.initial = position_ik(&s.robot, &f.pose, phi0, Branch::Negative).unwrap();
         s.method = Method::paper("none").unwrap();
         let p = s.run().unwrap();
-        p.completed && p.min_kappa() >= f.threshold
+        p.completed() && p.min_kappa() >= f.threshold
     };
     let eps = 0.01 * DEG;
     for (end, inward) in [(i.start, 1.0), (i.end, -1.0)] {
@@ -181,7 +181,7 @@ fn feasible_attitudes_checks_its_inputs() {
 #[test]
 fn timescale_stalls_in_the_singularity() {
     let (sc, plan) = paper("timescale");
-    assert!(!plan.completed);
+    assert!(!plan.completed());
     let Some(Stop::ClockStalled { tau, kappa: k, kappa_floor, clock_rate, .. }) = plan.stop else {
         panic!("{:?}", plan.stop);
     };
@@ -189,7 +189,7 @@ fn timescale_stalls_in_the_singularity() {
     assert!(k < kappa_floor && clock_rate < 0.1, "{k} {clock_rate}");
     // Plain RMRC blows up at the same path time (the exact limit is 3.142 s, notes.md).
     let (_, none) = paper("none");
-    let t_none = none.singular_at.unwrap();
+    let t_none = none.singular_at().unwrap();
     assert!((tau - t_none).abs() < 0.02, "{tau} vs {t_none}");
     // …but time scaling took longer to get there.
     assert!(plan.total_time() > tau + 0.1);
@@ -219,7 +219,7 @@ fn timescale_slows_the_clock_to_the_rate_limit() {
     ts.path = ffsr::path::DesiredPath::paper(sc.robot.pose(&start)).unwrap();
     ts.options.max_joint_rate = 10.0 * DEG;
     let p = ts.run().unwrap();
-    assert!(p.completed, "{:?}", p.stop_reason());
+    assert!(p.completed(), "{:?}", p.stop_reason());
     assert!(p.total_time() > ts.path.duration() + 1.0, "{}", p.total_time());
     let w = ts.options.max_joint_rate;
     let mut at_limit = false;
@@ -255,12 +255,12 @@ fn timescale_slows_the_clock_to_the_rate_limit() {
 #[test]
 fn fixedbase_has_a_tracking_error() {
     let (sc, plan) = paper("fixedbase");
-    assert!(plan.completed, "{:?}", plan.stop_reason());
+    assert!(plan.completed(), "{:?}", plan.stop_reason());
     let worst = plan.tracking_records().map(|r| tracking_error(&sc, r)).fold(0.0, f64::max);
     assert!(worst > 1e-2, "{worst}");
     let reported = plan.max_tracking_error().iter().fold(0.0f64, |m, v| m.max(*v));
     assert!((worst - reported).abs() <= 1e-9 * (1.0 + worst), "{worst} vs {reported}");
-    assert!(plan.reconfigurations.is_empty() && plan.threshold.is_none());
+    assert!(plan.reconfigurations.is_empty() && plan.threshold().is_none());
     // With the paper's open loop the error is larger still.
     let mut open = sc.clone();
     open.options.feedback_gain = 0.0;
@@ -335,8 +335,8 @@ fn without_a_clear_start_lookahead_pauses_no_more_than_qsm() {
     let la = with("lookahead");
     let p = la.run().unwrap();
     let q = with("qsm").run().unwrap();
-    assert!(p.completed, "{:?}", p.stop_reason());
-    assert!(q.completed, "{:?}", q.stop_reason());
+    assert!(p.completed(), "{:?}", p.stop_reason());
+    assert!(q.completed(), "{:?}", q.stop_reason());
     assert!(p.pauses() >= 1);
     assert!(p.pauses() <= q.pauses(), "{} vs {}", p.pauses(), q.pauses());
     for r in p.tracking_records() {

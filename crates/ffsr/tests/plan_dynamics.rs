@@ -147,7 +147,7 @@ fn tracking_accuracy(method: &str) -> (Plan, f64, f64, usize) {
         let Some(acc) = paper_path_acceleration(r.tau, 1.5 * h) else { continue };
         // Nor where the DLS damping switches on (κ crossing κ0): λ² is C¹ there, so θ̈ has a
         // kink and the difference an O(h) error at that one record.
-        if let Some(k0) = plan.threshold
+        if let Some(k0) = plan.threshold()
             && damping.is_some()
             && (k - 1..=k + 1).any(|j| (plan.records[j].kappa - k0) * (r.kappa - k0) <= 0.0)
         {
@@ -375,11 +375,8 @@ fn synthetic_plan_with_a_rate_step() {
     let plan = Plan {
         method: ffsr::planner::Method::paper("qsm").unwrap(),
         records,
-        completed: true,
-        singular_at: None,
         stop: None,
         reconfigurations: Vec::new(),
-        threshold: None,
         options: PlanOptions { step: 0.01, ..PlanOptions::default() },
     };
     let d = plan_dynamics(&robot, &plan).unwrap();
@@ -423,11 +420,8 @@ fn single_record_plan_is_an_error() {
     let plan = Plan {
         method: ffsr::planner::Method::paper("none").unwrap(),
         records: vec![synthetic_record(0.0, Phase::Track, [0.1, 0.2, 0.3], [0.0; 3])],
-        completed: false,
-        singular_at: None,
         stop: None,
         reconfigurations: Vec::new(),
-        threshold: None,
         options: PlanOptions::default(),
     };
     let e = plan_dynamics(&robot, &plan).unwrap_err();

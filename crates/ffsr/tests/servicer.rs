@@ -30,12 +30,12 @@ fn paper_profile(start: Pose) -> DesiredPath {
 
 /// Everything issue 8 asks of a completed QSM plan.
 fn check(robot: &Robot, p: &Plan, rate_limit: f64, label: &str) {
-    assert!(p.completed, "{label}: {:?}", p.stop_reason());
+    assert!(p.completed(), "{label}: {:?}", p.stop_reason());
     assert!(!p.reconfigurations.is_empty(), "{label}: the case must exercise QSM");
     let e = p.max_tracking_error();
     assert!(e.iter().all(|v| *v <= 1e-9), "{label}: tracking error {e:?}");
     for r in p.tracking_records() {
-        assert!(r.kappa >= p.threshold.unwrap(), "{label}: κ {} at t = {}", r.kappa, r.t);
+        assert!(r.kappa >= p.threshold().unwrap(), "{label}: κ {} at t = {}", r.kappa, r.t);
     }
     for w in p.records.windows(2) {
         let dt = w[1].t - w[0].t;
@@ -126,7 +126,7 @@ fn a_pose_without_escape_is_diagnosed_not_failed() {
     let robot = servicer();
     let start = deg_state(-10.0, [100.0, 40.0, -70.0]);
     let p = qsm(&robot, &start, &paper_profile(robot.pose(&start)), 50.0);
-    assert!(!p.completed);
+    assert!(!p.completed());
     let Some(Stop::NoEscape { best_kappa, threshold, .. }) = p.stop.clone() else {
         panic!("{:?}", p.stop_reason())
     };

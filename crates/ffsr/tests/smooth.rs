@@ -29,7 +29,7 @@ fn check_c1(sc: &Scenario, plan: &Plan) {
     let h = sc.options.step;
     let w = sc.options.max_joint_rate;
     let recs = &plan.records;
-    assert!(plan.completed, "{:?}", plan.stop_reason());
+    assert!(plan.completed(), "{:?}", plan.stop_reason());
     // Rest (or zero rates) at both ends of the plan.
     assert_eq!(recs[0].rates.map(f64::abs), [0.0; 3]);
     assert_eq!(recs.last().unwrap().rates.map(f64::abs), [0.0; 3]);
@@ -161,7 +161,7 @@ fn a_torque_limit_holds_on_every_record() {
 
     // A torque limit alone also makes the motion C¹ (a rate step is an impulsive torque).
     let (sc, plan) = paper("qsm", None, Some(limit));
-    assert!(plan.completed);
+    assert!(plan.completed());
     assert_eq!(plan.records[0].rates.map(f64::abs), [0.0; 3]);
     let dynamics = plan_dynamics(&sc.robot, &plan).unwrap();
     assert!(dynamics.max_joint_torque() <= limit, "{}", dynamics.max_joint_torque());
@@ -221,7 +221,7 @@ fn a_stopped_plan_and_a_coarse_euler_plan_are_c1_too() {
     // `none` stops at the singular blow-up: it comes to rest at the last sample it tracked,
     // slowing down as the rates grow (the clock keeps 50 °/s up to the blow-up).
     let (sc, plan) = paper("none", Some(100.0), None);
-    assert!(!plan.completed && plan.singular_at.is_some(), "{:?}", plan.stop_reason());
+    assert!(!plan.completed() && plan.singular_at().is_some(), "{:?}", plan.stop_reason());
     steps_ok(&sc, &plan);
     assert!(plan.max_joint_rate() <= sc.options.max_joint_rate * (1.0 + 1e-9));
     // Euler at 10 ms (the paper's printed digits): the same goals on the coarse grid.
@@ -230,7 +230,7 @@ fn a_stopped_plan_and_a_coarse_euler_plan_are_c1_too() {
     sc.options.step = 0.01;
     sc.options.limits.joint_accel = Some(alpha);
     let plan = sc.run().unwrap();
-    assert!(plan.completed, "{:?}", plan.stop_reason());
+    assert!(plan.completed(), "{:?}", plan.stop_reason());
     steps_ok(&sc, &plan);
     assert!(plan.min_tracking_kappa() >= 0.05);
 }

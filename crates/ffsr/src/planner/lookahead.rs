@@ -38,7 +38,9 @@
 
 use super::engine::{Advance, Law, Policy, Reconfigures};
 use super::engine::{Core, step_count};
-use super::{LookaheadOptions, Method, PlanOptions, ReconfigReport, Record, Stop, Trigger, qsm};
+use super::{
+    LookaheadOptions, Method, PlanOptions, ReconfigReport, Record, Stop, Trigger, TriggerAt, qsm,
+};
 use crate::angle::{angle_diff, unwrap_near};
 use crate::error::Error;
 use crate::ik::{Branch, VmPose};
@@ -399,7 +401,8 @@ pub(super) fn prepare(
     }
     let targets: Vec<State> = targets.iter().map(state_of).collect();
     let ro = Params::of(method, options).ro;
-    match qsm::reach(core.robot, options, &ro, records, 0.0, 0.0, Trigger::Preparatory, &targets) {
+    let due = TriggerAt { t: 0.0, tau: 0.0, trigger: Trigger::Preparatory };
+    match qsm::reach(core.robot, options, &ro, records, due, &targets) {
         Ok(report) => Ok(Some(report)),
         Err(Stop::Solver { .. } | Stop::JointRangePath { .. }) => Ok(None),
         Err(stop) => Err(stop),
@@ -462,25 +465,23 @@ fn coarse_dt(screen: &Screen) -> f64 {
 /// of the last record): to the screened start of its fiber that carries the path furthest
 /// (cheapest among equals), or qsm's max-κ target when none carries it beyond the trigger or
 /// none can be reached.
-#[allow(clippy::too_many_arguments)]
 pub(super) fn reconfigure(
     core: &Core,
     method: &Method,
     options: &PlanOptions,
     workspace_end: Option<f64>,
     records: &mut Vec<Record>,
-    t: f64,
-    tau: f64,
-    trigger: Trigger,
+    due: TriggerAt,
     resumes: &dyn Fn(&State) -> bool,
 ) -> Result<ReconfigReport, Stop> {
+    let TriggerAt { t, tau, .. } = due;
     let p = Params::of(method, options);
     let screen = Screen { core, options, threshold: p.threshold, dt: p.screen_dt, workspace_end };
     let at = *records.last().expect("the trigger record");
     match choose(&screen, &p, &at, tau, None) {
         Choice::Targets(targets) => {
             let targets: Vec<State> = targets.iter().map(state_of).collect();
-            match qsm::reach(core.robot, options, &p.ro, records, t, tau, trigger, &targets) {
+            match qsm::reach(core.robot, options, &p.ro, records, due, &targets) {
                 Ok(report) => return Ok(report),
                 Err(Stop::Solver { .. } | Stop::JointRangePath { .. }) => {}
                 Err(stop) => return Err(stop),
@@ -501,7 +502,7 @@ pub(super) fn reconfigure(
         }
         Choice::Stay => {}
     }
-    qsm::reconfigure(core.robot, method, options, records, t, tau, trigger, resumes)
+    qsm::reconfigure(core.robot, method, options, records, due, resumes)
 }
 
 /// Screens the fiber of the record `at`'s pose at path time `tau0` from `at`'s state and

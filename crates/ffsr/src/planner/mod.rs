@@ -190,7 +190,7 @@ pub fn plan(
 ) -> Result<Plan, Error> {
     let screened = plan_once(robot, initial, path, method, options)?;
     let Some(reactive) = reactive_alternative(method) else { return Ok(screened) };
-    if screened.completed && screened.pauses() == 0 {
+    if screened.completed() && screened.pauses() == 0 {
         // Nothing can beat it, so the reactive schedule is not flown: it pauses at least once
         // unless the current state's own future keeps κ ≥ κ0 to the end — and then lookahead
         // tracks from the current state too, the same plan (`lookahead::prepare`).
@@ -229,10 +229,10 @@ pub fn reactive_alternative(method: &Method) -> Option<Method> {
 /// more often than qsm's for the few extra seconds of path the extra pauses buy.
 fn better_than(a: &Plan, b: &Plan) -> bool {
     use std::cmp::Ordering::*;
-    if a.completed != b.completed {
-        return a.completed;
+    if a.completed() != b.completed() {
+        return a.completed();
     }
-    if !a.completed {
+    if !a.completed() {
         return a.pauses() < b.pauses();
     }
     match a.pauses().cmp(&b.pauses()) {
@@ -284,11 +284,8 @@ fn plan_once(
     let mut plan = Plan {
         method: method.clone(),
         records: Vec::new(),
-        completed: false,
-        singular_at: None,
         stop: None,
         reconfigurations: Vec::new(),
-        threshold: method.threshold(),
         options: *options,
     };
     if unreachable_from == Some(0) {
@@ -321,7 +318,6 @@ fn plan_once(
         let run = smooth::Run { core: &core, policy: &policy, method, options, unreachable_from };
         run.run(e, &mut plan, &mut records);
         plan.records = records;
-        plan.singular_at = singular_time(&plan.stop);
         return Ok(plan);
     }
     // Global time = path time + time spent reconfiguring.
@@ -366,7 +362,6 @@ fn plan_once(
                 let at = TriggerAt { t, tau, trigger };
                 let report = match reconfigure_at(
                     &core,
-                    &policy,
                     method,
                     options,
                     workspace_end,
@@ -395,7 +390,6 @@ fn plan_once(
             break;
         }
         if k >= n {
-            plan.completed = true;
             break;
         }
         if unreachable_from == Some(k + 1) {
@@ -463,16 +457,7 @@ fn plan_once(
         records.push(record(tau_next + t_offset, tau_next, Phase::Track, &y, &e, xd));
     }
     plan.records = records;
-    plan.singular_at = singular_time(&plan.stop);
     Ok(plan)
-}
-
-/// Global time of a singular stop (`none`'s).
-fn singular_time(stop: &Option<Stop>) -> Option<f64> {
-    match stop {
-        Some(Stop::Singular { t, .. }) => Some(*t),
-        _ => None,
-    }
 }
 
 /// Where and why a reconfiguration starts: global time `t`, path time `tau`.
@@ -486,32 +471,20 @@ pub(super) struct TriggerAt {
 /// The reconfiguration of a trigger of a reconfiguring method: qsm's max-κ target
 /// ([`qsm::reconfigure`]) or lookahead's screened one ([`lookahead::reconfigure`]).
 /// `resumes`: whether tracking can go on from a target state (qsm tries those first).
-#[allow(clippy::too_many_arguments)]
 fn reconfigure_at(
     core: &Core,
-    policy: &Policy,
     method: &Method,
     options: &PlanOptions,
     workspace_end: Option<f64>,
     records: &mut Vec<Record>,
-    at: TriggerAt,
+    due: TriggerAt,
     resumes: &dyn Fn(&State) -> bool,
 ) -> Result<ReconfigReport, Stop> {
-    let TriggerAt { t, tau, trigger } = at;
-    if policy.reconfigures.is_some_and(|r| r.screened) {
-        lookahead::reconfigure(
-            core,
-            method,
-            options,
-            workspace_end,
-            records,
-            t,
-            tau,
-            trigger,
-            resumes,
-        )
-    } else {
-        qsm::reconfigure(core.robot, method, options, records, t, tau, trigger, resumes)
+    match method {
+        Method::Lookahead(_) => {
+            lookahead::reconfigure(core, method, options, workspace_end, records, due, resumes)
+        }
+        _ => qsm::reconfigure(core.robot, method, options, records, due, resumes),
     }
 }
 

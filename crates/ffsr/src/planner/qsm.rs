@@ -15,7 +15,8 @@
 
 use super::engine::{Law, Policy, Reconfigures};
 use super::{
-    LookaheadOptions, Method, Phase, PlanOptions, QsmOptions, ReconfigReport, Record, Stop, Trigger,
+    LookaheadOptions, Method, Phase, PlanOptions, QsmOptions, ReconfigReport, Record, Stop,
+    TriggerAt,
 };
 use crate::error::Error;
 use crate::kinematics::State;
@@ -70,7 +71,6 @@ pub(super) fn reconfig_options(
     ro
 }
 
-#[allow(clippy::too_many_arguments)]
 /// Runs one reconfiguration from the state of the last record (the trigger, global time `t`,
 /// path time `tau`) to the max-κ configuration of its pose or a fallback of its fiber
 /// ([`reach`]): relabels that record as the reconfiguration's first sample and appends
@@ -85,11 +85,10 @@ pub(super) fn reconfigure(
     method: &Method,
     options: &PlanOptions,
     records: &mut Vec<Record>,
-    t: f64,
-    tau: f64,
-    trigger: Trigger,
+    due: TriggerAt,
     resumes: &dyn Fn(&State) -> bool,
 ) -> Result<ReconfigReport, Stop> {
+    let TriggerAt { t, tau, .. } = due;
     let (threshold, grid_step, harmonics, time_scaling) = match *method {
         Method::Qsm(QsmOptions { threshold, grid_step, harmonics, time_scaling, .. }) => {
             (threshold, grid_step, harmonics, time_scaling)
@@ -135,7 +134,7 @@ pub(super) fn reconfigure(
         (0..targets.len()).partition(|&i| resumes(&targets[i].state));
     order.extend(held);
     let tried: Vec<State> = order.iter().map(|&i| targets[i].state.clone()).collect();
-    let mut report = reach(robot, options, &ro, records, t, tau, trigger, &tried)?;
+    let mut report = reach(robot, options, &ro, records, due, &tried)?;
     // The rank names the target in the fiber's order (0 = max κ), not in the order tried.
     report.target_rank = order[report.target_rank];
     Ok(report)
@@ -146,17 +145,16 @@ pub(super) fn reconfigure(
 /// unwrapped towards it, in order of preference) that can be reached: relabels that record as
 /// the reconfiguration's first sample and appends the others, the last one exactly at the
 /// reached state. The report's `target_rank` is the index of the reached target.
-#[allow(clippy::too_many_arguments)]
 pub(super) fn reach(
     robot: &Robot,
     options: &PlanOptions,
     ro: &ReconfigOptions,
     records: &mut Vec<Record>,
-    t: f64,
-    tau: f64,
-    trigger: Trigger,
+    due: TriggerAt,
     targets: &[State],
 ) -> Result<ReconfigReport, Stop> {
+    let TriggerAt { t, tau, .. } = due;
+    let ctx = Ctx { robot, options };
     let at = *records.last().expect("the trigger record");
     let solver = |cause: Error| Stop::Solver { t, tau, cause };
     let mut failure = None;
@@ -181,11 +179,10 @@ pub(super) fn reach(
             if settled[i] {
                 continue;
             }
-            match attempt(robot, options, records, t, tau, &at, target, &ro, &mut solves_left) {
+            match attempt(&ctx, records, due, &at, target, &ro, &mut solves_left) {
                 Ok((pieces, duration, closure)) => {
-                    return Ok(report(
-                        records, t, tau, trigger, &at, &pieces, duration, closure, i,
-                    ));
+                    let made = Made { pieces: &pieces, duration, closure, target_rank: i };
+                    return Ok(report(records, due, &at, made));
                 }
                 Err(Attempt::Failed(e)) => {
                     solver_failed = true;
@@ -269,18 +266,17 @@ impl From<Error> for Attempt {
 /// the path is [`plan_bounded`]'s: one loop or a chain of loops through configurations of the
 /// same pose, each certified within the bound along its whole geometric path (so under any
 /// time law); the recorded poses are checked against the bound once more.
-#[allow(clippy::too_many_arguments)]
 fn attempt(
-    robot: &Robot,
-    options: &PlanOptions,
+    ctx: &Ctx,
     records: &mut Vec<Record>,
-    t: f64,
-    tau: f64,
+    due: TriggerAt,
     at: &Record,
     target: &State,
     ro: &ReconfigOptions,
     solves_left: &mut usize,
 ) -> Result<(Vec<Reconfiguration>, f64, f64), Attempt> {
+    let Ctx { robot, options } = *ctx;
+    let TriggerAt { t, tau, .. } = due;
     let start = at.state();
     let before = at.pose;
     let bound = bound(options);
@@ -452,19 +448,27 @@ pub(super) fn time_law(
     rec.time_optimal(robot, &bounds, TIME_LAW_INTERVALS, ends, ends).map(Some)
 }
 
-/// The report of a reconfiguration [`attempt`] appended to `records`.
-#[allow(clippy::too_many_arguments)]
-fn report(
-    records: &[Record],
-    t: f64,
-    tau: f64,
-    trigger: Trigger,
-    at: &Record,
-    pieces: &[Reconfiguration],
+/// The robot and the plan's options a reconfiguration is made for.
+#[derive(Clone, Copy)]
+struct Ctx<'a> {
+    robot: &'a Robot,
+    options: &'a PlanOptions,
+}
+
+/// A reconfiguration [`attempt`] made: its pieces, duration (s), loop closure and the index of
+/// the reached target.
+struct Made<'a> {
+    pieces: &'a [Reconfiguration],
     duration: f64,
     closure: f64,
     target_rank: usize,
-) -> ReconfigReport {
+}
+
+/// The report of a reconfiguration [`attempt`] appended to `records` from the trigger record
+/// `at`.
+fn report(records: &[Record], due: TriggerAt, at: &Record, made: Made) -> ReconfigReport {
+    let TriggerAt { t, tau, trigger } = due;
+    let Made { pieces, duration, closure, target_rank } = made;
     let end = *records.last().expect("at least the trigger");
     let first = records.len() - 1 - records.iter().rev().take_while(|r| r.t > t).count();
     let max_rate = records[first..]

@@ -157,10 +157,7 @@ impl Run<'_> {
             if k >= n {
                 let end = if at_rest(&e) || free_ends { Boundary::Free } else { Boundary::Rest };
                 match flush(&seg, start, end, records) {
-                    Ok(()) => {
-                        plan.completed = true;
-                        break None;
-                    }
+                    Ok(()) => break None,
                     Err(s) => break Some(s),
                 }
             }
@@ -220,7 +217,6 @@ impl Run<'_> {
                 let workspace_end = unreachable_from.map(tau_at);
                 let report = match reconfigure_at(
                     core,
-                    policy,
                     method,
                     options,
                     workspace_end,

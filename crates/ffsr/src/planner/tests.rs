@@ -148,7 +148,7 @@ fn validation_errors_name_the_cause() {
     let p = DesiredPath::trapezoid(start, far).unwrap();
     // A path that leaves the workspace is a result: tracked up to the last reachable sample.
     let out = plan(&robot, &s, &p, &m, &d).unwrap();
-    assert!(!out.completed);
+    assert!(!out.completed());
     let Some(Stop::Workspace { tau, pose }) = out.stop else { panic!("{:?}", out.stop) };
     assert_eq!(out.stop_class(), Some(StopClass::Workspace));
     assert!(!crate::no_qsm::is_reachable(&robot, &pose).unwrap());
@@ -196,7 +196,7 @@ fn paper_qsm(threshold: f64, max_reconfigurations: usize, duration: f64) -> Resu
 fn qsm_reconfiguration_records_are_consistent() {
     // 4 s of the paper path: one reconfiguration at K1 ≈ 2.51 s.
     let p = paper_qsm(0.05, 20, 4.0).unwrap();
-    assert!(p.completed);
+    assert!(p.completed());
     assert_eq!(p.reconfigurations.len(), 1);
     let r = &p.reconfigurations[0];
     let robot = Robot::paper();
@@ -244,7 +244,7 @@ fn qsm_reconfiguration_records_are_consistent() {
 fn qsm_failures_are_clear() {
     // κ0 above every reachable κ at the start pose: a result with the diagnosis.
     let p = paper_qsm(0.2, 20, 2.0).unwrap();
-    assert!(!p.completed && p.records.len() == 1);
+    assert!(!p.completed() && p.records.len() == 1);
     let Some(Stop::NoEscape { t, best_kappa, threshold, .. }) = p.stop else { panic!() };
     assert_eq!((t, threshold, p.stop_class()), (0.0, 0.2, Some(StopClass::NoEscape)));
     // κ* is the largest κ on the fiber of the start pose (an independent scan finds no more).
@@ -325,7 +325,7 @@ fn fixed_base_jacobian_is_the_derivative_of_the_chain() {
 fn fixedbase_rates_solve_the_fixed_base_jacobian() {
     let path = paper_path_of(2.0);
     let p = run(&path, &Method::FixedBase, PlanOptions::default());
-    assert!(p.completed);
+    assert!(p.completed());
     let robot = Robot::paper();
     let l = robot.links();
     let lengths = [l[0].length, l[1].length, l[2].length];
@@ -361,7 +361,7 @@ fn lookahead_never_pauses_more_than_the_reactive_schedule() {
     let reactive = plan_once(r, i, p, &reactive_alternative(&la.method).unwrap(), o).unwrap();
     let chosen = plan(r, i, p, &la.method, o).unwrap();
     let q = qsm.run().unwrap();
-    assert!(screened.completed && reactive.completed && chosen.completed && q.completed);
+    assert!(screened.completed() && reactive.completed() && chosen.completed() && q.completed());
     assert!(screened.pauses() > reactive.pauses(), "{} {}", screened.pauses(), reactive.pauses());
     assert!(chosen.pauses() <= q.pauses(), "{} > {}", chosen.pauses(), q.pauses());
     assert_eq!(chosen.method.name(), "lookahead");
@@ -387,13 +387,13 @@ fn a_lookahead_plan_that_stops_pauses_no_more_than_qsm() {
         (screened, chosen, qsm.run().unwrap())
     };
     let (screened, chosen, q) = schedules(388);
-    assert!(!screened.completed && !q.completed && !chosen.completed);
+    assert!(!screened.completed() && !q.completed() && !chosen.completed());
     assert!(screened.pauses() < q.pauses(), "{} {}", screened.pauses(), q.pauses());
     assert!(better_than(&screened, &q) && !better_than(&q, &screened));
     assert_eq!(chosen.records, screened.records);
 
     let (screened, chosen, q) = schedules(234);
-    assert!(!screened.completed && !q.completed && !chosen.completed);
+    assert!(!screened.completed() && !q.completed() && !chosen.completed());
     assert_eq!(screened.pauses(), q.pauses());
     assert_ne!(screened.records, q.records);
     assert!(!better_than(&q, &screened) && !better_than(&screened, &q));
@@ -412,13 +412,13 @@ fn a_completed_plan_without_pauses_is_never_beaten_by_the_reactive_schedule() {
         let la = case.scenario("lookahead").unwrap();
         let (r, init, p, o) = (&la.robot, &la.initial, &la.path, &la.options);
         let screened = plan_once(r, init, p, &la.method, o).unwrap();
-        if !(screened.completed && screened.pauses() == 0) {
+        if !(screened.completed() && screened.pauses() == 0) {
             continue;
         }
         let reactive = reactive_alternative(&la.method).unwrap();
         let reactive = plan_once(r, init, p, &reactive, o).unwrap();
         assert!(!better_than(&reactive, &screened), "case {i}");
-        if reactive.completed && reactive.pauses() == 0 {
+        if reactive.completed() && reactive.pauses() == 0 {
             // Both tracked from the current state: the same motion.
             assert_eq!(reactive.records, screened.records, "case {i}");
         }
@@ -467,7 +467,7 @@ fn a_tracking_segment_without_a_time_law_keeps_the_initial_record() {
         limits: Limits { joint_torque: Some([1.0; 3]), ..Limits::default() },
     };
     let p = plan(&robot, &initial, &path, &Method::FixedBase, &options).unwrap();
-    eprintln!("{} records, completed {}, stop {:?}", p.records.len(), p.completed, p.stop);
+    eprintln!("{} records, completed {}, stop {:?}", p.records.len(), p.completed(), p.stop);
     assert!(!p.records.is_empty());
     let r = &p.records[0];
     assert_eq!((r.t, r.tau), (0.0, 0.0));
@@ -475,7 +475,7 @@ fn a_tracking_segment_without_a_time_law_keeps_the_initial_record() {
         [r.base_attitude, r.joints[0], r.joints[1], r.joints[2]],
         [initial.base_attitude, initial.joints[0], initial.joints[1], initial.joints[2]]
     );
-    if !p.completed {
+    if !p.completed() {
         let why = p.stop_reason().unwrap();
         assert!(!why.contains("reconfiguration"), "{why}");
     }
@@ -493,7 +493,7 @@ fn qsm_prefers_a_target_from_which_tracking_goes_on_within_the_rate_limit() {
     let case = crate::study::generate_case(1, 225);
     let s = case.scenario("qsm").unwrap();
     let plan = s.run().unwrap();
-    assert!(plan.completed, "{:?}", plan.stop_reason());
+    assert!(plan.completed(), "{:?}", plan.stop_reason());
     assert_eq!(plan.reconfigurations.len(), 1);
     let rc = &plan.reconfigurations[0];
     assert!(rc.target_rank > 0, "a fallback of the fiber was reached");

@@ -202,22 +202,31 @@ pub struct Plan {
     /// The samples in time order, the initial state first: the state after each tracking step
     /// and the samples of each reconfiguration.
     pub records: Vec<Record>,
-    /// The whole path was tracked.
-    pub completed: bool,
-    /// Global time of the singular stop (`none` only).
-    pub singular_at: Option<f64>,
-    /// Why the plan stopped early (`None` when completed).
+    /// Why the plan stopped early (`None` when the whole path was tracked).
     pub stop: Option<Stop>,
     /// The reconfigurations made, in time order (empty for the methods that do not
     /// reconfigure).
     pub reconfigurations: Vec<ReconfigReport>,
-    /// `κ0` of `dls`, `qsm` and `lookahead` ([`Method::threshold`]).
-    pub threshold: Option<f64>,
     /// The options the plan was made with.
     pub options: PlanOptions,
 }
 
 impl Plan {
+    /// The whole path was tracked (no [`Plan::stop`]).
+    pub fn completed(&self) -> bool {
+        self.stop.is_none()
+    }
+    /// Global time of the singular stop (`none`'s blow-up, [`Stop::Singular`]), s.
+    pub fn singular_at(&self) -> Option<f64> {
+        match self.stop {
+            Some(Stop::Singular { t, .. }) => Some(t),
+            _ => None,
+        }
+    }
+    /// `κ0` of `dls`, `qsm` and `lookahead` ([`Method::threshold`]).
+    pub fn threshold(&self) -> Option<f64> {
+        self.method.threshold()
+    }
     /// Why the plan stopped early, for people (the [`Stop`]'s text).
     pub fn stop_reason(&self) -> Option<String> {
         self.stop.as_ref().map(Stop::to_string)

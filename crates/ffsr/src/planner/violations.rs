@@ -453,11 +453,8 @@ mod tests {
         Plan {
             method: super::super::Method::paper("dls").unwrap(),
             records,
-            completed: true,
-            singular_at: None,
             stop: None,
             reconfigurations: Vec::new(),
-            threshold: None,
             options: PlanOptions {
                 step: 0.1,
                 max_joint_rate: rate,

@@ -37,7 +37,7 @@
 
 use super::harmonic::{energy_weights, harmonics_at, path_joints_rates};
 use super::solver::{
-    MAX_INTERVALS, MAX_SOLVE_HARMONICS, Solve, add_constraint, constraint, project_feasible,
+    MAX_INTERVALS, MAX_SOLVE_HARMONICS, Shape, Solve, add_constraint, constraint, project_feasible,
     solve_intervals, wanted_change,
 };
 use super::*;
@@ -208,20 +208,28 @@ fn residual_points(harmonics: usize) -> usize {
     48.max(12 * harmonics)
 }
 
+/// Where the excursion residuals are taken: `points` path parameters `s_j = j/S`, measured from
+/// the pose `origin` with the row weights `weight` (1/rad, 1/m, 1/m).
+#[derive(Debug, Clone, Copy)]
+struct ResidualGrid {
+    points: usize,
+    origin: Pose,
+    weight: [f64; 3],
+}
+
 /// The weighted excursions `e_j = W (X(s_j) − X0)` at `s_j = j/S` (rows attitude, x, y), their
 /// Jacobian with respect to the coefficients (rows `3S`, columns `n·K`), and the constraint
 /// `g(a) = ∫₀¹ F·θ'` with its gradient, by one 8-point Gauss interval per `[s_{j−1}, s_j]`.
-#[allow(clippy::too_many_arguments)]
 fn residuals(
     robot: &Robot,
     start: &State,
-    delta: &[f64],
+    shape: (&[f64], usize),
     a: &[f64],
-    harmonics: usize,
-    points: usize,
-    origin: &Pose,
-    weight: [f64; 3],
+    grid: &ResidualGrid,
 ) -> (f64, Vec<f64>, Vec<f64>, nalgebra::DMatrix<f64>) {
+    let (delta, harmonics) = shape;
+    let ResidualGrid { points, origin, weight } = *grid;
+    let origin = &origin;
     let n = start.joints.len();
     let m = a.len();
     let mut q = [0.0; MAX_BODIES];
@@ -234,7 +242,8 @@ fn residuals(
     let vm = &robot.vm;
     for j in 0..points {
         let (lo, hi) = (j as f64 / points as f64, (j + 1) as f64 / points as f64);
-        add_constraint(robot, &start.joints, delta, a, harmonics, (lo, hi, 1), &mut g, &mut grad);
+        let shape = Shape { start: &start.joints, delta, harmonics };
+        add_constraint(robot, &shape, a, (lo, hi, 1), (&mut g, &mut grad));
         // The pose at s = hi and its partial derivatives.
         let s = hi;
         path_joints_rates(&start.joints, delta, a, harmonics, s, &mut q[..n], &mut d[..n]);
@@ -374,8 +383,13 @@ pub fn minimise_excursion(
         if !spend(points) {
             return None;
         }
-        let (g, grad, res, jac) =
-            residuals(robot, start, delta, a, harmonics, points, &origin, weight);
+        let (g, grad, res, jac) = residuals(
+            robot,
+            start,
+            (delta, harmonics),
+            a,
+            &ResidualGrid { points, origin, weight },
+        );
         let sm = mu.sqrt();
         let mut normal = Normal::new(m);
         let mut row = vec![0.0; m];
@@ -428,7 +442,8 @@ pub fn minimise_excursion(
     // continuous family of loops instead of jumping into whichever basin a hard penalty
     // finds first; the last stage raises the penalty weight.
     let r0 = {
-        let (_, _, res, _) = residuals(robot, start, delta, &a, harmonics, points, &origin, weight);
+        let grid = ResidualGrid { points, origin, weight };
+        let (_, _, res, _) = residuals(robot, start, (delta, harmonics), &a, &grid);
         (0..points)
             .fold(0.0f64, |m, j| m.max(res[3 * j].abs()).max(res[3 * j + 1].hypot(res[3 * j + 2])))
     };
@@ -809,14 +824,15 @@ mod tests {
         let a = vec![0.3, -0.2, 0.1, -0.05, 0.12, 0.02];
         let origin = robot.vm_pose(&start);
         let wt = [3.0, 1.0, 1.0];
-        let (_, _, _, jac) = residuals(&robot, &start, &delta, &a, 2, 16, &origin, wt);
+        let grid = ResidualGrid { points: 16, origin, weight: wt };
+        let (_, _, _, jac) = residuals(&robot, &start, (&delta, 2), &a, &grid);
         let h = 1e-6;
         for c in 0..a.len() {
             let (mut p, mut mm) = (a.clone(), a.clone());
             p[c] += h;
             mm[c] -= h;
-            let rp = residuals(&robot, &start, &delta, &p, 2, 16, &origin, wt).2;
-            let rm = residuals(&robot, &start, &delta, &mm, 2, 16, &origin, wt).2;
+            let rp = residuals(&robot, &start, (&delta, 2), &p, &grid).2;
+            let rm = residuals(&robot, &start, (&delta, 2), &mm, &grid).2;
             for row in 0..rp.len() {
                 let fd = (rp[row] - rm[row]) / (2.0 * h);
                 let an = jac[(row, c)];

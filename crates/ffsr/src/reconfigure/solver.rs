@@ -39,24 +39,34 @@ pub(super) fn constraint(
 ) -> f64 {
     grad.iter_mut().for_each(|g| *g = 0.0);
     let mut g = 0.0;
-    add_constraint(robot, start, delta, a, harmonics, (0.0, 1.0, intervals), &mut g, grad);
+    let shape = Shape { start, delta, harmonics };
+    add_constraint(robot, &shape, a, (0.0, 1.0, intervals), (&mut g, grad));
     g
+}
+
+/// A reconfiguration path without its coefficients: `θ(s) = start + delta·s + Σ_{k ≤ harmonics}
+/// a_k sin(kπs)`, `s ∈ [0, 1]` (rad).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Shape<'a> {
+    /// `θ(0)`, rad.
+    pub(crate) start: &'a [f64],
+    /// `θ(1) − θ(0)`, rad.
+    pub(crate) delta: &'a [f64],
+    /// Number of sine harmonics per joint.
+    pub(crate) harmonics: usize,
 }
 
 /// Adds `∫_lo^hi F(θ)·θ' ds` to `g` and its gradient with respect to the coefficients to
 /// `grad`, by the composite 8-point rule with `intervals` subintervals of `[lo, hi]`:
 /// `∂(F·θ')/∂a_{k,i} = sin(kπs) Σ_m ∂F_m/∂θ_i θ'_m + F_i kπ cos(kπs)`.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn add_constraint(
     robot: &Robot,
-    start: &[f64],
-    delta: &[f64],
+    shape: &Shape,
     a: &[f64],
-    harmonics: usize,
     (lo, hi, intervals): (f64, f64, usize),
-    g: &mut f64,
-    grad: &mut [f64],
+    (g, grad): (&mut f64, &mut [f64]),
 ) {
+    let Shape { start, delta, harmonics } = *shape;
     let n = start.len();
     let mut q = [0.0; MAX_BODIES];
     let mut d = [0.0; MAX_BODIES];
@@ -314,21 +324,24 @@ fn polish(
     }
 }
 
+/// One reconfiguration solve: from `start` by `delta` (rad) to the base-attitude change
+/// `wanted` (rad) under `opts`, with `work` the subintervals evaluated so far.
+#[derive(Clone, Copy)]
+struct Problem<'a> {
+    robot: &'a Robot,
+    start: &'a State,
+    delta: &'a [f64],
+    wanted: f64,
+    opts: &'a ReconfigOptions,
+    work: &'a std::cell::Cell<usize>,
+}
+
 /// [`solve_all_strategies`] with a converged quadrature: the solution is accepted only when
 /// twice the subintervals give the same `g` within a tenth of the tolerance; otherwise the
 /// rule is doubled and the solve continues from the last coefficients. `work` counts the
 /// subintervals evaluated against [`ReconfigOptions::work_budget`].
-#[allow(clippy::too_many_arguments)]
-fn solve_checked(
-    robot: &Robot,
-    start: &State,
-    delta: &[f64],
-    wanted: f64,
-    harmonics: usize,
-    warm: &[f64],
-    opts: &ReconfigOptions,
-    work: &std::cell::Cell<usize>,
-) -> Result<Solve, Solve> {
+fn solve_checked(problem: &Problem, harmonics: usize, warm: &[f64]) -> Result<Solve, Solve> {
+    let Problem { robot, start, delta, wanted, opts, work } = *problem;
     let n = delta.len();
     let w = energy_weights(harmonics, n);
     let mut intervals = solve_intervals(harmonics);
@@ -411,7 +424,8 @@ pub(super) fn solve_growing(
             break;
         }
         warm.resize(k * n, 0.0);
-        match solve_checked(robot, start, delta, wanted, k, &warm, opts, &work) {
+        let problem = Problem { robot, start, delta, wanted, opts, work: &work };
+        match solve_checked(&problem, k, &warm) {
             Ok(s) => {
                 total += s.iterations;
                 let s = Solve { iterations: total, ..s };
