@@ -110,7 +110,7 @@ fn take_svg(figures: &mut [Rendered], stem: &str) -> Result<String> {
 struct Analysed {
     name: &'static str,
     plan: Plan,
-    dynamics: Option<ffsr::dynamics::PlanDynamics>,
+    dynamics: Option<ffsr::planner::PlanDynamics>,
     metrics: PlanMetrics,
 }
 

@@ -214,7 +214,7 @@ pub fn write_computed(
     label: &str,
     scenario: &Scenario,
     plan: &Plan,
-    dynamics: Option<&ffsr::dynamics::PlanDynamics>,
+    dynamics: Option<&ffsr::planner::PlanDynamics>,
     figures: &[crate::render::Rendered],
 ) -> Result<Value> {
     ensure_dir(dir)?;
@@ -233,10 +233,10 @@ pub fn write_computed(
 pub fn plan_torques(
     scenario: &Scenario,
     plan: &Plan,
-) -> Result<Option<ffsr::dynamics::PlanDynamics>> {
+) -> Result<Option<ffsr::planner::PlanDynamics>> {
     if plan.records.len() >= 2 {
         crate::counts::count(crate::counts::Work::Dynamics);
-        Ok(Some(ffsr::dynamics::plan_dynamics(&scenario.robot, plan)?))
+        Ok(Some(ffsr::planner::plan_dynamics(&scenario.robot, plan)?))
     } else {
         Ok(None)
     }
@@ -248,7 +248,7 @@ pub fn full_summary_json(
     label: &str,
     scenario: &Scenario,
     plan: &Plan,
-    dynamics: Option<&ffsr::dynamics::PlanDynamics>,
+    dynamics: Option<&ffsr::planner::PlanDynamics>,
 ) -> Value {
     let mut summary = summary_json(label, scenario, plan);
     if let Some(dynamics) = dynamics {
@@ -286,7 +286,7 @@ pub fn csv_header(n: usize) -> String {
 
 /// The trajectory CSV, one row per record, streamed to a writer (a long plan's CSV is never
 /// held in memory); floats in Rust's shortest round-trip form (full precision).
-/// `torques`: the joint torques of each record, N·m ([`ffsr::dynamics::plan_dynamics`]);
+/// `torques`: the joint torques of each record, N·m ([`ffsr::planner::plan_dynamics`]);
 /// `None` leaves the torque cells empty.
 pub fn write_trajectory_csv(
     plan: &Plan,
@@ -462,7 +462,7 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
 /// `max_joint_accel_deg_s2` (records and every sample interval's chord `|Δθ̇|/Δt`, so a rate
 /// step counts as `Δθ̇/h`), `max_joint_torque_nm` (records and the chord torques of phase
 /// boundaries) and `max_joint_impulse_nm_s` (`|H* Δθ̇|` at phase boundaries; 0 for C¹ motion).
-pub fn add_dynamics_json(summary: &mut Value, dynamics: &ffsr::dynamics::PlanDynamics) {
+pub fn add_dynamics_json(summary: &mut Value, dynamics: &ffsr::planner::PlanDynamics) {
     if let Some(map) = summary.as_object_mut() {
         map.insert("max_joint_accel_deg_s2".into(), json!(dynamics.max_joint_accel().to_degrees()));
         map.insert("max_joint_torque_nm".into(), json!(dynamics.max_joint_torque()));
@@ -524,7 +524,7 @@ pub fn add_limits_json(
     summary: &mut Value,
     scenario: &Scenario,
     plan: &Plan,
-    dynamics: Option<&ffsr::dynamics::PlanDynamics>,
+    dynamics: Option<&ffsr::planner::PlanDynamics>,
 ) {
     let robot = &scenario.robot;
     let m = ffsr::planner::plan_metrics(robot, plan, dynamics);

@@ -3,8 +3,8 @@
 //! plans.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use ffsr::dynamics::{joint_torques, plan_dynamics};
-use ffsr::planner::Scenario;
+use ffsr::dynamics::joint_torques;
+use ffsr::planner::{Scenario, plan_dynamics};
 use ffsr::{Robot, State};
 use std::hint::black_box;
 

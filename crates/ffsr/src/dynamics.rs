@@ -37,7 +37,6 @@
 use crate::error::Error;
 use crate::kinematics::{Frame, Pose, State};
 use crate::model::{MAX_BODIES, MAX_LINKS, Robot};
-use crate::planner::Plan;
 use nalgebra::{DMatrix, DVector};
 
 type Square = [[f64; MAX_BODIES]; MAX_BODIES];
@@ -138,7 +137,11 @@ impl Robot {
 
     /// Returns `H*` (indices `0..n`) and hands each `∂H*/∂θ_m` to `visit(m − 1, ·)` in turn
     /// (one matrix at a time on the stack: the torques need no more).
-    fn reduced_terms(&self, joints: &[f64], mut visit: impl FnMut(usize, &Square)) -> Square {
+    pub(crate) fn reduced_terms(
+        &self,
+        joints: &[f64],
+        mut visit: impl FnMut(usize, &Square),
+    ) -> Square {
         // φ0 does not enter D, so the frame is taken at φ0 = 0.
         let f = self.frame(0.0, joints);
         let n = f.n;
@@ -290,7 +293,7 @@ pub fn tracking_motion(
     let det = j.determinant();
     let kappa = det.abs();
     let lambda = match damping {
-        Some((k0, max)) => crate::planner::damping_factors(kappa, k0, max),
+        Some((k0, max)) => crate::numeric::damping_factors(kappa, k0, max),
         None => [0.0; 3],
     };
     let singular = || Error::Singular {
@@ -347,199 +350,6 @@ fn adjugate3(m: &nalgebra::Matrix3<f64>) -> nalgebra::Matrix3<f64> {
             - m[(rows[0], cols[1])] * m[(rows[1], cols[0])];
         if (r + c) % 2 == 0 { minor } else { -minor }
     })
-}
-
-/// A phase boundary of a plan (e.g. a QSM trigger or resume) and what the motion does across
-/// it. Today's QSM steps the joint rates there; a C¹ plan does not.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RateStep {
-    /// Index of the first record after the boundary.
-    pub record: usize,
-    /// Global time of that record, s.
-    pub t: f64,
-    /// `Δθ̇` between the two records, rad/s.
-    pub rate_change: [f64; 3],
-    /// The chord acceleration `Δθ̇/Δt` over the boundary interval, rad/s² — what a controller
-    /// sampling at the plan's step must deliver to follow the recorded rates.
-    pub chord_acceleration: [f64; 3],
-    /// The torque of that chord, `H* Δθ̇/Δt + c*` at the interval's mid state and mean rates, N·m.
-    pub chord_torques: [f64; 3],
-    /// `H* Δθ̇`, the joint-torque impulse a true rate step needs, N·m·s.
-    pub impulse: [f64; 3],
-}
-
-/// Joint accelerations and torques along a plan ([`plan_dynamics`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlanDynamics {
-    /// `θ̈` per record, rad/s².
-    pub accelerations: Vec<[f64; 3]>,
-    /// `τ = H* θ̈ + c*` per record, N·m.
-    pub torques: Vec<[f64; 3]>,
-    /// Every phase boundary, in order.
-    pub steps: Vec<RateStep>,
-    /// Per record: its `θ̈` is the one-sided three-point rule at a phase end, an
-    /// extrapolation past the last chord rather than an interpolation (see [`plan_dynamics`]).
-    pub extrapolated: Vec<bool>,
-    /// Largest `|Δθ̇_i/Δt|` over all consecutive record pairs, rad/s².
-    max_chord: f64,
-}
-
-fn max_abs<'a>(values: impl Iterator<Item = &'a [f64; 3]>) -> f64 {
-    values.flat_map(|v| v.iter()).fold(0.0, |m: f64, v| m.max(v.abs()))
-}
-
-impl PlanDynamics {
-    /// Peak `|θ̈_i|`, rad/s²: over every sample interval's chord `|Δθ̇_i|/Δt` (so a rate
-    /// step shows as `Δθ̇/h`, never as a small number) and over the records whose `θ̈` is
-    /// interpolated. A phase end's one-sided value is left to the chord of its interval: it
-    /// extrapolates, and where `θ̈` has a kink within two samples of the end (a time law
-    /// coming to rest at its acceleration limit) it overshoots the motion's true peak, while a
-    /// chord is the mean of the true `θ̈` over its interval.
-    pub fn max_joint_accel(&self) -> f64 {
-        max_abs(
-            self.accelerations.iter().zip(&self.extrapolated).filter(|(_, e)| !**e).map(|(a, _)| a),
-        )
-        .max(self.max_chord)
-    }
-    /// Peak `|τ_i|`, N·m: over the records and the chord torques of the phase boundaries.
-    pub fn max_joint_torque(&self) -> f64 {
-        max_abs(self.torques.iter()).max(max_abs(self.steps.iter().map(|s| &s.chord_torques)))
-    }
-    /// Peak `|τ_i|` over the records only (each phase's own smooth motion), N·m.
-    pub fn max_record_torque(&self) -> f64 {
-        max_abs(self.torques.iter())
-    }
-    /// Largest joint-torque impulse `|H* Δθ̇|_i` at a phase boundary, N·m·s.
-    pub fn max_impulse(&self) -> f64 {
-        max_abs(self.steps.iter().map(|s| &s.impulse))
-    }
-}
-
-/// `d/dt` at `x` of the quadratic through `(t_a, t_b, t_c)`: Lagrange weights.
-fn derivative_weights(t: [f64; 3], x: f64) -> [f64; 3] {
-    let [a, b, c] = t;
-    [
-        ((x - b) + (x - c)) / ((a - b) * (a - c)),
-        ((x - a) + (x - c)) / ((b - a) * (b - c)),
-        ((x - a) + (x - b)) / ((c - a) * (c - b)),
-    ]
-}
-
-/// The stencil for record `k` inside `lo..hi`: neighbours at least `gap` apart in time
-/// (closer ones are the same instant to rounding). Central if possible, else one-sided; two
-/// points give the chord. `None` with fewer than two distinct times.
-fn stencil(t: &[f64], k: usize, lo: usize, hi: usize, gap: f64) -> Option<Vec<usize>> {
-    let before = |from: usize, at: f64| (lo..from).rev().find(|&j| at - t[j] >= gap);
-    let after = |from: usize, at: f64| (from + 1..hi).find(|&j| t[j] - at >= gap);
-    match (before(k, t[k]), after(k, t[k])) {
-        (Some(a), Some(b)) => Some(vec![a, k, b]),
-        (None, Some(b)) => Some(match after(b, t[b]) {
-            Some(c) => vec![k, b, c],
-            None => vec![k, b],
-        }),
-        (Some(a), None) => Some(match before(a, t[a]) {
-            Some(z) => vec![z, a, k],
-            None => vec![a, k],
-        }),
-        (None, None) => None,
-    }
-}
-
-/// Joint accelerations and torques for every record of a three-link `plan` of `robot`.
-///
-/// Accelerations are differentiated from the recorded joint rates — the exact commanded rates
-/// at each sample — by the second-order three-point rule on the (possibly uneven) sample
-/// times, central inside each phase (a maximal run of records with the same
-/// [`crate::planner::Phase`]) and one-sided at its ends, so a rate step at a trigger or resume
-/// never smears into the neighbouring phase. This does not depend on how the planner made the
-/// rates (tracking law, damping, path clock, time law). On smooth motion its error is
-/// `h²/6 · |d³θ̇/dt³|`; measured against the exact accelerations ([`tracking_motion`],
-/// [`crate::reconfigure::Reconfiguration::motion_at`]) on the paper plans at `h` = 1 ms it is
-/// below 1e-4 of the peak acceleration (tests/plan_dynamics.rs: ≈ 5e-5 in the
-/// reconfigurations, 9e-5 in DLS tracking, 4e-6 in QSM tracking). Where `θ̈` jumps or has a
-/// kink inside a phase (the corners of a trapezoidal path, the DLS damping switching on at
-/// `κ0`, a switch of the fastest joint in a rate-optimal reconfiguration) the central rule
-/// gives the record there a convex combination of the two sides' chords — never outside them,
-/// so an acceleration limit met on both sides is met there too (a wider, higher-order stencil
-/// would overshoot). The one-sided rule at a phase end extrapolates: it can overshoot only if
-/// `θ̈` also jumps within two samples of that end.
-///
-/// Torques are exact for those accelerations: `τ = H*(θ) θ̈ + c*(θ, θ̇)` at each record.
-/// Each phase boundary is reported as a [`RateStep`].
-///
-/// Errors: a robot without three links, or a plan without two records at distinct times.
-pub fn plan_dynamics(robot: &Robot, plan: &Plan) -> Result<PlanDynamics, Error> {
-    robot.require_three_links()?;
-    let recs = &plan.records;
-    let t: Vec<f64> = recs.iter().map(|r| r.t).collect();
-    // Samples closer than this are the same instant to rounding (e.g. a reconfiguration's
-    // final sample a few ulps after the last full step).
-    let gap = 1e-3 * plan.options.step;
-    let mut accelerations = Vec::with_capacity(recs.len());
-    let mut extrapolated = Vec::with_capacity(recs.len());
-    let mut lo = 0;
-    while lo < recs.len() {
-        let mut hi = lo + 1;
-        while hi < recs.len() && recs[hi].phase == recs[lo].phase {
-            hi += 1;
-        }
-        for k in lo..hi {
-            // A phase of a single instant borrows its neighbours.
-            let idx = stencil(&t, k, lo, hi, gap)
-                .or_else(|| stencil(&t, k, 0, recs.len(), gap))
-                .ok_or_else(|| Error::InvalidArgument {
-                    what: "plan dynamics need at least two records at distinct times".into(),
-                })?;
-            let mut acc = [0.0; 3];
-            extrapolated.push(idx.len() == 3 && idx[1] != k);
-            if idx.len() == 2 {
-                let (a, b) = (idx[0], idx[1]);
-                for i in 0..3 {
-                    acc[i] = (recs[b].rates[i] - recs[a].rates[i]) / (t[b] - t[a]);
-                }
-            } else {
-                let w = derivative_weights([t[idx[0]], t[idx[1]], t[idx[2]]], t[k]);
-                for i in 0..3 {
-                    acc[i] = (0..3).map(|p| w[p] * recs[idx[p]].rates[i]).sum();
-                }
-            }
-            accelerations.push(acc);
-        }
-        lo = hi;
-    }
-    let torques: Vec<[f64; 3]> = recs
-        .iter()
-        .zip(&accelerations)
-        .map(|(r, a)| {
-            let tau = robot.torques_at(&r.joints, &r.rates, a);
-            [tau[0], tau[1], tau[2]]
-        })
-        .collect();
-    let mut steps = Vec::new();
-    let mut max_chord: f64 = 0.0;
-    for k in 1..recs.len() {
-        let (a, b) = (&recs[k - 1], &recs[k]);
-        let dt = (t[k] - t[k - 1]).max(gap);
-        let rate_change = [0, 1, 2].map(|i| b.rates[i] - a.rates[i]);
-        let chord = rate_change.map(|d| d / dt);
-        max_chord = chord.iter().fold(max_chord, |m, v| m.max(v.abs()));
-        if a.phase != b.phase {
-            let mid = [0, 1, 2].map(|i| 0.5 * (a.joints[i] + b.joints[i]));
-            let mean = [0, 1, 2].map(|i| 0.5 * (a.rates[i] + b.rates[i]));
-            let tau = robot.torques_at(&mid, &mean, &chord);
-            let h = robot.reduced_terms(&b.joints, |_, _| {});
-            let impulse = [0, 1, 2].map(|i| (0..3).map(|c| h[i][c] * rate_change[c]).sum());
-            steps.push(RateStep {
-                record: k,
-                t: b.t,
-                rate_change,
-                chord_acceleration: chord,
-                chord_torques: [tau[0], tau[1], tau[2]],
-                impulse,
-            });
-        }
-    }
-    Ok(PlanDynamics { accelerations, torques, steps, extrapolated, max_chord })
 }
 
 #[cfg(test)]

@@ -167,6 +167,24 @@ impl Kin3 {
 }
 
 impl Robot {
+    /// Errors unless every joint of `state` is inside its range; the message names
+    /// `{what}[j]` (e.g. `initial.joints_deg[2]`) and the robot field.
+    pub fn check_joint_ranges(&self, state: &State, what: &str) -> Result<(), Error> {
+        match self.joint_range_exit(&state.joints) {
+            None => Ok(()),
+            Some((i, q, r)) => Err(Error::InvalidParameter {
+                field: format!("{what}[{}]", i + 1),
+                message: format!(
+                    "is {}°, outside link[{}].angle_range_deg = [{}, {}]°",
+                    crate::error::show_number(q.to_degrees()),
+                    i + 1,
+                    crate::error::show_number(r.min.to_degrees()),
+                    crate::error::show_number(r.max.to_degrees())
+                ),
+            }),
+        }
+    }
+
     pub(crate) fn frame(&self, base_attitude: f64, joints: &[f64]) -> Frame {
         let n = self.dof();
         assert_eq!(
@@ -601,7 +619,7 @@ mod tests {
                     }
                 }
                 let det = j.determinant();
-                let fast_det = crate::planner::dls::det3(&fast.j);
+                let fast_det = crate::numeric::linalg3::det3(&fast.j);
                 assert!((fast_det - det).abs() < 1e-13 * (1.0 + det.abs()), "{fast_det} vs {det}");
                 let p = robot.vm_pose(&state);
                 assert!((fast.pose.attitude - p.attitude).abs() < 1e-13 * (1.0 + p.attitude.abs()));

@@ -326,27 +326,6 @@ impl Robot {
             .enumerate()
             .find_map(|(i, (r, &q))| r.filter(|r| !r.contains(q)).map(|r| (i, q, r)))
     }
-    /// Errors unless every joint of `state` is inside its range; the message names
-    /// `{what}[j]` (e.g. `initial.joints_deg[2]`) and the robot field.
-    pub fn check_joint_ranges(
-        &self,
-        state: &crate::kinematics::State,
-        what: &str,
-    ) -> Result<(), Error> {
-        match self.joint_range_exit(&state.joints) {
-            None => Ok(()),
-            Some((i, q, r)) => Err(Error::InvalidParameter {
-                field: format!("{what}[{}]", i + 1),
-                message: format!(
-                    "is {}°, outside link[{}].angle_range_deg = [{}, {}]°",
-                    crate::error::show_number(q.to_degrees()),
-                    i + 1,
-                    crate::error::show_number(r.min.to_degrees()),
-                    crate::error::show_number(r.max.to_degrees())
-                ),
-            }),
-        }
-    }
     /// Errors unless the robot has exactly three links.
     pub fn require_three_links(&self) -> Result<(), Error> {
         if self.dof() == 3 { Ok(()) } else { Err(Error::NeedsThreeLinks { links: self.dof() }) }

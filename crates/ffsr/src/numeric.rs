@@ -1,6 +1,29 @@
-//! One-dimensional numeric helpers shared by the algorithms: golden-section search for a
-//! maximum, bisection of a predicate's boundary, and safeguarded (bracketed) Newton root
-//! finding. Each is written once here; the callers choose tolerances and budgets.
+//! Numeric helpers shared by the algorithms: golden-section search for a maximum, bisection
+//! of a predicate's boundary, safeguarded (bracketed) Newton root finding, the 3×3 algebra
+//! ([`linalg3`]), the cubic Hermite interpolant ([`hermite`]) and the damping law of Eq. 40
+//! ([`damping_factors`]). Each is written once here; the callers choose tolerances and budgets.
+
+pub(crate) mod hermite;
+pub(crate) mod linalg3;
+
+/// The adaptive damping factors of Eq. 40:
+/// `λ_i² = 0` for `κ ≥ κ0`, `λ_i² = (λ²_m,i / 2)(1 + cos(π κ/κ0))` for `κ < κ0`.
+///
+/// Smooth at `κ = κ0` (value and slope 0) and equal to `λ²_m,i` at `κ = 0`.
+pub fn damping_factors(kappa: f64, threshold: f64, max_damping: [f64; 3]) -> [f64; 3] {
+    if kappa >= threshold {
+        return [0.0; 3];
+    }
+    let shape = damping_shape(kappa, threshold);
+    max_damping.map(|m| m * shape)
+}
+
+/// The half-cosine shape of Eq. 40 below the threshold, `½(1 + cos(π κ/κ0))` (1 at `κ = 0`,
+/// 0 with zero slope at `κ = κ0`); the caller applies it only for `κ < κ0`.
+#[inline]
+pub fn damping_shape(kappa: f64, threshold: f64) -> f64 {
+    0.5 * (1.0 + (std::f64::consts::PI * kappa / threshold).cos())
+}
 
 /// `(√5 − 1)/2`, the golden-section ratio: each step keeps this fraction of the bracket.
 const GOLDEN: f64 = 0.618_033_988_749_894_9;

@@ -61,7 +61,7 @@ use rand::{Rng, SeedableRng};
 
 /// `κ0` of the study: the paper's threshold, which `dls` and `qsm` use ([`Method::paper`]) and
 /// against which `went_below_threshold` is measured for every method.
-pub const THRESHOLD: f64 = 0.05;
+pub const THRESHOLD: f64 = crate::planner::PAPER_KAPPA0;
 
 /// What the desired path of a case aims at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -44,7 +44,7 @@ use std::cmp::Ordering;
 
 /// Relative margin on the torque and base-rate limits ([`Problem::second_order_at`] samples
 /// them at points; between the points they vary smoothly). 1e-3 also covers the
-/// second-order finite differences by which [`crate::dynamics::plan_dynamics`] recovers
+/// second-order finite differences by which [`crate::planner::plan_dynamics`] recovers
 /// accelerations from sampled rates (their error is below 1e-4 of the peak acceleration).
 pub const POINTWISE_MARGIN: f64 = 1e-3;
 

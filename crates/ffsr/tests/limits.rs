@@ -4,9 +4,9 @@
 
 mod common;
 
-use ffsr::dynamics::plan_dynamics;
 use ffsr::max_kappa::{MaxKappaOptions, best_attitude, fiber_targets, within_joint_ranges};
 use ffsr::model::JointRange;
+use ffsr::planner::plan_dynamics;
 use ffsr::planner::{
     LimitKind, Limits, Phase, Plan, Scenario, Stop, StopClass, Trigger, limit_violations,
     plan_metrics,

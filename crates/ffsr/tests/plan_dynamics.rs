@@ -1,4 +1,4 @@
-//! Accelerations and torques along plans (`ffsr::dynamics::plan_dynamics`), checked against
+//! Accelerations and torques along plans (`ffsr::planner::plan_dynamics`), checked against
 //! exact accelerations by independent routes: the differentiated tracking law
 //! (`tracking_motion`, with `J̇_g` itself checked against finite differences of `J_g`), the
 //! analytic reconfiguration motion (`Reconfiguration::motion_at`, checked against finite
@@ -8,8 +8,9 @@
 // Index loops mirror the sums of the equations.
 #![allow(clippy::needless_range_loop)]
 
-use ffsr::dynamics::{DesiredMotion, plan_dynamics, tracking_motion};
+use ffsr::dynamics::{DesiredMotion, tracking_motion};
 use ffsr::path::DesiredPath;
+use ffsr::planner::plan_dynamics;
 use ffsr::planner::{Phase, Plan, PlanOptions, Record, Scenario};
 use ffsr::reconfigure::{ReconfigOptions, TimeScaling, plan_reconfiguration};
 use ffsr::{Base, Link, Pose, Robot, State};

@@ -5,7 +5,7 @@
 
 mod common;
 
-use ffsr::dynamics::plan_dynamics;
+use ffsr::planner::plan_dynamics;
 use ffsr::planner::{Method, Phase, Plan, QsmOptions, Record, Scenario};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;

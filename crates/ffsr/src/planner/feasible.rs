@@ -194,7 +194,7 @@ pub fn feasible_attitudes(
             ),
         );
     }
-    let threshold = method.threshold().unwrap_or(crate::study::THRESHOLD);
+    let threshold = method.threshold().unwrap_or(super::PAPER_KAPPA0);
     let core = Core { robot, path, gain: options.feedback_gain, law: Law::Rmrc };
     let n = step_count(duration, options.step);
     let tau_at = |k: usize| if k >= n { duration } else { k as f64 * options.step };

@@ -14,6 +14,9 @@ use crate::error::{Error, show_number};
 use crate::reconfigure::TimeScaling;
 use std::fmt;
 
+/// The paper's `κ0 = 0.05` (Sec. 6): the threshold of `dls`, `qsm` and `lookahead` by default,
+/// and of the study.
+pub const PAPER_KAPPA0: f64 = 0.05;
 /// Largest blow-up rate of method `none`, °/s (the paper's is 1e4 °/s).
 pub const MAX_BLOWUP_RATE_DEG_S: f64 = 1e8;
 /// Accepted screening grid steps of `lookahead` over base attitudes, °.
@@ -94,7 +97,7 @@ pub struct DlsOptions {
 
 impl Default for DlsOptions {
     fn default() -> DlsOptions {
-        DlsOptions { threshold: 0.05, max_damping: [1e-4, 0.05, 0.08] }
+        DlsOptions { threshold: PAPER_KAPPA0, max_damping: [1e-4, 0.05, 0.08] }
     }
 }
 
@@ -130,7 +133,7 @@ pub struct QsmOptions {
 impl Default for QsmOptions {
     fn default() -> QsmOptions {
         QsmOptions {
-            threshold: 0.05,
+            threshold: PAPER_KAPPA0,
             grid_step: 1f64.to_radians(),
             harmonics: None,
             max_reconfigurations: 20,
@@ -168,7 +171,7 @@ pub struct LookaheadOptions {
 impl Default for LookaheadOptions {
     fn default() -> LookaheadOptions {
         LookaheadOptions {
-            threshold: 0.05,
+            threshold: PAPER_KAPPA0,
             margin: 0.02,
             screen_step: 1f64.to_radians(),
             screen_dt: 0.01,

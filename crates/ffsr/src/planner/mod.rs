@@ -27,6 +27,7 @@ mod limits;
 mod lookahead;
 mod method;
 mod none;
+mod plan_dynamics;
 mod qsm;
 mod smooth;
 mod stop;
@@ -35,7 +36,7 @@ pub mod tradeoff;
 mod types;
 mod violations;
 
-pub use dls::damping_factors;
+pub use crate::numeric::damping_factors;
 pub use feasible::{
     FEASIBLE_STEP_RANGE_DEG, FeasibleAttitudes, FeasibleInterval, FeasibleOptions, FeasibleSample,
     MAX_SCREEN_WORK, StartChoice, feasible_attitudes,
@@ -46,8 +47,9 @@ pub use limits::{
 };
 pub use method::{
     DlsOptions, LOOKAHEAD_SCREEN_STEP_RANGE_DEG, LookaheadOptions, MAX_BLOWUP_RATE_DEG_S, Method,
-    NoneOptions, QsmOptions, SCREEN_DT_RANGE_S, TimescaleOptions,
+    NoneOptions, PAPER_KAPPA0, QsmOptions, SCREEN_DT_RANGE_S, TimescaleOptions,
 };
+pub use plan_dynamics::{PlanDynamics, RateStep, plan_dynamics};
 pub use stop::{Stop, StopClass};
 pub use types::{Integrator, Phase, Plan, PlanOptions, ReconfigReport, Record, Scenario, Trigger};
 pub use violations::{

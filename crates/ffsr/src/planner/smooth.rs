@@ -33,6 +33,7 @@ use super::{
 };
 use crate::error::Error;
 use crate::model::Robot;
+use crate::numeric::hermite::Cubic;
 use crate::timelaw::{Boundary, POINTWISE_MARGIN, Problem, sampled_bound};
 
 /// One grid sample of the geometric tracking path.
@@ -41,43 +42,6 @@ struct Sample {
     tau: f64,
     y: [f64; 4],
     e: Eval,
-}
-
-/// The cubic Hermite interpolant of one coordinate on `[τ_i, τ_i + h]`:
-/// `P(σ) = y0 + d0 σ + c2 σ² + c3 σ³` with `P(0) = y0`, `P(h) = y1`, `P'(0) = d0`, `P'(h) = d1`.
-#[derive(Clone, Copy)]
-struct Cubic {
-    y0: f64,
-    d0: f64,
-    c2: f64,
-    c3: f64,
-}
-
-impl Cubic {
-    fn new(h: f64, y0: f64, y1: f64, d0: f64, d1: f64) -> Cubic {
-        let m = (y1 - y0) / h;
-        Cubic { y0, d0, c2: (3.0 * m - 2.0 * d0 - d1) / h, c3: (d0 + d1 - 2.0 * m) / (h * h) }
-    }
-    fn value(&self, s: f64) -> f64 {
-        self.y0 + s * (self.d0 + s * (self.c2 + s * self.c3))
-    }
-    fn slope(&self, s: f64) -> f64 {
-        self.d0 + s * (2.0 * self.c2 + 3.0 * s * self.c3)
-    }
-    fn curvature(&self, s: f64) -> f64 {
-        2.0 * self.c2 + 6.0 * self.c3 * s
-    }
-    /// `max |P'|` on `[0, h]` (`P'` is a quadratic: its ends and its vertex).
-    fn max_slope(&self, h: f64) -> f64 {
-        let mut m = self.slope(0.0).abs().max(self.slope(h).abs());
-        if self.c3 != 0.0 {
-            let at = -self.c2 / (3.0 * self.c3);
-            if at > 0.0 && at < h {
-                m = m.max(self.slope(at).abs());
-            }
-        }
-        m
-    }
 }
 
 fn cubics(a: &Sample, b: &Sample) -> [Cubic; 4] {
@@ -392,32 +356,4 @@ fn time_law(
         }
     }
     problem.solve(start, end)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::Cubic;
-
-    #[test]
-    fn hermite_cubic_matches_its_data_and_its_slope_bound_is_the_maximum() {
-        let h = 1e-3;
-        let (y0, y1, d0, d1) = (0.3, 0.3 + 1.2e-3, 0.5, 1.4);
-        let c = Cubic::new(h, y0, y1, d0, d1);
-        assert!((c.value(0.0) - y0).abs() < 1e-16);
-        assert!((c.value(h) - y1).abs() < 1e-15);
-        assert!((c.slope(0.0) - d0).abs() < 1e-12 && (c.slope(h) - d1).abs() < 1e-12);
-        // Slope and curvature are the derivatives of the value (central differences).
-        let e = 1e-7;
-        for k in 1..10 {
-            let s = h * k as f64 / 10.0;
-            assert!(((c.value(s + e) - c.value(s - e)) / (2.0 * e) - c.slope(s)).abs() < 1e-6);
-            let fd = (c.slope(s + e) - c.slope(s - e)) / (2.0 * e);
-            assert!((fd - c.curvature(s)).abs() < 1e-3 * (1.0 + fd.abs()));
-        }
-        // max |P'| over a dense sample, with an interior maximum (slopes 0.5 → 1.4 under a
-        // chord slope of 1.2: P' peaks at 1.46 at 0.8 h).
-        let dense = (0..=10_000).map(|k| c.slope(h * k as f64 / 1e4).abs()).fold(0.0, f64::max);
-        assert!(c.max_slope(h) >= dense && c.max_slope(h) <= dense * (1.0 + 1e-8));
-        assert!(c.max_slope(h) > 1.4 + 1e-3);
-    }
 }

@@ -7,12 +7,12 @@
 //! and the robot's joint ranges — for every method, `none` and `dls` included (they do not
 //! keep the limits; the check says where and by how much they exceed them).
 //!
-//! The measures are those of [`crate::dynamics::PlanDynamics`] where it has them: a joint
+//! The measures are those of [`super::PlanDynamics`] where it has them: a joint
 //! acceleration is a record's `θ̈_i` or a sample interval's chord `|Δθ̇_i|/Δt` (so a rate step
 //! counts as `Δθ̇/h`), a joint torque a record's `τ_i` or the chord torque of a phase boundary.
 
 use super::{Phase, Plan, Record};
-use crate::dynamics::{PlanDynamics, plan_dynamics};
+use super::{PlanDynamics, plan_dynamics};
 use crate::model::Robot;
 use std::fmt;
 

@@ -1,7 +1,7 @@
 //! The closed form of `M(θ1, θ2)` (Eq. 31) and its columns `θ1 = const` (the module docs of
 //! [`crate::singularity`] derive it).
 
-use super::sweep::wrap;
+use super::grid::wrap;
 use crate::error::Error;
 use crate::kinematics::State;
 use crate::model::Robot;

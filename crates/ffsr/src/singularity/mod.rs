@@ -58,6 +58,7 @@
 //! seams for drawing.
 
 mod closed_form;
+mod grid;
 mod sweep;
 mod tracer;
 
@@ -69,7 +70,8 @@ pub use sweep::{
 
 #[cfg(test)]
 mod tests {
-    use super::sweep::{Subgrid, grid_count, grid_point, wrap};
+    use super::grid::{grid_count, grid_point, wrap};
+    use super::sweep::Subgrid;
     use super::*;
     use crate::angle::angle_diff;
     use crate::error::Error;

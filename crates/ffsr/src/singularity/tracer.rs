@@ -2,7 +2,7 @@
 //! sweep roots, cut at the `±π` seams.
 
 use super::closed_form::{ROOT_TOLERANCE, SingularFunction};
-use super::sweep::{grid_point, wrap};
+use super::grid::{grid_point, wrap};
 use crate::angle::angle_diff;
 use std::f64::consts::PI;
 
