@@ -18,6 +18,25 @@
 //! # Time
 //! `τ` is path time, `t` global time. They coincide until a reconfiguration (QSM), which runs
 //! in global time while `τ` stands still (docs/paper-notes.md: K2 at t = 16.31 s is τ = 9.13 s).
+//!
+//! # The engine
+//! One tracking engine (`engine.rs`) serves every method and driver. It has three parts:
+//!
+//! - **The law** (`Core`) is the evaluation above, with `J⁻¹` per method: `J_g⁻¹`, damped, or
+//!   the fixed-base `J_m⁻¹`.
+//! - **The step** (`Core::advance`) is one integrator step with its rules: the blow-up (not
+//!   finite), the step-size bound [`MAX_STEP_CHANGE`], and a joint-range exit.
+//! - **The policy** (`Policy`) is built by each method's own file (`none.rs`, `dls.rs`,
+//!   `qsm.rs`, `lookahead.rs`, `timescale.rs`, `fixedbase.rs`). It gives the law, the stop rule
+//!   at a tracking state, and when the method reconfigures (κ0, the rate trigger, the
+//!   anticipated trigger, the cap).
+//!
+//! Three drivers walk the same grid with it. The discrete plan ([`plan`]) keeps a record per
+//! step. The C¹ path clock (`smooth.rs`, with acceleration or torque limits, and for
+//! `timescale`) keeps segments and times them. The look-ahead screening keeps a reach. A plan
+//! stores no flags: [`Plan::completed`], [`Plan::singular_at`] and [`Plan::threshold`] are
+//! computed from its [`Stop`] and [`Method`]. A new method is a new `Method` variant, one
+//! policy file, and one arm of `Policy::of`.
 
 pub mod dls;
 mod engine;
@@ -177,7 +196,7 @@ fn validate(
 /// singular start (`κ < 1e-12`, or below `none`'s floor). When the method cannot go on — the
 /// singular blow-up of `none`, a desired pose outside the workspace, no escape at a QSM trigger,
 /// a limit, a failed reconfiguration — the plan up to that point is returned with
-/// `completed = false` and [`Plan::stop`] saying why.
+/// [`Plan::completed`] false and [`Plan::stop`] saying why.
 ///
 /// `lookahead` returns the better of its screened schedule and the reactive schedule qsm
 /// would fly with the same threshold, basis and time scaling ([`reactive_alternative`]): a
