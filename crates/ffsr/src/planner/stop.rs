@@ -1,8 +1,9 @@
 //! Why a plan ended before the end of its path.
 //!
 //! A plan that cannot go on is a result, not an error: [`super::plan`] returns what it
-//! computed up to that point with a [`Stop`] saying why (`Plan::completed` is then false). Only bad input
-//! (a malformed robot, an invalid option, a singular start) is an [`crate::Error`].
+//! computed up to that point with a [`Stop`] saying why (`Plan::completed` is then false).
+//! Only bad input (a malformed robot, an invalid option, a singular start) is an
+//! [`crate::Error`].
 
 use crate::error::Error;
 use crate::kinematics::Pose;
