@@ -214,7 +214,7 @@ pub fn write_computed(
     label: &str,
     scenario: &Scenario,
     plan: &Plan,
-    dynamics: Option<&ffsr::dynamics::PlanDynamics>,
+    dynamics: Option<&ffsr::planner::PlanDynamics>,
     figures: &[crate::render::Rendered],
 ) -> Result<Value> {
     ensure_dir(dir)?;
@@ -233,10 +233,10 @@ pub fn write_computed(
 pub fn plan_torques(
     scenario: &Scenario,
     plan: &Plan,
-) -> Result<Option<ffsr::dynamics::PlanDynamics>> {
+) -> Result<Option<ffsr::planner::PlanDynamics>> {
     if plan.records.len() >= 2 {
         crate::counts::count(crate::counts::Work::Dynamics);
-        Ok(Some(ffsr::dynamics::plan_dynamics(&scenario.robot, plan)?))
+        Ok(Some(ffsr::planner::plan_dynamics(&scenario.robot, plan)?))
     } else {
         Ok(None)
     }
@@ -248,7 +248,7 @@ pub fn full_summary_json(
     label: &str,
     scenario: &Scenario,
     plan: &Plan,
-    dynamics: Option<&ffsr::dynamics::PlanDynamics>,
+    dynamics: Option<&ffsr::planner::PlanDynamics>,
 ) -> Value {
     let mut summary = summary_json(label, scenario, plan);
     if let Some(dynamics) = dynamics {
@@ -286,7 +286,7 @@ pub fn csv_header(n: usize) -> String {
 
 /// The trajectory CSV, one row per record, streamed to a writer (a long plan's CSV is never
 /// held in memory); floats in Rust's shortest round-trip form (full precision).
-/// `torques`: the joint torques of each record, N·m ([`ffsr::dynamics::plan_dynamics`]);
+/// `torques`: the joint torques of each record, N·m ([`ffsr::planner::plan_dynamics`]);
 /// `None` leaves the torque cells empty.
 pub fn write_trajectory_csv(
     plan: &Plan,
@@ -401,12 +401,12 @@ fn error_json(e: [f64; 3]) -> Value {
 /// `reconfigurations`) plus the settings and a few diagnostics.
 pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
     let o = &plan.options;
-    let first = plan.threshold.and_then(|k0| plan.first_below(k0));
+    let first = plan.threshold().and_then(|k0| plan.first_below(k0));
     json!({
         "scenario": label,
         "method": plan.method.name(),
-        "completed": plan.completed,
-        "singular_at": plan.singular_at,
+        "completed": plan.completed(),
+        "singular_at": plan.singular_at(),
         "stop_class": plan.stop_class().map(|c| c.name()),
         "stop_reason": plan.stop_reason(),
         "total_time": plan.total_time(),
@@ -414,7 +414,7 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
         "path_duration": scenario.path.duration(),
         "min_kappa": plan.min_kappa(),
         "min_tracking_kappa": plan.min_tracking_kappa(),
-        "threshold": plan.threshold,
+        "threshold": plan.threshold(),
         "first_below_threshold": first.map(|r| json!({ "t": r.t, "tau": r.tau, "kappa": r.kappa })),
         "max_joint_rate_deg_s": plan.max_joint_rate().to_degrees(),
         "joint_rate_limit_deg_s": o.max_joint_rate.to_degrees(),
@@ -462,7 +462,7 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
 /// `max_joint_accel_deg_s2` (records and every sample interval's chord `|Δθ̇|/Δt`, so a rate
 /// step counts as `Δθ̇/h`), `max_joint_torque_nm` (records and the chord torques of phase
 /// boundaries) and `max_joint_impulse_nm_s` (`|H* Δθ̇|` at phase boundaries; 0 for C¹ motion).
-pub fn add_dynamics_json(summary: &mut Value, dynamics: &ffsr::dynamics::PlanDynamics) {
+pub fn add_dynamics_json(summary: &mut Value, dynamics: &ffsr::planner::PlanDynamics) {
     if let Some(map) = summary.as_object_mut() {
         map.insert("max_joint_accel_deg_s2".into(), json!(dynamics.max_joint_accel().to_degrees()));
         map.insert("max_joint_torque_nm".into(), json!(dynamics.max_joint_torque()));
@@ -524,7 +524,7 @@ pub fn add_limits_json(
     summary: &mut Value,
     scenario: &Scenario,
     plan: &Plan,
-    dynamics: Option<&ffsr::dynamics::PlanDynamics>,
+    dynamics: Option<&ffsr::planner::PlanDynamics>,
 ) {
     let robot = &scenario.robot;
     let m = ffsr::planner::plan_metrics(robot, plan, dynamics);
@@ -563,7 +563,7 @@ pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -
         o.feedback_gain,
         o.max_joint_rate.to_degrees()
     );
-    if plan.completed {
+    if plan.completed() {
         let _ = writeln!(
             out,
             "completed the {:.3} s path in {:.3} s",
@@ -582,7 +582,7 @@ pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -
     if let Some(reason) = plan.stop_reason() {
         let _ = writeln!(out, "{reason}");
     }
-    match plan.threshold {
+    match plan.threshold() {
         Some(k0) => {
             let _ = write!(
                 out,

@@ -1,4 +1,4 @@
-//! Accelerations and torques along plans (`ffsr::dynamics::plan_dynamics`), checked against
+//! Accelerations and torques along plans (`ffsr::planner::plan_dynamics`), checked against
 //! exact accelerations by independent routes: the differentiated tracking law
 //! (`tracking_motion`, with `J̇_g` itself checked against finite differences of `J_g`), the
 //! analytic reconfiguration motion (`Reconfiguration::motion_at`, checked against finite
@@ -8,8 +8,9 @@
 // Index loops mirror the sums of the equations.
 #![allow(clippy::needless_range_loop)]
 
-use ffsr::dynamics::{DesiredMotion, plan_dynamics, tracking_motion};
+use ffsr::dynamics::{DesiredMotion, tracking_motion};
 use ffsr::path::DesiredPath;
+use ffsr::planner::plan_dynamics;
 use ffsr::planner::{Phase, Plan, PlanOptions, Record, Scenario};
 use ffsr::reconfigure::{ReconfigOptions, TimeScaling, plan_reconfiguration};
 use ffsr::{Base, Link, Pose, Robot, State};
@@ -147,7 +148,7 @@ fn tracking_accuracy(method: &str) -> (Plan, f64, f64, usize) {
         let Some(acc) = paper_path_acceleration(r.tau, 1.5 * h) else { continue };
         // Nor where the DLS damping switches on (κ crossing κ0): λ² is C¹ there, so θ̈ has a
         // kink and the difference an O(h) error at that one record.
-        if let Some(k0) = plan.threshold
+        if let Some(k0) = plan.threshold()
             && damping.is_some()
             && (k - 1..=k + 1).any(|j| (plan.records[j].kappa - k0) * (r.kappa - k0) <= 0.0)
         {
@@ -375,11 +376,8 @@ fn synthetic_plan_with_a_rate_step() {
     let plan = Plan {
         method: ffsr::planner::Method::paper("qsm").unwrap(),
         records,
-        completed: true,
-        singular_at: None,
         stop: None,
         reconfigurations: Vec::new(),
-        threshold: None,
         options: PlanOptions { step: 0.01, ..PlanOptions::default() },
     };
     let d = plan_dynamics(&robot, &plan).unwrap();
@@ -423,11 +421,8 @@ fn single_record_plan_is_an_error() {
     let plan = Plan {
         method: ffsr::planner::Method::paper("none").unwrap(),
         records: vec![synthetic_record(0.0, Phase::Track, [0.1, 0.2, 0.3], [0.0; 3])],
-        completed: false,
-        singular_at: None,
         stop: None,
         reconfigurations: Vec::new(),
-        threshold: None,
         options: PlanOptions::default(),
     };
     let e = plan_dynamics(&robot, &plan).unwrap_err();

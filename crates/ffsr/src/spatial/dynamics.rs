@@ -35,9 +35,9 @@
 use super::kinematics::{Core, skew};
 use super::model::{MAX_JOINTS, SpatialRobot};
 use super::tracking::Tracking;
-use crate::dynamics::{derivative_weights, stencil};
 use crate::error::Error;
 use crate::model::MAX_BODIES;
+use crate::numeric::sampled::{derivative_weights, stencil};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 /// Torques and base motion of one instant ([`SpatialRobot::inverse_dynamics`]).

@@ -60,6 +60,8 @@ mod tests {
     use crate::spatial::tests::UR5_SATELLITE;
 
     #[test]
+    // The URDF's own literal (±6.28318530718), not an approximation of 2π written here.
+    #[allow(clippy::approx_constant)]
     fn ur5_limits_are_read_by_joint_name() {
         let r = robot_from_urdf(UR5_SATELLITE, Some("tool0")).unwrap();
         let l = urdf_joint_limits(UR5_SATELLITE, &r).unwrap();
