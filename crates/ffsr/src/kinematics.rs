@@ -13,7 +13,7 @@
 
 use crate::error::Error;
 use crate::model::{MAX_BODIES, Robot};
-use nalgebra::{Matrix3, Matrix3xX};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX};
 
 /// Configuration of the robot: base attitude `φ0` and joint angles `θ1..θn`, rad.
 #[derive(Debug, Clone, PartialEq)]
@@ -533,6 +533,167 @@ impl Robot {
     /// Singularity measure `κ = |det J_g|` (Eq. 36).
     pub fn kappa(&self, state: &State) -> Result<f64, Error> {
         Ok(self.jacobian_det(state)?.abs())
+    }
+}
+
+/// Which formula gives κ of an `m`×`n` Jacobian (`m` task rows, `n` joints). All three are
+/// the product of the `min(m, n)` singular values of `J`, so they agree where two apply and
+/// are unchanged by a rotation of the task axes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum KappaDefinition {
+    /// Square (`n = m`): `κ = |det J|` (the paper's Eq. 36 for three links and the pose task).
+    Determinant,
+    /// Redundant (`n > m`): `κ = √det(J Jᵀ)`.
+    Redundant,
+    /// Deficient (`n < m`): `κ = √det(Jᵀ J)`.
+    Deficient,
+}
+
+impl KappaDefinition {
+    /// The definition for a Jacobian of `rows` task rows and `cols` joint columns.
+    pub fn of(rows: usize, cols: usize) -> KappaDefinition {
+        match cols.cmp(&rows) {
+            std::cmp::Ordering::Equal => KappaDefinition::Determinant,
+            std::cmp::Ordering::Greater => KappaDefinition::Redundant,
+            std::cmp::Ordering::Less => KappaDefinition::Deficient,
+        }
+    }
+    /// `determinant`, `redundant` or `deficient` (the name in the CLI's JSON).
+    pub fn name(self) -> &'static str {
+        match self {
+            KappaDefinition::Determinant => "determinant",
+            KappaDefinition::Redundant => "redundant",
+            KappaDefinition::Deficient => "deficient",
+        }
+    }
+    /// The formula, `|det J|`, `√det(J Jᵀ)` or `√det(Jᵀ J)`.
+    pub fn formula(self) -> &'static str {
+        match self {
+            KappaDefinition::Determinant => "|det J|",
+            KappaDefinition::Redundant => "√det(J Jᵀ)",
+            KappaDefinition::Deficient => "√det(Jᵀ J)",
+        }
+    }
+}
+
+impl std::fmt::Display for KappaDefinition {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The singularity measure κ with the definition that gave it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kappa {
+    /// κ ≥ 0, in the units of the product of `min(m, n)` singular values of `J` (for the
+    /// planar pose task with three links m², as `det J_g`).
+    pub value: f64,
+    /// Which formula applied.
+    pub definition: KappaDefinition,
+}
+
+/// The Gram matrix of `j`: `J Jᵀ` (`m`×`m`) when `n ≥ m`, else `Jᵀ J` (`n`×`n`).
+fn gram(j: &DMatrix<f64>) -> DMatrix<f64> {
+    if j.ncols() >= j.nrows() { j * j.transpose() } else { j.transpose() * j }
+}
+
+/// κ of a task Jacobian `j` (`m`×`n`, `m` ≤ 6) by [`KappaDefinition::of`]: `|det J|` by
+/// LU (nalgebra's closed forms for `m ≤ 3`), else `√det G` of the Gram matrix by Cholesky
+/// (`√det G = Π L_jj`; a Gram matrix singular to working precision gives 0).
+pub fn kappa_of(j: &DMatrix<f64>) -> Kappa {
+    let (m, n) = j.shape();
+    assert!(m <= 6, "kappa_of: {m} task rows (at most 6)");
+    let definition = KappaDefinition::of(m, n);
+    let value = match definition {
+        KappaDefinition::Determinant => j.determinant().abs(),
+        _ => {
+            let g = gram(j);
+            let p = g.nrows();
+            let mut a = [[0.0; 6]; 6];
+            for r in 0..p {
+                for c in 0..p {
+                    a[r][c] = g[(r, c)];
+                }
+            }
+            crate::spatial::kinematics::sqrt_det_psd(&a, p)
+        }
+    };
+    Kappa { value, definition }
+}
+
+/// `∂κ/∂p_k` of κ ([`kappa_of`]) from `J` and its partial derivatives `dj[k] = ∂J/∂p_k`:
+///
+/// `∂κ/∂p_k = κ · tr(J⁺ ∂J/∂p_k)`,
+///
+/// with `J⁺ = J⁻¹` (square), `Jᵀ(J Jᵀ)⁻¹` (redundant) or `(Jᵀ J)⁻¹Jᵀ` (deficient): from
+/// `d|det J| = |det J| tr(J⁻¹ dJ)` and `d√det G = ½ √det G tr(G⁻¹ dG)` with `dG` the two
+/// symmetric halves `dJ Jᵀ + J dJᵀ` (or `dJᵀ J + Jᵀ dJ`). Units: κ's per unit of `p`.
+///
+/// Errors: [`Error::Singular`] where κ is 0 to working precision (κ is not differentiable
+/// there: `|det|` has a kink and `√det G` an infinite slope).
+pub fn kappa_gradient_of(j: &DMatrix<f64>, dj: &[DMatrix<f64>]) -> Result<DVector<f64>, Error> {
+    let kappa = kappa_of(j);
+    let singular = || Error::Singular {
+        reason: format!("κ = {:e}: the gradient of κ is not defined where κ = 0", kappa.value),
+    };
+    if !(kappa.value > 0.0 && kappa.value.is_finite()) {
+        return Err(singular());
+    }
+    let mut grad = DVector::zeros(dj.len());
+    match kappa.definition {
+        KappaDefinition::Determinant => {
+            let lu = j.clone().lu();
+            for (k, d) in dj.iter().enumerate() {
+                let x = lu.solve(d).ok_or_else(singular)?;
+                grad[k] = kappa.value * x.trace();
+            }
+        }
+        KappaDefinition::Redundant => {
+            // tr(Jᵀ G⁻¹ dJ) = tr(G⁻¹ dJ Jᵀ), G = J Jᵀ.
+            let chol = gram(j).cholesky().ok_or_else(singular)?;
+            let jt = j.transpose();
+            for (k, d) in dj.iter().enumerate() {
+                grad[k] = kappa.value * chol.solve(&(d * &jt)).trace();
+            }
+        }
+        KappaDefinition::Deficient => {
+            // tr(G⁻¹ Jᵀ dJ), G = Jᵀ J.
+            let chol = gram(j).cholesky().ok_or_else(singular)?;
+            let jt = j.transpose();
+            for (k, d) in dj.iter().enumerate() {
+                grad[k] = kappa.value * chol.solve(&(&jt * d)).trace();
+            }
+        }
+    }
+    Ok(grad)
+}
+
+impl Robot {
+    /// The partial derivatives `∂J_g/∂θ_k` at fixed base attitude (3×n each, per rad), from
+    /// [`Robot::jacobian_rate`] along `θ̇ = e_k`, which also turns the base at
+    /// `φ̇0 = J_0k − 1` (Eq. 16): `∂J_g/∂θ_k = J̇_g(e_k) − (J_0k − 1) ∂J_g/∂φ0`, where
+    /// `∂J_g/∂φ0` has a zero attitude row and position rows `(−J_y, J_x)` (the whole arm
+    /// turns with the base).
+    ///
+    /// # Panics
+    /// When `state` has not [`Robot::dof`] joint angles (check with [`Robot::check_state`]).
+    pub fn jacobian_partials(&self, state: &State) -> Vec<Matrix3xX<f64>> {
+        let n = self.dof();
+        let j = self.jacobian(state);
+        let mut e = vec![0.0; n];
+        (0..n)
+            .map(|k| {
+                e.fill(0.0);
+                e[k] = 1.0;
+                let mut d = self.jacobian_rate(state, &e);
+                let base_rate = j[(0, k)] - 1.0;
+                for c in 0..n {
+                    d[(1, c)] += base_rate * j[(2, c)];
+                    d[(2, c)] -= base_rate * j[(1, c)];
+                }
+                d
+            })
+            .collect()
     }
 }
 

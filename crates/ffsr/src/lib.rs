@@ -8,7 +8,12 @@
 //!
 //! The crate follows the domain:
 //! - [`model`]: the robot (masses, inertias, lengths) and its constant derived quantities;
-//! - [`kinematics`]: poses, momentum constraint, generalized Jacobian, virtual manipulator;
+//! - [`kinematics`]: poses, momentum constraint, generalized Jacobian, virtual manipulator, κ
+//!   of a Jacobian of any shape ([`KappaDefinition`]);
+//! - [`task`]: the tracked rows of the pose (`pose` or `position`), task Jacobian, error, κ and
+//!   its gradient for any number of links;
+//! - [`redundancy`]: the gradient-projection rate law of redundant arms (κ climbed in the null
+//!   space of the task);
 //! - [`dynamics`]: free-floating inverse dynamics with zero momentum (reduced inertia `H*`, torques);
 //! - [`nonholonomic`]: base attitude integrated along a joint path (angular momentum);
 //! - [`ik`]: virtual-manipulator position IK for a given base attitude (Eqs. 46–69);
@@ -47,6 +52,7 @@ pub mod path;
 pub mod planner;
 mod quadrature;
 pub mod reconfigure;
+pub mod redundancy;
 #[cfg(feature = "serde")]
 pub mod robot_file;
 #[cfg(feature = "serde")]
@@ -54,8 +60,10 @@ pub mod scenario_file;
 pub mod singularity;
 pub mod spatial;
 pub mod study;
+pub mod task;
 pub mod timelaw;
 
 pub use error::Error;
-pub use kinematics::{Pose, State};
+pub use kinematics::{Kappa, KappaDefinition, Pose, State};
 pub use model::{Base, Link, Robot};
+pub use task::Task;

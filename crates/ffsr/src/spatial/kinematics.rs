@@ -134,7 +134,7 @@ fn eliminate6_lanes<B: Lanes, const COL: usize>(
 /// `√det G` of a symmetric positive semi-definite `m`×`m` matrix `G` (`m ≤ 6`, the leading
 /// block of `g`) by Cholesky, `G = L Lᵀ`, `√det G = Π L_jj`. A pivot that rounding leaves
 /// ≤ 0 means `G` is singular to working precision: 0.
-fn sqrt_det_psd(g: &[[f64; 6]; 6], m: usize) -> f64 {
+pub(crate) fn sqrt_det_psd(g: &[[f64; 6]; 6], m: usize) -> f64 {
     let mut l = [[0.0; 6]; 6];
     let mut prod = 1.0;
     for j in 0..m {
