@@ -180,37 +180,11 @@ pub fn nullspace_rates(
 mod tests {
     use super::*;
     use crate::model::{Base, Link};
-
-    struct Rng(u64);
-    impl Rng {
-        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            lo + (hi - lo) * (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
-
-    fn random_robot(rng: &mut Rng, n: usize) -> Robot {
-        let base = Base {
-            mass: rng.uniform(100.0, 1000.0),
-            inertia: rng.uniform(10.0, 200.0),
-            joint_offset: rng.uniform(0.0, 1.5),
-        };
-        let links = (0..n)
-            .map(|_| Link {
-                mass: rng.uniform(5.0, 500.0),
-                inertia: rng.uniform(0.0, 100.0),
-                length: rng.uniform(0.5, 5.0),
-                com: rng.uniform(0.0, 1.0),
-            })
-            .collect();
-        Robot::new(None, base, links).unwrap()
-    }
+    use crate::task::tests::{Rng, random_robot};
 
     #[test]
     fn the_null_space_term_keeps_the_task_velocity_and_raises_kappa() {
-        let mut rng = Rng(0x5eed_1234_9876_abcd);
+        let mut rng = Rng::new(0x5eed_1234_9876_abcd);
         let options = NullspaceOptions { gain: 0.7, ..NullspaceOptions::default() };
         let mut checked = 0;
         for n in 1..=7 {

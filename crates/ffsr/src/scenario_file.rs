@@ -6,6 +6,7 @@
 //!
 //! ```toml
 //! robot = "paper"            # preset, robot file (relative to this file), or a [robot] table
+//! task = "pose"              # pose (φ_e, x, y) | position (x, y)  [pose]
 //! integrator = "rk4"         # rk4 | euler                       [rk4]
 //! step = 0.001               # s                                 [0.001]
 //! feedback_gain = 10.0       # 1/s, 0 = the paper's open loop    [10]
@@ -30,6 +31,7 @@
 //! # … or waypoints from the initial pose (τ = 0):
 //! # interpolation = "cubic"  # cubic | linear
 //! # waypoints = [{ t = 5.0, attitude_deg = 4.0, x = 14.0, y = 0.8 }, …]
+//! # task = "position": no attitude profile, no waypoint attitude_deg (the attitude is free)
 //!
 //! [method]
 //! name = "qsm"               # none | dls | qsm | lookahead | timescale | fixedbase
@@ -37,6 +39,11 @@
 //! threshold = 0.05
 //! time_scaling = "rate_optimal"  # qsm reconfigurations: rate_optimal | uniform
 //! ```
+//! Robots of any length are read ([`TaskScenario`]); the task needs at least as many links
+//! as it has coordinates (`pose` 3, `position` 2), and torque limits are for three-link robots.
+//! [`Scenario::from_toml_str_with`] reads the pose task; [`TaskScenario::from_toml_str_with`]
+//! either task.
+//!
 //! Unknown keys anywhere are errors; every value is checked (ranges, the work budget
 //! [`MAX_STEPS`](crate::planner::MAX_STEPS)) and messages name the field as written in the file
 //! (`initial.joints_deg[2]`, `method.grid_step_deg`, `robot.link[2].mass`).
@@ -68,6 +75,7 @@ use crate::model::Robot;
 use crate::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
 use crate::planner::{Integrator, Limits, Method, PlanOptions, Scenario, TimeScaling};
 use crate::robot_file::{PRESETS, RobotFile, preset};
+use crate::task::Task;
 use serde::Deserialize;
 
 /// Largest accepted angle in scenario files (and on the CLI's command line), degrees (±1e6°,
@@ -118,6 +126,7 @@ fn positive(v: f64, field: &str) -> Result<f64, Error> {
 #[serde(deny_unknown_fields)]
 struct ScenarioFile {
     robot: Option<toml::Value>,
+    task: Option<String>,
     integrator: Option<String>,
     step: Option<f64>,
     feedback_gain: Option<f64>,
@@ -174,7 +183,7 @@ struct LinearProfile {
 #[serde(deny_unknown_fields)]
 struct WaypointFile {
     t: f64,
-    attitude_deg: f64,
+    attitude_deg: Option<f64>,
     x: f64,
     y: f64,
 }
@@ -217,16 +226,7 @@ impl Scenario {
     /// Errors: [`Error::Parse`] for text that is not a scenario file (TOML syntax, a missing or
     /// unknown key, a wrong type), else the error of the first invalid value, naming its field.
     pub fn from_toml_str(text: &str) -> Result<Scenario, Error> {
-        Scenario::from_toml_str_with(text, |name: &str| {
-            Err(invalid(
-                "robot",
-                format!(
-                    "'{name}' is not a built-in robot ({}); a robot file needs \
-                     Scenario::from_toml_str_with to read it",
-                    PRESETS.join(", ")
-                ),
-            ))
-        })
+        Scenario::from_toml_str_with(text, |name: &str| Err(not_built_in(name)))
     }
 
     /// [`Scenario::from_toml_str`] with robot files: a `robot = "NAME"` that is not a built-in
@@ -254,10 +254,70 @@ impl Scenario {
     /// assert_eq!(s.robot.links()[0].inertia, 200.0);
     /// # Ok::<(), ffsr::Error>(())
     /// ```
+    ///
+    /// Errors as [`TaskScenario::from_toml_str_with`], and for `task = "position"` (a
+    /// [`Scenario`] tracks the pose; read such files with [`TaskScenario`]).
+    pub fn from_toml_str_with<E: From<Error>>(
+        text: &str,
+        resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
+    ) -> Result<Scenario, E> {
+        let read = TaskScenario::from_toml_str_with(text, resolve_robot)?;
+        if read.task != Task::Pose {
+            return Err(invalid(
+                "task",
+                format!(
+                    "'{}' is read by TaskScenario (a Scenario tracks the pose task)",
+                    read.task
+                ),
+            )
+            .into());
+        }
+        Ok(read.scenario)
+    }
+}
+
+/// A scenario file read with its task ([`Task`], the file's `task` key): the scenario of a
+/// planar robot of any length.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskScenario {
+    /// Robot, initial state, path, method and options. For [`Task::Position`] the path's
+    /// attitude is constant at the initial one (the task leaves it free).
+    pub scenario: Scenario,
+    /// The rows of the pose the path prescribes.
+    pub task: Task,
+}
+
+impl TaskScenario {
+    /// [`TaskScenario::from_toml_str_with`] for robots inline, built in or absent (as
+    /// [`Scenario::from_toml_str`]).
+    pub fn from_toml_str(text: &str) -> Result<TaskScenario, Error> {
+        TaskScenario::from_toml_str_with(text, |name: &str| Err(not_built_in(name)))
+    }
+
+    /// Reads a scenario file of either task for a planar robot of any length (robot files
+    /// resolved as in [`Scenario::from_toml_str_with`]). Three-link pose scenarios are
+    /// validated by [`Scenario::validate`]; the others by the same rules less the three-link
+    /// ones (the task's link count instead; no torque limits), and the planner decides which
+    /// methods it runs for them.
+    ///
+    /// ```
+    /// use ffsr::scenario_file::TaskScenario;
+    /// use ffsr::Task;
+    /// let text = "task = \"position\"\n\
+    ///     [robot]\nbase = { mass = 200.0, inertia = 30.0, joint_offset = 0.4 }\n\
+    ///     link = [{ mass = 20.0, inertia = 6.7, length = 2.0, com = 0.5 },\
+    ///             { mass = 15.0, inertia = 3.2, length = 1.6, com = 0.5 }]\n\
+    ///     [initial]\nbase_attitude_deg = 0.0\njoints_deg = [30.0, -60.0]\n\
+    ///     [path]\nx = { rate = -0.05, ramp = 0.5, duration = 5.0 }\n\
+    ///     y = { rate = 0.02, ramp = 0.5, duration = 5.0 }\n[method]\nname = \"dls\"\n";
+    /// let read = TaskScenario::from_toml_str(text)?;
+    /// assert_eq!((read.task, read.scenario.robot.dof()), (Task::Position, 2));
+    /// # Ok::<(), ffsr::Error>(())
+    /// ```
     pub fn from_toml_str_with<E: From<Error>>(
         text: &str,
         mut resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
-    ) -> Result<Scenario, E> {
+    ) -> Result<TaskScenario, E> {
         let file: ScenarioFile =
             toml::from_str(text).map_err(|e| Error::Parse { message: e.to_string() })?;
         let robot = match &file.robot {
@@ -266,6 +326,17 @@ impl Scenario {
         };
         Ok(build(&file, robot)?)
     }
+}
+
+fn not_built_in(name: &str) -> Error {
+    invalid(
+        "robot",
+        format!(
+            "'{name}' is not a built-in robot ({}); a robot file needs \
+             Scenario::from_toml_str_with to read it",
+            PRESETS.join(", ")
+        ),
+    )
 }
 
 /// The robot of the file's `robot` key, except a file name: absent (the paper's), a built-in
@@ -297,8 +368,14 @@ fn robot_of(value: Option<&toml::Value>) -> Result<Robot, Error> {
     }
 }
 
-/// The scenario of a parsed file and its robot, validated ([`Scenario::validate`]).
-fn build(file: &ScenarioFile, robot: Robot) -> Result<Scenario, Error> {
+/// The scenario of a parsed file and its robot, validated ([`Scenario::validate`] for three
+/// links and the pose task, [`validate_any_length`] otherwise).
+fn build(file: &ScenarioFile, robot: Robot) -> Result<TaskScenario, Error> {
+    let task = match file.task.as_deref() {
+        None => Task::Pose,
+        Some(name) => name.parse::<Task>()?,
+    };
+    task.check_links(robot.dof())?;
     let ini = &file.initial;
     angle_deg(ini.base_attitude_deg, "initial.base_attitude_deg")?;
     if ini.joints_deg.len() != robot.dof() {
@@ -317,7 +394,7 @@ fn build(file: &ScenarioFile, robot: Robot) -> Result<Scenario, Error> {
     robot.check_state(&initial)?;
     robot.check_joint_ranges(&initial, "initial.joints_deg")?;
 
-    let path = parse_path(&file.path, robot.pose(&initial))?;
+    let path = parse_path(&file.path, robot.pose(&initial), task)?;
 
     let defaults = PlanOptions::default();
     let integrator = match file.integrator.as_deref() {
@@ -355,14 +432,56 @@ fn build(file: &ScenarioFile, robot: Robot) -> Result<Scenario, Error> {
     };
     let scenario = Scenario { robot, initial, path, method, options };
     // Ranges and the work budget up front, so no caller starts work on a bad scenario.
-    scenario.validate()?;
-    Ok(scenario)
+    if scenario.robot.dof() == 3 && task == Task::Pose {
+        scenario.validate()?;
+    } else {
+        validate_any_length(&scenario)?;
+    }
+    Ok(TaskScenario { scenario, task })
+}
+
+/// The checks of [`Scenario::validate`] that hold for any number of links: the step and its
+/// work budget ([`crate::planner::step_budget`]), the limits, the feedback gain and the
+/// joint-rate limit (the state and the method are checked while reading). Torque limits
+/// are refused before (they are per joint of a three-link robot).
+fn validate_any_length(s: &Scenario) -> Result<(), Error> {
+    use crate::planner::{JOINT_RATE_LIMIT_RANGE_DEG_S, MAX_FEEDBACK_GAIN, step_budget};
+    let PlanOptions { step, feedback_gain, max_joint_rate, limits, .. } = s.options;
+    step_budget(s.path.duration(), step)?;
+    limits.validate()?;
+    if !(feedback_gain.is_finite() && (0.0..=MAX_FEEDBACK_GAIN).contains(&feedback_gain)) {
+        return Err(invalid(
+            "feedback_gain",
+            format!(
+                "must be a number in [0, {MAX_FEEDBACK_GAIN:e}] 1/s, got {}",
+                show_number(feedback_gain)
+            ),
+        ));
+    }
+    let (r0, r1) = JOINT_RATE_LIMIT_RANGE_DEG_S;
+    let rate_deg = max_joint_rate.to_degrees();
+    // The same relative slack as the planner's: the ends typed in °/s survive radians.
+    if !(rate_deg.is_finite() && rate_deg >= r0 * (1.0 - 1e-12) && rate_deg <= r1 * (1.0 + 1e-12)) {
+        return Err(invalid(
+            "max_joint_rate",
+            format!("must be in [{r0}, {r1:e}] °/s, got {} °/s", show_number(rate_deg)),
+        ));
+    }
+    Ok(())
 }
 
 /// The `[limits]` table in the library's units (ranges are checked by
 /// [`Limits::validate`], through [`Scenario::validate`]).
 fn parse_limits(l: &LimitsFile, dof: usize) -> Result<Limits, Error> {
     let rad = |v: Option<f64>| v.map(f64::to_radians);
+    if l.joint_torque_nm.is_some() && dof != 3 {
+        return Err(invalid(
+            "limits.joint_torque_nm",
+            format!(
+                "applies to three-link robots (the torques of Sec. 7); this robot has {dof} links"
+            ),
+        ));
+    }
     let joint_torque = match &l.joint_torque_nm {
         None => None,
         Some(TorqueLimit::All(v)) => Some([*v; 3]),
@@ -389,8 +508,18 @@ fn parse_limits(l: &LimitsFile, dof: usize) -> Result<Limits, Error> {
     })
 }
 
-fn parse_path(p: &PathFile, start: Pose) -> Result<DesiredPath, Error> {
+/// The `[path]` table from the initial pose `start`. For [`Task::Position`] the attitude is
+/// not prescribed: no `path.attitude`, no waypoint `attitude_deg`; the path keeps `start`'s
+/// attitude (a constant the position task ignores).
+fn parse_path(p: &PathFile, start: Pose, task: Task) -> Result<DesiredPath, Error> {
     let any_profile = p.attitude.is_some() || p.x.is_some() || p.y.is_some();
+    let free_attitude = task == Task::Position;
+    if free_attitude && p.attitude.is_some() {
+        return Err(invalid(
+            "path.attitude",
+            "is not part of task = \"position\" (the end-effector attitude is free)".into(),
+        ));
+    }
     let missing = |field: &str| invalid(field, "is missing".into());
     match (&p.waypoints, any_profile) {
         (Some(_), true) => Err(Error::InvalidArgument {
@@ -405,13 +534,19 @@ fn parse_path(p: &PathFile, start: Pose) -> Result<DesiredPath, Error> {
             if p.interpolation.is_some() {
                 return Err(invalid("path.interpolation", "applies to waypoints only".into()));
             }
-            let a = p.attitude.as_ref().ok_or_else(|| missing("path.attitude"))?;
             let x = p.x.as_ref().ok_or_else(|| missing("path.x"))?;
             let y = p.y.as_ref().ok_or_else(|| missing("path.y"))?;
-            let rate = within(a.rate_deg_s, MAX_ANGLE_DEG, "°/s", "path.attitude.rate_deg_s")?;
+            let attitude = if free_attitude {
+                // A still attitude over the position profiles' time.
+                Trapezoid { rate: 0.0, ramp: 0.0, duration: x.duration.max(y.duration) }
+            } else {
+                let a = p.attitude.as_ref().ok_or_else(|| missing("path.attitude"))?;
+                let rate = within(a.rate_deg_s, MAX_ANGLE_DEG, "°/s", "path.attitude.rate_deg_s")?;
+                Trapezoid { rate: rate.to_radians(), ramp: a.ramp, duration: a.duration }
+            };
             let speed = |v: f64, f: &str| within(v, MAX_POSITION_M, "m/s", f);
             let profiles = [
-                Trapezoid { rate: rate.to_radians(), ramp: a.ramp, duration: a.duration },
+                attitude,
                 Trapezoid {
                     rate: speed(x.rate, "path.x.rate")?,
                     ramp: x.ramp,
@@ -440,10 +575,23 @@ fn parse_path(p: &PathFile, start: Pose) -> Result<DesiredPath, Error> {
             let mut knots = Vec::with_capacity(w.len());
             for (i, k) in w.iter().enumerate() {
                 let f = |name: &str| format!("path.waypoints[{}].{name}", i + 1);
+                let attitude = match (k.attitude_deg, free_attitude) {
+                    (Some(_), true) => {
+                        return Err(invalid(
+                            &f("attitude_deg"),
+                            "is not part of task = \"position\" (the end-effector attitude is \
+                             free)"
+                                .into(),
+                        ));
+                    }
+                    (None, true) => start.attitude,
+                    (Some(v), false) => angle_deg(v, &f("attitude_deg"))?.to_radians(),
+                    (None, false) => return Err(missing(&f("attitude_deg"))),
+                };
                 knots.push(Waypoint {
                     time: finite(k.t, &f("t"))?,
                     pose: Pose::new(
-                        angle_deg(k.attitude_deg, &f("attitude_deg"))?.to_radians(),
+                        attitude,
                         within(k.x, MAX_POSITION_M, "m", &f("x"))?,
                         within(k.y, MAX_POSITION_M, "m", &f("y"))?,
                     ),
@@ -653,6 +801,106 @@ mod tests {
         assert!(e.starts_with("method.max_damping needs 3 values"), "{e}");
         let e = err(&with("name = \"fixedbase\"\nthreshold = 1"));
         assert!(e.contains("its parameters: none"), "{e}");
+    }
+
+    /// A robot table of `n` slender rods (inline, so no file is read).
+    fn rods(n: usize) -> String {
+        let mut t =
+            "[robot]\nbase = { mass = 300.0, inertia = 40.0, joint_offset = 0.5 }\n".to_string();
+        t += "link = [";
+        for j in 0..n {
+            let l = 2.0 - 0.2 * j as f64;
+            t += &format!(
+                "{{ mass = 20.0, inertia = {}, length = {l}, com = 0.5 }},",
+                20.0 * l * l / 12.0
+            );
+        }
+        t + "]\n"
+    }
+
+    fn joints(n: usize) -> String {
+        let v: Vec<String> = (0..n).map(|j| format!("{}", 20.0 + 10.0 * j as f64)).collect();
+        format!("[initial]\nbase_attitude_deg = 0.0\njoints_deg = [{}]\n", v.join(", "))
+    }
+
+    const LINE: &str = "[path]\nx = { rate = -0.05, ramp = 0.5, duration = 4.0 }\n\
+        y = { rate = 0.02, ramp = 0.5, duration = 4.0 }\n";
+    const TURN: &str = "attitude = { rate_deg_s = 1.0, ramp = 0.5, duration = 4.0 }\n";
+
+    #[test]
+    fn robots_of_any_length_are_read_per_task() {
+        for n in [3, 4, 6] {
+            let text = format!("{}{}{LINE}{TURN}[method]\nname = \"dls\"\n", rods(n), joints(n));
+            let read = TaskScenario::from_toml_str(&text).unwrap();
+            assert_eq!((read.task, read.scenario.robot.dof()), (Task::Pose, n));
+            assert_eq!(Scenario::from_toml_str(&text).unwrap(), read.scenario);
+            let p = read.scenario.path.pose(4.0);
+            let start = read.scenario.path.start();
+            assert!((p.attitude - start.attitude - 3.5f64.to_radians()).abs() < 1e-12);
+        }
+        // The position task for two or more links: the attitude stays at the start's.
+        for n in [2, 3, 5] {
+            let text = format!("task = \"position\"\n{}{}{LINE}", rods(n), joints(n));
+            let read = TaskScenario::from_toml_str(&text).unwrap();
+            assert_eq!(read.task, Task::Position);
+            let path = &read.scenario.path;
+            assert_eq!(path.duration(), 4.0);
+            assert_eq!(path.pose(3.0).attitude, path.start().attitude);
+            assert!((path.pose(4.0).x - path.start().x + 0.05 * 3.5).abs() < 1e-12);
+            let e = Scenario::from_toml_str(&text).unwrap_err().to_string();
+            assert!(e.starts_with("task 'position' is read by TaskScenario"), "{e}");
+        }
+        let wp = "[path]\nwaypoints = [{ t = 2.0, x = 3.0, y = 1.0 }]\n";
+        let text = format!("task = \"position\"\n{}{}{wp}", rods(2), joints(2));
+        let read = TaskScenario::from_toml_str(&text).unwrap();
+        assert_eq!(read.scenario.path.pose(2.0).x, 3.0);
+    }
+
+    #[test]
+    fn task_errors_name_the_field() {
+        let terr = |text: String| TaskScenario::from_toml_str(&text).unwrap_err().to_string();
+        let e = terr(format!("{}{}{LINE}{TURN}", rods(2), joints(2)));
+        assert!(
+            e.starts_with(
+                "task 'pose' has 3 coordinates and needs at least 3 links; this robot has 2"
+            ),
+            "{e}"
+        );
+        let e = terr(format!("task = \"position\"\n{}{}{LINE}", rods(1), joints(1)));
+        assert!(
+            e.starts_with("task 'position' has 2 coordinates and needs at least 2 links"),
+            "{e}"
+        );
+        let e = terr(format!("task = \"twist\"\n{}{}{LINE}", rods(2), joints(2)));
+        assert_eq!(e, "task must be one of pose, position, got 'twist'");
+        let e = terr(format!("task = \"position\"\n{}{}{LINE}{TURN}", rods(2), joints(2)));
+        assert!(e.starts_with("path.attitude is not part of task = \"position\""), "{e}");
+        let wp = "[path]\nwaypoints = [{ t = 2.0, attitude_deg = 5.0, x = 3.0, y = 1.0 }]\n";
+        let e = terr(format!("task = \"position\"\n{}{}{wp}", rods(2), joints(2)));
+        assert!(e.starts_with("path.waypoints[1].attitude_deg is not part of task"), "{e}");
+        let wp = "[path]\nwaypoints = [{ t = 2.0, x = 3.0, y = 1.0 }]\n";
+        let e = terr(format!("{}{}{wp}", rods(4), joints(4)));
+        assert_eq!(e, "path.waypoints[1].attitude_deg is missing");
+        let e = terr(format!("{}{}{LINE}", rods(4), joints(4)));
+        assert_eq!(e, "path.attitude is missing");
+        let limits = "[limits]\njoint_torque_nm = 100\n";
+        let e = terr(format!("{}{}{LINE}{TURN}{limits}", rods(4), joints(4)));
+        assert!(e.starts_with("limits.joint_torque_nm applies to three-link robots"), "{e}");
+        // The options' ranges and the step budget hold for every length.
+        let e = terr(format!("step = 1e-6\n{}{}{LINE}{TURN}", rods(4), joints(4)));
+        assert!(e.starts_with("step gives 4.0000e6 steps"), "{e}");
+        let e = terr(format!("feedback_gain = -1.0\n{}{}{LINE}{TURN}", rods(4), joints(4)));
+        assert!(e.starts_with("feedback_gain must be a number in [0, 1e6] 1/s"), "{e}");
+        let e = terr(format!("max_joint_rate_deg_s = 1e9\n{}{}{LINE}{TURN}", rods(4), joints(4)));
+        assert!(e.starts_with("max_joint_rate must be in [0.001, 1e6] °/s"), "{e}");
+        let e = terr(format!(
+            "{}{}{LINE}{TURN}[limits]\njoint_accel_deg_s2 = -1\n",
+            rods(4),
+            joints(4)
+        ));
+        assert!(e.starts_with("limits.joint_accel_deg_s2"), "{e}");
+        let e = terr(format!("{}{}{LINE}{TURN}", rods(4), joints(3)));
+        assert_eq!(e, "initial.joints_deg needs 4 values for this robot, got 3");
     }
 
     #[test]

@@ -169,7 +169,7 @@ impl Robot {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::model::{Base, Link};
 
