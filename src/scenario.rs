@@ -6,7 +6,9 @@
 use crate::robot_file::{PRESETS, parse_robot, read_input_file};
 use anyhow::{Context, Result};
 use ffsr::Robot;
+use ffsr::Task;
 use ffsr::planner::{Integrator, Scenario};
+use ffsr::scenario_file::TaskScenario;
 use std::path::Path;
 
 /// The built-in scenario names: `paper` (the paper's Section 6 study, its settings) and
@@ -27,15 +29,30 @@ pub fn built_in(name: &str) -> Option<Scenario> {
 /// default) or else a file path. Built-in names win, so a stray file or folder called `paper`
 /// in the working directory changes nothing; such a file is read as `./paper`.
 pub fn load_scenario(arg: Option<&str>) -> Result<Scenario> {
+    let read = load_task_scenario(arg)?;
+    if read.task != Task::Pose {
+        anyhow::bail!(
+            "invalid scenario file {}: task = \"{}\" is not planned by this command (it tracks \
+             the pose task φ_e, x, y)",
+            arg.unwrap_or("paper"),
+            read.task
+        );
+    }
+    Ok(read.scenario)
+}
+
+/// [`load_scenario`] with the file's task ([`TaskScenario`]): planar robots of any length,
+/// `task = "pose"` or `"position"`. The built-in scenarios are the pose task.
+pub fn load_task_scenario(arg: Option<&str>) -> Result<TaskScenario> {
     let arg = arg.unwrap_or("paper");
     if let Some(s) = built_in(arg) {
-        return Ok(s);
+        return Ok(TaskScenario { scenario: s, task: Task::Pose });
     }
     let path = Path::new(arg);
     let text = read_input_file(path, "scenario file").with_context(|| {
         format!("--scenario takes a scenario file or a built-in name ({})", BUILT_IN.join(", "))
     })?;
-    parse_scenario(&text, path.parent().unwrap_or(Path::new(".")))
+    parse_task_scenario(&text, path.parent().unwrap_or(Path::new(".")))
         .with_context(|| format!("invalid scenario file {arg}"))
 }
 
@@ -43,7 +60,17 @@ pub fn load_scenario(arg: Option<&str>) -> Result<Scenario> {
 /// file (a `robot` name that is not built in) is read relative to `base_dir` (the rule of
 /// `--robot`, so a file called `paper` beside the scenario is `./paper`).
 pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
-    Scenario::from_toml_str_with(text, |name: &str| -> Result<Robot> {
+    Scenario::from_toml_str_with(text, robot_resolver(base_dir))
+}
+
+/// [`parse_scenario`] with the file's task ([`TaskScenario::from_toml_str_with`]).
+pub fn parse_task_scenario(text: &str, base_dir: &Path) -> Result<TaskScenario> {
+    TaskScenario::from_toml_str_with(text, robot_resolver(base_dir))
+}
+
+/// Reads a scenario's robot file relative to `base_dir`.
+fn robot_resolver(base_dir: &Path) -> impl FnMut(&str) -> Result<Robot> + '_ {
+    move |name: &str| -> Result<Robot> {
         let p = Path::new(name);
         let resolved = if p.is_relative() { base_dir.join(p) } else { p.to_path_buf() };
         let text = read_input_file(&resolved, "robot file").with_context(|| {
@@ -53,7 +80,7 @@ pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
             )
         })?;
         parse_robot(&text, &resolved.display().to_string())
-    })
+    }
 }
 
 /// `rk4` or `euler`.
@@ -82,6 +109,29 @@ mod tests {
             .unwrap();
             assert_eq!(cli, lib, "{name}");
         }
+    }
+
+    /// The planar examples of other lengths load through the CLI as through the library,
+    /// with their tasks.
+    #[test]
+    fn examples_of_other_lengths_load_with_their_task() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+        for (name, links, task) in
+            [("planar4_line", 4, Task::Pose), ("planar2_position", 2, Task::Position)]
+        {
+            let path = dir.join(format!("{name}.toml"));
+            let cli = load_task_scenario(Some(path.to_str().unwrap())).unwrap();
+            assert_eq!((cli.scenario.robot.dof(), cli.task), (links, task), "{name}");
+            let text = std::fs::read_to_string(&path).unwrap();
+            let lib = TaskScenario::from_toml_str_with(&text, |robot: &str| {
+                Robot::from_toml_str(&std::fs::read_to_string(dir.join(robot)).unwrap())
+            })
+            .unwrap();
+            assert_eq!(cli, lib, "{name}");
+        }
+        let e = load_scenario(Some(dir.join("planar2_position.toml").to_str().unwrap()));
+        let e = format!("{:#}", e.unwrap_err());
+        assert!(e.contains("task = \"position\" is not planned by this command"), "{e}");
     }
 
     const EXAMPLE: &str = include_str!("../examples/paper.toml");

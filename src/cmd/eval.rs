@@ -62,6 +62,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let row = robot.momentum_row(&state);
     let det =
         if robot.dof() == 3 { Some(jac.fixed_view::<3, 3>(0, 0).determinant()) } else { None };
+    // κ of J_g for every length: |det J_g|, √det(J_g J_gᵀ) or √det(J_gᵀ J_g).
+    let kappa = robot.task_kappa(&state, ffsr::Task::Pose)?;
     let rows: Vec<Vec<f64>> =
         (0..3).map(|r| (0..robot.dof()).map(|c| jac[(r, c)]).collect()).collect();
     let vl = robot.virtual_lengths();
@@ -77,6 +79,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             .chain(row.joints.iter().copied())
             .chain(vl.iter().copied())
             .chain(det)
+            .chain([kappa.value])
             .chain(inertia.iter().copied()),
     )?;
 
@@ -89,7 +92,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 "pose": crate::output::pose_json(&pose),
                 "jacobian": rows,
                 "det": det,
-                "kappa": det.map(f64::abs),
+                "kappa": kappa.value,
+                "kappa_definition": kappa.definition.name(),
                 "momentum_row": { "base": row.base, "joints": row.joints },
                 "virtual_lengths": vl,
                 "reduced_inertia": inertia_rows,
@@ -127,8 +131,18 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                     r.iter().map(|v| format!("{v:>12.6}")).collect::<Vec<_>>().join(" ")
                 );
             }
-            if let Some(d) = det {
-                outln!(o, "det J_g = {d:.9}, κ = |det J_g| = {:.9}", d.abs());
+            match det {
+                Some(d) => outln!(o, "det J_g = {d:.9}, κ = |det J_g| = {:.9}", d.abs()),
+                None => {
+                    let formula = kappa.definition.formula().replace('J', "J_g");
+                    outln!(
+                        o,
+                        "κ = {formula} = {:.9} ({}: {} joints, 3 task rows)",
+                        kappa.value,
+                        kappa.definition,
+                        robot.dof()
+                    )
+                }
             }
             outln!(
                 o,
