@@ -1,10 +1,11 @@
 //! End-to-end tests of `ffsr tradeoff`: the files, the JSON summary, the numbers read back
 //! from the CSV against what they must satisfy, and bad input.
 
+use super::common::{BIN, example};
 use std::process::Command;
 
 fn tradeoff(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ffsr")).arg("tradeoff").args(args).output().unwrap()
+    Command::new(BIN).arg("tradeoff").args(args).output().unwrap()
 }
 
 /// The paper's first reconfiguration (K1) under the paper-smooth limits: duration falls as
@@ -99,7 +100,7 @@ fn bad_input_exits_2_and_writes_nothing() {
     // A scenario whose plan never reconfigures (the path ends after 1 s, before κ falls to
     // κ0 at 2.5 s): a clear error, not an empty table.
     let scenario = dir.path().join("calm.toml");
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper.toml"))
+    let text = std::fs::read_to_string(example("paper.toml"))
         .unwrap()
         .replace("duration = 15.0", "duration = 1.0");
     std::fs::write(&scenario, text).unwrap();

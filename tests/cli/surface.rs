@@ -1,13 +1,9 @@
 //! End-to-end tests of `ffsr surface`.
 
+use super::common::ffsr;
 use ffsr::singularity::numerator;
 use ffsr::{Robot, State};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn ffsr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ffsr")).args(args).output().expect("the binary runs")
-}
 
 fn m(robot: &Robot, t1_deg: f64, t2_deg: f64) -> f64 {
     numerator(robot, &State::new(0.0, vec![t1_deg.to_radians(), t2_deg.to_radians(), 0.0])).unwrap()

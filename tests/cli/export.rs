@@ -1,12 +1,8 @@
 //! End-to-end tests of `ffsr export`.
 
-use std::process::Command;
-
-fn ffsr(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ffsr")).args(args).output().unwrap()
-}
-
 /// The numbers of attribute `attr` on every element `<tag …>` of an XML text, in order.
+use super::common::ffsr;
+
 fn attrs(xml: &str, tag: &str, attr: &str) -> Vec<String> {
     xml.split(&format!("<{tag} "))
         .skip(1)

@@ -2,12 +2,8 @@
 //! summary's measures (recomputed here from trajectory.csv) and `limit_violations` on every
 //! method, and the bad-input messages.
 
+use super::common::{Csv, example, ffsr, num};
 use serde_json::Value;
-use std::process::{Command, Output};
-
-fn ffsr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ffsr")).args(args).output().expect("runs")
-}
 
 const ROBOT: &str = "[base]\nmass = 500.0\ninertia = 62.5\njoint_offset = 0.5\n\
 [[link]]\nmass = 100.0\ninertia = 208.33333333333334\nlength = 5.0\ncom = 0.5\nRANGE1\n\
@@ -19,7 +15,7 @@ const ROBOT: &str = "[base]\nmass = 500.0\ninertia = 62.5\njoint_offset = 0.5\n\
 fn scenario(range: &str, extra: &str, method: &str) -> (tempfile::TempDir, String) {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("arm.toml"), ROBOT.replace("RANGE1", range)).unwrap();
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper.toml"))
+    let text = std::fs::read_to_string(example("paper.toml"))
         .unwrap()
         .replace("robot = \"paper\"", &format!("robot = \"arm.toml\"\n{extra}"));
     // The method with its paper parameters.
@@ -38,19 +34,6 @@ fn plan(scenario: &str, out: &std::path::Path) -> Value {
     serde_json::from_slice(&o.stdout).unwrap()
 }
 
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
-
-/// Columns of trajectory.csv by name.
-fn column(dir: &std::path::Path, name: &str) -> Vec<f64> {
-    let text = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let i = header.iter().position(|h| *h == name).unwrap();
-    lines.map(|l| l.split(',').nth(i).unwrap().parse().unwrap()).collect()
-}
-
 #[test]
 fn dls_over_a_low_rate_limit_is_reported() {
     let (dir, s) = scenario("", "", "dls");
@@ -65,23 +48,24 @@ fn dls_over_a_low_rate_limit_is_reported() {
     assert_eq!(v.len(), 1, "{v:?}");
     assert_eq!(v[0]["limit"], "joint_rate");
     assert_eq!(v[0]["unit"], "deg_s");
-    assert_eq!(f(&v[0]["bound"]), 10.0);
+    assert_eq!(num(&v[0]["bound"]), 10.0);
     // The worst rate from the CSV.
     let worst = (1..=3)
-        .flat_map(|j| column(&out, &format!("rate{j}_deg_s")))
+        .flat_map(|j| Csv::trajectory(&out).nums(&format!("rate{j}_deg_s")))
         .fold(0.0f64, |m, r| m.max(r.abs()));
-    assert!((f(&v[0]["worst"]) - worst).abs() < 1e-9 * worst, "{} vs {worst}", v[0]["worst"]);
-    assert!(f(&v[0]["worst"]) > 20.0);
+    assert!((num(&v[0]["worst"]) - worst).abs() < 1e-9 * worst, "{} vs {worst}", v[0]["worst"]);
+    assert!(num(&v[0]["worst"]) > 20.0);
     assert_eq!(v[0]["phase"], "track");
     // The measures, from the CSV.
-    let base = column(&out, "base_attitude_deg");
+    let base = Csv::trajectory(&out).nums("base_attitude_deg");
     let lo = base.iter().cloned().fold(f64::MAX, f64::min);
     let hi = base.iter().cloned().fold(f64::MIN, f64::max);
     assert_eq!(sum["base_attitude_range_deg"], serde_json::json!([lo, hi]));
-    let br = column(&out, "base_rate_deg_s").iter().fold(0.0f64, |m, r| m.max(r.abs()));
-    assert!((f(&sum["max_base_rate_deg_s"]) - br).abs() < 1e-9 * br);
+    let br =
+        Csv::trajectory(&out).nums("base_rate_deg_s").iter().fold(0.0f64, |m, r| m.max(r.abs()));
+    assert!((num(&sum["max_base_rate_deg_s"]) - br).abs() < 1e-9 * br);
     assert_eq!(sum["max_excursion"], serde_json::json!({ "m": 0.0, "deg": 0.0 }));
-    assert!(f(&sum["max_joint_accel_deg_s2"]) > 0.0 && f(&sum["max_joint_torque_nm"]) > 0.0);
+    assert!(num(&sum["max_joint_accel_deg_s2"]) > 0.0 && num(&sum["max_joint_torque_nm"]) > 0.0);
     // The text summary names it.
     let o = ffsr(&["plan", "--scenario", &s, "--out", out.to_str().unwrap()]);
     let text = String::from_utf8_lossy(&o.stdout);
@@ -109,19 +93,19 @@ fn qsm_reports_swings_against_declared_limits() {
         let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
         text.lines().skip(1).map(|l| l.split(',').nth(2).unwrap().to_string()).collect()
     };
-    let (ex, ey) = (column(&out, "error_x"), column(&out, "error_y"));
+    let (ex, ey) = (Csv::trajectory(&out).nums("error_x"), Csv::trajectory(&out).nums("error_y"));
     let worst = (0..phase.len())
         .filter(|&i| phase[i] == "reconfigure")
         .map(|i| ex[i].hypot(ey[i]))
         .fold(0.0f64, f64::max);
-    assert!((f(&sum["max_excursion"]["m"]) - worst).abs() < 1e-12, "{worst}");
+    assert!((num(&sum["max_excursion"]["m"]) - worst).abs() < 1e-12, "{worst}");
     let per: f64 = sum["reconfigurations"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|r| f(&r["max_excursion"]["m"]))
+        .map(|r| num(&r["max_excursion"]["m"]))
         .fold(0.0, f64::max);
-    assert_eq!(per, f(&sum["max_excursion"]["m"]));
+    assert_eq!(per, num(&sum["max_excursion"]["m"]));
     if worst > 1.0 + 1e-9 {
         assert!(names.contains(&"excursion_m"), "{names:?}");
     }
@@ -137,9 +121,9 @@ fn joint_ranges_drive_qsm_and_stop_dls() {
     assert_eq!(sum["reconfigurations"][0]["trigger"], "joint_range");
     assert_eq!(sum["limit_violations"], serde_json::json!([]));
     let r = &sum["settings"]["limits"]["angle_range_deg"];
-    assert!((f(&r[0][0]) + 120.0).abs() < 1e-12 && (f(&r[0][1]) + 20.0).abs() < 1e-12, "{r}");
+    assert!((num(&r[0][0]) + 120.0).abs() < 1e-12 && (num(&r[0][1]) + 20.0).abs() < 1e-12, "{r}");
     assert!(r[1].is_null() && r[2].is_null());
-    let t1 = column(&out, "theta1_deg");
+    let t1 = Csv::trajectory(&out).nums("theta1_deg");
     assert!(t1.iter().all(|t| (-120.0..=-20.0).contains(t)));
 
     let (dir, s) = scenario(range, "", "dls");
@@ -148,7 +132,7 @@ fn joint_ranges_drive_qsm_and_stop_dls() {
     assert_eq!(sum["completed"], false);
     assert_eq!(sum["stop_class"], "limit");
     assert!(sum["stop_reason"].as_str().unwrap().contains("link[1].angle_range_deg"), "{sum}");
-    assert!(column(&out, "theta1_deg").iter().all(|t| *t <= -20.0));
+    assert!(Csv::trajectory(&out).nums("theta1_deg").iter().all(|t| *t <= -20.0));
 }
 
 #[test]
@@ -169,13 +153,16 @@ fn bad_ranges_and_initial_states_exit_2_naming_the_field() {
 #[test]
 fn the_joint_range_example_completes_by_joint_range_reconfigurations() {
     let dir = tempfile::tempdir().unwrap();
-    let example = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper-joint-range.toml");
-    let sum = plan(example, &dir.path().join("o"));
+    let example = example("paper-joint-range.toml");
+    let sum = plan(&example, &dir.path().join("o"));
     assert_eq!(sum["completed"], true);
     let rc = sum["reconfigurations"].as_array().unwrap();
     assert!(!rc.is_empty() && rc.iter().all(|r| r["trigger"] == "joint_range"), "{rc:?}");
     assert_eq!(sum["limit_violations"], serde_json::json!([]));
     assert!(
-        column(&dir.path().join("o"), "theta1_deg").iter().all(|t| (-120.0..=-20.0).contains(t))
+        Csv::trajectory(&dir.path().join("o"))
+            .nums("theta1_deg")
+            .iter()
+            .all(|t| (-120.0..=-20.0).contains(t))
     );
 }

@@ -4,8 +4,7 @@
 //! such cases failed; every one here must complete with exact tracking and closed loops, and
 //! each reconfiguration's end attitude is checked by an independent integration.
 
-mod common;
-use common::servicer;
+use crate::common::servicer;
 
 use ffsr::ik::{Branch, position_ik};
 use ffsr::kinematics::Pose;

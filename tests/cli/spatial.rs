@@ -1,37 +1,11 @@
 //! End-to-end tests of the URDF (spatial) robots: `ffsr eval --robot FILE.urdf`,
 //! `ffsr base-motion`, and `ffsr plan` with a URDF scenario.
 
+use super::common::{data, example, fails_with, ffsr, floats, json};
 use serde_json::Value;
-use std::process::Command;
-
-fn ffsr(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ffsr")).args(args).output().unwrap()
-}
-
-fn json(args: &[&str]) -> Value {
-    let out = ffsr(args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).unwrap()
-}
-
-fn data(name: &str) -> String {
-    format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"))
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
-}
 
 fn matrix(v: &Value) -> Vec<Vec<f64>> {
     v.as_array().unwrap().iter().map(floats).collect()
-}
-
-/// Exit code 2 and a message on stderr containing `needle`.
-fn fails_with(args: &[&str], needle: &str) {
-    let out = ffsr(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-    assert!(err.contains(needle), "{args:?}: expected '{needle}' in: {err}");
 }
 
 #[test]
@@ -285,13 +259,10 @@ fn base_motion_errors_name_the_cause() {
 }
 
 fn scenario_file(dir: &std::path::Path, method: &str) -> std::path::PathBuf {
-    let text = std::fs::read_to_string(format!(
-        "{}/examples/ur5_satellite.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap()
-    .replace("../tests/data/ur5_on_satellite.urdf", &data("ur5_on_satellite.urdf"))
-    .replace("[method]\nname = \"dls\"\n", &format!("[method]\nname = \"{method}\"\n"));
+    let text = std::fs::read_to_string(example("ur5_satellite.toml"))
+        .unwrap()
+        .replace("../tests/data/ur5_on_satellite.urdf", &data("ur5_on_satellite.urdf"))
+        .replace("[method]\nname = \"dls\"\n", &format!("[method]\nname = \"{method}\"\n"));
     let file = dir.join(format!("{method}.toml"));
     std::fs::write(&file, text).unwrap();
     file

@@ -1,17 +1,6 @@
 //! End-to-end tests of `ffsr eval`.
 
-use serde_json::Value;
-use std::process::Command;
-
-fn ffsr(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ffsr")).args(args).output().unwrap()
-}
-
-fn json(args: &[&str]) -> Value {
-    let out = ffsr(args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).unwrap()
-}
+use super::common::{ffsr, json};
 
 #[test]
 fn paper_initial_state_pose() {

@@ -1,20 +1,19 @@
 //! `ffsr plan` with `[limits] joint_accel_deg_s2`: a C¹ plan is planned and written, and the
 //! written trajectory keeps the limits (read back from the CSV, independently of the library).
 
+use super::common::{BIN, example};
 use std::process::Command;
 
 #[test]
 fn a_scenario_with_an_acceleration_limit_plans_a_c1_motion() {
-    let example =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper.toml"))
-            .unwrap();
+    let example = std::fs::read_to_string(example("paper.toml")).unwrap();
     let line = example.lines().find(|l| l.starts_with("max_joint_rate_deg_s")).unwrap();
     let text = example.replace(line, "[limits]\njoint_rate_deg_s = 50\njoint_accel_deg_s2 = 100\n");
     let dir = tempfile::tempdir().unwrap();
     let scenario = dir.path().join("smooth.toml");
     std::fs::write(&scenario, text).unwrap();
     let out = dir.path().join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_ffsr"))
+    let o = Command::new(BIN)
         .args(["plan", "--scenario", scenario.to_str().unwrap(), "--out"])
         .arg(&out)
         .args(["--format", "json"])
@@ -66,7 +65,7 @@ fn a_scenario_with_an_acceleration_limit_plans_a_c1_motion() {
 fn paper_smooth_keeps_its_limits_in_the_written_trajectory() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_ffsr"))
+    let o = Command::new(BIN)
         .args(["plan", "--scenario", "paper-smooth", "--method", "qsm", "--out"])
         .arg(&out)
         .args(["--format", "json"])

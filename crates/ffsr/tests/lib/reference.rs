@@ -5,7 +5,7 @@ use ffsr::{Robot, State};
 use serde_json::Value;
 
 fn reference() -> Value {
-    serde_json::from_str(include_str!("data/reference.json")).unwrap()
+    serde_json::from_str(include_str!("../data/reference.json")).unwrap()
 }
 
 fn num(v: &Value) -> f64 {

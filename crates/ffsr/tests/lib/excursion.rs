@@ -5,8 +5,8 @@
 //! uses), between records by the end-effector speed from the generalized Jacobian and the
 //! recorded rates, base attitudes by the nonholonomic module's RK4 integration of each piece.
 
-mod common;
-use common::servicer;
+use crate::common;
+use crate::common::servicer;
 
 use ffsr::kinematics::Pose;
 use ffsr::path::{DesiredPath, Trapezoid};

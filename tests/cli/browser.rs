@@ -1,9 +1,12 @@
 //! Browser test of the `ffsr demo` report: headless Chromium loads `index.html`, runs its
 //! script, and we check the rendered DOM and a screenshot.
 //!
-//! `.ci/run` installs Debian's `chromium`. Without a Chromium on the machine the test fails in
-//! CI (`CI` set) and is skipped with a message elsewhere.
+//! Without a Chromium on the machine (`FFSR_CHROMIUM` or a standard path) the test prints
+//! `browser: skipped: no chromium …` on stderr and passes, except when `FFSR_REQUIRE_CHROMIUM`
+//! is set (`.ci/run` sets it and installs Debian's `chromium`): then it fails.
 
+use super::common::demo_report;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -42,20 +45,17 @@ fn headless(chrome: &Path, profile: &Path, extra: &[String], url: &str) -> std::
 #[test]
 fn demo_report_renders_in_chromium() {
     let Some(chrome) = chromium() else {
-        if std::env::var_os("CI").is_some() {
-            panic!("chromium is required for the browser test in CI (.ci/run installs it)");
+        if std::env::var_os("FFSR_REQUIRE_CHROMIUM").is_some() {
+            panic!("chromium is required (FFSR_REQUIRE_CHROMIUM is set) but none was found");
         }
-        eprintln!("SKIPPED: no chromium found (apt-get install chromium, or set FFSR_CHROMIUM)");
+        // Written to the process's stderr, not through `eprintln!`, which the test harness
+        // captures and shows only for failing tests: the skip is visible in every run.
+        let msg = "browser: skipped: no chromium (apt-get install chromium, or set FFSR_CHROMIUM)";
+        let _ = writeln!(std::io::stderr(), "{msg}");
         return;
     };
+    let out = demo_report();
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("report");
-    let run = Command::new(env!("CARGO_BIN_EXE_ffsr"))
-        .args(["demo", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(run.status.success(), "demo failed: {}", String::from_utf8_lossy(&run.stderr));
     let index = out.join("index.html");
     assert!(index.exists());
     let url = format!("file://{}", index.display());

@@ -2,15 +2,11 @@
 //! closed-loop guarantees of the quasi-self-motion method, an independent re-integration of the
 //! written trajectory, and the error handling.
 
+use super::common::{Csv, example, ffsr, num, rel};
 use ffsr::nonholonomic::JointPath;
 use ffsr::{Robot, State};
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn ffsr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ffsr")).args(args).output().expect("runs")
-}
 
 /// Runs `ffsr plan ARGS --out DIR --format json` and returns (summary from stdout, DIR).
 fn plan(args: &[&str]) -> (Value, tempfile::TempDir) {
@@ -30,44 +26,6 @@ fn plan(args: &[&str]) -> (Value, tempfile::TempDir) {
     (summary, dir)
 }
 
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
-
-/// Relative deviation of `got` from `paper`.
-fn rel(got: f64, paper: f64) -> f64 {
-    (got - paper).abs() / paper.abs()
-}
-
-/// The CSV as a header and rows of fields.
-struct Csv {
-    header: Vec<String>,
-    rows: Vec<Vec<String>>,
-}
-
-impl Csv {
-    fn read(dir: &Path) -> Csv {
-        let text = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
-        let mut lines = text.lines();
-        let header = lines.next().unwrap().split(',').map(String::from).collect();
-        let rows = lines.map(|l| l.split(',').map(String::from).collect()).collect();
-        Csv { header, rows }
-    }
-    fn col(&self, name: &str) -> usize {
-        self.header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"))
-    }
-    fn num(&self, row: usize, name: &str) -> f64 {
-        self.rows[row][self.col(name)].parse().unwrap()
-    }
-    fn nums(&self, name: &str) -> Vec<f64> {
-        let c = self.col(name);
-        self.rows.iter().map(|r| r[c].parse().unwrap()).collect()
-    }
-    fn phase(&self, row: usize) -> &str {
-        &self.rows[row][self.col("phase")]
-    }
-}
-
 const ISSUE_HEADER: &str = "t,tau,phase,base_attitude_deg,theta1_deg,theta2_deg,theta3_deg,\
     rate1_deg_s,rate2_deg_s,rate3_deg_s,pose_attitude_deg,pose_x,pose_y,desired_attitude_deg,\
     desired_x,desired_y,kappa";
@@ -78,11 +36,11 @@ fn none_open_loop_stops_at_the_singular_blow_up() {
     assert_eq!(s["method"], "none");
     assert_eq!(s["completed"], false);
     // notes.md: paper ≈ 3.19 s, tolerance 3.0–3.35 s.
-    let t = f(&s["singular_at"]);
+    let t = num(&s["singular_at"]);
     assert!((3.0..=3.35).contains(&t), "singular at {t}");
     assert!(s["stop_reason"].as_str().unwrap().starts_with("singular at t = "));
-    assert_eq!(f(&s["total_time"]), t);
-    let csv = Csv::read(dir.path());
+    assert_eq!(num(&s["total_time"]), t);
+    let csv = Csv::trajectory(dir.path());
     assert!(csv.header.join(",").starts_with(ISSUE_HEADER));
     // The rates blow up: at the stop they are orders of magnitude above those at t = 1 s.
     let rate = |row: usize| {
@@ -91,7 +49,7 @@ fn none_open_loop_stops_at_the_singular_blow_up() {
     let at_1s = csv.nums("t").iter().position(|&x| (x - 1.0).abs() < 1e-9).unwrap();
     let last = csv.rows.len() - 1;
     assert!(rate(last) > 100.0 * rate(at_1s), "{} vs {}", rate(last), rate(at_1s));
-    assert!(f(&s["max_joint_rate_deg_s"]) > 1000.0);
+    assert!(num(&s["max_joint_rate_deg_s"]) > 1000.0);
     // The text report says so too, and exits 0.
     let dir2 = tempfile::tempdir().unwrap();
     let o = ffsr(&[
@@ -111,12 +69,12 @@ fn none_open_loop_stops_at_the_singular_blow_up() {
 fn dls_open_loop_reproduces_figure_8() {
     let (s, dir) = plan(&["--method", "dls", "--feedback-gain", "0"]);
     assert_eq!(s["completed"], true);
-    assert_eq!(f(&s["path_time"]), 15.0);
+    assert_eq!(num(&s["path_time"]), 15.0);
     // κ floor > 0.025 (paper), below κ0 from K1 ≈ 2.53 s to the end.
-    assert!(f(&s["min_kappa"]) > 0.025, "{}", s["min_kappa"]);
-    let k1 = f(&s["first_below_threshold"]["t"]);
+    assert!(num(&s["min_kappa"]) > 0.025, "{}", s["min_kappa"]);
+    let k1 = num(&s["first_below_threshold"]["t"]);
     assert!((k1 - 2.53).abs() <= 0.05, "K1 at {k1}");
-    let csv = Csv::read(dir.path());
+    let csv = Csv::trajectory(dir.path());
     let t = csv.nums("t");
     let kappa = csv.nums("kappa");
     for (ti, k) in t.iter().zip(&kappa) {
@@ -133,7 +91,7 @@ fn dls_open_loop_reproduces_figure_8() {
     // Final errors 0.088°, −0.059 m, −0.298 m: magnitudes within 15 %, signs as printed.
     let e = &s["final_error"];
     for (got, paper) in
-        [(f(&e["attitude_deg"]), 0.088f64), (f(&e["x"]), -0.059), (f(&e["y"]), -0.298)]
+        [(num(&e["attitude_deg"]), 0.088f64), (num(&e["x"]), -0.059), (num(&e["y"]), -0.298)]
     {
         assert!(rel(got.abs(), paper.abs()) <= 0.15, "{got} vs {paper}");
         assert_eq!(got.signum(), paper.signum(), "{got} vs {paper}");
@@ -142,7 +100,7 @@ fn dls_open_loop_reproduces_figure_8() {
     let (phi, att, pos) = reintegration_error(&csv, &Robot::paper());
     assert!(phi <= 1e-10 && att <= 1e-10 && pos <= 1.6e-9, "{phi:e} {att:e} {pos:e}");
     // The largest error is at the end (paper: "the maximum errors occur at the terminal moment").
-    assert!(f(&s["max_tracking_error"]["y"]) <= f(&e["y"]).abs() * (1.0 + 1e-12));
+    assert!(num(&s["max_tracking_error"]["y"]) <= num(&e["y"]).abs() * (1.0 + 1e-12));
 }
 
 /// The paper's printed states, degrees: (φ0, θ1, θ2, θ3).
@@ -151,7 +109,7 @@ const PAPER_M1: [f64; 4] = [64.2, -80.8, 25.3, -3.7];
 
 fn state_deg(v: &Value) -> [f64; 4] {
     let j = v["joints_deg"].as_array().unwrap();
-    [f(&v["base_attitude_deg"]), f(&j[0]), f(&j[1]), f(&j[2])]
+    [num(&v["base_attitude_deg"]), num(&j[0]), num(&j[1]), num(&j[2])]
 }
 
 #[test]
@@ -162,35 +120,35 @@ fn qsm_open_loop_reproduces_figure_9() {
     assert_eq!(r.len(), 3, "{r:?}");
     // First trigger K1: 2.53 s ± 0.05 s, κ < κ0; the state matches the printed one (rounded to
     // 0.1°; the remaining differences come from Table 1 being a reconstruction).
-    let k1 = f(&r[0]["t_start"]);
+    let k1 = num(&r[0]["t_start"]);
     assert!((k1 - 2.53).abs() <= 0.05, "K1 at {k1}");
-    assert!(f(&r[0]["kappa_before"]) < 0.05);
+    assert!(num(&r[0]["kappa_before"]) < 0.05);
     for (got, paper) in state_deg(&r[0]["start"]).iter().zip(PAPER_K1) {
         assert!((got - paper).abs() < 0.5, "K1 state {got} vs {paper}");
     }
     // κ after the first reconfiguration 0.1257 ± 0.003, at the max-κ state M1.
-    let k_after = f(&r[0]["kappa_after"]);
+    let k_after = num(&r[0]["kappa_after"]);
     assert!((k_after - 0.1257).abs() <= 0.003, "κ after {k_after}");
     for (got, paper) in state_deg(&r[0]["end"]).iter().zip(PAPER_M1) {
         assert!((got - paper).abs() < 0.5, "M1 state {got} vs {paper}");
     }
     // Amplitudes 71.2°, 79.7°, 82.5° ± 2°.
     for (x, paper) in r.iter().zip([71.2, 79.7, 82.5]) {
-        let a = f(&x["max_amplitude_deg"]);
+        let a = num(&x["max_amplitude_deg"]);
         assert!((a - paper).abs() <= 2.0, "amplitude {a} vs {paper}");
-        assert!(f(&x["loop_closure_error"]) <= 1e-9);
-        assert!(f(&x["max_joint_rate_deg_s"]) <= 50.0 * (1.0 + 1e-12));
-        assert!(f(&x["kappa_after"]) > 0.05);
+        assert!(num(&x["loop_closure_error"]) <= 1e-9);
+        assert!(num(&x["max_joint_rate_deg_s"]) <= 50.0 * (1.0 + 1e-12));
+        assert!(num(&x["kappa_after"]) > 0.05);
         // Durations are the time-scaled Basis-Algorithm paths, shorter than the paper's bar.
-        assert!(f(&x["duration"]) > 0.0);
-        assert!((f(&x["t_end"]) - f(&x["t_start"]) - f(&x["duration"])).abs() < 1e-12);
+        assert!(num(&x["duration"]) > 0.0);
+        assert!((num(&x["t_end"]) - num(&x["t_start"]) - num(&x["duration"])).abs() < 1e-12);
     }
     // Global time = path time + reconfiguration time.
-    let total = f(&s["total_time"]);
-    assert!((total - 15.0 - f(&s["reconfiguration_time"])).abs() < 1e-9);
+    let total = num(&s["total_time"]);
+    assert!((total - 15.0 - num(&s["reconfiguration_time"])).abs() < 1e-9);
     // The path is paused: the second trigger is at path time t − (first duration).
-    let tau2 = f(&r[1]["tau"]);
-    assert!((f(&r[1]["t_start"]) - f(&r[0]["duration"]) - tau2).abs() < 1e-9);
+    let tau2 = num(&r[1]["tau"]);
+    assert!((num(&r[1]["t_start"]) - num(&r[0]["duration"]) - tau2).abs() < 1e-9);
 }
 
 #[test]
@@ -209,9 +167,9 @@ fn euler_at_10_ms_reproduces_the_printed_digits() {
     ]);
     let r = s["reconfigurations"].as_array().unwrap();
     assert_eq!(r.len(), 3);
-    assert!((f(&r[0]["t_start"]) - 2.53).abs() < 1e-9);
-    assert!((f(&r[0]["kappa_before"]) - 0.0497).abs() < 5e-5);
-    assert!((f(&r[0]["kappa_after"]) - 0.1257).abs() < 0.003);
+    assert!((num(&r[0]["t_start"]) - 2.53).abs() < 1e-9);
+    assert!((num(&r[0]["kappa_before"]) - 0.0497).abs() < 5e-5);
+    assert!((num(&r[0]["kappa_after"]) - 0.1257).abs() < 0.003);
     let (s, _d) = plan(&[
         "--method",
         "dls",
@@ -223,9 +181,9 @@ fn euler_at_10_ms_reproduces_the_printed_digits() {
         "0.01",
     ]);
     let e = &s["final_error"];
-    assert!((f(&e["attitude_deg"]) - 0.088).abs() < 0.0005);
-    assert!((f(&e["x"]) + 0.059).abs() < 0.0005);
-    assert!((f(&e["y"]) + 0.298).abs() < 0.001);
+    assert!((num(&e["attitude_deg"]) - 0.088).abs() < 0.0005);
+    assert!((num(&e["x"]) + 0.059).abs() < 0.0005);
+    assert!((num(&e["y"]) + 0.298).abs() < 0.001);
 }
 
 /// A 4-point Lagrange cubic through consecutive CSV samples of the joints, for one interval.
@@ -337,8 +295,8 @@ fn reintegration_error(csv: &Csv, robot: &Robot) -> (f64, f64, f64) {
 fn qsm_closed_loop_tracks_exactly_and_the_csv_reintegrates() {
     // The built-in scenario and the example file are the same problem: same bytes out.
     let (s, dir) = plan(&["--scenario", "paper"]);
-    let example = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper.toml");
-    let (s2, dir2) = plan(&["--scenario", example]);
+    let example = example("paper.toml");
+    let (s2, dir2) = plan(&["--scenario", &example]);
     let csv_text = std::fs::read(dir.path().join("trajectory.csv")).unwrap();
     assert_eq!(csv_text, std::fs::read(dir2.path().join("trajectory.csv")).unwrap());
     assert_eq!(s["reconfigurations"], s2["reconfigurations"]);
@@ -349,12 +307,12 @@ fn qsm_closed_loop_tracks_exactly_and_the_csv_reintegrates() {
     assert_eq!(s["reconfigurations"].as_array().unwrap().len(), 3);
     // Tracking error outside reconfigurations ≤ 1e-9 m and ≤ 1e-9 rad.
     let m = &s["max_tracking_error"];
-    assert!(f(&m["attitude_deg"]).to_radians() <= 1e-9, "{m}");
-    assert!(f(&m["x"]) <= 1e-9 && f(&m["y"]) <= 1e-9, "{m}");
+    assert!(num(&m["attitude_deg"]).to_radians() <= 1e-9, "{m}");
+    assert!(num(&m["x"]) <= 1e-9 && num(&m["y"]) <= 1e-9, "{m}");
     // No joint rate above the 50 °/s limit (to rounding of the time scaling).
-    assert!(f(&s["max_joint_rate_deg_s"]) <= 50.0 * (1.0 + 1e-12));
+    assert!(num(&s["max_joint_rate_deg_s"]) <= 50.0 * (1.0 + 1e-12));
 
-    let csv = Csv::read(dir.path());
+    let csv = Csv::trajectory(dir.path());
     let robot = Robot::paper();
     let n = csv.rows.len();
     assert_eq!(n, s["records"].as_u64().unwrap() as usize);
@@ -431,9 +389,7 @@ fn bad_input_gets_clear_errors() {
     fails(&["--feedback-gain", "-1", "--out", out], "--feedback-gain must be a number in [0, 1e6]");
     fails(&["--scenario", "/no/such.toml", "--out", out], "does not exist");
 
-    let example =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper.toml"))
-            .unwrap();
+    let example = std::fs::read_to_string(example("paper.toml")).unwrap();
     let write = |name: &str, text: String| {
         let p = dir.path().join(name);
         std::fs::write(&p, text).unwrap();
@@ -470,8 +426,8 @@ fn bad_input_gets_clear_errors() {
 fn the_servicer_case_completes_from_the_command_line() {
     // examples/smallsat-paperpath.toml: the case of issue 8 that used to fail with "no
     // convergence"; its robot file is found relative to the scenario.
-    let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/smallsat-paperpath.toml");
-    let (s, _dir) = plan(&["--scenario", scenario]);
+    let scenario = example("smallsat-paperpath.toml");
+    let (s, _dir) = plan(&["--scenario", &scenario]);
     assert_eq!(s["completed"], true, "{s}");
     assert_eq!(s["stop_class"], Value::Null);
     let recs = s["reconfigurations"].as_array().unwrap();

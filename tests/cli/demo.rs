@@ -1,24 +1,20 @@
 //! End-to-end tests of `ffsr demo` (the browser rendering is in `report_browser.rs`).
 
+//! End-to-end tests of `ffsr demo` (the browser rendering is in `browser.rs`). The full
+//! report of the paper scenario is built once for the test binary ([`demo_report`]); the other
+//! runs use short scenarios, since what they check (determinism, error handling, a row's
+//! status) does not depend on the length of the path.
+
+use super::common::{BIN, demo_report, example, short_scenario};
 use std::process::Command;
 
 fn demo(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ffsr")).arg("demo").args(args).output().unwrap()
+    Command::new(BIN).arg("demo").args(args).output().unwrap()
 }
 
 #[test]
-fn writes_everything_and_is_deterministic() {
-    let dir = tempfile::tempdir().unwrap();
-    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-    for out in [&a, &b] {
-        let r = demo(&["--out", out.to_str().unwrap()]);
-        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-        // Not a terminal: the summary only, no progress bar.
-        let text = String::from_utf8(r.stdout).unwrap();
-        assert!(text.contains("report:") && text.lines().count() < 12, "{text}");
-        assert!(text.lines().any(|l| l.starts_with("qsm-smooth")), "{text}");
-        assert!(!text.contains('\r'));
-    }
+fn the_report_has_every_file_and_the_planners_numbers() {
+    let a = demo_report();
     for f in [
         "index.html",
         "desired_path.svg",
@@ -33,13 +29,7 @@ fn writes_everything_and_is_deterministic() {
     ] {
         assert!(a.join(f).exists(), "missing {f}");
     }
-    let page = std::fs::read(a.join("index.html")).unwrap();
-    assert_eq!(
-        page,
-        std::fs::read(b.join("index.html")).unwrap(),
-        "index.html differs between runs"
-    );
-    let page = String::from_utf8(page).unwrap();
+    let page = std::fs::read_to_string(a.join("index.html")).unwrap();
     for bad in ["src=\"http", "href=\"http", "url(http", "<link", "<script src"] {
         assert!(!page.contains(bad), "external reference {bad}");
     }
@@ -73,6 +63,24 @@ fn writes_everything_and_is_deterministic() {
 }
 
 #[test]
+fn the_report_is_deterministic() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let scenario = short_scenario();
+    for out in [&a, &b] {
+        let r = demo(&["--scenario", &scenario, "--out", out.to_str().unwrap()]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let text = String::from_utf8(r.stdout).unwrap();
+        assert!(text.contains("report:") && !text.contains('\r'), "{text}");
+    }
+    assert_eq!(
+        std::fs::read(a.join("index.html")).unwrap(),
+        std::fs::read(b.join("index.html")).unwrap(),
+        "index.html differs between runs"
+    );
+}
+
+#[test]
 fn bad_scenario_exits_2() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.toml");
@@ -91,16 +99,15 @@ fn bad_scenario_exits_2() {
 fn a_failed_method_is_a_failed_row_not_a_lost_report() {
     // κ0 = 0.5 is above every κ of the servicer's start pose: qsm stops at once (no_escape).
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/examples/smallsat-paperpath.toml"
-    ))
-    .unwrap()
-    .replace(
-        "robot = \"smallsat.toml\"",
-        &format!("robot = {:?}", concat!(env!("CARGO_MANIFEST_DIR"), "/examples/smallsat.toml")),
-    )
-    .replace("name = \"qsm\"", "name = \"qsm\"\nthreshold = 0.5");
+    // The stop is at t = 0: the first 5 s of the path at a 10 ms step show it.
+    let text = std::fs::read_to_string(example("smallsat-paperpath.toml"))
+        .unwrap()
+        .replace(
+            "robot = \"smallsat.toml\"",
+            &format!("robot = {:?}\nstep = 0.01", example("smallsat.toml")),
+        )
+        .replace("duration = 15.0", "duration = 5.0")
+        .replace("name = \"qsm\"", "name = \"qsm\"\nthreshold = 0.5");
     let scenario = dir.path().join("fail.toml");
     std::fs::write(&scenario, text).unwrap();
     let out = dir.path().join("report");
@@ -117,11 +124,12 @@ fn a_failed_method_is_a_failed_row_not_a_lost_report() {
 
 #[test]
 fn a_plan_over_a_declared_limit_is_never_a_plain_yes() {
-    // DLS peaks at ≈ 21 °/s on the paper path: over a 15 °/s limit it completes, but the table
-    // shows a warning and names the limit.
+    // DLS peaks at ≈ 21 °/s on the paper path, near its singularity at ≈ 3.2 s (within the
+    // short scenario's 5 s): over a 15 °/s limit it completes, but the table shows a warning
+    // and names the limit.
     let dir = tempfile::tempdir().unwrap();
     let scenario = dir.path().join("s.toml");
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper.toml"))
+    let text = std::fs::read_to_string(short_scenario())
         .unwrap()
         .replace("max_joint_rate_deg_s = 50.0", "max_joint_rate_deg_s = 15.0");
     std::fs::write(&scenario, text).unwrap();

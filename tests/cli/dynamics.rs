@@ -6,22 +6,8 @@
 // Index loops mirror the matrix indices.
 #![allow(clippy::needless_range_loop)]
 
+use super::common::{ffsr, json, num};
 use serde_json::Value;
-use std::process::Command;
-
-fn ffsr(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ffsr")).args(args).output().unwrap()
-}
-
-fn json(args: &[&str]) -> Value {
-    let out = ffsr(args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).unwrap()
-}
-
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
 
 #[test]
 fn eval_reports_the_reduced_inertia() {
@@ -34,9 +20,9 @@ fn eval_reports_the_reduced_inertia() {
     for r in 0..3 {
         assert_eq!(h[r].as_array().unwrap().len(), 3);
         for c in 0..3 {
-            let (a, b) = (f(&h[r][c]), lib[(r, c)]);
+            let (a, b) = (num(&h[r][c]), lib[(r, c)]);
             assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "H*[{r},{c}]: {a} vs {b}");
-            assert_eq!(f(&h[r][c]), f(&h[c][r]), "symmetric");
+            assert_eq!(num(&h[r][c]), num(&h[c][r]), "symmetric");
         }
     }
     let text = String::from_utf8(ffsr(&["eval"]).stdout).unwrap();
@@ -73,7 +59,7 @@ fn eval_reduced_inertia_of_a_two_link_robot_matches_the_closed_form() {
     let expect = |r: usize, c: usize| m[r + 1][c + 1] - m[r + 1][0] * m[c + 1][0] / m[0][0];
     for r in 0..2 {
         for c in 0..2 {
-            let got = f(&h[r][c]);
+            let got = num(&h[r][c]);
             assert!(
                 (got - expect(r, c)).abs() < 1e-12,
                 "H*[{r},{c}] = {got}, want {}",
@@ -146,8 +132,8 @@ fn dls_torques_do_the_work_of_the_kinetic_energy() {
     }
     // No phase boundary in DLS: the peak torque is the largest torque column.
     let peak = rows.iter().flat_map(|r| r[tq..tq + 3].iter()).fold(0.0f64, |m, v| m.max(v.abs()));
-    assert_eq!(f(&s["max_joint_torque_nm"]), peak);
-    assert_eq!(f(&s["max_joint_impulse_nm_s"]), 0.0);
+    assert_eq!(num(&s["max_joint_torque_nm"]), peak);
+    assert_eq!(num(&s["max_joint_impulse_nm_s"]), 0.0);
     // The issue's independent replay: ≈ 302 N·m for the whole DLS tracking.
     assert!((250.0..350.0).contains(&peak), "{peak}");
 }
@@ -167,11 +153,11 @@ fn qsm_rate_steps_show_in_the_peaks() {
             }
         }
     }
-    let reported = f(&s["max_joint_accel_deg_s2"]);
+    let reported = num(&s["max_joint_accel_deg_s2"]);
     assert!((reported - chord).abs() <= 1e-9 * chord, "{reported} vs chord {chord}");
     // It is a rate step at a trigger or resume, and it is huge (issue 9: ≈ 83,000 °/s²).
     assert_ne!(phases[at], phases[at - 1], "largest chord at row {at} is not a phase boundary");
     assert!(chord > 1e4, "{chord}");
-    assert!(f(&s["max_joint_impulse_nm_s"]) > 100.0);
-    assert!(f(&s["max_joint_torque_nm"]) > 1e5);
+    assert!(num(&s["max_joint_impulse_nm_s"]) > 100.0);
+    assert!(num(&s["max_joint_torque_nm"]) > 1e5);
 }

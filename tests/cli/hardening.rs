@@ -2,13 +2,12 @@
 //! bounded work, divergence, output replacement, whole output sets, stdout errors, extreme
 //! values, input files — and a property test over the command-line argument space.
 
+use super::common::{BIN, short_scenario};
 use proptest::prelude::*;
 use serde_json::Value;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-const BIN: &str = env!("CARGO_BIN_EXE_ffsr");
 
 /// Runs `ffsr ARGS` in `cwd` (or here) and fails the test if it takes longer than `limit`:
 /// every rejected input must be rejected up front, not after unbounded work.
@@ -58,7 +57,7 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
     p.to_str().unwrap().to_string()
 }
 
-const PAPER_SCENARIO: &str = include_str!("../examples/paper.toml");
+const PAPER_SCENARIO: &str = include_str!("../../examples/paper.toml");
 
 fn scenario_with(from: &str, to: &str) -> String {
     assert!(PAPER_SCENARIO.contains(from), "{from}");
@@ -298,6 +297,8 @@ fn a_failed_stdout_write_is_an_error() {
     let dir = tempfile::tempdir().unwrap();
     let out = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
     let (s, r, p, d) = (out("s"), out("r"), out("p"), out("d"));
+    // demo writes its summary to stdout after the whole report: the short scenario.
+    let short = short_scenario();
     let commands: Vec<Vec<&str>> = vec![
         vec!["eval"],
         vec!["eval", "--format", "json"],
@@ -307,7 +308,7 @@ fn a_failed_stdout_write_is_an_error() {
         vec!["no-qsm-region", "--out", &r],
         vec!["surface", "--step", "30", "--out", &s],
         vec!["plan", "--step", "0.05", "--method", "none", "--out", &p],
-        vec!["demo", "--out", &d],
+        vec!["demo", "--scenario", &short, "--out", &d],
         vec!["--help"],
         vec!["plan", "--help"],
         vec!["--version"],

@@ -3,16 +3,12 @@
 //! replays of case files through `ffsr plan` that reproduce their rows exactly, and
 //! byte-identical outputs for different thread counts.
 
+use super::common::{ffsr, parse_csv};
 use ffsr::ik::{Branch, position_ik};
 use ffsr::{Pose, Robot, State};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::sync::OnceLock;
-
-fn ffsr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ffsr")).args(args).output().expect("runs")
-}
 
 const SEED: u64 = 11;
 const CASES: usize = 50;
@@ -46,31 +42,6 @@ fn study() -> &'static (PathBuf, Value) {
         assert_eq!(summary, file, "stdout is summary.json");
         (dir, summary)
     })
-}
-
-/// A CSV with quoted fields (`"…"`, doubled quotes inside).
-fn parse_csv(text: &str) -> Vec<Vec<String>> {
-    let mut rows = Vec::new();
-    for line in text.lines() {
-        let mut fields = Vec::new();
-        let mut cur = String::new();
-        let mut quoted = false;
-        let mut chars = line.chars().peekable();
-        while let Some(c) = chars.next() {
-            match (c, quoted) {
-                ('"', true) if chars.peek() == Some(&'"') => {
-                    cur.push('"');
-                    chars.next();
-                }
-                ('"', _) => quoted = !quoted,
-                (',', false) => fields.push(std::mem::take(&mut cur)),
-                _ => cur.push(c),
-            }
-        }
-        fields.push(cur);
-        rows.push(fields);
-    }
-    rows
 }
 
 /// `cases.csv` as maps from column name to field.

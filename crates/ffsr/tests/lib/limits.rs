@@ -2,7 +2,7 @@
 //! every method (measures recomputed here from the records and the direct kinematics), and
 //! joint ranges: qsm keeps them by `joint_range` reconfigurations, none/dls stop at them.
 
-mod common;
+use crate::common;
 
 use ffsr::dynamics::plan_dynamics;
 use ffsr::max_kappa::{MaxKappaOptions, best_attitude, fiber_targets, within_joint_ranges};

@@ -1,67 +1,14 @@
 //! End-to-end tests of `ffsr feasible-attitudes` and of the methods `lookahead`, `timescale`
 //! and `fixedbase` through `ffsr plan`, `ffsr study` and scenario files.
 
-use serde_json::Value;
-use std::path::Path;
-use std::process::{Command, Output};
-
-fn ffsr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ffsr")).args(args).output().expect("runs")
-}
-
-fn ok(args: &[&str]) -> Value {
-    let o = ffsr(args);
-    assert!(o.status.success(), "ffsr {args:?} failed: {}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).expect("JSON on stdout")
-}
-
-fn fails_with(args: &[&str], needle: &str) {
-    let o = ffsr(args);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "ffsr {args:?}: {err}");
-    assert!(err.contains(needle), "ffsr {args:?}: expected '{needle}' in: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-}
-
-fn f(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
-
-/// A CSV with quoted fields (a quote inside one doubled), as rows of fields.
-fn parse_csv(text: &str) -> Vec<Vec<String>> {
-    let mut rows = Vec::new();
-    for line in text.lines() {
-        let mut fields = Vec::new();
-        let mut cur = String::new();
-        let mut quoted = false;
-        let mut chars = line.chars().peekable();
-        while let Some(c) = chars.next() {
-            match (c, quoted) {
-                ('"', true) if chars.peek() == Some(&'"') => {
-                    cur.push('"');
-                    chars.next();
-                }
-                ('"', _) => quoted = !quoted,
-                (',', false) => fields.push(std::mem::take(&mut cur)),
-                _ => cur.push(c),
-            }
-        }
-        fields.push(cur);
-        rows.push(fields);
-    }
-    rows
-}
-
-fn read_json(p: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
-}
+use super::common::{example, fails_with, ffsr, json, num, parse_csv, read_json};
 
 #[test]
 fn feasible_attitudes_of_the_paper_path() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("f");
     let o = out.to_str().unwrap();
-    let s = ok(&["feasible-attitudes", "--step", "0.5", "--out", o, "--format", "json"]);
+    let s = json(&["feasible-attitudes", "--step", "0.5", "--out", o, "--format", "json"]);
     // stdout is summary.json.
     assert_eq!(s, read_json(&out.join("summary.json")));
     for file in ["feasible.csv", "summary.json", "feasible.png", "feasible.svg"] {
@@ -69,8 +16,8 @@ fn feasible_attitudes_of_the_paper_path() {
     }
     let png = std::fs::read(out.join("feasible.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
-    assert_eq!(f(&s["step_deg"]), 0.5);
-    assert_eq!(f(&s["threshold"]), 0.05);
+    assert_eq!(num(&s["step_deg"]), 0.5);
+    assert_eq!(num(&s["threshold"]), 0.05);
     // The CSV: the issue's columns, one row per sample.
     let csv = std::fs::read_to_string(out.join("feasible.csv")).unwrap();
     let mut lines = csv.lines();
@@ -84,11 +31,11 @@ fn feasible_attitudes_of_the_paper_path() {
     assert_eq!(intervals.len(), 1, "{intervals:?}");
     let iv = &intervals[0];
     assert_eq!(iv["branch"], -1);
-    let (a, b) = (f(&iv["start_deg"]), f(&iv["end_deg"]));
+    let (a, b) = (num(&iv["start_deg"]), num(&iv["end_deg"]));
     assert!(a < 60.0 && 60.0 < b && b - a > 10.0, "[{a}, {b}]");
     assert_eq!(iv["start_refined"], true);
     assert_eq!(iv["end_refined"], true);
-    assert!((f(&iv["width_deg"]) - (b - a)).abs() < 1e-9);
+    assert!((num(&iv["width_deg"]) - (b - a)).abs() < 1e-9);
     let mut feasible = 0;
     for r in &rows {
         assert_eq!(r.len(), 5);
@@ -112,13 +59,13 @@ fn feasible_attitudes_of_the_paper_path() {
     assert_eq!(feasible as u64, s["feasible_samples"].as_u64().unwrap());
     // The current state goes below κ0 at 2.52 s; lookahead's start is inside the interval.
     assert_eq!(s["current"]["feasible"], false);
-    assert!((f(&s["current"]["first_below_tau"]) - 2.52).abs() < 0.02);
+    assert!((num(&s["current"]["first_below_tau"]) - 2.52).abs() < 0.02);
     let c = &s["chosen"];
     assert_eq!(c["reconfigure"], true);
     assert_eq!(c["branch"], -1);
-    let phi = f(&c["base_attitude_deg"]);
+    let phi = num(&c["base_attitude_deg"]);
     assert!(phi > a && phi < b, "{phi}");
-    assert!(f(&c["min_kappa"]) >= 0.07);
+    assert!(num(&c["min_kappa"]) >= 0.07);
 }
 
 #[test]
@@ -148,22 +95,22 @@ fn feasible_attitudes_rejects_bad_input() {
 fn plan_with_lookahead() {
     let dir = tempfile::tempdir().unwrap();
     let o = dir.path().to_str().unwrap();
-    let s = ok(&["plan", "--method", "lookahead", "--out", o, "--format", "json"]);
+    let s = json(&["plan", "--method", "lookahead", "--out", o, "--format", "json"]);
     assert_eq!(s["method"], "lookahead");
     assert_eq!(s["completed"], true);
     assert_eq!(s["pauses"], 0);
     let r = s["reconfigurations"].as_array().unwrap();
     assert_eq!(r.len(), 1);
     assert_eq!(r[0]["trigger"], "preparatory");
-    assert_eq!(f(&r[0]["tau"]), 0.0);
+    assert_eq!(num(&r[0]["tau"]), 0.0);
     let prep = &s["preparatory_reconfiguration"];
-    assert!((f(&prep["duration"]) - f(&r[0]["duration"])).abs() < 1e-12);
-    assert!(f(&s["min_tracking_kappa"]) >= 0.07);
+    assert!((num(&prep["duration"]) - num(&r[0]["duration"])).abs() < 1e-12);
+    assert!(num(&s["min_tracking_kappa"]) >= 0.07);
     for k in ["attitude_deg", "x", "y"] {
-        assert!(f(&s["max_tracking_error"][k]).abs() <= 1e-9, "{k}");
+        assert!(num(&s["max_tracking_error"][k]).abs() <= 1e-9, "{k}");
     }
     assert_eq!(s["settings"]["method"]["name"], "lookahead");
-    assert_eq!(f(&s["settings"]["method"]["margin"]), 0.02);
+    assert_eq!(num(&s["settings"]["method"]["margin"]), 0.02);
     // The trajectory starts with the reconfiguration, then tracks.
     let csv = std::fs::read_to_string(dir.path().join("trajectory.csv")).unwrap();
     let phases: Vec<&str> = csv.lines().skip(1).map(|l| l.split(',').nth(2).unwrap()).collect();
@@ -171,33 +118,31 @@ fn plan_with_lookahead() {
     let first_track = phases.iter().position(|p| *p == "track").unwrap();
     assert!(phases[first_track..].iter().all(|p| *p == "track"));
     // qsm pauses three times on the same path.
-    let q = ok(&["plan", "--method", "qsm", "--out", o, "--format", "json"]);
+    let q = json(&["plan", "--method", "qsm", "--out", o, "--format", "json"]);
     assert_eq!(q["pauses"], 3);
-    assert!(f(&s["total_time"]) < f(&q["total_time"]));
+    assert!(num(&s["total_time"]) < num(&q["total_time"]));
 }
 
 #[test]
 fn plan_with_timescale_and_fixedbase() {
     let dir = tempfile::tempdir().unwrap();
     let o = dir.path().to_str().unwrap();
-    let s = ok(&["plan", "--method", "timescale", "--out", o, "--format", "json"]);
+    let s = json(&["plan", "--method", "timescale", "--out", o, "--format", "json"]);
     assert_eq!(s["completed"], false);
     assert_eq!(s["stop_class"], "singular");
     assert!(s["stop_reason"].as_str().unwrap().contains("path clock stalled"));
-    assert!(f(&s["max_joint_rate_deg_s"]) <= 50.0 * (1.0 + 1e-9));
-    assert!(f(&s["total_time"]) > f(&s["path_time"]));
-    let s = ok(&["plan", "--method", "fixedbase", "--out", o, "--format", "json"]);
+    assert!(num(&s["max_joint_rate_deg_s"]) <= 50.0 * (1.0 + 1e-9));
+    assert!(num(&s["total_time"]) > num(&s["path_time"]));
+    let s = json(&["plan", "--method", "fixedbase", "--out", o, "--format", "json"]);
     assert_eq!(s["completed"], true);
-    assert!(f(&s["max_tracking_error"]["y"]).abs() > 0.1, "{}", s["max_tracking_error"]);
+    assert!(num(&s["max_tracking_error"]["y"]).abs() > 0.1, "{}", s["max_tracking_error"]);
     assert_eq!(s["settings"]["method"]["name"], "fixedbase");
 }
 
 #[test]
 fn scenario_files_name_the_new_methods() {
     let dir = tempfile::tempdir().unwrap();
-    let example =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper.toml"))
-            .unwrap();
+    let example = std::fs::read_to_string(example("paper.toml")).unwrap();
     let method = example.find("[method]").unwrap();
     let with = |m: &str| {
         let p = dir.path().join("s.toml");
@@ -207,7 +152,7 @@ fn scenario_files_name_the_new_methods() {
     let out = dir.path().join("o");
     let o = out.to_str().unwrap();
     let s = with("name = \"lookahead\"\nmargin = 0.01\nscreen_step_deg = 2.0\nscreen_dt = 0.02");
-    let v = ok(&["plan", "--scenario", &s, "--out", o, "--format", "json"]);
+    let v = json(&["plan", "--scenario", &s, "--out", o, "--format", "json"]);
     assert_eq!(v["settings"]["method"]["screen_step_deg"], 2.0);
     assert_eq!(v["settings"]["method"]["screen_dt"], 0.02);
     assert_eq!(v["pauses"], 0);
@@ -222,7 +167,7 @@ fn scenario_files_name_the_new_methods() {
     let s = with("name = \"fixedbase\"\nkappa_floor = 0.1");
     fails_with(&["plan", "--scenario", &s, "--out", o], "its parameters: none");
     let s = with("name = \"timescale\"\nkappa_floor = 0.002");
-    let v = ok(&["plan", "--scenario", &s, "--out", o, "--format", "json"]);
+    let v = json(&["plan", "--scenario", &s, "--out", o, "--format", "json"]);
     assert_eq!(v["settings"]["method"]["kappa_floor"], 0.002);
     let s = with("name = \"magic\"");
     fails_with(&["plan", "--scenario", &s, "--out", o], "lookahead, timescale, fixedbase");
@@ -232,7 +177,7 @@ fn scenario_files_name_the_new_methods() {
 fn study_compares_lookahead_with_qsm() {
     let dir = tempfile::tempdir().unwrap();
     let o = dir.path().to_str().unwrap();
-    let s = ok(&[
+    let s = json(&[
         "study",
         "--cases",
         "3",

@@ -3,7 +3,7 @@
 //! inverse dynamics of `ffsr::dynamics` on the written records), never with the planner's own
 //! numbers.
 
-mod common;
+use crate::common;
 
 use ffsr::dynamics::plan_dynamics;
 use ffsr::planner::{Method, Phase, Plan, QsmOptions, Record, Scenario};

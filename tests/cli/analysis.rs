@@ -1,37 +1,12 @@
 //! End-to-end tests of `ffsr ik`, `ffsr best-attitude` and `ffsr no-qsm-region`: run the
 //! binary, read its JSON and files, and check them against the library and `ffsr eval`.
 
+use super::common::{fails_with, ffsr, floats, json, num};
 use ffsr::ik::Branch;
 use ffsr::max_kappa::{MaxKappaOptions, best_attitude};
 use ffsr::no_qsm::{QsmClass, classify_pose, reachable_base_attitudes};
 use ffsr::{Pose, Robot, State};
 use serde_json::Value;
-use std::process::{Command, Output};
-
-fn ffsr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ffsr")).args(args).output().expect("binary runs")
-}
-
-fn json_of(args: &[&str]) -> Value {
-    let out = ffsr(args);
-    assert!(out.status.success(), "ffsr {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("valid JSON")
-}
-
-fn assert_exit_2(args: &[&str], needle: &str) {
-    let out = ffsr(args);
-    assert_eq!(out.status.code(), Some(2), "ffsr {args:?}: {out:?}");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains(needle), "ffsr {args:?}: stderr {err:?} lacks {needle:?}");
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
-
-fn deg_list(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(num).collect()
-}
 
 fn join(v: &[f64]) -> String {
     v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",")
@@ -48,7 +23,7 @@ fn pose_arg(p: &Pose) -> String {
 
 /// The pose of `ffsr eval` at a base attitude and joints (degrees).
 fn eval_pose(phi0_deg: f64, joints_deg: &[f64]) -> (Value, f64) {
-    let v = json_of(&[
+    let v = json(&[
         "eval",
         "--base-attitude",
         &format!("{phi0_deg:?}"),
@@ -66,15 +41,8 @@ fn ik_solutions_reproduce_the_pose_through_eval() {
     let robot = Robot::paper();
     let pose = robot.pose(&k1());
     for phi0 in ["-10.1", "30", "-75.5"] {
-        let v = json_of(&[
-            "ik",
-            "--pose",
-            &pose_arg(&pose),
-            "--base-attitude",
-            phi0,
-            "--format",
-            "json",
-        ]);
+        let v =
+            json(&["ik", "--pose", &pose_arg(&pose), "--base-attitude", phi0, "--format", "json"]);
         assert_eq!(v["reachable"], true);
         assert!(v["reason"].is_null());
         let sols = v["solutions"].as_array().unwrap();
@@ -82,7 +50,7 @@ fn ik_solutions_reproduce_the_pose_through_eval() {
         assert_eq!(sols[0]["branch"], 1);
         assert_eq!(sols[1]["branch"], -1);
         for s in sols {
-            let q = deg_list(&s["joints_deg"]);
+            let q = floats(&s["joints_deg"]);
             let (p, kappa) = eval_pose(phi0.parse().unwrap(), &q);
             assert!((num(&p["x"]) - pose.x).abs() < 1e-10, "{p}");
             assert!((num(&p["y"]) - pose.y).abs() < 1e-10, "{p}");
@@ -93,16 +61,9 @@ fn ik_solutions_reproduce_the_pose_through_eval() {
         }
     }
     // The K1 joints come back on branch +1 at the K1 base attitude.
-    let v = json_of(&[
-        "ik",
-        "--pose",
-        &pose_arg(&pose),
-        "--base-attitude",
-        "-10.1",
-        "--format",
-        "json",
-    ]);
-    let q = deg_list(&v["solutions"][0]["joints_deg"]);
+    let v =
+        json(&["ik", "--pose", &pose_arg(&pose), "--base-attitude", "-10.1", "--format", "json"]);
+    let q = floats(&v["solutions"][0]["joints_deg"]);
     for (a, b) in q.iter().zip([-9.6, 34.6, -10.2]) {
         assert!((a - b).abs() < 1e-9, "{q:?}");
     }
@@ -123,28 +84,28 @@ fn ik_unreachable_is_an_answer() {
 
 #[test]
 fn bad_input_exits_2() {
-    assert_exit_2(&["ik", "--pose", "1,2", "--base-attitude", "0"], "--pose");
-    assert_exit_2(&["ik", "--pose", "1,2,x", "--base-attitude", "0"], "not a number");
-    assert_exit_2(&["ik", "--pose", "1,2,3", "--base-attitude", "inf"], "--base-attitude");
-    assert_exit_2(&["ik", "--pose", "1,2,3"], "--base-attitude");
-    assert_exit_2(
+    fails_with(&["ik", "--pose", "1,2", "--base-attitude", "0"], "--pose");
+    fails_with(&["ik", "--pose", "1,2,x", "--base-attitude", "0"], "not a number");
+    fails_with(&["ik", "--pose", "1,2,3", "--base-attitude", "inf"], "--base-attitude");
+    fails_with(&["ik", "--pose", "1,2,3"], "--base-attitude");
+    fails_with(
         &["ik", "--robot", "/nonexistent.toml", "--pose", "1,2,3", "--base-attitude", "0"],
         "does not exist",
     );
-    assert_exit_2(&["best-attitude"], "--pose");
-    assert_exit_2(&["best-attitude", "--pose", "0,30,0"], "unreachable");
-    assert_exit_2(&["best-attitude", "--current-joints", "1,2,3"], "--pose");
-    assert_exit_2(
+    fails_with(&["best-attitude"], "--pose");
+    fails_with(&["best-attitude", "--pose", "0,30,0"], "unreachable");
+    fails_with(&["best-attitude", "--current-joints", "1,2,3"], "--pose");
+    fails_with(
         &["best-attitude", "--pose", "0,10,0", "--current-base-attitude", "3"],
         "--current-joints",
     );
-    assert_exit_2(
+    fails_with(
         &["best-attitude", "--pose", "5,14,0.5", "--grid-step", "0"],
         "--grid-step must be a number of degrees in [0.001, 45]",
     );
-    assert_exit_2(&["no-qsm-region"], "--out");
-    assert_exit_2(&["no-qsm-region", "--out", "/tmp/x", "--pose", "0,1,2"], "cannot be used with");
-    assert_exit_2(&["no-qsm-region", "--pose", "0,1"], "--pose");
+    fails_with(&["no-qsm-region"], "--out");
+    fails_with(&["no-qsm-region", "--out", "/tmp/x", "--pose", "0,1,2"], "cannot be used with");
+    fails_with(&["no-qsm-region", "--pose", "0,1"], "--pose");
 
     // A two-link robot: the analysis needs three.
     let dir = tempfile::tempdir().unwrap();
@@ -157,19 +118,16 @@ fn bad_input_exits_2() {
     )
     .unwrap();
     let f = file.to_str().unwrap();
-    assert_exit_2(
-        &["ik", "--robot", f, "--pose", "0,1,0", "--base-attitude", "0"],
-        "exactly 3 links",
-    );
-    assert_exit_2(&["best-attitude", "--robot", f, "--pose", "0,1,0"], "exactly 3 links");
-    assert_exit_2(&["no-qsm-region", "--robot", f, "--pose", "0,1,0"], "exactly 3 links");
+    fails_with(&["ik", "--robot", f, "--pose", "0,1,0", "--base-attitude", "0"], "exactly 3 links");
+    fails_with(&["best-attitude", "--robot", f, "--pose", "0,1,0"], "exactly 3 links");
+    fails_with(&["no-qsm-region", "--robot", f, "--pose", "0,1,0"], "exactly 3 links");
 }
 
 #[test]
 fn best_attitude_matches_library_and_reference() {
     let robot = Robot::paper();
     let reference: Value =
-        serde_json::from_str(include_str!("../crates/ffsr/tests/data/reference.json")).unwrap();
+        serde_json::from_str(include_str!("../../crates/ffsr/tests/data/reference.json")).unwrap();
     let rp = &reference["best_attitude_at_K1_pose"]["pose"];
     let pose = Pose::new(num(&rp["attitude_deg"]).to_radians(), num(&rp["x"]), num(&rp["y"]));
     let m1 = reference["best_attitude_at_K1_pose"]["maxima"]
@@ -182,7 +140,7 @@ fn best_attitude_matches_library_and_reference() {
     let dir = tempfile::tempdir().unwrap();
     let curve = dir.path().join("kappa.csv");
     // Only the current joints: φ0 = φ_e − Σθ = 4.7 − 14.8 = −10.1°, the K1 state.
-    let v = json_of(&[
+    let v = json(&[
         "best-attitude",
         "--pose",
         &pose_arg(&pose),
@@ -195,7 +153,7 @@ fn best_attitude_matches_library_and_reference() {
     ]);
     assert_eq!(v["branch"], 1);
     assert!((num(&v["base_attitude_deg"]) - num(&m1["base_attitude_deg"])).abs() < 1e-4);
-    for (a, b) in deg_list(&v["joints_deg"]).iter().zip(deg_list(&m1["joints_deg"])) {
+    for (a, b) in floats(&v["joints_deg"]).iter().zip(floats(&m1["joints_deg"])) {
         assert!((a - b).abs() < 1e-4, "{a} vs {b}");
     }
     assert!((num(&v["kappa"]) - num(&m1["kappa"])).abs() < 1e-9);
@@ -205,13 +163,13 @@ fn best_attitude_matches_library_and_reference() {
     assert!((num(&v["base_attitude_deg"]) - lib.state.base_attitude.to_degrees()).abs() < 1e-9);
     assert!((num(&v["amplitude_deg"]) - lib.amplitude.unwrap().to_degrees()).abs() < 1e-9);
     // The answer is a configuration of the same pose.
-    let (p, kappa) = eval_pose(num(&v["base_attitude_deg"]), &deg_list(&v["joints_deg"]));
+    let (p, kappa) = eval_pose(num(&v["base_attitude_deg"]), &floats(&v["joints_deg"]));
     assert!((num(&p["x"]) - pose.x).abs() < 1e-10 && (num(&p["y"]) - pose.y).abs() < 1e-10);
     assert!((num(&p["attitude_deg"]) - 4.7).abs() < 1e-9);
     assert!((kappa - num(&v["kappa"])).abs() < 1e-12);
 
     // The full current state gives the same; so does the state alone (pose from it).
-    let full = json_of(&[
+    let full = json(&[
         "best-attitude",
         "--current-joints",
         "-9.6,34.6,-10.2",
@@ -223,13 +181,13 @@ fn best_attitude_matches_library_and_reference() {
     // (Its pose is the FK of the state, which differs from the reference pose by rounding; κ
     // is so flat at its maximum that this moves the argmax by ~1e-6°.)
     assert!((num(&full["base_attitude_deg"]) - num(&v["base_attitude_deg"])).abs() < 1e-5);
-    for (a, b) in deg_list(&full["joints_deg"]).iter().zip(deg_list(&v["joints_deg"])) {
+    for (a, b) in floats(&full["joints_deg"]).iter().zip(floats(&v["joints_deg"])) {
         assert!((a - b).abs() < 1e-5, "{a} vs {b}");
     }
     assert!((num(&full["kappa"]) - num(&v["kappa"])).abs() < 1e-12);
 
     // Without a current configuration: one of the two tied maxima.
-    let none = json_of(&["best-attitude", "--pose", &pose_arg(&pose), "--format", "json"]);
+    let none = json(&["best-attitude", "--pose", &pose_arg(&pose), "--format", "json"]);
     assert!(none.get("amplitude_deg").is_none());
     let m = reference["best_attitude_at_K1_pose"]["maxima"]
         .as_array()
@@ -240,7 +198,7 @@ fn best_attitude_matches_library_and_reference() {
     assert!((num(&none["base_attitude_deg"]) - num(&m["base_attitude_deg"])).abs() < 1e-4);
 
     // A current state that is not at the pose is refused.
-    assert_exit_2(
+    fails_with(
         &["best-attitude", "--pose", &pose_arg(&pose), "--current-joints", "-9.6,34.6,-10.0"],
         "current configuration",
     );
@@ -281,7 +239,7 @@ fn no_qsm_region_files() {
     let robot = Robot::paper();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("region");
-    let v = json_of(&["no-qsm-region", "--out", out.to_str().unwrap(), "--format", "json"]);
+    let v = json(&["no-qsm-region", "--out", out.to_str().unwrap(), "--format", "json"]);
     let names: Vec<&str> =
         v["surfaces"].as_array().unwrap().iter().map(|s| s["surface"].as_str().unwrap()).collect();
     assert_eq!(names, ["outer", "inner_folded"]);
@@ -307,7 +265,7 @@ fn no_qsm_region_files() {
     }
     // Deterministic: a second run writes the same bytes.
     let again = dir.path().join("again");
-    json_of(&["no-qsm-region", "--out", again.to_str().unwrap(), "--format", "json"]);
+    json(&["no-qsm-region", "--out", again.to_str().unwrap(), "--format", "json"]);
     for f in ["no_qsm_region.csv", "no_qsm_region.svg"] {
         assert_eq!(
             std::fs::read(out.join(f)).unwrap(),
@@ -323,7 +281,7 @@ fn no_qsm_region_query() {
     let v3 = robot.virtual_lengths();
     // The K1 pose: quasi-self-motion over one arc; check the arc against `ffsr ik`.
     let pose = robot.pose(&k1());
-    let q = json_of(&["no-qsm-region", "--pose", &pose_arg(&pose), "--format", "json"]);
+    let q = json(&["no-qsm-region", "--pose", &pose_arg(&pose), "--format", "json"]);
     assert_eq!(q["reachable"], true);
     assert_eq!(q["quasi_self_motion"], true);
     assert_eq!(q["class"], "quasi_self_motion");
@@ -334,7 +292,7 @@ fn no_qsm_region_query() {
         let (s, e) = (num(&r["start_deg"]), num(&r["end_deg"]));
         assert!((e - s - num(&r["length_deg"])).abs() < 1e-9);
         let ik = |phi: f64| {
-            json_of(&[
+            json(&[
                 "ik",
                 "--pose",
                 &pose_arg(&pose),
@@ -355,13 +313,13 @@ fn no_qsm_region_query() {
     let (phie, psi) = (0.3f64, 2.0f64);
     let on =
         Pose::new(phie, v3[3] * phie.cos() + rho * psi.cos(), v3[3] * phie.sin() + rho * psi.sin());
-    let u = json_of(&["no-qsm-region", "--pose", &pose_arg(&on), "--format", "json"]);
+    let u = json(&["no-qsm-region", "--pose", &pose_arg(&on), "--format", "json"]);
     assert_eq!(u["class"], "unique_base_attitude");
     assert_eq!(u["surface"], "outer");
     assert_eq!(u["quasi_self_motion"], false);
     assert!((num(&u["unique_base_attitude_deg"]) - psi.to_degrees()).abs() < 1e-9, "{u}");
     // Beyond it: unreachable.
-    let far = json_of(&["no-qsm-region", "--pose", "0,30,-1", "--format", "json"]);
+    let far = json(&["no-qsm-region", "--pose", "0,30,-1", "--format", "json"]);
     assert_eq!(far["reachable"], false);
     assert_eq!(far["base_attitude_ranges_deg"].as_array().unwrap().len(), 0);
     // Text form names the answer.

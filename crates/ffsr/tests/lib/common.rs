@@ -9,7 +9,6 @@ use ffsr::{Base, Link, Pose, Robot};
 /// the generalized Jacobian, `θ̇` the recorded rates); on `[t_a, t_b]` a function with
 /// `|f'| ≤ L` stays below `(f_a + f_b + L Δt)/2`, with `L` the larger end speed plus 10 %
 /// (the speed changes by far less within 1 ms).
-#[allow(dead_code)]
 pub fn dense_excursion(robot: &Robot, origin: &Pose, records: &[&Record]) -> (f64, f64) {
     let at = |r: &Record| {
         let s = r.state();
@@ -35,7 +34,6 @@ pub fn dense_excursion(robot: &Robot, origin: &Pose, records: &[&Record]) -> (f6
 }
 
 /// The small servicer of issue 8 (150 kg base, 4.8 m arm; `examples/smallsat.toml`).
-#[allow(dead_code)]
 pub fn servicer() -> Robot {
     Robot::new(
         Some("smallsat-150".into()),

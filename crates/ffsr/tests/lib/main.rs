@@ -1,0 +1,23 @@
+//! The library's integration tests, in one test binary (one link, one run): each module checks
+//! one part of the public API against an independent computation; `common` holds the checks
+//! they share.
+//!
+//! To add tests: put them in a new module file `tests/lib/<topic>.rs` (`use crate::common;` for
+//! the shared checks) and declare it below. A module that needs the `serde` feature (the robot
+//! and scenario files) goes behind `#[cfg(feature = "serde")]`.
+//!
+//! Run one module: `cargo test -p ffsr --test lib limits::`.
+
+mod common;
+
+mod dynamics;
+mod excursion;
+mod limits;
+mod lookahead;
+mod plan_dynamics;
+mod properties;
+mod reference;
+#[cfg(feature = "serde")]
+mod scenario_file;
+mod servicer;
+mod smooth;
