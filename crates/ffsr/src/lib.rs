@@ -43,6 +43,7 @@ pub mod model;
 pub mod no_qsm;
 pub mod nonholonomic;
 mod numeric;
+mod par;
 pub mod path;
 pub mod planner;
 mod quadrature;

@@ -19,7 +19,7 @@ use crate::ik::{Branch, VmPose};
 use crate::kinematics::{Pose, State};
 use crate::no_qsm::{Arc, reachable_base_attitudes};
 use crate::numeric::bisect_boundary;
-use rayon::prelude::*;
+use crate::par::*;
 use std::f64::consts::PI;
 
 /// Accepted grid steps over base attitudes, ° (the work budget, with [`MAX_SCREEN_WORK`]).

@@ -48,8 +48,8 @@ use crate::max_kappa::{MaxKappaOptions, best_attitude, within_joint_ranges};
 use crate::model::Robot;
 use crate::no_qsm::{Arc, reachable_base_attitudes};
 use crate::numeric::bisect_boundary;
+use crate::par::*;
 use crate::reconfigure::ReconfigOptions;
-use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
 
 /// The screening's singular stop: `κ` below this (the paper's floor of plain RMRC) ends a

@@ -35,7 +35,7 @@
 use crate::error::Error;
 use crate::kinematics::State;
 use crate::model::Robot;
-use rayon::prelude::*;
+use crate::par::*;
 
 /// Most lattice cells of one [`min_reconfiguration_time`] (≈ 560 MB, a few minutes of 2
 /// cores).

@@ -6,7 +6,7 @@ use super::tracer::Tracer;
 use crate::angle::wrap_pi;
 use crate::error::Error;
 use crate::model::Robot;
-use rayon::prelude::*;
+use crate::par::*;
 use std::f64::consts::PI;
 use std::sync::atomic::{AtomicUsize, Ordering};
 

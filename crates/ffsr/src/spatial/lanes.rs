@@ -140,6 +140,7 @@ mod avx2 {
 
     // SAFETY (every method): an `Avx2` exists only where AVX2 was detected (`Avx2::new`);
     // loads and stores go through references to four `f64`s.
+    #[allow(clippy::undocumented_unsafe_blocks, reason = "one SAFETY comment for all, above")]
     impl Lanes for Avx2 {
         type V = __m256d;
         #[inline(always)]

@@ -3,8 +3,8 @@
 //! the inertial origin.
 //!
 //! - [`model`]: the typed chain ([`SpatialRobot`]), mass properties and fixed-joint welding;
-//! - [`urdf`]: a [`SpatialRobot`] from URDF text (the caller reads the file: the library does
-//!   no I/O);
+//! - [`urdf`]: a [`SpatialRobot`] from URDF text (feature `urdf`; the caller reads the file:
+//!   the library does no I/O);
 //! - [`kinematics`]: base and body poses, momentum matrices, the base-velocity map `B`, the
 //!   generalized Jacobian `J_g` (world and base axes) and κ, all from one O(n) pass;
 //! - [`base_motion`]: the base pose along a joint path (Lie-group RK4 on SO(3) × R³);
@@ -19,9 +19,10 @@ mod lanes;
 pub mod model;
 mod sincos;
 pub mod tracking;
+#[cfg(feature = "urdf")]
 pub mod urdf;
 
-#[cfg(test)]
+#[cfg(all(test, feature = "urdf"))]
 mod tests;
 
 pub use base_motion::{BaseMotion, BasePose, HermiteJointPath};
@@ -30,4 +31,5 @@ pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
 pub use tracking::{
     PosePath, PoseWaypoint, Tracking, TrackingMethod, TrackingRecord, TrackingScenario,
 };
+#[cfg(feature = "urdf")]
 pub use urdf::robot_from_urdf;

@@ -1,3 +1,4 @@
+use super::generate::{MAX_DURATION, STEP};
 use super::*;
 use crate::planner::Phase;
 
