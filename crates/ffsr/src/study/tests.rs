@@ -1,4 +1,5 @@
 use super::generate::{MAX_DURATION, STEP};
+use crate::no_qsm::{QsmClass, classify_pose, is_reachable};
 use super::*;
 use crate::planner::Phase;
 
