@@ -1,5 +1,3 @@
-//! End-to-end tests of `ffsr demo` (the browser rendering is in `report_browser.rs`).
-
 //! End-to-end tests of `ffsr demo` (the browser rendering is in `browser.rs`). The full
 //! report of the paper scenario is built once for the test binary ([`demo_report`]); the other
 //! runs use short scenarios, since what they check (determinism, error handling, a row's

@@ -10,7 +10,7 @@
 //! fast: use `common::short_scenario()` or a coarse step unless the assertion is about the
 //! paper's numbers, and `common::demo_report()` instead of another full `ffsr demo`.
 //!
-//! Run one module: `cargo test --test cli plan::`.
+//! Run one module: `cargo test --workspace --test cli plan::`.
 
 mod common;
 

@@ -6,7 +6,7 @@
 //! the shared checks) and declare it below. A module that needs the `serde` feature (the robot
 //! and scenario files) goes behind `#[cfg(feature = "serde")]`.
 //!
-//! Run one module: `cargo test -p ffsr --test lib limits::`.
+//! Run one module: `cargo test --workspace --test lib limits::`.
 
 mod common;
 
