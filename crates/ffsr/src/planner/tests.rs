@@ -349,6 +349,7 @@ fn fixedbase_rates_solve_the_fixed_base_jacobian() {
 /// seed 1 the screened start leads to more pauses than qsm's single one, and the plan it returns
 /// pauses no more often than qsm's (both complete).
 #[test]
+#[cfg(feature = "study")]
 fn lookahead_never_pauses_more_than_the_reactive_schedule() {
     let case = crate::study::generate_case(1, 378);
     let la = case.scenario("lookahead").unwrap();
@@ -373,6 +374,7 @@ fn lookahead_never_pauses_more_than_the_reactive_schedule() {
 /// both kinds: case 388 (both stop; screened 2 pauses, qsm 8) in both argument orders, and
 /// case 234 (both stop after 3 pauses; the screened plan is returned).
 #[test]
+#[cfg(feature = "study")]
 fn a_lookahead_plan_that_stops_pauses_no_more_than_qsm() {
     let schedules = |i: usize| {
         let case = crate::study::generate_case(1, i);
@@ -402,6 +404,7 @@ fn a_lookahead_plan_that_stops_pauses_no_more_than_qsm() {
 /// reactive one is then never better (fewer pauses is impossible, and with none it is the
 /// current state's own tracking, which lookahead takes itself). Checked on study cases.
 #[test]
+#[cfg(feature = "study")]
 fn a_completed_plan_without_pauses_is_never_beaten_by_the_reactive_schedule() {
     let mut checked = 0;
     for i in 0..12 {
@@ -486,6 +489,7 @@ fn a_tracking_segment_without_a_time_law_keeps_the_initial_record() {
 /// other one and completes, keeping the joint-rate limit on every record, with zero tracking
 /// error after the pause.
 #[test]
+#[cfg(feature = "study")]
 fn qsm_prefers_a_target_from_which_tracking_goes_on_within_the_rate_limit() {
     let case = crate::study::generate_case(1, 225);
     let s = case.scenario("qsm").unwrap();

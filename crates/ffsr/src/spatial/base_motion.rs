@@ -361,7 +361,7 @@ impl SpatialRobot {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "urdf"))]
 mod tests {
     use super::*;
     use crate::spatial::robot_from_urdf;

@@ -151,7 +151,7 @@ fn sqrt_det_psd(g: &[[f64; 6]; 6], m: usize) -> f64 {
     prod
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "urdf"))]
 fn v4(v: &Vector3<f64>) -> V4 {
     [v.x, v.y, v.z, 0.0]
 }
@@ -720,7 +720,8 @@ pub struct SpatialKinematics {
     pub momentum_joints: Matrix6xX<f64>,
 }
 
-#[cfg(test)]
+// The tests build their robots from URDF text.
+#[cfg(all(test, feature = "urdf"))]
 mod tests {
     use super::*;
     use crate::spatial::JointKind;

@@ -442,6 +442,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(feature = "urdf")]
     fn aligned_frames_carry_the_axes_and_the_links_are_twist_then_turn() {
         use crate::spatial::tests::{Rng, random_urdf};
         for seed in 0..8u64 {

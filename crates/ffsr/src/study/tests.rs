@@ -1,6 +1,6 @@
 use super::generate::{MAX_DURATION, STEP};
-use crate::no_qsm::{QsmClass, classify_pose, is_reachable};
 use super::*;
+use crate::no_qsm::{QsmClass, classify_pose, is_reachable};
 use crate::planner::Phase;
 
 #[test]

@@ -352,6 +352,7 @@ fn without_a_clear_start_lookahead_pauses_no_more_than_qsm() {
 /// once and stops there; lookahead sees, one step before, that even the max-κ configuration
 /// goes below κ0 within the next step and stops without a useless second pause.
 #[test]
+#[cfg(feature = "study")]
 fn a_path_into_no_escape_is_stopped_a_step_ahead() {
     let case = ffsr::study::generate_case(1, 36);
     let q = case.scenario("qsm").unwrap().run().unwrap();
