@@ -28,6 +28,17 @@
 //!
 //! Angles are radians, lengths metres, masses kilograms, inertias kg m², everywhere in the
 //! library. Conversion to degrees belongs to front ends.
+//!
+//! # Features
+//!
+//! | feature | default | what it adds |
+//! |---|---|---|
+//! | `parallel` | yes | rayon for the grid scans (singular surface, feasible attitudes, look-ahead screening) and the reconfiguration-time lattice; without it the same loops run sequentially, with the same results |
+//! | `study` | yes | the study's seeded case generator (`study::generate_case`, `study::generate`; rand's ChaCha8) |
+//! | `urdf` | yes | spatial robots from URDF text (`spatial::robot_from_urdf`; urdf-rs) |
+//! | `serde` | no | the CLI's robot and scenario files (`robot_file`, `scenario_file`; serde, toml) |
+//!
+//! `default-features = false` leaves nalgebra as the only dependency.
 
 // Index loops mirror the sums of the equations (Σ_i w_ij …); iterator chains would hide them.
 #![allow(clippy::needless_range_loop)]
