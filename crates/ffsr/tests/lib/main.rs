@@ -11,10 +11,12 @@
 mod common;
 
 mod dynamics;
+mod engine_regression;
 mod excursion;
 mod limits;
 mod lookahead;
 mod plan_dynamics;
+mod planar_n_links;
 mod properties;
 mod reference;
 #[cfg(feature = "serde")]
