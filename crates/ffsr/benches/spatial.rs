@@ -52,6 +52,8 @@ fn tracking(c: &mut Criterion) {
         method: TrackingMethod::Dls { threshold: 0.003, max_damping: 1e-3 },
         step: 0.001,
         feedback_gain: 10.0,
+        limits: Vec::new(),
+        max_joint_rate: None,
     };
     let mut g = c.benchmark_group("spatial tracking");
     g.sample_size(10);

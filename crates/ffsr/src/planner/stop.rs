@@ -263,6 +263,55 @@ pub enum Stop {
         /// The least excursion of any planned chain (m, rad), if any was planned.
         smallest: Option<crate::reconfigure::Excursion>,
     },
+    /// Spatial robots: the desired end-effector position at path time `tau` is farther from
+    /// the system centre of mass (the inertial origin) than the arm can reach at all
+    /// (`distance > reach`, the reach bound of [`crate::spatial::SpatialRobot::reach_bound`]).
+    OutOfReach {
+        /// Path time of the first unreachable sample, s.
+        tau: f64,
+        /// `|p_d(τ)|`, m.
+        distance: f64,
+        /// The reach bound, m.
+        reach: f64,
+    },
+    /// Spatial robots: the end-effector fell behind the desired path by more than the tracking
+    /// tolerance (`position` m or `orientation` rad above `tolerance_m` / `tolerance_rad`).
+    /// `beyond_reach`: the desired position is farther from the system centre of mass than
+    /// the end-effector got, so the path is leaving the workspace (class `workspace`); else the
+    /// method cannot follow the path near a singularity (class `singular`).
+    TrackingLost {
+        /// Global time of the stop, s.
+        t: f64,
+        /// Position error `|p_d − p_e|`, m.
+        position: f64,
+        /// Orientation error, the angle of `R_d R_eᵀ`, rad.
+        orientation: f64,
+        /// The position tolerance, m.
+        tolerance_m: f64,
+        /// The orientation tolerance, rad.
+        tolerance_rad: f64,
+        /// `κ` there.
+        kappa: f64,
+        /// Whether the desired position lies beyond the end-effector, seen from the system CoM.
+        beyond_reach: bool,
+    },
+    /// Spatial robots: the next tracking step would take joint `joint` (0-based) to `value`
+    /// outside its declared range `[lower, upper]` (URDF `<limit lower upper>`; rad, or m for
+    /// a prismatic joint).
+    UrdfJointRange {
+        /// Global time of the stop, s.
+        t: f64,
+        /// The joint, 0-based.
+        joint: usize,
+        /// Its coordinate after the next step, rad or m.
+        value: f64,
+        /// The range's lower end, rad or m.
+        lower: f64,
+        /// The range's upper end, rad or m.
+        upper: f64,
+        /// Whether the joint is prismatic (values in m).
+        prismatic: bool,
+    },
 }
 
 impl Stop {
@@ -274,13 +323,16 @@ impl Stop {
             | Stop::Unresolved { .. }
             | Stop::ClockStalled { .. } => StopClass::Singular,
             Stop::NoEscape { .. } | Stop::NoEscapeAhead { .. } => StopClass::NoEscape,
-            Stop::Workspace { .. } => StopClass::Workspace,
+            Stop::Workspace { .. } | Stop::OutOfReach { .. } => StopClass::Workspace,
+            Stop::TrackingLost { beyond_reach: true, .. } => StopClass::Workspace,
+            Stop::TrackingLost { beyond_reach: false, .. } => StopClass::Singular,
             Stop::JointRateLimit { .. }
             | Stop::RecordBudget { .. }
             | Stop::JointRange { .. }
             | Stop::NoTargetInRanges { .. }
             | Stop::JointRangePath { .. }
             | Stop::Excursion { .. }
+            | Stop::UrdfJointRange { .. }
             | Stop::TimeLaw { .. } => StopClass::Limit,
             Stop::ReconfigurationLimit { .. } => StopClass::ReconfigurationLimit,
             Stop::Solver { .. } => StopClass::Solver,
@@ -419,6 +471,45 @@ impl fmt::Display for Stop {
             }
             Stop::Solver { t, tau, cause } => {
                 write!(f, "the reconfiguration at t = {t:.3} s (τ = {tau:.3} s) failed: {cause}")
+            }
+            Stop::OutOfReach { tau, distance, reach } => write!(
+                f,
+                "the desired end-effector position at τ = {tau:.3} s is {distance:.4} m from the \
+                 system centre of mass, beyond the arm's reach of {reach:.4} m: outside the \
+                 workspace of this robot"
+            ),
+            Stop::TrackingLost {
+                t,
+                position,
+                orientation,
+                tolerance_m,
+                tolerance_rad,
+                kappa,
+                beyond_reach,
+            } => write!(
+                f,
+                "the end-effector lost the path at t = {t:.3} s: tracking error {position:.4e} m, \
+                 {:.4e}° (tolerance {tolerance_m} m, {}°), κ = {kappa:.3e}; {}",
+                deg(*orientation),
+                deg(*tolerance_rad),
+                if *beyond_reach {
+                    "the desired pose lies beyond the arm's reach (outside the workspace)"
+                } else {
+                    "the method cannot follow the path near this singularity"
+                }
+            ),
+            Stop::UrdfJointRange { t, joint, value, lower, upper, prismatic } => {
+                let (s, u) = if *prismatic { (1.0, "m") } else { (deg(1.0), "°") };
+                write!(
+                    f,
+                    "joint {} would leave its range at t = {t:.3} s: the next step takes q{} to \
+                     {:.4} {u}, outside [{:.4}, {:.4}] {u} (the URDF <limit lower upper>)",
+                    joint + 1,
+                    joint + 1,
+                    value * s,
+                    lower * s,
+                    upper * s
+                )
             }
             Stop::TimeLaw { t, tau, cause } => write!(
                 f,

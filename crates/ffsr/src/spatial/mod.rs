@@ -28,6 +28,8 @@ pub use base_motion::{BaseMotion, BasePose, HermiteJointPath};
 pub use kinematics::{SpatialKinematics, Workspace};
 pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
 pub use tracking::{
-    PosePath, PoseWaypoint, Tracking, TrackingMethod, TrackingRecord, TrackingScenario,
+    JointLimit, MAX_WAYPOINT_POSITION_M, MAX_WAYPOINT_TIME, PosePath, PoseWaypoint,
+    TRACKING_TOLERANCE_M, TRACKING_TOLERANCE_RAD, Tracking, TrackingMethod, TrackingRecord,
+    TrackingScenario,
 };
 pub use urdf::robot_from_urdf;

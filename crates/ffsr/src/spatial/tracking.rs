@@ -24,6 +24,7 @@ use super::base_motion::{cubic_hermite, dexp_inv_neg};
 use super::kinematics::Core;
 use super::model::{MAX_JOINTS, SpatialRobot};
 use crate::error::Error;
+use crate::planner::{LIMIT_TOLERANCE, LimitKind, LimitViolation, Phase, Stop, StopClass};
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
 
 /// `dexp_{−ξ}(v) = v − ((1 − cos a)/a²) ξ × v + ((a − sin a)/a³) ξ × (ξ × v)`: the body
@@ -76,8 +77,9 @@ pub struct PathSample {
 }
 
 impl PosePath {
-    /// Validates: at least one waypoint, strictly increasing finite times after 0, finite
-    /// positions and orientations. Errors name the waypoint (from 1).
+    /// Validates: at least one waypoint, strictly increasing times after 0 up to
+    /// [`MAX_WAYPOINT_TIME`], positions within `±`[`MAX_WAYPOINT_POSITION_M`], finite
+    /// orientations. Errors name the waypoint (from 1).
     pub fn new(start: Isometry3<f64>, waypoints: &[PoseWaypoint]) -> Result<PosePath, Error> {
         let bad = |what: String| Err(Error::InvalidArgument { what });
         if waypoints.is_empty() {
@@ -88,15 +90,27 @@ impl PosePath {
         let mut orientations = vec![start.rotation];
         for (k, w) in waypoints.iter().enumerate() {
             let prev = *times.last().unwrap();
-            if !w.time.is_finite() || w.time <= prev {
+            if !(w.time.is_finite() && w.time > prev && w.time <= MAX_WAYPOINT_TIME) {
                 return bad(format!(
-                    "waypoint {}: t must be finite and greater than {prev} (the previous time), got {}",
+                    "waypoint {}: t must be a number greater than {prev} (the previous time) and \
+                     at most {MAX_WAYPOINT_TIME:e} s, got {}",
                     k + 1,
-                    w.time
+                    crate::error::show_number(w.time)
                 ));
             }
-            if !w.position.iter().chain(w.orientation.coords.iter()).all(|v| v.is_finite()) {
-                return bad(format!("waypoint {}: pose must be finite", k + 1));
+            if !w.orientation.coords.iter().all(|v| v.is_finite()) {
+                return bad(format!("waypoint {}: orientation must be finite", k + 1));
+            }
+            if !w.position.iter().all(|v| v.is_finite() && v.abs() <= MAX_WAYPOINT_POSITION_M) {
+                return bad(format!(
+                    "waypoint {}: position coordinates must be numbers in [-{m:e}, {m:e}] m, got \
+                     [{}, {}, {}]",
+                    k + 1,
+                    crate::error::show_number(w.position.x),
+                    crate::error::show_number(w.position.y),
+                    crate::error::show_number(w.position.z),
+                    m = MAX_WAYPOINT_POSITION_M
+                ));
             }
             times.push(w.time);
             positions.push(w.position);
@@ -197,6 +211,67 @@ impl TrackingMethod {
             TrackingMethod::Dls { .. } => "dls",
         }
     }
+
+    /// Checks the parameters: `kappa_floor` finite and ≥ 0; `blowup_rate` finite, > 0 and at
+    /// most [`MAX_BLOWUP_RATE_DEG_S`](crate::planner::MAX_BLOWUP_RATE_DEG_S) (as rad/s);
+    /// `threshold` and `max_damping` finite and > 0. Errors name the scenario field
+    /// (`method.kappa_floor`, …).
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad = |field: &str, message: String| {
+            Err(Error::InvalidParameter { field: field.into(), message })
+        };
+        let show = crate::error::show_number;
+        match *self {
+            TrackingMethod::None { kappa_floor, blowup_rate } => {
+                if !(kappa_floor.is_finite() && kappa_floor >= 0.0) {
+                    return bad(
+                        "method.kappa_floor",
+                        format!("must be a finite number >= 0, got {}", show(kappa_floor)),
+                    );
+                }
+                let max = crate::planner::MAX_BLOWUP_RATE_DEG_S;
+                let deg = blowup_rate.to_degrees();
+                if !(deg.is_finite() && deg > 0.0 && deg <= max * (1.0 + 1e-12)) {
+                    return bad(
+                        "method.blowup_rate_deg_s",
+                        format!("must be a number in (0, {max:e}] °/s, got {}", show(deg)),
+                    );
+                }
+            }
+            TrackingMethod::Dls { threshold, max_damping } => {
+                for (field, v) in
+                    [("method.threshold", threshold), ("method.max_damping", max_damping)]
+                {
+                    if !(v.is_finite() && v > 0.0) {
+                        return bad(field, format!("must be a finite number > 0, got {}", show(v)));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Largest accepted waypoint time, s (with the step budget
+/// [`MAX_STEPS`](crate::planner::MAX_STEPS) it bounds the work of a plan).
+pub const MAX_WAYPOINT_TIME: f64 = 1e6;
+/// Largest accepted waypoint coordinate, m (positions beyond the arm's reach are accepted
+/// and give a [`Stop::OutOfReach`]).
+pub const MAX_WAYPOINT_POSITION_M: f64 = 1e6;
+/// Tracking tolerance, position: a record whose error `|p_d − p_e|` exceeds it ends the run
+/// with [`Stop::TrackingLost`], m.
+pub const TRACKING_TOLERANCE_M: f64 = 0.05;
+/// Tracking tolerance, orientation (5°): the angle of `R_d R_eᵀ` above which the run ends
+/// with [`Stop::TrackingLost`], rad.
+pub const TRACKING_TOLERANCE_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// Declared limits of one joint (URDF `<limit lower upper velocity>`), SI units.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct JointLimit {
+    /// `[lower, upper]`, rad (revolute) or m (prismatic); `None`: unbounded.
+    pub range: Option<(f64, f64)>,
+    /// Largest `|q̇|`, rad/s or m/s; `None`: no rate limit of its own.
+    pub velocity: Option<f64>,
 }
 
 /// Everything the tracker needs besides the robot.
@@ -214,6 +289,102 @@ pub struct TrackingScenario {
     pub step: f64,
     /// Closed-loop gain `K`, 1/s.
     pub feedback_gain: f64,
+    /// Per-joint limits (empty: none declared; else one entry per joint). A step that would
+    /// leave a range ends the run ([`Stop::UrdfJointRange`]); rates above a limit are
+    /// reported ([`Tracking::limit_violations`]), as for the planar `none` and `dls`.
+    pub limits: Vec<JointLimit>,
+    /// Joint-rate limit of every revolute joint, rad/s (the scenario's; a joint's own
+    /// `velocity` limit applies too, the smaller wins).
+    pub max_joint_rate: Option<f64>,
+}
+
+impl TrackingScenario {
+    /// The effective rate limit of joint `i`: the smaller of its own `velocity` and, for a
+    /// revolute joint, [`TrackingScenario::max_joint_rate`].
+    pub fn rate_limit(&self, robot: &SpatialRobot, i: usize) -> Option<f64> {
+        let own = self.limits.get(i).and_then(|l| l.velocity);
+        let all = self.max_joint_rate.filter(|_| !robot.prismatic[i]);
+        match (own, all) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
+    /// Checks everything that sizes or bounds the run, up front: the joints (count, finite,
+    /// inside their ranges), the limits, the method, the step against the work budget
+    /// ([`crate::planner::step_budget`]: at most [`MAX_STEPS`](crate::planner::MAX_STEPS)
+    /// steps, and not longer than the path), the gain in
+    /// `[0, `[`MAX_FEEDBACK_GAIN`](crate::planner::MAX_FEEDBACK_GAIN)`]`. Returns the number
+    /// of steps. Errors name the field.
+    pub fn validate(&self, robot: &SpatialRobot) -> Result<usize, Error> {
+        let bad = |field: &str, message: String| {
+            Err(Error::InvalidParameter { field: field.into(), message })
+        };
+        let show = crate::error::show_number;
+        robot.check_joints(&self.joints)?;
+        let n = robot.dof();
+        if !self.limits.is_empty() && self.limits.len() != n {
+            return Err(Error::DimensionMismatch {
+                expected: n,
+                got: self.limits.len(),
+                what: "joint limits".into(),
+            });
+        }
+        for (i, l) in self.limits.iter().enumerate() {
+            if let Some((lo, hi)) = l.range {
+                if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                    return bad(
+                        &format!("joint {} limit", i + 1),
+                        format!("needs finite lower <= upper, got [{}, {}]", show(lo), show(hi)),
+                    );
+                }
+                let q = self.joints[i];
+                if !(lo..=hi).contains(&q) {
+                    return bad(
+                        "initial.joints_deg",
+                        format!(
+                            "puts joint {} at {} outside its range [{}, {}] ({})",
+                            i + 1,
+                            show(q),
+                            show(lo),
+                            show(hi),
+                            if robot.prismatic[i] { "m" } else { "rad" }
+                        ),
+                    );
+                }
+            }
+            if let Some(v) = l.velocity
+                && !(v.is_finite() && v > 0.0)
+            {
+                return bad(
+                    &format!("joint {} limit velocity", i + 1),
+                    format!("must be a finite number > 0, got {}", show(v)),
+                );
+            }
+        }
+        if let Some(r) = self.max_joint_rate {
+            let (r0, r1) = crate::planner::JOINT_RATE_LIMIT_RANGE_DEG_S;
+            let deg = r.to_degrees();
+            if !(deg.is_finite() && deg >= r0 * (1.0 - 1e-12) && deg <= r1 * (1.0 + 1e-12)) {
+                return bad(
+                    "max_joint_rate_deg_s",
+                    format!("must be in [{r0}, {r1:e}] °/s, got {}", show(deg)),
+                );
+            }
+        }
+        self.method.validate()?;
+        let k = self.feedback_gain;
+        let max = crate::planner::MAX_FEEDBACK_GAIN;
+        if !(k.is_finite() && (0.0..=max).contains(&k)) {
+            return bad(
+                "feedback_gain",
+                format!("must be a number in [0, {max:e}] 1/s, got {}", show(k)),
+            );
+        }
+        crate::planner::step_budget(self.path.duration(), self.step)?;
+        // Uniform steps that end exactly at the path's end (at most MAX_STEPS + 1 of them).
+        Ok((self.path.duration() / self.step).round().max(1.0) as usize)
+    }
 }
 
 /// One record of a tracking run.
@@ -241,21 +412,36 @@ pub struct TrackingRecord {
     pub damping: f64,
 }
 
-/// Result of a tracking run.
+/// Result of a tracking run: the records up to the end of the path or up to a stop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tracking {
-    /// One record per step from `t = 0`; after a singular stop the last is the stopping state
-    /// (left out when its rates are not finite).
+    /// One record per step from `t = 0`; after a stop the last is the stopping state (left
+    /// out when its rates are not finite).
     pub records: Vec<TrackingRecord>,
-    /// Whether the whole path was tracked.
-    pub completed: bool,
-    /// Time of a singular stop (`none`), s.
-    pub singular_at: Option<f64>,
-    /// Why a singular stop happened (`κ` and the largest rate against their limits).
-    pub stop_reason: Option<String>,
+    /// Why the run ended before the end of the path (`None`: the whole path was tracked).
+    pub stop: Option<Stop>,
 }
 
 impl Tracking {
+    /// Whether the whole path was tracked.
+    pub fn completed(&self) -> bool {
+        self.stop.is_none()
+    }
+    /// The class of the stop, if any.
+    pub fn stop_class(&self) -> Option<StopClass> {
+        self.stop.as_ref().map(Stop::class)
+    }
+    /// The stop's message, if any.
+    pub fn stop_reason(&self) -> Option<String> {
+        self.stop.as_ref().map(|s| s.to_string())
+    }
+    /// Time of a singular stop of `none` (the blow-up), s.
+    pub fn singular_at(&self) -> Option<f64> {
+        match self.stop {
+            Some(Stop::Singular { t, .. }) => Some(t),
+            _ => None,
+        }
+    }
     /// Smallest `κ` over the records (`+∞` without records).
     pub fn min_kappa(&self) -> f64 {
         self.records.iter().map(|r| r.kappa).fold(f64::INFINITY, f64::min)
@@ -272,6 +458,76 @@ impl Tracking {
     pub fn max_joint_rate(&self) -> f64 {
         self.records.iter().flat_map(|r| r.rates.iter()).fold(0.0, |a: f64, v| a.max(v.abs()))
     }
+
+    /// Every joint-rate limit of `s` ([`TrackingScenario::rate_limit`]) the records exceed
+    /// (by more than [`LIMIT_TOLERANCE`] relative), one entry per joint at its worst record.
+    /// Revolute joints only: [`LimitViolation`] values are angular (prismatic rate limits are
+    /// not reported). Joint ranges need no entry: a step that would leave one ends the run.
+    pub fn limit_violations(
+        &self,
+        robot: &SpatialRobot,
+        s: &TrackingScenario,
+    ) -> Vec<LimitViolation> {
+        let mut out = Vec::new();
+        for i in 0..robot.dof() {
+            let Some(limit) = s.rate_limit(robot, i).filter(|_| !robot.prismatic[i]) else {
+                continue;
+            };
+            let over = |r: &&TrackingRecord| r.rates[i].abs() > limit * (1.0 + LIMIT_TOLERANCE);
+            let samples = self.records.iter().filter(over).count();
+            let worst =
+                self.records.iter().max_by(|a, b| a.rates[i].abs().total_cmp(&b.rates[i].abs()));
+            if let Some(w) = worst.filter(|_| samples > 0) {
+                out.push(LimitViolation {
+                    limit: LimitKind::JointRate,
+                    bound: limit,
+                    worst: w.rates[i].abs(),
+                    t: w.t,
+                    tau: w.t,
+                    joint: Some(i),
+                    phase: Phase::Track,
+                    reconfiguration: None,
+                    samples,
+                });
+            }
+        }
+        out
+    }
+}
+
+impl SpatialRobot {
+    /// An upper bound on the distance of the end-effector from the system centre of mass
+    /// (the inertial origin) over every configuration, m.
+    ///
+    /// With `r_k` the centre of mass of body `k`, `l_i = r_i − r_{i−1} = R_{i−1} b_{i−1} +
+    /// R_i c_i` (`b_k`: from body `k`'s CoM to joint `k`'s origin, or to the end-effector for
+    /// `k = n`; `c_i`: from joint `i − 1`'s origin to body `i`'s CoM) and the CoM at the
+    /// origin (`Σ m_k r_k = 0`), the end-effector is the virtual manipulator
+    /// `p_e = Σ_{i=1}^{n} W_{i−1} l_i + R_n b_n` with `W_{i−1} = Σ_{k<i} m_k / M`. Hence
+    /// `|p_e| ≤ Σ_i W_{i−1} (|b_{i−1}| + |c_i|) + |b_n|`, reached when every virtual link
+    /// lines up. A prismatic joint adds its largest `|q|` (from `limits`) to its link; without
+    /// a declared range the bound is `+∞`.
+    pub fn reach_bound(&self, limits: &[JointLimit]) -> f64 {
+        let n = self.n;
+        let mut reach = 0.0;
+        let mut inboard = 0.0;
+        for i in 1..=n {
+            inboard += self.mass[i - 1];
+            let w = inboard / self.total_mass;
+            let b = (self.link_pos[i - 1] - self.com_aligned[i - 1]).norm();
+            let c = self.com_aligned[i].norm();
+            let slide = if self.prismatic[i - 1] {
+                match limits.get(i - 1).and_then(|l| l.range) {
+                    Some((lo, hi)) => lo.abs().max(hi.abs()),
+                    None => return f64::INFINITY,
+                }
+            } else {
+                0.0
+            };
+            reach += w * (b + c + slide);
+        }
+        reach + (self.ee_pos_aligned - self.com_aligned[n]).norm()
+    }
 }
 
 /// Rates, base body angular velocity and diagnostics at one state.
@@ -283,6 +539,19 @@ struct Eval {
     ee: Isometry3<f64>,
     base: Isometry3<f64>,
 }
+
+impl Eval {
+    fn finite(&self, n: usize) -> bool {
+        self.qd[..n].iter().all(|v| v.is_finite()) && self.omega_base.iter().all(|v| v.is_finite())
+    }
+    fn max_rate(&self, n: usize) -> f64 {
+        self.qd[..n].iter().fold(0.0, |a: f64, v| a.max(v.abs()))
+    }
+}
+
+/// Iterations the SVD may take before its rates count as not finite (it converges in a few
+/// dozen on any finite 6×n matrix; the bound keeps a degenerate input from spinning).
+const SVD_MAX_ITERATIONS: usize = 1000;
 
 impl SpatialRobot {
     fn tracking_eval(
@@ -327,30 +596,45 @@ impl SpatialRobot {
             v[r % 3]
         };
         let mut qd = [0.0; MAX_JOINTS];
-        if n == 6 && damping == 0.0 {
-            // Square and undamped: J_g⁺ = J_g⁻¹, an LU solve (no allocation); a singular
-            // J_g gives non-finite rates, which the caller reports.
+        fn finite<'a>(v: impl IntoIterator<Item = &'a f64>) -> bool {
+            v.into_iter().all(|x| x.is_finite())
+        }
+        if !(finite(cmd.iter()) && kappa.is_finite()) {
+            // Nothing to solve: the caller reports the non-finite rates.
+            qd[..n].fill(f64::NAN);
+        } else if n == 6 && damping == 0.0 {
+            // Square and undamped: J_g⁺ = J_g⁻¹, an LU solve (no allocation); a singular or
+            // non-finite J_g gives non-finite rates, which the caller reports.
             let j = nalgebra::Matrix6::from_fn(entry);
             match j.lu().solve(&cmd) {
-                Some(x) => qd[..6].copy_from_slice(x.as_slice()),
-                None => qd[..6].fill(f64::INFINITY),
+                Some(x) if finite(j.iter()) => qd[..6].copy_from_slice(x.as_slice()),
+                _ => qd[..6].fill(f64::INFINITY),
             }
         } else {
             let j = DMatrix::from_fn(6, n, entry);
-            let svd = j.svd(true, true);
-            let (u, vt) = (svd.u.as_ref().expect("u"), svd.v_t.as_ref().expect("v_t"));
-            let ut_cmd = u.transpose() * DVector::from_column_slice(cmd.as_slice());
-            for (i, sigma) in svd.singular_values.iter().enumerate() {
-                let gain = if damping > 0.0 {
-                    sigma / (sigma * sigma + damping)
-                } else if *sigma > 0.0 {
-                    1.0 / sigma
-                } else {
-                    f64::INFINITY
-                };
-                let c = gain * ut_cmd[i];
-                for m in 0..n {
-                    qd[m] += c * vt[(i, m)];
+            let svd = if finite(j.iter()) {
+                j.try_svd(true, true, f64::EPSILON, SVD_MAX_ITERATIONS)
+            } else {
+                None
+            };
+            match svd {
+                None => qd[..n].fill(f64::NAN),
+                Some(svd) => {
+                    let (u, vt) = (svd.u.as_ref().expect("u"), svd.v_t.as_ref().expect("v_t"));
+                    let ut_cmd = u.transpose() * DVector::from_column_slice(cmd.as_slice());
+                    for (i, sigma) in svd.singular_values.iter().enumerate() {
+                        let gain = if damping > 0.0 {
+                            sigma / (sigma * sigma + damping)
+                        } else if *sigma > 0.0 {
+                            1.0 / sigma
+                        } else {
+                            f64::INFINITY
+                        };
+                        let c = gain * ut_cmd[i];
+                        for m in 0..n {
+                            qd[m] += c * vt[(i, m)];
+                        }
+                    }
                 }
             }
         }
@@ -362,41 +646,42 @@ impl SpatialRobot {
     }
 
     /// Tracks `s.path` from the scenario's initial state with fixed steps; one record per
-    /// step. A singular stop of `none` is a result (`completed = false`), not an error.
+    /// step. Everything that sizes the run is checked first ([`TrackingScenario::validate`]);
+    /// a run that cannot go on is a result with a typed [`Stop`], never an error:
+    ///
+    /// - the first desired position beyond [`SpatialRobot::reach_bound`] ends the run at the
+    ///   record before it ([`Stop::OutOfReach`], class `workspace`);
+    /// - `none`: `κ` below its floor, a rate above its blow-up rate or not finite
+    ///   ([`Stop::Singular`]);
+    /// - `dls`: rates not finite ([`Stop::Diverged`]);
+    /// - a step that moves a joint or the base by more than
+    ///   [`MAX_STEP_CHANGE`](crate::planner::MAX_STEP_CHANGE) ([`Stop::Unresolved`]);
+    /// - a record off the path by more than [`TRACKING_TOLERANCE_M`] or
+    ///   [`TRACKING_TOLERANCE_RAD`] ([`Stop::TrackingLost`]);
+    /// - a step that would leave a declared joint range ([`Stop::UrdfJointRange`]).
     pub fn track(&self, s: &TrackingScenario) -> Result<Tracking, Error> {
         let n = self.dof();
-        self.check_joints(&s.joints)?;
-        if !(s.step.is_finite() && s.step > 0.0) {
-            return Err(Error::InvalidArgument {
-                what: format!("step must be a finite number > 0, got {}", s.step),
-            });
-        }
-        if !(s.feedback_gain.is_finite() && s.feedback_gain >= 0.0) {
-            return Err(Error::InvalidArgument {
-                what: format!(
-                    "feedback_gain must be a finite number >= 0, got {}",
-                    s.feedback_gain
-                ),
-            });
-        }
+        let steps = s.validate(self)?;
         let duration = s.path.duration();
-        let steps = (duration / s.step).round().max(1.0) as usize;
         let h = duration / steps as f64;
+        let time = |k: usize| if k >= steps { duration } else { h * k as f64 };
+        // The first sample whose desired position is beyond the reach bound.
+        let reach = self.reach_bound(&s.limits);
+        let unreachable = (0..=steps).find_map(|k| {
+            let d = s.path.sample(time(k)).pose.translation.vector.norm();
+            (d > reach * (1.0 + 1e-9)).then_some((k, d))
+        });
         let mut core = Core::ZERO;
         let mut q = s.joints.clone();
         let mut r0 = s.base_orientation;
-        let mut out = Tracking {
-            records: Vec::with_capacity(steps + 1),
-            completed: true,
-            singular_at: None,
-            stop_reason: None,
-        };
+        let last = unreachable.map_or(steps, |(k, _)| k.saturating_sub(1));
+        let mut out = Tracking { records: Vec::with_capacity(last + 1), stop: None };
         let mut qs = vec![0.0; n];
-        for step in 0..=steps {
-            let t = h * step as f64;
+        for step in 0..=last {
+            let t = time(step);
             let (e, d) = self.tracking_eval(s, t, &q, &r0, &mut core)?;
-            let rate = e.qd[..n].iter().fold(0.0, |a: f64, v| a.max(v.abs()));
-            let finite = e.qd[..n].iter().all(|v| v.is_finite());
+            let rate = e.max_rate(n);
+            let finite = e.finite(n);
             let record = TrackingRecord {
                 t,
                 joints: q.clone(),
@@ -409,26 +694,46 @@ impl SpatialRobot {
                 error_orientation: d.pose.rotation.angle_to(&e.ee.rotation),
                 damping: e.damping,
             };
-            if let TrackingMethod::None { kappa_floor, blowup_rate } = s.method
-                && (e.kappa < kappa_floor || rate > blowup_rate || !finite)
-            {
-                out.completed = false;
-                out.singular_at = Some(t);
-                out.stop_reason = Some(format!(
-                    "singular at t = {t:.3} s: κ = {:.3e} (floor {kappa_floor:e}), largest joint \
-                     rate {rate:.3e} rad/s or m/s (limit {blowup_rate:e})",
-                    e.kappa
-                ));
+            let stop = match s.method {
+                TrackingMethod::None { kappa_floor, blowup_rate }
+                    if !(e.kappa >= kappa_floor && rate <= blowup_rate && finite) =>
+                {
+                    Some(Stop::Singular {
+                        t,
+                        kappa: e.kappa,
+                        kappa_floor,
+                        max_rate: rate,
+                        blowup_rate,
+                        crossed: false,
+                        within_step: false,
+                    })
+                }
+                _ if !finite => Some(Stop::Diverged { t, max_rate: rate }),
+                _ if !(record.error_position <= TRACKING_TOLERANCE_M
+                    && record.error_orientation <= TRACKING_TOLERANCE_RAD) =>
+                {
+                    Some(Stop::TrackingLost {
+                        t,
+                        position: record.error_position,
+                        orientation: record.error_orientation,
+                        tolerance_m: TRACKING_TOLERANCE_M,
+                        tolerance_rad: TRACKING_TOLERANCE_RAD,
+                        kappa: e.kappa,
+                        beyond_reach: d.pose.translation.vector.norm()
+                            > e.ee.translation.vector.norm(),
+                    })
+                }
+                _ => None,
+            };
+            if stop.is_some() {
+                out.stop = stop;
                 if finite {
                     out.records.push(record);
                 }
                 return Ok(out);
             }
-            if !finite {
-                return Err(Error::NotFinite { what: format!("joint rates at t = {t}") });
-            }
             out.records.push(record);
-            if step == steps {
+            if step == last {
                 break;
             }
             // RK4 on the joints, RKMK4 on the base orientation, with shared stages.
@@ -439,6 +744,7 @@ impl SpatialRobot {
                     qs[i] = q[i] + f * kq[i];
                 }
             };
+            let diverged = |t: f64| Stop::Diverged { t, max_rate: f64::INFINITY };
             stage(&mut qs, &k1q, 0.5 * h);
             let th2 = k1w * (0.5 * h);
             let (e2, _) = self.tracking_eval(
@@ -451,6 +757,12 @@ impl SpatialRobot {
             let k2w = dexp_inv_neg(&th2, &e2.omega_base);
             stage(&mut qs, &e2.qd, 0.5 * h);
             let th3 = k2w * (0.5 * h);
+            let finite_stage =
+                |v: &Vector3<f64>, qs: &[f64]| v.iter().chain(qs.iter()).all(|x| x.is_finite());
+            if !(e2.finite(n) && finite_stage(&th3, &qs)) {
+                out.stop = Some(diverged(t));
+                return Ok(out);
+            }
             let (e3, _) = self.tracking_eval(
                 s,
                 t + 0.5 * h,
@@ -461,7 +773,11 @@ impl SpatialRobot {
             let k3w = dexp_inv_neg(&th3, &e3.omega_base);
             stage(&mut qs, &e3.qd, h);
             let th4 = k3w * h;
-            let t4 = if step + 1 == steps { duration } else { t + h };
+            if !(e3.finite(n) && finite_stage(&th4, &qs)) {
+                out.stop = Some(diverged(t));
+                return Ok(out);
+            }
+            let t4 = time(step + 1);
             let (e4, _) = self.tracking_eval(
                 s,
                 t4,
@@ -470,13 +786,42 @@ impl SpatialRobot {
                 &mut core,
             )?;
             let k4w = dexp_inv_neg(&th4, &e4.omega_base);
+            if !e4.finite(n) {
+                out.stop = Some(diverged(t));
+                return Ok(out);
+            }
+            let mut next = q.clone();
             for i in 0..n {
-                q[i] += h / 6.0 * (k1q[i] + 2.0 * e2.qd[i] + 2.0 * e3.qd[i] + e4.qd[i]);
+                next[i] += h / 6.0 * (k1q[i] + 2.0 * e2.qd[i] + 2.0 * e3.qd[i] + e4.qd[i]);
             }
-            r0 *= UnitQuaternion::from_scaled_axis((k1w + (k2w + k3w) * 2.0 + k4w) * (h / 6.0));
-            if !q.iter().all(|v| v.is_finite()) {
-                return Err(Error::NotFinite { what: format!("joints after t = {t}") });
+            let turn = (k1w + (k2w + k3w) * 2.0 + k4w) * (h / 6.0);
+            // The largest change of a joint or of the base attitude over the step (rad; a
+            // prismatic joint's metres count as they are).
+            let change = (0..n).fold(turn.norm(), |m: f64, i| m.max((next[i] - q[i]).abs()));
+            let max_change = crate::planner::MAX_STEP_CHANGE;
+            if !(change <= max_change) {
+                out.stop = Some(Stop::Unresolved { t, tau_next: t4, change, max_change });
+                return Ok(out);
             }
+            let exit = s.limits.iter().zip(&next).enumerate().find_map(|(i, (l, v))| {
+                l.range.filter(|(lo, hi)| !(lo..=hi).contains(&v)).map(|r| (i, *v, r))
+            });
+            if let Some((joint, value, (lower, upper))) = exit {
+                out.stop = Some(Stop::UrdfJointRange {
+                    t,
+                    joint,
+                    value,
+                    lower,
+                    upper,
+                    prismatic: self.prismatic[joint],
+                });
+                return Ok(out);
+            }
+            q = next;
+            r0 *= UnitQuaternion::from_scaled_axis(turn);
+        }
+        if let Some((k, distance)) = unreachable {
+            out.stop = Some(Stop::OutOfReach { tau: time(k), distance, reach });
         }
         Ok(out)
     }
@@ -487,6 +832,7 @@ mod tests {
     use super::*;
     use crate::spatial::robot_from_urdf;
     use crate::spatial::tests::UR5_SATELLITE;
+    use std::f64::consts::PI;
 
     fn pose(p: [f64; 3], r: [f64; 3]) -> Isometry3<f64> {
         Isometry3::from_parts(
@@ -572,6 +918,8 @@ mod tests {
                 method,
                 step: 0.01,
                 feedback_gain: gain,
+                limits: Vec::new(),
+                max_joint_rate: None,
             },
         )
     }
@@ -581,7 +929,7 @@ mod tests {
         let (robot, s) =
             scenario(TrackingMethod::None { kappa_floor: 1e-6, blowup_rate: 100.0 }, 0.0);
         let out = robot.track(&s).unwrap();
-        assert!(out.completed, "{:?}", out.stop_reason);
+        assert!(out.completed(), "{:?}", out.stop);
         // Open loop, RK4 at 10 ms: the pose error stays at the integration error.
         assert!(out.max_error_position() < 1e-7, "{}", out.max_error_position());
         assert!(out.max_error_orientation() < 1e-7, "{}", out.max_error_orientation());
@@ -641,8 +989,9 @@ mod tests {
         let (robot, s) =
             scenario(TrackingMethod::None { kappa_floor: 1.0, blowup_rate: 100.0 }, 10.0);
         let out = robot.track(&s).unwrap();
-        assert!(!out.completed && out.singular_at == Some(0.0));
-        assert!(out.stop_reason.unwrap().contains("singular"));
+        assert!(!out.completed() && out.singular_at() == Some(0.0));
+        assert_eq!(out.stop_class(), Some(StopClass::Singular));
+        assert!(out.stop_reason().unwrap().contains("singular"));
     }
 
     #[test]
@@ -667,14 +1016,222 @@ mod tests {
             method: TrackingMethod::None { kappa_floor: 1e-9, blowup_rate: 100.0 },
             step: 0.01,
             feedback_gain: 0.0,
+            limits: Vec::new(),
+            max_joint_rate: None,
         };
         let out = robot.track(&s).unwrap();
-        assert!(out.completed);
+        assert!(out.completed());
         assert!(
             out.max_error_position() < 1e-8 && out.max_error_orientation() < 1e-8,
             "{} {}",
             out.max_error_position(),
             out.max_error_orientation()
         );
+    }
+
+    fn field_of(e: Error) -> String {
+        match e {
+            Error::InvalidParameter { field, .. } => field,
+            other => format!("{other}"),
+        }
+    }
+
+    #[test]
+    fn every_input_that_sizes_the_run_is_checked_up_front() {
+        let none = TrackingMethod::None { kappa_floor: 1e-6, blowup_rate: 100.0 };
+        let (robot, s) = scenario(none, 10.0);
+        // The step budget: too fine, subnormal (steps + 1 would wrap), longer than the path.
+        for step in [1e-7, 1e-300, 5e-324, 2.5, 0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = robot.track(&TrackingScenario { step, ..s.clone() }).unwrap_err();
+            assert_eq!(field_of(e), "step", "step {step}");
+        }
+        for gain in [1e300, 1.000001e6, -1.0, f64::NAN] {
+            let e =
+                robot.track(&TrackingScenario { feedback_gain: gain, ..s.clone() }).unwrap_err();
+            assert_eq!(field_of(e), "feedback_gain", "gain {gain}");
+        }
+        let ok = robot.track(&TrackingScenario { feedback_gain: 1e6, step: 0.5, ..s.clone() });
+        assert!(ok.is_ok(), "the largest gain is accepted (and stops typed if it diverges)");
+        let bad = TrackingMethod::None { kappa_floor: 1e-6, blowup_rate: 1e300 };
+        assert_eq!(
+            field_of(robot.track(&TrackingScenario { method: bad, ..s.clone() }).unwrap_err()),
+            "method.blowup_rate_deg_s"
+        );
+        let bad = TrackingMethod::Dls { threshold: f64::INFINITY, max_damping: 1e-3 };
+        assert_eq!(
+            field_of(robot.track(&TrackingScenario { method: bad, ..s.clone() }).unwrap_err()),
+            "method.threshold"
+        );
+        // A waypoint far in time: the step budget refuses it (not a 256 TB allocation).
+        let start = s.path.sample(0.0).pose;
+        let far = |time: f64, dp: f64| PoseWaypoint {
+            time,
+            position: start.translation.vector + Vector3::new(dp, 0.0, 0.0),
+            orientation: start.rotation,
+        };
+        let path = PosePath::new(start, &[far(1e6, 0.0)]).unwrap();
+        let e = robot.track(&TrackingScenario { path, ..s.clone() }).unwrap_err();
+        assert_eq!(field_of(e), "step");
+        for (time, dp) in [(1e9, 0.0), (1e300, 0.0), (1.0, 1e300), (1.0, 2e6), (f64::NAN, 0.0)] {
+            let e = PosePath::new(start, &[far(time, dp)]).unwrap_err();
+            assert!(e.to_string().contains("waypoint 1"), "{time} {dp}: {e}");
+        }
+        // Initial joints outside a declared range.
+        let mut limits = vec![JointLimit::default(); 6];
+        limits[2].range = Some((-0.1, 0.1));
+        let e = robot.track(&TrackingScenario { limits, ..s.clone() }).unwrap_err();
+        assert_eq!(field_of(e), "initial.joints_deg");
+    }
+
+    #[test]
+    fn the_reach_bound_holds_everywhere_and_is_reached_by_a_straight_chain() {
+        // Sound: no configuration of random chains reaches beyond it.
+        for seed in 0..6u64 {
+            let mut rng = crate::spatial::tests::Rng::new(seed + 900);
+            let text = crate::spatial::tests::random_urdf(&mut rng, 6, false);
+            let robot = robot_from_urdf(&text, Some("tool")).unwrap();
+            let reach = robot.reach_bound(&[]);
+            assert!(reach.is_finite() && reach > 0.0);
+            let mut far: f64 = 0.0;
+            for _ in 0..300 {
+                let q: Vec<f64> = (0..6).map(|_| rng.range(-PI, PI)).collect();
+                let k = robot.kinematics(&rng.quaternion(), &q).unwrap();
+                far = far.max(k.ee_pose.translation.vector.norm());
+            }
+            assert!(far <= reach, "seed {seed}: {far} > {reach}");
+        }
+        // Tight: three links along x, every CoM on the x axis, joints about z: at q = 0 the
+        // chain is straight and the end-effector is exactly at the bound. Independent value:
+        // the CoM-frame position of the tool, Σ m_k x_k = 0 solved by hand.
+        let link = |name: &str, m: f64, x: f64| {
+            format!(
+                "<link name=\"{name}\"><inertial><origin xyz=\"{x} 0 0\"/><mass value=\"{m}\"/>\
+                 <inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>"
+            )
+        };
+        let joint = |name: &str, p: &str, c: &str, x: f64| {
+            format!(
+                "<joint name=\"{name}\" type=\"revolute\"><parent link=\"{p}\"/><child link=\"{c}\"/>\
+                 <origin xyz=\"{x} 0 0\"/><axis xyz=\"0 0 1\"/>\
+                 <limit lower=\"-3\" upper=\"3\" effort=\"1\" velocity=\"1\"/></joint>"
+            )
+        };
+        let text = format!(
+            "<robot name=\"line\">{}{}{}{}{}{}{}<link name=\"tool\"/>\
+             <joint name=\"t\" type=\"fixed\"><parent link=\"l3\"/><child link=\"tool\"/>\
+             <origin xyz=\"0.8 0 0\"/></joint></robot>",
+            link("base", 100.0, 0.0),
+            link("l1", 10.0, 0.5),
+            link("l2", 8.0, 0.4),
+            link("l3", 5.0, 0.3),
+            joint("j1", "base", "l1", 1.0),
+            joint("j2", "l1", "l2", 1.0),
+            joint("j3", "l2", "l3", 0.9),
+        );
+        let robot = robot_from_urdf(&text, Some("tool")).unwrap();
+        // Body CoMs along x in the base frame: 0, 1.5, 2.4, 3.2; tool at 3.7; the system CoM
+        // at (10·1.5 + 8·2.4 + 5·3.2)/123.
+        let com = (10.0 * 1.5 + 8.0 * 2.4 + 5.0 * 3.2) / 123.0;
+        let want = 3.7 - com;
+        let k = robot.kinematics(&UnitQuaternion::identity(), &[0.0; 3]).unwrap();
+        assert!((k.ee_pose.translation.vector.norm() - want).abs() < 1e-12);
+        assert!((robot.reach_bound(&[]) - want).abs() < 1e-12, "{}", robot.reach_bound(&[]));
+    }
+
+    #[test]
+    fn an_unreachable_waypoint_is_a_workspace_stop_before_it() {
+        let (robot, mut s) =
+            scenario(TrackingMethod::Dls { threshold: 1e-3, max_damping: 1e-3 }, 10.0);
+        let start = s.path.sample(0.0).pose;
+        let reach = robot.reach_bound(&[]);
+        // 100 m away in 2 s: the first samples are reachable, the rest are not.
+        s.path = PosePath::new(
+            start,
+            &[PoseWaypoint {
+                time: 2.0,
+                position: Vector3::new(100.0, 0.0, 0.0),
+                orientation: start.rotation,
+            }],
+        )
+        .unwrap();
+        let out = robot.track(&s).unwrap();
+        assert!(!out.completed());
+        assert_eq!(out.stop_class(), Some(StopClass::Workspace), "{:?}", out.stop);
+        // Whatever ended the run, every record before the stopping one kept the tolerance.
+        let before = &out.records[..out.records.len() - 1];
+        assert!(before.iter().all(|r| r.error_position <= TRACKING_TOLERANCE_M));
+        if let Some(Stop::OutOfReach { tau, distance, reach: r }) = out.stop {
+            assert_eq!(r, reach);
+            assert!(distance > reach);
+            let last = out.records.last().unwrap();
+            assert!(last.t < tau && s.path.sample(last.t).pose.translation.vector.norm() <= reach);
+        }
+    }
+
+    #[test]
+    fn a_diverging_gain_or_a_lost_path_stops_typed() {
+        // K = 1e6 at a 10 ms step: explicit RK4 diverges at once.
+        let (robot, s) = scenario(TrackingMethod::Dls { threshold: 1e-3, max_damping: 1e-3 }, 1e6);
+        let out = robot.track(&s).unwrap();
+        assert!(!out.completed());
+        assert_eq!(out.stop_class(), Some(StopClass::Singular), "{:?}", out.stop);
+        assert!(out.max_error_position() <= TRACKING_TOLERANCE_M);
+        // Heavy damping everywhere on a fast path: the end-effector falls behind by more than
+        // the tolerance; the run stops there instead of reporting metres of error.
+        let (robot, mut s) =
+            scenario(TrackingMethod::Dls { threshold: 10.0, max_damping: 10.0 }, 0.0);
+        let start = s.path.sample(0.0).pose;
+        s.path = PosePath::new(
+            start,
+            &[PoseWaypoint {
+                time: 1.0,
+                position: start.translation.vector + Vector3::new(0.2, 0.0, 0.0),
+                orientation: start.rotation,
+            }],
+        )
+        .unwrap();
+        let out = robot.track(&s).unwrap();
+        let Some(Stop::TrackingLost { position, t, .. }) = out.stop else {
+            panic!("{:?}", out.stop)
+        };
+        assert!(position > TRACKING_TOLERANCE_M && t < 1.0);
+        assert_eq!(out.records.last().unwrap().error_position, position);
+    }
+
+    #[test]
+    fn joint_ranges_stop_and_rate_limits_are_reported() {
+        let (robot, s) =
+            scenario(TrackingMethod::None { kappa_floor: 1e-6, blowup_rate: 100.0 }, 10.0);
+        let free = robot.track(&s).unwrap();
+        assert!(free.completed());
+        // Joint 1's range ends halfway along its free motion: the run stops at the step that
+        // would leave it, with the last record inside.
+        let q0 = s.joints[0];
+        let q_end = free.records.last().unwrap().joints[0];
+        let mid = 0.5 * (q0 + q_end);
+        let mut limits = vec![JointLimit::default(); 6];
+        limits[0].range = Some(if q_end > q0 { (-PI, mid) } else { (mid, PI) });
+        let out = robot.track(&TrackingScenario { limits: limits.clone(), ..s.clone() }).unwrap();
+        let Some(Stop::UrdfJointRange { joint: 0, value, .. }) = out.stop else {
+            panic!("{:?}", out.stop)
+        };
+        assert_eq!(out.stop_class(), Some(StopClass::Limit));
+        assert!((value - q0).abs() > (mid - q0).abs());
+        assert!(out.records.iter().all(|r| (r.joints[0] - q0).abs() <= (mid - q0).abs()));
+        // A rate limit below the largest rate: reported, not a stop (as planar none/dls).
+        let peak = free.records.iter().map(|r| r.rates[1].abs()).fold(0.0, f64::max);
+        let mut limits = vec![JointLimit::default(); 6];
+        limits[1].velocity = Some(0.5 * peak);
+        let s2 =
+            TrackingScenario { limits, max_joint_rate: Some(1e3f64.to_radians()), ..s.clone() };
+        let out = robot.track(&s2).unwrap();
+        assert!(out.completed());
+        let v = out.limit_violations(&robot, &s2);
+        assert_eq!(v.len(), 1, "{v:?}");
+        assert_eq!((v[0].joint, v[0].limit), (Some(1), LimitKind::JointRate));
+        assert!((v[0].worst - peak).abs() < 1e-12 && v[0].bound == 0.5 * peak);
+        let want = out.records.iter().filter(|r| r.rates[1].abs() > 0.5 * peak).count();
+        assert_eq!(v[0].samples, want);
+        assert!(out.limit_violations(&robot, &s).is_empty());
     }
 }
