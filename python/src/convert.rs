@@ -47,9 +47,26 @@ pub fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound
     })
 }
 
+/// Deepest nesting of dicts and lists [`py_to_toml`] converts (a scenario or robot nests four
+/// levels at most; a deeper value, or one that contains itself, is refused with `ValueError`
+/// instead of exhausting the stack).
+pub const MAX_NESTING: usize = 32;
+
 /// A Python value (dict, list, str, bool, int, float, numpy array/scalar) as a TOML value, so
 /// dicts go through exactly the parsers of the TOML files. `at` names the place in messages.
+/// Nesting deeper than [`MAX_NESTING`] (including a dict or list that contains itself) is a
+/// `ValueError`.
 pub fn py_to_toml(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
+    to_toml(obj, at, 0)
+}
+
+fn to_toml(obj: &Bound<'_, PyAny>, at: &str, depth: usize) -> PyResult<toml::Value> {
+    if depth > MAX_NESTING {
+        return Err(PyValueError::new_err(format!(
+            "{}: nested more than {MAX_NESTING} levels deep (or contains itself)",
+            if at.is_empty() { "value" } else { at }
+        )));
+    }
     let here = |key: &str| if at.is_empty() { key.to_string() } else { format!("{at}.{key}") };
     if obj.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(obj.extract()?));
@@ -76,7 +93,7 @@ pub fn py_to_toml(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
                     k.repr()?
                 )));
             };
-            let value = py_to_toml(&v, &here(&key))?;
+            let value = to_toml(&v, &here(&key), depth + 1)?;
             table.insert(key, value);
         }
         return Ok(toml::Value::Table(table));
@@ -84,13 +101,13 @@ pub fn py_to_toml(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
     if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
         let mut items = Vec::new();
         for (i, v) in obj.try_iter()?.enumerate() {
-            items.push(py_to_toml(&v?, &format!("{at}[{}]", i + 1))?);
+            items.push(to_toml(&v?, &format!("{at}[{}]", i + 1), depth + 1)?);
         }
         return Ok(toml::Value::Array(items));
     }
     // numpy arrays and scalars: through their Python equivalents.
     if obj.hasattr("tolist")? {
-        return py_to_toml(&obj.call_method0("tolist")?, at);
+        return to_toml(&obj.call_method0("tolist")?, at, depth + 1);
     }
     Err(PyTypeError::new_err(format!(
         "{at}: unsupported value {} (expected a dict, list, str, bool, int or float)",
@@ -135,6 +152,44 @@ pub fn finite(v: f64, what: &str) -> PyResult<f64> {
     }
 }
 
+/// An angle in degrees within ±[`ffsr::scenario_file::MAX_ANGLE_DEG`], as the CLI accepts
+/// them, converted to radians (`ValueError` naming `what` otherwise).
+pub fn degrees(v: f64, what: &str) -> PyResult<f64> {
+    ffsr::scenario_file::angle_deg(v, what).map(f64::to_radians).map_err(lib_error)
+}
+
+/// Runs `work` on a worker thread while this thread waits with the GIL released, checking
+/// for signals every 50 ms: Ctrl-C raises `KeyboardInterrupt` at once (the worker, whose
+/// work is bounded by the library's budgets, finishes on its own and its result is dropped).
+pub fn interruptible<T: Send + 'static>(
+    py: Python<'_>,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::Builder::new()
+        .name("ffsr-work".into())
+        .spawn(move || {
+            let _ = tx.send(work());
+        })
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("cannot start: {e}")))?;
+    let mut rx = Some(rx);
+    loop {
+        // (The receiver moves into the GIL-free section and back: it is not `Sync`.)
+        let r = rx.take().expect("receiver");
+        let (got, r) = py.detach(move || (r.recv_timeout(std::time::Duration::from_millis(50)), r));
+        rx = Some(r);
+        match got {
+            Ok(v) => return Ok(v),
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => py.check_signals()?,
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(pyo3::exceptions::PyRuntimeError::new_err(
+                    "the computation panicked (a defect: please report it)",
+                ));
+            }
+        }
+    }
+}
+
 /// A pose given as `(attitude_deg, x, y)` or `{"attitude_deg", "x", "y"}` (the form of
 /// `Eval.pose`); attitude converted to radians.
 pub fn pose_arg(obj: &Bound<'_, PyAny>) -> PyResult<Pose> {
@@ -157,7 +212,7 @@ pub fn pose_arg(obj: &Bound<'_, PyAny>) -> PyResult<Pose> {
         )));
     }
     Ok(Pose::new(
-        finite(v[0], "pose attitude_deg")?.to_radians(),
+        degrees(v[0], "pose attitude_deg")?,
         finite(v[1], "pose x")?,
         finite(v[2], "pose y")?,
     ))

@@ -1,7 +1,7 @@
 //! `ffsr.plan`: plan a scenario; the trajectory and summary exactly as `ffsr plan` writes them.
 
 use crate::PlanError;
-use crate::convert::{json_to_py, py_to_toml, str_or_path, value_error};
+use crate::convert::{interruptible, json_to_py, py_to_toml, str_or_path, value_error};
 use clap::ValueEnum;
 use ffsr::Error;
 use ffsr::planner::{Plan as RustPlan, Scenario};
@@ -9,6 +9,7 @@ use ffsr_cli::cmd::plan::{
     IntegratorName, MethodName, PlanArgs, apply_overrides, csv_header, full_summary_json,
     plan_torques, record_numbers, write_outputs,
 };
+use ffsr_cli::output::OutputSet;
 use ffsr_cli::scenario::{BUILT_IN, load_scenario, parse_scenario};
 use numpy::{PyArray1, PyFixedUnicode};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -88,7 +89,9 @@ impl Plan {
     }
 
     /// Writes trajectory.csv, summary.json and the figures to `out_dir`, byte-identical to
-    /// `ffsr plan --out out_dir`; returns the summary (dict).
+    /// `ffsr plan --out out_dir`, under the CLI's folder rules (a folder that is not empty and
+    /// not an earlier ffsr output, or a symbolic link, raises `ValueError`; the folder is
+    /// replaced whole once every file is written); returns the summary (dict).
     fn write<'py>(
         &self,
         py: Python<'py>,
@@ -96,8 +99,15 @@ impl Plan {
     ) -> PyResult<Bound<'py, PyAny>> {
         let dir = str_or_path(out_dir)
             .ok_or_else(|| PyTypeError::new_err("out_dir must be a str or an os.PathLike"))?;
+        // The CLI's output-folder rules: an empty, new or earlier ffsr folder only, swapped in
+        // whole once every file is written.
         let summary = py
-            .detach(|| write_outputs(Path::new(&dir), &self.label, &self.scenario, &self.plan))
+            .detach(|| {
+                let set = OutputSet::new(Path::new(&dir), "out_dir")?;
+                let summary = write_outputs(set.path(), &self.label, &self.scenario, &self.plan)?;
+                set.commit()?;
+                Ok(summary)
+            })
             .map_err(value_error)?;
         json_to_py(py, &summary)
     }
@@ -208,7 +218,10 @@ pub fn plan(
         format: ffsr_cli::Format::Json,
     };
     apply_overrides(&mut scenario, &args).map_err(value_error)?;
-    let plan = py.detach(|| scenario.run()).map_err(run_error)?;
+    let plan = {
+        let scenario = scenario.clone();
+        interruptible(py, move || scenario.run())?.map_err(run_error)?
+    };
     if strict && let Some(reason) = plan.stop_reason() {
         return Err(PlanError::new_err(reason));
     }

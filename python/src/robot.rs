@@ -1,6 +1,6 @@
 //! `ffsr.Robot` and its kinematics (`eval`, `eval_many`).
 
-use crate::convert::{finite, floats, lib_error, pose_dict, py_to_toml, str_or_path, value_error};
+use crate::convert::{degrees, floats, lib_error, pose_dict, py_to_toml, str_or_path, value_error};
 use ffsr::State;
 use ffsr::robot_file::RobotFile;
 use ffsr_cli::robot_file::{load_robot, parse_robot};
@@ -191,9 +191,12 @@ impl Robot {
         base_attitude_deg: f64,
         joints_deg: &Bound<'_, PyAny>,
     ) -> PyResult<Eval> {
-        let joints: Vec<f64> =
-            floats(joints_deg, "joints_deg")?.into_iter().map(f64::to_radians).collect();
-        let state = State::new(base_attitude_deg.to_radians(), joints);
+        let joints = floats(joints_deg, "joints_deg")?
+            .into_iter()
+            .enumerate()
+            .map(|(i, v)| degrees(v, &format!("joints_deg[{}]", i + 1)))
+            .collect::<PyResult<Vec<f64>>>()?;
+        let state = State::new(degrees(base_attitude_deg, "base_attitude_deg")?, joints);
         Eval::new(slf, state)
     }
 
@@ -232,6 +235,12 @@ impl Robot {
             v
         };
         let joints: Vec<f64> = q.iter().copied().collect();
+        for (i, v) in joints.iter().enumerate() {
+            degrees(*v, &format!("joints_deg[{}, {}]", i / n.max(1), i % n.max(1)))?;
+        }
+        for (i, v) in base.iter().enumerate() {
+            degrees(*v, &format!("base_attitude_deg[{i}]"))?;
+        }
         let robot = &self.inner;
         let out = py
             .detach(|| batch(robot, &base, &joints, m, n))
@@ -541,7 +550,7 @@ pub fn robot_ref<'a>(robot: &'a Bound<'_, Robot>) -> &'a ffsr::Robot {
     &robot.get().inner
 }
 
-/// `finite` re-exported for the degree arguments of the analysis functions.
+/// A degree argument of the analysis functions in radians ([`degrees`]: the CLI's bound).
 pub fn deg_arg(v: f64, what: &str) -> PyResult<f64> {
-    Ok(finite(v, what)?.to_radians())
+    degrees(v, what)
 }

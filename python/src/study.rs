@@ -53,8 +53,8 @@ impl Study {
         Ok(case_toml(self.seed, &r.case))
     }
 
-    /// Writes the study's folder like `ffsr study --out out_dir` (into an existing or new
-    /// folder); returns the summary (dict).
+    /// Writes the study's folder like `ffsr study --out out_dir`, under the CLI's folder
+    /// rules (as `Plan.write`); returns the summary (dict).
     fn write<'py>(
         &self,
         py: Python<'py>,
@@ -62,8 +62,14 @@ impl Study {
     ) -> PyResult<Bound<'py, PyAny>> {
         let dir = str_or_path(out_dir)
             .ok_or_else(|| PyTypeError::new_err("out_dir must be a str or an os.PathLike"))?;
+        // The CLI's output-folder rules (see `Plan.write`).
         let summary = py
-            .detach(|| write_outputs(Path::new(&dir), self.seed, &self.results, &self.methods))
+            .detach(|| {
+                let set = ffsr_cli::output::OutputSet::new(Path::new(&dir), "out_dir")?;
+                let summary = write_outputs(set.path(), self.seed, &self.results, &self.methods)?;
+                set.commit()?;
+                Ok(summary)
+            })
             .map_err(value_error)?;
         json_to_py(py, &summary)
     }
@@ -114,8 +120,13 @@ pub fn study(
             .join(","),
     };
     let methods = parse_methods(&text).map_err(value_error)?;
-    let results =
-        py.detach(|| run_study(seed, cases, &methods, threads, &|| {})).map_err(value_error)?;
+    let results = {
+        let methods = methods.clone();
+        crate::convert::interruptible(py, move || {
+            run_study(seed, cases, &methods, threads, &|| {})
+        })?
+        .map_err(value_error)?
+    };
     let summary =
         json_to_py(py, &summary_json(seed, &results, &methods))?.cast_into::<PyDict>()?.unbind();
     Ok(Study { summary, seed, methods, results })

@@ -5,7 +5,8 @@
 //! robot = "ur5_on_satellite.urdf"   # a URDF file (this is what selects the spatial planner)
 //! ee_frame = "tool0"                # [the chain's last link]
 //! step = 0.001                      # s                     [0.001]
-//! feedback_gain = 10.0              # 1/s                   [10]
+//! feedback_gain = 10.0              # 1/s, in [0, 1e6]      [10]
+//! max_joint_rate_deg_s = 50         # revolute joints, °/s  [none; URDF <limit velocity> apply]
 //!
 //! [initial]
 //! base_orientation_wxyz = [1.0, 0.0, 0.0, 0.0]   # [identity]
@@ -24,21 +25,25 @@
 //! # none: kappa_floor = 1e-6, blowup_rate_deg_s = 1e4
 //! ```
 //! `displacement` is added to the start position; `rotation_deg` is a rotation vector
-//! (degrees, world axes) applied to the start orientation.
+//! (degrees, world axes) applied to the start orientation. Times up to 1e6 s, coordinates up to
+//! ±1e6 m, angles up to ±1e6°; the step budget is the planar one (at most 200 000 steps, no
+//! longer than the path). The URDF's `<limit lower upper velocity>` are the joint ranges and
+//! rate limits (docs/src/spatial-plan.md).
 
 use super::plan::{MethodName, PlanArgs};
 use crate::Format;
-use crate::output::{ensure_dir, json_text, write_atomic};
+use crate::output::{OutputSet, json_text, write_atomic};
 use crate::spatial_io::{joint_scales, load_urdf, wxyz};
 use anyhow::{Context, Result, anyhow, bail};
+use ffsr::scenario_file::{MAX_ANGLE_DEG, within};
 use ffsr::spatial::{
-    JointKind, PosePath, PoseWaypoint, SpatialRobot, Tracking, TrackingMethod, TrackingScenario,
+    JointKind, JointLimit, MAX_WAYPOINT_POSITION_M, PosePath, PoseWaypoint, SpatialRobot, Tracking,
+    TrackingMethod, TrackingScenario,
 };
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::Deserialize;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Deserialize)]
@@ -48,6 +53,7 @@ struct SpatialScenarioFile {
     ee_frame: Option<String>,
     step: Option<f64>,
     feedback_gain: Option<f64>,
+    max_joint_rate_deg_s: Option<f64>,
     initial: InitialFile,
     path: PathFile,
     method: Option<MethodFile>,
@@ -184,8 +190,14 @@ pub fn parse_spatial_scenario(
 ) -> Result<SpatialScenario> {
     let file: SpatialScenarioFile = toml::from_str(text)?;
     let robot_path = base_dir.join(&file.robot);
-    let robot =
-        load_urdf(&robot_path.to_string_lossy(), file.ee_frame.as_deref()).context("robot")?;
+    let robot_file = robot_path.to_string_lossy();
+    let robot = load_urdf(&robot_file, file.ee_frame.as_deref()).context("robot")?;
+    // The declared limits, from the text the robot was just parsed from (the loader's file
+    // rules have passed).
+    let urdf_text = std::fs::read_to_string(robot_path.as_path())
+        .with_context(|| format!("cannot read robot file {robot_file}"))?;
+    let limits = JointLimit::from_urdf(&urdf_text, &robot)
+        .with_context(|| format!("invalid robot file {robot_file}"))?;
     let n = robot.dof();
     if file.initial.joints_deg.len() != n {
         bail!(
@@ -194,8 +206,8 @@ pub fn parse_spatial_scenario(
             file.initial.joints_deg.len()
         );
     }
-    if !file.initial.joints_deg.iter().all(|v| v.is_finite()) {
-        bail!("initial.joints_deg must be finite numbers");
+    for (i, v) in file.initial.joints_deg.iter().enumerate() {
+        within(*v, MAX_ANGLE_DEG, "degrees or m", &format!("initial.joints_deg[{}]", i + 1))?;
     }
     let joints: Vec<f64> =
         file.initial.joints_deg.iter().zip(joint_scales(&robot)).map(|(v, s)| v * s).collect();
@@ -210,13 +222,23 @@ pub fn parse_spatial_scenario(
         let position = match (w.position, w.displacement) {
             (Some(_), Some(_)) => bail!("{field}: give position or displacement, not both"),
             (Some(p), None) => Vector3::from(p),
-            (None, d) => start.translation.vector + Vector3::from(d.unwrap_or([0.0; 3])),
+            (None, d) => {
+                let d = d.unwrap_or([0.0; 3]);
+                for v in d {
+                    within(v, MAX_WAYPOINT_POSITION_M, "m", &format!("{field}.displacement"))?;
+                }
+                start.translation.vector + Vector3::from(d)
+            }
         };
         let orientation = match (w.orientation_wxyz, w.rotation_deg) {
             (Some(_), Some(_)) => bail!("{field}: give orientation_wxyz or rotation_deg, not both"),
             (Some(q), None) => unit_quaternion(q, &format!("{field}.orientation_wxyz"))?,
             (None, r) => {
-                let r = Vector3::from(r.unwrap_or([0.0; 3])).map(f64::to_radians);
+                let r = r.unwrap_or([0.0; 3]);
+                for v in r {
+                    within(v, MAX_ANGLE_DEG, "degrees", &format!("{field}.rotation_deg"))?;
+                }
+                let r = Vector3::from(r).map(f64::to_radians);
                 UnitQuaternion::from_scaled_axis(r) * start.rotation
             }
         };
@@ -228,16 +250,22 @@ pub fn parse_spatial_scenario(
         waypoints.push(PoseWaypoint { time: w.t, position, orientation });
     }
     let path = PosePath::new(start, &waypoints).context("path")?;
-    let step = positive(file.step.unwrap_or(0.001), "step")?;
+    let step = file.step.unwrap_or(0.001);
     let feedback_gain = file.feedback_gain.unwrap_or(10.0);
-    if !(feedback_gain.is_finite() && feedback_gain >= 0.0) {
-        bail!("feedback_gain must be a finite number >= 0, got {feedback_gain}");
-    }
     let method = method(file.method, over)?;
-    Ok(SpatialScenario {
-        robot,
-        tracking: TrackingScenario { base_orientation, joints, path, method, step, feedback_gain },
-    })
+    let tracking = TrackingScenario {
+        base_orientation,
+        joints,
+        path,
+        method,
+        step,
+        feedback_gain,
+        limits,
+        max_joint_rate: file.max_joint_rate_deg_s.map(f64::to_radians),
+    };
+    // Everything that sizes the run, with the file's field names.
+    tracking.validate(&robot)?;
+    Ok(SpatialScenario { robot, tracking })
 }
 
 /// `ffsr plan --scenario FILE` for a scenario whose robot is a URDF file.
@@ -255,24 +283,33 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     )
     .with_context(|| format!("invalid scenario file {arg}"))?;
     if let Some(k) = args.feedback_gain {
-        if !(k.is_finite() && k >= 0.0) {
-            bail!("--feedback-gain must be a finite number >= 0, got {k}");
-        }
         s.tracking.feedback_gain = k;
     }
     if let Some(h) = args.step {
-        s.tracking.step = positive(h, "--step")?;
+        s.tracking.step = h;
     }
+    // The overrides checked like the file's values, with the flag's name in the message.
+    if let Err(e) = s.tracking.validate(&s.robot) {
+        match e {
+            ffsr::Error::InvalidParameter { field, message } if field == "feedback_gain" => {
+                bail!("--feedback-gain {message}")
+            }
+            ffsr::Error::InvalidParameter { field, message } if field == "step" => {
+                bail!("--step {message}")
+            }
+            e => return Err(e.into()),
+        }
+    }
+    // Checked before the work; the folder is swapped in only once every file is written.
+    let set = OutputSet::new(&args.out, "--out")?;
     let plan = s.robot.track(&s.tracking)?;
-    let summary = write_outputs(&args.out, arg, &s, &plan)?;
+    let summary = write_outputs(set.path(), arg, &s, &plan)?;
+    set.commit()?;
     let text = match args.format {
         Format::Json => json_text(&summary),
         Format::Text => text_summary(arg, &s, &plan, &args.out),
     };
-    match std::io::stdout().write_all(text.as_bytes()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
-        _ => Ok(()),
-    }
+    crate::output::emit(&text)
 }
 
 /// Column labels of one joint: `q{i}_deg`, `qd{i}_deg_s` (prismatic `q{i}_m`, `qd{i}_m_s`).
@@ -354,14 +391,25 @@ pub fn summary_json(label: &str, s: &SpatialScenario, plan: &Tracking) -> Value 
             r.rates.iter().zip(&scales).filter(|(_, s)| **s != 1.0).map(|(v, s)| (v / s).abs())
         })
         .fold(0.0, f64::max);
+    let violations = plan.limit_violations(&s.robot, t);
+    let ranges: Vec<Value> = t
+        .limits
+        .iter()
+        .zip(&scales)
+        .map(|(l, k)| l.range.map_or(Value::Null, |(lo, hi)| json!([lo / k, hi / k])))
+        .collect();
+    let rate_limits: Vec<Value> = (0..s.robot.dof())
+        .map(|i| t.rate_limit(&s.robot, i).map_or(Value::Null, |r| json!(r / scales[i])))
+        .collect();
     json!({
         "scenario": label,
         "robot": s.robot.name(),
         "ee_frame": s.robot.ee_name(),
         "method": t.method.name(),
-        "completed": plan.completed,
-        "singular_at": plan.singular_at,
-        "stop_reason": plan.stop_reason,
+        "completed": plan.completed(),
+        "singular_at": plan.singular_at(),
+        "stop_class": plan.stop_class().map(|c| c.name()),
+        "stop_reason": plan.stop_reason(),
         "total_time": total,
         "path_time": total,
         "path_duration": t.path.duration(),
@@ -377,11 +425,19 @@ pub fn summary_json(label: &str, s: &SpatialScenario, plan: &Tracking) -> Value 
             "orientation_deg": last.map_or(0.0, |r| r.error_orientation.to_degrees()),
         },
         "final_base_pose": last.map(|r| crate::spatial_io::frame_json(&r.base)),
+        "reach_bound_m": s.robot.reach_bound(&t.limits),
+        "limit_violations":
+            violations.iter().map(super::plan::violation_json).collect::<Vec<_>>(),
         "settings": {
             "method": method_json(&t.method),
             "integrator": "rk4",
             "step": t.step,
             "feedback_gain": t.feedback_gain,
+            "limits": {
+                "joint_rate_deg_s": t.max_joint_rate.map(f64::to_degrees),
+                "joint_rates": rate_limits,
+                "joint_ranges": ranges,
+            },
             "initial": {
                 "base_orientation_wxyz": wxyz(&t.base_orientation),
                 "joints": t.joints.iter().zip(&scales).map(|(v, s)| v / s).collect::<Vec<_>>(),
@@ -398,7 +454,6 @@ pub fn write_outputs(
     s: &SpatialScenario,
     plan: &Tracking,
 ) -> Result<Value> {
-    ensure_dir(dir)?;
     write_atomic(&dir.join("trajectory.csv"), trajectory_csv(&s.robot, plan).as_bytes())?;
     let scales = joint_scales(&s.robot);
     crate::render::spatial::render(plan, s.tracking.method.name(), &scales)?.write(dir)?;
@@ -419,12 +474,12 @@ fn text_summary(label: &str, s: &SpatialScenario, plan: &Tracking, dir: &Path) -
         t.step,
         t.feedback_gain
     );
-    match &plan.stop_reason {
-        None => {
-            let _ = writeln!(out, "completed the {:.3} s path", t.path.duration());
+    match (&plan.stop, plan.stop_class()) {
+        (Some(stop), Some(class)) => {
+            let _ = writeln!(out, "stopped ({class}): {stop}");
         }
-        Some(reason) => {
-            let _ = writeln!(out, "stopped: {reason}");
+        _ => {
+            let _ = writeln!(out, "completed the {:.3} s path", t.path.duration());
         }
     }
     let _ = writeln!(
@@ -434,6 +489,15 @@ fn text_summary(label: &str, s: &SpatialScenario, plan: &Tracking, dir: &Path) -
         plan.max_error_position(),
         plan.max_error_orientation().to_degrees()
     );
+    let violations = plan.limit_violations(&s.robot, t);
+    if violations.is_empty() {
+        let _ = writeln!(out, "every declared limit held");
+    } else {
+        let _ = writeln!(out, "declared limits not kept: {}", violations.len());
+        for v in &violations {
+            let _ = writeln!(out, "  {v}");
+        }
+    }
     let _ = writeln!(out, "wrote {}", PathBuf::from(dir).join("trajectory.csv").display());
     out
 }

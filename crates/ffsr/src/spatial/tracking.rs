@@ -274,6 +274,46 @@ pub struct JointLimit {
     pub velocity: Option<f64>,
 }
 
+impl JointLimit {
+    /// The declared limits of `robot`'s joints from the URDF text it was parsed from
+    /// ([`crate::spatial::robot_from_urdf`]), matched by joint name: `<limit lower upper>` of
+    /// `revolute` and `prismatic` joints (a range with `lower = upper`, which would lock a
+    /// moving joint, counts as undeclared; `continuous` joints have none) and `velocity`
+    /// (`> 0`; rad/s or m/s). Errors name the joint.
+    pub fn from_urdf(text: &str, robot: &SpatialRobot) -> Result<Vec<JointLimit>, Error> {
+        let urdf = urdf_rs::read_from_string(text)
+            .map_err(|e| Error::InvalidArgument { what: format!("invalid URDF: {e}") })?;
+        robot
+            .joints()
+            .iter()
+            .map(|j| {
+                let Some(u) = urdf.joints.iter().find(|u| u.name == j.name) else {
+                    return Ok(JointLimit::default());
+                };
+                let l = &u.limit;
+                let bad = |what: &str| Error::InvalidParameter {
+                    field: format!("joint '{}' <limit>", j.name),
+                    message: what.to_string(),
+                };
+                if !(l.lower.is_finite() && l.upper.is_finite() && l.lower <= l.upper) {
+                    return Err(bad("needs finite lower <= upper"));
+                }
+                if !(l.velocity.is_finite() && l.velocity >= 0.0) {
+                    return Err(bad("needs a finite velocity >= 0"));
+                }
+                let ranged = matches!(
+                    u.joint_type,
+                    urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic
+                ) && l.lower < l.upper;
+                Ok(JointLimit {
+                    range: ranged.then_some((l.lower, l.upper)),
+                    velocity: (l.velocity > 0.0).then_some(l.velocity),
+                })
+            })
+            .collect()
+    }
+}
+
 /// Everything the tracker needs besides the robot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackingScenario {
