@@ -108,8 +108,23 @@ pub fn is_spatial_scenario(arg: Option<&str>) -> bool {
         return false;
     }
     let Ok(text) = std::fs::read_to_string(arg) else { return false };
-    let Ok(value) = toml::from_str::<toml::Value>(&text) else { return false };
-    value.get("robot").and_then(|r| r.as_str()).is_some_and(|r| crate::spatial_io::is_urdf(Some(r)))
+    match toml::from_str::<toml::Value>(&text) {
+        Ok(value) => value
+            .get("robot")
+            .and_then(|r| r.as_str())
+            .is_some_and(|r| crate::spatial_io::is_urdf(Some(r))),
+        // A file that does not parse: a top-level `robot = "….urdf"` line still makes it a
+        // spatial scenario, so its TOML error comes from the spatial parser.
+        Err(_) => text
+            .lines()
+            .take_while(|l| !l.trim_start().starts_with('['))
+            .filter_map(|l| l.split_once('='))
+            .filter(|(k, _)| k.trim() == "robot")
+            .any(|(_, v)| {
+                let v = v.split('#').next().unwrap_or("").trim().trim_matches(['"', '\'']);
+                crate::spatial_io::is_urdf(Some(v))
+            }),
+    }
 }
 
 fn unit_quaternion(v: [f64; 4], field: &str) -> Result<UnitQuaternion<f64>> {
