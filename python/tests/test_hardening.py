@@ -7,7 +7,6 @@ import signal
 import subprocess
 import sys
 import textwrap
-import threading
 import time
 
 import pytest
@@ -103,17 +102,19 @@ def test_study_write_follows_the_folder_rules(tmp_path):
     assert (out / ".ffsr-output").is_file() and (out / "summary.json").is_file()
 
 
-def test_ctrl_c_interrupts_a_long_plan():
-    # A child interpreter runs a long plan; SIGINT must raise KeyboardInterrupt promptly
-    # (the GIL is released while the planner works; signals are checked every 50 ms).
+def test_ctrl_c_interrupts_a_long_call():
+    # A child interpreter starts one long call (a study of many cases: minutes of work);
+    # SIGINT must raise KeyboardInterrupt promptly (the GIL is released while the library
+    # works; signals are checked every 50 ms). numpy is imported and the package warmed up
+    # first, so the signal lands inside the long call.
     code = textwrap.dedent(
         """
-        import sys, time, ffsr
+        import sys, time, numpy, ffsr
+        ffsr.plan("paper", method="none", step=0.05)
         print("start", flush=True)
         t = time.monotonic()
         try:
-            for _ in range(1000):
-                ffsr.plan("paper", method="qsm", step=0.001)
+            ffsr.study(cases=5000, seed=1, methods="none,dls,qsm", threads=1)
         except KeyboardInterrupt:
             print("interrupted %.3f" % (time.monotonic() - t), flush=True)
             sys.exit(0)

@@ -839,7 +839,7 @@ impl SpatialRobot {
             // prismatic joint's metres count as they are).
             let change = (0..n).fold(turn.norm(), |m: f64, i| m.max((next[i] - q[i]).abs()));
             let max_change = crate::planner::MAX_STEP_CHANGE;
-            if !(change <= max_change) {
+            if change.is_nan() || change > max_change {
                 out.stop = Some(Stop::Unresolved { t, tau_next: t4, change, max_change });
                 return Ok(out);
             }
