@@ -13,27 +13,9 @@ use ffsr::planner::{
 use ffsr::{Base, Link, Pose, Robot, State};
 use libfuzzer_sys::fuzz_target;
 
-/// A number: usually `lo..hi` (log-spaced for positive ranges), sometimes any f64.
-#[derive(Debug, Arbitrary)]
-enum Num {
-    In(u16),
-    Any(f64),
-}
-
-impl Num {
-    fn lin(&self, lo: f64, hi: f64) -> f64 {
-        match *self {
-            Num::In(u) => lo + (hi - lo) * f64::from(u) / f64::from(u16::MAX),
-            Num::Any(v) => v,
-        }
-    }
-    fn log(&self, lo: f64, hi: f64) -> f64 {
-        match *self {
-            Num::In(u) => lo * (hi / lo).powf(f64::from(u) / f64::from(u16::MAX)),
-            Num::Any(v) => v,
-        }
-    }
-}
+#[path = "num.rs"]
+mod num;
+use num::Num;
 
 #[derive(Debug, Arbitrary)]
 struct LinkIn {

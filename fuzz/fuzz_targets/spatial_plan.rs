@@ -21,27 +21,9 @@ const UR5: &str = include_str!("../../tests/data/ur5_on_satellite.urdf");
 /// the executions fast, the budget itself is checked by the library's own tests).
 const STEPS_PER_RUN: f64 = 3000.0;
 
-/// A number: usually `lo..hi` (log-spaced for positive ranges), sometimes any f64.
-#[derive(Debug, Arbitrary)]
-enum Num {
-    In(u16),
-    Any(f64),
-}
-
-impl Num {
-    fn lin(&self, lo: f64, hi: f64) -> f64 {
-        match *self {
-            Num::In(u) => lo + (hi - lo) * f64::from(u) / f64::from(u16::MAX),
-            Num::Any(v) => v,
-        }
-    }
-    fn log(&self, lo: f64, hi: f64) -> f64 {
-        match *self {
-            Num::In(u) => lo * (hi / lo).powf(f64::from(u) / f64::from(u16::MAX)),
-            Num::Any(v) => v,
-        }
-    }
-}
+#[path = "num.rs"]
+mod num;
+use num::Num;
 
 #[derive(Debug, Arbitrary)]
 struct WaypointIn {

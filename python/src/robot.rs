@@ -191,12 +191,16 @@ impl Robot {
         base_attitude_deg: f64,
         joints_deg: &Bound<'_, PyAny>,
     ) -> PyResult<Eval> {
+        // Finite angles beyond the CLI's bound are refused here; non-finite ones get the
+        // library's message (naming the base attitude or the joint angles).
+        let bounded =
+            |v: f64, what: &str| if v.is_finite() { degrees(v, what) } else { Ok(v.to_radians()) };
         let joints = floats(joints_deg, "joints_deg")?
             .into_iter()
             .enumerate()
-            .map(|(i, v)| degrees(v, &format!("joints_deg[{}]", i + 1)))
+            .map(|(i, v)| bounded(v, &format!("joints_deg[{}]", i + 1)))
             .collect::<PyResult<Vec<f64>>>()?;
-        let state = State::new(degrees(base_attitude_deg, "base_attitude_deg")?, joints);
+        let state = State::new(bounded(base_attitude_deg, "base_attitude_deg")?, joints);
         Eval::new(slf, state)
     }
 
@@ -235,10 +239,11 @@ impl Robot {
             v
         };
         let joints: Vec<f64> = q.iter().copied().collect();
-        for (i, v) in joints.iter().enumerate() {
+        // (Non-finite values get the library's per-row message.)
+        for (i, v) in joints.iter().enumerate().filter(|(_, v)| v.is_finite()) {
             degrees(*v, &format!("joints_deg[{}, {}]", i / n.max(1), i % n.max(1)))?;
         }
-        for (i, v) in base.iter().enumerate() {
+        for (i, v) in base.iter().enumerate().filter(|(_, v)| v.is_finite()) {
             degrees(*v, &format!("base_attitude_deg[{i}]"))?;
         }
         let robot = &self.inner;

@@ -642,15 +642,19 @@ pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -
             );
         }
     }
-    let violations = ffsr::planner::limit_violations(&scenario.robot, plan, None);
+    violations_text(&mut out, &ffsr::planner::limit_violations(&scenario.robot, plan, None));
+    let _ = writeln!(out, "wrote {} files to {}", output_files(plan).len(), dir.display());
+    out
+}
+
+/// The text summary's lines on the declared limits: that every one held, or each violation.
+pub fn violations_text(out: &mut String, violations: &[LimitViolation]) {
     if violations.is_empty() {
         let _ = writeln!(out, "every declared limit held");
     } else {
         let _ = writeln!(out, "declared limits not kept: {}", violations.len());
-        for v in &violations {
+        for v in violations {
             let _ = writeln!(out, "  {v}");
         }
     }
-    let _ = writeln!(out, "wrote {} files to {}", output_files(plan).len(), dir.display());
-    out
 }

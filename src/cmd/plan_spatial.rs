@@ -504,15 +504,7 @@ fn text_summary(label: &str, s: &SpatialScenario, plan: &Tracking, dir: &Path) -
         plan.max_error_position(),
         plan.max_error_orientation().to_degrees()
     );
-    let violations = plan.limit_violations(&s.robot, t);
-    if violations.is_empty() {
-        let _ = writeln!(out, "every declared limit held");
-    } else {
-        let _ = writeln!(out, "declared limits not kept: {}", violations.len());
-        for v in &violations {
-            let _ = writeln!(out, "  {v}");
-        }
-    }
+    super::plan::violations_text(&mut out, &plan.limit_violations(&s.robot, t));
     let _ = writeln!(out, "wrote {}", PathBuf::from(dir).join("trajectory.csv").display());
     out
 }
