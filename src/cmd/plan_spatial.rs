@@ -344,8 +344,13 @@ fn joint_columns(robot: &SpatialRobot) -> (Vec<String>, Vec<String>) {
         .unzip()
 }
 
-/// trajectory.csv: one row per step, full precision.
-pub fn trajectory_csv(robot: &SpatialRobot, plan: &Tracking) -> String {
+/// trajectory.csv: one row per step, full precision, streamed to a writer (a long plan's CSV
+/// is never held in memory).
+pub fn write_trajectory_csv(
+    robot: &SpatialRobot,
+    plan: &Tracking,
+    out: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
     let (qc, qdc) = joint_columns(robot);
     let mut cols = vec!["t".to_string()];
     cols.extend(qc);
@@ -359,26 +364,24 @@ pub fn trajectory_csv(robot: &SpatialRobot, plan: &Tracking) -> String {
         ["kappa", "error_position_m", "error_orientation_deg", "damping"].map(String::from),
     );
     let scales = joint_scales(robot);
-    let mut out = cols.join(",");
-    out.push('\n');
+    writeln!(out, "{}", cols.join(","))?;
+    let mut row = Vec::new();
     for r in &plan.records {
-        let _ = write!(out, "{:?}", r.t);
-        let mut num = |v: f64| {
-            let _ = write!(out, ",{v:?}");
-        };
-        r.joints.iter().zip(&scales).for_each(|(v, s)| num(v / s));
-        r.rates.iter().zip(&scales).for_each(|(v, s)| num(v / s));
+        row.clear();
+        row.extend(r.joints.iter().zip(&scales).map(|(v, s)| v / s));
+        row.extend(r.rates.iter().zip(&scales).map(|(v, s)| v / s));
         for f in [&r.base, &r.ee, &r.desired] {
-            f.translation.vector.iter().for_each(|v| num(*v));
-            wxyz(&f.rotation).iter().for_each(|v| num(*v));
+            row.extend(f.translation.vector.iter());
+            row.extend(wxyz(&f.rotation));
         }
-        num(r.kappa);
-        num(r.error_position);
-        num(r.error_orientation.to_degrees());
-        num(r.damping);
-        out.push('\n');
+        row.extend([r.kappa, r.error_position, r.error_orientation.to_degrees(), r.damping]);
+        write!(out, "{:?}", r.t)?;
+        for v in &row {
+            write!(out, ",{v:?}")?;
+        }
+        writeln!(out)?;
     }
-    out
+    Ok(())
 }
 
 fn method_json(m: &TrackingMethod) -> Value {
@@ -469,7 +472,9 @@ pub fn write_outputs(
     s: &SpatialScenario,
     plan: &Tracking,
 ) -> Result<Value> {
-    write_atomic(&dir.join("trajectory.csv"), trajectory_csv(&s.robot, plan).as_bytes())?;
+    crate::output::write_atomic_with(&dir.join("trajectory.csv"), |w| {
+        write_trajectory_csv(&s.robot, plan, w)
+    })?;
     let scales = joint_scales(&s.robot);
     crate::render::spatial::render(plan, s.tracking.method.name(), &scales)?.write(dir)?;
     let summary = summary_json(label, s, plan);
