@@ -73,6 +73,9 @@ fn budgets_and_ranges_are_checked_up_front() {
         fails_with(&args, needle);
     };
     run(&["--step", "1e-7"], "--step gives");
+    // Just past the budget: 10 s at 4.999e-5 s is 200 040 steps (at most 200 000).
+    run(&["--step", "4.999e-5"], "at most 200000");
+    run(&["--feedback-gain", "1.000001e6"], "--feedback-gain must be a number in [0, 1e6]");
     run(&["--step", "1e-300"], "--step gives");
     run(&["--step", "11"], "--step must not exceed the path length");
     run(&["--step", "0"], "--step must be");
