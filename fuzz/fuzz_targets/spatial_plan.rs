@@ -8,7 +8,7 @@
 
 use arbitrary::Arbitrary;
 use ffsr::spatial::{
-    JointLimit, PosePath, PoseWaypoint, SpatialRobot, TRACKING_TOLERANCE_M, TRACKING_TOLERANCE_RAD,
+    JointLimits, PosePath, PoseWaypoint, SpatialRobot, TRACKING_TOLERANCE_M, TRACKING_TOLERANCE_RAD,
     TrackingMethod, TrackingScenario, robot_from_urdf,
 };
 use libfuzzer_sys::fuzz_target;
@@ -82,7 +82,7 @@ fn build(input: &Input) -> Option<TrackingScenario> {
     } else {
         TrackingMethod::None { kappa_floor: input.threshold.log(1e-9, 1e-2), blowup_rate: input.damping.log(1.0, 1e4) }
     };
-    let mut limits = vec![JointLimit::default(); 6];
+    let mut limits = vec![JointLimits::default(); 6];
     for (i, lo, hi) in input.ranges.iter().take(6) {
         let i = usize::from(*i) % 6;
         limits[i].range = Some((lo.lin(-7.0, 0.0), hi.lin(0.0, 7.0)));

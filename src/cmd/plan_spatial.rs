@@ -32,12 +32,12 @@
 
 use super::plan::{MethodName, PlanArgs};
 use crate::Format;
-use crate::output::{OutputSet, json_text, write_atomic};
-use crate::spatial_io::{joint_scales, load_urdf, wxyz};
+use crate::output::{OutputSet, ensure_dir, json_text, write_atomic};
+use crate::spatial_io::{joint_scales, load_urdf_with_limits, wxyz};
 use anyhow::{Context, Result, anyhow, bail};
 use ffsr::scenario_file::{MAX_ANGLE_DEG, within};
 use ffsr::spatial::{
-    JointKind, JointLimit, MAX_WAYPOINT_POSITION_M, PosePath, PoseWaypoint, SpatialRobot, Tracking,
+    JointKind, MAX_WAYPOINT_POSITION_M, PosePath, PoseWaypoint, SpatialRobot, Tracking,
     TrackingMethod, TrackingScenario,
 };
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -95,6 +95,8 @@ struct MethodFile {
 /// A loaded spatial scenario.
 pub struct SpatialScenario {
     pub robot: SpatialRobot,
+    /// The tracking, with the URDF `<limit>` of each joint in `tracking.limits` (the torque
+    /// check uses the efforts).
     pub tracking: TrackingScenario,
 }
 
@@ -205,14 +207,9 @@ pub fn parse_spatial_scenario(
 ) -> Result<SpatialScenario> {
     let file: SpatialScenarioFile = toml::from_str(text)?;
     let robot_path = base_dir.join(&file.robot);
-    let robot_file = robot_path.to_string_lossy();
-    let robot = load_urdf(&robot_file, file.ee_frame.as_deref()).context("robot")?;
-    // The declared limits, from the text the robot was just parsed from (the loader's file
-    // rules have passed).
-    let urdf_text = std::fs::read_to_string(robot_path.as_path())
-        .with_context(|| format!("cannot read robot file {robot_file}"))?;
-    let limits = JointLimit::from_urdf(&urdf_text, &robot)
-        .with_context(|| format!("invalid robot file {robot_file}"))?;
+    let (robot, limits) =
+        load_urdf_with_limits(&robot_path.to_string_lossy(), file.ee_frame.as_deref())
+            .context("robot")?;
     let n = robot.dof();
     if file.initial.joints_deg.len() != n {
         bail!(
@@ -344,13 +341,12 @@ fn joint_columns(robot: &SpatialRobot) -> (Vec<String>, Vec<String>) {
         .unzip()
 }
 
-/// trajectory.csv: one row per step, full precision, streamed to a writer (a long plan's CSV
-/// is never held in memory).
-pub fn write_trajectory_csv(
+/// trajectory.csv: one row per step, full precision.
+pub fn trajectory_csv(
     robot: &SpatialRobot,
     plan: &Tracking,
-    out: &mut dyn std::io::Write,
-) -> std::io::Result<()> {
+    dynamics: Option<&ffsr::spatial::TrackingDynamics>,
+) -> String {
     let (qc, qdc) = joint_columns(robot);
     let mut cols = vec!["t".to_string()];
     cols.extend(qc);
@@ -363,25 +359,29 @@ pub fn write_trajectory_csv(
     cols.extend(
         ["kappa", "error_position_m", "error_orientation_deg", "damping"].map(String::from),
     );
+    cols.extend(crate::spatial_torques::columns(robot));
     let scales = joint_scales(robot);
-    writeln!(out, "{}", cols.join(","))?;
-    let mut row = Vec::new();
-    for r in &plan.records {
-        row.clear();
-        row.extend(r.joints.iter().zip(&scales).map(|(v, s)| v / s));
-        row.extend(r.rates.iter().zip(&scales).map(|(v, s)| v / s));
+    let mut out = cols.join(",");
+    out.push('\n');
+    for (k, r) in plan.records.iter().enumerate() {
+        let _ = write!(out, "{:?}", r.t);
+        let mut num = |v: f64| {
+            let _ = write!(out, ",{v:?}");
+        };
+        r.joints.iter().zip(&scales).for_each(|(v, s)| num(v / s));
+        r.rates.iter().zip(&scales).for_each(|(v, s)| num(v / s));
         for f in [&r.base, &r.ee, &r.desired] {
-            row.extend(f.translation.vector.iter());
-            row.extend(wxyz(&f.rotation));
+            f.translation.vector.iter().for_each(|v| num(*v));
+            wxyz(&f.rotation).iter().for_each(|v| num(*v));
         }
-        row.extend([r.kappa, r.error_position, r.error_orientation.to_degrees(), r.damping]);
-        write!(out, "{:?}", r.t)?;
-        for v in &row {
-            write!(out, ",{v:?}")?;
-        }
-        writeln!(out)?;
+        num(r.kappa);
+        num(r.error_position);
+        num(r.error_orientation.to_degrees());
+        num(r.damping);
+        crate::spatial_torques::write_cells(&mut out, dynamics, k, robot.dof());
+        out.push('\n');
     }
-    Ok(())
+    out
 }
 
 fn method_json(m: &TrackingMethod) -> Value {
@@ -472,12 +472,20 @@ pub fn write_outputs(
     s: &SpatialScenario,
     plan: &Tracking,
 ) -> Result<Value> {
-    crate::output::write_atomic_with(&dir.join("trajectory.csv"), |w| {
-        write_trajectory_csv(&s.robot, plan, w)
-    })?;
+    ensure_dir(dir)?;
+    let dynamics = crate::spatial_torques::plan_dynamics(&s.robot, plan, s.tracking.step)?;
+    let csv = trajectory_csv(&s.robot, plan, dynamics.as_ref());
+    write_atomic(&dir.join("trajectory.csv"), csv.as_bytes())?;
     let scales = joint_scales(&s.robot);
     crate::render::spatial::render(plan, s.tracking.method.name(), &scales)?.write(dir)?;
-    let summary = summary_json(label, s, plan);
+    let mut summary = summary_json(label, s, plan);
+    crate::spatial_torques::add_json(
+        &mut summary,
+        &s.robot,
+        plan,
+        dynamics.as_ref(),
+        &s.tracking.limits,
+    );
     write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
     Ok(summary)
 }

@@ -8,7 +8,12 @@
 //!
 //! The crate follows the domain:
 //! - [`model`]: the robot (masses, inertias, lengths) and its constant derived quantities;
-//! - [`kinematics`]: poses, momentum constraint, generalized Jacobian, virtual manipulator;
+//! - [`kinematics`]: poses, momentum constraint, generalized Jacobian, virtual manipulator, κ
+//!   of a Jacobian of any shape ([`KappaDefinition`]);
+//! - [`task`]: the tracked rows of the pose (`pose` or `position`), task Jacobian, error, κ and
+//!   its gradient for any number of links;
+//! - [`redundancy`]: the gradient-projection rate law of redundant arms (κ climbed in the null
+//!   space of the task);
 //! - [`dynamics`]: free-floating inverse dynamics with zero momentum (reduced inertia `H*`, torques);
 //! - [`nonholonomic`]: base attitude integrated along a joint path (angular momentum);
 //! - [`ik`]: virtual-manipulator position IK for a given base attitude (Eqs. 46–69);
@@ -28,6 +33,17 @@
 //!
 //! Angles are radians, lengths metres, masses kilograms, inertias kg m², everywhere in the
 //! library. Conversion to degrees belongs to front ends.
+//!
+//! # Features
+//!
+//! | feature | default | what it adds |
+//! |---|---|---|
+//! | `parallel` | yes | rayon for the grid scans (singular surface, feasible attitudes, look-ahead screening) and the reconfiguration-time lattice; without it the same loops run sequentially, with the same results |
+//! | `study` | yes | the study's seeded case generator (`study::generate_case`, `study::generate`; rand's ChaCha8) |
+//! | `urdf` | yes | spatial robots from URDF text (`spatial::robot_from_urdf`; urdf-rs) |
+//! | `serde` | no | the CLI's robot and scenario files (`robot_file`, `scenario_file`; serde, toml) |
+//!
+//! `default-features = false` leaves nalgebra as the only dependency.
 
 // Index loops mirror the sums of the equations (Σ_i w_ij …); iterator chains would hide them.
 #![allow(clippy::needless_range_loop)]
@@ -43,10 +59,12 @@ pub mod model;
 pub mod no_qsm;
 pub mod nonholonomic;
 mod numeric;
+mod par;
 pub mod path;
 pub mod planner;
 mod quadrature;
 pub mod reconfigure;
+pub mod redundancy;
 #[cfg(feature = "serde")]
 pub mod robot_file;
 #[cfg(feature = "serde")]
@@ -54,8 +72,10 @@ pub mod scenario_file;
 pub mod singularity;
 pub mod spatial;
 pub mod study;
+pub mod task;
 pub mod timelaw;
 
 pub use error::Error;
-pub use kinematics::{Pose, State};
+pub use kinematics::{Kappa, KappaDefinition, Pose, State};
 pub use model::{Base, Link, Robot};
+pub use task::Task;

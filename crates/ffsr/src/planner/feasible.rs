@@ -11,15 +11,16 @@
 //! compute such ranges of initial spacecraft attitudes for base actuators; here a
 //! quasi-self-motion reaches any of them with the manipulator alone.
 
+use super::engine::{Core, Law, step_count};
 use super::lookahead::{self, Reach, Screen, Start, runs};
-use super::{Core, LookaheadOptions, Method, Record, Scenario, step_count, validate};
+use super::{LookaheadOptions, Method, Record, Scenario, validate};
 use crate::angle::{angle_diff, wrap_pi};
 use crate::error::{Error, show_number};
 use crate::ik::{Branch, VmPose};
 use crate::kinematics::{Pose, State};
 use crate::no_qsm::{Arc, reachable_base_attitudes};
 use crate::numeric::bisect_boundary;
-use rayon::prelude::*;
+use crate::par::*;
 use std::f64::consts::PI;
 
 /// Accepted grid steps over base attitudes, ° (the work budget, with [`MAX_SCREEN_WORK`]).
@@ -193,8 +194,8 @@ pub fn feasible_attitudes(
             ),
         );
     }
-    let threshold = method.threshold().unwrap_or(crate::study::THRESHOLD);
-    let core = Core { robot, path, gain: options.feedback_gain, damping: None, fixed_base: None };
+    let threshold = method.threshold().unwrap_or(super::PAPER_KAPPA0);
+    let core = Core { robot, path, gain: options.feedback_gain, law: Law::Rmrc };
     let n = step_count(duration, options.step);
     let tau_at = |k: usize| if k >= n { duration } else { k as f64 * options.step };
     let workspace_end = unreachable_from.map(tau_at);

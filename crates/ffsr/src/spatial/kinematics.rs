@@ -134,7 +134,7 @@ fn eliminate6_lanes<B: Lanes, const COL: usize>(
 /// `√det G` of a symmetric positive semi-definite `m`×`m` matrix `G` (`m ≤ 6`, the leading
 /// block of `g`) by Cholesky, `G = L Lᵀ`, `√det G = Π L_jj`. A pivot that rounding leaves
 /// ≤ 0 means `G` is singular to working precision: 0.
-fn sqrt_det_psd(g: &[[f64; 6]; 6], m: usize) -> f64 {
+pub(crate) fn sqrt_det_psd(g: &[[f64; 6]; 6], m: usize) -> f64 {
     let mut l = [[0.0; 6]; 6];
     let mut prod = 1.0;
     for j in 0..m {
@@ -151,7 +151,7 @@ fn sqrt_det_psd(g: &[[f64; 6]; 6], m: usize) -> f64 {
     prod
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "urdf"))]
 fn v4(v: &Vector3<f64>) -> V4 {
     [v.x, v.y, v.z, 0.0]
 }
@@ -720,7 +720,8 @@ pub struct SpatialKinematics {
     pub momentum_joints: Matrix6xX<f64>,
 }
 
-#[cfg(test)]
+// The tests build their robots from URDF text.
+#[cfg(all(test, feature = "urdf"))]
 mod tests {
     use super::*;
     use crate::spatial::JointKind;

@@ -3,33 +3,41 @@
 //! the inertial origin.
 //!
 //! - [`model`]: the typed chain ([`SpatialRobot`]), mass properties and fixed-joint welding;
-//! - [`urdf`]: a [`SpatialRobot`] from URDF text (the caller reads the file: the library does
-//!   no I/O);
+//! - [`urdf`]: a [`SpatialRobot`] from URDF text (feature `urdf`; the caller reads the file:
+//!   the library does no I/O);
 //! - [`kinematics`]: base and body poses, momentum matrices, the base-velocity map `B`, the
 //!   generalized Jacobian `J_g` (world and base axes) and κ, all from one O(n) pass;
 //! - [`base_motion`]: the base pose along a joint path (Lie-group RK4 on SO(3) × R³);
+//! - [`dynamics`]: joint torques of a joint motion (free-floating Newton–Euler, zero
+//!   momentum, unforced base) and along a tracking run;
+//! - [`limits`]: the URDF `<limit>` of each moving joint (range, effort, velocity);
 //! - [`tracking`]: 6-D end-effector path tracking (waypoints, `none` / `dls`).
 //!
 //! Orientations are unit quaternions (base to world); angles rad, lengths m, masses kg,
 //! inertias kg m². Conversion to degrees belongs to front ends.
 
 pub mod base_motion;
+pub mod dynamics;
 pub mod kinematics;
 mod lanes;
+pub mod limits;
 pub mod model;
 mod sincos;
 pub mod tracking;
+#[cfg(feature = "urdf")]
 pub mod urdf;
 
-#[cfg(test)]
+#[cfg(all(test, feature = "urdf"))]
 mod tests;
 
 pub use base_motion::{BaseMotion, BasePose, HermiteJointPath};
+pub use dynamics::{InverseDynamics, TrackingDynamics, tracking_dynamics};
 pub use kinematics::{SpatialKinematics, Workspace};
+pub use limits::{JointLimits, urdf_joint_limits};
 pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
 pub use tracking::{
-    JointLimit, MAX_WAYPOINT_POSITION_M, MAX_WAYPOINT_TIME, PosePath, PoseWaypoint,
-    TRACKING_TOLERANCE_M, TRACKING_TOLERANCE_RAD, Tracking, TrackingMethod, TrackingRecord,
-    TrackingScenario,
+    MAX_WAYPOINT_POSITION_M, MAX_WAYPOINT_TIME, PosePath, PoseWaypoint, TRACKING_TOLERANCE_M,
+    TRACKING_TOLERANCE_RAD, Tracking, TrackingMethod, TrackingRecord, TrackingScenario,
 };
+#[cfg(feature = "urdf")]
 pub use urdf::robot_from_urdf;

@@ -22,6 +22,7 @@
 
 use super::base_motion::{cubic_hermite, dexp_inv_neg};
 use super::kinematics::Core;
+use super::limits::JointLimits;
 use super::model::{MAX_JOINTS, SpatialRobot};
 use crate::error::Error;
 use crate::planner::{LIMIT_TOLERANCE, LimitKind, LimitViolation, Phase, Stop, StopClass};
@@ -265,55 +266,6 @@ pub const TRACKING_TOLERANCE_M: f64 = 0.05;
 /// with [`Stop::TrackingLost`], rad.
 pub const TRACKING_TOLERANCE_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
 
-/// Declared limits of one joint (URDF `<limit lower upper velocity>`), SI units.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct JointLimit {
-    /// `[lower, upper]`, rad (revolute) or m (prismatic); `None`: unbounded.
-    pub range: Option<(f64, f64)>,
-    /// Largest `|q̇|`, rad/s or m/s; `None`: no rate limit of its own.
-    pub velocity: Option<f64>,
-}
-
-impl JointLimit {
-    /// The declared limits of `robot`'s joints from the URDF text it was parsed from
-    /// ([`crate::spatial::robot_from_urdf`]), matched by joint name: `<limit lower upper>` of
-    /// `revolute` and `prismatic` joints (a range with `lower = upper`, which would lock a
-    /// moving joint, counts as undeclared; `continuous` joints have none) and `velocity`
-    /// (`> 0`; rad/s or m/s). Errors name the joint.
-    pub fn from_urdf(text: &str, robot: &SpatialRobot) -> Result<Vec<JointLimit>, Error> {
-        let urdf = urdf_rs::read_from_string(text)
-            .map_err(|e| Error::InvalidArgument { what: format!("invalid URDF: {e}") })?;
-        robot
-            .joints()
-            .iter()
-            .map(|j| {
-                let Some(u) = urdf.joints.iter().find(|u| u.name == j.name) else {
-                    return Ok(JointLimit::default());
-                };
-                let l = &u.limit;
-                let bad = |what: &str| Error::InvalidParameter {
-                    field: format!("joint '{}' <limit>", j.name),
-                    message: what.to_string(),
-                };
-                if !(l.lower.is_finite() && l.upper.is_finite() && l.lower <= l.upper) {
-                    return Err(bad("needs finite lower <= upper"));
-                }
-                if !(l.velocity.is_finite() && l.velocity >= 0.0) {
-                    return Err(bad("needs a finite velocity >= 0"));
-                }
-                let ranged = matches!(
-                    u.joint_type,
-                    urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic
-                ) && l.lower < l.upper;
-                Ok(JointLimit {
-                    range: ranged.then_some((l.lower, l.upper)),
-                    velocity: (l.velocity > 0.0).then_some(l.velocity),
-                })
-            })
-            .collect()
-    }
-}
-
 /// Everything the tracker needs besides the robot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackingScenario {
@@ -329,10 +281,11 @@ pub struct TrackingScenario {
     pub step: f64,
     /// Closed-loop gain `K`, 1/s.
     pub feedback_gain: f64,
-    /// Per-joint limits (empty: none declared; else one entry per joint). A step that would
+    /// Per-joint limits ([`JointLimits`]: empty, none declared; else one entry per joint; the
+    /// efforts are not used here). A step that would
     /// leave a range ends the run ([`Stop::UrdfJointRange`]); rates above a limit are
     /// reported ([`Tracking::limit_violations`]), as for the planar `none` and `dls`.
-    pub limits: Vec<JointLimit>,
+    pub limits: Vec<JointLimits>,
     /// Joint-rate limit of every revolute joint, rad/s (the scenario's; a joint's own
     /// `velocity` limit applies too, the smaller wins).
     pub max_joint_rate: Option<f64>,
@@ -547,7 +500,7 @@ impl SpatialRobot {
     /// `|p_e| ≤ Σ_i W_{i−1} (|b_{i−1}| + |c_i|) + |b_n|`, reached when every virtual link
     /// lines up. A prismatic joint adds its largest `|q|` (from `limits`) to its link; without
     /// a declared range the bound is `+∞`.
-    pub fn reach_bound(&self, limits: &[JointLimit]) -> f64 {
+    pub fn reach_bound(&self, limits: &[JointLimits]) -> f64 {
         let n = self.n;
         let mut reach = 0.0;
         let mut inboard = 0.0;
@@ -867,7 +820,7 @@ impl SpatialRobot {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "urdf"))]
 mod tests {
     use super::*;
     use crate::spatial::robot_from_urdf;
@@ -1117,7 +1070,7 @@ mod tests {
             assert!(e.to_string().contains("waypoint 1"), "{time} {dp}: {e}");
         }
         // Initial joints outside a declared range.
-        let mut limits = vec![JointLimit::default(); 6];
+        let mut limits = vec![JointLimits::default(); 6];
         limits[2].range = Some((-0.1, 0.1));
         let e = robot.track(&TrackingScenario { limits, ..s.clone() }).unwrap_err();
         assert_eq!(field_of(e), "initial.joints_deg");
@@ -1249,7 +1202,7 @@ mod tests {
         let q0 = s.joints[0];
         let q_end = free.records.last().unwrap().joints[0];
         let mid = 0.5 * (q0 + q_end);
-        let mut limits = vec![JointLimit::default(); 6];
+        let mut limits = vec![JointLimits::default(); 6];
         limits[0].range = Some(if q_end > q0 { (-PI, mid) } else { (mid, PI) });
         let out = robot.track(&TrackingScenario { limits: limits.clone(), ..s.clone() }).unwrap();
         let Some(Stop::UrdfJointRange { joint: 0, value, .. }) = out.stop else {
@@ -1260,7 +1213,7 @@ mod tests {
         assert!(out.records.iter().all(|r| (r.joints[0] - q0).abs() <= (mid - q0).abs()));
         // A rate limit below the largest rate: reported, not a stop (as planar none/dls).
         let peak = free.records.iter().map(|r| r.rates[1].abs()).fold(0.0, f64::max);
-        let mut limits = vec![JointLimit::default(); 6];
+        let mut limits = vec![JointLimits::default(); 6];
         limits[1].velocity = Some(0.5 * peak);
         let s2 =
             TrackingScenario { limits, max_joint_rate: Some(1e3f64.to_radians()), ..s.clone() };
