@@ -105,8 +105,8 @@ impl Study {
         Study::new(py, StudySpec { seed, cases: results.len(), methods }, results)
     }
 
-    /// Writes the study's folder like `ffsr study --out out_dir` (into an existing or new
-    /// folder); returns the summary (dict).
+    /// Writes the study's folder like `ffsr study --out out_dir`, under the CLI's folder
+    /// rules (as `Plan.write`); returns the summary (dict).
     fn write<'py>(
         &self,
         py: Python<'py>,
@@ -114,8 +114,14 @@ impl Study {
     ) -> PyResult<Bound<'py, PyAny>> {
         let dir = str_or_path(out_dir)
             .ok_or_else(|| PyTypeError::new_err("out_dir must be a str or an os.PathLike"))?;
+        // The CLI's output-folder rules (see `Plan.write`).
         let summary = py
-            .detach(|| write_outputs(Path::new(&dir), &self.spec(), None, &self.results))
+            .detach(|| {
+                let set = ffsr_cli::output::OutputSet::new(Path::new(&dir), "out_dir")?;
+                let summary = write_outputs(set.path(), &self.spec(), None, &self.results)?;
+                set.commit()?;
+                Ok(summary)
+            })
             .map_err(value_error)?;
         json_to_py(py, &summary)
     }
@@ -177,7 +183,11 @@ pub fn study(
         return Err(PyValueError::new_err("threads must be at least 1, got 0"));
     }
     let spec = StudySpec { seed, cases, methods: methods_of(methods)? };
-    let results = py.detach(|| run_study(&spec, None, threads, &|| {})).map_err(value_error)?;
+    let results = {
+        let spec = spec.clone();
+        crate::convert::interruptible(py, move || run_study(&spec, None, threads, &|| {}))?
+            .map_err(value_error)?
+    };
     Study::new(py, spec, results)
 }
 

@@ -36,7 +36,8 @@ pub use kinematics::{SpatialKinematics, Workspace};
 pub use limits::{JointLimits, urdf_joint_limits};
 pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
 pub use tracking::{
-    PosePath, PoseWaypoint, Tracking, TrackingMethod, TrackingRecord, TrackingScenario,
+    MAX_WAYPOINT_POSITION_M, MAX_WAYPOINT_TIME, PosePath, PoseWaypoint, TRACKING_TOLERANCE_M,
+    TRACKING_TOLERANCE_RAD, Tracking, TrackingMethod, TrackingRecord, TrackingScenario,
 };
 #[cfg(feature = "urdf")]
 pub use urdf::robot_from_urdf;
