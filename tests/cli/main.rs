@@ -28,6 +28,7 @@ mod nlink;
 mod plan;
 mod smooth;
 mod spatial;
+mod spatial_contract;
 mod spatial_dynamics;
 mod study;
 mod study_shards;
