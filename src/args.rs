@@ -22,6 +22,46 @@ pub fn parse_list(text: &str, n: usize, what: &str) -> Result<Vec<f64>> {
         .collect()
 }
 
+/// An integer flag as typed: any integer text parses — negative, or past the range of the
+/// field — so the command's range check ([`TypedInt::within`]) answers with the flag's name and
+/// limits instead of a generic parse error. Decimals and words are refused by the parser.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TypedInt {
+    /// The value, saturated at the ends of `i128` (the text says what was typed).
+    value: i128,
+    text: String,
+}
+
+impl std::str::FromStr for TypedInt {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<TypedInt, String> {
+        let t = s.trim();
+        let digits = t.strip_prefix(['-', '+']).unwrap_or(t);
+        if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+            return Err(format!("'{s}' is not an integer"));
+        }
+        let value =
+            t.parse::<i128>().unwrap_or(if t.starts_with('-') { i128::MIN } else { i128::MAX });
+        Ok(TypedInt { value, text: t.to_string() })
+    }
+}
+
+impl std::fmt::Display for TypedInt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.text)
+    }
+}
+
+impl TypedInt {
+    /// The value if it lies in `[lo, hi]`, else `{flag} must be in [lo, hi], got …`.
+    pub fn within(&self, (lo, hi): (u64, u64), flag: &str) -> Result<u64> {
+        if self.value < i128::from(lo) || self.value > i128::from(hi) {
+            bail!("{flag} must be in [{lo}, {hi}], got {}", self.text);
+        }
+        Ok(self.value as u64)
+    }
+}
+
 /// Largest accepted angle and position on the command line, as in scenario files (the
 /// library's ranges).
 pub use ffsr::scenario_file::{MAX_ANGLE_DEG, MAX_POSITION_M};
@@ -75,6 +115,26 @@ pub fn paper_initial_state() -> State {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn typed_integers_parse_any_sign_and_size_then_check_the_range() {
+        let t = |s: &str| s.parse::<TypedInt>();
+        assert_eq!(t("12").unwrap().within((2, 40), "--points").unwrap(), 12);
+        let e = t("-3").unwrap().within((2, 40), "--points").unwrap_err().to_string();
+        assert_eq!(e, "--points must be in [2, 40], got -3");
+        let huge = "9".repeat(60);
+        let e = t(&huge).unwrap().within((1, 10), "--cases").unwrap_err().to_string();
+        assert!(e.ends_with(&huge), "{e}");
+        let e = t(&format!("-{huge}")).unwrap().within((0, u64::MAX), "--seed").unwrap_err();
+        assert!(e.to_string().contains("must be in [0, 18446744073709551615]"), "{e}");
+        assert_eq!(
+            t("18446744073709551615").unwrap().within((0, u64::MAX), "s").unwrap(),
+            u64::MAX
+        );
+        for bad in ["1.5", "1e3", "", "-", "ten", "0x10"] {
+            assert!(t(bad).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn lists() {

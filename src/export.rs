@@ -38,10 +38,33 @@ fn num(v: f64) -> String {
     s.strip_suffix(".0").map(str::to_string).unwrap_or(s)
 }
 
+/// Text as an XML attribute value: `& < > " '` as entities, tab, newline and carriage return
+/// as character references (an attribute value keeps them only so). Characters XML 1.0 cannot
+/// hold at all (the other C0 controls, U+FFFE, U+FFFF) are refused: `what` names the field.
+fn xml_attr(text: &str, what: &str) -> Result<String> {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            '\t' | '\n' | '\r' => {
+                let _ = write!(out, "&#{};", c as u32);
+            }
+            c if (c as u32) < 0x20 || c == '\u{FFFE}' || c == '\u{FFFF}' => {
+                bail!("{what} contains the character U+{:04X}, which XML cannot hold", c as u32)
+            }
+            c => out.push(c),
+        }
+    }
+    Ok(out)
+}
+
 /// XML-escaped model name (`robot` when unnamed).
-fn model_name(robot: &Robot) -> String {
-    let name = robot.name().unwrap_or("robot");
-    name.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+fn model_name(robot: &Robot) -> Result<String> {
+    xml_attr(robot.name().unwrap_or("robot"), "the robot name")
 }
 
 /// MuJoCo needs strictly positive inertias on moving bodies; the library allows a link
@@ -73,7 +96,7 @@ pub fn mjcf(robot: &Robot) -> Result<String> {
     let r = num(0.02 * scale);
     let mut x = String::new();
     let _ = writeln!(x, "<!-- Planar free-floating robot exported by ffsr (x-y plane, z up). -->");
-    let _ = writeln!(x, "<mujoco model=\"{}\">", model_name(robot));
+    let _ = writeln!(x, "<mujoco model=\"{}\">", model_name(robot)?);
     let _ =
         writeln!(x, "  <compiler angle=\"radian\" inertiafromgeom=\"false\" autolimits=\"true\"/>");
     let _ = writeln!(x, "  <option gravity=\"0 0 0\" timestep=\"0.001\">");
@@ -140,8 +163,8 @@ pub fn mjcf(robot: &Robot) -> Result<String> {
 }
 
 /// The URDF model: a `planar` joint `base_planar` (x, y and rotation about z) from `world` to
-/// `base`, `continuous` joints `joint1..jointN` about z, a fixed `end_effector` link at the
-/// tip; the same inertials as [`mjcf`]. Joint ranges are written as comments before their
+/// `base`, `continuous` joints `joint1..jointN` about z, a link `end_effector` at the tip on
+/// the fixed joint `end_effector_joint` (link and joint names are distinct); the same inertials as [`mjcf`]. Joint ranges are written as comments before their
 /// joints (a bounded URDF joint needs effort and velocity limits, which a robot file does not
 /// have).
 pub fn urdf(robot: &Robot) -> Result<String> {
@@ -162,7 +185,7 @@ pub fn urdf(robot: &Robot) -> Result<String> {
     let mut x = String::new();
     let _ = writeln!(x, "<?xml version=\"1.0\"?>");
     let _ = writeln!(x, "<!-- Planar free-floating robot exported by ffsr (x-y plane, z up). -->");
-    let _ = writeln!(x, "<robot name=\"{}\">", model_name(robot));
+    let _ = writeln!(x, "<robot name=\"{}\">", model_name(robot)?);
     let _ = writeln!(x, "  <link name=\"world\"/>");
     let _ = writeln!(x, "  <link name=\"base\">");
     inertial(&mut x, 0.0, base.mass, base.inertia);
@@ -200,7 +223,7 @@ pub fn urdf(robot: &Robot) -> Result<String> {
         offset = l.length;
     }
     let _ = writeln!(x, "  <link name=\"end_effector\"/>");
-    let _ = writeln!(x, "  <joint name=\"end_effector\" type=\"fixed\">");
+    let _ = writeln!(x, "  <joint name=\"end_effector_joint\" type=\"fixed\">");
     let _ = writeln!(x, "    <parent link=\"{parent}\"/>");
     let _ = writeln!(x, "    <child link=\"end_effector\"/>");
     let _ = writeln!(x, "    <origin xyz=\"{} 0 0\" rpy=\"0 0 0\"/>", num(offset));
@@ -234,6 +257,17 @@ mod tests {
         let u = urdf(&r).unwrap();
         assert!(u.contains(&format!("joint1 range [{}, {}] rad", num(range.min), num(range.max))));
         assert_eq!(u.matches("type=\"continuous\"").count(), 3);
+    }
+
+    #[test]
+    fn names_are_escaped_or_refused() {
+        assert_eq!(xml_attr("a&b<c>\"d'e", "n").unwrap(), "a&amp;b&lt;c&gt;&quot;d&apos;e");
+        assert_eq!(xml_attr("tab\there\nnl\r", "n").unwrap(), "tab&#9;here&#10;nl&#13;");
+        for bad in ["a\u{1}b", "\u{0}", "x\u{1b}[31m", "\u{FFFF}"] {
+            let e = xml_attr(bad, "the robot name").unwrap_err().to_string();
+            assert!(e.contains("the robot name contains the character U+"), "{e}");
+        }
+        assert_eq!(xml_attr("ünïcødé ✓", "n").unwrap(), "ünïcødé ✓");
     }
 
     #[test]

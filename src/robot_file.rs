@@ -19,10 +19,17 @@ pub fn parse_robot(text: &str, origin: &str) -> Result<Robot> {
 /// cap keeps `--robot /dev/zero`-like inputs from filling memory).
 pub const MAX_INPUT_BYTES: u64 = 1 << 20;
 
-/// Reads an input file (`what` names it in messages: `robot file`, `scenario file`): regular
-/// files only (a FIFO, device or folder is refused before it is read, so nothing blocks), at
-/// most [`MAX_INPUT_BYTES`], UTF-8.
+/// Reads an input file (`what` names it in messages: `robot file`, `scenario file`) with the
+/// budget of TOML inputs, [`MAX_INPUT_BYTES`] (see [`read_input_file_within`]).
 pub fn read_input_file(path: &Path, what: &str) -> Result<String> {
+    read_input_file_within(path, what, MAX_INPUT_BYTES)
+}
+
+/// Reads an input file of at most `max_bytes`: the one reader of every file ffsr reads (robot,
+/// scenario, URDF, joint-path CSV). Regular files only: a FIFO, device, socket or folder — or
+/// a symbolic link to one — is refused before it is read, so nothing blocks and nothing
+/// streams for ever; at most `max_bytes` bytes are read whatever the size reported; UTF-8.
+pub fn read_input_file_within(path: &Path, what: &str, max_bytes: u64) -> Result<String> {
     use std::io::Read as _;
     let shown = path.display();
     let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
@@ -45,15 +52,15 @@ pub fn read_input_file(path: &Path, what: &str) -> Result<String> {
     if !meta.is_file() {
         bail!("{what} {shown} is not a regular file");
     }
-    if meta.len() > MAX_INPUT_BYTES {
-        bail!("{what} {shown} has {} bytes; at most {MAX_INPUT_BYTES} are read", meta.len());
+    if meta.len() > max_bytes {
+        bail!("{what} {shown} has {} bytes; at most {max_bytes} are read", meta.len());
     }
     let mut bytes = Vec::new();
-    file.take(MAX_INPUT_BYTES + 1)
+    file.take(max_bytes + 1)
         .read_to_end(&mut bytes)
         .with_context(|| format!("cannot read {what} {shown}"))?;
-    if bytes.len() as u64 > MAX_INPUT_BYTES {
-        bail!("{what} {shown} has more than {MAX_INPUT_BYTES} bytes");
+    if bytes.len() as u64 > max_bytes {
+        bail!("{what} {shown} has more than {max_bytes} bytes");
     }
     String::from_utf8(bytes).map_err(|_| anyhow::anyhow!("{what} {shown} is not UTF-8 text"))
 }

@@ -5,7 +5,9 @@
 //! (m/s); quaternions `W,X,Y,Z`, base to world.
 
 use crate::args::parse_list;
+use crate::robot_file::read_input_file_within;
 use anyhow::{Context, Result, bail};
+use ffsr::spatial::urdf::MAX_URDF_BYTES;
 use ffsr::spatial::{JointKind, SpatialRobot, robot_from_urdf};
 use nalgebra::{Isometry3, Matrix6xX, Quaternion, UnitQuaternion, Vector3};
 use serde_json::{Value, json};
@@ -16,10 +18,11 @@ pub fn is_urdf(arg: Option<&str>) -> bool {
     arg.is_some_and(|a| Path::new(a).extension().is_some_and(|e| e.eq_ignore_ascii_case("urdf")))
 }
 
-/// Reads and parses a URDF robot; `ee_frame` names the end-effector link.
+/// Reads and parses a URDF robot; `ee_frame` names the end-effector link. The file rules of
+/// every input ([`read_input_file_within`]) with the URDF budget
+/// ([`MAX_URDF_BYTES`](ffsr::spatial::urdf::MAX_URDF_BYTES)); errors name the file.
 pub fn load_urdf(path: &str, ee_frame: Option<&str>) -> Result<SpatialRobot> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read robot file {path}"))?;
+    let text = read_input_file_within(Path::new(path), "robot file", MAX_URDF_BYTES as u64)?;
     robot_from_urdf(&text, ee_frame).with_context(|| format!("invalid robot file {path}"))
 }
 
@@ -45,6 +48,8 @@ pub fn joint_scales(robot: &SpatialRobot) -> Vec<f64> {
 }
 
 /// Joint coordinates in interface units (degrees / metres) → `(SI, as given)`; default zeros.
+/// Angles within ±[`MAX_ANGLE_DEG`](crate::args::MAX_ANGLE_DEG), prismatic coordinates within
+/// ±[`MAX_POSITION_M`](crate::args::MAX_POSITION_M), as on the planar command line.
 pub fn parse_joints(
     robot: &SpatialRobot,
     text: Option<&str>,
@@ -53,6 +58,15 @@ pub fn parse_joints(
     let Some(text) = text else { return Ok((vec![0.0; robot.dof()], vec![0.0; robot.dof()])) };
     let v = parse_list(text, robot.dof(), what)
         .with_context(|| format!("{what}: this robot's joints are {}", joint_names(robot)))?;
+    for (j, x) in robot.joints().iter().zip(&v) {
+        let what = format!("{what}: joint '{}'", j.name);
+        match j.kind {
+            JointKind::Revolute => crate::args::angle_deg(*x, &what)?,
+            JointKind::Prismatic => {
+                crate::args::within(*x, crate::args::MAX_POSITION_M, "m", &what)?
+            }
+        };
+    }
     Ok((v.iter().zip(joint_scales(robot)).map(|(a, s)| a * s).collect(), v))
 }
 

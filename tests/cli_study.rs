@@ -400,8 +400,8 @@ fn bad_arguments_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().to_str().unwrap();
     for (args, msg) in [
-        (vec!["--cases", "0"], "--cases must be at least 1"),
-        (vec!["--threads", "0"], "--threads must be at least 1"),
+        (vec!["--cases", "0"], "--cases must be in [1, 10000], got 0"),
+        (vec!["--threads", "0"], "--threads must be in [1, 256], got 0"),
         (vec!["--methods", "none,magic"], "unknown method 'magic'"),
     ] {
         let mut all = vec!["study", "--out", out];

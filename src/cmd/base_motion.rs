@@ -7,9 +7,11 @@
 
 use crate::Format;
 use crate::output::{ensure_dir, json_text, write_atomic};
+use crate::robot_file::read_input_file_within;
 use crate::spatial_io::{frame_json, joint_names, joint_scales, load_urdf, parse_quaternion, wxyz};
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use ffsr::spatial::base_motion::MAX_JOINT_PATH_SAMPLES;
 use ffsr::spatial::{HermiteJointPath, SpatialRobot};
 use nalgebra::UnitQuaternion;
 use serde_json::json;
@@ -40,7 +42,21 @@ pub struct BaseMotionArgs {
     pub format: Format,
 }
 
+/// Largest joint-path CSV read, bytes (16 MiB: [`MAX_JOINT_PATH_SAMPLES`] rows of a 12-joint
+/// arm at 6 significant digits are about 13 MB).
+pub const MAX_JOINT_PATH_BYTES: u64 = 16 << 20;
+
+/// Largest accepted sample time, |t| ≤ 1e9 s (about 30 years; the number of integration steps
+/// is bounded separately, [`ffsr::spatial::base_motion::MAX_BASE_MOTION_STEPS`]).
+pub const MAX_SAMPLE_TIME_S: f64 = 1e9;
+
 /// Parses the joint-path CSV (interface units) into a path in SI units.
+///
+/// The first line that is not blank or a `#` comment is a header if none of its fields is a
+/// number (`t,q1,…`); it must then have the columns of a data row. Any other line is data:
+/// every field a finite number, time within ±[`MAX_SAMPLE_TIME_S`], joint values and rates
+/// within ±1e6 (degrees, degrees/s or m, m/s: the command line's ranges). At most
+/// [`MAX_JOINT_PATH_SAMPLES`] samples.
 pub fn parse_joint_path(
     text: &str,
     robot: &SpatialRobot,
@@ -48,35 +64,46 @@ pub fn parse_joint_path(
 ) -> Result<HermiteJointPath> {
     let n = robot.dof();
     let scales = joint_scales(robot);
+    let columns = 1 + 2 * n;
     let (mut times, mut q, mut qd) = (Vec::new(), Vec::new(), Vec::new());
-    let mut first_data = true;
+    let mut first = true;
     for (lineno, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
+        let at = format!("{origin} line {}", lineno + 1);
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
         let parsed: Vec<Option<f64>> = fields.iter().map(|f| f.parse::<f64>().ok()).collect();
-        if first_data && parsed.iter().any(Option::is_none) {
-            // A header line (t,q1,…): names, not numbers.
-            first_data = false;
-            continue;
-        }
-        first_data = false;
-        let at = format!("{origin} line {}", lineno + 1);
-        if fields.len() != 1 + 2 * n {
+        let header = first && parsed.iter().all(Option::is_none);
+        first = false;
+        if fields.len() != columns {
             bail!(
-                "{at}: expected {} columns t,q1..q{n},qd1..qd{n} for the joints {}, got {}",
-                1 + 2 * n,
+                "{at}: expected {columns} columns t,q1..q{n},qd1..qd{n} for the joints {}, got {}{}",
                 joint_names(robot),
-                fields.len()
+                fields.len(),
+                if header { " in the header" } else { "" }
             );
         }
-        let mut row = Vec::with_capacity(fields.len());
-        for (f, v) in fields.iter().zip(&parsed) {
+        if header {
+            continue;
+        }
+        if times.len() == MAX_JOINT_PATH_SAMPLES {
+            bail!("{at}: more than {MAX_JOINT_PATH_SAMPLES} samples (the work budget)");
+        }
+        let mut row = Vec::with_capacity(columns);
+        for (k, (f, v)) in fields.iter().zip(&parsed).enumerate() {
+            let (limit, what) = if k == 0 {
+                (MAX_SAMPLE_TIME_S, "s")
+            } else {
+                (crate::args::MAX_ANGLE_DEG, "(degrees, degrees/s, m or m/s)")
+            };
             match v {
-                Some(x) if x.is_finite() => row.push(*x),
-                _ => bail!("{at}: '{f}' is not a finite number"),
+                Some(x) if x.is_finite() && x.abs() <= limit => row.push(*x),
+                Some(x) if x.is_finite() => {
+                    bail!("{at}: column {} is {f}; it must be within ±{limit:e} {what}", k + 1)
+                }
+                _ => bail!("{at}: column {} '{f}' is not a finite number", k + 1),
             }
         }
         times.push(row[0]);
@@ -90,18 +117,18 @@ pub fn run(args: &BaseMotionArgs) -> Result<()> {
     if !crate::spatial_io::is_urdf(Some(&args.robot)) {
         bail!("base-motion needs a URDF robot (--robot FILE.urdf), got {}", args.robot);
     }
+    if !(args.step.is_finite() && args.step > 0.0) {
+        bail!("--step must be a number of seconds > 0, got {}", args.step);
+    }
     let robot = load_urdf(&args.robot, args.ee_frame.as_deref())?;
     let origin = args.joint_path.display().to_string();
-    let text = std::fs::read_to_string(&args.joint_path)
-        .with_context(|| format!("cannot read joint path {origin}"))?;
+    let text = read_input_file_within(&args.joint_path, "joint path", MAX_JOINT_PATH_BYTES)?;
     let path = parse_joint_path(&text, &robot, &origin)?;
+    path.step_count(args.step).context("--step")?;
     let start = match &args.base_orientation {
         Some(t) => parse_quaternion(t, "--base-orientation")?,
         None => UnitQuaternion::identity(),
     };
-    if !(args.step.is_finite() && args.step > 0.0) {
-        bail!("--step must be a number of seconds > 0, got {}", args.step);
-    }
     let motion = robot.integrate_base_motion(&start, &path, args.step)?;
 
     let mut files = Vec::new();
@@ -148,6 +175,7 @@ pub fn run(args: &BaseMotionArgs) -> Result<()> {
     let final_pose = nalgebra::Isometry3::from_parts(last.position.into(), last.orientation);
     let first = &motion.poses[0];
     let start_pose = nalgebra::Isometry3::from_parts(first.position.into(), first.orientation);
+    let mut o = String::new();
     match args.format {
         Format::Json => {
             let value = json!({
@@ -169,36 +197,42 @@ pub fn run(args: &BaseMotionArgs) -> Result<()> {
                 "com_drift_m": motion.com_drift,
                 "files": files,
             });
-            print!("{}", json_text(&value));
+            outln!(o, "{}", json_text(&value).trim_end());
         }
         Format::Text => {
             let f = |v: &[f64]| v.iter().map(|x| format!("{x:.9}")).collect::<Vec<_>>().join(", ");
-            println!(
+            outln!(
+                o,
                 "robot: {} ({} joints), {} samples over {:.6} s",
                 robot.name().unwrap_or("(unnamed)"),
                 robot.dof(),
                 path.times().len(),
                 last.time - first.time
             );
-            println!(
+            outln!(
+                o,
                 "final base pose: position [{}] m, orientation (w,x,y,z) [{}]",
                 f(last.position.as_slice()),
                 f(&wxyz(&last.orientation))
             );
-            println!("net rotation {:.9}°", motion.net_rotation.to_degrees());
-            println!(
+            outln!(o, "net rotation {:.9}°", motion.net_rotation.to_degrees());
+            outln!(
+                o,
                 "error estimate: {:.3e}° rotation, {:.3e} m position",
                 motion.error_rotation.to_degrees(),
                 motion.error_position
             );
-            println!(
+            outln!(
+                o,
                 "momentum residual: {:.3e} kg m/s linear, {:.3e} kg m²/s angular; CoM drift {:.3e} m",
-                motion.momentum_residual_linear, motion.momentum_residual_angular, motion.com_drift
+                motion.momentum_residual_linear,
+                motion.momentum_residual_angular,
+                motion.com_drift
             );
             for file in &files {
-                println!("wrote {file}");
+                outln!(o, "wrote {file}");
             }
         }
     }
-    Ok(())
+    crate::output::emit(&o)
 }

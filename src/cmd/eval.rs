@@ -186,6 +186,7 @@ fn run_urdf(args: &EvalArgs) -> Result<()> {
             json!({ "name": j.name, "kind": kind, "value": v, "unit": unit })
         })
         .collect();
+    let mut o = String::new();
     match args.format {
         Format::Json => {
             let value = json!({
@@ -201,7 +202,7 @@ fn run_urdf(args: &EvalArgs) -> Result<()> {
                 "com": vec3(&k.com),
                 "total_mass": robot.total_mass(),
             });
-            print!("{}", crate::output::json_text(&value));
+            outln!(o, "{}", crate::output::json_text(&value).trim_end());
         }
         Format::Text => {
             let fmt =
@@ -213,7 +214,8 @@ fn run_urdf(args: &EvalArgs) -> Result<()> {
                     fmt(&crate::spatial_io::wxyz(&f.rotation))
                 )
             };
-            println!(
+            outln!(
+                o,
                 "robot: {} ({} joints, {:.6} kg)",
                 robot.name().unwrap_or("(unnamed)"),
                 robot.dof(),
@@ -221,33 +223,40 @@ fn run_urdf(args: &EvalArgs) -> Result<()> {
             );
             for j in &joints {
                 let unit = if j["kind"] == "revolute" { "°" } else { " m" };
-                println!(
+                outln!(
+                    o,
                     "  {} = {:.6}{unit}",
                     j["name"].as_str().unwrap_or(""),
                     j["value"].as_f64().unwrap_or(f64::NAN)
                 );
             }
-            println!("end-effector '{}': {}", robot.ee_name(), frame(&k.ee_pose));
-            println!("base: {}", frame(&k.base_pose));
-            let matrix = |title: &str, m: &nalgebra::Matrix6xX<f64>| {
-                println!("{title}");
+            outln!(o, "end-effector '{}': {}", robot.ee_name(), frame(&k.ee_pose));
+            outln!(o, "base: {}", frame(&k.base_pose));
+            let matrix = |o: &mut String, title: &str, m: &nalgebra::Matrix6xX<f64>| {
+                outln!(o, "{title}");
                 for (label, r) in ["ω_x", "ω_y", "ω_z", "v_x", "v_y", "v_z"].iter().zip(rows(m))
                 {
-                    println!(
+                    outln!(
+                        o,
                         "  {label} [{}]",
                         r.iter().map(|v| format!("{v:>10.6}")).collect::<Vec<_>>().join(" ")
                     );
                 }
             };
             matrix(
+                &mut o,
                 "generalized Jacobian J_g (world axes; rad/s, m/s per unit joint rate):",
                 &k.jacobian,
             );
-            matrix("J_g in base axes:", &k.jacobian_base);
-            matrix("base-velocity map B ([ω0; ṗ0] = B q̇, world axes):", &k.base_velocity_map);
-            println!("κ = {:.9e}", k.kappa);
-            println!("system centre of mass [{}] m", fmt(&vec3(&k.com)));
+            matrix(&mut o, "J_g in base axes:", &k.jacobian_base);
+            matrix(
+                &mut o,
+                "base-velocity map B ([ω0; ṗ0] = B q̇, world axes):",
+                &k.base_velocity_map,
+            );
+            outln!(o, "κ = {:.9e}", k.kappa);
+            outln!(o, "system centre of mass [{}] m", fmt(&vec3(&k.com)));
         }
     }
-    Ok(())
+    crate::output::emit(&o)
 }

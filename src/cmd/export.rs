@@ -24,8 +24,7 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     let robot = load_robot(args.robot.robot.as_deref())?;
     let text = export(&robot, args.format)?;
     if args.out.as_os_str() == "-" {
-        print!("{text}");
-        return Ok(());
+        return crate::output::emit(&text);
     }
     write_atomic(&args.out, text.as_bytes())
 }

@@ -7,6 +7,7 @@
 //! and the methods only: the same arguments give the same bytes for any `--threads`.
 
 use crate::Format;
+use crate::args::TypedInt;
 use crate::output::{ensure_dir, json_text, write_atomic};
 use crate::report::esc;
 use anyhow::{Context, Result, anyhow, bail};
@@ -24,18 +25,19 @@ use std::time::Instant;
 
 #[derive(Debug, Args)]
 pub struct StudyArgs {
-    /// Number of random cases
-    #[arg(long, default_value_t = 100, value_name = "N")]
-    pub cases: usize,
-    /// Seed of the case generator (same seed ⇒ same cases and byte-identical outputs)
-    #[arg(long, default_value_t = 1, value_name = "S")]
-    pub seed: u64,
+    /// Number of random cases, in [1, 10000]
+    #[arg(long, default_value = "100", allow_negative_numbers = true, value_name = "N")]
+    pub cases: TypedInt,
+    /// Seed of the case generator, in [0, 2^64 − 1] (same seed ⇒ same cases and
+    /// byte-identical outputs)
+    #[arg(long, default_value = "1", allow_negative_numbers = true, value_name = "S")]
+    pub seed: TypedInt,
     /// Methods to run, comma-separated, from none, dls, qsm, lookahead, timescale, fixedbase
     #[arg(long, default_value = "none,dls,qsm", value_name = "LIST")]
     pub methods: String,
-    /// Worker threads [default: all cores]
-    #[arg(long, value_name = "T")]
-    pub threads: Option<usize>,
+    /// Worker threads, in [1, 256] [default: all cores]
+    #[arg(long, allow_negative_numbers = true, value_name = "T")]
+    pub threads: Option<TypedInt>,
     /// Output folder
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -67,8 +69,31 @@ pub struct CaseResult {
     pub outcomes: Vec<Outcome>,
 }
 
+/// Accepted number of cases of a study (the work budget: about 0.4 s of one core per case for
+/// none, dls and qsm; `DIR/cases/NNNN.toml` has four digits).
+pub const STUDY_CASES_RANGE: (usize, usize) = (1, 10_000);
+/// Accepted number of worker threads of a study (each has its own stack and planner state).
+pub const STUDY_THREADS_RANGE: (usize, usize) = (1, 256);
+
+/// Errors unless `cases` and `threads` are within [`STUDY_CASES_RANGE`] and
+/// [`STUDY_THREADS_RANGE`] (`flags` name them in messages, `(cases, threads)`).
+pub fn check_study_size(cases: usize, threads: Option<usize>, flags: (&str, &str)) -> Result<()> {
+    let check = |v: usize, (lo, hi): (usize, usize), flag: &str| {
+        if !(lo..=hi).contains(&v) {
+            bail!("{flag} must be in [{lo}, {hi}], got {v}");
+        }
+        Ok(())
+    };
+    check(cases, STUDY_CASES_RANGE, flags.0)?;
+    if let Some(t) = threads {
+        check(t, STUDY_THREADS_RANGE, flags.1)?;
+    }
+    Ok(())
+}
+
 /// Runs the study on a local pool of `threads` workers (all cores when `None`); `tick` is
-/// called once per finished case, from the workers.
+/// called once per finished case, from the workers. The sizes are checked first
+/// ([`check_study_size`]).
 pub fn run_study(
     seed: u64,
     cases: usize,
@@ -76,6 +101,7 @@ pub fn run_study(
     threads: Option<usize>,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<CaseResult>> {
+    check_study_size(cases, threads, ("cases", "threads"))?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(t) = threads {
         pool = pool.num_threads(t);
@@ -605,19 +631,20 @@ pub fn write_outputs(
 }
 
 pub fn run(args: &StudyArgs) -> Result<()> {
-    if args.cases == 0 {
-        bail!("--cases must be at least 1, got 0");
-    }
-    if args.threads == Some(0) {
-        bail!("--threads must be at least 1, got 0");
-    }
+    let range = |(lo, hi): (usize, usize)| (lo as u64, hi as u64);
+    let cases = args.cases.within(range(STUDY_CASES_RANGE), "--cases")? as usize;
+    let seed = args.seed.within((0, u64::MAX), "--seed")?;
+    let threads = match &args.threads {
+        Some(t) => Some(t.within(range(STUDY_THREADS_RANGE), "--threads")? as usize),
+        None => None,
+    };
     let methods = parse_methods(&args.methods)?;
     // Checked before the study runs; the folder is swapped in whole once every file is
     // written (no stale case files of an earlier, larger study survive).
     let set = crate::output::OutputSet::new(&args.out, "--out")?;
     let started = Instant::now();
     let bar = if std::io::stdout().is_terminal() {
-        let b = ProgressBar::new(args.cases as u64);
+        let b = ProgressBar::new(cases as u64);
         if let Ok(style) = ProgressStyle::with_template(
             "study [{bar:30}] {pos}/{len} cases, {elapsed} (eta {eta})",
         ) {
@@ -627,15 +654,15 @@ pub fn run(args: &StudyArgs) -> Result<()> {
     } else {
         ProgressBar::hidden()
     };
-    let results = run_study(args.seed, args.cases, &methods, args.threads, &|| bar.inc(1))?;
+    let results = run_study(seed, cases, &methods, threads, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let summary = write_outputs(set.path(), args.seed, &results, &methods)?;
+    let summary = write_outputs(set.path(), seed, &results, &methods)?;
     set.commit()?;
-    let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
+    let threads = threads.unwrap_or_else(rayon::current_num_threads);
     let text = match args.format {
         Format::Json => json_text(&summary),
         Format::Text => text_summary(
-            args.seed,
+            seed,
             &results,
             &methods,
             &args.out,

@@ -3,6 +3,7 @@
 //! meets ([`ffsr::planner::tradeoff::excursion_tradeoff`]).
 
 use crate::Format;
+use crate::args::TypedInt;
 use crate::scenario::load_scenario;
 use anyhow::Result;
 use clap::Args;
@@ -22,29 +23,23 @@ pub struct TradeoffArgs {
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// Most bounds below the unbounded excursion, each `--ratio` of the last, in [2, 40]
-    #[arg(long, default_value_t = 12, value_name = "N")]
-    pub points: usize,
+    #[arg(long, default_value = "12", allow_negative_numbers = true, value_name = "N")]
+    pub points: TypedInt,
     /// Ratio of consecutive bounds, in (0, 1)
     #[arg(long, default_value_t = 0.75, allow_negative_numbers = true, value_name = "R")]
     pub ratio: f64,
     /// Bisection steps between the last bound met and the first missed, in [0, 8]
-    #[arg(long, default_value_t = 2, value_name = "N")]
-    pub refine: usize,
+    #[arg(long, default_value = "2", allow_negative_numbers = true, value_name = "N")]
+    pub refine: TypedInt,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
 }
 
 pub fn run(args: &TradeoffArgs) -> Result<()> {
     // The work-sizing options first, with the flags' names (the library names its fields).
-    let within = |v: usize, (lo, hi): (usize, usize), flag: &str| {
-        if (lo..=hi).contains(&v) {
-            Ok(())
-        } else {
-            Err(anyhow::anyhow!("{flag} must be in [{lo}, {hi}], got {v}"))
-        }
-    };
-    within(args.points, TRADEOFF_POINTS_RANGE, "--points")?;
-    within(args.refine, TRADEOFF_REFINE_RANGE, "--refine")?;
+    let range = |(lo, hi): (usize, usize)| (lo as u64, hi as u64);
+    let points = args.points.within(range(TRADEOFF_POINTS_RANGE), "--points")? as usize;
+    let refine = args.refine.within(range(TRADEOFF_REFINE_RANGE), "--refine")? as usize;
     if !(args.ratio > 0.0 && args.ratio < 1.0) {
         anyhow::bail!("--ratio must be in (0, 1), got {}", args.ratio);
     }
@@ -52,7 +47,7 @@ pub fn run(args: &TradeoffArgs) -> Result<()> {
     let scenario = load_scenario(args.scenario.as_deref())?;
     scenario.robot.require_three_links()?;
     let set = crate::output::OutputSet::new(&args.out, "--out")?;
-    let opts = TradeoffOptions { points: args.points, ratio: args.ratio, refine: args.refine };
+    let opts = TradeoffOptions { points, ratio: args.ratio, refine };
     let t = excursion_tradeoff(&scenario, &opts)?;
     let rows = sorted(&t);
     let dir = set.path();

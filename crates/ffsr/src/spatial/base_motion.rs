@@ -19,6 +19,16 @@ use crate::error::Error;
 use crate::nonholonomic::JointPath;
 use nalgebra::{UnitQuaternion, Vector3};
 
+/// Most samples of a [`HermiteJointPath`] (100 000: the 15-column rows of `base-motion`'s
+/// output CSV stay near 30 MB).
+pub const MAX_JOINT_PATH_SAMPLES: usize = 100_000;
+
+/// Most integration steps of [`SpatialRobot::integrate_base_motion`] over the whole path at
+/// the given step (the work budget, checked before any work: the Richardson estimate runs
+/// these steps and then twice as many, three twist evaluations each; about a second per
+/// million steps for a 6-joint arm).
+pub const MAX_BASE_MOTION_STEPS: usize = 1_000_000;
+
 /// `(value, derivative)` of the cubic Hermite interpolant on `[0, h]` at `u = τ/h ∈ [0, 1]`
 /// with end values `y0, y1` and end slopes `m0, m1`.
 #[inline]
@@ -51,6 +61,12 @@ impl HermiteJointPath {
         let bad = |what: String| Err(Error::InvalidArgument { what });
         if times.len() < 2 {
             return bad(format!("a joint path needs at least 2 samples, got {}", times.len()));
+        }
+        if times.len() > MAX_JOINT_PATH_SAMPLES {
+            return bad(format!(
+                "a joint path has at most {MAX_JOINT_PATH_SAMPLES} samples (the work budget), got {}",
+                times.len()
+            ));
         }
         if q.len() != times.len() || qd.len() != times.len() {
             return bad("a joint path needs joints and rates at every sample".into());
@@ -89,6 +105,33 @@ impl HermiteJointPath {
     /// Joint values of sample `k`.
     pub fn sample_joints(&self, k: usize) -> &[f64] {
         &self.q[k]
+    }
+
+    /// Integration steps over the path with steps of at most `max_step` s that never straddle
+    /// a sample, `Σ_k ⌈(t_{k+1} − t_k)/max_step⌉`, checked against [`MAX_BASE_MOTION_STEPS`]
+    /// before anything is counted in integers.
+    pub fn step_count(&self, max_step: f64) -> Result<usize, Error> {
+        if !(max_step.is_finite() && max_step > 0.0) {
+            return Err(Error::InvalidArgument {
+                what: format!("the integration step must be a finite number > 0, got {max_step}"),
+            });
+        }
+        let mut total = 0.0;
+        for w in self.times.windows(2) {
+            total += ((w[1] - w[0]) / max_step).ceil().max(1.0);
+            if total > MAX_BASE_MOTION_STEPS as f64 {
+                let duration = self.times[self.times.len() - 1] - self.times[0];
+                return Err(Error::InvalidArgument {
+                    what: format!(
+                        "the integration step {max_step} s gives more than {MAX_BASE_MOTION_STEPS} \
+                         steps over the {duration} s joint path (the work budget): use a step of \
+                         at least {:e} s",
+                        duration / (MAX_BASE_MOTION_STEPS - self.times.len()).max(1) as f64
+                    ),
+                });
+            }
+        }
+        Ok(total as usize)
     }
 
     /// `q(t)` and `q̇(t)` into `q`, `qd`.
@@ -249,7 +292,8 @@ impl Stepper<'_> {
 impl SpatialRobot {
     /// Integrates the base pose along `path` from the base orientation `start` at its first
     /// sample through every sample (steps never straddle a sample, where the interpolant is
-    /// only C¹), with steps of at most `max_step` seconds. The start position follows from the
+    /// only C¹), with steps of at most `max_step` seconds, within the work budget
+    /// [`MAX_BASE_MOTION_STEPS`] ([`HermiteJointPath::step_count`]). The start position follows from the
     /// CoM constraint at the first sample.
     pub fn integrate_base_motion(
         &self,
@@ -257,11 +301,7 @@ impl SpatialRobot {
         path: &HermiteJointPath,
         max_step: f64,
     ) -> Result<BaseMotion, Error> {
-        if !(max_step.is_finite() && max_step > 0.0) {
-            return Err(Error::InvalidArgument {
-                what: format!("the integration step must be a finite number > 0, got {max_step}"),
-            });
-        }
+        path.step_count(max_step)?;
         if path.dof() != self.dof() {
             return Err(Error::DimensionMismatch {
                 expected: self.dof(),
@@ -367,6 +407,45 @@ mod tests {
     use crate::spatial::robot_from_urdf;
     use crate::spatial::tests::{PAPER_URDF, Rng, UR5_SATELLITE, random_urdf};
     use crate::{Robot, State};
+
+    #[test]
+    fn the_step_budget_and_the_sample_budget_refuse_just_past_the_limit() {
+        let two = |t1: f64| {
+            HermiteJointPath::new(vec![0.0, t1], vec![vec![0.0]; 2], vec![vec![0.0]; 2]).unwrap()
+        };
+        // 4 s at 4e-6 s is exactly the budget; a step a little shorter is past it, and
+        // a sample at t = 1e12 or a step of 1e-300 is refused before any integer is formed.
+        let p = two(4.0);
+        assert_eq!(
+            p.step_count(4.0 / MAX_BASE_MOTION_STEPS as f64).unwrap(),
+            MAX_BASE_MOTION_STEPS
+        );
+        let e = p.step_count(3.99 / MAX_BASE_MOTION_STEPS as f64).unwrap_err().to_string();
+        assert!(e.contains("more than 1000000 steps") && e.contains("work budget"), "{e}");
+        assert!(two(1e12).step_count(0.005).is_err());
+        assert!(p.step_count(1e-300).is_err());
+        assert!(p.step_count(0.0).is_err() && p.step_count(f64::NAN).is_err());
+        // The integrator refuses the same before it starts.
+        let robot = robot_from_urdf(PAPER_URDF, Some("ee")).unwrap();
+        let n = robot.dof();
+        let p =
+            HermiteJointPath::new(vec![0.0, 1e12], vec![vec![0.0; n]; 2], vec![vec![0.0; n]; 2])
+                .unwrap();
+        let e = robot.integrate_base_motion(&UnitQuaternion::identity(), &p, 0.005).unwrap_err();
+        assert!(e.to_string().contains("work budget"), "{e}");
+        // Samples.
+        let k = MAX_JOINT_PATH_SAMPLES;
+        let make = |k: usize| {
+            HermiteJointPath::new(
+                (0..k).map(|i| i as f64).collect(),
+                vec![vec![0.0]; k],
+                vec![vec![0.0]; k],
+            )
+        };
+        assert!(make(k).is_ok());
+        let e = make(k + 1).unwrap_err().to_string();
+        assert!(e.contains("at most 100000 samples"), "{e}");
+    }
 
     /// A smooth closed loop: joint i moves by `a_i (1 − cos ωt)` or `a_i sin ωt` (ω = 2π/T),
     /// sampled exactly at `k` knots.
