@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs the libFuzzer targets of fuzz/ (not part of CI): the robot and scenario parsers with
-# their validation (parse_files) and the planner on arbitrary scenarios (plan).
+# their validation (parse_files), the planner on arbitrary scenarios (plan) and the URDF
+# reader on arbitrary text (urdf).
 #
 #   fuzz/run.sh [RUNS]          # default 1000000 executions per target
 #
@@ -17,7 +18,7 @@ runs="${1:-1000000}"
 export RUSTC_BOOTSTRAP=1
 status=0
 mkdir -p logs
-for target in parse_files plan; do
+for target in parse_files plan urdf; do
     mkdir -p "corpus/$target"
     seeds=()
     if [ -d "seeds/$target" ]; then seeds=("seeds/$target"); fi

@@ -144,7 +144,7 @@ fn eval_urdf_errors_name_the_cause() {
     fails_with(&["eval", "--robot", &robot, "--base-attitude", "3"], "--base-orientation");
     fails_with(&["eval", "--robot", &robot, "--ee-frame", "nope"], "'nope'");
     fails_with(&["eval", "--ee-frame", "x"], "URDF");
-    fails_with(&["eval", "--robot", "/no/such.urdf"], "cannot read robot file");
+    fails_with(&["eval", "--robot", "/no/such.urdf"], "robot file /no/such.urdf does not exist");
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("branch.urdf");
     let link = |n: &str| {
@@ -269,7 +269,7 @@ fn base_motion_errors_name_the_cause() {
     run("0,1,2,3\n", "expected 13 columns");
     run(
         "t,q\n0,0,0,0,0,0,0,0,0,0,0,0,0\n0,0,0,0,0,0,0,0,0,0,0,0,x\n",
-        "line 3: 'x' is not a finite number",
+        "line 3: column 13 'x' is not a finite number",
     );
     run("0,0,0,0,0,0,0,0,0,0,0,0,0\n0,0,0,0,0,0,0,0,0,0,0,0,0\n", "increase strictly");
     run("0,0,0,0,0,0,0,0,0,0,0,0,0\n", "at least 2 samples");
@@ -280,7 +280,7 @@ fn base_motion_errors_name_the_cause() {
     fails_with(&["base-motion", "--robot", &robot, "--joint-path", g, "--step", "0"], "--step");
     fails_with(
         &["base-motion", "--robot", &robot, "--joint-path", "/no/such.csv"],
-        "cannot read joint path",
+        "joint path /no/such.csv does not exist",
     );
 }
 

@@ -53,7 +53,7 @@ pub const MAX_SAMPLE_TIME_S: f64 = 1e9;
 /// Parses the joint-path CSV (interface units) into a path in SI units.
 ///
 /// The first line that is not blank or a `#` comment is a header if none of its fields is a
-/// number (`t,q1,…`); it must then have the columns of a data row. Any other line is data:
+/// number (`t,q1,…`). Any other line is data, with the columns `t,q1..qn,qd1..qdn`:
 /// every field a finite number, time within ±[`MAX_SAMPLE_TIME_S`], joint values and rates
 /// within ±1e6 (degrees, degrees/s or m, m/s: the command line's ranges). At most
 /// [`MAX_JOINT_PATH_SAMPLES`] samples.
@@ -77,16 +77,15 @@ pub fn parse_joint_path(
         let parsed: Vec<Option<f64>> = fields.iter().map(|f| f.parse::<f64>().ok()).collect();
         let header = first && parsed.iter().all(Option::is_none);
         first = false;
-        if fields.len() != columns {
-            bail!(
-                "{at}: expected {columns} columns t,q1..q{n},qd1..qd{n} for the joints {}, got {}{}",
-                joint_names(robot),
-                fields.len(),
-                if header { " in the header" } else { "" }
-            );
-        }
         if header {
             continue;
+        }
+        if fields.len() != columns {
+            bail!(
+                "{at}: expected {columns} columns t,q1..q{n},qd1..qd{n} for the joints {}, got {}",
+                joint_names(robot),
+                fields.len(),
+            );
         }
         if times.len() == MAX_JOINT_PATH_SAMPLES {
             bail!("{at}: more than {MAX_JOINT_PATH_SAMPLES} samples (the work budget)");

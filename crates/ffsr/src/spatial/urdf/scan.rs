@@ -21,7 +21,8 @@ use crate::error::Error;
 use std::collections::HashSet;
 
 /// Largest URDF text parsed, bytes (4 MiB: the UR5 with its satellite is 13 KiB; the XML
-/// parser's tree costs about 40 bytes per byte of text, so the budget bounds it near 170 MB).
+/// parser's tree costs tens of bytes per byte of text, so the budget, with
+/// [`MAX_URDF_ELEMENTS`], keeps it to a few hundred MB at most).
 pub const MAX_URDF_BYTES: usize = 4 << 20;
 /// Deepest element nesting (`<robot><link><visual><geometry><mesh>` is 5).
 pub const MAX_URDF_DEPTH: usize = 32;
