@@ -302,6 +302,8 @@ pub(super) fn check(text: &str) -> Result<(), Error> {
         let once: &[&str] = match (top_el.name, els[parent].name) {
             ("link", "link") => &["inertial"],
             ("link", "inertial") => &["origin", "mass", "inertia"],
+            ("link", "visual") => &["origin", "geometry", "material"],
+            ("link", "collision") => &["origin", "geometry"],
             ("joint", "joint") => &["origin", "parent", "child", "axis", "mimic", "limit"],
             _ => &[],
         };
@@ -355,12 +357,20 @@ pub(super) fn check(text: &str) -> Result<(), Error> {
             }
         }
     }
-    for (i, e) in els.iter().enumerate().filter(|(_, e)| e.name == "joint") {
-        if e.parent == Some(0) {
-            for part in ["parent", "child"] {
-                if !seen.contains(&(i, part)) {
-                    return Err(bad(format!("{} (line {}) has no <{part}>", label(i), e.line)));
-                }
+    // The children the parser requires, named here with their link or joint.
+    for (i, e) in els.iter().enumerate().skip(1) {
+        let Some(top) = owner(i) else { continue };
+        let parent_name = e.parent.map(|p| els[p].name);
+        let needed: &[&str] = match (els[top].name, parent_name, e.name) {
+            ("joint", Some("robot"), "joint") => &["parent", "child"],
+            ("link", Some("link"), "inertial") => &["mass", "inertia"],
+            ("link", Some("link"), "visual" | "collision") => &["geometry"],
+            _ => &[],
+        };
+        for part in needed {
+            if !seen.contains(&(i, *part)) {
+                let what = if i == top { String::new() } else { format!(" <{}>", e.name) };
+                return Err(bad(format!("{} (line {}){what} has no <{part}>", label(top), e.line)));
             }
         }
     }
@@ -456,6 +466,15 @@ mod tests {
             (
                 "<robot><link name=\"a\"><inertial><mass/></inertial></link></robot>".into(),
                 "link 'a' (line 1): <inertial> <mass> has no 'value'",
+            ),
+            (
+                "<robot><link name=\"a\"><inertial><mass value=\"1\"/></inertial></link></robot>"
+                    .into(),
+                "link 'a' (line 1) <inertial> has no <inertia>",
+            ),
+            (
+                "<robot><link name=\"a\"><visual><origin/></visual></link></robot>".into(),
+                "link 'a' (line 1) <visual> has no <geometry>",
             ),
             (
                 "<robot><link name=\"a\"><inertial/><inertial/></link></robot>".into(),
