@@ -307,10 +307,8 @@ pub(super) fn check(text: &str) -> Result<(), Error> {
             ("joint", "joint") => &["origin", "parent", "child", "axis", "mimic", "limit"],
             _ => &[],
         };
-        if once.contains(&e.name) {
-            if !seen.insert((parent, e.name)) {
-                return Err(at(format!("{path} appears twice")));
-            }
+        if once.contains(&e.name) && !seen.insert((parent, e.name)) {
+            return Err(at(format!("{path} appears twice")));
         }
         let wanted: &[(&str, usize, bool)] = match (top_el.name, els[parent].name, e.name) {
             ("link", "inertial", "origin") | ("joint", "joint", "origin") => {
@@ -343,13 +341,10 @@ pub(super) fn check(text: &str) -> Result<(), Error> {
             };
             match numbers(value) {
                 None => {}
-                Some(Ok(v)) if v.len() == n => {
-                    if !v.iter().all(|x| x.is_finite()) {
-                        return Err(at(format!(
-                            "{path} {attr}=\"{value}\" has non-finite numbers"
-                        )));
-                    }
+                Some(Ok(v)) if v.len() == n && !v.iter().all(|x| x.is_finite()) => {
+                    return Err(at(format!("{path} {attr}=\"{value}\" has non-finite numbers")));
                 }
+                Some(Ok(v)) if v.len() == n => {}
                 Some(_) => {
                     let count = if n == 1 { "one number".into() } else { format!("{n} numbers") };
                     return Err(at(format!("{path} {attr}=\"{value}\" must be {count}")));
