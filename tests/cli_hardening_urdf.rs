@@ -38,7 +38,7 @@ fn run_with(args: &[&str], stdout: Option<Stdio>, limit: Duration) -> Output {
 }
 
 fn run(args: &[&str]) -> Output {
-    run_with(args, None, Duration::from_secs(60))
+    run_with(args, None, Duration::from_secs(20))
 }
 
 fn stderr(o: &Output) -> String {
@@ -125,6 +125,10 @@ fn urdf_nesting_size_and_element_budgets_refuse_before_parsing() {
     let big = write(d, "big.urdf", &padded);
     rejects(&["eval", "--robot", big.to_str().unwrap()], &["4194305 bytes", "at most 4194304"]);
     // Elements: 100 001 empty elements in 500 kB.
+    // One element with 380 000 attributes in 4 MB (once quadratic: minutes): 64 at most.
+    let attrs: String = (0..380_000).map(|i| format!(" a{i}=\"\"")).collect();
+    let wide = write(d, "wide.urdf", &format!("<robot{attrs}/>"));
+    rejects(&["eval", "--robot", wide.to_str().unwrap()], &["more than 64 attributes"]);
     // `chain` has 21 elements: 100 000 − 20 more are one past the budget.
     let many = write(d, "many.urdf", &chain(&"<m/>".repeat(100_000 - 20)));
     rejects(&["eval", "--robot", many.to_str().unwrap()], &["more than 100000 elements"]);

@@ -10,7 +10,8 @@
 //!   `<inertial>` origin's rotation applied (`I_link = R_rpy I R_rpyᵀ`).
 //! - Budgets before parsing (a forward scan of the text, no recursion): at most
 //!   [`MAX_URDF_BYTES`] bytes, elements nested at most [`MAX_URDF_DEPTH`] deep, at most
-//!   [`MAX_URDF_ELEMENTS`] elements and [`MAX_URDF_LINKS`] links and joints each.
+//!   [`MAX_URDF_ELEMENTS`] elements, [`MAX_URDF_ATTRIBUTES`] attributes per element and
+//!   [`MAX_URDF_LINKS`] links and joints each.
 //! - The links and joints form one tree: unique names, one root, each link reached once (a
 //!   joint loop, a joint whose parent is its child, a link with two parents are errors).
 //! - Errors name the link or joint (and the attribute and line where the text is at fault): a
@@ -25,7 +26,9 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use std::collections::{HashMap, HashSet};
 
 mod scan;
-pub use scan::{MAX_URDF_BYTES, MAX_URDF_DEPTH, MAX_URDF_ELEMENTS, MAX_URDF_LINKS};
+pub use scan::{
+    MAX_URDF_ATTRIBUTES, MAX_URDF_BYTES, MAX_URDF_DEPTH, MAX_URDF_ELEMENTS, MAX_URDF_LINKS,
+};
 
 fn err(what: String) -> Error {
     Error::InvalidArgument { what }

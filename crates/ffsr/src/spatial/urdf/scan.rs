@@ -28,6 +28,9 @@ pub const MAX_URDF_BYTES: usize = 4 << 20;
 pub const MAX_URDF_DEPTH: usize = 32;
 /// Most elements of a URDF file (each `<link>`, `<origin>`, `<mass>`, … counts one).
 pub const MAX_URDF_ELEMENTS: usize = 100_000;
+/// Most attributes of one element (URDF elements have at most ten; the duplicate check and
+/// the look-ups stay linear).
+pub const MAX_URDF_ATTRIBUTES: usize = 64;
 /// Most `<link>` elements, and most `<joint>` elements (the chain has at most
 /// [`MAX_JOINTS`](super::super::model::MAX_JOINTS) moving joints; fixed ones weld links).
 pub const MAX_URDF_LINKS: usize = 10_000;
@@ -204,6 +207,12 @@ fn elements(text: &str) -> Result<Vec<Element<'_>>, Error> {
                     )));
                 }
                 c.pos += len + 1;
+                if attrs.len() == MAX_URDF_ATTRIBUTES {
+                    return Err(bad(format!(
+                        "line {line}: <{name}> has more than {MAX_URDF_ATTRIBUTES} attributes \
+                         (the budget)"
+                    )));
+                }
                 if attrs.iter().any(|(n, _)| *n == attr) {
                     return Err(bad(format!(
                         "line {line}: <{name}> has the attribute '{attr}' twice"
@@ -397,6 +406,13 @@ mod tests {
         let pad = |n: usize| format!("<robot>{}</robot>", " ".repeat(n - 15));
         assert!(elements(&pad(MAX_URDF_BYTES)).is_ok());
         assert!(msg(&pad(MAX_URDF_BYTES + 1)).contains("at most 4194304"));
+        // Attributes of one element.
+        let attrs = |n: usize| {
+            let a: String = (0..n).map(|i| format!(" a{i}=\"\"")).collect();
+            format!("<robot{a}/>")
+        };
+        assert!(elements(&attrs(MAX_URDF_ATTRIBUTES)).is_ok());
+        assert!(msg(&attrs(MAX_URDF_ATTRIBUTES + 1)).contains("more than 64 attributes"));
         // Links.
         let links = |n: usize| {
             let l: String = (0..n).map(|i| format!("<link name=\"l{i}\"/>")).collect();
