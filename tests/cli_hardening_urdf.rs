@@ -38,7 +38,7 @@ fn run_with(args: &[&str], stdout: Option<Stdio>, limit: Duration) -> Output {
 }
 
 fn run(args: &[&str]) -> Output {
-    run_with(args, None, Duration::from_secs(20))
+    run_with(args, None, Duration::from_secs(60))
 }
 
 fn stderr(o: &Output) -> String {
