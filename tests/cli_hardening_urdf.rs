@@ -197,7 +197,7 @@ fn urdf_errors_name_the_element_the_attribute_and_the_file() {
         ("<axis xyz=\"0 1 0\"/>", "<axis xyz=\"0 a 0\"/>", "joint 'shoulder_lift_joint'"),
         ("<parent link=\"base_link\"/>", "<parent lnk=\"base_link\"/>", "<parent> has no 'link'"),
         ("ixx=\"0.010267495893\"", "ixx=\"x\"", "ixx=\"x\" must be one number"),
-        ("type=\"revolute\"", "type=\"bogus\"", "bogus"),
+        ("type=\"revolute\"", "type=\"bogus\"", "joint 'shoulder_pan_joint' (line"),
     ] {
         assert!(text.contains(from), "{from}");
         let p = write(d, "bad.urdf", &text.replacen(from, to, 1));

@@ -35,6 +35,10 @@ pub const MAX_URDF_ATTRIBUTES: usize = 64;
 /// [`MAX_JOINTS`](super::super::model::MAX_JOINTS) moving joints; fixed ones weld links).
 pub const MAX_URDF_LINKS: usize = 10_000;
 
+/// The joint types of URDF (the parser's; which of them a robot may use is checked later).
+const JOINT_TYPES: &[&str] =
+    &["revolute", "continuous", "prismatic", "fixed", "floating", "planar", "spherical"];
+
 fn bad(what: String) -> Error {
     Error::InvalidArgument { what: format!("invalid URDF: {what}") }
 }
@@ -297,8 +301,14 @@ pub(super) fn check(text: &str) -> Result<(), Error> {
             if *count > MAX_URDF_LINKS {
                 return Err(at(format!("more than {MAX_URDF_LINKS} <{}> elements", e.name)));
             }
-            if e.name == "joint" && e.attr("type").is_none() {
-                return Err(at("has no 'type' attribute".into()));
+            if e.name == "joint" {
+                let kind = e.attr("type").ok_or_else(|| at("has no 'type' attribute".into()))?;
+                if !JOINT_TYPES.contains(&kind) {
+                    return Err(at(format!(
+                        "type '{kind}' is not a URDF joint type ({})",
+                        JOINT_TYPES.join(", ")
+                    )));
+                }
             }
             continue;
         }
@@ -474,6 +484,10 @@ mod tests {
                 "<joint> of line 1 (line 1): has no 'name'",
             ),
             ("<robot><joint name=\"k\"/></robot>".into(), "joint 'k' (line 1): has no 'type'"),
+            (
+                "<robot><joint name=\"k\" type=\"hinge\"/></robot>".into(),
+                "joint 'k' (line 1): type 'hinge' is not a URDF joint type (revolute,",
+            ),
             (
                 "<robot><link name=\"a\"><inertial><mass/></inertial></link></robot>".into(),
                 "link 'a' (line 1): <inertial> <mass> has no 'value'",
