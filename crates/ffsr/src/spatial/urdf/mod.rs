@@ -415,6 +415,25 @@ mod tests {
     }
 
     #[test]
+    fn a_redeclared_xmlns_prefix_is_an_error_not_a_parser_panic() {
+        // Found by the URDF fuzzer: the XML parser panics printing such an element back.
+        let found =
+            include_str!("../../../../../fuzz/seeds/urdf/crash-xmlns-prefix-redeclared.urdf");
+        for text in [found, "<robot xmlns:xmlns=\"g1\"/>"] {
+            let e = robot_from_urdf(text, None).unwrap_err().to_string();
+            assert!(e.contains("invalid URDF"), "{e}");
+        }
+        let e = robot_from_urdf(&chain("").replace("<robot ", "<robot xmlns:xmlns=\"g1\" "), None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("the prefix xmlns must not be declared"), "{e}");
+        // A xacro namespace declaration is fine.
+        let xacro =
+            chain("").replace("<robot ", "<robot xmlns:xacro=\"http://www.ros.org/wiki/xacro\" ");
+        assert_eq!(robot_from_urdf(&xacro, None).unwrap().dof(), 2);
+    }
+
+    #[test]
     fn out_of_range_numbers_name_the_link_or_joint() {
         let e = err(&chain("").replace("value=\"20\"", "value=\"1e10\""), None);
         assert!(e.contains("link 'u' <inertial>: mass must be in [0, 1e9] kg"), "{e}");

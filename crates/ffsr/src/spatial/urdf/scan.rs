@@ -5,8 +5,10 @@
 //! The scan is one forward pass over the bytes with an explicit element stack (no recursion),
 //! so a hostile file costs O(length) time and O(depth) memory before it is refused. It reads
 //! the XML subset URDF files use — elements, attributes in `"…"` or `'…'`, text, comments,
-//! `<?…?>` processing instructions and CDATA sections — and refuses a document type
-//! declaration (`<!DOCTYPE …>`, where entity definitions could multiply the text).
+//! `<?…?>` processing instructions and CDATA sections, each delimited as the XML parser
+//! delimits it — and refuses a document type declaration (`<!DOCTYPE …>`, where entity
+//! definitions could multiply the text) and the namespace declarations that the Namespaces in
+//! XML recommendation forbids.
 //!
 //! What it checks per element (everything else is left to the parser):
 //! - `<robot>` is the one top-level element; `<link>` and `<joint>` have a `name`, a joint a
@@ -109,6 +111,33 @@ impl<'a> Cursor<'a> {
     }
 }
 
+/// The namespace URIs that the Namespaces in XML recommendation reserves.
+const XML_NS: &str = "http://www.w3.org/XML/1998/namespace";
+const XMLNS_NS: &str = "http://www.w3.org/2000/xmlns/";
+
+/// Errors for a namespace declaration the Namespaces in XML recommendation forbids: declaring
+/// the prefix `xmlns`, binding `xml` to another URI, or another prefix (or the default) to one
+/// of the reserved URIs. (The XML parser panics on a redeclared `xmlns` prefix.)
+fn check_namespace(attr: &str, value: &str) -> Result<(), &'static str> {
+    let prefix = match attr.strip_prefix("xmlns") {
+        Some("") => None,
+        Some(rest) => match rest.strip_prefix(':') {
+            Some(p) => Some(p),
+            None => return Ok(()),
+        },
+        None => return Ok(()),
+    };
+    match prefix {
+        Some("xmlns") => Err("the prefix xmlns must not be declared"),
+        Some("xml") if value != XML_NS => Err("the prefix xml is bound to its own namespace only"),
+        Some("xml") => Ok(()),
+        _ if value == XML_NS || value == XMLNS_NS => {
+            Err("a reserved namespace (xml, xmlns) cannot be bound to another prefix")
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Scans the elements of `text` within the budgets (see the module docs).
 fn elements(text: &str) -> Result<Vec<Element<'_>>, Error> {
     if text.len() > MAX_URDF_BYTES {
@@ -128,7 +157,11 @@ fn elements(text: &str) -> Result<Vec<Element<'_>>, Error> {
         } else if c.starts_with("<![CDATA[") {
             c.skip_past("]]>", "CDATA section")?;
         } else if c.starts_with("<?") {
-            c.skip_past("?>", "processing instruction")?;
+            // As the XML parser reads it: the instruction ends at the first `>` after its first
+            // `?` (`<?a ? b>` too), so no text the parser reads as elements goes unscanned.
+            c.pos += 2;
+            c.skip_past("?", "processing instruction")?;
+            c.skip_past(">", "processing instruction")?;
         } else if c.starts_with("<!") {
             let line = c.line();
             return Err(bad(format!(
@@ -222,6 +255,9 @@ fn elements(text: &str) -> Result<Vec<Element<'_>>, Error> {
                         "line {line}: <{name}> has the attribute '{attr}' twice"
                     )));
                 }
+                check_namespace(attr, value).map_err(|why| {
+                    bad(format!("line {line}: <{name}> {attr}=\"{value}\": {why}"))
+                })?;
                 attrs.push((attr, value));
             };
             if out.len() == MAX_URDF_ELEMENTS {
@@ -444,6 +480,10 @@ mod tests {
             ("<robot a=\"1\" a=\"2\"/>", "twice"),
             ("", "no <robot>"),
             ("<urdf/>", "not <robot>"),
+            ("<robot xmlns:xmlns=\"g1\"/>", "the prefix xmlns must not be declared"),
+            ("<robot xmlns:xml=\"g\"/>", "the prefix xml is bound to its own namespace only"),
+            ("<robot xmlns:a=\"http://www.w3.org/2000/xmlns/\"/>", "reserved namespace"),
+            ("<robot xmlns=\"http://www.w3.org/XML/1998/namespace\"/>", "reserved namespace"),
         ] {
             let m = msg(text);
             assert!(m.contains(want), "{text}: {m}");
@@ -454,6 +494,14 @@ mod tests {
             check("<?xml version=\"1.0\"?><!-- <x> --><robot name='a>b'><![CDATA[<y>]]></robot>")
                 .is_ok()
         );
+        // A processing instruction ends where the XML parser ends it, at the first `>` after
+        // a `?`: the element after `<?x ? y>` is scanned.
+        assert!(msg("<?x ? y><robot xmlns:xmlns=\"g\"/>").contains("xmlns must not"));
+        assert!(msg("<?x ? y><robot><a></robot>?>").contains("closes <a>"));
+        // Ordinary namespace declarations (xacro's) pass.
+        let xacro = "<robot xmlns:xacro=\"http://www.ros.org/wiki/xacro\" \
+                     xmlns:xml=\"http://www.w3.org/XML/1998/namespace\" xmlns=\"\"/>";
+        assert!(check(xacro).is_ok());
     }
 
     #[test]
