@@ -415,11 +415,14 @@ mod tests {
     }
 
     #[test]
-    fn a_redeclared_xmlns_prefix_is_an_error_not_a_parser_panic() {
-        // Found by the URDF fuzzer: the XML parser panics printing such an element back.
+    fn namespace_misuse_is_an_error_not_a_parser_panic() {
+        // Found by the URDF fuzzer (a redeclared `xmlns` prefix, an attribute `:e` with an empty
+        // prefix): the XML parser panics printing such an element back.
         let found =
             include_str!("../../../../../fuzz/seeds/urdf/crash-xmlns-prefix-redeclared.urdf");
-        for text in [found, "<robot xmlns:xmlns=\"g1\"/>"] {
+        let empty_prefix =
+            include_str!("../../../../../fuzz/seeds/urdf/crash-empty-namespace-prefix.urdf");
+        for text in [found, empty_prefix, "<robot xmlns:xmlns=\"g1\"/>"] {
             let e = robot_from_urdf(text, None).unwrap_err().to_string();
             assert!(e.contains("invalid URDF"), "{e}");
         }

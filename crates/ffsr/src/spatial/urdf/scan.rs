@@ -115,6 +115,16 @@ impl<'a> Cursor<'a> {
 const XML_NS: &str = "http://www.w3.org/XML/1998/namespace";
 const XMLNS_NS: &str = "http://www.w3.org/2000/xmlns/";
 
+/// Whether an element or attribute name is a qualified name of Namespaces in XML: no colon, or
+/// one colon between a non-empty prefix and a non-empty local part (the XML parser gives `:e`
+/// the default namespace, which it then cannot print, and panics).
+fn qualified(name: &str) -> bool {
+    match name.split_once(':') {
+        None => true,
+        Some((prefix, local)) => !prefix.is_empty() && !local.is_empty() && !local.contains(':'),
+    }
+}
+
 /// Errors for a namespace declaration the Namespaces in XML recommendation forbids: declaring
 /// the prefix `xmlns`, binding `xml` to another URI, or another prefix (or the default) to one
 /// of the reserved URIs. (The XML parser panics on a redeclared `xmlns` prefix.)
@@ -193,6 +203,9 @@ fn elements(text: &str) -> Result<Vec<Element<'_>>, Error> {
             if name.is_empty() {
                 return Err(bad(format!("line {line}: '<' starts no element")));
             }
+            if !qualified(name) {
+                return Err(bad(format!("line {line}: <{name}> is not a qualified XML name")));
+            }
             if closed_root || (stack.is_empty() && !out.is_empty()) {
                 return Err(bad(format!(
                     "line {line}: <{name}> after the end of the top-level element"
@@ -253,6 +266,11 @@ fn elements(text: &str) -> Result<Vec<Element<'_>>, Error> {
                 if attrs.iter().any(|(n, _)| *n == attr) {
                     return Err(bad(format!(
                         "line {line}: <{name}> has the attribute '{attr}' twice"
+                    )));
+                }
+                if !qualified(attr) {
+                    return Err(bad(format!(
+                        "line {line}: <{name}> attribute '{attr}' is not a qualified XML name"
                     )));
                 }
                 check_namespace(attr, value).map_err(|why| {
@@ -481,6 +499,10 @@ mod tests {
             ("", "no <robot>"),
             ("<urdf/>", "not <robot>"),
             ("<robot xmlns:xmlns=\"g1\"/>", "the prefix xmlns must not be declared"),
+            ("<robot :e=\"e\" xmlns=\"g\"/>", "attribute ':e' is not a qualified XML name"),
+            ("<robot e:=\"e\"/>", "attribute 'e:' is not a qualified XML name"),
+            ("<robot a:b:c=\"e\"/>", "attribute 'a:b:c' is not a qualified"),
+            ("<:robot/>", "<:robot> is not a qualified XML name"),
             ("<robot xmlns:xml=\"g\"/>", "the prefix xml is bound to its own namespace only"),
             ("<robot xmlns:a=\"http://www.w3.org/2000/xmlns/\"/>", "reserved namespace"),
             ("<robot xmlns=\"http://www.w3.org/XML/1998/namespace\"/>", "reserved namespace"),

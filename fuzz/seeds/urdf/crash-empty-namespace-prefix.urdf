@@ -1,0 +1,2 @@
+
+<robot :e="e" xmlns="bxes_ori2iw"/>
