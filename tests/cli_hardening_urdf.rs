@@ -99,7 +99,7 @@ fn mkfifo(path: &Path) {
 fn urdf_nesting_size_and_element_budgets_refuse_before_parsing() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    // 20 000 nested elements (142 kB) once overflowed the XML parser's stack.
+    // 20 000 nested elements (142 kB): deep enough to overflow a recursive parser's stack.
     let n = 20_000;
     let deep = write(
         d,
@@ -125,7 +125,8 @@ fn urdf_nesting_size_and_element_budgets_refuse_before_parsing() {
     let big = write(d, "big.urdf", &padded);
     rejects(&["eval", "--robot", big.to_str().unwrap()], &["4194305 bytes", "at most 4194304"]);
     // Elements: 100 001 empty elements in 500 kB.
-    // One element with 380 000 attributes in 4 MB (once quadratic: minutes): 64 at most.
+    // One element with 380 000 attributes in 4 MB (a quadratic duplicate check: minutes):
+    // 64 at most.
     let attrs: String = (0..380_000).map(|i| format!(" a{i}=\"\"")).collect();
     let wide = write(d, "wide.urdf", &format!("<robot{attrs}/>"));
     rejects(&["eval", "--robot", wide.to_str().unwrap()], &["more than 64 attributes"]);
@@ -138,8 +139,8 @@ fn urdf_nesting_size_and_element_budgets_refuse_before_parsing() {
 fn urdf_trees_are_checked_loops_and_duplicates_refused_long_chains_welded() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    // A joint loop beside the tree: once accepted with its mass dropped; with --ee-frame on
-    // the loop, once a hang.
+    // A joint loop beside the tree: refused, not parsed with its mass dropped; with
+    // --ee-frame on the loop, refused at once (a walk up its parents would never end).
     let looped = write(
         d,
         "loop.urdf",
@@ -169,7 +170,8 @@ fn urdf_trees_are_checked_loops_and_duplicates_refused_long_chains_welded() {
     rejects(&["eval", "--robot", dup.to_str().unwrap()], &["two joints are named 'j2'"]);
     let dup = write(d, "dupl.urdf", &chain(&link("u", 1.0)));
     rejects(&["eval", "--robot", dup.to_str().unwrap()], &["two links are named 'u'"]);
-    // A long tail of fixed links (once a stack overflow): welded, every kilogram counted.
+    // A long tail of fixed links (a recursive walk would overflow the stack): welded, every
+    // kilogram counted.
     let n = 9_000;
     let mut tail = String::new();
     for k in 0..n {
@@ -209,7 +211,8 @@ fn urdf_errors_name_the_element_the_attribute_and_the_file() {
 fn every_input_file_follows_the_file_rules() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    // A FIFO (once a hang) and a symbolic link to /dev/zero (once 2 GB read) as the URDF.
+    // A FIFO (reading it would block) and a symbolic link to /dev/zero (reading it would not
+    // end) as the URDF.
     let fifo = d.join("fifo.urdf");
     mkfifo(&fifo);
     let zero = d.join("zero.urdf");
@@ -278,7 +281,7 @@ fn base_motion_work_budgets_and_rows_are_checked_up_front() {
         let a: Vec<&str> = a.iter().map(String::as_str).collect();
         rejects(&a, want)
     };
-    // --step 1e-9 on 4 s (once hours of work): refused; 4e-6 s is exactly the budget.
+    // --step 1e-9 on 4 s (hours of work): refused; 4e-6 s is exactly the budget.
     call(with(four, &["--step", "1e-9"]), &["--step", "more than 1000000 steps", "work budget"]);
     call(with(four, &["--step", "3.99e-6"]), &["more than 1000000 steps"]);
     let o = run(&with(four, &["--step", "4e-6", "--format", "json"])
@@ -286,7 +289,7 @@ fn base_motion_work_budgets_and_rows_are_checked_up_front() {
         .map(String::as_str)
         .collect::<Vec<_>>());
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    // A sample at t = 1e12 (once for ever): the time range.
+    // A sample at t = 1e12 (2e14 steps at the default step): the time range.
     let far = write(d, "far.csv", "0,0,0,0,0,0,0\n1e12,1,0,0,0,0,0\n");
     call(with(far.to_str().unwrap(), &[]), &["far.csv line 2", "±1e9 s"]);
     let far = write(d, "far2.csv", "0,0,0,0,0,0,0\n1e9,1,0,0,0,0,0\n");
