@@ -40,8 +40,7 @@ pub fn run(args: &ExportArgs) -> Result<()> {
         export(&load_robot(path)?, args.format)?
     };
     if args.out.as_os_str() == "-" {
-        print!("{text}");
-        return Ok(());
+        return crate::output::emit(&text);
     }
     write_atomic(&args.out, text.as_bytes())
 }

@@ -22,6 +22,7 @@ mod dynamics;
 mod eval;
 mod export;
 mod hardening;
+mod hardening_urdf;
 mod limits;
 mod lookahead;
 mod nlink;
