@@ -31,8 +31,7 @@ pub fn load_urdf_with_limits(
     path: &str,
     ee_frame: Option<&str>,
 ) -> Result<(SpatialRobot, Vec<ffsr::spatial::JointLimits>)> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read robot file {path}"))?;
+    let text = read_input_file_within(Path::new(path), "robot file", MAX_URDF_BYTES as u64)?;
     let robot =
         robot_from_urdf(&text, ee_frame).with_context(|| format!("invalid robot file {path}"))?;
     let limits = ffsr::spatial::urdf_joint_limits(&text, &robot)

@@ -286,8 +286,7 @@ pub fn run(args: &PlanArgs) -> Result<()> {
     if args.integrator.is_some_and(|i| i != super::plan::IntegratorName::Rk4) {
         bail!("URDF robots are integrated with rk4 (joints) and RKMK4 (base orientation) only");
     }
-    let text =
-        std::fs::read_to_string(arg).with_context(|| format!("cannot read scenario file {arg}"))?;
+    let text = crate::robot_file::read_input_file(Path::new(arg), "scenario file")?;
     let mut s = parse_spatial_scenario(
         &text,
         Path::new(arg).parent().unwrap_or(Path::new(".")),
