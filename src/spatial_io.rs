@@ -41,6 +41,15 @@ pub fn load_urdf_with_limits(
 /// then normalised. Anything else is an error, not a silent normalisation.
 pub fn parse_quaternion(text: &str, what: &str) -> Result<UnitQuaternion<f64>> {
     let v = parse_list(text, 4, what)?;
+    unit_quaternion_wxyz([v[0], v[1], v[2], v[3]], what)
+}
+
+/// `[w, x, y, z]` → unit quaternion, with the rules of [`parse_quaternion`] (finite, norm 1
+/// to 1e-6, then normalised).
+pub fn unit_quaternion_wxyz(v: [f64; 4], what: &str) -> Result<UnitQuaternion<f64>> {
+    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+        bail!("{what}: '{x}' is not a finite number");
+    }
     let q = Quaternion::new(v[0], v[1], v[2], v[3]);
     let norm = q.norm();
     if (norm - 1.0).abs() > 1e-6 {

@@ -11,6 +11,7 @@ mod analysis;
 mod convert;
 mod plan;
 mod robot;
+mod spatial;
 mod study;
 
 use pyo3::prelude::*;
@@ -31,7 +32,12 @@ fn _ffsr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::EvalBatch>()?;
     m.add_class::<plan::Plan>()?;
     m.add_class::<study::Study>()?;
-    m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
+    m.add_class::<spatial::SpatialRobot>()?;
+    m.add_class::<spatial::SpatialEval>()?;
+    m.add_class::<spatial::SpatialEvalBatch>()?;
+    m.add_class::<spatial::SpatialPlan>()?;
+    // `plan` dispatches URDF scenarios to the spatial planner, the others to `plan::plan`.
+    m.add_function(wrap_pyfunction!(spatial::plan_any, m)?)?;
     m.add_function(wrap_pyfunction!(study::study, m)?)?;
     m.add_function(wrap_pyfunction!(study::study_case, m)?)?;
     m.add_function(wrap_pyfunction!(study::study_methods, m)?)?;

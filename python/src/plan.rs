@@ -145,7 +145,7 @@ fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<(Scenario, String)> {
 /// `ValueError`; a start the planner cannot leave (a singular initial state) is `PlanError`.
 /// (A plan that stops on the way — singular blow-up, workspace, limits, too many
 /// reconfigurations — is a result with `completed = False`, as in the CLI.)
-fn run_error(e: Error) -> PyErr {
+pub(crate) fn run_error(e: Error) -> PyErr {
     match e {
         Error::InvalidParameter { .. }
         | Error::DimensionMismatch { .. }
@@ -163,7 +163,7 @@ fn run_error(e: Error) -> PyErr {
     }
 }
 
-fn enum_arg<T: ValueEnum>(name: Option<&str>, what: &str) -> PyResult<Option<T>> {
+pub(crate) fn enum_arg<T: ValueEnum>(name: Option<&str>, what: &str) -> PyResult<Option<T>> {
     let Some(name) = name else { return Ok(None) };
     T::from_str(name, false).map(Some).map_err(|_| {
         let names: Vec<String> = T::value_variants()

@@ -10,9 +10,9 @@ use crate::output::{ensure_dir, json_text, write_atomic};
 use crate::spatial_io::{frame_json, joint_names, joint_scales, load_urdf, parse_quaternion, wxyz};
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use ffsr::spatial::{HermiteJointPath, SpatialRobot};
+use ffsr::spatial::{BaseMotion, HermiteJointPath, SpatialRobot};
 use nalgebra::UnitQuaternion;
-use serde_json::json;
+use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -40,6 +40,68 @@ pub struct BaseMotionArgs {
     pub format: Format,
 }
 
+/// Columns of base_motion.csv: time (s), base and end-effector position (m) and orientation
+/// (unit quaternion w, x, y, z; base to world) at every sample.
+pub const MOTION_COLUMNS: [&str; 15] = [
+    "t", "base_x", "base_y", "base_z", "base_qw", "base_qx", "base_qy", "base_qz", "ee_x", "ee_y",
+    "ee_z", "ee_qw", "ee_qx", "ee_qy", "ee_qz",
+];
+
+/// One row of [`MOTION_COLUMNS`] per sample of the integrated motion.
+pub fn motion_rows(
+    robot: &SpatialRobot,
+    path: &HermiteJointPath,
+    motion: &BaseMotion,
+) -> Result<Vec<[f64; 15]>> {
+    let mut out = Vec::with_capacity(motion.poses.len());
+    for (k, pose) in motion.poses.iter().enumerate() {
+        // The end effector from the integrated base pose: base frame ∘ chain at q(t_k).
+        let chain = robot.kinematics(&pose.orientation, path.sample_joints(k))?;
+        let ee_in_base = chain.base_pose.inverse() * chain.ee_pose;
+        let base = nalgebra::Isometry3::from_parts(pose.position.into(), pose.orientation);
+        let ee = base * ee_in_base;
+        let (b, e) = (wxyz(&pose.orientation), wxyz(&ee.rotation));
+        let (p, x) = (pose.position, ee.translation.vector);
+        out.push([
+            pose.time, p.x, p.y, p.z, b[0], b[1], b[2], b[3], x.x, x.y, x.z, e[0], e[1], e[2], e[3],
+        ]);
+    }
+    Ok(out)
+}
+
+/// The JSON summary of `ffsr base-motion`: start and final base pose, net rotation, the
+/// integrator's error estimate, momentum residuals and CoM drift; `files` written.
+pub fn motion_json(
+    robot: &SpatialRobot,
+    path: &HermiteJointPath,
+    motion: &BaseMotion,
+    files: &[String],
+) -> Value {
+    let last = motion.poses.last().expect("at least two samples");
+    let final_pose = nalgebra::Isometry3::from_parts(last.position.into(), last.orientation);
+    let first = &motion.poses[0];
+    let start_pose = nalgebra::Isometry3::from_parts(first.position.into(), first.orientation);
+    json!({
+        "robot": robot.name(),
+        "ee_frame": robot.ee_name(),
+        "samples": path.times().len(),
+        "duration_s": last.time - first.time,
+        "start_base_pose": frame_json(&start_pose),
+        "final_base_pose": frame_json(&final_pose),
+        "net_rotation_deg": motion.net_rotation.to_degrees(),
+        "error_estimate": {
+            "rotation_deg": motion.error_rotation.to_degrees(),
+            "position_m": motion.error_position,
+        },
+        "momentum_residual": {
+            "linear_kg_m_s": motion.momentum_residual_linear,
+            "angular_kg_m2_s": motion.momentum_residual_angular,
+        },
+        "com_drift_m": motion.com_drift,
+        "files": files,
+    })
+}
+
 /// Parses the joint-path CSV (interface units) into a path in SI units.
 pub fn parse_joint_path(
     text: &str,
@@ -47,7 +109,6 @@ pub fn parse_joint_path(
     origin: &str,
 ) -> Result<HermiteJointPath> {
     let n = robot.dof();
-    let scales = joint_scales(robot);
     let (mut times, mut q, mut qd) = (Vec::new(), Vec::new(), Vec::new());
     let mut first_data = true;
     for (lineno, line) in text.lines().enumerate() {
@@ -80,10 +141,27 @@ pub fn parse_joint_path(
             }
         }
         times.push(row[0]);
-        q.push((0..n).map(|i| row[1 + i] * scales[i]).collect());
-        qd.push((0..n).map(|i| row[1 + n + i] * scales[i]).collect());
+        q.push(row[1..=n].to_vec());
+        qd.push(row[1 + n..].to_vec());
     }
-    HermiteJointPath::new(times, q, qd).with_context(|| format!("joint path {origin}"))
+    joint_path(robot, times, q, qd, origin)
+}
+
+/// A joint path from samples in interface units (degrees or metres; degrees/s or m/s; one
+/// row of n values per time), validated by [`HermiteJointPath::new`]; `origin` names it in
+/// messages.
+pub fn joint_path(
+    robot: &SpatialRobot,
+    times: Vec<f64>,
+    q: Vec<Vec<f64>>,
+    qd: Vec<Vec<f64>>,
+    origin: &str,
+) -> Result<HermiteJointPath> {
+    let scales = joint_scales(robot);
+    let si = |rows: Vec<Vec<f64>>| -> Vec<Vec<f64>> {
+        rows.into_iter().map(|r| r.iter().zip(&scales).map(|(v, s)| v * s).collect()).collect()
+    };
+    HermiteJointPath::new(times, si(q), si(qd)).with_context(|| format!("joint path {origin}"))
 }
 
 pub fn run(args: &BaseMotionArgs) -> Result<()> {
@@ -107,68 +185,21 @@ pub fn run(args: &BaseMotionArgs) -> Result<()> {
     let mut files = Vec::new();
     if let Some(dir) = &args.out {
         ensure_dir(dir)?;
-        let mut csv = String::from(
-            "t,base_x,base_y,base_z,base_qw,base_qx,base_qy,base_qz,ee_x,ee_y,ee_z,ee_qw,ee_qx,ee_qy,ee_qz\n",
-        );
-        for (k, pose) in motion.poses.iter().enumerate() {
-            // The end effector from the integrated base pose: base frame ∘ chain at q(t_k).
-            let chain = robot.kinematics(&pose.orientation, path.sample_joints(k))?;
-            let base_now = chain.base_pose;
-            let ee_in_base = base_now.inverse() * chain.ee_pose;
-            let base = nalgebra::Isometry3::from_parts(pose.position.into(), pose.orientation);
-            let ee = base * ee_in_base;
-            let (b, e) = (wxyz(&pose.orientation), wxyz(&ee.rotation));
-            let (p, x) = (pose.position, ee.translation.vector);
-            let _ = writeln!(
-                csv,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                pose.time,
-                p.x,
-                p.y,
-                p.z,
-                b[0],
-                b[1],
-                b[2],
-                b[3],
-                x.x,
-                x.y,
-                x.z,
-                e[0],
-                e[1],
-                e[2],
-                e[3]
-            );
+        let mut csv = MOTION_COLUMNS.join(",");
+        csv.push('\n');
+        for row in motion_rows(&robot, &path, &motion)? {
+            let cells: Vec<String> = row.iter().map(f64::to_string).collect();
+            let _ = writeln!(csv, "{}", cells.join(","));
         }
         let file = dir.join("base_motion.csv");
         write_atomic(&file, csv.as_bytes())?;
         files.push(file.display().to_string());
     }
 
-    let last = motion.poses.last().expect("at least two samples");
-    let final_pose = nalgebra::Isometry3::from_parts(last.position.into(), last.orientation);
-    let first = &motion.poses[0];
-    let start_pose = nalgebra::Isometry3::from_parts(first.position.into(), first.orientation);
+    let (first, last) = (&motion.poses[0], motion.poses.last().expect("at least two samples"));
     match args.format {
         Format::Json => {
-            let value = json!({
-                "robot": robot.name(),
-                "ee_frame": robot.ee_name(),
-                "samples": path.times().len(),
-                "duration_s": last.time - first.time,
-                "start_base_pose": frame_json(&start_pose),
-                "final_base_pose": frame_json(&final_pose),
-                "net_rotation_deg": motion.net_rotation.to_degrees(),
-                "error_estimate": {
-                    "rotation_deg": motion.error_rotation.to_degrees(),
-                    "position_m": motion.error_position,
-                },
-                "momentum_residual": {
-                    "linear_kg_m_s": motion.momentum_residual_linear,
-                    "angular_kg_m2_s": motion.momentum_residual_angular,
-                },
-                "com_drift_m": motion.com_drift,
-                "files": files,
-            });
+            let value = motion_json(&robot, &path, &motion, &files);
             print!("{}", json_text(&value));
         }
         Format::Text => {
