@@ -2,11 +2,13 @@
 
     python python/examples/bench.py
 
-Goals (issue 12): robot.eval ≤ 2 µs per call; eval_many ≥ 1e6 states/s; ffsr.plan returns
-numpy columns (no per-row Python objects), so a plan costs little beyond the Rust planner.
+Goals: robot.eval ≤ 2 µs per call; eval_many ≥ 1e6 states/s; ffsr.plan returns numpy
+columns (no per-row Python objects), so a plan costs little beyond the Rust planner;
+SpatialRobot.eval ≤ 3 µs per call for a 6-joint arm (the UR5 example).
 """
 
 import os
+from pathlib import Path
 import time
 import timeit
 
@@ -53,3 +55,20 @@ t_plan = best_of(lambda: ffsr.plan("paper"), 1, repeat=3)
 p = ffsr.plan("paper")
 print(f"ffsr.plan('paper') (qsm, {p.summary['records']} records, columns + summary): "
       f"{t_plan * 1e3:.1f} ms")
+
+# The spatial API: a UR5 on a satellite (6 joints).
+urdf = Path(__file__).resolve().parents[2] / "tests" / "data" / "ur5_on_satellite.urdf"
+arm = ffsr.SpatialRobot.from_urdf(urdf, ee_frame="tool0")
+qs = [10.0, -70.0, 90.0, -110.0, 30.0, 0.0]
+w = (0.5, 0.5, -0.5, 0.5)
+t_s = best_of(lambda: arm.eval(qs), 20000)
+t_sw = best_of(lambda: arm.eval(qs, w), 20000)
+t_sj = best_of(lambda: arm.eval(qs).jacobian, 20000)
+print(f"SpatialRobot.eval(6 joints):     {t_s * 1e6:.2f} µs per call")
+print(f"  with base_orientation_wxyz:    {t_sw * 1e6:.2f} µs per call")
+print(f"  .jacobian (6, 6):              {t_sj * 1e6:.2f} µs per call (numpy array)")
+ms = 100_000
+Qs = rng.uniform(-170, 170, size=(ms, 6))
+t_sm = best_of(lambda: arm.eval_many(Qs), 1, repeat=3)
+print(f"SpatialRobot.eval_many, {ms} states: {t_sm * 1e3:.1f} ms CPU = {ms / t_sm:.3g} "
+      f"states per CPU-second")

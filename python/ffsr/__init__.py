@@ -1,5 +1,5 @@
-"""ffsr: singularity analysis and quasi-self-motion path planning for planar free-floating
-space robots, from Python.
+"""ffsr: singularity analysis and quasi-self-motion path planning for free-floating space
+robots (planar n-link and spatial URDF arms), from Python.
 
 A thin layer over the Rust library and the ``ffsr`` CLI's file formats: the same numbers,
 the same validation messages. Angles are degrees at this interface (names end in ``_deg``),
@@ -10,6 +10,9 @@ lengths metres, masses kg, inertias kg m², times seconds.
 >>> e = robot.eval(18.0, [-35.0, 27.0, -5.0])
 >>> round(e.kappa, 6) > 0
 True
+>>> arm = ffsr.SpatialRobot.from_urdf("robot.urdf")  # doctest: +SKIP
+>>> arm.eval([10, -70, 90, -110, 30, 0]).jacobian.shape  # doctest: +SKIP
+(6, 6)
 >>> p = ffsr.plan("paper")          # the paper's QSM study, like `ffsr plan`
 >>> p.summary["completed"]
 True
@@ -25,6 +28,10 @@ from ._ffsr import (
     Plan,
     PlanError,
     Robot,
+    SpatialEval,
+    SpatialEvalBatch,
+    SpatialPlan,
+    SpatialRobot,
     Study,
     __version__,
     best_attitude,
@@ -43,6 +50,10 @@ __all__ = [
     "Plan",
     "PlanError",
     "Robot",
+    "SpatialEval",
+    "SpatialEvalBatch",
+    "SpatialPlan",
+    "SpatialRobot",
     "Study",
     "__version__",
     "best_attitude",

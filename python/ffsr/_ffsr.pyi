@@ -157,6 +157,127 @@ class Plan:
     def write(self, out_dir: StrPath) -> Dict[str, Any]:
         """Writes trajectory.csv, summary.json and the figures like ``ffsr plan --out``."""
 
+class FrameDict(TypedDict):
+    position: FloatArray
+    orientation_wxyz: FloatArray
+
+class SpatialRobot:
+    """A free-floating spatial robot read from URDF. Joint values in ``joints_deg``:
+    revolute joints in degrees, prismatic joints in metres (``joint_units``)."""
+
+    @staticmethod
+    def from_urdf(path_or_text: StrPath, ee_frame: Optional[str] = None) -> SpatialRobot:
+        """A URDF file (str naming an existing file or without ``<``, or os.PathLike; at most
+        1 MiB, a regular UTF-8 file) or URDF text; ``ee_frame`` a link name [the chain's last
+        link]. Raises ValueError with the CLI's message."""
+    @property
+    def name(self) -> Optional[str]: ...
+    @property
+    def ee_frame(self) -> str: ...
+    @property
+    def dof(self) -> int: ...
+    @property
+    def joint_names(self) -> List[str]: ...
+    @property
+    def joint_kinds(self) -> List[str]:
+        """``"revolute"`` or ``"prismatic"`` per joint."""
+    @property
+    def joint_units(self) -> List[str]:
+        """``"deg"`` or ``"m"``: the unit of each joint in ``joints_deg``."""
+    @property
+    def body_names(self) -> List[str]: ...
+    @property
+    def masses(self) -> FloatArray:
+        """Masses of the bodies B0 (base)..Bn, kg, fixed links welded in."""
+    @property
+    def total_mass(self) -> float: ...
+    def eval(
+        self,
+        joints_deg: Union[Sequence[float], FloatArray],
+        base_orientation_wxyz: Union[None, Sequence[float], FloatArray] = None,
+    ) -> SpatialEval:
+        """The values of ``ffsr eval --robot X.urdf`` (base orientation [1, 0, 0, 0])."""
+    def eval_many(
+        self,
+        joints_deg: npt.ArrayLike,
+        base_orientation_wxyz: Union[None, Sequence[float], npt.ArrayLike] = None,
+    ) -> SpatialEvalBatch:
+        """``eval`` of every row of ``joints_deg`` (m, n); orientations None, (4,) or (m, 4)."""
+    def base_motion(
+        self,
+        t: npt.ArrayLike,
+        q: npt.ArrayLike,
+        qd: npt.ArrayLike,
+        base_orientation_wxyz: Union[None, Sequence[float], FloatArray] = None,
+        step: float = 0.005,
+    ) -> Dict[str, Any]:
+        """Like ``ffsr base-motion --format json`` (no ``files``), plus ``trajectory``: numpy
+        columns named like base_motion.csv's. ``q``, ``qd`` (m, n) in degrees or metres (/s)."""
+
+class SpatialEval:
+    """``SpatialRobot.eval``'s result (read-only arrays built on first access)."""
+
+    @property
+    def joints_deg(self) -> FloatArray: ...
+    @property
+    def pose(self) -> FrameDict:
+        """End effector: position (m), orientation_wxyz (w >= 0)."""
+    @property
+    def base_pose(self) -> FrameDict: ...
+    @property
+    def jacobian(self) -> FloatArray:
+        """J_g, (6, n): rows ω then v, world axes: [ω_e; v_e] = J_g q̇."""
+    @property
+    def jacobian_base(self) -> FloatArray:
+        """diag(R0ᵀ, R0ᵀ) J_g, (6, n)."""
+    @property
+    def kappa(self) -> float: ...
+    @property
+    def base_velocity_map(self) -> FloatArray:
+        """B, (6, n): [ω0; ṗ0] = B q̇, world axes."""
+    @property
+    def com(self) -> FloatArray:
+        """System centre of mass, m (zero up to rounding)."""
+
+class SpatialEvalBatch:
+    """``SpatialRobot.eval_many``'s result: arrays with a leading axis m."""
+
+    @property
+    def pose(self) -> FrameDict: ...
+    @property
+    def base_pose(self) -> FrameDict: ...
+    @property
+    def jacobian(self) -> FloatArray: ...
+    @property
+    def jacobian_base(self) -> FloatArray: ...
+    @property
+    def base_velocity_map(self) -> FloatArray: ...
+    @property
+    def kappa(self) -> FloatArray: ...
+    @property
+    def com(self) -> FloatArray: ...
+    def __len__(self) -> int: ...
+
+class SpatialPlan:
+    """``ffsr.plan``'s result on a URDF scenario."""
+
+    @property
+    def trajectory(self) -> Dict[str, FloatArray]:
+        """numpy columns named like trajectory.csv's (NaN where its cells are empty)."""
+    @property
+    def summary(self) -> Dict[str, Any]:
+        """Equal to ``ffsr plan``'s summary.json."""
+    @property
+    def robot(self) -> SpatialRobot: ...
+    @property
+    def completed(self) -> bool: ...
+    @property
+    def stop_reason(self) -> Optional[str]: ...
+    @property
+    def limit_violations(self) -> Optional[List[Dict[str, Any]]]: ...
+    def write(self, out_dir: StrPath) -> Dict[str, Any]:
+        """Writes trajectory.csv, summary.json and the figures like ``ffsr plan --out``."""
+
 def plan(
     scenario: Union[None, StrPath, Mapping[str, Any]] = None,
     method: Optional[str] = None,
@@ -165,8 +286,9 @@ def plan(
     integrator: Optional[str] = None,
     step: Optional[float] = None,
     strict: bool = False,
-) -> Plan:
-    """Plans a scenario (built-in name, path, TOML text or dict) like ``ffsr plan``.
+) -> Union[Plan, SpatialPlan]:
+    """Plans a scenario (built-in name, path, TOML text or dict) like ``ffsr plan``: a
+    ``SpatialPlan`` for a URDF scenario (its ``robot`` a ``.urdf`` file), else a ``Plan``.
 
     A plan that stops early is returned (``completed`` False); ``strict=True`` raises
     ``PlanError`` with its stop reason instead."""
