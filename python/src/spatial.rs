@@ -239,20 +239,25 @@ impl SpatialRobot {
             }
             other => vec![orientation_arg(other, what)?; m],
         };
-        let robot = &self.inner;
-        let scales = &self.scales;
-        let out: Result<Vec<SpatialKinematics>, (usize, ffsr::Error)> = py.detach(|| {
-            rows.par_iter()
-                .zip(&orientations)
+        let (robot, scales) = (&self.inner, &self.scales);
+        let width = Record::width(n);
+        let records = py.detach(|| {
+            let mut out = vec![0.0; m * width];
+            out.par_chunks_mut(width.max(1))
+                .zip(rows.par_iter().zip(&orientations))
                 .enumerate()
-                .map(|(i, (r, o))| {
+                .try_for_each(|(i, (o, (r, w)))| {
                     let q: Vec<f64> = r.iter().zip(scales).map(|(v, s)| v * s).collect();
-                    robot.kinematics(o, &q).map_err(|e| (i, e))
+                    let k = robot.kinematics(w, &q).map_err(|e| (i, e))?;
+                    Record::write(&k, o);
+                    Ok(())
                 })
-                .collect()
+                .map(|()| out)
         });
-        let ks = out.map_err(|(i, e)| PyValueError::new_err(format!("row {i}: {e}")))?;
-        SpatialEvalBatch::new(py, &ks, n)
+        let records = records.map_err(|(i, e): (usize, ffsr::Error)| {
+            PyValueError::new_err(format!("row {i}: {e}"))
+        })?;
+        SpatialEvalBatch::new(py, &records, m, n)
     }
 
     /// The base pose along a joint path, like `ffsr base-motion` (zero momentum, integrated on
@@ -454,33 +459,65 @@ pub struct SpatialEvalBatch {
     rows: usize,
 }
 
-impl SpatialEvalBatch {
-    fn new(py: Python<'_>, ks: &[SpatialKinematics], n: usize) -> PyResult<SpatialEvalBatch> {
-        let m = ks.len();
-        let stack = |f: fn(&SpatialKinematics) -> &Matrix6xX<f64>| -> PyResult<Py<PyAny>> {
-            let it = ks.iter().flat_map(|k| {
-                let a = f(k);
-                (0..6).flat_map(move |r| (0..n).map(move |c| a[(r, c)]))
-            });
-            Ok(PyArray1::from_iter(py, it).reshape([m, 6, n])?.into_any().unbind())
+/// The numbers of one configuration in `eval_many`'s row-major buffer: J_g, J̃_g and B
+/// (6×n each, row-major), the end-effector and base frames (position, [w, x, y, z]), κ, CoM.
+struct Record;
+
+impl Record {
+    const JACOBIAN: usize = 0;
+    fn width(n: usize) -> usize {
+        3 * 6 * n + 7 + 7 + 1 + 3
+    }
+    fn write(k: &SpatialKinematics, out: &mut [f64]) {
+        let n = k.jacobian.ncols();
+        let mut i = 0;
+        let mut put = |v: f64| {
+            out[i] = v;
+            i += 1;
         };
-        let frames = |f: fn(&SpatialKinematics) -> &Isometry3<f64>| -> PyResult<Py<PyDict>> {
+        for m in [&k.jacobian, &k.jacobian_base, &k.base_velocity_map] {
+            (0..6).for_each(|r| (0..n).for_each(|c| put(m[(r, c)])));
+        }
+        for f in [&k.ee_pose, &k.base_pose] {
+            f.translation.vector.iter().for_each(|v| put(*v));
+            wxyz(&f.rotation).into_iter().for_each(&mut put);
+        }
+        put(k.kappa);
+        k.com.iter().for_each(|v| put(*v));
+    }
+}
+
+impl SpatialEvalBatch {
+    fn new(py: Python<'_>, records: &[f64], m: usize, n: usize) -> PyResult<SpatialEvalBatch> {
+        let width = Record::width(n);
+        // Column `offset..offset + len` of every record, stacked.
+        let field = |offset: usize, len: usize| -> Vec<f64> {
+            let mut v = Vec::with_capacity(m * len);
+            for r in records.chunks_exact(width.max(1)) {
+                v.extend_from_slice(&r[offset..offset + len]);
+            }
+            v
+        };
+        let matrix = |k: usize| -> PyResult<Py<PyAny>> {
+            let v = field(Record::JACOBIAN + k * 6 * n, 6 * n);
+            Ok(PyArray1::from_vec(py, v).reshape([m, 6, n])?.into_any().unbind())
+        };
+        let frame = |offset: usize| -> PyResult<Py<PyDict>> {
             let d = PyDict::new(py);
-            let p = ks.iter().flat_map(|k| f(k).translation.vector.as_slice().to_vec());
-            d.set_item("position", PyArray1::from_iter(py, p).reshape([m, 3])?)?;
-            let o = ks.iter().flat_map(|k| wxyz(&f(k).rotation));
-            d.set_item("orientation_wxyz", PyArray1::from_iter(py, o).reshape([m, 4])?)?;
+            d.set_item("position", PyArray1::from_vec(py, field(offset, 3)).reshape([m, 3])?)?;
+            let o = PyArray1::from_vec(py, field(offset + 3, 4)).reshape([m, 4])?;
+            d.set_item("orientation_wxyz", o)?;
             Ok(d.unbind())
         };
-        let com = ks.iter().flat_map(|k| k.com.as_slice().to_vec());
+        let frames = 18 * n;
         Ok(SpatialEvalBatch {
-            pose: frames(|k| &k.ee_pose)?,
-            base_pose: frames(|k| &k.base_pose)?,
-            jacobian: stack(|k| &k.jacobian)?,
-            jacobian_base: stack(|k| &k.jacobian_base)?,
-            base_velocity_map: stack(|k| &k.base_velocity_map)?,
-            kappa: PyArray1::from_iter(py, ks.iter().map(|k| k.kappa)).into_any().unbind(),
-            com: PyArray1::from_iter(py, com).reshape([m, 3])?.into_any().unbind(),
+            jacobian: matrix(0)?,
+            jacobian_base: matrix(1)?,
+            base_velocity_map: matrix(2)?,
+            pose: frame(frames)?,
+            base_pose: frame(frames + 7)?,
+            kappa: PyArray1::from_vec(py, field(frames + 14, 1)).into_any().unbind(),
+            com: PyArray1::from_vec(py, field(frames + 15, 3)).reshape([m, 3])?.into_any().unbind(),
             rows: m,
         })
     }

@@ -123,11 +123,13 @@ def test_properties_equal_the_cli(ur5, rpr, cli, rpr_file):
 def test_from_urdf_text_path_and_pathlike_agree(rpr_file):
     a = ffsr.SpatialRobot.from_urdf(RPR_URDF)
     b = ffsr.SpatialRobot.from_urdf(rpr_file)
-    c = ffsr.SpatialRobot.from_urdf(str(rpr_file), ee_frame="l2")
+    c = ffsr.SpatialRobot.from_urdf(str(rpr_file), ee_frame="tool")
     q = [20.0, 0.1, -35.0]
     close(a.eval(q).jacobian, b.eval(q).jacobian)
-    assert c.ee_frame == "l2"
-    assert not np.allclose(c.eval(q).pose["position"], b.eval(q).pose["position"])
+    # The default end effector is the last moving body; the fixed tool is 0.15 m further.
+    assert c.ee_frame == "tool" and b.ee_frame == "l3"
+    d = np.linalg.norm(c.eval(q).pose["position"] - b.eval(q).pose["position"])
+    np.testing.assert_allclose(d, np.hypot(0.15, 0.05), rtol=1e-14)
 
 
 def test_from_urdf_errors(tmp_path):
@@ -245,7 +247,7 @@ def test_jacobian_from_finite_differences(robot_name, request):
 def test_eval_errors(ur5, rpr):
     with pytest.raises(ValueError, match=r"joints_deg needs 6 values for this robot \(.*\), got 5"):
         ur5.eval([0.0] * 5)
-    with pytest.raises(ValueError, match="joints_deg: 'nan' is not a finite number"):
+    with pytest.raises(ValueError, match="joints_deg: 'NaN' is not a finite number"):
         ur5.eval([0.0, 0.0, float("nan"), 0.0, 0.0, 0.0])
     with pytest.raises(ValueError, match=r"base_orientation_wxyz must be a unit quaternion .*norm 2"):
         ur5.eval([0.0] * 6, (2, 0, 0, 0))
@@ -293,7 +295,7 @@ def test_eval_many_errors(ur5):
         ur5.eval_many(np.zeros((2, 5)))
     q = np.zeros((3, 6))
     q[2, 4] = np.nan
-    with pytest.raises(ValueError, match="joints_deg row 2: 'nan' is not a finite number"):
+    with pytest.raises(ValueError, match="joints_deg row 2: 'NaN' is not a finite number"):
         ur5.eval_many(q)
     with pytest.raises(ValueError, match=r"must have shape \(4,\) or \(2, 4\)"):
         ur5.eval_many(np.zeros((2, 6)), np.ones((3, 4)) / 2)
@@ -444,5 +446,5 @@ def test_plan_errors(scenario_file):
         bad = scenario_file.parent / "bad.toml"
         bad.write_text(SCENARIO.replace("-110.0, 30.0, 0.0]", "-110.0, 30.0]"))
         ffsr.plan(bad)
-    with pytest.raises(ValueError, match="invalid scenario: .*unknown field"):
+    with pytest.raises(ValueError, match=r"(?s)invalid scenario: .*unknown field `bogus`"):
         ffsr.plan(SCENARIO + "\nbogus = 1\n")
