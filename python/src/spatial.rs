@@ -85,14 +85,14 @@ fn matrix6<'py>(py: Python<'py>, m: &Matrix6xX<f64>) -> PyResult<Bound<'py, PyAr
 /// `{"position": (3,), "orientation_wxyz": (4,)}` of a frame (w ≥ 0, as the CLI prints it).
 fn frame_dict<'py>(py: Python<'py>, f: &Isometry3<f64>) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("position", PyArray1::from_slice(py, f.translation.vector.as_slice()))?;
-    d.set_item("orientation_wxyz", PyArray1::from_slice(py, &wxyz(&f.rotation)))?;
+    d.set_item("position", read_only(PyArray1::from_slice(py, f.translation.vector.as_slice()))?)?;
+    d.set_item("orientation_wxyz", read_only(PyArray1::from_slice(py, &wxyz(&f.rotation)))?)?;
     Ok(d)
 }
 
 /// A numpy array that its owner hands out again on every access: made read-only so that one
 /// caller cannot change what the next one reads.
-fn frozen<'py, T>(a: Bound<'py, T>) -> PyResult<Py<PyAny>> {
+fn read_only<'py, T>(a: Bound<'py, T>) -> PyResult<Py<PyAny>> {
     let a = a.into_any();
     a.getattr("flags")?.setattr("writeable", false)?;
     Ok(a.unbind())
@@ -354,8 +354,9 @@ struct EvalCache {
 /// system CoM), `jacobian` (J_g, numpy (6, n): rows ω_x, ω_y, ω_z [rad/s], v_x, v_y, v_z
 /// [m/s], world axes, per unit rate (rad/s or m/s) of each joint: `[ω_e; v_e] = J_g q̇`),
 /// `jacobian_base` (`diag(R0ᵀ, R0ᵀ) J_g`, base axes), `kappa` (κ), `base_velocity_map`
-/// (B, (6, n): `[ω0; ṗ0] = B q̇`), `com` (system CoM (3,), m; zero up to rounding). The
-/// arrays are read-only and built once, on first access.
+/// (B, (6, n): `[ω0; ṗ0] = B q̇`), `com` (system CoM (3,), m; zero up to rounding). The poses
+/// and matrices are built once, on first access, and shared by later accesses (so their
+/// arrays are read-only); `com` and `joints_deg` are new arrays on every access.
 #[pyclass(frozen, module = "ffsr", name = "SpatialEval")]
 pub struct SpatialEval {
     k: SpatialKinematics,
@@ -395,18 +396,18 @@ impl SpatialEval {
     /// J_g, numpy (6, n), rows ω then v, world axes.
     #[getter]
     fn jacobian(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        cached(py, &self.cache.jacobian, || frozen(matrix6(py, &self.k.jacobian)?))
+        cached(py, &self.cache.jacobian, || read_only(matrix6(py, &self.k.jacobian)?))
     }
     /// J_g in base axes, numpy (6, n).
     #[getter]
     fn jacobian_base(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        cached(py, &self.cache.jacobian_base, || frozen(matrix6(py, &self.k.jacobian_base)?))
+        cached(py, &self.cache.jacobian_base, || read_only(matrix6(py, &self.k.jacobian_base)?))
     }
     /// The base-velocity map B, numpy (6, n): `[ω0; ṗ0] = B q̇` (world axes).
     #[getter]
     fn base_velocity_map(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         cached(py, &self.cache.base_velocity_map, || {
-            frozen(matrix6(py, &self.k.base_velocity_map)?)
+            read_only(matrix6(py, &self.k.base_velocity_map)?)
         })
     }
     /// Singularity measure κ of J_g.

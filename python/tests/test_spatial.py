@@ -189,6 +189,9 @@ def test_eval_default_orientation_and_arrays(ur5):
     assert a.jacobian is a.jacobian
     with pytest.raises(ValueError):
         a.jacobian[0, 0] = 1.0
+    assert a.pose is a.pose
+    with pytest.raises(ValueError):
+        a.pose["position"][0] = 1.0
     # Base axes: J̃ = diag(R0ᵀ, R0ᵀ) J_g.
     w = np.array([0.5, 0.5, -0.5, 0.5])
     e = ur5.eval(q, w)
