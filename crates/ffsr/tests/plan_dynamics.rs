@@ -276,7 +276,7 @@ fn reconfiguration_accelerations_match_the_analytic_motion() {
                 assert!((m.rates[i] - r.rates[i]).abs() < 1e-9, "rates at t = {}", r.t);
             }
             let fastest =
-                |v: &[f64; 3]| (0..3).fold(0, |b, i| if v[i].abs() > v[b].abs() { i } else { b });
+                |v: &[f64]| (0..3).fold(0, |b, i| if v[i].abs() > v[b].abs() { i } else { b });
             if fastest(&plan.records[w[0]].rates) != fastest(&plan.records[w[2]].rates) {
                 continue;
             }
@@ -341,8 +341,8 @@ fn synthetic_record(t: f64, phase: Phase, joints: [f64; 3], rates: [f64; 3]) -> 
         tau: t,
         phase,
         base_attitude: 0.0,
-        joints,
-        rates,
+        joints: joints.into(),
+        rates: rates.into(),
         base_rate: 0.0,
         pose,
         desired: pose,

@@ -13,7 +13,7 @@
 
 use super::engine::{Core, Law, step_count};
 use super::lookahead::{self, Reach, Screen, Start, runs};
-use super::{LookaheadOptions, Method, Record, Scenario, validate};
+use super::{Joints, LookaheadOptions, Method, Record, Scenario, validate};
 use crate::angle::{angle_diff, wrap_pi};
 use crate::error::{Error, show_number};
 use crate::ik::{Branch, VmPose};
@@ -390,8 +390,8 @@ fn initial_record(
         tau: 0.0,
         phase: super::Phase::Track,
         base_attitude: initial.base_attitude,
-        joints: [initial.joints[0], initial.joints[1], initial.joints[2]],
-        rates: [0.0; 3],
+        joints: Joints::new(&initial.joints),
+        rates: Joints::new(&[0.0; 3]),
         base_rate: 0.0,
         pose,
         desired,

@@ -70,7 +70,7 @@ pub use method::{
 };
 pub use plan_dynamics::{PlanDynamics, RateStep, plan_dynamics};
 pub use stop::{Stop, StopClass};
-pub use types::{Integrator, Phase, Plan, PlanOptions, ReconfigReport, Record, Scenario, Trigger};
+pub use types::{Integrator, Joints, Phase, Plan, PlanOptions, ReconfigReport, Record, Scenario, Trigger};
 pub use violations::{
     Excursion, LIMIT_TOLERANCE, LimitKind, LimitViolation, PlanMetrics, limit_violations,
     plan_metrics,

@@ -352,7 +352,7 @@ fn attempt(
                 // starts this piece, and the motion leaving it is this piece's.
                 let r = records.last_mut().expect("the trigger record");
                 r.phase = Phase::Reconfigure;
-                r.rates = rates;
+                r.rates = rates.into();
                 r.base_rate = robot.base_rate(&s.state, &s.joint_rates);
                 continue;
             }
@@ -379,8 +379,8 @@ fn attempt(
                 tau,
                 phase: Phase::Reconfigure,
                 base_attitude: s.state.base_attitude,
-                joints: [j[0], j[1], j[2]],
-                rates,
+                joints: [j[0], j[1], j[2]].into(),
+                rates: rates.into(),
                 base_rate: robot.base_rate(&s.state, &s.joint_rates),
                 pose,
                 desired,

@@ -87,7 +87,7 @@ fn records_agree_with_direct_kinematics_and_momentum() {
         // plus the feedback term.
         let v = path.velocity(r.tau);
         let j = robot.jacobian3(&s).unwrap();
-        let got = j * nalgebra::Vector3::from(r.rates);
+        let got = j * nalgebra::Vector3::from_column_slice(&r.rates);
         let k = p.options.feedback_gain;
         for c in 0..3 {
             assert!((got[c] - (v[c] - k * r.error[c])).abs() < 1e-12);

@@ -5,7 +5,7 @@
 use super::{Limits, Method, Stop, StopClass, plan, validate};
 use crate::error::Error;
 use crate::kinematics::{Pose, State};
-use crate::model::Robot;
+use crate::model::{MAX_LINKS, Robot};
 use crate::path::DesiredPath;
 
 /// Fixed-step integrator of the planner ODE.
@@ -89,6 +89,97 @@ impl Phase {
     }
 }
 
+/// The joint angles (rad) or rates (rad/s) of one record: up to [`MAX_LINKS`] values, stored
+/// inline so a [`Record`] stays `Copy` and a plan's records one allocation. Reads as a slice.
+#[derive(Clone, Copy)]
+pub struct Joints {
+    len: u8,
+    values: [f64; MAX_LINKS],
+}
+
+impl Joints {
+    /// The values of `v` (at most [`MAX_LINKS`]).
+    ///
+    /// # Panics
+    /// When `v` has more than [`MAX_LINKS`] values (a robot has at most that many joints).
+    pub fn new(v: &[f64]) -> Joints {
+        assert!(v.len() <= MAX_LINKS, "{} joints: at most {MAX_LINKS}", v.len());
+        let mut values = [0.0; MAX_LINKS];
+        values[..v.len()].copy_from_slice(v);
+        Joints { len: v.len() as u8, values }
+    }
+
+    /// `f` applied to each value.
+    pub fn map(mut self, f: impl Fn(f64) -> f64) -> Joints {
+        self.iter_mut().for_each(|v| *v = f(*v));
+        self
+    }
+}
+
+impl From<[f64; 3]> for Joints {
+    #[inline(always)]
+    fn from(v: [f64; 3]) -> Joints {
+        let mut values = [0.0; MAX_LINKS];
+        values[..3].copy_from_slice(&v);
+        Joints { len: 3, values }
+    }
+}
+
+impl std::ops::Deref for Joints {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.values[..self.len as usize]
+    }
+}
+
+impl std::ops::DerefMut for Joints {
+    fn deref_mut(&mut self) -> &mut [f64] {
+        &mut self.values[..self.len as usize]
+    }
+}
+
+impl IntoIterator for Joints {
+    type Item = f64;
+    type IntoIter = std::iter::Take<std::array::IntoIter<f64, MAX_LINKS>>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.values.into_iter().take(self.len as usize)
+    }
+}
+
+impl<'a> IntoIterator for &'a Joints {
+    type Item = &'a f64;
+    type IntoIter = std::slice::Iter<'a, f64>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
+impl PartialEq for Joints {
+    fn eq(&self, other: &Joints) -> bool {
+        **self == **other
+    }
+}
+
+impl PartialEq<[f64; 3]> for Joints {
+    fn eq(&self, other: &[f64; 3]) -> bool {
+        **self == other[..]
+    }
+}
+
+/// Written as a sequence of numbers (as a `[f64; n]` would be).
+#[cfg(feature = "serde")]
+impl serde::Serialize for Joints {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.iter())
+    }
+}
+
+impl std::fmt::Debug for Joints {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
 /// One sample of a plan. Angles rad, rates rad/s, positions m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Record {
@@ -100,11 +191,11 @@ pub struct Record {
     pub phase: Phase,
     /// `φ0`.
     pub base_attitude: f64,
-    /// `θ1..θ3`.
-    pub joints: [f64; 3],
-    /// `θ̇1..θ̇3` commanded at this state (for the first sample of a reconfiguration: the
+    /// `θ1..θn`.
+    pub joints: Joints,
+    /// `θ̇1..θ̇n` commanded at this state (for the first sample of a reconfiguration: the
     /// reconfiguration's rates, the motion that leaves this state).
-    pub rates: [f64; 3],
+    pub rates: Joints,
     /// `φ̇0` from the momentum constraint.
     pub base_rate: f64,
     /// Actual end-effector pose `X_e`.

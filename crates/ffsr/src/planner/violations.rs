@@ -409,7 +409,7 @@ pub fn limit_violations(
     if robot.has_joint_ranges() {
         let mut w = Worst::new(LimitKind::JointRange);
         for (r, c) in recs.iter().zip(&rc) {
-            for (i, (range, &q)) in robot.joint_ranges().iter().zip(&r.joints).enumerate() {
+            for (i, (range, &q)) in robot.joint_ranges().iter().zip(r.joints.iter()).enumerate() {
                 if let Some(range) = range
                     && !range.contains(q)
                 {
@@ -438,8 +438,8 @@ mod tests {
             tau: t,
             phase: Phase::Track,
             base_attitude: 0.0,
-            joints,
-            rates,
+            joints: joints.into(),
+            rates: rates.into(),
             base_rate: 0.0,
             pose,
             desired: pose,
