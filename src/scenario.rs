@@ -29,16 +29,7 @@ pub fn built_in(name: &str) -> Option<Scenario> {
 /// default) or else a file path. Built-in names win, so a stray file or folder called `paper`
 /// in the working directory changes nothing; such a file is read as `./paper`.
 pub fn load_scenario(arg: Option<&str>) -> Result<Scenario> {
-    let read = load_task_scenario(arg)?;
-    if read.task != Task::Pose {
-        anyhow::bail!(
-            "invalid scenario file {}: task = \"{}\" is not planned by this command (it tracks \
-             the pose task φ_e, x, y)",
-            arg.unwrap_or("paper"),
-            read.task
-        );
-    }
-    Ok(read.scenario)
+    Ok(load_task_scenario(arg)?.scenario)
 }
 
 /// [`load_scenario`] with the file's task ([`TaskScenario`]): planar robots of any length,
@@ -129,9 +120,8 @@ mod tests {
             .unwrap();
             assert_eq!(cli, lib, "{name}");
         }
-        let e = load_scenario(Some(dir.join("planar2_position.toml").to_str().unwrap()));
-        let e = format!("{:#}", e.unwrap_err());
-        assert!(e.contains("task = \"position\" is not planned by this command"), "{e}");
+        let s = load_scenario(Some(dir.join("planar2_position.toml").to_str().unwrap())).unwrap();
+        assert_eq!(s.task, Task::Position);
     }
 
     const EXAMPLE: &str = include_str!("../examples/paper.toml");

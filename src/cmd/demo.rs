@@ -473,6 +473,12 @@ fn describe(m: &Method) -> String {
             format!("timescale (path clock slowed to the rate limit; stalls at κ < {kappa_floor})")
         }
         Method::FixedBase => "fixedbase (RMRC with the fixed-base Jacobian)".into(),
+        Method::Nullspace(o) => format!(
+            "nullspace (pseudo-inverse RMRC climbing κ in the null space, gain {}, κ0 = {}{})",
+            o.gain,
+            o.threshold,
+            if o.always { "" } else { ", below κ0 only" }
+        ),
     }
 }
 

@@ -34,6 +34,8 @@ pub enum MethodName {
     Timescale,
     /// RMRC with the fixed-base manipulator Jacobian (tracking error, no guarantee)
     Fixedbase,
+    /// Pseudo-inverse RMRC climbing κ in the null space (redundant arms)
+    Nullspace,
 }
 
 impl MethodName {
@@ -46,6 +48,7 @@ impl MethodName {
             MethodName::Lookahead => "lookahead",
             MethodName::Timescale => "timescale",
             MethodName::Fixedbase => "fixedbase",
+            MethodName::Nullspace => "nullspace",
         }
     }
 }
@@ -228,13 +231,15 @@ pub fn write_computed(
 }
 
 /// The free-floating inverse dynamics of a plan (torque columns and summary figures), or
-/// `None` for a plan that stopped at its first record: it has no motion to take torques from,
-/// so its torque cells are left empty and the summary has no dynamics figures.
+/// `None` for a plan that stopped at its first record (it has no motion to take torques from)
+/// and for a robot without three links (the plan's dynamics are the three-link ones): its
+/// torque cells are then left empty and the summary has no dynamics figures
+/// (`torques_skipped` says why).
 pub fn plan_torques(
     scenario: &Scenario,
     plan: &Plan,
 ) -> Result<Option<ffsr::planner::PlanDynamics>> {
-    if plan.records.len() >= 2 {
+    if plan.records.len() >= 2 && scenario.robot.dof() == 3 {
         crate::counts::count(crate::counts::Work::Dynamics);
         Ok(Some(ffsr::planner::plan_dynamics(&scenario.robot, plan)?))
     } else {
@@ -253,12 +258,19 @@ pub fn full_summary_json(
     let mut summary = summary_json(label, scenario, plan);
     if let Some(dynamics) = dynamics {
         add_dynamics_json(&mut summary, dynamics);
+    } else if scenario.robot.dof() != 3 {
+        summary["torques_skipped"] = json!(format!(
+            "the plan's joint torques are computed for three-link robots; this robot has {} links",
+            scenario.robot.dof()
+        ));
     }
     add_limits_json(&mut summary, scenario, plan, dynamics);
     summary
 }
 
-/// The CSV header: the columns of issue 4, then extras (base rate, errors, damping).
+/// The CSV header of a robot of `n` joints: time, phase, base attitude, the `n` joint angles
+/// and rates, pose, desired pose, κ, base rate, errors, the three damping factors and the `n`
+/// torques.
 pub fn csv_header(n: usize) -> String {
     let mut cols: Vec<String> = vec!["t".into(), "tau".into(), "phase".into()];
     cols.push("base_attitude_deg".into());
@@ -279,7 +291,8 @@ pub fn csv_header(n: usize) -> String {
     ] {
         cols.push(c.into());
     }
-    cols.extend((1..=n).map(|i| format!("damping{i}")));
+    // (The damping factors are per task row φ_e, x, y: three columns for any n.)
+    cols.extend((1..=3).map(|i| format!("damping{i}")));
     cols.extend((1..=n).map(|i| format!("torque{i}_nm")));
     cols.join(",")
 }
@@ -293,7 +306,8 @@ pub fn write_trajectory_csv(
     torques: Option<&[[f64; 3]]>,
     out: &mut dyn std::io::Write,
 ) -> std::io::Result<()> {
-    writeln!(out, "{}", csv_header(3))?;
+    let n = plan.records.first().map_or(3, |r| r.joints.len());
+    writeln!(out, "{}", csv_header(n))?;
     let mut numbers = Vec::new();
     for (i, r) in plan.records.iter().enumerate() {
         record_numbers(r, &mut numbers);
@@ -308,7 +322,7 @@ pub fn write_trajectory_csv(
                     write!(out, ",{v:?}")?;
                 }
             }
-            None => write!(out, ",,,")?,
+            None => write!(out, "{}", ",".repeat(n))?,
         }
         writeln!(out)?;
     }
@@ -382,6 +396,12 @@ pub fn method_settings(m: &Method) -> Value {
             "kappa_floor": kappa_floor,
         }),
         Method::FixedBase => json!({ "name": "fixedbase" }),
+        Method::Nullspace(o) => json!({
+            "name": "nullspace",
+            "gain": o.gain,
+            "threshold": o.threshold,
+            "always": o.always,
+        }),
     }
 }
 

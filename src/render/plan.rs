@@ -302,11 +302,12 @@ pub fn joint_space_figure(plan: &Plan, surface: Option<&Surface>) -> Figure {
 
 /// Joint rate commands (Figs. 7c, 8d, 9d), with the joint-rate limit.
 pub fn rates_figure(plan: &Plan) -> Figure {
-    let mut series: Vec<Series> = (0..3)
+    let n = plan.records.first().map_or(0, |r| r.rates.len());
+    let mut series: Vec<Series> = (0..n)
         .map(|j| {
-            line(plan, &format!("joint {}", j + 1), [0, 2, 4][j], |r| {
-                (r.t, r.rates[j].to_degrees())
-            })
+            // (The first three joints keep the paper figures' colours.)
+            let colour = [0, 2, 4, 1, 3, 5, 6, 7][j % 8];
+            line(plan, &format!("joint {}", j + 1), colour, |r| (r.t, r.rates[j].to_degrees()))
         })
         .collect();
     let t_end = plan.total_time();

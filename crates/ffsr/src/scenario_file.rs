@@ -215,6 +215,8 @@ struct MethodFile {
     margin: Option<f64>,
     screen_step_deg: Option<f64>,
     screen_dt: Option<f64>,
+    gain: Option<f64>,
+    always: Option<bool>,
 }
 
 impl Scenario {
@@ -255,24 +257,13 @@ impl Scenario {
     /// # Ok::<(), ffsr::Error>(())
     /// ```
     ///
-    /// Errors as [`TaskScenario::from_toml_str_with`], and for `task = "position"` (a
-    /// [`Scenario`] tracks the pose; read such files with [`TaskScenario`]).
+    /// Errors as [`TaskScenario::from_toml_str_with`] (whose scenario this is, with its
+    /// [`Scenario::task`]).
     pub fn from_toml_str_with<E: From<Error>>(
         text: &str,
         resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
     ) -> Result<Scenario, E> {
-        let read = TaskScenario::from_toml_str_with(text, resolve_robot)?;
-        if read.task != Task::Pose {
-            return Err(invalid(
-                "task",
-                format!(
-                    "'{}' is read by TaskScenario (a Scenario tracks the pose task)",
-                    read.task
-                ),
-            )
-            .into());
-        }
-        Ok(read.scenario)
+        Ok(TaskScenario::from_toml_str_with(text, resolve_robot)?.scenario)
     }
 }
 
@@ -368,8 +359,7 @@ fn robot_of(value: Option<&toml::Value>) -> Result<Robot, Error> {
     }
 }
 
-/// The scenario of a parsed file and its robot, validated ([`Scenario::validate`] for three
-/// links and the pose task, [`validate_any_length`] otherwise).
+/// The scenario of a parsed file and its robot, validated ([`Scenario::validate`]).
 fn build(file: &ScenarioFile, robot: Robot) -> Result<TaskScenario, Error> {
     let task = match file.task.as_deref() {
         None => Task::Pose,
@@ -430,44 +420,11 @@ fn build(file: &ScenarioFile, robot: Robot) -> Result<TaskScenario, Error> {
         None => Method::paper("qsm").expect("qsm is a method"),
         Some(m) => parse_method(m)?,
     };
-    let scenario = Scenario { robot, initial, path, method, options };
-    // Ranges and the work budget up front, so no caller starts work on a bad scenario.
-    if scenario.robot.dof() == 3 && task == Task::Pose {
-        scenario.validate()?;
-    } else {
-        validate_any_length(&scenario)?;
-    }
+    let scenario = Scenario { robot, task, initial, path, method, options };
+    // Ranges, the work budget and whether the method applies to the robot, up front, so no
+    // caller starts work on a bad scenario.
+    scenario.validate()?;
     Ok(TaskScenario { scenario, task })
-}
-
-/// The checks of [`Scenario::validate`] that hold for any number of links: the step and its
-/// work budget ([`crate::planner::step_budget`]), the limits, the feedback gain and the
-/// joint-rate limit (the state and the method are checked while reading). Torque limits
-/// are refused before (they are per joint of a three-link robot).
-fn validate_any_length(s: &Scenario) -> Result<(), Error> {
-    use crate::planner::{JOINT_RATE_LIMIT_RANGE_DEG_S, MAX_FEEDBACK_GAIN, step_budget};
-    let PlanOptions { step, feedback_gain, max_joint_rate, limits, .. } = s.options;
-    step_budget(s.path.duration(), step)?;
-    limits.validate()?;
-    if !(feedback_gain.is_finite() && (0.0..=MAX_FEEDBACK_GAIN).contains(&feedback_gain)) {
-        return Err(invalid(
-            "feedback_gain",
-            format!(
-                "must be a number in [0, {MAX_FEEDBACK_GAIN:e}] 1/s, got {}",
-                show_number(feedback_gain)
-            ),
-        ));
-    }
-    let (r0, r1) = JOINT_RATE_LIMIT_RANGE_DEG_S;
-    let rate_deg = max_joint_rate.to_degrees();
-    // The same relative slack as the planner's: the ends typed in °/s survive radians.
-    if !(rate_deg.is_finite() && rate_deg >= r0 * (1.0 - 1e-12) && rate_deg <= r1 * (1.0 + 1e-12)) {
-        return Err(invalid(
-            "max_joint_rate",
-            format!("must be in [{r0}, {r1:e}] °/s, got {} °/s", show_number(rate_deg)),
-        ));
-    }
-    Ok(())
 }
 
 /// The `[limits]` table in the library's units (ranges are checked by
@@ -614,7 +571,7 @@ fn parse_method(m: &MethodFile) -> Result<Method, Error> {
         ),
     })?;
     // Parameters given but not used by this method are mistakes, not silently ignored.
-    let given: [(&str, bool); 12] = [
+    let given: [(&str, bool); 14] = [
         ("threshold", m.threshold.is_some()),
         ("kappa_floor", m.kappa_floor.is_some()),
         ("blowup_rate_deg_s", m.blowup_rate_deg_s.is_some()),
@@ -627,6 +584,8 @@ fn parse_method(m: &MethodFile) -> Result<Method, Error> {
         ("margin", m.margin.is_some()),
         ("screen_step_deg", m.screen_step_deg.is_some()),
         ("screen_dt", m.screen_dt.is_some()),
+        ("gain", m.gain.is_some()),
+        ("always", m.always.is_some()),
     ];
     let allowed: &[&str] = match &method {
         Method::None(_) => &["kappa_floor", "blowup_rate_deg_s"],
@@ -650,6 +609,7 @@ fn parse_method(m: &MethodFile) -> Result<Method, Error> {
         ],
         Method::Timescale(_) => &["kappa_floor"],
         Method::FixedBase => &[],
+        Method::Nullspace(_) => &["gain", "threshold", "always"],
     };
     for (key, present) in given {
         if present && !allowed.contains(&key) {
@@ -748,6 +708,17 @@ fn parse_method(m: &MethodFile) -> Result<Method, Error> {
             }
         }
         Method::FixedBase => {}
+        Method::Nullspace(o) => {
+            if let Some(v) = m.gain {
+                o.gain = v;
+            }
+            if let Some(v) = m.threshold {
+                o.threshold = v;
+            }
+            if let Some(v) = m.always {
+                o.always = v;
+            }
+        }
     }
     // The library reports these angles in degrees already; only the names differ.
     method.validate().map_err(|e| match e {

@@ -156,6 +156,7 @@ impl Case {
     pub fn scenario(&self, method: &str) -> Option<Scenario> {
         Some(Scenario {
             robot: self.robot.clone(),
+            task: crate::task::Task::Pose,
             initial: self.initial.clone(),
             path: self.path.clone(),
             method: Method::paper(method)?,

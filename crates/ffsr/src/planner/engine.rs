@@ -20,12 +20,15 @@
 //! and policy; they differ only in what they keep (records, a segment to be timed, a reach).
 
 use super::{
-    Integrator, MAX_STEP_CHANGE, Method, NoneOptions, Phase, Record, Stop, TimescaleOptions, dls,
-    fixedbase, lookahead, none, qsm, timescale,
+    Integrator, Joints, MAX_STEP_CHANGE, Method, NoneOptions, Phase, Record, Stop,
+    TimescaleOptions, dls, fixedbase, lookahead, none, nullspace, qsm, timescale,
 };
-use crate::kinematics::{Kin3, Pose, Trig3};
+use crate::kinematics::{Kin3, Pose, State, Trig3, kappa_of};
 use crate::model::{JointRange, Robot};
 use crate::path::DesiredPath;
+use crate::redundancy::{NullspaceOptions, gradient_projection, pseudo_inverse};
+use crate::task::Task;
+use nalgebra::{DMatrix, DVector};
 
 /// Number of steps over a path of length `duration` at `step`: the last step ends exactly at
 /// `duration` and may be shorter (a relative 1e-9 slack avoids a sliver step from rounding).
@@ -45,6 +48,8 @@ pub(super) enum Law {
         /// `λ²_m,i`.
         max_damping: [f64; 3],
     },
+    /// `θ̇ = J⁺ v + (I − J⁺J) k ∇_θκ` (gradient projection, [`crate::redundancy`]).
+    Nullspace(NullspaceOptions),
     /// `θ̇ = J_m⁻¹ v` with the fixed-base Jacobian of the real link lengths `lengths` (m).
     FixedBase {
         /// The link lengths, m.
@@ -52,26 +57,29 @@ pub(super) enum Law {
     },
 }
 
-/// One evaluation of the planner ODE at a state.
+/// One evaluation of the planner ODE at a state: on the three-link fast path `D` is
+/// `[f64; 4]` and `F` the frame [`Trig3`]; on the general path (any number of links,
+/// [`CoreN`]) `D` is a `Vec` of `n + 1` values and there is no frame to keep.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct Eval {
-    /// `(φ̇0, θ̇1, θ̇2, θ̇3)`.
-    pub(super) deriv: [f64; 4],
+pub(super) struct Eval<D = [f64; 4], F = Trig3> {
+    /// `(φ̇0, θ̇1, …, θ̇n)`.
+    pub(super) deriv: D,
     pub(super) pose: Pose,
-    /// `det J_g` (signed: a sign change between steps means the singular surface was crossed).
+    /// `det J_g` (signed: a sign change between steps means the singular surface was crossed);
+    /// κ where the task Jacobian is not square (no sign to change).
     pub(super) det: f64,
     pub(super) kappa: f64,
     pub(super) damping: [f64; 3],
     /// The frame of the state it was evaluated at.
-    pub(super) trig: Trig3,
+    pub(super) trig: F,
 }
 
-impl Eval {
+impl<D: AsRef<[f64]>, F> Eval<D, F> {
     pub(super) fn finite(&self) -> bool {
-        self.deriv.iter().all(|v| v.is_finite())
+        self.deriv.as_ref().iter().all(|v| v.is_finite())
     }
     pub(super) fn max_rate(&self) -> f64 {
-        self.deriv[1..].iter().fold(0.0f64, |m, v| m.max(v.abs()))
+        self.deriv.as_ref()[1..].iter().fold(0.0f64, |m, v| m.max(v.abs()))
     }
 }
 
@@ -88,10 +96,10 @@ pub(super) struct Core<'a> {
 // (Returned by value once per step and destructured at once: boxing the large variant would
 // allocate in the hot loop.)
 #[allow(clippy::large_enum_variant)]
-pub(super) enum Advance {
+pub(super) enum Advance<Y = [f64; 4], E = Eval> {
     /// The step was taken: the state at its end, its evaluation and the desired pose there;
     /// `range_exit` when a joint left its range.
-    Moved { next: [f64; 4], e: Eval, desired: Pose, range_exit: Option<(usize, f64, JointRange)> },
+    Moved { next: Y, e: E, desired: Pose, range_exit: Option<(usize, f64, JointRange)> },
     /// A stage or the step's end is not finite (the singular blow-up within the step).
     Blowup,
     /// The step moves a joint or the base by `change` > [`MAX_STEP_CHANGE`] rad.
@@ -143,7 +151,9 @@ impl Core<'_> {
             vd[2] + k * (xd.y - pose.y),
         ];
         let (det, rates, damping) = match self.law {
-            Law::Rmrc => {
+            // (Three joints on the pose task leave no null space: the gradient-projection law
+            // is `J_g⁻¹ v`.)
+            Law::Rmrc | Law::Nullspace(_) => {
                 let (det, r) = dls::solve3(&kin.j, v);
                 (det, r, [0.0; 3])
             }
@@ -242,31 +252,6 @@ impl Core<'_> {
     }
 }
 
-/// The record of a tracking (or reconfiguration start) state `y` evaluated as `e`.
-pub(super) fn record(
-    t: f64,
-    tau: f64,
-    phase: Phase,
-    y: &[f64; 4],
-    e: &Eval,
-    desired: Pose,
-) -> Record {
-    Record {
-        t,
-        tau,
-        phase,
-        base_attitude: y[0],
-        joints: [y[1], y[2], y[3]].into(),
-        rates: [e.deriv[1], e.deriv[2], e.deriv[3]].into(),
-        base_rate: e.deriv[0],
-        pose: e.pose,
-        desired,
-        error: [e.pose.attitude - desired.attitude, e.pose.x - desired.x, e.pose.y - desired.y],
-        kappa: e.kappa,
-        damping: e.damping,
-    }
-}
-
 /// The stop rule of a method at a tracking state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum StateRule {
@@ -317,14 +302,15 @@ impl Policy {
             Method::Lookahead(o) => lookahead::policy(o),
             Method::Timescale(o) => timescale::policy(o),
             Method::FixedBase => fixedbase::policy(robot),
+            Method::Nullspace(o) => nullspace::policy(o),
         }
     }
 
     /// The policy's stop at a tracking state `e` (global time `t`, path time `tau`; `det_start`
     /// the start's `det J_g`; `max_joint_rate` the limit, rad/s), if its rule fires.
-    pub(super) fn state_stop(
+    pub(super) fn state_stop<D: AsRef<[f64]>, F>(
         &self,
-        e: &Eval,
+        e: &Eval<D, F>,
         det_start: f64,
         (t, tau): (f64, f64),
         max_joint_rate: f64,
@@ -340,7 +326,7 @@ impl Policy {
 
     /// The stop when a step from state `e` at global time `t` blows up within the step:
     /// `none`'s singular stop, the others' divergence.
-    pub(super) fn blowup_stop(&self, e: &Eval, t: f64) -> Stop {
+    pub(super) fn blowup_stop<D: AsRef<[f64]>, F>(&self, e: &Eval<D, F>, t: f64) -> Stop {
         match &self.state_rule {
             Some(StateRule::Blowup(o)) => none::within_step(o, e, t),
             _ => Stop::Diverged { t, max_rate: f64::INFINITY },
@@ -357,5 +343,258 @@ impl Policy {
             threshold: r.threshold,
             count,
         })
+    }
+}
+
+/// What the plan's driver asks of the kinematics: the law, the step and its rules, and the
+/// records, over a state `Y` (`(φ0, θ1, …, θn)`). [`Core`] is the three-link pose task's
+/// unrolled fast path, [`CoreN`] any number of links and either task.
+pub(super) trait Tracker {
+    /// The state `(φ0, θ)`.
+    type Y: Clone + AsRef<[f64]>;
+    /// The frame an evaluation keeps for the step's stages.
+    type F: Clone;
+    /// The law at state `y`, path time `tau`.
+    fn eval(&self, y: &Self::Y, tau: f64) -> Eval<Self::Y, Self::F>;
+    /// The law at `y` towards the desired pose `xd` with velocity `vd`.
+    fn eval_with(&self, y: &Self::Y, xd: Pose, vd: [f64; 3]) -> Eval<Self::Y, Self::F>;
+    /// [`Core::step`].
+    fn step(
+        &self,
+        integrator: Integrator,
+        y: &Self::Y,
+        taus: (f64, f64),
+        end: (Pose, [f64; 3]),
+        k1: &Eval<Self::Y, Self::F>,
+    ) -> Option<Self::Y>;
+    /// [`Core::advance`].
+    fn advance(
+        &self,
+        integrator: Integrator,
+        y: &Self::Y,
+        taus: (f64, f64),
+        e: &Eval<Self::Y, Self::F>,
+        resolve: bool,
+    ) -> Advance<Self::Y, Eval<Self::Y, Self::F>>;
+    /// The state of a record.
+    fn state_of(&self, r: &Record) -> Self::Y;
+    /// The engine's state of a [`State`] (of the robot's length).
+    fn state_of_state(&self, s: &State) -> Self::Y;
+    /// The three-link fast path itself, which the reconfiguring methods and the C¹ clock
+    /// need (`None` on the general path: validation refuses those there).
+    fn three(&self) -> Option<&Core<'_>>;
+}
+
+impl Tracker for Core<'_> {
+    type Y = [f64; 4];
+    type F = Trig3;
+    #[inline(always)]
+    fn eval(&self, y: &[f64; 4], tau: f64) -> Eval {
+        Core::eval(self, y, tau)
+    }
+    #[inline(always)]
+    fn eval_with(&self, y: &[f64; 4], xd: Pose, vd: [f64; 3]) -> Eval {
+        Core::eval_with(self, y, xd, vd)
+    }
+    #[inline(always)]
+    fn step(
+        &self,
+        integrator: Integrator,
+        y: &[f64; 4],
+        taus: (f64, f64),
+        end: (Pose, [f64; 3]),
+        k1: &Eval,
+    ) -> Option<[f64; 4]> {
+        Core::step(self, integrator, y, taus, end, k1)
+    }
+    #[inline(always)]
+    fn advance(
+        &self,
+        integrator: Integrator,
+        y: &[f64; 4],
+        taus: (f64, f64),
+        e: &Eval,
+        resolve: bool,
+    ) -> Advance {
+        Core::advance(self, integrator, y, taus, e, resolve)
+    }
+    fn state_of(&self, r: &Record) -> [f64; 4] {
+        [r.base_attitude, r.joints[0], r.joints[1], r.joints[2]]
+    }
+    fn state_of_state(&self, s: &State) -> [f64; 4] {
+        [s.base_attitude, s.joints[0], s.joints[1], s.joints[2]]
+    }
+    fn three(&self) -> Option<&Core<'_>> {
+        Some(self)
+    }
+}
+
+/// The law on a planar robot of any number of links `n` and either [`Task`], with the task
+/// Jacobian `J` (m×n, [`Robot::task_jacobian`]) in place of the unrolled 3×3 `J_g`:
+/// `θ̇ = J⁺ v` (RMRC with the minimum-norm right inverse `J⁺ = Jᵀ(JJᵀ)⁻¹`; `J⁻¹` when square),
+/// the damped `θ̇ = Jᵀ(JJᵀ + diag λ²)⁻¹ v` (Eq. 39, the task's rows of the Eq. 40 damping), or
+/// the gradient projection `θ̇ = J⁺ v + (I − J⁺J) k ∇_θκ`; `v = Ẋ_d + K (X_d − X_e)` in the
+/// task coordinates, `φ̇0` from Eq. 10. κ is [`kappa_of`] (`√det(JJᵀ)` when redundant).
+pub(super) struct CoreN<'a> {
+    pub(super) robot: &'a Robot,
+    pub(super) path: &'a DesiredPath,
+    /// `K`, 1/s.
+    pub(super) gain: f64,
+    pub(super) law: Law,
+    pub(super) task: Task,
+}
+
+/// An evaluation on the general path.
+pub(super) type EvalN = Eval<Vec<f64>, ()>;
+
+impl CoreN<'_> {
+    /// The joint rates of the law for the task velocity `v` at `state` with task Jacobian `j`
+    /// and κ `kappa`, and the damping factors (`NaN` rates where the law has no solution: the
+    /// step's blow-up rule then stops the plan).
+    fn rates(
+        &self,
+        state: &State,
+        j: &DMatrix<f64>,
+        v: &DVector<f64>,
+        kappa: f64,
+    ) -> (DVector<f64>, [f64; 3]) {
+        let n = j.ncols();
+        let nan = || DVector::from_element(n, f64::NAN);
+        match self.law {
+            Law::Rmrc | Law::FixedBase { .. } => {
+                (pseudo_inverse(j).map_or_else(|_| nan(), |p| p * v), [0.0; 3])
+            }
+            Law::Nullspace(o) => {
+                let active = n > j.nrows() && o.active(kappa);
+                let g = if active {
+                    self.robot.task_kappa_gradient(state, self.task).ok()
+                } else {
+                    None
+                };
+                let rates = match g {
+                    Some(g) => gradient_projection(j, v, &g, o.gain).map(|(t, null)| t + null),
+                    None => pseudo_inverse(j).map(|p| p * v),
+                };
+                (rates.unwrap_or_else(|_| nan()), [0.0; 3])
+            }
+            Law::Damped { threshold, max_damping } => {
+                let full = dls::damping_factors(kappa, threshold, max_damping);
+                let d: Vec<f64> = self.task.rows().iter().map(|&r| full[r]).collect();
+                let mut a = j * j.transpose();
+                for (i, di) in d.iter().enumerate() {
+                    a[(i, i)] += di;
+                }
+                let rates = a.lu().solve(v).map_or_else(nan, |w| j.transpose() * w);
+                (rates, full)
+            }
+        }
+    }
+}
+
+impl Tracker for CoreN<'_> {
+    type Y = Vec<f64>;
+    type F = ();
+    fn eval(&self, y: &Vec<f64>, tau: f64) -> EvalN {
+        let (xd, vd) = self.path.sample(tau);
+        self.eval_with(y, xd, vd)
+    }
+    fn eval_with(&self, y: &Vec<f64>, xd: Pose, vd: [f64; 3]) -> EvalN {
+        let state = State::new(y[0], y[1..].to_vec());
+        let pose = self.robot.pose(&state);
+        let j = self.robot.task_jacobian(&state, self.task);
+        let v = self.task.select(vd) + self.task.error(&xd, &pose) * self.gain;
+        let kappa = kappa_of(&j).value;
+        let det = if j.is_square() { j.determinant() } else { kappa };
+        let (rates, damping) = self.rates(&state, &j, &v, kappa);
+        let mut deriv = Vec::with_capacity(y.len());
+        deriv.push(self.robot.base_rate(&state, rates.as_slice()));
+        deriv.extend(rates.iter());
+        Eval { deriv, pose, det, kappa, damping, trig: () }
+    }
+    fn step(
+        &self,
+        integrator: Integrator,
+        y: &Vec<f64>,
+        (tau, tau_next): (f64, f64),
+        end: (Pose, [f64; 3]),
+        k1: &EvalN,
+    ) -> Option<Vec<f64>> {
+        let h = tau_next - tau;
+        let add =
+            |s: f64, d: &[f64]| -> Vec<f64> { y.iter().zip(d).map(|(a, b)| a + s * b).collect() };
+        match integrator {
+            Integrator::Euler => Some(add(h, &k1.deriv)),
+            Integrator::Rk4 => {
+                let (xm, vm) = self.path.sample(tau + 0.5 * h);
+                let k2 = self.eval_with(&add(0.5 * h, &k1.deriv), xm, vm);
+                let k3 = self.eval_with(&add(0.5 * h, &k2.deriv), xm, vm);
+                let k4 = self.eval_with(&add(h, &k3.deriv), end.0, end.1);
+                if !(k2.finite() && k3.finite() && k4.finite()) {
+                    return None;
+                }
+                let d: Vec<f64> = (0..y.len())
+                    .map(|i| k1.deriv[i] + 2.0 * k2.deriv[i] + 2.0 * k3.deriv[i] + k4.deriv[i])
+                    .collect();
+                Some(add(h / 6.0, &d))
+            }
+        }
+    }
+    fn advance(
+        &self,
+        integrator: Integrator,
+        y: &Vec<f64>,
+        (tau, tau_next): (f64, f64),
+        e: &EvalN,
+        resolve: bool,
+    ) -> Advance<Vec<f64>, EvalN> {
+        let (xd, vd) = self.path.sample(tau_next);
+        let step = self.step(integrator, y, (tau, tau_next), (xd, vd), e);
+        let step = step.map(|next| {
+            let e = self.eval_with(&next, xd, vd);
+            (next, e)
+        });
+        let step = step.filter(|(next, e)| next.iter().all(|v| v.is_finite()) && e.finite());
+        let Some((next, e_next)) = step else { return Advance::Blowup };
+        let change = next.iter().zip(y).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        if resolve && change > MAX_STEP_CHANGE {
+            return Advance::Unresolved { change };
+        }
+        let range_exit = self.robot.joint_range_exit(&next[1..]);
+        Advance::Moved { next, e: e_next, desired: xd, range_exit }
+    }
+    fn state_of(&self, r: &Record) -> Vec<f64> {
+        std::iter::once(r.base_attitude).chain(r.joints.iter().copied()).collect()
+    }
+    fn state_of_state(&self, s: &State) -> Vec<f64> {
+        std::iter::once(s.base_attitude).chain(s.joints.iter().copied()).collect()
+    }
+    fn three(&self) -> Option<&Core<'_>> {
+        None
+    }
+}
+
+/// The record of a tracking state `y` (any number of joints) evaluated as `e`.
+pub(super) fn record_of<D: AsRef<[f64]>, F>(
+    t: f64,
+    tau: f64,
+    phase: Phase,
+    y: &[f64],
+    e: &Eval<D, F>,
+    desired: Pose,
+) -> Record {
+    let d = e.deriv.as_ref();
+    Record {
+        t,
+        tau,
+        phase,
+        base_attitude: y[0],
+        joints: Joints::new(&y[1..]),
+        rates: Joints::new(&d[1..]),
+        base_rate: d[0],
+        pose: e.pose,
+        desired,
+        error: [e.pose.attitude - desired.attitude, e.pose.x - desired.x, e.pose.y - desired.y],
+        kappa: e.kappa,
+        damping: e.damping,
     }
 }

@@ -156,8 +156,9 @@ pub fn feasible_attitudes(
     scenario: &Scenario,
     opts: &FeasibleOptions,
 ) -> Result<FeasibleAttitudes, Error> {
-    let Scenario { robot, initial, path, method, options } = scenario;
-    let unreachable_from = validate(robot, initial, path, method, options)?;
+    let Scenario { robot, initial, path, method, options, .. } = scenario;
+    let unreachable_from =
+        validate(robot, crate::task::Task::Pose, initial, path, method, options)?;
     let bad = |field: &str, message: String| {
         Err(Error::InvalidParameter { field: field.into(), message })
     };

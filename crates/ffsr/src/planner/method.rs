@@ -12,6 +12,7 @@
 use super::MAX_RECONFIGURATIONS;
 use crate::error::{Error, show_number};
 use crate::reconfigure::TimeScaling;
+pub use crate::redundancy::NullspaceOptions;
 use std::fmt;
 
 /// The paper's `κ0 = 0.05` (Sec. 6): the threshold of `dls`, `qsm` and `lookahead` by default,
@@ -65,6 +66,13 @@ pub enum Method {
     /// `det J_m = l1 l2 sin θ2 = 0` (the rates then diverge:
     /// [`Stop::Diverged`](super::Stop::Diverged)). It has no parameter.
     FixedBase,
+    /// RMRC with the pseudo-inverse plus the null-space term that climbs κ (the gradient
+    /// projection of [`crate::redundancy`]): `θ̇ = J⁺ v + (I − J⁺J) k ∇_θκ`, for a redundant
+    /// arm (more joints than task coordinates). The term changes no task velocity and raises κ
+    /// at the rate `k |(I − J⁺J) ∇_θκ|²`, so κ is pushed away from `κ0` while the path is
+    /// tracked exactly. Without redundancy (three links on the pose task, two on the position
+    /// task) it is plain RMRC.
+    Nullspace(NullspaceOptions),
 }
 
 /// Options of [`Method::None`], plain RMRC. `Default`: the paper's `κ < 1e-3` or
@@ -355,10 +363,10 @@ impl TimescaleOptions {
 
 impl Method {
     /// The method names accepted by [`Method::paper`].
-    pub const NAMES: [&'static str; 6] =
-        ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase"];
+    pub const NAMES: [&'static str; 7] =
+        ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase", "nullspace"];
 
-    /// `none`, `dls`, `qsm`, `lookahead`, `timescale` or `fixedbase`.
+    /// `none`, `dls`, `qsm`, `lookahead`, `timescale`, `fixedbase` or `nullspace`.
     pub fn name(&self) -> &'static str {
         match self {
             Method::None(_) => "none",
@@ -367,6 +375,7 @@ impl Method {
             Method::Lookahead(_) => "lookahead",
             Method::Timescale(_) => "timescale",
             Method::FixedBase => "fixedbase",
+            Method::Nullspace(_) => "nullspace",
         }
     }
 
@@ -374,7 +383,8 @@ impl Method {
     /// stops at κ < 1e-3 or |θ̇| > 1e4 °/s; `dls` κ0 = 0.05, λ²_m = (1e-4, 0.05, 0.08); `qsm`
     /// κ0 = 0.05, 1° grid, at most 20 reconfigurations; `lookahead` κ0 = 0.05, margin 0.02, a 1°
     /// screening grid integrated at 10 ms, at most 20 reconfigurations; `timescale` stalls at
-    /// κ < 1e-3; `fixedbase` has no parameter.
+    /// κ < 1e-3; `fixedbase` has no parameter; `nullspace` (not in the paper) gain 1,
+    /// κ0 = 0.05, climbing always ([`NullspaceOptions::default`]).
     pub fn paper(name: &str) -> Option<Method> {
         match name {
             "none" => Some(Method::None(NoneOptions::default())),
@@ -383,17 +393,19 @@ impl Method {
             "lookahead" => Some(Method::Lookahead(LookaheadOptions::default())),
             "timescale" => Some(Method::Timescale(TimescaleOptions::default())),
             "fixedbase" => Some(Method::FixedBase),
+            "nullspace" => Some(Method::Nullspace(NullspaceOptions::default())),
             _ => None,
         }
     }
 
-    /// `κ0` of `dls`, `qsm` and `lookahead`.
+    /// `κ0` of `dls`, `qsm`, `lookahead` and `nullspace`.
     pub fn threshold(&self) -> Option<f64> {
         match self {
             Method::None(_) | Method::Timescale(_) | Method::FixedBase => None,
             Method::Dls(o) => Some(o.threshold),
             Method::Qsm(o) => Some(o.threshold),
             Method::Lookahead(o) => Some(o.threshold),
+            Method::Nullspace(o) => Some(o.threshold),
         }
     }
 
@@ -413,6 +425,7 @@ impl Method {
             Method::Lookahead(o) => o.validate(),
             Method::Timescale(o) => o.validate(),
             Method::FixedBase => Ok(()),
+            Method::Nullspace(o) => o.validate(),
         }
     }
 }

@@ -46,6 +46,7 @@ mod limits;
 mod lookahead;
 mod method;
 mod none;
+mod nullspace;
 mod plan_dynamics;
 mod qsm;
 mod smooth;
@@ -66,11 +67,13 @@ pub use limits::{
 };
 pub use method::{
     DlsOptions, LOOKAHEAD_SCREEN_STEP_RANGE_DEG, LookaheadOptions, MAX_BLOWUP_RATE_DEG_S, Method,
-    NoneOptions, PAPER_KAPPA0, QsmOptions, SCREEN_DT_RANGE_S, TimescaleOptions,
+    NoneOptions, NullspaceOptions, PAPER_KAPPA0, QsmOptions, SCREEN_DT_RANGE_S, TimescaleOptions,
 };
 pub use plan_dynamics::{PlanDynamics, RateStep, plan_dynamics};
 pub use stop::{Stop, StopClass};
-pub use types::{Integrator, Joints, Phase, Plan, PlanOptions, ReconfigReport, Record, Scenario, Trigger};
+pub use types::{
+    Integrator, Joints, Phase, Plan, PlanOptions, ReconfigReport, Record, Scenario, Trigger,
+};
 pub use violations::{
     Excursion, LIMIT_TOLERANCE, LimitKind, LimitViolation, PlanMetrics, limit_violations,
     plan_metrics,
@@ -81,7 +84,8 @@ use crate::kinematics::State;
 use crate::model::Robot;
 use crate::path::DesiredPath;
 pub use crate::reconfigure::TimeScaling;
-use engine::{Advance, Core, Policy, Reconfigures, record, step_count};
+use crate::task::Task;
+use engine::{Advance, Core, CoreN, Policy, Reconfigures, Tracker, record_of, step_count};
 
 /// Most integration steps over the path, `⌈duration/step⌉` (the work budget: 200 000 steps are
 /// 200 s of path at the default 1 ms, ~40 MB of records and ~80 MB of CSV).
@@ -124,17 +128,87 @@ pub fn step_budget(duration: f64, step: f64) -> Result<usize, Error> {
     Ok(step_count(duration, step))
 }
 
+/// Whether `robot` on `task` runs on the engine's three-link fast path ([`Core`]): the
+/// paper's robot class, where every method applies. Any other length or task runs on the
+/// general path ([`CoreN`]).
+fn fast_path(robot: &Robot, task: Task) -> bool {
+    robot.dof() == 3 && task == Task::Pose
+}
+
+/// Errors unless `method` and `options` apply to `robot` on `task` off the three-link fast
+/// path: `qsm` and `lookahead` reconfigure through the closed-form fiber and singular
+/// surfaces of the three-link robot, `timescale` and declared acceleration or torque limits
+/// need the C¹ path clock (three links, and its torques the three-link dynamics), `fixedbase`
+/// the three-link fixed-base Jacobian; `nullspace` needs a null space (more joints than task
+/// coordinates).
+fn check_method_applies(
+    robot: &Robot,
+    task: Task,
+    method: &Method,
+    options: &PlanOptions,
+) -> Result<(), Error> {
+    let (n, m) = (robot.dof(), task.dim());
+    let refuse = |field: &str, why: &str| {
+        Err(Error::InvalidParameter {
+            field: field.into(),
+            message: format!(
+                "'{}' does not apply to this robot ({n} links, task '{task}'): {why}",
+                method.name()
+            ),
+        })
+    };
+    if let Method::Nullspace(_) = method
+        && n <= m
+    {
+        return refuse(
+            "method.name",
+            &format!(
+                "it needs a redundant arm, more joints than the task's {m} coordinates (use                  none or dls)"
+            ),
+        );
+    }
+    if fast_path(robot, task) {
+        return Ok(());
+    }
+    let general = "use none, dls or (for a redundant arm) nullspace";
+    match method {
+        Method::Qsm(_) | Method::Lookahead(_) => refuse(
+            "method.name",
+            &format!(
+                "its quasi-self-motion uses the closed-form fiber and singular surfaces of the                  three-link robot on the pose task; {general}"
+            ),
+        ),
+        Method::Timescale(_) => refuse(
+            "method.name",
+            &format!("its C¹ path clock runs on the three-link robot only; {general}"),
+        ),
+        Method::FixedBase => refuse(
+            "method.name",
+            &format!("its fixed-base Jacobian is the three-link one; {general}"),
+        ),
+        _ if options.limits.smooth() => Err(Error::InvalidParameter {
+            field: "limits".into(),
+            message: format!(
+                "acceleration and torque limits (the C¹ path clock) apply to the three-link                  robot on the pose task only; this robot has {n} links, task '{task}'"
+            ),
+        }),
+        _ => Ok(()),
+    }
+}
+
 fn validate(
     robot: &Robot,
+    task: Task,
     initial: &State,
     path: &DesiredPath,
     method: &Method,
     options: &PlanOptions,
 ) -> Result<Option<usize>, Error> {
-    robot.require_three_links()?;
+    task.check_links(robot.dof())?;
     robot.check_state(initial)?;
     robot.check_joint_ranges(initial, "initial.joints_deg")?;
     method.validate()?;
+    check_method_applies(robot, task, method, options)?;
     let bad = |field: &str, message: String| {
         Err(Error::InvalidParameter { field: field.into(), message })
     };
@@ -180,6 +254,11 @@ fn validate(
         }
     }
     // The first sample whose desired pose is outside the workspace: tracking stops before it.
+    // (The closed-form workspace is the three-link robot's; elsewhere a path that leaves the
+    // workspace makes the task Jacobian lose rank, and the law's stop rules end the plan.)
+    if !fast_path(robot, task) {
+        return Ok(None);
+    }
     for k in 0..=n {
         let tau = if k == n { path.duration() } else { k as f64 * step };
         if !crate::no_qsm::is_reachable(robot, &path.pose(tau))? {
@@ -191,8 +270,12 @@ fn validate(
 
 /// Plans the desired `path` from `initial` with `method`.
 ///
-/// Errors (never a silently wrong number) are bad input only: a robot without exactly three
-/// links, an invalid state, method parameter or option (the message names the field), a
+/// The robot tracks the full pose `(φ_e, x, y)` ([`Task::Pose`]); [`plan_task`] plans either
+/// task on a robot of any length.
+///
+/// Errors (never a silently wrong number) are bad input only: a method that does not apply to
+/// the robot (`qsm`, `lookahead`, `timescale`, `fixedbase` and the C¹ limits need three links
+/// on the pose task, `nullspace` a redundant arm), an invalid state, method parameter or option (the message names the field), a
 /// singular start (`κ < 1e-12`, or below `none`'s floor). When the method cannot go on — the
 /// singular blow-up of `none`, a desired pose outside the workspace, no escape at a QSM trigger,
 /// a limit, a failed reconfiguration — the plan up to that point is returned with
@@ -209,7 +292,23 @@ pub fn plan(
     method: &Method,
     options: &PlanOptions,
 ) -> Result<Plan, Error> {
-    let screened = plan_once(robot, initial, path, method, options)?;
+    plan_task(robot, Task::Pose, initial, path, method, options)
+}
+
+/// [`plan`] for `task`: the pose `(φ_e, x, y)` or the position `(x, y)` of the end-effector,
+/// on a planar robot of any length (at least as many links as task coordinates). The
+/// three-link robot on the pose task runs the unrolled fast path; any other runs the same
+/// step, stop rules and records on the task Jacobian ([`Robot::task_jacobian`]), with κ of
+/// [`crate::kinematics::KappaDefinition`].
+pub fn plan_task(
+    robot: &Robot,
+    task: Task,
+    initial: &State,
+    path: &DesiredPath,
+    method: &Method,
+    options: &PlanOptions,
+) -> Result<Plan, Error> {
+    let screened = plan_once(robot, task, initial, path, method, options)?;
     let Some(reactive) = reactive_alternative(method) else { return Ok(screened) };
     if screened.completed() && screened.pauses() == 0 {
         // Nothing can beat it, so the reactive schedule is not flown: it pauses at least once
@@ -217,7 +316,7 @@ pub fn plan(
         // tracks from the current state too, the same plan (`lookahead::prepare`).
         return Ok(screened);
     }
-    let Ok(mut reactive) = plan_once(robot, initial, path, &reactive, options) else {
+    let Ok(mut reactive) = plan_once(robot, task, initial, path, &reactive, options) else {
         return Ok(screened);
     };
     if better_than(&reactive, &screened) {
@@ -266,20 +365,53 @@ fn better_than(a: &Plan, b: &Plan) -> bool {
 /// [`plan`] with one schedule: the method's own.
 fn plan_once(
     robot: &Robot,
+    task: Task,
     initial: &State,
     path: &DesiredPath,
     method: &Method,
     options: &PlanOptions,
 ) -> Result<Plan, Error> {
-    let unreachable_from = validate(robot, initial, path, method, options)?;
+    let unreachable_from = validate(robot, task, initial, path, method, options)?;
     let policy = Policy::of(method, robot);
-    let core = Core { robot, path, gain: options.feedback_gain, law: policy.law };
+    let problem = Problem { initial, path, method, options, policy, unreachable_from };
+    let (gain, law) = (options.feedback_gain, policy.law);
+    if fast_path(robot, task) {
+        track(&Core { robot, path, gain, law }, &problem)
+    } else {
+        track(&CoreN { robot, path, gain, law, task }, &problem)
+    }
+}
+
+/// What [`track`] plans: the validated problem and the method's policy.
+struct Problem<'a> {
+    initial: &'a State,
+    path: &'a DesiredPath,
+    method: &'a Method,
+    options: &'a PlanOptions,
+    policy: Policy,
+    /// The first step whose desired pose is outside the workspace.
+    unreachable_from: Option<usize>,
+}
+
+/// The three-link fast path of `core`, which the reconfiguring methods and the C¹ clock run
+/// on (validation refuses them elsewhere, so the error is a guard).
+fn three<'c, T: Tracker>(core: &'c T, method: &Method) -> Result<&'c Core<'c>, Error> {
+    core.three().ok_or_else(|| Error::InvalidParameter {
+        field: "method.name".into(),
+        message: format!("'{}' needs the three-link robot on the pose task", method.name()),
+    })
+}
+
+/// The tracking driver: one record per step of the engine's law ([`Tracker`]), with the
+/// policy's stop rules and reconfigurations.
+fn track<T: Tracker>(core: &T, problem: &Problem) -> Result<Plan, Error> {
+    let Problem { initial, path, method, options, policy, unreachable_from } = *problem;
     let h = options.step;
     let duration = path.duration();
     let n = step_count(duration, h);
     let tau_at = |k: usize| if k >= n { duration } else { k as f64 * h };
 
-    let mut y = [initial.base_attitude, initial.joints[0], initial.joints[1], initial.joints[2]];
+    let mut y = core.state_of_state(initial);
     let mut e = core.eval(&y, 0.0);
     // Written so that a NaN κ also counts as singular.
     if e.kappa.partial_cmp(&1e-12) != Some(std::cmp::Ordering::Greater) || !e.finite() {
@@ -301,7 +433,7 @@ fn plan_once(
     let det_start = e.det;
     let extra = if method.reconfigures() { n } else { 0 };
     let mut records = Vec::with_capacity(n + 1 + extra);
-    records.push(record(0.0, 0.0, Phase::Track, &y, &e, path.pose(0.0)));
+    records.push(record_of(0.0, 0.0, Phase::Track, y.as_ref(), &e, path.pose(0.0)));
     let mut plan = Plan {
         method: method.clone(),
         records: Vec::new(),
@@ -319,11 +451,12 @@ fn plan_once(
     if policy.reconfigures.is_some_and(|r| r.screened) {
         // Plan the start with the whole path in view: reconfigure before the motion if the
         // current state's future is not clear (lookahead.rs).
-        match lookahead::prepare(&core, method, options, workspace_end, &mut records) {
+        match lookahead::prepare(three(core, method)?, method, options, workspace_end, &mut records)
+        {
             Ok(None) => {}
             Ok(Some(report)) => {
                 let last = records.last().expect("reconfiguration records");
-                y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
+                y = core.state_of(last);
                 e = core.eval(&y, 0.0);
                 plan.reconfigurations.push(report);
             }
@@ -336,7 +469,10 @@ fn plan_once(
     }
     if options.limits.smooth() || policy.clocked {
         // C¹ motion: the same tracking law on a slowed path clock (smooth.rs).
-        let run = smooth::Run { core: &core, policy: &policy, method, options, unreachable_from };
+        let core = three(core, method)?;
+        // (The same evaluation as `e`, of the fast path's own type.)
+        let e = core.eval(&Tracker::state_of(core, records.last().expect("the start")), 0.0);
+        let run = smooth::Run { core, policy: &policy, method, options, unreachable_from };
         run.run(e, &mut plan, &mut records);
         plan.records = records;
         return Ok(plan);
@@ -372,7 +508,7 @@ fn plan_once(
                     if !rate_trigger || k >= n {
                         return true;
                     }
-                    let y = [s.base_attitude, s.joints[0], s.joints[1], s.joints[2]];
+                    let y = core.state_of_state(s);
                     let e = core.eval(&y, tau);
                     let tau_next = tau_at(k + 1);
                     let end = path.sample(tau_next);
@@ -382,7 +518,7 @@ fn plan_once(
                 };
                 let at = TriggerAt { t, tau, trigger };
                 let report = match reconfigure_at(
-                    &core,
+                    three(core, method)?,
                     method,
                     options,
                     workspace_end,
@@ -400,7 +536,7 @@ fn plan_once(
                 // (A stop after the reconfiguration is dated after it.)
                 t = tau + t_offset;
                 let last = records.last().expect("reconfiguration records");
-                y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
+                y = core.state_of(last);
                 plan.reconfigurations.push(report);
                 e = core.eval(&y, tau);
             }
@@ -475,7 +611,7 @@ fn plan_once(
         y = next;
         k += 1;
         e = e_next;
-        records.push(record(tau_next + t_offset, tau_next, Phase::Track, &y, &e, xd));
+        records.push(record_of(tau_next + t_offset, tau_next, Phase::Track, y.as_ref(), &e, xd));
     }
     plan.records = records;
     Ok(plan)

@@ -20,7 +20,12 @@ pub(super) fn policy(o: &NoneOptions) -> Policy {
 /// rate above `blowup_rate`, a rate that is not finite, or `det J_g` of the other sign than at
 /// the start (`det_start`: a coarse explicit step can jump over the singular surface without
 /// ever landing below the floor).
-pub(super) fn blowup(o: &NoneOptions, e: &Eval, det_start: f64, t: f64) -> Option<Stop> {
+pub(super) fn blowup<D: AsRef<[f64]>, F>(
+    o: &NoneOptions,
+    e: &Eval<D, F>,
+    det_start: f64,
+    t: f64,
+) -> Option<Stop> {
     let rate = e.max_rate();
     let crossed = e.det * det_start < 0.0;
     (e.kappa < o.kappa_floor || rate > o.blowup_rate || !e.finite() || crossed).then_some(
@@ -37,7 +42,7 @@ pub(super) fn blowup(o: &NoneOptions, e: &Eval, det_start: f64, t: f64) -> Optio
 }
 
 /// The singular stop when the rates blow up within the step from state `e` at time `t`.
-pub(super) fn within_step(o: &NoneOptions, e: &Eval, t: f64) -> Stop {
+pub(super) fn within_step<D: AsRef<[f64]>, F>(o: &NoneOptions, e: &Eval<D, F>, t: f64) -> Stop {
     Stop::Singular {
         t,
         kappa: e.kappa,

@@ -357,8 +357,9 @@ fn lookahead_never_pauses_more_than_the_reactive_schedule() {
     let la = case.scenario("lookahead").unwrap();
     let qsm = case.scenario("qsm").unwrap();
     let (r, i, p, o) = (&la.robot, &la.initial, &la.path, &la.options);
-    let screened = plan_once(r, i, p, &la.method, o).unwrap();
-    let reactive = plan_once(r, i, p, &reactive_alternative(&la.method).unwrap(), o).unwrap();
+    let screened = plan_once(r, Task::Pose, i, p, &la.method, o).unwrap();
+    let reactive =
+        plan_once(r, Task::Pose, i, p, &reactive_alternative(&la.method).unwrap(), o).unwrap();
     let chosen = plan(r, i, p, &la.method, o).unwrap();
     let q = qsm.run().unwrap();
     assert!(screened.completed() && reactive.completed() && chosen.completed() && q.completed());
@@ -382,7 +383,7 @@ fn a_lookahead_plan_that_stops_pauses_no_more_than_qsm() {
         let la = case.scenario("lookahead").unwrap();
         let qsm = case.scenario("qsm").unwrap();
         let (r, init, p, o) = (&la.robot, &la.initial, &la.path, &la.options);
-        let screened = plan_once(r, init, p, &la.method, o).unwrap();
+        let screened = plan_once(r, Task::Pose, init, p, &la.method, o).unwrap();
         let chosen = plan(r, init, p, &la.method, o).unwrap();
         (screened, chosen, qsm.run().unwrap())
     };
@@ -411,12 +412,12 @@ fn a_completed_plan_without_pauses_is_never_beaten_by_the_reactive_schedule() {
         let case = crate::study::generate_case(1, i);
         let la = case.scenario("lookahead").unwrap();
         let (r, init, p, o) = (&la.robot, &la.initial, &la.path, &la.options);
-        let screened = plan_once(r, init, p, &la.method, o).unwrap();
+        let screened = plan_once(r, Task::Pose, init, p, &la.method, o).unwrap();
         if !(screened.completed() && screened.pauses() == 0) {
             continue;
         }
         let reactive = reactive_alternative(&la.method).unwrap();
-        let reactive = plan_once(r, init, p, &reactive, o).unwrap();
+        let reactive = plan_once(r, Task::Pose, init, p, &reactive, o).unwrap();
         assert!(!better_than(&reactive, &screened), "case {i}");
         if reactive.completed() && reactive.pauses() == 0 {
             // Both tracked from the current state: the same motion.

@@ -20,9 +20,9 @@ pub(super) fn policy(o: &TimescaleOptions) -> Policy {
 /// floor, a rate that is not finite, or `det J_g` of the other sign than at the start
 /// (`det_start`: the path crosses the singular surface). `clock_rate` is the largest `τ̇` the
 /// joint-rate limit `max_joint_rate` allows there, `min(limit / max_i |θ'_i|, 1)`.
-pub(super) fn stalled(
+pub(super) fn stalled<D: AsRef<[f64]>, F>(
     o: &TimescaleOptions,
-    e: &Eval,
+    e: &Eval<D, F>,
     det_start: f64,
     (t, tau): (f64, f64),
     max_joint_rate: f64,

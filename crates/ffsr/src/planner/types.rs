@@ -2,11 +2,12 @@
 //! result ([`Plan`] with its [`Record`]s and [`ReconfigReport`]s); the engine that turns one
 //! into the other is the parent module ([`plan`](super::plan)).
 
-use super::{Limits, Method, Stop, StopClass, plan, validate};
+use super::{Limits, Method, Stop, StopClass, plan_task, validate};
 use crate::error::Error;
 use crate::kinematics::{Pose, State};
 use crate::model::{MAX_LINKS, Robot};
 use crate::path::DesiredPath;
+use crate::task::Task;
 
 /// Fixed-step integrator of the planner ODE.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -167,7 +168,6 @@ impl PartialEq<[f64; 3]> for Joints {
 }
 
 /// Written as a sequence of numbers (as a `[f64; n]` would be).
-#[cfg(feature = "serde")]
 impl serde::Serialize for Joints {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         serializer.collect_seq(self.iter())
@@ -392,8 +392,10 @@ impl Plan {
 /// A complete planning problem: robot, initial state, desired path, method and settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
-    /// The robot (three links for the planar planner).
+    /// The planar robot, of any length (at least as many links as `task` has coordinates).
     pub robot: Robot,
+    /// What the end-effector tracks: the pose `(φ_e, x, y)` or the position `(x, y)`.
+    pub task: Task,
     /// The state at `t = 0`; the desired path should start at its pose.
     pub initial: State,
     /// The desired end-effector path `X_d(τ)`.
@@ -422,6 +424,7 @@ impl Scenario {
         let path = DesiredPath::paper(robot.pose(&initial)).expect("the paper path is valid");
         Some(Scenario {
             robot,
+            task: Task::Pose,
             initial,
             path,
             method: Method::paper(method)?,
@@ -442,11 +445,12 @@ impl Scenario {
     /// work budget [`MAX_STEPS`](super::MAX_STEPS)) without planning. (A desired path that
     /// leaves the workspace is not bad input: the plan stops there with [`Stop::Workspace`].)
     pub fn validate(&self) -> Result<(), Error> {
-        validate(&self.robot, &self.initial, &self.path, &self.method, &self.options).map(|_| ())
+        validate(&self.robot, self.task, &self.initial, &self.path, &self.method, &self.options)
+            .map(|_| ())
     }
 
     /// Runs the planner.
     pub fn run(&self) -> Result<Plan, Error> {
-        plan(&self.robot, &self.initial, &self.path, &self.method, &self.options)
+        plan_task(&self.robot, self.task, &self.initial, &self.path, &self.method, &self.options)
     }
 }
