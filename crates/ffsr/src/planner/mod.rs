@@ -163,7 +163,8 @@ fn check_method_applies(
         return refuse(
             "method.name",
             &format!(
-                "it needs a redundant arm, more joints than the task's {m} coordinates (use                  none or dls)"
+                "it needs a redundant arm, more joints than the task's {m} coordinates (use \
+                 none or dls)"
             ),
         );
     }
@@ -175,7 +176,8 @@ fn check_method_applies(
         Method::Qsm(_) | Method::Lookahead(_) => refuse(
             "method.name",
             &format!(
-                "its quasi-self-motion uses the closed-form fiber and singular surfaces of the                  three-link robot on the pose task; {general}"
+                "its quasi-self-motion uses the closed-form fiber and singular surfaces of the \
+                 three-link robot on the pose task; {general}"
             ),
         ),
         Method::Timescale(_) => refuse(
@@ -189,7 +191,8 @@ fn check_method_applies(
         _ if options.limits.smooth() => Err(Error::InvalidParameter {
             field: "limits".into(),
             message: format!(
-                "acceleration and torque limits (the C¹ path clock) apply to the three-link                  robot on the pose task only; this robot has {n} links, task '{task}'"
+                "acceleration and torque limits (the C¹ path clock) apply to the three-link \
+                 robot on the pose task only; this robot has {n} links, task '{task}'"
             ),
         }),
         _ => Ok(()),
