@@ -33,16 +33,18 @@
 //! # waypoints = [{ t = 5.0, attitude_deg = 4.0, x = 14.0, y = 0.8 }, …]
 //! # task = "position": no attitude profile, no waypoint attitude_deg (the attitude is free)
 //!
-//! [method]
-//! name = "qsm"               # none | dls | qsm | lookahead | timescale | fixedbase
-//!                            # (parameters default to the paper's)
+//! [method]                   # [qsm; dls for robots other than three links on the pose task]
+//! name = "qsm"               # none | dls | qsm | lookahead | timescale | fixedbase | nullspace
+//!                            # (parameters default to the paper's; nullspace: gain, threshold,
+//!                            # always)
 //! threshold = 0.05
 //! time_scaling = "rate_optimal"  # qsm reconfigurations: rate_optimal | uniform
 //! ```
 //! Robots of any length are read ([`TaskScenario`]); the task needs at least as many links
 //! as it has coordinates (`pose` 3, `position` 2), and torque limits are for three-link robots.
-//! [`Scenario::from_toml_str_with`] reads the pose task; [`TaskScenario::from_toml_str_with`]
-//! either task.
+//! [`Scenario::from_toml_str_with`] and [`TaskScenario::from_toml_str_with`] read either task
+//! ([`Scenario::task`]); a method that does not apply to the robot (see
+//! [`crate::planner::plan_task`]) is an error naming `method.name`.
 //!
 //! Unknown keys anywhere are errors; every value is checked (ranges, the work budget
 //! [`MAX_STEPS`](crate::planner::MAX_STEPS)) and messages name the field as written in the file
@@ -286,10 +288,8 @@ impl TaskScenario {
     }
 
     /// Reads a scenario file of either task for a planar robot of any length (robot files
-    /// resolved as in [`Scenario::from_toml_str_with`]). Three-link pose scenarios are
-    /// validated by [`Scenario::validate`]; the others by the same rules less the three-link
-    /// ones (the task's link count instead; no torque limits), and the planner decides which
-    /// methods it runs for them.
+    /// resolved as in [`Scenario::from_toml_str_with`]), validated by [`Scenario::validate`]
+    /// (which also refuses a method that does not apply to the robot and task).
     ///
     /// ```
     /// use ffsr::scenario_file::TaskScenario;
@@ -416,8 +416,11 @@ fn build(file: &ScenarioFile, robot: Robot) -> Result<TaskScenario, Error> {
             Some(l) => parse_limits(l, robot.dof())?,
         },
     };
+    // Without a `[method]` table: the paper's qsm, or for other robots and tasks (where qsm
+    // does not apply) dls, which plans every robot.
+    let default = if robot.dof() == 3 && task == Task::Pose { "qsm" } else { "dls" };
     let method = match &file.method {
-        None => Method::paper("qsm").expect("qsm is a method"),
+        None => Method::paper(default).expect("a method name"),
         Some(m) => parse_method(m)?,
     };
     let scenario = Scenario { robot, task, initial, path, method, options };
@@ -818,8 +821,8 @@ mod tests {
             assert_eq!(path.duration(), 4.0);
             assert_eq!(path.pose(3.0).attitude, path.start().attitude);
             assert!((path.pose(4.0).x - path.start().x + 0.05 * 3.5).abs() < 1e-12);
-            let e = Scenario::from_toml_str(&text).unwrap_err().to_string();
-            assert!(e.starts_with("task 'position' is read by TaskScenario"), "{e}");
+            let s = Scenario::from_toml_str(&text).unwrap();
+            assert_eq!((s.task, &s), (Task::Position, &read.scenario));
         }
         let wp = "[path]\nwaypoints = [{ t = 2.0, x = 3.0, y = 1.0 }]\n";
         let text = format!("task = \"position\"\n{}{}{wp}", rods(2), joints(2));

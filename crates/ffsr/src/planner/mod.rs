@@ -211,7 +211,6 @@ fn validate(
     robot.check_state(initial)?;
     robot.check_joint_ranges(initial, "initial.joints_deg")?;
     method.validate()?;
-    check_method_applies(robot, task, method, options)?;
     let bad = |field: &str, message: String| {
         Err(Error::InvalidParameter { field: field.into(), message })
     };
@@ -239,6 +238,8 @@ fn validate(
             ),
         );
     }
+    // (After the ranges: a bad value is named before the method's fit to the robot.)
+    check_method_applies(robot, task, method, options)?;
     if let Method::Lookahead(LookaheadOptions { screen_step, screen_dt, .. }) = method {
         // The screening's work: grid samples (both branches) times integration steps.
         let samples = 2.0 * (std::f64::consts::TAU / screen_step).ceil() + 2.0;
