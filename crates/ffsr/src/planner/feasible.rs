@@ -157,6 +157,8 @@ pub fn feasible_attitudes(
     opts: &FeasibleOptions,
 ) -> Result<FeasibleAttitudes, Error> {
     let Scenario { robot, initial, path, method, options, .. } = scenario;
+    // The screening is the three-link robot's (the fiber of a pose in closed form).
+    robot.require_three_links()?;
     let unreachable_from =
         validate(robot, crate::task::Task::Pose, initial, path, method, options)?;
     let bad = |field: &str, message: String| {
