@@ -174,3 +174,26 @@ fn three_link_methods_refuse_other_lengths_by_name() {
     let e = with_method(&four, "qsm".parse().unwrap()).validate().unwrap_err().to_string();
     assert!(e.contains("quasi-self-motion"), "{e}");
 }
+
+/// The paper's three-link robot on the position task `(x, y)` is redundant: it runs the
+/// general path, `nullspace` applies and tracks the paper path's position; on the pose task
+/// it has no null space, and `nullspace` is refused.
+#[test]
+fn three_links_on_the_position_task_run_nullspace() {
+    let mut s = Scenario::paper("nullspace").unwrap();
+    let e = s.run().unwrap_err().to_string();
+    assert!(e.contains("'nullspace' does not apply") && e.contains("redundant arm"), "{e}");
+    s.task = Task::Position;
+    s.options.step = 0.005;
+    let p = s.run().unwrap();
+    assert!(p.completed(), "{:?}", p.stop);
+    let e = max_error(&p, Task::Position);
+    eprintln!("paper robot, position task, nullspace: κ_min {}, error {e:e}", min_kappa(&p));
+    assert!(e <= 1e-9, "tracking error {e:e}");
+    check_records(&s, &p, 1e-6);
+    // κ of the 2×3 task Jacobian, √det(J Jᵀ), recomputed from the robot at the last record.
+    let last = p.records.last().unwrap();
+    let j = s.robot.task_jacobian(&last.state(), Task::Position);
+    let kappa = (&j * j.transpose()).determinant().sqrt();
+    assert!((kappa - last.kappa).abs() <= 1e-12 * kappa, "{kappa} vs {}", last.kappa);
+}
