@@ -3,10 +3,11 @@
 //! quasi-self-motion method (Sec. 5.3.2); its look-ahead form, which plans the reconfigurations
 //! with the whole path in view ([`Method::Lookahead`], [`feasible_attitudes`]); and the two
 //! strategies the paper's introduction compares against: time scaling of the path
-//! ([`Method::Timescale`]) and RMRC with the fixed-base Jacobian ([`Method::FixedBase`]).
+//! ([`Method::Timescale`]) and RMRC with the fixed-base Jacobian ([`Method::FixedBase`]). For
+//! redundant arms, [`Method::Nullspace`] climbs κ in the null space of the task Jacobian.
 //!
 //! # The core
-//! The state is `y = (φ0, θ1, θ2, θ3)`. At each evaluation
+//! On the paper's three-link robot the state is `y = (φ0, θ1, θ2, θ3)`. At each evaluation
 //! `θ̇ = J_g⁻¹ (Ẋ_d(τ) + K (X_d(τ) − X_e))` (or its damped form, [`Method::Dls`]) and
 //! `φ̇0 = −(I_θ·θ̇)/I_ω` (Eq. 10), where the base rate is read off the attitude row of `J_g`
 //! (`J_0i = 1 − I_θi/I_ω`, Eq. 16, so `φ̇0 = Σ_i (J_0i − 1) θ̇_i`) and `X_e` comes from the
@@ -14,6 +15,8 @@
 //! open loop. The ODE is integrated with classic RK4 (default) or explicit Euler at a fixed step;
 //! the evaluation at each step's start is the one recorded (and reused as RK4's first stage),
 //! so the hot loop evaluates `J_g` four times per step and allocates nothing but the record.
+//! Any other length, or the position task `(x, y)` ([`plan_task`]), runs the same law, step,
+//! stop rules and records on the task Jacobian with the pseudo-inverse (`engine::CoreN`).
 //!
 //! # Time
 //! `τ` is path time, `t` global time. They coincide until a reconfiguration (QSM), which runs
@@ -27,7 +30,7 @@
 //! - **The step** (`Core::advance`) is one integrator step with its rules: the blow-up (not
 //!   finite), the step-size bound [`MAX_STEP_CHANGE`], and a joint-range exit.
 //! - **The policy** (`Policy`) is built by each method's own file (`none.rs`, `dls.rs`,
-//!   `qsm.rs`, `lookahead.rs`, `timescale.rs`, `fixedbase.rs`). It gives the law, the stop rule
+//!   `qsm.rs`, `lookahead.rs`, `timescale.rs`, `fixedbase.rs`, `nullspace.rs`). It gives the law, the stop rule
 //!   at a tracking state, and when the method reconfigures (κ0, the rate trigger, the
 //!   anticipated trigger, the cap).
 //!
