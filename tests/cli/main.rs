@@ -26,6 +26,7 @@ mod hardening_urdf;
 mod limits;
 mod lookahead;
 mod nlink;
+mod nplan;
 mod plan;
 mod smooth;
 mod spatial;

@@ -13,7 +13,7 @@
 
 use super::engine::{Core, Law, step_count};
 use super::lookahead::{self, Reach, Screen, Start, runs};
-use super::{LookaheadOptions, Method, Record, Scenario, validate};
+use super::{Joints, LookaheadOptions, Method, Record, Scenario, validate};
 use crate::angle::{angle_diff, wrap_pi};
 use crate::error::{Error, show_number};
 use crate::ik::{Branch, VmPose};
@@ -156,8 +156,11 @@ pub fn feasible_attitudes(
     scenario: &Scenario,
     opts: &FeasibleOptions,
 ) -> Result<FeasibleAttitudes, Error> {
-    let Scenario { robot, initial, path, method, options } = scenario;
-    let unreachable_from = validate(robot, initial, path, method, options)?;
+    let Scenario { robot, initial, path, method, options, .. } = scenario;
+    // The screening is the three-link robot's (the fiber of a pose in closed form).
+    robot.require_three_links()?;
+    let unreachable_from =
+        validate(robot, crate::task::Task::Pose, initial, path, method, options)?;
     let bad = |field: &str, message: String| {
         Err(Error::InvalidParameter { field: field.into(), message })
     };
@@ -390,8 +393,8 @@ fn initial_record(
         tau: 0.0,
         phase: super::Phase::Track,
         base_attitude: initial.base_attitude,
-        joints: [initial.joints[0], initial.joints[1], initial.joints[2]],
-        rates: [0.0; 3],
+        joints: Joints::new(&initial.joints),
+        rates: Joints::new(&[0.0; 3]),
         base_rate: 0.0,
         pose,
         desired,

@@ -2,11 +2,12 @@
 //! result ([`Plan`] with its [`Record`]s and [`ReconfigReport`]s); the engine that turns one
 //! into the other is the parent module ([`plan`](super::plan)).
 
-use super::{Limits, Method, Stop, StopClass, plan, validate};
+use super::{Limits, Method, Stop, StopClass, plan_task, validate};
 use crate::error::Error;
 use crate::kinematics::{Pose, State};
-use crate::model::Robot;
+use crate::model::{MAX_LINKS, Robot};
 use crate::path::DesiredPath;
+use crate::task::Task;
 
 /// Fixed-step integrator of the planner ODE.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -89,6 +90,97 @@ impl Phase {
     }
 }
 
+/// The joint angles (rad) or rates (rad/s) of one record: up to [`MAX_LINKS`] values, stored
+/// inline so a [`Record`] stays `Copy` and a plan's records one allocation. Reads as a slice.
+#[derive(Clone, Copy)]
+pub struct Joints {
+    len: u8,
+    values: [f64; MAX_LINKS],
+}
+
+impl Joints {
+    /// The values of `v` (at most [`MAX_LINKS`]).
+    ///
+    /// # Panics
+    /// When `v` has more than [`MAX_LINKS`] values (a robot has at most that many joints).
+    pub fn new(v: &[f64]) -> Joints {
+        assert!(v.len() <= MAX_LINKS, "{} joints: at most {MAX_LINKS}", v.len());
+        let mut values = [0.0; MAX_LINKS];
+        values[..v.len()].copy_from_slice(v);
+        Joints { len: v.len() as u8, values }
+    }
+
+    /// `f` applied to each value.
+    pub fn map(mut self, f: impl Fn(f64) -> f64) -> Joints {
+        self.iter_mut().for_each(|v| *v = f(*v));
+        self
+    }
+}
+
+impl From<[f64; 3]> for Joints {
+    #[inline(always)]
+    fn from(v: [f64; 3]) -> Joints {
+        let mut values = [0.0; MAX_LINKS];
+        values[..3].copy_from_slice(&v);
+        Joints { len: 3, values }
+    }
+}
+
+impl std::ops::Deref for Joints {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.values[..self.len as usize]
+    }
+}
+
+impl std::ops::DerefMut for Joints {
+    fn deref_mut(&mut self) -> &mut [f64] {
+        &mut self.values[..self.len as usize]
+    }
+}
+
+impl IntoIterator for Joints {
+    type Item = f64;
+    type IntoIter = std::iter::Take<std::array::IntoIter<f64, MAX_LINKS>>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.values.into_iter().take(self.len as usize)
+    }
+}
+
+impl<'a> IntoIterator for &'a Joints {
+    type Item = &'a f64;
+    type IntoIter = std::slice::Iter<'a, f64>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
+impl PartialEq for Joints {
+    fn eq(&self, other: &Joints) -> bool {
+        **self == **other
+    }
+}
+
+impl PartialEq<[f64; 3]> for Joints {
+    fn eq(&self, other: &[f64; 3]) -> bool {
+        **self == other[..]
+    }
+}
+
+/// Written as a sequence of numbers (as a `[f64; n]` would be).
+#[cfg(feature = "serde")]
+impl serde::Serialize for Joints {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.iter())
+    }
+}
+
+impl std::fmt::Debug for Joints {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
 /// One sample of a plan. Angles rad, rates rad/s, positions m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Record {
@@ -100,11 +192,11 @@ pub struct Record {
     pub phase: Phase,
     /// `φ0`.
     pub base_attitude: f64,
-    /// `θ1..θ3`.
-    pub joints: [f64; 3],
-    /// `θ̇1..θ̇3` commanded at this state (for the first sample of a reconfiguration: the
+    /// `θ1..θn`.
+    pub joints: Joints,
+    /// `θ̇1..θ̇n` commanded at this state (for the first sample of a reconfiguration: the
     /// reconfiguration's rates, the motion that leaves this state).
-    pub rates: [f64; 3],
+    pub rates: Joints,
     /// `φ̇0` from the momentum constraint.
     pub base_rate: f64,
     /// Actual end-effector pose `X_e`.
@@ -301,8 +393,10 @@ impl Plan {
 /// A complete planning problem: robot, initial state, desired path, method and settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
-    /// The robot (three links for the planar planner).
+    /// The planar robot, of any length (at least as many links as `task` has coordinates).
     pub robot: Robot,
+    /// What the end-effector tracks: the pose `(φ_e, x, y)` or the position `(x, y)`.
+    pub task: Task,
     /// The state at `t = 0`; the desired path should start at its pose.
     pub initial: State,
     /// The desired end-effector path `X_d(τ)`.
@@ -331,6 +425,7 @@ impl Scenario {
         let path = DesiredPath::paper(robot.pose(&initial)).expect("the paper path is valid");
         Some(Scenario {
             robot,
+            task: Task::Pose,
             initial,
             path,
             method: Method::paper(method)?,
@@ -351,11 +446,12 @@ impl Scenario {
     /// work budget [`MAX_STEPS`](super::MAX_STEPS)) without planning. (A desired path that
     /// leaves the workspace is not bad input: the plan stops there with [`Stop::Workspace`].)
     pub fn validate(&self) -> Result<(), Error> {
-        validate(&self.robot, &self.initial, &self.path, &self.method, &self.options).map(|_| ())
+        validate(&self.robot, self.task, &self.initial, &self.path, &self.method, &self.options)
+            .map(|_| ())
     }
 
     /// Runs the planner.
     pub fn run(&self) -> Result<Plan, Error> {
-        plan(&self.robot, &self.initial, &self.path, &self.method, &self.options)
+        plan_task(&self.robot, self.task, &self.initial, &self.path, &self.method, &self.options)
     }
 }

@@ -353,7 +353,7 @@ pub fn tracking_dynamics(
     Ok(out)
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "urdf"))]
 mod tests {
     use super::*;
     use crate::spatial::robot_from_urdf;

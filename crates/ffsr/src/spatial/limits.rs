@@ -7,7 +7,9 @@
 //! defaults of an absent `<limit>`: all zero) and an effort or velocity ≤ 0 count as not
 //! declared.
 
+#[cfg(feature = "urdf")]
 use super::model::SpatialRobot;
+#[cfg(feature = "urdf")]
 use crate::error::Error;
 
 /// Declared limits of one moving joint (`None`: not declared).
@@ -21,6 +23,7 @@ pub struct JointLimits {
     pub velocity: Option<f64>,
 }
 
+#[cfg(feature = "urdf")]
 /// The limits of `robot`'s moving joints (in chain order) from the URDF text it was built
 /// from, matched by joint name. Errors: text that is not URDF, a joint of the robot missing
 /// from the text, non-finite numbers.
@@ -53,7 +56,7 @@ pub fn urdf_joint_limits(text: &str, robot: &SpatialRobot) -> Result<Vec<JointLi
         .collect()
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "urdf"))]
 mod tests {
     use super::*;
     use crate::spatial::robot_from_urdf;

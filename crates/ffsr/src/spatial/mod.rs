@@ -33,7 +33,9 @@ mod tests;
 pub use base_motion::{BaseMotion, BasePose, HermiteJointPath};
 pub use dynamics::{InverseDynamics, TrackingDynamics, tracking_dynamics};
 pub use kinematics::{SpatialKinematics, Workspace};
-pub use limits::{JointLimits, urdf_joint_limits};
+pub use limits::JointLimits;
+#[cfg(feature = "urdf")]
+pub use limits::urdf_joint_limits;
 pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
 pub use tracking::{
     MAX_WAYPOINT_POSITION_M, MAX_WAYPOINT_TIME, PosePath, PoseWaypoint, TRACKING_TOLERANCE_M,

@@ -11,10 +11,14 @@
 mod common;
 
 mod dynamics;
+// The recorded plans are compared through serde_json (records serialize with `serde`).
+#[cfg(feature = "serde")]
 mod engine_regression;
 mod excursion;
 mod limits;
 mod lookahead;
+#[cfg(feature = "serde")]
+mod nplan;
 mod plan_dynamics;
 mod planar_n_links;
 mod properties;
