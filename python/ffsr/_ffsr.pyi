@@ -168,7 +168,7 @@ class SpatialRobot:
     @staticmethod
     def from_urdf(path_or_text: StrPath, ee_frame: Optional[str] = None) -> SpatialRobot:
         """A URDF file (str naming an existing file or without ``<``, or os.PathLike; at most
-        1 MiB, a regular UTF-8 file) or URDF text; ``ee_frame`` a link name [the chain's last
+        4 MiB, a regular UTF-8 file) or URDF text (also at most 4 MiB); ``ee_frame`` a link name [the chain's last
         link]. Raises ValueError with the CLI's message."""
     @property
     def name(self) -> Optional[str]: ...

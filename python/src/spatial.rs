@@ -8,7 +8,7 @@
 use crate::PlanError;
 use crate::convert::{floats, json_to_py, py_to_toml, str_or_path, value_error};
 use crate::plan::{enum_arg, run_error};
-use anyhow::{Context, anyhow};
+use anyhow::Context;
 use ffsr::spatial::{JointKind, SpatialKinematics, SpatialRobot as RustRobot, Tracking};
 use ffsr_cli::cmd::base_motion::{MOTION_COLUMNS, joint_path, motion_json, motion_rows};
 use ffsr_cli::cmd::plan::{IntegratorName, MethodName};
@@ -16,7 +16,7 @@ use ffsr_cli::cmd::plan_spatial::{
     SpatialScenario, is_spatial_scenario, parse_spatial_scenario, summary_json, trajectory_csv,
     write_outputs,
 };
-use ffsr_cli::robot_file::{MAX_INPUT_BYTES, read_input_file};
+use ffsr_cli::robot_file::read_input_file;
 use ffsr_cli::spatial_io::{is_urdf, joint_names, joint_scales, unit_quaternion_wxyz, wxyz};
 use nalgebra::{Isometry3, Matrix6xX, UnitQuaternion, Vector3};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};
@@ -101,8 +101,8 @@ fn read_only<'py, T>(a: Bound<'py, T>) -> PyResult<Py<PyAny>> {
 #[pymethods]
 impl SpatialRobot {
     /// Reads a URDF robot. `path_or_text`: a path (`str` or `os.PathLike`; a `str` is a path
-    /// when it names an existing file or has no `<`), read by the CLI's input-file rules
-    /// (a regular UTF-8 file of at most 1 MiB), or the URDF text itself (at most 1 MiB).
+    /// when it names an existing file or has no `<`), read by the CLI's URDF loader (its
+    /// input-file rules and URDF budget), or the URDF text itself (the same budget).
     /// `ee_frame`: the end-effector link [default: the chain's last link]. Raises
     /// `ValueError` with the CLI's message for a bad file.
     #[staticmethod]
@@ -113,11 +113,7 @@ impl SpatialRobot {
             .ok_or_else(|| PyTypeError::new_err("path_or_text must be a str or an os.PathLike"))?;
         let is_path = !is_str || Path::new(&arg).exists() || !arg.contains('<');
         let robot = if is_path {
-            let text = read_input_file(Path::new(&arg), "robot file").map_err(value_error)?;
-            ffsr::spatial::robot_from_urdf(&text, ee_frame)
-                .with_context(|| format!("invalid robot file {arg}"))
-        } else if arg.len() as u64 > MAX_INPUT_BYTES {
-            Err(anyhow!("URDF text has {} bytes; at most {MAX_INPUT_BYTES} are read", arg.len()))
+            ffsr_cli::spatial_io::load_urdf(&arg, ee_frame)
         } else {
             ffsr::spatial::robot_from_urdf(&arg, ee_frame).context("invalid URDF text")
         };

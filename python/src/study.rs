@@ -156,11 +156,9 @@ fn methods_of(methods: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<&'static str>>
     parse_methods(&text).map_err(value_error)
 }
 
+/// The CLI's study budget (`--cases` within its documented range).
 fn check_cases(cases: usize) -> PyResult<()> {
-    if cases == 0 {
-        return Err(PyValueError::new_err("cases must be at least 1, got 0"));
-    }
-    Ok(())
+    ffsr_cli::cmd::study::check_study_size(cases, None, ("cases", "threads")).map_err(value_error)
 }
 
 /// Runs the planners on `cases` random three-link cases of generator seed `seed`, like

@@ -138,11 +138,12 @@ def test_from_urdf_errors(tmp_path):
     with pytest.raises(ValueError, match="is not a regular file"):
         ffsr.SpatialRobot.from_urdf(tmp_path)
     big = tmp_path / "big.urdf"
-    big.write_text(" " * ((1 << 20) + 1))
-    with pytest.raises(ValueError, match="at most 1048576 are read"):
+    # The CLI's URDF budget (4 MiB), for a file and for text alike.
+    big.write_text(" " * ((4 << 20) + 1))
+    with pytest.raises(ValueError, match="at most 4194304 are read"):
         ffsr.SpatialRobot.from_urdf(big)
-    with pytest.raises(ValueError, match="URDF text has .* bytes; at most 1048576"):
-        ffsr.SpatialRobot.from_urdf("<robot>" + " " * (1 << 20))
+    with pytest.raises(ValueError, match="has 4194312 bytes; at most 4194304 are read"):
+        ffsr.SpatialRobot.from_urdf("<robot>" + " " * ((4 << 20) + 1))
     with pytest.raises(ValueError, match="invalid URDF text"):
         ffsr.SpatialRobot.from_urdf("<robot name='x'><link name='a'/>")
     with pytest.raises(ValueError, match="ee_frame|nosuch"):

@@ -3,6 +3,7 @@
 import csv
 import io
 import json
+import re
 import subprocess
 
 import pytest
@@ -51,7 +52,8 @@ def test_the_same_cases_for_any_thread_count(small_study):
 @pytest.mark.parametrize(
     "kwargs,error,message",
     [
-        ({"cases": 0}, ValueError, "cases must be at least 1, got 0"),
+        ({"cases": 0}, ValueError, "cases must be in [1, 10000], got 0"),
+        ({"cases": 10001}, ValueError, "cases must be in [1, 10000], got 10001"),
         ({"threads": 0}, ValueError, "threads must be at least 1, got 0"),
         ({"methods": "qsm,magic"}, ValueError, "unknown method 'magic'"),
         ({"methods": ["qsm", "qsm"]}, ValueError, "listed twice"),
@@ -59,7 +61,7 @@ def test_the_same_cases_for_any_thread_count(small_study):
     ],
 )
 def test_bad_arguments(kwargs, error, message):
-    with pytest.raises(error, match=message):
+    with pytest.raises(error, match=re.escape(message)):
         ffsr.study(**kwargs)
 
 

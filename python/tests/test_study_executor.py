@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import subprocess
 import time
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
@@ -60,7 +61,8 @@ def test_a_case_is_its_own_task():
 @pytest.mark.parametrize(
     "kwargs,message",
     [
-        ({"cases": 0}, "cases must be at least 1, got 0"),
+        ({"cases": 0}, "cases must be in [1, 10000], got 0"),
+        ({"cases": 10001}, "cases must be in [1, 10000], got 10001"),
         ({"methods": "magic"}, "unknown method 'magic'"),
         ({"threads": 2}, "threads applies to the local pool"),
         ({"chunksize": 0}, "chunksize must be a whole number"),
@@ -68,7 +70,7 @@ def test_a_case_is_its_own_task():
 )
 def test_bad_executor_arguments(kwargs, message):
     with ThreadPoolExecutor(max_workers=1) as pool:
-        with pytest.raises(ValueError, match=message):
+        with pytest.raises(ValueError, match=re.escape(message)):
             ffsr.study(**{"cases": 2, **kwargs}, executor=pool)
 
 
