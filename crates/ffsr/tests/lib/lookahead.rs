@@ -274,7 +274,12 @@ fn every_method_name_is_a_method() {
     for name in Method::NAMES {
         let m = Method::paper(name).unwrap();
         assert_eq!(m.name(), name);
-        let sc = Scenario { method: m, ..Scenario::paper("qsm").unwrap() };
+        let mut sc = Scenario { method: m, ..Scenario::paper("qsm").unwrap() };
+        // nullspace needs a redundant arm: the paper robot on the position task (3 joints for
+        // 2 task rows).
+        if name == "nullspace" {
+            sc.task = ffsr::Task::Position;
+        }
         sc.validate().unwrap();
     }
     assert!(Method::paper("magic").is_none());
