@@ -1,6 +1,6 @@
 //! The robust pseudo-inverse (damped least squares) of Sec. 5.2 ([`Method::Dls`](super::Method::Dls))
-//! as the planner's policy; the damping law and the 3×3 algebra it solves with live in
-//! [`crate::numeric`].
+//! as the planner's policy; the damping law ([`crate::planner::damping_factors`]) and the 3×3
+//! algebra it solves with live in the crate's numeric helpers.
 
 use super::DlsOptions;
 use super::engine::{Law, Policy};

@@ -81,9 +81,9 @@ impl PlanDynamics {
 /// [`crate::planner::Phase`]) and one-sided at its ends, so a rate step at a trigger or resume
 /// never smears into the neighbouring phase. This does not depend on how the planner made the
 /// rates (tracking law, damping, path clock, time law). On smooth motion its error is
-/// `h²/6 · |d³θ̇/dt³|`; measured against the exact accelerations ([`tracking_motion`],
+/// `h²/6 · |d³θ̇/dt³|`; measured against the exact accelerations ([`crate::dynamics::tracking_motion`],
 /// [`crate::reconfigure::Reconfiguration::motion_at`]) on the paper plans at `h` = 1 ms it is
-/// below 1e-4 of the peak acceleration (tests/plan_dynamics.rs: ≈ 5e-5 in the
+/// below 1e-4 of the peak acceleration (crates/ffsr/tests/lib/plan_dynamics.rs: ≈ 5e-5 in the
 /// reconfigurations, 9e-5 in DLS tracking, 4e-6 in QSM tracking). Where `θ̈` jumps or has a
 /// kink inside a phase (the corners of a trapezoidal path, the DLS damping switching on at
 /// `κ0`, a switch of the fastest joint in a rate-optimal reconfiguration) the central rule

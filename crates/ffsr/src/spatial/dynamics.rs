@@ -23,14 +23,14 @@
 //!
 //! and inwards the joint forces `τ_i = S_iᵀ (F'_{i+1} + C_{i+1} a_0)` with the suffix sums
 //! `F'_k = Σ_{j≥k} f'_j`, `C_k = Σ_{j≥k} I_j` (the composite inertia outboard of joint
-//! `k − 1`). O(n) per sample, on the one-pass kinematics ([`SpatialRobot::fill`]).
+//! `k − 1`). O(n) per sample, on the one-pass kinematics of [`SpatialRobot`].
 //!
 //! Units: `τ_i` in N·m (revolute) or N (prismatic); `q̇` rad/s or m/s, `q̈` rad/s² or m/s².
 //!
 //! # Along a plan
 //! [`tracking_dynamics`] differentiates the recorded joint rates of a [`Tracking`] by the
 //! second-order three-point rule (central inside, one-sided at the ends: the rule of the
-//! planar [`crate::dynamics::plan_dynamics`]) and takes the torques of each record.
+//! planar [`crate::planner::plan_dynamics`]) and takes the torques of each record.
 
 use super::kinematics::{Core, skew};
 use super::model::{MAX_JOINTS, SpatialRobot};
