@@ -4,11 +4,44 @@
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;
+use std::time::{Duration, Instant};
 
 /// The `ffsr` binary under test.
 pub const BIN: &str = env!("CARGO_BIN_EXE_ffsr");
+
+/// Runs `ffsr ARGS` in `cwd` (the test's own when `None`) with stdin empty and stdout to
+/// `stdout` (piped when `None`); the test fails if it has not finished within `limit` (a hang
+/// is a defect, not a slow run).
+pub fn ffsr_within(
+    args: &[&str],
+    cwd: Option<&Path>,
+    stdout: Option<Stdio>,
+    limit: Duration,
+) -> Output {
+    let mut cmd = Command::new(BIN);
+    cmd.args(args)
+        .stdin(Stdio::null())
+        .stdout(stdout.unwrap_or_else(Stdio::piped))
+        .stderr(Stdio::piped());
+    if let Some(d) = cwd {
+        cmd.current_dir(d);
+    }
+    let mut child = cmd.spawn().expect("the binary runs");
+    let start = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("ffsr {args:?} did not finish within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
 
 /// Runs `ffsr ARGS` and returns its output (any exit status).
 pub fn ffsr(args: &[&str]) -> Output {

@@ -2,34 +2,15 @@
 //! bounded work, divergence, output replacement, whole output sets, stdout errors, extreme
 //! values, input files — and a property test over the command-line argument space.
 
-use super::common::{BIN, short_scenario};
+use super::common::{BIN, ffsr_within, short_scenario};
 use proptest::prelude::*;
 use serde_json::Value;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-/// Runs `ffsr ARGS` in `cwd` (or here) and fails the test if it takes longer than `limit`:
-/// every rejected input must be rejected up front, not after unbounded work.
 fn run_in(cwd: Option<&Path>, args: &[&str], limit: Duration) -> Output {
-    let mut cmd = Command::new(BIN);
-    cmd.args(args).stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
-    if let Some(d) = cwd {
-        cmd.current_dir(d);
-    }
-    let mut child = cmd.spawn().expect("the binary runs");
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("ffsr {args:?} did not finish within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    ffsr_within(args, cwd, None, limit)
 }
 
 fn run(args: &[&str]) -> Output {

@@ -4,37 +4,17 @@
 //! messages that name the element and the file). Every run is bounded in time: a refusal must
 //! come up front, not after unbounded work.
 
+use super::common::ffsr_within;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
-
-const BIN: &str = env!("CARGO_BIN_EXE_ffsr");
+use std::process::{Output, Stdio};
+use std::time::Duration;
 const UR5: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/ur5_on_satellite.urdf");
 const PLANAR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/paper_planar.urdf");
 const LOOP_CSV: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/ur5_joint_loop.csv");
 
-/// Runs `ffsr ARGS` with stdout to `stdout` (piped when `None`), killed and failed after
-/// `limit`.
 fn run_with(args: &[&str], stdout: Option<Stdio>, limit: Duration) -> Output {
-    let mut cmd = Command::new(BIN);
-    cmd.args(args)
-        .stdin(Stdio::null())
-        .stdout(stdout.unwrap_or_else(Stdio::piped))
-        .stderr(Stdio::piped());
-    let mut child = cmd.spawn().expect("the binary runs");
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("ffsr {args:?} did not finish within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    ffsr_within(args, None, stdout, limit)
 }
 
 fn run(args: &[&str]) -> Output {
