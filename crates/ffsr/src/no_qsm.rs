@@ -36,6 +36,7 @@ use crate::error::Error;
 use crate::ik::{REACH_TOLERANCE, VmPose};
 use crate::kinematics::Pose;
 use crate::model::Robot;
+use crate::task::Task;
 use std::f64::consts::{PI, TAU};
 
 /// An arc of base attitudes, counter-clockwise from `start` over `length`, rad.
@@ -250,6 +251,45 @@ pub fn is_reachable(robot: &Robot, pose: &Pose) -> Result<bool, Error> {
     Ok((rho - vm.b0).abs() <= vm.hi + vm.tol && rho + vm.b0 >= vm.lo - vm.tol)
 }
 
+/// Whether a planar robot of any length reaches `pose` on `task` (ranges of the joints
+/// ignored). The virtual manipulator puts the end-effector at `r_e = Σ_j L̂_j u_j` (`L̂_0 = b̂0`)
+/// with every absolute direction `u_j` free (the base attitude and the joints), except that on
+/// [`Task::Pose`] the last one is `u_e = (cos φ_e, sin φ_e)`. A chain of free segments `ℓ_k`
+/// spans exactly the distances `[max(0, 2 max ℓ − Σ ℓ), Σ ℓ]` from its root, so the pose is
+/// reachable iff `|Ĵ_n| = |r_e − L̂_n u_e|` lies in that annulus of `(b̂0, L̂1, …, L̂_{n−1})`
+/// (pose task) or `|r_e|` in that of `(b̂0, L̂1, …, L̂_n)` (position task), within
+/// [`REACH_TOLERANCE`] of the chain's length. For three links on the pose task this is
+/// [`is_reachable`] (which it calls).
+pub fn task_reachable(robot: &Robot, task: Task, pose: &Pose) -> Result<bool, Error> {
+    let n = robot.dof();
+    if n == 3 && task == Task::Pose {
+        return is_reachable(robot, pose);
+    }
+    chain_reaches(robot, task, pose)
+}
+
+/// The annulus test of [`task_reachable`], for every length and task.
+fn chain_reaches(robot: &Robot, task: Task, pose: &Pose) -> Result<bool, Error> {
+    let n = robot.dof();
+    if !(pose.attitude.is_finite() && pose.x.is_finite() && pose.y.is_finite()) {
+        return Err(Error::NotFinite { what: "end-effector pose".into() });
+    }
+    let v = &robot.vm[..=n];
+    let (point, chain) = match task {
+        Task::Pose => {
+            let (s, c) = pose.attitude.sin_cos();
+            ([pose.x - v[n] * c, pose.y - v[n] * s], &v[..n])
+        }
+        Task::Position => ([pose.x, pose.y], v),
+    };
+    let total: f64 = chain.iter().sum();
+    let longest = chain.iter().copied().fold(0.0, f64::max);
+    let inner = (2.0 * longest - total).max(0.0);
+    let tol = REACH_TOLERANCE * total;
+    let rho = point[0].hypot(point[1]);
+    Ok(rho <= total + tol && rho >= inner - tol)
+}
+
 /// Classifies a pose: unreachable, unique base attitude (on a no-QSM [`Surface`], within the
 /// IK reach tolerance `REACH_TOLERANCE·(L̂1+L̂2)` on `ρ`), or quasi-self-motion, with the
 /// reachable base attitudes.
@@ -352,7 +392,53 @@ pub fn sample_surfaces(
 mod tests {
     use super::*;
     use crate::ik::{Branch, position_ik};
+    use crate::kinematics::State;
     use crate::model::{Base, Link};
+
+    fn rods(n: usize) -> Robot {
+        let links = (0..n).map(|j| Link::slender_rod(20.0 + 5.0 * j as f64, 2.0 - 0.3 * j as f64));
+        let base = Base { mass: 300.0, inertia: 40.0, joint_offset: 0.5 };
+        Robot::new(None, base, links.collect()).unwrap()
+    }
+
+    #[test]
+    fn the_chain_annulus_is_the_three_link_workspace_and_holds_every_configuration() {
+        // Three links on the pose task: the general annulus agrees with the closed form.
+        let paper = Robot::paper();
+        for k in 0..2000 {
+            let a = k as f64 * 0.618;
+            let pose = Pose::new(a.sin() * 3.0, 14.0 * (0.37 * a).cos(), 14.0 * (0.91 * a).sin());
+            let closed = is_reachable(&paper, &pose).unwrap();
+            assert_eq!(chain_reaches(&paper, Task::Pose, &pose).unwrap(), closed, "{pose:?}");
+        }
+        // Any length and task: the pose of every configuration is reachable, and the stretched
+        // arm's end is the outer boundary (forward kinematics, not the annulus formula).
+        for n in [2, 4, 6] {
+            let robot = rods(n);
+            for task in [Task::Pose, Task::Position] {
+                if task == Task::Pose && n < 3 {
+                    continue;
+                }
+                for k in 0..200 {
+                    let a = k as f64 * 0.37;
+                    let joints = (0..n).map(|j| (a * (j + 1) as f64).sin() * 2.5).collect();
+                    let pose = robot.pose(&State::new(a, joints));
+                    assert!(task_reachable(&robot, task, &pose).unwrap(), "n {n} {task:?}");
+                }
+                // Every joint at 0 with the base turned to cancel the joint offset's angle:
+                // the virtual links line up, so |r_e| = Σ L̂ (position) — pushed 1e-6 m
+                // further out, the pose is unreachable.
+                let stretched = State::new(0.0, vec![0.0; n]);
+                let p = robot.vm_pose(&stretched);
+                let r = p.x.hypot(p.y);
+                let total: f64 = robot.virtual_lengths().iter().sum();
+                assert!((r - total).abs() < 1e-12, "the straight chain spans Σ L̂");
+                let out = Pose::new(p.attitude, p.x * (1.0 + 1e-6 / r), p.y * (1.0 + 1e-6 / r));
+                assert!(!task_reachable(&robot, task, &out).unwrap(), "n {n} {task:?}");
+                assert!(task_reachable(&robot, task, &p).unwrap());
+            }
+        }
+    }
 
     #[test]
     fn arc_contains() {

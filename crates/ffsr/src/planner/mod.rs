@@ -260,15 +260,11 @@ fn validate(
             );
         }
     }
-    // The first sample whose desired pose is outside the workspace: tracking stops before it.
-    // (The closed-form workspace is the three-link robot's; elsewhere a path that leaves the
-    // workspace makes the task Jacobian lose rank, and the law's stop rules end the plan.)
-    if !fast_path(robot, task) {
-        return Ok(None);
-    }
+    // The first sample whose desired pose is outside the workspace (the virtual manipulator's
+    // annulus, any length and task): tracking stops before it with a `workspace` stop.
     for k in 0..=n {
         let tau = if k == n { path.duration() } else { k as f64 * step };
-        if !crate::no_qsm::is_reachable(robot, &path.pose(tau))? {
+        if !crate::no_qsm::task_reachable(robot, task, &path.pose(tau))? {
             return Ok(Some(k));
         }
     }

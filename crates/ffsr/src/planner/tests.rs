@@ -528,3 +528,48 @@ fn qsm_prefers_a_target_from_which_tracking_goes_on_within_the_rate_limit() {
     let kappa_end = s.robot.kappa(&rc.end).unwrap();
     assert!((kappa_end - best.kappa).abs() < 1e-9 * best.kappa, "{kappa_end} {}", best.kappa);
 }
+
+#[test]
+fn a_path_that_leaves_the_workspace_stops_there_for_every_length_and_task() {
+    // A four-link robot (pose task) and a two-link one (position task) driven straight out
+    // along x: tracking stops at the last reachable sample with a `workspace` stop whose pose
+    // is the first one beyond the stretched chain (forward kinematics of the straight arm).
+    let four = Robot::new(
+        None,
+        Base { mass: 300.0, inertia: 40.0, joint_offset: 0.5 },
+        (0..4).map(|j| Link::slender_rod(20.0, 2.0 - 0.3 * j as f64)).collect(),
+    )
+    .unwrap();
+    let two = Robot::new(
+        None,
+        Base { mass: 300.0, inertia: 40.0, joint_offset: 0.5 },
+        vec![Link::slender_rod(20.0, 2.0), Link::slender_rod(15.0, 1.6)],
+    )
+    .unwrap();
+    for (robot, task, joints) in
+        [(&four, Task::Pose, vec![0.4, -0.5, 0.6, -0.3]), (&two, Task::Position, vec![0.5, -0.9])]
+    {
+        let s = State::new(0.0, joints);
+        let start = robot.pose(&s);
+        let total: f64 = robot.virtual_lengths().iter().sum();
+        let still = Trapezoid { rate: 0.0, ramp: 0.0, duration: 2.0 };
+        let out = [still, Trapezoid { rate: total, ramp: 0.1, duration: 2.0 }, still];
+        let path = DesiredPath::trapezoid(start, out).unwrap();
+        let m = Method::paper("dls").unwrap();
+        let opts = PlanOptions { step: 0.01, ..PlanOptions::default() };
+        let p = plan_task(robot, task, &s, &path, &m, &opts).unwrap();
+        assert_eq!(p.stop_class(), Some(StopClass::Workspace), "{task:?}: {:?}", p.stop);
+        let Some(Stop::Workspace { tau, pose }) = p.stop else { unreachable!() };
+        assert_eq!(pose, path.pose(tau));
+        assert!(!crate::no_qsm::task_reachable(robot, task, &pose).unwrap());
+        let before = path.pose(tau - 0.01);
+        assert!(crate::no_qsm::task_reachable(robot, task, &before).unwrap());
+        assert!((p.path_time() - (tau - 0.01)).abs() < 1e-12);
+        // The first unreachable pose is at most one step of the path (≤ Σ L̂ · 0.01 s) beyond
+        // the stretched chain's reach about the system centre of mass.
+        if task == Task::Position {
+            let r = pose.x.hypot(pose.y);
+            assert!(r > total && r < total * 1.011, "{r} vs {total}");
+        }
+    }
+}
