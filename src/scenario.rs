@@ -3,7 +3,7 @@
 //! `serde`), so a Rust user reads the same files; this module adds the files themselves
 //! (robot files relative to the scenario, the built-in names).
 
-use crate::robot_file::{PRESETS, parse_robot, read_input_file};
+use crate::robot_file::{PRESETS, parse_robot, read_input_file, read_input_file_within};
 use anyhow::{Context, Result};
 use ffsr::Robot;
 use ffsr::Task;
@@ -51,12 +51,19 @@ pub fn load_task_scenario(arg: Option<&str>) -> Result<TaskScenario> {
 /// file (a `robot` name that is not built in) is read relative to `base_dir` (the rule of
 /// `--robot`, so a file called `paper` beside the scenario is `./paper`).
 pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
-    Scenario::from_toml_str_with(text, robot_resolver(base_dir))
+    Ok(parse_task_scenario(text, base_dir)?.scenario)
 }
 
-/// [`parse_scenario`] with the file's task ([`TaskScenario::from_toml_str_with`]).
+/// [`parse_scenario`] with the file's task ([`TaskScenario::from_toml_str_with_files`]); a
+/// path CSV file (`path.csv`) is read relative to `base_dir` too.
 pub fn parse_task_scenario(text: &str, base_dir: &Path) -> Result<TaskScenario> {
-    TaskScenario::from_toml_str_with(text, robot_resolver(base_dir))
+    let read_csv = |name: &str| -> Result<String> {
+        let p = Path::new(name);
+        let resolved = if p.is_relative() { base_dir.join(p) } else { p.to_path_buf() };
+        let budget = ffsr::scenario_file::MAX_PATH_CSV_BYTES as u64;
+        read_input_file_within(&resolved, "path CSV file", budget).context("path.csv")
+    };
+    TaskScenario::from_toml_str_with_files(text, robot_resolver(base_dir), read_csv)
 }
 
 /// Reads a scenario's robot file relative to `base_dir`.

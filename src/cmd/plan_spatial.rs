@@ -37,7 +37,7 @@ use crate::spatial_io::{joint_scales, load_urdf_with_limits, wxyz};
 use anyhow::{Context, Result, anyhow, bail};
 use ffsr::scenario_file::{MAX_ANGLE_DEG, within};
 use ffsr::spatial::{
-    JointKind, MAX_WAYPOINT_POSITION_M, PosePath, PoseWaypoint, SpatialRobot, Tracking,
+    JointKind, MAX_WAYPOINT_POSITION_M, PosePath, PoseWaypoint, Screw, SpatialRobot, Tracking,
     TrackingMethod, TrackingScenario,
 };
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -69,7 +69,23 @@ struct InitialFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct PathFile {
-    waypoints: Vec<WaypointFile>,
+    waypoints: Option<Vec<WaypointFile>>,
+    screw: Option<ScrewFile>,
+    csv: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScrewFile {
+    axis_point: [f64; 3],
+    axis: [f64; 3],
+    sweep_deg: f64,
+    #[serde(default)]
+    advance: f64,
+    #[serde(default)]
+    rotate: bool,
+    duration: f64,
+    ramp: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -228,8 +244,123 @@ pub fn parse_spatial_scenario(
         None => UnitQuaternion::identity(),
     };
     let start = robot.kinematics(&base_orientation, &joints).context("initial")?.ee_pose;
+    let path = match (&file.path.waypoints, &file.path.screw, &file.path.csv) {
+        (Some(w), None, None) => PosePath::new(start, &waypoints_of(w, &start)?),
+        (None, Some(sc), None) => PosePath::screw(
+            start,
+            Screw {
+                axis_point: Vector3::from(sc.axis_point),
+                axis: Vector3::from(sc.axis),
+                sweep: within(sc.sweep_deg, MAX_ANGLE_DEG, "degrees", "path.screw.sweep_deg")?
+                    .to_radians(),
+                advance: sc.advance,
+                rotate: sc.rotate,
+                duration: sc.duration,
+                ramp: sc.ramp,
+            },
+        ),
+        (None, None, Some(name)) => {
+            let resolved = base_dir.join(name);
+            let budget = ffsr::scenario_file::MAX_PATH_CSV_BYTES as u64;
+            let text =
+                crate::robot_file::read_input_file_within(&resolved, "path CSV file", budget)
+                    .context("path.csv")?;
+            PosePath::new(start, &pose_csv(&text, &start)?)
+        }
+        _ => bail!("path: give one of waypoints, screw or csv"),
+    }
+    .context("path")?;
+    let step = file.step.unwrap_or(0.001);
+    let feedback_gain = file.feedback_gain.unwrap_or(10.0);
+    let method = method(file.method, over)?;
+    let tracking = TrackingScenario {
+        base_orientation,
+        joints,
+        path,
+        method,
+        step,
+        feedback_gain,
+        limits,
+        max_joint_rate: file.max_joint_rate_deg_s.map(f64::to_radians),
+    };
+    // Everything that sizes the run, with the file's field names.
+    tracking.validate(&robot)?;
+    Ok(SpatialScenario { robot, tracking })
+}
+
+/// The knots of a spatial path CSV file: the header `t,x,y,z,qw,qx,qy,qz` (position m, world
+/// axes; orientation a unit quaternion), one row per knot, times increasing; a first row at
+/// `t = 0` must be the start pose (within 1e-6 m and 1e-6 rad) and is skipped. Interpolated
+/// as waypoints ([`PosePath::new`], C¹). The size and row budget are the planar CSV's;
+/// errors name the line and column.
+fn pose_csv(text: &str, start: &nalgebra::Isometry3<f64>) -> Result<Vec<PoseWaypoint>> {
+    use ffsr::scenario_file::{CSV_START_TOLERANCE, MAX_PATH_CSV_ROWS};
+    const HEADER: [&str; 8] = ["t", "x", "y", "z", "qw", "qx", "qy", "qz"];
+    let rows = text.lines().count();
+    if rows > MAX_PATH_CSV_ROWS + 1 {
+        bail!(
+            "path.csv has {rows} lines; at most {MAX_PATH_CSV_ROWS} rows and a header (the budget)"
+        );
+    }
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let header: Vec<&str> =
+        lines.next().map(|(_, h)| h.split(',').map(str::trim).collect()).unwrap_or_default();
+    if header != HEADER {
+        bail!("path.csv must start with the header {}, got {}", HEADER.join(","), header.join(","));
+    }
+    let mut out: Vec<PoseWaypoint> = Vec::new();
+    for (line, row) in lines {
+        let cells: Vec<&str> = row.split(',').map(str::trim).collect();
+        if cells.len() != HEADER.len() {
+            bail!(
+                "path.csv line {line} has {} values; the header has {}",
+                cells.len(),
+                HEADER.len()
+            );
+        }
+        let mut v = [0.0; 8];
+        for (k, (cell, name)) in cells.iter().zip(HEADER).enumerate() {
+            v[k] = cell.parse().map_err(|_| {
+                anyhow!("path.csv line {line}, column {name} must be a number, got '{cell}'")
+            })?;
+            within(
+                v[k],
+                MAX_WAYPOINT_POSITION_M,
+                "m (s)",
+                &format!("path.csv line {line}, column {name}"),
+            )?;
+        }
+        let orientation =
+            unit_quaternion([v[4], v[5], v[6], v[7]], &format!("path.csv line {line}, qw..qz"))?;
+        let position = Vector3::new(v[1], v[2], v[3]);
+        if v[0] == 0.0 && out.is_empty() {
+            let off = (position - start.translation.vector).norm();
+            let turn = orientation.angle_to(&start.rotation);
+            if off > CSV_START_TOLERANCE || turn > CSV_START_TOLERANCE {
+                bail!(
+                    "path.csv line {line} at t = 0 must be the start pose (position {:?} m), off \
+                     by {off:.3e} m, {turn:.3e} rad",
+                    start.translation.vector.as_slice()
+                );
+            }
+            continue;
+        }
+        out.push(PoseWaypoint { time: v[0], position, orientation });
+    }
+    Ok(out)
+}
+
+/// `path.waypoints` from the start pose.
+fn waypoints_of(
+    file: &[WaypointFile],
+    start: &nalgebra::Isometry3<f64>,
+) -> Result<Vec<PoseWaypoint>> {
     let mut waypoints = Vec::new();
-    for (k, w) in file.path.waypoints.iter().enumerate() {
+    for (k, w) in file.iter().enumerate() {
         let field = format!("path.waypoints[{}]", k + 1);
         let position = match (w.position, w.displacement) {
             (Some(_), Some(_)) => bail!("{field}: give position or displacement, not both"),
@@ -261,23 +392,7 @@ pub fn parse_spatial_scenario(
         }
         waypoints.push(PoseWaypoint { time: w.t, position, orientation });
     }
-    let path = PosePath::new(start, &waypoints).context("path")?;
-    let step = file.step.unwrap_or(0.001);
-    let feedback_gain = file.feedback_gain.unwrap_or(10.0);
-    let method = method(file.method, over)?;
-    let tracking = TrackingScenario {
-        base_orientation,
-        joints,
-        path,
-        method,
-        step,
-        feedback_gain,
-        limits,
-        max_joint_rate: file.max_joint_rate_deg_s.map(f64::to_radians),
-    };
-    // Everything that sizes the run, with the file's field names.
-    tracking.validate(&robot)?;
-    Ok(SpatialScenario { robot, tracking })
+    Ok(waypoints)
 }
 
 /// `ffsr plan --scenario FILE` for a scenario whose robot is a URDF file.

@@ -270,6 +270,7 @@ pub fn case_toml(seed: u64, case: &Case) -> String {
     let interp = match case.interpolation() {
         Interpolation::Linear => "linear",
         Interpolation::Cubic => "cubic",
+        Interpolation::Hermite => "hermite",
     };
     let _ = writeln!(s, "\n[path]\ninterpolation = \"{interp}\"\nwaypoints = [");
     for w in case.waypoints() {

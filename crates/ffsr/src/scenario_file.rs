@@ -74,7 +74,7 @@
 use crate::error::{Error, show_number};
 use crate::kinematics::{Pose, State};
 use crate::model::Robot;
-use crate::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
+use crate::path::{ArcPath, DesiredPath, Interpolation, Trapezoid, Waypoint};
 use crate::planner::{Integrator, Limits, Method, PlanOptions, Scenario, TimeScaling};
 use crate::robot_file::{PRESETS, RobotFile, preset};
 use crate::task::Task;
@@ -188,6 +188,22 @@ struct WaypointFile {
     attitude_deg: Option<f64>,
     x: f64,
     y: f64,
+    rate_deg_s: Option<f64>,
+    vx: Option<f64>,
+    vy: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ArcFile {
+    centre: Option<[f64; 2]>,
+    sweep_deg: Option<f64>,
+    radius: Option<f64>,
+    via: Option<[f64; 2]>,
+    end: Option<[f64; 2]>,
+    duration: Option<f64>,
+    speed: Option<f64>,
+    ramp: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -198,7 +214,17 @@ struct PathFile {
     y: Option<LinearProfile>,
     interpolation: Option<String>,
     waypoints: Option<Vec<WaypointFile>>,
+    arc: Option<ArcFile>,
+    csv: Option<String>,
 }
+
+/// Largest path CSV file (`path.csv`), bytes (16 MiB).
+pub const MAX_PATH_CSV_BYTES: usize = 16 << 20;
+/// Most data rows of a path CSV file (`path.csv`).
+pub const MAX_PATH_CSV_ROWS: usize = 200_000;
+/// How far the CSV's `t = 0` row may be from the initial end-effector pose: 1e-6 m in
+/// position, 1e-6° in attitude (the path starts at the initial pose).
+pub const CSV_START_TOLERANCE: f64 = 1e-6;
 
 /// Every parameter of every method; which ones apply is checked per method.
 #[derive(Debug, Default, Deserialize)]
@@ -307,7 +333,28 @@ impl TaskScenario {
     /// ```
     pub fn from_toml_str_with<E: From<Error>>(
         text: &str,
+        resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
+    ) -> Result<TaskScenario, E> {
+        let no_csv = |name: &str| -> Result<String, E> {
+            Err(invalid(
+                "path.csv",
+                format!(
+                    "'{name}': a path CSV file needs TaskScenario::from_toml_str_with_files \
+                     to read it"
+                ),
+            )
+            .into())
+        };
+        TaskScenario::from_toml_str_with_files(text, resolve_robot, no_csv)
+    }
+
+    /// [`TaskScenario::from_toml_str_with`] with a path CSV file (`path.csv = "NAME"`), whose
+    /// text `read_csv` returns (the CLI reads it relative to the scenario's folder). The text
+    /// is checked against [`MAX_PATH_CSV_BYTES`] and [`MAX_PATH_CSV_ROWS`] before it is parsed.
+    pub fn from_toml_str_with_files<E: From<Error>>(
+        text: &str,
         mut resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
+        mut read_csv: impl FnMut(&str) -> Result<String, E>,
     ) -> Result<TaskScenario, E> {
         let file: ScenarioFile =
             toml::from_str(text).map_err(|e| Error::Parse { message: e.to_string() })?;
@@ -315,7 +362,11 @@ impl TaskScenario {
             Some(toml::Value::String(name)) if preset(name).is_none() => resolve_robot(name)?,
             other => robot_of(other.as_ref())?,
         };
-        Ok(build(&file, robot)?)
+        let csv = match &file.path.csv {
+            Some(name) => Some(read_csv(name)?),
+            None => None,
+        };
+        Ok(build(&file, robot, csv.as_deref())?)
     }
 }
 
@@ -360,7 +411,7 @@ fn robot_of(value: Option<&toml::Value>) -> Result<Robot, Error> {
 }
 
 /// The scenario of a parsed file and its robot, validated ([`Scenario::validate`]).
-fn build(file: &ScenarioFile, robot: Robot) -> Result<TaskScenario, Error> {
+fn build(file: &ScenarioFile, robot: Robot, csv: Option<&str>) -> Result<TaskScenario, Error> {
     let task = match file.task.as_deref() {
         None => Task::Pose,
         Some(name) => name.parse::<Task>()?,
@@ -384,7 +435,7 @@ fn build(file: &ScenarioFile, robot: Robot) -> Result<TaskScenario, Error> {
     robot.check_state(&initial)?;
     robot.check_joint_ranges(&initial, "initial.joints_deg")?;
 
-    let path = parse_path(&file.path, robot.pose(&initial), task)?;
+    let path = parse_path(&file.path, robot.pose(&initial), task, csv)?;
 
     let defaults = PlanOptions::default();
     let integrator = match file.integrator.as_deref() {
@@ -468,11 +519,17 @@ fn parse_limits(l: &LimitsFile, dof: usize) -> Result<Limits, Error> {
     })
 }
 
-/// The `[path]` table from the initial pose `start`. For [`Task::Position`] the attitude is
-/// not prescribed: no `path.attitude`, no waypoint `attitude_deg`; the path keeps `start`'s
-/// attitude (a constant the position task ignores).
-fn parse_path(p: &PathFile, start: Pose, task: Task) -> Result<DesiredPath, Error> {
-    let any_profile = p.attitude.is_some() || p.x.is_some() || p.y.is_some();
+/// The `[path]` table from the initial pose `start`: trapezoid profiles (a coordinate not
+/// given stays still), waypoints (optional knot velocities), an arc (with an optional
+/// attitude profile) or a CSV file (`csv`, its text). For [`Task::Position`] the attitude
+/// is not prescribed: no `path.attitude`, no waypoint `attitude_deg`; the path keeps
+/// `start`'s attitude (a constant the position task ignores).
+fn parse_path(
+    p: &PathFile,
+    start: Pose,
+    task: Task,
+    csv: Option<&str>,
+) -> Result<DesiredPath, Error> {
     let free_attitude = task == Task::Position;
     if free_attitude && p.attitude.is_some() {
         return Err(invalid(
@@ -480,86 +537,311 @@ fn parse_path(p: &PathFile, start: Pose, task: Task) -> Result<DesiredPath, Erro
             "is not part of task = \"position\" (the end-effector attitude is free)".into(),
         ));
     }
-    let missing = |field: &str| invalid(field, "is missing".into());
-    match (&p.waypoints, any_profile) {
-        (Some(_), true) => Err(Error::InvalidArgument {
-            what: "path: give either trapezoid profiles (attitude, x, y) or waypoints, not both"
+    let forms = [
+        ("trapezoid profiles (attitude, x, y)", p.x.is_some() || p.y.is_some()),
+        ("waypoints", p.waypoints.is_some()),
+        ("arc", p.arc.is_some()),
+        ("csv", p.csv.is_some()),
+    ];
+    let given: Vec<&str> = forms.iter().filter(|f| f.1).map(|f| f.0).collect();
+    if given.len() > 1 {
+        return Err(Error::InvalidArgument {
+            what: format!("path: give one of {}, not several", given.join(", ")),
+        });
+    }
+    let only_attitude = given.is_empty() && p.attitude.is_some();
+    if given.is_empty() && !only_attitude {
+        return Err(Error::InvalidArgument {
+            what: "path: give trapezoid profiles (path.attitude, path.x, path.y; a coordinate \
+                   not given stays still), path.waypoints, path.arc or path.csv"
                 .into(),
-        }),
-        (None, false) => Err(Error::InvalidArgument {
-            what: "path: give trapezoid profiles (path.attitude, path.x, path.y) or path.waypoints"
-                .into(),
-        }),
-        (None, true) => {
-            if p.interpolation.is_some() {
-                return Err(invalid("path.interpolation", "applies to waypoints only".into()));
-            }
-            let x = p.x.as_ref().ok_or_else(|| missing("path.x"))?;
-            let y = p.y.as_ref().ok_or_else(|| missing("path.y"))?;
-            let attitude = if free_attitude {
-                // A still attitude over the position profiles' time.
-                Trapezoid { rate: 0.0, ramp: 0.0, duration: x.duration.max(y.duration) }
-            } else {
-                let a = p.attitude.as_ref().ok_or_else(|| missing("path.attitude"))?;
+        });
+    }
+    let interpolation = match p.interpolation.as_deref() {
+        None => Interpolation::Cubic,
+        Some(name) => name.parse::<Interpolation>()?,
+    };
+    if p.interpolation.is_some() && p.waypoints.is_none() && p.csv.is_none() {
+        return Err(invalid("path.interpolation", "applies to waypoints and csv only".into()));
+    }
+    let attitude_profile = |duration: f64| -> Result<Trapezoid, Error> {
+        Ok(match &p.attitude {
+            None => Trapezoid { rate: 0.0, ramp: 0.0, duration },
+            Some(a) => {
                 let rate = within(a.rate_deg_s, MAX_ANGLE_DEG, "°/s", "path.attitude.rate_deg_s")?;
                 Trapezoid { rate: rate.to_radians(), ramp: a.ramp, duration: a.duration }
-            };
-            let speed = |v: f64, f: &str| within(v, MAX_POSITION_M, "m/s", f);
-            let profiles = [
-                attitude,
-                Trapezoid {
-                    rate: speed(x.rate, "path.x.rate")?,
-                    ramp: x.ramp,
-                    duration: x.duration,
-                },
-                Trapezoid {
-                    rate: speed(y.rate, "path.y.rate")?,
-                    ramp: y.ramp,
-                    duration: y.duration,
-                },
-            ];
-            DesiredPath::trapezoid(start, profiles)
-        }
-        (Some(w), false) => {
-            let interp = match p.interpolation.as_deref() {
-                None | Some("cubic") => Interpolation::Cubic,
-                Some("linear") => Interpolation::Linear,
-                Some(other) => {
-                    return Err(Error::InvalidArgument {
-                        what: format!(
-                            "path.interpolation: unknown '{other}' (expected cubic or linear)"
-                        ),
-                    });
-                }
-            };
-            let mut knots = Vec::with_capacity(w.len());
-            for (i, k) in w.iter().enumerate() {
-                let f = |name: &str| format!("path.waypoints[{}].{name}", i + 1);
-                let attitude = match (k.attitude_deg, free_attitude) {
-                    (Some(_), true) => {
-                        return Err(invalid(
-                            &f("attitude_deg"),
-                            "is not part of task = \"position\" (the end-effector attitude is \
-                             free)"
-                                .into(),
-                        ));
-                    }
-                    (None, true) => start.attitude,
-                    (Some(v), false) => angle_deg(v, &f("attitude_deg"))?.to_radians(),
-                    (None, false) => return Err(missing(&f("attitude_deg"))),
-                };
-                knots.push(Waypoint {
-                    time: finite(k.t, &f("t"))?,
-                    pose: Pose::new(
-                        attitude,
-                        within(k.x, MAX_POSITION_M, "m", &f("x"))?,
-                        within(k.y, MAX_POSITION_M, "m", &f("y"))?,
-                    ),
-                });
             }
-            DesiredPath::waypoints(start, &knots, interp)
-        }
+        })
+    };
+    if let Some(a) = &p.arc {
+        return parse_arc(a, start, &attitude_profile);
     }
+    if p.attitude.is_some() && (p.waypoints.is_some() || p.csv.is_some()) {
+        return Err(Error::InvalidArgument {
+            what: "path.attitude: give the attitude in the waypoints or the CSV, not as a \
+                   profile beside them"
+                .into(),
+        });
+    }
+    if let Some(text) = csv {
+        let (knots, velocities) = parse_path_csv(text, start, task)?;
+        return DesiredPath::waypoints_with_velocities(start, &knots, &velocities, interpolation);
+    }
+    if let Some(w) = &p.waypoints {
+        return parse_waypoints(w, start, free_attitude, interpolation);
+    }
+    // Trapezoid profiles: the coordinates not given stay still over the longest profile.
+    let speed = |v: f64, f: &str| within(v, MAX_POSITION_M, "m/s", f);
+    let linear = |l: &Option<LinearProfile>, name: &str| -> Result<Option<Trapezoid>, Error> {
+        l.as_ref()
+            .map(|l| {
+                Ok(Trapezoid {
+                    rate: speed(l.rate, &format!("path.{name}.rate"))?,
+                    ramp: l.ramp,
+                    duration: l.duration,
+                })
+            })
+            .transpose()
+    };
+    let (x, y) = (linear(&p.x, "x")?, linear(&p.y, "y")?);
+    let attitude = p.attitude.as_ref().map(|_| attitude_profile(0.0)).transpose()?;
+    let longest = [attitude, x, y].iter().flatten().map(|t| t.duration).fold(0.0, f64::max);
+    let still = Trapezoid { rate: 0.0, ramp: 0.0, duration: longest };
+    let profiles = [attitude.unwrap_or(still), x.unwrap_or(still), y.unwrap_or(still)];
+    DesiredPath::trapezoid(start, profiles)
+}
+
+/// `path.arc`: about `centre` by `sweep_deg` (radius and start angle from the start point;
+/// `radius`, if given, must agree), or through `via` to `end`; over `duration` or at the
+/// cruise `speed` (m/s), with `ramp` (s) at each end.
+fn parse_arc(
+    a: &ArcFile,
+    start: Pose,
+    attitude_profile: &dyn Fn(f64) -> Result<Trapezoid, Error>,
+) -> Result<DesiredPath, Error> {
+    let point = |v: [f64; 2], f: &str| -> Result<[f64; 2], Error> {
+        Ok([within(v[0], MAX_POSITION_M, "m", f)?, within(v[1], MAX_POSITION_M, "m", f)?])
+    };
+    let from = [start.x, start.y];
+    // The arc's geometry first (duration filled in below).
+    let mut arc = match (a.centre, a.sweep_deg, a.via, a.end) {
+        (Some(c), Some(sweep), None, None) => {
+            let centre = point(c, "path.arc.centre")?;
+            let sweep = angle_deg(sweep, "path.arc.sweep_deg")?.to_radians();
+            ArcPath { centre, sweep, duration: 1.0, ramp: 0.0 }
+        }
+        (None, None, Some(via), Some(end)) => {
+            if a.radius.is_some() {
+                return Err(invalid("path.arc.radius", "applies with centre and sweep_deg".into()));
+            }
+            let (via, end) = (point(via, "path.arc.via")?, point(end, "path.arc.end")?);
+            ArcPath::through(from, via, end, 1.0, 0.0)?
+        }
+        _ => {
+            return Err(Error::InvalidArgument {
+                what: "path.arc: give centre and sweep_deg, or via and end (the arc starts at \
+                       the initial end-effector position)"
+                    .into(),
+            });
+        }
+    };
+    let radius = (from[0] - arc.centre[0]).hypot(from[1] - arc.centre[1]);
+    if let Some(r) = a.radius
+        && (r - radius).abs().partial_cmp(&(CSV_START_TOLERANCE * radius.max(1.0)))
+            != Some(std::cmp::Ordering::Less)
+    {
+        return Err(invalid(
+            "path.arc.radius",
+            format!(
+                "must be the distance of the initial end-effector position ({}, {}) m from the \
+                 centre, {} m; got {}",
+                show_number(from[0]),
+                show_number(from[1]),
+                show_number(radius),
+                show_number(r)
+            ),
+        ));
+    }
+    let ramp = finite(a.ramp, "path.arc.ramp")?;
+    arc.ramp = ramp;
+    arc.duration = match (a.duration, a.speed) {
+        (Some(d), None) => positive(d, "path.arc.duration")?,
+        (None, Some(v)) => ramp + radius * arc.sweep.abs() / positive(v, "path.arc.speed")?,
+        _ => {
+            return Err(Error::InvalidArgument {
+                what: "path.arc: give duration (s) or speed (m/s, the cruise speed), one of them"
+                    .into(),
+            });
+        }
+    };
+    DesiredPath::arc(start, arc, attitude_profile(arc.duration)?)
+}
+
+/// `path.waypoints`, with their optional knot velocities.
+fn parse_waypoints(
+    w: &[WaypointFile],
+    start: Pose,
+    free_attitude: bool,
+    interpolation: Interpolation,
+) -> Result<DesiredPath, Error> {
+    let missing = |field: &str| invalid(field, "is missing".into());
+    let mut knots = Vec::with_capacity(w.len());
+    let mut velocities = Vec::with_capacity(w.len());
+    for (i, k) in w.iter().enumerate() {
+        let f = |name: &str| format!("path.waypoints[{}].{name}", i + 1);
+        let not_in_position = |name: &str| {
+            invalid(
+                &f(name),
+                "is not part of task = \"position\" (the end-effector attitude is free)".into(),
+            )
+        };
+        let attitude = match (k.attitude_deg, free_attitude) {
+            (Some(_), true) => return Err(not_in_position("attitude_deg")),
+            (None, true) => start.attitude,
+            (Some(v), false) => angle_deg(v, &f("attitude_deg"))?.to_radians(),
+            (None, false) => return Err(missing(&f("attitude_deg"))),
+        };
+        if free_attitude && k.rate_deg_s.is_some() {
+            return Err(not_in_position("rate_deg_s"));
+        }
+        let rate = k
+            .rate_deg_s
+            .map(|v| within(v, MAX_ANGLE_DEG, "°/s", &f("rate_deg_s")).map(f64::to_radians))
+            .transpose()?;
+        let speed = |v: Option<f64>, name: &str| {
+            v.map(|v| within(v, MAX_POSITION_M, "m/s", &f(name))).transpose()
+        };
+        velocities.push([rate, speed(k.vx, "vx")?, speed(k.vy, "vy")?]);
+        knots.push(Waypoint {
+            time: finite(k.t, &f("t"))?,
+            pose: Pose::new(
+                attitude,
+                within(k.x, MAX_POSITION_M, "m", &f("x"))?,
+                within(k.y, MAX_POSITION_M, "m", &f("y"))?,
+            ),
+        });
+    }
+    DesiredPath::waypoints_with_velocities(start, &knots, &velocities, interpolation)
+}
+
+/// The knots of a path CSV file and their optional velocities `(φ̇_e, ẋ, ẏ)`.
+pub type CsvKnots = (Vec<Waypoint>, Vec<[Option<f64>; 3]>);
+
+/// The knots of a path CSV file: a header naming the columns — `t,attitude_deg,x,y` for the
+/// pose task, `t,x,y` for the position task, each optionally followed by the knot velocities
+/// `rate_deg_s,vx,vy` (pose) or `vx,vy` (position) — then one row per knot, times
+/// increasing. A first row at `t = 0` must be the initial pose (within
+/// [`CSV_START_TOLERANCE`]) and is the path's start; every other row is a knot. Blank lines
+/// and lines starting with `#` are skipped. Errors name the row (the file's line number) and
+/// the column.
+pub fn parse_path_csv(text: &str, start: Pose, task: Task) -> Result<CsvKnots, Error> {
+    let field = |line: usize, column: &str| format!("path.csv line {line}, column {column}");
+    if text.len() > MAX_PATH_CSV_BYTES {
+        return Err(invalid(
+            "path.csv",
+            format!("is {} bytes; at most {MAX_PATH_CSV_BYTES} (the budget)", text.len()),
+        ));
+    }
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let rows = text.lines().count();
+    if rows > MAX_PATH_CSV_ROWS + 1 {
+        return Err(invalid(
+            "path.csv",
+            format!("has {rows} lines; at most {MAX_PATH_CSV_ROWS} rows and a header (the budget)"),
+        ));
+    }
+    let (pose_cols, velocity_cols): (&[&str], &[&str]) = match task {
+        Task::Pose => (&["t", "attitude_deg", "x", "y"], &["rate_deg_s", "vx", "vy"]),
+        Task::Position => (&["t", "x", "y"], &["vx", "vy"]),
+    };
+    let Some((_, header)) = lines.next() else {
+        return Err(invalid("path.csv", "is empty (it needs a header and rows)".into()));
+    };
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let with_velocities: Vec<&str> = pose_cols.iter().chain(velocity_cols).copied().collect();
+    let has_velocities = if names == pose_cols {
+        false
+    } else if names == with_velocities {
+        true
+    } else {
+        return Err(invalid(
+            "path.csv",
+            format!(
+                "line 1 must be the header {} (optionally followed by {}) for task = \"{task}\", \
+                 got {header}",
+                pose_cols.join(","),
+                velocity_cols.join(",")
+            ),
+        ));
+    };
+    let mut knots = Vec::new();
+    let mut velocities = Vec::new();
+    for (line, row) in lines {
+        let cells: Vec<&str> = row.split(',').map(str::trim).collect();
+        if cells.len() != names.len() {
+            return Err(invalid(
+                &format!("path.csv line {line}"),
+                format!("has {} values; the header has {}", cells.len(), names.len()),
+            ));
+        }
+        let mut v = Vec::with_capacity(cells.len());
+        for (cell, name) in cells.iter().zip(&names) {
+            let x: f64 = cell.parse().map_err(|_| {
+                invalid(&field(line, name), format!("must be a number, got '{cell}'"))
+            })?;
+            let limit = if name.ends_with("_deg") || name.ends_with("_deg_s") {
+                MAX_ANGLE_DEG
+            } else {
+                MAX_POSITION_M
+            };
+            let unit = if limit == MAX_ANGLE_DEG { "° (°/s)" } else { "m (s, m/s)" };
+            v.push(within(x, limit, unit, &field(line, name))?);
+        }
+        let (t, pose) = match task {
+            Task::Pose => (v[0], Pose::new(v[1].to_radians(), v[2], v[3])),
+            Task::Position => (v[0], Pose::new(start.attitude, v[1], v[2])),
+        };
+        let k = pose_cols.len();
+        let rates: [Option<f64>; 3] = match (task, has_velocities) {
+            (_, false) => [None; 3],
+            (Task::Pose, true) => [Some(v[k].to_radians()), Some(v[k + 1]), Some(v[k + 2])],
+            (Task::Position, true) => [None, Some(v[k]), Some(v[k + 1])],
+        };
+        if t == 0.0 && knots.is_empty() {
+            let off = (pose.x - start.x).hypot(pose.y - start.y);
+            let turn = (pose.attitude - start.attitude).abs().to_degrees();
+            if off > CSV_START_TOLERANCE || turn > CSV_START_TOLERANCE {
+                return Err(invalid(
+                    &format!("path.csv line {line}"),
+                    format!(
+                        "at t = 0 must be the initial end-effector pose (attitude {}°, x {} m, \
+                         y {} m), off by {off:.3e} m, {turn:.3e}°",
+                        show_number(start.attitude.to_degrees()),
+                        show_number(start.x),
+                        show_number(start.y)
+                    ),
+                ));
+            }
+            continue;
+        }
+        let prev = knots.last().map_or(0.0, |w: &Waypoint| w.time);
+        if t.partial_cmp(&prev) != Some(std::cmp::Ordering::Greater) {
+            return Err(invalid(
+                &field(line, "t"),
+                format!("must be greater than the previous row's {prev} s, got {t}"),
+            ));
+        }
+        knots.push(Waypoint { time: t, pose });
+        velocities.push(rates);
+    }
+    if knots.is_empty() {
+        return Err(invalid("path.csv", "has no row after t = 0 (no motion)".into()));
+    }
+    Ok((knots, velocities))
 }
 
 /// The `[method]` table: the paper's method of that name with the given parameters, checked
@@ -855,8 +1137,10 @@ mod tests {
         let wp = "[path]\nwaypoints = [{ t = 2.0, x = 3.0, y = 1.0 }]\n";
         let e = terr(format!("{}{}{wp}", rods(4), joints(4)));
         assert_eq!(e, "path.waypoints[1].attitude_deg is missing");
-        let e = terr(format!("{}{}{LINE}", rods(4), joints(4)));
-        assert_eq!(e, "path.attitude is missing");
+        // Only the moving coordinates are given: the attitude stays still.
+        let read = TaskScenario::from_toml_str(&format!("{}{}{LINE}", rods(4), joints(4))).unwrap();
+        let path = &read.scenario.path;
+        assert_eq!(path.pose(4.0).attitude, path.start().attitude);
         let limits = "[limits]\njoint_torque_nm = 100\n";
         let e = terr(format!("{}{}{LINE}{TURN}{limits}", rods(4), joints(4)));
         assert!(e.starts_with("limits.joint_torque_nm applies to three-link robots"), "{e}");
@@ -907,5 +1191,127 @@ mod tests {
             Err::<Robot, _>(Mine::NoFile("called".into()))
         });
         assert!(matches!(r, Err(Mine::Lib(Error::Parse { .. }))), "{r:?}");
+    }
+
+    fn read_with_csv(text: &str, csv: &str) -> Result<TaskScenario, Error> {
+        TaskScenario::from_toml_str_with_files(
+            text,
+            |n: &str| Err(not_built_in(n)),
+            |name| {
+                assert_eq!(name, "path.csv");
+                Ok(csv.to_string())
+            },
+        )
+    }
+
+    #[test]
+    fn arcs_trapezoids_of_the_moving_coordinates_and_knot_velocities() {
+        let head = "[initial]\nbase_attitude_deg = 18.0\njoints_deg = [-35.0, 27.0, -5.0]\n";
+        let start = Scenario::paper("qsm").unwrap().path.start();
+        // An arc about a centre, at a cruise speed: the duration is ramp + r·|sweep|/speed.
+        let c = [start.x - 0.5, start.y + 0.2];
+        let r = 0.5f64.hypot(0.2);
+        let arc = format!(
+            "{head}[path]\narc = {{ centre = [{}, {}], sweep_deg = -60, speed = 0.02, ramp = 1.0 }}\n",
+            c[0], c[1]
+        );
+        let s = Scenario::from_toml_str(&arc).unwrap();
+        let d = 1.0 + r * 60f64.to_radians() / 0.02;
+        assert!((s.path.duration() - d).abs() < 1e-12, "{}", s.path.duration());
+        let mid = s.path.sample(d / 2.0);
+        assert!((mid.1[1].hypot(mid.1[2]) - 0.02).abs() < 1e-14, "cruise speed");
+        assert!(((mid.0.x - c[0]).hypot(mid.0.y - c[1]) - r).abs() < 1e-12);
+        assert_eq!(mid.0.attitude, start.attitude);
+        // A radius that is not the start's distance names it.
+        let e = err(&arc.replace("speed = 0.02", "speed = 0.02, radius = 0.6"));
+        assert!(e.starts_with("path.arc.radius must be the distance"), "{e}");
+        let e = err(&arc.replace("speed = 0.02, ", "speed = 0.02, duration = 5, "));
+        assert!(e.contains("give duration (s) or speed"), "{e}");
+        // Three points, with a turning attitude beside the arc.
+        let three = format!(
+            "{head}[path]\narc = {{ via = [{}, {}], end = [{}, {}], duration = 6.0, ramp = 1.0 }}\n\
+             attitude = {{ rate_deg_s = 1.0, ramp = 0.5, duration = 4.0 }}\n",
+            start.x - 0.3,
+            start.y + 0.4,
+            start.x - 0.8,
+            start.y + 0.1
+        );
+        let s = Scenario::from_toml_str(&three).unwrap();
+        let end = s.path.pose(6.0);
+        assert!((end.x - (start.x - 0.8)).abs() < 1e-12 && (end.y - (start.y + 0.1)).abs() < 1e-12);
+        assert!((end.attitude - start.attitude - 3.5f64.to_radians()).abs() < 1e-12);
+        // Only x given: y and the attitude stay still.
+        let s = Scenario::from_toml_str(&format!(
+            "{head}[path]\nx = {{ rate = -0.05, ramp = 0.5, duration = 4.0 }}\n"
+        ))
+        .unwrap();
+        let p = s.path.pose(4.0);
+        assert_eq!((p.y, p.attitude), (start.y, start.attitude));
+        assert!((p.x - start.x + 0.05 * 3.5).abs() < 1e-12);
+        // Waypoint velocities (°/s, m/s) are the path's at the knot.
+        let s = Scenario::from_toml_str(&format!(
+            "{head}[path]\nwaypoints = [{{ t = 2.0, attitude_deg = 5.0, x = 14.0, y = 0.6, \
+             rate_deg_s = 0.5, vx = -0.02 }}, {{ t = 4.0, attitude_deg = 4.0, x = 13.8, y = 0.7 }}]\n"
+        ))
+        .unwrap();
+        let v = s.path.velocity(2.0);
+        assert!((v[0] - 0.5f64.to_radians()).abs() < 1e-15 && (v[1] + 0.02).abs() < 1e-15);
+        let e = err(&format!(
+            "{head}[path]\ninterpolation = \"linear\"\nwaypoints = [{{ t = 2.0, attitude_deg = 5.0, \
+             x = 14.0, y = 0.6, vx = 0.1 }}]\n"
+        ));
+        assert!(e.starts_with("path.waypoints[1].vx applies to cubic"), "{e}");
+        let e = err(&format!("{three}x = {{ rate = -0.05, ramp = 0.5, duration = 4.0 }}\n"));
+        assert!(e.contains("not several"), "{e}");
+    }
+
+    #[test]
+    fn a_csv_path_is_read_with_its_budget_and_errors_name_line_and_column() {
+        let head = "[initial]\nbase_attitude_deg = 18.0\njoints_deg = [-35.0, 27.0, -5.0]\n";
+        let start = Scenario::paper("qsm").unwrap().path.start();
+        let text = format!("{head}[path]\ncsv = \"path.csv\"\ninterpolation = \"hermite\"\n");
+        let row = |t: f64| {
+            format!(
+                "{t},{},{},{}",
+                start.attitude.to_degrees() - 0.1 * t,
+                start.x - 0.05 * t,
+                start.y + 0.02 * t * t
+            )
+        };
+        let rows: Vec<String> = (0..=40).map(|k| row(k as f64 * 0.1)).collect();
+        let csv = format!("# a comment\nt,attitude_deg,x,y\n{}\n", rows.join("\n"));
+        let read = read_with_csv(&text, &csv).unwrap();
+        let path = &read.scenario.path;
+        assert_eq!(path.duration(), 4.0);
+        // The knots are passed; between them a C¹ cubic is within O(h³) of y = 0.02 t².
+        let p = path.pose(2.0);
+        assert!((p.y - (start.y + 0.08)).abs() < 1e-12 && (p.x - (start.x - 0.1)).abs() < 1e-12);
+        let q = path.pose(2.05);
+        assert!((q.y - (start.y + 0.02 * 2.05 * 2.05)).abs() < 1e-6);
+        // The velocities come from the curve: the three-point derivative of 0.02 t² is exact.
+        assert!((path.velocity(2.0)[2] - 0.08).abs() < 1e-12);
+        // Errors name the line and the column.
+        let bad =
+            csv.replace(&rows[3], &rows[3].replacen(',', ",abc,", 1).replacen(",abc,", ",x", 1));
+        let e = read_with_csv(&text, &bad).unwrap_err().to_string();
+        assert!(e.starts_with("path.csv line 6, column attitude_deg must be a number"), "{e}");
+        let e = read_with_csv(&text, &csv.replace("t,attitude_deg", "t,phi")).unwrap_err();
+        assert!(e.to_string().contains("must be the header t,attitude_deg,x,y"), "{e}");
+        let shifted = csv.replace(&rows[0], &row(0.0).replacen(',', ",1", 1));
+        let e = read_with_csv(&text, &shifted).unwrap_err().to_string();
+        assert!(
+            e.starts_with("path.csv line 3 at t = 0 must be the initial end-effector pose"),
+            "{e}"
+        );
+        let back = csv.replace(&rows[5], &rows[5].replacen("0.5", "0.25", 1));
+        let e = read_with_csv(&text, &back).unwrap_err().to_string();
+        assert!(e.starts_with("path.csv line 8, column t must be greater"), "{e}");
+        // The budget is checked before the rows are parsed.
+        let huge = "t,attitude_deg,x,y\n".to_string() + &"1,2,3,4\n".repeat(MAX_PATH_CSV_ROWS + 1);
+        let e = read_with_csv(&text, &huge).unwrap_err().to_string();
+        assert!(e.contains("at most 200000 rows"), "{e}");
+        // Without a reader the CSV is an error naming the field.
+        let e = TaskScenario::from_toml_str(&text).unwrap_err().to_string();
+        assert!(e.starts_with("path.csv 'path.csv': a path CSV file needs"), "{e}");
     }
 }

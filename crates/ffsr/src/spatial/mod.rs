@@ -38,8 +38,9 @@ pub use limits::JointLimits;
 pub use limits::urdf_joint_limits;
 pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
 pub use tracking::{
-    MAX_WAYPOINT_POSITION_M, MAX_WAYPOINT_TIME, PosePath, PoseWaypoint, TRACKING_TOLERANCE_M,
-    TRACKING_TOLERANCE_RAD, Tracking, TrackingMethod, TrackingRecord, TrackingScenario,
+    MAX_WAYPOINT_POSITION_M, MAX_WAYPOINT_TIME, PosePath, PoseWaypoint, Screw,
+    TRACKING_TOLERANCE_M, TRACKING_TOLERANCE_RAD, Tracking, TrackingMethod, TrackingRecord,
+    TrackingScenario,
 };
 #[cfg(feature = "urdf")]
 pub use urdf::robot_from_urdf;

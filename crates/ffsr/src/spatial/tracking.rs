@@ -54,10 +54,58 @@ pub struct PoseWaypoint {
     pub orientation: UnitQuaternion<f64>,
 }
 
-/// A desired 6-D end-effector path through waypoints, from a start pose at `t = 0`, rest to
-/// rest; after the last waypoint it rests there.
+/// A desired 6-D end-effector path from a start pose at `t = 0`, rest to rest: through
+/// waypoints ([`PosePath::new`]) or a screw motion ([`PosePath::screw`]); after its end it
+/// rests there.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PosePath {
+    kind: PoseKind,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum PoseKind {
+    Knots(Knots),
+    Screw(ScrewMotion),
+}
+
+/// A screw motion of the end-effector about an axis: the position turns by `sweep` (rad,
+/// right-handed about `axis`) about the line through `axis_point` along `axis` while it
+/// advances `advance` (m) along it — a helix; with `rotate` the orientation turns with it
+/// (a rigid screw motion), else it stays at the start's. The turned angle follows a
+/// trapezoidal profile over `duration` with ramps `ramp` (s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Screw {
+    /// A point of the axis, m, world axes.
+    pub axis_point: Vector3<f64>,
+    /// The axis direction (any length > 0; normalised).
+    pub axis: Vector3<f64>,
+    /// Turned angle, rad, `≠ 0`.
+    pub sweep: f64,
+    /// Advance along the axis over the whole sweep, m (0: a circle).
+    pub advance: f64,
+    /// Whether the end-effector orientation turns with the screw.
+    pub rotate: bool,
+    /// Motion time, s, in `(0, MAX_WAYPOINT_TIME]`.
+    pub duration: f64,
+    /// Ramp time at each end, s, in `[0, duration/2]`.
+    pub ramp: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ScrewMotion {
+    centre: Vector3<f64>,
+    axis: nalgebra::Unit<Vector3<f64>>,
+    /// `p0 − centre`.
+    arm: Vector3<f64>,
+    orientation: UnitQuaternion<f64>,
+    /// Advance per radian, m.
+    lead: f64,
+    rotate: bool,
+    turn: crate::path::Trapezoid,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct Knots {
     times: Vec<f64>,
     positions: Vec<Vector3<f64>>,
     velocities: Vec<Vector3<f64>>,
@@ -132,16 +180,90 @@ impl PosePath {
                 + deltas[k] / (times[k + 1] - times[k]))
                 * 0.5;
         }
-        Ok(PosePath { times, positions, velocities, orientations, deltas, omegas })
+        let knots = Knots { times, positions, velocities, orientations, deltas, omegas };
+        Ok(PosePath { kind: PoseKind::Knots(knots) })
     }
 
-    /// Time of the last waypoint, s.
+    /// The screw motion `screw` from `start`: with `ψ(t)` the trapezoid of the sweep, `â` the
+    /// axis and `r(ψ) = Rot(â, ψ)(p0 − c)`,
+    /// `p(t) = c + r(ψ) + â (advance/sweep) ψ`, `v = ψ̇ (â × r + â advance/sweep)`, and with
+    /// `rotate` `R(t) = Rot(â, ψ) R0`, `ω = ψ̇ â` (else `R0`, `ω = 0`): on the helix to
+    /// rounding, with exactly that profile. Errors name the field (`path.screw.*`).
+    pub fn screw(start: Isometry3<f64>, screw: Screw) -> Result<PosePath, Error> {
+        let bad = |name: &str, message: String| {
+            Err(Error::InvalidParameter { field: format!("path.screw.{name}"), message })
+        };
+        let m = MAX_WAYPOINT_POSITION_M;
+        if !screw.axis_point.iter().all(|v| v.is_finite() && v.abs() <= m) {
+            return bad("axis_point", format!("must be numbers in [-{m:e}, {m:e}] m"));
+        }
+        let norm = screw.axis.norm();
+        if !(norm.is_finite() && norm > 0.0) {
+            return bad("axis", "must be a finite direction of length > 0".into());
+        }
+        if !(screw.sweep.is_finite() && screw.sweep != 0.0) {
+            return bad("sweep_deg", "must be a finite angle ≠ 0".into());
+        }
+        if !(screw.advance.is_finite() && screw.advance.abs() <= m) {
+            return bad("advance", format!("must be a number in [-{m:e}, {m:e}] m"));
+        }
+        if screw.duration.is_nan() || screw.duration > MAX_WAYPOINT_TIME {
+            return bad("duration", format!("must be at most {MAX_WAYPOINT_TIME:e} s"));
+        }
+        let rate = screw.sweep / (screw.duration - screw.ramp);
+        let turn = crate::path::Trapezoid::new(rate, screw.ramp, screw.duration, "path.screw")?;
+        let motion = ScrewMotion {
+            centre: screw.axis_point,
+            axis: nalgebra::Unit::new_normalize(screw.axis),
+            arm: start.translation.vector - screw.axis_point,
+            orientation: start.rotation,
+            lead: screw.advance / screw.sweep,
+            rotate: screw.rotate,
+            turn,
+        };
+        Ok(PosePath { kind: PoseKind::Screw(motion) })
+    }
+
+    /// The path's end time (the last waypoint's, or the screw's duration), s.
     pub fn duration(&self) -> f64 {
-        *self.times.last().unwrap()
+        match &self.kind {
+            PoseKind::Knots(k) => *k.times.last().unwrap(),
+            PoseKind::Screw(s) => s.turn.duration,
+        }
     }
 
     /// The desired pose and twist at `t`.
     pub fn sample(&self, t: f64) -> PathSample {
+        match &self.kind {
+            PoseKind::Knots(k) => k.sample(t),
+            PoseKind::Screw(s) => s.sample(t),
+        }
+    }
+}
+
+impl ScrewMotion {
+    fn sample(&self, t: f64) -> PathSample {
+        let psi = self.turn.displacement(t);
+        let rate = self.turn.velocity(t);
+        let turn = UnitQuaternion::from_axis_angle(&self.axis, psi);
+        let r = turn * self.arm;
+        let a = self.axis.into_inner();
+        let p = self.centre + r + a * (self.lead * psi);
+        let v = (a.cross(&r) + a * self.lead) * rate;
+        let (orientation, w) = if self.rotate {
+            (turn * self.orientation, a * rate)
+        } else {
+            (self.orientation, Vector3::zeros())
+        };
+        PathSample {
+            pose: Isometry3::from_parts(Translation3::from(p), orientation),
+            twist: Vector6::new(w.x, w.y, w.z, v.x, v.y, v.z),
+        }
+    }
+}
+
+impl Knots {
+    fn sample(&self, t: f64) -> PathSample {
         let last = self.times.len() - 1;
         if t <= 0.0 || t >= self.times[last] {
             let k = if t <= 0.0 { 0 } else { last };
@@ -817,6 +939,71 @@ impl SpatialRobot {
             out.stop = Some(Stop::OutOfReach { tau: time(k), distance, reach });
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod screw_tests {
+    use super::*;
+
+    #[test]
+    fn a_screw_path_stays_on_its_helix_and_its_twist_is_the_derivative() {
+        let start = Isometry3::from_parts(
+            Translation3::new(0.4, -0.2, 0.3),
+            UnitQuaternion::from_euler_angles(0.3, -0.2, 0.5),
+        );
+        let axis = Vector3::new(0.2, -0.1, 1.0);
+        let screw = Screw {
+            axis_point: Vector3::new(0.1, 0.1, 0.0),
+            axis,
+            sweep: 3.0 * std::f64::consts::PI,
+            advance: 0.15,
+            rotate: true,
+            duration: 6.0,
+            ramp: 1.0,
+        };
+        let path = PosePath::screw(start, screw).unwrap();
+        assert_eq!(path.duration(), 6.0);
+        let a = axis.normalize();
+        let arm = start.translation.vector - screw.axis_point;
+        let radius = (arm - a * a.dot(&arm)).norm();
+        let profile = crate::path::Trapezoid { rate: screw.sweep / 5.0, ramp: 1.0, duration: 6.0 };
+        let h = 1e-6;
+        // (Off the ramp joins at 1 s and 5 s, where the acceleration jumps.)
+        for k in 0..=119 {
+            let t = k as f64 * 0.05 + 0.013;
+            let d = path.sample(t);
+            let rel = d.pose.translation.vector - screw.axis_point;
+            // On the helix: constant distance from the axis, axial progress lead·ψ.
+            let off_axis = (rel - a * a.dot(&rel)).norm();
+            assert!((off_axis - radius).abs() < 1e-12, "t {t}: {off_axis} vs {radius}");
+            let axial = a.dot(&rel) - a.dot(&arm);
+            let psi = profile.displacement(t);
+            assert!((axial - 0.15 * psi / screw.sweep).abs() < 1e-12, "t {t}");
+            // The twist is the derivative of the pose (central differences).
+            if t > h && t < 6.0 - h {
+                let (b, f) = (path.sample(t - h).pose, path.sample(t + h).pose);
+                let v = (f.translation.vector - b.translation.vector) / (2.0 * h);
+                let w = (f.rotation * b.rotation.inverse()).scaled_axis() / (2.0 * h);
+                let tw = d.twist;
+                assert!((v - Vector3::new(tw[3], tw[4], tw[5])).norm() < 1e-7, "v at {t}");
+                assert!((w - Vector3::new(tw[0], tw[1], tw[2])).norm() < 1e-7, "ω at {t}");
+            }
+        }
+        // Without `rotate` the orientation stays; the end is the start turned by the sweep
+        // about the axis and moved by the advance.
+        let still = PosePath::screw(start, Screw { rotate: false, ..screw }).unwrap();
+        let end = still.sample(6.0).pose;
+        assert_eq!(end.rotation, start.rotation);
+        let want = screw.axis_point
+            + UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), screw.sweep)
+                * arm
+            + a * 0.15;
+        assert!((end.translation.vector - want).norm() < 1e-12);
+        let e = PosePath::screw(start, Screw { axis: Vector3::zeros(), ..screw }).unwrap_err();
+        assert!(e.to_string().starts_with("path.screw.axis must be a finite direction"), "{e}");
+        let e = PosePath::screw(start, Screw { ramp: 4.0, ..screw }).unwrap_err();
+        assert!(e.to_string().starts_with("path.screw.ramp must be in [0, duration/2]"), "{e}");
     }
 }
 
