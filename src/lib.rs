@@ -1,6 +1,7 @@
-//! The front-end library of `ffsr`: the CLI's commands and the file formats (robot and scenario
-//! TOML, trajectory CSV, summary JSON, figures), shared by the `ffsr` binary and the Python
-//! package (`python/`), so both read and write exactly the same things.
+//! The front-end library of `ffsr`: the CLI's commands and figures, shared by the `ffsr` binary
+//! and the Python package (`python/`). The file formats (robot and scenario files, URDF,
+//! output files, robot export) are the `ffsr-io` crate's, re-exported here under the
+//! modules' names in the CLI.
 
 /// `outln!(buf, …)`: a line of a command's stdout text into `buf` (a `String`); the text is
 /// written by `output::emit`, which reports a failed write instead of panicking like
@@ -12,19 +13,15 @@ macro_rules! outln {
     }};
 }
 
-pub mod args;
 pub mod cmd;
 mod counts;
-pub mod export;
-pub mod export_spatial;
-pub mod output;
 pub mod plot;
 pub mod render;
 pub mod report;
-pub mod robot_file;
-pub mod scenario;
-pub mod spatial_io;
-pub mod spatial_torques;
+
+pub use ffsr_io::robot as robot_file;
+pub use ffsr_io::spatial as spatial_io;
+pub use ffsr_io::{args, export, export_spatial, output, scenario, spatial_torques};
 
 use clap::ValueEnum;
 

@@ -1,17 +1,10 @@
-//! The robot and scenario parsers with their validation (the CLI's own modules, included by
-//! path): any bytes must give a robot / scenario or an error, never a panic, a hang or an
+//! The robot and scenario parsers with their validation (the file-format crate's, as the CLI
+//! reads them): any bytes must give a robot / scenario or an error, never a panic, a hang or an
 //! overflowing number; what validates must evaluate to finite numbers.
 #![no_main]
-#![allow(dead_code)]
-
-#[path = "../../src/args.rs"]
-mod args;
-#[path = "../../src/robot_file.rs"]
-mod robot_file;
-#[path = "../../src/scenario.rs"]
-mod scenario;
 
 use ffsr::{Robot, State};
+use ffsr_io::{robot as robot_file, scenario};
 use libfuzzer_sys::fuzz_target;
 use std::path::Path;
 

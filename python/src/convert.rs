@@ -152,10 +152,10 @@ pub fn finite(v: f64, what: &str) -> PyResult<f64> {
     }
 }
 
-/// An angle in degrees within ±[`ffsr::scenario_file::MAX_ANGLE_DEG`], as the CLI accepts
+/// An angle in degrees within ±[`ffsr_io::scenario_file::MAX_ANGLE_DEG`], as the CLI accepts
 /// them, converted to radians (`ValueError` naming `what` otherwise).
 pub fn degrees(v: f64, what: &str) -> PyResult<f64> {
-    ffsr::scenario_file::angle_deg(v, what).map(f64::to_radians).map_err(lib_error)
+    ffsr_io::scenario_file::angle_deg(v, what).map(f64::to_radians).map_err(lib_error)
 }
 
 /// Runs `work` on a worker thread while this thread waits with the GIL released, checking

@@ -35,11 +35,11 @@ use crate::Format;
 use crate::output::{OutputSet, ensure_dir, json_text, write_atomic};
 use crate::spatial_io::{joint_scales, load_urdf_with_limits, wxyz};
 use anyhow::{Context, Result, anyhow, bail};
-use ffsr::scenario_file::{MAX_ANGLE_DEG, within};
 use ffsr::spatial::{
     JointKind, MAX_WAYPOINT_POSITION_M, PosePath, PoseWaypoint, SpatialRobot, Tracking,
     TrackingMethod, TrackingScenario,
 };
+use ffsr_io::scenario_file::{MAX_ANGLE_DEG, within};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::Deserialize;
 use serde_json::{Value, json};

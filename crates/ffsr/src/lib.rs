@@ -28,8 +28,6 @@
 //! - [`planner`]: resolved motion rate control with none / DLS / quasi-self-motion;
 //! - [`study`]: random planning cases and their outcomes (the benchmark of the methods);
 //! - [`spatial`]: 3-D free-floating chains from URDF: zero-momentum kinematics, `J_g`, κ;
-//! - `robot_file`, `scenario_file` (feature `serde`): the CLI's robot and scenario TOML files
-//!   from Rust (`Robot::from_toml_str`, `Scenario::from_toml_str`);
 //!
 //! Angles are radians, lengths metres, masses kilograms, inertias kg m², everywhere in the
 //! library. Conversion to degrees belongs to front ends.
@@ -41,7 +39,7 @@
 //! | `parallel` | yes | rayon for the grid scans (singular surface, feasible attitudes, look-ahead screening) and the reconfiguration-time lattice; without it the same loops run sequentially, with the same results |
 //! | `study` | yes | the study's seeded case generator (`study::generate_case`, `study::generate`; rand's ChaCha8) |
 //! | `urdf` | yes | spatial robots from URDF text (`spatial::robot_from_urdf`; urdf-rs) |
-//! | `serde` | no | the CLI's robot and scenario files (`robot_file`, `scenario_file`; serde, toml) |
+//! | `serde` | no | `serde::Serialize` of the plan's records (the file formats are the `ffsr-io` crate's) |
 //!
 //! `default-features = false` leaves nalgebra as the only dependency.
 
@@ -65,10 +63,6 @@ pub mod planner;
 mod quadrature;
 pub mod reconfigure;
 pub mod redundancy;
-#[cfg(feature = "serde")]
-pub mod robot_file;
-#[cfg(feature = "serde")]
-pub mod scenario_file;
 pub mod singularity;
 pub mod spatial;
 pub mod study;

@@ -23,7 +23,5 @@ mod plan_dynamics;
 mod planar_n_links;
 mod properties;
 mod reference;
-#[cfg(feature = "serde")]
-mod scenario_file;
 mod servicer;
 mod smooth;

@@ -5,7 +5,7 @@
 //! constraint, the pose by direct kinematics).
 
 use ffsr::planner::{Method, NullspaceOptions, Plan, Scenario};
-use ffsr::{Robot, State, Task};
+use ffsr::{State, Task};
 use std::path::{Path, PathBuf};
 
 fn examples() -> PathBuf {
@@ -14,8 +14,10 @@ fn examples() -> PathBuf {
 
 /// Reads scenario text with robot files resolved relative to `examples/`.
 fn parse(text: &str) -> Scenario {
-    Scenario::from_toml_str_with(text, |robot: &str| {
-        Robot::from_toml_str(&std::fs::read_to_string(examples().join(robot)).unwrap())
+    ffsr_io::scenario_file::from_toml_str_with(text, |robot: &str| {
+        ffsr_io::robot_file::from_toml_str(
+            &std::fs::read_to_string(examples().join(robot)).unwrap(),
+        )
     })
     .unwrap()
 }

@@ -4,15 +4,15 @@ use anyhow::{Context, Result, bail};
 use ffsr::Robot;
 use std::path::Path;
 
-/// The robot file, exactly as documented in docs/src/file-formats.md (the library's reader, feature `serde`).
-pub use ffsr::robot_file::RobotFile;
+/// The robot file, exactly as documented in docs/src/file-formats.md.
+pub use crate::robot_file::RobotFile;
 
-/// The built-in robots (the library's).
-pub use ffsr::robot_file::{PRESETS, preset};
+/// The built-in robots.
+pub use crate::robot_file::{PRESETS, preset};
 
 /// Parses a robot from TOML text; `origin` names the source in messages.
 pub fn parse_robot(text: &str, origin: &str) -> Result<Robot> {
-    Robot::from_toml_str(text).with_context(|| format!("invalid robot file {origin}"))
+    crate::robot_file::from_toml_str(text).with_context(|| format!("invalid robot file {origin}"))
 }
 
 /// Largest robot or scenario file read, bytes (1 MiB: the paper's files are under 2 KiB; the

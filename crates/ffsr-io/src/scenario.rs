@@ -1,14 +1,14 @@
 //! The scenario file (TOML) of `ffsr plan`, and the built-in `paper` and `paper-smooth`
-//! scenarios. The format and its reader are the library's ([`ffsr::scenario_file`], feature
-//! `serde`), so a Rust user reads the same files; this module adds the files themselves
+//! scenarios. The format and its reader are [`crate::scenario_file`]'s, so a Rust user reads the same
+//! files; this module adds the files themselves
 //! (robot files relative to the scenario, the built-in names).
 
-use crate::robot_file::{PRESETS, parse_robot, read_input_file};
+use crate::robot::{PRESETS, parse_robot, read_input_file};
+use crate::scenario_file::TaskScenario;
 use anyhow::{Context, Result};
 use ffsr::Robot;
 use ffsr::Task;
 use ffsr::planner::{Integrator, Scenario};
-use ffsr::scenario_file::TaskScenario;
 use std::path::Path;
 
 /// The built-in scenario names: `paper` (the paper's Section 6 study, its settings) and
@@ -47,11 +47,11 @@ pub fn load_task_scenario(arg: Option<&str>) -> Result<TaskScenario> {
         .with_context(|| format!("invalid scenario file {arg}"))
 }
 
-/// Parses scenario TOML with the library's reader ([`Scenario::from_toml_str_with`]); a robot
+/// Parses scenario TOML with the file-format reader ([`crate::scenario_file::from_toml_str_with`]); a robot
 /// file (a `robot` name that is not built in) is read relative to `base_dir` (the rule of
 /// `--robot`, so a file called `paper` beside the scenario is `./paper`).
 pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
-    Scenario::from_toml_str_with(text, robot_resolver(base_dir))
+    crate::scenario_file::from_toml_str_with(text, robot_resolver(base_dir))
 }
 
 /// [`parse_scenario`] with the file's task ([`TaskScenario::from_toml_str_with`]).
@@ -89,13 +89,13 @@ mod tests {
     /// its own.
     #[test]
     fn example_files_load_identically_through_the_library() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
         for name in ["paper", "paper-smooth", "paper-joint-range", "smallsat-paperpath"] {
             let path = dir.join(format!("{name}.toml"));
             let cli = load_scenario(Some(path.to_str().unwrap())).unwrap();
             let text = std::fs::read_to_string(&path).unwrap();
-            let lib = Scenario::from_toml_str_with(&text, |robot: &str| {
-                Robot::from_toml_str(&std::fs::read_to_string(dir.join(robot)).unwrap())
+            let lib = crate::scenario_file::from_toml_str_with(&text, |robot: &str| {
+                crate::robot_file::from_toml_str(&std::fs::read_to_string(dir.join(robot)).unwrap())
             })
             .unwrap();
             assert_eq!(cli, lib, "{name}");
@@ -106,7 +106,7 @@ mod tests {
     /// with their tasks.
     #[test]
     fn examples_of_other_lengths_load_with_their_task() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
         for (name, links, task) in
             [("planar4_line", 4, Task::Pose), ("planar2_position", 2, Task::Position)]
         {
@@ -115,7 +115,7 @@ mod tests {
             assert_eq!((cli.scenario.robot.dof(), cli.task), (links, task), "{name}");
             let text = std::fs::read_to_string(&path).unwrap();
             let lib = TaskScenario::from_toml_str_with(&text, |robot: &str| {
-                Robot::from_toml_str(&std::fs::read_to_string(dir.join(robot)).unwrap())
+                crate::robot_file::from_toml_str(&std::fs::read_to_string(dir.join(robot)).unwrap())
             })
             .unwrap();
             assert_eq!(cli, lib, "{name}");
@@ -124,7 +124,7 @@ mod tests {
         assert_eq!(s.task, Task::Position);
     }
 
-    const EXAMPLE: &str = include_str!("../examples/paper.toml");
+    const EXAMPLE: &str = include_str!("../../../examples/paper.toml");
 
     #[test]
     fn example_file_equals_the_built_in_paper_scenario() {
@@ -135,7 +135,7 @@ mod tests {
 
     #[test]
     fn example_file_equals_the_built_in_paper_smooth_scenario() {
-        let text = include_str!("../examples/paper-smooth.toml");
+        let text = include_str!("../../../examples/paper-smooth.toml");
         let s = parse_scenario(text, Path::new(".")).unwrap();
         assert_eq!(s, Scenario::paper_smooth("qsm").unwrap());
         assert_eq!(load_scenario(Some("paper-smooth")).unwrap(), s);

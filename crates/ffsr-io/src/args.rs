@@ -64,11 +64,11 @@ impl TypedInt {
 
 /// Largest accepted angle and position on the command line, as in scenario files (the
 /// library's ranges).
-pub use ffsr::scenario_file::{MAX_ANGLE_DEG, MAX_POSITION_M};
+pub use crate::scenario_file::{MAX_ANGLE_DEG, MAX_POSITION_M};
 
 /// A number within `±limit` (`unit` for the message; the library's check).
 pub fn within(v: f64, limit: f64, unit: &str, what: &str) -> Result<f64> {
-    Ok(ffsr::scenario_file::within(v, limit, unit, what)?)
+    Ok(crate::scenario_file::within(v, limit, unit, what)?)
 }
 
 /// An angle in degrees within `±MAX_ANGLE_DEG`.

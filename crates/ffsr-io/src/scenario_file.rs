@@ -1,6 +1,6 @@
-//! The scenario file (TOML) of `ffsr plan`, readable from Rust as the CLI reads it (feature
-//! `serde`): [`Scenario::from_toml_str`] (robots inline or built in) and
-//! [`Scenario::from_toml_str_with`] (robot files resolved by the caller, e.g. relative to the
+//! The scenario file (TOML) of `ffsr plan` for planar robots, as the CLI and the Python package
+//! read it: [`from_toml_str`] (robots inline or built in) and
+//! [`from_toml_str_with`] (robot files resolved by the caller, e.g. relative to the
 //! scenario's folder, as the CLI does). Angles are degrees and rates °/s in the file (the
 //! field names say so), radians inside.
 //!
@@ -42,12 +42,12 @@
 //! ```
 //! Robots of any length are read ([`TaskScenario`]); the task needs at least as many links
 //! as it has coordinates (`pose` 3, `position` 2), and torque limits are for three-link robots.
-//! [`Scenario::from_toml_str_with`] and [`TaskScenario::from_toml_str_with`] read either task
+//! [`from_toml_str_with`] and [`TaskScenario::from_toml_str_with`] read either task
 //! ([`Scenario::task`]); a method that does not apply to the robot (see
-//! [`crate::planner::plan_task`]) is an error naming `method.name`.
+//! [`ffsr::planner::plan_task`]) is an error naming `method.name`.
 //!
 //! Unknown keys anywhere are errors; every value is checked (ranges, the work budget
-//! [`MAX_STEPS`](crate::planner::MAX_STEPS)) and messages name the field as written in the file
+//! [`MAX_STEPS`](ffsr::planner::MAX_STEPS)) and messages name the field as written in the file
 //! (`initial.joints_deg[2]`, `method.grid_step_deg`, `robot.link[2].mass`).
 //!
 //! ```
@@ -64,20 +64,20 @@
 //! [method]
 //! name = "qsm"
 //! "#;
-//! let scenario = Scenario::from_toml_str(text)?;
+//! let scenario = ffsr_io::scenario_file::from_toml_str(text)?;
 //! assert_eq!(scenario, Scenario::paper("qsm").unwrap());
-//! let e = Scenario::from_toml_str(&text.replace("name = \"qsm\"", "name = \"dls\"\ngrid_step_deg = 1"));
+//! let e = ffsr_io::scenario_file::from_toml_str(&text.replace("name = \"qsm\"", "name = \"dls\"\ngrid_step_deg = 1"));
 //! assert!(e.unwrap_err().to_string().starts_with("method.grid_step_deg is not a parameter"));
 //! # Ok::<(), ffsr::Error>(())
 //! ```
 
-use crate::error::{Error, show_number};
-use crate::kinematics::{Pose, State};
-use crate::model::Robot;
-use crate::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
-use crate::planner::{Integrator, Limits, Method, PlanOptions, Scenario, TimeScaling};
 use crate::robot_file::{PRESETS, RobotFile, preset};
-use crate::task::Task;
+use ffsr::error::{Error, show_number};
+use ffsr::kinematics::{Pose, State};
+use ffsr::model::Robot;
+use ffsr::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
+use ffsr::planner::{Integrator, Limits, Method, PlanOptions, Scenario, TimeScaling};
+use ffsr::task::Task;
 use serde::Deserialize;
 
 /// Largest accepted angle in scenario files (and on the CLI's command line), degrees (±1e6°,
@@ -221,52 +221,49 @@ struct MethodFile {
     always: Option<bool>,
 }
 
-impl Scenario {
-    /// Reads a scenario from the text of a scenario file (the format above, as the CLI's
-    /// `ffsr plan --scenario` reads it) whose robot is inline (a `[robot]` table), a built-in
-    /// name ([`PRESETS`]) or absent (the paper's robot). A robot *file* needs
-    /// [`Scenario::from_toml_str_with`], which lets the caller read it.
-    ///
-    /// Errors: [`Error::Parse`] for text that is not a scenario file (TOML syntax, a missing or
-    /// unknown key, a wrong type), else the error of the first invalid value, naming its field.
-    pub fn from_toml_str(text: &str) -> Result<Scenario, Error> {
-        Scenario::from_toml_str_with(text, |name: &str| Err(not_built_in(name)))
-    }
+/// Reads a scenario from the text of a scenario file (the format above, as the CLI's
+/// `ffsr plan --scenario` reads it) whose robot is inline (a `[robot]` table), a built-in
+/// name ([`PRESETS`]) or absent (the paper's robot). A robot *file* needs
+/// [`from_toml_str_with`], which lets the caller read it.
+///
+/// Errors: [`Error::Parse`] for text that is not a scenario file (TOML syntax, a missing or
+/// unknown key, a wrong type), else the error of the first invalid value, naming its field.
+pub fn from_toml_str(text: &str) -> Result<Scenario, Error> {
+    from_toml_str_with(text, |name: &str| Err(not_built_in(name)))
+}
 
-    /// [`Scenario::from_toml_str`] with robot files: a `robot = "NAME"` that is not a built-in
-    /// name ([`PRESETS`]: built-in names win, so a file called `paper` must be written
-    /// `./paper`) is given to `resolve_robot`, which returns the robot (typically by reading
-    /// the file relative to the scenario's folder and calling [`Robot::from_toml_str`]). Its
-    /// error type is the result's, so a caller keeps its own errors (with `anyhow`, its
-    /// context); every other error is a library [`Error`] converted by `From`.
-    ///
-    /// ```
-    /// use ffsr::planner::Scenario;
-    /// let robot = "[base]\nmass = 500.0\ninertia = 62.5\njoint_offset = 0.5\n\
-    ///     [[link]]\nmass = 100.0\ninertia = 200.0\nlength = 5.0\ncom = 0.5\n\
-    ///     [[link]]\nmass = 120.0\ninertia = 360.0\nlength = 6.0\ncom = 0.5\n\
-    ///     [[link]]\nmass = 150.0\ninertia = 612.5\nlength = 7.0\ncom = 0.5\n";
-    /// let text = "robot = \"arm.toml\"\n[initial]\nbase_attitude_deg = 18.0\n\
-    ///     joints_deg = [-35.0, 27.0, -5.0]\n[path]\n\
-    ///     attitude = { rate_deg_s = -0.07, ramp = 0.35, duration = 15.0 }\n\
-    ///     x = { rate = -0.05, ramp = 0.25, duration = 15.0 }\n\
-    ///     y = { rate = 0.04, ramp = 0.20, duration = 15.0 }\n";
-    /// let s = Scenario::from_toml_str_with(text, |name| {
-    ///     assert_eq!(name, "arm.toml");
-    ///     ffsr::Robot::from_toml_str(robot)
-    /// })?;
-    /// assert_eq!(s.robot.links()[0].inertia, 200.0);
-    /// # Ok::<(), ffsr::Error>(())
-    /// ```
-    ///
-    /// Errors as [`TaskScenario::from_toml_str_with`] (whose scenario this is, with its
-    /// [`Scenario::task`]).
-    pub fn from_toml_str_with<E: From<Error>>(
-        text: &str,
-        resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
-    ) -> Result<Scenario, E> {
-        Ok(TaskScenario::from_toml_str_with(text, resolve_robot)?.scenario)
-    }
+/// [`from_toml_str`] with robot files: a `robot = "NAME"` that is not a built-in
+/// name ([`PRESETS`]: built-in names win, so a file called `paper` must be written
+/// `./paper`) is given to `resolve_robot`, which returns the robot (typically by reading
+/// the file relative to the scenario's folder and calling [`robot_file::from_toml_str`](crate::robot_file::from_toml_str)). Its
+/// error type is the result's, so a caller keeps its own errors (with `anyhow`, its
+/// context); every other error is a library [`Error`] converted by `From`.
+///
+/// ```
+/// let robot = "[base]\nmass = 500.0\ninertia = 62.5\njoint_offset = 0.5\n\
+///     [[link]]\nmass = 100.0\ninertia = 200.0\nlength = 5.0\ncom = 0.5\n\
+///     [[link]]\nmass = 120.0\ninertia = 360.0\nlength = 6.0\ncom = 0.5\n\
+///     [[link]]\nmass = 150.0\ninertia = 612.5\nlength = 7.0\ncom = 0.5\n";
+/// let text = "robot = \"arm.toml\"\n[initial]\nbase_attitude_deg = 18.0\n\
+///     joints_deg = [-35.0, 27.0, -5.0]\n[path]\n\
+///     attitude = { rate_deg_s = -0.07, ramp = 0.35, duration = 15.0 }\n\
+///     x = { rate = -0.05, ramp = 0.25, duration = 15.0 }\n\
+///     y = { rate = 0.04, ramp = 0.20, duration = 15.0 }\n";
+/// let s = ffsr_io::scenario_file::from_toml_str_with(text, |name| {
+///     assert_eq!(name, "arm.toml");
+///     ffsr_io::robot_file::from_toml_str(robot)
+/// })?;
+/// assert_eq!(s.robot.links()[0].inertia, 200.0);
+/// # Ok::<(), ffsr::Error>(())
+/// ```
+///
+/// Errors as [`TaskScenario::from_toml_str_with`] (whose scenario this is, with its
+/// [`Scenario::task`]).
+pub fn from_toml_str_with<E: From<Error>>(
+    text: &str,
+    resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
+) -> Result<Scenario, E> {
+    Ok(TaskScenario::from_toml_str_with(text, resolve_robot)?.scenario)
 }
 
 /// A scenario file read with its task ([`Task`], the file's `task` key): the scenario of a
@@ -282,17 +279,17 @@ pub struct TaskScenario {
 
 impl TaskScenario {
     /// [`TaskScenario::from_toml_str_with`] for robots inline, built in or absent (as
-    /// [`Scenario::from_toml_str`]).
+    /// [`from_toml_str`]).
     pub fn from_toml_str(text: &str) -> Result<TaskScenario, Error> {
         TaskScenario::from_toml_str_with(text, |name: &str| Err(not_built_in(name)))
     }
 
     /// Reads a scenario file of either task for a planar robot of any length (robot files
-    /// resolved as in [`Scenario::from_toml_str_with`]), validated by [`Scenario::validate`]
+    /// resolved as in [`from_toml_str_with`]), validated by [`Scenario::validate`]
     /// (which also refuses a method that does not apply to the robot and task).
     ///
     /// ```
-    /// use ffsr::scenario_file::TaskScenario;
+    /// use ffsr_io::scenario_file::TaskScenario;
     /// use ffsr::Task;
     /// let text = "task = \"position\"\n\
     ///     [robot]\nbase = { mass = 200.0, inertia = 30.0, joint_offset = 0.4 }\n\
@@ -324,7 +321,7 @@ fn not_built_in(name: &str) -> Error {
         "robot",
         format!(
             "'{name}' is not a built-in robot ({}); a robot file needs \
-             Scenario::from_toml_str_with to read it",
+             scenario_file::from_toml_str_with to read it",
             PRESETS.join(", ")
         ),
     )
@@ -749,12 +746,12 @@ mod tests {
         y = { rate = 0.04, ramp = 0.20, duration = 15.0 }\n";
 
     fn err(text: &str) -> String {
-        Scenario::from_toml_str(text).unwrap_err().to_string()
+        from_toml_str(text).unwrap_err().to_string()
     }
 
     #[test]
     fn defaults_are_the_paper_scenario() {
-        assert_eq!(Scenario::from_toml_str(PAPER).unwrap(), Scenario::paper("qsm").unwrap());
+        assert_eq!(from_toml_str(PAPER).unwrap(), Scenario::paper("qsm").unwrap());
     }
 
     #[test]
@@ -807,7 +804,7 @@ mod tests {
             let text = format!("{}{}{LINE}{TURN}[method]\nname = \"dls\"\n", rods(n), joints(n));
             let read = TaskScenario::from_toml_str(&text).unwrap();
             assert_eq!((read.task, read.scenario.robot.dof()), (Task::Pose, n));
-            assert_eq!(Scenario::from_toml_str(&text).unwrap(), read.scenario);
+            assert_eq!(from_toml_str(&text).unwrap(), read.scenario);
             let p = read.scenario.path.pose(4.0);
             let start = read.scenario.path.start();
             assert!((p.attitude - start.attitude - 3.5f64.to_radians()).abs() < 1e-12);
@@ -821,7 +818,7 @@ mod tests {
             assert_eq!(path.duration(), 4.0);
             assert_eq!(path.pose(3.0).attitude, path.start().attitude);
             assert!((path.pose(4.0).x - path.start().x + 0.05 * 3.5).abs() < 1e-12);
-            let s = Scenario::from_toml_str(&text).unwrap();
+            let s = from_toml_str(&text).unwrap();
             assert_eq!((s.task, &s), (Task::Position, &read.scenario));
         }
         let wp = "[path]\nwaypoints = [{ t = 2.0, x = 3.0, y = 1.0 }]\n";
@@ -894,16 +891,16 @@ mod tests {
                 Mine::Lib(e)
             }
         }
-        let r = Scenario::from_toml_str_with(&format!("robot = \"x.toml\"\n{PAPER}"), |n| {
+        let r = from_toml_str_with(&format!("robot = \"x.toml\"\n{PAPER}"), |n| {
             Err::<Robot, _>(Mine::NoFile(n.into()))
         });
         assert_eq!(r.unwrap_err(), Mine::NoFile("x.toml".into()));
         // Built-in names never reach the resolver.
-        let r = Scenario::from_toml_str_with(&format!("robot = \"paper\"\n{PAPER}"), |_| {
+        let r = from_toml_str_with(&format!("robot = \"paper\"\n{PAPER}"), |_| {
             Err::<Robot, _>(Mine::NoFile("called".into()))
         });
         assert!(r.is_ok());
-        let r = Scenario::from_toml_str_with(&format!("robot = \"paper\"\n{PAPER}x = 1\n"), |_| {
+        let r = from_toml_str_with(&format!("robot = \"paper\"\n{PAPER}x = 1\n"), |_| {
             Err::<Robot, _>(Mine::NoFile("called".into()))
         });
         assert!(matches!(r, Err(Mine::Lib(Error::Parse { .. }))), "{r:?}");

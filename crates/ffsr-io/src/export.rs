@@ -16,7 +16,8 @@ use ffsr::Robot;
 use std::fmt::Write as _;
 
 /// The file formats of [`export`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum ExportFormat {
     /// MuJoCo MJCF (XML)
     Mjcf,

@@ -5,7 +5,7 @@
 //! (m/s); quaternions `W,X,Y,Z`, base to world.
 
 use crate::args::parse_list;
-use crate::robot_file::read_input_file_within;
+use crate::robot::read_input_file_within;
 use anyhow::{Context, Result, bail};
 use ffsr::spatial::urdf::MAX_URDF_BYTES;
 use ffsr::spatial::{JointKind, SpatialRobot, robot_from_urdf};

@@ -1,9 +1,10 @@
-//! The CLI's example scenario files read from Rust (feature `serde`): the library's reader
+//! The CLI's example scenario files read from Rust: the file-format reader
 //! gives the built-in scenarios for the files that describe them, and every planar example
 //! loads and validates with its robot file resolved beside it.
 
-use ffsr::Robot;
 use ffsr::planner::{Method, Scenario};
+use ffsr_io::robot_file;
+use ffsr_io::scenario_file;
 use std::path::{Path, PathBuf};
 
 fn examples() -> PathBuf {
@@ -13,8 +14,8 @@ fn examples() -> PathBuf {
 /// Reads `examples/NAME` with robot files resolved relative to `examples/`.
 fn load(name: &str) -> Result<Scenario, ffsr::Error> {
     let text = std::fs::read_to_string(examples().join(name)).unwrap();
-    Scenario::from_toml_str_with(&text, |robot: &str| {
-        Robot::from_toml_str(&std::fs::read_to_string(examples().join(robot)).unwrap())
+    scenario_file::from_toml_str_with(&text, |robot: &str| {
+        robot_file::from_toml_str(&std::fs::read_to_string(examples().join(robot)).unwrap())
     })
 }
 
@@ -24,7 +25,7 @@ fn the_paper_examples_are_the_built_in_scenarios() {
     assert_eq!(load("paper-smooth.toml").unwrap(), Scenario::paper_smooth("qsm").unwrap());
     // Without a robot file, the resolver-free reader gives the same.
     let text = std::fs::read_to_string(examples().join("paper.toml")).unwrap();
-    assert_eq!(Scenario::from_toml_str(&text).unwrap(), Scenario::paper("qsm").unwrap());
+    assert_eq!(scenario_file::from_toml_str(&text).unwrap(), Scenario::paper("qsm").unwrap());
 }
 
 #[test]
@@ -34,13 +35,14 @@ fn every_planar_example_loads() {
     assert_eq!(ranged.initial, Scenario::paper_initial_state());
     let small = load("smallsat-paperpath.toml").unwrap();
     assert_eq!(small.robot.name(), Some("smallsat-150"));
-    let file =
-        Robot::from_toml_str(&std::fs::read_to_string(examples().join("smallsat.toml")).unwrap())
-            .unwrap();
+    let file = robot_file::from_toml_str(
+        &std::fs::read_to_string(examples().join("smallsat.toml")).unwrap(),
+    )
+    .unwrap();
     assert_eq!(small.robot, file);
     assert!(matches!(small.method, Method::Qsm(_) | Method::Lookahead(_) | Method::Dls(_)));
     // The resolver-free reader says what it cannot do.
     let text = std::fs::read_to_string(examples().join("smallsat-paperpath.toml")).unwrap();
-    let e = Scenario::from_toml_str(&text).unwrap_err().to_string();
+    let e = scenario_file::from_toml_str(&text).unwrap_err().to_string();
     assert!(e.contains("'smallsat.toml' is not a built-in robot"), "{e}");
 }

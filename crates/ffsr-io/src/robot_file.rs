@@ -1,4 +1,4 @@
-//! The robot file (TOML), readable from Rust as the CLI reads it (feature `serde`).
+//! The robot file (TOML) of a planar robot, as the CLI and the Python package read it.
 //!
 //! ```toml
 //! name = "smallsat-150"          # optional
@@ -17,8 +17,8 @@
 //! Unknown keys are errors (a misspelt `inertia` must not silently become a default), and every
 //! value goes through [`Robot::new`]'s validation, so messages name the field (`link[2].mass`).
 
-use crate::error::Error;
-use crate::model::{Base, JointRange, Link, Robot};
+use ffsr::error::Error;
+use ffsr::model::{Base, JointRange, Link, Robot};
 use serde::{Deserialize, Serialize};
 
 /// Names of the built-in robots ([`preset`]): `paper`, the paper's robot ([`Robot::paper`]).
@@ -105,27 +105,25 @@ impl RobotFile {
     }
 }
 
-impl Robot {
-    /// Reads a robot from the text of a robot file (the format above, as the CLI's `--robot`
-    /// reads it).
-    ///
-    /// ```
-    /// let robot = ffsr::Robot::from_toml_str(
-    ///     "[base]\nmass = 150.0\ninertia = 25.0\njoint_offset = 0.5\n\
-    ///      [[link]]\nmass = 20.0\ninertia = 6.6667\nlength = 2.0\ncom = 0.5\n",
-    /// )?;
-    /// assert_eq!(robot.dof(), 1);
-    /// # Ok::<(), ffsr::Error>(())
-    /// ```
-    ///
-    /// Errors: [`Error::Parse`] for text that is not a robot file (TOML syntax, a missing or
-    /// unknown key, a wrong type), or the validation errors of [`Robot::new`] and
-    /// [`Robot::with_joint_ranges`].
-    pub fn from_toml_str(text: &str) -> Result<Robot, Error> {
-        let file: RobotFile =
-            toml::from_str(text).map_err(|e| Error::Parse { message: e.to_string() })?;
-        file.into_robot()
-    }
+/// Reads a robot from the text of a robot file (the format above, as the CLI's `--robot`
+/// reads it).
+///
+/// ```
+/// let robot = ffsr_io::robot_file::from_toml_str(
+///     "[base]\nmass = 150.0\ninertia = 25.0\njoint_offset = 0.5\n\
+///      [[link]]\nmass = 20.0\ninertia = 6.6667\nlength = 2.0\ncom = 0.5\n",
+/// )?;
+/// assert_eq!(robot.dof(), 1);
+/// # Ok::<(), ffsr::Error>(())
+/// ```
+///
+/// Errors: [`Error::Parse`] for text that is not a robot file (TOML syntax, a missing or
+/// unknown key, a wrong type), or the validation errors of [`Robot::new`] and
+/// [`Robot::with_joint_ranges`].
+pub fn from_toml_str(text: &str) -> Result<Robot, Error> {
+    let file: RobotFile =
+        toml::from_str(text).map_err(|e| Error::Parse { message: e.to_string() })?;
+    file.into_robot()
 }
 
 #[cfg(test)]
@@ -158,32 +156,32 @@ com = 0.5
 
     #[test]
     fn paper_file_equals_preset() {
-        let r = Robot::from_toml_str(PAPER).unwrap();
+        let r = from_toml_str(PAPER).unwrap();
         assert_eq!(r.virtual_lengths(), Robot::paper().virtual_lengths());
         assert_eq!(r.name(), Some("paper"));
     }
 
     #[test]
     fn unknown_key_and_syntax_are_parse_errors() {
-        let e = Robot::from_toml_str(&PAPER.replace(
+        let e = from_toml_str(&PAPER.replace(
             "com = 0.5\n[[link]]\nmass = 120",
             "com = 0.5\ncolour = 1\n[[link]]\nmass = 120",
         ))
         .unwrap_err();
         assert!(matches!(&e, Error::Parse { message } if message.contains("colour")), "{e}");
-        let e = Robot::from_toml_str("[base\nmass = 1").unwrap_err();
+        let e = from_toml_str("[base\nmass = 1").unwrap_err();
         assert!(matches!(e, Error::Parse { .. }), "{e}");
     }
 
     #[test]
     fn values_are_validated_with_the_field_name() {
-        let e = Robot::from_toml_str(&PAPER.replace("mass = 120.0", "mass = -1.0")).unwrap_err();
+        let e = from_toml_str(&PAPER.replace("mass = 120.0", "mass = -1.0")).unwrap_err();
         assert_eq!(e.to_string(), "link[2].mass must be in [1e-9, 1e9] kg, got -1");
         let ranged = PAPER.replace(
             "length = 6.0\ncom = 0.5",
             "length = 6.0\ncom = 0.5\nangle_range_deg = [10.0, -10.0]",
         );
-        let e = Robot::from_toml_str(&ranged).unwrap_err();
+        let e = from_toml_str(&ranged).unwrap_err();
         assert!(e.to_string().contains("link[2].angle_range_deg must"), "{e}");
     }
 

@@ -1,0 +1,28 @@
+//! The file formats of `ffsr`, shared by the command line (`ffsr`) and the Python package, so
+//! both read and write exactly the same things:
+//!
+//! - [`robot_file`]: the planar robot file (TOML) and the built-in robots; [`robot`]: reading
+//!   a robot or any input file with the file rules and budgets (regular files, UTF-8, a size
+//!   cap);
+//! - [`spatial`]: spatial robots from URDF files, orientations and joint lists in interface
+//!   units, JSON of poses and matrices;
+//! - [`scenario_file`]: the planar scenario file (TOML); [`scenario`]: scenario files and the
+//!   built-in scenarios by name, robot files resolved beside the scenario;
+//! - [`args`]: values in interface units (degrees, comma-separated lists) with their ranges;
+//! - [`output`]: output files and folders written atomically, JSON text, JSON of poses;
+//! - [`export`], [`export_spatial`]: a robot as MJCF (MuJoCo) or URDF;
+//! - [`spatial_torques`]: the joint-torque columns and summary figures of a spatial plan.
+//!
+//! The library (`ffsr`) holds no file format: this crate depends on it (with its `serde`
+//! derives and its URDF reader), never the other way.
+
+pub mod args;
+pub mod export;
+pub mod export_spatial;
+pub mod output;
+pub mod robot;
+pub mod robot_file;
+pub mod scenario;
+pub mod scenario_file;
+pub mod spatial;
+pub mod spatial_torques;
