@@ -2,20 +2,19 @@
 
 use crate::PlanError;
 use crate::convert::{interruptible, json_to_py, py_to_toml, str_or_path, value_error};
-use clap::ValueEnum;
 use ffsr::Error;
 use ffsr::planner::{Plan as RustPlan, Scenario};
 use ffsr_cli::cmd::plan::{
-    IntegratorName, MethodName, PlanArgs, apply_overrides, csv_header, full_summary_json,
-    plan_torques, record_numbers, write_outputs,
+    csv_header, full_summary_json, plan_torques, record_numbers, write_outputs,
 };
-use ffsr_cli::output::OutputSet;
-use ffsr_cli::scenario::{BUILT_IN, load_scenario, parse_scenario};
+use ffsr_io::options::PlanOverrides;
+use ffsr_io::output::OutputSet;
+use ffsr_io::scenario::{BUILT_IN, load_scenario, parse_scenario};
 use numpy::{PyArray1, PyFixedUnicode};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Longest phase name (`reconfigure`): the width of the phase column's unicode dtype.
 const PHASE_WIDTH: usize = 11;
@@ -173,15 +172,13 @@ pub(crate) fn run_error(e: Error) -> PyErr {
     }
 }
 
-pub(crate) fn enum_arg<T: ValueEnum>(name: Option<&str>, what: &str) -> PyResult<Option<T>> {
-    let Some(name) = name else { return Ok(None) };
-    T::from_str(name, false).map(Some).map_err(|_| {
-        let names: Vec<String> = T::value_variants()
-            .iter()
-            .filter_map(|v| v.to_possible_value().map(|p| p.get_name().to_string()))
-            .collect();
-        PyValueError::new_err(format!("{what} must be one of {}, got '{name}'", names.join(", ")))
-    })
+/// A name argument (`method`, `integrator`) read by its type's `FromStr`, whose message lists
+/// the choices; `None` stays `None`.
+pub(crate) fn enum_arg<T>(name: Option<&str>) -> PyResult<Option<T>>
+where
+    T: std::str::FromStr<Err = anyhow::Error>,
+{
+    name.map(str::parse).transpose().map_err(value_error)
 }
 
 /// Plans the end-effector path of a scenario, like `ffsr plan`.
@@ -208,16 +205,13 @@ pub fn plan(
 ) -> PyResult<Plan> {
     let none = py.None().into_bound(py);
     let (mut scenario, label) = scenario_arg(scenario.unwrap_or(&none))?;
-    let args = PlanArgs {
-        scenario: None,
-        method: enum_arg::<MethodName>(method, "method")?,
+    let overrides = PlanOverrides {
+        method: enum_arg(method)?,
         feedback_gain,
-        integrator: enum_arg::<IntegratorName>(integrator, "integrator")?,
+        integrator: enum_arg(integrator)?,
         step,
-        out: PathBuf::new(),
-        format: ffsr_cli::Format::Json,
     };
-    apply_overrides(&mut scenario, &args).map_err(value_error)?;
+    overrides.apply(&mut scenario).map_err(value_error)?;
     let plan = {
         let scenario = scenario.clone();
         interruptible(py, move || scenario.run())?.map_err(run_error)?

@@ -11,13 +11,13 @@ use crate::plan::{enum_arg, run_error};
 use anyhow::Context;
 use ffsr::spatial::{JointKind, SpatialKinematics, SpatialRobot as RustRobot, Tracking};
 use ffsr_cli::cmd::base_motion::{MOTION_COLUMNS, joint_path, motion_json, motion_rows};
-use ffsr_cli::cmd::plan::{IntegratorName, MethodName};
 use ffsr_cli::cmd::plan_spatial::{
     SpatialScenario, is_spatial_scenario, parse_spatial_scenario, summary_json, trajectory_csv,
     write_outputs,
 };
 use ffsr_cli::robot_file::read_input_file;
 use ffsr_cli::spatial_io::{is_urdf, joint_names, joint_scales, unit_quaternion_wxyz, wxyz};
+use ffsr_io::options::{IntegratorName, MethodName};
 use nalgebra::{Isometry3, Matrix6xX, UnitQuaternion, Vector3};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -663,10 +663,8 @@ pub fn plan_any(
         let p = crate::plan::plan(py, scenario, method, feedback_gain, integrator, step, strict)?;
         return Ok(Py::new(py, p)?.into_any());
     };
-    let over = enum_arg::<MethodName>(method, "method")?;
-    if enum_arg::<IntegratorName>(integrator, "integrator")?
-        .is_some_and(|i| i != IntegratorName::Rk4)
-    {
+    let over = enum_arg::<MethodName>(method)?;
+    if enum_arg::<IntegratorName>(integrator)?.is_some_and(|i| i != IntegratorName::Rk4) {
         return Err(PyValueError::new_err(
             "URDF robots are integrated with rk4 (joints) and RKMK4 (base orientation) only",
         ));

@@ -10,56 +10,18 @@
 use crate::Format;
 use crate::output::{ensure_dir, json_text, write_atomic};
 use crate::scenario::load_scenario;
-use anyhow::{Result, bail};
-use clap::{Args, ValueEnum};
+use anyhow::Result;
+use clap::Args;
 use ffsr::planner::{
-    DlsOptions, Excursion, Integrator, LimitViolation, LookaheadOptions, Method, NoneOptions, Plan,
-    QsmOptions, Scenario, TimeScaling, TimescaleOptions,
+    DlsOptions, Excursion, LimitViolation, LookaheadOptions, Method, NoneOptions, Plan, QsmOptions,
+    Scenario, TimeScaling, TimescaleOptions,
 };
+use ffsr_io::options::PlanOverrides;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum MethodName {
-    /// Plain resolved motion rate control (stops at the singular blow-up)
-    None,
-    /// Damped least squares with adaptive half-cosine damping (Eq. 40)
-    Dls,
-    /// Quasi-self-motion: pause, reconfigure to max κ, resume (Sec. 5.3.2)
-    Qsm,
-    /// Look-ahead QSM: choose the start (and any later target) with the whole path in view
-    Lookahead,
-    /// Exact tracking on a path clock slowed to the joint-rate limit (fails in a singularity)
-    Timescale,
-    /// RMRC with the fixed-base manipulator Jacobian (tracking error, no guarantee)
-    Fixedbase,
-    /// Pseudo-inverse RMRC climbing κ in the null space (redundant arms)
-    Nullspace,
-}
-
-impl MethodName {
-    /// The library's method name.
-    pub fn name(self) -> &'static str {
-        match self {
-            MethodName::None => "none",
-            MethodName::Dls => "dls",
-            MethodName::Qsm => "qsm",
-            MethodName::Lookahead => "lookahead",
-            MethodName::Timescale => "timescale",
-            MethodName::Fixedbase => "fixedbase",
-            MethodName::Nullspace => "nullspace",
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum IntegratorName {
-    /// Classic 4th-order Runge–Kutta
-    Rk4,
-    /// Explicit Euler (with --step 0.01 it reproduces the paper's printed digits)
-    Euler,
-}
+pub use ffsr_io::options::{IntegratorName, MethodName};
 
 #[derive(Debug, Args)]
 pub struct PlanArgs {
@@ -94,42 +56,22 @@ pub fn scenario_from_args(args: &PlanArgs) -> Result<Scenario> {
     Ok(s)
 }
 
+impl PlanArgs {
+    /// The flags that override the scenario (method, gain, integrator, step).
+    pub fn overrides(&self) -> PlanOverrides {
+        PlanOverrides {
+            method: self.method,
+            feedback_gain: self.feedback_gain,
+            integrator: self.integrator,
+            step: self.step,
+        }
+    }
+}
+
 /// Applies the command-line overrides of `args` (method, gain, integrator, step) to a scenario
 /// and validates the result (`args.scenario` and `args.out` are not used).
 pub fn apply_overrides(s: &mut Scenario, args: &PlanArgs) -> Result<()> {
-    if let Some(m) = args.method {
-        let name = m.name();
-        if s.method.name() != name {
-            s.method = Method::paper(name).expect("a known method");
-        }
-    }
-    if let Some(k) = args.feedback_gain {
-        let max = ffsr::planner::MAX_FEEDBACK_GAIN;
-        if !(k.is_finite() && (0.0..=max).contains(&k)) {
-            bail!(
-                "--feedback-gain must be a number in [0, {max:e}] 1/s, got {}",
-                ffsr::error::show_number(k)
-            );
-        }
-        s.options.feedback_gain = k;
-    }
-    if let Some(i) = args.integrator {
-        s.options.integrator = match i {
-            IntegratorName::Rk4 => Integrator::Rk4,
-            IntegratorName::Euler => Integrator::Euler,
-        };
-    }
-    if let Some(h) = args.step {
-        // The work budget, with the flag's name in the message.
-        if let Err(ffsr::Error::InvalidParameter { message, .. }) =
-            ffsr::planner::step_budget(s.path.duration(), h)
-        {
-            bail!("--step {message}");
-        }
-        s.options.step = h;
-    }
-    s.validate()?;
-    Ok(())
+    args.overrides().apply(s)
 }
 
 /// The number of tracking steps of a scenario (for the progress message).

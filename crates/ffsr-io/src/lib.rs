@@ -8,6 +8,8 @@
 //!   units, JSON of poses and matrices;
 //! - [`scenario_file`]: the planar scenario file (TOML); [`scenario`]: scenario files and the
 //!   built-in scenarios by name, robot files resolved beside the scenario;
+//! - [`options`]: the method and integrator names and the overrides a front end sets on a
+//!   scenario ([`options::PlanOverrides`]);
 //! - [`args`]: values in interface units (degrees, comma-separated lists) with their ranges;
 //! - [`output`]: output files and folders written atomically, JSON text, JSON of poses;
 //! - [`export`], [`export_spatial`]: a robot as MJCF (MuJoCo) or URDF;
@@ -19,6 +21,7 @@
 pub mod args;
 pub mod export;
 pub mod export_spatial;
+pub mod options;
 pub mod output;
 pub mod robot;
 pub mod robot_file;
