@@ -35,11 +35,11 @@ use crate::Format;
 use crate::output::{OutputSet, ensure_dir, json_text, write_atomic};
 use crate::spatial_io::{joint_scales, load_urdf_with_limits, wxyz};
 use anyhow::{Context, Result, anyhow, bail};
-use ffsr::scenario_file::{MAX_ANGLE_DEG, within};
 use ffsr::spatial::{
     JointKind, MAX_WAYPOINT_POSITION_M, PosePath, PoseWaypoint, Screw, SpatialRobot, Tracking,
     TrackingMethod, TrackingScenario,
 };
+use ffsr_io::scenario_file::{MAX_ANGLE_DEG, within};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::Deserialize;
 use serde_json::{Value, json};
@@ -261,7 +261,7 @@ pub fn parse_spatial_scenario(
         ),
         (None, None, Some(name)) => {
             let resolved = base_dir.join(name);
-            let budget = ffsr::scenario_file::MAX_PATH_CSV_BYTES as u64;
+            let budget = ffsr_io::scenario_file::MAX_PATH_CSV_BYTES as u64;
             let text =
                 crate::robot_file::read_input_file_within(&resolved, "path CSV file", budget)
                     .context("path.csv")?;
@@ -294,7 +294,7 @@ pub fn parse_spatial_scenario(
 /// as waypoints ([`PosePath::new`], C¹). The size and row budget are the planar CSV's;
 /// errors name the line and column.
 fn pose_csv(text: &str, start: &nalgebra::Isometry3<f64>) -> Result<Vec<PoseWaypoint>> {
-    use ffsr::scenario_file::{CSV_START_TOLERANCE, MAX_PATH_CSV_ROWS};
+    use ffsr_io::scenario_file::{CSV_START_TOLERANCE, MAX_PATH_CSV_ROWS};
     const HEADER: [&str; 8] = ["t", "x", "y", "z", "qw", "qx", "qy", "qz"];
     let rows = text.lines().count();
     if rows > MAX_PATH_CSV_ROWS + 1 {

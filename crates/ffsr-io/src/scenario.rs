@@ -1,14 +1,14 @@
 //! The scenario file (TOML) of `ffsr plan`, and the built-in `paper` and `paper-smooth`
-//! scenarios. The format and its reader are the library's ([`ffsr::scenario_file`], feature
-//! `serde`), so a Rust user reads the same files; this module adds the files themselves
+//! scenarios. The format and its reader are [`crate::scenario_file`]'s, so a Rust user reads the same
+//! files; this module adds the files themselves
 //! (robot files relative to the scenario, the built-in names).
 
-use crate::robot_file::{PRESETS, parse_robot, read_input_file, read_input_file_within};
+use crate::robot::{PRESETS, parse_robot, read_input_file, read_input_file_within};
+use crate::scenario_file::TaskScenario;
 use anyhow::{Context, Result};
 use ffsr::Robot;
 use ffsr::Task;
 use ffsr::planner::{Integrator, Scenario};
-use ffsr::scenario_file::TaskScenario;
 use std::path::Path;
 
 /// The built-in scenario names: `paper` (the paper's Section 6 study, its settings) and
@@ -47,7 +47,7 @@ pub fn load_task_scenario(arg: Option<&str>) -> Result<TaskScenario> {
         .with_context(|| format!("invalid scenario file {arg}"))
 }
 
-/// Parses scenario TOML with the library's reader ([`Scenario::from_toml_str_with`]); a robot
+/// Parses scenario TOML with the file-format reader ([`crate::scenario_file::from_toml_str_with`]); a robot
 /// file (a `robot` name that is not built in) is read relative to `base_dir` (the rule of
 /// `--robot`, so a file called `paper` beside the scenario is `./paper`).
 pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
@@ -60,7 +60,7 @@ pub fn parse_task_scenario(text: &str, base_dir: &Path) -> Result<TaskScenario> 
     let read_csv = |name: &str| -> Result<String> {
         let p = Path::new(name);
         let resolved = if p.is_relative() { base_dir.join(p) } else { p.to_path_buf() };
-        let budget = ffsr::scenario_file::MAX_PATH_CSV_BYTES as u64;
+        let budget = crate::scenario_file::MAX_PATH_CSV_BYTES as u64;
         read_input_file_within(&resolved, "path CSV file", budget).context("path.csv")
     };
     TaskScenario::from_toml_str_with_files(text, robot_resolver(base_dir), read_csv)
@@ -96,13 +96,13 @@ mod tests {
     /// its own.
     #[test]
     fn example_files_load_identically_through_the_library() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
         for name in ["paper", "paper-smooth", "paper-joint-range", "smallsat-paperpath"] {
             let path = dir.join(format!("{name}.toml"));
             let cli = load_scenario(Some(path.to_str().unwrap())).unwrap();
             let text = std::fs::read_to_string(&path).unwrap();
-            let lib = Scenario::from_toml_str_with(&text, |robot: &str| {
-                Robot::from_toml_str(&std::fs::read_to_string(dir.join(robot)).unwrap())
+            let lib = crate::scenario_file::from_toml_str_with(&text, |robot: &str| {
+                crate::robot_file::from_toml_str(&std::fs::read_to_string(dir.join(robot)).unwrap())
             })
             .unwrap();
             assert_eq!(cli, lib, "{name}");
@@ -113,7 +113,7 @@ mod tests {
     /// with their tasks.
     #[test]
     fn examples_of_other_lengths_load_with_their_task() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
         for (name, links, task) in
             [("planar4_line", 4, Task::Pose), ("planar2_position", 2, Task::Position)]
         {
@@ -122,7 +122,7 @@ mod tests {
             assert_eq!((cli.scenario.robot.dof(), cli.task), (links, task), "{name}");
             let text = std::fs::read_to_string(&path).unwrap();
             let lib = TaskScenario::from_toml_str_with(&text, |robot: &str| {
-                Robot::from_toml_str(&std::fs::read_to_string(dir.join(robot)).unwrap())
+                crate::robot_file::from_toml_str(&std::fs::read_to_string(dir.join(robot)).unwrap())
             })
             .unwrap();
             assert_eq!(cli, lib, "{name}");
@@ -131,7 +131,7 @@ mod tests {
         assert_eq!(s.task, Task::Position);
     }
 
-    const EXAMPLE: &str = include_str!("../examples/paper.toml");
+    const EXAMPLE: &str = include_str!("../../../examples/paper.toml");
 
     #[test]
     fn example_file_equals_the_built_in_paper_scenario() {
@@ -142,7 +142,7 @@ mod tests {
 
     #[test]
     fn example_file_equals_the_built_in_paper_smooth_scenario() {
-        let text = include_str!("../examples/paper-smooth.toml");
+        let text = include_str!("../../../examples/paper-smooth.toml");
         let s = parse_scenario(text, Path::new(".")).unwrap();
         assert_eq!(s, Scenario::paper_smooth("qsm").unwrap());
         assert_eq!(load_scenario(Some("paper-smooth")).unwrap(), s);
