@@ -12,7 +12,11 @@ pub struct MethodRow {
     pub stop_class: Option<String>,
     /// s, when the plain RMRC stopped at the singular blow-up.
     pub singular_at: Option<f64>,
+    /// Smallest κ while tracking.
     pub min_kappa: f64,
+    /// Smallest κ while reconfiguring (the quasi-self-motion passes low κ on purpose), if the
+    /// plan reconfigured.
+    pub min_kappa_reconfiguring: Option<f64>,
     /// Time spent tracking with κ < κ0, s.
     pub time_below_kappa0: f64,
     pub max_joint_rate_deg_s: f64,
@@ -131,7 +135,15 @@ pub(crate) fn inline_svg(svg: &str) -> String {
 }
 
 fn num(v: f64, digits: usize) -> String {
-    if v.is_finite() { format!("{v:.digits$}") } else { "–".into() }
+    if v.is_finite() { unsigned_zero(format!("{v:.digits$}")) } else { "–".into() }
+}
+
+/// `-0.0000` (a tiny negative value rounded away) written `0.0000`.
+pub fn unsigned_zero(text: String) -> String {
+    match text.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => text,
+    }
 }
 
 fn sci(v: f64) -> String {
@@ -355,7 +367,7 @@ fn comparison_section(h: &mut String, report: &Report) {
     let _ = write!(
         h,
         "<section id=\"comparison\"><h2>Methods compared</h2><div class=\"scroll\"><table id=\"methods\">\
-         <thead><tr><th>method</th><th>completed</th><th>singular at (s)</th><th>min κ</th>\
+         <thead><tr><th>method</th><th>completed</th><th>singular at (s)</th><th>min κ while tracking</th>\
          <th>time with κ &lt; κ0 = {} (s)</th><th>max joint rate (°/s)</th>\
          <th>max tracking error</th><th>final error</th>\
          <th>reconfig&shy;urations</th><th>pauses (τ &gt; 0)</th><th>added time (s)</th>\
@@ -381,7 +393,11 @@ fn comparison_section(h: &mut String, report: &Report) {
             m.completed_class(),
             esc(&m.completed_text()),
             m.singular_at.map(|t| num(t, 3)).unwrap_or_else(|| "–".into()),
-            num(m.min_kappa, 4),
+            match m.min_kappa_reconfiguring {
+                Some(r) =>
+                    format!("{}<br><small>reconfiguring {}</small>", num(m.min_kappa, 4), num(r, 4)),
+                None => num(m.min_kappa, 4),
+            },
             num(m.time_below_kappa0, 2),
             num(m.max_joint_rate_deg_s, 1),
             triple(&m.max_tracking_error),
@@ -517,6 +533,7 @@ mod tests {
                 stop_class: None,
                 singular_at: None,
                 min_kappa: 0.05,
+                min_kappa_reconfiguring: None,
                 time_below_kappa0: 0.0,
                 max_joint_rate_deg_s: 50.0,
                 max_tracking_error: [1e-12, 1e-11, 2e-11],

@@ -137,6 +137,11 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
     let scenario = load_scenario(args.scenario.as_deref())?;
     let robot = scenario.robot.clone();
     robot.require_three_links()?;
+    // The paper's own study (its robot on its path): the report compares with the paper's
+    // figures and numbers; any other scenario gets no paper-specific text.
+    let paper =
+        robot == Robot::paper() && Scenario::paper("qsm").is_some_and(|p| p.path == scenario.path);
+    let cf = |fig: &str| if paper { format!(" (cf. Fig. {fig})") } else { String::new() };
     // The report is built in a temporary folder beside --out and swapped in at the end.
     let set = crate::output::OutputSet::new(&args.out, "--out")?;
     let out = set.path();
@@ -152,19 +157,20 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
     figures.push(FigureBlock {
         id: "fig2b".into(),
         caption: format!(
-            "<b>Singular surface, θ1–θ2 view (cf. Fig. 2b).</b> det J_g = 0 ⇔ M(θ1, θ2) = 0 for every θ3 \
+            "<b>Singular surface, θ1–θ2 view{}.</b> det J_g = 0 ⇔ M(θ1, θ2) = 0 for every θ3 \
              (Property 1: independent of the base attitude); {} roots on a 2° θ1 grid, refined to \
              1e-12 rad, and the traced curves. The set is symmetric about the origin (Property 2).",
+            cf("2b"),
             surface.roots.len()
         ),
         svg: take_svg(&mut rendered, "surface")?,
     });
     figures.push(FigureBlock {
         id: "fig2a".into(),
-        caption:
-            "<b>Singular surface in joint space (cf. Fig. 2a).</b> The curves of M = 0 extruded \
-                  along θ3."
-                .into(),
+        caption: format!(
+            "<b>Singular surface in joint space{}.</b> The curves of M = 0 extruded along θ3.",
+            cf("2a")
+        ),
         svg: take_svg(&mut rendered, "surface_3d")?,
     });
     stages.done();
@@ -179,12 +185,13 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
     region.write(&region_dir)?;
     figures.push(FigureBlock {
         id: "fig5".into(),
-        caption:
-            "<b>End-effector poses without quasi-self-motion (cf. Fig. 5).</b> On these surfaces \
-                  the base attitude that reaches the pose is unique, so no reconfiguration exists; \
-                  they bound the reachable poses (shaded: unreachable). Besides the paper's Eq. 84 \
-                  (outer), the inner surface ρ = |L̂1 − L̂2| − b̂0 exists for this robot."
-                .into(),
+        caption: format!(
+            "<b>End-effector poses without quasi-self-motion{}.</b> On these surfaces the base \
+             attitude that reaches the pose is unique, so no reconfiguration exists; they bound \
+             the reachable poses (shaded: unreachable).{}",
+            cf("5"),
+            inner_surfaces(&robot)
+        ),
         svg: std::mem::take(&mut region.svg),
     });
     stages.done();
@@ -196,8 +203,9 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
     figures.push(FigureBlock {
         id: "fig6".into(),
         caption: format!(
-            "<b>Desired end-effector path (cf. Fig. 6).</b> Velocity and displacement of each pose \
+            "<b>Desired end-effector path{}.</b> Velocity and displacement of each pose \
              coordinate over the path time τ ∈ [0, {:.2}] s.",
+            cf("6"),
             scenario.path.duration()
         ),
         svg: std::mem::take(&mut path.svg),
@@ -232,7 +240,7 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
         for r in rendered {
             figures.push(FigureBlock {
                 id: format!("{name}-{}", r.stem),
-                caption: plan_caption(name, &r.stem, fig_no, &a.plan),
+                caption: plan_caption(name, &r.stem, fig_no, &a.plan, paper),
                 svg: r.svg,
             });
         }
@@ -282,7 +290,10 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
     )?;
     figures.push(FigureBlock {
         id: "feasible".into(),
-        caption: feasible_caption(&feasible),
+        caption: feasible_caption(
+            &feasible,
+            plans.iter().find(|a| a.name == "lookahead").map(|a| &a.plan),
+        ),
         svg: std::mem::take(&mut rendered.svg),
     });
     stages.done();
@@ -294,15 +305,24 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
         open.options.feedback_gain = 0.0;
         let p = crate::cmd::plan::run_plan(&open)?;
         let f = p.final_error();
+        let closed = plans.iter().find(|a| a.name == "dls").map(|a| a.plan.min_kappa());
+        // What the comparison shows, from the two plans' numbers.
+        let verdict = match closed {
+            Some(c) if c < p.min_kappa() => {
+                " — the feedback pulls DLS closer to the singular surface"
+            }
+            Some(c) if c > p.min_kappa() => " — the open loop comes closer to the singular surface",
+            _ => "",
+        };
+        let shown = |v: f64| if v.abs() < 5e-5 { 0.0 } else { v };
         extra_notes.push(format!(
             "dls with the paper's open loop (feedback gain 0) instead of K = {} 1/s: min κ {:.4}, \
-             final error {:.4}°, {:.4} m, {:.4} m — the feedback pulls DLS closer to the singular \
-             surface for little gain in accuracy.",
+             final error {:.4}°, {:.4} m, {:.4} m{verdict}.",
             scenario.options.feedback_gain,
             p.min_kappa(),
-            f[0].to_degrees(),
-            f[1],
-            f[2]
+            shown(f[0].to_degrees()),
+            shown(f[1]),
+            shown(f[2])
         ));
     }
 
@@ -323,7 +343,7 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
         methods: rows,
         figures,
         animations,
-        notes: notes(&plans).into_iter().chain(extra_notes).collect(),
+        notes: notes(&plans, paper).into_iter().chain(extra_notes).collect(),
     };
     let html = crate::report::render(&report, &font);
     crate::output::write_atomic(&out.join("index.html"), html.as_bytes())?;
@@ -438,7 +458,10 @@ fn scenario_rows(label: &str, s: &Scenario, smooth: Option<&Scenario>) -> Vec<(S
                 format!("{} 1/s (closed-loop correction K·(X_d − X_e))", s.options.feedback_gain)
             },
         ),
-        ("joint-rate limit".into(), format!("{:.1} °/s", s.options.max_joint_rate.to_degrees())),
+        (
+            "joint-rate limit".into(),
+            format!("{} °/s", ffsr::angle::degrees_as_written(s.options.max_joint_rate)),
+        ),
         ("other limits".into(), describe_limits(&s.options.limits)),
     ];
     if let Some(v) = smooth {
@@ -467,7 +490,7 @@ fn describe(m: &Method) -> String {
         ),
         Method::Lookahead(LookaheadOptions { threshold, margin, screen_step, .. }) => format!(
             "lookahead (κ0 = {threshold}, margin {margin}, starts screened every {}°)",
-            screen_step.to_degrees()
+            ffsr::angle::degrees_as_written(*screen_step)
         ),
         Method::Timescale(TimescaleOptions { kappa_floor }) => {
             format!("timescale (path clock slowed to the rate limit; stalls at κ < {kappa_floor})")
@@ -482,7 +505,28 @@ fn describe(m: &Method) -> String {
     }
 }
 
-fn feasible_caption(f: &ffsr::planner::FeasibleAttitudes) -> String {
+/// The caption of the feasible start attitudes; what lookahead did comes from its `plan`
+/// (a reconfiguration before the motion only if it made one).
+fn feasible_caption(f: &ffsr::planner::FeasibleAttitudes, lookahead: Option<&Plan>) -> String {
+    let current = match f.current.sample.first_below {
+        Some(t) => format!("goes below κ0 = {} at τ = {t:.2} s", f.threshold),
+        None => format!("keeps κ ≥ κ0 = {} throughout", f.threshold),
+    };
+    let did = match lookahead.and_then(Plan::preparatory) {
+        Some(r) => {
+            format!(
+                "lookahead reconfigures once before the motion, to φ0 = {:.2}° (the screened \
+                 choice: φ0 = {:.2}°, branch {:+}, min κ {:.4})",
+                r.end.base_attitude.to_degrees(),
+                f.chosen.state.base_attitude.to_degrees(),
+                f.chosen.branch.sign(),
+                f.chosen.sample.min_kappa
+            )
+        }
+        None => "lookahead starts from the current state (no reconfiguration before the \
+                 motion)"
+            .into(),
+    };
     let ranges: Vec<String> = f
         .intervals
         .iter()
@@ -499,22 +543,16 @@ fn feasible_caption(f: &ffsr::planner::FeasibleAttitudes) -> String {
     format!(
         "<b>Feasible start attitudes.</b> Along a given path the motion is fixed by its start, so κ \
          over the whole path is a function of the base attitude φ0 and the elbow branch at X_d(0): \
-         {} starts simulated (every {}°, both branches). {} The current state (φ0 = {:.2}°) goes below \
-         κ0 = {}{}; lookahead reconfigures once before the motion to φ0 = {:.2}° (branch {:+}, min κ \
-         {:.4}).",
+         {} starts simulated (every {}°, both branches). {} The current state (φ0 = {:.2}°) \
+         {current}; {did}.",
         f.samples.len(),
-        f.step.to_degrees(),
+        ffsr::angle::degrees_as_written(f.step),
         if ranges.is_empty() {
             "No start keeps κ ≥ κ0 over the whole path.".to_string()
         } else {
             format!("κ ≥ κ0 throughout for φ0 in {}.", ranges.join(", "))
         },
         f.current.state.base_attitude.to_degrees(),
-        f.threshold,
-        f.current.sample.first_below.map_or(" never".into(), |t| format!(" at τ = {t:.2} s")),
-        f.chosen.state.base_attitude.to_degrees(),
-        f.chosen.branch.sign(),
-        f.chosen.sample.min_kappa
     )
 }
 
@@ -535,8 +573,16 @@ fn method_row(robot: &Robot, a: &Analysed, k0: f64) -> MethodRow {
         method: name.to_string(),
         completed: plan.completed(),
         stop_class: plan.stop_class().map(|c| c.name().to_string()),
-        singular_at: plan.singular_at(),
-        min_kappa: plan.min_kappa(),
+        singular_at: singular_time(plan),
+        // The tracking minimum: a reconfiguration passes low κ on purpose (its own minimum is
+        // `min_kappa_reconfiguring`).
+        min_kappa: plan.min_tracking_kappa(),
+        min_kappa_reconfiguring: plan
+            .records
+            .iter()
+            .filter(|r| r.phase == Phase::Reconfigure)
+            .map(|r| r.kappa)
+            .reduce(f64::min),
         time_below_kappa0: below,
         max_joint_rate_deg_s: plan.max_joint_rate().to_degrees(),
         max_tracking_error: [e[0].to_degrees(), e[1], e[2]],
@@ -556,7 +602,57 @@ fn method_row(robot: &Robot, a: &Analysed, k0: f64) -> MethodRow {
     }
 }
 
-fn plan_caption(name: &str, stem: &str, fig: Option<u32>, plan: &Plan) -> String {
+/// The inner no-QSM surfaces this robot has (the outer one, the paper's Eq. 84, always exists).
+fn inner_surfaces(robot: &Robot) -> String {
+    let v = robot.virtual_lengths();
+    let (b0, l1, l2) = (v[0], v[1], v[2]);
+    let mut parts = Vec::new();
+    if (l1 - l2).abs() > b0 {
+        parts.push("ρ = |L̂1 − L̂2| − b̂0");
+    }
+    if b0 > l1 + l2 {
+        parts.push("ρ = b̂0 − (L̂1 + L̂2)");
+    }
+    match parts.as_slice() {
+        [] => " This robot has only the outer surface (Eq. 84).".into(),
+        _ => format!(
+            " Besides the outer surface (Eq. 84), this robot has the inner surface {}.",
+            parts.join(" and ")
+        ),
+    }
+}
+
+/// Time of a singular stop of any method (class `singular`: `none`'s blow-up, a stalled
+/// clock, a diverged or unresolved step), s.
+fn singular_time(plan: &Plan) -> Option<f64> {
+    match plan.stop_class() {
+        Some(ffsr::planner::StopClass::Singular) => {
+            Some(plan.singular_at().unwrap_or_else(|| plan.total_time()))
+        }
+        _ => None,
+    }
+}
+
+/// What the reconfigurations of a plan did, for a caption: how many, how many paused the
+/// tracking, whether one came before the motion, the time they add.
+fn reconfiguration_summary(plan: &Plan) -> String {
+    let n = plan.reconfigurations.len();
+    let plural = |k: usize, one: &str, many: &str| {
+        if k == 1 { format!("1 {one}") } else { format!("{k} {many}") }
+    };
+    let mut parts = vec![plural(plan.pauses(), "pause", "pauses") + " during tracking"];
+    if plan.preparatory().is_some() {
+        parts.push("one before the motion (τ = 0)".into());
+    }
+    format!(
+        "{} (orange: {}) adding {:.2} s",
+        plural(n, "reconfiguration", "reconfigurations"),
+        parts.join(", "),
+        plan.reconfiguration_time()
+    )
+}
+
+fn plan_caption(name: &str, stem: &str, fig: Option<u32>, plan: &Plan, paper: bool) -> String {
     let what = match stem {
         "kappa" => "singularity measure κ(t) with the threshold κ0",
         "joints" => "joint trajectory in the θ1–θ2 plane over the singular surface",
@@ -565,22 +661,18 @@ fn plan_caption(name: &str, stem: &str, fig: Option<u32>, plan: &Plan) -> String
         "damping" => "damping factors λ²_i of Eq. 40",
         other => other,
     };
-    let outcome = if let Some(t) = plan.singular_at() {
-        format!(" Stopped at the singular blow-up at t = {t:.3} s.")
+    let outcome = if let Some(t) = singular_time(plan) {
+        format!(" Stopped at the singularity at t = {t:.3} s.")
     } else if let Some(class) = plan.stop_class() {
         format!(" Failed ({class}) at t = {:.3} s: see the notes.", plan.total_time())
     } else if !plan.reconfigurations.is_empty() {
-        format!(
-            " {} reconfigurations (orange, {} of them pauses during tracking) adding {:.2} s.",
-            plan.reconfigurations.len(),
-            plan.pauses(),
-            plan.reconfiguration_time()
-        )
+        format!(" {}.", reconfiguration_summary(plan))
     } else {
         String::new()
     };
     match fig {
-        Some(fig) => format!("<b>{name}: {what} (cf. Fig. {fig}).</b>{outcome}"),
+        Some(fig) if paper => format!("<b>{name}: {what} (cf. Fig. {fig}).</b>{outcome}"),
+        Some(_) => format!("<b>{name}: {what}.</b>{outcome}"),
         None => format!("<b>{name}: {what}.</b>{outcome}"),
     }
 }
@@ -644,7 +736,7 @@ fn animation(robot: &Robot, s: &Scenario, a: &Analysed) -> Animation {
     Animation { method: name.to_string(), frames, desired, loops }
 }
 
-fn notes(plans: &[Analysed]) -> Vec<String> {
+fn notes(plans: &[Analysed], paper: bool) -> Vec<String> {
     let mut out = Vec::new();
     for Analysed { name, plan, metrics, .. } in plans {
         if let Some(reason) = plan.stop_reason() {
@@ -670,11 +762,14 @@ fn notes(plans: &[Analysed]) -> Vec<String> {
             ));
         }
     }
-    out.push(
-        "The paper reports reconfiguration durations of 7.18, 7.99 and 8.26 s at ≤ 50 °/s; \
-         ffsr's Basis-Algorithm paths are time-scaled so one joint runs at the limit throughout."
-            .into(),
-    );
+    if paper {
+        out.push(
+            "The paper reports reconfiguration durations of 7.18, 7.99 and 8.26 s at ≤ 50 °/s; \
+             ffsr's Basis-Algorithm paths are time-scaled so one joint runs at the limit \
+             throughout."
+                .into(),
+        );
+    }
     out
 }
 
@@ -688,7 +783,7 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
         "method",
         "completed",
         "singular s",
-        "min κ",
+        "min κ track",
         "max rate °/s",
         "final error °, m, m",
         "reconf",
@@ -707,7 +802,15 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
             m.singular_at.map(|t| format!("{t:.3}")).unwrap_or_else(|| "–".into()),
             m.min_kappa,
             m.max_joint_rate_deg_s,
-            format!("{:.3}, {:.4}, {:.4}", m.final_error[0], m.final_error[1], m.final_error[2]),
+            {
+                let z = |v: f64, d: usize| crate::report::unsigned_zero(format!("{v:.d$}"));
+                format!(
+                    "{}, {}, {}",
+                    z(m.final_error[0], 3),
+                    z(m.final_error[1], 4),
+                    z(m.final_error[2], 4)
+                )
+            },
             m.reconfigurations,
             m.pauses,
             m.added_time,

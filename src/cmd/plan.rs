@@ -379,7 +379,7 @@ pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
         "threshold": plan.threshold(),
         "first_below_threshold": first.map(|r| json!({ "t": r.t, "tau": r.tau, "kappa": r.kappa })),
         "max_joint_rate_deg_s": plan.max_joint_rate().to_degrees(),
-        "joint_rate_limit_deg_s": o.max_joint_rate.to_degrees(),
+        "joint_rate_limit_deg_s": ffsr::angle::degrees_as_written(o.max_joint_rate),
         "max_tracking_error": error_json(plan.max_tracking_error()),
         "final_error": error_json(plan.final_error()),
         "reconfiguration_time": plan.reconfiguration_time(),
@@ -467,7 +467,7 @@ pub fn limits_json(scenario: &Scenario) -> Value {
         .map(|r| r.map_or(Value::Null, |r| json!([r.min.to_degrees(), r.max.to_degrees()])))
         .collect();
     json!({
-        "joint_rate_deg_s": scenario.options.max_joint_rate.to_degrees(),
+        "joint_rate_deg_s": ffsr::angle::degrees_as_written(scenario.options.max_joint_rate),
         "joint_accel_deg_s2": deg(l.joint_accel),
         "joint_torque_nm": l.joint_torque,
         "base_rate_deg_s": deg(l.base_rate),

@@ -566,7 +566,7 @@ pub fn summary_json(label: &str, s: &SpatialScenario, plan: &Tracking) -> Value 
             "step": t.step,
             "feedback_gain": t.feedback_gain,
             "limits": {
-                "joint_rate_deg_s": t.max_joint_rate.map(f64::to_degrees),
+                "joint_rate_deg_s": t.max_joint_rate.map(ffsr::angle::degrees_as_written),
                 "joint_rates": rate_limits,
                 "joint_ranges": ranges,
             },

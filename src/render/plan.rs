@@ -73,9 +73,25 @@ fn with_headroom(series: &[Series]) -> (f64, f64) {
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
-    let span = if hi - lo > 1e-300 { hi - lo } else { 1e-12_f64.max(hi.abs() * 1e-6) };
+    let (lo, hi, span) = noise_free(lo, hi);
     (lo - 0.04 * span, hi + 0.3 * span)
 }
+
+/// Data bounds widened to a span of at least [`MIN_RELATIVE_SPAN`] of their magnitude (and
+/// 1e-12 absolute), about their middle: values equal up to rounding (a still attitude of 80°
+/// that wiggles by 1e-13°) draw as the flat line they are, not as noise scaled to fill the
+/// axis. Returns `(lo, hi, span)`.
+fn noise_free(lo: f64, hi: f64) -> (f64, f64, f64) {
+    let floor = (MIN_RELATIVE_SPAN * lo.abs().max(hi.abs())).max(1e-12);
+    if hi - lo >= floor {
+        return (lo, hi, hi - lo);
+    }
+    let mid = 0.5 * (lo + hi);
+    (mid - 0.5 * floor, mid + 0.5 * floor, floor)
+}
+
+/// Smallest y span of a plan figure relative to the magnitude of its values.
+const MIN_RELATIVE_SPAN: f64 = 1e-6;
 
 /// One value per record split by phase: tracking and reconfiguration series (NaN gaps).
 /// `labels` are the legend entries of the two phases.
@@ -110,7 +126,12 @@ fn title(plan: &Plan, what: &str) -> String {
     let m = match plan.method.name() {
         "none" => "plain RMRC",
         "dls" => "robust pseudo-inverse (DLS)",
-        _ => "quasi-self-motion",
+        "qsm" => "quasi-self-motion",
+        "lookahead" => "quasi-self-motion with look-ahead",
+        "timescale" => "time scaling of the path",
+        "fixedbase" => "RMRC with the fixed-base Jacobian",
+        "nullspace" => "null-space κ gradient",
+        other => other,
     };
     format!("{what} — {m}")
 }
@@ -311,7 +332,7 @@ pub fn rates_figure(plan: &Plan) -> Figure {
         })
         .collect();
     let t_end = plan.total_time();
-    let lim = plan.options.max_joint_rate.to_degrees();
+    let lim = ffsr::angle::degrees_as_written(plan.options.max_joint_rate);
     let peak = plan.max_joint_rate().to_degrees();
     // The limit lines only where they fit the scale of the data (a blow-up of thousands of °/s
     // would flatten everything else).
@@ -411,5 +432,19 @@ mod tests {
         // A diverged trajectory spanning 1e17°: one copy, not 1e29.
         let huge = singular_surface_series(&surface, (-1e17, 1e17), (-1e17, 1e17));
         assert!(points(&huge) <= one + 16, "{} points", points(&huge));
+    }
+
+    #[test]
+    fn rounding_noise_does_not_set_the_scale_of_an_axis() {
+        // A still attitude of 80° with 1e-13° of rounding wiggle: the axis spans 8e-5°
+        // (1e-6 of the value) about it, not 1e-13°.
+        let wiggle = Series::line("a", vec![(0.0, 80.0), (1.0, 80.0 + 1e-13), (2.0, 80.0)], 0);
+        let (lo, hi) = with_headroom(&[wiggle]);
+        assert!(hi - lo > 8e-5 && hi - lo < 1.2e-4, "{lo} {hi}");
+        assert!(lo < 80.0 && hi > 80.0);
+        // A real motion keeps its own span.
+        let moving = Series::line("b", vec![(0.0, 1.0), (1.0, 3.0)], 0);
+        let (lo, hi) = with_headroom(&[moving]);
+        assert!((lo - (1.0 - 0.08)).abs() < 1e-12 && (hi - 3.6).abs() < 1e-12);
     }
 }

@@ -239,3 +239,95 @@ fn study_report_renders_and_sorts_in_chromium() {
         std::fs::copy(&shot, keep).unwrap();
     }
 }
+
+/// The text of the element with `id="{id}"` up to the end of its `<figure>`.
+fn figure_of<'a>(dom: &'a str, id: &str) -> &'a str {
+    let start = dom.find(&format!("id=\"{id}\"")).unwrap_or_else(|| panic!("no figure {id}"));
+    let end = dom[start..].find("</figure>").expect("a closed figure") + start;
+    &dom[start..end]
+}
+
+/// `ffsr demo --scenario` of a scenario that is not the paper's (examples/smallsat-arc.toml:
+/// a 150 kg base, an arc path, a 20 °/s limit) renders a report that fits it: no paper notes
+/// or figure references, figure titles that name their method, captions that say what each
+/// plan did (against its summary.json), min κ of the tracking (against trajectory.csv), the
+/// rate limit echoed as written.
+#[test]
+fn a_user_scenario_report_fits_the_scenario_in_chromium() {
+    let Some(chrome) = chromium() else {
+        if std::env::var_os("FFSR_REQUIRE_CHROMIUM").is_some() {
+            panic!("chromium is required (FFSR_REQUIRE_CHROMIUM is set) but none was found");
+        }
+        let _ = writeln!(std::io::stderr(), "browser: skipped: no chromium");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let scenario = super::common::example("smallsat-arc.toml");
+    let run = Command::new(env!("CARGO_BIN_EXE_ffsr"))
+        .args(["demo", "--scenario", &scenario, "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "demo failed: {}", String::from_utf8_lossy(&run.stderr));
+    let url = format!("file://{}", out.join("index.html").display());
+    let profile = tempfile::tempdir().unwrap();
+    let dom = headless(&chrome, profile.path(), &["--dump-dom".into()], &url);
+    assert!(dom.status.success(), "chromium: {}", String::from_utf8_lossy(&dom.stderr));
+    let dom = String::from_utf8_lossy(&dom.stdout).into_owned();
+    assert!(dom.contains("id=\"methods\""), "no comparison table");
+
+    // No paper-specific text.
+    assert!(!dom.contains("7.18, 7.99"), "the paper's reconfiguration durations note");
+    assert!(!dom.contains("(cf. Fig."), "a reference to the paper's figures");
+    // The rate limit as written, in the scenario table and the rates figure.
+    assert!(dom.contains("20 °/s"), "the joint-rate limit as written");
+    assert!(!dom.contains("19.99999"), "a limit echoed through radians");
+
+    // Figure titles name their method (the SVG text of each method's κ figure).
+    for (method, title) in [
+        ("qsm", "— quasi-self-motion\n"),
+        ("lookahead", "— quasi-self-motion with look-ahead\n"),
+        ("timescale", "— time scaling of the path"),
+        ("fixedbase", "— RMRC with the fixed-base Jacobian"),
+        ("dls", "— robust pseudo-inverse (DLS)"),
+    ] {
+        let fig = figure_of(&dom, &format!("{method}-kappa"));
+        assert!(fig.contains(title), "{method}: title without {title:?}");
+    }
+    assert!(!figure_of(&dom, "timescale-kappa").contains("quasi-self-motion"));
+
+    // Captions say what the plan did: a reconfiguration before the motion only where the
+    // summary has one.
+    for method in ["qsm", "lookahead"] {
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(method).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        let before = !summary["preparatory_reconfiguration"].is_null();
+        let caption = figure_of(&dom, &format!("{method}-kappa"));
+        assert_eq!(caption.contains("before the motion"), before, "{method}: {caption}");
+        if method == "lookahead" {
+            let feasible = figure_of(&dom, "feasible");
+            let says = feasible.contains("lookahead reconfigures once before the motion");
+            assert_eq!(says, before, "the feasible-start caption against the summary");
+        }
+        let pauses = summary["pauses"].as_u64().unwrap();
+        let said =
+            if pauses == 1 { "1 pause during".to_string() } else { format!("{pauses} pauses") };
+        assert!(caption.contains(&said), "{method}: {said:?} not in the caption");
+        // The table's min κ is the tracking minimum, from the trajectory's track rows; the
+        // reconfiguration minimum is apart.
+        let csv = super::common::Csv::trajectory(&out.join(method));
+        let (mut track, mut reconf) = (f64::INFINITY, f64::INFINITY);
+        for row in 0..csv.rows.len() {
+            let k = csv.num(row, "kappa");
+            if csv.phase(row) == "track" { track = track.min(k) } else { reconf = reconf.min(k) }
+        }
+        let start = dom.find(&format!("data-method=\"{method}\"")).unwrap();
+        let row = &dom[start..start + dom[start..].find("</tr>").unwrap()];
+        assert!(row.contains(&format!("{track:.4}<br>")), "{method}: min κ {track:.4} in {row}");
+        assert!(row.contains(&format!("reconfiguring {reconf:.4}")), "{method}: {row}");
+        assert!(reconf < track, "the reconfiguration passes lower κ here");
+    }
+}

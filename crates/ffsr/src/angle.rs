@@ -45,3 +45,29 @@ mod tests {
         assert!((angle_diff(3.1, -3.1) - (6.2 - TAU)).abs() < 1e-15);
     }
 }
+
+/// `rad` in degrees as a person wrote it: rounded to 12 significant digits, so a value typed in
+/// degrees and kept in radians reads back as typed (`60`, not `59.99999999999999`). For
+/// echoing settings; computed results keep [`f64::to_degrees`].
+pub fn degrees_as_written(rad: f64) -> f64 {
+    let d = rad.to_degrees();
+    if !d.is_finite() || d == 0.0 {
+        return d;
+    }
+    format!("{d:.11e}").parse().unwrap_or(d)
+}
+
+#[cfg(test)]
+mod as_written_tests {
+    use super::degrees_as_written;
+
+    #[test]
+    fn degrees_read_back_as_typed() {
+        for typed in [60.0, 20.0, 0.1, 0.07, 50.0, 1e-3, 123.456, -35.0, 1e6] {
+            let rad = f64::to_radians(typed);
+            assert_eq!(degrees_as_written(rad), typed, "{typed}");
+        }
+        assert_ne!(60f64.to_radians().to_degrees(), 60.0, "the round trip this repairs");
+        assert_eq!(format!("{}", degrees_as_written(60f64.to_radians())), "60");
+    }
+}
