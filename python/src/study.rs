@@ -37,7 +37,12 @@ pub struct Study {
 
 impl Study {
     fn spec(&self) -> StudySpec {
-        StudySpec { seed: self.seed, cases: self.results.len(), methods: self.methods.clone() }
+        StudySpec {
+            seed: self.seed,
+            cases: self.results.len(),
+            methods: self.methods.clone(),
+            family: ffsr::study::Family::default(),
+        }
     }
 
     fn new(py: Python<'_>, spec: StudySpec, results: Vec<CaseResult>) -> PyResult<Study> {
@@ -102,7 +107,8 @@ impl Study {
                 if r.index > k { "missing" } else { "given twice" }
             )));
         }
-        Study::new(py, StudySpec { seed, cases: results.len(), methods }, results)
+        let family = ffsr::study::Family::default();
+        Study::new(py, StudySpec { seed, cases: results.len(), methods, family }, results)
     }
 
     /// Writes the study's folder like `ffsr study --out out_dir`, under the CLI's folder
@@ -180,7 +186,12 @@ pub fn study(
     if threads == Some(0) {
         return Err(PyValueError::new_err("threads must be at least 1, got 0"));
     }
-    let spec = StudySpec { seed, cases, methods: methods_of(methods)? };
+    let spec = StudySpec {
+        seed,
+        cases,
+        methods: methods_of(methods)?,
+        family: ffsr::study::Family::default(),
+    };
     let results = {
         let spec = spec.clone();
         crate::convert::interruptible(py, move || run_study(&spec, None, threads, &|| {}))?

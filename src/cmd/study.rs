@@ -20,7 +20,7 @@ use crate::output::{ensure_dir, json_text, write_atomic};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, Subcommand};
 use ffsr::path::Interpolation;
-use ffsr::study::{Aim, Case, MethodSummary, Outcome, Quantiles, THRESHOLD};
+use ffsr::study::{Aim, Case, Family, MethodSummary, Outcome, Quantiles, THRESHOLD};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::{Value, json};
@@ -56,6 +56,16 @@ pub struct StudyArgs {
     /// folders with `ffsr study merge`
     #[arg(long, value_name = "K/M", value_parser = shard::parse_shard)]
     pub shard: Option<Shard>,
+    /// The user's robot (a three-link robot file or preset) for every case, instead of a
+    /// random robot per case: how often does this robot need a reconfiguration on such paths
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<String>,
+    /// Largest motion of each joint on a free path, ±degrees, in (10, 180]
+    #[arg(long, default_value = "60", value_name = "DEG")]
+    pub joint_motion_deg: f64,
+    /// Path durations LO,HI, s: the shortest path drawn and the longest kept (2 ≤ LO < HI ≤ 60)
+    #[arg(long, default_value = "2,15", value_name = "LO,HI")]
+    pub duration: String,
     /// Output folder
     #[arg(long, value_name = "DIR", required = true)]
     pub out: Option<PathBuf>,
@@ -84,7 +94,7 @@ pub struct MergeArgs {
 
 /// What defines a study: every output is a function of it alone (plus, for a shard, the
 /// shard). Shards merge only when their specs are equal ([`StudySpec::json`]).
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct StudySpec {
     /// Seed of the case generator.
     pub seed: u64,
@@ -92,6 +102,8 @@ pub struct StudySpec {
     pub cases: usize,
     /// The methods, in order.
     pub methods: Vec<&'static str>,
+    /// The family of cases (robot and path ranges; the default is the random study).
+    pub family: Family,
 }
 
 impl StudySpec {
@@ -103,8 +115,120 @@ impl StudySpec {
             "cases": self.cases,
             "methods": self.methods,
             "threshold": THRESHOLD,
+            "family": family_json(&self.family),
         })
     }
+}
+
+/// The family as JSON: the robot (its name and parameters, `null` for random robots) and the
+/// generator's ranges.
+pub fn family_json(f: &Family) -> Value {
+    let robot = f.robot.as_ref().map(|r| {
+        let b = r.base();
+        json!({
+            "name": r.name(),
+            "base": [b.mass, b.inertia, b.joint_offset],
+            "links": r.links().iter().map(|l| [l.mass, l.inertia, l.length, l.com]).collect::<Vec<_>>(),
+            "joint_ranges_deg": r
+                .joint_ranges()
+                .iter()
+                .map(|j| j.map(|j| [j.min.to_degrees(), j.max.to_degrees()]))
+                .collect::<Vec<_>>(),
+        })
+    });
+    json!({
+        "robot": robot,
+        "joint_motion_deg": f.joint_motion_deg,
+        "duration_s": [f.duration.0, f.duration.1],
+    })
+}
+
+/// The family of [`family_json`] read back (a shard manifest's), checked.
+pub fn family_from_json(v: &Value) -> Result<Family> {
+    let num = |v: &Value, what: &str| v.as_f64().ok_or_else(|| anyhow!("'{what}' is not a number"));
+    let robot = match &v["robot"] {
+        Value::Null => None,
+        r => {
+            let list = |v: &Value, what: &str| -> Result<Vec<f64>> {
+                v.as_array()
+                    .ok_or_else(|| anyhow!("'{what}' is not a list"))?
+                    .iter()
+                    .map(|x| num(x, what))
+                    .collect()
+            };
+            let b = list(&r["base"], "robot.base")?;
+            if b.len() != 3 {
+                bail!("'robot.base' needs 3 numbers");
+            }
+            let links = r["links"]
+                .as_array()
+                .ok_or_else(|| anyhow!("'robot.links' is not a list"))?
+                .iter()
+                .map(|l| {
+                    let l = list(l, "robot.links")?;
+                    if l.len() != 4 {
+                        bail!("a link of 'robot.links' needs 4 numbers");
+                    }
+                    Ok(ffsr::Link { mass: l[0], inertia: l[1], length: l[2], com: l[3] })
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let base = ffsr::Base { mass: b[0], inertia: b[1], joint_offset: b[2] };
+            let name = r["name"].as_str().map(str::to_string);
+            let ranges = r["joint_ranges_deg"]
+                .as_array()
+                .ok_or_else(|| anyhow!("'robot.joint_ranges_deg' is not a list"))?
+                .iter()
+                .map(|j| match j {
+                    Value::Null => Ok(None),
+                    j => {
+                        let j = list(j, "robot.joint_ranges_deg")?;
+                        if j.len() != 2 {
+                            bail!("a joint range needs 2 numbers");
+                        }
+                        Ok(Some(ffsr::model::JointRange {
+                            min: j[0].to_radians(),
+                            max: j[1].to_radians(),
+                        }))
+                    }
+                })
+                .collect::<Result<Vec<_>>>()?;
+            Some(ffsr::Robot::new(name, base, links)?.with_joint_ranges(ranges)?)
+        }
+    };
+    let d = v["duration_s"].as_array().ok_or_else(|| anyhow!("'duration_s' is not a list"))?;
+    if d.len() != 2 {
+        bail!("'duration_s' needs 2 numbers");
+    }
+    let family = Family {
+        robot,
+        joint_motion_deg: num(&v["joint_motion_deg"], "joint_motion_deg")?,
+        duration: (num(&d[0], "duration_s")?, num(&d[1], "duration_s")?),
+    };
+    family.validate()?;
+    Ok(family)
+}
+
+/// `--robot`, `--joint-motion-deg`, `--duration` as the study's family, checked.
+pub fn family_of(args: &StudyArgs) -> Result<Family> {
+    let robot = match &args.robot {
+        Some(arg) => Some(crate::robot_file::load_robot(Some(arg))?),
+        None => None,
+    };
+    let duration = match args.duration.split_once(',') {
+        Some((lo, hi)) => (
+            lo.trim().parse::<f64>().map_err(|_| anyhow!("--duration: '{lo}' is not a number"))?,
+            hi.trim().parse::<f64>().map_err(|_| anyhow!("--duration: '{hi}' is not a number"))?,
+        ),
+        None => bail!("--duration takes LO,HI (seconds), got '{}'", args.duration),
+    };
+    let family = Family { robot, joint_motion_deg: args.joint_motion_deg, duration };
+    family.validate().map_err(|e| match e {
+        ffsr::Error::InvalidParameter { field, message } => {
+            anyhow!("--{} {message}", field.replace('_', "-"))
+        }
+        e => e.into(),
+    })?;
+    Ok(family)
 }
 
 /// `none,dls,qsm` → the method names, each once, in the order given.
@@ -147,7 +271,17 @@ pub struct CaseResult {
 /// Case `index` of the study `seed`, planned with each of `methods`: the unit of work of a
 /// study, the same wherever it runs (a thread here, a shard, a worker of a Python executor).
 pub fn run_case(seed: u64, index: usize, methods: &[&'static str]) -> Result<CaseResult> {
-    let case = ffsr::study::generate_case(seed, index);
+    run_case_in(seed, index, methods, &Family::default())
+}
+
+/// [`run_case`] for a case of `family` ([`ffsr::study::generate_case_in`]).
+pub fn run_case_in(
+    seed: u64,
+    index: usize,
+    methods: &[&'static str],
+    family: &Family,
+) -> Result<CaseResult> {
+    let case = ffsr::study::generate_case_in(seed, index, family)?;
     let outcomes =
         methods.iter().map(|m| ffsr::study::run_case(&case, m)).collect::<Result<Vec<_>, _>>()?;
     Ok(CaseResult {
@@ -205,7 +339,7 @@ pub fn run_study(
         indices
             .into_par_iter()
             .map(|i| {
-                let r = run_case(spec.seed, i, &spec.methods)?;
+                let r = run_case_in(spec.seed, i, &spec.methods, &spec.family)?;
                 tick();
                 Ok(r)
             })
@@ -248,7 +382,7 @@ pub fn case_toml(seed: u64, case: &Case) -> String {
         f(b.inertia),
         f(b.joint_offset)
     );
-    for l in r.links() {
+    for (l, range) in r.links().iter().zip(r.joint_ranges()) {
         let _ = writeln!(
             s,
             "[[robot.link]]\nmass = {}\ninertia = {}\nlength = {}\ncom = {}",
@@ -257,6 +391,12 @@ pub fn case_toml(seed: u64, case: &Case) -> String {
             f(l.length),
             f(l.com)
         );
+        // A user's robot (`--robot`) keeps its joint ranges in the replay.
+        if let Some(j) = range {
+            let (lo, hi) =
+                (ffsr::angle::degrees_as_written(j.min), ffsr::angle::degrees_as_written(j.max));
+            let _ = writeln!(s, "angle_range_deg = [{}, {}]", f(lo), f(hi));
+        }
     }
     let j = case.joints_deg();
     let _ = writeln!(
@@ -427,6 +567,7 @@ pub fn summary_json(spec: &StudySpec, shard: Option<Shard>, results: &[CaseResul
         "cases": results.len(),
         "methods": methods,
         "threshold": THRESHOLD,
+        "family": family_json(&spec.family),
         "none_below_threshold": none_below(results, methods)
             .map(|(n, fr)| json!({ "cases": n, "fraction": fr })),
         "generator": {
@@ -503,9 +644,13 @@ pub fn text_summary(
         Some(s) => format!(" (shard {}/{} of {} cases)", s.index, s.count, spec.cases),
         None => String::new(),
     };
+    let robot = match &spec.family.robot {
+        Some(r) => format!(" of robot {}", r.name().unwrap_or("(unnamed, --robot)")),
+        None => String::new(),
+    };
     let _ = writeln!(
         out,
-        "study: seed {seed}, {} cases{of} × {}{timing}",
+        "study: seed {seed}, {} cases{robot}{of} × {}{timing}",
         results.len(),
         methods.join(", ")
     );
@@ -646,7 +791,8 @@ pub fn run(args: &StudyArgs) -> Result<()> {
             cases
         );
     }
-    let spec = StudySpec { seed, cases, methods: parse_methods(&args.methods)? };
+    let family = family_of(args)?;
+    let spec = StudySpec { seed, cases, methods: parse_methods(&args.methods)?, family };
     // Checked before the study runs; the folder is swapped in whole once every file is
     // written (no stale case files of an earlier, larger study survive).
     let set = crate::output::OutputSet::new(out, "--out")?;

@@ -58,7 +58,7 @@ use crate::planner::{Method, Plan, PlanOptions, Scenario, Stop, StopClass};
 #[cfg(feature = "study")]
 mod generate;
 #[cfg(feature = "study")]
-pub use generate::{generate, generate_case};
+pub use generate::{FIXED_ROBOT_ATTEMPTS, Family, generate, generate_case, generate_case_in};
 
 /// `κ0` of the study: the paper's threshold, which `dls` and `qsm` use ([`Method::paper`]) and
 /// against which `went_below_threshold` is measured for every method.

@@ -291,7 +291,7 @@ mod tests {
     fn the_case_table_is_capped_and_says_so() {
         let methods = vec!["none"];
         let one = super::super::run_case(2, 0, &methods).unwrap();
-        let spec = StudySpec { seed: 2, cases: CASE_ROWS + 1, methods };
+        let spec = StudySpec { seed: 2, cases: CASE_ROWS + 1, methods, family: Default::default() };
         let results: Vec<CaseResult> =
             (0..=CASE_ROWS).map(|i| CaseResult { index: i, ..one.clone() }).collect();
         let rows = |html: &str| html.matches("<tr><td data-v=").count();

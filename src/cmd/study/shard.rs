@@ -376,6 +376,8 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(StudySpec, Vec<CaseResult>)> {
             .ok_or_else(|| bad_spec(anyhow!("'seed' is not a whole number")))?,
         cases: read_usize(study, "cases").map_err(bad_spec)?,
         methods: parse_methods(&methods.join(",")).map_err(bad_spec)?,
+        family: super::family_from_json(field(study, "family").map_err(bad_spec)?)
+            .map_err(bad_spec)?,
     };
     if spec.json() != *study {
         bail!(

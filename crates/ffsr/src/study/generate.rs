@@ -83,6 +83,8 @@ fn random_start(robot: &Robot, d: &mut Draw) -> Option<(f64, [f64; 3])> {
         round_dec(d.uniform(-180.0, 180.0), 2),
     ];
     let s = state_from_deg(base, joints);
+    // (A robot of the user's may declare joint ranges: the start lies inside them.)
+    robot.check_joint_ranges(&s, "initial.joints_deg").ok()?;
     let kappa = robot.kappa(&s).ok()?;
     let class = classify_pose(robot, &robot.pose(&s)).ok()?.class;
     (kappa >= 2.0 * THRESHOLD && class == QsmClass::QuasiSelfMotion).then_some((base, joints))
@@ -137,20 +139,77 @@ const PROBE_STEPS: f64 = 1000.0;
 /// Longest path drawn, s (a longer one is drawn again).
 pub(super) const MAX_DURATION: f64 = 15.0;
 
+/// The family of cases a study draws: the robot (one for every case, or a random one per
+/// case) and the ranges of the path generator. The default is the study of the module doc.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Family {
+    /// One three-link robot for every case (`ffsr study --robot`); `None`: a random robot per
+    /// case (the ranges of the module doc).
+    pub robot: Option<Robot>,
+    /// Largest motion of each joint on a free path ([`Aim::Free`]), ±degrees, in (10, 180].
+    pub joint_motion_deg: f64,
+    /// Shortest and longest path, s, `2 ≤ lo < hi ≤ 60` (the duration that puts the peak joint
+    /// rate at 25–50 % of the limit, at least `lo`; a path needing more than `hi` is drawn
+    /// again).
+    pub duration: (f64, f64),
+}
+
+impl Default for Family {
+    fn default() -> Family {
+        Family { robot: None, joint_motion_deg: 60.0, duration: (2.0, MAX_DURATION) }
+    }
+}
+
+/// How many start states a study tries on a fixed robot ([`Family::robot`]) before it reports
+/// that the family has no case for it.
+pub const FIXED_ROBOT_ATTEMPTS: usize = 2000;
+
+impl Family {
+    /// Errors name the option: `--robot` (three links), `--joint-motion-deg`, `--duration`.
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad = |field: &str, message: String| {
+            Err(Error::InvalidParameter { field: field.into(), message })
+        };
+        if let Some(r) = &self.robot
+            && r.dof() != 3
+        {
+            return bad(
+                "robot",
+                format!("needs three links (the study's methods), got {}", r.dof()),
+            );
+        }
+        let j = self.joint_motion_deg;
+        if !(j.is_finite() && j > 10.0 && j <= 180.0) {
+            return bad("joint_motion_deg", format!("must be in (10, 180]°, got {j}"));
+        }
+        let (lo, hi) = self.duration;
+        if !(lo.is_finite() && hi.is_finite() && lo >= 2.0 && lo < hi && hi <= 60.0) {
+            return bad(
+                "duration",
+                format!("must be LO,HI s with 2 ≤ LO < HI ≤ 60, got {lo},{hi}"),
+            );
+        }
+        Ok(())
+    }
+}
+
 /// The desired path of a case from the start (degrees), or `None` to draw again.
 fn random_path(
     robot: &Robot,
     m: &SingularFunction,
     start_deg: (f64, [f64; 3]),
-    aim: Aim,
-    line: bool,
+    (aim, line): (Aim, bool),
+    family: &Family,
     d: &mut Draw,
 ) -> Option<(Vec<WaypointDeg>, Interpolation, DesiredPath)> {
     let initial = state_from_deg(start_deg.0, start_deg.1);
     let a = [initial.joints[0], initial.joints[1], initial.joints[2]];
     let b = match aim {
         Aim::Singular => singular_target(m, &a, d)?,
-        Aim::Free => std::array::from_fn(|i| a[i] + d.uniform(-60.0, 60.0).to_radians()),
+        Aim::Free => {
+            let j = family.joint_motion_deg;
+            std::array::from_fn(|i| a[i] + d.uniform(-j, j).to_radians())
+        }
     };
     let delta: [f64; 3] = std::array::from_fn(|i| b[i] - a[i]);
     let span = delta.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -222,8 +281,10 @@ fn random_path(
         .flat_map(|r| r.rates.iter().map(|v| v.abs()))
         .fold(0.0f64, f64::max);
     // Round up to 10 ms, at least 2 s.
-    let duration = ((nominal * peak / (fraction * limit)) * 100.0).ceil().max(200.0) / 100.0;
-    if !duration.is_finite() || duration > MAX_DURATION {
+    let (shortest, longest) = family.duration;
+    let duration =
+        ((nominal * peak / (fraction * limit)) * 100.0).ceil().max(shortest * 100.0) / 100.0;
+    if !duration.is_finite() || duration > longest {
         return None;
     }
     let (waypoints, path) = build(duration)?;
@@ -239,23 +300,53 @@ fn random_path(
 
 /// Case `index` of the study with `seed` (see the module doc). Pure and deterministic.
 pub fn generate_case(seed: u64, index: usize) -> Case {
+    generate_case_in(seed, index, &Family::default()).expect("random robots always give a case")
+}
+
+/// Case `index` of the study with `seed` in `family` (pure and deterministic; the default
+/// family is [`generate_case`]'s). With a fixed robot, an error when
+/// [`FIXED_ROBOT_ATTEMPTS`] start states give no case (no start with `κ ≥ 2κ0` and
+/// quasi-self-motion, or no path from one within the workspace and the duration range).
+pub fn generate_case_in(seed: u64, index: usize, family: &Family) -> Result<Case, Error> {
+    family.validate()?;
     let mut d = Draw::new(seed, index);
     let aim = if index % 3 == 2 { Aim::Free } else { Aim::Singular };
+    let mut attempts = 0;
     loop {
         let line = match index % 3 {
             0 => false,
             1 => true,
             _ => d.unit() < 0.5,
         };
-        let robot = random_robot(format!("study-{seed}-{index:04}"), &mut d);
+        let robot = match &family.robot {
+            Some(r) => {
+                if attempts >= FIXED_ROBOT_ATTEMPTS {
+                    return Err(Error::InvalidArgument {
+                        what: format!(
+                            "study case {index}: {FIXED_ROBOT_ATTEMPTS} start states of robot {} \
+                             gave no case (a start with κ ≥ 2κ0 = {} and quasi-self-motion, and \
+                             a path from it inside the workspace lasting {}–{} s): widen \
+                             --duration or --joint-motion-deg",
+                            r.name().unwrap_or("(unnamed)"),
+                            2.0 * THRESHOLD,
+                            family.duration.0,
+                            family.duration.1
+                        ),
+                    });
+                }
+                r.clone()
+            }
+            None => random_robot(format!("study-{seed}-{index:04}"), &mut d),
+        };
         let m = SingularFunction::new(&robot).expect("three links");
         for _ in 0..20 {
+            attempts += 1;
             let Some(start) = random_start(&robot, &mut d) else { continue };
             for _ in 0..10 {
                 if let Some((waypoints, interpolation, path)) =
-                    random_path(&robot, &m, start, aim, line, &mut d)
+                    random_path(&robot, &m, start, (aim, line), family, &mut d)
                 {
-                    return Case {
+                    return Ok(Case {
                         index,
                         initial: state_from_deg(start.0, start.1),
                         robot,
@@ -265,7 +356,7 @@ pub fn generate_case(seed: u64, index: usize) -> Case {
                         waypoints,
                         aim,
                         path,
-                    };
+                    });
                 }
             }
         }
