@@ -566,7 +566,16 @@ fn track<T: Tracker>(core: &T, problem: &Problem) -> Result<Plan, Error> {
                 }
                 Advance::Unresolved { change } => {
                     let max_change = MAX_STEP_CHANGE;
-                    plan.stop = Some(Stop::Unresolved { t, tau_next, change, max_change });
+                    // fixedbase's rates diverge at the fixed-base singularity whatever the
+                    // step: a smaller one would only stop later.
+                    let smaller_step_helps = !matches!(method, Method::FixedBase);
+                    plan.stop = Some(Stop::Unresolved {
+                        t,
+                        tau_next,
+                        change,
+                        max_change,
+                        smaller_step_helps,
+                    });
                     break;
                 }
                 Advance::Moved { next, e, desired, range_exit: Some((joint, angle, range)) } => {
@@ -599,11 +608,15 @@ fn track<T: Tracker>(core: &T, problem: &Problem) -> Result<Plan, Error> {
                 // (the rates grow monotonically towards the singular surface, so every
                 // tracking interval then stays within the limit).
                 if just_reconfigured() {
+                    let excluded_by_ranges = core.three().is_some_and(|c| {
+                        qsm::ranges_exclude_the_best(c.robot, records.last().expect("a record"))
+                    });
                     plan.stop = Some(Stop::JointRateLimit {
                         t,
                         tau,
                         rate: e_next.max_rate(),
                         limit: options.max_joint_rate,
+                        excluded_by_ranges,
                     });
                     break;
                 }

@@ -140,6 +140,17 @@ pub(super) fn reconfigure(
     Ok(report)
 }
 
+/// Whether the joint ranges exclude the max-κ configuration of the end-effector pose of `at`
+/// (so a stop there names the ranges, not the speed of the path, as the cause).
+pub(super) fn ranges_exclude_the_best(robot: &Robot, at: &Record) -> bool {
+    if !robot.has_joint_ranges() {
+        return false;
+    }
+    let start = at.state();
+    best_attitude(robot, &at.pose, Some(&start), &MaxKappaOptions::default())
+        .is_ok_and(|best| robot.joint_range_exit(&best.state.joints).is_some())
+}
+
 /// Reconfigures from the state of the last record (the trigger, global time `t`, path time
 /// `tau`) to the first of `targets` (configurations of the trigger's end-effector pose,
 /// unwrapped towards it, in order of preference) that can be reached: relabels that record as

@@ -156,6 +156,7 @@ impl Run<'_> {
                         tau_next,
                         change,
                         max_change: MAX_STEP_CHANGE,
+                        smaller_step_helps: !matches!(method, Method::FixedBase),
                     }));
                 }
                 Advance::Moved { next, e, .. } => (next, e),

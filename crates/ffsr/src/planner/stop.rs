@@ -119,6 +119,9 @@ pub enum Stop {
         change: f64,
         /// The bound, rad ([`MAX_STEP_CHANGE`](super::MAX_STEP_CHANGE)).
         max_change: f64,
+        /// Whether a smaller step would resolve the motion (false where the commanded rates
+        /// themselves diverge, as `fixedbase`'s at the fixed-base singularity).
+        smaller_step_helps: bool,
     },
     /// The best `κ*` over every configuration with the trigger's end-effector pose is below
     /// the threshold (or the pose has no quasi-self-motion at all).
@@ -165,6 +168,9 @@ pub enum Stop {
         rate: f64,
         /// The joint-rate limit, rad/s ([`PlanOptions::max_joint_rate`](super::PlanOptions)).
         limit: f64,
+        /// The joint ranges exclude the max-κ configuration of the pose: the targets left
+        /// inside them all need rates above the limit.
+        excluded_by_ranges: bool,
     },
     /// The next tracking step would take joint `joint` (0-based) to `angle` outside its range
     /// `[min, max]` (rad): `none` and `dls` stop there; `qsm` only if that happens right after
@@ -371,13 +377,19 @@ impl fmt::Display for Stop {
                 if *crossed { " and det J_g changed sign" } else { "" },
                 clock_rate
             ),
-            Stop::Unresolved { t, tau_next, change, max_change } => write!(
+            Stop::Unresolved { t, tau_next, change, max_change, smaller_step_helps } => write!(
                 f,
                 "diverged at t = {t:.3} s: the step to τ = {tau_next:.3} s would move a joint or \
                  the base by {:.3}° (more than {}° per step), so the integrator no longer \
-                 resolves the motion; use a smaller step",
+                 resolves the motion; {}",
                 deg(*change),
-                deg(*max_change)
+                crate::angle::degrees_as_written(*max_change),
+                if *smaller_step_helps {
+                    "use a smaller step"
+                } else {
+                    "the commanded joint rates diverge (a singularity of the method's Jacobian), \
+                     which a finer integration does not avoid"
+                }
             ),
             Stop::NoEscape { t, tau, best_kappa, threshold } => write!(
                 f,
@@ -400,15 +412,20 @@ impl fmt::Display for Stop {
                 pose.x,
                 pose.y
             ),
-            Stop::JointRateLimit { t, tau, rate, limit } => write!(
+            Stop::JointRateLimit { t, tau, rate, limit, excluded_by_ranges } => write!(
                 f,
-                "tracking would need a joint rate of {:.3} °/s, above the limit {:.3} °/s, at t = \
+                "tracking would need a joint rate of {:.3} °/s, above the limit {} °/s, at t = \
                  {t:.3} s (τ = {tau:.3} s) even right after a reconfiguration (no configuration \
                  of this pose that lets tracking go on within the limit could be reached: the \
-                 max-κ one and the fallbacks were tried); the path is too fast for this limit \
-                 here",
+                 max-κ one and the fallbacks were tried); {}",
                 deg(*rate),
-                deg(*limit)
+                crate::angle::degrees_as_written(*limit),
+                if *excluded_by_ranges {
+                    "the joint ranges (link[j].angle_range_deg) exclude the max-κ configuration \
+                     of this pose, and the targets inside them need faster joints"
+                } else {
+                    "the path is too fast for this limit here"
+                }
             ),
             Stop::JointRange { t, tau, joint, angle, min, max } => write!(
                 f,
@@ -548,5 +565,41 @@ mod error_tests {
         assert!(stop.to_string().ends_with(&cause.to_string()), "{stop}");
         let stop = Stop::Workspace { tau: 2.0, pose: crate::Pose::new(0.0, 1.0, 2.0) };
         assert!(stop.source().is_none());
+    }
+
+    #[test]
+    fn the_messages_name_the_cause_in_one_unit() {
+        let unresolved = |smaller_step_helps| Stop::Unresolved {
+            t: 1.0,
+            tau_next: 1.01,
+            change: 0.3,
+            max_change: 10f64.to_radians(),
+            smaller_step_helps,
+        };
+        let helps = unresolved(true).to_string();
+        assert!(helps.ends_with("use a smaller step") && helps.contains("(more than 10° per"));
+        let no = unresolved(false).to_string();
+        assert!(!no.contains("smaller step") && no.contains("does not avoid"), "{no}");
+        let rate = |excluded_by_ranges| Stop::JointRateLimit {
+            t: 3.0,
+            tau: 2.0,
+            rate: 1.2,
+            limit: 60f64.to_radians(),
+            excluded_by_ranges,
+        };
+        let fast = rate(false).to_string();
+        assert!(
+            fast.contains("above the limit 60 °/s")
+                && fast.ends_with("too fast for this limit here")
+        );
+        let ranged = rate(true).to_string();
+        assert!(
+            ranged.contains("joint ranges (link[j].angle_range_deg) exclude")
+                && !ranged.contains("too fast")
+        );
+        // One unit per message: rates in °/s, never rad/s beside them.
+        for m in [helps, no, fast, ranged] {
+            assert!(!m.contains("rad/s"), "{m}");
+        }
     }
 }

@@ -915,7 +915,14 @@ impl SpatialRobot {
             let change = (0..n).fold(turn.norm(), |m: f64, i| m.max((next[i] - q[i]).abs()));
             let max_change = crate::planner::MAX_STEP_CHANGE;
             if change.is_nan() || change > max_change {
-                out.stop = Some(Stop::Unresolved { t, tau_next: t4, change, max_change });
+                let smaller_step_helps = true;
+                out.stop = Some(Stop::Unresolved {
+                    t,
+                    tau_next: t4,
+                    change,
+                    max_change,
+                    smaller_step_helps,
+                });
                 return Ok(out);
             }
             let exit = s.limits.iter().zip(&next).enumerate().find_map(|(i, (l, v))| {
