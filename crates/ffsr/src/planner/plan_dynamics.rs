@@ -22,8 +22,22 @@ pub struct RateStep {
     pub chord_acceleration: [f64; 3],
     /// The torque of that chord, `H* Δθ̇/Δt + c*` at the interval's mid state and mean rates, N·m.
     pub chord_torques: [f64; 3],
-    /// `H* Δθ̇`, the joint-torque impulse a true rate step needs, N·m·s.
+    /// `H* j`, the joint-torque impulse of the rate step `j` ([`rate_jump`]), N·m·s: zero up to
+    /// `O(Δt²)` for C¹ motion (whose rates change smoothly across the boundary), `H* Δθ̇`
+    /// where the rates jump.
     pub impulse: [f64; 3],
+}
+
+/// The rate step at a phase boundary: per joint, the smaller in magnitude of the two
+/// one-sided misfits `Δθ̇ − Δt θ̈_a` and `Δθ̇ − Δt θ̈_b` (`θ̈_a`, `θ̈_b` the accelerations of
+/// the two phases at their boundary records, `Δt` the interval). The interval lies in one of
+/// the two phases, whose acceleration then explains `Δθ̇` up to `O(Δt²)`: smooth motion gives
+/// ≈ 0 whichever phase it is, a true step `Δθ̇` from both sides.
+pub fn rate_jump(rate_change: [f64; 3], dt: f64, acc_a: [f64; 3], acc_b: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| {
+        let (ea, eb) = (rate_change[i] - dt * acc_a[i], rate_change[i] - dt * acc_b[i]);
+        if ea.abs() <= eb.abs() { ea } else { eb }
+    })
 }
 
 /// Joint accelerations and torques along a plan ([`plan_dynamics`]).
@@ -156,7 +170,9 @@ pub fn plan_dynamics(robot: &Robot, plan: &Plan) -> Result<PlanDynamics, Error> 
             let mean = [0, 1, 2].map(|i| 0.5 * (a.rates[i] + b.rates[i]));
             let tau = robot.torques_at(&mid, &mean, &chord);
             let h = robot.reduced_terms(&b.joints, |_, _| {});
-            let impulse = [0, 1, 2].map(|i| (0..3).map(|c| h[i][c] * rate_change[c]).sum());
+            let jump =
+                rate_jump(rate_change, t[k] - t[k - 1], accelerations[k - 1], accelerations[k]);
+            let impulse = [0, 1, 2].map(|i| (0..3).map(|c| h[i][c] * jump[c]).sum());
             steps.push(RateStep {
                 record: k,
                 t: b.t,

@@ -406,9 +406,19 @@ fn synthetic_plan_with_a_rate_step() {
     );
     // The step dominates the peak: Δθ̇/Δt ≈ 0.5 rad/s over 0.013 s.
     assert!(d.max_joint_accel() > 30.0, "{}", d.max_joint_accel());
+    // The impulse is that of the jump: the rate change less the phases' own accelerations
+    // over the interval.
     let h = robot.reduced_inertia(&plan.records[41].joints);
-    let expect: Vec<f64> =
-        (0..3).map(|i| (0..3).map(|c| h[(i, c)] * s.rate_change[c]).sum()).collect();
+    let dt = times[41] - times[40];
+    let (a, b) = (d.accelerations[40], d.accelerations[41]);
+    let jump: Vec<f64> = (0..3)
+        .map(|c| {
+            let (ea, eb) = (s.rate_change[c] - dt * a[c], s.rate_change[c] - dt * b[c]);
+            if ea.abs() <= eb.abs() { ea } else { eb }
+        })
+        .collect();
+    assert!((jump[0] - 0.5).abs() < 0.05, "the jump is the 0.5 rad/s step: {}", jump[0]);
+    let expect: Vec<f64> = (0..3).map(|i| (0..3).map(|c| h[(i, c)] * jump[c]).sum()).collect();
     for i in 0..3 {
         assert!((s.impulse[i] - expect[i]).abs() < 1e-9 * (1.0 + expect[i].abs()));
     }
@@ -427,4 +437,25 @@ fn single_record_plan_is_an_error() {
     };
     let e = plan_dynamics(&robot, &plan).unwrap_err();
     assert!(e.to_string().contains("two records"), "{e}");
+}
+
+/// A C¹ plan (qsm under the paper-smooth limits: rest-to-rest reconfigurations) has no rate
+/// steps: the impulse at its phase boundaries shrinks faster than the step (the rates are
+/// continuous; only their one-step change, which the phases' accelerations explain, remains),
+/// while the paper's qsm keeps its true steps of ~1391 N·m·s.
+#[test]
+fn a_smooth_plan_has_no_impulse_and_a_stepped_one_keeps_its_steps() {
+    let impulse = |mut s: Scenario, step: f64| {
+        s.options.step = step;
+        let plan = s.run().unwrap();
+        assert!(plan.completed() && !plan.reconfigurations.is_empty());
+        plan_dynamics(&s.robot, &plan).unwrap().max_impulse()
+    };
+    let coarse = impulse(Scenario::paper_smooth("qsm").unwrap(), 0.01);
+    let fine = impulse(Scenario::paper_smooth("qsm").unwrap(), 0.005);
+    assert!(coarse < 1e-3, "{coarse} N·m·s");
+    // (The raw H*·Δθ̇ over a boundary interval is O(h), 12 N·m·s at 10 ms.)
+    assert!(fine < coarse / 3.0, "{fine} vs {coarse}: not vanishing faster than the step");
+    let stepped = impulse(Scenario::paper("qsm").unwrap(), 0.01);
+    assert!(stepped > 100.0, "{stepped}");
 }
