@@ -12,7 +12,10 @@
 //! base_orientation_wxyz = [1.0, 0.0, 0.0, 0.0]   # [identity]
 //! joints_deg = [10, -60, 80, -30, 45, 20]        # prismatic joints in metres
 //!
-//! [path]   # waypoints from the start pose (t = 0), rest to rest
+//! [path]   # waypoints from the start pose (t = 0), rest to rest; or a screw:
+//! # screw = { axis_point = [0.3, 0.1, 0.0], axis = [0, 0, 1], sweep_deg = 90, advance = 0.02,
+//! #           rotate = false, duration = 5.0, ramp = 1.0 }
+//! # or csv = "path.csv" (t,x,y,z,qw,qx,qy,qz; a t = 0 row must be the start pose)
 //! waypoints = [
 //!   { t = 5.0, displacement = [0.10, 0.0, 0.05], rotation_deg = [0, 0, 20] },  # relative
 //!   { t = 10.0, position = [0.4, 0.1, -0.3], orientation_wxyz = [1, 0, 0, 0] }, # absolute

@@ -31,6 +31,13 @@
 //! # … or waypoints from the initial pose (τ = 0):
 //! # interpolation = "cubic"  # cubic | linear
 //! # waypoints = [{ t = 5.0, attitude_deg = 4.0, x = 14.0, y = 0.8 }, …]
+//! # (waypoint velocities: rate_deg_s, vx, vy; interpolation cubic | hermite | linear)
+//! # … or an arc of the position (an attitude profile beside it is optional):
+//! # arc = { centre = [13.5, 0.5], sweep_deg = 90, speed = 0.05, ramp = 1.0 }
+//! # arc = { via = [14.0, 1.0], end = [13.6, 1.4], duration = 10.0, ramp = 1.0 }
+//! # … or a CSV file of knots (t,attitude_deg,x,y[,rate_deg_s,vx,vy]; relative to this file):
+//! # csv = "path.csv"
+//! # A coordinate without a trapezoid profile stays still.
 //! # task = "position": no attitude profile, no waypoint attitude_deg (the attitude is free)
 //!
 //! [method]                   # [qsm; dls for robots other than three links on the pose task]
