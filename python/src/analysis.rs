@@ -211,12 +211,12 @@ pub fn classify_pose<'py>(
 /// centre-of-mass offsets. `qpos = (x0, y0, φ0, θ1..θn)` in m and rad.
 #[pyfunction]
 pub fn mjcf(robot: &Bound<'_, Robot>) -> PyResult<String> {
-    ffsr_cli::export::mjcf(robot_ref(robot)).map_err(crate::convert::value_error)
+    ffsr_io::export::mjcf(robot_ref(robot)).map_err(crate::convert::value_error)
 }
 
 /// The robot as URDF (`ffsr export --format urdf`): a `planar` base joint, `continuous`
 /// joints about z, the same inertials as `mjcf`.
 #[pyfunction]
 pub fn urdf(robot: &Bound<'_, Robot>) -> PyResult<String> {
-    ffsr_cli::export::urdf(robot_ref(robot)).map_err(crate::convert::value_error)
+    ffsr_io::export::urdf(robot_ref(robot)).map_err(crate::convert::value_error)
 }

@@ -2,7 +2,7 @@
 
 use crate::convert::{degrees, floats, lib_error, pose_dict, py_to_toml, str_or_path, value_error};
 use ffsr::State;
-use ffsr_cli::robot_file::{load_robot, parse_robot};
+use ffsr_io::robot::{load_robot, parse_robot};
 use ffsr_io::robot_file::RobotFile;
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};

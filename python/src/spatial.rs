@@ -11,13 +11,13 @@ use crate::plan::{enum_arg, run_error};
 use anyhow::Context;
 use ffsr::spatial::{JointKind, SpatialKinematics, SpatialRobot as RustRobot, Tracking};
 use ffsr_cli::cmd::base_motion::{MOTION_COLUMNS, joint_path, motion_json, motion_rows};
-use ffsr_cli::cmd::plan_spatial::{
-    SpatialScenario, is_spatial_scenario, parse_spatial_scenario, summary_json, trajectory_csv,
-    write_outputs,
-};
-use ffsr_cli::robot_file::read_input_file;
-use ffsr_cli::spatial_io::{is_urdf, joint_names, joint_scales, unit_quaternion_wxyz, wxyz};
+use ffsr_cli::cmd::plan_spatial::write_outputs;
 use ffsr_io::options::{IntegratorName, MethodName};
+use ffsr_io::robot::read_input_file;
+use ffsr_io::spatial::{is_urdf, joint_names, joint_scales, unit_quaternion_wxyz, wxyz};
+use ffsr_io::spatial_scenario::{
+    SpatialScenario, full_summary_json, is_spatial_scenario, parse_spatial_scenario, trajectory_csv,
+};
 use nalgebra::{Isometry3, Matrix6xX, UnitQuaternion, Vector3};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -113,7 +113,7 @@ impl SpatialRobot {
             .ok_or_else(|| PyTypeError::new_err("path_or_text must be a str or an os.PathLike"))?;
         let is_path = !is_str || Path::new(&arg).exists() || !arg.contains('<');
         let robot = if is_path {
-            ffsr_cli::spatial_io::load_urdf(&arg, ee_frame)
+            ffsr_io::spatial::load_urdf(&arg, ee_frame)
         } else {
             ffsr::spatial::robot_from_urdf(&arg, ee_frame).context("invalid URDF text")
         };
@@ -699,15 +699,8 @@ pub fn plan_any(
     let (summary, csv) = py
         .detach(|| -> anyhow::Result<_> {
             let dynamics =
-                ffsr_cli::spatial_torques::plan_dynamics(&s.robot, &plan, s.tracking.step)?;
-            let mut summary = summary_json(&label, &s, &plan);
-            ffsr_cli::spatial_torques::add_json(
-                &mut summary,
-                &s.robot,
-                &plan,
-                dynamics.as_ref(),
-                &s.tracking.limits,
-            );
+                ffsr_io::spatial_torques::plan_dynamics(&s.robot, &plan, s.tracking.step)?;
+            let summary = full_summary_json(&label, &s, &plan, dynamics.as_ref());
             Ok((summary, trajectory_csv(&s.robot, &plan, dynamics.as_ref())))
         })
         .map_err(value_error)?;

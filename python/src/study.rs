@@ -117,7 +117,7 @@ impl Study {
         // The CLI's output-folder rules (see `Plan.write`).
         let summary = py
             .detach(|| {
-                let set = ffsr_cli::output::OutputSet::new(Path::new(&dir), "out_dir")?;
+                let set = ffsr_io::output::OutputSet::new(Path::new(&dir), "out_dir")?;
                 let summary = write_outputs(set.path(), &self.spec(), None, &self.results)?;
                 set.commit()?;
                 Ok(summary)

@@ -17,6 +17,7 @@ use ffsr::planner::{
     Scenario, TimeScaling, TimescaleOptions,
 };
 use ffsr_io::options::PlanOverrides;
+pub use ffsr_io::output::violation_json;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -435,23 +436,6 @@ pub fn add_dynamics_json(summary: &mut Value, dynamics: &ffsr::planner::PlanDyna
 /// A violation for the JSON summary: the limit, its interface unit, the bound and the worst
 /// value in that unit, where (`t`, `tau`, `joint` from 1, `phase`, `reconfiguration` from 1)
 /// and how many samples exceed the bound.
-pub fn violation_json(v: &LimitViolation) -> Value {
-    let show = |x: f64| if v.limit.is_angular() { x.to_degrees() } else { x };
-    json!({
-        "limit": v.limit.name(),
-        "unit": v.limit.unit(),
-        "bound": show(v.bound),
-        "worst": show(v.worst),
-        "t": v.t,
-        "tau": v.tau,
-        "joint": v.joint.map(|j| j + 1),
-        "phase": v.phase.name(),
-        "reconfiguration": v.reconfiguration.map(|i| i + 1),
-        "samples": v.samples,
-        "text": v.to_string(),
-    })
-}
-
 fn excursion_json(e: &Excursion) -> Value {
     json!({ "m": e.position, "deg": e.attitude.to_degrees() })
 }

@@ -6,6 +6,8 @@
 //!   cap);
 //! - [`spatial`]: spatial robots from URDF files, orientations and joint lists in interface
 //!   units, JSON of poses and matrices;
+//! - [`spatial_scenario`]: the spatial scenario file (a URDF robot) and its plan's trajectory
+//!   CSV and summary JSON;
 //! - [`scenario_file`]: the planar scenario file (TOML); [`scenario`]: scenario files and the
 //!   built-in scenarios by name, robot files resolved beside the scenario;
 //! - [`options`]: the method and integrator names and the overrides a front end sets on a
@@ -28,4 +30,5 @@ pub mod robot_file;
 pub mod scenario;
 pub mod scenario_file;
 pub mod spatial;
+pub mod spatial_scenario;
 pub mod spatial_torques;

@@ -21,6 +21,7 @@
 //! SIGINT, SIGTERM or SIGHUP arrives, then exits with 130.
 
 use anyhow::{Context, Result, anyhow, bail};
+use ffsr::planner::LimitViolation;
 use ffsr::{Pose, State};
 use serde_json::{Value, json};
 use std::io::Write as _;
@@ -399,6 +400,25 @@ pub fn pose_json(p: &Pose) -> Value {
 /// `{base_attitude_deg, joints_deg}` of a state.
 pub fn state_json(s: &State) -> Value {
     json!({ "base_attitude_deg": s.base_attitude.to_degrees(), "joints_deg": degrees(&s.joints) })
+}
+
+/// A limit violation of a plan's records (planar or spatial) as its summary lists it: angles in
+/// degrees (the limit's unit), joints and reconfigurations counted from 1.
+pub fn violation_json(v: &LimitViolation) -> Value {
+    let show = |x: f64| if v.limit.is_angular() { x.to_degrees() } else { x };
+    json!({
+        "limit": v.limit.name(),
+        "unit": v.limit.unit(),
+        "bound": show(v.bound),
+        "worst": show(v.worst),
+        "t": v.t,
+        "tau": v.tau,
+        "joint": v.joint.map(|j| j + 1),
+        "phase": v.phase.name(),
+        "reconfiguration": v.reconfiguration.map(|i| i + 1),
+        "samples": v.samples,
+        "text": v.to_string(),
+    })
 }
 
 /// Errors if any of `values` is not finite: numbers that overflowed must not reach the output

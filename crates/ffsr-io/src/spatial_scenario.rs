@@ -1,0 +1,437 @@
+//! The spatial scenario file (a URDF robot: 6-D end-effector path tracking with `none`, `dls`)
+//! and the files of its plan (trajectory CSV, summary JSON), as `ffsr plan` and the Python
+//! package read and write them.
+//!
+//! Scenario file (TOML; unknown keys are errors; paths relative to the scenario file):
+//! ```toml
+//! robot = "ur5_on_satellite.urdf"   # a URDF file (this is what selects the spatial planner)
+//! ee_frame = "tool0"                # [the chain's last link]
+//! step = 0.001                      # s                     [0.001]
+//! feedback_gain = 10.0              # 1/s, in [0, 1e6]      [10]
+//! max_joint_rate_deg_s = 50         # revolute joints, °/s  [none; URDF <limit velocity> apply]
+//!
+//! [initial]
+//! base_orientation_wxyz = [1.0, 0.0, 0.0, 0.0]   # [identity]
+//! joints_deg = [10, -60, 80, -30, 45, 20]        # prismatic joints in metres
+//!
+//! [path]   # waypoints from the start pose (t = 0), rest to rest
+//! waypoints = [
+//!   { t = 5.0, displacement = [0.10, 0.0, 0.05], rotation_deg = [0, 0, 20] },  # relative
+//!   { t = 10.0, position = [0.4, 0.1, -0.3], orientation_wxyz = [1, 0, 0, 0] }, # absolute
+//! ]
+//!
+//! [method]
+//! name = "dls"          # none | dls
+//! threshold = 0.002     # dls: κ0
+//! max_damping = 1e-4    # dls: λ²_m
+//! # none: kappa_floor = 1e-6, blowup_rate_deg_s = 1e4
+//! ```
+//! `displacement` is added to the start position; `rotation_deg` is a rotation vector
+//! (degrees, world axes) applied to the start orientation. Times up to 1e6 s, coordinates up to
+//! ±1e6 m, angles up to ±1e6°; the step budget is the planar one (at most 200 000 steps, no
+//! longer than the path). The URDF's `<limit lower upper velocity>` are the joint ranges and
+//! rate limits (docs/src/spatial-plan.md).
+
+use crate::options::MethodName;
+use crate::scenario_file::{MAX_ANGLE_DEG, within};
+use crate::spatial::{joint_scales, load_urdf_with_limits, wxyz};
+use anyhow::{Context, Result, anyhow, bail};
+use ffsr::spatial::{
+    JointKind, MAX_WAYPOINT_POSITION_M, PosePath, PoseWaypoint, SpatialRobot, Tracking,
+    TrackingMethod, TrackingScenario,
+};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use serde::Deserialize;
+use serde_json::{Value, json};
+use std::fmt::Write as _;
+use std::path::Path;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpatialScenarioFile {
+    robot: String,
+    ee_frame: Option<String>,
+    step: Option<f64>,
+    feedback_gain: Option<f64>,
+    max_joint_rate_deg_s: Option<f64>,
+    initial: InitialFile,
+    path: PathFile,
+    method: Option<MethodFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct InitialFile {
+    base_orientation_wxyz: Option<[f64; 4]>,
+    joints_deg: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PathFile {
+    waypoints: Vec<WaypointFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WaypointFile {
+    t: f64,
+    position: Option<[f64; 3]>,
+    displacement: Option<[f64; 3]>,
+    orientation_wxyz: Option<[f64; 4]>,
+    rotation_deg: Option<[f64; 3]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MethodFile {
+    name: String,
+    threshold: Option<f64>,
+    max_damping: Option<f64>,
+    kappa_floor: Option<f64>,
+    blowup_rate_deg_s: Option<f64>,
+}
+
+/// A loaded spatial scenario.
+pub struct SpatialScenario {
+    pub robot: SpatialRobot,
+    /// The tracking, with the URDF `<limit>` of each joint in `tracking.limits` (the torque
+    /// check uses the efforts).
+    pub tracking: TrackingScenario,
+}
+
+/// Whether `--scenario ARG` is a scenario file whose `robot` is a URDF file.
+pub fn is_spatial_scenario(arg: Option<&str>) -> bool {
+    let Some(arg) = arg else { return false };
+    // Only a small regular file is probed (a FIFO or device must not block or flood here; the
+    // planar loader gives the error for those).
+    let Ok(meta) = std::fs::metadata(arg) else { return false };
+    if !meta.is_file() || meta.len() > 1 << 20 {
+        return false;
+    }
+    let Ok(text) = std::fs::read_to_string(arg) else { return false };
+    match toml::from_str::<toml::Value>(&text) {
+        Ok(value) => value
+            .get("robot")
+            .and_then(|r| r.as_str())
+            .is_some_and(|r| crate::spatial::is_urdf(Some(r))),
+        // A file that does not parse: a top-level `robot = "….urdf"` line still makes it a
+        // spatial scenario, so its TOML error comes from the spatial parser.
+        Err(_) => text
+            .lines()
+            .take_while(|l| !l.trim_start().starts_with('['))
+            .filter_map(|l| l.split_once('='))
+            .filter(|(k, _)| k.trim() == "robot")
+            .any(|(_, v)| {
+                let v = v.split('#').next().unwrap_or("").trim().trim_matches(['"', '\'']);
+                crate::spatial::is_urdf(Some(v))
+            }),
+    }
+}
+
+fn unit_quaternion(v: [f64; 4], field: &str) -> Result<UnitQuaternion<f64>> {
+    if !v.iter().all(|x| x.is_finite()) {
+        bail!("{field} must be finite numbers");
+    }
+    let q = Quaternion::new(v[0], v[1], v[2], v[3]);
+    if (q.norm() - 1.0).abs() > 1e-6 {
+        bail!("{field} must be a unit quaternion [w, x, y, z] (norm 1), got norm {}", q.norm());
+    }
+    Ok(UnitQuaternion::from_quaternion(q))
+}
+
+fn positive(v: f64, field: &str) -> Result<f64> {
+    if !(v.is_finite() && v > 0.0) {
+        bail!("{field} must be a finite number > 0, got {v}");
+    }
+    Ok(v)
+}
+
+fn method(m: Option<MethodFile>, over: Option<MethodName>) -> Result<TrackingMethod> {
+    let none_default = TrackingMethod::None { kappa_floor: 1e-6, blowup_rate: 1e4f64.to_radians() };
+    let name = match (over, &m) {
+        (Some(MethodName::None), _) => "none".to_string(),
+        (Some(MethodName::Dls), _) => "dls".to_string(),
+        (Some(m), _) => {
+            bail!("method {} is not available for URDF robots (none, dls)", m.name())
+        }
+        (None, Some(f)) => f.name.clone(),
+        (None, None) => "none".to_string(),
+    };
+    // The file's parameters apply when it names the same method.
+    let f = m.filter(|f| f.name == name);
+    match name.as_str() {
+        "none" => {
+            if let Some(f) = &f
+                && (f.threshold.is_some() || f.max_damping.is_some())
+            {
+                bail!("method.threshold and method.max_damping belong to method dls");
+            }
+            let TrackingMethod::None { kappa_floor, blowup_rate } = none_default else {
+                unreachable!()
+            };
+            Ok(TrackingMethod::None {
+                kappa_floor: match f.as_ref().and_then(|f| f.kappa_floor) {
+                    Some(v) => positive(v, "method.kappa_floor")?,
+                    None => kappa_floor,
+                },
+                blowup_rate: match f.as_ref().and_then(|f| f.blowup_rate_deg_s) {
+                    Some(v) => positive(v, "method.blowup_rate_deg_s")?.to_radians(),
+                    None => blowup_rate,
+                },
+            })
+        }
+        "dls" => {
+            let f = f.ok_or_else(|| {
+                anyhow!("method dls needs its threshold κ0 in the scenario ([method] name = \"dls\", threshold = …)")
+            })?;
+            if f.kappa_floor.is_some() || f.blowup_rate_deg_s.is_some() {
+                bail!("method.kappa_floor and method.blowup_rate_deg_s belong to method none");
+            }
+            let threshold = positive(
+                f.threshold.ok_or_else(|| anyhow!("method.threshold (κ0) is required for dls"))?,
+                "method.threshold",
+            )?;
+            let max_damping = positive(f.max_damping.unwrap_or(1e-4), "method.max_damping")?;
+            Ok(TrackingMethod::Dls { threshold, max_damping })
+        }
+        other => bail!("method.name must be none or dls for URDF robots, got '{other}'"),
+    }
+}
+
+/// Parses a spatial scenario; relative paths are resolved against `base_dir`.
+pub fn parse_spatial_scenario(
+    text: &str,
+    base_dir: &Path,
+    over: Option<MethodName>,
+) -> Result<SpatialScenario> {
+    let file: SpatialScenarioFile = toml::from_str(text)?;
+    let robot_path = base_dir.join(&file.robot);
+    let (robot, limits) =
+        load_urdf_with_limits(&robot_path.to_string_lossy(), file.ee_frame.as_deref())
+            .context("robot")?;
+    let n = robot.dof();
+    if file.initial.joints_deg.len() != n {
+        bail!(
+            "initial.joints_deg needs {n} values for this robot ({}), got {}",
+            crate::spatial::joint_names(&robot),
+            file.initial.joints_deg.len()
+        );
+    }
+    for (i, v) in file.initial.joints_deg.iter().enumerate() {
+        within(*v, MAX_ANGLE_DEG, "degrees or m", &format!("initial.joints_deg[{}]", i + 1))?;
+    }
+    let joints: Vec<f64> =
+        file.initial.joints_deg.iter().zip(joint_scales(&robot)).map(|(v, s)| v * s).collect();
+    let base_orientation = match file.initial.base_orientation_wxyz {
+        Some(v) => unit_quaternion(v, "initial.base_orientation_wxyz")?,
+        None => UnitQuaternion::identity(),
+    };
+    let start = robot.kinematics(&base_orientation, &joints).context("initial")?.ee_pose;
+    let mut waypoints = Vec::new();
+    for (k, w) in file.path.waypoints.iter().enumerate() {
+        let field = format!("path.waypoints[{}]", k + 1);
+        let position = match (w.position, w.displacement) {
+            (Some(_), Some(_)) => bail!("{field}: give position or displacement, not both"),
+            (Some(p), None) => Vector3::from(p),
+            (None, d) => {
+                let d = d.unwrap_or([0.0; 3]);
+                for v in d {
+                    within(v, MAX_WAYPOINT_POSITION_M, "m", &format!("{field}.displacement"))?;
+                }
+                start.translation.vector + Vector3::from(d)
+            }
+        };
+        let orientation = match (w.orientation_wxyz, w.rotation_deg) {
+            (Some(_), Some(_)) => bail!("{field}: give orientation_wxyz or rotation_deg, not both"),
+            (Some(q), None) => unit_quaternion(q, &format!("{field}.orientation_wxyz"))?,
+            (None, r) => {
+                let r = r.unwrap_or([0.0; 3]);
+                for v in r {
+                    within(v, MAX_ANGLE_DEG, "degrees", &format!("{field}.rotation_deg"))?;
+                }
+                let r = Vector3::from(r).map(f64::to_radians);
+                UnitQuaternion::from_scaled_axis(r) * start.rotation
+            }
+        };
+        if !position.iter().all(|v| v.is_finite())
+            || !orientation.coords.iter().all(|v| v.is_finite())
+        {
+            bail!("{field}: pose must be finite numbers");
+        }
+        waypoints.push(PoseWaypoint { time: w.t, position, orientation });
+    }
+    let path = PosePath::new(start, &waypoints).context("path")?;
+    let step = file.step.unwrap_or(0.001);
+    let feedback_gain = file.feedback_gain.unwrap_or(10.0);
+    let method = method(file.method, over)?;
+    let tracking = TrackingScenario {
+        base_orientation,
+        joints,
+        path,
+        method,
+        step,
+        feedback_gain,
+        limits,
+        max_joint_rate: file.max_joint_rate_deg_s.map(f64::to_radians),
+    };
+    // Everything that sizes the run, with the file's field names.
+    tracking.validate(&robot)?;
+    Ok(SpatialScenario { robot, tracking })
+}
+
+/// Column labels of one joint: `q{i}_deg`, `qd{i}_deg_s` (prismatic `q{i}_m`, `qd{i}_m_s`).
+fn joint_columns(robot: &SpatialRobot) -> (Vec<String>, Vec<String>) {
+    robot
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(i, j)| {
+            let k = i + 1;
+            if j.kind == JointKind::Revolute {
+                (format!("q{k}_deg"), format!("qd{k}_deg_s"))
+            } else {
+                (format!("q{k}_m"), format!("qd{k}_m_s"))
+            }
+        })
+        .unzip()
+}
+
+/// trajectory.csv: one row per step, full precision.
+pub fn trajectory_csv(
+    robot: &SpatialRobot,
+    plan: &Tracking,
+    dynamics: Option<&ffsr::spatial::TrackingDynamics>,
+) -> String {
+    let (qc, qdc) = joint_columns(robot);
+    let mut cols = vec!["t".to_string()];
+    cols.extend(qc);
+    cols.extend(qdc);
+    for prefix in ["base", "ee", "desired"] {
+        for c in ["x", "y", "z", "qw", "qx", "qy", "qz"] {
+            cols.push(format!("{prefix}_{c}"));
+        }
+    }
+    cols.extend(
+        ["kappa", "error_position_m", "error_orientation_deg", "damping"].map(String::from),
+    );
+    cols.extend(crate::spatial_torques::columns(robot));
+    let scales = joint_scales(robot);
+    let mut out = cols.join(",");
+    out.push('\n');
+    for (k, r) in plan.records.iter().enumerate() {
+        let _ = write!(out, "{:?}", r.t);
+        let mut num = |v: f64| {
+            let _ = write!(out, ",{v:?}");
+        };
+        r.joints.iter().zip(&scales).for_each(|(v, s)| num(v / s));
+        r.rates.iter().zip(&scales).for_each(|(v, s)| num(v / s));
+        for f in [&r.base, &r.ee, &r.desired] {
+            f.translation.vector.iter().for_each(|v| num(*v));
+            wxyz(&f.rotation).iter().for_each(|v| num(*v));
+        }
+        num(r.kappa);
+        num(r.error_position);
+        num(r.error_orientation.to_degrees());
+        num(r.damping);
+        crate::spatial_torques::write_cells(&mut out, dynamics, k, robot.dof());
+        out.push('\n');
+    }
+    out
+}
+
+fn method_json(m: &TrackingMethod) -> Value {
+    match m {
+        TrackingMethod::None { kappa_floor, blowup_rate } => json!({
+            "name": "none", "kappa_floor": kappa_floor, "blowup_rate_deg_s": blowup_rate.to_degrees(),
+        }),
+        TrackingMethod::Dls { threshold, max_damping } => json!({
+            "name": "dls", "threshold": threshold, "max_damping": max_damping,
+        }),
+    }
+}
+
+/// summary.json: the keys of the planar plan that apply here.
+pub fn summary_json(label: &str, s: &SpatialScenario, plan: &Tracking) -> Value {
+    let t = &s.tracking;
+    let last = plan.records.last();
+    let total = last.map_or(0.0, |r| r.t);
+    // Joint rates in interface units: the largest over revolute joints in °/s.
+    let scales = joint_scales(&s.robot);
+    let max_rate_deg = plan
+        .records
+        .iter()
+        .flat_map(|r| {
+            r.rates.iter().zip(&scales).filter(|(_, s)| **s != 1.0).map(|(v, s)| (v / s).abs())
+        })
+        .fold(0.0, f64::max);
+    let violations = plan.limit_violations(&s.robot, t);
+    let ranges: Vec<Value> = t
+        .limits
+        .iter()
+        .zip(&scales)
+        .map(|(l, k)| l.range.map_or(Value::Null, |(lo, hi)| json!([lo / k, hi / k])))
+        .collect();
+    let rate_limits: Vec<Value> = (0..s.robot.dof())
+        .map(|i| t.rate_limit(&s.robot, i).map_or(Value::Null, |r| json!(r / scales[i])))
+        .collect();
+    json!({
+        "scenario": label,
+        "robot": s.robot.name(),
+        "ee_frame": s.robot.ee_name(),
+        "method": t.method.name(),
+        "completed": plan.completed(),
+        "singular_at": plan.singular_at(),
+        "stop_class": plan.stop_class().map(|c| c.name()),
+        "stop_reason": plan.stop_reason(),
+        "total_time": total,
+        "path_time": total,
+        "path_duration": t.path.duration(),
+        "min_kappa": plan.min_kappa(),
+        "threshold": match t.method { TrackingMethod::Dls { threshold, .. } => Some(threshold), _ => None },
+        "max_joint_rate_deg_s": max_rate_deg,
+        "max_tracking_error": {
+            "position_m": plan.max_error_position(),
+            "orientation_deg": plan.max_error_orientation().to_degrees(),
+        },
+        "final_error": {
+            "position_m": last.map_or(0.0, |r| r.error_position),
+            "orientation_deg": last.map_or(0.0, |r| r.error_orientation.to_degrees()),
+        },
+        "final_base_pose": last.map(|r| crate::spatial::frame_json(&r.base)),
+        "reach_bound_m": s.robot.reach_bound(&t.limits),
+        "limit_violations":
+            violations.iter().map(crate::output::violation_json).collect::<Vec<_>>(),
+        "settings": {
+            "method": method_json(&t.method),
+            "integrator": "rk4",
+            "step": t.step,
+            "feedback_gain": t.feedback_gain,
+            "limits": {
+                "joint_rate_deg_s": t.max_joint_rate.map(f64::to_degrees),
+                "joint_rates": rate_limits,
+                "joint_ranges": ranges,
+            },
+            "initial": {
+                "base_orientation_wxyz": wxyz(&t.base_orientation),
+                "joints": t.joints.iter().zip(&scales).map(|(v, s)| v / s).collect::<Vec<_>>(),
+            },
+        },
+        "records": plan.records.len(),
+        "files": ["trajectory.csv", "summary.json", "tracking.png", "tracking.svg"],
+    })
+}
+
+/// [`summary_json`] with the joint torques of `dynamics`
+/// ([`spatial_torques::plan_dynamics`](crate::spatial_torques::plan_dynamics)): the summary as
+/// `summary.json` holds it.
+pub fn full_summary_json(
+    label: &str,
+    s: &SpatialScenario,
+    plan: &Tracking,
+    dynamics: Option<&ffsr::spatial::TrackingDynamics>,
+) -> Value {
+    let mut summary = summary_json(label, s, plan);
+    crate::spatial_torques::add_json(&mut summary, &s.robot, plan, dynamics, &s.tracking.limits);
+    summary
+}
