@@ -13,8 +13,8 @@ use crate::scenario::load_scenario;
 use anyhow::Result;
 use clap::Args;
 use ffsr::planner::{
-    DlsOptions, Excursion, LimitViolation, LookaheadOptions, Method, NoneOptions, Plan, QsmOptions,
-    Scenario, TimeScaling, TimescaleOptions,
+    DlsOptions, Excursion, LookaheadOptions, Method, NoneOptions, Plan, QsmOptions, Scenario,
+    TimeScaling, TimescaleOptions,
 };
 use ffsr_io::options::PlanOverrides;
 pub use ffsr_io::output::violation_json;
@@ -97,8 +97,10 @@ pub fn plan_surface(robot: &ffsr::Robot) -> Option<ffsr::singularity::Surface> {
 
 pub fn run(args: &PlanArgs) -> Result<()> {
     // A scenario whose robot is a URDF file: the spatial (6-D) planner.
-    if super::plan_spatial::is_spatial_scenario(args.scenario.as_deref()) {
-        return super::plan_spatial::run(args);
+    if let Some(arg) = args.scenario.as_deref()
+        && super::plan_spatial::is_spatial_scenario(Some(arg))
+    {
+        return super::plan_spatial::run(arg, &args.overrides(), &args.out, args.format);
     }
     let scenario = scenario_from_args(args)?;
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
@@ -588,19 +590,10 @@ pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -
             );
         }
     }
-    violations_text(&mut out, &ffsr::planner::limit_violations(&scenario.robot, plan, None));
+    crate::text::violations_text(
+        &mut out,
+        &ffsr::planner::limit_violations(&scenario.robot, plan, None),
+    );
     let _ = writeln!(out, "wrote {} files to {}", output_files(plan).len(), dir.display());
     out
-}
-
-/// The text summary's lines on the declared limits: that every one held, or each violation.
-pub fn violations_text(out: &mut String, violations: &[LimitViolation]) {
-    if violations.is_empty() {
-        let _ = writeln!(out, "every declared limit held");
-    } else {
-        let _ = writeln!(out, "declared limits not kept: {}", violations.len());
-        for v in violations {
-            let _ = writeln!(out, "  {v}");
-        }
-    }
 }

@@ -2,12 +2,12 @@
 //! file and the plan's CSV and JSON are the file-format crate's
 //! ([`ffsr_io::spatial_scenario`]); this module runs the plan and writes its files and figures.
 
-use super::plan::PlanArgs;
 use crate::Format;
 use crate::output::{OutputSet, ensure_dir, json_text, write_atomic};
 use crate::spatial_io::joint_scales;
 use anyhow::{Context, Result, bail};
 use ffsr::spatial::Tracking;
+use ffsr_io::options::{IntegratorName, PlanOverrides};
 pub use ffsr_io::spatial_scenario::{
     SpatialScenario, full_summary_json, is_spatial_scenario, parse_spatial_scenario, summary_json,
     trajectory_csv,
@@ -17,22 +17,22 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// `ffsr plan --scenario FILE` for a scenario whose robot is a URDF file.
-pub fn run(args: &PlanArgs) -> Result<()> {
-    let arg = args.scenario.as_deref().expect("a scenario file");
-    if args.integrator.is_some_and(|i| i != super::plan::IntegratorName::Rk4) {
+/// `arg` is the scenario file, `over` the flags that override it, `out` the output folder.
+pub fn run(arg: &str, over: &PlanOverrides, out: &Path, format: Format) -> Result<()> {
+    if over.integrator.is_some_and(|i| i != IntegratorName::Rk4) {
         bail!("URDF robots are integrated with rk4 (joints) and RKMK4 (base orientation) only");
     }
     let text = crate::robot_file::read_input_file(Path::new(arg), "scenario file")?;
     let mut s = parse_spatial_scenario(
         &text,
         Path::new(arg).parent().unwrap_or(Path::new(".")),
-        args.method,
+        over.method,
     )
     .with_context(|| format!("invalid scenario file {arg}"))?;
-    if let Some(k) = args.feedback_gain {
+    if let Some(k) = over.feedback_gain {
         s.tracking.feedback_gain = k;
     }
-    if let Some(h) = args.step {
+    if let Some(h) = over.step {
         s.tracking.step = h;
     }
     // The overrides checked like the file's values, with the flag's name in the message.
@@ -48,13 +48,13 @@ pub fn run(args: &PlanArgs) -> Result<()> {
         }
     }
     // Checked before the work; the folder is swapped in only once every file is written.
-    let set = OutputSet::new(&args.out, "--out")?;
+    let set = OutputSet::new(out, "--out")?;
     let plan = s.robot.track(&s.tracking)?;
     let summary = write_outputs(set.path(), arg, &s, &plan)?;
     set.commit()?;
-    let text = match args.format {
+    let text = match format {
         Format::Json => json_text(&summary),
-        Format::Text => text_summary(arg, &s, &plan, &args.out),
+        Format::Text => text_summary(arg, &s, &plan, out),
     };
     crate::output::emit(&text)
 }
@@ -105,7 +105,7 @@ fn text_summary(label: &str, s: &SpatialScenario, plan: &Tracking, dir: &Path) -
         plan.max_error_position(),
         plan.max_error_orientation().to_degrees()
     );
-    super::plan::violations_text(&mut out, &plan.limit_violations(&s.robot, t));
+    crate::text::violations_text(&mut out, &plan.limit_violations(&s.robot, t));
     let _ = writeln!(out, "wrote {}", PathBuf::from(dir).join("trajectory.csv").display());
     out
 }

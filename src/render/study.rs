@@ -2,11 +2,11 @@
 //! distributions of added time, tracking error and the smallest tracking κ over the cases.
 
 use super::Rendered;
-use crate::cmd::study::{CaseResult, summaries};
 use crate::plot::{Figure, Panel, Series};
 use anyhow::Result;
 use ffsr::planner::StopClass;
 use ffsr::study::{Outcome, THRESHOLD};
+use ffsr_io::study::{CaseResult, summaries};
 
 /// Stems of the figures, in page order.
 pub const STEMS: [&str; 3] = ["outcomes", "pauses", "distributions"];

@@ -15,7 +15,8 @@
 //! - [`args`]: values in interface units (degrees, comma-separated lists) with their ranges;
 //! - [`output`]: output files and folders written atomically, JSON text, JSON of poses;
 //! - [`export`], [`export_spatial`]: a robot as MJCF (MuJoCo) or URDF;
-//! - [`spatial_torques`]: the joint-torque columns and summary figures of a spatial plan.
+//! - [`spatial_torques`]: the joint-torque columns and summary figures of a spatial plan;
+//! - [`study`]: a study's cases as scenario files and a case with its outcomes.
 //!
 //! The library (`ffsr`) holds no file format: this crate depends on it (with its `serde`
 //! derives and its URDF reader), never the other way.
@@ -32,3 +33,4 @@ pub mod scenario_file;
 pub mod spatial;
 pub mod spatial_scenario;
 pub mod spatial_torques;
+pub mod study;

@@ -633,7 +633,7 @@ pub fn kappa_of(j: &DMatrix<f64>) -> Kappa {
                     a[r][c] = g[(r, c)];
                 }
             }
-            crate::spatial::kinematics::sqrt_det_psd(&a, p)
+            crate::numeric::sqrt_det_psd(&a, p)
         }
     };
     Kappa { value, definition }
