@@ -18,6 +18,7 @@ mod counts;
 pub mod plot;
 pub mod render;
 pub mod report;
+pub mod scope;
 pub mod text;
 
 pub use ffsr_io::robot as robot_file;

@@ -40,7 +40,7 @@ enum Command {
     /// singular path time per start, the feasible ranges, a figure (DIR/feasible.csv,
     /// DIR/summary.json, DIR/feasible.png/.svg)
     FeasibleAttitudes(cmd::feasible_attitudes::FeasibleAttitudesArgs),
-    /// The planners on random cases: completion, stop classes, added time and tracking error
+    /// The planners on random planar three-link cases: completion, stop classes, added time and tracking error
     /// per method (DIR/cases.csv, DIR/cases/NNNN.toml, DIR/summary.json, DIR/index.html)
     Study(cmd::study::StudyArgs),
     /// Duration of the scenario's first reconfiguration against the end-effector excursion

@@ -12,7 +12,6 @@
 
 use crate::args::{angle_deg, parse_joints_deg, parse_pose, step_deg};
 use crate::render::kappa_curve as kappa_figure;
-use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -108,7 +107,11 @@ fn check_curve_targets(csv: &Path) -> Result<()> {
 }
 
 pub fn run(args: &BestAttitudeArgs) -> Result<()> {
-    let robot = load_robot(args.robot.robot.as_deref())?;
+    let robot = crate::scope::planar_robot(
+        "best-attitude",
+        args.robot.robot.as_deref(),
+        "`ffsr eval --robot FILE.urdf --base-orientation W,X,Y,Z` for κ at a base orientation",
+    )?;
     robot.require_three_links()?;
     let given = args.pose.as_deref().map(parse_pose).transpose()?;
     let joints = args.current_joints.as_deref().map(|t| parse_joints_deg(t, 3, "--current-joints"));

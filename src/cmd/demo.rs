@@ -5,7 +5,6 @@
 
 use crate::render::Rendered;
 use crate::report::{AnimFrame, AnimLoop, Animation, FigureBlock, MethodRow, Report};
-use crate::scenario::load_scenario;
 use anyhow::{Result, anyhow};
 use clap::Args;
 use ffsr::planner::{
@@ -134,7 +133,11 @@ pub fn run(args: &DemoArgs) -> Result<()> {
 /// row, its animation and the notes); the report's figures are the SVG text just rendered.
 fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
-    let scenario = load_scenario(args.scenario.as_deref())?;
+    let scenario = crate::scope::planar_scenario(
+        "demo",
+        args.scenario.as_deref(),
+        "`ffsr plan --scenario FILE --method none|dls` for its plans",
+    )?;
     let robot = scenario.robot.clone();
     robot.require_three_links()?;
     // The report is built in a temporary folder beside --out and swapped in at the end.
@@ -739,7 +742,7 @@ mod tests {
                 .replace("duration = 15.0", "duration = 5.0");
         let file = dir.path().join("short.toml");
         std::fs::write(&file, text).unwrap();
-        let scenario = load_scenario(file.to_str()).unwrap();
+        let scenario = crate::scenario::load_scenario(file.to_str()).unwrap();
         assert_eq!((scenario.options.step, scenario.path.duration()), (0.01, 5.0));
         let out = dir.path().join("report");
         // Counted on this thread only, so tests running beside this one do not count.

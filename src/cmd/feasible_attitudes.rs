@@ -6,7 +6,6 @@
 
 use crate::Format;
 use crate::output::{json_text, write_atomic};
-use crate::scenario::load_scenario;
 use anyhow::Result;
 use clap::Args;
 use ffsr::ik::Branch;
@@ -183,7 +182,11 @@ fn text(label: &str, f: &FeasibleAttitudes, dir: &Path) -> String {
 }
 
 pub fn run(args: &FeasibleAttitudesArgs) -> Result<()> {
-    let scenario = load_scenario(args.scenario.as_deref())?;
+    let scenario = crate::scope::planar_scenario(
+        "feasible-attitudes",
+        args.scenario.as_deref(),
+        "`ffsr plan --scenario FILE` to plan its path",
+    )?;
     scenario.robot.require_three_links()?;
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
     let (s0, s1) = ffsr::planner::FEASIBLE_STEP_RANGE_DEG;

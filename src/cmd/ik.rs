@@ -5,7 +5,6 @@
 //! reason, and exits with 0. Bad input exits with 2.
 
 use crate::args::{angle_deg, parse_pose};
-use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
 use anyhow::Result;
 use clap::Args;
@@ -28,7 +27,11 @@ pub struct IkArgs {
 }
 
 pub fn run(args: &IkArgs) -> Result<()> {
-    let robot = load_robot(args.robot.robot.as_deref())?;
+    let robot = crate::scope::planar_robot(
+        "ik",
+        args.robot.robot.as_deref(),
+        "`ffsr eval --robot FILE.urdf` for the pose of joint angles, `ffsr plan --scenario FILE` to track a pose path",
+    )?;
     robot.require_three_links()?;
     let pose = parse_pose(&args.pose)?;
     let phi0 = angle_deg(args.base_attitude, "--base-attitude")?.to_radians();

@@ -9,7 +9,6 @@
 //!   base attitude it allows (degrees).
 
 use crate::args::{parse_pose, step_deg};
-use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
 use anyhow::{Result, bail};
 use clap::Args;
@@ -97,7 +96,11 @@ impl Region {
 }
 
 pub fn run(args: &NoQsmRegionArgs) -> Result<()> {
-    let robot = load_robot(args.robot.robot.as_deref())?;
+    let robot = crate::scope::planar_robot(
+        "no-qsm-region",
+        args.robot.robot.as_deref(),
+        "`ffsr eval --robot FILE.urdf` for J_g and κ of its configurations",
+    )?;
     robot.require_three_links()?;
     if let Some(text) = &args.pose {
         return query(&robot, text, args.format);

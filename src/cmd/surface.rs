@@ -1,6 +1,5 @@
 //! `ffsr surface`: the singular surface `M(θ1, θ2) = 0` × all `θ3` (paper Sec. 4, Fig. 2).
 
-use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
 use anyhow::Result;
 use clap::Args;
@@ -28,7 +27,11 @@ pub struct SurfaceArgs {
 pub fn run(args: &SurfaceArgs) -> Result<()> {
     let min = ffsr::singularity::MIN_STEP.to_degrees();
     let step = crate::args::step_deg(args.step, min, 180.0, "--step")?;
-    let robot = load_robot(args.robot.robot.as_deref())?;
+    let robot = crate::scope::planar_robot(
+        "surface",
+        args.robot.robot.as_deref(),
+        "`ffsr eval --robot FILE.urdf` for κ of its configurations",
+    )?;
     robot.require_three_links()?;
     let set = crate::output::OutputSet::new(&args.out, "--out")?;
     let opts = SurfaceOptions { step: step.to_radians(), ..SurfaceOptions::default() };

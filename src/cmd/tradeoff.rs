@@ -4,7 +4,6 @@
 
 use crate::Format;
 use crate::args::TypedInt;
-use crate::scenario::load_scenario;
 use anyhow::Result;
 use clap::Args;
 use ffsr::planner::tradeoff::{
@@ -44,7 +43,11 @@ pub fn run(args: &TradeoffArgs) -> Result<()> {
         anyhow::bail!("--ratio must be in (0, 1), got {}", args.ratio);
     }
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
-    let scenario = load_scenario(args.scenario.as_deref())?;
+    let scenario = crate::scope::planar_scenario(
+        "tradeoff",
+        args.scenario.as_deref(),
+        "`ffsr plan --scenario FILE` to plan its path",
+    )?;
     scenario.robot.require_three_links()?;
     let set = crate::output::OutputSet::new(&args.out, "--out")?;
     let opts = TradeoffOptions { points, ratio: args.ratio, refine };

@@ -36,3 +36,4 @@ mod study;
 mod study_shards;
 mod surface;
 mod tradeoff;
+mod urdf_commands;

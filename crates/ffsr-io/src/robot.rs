@@ -67,11 +67,18 @@ pub fn read_input_file_within(path: &Path, what: &str, max_bytes: u64) -> Result
 
 /// `--robot` argument: a built-in name (exactly one of [`PRESETS`]) or else a file path;
 /// `None` is the paper preset. Built-in names win, so a stray file or folder called `paper` in
-/// the working directory changes nothing; such a file is read as `./paper`.
+/// the working directory changes nothing; such a file is read as `./paper`. A URDF file (by
+/// its extension) is refused by name: planar robot files are TOML.
 pub fn load_robot(arg: Option<&str>) -> Result<Robot> {
     let Some(arg) = arg else { return Ok(Robot::paper()) };
     if let Some(r) = preset(arg) {
         return Ok(r);
+    }
+    if crate::spatial::is_urdf(Some(arg)) {
+        bail!(
+            "robot file {arg} is a URDF robot; planar robot files are TOML (URDF robots are \
+             read by ffsr eval, plan, base-motion and export, and by ffsr.SpatialRobot in Python)"
+        );
     }
     let text = read_input_file(Path::new(arg), "robot file").with_context(|| {
         format!("--robot takes a robot file or a built-in name ({})", PRESETS.join(", "))
@@ -82,6 +89,14 @@ pub fn load_robot(arg: Option<&str>) -> Result<Robot> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_urdf_file_is_refused_by_name_before_it_is_read() {
+        // The path need not exist: the extension decides before anything is read.
+        let e = load_robot(Some("/nonexistent/arm.URDF")).unwrap_err().to_string();
+        assert!(e.starts_with("robot file /nonexistent/arm.URDF is a URDF robot;"), "{e}");
+        assert!(!e.contains("TOML parse error") && !e.contains("does not exist"), "{e}");
+    }
 
     const PAPER: &str = r#"
 name = "paper"
