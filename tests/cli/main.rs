@@ -23,6 +23,7 @@ mod eval;
 mod export;
 mod hardening;
 mod hardening_urdf;
+mod layout;
 mod limits;
 mod lookahead;
 mod nlink;

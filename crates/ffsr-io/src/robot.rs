@@ -65,6 +65,11 @@ pub fn read_input_file_within(path: &Path, what: &str, max_bytes: u64) -> Result
     String::from_utf8(bytes).map_err(|_| anyhow::anyhow!("{what} {shown} is not UTF-8 text"))
 }
 
+/// Whether a `--robot` argument names a URDF file (by its extension).
+pub fn is_urdf(arg: Option<&str>) -> bool {
+    arg.is_some_and(|a| Path::new(a).extension().is_some_and(|e| e.eq_ignore_ascii_case("urdf")))
+}
+
 /// `--robot` argument: a built-in name (exactly one of [`PRESETS`]) or else a file path;
 /// `None` is the paper preset. Built-in names win, so a stray file or folder called `paper` in
 /// the working directory changes nothing; such a file is read as `./paper`. A URDF file (by
@@ -74,7 +79,7 @@ pub fn load_robot(arg: Option<&str>) -> Result<Robot> {
     if let Some(r) = preset(arg) {
         return Ok(r);
     }
-    if crate::spatial::is_urdf(Some(arg)) {
+    if is_urdf(Some(arg)) {
         bail!(
             "robot file {arg} is a URDF robot; planar robot files are TOML (URDF robots are \
              read by ffsr eval, plan, base-motion and export, and by ffsr.SpatialRobot in Python)"

@@ -14,9 +14,7 @@ use serde_json::{Value, json};
 use std::path::Path;
 
 /// Whether a `--robot` argument names a URDF file (by its extension).
-pub fn is_urdf(arg: Option<&str>) -> bool {
-    arg.is_some_and(|a| Path::new(a).extension().is_some_and(|e| e.eq_ignore_ascii_case("urdf")))
-}
+pub use crate::robot::is_urdf;
 
 /// Reads and parses a URDF robot; `ee_frame` names the end-effector link. The file rules of
 /// every input ([`read_input_file_within`]) with the URDF budget
