@@ -15,15 +15,14 @@ macro_rules! outln {
 
 pub mod cmd;
 mod counts;
-pub mod plot;
-pub mod render;
-pub mod report;
 pub mod scope;
 pub mod text;
 
 pub use ffsr_io::robot as robot_file;
 pub use ffsr_io::spatial as spatial_io;
-pub use ffsr_io::{args, export, export_spatial, output, scenario, spatial_torques};
+pub use ffsr_io::{
+    args, export, export_spatial, output, plot, render, report, scenario, spatial_torques,
+};
 
 use clap::ValueEnum;
 

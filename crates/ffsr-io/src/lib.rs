@@ -15,6 +15,8 @@
 //! - [`args`]: values in interface units (degrees, comma-separated lists) with their ranges;
 //! - [`output`]: output files and folders written atomically, JSON text, JSON of poses;
 //! - [`export`], [`export_spatial`]: a robot as MJCF (MuJoCo) or URDF;
+//! - [`plot`], [`render`]: the figures (PNG and SVG) of the commands; [`report`]: the HTML
+//!   pages' pieces (escaping, inline SVG, the embedded font);
 //! - [`spatial_torques`]: the joint-torque columns and summary figures of a spatial plan;
 //! - [`study`]: a study's cases as scenario files and a case with its outcomes.
 //!
@@ -26,6 +28,9 @@ pub mod export;
 pub mod export_spatial;
 pub mod options;
 pub mod output;
+pub mod plot;
+pub mod render;
+pub mod report;
 pub mod robot;
 pub mod robot_file;
 pub mod scenario;

@@ -122,7 +122,7 @@ pub fn esc(s: &str) -> String {
 }
 
 /// An SVG document made embeddable: no XML prolog, scales to its container.
-pub(crate) fn inline_svg(svg: &str) -> String {
+pub fn inline_svg(svg: &str) -> String {
     let body = match svg.find("<svg") {
         Some(i) => &svg[i..],
         None => svg,
@@ -185,7 +185,7 @@ fn animation_json(a: &Animation) -> String {
     s
 }
 
-pub(crate) const STYLE: &str = r##"
+pub const STYLE: &str = r##"
 @font-face { font-family: "FfsrSans"; src: url(data:font/ttf;base64,FONT_DATA) format("truetype"); }
 :root { --ink: #1d2330; --muted: #5b6475; --line: #d9dde5; --track: #0072b2; --reconf: #d55e00; --bg: #f7f8fa; }
 * { box-sizing: border-box; }

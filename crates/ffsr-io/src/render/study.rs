@@ -3,10 +3,10 @@
 
 use super::Rendered;
 use crate::plot::{Figure, Panel, Series};
+use crate::study::{CaseResult, summaries};
 use anyhow::Result;
 use ffsr::planner::StopClass;
 use ffsr::study::{Outcome, THRESHOLD};
-use ffsr_io::study::{CaseResult, summaries};
 
 /// Stems of the figures, in page order.
 pub const STEMS: [&str; 3] = ["outcomes", "pauses", "distributions"];
