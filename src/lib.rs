@@ -1,7 +1,7 @@
-//! The front-end library of `ffsr`: the CLI's commands and figures, shared by the `ffsr` binary
-//! and the Python package (`python/`). The file formats (robot and scenario files, URDF,
-//! output files, robot export) are the `ffsr-io` crate's, re-exported here under the
-//! modules' names in the CLI.
+//! The command line of `ffsr`: the commands' flags, progress and text for people. What the
+//! commands read and write (robot and scenario files, URDF, the plans' and studies' files and
+//! figures, robot export) is the `ffsr-io` crate's, which the Python package shares; its
+//! modules are re-exported here under the names the commands use.
 
 /// `outln!(buf, …)`: a line of a command's stdout text into `buf` (a `String`); the text is
 /// written by `output::emit`, which reports a failed write instead of panicking like

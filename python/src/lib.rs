@@ -1,6 +1,6 @@
 //! `ffsr._ffsr`: the Python extension module of ffsr (re-exported by the `ffsr` package).
 //!
-//! A thin layer over the Rust library (`crates/ffsr`) and the CLI's file formats (`ffsr_cli`):
+//! A thin layer over the Rust library (`crates/ffsr`) and the file formats (`ffsr_io`):
 //! every number comes from those crates, nothing is computed twice. Degrees at the interface,
 //! as in the CLI (`*_deg` names); radians inside.
 //!

@@ -4,11 +4,11 @@ use crate::PlanError;
 use crate::convert::{interruptible, json_to_py, py_to_toml, str_or_path, value_error};
 use ffsr::Error;
 use ffsr::planner::{Plan as RustPlan, Scenario};
-use ffsr_cli::cmd::plan::{
-    csv_header, full_summary_json, plan_torques, record_numbers, write_outputs,
-};
 use ffsr_io::options::PlanOverrides;
 use ffsr_io::output::OutputSet;
+use ffsr_io::plan_files::{
+    csv_header, full_summary_json, plan_torques, record_numbers, write_outputs,
+};
 use ffsr_io::scenario::{BUILT_IN, load_scenario, parse_scenario};
 use numpy::{PyArray1, PyFixedUnicode};
 use pyo3::exceptions::{PyTypeError, PyValueError};

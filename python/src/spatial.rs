@@ -10,13 +10,13 @@ use crate::convert::{floats, json_to_py, py_to_toml, str_or_path, value_error};
 use crate::plan::{enum_arg, run_error};
 use anyhow::Context;
 use ffsr::spatial::{JointKind, SpatialKinematics, SpatialRobot as RustRobot, Tracking};
-use ffsr_cli::cmd::base_motion::{MOTION_COLUMNS, joint_path, motion_json, motion_rows};
-use ffsr_cli::cmd::plan_spatial::write_outputs;
+use ffsr_io::base_motion::{MOTION_COLUMNS, joint_path, motion_json, motion_rows};
 use ffsr_io::options::{IntegratorName, MethodName};
 use ffsr_io::robot::read_input_file;
 use ffsr_io::spatial::{is_urdf, joint_names, joint_scales, unit_quaternion_wxyz, wxyz};
 use ffsr_io::spatial_scenario::{
-    SpatialScenario, full_summary_json, is_spatial_scenario, parse_spatial_scenario, trajectory_csv,
+    SpatialScenario, full_summary_json, is_spatial_scenario, parse_spatial_scenario,
+    trajectory_csv, write_outputs,
 };
 use nalgebra::{Isometry3, Matrix6xX, UnitQuaternion, Vector3};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};

@@ -6,8 +6,8 @@
 //! result as a text record; [`Study::from_records`] joins them in case order.
 
 use crate::convert::{json_to_py, str_or_path, value_error};
-use ffsr_cli::cmd::study::shard::{record_from_json, record_json};
-use ffsr_cli::cmd::study::{
+use ffsr_io::study::shard::{record_from_json, record_json};
+use ffsr_io::study::{
     CaseResult, StudySpec, cases_csv, parse_methods, run_case, run_study, summary_json,
     write_outputs,
 };
@@ -158,7 +158,7 @@ fn methods_of(methods: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<&'static str>>
 
 /// The CLI's study budget (`--cases` within its documented range).
 fn check_cases(cases: usize) -> PyResult<()> {
-    ffsr_cli::cmd::study::check_study_size(cases, None, ("cases", "threads")).map_err(value_error)
+    ffsr_io::study::check_study_size(cases, None, ("cases", "threads")).map_err(value_error)
 }
 
 /// Runs the planners on `cases` random three-link cases of generator seed `seed`, like

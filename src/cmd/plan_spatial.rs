@@ -3,16 +3,14 @@
 //! ([`ffsr_io::spatial_scenario`]); this module runs the plan and writes its files and figures.
 
 use crate::Format;
-use crate::output::{OutputSet, ensure_dir, json_text, write_atomic};
-use crate::spatial_io::joint_scales;
+use crate::output::{OutputSet, json_text};
 use anyhow::{Context, Result, bail};
 use ffsr::spatial::Tracking;
 use ffsr_io::options::{IntegratorName, PlanOverrides};
 pub use ffsr_io::spatial_scenario::{
     SpatialScenario, full_summary_json, is_spatial_scenario, parse_spatial_scenario, summary_json,
-    trajectory_csv,
+    trajectory_csv, write_outputs,
 };
-use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -57,25 +55,6 @@ pub fn run(arg: &str, over: &PlanOverrides, out: &Path, format: Format) -> Resul
         Format::Text => text_summary(arg, &s, &plan, out),
     };
     crate::output::emit(&text)
-}
-
-/// Writes `dir/trajectory.csv`, `dir/summary.json` and the tracking figure; returns the
-/// summary.
-pub fn write_outputs(
-    dir: &Path,
-    label: &str,
-    s: &SpatialScenario,
-    plan: &Tracking,
-) -> Result<Value> {
-    ensure_dir(dir)?;
-    let dynamics = crate::spatial_torques::plan_dynamics(&s.robot, plan, s.tracking.step)?;
-    let csv = trajectory_csv(&s.robot, plan, dynamics.as_ref());
-    write_atomic(&dir.join("trajectory.csv"), csv.as_bytes())?;
-    let scales = joint_scales(&s.robot);
-    crate::render::spatial::render(plan, s.tracking.method.name(), &scales)?.write(dir)?;
-    let summary = full_summary_json(label, s, plan, dynamics.as_ref());
-    write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
-    Ok(summary)
 }
 
 fn text_summary(label: &str, s: &SpatialScenario, plan: &Tracking, dir: &Path) -> String {

@@ -1,5 +1,5 @@
 //! The spatial scenario file (a URDF robot: 6-D end-effector path tracking with `none`, `dls`)
-//! and the files of its plan (trajectory CSV, summary JSON), as `ffsr plan` and the Python
+//! and the files of its plan (trajectory CSV, summary JSON, the tracking figure), as `ffsr plan` and the Python
 //! package read and write them.
 //!
 //! Scenario file (TOML; unknown keys are errors; paths relative to the scenario file):
@@ -33,6 +33,7 @@
 //! rate limits (docs/src/spatial-plan.md).
 
 use crate::options::MethodName;
+use crate::output::{ensure_dir, json_text, write_atomic};
 use crate::scenario_file::{MAX_ANGLE_DEG, within};
 use crate::spatial::{joint_scales, load_urdf_with_limits, wxyz};
 use anyhow::{Context, Result, anyhow, bail};
@@ -434,4 +435,23 @@ pub fn full_summary_json(
     let mut summary = summary_json(label, s, plan);
     crate::spatial_torques::add_json(&mut summary, &s.robot, plan, dynamics, &s.tracking.limits);
     summary
+}
+
+/// Writes `dir/trajectory.csv`, `dir/summary.json` and the tracking figure; returns the
+/// summary.
+pub fn write_outputs(
+    dir: &Path,
+    label: &str,
+    s: &SpatialScenario,
+    plan: &Tracking,
+) -> Result<Value> {
+    ensure_dir(dir)?;
+    let dynamics = crate::spatial_torques::plan_dynamics(&s.robot, plan, s.tracking.step)?;
+    let csv = trajectory_csv(&s.robot, plan, dynamics.as_ref());
+    write_atomic(&dir.join("trajectory.csv"), csv.as_bytes())?;
+    let scales = joint_scales(&s.robot);
+    crate::render::spatial::render(plan, s.tracking.method.name(), &scales)?.write(dir)?;
+    let summary = full_summary_json(label, s, plan, dynamics.as_ref());
+    write_atomic(&dir.join("summary.json"), json_text(&summary).as_bytes())?;
+    Ok(summary)
 }

@@ -16,7 +16,6 @@ pub mod kappa_curve;
 pub mod no_qsm;
 pub mod plan;
 pub mod spatial;
-pub mod study;
 pub mod surface;
 pub mod tradeoff;
 

@@ -1,9 +1,9 @@
 //! The figures of `ffsr study`: outcomes per method, the number of pauses per case, and the
 //! distributions of added time, tracking error and the smallest tracking κ over the cases.
 
-use super::Rendered;
+use super::{CaseResult, summaries};
 use crate::plot::{Figure, Panel, Series};
-use crate::study::{CaseResult, summaries};
+use crate::render::Rendered;
 use anyhow::Result;
 use ffsr::planner::StopClass;
 use ffsr::study::{Outcome, THRESHOLD};
@@ -13,7 +13,7 @@ pub const STEMS: [&str; 3] = ["outcomes", "pauses", "distributions"];
 
 /// The rendered figures, in the order of [`STEMS`].
 pub fn render(results: &[CaseResult], methods: &[&'static str]) -> Result<Vec<Rendered>> {
-    super::render_all(&[
+    crate::render::render_all(&[
         (STEMS[0], outcome_figure(results, methods)),
         (STEMS[1], pause_figure(results, methods)),
         (STEMS[2], distribution_figure(results, methods)),

@@ -13,9 +13,7 @@
 //! and writes the whole study from the records and the shards' case files: the same bytes as
 //! the unsharded run, since every output is a function of the results in case order.
 
-use super::{CaseResult, MergeArgs, StudySpec, case_file_name, parse_methods, write_outputs};
-use crate::Format;
-use crate::output::json_text;
+use super::{CaseResult, StudySpec, case_file_name, parse_methods};
 use anyhow::{Context, Result, anyhow, bail};
 use ffsr::planner::StopClass;
 use ffsr::study::{Aim, Metrics, Outcome, StopRecord};
@@ -414,36 +412,6 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(StudySpec, Vec<CaseResult>)> {
     }
     results.sort_by_key(|r| r.index);
     Ok((spec, results))
-}
-
-/// `ffsr study merge DIR… --out DIR`.
-pub fn run_merge(args: &MergeArgs) -> Result<()> {
-    // The output must not replace a shard being read.
-    let out_abs = std::path::absolute(&args.out).unwrap_or_else(|_| args.out.clone());
-    for d in &args.dirs {
-        let same = match (std::fs::canonicalize(d), std::fs::canonicalize(&args.out)) {
-            (Ok(a), Ok(b)) => a == b,
-            _ => std::path::absolute(d).is_ok_and(|a| a == out_abs),
-        };
-        if same {
-            bail!("--out {} is one of the shard folders: give a new folder", args.out.display());
-        }
-    }
-    let set = crate::output::OutputSet::new(&args.out, "--out")?;
-    let (spec, results) = merge(&args.dirs)?;
-    let summary = write_outputs(set.path(), &spec, None, &results)?;
-    set.commit()?;
-    let text = match args.format {
-        Format::Json => json_text(&summary),
-        Format::Text => super::text_summary(
-            &spec,
-            None,
-            &results,
-            &args.out,
-            &format!(" merged from {} shards", args.dirs.len()),
-        ),
-    };
-    crate::output::emit(&text)
 }
 
 #[cfg(test)]

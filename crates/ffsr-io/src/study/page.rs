@@ -75,7 +75,7 @@ const STYLE: &str = r##"
 #case-table code { font-size: 12px; color: var(--muted); }
 "##;
 
-/// Captions of the figures, by stem ([`crate::render::study::STEMS`]).
+/// Captions of the figures, by stem ([`super::figures::STEMS`]).
 fn caption(stem: &str) -> &'static str {
     match stem {
         "outcomes" => {
