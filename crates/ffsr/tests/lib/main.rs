@@ -17,8 +17,6 @@ mod engine_regression;
 mod excursion;
 mod limits;
 mod lookahead;
-#[cfg(feature = "serde")]
-mod nplan;
 mod plan_dynamics;
 mod planar_n_links;
 mod properties;

@@ -1,6 +1,6 @@
-//! The planner on planar robots of other lengths than three (feature `serde`: the example
-//! files): the redundant four-link arm with `nullspace`, `dls` and `none`, the two-link arm on
-//! the position task, the refusals of the three-link methods, and independent checks of the
+//! The planner on planar robots of other lengths than three, from the example files: the
+//! redundant four-link arm with `nullspace`, `dls` and `none`, the two-link arm on the
+//! position task, the refusals of the three-link methods, and independent checks of the
 //! records (the base attitude re-integrated from the joint columns through the momentum
 //! constraint, the pose by direct kinematics).
 
