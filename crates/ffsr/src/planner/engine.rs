@@ -1,5 +1,5 @@
 //! The tracking engine: the law every method tracks with, the step and its rules, and the
-//! per-method [`Policy`] the drivers ask.
+//! per-method [`Policy`] the keepers ask, and the one tracking loop ([`walk`]).
 //!
 //! - The *law* ([`Core`], [`Law`]): `θ̇ = J⁻¹ (Ẋ_d(τ) + K (X_d(τ) − X_e))` with `J = J_g`
 //!   (RMRC, Eq. 20), its damped form (DLS, Eq. 39 with the Eq. 40 damping) or `J = J_m` (the
@@ -15,9 +15,12 @@
 //!   state (`none`'s blow-up, `timescale`'s stalled clock), and whether and when the method
 //!   reconfigures (κ0, the rate trigger, the anticipated trigger, the count cap).
 //!
-//! The drivers — the discrete plan ([`super::plan`]), the C¹ path clock (`smooth.rs`) and the
-//! look-ahead screening (`lookahead.rs`, `Screen`) — walk the same grid with this law, step
-//! and policy; they differ only in what they keep (records, a segment to be timed, a reach).
+//! - The *loop* ([`walk`]): the grid from a point to the end of the path, each point shown to
+//!   a [`Keeper`] before its step, the workspace end, the step, and the keeper's answer to it.
+//!   The discrete plan (`mod.rs`, `Discrete`), the C¹ path clock (`smooth.rs`, `Clock`) and
+//!   the look-ahead screening (`lookahead.rs`, `Reaching`) are keepers of the one loop; they
+//!   differ only in what they keep (records, a segment to be timed, a reach) and in how they
+//!   date a stop.
 
 use super::{
     Integrator, Joints, MAX_STEP_CHANGE, Method, NoneOptions, Phase, Record, Stop,
@@ -83,7 +86,7 @@ impl<D: AsRef<[f64]>, F> Eval<D, F> {
     }
 }
 
-/// The tracking law, shared by all methods and drivers.
+/// The tracking law, shared by all methods and keepers.
 pub(super) struct Core<'a> {
     pub(super) robot: &'a Robot,
     pub(super) path: &'a DesiredPath,
@@ -252,6 +255,159 @@ impl Core<'_> {
     }
 }
 
+/// The grid a walk follows: `τ_k = τ0 + k·step` for `k < n`, and `τ_n` the end of the path
+/// (the last step may be shorter, [`step_count`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Grid {
+    /// Path time of the first point, s.
+    pub(super) tau0: f64,
+    /// Step, s.
+    pub(super) step: f64,
+    /// Number of steps.
+    pub(super) n: usize,
+    /// Path time of the last point, s.
+    pub(super) end: f64,
+}
+
+impl Grid {
+    /// The grid from `tau0` to `end` at `step` (no step when `tau0` is at or past the end).
+    pub(super) fn between(tau0: f64, end: f64, step: f64) -> Grid {
+        let remaining = end - tau0;
+        let n = if remaining > 0.0 { step_count(remaining, step) } else { 0 };
+        Grid { tau0, step, n, end }
+    }
+
+    /// `τ_k`, s.
+    #[inline(always)]
+    pub(super) fn tau(&self, k: usize) -> f64 {
+        if k >= self.n { self.end } else { self.tau0 + k as f64 * self.step }
+    }
+}
+
+/// How a walk steps: its grid, the integrator, whether the step-size bound
+/// [`MAX_STEP_CHANGE`] applies, and where the desired path leaves the workspace.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Walk {
+    pub(super) grid: Grid,
+    pub(super) integrator: Integrator,
+    pub(super) resolve: bool,
+    /// Path time from which the desired pose is outside the workspace: a step ending at or
+    /// beyond it is not taken.
+    pub(super) workspace_end: Option<f64>,
+}
+
+/// A point of a walk: grid index `k`, path time `tau` (s), state `y` evaluated as `e`.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct At<Y, E> {
+    pub(super) k: usize,
+    pub(super) tau: f64,
+    pub(super) y: Y,
+    pub(super) e: E,
+}
+
+/// A step the law took from a point: to path time `tau_next` and state `next` (evaluated as
+/// `e`, desired pose `desired`); `range_exit` when a joint left its range.
+pub(super) struct Step<Y, E> {
+    pub(super) tau_next: f64,
+    pub(super) next: Y,
+    pub(super) e: E,
+    pub(super) desired: Pose,
+    pub(super) range_exit: Option<(usize, f64, JointRange)>,
+}
+
+/// Why a step from a point was not taken ([`Advance`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Failed {
+    /// A stage or the step's end is not finite.
+    Blowup,
+    /// The step moves a coordinate by `change` > [`MAX_STEP_CHANGE`] rad.
+    Unresolved { change: f64 },
+}
+
+/// A keeper's answer at a point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Flow {
+    /// Step on from the point.
+    Go,
+    /// The walk ends here.
+    End,
+}
+
+/// A keeper's answer to a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum After {
+    /// Take the step: its end is the next point.
+    Accept,
+    /// Do not take it: examine the point again (a pending trigger, or a point the keeper
+    /// replaced after a reconfiguration).
+    Again,
+    /// The walk ends here.
+    End,
+}
+
+/// What a walk keeps, and what it decides at the walk's events ([`walk`]): the discrete plan
+/// keeps a record per step, the C¹ path clock a segment of the geometric path to be timed, the
+/// look-ahead screening a reach. The stop rules of the policy are asked by the keeper (they
+/// are dated by what it keeps); the step and its rules are the walk's.
+pub(super) trait Keeper<Y, E> {
+    /// At a point, before its step: the stop rules at a state and the triggers; a keeper that
+    /// reconfigures replaces the point.
+    fn point(&mut self, at: &mut At<Y, E>) -> Flow;
+    /// The end of the path was reached at `at`.
+    fn end(&mut self, at: &At<Y, E>);
+    /// The step from `at` would end at `tau_next`, beyond the workspace.
+    fn workspace(&mut self, at: &At<Y, E>, tau_next: f64);
+    /// The step from `at` to `tau_next` was not taken.
+    fn failed(&mut self, at: &At<Y, E>, tau_next: f64, why: Failed);
+    /// The law took `step` from `at` (it is taken only on [`After::Accept`]).
+    fn moved(&mut self, at: &mut At<Y, E>, step: &Step<Y, E>) -> After;
+}
+
+/// An evaluation of the tracker `T`.
+pub(super) type EvalOf<T> = Eval<<T as Tracker>::Y, <T as Tracker>::F>;
+
+/// The tracking loop: from the point `at`, each grid point is shown to the keeper
+/// ([`Keeper::point`]), then — unless it is the path's end or the next point is beyond the
+/// workspace — the law takes one step ([`Tracker::advance`]) and the keeper accepts it, asks
+/// for the point again, or ends the walk.
+#[inline(always)]
+pub(super) fn walk<T, K>(core: &T, walk: &Walk, mut at: At<T::Y, EvalOf<T>>, keeper: &mut K)
+where
+    T: Tracker,
+    K: Keeper<T::Y, EvalOf<T>>,
+{
+    loop {
+        if keeper.point(&mut at) == Flow::End {
+            return;
+        }
+        if at.k >= walk.grid.n {
+            keeper.end(&at);
+            return;
+        }
+        let tau_next = walk.grid.tau(at.k + 1);
+        if walk.workspace_end.is_some_and(|w| tau_next >= w) {
+            keeper.workspace(&at, tau_next);
+            return;
+        }
+        match core.advance(walk.integrator, &at.y, (at.tau, tau_next), &at.e, walk.resolve) {
+            Advance::Blowup => return keeper.failed(&at, tau_next, Failed::Blowup),
+            Advance::Unresolved { change } => {
+                return keeper.failed(&at, tau_next, Failed::Unresolved { change });
+            }
+            Advance::Moved { next, e, desired, range_exit } => {
+                let step = Step { tau_next, next, e, desired, range_exit };
+                match keeper.moved(&mut at, &step) {
+                    After::Accept => {
+                        at = At { k: at.k + 1, tau: tau_next, y: step.next, e: step.e }
+                    }
+                    After::Again => {}
+                    After::End => return,
+                }
+            }
+        }
+    }
+}
+
 /// The stop rule of a method at a tracking state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum StateRule {
@@ -346,7 +502,7 @@ impl Policy {
     }
 }
 
-/// What the plan's driver asks of the kinematics: the law, the step and its rules, and the
+/// What the tracking loop asks of the kinematics: the law, the step and its rules, and the
 /// records, over a state `Y` (`(φ0, θ1, …, θn)`). [`Core`] is the three-link pose task's
 /// unrolled fast path, [`CoreN`] any number of links and either task.
 pub(super) trait Tracker {

@@ -36,8 +36,9 @@
 //! they compose with everything qsm's do. The screening only chooses targets: the plan is then
 //! run at its own step, and if its `κ` still drops below `κ0` the trigger fires as usual.
 
-use super::engine::{Advance, Law, Policy, Reconfigures};
-use super::engine::{Core, step_count};
+use super::engine::{
+    self, After, At, Core, Eval, Failed, Flow, Grid, Keeper, Law, Policy, Reconfigures, Step, Walk,
+};
 use super::{
     LookaheadOptions, Method, PlanOptions, ReconfigReport, Record, Stop, Trigger, TriggerAt, qsm,
 };
@@ -173,84 +174,31 @@ impl Screen<'_> {
     /// `stop_below = Some(level)` also stops at the first sample with `κ < level`.
     pub(crate) fn simulate(&self, y0: [f64; 4], tau0: f64, stop_below: Option<f64>) -> Reach {
         let core = self.core;
-        let path = core.path;
-        let duration = path.duration();
-        let check_rate = !self.options.limits.smooth();
-        let mut y = y0;
-        let mut tau = tau0;
-        let mut e = core.eval(&y, tau);
-        let det0 = e.det;
-        let mut reach = Reach {
-            tau,
+        let e = core.eval(&y0, tau0);
+        let reach = Reach {
+            tau: tau0,
             min_kappa: e.kappa,
             first_below: None,
             over_rate: None,
             end: ReachEnd::Completed,
             pause: None,
         };
-        if !e.finite() || e.kappa.is_nan() || e.kappa < SCREEN_KAPPA_FLOOR {
-            reach.end = ReachEnd::Singular;
-            reach.first_below = Some(tau);
-            return reach;
-        }
-        if e.kappa < self.threshold {
-            reach.first_below = Some(tau);
-        }
-        if stop_below.is_some_and(|level| e.kappa < level) {
-            reach.end = ReachEnd::Below;
-            return reach;
-        }
-        let remaining = duration - tau0;
-        let n = if remaining > 0.0 { step_count(remaining, self.dt) } else { 0 };
-        for j in 0..n {
-            let tau_next = if j + 1 >= n { duration } else { tau0 + (j + 1) as f64 * self.dt };
-            if self.workspace_end.is_some_and(|w| tau_next >= w) {
-                reach.end = ReachEnd::Workspace;
-                return reach;
-            }
-            let advance = core.advance(self.options.integrator, &y, (tau, tau_next), &e, true);
-            let (next, e_next) = match advance {
-                Advance::Blowup | Advance::Unresolved { .. } => {
-                    reach.end = ReachEnd::Singular;
-                    return reach;
-                }
-                Advance::Moved { range_exit: Some(_), .. } => {
-                    reach.end = ReachEnd::JointRange;
-                    reach.pause = Some((y, tau));
-                    return reach;
-                }
-                Advance::Moved { next, e, range_exit: None, .. } => (next, e),
-            };
-            let rate = e_next.max_rate();
-            if check_rate && reach.over_rate.is_none() && rate > self.options.max_joint_rate {
-                reach.over_rate = Some(tau);
-                if stop_below.is_some() {
-                    // (A lookahead plan would pause here: the reach ends.)
-                    reach.pause = Some((y, tau));
-                    return reach;
-                }
-            }
-            let before = (y, tau);
-            y = next;
-            tau = tau_next;
-            e = e_next;
-            reach.tau = tau;
-            reach.min_kappa = reach.min_kappa.min(e.kappa);
-            if e.kappa < SCREEN_KAPPA_FLOOR || e.det * det0 < 0.0 || rate > SCREEN_BLOWUP_RATE {
-                reach.end = ReachEnd::Singular;
-                reach.first_below.get_or_insert(tau);
-                return reach;
-            }
-            if e.kappa < self.threshold && reach.first_below.is_none() {
-                reach.first_below = Some(tau);
-            }
-            if stop_below.is_some_and(|level| e.kappa < level) {
-                reach.end = ReachEnd::Below;
-                reach.pause = Some(before);
-                return reach;
-            }
-        }
-        reach
+        let mut keeper = Reaching {
+            screen: self,
+            stop_below,
+            check_rate: !self.options.limits.smooth(),
+            det0: e.det,
+            before: (y0, tau0),
+            reach,
+        };
+        let walk = Walk {
+            grid: Grid::between(tau0, core.path.duration(), self.dt),
+            integrator: self.options.integrator,
+            resolve: true,
+            workspace_end: self.workspace_end,
+        };
+        engine::walk(core, &walk, At { k: 0, tau: tau0, y: y0, e }, &mut keeper);
+        keeper.reach
     }
 
     /// The start of the fiber of `pose` at base attitude `phi0` on `branch`, unwrapped towards
@@ -268,6 +216,92 @@ impl Screen<'_> {
         let t2 = unwrap_near(q[1], current[2]);
         let phie = current[0] + current[1] + current[2] + current[3];
         Some([p0, t1, t2, phie - p0 - t1 - t2])
+    }
+}
+
+/// The screening's keeper: the reach of one simulated tracking, with the screening's
+/// singular stops (the floor [`SCREEN_KAPPA_FLOOR`], a sign change of `det J_g`, rates above
+/// [`SCREEN_BLOWUP_RATE`]) and, with `stop_below`, the stop where a lookahead plan would pause.
+struct Reaching<'s, 'a> {
+    screen: &'s Screen<'a>,
+    stop_below: Option<f64>,
+    /// The joint-rate limit is checked (the clock does not slow down).
+    check_rate: bool,
+    /// `det J_g` at the start.
+    det0: f64,
+    /// The point before the current one.
+    before: ([f64; 4], f64),
+    reach: Reach,
+}
+
+impl Keeper<[f64; 4], Eval> for Reaching<'_, '_> {
+    fn point(&mut self, at: &mut At<[f64; 4], Eval>) -> Flow {
+        let (e, tau, threshold) = (&at.e, at.tau, self.screen.threshold);
+        let reach = &mut self.reach;
+        if at.k == 0 {
+            if !e.finite() || e.kappa.is_nan() || e.kappa < SCREEN_KAPPA_FLOOR {
+                reach.end = ReachEnd::Singular;
+                reach.first_below = Some(tau);
+                return Flow::End;
+            }
+            if e.kappa < threshold {
+                reach.first_below = Some(tau);
+            }
+            if self.stop_below.is_some_and(|level| e.kappa < level) {
+                reach.end = ReachEnd::Below;
+                return Flow::End;
+            }
+            return Flow::Go;
+        }
+        reach.tau = tau;
+        reach.min_kappa = reach.min_kappa.min(e.kappa);
+        if e.kappa < SCREEN_KAPPA_FLOOR
+            || e.det * self.det0 < 0.0
+            || e.max_rate() > SCREEN_BLOWUP_RATE
+        {
+            reach.end = ReachEnd::Singular;
+            reach.first_below.get_or_insert(tau);
+            return Flow::End;
+        }
+        if e.kappa < threshold && reach.first_below.is_none() {
+            reach.first_below = Some(tau);
+        }
+        if self.stop_below.is_some_and(|level| e.kappa < level) {
+            reach.end = ReachEnd::Below;
+            reach.pause = Some(self.before);
+            return Flow::End;
+        }
+        Flow::Go
+    }
+
+    fn end(&mut self, _: &At<[f64; 4], Eval>) {}
+
+    fn workspace(&mut self, _: &At<[f64; 4], Eval>, _: f64) {
+        self.reach.end = ReachEnd::Workspace;
+    }
+
+    fn failed(&mut self, _: &At<[f64; 4], Eval>, _: f64, _: Failed) {
+        self.reach.end = ReachEnd::Singular;
+    }
+
+    fn moved(&mut self, at: &mut At<[f64; 4], Eval>, step: &Step<[f64; 4], Eval>) -> After {
+        let reach = &mut self.reach;
+        if step.range_exit.is_some() {
+            reach.end = ReachEnd::JointRange;
+            reach.pause = Some((at.y, at.tau));
+            return After::End;
+        }
+        let limit = self.screen.options.max_joint_rate;
+        if self.check_rate && reach.over_rate.is_none() && step.e.max_rate() > limit {
+            reach.over_rate = Some(at.tau);
+            if self.stop_below.is_some() {
+                // (A lookahead plan would pause here: the reach ends.)
+                reach.pause = Some((at.y, at.tau));
+                return After::End;
+            }
+        }
+        self.before = (at.y, at.tau);
+        After::Accept
     }
 }
 

@@ -23,7 +23,7 @@
 //! in global time while `τ` stands still (docs/paper-notes.md: K2 at t = 16.31 s is τ = 9.13 s).
 //!
 //! # The engine
-//! One tracking engine (`engine.rs`) serves every method and driver. It has three parts:
+//! One tracking engine (`engine.rs`) serves every method and keeper. It has four parts:
 //!
 //! - **The law** (`Core`) is the evaluation above, with `J⁻¹` per method: `J_g⁻¹`, damped, or
 //!   the fixed-base `J_m⁻¹`.
@@ -34,7 +34,10 @@
 //!   at a tracking state, and when the method reconfigures (κ0, the rate trigger, the
 //!   anticipated trigger, the cap).
 //!
-//! Three drivers walk the same grid with it. The discrete plan ([`plan`]) keeps a record per
+//! - **The loop** (`engine::walk`) walks the grid: each point is shown to a keeper (the stop
+//!   rules at a state, the triggers), then the step is taken and the keeper accepts it.
+//!
+//! Three keepers share the one loop. The discrete plan ([`plan`]) keeps a record per
 //! step. The C¹ path clock (`smooth.rs`, with acceleration or torque limits, and for
 //! `timescale`) keeps segments and times them. The look-ahead screening keeps a reach. A plan
 //! stores no flags: [`Plan::completed`], [`Plan::singular_at`] and [`Plan::threshold`] are
@@ -88,7 +91,10 @@ use crate::model::Robot;
 use crate::path::DesiredPath;
 pub use crate::reconfigure::TimeScaling;
 use crate::task::Task;
-use engine::{Advance, Core, CoreN, Policy, Reconfigures, Tracker, record_of, step_count};
+use engine::{
+    After, At, Core, CoreN, EvalOf, Failed, Flow, Grid, Keeper, Policy, Reconfigures, Step,
+    Tracker, Walk, record_of, step_count,
+};
 
 /// Most integration steps over the path, `⌈duration/step⌉` (the work budget: 200 000 steps are
 /// 200 s of path at the default 1 ms, ~40 MB of records and ~80 MB of CSV).
@@ -409,7 +415,7 @@ fn three<'c, T: Tracker>(core: &'c T, method: &Method) -> Result<&'c Core<'c>, E
     })
 }
 
-/// The tracking driver: one record per step of the engine's law ([`Tracker`]), with the
+/// The discrete plan: one record per step of the engine's loop (`engine::walk`), with the
 /// policy's stop rules and reconfigurations.
 fn track<T: Tracker>(core: &T, problem: &Problem) -> Result<Plan, Error> {
     let Problem { initial, path, method, options, policy, unreachable_from } = *problem;
@@ -485,143 +491,187 @@ fn track<T: Tracker>(core: &T, problem: &Problem) -> Result<Plan, Error> {
         return Ok(plan);
     }
     // Global time = path time + time spent reconfiguring.
-    let mut t_offset = plan.preparatory().map_or(0.0, |r| r.duration);
-    let mut k = 0;
-    // QSM triggers: κ < κ0 at the current state (the paper's rule), or, with `rate_trigger`, a
-    // step that would end above the joint-rate limit (`pending`); `lookahead` anticipates the
-    // κ trigger by one step (it knows the path ahead): every tracking record keeps `κ ≥ κ0`.
-    let mut pending: Option<Trigger> = None;
-    loop {
-        let tau = tau_at(k);
-        let mut t = tau + t_offset;
-        if let Some(stop) = policy.state_stop(&e, det_start, (t, tau), options.max_joint_rate) {
-            plan.stop = Some(stop);
-            break;
+    let t_offset = plan.preparatory().map_or(0.0, |r| r.duration);
+    let grid = Grid { tau0: 0.0, step: h, n, end: duration };
+    let walk =
+        Walk { grid, integrator: options.integrator, resolve: policy.resolve, workspace_end };
+    let reconf = match policy.reconfigures {
+        Some(r) => Some((r, three(core, method)?)),
+        None => None,
+    };
+    let mut keeper =
+        Discrete { core, problem, grid, det_start, reconf, plan, records, t_offset, pending: None };
+    engine::walk(core, &walk, At { k: 0, tau: 0.0, y, e }, &mut keeper);
+    let Discrete { mut plan, records, .. } = keeper;
+    plan.records = records;
+    Ok(plan)
+}
+
+/// The discrete plan's keeper: one record per tracking step, global time `t = τ + t_offset`
+/// (the time spent reconfiguring), and the policy's stop rules and reconfigurations.
+struct Discrete<'a, 'c, T: Tracker> {
+    core: &'a T,
+    problem: &'a Problem<'a>,
+    grid: Grid,
+    /// `det J_g` at the start.
+    det_start: f64,
+    /// The method's reconfigurations and the three-link fast path they run on.
+    reconf: Option<(Reconfigures, &'c Core<'c>)>,
+    plan: Plan,
+    records: Vec<Record>,
+    t_offset: f64,
+    /// QSM triggers: `κ < κ0` at the current state (the paper's rule), or, with
+    /// `rate_trigger`, a step that would end above the joint-rate limit; `lookahead`
+    /// anticipates the κ trigger by one step (it knows the path ahead): every tracking record
+    /// keeps `κ ≥ κ0`. A trigger found at a step is pending at the point it started from.
+    pending: Option<Trigger>,
+}
+
+impl<T: Tracker> Discrete<'_, '_, T> {
+    fn just_reconfigured(&self) -> bool {
+        self.records.last().map(|r| r.phase) == Some(Phase::Reconfigure)
+    }
+    fn stop(&mut self, stop: Stop) {
+        self.plan.stop = Some(stop);
+    }
+}
+
+impl<T: Tracker> Keeper<T::Y, EvalOf<T>> for Discrete<'_, '_, T> {
+    fn point(&mut self, at: &mut At<T::Y, EvalOf<T>>) -> Flow {
+        let (core, options) = (self.core, self.problem.options);
+        let policy = &self.problem.policy;
+        let tau = at.tau;
+        let mut t = tau + self.t_offset;
+        if let Some(stop) =
+            policy.state_stop(&at.e, self.det_start, (t, tau), options.max_joint_rate)
+        {
+            self.stop(stop);
+            return Flow::End;
         }
-        if let Some(Reconfigures { threshold, rate_trigger, .. }) = policy.reconfigures {
-            let trigger = if e.kappa < threshold { Some(Trigger::Kappa) } else { pending };
+        if let Some((Reconfigures { threshold, rate_trigger, .. }, three)) = self.reconf {
+            let trigger = if at.e.kappa < threshold { Some(Trigger::Kappa) } else { self.pending };
             if let Some(trigger) = trigger {
                 if let Some(stop) =
-                    policy.reconfiguration_limit(plan.reconfigurations.len(), t, e.kappa)
+                    policy.reconfiguration_limit(self.plan.reconfigurations.len(), t, at.e.kappa)
                 {
-                    plan.stop = Some(stop);
-                    break;
+                    self.stop(stop);
+                    return Flow::End;
                 }
                 // Whether tracking can go on from a reconfiguration's end state: its next
                 // step stays within the joint-rate limit (else the plan stops below), so
                 // qsm tries such targets first. The max-κ configuration is not always
                 // one: a larger `det J_g` does not bound every joint rate.
+                let (k, grid, path) = (at.k, self.grid, self.problem.path);
                 let resumes = |s: &State| -> bool {
-                    if !rate_trigger || k >= n {
+                    if !rate_trigger || k >= grid.n {
                         return true;
                     }
                     let y = core.state_of_state(s);
                     let e = core.eval(&y, tau);
-                    let tau_next = tau_at(k + 1);
+                    let tau_next = grid.tau(k + 1);
                     let end = path.sample(tau_next);
                     core.step(options.integrator, &y, (tau, tau_next), end, &e)
                         .map(|next| core.eval_with(&next, end.0, end.1))
                         .is_some_and(|e| e.finite() && e.max_rate() <= options.max_joint_rate)
                 };
-                let at = TriggerAt { t, tau, trigger };
+                let due = TriggerAt { t, tau, trigger };
+                let workspace_end = self.problem.unreachable_from.map(|u| grid.tau(u));
+                let method = self.problem.method;
                 let report = match reconfigure_at(
-                    three(core, method)?,
+                    three,
                     method,
                     options,
                     workspace_end,
-                    &mut records,
-                    at,
+                    &mut self.records,
+                    due,
                     &resumes,
                 ) {
                     Ok(report) => report,
                     Err(stop) => {
-                        plan.stop = Some(stop);
-                        break;
+                        self.stop(stop);
+                        return Flow::End;
                     }
                 };
-                t_offset += report.duration;
+                self.t_offset += report.duration;
                 // (A stop after the reconfiguration is dated after it.)
-                t = tau + t_offset;
-                let last = records.last().expect("reconfiguration records");
-                y = core.state_of(last);
-                plan.reconfigurations.push(report);
-                e = core.eval(&y, tau);
+                t = tau + self.t_offset;
+                let last = self.records.last().expect("reconfiguration records");
+                at.y = core.state_of(last);
+                self.plan.reconfigurations.push(report);
+                at.e = core.eval(&at.y, tau);
             }
         }
-        pending = None;
-        if !e.finite() {
-            plan.stop = Some(Stop::Diverged { t, max_rate: e.max_rate() });
-            break;
+        self.pending = None;
+        if !at.e.finite() {
+            self.stop(Stop::Diverged { t, max_rate: at.e.max_rate() });
+            return Flow::End;
         }
-        if k >= n {
-            break;
+        Flow::Go
+    }
+
+    fn end(&mut self, _: &At<T::Y, EvalOf<T>>) {}
+
+    fn workspace(&mut self, _: &At<T::Y, EvalOf<T>>, tau: f64) {
+        self.stop(Stop::Workspace { tau, pose: self.problem.path.pose(tau) });
+    }
+
+    fn failed(&mut self, at: &At<T::Y, EvalOf<T>>, tau_next: f64, why: Failed) {
+        let t = at.tau + self.t_offset;
+        let stop = match why {
+            Failed::Blowup => self.problem.policy.blowup_stop(&at.e, t),
+            Failed::Unresolved { change } => {
+                Stop::Unresolved { t, tau_next, change, max_change: MAX_STEP_CHANGE }
+            }
+        };
+        self.stop(stop);
+    }
+
+    fn moved(&mut self, at: &mut At<T::Y, EvalOf<T>>, step: &Step<T::Y, EvalOf<T>>) -> After {
+        let (tau, t) = (at.tau, at.tau + self.t_offset);
+        let max_joint_rate = self.problem.options.max_joint_rate;
+        if let Some((joint, angle, range)) = step.range_exit {
+            // The step would leave a joint range: `qsm` reconfigures here (a configuration of
+            // the same pose inside the ranges), unless it just did; the others stop.
+            if self.reconf.is_none() || self.just_reconfigured() {
+                let (min, max) = (range.min, range.max);
+                self.stop(Stop::JointRange { t, tau, joint, angle, min, max });
+                return After::End;
+            }
+            self.pending = Some(Trigger::JointRange);
+            return After::Again;
         }
-        if unreachable_from == Some(k + 1) {
-            plan.stop =
-                Some(Stop::Workspace { tau: tau_at(k + 1), pose: path.pose(tau_at(k + 1)) });
-            break;
-        }
-        let tau_next = tau_at(k + 1);
-        let (next, e_next, xd) =
-            match core.advance(options.integrator, &y, (tau, tau_next), &e, policy.resolve) {
-                Advance::Blowup => {
-                    plan.stop = Some(policy.blowup_stop(&e, t));
-                    break;
-                }
-                Advance::Unresolved { change } => {
-                    let max_change = MAX_STEP_CHANGE;
-                    plan.stop = Some(Stop::Unresolved { t, tau_next, change, max_change });
-                    break;
-                }
-                Advance::Moved { next, e, desired, range_exit: Some((joint, angle, range)) } => {
-                    // The step would leave a joint range: `qsm` reconfigures here (a
-                    // configuration of the same pose inside the ranges), unless it just did;
-                    // the others stop.
-                    let _ = (next, e, desired);
-                    let just_reconfigured =
-                        records.last().map(|r| r.phase) == Some(Phase::Reconfigure);
-                    if policy.reconfigures.is_none() || just_reconfigured {
-                        let (min, max) = (range.min, range.max);
-                        plan.stop = Some(Stop::JointRange { t, tau, joint, angle, min, max });
-                        break;
-                    }
-                    pending = Some(Trigger::JointRange);
-                    continue;
-                }
-                Advance::Moved { next, e, desired, range_exit: None } => (next, e, desired),
-            };
-        let just_reconfigured = || records.last().map(|r| r.phase) == Some(Phase::Reconfigure);
-        if let Some(r) = policy.reconfigures {
-            if r.anticipate && e_next.kappa < r.threshold && !just_reconfigured() {
+        if let Some((r, _)) = self.reconf {
+            if r.anticipate && step.e.kappa < r.threshold && !self.just_reconfigured() {
                 // (Right after a reconfiguration the step is taken: the trigger then comes at
                 // the next record, as in qsm, so the loop cannot stall.)
-                pending = Some(Trigger::Kappa);
-                continue;
+                self.pending = Some(Trigger::Kappa);
+                return After::Again;
             }
-            if r.rate_trigger && e_next.max_rate() > options.max_joint_rate {
+            if r.rate_trigger && step.e.max_rate() > max_joint_rate {
                 // Predictive: the step would end above the limit, so reconfigure here instead
                 // (the rates grow monotonically towards the singular surface, so every
                 // tracking interval then stays within the limit).
-                if just_reconfigured() {
-                    plan.stop = Some(Stop::JointRateLimit {
-                        t,
-                        tau,
-                        rate: e_next.max_rate(),
-                        limit: options.max_joint_rate,
-                    });
-                    break;
+                if self.just_reconfigured() {
+                    let rate = step.e.max_rate();
+                    self.stop(Stop::JointRateLimit { t, tau, rate, limit: max_joint_rate });
+                    return After::End;
                 }
-                pending = Some(Trigger::Rate);
-                continue;
+                self.pending = Some(Trigger::Rate);
+                return After::Again;
             }
         }
-        y = next;
-        k += 1;
-        e = e_next;
-        records.push(record_of(tau_next + t_offset, tau_next, Phase::Track, y.as_ref(), &e, xd));
+        let tau_next = step.tau_next;
+        let (y, e) = (step.next.as_ref(), &step.e);
+        self.records.push(record_of(
+            tau_next + self.t_offset,
+            tau_next,
+            Phase::Track,
+            y,
+            e,
+            step.desired,
+        ));
+        After::Accept
     }
-    plan.records = records;
-    Ok(plan)
 }
 
 /// Where and why a reconfiguration starts: global time `t`, path time `tau`.

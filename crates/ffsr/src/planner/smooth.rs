@@ -23,10 +23,17 @@
 //!   first sample below is never tracked), so the robot comes to rest with `κ ≥ κ0` and every
 //!   tracking record has `κ ≥ κ0`. The joint-rate trigger is not needed (the clock keeps the
 //!   rate limit).
+//! - The joint ranges are kept as on the discrete plan: a step that would leave one ends the
+//!   segment at rest, where a reconfiguring method reconfigures and the others stop.
+//!
+//! The tracking loop is the engine's ([`super::engine::walk`]); this file is its keeper for
+//! the C¹ clock (the segment and its timing).
 //!
 //! `Record::tau` is the slowed clock; the plan's added time is `t − τ` at the end.
 
-use super::engine::{Advance, Core, Eval, Policy, step_count};
+use super::engine::{
+    self, After, At, Core, Eval, Failed, Flow, Grid, Keeper, Policy, Step, Walk, step_count,
+};
 use super::{
     MAX_RECORDS, MAX_STEP_CHANGE, Method, Phase, Plan, PlanOptions, Record, Stop, Trigger,
     TriggerAt, dls, reconfigure_at,
@@ -53,8 +60,8 @@ fn at_rest(e: &Eval) -> bool {
     e.deriv[1..].iter().all(|v| *v == 0.0)
 }
 
-/// The C¹ counterpart of the loop of [`super::plan`]: same tracking law, grid, step and
-/// policy; the plan's records are rebuilt (`records` holds the initial record on entry, or the
+/// The C¹ plan: the engine's tracking loop with the same law, grid, step and policy as
+/// [`super::plan`], keeping segments to be timed; the plan's records are rebuilt (`records` holds the initial record on entry, or the
 /// records of a preparatory reconfiguration of `lookahead`, which the tracking then resumes
 /// from at rest).
 ///
@@ -72,13 +79,15 @@ pub(super) struct Run<'a> {
 impl Run<'_> {
     /// Tracks from the last of `records` (evaluated as `e`) into `plan` and `records`.
     pub(super) fn run(&self, e: Eval, plan: &mut Plan, records: &mut Vec<Record>) {
-        let Run { core, policy, method, options, unreachable_from } = *self;
+        let Run { core, options, unreachable_from, .. } = *self;
         let path = core.path;
-        let h = options.step;
         let duration = path.duration();
-        let n = step_count(duration, h);
-        let tau_at = |k: usize| if k >= n { duration } else { k as f64 * h };
-        let det_start = e.det;
+        let grid = Grid {
+            tau0: 0.0,
+            step: options.step,
+            n: step_count(duration, options.step),
+            end: duration,
+        };
         let first = *records.last().expect("the initial record");
         // After a preparatory reconfiguration its records stay and tracking resumes from them.
         let prepared = records.len() > 1;
@@ -86,127 +95,199 @@ impl Run<'_> {
             records.clear();
         }
         let y0 = [first.base_attitude, first.joints[0], first.joints[1], first.joints[2]];
-        let mut seg = vec![Sample { tau: 0.0, y: y0, e }];
         // Rate steps are allowed at the ends unless the motion is C¹ (timescale without
         // acceleration or torque limits).
         let free_ends = !options.limits.smooth();
         // The start is at rest unless the rates are zero there anyway (or free).
-        let mut start = if prepared {
+        let start = if prepared {
             Boundary::Rest
         } else if at_rest(&e) || free_ends {
             Boundary::Free
         } else {
             Boundary::Rest
         };
-        let mut k = 0;
-        let flush = |seg: &[Sample], start: Boundary, end: Boundary, records: &mut Vec<Record>| {
-            traverse(core, options, seg, (start, end), records)
+        let mut clock = Clock {
+            run: self,
+            grid,
+            det_start: e.det,
+            free_ends,
+            seg: vec![Sample { tau: 0.0, y: y0, e }],
+            start,
+            plan,
+            records,
+            stop: None,
         };
-        let last_t = |records: &Vec<Record>| records.last().map_or(0.0, |r| r.t);
-        let stop = loop {
-            let cur = *seg.last().expect("a segment has its first sample");
-            let e = cur.e;
-            // The state rule is dated at the end of the segment's records (it is timed first).
-            if policy.state_stop(&e, det_start, (0.0, cur.tau), options.max_joint_rate).is_some() {
-                if let Err(s) = flush(&seg, start, Boundary::Rest, records) {
-                    break Some(s);
-                }
-                let t = last_t(records);
-                break policy.state_stop(&e, det_start, (t, cur.tau), options.max_joint_rate);
-            }
-            if !e.finite() {
-                let r = flush(&seg, start, Boundary::Rest, records).err();
-                break r.or(Some(Stop::Diverged { t: last_t(records), max_rate: e.max_rate() }));
-            }
-            if k >= n {
-                let end = if at_rest(&e) || free_ends { Boundary::Free } else { Boundary::Rest };
-                match flush(&seg, start, end, records) {
-                    Ok(()) => break None,
-                    Err(s) => break Some(s),
-                }
-            }
-            // Coming to rest: one interval from rest to rest has no admissible law on its grid
-            // (zero speed at both knots), so such a segment ends at its first sample instead.
-            let end_rest = |records: &mut Vec<Record>| {
-                let one_step = seg.len() == 2 && start == Boundary::Rest;
-                flush(if one_step { &seg[..1] } else { &seg }, start, Boundary::Rest, records)
-            };
-            if unreachable_from == Some(k + 1) {
-                let r = end_rest(records).err();
-                let tau = tau_at(k + 1);
-                break r.or(Some(Stop::Workspace { tau, pose: path.pose(tau) }));
-            }
-            let tau_next = tau_at(k + 1);
-            // (On the C¹ clock a joint-range exit does not stop the segment.)
-            let (next, e_next) = match core.advance(
-                options.integrator,
-                &cur.y,
-                (cur.tau, tau_next),
-                &e,
-                policy.resolve,
-            ) {
-                Advance::Blowup => {
-                    let r = end_rest(records).err();
-                    break r.or(Some(policy.blowup_stop(&e, last_t(records))));
-                }
-                Advance::Unresolved { change } => {
-                    let r = end_rest(records).err();
-                    break r.or(Some(Stop::Unresolved {
-                        t: last_t(records),
-                        tau_next,
-                        change,
-                        max_change: MAX_STEP_CHANGE,
-                    }));
-                }
-                Advance::Moved { next, e, .. } => (next, e),
-            };
-            if let Some(r) = policy.reconfigures
-                && e_next.kappa < r.threshold
-            {
-                // Anticipated trigger: come to rest at the current sample (κ ≥ κ0) and
-                // reconfigure.
-                if let Err(s) = end_rest(records) {
-                    break Some(s);
-                }
-                // At the last record (the segment's end, or its start when it could not move).
-                let at = *records.last().expect("the segment's records");
-                let count = plan.reconfigurations.len();
-                if let Some(stop) = policy.reconfiguration_limit(count, at.t, e_next.kappa) {
-                    break Some(stop);
-                }
-                if at.tau < cur.tau {
-                    // The segment could not move: the trigger is at its first sample.
-                    k -= 1;
-                }
-                let workspace_end = unreachable_from.map(tau_at);
-                let report = match reconfigure_at(
-                    core,
-                    method,
-                    options,
-                    workspace_end,
-                    records,
-                    TriggerAt { t: at.t, tau: at.tau, trigger: Trigger::Kappa },
-                    // (On a slowed clock the joint-rate limit never stops tracking.)
-                    &|_| true,
-                ) {
-                    Ok(report) => report,
-                    Err(s) => break Some(s),
-                };
-                plan.reconfigurations.push(report);
-                let last = records.last().expect("reconfiguration records");
-                let y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
-                seg = vec![Sample { tau: at.tau, y, e: core.eval(&y, at.tau) }];
-                start = Boundary::Rest;
-                continue;
-            }
-            seg.push(Sample { tau: tau_next, y: next, e: e_next });
-            k += 1;
+        let walk = Walk {
+            grid,
+            integrator: options.integrator,
+            resolve: self.policy.resolve,
+            workspace_end: unreachable_from.map(|u| grid.tau(u)),
         };
+        engine::walk(core, &walk, At { k: 0, tau: 0.0, y: y0, e }, &mut clock);
+        let stop = clock.stop;
         if records.is_empty() {
             // Not even the first segment could be timed: the plan keeps its initial record.
             records.push(first);
         }
         plan.stop = stop;
+    }
+}
+
+/// The C¹ clock's keeper: the current tracking segment (grid samples of the geometric path
+/// from its start or resume), timed into records at every pause and at the end.
+struct Clock<'r, 'a> {
+    run: &'r Run<'a>,
+    grid: Grid,
+    det_start: f64,
+    free_ends: bool,
+    /// The segment; its last sample is the walk's point.
+    seg: Vec<Sample>,
+    start: Boundary,
+    plan: &'r mut Plan,
+    records: &'r mut Vec<Record>,
+    stop: Option<Stop>,
+}
+
+impl Clock<'_, '_> {
+    /// Times the segment up to its end boundary `end`.
+    fn flush(&mut self, end: Boundary) -> Result<(), Stop> {
+        traverse(self.run.core, self.run.options, &self.seg, (self.start, end), self.records)
+    }
+
+    /// Comes to rest at the segment's last sample: one interval from rest to rest has no
+    /// admissible law on its grid (zero speed at both knots), so such a segment ends at its
+    /// first sample instead.
+    fn end_rest(&mut self) -> Result<(), Stop> {
+        let one_step = self.seg.len() == 2 && self.start == Boundary::Rest;
+        let seg = if one_step { &self.seg[..1] } else { &self.seg[..] };
+        traverse(self.run.core, self.run.options, seg, (self.start, Boundary::Rest), self.records)
+    }
+
+    fn last_t(&self) -> f64 {
+        self.records.last().map_or(0.0, |r| r.t)
+    }
+
+    /// Comes to rest and ends the walk with `stop` dated at the segment's last record (or the
+    /// timing's own stop).
+    fn rest_and_stop(&mut self, stop: impl FnOnce(f64) -> Stop) -> After {
+        let r = self.end_rest().err();
+        self.stop = r.or_else(|| Some(stop(self.last_t())));
+        After::End
+    }
+
+    /// Comes to rest at the current sample and reconfigures (`trigger`; `kappa` the κ the cap's
+    /// stop reports); the walk resumes at rest from the reconfiguration's end.
+    fn pause(&mut self, at: &mut At<[f64; 4], Eval>, trigger: Trigger, kappa: f64) -> After {
+        let Run { core, policy, method, options, unreachable_from } = *self.run;
+        if let Err(s) = self.end_rest() {
+            self.stop = Some(s);
+            return After::End;
+        }
+        // At the last record (the segment's end, or its start when it could not move).
+        let rest = *self.records.last().expect("the segment's records");
+        let count = self.plan.reconfigurations.len();
+        let kappa = if trigger == Trigger::Kappa { kappa } else { rest.kappa };
+        if let Some(stop) = policy.reconfiguration_limit(count, rest.t, kappa) {
+            self.stop = Some(stop);
+            return After::End;
+        }
+        if rest.tau < at.tau {
+            // The segment could not move: the trigger is at its first sample.
+            at.k -= 1;
+        }
+        let workspace_end = unreachable_from.map(|u| self.grid.tau(u));
+        let report = match reconfigure_at(
+            core,
+            method,
+            options,
+            workspace_end,
+            self.records,
+            TriggerAt { t: rest.t, tau: rest.tau, trigger },
+            // (On a slowed clock the joint-rate limit never stops tracking.)
+            &|_| true,
+        ) {
+            Ok(report) => report,
+            Err(s) => {
+                self.stop = Some(s);
+                return After::End;
+            }
+        };
+        self.plan.reconfigurations.push(report);
+        let last = self.records.last().expect("reconfiguration records");
+        let y = [last.base_attitude, last.joints[0], last.joints[1], last.joints[2]];
+        let e = core.eval(&y, rest.tau);
+        (at.tau, at.y, at.e) = (rest.tau, y, e);
+        self.seg = vec![Sample { tau: rest.tau, y, e }];
+        self.start = Boundary::Rest;
+        After::Again
+    }
+}
+
+impl Keeper<[f64; 4], Eval> for Clock<'_, '_> {
+    fn point(&mut self, at: &mut At<[f64; 4], Eval>) -> Flow {
+        let (policy, rate) = (self.run.policy, self.run.options.max_joint_rate);
+        let e = at.e;
+        // The state rule is dated at the end of the segment's records (it is timed first).
+        if policy.state_stop(&e, self.det_start, (0.0, at.tau), rate).is_some() {
+            self.stop = match self.flush(Boundary::Rest) {
+                Err(s) => Some(s),
+                Ok(()) => policy.state_stop(&e, self.det_start, (self.last_t(), at.tau), rate),
+            };
+            return Flow::End;
+        }
+        if !e.finite() {
+            let r = self.flush(Boundary::Rest).err();
+            self.stop = r.or(Some(Stop::Diverged { t: self.last_t(), max_rate: e.max_rate() }));
+            return Flow::End;
+        }
+        Flow::Go
+    }
+
+    fn end(&mut self, at: &At<[f64; 4], Eval>) {
+        let free = at_rest(&at.e) || self.free_ends;
+        let end = if free { Boundary::Free } else { Boundary::Rest };
+        self.stop = self.flush(end).err();
+    }
+
+    fn workspace(&mut self, _: &At<[f64; 4], Eval>, tau: f64) {
+        let pose = self.run.core.path.pose(tau);
+        self.rest_and_stop(|_| Stop::Workspace { tau, pose });
+    }
+
+    fn failed(&mut self, at: &At<[f64; 4], Eval>, tau_next: f64, why: Failed) {
+        let policy = self.run.policy;
+        let e = at.e;
+        self.rest_and_stop(|t| match why {
+            Failed::Blowup => policy.blowup_stop(&e, t),
+            Failed::Unresolved { change } => {
+                Stop::Unresolved { t, tau_next, change, max_change: MAX_STEP_CHANGE }
+            }
+        });
+    }
+
+    fn moved(&mut self, at: &mut At<[f64; 4], Eval>, step: &Step<[f64; 4], Eval>) -> After {
+        let policy = self.run.policy;
+        if let Some((joint, angle, range)) = step.range_exit {
+            // The step would leave a joint range: a reconfiguring method comes to rest here
+            // and reconfigures (unless it just did, at this very sample), the others stop.
+            let just_reconfigured = self.seg.len() == 1
+                && self.records.last().map(|r| r.phase) == Some(Phase::Reconfigure);
+            if policy.reconfigures.is_none() || just_reconfigured {
+                let (min, max) = (range.min, range.max);
+                let tau = at.tau;
+                return self.rest_and_stop(|t| Stop::JointRange { t, tau, joint, angle, min, max });
+            }
+            return self.pause(at, Trigger::JointRange, step.e.kappa);
+        }
+        if let Some(r) = policy.reconfigures
+            && step.e.kappa < r.threshold
+        {
+            // Anticipated trigger: come to rest at the current sample (κ ≥ κ0) and
+            // reconfigure.
+            return self.pause(at, Trigger::Kappa, step.e.kappa);
+        }
+        self.seg.push(Sample { tau: step.tau_next, y: step.next, e: step.e });
+        After::Accept
     }
 }
 

@@ -193,6 +193,35 @@ fn none_and_dls_stop_at_a_joint_range() {
     }
 }
 
+/// On the C¹ path clock (an acceleration limit) the joint ranges are kept while tracking too:
+/// `dls` comes to rest before θ1 passes −20° and stops there; `qsm` reconfigures there.
+#[test]
+fn the_c1_clock_keeps_the_joint_ranges() {
+    for method in ["dls", "qsm"] {
+        let mut s = Scenario::paper_smooth(method).unwrap();
+        s.robot = ranged_robot();
+        let plan = s.run().unwrap();
+        assert!(inside(&s.robot, &plan), "{method}");
+        let last = plan.records.last().unwrap();
+        assert!(last.rates.iter().all(|v| *v == 0.0), "{method}: at rest");
+        if method == "dls" {
+            let Some(Stop::JointRange { joint, angle, max, .. }) = plan.stop else {
+                panic!("{method}: {:?}", plan.stop)
+            };
+            assert_eq!(joint, 0);
+            assert!(angle > max && max == deg(-20.0));
+            assert!(last.joints[0] > deg(-20.5), "{}", last.joints[0].to_degrees());
+        } else {
+            let first = &plan.reconfigurations[0];
+            assert_eq!(first.trigger, Trigger::JointRange, "{:?}", plan.stop_reason());
+            assert!(first.start.joints[0] <= deg(-20.0) && first.start.joints[0] > deg(-20.5));
+            for rc in &plan.reconfigurations {
+                assert!(within_joint_ranges(&s.robot, &rc.end), "{:?}", rc.end);
+            }
+        }
+    }
+}
+
 #[test]
 fn an_initial_state_outside_a_range_is_bad_input() {
     let mut s = ranged("qsm");
