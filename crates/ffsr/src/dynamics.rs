@@ -316,14 +316,13 @@ pub fn tracking_motion(
         (Some(w), Some(a_inv)) => {
             let (k0, max) = damping.expect("damped branch");
             // d det/dt = tr(adj(J) J̇) = det · tr(J⁻¹ J̇) without inverting a near-singular J.
-            let adj = adjugate3(&j);
+            let rows = |m: &Matrix3<f64>| [0, 1, 2].map(|r| [m[(r, 0)], m[(r, 1)], m[(r, 2)]]);
+            let adj = crate::numeric::linalg3::adjugate3(&rows(&j));
+            let adj = Matrix3::from_fn(|r, c| adj[r][c]);
             let ddet = (adj * jd).trace();
             let dkappa = det.signum() * ddet;
-            let shape_rate = if kappa < k0 {
-                -0.5 * std::f64::consts::PI / k0 * (std::f64::consts::PI * kappa / k0).sin()
-            } else {
-                0.0
-            };
+            let shape_rate =
+                if kappa < k0 { crate::numeric::damping_shape_slope(kappa, k0) } else { 0.0 };
             let dlambda = Vector3::from(max.map(|m| m * shape_rate * dkappa));
             let da = jd * j.transpose() + j * jd.transpose() + Matrix3::from_diagonal(&dlambda);
             jd.transpose() * w + j.transpose() * (a_inv * (vd - da * w))
@@ -338,18 +337,6 @@ pub fn tracking_motion(
         return Err(Error::NotFinite { what: "tracking joint rates or accelerations".into() });
     }
     Ok((rates_arr, acc))
-}
-
-/// `adj(M)` of a 3×3 matrix (`M adj(M) = det M · 1`).
-fn adjugate3(m: &nalgebra::Matrix3<f64>) -> nalgebra::Matrix3<f64> {
-    nalgebra::Matrix3::from_fn(|r, c| {
-        // adj_rc = cofactor C_cr = (−1)^{c+r} minor_cr.
-        let rows: Vec<usize> = (0..3).filter(|&i| i != c).collect();
-        let cols: Vec<usize> = (0..3).filter(|&i| i != r).collect();
-        let minor = m[(rows[0], cols[0])] * m[(rows[1], cols[1])]
-            - m[(rows[0], cols[1])] * m[(rows[1], cols[0])];
-        if (r + c) % 2 == 0 { minor } else { -minor }
-    })
 }
 
 #[cfg(test)]

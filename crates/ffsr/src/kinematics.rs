@@ -633,7 +633,7 @@ pub fn kappa_of(j: &DMatrix<f64>) -> Kappa {
                     a[r][c] = g[(r, c)];
                 }
             }
-            crate::spatial::kinematics::sqrt_det_psd(&a, p)
+            crate::numeric::sqrt_det_psd(&a, p)
         }
     };
     Kappa { value, definition }
@@ -831,5 +831,45 @@ mod tests {
         let a = r.pose(&s);
         let b = r.vm_pose(&s);
         assert!((a.x - b.x).abs() < 1e-13 && (a.y - b.y).abs() < 1e-13);
+    }
+
+    #[test]
+    fn joint_ranges_are_validated_and_checked() {
+        let d = f64::to_radians;
+        let range = |a: f64, b: f64| Some(crate::model::JointRange { min: d(a), max: d(b) });
+        let r = Robot::paper();
+        assert!(!r.has_joint_ranges());
+        assert_eq!(r.joint_ranges(), &[None, None, None]);
+        let r = Robot::paper().with_joint_ranges(vec![None, range(-150.0, 150.0), None]).unwrap();
+        assert!(r.has_joint_ranges());
+        let inside = State::new(0.0, vec![d(400.0), d(150.0), d(-720.0)]);
+        assert!(r.check_joint_ranges(&inside, "initial.joints_deg").is_ok());
+        let outside = State::new(0.0, vec![0.0, d(151.0), 0.0]);
+        let e = r.check_joint_ranges(&outside, "initial.joints_deg").unwrap_err().to_string();
+        assert!(e.starts_with("initial.joints_deg[2] is 151"), "{e}");
+        assert!(e.contains("link[2].angle_range_deg = [-150, 150]"), "{e}");
+        let (j, q, _) = r.joint_range_exit(&outside.joints).unwrap();
+        assert_eq!(j, 1);
+        assert_eq!(q, d(151.0));
+        for (bad, why) in [
+            (range(10.0, 10.0), "min < max"),
+            (range(20.0, 10.0), "min < max"),
+            (range(-361.0, 0.0), "within [-360, 360]"),
+            (range(0.0, f64::INFINITY), "finite"),
+            (range(f64::NAN, 1.0), "finite"),
+        ] {
+            let e = Robot::paper().with_joint_ranges(vec![None, None, bad]).unwrap_err();
+            let e = e.to_string();
+            assert!(e.starts_with("link[3].angle_range_deg must"), "{e}");
+            assert!(e.contains(why), "{e}");
+        }
+        assert!(Robot::paper().with_joint_ranges(vec![range(-360.0, 360.0); 3]).is_ok());
+        assert!(Robot::paper().with_joint_ranges(vec![None; 2]).is_err());
+        let jr = crate::model::JointRange { min: -1.0, max: 2.0 };
+        assert_eq!(jr.overshoot(3.5), 1.5);
+        assert_eq!(jr.overshoot(-1.25), 0.25);
+        assert_eq!(jr.overshoot(0.0), 0.0);
+        assert_eq!(jr.nearest_end(3.0), 2.0);
+        assert!(!jr.contains(f64::NAN));
     }
 }

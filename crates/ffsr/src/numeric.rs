@@ -1,8 +1,9 @@
 //! Numeric helpers shared by the algorithms: golden-section search for a maximum, bisection
 //! of a predicate's boundary, safeguarded (bracketed) Newton root finding, the 3×3 algebra
-//! ([`linalg3`]), the cubic Hermite interpolant ([`hermite`]), the three-point derivative of sampled signals
-//! ([`sampled`]) and the damping law of Eq. 40
-//! ([`damping_factors`]). Each is written once here; the callers choose tolerances and budgets.
+//! ([`linalg3`]), `√det` of a Gram matrix ([`sqrt_det_psd`]), the cubic Hermite interpolant
+//! ([`hermite`]), the three-point derivative of sampled signals ([`sampled`]) and the damping
+//! law of Eq. 40 ([`damping_factors`], its shape and slope). Each is written once here; the
+//! callers choose tolerances and budgets.
 
 pub(crate) mod hermite;
 pub(crate) mod linalg3;
@@ -25,6 +26,32 @@ pub fn damping_factors(kappa: f64, threshold: f64, max_damping: [f64; 3]) -> [f6
 #[inline]
 pub fn damping_shape(kappa: f64, threshold: f64) -> f64 {
     0.5 * (1.0 + (std::f64::consts::PI * kappa / threshold).cos())
+}
+
+/// `d/dκ` of [`damping_shape`], `−(π/2κ0) sin(π κ/κ0)` (for `κ < κ0`; 0 at both ends).
+#[inline]
+pub fn damping_shape_slope(kappa: f64, threshold: f64) -> f64 {
+    -0.5 * std::f64::consts::PI / threshold * (std::f64::consts::PI * kappa / threshold).sin()
+}
+
+/// `√det G` of a symmetric positive semi-definite `m`×`m` matrix `G` (`m ≤ 6`, the leading
+/// block of `g`) by Cholesky, `G = L Lᵀ`, `√det G = Π L_jj`. A pivot that rounding leaves
+/// ≤ 0 means `G` is singular to working precision: 0.
+pub(crate) fn sqrt_det_psd(g: &[[f64; 6]; 6], m: usize) -> f64 {
+    let mut l = [[0.0; 6]; 6];
+    let mut prod = 1.0;
+    for j in 0..m {
+        let d = g[j][j] - (0..j).map(|k| l[j][k] * l[j][k]).sum::<f64>();
+        if d.is_nan() || d <= 0.0 {
+            return 0.0;
+        }
+        let ljj = d.sqrt();
+        prod *= ljj;
+        for i in j + 1..m {
+            l[i][j] = (g[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>()) / ljj;
+        }
+    }
+    prod
 }
 
 /// `(√5 − 1)/2`, the golden-section ratio: each step keeps this fraction of the bracket.

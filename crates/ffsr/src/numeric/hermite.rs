@@ -38,6 +38,15 @@ impl Cubic {
     }
 }
 
+/// `(P(uh), P'(uh))` of the cubic Hermite interpolant on `[0, h]` with end values `y0, y1`
+/// and end slopes `m0, m1`, at the fraction `u ∈ [0, 1]` of the interval ([`Cubic`]).
+#[inline]
+pub(crate) fn cubic_hermite(y0: f64, y1: f64, m0: f64, m1: f64, h: f64, u: f64) -> (f64, f64) {
+    let c = Cubic::new(h, y0, y1, m0, m1);
+    let s = u * h;
+    (c.value(s), c.slope(s))
+}
+
 #[cfg(test)]
 mod tests {
     use super::Cubic;
@@ -63,5 +72,19 @@ mod tests {
         let dense = (0..=10_000).map(|k| c.slope(h * k as f64 / 1e4).abs()).fold(0.0, f64::max);
         assert!(c.max_slope(h) >= dense && c.max_slope(h) <= dense * (1.0 + 1e-8));
         assert!(c.max_slope(h) > 1.4 + 1e-3);
+        // `cubic_hermite` against the Hermite basis functions h00, h10, h01, h11.
+        for k in 0..=8 {
+            let u = k as f64 / 8.0;
+            let (u2, u3) = (u * u, u * u * u);
+            let basis = (2.0 * u3 - 3.0 * u2 + 1.0) * y0
+                + (u3 - 2.0 * u2 + u) * h * d0
+                + (-2.0 * u3 + 3.0 * u2) * y1
+                + (u3 - u2) * h * d1;
+            let dbasis = (6.0 * u2 - 6.0 * u) * (y0 - y1) / h
+                + (3.0 * u2 - 4.0 * u + 1.0) * d0
+                + (3.0 * u2 - 2.0 * u) * d1;
+            let (v, s) = super::cubic_hermite(y0, y1, d0, d1, h, u);
+            assert!((v - basis).abs() < 1e-15 && (s - dbasis).abs() < 1e-12, "u = {u}");
+        }
     }
 }

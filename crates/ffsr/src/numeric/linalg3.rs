@@ -4,10 +4,10 @@
 /// A 3×3 matrix as rows.
 pub(crate) type Rows3 = [[f64; 3]; 3];
 
-/// Solves `A x = b` for a 3×3 `A` by the adjugate (Cramer's rule); returns `(det A, x)`.
-/// `x` is not finite when `det A = 0`; the caller checks.
+/// The adjugate `adj(A)` of a 3×3 `A` (`A adj(A) = det A · 1`, `adj(A)_rc = C_cr` the
+/// cofactors), as rows.
 #[inline(always)]
-pub(crate) fn solve3(a: &Rows3, b: [f64; 3]) -> (f64, [f64; 3]) {
+pub(crate) fn adjugate3(a: &Rows3) -> Rows3 {
     let [[a00, a01, a02], [a10, a11, a12], [a20, a21, a22]] = *a;
     // Cofactors C_rc.
     let c00 = a11 * a22 - a12 * a21;
@@ -19,14 +19,19 @@ pub(crate) fn solve3(a: &Rows3, b: [f64; 3]) -> (f64, [f64; 3]) {
     let c20 = a01 * a12 - a02 * a11;
     let c21 = a02 * a10 - a00 * a12;
     let c22 = a00 * a11 - a01 * a10;
-    let det = a00 * c00 + a01 * c01 + a02 * c02;
-    // A⁻¹ = adj(A)/det, adj(A)_rc = C_cr.
-    let x = [
-        (c00 * b[0] + c10 * b[1] + c20 * b[2]) / det,
-        (c01 * b[0] + c11 * b[1] + c21 * b[2]) / det,
-        (c02 * b[0] + c12 * b[1] + c22 * b[2]) / det,
-    ];
-    (det, x)
+    [[c00, c10, c20], [c01, c11, c21], [c02, c12, c22]]
+}
+
+/// Solves `A x = b` for a 3×3 `A` by the adjugate (Cramer's rule); returns `(det A, x)`.
+/// `x` is not finite when `det A = 0`; the caller checks.
+#[inline(always)]
+pub(crate) fn solve3(a: &Rows3, b: [f64; 3]) -> (f64, [f64; 3]) {
+    let adj = adjugate3(a);
+    // det A along the first row: a_0c C_0c = a_0c adj_c0.
+    let det = a[0][0] * adj[0][0] + a[0][1] * adj[1][0] + a[0][2] * adj[2][0];
+    // A⁻¹ = adj(A)/det.
+    let row = |r: [f64; 3]| (r[0] * b[0] + r[1] * b[1] + r[2] * b[2]) / det;
+    (det, [row(adj[0]), row(adj[1]), row(adj[2])])
 }
 
 /// `det A` of a 3×3 `A`, expanded along the first row in the operation order of nalgebra's

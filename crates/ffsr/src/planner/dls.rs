@@ -53,6 +53,15 @@ mod tests {
         let v = damping_factors(0.01, k0, m)[2];
         let expected = 0.08 / 2.0 * (1.0 + (1.0 + 5f64.sqrt()) / 4.0);
         assert!((v - expected).abs() < 1e-15);
+        // The shape's slope against central differences of the shape.
+        use crate::numeric::{damping_shape, damping_shape_slope};
+        for k in 1..20 {
+            let kappa = k0 * k as f64 / 20.0;
+            let h = 1e-7 * k0;
+            let fd = (damping_shape(kappa + h, k0) - damping_shape(kappa - h, k0)) / (2.0 * h);
+            let slope = damping_shape_slope(kappa, k0);
+            assert!((fd - slope).abs() < 1e-6 * (1.0 + slope.abs()), "κ = {kappa}: {fd} {slope}");
+        }
     }
 
     fn rows(a: &Matrix3<f64>) -> Rows3 {

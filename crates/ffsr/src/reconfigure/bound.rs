@@ -282,7 +282,9 @@ mod tests {
     use crate::reconfigure::{ReconfigOptions, plan_reconfiguration};
 
     fn paper_start() -> State {
-        crate::planner::Scenario::paper_initial_state()
+        // The paper's initial state S (Sec. 6).
+        let d = f64::to_radians;
+        State::new(d(18.0), vec![d(-35.0), d(27.0), d(-5.0)])
     }
 
     /// The base attitude at the end of the straight joint line from `s` by `delta`, by

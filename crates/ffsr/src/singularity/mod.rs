@@ -550,4 +550,29 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn extreme_robots_in_range_stay_finite() {
+        // Corners of the accepted ranges: the surface coefficients and the Jacobian are
+        // finite (the ranges are chosen for this).
+        use crate::model::{Base, INERTIA_RANGE, LENGTH_RANGE, Link, MASS_RANGE};
+        let (m0, m1) = MASS_RANGE;
+        let (l0, l1) = LENGTH_RANGE;
+        for (mb, ib, ml, il, len) in [
+            (m1, INERTIA_RANGE.0, m1, INERTIA_RANGE.1, l1),
+            (m0, INERTIA_RANGE.1, m1, 0.0, l1),
+            (m1, INERTIA_RANGE.0, m0, 0.0, l0),
+        ] {
+            let link = Link { mass: ml, inertia: il, length: len, com: 0.5 };
+            let r =
+                Robot::new(None, Base { mass: mb, inertia: ib, joint_offset: len }, vec![link; 3])
+                    .unwrap();
+            let m = SingularFunction::new(&r).unwrap();
+            assert!(m.coefficients().iter().all(|c| c.is_finite()), "{:?}", m.coefficients());
+            let s = State::new(0.3, vec![0.1, 0.7, -0.4]);
+            let j = r.jacobian(&s);
+            assert!(j.iter().all(|v| v.is_finite()), "{j}");
+            assert!(r.kappa(&s).unwrap().is_finite());
+        }
+    }
 }

@@ -17,6 +17,7 @@ use super::kinematics::Workspace;
 use super::model::{MAX_JOINTS, SpatialRobot};
 use crate::error::Error;
 use crate::nonholonomic::JointPath;
+use crate::numeric::hermite::cubic_hermite;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Most samples of a [`HermiteJointPath`] (100 000: the 15-column rows of `base-motion`'s
@@ -28,22 +29,6 @@ pub const MAX_JOINT_PATH_SAMPLES: usize = 100_000;
 /// these steps and then twice as many, three twist evaluations each; about a second per
 /// million steps for a 6-joint arm).
 pub const MAX_BASE_MOTION_STEPS: usize = 1_000_000;
-
-/// `(value, derivative)` of the cubic Hermite interpolant on `[0, h]` at `u = τ/h ∈ [0, 1]`
-/// with end values `y0, y1` and end slopes `m0, m1`.
-#[inline]
-pub(crate) fn cubic_hermite(y0: f64, y1: f64, m0: f64, m1: f64, h: f64, u: f64) -> (f64, f64) {
-    let u2 = u * u;
-    let u3 = u2 * u;
-    let value = (2.0 * u3 - 3.0 * u2 + 1.0) * y0
-        + (u3 - 2.0 * u2 + u) * h * m0
-        + (-2.0 * u3 + 3.0 * u2) * y1
-        + (u3 - u2) * h * m1;
-    let slope = (6.0 * u2 - 6.0 * u) * (y0 - y1) / h
-        + (3.0 * u2 - 4.0 * u + 1.0) * m0
-        + (3.0 * u2 - 2.0 * u) * m1;
-    (value, slope)
-}
 
 /// A joint path through samples `(t_k, q_k, q̇_k)`: the cubic Hermite interpolant (C¹; the
 /// samples' rates are its slopes). Outside `[t_0, t_last]` it rests at the end samples.

@@ -45,6 +45,7 @@ use super::model::{MAX_JOINTS, SpatialRobot};
 use super::sincos::sin_cos_block;
 use crate::error::Error;
 use crate::model::MAX_BODIES;
+use crate::numeric::sqrt_det_psd;
 use nalgebra::{
     Isometry3, Matrix3, Matrix6, Matrix6xX, Rotation3, Translation3, UnitQuaternion, Vector3,
 };
@@ -129,26 +130,6 @@ fn eliminate6_lanes<B: Lanes, const COL: usize>(
         row[1] = b.sub(row[1], b.mul(f, prow[1]));
     }
     true
-}
-
-/// `√det G` of a symmetric positive semi-definite `m`×`m` matrix `G` (`m ≤ 6`, the leading
-/// block of `g`) by Cholesky, `G = L Lᵀ`, `√det G = Π L_jj`. A pivot that rounding leaves
-/// ≤ 0 means `G` is singular to working precision: 0.
-pub(crate) fn sqrt_det_psd(g: &[[f64; 6]; 6], m: usize) -> f64 {
-    let mut l = [[0.0; 6]; 6];
-    let mut prod = 1.0;
-    for j in 0..m {
-        let d = g[j][j] - (0..j).map(|k| l[j][k] * l[j][k]).sum::<f64>();
-        if d.is_nan() || d <= 0.0 {
-            return 0.0;
-        }
-        let ljj = d.sqrt();
-        prod *= ljj;
-        for i in j + 1..m {
-            l[i][j] = (g[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>()) / ljj;
-        }
-    }
-    prod
 }
 
 #[cfg(all(test, feature = "urdf"))]

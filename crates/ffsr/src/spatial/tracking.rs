@@ -20,11 +20,12 @@
 //! **Integration.** Joints by RK4, base orientation by RKMK4 with the same stages
 //! (`Ṙ0 = R0 [B̃_ω q̇]ₓ`); the base position follows from the CoM constraint.
 
-use super::base_motion::{cubic_hermite, dexp_inv_neg};
+use super::base_motion::dexp_inv_neg;
 use super::kinematics::Core;
 use super::limits::JointLimits;
 use super::model::{MAX_JOINTS, SpatialRobot};
 use crate::error::Error;
+use crate::numeric::hermite::cubic_hermite;
 use crate::planner::{LIMIT_TOLERANCE, LimitKind, LimitViolation, Phase, Stop, StopClass};
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
 
@@ -578,7 +579,7 @@ impl SpatialRobot {
         );
         let damping = match s.method {
             TrackingMethod::Dls { threshold, max_damping } if kappa < threshold => {
-                max_damping * 0.5 * (1.0 + (std::f64::consts::PI * kappa / threshold).cos())
+                max_damping * crate::numeric::damping_shape(kappa, threshold)
             }
             _ => 0.0,
         };
