@@ -138,14 +138,13 @@ fn other_lengths_need_their_joints() {
 /// gain): the largest task error, the smallest κ over the steps and κ at the end.
 fn track(file: &str, options: &ffsr::redundancy::NullspaceOptions) -> (f64, f64, f64) {
     use ffsr::redundancy::nullspace_rates;
-    use ffsr_io::scenario_file::TaskScenario;
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
     let text = std::fs::read_to_string(dir.join(file)).unwrap();
-    let read = TaskScenario::from_toml_str_with(&text, |robot: &str| {
+    let s = ffsr_io::scenario_file::from_toml_str_with(&text, |robot: &str| {
         ffsr_io::robot_file::from_toml_str(&std::fs::read_to_string(dir.join(robot)).unwrap())
     })
     .unwrap();
-    let (s, task) = (&read.scenario, read.task);
+    let task = s.task;
     let (robot, k) = (&s.robot, s.options.feedback_gain);
     let n = robot.dof();
     // ẏ = (φ̇0, θ̇) at path time τ.

@@ -4,10 +4,8 @@
 //! (robot files relative to the scenario, the built-in names).
 
 use crate::robot::{PRESETS, parse_robot, read_input_file};
-use crate::scenario_file::TaskScenario;
 use anyhow::{Context, Result};
 use ffsr::Robot;
-use ffsr::Task;
 use ffsr::planner::{Integrator, Scenario};
 use std::path::Path;
 
@@ -28,22 +26,19 @@ pub fn built_in(name: &str) -> Option<Scenario> {
 /// `--scenario` argument: a built-in name (exactly one of [`BUILT_IN`]; `paper` is also the
 /// default) or else a file path. Built-in names win, so a stray file or folder called `paper`
 /// in the working directory changes nothing; such a file is read as `./paper`.
+///
+/// A file is a planar robot of any length with its task ([`Scenario::task`], `task = "pose"`
+/// or `"position"`); the built-in scenarios are the pose task.
 pub fn load_scenario(arg: Option<&str>) -> Result<Scenario> {
-    Ok(load_task_scenario(arg)?.scenario)
-}
-
-/// [`load_scenario`] with the file's task ([`TaskScenario`]): planar robots of any length,
-/// `task = "pose"` or `"position"`. The built-in scenarios are the pose task.
-pub fn load_task_scenario(arg: Option<&str>) -> Result<TaskScenario> {
     let arg = arg.unwrap_or("paper");
     if let Some(s) = built_in(arg) {
-        return Ok(TaskScenario { scenario: s, task: Task::Pose });
+        return Ok(s);
     }
     let path = Path::new(arg);
     let text = read_input_file(path, "scenario file").with_context(|| {
         format!("--scenario takes a scenario file or a built-in name ({})", BUILT_IN.join(", "))
     })?;
-    parse_task_scenario(&text, path.parent().unwrap_or(Path::new(".")))
+    parse_scenario(&text, path.parent().unwrap_or(Path::new(".")))
         .with_context(|| format!("invalid scenario file {arg}"))
 }
 
@@ -52,11 +47,6 @@ pub fn load_task_scenario(arg: Option<&str>) -> Result<TaskScenario> {
 /// `--robot`, so a file called `paper` beside the scenario is `./paper`).
 pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
     crate::scenario_file::from_toml_str_with(text, robot_resolver(base_dir))
-}
-
-/// [`parse_scenario`] with the file's task ([`TaskScenario::from_toml_str_with`]).
-pub fn parse_task_scenario(text: &str, base_dir: &Path) -> Result<TaskScenario> {
-    TaskScenario::from_toml_str_with(text, robot_resolver(base_dir))
 }
 
 /// Reads a scenario's robot file relative to `base_dir`.
@@ -82,6 +72,7 @@ pub fn parse_integrator(name: &str) -> Result<Integrator> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ffsr::Task;
     use ffsr::planner::{DlsOptions, Method};
 
     /// Every planar example file loads through the CLI (files read from disk, robot files
@@ -111,10 +102,10 @@ mod tests {
             [("planar4_line", 4, Task::Pose), ("planar2_position", 2, Task::Position)]
         {
             let path = dir.join(format!("{name}.toml"));
-            let cli = load_task_scenario(Some(path.to_str().unwrap())).unwrap();
-            assert_eq!((cli.scenario.robot.dof(), cli.task), (links, task), "{name}");
+            let cli = load_scenario(Some(path.to_str().unwrap())).unwrap();
+            assert_eq!((cli.robot.dof(), cli.task), (links, task), "{name}");
             let text = std::fs::read_to_string(&path).unwrap();
-            let lib = TaskScenario::from_toml_str_with(&text, |robot: &str| {
+            let lib = crate::scenario_file::from_toml_str_with(&text, |robot: &str| {
                 crate::robot_file::from_toml_str(&std::fs::read_to_string(dir.join(robot)).unwrap())
             })
             .unwrap();

@@ -40,10 +40,9 @@
 //! threshold = 0.05
 //! time_scaling = "rate_optimal"  # qsm reconfigurations: rate_optimal | uniform
 //! ```
-//! Robots of any length are read ([`TaskScenario`]); the task needs at least as many links
+//! Robots of any length are read; the task needs at least as many links
 //! as it has coordinates (`pose` 3, `position` 2), and torque limits are for three-link robots.
-//! [`from_toml_str_with`] and [`TaskScenario::from_toml_str_with`] read either task
-//! ([`Scenario::task`]); a method that does not apply to the robot (see
+//! [`from_toml_str`] and [`from_toml_str_with`] read either task ([`Scenario::task`]); a method that does not apply to the robot (see
 //! [`ffsr::planner::plan_task`]) is an error naming `method.name`.
 //!
 //! Unknown keys anywhere are errors; every value is checked (ranges, the work budget
@@ -257,63 +256,34 @@ pub fn from_toml_str(text: &str) -> Result<Scenario, Error> {
 /// # Ok::<(), ffsr::Error>(())
 /// ```
 ///
-/// Errors as [`TaskScenario::from_toml_str_with`] (whose scenario this is, with its
-/// [`Scenario::task`]).
+/// Reads either task ([`Scenario::task`], the file's `task` key) for a planar robot of any
+/// length; the result is validated by [`Scenario::validate`] (which also refuses a method
+/// that does not apply to the robot and task).
+///
+/// ```
+/// use ffsr::Task;
+/// let text = "task = \"position\"\n\
+///     [robot]\nbase = { mass = 200.0, inertia = 30.0, joint_offset = 0.4 }\n\
+///     link = [{ mass = 20.0, inertia = 6.7, length = 2.0, com = 0.5 },\
+///             { mass = 15.0, inertia = 3.2, length = 1.6, com = 0.5 }]\n\
+///     [initial]\nbase_attitude_deg = 0.0\njoints_deg = [30.0, -60.0]\n\
+///     [path]\nx = { rate = -0.05, ramp = 0.5, duration = 5.0 }\n\
+///     y = { rate = 0.02, ramp = 0.5, duration = 5.0 }\n[method]\nname = \"dls\"\n";
+/// let s = ffsr_io::scenario_file::from_toml_str(text)?;
+/// assert_eq!((s.task, s.robot.dof()), (Task::Position, 2));
+/// # Ok::<(), ffsr::Error>(())
+/// ```
 pub fn from_toml_str_with<E: From<Error>>(
     text: &str,
-    resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
+    mut resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
 ) -> Result<Scenario, E> {
-    Ok(TaskScenario::from_toml_str_with(text, resolve_robot)?.scenario)
-}
-
-/// A scenario file read with its task ([`Task`], the file's `task` key): the scenario of a
-/// planar robot of any length.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TaskScenario {
-    /// Robot, initial state, path, method and options. For [`Task::Position`] the path's
-    /// attitude is constant at the initial one (the task leaves it free).
-    pub scenario: Scenario,
-    /// The rows of the pose the path prescribes.
-    pub task: Task,
-}
-
-impl TaskScenario {
-    /// [`TaskScenario::from_toml_str_with`] for robots inline, built in or absent (as
-    /// [`from_toml_str`]).
-    pub fn from_toml_str(text: &str) -> Result<TaskScenario, Error> {
-        TaskScenario::from_toml_str_with(text, |name: &str| Err(not_built_in(name)))
-    }
-
-    /// Reads a scenario file of either task for a planar robot of any length (robot files
-    /// resolved as in [`from_toml_str_with`]), validated by [`Scenario::validate`]
-    /// (which also refuses a method that does not apply to the robot and task).
-    ///
-    /// ```
-    /// use ffsr_io::scenario_file::TaskScenario;
-    /// use ffsr::Task;
-    /// let text = "task = \"position\"\n\
-    ///     [robot]\nbase = { mass = 200.0, inertia = 30.0, joint_offset = 0.4 }\n\
-    ///     link = [{ mass = 20.0, inertia = 6.7, length = 2.0, com = 0.5 },\
-    ///             { mass = 15.0, inertia = 3.2, length = 1.6, com = 0.5 }]\n\
-    ///     [initial]\nbase_attitude_deg = 0.0\njoints_deg = [30.0, -60.0]\n\
-    ///     [path]\nx = { rate = -0.05, ramp = 0.5, duration = 5.0 }\n\
-    ///     y = { rate = 0.02, ramp = 0.5, duration = 5.0 }\n[method]\nname = \"dls\"\n";
-    /// let read = TaskScenario::from_toml_str(text)?;
-    /// assert_eq!((read.task, read.scenario.robot.dof()), (Task::Position, 2));
-    /// # Ok::<(), ffsr::Error>(())
-    /// ```
-    pub fn from_toml_str_with<E: From<Error>>(
-        text: &str,
-        mut resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
-    ) -> Result<TaskScenario, E> {
-        let file: ScenarioFile =
-            toml::from_str(text).map_err(|e| Error::Parse { message: e.to_string() })?;
-        let robot = match &file.robot {
-            Some(toml::Value::String(name)) if preset(name).is_none() => resolve_robot(name)?,
-            other => robot_of(other.as_ref())?,
-        };
-        Ok(build(&file, robot)?)
-    }
+    let file: ScenarioFile =
+        toml::from_str(text).map_err(|e| Error::Parse { message: e.to_string() })?;
+    let robot = match &file.robot {
+        Some(toml::Value::String(name)) if preset(name).is_none() => resolve_robot(name)?,
+        other => robot_of(other.as_ref())?,
+    };
+    Ok(build(&file, robot)?)
 }
 
 fn not_built_in(name: &str) -> Error {
@@ -357,7 +327,7 @@ fn robot_of(value: Option<&toml::Value>) -> Result<Robot, Error> {
 }
 
 /// The scenario of a parsed file and its robot, validated ([`Scenario::validate`]).
-fn build(file: &ScenarioFile, robot: Robot) -> Result<TaskScenario, Error> {
+fn build(file: &ScenarioFile, robot: Robot) -> Result<Scenario, Error> {
     let task = match file.task.as_deref() {
         None => Task::Pose,
         Some(name) => name.parse::<Task>()?,
@@ -424,7 +394,7 @@ fn build(file: &ScenarioFile, robot: Robot) -> Result<TaskScenario, Error> {
     // Ranges, the work budget and whether the method applies to the robot, up front, so no
     // caller starts work on a bad scenario.
     scenario.validate()?;
-    Ok(TaskScenario { scenario, task })
+    Ok(scenario)
 }
 
 /// The `[limits]` table in the library's units (ranges are checked by
@@ -802,34 +772,31 @@ mod tests {
     fn robots_of_any_length_are_read_per_task() {
         for n in [3, 4, 6] {
             let text = format!("{}{}{LINE}{TURN}[method]\nname = \"dls\"\n", rods(n), joints(n));
-            let read = TaskScenario::from_toml_str(&text).unwrap();
-            assert_eq!((read.task, read.scenario.robot.dof()), (Task::Pose, n));
-            assert_eq!(from_toml_str(&text).unwrap(), read.scenario);
-            let p = read.scenario.path.pose(4.0);
-            let start = read.scenario.path.start();
+            let read = from_toml_str(&text).unwrap();
+            assert_eq!((read.task, read.robot.dof()), (Task::Pose, n));
+            let p = read.path.pose(4.0);
+            let start = read.path.start();
             assert!((p.attitude - start.attitude - 3.5f64.to_radians()).abs() < 1e-12);
         }
         // The position task for two or more links: the attitude stays at the start's.
         for n in [2, 3, 5] {
             let text = format!("task = \"position\"\n{}{}{LINE}", rods(n), joints(n));
-            let read = TaskScenario::from_toml_str(&text).unwrap();
+            let read = from_toml_str(&text).unwrap();
             assert_eq!(read.task, Task::Position);
-            let path = &read.scenario.path;
+            let path = &read.path;
             assert_eq!(path.duration(), 4.0);
             assert_eq!(path.pose(3.0).attitude, path.start().attitude);
             assert!((path.pose(4.0).x - path.start().x + 0.05 * 3.5).abs() < 1e-12);
-            let s = from_toml_str(&text).unwrap();
-            assert_eq!((s.task, &s), (Task::Position, &read.scenario));
         }
         let wp = "[path]\nwaypoints = [{ t = 2.0, x = 3.0, y = 1.0 }]\n";
         let text = format!("task = \"position\"\n{}{}{wp}", rods(2), joints(2));
-        let read = TaskScenario::from_toml_str(&text).unwrap();
-        assert_eq!(read.scenario.path.pose(2.0).x, 3.0);
+        let read = from_toml_str(&text).unwrap();
+        assert_eq!(read.path.pose(2.0).x, 3.0);
     }
 
     #[test]
     fn task_errors_name_the_field() {
-        let terr = |text: String| TaskScenario::from_toml_str(&text).unwrap_err().to_string();
+        let terr = |text: String| from_toml_str(&text).unwrap_err().to_string();
         let e = terr(format!("{}{}{LINE}{TURN}", rods(2), joints(2)));
         assert!(
             e.starts_with(
