@@ -63,6 +63,7 @@ pub mod planner;
 mod quadrature;
 pub mod reconfigure;
 pub mod redundancy;
+pub mod robot;
 pub mod singularity;
 pub mod spatial;
 pub mod study;

@@ -28,7 +28,7 @@ pub mod tracking;
 pub mod urdf;
 
 #[cfg(all(test, feature = "urdf"))]
-mod tests;
+pub(crate) mod tests;
 
 pub use base_motion::{BaseMotion, BasePose, HermiteJointPath};
 pub use dynamics::{InverseDynamics, TrackingDynamics, tracking_dynamics};
