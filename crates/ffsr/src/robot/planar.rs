@@ -70,7 +70,7 @@ impl FreeFloating for Robot {
         Ok(self.integrate_base_attitude(*start, path, s0, s1, steps)?.base_attitude)
     }
     /// On the three-link robot the closed form: of the two elbow branches of the virtual
-    /// manipulator ([`VmPose`]) the one nearer `near`, each angle unwrapped towards `near`
+    /// manipulator (`ik`) the one nearer `near`, each angle unwrapped towards `near`
     /// and `θ3` closing the end-effector attitude; [`fiber_newton`] for other lengths.
     fn fiber(&self, pose: &Pose, attitude: &f64, near: &[f64]) -> Result<Vec<f64>, Error> {
         if Robot::dof(self) != 3 {
