@@ -347,8 +347,10 @@ fn extreme_values_are_range_errors_not_nulls() {
 }
 
 /// Keys whose `null` means "absent" (documented), not a number that overflowed.
-const OPTIONAL: [&str; 11] = [
+const OPTIONAL: [&str; 13] = [
     "robot",
+    "stop_class",
+    "preparatory_reconfiguration",
     "surface",
     "unique_base_attitude_deg",
     "nearest_surface",
