@@ -4,10 +4,8 @@
 //! (robot files relative to the scenario, the built-in names).
 
 use crate::robot::{PRESETS, parse_robot, read_input_file, read_input_file_within};
-use crate::scenario_file::TaskScenario;
 use anyhow::{Context, Result};
 use ffsr::Robot;
-use ffsr::Task;
 use ffsr::planner::{Integrator, Scenario};
 use std::path::Path;
 
@@ -28,22 +26,19 @@ pub fn built_in(name: &str) -> Option<Scenario> {
 /// `--scenario` argument: a built-in name (exactly one of [`BUILT_IN`]; `paper` is also the
 /// default) or else a file path. Built-in names win, so a stray file or folder called `paper`
 /// in the working directory changes nothing; such a file is read as `./paper`.
+///
+/// A file is a planar robot of any length with its task ([`Scenario::task`], `task = "pose"`
+/// or `"position"`); the built-in scenarios are the pose task.
 pub fn load_scenario(arg: Option<&str>) -> Result<Scenario> {
-    Ok(load_task_scenario(arg)?.scenario)
-}
-
-/// [`load_scenario`] with the file's task ([`TaskScenario`]): planar robots of any length,
-/// `task = "pose"` or `"position"`. The built-in scenarios are the pose task.
-pub fn load_task_scenario(arg: Option<&str>) -> Result<TaskScenario> {
     let arg = arg.unwrap_or("paper");
     if let Some(s) = built_in(arg) {
-        return Ok(TaskScenario { scenario: s, task: Task::Pose });
+        return Ok(s);
     }
     let path = Path::new(arg);
     let text = read_input_file(path, "scenario file").with_context(|| {
         format!("--scenario takes a scenario file or a built-in name ({})", BUILT_IN.join(", "))
     })?;
-    parse_task_scenario(&text, path.parent().unwrap_or(Path::new(".")))
+    parse_scenario(&text, path.parent().unwrap_or(Path::new(".")))
         .with_context(|| format!("invalid scenario file {arg}"))
 }
 
@@ -51,19 +46,13 @@ pub fn load_task_scenario(arg: Option<&str>) -> Result<TaskScenario> {
 /// file (a `robot` name that is not built in) is read relative to `base_dir` (the rule of
 /// `--robot`, so a file called `paper` beside the scenario is `./paper`).
 pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
-    Ok(parse_task_scenario(text, base_dir)?.scenario)
-}
-
-/// [`parse_scenario`] with the file's task ([`TaskScenario::from_toml_str_with_files`]); a
-/// path CSV file (`path.csv`) is read relative to `base_dir` too.
-pub fn parse_task_scenario(text: &str, base_dir: &Path) -> Result<TaskScenario> {
     let read_csv = |name: &str| -> Result<String> {
         let p = Path::new(name);
         let resolved = if p.is_relative() { base_dir.join(p) } else { p.to_path_buf() };
         let budget = crate::scenario_file::MAX_PATH_CSV_BYTES as u64;
         read_input_file_within(&resolved, "path CSV file", budget).context("path.csv")
     };
-    TaskScenario::from_toml_str_with_files(text, robot_resolver(base_dir), read_csv)
+    crate::scenario_file::from_toml_str_with_files(text, robot_resolver(base_dir), read_csv)
 }
 
 /// Reads a scenario's robot file relative to `base_dir`.
@@ -89,6 +78,7 @@ pub fn parse_integrator(name: &str) -> Result<Integrator> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ffsr::Task;
     use ffsr::planner::{DlsOptions, Method};
 
     /// Every planar example file loads through the CLI (files read from disk, robot files
@@ -118,10 +108,10 @@ mod tests {
             [("planar4_line", 4, Task::Pose), ("planar2_position", 2, Task::Position)]
         {
             let path = dir.join(format!("{name}.toml"));
-            let cli = load_task_scenario(Some(path.to_str().unwrap())).unwrap();
-            assert_eq!((cli.scenario.robot.dof(), cli.task), (links, task), "{name}");
+            let cli = load_scenario(Some(path.to_str().unwrap())).unwrap();
+            assert_eq!((cli.robot.dof(), cli.task), (links, task), "{name}");
             let text = std::fs::read_to_string(&path).unwrap();
-            let lib = TaskScenario::from_toml_str_with(&text, |robot: &str| {
+            let lib = crate::scenario_file::from_toml_str_with(&text, |robot: &str| {
                 crate::robot_file::from_toml_str(&std::fs::read_to_string(dir.join(robot)).unwrap())
             })
             .unwrap();

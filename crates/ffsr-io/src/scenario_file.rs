@@ -47,10 +47,9 @@
 //! threshold = 0.05
 //! time_scaling = "rate_optimal"  # qsm reconfigurations: rate_optimal | uniform
 //! ```
-//! Robots of any length are read ([`TaskScenario`]); the task needs at least as many links
+//! Robots of any length are read; the task needs at least as many links
 //! as it has coordinates (`pose` 3, `position` 2), and torque limits are for three-link robots.
-//! [`from_toml_str_with`] and [`TaskScenario::from_toml_str_with`] read either task
-//! ([`Scenario::task`]); a method that does not apply to the robot (see
+//! [`from_toml_str`] and [`from_toml_str_with`] read either task ([`Scenario::task`]); a method that does not apply to the robot (see
 //! [`ffsr::planner::plan_task`]) is an error naming `method.name`.
 //!
 //! Unknown keys anywhere are errors; every value is checked (ranges, the work budget
@@ -290,88 +289,56 @@ pub fn from_toml_str(text: &str) -> Result<Scenario, Error> {
 /// # Ok::<(), ffsr::Error>(())
 /// ```
 ///
-/// Errors as [`TaskScenario::from_toml_str_with`] (whose scenario this is, with its
-/// [`Scenario::task`]).
+/// Reads either task ([`Scenario::task`], the file's `task` key) for a planar robot of any
+/// length; the result is validated by [`Scenario::validate`] (which also refuses a method
+/// that does not apply to the robot and task).
+///
+/// ```
+/// use ffsr::Task;
+/// let text = "task = \"position\"\n\
+///     [robot]\nbase = { mass = 200.0, inertia = 30.0, joint_offset = 0.4 }\n\
+///     link = [{ mass = 20.0, inertia = 6.7, length = 2.0, com = 0.5 },\
+///             { mass = 15.0, inertia = 3.2, length = 1.6, com = 0.5 }]\n\
+///     [initial]\nbase_attitude_deg = 0.0\njoints_deg = [30.0, -60.0]\n\
+///     [path]\nx = { rate = -0.05, ramp = 0.5, duration = 5.0 }\n\
+///     y = { rate = 0.02, ramp = 0.5, duration = 5.0 }\n[method]\nname = \"dls\"\n";
+/// let s = ffsr_io::scenario_file::from_toml_str(text)?;
+/// assert_eq!((s.task, s.robot.dof()), (Task::Position, 2));
+/// # Ok::<(), ffsr::Error>(())
+/// ```
 pub fn from_toml_str_with<E: From<Error>>(
     text: &str,
     resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
 ) -> Result<Scenario, E> {
-    Ok(TaskScenario::from_toml_str_with(text, resolve_robot)?.scenario)
+    let no_csv = |name: &str| -> Result<String, E> {
+        Err(invalid(
+            "path.csv",
+            format!("'{name}': a path CSV file needs from_toml_str_with_files to read it"),
+        )
+        .into())
+    };
+    from_toml_str_with_files(text, resolve_robot, no_csv)
 }
 
-/// A scenario file read with its task ([`Task`], the file's `task` key): the scenario of a
-/// planar robot of any length.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TaskScenario {
-    /// Robot, initial state, path, method and options. For [`Task::Position`] the path's
-    /// attitude is constant at the initial one (the task leaves it free).
-    pub scenario: Scenario,
-    /// The rows of the pose the path prescribes.
-    pub task: Task,
-}
-
-impl TaskScenario {
-    /// [`TaskScenario::from_toml_str_with`] for robots inline, built in or absent (as
-    /// [`from_toml_str`]).
-    pub fn from_toml_str(text: &str) -> Result<TaskScenario, Error> {
-        TaskScenario::from_toml_str_with(text, |name: &str| Err(not_built_in(name)))
-    }
-
-    /// Reads a scenario file of either task for a planar robot of any length (robot files
-    /// resolved as in [`from_toml_str_with`]), validated by [`Scenario::validate`]
-    /// (which also refuses a method that does not apply to the robot and task).
-    ///
-    /// ```
-    /// use ffsr_io::scenario_file::TaskScenario;
-    /// use ffsr::Task;
-    /// let text = "task = \"position\"\n\
-    ///     [robot]\nbase = { mass = 200.0, inertia = 30.0, joint_offset = 0.4 }\n\
-    ///     link = [{ mass = 20.0, inertia = 6.7, length = 2.0, com = 0.5 },\
-    ///             { mass = 15.0, inertia = 3.2, length = 1.6, com = 0.5 }]\n\
-    ///     [initial]\nbase_attitude_deg = 0.0\njoints_deg = [30.0, -60.0]\n\
-    ///     [path]\nx = { rate = -0.05, ramp = 0.5, duration = 5.0 }\n\
-    ///     y = { rate = 0.02, ramp = 0.5, duration = 5.0 }\n[method]\nname = \"dls\"\n";
-    /// let read = TaskScenario::from_toml_str(text)?;
-    /// assert_eq!((read.task, read.scenario.robot.dof()), (Task::Position, 2));
-    /// # Ok::<(), ffsr::Error>(())
-    /// ```
-    pub fn from_toml_str_with<E: From<Error>>(
-        text: &str,
-        resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
-    ) -> Result<TaskScenario, E> {
-        let no_csv = |name: &str| -> Result<String, E> {
-            Err(invalid(
-                "path.csv",
-                format!(
-                    "'{name}': a path CSV file needs TaskScenario::from_toml_str_with_files \
-                     to read it"
-                ),
-            )
-            .into())
-        };
-        TaskScenario::from_toml_str_with_files(text, resolve_robot, no_csv)
-    }
-
-    /// [`TaskScenario::from_toml_str_with`] with a path CSV file (`path.csv = "NAME"`), whose
-    /// text `read_csv` returns (the CLI reads it relative to the scenario's folder). The text
-    /// is checked against [`MAX_PATH_CSV_BYTES`] and [`MAX_PATH_CSV_ROWS`] before it is parsed.
-    pub fn from_toml_str_with_files<E: From<Error>>(
-        text: &str,
-        mut resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
-        mut read_csv: impl FnMut(&str) -> Result<String, E>,
-    ) -> Result<TaskScenario, E> {
-        let file: ScenarioFile =
-            toml::from_str(text).map_err(|e| Error::Parse { message: e.to_string() })?;
-        let robot = match &file.robot {
-            Some(toml::Value::String(name)) if preset(name).is_none() => resolve_robot(name)?,
-            other => robot_of(other.as_ref())?,
-        };
-        let csv = match &file.path.csv {
-            Some(name) => Some(read_csv(name)?),
-            None => None,
-        };
-        Ok(build(&file, robot, csv.as_deref())?)
-    }
+/// [`from_toml_str_with`] with a path CSV file (`path.csv = "NAME"`), whose text `read_csv`
+/// returns (the CLI reads it relative to the scenario's folder). The text is checked against
+/// [`MAX_PATH_CSV_BYTES`] and [`MAX_PATH_CSV_ROWS`] before it is parsed.
+pub fn from_toml_str_with_files<E: From<Error>>(
+    text: &str,
+    mut resolve_robot: impl FnMut(&str) -> Result<Robot, E>,
+    mut read_csv: impl FnMut(&str) -> Result<String, E>,
+) -> Result<Scenario, E> {
+    let file: ScenarioFile =
+        toml::from_str(text).map_err(|e| Error::Parse { message: e.to_string() })?;
+    let robot = match &file.robot {
+        Some(toml::Value::String(name)) if preset(name).is_none() => resolve_robot(name)?,
+        other => robot_of(other.as_ref())?,
+    };
+    let csv = match &file.path.csv {
+        Some(name) => Some(read_csv(name)?),
+        None => None,
+    };
+    Ok(build(&file, robot, csv.as_deref())?)
 }
 
 fn not_built_in(name: &str) -> Error {
@@ -415,7 +382,7 @@ fn robot_of(value: Option<&toml::Value>) -> Result<Robot, Error> {
 }
 
 /// The scenario of a parsed file and its robot, validated ([`Scenario::validate`]).
-fn build(file: &ScenarioFile, robot: Robot, csv: Option<&str>) -> Result<TaskScenario, Error> {
+fn build(file: &ScenarioFile, robot: Robot, csv: Option<&str>) -> Result<Scenario, Error> {
     let task = match file.task.as_deref() {
         None => Task::Pose,
         Some(name) => name.parse::<Task>()?,
@@ -482,7 +449,7 @@ fn build(file: &ScenarioFile, robot: Robot, csv: Option<&str>) -> Result<TaskSce
     // Ranges, the work budget and whether the method applies to the robot, up front, so no
     // caller starts work on a bad scenario.
     scenario.validate()?;
-    Ok(TaskScenario { scenario, task })
+    Ok(scenario)
 }
 
 /// The `[limits]` table in the library's units (ranges are checked by
@@ -1091,34 +1058,31 @@ mod tests {
     fn robots_of_any_length_are_read_per_task() {
         for n in [3, 4, 6] {
             let text = format!("{}{}{LINE}{TURN}[method]\nname = \"dls\"\n", rods(n), joints(n));
-            let read = TaskScenario::from_toml_str(&text).unwrap();
-            assert_eq!((read.task, read.scenario.robot.dof()), (Task::Pose, n));
-            assert_eq!(from_toml_str(&text).unwrap(), read.scenario);
-            let p = read.scenario.path.pose(4.0);
-            let start = read.scenario.path.start();
+            let read = from_toml_str(&text).unwrap();
+            assert_eq!((read.task, read.robot.dof()), (Task::Pose, n));
+            let p = read.path.pose(4.0);
+            let start = read.path.start();
             assert!((p.attitude - start.attitude - 3.5f64.to_radians()).abs() < 1e-12);
         }
         // The position task for two or more links: the attitude stays at the start's.
         for n in [2, 3, 5] {
             let text = format!("task = \"position\"\n{}{}{LINE}", rods(n), joints(n));
-            let read = TaskScenario::from_toml_str(&text).unwrap();
+            let read = from_toml_str(&text).unwrap();
             assert_eq!(read.task, Task::Position);
-            let path = &read.scenario.path;
+            let path = &read.path;
             assert_eq!(path.duration(), 4.0);
             assert_eq!(path.pose(3.0).attitude, path.start().attitude);
             assert!((path.pose(4.0).x - path.start().x + 0.05 * 3.5).abs() < 1e-12);
-            let s = from_toml_str(&text).unwrap();
-            assert_eq!((s.task, &s), (Task::Position, &read.scenario));
         }
         let wp = "[path]\nwaypoints = [{ t = 2.0, x = 3.0, y = 1.0 }]\n";
         let text = format!("task = \"position\"\n{}{}{wp}", rods(2), joints(2));
-        let read = TaskScenario::from_toml_str(&text).unwrap();
-        assert_eq!(read.scenario.path.pose(2.0).x, 3.0);
+        let read = from_toml_str(&text).unwrap();
+        assert_eq!(read.path.pose(2.0).x, 3.0);
     }
 
     #[test]
     fn task_errors_name_the_field() {
-        let terr = |text: String| TaskScenario::from_toml_str(&text).unwrap_err().to_string();
+        let terr = |text: String| from_toml_str(&text).unwrap_err().to_string();
         let e = terr(format!("{}{}{LINE}{TURN}", rods(2), joints(2)));
         assert!(
             e.starts_with(
@@ -1142,8 +1106,8 @@ mod tests {
         let e = terr(format!("{}{}{wp}", rods(4), joints(4)));
         assert_eq!(e, "path.waypoints[1].attitude_deg is missing");
         // Only the moving coordinates are given: the attitude stays still.
-        let read = TaskScenario::from_toml_str(&format!("{}{}{LINE}", rods(4), joints(4))).unwrap();
-        let path = &read.scenario.path;
+        let read = from_toml_str(&format!("{}{}{LINE}", rods(4), joints(4))).unwrap();
+        let path = &read.path;
         assert_eq!(path.pose(4.0).attitude, path.start().attitude);
         let limits = "[limits]\njoint_torque_nm = 100\n";
         let e = terr(format!("{}{}{LINE}{TURN}{limits}", rods(4), joints(4)));
@@ -1197,8 +1161,8 @@ mod tests {
         assert!(matches!(r, Err(Mine::Lib(Error::Parse { .. }))), "{r:?}");
     }
 
-    fn read_with_csv(text: &str, csv: &str) -> Result<TaskScenario, Error> {
-        TaskScenario::from_toml_str_with_files(
+    fn read_with_csv(text: &str, csv: &str) -> Result<Scenario, Error> {
+        from_toml_str_with_files(
             text,
             |n: &str| Err(not_built_in(n)),
             |name| {
@@ -1285,7 +1249,7 @@ mod tests {
         let rows: Vec<String> = (0..=40).map(|k| row(k as f64 * 0.1)).collect();
         let csv = format!("# a comment\nt,attitude_deg,x,y\n{}\n", rows.join("\n"));
         let read = read_with_csv(&text, &csv).unwrap();
-        let path = &read.scenario.path;
+        let path = &read.path;
         assert_eq!(path.duration(), 4.0);
         // The knots are passed; between them a C¹ cubic is within O(h³) of y = 0.02 t².
         let p = path.pose(2.0);
@@ -1315,7 +1279,7 @@ mod tests {
         let e = read_with_csv(&text, &huge).unwrap_err().to_string();
         assert!(e.contains("at most 200000 rows"), "{e}");
         // Without a reader the CSV is an error naming the field.
-        let e = TaskScenario::from_toml_str(&text).unwrap_err().to_string();
+        let e = from_toml_str(&text).unwrap_err().to_string();
         assert!(e.starts_with("path.csv 'path.csv': a path CSV file needs"), "{e}");
     }
 }
