@@ -81,7 +81,11 @@ pub struct MergeArgs {
 /// `--robot`, `--joint-motion-deg`, `--duration` as the study's family, checked.
 pub fn family_of(args: &StudyArgs) -> Result<Family> {
     let robot = match &args.robot {
-        Some(arg) => Some(crate::robot_file::load_robot(Some(arg))?),
+        Some(arg) => Some(crate::scope::planar_robot(
+            "study",
+            Some(arg),
+            "`ffsr plan --scenario` with a URDF scenario (the 6-D tracker)",
+        )?),
         None => None,
     };
     let duration = match args.duration.split_once(',') {

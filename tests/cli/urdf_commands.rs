@@ -49,8 +49,8 @@ fn case(command: &str, out: &Path) -> Option<(Vec<String>, Outcome)> {
         "feasible-attitudes" => (scenario.to_vec(), s(&["--out", &out("f")]), Outcome::Refusal),
         "tradeoff" => (scenario.to_vec(), s(&["--out", &out("t")]), Outcome::Refusal),
         "demo" => (scenario.to_vec(), s(&["--out", &out("demo")]), Outcome::Refusal),
-        // No robot input: it plans its own random planar three-link cases.
-        "study" => (vec![], vec![], Outcome::NoRobotInput),
+        // Random planar three-link cases, or those of the user's planar robot (`--robot`).
+        "study" => (robot.to_vec(), s(&["--cases", "2", "--out", &out("study")]), Outcome::Refusal),
         _ => return None,
     };
     args.extend(extra);
