@@ -13,8 +13,8 @@ use ffsr::spatial::{JointKind, SpatialKinematics, SpatialRobot as RustRobot, Tra
 use ffsr_cli::cmd::base_motion::{MOTION_COLUMNS, joint_path, motion_json, motion_rows};
 use ffsr_cli::cmd::plan::{IntegratorName, MethodName};
 use ffsr_cli::cmd::plan_spatial::{
-    SpatialScenario, is_spatial_scenario, parse_spatial_scenario, summary_json, trajectory_csv,
-    write_outputs,
+    SpatialScenario, has_phases, is_spatial_scenario, parse_spatial_scenario, summary_json,
+    trajectory_csv, write_outputs,
 };
 use ffsr_cli::robot_file::read_input_file;
 use ffsr_cli::spatial_io::{is_urdf, joint_names, joint_scales, unit_quaternion_wxyz, wxyz};
@@ -710,7 +710,8 @@ pub fn plan_any(
                 dynamics.as_ref(),
                 &s.tracking.limits,
             );
-            Ok((summary, trajectory_csv(&s.robot, &plan, dynamics.as_ref())))
+            let phases = has_phases(&s.tracking.method);
+            Ok((summary, trajectory_csv(&s.robot, &plan, dynamics.as_ref(), phases)))
         })
         .map_err(value_error)?;
     let summary = json_to_py(py, &summary)?.cast_into::<PyDict>()?.unbind();

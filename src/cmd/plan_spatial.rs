@@ -35,10 +35,11 @@ use crate::Format;
 use crate::output::{OutputSet, ensure_dir, json_text, write_atomic};
 use crate::spatial_io::{joint_scales, load_urdf_with_limits, wxyz};
 use anyhow::{Context, Result, anyhow, bail};
+use ffsr::planner::TimeScaling;
 use ffsr::scenario_file::{MAX_ANGLE_DEG, within};
 use ffsr::spatial::{
-    JointKind, MAX_WAYPOINT_POSITION_M, PosePath, PoseWaypoint, SpatialRobot, Tracking,
-    TrackingMethod, TrackingScenario,
+    JointKind, LoopOptions, MAX_WAYPOINT_POSITION_M, PosePath, PoseWaypoint, SpatialQsmOptions,
+    SpatialRobot, SpatialTarget, Tracking, TrackingMethod, TrackingScenario,
 };
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::Deserialize;
@@ -82,7 +83,7 @@ struct WaypointFile {
     rotation_deg: Option<[f64; 3]>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MethodFile {
     name: String,
@@ -90,6 +91,105 @@ struct MethodFile {
     max_damping: Option<f64>,
     kappa_floor: Option<f64>,
     blowup_rate_deg_s: Option<f64>,
+    // qsm and lookahead (docs/src/spatial-qsm.md).
+    margin: Option<f64>,
+    rate_trigger: Option<bool>,
+    max_reconfigurations: Option<usize>,
+    time_scaling: Option<String>,
+    target: Option<String>,
+    harmonics: Option<usize>,
+    quadrature_steps: Option<usize>,
+    newton_iterations: Option<usize>,
+    time_iterations: Option<usize>,
+    directions: Option<usize>,
+    radius_step_deg: Option<f64>,
+    max_rotation_deg: Option<f64>,
+    screen_dt: Option<f64>,
+    screened: Option<usize>,
+    loops: Option<usize>,
+}
+
+impl MethodFile {
+    /// The qsm-only fields that are set, by name.
+    fn qsm_fields(&self) -> Vec<&'static str> {
+        let set = [
+            ("margin", self.margin.is_some()),
+            ("rate_trigger", self.rate_trigger.is_some()),
+            ("max_reconfigurations", self.max_reconfigurations.is_some()),
+            ("time_scaling", self.time_scaling.is_some()),
+            ("target", self.target.is_some()),
+            ("harmonics", self.harmonics.is_some()),
+            ("quadrature_steps", self.quadrature_steps.is_some()),
+            ("newton_iterations", self.newton_iterations.is_some()),
+            ("time_iterations", self.time_iterations.is_some()),
+            ("directions", self.directions.is_some()),
+            ("radius_step_deg", self.radius_step_deg.is_some()),
+            ("max_rotation_deg", self.max_rotation_deg.is_some()),
+            ("screen_dt", self.screen_dt.is_some()),
+            ("screened", self.screened.is_some()),
+            ("loops", self.loops.is_some()),
+        ];
+        set.into_iter().filter(|(_, on)| *on).map(|(k, _)| k).collect()
+    }
+}
+
+/// The options of spatial `qsm` / `lookahead` from the `[method]` table (defaults:
+/// [`SpatialQsmOptions::default`], the margin 2 % of the threshold). Ranges are checked by
+/// [`SpatialQsmOptions::validate`] (errors name `method.<field>`).
+fn qsm_options(f: Option<&MethodFile>, name: &str) -> Result<SpatialQsmOptions> {
+    let d = SpatialQsmOptions::default();
+    let Some(f) = f else {
+        bail!(
+            "method {name} needs its threshold κ0 in the scenario ([method] name = \"{name}\", \
+             threshold = …)"
+        )
+    };
+    if f.max_damping.is_some() || f.kappa_floor.is_some() || f.blowup_rate_deg_s.is_some() {
+        bail!(
+            "method.max_damping, method.kappa_floor and method.blowup_rate_deg_s do not belong to method {name}"
+        );
+    }
+    let threshold = positive(
+        f.threshold.ok_or_else(|| anyhow!("method.threshold (κ0) is required for {name}"))?,
+        "method.threshold",
+    )?;
+    let time_scaling = match f.time_scaling.as_deref() {
+        None | Some("rate_optimal") => TimeScaling::RateOptimal,
+        Some("uniform") => TimeScaling::Uniform,
+        Some(other) => {
+            bail!("method.time_scaling: unknown '{other}' (expected uniform or rate_optimal)")
+        }
+    };
+    let target = match f.target.as_deref() {
+        None => SpatialTarget::Nearest,
+        Some(t) => SpatialTarget::from_name(t).ok_or_else(|| {
+            anyhow!("method.target: unknown '{t}' (expected nearest, lookahead or max_kappa)")
+        })?,
+    };
+    let solver = LoopOptions {
+        harmonics: f.harmonics.unwrap_or(d.solver.harmonics),
+        quadrature_steps: f.quadrature_steps.unwrap_or(d.solver.quadrature_steps),
+        newton_iterations: f.newton_iterations.unwrap_or(d.solver.newton_iterations),
+        time_iterations: f.time_iterations.unwrap_or(d.solver.time_iterations),
+        ..d.solver
+    };
+    let o = SpatialQsmOptions {
+        threshold,
+        margin: f.margin.unwrap_or(0.02 * threshold),
+        rate_trigger: f.rate_trigger.unwrap_or(d.rate_trigger),
+        max_reconfigurations: f.max_reconfigurations.unwrap_or(d.max_reconfigurations),
+        time_scaling,
+        target,
+        solver,
+        directions: f.directions.unwrap_or(d.directions),
+        radius_step: f.radius_step_deg.map_or(d.radius_step, f64::to_radians),
+        max_rotation: f.max_rotation_deg.map_or(d.max_rotation, f64::to_radians),
+        screen_dt: f.screen_dt.unwrap_or(d.screen_dt),
+        screened: f.screened.unwrap_or(d.screened),
+        loops: f.loops.unwrap_or(d.loops),
+    };
+    o.validate()?;
+    Ok(o)
 }
 
 /// A loaded spatial scenario.
@@ -147,19 +247,44 @@ fn positive(v: f64, field: &str) -> Result<f64> {
     Ok(v)
 }
 
+fn is_qsm(name: &str) -> bool {
+    name == "qsm" || name == "lookahead"
+}
+
 fn method(m: Option<MethodFile>, over: Option<MethodName>) -> Result<TrackingMethod> {
     let none_default = TrackingMethod::None { kappa_floor: 1e-6, blowup_rate: 1e4f64.to_radians() };
     let name = match (over, &m) {
         (Some(MethodName::None), _) => "none".to_string(),
         (Some(MethodName::Dls), _) => "dls".to_string(),
+        (Some(MethodName::Qsm), _) => "qsm".to_string(),
+        (Some(MethodName::Lookahead), _) => "lookahead".to_string(),
         (Some(m), _) => {
-            bail!("method {} is not available for URDF robots (none, dls)", m.name())
+            bail!(
+                "method {} is not available for URDF robots (none, dls, qsm, lookahead)",
+                m.name()
+            )
         }
         (None, Some(f)) => f.name.clone(),
         (None, None) => "none".to_string(),
     };
-    // The file's parameters apply when it names the same method.
-    let f = m.filter(|f| f.name == name);
+    // The file's parameters apply when it names the same method; qsm and lookahead share
+    // theirs.
+    let shares = |a: &str, b: &str| a == b || (is_qsm(a) && is_qsm(b));
+    // `--method qsm|lookahead` over a file that names dls: its threshold κ0 is the same
+    // quantity and applies (nothing else of the dls table does).
+    let m = match m {
+        Some(f) if is_qsm(&name) && f.name == "dls" => {
+            Some(MethodFile { name: name.clone(), threshold: f.threshold, ..MethodFile::default() })
+        }
+        other => other,
+    };
+    let f = m.filter(|f| shares(&f.name, &name));
+    if let Some(f) = &f
+        && !is_qsm(&f.name)
+        && let Some(field) = f.qsm_fields().first()
+    {
+        bail!("method.{field} belongs to methods qsm and lookahead");
+    }
     match name.as_str() {
         "none" => {
             if let Some(f) = &f
@@ -195,7 +320,11 @@ fn method(m: Option<MethodFile>, over: Option<MethodName>) -> Result<TrackingMet
             let max_damping = positive(f.max_damping.unwrap_or(1e-4), "method.max_damping")?;
             Ok(TrackingMethod::Dls { threshold, max_damping })
         }
-        other => bail!("method.name must be none or dls for URDF robots, got '{other}'"),
+        "qsm" => Ok(TrackingMethod::Qsm(qsm_options(f.as_ref(), "qsm")?)),
+        "lookahead" => Ok(TrackingMethod::Lookahead(qsm_options(f.as_ref(), "lookahead")?)),
+        other => {
+            bail!("method.name must be none, dls, qsm or lookahead for URDF robots, got '{other}'")
+        }
     }
 }
 
@@ -340,14 +469,19 @@ fn joint_columns(robot: &SpatialRobot) -> (Vec<String>, Vec<String>) {
         .unzip()
 }
 
-/// trajectory.csv: one row per step, full precision.
+/// trajectory.csv: one row per step, full precision; with `phases` (`qsm`, `lookahead`) the
+/// path time `tau` and the `phase` (`track` / `reconfigure`) follow `t`.
 pub fn trajectory_csv(
     robot: &SpatialRobot,
     plan: &Tracking,
     dynamics: Option<&ffsr::spatial::TrackingDynamics>,
+    phases: bool,
 ) -> String {
     let (qc, qdc) = joint_columns(robot);
     let mut cols = vec!["t".to_string()];
+    if phases {
+        cols.extend(["tau".to_string(), "phase".to_string()]);
+    }
     cols.extend(qc);
     cols.extend(qdc);
     for prefix in ["base", "ee", "desired"] {
@@ -364,6 +498,9 @@ pub fn trajectory_csv(
     out.push('\n');
     for (k, r) in plan.records.iter().enumerate() {
         let _ = write!(out, "{:?}", r.t);
+        if phases {
+            let _ = write!(out, ",{:?},{}", r.tau, r.phase.name());
+        }
         let mut num = |v: f64| {
             let _ = write!(out, ",{v:?}");
         };
@@ -391,7 +528,79 @@ fn method_json(m: &TrackingMethod) -> Value {
         TrackingMethod::Dls { threshold, max_damping } => json!({
             "name": "dls", "threshold": threshold, "max_damping": max_damping,
         }),
+        TrackingMethod::Qsm(o) | TrackingMethod::Lookahead(o) => json!({
+            "name": m.name(),
+            "threshold": o.threshold,
+            "margin": o.margin,
+            "rate_trigger": o.rate_trigger,
+            "max_reconfigurations": o.max_reconfigurations,
+            "time_scaling": match o.time_scaling {
+                TimeScaling::RateOptimal => "rate_optimal",
+                TimeScaling::Uniform => "uniform",
+            },
+            "target": o.target.name(),
+            "harmonics": o.solver.harmonics,
+            "quadrature_steps": o.solver.quadrature_steps,
+            "newton_iterations": o.solver.newton_iterations,
+            "time_iterations": o.solver.time_iterations,
+            "directions": o.directions,
+            "radius_step_deg": o.radius_step.to_degrees(),
+            "max_rotation_deg": o.max_rotation.to_degrees(),
+            "screen_dt": o.screen_dt,
+            "screened": o.screened,
+            "loops": o.loops,
+        }),
     }
+}
+
+/// Whether the plan's method records phases (`qsm`, `lookahead`): its trajectory.csv has the
+/// `tau` and `phase` columns.
+pub fn has_phases(m: &TrackingMethod) -> bool {
+    matches!(m, TrackingMethod::Qsm(_) | TrackingMethod::Lookahead(_))
+}
+
+/// The reconfigurations of a plan, as in the planar summary (angles in degrees).
+fn reconfigurations_json(robot: &SpatialRobot, plan: &Tracking) -> Vec<Value> {
+    let scales = joint_scales(robot);
+    let deg = |q: &[f64]| q.iter().zip(&scales).map(|(v, s)| v / s).collect::<Vec<_>>();
+    plan.reconfigurations
+        .iter()
+        .map(|r| {
+            json!({
+                "t_start": r.t_start,
+                "t_end": r.t_end,
+                "duration": r.duration,
+                "tau": r.tau,
+                "trigger": r.trigger.name(),
+                "target_rotation_deg": r.rotation.map(f64::to_degrees).as_slice(),
+                "target_base_orientation_wxyz": wxyz(&r.base_target),
+                "reached_base_orientation_wxyz": wxyz(&r.base_end),
+                "start_base_orientation_wxyz": wxyz(&r.base_start),
+                "joints_start": deg(&r.joints_start),
+                "joints_end": deg(&r.joints_end),
+                "kappa_before": r.kappa_before,
+                "kappa_after": r.kappa_after,
+                "sheet_change": r.sheet_change,
+                "loop_closure_error": {
+                    "position_m": r.closure_position,
+                    "orientation_deg": r.closure_orientation.to_degrees(),
+                },
+                "constraint_residual_rad": r.residual,
+                "max_joint_rate_deg_s": r.max_joint_rate.to_degrees(),
+                "max_excursion": {
+                    "m": r.max_excursion.0,
+                    "deg": r.max_excursion.1.to_degrees(),
+                },
+                "deficit_deg": r.deficit.to_degrees(),
+                "harmonics": r.harmonics,
+                "fiber_points": r.fiber_points,
+                "candidates": r.candidates,
+                "screened": r.screened,
+                "clear": r.clear,
+                "future_clear": r.future_clear,
+            })
+        })
+        .collect()
 }
 
 /// summary.json: the keys of the planar plan that apply here.
@@ -428,10 +637,18 @@ pub fn summary_json(label: &str, s: &SpatialScenario, plan: &Tracking) -> Value 
         "stop_class": plan.stop_class().map(|c| c.name()),
         "stop_reason": plan.stop_reason(),
         "total_time": total,
-        "path_time": total,
+        "path_time": last.map_or(0.0, |r| r.tau),
         "path_duration": t.path.duration(),
         "min_kappa": plan.min_kappa(),
-        "threshold": match t.method { TrackingMethod::Dls { threshold, .. } => Some(threshold), _ => None },
+        "threshold": match t.method {
+            TrackingMethod::Dls { threshold, .. } => Some(threshold),
+            TrackingMethod::Qsm(o) | TrackingMethod::Lookahead(o) => Some(o.threshold),
+            _ => None,
+        },
+        "min_kappa_tracking": plan.min_kappa_tracking(),
+        "reconfiguration_time": plan.reconfigurations.iter().map(|r| r.duration).sum::<f64>(),
+        "pauses": plan.reconfigurations.iter().filter(|r| r.tau > 0.0).count(),
+        "reconfigurations": reconfigurations_json(&s.robot, plan),
         "max_joint_rate_deg_s": max_rate_deg,
         "max_tracking_error": {
             "position_m": plan.max_error_position(),
@@ -473,7 +690,7 @@ pub fn write_outputs(
 ) -> Result<Value> {
     ensure_dir(dir)?;
     let dynamics = crate::spatial_torques::plan_dynamics(&s.robot, plan, s.tracking.step)?;
-    let csv = trajectory_csv(&s.robot, plan, dynamics.as_ref());
+    let csv = trajectory_csv(&s.robot, plan, dynamics.as_ref(), has_phases(&s.tracking.method));
     write_atomic(&dir.join("trajectory.csv"), csv.as_bytes())?;
     let scales = joint_scales(&s.robot);
     crate::render::spatial::render(plan, s.tracking.method.name(), &scales)?.write(dir)?;

@@ -101,7 +101,7 @@ fn budgets_and_ranges_are_checked_up_front() {
         ("rotation_deg = [0.0, 0.0, 60.0]", "rotation_deg = [0.0, 0.0, 1e300]", "rotation_deg"),
         ("feedback_gain = 10.0", "feedback_gain = 1e300", "feedback_gain must be"),
         ("step = 0.001", "step = 1e-300", "step gives"),
-        ("step = 0.001", "step = 0.001\nmax_joint_rate_deg_s = 1e300", "max_joint_rate_deg_s"),
+        ("max_joint_rate_deg_s = 50.0", "max_joint_rate_deg_s = 1e300", "max_joint_rate_deg_s"),
         ("110.0, 30.0, 0.0]", "110.0, 30.0, 1e300]", "initial.joints_deg[6]"),
         ("max_damping = 1e-3", "max_damping = 1e999", "max_damping"),
     ];
@@ -184,7 +184,8 @@ fn declared_joint_limits_stop_or_are_reported() {
     assert!(s["stop_reason"].as_str().unwrap().contains("joint 5"));
     // A scenario joint-rate limit below what the path needs: reported, the plan completes.
     let f = scenario(dir.path(), "r.toml", &|t| {
-        t.replace("step = 0.001", "step = 0.01\nmax_joint_rate_deg_s = 1")
+        t.replace("step = 0.001", "step = 0.01")
+            .replace("max_joint_rate_deg_s = 50.0", "max_joint_rate_deg_s = 1")
     });
     let s = plan(&f, &dir.path().join("rate"), &[]);
     assert_eq!(s["completed"], true, "{}", s["stop_reason"]);

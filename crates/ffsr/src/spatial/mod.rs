@@ -11,17 +11,25 @@
 //! - [`dynamics`]: joint torques of a joint motion (free-floating Newton–Euler, zero
 //!   momentum, unforced base) and along a tracking run;
 //! - [`limits`]: the URDF `<limit>` of each moving joint (range, effort, velocity);
-//! - [`tracking`]: 6-D end-effector path tracking (waypoints, `none` / `dls`).
+//! - [`tracking`]: 6-D end-effector path tracking (waypoints, `none` / `dls` / `qsm` /
+//!   `lookahead`);
+//! - [`fiber`]: the configurations of an end-effector pose (base orientation and joints);
+//! - [`qsm`]: quasi-self-motion in 3-D (triggers, targets, screening, recording);
+//! - [`qsm_loop`]: the reconfiguration loop (sine basis, Magnus-6, Newton projection,
+//!   duration minimisation).
 //!
 //! Orientations are unit quaternions (base to world); angles rad, lengths m, masses kg,
 //! inertias kg m². Conversion to degrees belongs to front ends.
 
 pub mod base_motion;
 pub mod dynamics;
+pub mod fiber;
 pub mod kinematics;
 mod lanes;
 pub mod limits;
 pub mod model;
+pub mod qsm;
+pub mod qsm_loop;
 mod sincos;
 pub mod tracking;
 #[cfg(feature = "urdf")]
@@ -37,6 +45,8 @@ pub use limits::JointLimits;
 #[cfg(feature = "urdf")]
 pub use limits::urdf_joint_limits;
 pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
+pub use qsm::{SpatialQsmOptions, SpatialReconfiguration, SpatialTarget};
+pub use qsm_loop::LoopOptions;
 pub use tracking::{
     MAX_WAYPOINT_POSITION_M, MAX_WAYPOINT_TIME, PosePath, PoseWaypoint, TRACKING_TOLERANCE_M,
     TRACKING_TOLERANCE_RAD, Tracking, TrackingMethod, TrackingRecord, TrackingScenario,

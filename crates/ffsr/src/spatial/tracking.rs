@@ -24,6 +24,7 @@ use super::base_motion::{cubic_hermite, dexp_inv_neg};
 use super::kinematics::Core;
 use super::limits::JointLimits;
 use super::model::{MAX_JOINTS, SpatialRobot};
+use super::qsm::{SpatialQsmOptions, SpatialReconfiguration};
 use crate::error::Error;
 use crate::planner::{LIMIT_TOLERANCE, LimitKind, LimitViolation, Phase, Stop, StopClass};
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
@@ -202,14 +203,23 @@ pub enum TrackingMethod {
         /// `λ²_m`, the damping `λ²` at `κ = 0` (units of `σ²`).
         max_damping: f64,
     },
+    /// Quasi-self-motion: exact tracking, reconfigurations before `κ < κ0`
+    /// ([`super::qsm`]).
+    Qsm(SpatialQsmOptions),
+    /// `Qsm` that first screens the initial state and reconfigures at `τ = 0` when that keeps
+    /// the whole path clear ([`super::qsm`]).
+    Lookahead(SpatialQsmOptions),
 }
 
 impl TrackingMethod {
-    /// Short machine-readable name (`none`, `dls`), as in scenario files and JSON.
+    /// Short machine-readable name (`none`, `dls`, `qsm`, `lookahead`), as in scenario files
+    /// and JSON.
     pub fn name(&self) -> &'static str {
         match self {
             TrackingMethod::None { .. } => "none",
             TrackingMethod::Dls { .. } => "dls",
+            TrackingMethod::Qsm(_) => "qsm",
+            TrackingMethod::Lookahead(_) => "lookahead",
         }
     }
 
@@ -248,6 +258,7 @@ impl TrackingMethod {
                     }
                 }
             }
+            TrackingMethod::Qsm(o) | TrackingMethod::Lookahead(o) => o.validate()?,
         }
         Ok(())
     }
@@ -383,8 +394,12 @@ impl TrackingScenario {
 /// One record of a tracking run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackingRecord {
-    /// Time, s.
+    /// Global time, s.
     pub t: f64,
+    /// Path time, s (paused during a reconfiguration; equal to `t` without one).
+    pub tau: f64,
+    /// Tracking or reconfiguration (`qsm`, `lookahead`).
+    pub phase: Phase,
     /// Joint coordinates `q` (rad, m).
     pub joints: Vec<f64>,
     /// Commanded joint rates `q̇` at this state (rad/s, m/s).
@@ -413,6 +428,8 @@ pub struct Tracking {
     pub records: Vec<TrackingRecord>,
     /// Why the run ended before the end of the path (`None`: the whole path was tracked).
     pub stop: Option<Stop>,
+    /// The reconfigurations of `qsm` and `lookahead`, in order (empty for `none` and `dls`).
+    pub reconfigurations: Vec<SpatialReconfiguration>,
 }
 
 impl Tracking {
@@ -439,13 +456,22 @@ impl Tracking {
     pub fn min_kappa(&self) -> f64 {
         self.records.iter().map(|r| r.kappa).fold(f64::INFINITY, f64::min)
     }
-    /// Largest `|p_d − p_e|` over the records, m.
-    pub fn max_error_position(&self) -> f64 {
-        self.records.iter().map(|r| r.error_position).fold(0.0, f64::max)
+    /// The tracking records (phase [`Phase::Track`]: every record of `none` and `dls`).
+    pub fn tracking_records(&self) -> impl Iterator<Item = &TrackingRecord> {
+        self.records.iter().filter(|r| r.phase == Phase::Track)
     }
-    /// Largest angle of `R_d R_eᵀ` over the records, rad.
+    /// Smallest `κ` over the tracking records (`+∞` without any).
+    pub fn min_kappa_tracking(&self) -> f64 {
+        self.tracking_records().map(|r| r.kappa).fold(f64::INFINITY, f64::min)
+    }
+    /// Largest `|p_d − p_e|` over the tracking records (a reconfiguration leaves the path on
+    /// purpose), m.
+    pub fn max_error_position(&self) -> f64 {
+        self.tracking_records().map(|r| r.error_position).fold(0.0, f64::max)
+    }
+    /// Largest angle of `R_d R_eᵀ` over the tracking records, rad.
     pub fn max_error_orientation(&self) -> f64 {
-        self.records.iter().map(|r| r.error_orientation).fold(0.0, f64::max)
+        self.tracking_records().map(|r| r.error_orientation).fold(0.0, f64::max)
     }
     /// Largest `|q̇_i|` over the records (rad/s or m/s).
     pub fn max_joint_rate(&self) -> f64 {
@@ -524,30 +550,44 @@ impl SpatialRobot {
 }
 
 /// Rates, base body angular velocity and diagnostics at one state.
-struct Eval {
-    qd: [f64; MAX_JOINTS],
-    omega_base: Vector3<f64>,
-    kappa: f64,
-    damping: f64,
-    ee: Isometry3<f64>,
-    base: Isometry3<f64>,
+pub(super) struct Eval {
+    pub(super) qd: [f64; MAX_JOINTS],
+    pub(super) omega_base: Vector3<f64>,
+    pub(super) kappa: f64,
+    pub(super) damping: f64,
+    pub(super) ee: Isometry3<f64>,
+    pub(super) base: Isometry3<f64>,
 }
 
 impl Eval {
-    fn finite(&self, n: usize) -> bool {
+    pub(super) fn finite(&self, n: usize) -> bool {
         self.qd[..n].iter().all(|v| v.is_finite()) && self.omega_base.iter().all(|v| v.is_finite())
     }
-    fn max_rate(&self, n: usize) -> f64 {
+    pub(super) fn max_rate(&self, n: usize) -> f64 {
         self.qd[..n].iter().fold(0.0, |a: f64, v| a.max(v.abs()))
     }
 }
+
+/// The start of one tracking step: global time `t`, path time `tau`, joints, base orientation
+/// and the evaluation there.
+#[derive(Clone, Copy)]
+pub(super) struct StepStart<'a> {
+    pub(super) t: f64,
+    pub(super) tau: f64,
+    pub(super) q: &'a [f64],
+    pub(super) r0: &'a UnitQuaternion<f64>,
+    pub(super) e: &'a Eval,
+}
+
+/// The next joints and the base turn of a step, or the stop it met.
+pub(super) type StepOutcome = Result<(Vec<f64>, Vector3<f64>), Stop>;
 
 /// Iterations the SVD may take before its rates count as not finite (it converges in a few
 /// dozen on any finite 6×n matrix; the bound keeps a degenerate input from spinning).
 const SVD_MAX_ITERATIONS: usize = 1000;
 
 impl SpatialRobot {
-    fn tracking_eval(
+    pub(super) fn tracking_eval(
         &self,
         s: &TrackingScenario,
         t: f64,
@@ -638,6 +678,101 @@ impl SpatialRobot {
         Ok((Eval { qd, omega_base, kappa, damping, ee, base }, d))
     }
 
+    /// One RK4 step of the joints with RKMK4 on the base orientation (shared stages) from the
+    /// state `(q, r0)` at path time `tau` to `tau_next`, `e` the evaluation at the start.
+    /// `t` is the global time of the start (for the stops). Returns the next joints and the
+    /// base turn `Θ` (body axes, `R0 ← R0 exp([Θ]ₓ)`), or the [`Stop`] the step meets: rates
+    /// not finite inside the step ([`Stop::Diverged`]), a change above
+    /// [`MAX_STEP_CHANGE`](crate::planner::MAX_STEP_CHANGE) ([`Stop::Unresolved`]), a joint
+    /// leaving its declared range ([`Stop::UrdfJointRange`]).
+    pub(super) fn rmrc_step(
+        &self,
+        s: &TrackingScenario,
+        from: StepStart<'_>,
+        tau_next: f64,
+        core: &mut Core,
+    ) -> Result<StepOutcome, Error> {
+        let StepStart { t, tau, q, r0, e } = from;
+        let n = self.dof();
+        let h = tau_next - tau;
+        let mut qs = vec![0.0; n];
+        let k1q = e.qd;
+        let k1w = e.omega_base;
+        let stage = |qs: &mut Vec<f64>, kq: &[f64; MAX_JOINTS], f: f64| {
+            for i in 0..n {
+                qs[i] = q[i] + f * kq[i];
+            }
+        };
+        let diverged = Stop::Diverged { t, max_rate: f64::INFINITY };
+        stage(&mut qs, &k1q, 0.5 * h);
+        let th2 = k1w * (0.5 * h);
+        let (e2, _) = self.tracking_eval(
+            s,
+            tau + 0.5 * h,
+            &qs,
+            &(r0 * UnitQuaternion::from_scaled_axis(th2)),
+            core,
+        )?;
+        let k2w = dexp_inv_neg(&th2, &e2.omega_base);
+        stage(&mut qs, &e2.qd, 0.5 * h);
+        let th3 = k2w * (0.5 * h);
+        let finite_stage =
+            |v: &Vector3<f64>, qs: &[f64]| v.iter().chain(qs.iter()).all(|x| x.is_finite());
+        if !(e2.finite(n) && finite_stage(&th3, &qs)) {
+            return Ok(Err(diverged));
+        }
+        let (e3, _) = self.tracking_eval(
+            s,
+            tau + 0.5 * h,
+            &qs,
+            &(r0 * UnitQuaternion::from_scaled_axis(th3)),
+            core,
+        )?;
+        let k3w = dexp_inv_neg(&th3, &e3.omega_base);
+        stage(&mut qs, &e3.qd, h);
+        let th4 = k3w * h;
+        if !(e3.finite(n) && finite_stage(&th4, &qs)) {
+            return Ok(Err(diverged));
+        }
+        let (e4, _) = self.tracking_eval(
+            s,
+            tau_next,
+            &qs,
+            &(r0 * UnitQuaternion::from_scaled_axis(th4)),
+            core,
+        )?;
+        let k4w = dexp_inv_neg(&th4, &e4.omega_base);
+        if !e4.finite(n) {
+            return Ok(Err(diverged));
+        }
+        let mut next = q.to_vec();
+        for i in 0..n {
+            next[i] += h / 6.0 * (k1q[i] + 2.0 * e2.qd[i] + 2.0 * e3.qd[i] + e4.qd[i]);
+        }
+        let turn = (k1w + (k2w + k3w) * 2.0 + k4w) * (h / 6.0);
+        // The largest change of a joint or of the base attitude over the step (rad; a
+        // prismatic joint's metres count as they are).
+        let change = (0..n).fold(turn.norm(), |m: f64, i| m.max((next[i] - q[i]).abs()));
+        let max_change = crate::planner::MAX_STEP_CHANGE;
+        if change.is_nan() || change > max_change {
+            return Ok(Err(Stop::Unresolved { t, tau_next, change, max_change }));
+        }
+        let exit = s.limits.iter().zip(&next).enumerate().find_map(|(i, (l, v))| {
+            l.range.filter(|(lo, hi)| !(lo..=hi).contains(&v)).map(|r| (i, *v, r))
+        });
+        if let Some((joint, value, (lower, upper))) = exit {
+            return Ok(Err(Stop::UrdfJointRange {
+                t,
+                joint,
+                value,
+                lower,
+                upper,
+                prismatic: self.prismatic[joint],
+            }));
+        }
+        Ok(Ok((next, turn)))
+    }
+
     /// Tracks `s.path` from the scenario's initial state with fixed steps; one record per
     /// step. Everything that sizes the run is checked first ([`TrackingScenario::validate`]);
     /// a run that cannot go on is a result with a typed [`Stop`], never an error:
@@ -653,6 +788,11 @@ impl SpatialRobot {
     ///   [`TRACKING_TOLERANCE_RAD`] ([`Stop::TrackingLost`]);
     /// - a step that would leave a declared joint range ([`Stop::UrdfJointRange`]).
     pub fn track(&self, s: &TrackingScenario) -> Result<Tracking, Error> {
+        match s.method {
+            TrackingMethod::Qsm(o) => return self.track_qsm(s, &o, false),
+            TrackingMethod::Lookahead(o) => return self.track_qsm(s, &o, true),
+            _ => {}
+        }
         let n = self.dof();
         let steps = s.validate(self)?;
         let duration = s.path.duration();
@@ -668,8 +808,11 @@ impl SpatialRobot {
         let mut q = s.joints.clone();
         let mut r0 = s.base_orientation;
         let last = unreachable.map_or(steps, |(k, _)| k.saturating_sub(1));
-        let mut out = Tracking { records: Vec::with_capacity(last + 1), stop: None };
-        let mut qs = vec![0.0; n];
+        let mut out = Tracking {
+            records: Vec::with_capacity(last + 1),
+            stop: None,
+            reconfigurations: Vec::new(),
+        };
         for step in 0..=last {
             let t = time(step);
             let (e, d) = self.tracking_eval(s, t, &q, &r0, &mut core)?;
@@ -677,6 +820,8 @@ impl SpatialRobot {
             let finite = e.finite(n);
             let record = TrackingRecord {
                 t,
+                tau: t,
+                phase: Phase::Track,
                 joints: q.clone(),
                 rates: e.qd[..n].to_vec(),
                 base: e.base,
@@ -729,89 +874,17 @@ impl SpatialRobot {
             if step == last {
                 break;
             }
-            // RK4 on the joints, RKMK4 on the base orientation, with shared stages.
-            let k1q = e.qd;
-            let k1w = e.omega_base;
-            let stage = |qs: &mut Vec<f64>, kq: &[f64; MAX_JOINTS], f: f64| {
-                for i in 0..n {
-                    qs[i] = q[i] + f * kq[i];
+            let from = StepStart { t, tau: t, q: &q, r0: &r0, e: &e };
+            match self.rmrc_step(s, from, time(step + 1), &mut core)? {
+                Ok((next, turn)) => {
+                    q = next;
+                    r0 *= UnitQuaternion::from_scaled_axis(turn);
                 }
-            };
-            let diverged = |t: f64| Stop::Diverged { t, max_rate: f64::INFINITY };
-            stage(&mut qs, &k1q, 0.5 * h);
-            let th2 = k1w * (0.5 * h);
-            let (e2, _) = self.tracking_eval(
-                s,
-                t + 0.5 * h,
-                &qs,
-                &(r0 * UnitQuaternion::from_scaled_axis(th2)),
-                &mut core,
-            )?;
-            let k2w = dexp_inv_neg(&th2, &e2.omega_base);
-            stage(&mut qs, &e2.qd, 0.5 * h);
-            let th3 = k2w * (0.5 * h);
-            let finite_stage =
-                |v: &Vector3<f64>, qs: &[f64]| v.iter().chain(qs.iter()).all(|x| x.is_finite());
-            if !(e2.finite(n) && finite_stage(&th3, &qs)) {
-                out.stop = Some(diverged(t));
-                return Ok(out);
+                Err(stop) => {
+                    out.stop = Some(stop);
+                    return Ok(out);
+                }
             }
-            let (e3, _) = self.tracking_eval(
-                s,
-                t + 0.5 * h,
-                &qs,
-                &(r0 * UnitQuaternion::from_scaled_axis(th3)),
-                &mut core,
-            )?;
-            let k3w = dexp_inv_neg(&th3, &e3.omega_base);
-            stage(&mut qs, &e3.qd, h);
-            let th4 = k3w * h;
-            if !(e3.finite(n) && finite_stage(&th4, &qs)) {
-                out.stop = Some(diverged(t));
-                return Ok(out);
-            }
-            let t4 = time(step + 1);
-            let (e4, _) = self.tracking_eval(
-                s,
-                t4,
-                &qs,
-                &(r0 * UnitQuaternion::from_scaled_axis(th4)),
-                &mut core,
-            )?;
-            let k4w = dexp_inv_neg(&th4, &e4.omega_base);
-            if !e4.finite(n) {
-                out.stop = Some(diverged(t));
-                return Ok(out);
-            }
-            let mut next = q.clone();
-            for i in 0..n {
-                next[i] += h / 6.0 * (k1q[i] + 2.0 * e2.qd[i] + 2.0 * e3.qd[i] + e4.qd[i]);
-            }
-            let turn = (k1w + (k2w + k3w) * 2.0 + k4w) * (h / 6.0);
-            // The largest change of a joint or of the base attitude over the step (rad; a
-            // prismatic joint's metres count as they are).
-            let change = (0..n).fold(turn.norm(), |m: f64, i| m.max((next[i] - q[i]).abs()));
-            let max_change = crate::planner::MAX_STEP_CHANGE;
-            if change.is_nan() || change > max_change {
-                out.stop = Some(Stop::Unresolved { t, tau_next: t4, change, max_change });
-                return Ok(out);
-            }
-            let exit = s.limits.iter().zip(&next).enumerate().find_map(|(i, (l, v))| {
-                l.range.filter(|(lo, hi)| !(lo..=hi).contains(&v)).map(|r| (i, *v, r))
-            });
-            if let Some((joint, value, (lower, upper))) = exit {
-                out.stop = Some(Stop::UrdfJointRange {
-                    t,
-                    joint,
-                    value,
-                    lower,
-                    upper,
-                    prismatic: self.prismatic[joint],
-                });
-                return Ok(out);
-            }
-            q = next;
-            r0 *= UnitQuaternion::from_scaled_axis(turn);
         }
         if let Some((k, distance)) = unreachable {
             out.stop = Some(Stop::OutOfReach { tau: time(k), distance, reach });

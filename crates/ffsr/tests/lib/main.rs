@@ -27,3 +27,4 @@ mod reference;
 mod scenario_file;
 mod servicer;
 mod smooth;
+mod spatial_qsm;

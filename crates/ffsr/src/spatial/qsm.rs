@@ -1,0 +1,921 @@
+//! Quasi-self-motion for spatial free-floating robots (`qsm`, `lookahead`): exact tracking
+//! (RMRC with `J_g⁻¹`, no damping) that pauses the path before `κ = |det J_g|` would fall
+//! below `κ0` and reconfigures to another configuration of the same end-effector pose.
+//!
+//! **At a trigger** (the next step would have `κ < κ0`, or with `rate_trigger` a joint rate
+//! above its limit), at the state `(R0_S, θ_S)` with end-effector pose `S`:
+//! 1. the fiber of `S` is sampled around `R0_S` on both signs of `det J_g`
+//!    ([`super::fiber`]), within `max_rotation` of base rotation — a bounded radius: the
+//!    global max-κ configuration of a 3-D fiber lies far away (150° on the UR5 example) and
+//!    its loop would be long, so it is never sought;
+//! 2. the points with `κ ≥ κ0 + margin` are candidates; the target rule picks among them:
+//!    - `nearest` (default) and `lookahead`: ranked by the straight-line attitude deficit (the
+//!      angle between the attitude the straight joint line `θ_S → θ*` reaches and `R0*`: the
+//!      rotation the loop must add), each screened in that order by simulating the rest of
+//!      the path by exact RMRC at `screen_dt` (kept if `κ ≥ κ0 + margin` and, with the rate
+//!      trigger, every rate within its limit throughout); the first `loops` kept ones are
+//!      solved and the shortest loop wins. With none kept, `nearest` takes the cheapest
+//!      candidates unscreened (the plan may trigger again), `lookahead` stops
+//!      ([`Stop::NoEscape`]);
+//!    - `max_kappa`: the largest `κ` within `max_rotation`;
+//! 3. the loop ([`super::qsm_loop`]) is solved to the target and timed to the joint-rate
+//!    limits; it is recorded at the plan's step (phase `reconfigure`, path time paused) and
+//!    the end-effector closure checked (≤ [`CLOSURE_TOLERANCE`]). Tracking resumes from the
+//!    reached state.
+//!
+//! `lookahead` first screens the initial state over the whole path; if it does not stay at
+//! `κ ≥ κ0`, it reconfigures at `τ = 0` to a screened target that does (when one exists),
+//! then tracks as `qsm`.
+//!
+//! Requirements: 6 revolute joints (`J_g` square) and a joint-rate limit for every joint
+//! (the scenario's `max_joint_rate` or the URDF `<limit velocity>`): the loops are timed to
+//! them.
+
+use super::fiber::{FiberPoint, FiberSampling, det_jg, fiber_points};
+use super::kinematics::Core;
+use super::model::SpatialRobot;
+use super::qsm_loop::{
+    LoopOptions, LoopPath, SolvedLoop, loop_rotation, magnus6_step, rate_demand, solve_loop,
+};
+use super::tracking::{
+    StepStart, TRACKING_TOLERANCE_M, TRACKING_TOLERANCE_RAD, Tracking, TrackingRecord,
+    TrackingScenario,
+};
+use crate::error::Error;
+use crate::planner::{MAX_RECONFIGURATIONS, MAX_RECORDS, Phase, Stop, Trigger};
+use crate::reconfigure::TimeScaling;
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+
+/// Largest end-effector closure error of a loop, m and rad.
+pub const CLOSURE_TOLERANCE: f64 = 1e-9;
+/// Most ray directions of the fiber sampling.
+pub const MAX_DIRECTIONS: usize = 200;
+/// Most fiber points one trigger may sample (directions × rays × roots).
+pub const MAX_FIBER_POINTS: usize = 20_000;
+/// Most candidates screened at one trigger.
+pub const MAX_SCREENED: usize = 2000;
+/// Most loops solved at one trigger.
+pub const MAX_LOOPS: usize = 10;
+/// Range of the screening step, s.
+pub const SCREEN_DT_RANGE_S: (f64, f64) = (1e-3, 0.1);
+/// Range of the largest base rotation of the fiber sampling, degrees.
+pub const MAX_ROTATION_RANGE_DEG: (f64, f64) = (0.5, 90.0);
+/// Range of the continuation step along a ray, degrees.
+pub const RADIUS_STEP_RANGE_DEG: (f64, f64) = (0.1, 10.0);
+/// Roots the enumeration may find at the trigger attitude (the current joints and the flip
+/// seeds: at most `1 + 2·6`).
+const MAX_ROOTS: usize = 13;
+/// Samples of the joint-range check along a loop.
+const RANGE_SAMPLES: usize = 1000;
+/// Intervals of the time-law table (Simpson per interval).
+const TIME_GRID: usize = 4096;
+
+/// Which configuration of the fiber a reconfiguration goes to (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SpatialTarget {
+    /// The cheapest loop to a target whose screened future keeps `κ ≥ κ0 + margin`, else the
+    /// cheapest with `κ ≥ κ0 + margin`.
+    Nearest,
+    /// As `Nearest`, but only screened targets (none: [`Stop::NoEscape`]).
+    Lookahead,
+    /// The largest `κ` within `max_rotation` of base rotation.
+    MaxKappa,
+}
+
+impl SpatialTarget {
+    /// `nearest`, `lookahead` or `max_kappa` (as the planar `target`).
+    pub fn name(self) -> &'static str {
+        match self {
+            SpatialTarget::Nearest => "nearest",
+            SpatialTarget::Lookahead => "lookahead",
+            SpatialTarget::MaxKappa => "max_kappa",
+        }
+    }
+    /// The target rule of a name.
+    pub fn from_name(name: &str) -> Option<SpatialTarget> {
+        [SpatialTarget::Nearest, SpatialTarget::Lookahead, SpatialTarget::MaxKappa]
+            .into_iter()
+            .find(|t| t.name() == name)
+    }
+}
+
+/// Options of spatial `qsm` and `lookahead`. `Default`: `κ0 = 3e-3` (the UR5 example),
+/// margin 2 % of it, rate trigger on, at most 20 reconfigurations, rate-optimal loops with 3
+/// harmonics, target `nearest`, a fiber of 26 rays at 1° out to 24°, 20 ms screening of at
+/// most 400 candidates, 3 loops solved per trigger.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpatialQsmOptions {
+    /// `κ0`.
+    pub threshold: f64,
+    /// Margin above `κ0` that a target and its screened future must keep.
+    pub margin: f64,
+    /// Also trigger when the next step would take a joint rate above its limit.
+    pub rate_trigger: bool,
+    /// Most reconfigurations (1..=[`MAX_RECONFIGURATIONS`]).
+    pub max_reconfigurations: usize,
+    /// Time law of the loops.
+    pub time_scaling: TimeScaling,
+    /// Target rule.
+    pub target: SpatialTarget,
+    /// Loop solver work (harmonics, quadrature steps, Newton and duration iterations).
+    pub solver: LoopOptions,
+    /// Ray directions of the fiber sampling (1..=[`MAX_DIRECTIONS`]).
+    pub directions: usize,
+    /// Continuation step along a ray, rad ([`RADIUS_STEP_RANGE_DEG`]).
+    pub radius_step: f64,
+    /// Largest base rotation of a target, rad ([`MAX_ROTATION_RANGE_DEG`]).
+    pub max_rotation: f64,
+    /// Screening step, s ([`SCREEN_DT_RANGE_S`]).
+    pub screen_dt: f64,
+    /// Most candidates screened per trigger (1..=[`MAX_SCREENED`]).
+    pub screened: usize,
+    /// Loops solved per trigger (1..=[`MAX_LOOPS`]); the shortest is taken.
+    pub loops: usize,
+}
+
+impl Default for SpatialQsmOptions {
+    fn default() -> SpatialQsmOptions {
+        SpatialQsmOptions {
+            threshold: 3e-3,
+            margin: 6e-5,
+            rate_trigger: true,
+            max_reconfigurations: 20,
+            time_scaling: TimeScaling::RateOptimal,
+            target: SpatialTarget::Nearest,
+            solver: LoopOptions::default(),
+            directions: 26,
+            radius_step: 1f64.to_radians(),
+            max_rotation: 24f64.to_radians(),
+            screen_dt: 0.02,
+            screened: 400,
+            loops: 3,
+        }
+    }
+}
+
+impl SpatialQsmOptions {
+    /// Checks every field (the work-sizing ones against their budgets); errors name
+    /// `method.<field>` (angles in degrees).
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad = |f: &str, m: String| {
+            Err(Error::InvalidParameter { field: format!("method.{f}"), message: m })
+        };
+        let show = crate::error::show_number;
+        if !(self.threshold.is_finite() && self.threshold > 0.0) {
+            return bad(
+                "threshold",
+                format!("must be a finite number > 0, got {}", show(self.threshold)),
+            );
+        }
+        if !(self.margin.is_finite() && self.margin >= 0.0) {
+            return bad(
+                "margin",
+                format!("must be a finite number >= 0, got {}", show(self.margin)),
+            );
+        }
+        if !(1..=MAX_RECONFIGURATIONS).contains(&self.max_reconfigurations) {
+            return bad(
+                "max_reconfigurations",
+                format!(
+                    "must be in [1, {MAX_RECONFIGURATIONS}], got {}",
+                    self.max_reconfigurations
+                ),
+            );
+        }
+        self.solver.validate()?;
+        if !(1..=MAX_DIRECTIONS).contains(&self.directions) {
+            return bad(
+                "directions",
+                format!("must be in [1, {MAX_DIRECTIONS}], got {}", self.directions),
+            );
+        }
+        let in_deg = |f: &str, v: f64, (lo, hi): (f64, f64)| {
+            let d = v.to_degrees();
+            if d.is_finite() && d >= lo * (1.0 - 1e-12) && d <= hi * (1.0 + 1e-12) {
+                Ok(())
+            } else {
+                bad(f, format!("must be in [{lo}, {hi}] degrees, got {}", show(d)))
+            }
+        };
+        in_deg("radius_step_deg", self.radius_step, RADIUS_STEP_RANGE_DEG)?;
+        in_deg("max_rotation_deg", self.max_rotation, MAX_ROTATION_RANGE_DEG)?;
+        let rays = (self.max_rotation / self.radius_step).floor() as usize;
+        let points = rays * self.directions * MAX_ROOTS;
+        if points > MAX_FIBER_POINTS {
+            return bad(
+                "directions",
+                format!(
+                    "× rays (max_rotation_deg / radius_step_deg = {rays}) × {MAX_ROOTS} roots = \
+                     {points} fiber points, above the budget of {MAX_FIBER_POINTS}"
+                ),
+            );
+        }
+        let (d0, d1) = SCREEN_DT_RANGE_S;
+        if !(self.screen_dt.is_finite() && self.screen_dt >= d0 && self.screen_dt <= d1) {
+            return bad(
+                "screen_dt",
+                format!("must be in [{d0}, {d1}] s, got {}", show(self.screen_dt)),
+            );
+        }
+        if !(1..=MAX_SCREENED).contains(&self.screened) {
+            return bad(
+                "screened",
+                format!("must be in [1, {MAX_SCREENED}], got {}", self.screened),
+            );
+        }
+        if !(1..=MAX_LOOPS).contains(&self.loops) {
+            return bad("loops", format!("must be in [1, {MAX_LOOPS}], got {}", self.loops));
+        }
+        Ok(())
+    }
+
+    fn floor(&self) -> f64 {
+        self.threshold + self.margin
+    }
+
+    fn sampling(&self) -> FiberSampling {
+        FiberSampling {
+            directions: self.directions,
+            radius_step: self.radius_step,
+            max_rotation: self.max_rotation,
+        }
+    }
+}
+
+/// One reconfiguration of a spatial plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialReconfiguration {
+    /// Global start and end time, s.
+    pub t_start: f64,
+    /// Global end time, s.
+    pub t_end: f64,
+    /// `t_end − t_start`, s.
+    pub duration: f64,
+    /// Path time of the pause, s.
+    pub tau: f64,
+    /// What started it.
+    pub trigger: Trigger,
+    /// Base rotation to the target, rotation vector in world axes (`R0* = exp([r]ₓ) R0_S`), rad.
+    pub rotation: Vector3<f64>,
+    /// Base orientation at the start.
+    pub base_start: UnitQuaternion<f64>,
+    /// Target base orientation `R0*`.
+    pub base_target: UnitQuaternion<f64>,
+    /// Base orientation reached by the recorded loop.
+    pub base_end: UnitQuaternion<f64>,
+    /// Joints at the start and at the end (rad).
+    pub joints_start: Vec<f64>,
+    /// Joints at the end `θ*` (rad).
+    pub joints_end: Vec<f64>,
+    /// `κ` at the start and at the end.
+    pub kappa_before: f64,
+    /// `κ` at the end.
+    pub kappa_after: f64,
+    /// `det J_g` changed sign (the loop crossed the singular surface).
+    pub sheet_change: bool,
+    /// End-effector position closure `|p_e(end) − p_e(start)|`, m.
+    pub closure_position: f64,
+    /// End-effector orientation closure (angle), rad.
+    pub closure_orientation: f64,
+    /// Largest joint rate of the loop, rad/s.
+    pub max_joint_rate: f64,
+    /// Largest end-effector excursion from the start pose during the loop, m and rad.
+    pub max_excursion: (f64, f64),
+    /// Straight-line attitude deficit of the target, rad.
+    pub deficit: f64,
+    /// Sine harmonics of the loop.
+    pub harmonics: usize,
+    /// Constraint residual `|log(R0*ᵀ R0(1))|` of the solve, rad.
+    pub residual: f64,
+    /// Fiber points sampled, candidates (`κ ≥ κ0 + margin`), candidates screened, and those
+    /// whose screened future stays clear.
+    pub fiber_points: usize,
+    /// Candidates (`κ ≥ κ0 + margin`).
+    pub candidates: usize,
+    /// Candidates screened.
+    pub screened: usize,
+    /// Screened candidates whose future stays clear.
+    pub clear: usize,
+    /// Whether the chosen target's screened future stays clear.
+    pub future_clear: bool,
+}
+
+/// What a screening simulation checks: its step, the `κ` floor and (optionally) the rate
+/// limits.
+#[derive(Clone, Copy)]
+struct Screen<'a> {
+    dt: f64,
+    floor: f64,
+    limits: Option<&'a [f64]>,
+}
+
+/// The loop's records and report, or the stop.
+type Reconfigured = Result<(Vec<TrackingRecord>, SpatialReconfiguration), Stop>;
+
+/// A candidate with its ranking data.
+struct Candidate {
+    point: FiberPoint,
+    deficit: f64,
+    clear: bool,
+}
+
+/// The trigger state.
+struct TriggerState<'a> {
+    t: f64,
+    tau: f64,
+    q: &'a [f64],
+    r0: UnitQuaternion<f64>,
+    ee: Isometry3<f64>,
+    kappa: f64,
+    trigger: Trigger,
+}
+
+impl SpatialRobot {
+    /// The rate limit of every joint (required by `qsm` and `lookahead`), rad/s.
+    fn qsm_rate_limits(&self, s: &TrackingScenario) -> Result<Vec<f64>, Error> {
+        (0..self.dof())
+            .map(|i| {
+                s.rate_limit(self, i).ok_or_else(|| Error::InvalidParameter {
+                    field: "max_joint_rate_deg_s".into(),
+                    message: format!(
+                        "is needed by method {}: the reconfigurations are timed to the joint-rate \
+                         limits (joint {} has no URDF <limit velocity> either)",
+                        s.method.name(),
+                        i + 1
+                    ),
+                })
+            })
+            .collect()
+    }
+
+    /// Simulates the rest of the path from `(q, r0)` at path time `tau` by exact RMRC at
+    /// `dt`: whether every state keeps `κ ≥ floor`, the tracking tolerance and (when
+    /// `limits` is given) every rate within its limit, with no stop.
+    fn screen_future(
+        &self,
+        s: &TrackingScenario,
+        tau: f64,
+        q: &[f64],
+        r0: &UnitQuaternion<f64>,
+        screen: &Screen<'_>,
+    ) -> Result<bool, Error> {
+        let Screen { dt, floor, limits } = *screen;
+        let n = self.dof();
+        let duration = s.path.duration();
+        let m = ((duration - tau) / dt).ceil().max(0.0) as usize;
+        let h = if m > 0 { (duration - tau) / m as f64 } else { 0.0 };
+        let mut core = Core::ZERO;
+        let (mut q, mut r0) = (q.to_vec(), *r0);
+        for j in 0..=m {
+            let t = tau + h * j as f64;
+            let (e, d) = self.tracking_eval(s, t, &q, &r0, &mut core)?;
+            if !(e.kappa >= floor && e.finite(n)) {
+                return Ok(false);
+            }
+            if let Some(l) = limits
+                && (0..n).any(|i| e.qd[i].abs() > l[i])
+            {
+                return Ok(false);
+            }
+            let ep = (d.pose.translation.vector - e.ee.translation.vector).norm();
+            let er = d.pose.rotation.angle_to(&e.ee.rotation);
+            if !(ep <= TRACKING_TOLERANCE_M && er <= TRACKING_TOLERANCE_RAD) {
+                return Ok(false);
+            }
+            if j == m {
+                break;
+            }
+            let from = StepStart { t, tau: t, q: &q, r0: &r0, e: &e };
+            match self.rmrc_step(s, from, t + h, &mut core)? {
+                Ok((next, turn)) => {
+                    q = next;
+                    r0 *= UnitQuaternion::from_scaled_axis(turn);
+                }
+                Err(_) => return Ok(false),
+            }
+        }
+        Ok(true)
+    }
+
+    /// Tracks with `qsm` (`lookahead = false`) or `lookahead` (module docs).
+    pub(super) fn track_qsm(
+        &self,
+        s: &TrackingScenario,
+        o: &SpatialQsmOptions,
+        lookahead: bool,
+    ) -> Result<Tracking, Error> {
+        let n = self.dof();
+        let steps = s.validate(self)?;
+        if n != 6 || self.prismatic.iter().any(|p| *p) {
+            return Err(Error::InvalidArgument {
+                what: format!(
+                    "method {} needs a robot with 6 revolute joints (a square J_g), this one has {n} \
+                     joints{}",
+                    s.method.name(),
+                    if self.prismatic.iter().any(|p| *p) { " with prismatic ones" } else { "" }
+                ),
+            });
+        }
+        let limits = self.qsm_rate_limits(s)?;
+        let duration = s.path.duration();
+        let h = duration / steps as f64;
+        let time = |k: usize| if k >= steps { duration } else { h * k as f64 };
+        let reach = self.reach_bound(&s.limits);
+        let unreachable = (0..=steps).find_map(|k| {
+            let d = s.path.sample(time(k)).pose.translation.vector.norm();
+            (d > reach * (1.0 + 1e-9)).then_some((k, d))
+        });
+        let last = unreachable.map_or(steps, |(k, _)| k.saturating_sub(1));
+        let mut core = Core::ZERO;
+        let mut q = s.joints.clone();
+        let mut r0 = s.base_orientation;
+        let mut offset = 0.0;
+        let mut out = Tracking {
+            records: Vec::with_capacity(last + 1),
+            stop: None,
+            reconfigurations: Vec::new(),
+        };
+        let rate_limits = o.rate_trigger.then_some(limits.as_slice());
+        if lookahead
+            && !self.screen_future(
+                s,
+                0.0,
+                &q,
+                &r0,
+                &Screen { dt: o.screen_dt, floor: o.threshold, limits: rate_limits },
+            )?
+        {
+            let (e, _) = self.tracking_eval(s, 0.0, &q, &r0, &mut core)?;
+            let at = TriggerState {
+                t: 0.0,
+                tau: 0.0,
+                q: &q,
+                r0,
+                ee: e.ee,
+                kappa: e.kappa,
+                trigger: Trigger::Preparatory,
+            };
+            let prep = SpatialQsmOptions { target: SpatialTarget::Lookahead, ..*o };
+            // No clear target: no preparatory reconfiguration (qsm's triggers handle the path).
+            if let Ok((records, rec)) = self.reconfigure(s, &prep, &limits, &at, h)? {
+                offset += rec.duration;
+                q = rec.joints_end.clone();
+                r0 = rec.base_end;
+                out.records.extend(records);
+                out.reconfigurations.push(rec);
+            }
+        }
+        let mut k = 0;
+        loop {
+            let tau = time(k);
+            let t = tau + offset;
+            let (e, d) = self.tracking_eval(s, tau, &q, &r0, &mut core)?;
+            let finite = e.finite(n);
+            let record = TrackingRecord {
+                t,
+                tau,
+                phase: Phase::Track,
+                joints: q.clone(),
+                rates: e.qd[..n].to_vec(),
+                base: e.base,
+                ee: e.ee,
+                desired: d.pose,
+                kappa: e.kappa,
+                error_position: (d.pose.translation.vector - e.ee.translation.vector).norm(),
+                error_orientation: d.pose.rotation.angle_to(&e.ee.rotation),
+                damping: 0.0,
+            };
+            let stop = if !finite {
+                Some(Stop::Diverged { t, max_rate: e.max_rate(n) })
+            } else if !(record.error_position <= TRACKING_TOLERANCE_M
+                && record.error_orientation <= TRACKING_TOLERANCE_RAD)
+            {
+                Some(Stop::TrackingLost {
+                    t,
+                    position: record.error_position,
+                    orientation: record.error_orientation,
+                    tolerance_m: TRACKING_TOLERANCE_M,
+                    tolerance_rad: TRACKING_TOLERANCE_RAD,
+                    kappa: e.kappa,
+                    beyond_reach: d.pose.translation.vector.norm() > e.ee.translation.vector.norm(),
+                })
+            } else {
+                None
+            };
+            if stop.is_some() {
+                if finite {
+                    out.records.push(record);
+                }
+                out.stop = stop;
+                return Ok(out);
+            }
+            out.records.push(record);
+            if k >= last {
+                break;
+            }
+            let from = StepStart { t, tau, q: &q, r0: &r0, e: &e };
+            let (next, turn) = match self.rmrc_step(s, from, time(k + 1), &mut core)? {
+                Ok(v) => v,
+                Err(stop) => {
+                    out.stop = Some(stop);
+                    return Ok(out);
+                }
+            };
+            let r_next = r0 * UnitQuaternion::from_scaled_axis(turn);
+            let (e1, _) = self.tracking_eval(s, time(k + 1), &next, &r_next, &mut core)?;
+            let trigger = if e1.kappa.is_nan() || e1.kappa < o.threshold {
+                Some(Trigger::Kappa)
+            } else if o.rate_trigger
+                && (0..n).any(|i| e1.qd[i].is_nan() || e1.qd[i].abs() > limits[i])
+            {
+                Some(Trigger::Rate)
+            } else {
+                None
+            };
+            let Some(trigger) = trigger else {
+                q = next;
+                r0 = r_next;
+                k += 1;
+                continue;
+            };
+            if out.reconfigurations.len() >= o.max_reconfigurations {
+                out.stop = Some(Stop::ReconfigurationLimit {
+                    t,
+                    kappa: e1.kappa,
+                    threshold: o.threshold,
+                    count: out.reconfigurations.len(),
+                });
+                return Ok(out);
+            }
+            let at = TriggerState { t, tau, q: &q, r0, ee: e.ee, kappa: e.kappa, trigger };
+            match self.reconfigure(s, o, &limits, &at, h)? {
+                Ok((mut records, rec)) => {
+                    if out.records.len() + records.len() + (last - k) > MAX_RECORDS {
+                        out.stop = Some(Stop::RecordBudget {
+                            t,
+                            duration: rec.duration,
+                            records: out.records.len(),
+                            budget: MAX_RECORDS,
+                        });
+                        return Ok(out);
+                    }
+                    offset += rec.duration;
+                    q = rec.joints_end.clone();
+                    r0 = rec.base_end;
+                    out.records.append(&mut records);
+                    out.reconfigurations.push(rec);
+                    // The same path time again, from the reached state.
+                }
+                Err(stop) => {
+                    out.stop = Some(stop);
+                    return Ok(out);
+                }
+            }
+        }
+        if let Some((k, distance)) = unreachable {
+            out.stop = Some(Stop::OutOfReach { tau: time(k), distance, reach });
+        }
+        Ok(out)
+    }
+
+    /// Plans and records one reconfiguration at `at`: the loop's records (phase
+    /// `reconfigure`, after the trigger record up to the one before tracking resumes) and
+    /// its report, or the stop.
+    fn reconfigure(
+        &self,
+        s: &TrackingScenario,
+        o: &SpatialQsmOptions,
+        limits: &[f64],
+        at: &TriggerState<'_>,
+        h: f64,
+    ) -> Result<Reconfigured, Error> {
+        let points = fiber_points(self, &at.ee, &at.r0, at.q, &o.sampling());
+        let best_kappa = points.iter().map(|p| p.kappa).fold(at.kappa, f64::max);
+        let in_ranges = |q: &[f64]| {
+            s.limits
+                .iter()
+                .zip(q)
+                .all(|(l, v)| l.range.is_none_or(|(lo, hi)| (lo..=hi).contains(v)))
+        };
+        let fiber_count = points.len();
+        let mut cands: Vec<Candidate> = points
+            .into_iter()
+            .filter(|p| p.kappa >= o.floor() && in_ranges(&p.joints))
+            .map(|point| Candidate { point, deficit: 0.0, clear: false })
+            .collect();
+        let candidate_count = cands.len();
+        let no_escape = Stop::NoEscape { t: at.t, tau: at.tau, best_kappa, threshold: o.threshold };
+        if cands.is_empty() {
+            return Ok(Err(no_escape));
+        }
+        let rate_limits = o.rate_trigger.then_some(limits);
+        let mut screened = 0;
+        let mut clear = 0;
+        let order: Vec<Candidate> = match o.target {
+            SpatialTarget::MaxKappa => {
+                cands.sort_by(|a, b| b.point.kappa.total_cmp(&a.point.kappa));
+                cands.truncate(o.loops);
+                cands
+            }
+            SpatialTarget::Nearest | SpatialTarget::Lookahead => {
+                for c in cands.iter_mut() {
+                    let line = LoopPath {
+                        start: at.q.to_vec(),
+                        delta: c.point.joints.iter().zip(at.q).map(|(a, b)| a - b).collect(),
+                        coeffs: Vec::new(),
+                    };
+                    let reached = at.r0 * loop_rotation(self, &line, 8);
+                    c.deficit = reached.angle_to(&c.point.base);
+                }
+                cands.sort_by(|a, b| {
+                    a.deficit
+                        .total_cmp(&b.deficit)
+                        .then(a.point.rotation.norm().total_cmp(&b.point.rotation.norm()))
+                });
+                let mut kept = Vec::new();
+                let mut rest = Vec::new();
+                for mut c in cands {
+                    if kept.len() < o.loops && screened < o.screened {
+                        screened += 1;
+                        let screen =
+                            Screen { dt: o.screen_dt, floor: o.floor(), limits: rate_limits };
+                        if self.screen_future(s, at.tau, &c.point.joints, &c.point.base, &screen)? {
+                            c.clear = true;
+                            clear += 1;
+                            kept.push(c);
+                            continue;
+                        }
+                    }
+                    rest.push(c);
+                }
+                if kept.is_empty() {
+                    if o.target == SpatialTarget::Lookahead {
+                        return Ok(Err(no_escape));
+                    }
+                    rest.truncate(o.loops);
+                    rest
+                } else {
+                    kept
+                }
+            }
+        };
+        // Solve the loops; the shortest one whose path keeps the ranges wins.
+        let mut best: Option<(SolvedLoop, Candidate)> = None;
+        let mut failure = None;
+        for c in order {
+            let need = at.r0.inverse() * c.point.base;
+            let Some(l) = solve_loop(self, at.q, &c.point.joints, &need, limits, &o.solver) else {
+                failure = Some(Error::InvalidArgument {
+                    what: format!(
+                        "the loop to the target {:.3}° of base rotation did not converge",
+                        c.point.rotation.norm().to_degrees()
+                    ),
+                });
+                continue;
+            };
+            let (mut q, mut qp) = (vec![0.0; 6], vec![0.0; 6]);
+            let inside = (0..=RANGE_SAMPLES).all(|j| {
+                l.path.eval(j as f64 / RANGE_SAMPLES as f64, &mut q, &mut qp);
+                in_ranges(&q)
+            });
+            if !inside {
+                failure = Some(Error::InvalidArgument {
+                    what: "every solved loop leaves a joint range".into(),
+                });
+                continue;
+            }
+            let duration = self.loop_duration(&l.path, limits, o.time_scaling);
+            if best
+                .as_ref()
+                .is_none_or(|(b, _)| duration < self.loop_duration(&b.path, limits, o.time_scaling))
+            {
+                best = Some((l, c));
+            }
+        }
+        let Some(chosen) = best else {
+            return Ok(Err(Stop::Solver {
+                t: at.t,
+                tau: at.tau,
+                cause: failure.unwrap_or(Error::InvalidArgument { what: "no loop".into() }),
+            }));
+        };
+        let (records, rec) = self.record_loop(s, o, limits, at, h, &chosen);
+        let rec = SpatialReconfiguration {
+            fiber_points: fiber_count,
+            candidates: candidate_count,
+            screened,
+            clear,
+            ..rec
+        };
+        if !(rec.closure_position <= CLOSURE_TOLERANCE
+            && rec.closure_orientation <= CLOSURE_TOLERANCE)
+        {
+            return Ok(Err(Stop::Solver {
+                t: at.t,
+                tau: at.tau,
+                cause: Error::InvalidArgument {
+                    what: format!(
+                        "the loop does not close: {:e} m, {:e} rad",
+                        rec.closure_position, rec.closure_orientation
+                    ),
+                },
+            }));
+        }
+        Ok(Ok((records, rec)))
+    }
+
+    /// Duration of a loop under the time law, s (before rounding up to the plan's step).
+    fn loop_duration(&self, path: &LoopPath, limits: &[f64], scaling: TimeScaling) -> f64 {
+        TimeLaw::new(path, limits, scaling).total
+    }
+
+    /// Records the loop at the plan's step `h` (the duration rounded up to a whole number of
+    /// steps, the time law slowed by that factor).
+    fn record_loop(
+        &self,
+        s: &TrackingScenario,
+        o: &SpatialQsmOptions,
+        limits: &[f64],
+        at: &TriggerState<'_>,
+        h: f64,
+        (l, c): &(SolvedLoop, Candidate),
+    ) -> (Vec<TrackingRecord>, SpatialReconfiguration) {
+        let law = TimeLaw::new(&l.path, limits, o.time_scaling);
+        let samples = ((law.total / h) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+        let duration = samples as f64 * h;
+        let stretch = duration / law.total;
+        let desired = s.path.sample(at.tau).pose;
+        let mut core = Core::ZERO;
+        let (mut q, mut qp) = (vec![0.0; 6], vec![0.0; 6]);
+        let mut r0 = at.r0;
+        let mut s_prev = 0.0;
+        let mut records = Vec::with_capacity(samples);
+        let mut max_rate: f64 = 0.0;
+        let mut excursion = (0.0f64, 0.0f64);
+        for j in 1..=samples {
+            let sj =
+                if j == samples { 1.0 } else { law.s_at(&l.path, limits, j as f64 * h / stretch) };
+            r0 *= UnitQuaternion::from_scaled_axis(magnus6_step(
+                self,
+                &mut core,
+                &l.path,
+                s_prev,
+                sj - s_prev,
+            ));
+            s_prev = sj;
+            if j == samples {
+                break;
+            }
+            l.path.eval(sj, &mut q, &mut qp);
+            let speed = law.speed(&l.path, limits, sj) / stretch;
+            let rates: Vec<f64> = qp.iter().map(|v| v * speed).collect();
+            max_rate = rates.iter().fold(max_rate, |m, v| m.max(v.abs()));
+            // The joints are finite and 6 of them (checked at the start of the plan).
+            self.fill(&q, &mut core).expect("joints of a loop");
+            let base = core.base_pose(&r0);
+            let ee = base
+                * Isometry3::from_parts(
+                    nalgebra::Translation3::from(core.ee_pos),
+                    UnitQuaternion::from_rotation_matrix(
+                        &nalgebra::Rotation3::from_matrix_unchecked(core.ee_rot(self)),
+                    ),
+                );
+            excursion.0 =
+                excursion.0.max((ee.translation.vector - at.ee.translation.vector).norm());
+            excursion.1 = excursion.1.max(ee.rotation.angle_to(&at.ee.rotation));
+            records.push(TrackingRecord {
+                t: at.t + j as f64 * h,
+                tau: at.tau,
+                phase: Phase::Reconfigure,
+                joints: q.clone(),
+                rates,
+                base,
+                ee,
+                desired,
+                kappa: core.kappa(),
+                error_position: (desired.translation.vector - ee.translation.vector).norm(),
+                error_orientation: desired.rotation.angle_to(&ee.rotation),
+                damping: 0.0,
+            });
+        }
+        let end = c.point.joints.clone();
+        self.fill(&end, &mut core).expect("joints of a loop");
+        let det_after = det_jg(&core);
+        let base = core.base_pose(&r0);
+        let ee = base
+            * Isometry3::from_parts(
+                nalgebra::Translation3::from(core.ee_pos),
+                UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
+                    core.ee_rot(self),
+                )),
+            );
+        self.fill(at.q, &mut core).expect("joints of a loop");
+        let det_before = det_jg(&core);
+        let rec = SpatialReconfiguration {
+            t_start: at.t,
+            t_end: at.t + duration,
+            duration,
+            tau: at.tau,
+            trigger: at.trigger,
+            rotation: c.point.rotation,
+            base_start: at.r0,
+            base_target: c.point.base,
+            base_end: r0,
+            joints_start: at.q.to_vec(),
+            joints_end: end,
+            kappa_before: at.kappa,
+            kappa_after: det_after.abs(),
+            sheet_change: det_after.signum() != det_before.signum(),
+            closure_position: (ee.translation.vector - at.ee.translation.vector).norm(),
+            closure_orientation: ee.rotation.angle_to(&at.ee.rotation),
+            max_joint_rate: max_rate,
+            max_excursion: excursion,
+            deficit: c.deficit,
+            harmonics: l.path.harmonics(),
+            residual: l.residual,
+            fiber_points: 0,
+            candidates: 0,
+            screened: 0,
+            clear: 0,
+            future_clear: c.clear,
+        };
+        (records, rec)
+    }
+}
+
+/// The time law of a loop: `dt/ds = g(s)` (rate-optimal: `max_i |θ'_i|/L_i`; uniform: the
+/// largest `g` throughout), tabulated by Simpson per interval and inverted by Newton.
+struct TimeLaw {
+    scaling: TimeScaling,
+    /// `t` at the grid points `k / TIME_GRID`.
+    table: Vec<f64>,
+    /// Total duration, s.
+    total: f64,
+    /// Uniform: the constant `dt/ds`.
+    uniform: f64,
+}
+
+impl TimeLaw {
+    fn new(path: &LoopPath, limits: &[f64], scaling: TimeScaling) -> TimeLaw {
+        let m = TIME_GRID;
+        let h = 1.0 / m as f64;
+        let g = |s: f64| rate_demand(path, limits, s);
+        match scaling {
+            TimeScaling::RateOptimal => {
+                let mut table = Vec::with_capacity(m + 1);
+                let mut t = 0.0;
+                table.push(0.0);
+                for k in 0..m {
+                    let s = k as f64 * h;
+                    t += (g(s) + 4.0 * g(s + 0.5 * h) + g(s + h)) * h / 6.0;
+                    table.push(t);
+                }
+                TimeLaw { scaling, table, total: t, uniform: 0.0 }
+            }
+            TimeScaling::Uniform => {
+                // The largest g on a grid 4× finer than the table, with a small safety factor
+                // for the peaks between the samples.
+                let fine = 4 * m;
+                let top = (0..=fine).map(|k| g(k as f64 / fine as f64)).fold(0.0, f64::max)
+                    * (1.0 + 1e-6);
+                TimeLaw { scaling, table: Vec::new(), total: top, uniform: top }
+            }
+        }
+    }
+
+    /// `ds/dt` at `s` (before the stretch).
+    fn speed(&self, path: &LoopPath, limits: &[f64], s: f64) -> f64 {
+        let g = match self.scaling {
+            TimeScaling::RateOptimal => rate_demand(path, limits, s),
+            TimeScaling::Uniform => self.uniform,
+        };
+        if g > 0.0 { 1.0 / g } else { 0.0 }
+    }
+
+    /// The `s` reached at time `t` (before the stretch).
+    fn s_at(&self, path: &LoopPath, limits: &[f64], t: f64) -> f64 {
+        match self.scaling {
+            TimeScaling::Uniform => (t / self.total).clamp(0.0, 1.0),
+            TimeScaling::RateOptimal => {
+                let m = TIME_GRID;
+                let h = 1.0 / m as f64;
+                let k = (self.table.partition_point(|&v| v <= t).max(1) - 1).min(m - 1);
+                let s0 = k as f64 * h;
+                let g = |s: f64| rate_demand(path, limits, s);
+                let g0 = g(s0);
+                let part = |s: f64| (g0 + 4.0 * g(0.5 * (s0 + s)) + g(s)) * (s - s0) / 6.0;
+                let span = self.table[k + 1] - self.table[k];
+                let mut s = if span > 0.0 { s0 + h * (t - self.table[k]) / span } else { s0 };
+                for _ in 0..6 {
+                    let f = self.table[k] + part(s) - t;
+                    let d = g(s);
+                    if d.is_nan() || d <= 0.0 {
+                        break;
+                    }
+                    s = (s - f / d).clamp(s0, s0 + h);
+                }
+                s
+            }
+        }
+    }
+}
