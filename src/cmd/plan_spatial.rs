@@ -36,11 +36,11 @@ use crate::output::{OutputSet, ensure_dir, json_text, write_atomic};
 use crate::spatial_io::{joint_scales, load_urdf_with_limits, wxyz};
 use anyhow::{Context, Result, anyhow, bail};
 use ffsr::planner::TimeScaling;
-use ffsr::scenario_file::{MAX_ANGLE_DEG, within};
 use ffsr::spatial::{
     JointKind, LoopOptions, MAX_WAYPOINT_POSITION_M, PosePath, PoseWaypoint, SpatialQsmOptions,
     SpatialRobot, SpatialTarget, Tracking, TrackingMethod, TrackingScenario,
 };
+use ffsr_io::scenario_file::{MAX_ANGLE_DEG, within};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::Deserialize;
 use serde_json::{Value, json};

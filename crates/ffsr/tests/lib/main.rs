@@ -23,8 +23,6 @@ mod plan_dynamics;
 mod planar_n_links;
 mod properties;
 mod reference;
-#[cfg(feature = "serde")]
-mod scenario_file;
 mod servicer;
 mod smooth;
 mod spatial_qsm;
