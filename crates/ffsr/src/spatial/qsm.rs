@@ -53,7 +53,7 @@ pub const MAX_DIRECTIONS: usize = 200;
 /// Most fiber points one trigger may sample (directions × rays × roots).
 pub const MAX_FIBER_POINTS: usize = 20_000;
 /// Most candidates screened at one trigger.
-pub const MAX_SCREENED: usize = 2000;
+pub const MAX_SCREENED: usize = 10_000;
 /// Most loops solved at one trigger.
 pub const MAX_LOOPS: usize = 10;
 /// Range of the screening step, s.
@@ -102,7 +102,8 @@ impl SpatialTarget {
 /// Options of spatial `qsm` and `lookahead`. `Default`: `κ0 = 3e-3` (the UR5 example),
 /// margin 2 % of it, rate trigger on, at most 20 reconfigurations, rate-optimal loops with 3
 /// harmonics, target `nearest`, a fiber of 26 rays at 1° out to 24°, 20 ms screening of at
-/// most 400 candidates, 3 loops solved per trigger.
+/// most 2000 candidates (a simulation that leaves the floor ends there), 3 loops solved per
+/// trigger.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpatialQsmOptions {
     /// `κ0`.
@@ -147,7 +148,7 @@ impl Default for SpatialQsmOptions {
             radius_step: 1f64.to_radians(),
             max_rotation: 24f64.to_radians(),
             screen_dt: 0.02,
-            screened: 400,
+            screened: 2000,
             loops: 3,
         }
     }

@@ -42,69 +42,167 @@ fn qsm() -> TrackingMethod {
     TrackingMethod::Qsm(SpatialQsmOptions { threshold: 3e-3, ..SpatialQsmOptions::default() })
 }
 
-/// The UR5 qsm plan at the example's 1 ms step, computed once.
-fn ur5_qsm() -> &'static (SpatialRobot, TrackingScenario, Tracking) {
-    static PLAN: OnceLock<(SpatialRobot, TrackingScenario, Tracking)> = OnceLock::new();
+type Planned = (SpatialRobot, TrackingScenario, Tracking);
+
+/// The UR5 qsm plan at the example's 1 ms step, computed once for the tests that share it.
+fn ur5_qsm() -> &'static Planned {
+    static PLAN: OnceLock<Planned> = OnceLock::new();
     PLAN.get_or_init(|| {
-        let (robot, s) = ur5_scenario(qsm(), 0.001);
+        let (robot, s) = ur5_scenario(qsm(), STEP);
         let plan = robot.track(&s).unwrap();
         (robot, s, plan)
     })
 }
 
-#[test]
-fn ur5_qsm_explore() {
-    let (_, _, plan) = ur5_qsm();
-    eprintln!("stop {:?}", plan.stop);
-    for r in &plan.reconfigurations {
-        eprintln!(
-            "t {} dur {} tau {} rot {:?} deficit {} kappa {} -> {} sheet {} closure {} {} fiber {} cand {} scr {} clear {} exc {:?} res {}",
-            r.t_start,
-            r.duration,
-            r.tau,
-            r.rotation.map(f64::to_degrees),
-            r.deficit.to_degrees(),
-            r.kappa_before,
-            r.kappa_after,
-            r.sheet_change,
-            r.closure_position,
-            r.closure_orientation,
-            r.fiber_points,
-            r.candidates,
-            r.screened,
-            r.clear,
-            r.max_excursion,
-            r.residual
-        );
+/// The example's step (at 10 ms RK4 the tracking error after the loop reaches 1e-9 rad).
+const STEP: f64 = 0.001;
+
+/// The base orientation re-integrated from the recorded joints alone, by a computation of
+/// our own: per record interval the chord rates `q̇ = Δq/Δt` at the midpoint joints, the
+/// base body rate from the angular momentum `H̃_ω ω̃0 + H̃_q q̇ = 0` (the library's momentum
+/// matrices at `R0 = I`, `ω̃0 = −H̃_ω⁻¹ H̃_q q̇`), and `R0 ← R0 exp([ω̃0 Δt]ₓ)`. Returns the
+/// largest angle between it and the recorded base orientation.
+fn reintegrated_base_error(robot: &SpatialRobot, plan: &Tracking) -> f64 {
+    let r = &plan.records;
+    let mut r0 = r[0].base.rotation;
+    let mut worst: f64 = 0.0;
+    for w in r.windows(2) {
+        let dt = w[1].t - w[0].t;
+        let mid: Vec<f64> =
+            w[0].joints.iter().zip(&w[1].joints).map(|(a, b)| 0.5 * (a + b)).collect();
+        let qd: Vec<f64> =
+            w[0].joints.iter().zip(&w[1].joints).map(|(a, b)| (b - a) / dt).collect();
+        let k = robot.kinematics(&UnitQuaternion::identity(), &mid).unwrap();
+        let hw = k.momentum_base.fixed_view::<3, 3>(3, 0).into_owned();
+        let hq = k.momentum_joints.rows(3, 3).into_owned();
+        let h = hq * nalgebra::DVector::from_column_slice(&qd);
+        let omega = -(hw.try_inverse().unwrap() * Vector3::new(h[0], h[1], h[2]));
+        r0 *= UnitQuaternion::from_scaled_axis(omega * dt);
+        worst = worst.max(r0.angle_to(&w[1].base.rotation));
     }
-    let track: Vec<_> = plan.records.iter().filter(|r| r.phase == Phase::Track).collect();
-    let mk = track.iter().map(|r| r.kappa).fold(f64::INFINITY, f64::min);
-    let ep = track.iter().map(|r| r.error_position).fold(0.0, f64::max);
-    let er = track.iter().map(|r| r.error_orientation).fold(0.0, f64::max);
-    eprintln!(
-        "total {} min kappa {mk} err {ep} {er} rate {}",
-        plan.records.last().unwrap().t,
+    worst
+}
+
+/// The done-when contract of a completed plan with reconfigurations.
+fn check_contract(robot: &SpatialRobot, s: &TrackingScenario, plan: &Tracking, threshold: f64) {
+    assert!(plan.completed(), "{:?}", plan.stop);
+    let track: Vec<_> = plan.tracking_records().collect();
+    assert!(!track.is_empty());
+    for r in &track {
+        assert!(
+            r.error_position <= 1e-9 && r.error_orientation <= 1e-9,
+            "t {}: {} m {} rad",
+            r.t,
+            r.error_position,
+            r.error_orientation
+        );
+        assert!(r.kappa >= threshold, "t {}: κ {}", r.t, r.kappa);
+    }
+    let limit = s.max_joint_rate.unwrap();
+    assert!(
+        plan.max_joint_rate() <= limit * (1.0 + 1e-9),
+        "{}",
         plan.max_joint_rate().to_degrees()
     );
-    let _ = StopClass::Singular;
+    for c in &plan.reconfigurations {
+        assert!(c.closure_position <= 1e-9 && c.closure_orientation <= 1e-9, "{c:?}");
+        assert!(c.residual <= 1e-12);
+        // The recorded base reached the target orientation.
+        assert!(
+            c.base_end.angle_to(&c.base_target) < 1e-10,
+            "{}",
+            c.base_end.angle_to(&c.base_target)
+        );
+        assert!(c.kappa_after >= threshold);
+    }
+    // Records: uniform global time, the path time paused exactly over the loops.
+    let h = s.step;
+    for w in plan.records.windows(2) {
+        assert!((w[1].t - w[0].t - h).abs() < 1e-9, "{} {}", w[0].t, w[1].t);
+        if w[1].phase == Phase::Reconfigure {
+            assert_eq!(w[1].tau, w[0].tau);
+        }
+    }
+    let paused: f64 = plan.reconfigurations.iter().map(|c| c.duration).sum();
+    let last = plan.records.last().unwrap();
+    assert!((last.t - last.tau - paused).abs() < 1e-9);
+    assert!((last.tau - s.path.duration()).abs() < 1e-12);
+    let err = reintegrated_base_error(robot, plan);
+    assert!(err < 1e-6, "re-integrated base orientation off by {err} rad");
 }
 
 #[test]
-fn fiber_explore() {
-    use ffsr::spatial::fiber::{FiberSampling, fiber_points};
-    let robot = robot_from_urdf(UR5, Some("tool0")).unwrap();
-    let q: Vec<f64> =
-        [9.07f64, -72.67, 89.33, -102.83, 8.36, -0.84].iter().map(|v| v.to_radians()).collect();
-    let r0 = UnitQuaternion::identity();
-    let pose = robot.kinematics(&r0, &q).unwrap().ee_pose;
-    let s = FiberSampling {
-        directions: 12,
-        radius_step: 2f64.to_radians(),
-        max_rotation: 10f64.to_radians(),
-    };
-    let pts = fiber_points(&robot, &pose, &r0, &q, &s);
-    eprintln!("points {}", pts.len());
-    for p in pts.iter().take(5) {
-        eprintln!("{:?}", p);
+fn ur5_qsm_reconfigures_once_across_the_wrist_singularity_and_tracks_exactly() {
+    let (robot, s, plan) = ur5_qsm();
+    check_contract(robot, s, plan, 3e-3);
+    assert_eq!(plan.reconfigurations.len(), 1);
+    let c = &plan.reconfigurations[0];
+    assert!(c.duration <= 2.7, "stretch goal: {}", c.duration);
+    let total = plan.records.last().unwrap().t;
+    assert!(total <= 12.7, "stretch goal: {total}");
+    // The trigger is where exact tracking would first fall below κ0 (4.05 s at 1 ms).
+    assert!((c.tau - 4.05).abs() < 0.02, "{}", c.tau);
+    // The loop crosses det J_g = 0 (exact tracking never can) and the base turns.
+    assert!(c.sheet_change);
+    assert!(c.rotation.norm() > 1f64.to_radians());
+    assert!(c.future_clear && c.screened >= 1 && c.clear >= 1);
+    // The reconfiguration records: path paused, end-effector away from the path and back.
+    let loop_records: Vec<_> =
+        plan.records.iter().filter(|r| r.phase == Phase::Reconfigure).collect();
+    assert_eq!(loop_records.len() as f64, (c.duration / s.step).round() - 1.0);
+    assert!(loop_records.iter().all(|r| r.tau == c.tau));
+    assert!(loop_records.iter().any(|r| r.error_position > 0.05));
+    // The joint rates of the loop are the finite differences of its joints (the time law
+    // and its inversion agree): central differences against the recorded rates.
+    let r = &plan.records;
+    for k in 1..r.len() - 1 {
+        if r[k - 1].phase == Phase::Reconfigure
+            && r[k].phase == Phase::Reconfigure
+            && r[k + 1].phase == Phase::Reconfigure
+        {
+            for i in 0..6 {
+                let fd = (r[k + 1].joints[i] - r[k - 1].joints[i]) / (2.0 * s.step);
+                assert!(
+                    (fd - r[k].rates[i]).abs() < 2e-2,
+                    "t {} joint {i}: {fd} vs {}",
+                    r[k].t,
+                    r[k].rates[i]
+                );
+            }
+        }
     }
+}
+
+#[test]
+fn ur5_lookahead_reconfigures_before_the_motion_and_never_pauses() {
+    let method = TrackingMethod::Lookahead(SpatialQsmOptions {
+        threshold: 3e-3,
+        ..SpatialQsmOptions::default()
+    });
+    let (robot, s) = ur5_scenario(method, STEP);
+    let plan = robot.track(&s).unwrap();
+    check_contract(&robot, &s, &plan, 3e-3);
+    assert_eq!(plan.reconfigurations.len(), 1, "{:?}", plan.reconfigurations);
+    let c = &plan.reconfigurations[0];
+    assert_eq!((c.tau, c.t_start), (0.0, 0.0));
+    assert_eq!(c.trigger, ffsr::planner::Trigger::Preparatory);
+    assert!(c.future_clear);
+    assert!(c.duration <= 3.7, "{}", c.duration);
+    let total = plan.records.last().unwrap().t;
+    assert!(total <= 13.7, "{total}");
+    // The first records are the loop; tracking starts at its end and never pauses again.
+    assert_eq!(plan.records[0].phase, Phase::Reconfigure);
+    let first_track = plan.records.iter().position(|r| r.phase == Phase::Track).unwrap();
+    assert!(plan.records[first_track..].iter().all(|r| r.phase == Phase::Track));
+}
+
+#[test]
+fn dls_on_the_same_path_leaves_a_tracking_error_that_qsm_does_not() {
+    // The comparison that motivates qsm: dls through the wrist singularity.
+    let (robot, s) = ur5_scenario(TrackingMethod::Dls { threshold: 3e-3, max_damping: 1e-3 }, STEP);
+    let dls = robot.track(&s).unwrap();
+    assert!(dls.completed());
+    assert!(dls.max_error_position() > 1e-3, "{}", dls.max_error_position());
+    let (_, _, plan) = ur5_qsm();
+    assert!(plan.max_error_position() < 1e-9);
 }
