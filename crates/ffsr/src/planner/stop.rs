@@ -146,6 +146,22 @@ pub enum Stop {
         /// `κ0`.
         threshold: f64,
     },
+    /// Spatial `qsm` / `lookahead` (target `lookahead`) at a trigger: of the `candidates`
+    /// fiber configurations with `κ ≥ κ0 + margin` within the sampled base rotations,
+    /// `screened` were simulated along the rest of the path and none keeps `κ ≥ κ0 + margin`
+    /// (and the joint-rate limits, with the rate trigger) to its end.
+    NoClearTarget {
+        /// Global time of the trigger, s.
+        t: f64,
+        /// Path time of the trigger, s.
+        tau: f64,
+        /// Fiber configurations with `κ ≥ κ0 + margin`.
+        candidates: usize,
+        /// How many of them were screened.
+        screened: usize,
+        /// `κ0 + margin`.
+        floor: f64,
+    },
     /// The desired pose at path time `tau` is outside the workspace.
     Workspace {
         /// Path time of the unreachable pose, s.
@@ -323,7 +339,9 @@ impl Stop {
             | Stop::Diverged { .. }
             | Stop::Unresolved { .. }
             | Stop::ClockStalled { .. } => StopClass::Singular,
-            Stop::NoEscape { .. } | Stop::NoEscapeAhead { .. } => StopClass::NoEscape,
+            Stop::NoEscape { .. } | Stop::NoEscapeAhead { .. } | Stop::NoClearTarget { .. } => {
+                StopClass::NoEscape
+            }
             Stop::Workspace { .. } | Stop::OutOfReach { .. } => StopClass::Workspace,
             Stop::TrackingLost { beyond_reach: true, .. } => StopClass::Workspace,
             Stop::TrackingLost { beyond_reach: false, .. } => StopClass::Singular,
@@ -384,6 +402,12 @@ impl fmt::Display for Stop {
                 "no escape at t = {t:.3} s (τ = {tau:.3} s): the largest κ at the current \
                  end-effector pose is {best_kappa:.6}, not above κ0 = {threshold}; no \
                  quasi-self-motion can leave the singular region here"
+            ),
+            Stop::NoClearTarget { t, tau, candidates, screened, floor } => write!(
+                f,
+                "no escape at t = {t:.3} s (τ = {tau:.3} s): none of the {screened} screened of \
+                 {candidates} configurations of the end-effector pose with κ ≥ {floor} keeps the \
+                 rest of the path at κ ≥ {floor} (within the joint-rate limits)"
             ),
             Stop::NoEscapeAhead { t, tau, best_kappa, threshold } => write!(
                 f,

@@ -16,7 +16,8 @@
 //!      trigger, every rate within its limit throughout); the first `loops` kept ones are
 //!      solved and the shortest loop wins. With none kept, `nearest` takes the cheapest
 //!      candidates unscreened (the plan may trigger again), `lookahead` stops
-//!      ([`Stop::NoEscape`]);
+//!      ([`Stop::NoClearTarget`], class `no_escape`); no candidate at all is
+//!      [`Stop::NoEscape`];
 //!    - `max_kappa`: the largest `κ` within `max_rotation`;
 //! 3. the loop ([`super::qsm_loop`]) is solved to the target and timed to the joint-rate
 //!    limits; it is recorded at the plan's step (phase `reconfigure`, path time paused) and
@@ -76,7 +77,7 @@ pub enum SpatialTarget {
     /// The cheapest loop to a target whose screened future keeps `κ ≥ κ0 + margin`, else the
     /// cheapest with `κ ≥ κ0 + margin`.
     Nearest,
-    /// As `Nearest`, but only screened targets (none: [`Stop::NoEscape`]).
+    /// As `Nearest`, but only screened targets (none: [`Stop::NoClearTarget`]).
     Lookahead,
     /// The largest `κ` within `max_rotation` of base rotation.
     MaxKappa,
@@ -651,7 +652,13 @@ impl SpatialRobot {
                 }
                 if kept.is_empty() {
                     if o.target == SpatialTarget::Lookahead {
-                        return Ok(Err(no_escape));
+                        return Ok(Err(Stop::NoClearTarget {
+                            t: at.t,
+                            tau: at.tau,
+                            candidates: candidate_count,
+                            screened,
+                            floor: o.floor(),
+                        }));
                     }
                     rest.truncate(o.loops);
                     rest

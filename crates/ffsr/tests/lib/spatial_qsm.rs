@@ -1,45 +1,103 @@
 //! Spatial quasi-self-motion (`qsm`, `lookahead`) on the UR5 example and an anthropomorphic
 //! arm of our own: the done-when contract of exact tracking with reconfigurations.
 
-use ffsr::planner::{Phase, StopClass};
+use ffsr::planner::{Phase, Stop, StopClass};
 use ffsr::spatial::{
-    PosePath, PoseWaypoint, SpatialQsmOptions, SpatialRobot, Tracking, TrackingMethod,
-    TrackingScenario, robot_from_urdf, urdf_joint_limits,
+    LoopOptions, PosePath, PoseWaypoint, SpatialQsmOptions, SpatialRobot, SpatialTarget, Tracking,
+    TrackingMethod, TrackingScenario, robot_from_urdf, urdf_joint_limits,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 use std::sync::OnceLock;
 
 const UR5: &str = include_str!("../../../../tests/data/ur5_on_satellite.urdf");
+const ANTHRO: &str = include_str!("../../../../tests/data/anthro6_on_satellite.urdf");
 
 /// The scenario of examples/ur5_satellite.toml with `method` at `step`.
 fn ur5_scenario(method: TrackingMethod, step: f64) -> (SpatialRobot, TrackingScenario) {
-    let robot = robot_from_urdf(UR5, Some("tool0")).unwrap();
-    let limits = urdf_joint_limits(UR5, &robot).unwrap();
-    let joints: Vec<f64> =
-        [10.0f64, -70.0, 90.0, -110.0, 30.0, 0.0].iter().map(|v| v.to_radians()).collect();
-    let r0 = UnitQuaternion::identity();
-    let start = robot.kinematics(&r0, &joints).unwrap().ee_pose;
-    let end = PoseWaypoint {
+    let start = Setup {
+        urdf: UR5,
+        ee: "tool0",
+        joints_deg: [10.0, -70.0, 90.0, -110.0, 30.0, 0.0],
         time: 10.0,
-        position: start.translation.vector + Vector3::new(-0.04, 0.0, 0.0),
-        orientation: UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, 60f64.to_radians()))
-            * start.rotation,
+        displacement: Vector3::new(-0.04, 0.0, 0.0),
+        rotation_deg: Vector3::new(0.0, 0.0, 60.0),
     };
-    let s = TrackingScenario {
-        base_orientation: r0,
-        joints,
-        path: PosePath::new(start, &[end]).unwrap(),
-        method,
-        step,
-        feedback_gain: 10.0,
-        limits,
-        max_joint_rate: Some(50f64.to_radians()),
+    start.scenario(method, step)
+}
+
+/// The anthropomorphic arm of tests/data/anthro6_shoulder.toml: the wrist centre crosses the
+/// shoulder axis (`none` diverges at 2.67 s).
+fn anthro_shoulder(method: TrackingMethod, step: f64) -> (SpatialRobot, TrackingScenario) {
+    let start = Setup {
+        urdf: ANTHRO,
+        ee: "tool",
+        joints_deg: [0.0, -60.0, 170.0, 0.0, 40.0, 0.0],
+        time: 8.0,
+        displacement: Vector3::new(-0.2, 0.0, 0.0),
+        rotation_deg: Vector3::zeros(),
     };
-    (robot, s)
+    start.scenario(method, step)
+}
+
+/// The same arm stretching its tool 45 cm forward, through the elbow singularity at the edge
+/// of its workspace and beyond it (`dls` loses the path there, a `workspace` stop).
+fn anthro_stretch(method: TrackingMethod, step: f64) -> (SpatialRobot, TrackingScenario) {
+    let start = Setup {
+        urdf: ANTHRO,
+        ee: "tool",
+        joints_deg: [0.0, -20.0, 60.0, 0.0, 40.0, 0.0],
+        time: 8.0,
+        displacement: Vector3::new(0.45, 0.0, 0.0),
+        rotation_deg: Vector3::zeros(),
+    };
+    start.scenario(method, step)
+}
+
+/// A scenario: a URDF robot at the identity base orientation, one waypoint (relative to the
+/// start pose), 10 1/s of feedback, 50 °/s.
+struct Setup {
+    urdf: &'static str,
+    ee: &'static str,
+    joints_deg: [f64; 6],
+    time: f64,
+    displacement: Vector3<f64>,
+    rotation_deg: Vector3<f64>,
+}
+
+impl Setup {
+    fn scenario(&self, method: TrackingMethod, step: f64) -> (SpatialRobot, TrackingScenario) {
+        let robot = robot_from_urdf(self.urdf, Some(self.ee)).unwrap();
+        let limits = urdf_joint_limits(self.urdf, &robot).unwrap();
+        let joints: Vec<f64> = self.joints_deg.iter().map(|v| v.to_radians()).collect();
+        let r0 = UnitQuaternion::identity();
+        let start = robot.kinematics(&r0, &joints).unwrap().ee_pose;
+        let end = PoseWaypoint {
+            time: self.time,
+            position: start.translation.vector + self.displacement,
+            orientation: UnitQuaternion::from_scaled_axis(self.rotation_deg.map(f64::to_radians))
+                * start.rotation,
+        };
+        let s = TrackingScenario {
+            base_orientation: r0,
+            joints,
+            path: PosePath::new(start, &[end]).unwrap(),
+            method,
+            step,
+            feedback_gain: 10.0,
+            limits,
+            max_joint_rate: Some(50f64.to_radians()),
+        };
+        (robot, s)
+    }
 }
 
 fn qsm() -> TrackingMethod {
-    TrackingMethod::Qsm(SpatialQsmOptions { threshold: 3e-3, ..SpatialQsmOptions::default() })
+    TrackingMethod::Qsm(options(3e-3))
+}
+
+/// The default options at threshold `k0` with the CLI's default margin (2 %).
+fn options(k0: f64) -> SpatialQsmOptions {
+    SpatialQsmOptions { threshold: k0, margin: 0.02 * k0, ..SpatialQsmOptions::default() }
 }
 
 type Planned = (SpatialRobot, TrackingScenario, Tracking);
@@ -205,4 +263,111 @@ fn dls_on_the_same_path_leaves_a_tracking_error_that_qsm_does_not() {
     assert!(dls.max_error_position() > 1e-3, "{}", dls.max_error_position());
     let (_, _, plan) = ur5_qsm();
     assert!(plan.max_error_position() < 1e-9);
+}
+
+#[test]
+fn anthropomorphic_arm_passes_its_shoulder_singularity_with_qsm_and_lookahead() {
+    let (robot, s) =
+        anthro_shoulder(TrackingMethod::None { kappa_floor: 1e-6, blowup_rate: 10.0 }, 0.005);
+    let none = robot.track(&s).unwrap();
+    assert!(!none.completed(), "the path does cross the singularity");
+    for (method, prep) in [
+        (TrackingMethod::Qsm(options(1e-3)), false),
+        (TrackingMethod::Lookahead(options(1e-3)), true),
+    ] {
+        let (robot, s) = anthro_shoulder(method, 0.005);
+        let plan = robot.track(&s).unwrap();
+        check_contract(&robot, &s, &plan, 1e-3);
+        assert_eq!(plan.reconfigurations.len(), 1, "{}", method.name());
+        let c = &plan.reconfigurations[0];
+        assert_eq!(c.tau == 0.0, prep, "{}: τ {}", method.name(), c.tau);
+        assert!(c.future_clear);
+        // A few degrees of base rotation move the wrist centre off the shoulder axis's path.
+        assert!(c.rotation.norm() > 1f64.to_radians() && c.rotation.norm() < 24f64.to_radians());
+    }
+}
+
+#[test]
+fn where_no_target_keeps_the_path_clear_the_plan_stops_typed() {
+    // Stretching out of the workspace: independent evidence first, dls loses the path with
+    // the desired pose beyond the arm's reach.
+    let dls = TrackingMethod::Dls { threshold: 1e-3, max_damping: 1e-4 };
+    let (robot, s) = anthro_stretch(dls, 0.01);
+    assert_eq!(robot.track(&s).unwrap().stop_class(), Some(StopClass::Workspace));
+    // No sampled configuration of the pose keeps the rest of the path clear: target
+    // `lookahead` stops at the first trigger.
+    let o = SpatialQsmOptions { target: SpatialTarget::Lookahead, ..options(1e-3) };
+    let (robot, s) = anthro_stretch(TrackingMethod::Qsm(o), 0.01);
+    let plan = robot.track(&s).unwrap();
+    assert!(!plan.completed());
+    assert_eq!(plan.stop_class(), Some(StopClass::NoEscape), "{:?}", plan.stop);
+    let Some(Stop::NoClearTarget { screened, candidates, .. }) = plan.stop else {
+        panic!("{:?}", plan.stop)
+    };
+    assert!(screened > 0 && screened <= candidates);
+    assert!(plan.reconfigurations.is_empty());
+    // The partial plan up to the stop tracked exactly, above κ0.
+    assert!(plan.max_error_position() < 1e-8 && plan.min_kappa_tracking() >= 1e-3);
+    // The default `nearest` reconfigures without a clear future and keeps re-triggering:
+    // it ends at its reconfiguration limit, typed too.
+    let o = SpatialQsmOptions { max_reconfigurations: 2, ..options(1e-3) };
+    let (robot, s) = anthro_stretch(TrackingMethod::Qsm(o), 0.01);
+    let plan = robot.track(&s).unwrap();
+    assert_eq!(plan.stop_class(), Some(StopClass::ReconfigurationLimit), "{:?}", plan.stop);
+    assert_eq!(plan.reconfigurations.len(), 2);
+    assert!(plan.reconfigurations.iter().all(|c| !c.future_clear));
+    for c in &plan.reconfigurations {
+        assert!(c.closure_position <= 1e-9 && c.closure_orientation <= 1e-9);
+    }
+    // κ0 above every configuration within the sampled base rotations: no escape at all.
+    let (robot, s) = ur5_scenario(TrackingMethod::Qsm(options(0.05)), 0.01);
+    let plan = robot.track(&s).unwrap();
+    let Some(Stop::NoEscape { best_kappa, tau, .. }) = plan.stop else { panic!("{:?}", plan.stop) };
+    assert!(best_kappa < 0.05 && tau == 0.0);
+}
+
+#[test]
+fn every_work_sizing_option_is_checked_up_front() {
+    let field = |o: SpatialQsmOptions| {
+        let (robot, s) = ur5_scenario(TrackingMethod::Qsm(o), 0.01);
+        match robot.track(&s) {
+            Err(ffsr::Error::InvalidParameter { field, .. }) => field,
+            other => panic!("{other:?}"),
+        }
+    };
+    let d = options(3e-3);
+    let solver = d.solver;
+    assert_eq!(field(SpatialQsmOptions { threshold: -1.0, ..d }), "method.threshold");
+    assert_eq!(field(SpatialQsmOptions { margin: f64::NAN, ..d }), "method.margin");
+    assert_eq!(
+        field(SpatialQsmOptions { max_reconfigurations: 0, ..d }),
+        "method.max_reconfigurations"
+    );
+    assert_eq!(field(SpatialQsmOptions { directions: 100_000, ..d }), "method.directions");
+    assert_eq!(field(SpatialQsmOptions { radius_step: 0.0, ..d }), "method.radius_step_deg");
+    assert_eq!(field(SpatialQsmOptions { max_rotation: 3.0, ..d }), "method.max_rotation_deg");
+    assert_eq!(field(SpatialQsmOptions { screen_dt: 1.0, ..d }), "method.screen_dt");
+    assert_eq!(field(SpatialQsmOptions { screened: 1 << 40, ..d }), "method.screened");
+    assert_eq!(field(SpatialQsmOptions { loops: 0, ..d }), "method.loops");
+    // Directions × rays × roots: the fiber budget.
+    let fine = SpatialQsmOptions { directions: 200, radius_step: 0.1f64.to_radians(), ..d };
+    assert_eq!(field(fine), "method.directions");
+    let s = |solver| SpatialQsmOptions { solver, ..d };
+    assert_eq!(field(s(LoopOptions { harmonics: 13, ..solver })), "method.harmonics");
+    assert_eq!(field(s(LoopOptions { quadrature_steps: 8, ..solver })), "method.quadrature_steps");
+    assert_eq!(
+        field(s(LoopOptions { newton_iterations: 51, ..solver })),
+        "method.newton_iterations"
+    );
+    assert_eq!(field(s(LoopOptions { time_iterations: 101, ..solver })), "method.time_iterations");
+    // Without a rate limit the loops cannot be timed.
+    let (robot, mut sc) = ur5_scenario(TrackingMethod::Qsm(d), 0.01);
+    sc.max_joint_rate = None;
+    sc.limits.clear();
+    match robot.track(&sc) {
+        Err(ffsr::Error::InvalidParameter { field, .. }) => {
+            assert_eq!(field, "max_joint_rate_deg_s")
+        }
+        other => panic!("{other:?}"),
+    }
 }
