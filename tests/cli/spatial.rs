@@ -367,7 +367,10 @@ fn plan_urdf_scenario_errors_name_the_field() {
     let f = file.to_str().unwrap();
     let out = dir.path().join("o");
     let o = out.to_str().unwrap();
-    fails_with(&["plan", "--scenario", f, "--method", "qsm", "--out", o], "qsm is not available");
+    fails_with(
+        &["plan", "--scenario", f, "--method", "timescale", "--out", o],
+        "timescale is not available",
+    );
     fails_with(&["plan", "--scenario", f, "--integrator", "euler", "--out", o], "rk4");
     let edit = |from: &str, to: &str| {
         let t = std::fs::read_to_string(&file).unwrap().replace(from, to);

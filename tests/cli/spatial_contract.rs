@@ -145,7 +145,8 @@ fn paths_it_cannot_track_stop_typed_never_completed_with_metres_of_error() {
 #[test]
 fn the_ur5_example_keeps_its_documented_behaviour() {
     let dir = tempfile::tempdir().unwrap();
-    let f = scenario(dir.path(), "s.toml", &|t| t);
+    // The URDF's rate limits only (the example's 50 °/s is for qsm and lookahead).
+    let f = scenario(dir.path(), "s.toml", &|t| t.replace("max_joint_rate_deg_s = 50.0\n", ""));
     let none = plan(&f, &dir.path().join("none"), &["--method", "none"]);
     assert_eq!(none["completed"], false);
     assert_eq!(none["stop_class"], "singular");

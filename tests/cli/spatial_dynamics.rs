@@ -119,9 +119,11 @@ fn plan_torques_are_the_library_dynamics_and_the_effort_limit_is_checked() {
     let tight = text.replacen("effort=\"28.0\"", "effort=\"0.5\"", 1);
     assert_ne!(tight, text);
     std::fs::write(dir.path().join("ur5.urdf"), &tight).unwrap();
+    // The URDF's limits only (the example's 50 °/s is for qsm and lookahead).
     let scenario = std::fs::read_to_string(example("ur5_satellite.toml"))
         .unwrap()
-        .replace("../tests/data/ur5_on_satellite.urdf", "ur5.urdf");
+        .replace("../tests/data/ur5_on_satellite.urdf", "ur5.urdf")
+        .replace("max_joint_rate_deg_s = 50.0\n", "");
     std::fs::write(dir.path().join("s.toml"), scenario).unwrap();
     let out = dir.path().join("out");
     let s = dir.path().join("s.toml");
