@@ -40,7 +40,7 @@ use super::qsm_loop::{
 };
 use super::tracking::{
     StepStart, TRACKING_TOLERANCE_M, TRACKING_TOLERANCE_RAD, Tracking, TrackingRecord,
-    TrackingScenario,
+    TrackingScenario, frames, track_record,
 };
 use crate::error::Error;
 use crate::planner::{MAX_RECONFIGURATIONS, MAX_RECORDS, Phase, Stop, Trigger};
@@ -422,11 +422,7 @@ impl SpatialRobot {
         let duration = s.path.duration();
         let h = duration / steps as f64;
         let time = |k: usize| if k >= steps { duration } else { h * k as f64 };
-        let reach = self.reach_bound(&s.limits);
-        let unreachable = (0..=steps).find_map(|k| {
-            let d = s.path.sample(time(k)).pose.translation.vector.norm();
-            (d > reach * (1.0 + 1e-9)).then_some((k, d))
-        });
+        let (reach, unreachable) = self.first_unreachable(s, steps);
         let last = unreachable.map_or(steps, |(k, _)| k.saturating_sub(1));
         let mut core = Core::ZERO;
         let mut q = s.joints.clone();
@@ -473,37 +469,7 @@ impl SpatialRobot {
             let t = tau + offset;
             let (e, d) = self.tracking_eval(s, tau, &q, &r0, &mut core)?;
             let finite = e.finite(n);
-            let record = TrackingRecord {
-                t,
-                tau,
-                phase: Phase::Track,
-                joints: q.clone(),
-                rates: e.qd[..n].to_vec(),
-                base: e.base,
-                ee: e.ee,
-                desired: d.pose,
-                kappa: e.kappa,
-                error_position: (d.pose.translation.vector - e.ee.translation.vector).norm(),
-                error_orientation: d.pose.rotation.angle_to(&e.ee.rotation),
-                damping: 0.0,
-            };
-            let stop = if !finite {
-                Some(Stop::Diverged { t, max_rate: e.max_rate(n) })
-            } else if !(record.error_position <= TRACKING_TOLERANCE_M
-                && record.error_orientation <= TRACKING_TOLERANCE_RAD)
-            {
-                Some(Stop::TrackingLost {
-                    t,
-                    position: record.error_position,
-                    orientation: record.error_orientation,
-                    tolerance_m: TRACKING_TOLERANCE_M,
-                    tolerance_rad: TRACKING_TOLERANCE_RAD,
-                    kappa: e.kappa,
-                    beyond_reach: d.pose.translation.vector.norm() > e.ee.translation.vector.norm(),
-                })
-            } else {
-                None
-            };
+            let (record, stop) = track_record(s, t, tau, &q, &e, &d);
             if stop.is_some() {
                 if finite {
                     out.records.push(record);
@@ -780,14 +746,7 @@ impl SpatialRobot {
             max_rate = rates.iter().fold(max_rate, |m, v| m.max(v.abs()));
             // The joints are finite and 6 of them (checked at the start of the plan).
             self.fill(&q, &mut core).expect("joints of a loop");
-            let base = core.base_pose(&r0);
-            let ee = base
-                * Isometry3::from_parts(
-                    nalgebra::Translation3::from(core.ee_pos),
-                    UnitQuaternion::from_rotation_matrix(
-                        &nalgebra::Rotation3::from_matrix_unchecked(core.ee_rot(self)),
-                    ),
-                );
+            let (base, ee) = frames(self, &core, &r0);
             excursion.0 =
                 excursion.0.max((ee.translation.vector - at.ee.translation.vector).norm());
             excursion.1 = excursion.1.max(ee.rotation.angle_to(&at.ee.rotation));
@@ -809,14 +768,7 @@ impl SpatialRobot {
         let end = c.point.joints.clone();
         self.fill(&end, &mut core).expect("joints of a loop");
         let det_after = det_jg(&core);
-        let base = core.base_pose(&r0);
-        let ee = base
-            * Isometry3::from_parts(
-                nalgebra::Translation3::from(core.ee_pos),
-                UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
-                    core.ee_rot(self),
-                )),
-            );
+        let (_, ee) = frames(self, &core, &r0);
         self.fill(at.q, &mut core).expect("joints of a loop");
         let det_before = det_jg(&core);
         let rec = SpatialReconfiguration {

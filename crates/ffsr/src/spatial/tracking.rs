@@ -568,6 +568,84 @@ impl Eval {
     }
 }
 
+/// The record of the tracking state `e` (joints `q`, desired sample `d`) at global time `t`
+/// and path time `tau`, and the stop it meets: `none`'s singular rule (`κ` below its floor, a
+/// rate above its blow-up rate, or rates not finite), rates not finite ([`Stop::Diverged`]),
+/// the end-effector off the path beyond the tolerance ([`Stop::TrackingLost`]).
+pub(super) fn track_record(
+    s: &TrackingScenario,
+    t: f64,
+    tau: f64,
+    q: &[f64],
+    e: &Eval,
+    d: &PathSample,
+) -> (TrackingRecord, Option<Stop>) {
+    let n = q.len();
+    let rate = e.max_rate(n);
+    let finite = e.finite(n);
+    let record = TrackingRecord {
+        t,
+        tau,
+        phase: Phase::Track,
+        joints: q.to_vec(),
+        rates: e.qd[..n].to_vec(),
+        base: e.base,
+        ee: e.ee,
+        desired: d.pose,
+        kappa: e.kappa,
+        error_position: (d.pose.translation.vector - e.ee.translation.vector).norm(),
+        error_orientation: d.pose.rotation.angle_to(&e.ee.rotation),
+        damping: e.damping,
+    };
+    let stop = match s.method {
+        TrackingMethod::None { kappa_floor, blowup_rate }
+            if !(e.kappa >= kappa_floor && rate <= blowup_rate && finite) =>
+        {
+            Some(Stop::Singular {
+                t,
+                kappa: e.kappa,
+                kappa_floor,
+                max_rate: rate,
+                blowup_rate,
+                crossed: false,
+                within_step: false,
+            })
+        }
+        _ if !finite => Some(Stop::Diverged { t, max_rate: rate }),
+        _ if !(record.error_position <= TRACKING_TOLERANCE_M
+            && record.error_orientation <= TRACKING_TOLERANCE_RAD) =>
+        {
+            Some(Stop::TrackingLost {
+                t,
+                position: record.error_position,
+                orientation: record.error_orientation,
+                tolerance_m: TRACKING_TOLERANCE_M,
+                tolerance_rad: TRACKING_TOLERANCE_RAD,
+                kappa: e.kappa,
+                beyond_reach: d.pose.translation.vector.norm() > e.ee.translation.vector.norm(),
+            })
+        }
+        _ => None,
+    };
+    (record, stop)
+}
+
+/// The base and end-effector frames (world) of a filled core at base orientation `r0`.
+pub(super) fn frames(
+    robot: &SpatialRobot,
+    core: &Core,
+    r0: &UnitQuaternion<f64>,
+) -> (Isometry3<f64>, Isometry3<f64>) {
+    let base = core.base_pose(r0);
+    let m = nalgebra::Rotation3::from_matrix_unchecked(core.ee_rot(robot));
+    let ee = base
+        * Isometry3::from_parts(
+            Translation3::from(core.ee_pos),
+            UnitQuaternion::from_rotation_matrix(&m),
+        );
+    (base, ee)
+}
+
 /// The start of one tracking step: global time `t`, path time `tau`, joints, base orientation
 /// and the evaluation there.
 #[derive(Clone, Copy)]
@@ -598,12 +676,7 @@ impl SpatialRobot {
         let n = self.dof();
         self.fill(q, core)?;
         let kappa = core.kappa();
-        let base = core.base_pose(r0);
-        let ee = base
-            * Isometry3::from_parts(Translation3::from(core.ee_pos), {
-                let m = nalgebra::Rotation3::from_matrix_unchecked(core.ee_rot(self));
-                UnitQuaternion::from_rotation_matrix(&m)
-            });
+        let (base, ee) = frames(self, core, r0);
         let d = s.path.sample(t);
         let e_r = (d.pose.rotation * ee.rotation.inverse()).scaled_axis();
         let e_p = d.pose.translation.vector - ee.translation.vector;
@@ -773,6 +846,24 @@ impl SpatialRobot {
         Ok(Ok((next, turn)))
     }
 
+    /// The reach bound and the first of the `steps + 1` uniform samples of the path whose
+    /// desired position is beyond it (index, distance).
+    pub(super) fn first_unreachable(
+        &self,
+        s: &TrackingScenario,
+        steps: usize,
+    ) -> (f64, Option<(usize, f64)>) {
+        let duration = s.path.duration();
+        let h = duration / steps as f64;
+        let reach = self.reach_bound(&s.limits);
+        let unreachable = (0..=steps).find_map(|k| {
+            let t = if k >= steps { duration } else { h * k as f64 };
+            let d = s.path.sample(t).pose.translation.vector.norm();
+            (d > reach * (1.0 + 1e-9)).then_some((k, d))
+        });
+        (reach, unreachable)
+    }
+
     /// Tracks `s.path` from the scenario's initial state with fixed steps; one record per
     /// step. Everything that sizes the run is checked first ([`TrackingScenario::validate`]);
     /// a run that cannot go on is a result with a typed [`Stop`], never an error:
@@ -798,12 +889,7 @@ impl SpatialRobot {
         let duration = s.path.duration();
         let h = duration / steps as f64;
         let time = |k: usize| if k >= steps { duration } else { h * k as f64 };
-        // The first sample whose desired position is beyond the reach bound.
-        let reach = self.reach_bound(&s.limits);
-        let unreachable = (0..=steps).find_map(|k| {
-            let d = s.path.sample(time(k)).pose.translation.vector.norm();
-            (d > reach * (1.0 + 1e-9)).then_some((k, d))
-        });
+        let (reach, unreachable) = self.first_unreachable(s, steps);
         let mut core = Core::ZERO;
         let mut q = s.joints.clone();
         let mut r0 = s.base_orientation;
@@ -816,53 +902,8 @@ impl SpatialRobot {
         for step in 0..=last {
             let t = time(step);
             let (e, d) = self.tracking_eval(s, t, &q, &r0, &mut core)?;
-            let rate = e.max_rate(n);
             let finite = e.finite(n);
-            let record = TrackingRecord {
-                t,
-                tau: t,
-                phase: Phase::Track,
-                joints: q.clone(),
-                rates: e.qd[..n].to_vec(),
-                base: e.base,
-                ee: e.ee,
-                desired: d.pose,
-                kappa: e.kappa,
-                error_position: (d.pose.translation.vector - e.ee.translation.vector).norm(),
-                error_orientation: d.pose.rotation.angle_to(&e.ee.rotation),
-                damping: e.damping,
-            };
-            let stop = match s.method {
-                TrackingMethod::None { kappa_floor, blowup_rate }
-                    if !(e.kappa >= kappa_floor && rate <= blowup_rate && finite) =>
-                {
-                    Some(Stop::Singular {
-                        t,
-                        kappa: e.kappa,
-                        kappa_floor,
-                        max_rate: rate,
-                        blowup_rate,
-                        crossed: false,
-                        within_step: false,
-                    })
-                }
-                _ if !finite => Some(Stop::Diverged { t, max_rate: rate }),
-                _ if !(record.error_position <= TRACKING_TOLERANCE_M
-                    && record.error_orientation <= TRACKING_TOLERANCE_RAD) =>
-                {
-                    Some(Stop::TrackingLost {
-                        t,
-                        position: record.error_position,
-                        orientation: record.error_orientation,
-                        tolerance_m: TRACKING_TOLERANCE_M,
-                        tolerance_rad: TRACKING_TOLERANCE_RAD,
-                        kappa: e.kappa,
-                        beyond_reach: d.pose.translation.vector.norm()
-                            > e.ee.translation.vector.norm(),
-                    })
-                }
-                _ => None,
-            };
+            let (record, stop) = track_record(s, t, t, &q, &e, &d);
             if stop.is_some() {
                 out.stop = stop;
                 if finite {
