@@ -13,10 +13,11 @@ use crate::scenario::load_scenario;
 use anyhow::Result;
 use clap::Args;
 use ffsr::planner::{
-    DlsOptions, Excursion, LimitViolation, LookaheadOptions, Method, NoneOptions, Plan, QsmOptions,
-    Scenario, TimeScaling, TimescaleOptions,
+    DlsOptions, Excursion, LookaheadOptions, Method, NoneOptions, Plan, QsmOptions, Scenario,
+    TimeScaling, TimescaleOptions,
 };
 use ffsr_io::options::PlanOverrides;
+pub use ffsr_io::output::violation_json;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -96,8 +97,10 @@ pub fn plan_surface(robot: &ffsr::Robot) -> Option<ffsr::singularity::Surface> {
 
 pub fn run(args: &PlanArgs) -> Result<()> {
     // A scenario whose robot is a URDF file: the spatial (6-D) planner.
-    if super::plan_spatial::is_spatial_scenario(args.scenario.as_deref()) {
-        return super::plan_spatial::run(args);
+    if let Some(arg) = args.scenario.as_deref()
+        && super::plan_spatial::is_spatial_scenario(Some(arg))
+    {
+        return super::plan_spatial::run(arg, &args.overrides(), &args.out, args.format);
     }
     let scenario = scenario_from_args(args)?;
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
@@ -435,23 +438,6 @@ pub fn add_dynamics_json(summary: &mut Value, dynamics: &ffsr::planner::PlanDyna
 /// A violation for the JSON summary: the limit, its interface unit, the bound and the worst
 /// value in that unit, where (`t`, `tau`, `joint` from 1, `phase`, `reconfiguration` from 1)
 /// and how many samples exceed the bound.
-pub fn violation_json(v: &LimitViolation) -> Value {
-    let show = |x: f64| if v.limit.is_angular() { x.to_degrees() } else { x };
-    json!({
-        "limit": v.limit.name(),
-        "unit": v.limit.unit(),
-        "bound": show(v.bound),
-        "worst": show(v.worst),
-        "t": v.t,
-        "tau": v.tau,
-        "joint": v.joint.map(|j| j + 1),
-        "phase": v.phase.name(),
-        "reconfiguration": v.reconfiguration.map(|i| i + 1),
-        "samples": v.samples,
-        "text": v.to_string(),
-    })
-}
-
 fn excursion_json(e: &Excursion) -> Value {
     json!({ "m": e.position, "deg": e.attitude.to_degrees() })
 }
@@ -604,19 +590,10 @@ pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -
             );
         }
     }
-    violations_text(&mut out, &ffsr::planner::limit_violations(&scenario.robot, plan, None));
+    crate::text::violations_text(
+        &mut out,
+        &ffsr::planner::limit_violations(&scenario.robot, plan, None),
+    );
     let _ = writeln!(out, "wrote {} files to {}", output_files(plan).len(), dir.display());
     out
-}
-
-/// The text summary's lines on the declared limits: that every one held, or each violation.
-pub fn violations_text(out: &mut String, violations: &[LimitViolation]) {
-    if violations.is_empty() {
-        let _ = writeln!(out, "every declared limit held");
-    } else {
-        let _ = writeln!(out, "declared limits not kept: {}", violations.len());
-        for v in violations {
-            let _ = writeln!(out, "  {v}");
-        }
-    }
 }

@@ -6,6 +6,8 @@
 //!   cap);
 //! - [`spatial`]: spatial robots from URDF files, orientations and joint lists in interface
 //!   units, JSON of poses and matrices;
+//! - [`spatial_scenario`]: the spatial scenario file (a URDF robot) and its plan's trajectory
+//!   CSV and summary JSON;
 //! - [`scenario_file`]: the planar scenario file (TOML); [`scenario`]: scenario files and the
 //!   built-in scenarios by name, robot files resolved beside the scenario;
 //! - [`options`]: the method and integrator names and the overrides a front end sets on a
@@ -13,7 +15,10 @@
 //! - [`args`]: values in interface units (degrees, comma-separated lists) with their ranges;
 //! - [`output`]: output files and folders written atomically, JSON text, JSON of poses;
 //! - [`export`], [`export_spatial`]: a robot as MJCF (MuJoCo) or URDF;
-//! - [`spatial_torques`]: the joint-torque columns and summary figures of a spatial plan.
+//! - [`plot`], [`render`]: the figures (PNG and SVG) of the commands; [`report`]: the HTML
+//!   pages' pieces (escaping, inline SVG, the embedded font);
+//! - [`spatial_torques`]: the joint-torque columns and summary figures of a spatial plan;
+//! - [`study`]: a study's cases as scenario files and a case with its outcomes.
 //!
 //! The library (`ffsr`) holds no file format: this crate depends on it (with its `serde`
 //! derives and its URDF reader), never the other way.
@@ -23,9 +28,14 @@ pub mod export;
 pub mod export_spatial;
 pub mod options;
 pub mod output;
+pub mod plot;
+pub mod render;
+pub mod report;
 pub mod robot;
 pub mod robot_file;
 pub mod scenario;
 pub mod scenario_file;
 pub mod spatial;
+pub mod spatial_scenario;
 pub mod spatial_torques;
+pub mod study;

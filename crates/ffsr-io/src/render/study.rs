@@ -2,8 +2,8 @@
 //! distributions of added time, tracking error and the smallest tracking κ over the cases.
 
 use super::Rendered;
-use crate::cmd::study::{CaseResult, summaries};
 use crate::plot::{Figure, Panel, Series};
+use crate::study::{CaseResult, summaries};
 use anyhow::Result;
 use ffsr::planner::StopClass;
 use ffsr::study::{Outcome, THRESHOLD};
