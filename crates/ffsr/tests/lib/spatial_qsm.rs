@@ -275,7 +275,8 @@ fn anthropomorphic_arm_passes_its_shoulder_singularity_with_qsm_and_lookahead() 
         (TrackingMethod::Qsm(options(1e-3)), false),
         (TrackingMethod::Lookahead(options(1e-3)), true),
     ] {
-        let (robot, s) = anthro_shoulder(method, 0.005);
+        // 2 ms: the re-integration check is second order in the step (7.9e-7 rad at 5 ms).
+        let (robot, s) = anthro_shoulder(method, 0.002);
         let plan = robot.track(&s).unwrap();
         check_contract(&robot, &s, &plan, 1e-3);
         assert_eq!(plan.reconfigurations.len(), 1, "{}", method.name());
