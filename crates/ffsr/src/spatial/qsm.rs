@@ -247,7 +247,7 @@ impl SpatialQsmOptions {
 /// One reconfiguration of a spatial plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpatialReconfiguration {
-    /// Global start and end time, s.
+    /// Global start time, s.
     pub t_start: f64,
     /// Global end time, s.
     pub t_end: f64,
@@ -265,11 +265,11 @@ pub struct SpatialReconfiguration {
     pub base_target: UnitQuaternion<f64>,
     /// Base orientation reached by the recorded loop.
     pub base_end: UnitQuaternion<f64>,
-    /// Joints at the start and at the end (rad).
+    /// Joints at the start `θ_S` (rad).
     pub joints_start: Vec<f64>,
     /// Joints at the end `θ*` (rad).
     pub joints_end: Vec<f64>,
-    /// `κ` at the start and at the end.
+    /// `κ` at the start.
     pub kappa_before: f64,
     /// `κ` at the end.
     pub kappa_after: f64,
@@ -289,8 +289,7 @@ pub struct SpatialReconfiguration {
     pub harmonics: usize,
     /// Constraint residual `|log(R0*ᵀ R0(1))|` of the solve, rad.
     pub residual: f64,
-    /// Fiber points sampled, candidates (`κ ≥ κ0 + margin`), candidates screened, and those
-    /// whose screened future stays clear.
+    /// Fiber points sampled.
     pub fiber_points: usize,
     /// Candidates (`κ ≥ κ0 + margin`).
     pub candidates: usize,

@@ -43,7 +43,7 @@ pub struct LoopPath {
     pub start: Vec<f64>,
     /// `θ* − θ_S`, rad.
     pub delta: Vec<f64>,
-    /// `a_k` (k = 1..K) of joint `i` at `k * n + i`... stored as `coeffs[(k − 1) n + i]`, rad.
+    /// The coefficients: `a_k` of joint `i` (k = 1..K) at `coeffs[(k − 1) n + i]`, rad.
     pub coeffs: Vec<f64>,
 }
 
