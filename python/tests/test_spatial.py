@@ -436,8 +436,8 @@ def test_plan_text_dict_and_write(scenario_file, tmp_path):
 
 
 def test_plan_errors(scenario_file):
-    with pytest.raises(ValueError, match="method qsm is not available for URDF robots"):
-        ffsr.plan(scenario_file, "qsm")
+    with pytest.raises(ValueError, match="method timescale is not available for URDF robots"):
+        ffsr.plan(scenario_file, "timescale")
     with pytest.raises(ValueError, match="method must be one of"):
         ffsr.plan(scenario_file, "bogus")
     with pytest.raises(ValueError, match="rk4"):

@@ -23,3 +23,4 @@ mod properties;
 mod reference;
 mod servicer;
 mod smooth;
+mod spatial_qsm;
