@@ -15,7 +15,7 @@ use ffsr_io::options::{IntegratorName, MethodName};
 use ffsr_io::robot::read_input_file;
 use ffsr_io::spatial::{is_urdf, joint_names, joint_scales, unit_quaternion_wxyz, wxyz};
 use ffsr_io::spatial_scenario::{
-    SpatialScenario, full_summary_json, is_spatial_scenario, parse_spatial_scenario,
+    SpatialScenario, full_summary_json, has_phases, is_spatial_scenario, parse_spatial_scenario,
     trajectory_csv, write_outputs,
 };
 use nalgebra::{Isometry3, Matrix6xX, UnitQuaternion, Vector3};
@@ -701,7 +701,8 @@ pub fn plan_any(
             let dynamics =
                 ffsr_io::spatial_torques::plan_dynamics(&s.robot, &plan, s.tracking.step)?;
             let summary = full_summary_json(&label, &s, &plan, dynamics.as_ref());
-            Ok((summary, trajectory_csv(&s.robot, &plan, dynamics.as_ref())))
+            let phases = has_phases(&s.tracking.method);
+            Ok((summary, trajectory_csv(&s.robot, &plan, dynamics.as_ref(), phases)))
         })
         .map_err(value_error)?;
     let summary = json_to_py(py, &summary)?.cast_into::<PyDict>()?.unbind();

@@ -24,6 +24,7 @@ use super::base_motion::dexp_inv_neg;
 use super::kinematics::Core;
 use super::limits::JointLimits;
 use super::model::{MAX_JOINTS, SpatialRobot};
+use super::qsm::{SpatialQsmOptions, SpatialReconfiguration};
 use crate::error::Error;
 use crate::numeric::hermite::cubic_hermite;
 use crate::planner::{LIMIT_TOLERANCE, LimitKind, LimitViolation, Phase, Stop, StopClass};
@@ -325,14 +326,23 @@ pub enum TrackingMethod {
         /// `λ²_m`, the damping `λ²` at `κ = 0` (units of `σ²`).
         max_damping: f64,
     },
+    /// Quasi-self-motion: exact tracking, reconfigurations before `κ < κ0`
+    /// ([`super::qsm`]).
+    Qsm(SpatialQsmOptions),
+    /// `Qsm` that first screens the initial state and reconfigures at `τ = 0` when that keeps
+    /// the whole path clear ([`super::qsm`]).
+    Lookahead(SpatialQsmOptions),
 }
 
 impl TrackingMethod {
-    /// Short machine-readable name (`none`, `dls`), as in scenario files and JSON.
+    /// Short machine-readable name (`none`, `dls`, `qsm`, `lookahead`), as in scenario files
+    /// and JSON.
     pub fn name(&self) -> &'static str {
         match self {
             TrackingMethod::None { .. } => "none",
             TrackingMethod::Dls { .. } => "dls",
+            TrackingMethod::Qsm(_) => "qsm",
+            TrackingMethod::Lookahead(_) => "lookahead",
         }
     }
 
@@ -371,6 +381,7 @@ impl TrackingMethod {
                     }
                 }
             }
+            TrackingMethod::Qsm(o) | TrackingMethod::Lookahead(o) => o.validate()?,
         }
         Ok(())
     }
@@ -506,8 +517,12 @@ impl TrackingScenario {
 /// One record of a tracking run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackingRecord {
-    /// Time, s.
+    /// Global time, s.
     pub t: f64,
+    /// Path time, s (paused during a reconfiguration; equal to `t` without one).
+    pub tau: f64,
+    /// Tracking or reconfiguration (`qsm`, `lookahead`).
+    pub phase: Phase,
     /// Joint coordinates `q` (rad, m).
     pub joints: Vec<f64>,
     /// Commanded joint rates `q̇` at this state (rad/s, m/s).
@@ -536,6 +551,8 @@ pub struct Tracking {
     pub records: Vec<TrackingRecord>,
     /// Why the run ended before the end of the path (`None`: the whole path was tracked).
     pub stop: Option<Stop>,
+    /// The reconfigurations of `qsm` and `lookahead`, in order (empty for `none` and `dls`).
+    pub reconfigurations: Vec<SpatialReconfiguration>,
 }
 
 impl Tracking {
@@ -562,13 +579,22 @@ impl Tracking {
     pub fn min_kappa(&self) -> f64 {
         self.records.iter().map(|r| r.kappa).fold(f64::INFINITY, f64::min)
     }
-    /// Largest `|p_d − p_e|` over the records, m.
-    pub fn max_error_position(&self) -> f64 {
-        self.records.iter().map(|r| r.error_position).fold(0.0, f64::max)
+    /// The tracking records (phase [`Phase::Track`]: every record of `none` and `dls`).
+    pub fn tracking_records(&self) -> impl Iterator<Item = &TrackingRecord> {
+        self.records.iter().filter(|r| r.phase == Phase::Track)
     }
-    /// Largest angle of `R_d R_eᵀ` over the records, rad.
+    /// Smallest `κ` over the tracking records (`+∞` without any).
+    pub fn min_kappa_tracking(&self) -> f64 {
+        self.tracking_records().map(|r| r.kappa).fold(f64::INFINITY, f64::min)
+    }
+    /// Largest `|p_d − p_e|` over the tracking records (a reconfiguration leaves the path on
+    /// purpose), m.
+    pub fn max_error_position(&self) -> f64 {
+        self.tracking_records().map(|r| r.error_position).fold(0.0, f64::max)
+    }
+    /// Largest angle of `R_d R_eᵀ` over the tracking records, rad.
     pub fn max_error_orientation(&self) -> f64 {
-        self.records.iter().map(|r| r.error_orientation).fold(0.0, f64::max)
+        self.tracking_records().map(|r| r.error_orientation).fold(0.0, f64::max)
     }
     /// Largest `|q̇_i|` over the records (rad/s or m/s).
     pub fn max_joint_rate(&self) -> f64 {
@@ -647,30 +673,122 @@ impl SpatialRobot {
 }
 
 /// Rates, base body angular velocity and diagnostics at one state.
-struct Eval {
-    qd: [f64; MAX_JOINTS],
-    omega_base: Vector3<f64>,
-    kappa: f64,
-    damping: f64,
-    ee: Isometry3<f64>,
-    base: Isometry3<f64>,
+pub(super) struct Eval {
+    pub(super) qd: [f64; MAX_JOINTS],
+    pub(super) omega_base: Vector3<f64>,
+    pub(super) kappa: f64,
+    pub(super) damping: f64,
+    pub(super) ee: Isometry3<f64>,
+    pub(super) base: Isometry3<f64>,
 }
 
 impl Eval {
-    fn finite(&self, n: usize) -> bool {
+    pub(super) fn finite(&self, n: usize) -> bool {
         self.qd[..n].iter().all(|v| v.is_finite()) && self.omega_base.iter().all(|v| v.is_finite())
     }
-    fn max_rate(&self, n: usize) -> f64 {
+    pub(super) fn max_rate(&self, n: usize) -> f64 {
         self.qd[..n].iter().fold(0.0, |a: f64, v| a.max(v.abs()))
     }
 }
+
+/// The record of the tracking state `e` (joints `q`, desired sample `d`) at global time `t`
+/// and path time `tau`, and the stop it meets: `none`'s singular rule (`κ` below its floor, a
+/// rate above its blow-up rate, or rates not finite), rates not finite ([`Stop::Diverged`]),
+/// the end-effector off the path beyond the tolerance ([`Stop::TrackingLost`]).
+pub(super) fn track_record(
+    s: &TrackingScenario,
+    t: f64,
+    tau: f64,
+    q: &[f64],
+    e: &Eval,
+    d: &PathSample,
+) -> (TrackingRecord, Option<Stop>) {
+    let n = q.len();
+    let rate = e.max_rate(n);
+    let finite = e.finite(n);
+    let record = TrackingRecord {
+        t,
+        tau,
+        phase: Phase::Track,
+        joints: q.to_vec(),
+        rates: e.qd[..n].to_vec(),
+        base: e.base,
+        ee: e.ee,
+        desired: d.pose,
+        kappa: e.kappa,
+        error_position: (d.pose.translation.vector - e.ee.translation.vector).norm(),
+        error_orientation: d.pose.rotation.angle_to(&e.ee.rotation),
+        damping: e.damping,
+    };
+    let stop = match s.method {
+        TrackingMethod::None { kappa_floor, blowup_rate }
+            if !(e.kappa >= kappa_floor && rate <= blowup_rate && finite) =>
+        {
+            Some(Stop::Singular {
+                t,
+                kappa: e.kappa,
+                kappa_floor,
+                max_rate: rate,
+                blowup_rate,
+                crossed: false,
+                within_step: false,
+            })
+        }
+        _ if !finite => Some(Stop::Diverged { t, max_rate: rate }),
+        _ if !(record.error_position <= TRACKING_TOLERANCE_M
+            && record.error_orientation <= TRACKING_TOLERANCE_RAD) =>
+        {
+            Some(Stop::TrackingLost {
+                t,
+                position: record.error_position,
+                orientation: record.error_orientation,
+                tolerance_m: TRACKING_TOLERANCE_M,
+                tolerance_rad: TRACKING_TOLERANCE_RAD,
+                kappa: e.kappa,
+                beyond_reach: d.pose.translation.vector.norm() > e.ee.translation.vector.norm(),
+            })
+        }
+        _ => None,
+    };
+    (record, stop)
+}
+
+/// The base and end-effector frames (world) of a filled core at base orientation `r0`.
+pub(super) fn frames(
+    robot: &SpatialRobot,
+    core: &Core,
+    r0: &UnitQuaternion<f64>,
+) -> (Isometry3<f64>, Isometry3<f64>) {
+    let base = core.base_pose(r0);
+    let m = nalgebra::Rotation3::from_matrix_unchecked(core.ee_rot(robot));
+    let ee = base
+        * Isometry3::from_parts(
+            Translation3::from(core.ee_pos),
+            UnitQuaternion::from_rotation_matrix(&m),
+        );
+    (base, ee)
+}
+
+/// The start of one tracking step: global time `t`, path time `tau`, joints, base orientation
+/// and the evaluation there.
+#[derive(Clone, Copy)]
+pub(super) struct StepStart<'a> {
+    pub(super) t: f64,
+    pub(super) tau: f64,
+    pub(super) q: &'a [f64],
+    pub(super) r0: &'a UnitQuaternion<f64>,
+    pub(super) e: &'a Eval,
+}
+
+/// The next joints and the base turn of a step, or the stop it met.
+pub(super) type StepOutcome = Result<(Vec<f64>, Vector3<f64>), Stop>;
 
 /// Iterations the SVD may take before its rates count as not finite (it converges in a few
 /// dozen on any finite 6×n matrix; the bound keeps a degenerate input from spinning).
 const SVD_MAX_ITERATIONS: usize = 1000;
 
 impl SpatialRobot {
-    fn tracking_eval(
+    pub(super) fn tracking_eval(
         &self,
         s: &TrackingScenario,
         t: f64,
@@ -681,12 +799,7 @@ impl SpatialRobot {
         let n = self.dof();
         self.fill(q, core)?;
         let kappa = core.kappa();
-        let base = core.base_pose(r0);
-        let ee = base
-            * Isometry3::from_parts(Translation3::from(core.ee_pos), {
-                let m = nalgebra::Rotation3::from_matrix_unchecked(core.ee_rot(self));
-                UnitQuaternion::from_rotation_matrix(&m)
-            });
+        let (base, ee) = frames(self, core, r0);
         let d = s.path.sample(t);
         let e_r = (d.pose.rotation * ee.rotation.inverse()).scaled_axis();
         let e_p = d.pose.translation.vector - ee.translation.vector;
@@ -761,6 +874,126 @@ impl SpatialRobot {
         Ok((Eval { qd, omega_base, kappa, damping, ee, base }, d))
     }
 
+    /// One RK4 step of the joints with RKMK4 on the base orientation (shared stages) from the
+    /// state `(q, r0)` at path time `tau` to `tau_next`, `e` the evaluation at the start.
+    /// `t` is the global time of the start (for the stops). Returns the next joints and the
+    /// base turn `Θ` (body axes, `R0 ← R0 exp([Θ]ₓ)`), or the [`Stop`] the step meets: rates
+    /// not finite inside the step ([`Stop::Diverged`]), a change above
+    /// [`MAX_STEP_CHANGE`](crate::planner::MAX_STEP_CHANGE) ([`Stop::Unresolved`]), a joint
+    /// leaving its declared range ([`Stop::UrdfJointRange`]).
+    pub(super) fn rmrc_step(
+        &self,
+        s: &TrackingScenario,
+        from: StepStart<'_>,
+        tau_next: f64,
+        core: &mut Core,
+    ) -> Result<StepOutcome, Error> {
+        let StepStart { t, tau, q, r0, e } = from;
+        let n = self.dof();
+        let h = tau_next - tau;
+        let mut qs = vec![0.0; n];
+        let k1q = e.qd;
+        let k1w = e.omega_base;
+        let stage = |qs: &mut Vec<f64>, kq: &[f64; MAX_JOINTS], f: f64| {
+            for i in 0..n {
+                qs[i] = q[i] + f * kq[i];
+            }
+        };
+        let diverged = Stop::Diverged { t, max_rate: f64::INFINITY };
+        stage(&mut qs, &k1q, 0.5 * h);
+        let th2 = k1w * (0.5 * h);
+        let (e2, _) = self.tracking_eval(
+            s,
+            tau + 0.5 * h,
+            &qs,
+            &(r0 * UnitQuaternion::from_scaled_axis(th2)),
+            core,
+        )?;
+        let k2w = dexp_inv_neg(&th2, &e2.omega_base);
+        stage(&mut qs, &e2.qd, 0.5 * h);
+        let th3 = k2w * (0.5 * h);
+        let finite_stage =
+            |v: &Vector3<f64>, qs: &[f64]| v.iter().chain(qs.iter()).all(|x| x.is_finite());
+        if !(e2.finite(n) && finite_stage(&th3, &qs)) {
+            return Ok(Err(diverged));
+        }
+        let (e3, _) = self.tracking_eval(
+            s,
+            tau + 0.5 * h,
+            &qs,
+            &(r0 * UnitQuaternion::from_scaled_axis(th3)),
+            core,
+        )?;
+        let k3w = dexp_inv_neg(&th3, &e3.omega_base);
+        stage(&mut qs, &e3.qd, h);
+        let th4 = k3w * h;
+        if !(e3.finite(n) && finite_stage(&th4, &qs)) {
+            return Ok(Err(diverged));
+        }
+        let (e4, _) = self.tracking_eval(
+            s,
+            tau_next,
+            &qs,
+            &(r0 * UnitQuaternion::from_scaled_axis(th4)),
+            core,
+        )?;
+        let k4w = dexp_inv_neg(&th4, &e4.omega_base);
+        if !e4.finite(n) {
+            return Ok(Err(diverged));
+        }
+        let mut next = q.to_vec();
+        for i in 0..n {
+            next[i] += h / 6.0 * (k1q[i] + 2.0 * e2.qd[i] + 2.0 * e3.qd[i] + e4.qd[i]);
+        }
+        let turn = (k1w + (k2w + k3w) * 2.0 + k4w) * (h / 6.0);
+        // The largest change of a joint or of the base attitude over the step (rad; a
+        // prismatic joint's metres count as they are).
+        let change = (0..n).fold(turn.norm(), |m: f64, i| m.max((next[i] - q[i]).abs()));
+        let max_change = crate::planner::MAX_STEP_CHANGE;
+        if change.is_nan() || change > max_change {
+            let smaller_step_helps = true;
+            return Ok(Err(Stop::Unresolved {
+                t,
+                tau_next,
+                change,
+                max_change,
+                smaller_step_helps,
+            }));
+        }
+        let exit = s.limits.iter().zip(&next).enumerate().find_map(|(i, (l, v))| {
+            l.range.filter(|(lo, hi)| !(lo..=hi).contains(&v)).map(|r| (i, *v, r))
+        });
+        if let Some((joint, value, (lower, upper))) = exit {
+            return Ok(Err(Stop::UrdfJointRange {
+                t,
+                joint,
+                value,
+                lower,
+                upper,
+                prismatic: self.prismatic[joint],
+            }));
+        }
+        Ok(Ok((next, turn)))
+    }
+
+    /// The reach bound and the first of the `steps + 1` uniform samples of the path whose
+    /// desired position is beyond it (index, distance).
+    pub(super) fn first_unreachable(
+        &self,
+        s: &TrackingScenario,
+        steps: usize,
+    ) -> (f64, Option<(usize, f64)>) {
+        let duration = s.path.duration();
+        let h = duration / steps as f64;
+        let reach = self.reach_bound(&s.limits);
+        let unreachable = (0..=steps).find_map(|k| {
+            let t = if k >= steps { duration } else { h * k as f64 };
+            let d = s.path.sample(t).pose.translation.vector.norm();
+            (d > reach * (1.0 + 1e-9)).then_some((k, d))
+        });
+        (reach, unreachable)
+    }
+
     /// Tracks `s.path` from the scenario's initial state with fixed steps; one record per
     /// step. Everything that sizes the run is checked first ([`TrackingScenario::validate`]);
     /// a run that cannot go on is a result with a typed [`Stop`], never an error:
@@ -776,71 +1009,31 @@ impl SpatialRobot {
     ///   [`TRACKING_TOLERANCE_RAD`] ([`Stop::TrackingLost`]);
     /// - a step that would leave a declared joint range ([`Stop::UrdfJointRange`]).
     pub fn track(&self, s: &TrackingScenario) -> Result<Tracking, Error> {
+        match s.method {
+            TrackingMethod::Qsm(o) => return self.track_qsm(s, &o, false),
+            TrackingMethod::Lookahead(o) => return self.track_qsm(s, &o, true),
+            _ => {}
+        }
         let n = self.dof();
         let steps = s.validate(self)?;
         let duration = s.path.duration();
         let h = duration / steps as f64;
         let time = |k: usize| if k >= steps { duration } else { h * k as f64 };
-        // The first sample whose desired position is beyond the reach bound.
-        let reach = self.reach_bound(&s.limits);
-        let unreachable = (0..=steps).find_map(|k| {
-            let d = s.path.sample(time(k)).pose.translation.vector.norm();
-            (d > reach * (1.0 + 1e-9)).then_some((k, d))
-        });
+        let (reach, unreachable) = self.first_unreachable(s, steps);
         let mut core = Core::ZERO;
         let mut q = s.joints.clone();
         let mut r0 = s.base_orientation;
         let last = unreachable.map_or(steps, |(k, _)| k.saturating_sub(1));
-        let mut out = Tracking { records: Vec::with_capacity(last + 1), stop: None };
-        let mut qs = vec![0.0; n];
+        let mut out = Tracking {
+            records: Vec::with_capacity(last + 1),
+            stop: None,
+            reconfigurations: Vec::new(),
+        };
         for step in 0..=last {
             let t = time(step);
             let (e, d) = self.tracking_eval(s, t, &q, &r0, &mut core)?;
-            let rate = e.max_rate(n);
             let finite = e.finite(n);
-            let record = TrackingRecord {
-                t,
-                joints: q.clone(),
-                rates: e.qd[..n].to_vec(),
-                base: e.base,
-                ee: e.ee,
-                desired: d.pose,
-                kappa: e.kappa,
-                error_position: (d.pose.translation.vector - e.ee.translation.vector).norm(),
-                error_orientation: d.pose.rotation.angle_to(&e.ee.rotation),
-                damping: e.damping,
-            };
-            let stop = match s.method {
-                TrackingMethod::None { kappa_floor, blowup_rate }
-                    if !(e.kappa >= kappa_floor && rate <= blowup_rate && finite) =>
-                {
-                    Some(Stop::Singular {
-                        t,
-                        kappa: e.kappa,
-                        kappa_floor,
-                        max_rate: rate,
-                        blowup_rate,
-                        crossed: false,
-                        within_step: false,
-                    })
-                }
-                _ if !finite => Some(Stop::Diverged { t, max_rate: rate }),
-                _ if !(record.error_position <= TRACKING_TOLERANCE_M
-                    && record.error_orientation <= TRACKING_TOLERANCE_RAD) =>
-                {
-                    Some(Stop::TrackingLost {
-                        t,
-                        position: record.error_position,
-                        orientation: record.error_orientation,
-                        tolerance_m: TRACKING_TOLERANCE_M,
-                        tolerance_rad: TRACKING_TOLERANCE_RAD,
-                        kappa: e.kappa,
-                        beyond_reach: d.pose.translation.vector.norm()
-                            > e.ee.translation.vector.norm(),
-                    })
-                }
-                _ => None,
-            };
+            let (record, stop) = track_record(s, t, t, &q, &e, &d);
             if stop.is_some() {
                 out.stop = stop;
                 if finite {
@@ -852,96 +1045,17 @@ impl SpatialRobot {
             if step == last {
                 break;
             }
-            // RK4 on the joints, RKMK4 on the base orientation, with shared stages.
-            let k1q = e.qd;
-            let k1w = e.omega_base;
-            let stage = |qs: &mut Vec<f64>, kq: &[f64; MAX_JOINTS], f: f64| {
-                for i in 0..n {
-                    qs[i] = q[i] + f * kq[i];
+            let from = StepStart { t, tau: t, q: &q, r0: &r0, e: &e };
+            match self.rmrc_step(s, from, time(step + 1), &mut core)? {
+                Ok((next, turn)) => {
+                    q = next;
+                    r0 *= UnitQuaternion::from_scaled_axis(turn);
                 }
-            };
-            let diverged = |t: f64| Stop::Diverged { t, max_rate: f64::INFINITY };
-            stage(&mut qs, &k1q, 0.5 * h);
-            let th2 = k1w * (0.5 * h);
-            let (e2, _) = self.tracking_eval(
-                s,
-                t + 0.5 * h,
-                &qs,
-                &(r0 * UnitQuaternion::from_scaled_axis(th2)),
-                &mut core,
-            )?;
-            let k2w = dexp_inv_neg(&th2, &e2.omega_base);
-            stage(&mut qs, &e2.qd, 0.5 * h);
-            let th3 = k2w * (0.5 * h);
-            let finite_stage =
-                |v: &Vector3<f64>, qs: &[f64]| v.iter().chain(qs.iter()).all(|x| x.is_finite());
-            if !(e2.finite(n) && finite_stage(&th3, &qs)) {
-                out.stop = Some(diverged(t));
-                return Ok(out);
+                Err(stop) => {
+                    out.stop = Some(stop);
+                    return Ok(out);
+                }
             }
-            let (e3, _) = self.tracking_eval(
-                s,
-                t + 0.5 * h,
-                &qs,
-                &(r0 * UnitQuaternion::from_scaled_axis(th3)),
-                &mut core,
-            )?;
-            let k3w = dexp_inv_neg(&th3, &e3.omega_base);
-            stage(&mut qs, &e3.qd, h);
-            let th4 = k3w * h;
-            if !(e3.finite(n) && finite_stage(&th4, &qs)) {
-                out.stop = Some(diverged(t));
-                return Ok(out);
-            }
-            let t4 = time(step + 1);
-            let (e4, _) = self.tracking_eval(
-                s,
-                t4,
-                &qs,
-                &(r0 * UnitQuaternion::from_scaled_axis(th4)),
-                &mut core,
-            )?;
-            let k4w = dexp_inv_neg(&th4, &e4.omega_base);
-            if !e4.finite(n) {
-                out.stop = Some(diverged(t));
-                return Ok(out);
-            }
-            let mut next = q.clone();
-            for i in 0..n {
-                next[i] += h / 6.0 * (k1q[i] + 2.0 * e2.qd[i] + 2.0 * e3.qd[i] + e4.qd[i]);
-            }
-            let turn = (k1w + (k2w + k3w) * 2.0 + k4w) * (h / 6.0);
-            // The largest change of a joint or of the base attitude over the step (rad; a
-            // prismatic joint's metres count as they are).
-            let change = (0..n).fold(turn.norm(), |m: f64, i| m.max((next[i] - q[i]).abs()));
-            let max_change = crate::planner::MAX_STEP_CHANGE;
-            if change.is_nan() || change > max_change {
-                let smaller_step_helps = true;
-                out.stop = Some(Stop::Unresolved {
-                    t,
-                    tau_next: t4,
-                    change,
-                    max_change,
-                    smaller_step_helps,
-                });
-                return Ok(out);
-            }
-            let exit = s.limits.iter().zip(&next).enumerate().find_map(|(i, (l, v))| {
-                l.range.filter(|(lo, hi)| !(lo..=hi).contains(&v)).map(|r| (i, *v, r))
-            });
-            if let Some((joint, value, (lower, upper))) = exit {
-                out.stop = Some(Stop::UrdfJointRange {
-                    t,
-                    joint,
-                    value,
-                    lower,
-                    upper,
-                    prismatic: self.prismatic[joint],
-                });
-                return Ok(out);
-            }
-            q = next;
-            r0 *= UnitQuaternion::from_scaled_axis(turn);
         }
         if let Some((k, distance)) = unreachable {
             out.stop = Some(Stop::OutOfReach { tau: time(k), distance, reach });
