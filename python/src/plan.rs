@@ -6,8 +6,8 @@ use clap::ValueEnum;
 use ffsr::Error;
 use ffsr::planner::{Plan as RustPlan, Scenario};
 use ffsr_cli::cmd::plan::{
-    IntegratorName, MethodName, PlanArgs, apply_overrides, csv_header, full_summary_json,
-    plan_torques, record_numbers, write_outputs,
+    IntegratorName, MethodName, PlanArgs, TargetName, apply_overrides, csv_header,
+    full_summary_json, plan_torques, record_numbers, write_outputs,
 };
 use ffsr_cli::output::OutputSet;
 use ffsr_cli::scenario::{BUILT_IN, load_scenario, parse_scenario};
@@ -184,33 +184,42 @@ pub(crate) fn enum_arg<T: ValueEnum>(name: Option<&str>, what: &str) -> PyResult
     })
 }
 
-/// Plans the end-effector path of a scenario, like `ffsr plan`.
+/// The keyword arguments of `ffsr.plan` that override a scenario, as the CLI's flags do.
+#[derive(Debug, Clone, Copy)]
+pub struct Overrides<'a> {
+    pub method: Option<&'a str>,
+    pub feedback_gain: Option<f64>,
+    pub integrator: Option<&'a str>,
+    pub step: Option<f64>,
+    pub target: Option<&'a str>,
+    pub strict: bool,
+}
+
+/// Plans the end-effector path of a planar scenario, like `ffsr plan` (`ffsr.plan`,
+/// [`crate::spatial::plan_any`], for a scenario that is not a URDF one).
 ///
 /// `scenario`: a built-in name (`"paper"`, also for `None`, or `"paper-smooth"`), a scenario
 /// file path (`str` or `os.PathLike`; a relative robot file in it is relative to the file),
 /// scenario TOML text, or a dict with the file's structure. `method` (`"none"`, `"dls"`,
 /// `"qsm"`, `"lookahead"`, `"timescale"`, `"fixedbase"`), `feedback_gain` (1/s),
-/// `integrator` (`"rk4"`, `"euler"`) and `step` (s) override the scenario like the CLI's
-/// flags. A plan that stops early is returned like the CLI writes it (`completed` False,
+/// `integrator` (`"rk4"`, `"euler"`), `step` (s) and qsm's `target` (`"max_kappa"`, the
+/// built-in scenarios' and the paper's; `"nearest"`, scenario files'; `"lookahead"`) override
+/// the scenario like the CLI's flags. A plan that stops early is returned like the CLI writes it (`completed` False,
 /// `stop_class`, `stop_reason`); with `strict=True` it raises `PlanError` with the stop
 /// reason instead. Raises `ValueError` for a bad scenario, `PlanError` when planning
 /// cannot start (a singular initial state).
-#[pyfunction]
-#[pyo3(signature = (scenario = None, method = None, *, feedback_gain = None, integrator = None, step = None, strict = false))]
 pub fn plan(
     py: Python<'_>,
     scenario: Option<&Bound<'_, PyAny>>,
-    method: Option<&str>,
-    feedback_gain: Option<f64>,
-    integrator: Option<&str>,
-    step: Option<f64>,
-    strict: bool,
+    o: &Overrides<'_>,
 ) -> PyResult<Plan> {
+    let Overrides { method, feedback_gain, integrator, step, target, strict } = *o;
     let none = py.None().into_bound(py);
     let (mut scenario, label) = scenario_arg(scenario.unwrap_or(&none))?;
     let args = PlanArgs {
         scenario: None,
         method: enum_arg::<MethodName>(method, "method")?,
+        target: enum_arg::<TargetName>(target, "target")?,
         feedback_gain,
         integrator: enum_arg::<IntegratorName>(integrator, "integrator")?,
         step,

@@ -7,7 +7,7 @@
 
 use crate::PlanError;
 use crate::convert::{floats, json_to_py, py_to_toml, str_or_path, value_error};
-use crate::plan::{enum_arg, run_error};
+use crate::plan::{Overrides, enum_arg, run_error};
 use anyhow::Context;
 use ffsr::spatial::{JointKind, SpatialKinematics, SpatialRobot as RustRobot, Tracking};
 use ffsr_cli::cmd::base_motion::{MOTION_COLUMNS, joint_path, motion_json, motion_rows};
@@ -640,29 +640,44 @@ fn spatial_scenario_text(
 /// scenario TOML text, or a dict with the file's structure. `method` (planar: `"none"`,
 /// `"dls"`, `"qsm"`, `"lookahead"`, `"timescale"`, `"fixedbase"`; URDF: `"none"`, `"dls"`),
 /// `feedback_gain` (1/s), `integrator` (`"rk4"`, `"euler"`; URDF robots: `"rk4"` only) and
-/// `step` (s) override the scenario like the CLI's flags. A plan that stops early is returned
-/// like the CLI writes it (`completed` False, `stop_reason`); with `strict=True` it raises
+/// `step` (s) override the scenario like the CLI's flags, and so does `target` (planar qsm's
+/// reconfiguration target: `"max_kappa"`, `"nearest"`, `"lookahead"`). A plan that stops early
+/// is returned like the CLI writes it (`completed` False, `stop_reason`); with `strict=True` it raises
 /// `PlanError` with the stop reason instead. Raises `ValueError` for a bad scenario,
 /// `PlanError` when planning cannot start (a singular initial state).
 #[pyfunction]
-#[pyo3(name = "plan", signature = (scenario = None, method = None, *, feedback_gain = None, integrator = None, step = None, strict = false))]
+#[pyo3(name = "plan", signature = (scenario = None, method = None, *, feedback_gain = None, integrator = None, step = None, target = None, strict = false))]
 pub fn plan_any(
-    py: Python<'_>,
     scenario: Option<&Bound<'_, PyAny>>,
     method: Option<&str>,
     feedback_gain: Option<f64>,
     integrator: Option<&str>,
     step: Option<f64>,
+    target: Option<&str>,
     strict: bool,
 ) -> PyResult<Py<PyAny>> {
+    let o = Overrides { method, feedback_gain, integrator, step, target, strict };
+    Python::attach(|py| plan_with(py, scenario, &o))
+}
+
+/// [`plan_any`] with its overrides.
+fn plan_with(
+    py: Python<'_>,
+    scenario: Option<&Bound<'_, PyAny>>,
+    o: &Overrides<'_>,
+) -> PyResult<Py<PyAny>> {
+    let Overrides { method, feedback_gain, integrator, step, target, strict } = *o;
     let spatial = match scenario {
         Some(s) => spatial_scenario_text(s)?,
         None => None,
     };
     let Some((text, dir, label)) = spatial else {
-        let p = crate::plan::plan(py, scenario, method, feedback_gain, integrator, step, strict)?;
+        let p = crate::plan::plan(py, scenario, o)?;
         return Ok(Py::new(py, p)?.into_any());
     };
+    if target.is_some() {
+        return Err(PyValueError::new_err("target is an option of planar qsm plans"));
+    }
     let over = enum_arg::<MethodName>(method, "method")?;
     if enum_arg::<IntegratorName>(integrator, "integrator")?
         .is_some_and(|i| i != IntegratorName::Rk4)

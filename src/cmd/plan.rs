@@ -53,6 +53,30 @@ impl MethodName {
     }
 }
 
+/// qsm's reconfiguration target (`--target`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TargetName {
+    /// The max-κ configuration of the pose (the paper's; default of the built-in scenarios)
+    #[value(name = "max_kappa")]
+    MaxKappa,
+    /// The cheapest reconfiguration that keeps κ ≥ κ0 + margin on the rest of the path
+    /// (default of scenario files)
+    Nearest,
+    /// lookahead's screened choice at each trigger
+    Lookahead,
+}
+
+impl TargetName {
+    /// The library's target.
+    pub fn target(self) -> ffsr::planner::Target {
+        match self {
+            TargetName::MaxKappa => ffsr::planner::Target::MaxKappa,
+            TargetName::Nearest => ffsr::planner::Target::Nearest,
+            TargetName::Lookahead => ffsr::planner::Target::Lookahead,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum IntegratorName {
     /// Classic 4th-order Runge–Kutta
@@ -68,9 +92,13 @@ pub struct PlanArgs {
     #[arg(long, value_name = "FILE|paper|paper-smooth")]
     pub scenario: Option<String>,
     /// Singularity handling; overrides the scenario's method (the scenario's parameters are
-    /// kept when it names the same method, else the paper's values are used)
+    /// kept when it names the same method, else the paper's values with qsm's target nearest)
     #[arg(long, value_enum)]
     pub method: Option<MethodName>,
+    /// qsm's reconfiguration target [default: the scenario's; max_kappa in the built-in
+    /// scenarios, nearest in scenario files]
+    #[arg(long, value_enum)]
+    pub target: Option<TargetName>,
     /// Closed-loop correction gain K, 1/s (0 = the paper's open loop) [default: scenario's, 10]
     #[arg(long, allow_hyphen_values = true, value_name = "K")]
     pub feedback_gain: Option<f64>,
@@ -100,7 +128,15 @@ pub fn apply_overrides(s: &mut Scenario, args: &PlanArgs) -> Result<()> {
     if let Some(m) = args.method {
         let name = m.name();
         if s.method.name() != name {
-            s.method = Method::paper(name).expect("a known method");
+            // The built-in scenarios are qsm, so a switch to qsm is never the paper's preset:
+            // the general defaults (qsm's `nearest` target).
+            s.method = Method::general(name).expect("a known method");
+        }
+    }
+    if let Some(t) = args.target {
+        match &mut s.method {
+            Method::Qsm(o) => o.target = t.target(),
+            other => bail!("--target is an option of method qsm, not of '{}'", other.name()),
         }
     }
     if let Some(k) = args.feedback_gain {
@@ -364,6 +400,8 @@ pub fn method_settings(m: &Method) -> Value {
             max_reconfigurations,
             rate_trigger,
             time_scaling,
+            target,
+            margin,
         }) => json!({
             "name": "qsm",
             "threshold": threshold,
@@ -372,6 +410,8 @@ pub fn method_settings(m: &Method) -> Value {
             "max_reconfigurations": max_reconfigurations,
             "rate_trigger": rate_trigger,
             "time_scaling": time_scaling_name(*time_scaling),
+            "target": target.name(),
+            "margin": margin,
         }),
         Method::Lookahead(LookaheadOptions {
             threshold,

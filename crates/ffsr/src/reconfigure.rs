@@ -31,6 +31,7 @@ use std::f64::consts::PI;
 pub mod bound;
 pub mod excursion;
 mod harmonic;
+mod min_time;
 mod sampling;
 mod solver;
 mod timing;
@@ -41,6 +42,7 @@ pub use excursion::{
     BoundedOptions, BoundedReconfiguration, Excursion, ExcursionBound, Unmet, minimise_excursion,
     path_excursion, plan_bounded,
 };
+pub use min_time::MIN_TIME_HARMONICS;
 pub use sampling::{JointMotion, ReconfigSample};
 pub use solver::{HARMONICS_SCHEDULE, MAX_SOLVE_HARMONICS, WORK_BUDGET};
 pub use timing::{NEGLIGIBLE_PATH, TIME_LAW_INTERVALS};
@@ -77,6 +79,11 @@ pub struct ReconfigOptions {
     /// Most quadrature subintervals (8 nodes each) all the attempts of this reconfiguration may
     /// evaluate (default [`WORK_BUDGET`]); past it the solve fails with the budget named.
     pub work_budget: usize,
+    /// Reshape the solved path for the least duration under the rate limit (rate-optimal time
+    /// scaling only): the minimum-energy path is the start of a descent of
+    /// `∫ max_i |θ_i'| ds / ω` on the constraint surface (`reconfigure/min_time.rs`), kept when
+    /// shorter. Default `false` (the paper's minimum-energy path).
+    pub min_time: bool,
 }
 
 impl Default for ReconfigOptions {
@@ -92,6 +99,7 @@ impl Default for ReconfigOptions {
             max_iterations: 200,
             time_scaling: TimeScaling::RateOptimal,
             work_budget: WORK_BUDGET,
+            min_time: false,
         }
     }
 }
@@ -226,7 +234,36 @@ pub fn plan_reconfiguration(
         iterations,
     };
     plan.apply_time_scaling();
+    if opts.min_time {
+        plan.reshape_min_time(robot, wanted_change(start, target), opts);
+    }
     Ok(plan)
+}
+
+/// Subintervals (8 Gauss–Legendre nodes each) of [`straight_line_deficit`]'s quadrature.
+const DEFICIT_INTERVALS: usize = 8;
+
+/// The base rotation joint loops must add to reach `target` from `start`, rad: the wanted
+/// change minus what the straight joint motion gives,
+/// `D = (φ0* − φ0ˢ) − ∫₀¹ F(θˢ + sΔ)·Δ ds`, `Δ = θ* − θˢ`, `F = −I_θ/I_ω` (Eq. 45). A
+/// reconfiguration with `D = 0` is the straight line itself; the larger `|D|`, the larger the
+/// loops (their holonomy is the curl of `F` over the area they enclose). Composite
+/// Gauss–Legendre, exact to ~1e-15 for the smooth integrand.
+///
+/// Errors: invalid states (joint count, non-finite values).
+pub fn straight_line_deficit(robot: &Robot, start: &State, target: &State) -> Result<f64, Error> {
+    robot.check_state(start)?;
+    robot.check_state(target)?;
+    let delta: Vec<f64> = target.joints.iter().zip(&start.joints).map(|(b, a)| b - a).collect();
+    let mut q = start.joints.clone();
+    let mut turn = 0.0;
+    crate::quadrature::for_each_node(0.0, 1.0, DEFICIT_INTERVALS, |s, w| {
+        for ((qi, a), d) in q.iter_mut().zip(&start.joints).zip(&delta) {
+            *qi = a + s * d;
+        }
+        turn += w * robot.attitude_slope(&q, &delta);
+    });
+    Ok(wanted_change(start, target) - turn)
 }
 
 #[cfg(test)]

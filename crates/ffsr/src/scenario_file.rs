@@ -39,7 +39,12 @@
 //!                            # always)
 //! threshold = 0.05
 //! time_scaling = "rate_optimal"  # qsm reconfigurations: rate_optimal | uniform
+//! target = "nearest"         # qsm: nearest | max_kappa (the paper's) | lookahead   [nearest]
+//! margin = 0.02              # qsm nearest/lookahead: κ ≥ κ0 + margin                [0.02]
 //! ```
+//! A file's qsm defaults to `target = "nearest"` (the cheapest reconfiguration that keeps the
+//! margin, [`crate::planner::Target`]); the built-in paper scenarios
+//! ([`Scenario::paper`]) keep the paper's `max_kappa`, which a file asks for by name.
 //! Robots of any length are read ([`TaskScenario`]); the task needs at least as many links
 //! as it has coordinates (`pose` 3, `position` 2), and torque limits are for three-link robots.
 //! [`Scenario::from_toml_str_with`] and [`TaskScenario::from_toml_str_with`] read either task
@@ -63,6 +68,7 @@
 //! y = { rate = 0.04, ramp = 0.20, duration = 15.0 }
 //! [method]
 //! name = "qsm"
+//! target = "max_kappa"
 //! "#;
 //! let scenario = Scenario::from_toml_str(text)?;
 //! assert_eq!(scenario, Scenario::paper("qsm").unwrap());
@@ -75,7 +81,9 @@ use crate::error::{Error, show_number};
 use crate::kinematics::{Pose, State};
 use crate::model::Robot;
 use crate::path::{DesiredPath, Interpolation, Trapezoid, Waypoint};
-use crate::planner::{Integrator, Limits, Method, PlanOptions, Scenario, TimeScaling};
+use crate::planner::{
+    GENERAL_TARGET, Integrator, Limits, Method, PlanOptions, Scenario, Target, TimeScaling,
+};
 use crate::robot_file::{PRESETS, RobotFile, preset};
 use crate::task::Task;
 use serde::Deserialize;
@@ -219,6 +227,7 @@ struct MethodFile {
     screen_dt: Option<f64>,
     gain: Option<f64>,
     always: Option<bool>,
+    target: Option<String>,
 }
 
 impl Scenario {
@@ -416,11 +425,11 @@ fn build(file: &ScenarioFile, robot: Robot) -> Result<TaskScenario, Error> {
             Some(l) => parse_limits(l, robot.dof())?,
         },
     };
-    // Without a `[method]` table: the paper's qsm, or for other robots and tasks (where qsm
-    // does not apply) dls, which plans every robot.
+    // Without a `[method]` table: qsm (with the general target, `nearest`), or for other robots
+    // and tasks (where qsm does not apply) dls, which plans every robot.
     let default = if robot.dof() == 3 && task == Task::Pose { "qsm" } else { "dls" };
     let method = match &file.method {
-        None => Method::paper(default).expect("a method name"),
+        None => Method::general(default).expect("a method name"),
         Some(m) => parse_method(m)?,
     };
     let scenario = Scenario { robot, task, initial, path, method, options };
@@ -566,7 +575,7 @@ fn parse_path(p: &PathFile, start: Pose, task: Task) -> Result<DesiredPath, Erro
 /// by [`Method::validate`] with its messages naming the file's fields (`grid_step_deg` for the
 /// library's `grid_step`: the file's angles are degrees).
 fn parse_method(m: &MethodFile) -> Result<Method, Error> {
-    let mut method = Method::paper(&m.name).ok_or_else(|| Error::InvalidArgument {
+    let mut method = Method::general(&m.name).ok_or_else(|| Error::InvalidArgument {
         what: format!(
             "method.name: unknown method '{}' (expected {})",
             m.name,
@@ -574,7 +583,7 @@ fn parse_method(m: &MethodFile) -> Result<Method, Error> {
         ),
     })?;
     // Parameters given but not used by this method are mistakes, not silently ignored.
-    let given: [(&str, bool); 14] = [
+    let given: [(&str, bool); 15] = [
         ("threshold", m.threshold.is_some()),
         ("kappa_floor", m.kappa_floor.is_some()),
         ("blowup_rate_deg_s", m.blowup_rate_deg_s.is_some()),
@@ -589,6 +598,7 @@ fn parse_method(m: &MethodFile) -> Result<Method, Error> {
         ("screen_dt", m.screen_dt.is_some()),
         ("gain", m.gain.is_some()),
         ("always", m.always.is_some()),
+        ("target", m.target.is_some()),
     ];
     let allowed: &[&str] = match &method {
         Method::None(_) => &["kappa_floor", "blowup_rate_deg_s"],
@@ -600,6 +610,8 @@ fn parse_method(m: &MethodFile) -> Result<Method, Error> {
             "max_reconfigurations",
             "rate_trigger",
             "time_scaling",
+            "target",
+            "margin",
         ],
         Method::Lookahead(_) => &[
             "threshold",
@@ -681,6 +693,14 @@ fn parse_method(m: &MethodFile) -> Result<Method, Error> {
             if let Some(v) = &m.time_scaling {
                 o.time_scaling = scaling(v)?;
             }
+            // A file's qsm weighs the cost of its targets unless it asks for the paper's rule.
+            o.target = match &m.target {
+                None => GENERAL_TARGET,
+                Some(v) => v.parse::<Target>()?,
+            };
+            if let Some(v) = m.margin {
+                o.margin = v;
+            }
         }
         Method::Lookahead(o) => {
             if let Some(v) = m.threshold {
@@ -754,7 +774,30 @@ mod tests {
 
     #[test]
     fn defaults_are_the_paper_scenario() {
-        assert_eq!(Scenario::from_toml_str(PAPER).unwrap(), Scenario::paper("qsm").unwrap());
+        // A file's qsm targets the cheapest configuration that keeps the margin; asked for
+        // by name, the paper's max-κ target gives the built-in scenario exactly.
+        let mut paper = Scenario::paper("qsm").unwrap();
+        let Method::Qsm(o) = &mut paper.method else { unreachable!() };
+        assert_eq!(o.target, Target::MaxKappa);
+        o.target = Target::Nearest;
+        assert_eq!(Scenario::from_toml_str(PAPER).unwrap(), paper);
+        let named = format!("{PAPER}[method]\nname = \"qsm\"\ntarget = \"max_kappa\"\n");
+        assert_eq!(Scenario::from_toml_str(&named).unwrap(), Scenario::paper("qsm").unwrap());
+        let ahead = format!("{PAPER}[method]\nname = \"qsm\"\ntarget = \"lookahead\"\n");
+        let Method::Qsm(o) = Scenario::from_toml_str(&ahead).unwrap().method else {
+            unreachable!()
+        };
+        assert_eq!((o.target, o.margin), (Target::Lookahead, 0.02));
+    }
+
+    #[test]
+    fn target_errors_name_the_field_and_value() {
+        let e = err(&format!("{PAPER}[method]\nname = \"qsm\"\ntarget = \"closest\"\n"));
+        assert_eq!(e, "method.target must be one of max_kappa, nearest, lookahead, got 'closest'");
+        let e = err(&format!("{PAPER}[method]\nname = \"dls\"\ntarget = \"nearest\"\n"));
+        assert!(e.starts_with("method.target is not a parameter of method 'dls'"), "{e}");
+        let e = err(&format!("{PAPER}[method]\nname = \"qsm\"\nmargin = -0.1\n"));
+        assert_eq!(e, "method.margin must be a finite number >= 0, got -0.1");
     }
 
     #[test]

@@ -152,15 +152,17 @@ impl Case {
     pub fn path(&self) -> &DesiredPath {
         &self.path
     }
-    /// The planning problem with `method` (one of [`Method::NAMES`]) at the paper's parameters and
-    /// the default options (RK4, 1 ms, `K = 10`, 50 °/s); `None` for an unknown method name.
+    /// The planning problem with `method` (one of [`Method::NAMES`]) with the parameters of any
+    /// scenario other than the paper's preset ([`Method::general`]: the paper's values, qsm's
+    /// target `nearest`) and the default options (RK4, 1 ms, `K = 10`, 50 °/s); `None` for an
+    /// unknown method name. (A case's scenario file, `qsm` without a `target`, reads the same.)
     pub fn scenario(&self, method: &str) -> Option<Scenario> {
         Some(Scenario {
             robot: self.robot.clone(),
             task: crate::task::Task::Pose,
             initial: self.initial.clone(),
             path: self.path.clone(),
-            method: Method::paper(method)?,
+            method: Method::general(method)?,
             options: PlanOptions::default(),
         })
     }

@@ -351,18 +351,36 @@ struct Params {
 }
 
 impl Params {
+    /// The parameters of a lookahead method, or of a qsm method with the screened target
+    /// ([`super::Target::Lookahead`]: its threshold, margin and max-κ grid step as the
+    /// screening step, lookahead's default screening integration step).
     fn of(method: &Method, options: &PlanOptions) -> Params {
-        let Method::Lookahead(LookaheadOptions {
-            threshold,
-            margin,
-            screen_step,
-            screen_dt,
-            harmonics,
-            time_scaling,
-            ..
-        }) = *method
-        else {
-            unreachable!("lookahead parameters of another method");
+        let (threshold, margin, screen_step, screen_dt, harmonics, time_scaling) = match *method {
+            Method::Lookahead(LookaheadOptions {
+                threshold,
+                margin,
+                screen_step,
+                screen_dt,
+                harmonics,
+                time_scaling,
+                ..
+            }) => (threshold, margin, screen_step, screen_dt, harmonics, time_scaling),
+            Method::Qsm(super::QsmOptions {
+                threshold,
+                margin,
+                grid_step,
+                harmonics,
+                time_scaling,
+                ..
+            }) => (
+                threshold,
+                margin,
+                grid_step,
+                LookaheadOptions::default().screen_dt,
+                harmonics,
+                time_scaling,
+            ),
+            _ => unreachable!("lookahead parameters of another method"),
         };
         Params {
             threshold,
@@ -370,7 +388,10 @@ impl Params {
             screen_step,
             // Never finer than the plan itself.
             screen_dt: screen_dt.max(options.step),
-            ro: qsm::reconfig_options(options, harmonics, time_scaling),
+            ro: ReconfigOptions {
+                min_time: qsm::min_time(method),
+                ..qsm::reconfig_options(options, harmonics, time_scaling)
+            },
         }
     }
 }

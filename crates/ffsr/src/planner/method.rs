@@ -34,8 +34,9 @@ pub enum Method {
     None(NoneOptions),
     /// Damped least squares with the adaptive half-cosine damping of Eq. 40.
     Dls(DlsOptions),
-    /// Quasi-self-motion (Sec. 5.3.2): when `κ < κ0` pause the path, move to the max-κ state at
-    /// the current pose by a Basis-Algorithm reconfiguration, resume.
+    /// Quasi-self-motion (Sec. 5.3.2): when `κ < κ0` pause the path, move to a configuration of
+    /// the current pose with more κ ([`QsmOptions::target`]: the paper's max-κ state, or the
+    /// cheapest that keeps `κ ≥ κ0 + margin`) by a Basis-Algorithm reconfiguration, resume.
     Qsm(QsmOptions),
     /// Look-ahead quasi-self-motion: the motion along the given path is fixed by its start, so
     /// `κ` over the rest of the path is a function of the start on the fiber of `X_d(τ)` (base
@@ -109,9 +110,76 @@ impl Default for DlsOptions {
     }
 }
 
+/// Which configuration of the trigger pose's fiber a `qsm` reconfiguration goes to.
+///
+/// The paper's rule is the max-κ configuration; its loop can be very large when the base
+/// rotation it needs must come from joint loops (a heavy base), while a configuration a few
+/// degrees of base attitude away already has ample κ. The other two rules weigh the cost:
+/// the reconfiguration time under the plan's limits (the rate-limited duration of the solved
+/// loop, its time law under the declared limits).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Target {
+    /// The max-κ configuration of the pose (the paper's, Sec. 5.3.2), fallbacks nearest first.
+    #[default]
+    MaxKappa,
+    /// The cheapest reconfiguration whose result keeps `κ ≥ κ0 + margin` over the rest of the
+    /// path (simulated tracking from the candidate); when none does, the cheapest whose own
+    /// `κ ≥ κ0 + margin`.
+    Nearest,
+    /// The screened rule of [`Method::Lookahead`] at each trigger: the candidates that carry the
+    /// path furthest (clear it, when some do), the cheapest of those.
+    Lookahead,
+}
+
+/// qsm's target outside the paper's preset (scenario files, studies, the `--method` switch of
+/// the command line): [`Target::Nearest`]. The paper's preset keeps [`Target::MaxKappa`]
+/// ([`QsmOptions::default`], [`Method::paper`]).
+pub const GENERAL_TARGET: Target = Target::Nearest;
+
+impl Target {
+    /// The spellings of the targets, as in scenario files and on the command line.
+    pub const NAMES: [&'static str; 3] = ["max_kappa", "nearest", "lookahead"];
+
+    /// `max_kappa`, `nearest` or `lookahead`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Target::MaxKappa => "max_kappa",
+            Target::Nearest => "nearest",
+            Target::Lookahead => "lookahead",
+        }
+    }
+}
+
+impl std::str::FromStr for Target {
+    type Err = Error;
+
+    /// A target by its name ([`Target::NAMES`]); the error names the bad value and the choices.
+    fn from_str(name: &str) -> Result<Target, Error> {
+        match name {
+            "max_kappa" => Ok(Target::MaxKappa),
+            "nearest" => Ok(Target::Nearest),
+            "lookahead" => Ok(Target::Lookahead),
+            other => Err(bad(
+                "target",
+                format!("must be one of {}, got '{other}'", Target::NAMES.join(", ")),
+            )),
+        }
+    }
+}
+
+impl fmt::Display for Target {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Margin above `κ0` of qsm's `nearest` and `lookahead` targets by default (as
+/// [`LookaheadOptions::margin`]).
+pub const QSM_TARGET_MARGIN: f64 = 0.02;
+
 /// Options of [`Method::Qsm`]. `Default`: the paper's `κ0 = 0.05` and 1° max-κ grid, the
 /// module's harmonics, at most 20 reconfigurations, the rate trigger on, rate-optimal time
-/// scaling.
+/// scaling, the max-κ target ([`Target::MaxKappa`]; margin 0.02 for the other targets).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QsmOptions {
     /// `κ0`: a reconfiguration starts when `κ < κ0`.
@@ -136,6 +204,11 @@ pub struct QsmOptions {
     /// 10.4 s of reconfiguration in total on the paper path with `Uniform`); both keep every
     /// sample interval's chord rate `|Δθ|/Δt` within the limit.
     pub time_scaling: TimeScaling,
+    /// Which configuration of the pose a reconfiguration goes to ([`Target`]).
+    pub target: Target,
+    /// Margin above `κ0` that a [`Target::Nearest`] or [`Target::Lookahead`] target keeps
+    /// (unused by [`Target::MaxKappa`]).
+    pub margin: f64,
 }
 
 impl Default for QsmOptions {
@@ -147,6 +220,8 @@ impl Default for QsmOptions {
             max_reconfigurations: 20,
             rate_trigger: true,
             time_scaling: TimeScaling::RateOptimal,
+            target: Target::MaxKappa,
+            margin: QSM_TARGET_MARGIN,
         }
     }
 }
@@ -314,6 +389,13 @@ impl QsmOptions {
                 ),
             ));
         }
+        let margin = self.margin;
+        if !(margin.is_finite() && margin >= 0.0) {
+            return Err(bad(
+                "margin",
+                format!("must be a finite number >= 0, got {}", show_number(margin)),
+            ));
+        }
         harmonics(self.harmonics)?;
         max_reconfigurations(self.max_reconfigurations)
     }
@@ -396,6 +478,17 @@ impl Method {
             "nullspace" => Some(Method::Nullspace(NullspaceOptions::default())),
             _ => None,
         }
+    }
+
+    /// The method with the defaults for any scenario other than the paper's preset: the
+    /// [`Method::paper`] parameters with qsm's target [`GENERAL_TARGET`] (`nearest`). Scenario
+    /// files, study cases and the command line's method switch use it.
+    pub fn general(name: &str) -> Option<Method> {
+        let mut m = Method::paper(name)?;
+        if let Method::Qsm(o) = &mut m {
+            o.target = GENERAL_TARGET;
+        }
+        Some(m)
     }
 
     /// `κ0` of `dls`, `qsm`, `lookahead` and `nullspace`.

@@ -48,6 +48,7 @@ mod fixedbase;
 mod limits;
 mod lookahead;
 mod method;
+mod nearest;
 mod none;
 mod nullspace;
 mod plan_dynamics;
@@ -69,8 +70,9 @@ pub use limits::{
     JOINT_ACCEL_LIMIT_RANGE_DEG_S2, JOINT_TORQUE_LIMIT_RANGE_NM, Limits,
 };
 pub use method::{
-    DlsOptions, LOOKAHEAD_SCREEN_STEP_RANGE_DEG, LookaheadOptions, MAX_BLOWUP_RATE_DEG_S, Method,
-    NoneOptions, NullspaceOptions, PAPER_KAPPA0, QsmOptions, SCREEN_DT_RANGE_S, TimescaleOptions,
+    DlsOptions, GENERAL_TARGET, LOOKAHEAD_SCREEN_STEP_RANGE_DEG, LookaheadOptions,
+    MAX_BLOWUP_RATE_DEG_S, Method, NoneOptions, NullspaceOptions, PAPER_KAPPA0, QSM_TARGET_MARGIN,
+    QsmOptions, SCREEN_DT_RANGE_S, Target, TimescaleOptions,
 };
 pub use plan_dynamics::{PlanDynamics, RateStep, plan_dynamics};
 pub use stop::{Stop, StopClass};
@@ -645,8 +647,11 @@ fn reconfigure_at(
     resumes: &dyn Fn(&State) -> bool,
 ) -> Result<ReconfigReport, Stop> {
     match method {
-        Method::Lookahead(_) => {
+        Method::Lookahead(_) | Method::Qsm(QsmOptions { target: Target::Lookahead, .. }) => {
             lookahead::reconfigure(core, method, options, workspace_end, records, due, resumes)
+        }
+        Method::Qsm(QsmOptions { target: Target::Nearest, .. }) => {
+            nearest::reconfigure(core, method, options, workspace_end, records, due, resumes)
         }
         _ => qsm::reconfigure(core.robot, method, options, records, due, resumes),
     }

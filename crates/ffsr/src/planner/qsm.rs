@@ -71,6 +71,13 @@ pub(super) fn reconfig_options(
     ro
 }
 
+/// Whether a method's reconfigurations are reshaped for least time under the rate limit
+/// ([`ReconfigOptions::min_time`]): every reconfiguring method but qsm with the paper's max-κ
+/// target, whose minimum-energy loops are the paper's (and its recorded numbers).
+pub(super) fn min_time(method: &Method) -> bool {
+    !matches!(method, Method::Qsm(QsmOptions { target: super::Target::MaxKappa, .. }))
+}
+
 /// Runs one reconfiguration from the state of the last record (the trigger, global time `t`,
 /// path time `tau`) to the max-κ configuration of its pose or a fallback of its fiber
 /// ([`reach`]): relabels that record as the reconfiguration's first sample and appends
@@ -108,7 +115,10 @@ pub(super) fn reconfigure(
     if best.kappa <= threshold {
         return Err(Stop::NoEscape { t, tau, best_kappa: best.kappa, threshold });
     }
-    let ro = reconfig_options(options, harmonics, time_scaling);
+    let ro = ReconfigOptions {
+        min_time: min_time(method),
+        ..reconfig_options(options, harmonics, time_scaling)
+    };
     // The max-κ configuration first (the paper's choice); when it cannot be reached, other
     // configurations of the same pose with κ well above κ0, nearest first.
     let min_kappa = threshold + TARGET_MARGIN * (best.kappa - threshold);

@@ -496,7 +496,9 @@ fn a_tracking_segment_without_a_time_law_keeps_the_initial_record() {
 #[cfg(feature = "study")]
 fn qsm_prefers_a_target_from_which_tracking_goes_on_within_the_rate_limit() {
     let case = crate::study::generate_case(1, 225);
-    let s = case.scenario("qsm").unwrap();
+    let mut s = case.scenario("qsm").unwrap();
+    // The paper's max-κ rule and its fallbacks (a study's qsm targets by cost).
+    s.method = Method::paper("qsm").unwrap();
     let plan = s.run().unwrap();
     assert!(plan.completed(), "{:?}", plan.stop_reason());
     assert_eq!(plan.reconfigurations.len(), 1);
