@@ -10,80 +10,19 @@
 use crate::Format;
 use crate::output::{ensure_dir, json_text, write_atomic};
 use crate::scenario::load_scenario;
-use anyhow::{Result, bail};
-use clap::{Args, ValueEnum};
+use anyhow::Result;
+use clap::Args;
 use ffsr::planner::{
-    DlsOptions, Excursion, Integrator, LimitViolation, LookaheadOptions, Method, NoneOptions, Plan,
-    QsmOptions, Scenario, TimeScaling, TimescaleOptions,
+    DlsOptions, Excursion, LookaheadOptions, Method, NoneOptions, Plan, QsmOptions, Scenario,
+    TimeScaling, TimescaleOptions,
 };
+use ffsr_io::options::PlanOverrides;
+pub use ffsr_io::output::violation_json;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum MethodName {
-    /// Plain resolved motion rate control (stops at the singular blow-up)
-    None,
-    /// Damped least squares with adaptive half-cosine damping (Eq. 40)
-    Dls,
-    /// Quasi-self-motion: pause, reconfigure to max κ, resume (Sec. 5.3.2)
-    Qsm,
-    /// Look-ahead QSM: choose the start (and any later target) with the whole path in view
-    Lookahead,
-    /// Exact tracking on a path clock slowed to the joint-rate limit (fails in a singularity)
-    Timescale,
-    /// RMRC with the fixed-base manipulator Jacobian (tracking error, no guarantee)
-    Fixedbase,
-    /// Pseudo-inverse RMRC climbing κ in the null space (redundant arms)
-    Nullspace,
-}
-
-impl MethodName {
-    /// The library's method name.
-    pub fn name(self) -> &'static str {
-        match self {
-            MethodName::None => "none",
-            MethodName::Dls => "dls",
-            MethodName::Qsm => "qsm",
-            MethodName::Lookahead => "lookahead",
-            MethodName::Timescale => "timescale",
-            MethodName::Fixedbase => "fixedbase",
-            MethodName::Nullspace => "nullspace",
-        }
-    }
-}
-
-/// qsm's reconfiguration target (`--target`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum TargetName {
-    /// The max-κ configuration of the pose (the paper's; default of the built-in scenarios)
-    #[value(name = "max_kappa")]
-    MaxKappa,
-    /// The cheapest reconfiguration that keeps κ ≥ κ0 + margin on the rest of the path
-    /// (default of scenario files)
-    Nearest,
-    /// lookahead's screened choice at each trigger
-    Lookahead,
-}
-
-impl TargetName {
-    /// The library's target.
-    pub fn target(self) -> ffsr::planner::Target {
-        match self {
-            TargetName::MaxKappa => ffsr::planner::Target::MaxKappa,
-            TargetName::Nearest => ffsr::planner::Target::Nearest,
-            TargetName::Lookahead => ffsr::planner::Target::Lookahead,
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum IntegratorName {
-    /// Classic 4th-order Runge–Kutta
-    Rk4,
-    /// Explicit Euler (with --step 0.01 it reproduces the paper's printed digits)
-    Euler,
-}
+pub use ffsr_io::options::{IntegratorName, MethodName, TargetName};
 
 #[derive(Debug, Args)]
 pub struct PlanArgs {
@@ -122,50 +61,23 @@ pub fn scenario_from_args(args: &PlanArgs) -> Result<Scenario> {
     Ok(s)
 }
 
+impl PlanArgs {
+    /// The flags that override the scenario (method, target, gain, integrator, step).
+    pub fn overrides(&self) -> PlanOverrides {
+        PlanOverrides {
+            method: self.method,
+            feedback_gain: self.feedback_gain,
+            integrator: self.integrator,
+            step: self.step,
+            target: self.target,
+        }
+    }
+}
+
 /// Applies the command-line overrides of `args` (method, gain, integrator, step) to a scenario
 /// and validates the result (`args.scenario` and `args.out` are not used).
 pub fn apply_overrides(s: &mut Scenario, args: &PlanArgs) -> Result<()> {
-    if let Some(m) = args.method {
-        let name = m.name();
-        if s.method.name() != name {
-            // The built-in scenarios are qsm, so a switch to qsm is never the paper's preset:
-            // the general defaults (qsm's `nearest` target).
-            s.method = Method::general(name).expect("a known method");
-        }
-    }
-    if let Some(t) = args.target {
-        match &mut s.method {
-            Method::Qsm(o) => o.target = t.target(),
-            other => bail!("--target is an option of method qsm, not of '{}'", other.name()),
-        }
-    }
-    if let Some(k) = args.feedback_gain {
-        let max = ffsr::planner::MAX_FEEDBACK_GAIN;
-        if !(k.is_finite() && (0.0..=max).contains(&k)) {
-            bail!(
-                "--feedback-gain must be a number in [0, {max:e}] 1/s, got {}",
-                ffsr::error::show_number(k)
-            );
-        }
-        s.options.feedback_gain = k;
-    }
-    if let Some(i) = args.integrator {
-        s.options.integrator = match i {
-            IntegratorName::Rk4 => Integrator::Rk4,
-            IntegratorName::Euler => Integrator::Euler,
-        };
-    }
-    if let Some(h) = args.step {
-        // The work budget, with the flag's name in the message.
-        if let Err(ffsr::Error::InvalidParameter { message, .. }) =
-            ffsr::planner::step_budget(s.path.duration(), h)
-        {
-            bail!("--step {message}");
-        }
-        s.options.step = h;
-    }
-    s.validate()?;
-    Ok(())
+    args.overrides().apply(s)
 }
 
 /// The number of tracking steps of a scenario (for the progress message).
@@ -190,8 +102,10 @@ pub fn plan_surface(robot: &ffsr::Robot) -> Option<ffsr::singularity::Surface> {
 
 pub fn run(args: &PlanArgs) -> Result<()> {
     // A scenario whose robot is a URDF file: the spatial (6-D) planner.
-    if super::plan_spatial::is_spatial_scenario(args.scenario.as_deref()) {
-        return super::plan_spatial::run(args);
+    if let Some(arg) = args.scenario.as_deref()
+        && super::plan_spatial::is_spatial_scenario(Some(arg))
+    {
+        return super::plan_spatial::run(arg, &args.overrides(), &args.out, args.format);
     }
     let scenario = scenario_from_args(args)?;
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
@@ -533,23 +447,6 @@ pub fn add_dynamics_json(summary: &mut Value, dynamics: &ffsr::planner::PlanDyna
 /// A violation for the JSON summary: the limit, its interface unit, the bound and the worst
 /// value in that unit, where (`t`, `tau`, `joint` from 1, `phase`, `reconfiguration` from 1)
 /// and how many samples exceed the bound.
-pub fn violation_json(v: &LimitViolation) -> Value {
-    let show = |x: f64| if v.limit.is_angular() { x.to_degrees() } else { x };
-    json!({
-        "limit": v.limit.name(),
-        "unit": v.limit.unit(),
-        "bound": show(v.bound),
-        "worst": show(v.worst),
-        "t": v.t,
-        "tau": v.tau,
-        "joint": v.joint.map(|j| j + 1),
-        "phase": v.phase.name(),
-        "reconfiguration": v.reconfiguration.map(|i| i + 1),
-        "samples": v.samples,
-        "text": v.to_string(),
-    })
-}
-
 fn excursion_json(e: &Excursion) -> Value {
     json!({ "m": e.position, "deg": e.attitude.to_degrees() })
 }
@@ -702,19 +599,10 @@ pub fn text_summary(label: &str, scenario: &Scenario, plan: &Plan, dir: &Path) -
             );
         }
     }
-    violations_text(&mut out, &ffsr::planner::limit_violations(&scenario.robot, plan, None));
+    crate::text::violations_text(
+        &mut out,
+        &ffsr::planner::limit_violations(&scenario.robot, plan, None),
+    );
     let _ = writeln!(out, "wrote {} files to {}", output_files(plan).len(), dir.display());
     out
-}
-
-/// The text summary's lines on the declared limits: that every one held, or each violation.
-pub fn violations_text(out: &mut String, violations: &[LimitViolation]) {
-    if violations.is_empty() {
-        let _ = writeln!(out, "every declared limit held");
-    } else {
-        let _ = writeln!(out, "declared limits not kept: {}", violations.len());
-        for v in violations {
-            let _ = writeln!(out, "  {v}");
-        }
-    }
 }
