@@ -80,10 +80,11 @@ pub struct ReconfigOptions {
     /// evaluate (default [`WORK_BUDGET`]); past it the solve fails with the budget named.
     pub work_budget: usize,
     /// Reshape the solved path for the least duration under the rate limit (rate-optimal time
-    /// scaling only): the minimum-energy path is the start of a descent of
+    /// scaling only) with at most this many quadrature subintervals (8 nodes each, as
+    /// `work_budget`): the minimum-energy path is the start of a descent of
     /// `∫ max_i |θ_i'| ds / ω` on the constraint surface (`reconfigure/min_time.rs`), kept when
-    /// shorter. Default `false` (the paper's minimum-energy path).
-    pub min_time: bool,
+    /// shorter. Default 0: no reshaping (the paper's minimum-energy path).
+    pub min_time_work: usize,
 }
 
 impl Default for ReconfigOptions {
@@ -99,7 +100,7 @@ impl Default for ReconfigOptions {
             max_iterations: 200,
             time_scaling: TimeScaling::RateOptimal,
             work_budget: WORK_BUDGET,
-            min_time: false,
+            min_time_work: 0,
         }
     }
 }
@@ -234,7 +235,7 @@ pub fn plan_reconfiguration(
         iterations,
     };
     plan.apply_time_scaling();
-    if opts.min_time {
+    if opts.min_time_work > 0 {
         plan.reshape_min_time(robot, wanted_change(start, target), opts);
     }
     Ok(plan)
@@ -361,6 +362,69 @@ mod tests {
         assert!(plan.duration() < 7.18, "duration {}", plan.duration());
         // Amplitude as the paper defines it (docs/paper-notes.md: 71.0° for RK4).
         assert!((plan.max_amplitude().to_degrees() - 71.03).abs() < 0.1);
+    }
+
+    /// The least-time reshaping of K1 → M1: shorter than the minimum-energy path, the end
+    /// attitude still met (re-integrated by the library's independent RK4/Simpson integrator),
+    /// and the rate limit kept on every sample chord.
+    #[test]
+    fn least_time_reshaping_is_shorter_and_still_closes_the_loop() {
+        let (robot, k1, m1) = k1_to_m1();
+        let energy = plan_reconfiguration(&robot, &k1, &m1, &ReconfigOptions::default()).unwrap();
+        let opts = ReconfigOptions { min_time_work: WORK_BUDGET / 8, ..Default::default() };
+        let fast = plan_reconfiguration(&robot, &k1, &m1, &opts).unwrap();
+        assert!(fast.harmonics() >= MIN_TIME_HARMONICS);
+        assert!(
+            fast.duration() < 0.95 * energy.duration(),
+            "{} vs {}",
+            fast.duration(),
+            energy.duration()
+        );
+        // No path can beat the largest joint travel at the limit (θ1 moves 71°).
+        assert!(fast.duration() > fast.max_amplitude() / opts.max_joint_rate);
+        assert!(fast.attitude_error() <= 1e-12, "{:e}", fast.attitude_error());
+        let check = robot.integrate_base_attitude(k1.base_attitude, &fast, 0.0, 1.0, 8000).unwrap();
+        assert!(
+            (check.base_attitude - m1.base_attitude).abs() < 1e-10,
+            "{:e}",
+            check.base_attitude - m1.base_attitude
+        );
+        let samples = fast.sample(&robot, 1e-3);
+        let limit = opts.max_joint_rate;
+        for w in samples.windows(2) {
+            let dt = w[1].t - w[0].t;
+            for (a, b) in w[0].state.joints.iter().zip(&w[1].state.joints) {
+                assert!((b - a).abs() <= limit * dt * (1.0 + 1e-9));
+            }
+        }
+        eprintln!(
+            "K1→M1: energy path {:.3} s, least-time {:.3} s",
+            energy.duration(),
+            fast.duration()
+        );
+    }
+
+    #[test]
+    fn straight_line_deficit_matches_a_trapezoid_of_the_momentum_row() {
+        let (robot, k1, m1) = k1_to_m1();
+        let d = straight_line_deficit(&robot, &k1, &m1).unwrap();
+        // Independently: F = −I_θ/I_ω from the momentum row, trapezoid rule on 20000 panels.
+        let n = 20_000;
+        let delta: Vec<f64> = m1.joints.iter().zip(&k1.joints).map(|(b, a)| b - a).collect();
+        let slope = |s: f64| {
+            let q = k1.joints.iter().zip(&delta).map(|(a, d)| a + s * d).collect();
+            let row = robot.momentum_row(&State::new(0.0, q));
+            -row.joints.iter().zip(&delta).map(|(j, d)| j * d).sum::<f64>() / row.base
+        };
+        let mut turn = 0.5 * (slope(0.0) + slope(1.0));
+        for i in 1..n {
+            turn += slope(i as f64 / n as f64);
+        }
+        turn /= n as f64;
+        let expect = m1.base_attitude - k1.base_attitude - turn;
+        assert!((d - expect).abs() < 1e-8, "{d} vs {expect}");
+        // The reconfiguration-facts value: about 1° must come from loops (0.0174 rad).
+        assert!((d.abs() - 0.0174).abs() < 2e-3, "{d}");
     }
 
     #[test]

@@ -389,7 +389,7 @@ impl Params {
             // Never finer than the plan itself.
             screen_dt: screen_dt.max(options.step),
             ro: ReconfigOptions {
-                min_time: qsm::min_time(method),
+                min_time_work: qsm::min_time_work(method),
                 ..qsm::reconfig_options(options, harmonics, time_scaling)
             },
         }
@@ -556,6 +556,7 @@ fn choose(screen: &Screen, p: &Params, at: &Record, tau0: f64, own: Option<Reach
             &ReconfigOptions {
                 work_budget: p.ro.work_budget / RANKING_SHARE,
                 tolerance: RANKING_TOLERANCE,
+                min_time_work: 0,
                 ..p.ro
             },
             &start_state,

@@ -37,9 +37,10 @@ const SHORT_LIST: usize = 3;
 /// (the short list holds distinct alternatives).
 const DISTINCT_STEPS: f64 = 3.0;
 /// The timing solves of the short list get `1/RANKING_SHARE` of the reconfiguration work
-/// budget (as lookahead's ranking: a hard candidate is ranked last instead of costing
-/// seconds; it stays a fallback, solved in full if it is tried).
-const RANKING_SHARE: usize = 32;
+/// budget (≈ 10–20 ms of one core; a near target's loop is small, and a candidate whose loop
+/// needs more is ranked last instead of costing seconds: it stays a fallback, solved in full
+/// if it is tried).
+const RANKING_SHARE: usize = 256;
 /// Base-attitude tolerance of the timing solves, rad (a duration for ranking needs no 1e-12
 /// rad closure; the chosen target is then solved in full).
 const RANKING_TOLERANCE: f64 = 1e-6;
@@ -85,6 +86,7 @@ pub(super) fn reconfigure(
     }
     // The paper's target is a candidate too: when nothing nearer clears the path it often
     // carries it furthest.
+    let near_count = listed.len();
     let mk = MaxKappaOptions { grid_step: o.grid_step, ..MaxKappaOptions::default() };
     if let Ok(best) = best_attitude(robot, &at.pose, Some(&start), &mk)
         && within_joint_ranges(robot, &best.state)
@@ -97,19 +99,29 @@ pub(super) fn reconfigure(
     let dt = super::LookaheadOptions::default().screen_dt.max(options.step);
     let screen = Screen { core, options, threshold: o.threshold, dt, workspace_end };
     let ro = ReconfigOptions {
-        min_time: qsm::min_time(method),
+        min_time_work: qsm::min_time_work(method),
         ..qsm::reconfig_options(options, o.harmonics, o.time_scaling)
     };
+    // Ranked by the minimum-energy loop's time (the least-time reshaping, for the target
+    // reached, shortens each by a similar share and costs many constraint evaluations).
     let timing = ReconfigOptions {
         work_budget: ro.work_budget / RANKING_SHARE,
         tolerance: RANKING_TOLERANCE,
+        min_time_work: 0,
         ..ro
     };
     listed.par_iter_mut().for_each(|c| {
         let y = [c.state.base_attitude, c.state.joints[0], c.state.joints[1], c.state.joints[2]];
         let r = screen.simulate(y, tau, Some(o.threshold));
         c.clears = r.completes() && r.min_kappa >= level;
-        c.duration = qsm::duration(robot, options, &timing, &start, &c.state).ok();
+    });
+    // Only the clearing candidates are timed; the max-κ one (listed last) only when it is the
+    // only one: it is the costly loop the near ones exist to avoid, and stays their fallback.
+    let near_clear = listed[..near_count].iter().any(|c| c.clears);
+    listed.par_iter_mut().enumerate().for_each(|(i, c)| {
+        if c.clears && (i < near_count || !near_clear) {
+            c.duration = qsm::duration(robot, options, &timing, &start, &c.state).ok();
+        }
     });
     if !listed.iter().any(|c| c.clears) {
         // No near candidate clears the path: the whole fiber screened (lookahead's rule, the

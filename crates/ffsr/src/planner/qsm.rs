@@ -71,12 +71,24 @@ pub(super) fn reconfig_options(
     ro
 }
 
-/// Whether a method's reconfigurations are reshaped for least time under the rate limit
-/// ([`ReconfigOptions::min_time`]): every reconfiguring method but qsm with the paper's max-κ
-/// target, whose minimum-energy loops are the paper's (and its recorded numbers).
-pub(super) fn min_time(method: &Method) -> bool {
-    !matches!(method, Method::Qsm(QsmOptions { target: super::Target::MaxKappa, .. }))
+/// The work a method's reconfigurations may spend on their least-time reshaping
+/// ([`ReconfigOptions::min_time_work`], quadrature subintervals): lookahead's few
+/// reconfigurations [`LOOKAHEAD_RESHAPE_WORK`], qsm's cost-aware targets
+/// [`QSM_RESHAPE_WORK`] (a qsm plan may reconfigure many times, and a study runs thousands),
+/// none for qsm's max-κ target, whose minimum-energy loops are the paper's.
+pub(super) fn min_time_work(method: &Method) -> usize {
+    match method {
+        Method::Lookahead(_) => LOOKAHEAD_RESHAPE_WORK,
+        Method::Qsm(QsmOptions { target: super::Target::MaxKappa, .. }) => 0,
+        _ => QSM_RESHAPE_WORK,
+    }
 }
+
+/// [`min_time_work`] of lookahead: an eighth of a reconfiguration's solver budget
+/// ([`crate::reconfigure::WORK_BUDGET`], ≈ 0.15–0.3 s of one core).
+pub const LOOKAHEAD_RESHAPE_WORK: usize = crate::reconfigure::WORK_BUDGET / 8;
+/// [`min_time_work`] of qsm's `nearest` and `lookahead` targets (≈ 20–40 ms of one core).
+pub const QSM_RESHAPE_WORK: usize = crate::reconfigure::WORK_BUDGET / 128;
 
 /// Runs one reconfiguration from the state of the last record (the trigger, global time `t`,
 /// path time `tau`) to the max-κ configuration of its pose or a fallback of its fiber
@@ -116,7 +128,7 @@ pub(super) fn reconfigure(
         return Err(Stop::NoEscape { t, tau, best_kappa: best.kappa, threshold });
     }
     let ro = ReconfigOptions {
-        min_time: min_time(method),
+        min_time_work: min_time_work(method),
         ..reconfig_options(options, harmonics, time_scaling)
     };
     // The max-κ configuration first (the paper's choice); when it cannot be reached, other

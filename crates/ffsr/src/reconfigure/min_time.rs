@@ -1,4 +1,4 @@
-//! Least-time reshaping of a solved reconfiguration ([`ReconfigOptions::min_time`]).
+//! Least-time reshaping of a solved reconfiguration ([`ReconfigOptions::min_time_work`]).
 //!
 //! The Basis-Algorithm solve minimises the joint-path energy `∫|θ'|² ds`; under a joint-rate
 //! limit `ω` the duration of a path on its rate-optimal time law is instead
@@ -30,6 +30,8 @@ const P_SCHEDULE: [f64; 5] = [8.0, 16.0, 32.0, 64.0, 128.0];
 const SAMPLES: usize = 512;
 /// Most accepted steps per exponent.
 const STEPS_PER_P: usize = 200;
+/// An exponent's descent ends when a step gains less than this fraction of the duration.
+const SETTLED: f64 = 1e-6;
 /// Newton restorations of the constraint per trial point.
 const RESTORE_ITERATIONS: usize = 8;
 /// Constraint residual a trial point must reach to be accepted, rad (then polished to the
@@ -97,7 +99,8 @@ impl Reconfiguration {
         let delta = self.delta.clone();
         // Subintervals evaluated, against the work budget (past it every evaluation fails).
         let work = std::cell::Cell::new(0usize);
-        let budget = opts.work_budget;
+        // Past the budget the best feasible point so far is kept.
+        let budget = opts.min_time_work;
         let mut eval = |a: &[f64], grad: &mut [f64]| -> Option<f64> {
             work.set(work.get() + intervals);
             (work.get() <= budget)
@@ -166,8 +169,14 @@ impl Reconfiguration {
                     if restore(&mut trial, &mut eval, TRIAL_RESIDUAL).is_some() {
                         let tt = smoothed_duration(&delta, &trial, k, &cos_table, p, &mut scratch);
                         if tt < t - 1e-4 * step * slope {
+                            let gain = t - tt;
                             a = trial;
                             t = tt;
+                            if gain < SETTLED * t {
+                                // Settled at this exponent (the next one sharpens the max).
+                                std::mem::swap(&mut gt, &mut scratch);
+                                break;
+                            }
                             std::mem::swap(&mut gt, &mut scratch);
                             accepted = true;
                             step *= 2.0;
@@ -183,8 +192,12 @@ impl Reconfiguration {
                 }
             }
         }
-        // Polish to the solver's tolerance; the quadrature must be converged there.
-        let Some(r) = restore(&mut a, &mut eval, opts.tolerance) else { return };
+        // Polish to the solver's tolerance (a few Newton steps from a point within 1e-10 rad,
+        // outside the budget of the descent); the quadrature must be converged there.
+        let mut exact = |a: &[f64], grad: &mut [f64]| {
+            Some(constraint(robot, &start, &delta, a, k, intervals, grad) - wanted)
+        };
+        let Some(r) = restore(&mut a, &mut exact, opts.tolerance) else { return };
         let r_fine = constraint(robot, &start, &delta, &a, k, 2 * intervals, &mut gg) - wanted;
         if (r_fine - r).abs().is_nan() || (r_fine - r).abs() > 0.1 * opts.tolerance {
             return;

@@ -57,6 +57,10 @@ fn lookahead_on_the_paper_path_never_pauses() {
     // The added time is the preparatory reconfiguration, and less than qsm's three pauses.
     let added = plan.total_time() - plan.path_time();
     assert!((added - prep.duration).abs() < 1e-9, "{added} vs {}", prep.duration);
+    // The least-time reshaped loop: within 2.6 % of the 3.90 s that the lattice programme
+    // (`reconfigure::min_reconfiguration_time`, checked in its own tests) finds for any joint
+    // path to a start whose future keeps κ ≥ 0.07.
+    assert!(added <= 4.0, "added time {added} s");
     let (_, q) = paper("qsm");
     assert_eq!(q.pauses(), 3);
     assert!(plan.total_time() < q.total_time(), "{} vs {}", plan.total_time(), q.total_time());

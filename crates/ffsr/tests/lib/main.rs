@@ -25,3 +25,4 @@ mod properties;
 mod reference;
 mod servicer;
 mod smooth;
+mod targets;
