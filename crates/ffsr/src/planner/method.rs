@@ -122,9 +122,12 @@ pub enum Target {
     /// The max-κ configuration of the pose (the paper's, Sec. 5.3.2), fallbacks nearest first.
     #[default]
     MaxKappa,
-    /// The cheapest reconfiguration whose result keeps `κ ≥ κ0 + margin` over the rest of the
-    /// path (simulated tracking from the candidate); when none does, the cheapest whose own
-    /// `κ ≥ κ0 + margin`.
+    /// The cheapest reconfiguration (solved and timed under the plan's limits) whose result
+    /// keeps `κ ≥ κ0 + margin` over the rest of the path (simulated tracking from the
+    /// candidate), among the configurations of least amplitude and least straight-line attitude
+    /// deficit with `κ ≥ κ0 + margin` and the max-κ one; when none of them does, the screened
+    /// rule of [`Target::Lookahead`] (a near target that only postpones the trigger would pause
+    /// again at once). See `planner/nearest.rs`.
     Nearest,
     /// The screened rule of [`Method::Lookahead`] at each trigger: the candidates that carry the
     /// path furthest (clear it, when some do), the cheapest of those.
