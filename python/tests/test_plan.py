@@ -155,7 +155,8 @@ def test_a_stopped_plan_is_a_result_like_the_cli(cli_bin, tmp_path):
     """Too many reconfigurations stop the plan (a typed stop, exit 0 in the CLI): the same
     summary as the CLI's; strict=True raises PlanError with the stop reason."""
     d = scenario_dict()
-    d["method"] = {"name": "qsm", "max_reconfigurations": 1}
+    # The paper's max-κ rule needs three reconfigurations on this path.
+    d["method"] = {"name": "qsm", "max_reconfigurations": 1, "target": "max_kappa"}
     p = ffsr.plan(d)
     assert p.completed is False and p.stop_class == "reconfiguration_limit"
     path = tmp_path / "s.toml"
@@ -172,6 +173,21 @@ def test_a_stopped_plan_is_a_result_like_the_cli(cli_bin, tmp_path):
         ffsr.plan(d, strict=True)
     assert str(err.value) == p.stop_reason
     assert issubclass(ffsr.PlanError, RuntimeError)
+
+
+def test_target_overrides_qsm_like_the_cli():
+    """The built-in scenario keeps the paper's max-κ target; target="nearest" reaches the
+    cheapest configuration that keeps κ ≥ κ0 + margin (one pause instead of three on the
+    paper path); the summary echoes the target; a bad name or another method is a ValueError."""
+    paper = ffsr.plan(step=0.01)
+    assert paper.summary["settings"]["method"]["target"] == "max_kappa"
+    near = ffsr.plan(step=0.01, target="nearest")
+    assert near.summary["settings"]["method"]["target"] == "nearest"
+    assert near.completed and near.summary["pauses"] < paper.summary["pauses"]
+    with pytest.raises(ValueError, match="target must be one of max_kappa, nearest, lookahead"):
+        ffsr.plan(target="closest")
+    with pytest.raises(ValueError, match="--target is an option of method qsm, not of 'dls'"):
+        ffsr.plan(method="dls", target="nearest")
 
 
 def test_singular_start_raises_plan_error():
