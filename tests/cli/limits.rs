@@ -75,9 +75,12 @@ fn dls_over_a_low_rate_limit_is_reported() {
 #[test]
 fn qsm_reports_swings_against_declared_limits() {
     let (dir, s) = scenario("", "", "qsm");
+    // The paper's max-κ rule (a file's qsm targets by cost, whose nearer loops can keep the
+    // base rate within 30 °/s).
     let text = std::fs::read_to_string(&s)
         .unwrap()
-        .replace("[initial]", "[limits]\nexcursion_m = 1.0\nbase_rate_deg_s = 30.0\n\n[initial]");
+        .replace("[initial]", "[limits]\nexcursion_m = 1.0\nbase_rate_deg_s = 30.0\n\n[initial]")
+        .replace("name = \"qsm\"\n", "name = \"qsm\"\ntarget = \"max_kappa\"\n");
     std::fs::write(&s, text).unwrap();
     let out = dir.path().join("out");
     let sum = plan(&s, &out);

@@ -439,3 +439,31 @@ fn the_servicer_case_completes_from_the_command_line() {
         assert!(s["max_tracking_error"][k].as_f64().unwrap().abs() <= 1e-9, "{s}");
     }
 }
+
+/// `--target`: the built-in scenario keeps the paper's max-κ target (its three pauses);
+/// `nearest` reaches the cheapest configuration that keeps κ ≥ κ0 + margin (one pause on the
+/// paper path, κ ≥ κ0 on every tracking record); the summary echoes the target; a bad name, or
+/// the option for another method, is a clear error with exit code 2.
+#[test]
+fn target_option_selects_the_reconfiguration_target() {
+    let (paper, _d1) = plan(&["--step", "0.01"]);
+    assert_eq!(paper["settings"]["method"]["target"], "max_kappa");
+    assert_eq!(paper["pauses"], 3);
+    let (near, _d2) = plan(&["--step", "0.01", "--target", "nearest"]);
+    assert_eq!(near["settings"]["method"]["target"], "nearest");
+    assert_eq!(num(&near["settings"]["method"]["margin"]), 0.02);
+    assert_eq!(near["completed"], true);
+    assert!(near["pauses"].as_u64().unwrap() < 3, "{}", near["pauses"]);
+    assert!(num(&near["min_tracking_kappa"]) >= 0.05 * (1.0 - 1e-9));
+    for r in near["reconfigurations"].as_array().unwrap() {
+        assert!(num(&r["kappa_after"]) >= 0.07, "{r}");
+        assert!(num(&r["loop_closure_error"]) <= 1e-9, "{r}");
+    }
+    super::common::fails_with(&["plan", "--target", "closest", "--out", "x"], "max_kappa");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    super::common::fails_with(
+        &["plan", "--method", "dls", "--target", "nearest", "--out", out.to_str().unwrap()],
+        "--target is an option of method qsm, not of 'dls'",
+    );
+}
