@@ -101,7 +101,7 @@ fn budgets_and_ranges_are_checked_up_front() {
         ("rotation_deg = [0.0, 0.0, 60.0]", "rotation_deg = [0.0, 0.0, 1e300]", "rotation_deg"),
         ("feedback_gain = 10.0", "feedback_gain = 1e300", "feedback_gain must be"),
         ("step = 0.001", "step = 1e-300", "step gives"),
-        ("step = 0.001", "step = 0.001\nmax_joint_rate_deg_s = 1e300", "max_joint_rate_deg_s"),
+        ("max_joint_rate_deg_s = 50.0", "max_joint_rate_deg_s = 1e300", "max_joint_rate_deg_s"),
         ("110.0, 30.0, 0.0]", "110.0, 30.0, 1e300]", "initial.joints_deg[6]"),
         ("max_damping = 1e-3", "max_damping = 1e999", "max_damping"),
     ];
@@ -145,7 +145,8 @@ fn paths_it_cannot_track_stop_typed_never_completed_with_metres_of_error() {
 #[test]
 fn the_ur5_example_keeps_its_documented_behaviour() {
     let dir = tempfile::tempdir().unwrap();
-    let f = scenario(dir.path(), "s.toml", &|t| t);
+    // The URDF's rate limits only (the example's 50 °/s is for qsm and lookahead).
+    let f = scenario(dir.path(), "s.toml", &|t| t.replace("max_joint_rate_deg_s = 50.0\n", ""));
     let none = plan(&f, &dir.path().join("none"), &["--method", "none"]);
     assert_eq!(none["completed"], false);
     assert_eq!(none["stop_class"], "singular");
@@ -184,7 +185,8 @@ fn declared_joint_limits_stop_or_are_reported() {
     assert!(s["stop_reason"].as_str().unwrap().contains("joint 5"));
     // A scenario joint-rate limit below what the path needs: reported, the plan completes.
     let f = scenario(dir.path(), "r.toml", &|t| {
-        t.replace("step = 0.001", "step = 0.01\nmax_joint_rate_deg_s = 1")
+        t.replace("step = 0.001", "step = 0.01")
+            .replace("max_joint_rate_deg_s = 50.0", "max_joint_rate_deg_s = 1")
     });
     let s = plan(&f, &dir.path().join("rate"), &[]);
     assert_eq!(s["completed"], true, "{}", s["stop_reason"]);

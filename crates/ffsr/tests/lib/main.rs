@@ -17,12 +17,11 @@ mod engine_regression;
 mod excursion;
 mod limits;
 mod lookahead;
-#[cfg(feature = "serde")]
-mod nplan;
 mod plan_dynamics;
 mod planar_n_links;
 mod properties;
 mod reference;
 mod servicer;
 mod smooth;
+mod spatial_qsm;
 mod targets;
