@@ -23,7 +23,7 @@ pub use ffsr_io::plan_files::{
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-pub use ffsr_io::options::{IntegratorName, MethodName};
+pub use ffsr_io::options::{IntegratorName, MethodName, TargetName};
 
 #[derive(Debug, Args)]
 pub struct PlanArgs {
@@ -32,9 +32,13 @@ pub struct PlanArgs {
     #[arg(long, value_name = "FILE|paper|paper-smooth")]
     pub scenario: Option<String>,
     /// Singularity handling; overrides the scenario's method (the scenario's parameters are
-    /// kept when it names the same method, else the paper's values are used)
+    /// kept when it names the same method, else the paper's values with qsm's target nearest)
     #[arg(long, value_enum)]
     pub method: Option<MethodName>,
+    /// qsm's reconfiguration target [default: the scenario's; max_kappa in the built-in
+    /// scenarios, nearest in scenario files]
+    #[arg(long, value_enum)]
+    pub target: Option<TargetName>,
     /// Closed-loop correction gain K, 1/s (0 = the paper's open loop) [default: scenario's, 10]
     #[arg(long, allow_hyphen_values = true, value_name = "K")]
     pub feedback_gain: Option<f64>,
@@ -59,13 +63,14 @@ pub fn scenario_from_args(args: &PlanArgs) -> Result<Scenario> {
 }
 
 impl PlanArgs {
-    /// The flags that override the scenario (method, gain, integrator, step).
+    /// The flags that override the scenario (method, target, gain, integrator, step).
     pub fn overrides(&self) -> PlanOverrides {
         PlanOverrides {
             method: self.method,
             feedback_gain: self.feedback_gain,
             integrator: self.integrator,
             step: self.step,
+            target: self.target,
         }
     }
 }

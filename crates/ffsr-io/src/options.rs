@@ -2,7 +2,7 @@
 //! package's `ffsr.plan` keywords): method and integrator names and [`PlanOverrides`].
 
 use anyhow::{Result, bail};
-use ffsr::planner::{Integrator, Method, Scenario};
+use ffsr::planner::{Integrator, Method, Scenario, Target};
 
 /// A planning method by name (`ffsr plan --method`, `ffsr.plan(method=…)`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -65,6 +65,45 @@ impl std::str::FromStr for MethodName {
     }
 }
 
+/// qsm's reconfiguration target by name (`ffsr plan --target`, `ffsr.plan(target=…)`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum TargetName {
+    /// The max-κ configuration of the pose (the paper's; default of the built-in scenarios)
+    #[cfg_attr(feature = "clap", value(name = "max_kappa"))]
+    MaxKappa,
+    /// The cheapest reconfiguration that keeps κ ≥ κ0 + margin on the rest of the path
+    /// (default of scenario files)
+    Nearest,
+    /// lookahead's screened choice at each trigger
+    Lookahead,
+}
+
+impl TargetName {
+    /// The library's target.
+    pub fn target(self) -> Target {
+        match self {
+            TargetName::MaxKappa => Target::MaxKappa,
+            TargetName::Nearest => Target::Nearest,
+            TargetName::Lookahead => Target::Lookahead,
+        }
+    }
+}
+
+impl std::str::FromStr for TargetName {
+    type Err = anyhow::Error;
+
+    /// The target of a name ([`Target::NAMES`]).
+    fn from_str(s: &str) -> Result<TargetName> {
+        match s.parse::<Target>() {
+            Ok(Target::MaxKappa) => Ok(TargetName::MaxKappa),
+            Ok(Target::Nearest) => Ok(TargetName::Nearest),
+            Ok(Target::Lookahead) => Ok(TargetName::Lookahead),
+            Err(_) => bail!("target must be one of {}, got '{s}'", Target::NAMES.join(", ")),
+        }
+    }
+}
+
 /// An integrator by name (`--integrator`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
@@ -110,8 +149,11 @@ impl std::str::FromStr for IntegratorName {
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PlanOverrides {
     /// The method; the scenario's parameters are kept when it names the same method, else the
-    /// paper's values are used.
+    /// general values are used ([`Method::general`]: the paper's, with qsm's target
+    /// `nearest`; the built-in scenarios are qsm, so a switch is never to the paper's preset).
     pub method: Option<MethodName>,
+    /// qsm's reconfiguration target (an error for another method).
+    pub target: Option<TargetName>,
     /// Closed-loop correction gain K, 1/s, in [0, [`MAX_FEEDBACK_GAIN`](ffsr::planner::MAX_FEEDBACK_GAIN)].
     pub feedback_gain: Option<f64>,
     /// The integrator.
@@ -128,7 +170,13 @@ impl PlanOverrides {
         if let Some(m) = self.method {
             let name = m.name();
             if s.method.name() != name {
-                s.method = Method::paper(name).expect("a known method");
+                s.method = Method::general(name).expect("a known method");
+            }
+        }
+        if let Some(t) = self.target {
+            match &mut s.method {
+                Method::Qsm(o) => o.target = t.target(),
+                other => bail!("--target is an option of method qsm, not of '{}'", other.name()),
             }
         }
         if let Some(k) = self.feedback_gain {
@@ -190,6 +238,7 @@ mod tests {
             feedback_gain: Some(0.0),
             integrator: Some(IntegratorName::Euler),
             step: Some(0.01),
+            target: None,
         };
         o.apply(&mut s).unwrap();
         assert_eq!(s.method, Method::paper("dls").unwrap());
@@ -204,5 +253,33 @@ mod tests {
         let step = PlanOverrides { step: Some(1e-9), ..Default::default() };
         let e = step.apply(&mut paper.clone()).unwrap_err().to_string();
         assert!(e.starts_with("--step "), "{e}");
+    }
+
+    #[test]
+    fn targets_apply_to_qsm_only_and_a_switch_to_qsm_targets_by_cost() {
+        for t in [TargetName::MaxKappa, TargetName::Nearest, TargetName::Lookahead] {
+            assert_eq!(t.target().name().parse::<TargetName>().unwrap(), t);
+        }
+        let e = "closest".parse::<TargetName>().unwrap_err().to_string();
+        assert_eq!(e, "target must be one of max_kappa, nearest, lookahead, got 'closest'");
+        // The built-in scenario keeps the paper's max-κ target unless told otherwise.
+        let mut s = Scenario::paper("qsm").unwrap();
+        PlanOverrides { method: Some(MethodName::Qsm), ..Default::default() }
+            .apply(&mut s)
+            .unwrap();
+        assert_eq!(s, Scenario::paper("qsm").unwrap());
+        let near = PlanOverrides { target: Some(TargetName::Nearest), ..Default::default() };
+        near.apply(&mut s).unwrap();
+        let Method::Qsm(o) = s.method else { unreachable!() };
+        assert_eq!(o.target, Target::Nearest);
+        // A switch from another method gets the general defaults.
+        let mut s = Scenario::paper("dls").unwrap();
+        PlanOverrides { method: Some(MethodName::Qsm), ..Default::default() }
+            .apply(&mut s)
+            .unwrap();
+        assert_eq!(s.method, Method::general("qsm").unwrap());
+        let mut s = Scenario::paper("dls").unwrap();
+        let e = near.apply(&mut s).unwrap_err().to_string();
+        assert_eq!(e, "--target is an option of method qsm, not of 'dls'");
     }
 }

@@ -196,6 +196,8 @@ pub fn method_settings(m: &Method) -> Value {
             max_reconfigurations,
             rate_trigger,
             time_scaling,
+            target,
+            margin,
         }) => json!({
             "name": "qsm",
             "threshold": threshold,
@@ -204,6 +206,8 @@ pub fn method_settings(m: &Method) -> Value {
             "max_reconfigurations": max_reconfigurations,
             "rate_trigger": rate_trigger,
             "time_scaling": time_scaling_name(*time_scaling),
+            "target": target.name(),
+            "margin": margin,
         }),
         Method::Lookahead(LookaheadOptions {
             threshold,

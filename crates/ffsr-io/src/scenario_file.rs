@@ -46,7 +46,12 @@
 //!                            # always)
 //! threshold = 0.05
 //! time_scaling = "rate_optimal"  # qsm reconfigurations: rate_optimal | uniform
+//! target = "nearest"         # qsm: nearest | max_kappa (the paper's) | lookahead   [nearest]
+//! margin = 0.02              # qsm nearest/lookahead: κ ≥ κ0 + margin                [0.02]
 //! ```
+//! A file's qsm defaults to `target = "nearest"` (the cheapest reconfiguration that keeps the
+//! margin, [`ffsr::planner::Target`]); the built-in paper scenarios
+//! ([`Scenario::paper`]) keep the paper's `max_kappa`, which a file asks for by name.
 //! Robots of any length are read; the task needs at least as many links
 //! as it has coordinates (`pose` 3, `position` 2), and torque limits are for three-link robots.
 //! [`from_toml_str`] and [`from_toml_str_with`] read either task ([`Scenario::task`]); a method that does not apply to the robot (see
@@ -69,6 +74,7 @@
 //! y = { rate = 0.04, ramp = 0.20, duration = 15.0 }
 //! [method]
 //! name = "qsm"
+//! target = "max_kappa"
 //! "#;
 //! let scenario = ffsr_io::scenario_file::from_toml_str(text)?;
 //! assert_eq!(scenario, Scenario::paper("qsm").unwrap());
@@ -82,7 +88,9 @@ use ffsr::error::{Error, show_number};
 use ffsr::kinematics::{Pose, State};
 use ffsr::model::Robot;
 use ffsr::path::{ArcPath, DesiredPath, Interpolation, Trapezoid, Waypoint};
-use ffsr::planner::{Integrator, Limits, Method, PlanOptions, Scenario, TimeScaling};
+use ffsr::planner::{
+    GENERAL_TARGET, Integrator, Limits, Method, PlanOptions, Scenario, Target, TimeScaling,
+};
 use ffsr::task::Task;
 use serde::Deserialize;
 
@@ -251,6 +259,7 @@ struct MethodFile {
     screen_dt: Option<f64>,
     gain: Option<f64>,
     always: Option<bool>,
+    target: Option<String>,
 }
 
 /// Reads a scenario from the text of a scenario file (the format above, as the CLI's
@@ -438,11 +447,11 @@ fn build(file: &ScenarioFile, robot: Robot, csv: Option<&str>) -> Result<Scenari
             Some(l) => parse_limits(l, robot.dof())?,
         },
     };
-    // Without a `[method]` table: the paper's qsm, or for other robots and tasks (where qsm
-    // does not apply) dls, which plans every robot.
+    // Without a `[method]` table: qsm (with the general target, `nearest`), or for other robots
+    // and tasks (where qsm does not apply) dls, which plans every robot.
     let default = if robot.dof() == 3 && task == Task::Pose { "qsm" } else { "dls" };
     let method = match &file.method {
-        None => Method::paper(default).expect("a method name"),
+        None => Method::general(default).expect("a method name"),
         Some(m) => parse_method(m)?,
     };
     let scenario = Scenario { robot, task, initial, path, method, options };
@@ -819,7 +828,7 @@ pub fn parse_path_csv(text: &str, start: Pose, task: Task) -> Result<CsvKnots, E
 /// by [`Method::validate`] with its messages naming the file's fields (`grid_step_deg` for the
 /// library's `grid_step`: the file's angles are degrees).
 fn parse_method(m: &MethodFile) -> Result<Method, Error> {
-    let mut method = Method::paper(&m.name).ok_or_else(|| Error::InvalidArgument {
+    let mut method = Method::general(&m.name).ok_or_else(|| Error::InvalidArgument {
         what: format!(
             "method.name: unknown method '{}' (expected {})",
             m.name,
@@ -827,7 +836,7 @@ fn parse_method(m: &MethodFile) -> Result<Method, Error> {
         ),
     })?;
     // Parameters given but not used by this method are mistakes, not silently ignored.
-    let given: [(&str, bool); 14] = [
+    let given: [(&str, bool); 15] = [
         ("threshold", m.threshold.is_some()),
         ("kappa_floor", m.kappa_floor.is_some()),
         ("blowup_rate_deg_s", m.blowup_rate_deg_s.is_some()),
@@ -842,6 +851,7 @@ fn parse_method(m: &MethodFile) -> Result<Method, Error> {
         ("screen_dt", m.screen_dt.is_some()),
         ("gain", m.gain.is_some()),
         ("always", m.always.is_some()),
+        ("target", m.target.is_some()),
     ];
     let allowed: &[&str] = match &method {
         Method::None(_) => &["kappa_floor", "blowup_rate_deg_s"],
@@ -853,6 +863,8 @@ fn parse_method(m: &MethodFile) -> Result<Method, Error> {
             "max_reconfigurations",
             "rate_trigger",
             "time_scaling",
+            "target",
+            "margin",
         ],
         Method::Lookahead(_) => &[
             "threshold",
@@ -934,6 +946,14 @@ fn parse_method(m: &MethodFile) -> Result<Method, Error> {
             if let Some(v) = &m.time_scaling {
                 o.time_scaling = scaling(v)?;
             }
+            // A file's qsm weighs the cost of its targets unless it asks for the paper's rule.
+            o.target = match &m.target {
+                None => GENERAL_TARGET,
+                Some(v) => v.parse::<Target>()?,
+            };
+            if let Some(v) = m.margin {
+                o.margin = v;
+            }
         }
         Method::Lookahead(o) => {
             if let Some(v) = m.threshold {
@@ -1007,7 +1027,28 @@ mod tests {
 
     #[test]
     fn defaults_are_the_paper_scenario() {
-        assert_eq!(from_toml_str(PAPER).unwrap(), Scenario::paper("qsm").unwrap());
+        // A file's qsm targets the cheapest configuration that keeps the margin; asked for
+        // by name, the paper's max-κ target gives the built-in scenario exactly.
+        let mut paper = Scenario::paper("qsm").unwrap();
+        let Method::Qsm(o) = &mut paper.method else { unreachable!() };
+        assert_eq!(o.target, Target::MaxKappa);
+        o.target = Target::Nearest;
+        assert_eq!(from_toml_str(PAPER).unwrap(), paper);
+        let named = format!("{PAPER}[method]\nname = \"qsm\"\ntarget = \"max_kappa\"\n");
+        assert_eq!(from_toml_str(&named).unwrap(), Scenario::paper("qsm").unwrap());
+        let ahead = format!("{PAPER}[method]\nname = \"qsm\"\ntarget = \"lookahead\"\n");
+        let Method::Qsm(o) = from_toml_str(&ahead).unwrap().method else { unreachable!() };
+        assert_eq!((o.target, o.margin), (Target::Lookahead, 0.02));
+    }
+
+    #[test]
+    fn target_errors_name_the_field_and_value() {
+        let e = err(&format!("{PAPER}[method]\nname = \"qsm\"\ntarget = \"closest\"\n"));
+        assert_eq!(e, "method.target must be one of max_kappa, nearest, lookahead, got 'closest'");
+        let e = err(&format!("{PAPER}[method]\nname = \"dls\"\ntarget = \"nearest\"\n"));
+        assert!(e.starts_with("method.target is not a parameter of method 'dls'"), "{e}");
+        let e = err(&format!("{PAPER}[method]\nname = \"qsm\"\nmargin = -0.1\n"));
+        assert_eq!(e, "method.margin must be a finite number >= 0, got -0.1");
     }
 
     #[test]

@@ -31,6 +31,7 @@ use std::f64::consts::PI;
 pub mod bound;
 pub mod excursion;
 mod harmonic;
+mod min_time;
 mod sampling;
 mod solver;
 mod timing;
@@ -41,6 +42,7 @@ pub use excursion::{
     BoundedOptions, BoundedReconfiguration, Excursion, ExcursionBound, Unmet, minimise_excursion,
     path_excursion, plan_bounded,
 };
+pub use min_time::MIN_TIME_HARMONICS;
 pub use sampling::{JointMotion, ReconfigSample};
 pub use solver::{HARMONICS_SCHEDULE, MAX_SOLVE_HARMONICS, WORK_BUDGET};
 pub use timing::{NEGLIGIBLE_PATH, TIME_LAW_INTERVALS};
@@ -77,6 +79,12 @@ pub struct ReconfigOptions {
     /// Most quadrature subintervals (8 nodes each) all the attempts of this reconfiguration may
     /// evaluate (default [`WORK_BUDGET`]); past it the solve fails with the budget named.
     pub work_budget: usize,
+    /// Reshape the solved path for the least duration under the rate limit (rate-optimal time
+    /// scaling only) with at most this many quadrature subintervals (8 nodes each, as
+    /// `work_budget`): the minimum-energy path is the start of a descent of
+    /// `∫ max_i |θ_i'| ds / ω` on the constraint surface (`reconfigure/min_time.rs`), kept when
+    /// shorter. Default 0: no reshaping (the paper's minimum-energy path).
+    pub min_time_work: usize,
 }
 
 impl Default for ReconfigOptions {
@@ -92,6 +100,7 @@ impl Default for ReconfigOptions {
             max_iterations: 200,
             time_scaling: TimeScaling::RateOptimal,
             work_budget: WORK_BUDGET,
+            min_time_work: 0,
         }
     }
 }
@@ -226,7 +235,36 @@ pub fn plan_reconfiguration(
         iterations,
     };
     plan.apply_time_scaling();
+    if opts.min_time_work > 0 {
+        plan.reshape_min_time(robot, wanted_change(start, target), opts);
+    }
     Ok(plan)
+}
+
+/// Subintervals (8 Gauss–Legendre nodes each) of [`straight_line_deficit`]'s quadrature.
+const DEFICIT_INTERVALS: usize = 8;
+
+/// The base rotation joint loops must add to reach `target` from `start`, rad: the wanted
+/// change minus what the straight joint motion gives,
+/// `D = (φ0* − φ0ˢ) − ∫₀¹ F(θˢ + sΔ)·Δ ds`, `Δ = θ* − θˢ`, `F = −I_θ/I_ω` (Eq. 45). A
+/// reconfiguration with `D = 0` is the straight line itself; the larger `|D|`, the larger the
+/// loops (their holonomy is the curl of `F` over the area they enclose). Composite
+/// Gauss–Legendre, exact to ~1e-15 for the smooth integrand.
+///
+/// Errors: invalid states (joint count, non-finite values).
+pub fn straight_line_deficit(robot: &Robot, start: &State, target: &State) -> Result<f64, Error> {
+    robot.check_state(start)?;
+    robot.check_state(target)?;
+    let delta: Vec<f64> = target.joints.iter().zip(&start.joints).map(|(b, a)| b - a).collect();
+    let mut q = start.joints.clone();
+    let mut turn = 0.0;
+    crate::quadrature::for_each_node(0.0, 1.0, DEFICIT_INTERVALS, |s, w| {
+        for ((qi, a), d) in q.iter_mut().zip(&start.joints).zip(&delta) {
+            *qi = a + s * d;
+        }
+        turn += w * robot.attitude_slope(&q, &delta);
+    });
+    Ok(wanted_change(start, target) - turn)
 }
 
 #[cfg(test)]
@@ -324,6 +362,69 @@ mod tests {
         assert!(plan.duration() < 7.18, "duration {}", plan.duration());
         // Amplitude as the paper defines it (docs/paper-notes.md: 71.0° for RK4).
         assert!((plan.max_amplitude().to_degrees() - 71.03).abs() < 0.1);
+    }
+
+    /// The least-time reshaping of K1 → M1: shorter than the minimum-energy path, the end
+    /// attitude still met (re-integrated by the library's independent RK4/Simpson integrator),
+    /// and the rate limit kept on every sample chord.
+    #[test]
+    fn least_time_reshaping_is_shorter_and_still_closes_the_loop() {
+        let (robot, k1, m1) = k1_to_m1();
+        let energy = plan_reconfiguration(&robot, &k1, &m1, &ReconfigOptions::default()).unwrap();
+        let opts = ReconfigOptions { min_time_work: WORK_BUDGET / 8, ..Default::default() };
+        let fast = plan_reconfiguration(&robot, &k1, &m1, &opts).unwrap();
+        assert!(fast.harmonics() >= MIN_TIME_HARMONICS);
+        assert!(
+            fast.duration() < 0.95 * energy.duration(),
+            "{} vs {}",
+            fast.duration(),
+            energy.duration()
+        );
+        // No path can beat the largest joint travel at the limit (θ1 moves 71°).
+        assert!(fast.duration() > fast.max_amplitude() / opts.max_joint_rate);
+        assert!(fast.attitude_error() <= 1e-12, "{:e}", fast.attitude_error());
+        let check = robot.integrate_base_attitude(k1.base_attitude, &fast, 0.0, 1.0, 8000).unwrap();
+        assert!(
+            (check.base_attitude - m1.base_attitude).abs() < 1e-10,
+            "{:e}",
+            check.base_attitude - m1.base_attitude
+        );
+        let samples = fast.sample(&robot, 1e-3);
+        let limit = opts.max_joint_rate;
+        for w in samples.windows(2) {
+            let dt = w[1].t - w[0].t;
+            for (a, b) in w[0].state.joints.iter().zip(&w[1].state.joints) {
+                assert!((b - a).abs() <= limit * dt * (1.0 + 1e-9));
+            }
+        }
+        eprintln!(
+            "K1→M1: energy path {:.3} s, least-time {:.3} s",
+            energy.duration(),
+            fast.duration()
+        );
+    }
+
+    #[test]
+    fn straight_line_deficit_matches_a_trapezoid_of_the_momentum_row() {
+        let (robot, k1, m1) = k1_to_m1();
+        let d = straight_line_deficit(&robot, &k1, &m1).unwrap();
+        // Independently: F = −I_θ/I_ω from the momentum row, trapezoid rule on 20000 panels.
+        let n = 20_000;
+        let delta: Vec<f64> = m1.joints.iter().zip(&k1.joints).map(|(b, a)| b - a).collect();
+        let slope = |s: f64| {
+            let q = k1.joints.iter().zip(&delta).map(|(a, d)| a + s * d).collect();
+            let row = robot.momentum_row(&State::new(0.0, q));
+            -row.joints.iter().zip(&delta).map(|(j, d)| j * d).sum::<f64>() / row.base
+        };
+        let mut turn = 0.5 * (slope(0.0) + slope(1.0));
+        for i in 1..n {
+            turn += slope(i as f64 / n as f64);
+        }
+        turn /= n as f64;
+        let expect = m1.base_attitude - k1.base_attitude - turn;
+        assert!((d - expect).abs() < 1e-8, "{d} vs {expect}");
+        // The reconfiguration-facts value: about 1° must come from loops (0.0174 rad).
+        assert!((d.abs() - 0.0174).abs() < 2e-3, "{d}");
     }
 
     #[test]

@@ -385,18 +385,36 @@ struct Params {
 }
 
 impl Params {
+    /// The parameters of a lookahead method, or of a qsm method with the screened target
+    /// ([`super::Target::Lookahead`]: its threshold, margin and max-κ grid step as the
+    /// screening step, lookahead's default screening integration step).
     fn of(method: &Method, options: &PlanOptions) -> Params {
-        let Method::Lookahead(LookaheadOptions {
-            threshold,
-            margin,
-            screen_step,
-            screen_dt,
-            harmonics,
-            time_scaling,
-            ..
-        }) = *method
-        else {
-            unreachable!("lookahead parameters of another method");
+        let (threshold, margin, screen_step, screen_dt, harmonics, time_scaling) = match *method {
+            Method::Lookahead(LookaheadOptions {
+                threshold,
+                margin,
+                screen_step,
+                screen_dt,
+                harmonics,
+                time_scaling,
+                ..
+            }) => (threshold, margin, screen_step, screen_dt, harmonics, time_scaling),
+            Method::Qsm(super::QsmOptions {
+                threshold,
+                margin,
+                grid_step,
+                harmonics,
+                time_scaling,
+                ..
+            }) => (
+                threshold,
+                margin,
+                grid_step,
+                LookaheadOptions::default().screen_dt,
+                harmonics,
+                time_scaling,
+            ),
+            _ => unreachable!("lookahead parameters of another method"),
         };
         Params {
             threshold,
@@ -404,7 +422,10 @@ impl Params {
             screen_step,
             // Never finer than the plan itself.
             screen_dt: screen_dt.max(options.step),
-            ro: qsm::reconfig_options(options, harmonics, time_scaling),
+            ro: ReconfigOptions {
+                min_time_work: qsm::min_time_work(method),
+                ..qsm::reconfig_options(options, harmonics, time_scaling)
+            },
         }
     }
 }
@@ -569,6 +590,7 @@ fn choose(screen: &Screen, p: &Params, at: &Record, tau0: f64, own: Option<Reach
             &ReconfigOptions {
                 work_budget: p.ro.work_budget / RANKING_SHARE,
                 tolerance: RANKING_TOLERANCE,
+                min_time_work: 0,
                 ..p.ro
             },
             &start_state,

@@ -71,6 +71,25 @@ pub(super) fn reconfig_options(
     ro
 }
 
+/// The work a method's reconfigurations may spend on their least-time reshaping
+/// ([`ReconfigOptions::min_time_work`], quadrature subintervals): lookahead's few
+/// reconfigurations [`LOOKAHEAD_RESHAPE_WORK`], qsm's cost-aware targets
+/// [`QSM_RESHAPE_WORK`] (a qsm plan may reconfigure many times, and a study runs thousands),
+/// none for qsm's max-κ target, whose minimum-energy loops are the paper's.
+pub(super) fn min_time_work(method: &Method) -> usize {
+    match method {
+        Method::Lookahead(_) => LOOKAHEAD_RESHAPE_WORK,
+        Method::Qsm(QsmOptions { target: super::Target::MaxKappa, .. }) => 0,
+        _ => QSM_RESHAPE_WORK,
+    }
+}
+
+/// [`min_time_work`] of lookahead: an eighth of a reconfiguration's solver budget
+/// ([`crate::reconfigure::WORK_BUDGET`], ≈ 0.15–0.3 s of one core).
+pub const LOOKAHEAD_RESHAPE_WORK: usize = crate::reconfigure::WORK_BUDGET / 8;
+/// [`min_time_work`] of qsm's `nearest` and `lookahead` targets (≈ 20–40 ms of one core).
+pub const QSM_RESHAPE_WORK: usize = crate::reconfigure::WORK_BUDGET / 128;
+
 /// Runs one reconfiguration from the state of the last record (the trigger, global time `t`,
 /// path time `tau`) to the max-κ configuration of its pose or a fallback of its fiber
 /// ([`reach`]): relabels that record as the reconfiguration's first sample and appends
@@ -108,7 +127,10 @@ pub(super) fn reconfigure(
     if best.kappa <= threshold {
         return Err(Stop::NoEscape { t, tau, best_kappa: best.kappa, threshold });
     }
-    let ro = reconfig_options(options, harmonics, time_scaling);
+    let ro = ReconfigOptions {
+        min_time_work: min_time_work(method),
+        ..reconfig_options(options, harmonics, time_scaling)
+    };
     // The max-κ configuration first (the paper's choice); when it cannot be reached, other
     // configurations of the same pose with κ well above κ0, nearest first.
     let min_kappa = threshold + TARGET_MARGIN * (best.kappa - threshold);

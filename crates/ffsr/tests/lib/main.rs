@@ -24,3 +24,4 @@ mod reference;
 mod servicer;
 mod smooth;
 mod spatial_qsm;
+mod targets;
