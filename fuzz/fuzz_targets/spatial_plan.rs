@@ -99,6 +99,7 @@ fn build(input: &Input) -> Option<TrackingScenario> {
         feedback_gain: input.gain.log(1e-3, 1e6),
         limits,
         max_joint_rate: input.max_rate.as_ref().map(|r| r.log(1e-3, 1e3)),
+        declared: ffsr::planner::Limits::none(),
     })
 }
 

@@ -140,10 +140,10 @@ struct ScenarioFile {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct LimitsFile {
-    joint_rate_deg_s: Option<f64>,
+pub(crate) struct LimitsFile {
+    pub(crate) joint_rate_deg_s: Option<f64>,
     joint_accel_deg_s2: Option<f64>,
-    joint_torque_nm: Option<TorqueLimit>,
+    pub(crate) joint_torque_nm: Option<TorqueLimit>,
     base_rate_deg_s: Option<f64>,
     excursion_m: Option<f64>,
     excursion_deg: Option<f64>,
@@ -152,7 +152,7 @@ struct LimitsFile {
 /// One torque limit for every joint, or one per joint.
 #[derive(Debug, Deserialize)]
 #[serde(untagged)]
-enum TorqueLimit {
+pub(crate) enum TorqueLimit {
     All(f64),
     PerJoint(Vec<f64>),
 }
@@ -399,7 +399,7 @@ fn build(file: &ScenarioFile, robot: Robot) -> Result<Scenario, Error> {
 
 /// The `[limits]` table in the library's units (ranges are checked by
 /// [`Limits::validate`], through [`Scenario::validate`]).
-fn parse_limits(l: &LimitsFile, dof: usize) -> Result<Limits, Error> {
+pub(crate) fn parse_limits(l: &LimitsFile, dof: usize) -> Result<Limits, Error> {
     let rad = |v: Option<f64>| v.map(f64::to_radians);
     if l.joint_torque_nm.is_some() && dof != 3 {
         return Err(invalid(

@@ -11,6 +11,13 @@
 //! feedback_gain = 10.0              # 1/s, in [0, 1e6]      [10]
 //! max_joint_rate_deg_s = 50         # revolute joints, °/s  [none; URDF <limit velocity> apply]
 //!
+//! [limits]                          # all optional (docs/src/spatial-qsm.md#declared-limits)
+//! # joint_rate_deg_s = 50           # the same as max_joint_rate_deg_s (give one)
+//! joint_accel_deg_s2 = 100          # revolute joints; qsm loops then run rest to rest
+//! # base_rate_deg_s = 30            # |ω0|
+//! # excursion_m = 1.0               # end-effector from its trigger pose while reconfiguring
+//! # excursion_deg = 10
+//!
 //! [initial]
 //! base_orientation_wxyz = [1.0, 0.0, 0.0, 0.0]   # [identity]
 //! joints_deg = [10, -60, 80, -30, 45, 20]        # prismatic joints in metres
@@ -38,10 +45,10 @@
 
 use crate::options::MethodName;
 use crate::output::{ensure_dir, json_text, write_atomic};
-use crate::scenario_file::{MAX_ANGLE_DEG, within};
+use crate::scenario_file::{LimitsFile, MAX_ANGLE_DEG, parse_limits, within};
 use crate::spatial::{joint_scales, load_urdf_with_limits, wxyz};
 use anyhow::{Context, Result, anyhow, bail};
-use ffsr::planner::TimeScaling;
+use ffsr::planner::{Limits, TimeScaling};
 use ffsr::spatial::{
     JointKind, LoopOptions, MAX_WAYPOINT_POSITION_M, PosePath, PoseWaypoint, SpatialQsmOptions,
     SpatialRobot, SpatialTarget, Tracking, TrackingMethod, TrackingScenario,
@@ -60,6 +67,7 @@ struct SpatialScenarioFile {
     step: Option<f64>,
     feedback_gain: Option<f64>,
     max_joint_rate_deg_s: Option<f64>,
+    limits: Option<LimitsFile>,
     initial: InitialFile,
     path: PathFile,
     method: Option<MethodFile>,
@@ -399,6 +407,22 @@ pub fn parse_spatial_scenario(
     let step = file.step.unwrap_or(0.001);
     let feedback_gain = file.feedback_gain.unwrap_or(10.0);
     let method = method(file.method, over)?;
+    let lf = file.limits.as_ref();
+    let max_joint_rate = match (file.max_joint_rate_deg_s, lf.and_then(|l| l.joint_rate_deg_s)) {
+        (Some(_), Some(_)) => bail!(
+            "max_joint_rate_deg_s and limits.joint_rate_deg_s both give the joint-rate limit: \
+             keep one"
+        ),
+        (a, b) => a.or(b).map(f64::to_radians),
+    };
+    let declared = match lf {
+        None => Limits::none(),
+        Some(l) if l.joint_torque_nm.is_some() => bail!(
+            "limits.joint_torque_nm does not apply to a URDF robot: its torque limits are the \
+             joints' <limit effort>"
+        ),
+        Some(l) => parse_limits(l, n)?,
+    };
     let tracking = TrackingScenario {
         base_orientation,
         joints,
@@ -407,7 +431,8 @@ pub fn parse_spatial_scenario(
         step,
         feedback_gain,
         limits,
-        max_joint_rate: file.max_joint_rate_deg_s.map(f64::to_radians),
+        max_joint_rate,
+        declared,
     };
     // Everything that sizes the run, with the file's field names.
     tracking.validate(&robot)?;
@@ -633,6 +658,10 @@ pub fn summary_json(label: &str, s: &SpatialScenario, plan: &Tracking) -> Value 
                 "joint_rate_deg_s": t.max_joint_rate.map(f64::to_degrees),
                 "joint_rates": rate_limits,
                 "joint_ranges": ranges,
+                "joint_accel_deg_s2": t.declared.joint_accel.map(f64::to_degrees),
+                "base_rate_deg_s": t.declared.base_rate.map(f64::to_degrees),
+                "excursion_m": t.declared.excursion_m,
+                "excursion_deg": t.declared.excursion_rad.map(f64::to_degrees),
             },
             "initial": {
                 "base_orientation_wxyz": wxyz(&t.base_orientation),

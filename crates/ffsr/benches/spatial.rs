@@ -54,6 +54,7 @@ fn tracking(c: &mut Criterion) {
         feedback_gain: 10.0,
         limits: Vec::new(),
         max_joint_rate: None,
+        declared: ffsr::planner::Limits::none(),
     };
     let mut g = c.benchmark_group("spatial tracking");
     g.sample_size(10);

@@ -36,6 +36,7 @@ fn plans(c: &mut Criterion) {
         feedback_gain: 10.0,
         limits,
         max_joint_rate: Some(50f64.to_radians()),
+        declared: ffsr::planner::Limits::none(),
     };
     let mut g = c.benchmark_group("spatial qsm");
     g.sample_size(10);

@@ -36,7 +36,8 @@ use super::fiber::{FiberPoint, FiberSampling, det_jg, fiber_points};
 use super::kinematics::Core;
 use super::model::SpatialRobot;
 use super::qsm_loop::{
-    LoopOptions, LoopPath, SolvedLoop, loop_rotation, magnus6_step, rate_demand, solve_loop,
+    LoopOptions, LoopPath, SolvedLoop, limited_time_law, loop_rotation, magnus6_step, rate_demand,
+    solve_loop,
 };
 use super::tracking::{
     StepStart, TRACKING_TOLERANCE_M, TRACKING_TOLERANCE_RAD, Tracking, TrackingRecord,
@@ -633,7 +634,7 @@ impl SpatialRobot {
             }
         };
         // Solve the loops; the shortest one whose path keeps the ranges wins.
-        let mut best: Option<(SolvedLoop, Candidate)> = None;
+        let mut best: Option<(SolvedLoop, Candidate, LoopLaw)> = None;
         let mut failure = None;
         for c in order {
             let need = at.r0.inverse() * c.point.base;
@@ -657,12 +658,15 @@ impl SpatialRobot {
                 });
                 continue;
             }
-            let duration = self.loop_duration(&l.path, limits, o.time_scaling);
-            if best
-                .as_ref()
-                .is_none_or(|(b, _)| duration < self.loop_duration(&b.path, limits, o.time_scaling))
-            {
-                best = Some((l, c));
+            let law = match LoopLaw::new(self, &l.path, limits, o.time_scaling, &s.declared) {
+                Ok(law) => law,
+                Err(e) => {
+                    failure = Some(e);
+                    continue;
+                }
+            };
+            if best.as_ref().is_none_or(|(_, _, b)| law.total() < b.total()) {
+                best = Some((l, c, law));
             }
         }
         let Some(chosen) = best else {
@@ -672,7 +676,7 @@ impl SpatialRobot {
                 cause: failure.unwrap_or(Error::InvalidArgument { what: "no loop".into() }),
             }));
         };
-        let (records, rec) = self.record_loop(s, o, limits, at, h, &chosen);
+        let (records, rec) = self.record_loop(s, limits, at, h, &chosen);
         let rec = SpatialReconfiguration {
             fiber_points: fiber_count,
             candidates: candidate_count,
@@ -697,26 +701,19 @@ impl SpatialRobot {
         Ok(Ok((records, rec)))
     }
 
-    /// Duration of a loop under the time law, s (before rounding up to the plan's step).
-    fn loop_duration(&self, path: &LoopPath, limits: &[f64], scaling: TimeScaling) -> f64 {
-        TimeLaw::new(path, limits, scaling).total
-    }
-
     /// Records the loop at the plan's step `h` (the duration rounded up to a whole number of
     /// steps, the time law slowed by that factor).
     fn record_loop(
         &self,
         s: &TrackingScenario,
-        o: &SpatialQsmOptions,
         limits: &[f64],
         at: &TriggerState<'_>,
         h: f64,
-        (l, c): &(SolvedLoop, Candidate),
+        (l, c, law): &(SolvedLoop, Candidate, LoopLaw),
     ) -> (Vec<TrackingRecord>, SpatialReconfiguration) {
-        let law = TimeLaw::new(&l.path, limits, o.time_scaling);
-        let samples = ((law.total / h) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+        let samples = ((law.total() / h) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
         let duration = samples as f64 * h;
-        let stretch = duration / law.total;
+        let stretch = duration / law.total();
         let desired = s.path.sample(at.tau).pose;
         let mut core = Core::ZERO;
         let (mut q, mut qp) = (vec![0.0; 6], vec![0.0; 6]);
@@ -726,8 +723,11 @@ impl SpatialRobot {
         let mut max_rate: f64 = 0.0;
         let mut excursion = (0.0f64, 0.0f64);
         for j in 1..=samples {
-            let sj =
-                if j == samples { 1.0 } else { law.s_at(&l.path, limits, j as f64 * h / stretch) };
+            let (sj, speed) = if j == samples {
+                (1.0, 0.0)
+            } else {
+                law.state(&l.path, limits, j as f64 * h / stretch)
+            };
             r0 *= UnitQuaternion::from_scaled_axis(magnus6_step(
                 self,
                 &mut core,
@@ -740,7 +740,7 @@ impl SpatialRobot {
                 break;
             }
             l.path.eval(sj, &mut q, &mut qp);
-            let speed = law.speed(&l.path, limits, sj) / stretch;
+            let speed = speed / stretch;
             let rates: Vec<f64> = qp.iter().map(|v| v * speed).collect();
             max_rate = rates.iter().fold(max_rate, |m, v| m.max(v.abs()));
             // The joints are finite and 6 of them (checked at the start of the plan).
@@ -799,6 +799,51 @@ impl SpatialRobot {
             future_clear: c.clear,
         };
         (records, rec)
+    }
+}
+
+/// The time law a loop is recorded at: the rate-limited one ([`TimeLaw`]) or, with a declared
+/// acceleration or base-rate limit, the time-optimal one under them ([`limited_time_law`]).
+enum LoopLaw {
+    Rate(TimeLaw),
+    Limited(crate::timelaw::TimeLaw),
+}
+
+impl LoopLaw {
+    fn new(
+        robot: &SpatialRobot,
+        path: &LoopPath,
+        limits: &[f64],
+        scaling: TimeScaling,
+        declared: &crate::planner::Limits,
+    ) -> Result<LoopLaw, Error> {
+        if declared.joint_accel.is_some() || declared.base_rate.is_some() {
+            limited_time_law(robot, path, limits, declared).map(LoopLaw::Limited)
+        } else {
+            Ok(LoopLaw::Rate(TimeLaw::new(path, limits, scaling)))
+        }
+    }
+
+    /// Duration, s (before rounding up to the plan's step).
+    fn total(&self) -> f64 {
+        match self {
+            LoopLaw::Rate(l) => l.total,
+            LoopLaw::Limited(l) => l.duration(),
+        }
+    }
+
+    /// `(s, ds/dt)` at time `t` (before the stretch).
+    fn state(&self, path: &LoopPath, limits: &[f64], t: f64) -> (f64, f64) {
+        match self {
+            LoopLaw::Rate(l) => {
+                let s = l.s_at(path, limits, t);
+                (s, l.speed(path, limits, s))
+            }
+            LoopLaw::Limited(l) => {
+                let p = l.at(t);
+                (p.s, p.speed)
+            }
+        }
     }
 }
 

@@ -73,6 +73,102 @@ impl LoopPath {
             }
         }
     }
+    /// `θ''(s)` into `qpp`: `−Σ_k a_k (kπ)² sin kπs`.
+    pub fn second_derivative(&self, s: f64, qpp: &mut [f64]) {
+        let n = self.dof();
+        qpp[..n].fill(0.0);
+        for k in 1..=self.harmonics() {
+            let w = k as f64 * std::f64::consts::PI;
+            let sn = (w * s).sin();
+            for (v, a) in qpp.iter_mut().zip(&self.coeffs[(k - 1) * n..k * n]) {
+                *v -= a * w * w * sn;
+            }
+        }
+    }
+    /// `max_s |θ_i^{(m)}(s)| ≤ Σ_k |a_k,i| (kπ)^m` per joint, for `m ≥ 2` (the linear part
+    /// drops out).
+    pub fn derivative_bound(&self, m: i32) -> Vec<f64> {
+        let n = self.dof();
+        (0..n)
+            .map(|i| {
+                (1..=self.harmonics())
+                    .map(|k| {
+                        self.coeffs[(k - 1) * n + i].abs()
+                            * (k as f64 * std::f64::consts::PI).powi(m)
+                    })
+                    .sum()
+            })
+            .collect()
+    }
+}
+
+/// Intervals of `s` of the loop's time law under an acceleration or base-rate limit.
+pub const LIMITED_LAW_GRID: usize = 4096;
+
+/// The time-optimal law of a loop under the joint-rate limits `rates` (rad/s) and the declared
+/// joint-acceleration and base-rate limits ([`crate::timelaw`], TOPP-RA on
+/// [`LIMITED_LAW_GRID`] intervals of `s`):
+/// `|θ'_i| ṡ ≤ L_i`, `|θ'_i s̈ + θ''_i ṡ²| ≤ α`, `|B̃_ω θ'| ṡ ≤ Ω`. The acceleration is kept
+/// between the grid points too: on an interval of width `Δ`, `g = θ' u + θ'' x` has
+/// `|g''| ≤ 5 M3 |u| + M4 (x_i + x_{i+1})` (`M_m = Σ_k |a_k| (kπ)^m`), allowed for as
+/// `Δ²/8 |g''|`; the rate uses `max(|θ'(s_i)|, |θ'(s_{i+1})|) + Δ²/8 M3`; the base rate is
+/// the parabola bound through the ends and the midpoint, kept
+/// [`POINTWISE_MARGIN`](crate::timelaw::POINTWISE_MARGIN) inside `Ω`. Rest to rest with an
+/// acceleration limit (a loop that starts at speed would need an infinite acceleration),
+/// else from and to the fastest admissible speed.
+pub fn limited_time_law(
+    robot: &SpatialRobot,
+    path: &LoopPath,
+    rates: &[f64],
+    declared: &crate::planner::Limits,
+) -> Result<crate::timelaw::TimeLaw, Error> {
+    use crate::timelaw::{Boundary, POINTWISE_MARGIN, Problem, sampled_bound};
+    let n = path.dof();
+    let m = LIMITED_LAW_GRID;
+    let grid: Vec<f64> = (0..=m).map(|k| k as f64 / m as f64).collect();
+    let delta = 1.0 / m as f64;
+    let e = delta * delta / 8.0;
+    let (q3, q4) = (path.derivative_bound(3), path.derivative_bound(4));
+    let mut problem = Problem::new(grid, f64::INFINITY)?;
+    let mut core = Core::ZERO;
+    let mut point = |s: f64| {
+        let (mut q, mut d, mut dd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        path.eval(s, &mut q, &mut d);
+        path.second_derivative(s, &mut dd);
+        let w = if declared.base_rate.is_some() {
+            base_rate(robot, &mut core, &q, &d).norm()
+        } else {
+            0.0
+        };
+        (d, dd, w)
+    };
+    let mut left = point(0.0);
+    for i in 0..m {
+        let s0 = problem.grid()[i];
+        let s1 = problem.grid()[i + 1];
+        let right = point(s1);
+        for j in 0..n {
+            let bound = left.0[j].abs().max(right.0[j].abs()) + e * q3[j];
+            problem.first_order(i, bound, rates[j]);
+            if let Some(alpha) = declared.joint_accel {
+                problem.second_order(
+                    i,
+                    [left.0[j], left.1[j]],
+                    [right.0[j], right.1[j]],
+                    [5.0 * e * q3[j], e * q4[j]],
+                    alpha,
+                );
+            }
+        }
+        if let Some(limit) = declared.base_rate {
+            let mid = point(0.5 * (s0 + s1));
+            let b = sampled_bound(left.2, mid.2, right.2);
+            problem.first_order(i, b, limit * (1.0 - POINTWISE_MARGIN));
+        }
+        left = right;
+    }
+    let end = if declared.joint_accel.is_some() { Boundary::Rest } else { Boundary::Free };
+    problem.solve(end, end)
 }
 
 /// Body angular velocity of the base per unit `s`, `B̃_ω(θ) θ'`.

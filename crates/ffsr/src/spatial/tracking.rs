@@ -27,7 +27,7 @@ use super::model::{MAX_JOINTS, SpatialRobot};
 use super::qsm::{SpatialQsmOptions, SpatialReconfiguration};
 use crate::error::Error;
 use crate::numeric::hermite::cubic_hermite;
-use crate::planner::{LIMIT_TOLERANCE, LimitKind, LimitViolation, Phase, Stop, StopClass};
+use crate::planner::{LIMIT_TOLERANCE, LimitKind, LimitViolation, Limits, Phase, Stop, StopClass};
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
 
 /// `dexp_{−ξ}(v) = v − ((1 − cos a)/a²) ξ × v + ((a − sin a)/a³) ξ × (ξ × v)`: the body
@@ -301,6 +301,12 @@ pub struct TrackingScenario {
     /// Joint-rate limit of every revolute joint, rad/s (the scenario's; a joint's own
     /// `velocity` limit applies too, the smaller wins).
     pub max_joint_rate: Option<f64>,
+    /// The scenario's `[limits]` table ([`Limits`], the planar fields and semantics): joint
+    /// acceleration (revolute joints; `qsm` and `lookahead` then time their loops rest to rest
+    /// under it), base rate and reconfiguration excursion, each reported in
+    /// [`Tracking::limit_violations`]. `joint_torque` is not accepted: a URDF joint's torque
+    /// bound is its `<limit effort>`.
+    pub declared: Limits,
 }
 
 impl TrackingScenario {
@@ -376,6 +382,14 @@ impl TrackingScenario {
                     format!("must be in [{r0}, {r1:e}] °/s, got {}", show(deg)),
                 );
             }
+        }
+        self.declared.validate()?;
+        if self.declared.joint_torque.is_some() {
+            return bad(
+                "limits.joint_torque_nm",
+                "does not apply to a URDF robot: its torque limits are the joints' <limit effort>"
+                    .into(),
+            );
         }
         self.method.validate()?;
         let k = self.feedback_gain;
@@ -479,37 +493,94 @@ impl Tracking {
         self.records.iter().flat_map(|r| r.rates.iter()).fold(0.0, |a: f64, v| a.max(v.abs()))
     }
 
-    /// Every joint-rate limit of `s` ([`TrackingScenario::rate_limit`]) the records exceed
-    /// (by more than [`LIMIT_TOLERANCE`] relative), one entry per joint at its worst record.
-    /// Revolute joints only: [`LimitViolation`] values are angular (prismatic rate limits are
-    /// not reported). Joint ranges need no entry: a step that would leave one ends the run.
+    /// Every declared limit of `s` the records exceed (by more than [`LIMIT_TOLERANCE`]
+    /// relative), one entry per limit and joint at its worst sample, in the order of
+    /// [`LimitKind::ALL`]:
+    /// - joint rate ([`TrackingScenario::rate_limit`]): `|q̇_i|` on every record;
+    /// - joint acceleration (`declared.joint_accel`): the chord `|q̇_i(t_k) − q̇_i(t_{k−1})| /
+    ///   (t_k − t_{k−1})` of every pair of consecutive records (the mean acceleration over the
+    ///   interval, so a rate step between two records counts), at the later record;
+    /// - base rate (`declared.base_rate`): the chord `∠(R0(t_{k−1}), R0(t_k)) / (t_k − t_{k−1})`;
+    /// - excursion (`declared.excursion_m`, `excursion_rad`): the distance and angle of the
+    ///   end-effector from the desired pose on the reconfiguration records (the desired pose
+    ///   stays at the trigger's while the path time is paused).
+    ///
+    /// Revolute joints only: [`LimitViolation`] values are angular (prismatic rates are not
+    /// reported). Joint ranges need no entry: a step that would leave one ends the run.
     pub fn limit_violations(
         &self,
         robot: &SpatialRobot,
         s: &TrackingScenario,
     ) -> Vec<LimitViolation> {
+        let recs = &self.records;
         let mut out = Vec::new();
-        for i in 0..robot.dof() {
-            let Some(limit) = s.rate_limit(robot, i).filter(|_| !robot.prismatic[i]) else {
-                continue;
-            };
-            let over = |r: &&TrackingRecord| r.rates[i].abs() > limit * (1.0 + LIMIT_TOLERANCE);
-            let samples = self.records.iter().filter(over).count();
-            let worst =
-                self.records.iter().max_by(|a, b| a.rates[i].abs().total_cmp(&b.rates[i].abs()));
-            if let Some(w) = worst.filter(|_| samples > 0) {
+        let mut push =
+            |limit: LimitKind, bound: f64, joint: Option<usize>, values: &[(usize, f64)]| {
+                let samples =
+                    values.iter().filter(|(_, v)| *v > bound * (1.0 + LIMIT_TOLERANCE)).count();
+                let Some(&(k, worst)) = values.iter().max_by(|a, b| a.1.total_cmp(&b.1)) else {
+                    return;
+                };
+                if samples == 0 {
+                    return;
+                }
+                let r = &recs[k];
+                let reconfiguration = (r.phase == Phase::Reconfigure)
+                    .then(|| {
+                        self.reconfigurations.iter().position(|c| r.t > c.t_start && r.t <= c.t_end)
+                    })
+                    .flatten();
                 out.push(LimitViolation {
-                    limit: LimitKind::JointRate,
-                    bound: limit,
-                    worst: w.rates[i].abs(),
-                    t: w.t,
-                    tau: w.t,
-                    joint: Some(i),
-                    phase: Phase::Track,
-                    reconfiguration: None,
+                    limit,
+                    bound,
+                    worst,
+                    t: r.t,
+                    tau: r.tau,
+                    joint,
+                    phase: r.phase,
+                    reconfiguration,
                     samples,
                 });
+            };
+        // Consecutive record pairs (k − 1, k) with a positive time step.
+        let chords = || (1..recs.len()).filter(|&k| recs[k].t > recs[k - 1].t);
+        let revolute = (0..robot.dof()).filter(|&i| !robot.prismatic[i]);
+        for i in revolute.clone() {
+            if let Some(limit) = s.rate_limit(robot, i) {
+                let v: Vec<_> =
+                    recs.iter().enumerate().map(|(k, r)| (k, r.rates[i].abs())).collect();
+                push(LimitKind::JointRate, limit, Some(i), &v);
             }
+        }
+        if let Some(limit) = s.declared.joint_accel {
+            for i in revolute {
+                let v: Vec<_> = chords()
+                    .map(|k| {
+                        let dt = recs[k].t - recs[k - 1].t;
+                        (k, (recs[k].rates[i] - recs[k - 1].rates[i]).abs() / dt)
+                    })
+                    .collect();
+                push(LimitKind::JointAccel, limit, Some(i), &v);
+            }
+        }
+        if let Some(limit) = s.declared.base_rate {
+            let v: Vec<_> = chords()
+                .map(|k| {
+                    let dt = recs[k].t - recs[k - 1].t;
+                    (k, recs[k].base.rotation.angle_to(&recs[k - 1].base.rotation) / dt)
+                })
+                .collect();
+            push(LimitKind::BaseRate, limit, None, &v);
+        }
+        let reconfiguring =
+            || recs.iter().enumerate().filter(|(_, r)| r.phase == Phase::Reconfigure);
+        if let Some(limit) = s.declared.excursion_m {
+            let v: Vec<_> = reconfiguring().map(|(k, r)| (k, r.error_position)).collect();
+            push(LimitKind::ExcursionPosition, limit, None, &v);
+        }
+        if let Some(limit) = s.declared.excursion_rad {
+            let v: Vec<_> = reconfiguring().map(|(k, r)| (k, r.error_orientation)).collect();
+            push(LimitKind::ExcursionAttitude, limit, None, &v);
         }
         out
     }
@@ -1028,6 +1099,7 @@ mod tests {
                 feedback_gain: gain,
                 limits: Vec::new(),
                 max_joint_rate: None,
+                declared: Limits::none(),
             },
         )
     }
@@ -1126,6 +1198,7 @@ mod tests {
             feedback_gain: 0.0,
             limits: Vec::new(),
             max_joint_rate: None,
+            declared: Limits::none(),
         };
         let out = robot.track(&s).unwrap();
         assert!(out.completed());
@@ -1341,5 +1414,65 @@ mod tests {
         let want = out.records.iter().filter(|r| r.rates[1].abs() > 0.5 * peak).count();
         assert_eq!(v[0].samples, want);
         assert!(out.limit_violations(&robot, &s).is_empty());
+    }
+
+    #[test]
+    fn declared_acceleration_and_base_rate_are_checked_on_the_records() {
+        let (robot, s) =
+            scenario(TrackingMethod::None { kappa_floor: 1e-6, blowup_rate: 100.0 }, 10.0);
+        let free = robot.track(&s).unwrap();
+        assert!(free.completed());
+        let r = &free.records;
+        // Independent of the rate records: the second differences of the recorded joints,
+        // (q_{k+1} − 2q_k + q_{k−1})/h², and the base's rotation per step from its recorded
+        // quaternions as a rotation vector.
+        let h = s.step;
+        let mut accel = [0.0f64; 6];
+        for k in 1..r.len() - 1 {
+            for (i, a) in accel.iter_mut().enumerate() {
+                let d2 = (r[k + 1].joints[i] - 2.0 * r[k].joints[i] + r[k - 1].joints[i]) / (h * h);
+                *a = a.max(d2.abs());
+            }
+        }
+        let omega = r
+            .windows(2)
+            .map(|w| (w[0].base.rotation.inverse() * w[1].base.rotation).scaled_axis().norm() / h)
+            .fold(0.0, f64::max);
+        let (j, peak) =
+            accel.iter().copied().enumerate().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+        // Bounds at half the peaks: one entry per joint over it, the worst within O(h) of the
+        // finite-difference peak.
+        let declared = Limits {
+            joint_accel: Some(0.5 * peak),
+            base_rate: Some(0.5 * omega),
+            ..Limits::none()
+        };
+        let s2 = TrackingScenario { declared, ..s.clone() };
+        assert!(s2.validate(&robot).is_ok());
+        let v = free.limit_violations(&robot, &s2);
+        let a = v.iter().find(|v| v.limit == LimitKind::JointAccel && v.joint == Some(j)).unwrap();
+        assert!((a.worst - peak).abs() <= 0.02 * peak, "{} vs {peak}", a.worst);
+        assert!(a.samples >= 1 && a.bound == 0.5 * peak);
+        let b = v.iter().find(|v| v.limit == LimitKind::BaseRate).unwrap();
+        assert!((b.worst - omega).abs() <= 1e-9 * omega, "{} vs {omega}", b.worst);
+        assert_eq!(b.joint, None);
+        // Bounds above the peaks: nothing to report; no excursion without reconfigurations.
+        let declared = Limits {
+            joint_accel: Some(1.1 * peak),
+            base_rate: Some(1.1 * omega),
+            excursion_m: Some(1e-6),
+            ..Limits::none()
+        };
+        assert!(
+            free.limit_violations(&robot, &TrackingScenario { declared, ..s.clone() }).is_empty()
+        );
+        // Bounds are checked up front, naming the field.
+        let bad = |declared: Limits| {
+            TrackingScenario { declared, ..s.clone() }.validate(&robot).unwrap_err().to_string()
+        };
+        let e = bad(Limits { joint_accel: Some(-1.0), ..Limits::none() });
+        assert!(e.contains("limits.joint_accel_deg_s2"), "{e}");
+        let e = bad(Limits { joint_torque: Some([1.0; 3]), ..Limits::none() });
+        assert!(e.contains("limits.joint_torque_nm"), "{e}");
     }
 }

@@ -86,6 +86,7 @@ impl Setup {
             feedback_gain: 10.0,
             limits,
             max_joint_rate: Some(50f64.to_radians()),
+            declared: ffsr::planner::Limits::none(),
         };
         (robot, s)
     }
