@@ -33,6 +33,7 @@ mod smooth;
 mod spatial;
 mod spatial_contract;
 mod spatial_dynamics;
+mod spatial_limits;
 mod spatial_qsm;
 mod study;
 mod study_shards;

@@ -1,0 +1,152 @@
+//! The `[limits]` table of a spatial (URDF) scenario: parsing, `limit_violations` of the plan,
+//! and the qsm loop of the UR5 example timed under a declared joint-acceleration limit.
+
+use crate::common::{Csv, data, example, fails_with, json, num};
+use serde_json::Value;
+use std::path::Path;
+
+/// The UR5 example with qsm at a 10 ms step (the loop's time law does not depend on the
+/// step; the assertions below hold at any) and `limits` (TOML lines) as its `[limits]` table.
+fn scenario(dir: &Path, name: &str, limits: &str) -> String {
+    let text = std::fs::read_to_string(example("ur5_satellite.toml"))
+        .unwrap()
+        .replace("../tests/data/ur5_on_satellite.urdf", &data("ur5_on_satellite.urdf"))
+        .replace("step = 0.001", "step = 0.01")
+        .replace("name = \"dls\"", "name = \"qsm\"")
+        .replace("max_damping = 1e-3\n", "")
+        .replace("[initial]", &format!("[limits]\n{limits}\n\n[initial]"));
+    let f = dir.join(format!("{name}.toml"));
+    std::fs::write(&f, text).unwrap();
+    f.to_str().unwrap().to_string()
+}
+
+fn plan(scenario: &str, out: &Path) -> Value {
+    json(&["plan", "--scenario", scenario, "--out", out.to_str().unwrap(), "--format", "json"])
+}
+
+const ACCEL: f64 = 100.0;
+const STEP: f64 = 0.01;
+
+#[test]
+fn ur5_qsm_loop_runs_rest_to_rest_under_a_declared_acceleration_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let free = plan(&scenario(dir.path(), "free", ""), &dir.path().join("free"));
+    let out = dir.path().join("limited");
+    let s = plan(&scenario(dir.path(), "limited", "joint_accel_deg_s2 = 100"), &out);
+    assert_eq!(s["completed"], true, "{}", s["stop_reason"]);
+    assert_eq!(s["settings"]["limits"]["joint_accel_deg_s2"], ACCEL);
+    let r = s["reconfigurations"].as_array().unwrap();
+    assert_eq!(r.len(), 1);
+    let c = &r[0];
+    assert!(num(&c["loop_closure_error"]["position_m"]) <= 1e-9);
+    assert!(num(&c["loop_closure_error"]["orientation_deg"]).to_radians() <= 1e-9);
+    assert!(num(&s["max_joint_rate_deg_s"]) <= 50.0 * (1.0 + 1e-9));
+    // The rest-to-rest loop cannot be faster than the rate-optimal one, which starts and
+    // ends at the rate limit.
+    let (t0, d) = (num(&c["t_start"]), num(&c["duration"]));
+    let d_free = num(&free["reconfigurations"][0]["duration"]);
+    assert!(d > d_free, "{d} vs {d_free}");
+    assert_eq!(num(&s["reconfiguration_time"]), d);
+    // From the recorded trajectory, by our own finite differences: inside the loop every
+    // chord of the rates and every second difference of the joints keeps 100 °/s², and the
+    // loop leaves and reaches rest (its first and last records within one step of it).
+    let csv = Csv::trajectory(&out);
+    let t = csv.nums("t");
+    let loop_rows: Vec<usize> = (0..t.len()).filter(|&k| csv.phase(k) == "reconfigure").collect();
+    assert!(loop_rows.len() as f64 >= d / STEP - 1.5, "{} rows", loop_rows.len());
+    for j in 1..=6 {
+        let q = csv.nums(&format!("q{j}_deg"));
+        let qd = csv.nums(&format!("qd{j}_deg_s"));
+        for w in loop_rows.windows(2) {
+            let chord = (qd[w[1]] - qd[w[0]]).abs() / (t[w[1]] - t[w[0]]);
+            assert!(chord <= ACCEL * (1.0 + 1e-9), "joint {j} at t = {}: {chord}", t[w[1]]);
+        }
+        for w in loop_rows.windows(3) {
+            let d2 = (q[w[2]] - 2.0 * q[w[1]] + q[w[0]]).abs() / (STEP * STEP);
+            assert!(d2 <= ACCEL * (1.0 + 1e-6), "joint {j} at t = {}: {d2}", t[w[1]]);
+        }
+        for k in [loop_rows[0], *loop_rows.last().unwrap()] {
+            assert!(qd[k].abs() <= ACCEL * STEP * (1.0 + 1e-9), "joint {j} at {}: {}", t[k], qd[k]);
+        }
+    }
+    // What remains over the limit are the rate steps where tracking hands over to the loop
+    // (its first record) and back (the resume record): tracking is not slowed to rest there.
+    let v = s["limit_violations"].as_array().unwrap();
+    assert!(!v.is_empty());
+    for e in v {
+        assert_eq!(e["limit"], "joint_accel", "{e}");
+        let at = num(&e["t"]);
+        let boundary = (at - (t0 + STEP)).abs() < 1e-9 || (at - (t0 + d)).abs() < 1e-9;
+        assert!(boundary, "{e}");
+    }
+    // Without the table the loop is the rate-optimal one and no acceleration is checked.
+    assert!(free["limit_violations"].as_array().unwrap().is_empty());
+    assert!(free["settings"]["limits"]["joint_accel_deg_s2"].is_null());
+}
+
+/// `∠(R0(t_{k−1}), R0(t_k)) / Δt` from the recorded base quaternions, °/s, per row `k ≥ 1`.
+fn base_rate_chords(csv: &Csv) -> Vec<f64> {
+    let t = csv.nums("t");
+    let cols: Vec<Vec<f64>> =
+        ["base_qw", "base_qx", "base_qy", "base_qz"].iter().map(|c| csv.nums(c)).collect();
+    (1..t.len())
+        .map(|k| {
+            let dot: f64 = cols.iter().map(|c| c[k] * c[k - 1]).sum();
+            2.0 * dot.abs().min(1.0).acos().to_degrees() / (t[k] - t[k - 1])
+        })
+        .collect()
+}
+
+#[test]
+fn a_base_rate_and_an_excursion_bound_are_reported_against_the_records() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tight");
+    let limits = "base_rate_deg_s = 3\nexcursion_m = 1e-6\nexcursion_deg = 1e-6";
+    let s = plan(&scenario(dir.path(), "tight", limits), &out);
+    assert_eq!(s["completed"], true, "{}", s["stop_reason"]);
+    let v = s["limit_violations"].as_array().unwrap();
+    let kinds: Vec<&str> = v.iter().map(|e| e["limit"].as_str().unwrap()).collect();
+    assert_eq!(kinds, ["base_rate", "excursion_m", "excursion_deg"], "{v:?}");
+    // The loop is timed under the base-rate limit (tracking peaks at 3.9 °/s); tracking is not,
+    // and its peak is the
+    // reported worst (our own chords of the recorded quaternions).
+    let csv = Csv::trajectory(&out);
+    let chords = base_rate_chords(&csv);
+    let (mut track, mut looping) = (0.0f64, 0.0f64);
+    for (k, w) in chords.iter().enumerate() {
+        if csv.phase(k + 1) == "reconfigure" && csv.phase(k) == "reconfigure" {
+            looping = looping.max(*w);
+        } else {
+            track = track.max(*w);
+        }
+    }
+    assert!(looping <= 3.0, "{looping}");
+    let b = &v[0];
+    assert_eq!(b["phase"], "track");
+    assert!((num(&b["worst"]) - track).abs() <= 1e-6 * track, "{b} vs {track}");
+    // The excursion's worst is the reconfiguration's reported largest excursion.
+    let c = &s["reconfigurations"][0];
+    let m = &v[1];
+    assert_eq!(m["reconfiguration"], 1);
+    assert!((num(&m["worst"]) - num(&c["max_excursion"]["m"])).abs() <= 1e-9, "{m} {c}");
+}
+
+#[test]
+fn the_limits_table_is_checked_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |limits: &str, needle: &str| {
+        let f = scenario(dir.path(), "bad", limits);
+        fails_with(
+            &["plan", "--scenario", &f, "--out", dir.path().join("o").to_str().unwrap()],
+            needle,
+        );
+    };
+    run("joint_accel_deg_s2 = -1", "limits.joint_accel_deg_s2");
+    run("joint_accel_deg_s2 = 1e9", "limits.joint_accel_deg_s2");
+    run("base_rate_deg_s = 0", "limits.base_rate_deg_s");
+    run("excursion_deg = 400", "limits.excursion_deg");
+    run("joint_torque_nm = 5", "limits.joint_torque_nm");
+    run("joint_rate_deg_s = 40", "keep one");
+    run("joint_acceleration = 1", "unknown field");
+    assert!(!dir.path().join("o").exists());
+}
