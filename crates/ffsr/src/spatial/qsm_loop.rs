@@ -572,4 +572,56 @@ mod tests {
         let b = solve_loop(&robot, &start, &target, &need, &limits, &o).unwrap();
         assert!(b.residual < 1e-12 && b.duration <= a.duration, "{} {}", b.duration, a.duration);
     }
+
+    #[test]
+    fn the_limited_law_is_the_trapezoid_on_a_line_and_keeps_its_bounds_on_a_loop() {
+        let robot = ur5();
+        let (w, a) = (50f64.to_radians(), 100f64.to_radians());
+        let rates = vec![w; 6];
+        let declared = crate::planner::Limits { joint_accel: Some(a), ..Default::default() };
+        // A straight line: every joint in proportion, the largest move `l` sets the time, the
+        // rest-to-rest trapezoid `l/w + w/a` (cruise reached) or triangle `2√(l/a)`.
+        for l in [1.2f64, 0.2] {
+            let line = LoopPath {
+                start: vec![0.1; 6],
+                delta: vec![l, -0.5 * l, 0.3 * l, 0.0, 0.1 * l, -0.9 * l],
+                coeffs: Vec::new(),
+            };
+            let law = limited_time_law(&robot, &line, &rates, &declared).unwrap();
+            let exact = if l >= w * w / a { l / w + w / a } else { 2.0 * (l / a).sqrt() };
+            let got = law.duration();
+            assert!(got >= exact * (1.0 - 1e-12) && got - exact <= 1e-3 * exact, "{got} {exact}");
+        }
+        // A loop with harmonics: sampled 20× finer than its grid, the rates from q(s(t)) by
+        // central differences and the accelerations by second differences keep the limits
+        // between the grid points, and the loop starts and ends at rest.
+        let mut coeffs = vec![0.0; 18];
+        for (k, v) in coeffs.iter_mut().enumerate() {
+            *v = 0.08 * ((k * 7 % 11) as f64 - 5.0) / 5.0;
+        }
+        let path =
+            LoopPath { start: vec![0.2; 6], delta: vec![0.3, -0.2, 0.1, 0.0, 0.05, 0.4], coeffs };
+        let law = limited_time_law(&robot, &path, &rates, &declared).unwrap();
+        let steps = 20 * LIMITED_LAW_GRID;
+        let dt = law.duration() / steps as f64;
+        let q_at = |t: f64| {
+            let (mut q, mut qp) = (vec![0.0; 6], vec![0.0; 6]);
+            path.eval(law.at(t).s, &mut q, &mut qp);
+            q
+        };
+        let qs: Vec<Vec<f64>> = (0..=steps).map(|k| q_at(k as f64 * dt)).collect();
+        let (mut top_rate, mut top_accel) = (0.0f64, 0.0f64);
+        for k in 1..steps {
+            for j in 0..6 {
+                top_rate = top_rate.max((qs[k + 1][j] - qs[k - 1][j]).abs() / (2.0 * dt));
+                let d2 = qs[k + 1][j] - 2.0 * qs[k][j] + qs[k - 1][j];
+                top_accel = top_accel.max(d2.abs() / (dt * dt));
+            }
+        }
+        assert!(top_rate <= w * (1.0 + 1e-6), "{} °/s", top_rate.to_degrees());
+        assert!(top_accel <= a * (1.0 + 1e-6), "{} °/s²", top_accel.to_degrees());
+        // Tight: within 1 % of a limit somewhere (time-optimal).
+        assert!(top_accel >= 0.99 * a || top_rate >= 0.99 * w);
+        assert_eq!((law.at(0.0).speed, law.at(law.duration()).speed), (0.0, 0.0));
+    }
 }
