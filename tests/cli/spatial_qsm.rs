@@ -138,7 +138,10 @@ fn qsm_scenario_fields_are_checked_and_named() {
         assert!(!out.exists(), "no output on an error");
     };
     let with = |line: &str| qsm.replace("threshold = 0.003", &format!("threshold = 0.003\n{line}"));
-    run(&with("target = \"max\""), "method.target: unknown 'max'");
+    run(
+        &with("target = \"max\""),
+        "method.target must be one of max_kappa, nearest, lookahead, got 'max'",
+    );
     run(&with("harmonics = 0"), "method.harmonics");
     run(&with("quadrature_steps = 100000"), "method.quadrature_steps");
     run(&with("screened = 100000"), "method.screened");

@@ -51,10 +51,10 @@ use crate::output::{ensure_dir, json_text, write_atomic};
 use crate::scenario_file::{LimitsFile, MAX_ANGLE_DEG, parse_limits, within};
 use crate::spatial::{joint_scales, load_urdf_with_limits, wxyz};
 use anyhow::{Context, Result, anyhow, bail};
-use ffsr::planner::{Limits, TimeScaling};
+use ffsr::planner::{GENERAL_TARGET, Limits, Target, TimeScaling};
 use ffsr::spatial::{
     JointKind, LoopOptions, MAX_WAYPOINT_POSITION_M, PosePath, PoseWaypoint, Screw,
-    SpatialQsmOptions, SpatialRobot, SpatialTarget, Tracking, TrackingMethod, TrackingScenario,
+    SpatialQsmOptions, SpatialRobot, Tracking, TrackingMethod, TrackingScenario,
 };
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::Deserialize;
@@ -193,9 +193,9 @@ fn qsm_options(f: Option<&MethodFile>, name: &str) -> Result<SpatialQsmOptions> 
         }
     };
     let target = match f.target.as_deref() {
-        None => SpatialTarget::Nearest,
-        Some(t) => SpatialTarget::from_name(t).ok_or_else(|| {
-            anyhow!("method.target: unknown '{t}' (expected nearest, lookahead or max_kappa)")
+        None => GENERAL_TARGET,
+        Some(t) => t.parse::<Target>().map_err(|_| {
+            anyhow!("method.target must be one of {}, got '{t}'", Target::NAMES.join(", "))
         })?,
     };
     let solver = LoopOptions {

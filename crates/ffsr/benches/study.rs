@@ -1,6 +1,6 @@
 //! A 100-case study (seed 1): generation alone, and generation plus none + dls + qsm on every
 //! case, one thread (the per-case figure is the time / 100; qsm as the study runs it, with the
-//! `nearest` target). The target is 1000 cases ×
+//! `nearest` target). The goal is 1000 cases ×
 //! {none, dls, qsm} in < 60 s on 2 cores, i.e. < 120 ms of one core per case.
 
 use criterion::{Criterion, criterion_group, criterion_main};

@@ -117,6 +117,10 @@ impl Default for DlsOptions {
 /// degrees of base attitude away already has ample κ. The other two rules weigh the cost:
 /// the reconfiguration time under the plan's limits (the rate-limited duration of the solved
 /// loop, its time law under the declared limits).
+///
+/// The spatial `qsm` ([`crate::spatial::SpatialQsmOptions`]) takes the same rules on the fiber
+/// in SO(3), where `MaxKappa` is the largest κ within its bounded base-rotation radius (the
+/// global maximum of a 6-DOF arm's fiber is out of reach) and `Nearest` is its default.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Target {
     /// The max-κ configuration of the pose (the paper's, Sec. 5.3.2), fallbacks nearest first.

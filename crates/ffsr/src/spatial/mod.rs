@@ -45,7 +45,7 @@ pub use limits::JointLimits;
 #[cfg(feature = "urdf")]
 pub use limits::urdf_joint_limits;
 pub use model::{Body, Joint, JointKind, MassProperties, SpatialRobot};
-pub use qsm::{SpatialQsmOptions, SpatialReconfiguration, SpatialTarget};
+pub use qsm::{SpatialQsmOptions, SpatialReconfiguration};
 pub use qsm_loop::LoopOptions;
 pub use tracking::{
     MAX_WAYPOINT_POSITION_M, MAX_WAYPOINT_TIME, PosePath, PoseWaypoint, Screw,

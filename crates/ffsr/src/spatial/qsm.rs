@@ -44,7 +44,7 @@ use super::tracking::{
     TrackingScenario, frames, track_record,
 };
 use crate::error::Error;
-use crate::planner::{MAX_RECONFIGURATIONS, MAX_RECORDS, Phase, Stop, Trigger};
+use crate::planner::{MAX_RECONFIGURATIONS, MAX_RECORDS, Phase, Stop, Target, Trigger};
 use crate::reconfigure::TimeScaling;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
@@ -72,35 +72,6 @@ const RANGE_SAMPLES: usize = 1000;
 /// Intervals of the time-law table (Simpson per interval).
 const TIME_GRID: usize = 4096;
 
-/// Which configuration of the fiber a reconfiguration goes to (module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SpatialTarget {
-    /// The cheapest loop to a target whose screened future keeps `κ ≥ κ0 + margin`, else the
-    /// cheapest with `κ ≥ κ0 + margin`.
-    Nearest,
-    /// As `Nearest`, but only screened targets (none: [`Stop::NoClearTarget`]).
-    Lookahead,
-    /// The largest `κ` within `max_rotation` of base rotation.
-    MaxKappa,
-}
-
-impl SpatialTarget {
-    /// `nearest`, `lookahead` or `max_kappa` (as the planar `target`).
-    pub fn name(self) -> &'static str {
-        match self {
-            SpatialTarget::Nearest => "nearest",
-            SpatialTarget::Lookahead => "lookahead",
-            SpatialTarget::MaxKappa => "max_kappa",
-        }
-    }
-    /// The target rule of a name.
-    pub fn from_name(name: &str) -> Option<SpatialTarget> {
-        [SpatialTarget::Nearest, SpatialTarget::Lookahead, SpatialTarget::MaxKappa]
-            .into_iter()
-            .find(|t| t.name() == name)
-    }
-}
-
 /// Options of spatial `qsm` and `lookahead`. `Default`: `κ0 = 3e-3` (the UR5 example),
 /// margin 2 % of it, rate trigger on, at most 20 reconfigurations, rate-optimal loops with 3
 /// harmonics, target `nearest`, a fiber of 26 rays at 1° out to 24°, 20 ms screening of at
@@ -119,7 +90,7 @@ pub struct SpatialQsmOptions {
     /// Time law of the loops.
     pub time_scaling: TimeScaling,
     /// Target rule.
-    pub target: SpatialTarget,
+    pub target: Target,
     /// Loop solver work (harmonics, quadrature steps, Newton and duration iterations).
     pub solver: LoopOptions,
     /// Ray directions of the fiber sampling (1..=[`MAX_DIRECTIONS`]).
@@ -144,7 +115,7 @@ impl Default for SpatialQsmOptions {
             rate_trigger: true,
             max_reconfigurations: 20,
             time_scaling: TimeScaling::RateOptimal,
-            target: SpatialTarget::Nearest,
+            target: Target::Nearest,
             solver: LoopOptions::default(),
             directions: 26,
             radius_step: 1f64.to_radians(),
@@ -453,7 +424,7 @@ impl SpatialRobot {
                 kappa: e.kappa,
                 trigger: Trigger::Preparatory,
             };
-            let prep = SpatialQsmOptions { target: SpatialTarget::Lookahead, ..*o };
+            let prep = SpatialQsmOptions { target: Target::Lookahead, ..*o };
             // No clear target: no preparatory reconfiguration (qsm's triggers handle the path).
             if let Ok((records, rec)) = self.reconfigure(s, &prep, &limits, &at, h)? {
                 offset += rec.duration;
@@ -580,12 +551,12 @@ impl SpatialRobot {
         let mut screened = 0;
         let mut clear = 0;
         let order: Vec<Candidate> = match o.target {
-            SpatialTarget::MaxKappa => {
+            Target::MaxKappa => {
                 cands.sort_by(|a, b| b.point.kappa.total_cmp(&a.point.kappa));
                 cands.truncate(o.loops);
                 cands
             }
-            SpatialTarget::Nearest | SpatialTarget::Lookahead => {
+            Target::Nearest | Target::Lookahead => {
                 for c in cands.iter_mut() {
                     let line = LoopPath {
                         start: at.q.to_vec(),
@@ -617,7 +588,7 @@ impl SpatialRobot {
                     rest.push(c);
                 }
                 if kept.is_empty() {
-                    if o.target == SpatialTarget::Lookahead {
+                    if o.target == Target::Lookahead {
                         return Ok(Err(Stop::NoClearTarget {
                             t: at.t,
                             tau: at.tau,

@@ -1,10 +1,10 @@
 //! Spatial quasi-self-motion (`qsm`, `lookahead`) on the UR5 example and an anthropomorphic
 //! arm of our own: the done-when contract of exact tracking with reconfigurations.
 
-use ffsr::planner::{Phase, Stop, StopClass};
+use ffsr::planner::{Phase, Stop, StopClass, Target};
 use ffsr::spatial::{
-    LoopOptions, PosePath, PoseWaypoint, SpatialQsmOptions, SpatialRobot, SpatialTarget, Tracking,
-    TrackingMethod, TrackingScenario, robot_from_urdf, urdf_joint_limits,
+    LoopOptions, PosePath, PoseWaypoint, SpatialQsmOptions, SpatialRobot, Tracking, TrackingMethod,
+    TrackingScenario, robot_from_urdf, urdf_joint_limits,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 use std::sync::OnceLock;
@@ -298,7 +298,7 @@ fn where_no_target_keeps_the_path_clear_the_plan_stops_typed() {
     assert_eq!(robot.track(&s).unwrap().stop_class(), Some(StopClass::Workspace));
     // No sampled configuration of the pose keeps the rest of the path clear: target
     // `lookahead` stops at the first trigger.
-    let o = SpatialQsmOptions { target: SpatialTarget::Lookahead, ..options(1e-3) };
+    let o = SpatialQsmOptions { target: Target::Lookahead, ..options(1e-3) };
     let (robot, s) = anthro_stretch(TrackingMethod::Qsm(o), 0.01);
     let plan = robot.track(&s).unwrap();
     assert!(!plan.completed());
