@@ -22,6 +22,17 @@ mod sequential {
         }
     }
 
+    /// `par_iter_mut` of a slice: its sequential mutable iterator.
+    pub(crate) trait ParIterMut<T> {
+        fn par_iter_mut(&mut self) -> std::slice::IterMut<'_, T>;
+    }
+
+    impl<T> ParIterMut<T> for [T] {
+        fn par_iter_mut(&mut self) -> std::slice::IterMut<'_, T> {
+            self.iter_mut()
+        }
+    }
+
     /// `par_chunks_mut` of a slice: its sequential chunks.
     pub(crate) trait ParChunksMut<T> {
         fn par_chunks_mut(&mut self, size: usize) -> std::slice::ChunksMut<'_, T>;

@@ -4,7 +4,8 @@
 //!
 //! To add tests: put them in a new module file `tests/lib/<topic>.rs` (`use crate::common;` for
 //! the shared checks) and declare it below. A module that needs the `serde` feature (the robot
-//! and scenario files) goes behind `#[cfg(feature = "serde")]`.
+//! and scenario files) goes behind `#[cfg(feature = "serde")]`, one that loads URDF files behind
+//! `#[cfg(feature = "urdf")]`.
 //!
 //! Run one module: `cargo test --workspace --test lib limits::`.
 
@@ -23,5 +24,6 @@ mod properties;
 mod reference;
 mod servicer;
 mod smooth;
+#[cfg(feature = "urdf")]
 mod spatial_qsm;
 mod targets;
