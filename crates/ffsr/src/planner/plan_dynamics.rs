@@ -22,7 +22,7 @@ pub struct RateStep {
     pub chord_acceleration: [f64; 3],
     /// The torque of that chord, `H* Δθ̇/Δt + c*` at the interval's mid state and mean rates, N·m.
     pub chord_torques: [f64; 3],
-    /// `H* j`, the joint-torque impulse of the rate step `j` ([`rate_jump`]), N·m·s: zero up to
+    /// `H* j`, the joint-torque impulse of the rate step `j` (`rate_jump`), N·m·s: zero up to
     /// `O(Δt²)` for C¹ motion (whose rates change smoothly across the boundary), `H* Δθ̇`
     /// where the rates jump.
     pub impulse: [f64; 3],

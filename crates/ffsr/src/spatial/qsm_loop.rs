@@ -398,7 +398,7 @@ pub(super) fn rate_demand(path: &LoopPath, limits: &[f64], s: f64) -> f64 {
 /// Grid of the duration integrals (midpoint rule on the smooth bound, Simpson on the exact).
 const DURATION_GRID: usize = 512;
 
-/// The rate-optimal duration `∫ g ds`, s (Simpson on [`DURATION_GRID`] intervals).
+/// The rate-optimal duration `∫ g ds`, s (Simpson on `DURATION_GRID` intervals).
 pub fn rate_optimal_duration(path: &LoopPath, limits: &[f64]) -> f64 {
     let m = DURATION_GRID;
     let h = 1.0 / m as f64;
