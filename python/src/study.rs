@@ -223,6 +223,13 @@ pub fn study_case(
     methods: &Bound<'_, PyAny>,
 ) -> PyResult<String> {
     let methods = methods_of(Some(methods))?;
-    let r = py.detach(|| run_case(seed, index, &methods)).map_err(value_error)?;
+    // The case runs on a pool of its own, one thread: an executor's worker may be a forked
+    // process, where the parent's global rayon pool has no threads (a parallel loop there would
+    // wait forever), and the executor, not the case, is where the parallelism comes from.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    let r = py.detach(|| pool.install(|| run_case(seed, index, &methods))).map_err(value_error)?;
     Ok(record_json(&r, true).to_string())
 }
