@@ -2,6 +2,27 @@
 
 use ffsr::planner::Record;
 use ffsr::{Base, Link, Pose, Robot};
+use proptest::collection::SizeRange;
+use proptest::prelude::*;
+
+/// Random planar robots with `links` links (a count or a range of counts): base mass 50–2000 kg,
+/// inertia 5–500 kg·m², joint offset 0–2 m; links of 1–300 kg, 0–800 kg·m², 0.2–8 m, CoM
+/// fraction 0–1.
+pub fn robot_strategy(links: impl Into<SizeRange>) -> impl Strategy<Value = Robot> {
+    let base = (50.0..2000.0f64, 5.0..500.0f64, 0.0..2.0f64);
+    let link = (1.0..300.0f64, 0.0..800.0f64, 0.2..8.0f64, 0.0..=1.0f64);
+    (base, proptest::collection::vec(link, links)).prop_map(|((m0, i0, l0), links)| {
+        Robot::new(
+            None,
+            Base { mass: m0, inertia: i0, joint_offset: l0 },
+            links
+                .into_iter()
+                .map(|(mass, inertia, length, com)| Link { mass, inertia, length, com })
+                .collect(),
+        )
+        .unwrap()
+    })
+}
 
 /// The largest end-effector excursion (distance m, attitude change rad) of `records` from
 /// `origin`, between the records too: the distance `d` and attitude change `a` of each record

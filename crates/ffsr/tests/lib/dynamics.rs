@@ -12,26 +12,11 @@
 // Index loops mirror the sums of the equations.
 #![allow(clippy::needless_range_loop)]
 
+use crate::common::robot_strategy;
 use ffsr::dynamics::joint_torques;
-use ffsr::{Base, Link, Robot, State};
+use ffsr::{Robot, State};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-
-fn robot_strategy(n: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = Robot> {
-    let base = (50.0..2000.0f64, 5.0..500.0f64, 0.0..2.0f64);
-    let link = (1.0..300.0f64, 0.0..800.0f64, 0.2..8.0f64, 0.0..=1.0f64);
-    (base, proptest::collection::vec(link, n)).prop_map(|((m0, i0, l0), links)| {
-        Robot::new(
-            None,
-            Base { mass: m0, inertia: i0, joint_offset: l0 },
-            links
-                .into_iter()
-                .map(|(mass, inertia, length, com)| Link { mass, inertia, length, com })
-                .collect(),
-        )
-        .unwrap()
-    })
-}
 
 fn masses(robot: &Robot) -> Vec<f64> {
     std::iter::once(robot.base().mass).chain(robot.links().iter().map(|l| l.mass)).collect()

@@ -8,29 +8,14 @@
 // Index loops mirror the sums of the equations.
 #![allow(clippy::needless_range_loop)]
 
+use crate::common::robot_strategy;
 use ffsr::dynamics::{DesiredMotion, tracking_motion};
 use ffsr::path::DesiredPath;
 use ffsr::planner::plan_dynamics;
 use ffsr::planner::{Phase, Plan, PlanOptions, Record, Scenario};
 use ffsr::reconfigure::{ReconfigOptions, TimeScaling, plan_reconfiguration};
-use ffsr::{Base, Link, Pose, Robot, State};
+use ffsr::{Pose, Robot, State};
 use proptest::prelude::*;
-
-fn robot_strategy(n: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = Robot> {
-    let base = (50.0..2000.0f64, 5.0..500.0f64, 0.0..2.0f64);
-    let link = (1.0..300.0f64, 0.0..800.0f64, 0.2..8.0f64, 0.0..=1.0f64);
-    (base, proptest::collection::vec(link, n)).prop_map(|((m0, i0, l0), links)| {
-        Robot::new(
-            None,
-            Base { mass: m0, inertia: i0, joint_offset: l0 },
-            links
-                .into_iter()
-                .map(|(mass, inertia, length, com)| Link { mass, inertia, length, com })
-                .collect(),
-        )
-        .unwrap()
-    })
-}
 
 /// `Ẍ_d` of the paper path, exact: `±rate/ramp` on the ramps, 0 cruising; `None` within
 /// `margin` of a corner (there the acceleration jumps).

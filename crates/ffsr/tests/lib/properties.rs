@@ -2,25 +2,10 @@
 //! independent computation (finite differences of direct kinematics, the body-sum momentum,
 //! a second kinematic chain), never against itself.
 
+use crate::common::robot_strategy;
 use ffsr::nonholonomic::JointPath;
-use ffsr::{Base, Link, Robot, State};
+use ffsr::{Robot, State};
 use proptest::prelude::*;
-
-fn robot_strategy(n: usize) -> impl Strategy<Value = Robot> {
-    let base = (50.0..2000.0f64, 5.0..500.0f64, 0.0..2.0f64);
-    let link = (1.0..300.0f64, 0.0..800.0f64, 0.2..8.0f64, 0.0..=1.0f64);
-    (base, proptest::collection::vec(link, n)).prop_map(|((m0, i0, l0), links)| {
-        Robot::new(
-            None,
-            Base { mass: m0, inertia: i0, joint_offset: l0 },
-            links
-                .into_iter()
-                .map(|(mass, inertia, length, com)| Link { mass, inertia, length, com })
-                .collect(),
-        )
-        .unwrap()
-    })
-}
 
 fn angles(n: usize) -> impl Strategy<Value = Vec<f64>> {
     proptest::collection::vec(-3.1..3.1f64, n)
