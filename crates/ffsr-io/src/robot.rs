@@ -103,28 +103,7 @@ mod tests {
         assert!(!e.contains("TOML parse error") && !e.contains("does not exist"), "{e}");
     }
 
-    const PAPER: &str = r#"
-name = "paper"
-[base]
-mass = 500.0
-inertia = 62.5
-joint_offset = 0.5
-[[link]]
-mass = 100.0
-inertia = 208.33333333333334
-length = 5.0
-com = 0.5
-[[link]]
-mass = 120.0
-inertia = 360.0
-length = 6.0
-com = 0.5
-[[link]]
-mass = 150.0
-inertia = 612.5
-length = 7.0
-com = 0.5
-"#;
+    use crate::robot_file::tests::PAPER;
 
     #[test]
     fn paper_file_equals_preset() {

@@ -127,11 +127,11 @@ pub fn from_toml_str(text: &str) -> Result<Robot, Error> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// The paper's robot written out by hand from notes.md's table (not from `Robot::paper`).
-    const PAPER: &str = r#"
+    pub(crate) const PAPER: &str = r#"
 name = "paper"
 [base]
 mass = 500.0
