@@ -252,7 +252,7 @@ fn error_json(e: [f64; 3]) -> Value {
     json!({ "attitude_deg": e[0].to_degrees(), "x": e[1], "y": e[2] })
 }
 
-/// The summary of issue 4 (`method`, `completed`, `singular_at`, `total_time`, `path_time`,
+/// The plan's summary (`method`, `completed`, `singular_at`, `total_time`, `path_time`,
 /// `min_kappa`, `max_joint_rate_deg_s`, `max_tracking_error`, `final_error`,
 /// `reconfigurations`) plus the settings and a few diagnostics.
 pub fn summary_json(label: &str, scenario: &Scenario, plan: &Plan) -> Value {
