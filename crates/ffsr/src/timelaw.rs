@@ -42,6 +42,8 @@
 use crate::error::Error;
 use std::cmp::Ordering;
 
+pub(crate) mod segment;
+
 /// Relative margin on the torque and base-rate limits ([`Problem::second_order_at`] samples
 /// them at points; between the points they vary smoothly). 1e-3 also covers the
 /// second-order finite differences by which [`crate::planner::plan_dynamics`] recovers

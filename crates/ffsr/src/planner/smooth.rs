@@ -5,7 +5,9 @@
 //! the clock at 1 exactly as in [`super::plan`] (RK4/Euler at `step`, closed loop), which gives
 //! the *geometric* tracking path on the grid `τ_k` with its slopes `y'(τ_k)` (the rates at
 //! clock 1). A segment of it — from the start or a resume to the end or a pause — is then
-//! traversed by the time-optimal law `τ(t)` ([`crate::timelaw`]) under the declared limits with
+//! traversed by the time-optimal law `τ(t)` ([`crate::timelaw`]; the segment's clock problem,
+//! Hermite interpolant and sampling are `timelaw::segment`'s, shared with the spatial plan)
+//! under the declared limits with
 //! the ceiling `τ̇ ≤ 1` (never ahead of the desired path): where tracking at full speed would
 //! exceed the rate, acceleration, torque or base-rate limit the clock slows down instead.
 //!
@@ -40,8 +42,8 @@ use super::{
 };
 use crate::error::Error;
 use crate::model::Robot;
-use crate::numeric::hermite::Cubic;
-use crate::timelaw::{Boundary, POINTWISE_MARGIN, Problem, sampled_bound};
+use crate::timelaw::segment::{self, Clocked, CoordLimit, Samples};
+use crate::timelaw::{Boundary, POINTWISE_MARGIN, sampled_bound};
 
 /// One grid sample of the geometric tracking path.
 #[derive(Clone, Copy)]
@@ -51,9 +53,25 @@ struct Sample {
     e: Eval,
 }
 
-fn cubics(a: &Sample, b: &Sample) -> [Cubic; 4] {
-    let h = b.tau - a.tau;
-    [0, 1, 2, 3].map(|c| Cubic::new(h, a.y[c], b.y[c], a.e.deriv[c], b.e.deriv[c]))
+/// A segment's samples: coordinates `(φ0, θ1, θ2, θ3)`.
+struct Seg<'a>(&'a [Sample]);
+
+impl Samples for Seg<'_> {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn coords(&self) -> usize {
+        4
+    }
+    fn tau(&self, k: usize) -> f64 {
+        self.0[k].tau
+    }
+    fn value(&self, k: usize, c: usize) -> f64 {
+        self.0[k].y[c]
+    }
+    fn slope(&self, k: usize, c: usize) -> f64 {
+        self.0[k].e.deriv[c]
+    }
 }
 
 fn at_rest(e: &Eval) -> bool {
@@ -314,7 +332,7 @@ fn traverse(
     if seg.len() == 1 {
         if include_first {
             let speed = if start == Boundary::Free { 1.0 } else { 0.0 };
-            let at = Clocked { tau: first.tau, y: &first.y, slope: first.e.deriv, speed };
+            let at = ClockedState { tau: first.tau, y: &first.y, slope: first.e.deriv, speed };
             records.push(track_record(core, t0, at));
         }
         return Ok(());
@@ -332,32 +350,18 @@ fn traverse(
             budget: MAX_RECORDS,
         });
     }
-    let taus: Vec<f64> = seg.iter().map(|s| s.tau).collect();
-    let times = law.sample_times(options.step);
-    let last = times.len() - 1;
-    for (j, &t) in times.iter().enumerate() {
-        if j == 0 && !include_first {
-            continue;
-        }
-        let at = law.at(t);
-        let (y, slope) = if j == last {
-            let s = seg.last().expect("two samples");
-            (s.y, s.e.deriv)
-        } else {
-            let i = (taus.partition_point(|&v| v <= at.s).max(1) - 1).min(seg.len() - 2);
-            let p = cubics(&seg[i], &seg[i + 1]);
-            let sig = at.s - seg[i].tau;
-            (p.map(|c| c.value(sig)), p.map(|c| c.slope(sig)))
-        };
-        let tau = if j == last { seg.last().expect("two samples").tau } else { at.s };
-        records.push(track_record(core, t0 + t, Clocked { tau, y: &y, slope, speed: at.speed }));
-    }
+    segment::visit_clocked(&Seg(seg), &law, options.step, include_first, |at: Clocked| {
+        let y = [at.y[0], at.y[1], at.y[2], at.y[3]];
+        let slope = [at.slope[0], at.slope[1], at.slope[2], at.slope[3]];
+        let state = ClockedState { tau: at.tau, y: &y, slope, speed: at.speed };
+        records.push(track_record(core, t0 + at.t, state));
+    });
     Ok(())
 }
 
 /// A state on the clocked geometric path: path time `tau`, state `y`, its slope `y'(τ)` and
 /// the clock rate `τ̇`.
-struct Clocked<'a> {
+struct ClockedState<'a> {
     tau: f64,
     y: &'a [f64; 4],
     slope: [f64; 4],
@@ -365,8 +369,8 @@ struct Clocked<'a> {
 }
 
 /// The tracking record at global time `t` of a clocked state, with rates `θ'(τ) τ̇`.
-fn track_record(core: &Core, t: f64, at: Clocked) -> Record {
-    let Clocked { tau, y, slope, speed } = at;
+fn track_record(core: &Core, t: f64, at: ClockedState) -> Record {
+    let ClockedState { tau, y, slope, speed } = at;
     let kin = core.robot.kin3(y);
     let rates = [slope[1] * speed, slope[2] * speed, slope[3] * speed];
     let kappa = dls::det3(&kin.j).abs();
@@ -402,30 +406,23 @@ fn time_law(
     end: Boundary,
 ) -> Result<crate::timelaw::TimeLaw, Error> {
     let limits = &options.limits;
-    let mut problem = Problem::new(seg.iter().map(|s| s.tau).collect(), 1.0)?;
+    let seg = Seg(seg);
+    let joints = [1, 2, 3].map(|coord| CoordLimit {
+        coord,
+        rate: options.max_joint_rate,
+        accel: limits.joint_accel,
+    });
+    let mut problem = segment::clock_problem(&seg, &joints)?;
     let torque = limits.joint_torque.map(|t| t.map(|v| v * (1.0 - POINTWISE_MARGIN)));
     let base = limits.base_rate.map(|v| v * (1.0 - POINTWISE_MARGIN));
-    for (i, w) in seg.windows(2).enumerate() {
-        let h = w[1].tau - w[0].tau;
-        let p = cubics(&w[0], &w[1]);
+    for i in 0..seg.len() - 1 {
+        let h = seg.tau(i + 1) - seg.tau(i);
+        let p = [0, 1, 2, 3].map(|c| segment::cubic(&seg, i, c));
         let joints = |s: f64| [p[1].value(s), p[2].value(s), p[3].value(s)];
         let slopes = |s: f64| [p[1].slope(s), p[2].slope(s), p[3].slope(s)];
         // One-sided curvatures: P'' of this interval at its ends and midpoint.
         let curv = |s: f64| [p[1].curvature(s), p[2].curvature(s), p[3].curvature(s)];
         let pts = [0.0, 0.5 * h, h];
-        for j in 1..4 {
-            problem.first_order(i, p[j].max_slope(h), options.max_joint_rate);
-            if let Some(alpha) = limits.joint_accel {
-                let jerk = 6.0 * p[j].c3;
-                problem.second_order(
-                    i,
-                    [p[j].slope(0.0), p[j].curvature(0.0)],
-                    [p[j].slope(h), p[j].curvature(h)],
-                    [5.0 * h * h / 8.0 * jerk.abs(), 0.0],
-                    alpha,
-                );
-            }
-        }
         if let Some(limit) = torque {
             for (frac, s) in [0.0, 0.5, 1.0].into_iter().zip(pts) {
                 let (q, d, dd) = (joints(s), slopes(s), curv(s));

@@ -338,6 +338,32 @@ pub enum Stop {
 }
 
 impl Stop {
+    /// Moves the stop's global time later by `dt` (a plan retimed before it; path times
+    /// stay).
+    pub(crate) fn delay(&mut self, dt: f64) {
+        match self {
+            Stop::Singular { t, .. }
+            | Stop::Diverged { t, .. }
+            | Stop::ClockStalled { t, .. }
+            | Stop::Unresolved { t, .. }
+            | Stop::NoEscape { t, .. }
+            | Stop::NoEscapeAhead { t, .. }
+            | Stop::NoClearTarget { t, .. }
+            | Stop::JointRateLimit { t, .. }
+            | Stop::JointRange { t, .. }
+            | Stop::NoTargetInRanges { t, .. }
+            | Stop::JointRangePath { t, .. }
+            | Stop::ReconfigurationLimit { t, .. }
+            | Stop::RecordBudget { t, .. }
+            | Stop::Solver { t, .. }
+            | Stop::TimeLaw { t, .. }
+            | Stop::Excursion { t, .. }
+            | Stop::TrackingLost { t, .. }
+            | Stop::UrdfJointRange { t, .. } => *t += dt,
+            Stop::Workspace { .. } | Stop::OutOfReach { .. } => {}
+        }
+    }
+
     /// The class of this stop.
     pub fn class(&self) -> StopClass {
         match self {

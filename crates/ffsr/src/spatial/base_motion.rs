@@ -205,6 +205,21 @@ pub(crate) fn dexp_inv_neg(theta: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f6
     v + tv * 0.5 + theta.cross(&tv) * c
 }
 
+/// One RKMK4 step of an orientation over `h` from its body angular velocity at the step's
+/// start, midpoint and end (`w = [ω(t), ω(t + h/2), ω(t + h)]`): the turn `Θ` with
+/// `R(t + h) = R(t) exp([Θ]ₓ)`, and the stage turns `(Θ2, Θ3, Θ4)` (module docs).
+pub(crate) fn rkmk4_turn(w: [Vector3<f64>; 3], h: f64) -> (Vector3<f64>, [Vector3<f64>; 3]) {
+    let [w1, w2, w4] = w;
+    let k1 = w1;
+    let t2 = k1 * (0.5 * h);
+    let k2 = dexp_inv_neg(&t2, &w2);
+    let t3 = k2 * (0.5 * h);
+    let k3 = dexp_inv_neg(&t3, &w2);
+    let t4 = k3 * h;
+    let k4 = dexp_inv_neg(&t4, &w4);
+    ((k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), [t2, t3, t4])
+}
+
 struct Stepper<'a> {
     robot: &'a SpatialRobot,
     path: &'a dyn JointPath,
@@ -235,14 +250,7 @@ impl Stepper<'_> {
         let (w1, v1) = self.twist(t)?;
         let (w2, v2) = self.twist(t + 0.5 * h)?;
         let (w4, v4) = self.twist(end)?;
-        let k1 = w1;
-        let t2 = k1 * (0.5 * h);
-        let k2 = dexp_inv_neg(&t2, &w2);
-        let t3 = k2 * (0.5 * h);
-        let k3 = dexp_inv_neg(&t3, &w2);
-        let t4 = k3 * h;
-        let k4 = dexp_inv_neg(&t4, &w4);
-        let theta = (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+        let (theta, [t2, t3, t4]) = rkmk4_turn([w1, w2, w4], h);
         let dp = r * v1 + (at(t2) * v2 + at(t3) * v2) * 2.0 + at(t4) * v4;
         Ok((at(theta), p + dp * (h / 6.0)))
     }

@@ -16,12 +16,15 @@
 //! - [`fiber`]: the configurations of an end-effector pose (base orientation and joints);
 //! - [`qsm`]: quasi-self-motion in 3-D (triggers, targets, screening, recording);
 //! - [`qsm_loop`]: the reconfiguration loop (sine basis, Magnus-6, Newton projection,
-//!   duration minimisation).
+//!   duration minimisation);
+//! - `clock`: under a declared acceleration limit, tracking on a slowed path clock, at rest
+//!   at every hand-over.
 //!
 //! Orientations are unit quaternions (base to world); angles rad, lengths m, masses kg,
 //! inertias kg m². Conversion to degrees belongs to front ends.
 
 pub mod base_motion;
+mod clock;
 pub mod dynamics;
 pub mod fiber;
 pub mod kinematics;

@@ -1079,7 +1079,18 @@ impl SpatialRobot {
     /// - a record off the path by more than [`TRACKING_TOLERANCE_M`] or
     ///   [`TRACKING_TOLERANCE_RAD`] ([`Stop::TrackingLost`]);
     /// - a step that would leave a declared joint range ([`Stop::UrdfJointRange`]).
+    ///
+    /// With a declared joint-acceleration limit the tracking segments run on a slowed path
+    /// clock, from rest and to rest at every hand-over ([`super::clock`]).
     pub fn track(&self, s: &TrackingScenario) -> Result<Tracking, Error> {
+        if super::clock::applies(s) {
+            return self.track_clocked(s);
+        }
+        self.track_geometric(s)
+    }
+
+    /// [`SpatialRobot::track`] with the path's own clock (`τ = t` but for the loops' pauses).
+    pub(super) fn track_geometric(&self, s: &TrackingScenario) -> Result<Tracking, Error> {
         match s.method {
             TrackingMethod::Qsm(o) => return self.track_qsm(s, &o, false),
             TrackingMethod::Lookahead(o) => return self.track_qsm(s, &o, true),
