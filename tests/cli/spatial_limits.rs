@@ -1,5 +1,6 @@
 //! The `[limits]` table of a spatial (URDF) scenario: parsing, `limit_violations` of the plan,
-//! and the qsm loop of the UR5 example timed under a declared joint-acceleration limit.
+//! and the UR5 example's qsm plan under a declared joint-acceleration limit (the loop timed rest
+//! to rest, tracking on a slowed clock at rest at both hand-overs).
 
 use crate::common::{Csv, data, example, fails_with, json, num};
 use serde_json::Value;
@@ -69,16 +70,32 @@ fn ur5_qsm_loop_runs_rest_to_rest_under_a_declared_acceleration_limit() {
             assert!(qd[k].abs() <= ACCEL * STEP * (1.0 + 1e-9), "joint {j} at {}: {}", t[k], qd[k]);
         }
     }
-    // What remains over the limit are the rate steps where tracking hands over to the loop
-    // (its first record) and back (the resume record): tracking is not slowed to rest there.
-    let v = s["limit_violations"].as_array().unwrap();
-    assert!(!v.is_empty());
-    for e in v {
-        assert_eq!(e["limit"], "joint_accel", "{e}");
-        let at = num(&e["t"]);
-        let boundary = (at - (t0 + STEP)).abs() < 1e-9 || (at - (t0 + d)).abs() < 1e-9;
-        assert!(boundary, "{e}");
+    // Tracking comes to rest at the trigger and starts from rest after the loop (a slowed
+    // path clock): nothing is over a limit, and the chords of the recorded rates keep the
+    // limit across both hand-overs too; the clock never runs ahead of the path (τ ≤ t less
+    // the loop) and the path is tracked to its end.
+    assert!(s["limit_violations"].as_array().unwrap().is_empty(), "{}", s["limit_violations"]);
+    let tau = csv.nums("tau");
+    let first = loop_rows[0];
+    let last = *loop_rows.last().unwrap();
+    for j in 1..=6 {
+        let qd = csv.nums(&format!("qd{j}_deg_s"));
+        for k in 1..t.len() {
+            let chord = (qd[k] - qd[k - 1]).abs() / (t[k] - t[k - 1]);
+            assert!(chord <= ACCEL * (1.0 + 1e-9), "joint {j} at t = {}: {chord}", t[k]);
+        }
+        assert_eq!(qd[first - 1], 0.0, "joint {j} at the trigger");
+        assert_eq!(qd[last + 1], 0.0, "joint {j} at the resume");
     }
+    for k in 0..t.len() {
+        let paused = if t[k] > t0 + d - 1e-9 { d } else { 0.0 };
+        assert!(tau[k] <= t[k] - paused + 1e-9, "t = {}: τ {}", t[k], tau[k]);
+    }
+    assert_eq!(*tau.last().unwrap(), 10.0);
+    let total = num(&s["total_time"]);
+    assert!(total > 10.0 + d, "the clock adds time: {total}");
+    // The trigger record is the last before the loop, at the reported start.
+    assert!((t[first - 1] - t0).abs() < 1e-9, "{} vs {t0}", t[first - 1]);
     // Without the table the loop is the rate-optimal one and no acceleration is checked.
     assert!(free["limit_violations"].as_array().unwrap().is_empty());
     assert!(free["settings"]["limits"]["joint_accel_deg_s2"].is_null());

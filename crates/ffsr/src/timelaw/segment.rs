@@ -134,3 +134,64 @@ pub(crate) fn visit_clocked(
         f(Clocked { t, tau, y: &y, slope: &slope, speed: at.speed, interval, knot });
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::timelaw::Boundary;
+
+    /// One coordinate `y = τ + a sin τ` sampled exactly on a grid of `n` intervals over `[0, l]`.
+    struct Wave {
+        n: usize,
+        l: f64,
+        a: f64,
+    }
+
+    impl Samples for Wave {
+        fn len(&self) -> usize {
+            self.n + 1
+        }
+        fn coords(&self) -> usize {
+            1
+        }
+        fn tau(&self, k: usize) -> f64 {
+            self.l * k as f64 / self.n as f64
+        }
+        fn value(&self, k: usize, _: usize) -> f64 {
+            let t = self.tau(k);
+            t + self.a * t.sin()
+        }
+        fn slope(&self, k: usize, _: usize) -> f64 {
+            1.0 + self.a * self.tau(k).cos()
+        }
+    }
+
+    #[test]
+    fn a_straight_segment_is_the_clock_trapezoid_and_the_clocked_states_follow_the_path() {
+        // y = τ: rest to rest under the ceiling τ̇ ≤ 1 and |ÿ| ≤ α is the trapezoid
+        // l + 1/α (accelerating over 1/(2α) of path time at each end; switch points on knots).
+        let (l, alpha) = (2.0, 4.0);
+        let line = Wave { n: 400, l, a: 0.0 };
+        let limit = CoordLimit { coord: 0, rate: 10.0, accel: Some(alpha) };
+        let law = clock_problem(&line, &[limit]).unwrap().solve(Boundary::Rest, Boundary::Rest);
+        let law = law.unwrap();
+        assert!((law.duration() - (l + 1.0 / alpha)).abs() < 1e-12, "{}", law.duration());
+        // A curved path: the states are the Hermite interpolant of the samples (within its
+        // h⁴ error of the exact path), the rates within the limit and τ̇ ≤ 1; the last state
+        // is the last sample.
+        let wave = Wave { n: 200, l, a: 0.3 };
+        let limit = CoordLimit { coord: 0, rate: 0.8, accel: Some(alpha) };
+        let law = clock_problem(&wave, &[limit]).unwrap().solve(Boundary::Rest, Boundary::Rest);
+        let law = law.unwrap();
+        let (mut count, mut last) = (0, None);
+        visit_clocked(&wave, &law, 1e-3, true, |at| {
+            count += 1;
+            assert!((at.y[0] - (at.tau + 0.3 * at.tau.sin())).abs() < 1e-10, "τ {}", at.tau);
+            assert!((at.slope[0] - (1.0 + 0.3 * at.tau.cos())).abs() < 1e-6);
+            assert!(at.speed <= 1.0 && (at.slope[0] * at.speed).abs() <= 0.8 * (1.0 + 1e-12));
+            last = Some((at.tau, at.knot, at.speed));
+        });
+        assert_eq!(count, law.sample_times(1e-3).len());
+        assert_eq!(last, Some((l, Some(200), 0.0)));
+    }
+}

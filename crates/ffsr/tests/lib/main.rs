@@ -25,5 +25,7 @@ mod reference;
 mod servicer;
 mod smooth;
 #[cfg(feature = "urdf")]
+mod spatial_clock;
+#[cfg(feature = "urdf")]
 mod spatial_qsm;
 mod targets;

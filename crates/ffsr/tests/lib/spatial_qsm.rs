@@ -13,7 +13,7 @@ const UR5: &str = include_str!("../../../../tests/data/ur5_on_satellite.urdf");
 const ANTHRO: &str = include_str!("../../../../tests/data/anthro6_on_satellite.urdf");
 
 /// The scenario of examples/ur5_satellite.toml with `method` at `step`.
-fn ur5_scenario(method: TrackingMethod, step: f64) -> (SpatialRobot, TrackingScenario) {
+pub(super) fn ur5_scenario(method: TrackingMethod, step: f64) -> (SpatialRobot, TrackingScenario) {
     let start = Setup {
         urdf: UR5,
         ee: "tool0",
@@ -27,7 +27,10 @@ fn ur5_scenario(method: TrackingMethod, step: f64) -> (SpatialRobot, TrackingSce
 
 /// The anthropomorphic arm of tests/data/anthro6_shoulder.toml: the wrist centre crosses the
 /// shoulder axis (`none` diverges at 2.67 s).
-fn anthro_shoulder(method: TrackingMethod, step: f64) -> (SpatialRobot, TrackingScenario) {
+pub(super) fn anthro_shoulder(
+    method: TrackingMethod,
+    step: f64,
+) -> (SpatialRobot, TrackingScenario) {
     let start = Setup {
         urdf: ANTHRO,
         ee: "tool",
@@ -97,7 +100,7 @@ fn qsm() -> TrackingMethod {
 }
 
 /// The default options at threshold `k0` with the CLI's default margin (2 %).
-fn options(k0: f64) -> SpatialQsmOptions {
+pub(super) fn options(k0: f64) -> SpatialQsmOptions {
     SpatialQsmOptions { threshold: k0, margin: 0.02 * k0, ..SpatialQsmOptions::default() }
 }
 
@@ -121,7 +124,7 @@ const STEP: f64 = 0.001;
 /// base body rate from the angular momentum `H̃_ω ω̃0 + H̃_q q̇ = 0` (the library's momentum
 /// matrices at `R0 = I`, `ω̃0 = −H̃_ω⁻¹ H̃_q q̇`), and `R0 ← R0 exp([ω̃0 Δt]ₓ)`. Returns the
 /// largest angle between it and the recorded base orientation.
-fn reintegrated_base_error(robot: &SpatialRobot, plan: &Tracking) -> f64 {
+pub(super) fn reintegrated_base_error(robot: &SpatialRobot, plan: &Tracking) -> f64 {
     let r = &plan.records;
     let mut r0 = r[0].base.rotation;
     let mut worst: f64 = 0.0;
