@@ -425,7 +425,8 @@ pub struct TrackingScenario {
     pub max_joint_rate: Option<f64>,
     /// The scenario's `[limits]` table ([`Limits`], the planar fields and semantics): joint
     /// acceleration (revolute joints; `qsm` and `lookahead` then time their loops rest to rest
-    /// under it), base rate and reconfiguration excursion, each reported in
+    /// under it, and every method tracks on a slowed path clock at rest at every hand-over),
+    /// base rate and reconfiguration excursion, each reported in
     /// [`Tracking::limit_violations`]. `joint_torque` is not accepted: a URDF joint's torque
     /// bound is its `<limit effort>`.
     pub declared: Limits,
@@ -1081,7 +1082,7 @@ impl SpatialRobot {
     /// - a step that would leave a declared joint range ([`Stop::UrdfJointRange`]).
     ///
     /// With a declared joint-acceleration limit the tracking segments run on a slowed path
-    /// clock, from rest and to rest at every hand-over ([`super::clock`]).
+    /// clock, from rest and to rest at every hand-over (module `spatial::clock`).
     pub fn track(&self, s: &TrackingScenario) -> Result<Tracking, Error> {
         if super::clock::applies(s) {
             return self.track_clocked(s);

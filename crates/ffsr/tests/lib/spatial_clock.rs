@@ -124,6 +124,23 @@ fn dls_and_none_are_clocked_too_and_a_stop_comes_to_rest() {
     // leaves one near the wrist singularity), to the interpolation between its samples.
     let (e_free, e) = (free.max_error_position(), plan.max_error_position());
     assert!((e - e_free).abs() <= 1e-3 * e_free, "{e} vs {e_free}");
+    // A base-rate limit below the limited plan's peak slows the clock further and holds
+    // (our own chords of the recorded base orientations).
+    let chords = |p: &Tracking| {
+        p.records
+            .windows(2)
+            .map(|w| w[1].base.rotation.angle_to(&w[0].base.rotation) / (w[1].t - w[0].t))
+            .fold(0.0, f64::max)
+    };
+    let peak = chords(&plan);
+    let s = TrackingScenario {
+        declared: Limits { base_rate: Some(0.5 * peak), ..s.declared },
+        ..s.clone()
+    };
+    let slow = robot.track(&s).unwrap();
+    assert!(slow.completed() && slow.limit_violations(&robot, &s).is_empty());
+    assert!(chords(&slow) <= 0.5 * peak, "{} vs {}", chords(&slow), 0.5 * peak);
+    assert!(slow.records.last().unwrap().t > t);
     // `none` stops at the singular blow-up: the clock comes to rest at the stopping record
     // and the stop is dated there.
     let (robot, s) = ur5_scenario(
