@@ -37,8 +37,8 @@ use super::engine::{
     self, After, At, Core, Eval, Failed, Flow, Grid, Keeper, Policy, Step, Walk, step_count,
 };
 use super::{
-    MAX_RECORDS, MAX_STEP_CHANGE, Method, Phase, Plan, PlanOptions, Record, Stop, Trigger,
-    TriggerAt, dls, reconfigure_at,
+    MAX_STEP_CHANGE, Method, Phase, Plan, PlanOptions, Record, Stop, Trigger, TriggerAt, dls,
+    reconfigure_at,
 };
 use crate::error::Error;
 use crate::model::Robot;
@@ -339,17 +339,7 @@ fn traverse(
     }
     let infeasible = |cause: Error| Stop::TimeLaw { t: t0, tau: first.tau, cause };
     let law = time_law(robot, options, seg, start, end).map_err(infeasible)?;
-    let count = law.duration() / options.step;
-    if (count + records.len() as f64).partial_cmp(&(MAX_RECORDS as f64))
-        != Some(std::cmp::Ordering::Less)
-    {
-        return Err(Stop::RecordBudget {
-            t: t0,
-            duration: law.duration(),
-            records: records.len(),
-            budget: MAX_RECORDS,
-        });
-    }
+    segment::check_budget(&law, options.step, records.len(), t0)?;
     segment::visit_clocked(&Seg(seg), &law, options.step, include_first, |at: Clocked| {
         let y = [at.y[0], at.y[1], at.y[2], at.y[3]];
         let slope = [at.slope[0], at.slope[1], at.slope[2], at.slope[3]];

@@ -35,7 +35,7 @@ use super::model::SpatialRobot;
 use super::tracking::{Tracking, TrackingMethod, TrackingRecord, TrackingScenario, frames};
 use crate::error::Error;
 use crate::numeric::hermite::Cubic;
-use crate::planner::{MAX_RECORDS, Phase, Stop};
+use crate::planner::{Phase, Stop};
 use crate::timelaw::segment::{self, Clocked, CoordLimit, Samples};
 use crate::timelaw::{Boundary, POINTWISE_MARGIN, TimeLaw, sampled_bound};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -130,27 +130,32 @@ impl SpatialRobot {
             stop: None,
             reconfigurations: Vec::new(),
         };
-        let mut reconfigurations = g.reconfigurations.into_iter().peekable();
+        let mut reports = g.reconfigurations.into_iter().peekable();
+        let later = |c: super::SpatialReconfiguration, dt: f64| super::SpatialReconfiguration {
+            t_start: c.t_start + dt,
+            t_end: c.t_end + dt,
+            ..c
+        };
         // Global time the clock has added so far.
         let mut shift = 0.0;
         let mut k = 0;
         while k < recs.len() {
+            // The loops begun before this record: at the end of the segment before it (their
+            // trigger record), so later by the time added up to there.
+            while let Some(c) = reports.next_if(|c| c.t_start < recs[k].t) {
+                out.reconfigurations.push(later(c, shift));
+            }
             if recs[k].phase == Phase::Reconfigure {
-                // A loop: its records as they are, later by the added time; its report too
-                // (it ends before the first record after it).
-                while let Some(c) = reconfigurations.next_if(|c| c.t_start < recs[k].t) {
-                    out.reconfigurations.push(super::SpatialReconfiguration {
-                        t_start: c.t_start + shift,
-                        t_end: c.t_end + shift,
-                        ..c
-                    });
-                }
                 out.records.push(TrackingRecord { t: recs[k].t + shift, ..recs[k].clone() });
                 k += 1;
                 continue;
             }
-            let b =
-                (k..recs.len()).take_while(|&j| recs[j].phase == Phase::Track).last().expect("k");
+            // The segment: tracking records with path time running (a loop too short for a
+            // record of its own still separates two).
+            let b = (k + 1..recs.len())
+                .take_while(|&j| recs[j].phase == Phase::Track && recs[j].tau > recs[j - 1].tau)
+                .last()
+                .unwrap_or(k);
             let at_rest = |r: &TrackingRecord| r.rates.iter().all(|v| *v == 0.0);
             let start = if k == 0 && at_rest(&recs[0]) { Boundary::Free } else { Boundary::Rest };
             let last_of_plan = b + 1 == recs.len();
@@ -169,11 +174,7 @@ impl SpatialRobot {
             }
             k = b + 1;
         }
-        out.reconfigurations.extend(reconfigurations.map(|c| super::SpatialReconfiguration {
-            t_start: c.t_start + shift,
-            t_end: c.t_end + shift,
-            ..c
-        }));
+        out.reconfigurations.extend(reports.map(|c| later(c, shift)));
         out.stop = g.stop.map(|mut stop| {
             stop.delay(shift);
             stop
@@ -226,17 +227,7 @@ impl SpatialRobot {
         }
         let infeasible = |cause: Error| Stop::TimeLaw { t: t0, tau: first.tau, cause };
         let law = self.clock_law(s, &seg, &mut core, (start, end)).map_err(infeasible)?;
-        let count = law.duration() / h;
-        if (count + out.len() as f64).partial_cmp(&(MAX_RECORDS as f64))
-            != Some(std::cmp::Ordering::Less)
-        {
-            return Err(Stop::RecordBudget {
-                t: t0,
-                duration: law.duration(),
-                records: out.len(),
-                budget: MAX_RECORDS,
-            });
-        }
+        segment::check_budget(&law, h, out.len(), t0)?;
         let damping = |kappa: f64| match s.method {
             TrackingMethod::Dls { threshold, max_damping } if kappa < threshold => {
                 max_damping * crate::numeric::damping_shape(kappa, threshold)
@@ -302,5 +293,81 @@ impl SpatialRobot {
             }
         }
         problem.solve(start, end)
+    }
+}
+
+#[cfg(all(test, feature = "urdf"))]
+mod tests {
+    use super::*;
+    use crate::planner::Limits;
+    use crate::spatial::tests::UR5_SATELLITE;
+    use crate::spatial::{PosePath, PoseWaypoint, robot_from_urdf};
+    use nalgebra::Vector3;
+
+    #[test]
+    fn a_one_interval_segment_between_rests_is_timed_through_its_midpoint() {
+        let robot = robot_from_urdf(UR5_SATELLITE, Some("tool0")).unwrap();
+        let q: Vec<f64> = [10.0f64, -60.0, 80.0, -30.0, 45.0, 20.0].map(f64::to_radians).into();
+        let r0 = UnitQuaternion::identity();
+        let start = robot.kinematics(&r0, &q).unwrap().ee_pose;
+        let end = PoseWaypoint {
+            time: 2.0,
+            position: start.translation.vector + Vector3::new(0.05, -0.03, 0.04),
+            orientation: start.rotation,
+        };
+        let alpha = 100f64.to_radians();
+        let s = TrackingScenario {
+            base_orientation: r0,
+            joints: q,
+            path: PosePath::new(start, &[end]).unwrap(),
+            method: TrackingMethod::Dls { threshold: 1e-3, max_damping: 1e-3 },
+            step: 0.01,
+            feedback_gain: 10.0,
+            limits: Vec::new(),
+            max_joint_rate: Some(50f64.to_radians()),
+            declared: Limits { joint_accel: Some(alpha), ..Limits::none() },
+        };
+        let g = robot.track_geometric(&s).unwrap();
+        // Two moving samples of the geometric path after a (stand-in) loop record and before
+        // a stop: one interval from rest to rest.
+        let (a, b) = (g.records[100].clone(), g.records[101].clone());
+        assert!(a.rates.iter().any(|v| v.abs() > 1e-3));
+        let looped = TrackingRecord { phase: Phase::Reconfigure, t: a.t - s.step, ..a.clone() };
+        let stop = Stop::Diverged { t: b.t, max_rate: 0.0 };
+        let plan = Tracking {
+            records: vec![looped, a.clone(), b.clone()],
+            stop: Some(stop),
+            reconfigurations: Vec::new(),
+        };
+        let out = robot.retime(&s, s.step, plan);
+        let r = &out.records;
+        assert!(r.len() > 3, "{}", r.len());
+        let last = r.last().unwrap();
+        assert_eq!((r[1].t, r[1].tau), (a.t, a.tau));
+        assert_eq!((last.tau, &last.joints), (b.tau, &b.joints));
+        for e in [&r[1], last] {
+            assert!(e.rates.iter().all(|v| *v == 0.0));
+        }
+        for w in r[1..].windows(2) {
+            let dt = w[1].t - w[0].t;
+            assert!(w[1].tau > w[0].tau && w[1].tau - w[0].tau <= dt);
+            for i in 0..6 {
+                let chord = (w[1].rates[i] - w[0].rates[i]).abs() / dt;
+                assert!(chord <= alpha * (1.0 + 1e-9), "{chord}");
+            }
+        }
+        // On the geometric path: the interpolated records keep the samples' tracking error
+        // (the end-effector recomputed from their joints and base).
+        let worst = a.error_position.max(b.error_position);
+        for e in &r[1..] {
+            let ee = robot.kinematics(&e.base.rotation, &e.joints).unwrap().ee_pose;
+            let d = s.path.sample(e.tau).pose;
+            let err = (ee.translation.vector - d.translation.vector).norm();
+            assert!(err <= worst + 1e-9, "τ {}: {err} vs {worst}", e.tau);
+        }
+        match out.stop {
+            Some(Stop::Diverged { t, .. }) => assert_eq!(t, last.t),
+            ref other => panic!("{other:?}"),
+        }
     }
 }
