@@ -716,7 +716,7 @@ fn plan_with(
             let dynamics =
                 ffsr_io::spatial_torques::plan_dynamics(&s.robot, &plan, s.tracking.step)?;
             let summary = full_summary_json(&label, &s, &plan, dynamics.as_ref());
-            let phases = has_phases(&s.tracking.method);
+            let phases = has_phases(&s.tracking);
             Ok((summary, trajectory_csv(&s.robot, &plan, dynamics.as_ref(), phases)))
         })
         .map_err(value_error)?;

@@ -101,6 +101,26 @@ fn ur5_qsm_loop_runs_rest_to_rest_under_a_declared_acceleration_limit() {
     assert!(free["settings"]["limits"]["joint_accel_deg_s2"].is_null());
 }
 
+#[test]
+fn ur5_dls_under_an_acceleration_limit_runs_on_a_slowed_clock() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("dls");
+    let scenario = scenario(dir.path(), "dls", "joint_accel_deg_s2 = 20");
+    let text = std::fs::read_to_string(&scenario).unwrap();
+    let text = text.replace("name = \"qsm\"", "name = \"dls\"\nmax_damping = 1e-3");
+    std::fs::write(&scenario, text).unwrap();
+    let s = plan(&scenario, &out);
+    assert_eq!(s["method"], "dls");
+    assert_eq!(s["completed"], true, "{}", s["stop_reason"]);
+    assert!(s["limit_violations"].as_array().unwrap().is_empty(), "{}", s["limit_violations"]);
+    // The trajectory has the slowed clock: τ reaches the path's 10 s later than t does.
+    let csv = Csv::trajectory(&out);
+    let (t, tau) = (csv.nums("t"), csv.nums("tau"));
+    assert_eq!(*tau.last().unwrap(), 10.0);
+    assert!(*t.last().unwrap() > 10.0 && num(&s["total_time"]) == *t.last().unwrap());
+    assert!(t.iter().zip(&tau).all(|(t, tau)| tau <= t));
+}
+
 /// `∠(R0(t_{k−1}), R0(t_k)) / Δt` from the recorded base quaternions, °/s, per row `k ≥ 1`.
 fn base_rate_chords(csv: &Csv) -> Vec<f64> {
     let t = csv.nums("t");

@@ -657,10 +657,12 @@ fn method_json(m: &TrackingMethod) -> Value {
     }
 }
 
-/// Whether the plan's method records phases (`qsm`, `lookahead`): its trajectory.csv has the
-/// `tau` and `phase` columns.
-pub fn has_phases(m: &TrackingMethod) -> bool {
-    matches!(m, TrackingMethod::Qsm(_) | TrackingMethod::Lookahead(_))
+/// Whether the plan records phases or a path clock of its own (`qsm`, `lookahead`, or any
+/// method under a declared acceleration limit, whose tracking runs on a slowed clock): its
+/// trajectory.csv has the `tau` and `phase` columns.
+pub fn has_phases(s: &TrackingScenario) -> bool {
+    matches!(s.method, TrackingMethod::Qsm(_) | TrackingMethod::Lookahead(_))
+        || s.declared.joint_accel.is_some()
 }
 
 /// The reconfigurations of a plan, as in the planar summary (angles in degrees).
@@ -814,7 +816,7 @@ pub fn write_outputs(
 ) -> Result<Value> {
     ensure_dir(dir)?;
     let dynamics = crate::spatial_torques::plan_dynamics(&s.robot, plan, s.tracking.step)?;
-    let csv = trajectory_csv(&s.robot, plan, dynamics.as_ref(), has_phases(&s.tracking.method));
+    let csv = trajectory_csv(&s.robot, plan, dynamics.as_ref(), has_phases(&s.tracking));
     write_atomic(&dir.join("trajectory.csv"), csv.as_bytes())?;
     let scales = joint_scales(&s.robot);
     crate::render::spatial::render(plan, s.tracking.method.name(), &scales)?.write(dir)?;
