@@ -339,7 +339,7 @@ fn traverse(
     }
     let infeasible = |cause: Error| Stop::TimeLaw { t: t0, tau: first.tau, cause };
     let law = time_law(robot, options, seg, start, end).map_err(infeasible)?;
-    segment::check_budget(&law, options.step, records.len(), t0)?;
+    Stop::check_records(t0, law.duration(), options.step, records.len())?;
     segment::visit_clocked(&Seg(seg), &law, options.step, include_first, |at: Clocked| {
         let y = [at.y[0], at.y[1], at.y[2], at.y[3]];
         let slope = [at.slope[0], at.slope[1], at.slope[2], at.slope[3]];

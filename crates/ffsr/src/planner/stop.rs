@@ -338,6 +338,23 @@ pub enum Stop {
 }
 
 impl Stop {
+    /// Whether `duration / step` more records fit beside `records` in the plan's budget
+    /// ([`MAX_RECORDS`](super::MAX_RECORDS)); else the [`Stop::RecordBudget`] dated `t`.
+    pub(crate) fn check_records(
+        t: f64,
+        duration: f64,
+        step: f64,
+        records: usize,
+    ) -> Result<(), Stop> {
+        let budget = super::MAX_RECORDS;
+        let count = duration / step;
+        if (count + records as f64).partial_cmp(&(budget as f64)) != Some(std::cmp::Ordering::Less)
+        {
+            return Err(Stop::RecordBudget { t, duration, records, budget });
+        }
+        Ok(())
+    }
+
     /// Moves the stop's global time later by `dt` (a plan retimed before it; path times
     /// stay).
     pub(crate) fn delay(&mut self, dt: f64) {

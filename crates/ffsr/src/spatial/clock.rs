@@ -227,7 +227,7 @@ impl SpatialRobot {
         }
         let infeasible = |cause: Error| Stop::TimeLaw { t: t0, tau: first.tau, cause };
         let law = self.clock_law(s, &seg, &mut core, (start, end)).map_err(infeasible)?;
-        segment::check_budget(&law, h, out.len(), t0)?;
+        Stop::check_records(t0, law.duration(), h, out.len())?;
         let damping = |kappa: f64| match s.method {
             TrackingMethod::Dls { threshold, max_damping } if kappa < threshold => {
                 max_damping * crate::numeric::damping_shape(kappa, threshold)

@@ -18,8 +18,6 @@
 use super::{Problem, TimeLaw};
 use crate::error::Error;
 use crate::numeric::hermite::Cubic;
-use crate::planner::{MAX_RECORDS, Stop};
-use std::cmp::Ordering;
 
 /// Grid samples of a geometric path: `τ_k`, and per coordinate `c` the value `y_c(τ_k)` and
 /// the slope `y_c'(τ_k)`.
@@ -77,21 +75,6 @@ pub(crate) fn clock_problem(path: &impl Samples, limits: &[CoordLimit]) -> Resul
         }
     }
     Ok(problem)
-}
-
-/// Whether the records of `law` sampled at `step` fit beside `records` records in the plan's
-/// budget ([`MAX_RECORDS`]); the stop dated `t0` (the segment's start) if not.
-pub(crate) fn check_budget(law: &TimeLaw, step: f64, records: usize, t0: f64) -> Result<(), Stop> {
-    let count = law.duration() / step;
-    if (count + records as f64).partial_cmp(&(MAX_RECORDS as f64)) != Some(Ordering::Less) {
-        return Err(Stop::RecordBudget {
-            t: t0,
-            duration: law.duration(),
-            records,
-            budget: MAX_RECORDS,
-        });
-    }
-    Ok(())
 }
 
 /// One state of the clocked path at a sample time of the law.
