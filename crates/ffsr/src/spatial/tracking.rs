@@ -534,7 +534,8 @@ impl TrackingScenario {
 pub struct TrackingRecord {
     /// Global time, s.
     pub t: f64,
-    /// Path time, s (paused during a reconfiguration; equal to `t` without one).
+    /// Path time, s (paused during a reconfiguration; equal to `t` without one, unless a
+    /// declared acceleration limit puts tracking on a slowed clock: then `τ(t) ≤ t`).
     pub tau: f64,
     /// Tracking or reconfiguration (`qsm`, `lookahead`).
     pub phase: Phase,
@@ -561,8 +562,9 @@ pub struct TrackingRecord {
 /// Result of a tracking run: the records up to the end of the path or up to a stop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tracking {
-    /// One record per step from `t = 0`; after a stop the last is the stopping state (left
-    /// out when its rates are not finite).
+    /// One record per step from `t = 0` (on a slowed clock also one at the end of every
+    /// tracking segment); after a stop the last is the stopping state (left out when its rates
+    /// are not finite).
     pub records: Vec<TrackingRecord>,
     /// Why the run ended before the end of the path (`None`: the whole path was tracked).
     pub stop: Option<Stop>,
