@@ -346,8 +346,9 @@ fn extreme_values_are_range_errors_not_nulls() {
     }
 }
 
-/// Keys whose `null` means "absent" (documented), not a number that overflowed.
-const OPTIONAL: [&str; 13] = [
+/// Keys whose `null` means "absent" (documented), not a number that overflowed: among them
+/// the limits a scenario does not declare (`settings.limits`).
+const OPTIONAL: [&str; 18] = [
     "robot",
     "stop_class",
     "preparatory_reconfiguration",
@@ -361,7 +362,15 @@ const OPTIONAL: [&str; 13] = [
     "stop_reason",
     "first_below_threshold",
     "threshold",
+    "joint_accel_deg_s2",
+    "joint_torque_nm",
+    "base_rate_deg_s",
+    "excursion_m",
+    "excursion_deg",
 ];
+
+/// Arrays whose `null` elements mean "absent": a joint without a declared range.
+const OPTIONAL_ELEMENTS: [&str; 1] = ["angle_range_deg"];
 
 fn assert_numbers_not_null(v: &Value, args: &[&str]) {
     match v {
@@ -370,7 +379,12 @@ fn assert_numbers_not_null(v: &Value, args: &[&str]) {
                 if x.is_null() {
                     assert!(OPTIONAL.contains(&k.as_str()), "ffsr {args:?}: {k} is null");
                 }
-                assert_numbers_not_null(x, args);
+                match x {
+                    Value::Array(a) if OPTIONAL_ELEMENTS.contains(&k.as_str()) => {
+                        a.iter().for_each(|e| assert_numbers_not_null(e, args));
+                    }
+                    _ => assert_numbers_not_null(x, args),
+                }
             }
         }
         Value::Array(a) => {
