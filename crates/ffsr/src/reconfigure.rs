@@ -42,7 +42,7 @@ pub use excursion::{
     BoundedOptions, BoundedReconfiguration, Excursion, ExcursionBound, Unmet, minimise_excursion,
     path_excursion, plan_bounded,
 };
-pub use min_time::MIN_TIME_HARMONICS;
+pub use min_time::{MIN_ACCEL_TIME_HARMONICS, MIN_TIME_HARMONICS, Timing};
 pub use sampling::{JointMotion, ReconfigSample};
 pub use solver::{HARMONICS_SCHEDULE, MAX_SOLVE_HARMONICS, WORK_BUDGET};
 pub use timing::{NEGLIGIBLE_PATH, TIME_LAW_INTERVALS};
@@ -183,6 +183,21 @@ pub fn plan_reconfiguration(
     target: &State,
     opts: &ReconfigOptions,
 ) -> Result<Reconfiguration, Error> {
+    plan_reconfiguration_timed(robot, start, target, opts, None)
+}
+
+/// [`plan_reconfiguration`] whose least-time reshaping ([`ReconfigOptions::min_time_work`])
+/// keeps, of the energy solution and the points its descent reaches, the one `timing` times
+/// shortest (the duration on the plan's time law under an acceleration or torque limit, which
+/// the rate-limited objective does not see); `None`: the descent's end when its rate-optimal
+/// duration is shorter.
+pub fn plan_reconfiguration_timed(
+    robot: &Robot,
+    start: &State,
+    target: &State,
+    opts: &ReconfigOptions,
+    timing: Option<Timing>,
+) -> Result<Reconfiguration, Error> {
     robot.check_state(start)?;
     robot.check_state(target)?;
     let n = robot.dof();
@@ -236,7 +251,7 @@ pub fn plan_reconfiguration(
     };
     plan.apply_time_scaling();
     if opts.min_time_work > 0 {
-        plan.reshape_min_time(robot, wanted_change(start, target), opts);
+        plan.reshape_min_time(robot, wanted_change(start, target), opts, timing);
     }
     Ok(plan)
 }

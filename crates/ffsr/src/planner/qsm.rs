@@ -24,7 +24,7 @@ use crate::max_kappa::{MaxKappaOptions, best_attitude, fiber_targets};
 use crate::model::Robot;
 use crate::reconfigure::{
     BoundedOptions, Excursion, ExcursionBound, ReconfigOptions, Reconfiguration,
-    TIME_LAW_INTERVALS, Unmet, plan_bounded, plan_reconfiguration,
+    TIME_LAW_INTERVALS, Timing, Unmet, plan_bounded, plan_reconfiguration_timed,
 };
 use crate::timelaw::{Boundary, TimeLaw};
 
@@ -337,7 +337,7 @@ fn attempt(
             }
         }
     } else {
-        let rec = plan_reconfiguration(robot, &start, target, ro)?;
+        let rec = planned(robot, options, ro, &start, target)?;
         let law = time_law(robot, options, &rec)?;
         (vec![rec], vec![law])
     };
@@ -459,9 +459,26 @@ pub(super) fn duration(
     start: &State,
     target: &State,
 ) -> Result<f64, Error> {
-    let rec = plan_reconfiguration(robot, start, target, ro)?;
+    let rec = planned(robot, options, ro, start, target)?;
     let law = time_law(robot, options, &rec)?;
     Ok(law.as_ref().map_or(rec.duration(), TimeLaw::duration))
+}
+
+/// The Basis-Algorithm reconfiguration from `start` to `target`; its least-time reshaping
+/// (when `ro.min_time_work > 0`) is judged on the plan's time law ([`time_law`]) when the plan
+/// declares a limit beyond the joint rate.
+fn planned(
+    robot: &Robot,
+    options: &PlanOptions,
+    ro: &ReconfigOptions,
+    start: &State,
+    target: &State,
+) -> Result<Reconfiguration, Error> {
+    let timed = |rec: &Reconfiguration| Some(time_law(robot, options, rec).ok()??.duration());
+    let limits = &options.limits;
+    let timing = (limits.smooth() || limits.base_rate.is_some())
+        .then_some(Timing { joint_accel: limits.joint_accel, duration: &timed });
+    plan_reconfiguration_timed(robot, start, target, ro, timing)
 }
 
 /// The phase-plane time law of a reconfiguration under the plan's declared limits, if any

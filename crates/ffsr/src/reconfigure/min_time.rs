@@ -15,6 +15,14 @@
 //! constraint along `∇g` (exact, from the solver's quadrature). The result replaces the energy
 //! solution only when it meets the solver's tolerance with a converged quadrature (twice the
 //! subintervals agree) and its rate-optimal duration is shorter.
+//!
+//! Under an acceleration limit `α` (a [`Timing`] from the plan) the nearly bang-bang optimum of
+//! `T` pays for its sharp reversals on the limited law, so the objective becomes the time on
+//! the maximum-velocity curve of both limits at constant `ṡ`,
+//! `∫₀¹ max_i max(|θ_i'|/ω, √(|θ_i''|/α)) ds` (smoothed by the same p-norm over the `2n`
+//! terms), with at least [`MIN_ACCEL_TIME_HARMONICS`] harmonics; and the energy solution and the
+//! point each exponent's descent ends at are all timed on the plan's own law (rest to rest,
+//! every declared limit), the shortest kept.
 
 use super::solver::{constraint, solve_intervals};
 use super::{ReconfigOptions, Reconfiguration, TimeScaling};
@@ -24,6 +32,10 @@ use std::f64::consts::PI;
 /// Fewest sine harmonics per joint of a reshaped path (more allow a closer approach to the
 /// bang-bang motion; the cost of each constraint evaluation grows with them).
 pub const MIN_TIME_HARMONICS: usize = 8;
+/// … under an acceleration limit (the rounded reversals of the joints need finer shapes: on
+/// the paper path's preparatory loop 12 harmonics time 4.815 s on the limited law, 8 take
+/// 4.869 s, 16 take 4.820 s).
+pub const MIN_ACCEL_TIME_HARMONICS: usize = 12;
 /// Exponents of the smoothed maximum, in order (continuation from smooth to nearly the max).
 const P_SCHEDULE: [f64; 5] = [8.0, 16.0, 32.0, 64.0, 128.0];
 /// Midpoint samples of `s` in the duration's quadrature.
@@ -41,33 +53,93 @@ const TRIAL_RESIDUAL: f64 = 1e-10;
 /// A constraint evaluation: `g(a) − wanted` and its gradient, `None` past the work budget.
 type Eval<'a> = dyn FnMut(&[f64], &mut [f64]) -> Option<f64> + 'a;
 
+/// The time law a reshaped path will run on when the plan declares limits beyond the joint
+/// rate ([`crate::reconfigure::plan_reconfiguration_timed`]).
+#[derive(Clone, Copy)]
+pub struct Timing<'a> {
+    /// The joint-acceleration limit of the law, rad/s²: the descent's objective weighs it.
+    pub joint_accel: Option<f64>,
+    /// The duration of a path on the law, s (`None` when it cannot be timed): the measure by
+    /// which the reshaping chooses among the energy solution and the points of its descent.
+    pub duration: &'a dyn Fn(&Reconfiguration) -> Option<f64>,
+}
+
+/// The path's samples: `rates[j][k − 1] = kπ cos(kπ s_j)` (`θ'` per coefficient) and, with an
+/// acceleration term, `curv[j][k − 1] = −(kπ)² sin(kπ s_j)` (`θ''`), at the midpoints `s_j`.
+struct Table {
+    rates: Vec<Vec<f64>>,
+    curv: Vec<Vec<f64>>,
+    /// `c = ω²/α`: the acceleration term of joint `i` is `√(c |θ_i''|)` (rad, as `|θ_i'|`).
+    accel_scale: Option<f64>,
+}
+
+impl Table {
+    fn new(harmonics: usize, accel_scale: Option<f64>) -> Table {
+        let s = |j: usize| (j as f64 + 0.5) / SAMPLES as f64;
+        let rates = (0..SAMPLES)
+            .map(|j| {
+                (1..=harmonics).map(|h| h as f64 * PI * (h as f64 * PI * s(j)).cos()).collect()
+            })
+            .collect();
+        let curv = if accel_scale.is_some() {
+            (0..SAMPLES)
+                .map(|j| {
+                    (1..=harmonics)
+                        .map(|h| -(h as f64 * PI).powi(2) * (h as f64 * PI * s(j)).sin())
+                        .collect()
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Table { rates, curv, accel_scale }
+    }
+}
+
 /// The smoothed duration `∫ N_p(θ'(s)) ds` (in units of rad, i.e. `ω T`) and its gradient in
-/// the coefficients, on the fixed midpoint samples `cos_table[j][k − 1] = kπ cos(kπ s_j)`.
+/// the coefficients, on the fixed midpoint samples of `table`. With an acceleration term the
+/// norm is over `(|θ_i'|, √(c |θ_i''|))`: `1/ṡ` on the maximum-velocity curve of a rate limit
+/// `ω` and an acceleration limit `α` at constant `ṡ` is `max_i max(|θ_i'|/ω, √(|θ_i''|/α))`.
 fn smoothed_duration(
     delta: &[f64],
     a: &[f64],
     harmonics: usize,
-    cos_table: &[Vec<f64>],
+    table: &Table,
     p: f64,
     grad: &mut [f64],
 ) -> f64 {
     let n = delta.len();
     grad.iter_mut().for_each(|g| *g = 0.0);
-    let w = 1.0 / cos_table.len() as f64;
+    let w = 1.0 / table.rates.len() as f64;
     let mut total = 0.0;
     let mut v = vec![0.0; n];
-    for row in cos_table {
+    let mut c = vec![0.0; n];
+    for (j, row) in table.rates.iter().enumerate() {
         v.copy_from_slice(delta);
         for k in 0..harmonics {
             for i in 0..n {
                 v[i] += a[k * n + i] * row[k];
             }
         }
-        let m = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let mut m = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        if let Some(scale) = table.accel_scale {
+            let crow = &table.curv[j];
+            c.iter_mut().for_each(|x| *x = 0.0);
+            for k in 0..harmonics {
+                for i in 0..n {
+                    c[i] += a[k * n + i] * crow[k];
+                }
+            }
+            c.iter_mut().for_each(|x| *x = (scale * x.abs()).sqrt() * x.signum());
+            m = c.iter().fold(m, |m, x| m.max(x.abs()));
+        }
         if m == 0.0 {
             continue;
         }
-        let sum: f64 = v.iter().map(|x| (x.abs() / m).powf(p)).sum();
+        let mut sum: f64 = v.iter().map(|x| (x.abs() / m).powf(p)).sum();
+        if table.accel_scale.is_some() {
+            sum += c.iter().map(|x| (x.abs() / m).powf(p)).sum::<f64>();
+        }
         let norm = m * sum.powf(1.0 / p);
         total += w * norm;
         for i in 0..n {
@@ -75,6 +147,20 @@ fn smoothed_duration(
             let d = (v[i].abs() / norm).powf(p - 1.0) * v[i].signum();
             for k in 0..harmonics {
                 grad[k * n + i] += w * d * row[k];
+            }
+        }
+        if let Some(scale) = table.accel_scale {
+            let crow = &table.curv[j];
+            for i in 0..n {
+                // u = √(c|x|) sign x: ∂N_p/∂x = (|u|/N_p)^{p−1} sign(u) · c / (2|u|).
+                if c[i] == 0.0 {
+                    continue;
+                }
+                let d =
+                    (c[i].abs() / norm).powf(p - 1.0) * c[i].signum() * scale / (2.0 * c[i].abs());
+                for k in 0..harmonics {
+                    grad[k * n + i] += w * d * crow[k];
+                }
             }
         }
     }
@@ -85,12 +171,20 @@ impl Reconfiguration {
     /// Reshapes the solved path for least rate-limited duration (module docs); keeps it as it
     /// is when the reshaped one is not shorter or does not meet the tolerance. `wanted`: the
     /// base-attitude change, rad.
-    pub(super) fn reshape_min_time(&mut self, robot: &Robot, wanted: f64, opts: &ReconfigOptions) {
+    pub(super) fn reshape_min_time(
+        &mut self,
+        robot: &Robot,
+        wanted: f64,
+        opts: &ReconfigOptions,
+        timing: Option<Timing>,
+    ) {
         if self.scaling != TimeScaling::RateOptimal || self.duration <= 0.0 {
             return;
         }
         let n = self.n();
-        let k = self.harmonics.max(MIN_TIME_HARMONICS);
+        let accel = timing.and_then(|t| t.joint_accel);
+        let fewest = if accel.is_some() { MIN_ACCEL_TIME_HARMONICS } else { MIN_TIME_HARMONICS };
+        let k = self.harmonics.max(fewest);
         let m = k * n;
         let mut a = self.coeffs.clone();
         a.resize(m, 0.0);
@@ -106,12 +200,7 @@ impl Reconfiguration {
             (work.get() <= budget)
                 .then(|| constraint(robot, &start, &delta, a, k, intervals, grad) - wanted)
         };
-        let cos_table: Vec<Vec<f64>> = (0..SAMPLES)
-            .map(|j| {
-                let s = (j as f64 + 0.5) / SAMPLES as f64;
-                (1..=k).map(|h| h as f64 * PI * (h as f64 * PI * s).cos()).collect()
-            })
-            .collect();
+        let table = Table::new(k, accel.map(|alpha| self.max_joint_rate.powi(2) / alpha));
         // Newton on g along ∇g (the least-norm correction), from `x`; the residual reached.
         let restore = |x: &mut Vec<f64>, eval: &mut Eval, tol: f64| -> Option<f64> {
             let mut gg = vec![0.0; m];
@@ -137,8 +226,13 @@ impl Reconfiguration {
         let mut gg = vec![0.0; m];
         let mut scratch = vec![0.0; m];
         let mut step = 1e-2;
+        // The point reached at the end of each exponent's descent (the candidates of `timing`).
+        let mut snapshots: Vec<Vec<f64>> = Vec::new();
         'schedule: for &p in &P_SCHEDULE {
-            let mut t = smoothed_duration(&delta, &a, k, &cos_table, p, &mut gt);
+            if timing.is_some() && p != P_SCHEDULE[0] {
+                snapshots.push(a.clone());
+            }
+            let mut t = smoothed_duration(&delta, &a, k, &table, p, &mut gt);
             for _ in 0..STEPS_PER_P {
                 if eval(&a, &mut gg).is_none() {
                     break 'schedule;
@@ -167,7 +261,7 @@ impl Reconfiguration {
                 for _ in 0..20 {
                     let mut trial: Vec<f64> = a.iter().zip(&d).map(|(x, y)| x + step * y).collect();
                     if restore(&mut trial, &mut eval, TRIAL_RESIDUAL).is_some() {
-                        let tt = smoothed_duration(&delta, &trial, k, &cos_table, p, &mut scratch);
+                        let tt = smoothed_duration(&delta, &trial, k, &table, p, &mut scratch);
                         if tt < t - 1e-4 * step * slope {
                             let gain = t - tt;
                             a = trial;
@@ -192,15 +286,62 @@ impl Reconfiguration {
                 }
             }
         }
-        // Polish to the solver's tolerance (a few Newton steps from a point within 1e-10 rad,
-        // outside the budget of the descent); the quadrature must be converged there.
-        let mut exact = |a: &[f64], grad: &mut [f64]| {
-            Some(constraint(robot, &start, &delta, a, k, intervals, grad) - wanted)
-        };
-        let Some(r) = restore(&mut a, &mut exact, opts.tolerance) else { return };
-        let r_fine = constraint(robot, &start, &delta, &a, k, 2 * intervals, &mut gg) - wanted;
-        if (r_fine - r).abs().is_nan() || (r_fine - r).abs() > 0.1 * opts.tolerance {
+        snapshots.push(a);
+        let Some(timing) = timing else {
+            let last = snapshots.pop().expect("the descent's end");
+            if let Some(shaped) = self.polished(robot, wanted, opts, last)
+                && shaped.duration < self.duration
+            {
+                *self = shaped;
+            }
             return;
+        };
+        let mut best = (timing.duration)(self).unwrap_or(f64::INFINITY);
+        for a in snapshots {
+            let Some(shaped) = self.polished(robot, wanted, opts, a) else { continue };
+            let Some(d) = (timing.duration)(&shaped) else { continue };
+            if d < best {
+                best = d;
+                *self = shaped;
+            }
+        }
+    }
+
+    /// The path of coefficients `a` (of [`MIN_TIME_HARMONICS`] or more harmonics) polished to
+    /// the solver's tolerance, with its rate-optimal time law; `None` when the polish fails or
+    /// the quadrature is not converged there (twice the subintervals disagree).
+    fn polished(
+        &self,
+        robot: &Robot,
+        wanted: f64,
+        opts: &ReconfigOptions,
+        mut a: Vec<f64>,
+    ) -> Option<Reconfiguration> {
+        let n = self.n();
+        let k = a.len() / n;
+        let intervals = solve_intervals(k);
+        let start = &self.start.joints;
+        let delta = &self.delta;
+        let mut gg = vec![0.0; a.len()];
+        // A few Newton steps from a point within 1e-10 rad, outside the budget of the descent.
+        let mut r = constraint(robot, start, delta, &a, k, intervals, &mut gg) - wanted;
+        for _ in 0..RESTORE_ITERATIONS {
+            if !r.is_finite() || r.abs() <= opts.tolerance {
+                break;
+            }
+            let norm2: f64 = gg.iter().map(|g| g * g).sum();
+            if norm2 == 0.0 {
+                return None;
+            }
+            a.iter_mut().zip(&gg).for_each(|(x, g)| *x -= r * g / norm2);
+            r = constraint(robot, start, delta, &a, k, intervals, &mut gg) - wanted;
+        }
+        if r.is_nan() || r.abs() > opts.tolerance {
+            return None;
+        }
+        let r_fine = constraint(robot, start, delta, &a, k, 2 * intervals, &mut gg) - wanted;
+        if (r_fine - r).is_nan() || (r_fine - r).abs() > 0.1 * opts.tolerance {
+            return None;
         }
         let mut shaped = Reconfiguration {
             coeffs: a,
@@ -210,8 +351,78 @@ impl Reconfiguration {
             ..self.clone()
         };
         shaped.apply_time_scaling();
-        if shaped.duration < self.duration {
-            *self = shaped;
+        Some(shaped)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reconfigure::tests::k1_to_m1;
+    use crate::reconfigure::{TIME_LAW_INTERVALS, WORK_BUDGET, plan_reconfiguration_timed};
+    use crate::timelaw::{Boundary, Bounds};
+
+    /// The smoothed duration's gradient, with and without the acceleration term, against
+    /// central differences.
+    #[test]
+    fn smoothed_duration_gradient_matches_finite_differences() {
+        let (n, k) = (3, 4);
+        let delta = [0.7, -0.4, 0.2];
+        let a: Vec<f64> = (0..n * k).map(|j| 0.05 * ((j as f64 * 1.7).sin() + 0.3)).collect();
+        for scale in [None, Some(0.4)] {
+            let table = Table::new(k, scale);
+            let mut grad = vec![0.0; n * k];
+            let mut scratch = vec![0.0; n * k];
+            smoothed_duration(&delta, &a, k, &table, 16.0, &mut grad);
+            for j in 0..n * k {
+                let h = 1e-6;
+                let (mut up, mut down) = (a.clone(), a.clone());
+                up[j] += h;
+                down[j] -= h;
+                let fd = (smoothed_duration(&delta, &up, k, &table, 16.0, &mut scratch)
+                    - smoothed_duration(&delta, &down, k, &table, 16.0, &mut scratch))
+                    / (2.0 * h);
+                assert!(
+                    (fd - grad[j]).abs() <= 1e-6 * (1.0 + fd.abs()),
+                    "{scale:?} {j}: {fd} vs {}",
+                    grad[j]
+                );
+            }
         }
+    }
+
+    /// Under an acceleration limit the reshaping judged on the limited law (rest to rest) is
+    /// shorter on that law than the rate-only reshaping and than the energy solution, and still
+    /// reaches the target attitude.
+    #[test]
+    fn reshaping_judged_on_the_accel_limited_law_is_shorter_there() {
+        let (robot, k1, m1) = k1_to_m1();
+        let bounds = Bounds {
+            joint_rate: 50f64.to_radians(),
+            joint_accel: Some(100f64.to_radians()),
+            joint_torque: None,
+            base_rate: None,
+        };
+        let law = |r: &Reconfiguration| {
+            r.time_optimal(&robot, &bounds, TIME_LAW_INTERVALS, Boundary::Rest, Boundary::Rest)
+                .ok()
+                .map(|l| l.duration())
+        };
+        let energy =
+            plan_reconfiguration_timed(&robot, &k1, &m1, &ReconfigOptions::default(), None)
+                .unwrap();
+        let opts = ReconfigOptions { min_time_work: WORK_BUDGET / 8, ..Default::default() };
+        let rate_only = plan_reconfiguration_timed(&robot, &k1, &m1, &opts, None).unwrap();
+        let timing = Timing { joint_accel: bounds.joint_accel, duration: &law };
+        let timed = plan_reconfiguration_timed(&robot, &k1, &m1, &opts, Some(timing)).unwrap();
+        let (te, tr, tt) = (law(&energy).unwrap(), law(&rate_only).unwrap(), law(&timed).unwrap());
+        eprintln!(
+            "K1→M1 at 100 °/s²: energy {te:.4} s, rate-only reshaping {tr:.4} s, timed {tt:.4} s"
+        );
+        assert!(tt < tr && tt < te, "{tt} vs {tr}, {te}");
+        assert!(timed.harmonics() >= MIN_ACCEL_TIME_HARMONICS);
+        assert!(timed.attitude_error() <= 1e-12);
+        let end = robot.integrate_base_attitude(k1.base_attitude, &timed, 0.0, 1.0, 4000).unwrap();
+        assert!((end.base_attitude - m1.base_attitude).abs() < 1e-10);
     }
 }
