@@ -10,11 +10,12 @@
 //! deficit ([`straight_line_deficit`]: the base rotation the joint loops must add, which sets
 //! their size). Each listed candidate's future is simulated (lookahead's screening, the plan's
 //! tracking law at a coarse step) and its reconfiguration solved and timed under the plan's
-//! limits ([`super::qsm::duration`]). The max-κ configuration is listed too. The cheapest
-//! of those whose future keeps the margin is the target (the others are its fallbacks). When
-//! none does, the whole fiber is screened as [`Target::Lookahead`](super::Target::Lookahead)
-//! screens it: the start that carries the path furthest, the cheapest among equals — a
-//! near target that only postpones the trigger a little would pause again at once.
+//! limits ([`super::qsm::duration`]). The cheapest of those whose future keeps the margin is
+//! the target (the others, and the max-κ configuration, are its fallbacks). When none does,
+//! the whole fiber is screened as [`Target::Lookahead`](super::Target::Lookahead) screens it:
+//! the cheapest start that clears the path, else the one that carries it furthest — a near
+//! target that only postpones the trigger a little would pause again at once, and the max-κ
+//! configuration, which often clears, is rarely the cheapest start that does.
 //!
 //! On a heavy base the difference is large: the base hardly turns, so the max-κ target's base
 //! attitude must come from large joint loops, while κ is often ample a degree or two of base
@@ -115,19 +116,15 @@ pub(super) fn reconfigure(
         let r = screen.simulate(y, tau, Some(o.threshold));
         c.clears = r.completes() && r.min_kappa >= level;
     });
-    // Only the clearing candidates are timed; the max-κ one (listed last) only when it is the
-    // only one: it is the costly loop the near ones exist to avoid, and stays their fallback.
-    let near_clear = listed[..near_count].iter().any(|c| c.clears);
-    listed.par_iter_mut().enumerate().for_each(|(i, c)| {
-        if c.clears && (i < near_count || !near_clear) {
-            c.duration = qsm::duration(robot, options, &timing, &start, &c.state).ok();
-        }
-    });
-    if !listed.iter().any(|c| c.clears) {
-        // No near candidate clears the path: the whole fiber screened (lookahead's rule, the
-        // start that carries the path furthest, cheapest among equals; qsm's max-κ target when
-        // none carries it beyond the trigger). A near target that only postpones the trigger
-        // by a little would make the next pause at once.
+    // Only the near clearing candidates are timed: the max-κ one (listed last) is the costly
+    // loop the near ones exist to avoid, and stays their fallback.
+    if !listed[..near_count].iter().any(|c| c.clears) {
+        // No near candidate clears the path: the whole fiber screened (lookahead's rule: the
+        // cheapest start that clears the path, else the one that carries it furthest; qsm's
+        // max-κ target when none carries it beyond the trigger). The max-κ target clearing the
+        // path does not make it the cheapest start that does: on a heavy base the base
+        // attitude that clears may be a fraction of the way to it. A near target that only
+        // postpones the trigger by a little would make the next pause at once.
         return super::lookahead::reconfigure(
             core,
             method,
@@ -138,6 +135,11 @@ pub(super) fn reconfigure(
             resumes,
         );
     }
+    listed[..near_count].par_iter_mut().for_each(|c| {
+        if c.clears {
+            c.duration = qsm::duration(robot, options, &timing, &start, &c.state).ok();
+        }
+    });
     // The clearing candidates by least time (a failed timing last), then the smaller
     // amplitude; the others after them as fallbacks; within each, the candidates tracking can
     // resume from at once first.

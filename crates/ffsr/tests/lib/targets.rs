@@ -93,6 +93,58 @@ fn nearest_on_a_heavy_base_takes_a_fraction_of_the_max_kappa_loop() {
     assert!(pn.records.iter().all(|r| r.rates.iter().all(|v| v.abs() <= w * (1.0 + 1e-9))));
 }
 
+/// A heavy base as a user would write it: the small servicer's arm (`examples/smallsat.toml`)
+/// on a 5000 kg base of 15000 kg m² (joint 1 m from its centre), its paper-path scenario
+/// (`examples/smallsat-paperpath.toml`). At τ = 9.05 s the arm is nearly stretched and the
+/// joint-rate trigger fires; the max-κ configuration is 68° of base attitude away and its loop
+/// takes 176 s (9.2 m of end-effector excursion). Configurations a degree away already have
+/// 2.6 times the κ, but every one within 9° of base attitude only postpones the trigger (by
+/// 0.2–2.5 s of path): the least base rotation whose future clears the path is ≈ 20°, and
+/// the heavy base makes nearly all of it from loops. `nearest` then screens the whole fiber
+/// for the cheapest start that clears, instead of taking the max-κ one because it clears.
+#[test]
+fn nearest_on_a_heavy_servicer_screens_for_the_cheapest_clearing_start() {
+    let link = |mass, inertia, length| Link { mass, inertia, length, com: 0.5 };
+    let robot = Robot::new(
+        Some("smallsat arm, 5000 kg base".into()),
+        Base { mass: 5000.0, inertia: 15000.0, joint_offset: 1.0 },
+        vec![link(20.0, 6.6667, 2.0), link(15.0, 4.05, 1.8), link(10.0, 0.8333, 1.0)],
+    )
+    .unwrap();
+    let run = |target| {
+        let mut s = Scenario::paper("qsm").unwrap();
+        s.initial = ffsr::State::new(0.0, [80f64, 60.0, -60.0].map(f64::to_radians).to_vec());
+        s.path = ffsr::path::DesiredPath::paper(robot.pose(&s.initial)).unwrap();
+        s.robot = robot.clone();
+        s.method = Method::Qsm(QsmOptions { target, ..QsmOptions::default() });
+        let p = s.run().unwrap();
+        assert!(p.completed(), "{:?}", p.stop_reason());
+        check_exact(&s, &p);
+        let Method::Qsm(o) = s.method else { unreachable!() };
+        for r in p.tracking_records() {
+            assert!(s.robot.kappa(&r.state()).unwrap() >= o.threshold * (1.0 - 1e-9));
+        }
+        p
+    };
+    let (pf, pn) = (run(Target::MaxKappa), run(Target::Nearest));
+    let (tf, tn) = (reconfiguration_time(&pf), reconfiguration_time(&pn));
+    let turn = |p: &Plan| {
+        let r = &p.reconfigurations[0];
+        (r.end.base_attitude - r.start.base_attitude).to_degrees()
+    };
+    eprintln!(
+        "heavy servicer: max_kappa {tf:.3} s ({:.1}° of base attitude), nearest {tn:.3} s \
+         ({:.1}°), ratio {:.3}",
+        turn(&pf),
+        turn(&pn),
+        tn / tf
+    );
+    assert_eq!((pf.reconfigurations.len(), pn.reconfigurations.len()), (1, 1));
+    assert!(tf > 150.0, "max_kappa {tf} s");
+    assert!(tn <= 0.45 * tf, "nearest {tn} s vs max_kappa {tf} s");
+    assert!(turn(&pn) < 0.5 * turn(&pf));
+}
+
 /// qsm with the screened target on the paper path: completes, exact, and pauses no more
 /// often than the paper's max-κ rule.
 #[test]
