@@ -34,6 +34,8 @@
 //! # (waypoint velocities: rate_deg_s, vx, vy; interpolation cubic | hermite | linear)
 //! # … or an arc of the position (an attitude profile beside it is optional):
 //! # arc = { centre = [13.5, 0.5], sweep_deg = 90, speed = 0.05, ramp = 1.0 }
+//! # arc = { centre = [13.5, 0.5], radius = 0.6, start_angle_deg = 30, end_angle_deg = -45,
+//! #         duration = 10.0, ramp = 1.0 }   # turns end − start; starts at the initial pose
 //! # arc = { via = [14.0, 1.0], end = [13.6, 1.4], duration = 10.0, ramp = 1.0 }
 //! # … or a CSV file of knots (t,attitude_deg,x,y[,rate_deg_s,vx,vy]; relative to this file):
 //! # csv = "path.csv"
@@ -215,6 +217,8 @@ struct ArcFile {
     radius: Option<f64>,
     via: Option<[f64; 2]>,
     end: Option<[f64; 2]>,
+    start_angle_deg: Option<f64>,
+    end_angle_deg: Option<f64>,
     duration: Option<f64>,
     speed: Option<f64>,
     ramp: f64,
@@ -592,8 +596,11 @@ fn parse_path(
 }
 
 /// `path.arc`: about `centre` by `sweep_deg` (radius and start angle from the start point;
-/// `radius`, if given, must agree), or through `via` to `end`; over `duration` or at the
-/// cruise `speed` (m/s), with `ramp` (s) at each end.
+/// `radius`, if given, must agree), about `centre` with `radius` from `start_angle_deg` to
+/// `end_angle_deg` (the turn `end − start`, counter-clockwise when positive; the start point
+/// `centre + radius·(cos, sin)(start_angle_deg)` must be the initial end-effector position), or
+/// through `via` to `end`; over `duration` or at the cruise `speed` (m/s), with `ramp` (s) at
+/// each end.
 fn parse_arc(
     a: &ArcFile,
     start: Pose,
@@ -603,32 +610,90 @@ fn parse_arc(
         Ok([within(v[0], MAX_POSITION_M, "m", f)?, within(v[1], MAX_POSITION_M, "m", f)?])
     };
     let from = [start.x, start.y];
+    // Within 1e-6 m (relative beyond 1 m) of the initial end-effector position: the rule of
+    // every form that restates the start (a CSV's t = 0 row, an arc's radius).
+    let near = |d: f64, scale: f64| d < CSV_START_TOLERANCE * scale.max(1.0);
+    let angles = (a.start_angle_deg, a.end_angle_deg);
     // The arc's geometry first (duration filled in below).
-    let mut arc = match (a.centre, a.sweep_deg, a.via, a.end) {
-        (Some(c), Some(sweep), None, None) => {
+    let mut arc = match (a.centre, a.sweep_deg, a.via, a.end, angles) {
+        (Some(c), Some(sweep), None, None, (None, None)) => {
             let centre = point(c, "path.arc.centre")?;
             let sweep = angle_deg(sweep, "path.arc.sweep_deg")?.to_radians();
             ArcPath { centre, sweep, duration: 1.0, ramp: 0.0 }
         }
-        (None, None, Some(via), Some(end)) => {
+        (Some(c), None, None, None, (Some(a0), Some(a1))) => {
+            let centre = point(c, "path.arc.centre")?;
+            let Some(r) = a.radius else {
+                return Err(invalid(
+                    "path.arc.radius",
+                    "is missing (start_angle_deg and end_angle_deg need centre and radius)".into(),
+                ));
+            };
+            let r =
+                positive(within(r, MAX_POSITION_M, "m", "path.arc.radius")?, "path.arc.radius")?;
+            let a0 = angle_deg(a0, "path.arc.start_angle_deg")?;
+            let a1 = angle_deg(a1, "path.arc.end_angle_deg")?;
+            if a1 == a0 {
+                return Err(invalid(
+                    "path.arc.end_angle_deg",
+                    format!(
+                        "must differ from start_angle_deg ({}°): the arc turns by end − start",
+                        show_number(a0)
+                    ),
+                ));
+            }
+            let (s, c) = a0.to_radians().sin_cos();
+            let at = [centre[0] + r * c, centre[1] + r * s];
+            let off = (at[0] - from[0]).hypot(at[1] - from[1]);
+            if !near(off, r) {
+                return Err(invalid(
+                    "path.arc.start_angle_deg",
+                    format!(
+                        "puts the arc's start at ({}, {}) m, {off:.3e} m from the initial \
+                         end-effector position ({}, {}) m (the arc starts there)",
+                        show_number(at[0]),
+                        show_number(at[1]),
+                        show_number(from[0]),
+                        show_number(from[1])
+                    ),
+                ));
+            }
+            ArcPath { centre, sweep: (a1 - a0).to_radians(), duration: 1.0, ramp: 0.0 }
+        }
+        (None, None, Some(via), Some(end), (None, None)) => {
             if a.radius.is_some() {
-                return Err(invalid("path.arc.radius", "applies with centre and sweep_deg".into()));
+                return Err(invalid(
+                    "path.arc.radius",
+                    "applies with centre and sweep_deg or the start and end angles".into(),
+                ));
             }
             let (via, end) = (point(via, "path.arc.via")?, point(end, "path.arc.end")?);
             ArcPath::through(from, via, end, 1.0, 0.0)?
         }
+        (_, _, _, _, (Some(_), None)) => {
+            return Err(invalid(
+                "path.arc.end_angle_deg",
+                "is missing (given start_angle_deg)".into(),
+            ));
+        }
+        (_, _, _, _, (None, Some(_))) => {
+            return Err(invalid(
+                "path.arc.start_angle_deg",
+                "is missing (given end_angle_deg)".into(),
+            ));
+        }
         _ => {
             return Err(Error::InvalidArgument {
-                what: "path.arc: give centre and sweep_deg, or via and end (the arc starts at \
-                       the initial end-effector position)"
+                what: "path.arc: give centre and sweep_deg, centre, radius, start_angle_deg and \
+                       end_angle_deg, or via and end (the arc starts at the initial end-effector \
+                       position)"
                     .into(),
             });
         }
     };
     let radius = (from[0] - arc.centre[0]).hypot(from[1] - arc.centre[1]);
     if let Some(r) = a.radius
-        && (r - radius).abs().partial_cmp(&(CSV_START_TOLERANCE * radius.max(1.0)))
-            != Some(std::cmp::Ordering::Less)
+        && !near((r - radius).abs(), radius)
     {
         return Err(invalid(
             "path.arc.radius",

@@ -5,4 +5,5 @@
 //! Run one module: `cargo test --workspace --test io nplan::`.
 
 mod nplan;
+mod path_forms;
 mod scenario_file;
