@@ -86,6 +86,7 @@
 //! ```
 
 use crate::robot_file::{PRESETS, RobotFile, preset};
+use csv::StringRecord;
 use ffsr::error::{Error, show_number};
 use ffsr::kinematics::{Pose, State};
 use ffsr::model::Robot;
@@ -769,6 +770,39 @@ fn parse_waypoints(
     DesiredPath::waypoints_with_velocities(start, &knots, &velocities, interpolation)
 }
 
+/// The records of a path CSV file (planar or spatial) with their line numbers: each line's
+/// fields split and unquoted by the `csv` crate (RFC 4180 quoting), whitespace around fields
+/// trimmed; blank lines and comment lines (`#` first, after any indentation) skipped. A record
+/// is one line (the files hold numbers: no line breaks inside quotes), so the line numbers of
+/// errors are the file's own.
+pub(crate) fn csv_records(
+    text: &str,
+) -> impl Iterator<Item = Result<(usize, StringRecord), Error>> {
+    let mut builder = csv::ReaderBuilder::new();
+    builder.has_headers(false).flexible(true).trim(csv::Trim::All);
+    text.lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l))
+        .filter(|(_, l)| {
+            let l = l.trim();
+            !l.is_empty() && !l.starts_with('#')
+        })
+        .map(move |(line, l)| {
+            let bad = |what: String| invalid(&format!("path.csv line {line}"), what);
+            let mut reader = builder.from_reader(l.as_bytes());
+            let mut record = StringRecord::new();
+            match reader.read_record(&mut record) {
+                Ok(true) => {}
+                Ok(false) => return Err(bad("holds no record".into())),
+                Err(e) => return Err(bad(format!("is not CSV: {e}"))),
+            }
+            if reader.read_record(&mut StringRecord::new()).is_ok_and(|more| more) {
+                return Err(bad("holds more than one record (a carriage return inside it)".into()));
+            }
+            Ok((line, record))
+        })
+}
+
 /// The knots of a path CSV file and their optional velocities `(φ̇_e, ẋ, ẏ)`.
 pub type CsvKnots = (Vec<Waypoint>, Vec<[Option<f64>; 3]>);
 
@@ -787,11 +821,6 @@ pub fn parse_path_csv(text: &str, start: Pose, task: Task) -> Result<CsvKnots, E
             format!("is {} bytes; at most {MAX_PATH_CSV_BYTES} (the budget)", text.len()),
         ));
     }
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
     let rows = text.lines().count();
     if rows > MAX_PATH_CSV_ROWS + 1 {
         return Err(invalid(
@@ -799,14 +828,15 @@ pub fn parse_path_csv(text: &str, start: Pose, task: Task) -> Result<CsvKnots, E
             format!("has {rows} lines; at most {MAX_PATH_CSV_ROWS} rows and a header (the budget)"),
         ));
     }
+    let mut lines = csv_records(text);
     let (pose_cols, velocity_cols): (&[&str], &[&str]) = match task {
         Task::Pose => (&["t", "attitude_deg", "x", "y"], &["rate_deg_s", "vx", "vy"]),
         Task::Position => (&["t", "x", "y"], &["vx", "vy"]),
     };
-    let Some((_, header)) = lines.next() else {
+    let Some(header) = lines.next().transpose()?.map(|(_, h)| h) else {
         return Err(invalid("path.csv", "is empty (it needs a header and rows)".into()));
     };
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let names: Vec<&str> = header.iter().collect();
     let with_velocities: Vec<&str> = pose_cols.iter().chain(velocity_cols).copied().collect();
     let has_velocities = if names == pose_cols {
         false
@@ -817,16 +847,18 @@ pub fn parse_path_csv(text: &str, start: Pose, task: Task) -> Result<CsvKnots, E
             "path.csv",
             format!(
                 "line 1 must be the header {} (optionally followed by {}) for task = \"{task}\", \
-                 got {header}",
+                 got {}",
                 pose_cols.join(","),
-                velocity_cols.join(",")
+                velocity_cols.join(","),
+                names.join(",")
             ),
         ));
     };
     let mut knots = Vec::new();
     let mut velocities = Vec::new();
-    for (line, row) in lines {
-        let cells: Vec<&str> = row.split(',').map(str::trim).collect();
+    for rec in lines {
+        let (line, row) = rec?;
+        let cells: Vec<&str> = row.iter().collect();
         if cells.len() != names.len() {
             return Err(invalid(
                 &format!("path.csv line {line}"),

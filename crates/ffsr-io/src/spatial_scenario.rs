@@ -463,19 +463,16 @@ fn pose_csv(text: &str, start: &nalgebra::Isometry3<f64>) -> Result<Vec<PoseWayp
             "path.csv has {rows} lines; at most {MAX_PATH_CSV_ROWS} rows and a header (the budget)"
         );
     }
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let header: Vec<&str> =
-        lines.next().map(|(_, h)| h.split(',').map(str::trim).collect()).unwrap_or_default();
+    let mut lines = crate::scenario_file::csv_records(text);
+    let header = lines.next().transpose()?.map(|(_, h)| h).unwrap_or_default();
+    let header: Vec<&str> = header.iter().collect();
     if header != HEADER {
         bail!("path.csv must start with the header {}, got {}", HEADER.join(","), header.join(","));
     }
     let mut out: Vec<PoseWaypoint> = Vec::new();
-    for (line, row) in lines {
-        let cells: Vec<&str> = row.split(',').map(str::trim).collect();
+    for rec in lines {
+        let (line, row) = rec?;
+        let cells: Vec<&str> = row.iter().collect();
         if cells.len() != HEADER.len() {
             bail!(
                 "path.csv line {line} has {} values; the header has {}",

@@ -99,3 +99,91 @@ fn bad_start_and_end_angles_name_their_field() {
     let e = err(&text.replace("speed = 0.02", "sweep_deg = 10.0, speed = 0.02"));
     assert!(e.starts_with("path.arc: give centre and sweep_deg, centre, radius"), "{e}");
 }
+
+/// A plain path CSV and the same knots written with what CSV writers and people add: quoted
+/// fields (the header's names and every other row, as writers that quote everything do), spaces
+/// around the other rows' fields, CRLF line ends, blank lines and comment lines (indented,
+/// holding commas and quotes).
+fn plain_and_decorated(header: &str, rows: &[Vec<f64>]) -> (String, String) {
+    let join = |r: &[f64], f: &dyn Fn(f64) -> String| {
+        r.iter().map(|v| f(*v)).collect::<Vec<_>>().join(",")
+    };
+    let plain: Vec<String> = rows.iter().map(|r| join(r, &|v| format!("{v:?}"))).collect();
+    let decorated_rows: Vec<String> = rows
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            if k % 2 == 0 {
+                join(r, &|v| format!("\"{v:?}\""))
+            } else {
+                join(r, &|v| format!("  {v:?}\t"))
+            }
+        })
+        .collect();
+    let head: Vec<String> = header.split(',').map(|h| format!("\"{h}\"")).collect();
+    let decorated = format!(
+        "# knots, from \"a tool\"\r\n{}\r\n\r\n  # an indented comment, with, commas\r\n{}\r\n",
+        head.join(","),
+        decorated_rows.join("\r\n\r\n")
+    );
+    (format!("{header}\n{}\n", plain.join("\n")), decorated)
+}
+
+#[test]
+fn a_planar_path_csv_reads_quoted_fields_spaces_and_comment_lines_as_the_plain_file() {
+    let s = Scenario::paper("qsm").unwrap().path.start();
+    let rows: Vec<Vec<f64>> = (0..=8)
+        .map(|k| {
+            let t = 0.5 * k as f64;
+            vec![t, s.attitude.to_degrees() - 0.1 * t, s.x - 0.05 * t, s.y + 0.01 * t * t]
+        })
+        .collect();
+    let (plain, decorated) = plain_and_decorated("t,attitude_deg,x,y", &rows);
+    let text = format!("{HEAD}[path]\ncsv = \"path.csv\"\ninterpolation = \"hermite\"\n");
+    let read = |csv: &str| {
+        ffsr_io::scenario_file::from_toml_str_with_files(
+            &text,
+            |_: &str| -> Result<ffsr::Robot, ffsr::Error> { unreachable!("no robot file") },
+            |_| Ok(csv.to_string()),
+        )
+    };
+    let a = read(&plain).unwrap();
+    assert_eq!(a, read(&decorated).unwrap());
+    assert!((a.path.pose(4.0).x - (s.x - 0.2)).abs() < 1e-12);
+    // Errors still name the file's own line: the fourth knot is on line 11 of the decorated
+    // file (comment, header, blank, comment, then knots on every other line from line 5).
+    let bad = decorated.replacen(&format!("  {:?}\t", rows[3][2]), "  x0\t", 1);
+    let e = read(&bad).unwrap_err().to_string();
+    assert!(e.starts_with("path.csv line 11, column x must be a number, got 'x0'"), "{e}");
+}
+
+#[test]
+fn a_spatial_path_csv_reads_quoted_fields_spaces_and_comment_lines_as_the_plain_file() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let example = std::fs::read_to_string(root.join("examples/ur5_satellite.toml")).unwrap();
+    let urdf = root.join("tests/data/ur5_on_satellite.urdf");
+    let wp = example.lines().find(|l| l.starts_with("waypoints = ")).unwrap();
+    let text = example
+        .replace(
+            "\"../tests/data/ur5_on_satellite.urdf\"",
+            &format!("{:?}", urdf.to_str().unwrap()),
+        )
+        .replace(wp, "csv = \"path.csv\"");
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let rows = vec![
+        vec![1.0, 0.40, 0.10, 0.30, 1.0, 0.0, 0.0, 0.0],
+        vec![2.5, 0.42, 0.12, 0.28, h, 0.0, 0.0, h],
+        vec![4.0, 0.45, 0.10, 0.25, 0.6, 0.0, 0.0, 0.8],
+    ];
+    let (plain, decorated) = plain_and_decorated("t,x,y,z,qw,qx,qy,qz", &rows);
+    let dir = tempfile::tempdir().unwrap();
+    let read = |csv: &str| {
+        std::fs::write(dir.path().join("path.csv"), csv).unwrap();
+        ffsr_io::spatial_scenario::parse_spatial_scenario(&text, dir.path(), None)
+    };
+    let a = read(&plain).unwrap().tracking.path;
+    assert_eq!(a, read(&decorated).unwrap().tracking.path);
+    let bad = decorated.replacen(&format!("\"{:?}\"", rows[2][7]), "\"one\"", 1);
+    let e = format!("{:#}", read(&bad).err().unwrap());
+    assert!(e.contains("path.csv line 9, column qz must be a number, got 'one'"), "{e}");
+}
