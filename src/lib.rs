@@ -1,7 +1,7 @@
 //! The command line of `ffsr`: the commands' flags, progress and text for people. What the
 //! commands read and write (robot and scenario files, URDF, the plans' and studies' files and
-//! figures, robot export) is the `ffsr-io` crate's, which the Python package shares; its
-//! modules are re-exported here under the names the commands use.
+//! figures, robot export) is the `ffsr-io` crate's, which the Python package shares; the
+//! commands import its modules by their own paths (`ffsr_io::robot`, `ffsr_io::scenario`, …).
 
 /// `outln!(buf, …)`: a line of a command's stdout text into `buf` (a `String`); the text is
 /// written by `output::emit`, which reports a failed write instead of panicking like
@@ -17,12 +17,6 @@ pub mod cmd;
 mod counts;
 pub mod scope;
 pub mod text;
-
-pub use ffsr_io::robot as robot_file;
-pub use ffsr_io::spatial as spatial_io;
-pub use ffsr_io::{
-    args, export, export_spatial, output, plot, render, report, scenario, spatial_torques,
-};
 
 use clap::ValueEnum;
 

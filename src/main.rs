@@ -1,7 +1,8 @@
 //! `ffsr`: command-line front end of the ffsr library.
 
 use clap::{Parser, Subcommand};
-use ffsr_cli::{cmd, output};
+use ffsr_cli::cmd;
+use ffsr_io::output;
 use std::process::ExitCode;
 
 #[derive(Debug, Parser)]

@@ -3,12 +3,12 @@
 //! the demo) are closed forms of the planar three-link robot; given a URDF robot they refuse
 //! with their scope and the command that answers it, before any file is parsed as TOML.
 
-use crate::robot_file::load_robot;
-use crate::scenario::load_scenario;
-use crate::spatial_io::is_urdf;
 use anyhow::{Result, bail};
 use ffsr::Robot;
 use ffsr::planner::Scenario;
+use ffsr_io::robot::load_robot;
+use ffsr_io::scenario::load_scenario;
+use ffsr_io::spatial::is_urdf;
 use ffsr_io::spatial_scenario::is_spatial_scenario;
 
 /// The planar robot of `--robot ARG` for `ffsr COMMAND`, or the refusal of a URDF robot:

@@ -6,11 +6,11 @@
 //! path between samples is their cubic Hermite interpolant.
 
 use crate::Format;
-use crate::output::{ensure_dir, json_text, write_atomic};
-use crate::robot_file::read_input_file_within;
-use crate::spatial_io::{load_urdf, parse_quaternion, wxyz};
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use ffsr_io::output::{ensure_dir, json_text, write_atomic};
+use ffsr_io::robot::read_input_file_within;
+use ffsr_io::spatial::{load_urdf, parse_quaternion, wxyz};
 use nalgebra::UnitQuaternion;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -39,13 +39,12 @@ pub struct BaseMotionArgs {
     pub format: Format,
 }
 
-pub use ffsr_io::base_motion::{
-    MAX_JOINT_PATH_BYTES, MAX_SAMPLE_TIME_S, MOTION_COLUMNS, joint_path, motion_json, motion_rows,
-    parse_joint_path,
+use ffsr_io::base_motion::{
+    MAX_JOINT_PATH_BYTES, MOTION_COLUMNS, motion_json, motion_rows, parse_joint_path,
 };
 
 pub fn run(args: &BaseMotionArgs) -> Result<()> {
-    if !crate::spatial_io::is_urdf(Some(&args.robot)) {
+    if !ffsr_io::spatial::is_urdf(Some(&args.robot)) {
         bail!("base-motion needs a URDF robot (--robot FILE.urdf), got {}", args.robot);
     }
     if !(args.step.is_finite() && args.step > 0.0) {
@@ -119,5 +118,5 @@ pub fn run(args: &BaseMotionArgs) -> Result<()> {
             }
         }
     }
-    crate::output::emit(&o)
+    ffsr_io::output::emit(&o)
 }

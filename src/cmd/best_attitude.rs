@@ -10,14 +10,14 @@
 //! - a mismatch of more than 1e-6 m (relative to 1 + |r_e|) or 1e-6 rad is an error (exit 2):
 //!   a reconfiguration keeps the pose, so the current state must already be at it.
 
-use crate::args::{angle_deg, parse_joints_deg, parse_pose, step_deg};
-use crate::render::kappa_curve as kappa_figure;
 use crate::{Format, RobotArg};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use ffsr::ik::Branch;
 use ffsr::max_kappa::{MaxKappaOptions, best_attitude, kappa_curve, local_maxima};
 use ffsr::{Pose, State};
+use ffsr_io::args::{angle_deg, parse_joints_deg, parse_pose, step_deg};
+use ffsr_io::render::kappa_curve as kappa_figure;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -95,7 +95,7 @@ fn check_curve_targets(csv: &Path) -> Result<()> {
     let targets =
         [csv.to_path_buf(), dir.join(format!("{stem}.png")), dir.join(format!("{stem}.svg"))];
     for t in &targets {
-        crate::output::check_file_target(t).context("--curve")?;
+        ffsr_io::output::check_file_target(t).context("--curve")?;
     }
     if targets[0] == targets[1] || targets[0] == targets[2] {
         bail!(
@@ -143,7 +143,7 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
 
     if let Some(path) = &args.curve {
         let cs = step_deg(args.curve_step, min, 360.0, "--curve-step")?;
-        crate::output::write_atomic(path, curve_csv(&robot, &pose, cs.to_radians()).as_bytes())?;
+        ffsr_io::output::write_atomic(path, curve_csv(&robot, &pose, cs.to_radians()).as_bytes())?;
         let fine = cs.to_radians().max(kappa_figure::FIGURE_STEP_DEG.to_radians());
         let samples = kappa_curve(&robot, &pose, fine);
         let marked = current.as_ref().map(|c| robot.kappa(c).map(|k| (c, k))).transpose()?;
@@ -156,9 +156,9 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
         Format::Json => {
             let mut value = json!({
                 "robot": robot.name(),
-                "pose": crate::output::pose_json(&pose),
+                "pose": ffsr_io::output::pose_json(&pose),
                 "base_attitude_deg": best.state.base_attitude.to_degrees(),
-                "joints_deg": crate::output::degrees(&best.state.joints),
+                "joints_deg": ffsr_io::output::degrees(&best.state.joints),
                 "branch": best.branch.sign(),
                 "kappa": best.kappa,
             });
@@ -166,7 +166,7 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
                 value["amplitude_deg"] = json!(a.to_degrees());
                 value["current"] = json!({
                     "base_attitude_deg": c.base_attitude.to_degrees(),
-                    "joints_deg": crate::output::degrees(&c.joints),
+                    "joints_deg": ffsr_io::output::degrees(&c.joints),
                     "kappa": robot.kappa(c)?,
                 });
             }
@@ -176,7 +176,7 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
                     json!({
                         "branch": m.branch.sign(),
                         "base_attitude_deg": m.state.base_attitude.to_degrees(),
-                        "joints_deg": crate::output::degrees(&m.state.joints),
+                        "joints_deg": ffsr_io::output::degrees(&m.state.joints),
                         "kappa": m.kappa,
                     })
                 })
@@ -184,7 +184,7 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
             if let Some(p) = &args.curve {
                 value["curve_file"] = json!(p.display().to_string());
             }
-            o.push_str(&crate::output::json_text(&value));
+            o.push_str(&ffsr_io::output::json_text(&value));
         }
         Format::Text => {
             outln!(
@@ -230,5 +230,5 @@ pub fn run(args: &BestAttitudeArgs) -> Result<()> {
             }
         }
     }
-    crate::output::emit(&o)
+    ffsr_io::output::emit(&o)
 }

@@ -3,8 +3,6 @@
 //! fixed-base comparisons), the feasible start attitudes — written under one folder with an
 //! HTML report.
 
-use crate::render::Rendered;
-use crate::report::{AnimFrame, AnimLoop, Animation, FigureBlock, MethodRow, Report};
 use anyhow::{Result, anyhow};
 use clap::Args;
 use ffsr::planner::{
@@ -13,6 +11,8 @@ use ffsr::planner::{
 };
 use ffsr::singularity::SurfaceOptions;
 use ffsr::{Robot, State};
+use ffsr_io::render::Rendered;
+use ffsr_io::report::{AnimFrame, AnimLoop, Animation, FigureBlock, MethodRow, Report};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -124,7 +124,7 @@ impl Analysed {
 pub fn run(args: &DemoArgs) -> Result<()> {
     let started = Instant::now();
     let (report, index) = build(args)?;
-    crate::output::emit(&print_summary(&report, &index, started.elapsed().as_secs_f64()))
+    ffsr_io::output::emit(&print_summary(&report, &index, started.elapsed().as_secs_f64()))
 }
 
 /// Computes, renders and writes the report; returns it and the final path of its index.html.
@@ -146,7 +146,7 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
         robot == Robot::paper() && Scenario::paper("qsm").is_some_and(|p| p.path == scenario.path);
     let cf = |fig: &str| if paper { format!(" (cf. Fig. {fig})") } else { String::new() };
     // The report is built in a temporary folder beside --out and swapped in at the end.
-    let set = crate::output::OutputSet::new(&args.out, "--out")?;
+    let set = ffsr_io::output::OutputSet::new(&args.out, "--out")?;
     let out = set.path();
     let smooth = smooth_variant(&scenario);
     let stages = Stages::new(5 + METHODS.len() as u64 + u64::from(smooth.is_some()));
@@ -155,7 +155,7 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
     // Fig. 2: singular surface.
     stages.start("singular surface");
     let surface = crate::cmd::surface::compute(&robot, &SurfaceOptions::default(), None)?;
-    let mut rendered = crate::render::surface::figures(&surface)?;
+    let mut rendered = ffsr_io::render::surface::figures(&surface)?;
     crate::cmd::surface::write_outputs(&surface, &rendered, &out.join("surface"))?;
     figures.push(FigureBlock {
         id: "fig2b".into(),
@@ -181,9 +181,9 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
     // Fig. 5: poses without quasi-self-motion.
     stages.start("poses without quasi-self-motion");
     let region_dir = out.join("no_qsm_region");
-    crate::output::ensure_dir(&region_dir)?;
+    ffsr_io::output::ensure_dir(&region_dir)?;
     let csv = crate::cmd::no_qsm_region::region_csv(&robot, 5f64.to_radians(), 72)?;
-    crate::output::write_atomic(&region_dir.join("no_qsm_region.csv"), csv.as_bytes())?;
+    ffsr_io::output::write_atomic(&region_dir.join("no_qsm_region.csv"), csv.as_bytes())?;
     let mut region = crate::cmd::no_qsm_region::Region::of(&robot)?.render()?;
     region.write(&region_dir)?;
     figures.push(FigureBlock {
@@ -201,7 +201,7 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
 
     // Fig. 6: the desired path.
     stages.start("desired path");
-    let mut path = crate::render::desired_path::render(&scenario)?;
+    let mut path = ffsr_io::render::desired_path::render(&scenario)?;
     path.write(out)?;
     figures.push(FigureBlock {
         id: "fig6".into(),
@@ -224,9 +224,9 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
         stages.start(&format!("planning with {name}"));
         let s = with_method(&scenario, name);
         let a = Analysed::new(name, &s, crate::cmd::plan::run_plan(&s)?)?;
-        let rendered = crate::render::plan::render(&a.plan, Some(&surface))?;
+        let rendered = ffsr_io::render::plan::render(&a.plan, Some(&surface))?;
         let dir = out.join(name);
-        crate::cmd::plan::write_computed(
+        ffsr_io::plan_files::write_computed(
             &dir,
             &label,
             &s,
@@ -257,10 +257,10 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
     if let Some(s) = &smooth {
         stages.start(&format!("planning with {SMOOTH}"));
         let a = Analysed::new(SMOOTH, s, crate::cmd::plan::run_plan(s)?)?;
-        let rendered = crate::render::plan::render(&a.plan, Some(&surface))?;
+        let rendered = ffsr_io::render::plan::render(&a.plan, Some(&surface))?;
         let smooth_label = format!("{label}, smooth");
         let dir = out.join(SMOOTH);
-        crate::cmd::plan::write_computed(
+        ffsr_io::plan_files::write_computed(
             &dir,
             &smooth_label,
             s,
@@ -282,7 +282,7 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
     };
     let la = with_method(&scenario, "lookahead");
     let feasible = ffsr::planner::feasible_attitudes(&la, &fopts)?;
-    let mut rendered = crate::render::feasible::render(&la, &feasible)?;
+    let mut rendered = ffsr_io::render::feasible::render(&la, &feasible)?;
     let feasible_dir = out.join("feasible");
     crate::cmd::feasible_attitudes::write_outputs(
         &feasible_dir,
@@ -330,7 +330,7 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
     }
 
     stages.start("report");
-    let font = crate::report::base64(dejavu::sans::regular());
+    let font = ffsr_io::report::base64(dejavu::sans::regular());
     let report = Report {
         title: format!("ffsr report — {}", scenario_title(&label, &robot)),
         intro: "Singularity analysis and continuous-path planning of a planar free-floating space \
@@ -348,8 +348,8 @@ fn build(args: &DemoArgs) -> Result<(Report, PathBuf)> {
         animations,
         notes: notes(&plans, paper).into_iter().chain(extra_notes).collect(),
     };
-    let html = crate::report::render(&report, &font);
-    crate::output::write_atomic(&out.join("index.html"), html.as_bytes())?;
+    let html = ffsr_io::report::render(&report, &font);
+    ffsr_io::output::write_atomic(&out.join("index.html"), html.as_bytes())?;
     let index = set.final_path(&out.join("index.html"));
     set.commit()?;
     stages.done();
@@ -806,7 +806,7 @@ fn print_summary(report: &Report, index: &Path, seconds: f64) -> String {
             m.min_kappa,
             m.max_joint_rate_deg_s,
             {
-                let z = |v: f64, d: usize| crate::report::unsigned_zero(format!("{v:.d$}"));
+                let z = |v: f64, d: usize| ffsr_io::report::unsigned_zero(format!("{v:.d$}"));
                 format!(
                     "{}, {}, {}",
                     z(m.final_error[0], 3),
@@ -845,7 +845,7 @@ mod tests {
                 .replace("duration = 15.0", "duration = 5.0");
         let file = dir.path().join("short.toml");
         std::fs::write(&file, text).unwrap();
-        let scenario = crate::scenario::load_scenario(file.to_str()).unwrap();
+        let scenario = ffsr_io::scenario::load_scenario(file.to_str()).unwrap();
         assert_eq!((scenario.options.step, scenario.path.duration()), (0.01, 5.0));
         let out = dir.path().join("report");
         // Counted on this thread only, so tests running beside this one do not count.
@@ -884,7 +884,7 @@ mod tests {
             let block = report.figures.iter().find(|f| f.id == id).expect(id);
             let svg = std::fs::read_to_string(out.join(file)).unwrap();
             assert_eq!(block.svg, svg, "{id} is not {file}");
-            let inline = crate::report::inline_svg(&svg);
+            let inline = ffsr_io::report::inline_svg(&svg);
             assert!(svg.starts_with("<svg") && page.contains(&inline), "{file} not in the page");
         }
     }

@@ -1,11 +1,11 @@
 //! `ffsr eval`: pose, momentum row, generalized Jacobian and κ of one configuration.
 
-use crate::args::{angle_deg, paper_initial_state, parse_joints_deg};
-use crate::robot_file::load_robot;
 use crate::{Format, RobotArg};
 use anyhow::Result;
 use clap::Args;
 use ffsr::State;
+use ffsr_io::args::{angle_deg, paper_initial_state, parse_joints_deg};
+use ffsr_io::robot::load_robot;
 use serde_json::{Value, json};
 
 #[derive(Debug, Args)]
@@ -30,7 +30,7 @@ pub struct EvalArgs {
 }
 
 pub fn run(args: &EvalArgs) -> Result<()> {
-    if crate::spatial_io::is_urdf(args.robot.robot.as_deref()) {
+    if ffsr_io::spatial::is_urdf(args.robot.robot.as_deref()) {
         return run_urdf(args);
     }
     if args.ee_frame.is_some() || args.base_orientation.is_some() {
@@ -71,7 +71,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let inertia_rows: Vec<Vec<f64>> =
         inertia.row_iter().map(|r| r.iter().copied().collect()).collect();
     // The robot's ranges keep these finite; never print an overflow as `null`.
-    crate::output::ensure_finite(
+    ffsr_io::output::ensure_finite(
         "the evaluation",
         [pose.attitude, pose.x, pose.y, row.base]
             .into_iter()
@@ -88,8 +88,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         Format::Json => {
             let value = json!({
                 "robot": robot.name(),
-                "state": crate::output::state_json(&state),
-                "pose": crate::output::pose_json(&pose),
+                "state": ffsr_io::output::state_json(&state),
+                "pose": ffsr_io::output::pose_json(&pose),
                 "jacobian": rows,
                 "det": det,
                 "kappa": kappa.value,
@@ -98,7 +98,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 "virtual_lengths": vl,
                 "reduced_inertia": inertia_rows,
             });
-            o.push_str(&crate::output::json_text(&value));
+            o.push_str(&ffsr_io::output::json_text(&value));
         }
         Format::Text => {
             outln!(o, "robot: {}", robot.name().unwrap_or("(unnamed)"));
@@ -170,12 +170,12 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             );
         }
     }
-    crate::output::emit(&o)
+    ffsr_io::output::emit(&o)
 }
 
 /// `ffsr eval --robot FILE.urdf`: the spatial evaluation (world axes unless `_base`).
 fn run_urdf(args: &EvalArgs) -> Result<()> {
-    use crate::spatial_io::{frame_json, load_urdf, parse_joints, parse_quaternion, rows, vec3};
+    use ffsr_io::spatial::{frame_json, load_urdf, parse_joints, parse_quaternion, rows, vec3};
     let path = args.robot.robot.as_deref().expect("a URDF path");
     if args.base_attitude.is_some() {
         anyhow::bail!(
@@ -216,7 +216,7 @@ fn run_urdf(args: &EvalArgs) -> Result<()> {
                 "com": vec3(&k.com),
                 "total_mass": robot.total_mass(),
             });
-            outln!(o, "{}", crate::output::json_text(&value).trim_end());
+            outln!(o, "{}", ffsr_io::output::json_text(&value).trim_end());
         }
         Format::Text => {
             let fmt =
@@ -225,7 +225,7 @@ fn run_urdf(args: &EvalArgs) -> Result<()> {
                 format!(
                     "position [{}] m, orientation (w,x,y,z) [{}]",
                     fmt(&vec3(&f.translation.vector)),
-                    fmt(&crate::spatial_io::wxyz(&f.rotation))
+                    fmt(&ffsr_io::spatial::wxyz(&f.rotation))
                 )
             };
             outln!(
@@ -272,5 +272,5 @@ fn run_urdf(args: &EvalArgs) -> Result<()> {
             outln!(o, "system centre of mass [{}] m", fmt(&vec3(&k.com)));
         }
     }
-    crate::output::emit(&o)
+    ffsr_io::output::emit(&o)
 }

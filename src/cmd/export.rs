@@ -1,13 +1,13 @@
-//! `ffsr export`: the robot as a MuJoCo (MJCF) or URDF model ([`crate::export`]; a URDF robot:
-//! [`crate::export_spatial`]).
+//! `ffsr export`: the robot as a MuJoCo (MJCF) or URDF model ([`ffsr_io::export`]; a URDF robot:
+//! [`ffsr_io::export_spatial`]).
 
 use crate::RobotArg;
-use crate::export::{ExportFormat, export};
-use crate::output::write_atomic;
-use crate::robot_file::load_robot;
-use crate::spatial_io::is_urdf;
 use anyhow::{Result, bail};
 use clap::Args;
+use ffsr_io::export::{ExportFormat, export};
+use ffsr_io::output::write_atomic;
+use ffsr_io::robot::load_robot;
+use ffsr_io::spatial::is_urdf;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
@@ -31,8 +31,8 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     let text = if is_urdf(path) {
         let path = path.expect("a URDF path");
         let (robot, limits) =
-            crate::spatial_io::load_urdf_with_limits(path, args.ee_frame.as_deref())?;
-        crate::export_spatial::export(&robot, &limits, args.format)?
+            ffsr_io::spatial::load_urdf_with_limits(path, args.ee_frame.as_deref())?;
+        ffsr_io::export_spatial::export(&robot, &limits, args.format)?
     } else {
         if args.ee_frame.is_some() {
             bail!("--ee-frame is for URDF robots (--robot FILE.urdf)");
@@ -40,7 +40,7 @@ pub fn run(args: &ExportArgs) -> Result<()> {
         export(&load_robot(path)?, args.format)?
     };
     if args.out.as_os_str() == "-" {
-        return crate::output::emit(&text);
+        return ffsr_io::output::emit(&text);
     }
     write_atomic(&args.out, text.as_bytes())
 }

@@ -5,13 +5,13 @@
 //! `summary.json`, every sample in `feasible.csv`, and a figure (`feasible.png`/`.svg`).
 
 use crate::Format;
-use crate::output::{json_text, write_atomic};
 use anyhow::Result;
 use clap::Args;
 use ffsr::ik::Branch;
 use ffsr::planner::{
     FeasibleAttitudes, FeasibleOptions, Scenario, StartChoice, feasible_attitudes,
 };
+use ffsr_io::output::{json_text, write_atomic};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -65,7 +65,7 @@ fn start_json(c: &StartChoice) -> Value {
     json!({
         "branch": c.branch.sign(),
         "base_attitude_deg": c.state.base_attitude.to_degrees(),
-        "joints_deg": crate::output::degrees(&c.state.joints),
+        "joints_deg": ffsr_io::output::degrees(&c.state.joints),
         "min_kappa": c.sample.min_kappa,
         "first_below_tau": c.sample.first_below,
         "completes": c.sample.completes,
@@ -85,7 +85,7 @@ pub fn summary_json(label: &str, scenario: &Scenario, f: &FeasibleAttitudes) -> 
         "integrator": scenario.options.integrator.name(),
         "tolerance_deg": f.tolerance.to_degrees(),
         "path_duration": scenario.path.duration(),
-        "pose": crate::output::pose_json(&f.pose),
+        "pose": ffsr_io::output::pose_json(&f.pose),
         "arcs": f.arcs.iter().map(|a| json!({
             "start_deg": a.start.to_degrees(),
             "length_deg": a.length.to_degrees(),
@@ -112,16 +112,16 @@ pub fn summary_json(label: &str, scenario: &Scenario, f: &FeasibleAttitudes) -> 
     })
 }
 
-/// Writes the CSV, the summary and the rendered figure ([`crate::render::feasible::render`])
+/// Writes the CSV, the summary and the rendered figure ([`ffsr_io::render::feasible::render`])
 /// into `dir`; returns the summary.
 pub fn write_outputs(
     dir: &Path,
     label: &str,
     scenario: &Scenario,
     f: &FeasibleAttitudes,
-    figure: &crate::render::Rendered,
+    figure: &ffsr_io::render::Rendered,
 ) -> Result<Value> {
-    crate::output::ensure_dir(dir)?;
+    ffsr_io::output::ensure_dir(dir)?;
     write_atomic(&dir.join("feasible.csv"), feasible_csv(f).as_bytes())?;
     figure.write(dir)?;
     let summary = summary_json(label, scenario, f);
@@ -190,7 +190,7 @@ pub fn run(args: &FeasibleAttitudesArgs) -> Result<()> {
     scenario.robot.require_three_links()?;
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
     let (s0, s1) = ffsr::planner::FEASIBLE_STEP_RANGE_DEG;
-    let step = crate::args::step_deg(args.step, s0, s1, "--step")?;
+    let step = ffsr_io::args::step_deg(args.step, s0, s1, "--step")?;
     if let Some(dt) = args.dt {
         let (d0, d1) = ffsr::planner::SCREEN_DT_RANGE_S;
         if !(dt.is_finite() && (d0..=d1).contains(&dt)) {
@@ -200,7 +200,7 @@ pub fn run(args: &FeasibleAttitudesArgs) -> Result<()> {
             );
         }
     }
-    let set = crate::output::OutputSet::new(&args.out, "--out")?;
+    let set = ffsr_io::output::OutputSet::new(&args.out, "--out")?;
     let opts =
         FeasibleOptions { step: step.to_radians(), dt: args.dt, ..FeasibleOptions::default() };
     let f = match feasible_attitudes(&scenario, &opts) {
@@ -213,12 +213,12 @@ pub fn run(args: &FeasibleAttitudesArgs) -> Result<()> {
         }
         Err(e) => return Err(e.into()),
     };
-    let figure = crate::render::feasible::render(&scenario, &f)?;
+    let figure = ffsr_io::render::feasible::render(&scenario, &f)?;
     let summary = write_outputs(set.path(), &label, &scenario, &f, &figure)?;
     set.commit()?;
     let out = match args.format {
         Format::Json => json_text(&summary),
         Format::Text => text(&label, &f, &args.out),
     };
-    crate::output::emit(&out)
+    ffsr_io::output::emit(&out)
 }

@@ -4,12 +4,12 @@
 //! An unreachable pose is an answer, not an error: the command prints no solutions and the
 //! reason, and exits with 0. Bad input exits with 2.
 
-use crate::args::{angle_deg, parse_pose};
 use crate::{Format, RobotArg};
 use anyhow::Result;
 use clap::Args;
 use ffsr::Error;
 use ffsr::ik::{Branch, position_ik};
+use ffsr_io::args::{angle_deg, parse_pose};
 use serde_json::json;
 
 #[derive(Debug, Args)]
@@ -55,17 +55,17 @@ pub fn run(args: &IkArgs) -> Result<()> {
         Format::Json => {
             let value = json!({
                 "robot": robot.name(),
-                "pose": crate::output::pose_json(&pose),
+                "pose": ffsr_io::output::pose_json(&pose),
                 "base_attitude_deg": args.base_attitude,
                 "reachable": !solutions.is_empty(),
                 "solutions": solutions.iter().map(|(b, s, k)| json!({
                     "branch": b.sign(),
-                    "joints_deg": crate::output::degrees(&s.joints),
+                    "joints_deg": ffsr_io::output::degrees(&s.joints),
                     "kappa": k,
                 })).collect::<Vec<_>>(),
                 "reason": reason,
             });
-            o.push_str(&crate::output::json_text(&value));
+            o.push_str(&ffsr_io::output::json_text(&value));
         }
         Format::Text => {
             outln!(
@@ -93,5 +93,5 @@ pub fn run(args: &IkArgs) -> Result<()> {
             }
         }
     }
-    crate::output::emit(&o)
+    ffsr_io::output::emit(&o)
 }

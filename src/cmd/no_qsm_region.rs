@@ -8,7 +8,6 @@
 //! - `--pose DEG,X,Y`: whether the pose is reachable, has quasi-self-motion, and the ranges of
 //!   base attitude it allows (degrees).
 
-use crate::args::{parse_pose, step_deg};
 use crate::{Format, RobotArg};
 use anyhow::{Result, bail};
 use clap::Args;
@@ -16,6 +15,7 @@ use ffsr::Robot;
 use ffsr::no_qsm::{
     MAX_SURFACE_SAMPLES, QsmClass, Surface, classify_pose, reachable_rho, sample_surfaces, surfaces,
 };
+use ffsr_io::args::{parse_pose, step_deg};
 use serde_json::json;
 use std::f64::consts::{PI, TAU};
 use std::path::PathBuf;
@@ -89,9 +89,9 @@ impl Region {
         })
     }
 
-    /// The figure `no_qsm_region` ([`crate::render::no_qsm::figure`]).
-    pub fn render(&self) -> Result<crate::render::Rendered> {
-        crate::render::no_qsm::render(self.l3, &self.surfaces, self.rho)
+    /// The figure `no_qsm_region` ([`ffsr_io::render::no_qsm::figure`]).
+    pub fn render(&self) -> Result<ffsr_io::render::Rendered> {
+        ffsr_io::render::no_qsm::render(self.l3, &self.surfaces, self.rho)
     }
 }
 
@@ -117,10 +117,10 @@ pub fn run(args: &NoQsmRegionArgs) -> Result<()> {
              use larger steps"
         );
     }
-    let set = crate::output::OutputSet::new(dir, "--out")?;
+    let set = ffsr_io::output::OutputSet::new(dir, "--out")?;
     let csv = region_csv(&robot, a_step.to_radians(), circle_points)?;
     let csv_path = set.path().join("no_qsm_region.csv");
-    crate::output::write_atomic(&csv_path, csv.as_bytes())?;
+    ffsr_io::output::write_atomic(&csv_path, csv.as_bytes())?;
     let region = Region::of(&robot)?;
     let mut files = vec![csv_path];
     files.extend(region.render()?.write(set.path())?);
@@ -138,7 +138,7 @@ pub fn run(args: &NoQsmRegionArgs) -> Result<()> {
                 "reachable_rho": [rmin, rmax],
                 "files": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
             });
-            o.push_str(&crate::output::json_text(&value));
+            o.push_str(&ffsr_io::output::json_text(&value));
         }
         Format::Text => {
             outln!(o, "poses without quasi-self-motion: ρ = |r_e − L̂3 u_e| on");
@@ -154,7 +154,7 @@ pub fn run(args: &NoQsmRegionArgs) -> Result<()> {
             }
         }
     }
-    crate::output::emit(&o)
+    ffsr_io::output::emit(&o)
 }
 
 fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
@@ -177,7 +177,7 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
         Format::Json => {
             let value = json!({
                 "robot": robot.name(),
-                "pose": crate::output::pose_json(&pose),
+                "pose": ffsr_io::output::pose_json(&pose),
                 "reachable": region.class != QsmClass::Unreachable,
                 "quasi_self_motion": region.class == QsmClass::QuasiSelfMotion,
                 "class": region.class.name(),
@@ -193,7 +193,7 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
                 "distance_range": [region.distance_range.0, region.distance_range.1],
                 "arm_range": [region.arm_range.0, region.arm_range.1],
             });
-            o.push_str(&crate::output::json_text(&value));
+            o.push_str(&ffsr_io::output::json_text(&value));
         }
         Format::Text => {
             outln!(
@@ -245,5 +245,5 @@ fn query(robot: &Robot, text: &str, format: Format) -> Result<()> {
             }
         }
     }
-    crate::output::emit(&o)
+    ffsr_io::output::emit(&o)
 }

@@ -8,22 +8,17 @@
 //! [`write_computed`]).
 
 use crate::Format;
-use crate::output::json_text;
-use crate::scenario::load_scenario;
 use anyhow::Result;
 use clap::Args;
 use ffsr::planner::{Plan, Scenario};
 use ffsr_io::options::PlanOverrides;
-pub use ffsr_io::output::violation_json;
-pub use ffsr_io::plan_files::{
-    add_dynamics_json, add_limits_json, csv_header, full_summary_json, limits_json,
-    method_settings, output_files, plan_surface, record_numbers, summary_json, write_computed,
-    write_outputs, write_trajectory_csv,
-};
+use ffsr_io::output::json_text;
+use ffsr_io::plan_files::{output_files, write_outputs};
+use ffsr_io::scenario::load_scenario;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-pub use ffsr_io::options::{IntegratorName, MethodName, TargetName};
+use ffsr_io::options::{IntegratorName, MethodName, TargetName};
 
 #[derive(Debug, Args)]
 pub struct PlanArgs {
@@ -95,14 +90,14 @@ pub fn run_plan(scenario: &Scenario) -> Result<Plan> {
 pub fn run(args: &PlanArgs) -> Result<()> {
     // A scenario whose robot is a URDF file: the spatial (6-D) planner.
     if let Some(arg) = args.scenario.as_deref()
-        && super::plan_spatial::is_spatial_scenario(Some(arg))
+        && ffsr_io::spatial_scenario::is_spatial_scenario(Some(arg))
     {
         return super::plan_spatial::run(arg, &args.overrides(), &args.out, args.format);
     }
     let scenario = scenario_from_args(args)?;
     let label = args.scenario.clone().unwrap_or_else(|| "paper".into());
     // Checked before planning; the folder is swapped in only once every file is written.
-    let set = crate::output::OutputSet::new(&args.out, "--out")?;
+    let set = ffsr_io::output::OutputSet::new(&args.out, "--out")?;
     // Progress on a terminal: a long (legal) plan shows that it is running.
     let spinner = std::io::IsTerminal::is_terminal(&std::io::stderr()).then(|| {
         let bar = indicatif::ProgressBar::new_spinner();
@@ -127,7 +122,7 @@ pub fn run(args: &PlanArgs) -> Result<()> {
         Format::Json => json_text(&summary),
         Format::Text => text_summary(&label, &scenario, &plan, &args.out),
     };
-    crate::output::emit(&text)
+    ffsr_io::output::emit(&text)
 }
 
 /// [`plan_torques`](ffsr_io::plan_files::plan_torques), counted (in unit tests) when computed.

@@ -3,14 +3,11 @@
 //! ([`ffsr_io::spatial_scenario`]); this module runs the plan and writes its files and figures.
 
 use crate::Format;
-use crate::output::{OutputSet, json_text};
 use anyhow::{Context, Result, bail};
 use ffsr::spatial::Tracking;
 use ffsr_io::options::{IntegratorName, PlanOverrides};
-pub use ffsr_io::spatial_scenario::{
-    SpatialScenario, full_summary_json, is_spatial_scenario, parse_spatial_scenario, summary_json,
-    trajectory_csv, write_outputs,
-};
+use ffsr_io::output::{OutputSet, json_text};
+use ffsr_io::spatial_scenario::{SpatialScenario, parse_spatial_scenario, write_outputs};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -20,7 +17,7 @@ pub fn run(arg: &str, over: &PlanOverrides, out: &Path, format: Format) -> Resul
     if over.integrator.is_some_and(|i| i != IntegratorName::Rk4) {
         bail!("URDF robots are integrated with rk4 (joints) and RKMK4 (base orientation) only");
     }
-    let text = crate::robot_file::read_input_file(Path::new(arg), "scenario file")?;
+    let text = ffsr_io::robot::read_input_file(Path::new(arg), "scenario file")?;
     let mut s = parse_spatial_scenario(
         &text,
         Path::new(arg).parent().unwrap_or(Path::new(".")),
@@ -54,7 +51,7 @@ pub fn run(arg: &str, over: &PlanOverrides, out: &Path, format: Format) -> Resul
         Format::Json => json_text(&summary),
         Format::Text => text_summary(arg, &s, &plan, out),
     };
-    crate::output::emit(&text)
+    ffsr_io::output::emit(&text)
 }
 
 fn text_summary(label: &str, s: &SpatialScenario, plan: &Tracking, dir: &Path) -> String {

@@ -4,15 +4,14 @@
 //! the text summary.
 
 use crate::Format;
-use crate::args::TypedInt;
-use crate::output::json_text;
 use anyhow::{Result, anyhow, bail};
 use clap::{Args, Subcommand};
 use ffsr::study::{Family, Quantiles, THRESHOLD};
-pub use ffsr_io::study::{
-    CaseResult, STUDY_CASES_RANGE, STUDY_THREADS_RANGE, Shard, StudySpec, case_file_name,
-    case_toml, cases_csv, cell_num, check_study_size, none_below, parse_methods, run_case,
-    run_study, shard, summaries, summary_json, versus_qsm, write_outputs,
+use ffsr_io::args::TypedInt;
+use ffsr_io::output::json_text;
+use ffsr_io::study::{
+    CaseResult, STUDY_CASES_RANGE, STUDY_THREADS_RANGE, Shard, StudySpec, cell_num, none_below,
+    parse_methods, run_study, shard, summaries, versus_qsm, write_outputs,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
@@ -214,7 +213,7 @@ pub fn run_merge(args: &MergeArgs) -> Result<()> {
             bail!("--out {} is one of the shard folders: give a new folder", args.out.display());
         }
     }
-    let set = crate::output::OutputSet::new(&args.out, "--out")?;
+    let set = ffsr_io::output::OutputSet::new(&args.out, "--out")?;
     let (spec, results) = shard::merge(&args.dirs)?;
     let summary = write_outputs(set.path(), &spec, None, &results)?;
     set.commit()?;
@@ -228,7 +227,7 @@ pub fn run_merge(args: &MergeArgs) -> Result<()> {
             &format!(" merged from {} shards", args.dirs.len()),
         ),
     };
-    crate::output::emit(&text)
+    ffsr_io::output::emit(&text)
 }
 
 /// A progress bar on a terminal, hidden otherwise.
@@ -271,7 +270,7 @@ pub fn run(args: &StudyArgs) -> Result<()> {
     let spec = StudySpec { seed, cases, methods: parse_methods(&args.methods)?, family };
     // Checked before the study runs; the folder is swapped in whole once every file is
     // written (no stale case files of an earlier, larger study survive).
-    let set = crate::output::OutputSet::new(out, "--out")?;
+    let set = ffsr_io::output::OutputSet::new(out, "--out")?;
     let started = Instant::now();
     let len = args.shard.map_or(cases, |s| s.cases(cases).count());
     let bar = progress(len);
@@ -290,5 +289,5 @@ pub fn run(args: &StudyArgs) -> Result<()> {
             &format!(" in {:.2} s on {threads} thread(s)", started.elapsed().as_secs_f64()),
         ),
     };
-    crate::output::emit(&text)
+    ffsr_io::output::emit(&text)
 }

@@ -26,14 +26,14 @@ pub struct SurfaceArgs {
 
 pub fn run(args: &SurfaceArgs) -> Result<()> {
     let min = ffsr::singularity::MIN_STEP.to_degrees();
-    let step = crate::args::step_deg(args.step, min, 180.0, "--step")?;
+    let step = ffsr_io::args::step_deg(args.step, min, 180.0, "--step")?;
     let robot = crate::scope::planar_robot(
         "surface",
         args.robot.robot.as_deref(),
         "`ffsr eval --robot FILE.urdf` for κ of its configurations",
     )?;
     robot.require_three_links()?;
-    let set = crate::output::OutputSet::new(&args.out, "--out")?;
+    let set = ffsr_io::output::OutputSet::new(&args.out, "--out")?;
     let opts = SurfaceOptions { step: step.to_radians(), ..SurfaceOptions::default() };
 
     let bar = std::io::stderr().is_terminal().then(|| {
@@ -54,12 +54,12 @@ pub fn run(args: &SurfaceArgs) -> Result<()> {
         b.finish_and_clear();
     }
 
-    let figures = crate::render::surface::figures(&surface)?;
+    let figures = ffsr_io::render::surface::figures(&surface)?;
     let files = write_outputs(&surface, &figures, set.path())?;
     let files: Vec<PathBuf> = files.iter().map(|f| set.final_path(f)).collect();
     set.commit()?;
     let c = surface.function.coefficients();
-    crate::output::ensure_finite("the surface coefficients", c)?;
+    ffsr_io::output::ensure_finite("the surface coefficients", c)?;
     let columns = (2.0 * std::f64::consts::PI / surface.step).round() as usize;
     let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
     let mut o = String::new();
@@ -74,7 +74,7 @@ pub fn run(args: &SurfaceArgs) -> Result<()> {
                 "coefficients": c,
                 "files": names,
             });
-            o.push_str(&crate::output::json_text(&value));
+            o.push_str(&ffsr_io::output::json_text(&value));
         }
         Format::Text => {
             outln!(
@@ -98,7 +98,7 @@ pub fn run(args: &SurfaceArgs) -> Result<()> {
             outln!(o, "wrote {}", names.join(", "));
         }
     }
-    crate::output::emit(&o)
+    ffsr_io::output::emit(&o)
 }
 
 /// The singular surface of a robot ([`ffsr::singularity::singular_surface`]): the one place
@@ -114,18 +114,18 @@ pub fn compute(
 }
 
 /// Writes `dir/surface.csv` and the rendered figures of the surface
-/// ([`crate::render::surface::figures`]); returns the files written (the CSV, then PNG and
+/// ([`ffsr_io::render::surface::figures`]); returns the files written (the CSV, then PNG and
 /// SVG of each figure). Reusable by other commands (e.g. a demo).
 pub fn write_outputs(
     surface: &Surface,
-    figures: &[crate::render::Rendered],
+    figures: &[ffsr_io::render::Rendered],
     dir: &Path,
 ) -> Result<Vec<PathBuf>> {
-    crate::output::ensure_dir(dir)?;
+    ffsr_io::output::ensure_dir(dir)?;
     let csv = dir.join("surface.csv");
-    crate::output::write_atomic(&csv, surface_csv(surface).as_bytes())?;
+    ffsr_io::output::write_atomic(&csv, surface_csv(surface).as_bytes())?;
     let mut files = vec![csv];
-    files.extend(crate::render::write_all(figures, dir)?);
+    files.extend(ffsr_io::render::write_all(figures, dir)?);
     Ok(files)
 }
 

@@ -3,13 +3,13 @@
 //! meets ([`ffsr::planner::tradeoff::excursion_tradeoff`]).
 
 use crate::Format;
-use crate::args::TypedInt;
 use anyhow::Result;
 use clap::Args;
 use ffsr::planner::tradeoff::{
     TRADEOFF_POINTS_RANGE, TRADEOFF_REFINE_RANGE, Tradeoff, TradeoffOptions, TradeoffPoint,
     excursion_tradeoff,
 };
+use ffsr_io::args::TypedInt;
 use serde_json::{Value, json};
 use std::path::PathBuf;
 
@@ -49,14 +49,14 @@ pub fn run(args: &TradeoffArgs) -> Result<()> {
         "`ffsr plan --scenario FILE` to plan its path",
     )?;
     scenario.robot.require_three_links()?;
-    let set = crate::output::OutputSet::new(&args.out, "--out")?;
+    let set = ffsr_io::output::OutputSet::new(&args.out, "--out")?;
     let opts = TradeoffOptions { points, ratio: args.ratio, refine };
     let t = excursion_tradeoff(&scenario, &opts)?;
     let rows = sorted(&t);
     let dir = set.path();
     let csv = dir.join("tradeoff.csv");
-    crate::output::write_atomic(&csv, tradeoff_csv(&rows).as_bytes())?;
-    crate::render::tradeoff::render(&label, &t, &rows)?.write(dir)?;
+    ffsr_io::output::write_atomic(&csv, tradeoff_csv(&rows).as_bytes())?;
+    ffsr_io::render::tradeoff::render(&label, &t, &rows)?.write(dir)?;
     let files: Vec<PathBuf> = ["tradeoff.csv", "tradeoff.png", "tradeoff.svg"]
         .iter()
         .map(|f| set.final_path(&dir.join(f)))
@@ -64,10 +64,10 @@ pub fn run(args: &TradeoffArgs) -> Result<()> {
     set.commit()?;
     let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
     let o = match args.format {
-        Format::Json => crate::output::json_text(&summary_json(&label, &t, &rows, &names)),
+        Format::Json => ffsr_io::output::json_text(&summary_json(&label, &t, &rows, &names)),
         Format::Text => summary_text(&label, &t, &rows, &names),
     };
-    crate::output::emit(&o)
+    ffsr_io::output::emit(&o)
 }
 
 /// The points ordered by decreasing bound, the unbounded one first.
@@ -125,8 +125,8 @@ fn summary_json(label: &str, t: &Tradeoff, rows: &[&TradeoffPoint], files: &[Str
             "tau": t.first.tau,
             "trigger": t.first.trigger.name(),
             "target_rank": t.first.target_rank,
-            "start": crate::output::state_json(&t.first.start),
-            "end": crate::output::state_json(&t.first.end),
+            "start": ffsr_io::output::state_json(&t.first.start),
+            "end": ffsr_io::output::state_json(&t.first.end),
         },
         "unbounded": point_json(&t.points[0]),
         "smallest_met": point_json(t.smallest_met()),
