@@ -11,12 +11,12 @@ use crate::plan::{Overrides, enum_arg, run_error};
 use anyhow::Context;
 use ffsr::spatial::{JointKind, SpatialKinematics, SpatialRobot as RustRobot, Tracking};
 use ffsr_io::base_motion::{MOTION_COLUMNS, joint_path, motion_json, motion_rows};
-use ffsr_io::options::{IntegratorName, MethodName};
+use ffsr_io::options::{IntegratorName, MethodName, PlanOverrides, TargetName};
 use ffsr_io::robot::read_input_file;
 use ffsr_io::spatial::{is_urdf, joint_names, joint_scales, unit_quaternion_wxyz, wxyz};
 use ffsr_io::spatial_scenario::{
-    SpatialScenario, full_summary_json, has_phases, is_spatial_scenario, parse_spatial_scenario,
-    trajectory_csv, write_outputs,
+    SpatialScenario, apply_overrides, full_summary_json, has_phases, is_spatial_scenario,
+    parse_spatial_scenario, trajectory_csv, write_outputs,
 };
 use nalgebra::{Isometry3, Matrix6xX, UnitQuaternion, Vector3};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};
@@ -675,38 +675,22 @@ fn plan_with(
         let p = crate::plan::plan(py, scenario, o)?;
         return Ok(Py::new(py, p)?.into_any());
     };
-    if target.is_some() {
-        return Err(PyValueError::new_err("target is an option of planar qsm plans"));
-    }
-    let over = enum_arg::<MethodName>(method)?;
-    if enum_arg::<IntegratorName>(integrator)?.is_some_and(|i| i != IntegratorName::Rk4) {
-        return Err(PyValueError::new_err(
-            "URDF robots are integrated with rk4 (joints) and RKMK4 (base orientation) only",
-        ));
-    }
-    let mut s = parse_spatial_scenario(&text, &dir, over).map_err(|e| {
+    let over = PlanOverrides {
+        method: enum_arg::<MethodName>(method)?,
+        target: enum_arg::<TargetName>(target)?,
+        feedback_gain,
+        integrator: enum_arg::<IntegratorName>(integrator)?,
+        step,
+    };
+    let mut s = parse_spatial_scenario(&text, &dir, over.method).map_err(|e| {
         let what = match label.as_str() {
             "dict" | "text" => "invalid scenario".to_string(),
             file => format!("invalid scenario file {file}"),
         };
         value_error(e.context(what))
     })?;
-    if let Some(k) = feedback_gain {
-        if !(k.is_finite() && k >= 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "feedback_gain must be a finite number >= 0, got {k}"
-            )));
-        }
-        s.tracking.feedback_gain = k;
-    }
-    if let Some(h) = step {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "step must be a finite number > 0, got {h}"
-            )));
-        }
-        s.tracking.step = h;
-    }
+    // The CLI's checks and messages (`ffsr plan --scenario`).
+    apply_overrides(&mut s, &over).map_err(value_error)?;
     let plan = py.detach(|| s.robot.track(&s.tracking)).map_err(run_error)?;
     if strict && let Some(reason) = plan.stop_reason() {
         return Err(PlanError::new_err(reason));

@@ -442,9 +442,9 @@ def test_plan_errors(scenario_file):
         ffsr.plan(scenario_file, "bogus")
     with pytest.raises(ValueError, match="rk4"):
         ffsr.plan(scenario_file, integrator="euler")
-    with pytest.raises(ValueError, match="feedback_gain must be a finite number >= 0"):
+    with pytest.raises(ValueError, match="--feedback-gain must be a number in"):
         ffsr.plan(scenario_file, feedback_gain=-1.0)
-    with pytest.raises(ValueError, match="step must be a finite number > 0"):
+    with pytest.raises(ValueError, match="--step "):
         ffsr.plan(scenario_file, step=0.0)
     with pytest.raises(ValueError, match=r"invalid scenario file .*initial\.joints_deg needs 6"):
         bad = scenario_file.parent / "bad.toml"
@@ -452,3 +452,23 @@ def test_plan_errors(scenario_file):
         ffsr.plan(bad)
     with pytest.raises(ValueError, match=r"(?s)invalid scenario: .*unknown field `bogus`"):
         ffsr.plan(SCENARIO + "\nbogus = 1\n")
+
+
+@pytest.mark.parametrize("python_kw, flags", [
+    ({"feedback_gain": -1.0}, ["--feedback-gain", "-1"]),
+    ({"feedback_gain": 2e6}, ["--feedback-gain", "2e6"]),
+    ({"step": 0.0}, ["--step", "0"]),
+    ({"step": 1e-7}, ["--step", "1e-7"]),
+    ({"step": 11.0}, ["--step", "11"]),
+    ({"integrator": "euler"}, ["--integrator", "euler"]),
+])
+def test_bad_spatial_overrides_have_the_clis_message(scenario_file, cli_bin, tmp_path, python_kw, flags):
+    """One validation in ffsr-io for both front ends: the ValueError is the CLI's error line."""
+    out = subprocess.run([cli_bin, "plan", "--scenario", str(scenario_file), *flags,
+                          "--out", str(tmp_path / "o")], capture_output=True, text=True, check=False)
+    assert out.returncode == 2, out.stderr
+    assert out.stderr.startswith("error: "), out.stderr
+    with pytest.raises(ValueError) as e:
+        ffsr.plan(scenario_file, **python_kw)
+    assert str(e.value) == out.stderr.strip()[len("error: "):]
+    assert not (tmp_path / "o").exists()

@@ -3,20 +3,19 @@
 //! ([`ffsr_io::spatial_scenario`]); this module runs the plan and writes its files and figures.
 
 use crate::Format;
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use ffsr::spatial::Tracking;
-use ffsr_io::options::{IntegratorName, PlanOverrides};
+use ffsr_io::options::PlanOverrides;
 use ffsr_io::output::{OutputSet, json_text};
-use ffsr_io::spatial_scenario::{SpatialScenario, parse_spatial_scenario, write_outputs};
+use ffsr_io::spatial_scenario::{
+    SpatialScenario, apply_overrides, parse_spatial_scenario, write_outputs,
+};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// `ffsr plan --scenario FILE` for a scenario whose robot is a URDF file.
 /// `arg` is the scenario file, `over` the flags that override it, `out` the output folder.
 pub fn run(arg: &str, over: &PlanOverrides, out: &Path, format: Format) -> Result<()> {
-    if over.integrator.is_some_and(|i| i != IntegratorName::Rk4) {
-        bail!("URDF robots are integrated with rk4 (joints) and RKMK4 (base orientation) only");
-    }
     let text = ffsr_io::robot::read_input_file(Path::new(arg), "scenario file")?;
     let mut s = parse_spatial_scenario(
         &text,
@@ -24,24 +23,7 @@ pub fn run(arg: &str, over: &PlanOverrides, out: &Path, format: Format) -> Resul
         over.method,
     )
     .with_context(|| format!("invalid scenario file {arg}"))?;
-    if let Some(k) = over.feedback_gain {
-        s.tracking.feedback_gain = k;
-    }
-    if let Some(h) = over.step {
-        s.tracking.step = h;
-    }
-    // The overrides checked like the file's values, with the flag's name in the message.
-    if let Err(e) = s.tracking.validate(&s.robot) {
-        match e {
-            ffsr::Error::InvalidParameter { field, message } if field == "feedback_gain" => {
-                bail!("--feedback-gain {message}")
-            }
-            ffsr::Error::InvalidParameter { field, message } if field == "step" => {
-                bail!("--step {message}")
-            }
-            e => return Err(e.into()),
-        }
-    }
+    apply_overrides(&mut s, over)?;
     // Checked before the work; the folder is swapped in only once every file is written.
     let set = OutputSet::new(out, "--out")?;
     let plan = s.robot.track(&s.tracking)?;

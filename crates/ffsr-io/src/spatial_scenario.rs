@@ -46,7 +46,7 @@
 //! longer than the path). The URDF's `<limit lower upper velocity>` are the joint ranges and
 //! rate limits (docs/src/spatial-plan.md).
 
-use crate::options::MethodName;
+use crate::options::{IntegratorName, MethodName, PlanOverrides};
 use crate::output::{ensure_dir, json_text, write_atomic};
 use crate::scenario_file::{LimitsFile, MAX_ANGLE_DEG, parse_limits, within};
 use crate::spatial::{joint_scales, load_urdf_with_limits, wxyz};
@@ -447,6 +447,36 @@ pub fn parse_spatial_scenario(
     // Everything that sizes the run, with the file's field names.
     tracking.validate(&robot)?;
     Ok(SpatialScenario { robot, tracking })
+}
+
+/// Applies a front end's overrides to a spatial scenario read with `over.method`
+/// ([`parse_spatial_scenario`]) and validates the result: `ffsr plan --scenario` and the
+/// Python package's `ffsr.plan` both call it, so a bad value gets one message, naming the CLI's
+/// flag (`--feedback-gain`, `--step`) as the planar overrides do ([`PlanOverrides::apply`]).
+pub fn apply_overrides(s: &mut SpatialScenario, over: &PlanOverrides) -> Result<()> {
+    if over.integrator.is_some_and(|i| i != IntegratorName::Rk4) {
+        bail!("URDF robots are integrated with rk4 (joints) and RKMK4 (base orientation) only");
+    }
+    if over.target.is_some() {
+        bail!("--target is an option of planar qsm plans (a URDF robot's qsm has no target)");
+    }
+    if let Some(k) = over.feedback_gain {
+        s.tracking.feedback_gain = k;
+    }
+    if let Some(h) = over.step {
+        s.tracking.step = h;
+    }
+    // The overrides checked like the file's values, with the flag's name in the message.
+    s.tracking.validate(&s.robot).map_err(|e| match e {
+        ffsr::Error::InvalidParameter { field, message } if field == "feedback_gain" => {
+            anyhow!("--feedback-gain {message}")
+        }
+        ffsr::Error::InvalidParameter { field, message } if field == "step" => {
+            anyhow!("--step {message}")
+        }
+        e => e.into(),
+    })?;
+    Ok(())
 }
 
 /// The knots of a spatial path CSV file: the header `t,x,y,z,qw,qx,qy,qz` (position m, world
