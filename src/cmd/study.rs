@@ -45,6 +45,10 @@ pub struct StudyArgs {
     /// random robot per case: how often does this robot need a reconfiguration on such paths
     #[arg(long, value_name = "FILE")]
     pub robot: Option<String>,
+    /// The family of cases from a TOML file (robot, joint_motion_deg, duration_s: the three
+    /// options above and below as a table); exclusive with those options
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["robot", "joint_motion_deg", "duration"])]
+    pub family: Option<PathBuf>,
     /// Largest motion of each joint on a free path, ±degrees, in (10, 180]
     #[arg(long, default_value = "60", value_name = "DEG")]
     pub joint_motion_deg: f64,
@@ -77,8 +81,12 @@ pub struct MergeArgs {
     pub format: Format,
 }
 
-/// `--robot`, `--joint-motion-deg`, `--duration` as the study's family, checked.
+/// `--family FILE`, or `--robot`, `--joint-motion-deg`, `--duration`, as the study's family,
+/// checked.
 pub fn family_of(args: &StudyArgs) -> Result<Family> {
+    if let Some(file) = &args.family {
+        return ffsr_io::study::family::load_family(file);
+    }
     let robot = match &args.robot {
         Some(arg) => Some(crate::scope::planar_robot(
             "study",

@@ -36,6 +36,7 @@ mod spatial_dynamics;
 mod spatial_limits;
 mod spatial_qsm;
 mod study;
+mod study_family;
 mod study_shards;
 mod surface;
 mod tradeoff;

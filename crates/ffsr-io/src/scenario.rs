@@ -52,17 +52,25 @@ pub fn parse_scenario(text: &str, base_dir: &Path) -> Result<Scenario> {
         let budget = crate::scenario_file::MAX_PATH_CSV_BYTES as u64;
         read_input_file_within(&resolved, "path CSV file", budget).context("path.csv")
     };
-    crate::scenario_file::from_toml_str_with_files(text, robot_resolver(base_dir), read_csv)
+    crate::scenario_file::from_toml_str_with_files(
+        text,
+        robot_resolver(base_dir, "scenario"),
+        read_csv,
+    )
 }
 
-/// Reads a scenario's robot file relative to `base_dir`.
-fn robot_resolver(base_dir: &Path) -> impl FnMut(&str) -> Result<Robot> + '_ {
+/// Reads the robot file of a `file` (a scenario, a study family) relative to `base_dir`, its
+/// folder.
+pub(crate) fn robot_resolver<'a>(
+    base_dir: &'a Path,
+    file: &'a str,
+) -> impl FnMut(&str) -> Result<Robot> + 'a {
     move |name: &str| -> Result<Robot> {
         let p = Path::new(name);
         let resolved = if p.is_relative() { base_dir.join(p) } else { p.to_path_buf() };
         let text = read_input_file(&resolved, "robot file").with_context(|| {
             format!(
-                "robot: a robot file (relative to the scenario) or a built-in name ({})",
+                "robot: a robot file (relative to the {file}) or a built-in name ({})",
                 PRESETS.join(", ")
             )
         })?;

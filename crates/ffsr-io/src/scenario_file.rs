@@ -368,7 +368,7 @@ fn not_built_in(name: &str) -> Error {
 
 /// The robot of the file's `robot` key, except a file name: absent (the paper's), a built-in
 /// name or a table.
-fn robot_of(value: Option<&toml::Value>) -> Result<Robot, Error> {
+pub(crate) fn robot_of(value: Option<&toml::Value>) -> Result<Robot, Error> {
     match value {
         None => Ok(Robot::paper()),
         Some(toml::Value::String(name)) => {

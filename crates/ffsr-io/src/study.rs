@@ -24,6 +24,7 @@ use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::Path;
 
+pub mod family;
 pub mod figures;
 mod page;
 pub mod shard;
