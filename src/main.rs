@@ -43,7 +43,7 @@ enum Command {
     FeasibleAttitudes(cmd::feasible_attitudes::FeasibleAttitudesArgs),
     /// The planners on random planar three-link cases: completion, stop classes, added time and tracking error
     /// per method (DIR/cases.csv, DIR/cases/NNNN.toml, DIR/summary.json, DIR/index.html)
-    Study(cmd::study::StudyArgs),
+    Study(Box<cmd::study::StudyArgs>),
     /// Duration of the scenario's first reconfiguration against the end-effector excursion
     /// bound, from unbounded to the smallest bound met (DIR/tradeoff.csv, DIR/tradeoff.png/.svg)
     Tradeoff(cmd::tradeoff::TradeoffArgs),
