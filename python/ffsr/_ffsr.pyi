@@ -306,13 +306,21 @@ class Study:
     def seed(self) -> int: ...
     @property
     def methods(self) -> List[str]: ...
+    @property
+    def family(self) -> Dict[str, Any]:
+        """The robot (``None``: random robots) and path ranges, as summary.json's ``family``."""
     def case_scenario(self, index: int) -> str:
         """Case ``index`` as scenario TOML text (cases/NNNN.toml)."""
     def write(self, out_dir: StrPath) -> Dict[str, Any]:
         """Writes the folder like ``ffsr study --out``."""
     def __len__(self) -> int: ...
     @staticmethod
-    def from_records(seed: int, methods: Union[str, Sequence[str]], records: Sequence[str]) -> Study:
+    def from_records(
+        seed: int,
+        methods: Union[str, Sequence[str]],
+        records: Sequence[str],
+        family_json: Optional[str] = None,
+    ) -> Study:
         """The study from ``study_case`` records of cases 0..n-1 (any order)."""
 
 def study(
@@ -320,6 +328,7 @@ def study(
     seed: int = 1,
     methods: Union[None, str, Sequence[str]] = None,
     threads: Optional[int] = None,
+    family: Union[None, Dict[str, Any], StrPath] = None,
 ) -> Study:
     """The planners on random cases on a local thread pool, like ``ffsr study``
     (``ffsr.study`` adds ``executor=``)."""
@@ -327,8 +336,13 @@ def study(
 def study_methods(cases: int, methods: Union[None, str, Sequence[str]] = None) -> List[str]:
     """The checked method names of a study of ``cases`` cases."""
 
-def study_case(seed: int, index: int, methods: Union[str, Sequence[str]]) -> str:
+def study_case(
+    seed: int, index: int, methods: Union[str, Sequence[str]], family_json: Optional[str] = None
+) -> str:
     """Case ``index`` of study ``seed`` with each method, as a text record (one executor task)."""
+
+def study_family(family: Union[None, Dict[str, Any], StrPath] = None) -> str:
+    """The family of ``ffsr.study(family=...)`` as text (JSON) for executor tasks."""
 
 def singular_surface(robot: Robot, step_deg: float = 2.0) -> Dict[str, Any]:
     """The singular surface M(θ1, θ2) = 0: roots (k, 2) and branches, degrees."""

@@ -40,6 +40,7 @@ fn _ffsr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(spatial::plan_any, m)?)?;
     m.add_function(wrap_pyfunction!(study::study, m)?)?;
     m.add_function(wrap_pyfunction!(study::study_case, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study_family, m)?)?;
     m.add_function(wrap_pyfunction!(study::study_methods, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::singular_surface, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::ik, m)?)?;

@@ -5,11 +5,13 @@
 //! each task calls [`study_case`] — the CLI's own per-case function — and returns the case's
 //! result as a text record; [`Study::from_records`] joins them in case order.
 
-use crate::convert::{json_to_py, str_or_path, value_error};
+use crate::convert::{json_to_py, py_to_toml, str_or_path, value_error};
+use ffsr::study::Family;
+use ffsr_io::study::family::{load_family, parse_family};
 use ffsr_io::study::shard::{record_from_json, record_json};
 use ffsr_io::study::{
-    CaseResult, StudySpec, cases_csv, parse_methods, run_case, run_study, summary_json,
-    write_outputs,
+    CaseResult, StudySpec, cases_csv, family_from_json, family_json, parse_methods, run_case_in,
+    run_study, summary_json, write_outputs,
 };
 use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -20,7 +22,8 @@ use std::path::Path;
 ///
 /// Attributes: `summary` (dict equal to `ffsr study`'s summary.json), `cases_csv` (the text of
 /// cases.csv: one row per case and method; e.g. `pandas.read_csv(io.StringIO(s.cases_csv))`),
-/// `seed`, `methods`. `case_scenario(i)` is case i as scenario TOML text (cases/NNNN.toml, which
+/// `seed`, `methods`, `family` (dict: the robot and the path ranges, as summary.json's
+/// `family`). `case_scenario(i)` is case i as scenario TOML text (cases/NNNN.toml, which
 /// `ffsr.plan` takes); `write(out_dir)` writes the CLI's folder (CSV, case files, JSON, HTML,
 /// figures).
 #[pyclass(frozen, module = "ffsr", name = "Study")]
@@ -32,6 +35,7 @@ pub struct Study {
     #[pyo3(get)]
     seed: u64,
     methods: Vec<&'static str>,
+    family: Family,
     results: Vec<CaseResult>,
 }
 
@@ -41,14 +45,14 @@ impl Study {
             seed: self.seed,
             cases: self.results.len(),
             methods: self.methods.clone(),
-            family: ffsr::study::Family::default(),
+            family: self.family.clone(),
         }
     }
 
     fn new(py: Python<'_>, spec: StudySpec, results: Vec<CaseResult>) -> PyResult<Study> {
         let summary =
             json_to_py(py, &summary_json(&spec, None, &results))?.cast_into::<PyDict>()?.unbind();
-        Ok(Study { summary, seed: spec.seed, methods: spec.methods, results })
+        Ok(Study { summary, seed: spec.seed, methods: spec.methods, family: spec.family, results })
     }
 }
 
@@ -58,6 +62,13 @@ impl Study {
     #[getter]
     fn methods(&self) -> Vec<&'static str> {
         self.methods.clone()
+    }
+
+    /// The family of the cases: the robot (`None`: a random robot per case) and the path
+    /// generator's ranges, as summary.json's `family`.
+    #[getter]
+    fn family<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &family_json(&self.family))
     }
 
     /// cases.csv's text.
@@ -78,16 +89,19 @@ impl Study {
     }
 
     /// The study from the records of its cases (`study_case`'s results, one per case
-    /// 0..len-1, in any order): what `ffsr.study(..., executor=...)` returns.
+    /// 0..len-1, in any order) of the family `family_json` (`study_family`'s text; `None`: the
+    /// default family): what `ffsr.study(..., executor=...)` returns.
     #[staticmethod]
-    #[pyo3(signature = (seed, methods, records))]
+    #[pyo3(signature = (seed, methods, records, family_json = None))]
     fn from_records(
         py: Python<'_>,
         seed: u64,
         methods: &Bound<'_, PyAny>,
         records: Vec<String>,
+        family_json: Option<&str>,
     ) -> PyResult<Study> {
         let methods = methods_of(Some(methods))?;
+        let family = family_of_json(family_json)?;
         let mut results = records
             .iter()
             .map(|text| {
@@ -107,7 +121,6 @@ impl Study {
                 if r.index > k { "missing" } else { "given twice" }
             )));
         }
-        let family = ffsr::study::Family::default();
         Study::new(py, StudySpec { seed, cases: results.len(), methods, family }, results)
     }
 
@@ -162,6 +175,44 @@ fn methods_of(methods: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<&'static str>>
     parse_methods(&text).map_err(value_error)
 }
 
+/// The family of `ffsr.study(family=...)`, like `ffsr study --family FILE`: `None` (the default
+/// family: a random robot per case), a dict of the family file's fields, the path of a family
+/// file or its TOML text; a robot file is read relative to the family file (the working
+/// directory for a dict or text).
+fn family_arg(family: Option<&Bound<'_, PyAny>>) -> PyResult<Family> {
+    let Some(obj) = family.filter(|f| !f.is_none()) else { return Ok(Family::default()) };
+    let invalid = |e: anyhow::Error| value_error(e.context("invalid family"));
+    if obj.cast::<PyDict>().is_ok() {
+        let text = toml::to_string(&py_to_toml(obj, "")?)
+            .map_err(|e| PyValueError::new_err(format!("family dict: {e}")))?;
+        return parse_family(&text, Path::new(".")).map_err(invalid);
+    }
+    let is_str = obj.is_instance_of::<PyString>();
+    let text = str_or_path(obj).ok_or_else(|| {
+        PyTypeError::new_err("family must be a dict, a family file's path or its TOML text")
+    })?;
+    if is_str && (text.contains('\n') || text.contains('=')) && !Path::new(&text).exists() {
+        return parse_family(&text, Path::new(".")).map_err(invalid);
+    }
+    load_family(Path::new(&text)).map_err(value_error)
+}
+
+/// The family of a `study_family` text (`None`: the default family).
+fn family_of_json(text: Option<&str>) -> PyResult<Family> {
+    let Some(text) = text else { return Ok(Family::default()) };
+    let v: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| PyValueError::new_err(format!("not a study_family text: {e}")))?;
+    family_from_json(&v).map_err(value_error)
+}
+
+/// The family of `ffsr.study(family=...)` as a text (JSON: the robot inline, exact numbers)
+/// that executor tasks take (`study_case`, `Study.from_records`).
+#[pyfunction]
+#[pyo3(signature = (family = None))]
+pub fn study_family(family: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
+    Ok(family_json(&family_arg(family)?).to_string())
+}
+
 /// The CLI's study budget (`--cases` within its documented range).
 fn check_cases(cases: usize) -> PyResult<()> {
     ffsr_io::study::check_study_size(cases, None, ("cases", "threads")).map_err(value_error)
@@ -172,26 +223,26 @@ fn check_cases(cases: usize) -> PyResult<()> {
 ///
 /// `methods`: a comma-separated string or a sequence of method names (`"none"`, `"dls"`,
 /// `"qsm"`, `"lookahead"`, `"timescale"`, `"fixedbase"`; default: `ffsr study`'s);
-/// `threads`: worker threads (default: all cores). Raises `ValueError` for bad arguments.
+/// `threads`: worker threads (default: all cores); `family`: the robot and path ranges of the
+/// cases (`ffsr study --family`: a dict with `robot`, `joint_motion_deg`, `duration_s`, a
+/// family file's path or its TOML text; default: a random robot per case). Raises
+/// `ValueError` for bad arguments.
 #[pyfunction]
-#[pyo3(signature = (cases = 100, seed = 1, methods = None, threads = None))]
+#[pyo3(signature = (cases = 100, seed = 1, methods = None, threads = None, family = None))]
 pub fn study(
     py: Python<'_>,
     cases: usize,
     seed: u64,
     methods: Option<&Bound<'_, PyAny>>,
     threads: Option<usize>,
+    family: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Study> {
     check_cases(cases)?;
     if threads == Some(0) {
         return Err(PyValueError::new_err("threads must be at least 1, got 0"));
     }
-    let spec = StudySpec {
-        seed,
-        cases,
-        methods: methods_of(methods)?,
-        family: ffsr::study::Family::default(),
-    };
+    let spec =
+        StudySpec { seed, cases, methods: methods_of(methods)?, family: family_arg(family)? };
     let results = {
         let spec = spec.clone();
         crate::convert::interruptible(py, move || run_study(&spec, None, threads, &|| {}))?
@@ -211,18 +262,21 @@ pub fn study_methods(
     methods_of(methods)
 }
 
-/// Case `index` of the study `seed` planned with each of `methods`, as a text record (JSON
-/// with floats as exact text, and the case file): the task an executor runs, the same
-/// per-case function as `ffsr study`'s. Releases the GIL while planning.
+/// Case `index` of the study `seed` of the family `family_json` (`study_family`'s text;
+/// `None`: the default family) planned with each of `methods`, as a text record (JSON with
+/// floats as exact text, and the case file): the task an executor runs, the same per-case
+/// function as `ffsr study`'s. Releases the GIL while planning.
 #[pyfunction]
-#[pyo3(signature = (seed, index, methods))]
+#[pyo3(signature = (seed, index, methods, family_json = None))]
 pub fn study_case(
     py: Python<'_>,
     seed: u64,
     index: usize,
     methods: &Bound<'_, PyAny>,
+    family_json: Option<&str>,
 ) -> PyResult<String> {
     let methods = methods_of(Some(methods))?;
+    let family = family_of_json(family_json)?;
     // The case runs on a pool of its own, one thread: an executor's worker may be a forked
     // process, where the parent's global rayon pool has no threads (a parallel loop there would
     // wait forever), and the executor, not the case, is where the parallelism comes from.
@@ -230,6 +284,8 @@ pub fn study_case(
         .num_threads(1)
         .build()
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    let r = py.detach(|| pool.install(|| run_case(seed, index, &methods))).map_err(value_error)?;
+    let r = py
+        .detach(|| pool.install(|| run_case_in(seed, index, &methods, &family)))
+        .map_err(value_error)?;
     Ok(record_json(&r, true).to_string())
 }
