@@ -187,3 +187,12 @@ fn a_spatial_path_csv_reads_quoted_fields_spaces_and_comment_lines_as_the_plain_
     let e = format!("{:#}", read(&bad).err().unwrap());
     assert!(e.contains("path.csv line 9, column qz must be a number, got 'one'"), "{e}");
 }
+
+#[test]
+fn the_example_family_file_is_the_small_servicer_on_longer_paths() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let f = ffsr_io::study::family::load_family(&root.join("smallsat-family.toml")).unwrap();
+    let robot = ffsr_io::robot::load_robot(Some(root.join("smallsat.toml").to_str().unwrap()));
+    assert_eq!(f.robot, Some(robot.unwrap()));
+    assert_eq!((f.joint_motion_deg, f.duration), (50.0, (2.0, 20.0)));
+}
