@@ -3,7 +3,7 @@
 //! replays of case files through `ffsr plan` that reproduce their rows exactly, and
 //! byte-identical outputs for different thread counts.
 
-use super::common::{ffsr, parse_csv};
+use super::common::{ffsr, parse_csv, tree};
 use ffsr::ik::{Branch, position_ik};
 use ffsr::{Pose, Robot, State};
 use serde_json::Value;
@@ -316,24 +316,6 @@ fn replaying_a_case_file_reproduces_its_rows() {
             "{what}"
         );
     }
-}
-
-/// Every file of a study folder, relative path → bytes.
-fn tree(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
-    let mut out = std::collections::BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-                out.insert(rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    out
 }
 
 #[test]

@@ -1,27 +1,7 @@
 //! `ffsr study --family FILE.toml`: the family of cases (robot, path ranges) from a TOML table,
 //! the same study as the options give, checked field by field.
 
-use super::common::{example, fails_with, ffsr};
-use std::path::Path;
-
-/// Every file of a study folder, by relative path (index.html and the figures included).
-fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-                out.push((rel, std::fs::read(&p).unwrap()));
-            }
-        }
-    }
-    out.sort();
-    out
-}
+use super::common::{example, fails_with, ffsr, tree};
 
 #[test]
 fn a_family_file_gives_the_study_of_the_same_options_and_its_cases_record_the_robot() {
@@ -46,13 +26,10 @@ fn a_family_file_gives_the_study_of_the_same_options_and_its_cases_record_the_ro
     let flags = ["--robot", &robot, "--joint-motion-deg", "50", "--duration", "2,20"];
     let r = ffsr(&[&common[..], &flags[..], &["--out", b.to_str().unwrap()]].concat());
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    let (fa, fb) = (files(&a), files(&b));
-    assert_eq!(
-        fa.iter().map(|f| &f.0).collect::<Vec<_>>(),
-        fb.iter().map(|f| &f.0).collect::<Vec<_>>()
-    );
-    for ((name, x), (_, y)) in fa.iter().zip(&fb) {
-        assert!(x == y, "{name} differs between --family and the options");
+    let (fa, fb) = (tree(&a), tree(&b));
+    assert_eq!(fa.keys().collect::<Vec<_>>(), fb.keys().collect::<Vec<_>>());
+    for (name, x) in &fa {
+        assert!(*x == fb[name], "{name} differs between --family and the options");
     }
     // Each case holds the robot: its name and its base's mass and inertia.
     for i in 0..2 {

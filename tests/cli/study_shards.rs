@@ -2,7 +2,7 @@
 //! files byte for byte; a shard's rows and case files are the whole run's; merge refuses shards
 //! that do not make one whole study, with exit 2 and no output.
 
-use std::collections::BTreeMap;
+use super::common::tree;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -33,24 +33,6 @@ fn study(dir: &Path, cases: &str, seed: &str, methods: &str, extra: &[&str]) {
     ];
     args.extend(extra);
     ok(&args);
-}
-
-/// Every file of a folder, relative path → bytes.
-fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-                out.insert(rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    out
 }
 
 fn s(p: &Path) -> &str {
