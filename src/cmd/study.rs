@@ -127,7 +127,7 @@ pub fn text_summary(
         None => String::new(),
     };
     let robot = match &spec.family.robot {
-        Some(r) => format!(" of robot {}", r.name().unwrap_or("(unnamed, --robot)")),
+        Some(r) => format!(" of robot {}", r.name().unwrap_or("(unnamed)")),
         None => String::new(),
     };
     let _ = writeln!(
