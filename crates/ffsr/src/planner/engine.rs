@@ -99,14 +99,17 @@ pub(super) struct Core<'a> {
 // (Returned by value once per step and destructured at once: boxing the large variant would
 // allocate in the hot loop.)
 #[allow(clippy::large_enum_variant)]
-pub(super) enum Advance<Y = [f64; 4], E = Eval> {
-    /// The step was taken: the state at its end, its evaluation and the desired pose there;
+pub(crate) enum Advance<T: Tracker + ?Sized> {
+    /// The step was taken: the state at its end, its evaluation and the desired sample there;
     /// `range_exit` when a joint left its range.
-    Moved { next: Y, e: E, desired: Pose, range_exit: Option<(usize, f64, JointRange)> },
+    Moved { next: T::Y, e: T::E, desired: T::Sample, range_exit: Option<T::Exit> },
     /// A stage or the step's end is not finite (the singular blow-up within the step).
     Blowup,
     /// The step moves a joint or the base by `change` > [`MAX_STEP_CHANGE`] rad.
     Unresolved { change: f64 },
+    /// The robot's kinematics refused a stage (the spatial chain's composite inertia not
+    /// invertible); the planar trackers have none.
+    Fault(T::Fault),
 }
 
 impl Core<'_> {
@@ -238,7 +241,7 @@ impl Core<'_> {
         (tau, tau_next): (f64, f64),
         e: &Eval,
         resolve: bool,
-    ) -> Advance {
+    ) -> Advance<Self> {
         let (xd, vd) = self.path.sample(tau_next);
         let step = self.step(integrator, y, (tau, tau_next), (xd, vd), e);
         // A step that overflows (or whose end cannot be evaluated) is never taken.
@@ -251,22 +254,23 @@ impl Core<'_> {
             return Advance::Unresolved { change };
         }
         let range_exit = self.robot.joint_range_exit(&next[1..]);
-        Advance::Moved { next, e: e_next, desired: xd, range_exit }
+        Advance::Moved { next, e: e_next, desired: (xd, vd), range_exit }
     }
 }
 
-/// The grid a walk follows: `τ_k = τ0 + k·step` for `k < n`, and `τ_n` the end of the path
-/// (the last step may be shorter, [`step_count`]).
+/// The grid a walk follows: `τ_k = τ0 + k·step` for `k < n`, and `τ_n = end`, the end of
+/// the path (the last step may be shorter, [`step_count`]; a caller with a uniform grid of its
+/// own gives its own `end`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct Grid {
+pub(crate) struct Grid {
     /// Path time of the first point, s.
-    pub(super) tau0: f64,
+    pub(crate) tau0: f64,
     /// Step, s.
-    pub(super) step: f64,
+    pub(crate) step: f64,
     /// Number of steps.
-    pub(super) n: usize,
+    pub(crate) n: usize,
     /// Path time of the last point, s.
-    pub(super) end: f64,
+    pub(crate) end: f64,
 }
 
 impl Grid {
@@ -279,7 +283,7 @@ impl Grid {
 
     /// `τ_k`, s.
     #[inline(always)]
-    pub(super) fn tau(&self, k: usize) -> f64 {
+    pub(crate) fn tau(&self, k: usize) -> f64 {
         if k >= self.n { self.end } else { self.tau0 + k as f64 * self.step }
     }
 }
@@ -287,46 +291,51 @@ impl Grid {
 /// How a walk steps: its grid, the integrator, whether the step-size bound
 /// [`MAX_STEP_CHANGE`] applies, and where the desired path leaves the workspace.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct Walk {
-    pub(super) grid: Grid,
-    pub(super) integrator: Integrator,
-    pub(super) resolve: bool,
+pub(crate) struct Walk {
+    pub(crate) grid: Grid,
+    pub(crate) integrator: Integrator,
+    pub(crate) resolve: bool,
     /// Path time from which the desired pose is outside the workspace: a step ending at or
     /// beyond it is not taken.
-    pub(super) workspace_end: Option<f64>,
+    pub(crate) workspace_end: Option<f64>,
 }
 
 /// A point of a walk: grid index `k`, path time `tau` (s), state `y` evaluated as `e`.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct At<Y, E> {
-    pub(super) k: usize,
-    pub(super) tau: f64,
-    pub(super) y: Y,
-    pub(super) e: E,
+pub(crate) struct At<Y, E> {
+    pub(crate) k: usize,
+    pub(crate) tau: f64,
+    pub(crate) y: Y,
+    pub(crate) e: E,
 }
 
+/// The point type of the tracker `T`.
+pub(crate) type AtOf<T> = At<<T as Tracker>::Y, <T as Tracker>::E>;
+
 /// A step the law took from a point: to path time `tau_next` and state `next` (evaluated as
-/// `e`, desired pose `desired`); `range_exit` when a joint left its range.
-pub(super) struct Step<Y, E> {
-    pub(super) tau_next: f64,
-    pub(super) next: Y,
-    pub(super) e: E,
-    pub(super) desired: Pose,
-    pub(super) range_exit: Option<(usize, f64, JointRange)>,
+/// `e`, towards the desired sample `desired`); `range_exit` when a joint left its range.
+pub(crate) struct Step<T: Tracker + ?Sized> {
+    pub(crate) tau_next: f64,
+    pub(crate) next: T::Y,
+    pub(crate) e: T::E,
+    pub(crate) desired: T::Sample,
+    pub(crate) range_exit: Option<T::Exit>,
 }
 
 /// Why a step from a point was not taken ([`Advance`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) enum Failed {
+pub(crate) enum Failed<F = std::convert::Infallible> {
     /// A stage or the step's end is not finite.
     Blowup,
     /// The step moves a coordinate by `change` > [`MAX_STEP_CHANGE`] rad.
     Unresolved { change: f64 },
+    /// The robot's kinematics refused a stage ([`Advance::Fault`]).
+    Fault(F),
 }
 
 /// A keeper's answer at a point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Flow {
+pub(crate) enum Flow {
     /// Step on from the point.
     Go,
     /// The walk ends here.
@@ -335,7 +344,7 @@ pub(super) enum Flow {
 
 /// A keeper's answer to a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum After {
+pub(crate) enum After {
     /// Take the step: its end is the next point.
     Accept,
     /// Do not take it: examine the point again (a pending trigger, or a point the keeper
@@ -347,34 +356,33 @@ pub(super) enum After {
 
 /// What a walk keeps, and what it decides at the walk's events ([`walk`]): the discrete plan
 /// keeps a record per step, the C¹ path clock a segment of the geometric path to be timed, the
-/// look-ahead screening a reach. The stop rules of the policy are asked by the keeper (they
-/// are dated by what it keeps); the step and its rules are the walk's.
-pub(super) trait Keeper<Y, E> {
+/// look-ahead screening a reach; on the spatial chain the discrete records of `none`/`dls`,
+/// the `qsm` driver's tracking segments and its screening of the path ahead. The stop rules
+/// of the policy are asked by the keeper (they are dated by what it keeps); the step and its
+/// rules are the tracker's ([`Tracker::advance`]).
+pub(crate) trait Keeper<T: Tracker + ?Sized> {
     /// At a point, before its step: the stop rules at a state and the triggers; a keeper that
     /// reconfigures replaces the point.
-    fn point(&mut self, at: &mut At<Y, E>) -> Flow;
+    fn point(&mut self, at: &mut AtOf<T>) -> Flow;
     /// The end of the path was reached at `at`.
-    fn end(&mut self, at: &At<Y, E>);
+    fn end(&mut self, at: &AtOf<T>);
     /// The step from `at` would end at `tau_next`, beyond the workspace.
-    fn workspace(&mut self, at: &At<Y, E>, tau_next: f64);
+    fn workspace(&mut self, at: &AtOf<T>, tau_next: f64);
     /// The step from `at` to `tau_next` was not taken.
-    fn failed(&mut self, at: &At<Y, E>, tau_next: f64, why: Failed);
+    fn failed(&mut self, at: &AtOf<T>, tau_next: f64, why: Failed<T::Fault>);
     /// The law took `step` from `at` (it is taken only on [`After::Accept`]).
-    fn moved(&mut self, at: &mut At<Y, E>, step: &Step<Y, E>) -> After;
+    fn moved(&mut self, at: &mut AtOf<T>, step: &Step<T>) -> After;
 }
-
-/// An evaluation of the tracker `T`.
-pub(super) type EvalOf<T> = Eval<<T as Tracker>::Y, <T as Tracker>::F>;
 
 /// The tracking loop: from the point `at`, each grid point is shown to the keeper
 /// ([`Keeper::point`]), then — unless it is the path's end or the next point is beyond the
 /// workspace — the law takes one step ([`Tracker::advance`]) and the keeper accepts it, asks
 /// for the point again, or ends the walk.
 #[inline(always)]
-pub(super) fn walk<T, K>(core: &T, walk: &Walk, mut at: At<T::Y, EvalOf<T>>, keeper: &mut K)
+pub(crate) fn walk<T, K>(core: &T, walk: &Walk, mut at: AtOf<T>, keeper: &mut K)
 where
     T: Tracker,
-    K: Keeper<T::Y, EvalOf<T>>,
+    K: Keeper<T>,
 {
     loop {
         if keeper.point(&mut at) == Flow::End {
@@ -394,6 +402,7 @@ where
             Advance::Unresolved { change } => {
                 return keeper.failed(&at, tau_next, Failed::Unresolved { change });
             }
+            Advance::Fault(f) => return keeper.failed(&at, tau_next, Failed::Fault(f)),
             Advance::Moved { next, e, desired, range_exit } => {
                 let step = Step { tau_next, next, e, desired, range_exit };
                 match keeper.moved(&mut at, &step) {
@@ -502,18 +511,56 @@ impl Policy {
     }
 }
 
-/// What the tracking loop asks of the kinematics: the law, the step and its rules, and the
-/// records, over a state `Y` (`(φ0, θ1, …, θn)`). [`Core`] is the three-link pose task's
-/// unrolled fast path, [`CoreN`] any number of links and either task.
-pub(super) trait Tracker {
-    /// The state `(φ0, θ)`.
-    type Y: Clone + AsRef<[f64]>;
+/// What the tracking loop ([`walk`]) asks of a robot's tracking law: one step from a state
+/// with its rules ([`Advance`]). The types are the tracker's own: the state `Y` (planar
+/// `(φ0, θ1, …, θn)`; spatial the joints and the base quaternion), its evaluation `E`, the
+/// desired path's sample `Sample` the step's end was evaluated towards (planar the pose and
+/// its velocity; spatial the pose and twist), a joint leaving its range `Exit`, and the
+/// kinematics' refusal `Fault`. [`Core`] is the planar three-link pose task's unrolled fast
+/// path, [`CoreN`] any number of links and either task, `spatial::tracking::Tracker6` the
+/// spatial URDF chain.
+pub(crate) trait Tracker {
+    /// The state.
+    type Y: Clone;
+    /// The law's evaluation at a state.
+    type E;
+    /// A sample of the desired path.
+    type Sample: Copy;
+    /// A joint leaving its range in a step.
+    type Exit: Copy;
+    /// The kinematics' refusal of a stage.
+    type Fault;
+    /// One step from `y` (evaluated as `e`) at path time `taus.0` to `taus.1` with the
+    /// tracker's rules, in order: the blow-up, then with `resolve` the step-size bound
+    /// [`MAX_STEP_CHANGE`], then the joint ranges.
+    fn advance(
+        &self,
+        integrator: Integrator,
+        y: &Self::Y,
+        taus: (f64, f64),
+        e: &Self::E,
+        resolve: bool,
+    ) -> Advance<Self>;
+}
+
+/// The planar trackers: their evaluation is an [`Eval`] with the frame `F`, the desired
+/// sample the pose and its velocity, and what the planar keepers (the discrete plan, the C¹
+/// clock, the look-ahead screening) ask besides the step.
+pub(super) trait Planar:
+    Tracker<
+        Y: AsRef<[f64]>,
+        E = Eval<<Self as Tracker>::Y, <Self as Planar>::F>,
+        Sample = (Pose, [f64; 3]),
+        Exit = (usize, f64, JointRange),
+        Fault = std::convert::Infallible,
+    >
+{
     /// The frame an evaluation keeps for the step's stages.
     type F: Clone;
     /// The law at state `y`, path time `tau`.
-    fn eval(&self, y: &Self::Y, tau: f64) -> Eval<Self::Y, Self::F>;
+    fn eval(&self, y: &Self::Y, tau: f64) -> Self::E;
     /// The law at `y` towards the desired pose `xd` with velocity `vd`.
-    fn eval_with(&self, y: &Self::Y, xd: Pose, vd: [f64; 3]) -> Eval<Self::Y, Self::F>;
+    fn eval_with(&self, y: &Self::Y, xd: Pose, vd: [f64; 3]) -> Self::E;
     /// [`Core::step`].
     fn step(
         &self,
@@ -521,17 +568,8 @@ pub(super) trait Tracker {
         y: &Self::Y,
         taus: (f64, f64),
         end: (Pose, [f64; 3]),
-        k1: &Eval<Self::Y, Self::F>,
+        k1: &Self::E,
     ) -> Option<Self::Y>;
-    /// [`Core::advance`].
-    fn advance(
-        &self,
-        integrator: Integrator,
-        y: &Self::Y,
-        taus: (f64, f64),
-        e: &Eval<Self::Y, Self::F>,
-        resolve: bool,
-    ) -> Advance<Self::Y, Eval<Self::Y, Self::F>>;
     /// The state of a record.
     fn state_of(&self, r: &Record) -> Self::Y;
     /// The engine's state of a [`State`] (of the robot's length).
@@ -543,6 +581,24 @@ pub(super) trait Tracker {
 
 impl Tracker for Core<'_> {
     type Y = [f64; 4];
+    type E = Eval;
+    type Sample = (Pose, [f64; 3]);
+    type Exit = (usize, f64, JointRange);
+    type Fault = std::convert::Infallible;
+    #[inline(always)]
+    fn advance(
+        &self,
+        integrator: Integrator,
+        y: &[f64; 4],
+        taus: (f64, f64),
+        e: &Eval,
+        resolve: bool,
+    ) -> Advance<Self> {
+        Core::advance(self, integrator, y, taus, e, resolve)
+    }
+}
+
+impl Planar for Core<'_> {
     type F = Trig3;
     #[inline(always)]
     fn eval(&self, y: &[f64; 4], tau: f64) -> Eval {
@@ -562,17 +618,6 @@ impl Tracker for Core<'_> {
         k1: &Eval,
     ) -> Option<[f64; 4]> {
         Core::step(self, integrator, y, taus, end, k1)
-    }
-    #[inline(always)]
-    fn advance(
-        &self,
-        integrator: Integrator,
-        y: &[f64; 4],
-        taus: (f64, f64),
-        e: &Eval,
-        resolve: bool,
-    ) -> Advance {
-        Core::advance(self, integrator, y, taus, e, resolve)
     }
     fn state_of(&self, r: &Record) -> [f64; 4] {
         [r.base_attitude, r.joints[0], r.joints[1], r.joints[2]]
@@ -649,6 +694,36 @@ impl CoreN<'_> {
 
 impl Tracker for CoreN<'_> {
     type Y = Vec<f64>;
+    type E = EvalN;
+    type Sample = (Pose, [f64; 3]);
+    type Exit = (usize, f64, JointRange);
+    type Fault = std::convert::Infallible;
+    fn advance(
+        &self,
+        integrator: Integrator,
+        y: &Vec<f64>,
+        (tau, tau_next): (f64, f64),
+        e: &EvalN,
+        resolve: bool,
+    ) -> Advance<Self> {
+        let (xd, vd) = self.path.sample(tau_next);
+        let step = self.step(integrator, y, (tau, tau_next), (xd, vd), e);
+        let step = step.map(|next| {
+            let e = self.eval_with(&next, xd, vd);
+            (next, e)
+        });
+        let step = step.filter(|(next, e)| next.iter().all(|v| v.is_finite()) && e.finite());
+        let Some((next, e_next)) = step else { return Advance::Blowup };
+        let change = next.iter().zip(y).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        if resolve && change > MAX_STEP_CHANGE {
+            return Advance::Unresolved { change };
+        }
+        let range_exit = self.robot.joint_range_exit(&next[1..]);
+        Advance::Moved { next, e: e_next, desired: (xd, vd), range_exit }
+    }
+}
+
+impl Planar for CoreN<'_> {
     type F = ();
     fn eval(&self, y: &Vec<f64>, tau: f64) -> EvalN {
         let (xd, vd) = self.path.sample(tau);
@@ -694,29 +769,6 @@ impl Tracker for CoreN<'_> {
                 Some(add(h / 6.0, &d))
             }
         }
-    }
-    fn advance(
-        &self,
-        integrator: Integrator,
-        y: &Vec<f64>,
-        (tau, tau_next): (f64, f64),
-        e: &EvalN,
-        resolve: bool,
-    ) -> Advance<Vec<f64>, EvalN> {
-        let (xd, vd) = self.path.sample(tau_next);
-        let step = self.step(integrator, y, (tau, tau_next), (xd, vd), e);
-        let step = step.map(|next| {
-            let e = self.eval_with(&next, xd, vd);
-            (next, e)
-        });
-        let step = step.filter(|(next, e)| next.iter().all(|v| v.is_finite()) && e.finite());
-        let Some((next, e_next)) = step else { return Advance::Blowup };
-        let change = next.iter().zip(y).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-        if resolve && change > MAX_STEP_CHANGE {
-            return Advance::Unresolved { change };
-        }
-        let range_exit = self.robot.joint_range_exit(&next[1..]);
-        Advance::Moved { next, e: e_next, desired: xd, range_exit }
     }
     fn state_of(&self, r: &Record) -> Vec<f64> {
         std::iter::once(r.base_attitude).chain(r.joints.iter().copied()).collect()

@@ -234,7 +234,7 @@ struct Reaching<'s, 'a> {
     reach: Reach,
 }
 
-impl Keeper<[f64; 4], Eval> for Reaching<'_, '_> {
+impl Keeper<Core<'_>> for Reaching<'_, '_> {
     fn point(&mut self, at: &mut At<[f64; 4], Eval>) -> Flow {
         let (e, tau, threshold) = (&at.e, at.tau, self.screen.threshold);
         let reach = &mut self.reach;
@@ -284,7 +284,7 @@ impl Keeper<[f64; 4], Eval> for Reaching<'_, '_> {
         self.reach.end = ReachEnd::Singular;
     }
 
-    fn moved(&mut self, at: &mut At<[f64; 4], Eval>, step: &Step<[f64; 4], Eval>) -> After {
+    fn moved(&mut self, at: &mut At<[f64; 4], Eval>, step: &Step<Core<'_>>) -> After {
         let reach = &mut self.reach;
         if step.range_exit.is_some() {
             reach.end = ReachEnd::JointRange;

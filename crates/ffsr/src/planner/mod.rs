@@ -45,7 +45,7 @@
 //! policy file, and one arm of `Policy::of`.
 
 pub mod dls;
-mod engine;
+pub(crate) mod engine;
 mod feasible;
 mod fixedbase;
 mod limits;
@@ -94,8 +94,8 @@ use crate::path::DesiredPath;
 pub use crate::reconfigure::TimeScaling;
 use crate::task::Task;
 use engine::{
-    After, At, Core, CoreN, EvalOf, Failed, Flow, Grid, Keeper, Policy, Reconfigures, Step,
-    Tracker, Walk, record_of, step_count,
+    After, At, AtOf, Core, CoreN, Failed, Flow, Grid, Keeper, Planar, Policy, Reconfigures, Step,
+    Walk, record_of, step_count,
 };
 
 /// Most integration steps over the path, `⌈duration/step⌉` (the work budget: 200 000 steps are
@@ -406,7 +406,7 @@ struct Problem<'a> {
 
 /// The three-link fast path of `core`, which the reconfiguring methods and the C¹ clock run
 /// on (validation refuses them elsewhere, so the error is a guard).
-fn three<'c, T: Tracker>(core: &'c T, method: &Method) -> Result<&'c Core<'c>, Error> {
+fn three<'c, T: Planar>(core: &'c T, method: &Method) -> Result<&'c Core<'c>, Error> {
     core.three().ok_or_else(|| Error::InvalidParameter {
         field: "method.name".into(),
         message: format!("'{}' needs the three-link robot on the pose task", method.name()),
@@ -415,7 +415,7 @@ fn three<'c, T: Tracker>(core: &'c T, method: &Method) -> Result<&'c Core<'c>, E
 
 /// The discrete plan: one record per step of the engine's loop (`engine::walk`), with the
 /// policy's stop rules and reconfigurations.
-fn track<T: Tracker>(core: &T, problem: &Problem) -> Result<Plan, Error> {
+fn track<T: Planar>(core: &T, problem: &Problem) -> Result<Plan, Error> {
     let Problem { initial, path, method, options, policy, unreachable_from } = *problem;
     let h = options.step;
     let duration = path.duration();
@@ -482,7 +482,7 @@ fn track<T: Tracker>(core: &T, problem: &Problem) -> Result<Plan, Error> {
         // C¹ motion: the same tracking law on a slowed path clock (smooth.rs).
         let core = three(core, method)?;
         // (The same evaluation as `e`, of the fast path's own type.)
-        let e = core.eval(&Tracker::state_of(core, records.last().expect("the start")), 0.0);
+        let e = core.eval(&Planar::state_of(core, records.last().expect("the start")), 0.0);
         let run = smooth::Run { core, policy: &policy, method, options, unreachable_from };
         run.run(e, &mut plan, &mut records);
         plan.records = records;
@@ -507,7 +507,7 @@ fn track<T: Tracker>(core: &T, problem: &Problem) -> Result<Plan, Error> {
 
 /// The discrete plan's keeper: one record per tracking step, global time `t = τ + t_offset`
 /// (the time spent reconfiguring), and the policy's stop rules and reconfigurations.
-struct Discrete<'a, 'c, T: Tracker> {
+struct Discrete<'a, 'c, T: Planar> {
     core: &'a T,
     problem: &'a Problem<'a>,
     grid: Grid,
@@ -525,7 +525,7 @@ struct Discrete<'a, 'c, T: Tracker> {
     pending: Option<Trigger>,
 }
 
-impl<T: Tracker> Discrete<'_, '_, T> {
+impl<T: Planar> Discrete<'_, '_, T> {
     fn just_reconfigured(&self) -> bool {
         self.records.last().map(|r| r.phase) == Some(Phase::Reconfigure)
     }
@@ -534,8 +534,8 @@ impl<T: Tracker> Discrete<'_, '_, T> {
     }
 }
 
-impl<T: Tracker> Keeper<T::Y, EvalOf<T>> for Discrete<'_, '_, T> {
-    fn point(&mut self, at: &mut At<T::Y, EvalOf<T>>) -> Flow {
+impl<T: Planar> Keeper<T> for Discrete<'_, '_, T> {
+    fn point(&mut self, at: &mut AtOf<T>) -> Flow {
         let (core, options) = (self.core, self.problem.options);
         let policy = &self.problem.policy;
         let tau = at.tau;
@@ -607,13 +607,13 @@ impl<T: Tracker> Keeper<T::Y, EvalOf<T>> for Discrete<'_, '_, T> {
         Flow::Go
     }
 
-    fn end(&mut self, _: &At<T::Y, EvalOf<T>>) {}
+    fn end(&mut self, _: &AtOf<T>) {}
 
-    fn workspace(&mut self, _: &At<T::Y, EvalOf<T>>, tau: f64) {
+    fn workspace(&mut self, _: &AtOf<T>, tau: f64) {
         self.stop(Stop::Workspace { tau, pose: self.problem.path.pose(tau) });
     }
 
-    fn failed(&mut self, at: &At<T::Y, EvalOf<T>>, tau_next: f64, why: Failed) {
+    fn failed(&mut self, at: &AtOf<T>, tau_next: f64, why: Failed) {
         let t = at.tau + self.t_offset;
         let stop = match why {
             Failed::Blowup => self.problem.policy.blowup_stop(&at.e, t),
@@ -626,11 +626,12 @@ impl<T: Tracker> Keeper<T::Y, EvalOf<T>> for Discrete<'_, '_, T> {
                 // a smaller one would only stop later.
                 smaller_step_helps: !matches!(self.problem.method, Method::FixedBase),
             },
+            Failed::Fault(never) => match never {},
         };
         self.stop(stop);
     }
 
-    fn moved(&mut self, at: &mut At<T::Y, EvalOf<T>>, step: &Step<T::Y, EvalOf<T>>) -> After {
+    fn moved(&mut self, at: &mut AtOf<T>, step: &Step<T>) -> After {
         let (tau, t) = (at.tau, at.tau + self.t_offset);
         let max_joint_rate = self.problem.options.max_joint_rate;
         if let Some((joint, angle, range)) = step.range_exit {
@@ -679,7 +680,7 @@ impl<T: Tracker> Keeper<T::Y, EvalOf<T>> for Discrete<'_, '_, T> {
             Phase::Track,
             y,
             e,
-            step.desired,
+            step.desired.0,
         ));
         After::Accept
     }

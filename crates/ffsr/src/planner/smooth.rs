@@ -223,7 +223,7 @@ impl Clock<'_, '_> {
     }
 }
 
-impl Keeper<[f64; 4], Eval> for Clock<'_, '_> {
+impl Keeper<Core<'_>> for Clock<'_, '_> {
     fn point(&mut self, at: &mut At<[f64; 4], Eval>) -> Flow {
         let (policy, rate) = (self.run.policy, self.run.options.max_joint_rate);
         let e = at.e;
@@ -267,10 +267,11 @@ impl Keeper<[f64; 4], Eval> for Clock<'_, '_> {
                 max_change: MAX_STEP_CHANGE,
                 smaller_step_helps,
             },
+            Failed::Fault(never) => match never {},
         });
     }
 
-    fn moved(&mut self, at: &mut At<[f64; 4], Eval>, step: &Step<[f64; 4], Eval>) -> After {
+    fn moved(&mut self, at: &mut At<[f64; 4], Eval>, step: &Step<Core<'_>>) -> After {
         let policy = self.run.policy;
         if let Some((joint, angle, range)) = step.range_exit {
             // The step would leave a joint range: a reconfiguring method comes to rest here

@@ -40,11 +40,12 @@ use super::qsm_loop::{
     solve_loop,
 };
 use super::tracking::{
-    StepStart, TRACKING_TOLERANCE_M, TRACKING_TOLERANCE_RAD, Tracking, TrackingRecord,
-    TrackingScenario, frames, track_record,
+    Config, Log, SpatialTracker, TRACKING_TOLERANCE_M, TRACKING_TOLERANCE_RAD, Tracking,
+    TrackingRecord, TrackingScenario, frames,
 };
 use crate::error::Error;
-use crate::planner::{MAX_RECONFIGURATIONS, MAX_RECORDS, Phase, Stop, Target, Trigger};
+use crate::planner::engine::{self, After, At, AtOf, Failed, Flow, Grid, Keeper, Step, Walk};
+use crate::planner::{Integrator, MAX_RECONFIGURATIONS, MAX_RECORDS, Phase, Stop, Target, Trigger};
 use crate::reconfigure::TimeScaling;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
@@ -323,7 +324,8 @@ impl SpatialRobot {
 
     /// Simulates the rest of the path from `(q, r0)` at path time `tau` by exact RMRC at
     /// `dt`: whether every state keeps `κ ≥ floor`, the tracking tolerance and (when
-    /// `limits` is given) every rate within its limit, with no stop.
+    /// `limits` is given) every rate within its limit, with no stop. The simulation is the
+    /// engine's walk ([`Screening`]) on a uniform grid of `⌈(T − τ)/dt⌉` steps.
     fn screen_future(
         &self,
         s: &TrackingScenario,
@@ -332,42 +334,20 @@ impl SpatialRobot {
         r0: &UnitQuaternion<f64>,
         screen: &Screen<'_>,
     ) -> Result<bool, Error> {
-        let Screen { dt, floor, limits } = *screen;
-        let n = self.dof();
         let duration = s.path.duration();
-        let m = ((duration - tau) / dt).ceil().max(0.0) as usize;
+        let m = ((duration - tau) / screen.dt).ceil().max(0.0) as usize;
         let h = if m > 0 { (duration - tau) / m as f64 } else { 0.0 };
-        let mut core = Core::ZERO;
-        let (mut q, mut r0) = (q.to_vec(), *r0);
-        for j in 0..=m {
-            let t = tau + h * j as f64;
-            let (e, d) = self.tracking_eval(s, t, &q, &r0, &mut core)?;
-            if !(e.kappa >= floor && e.finite(n)) {
-                return Ok(false);
-            }
-            if let Some(l) = limits
-                && (0..n).any(|i| e.qd[i].abs() > l[i])
-            {
-                return Ok(false);
-            }
-            let ep = (d.pose.translation.vector - e.ee.translation.vector).norm();
-            let er = d.pose.rotation.angle_to(&e.ee.rotation);
-            if !(ep <= TRACKING_TOLERANCE_M && er <= TRACKING_TOLERANCE_RAD) {
-                return Ok(false);
-            }
-            if j == m {
-                break;
-            }
-            let from = StepStart { t, tau: t, q: &q, r0: &r0, e: &e };
-            match self.rmrc_step(s, from, t + h, &mut core)? {
-                Ok((next, turn)) => {
-                    q = next;
-                    r0 *= UnitQuaternion::from_scaled_axis(turn);
-                }
-                Err(_) => return Ok(false),
-            }
+        let grid = Grid { tau0: tau, step: h, n: m, end: tau + h * m as f64 };
+        let walk = Walk { grid, integrator: Integrator::Rk4, resolve: true, workspace_end: None };
+        let tracker = SpatialTracker::new(self, s);
+        let y = Config { q: q.to_vec(), r0: *r0 };
+        let e = tracker.eval(&y, tau)?;
+        let mut keeper = Screening { screen, n: self.dof(), clear: false, fault: None };
+        engine::walk(&tracker, &walk, At { k: 0, tau, y, e }, &mut keeper);
+        match keeper.fault {
+            Some(error) => Err(error),
+            None => Ok(keeper.clear),
         }
-        Ok(true)
     }
 
     /// Tracks with `qsm` (`lookahead = false`) or `lookahead` (module docs).
@@ -390,36 +370,30 @@ impl SpatialRobot {
             });
         }
         let limits = self.qsm_rate_limits(s)?;
-        let duration = s.path.duration();
-        let h = duration / steps as f64;
-        let time = |k: usize| if k >= steps { duration } else { h * k as f64 };
         let (reach, unreachable) = self.first_unreachable(s, steps);
+        let walk = SpatialRobot::tracking_walk(s, steps, unreachable);
+        let h = walk.grid.step;
+        let time = |k: usize| walk.grid.tau(k);
         let last = unreachable.map_or(steps, |(k, _)| k.saturating_sub(1));
-        let mut core = Core::ZERO;
-        let mut q = s.joints.clone();
-        let mut r0 = s.base_orientation;
-        let mut offset = 0.0;
-        let mut out = Tracking {
-            records: Vec::with_capacity(last + 1),
-            stop: None,
-            reconfigurations: Vec::new(),
-        };
         let rate_limits = o.rate_trigger.then_some(limits.as_slice());
+        let tracker = SpatialTracker::new(self, s);
+        let mut y = Config { q: s.joints.clone(), r0: s.base_orientation };
+        let mut log = Log::new((reach, unreachable), time, last + 1);
         if lookahead
             && !self.screen_future(
                 s,
                 0.0,
-                &q,
-                &r0,
+                &y.q,
+                &y.r0,
                 &Screen { dt: o.screen_dt, floor: o.threshold, limits: rate_limits },
             )?
         {
-            let (e, _) = self.tracking_eval(s, 0.0, &q, &r0, &mut core)?;
+            let e = tracker.eval(&y, 0.0)?;
             let at = TriggerState {
                 t: 0.0,
                 tau: 0.0,
-                q: &q,
-                r0,
+                q: &y.q,
+                r0: y.r0,
                 ee: e.ee,
                 kappa: e.kappa,
                 trigger: Trigger::Preparatory,
@@ -427,94 +401,17 @@ impl SpatialRobot {
             let prep = SpatialQsmOptions { target: Target::Lookahead, ..*o };
             // No clear target: no preparatory reconfiguration (qsm's triggers handle the path).
             if let Ok((records, rec)) = self.reconfigure(s, &prep, &limits, &at, h)? {
-                offset += rec.duration;
-                q = rec.joints_end.clone();
-                r0 = rec.base_end;
-                out.records.extend(records);
-                out.reconfigurations.push(rec);
+                log.offset += rec.duration;
+                y = Config { q: rec.joints_end.clone(), r0: rec.base_end };
+                log.out.records.extend(records);
+                log.out.reconfigurations.push(rec);
             }
         }
-        let mut k = 0;
-        loop {
-            let tau = time(k);
-            let t = tau + offset;
-            let (e, d) = self.tracking_eval(s, tau, &q, &r0, &mut core)?;
-            let finite = e.finite(n);
-            let (record, stop) = track_record(s, t, tau, &q, &e, &d);
-            if stop.is_some() {
-                if finite {
-                    out.records.push(record);
-                }
-                out.stop = stop;
-                return Ok(out);
-            }
-            out.records.push(record);
-            if k >= last {
-                break;
-            }
-            let from = StepStart { t, tau, q: &q, r0: &r0, e: &e };
-            let (next, turn) = match self.rmrc_step(s, from, time(k + 1), &mut core)? {
-                Ok(v) => v,
-                Err(stop) => {
-                    out.stop = Some(stop);
-                    return Ok(out);
-                }
-            };
-            let r_next = r0 * UnitQuaternion::from_scaled_axis(turn);
-            let (e1, _) = self.tracking_eval(s, time(k + 1), &next, &r_next, &mut core)?;
-            let trigger = if e1.kappa.is_nan() || e1.kappa < o.threshold {
-                Some(Trigger::Kappa)
-            } else if o.rate_trigger
-                && (0..n).any(|i| e1.qd[i].is_nan() || e1.qd[i].abs() > limits[i])
-            {
-                Some(Trigger::Rate)
-            } else {
-                None
-            };
-            let Some(trigger) = trigger else {
-                q = next;
-                r0 = r_next;
-                k += 1;
-                continue;
-            };
-            if out.reconfigurations.len() >= o.max_reconfigurations {
-                out.stop = Some(Stop::ReconfigurationLimit {
-                    t,
-                    kappa: e1.kappa,
-                    threshold: o.threshold,
-                    count: out.reconfigurations.len(),
-                });
-                return Ok(out);
-            }
-            let at = TriggerState { t, tau, q: &q, r0, ee: e.ee, kappa: e.kappa, trigger };
-            match self.reconfigure(s, o, &limits, &at, h)? {
-                Ok((mut records, rec)) => {
-                    if out.records.len() + records.len() + (last - k) > MAX_RECORDS {
-                        out.stop = Some(Stop::RecordBudget {
-                            t,
-                            duration: rec.duration,
-                            records: out.records.len(),
-                            budget: MAX_RECORDS,
-                        });
-                        return Ok(out);
-                    }
-                    offset += rec.duration;
-                    q = rec.joints_end.clone();
-                    r0 = rec.base_end;
-                    out.records.append(&mut records);
-                    out.reconfigurations.push(rec);
-                    // The same path time again, from the reached state.
-                }
-                Err(stop) => {
-                    out.stop = Some(stop);
-                    return Ok(out);
-                }
-            }
-        }
-        if let Some((k, distance)) = unreachable {
-            out.stop = Some(Stop::OutOfReach { tau: time(k), distance, reach });
-        }
-        Ok(out)
+        let e = tracker.eval(&y, 0.0)?;
+        let mut keeper =
+            Segments { robot: self, tracker: &tracker, o, limits: &limits, h, last, log };
+        engine::walk(&tracker, &walk, At { k: 0, tau: 0.0, y, e }, &mut keeper);
+        keeper.log.finish()
     }
 
     /// Plans and records one reconfiguration at `at`: the loop's records (phase
@@ -770,6 +667,157 @@ impl SpatialRobot {
             future_clear: c.clear,
         };
         (records, rec)
+    }
+}
+
+/// The screening's keeper ([`SpatialRobot::screen_future`]): the future is clear when the
+/// walk reaches the path's end with every state at `κ ≥ floor`, finite, within the rate
+/// limits (when given) and the tracking tolerance, and no step stopped.
+struct Screening<'s, 'a> {
+    screen: &'s Screen<'a>,
+    n: usize,
+    clear: bool,
+    fault: Option<Error>,
+}
+
+impl<'t> Keeper<SpatialTracker<'t>> for Screening<'_, '_> {
+    fn point(&mut self, at: &mut AtOf<SpatialTracker<'t>>) -> Flow {
+        let (e, n) = (&at.e, self.n);
+        let Screen { floor, limits, .. } = *self.screen;
+        let d = &e.desired;
+        let ep = (d.pose.translation.vector - e.ee.translation.vector).norm();
+        let er = d.pose.rotation.angle_to(&e.ee.rotation);
+        let over = |l: &[f64]| (0..n).any(|i| e.qd[i].abs() > l[i]);
+        if !(e.kappa >= floor && e.finite(n))
+            || limits.is_some_and(over)
+            || !(ep <= TRACKING_TOLERANCE_M && er <= TRACKING_TOLERANCE_RAD)
+        {
+            return Flow::End;
+        }
+        Flow::Go
+    }
+    fn end(&mut self, _: &AtOf<SpatialTracker<'t>>) {
+        self.clear = true;
+    }
+    fn workspace(&mut self, _: &AtOf<SpatialTracker<'t>>, _: f64) {}
+    fn failed(&mut self, _: &AtOf<SpatialTracker<'t>>, _: f64, why: Failed<Error>) {
+        if let Failed::Fault(error) = why {
+            self.fault = Some(error);
+        }
+    }
+    fn moved(
+        &mut self,
+        _: &mut AtOf<SpatialTracker<'t>>,
+        step: &Step<SpatialTracker<'t>>,
+    ) -> After {
+        if step.range_exit.is_some() { After::End } else { After::Accept }
+    }
+}
+
+/// The keeper of `qsm` and `lookahead` (module docs): one record per tracking step, the
+/// stop rules of a state, the step's and the ranges', and the triggers: the step's end has
+/// `κ < κ0` (or a NaN κ), or with `rate_trigger` a rate above its limit (or NaN); then,
+/// within the cap, a reconfiguration from the step's start, after which the same path time
+/// is tracked again from the reached state.
+struct Segments<'a, 't> {
+    robot: &'a SpatialRobot,
+    tracker: &'a SpatialTracker<'t>,
+    o: &'a SpatialQsmOptions,
+    /// The joint-rate limits, rad/s.
+    limits: &'a [f64],
+    /// The plan's step, s.
+    h: f64,
+    /// The last tracked grid index.
+    last: usize,
+    log: Log,
+}
+
+impl<'t> Keeper<SpatialTracker<'t>> for Segments<'_, 't> {
+    fn point(&mut self, at: &mut AtOf<SpatialTracker<'t>>) -> Flow {
+        self.log.point(self.tracker.s, at)
+    }
+    fn end(&mut self, _: &AtOf<SpatialTracker<'t>>) {}
+    fn workspace(&mut self, _: &AtOf<SpatialTracker<'t>>, _: f64) {
+        self.log.workspace();
+    }
+    fn failed(&mut self, at: &AtOf<SpatialTracker<'t>>, tau_next: f64, why: Failed<Error>) {
+        self.log.failed(at, tau_next, why);
+    }
+    fn moved(
+        &mut self,
+        at: &mut AtOf<SpatialTracker<'t>>,
+        step: &Step<SpatialTracker<'t>>,
+    ) -> After {
+        let (o, limits, n) = (self.o, self.limits, self.robot.dof());
+        if let Some(exit) = step.range_exit {
+            self.log.range_exit(self.robot, at, exit);
+            return After::End;
+        }
+        let (tau, t) = (at.tau, at.tau + self.log.offset);
+        let e1 = &step.e;
+        let trigger = if e1.kappa.is_nan() || e1.kappa < o.threshold {
+            Trigger::Kappa
+        } else if o.rate_trigger && (0..n).any(|i| e1.qd[i].is_nan() || e1.qd[i].abs() > limits[i])
+        {
+            Trigger::Rate
+        } else {
+            return After::Accept;
+        };
+        let out = &mut self.log.out;
+        if out.reconfigurations.len() >= o.max_reconfigurations {
+            out.stop = Some(Stop::ReconfigurationLimit {
+                t,
+                kappa: e1.kappa,
+                threshold: o.threshold,
+                count: out.reconfigurations.len(),
+            });
+            return After::End;
+        }
+        let trig = TriggerState {
+            t,
+            tau,
+            q: &at.y.q,
+            r0: at.y.r0,
+            ee: at.e.ee,
+            kappa: at.e.kappa,
+            trigger,
+        };
+        let (mut records, rec) =
+            match self.robot.reconfigure(self.tracker.s, o, limits, &trig, self.h) {
+                Err(error) => {
+                    self.log.fault = Some(error);
+                    return After::End;
+                }
+                Ok(Err(stop)) => {
+                    out.stop = Some(stop);
+                    return After::End;
+                }
+                Ok(Ok(v)) => v,
+            };
+        if out.records.len() + records.len() + (self.last - at.k) > MAX_RECORDS {
+            out.stop = Some(Stop::RecordBudget {
+                t,
+                duration: rec.duration,
+                records: out.records.len(),
+                budget: MAX_RECORDS,
+            });
+            return After::End;
+        }
+        self.log.offset += rec.duration;
+        at.y = Config { q: rec.joints_end.clone(), r0: rec.base_end };
+        out.records.append(&mut records);
+        out.reconfigurations.push(rec);
+        // The same path time again, from the reached state.
+        match self.tracker.eval(&at.y, tau) {
+            Ok(e) => {
+                at.e = e;
+                After::Again
+            }
+            Err(error) => {
+                self.log.fault = Some(error);
+                After::End
+            }
+        }
     }
 }
 

@@ -27,8 +27,14 @@ use super::model::{MAX_JOINTS, SpatialRobot};
 use super::qsm::{SpatialQsmOptions, SpatialReconfiguration};
 use crate::error::Error;
 use crate::numeric::hermite::cubic_hermite;
-use crate::planner::{LIMIT_TOLERANCE, LimitKind, LimitViolation, Limits, Phase, Stop, StopClass};
+use crate::planner::engine::{
+    self, Advance, After, At, AtOf, Failed, Flow, Grid, Keeper, Step, Tracker, Walk,
+};
+use crate::planner::{
+    Integrator, LIMIT_TOLERANCE, LimitKind, LimitViolation, Limits, Phase, Stop, StopClass,
+};
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
+use std::cell::RefCell;
 
 /// `dexp_{−ξ}(v) = v − ((1 − cos a)/a²) ξ × v + ((a − sin a)/a³) ξ × (ξ × v)`: the body
 /// angular velocity of `exp([ξ(t)]ₓ)` for `ξ̇ = v`.
@@ -743,7 +749,8 @@ impl SpatialRobot {
     }
 }
 
-/// Rates, base body angular velocity and diagnostics at one state.
+/// Rates, base body angular velocity and diagnostics at one state, towards the desired
+/// sample `desired`.
 pub(super) struct Eval {
     pub(super) qd: [f64; MAX_JOINTS],
     pub(super) omega_base: Vector3<f64>,
@@ -751,6 +758,8 @@ pub(super) struct Eval {
     pub(super) damping: f64,
     pub(super) ee: Isometry3<f64>,
     pub(super) base: Isometry3<f64>,
+    /// The desired path's sample the law was evaluated towards.
+    pub(super) desired: PathSample,
 }
 
 impl Eval {
@@ -762,19 +771,19 @@ impl Eval {
     }
 }
 
-/// The record of the tracking state `e` (joints `q`, desired sample `d`) at global time `t`
-/// and path time `tau`, and the stop it meets: `none`'s singular rule (`κ` below its floor, a
-/// rate above its blow-up rate, or rates not finite), rates not finite ([`Stop::Diverged`]),
-/// the end-effector off the path beyond the tolerance ([`Stop::TrackingLost`]).
+/// The record of the tracking state `e` (joints `q`) at global time `t` and path time `tau`,
+/// and the stop it meets: `none`'s singular rule (`κ` below its floor, a rate above its
+/// blow-up rate, or rates not finite), rates not finite ([`Stop::Diverged`]), the
+/// end-effector off the path beyond the tolerance ([`Stop::TrackingLost`]).
 pub(super) fn track_record(
     s: &TrackingScenario,
     t: f64,
     tau: f64,
     q: &[f64],
     e: &Eval,
-    d: &PathSample,
 ) -> (TrackingRecord, Option<Stop>) {
     let n = q.len();
+    let d = &e.desired;
     let rate = e.max_rate(n);
     let finite = e.finite(n);
     let record = TrackingRecord {
@@ -840,38 +849,56 @@ pub(super) fn frames(
     (base, ee)
 }
 
-/// The start of one tracking step: global time `t`, path time `tau`, joints, base orientation
-/// and the evaluation there.
-#[derive(Clone, Copy)]
-pub(super) struct StepStart<'a> {
-    pub(super) t: f64,
-    pub(super) tau: f64,
-    pub(super) q: &'a [f64],
-    pub(super) r0: &'a UnitQuaternion<f64>,
-    pub(super) e: &'a Eval,
-}
-
-/// The next joints and the base turn of a step, or the stop it met.
-pub(super) type StepOutcome = Result<(Vec<f64>, Vector3<f64>), Stop>;
-
 /// Iterations the SVD may take before its rates count as not finite (it converges in a few
 /// dozen on any finite 6×n matrix; the bound keeps a degenerate input from spinning).
 const SVD_MAX_ITERATIONS: usize = 1000;
 
-impl SpatialRobot {
-    pub(super) fn tracking_eval(
+/// A state of spatial tracking: the joints `q` (rad, m) and the base orientation `R0`.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Config {
+    pub(super) q: Vec<f64>,
+    pub(super) r0: UnitQuaternion<f64>,
+}
+
+/// A step of the law that could not be taken.
+enum StepFailed {
+    /// A stage's rates or state are not finite.
+    Blowup,
+    /// The step changes a joint or the base attitude by `change` rad.
+    Unresolved { change: f64 },
+}
+
+/// The spatial tracking law of a scenario (module docs), the engine's [`Tracker`] for the
+/// URDF chain: `q̇ = J_g⁺ V` (or damped), the base turning at `B̃_ω q̇`; one step is RK4 on the
+/// joints with RKMK4 on the base orientation (shared stages). The kinematics' workspace is
+/// the tracker's own (one evaluation at a time).
+pub(super) struct SpatialTracker<'a> {
+    pub(super) robot: &'a SpatialRobot,
+    pub(super) s: &'a TrackingScenario,
+    core: RefCell<Core>,
+}
+
+impl<'a> SpatialTracker<'a> {
+    pub(super) fn new(robot: &'a SpatialRobot, s: &'a TrackingScenario) -> SpatialTracker<'a> {
+        SpatialTracker { robot, s, core: RefCell::new(Core::ZERO) }
+    }
+
+    /// The law at the state `(q, r0)`, path time `tau`: the commanded twist
+    /// `V = [ω_d + K e_R; v_d + K e_p]` and `q̇ = J_g⁺ V` (an LU solve when square and
+    /// undamped; else the SVD, damped with `λ² = λ²_m (1 + cos(π κ/κ0))/2` below `κ0`).
+    pub(super) fn eval_at(
         &self,
-        s: &TrackingScenario,
-        t: f64,
+        tau: f64,
         q: &[f64],
         r0: &UnitQuaternion<f64>,
-        core: &mut Core,
-    ) -> Result<(Eval, PathSample), Error> {
-        let n = self.dof();
-        self.fill(q, core)?;
+    ) -> Result<Eval, Error> {
+        let (robot, s) = (self.robot, self.s);
+        let core = &mut *self.core.borrow_mut();
+        let n = robot.dof();
+        robot.fill(q, core)?;
         let kappa = core.kappa();
-        let (base, ee) = frames(self, core, r0);
-        let d = s.path.sample(t);
+        let (base, ee) = frames(robot, core, r0);
+        let d = s.path.sample(tau);
         let e_r = (d.pose.rotation * ee.rotation.inverse()).scaled_axis();
         let e_p = d.pose.translation.vector - ee.translation.vector;
         let k = s.feedback_gain;
@@ -942,25 +969,28 @@ impl SpatialRobot {
         for i in 0..n {
             omega_base += core.bw(i) * qd[i];
         }
-        Ok((Eval { qd, omega_base, kappa, damping, ee, base }, d))
+        Ok(Eval { qd, omega_base, kappa, damping, ee, base, desired: d })
     }
 
-    /// One RK4 step of the joints with RKMK4 on the base orientation (shared stages) from the
-    /// state `(q, r0)` at path time `tau` to `tau_next`, `e` the evaluation at the start.
-    /// `t` is the global time of the start (for the stops). Returns the next joints and the
-    /// base turn `Θ` (body axes, `R0 ← R0 exp([Θ]ₓ)`), or the [`Stop`] the step meets: rates
-    /// not finite inside the step ([`Stop::Diverged`]), a change above
-    /// [`MAX_STEP_CHANGE`](crate::planner::MAX_STEP_CHANGE) ([`Stop::Unresolved`]), a joint
-    /// leaving its declared range ([`Stop::UrdfJointRange`]).
-    pub(super) fn rmrc_step(
+    /// The law at `c`, path time `tau`.
+    pub(super) fn eval(&self, c: &Config, tau: f64) -> Result<Eval, Error> {
+        self.eval_at(tau, &c.q, &c.r0)
+    }
+
+    /// One RK4 step of the joints with RKMK4 on the base orientation (shared stages) from
+    /// `c` at path time `tau` to `tau_next`, `e` the evaluation at the start: the next state,
+    /// or why it is not taken — a stage's rates or state not finite, a change above
+    /// [`MAX_STEP_CHANGE`](crate::planner::MAX_STEP_CHANGE) (joints, and the base turn `|Θ|`
+    /// with `R0 ← R0 exp([Θ]ₓ)`, body axes) when `resolve`.
+    fn step(
         &self,
-        s: &TrackingScenario,
-        from: StepStart<'_>,
-        tau_next: f64,
-        core: &mut Core,
-    ) -> Result<StepOutcome, Error> {
-        let StepStart { t, tau, q, r0, e } = from;
-        let n = self.dof();
+        c: &Config,
+        (tau, tau_next): (f64, f64),
+        e: &Eval,
+        resolve: bool,
+    ) -> Result<Result<Config, StepFailed>, Error> {
+        let (q, r0) = (&c.q, &c.r0);
+        let n = self.robot.dof();
         let h = tau_next - tau;
         let mut qs = vec![0.0; n];
         let k1q = e.qd;
@@ -970,47 +1000,28 @@ impl SpatialRobot {
                 qs[i] = q[i] + f * kq[i];
             }
         };
-        let diverged = Stop::Diverged { t, max_rate: f64::INFINITY };
         stage(&mut qs, &k1q, 0.5 * h);
         let th2 = k1w * (0.5 * h);
-        let (e2, _) = self.tracking_eval(
-            s,
-            tau + 0.5 * h,
-            &qs,
-            &(r0 * UnitQuaternion::from_scaled_axis(th2)),
-            core,
-        )?;
+        let e2 = self.eval_at(tau + 0.5 * h, &qs, &(r0 * UnitQuaternion::from_scaled_axis(th2)))?;
         let k2w = dexp_inv_neg(&th2, &e2.omega_base);
         stage(&mut qs, &e2.qd, 0.5 * h);
         let th3 = k2w * (0.5 * h);
         let finite_stage =
             |v: &Vector3<f64>, qs: &[f64]| v.iter().chain(qs.iter()).all(|x| x.is_finite());
         if !(e2.finite(n) && finite_stage(&th3, &qs)) {
-            return Ok(Err(diverged));
+            return Ok(Err(StepFailed::Blowup));
         }
-        let (e3, _) = self.tracking_eval(
-            s,
-            tau + 0.5 * h,
-            &qs,
-            &(r0 * UnitQuaternion::from_scaled_axis(th3)),
-            core,
-        )?;
+        let e3 = self.eval_at(tau + 0.5 * h, &qs, &(r0 * UnitQuaternion::from_scaled_axis(th3)))?;
         let k3w = dexp_inv_neg(&th3, &e3.omega_base);
         stage(&mut qs, &e3.qd, h);
         let th4 = k3w * h;
         if !(e3.finite(n) && finite_stage(&th4, &qs)) {
-            return Ok(Err(diverged));
+            return Ok(Err(StepFailed::Blowup));
         }
-        let (e4, _) = self.tracking_eval(
-            s,
-            tau_next,
-            &qs,
-            &(r0 * UnitQuaternion::from_scaled_axis(th4)),
-            core,
-        )?;
+        let e4 = self.eval_at(tau_next, &qs, &(r0 * UnitQuaternion::from_scaled_axis(th4)))?;
         let k4w = dexp_inv_neg(&th4, &e4.omega_base);
         if !e4.finite(n) {
-            return Ok(Err(diverged));
+            return Ok(Err(StepFailed::Blowup));
         }
         let mut next = q.to_vec();
         for i in 0..n {
@@ -1020,33 +1031,183 @@ impl SpatialRobot {
         // The largest change of a joint or of the base attitude over the step (rad; a
         // prismatic joint's metres count as they are).
         let change = (0..n).fold(turn.norm(), |m: f64, i| m.max((next[i] - q[i]).abs()));
-        let max_change = crate::planner::MAX_STEP_CHANGE;
-        if change.is_nan() || change > max_change {
-            let smaller_step_helps = true;
-            return Ok(Err(Stop::Unresolved {
+        if resolve && (change.is_nan() || change > crate::planner::MAX_STEP_CHANGE) {
+            return Ok(Err(StepFailed::Unresolved { change }));
+        }
+        Ok(Ok(Config { q: next, r0: r0 * UnitQuaternion::from_scaled_axis(turn) }))
+    }
+}
+
+impl Tracker for SpatialTracker<'_> {
+    type Y = Config;
+    type E = Eval;
+    type Sample = PathSample;
+    /// `(joint, value, (lower, upper))`.
+    type Exit = (usize, f64, (f64, f64));
+    type Fault = Error;
+
+    /// [`SpatialTracker::step`] (RK4 with RKMK4 whatever `integrator`: the spatial chain has
+    /// the one scheme), then the declared joint ranges, then the law at the step's end.
+    fn advance(
+        &self,
+        _integrator: Integrator,
+        y: &Config,
+        taus: (f64, f64),
+        e: &Eval,
+        resolve: bool,
+    ) -> Advance<Self> {
+        let next = match self.step(y, taus, e, resolve) {
+            Err(error) => return Advance::Fault(error),
+            Ok(Err(StepFailed::Blowup)) => return Advance::Blowup,
+            Ok(Err(StepFailed::Unresolved { change })) => return Advance::Unresolved { change },
+            Ok(Ok(next)) => next,
+        };
+        let range_exit = self.s.limits.iter().zip(&next.q).enumerate().find_map(|(i, (l, v))| {
+            l.range.filter(|(lo, hi)| !(lo..=hi).contains(&v)).map(|r| (i, *v, r))
+        });
+        match self.eval(&next, taus.1) {
+            Err(error) => Advance::Fault(error),
+            Ok(e) => Advance::Moved { desired: e.desired, next, e, range_exit },
+        }
+    }
+}
+
+/// What the spatial discrete keepers share ([`Discrete`], `qsm`'s tracking segments): the
+/// run's records and stop (or the kinematics' error), global time `t = τ + offset` (the time
+/// spent reconfiguring), and the out-of-reach stop the walk's workspace end reports.
+pub(super) struct Log {
+    pub(super) out: Tracking,
+    pub(super) fault: Option<Error>,
+    pub(super) offset: f64,
+    pub(super) out_of_reach: Option<Stop>,
+}
+
+impl Log {
+    /// A log for a run of `steps` steps whose path leaves the reach bound `reach` at the
+    /// sample `unreachable` (index, distance) of the grid `time`.
+    pub(super) fn new(
+        (reach, unreachable): (f64, Option<(usize, f64)>),
+        time: impl Fn(usize) -> f64,
+        records: usize,
+    ) -> Log {
+        Log {
+            out: Tracking {
+                records: Vec::with_capacity(records),
+                stop: None,
+                reconfigurations: Vec::new(),
+            },
+            fault: None,
+            offset: 0.0,
+            out_of_reach: unreachable.map(|(k, distance)| Stop::OutOfReach {
+                tau: time(k),
+                distance,
+                reach,
+            }),
+        }
+    }
+
+    /// Records the point `at` and applies the stop rules at a state ([`track_record`]): a
+    /// stopping state is recorded when its rates are finite.
+    pub(super) fn point(&mut self, s: &TrackingScenario, at: &AtOf<SpatialTracker<'_>>) -> Flow {
+        let (tau, q) = (at.tau, &at.y.q);
+        let (record, stop) = track_record(s, tau + self.offset, tau, q, &at.e);
+        if stop.is_some() {
+            self.out.stop = stop;
+            if at.e.finite(q.len()) {
+                self.out.records.push(record);
+            }
+            return Flow::End;
+        }
+        self.out.records.push(record);
+        Flow::Go
+    }
+
+    /// The step from `at` would end beyond the reach bound.
+    pub(super) fn workspace(&mut self) {
+        self.out.stop = self.out_of_reach.take();
+    }
+
+    /// The step from `at` to `tau_next` was not taken: [`Stop::Diverged`] (a stage not
+    /// finite), [`Stop::Unresolved`], or the kinematics' error.
+    pub(super) fn failed(
+        &mut self,
+        at: &AtOf<SpatialTracker<'_>>,
+        tau_next: f64,
+        why: Failed<Error>,
+    ) {
+        let t = at.tau + self.offset;
+        self.out.stop = Some(match why {
+            Failed::Blowup => Stop::Diverged { t, max_rate: f64::INFINITY },
+            Failed::Unresolved { change } => Stop::Unresolved {
                 t,
                 tau_next,
                 change,
-                max_change,
-                smaller_step_helps,
-            }));
-        }
-        let exit = s.limits.iter().zip(&next).enumerate().find_map(|(i, (l, v))| {
-            l.range.filter(|(lo, hi)| !(lo..=hi).contains(&v)).map(|r| (i, *v, r))
+                max_change: crate::planner::MAX_STEP_CHANGE,
+                smaller_step_helps: true,
+            },
+            Failed::Fault(error) => {
+                self.fault = Some(error);
+                return;
+            }
         });
-        if let Some((joint, value, (lower, upper))) = exit {
-            return Ok(Err(Stop::UrdfJointRange {
-                t,
-                joint,
-                value,
-                lower,
-                upper,
-                prismatic: self.prismatic[joint],
-            }));
-        }
-        Ok(Ok((next, turn)))
     }
 
+    /// The step from `at` would leave a declared joint range ([`Stop::UrdfJointRange`]).
+    pub(super) fn range_exit(
+        &mut self,
+        robot: &SpatialRobot,
+        at: &AtOf<SpatialTracker<'_>>,
+        (joint, value, (lower, upper)): (usize, f64, (f64, f64)),
+    ) {
+        let t = at.tau + self.offset;
+        let prismatic = robot.prismatic[joint];
+        self.out.stop = Some(Stop::UrdfJointRange { t, joint, value, lower, upper, prismatic });
+    }
+
+    /// The run, or the kinematics' error.
+    pub(super) fn finish(self) -> Result<Tracking, Error> {
+        match self.fault {
+            Some(error) => Err(error),
+            None => Ok(self.out),
+        }
+    }
+}
+
+/// The keeper of `none` and `dls`: one record per step, the stop rules of a state, the
+/// step's and the ranges'.
+struct Discrete<'a> {
+    s: &'a TrackingScenario,
+    robot: &'a SpatialRobot,
+    log: Log,
+}
+
+impl<'t> Keeper<SpatialTracker<'t>> for Discrete<'_> {
+    fn point(&mut self, at: &mut AtOf<SpatialTracker<'t>>) -> Flow {
+        self.log.point(self.s, at)
+    }
+    fn end(&mut self, _: &AtOf<SpatialTracker<'t>>) {}
+    fn workspace(&mut self, _: &AtOf<SpatialTracker<'t>>, _: f64) {
+        self.log.workspace();
+    }
+    fn failed(&mut self, at: &AtOf<SpatialTracker<'t>>, tau_next: f64, why: Failed<Error>) {
+        self.log.failed(at, tau_next, why);
+    }
+    fn moved(
+        &mut self,
+        at: &mut AtOf<SpatialTracker<'t>>,
+        step: &Step<SpatialTracker<'t>>,
+    ) -> After {
+        match step.range_exit {
+            Some(exit) => {
+                self.log.range_exit(self.robot, at, exit);
+                After::End
+            }
+            None => After::Accept,
+        }
+    }
+}
+
+impl SpatialRobot {
     /// The reach bound and the first of the `steps + 1` uniform samples of the path whose
     /// desired position is beyond it (index, distance).
     pub(super) fn first_unreachable(
@@ -1065,6 +1226,23 @@ impl SpatialRobot {
         (reach, unreachable)
     }
 
+    /// The engine's walk of a spatial run of `steps` uniform steps over the path (RK4 with
+    /// RKMK4, the step-size bound on; the workspace ends at the first unreachable sample).
+    pub(super) fn tracking_walk(
+        s: &TrackingScenario,
+        steps: usize,
+        unreachable: Option<(usize, f64)>,
+    ) -> Walk {
+        let duration = s.path.duration();
+        let grid = Grid { tau0: 0.0, step: duration / steps as f64, n: steps, end: duration };
+        Walk {
+            grid,
+            integrator: Integrator::Rk4,
+            resolve: true,
+            workspace_end: unreachable.map(|(k, _)| grid.tau(k)),
+        }
+    }
+
     /// Tracks `s.path` from the scenario's initial state with fixed steps; one record per
     /// step. Everything that sizes the run is checked first ([`TrackingScenario::validate`]);
     /// a run that cannot go on is a result with a typed [`Stop`], never an error:
@@ -1079,59 +1257,26 @@ impl SpatialRobot {
     /// - a record off the path by more than [`TRACKING_TOLERANCE_M`] or
     ///   [`TRACKING_TOLERANCE_RAD`] ([`Stop::TrackingLost`]);
     /// - a step that would leave a declared joint range ([`Stop::UrdfJointRange`]).
+    ///
+    /// The steps are the planning engine's loop (`planner::engine::walk`) on the spatial
+    /// law ([`SpatialTracker`]).
     pub fn track(&self, s: &TrackingScenario) -> Result<Tracking, Error> {
         match s.method {
             TrackingMethod::Qsm(o) => return self.track_qsm(s, &o, false),
             TrackingMethod::Lookahead(o) => return self.track_qsm(s, &o, true),
             _ => {}
         }
-        let n = self.dof();
         let steps = s.validate(self)?;
-        let duration = s.path.duration();
-        let h = duration / steps as f64;
-        let time = |k: usize| if k >= steps { duration } else { h * k as f64 };
         let (reach, unreachable) = self.first_unreachable(s, steps);
-        let mut core = Core::ZERO;
-        let mut q = s.joints.clone();
-        let mut r0 = s.base_orientation;
+        let walk = SpatialRobot::tracking_walk(s, steps, unreachable);
         let last = unreachable.map_or(steps, |(k, _)| k.saturating_sub(1));
-        let mut out = Tracking {
-            records: Vec::with_capacity(last + 1),
-            stop: None,
-            reconfigurations: Vec::new(),
-        };
-        for step in 0..=last {
-            let t = time(step);
-            let (e, d) = self.tracking_eval(s, t, &q, &r0, &mut core)?;
-            let finite = e.finite(n);
-            let (record, stop) = track_record(s, t, t, &q, &e, &d);
-            if stop.is_some() {
-                out.stop = stop;
-                if finite {
-                    out.records.push(record);
-                }
-                return Ok(out);
-            }
-            out.records.push(record);
-            if step == last {
-                break;
-            }
-            let from = StepStart { t, tau: t, q: &q, r0: &r0, e: &e };
-            match self.rmrc_step(s, from, time(step + 1), &mut core)? {
-                Ok((next, turn)) => {
-                    q = next;
-                    r0 *= UnitQuaternion::from_scaled_axis(turn);
-                }
-                Err(stop) => {
-                    out.stop = Some(stop);
-                    return Ok(out);
-                }
-            }
-        }
-        if let Some((k, distance)) = unreachable {
-            out.stop = Some(Stop::OutOfReach { tau: time(k), distance, reach });
-        }
-        Ok(out)
+        let log = Log::new((reach, unreachable), |k| walk.grid.tau(k), last + 1);
+        let tracker = SpatialTracker::new(self, s);
+        let y = Config { q: s.joints.clone(), r0: s.base_orientation };
+        let e = tracker.eval(&y, 0.0)?;
+        let mut keeper = Discrete { s, robot: self, log };
+        engine::walk(&tracker, &walk, At { k: 0, tau: 0.0, y, e }, &mut keeper);
+        keeper.log.finish()
     }
 }
 
