@@ -30,6 +30,7 @@ use crate::kinematics::{Kin3, Pose, State, Trig3, kappa_of};
 use crate::model::{JointRange, Robot};
 use crate::path::DesiredPath;
 use crate::redundancy::{NullspaceOptions, gradient_projection, pseudo_inverse};
+use crate::robot::FreeFloating;
 use crate::task::Task;
 use nalgebra::{DMatrix, DVector};
 
@@ -729,16 +730,40 @@ impl Planar for CoreN<'_> {
         let (xd, vd) = self.path.sample(tau);
         self.eval_with(y, xd, vd)
     }
+    /// The robot's quantities come from the vocabulary ([`FreeFloating`]): the pose, `J_g`
+    /// (the task's rows of it), the pose error (the task's coordinates of it) and the base
+    /// rate; κ is the vocabulary's definition ([`kappa_of`]) of the task Jacobian. A state
+    /// the robot refuses (not finite) evaluates to rates that are not finite, which the
+    /// step's blow-up rule stops at.
     fn eval_with(&self, y: &Vec<f64>, xd: Pose, vd: [f64; 3]) -> EvalN {
-        let state = State::new(y[0], y[1..].to_vec());
-        let pose = self.robot.pose(&state);
-        let j = self.robot.task_jacobian(&state, self.task);
-        let v = self.task.select(vd) + self.task.error(&xd, &pose) * self.gain;
+        let robot = self.robot;
+        let (attitude, joints) = (y[0], &y[1..]);
+        let (Ok(pose), Ok(jg)) =
+            (robot.ee_pose(&attitude, joints), FreeFloating::jacobian(robot, &attitude, joints))
+        else {
+            return Eval {
+                deriv: vec![f64::NAN; y.len()],
+                pose: Pose { attitude: f64::NAN, x: f64::NAN, y: f64::NAN },
+                det: f64::NAN,
+                kappa: f64::NAN,
+                damping: [0.0; 3],
+                trig: (),
+            };
+        };
+        let rows = self.task.rows();
+        let j = DMatrix::from_fn(rows.len(), jg.ncols(), |r, c| jg[(rows[r], c)]);
+        let error = robot.pose_error(&xd, &pose);
+        let error = DVector::from_iterator(rows.len(), rows.iter().map(|&r| error[r]));
+        let v = self.task.select(vd) + error * self.gain;
         let kappa = kappa_of(&j).value;
         let det = if j.is_square() { j.determinant() } else { kappa };
+        let state = State::new(attitude, joints.to_vec());
         let (rates, damping) = self.rates(&state, &j, &v, kappa);
+        let base_rate = robot
+            .base_angular_velocity(&attitude, joints, rates.as_slice())
+            .map_or(f64::NAN, |w| w[0]);
         let mut deriv = Vec::with_capacity(y.len());
-        deriv.push(self.robot.base_rate(&state, rates.as_slice()));
+        deriv.push(base_rate);
         deriv.extend(rates.iter());
         Eval { deriv, pose, det, kappa, damping, trig: () }
     }

@@ -358,7 +358,7 @@ pub fn reactive_alternative(method: &Method) -> Option<Method> {
 /// the screened one stays (it gets further, or stops a step early on purpose,
 /// [`Stop::NoEscapeAhead`]): a plan that fails either way should not interrupt the tracking
 /// more often than qsm's for the few extra seconds of path the extra pauses buy.
-fn better_than(a: &Plan, b: &Plan) -> bool {
+pub fn better_than(a: &Plan, b: &Plan) -> bool {
     use std::cmp::Ordering::*;
     if a.completed() != b.completed() {
         return a.completed();
@@ -373,8 +373,9 @@ fn better_than(a: &Plan, b: &Plan) -> bool {
     }
 }
 
-/// [`plan`] with one schedule: the method's own.
-fn plan_once(
+/// [`plan_task`] with one schedule: the method's own (`lookahead` without weighing its
+/// screened schedule against the reactive one, [`reactive_alternative`]).
+pub fn plan_once(
     robot: &Robot,
     task: Task,
     initial: &State,

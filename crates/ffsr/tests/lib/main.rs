@@ -26,4 +26,7 @@ mod servicer;
 mod smooth;
 #[cfg(feature = "urdf")]
 mod spatial_qsm;
+// The seeded random cases need the case generator.
+#[cfg(feature = "study")]
+mod study_cases;
 mod targets;
