@@ -21,6 +21,11 @@
 //!   the look-ahead screening (`lookahead.rs`, `Reaching`) are keepers of the one loop; they
 //!   differ only in what they keep (records, a segment to be timed, a reach) and in how they
 //!   date a stop.
+//! - The *tracker* ([`Tracker`]): the loop is generic over the robot's law — the planar
+//!   [`Core`] and [`CoreN`] (with what the planar keepers ask besides, [`Planar`]) and the
+//!   spatial URDF chain's `spatial::tracking::SpatialTracker`, whose keepers (the records of
+//!   `none`/`dls`, `qsm`'s tracking segments and its screening of the path ahead) live in
+//!   `spatial/`. Each tracker's walk is compiled for its own types.
 
 use super::{
     Integrator, Joints, MAX_STEP_CHANGE, Method, NoneOptions, Phase, Record, Stop,
@@ -518,8 +523,8 @@ impl Policy {
 /// desired path's sample `Sample` the step's end was evaluated towards (planar the pose and
 /// its velocity; spatial the pose and twist), a joint leaving its range `Exit`, and the
 /// kinematics' refusal `Fault`. [`Core`] is the planar three-link pose task's unrolled fast
-/// path, [`CoreN`] any number of links and either task, `spatial::tracking::Tracker6` the
-/// spatial URDF chain.
+/// path, [`CoreN`] any number of links and either task, `spatial::tracking::SpatialTracker`
+/// the spatial URDF chain.
 pub(crate) trait Tracker {
     /// The state.
     type Y: Clone;

@@ -7,6 +7,8 @@
 use super::FreeFloating;
 use crate::error::Error;
 use crate::nonholonomic::JointPath;
+use crate::spatial::fiber::fiber_at;
+use crate::spatial::kinematics::Core;
 use crate::spatial::model::SpatialRobot;
 use nalgebra::{DMatrix, DVector, Isometry3, Quaternion, UnitQuaternion, Vector3};
 
@@ -105,6 +107,29 @@ impl FreeFloating for SpatialRobot {
             return Err(Error::NotFinite { what: "the integrated base orientation".into() });
         }
         Ok(UnitQuaternion::from_quaternion(r))
+    }
+    /// Six joints: Newton on the virtual arm with its analytic fixed-attitude Jacobian
+    /// (`spatial::fiber`, the kernels the spatial `qsm` samples its fibers with, to
+    /// `IK_TOLERANCE` = 1e-12 in base axes); [`fiber_newton`](super::fiber_newton) for other
+    /// numbers of joints.
+    fn fiber(
+        &self,
+        pose: &Isometry3<f64>,
+        attitude: &UnitQuaternion<f64>,
+        near: &[f64],
+    ) -> Result<Vec<f64>, Error> {
+        if SpatialRobot::dof(self) != 6 {
+            return super::fiber_newton(self, pose, attitude, near);
+        }
+        self.check_joints(near)?;
+        let mut core = Core::ZERO;
+        fiber_at(self, &mut core, pose, attitude, near).ok_or_else(|| Error::NoConvergence {
+            what: format!(
+                "fiber: no configuration with the pose at this base orientation within {} \
+                 Newton steps from the given joints",
+                crate::spatial::fiber::IK_ITERATIONS
+            ),
+        })
     }
     fn joint_torques(
         &self,

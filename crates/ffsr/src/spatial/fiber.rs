@@ -18,6 +18,7 @@
 
 use super::kinematics::Core;
 use super::model::SpatialRobot;
+use crate::robot::FreeFloating;
 use nalgebra::{Isometry3, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 
 /// Newton iterations of one fiber IK solve.
@@ -104,6 +105,22 @@ pub(super) fn fiber_ik(
     None
 }
 
+/// A configuration of the fiber of `pose` (world) at base orientation `r0`: Newton
+/// ([`fiber_ik`]) on the virtual arm's pose `f(θ) = R0ᵀ S` from `seed`; `None` when it does
+/// not reach [`IK_TOLERANCE`]. The spatial robot's fiber in the robot vocabulary
+/// ([`crate::robot::FreeFloating::fiber`], 6 joints).
+pub(crate) fn fiber_at(
+    robot: &SpatialRobot,
+    core: &mut Core,
+    pose: &Isometry3<f64>,
+    r0: &UnitQuaternion<f64>,
+    seed: &[f64],
+) -> Option<Vec<f64>> {
+    let inv = r0.inverse();
+    let rot = (inv * pose.rotation).to_rotation_matrix().into_inner();
+    fiber_ik(robot, core, &rot, &(inv * pose.translation.vector), seed)
+}
+
 /// `v` moved by a multiple of 2π to within π of `near` (revolute joints only).
 pub(super) fn wrap_near(robot: &SpatialRobot, q: &[f64], near: &[f64]) -> Vec<f64> {
     let tau = std::f64::consts::TAU;
@@ -149,12 +166,8 @@ pub fn fiber_points(
 ) -> Vec<FiberPoint> {
     let mut core = Core::ZERO;
     let n = q_s.len();
-    let target = |r0: &UnitQuaternion<f64>| {
-        let inv = r0.inverse();
-        let rot = (inv * pose.rotation).to_rotation_matrix().into_inner();
-        (rot, inv * pose.translation.vector)
-    };
-    let (rot_s, pos_s) = target(r0_s);
+    // The robot's fiber at a base orientation (the vocabulary's, [`fiber_at`]).
+    let fiber = |base: &UnitQuaternion<f64>, seed: &[f64]| robot.fiber(pose, base, seed).ok();
     // Roots at the trigger attitude.
     let pi = std::f64::consts::PI;
     let mut seeds = vec![q_s.to_vec()];
@@ -170,7 +183,7 @@ pub fn fiber_points(
     }
     let mut roots: Vec<Vec<f64>> = Vec::new();
     for seed in &seeds {
-        if let Some(q) = fiber_ik(robot, &mut core, &rot_s, &pos_s, seed) {
+        if let Some(q) = fiber(r0_s, seed) {
             let q = wrap_near(robot, &q, q_s);
             let fresh = roots.iter().all(|r| r.iter().zip(&q).any(|(a, b)| (a - b).abs() > 1e-6));
             if fresh {
@@ -202,8 +215,7 @@ pub fn fiber_points(
             for k in 1..=rays {
                 let rotation = d * (k as f64 * sampling.radius_step);
                 let base = UnitQuaternion::from_scaled_axis(rotation) * r0_s;
-                let (rot, pos) = target(&base);
-                let Some(q) = fiber_ik(robot, &mut core, &rot, &pos, &prev) else { break };
+                let Some(q) = fiber(&base, &prev) else { break };
                 if q.iter().zip(&prev).any(|(a, c)| (a - c).abs() > RAY_MAX_JUMP) {
                     break;
                 }

@@ -18,7 +18,10 @@
 //! shape): the damping acts where `σ_i² ≲ λ²`, i.e. on the small singular values only.
 //!
 //! **Integration.** Joints by RK4, base orientation by RKMK4 with the same stages
-//! (`Ṙ0 = R0 [B̃_ω q̇]ₓ`); the base position follows from the CoM constraint.
+//! (`Ṙ0 = R0 [B̃_ω q̇]ₓ`); the base position follows from the CoM constraint. The law and
+//! its step are the planning engine's tracker for the URDF chain ([`SpatialTracker`]); the
+//! steps are the engine's one loop (`planner::engine::walk`) with the keepers of this file
+//! (`none`, `dls`) and of [`super::qsm`].
 
 use super::base_motion::dexp_inv_neg;
 use super::kinematics::Core;
