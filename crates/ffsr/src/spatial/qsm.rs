@@ -40,8 +40,8 @@ use super::qsm_loop::{
     solve_loop,
 };
 use super::tracking::{
-    Config, Log, SpatialTracker, TRACKING_TOLERANCE_M, TRACKING_TOLERANCE_RAD, Tracking,
-    TrackingRecord, TrackingScenario, frames,
+    Config, Discrete, Log, SpatialTracker, TRACKING_TOLERANCE_M, TRACKING_TOLERANCE_RAD, Tracking,
+    TrackingRecord, TrackingScenario, Triggers, frames,
 };
 use crate::error::Error;
 use crate::planner::engine::{self, After, At, AtOf, Failed, Flow, Grid, Keeper, Step, Walk};
@@ -408,8 +408,8 @@ impl SpatialRobot {
             }
         }
         let e = tracker.eval(&y, 0.0)?;
-        let mut keeper =
-            Segments { robot: self, tracker: &tracker, o, limits: &limits, h, last, log };
+        let triggers = Reconfigures { robot: self, tracker: &tracker, o, limits: &limits, h, last };
+        let mut keeper = Discrete { s, robot: self, log, triggers };
         engine::walk(&tracker, &walk, At { k: 0, tau: 0.0, y, e }, &mut keeper);
         keeper.log.finish()
     }
@@ -714,12 +714,11 @@ impl<'t> Keeper<SpatialTracker<'t>> for Screening<'_, '_> {
     }
 }
 
-/// The keeper of `qsm` and `lookahead` (module docs): one record per tracking step, the
-/// stop rules of a state, the step's and the ranges', and the triggers: the step's end has
-/// `κ < κ0` (or a NaN κ), or with `rate_trigger` a rate above its limit (or NaN); then,
-/// within the cap, a reconfiguration from the step's start, after which the same path time
-/// is tracked again from the reached state.
-struct Segments<'a, 't> {
+/// The triggers of `qsm` and `lookahead` (module docs): the step's end has `κ < κ0` (or a
+/// NaN κ), or with `rate_trigger` a rate above its limit (or NaN); then, within the cap, a
+/// reconfiguration from the step's start, after which the same path time is tracked again
+/// from the reached state.
+struct Reconfigures<'a, 't> {
     robot: &'a SpatialRobot,
     tracker: &'a SpatialTracker<'t>,
     o: &'a SpatialQsmOptions,
@@ -729,31 +728,17 @@ struct Segments<'a, 't> {
     h: f64,
     /// The last tracked grid index.
     last: usize,
-    log: Log,
 }
 
-impl<'t> Keeper<SpatialTracker<'t>> for Segments<'_, 't> {
-    fn point(&mut self, at: &mut AtOf<SpatialTracker<'t>>) -> Flow {
-        self.log.point(self.tracker.s, at)
-    }
-    fn end(&mut self, _: &AtOf<SpatialTracker<'t>>) {}
-    fn workspace(&mut self, _: &AtOf<SpatialTracker<'t>>, _: f64) {
-        self.log.workspace();
-    }
-    fn failed(&mut self, at: &AtOf<SpatialTracker<'t>>, tau_next: f64, why: Failed<Error>) {
-        self.log.failed(at, tau_next, why);
-    }
+impl Triggers for Reconfigures<'_, '_> {
     fn moved(
         &mut self,
-        at: &mut AtOf<SpatialTracker<'t>>,
-        step: &Step<SpatialTracker<'t>>,
+        log: &mut Log,
+        at: &mut AtOf<SpatialTracker<'_>>,
+        step: &Step<SpatialTracker<'_>>,
     ) -> After {
         let (o, limits, n) = (self.o, self.limits, self.robot.dof());
-        if let Some(exit) = step.range_exit {
-            self.log.range_exit(self.robot, at, exit);
-            return After::End;
-        }
-        let (tau, t) = (at.tau, at.tau + self.log.offset);
+        let (tau, t) = (at.tau, at.tau + log.offset);
         let e1 = &step.e;
         let trigger = if e1.kappa.is_nan() || e1.kappa < o.threshold {
             Trigger::Kappa
@@ -763,7 +748,7 @@ impl<'t> Keeper<SpatialTracker<'t>> for Segments<'_, 't> {
         } else {
             return After::Accept;
         };
-        let out = &mut self.log.out;
+        let out = &mut log.out;
         if out.reconfigurations.len() >= o.max_reconfigurations {
             out.stop = Some(Stop::ReconfigurationLimit {
                 t,
@@ -785,7 +770,7 @@ impl<'t> Keeper<SpatialTracker<'t>> for Segments<'_, 't> {
         let (mut records, rec) =
             match self.robot.reconfigure(self.tracker.s, o, limits, &trig, self.h) {
                 Err(error) => {
-                    self.log.fault = Some(error);
+                    log.fault = Some(error);
                     return After::End;
                 }
                 Ok(Err(stop)) => {
@@ -803,7 +788,7 @@ impl<'t> Keeper<SpatialTracker<'t>> for Segments<'_, 't> {
             });
             return After::End;
         }
-        self.log.offset += rec.duration;
+        log.offset += rec.duration;
         at.y = Config { q: rec.joints_end.clone(), r0: rec.base_end };
         out.records.append(&mut records);
         out.reconfigurations.push(rec);
@@ -814,7 +799,7 @@ impl<'t> Keeper<SpatialTracker<'t>> for Segments<'_, 't> {
                 After::Again
             }
             Err(error) => {
-                self.log.fault = Some(error);
+                log.fault = Some(error);
                 After::End
             }
         }

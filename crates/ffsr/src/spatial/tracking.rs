@@ -1176,15 +1176,39 @@ impl Log {
     }
 }
 
-/// The keeper of `none` and `dls`: one record per step, the stop rules of a state, the
-/// step's and the ranges'.
-struct Discrete<'a> {
-    s: &'a TrackingScenario,
-    robot: &'a SpatialRobot,
-    log: Log,
+/// What a spatial method decides at a step the law took within the joint ranges: `none` and
+/// `dls` take it (`()`), `qsm` and `lookahead` may reconfigure first ([`super::qsm`]).
+pub(super) trait Triggers {
+    /// The answer to `step` from `at` (the records and stops in `log`).
+    fn moved(
+        &mut self,
+        log: &mut Log,
+        at: &mut AtOf<SpatialTracker<'_>>,
+        step: &Step<SpatialTracker<'_>>,
+    ) -> After;
 }
 
-impl<'t> Keeper<SpatialTracker<'t>> for Discrete<'_> {
+impl Triggers for () {
+    fn moved(
+        &mut self,
+        _: &mut Log,
+        _: &mut AtOf<SpatialTracker<'_>>,
+        _: &Step<SpatialTracker<'_>>,
+    ) -> After {
+        After::Accept
+    }
+}
+
+/// The keeper of a spatial run: one record per tracking step, the stop rules of a state, the
+/// step's and the ranges', and the method's triggers.
+pub(super) struct Discrete<'a, H> {
+    pub(super) s: &'a TrackingScenario,
+    pub(super) robot: &'a SpatialRobot,
+    pub(super) log: Log,
+    pub(super) triggers: H,
+}
+
+impl<'t, H: Triggers> Keeper<SpatialTracker<'t>> for Discrete<'_, H> {
     fn point(&mut self, at: &mut AtOf<SpatialTracker<'t>>) -> Flow {
         self.log.point(self.s, at)
     }
@@ -1205,7 +1229,7 @@ impl<'t> Keeper<SpatialTracker<'t>> for Discrete<'_> {
                 self.log.range_exit(self.robot, at, exit);
                 After::End
             }
-            None => After::Accept,
+            None => self.triggers.moved(&mut self.log, at, step),
         }
     }
 }
@@ -1277,7 +1301,7 @@ impl SpatialRobot {
         let tracker = SpatialTracker::new(self, s);
         let y = Config { q: s.joints.clone(), r0: s.base_orientation };
         let e = tracker.eval(&y, 0.0)?;
-        let mut keeper = Discrete { s, robot: self, log };
+        let mut keeper = Discrete { s, robot: self, log, triggers: () };
         engine::walk(&tracker, &walk, At { k: 0, tau: 0.0, y, e }, &mut keeper);
         keeper.log.finish()
     }
