@@ -655,12 +655,12 @@ pub(super) struct CoreN<'a> {
 pub(super) type EvalN = Eval<Vec<f64>, ()>;
 
 impl CoreN<'_> {
-    /// The joint rates of the law for the task velocity `v` at `state` with task Jacobian `j`
-    /// and κ `kappa`, and the damping factors (`NaN` rates where the law has no solution: the
-    /// step's blow-up rule then stops the plan).
+    /// The joint rates of the law for the task velocity `v` at the state `y = (φ0, θ)` with
+    /// task Jacobian `j` and κ `kappa`, and the damping factors (`NaN` rates where the law has
+    /// no solution: the step's blow-up rule then stops the plan).
     fn rates(
         &self,
-        state: &State,
+        y: &[f64],
         j: &DMatrix<f64>,
         v: &DVector<f64>,
         kappa: f64,
@@ -674,7 +674,8 @@ impl CoreN<'_> {
             Law::Nullspace(o) => {
                 let active = n > j.nrows() && o.active(kappa);
                 let g = if active {
-                    self.robot.task_kappa_gradient(state, self.task).ok()
+                    let state = State::new(y[0], y[1..].to_vec());
+                    self.robot.task_kappa_gradient(&state, self.task).ok()
                 } else {
                     None
                 };
@@ -762,8 +763,7 @@ impl Planar for CoreN<'_> {
         let v = self.task.select(vd) + error * self.gain;
         let kappa = kappa_of(&j).value;
         let det = if j.is_square() { j.determinant() } else { kappa };
-        let state = State::new(attitude, joints.to_vec());
-        let (rates, damping) = self.rates(&state, &j, &v, kappa);
+        let (rates, damping) = self.rates(y, &j, &v, kappa);
         let base_rate = robot
             .base_angular_velocity(&attitude, joints, rates.as_slice())
             .map_or(f64::NAN, |w| w[0]);
