@@ -1,6 +1,7 @@
 //! The vocabulary of a free-floating robot ([`FreeFloating`]): what every planner may ask of
 //! a robot, whatever its kind — the planar chain of any length ([`crate::Robot`], `planar.rs`)
-//! or the spatial URDF chain ([`crate::spatial::SpatialRobot`], `spatial.rs`).
+//! or the spatial URDF chain ([`crate::spatial::SpatialRobot`], `spatial/vocabulary.rs`: the
+//! chain's own module implements the vocabulary, which stays below the planners).
 //!
 //! A *configuration* is the base attitude (`Attitude`: an angle in SO(2), a unit quaternion
 //! in SO(3)) and the joint coordinates `θ` (rad; m for a prismatic joint). With zero linear
@@ -28,7 +29,6 @@
 //! check them against each other and against finite differences of the constrained motion.
 
 mod planar;
-mod spatial;
 
 use crate::error::Error;
 use crate::kinematics::{Kappa, kappa_of};

@@ -16,7 +16,8 @@
 //! - [`fiber`]: the configurations of an end-effector pose (base orientation and joints);
 //! - [`qsm`]: quasi-self-motion in 3-D (triggers, targets, screening, recording);
 //! - [`qsm_loop`]: the reconfiguration loop (sine basis, Magnus-6, Newton projection,
-//!   duration minimisation).
+//!   duration minimisation);
+//! - `vocabulary.rs`: the chain in the robot vocabulary ([`crate::robot::FreeFloating`]).
 //!
 //! Orientations are unit quaternions (base to world); angles rad, lengths m, masses kg,
 //! inertias kg m². Conversion to degrees belongs to front ends.
@@ -34,6 +35,7 @@ mod sincos;
 pub mod tracking;
 #[cfg(feature = "urdf")]
 pub mod urdf;
+mod vocabulary;
 
 #[cfg(all(test, feature = "urdf"))]
 pub(crate) mod tests;

@@ -2,14 +2,17 @@
 //! attitude `R0` in SO(3) as a unit quaternion (base to world), the end-effector pose an
 //! isometry (end-effector to world), twists `[ω; v]` in world axes. The quantities are the
 //! spatial kinematics' own ([`SpatialRobot::kinematics`], [`SpatialRobot::base_twist_base_axes`],
-//! [`SpatialRobot::inverse_dynamics`]); the fiber is Newton iteration ([`fiber_newton`](super::fiber_newton)).
+//! [`SpatialRobot::inverse_dynamics`]); the fiber of a 6-joint chain is the virtual-arm Newton
+//! of [`super::fiber`], Newton on the pose error ([`fiber_newton`]) otherwise. (The
+//! vocabulary's implementation lives with the chain: the vocabulary sits below the planners,
+//! which the spatial tracking runs on.)
 
-use super::FreeFloating;
+use super::fiber::fiber_at;
+use super::kinematics::Core;
+use super::model::SpatialRobot;
 use crate::error::Error;
 use crate::nonholonomic::JointPath;
-use crate::spatial::fiber::fiber_at;
-use crate::spatial::kinematics::Core;
-use crate::spatial::model::SpatialRobot;
+use crate::robot::{FreeFloating, fiber_newton};
 use nalgebra::{DMatrix, DVector, Isometry3, Quaternion, UnitQuaternion, Vector3};
 
 impl SpatialRobot {
@@ -110,7 +113,7 @@ impl FreeFloating for SpatialRobot {
     }
     /// Six joints: Newton on the virtual arm with its analytic fixed-attitude Jacobian
     /// (`spatial::fiber`, the kernels the spatial `qsm` samples its fibers with, to
-    /// `IK_TOLERANCE` = 1e-12 in base axes); [`fiber_newton`](super::fiber_newton) for other
+    /// `IK_TOLERANCE` = 1e-12 in base axes); [`fiber_newton`] for other
     /// numbers of joints.
     fn fiber(
         &self,
@@ -119,7 +122,7 @@ impl FreeFloating for SpatialRobot {
         near: &[f64],
     ) -> Result<Vec<f64>, Error> {
         if SpatialRobot::dof(self) != 6 {
-            return super::fiber_newton(self, pose, attitude, near);
+            return fiber_newton(self, pose, attitude, near);
         }
         self.check_joints(near)?;
         let mut core = Core::ZERO;
@@ -127,7 +130,7 @@ impl FreeFloating for SpatialRobot {
             what: format!(
                 "fiber: no configuration with the pose at this base orientation within {} \
                  Newton steps from the given joints",
-                crate::spatial::fiber::IK_ITERATIONS
+                super::fiber::IK_ITERATIONS
             ),
         })
     }
