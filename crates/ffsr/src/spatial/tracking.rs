@@ -434,7 +434,8 @@ pub struct TrackingScenario {
     pub max_joint_rate: Option<f64>,
     /// The scenario's `[limits]` table ([`Limits`], the planar fields and semantics): joint
     /// acceleration (revolute joints; `qsm` and `lookahead` then time their loops rest to rest
-    /// under it), base rate and reconfiguration excursion, each reported in
+    /// under it, and every method tracks on a slowed path clock at rest at every hand-over),
+    /// base rate and reconfiguration excursion, each reported in
     /// [`Tracking::limit_violations`]. `joint_torque` is not accepted: a URDF joint's torque
     /// bound is its `<limit effort>`.
     pub declared: Limits,
@@ -542,7 +543,8 @@ impl TrackingScenario {
 pub struct TrackingRecord {
     /// Global time, s.
     pub t: f64,
-    /// Path time, s (paused during a reconfiguration; equal to `t` without one).
+    /// Path time, s (paused during a reconfiguration; equal to `t` without one, unless a
+    /// declared acceleration limit puts tracking on a slowed clock: then `τ(t) ≤ t`).
     pub tau: f64,
     /// Tracking or reconfiguration (`qsm`, `lookahead`).
     pub phase: Phase,
@@ -569,8 +571,9 @@ pub struct TrackingRecord {
 /// Result of a tracking run: the records up to the end of the path or up to a stop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tracking {
-    /// One record per step from `t = 0`; after a stop the last is the stopping state (left
-    /// out when its rates are not finite).
+    /// One record per step from `t = 0` (on a slowed clock also one at the end of every
+    /// tracking segment); after a stop the last is the stopping state (left out when its rates
+    /// are not finite).
     pub records: Vec<TrackingRecord>,
     /// Why the run ended before the end of the path (`None`: the whole path was tracked).
     pub stop: Option<Stop>,
@@ -1286,8 +1289,18 @@ impl SpatialRobot {
     /// - a step that would leave a declared joint range ([`Stop::UrdfJointRange`]).
     ///
     /// The steps are the planning engine's loop (`planner::engine::walk`) on the spatial
-    /// law ([`SpatialTracker`]).
+    /// law ([`SpatialTracker`]). With a declared joint-acceleration limit the tracking
+    /// segments run on a slowed path clock, from rest and to rest at every hand-over (module
+    /// `spatial::clock`).
     pub fn track(&self, s: &TrackingScenario) -> Result<Tracking, Error> {
+        if super::clock::applies(s) {
+            return self.track_clocked(s);
+        }
+        self.track_geometric(s)
+    }
+
+    /// [`SpatialRobot::track`] with the path's own clock (`τ = t` but for the loops' pauses).
+    pub(super) fn track_geometric(&self, s: &TrackingScenario) -> Result<Tracking, Error> {
         match s.method {
             TrackingMethod::Qsm(o) => return self.track_qsm(s, &o, false),
             TrackingMethod::Lookahead(o) => return self.track_qsm(s, &o, true),

@@ -25,6 +25,8 @@ mod reference;
 mod servicer;
 mod smooth;
 #[cfg(feature = "urdf")]
+mod spatial_clock;
+#[cfg(feature = "urdf")]
 mod spatial_qsm;
 // The seeded random cases need the case generator.
 #[cfg(feature = "study")]
