@@ -18,7 +18,8 @@
 //! - [`qsm_loop`]: the reconfiguration loop (sine basis, Magnus-6, Newton projection,
 //!   duration minimisation);
 //! - `clock`: under a declared acceleration limit, tracking on a slowed path clock, at rest
-//!   at every hand-over.
+//!   at every hand-over;
+//! - `vocabulary.rs`: the chain in the robot vocabulary ([`crate::robot::FreeFloating`]).
 //!
 //! Orientations are unit quaternions (base to world); angles rad, lengths m, masses kg,
 //! inertias kg m². Conversion to degrees belongs to front ends.
@@ -37,6 +38,7 @@ mod sincos;
 pub mod tracking;
 #[cfg(feature = "urdf")]
 pub mod urdf;
+mod vocabulary;
 
 #[cfg(all(test, feature = "urdf"))]
 pub(crate) mod tests;

@@ -28,4 +28,7 @@ mod smooth;
 mod spatial_clock;
 #[cfg(feature = "urdf")]
 mod spatial_qsm;
+// The seeded random cases need the case generator.
+#[cfg(feature = "study")]
+mod study_cases;
 mod targets;

@@ -2,12 +2,17 @@
 //! attitude `R0` in SO(3) as a unit quaternion (base to world), the end-effector pose an
 //! isometry (end-effector to world), twists `[ω; v]` in world axes. The quantities are the
 //! spatial kinematics' own ([`SpatialRobot::kinematics`], [`SpatialRobot::base_twist_base_axes`],
-//! [`SpatialRobot::inverse_dynamics`]); the fiber is Newton iteration ([`fiber_newton`](super::fiber_newton)).
+//! [`SpatialRobot::inverse_dynamics`]); the fiber of a 6-joint chain is the virtual-arm Newton
+//! of [`super::fiber`], Newton on the pose error ([`fiber_newton`]) otherwise. (The
+//! vocabulary's implementation lives with the chain: the vocabulary sits below the planners,
+//! which the spatial tracking runs on.)
 
-use super::FreeFloating;
+use super::fiber::fiber_at;
+use super::kinematics::Core;
+use super::model::SpatialRobot;
 use crate::error::Error;
 use crate::nonholonomic::JointPath;
-use crate::spatial::model::SpatialRobot;
+use crate::robot::{FreeFloating, fiber_newton};
 use nalgebra::{DMatrix, DVector, Isometry3, Quaternion, UnitQuaternion, Vector3};
 
 impl SpatialRobot {
@@ -105,6 +110,29 @@ impl FreeFloating for SpatialRobot {
             return Err(Error::NotFinite { what: "the integrated base orientation".into() });
         }
         Ok(UnitQuaternion::from_quaternion(r))
+    }
+    /// Six joints: Newton on the virtual arm with its analytic fixed-attitude Jacobian
+    /// (`spatial::fiber`, the kernels the spatial `qsm` samples its fibers with, to
+    /// `IK_TOLERANCE` = 1e-12 in base axes); [`fiber_newton`] for other
+    /// numbers of joints.
+    fn fiber(
+        &self,
+        pose: &Isometry3<f64>,
+        attitude: &UnitQuaternion<f64>,
+        near: &[f64],
+    ) -> Result<Vec<f64>, Error> {
+        if SpatialRobot::dof(self) != 6 {
+            return fiber_newton(self, pose, attitude, near);
+        }
+        self.check_joints(near)?;
+        let mut core = Core::ZERO;
+        fiber_at(self, &mut core, pose, attitude, near).ok_or_else(|| Error::NoConvergence {
+            what: format!(
+                "fiber: no configuration with the pose at this base orientation within {} \
+                 Newton steps from the given joints",
+                super::fiber::IK_ITERATIONS
+            ),
+        })
     }
     fn joint_torques(
         &self,
