@@ -115,15 +115,15 @@ fn budgets_and_ranges_are_checked_up_front() {
 #[test]
 fn paths_it_cannot_track_stop_typed_never_completed_with_metres_of_error() {
     let dir = tempfile::tempdir().unwrap();
-    // An unreachable waypoint (100 m away): a workspace stop, the plan up to it.
+    // An unreachable waypoint (100 m away): a workspace stop before tracking, the start only.
     let f = scenario(dir.path(), "far.toml", &|t| {
         t.replace("displacement = [-0.04, 0.0, 0.0]", "position = [100.0, 0.0, 0.0]")
     });
     let s = plan(&f, &dir.path().join("far"), &["--step", "0.01"]);
     assert_eq!(s["completed"], false);
     assert_eq!(s["stop_class"], "workspace", "{}", s["stop_reason"]);
-    assert!(s["records"].as_u64().unwrap() >= 1);
-    assert!(s["total_time"].as_f64().unwrap() < 10.0);
+    assert_eq!(s["records"].as_u64(), Some(1));
+    assert_eq!(s["total_time"].as_f64(), Some(0.0));
     // A diverging gain at a coarse step: a typed stop, quickly.
     let f = scenario(dir.path(), "s.toml", &|t| t);
     let start = Instant::now();

@@ -88,7 +88,9 @@ fn a_path_leaving_the_workspace_of_a_four_link_arm_is_a_workspace_stop() {
     let tau: f64 =
         reason["the desired pose at τ = ".len()..].split(' ').next().unwrap().parse().unwrap();
     assert!(tau > 0.5 && tau < 5.0, "{tau}");
-    assert!((s["path_time"].as_f64().unwrap() - (tau - 0.01)).abs() < 1e-9);
+    // Found before tracking: the plan holds its start only.
+    assert_eq!(s["path_time"].as_f64(), Some(0.0));
+    assert_eq!(s["records"].as_u64(), Some(1), "{s}");
 }
 
 #[test]

@@ -19,6 +19,8 @@
 //! - [`ik`]: virtual-manipulator position IK for a given base attitude (Eqs. 46–69);
 //! - [`max_kappa`]: the base attitude that maximises κ for a fixed pose (Sec. 5.3.2);
 //! - [`no_qsm`]: poses without quasi-self-motion and the reachable base attitudes (Sec. 5.3.3);
+//! - [`reach`]: the distances a robot reaches within its joint ranges, and the workspace check
+//!   of a desired path before tracking;
 //! - [`reconfigure`]: the Basis-Algorithm joint reconfiguration behind a quasi-self-motion, and
 //!   the least time any reconfiguration can take under a joint-rate limit (`reconfigure::bound`);
 //! - [`timelaw`]: time-optimal time laws along a geometric path under rate / acceleration / torque limits;
@@ -61,6 +63,7 @@ mod par;
 pub mod path;
 pub mod planner;
 mod quadrature;
+pub mod reach;
 pub mod reconfigure;
 pub mod redundancy;
 pub mod robot;

@@ -11,9 +11,9 @@
 //! compute such ranges of initial spacecraft attitudes for base actuators; here a
 //! quasi-self-motion reaches any of them with the manipulator alone.
 
-use super::engine::{Core, Law, step_count};
+use super::engine::{Core, Law};
 use super::lookahead::{self, Reach, Screen, Start, runs};
-use super::{Joints, LookaheadOptions, Method, Record, Scenario, validate};
+use super::{Joints, LookaheadOptions, Method, Record, Scenario, Stop, validate};
 use crate::angle::{angle_diff, wrap_pi};
 use crate::error::{Error, show_number};
 use crate::ik::{Branch, VmPose};
@@ -159,8 +159,7 @@ pub fn feasible_attitudes(
     let Scenario { robot, initial, path, method, options, .. } = scenario;
     // The screening is the three-link robot's (the fiber of a pose in closed form).
     robot.require_three_links()?;
-    let unreachable_from =
-        validate(robot, crate::task::Task::Pose, initial, path, method, options)?;
+    let leaves = validate(robot, crate::task::Task::Pose, initial, path, method, options)?;
     let bad = |field: &str, message: String| {
         Err(Error::InvalidParameter { field: field.into(), message })
     };
@@ -199,9 +198,8 @@ pub fn feasible_attitudes(
     }
     let threshold = method.threshold().unwrap_or(super::PAPER_KAPPA0);
     let core = Core { robot, path, gain: options.feedback_gain, law: Law::Rmrc };
-    let n = step_count(duration, options.step);
-    let tau_at = |k: usize| if k >= n { duration } else { k as f64 * options.step };
-    let workspace_end = unreachable_from.map(tau_at);
+    // The screening ends at the first unreachable sample.
+    let workspace_end = leaves.as_ref().and_then(Stop::workspace_tau);
     let screen = Screen { core: &core, options, threshold, dt, workspace_end };
     let current_y =
         [initial.base_attitude, initial.joints[0], initial.joints[1], initial.joints[2]];

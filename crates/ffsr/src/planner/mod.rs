@@ -217,7 +217,7 @@ fn validate(
     path: &DesiredPath,
     method: &Method,
     options: &PlanOptions,
-) -> Result<Option<usize>, Error> {
+) -> Result<Option<Stop>, Error> {
     task.check_links(robot.dof())?;
     robot.check_state(initial)?;
     robot.check_joint_ranges(initial, "initial.joints_deg")?;
@@ -269,11 +269,13 @@ fn validate(
         }
     }
     // The first sample whose desired pose is outside the workspace (the virtual manipulator's
-    // annulus, any length and task): tracking stops before it with a `workspace` stop.
+    // annulus, any length and task, and the distances the joint ranges allow): the plan stops
+    // at its start with that `workspace` stop.
+    let workspace = crate::reach::Workspace::of(robot, task)?;
     for k in 0..=n {
         let tau = if k == n { path.duration() } else { k as f64 * step };
-        if !crate::no_qsm::task_reachable(robot, task, &path.pose(tau))? {
-            return Ok(Some(k));
+        if let Some(stop) = workspace.check(robot, tau, &path.pose(tau))? {
+            return Ok(Some(stop));
         }
     }
     Ok(None)
@@ -382,9 +384,9 @@ fn plan_once(
     method: &Method,
     options: &PlanOptions,
 ) -> Result<Plan, Error> {
-    let unreachable_from = validate(robot, task, initial, path, method, options)?;
+    let leaves = validate(robot, task, initial, path, method, options)?;
     let policy = Policy::of(method, robot);
-    let problem = Problem { initial, path, method, options, policy, unreachable_from };
+    let problem = Problem { initial, path, method, options, policy, leaves };
     let (gain, law) = (options.feedback_gain, policy.law);
     if fast_path(robot, task) {
         track(&Core { robot, path, gain, law }, &problem)
@@ -400,8 +402,8 @@ struct Problem<'a> {
     method: &'a Method,
     options: &'a PlanOptions,
     policy: Policy,
-    /// The first step whose desired pose is outside the workspace.
-    unreachable_from: Option<usize>,
+    /// The `workspace` stop at the first sample whose desired pose is outside the workspace.
+    leaves: Option<Stop>,
 }
 
 /// The three-link fast path of `core`, which the reconfiguring methods and the C¹ clock run
@@ -416,11 +418,10 @@ fn three<'c, T: Tracker>(core: &'c T, method: &Method) -> Result<&'c Core<'c>, E
 /// The discrete plan: one record per step of the engine's loop (`engine::walk`), with the
 /// policy's stop rules and reconfigurations.
 fn track<T: Tracker>(core: &T, problem: &Problem) -> Result<Plan, Error> {
-    let Problem { initial, path, method, options, policy, unreachable_from } = *problem;
+    let Problem { initial, path, method, options, policy, ref leaves } = *problem;
     let h = options.step;
     let duration = path.duration();
     let n = step_count(duration, h);
-    let tau_at = |k: usize| if k >= n { duration } else { k as f64 * h };
 
     let mut y = core.state_of_state(initial);
     let mut e = core.eval(&y, 0.0);
@@ -452,13 +453,16 @@ fn track<T: Tracker>(core: &T, problem: &Problem) -> Result<Plan, Error> {
         reconfigurations: Vec::new(),
         options: *options,
     };
-    if unreachable_from == Some(0) {
-        // Not even the start of the desired path is reachable: a plan of one record.
-        plan.stop = Some(Stop::Workspace { tau: 0.0, pose: path.pose(0.0) });
+    if let Some(stop) = leaves {
+        // The desired path leaves the workspace: reported at once, before any tracking or
+        // reconfiguration (a reconfiguring method near the edge would otherwise spend
+        // reconfiguration after reconfiguration before the exit). The plan holds the start.
+        plan.stop = Some(stop.clone());
         plan.records = records;
         return Ok(plan);
     }
-    let workspace_end = unreachable_from.map(tau_at);
+    // From here on the whole path is inside the workspace.
+    let workspace_end = None;
     if policy.reconfigures.is_some_and(|r| r.screened) {
         // Plan the start with the whole path in view: reconfigure before the motion if the
         // current state's future is not clear (lookahead.rs).
@@ -483,7 +487,7 @@ fn track<T: Tracker>(core: &T, problem: &Problem) -> Result<Plan, Error> {
         let core = three(core, method)?;
         // (The same evaluation as `e`, of the fast path's own type.)
         let e = core.eval(&Tracker::state_of(core, records.last().expect("the start")), 0.0);
-        let run = smooth::Run { core, policy: &policy, method, options, unreachable_from };
+        let run = smooth::Run { core, policy: &policy, method, options, unreachable_from: None };
         run.run(e, &mut plan, &mut records);
         plan.records = records;
         return Ok(plan);
@@ -573,7 +577,7 @@ impl<T: Tracker> Keeper<T::Y, EvalOf<T>> for Discrete<'_, '_, T> {
                         .is_some_and(|e| e.finite() && e.max_rate() <= options.max_joint_rate)
                 };
                 let due = TriggerAt { t, tau, trigger };
-                let workspace_end = self.problem.unreachable_from.map(|u| grid.tau(u));
+                let workspace_end = None;
                 let method = self.problem.method;
                 let report = match reconfigure_at(
                     three,

@@ -165,12 +165,30 @@ pub enum Stop {
         /// `κ0 + margin`.
         floor: f64,
     },
-    /// The desired pose at path time `tau` is outside the workspace.
+    /// The desired pose at path time `tau` is outside the workspace (found before tracking:
+    /// the plan holds its start record only).
     Workspace {
-        /// Path time of the unreachable pose, s.
+        /// Path time of the first unreachable sample, s.
         tau: f64,
         /// The desired pose `X_d(τ)` there (rad, m, m).
         pose: Pose,
+    },
+    /// The desired pose at path time `tau` is inside the workspace of the free chain but not
+    /// within the joint ranges: the distance of the end-effector (or, on the pose task, of the
+    /// wrist point `r_e − L̂_n u_e`) from the system centre of mass is outside the interval
+    /// `reach` that the ranges allow ([`crate::reach`]; found before tracking, the plan holds
+    /// its start record only).
+    JointRangeReach {
+        /// Path time of the first unreachable sample, s.
+        tau: f64,
+        /// The desired pose `X_d(τ)` there (rad, m, m).
+        pose: Pose,
+        /// The point's distance from the system centre of mass, m.
+        distance: f64,
+        /// `[r_min, r_max]` within the joint ranges, m.
+        reach: (f64, f64),
+        /// Whether the point is the wrist point `r_e − L̂_n u_e` (pose task), else `r_e`.
+        wrist: bool,
     },
     /// Tracking needs a joint rate above the limit even right after a reconfiguration (qsm
     /// tries the targets from which the next step stays within the limit first; none of them
@@ -288,10 +306,13 @@ pub enum Stop {
     },
     /// Spatial robots: the desired end-effector position at path time `tau` is farther from
     /// the system centre of mass (the inertial origin) than the arm can reach at all
-    /// (`distance > reach`, the reach bound of [`crate::spatial::SpatialRobot::reach_bound`]).
+    /// (`distance > reach`, the reach bound of [`crate::spatial::SpatialRobot::reach_bound`];
+    /// found before tracking, the run holds its start record only).
     OutOfReach {
         /// Path time of the first unreachable sample, s.
         tau: f64,
+        /// The desired end-effector position there, m (inertial frame).
+        position: [f64; 3],
         /// `|p_d(τ)|`, m.
         distance: f64,
         /// The reach bound, m.
@@ -348,7 +369,9 @@ impl Stop {
             Stop::NoEscape { .. } | Stop::NoEscapeAhead { .. } | Stop::NoClearTarget { .. } => {
                 StopClass::NoEscape
             }
-            Stop::Workspace { .. } | Stop::OutOfReach { .. } => StopClass::Workspace,
+            Stop::Workspace { .. } | Stop::JointRangeReach { .. } | Stop::OutOfReach { .. } => {
+                StopClass::Workspace
+            }
             Stop::TrackingLost { beyond_reach: true, .. } => StopClass::Workspace,
             Stop::TrackingLost { beyond_reach: false, .. } => StopClass::Singular,
             Stop::JointRateLimit { .. }
@@ -363,6 +386,38 @@ impl Stop {
             Stop::Solver { .. } => StopClass::Solver,
         }
     }
+
+    /// The global time of a stop of class [`StopClass::Singular`] (`none`'s blow-up, a
+    /// diverged or unresolved step, a stalled clock, a lost path near a singularity), s;
+    /// `None` for every other stop.
+    pub fn singular_time(&self) -> Option<f64> {
+        match self {
+            Stop::Singular { t, .. }
+            | Stop::Diverged { t, .. }
+            | Stop::ClockStalled { t, .. }
+            | Stop::Unresolved { t, .. }
+            | Stop::TrackingLost { t, beyond_reach: false, .. } => Some(*t),
+            _ => None,
+        }
+    }
+
+    /// The path time of a path leaving the workspace, found before tracking
+    /// ([`Stop::Workspace`], [`Stop::JointRangeReach`], [`Stop::OutOfReach`]), s.
+    pub fn workspace_tau(&self) -> Option<f64> {
+        match self {
+            Stop::Workspace { tau, .. }
+            | Stop::JointRangeReach { tau, .. }
+            | Stop::OutOfReach { tau, .. } => Some(*tau),
+            _ => None,
+        }
+    }
+}
+
+/// A path time as written: rounded to 1e-9 s, shortest digits (`1.88`, not
+/// `1.8800000000000001`).
+fn show_time(tau: f64) -> String {
+    let r = (tau * 1e9).round() / 1e9;
+    if r == 0.0 { "0".into() } else { format!("{r}") }
 }
 
 impl fmt::Display for Stop {
@@ -430,11 +485,26 @@ impl fmt::Display for Stop {
             ),
             Stop::Workspace { tau, pose } => write!(
                 f,
-                "the desired pose at τ = {tau} s (attitude {:.4}°, x {:.4} m, y {:.4} m) is outside \
-                 the workspace of this robot",
+                "the desired pose at τ = {} s (attitude {:.4}°, x {:.4} m, y {:.4} m) is outside \
+                 the workspace of this robot (the whole path is checked before tracking)",
+                show_time(*tau),
                 deg(pose.attitude),
                 pose.x,
                 pose.y
+            ),
+            Stop::JointRangeReach { tau, pose, distance, reach, wrist } => write!(
+                f,
+                "the desired pose at τ = {} s (attitude {:.4}°, x {:.4} m, y {:.4} m) is outside \
+                 the workspace of this robot within its joint ranges: {} is {distance:.4} m from \
+                 the system centre of mass, and the joint ranges (link[j].angle_range_deg) allow \
+                 [{:.4}, {:.4}] m (the whole path is checked before tracking)",
+                show_time(*tau),
+                deg(pose.attitude),
+                pose.x,
+                pose.y,
+                if *wrist { "its wrist point r_e − L̂n u_e" } else { "the end-effector" },
+                reach.0,
+                reach.1
             ),
             Stop::JointRateLimit { t, tau, rate, limit, excluded_by_ranges } => write!(
                 f,
@@ -514,11 +584,16 @@ impl fmt::Display for Stop {
             Stop::Solver { t, tau, cause } => {
                 write!(f, "the reconfiguration at t = {t:.3} s (τ = {tau:.3} s) failed: {cause}")
             }
-            Stop::OutOfReach { tau, distance, reach } => write!(
+            Stop::OutOfReach { tau, position: p, distance, reach } => write!(
                 f,
-                "the desired end-effector position at τ = {tau:.3} s is {distance:.4} m from the \
-                 system centre of mass, beyond the arm's reach of {reach:.4} m: outside the \
-                 workspace of this robot"
+                "the desired end-effector position at τ = {} s (x {:.4} m, y {:.4} m, z {:.4} m) \
+                 is {distance:.4} m from the system centre of mass, beyond the arm's reach of \
+                 {reach:.4} m: outside the workspace of this robot (the whole path is checked \
+                 before tracking)",
+                show_time(*tau),
+                p[0],
+                p[1],
+                p[2]
             ),
             Stop::TrackingLost {
                 t,

@@ -4,6 +4,7 @@ use super::*;
 use crate::kinematics::{Pose, Trig3};
 use crate::model::{Base, Link};
 use crate::path::Trapezoid;
+use std::f64::consts::{PI, TAU};
 
 fn paper_path_of(duration: f64) -> DesiredPath {
     let robot = Robot::paper();
@@ -146,14 +147,15 @@ fn validation_errors_name_the_cause() {
         Trapezoid { rate: 0.0, ramp: 0.0, duration: 2.0 },
     ];
     let p = DesiredPath::trapezoid(start, far).unwrap();
-    // A path that leaves the workspace is a result: tracked up to the last reachable sample.
+    // A path that leaves the workspace is a result, found before tracking: the start only,
+    // the stop at the first unreachable sample (the one before it reachable).
     let out = plan(&robot, &s, &p, &m, &d).unwrap();
     assert!(!out.completed());
     let Some(Stop::Workspace { tau, pose }) = out.stop else { panic!("{:?}", out.stop) };
     assert_eq!(out.stop_class(), Some(StopClass::Workspace));
     assert!(!crate::no_qsm::is_reachable(&robot, &pose).unwrap());
-    assert!((out.path_time() - (tau - 1e-3)).abs() < 1e-12, "{} vs {tau}", out.path_time());
-    assert!(crate::no_qsm::is_reachable(&robot, &p.pose(out.path_time())).unwrap());
+    assert_eq!((out.records.len(), out.path_time()), (1, 0.0));
+    assert!(crate::no_qsm::is_reachable(&robot, &p.pose(tau - 1e-3)).unwrap());
     assert!(out.stop_reason().unwrap().starts_with("the desired pose at τ ="));
 }
 
@@ -534,8 +536,8 @@ fn qsm_prefers_a_target_from_which_tracking_goes_on_within_the_rate_limit() {
 #[test]
 fn a_path_that_leaves_the_workspace_stops_there_for_every_length_and_task() {
     // A four-link robot (pose task) and a two-link one (position task) driven straight out
-    // along x: tracking stops at the last reachable sample with a `workspace` stop whose pose
-    // is the first one beyond the stretched chain (forward kinematics of the straight arm).
+    // along x: the plan stops at its start with a `workspace` stop whose pose is the first
+    // one beyond the stretched chain (forward kinematics of the straight arm).
     let four = Robot::new(
         None,
         Base { mass: 300.0, inertia: 40.0, joint_offset: 0.5 },
@@ -566,12 +568,131 @@ fn a_path_that_leaves_the_workspace_stops_there_for_every_length_and_task() {
         assert!(!crate::no_qsm::task_reachable(robot, task, &pose).unwrap());
         let before = path.pose(tau - 0.01);
         assert!(crate::no_qsm::task_reachable(robot, task, &before).unwrap());
-        assert!((p.path_time() - (tau - 0.01)).abs() < 1e-12);
+        assert_eq!((p.records.len(), p.path_time()), (1, 0.0));
         // The first unreachable pose is at most one step of the path (≤ Σ L̂ · 0.01 s) beyond
         // the stretched chain's reach about the system centre of mass.
         if task == Task::Position {
             let r = pose.x.hypot(pose.y);
             assert!(r > total && r < total * 1.011, "{r} vs {total}");
         }
+    }
+}
+
+/// The small servicer of `examples/smallsat.toml` (150 kg base, a 4.8 m three-link arm).
+fn smallsat() -> Robot {
+    let link = |mass: f64, inertia: f64, length: f64| Link { mass, inertia, length, com: 0.5 };
+    Robot::new(
+        None,
+        Base { mass: 150.0, inertia: 25.0, joint_offset: 0.5 },
+        vec![link(20.0, 6.6667, 2.0), link(15.0, 4.05, 1.8), link(10.0, 0.8333, 1.0)],
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_path_leaving_the_workspace_is_reported_at_once_by_every_method() {
+    // A user's scenario near the workspace edge: the small servicer stretches its arm along x
+    // at 0.4 m/s under a 30 °/s joint-rate limit; κ falls as the arm stretches, and the path
+    // leaves the workspace at τ ≈ 2.28 s. Tracked, qsm reconfigures again and again before
+    // the exit. Every method reports it at once: no tracking, no reconfiguration, the start
+    // record, the first unreachable sample and its pose in the message.
+    let robot = smallsat();
+    let s = State::new(0.0, [60.0f64, 30.0, -20.0].map(f64::to_radians).to_vec());
+    let start = robot.pose(&s);
+    let still = Trapezoid { rate: 0.0, ramp: 0.0, duration: 6.0 };
+    let path = DesiredPath::trapezoid(
+        start,
+        [still, Trapezoid { rate: 0.4, ramp: 0.5, duration: 6.0 }, still],
+    )
+    .unwrap();
+    let h = 0.01;
+    let options = PlanOptions { step: h, max_joint_rate: 30f64.to_radians(), ..Default::default() };
+    // The exit by hand: ρ = |r_e − L̂3 u_e| first above b̂0 + L̂1 + L̂2 on the step grid.
+    let v = robot.virtual_lengths();
+    let rho = |tau: f64| {
+        let p = path.pose(tau);
+        (p.x - v[3] * p.attitude.cos()).hypot(p.y - v[3] * p.attitude.sin())
+    };
+    let exit = (0..=600).map(|k| k as f64 * h).find(|&tau| rho(tau) > v[0] + v[1] + v[2]);
+    let exit = exit.expect("the path leaves the workspace");
+    assert!(exit > 2.0 && exit < 2.5, "{exit}");
+    for name in ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase"] {
+        let method = Method::paper(name).unwrap();
+        let p = plan(&robot, &s, &path, &method, &options).unwrap();
+        assert!(!p.completed(), "{name}");
+        assert_eq!(p.stop_class(), Some(StopClass::Workspace), "{name}: {:?}", p.stop);
+        assert!(p.reconfigurations.is_empty() && p.records.len() == 1, "{name}");
+        assert_eq!(p.total_time(), 0.0, "{name}");
+        let Some(Stop::Workspace { tau, pose }) = p.stop else { panic!("{name}: {:?}", p.stop) };
+        assert!((tau - exit).abs() < 1e-9, "{name}: {tau} vs {exit}");
+        assert_eq!(pose, path.pose(tau));
+        let text = p.stop_reason().unwrap();
+        let want = format!(
+            "the desired pose at τ = {exit:.2} s (attitude {:.4}°, x {:.4} m, y {:.4} m) is outside",
+            pose.attitude.to_degrees(),
+            pose.x,
+            pose.y
+        );
+        assert!(text.starts_with(&want) && !text.contains("rad"), "{name}: {text}");
+    }
+}
+
+#[test]
+fn a_path_the_joint_ranges_keep_out_of_reach_is_reported_at_once() {
+    // The paper robot with θ2 in [−100°, 100°]: the arm cannot fold, so its wrist point
+    // Ĵ3 = r_e − L̂3 u_e stays farther from the system centre of mass than the free chain's
+    // annulus allows. A path that draws the wrist straight towards the centre leaves the ranged
+    // workspace while staying inside the free one: a `workspace` stop at once, naming the ranges.
+    let range = crate::model::JointRange { min: (-100f64).to_radians(), max: 100f64.to_radians() };
+    let robot = Robot::paper().with_joint_ranges(vec![None, Some(range), None]).unwrap();
+    let v = robot.virtual_lengths();
+    let s = Scenario::paper_initial_state();
+    let start = robot.pose(&s);
+    let (c, sn) = (start.attitude.cos(), start.attitude.sin());
+    let wrist = |p: &Pose| [p.x - v[3] * c, p.y - v[3] * sn];
+    let w0 = wrist(&start);
+    let r0 = w0[0].hypot(w0[1]);
+    // The ranged minimum of |b̂0 + L̂1 e^{iθ1} + L̂2 e^{i(θ1+θ2)}| by brute force on a grid
+    // (θ1 free, θ2 in its range), against the search's.
+    let g = 720;
+    let brute = (0..g * g)
+        .map(|i| {
+            let t1 = -PI + TAU * (i % g) as f64 / g as f64;
+            let t2 = range.min + range.width() * (i / g) as f64 / (g - 1) as f64;
+            crate::reach::chain_distance(&v[..3], &[t1, t2])
+        })
+        .fold(f64::INFINITY, f64::min);
+    let ws = crate::reach::Workspace::of(&robot, Task::Pose).unwrap();
+    let r_min = ws.wrist_range().unwrap().min;
+    assert!(r_min <= brute + 1e-12 && brute - r_min < 0.01, "{r_min} vs {brute}");
+    let free_min = ((v[1] - v[2]).abs() - v[0]).max(v[0] - v[1] - v[2]).max(0.0);
+    assert!(free_min + 1.0 < r_min && r_min + 1.0 < r0, "{free_min} {r_min} {r0}");
+    // Straight in by r0 − free_min − 0.5 m over 4 s, the attitude still.
+    let travel = r0 - free_min - 0.5;
+    let rate = |u: f64| Trapezoid { rate: -travel * u / r0 / 3.5, ramp: 0.5, duration: 4.0 };
+    let still = Trapezoid { rate: 0.0, ramp: 0.0, duration: 4.0 };
+    let path = DesiredPath::trapezoid(start, [still, rate(w0[0]), rate(w0[1])]).unwrap();
+    let h = 0.01;
+    let tol = crate::reach::RANGE_REACH_TOLERANCE * v[..3].iter().sum::<f64>();
+    let dist = |tau: f64| {
+        let w = wrist(&path.pose(tau));
+        w[0].hypot(w[1])
+    };
+    let exit = (0..=400).map(|k| k as f64 * h).find(|&tau| dist(tau) < r_min - tol).unwrap();
+    let options = PlanOptions { step: h, ..Default::default() };
+    for name in ["dls", "qsm"] {
+        let p = plan(&robot, &s, &path, &Method::paper(name).unwrap(), &options).unwrap();
+        assert_eq!(p.stop_class(), Some(StopClass::Workspace), "{name}: {:?}", p.stop);
+        assert!(p.records.len() == 1 && p.reconfigurations.is_empty(), "{name}");
+        let Some(Stop::JointRangeReach { tau, pose, distance, reach, wrist: true }) = p.stop else {
+            panic!("{name}: {:?}", p.stop)
+        };
+        assert!((tau - exit).abs() < 1e-9 && (distance - dist(tau)).abs() < 1e-12, "{tau}");
+        assert_eq!(reach.0, r_min);
+        // Inside the free chain's workspace: the ranges are the cause, and the text says so.
+        assert!(crate::no_qsm::is_reachable(&robot, &pose).unwrap());
+        let text = p.stop_reason().unwrap();
+        assert!(text.contains("joint ranges (link[j].angle_range_deg) allow"), "{text}");
+        assert!(text.contains("wrist point") && !text.contains("rad"), "{text}");
     }
 }

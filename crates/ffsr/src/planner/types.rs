@@ -308,12 +308,10 @@ impl Plan {
     pub fn completed(&self) -> bool {
         self.stop.is_none()
     }
-    /// Global time of the singular stop (`none`'s blow-up, [`Stop::Singular`]), s.
+    /// Global time of a stop of class `singular` ([`Stop::singular_time`]: `none`'s blow-up,
+    /// a diverged or unresolved step, a stalled clock), s.
     pub fn singular_at(&self) -> Option<f64> {
-        match self.stop {
-            Some(Stop::Singular { t, .. }) => Some(t),
-            _ => None,
-        }
+        self.stop.as_ref().and_then(Stop::singular_time)
     }
     /// `κ0` of `dls`, `qsm` and `lookahead` ([`Method::threshold`]).
     pub fn threshold(&self) -> Option<f64> {

@@ -393,9 +393,13 @@ impl SpatialRobot {
         let duration = s.path.duration();
         let h = duration / steps as f64;
         let time = |k: usize| if k >= steps { duration } else { h * k as f64 };
-        let (reach, unreachable) = self.first_unreachable(s, steps);
-        let last = unreachable.map_or(steps, |(k, _)| k.saturating_sub(1));
         let mut core = Core::ZERO;
+        if let Some(stop) = self.first_unreachable(s, steps) {
+            // Before the preparatory reconfiguration and any trigger: none is spent on a path
+            // that leaves the workspace.
+            return self.unreachable_run(s, stop, &mut core);
+        }
+        let last = steps;
         let mut q = s.joints.clone();
         let mut r0 = s.base_orientation;
         let mut offset = 0.0;
@@ -510,9 +514,6 @@ impl SpatialRobot {
                     return Ok(out);
                 }
             }
-        }
-        if let Some((k, distance)) = unreachable {
-            out.stop = Some(Stop::OutOfReach { tau: time(k), distance, reach });
         }
         Ok(out)
     }

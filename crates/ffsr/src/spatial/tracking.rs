@@ -582,12 +582,9 @@ impl Tracking {
     pub fn stop_reason(&self) -> Option<String> {
         self.stop.as_ref().map(|s| s.to_string())
     }
-    /// Time of a singular stop of `none` (the blow-up), s.
+    /// Time of a stop of class `singular` ([`Stop::singular_time`]), s.
     pub fn singular_at(&self) -> Option<f64> {
-        match self.stop {
-            Some(Stop::Singular { t, .. }) => Some(t),
-            _ => None,
-        }
+        self.stop.as_ref().and_then(Stop::singular_time)
     }
     /// Smallest `κ` over the records (`+∞` without records).
     pub fn min_kappa(&self) -> f64 {
@@ -1047,30 +1044,45 @@ impl SpatialRobot {
         Ok(Ok((next, turn)))
     }
 
-    /// The reach bound and the first of the `steps + 1` uniform samples of the path whose
-    /// desired position is beyond it (index, distance).
-    pub(super) fn first_unreachable(
-        &self,
-        s: &TrackingScenario,
-        steps: usize,
-    ) -> (f64, Option<(usize, f64)>) {
+    /// The `workspace` stop at the first of the `steps + 1` uniform samples of the path whose
+    /// desired position is beyond [`SpatialRobot::reach_bound`], if any.
+    pub(super) fn first_unreachable(&self, s: &TrackingScenario, steps: usize) -> Option<Stop> {
         let duration = s.path.duration();
         let h = duration / steps as f64;
         let reach = self.reach_bound(&s.limits);
-        let unreachable = (0..=steps).find_map(|k| {
-            let t = if k >= steps { duration } else { h * k as f64 };
-            let d = s.path.sample(t).pose.translation.vector.norm();
-            (d > reach * (1.0 + 1e-9)).then_some((k, d))
-        });
-        (reach, unreachable)
+        (0..=steps).find_map(|k| {
+            let tau = if k >= steps { duration } else { h * k as f64 };
+            let p = s.path.sample(tau).pose.translation.vector;
+            let distance = p.norm();
+            (distance > reach * (1.0 + 1e-9)).then_some(Stop::OutOfReach {
+                tau,
+                position: [p.x, p.y, p.z],
+                distance,
+                reach,
+            })
+        })
+    }
+
+    /// The run of a path that leaves the workspace ([`SpatialRobot::first_unreachable`]):
+    /// reported before any tracking or reconfiguration, with the start record only.
+    pub(super) fn unreachable_run(
+        &self,
+        s: &TrackingScenario,
+        stop: Stop,
+        core: &mut Core,
+    ) -> Result<Tracking, Error> {
+        let (e, d) = self.tracking_eval(s, 0.0, &s.joints, &s.base_orientation, core)?;
+        let (record, _) = track_record(s, 0.0, 0.0, &s.joints, &e, &d);
+        Ok(Tracking { records: vec![record], stop: Some(stop), reconfigurations: Vec::new() })
     }
 
     /// Tracks `s.path` from the scenario's initial state with fixed steps; one record per
     /// step. Everything that sizes the run is checked first ([`TrackingScenario::validate`]);
     /// a run that cannot go on is a result with a typed [`Stop`], never an error:
     ///
-    /// - the first desired position beyond [`SpatialRobot::reach_bound`] ends the run at the
-    ///   record before it ([`Stop::OutOfReach`], class `workspace`);
+    /// - a desired position beyond [`SpatialRobot::reach_bound`] anywhere on the path ends
+    ///   the run before tracking, with the start record only ([`Stop::OutOfReach`] at the
+    ///   first such sample, class `workspace`);
     /// - `none`: `κ` below its floor, a rate above its blow-up rate or not finite
     ///   ([`Stop::Singular`]);
     /// - `dls`: rates not finite ([`Stop::Diverged`]);
@@ -1090,11 +1102,13 @@ impl SpatialRobot {
         let duration = s.path.duration();
         let h = duration / steps as f64;
         let time = |k: usize| if k >= steps { duration } else { h * k as f64 };
-        let (reach, unreachable) = self.first_unreachable(s, steps);
         let mut core = Core::ZERO;
+        if let Some(stop) = self.first_unreachable(s, steps) {
+            return self.unreachable_run(s, stop, &mut core);
+        }
         let mut q = s.joints.clone();
         let mut r0 = s.base_orientation;
-        let last = unreachable.map_or(steps, |(k, _)| k.saturating_sub(1));
+        let last = steps;
         let mut out = Tracking {
             records: Vec::with_capacity(last + 1),
             stop: None,
@@ -1127,9 +1141,6 @@ impl SpatialRobot {
                     return Ok(out);
                 }
             }
-        }
-        if let Some((k, distance)) = unreachable {
-            out.stop = Some(Stop::OutOfReach { tau: time(k), distance, reach });
         }
         Ok(out)
     }
@@ -1529,17 +1540,29 @@ mod tests {
             }],
         )
         .unwrap();
-        let out = robot.track(&s).unwrap();
-        assert!(!out.completed());
-        assert_eq!(out.stop_class(), Some(StopClass::Workspace), "{:?}", out.stop);
-        // Whatever ended the run, every record before the stopping one kept the tolerance.
-        let before = &out.records[..out.records.len() - 1];
-        assert!(before.iter().all(|r| r.error_position <= TRACKING_TOLERANCE_M));
-        if let Some(Stop::OutOfReach { tau, distance, reach: r }) = out.stop {
+        // Reported before tracking, for every method: the start record only, the first
+        // sample beyond the reach bound (the one before it within), its position in the text.
+        let h = s.path.duration() / s.validate(&robot).unwrap() as f64;
+        for method in [
+            TrackingMethod::Dls { threshold: 1e-3, max_damping: 1e-3 },
+            TrackingMethod::None { kappa_floor: 1e-9, blowup_rate: 1e4 },
+        ] {
+            let out = robot.track(&TrackingScenario { method, ..s.clone() }).unwrap();
+            assert!(!out.completed());
+            assert_eq!(out.stop_class(), Some(StopClass::Workspace), "{:?}", out.stop);
+            assert_eq!(out.records.len(), 1);
+            assert!(out.reconfigurations.is_empty());
+            let Some(Stop::OutOfReach { tau, position, distance, reach: r }) = out.stop else {
+                panic!("{:?}", out.stop)
+            };
             assert_eq!(r, reach);
-            assert!(distance > reach);
-            let last = out.records.last().unwrap();
-            assert!(last.t < tau && s.path.sample(last.t).pose.translation.vector.norm() <= reach);
+            let p = s.path.sample(tau).pose.translation.vector;
+            assert_eq!(position, [p.x, p.y, p.z]);
+            assert!(distance == p.norm() && distance > reach);
+            assert!(s.path.sample(tau - h).pose.translation.vector.norm() <= reach);
+            let text = out.stop_reason().unwrap();
+            let at = format!("τ = {} s (x {:.4} m, y {:.4} m, z {:.4} m)", tau, p.x, p.y, p.z);
+            assert!(text.contains(&at) && !text.contains("rad"), "{text} / {at}");
         }
     }
 
