@@ -576,7 +576,7 @@ fn method_row(robot: &Robot, a: &Analysed, k0: f64) -> MethodRow {
         method: name.to_string(),
         completed: plan.completed(),
         stop_class: plan.stop_class().map(|c| c.name().to_string()),
-        singular_at: singular_time(plan),
+        singular_at: plan.singular_at(),
         // The tracking minimum: a reconfiguration passes low κ on purpose (its own minimum is
         // `min_kappa_reconfiguring`).
         min_kappa: plan.min_tracking_kappa(),
@@ -625,17 +625,6 @@ fn inner_surfaces(robot: &Robot) -> String {
     }
 }
 
-/// Time of a singular stop of any method (class `singular`: `none`'s blow-up, a stalled
-/// clock, a diverged or unresolved step), s.
-fn singular_time(plan: &Plan) -> Option<f64> {
-    match plan.stop_class() {
-        Some(ffsr::planner::StopClass::Singular) => {
-            Some(plan.singular_at().unwrap_or_else(|| plan.total_time()))
-        }
-        _ => None,
-    }
-}
-
 /// What the reconfigurations of a plan did, for a caption: how many, how many paused the
 /// tracking, whether one came before the motion, the time they add.
 fn reconfiguration_summary(plan: &Plan) -> String {
@@ -664,7 +653,7 @@ fn plan_caption(name: &str, stem: &str, fig: Option<u32>, plan: &Plan, paper: bo
         "damping" => "damping factors λ²_i of Eq. 40",
         other => other,
     };
-    let outcome = if let Some(t) = singular_time(plan) {
+    let outcome = if let Some(t) = plan.singular_at() {
         format!(" Stopped at the singularity at t = {t:.3} s.")
     } else if let Some(class) = plan.stop_class() {
         format!(" Failed ({class}) at t = {:.3} s: see the notes.", plan.total_time())
@@ -886,6 +875,46 @@ mod tests {
             assert_eq!(block.svg, svg, "{id} is not {file}");
             let inline = crate::report::inline_svg(&svg);
             assert!(svg.starts_with("<svg") && page.contains(&inline), "{file} not in the page");
+        }
+    }
+
+    #[test]
+    fn a_singular_stop_of_fixedbase_or_timescale_has_its_time_in_the_row() {
+        // fixedbase driving the small servicer's arm through its fixed-base singularity
+        // (an unresolved step) and timescale on the paper path (a stalled clock): each row
+        // gives the stop's own time, never "–".
+        use ffsr::path::DesiredPath;
+        use ffsr::planner::{Method, PlanOptions, Stop};
+        let link =
+            |mass: f64, inertia: f64, length: f64| ffsr::Link { mass, inertia, length, com: 0.5 };
+        let smallsat = Robot::new(
+            None,
+            ffsr::Base { mass: 150.0, inertia: 25.0, joint_offset: 0.5 },
+            vec![link(20.0, 6.6667, 2.0), link(15.0, 4.05, 1.8), link(10.0, 0.8333, 1.0)],
+        )
+        .unwrap();
+        let s = ffsr::State::new(0.0, [60.0f64, 30.0, -20.0].map(f64::to_radians).to_vec());
+        let still = ffsr::path::Trapezoid { rate: 0.0, ramp: 0.0, duration: 6.0 };
+        let inward = ffsr::path::Trapezoid { rate: -0.2, ramp: 0.5, duration: 6.0 };
+        let path = DesiredPath::trapezoid(smallsat.pose(&s), [still, inward, still]).unwrap();
+        let options = PlanOptions { step: 0.01, ..Default::default() };
+        let fixed =
+            ffsr::planner::plan(&smallsat, &s, &path, &Method::FixedBase, &options).unwrap();
+        let paper = Scenario::paper("timescale").unwrap();
+        let fast = PlanOptions { step: 0.01, ..paper.options };
+        let clock =
+            ffsr::planner::plan(&paper.robot, &paper.initial, &paper.path, &paper.method, &fast)
+                .unwrap();
+        for (name, robot, plan) in
+            [("fixedbase", &smallsat, fixed), ("timescale", &paper.robot, clock)]
+        {
+            let t = match plan.stop {
+                Some(Stop::Unresolved { t, .. } | Stop::ClockStalled { t, .. }) => t,
+                ref other => panic!("{name}: {other:?}"),
+            };
+            let metrics = ffsr::planner::plan_metrics(robot, &plan, None);
+            let a = Analysed { name: "x", plan, dynamics: None, metrics };
+            assert_eq!(method_row(robot, &a, 0.05).singular_at, Some(t), "{name}");
         }
     }
 }

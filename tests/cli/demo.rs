@@ -147,3 +147,30 @@ fn a_plan_over_a_declared_limit_is_never_a_plain_yes() {
     let text = String::from_utf8(r.stdout).unwrap();
     assert!(text.lines().any(|l| l.starts_with("dls") && l.contains("yes (limits)")), "{text}");
 }
+
+#[test]
+fn every_singular_stop_shows_its_time_in_the_table() {
+    // The paper's timescale stops at a stalled clock (class singular): its row's "singular
+    // at" cell and its summary give that time, as for none's blow-up; a row of any other
+    // class shows "–".
+    let a = demo_report();
+    let page = std::fs::read_to_string(a.join("index.html")).unwrap();
+    let mut singular = Vec::new();
+    for m in ["none", "dls", "qsm", "lookahead", "timescale", "fixedbase"] {
+        let s: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(a.join(m).join("summary.json")).unwrap())
+                .unwrap();
+        let row = page.split(&format!("data-method=\"{m}\"")).nth(1).unwrap();
+        let cells: Vec<&str> = row[..row.find("</tr>").unwrap()].split("<td").collect();
+        // (cells[0] is the rest of the <tr> tag; the third cell is "singular at".)
+        let cell = &cells[3][cells[3].find('>').unwrap() + 1..cells[3].find("</td>").unwrap()];
+        if s["stop_class"] == "singular" {
+            let t = s["singular_at"].as_f64().unwrap_or_else(|| panic!("{m}: {s}"));
+            assert_eq!(cell, format!("{t:.3}"), "{m}");
+            singular.push(m);
+        } else {
+            assert!(s["singular_at"].is_null() && cell == "–", "{m}: {cell}");
+        }
+    }
+    assert_eq!(singular, ["none", "timescale"]);
+}

@@ -696,3 +696,41 @@ fn a_path_the_joint_ranges_keep_out_of_reach_is_reported_at_once() {
         assert!(text.contains("wrist point") && !text.contains("rad"), "{text}");
     }
 }
+
+#[test]
+fn an_unresolved_step_says_use_a_smaller_step_only_where_one_helps() {
+    // fixedbase on the paper path with explicit Euler at 0.5 s: the step is too coarse for a
+    // bounded motion. The stop says so, and a 16 times smaller step indeed completes the path.
+    let robot = Robot::paper();
+    let s = Scenario::paper_initial_state();
+    let path = paper_path_of(15.0);
+    let coarse = PlanOptions { step: 0.5, integrator: Integrator::Euler, ..Default::default() };
+    let p = plan(&robot, &s, &path, &Method::FixedBase, &coarse).unwrap();
+    let Some(Stop::Unresolved { smaller_step_helps: true, .. }) = p.stop else {
+        panic!("{:?}", p.stop)
+    };
+    let text = p.stop_reason().unwrap();
+    assert!(text.ends_with("use a smaller step") && !text.contains("rad"), "{text}");
+    let fine = PlanOptions { step: 0.5 / 16.0, ..coarse };
+    assert!(plan(&robot, &s, &path, &Method::FixedBase, &fine).unwrap().completed());
+    // fixedbase driving the small servicer's arm through θ2 = 0, where det J_m = l1 l2 sin θ2
+    // vanishes and its rates diverge: no step gets it through. The stop names the cause and
+    // does not suggest a smaller step; smaller steps stop too, short of the path's end.
+    let robot = smallsat();
+    let s = State::new(0.0, [60.0f64, 30.0, -20.0].map(f64::to_radians).to_vec());
+    let still = Trapezoid { rate: 0.0, ramp: 0.0, duration: 6.0 };
+    let inward = Trapezoid { rate: -0.2, ramp: 0.5, duration: 6.0 };
+    let path = DesiredPath::trapezoid(robot.pose(&s), [still, inward, still]).unwrap();
+    for h in [0.01, 0.001, 0.0002] {
+        let options = PlanOptions { step: h, ..Default::default() };
+        let p = plan(&robot, &s, &path, &Method::FixedBase, &options).unwrap();
+        let Some(Stop::Unresolved { smaller_step_helps: false, .. }) = p.stop else {
+            panic!("h {h}: {:?}", p.stop)
+        };
+        assert!(p.path_time() < 3.0, "h {h}: {}", p.path_time());
+        let theta2 = p.records.last().unwrap().joints[1];
+        assert!(theta2.sin().abs() < 0.1, "h {h}: θ2 = {}°", theta2.to_degrees());
+        let text = p.stop_reason().unwrap();
+        assert!(!text.contains("smaller step") && text.contains("does not avoid"), "{text}");
+    }
+}
