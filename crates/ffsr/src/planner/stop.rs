@@ -431,9 +431,9 @@ impl fmt::Display for Stop {
                 write!(
                     f,
                     "singular at t = {t:.3} s: κ = {kappa:.3e} (floor {kappa_floor:e}), largest \
-                     joint rate {:.4e} °/s (limit {:e} °/s){}",
+                     joint rate {:.4e} °/s (limit {} °/s){}",
                     deg(*max_rate),
-                    deg(*blowup_rate),
+                    crate::angle::degrees_as_written(*blowup_rate),
                     if *crossed { ", det J_g changed sign" } else { "" }
                 )
             }
@@ -608,7 +608,7 @@ impl fmt::Display for Stop {
                 "the end-effector lost the path at t = {t:.3} s: tracking error {position:.4e} m, \
                  {:.4e}° (tolerance {tolerance_m} m, {}°), κ = {kappa:.3e}; {}",
                 deg(*orientation),
-                deg(*tolerance_rad),
+                crate::angle::degrees_as_written(*tolerance_rad),
                 if *beyond_reach {
                     "the desired pose lies beyond the arm's reach (outside the workspace)"
                 } else {
@@ -699,6 +699,66 @@ mod error_tests {
         // One unit per message: rates in °/s, never rad/s beside them.
         for m in [helps, no, fast, ranged] {
             assert!(!m.contains("rad/s"), "{m}");
+        }
+    }
+
+    #[test]
+    fn angles_and_rates_read_in_degrees_as_written() {
+        let singular = Stop::Singular {
+            t: 3.5,
+            kappa: 1e-7,
+            kappa_floor: 1e-6,
+            max_rate: 2.0,
+            blowup_rate: 1e4f64.to_radians(),
+            crossed: false,
+            within_step: false,
+        };
+        let text = singular.to_string();
+        assert!(text.contains("(limit 10000 °/s)") && !text.contains("rad"), "{text}");
+        let lost = Stop::TrackingLost {
+            t: 1.0,
+            position: 0.1,
+            orientation: 0.01,
+            tolerance_m: 0.05,
+            tolerance_rad: 5f64.to_radians(),
+            kappa: 1e-3,
+            beyond_reach: false,
+        };
+        let text = lost.to_string();
+        assert!(text.contains("(tolerance 0.05 m, 5°)") && !text.contains("rad"), "{text}");
+        // A path time as written, not its binary rounding.
+        let w = Stop::Workspace { tau: 1.88 + 2e-16, pose: crate::Pose::new(0.5, 1.0, 2.0) };
+        assert!(w.to_string().starts_with("the desired pose at τ = 1.88 s (attitude 28.6479°"));
+    }
+
+    #[test]
+    fn singular_time_is_given_exactly_for_the_singular_class() {
+        let cause = Error::NoConvergence { what: "x".into() };
+        let pose = crate::Pose::new(0.0, 1.0, 2.0);
+        let stops = [
+            Stop::Diverged { t: 1.0, max_rate: 1.0 },
+            Stop::ClockStalled {
+                t: 1.0,
+                tau: 1.0,
+                kappa: 1e-4,
+                kappa_floor: 1e-3,
+                clock_rate: 0.0,
+                crossed: false,
+            },
+            Stop::Unresolved {
+                t: 1.0,
+                tau_next: 1.1,
+                change: 1.0,
+                max_change: 0.7,
+                smaller_step_helps: true,
+            },
+            Stop::Workspace { tau: 1.0, pose },
+            Stop::Solver { t: 1.0, tau: 1.0, cause },
+            Stop::ReconfigurationLimit { t: 1.0, kappa: 0.01, threshold: 0.05, count: 20 },
+        ];
+        for stop in stops {
+            let singular = stop.class() == StopClass::Singular;
+            assert_eq!(stop.singular_time(), singular.then_some(1.0), "{stop:?}");
         }
     }
 }

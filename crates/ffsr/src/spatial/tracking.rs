@@ -26,9 +26,13 @@ use super::limits::JointLimits;
 use super::model::{MAX_JOINTS, SpatialRobot};
 use super::qsm::{SpatialQsmOptions, SpatialReconfiguration};
 use crate::error::Error;
+use crate::model::MAX_BODIES;
 use crate::numeric::hermite::cubic_hermite;
 use crate::planner::{LIMIT_TOLERANCE, LimitKind, LimitViolation, Limits, Phase, Stop, StopClass};
-use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3, Vector6,
+};
+use std::f64::consts::TAU;
 
 /// `dexp_{−ξ}(v) = v − ((1 − cos a)/a²) ξ × v + ((a − sin a)/a³) ξ × (ξ × v)`: the body
 /// angular velocity of `exp([ξ(t)]ₓ)` for `ξ̇ = v`.
@@ -707,37 +711,80 @@ impl Tracking {
 
 impl SpatialRobot {
     /// An upper bound on the distance of the end-effector from the system centre of mass
-    /// (the inertial origin) over every configuration, m.
+    /// (the inertial origin) over every configuration within the declared joint ranges, m.
     ///
     /// With `r_k` the centre of mass of body `k`, `l_i = r_i − r_{i−1} = R_{i−1} b_{i−1} +
     /// R_i c_i` (`b_k`: from body `k`'s CoM to joint `k`'s origin, or to the end-effector for
     /// `k = n`; `c_i`: from joint `i − 1`'s origin to body `i`'s CoM) and the CoM at the
     /// origin (`Σ m_k r_k = 0`), the end-effector is the virtual manipulator
-    /// `p_e = Σ_{i=1}^{n} W_{i−1} l_i + R_n b_n` with `W_{i−1} = Σ_{k<i} m_k / M`. Hence
-    /// `|p_e| ≤ Σ_i W_{i−1} (|b_{i−1}| + |c_i|) + |b_n|`, reached when every virtual link
-    /// lines up. A prismatic joint adds its largest `|q|` (from `limits`) to its link; without
-    /// a declared range the bound is `+∞`.
+    /// `p_e = Σ_{i=1}^{n} W_{i−1} l_i + R_n b_n` with `W_{i−1} = Σ_{k<i} m_k / M`. Grouped by
+    /// body, `p_e = Σ_k R_k u_k` with the constant body vectors `u_0 = W_0 b_0`,
+    /// `u_k = W_{k−1} c_k + W_k b_k` and `u_n = W_{n−1} c_n + b_n` (a prismatic joint adds
+    /// `W_{i−1} q a` along its axis, bounded by its largest `|q|` from `limits`; without a
+    /// declared range the bound is `+∞`). By the triangle inequality over any grouping of the
+    /// bodies, `|p_e| ≤ Σ_groups max |group|`: a single body gives `|u_k|`; two bodies across
+    /// a revolute joint with a declared range `[lo, hi]` narrower than a turn give, exactly,
+    /// `max_{q∈[lo,hi]} |u_k + T_k Rz(q) u_{k+1}|` (in the axis-aligned frame of body `k`,
+    /// `|·|² = |u|² + |w|² + 2 (P + A cos q + B sin q)`, a cosine on an interval). The
+    /// grouping with the least sum is chosen (a dynamic programme over the chain), so the bound
+    /// never exceeds `Σ_k |u_k|`, itself at most `Σ_i W_{i−1} (|b_{i−1}| + |c_i|) + |b_n|`,
+    /// and is reached when every group lines up (e.g. a straight chain).
     pub fn reach_bound(&self, limits: &[JointLimits]) -> f64 {
         let n = self.n;
-        let mut reach = 0.0;
+        let mut u = [Vector3::zeros(); MAX_BODIES];
+        let mut slides = 0.0;
         let mut inboard = 0.0;
-        for i in 1..=n {
-            inboard += self.mass[i - 1];
-            let w = inboard / self.total_mass;
-            let b = (self.link_pos[i - 1] - self.com_aligned[i - 1]).norm();
-            let c = self.com_aligned[i].norm();
-            let slide = if self.prismatic[i - 1] {
-                match limits.get(i - 1).and_then(|l| l.range) {
-                    Some((lo, hi)) => lo.abs().max(hi.abs()),
+        let mut w_prev = 0.0;
+        for k in 0..=n {
+            inboard += self.mass[k];
+            let w = if k == n { 1.0 } else { inboard / self.total_mass };
+            let b = if k == n {
+                self.ee_pos_aligned - self.com_aligned[n]
+            } else {
+                self.link_pos[k] - self.com_aligned[k]
+            };
+            let c = if k == 0 { Vector3::zeros() } else { self.com_aligned[k] };
+            u[k] = c * w_prev + b * w;
+            if k < n && self.prismatic[k] {
+                match limits.get(k).and_then(|l| l.range) {
+                    Some((lo, hi)) => slides += w * lo.abs().max(hi.abs()),
                     None => return f64::INFINITY,
                 }
-            } else {
-                0.0
-            };
-            reach += w * (b + c + slide);
+            }
+            w_prev = w;
         }
-        reach + (self.ee_pos_aligned - self.com_aligned[n]).norm()
+        // best[k]: the least bound of bodies 0..k (exclusive).
+        let mut best = [0.0; MAX_BODIES + 1];
+        for k in 1..=n + 1 {
+            best[k] = best[k - 1] + u[k - 1].norm();
+            if k >= 2 {
+                let joint = k - 2;
+                let range = limits.get(joint).and_then(|l| l.range);
+                if let Some((lo, hi)) =
+                    range.filter(|(lo, hi)| !self.prismatic[joint] && hi - lo < TAU)
+                {
+                    let pair = pair_reach(&u[k - 2], &self.link_rot[joint], &u[k - 1], (lo, hi));
+                    best[k] = best[k].min(best[k - 2] + pair);
+                }
+            }
+        }
+        best[n + 1] + slides
     }
+}
+
+/// `max_{q∈[lo,hi]} |u + T Rz(q) w|` exactly ([`SpatialRobot::reach_bound`]): with
+/// `a = Tᵀ u`, `a · Rz(q) w = a_z w_z + A cos q + B sin q`, `A = a_x w_x + a_y w_y`,
+/// `B = a_y w_x − a_x w_y`, whose largest value on the interval is at `q = atan2(B, A)` (any
+/// turn) if inside, else at the nearer end.
+fn pair_reach(u: &Vector3<f64>, t: &Matrix3<f64>, w: &Vector3<f64>, (lo, hi): (f64, f64)) -> f64 {
+    let a = t.transpose() * u;
+    let p = a.z * w.z;
+    let (ca, cb) = (a.x * w.x + a.y * w.y, a.y * w.x - a.x * w.y);
+    let f = |q: f64| p + ca * q.cos() + cb * q.sin();
+    let peak = cb.atan2(ca);
+    let inside = lo + (peak - lo).rem_euclid(TAU) <= hi;
+    let dot = if inside { p + ca.hypot(cb) } else { f(lo).max(f(hi)) };
+    (u.norm_squared() + w.norm_squared() + 2.0 * dot).max(0.0).sqrt()
 }
 
 /// Rates, base body angular velocity and diagnostics at one state.
@@ -1522,6 +1569,81 @@ mod tests {
         let k = robot.kinematics(&UnitQuaternion::identity(), &[0.0; 3]).unwrap();
         assert!((k.ee_pose.translation.vector.norm() - want).abs() < 1e-12);
         assert!((robot.reach_bound(&[]) - want).abs() < 1e-12, "{}", robot.reach_bound(&[]));
+    }
+
+    #[test]
+    fn the_reach_bound_within_joint_ranges_holds_and_tightens() {
+        // Random six-joint chains with random revolute ranges: no configuration inside the
+        // ranges reaches beyond the ranged bound; the ranged bound is at most the bound without
+        // ranges, which is at most the per-vector sum Σ W_{i−1}(|b_{i−1}| + |c_i|) + |b_n|.
+        let mut tighter = 0;
+        for seed in 0..8u64 {
+            let mut rng = crate::spatial::tests::Rng::new(seed + 2600);
+            let text = crate::spatial::tests::random_urdf(&mut rng, 6, false);
+            let robot = robot_from_urdf(&text, Some("tool")).unwrap();
+            let n = robot.dof();
+            let limits: Vec<JointLimits> = (0..n)
+                .map(|_| {
+                    let lo = rng.range(-2.0, 1.0);
+                    let range = Some((lo, lo + rng.range(0.2, 2.5)));
+                    JointLimits { range, ..JointLimits::default() }
+                })
+                .collect();
+            let (ranged, free) = (robot.reach_bound(&limits), robot.reach_bound(&[]));
+            let mut loose = 0.0;
+            let mut inboard = 0.0;
+            for i in 1..=n {
+                inboard += robot.mass[i - 1];
+                let b = (robot.link_pos[i - 1] - robot.com_aligned[i - 1]).norm();
+                loose += inboard / robot.total_mass * (b + robot.com_aligned[i].norm());
+            }
+            loose += (robot.ee_pos_aligned - robot.com_aligned[n]).norm();
+            assert!(ranged <= free + 1e-12 && free <= loose + 1e-12, "{ranged} {free} {loose}");
+            if ranged < free * (1.0 - 1e-6) {
+                tighter += 1;
+            }
+            let mut far: f64 = 0.0;
+            for _ in 0..3000 {
+                let q: Vec<f64> = limits
+                    .iter()
+                    .map(|l| {
+                        let (lo, hi) = l.range.unwrap();
+                        // The range's ends half of the time: the extremes often lie there.
+                        match (rng.next() * 4.0) as u32 {
+                            0 => lo,
+                            1 => hi,
+                            _ => rng.range(lo, hi),
+                        }
+                    })
+                    .collect();
+                let k = robot.kinematics(&rng.quaternion(), &q).unwrap();
+                far = far.max(k.ee_pose.translation.vector.norm());
+            }
+            assert!(far <= ranged * (1.0 + 1e-12), "seed {seed}: {far} > {ranged}");
+        }
+        assert!(tighter >= 4, "the ranges tightened the bound on {tighter} of 8 robots");
+        // One joint, exact: the pair's maximum over its range is attained (a fine scan).
+        let text = "<robot name=\"one\"><link name=\"base\"><inertial><origin xyz=\"0.2 0 0\"/>\
+            <mass value=\"50\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/>\
+            </inertial></link><link name=\"arm\"><inertial><origin xyz=\"0.6 0.1 0\"/>\
+            <mass value=\"10\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/>\
+            </inertial></link><link name=\"tool\"/>\
+            <joint name=\"j\" type=\"revolute\"><parent link=\"base\"/><child link=\"arm\"/>\
+            <origin xyz=\"0.5 0 0\"/><axis xyz=\"0 0 1\"/><limit lower=\"1\" upper=\"2\" effort=\"1\" velocity=\"1\"/></joint>\
+            <joint name=\"t\" type=\"fixed\"><parent link=\"arm\"/><child link=\"tool\"/>\
+            <origin xyz=\"1.2 0 0\"/></joint></robot>";
+        let robot = robot_from_urdf(text, Some("tool")).unwrap();
+        let limits = [JointLimits { range: Some((1.0, 2.0)), ..JointLimits::default() }];
+        let bound = robot.reach_bound(&limits);
+        let scan = (0..=10_000)
+            .map(|i| {
+                let q = 1.0 + i as f64 / 10_000.0;
+                let k = robot.kinematics(&UnitQuaternion::identity(), &[q]).unwrap();
+                k.ee_pose.translation.vector.norm()
+            })
+            .fold(0.0, f64::max);
+        assert!(scan <= bound * (1.0 + 1e-12) && bound - scan < 1e-6, "{scan} vs {bound}");
+        assert!(bound < robot.reach_bound(&[]) - 0.05, "{bound}");
     }
 
     #[test]

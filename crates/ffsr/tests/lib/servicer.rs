@@ -121,10 +121,18 @@ fn variants_complete_too() {
 
 #[test]
 fn a_pose_without_escape_is_diagnosed_not_failed() {
-    // From this start the path ends where no configuration of the pose has κ ≥ κ0.
+    // From this start the paper profile at 93.5 % of its rates ends where no configuration
+    // of the pose has κ ≥ κ0, inside the workspace (the full profile leaves it at τ ≈ 14 s,
+    // which is reported before tracking).
     let robot = servicer();
     let start = deg_state(-10.0, [100.0, 40.0, -70.0]);
-    let p = qsm(&robot, &start, &paper_profile(robot.pose(&start)), 50.0);
+    let tr = |rate: f64, ramp| Trapezoid { rate: 0.935 * rate, ramp, duration: 15.0 };
+    let path = DesiredPath::trapezoid(
+        robot.pose(&start),
+        [tr((-0.07f64).to_radians(), 0.35), tr(-0.05, 0.25), tr(0.04, 0.2)],
+    )
+    .unwrap();
+    let p = qsm(&robot, &start, &path, 50.0);
     assert!(!p.completed());
     let Some(Stop::NoEscape { best_kappa, threshold, .. }) = p.stop.clone() else {
         panic!("{:?}", p.stop_reason())
