@@ -25,7 +25,6 @@
 use crate::error::Error;
 use crate::kinematics::Pose;
 use crate::model::{JointRange, Robot};
-use crate::planner::Stop;
 use crate::task::Task;
 use std::f64::consts::{PI, TAU};
 
@@ -329,12 +328,12 @@ impl Workspace {
         self.wrist.as_ref()
     }
 
-    /// `None` if `pose` may be reachable, else the `workspace` stop for path time `tau`:
-    /// [`Stop::Workspace`] outside the free chain's annulus, [`Stop::JointRangeReach`] inside
-    /// it but outside a ranged interval.
-    pub fn check(&self, robot: &Robot, tau: f64, pose: &Pose) -> Result<Option<Stop>, Error> {
+    /// `None` if `pose` may be reachable, else where it lies outside (the planner's
+    /// `workspace` stops: [`crate::planner::Stop::Workspace`] outside the free chain's annulus,
+    /// [`crate::planner::Stop::JointRangeReach`] inside it but beyond a ranged interval).
+    pub fn check(&self, robot: &Robot, pose: &Pose) -> Result<Option<Outside>, Error> {
         if !crate::no_qsm::task_reachable(robot, self.task, pose)? {
-            return Ok(Some(Stop::Workspace { tau, pose: *pose }));
+            return Ok(Some(Outside::Annulus));
         }
         let n = robot.dof();
         let l_n = robot.virtual_lengths()[n];
@@ -347,17 +346,28 @@ impl Workspace {
             if let Some(r) = range
                 && !r.contains(distance)
             {
-                return Ok(Some(Stop::JointRangeReach {
-                    tau,
-                    pose: *pose,
-                    distance,
-                    reach: (r.min, r.max),
-                    wrist,
-                }));
+                return Ok(Some(Outside::Ranges { distance, reach: (r.min, r.max), wrist }));
             }
         }
         Ok(None)
     }
+}
+
+/// Where a pose lies outside a [`Workspace`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Outside {
+    /// Outside the free chain's annulus (no configuration reaches it, ranges or not).
+    Annulus,
+    /// Inside the annulus, but a point's distance from the system centre of mass is outside
+    /// the interval the joint ranges allow.
+    Ranges {
+        /// The point's distance, m.
+        distance: f64,
+        /// `[r_min, r_max]` within the ranges, m.
+        reach: (f64, f64),
+        /// Whether the point is the wrist point `r_e − L̂_n u_e` (pose task), else `r_e`.
+        wrist: bool,
+    },
 }
 
 #[cfg(test)]

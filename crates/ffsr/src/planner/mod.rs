@@ -274,8 +274,13 @@ fn validate(
     let workspace = crate::reach::Workspace::of(robot, task)?;
     for k in 0..=n {
         let tau = if k == n { path.duration() } else { k as f64 * step };
-        if let Some(stop) = workspace.check(robot, tau, &path.pose(tau))? {
-            return Ok(Some(stop));
+        let pose = path.pose(tau);
+        match workspace.check(robot, &pose)? {
+            None => {}
+            Some(crate::reach::Outside::Annulus) => return Ok(Some(Stop::Workspace { tau, pose })),
+            Some(crate::reach::Outside::Ranges { distance, reach, wrist }) => {
+                return Ok(Some(Stop::JointRangeReach { tau, pose, distance, reach, wrist }));
+            }
         }
     }
     Ok(None)

@@ -431,7 +431,7 @@ impl fmt::Display for Stop {
                 write!(
                     f,
                     "singular at t = {t:.3} s: κ = {kappa:.3e} (floor {kappa_floor:e}), largest \
-                     joint rate {:.4e} °/s (limit {} °/s){}",
+                     joint rate {:.4e} °/s (limit {:e} °/s){}",
                     deg(*max_rate),
                     crate::angle::degrees_as_written(*blowup_rate),
                     if *crossed { ", det J_g changed sign" } else { "" }
@@ -714,7 +714,7 @@ mod error_tests {
             within_step: false,
         };
         let text = singular.to_string();
-        assert!(text.contains("(limit 10000 °/s)") && !text.contains("rad"), "{text}");
+        assert!(text.contains("(limit 1e4 °/s)") && !text.contains("rad"), "{text}");
         let lost = Stop::TrackingLost {
             t: 1.0,
             position: 0.1,
