@@ -734,3 +734,58 @@ fn an_unresolved_step_says_use_a_smaller_step_only_where_one_helps() {
         assert!(!text.contains("smaller step") && text.contains("does not avoid"), "{text}");
     }
 }
+
+#[test]
+fn a_rate_limit_stop_names_the_joint_ranges_when_they_exclude_the_best_target() {
+    // The paper robot with θ1 within ±60° and θ3 within ±5° of state S, on the paper path at
+    // twice its rates under a 10 °/s limit: right after a reconfiguration tracking still needs
+    // a joint rate above the limit, and the max-κ configuration of that pose (a brute-force
+    // scan of its fiber, ranges ignored) lies outside the ranges. The stop says so, not that
+    // the path is too fast.
+    let s = Scenario::paper_initial_state();
+    let widths = [Some(60f64), None, Some(5.0)];
+    let ranges = s
+        .joints
+        .iter()
+        .zip(widths)
+        .map(|(&q, w)| {
+            w.map(|w| crate::model::JointRange { min: q - w.to_radians(), max: q + w.to_radians() })
+        })
+        .collect();
+    let robot = Robot::paper().with_joint_ranges(ranges).unwrap();
+    let mut profiles = DesiredPath::paper_profiles();
+    for p in &mut profiles {
+        p.rate *= 2.0;
+    }
+    let path = DesiredPath::trapezoid(robot.pose(&s), profiles).unwrap();
+    let options =
+        PlanOptions { step: 0.01, max_joint_rate: 10f64.to_radians(), ..Default::default() };
+    let p = plan(&robot, &s, &path, &Method::paper("qsm").unwrap(), &options).unwrap();
+    let Some(Stop::JointRateLimit { excluded_by_ranges: true, .. }) = p.stop else {
+        panic!("{:?}", p.stop)
+    };
+    let text = p.stop_reason().unwrap();
+    assert!(text.contains("joint ranges (link[j].angle_range_deg) exclude"), "{text}");
+    assert!(!text.contains("too fast") && !text.contains("rad"), "{text}");
+    let last = p.records.last().unwrap();
+    let mut best: Option<(f64, State)> = None;
+    for k in 0..36_000 {
+        let phi0 = (k as f64 * 0.01 - 180.0).to_radians();
+        for b in crate::ik::Branch::BOTH {
+            if let Ok(st) = crate::ik::position_ik(&robot, &last.pose, phi0, b) {
+                let kappa = robot.kappa(&st).unwrap();
+                if best.as_ref().is_none_or(|(k0, _)| kappa > *k0) {
+                    best = Some((kappa, st));
+                }
+            }
+        }
+    }
+    let (_, best) = best.unwrap();
+    // (Angles of the scan are wrapped; a range holds the configuration in any turn.)
+    let outside = best
+        .joints
+        .iter()
+        .zip(robot.joint_ranges())
+        .any(|(&q, r)| r.is_some_and(|r| (-2..=2).all(|t| !r.contains(q + t as f64 * TAU))));
+    assert!(outside, "the max-κ configuration {:?} is inside the ranges", best.joints);
+}
