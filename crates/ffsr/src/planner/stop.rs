@@ -398,7 +398,7 @@ impl Stop {
             | Stop::Excursion { t, .. }
             | Stop::TrackingLost { t, .. }
             | Stop::UrdfJointRange { t, .. } => *t += dt,
-            Stop::Workspace { .. } | Stop::OutOfReach { .. } => {}
+            Stop::Workspace { .. } | Stop::JointRangeReach { .. } | Stop::OutOfReach { .. } => {}
         }
     }
 
