@@ -631,7 +631,13 @@ impl<T: Tracker> Keeper<T::Y, EvalOf<T>> for Discrete<'_, '_, T> {
                 tau_next,
                 change,
                 max_change: MAX_STEP_CHANGE,
-                smaller_step_helps: finer_steps_resolve(self.core, self.problem, at, tau_next),
+                smaller_step_helps: finer_steps_resolve(
+                    self.core,
+                    self.problem.options.integrator,
+                    self.problem.method,
+                    at,
+                    tau_next,
+                ),
             },
         };
         self.stop(stop);
@@ -703,12 +709,12 @@ const FINER_SUBSTEPS: usize = 16;
 /// the interval (a singularity of the method's Jacobian) do not.
 fn finer_steps_resolve<T: Tracker>(
     core: &T,
-    problem: &Problem,
+    integrator: Integrator,
+    method: &Method,
     at: &At<T::Y, EvalOf<T>>,
     tau_next: f64,
 ) -> bool {
-    let integrator = problem.options.integrator;
-    let fixed_base = matches!(problem.method, Method::FixedBase);
+    let fixed_base = matches!(method, Method::FixedBase);
     let side = |y: &T::Y| y.as_ref().get(2).map_or(0.0, |t2| t2.sin().signum());
     let start_side = side(&at.y);
     let h = (tau_next - at.tau) / FINER_SUBSTEPS as f64;

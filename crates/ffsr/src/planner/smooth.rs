@@ -274,7 +274,9 @@ impl Keeper<[f64; 4], Eval> for Clock<'_, '_> {
 
     fn failed(&mut self, at: &At<[f64; 4], Eval>, tau_next: f64, why: Failed) {
         let policy = self.run.policy;
-        let smaller_step_helps = !matches!(self.run.method, Method::FixedBase);
+        let (core, integrator) = (self.run.core, self.run.options.integrator);
+        let smaller_step_helps =
+            super::finer_steps_resolve(core, integrator, self.run.method, at, tau_next);
         let e = at.e;
         self.rest_and_stop(|t| match why {
             Failed::Blowup => policy.blowup_stop(&e, t),

@@ -713,6 +713,14 @@ fn an_unresolved_step_says_use_a_smaller_step_only_where_one_helps() {
     assert!(text.ends_with("use a smaller step") && !text.contains("rad"), "{text}");
     let fine = PlanOptions { step: 0.5 / 16.0, ..coarse };
     assert!(plan(&robot, &s, &path, &Method::FixedBase, &fine).unwrap().completed());
+    // The same on the C¹ clock of a declared acceleration limit.
+    let limits = Limits { joint_accel: Some(100f64.to_radians()), ..Limits::default() };
+    let p = plan(&robot, &s, &path, &Method::FixedBase, &PlanOptions { limits, ..coarse }).unwrap();
+    assert!(
+        matches!(p.stop, Some(Stop::Unresolved { smaller_step_helps: true, .. })),
+        "{:?}",
+        p.stop
+    );
     // fixedbase driving the small servicer's arm through θ2 = 0, where det J_m = l1 l2 sin θ2
     // vanishes and its rates diverge: no step gets it through. The stop names the cause and
     // does not suggest a smaller step; smaller steps stop too, short of the path's end.
@@ -721,8 +729,15 @@ fn an_unresolved_step_says_use_a_smaller_step_only_where_one_helps() {
     let still = Trapezoid { rate: 0.0, ramp: 0.0, duration: 6.0 };
     let inward = Trapezoid { rate: -0.2, ramp: 0.5, duration: 6.0 };
     let path = DesiredPath::trapezoid(robot.pose(&s), [still, inward, still]).unwrap();
-    for h in [0.01, 0.001, 0.0002] {
-        let options = PlanOptions { step: h, ..Default::default() };
+    // (The last case on the C¹ clock of a declared acceleration limit: the same rule.)
+    let smooth = Limits { joint_accel: Some(100f64.to_radians()), ..Limits::default() };
+    for (h, limits) in [
+        (0.01, Limits::default()),
+        (0.001, Limits::default()),
+        (0.0002, Limits::default()),
+        (0.01, smooth),
+    ] {
+        let options = PlanOptions { step: h, limits, ..Default::default() };
         let p = plan(&robot, &s, &path, &Method::FixedBase, &options).unwrap();
         let Some(Stop::Unresolved { smaller_step_helps: false, .. }) = p.stop else {
             panic!("h {h}: {:?}", p.stop)
