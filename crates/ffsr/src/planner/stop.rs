@@ -165,12 +165,30 @@ pub enum Stop {
         /// `κ0 + margin`.
         floor: f64,
     },
-    /// The desired pose at path time `tau` is outside the workspace.
+    /// The desired pose at path time `tau` is outside the workspace (found before tracking:
+    /// the plan holds its start record only).
     Workspace {
-        /// Path time of the unreachable pose, s.
+        /// Path time of the first unreachable sample, s.
         tau: f64,
         /// The desired pose `X_d(τ)` there (rad, m, m).
         pose: Pose,
+    },
+    /// The desired pose at path time `tau` is inside the workspace of the free chain but not
+    /// within the joint ranges: the distance of the end-effector (or, on the pose task, of the
+    /// wrist point `r_e − L̂_n u_e`) from the system centre of mass is outside the interval
+    /// `reach` that the ranges allow ([`crate::reach`]; found before tracking, the plan holds
+    /// its start record only).
+    JointRangeReach {
+        /// Path time of the first unreachable sample, s.
+        tau: f64,
+        /// The desired pose `X_d(τ)` there (rad, m, m).
+        pose: Pose,
+        /// The point's distance from the system centre of mass, m.
+        distance: f64,
+        /// `[r_min, r_max]` within the joint ranges, m.
+        reach: (f64, f64),
+        /// Whether the point is the wrist point `r_e − L̂_n u_e` (pose task), else `r_e`.
+        wrist: bool,
     },
     /// Tracking needs a joint rate above the limit even right after a reconfiguration (qsm
     /// tries the targets from which the next step stays within the limit first; none of them
@@ -288,10 +306,13 @@ pub enum Stop {
     },
     /// Spatial robots: the desired end-effector position at path time `tau` is farther from
     /// the system centre of mass (the inertial origin) than the arm can reach at all
-    /// (`distance > reach`, the reach bound of [`crate::spatial::SpatialRobot::reach_bound`]).
+    /// (`distance > reach`, the reach bound of [`crate::spatial::SpatialRobot::reach_bound`];
+    /// found before tracking, the run holds its start record only).
     OutOfReach {
         /// Path time of the first unreachable sample, s.
         tau: f64,
+        /// The desired end-effector position there, m (inertial frame).
+        position: [f64; 3],
         /// `|p_d(τ)|`, m.
         distance: f64,
         /// The reach bound, m.
@@ -377,7 +398,7 @@ impl Stop {
             | Stop::Excursion { t, .. }
             | Stop::TrackingLost { t, .. }
             | Stop::UrdfJointRange { t, .. } => *t += dt,
-            Stop::Workspace { .. } | Stop::OutOfReach { .. } => {}
+            Stop::Workspace { .. } | Stop::JointRangeReach { .. } | Stop::OutOfReach { .. } => {}
         }
     }
 
@@ -391,7 +412,9 @@ impl Stop {
             Stop::NoEscape { .. } | Stop::NoEscapeAhead { .. } | Stop::NoClearTarget { .. } => {
                 StopClass::NoEscape
             }
-            Stop::Workspace { .. } | Stop::OutOfReach { .. } => StopClass::Workspace,
+            Stop::Workspace { .. } | Stop::JointRangeReach { .. } | Stop::OutOfReach { .. } => {
+                StopClass::Workspace
+            }
             Stop::TrackingLost { beyond_reach: true, .. } => StopClass::Workspace,
             Stop::TrackingLost { beyond_reach: false, .. } => StopClass::Singular,
             Stop::JointRateLimit { .. }
@@ -406,6 +429,38 @@ impl Stop {
             Stop::Solver { .. } => StopClass::Solver,
         }
     }
+
+    /// The global time of a stop of class [`StopClass::Singular`] (`none`'s blow-up, a
+    /// diverged or unresolved step, a stalled clock, a lost path near a singularity), s;
+    /// `None` for every other stop.
+    pub fn singular_time(&self) -> Option<f64> {
+        match self {
+            Stop::Singular { t, .. }
+            | Stop::Diverged { t, .. }
+            | Stop::ClockStalled { t, .. }
+            | Stop::Unresolved { t, .. }
+            | Stop::TrackingLost { t, beyond_reach: false, .. } => Some(*t),
+            _ => None,
+        }
+    }
+
+    /// The path time of a path leaving the workspace, found before tracking
+    /// ([`Stop::Workspace`], [`Stop::JointRangeReach`], [`Stop::OutOfReach`]), s.
+    pub fn workspace_tau(&self) -> Option<f64> {
+        match self {
+            Stop::Workspace { tau, .. }
+            | Stop::JointRangeReach { tau, .. }
+            | Stop::OutOfReach { tau, .. } => Some(*tau),
+            _ => None,
+        }
+    }
+}
+
+/// A path time as written: rounded to 1e-9 s, shortest digits (`1.88`, not
+/// `1.8800000000000001`).
+fn show_time(tau: f64) -> String {
+    let r = (tau * 1e9).round() / 1e9;
+    if r == 0.0 { "0".into() } else { format!("{r}") }
 }
 
 impl fmt::Display for Stop {
@@ -421,7 +476,7 @@ impl fmt::Display for Stop {
                     "singular at t = {t:.3} s: κ = {kappa:.3e} (floor {kappa_floor:e}), largest \
                      joint rate {:.4e} °/s (limit {:e} °/s){}",
                     deg(*max_rate),
-                    deg(*blowup_rate),
+                    crate::angle::degrees_as_written(*blowup_rate),
                     if *crossed { ", det J_g changed sign" } else { "" }
                 )
             }
@@ -473,11 +528,26 @@ impl fmt::Display for Stop {
             ),
             Stop::Workspace { tau, pose } => write!(
                 f,
-                "the desired pose at τ = {tau} s (attitude {:.4}°, x {:.4} m, y {:.4} m) is outside \
-                 the workspace of this robot",
+                "the desired pose at τ = {} s (attitude {:.4}°, x {:.4} m, y {:.4} m) is outside \
+                 the workspace of this robot (the whole path is checked before tracking)",
+                show_time(*tau),
                 deg(pose.attitude),
                 pose.x,
                 pose.y
+            ),
+            Stop::JointRangeReach { tau, pose, distance, reach, wrist } => write!(
+                f,
+                "the desired pose at τ = {} s (attitude {:.4}°, x {:.4} m, y {:.4} m) is outside \
+                 the workspace of this robot within its joint ranges: {} is {distance:.4} m from \
+                 the system centre of mass, and the joint ranges (link[j].angle_range_deg) allow \
+                 [{:.4}, {:.4}] m (the whole path is checked before tracking)",
+                show_time(*tau),
+                deg(pose.attitude),
+                pose.x,
+                pose.y,
+                if *wrist { "its wrist point r_e − L̂n u_e" } else { "the end-effector" },
+                reach.0,
+                reach.1
             ),
             Stop::JointRateLimit { t, tau, rate, limit, excluded_by_ranges } => write!(
                 f,
@@ -557,11 +627,16 @@ impl fmt::Display for Stop {
             Stop::Solver { t, tau, cause } => {
                 write!(f, "the reconfiguration at t = {t:.3} s (τ = {tau:.3} s) failed: {cause}")
             }
-            Stop::OutOfReach { tau, distance, reach } => write!(
+            Stop::OutOfReach { tau, position: p, distance, reach } => write!(
                 f,
-                "the desired end-effector position at τ = {tau:.3} s is {distance:.4} m from the \
-                 system centre of mass, beyond the arm's reach of {reach:.4} m: outside the \
-                 workspace of this robot"
+                "the desired end-effector position at τ = {} s (x {:.4} m, y {:.4} m, z {:.4} m) \
+                 is {distance:.4} m from the system centre of mass, beyond the arm's reach of \
+                 {reach:.4} m: outside the workspace of this robot (the whole path is checked \
+                 before tracking)",
+                show_time(*tau),
+                p[0],
+                p[1],
+                p[2]
             ),
             Stop::TrackingLost {
                 t,
@@ -576,7 +651,7 @@ impl fmt::Display for Stop {
                 "the end-effector lost the path at t = {t:.3} s: tracking error {position:.4e} m, \
                  {:.4e}° (tolerance {tolerance_m} m, {}°), κ = {kappa:.3e}; {}",
                 deg(*orientation),
-                deg(*tolerance_rad),
+                crate::angle::degrees_as_written(*tolerance_rad),
                 if *beyond_reach {
                     "the desired pose lies beyond the arm's reach (outside the workspace)"
                 } else {
@@ -667,6 +742,66 @@ mod error_tests {
         // One unit per message: rates in °/s, never rad/s beside them.
         for m in [helps, no, fast, ranged] {
             assert!(!m.contains("rad/s"), "{m}");
+        }
+    }
+
+    #[test]
+    fn angles_and_rates_read_in_degrees_as_written() {
+        let singular = Stop::Singular {
+            t: 3.5,
+            kappa: 1e-7,
+            kappa_floor: 1e-6,
+            max_rate: 2.0,
+            blowup_rate: 1e4f64.to_radians(),
+            crossed: false,
+            within_step: false,
+        };
+        let text = singular.to_string();
+        assert!(text.contains("(limit 1e4 °/s)") && !text.contains("rad"), "{text}");
+        let lost = Stop::TrackingLost {
+            t: 1.0,
+            position: 0.1,
+            orientation: 0.01,
+            tolerance_m: 0.05,
+            tolerance_rad: 5f64.to_radians(),
+            kappa: 1e-3,
+            beyond_reach: false,
+        };
+        let text = lost.to_string();
+        assert!(text.contains("(tolerance 0.05 m, 5°)") && !text.contains("rad"), "{text}");
+        // A path time as written, not its binary rounding.
+        let w = Stop::Workspace { tau: 1.88 + 2e-16, pose: crate::Pose::new(0.5, 1.0, 2.0) };
+        assert!(w.to_string().starts_with("the desired pose at τ = 1.88 s (attitude 28.6479°"));
+    }
+
+    #[test]
+    fn singular_time_is_given_exactly_for_the_singular_class() {
+        let cause = Error::NoConvergence { what: "x".into() };
+        let pose = crate::Pose::new(0.0, 1.0, 2.0);
+        let stops = [
+            Stop::Diverged { t: 1.0, max_rate: 1.0 },
+            Stop::ClockStalled {
+                t: 1.0,
+                tau: 1.0,
+                kappa: 1e-4,
+                kappa_floor: 1e-3,
+                clock_rate: 0.0,
+                crossed: false,
+            },
+            Stop::Unresolved {
+                t: 1.0,
+                tau_next: 1.1,
+                change: 1.0,
+                max_change: 0.7,
+                smaller_step_helps: true,
+            },
+            Stop::Workspace { tau: 1.0, pose },
+            Stop::Solver { t: 1.0, tau: 1.0, cause },
+            Stop::ReconfigurationLimit { t: 1.0, kappa: 0.01, threshold: 0.05, count: 20 },
+        ];
+        for stop in stops {
+            let singular = stop.class() == StopClass::Singular;
+            assert_eq!(stop.singular_time(), singular.then_some(1.0), "{stop:?}");
         }
     }
 }

@@ -370,15 +370,18 @@ impl SpatialRobot {
             });
         }
         let limits = self.qsm_rate_limits(s)?;
-        let (reach, unreachable) = self.first_unreachable(s, steps);
-        let walk = SpatialRobot::tracking_walk(s, steps, unreachable);
+        if let Some(stop) = self.first_unreachable(s, steps) {
+            // Before the preparatory reconfiguration and any trigger: none is spent on a path
+            // that leaves the workspace.
+            return self.unreachable_run(s, stop);
+        }
+        let walk = SpatialRobot::tracking_walk(s, steps);
         let h = walk.grid.step;
-        let time = |k: usize| walk.grid.tau(k);
-        let last = unreachable.map_or(steps, |(k, _)| k.saturating_sub(1));
+        let last = steps;
         let rate_limits = o.rate_trigger.then_some(limits.as_slice());
         let tracker = SpatialTracker::new(self, s);
         let mut y = Config { q: s.joints.clone(), r0: s.base_orientation };
-        let mut log = Log::new((reach, unreachable), time, last + 1);
+        let mut log = Log::new(last + 1);
         if lookahead
             && !self.screen_future(
                 s,

@@ -29,6 +29,7 @@ use super::limits::JointLimits;
 use super::model::{MAX_JOINTS, SpatialRobot};
 use super::qsm::{SpatialQsmOptions, SpatialReconfiguration};
 use crate::error::Error;
+use crate::model::MAX_BODIES;
 use crate::numeric::hermite::cubic_hermite;
 use crate::planner::engine::{
     self, Advance, After, At, AtOf, Failed, Flow, Grid, Keeper, Step, Tracker, Walk,
@@ -36,8 +37,11 @@ use crate::planner::engine::{
 use crate::planner::{
     Integrator, LIMIT_TOLERANCE, LimitKind, LimitViolation, Limits, Phase, Stop, StopClass,
 };
-use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3, Vector6,
+};
 use std::cell::RefCell;
+use std::f64::consts::TAU;
 
 /// `dexp_{−ξ}(v) = v − ((1 − cos a)/a²) ξ × v + ((a − sin a)/a³) ξ × (ξ × v)`: the body
 /// angular velocity of `exp([ξ(t)]ₓ)` for `ξ̇ = v`.
@@ -594,12 +598,9 @@ impl Tracking {
     pub fn stop_reason(&self) -> Option<String> {
         self.stop.as_ref().map(|s| s.to_string())
     }
-    /// Time of a singular stop of `none` (the blow-up), s.
+    /// Time of a stop of class `singular` ([`Stop::singular_time`]), s.
     pub fn singular_at(&self) -> Option<f64> {
-        match self.stop {
-            Some(Stop::Singular { t, .. }) => Some(t),
-            _ => None,
-        }
+        self.stop.as_ref().and_then(Stop::singular_time)
     }
     /// Smallest `κ` over the records (`+∞` without records).
     pub fn min_kappa(&self) -> f64 {
@@ -722,37 +723,80 @@ impl Tracking {
 
 impl SpatialRobot {
     /// An upper bound on the distance of the end-effector from the system centre of mass
-    /// (the inertial origin) over every configuration, m.
+    /// (the inertial origin) over every configuration within the declared joint ranges, m.
     ///
     /// With `r_k` the centre of mass of body `k`, `l_i = r_i − r_{i−1} = R_{i−1} b_{i−1} +
     /// R_i c_i` (`b_k`: from body `k`'s CoM to joint `k`'s origin, or to the end-effector for
     /// `k = n`; `c_i`: from joint `i − 1`'s origin to body `i`'s CoM) and the CoM at the
     /// origin (`Σ m_k r_k = 0`), the end-effector is the virtual manipulator
-    /// `p_e = Σ_{i=1}^{n} W_{i−1} l_i + R_n b_n` with `W_{i−1} = Σ_{k<i} m_k / M`. Hence
-    /// `|p_e| ≤ Σ_i W_{i−1} (|b_{i−1}| + |c_i|) + |b_n|`, reached when every virtual link
-    /// lines up. A prismatic joint adds its largest `|q|` (from `limits`) to its link; without
-    /// a declared range the bound is `+∞`.
+    /// `p_e = Σ_{i=1}^{n} W_{i−1} l_i + R_n b_n` with `W_{i−1} = Σ_{k<i} m_k / M`. Grouped by
+    /// body, `p_e = Σ_k R_k u_k` with the constant body vectors `u_0 = W_0 b_0`,
+    /// `u_k = W_{k−1} c_k + W_k b_k` and `u_n = W_{n−1} c_n + b_n` (a prismatic joint adds
+    /// `W_{i−1} q a` along its axis, bounded by its largest `|q|` from `limits`; without a
+    /// declared range the bound is `+∞`). By the triangle inequality over any grouping of the
+    /// bodies, `|p_e| ≤ Σ_groups max |group|`: a single body gives `|u_k|`; two bodies across
+    /// a revolute joint with a declared range `[lo, hi]` narrower than a turn give, exactly,
+    /// `max_{q∈[lo,hi]} |u_k + T_k Rz(q) u_{k+1}|` (in the axis-aligned frame of body `k`,
+    /// `|·|² = |u|² + |w|² + 2 (P + A cos q + B sin q)`, a cosine on an interval). The
+    /// grouping with the least sum is chosen (a dynamic programme over the chain), so the bound
+    /// never exceeds `Σ_k |u_k|`, itself at most `Σ_i W_{i−1} (|b_{i−1}| + |c_i|) + |b_n|`,
+    /// and is reached when every group lines up (e.g. a straight chain).
     pub fn reach_bound(&self, limits: &[JointLimits]) -> f64 {
         let n = self.n;
-        let mut reach = 0.0;
+        let mut u = [Vector3::zeros(); MAX_BODIES];
+        let mut slides = 0.0;
         let mut inboard = 0.0;
-        for i in 1..=n {
-            inboard += self.mass[i - 1];
-            let w = inboard / self.total_mass;
-            let b = (self.link_pos[i - 1] - self.com_aligned[i - 1]).norm();
-            let c = self.com_aligned[i].norm();
-            let slide = if self.prismatic[i - 1] {
-                match limits.get(i - 1).and_then(|l| l.range) {
-                    Some((lo, hi)) => lo.abs().max(hi.abs()),
+        let mut w_prev = 0.0;
+        for k in 0..=n {
+            inboard += self.mass[k];
+            let w = if k == n { 1.0 } else { inboard / self.total_mass };
+            let b = if k == n {
+                self.ee_pos_aligned - self.com_aligned[n]
+            } else {
+                self.link_pos[k] - self.com_aligned[k]
+            };
+            let c = if k == 0 { Vector3::zeros() } else { self.com_aligned[k] };
+            u[k] = c * w_prev + b * w;
+            if k < n && self.prismatic[k] {
+                match limits.get(k).and_then(|l| l.range) {
+                    Some((lo, hi)) => slides += w * lo.abs().max(hi.abs()),
                     None => return f64::INFINITY,
                 }
-            } else {
-                0.0
-            };
-            reach += w * (b + c + slide);
+            }
+            w_prev = w;
         }
-        reach + (self.ee_pos_aligned - self.com_aligned[n]).norm()
+        // best[k]: the least bound of bodies 0..k (exclusive).
+        let mut best = [0.0; MAX_BODIES + 1];
+        for k in 1..=n + 1 {
+            best[k] = best[k - 1] + u[k - 1].norm();
+            if k >= 2 {
+                let joint = k - 2;
+                let range = limits.get(joint).and_then(|l| l.range);
+                if let Some((lo, hi)) =
+                    range.filter(|(lo, hi)| !self.prismatic[joint] && hi - lo < TAU)
+                {
+                    let pair = pair_reach(&u[k - 2], &self.link_rot[joint], &u[k - 1], (lo, hi));
+                    best[k] = best[k].min(best[k - 2] + pair);
+                }
+            }
+        }
+        best[n + 1] + slides
     }
+}
+
+/// `max_{q∈[lo,hi]} |u + T Rz(q) w|` exactly ([`SpatialRobot::reach_bound`]): with
+/// `a = Tᵀ u`, `a · Rz(q) w = a_z w_z + A cos q + B sin q`, `A = a_x w_x + a_y w_y`,
+/// `B = a_y w_x − a_x w_y`, whose largest value on the interval is at `q = atan2(B, A)` (any
+/// turn) if inside, else at the nearer end.
+fn pair_reach(u: &Vector3<f64>, t: &Matrix3<f64>, w: &Vector3<f64>, (lo, hi): (f64, f64)) -> f64 {
+    let a = t.transpose() * u;
+    let p = a.z * w.z;
+    let (ca, cb) = (a.x * w.x + a.y * w.y, a.y * w.x - a.x * w.y);
+    let f = |q: f64| p + ca * q.cos() + cb * q.sin();
+    let peak = cb.atan2(ca);
+    let inside = lo + (peak - lo).rem_euclid(TAU) <= hi;
+    let dot = if inside { p + ca.hypot(cb) } else { f(lo).max(f(hi)) };
+    (u.norm_squared() + w.norm_squared() + 2.0 * dot).max(0.0).sqrt()
 }
 
 /// Rates, base body angular velocity and diagnostics at one state, towards the desired
@@ -1080,22 +1124,16 @@ impl Tracker for SpatialTracker<'_> {
 
 /// What the spatial discrete keepers share ([`Discrete`], `qsm`'s tracking segments): the
 /// run's records and stop (or the kinematics' error), global time `t = τ + offset` (the time
-/// spent reconfiguring), and the out-of-reach stop the walk's workspace end reports.
+/// spent reconfiguring).
 pub(super) struct Log {
     pub(super) out: Tracking,
     pub(super) fault: Option<Error>,
     pub(super) offset: f64,
-    pub(super) out_of_reach: Option<Stop>,
 }
 
 impl Log {
-    /// A log for a run of `steps` steps whose path leaves the reach bound `reach` at the
-    /// sample `unreachable` (index, distance) of the grid `time`.
-    pub(super) fn new(
-        (reach, unreachable): (f64, Option<(usize, f64)>),
-        time: impl Fn(usize) -> f64,
-        records: usize,
-    ) -> Log {
+    /// A log with room for `records` records.
+    pub(super) fn new(records: usize) -> Log {
         Log {
             out: Tracking {
                 records: Vec::with_capacity(records),
@@ -1104,11 +1142,6 @@ impl Log {
             },
             fault: None,
             offset: 0.0,
-            out_of_reach: unreachable.map(|(k, distance)| Stop::OutOfReach {
-                tau: time(k),
-                distance,
-                reach,
-            }),
         }
     }
 
@@ -1126,11 +1159,6 @@ impl Log {
         }
         self.out.records.push(record);
         Flow::Go
-    }
-
-    /// The step from `at` would end beyond the reach bound.
-    pub(super) fn workspace(&mut self) {
-        self.out.stop = self.out_of_reach.take();
     }
 
     /// The step from `at` to `tau_next` was not taken: [`Stop::Diverged`] (a stage not
@@ -1216,9 +1244,9 @@ impl<'t, H: Triggers> Keeper<SpatialTracker<'t>> for Discrete<'_, H> {
         self.log.point(self.s, at)
     }
     fn end(&mut self, _: &AtOf<SpatialTracker<'t>>) {}
-    fn workspace(&mut self, _: &AtOf<SpatialTracker<'t>>, _: f64) {
-        self.log.workspace();
-    }
+    // (A spatial walk has no workspace end: a path that leaves the reach bound is reported
+    // before tracking, `SpatialRobot::first_unreachable`.)
+    fn workspace(&mut self, _: &AtOf<SpatialTracker<'t>>, _: f64) {}
     fn failed(&mut self, at: &AtOf<SpatialTracker<'t>>, tau_next: f64, why: Failed<Error>) {
         self.log.failed(at, tau_next, why);
     }
@@ -1238,47 +1266,52 @@ impl<'t, H: Triggers> Keeper<SpatialTracker<'t>> for Discrete<'_, H> {
 }
 
 impl SpatialRobot {
-    /// The reach bound and the first of the `steps + 1` uniform samples of the path whose
-    /// desired position is beyond it (index, distance).
-    pub(super) fn first_unreachable(
-        &self,
-        s: &TrackingScenario,
-        steps: usize,
-    ) -> (f64, Option<(usize, f64)>) {
+    /// The `workspace` stop at the first of the `steps + 1` uniform samples of the path whose
+    /// desired position is beyond [`SpatialRobot::reach_bound`], if any.
+    pub(super) fn first_unreachable(&self, s: &TrackingScenario, steps: usize) -> Option<Stop> {
         let duration = s.path.duration();
         let h = duration / steps as f64;
         let reach = self.reach_bound(&s.limits);
-        let unreachable = (0..=steps).find_map(|k| {
-            let t = if k >= steps { duration } else { h * k as f64 };
-            let d = s.path.sample(t).pose.translation.vector.norm();
-            (d > reach * (1.0 + 1e-9)).then_some((k, d))
-        });
-        (reach, unreachable)
+        (0..=steps).find_map(|k| {
+            let tau = if k >= steps { duration } else { h * k as f64 };
+            let p = s.path.sample(tau).pose.translation.vector;
+            let distance = p.norm();
+            (distance > reach * (1.0 + 1e-9)).then_some(Stop::OutOfReach {
+                tau,
+                position: [p.x, p.y, p.z],
+                distance,
+                reach,
+            })
+        })
+    }
+
+    /// The run of a path that leaves the workspace ([`SpatialRobot::first_unreachable`]):
+    /// reported before any tracking or reconfiguration, with the start record only.
+    pub(super) fn unreachable_run(
+        &self,
+        s: &TrackingScenario,
+        stop: Stop,
+    ) -> Result<Tracking, Error> {
+        let e = SpatialTracker::new(self, s).eval_at(0.0, &s.joints, &s.base_orientation)?;
+        let (record, _) = track_record(s, 0.0, 0.0, &s.joints, &e);
+        Ok(Tracking { records: vec![record], stop: Some(stop), reconfigurations: Vec::new() })
     }
 
     /// The engine's walk of a spatial run of `steps` uniform steps over the path (RK4 with
-    /// RKMK4, the step-size bound on; the workspace ends at the first unreachable sample).
-    pub(super) fn tracking_walk(
-        s: &TrackingScenario,
-        steps: usize,
-        unreachable: Option<(usize, f64)>,
-    ) -> Walk {
+    /// RKMK4, the step-size bound on; no workspace end: the path was checked before).
+    pub(super) fn tracking_walk(s: &TrackingScenario, steps: usize) -> Walk {
         let duration = s.path.duration();
         let grid = Grid { tau0: 0.0, step: duration / steps as f64, n: steps, end: duration };
-        Walk {
-            grid,
-            integrator: Integrator::Rk4,
-            resolve: true,
-            workspace_end: unreachable.map(|(k, _)| grid.tau(k)),
-        }
+        Walk { grid, integrator: Integrator::Rk4, resolve: true, workspace_end: None }
     }
 
     /// Tracks `s.path` from the scenario's initial state with fixed steps; one record per
     /// step. Everything that sizes the run is checked first ([`TrackingScenario::validate`]);
     /// a run that cannot go on is a result with a typed [`Stop`], never an error:
     ///
-    /// - the first desired position beyond [`SpatialRobot::reach_bound`] ends the run at the
-    ///   record before it ([`Stop::OutOfReach`], class `workspace`);
+    /// - a desired position beyond [`SpatialRobot::reach_bound`] anywhere on the path ends
+    ///   the run before tracking, with the start record only ([`Stop::OutOfReach`] at the
+    ///   first such sample, class `workspace`);
     /// - `none`: `κ` below its floor, a rate above its blow-up rate or not finite
     ///   ([`Stop::Singular`]);
     /// - `dls`: rates not finite ([`Stop::Diverged`]);
@@ -1307,14 +1340,14 @@ impl SpatialRobot {
             _ => {}
         }
         let steps = s.validate(self)?;
-        let (reach, unreachable) = self.first_unreachable(s, steps);
-        let walk = SpatialRobot::tracking_walk(s, steps, unreachable);
-        let last = unreachable.map_or(steps, |(k, _)| k.saturating_sub(1));
-        let log = Log::new((reach, unreachable), |k| walk.grid.tau(k), last + 1);
+        if let Some(stop) = self.first_unreachable(s, steps) {
+            return self.unreachable_run(s, stop);
+        }
+        let walk = SpatialRobot::tracking_walk(s, steps);
         let tracker = SpatialTracker::new(self, s);
         let y = Config { q: s.joints.clone(), r0: s.base_orientation };
         let e = tracker.eval(&y, 0.0)?;
-        let mut keeper = Discrete { s, robot: self, log, triggers: () };
+        let mut keeper = Discrete { s, robot: self, log: Log::new(steps + 1), triggers: () };
         engine::walk(&tracker, &walk, At { k: 0, tau: 0.0, y, e }, &mut keeper);
         keeper.log.finish()
     }
@@ -1699,6 +1732,81 @@ mod tests {
     }
 
     #[test]
+    fn the_reach_bound_within_joint_ranges_holds_and_tightens() {
+        // Random six-joint chains with random revolute ranges: no configuration inside the
+        // ranges reaches beyond the ranged bound; the ranged bound is at most the bound without
+        // ranges, which is at most the per-vector sum Σ W_{i−1}(|b_{i−1}| + |c_i|) + |b_n|.
+        let mut tighter = 0;
+        for seed in 0..8u64 {
+            let mut rng = crate::spatial::tests::Rng::new(seed + 2600);
+            let text = crate::spatial::tests::random_urdf(&mut rng, 6, false);
+            let robot = robot_from_urdf(&text, Some("tool")).unwrap();
+            let n = robot.dof();
+            let limits: Vec<JointLimits> = (0..n)
+                .map(|_| {
+                    let lo = rng.range(-2.0, 1.0);
+                    let range = Some((lo, lo + rng.range(0.2, 2.5)));
+                    JointLimits { range, ..JointLimits::default() }
+                })
+                .collect();
+            let (ranged, free) = (robot.reach_bound(&limits), robot.reach_bound(&[]));
+            let mut loose = 0.0;
+            let mut inboard = 0.0;
+            for i in 1..=n {
+                inboard += robot.mass[i - 1];
+                let b = (robot.link_pos[i - 1] - robot.com_aligned[i - 1]).norm();
+                loose += inboard / robot.total_mass * (b + robot.com_aligned[i].norm());
+            }
+            loose += (robot.ee_pos_aligned - robot.com_aligned[n]).norm();
+            assert!(ranged <= free + 1e-12 && free <= loose + 1e-12, "{ranged} {free} {loose}");
+            if ranged < free * (1.0 - 1e-6) {
+                tighter += 1;
+            }
+            let mut far: f64 = 0.0;
+            for _ in 0..3000 {
+                let q: Vec<f64> = limits
+                    .iter()
+                    .map(|l| {
+                        let (lo, hi) = l.range.unwrap();
+                        // The range's ends half of the time: the extremes often lie there.
+                        match (rng.next() * 4.0) as u32 {
+                            0 => lo,
+                            1 => hi,
+                            _ => rng.range(lo, hi),
+                        }
+                    })
+                    .collect();
+                let k = robot.kinematics(&rng.quaternion(), &q).unwrap();
+                far = far.max(k.ee_pose.translation.vector.norm());
+            }
+            assert!(far <= ranged * (1.0 + 1e-12), "seed {seed}: {far} > {ranged}");
+        }
+        assert!(tighter >= 4, "the ranges tightened the bound on {tighter} of 8 robots");
+        // One joint, exact: the pair's maximum over its range is attained (a fine scan).
+        let text = "<robot name=\"one\"><link name=\"base\"><inertial><origin xyz=\"0.2 0 0\"/>\
+            <mass value=\"50\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/>\
+            </inertial></link><link name=\"arm\"><inertial><origin xyz=\"0.6 0.1 0\"/>\
+            <mass value=\"10\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/>\
+            </inertial></link><link name=\"tool\"/>\
+            <joint name=\"j\" type=\"revolute\"><parent link=\"base\"/><child link=\"arm\"/>\
+            <origin xyz=\"0.5 0 0\"/><axis xyz=\"0 0 1\"/><limit lower=\"1\" upper=\"2\" effort=\"1\" velocity=\"1\"/></joint>\
+            <joint name=\"t\" type=\"fixed\"><parent link=\"arm\"/><child link=\"tool\"/>\
+            <origin xyz=\"1.2 0 0\"/></joint></robot>";
+        let robot = robot_from_urdf(text, Some("tool")).unwrap();
+        let limits = [JointLimits { range: Some((1.0, 2.0)), ..JointLimits::default() }];
+        let bound = robot.reach_bound(&limits);
+        let scan = (0..=10_000)
+            .map(|i| {
+                let q = 1.0 + i as f64 / 10_000.0;
+                let k = robot.kinematics(&UnitQuaternion::identity(), &[q]).unwrap();
+                k.ee_pose.translation.vector.norm()
+            })
+            .fold(0.0, f64::max);
+        assert!(scan <= bound * (1.0 + 1e-12) && bound - scan < 1e-6, "{scan} vs {bound}");
+        assert!(bound < robot.reach_bound(&[]) - 0.05, "{bound}");
+    }
+
+    #[test]
     fn an_unreachable_waypoint_is_a_workspace_stop_before_it() {
         let (robot, mut s) =
             scenario(TrackingMethod::Dls { threshold: 1e-3, max_damping: 1e-3 }, 10.0);
@@ -1714,17 +1822,29 @@ mod tests {
             }],
         )
         .unwrap();
-        let out = robot.track(&s).unwrap();
-        assert!(!out.completed());
-        assert_eq!(out.stop_class(), Some(StopClass::Workspace), "{:?}", out.stop);
-        // Whatever ended the run, every record before the stopping one kept the tolerance.
-        let before = &out.records[..out.records.len() - 1];
-        assert!(before.iter().all(|r| r.error_position <= TRACKING_TOLERANCE_M));
-        if let Some(Stop::OutOfReach { tau, distance, reach: r }) = out.stop {
+        // Reported before tracking, for every method: the start record only, the first
+        // sample beyond the reach bound (the one before it within), its position in the text.
+        let h = s.path.duration() / s.validate(&robot).unwrap() as f64;
+        for method in [
+            TrackingMethod::Dls { threshold: 1e-3, max_damping: 1e-3 },
+            TrackingMethod::None { kappa_floor: 1e-9, blowup_rate: 1e4 },
+        ] {
+            let out = robot.track(&TrackingScenario { method, ..s.clone() }).unwrap();
+            assert!(!out.completed());
+            assert_eq!(out.stop_class(), Some(StopClass::Workspace), "{:?}", out.stop);
+            assert_eq!(out.records.len(), 1);
+            assert!(out.reconfigurations.is_empty());
+            let Some(Stop::OutOfReach { tau, position, distance, reach: r }) = out.stop else {
+                panic!("{:?}", out.stop)
+            };
             assert_eq!(r, reach);
-            assert!(distance > reach);
-            let last = out.records.last().unwrap();
-            assert!(last.t < tau && s.path.sample(last.t).pose.translation.vector.norm() <= reach);
+            let p = s.path.sample(tau).pose.translation.vector;
+            assert_eq!(position, [p.x, p.y, p.z]);
+            assert!(distance == p.norm() && distance > reach);
+            assert!(s.path.sample(tau - h).pose.translation.vector.norm() <= reach);
+            let text = out.stop_reason().unwrap();
+            let at = format!("τ = {} s (x {:.4} m, y {:.4} m, z {:.4} m)", tau, p.x, p.y, p.z);
+            assert!(text.contains(&at) && !text.contains("rad"), "{text} / {at}");
         }
     }
 
