@@ -122,8 +122,8 @@ fn lookahead_with_an_acceleration_limit_never_pauses() {
     let prep = plan.preparatory().unwrap();
     let added = plan.total_time() - plan.path_time();
     eprintln!("lookahead at 100 °/s²: added {added:.3} s, preparatory {:.3} s", prep.duration);
-    assert!(prep.duration <= 4.85, "preparatory {} s", prep.duration);
-    assert!(added <= 4.95, "added {added} s");
+    assert!(prep.duration <= 4.82, "preparatory {} s", prep.duration);
+    assert!(added <= 4.945, "added {added} s");
 }
 
 /// The feasible ranges of the paper path, checked by plain RMRC at 1 ms from starts just
