@@ -446,11 +446,11 @@ pub(super) fn prepare(
     core: &Core,
     method: &Method,
     options: &PlanOptions,
-    workspace_end: Option<f64>,
     records: &mut Vec<Record>,
 ) -> Result<Option<ReconfigReport>, Stop> {
     let at = *records.last().expect("the initial record");
-    let targets = preparatory_targets(core, method, options, workspace_end, &at);
+    // (The planner reports a path that leaves the workspace before tracking.)
+    let targets = preparatory_targets(core, method, options, None, &at);
     if targets.is_empty() {
         return Ok(None);
     }
@@ -524,14 +524,15 @@ pub(super) fn reconfigure(
     core: &Core,
     method: &Method,
     options: &PlanOptions,
-    workspace_end: Option<f64>,
     records: &mut Vec<Record>,
     due: TriggerAt,
     resumes: &dyn Fn(&State) -> bool,
 ) -> Result<ReconfigReport, Stop> {
     let TriggerAt { t, tau, .. } = due;
     let p = Params::of(method, options);
-    let screen = Screen { core, options, threshold: p.threshold, dt: p.screen_dt, workspace_end };
+    // (The whole path is inside the workspace: the planner checked it before tracking.)
+    let screen =
+        Screen { core, options, threshold: p.threshold, dt: p.screen_dt, workspace_end: None };
     let at = *records.last().expect("the trigger record");
     match choose(&screen, &p, &at, tau, None) {
         Choice::Targets(targets) => {

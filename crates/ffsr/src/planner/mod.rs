@@ -468,12 +468,10 @@ fn track<T: Planar>(core: &T, problem: &Problem) -> Result<Plan, Error> {
         return Ok(plan);
     }
     // From here on the whole path is inside the workspace.
-    let workspace_end = None;
     if policy.reconfigures.is_some_and(|r| r.screened) {
         // Plan the start with the whole path in view: reconfigure before the motion if the
         // current state's future is not clear (lookahead.rs).
-        match lookahead::prepare(three(core, method)?, method, options, workspace_end, &mut records)
-        {
+        match lookahead::prepare(three(core, method)?, method, options, &mut records) {
             Ok(None) => {}
             Ok(Some(report)) => {
                 let last = records.last().expect("reconfiguration records");
@@ -493,7 +491,7 @@ fn track<T: Planar>(core: &T, problem: &Problem) -> Result<Plan, Error> {
         let core = three(core, method)?;
         // (The same evaluation as `e`, of the fast path's own type.)
         let e = core.eval(&Planar::state_of(core, records.last().expect("the start")), 0.0);
-        let run = smooth::Run { core, policy: &policy, method, options, unreachable_from: None };
+        let run = smooth::Run { core, policy: &policy, method, options };
         run.run(e, &mut plan, &mut records);
         plan.records = records;
         return Ok(plan);
@@ -502,7 +500,7 @@ fn track<T: Planar>(core: &T, problem: &Problem) -> Result<Plan, Error> {
     let t_offset = plan.preparatory().map_or(0.0, |r| r.duration);
     let grid = Grid { tau0: 0.0, step: h, n, end: duration };
     let walk =
-        Walk { grid, integrator: options.integrator, resolve: policy.resolve, workspace_end };
+        Walk { grid, integrator: options.integrator, resolve: policy.resolve, workspace_end: None };
     let reconf = match policy.reconfigures {
         Some(r) => Some((r, three(core, method)?)),
         None => None,
@@ -583,13 +581,11 @@ impl<T: Planar> Keeper<T> for Discrete<'_, '_, T> {
                         .is_some_and(|e| e.finite() && e.max_rate() <= options.max_joint_rate)
                 };
                 let due = TriggerAt { t, tau, trigger };
-                let workspace_end = None;
                 let method = self.problem.method;
                 let report = match reconfigure_at(
                     three,
                     method,
                     options,
-                    workspace_end,
                     &mut self.records,
                     due,
                     &resumes,
@@ -752,17 +748,16 @@ fn reconfigure_at(
     core: &Core,
     method: &Method,
     options: &PlanOptions,
-    workspace_end: Option<f64>,
     records: &mut Vec<Record>,
     due: TriggerAt,
     resumes: &dyn Fn(&State) -> bool,
 ) -> Result<ReconfigReport, Stop> {
     match method {
         Method::Lookahead(_) | Method::Qsm(QsmOptions { target: Target::Lookahead, .. }) => {
-            lookahead::reconfigure(core, method, options, workspace_end, records, due, resumes)
+            lookahead::reconfigure(core, method, options, records, due, resumes)
         }
         Method::Qsm(QsmOptions { target: Target::Nearest, .. }) => {
-            nearest::reconfigure(core, method, options, workspace_end, records, due, resumes)
+            nearest::reconfigure(core, method, options, records, due, resumes)
         }
         _ => qsm::reconfigure(core.robot, method, options, records, due, resumes),
     }

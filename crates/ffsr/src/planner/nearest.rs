@@ -66,7 +66,6 @@ pub(super) fn reconfigure(
     core: &Core,
     method: &Method,
     options: &PlanOptions,
-    workspace_end: Option<f64>,
     records: &mut Vec<Record>,
     due: TriggerAt,
     resumes: &dyn Fn(&State) -> bool,
@@ -98,7 +97,8 @@ pub(super) fn reconfigure(
         listed.push(c);
     }
     let dt = super::LookaheadOptions::default().screen_dt.max(options.step);
-    let screen = Screen { core, options, threshold: o.threshold, dt, workspace_end };
+    // (The whole path is inside the workspace: the planner checked it before tracking.)
+    let screen = Screen { core, options, threshold: o.threshold, dt, workspace_end: None };
     let ro = ReconfigOptions {
         min_time_work: qsm::min_time_work(method),
         ..qsm::reconfig_options(options, o.harmonics, o.time_scaling)
@@ -125,15 +125,7 @@ pub(super) fn reconfigure(
         // path does not make it the cheapest start that does: on a heavy base the base
         // attitude that clears may be a fraction of the way to it. A near target that only
         // postpones the trigger by a little would make the next pause at once.
-        return super::lookahead::reconfigure(
-            core,
-            method,
-            options,
-            workspace_end,
-            records,
-            due,
-            resumes,
-        );
+        return super::lookahead::reconfigure(core, method, options, records, due, resumes);
     }
     listed[..near_count].par_iter_mut().for_each(|c| {
         if c.clears {

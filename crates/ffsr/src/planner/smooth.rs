@@ -90,14 +90,12 @@ pub(super) struct Run<'a> {
     pub(super) policy: &'a Policy,
     pub(super) method: &'a Method,
     pub(super) options: &'a PlanOptions,
-    /// The first grid sample whose desired pose is outside the workspace.
-    pub(super) unreachable_from: Option<usize>,
 }
 
 impl Run<'_> {
     /// Tracks from the last of `records` (evaluated as `e`) into `plan` and `records`.
     pub(super) fn run(&self, e: Eval, plan: &mut Plan, records: &mut Vec<Record>) {
-        let Run { core, options, unreachable_from, .. } = *self;
+        let Run { core, options, .. } = *self;
         let path = core.path;
         let duration = path.duration();
         let grid = Grid {
@@ -126,7 +124,6 @@ impl Run<'_> {
         };
         let mut clock = Clock {
             run: self,
-            grid,
             det_start: e.det,
             free_ends,
             seg: vec![Sample { tau: 0.0, y: y0, e }],
@@ -139,7 +136,8 @@ impl Run<'_> {
             grid,
             integrator: options.integrator,
             resolve: self.policy.resolve,
-            workspace_end: unreachable_from.map(|u| grid.tau(u)),
+            // (The planner reports a path that leaves the workspace before tracking.)
+            workspace_end: None,
         };
         engine::walk(core, &walk, At { k: 0, tau: 0.0, y: y0, e }, &mut clock);
         let stop = clock.stop;
@@ -155,7 +153,6 @@ impl Run<'_> {
 /// from its start or resume), timed into records at every pause and at the end.
 struct Clock<'r, 'a> {
     run: &'r Run<'a>,
-    grid: Grid,
     det_start: f64,
     free_ends: bool,
     /// The segment; its last sample is the walk's point.
@@ -196,7 +193,7 @@ impl Clock<'_, '_> {
     /// Comes to rest at the current sample and reconfigures (`trigger`; `kappa` the κ the cap's
     /// stop reports); the walk resumes at rest from the reconfiguration's end.
     fn pause(&mut self, at: &mut At<[f64; 4], Eval>, trigger: Trigger, kappa: f64) -> After {
-        let Run { core, policy, method, options, unreachable_from } = *self.run;
+        let Run { core, policy, method, options } = *self.run;
         if let Err(s) = self.end_rest() {
             self.stop = Some(s);
             return After::End;
@@ -213,12 +210,10 @@ impl Clock<'_, '_> {
             // The segment could not move: the trigger is at its first sample.
             at.k -= 1;
         }
-        let workspace_end = unreachable_from.map(|u| self.grid.tau(u));
         let report = match reconfigure_at(
             core,
             method,
             options,
-            workspace_end,
             self.records,
             TriggerAt { t: rest.t, tau: rest.tau, trigger },
             // (On a slowed clock the joint-rate limit never stops tracking.)
