@@ -423,6 +423,36 @@ where
     }
 }
 
+/// Sub-steps of the finer integration that [`finer_steps_resolve`] tries.
+pub(crate) const FINER_SUBSTEPS: usize = 16;
+
+/// Whether a smaller step would resolve the step from `at` to `tau_next` that moved a
+/// coordinate by more than [`MAX_STEP_CHANGE`]: the same interval in [`FINER_SUBSTEPS`]
+/// steps passes every step rule (finite, each within the bound) and every state it reaches
+/// satisfies `keeps` (a method's own condition). A step too coarse for a fast but bounded
+/// motion passes; rates that diverge within the interval (a singularity of the law's
+/// Jacobian) do not.
+pub(crate) fn finer_steps_resolve<T: Tracker>(
+    core: &T,
+    integrator: Integrator,
+    at: &AtOf<T>,
+    tau_next: f64,
+    keeps: impl Fn(&T::Y) -> bool,
+) -> bool {
+    let h = (tau_next - at.tau) / FINER_SUBSTEPS as f64;
+    let mut reached: Option<(T::Y, T::E)> = None;
+    for i in 0..FINER_SUBSTEPS {
+        let tau = at.tau + i as f64 * h;
+        let next = if i + 1 == FINER_SUBSTEPS { tau_next } else { tau + h };
+        let (y, e) = reached.as_ref().map_or((&at.y, &at.e), |(y, e)| (y, e));
+        match core.advance(integrator, y, (tau, next), e, true) {
+            Advance::Moved { next, e, .. } if keeps(&next) => reached = Some((next, e)),
+            _ => return false,
+        }
+    }
+    true
+}
+
 /// The stop rule of a method at a tracking state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum StateRule {

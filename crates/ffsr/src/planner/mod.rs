@@ -696,15 +696,10 @@ impl<T: Planar> Keeper<T> for Discrete<'_, '_, T> {
     }
 }
 
-/// Sub-steps of the finer integration that [`finer_steps_resolve`] tries.
-const FINER_SUBSTEPS: usize = 16;
-
 /// Whether a smaller step would resolve the step from `at` to `tau_next` that moved a
-/// coordinate by more than [`MAX_STEP_CHANGE`]: the same interval in [`FINER_SUBSTEPS`]
-/// steps passes every step rule (finite, each within the bound), and, for `fixedbase`, keeps
-/// the sign of `det J_m = l1 l2 sin θ2` (its rates diverge where it vanishes, whatever the
-/// step). A step too coarse for a fast but bounded motion passes; rates that diverge within
-/// the interval (a singularity of the method's Jacobian) do not.
+/// coordinate by more than [`MAX_STEP_CHANGE`] ([`engine::finer_steps_resolve`]); for
+/// `fixedbase` the finer steps must also keep the sign of `det J_m = l1 l2 sin θ2` (its rates
+/// diverge where it vanishes, whatever the step).
 fn finer_steps_resolve<T: Planar>(
     core: &T,
     integrator: Integrator,
@@ -712,25 +707,12 @@ fn finer_steps_resolve<T: Planar>(
     at: &AtOf<T>,
     tau_next: f64,
 ) -> bool {
-    let fixed_base = matches!(method, Method::FixedBase);
     let side = |y: &T::Y| y.as_ref().get(2).map_or(0.0, |t2| t2.sin().signum());
     let start_side = side(&at.y);
-    let h = (tau_next - at.tau) / FINER_SUBSTEPS as f64;
-    let (mut y, mut e) = (at.y.clone(), at.e.clone());
-    for i in 0..FINER_SUBSTEPS {
-        let tau = at.tau + i as f64 * h;
-        let next = if i + 1 == FINER_SUBSTEPS { tau_next } else { tau + h };
-        match core.advance(integrator, &y, (tau, next), &e, true) {
-            engine::Advance::Moved { next, e: e_next, .. } => {
-                if fixed_base && side(&next) != start_side {
-                    return false;
-                }
-                (y, e) = (next, e_next);
-            }
-            _ => return false,
-        }
-    }
-    true
+    let fixed_base = matches!(method, Method::FixedBase);
+    engine::finer_steps_resolve(core, integrator, at, tau_next, |y| {
+        !fixed_base || side(y) == start_side
+    })
 }
 
 /// Where and why a reconfiguration starts: global time `t`, path time `tau`.

@@ -1162,9 +1162,11 @@ impl Log {
     }
 
     /// The step from `at` to `tau_next` was not taken: [`Stop::Diverged`] (a stage not
-    /// finite), [`Stop::Unresolved`], or the kinematics' error.
+    /// finite), [`Stop::Unresolved`] (whether a smaller step helps from
+    /// [`engine::finer_steps_resolve`] on `tracker`), or the kinematics' error.
     pub(super) fn failed(
         &mut self,
+        tracker: &SpatialTracker<'_>,
         at: &AtOf<SpatialTracker<'_>>,
         tau_next: f64,
         why: Failed<Error>,
@@ -1177,7 +1179,13 @@ impl Log {
                 tau_next,
                 change,
                 max_change: crate::planner::MAX_STEP_CHANGE,
-                smaller_step_helps: true,
+                smaller_step_helps: engine::finer_steps_resolve(
+                    tracker,
+                    Integrator::Rk4,
+                    at,
+                    tau_next,
+                    |_| true,
+                ),
             },
             Failed::Fault(error) => {
                 self.fault = Some(error);
@@ -1248,7 +1256,7 @@ impl<'t, H: Triggers> Keeper<SpatialTracker<'t>> for Discrete<'_, H> {
     // before tracking, `SpatialRobot::first_unreachable`.)
     fn workspace(&mut self, _: &AtOf<SpatialTracker<'t>>, _: f64) {}
     fn failed(&mut self, at: &AtOf<SpatialTracker<'t>>, tau_next: f64, why: Failed<Error>) {
-        self.log.failed(at, tau_next, why);
+        self.log.failed(&SpatialTracker::new(self.robot, self.s), at, tau_next, why);
     }
     fn moved(
         &mut self,
@@ -1876,6 +1884,36 @@ mod tests {
         };
         assert!(position > TRACKING_TOLERANCE_M && t < 1.0);
         assert_eq!(out.records.last().unwrap().error_position, position);
+    }
+
+    /// A step too coarse for a fast but regular motion says a smaller step helps, and one
+    /// sixteen times smaller indeed tracks the same path.
+    #[test]
+    fn an_unresolved_coarse_step_says_a_smaller_step_helps_where_it_does() {
+        let (robot, mut s) =
+            scenario(TrackingMethod::Dls { threshold: 1e-3, max_damping: 1e-3 }, 0.0);
+        let start = s.path.sample(0.0).pose;
+        // A 1.2 rad turn of the end-effector in 1 s, at one step.
+        s.path = PosePath::new(
+            start,
+            &[PoseWaypoint {
+                time: 1.0,
+                position: start.translation.vector,
+                orientation: UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, 1.2))
+                    * start.rotation,
+            }],
+        )
+        .unwrap();
+        s.step = 1.0;
+        let out = robot.track(&s).unwrap();
+        let Some(Stop::Unresolved { change, smaller_step_helps, .. }) = out.stop else {
+            panic!("{:?}", out.stop)
+        };
+        assert!(change > crate::planner::MAX_STEP_CHANGE && smaller_step_helps, "{change}");
+        s.step = 1.0 / 16.0;
+        let fine = robot.track(&s).unwrap();
+        assert!(fine.completed(), "{:?}", fine.stop);
+        assert!(fine.max_error_orientation() <= 1e-3, "{}", fine.max_error_orientation());
     }
 
     #[test]
