@@ -298,6 +298,8 @@ pub struct Workspace {
     end_effector: Option<DistanceRange>,
     /// On the pose task: `|Ĵ_n|`'s interval over joints `1..n−1`, when one of them has a range.
     wrist: Option<DistanceRange>,
+    /// The last virtual link's length `L̂_n`, m (the wrist point is `r_e − L̂_n u_e`).
+    last_length: f64,
 }
 
 impl Workspace {
@@ -315,7 +317,7 @@ impl Workspace {
             }
             _ => None,
         };
-        Ok(Workspace { task, end_effector, wrist })
+        Ok(Workspace { task, end_effector, wrist, last_length: lengths[n] })
     }
 
     /// The ranged interval of the end-effector's distance, if the robot declares ranges.
@@ -335,8 +337,12 @@ impl Workspace {
         if !crate::no_qsm::task_reachable(robot, self.task, pose)? {
             return Ok(Some(Outside::Annulus));
         }
-        let n = robot.dof();
-        let l_n = robot.virtual_lengths()[n];
+        if self.end_effector.is_none() && self.wrist.is_none() {
+            // No declared range: the annulus is the whole check (it runs at every step
+            // sample of the path).
+            return Ok(None);
+        }
+        let l_n = self.last_length;
         let (s, c) = pose.attitude.sin_cos();
         let points = [
             (self.end_effector.as_ref(), false, pose.x.hypot(pose.y)),
