@@ -19,7 +19,7 @@
 //!
 //! **Integration.** Joints by RK4, base orientation by RKMK4 with the same stages
 //! (`Ṙ0 = R0 [B̃_ω q̇]ₓ`); the base position follows from the CoM constraint. The law and
-//! its step are the planning engine's tracker for the URDF chain ([`SpatialTracker`]); the
+//! its step are the planning engine's tracker for the URDF chain (`SpatialTracker`); the
 //! steps are the engine's one loop (`planner::engine::walk`) with the keepers of this file
 //! (`none`, `dls`) and of [`super::qsm`].
 
@@ -1330,7 +1330,7 @@ impl SpatialRobot {
     /// - a step that would leave a declared joint range ([`Stop::UrdfJointRange`]).
     ///
     /// The steps are the planning engine's loop (`planner::engine::walk`) on the spatial
-    /// law ([`SpatialTracker`]). With a declared joint-acceleration limit the tracking
+    /// law (`SpatialTracker`). With a declared joint-acceleration limit the tracking
     /// segments run on a slowed path clock, from rest and to rest at every hand-over (module
     /// `spatial::clock`).
     pub fn track(&self, s: &TrackingScenario) -> Result<Tracking, Error> {
