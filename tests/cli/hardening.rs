@@ -5,6 +5,7 @@
 use super::common::{BIN, ffsr_within, short_scenario};
 use proptest::prelude::*;
 use serde_json::Value;
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -171,34 +172,110 @@ fn outputs_refuse_non_regular_targets() {
     no_temporaries(dir.path());
 }
 
-#[test]
-fn an_interrupted_run_leaves_no_temporaries() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("report");
+/// Every file under `dir` (recursively, by path relative to `dir`) with its bytes.
+fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    fn walk(root: &Path, dir: &Path, into: &mut BTreeMap<String, Vec<u8>>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, into);
+            } else {
+                let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
+                into.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    let mut files = BTreeMap::new();
+    walk(dir, dir, &mut files);
+    files
+}
+
+/// Runs `ffsr ARGS --out OUT`, sends SIGINT after `delay` (measured from the start, or from the
+/// moment the run's temporary folder appears beside OUT if `after_start`), and checks what an
+/// interrupt at any moment must leave: no temporary beside OUT, and OUT either as `before` byte
+/// for byte (absent for `None`) or a whole new output (the marker, and the summary's files).
+/// The exit is 130, a success (the run ended first) or death by SIGINT (the signal came
+/// before the handler was installed, so before any file). Returns the new contents of OUT.
+fn interrupt_at(
+    args: &[&str],
+    out: &Path,
+    delay: Duration,
+    after_start: bool,
+    before: Option<&BTreeMap<String, Vec<u8>>>,
+) -> Option<BTreeMap<String, Vec<u8>>> {
+    use std::os::unix::process::ExitStatusExt;
+    let dir = out.parent().unwrap();
     let mut child = Command::new(BIN)
-        .args(["demo", "--out", out.to_str().unwrap()])
+        .args(args)
+        .args(["--out", out.to_str().unwrap()])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Wait until the run is under way (its temporary folder exists), then interrupt it.
     let start = Instant::now();
-    while names(dir.path()).is_empty() && start.elapsed() < Duration::from_secs(30) {
+    while after_start
+        && !names(dir).iter().any(|n| n.starts_with(".ffsr-"))
+        && start.elapsed() < Duration::from_secs(30)
+    {
         std::thread::sleep(Duration::from_millis(5));
     }
-    std::thread::sleep(Duration::from_millis(300));
+    std::thread::sleep(delay);
     // SAFETY: sending a signal to our own child process.
     unsafe {
         libc::kill(child.id() as i32, libc::SIGINT);
     }
     let status = child.wait().unwrap();
-    if status.code() == Some(130) {
-        assert!(!out.exists(), "an interrupted first run leaves no output");
-    } else {
-        assert!(status.success(), "{status:?}");
-        assert!(out.join("index.html").is_file());
+    let what = format!("ffsr {args:?} interrupted after {delay:?}: {status:?}");
+    assert!(
+        status.code() == Some(130) || status.success() || status.signal() == Some(libc::SIGINT),
+        "{what}"
+    );
+    no_temporaries(dir);
+    if !out.exists() {
+        assert!(before.is_none(), "{what}: the previous output is gone");
+        return None;
     }
-    no_temporaries(dir.path());
+    let now = contents(out);
+    if before != Some(&now) {
+        // Not the previous output: then the whole new one.
+        assert!(now.contains_key(".ffsr-output"), "{what}: {:?}", now.keys());
+        let summary: Value = serde_json::from_slice(&now["summary.json"]).unwrap();
+        for f in summary["files"].as_array().unwrap() {
+            let f = f.as_str().unwrap();
+            assert!(f.contains("NNNN") || now.contains_key(f), "{what}: {f} missing");
+        }
+    }
+    Some(now)
+}
+
+#[test]
+fn an_interrupted_run_leaves_no_temporaries() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    // Well into the report (its temporary folder exists): no report, or the whole report.
+    let left = interrupt_at(&["demo"], &out, Duration::from_millis(300), true, None);
+    assert!(left.is_none_or(|f| f.contains_key("index.html")));
+}
+
+#[test]
+fn interrupts_at_any_moment_leave_the_previous_or_the_whole_output() {
+    // A quick plan and a quick study, interrupted from before the start to about their end:
+    // while the temporary folder is created, filled (subfolders, many files) and swapped in.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("plan");
+    let plan = ["plan", "--method", "qsm", "--step", "0.01"];
+    let o = run(&[&plan[..], &["--out", out.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut before = Some(contents(&out));
+    for ms in [0, 5, 15, 30, 50, 75, 100, 140] {
+        before = interrupt_at(&plan, &out, Duration::from_millis(ms), false, before.as_ref());
+    }
+    let out = dir.path().join("study");
+    let study = ["study", "--cases", "10", "--methods", "none,dls"];
+    let mut before = None;
+    for ms in [0, 10, 25, 45, 70, 100] {
+        before = interrupt_at(&study, &out, Duration::from_millis(ms), false, before.as_ref());
+    }
 }
 
 // 4. Output sets: all or nothing, exactly this run's files.

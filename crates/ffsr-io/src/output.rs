@@ -18,7 +18,13 @@
 //!
 //! # Interruption
 //! [`install_interrupt_cleanup`] removes every temporary file and folder still pending when
-//! SIGINT, SIGTERM or SIGHUP arrives, then exits with 130.
+//! SIGINT, SIGTERM or SIGHUP arrives, then exits with 130. Every file or folder this module
+//! creates (temporary files, output sets, the folders inside them, the renames that publish
+//! them) is created while holding the lock of the pending list, and nothing is created inside
+//! a temporary the cleanup removed: otherwise a thread still running during the cleanup (a
+//! `create_dir_all` of a subfolder) would recreate the removed temporary folder and leave it
+//! behind. An interrupt that arrives after an output set was swapped in leaves the complete
+//! new output (the swap is atomic), never a mix.
 
 use anyhow::{Context, Result, anyhow, bail};
 use ffsr::planner::LimitViolation;
@@ -32,15 +38,45 @@ use std::sync::{Mutex, MutexGuard};
 /// replaced by a later run.
 pub const MARKER: &str = ".ffsr-output";
 
-/// Temporary files and folders to remove if the process is interrupted.
-static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// The temporaries of this process, guarded by one lock that every creation of a file or
+/// folder by this module holds.
+struct Pending {
+    /// Temporary files and folders to remove if the process is interrupted.
+    paths: Vec<PathBuf>,
+    /// Temporaries the interrupt cleanup removed: nothing is created in them again.
+    removed: Vec<PathBuf>,
+}
 
-fn pending() -> MutexGuard<'static, Vec<PathBuf>> {
+static PENDING: Mutex<Pending> = Mutex::new(Pending { paths: Vec::new(), removed: Vec::new() });
+
+fn pending() -> MutexGuard<'static, Pending> {
     PENDING.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn forget(list: &mut Vec<PathBuf>, path: &Path) {
-    list.retain(|p| p != path);
+/// The lock, to create `path` (a file or folder, with its missing parents) while holding it;
+/// errors if `path` lies in a temporary that the interrupt cleanup removed.
+fn creating(path: &Path) -> Result<MutexGuard<'static, Pending>> {
+    let list = pending();
+    if list.removed.iter().any(|r| path.starts_with(r)) {
+        bail!("interrupted: {} is no longer written", path.display());
+    }
+    Ok(list)
+}
+
+impl Pending {
+    fn forget(&mut self, path: &Path) {
+        self.paths.retain(|p| p != path);
+    }
+
+    /// Removes the pending temporaries for which `which` holds and records them as removed.
+    fn remove(&mut self, which: impl Fn(&Path) -> bool) {
+        let (gone, kept) = std::mem::take(&mut self.paths).into_iter().partition(|p| which(p));
+        self.paths = kept;
+        for p in &gone {
+            remove_any(p);
+        }
+        self.removed.extend(gone);
+    }
 }
 
 fn remove_any(path: &Path) {
@@ -56,14 +92,13 @@ fn remove_any(path: &Path) {
 }
 
 /// On SIGINT/SIGTERM/SIGHUP: remove the pending temporary files and folders, exit 130.
-/// The handler runs on its own thread and takes the same lock as the renames of
-/// [`write_atomic`] and [`OutputSet::commit`], so it never sees a half-done swap.
+/// The handler runs on its own thread and takes the lock under which every file and folder
+/// is created and renamed, so it never sees a half-done swap or a folder being filled; it keeps
+/// the lock until the process ends, so the threads still running create nothing more.
 pub fn install_interrupt_cleanup() {
     let _ = ctrlc::set_handler(|| {
-        let list = pending();
-        for p in list.iter() {
-            remove_any(p);
-        }
+        let mut list = pending();
+        list.remove(|_| true);
         let _ = writeln!(std::io::stderr(), "error: interrupted; temporary files removed");
         std::process::exit(130);
     });
@@ -125,6 +160,7 @@ struct TempFile {
 impl TempFile {
     fn beside(target: &Path) -> Result<TempFile> {
         let dir = parent_dir(target);
+        let mut list = creating(target)?;
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create folder {}", dir.display()))?;
         // The target's extension, if short, so encoders that go by it (PNG) still work;
@@ -141,19 +177,18 @@ impl TempFile {
             // Like any new file: 0666 less the umask (tempfile's default is 0600).
             b.permissions(std::fs::Permissions::from_mode(0o666));
         }
-        let mut list = pending();
         let file = b
             .tempfile_in(dir)
             .with_context(|| format!("cannot create a temporary file in {}", dir.display()))?;
         let path = file.path().to_path_buf();
-        list.push(path.clone());
+        list.paths.push(path.clone());
         Ok(TempFile { file: Some(file), path })
     }
 
     /// Renames the temporary file over `target`.
     fn persist(mut self, target: &Path) -> Result<()> {
         let file = self.file.take().expect("persisted once");
-        let mut list = pending();
+        let mut list = creating(target)?;
         // Checked again right before the rename: the target may have changed meanwhile.
         let done = match check_file_target(target) {
             Ok(()) => file
@@ -162,7 +197,7 @@ impl TempFile {
                 .map_err(|e| anyhow!("cannot write {}: {}", target.display(), e.error)),
             Err(e) => Err(e),
         };
-        forget(&mut list, &self.path);
+        list.forget(&self.path);
         done
     }
 }
@@ -172,7 +207,7 @@ impl Drop for TempFile {
         if let Some(f) = self.file.take() {
             let mut list = pending();
             drop(f);
-            forget(&mut list, &self.path);
+            list.forget(&self.path);
         }
     }
 }
@@ -221,6 +256,7 @@ pub fn emit(text: &str) -> Result<()> {
 
 /// Creates a folder (and parents).
 pub fn ensure_dir(dir: &Path) -> Result<()> {
+    let _list = creating(dir)?;
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output folder {}", dir.display()))
 }
@@ -269,6 +305,7 @@ impl OutputSet {
         }
         check_dir_target(target, flag)?;
         let parent = parent_dir(target);
+        let mut list = creating(target)?;
         std::fs::create_dir_all(parent)
             .with_context(|| format!("cannot create folder {}", parent.display()))?;
         let mut b = tempfile::Builder::new();
@@ -279,16 +316,17 @@ impl OutputSet {
             // An ordinary folder: 0777 less the umask (tempfile's default is 0700).
             b.permissions(std::fs::Permissions::from_mode(0o777));
         }
-        let mut list = pending();
         let dir = b
             .tempdir_in(parent)
             .with_context(|| format!("cannot create a temporary folder in {}", parent.display()))?;
         let path = dir.path().to_path_buf();
-        list.push(path.clone());
+        list.paths.push(path.clone());
+        let marked =
+            std::fs::write(path.join(MARKER), "written by ffsr; replaced whole by its next run\n")
+                .with_context(|| format!("cannot write in {}", path.display()));
         drop(list);
-        std::fs::write(path.join(MARKER), "written by ffsr; replaced whole by its next run\n")
-            .with_context(|| format!("cannot write in {}", path.display()))?;
-        Ok(OutputSet { target: target.to_path_buf(), dir: Some(dir), path })
+        let set = OutputSet { target: target.to_path_buf(), dir: Some(dir), path };
+        marked.map(|()| set)
     }
 
     /// The temporary folder to write into.
@@ -305,31 +343,31 @@ impl OutputSet {
     }
 
     /// Swaps the finished folder in place of the target (atomically where the system can
-    /// exchange two paths) and removes the previous output.
+    /// exchange two paths) and removes the previous output. All of it holds the lock of the
+    /// interrupt cleanup, which thus finds either the temporary folder or the previous output
+    /// (under a temporary name) and removes it whole.
     pub fn commit(mut self) -> Result<()> {
-        let dir = self.dir.take().expect("committed once");
-        let new = dir.keep();
-        let mut list = pending();
-        check_dir_target(&self.target, "output folder")?;
-        let old = swap_in(&new, &self.target);
-        forget(&mut list, &new);
-        let old = match old {
-            Ok(old) => old,
-            Err(e) => {
-                drop(list);
-                let _ = std::fs::remove_dir_all(&new);
-                return Err(e);
+        let mut list = creating(&self.path)?;
+        if let Err(e) = check_dir_target(&self.target, "output folder") {
+            // Unlocked before `self` drops, which removes the temporary folder under the lock.
+            drop(list);
+            return Err(e);
+        }
+        let new = self.dir.take().expect("committed once").keep();
+        let swapped = swap_in(&new, &self.target);
+        list.forget(&new);
+        match swapped {
+            Ok(old) => {
+                if let Some(old) = old {
+                    let _ = std::fs::remove_dir_all(&old);
+                }
+                Ok(())
             }
-        };
-        if let Some(old) = &old {
-            list.push(old.clone());
+            Err(e) => {
+                let _ = std::fs::remove_dir_all(&new);
+                Err(e)
+            }
         }
-        drop(list);
-        if let Some(old) = old {
-            let _ = std::fs::remove_dir_all(&old);
-            forget(&mut pending(), &old);
-        }
-        Ok(())
     }
 }
 
@@ -338,7 +376,7 @@ impl Drop for OutputSet {
         if let Some(dir) = self.dir.take() {
             let mut list = pending();
             drop(dir);
-            forget(&mut list, &self.path);
+            list.forget(&self.path);
         }
     }
 }
@@ -379,7 +417,10 @@ fn swap_in(new: &Path, target: &Path) -> Result<Option<PathBuf>> {
     let parent = parent_dir(target);
     let aside = tempfile::Builder::new().prefix(".ffsr-old-").tempdir_in(parent).map_err(err)?;
     let aside = aside.keep();
-    std::fs::rename(target, &aside).map_err(err)?;
+    if let Err(e) = std::fs::rename(target, &aside) {
+        let _ = std::fs::remove_dir(&aside);
+        return Err(err(e));
+    }
     if let Err(e) = std::fs::rename(new, target) {
         let _ = std::fs::rename(&aside, target);
         return Err(err(e));
