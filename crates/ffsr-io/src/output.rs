@@ -187,8 +187,9 @@ impl TempFile {
 
     /// Renames the temporary file over `target`.
     fn persist(mut self, target: &Path) -> Result<()> {
+        // The temporary lies beside the target: neither was removed by an interrupt.
+        let mut list = creating(&self.path)?;
         let file = self.file.take().expect("persisted once");
-        let mut list = creating(target)?;
         // Checked again right before the rename: the target may have changed meanwhile.
         let done = match check_file_target(target) {
             Ok(()) => file
@@ -545,5 +546,37 @@ mod tests {
         assert!(format!("{e:#}").contains("not written by ffsr"), "{e:#}");
         let e = OutputSet::new(&foreign.join("notes.txt"), "--out").err().unwrap();
         assert!(format!("{e:#}").contains("not a folder"), "{e:#}");
+    }
+
+    #[test]
+    fn nothing_is_created_in_a_temporary_the_interrupt_removed() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let set = OutputSet::new(&out, "--out").unwrap();
+        std::fs::write(set.path().join("a"), "1").unwrap();
+        // The handler's cleanup (of this test's temporaries only) holds the lock while a
+        // writer tries to create a subfolder of the output set: the writer waits, then
+        // refuses instead of recreating the removed folder.
+        let mut list = pending();
+        list.remove(|p| p.starts_with(dir.path()));
+        assert!(!set.path().exists());
+        let sub = set.path().join("sub");
+        let writer = std::thread::spawn(move || ensure_dir(&sub));
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        assert!(!set.path().exists() && !writer.is_finished(), "the writer waits for the lock");
+        drop(list);
+        let e = writer.join().unwrap().unwrap_err();
+        assert!(format!("{e:#}").contains("interrupted"), "{e:#}");
+        assert!(write_atomic(&set.path().join("sub/b.csv"), b"x").is_err());
+        assert!(set.commit().is_err());
+        // A file interrupted while being written is not renamed into place.
+        let file = dir.path().join("f.csv");
+        let e = write_atomic_with(&file, |w| {
+            pending().remove(|p| p.starts_with(dir.path()));
+            w.write_all(b"x")
+        })
+        .unwrap_err();
+        assert!(format!("{e:#}").contains("interrupted"), "{e:#}");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "nothing left");
     }
 }
