@@ -96,6 +96,45 @@ fn plan_ur5_qsm_reconfigures_once_and_tracks_exactly() {
     }
 }
 
+/// `--target` sets a URDF qsm plan's target as it does a planar one's (the summary's settings
+/// record it), and is refused for another method.
+#[test]
+fn the_target_option_applies_to_urdf_qsm_plans() {
+    let dir = tempfile::tempdir().unwrap();
+    let ur5 = example("ur5_satellite.toml");
+    let out = dir.path().join("max_kappa");
+    let s = json(&[
+        "plan",
+        "--scenario",
+        &ur5,
+        "--method",
+        "qsm",
+        "--target",
+        "max_kappa",
+        "--out",
+        out.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    let default = plan(&ur5, "qsm", &dir.path().join("default"));
+    assert_eq!(s["settings"]["method"]["target"], "max_kappa", "{}", s["settings"]);
+    assert_eq!(default["settings"]["method"]["target"], "nearest", "{}", default["settings"]);
+    let dls = dir.path().join("dls");
+    let bad = [
+        "plan",
+        "--scenario",
+        &ur5,
+        "--method",
+        "dls",
+        "--target",
+        "nearest",
+        "--out",
+        dls.to_str().unwrap(),
+    ];
+    fails_with(&bad, "--target is an option of method qsm, not of 'dls'");
+    assert!(!dls.exists(), "no output for a refused plan");
+}
+
 #[test]
 fn plan_ur5_lookahead_reconfigures_at_the_start() {
     let dir = tempfile::tempdir().unwrap();

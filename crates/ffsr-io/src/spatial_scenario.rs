@@ -457,8 +457,11 @@ pub fn apply_overrides(s: &mut SpatialScenario, over: &PlanOverrides) -> Result<
     if over.integrator.is_some_and(|i| i != IntegratorName::Rk4) {
         bail!("URDF robots are integrated with rk4 (joints) and RKMK4 (base orientation) only");
     }
-    if over.target.is_some() {
-        bail!("--target is an option of planar qsm plans (a URDF robot's qsm has no target)");
+    if let Some(t) = over.target {
+        match &mut s.tracking.method {
+            TrackingMethod::Qsm(o) => o.target = t.target(),
+            other => bail!("--target is an option of method qsm, not of '{}'", other.name()),
+        }
     }
     if let Some(k) = over.feedback_gain {
         s.tracking.feedback_gain = k;
