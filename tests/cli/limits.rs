@@ -87,9 +87,17 @@ fn qsm_reports_swings_against_declared_limits() {
     assert_eq!(sum["settings"]["limits"]["excursion_m"], 1.0);
     let v = sum["limit_violations"].as_array().unwrap();
     let names: Vec<&str> = v.iter().map(|v| v["limit"].as_str().unwrap()).collect();
-    // Whatever the planner does with the excursion bound, the base rate of the paper plan
-    // (≈ 94 °/s) is over 30 °/s.
-    assert!(names.contains(&"base_rate"), "{names:?}");
+    // The paper plan's base peaks at ≈ 94 °/s; the loops are timed under the base-rate limit
+    // and the tracking runs on a clock slowed to it, so it holds on every record pair (our own
+    // chords of the recorded base attitudes).
+    assert!(!names.contains(&"base_rate"), "{names:?}");
+    let csv = Csv::trajectory(&out);
+    let (t, phi0) = (csv.nums("t"), csv.nums("base_attitude_deg"));
+    let chord = (1..t.len())
+        .map(|k| (phi0[k] - phi0[k - 1]).abs() / (t[k] - t[k - 1]))
+        .fold(0.0f64, f64::max);
+    assert!(chord <= 30.0 * (1.0 + 1e-9), "{chord} °/s");
+    assert!(chord > 25.0, "{chord} °/s");
     // Per-reconfiguration excursions, from the CSV: distance of each reconfiguration row from
     // its desired (held trigger) pose.
     let phase: Vec<String> = {

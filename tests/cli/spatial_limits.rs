@@ -143,10 +143,10 @@ fn a_base_rate_and_an_excursion_bound_are_reported_against_the_records() {
     assert_eq!(s["completed"], true, "{}", s["stop_reason"]);
     let v = s["limit_violations"].as_array().unwrap();
     let kinds: Vec<&str> = v.iter().map(|e| e["limit"].as_str().unwrap()).collect();
-    assert_eq!(kinds, ["base_rate", "excursion_m", "excursion_deg"], "{v:?}");
-    // The loop is timed under the base-rate limit (tracking peaks at 3.9 °/s); tracking is not,
-    // and its peak is the
-    // reported worst (our own chords of the recorded quaternions).
+    assert_eq!(kinds, ["excursion_m", "excursion_deg"], "{v:?}");
+    // The loop is timed under the base-rate limit and the tracking (which peaks at 3.9 °/s on
+    // the path's own clock) runs on a clock slowed to it: it holds on every record pair (our
+    // own chords of the recorded quaternions).
     let csv = Csv::trajectory(&out);
     let chords = base_rate_chords(&csv);
     let (mut track, mut looping) = (0.0f64, 0.0f64);
@@ -157,13 +157,14 @@ fn a_base_rate_and_an_excursion_bound_are_reported_against_the_records() {
             track = track.max(*w);
         }
     }
-    assert!(looping <= 3.0, "{looping}");
-    let b = &v[0];
-    assert_eq!(b["phase"], "track");
-    assert!((num(&b["worst"]) - track).abs() <= 1e-6 * track, "{b} vs {track}");
+    assert!(looping <= 3.0 * (1.0 + 1e-9), "{looping}");
+    assert!(track <= 3.0 * (1.0 + 1e-9) && track > 2.5, "{track}");
+    // The clock slowed the tracking: more time than the path and the loop take.
+    let loop_time = num(&s["reconfigurations"][0]["duration"]);
+    assert!(num(&s["total_time"]) > num(&s["path_duration"]) + loop_time + 1e-3, "{s}");
     // The excursion's worst is the reconfiguration's reported largest excursion.
     let c = &s["reconfigurations"][0];
-    let m = &v[1];
+    let m = &v[0];
     assert_eq!(m["reconfiguration"], 1);
     assert!((num(&m["worst"]) - num(&c["max_excursion"]["m"])).abs() <= 1e-9, "{m} {c}");
 }
@@ -186,4 +187,51 @@ fn the_limits_table_is_checked_naming_the_field() {
     run("joint_rate_deg_s = 40", "keep one");
     run("joint_acceleration = 1", "unknown field");
     assert!(!dir.path().join("o").exists());
+}
+
+/// With an acceleration limit the plan is C¹, and its clock and loops keep the URDF efforts
+/// too: at 1e5 °/s² (far above what the efforts allow) the UR5 qsm plan drives its joints past
+/// their efforts (150 and 28 N·m) when the URDF declares none, and keeps every joint within
+/// its effort when it does, by the summary's torques (the inverse dynamics of the recorded
+/// motion, not the planner's time-law rows).
+#[test]
+fn with_an_acceleration_limit_the_urdf_efforts_hold_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let limits = "joint_accel_deg_s2 = 100000";
+    let urdf = std::fs::read_to_string(data("ur5_on_satellite.urdf")).unwrap();
+    let free_urdf = dir.path().join("no_efforts.urdf");
+    std::fs::write(
+        &free_urdf,
+        urdf.replace("effort=\"150.0\"", "effort=\"0\"").replace("effort=\"28.0\"", "effort=\"0\""),
+    )
+    .unwrap();
+    // At 1 ms: the records resolve the law's accelerations (at 10 ms their chords average
+    // them out).
+    let at_1ms = |name: &str, urdf: &str| {
+        let f = scenario(dir.path(), name, limits);
+        let text = std::fs::read_to_string(&f)
+            .unwrap()
+            .replace("step = 0.01", "step = 0.001")
+            .replace(&data("ur5_on_satellite.urdf"), urdf);
+        std::fs::write(&f, text).unwrap();
+        f
+    };
+    let free = at_1ms("free", free_urdf.to_str().unwrap());
+    let kept = at_1ms("kept", &data("ur5_on_satellite.urdf"));
+    let efforts = [150.0, 150.0, 150.0, 28.0, 28.0, 28.0];
+    let used = |s: &Value| {
+        let peaks: Vec<f64> = s["joint_torque_peaks"].as_array().unwrap().iter().map(num).collect();
+        peaks.iter().zip(efforts).map(|(p, e)| p / e).fold(0.0f64, f64::max)
+    };
+    let free = plan(&free, &dir.path().join("free"));
+    assert_eq!(free["completed"], true, "{}", free["stop_reason"]);
+    assert!(used(&free) > 1.5, "{}", free["joint_torque_peaks"]);
+    let s = plan(&kept, &dir.path().join("kept"));
+    assert_eq!(s["completed"], true, "{}", s["stop_reason"]);
+    assert_eq!(s["limit_violations"], serde_json::json!([]));
+    assert!(used(&s) <= 1.0 + 1e-9, "{}", s["joint_torque_peaks"]);
+    // The efforts bind: some joint is driven close to its own, and the plan takes longer.
+    assert!(used(&s) > 0.9, "{}", s["joint_torque_peaks"]);
+    assert!(num(&s["total_time"]) > num(&free["total_time"]));
+    assert_eq!(s["reconfigurations"].as_array().unwrap().len(), 1);
 }

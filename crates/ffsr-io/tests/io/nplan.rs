@@ -175,6 +175,18 @@ fn three_link_methods_refuse_other_lengths_by_name() {
     }
     let e = with_method(&four, "qsm".parse().unwrap()).validate().unwrap_err().to_string();
     assert!(e.contains("quasi-self-motion"), "{e}");
+    // The limits the path clock keeps (acceleration, torque, base rate) are refused on the
+    // general path too, naming the table.
+    for limits in [
+        ffsr::planner::Limits { joint_accel: Some(1.0), ..ffsr::planner::Limits::none() },
+        ffsr::planner::Limits { base_rate: Some(0.5), ..ffsr::planner::Limits::none() },
+    ] {
+        let mut s = with_method(&four, "dls".parse().unwrap());
+        s.options.limits = limits;
+        let e = s.run().unwrap_err().to_string();
+        assert!(e.starts_with("limits") && e.contains("path clock"), "{e}");
+        assert!(e.contains("this robot has 4 links"), "{e}");
+    }
 }
 
 /// The paper's three-link robot on the position task `(x, y)` is redundant: it runs the

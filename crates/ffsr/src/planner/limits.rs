@@ -94,6 +94,14 @@ impl Limits {
         self.joint_accel.is_some() || self.joint_torque.is_some()
     }
 
+    /// Whether tracking runs on a slowed path clock: when the motion is C¹ ([`Self::smooth`])
+    /// or a base-rate limit is declared (the base rate `φ̇0 = J_φ(θ) θ̇` of exact tracking
+    /// is set by the path; only a slower clock lowers it). With a base-rate limit alone the
+    /// clock's ends are free (rate steps allowed, as for the discrete plan).
+    pub fn clocked(&self) -> bool {
+        self.smooth() || self.base_rate.is_some()
+    }
+
     /// These limits and the joint-rate limit `joint_rate` (rad/s) for a time law.
     pub fn time_law_bounds(&self, joint_rate: f64) -> crate::timelaw::Bounds {
         crate::timelaw::Bounds {

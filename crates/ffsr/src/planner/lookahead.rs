@@ -186,7 +186,7 @@ impl Screen<'_> {
         let mut keeper = Reaching {
             screen: self,
             stop_below,
-            check_rate: !self.options.limits.smooth(),
+            check_rate: !self.options.limits.clocked(),
             det0: e.det,
             before: (y0, tau0),
             reach,

@@ -199,11 +199,12 @@ fn check_method_applies(
             "method.name",
             &format!("its fixed-base Jacobian is the three-link one; {general}"),
         ),
-        _ if options.limits.smooth() => Err(Error::InvalidParameter {
+        _ if options.limits.clocked() => Err(Error::InvalidParameter {
             field: "limits".into(),
             message: format!(
-                "acceleration and torque limits (the C¹ path clock) apply to the three-link \
-                 robot on the pose task only; this robot has {n} links, task '{task}'"
+                "acceleration, torque and base-rate limits (kept by the path clock) apply to \
+                 the three-link robot on the pose task only; this robot has {n} links, task \
+                 '{task}'"
             ),
         }),
         _ => Ok(()),
@@ -486,7 +487,7 @@ fn track<T: Planar>(core: &T, problem: &Problem) -> Result<Plan, Error> {
             }
         }
     }
-    if options.limits.smooth() || policy.clocked {
+    if options.limits.clocked() || policy.clocked {
         // C¹ motion: the same tracking law on a slowed path clock (smooth.rs).
         let core = three(core, method)?;
         // (The same evaluation as `e`, of the fast path's own type.)

@@ -476,8 +476,8 @@ fn planned(
 ) -> Result<Reconfiguration, Error> {
     let timed = |rec: &Reconfiguration| Some(time_law(robot, options, rec).ok()??.duration());
     let limits = &options.limits;
-    let timing = (limits.smooth() || limits.base_rate.is_some())
-        .then_some(Timing { joint_accel: limits.joint_accel, duration: &timed });
+    let timing =
+        limits.clocked().then_some(Timing { joint_accel: limits.joint_accel, duration: &timed });
     plan_reconfiguration_timed(robot, start, target, ro, timing)
 }
 
@@ -490,7 +490,7 @@ pub(super) fn time_law(
     rec: &Reconfiguration,
 ) -> Result<Option<TimeLaw>, Error> {
     let limits = &options.limits;
-    if !(limits.smooth() || limits.base_rate.is_some()) {
+    if !limits.clocked() {
         return Ok(None);
     }
     let ends = if limits.smooth() { Boundary::Rest } else { Boundary::Free };

@@ -1,7 +1,8 @@
 //! C¹ spatial plans: tracking on a slowed path clock, rest-to-rest hand-overs.
 //!
-//! With a declared joint-acceleration limit (`[limits] joint_accel`, any method) the plan is
-//! made in two passes:
+//! With a declared joint-acceleration limit (`[limits] joint_accel`, any method) — or a
+//! base-rate limit, which only a slower clock can keep on an exactly tracked path — the plan
+//! is made in two passes:
 //!
 //! 1. **The geometric path.** The tracker runs with the clock at 1 (`τ = t` but for the
 //!    reconfigurations' pauses; [`SpatialRobot::track_geometric`]): its tracking records are
@@ -16,7 +17,8 @@
 //!    starts at rest (at every resume, and at the plan's start unless the rates are zero
 //!    there) and ends at rest (at every trigger and stop, and at the end unless the rates are
 //!    zero there), where the loops start and end at rest too: the joint rates are continuous
-//!    over the whole plan.
+//!    over the whole plan. With a base-rate limit alone the segments' ends are free (rate
+//!    steps at the hand-overs, as at clock 1).
 //!
 //! Between grid samples the joints are the cubic Hermite interpolant of the samples and
 //! slopes, and the base orientation is integrated from the sample before along it (one RKMK4
@@ -40,9 +42,10 @@ use crate::timelaw::segment::{self, Clocked, CoordLimit, Samples};
 use crate::timelaw::{Boundary, POINTWISE_MARGIN, TimeLaw, sampled_bound};
 use nalgebra::{UnitQuaternion, Vector3};
 
-/// Whether a scenario is planned on the slowed clock: a joint-acceleration limit is declared.
+/// Whether a scenario is planned on the slowed clock: a joint-acceleration or a base-rate
+/// limit is declared ([`crate::planner::Limits::clocked`]).
 pub(super) fn applies(s: &TrackingScenario) -> bool {
-    s.declared.joint_accel.is_some()
+    s.declared.clocked()
 }
 
 /// One grid sample of the geometric path.
@@ -136,6 +139,9 @@ impl SpatialRobot {
             t_end: c.t_end + dt,
             ..c
         };
+        // Without an acceleration limit (a base-rate limit alone) rate steps are allowed at the
+        // hand-overs, as on the plan at clock 1: the segments' ends are free.
+        let free = !s.declared.smooth();
         // Global time the clock has added so far.
         let mut shift = 0.0;
         let mut k = 0;
@@ -157,9 +163,10 @@ impl SpatialRobot {
                 .last()
                 .unwrap_or(k);
             let at_rest = |r: &TrackingRecord| r.rates.iter().all(|v| *v == 0.0);
-            let start = if k == 0 && at_rest(&recs[0]) { Boundary::Free } else { Boundary::Rest };
+            let start =
+                if free || (k == 0 && at_rest(&recs[0])) { Boundary::Free } else { Boundary::Rest };
             let last_of_plan = b + 1 == recs.len();
-            let end = if last_of_plan && g.stop.is_none() && at_rest(&recs[b]) {
+            let end = if free || (last_of_plan && g.stop.is_none() && at_rest(&recs[b])) {
                 Boundary::Free
             } else {
                 Boundary::Rest
@@ -262,9 +269,11 @@ impl SpatialRobot {
     }
 
     /// The time-optimal clock of a segment: the rate limits of every joint that has one and
-    /// the acceleration limit of the revolute joints ([`segment::clock_problem`]), and the
+    /// the acceleration limit of the revolute joints ([`segment::clock_problem`]), the
     /// base-rate limit (less [`POINTWISE_MARGIN`]) by the parabola bound of `|B̃_ω θ'|` at the
-    /// ends and the midpoint of each interval.
+    /// ends and the midpoint of each interval, and with the acceleration limit the URDF
+    /// efforts (less the margin) on `τ = A u + B x` at the same points
+    /// ([`SpatialRobot::torque_rows`]).
     fn clock_law(
         &self,
         s: &TrackingScenario,
@@ -290,6 +299,26 @@ impl SpatialRobot {
                     sampled_bound(f[0], f[1], f[2]),
                     limit * (1.0 - POINTWISE_MARGIN),
                 );
+            }
+        }
+        let efforts = s.kept_efforts();
+        if !efforts.is_empty() {
+            for i in 0..seg.len() - 1 {
+                let h = seg.tau(i + 1) - seg.tau(i);
+                let p = seg.cubics(i);
+                // One-sided curvatures: `P''` of this interval at its ends and midpoint.
+                for (frac, sig) in [(0.0, 0.0), (0.5, 0.5 * h), (1.0, h)] {
+                    let q: Vec<f64> = p.iter().map(|c| c.value(sig)).collect();
+                    let d: Vec<f64> = p.iter().map(|c| c.slope(sig)).collect();
+                    let dd: Vec<f64> = p.iter().map(|c| c.curvature(sig)).collect();
+                    let (a, b) = self.torque_rows(core, &q, &d, &dd)?;
+                    for (j, effort) in efforts.iter().enumerate() {
+                        if let Some(limit) = effort {
+                            let limit = limit * (1.0 - POINTWISE_MARGIN);
+                            problem.second_order_at(i, frac, [a[j], b[j]], limit);
+                        }
+                    }
+                }
             }
         }
         problem.solve(start, end)

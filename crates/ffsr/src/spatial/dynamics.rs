@@ -211,6 +211,25 @@ impl SpatialRobot {
         Ok(InverseDynamics { torques, base_twist: v0, base_acceleration: six(&ang, &lin) })
     }
 
+    /// The torques of a geometric joint path `θ(s)` at one point, as the two rows of a time
+    /// law's torque constraint: on a clock `s(t)` (`x = ṡ²`, `u = s̈`) the joints move at
+    /// `θ̇ = θ' ṡ`, `θ̈ = θ' u + θ'' x`, and with zero gravity and zero momentum the inverse
+    /// dynamics is `H*(θ) θ̈ + c*(θ, θ̇)` with `c*` quadratic in `θ̇`, so
+    /// `τ = A u + B x`, `A = ID(θ, 0, θ')` (= `H* θ'`), `B = ID(θ, θ', θ'')`
+    /// (= `H* θ'' + c*(θ, θ')`). `core` is scratch.
+    pub(crate) fn torque_rows(
+        &self,
+        core: &mut Core,
+        q: &[f64],
+        d: &[f64],
+        dd: &[f64],
+    ) -> Result<(Vec<f64>, Vec<f64>), Error> {
+        let zero = [0.0; MAX_JOINTS];
+        let a = self.inverse_dynamics_with(core, q, &zero[..q.len()], d)?.torques;
+        let b = self.inverse_dynamics_with(core, q, d, dd)?.torques;
+        Ok((a, b))
+    }
+
     /// Kinetic energy `T = ½ Σ_k v_kᵀ I_k v_k` of the whole robot moving with joint rates
     /// `q̇` and zero momentum, J.
     pub fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> Result<f64, Error> {

@@ -529,7 +529,7 @@ impl SpatialRobot {
                 });
                 continue;
             }
-            let law = match LoopLaw::new(self, &l.path, limits, o.time_scaling, &s.declared) {
+            let law = match LoopLaw::new(self, &l.path, limits, o.time_scaling, s) {
                 Ok(law) => law,
                 Err(e) => {
                     failure = Some(e);
@@ -822,10 +822,11 @@ impl LoopLaw {
         path: &LoopPath,
         limits: &[f64],
         scaling: TimeScaling,
-        declared: &crate::planner::Limits,
+        s: &TrackingScenario,
     ) -> Result<LoopLaw, Error> {
-        if declared.joint_accel.is_some() || declared.base_rate.is_some() {
-            limited_time_law(robot, path, limits, declared).map(LoopLaw::Limited)
+        if s.declared.clocked() {
+            limited_time_law(robot, path, limits, &s.declared, &s.kept_efforts())
+                .map(LoopLaw::Limited)
         } else {
             Ok(LoopLaw::Rate(TimeLaw::new(path, limits, scaling)))
         }

@@ -113,14 +113,17 @@ pub const LIMITED_LAW_GRID: usize = 4096;
 /// `|g''| ≤ 5 M3 |u| + M4 (x_i + x_{i+1})` (`M_m = Σ_k |a_k| (kπ)^m`), allowed for as
 /// `Δ²/8 |g''|`; the rate uses `max(|θ'(s_i)|, |θ'(s_{i+1})|) + Δ²/8 M3`; the base rate is
 /// the parabola bound through the ends and the midpoint, kept
-/// [`POINTWISE_MARGIN`](crate::timelaw::POINTWISE_MARGIN) inside `Ω`. Rest to rest with an
-/// acceleration limit (a loop that starts at speed would need an infinite acceleration),
-/// else from and to the fastest admissible speed.
+/// [`POINTWISE_MARGIN`](crate::timelaw::POINTWISE_MARGIN) inside `Ω`; `efforts` (per joint,
+/// N·m or N; empty for none) bound the torques `τ = A u + B x` at the ends and the midpoint
+/// of every interval (`A = H* θ'`, `B = H* θ'' + c*(θ, θ')`), the same margin inside. Rest to rest
+/// with an acceleration limit (a loop that starts at speed would need an infinite
+/// acceleration), else from and to the fastest admissible speed.
 pub fn limited_time_law(
     robot: &SpatialRobot,
     path: &LoopPath,
     rates: &[f64],
     declared: &crate::planner::Limits,
+    efforts: &[Option<f64>],
 ) -> Result<crate::timelaw::TimeLaw, Error> {
     use crate::timelaw::{Boundary, POINTWISE_MARGIN, Problem, sampled_bound};
     let n = path.dof();
@@ -131,6 +134,7 @@ pub fn limited_time_law(
     let (q3, q4) = (path.derivative_bound(3), path.derivative_bound(4));
     let mut problem = Problem::new(grid, f64::INFINITY)?;
     let mut core = Core::ZERO;
+    let mut scratch = Core::ZERO;
     let mut point = |s: f64| {
         let (mut q, mut d, mut dd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         path.eval(s, &mut q, &mut d);
@@ -164,6 +168,20 @@ pub fn limited_time_law(
             let mid = point(0.5 * (s0 + s1));
             let b = sampled_bound(left.2, mid.2, right.2);
             problem.first_order(i, b, limit * (1.0 - POINTWISE_MARGIN));
+        }
+        if efforts.iter().any(Option::is_some) {
+            for (frac, s) in [(0.0, s0), (0.5, 0.5 * (s0 + s1)), (1.0, s1)] {
+                let (mut q, mut d, mut dd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                path.eval(s, &mut q, &mut d);
+                path.second_derivative(s, &mut dd);
+                let (a, b) = robot.torque_rows(&mut scratch, &q, &d, &dd)?;
+                for (j, effort) in efforts.iter().enumerate() {
+                    if let Some(limit) = effort {
+                        let limit = limit * (1.0 - POINTWISE_MARGIN);
+                        problem.second_order_at(i, frac, [a[j], b[j]], limit);
+                    }
+                }
+            }
         }
         left = right;
     }
@@ -587,7 +605,7 @@ mod tests {
                 delta: vec![l, -0.5 * l, 0.3 * l, 0.0, 0.1 * l, -0.9 * l],
                 coeffs: Vec::new(),
             };
-            let law = limited_time_law(&robot, &line, &rates, &declared).unwrap();
+            let law = limited_time_law(&robot, &line, &rates, &declared, &[]).unwrap();
             let exact = if l >= w * w / a { l / w + w / a } else { 2.0 * (l / a).sqrt() };
             let got = law.duration();
             assert!(got >= exact * (1.0 - 1e-12) && got - exact <= 1e-3 * exact, "{got} {exact}");
@@ -601,7 +619,7 @@ mod tests {
         }
         let path =
             LoopPath { start: vec![0.2; 6], delta: vec![0.3, -0.2, 0.1, 0.0, 0.05, 0.4], coeffs };
-        let law = limited_time_law(&robot, &path, &rates, &declared).unwrap();
+        let law = limited_time_law(&robot, &path, &rates, &declared, &[]).unwrap();
         let steps = 20 * LIMITED_LAW_GRID;
         let dt = law.duration() / steps as f64;
         let q_at = |t: f64| {

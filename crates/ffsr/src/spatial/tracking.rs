@@ -429,7 +429,7 @@ pub struct TrackingScenario {
     /// Closed-loop gain `K`, 1/s.
     pub feedback_gain: f64,
     /// Per-joint limits ([`JointLimits`]: empty, none declared; else one entry per joint; the
-    /// efforts are not used here). A step that would
+    /// efforts bound the torques of a C¹ plan, [`TrackingScenario::declared`]). A step that would
     /// leave a range ends the run ([`Stop::UrdfJointRange`]); rates above a limit are
     /// reported ([`Tracking::limit_violations`]), as for the planar `none` and `dls`.
     pub limits: Vec<JointLimits>,
@@ -441,7 +441,9 @@ pub struct TrackingScenario {
     /// under it, and every method tracks on a slowed path clock at rest at every hand-over),
     /// base rate and reconfiguration excursion, each reported in
     /// [`Tracking::limit_violations`]. `joint_torque` is not accepted: a URDF joint's torque
-    /// bound is its `<limit effort>`.
+    /// bound is its `<limit effort>`, which the loops and the clock keep when the plan is C¹
+    /// (an acceleration limit declared). A base-rate limit alone also puts tracking on the
+    /// slowed clock, with free ends.
     pub declared: Limits,
 }
 
@@ -455,6 +457,17 @@ impl TrackingScenario {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
         }
+    }
+
+    /// The torque bounds a C¹ plan keeps: with a declared acceleration limit, each joint's
+    /// URDF `<limit effort>` (N·m or N) where it has one; empty without an acceleration limit
+    /// (the rate steps of a plan that is not C¹ are impulsive, whatever the bound) or without
+    /// efforts.
+    pub(crate) fn kept_efforts(&self) -> Vec<Option<f64>> {
+        if self.declared.joint_accel.is_none() || self.limits.iter().all(|l| l.effort.is_none()) {
+            return Vec::new();
+        }
+        self.limits.iter().map(|l| l.effort).collect()
     }
 
     /// Checks everything that sizes or bounds the run, up front: the joints (count, finite,

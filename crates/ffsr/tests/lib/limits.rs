@@ -339,3 +339,42 @@ mod ranges_hold {
         }
     }
 }
+
+/// A base-rate limit alone (no acceleration or torque limit) is kept by every method: the
+/// loops are timed under it and tracking runs on a clock slowed to it (free ends), so the
+/// base attitude's chords between records stay within it, tracking stays exact and the plan
+/// takes longer than on the path's own clock.
+#[test]
+fn a_base_rate_limit_alone_slows_the_tracking_clock() {
+    let limit = deg(15.0);
+    for method in ["dls", "qsm", "lookahead"] {
+        let mut s = Scenario::paper(method).unwrap();
+        let free = s.run().unwrap();
+        s.options.limits = Limits { base_rate: Some(limit), ..Limits::none() };
+        let plan = s.run().unwrap();
+        assert!(plan.completed(), "{method}: {:?}", plan.stop_reason());
+        assert!(limit_violations(&s.robot, &plan, None).is_empty(), "{method}");
+        let chord = plan
+            .records
+            .windows(2)
+            .map(|w| (w[1].base_attitude - w[0].base_attitude).abs() / (w[1].t - w[0].t))
+            .fold(0.0f64, f64::max);
+        assert!(chord <= limit * (1.0 + 1e-9), "{method}: {}°/s", chord.to_degrees());
+        // The path's own clock goes faster than the limit somewhere, so the clock slowed it.
+        let free_peak = free
+            .records
+            .windows(2)
+            .map(|w| (w[1].base_attitude - w[0].base_attitude).abs() / (w[1].t - w[0].t))
+            .fold(0.0f64, f64::max);
+        assert!(free_peak > 1.2 * limit, "{method}: {}°/s", free_peak.to_degrees());
+        assert!(plan.total_time() > free.total_time(), "{method}");
+        if method != "dls" {
+            for r in plan.tracking_records() {
+                let pose = s.robot.pose(&r.state());
+                let d = s.path.pose(r.tau);
+                let e = [pose.attitude - d.attitude, pose.x - d.x, pose.y - d.y];
+                assert!(e.iter().all(|v| v.abs() <= 1e-9), "{method} at t = {}: {e:?}", r.t);
+            }
+        }
+    }
+}
