@@ -31,12 +31,18 @@ pub fn run(arg: &str, over: &PlanOverrides, out: &Path, format: Format) -> Resul
     set.commit()?;
     let text = match format {
         Format::Json => json_text(&summary),
-        Format::Text => text_summary(arg, &s, &plan, out),
+        Format::Text => text_summary(arg, &s, &plan, &summary, out),
     };
     ffsr_io::output::emit(&text)
 }
 
-fn text_summary(label: &str, s: &SpatialScenario, plan: &Tracking, dir: &Path) -> String {
+fn text_summary(
+    label: &str,
+    s: &SpatialScenario,
+    plan: &Tracking,
+    summary: &serde_json::Value,
+    dir: &Path,
+) -> String {
     let mut out = String::new();
     let t = &s.tracking;
     let _ = writeln!(
@@ -63,7 +69,23 @@ fn text_summary(label: &str, s: &SpatialScenario, plan: &Tracking, dir: &Path) -
         plan.max_error_position(),
         plan.max_error_orientation().to_degrees()
     );
-    crate::text::violations_text(&mut out, &plan.limit_violations(&s.robot, t));
+    // The summary's list: the plan's own checks and the URDF efforts against the torques of
+    // the recorded motion (which the file-format crate computes with the files).
+    let texts: Vec<String> = summary["limit_violations"]
+        .as_array()
+        .map(|v| v.iter().filter_map(|v| v["text"].as_str().map(str::to_string)).collect())
+        .unwrap_or_default();
+    crate::text::violation_lines(&mut out, &texts);
+    let torque = summary["limit_violations"]
+        .as_array()
+        .is_some_and(|v| v.iter().any(|v| v["limit"] == "joint_torque"));
+    if torque && t.declared.joint_accel.is_none() {
+        let _ = writeln!(
+            out,
+            "  (the joint rates step at the hand-overs, impulsive torques: with \
+             [limits] joint_accel_deg_s2 the plan is C¹ and keeps the URDF efforts)"
+        );
+    }
     let _ = writeln!(out, "wrote {}", PathBuf::from(dir).join("trajectory.csv").display());
     out
 }

@@ -2,7 +2,7 @@
 //! and the UR5 example's qsm plan under a declared joint-acceleration limit (the loop timed rest
 //! to rest, tracking on a slowed clock at rest at both hand-overs).
 
-use crate::common::{Csv, data, example, fails_with, json, num};
+use crate::common::{Csv, data, example, fails_with, ffsr, json, num};
 use serde_json::Value;
 use std::path::Path;
 
@@ -234,4 +234,33 @@ fn with_an_acceleration_limit_the_urdf_efforts_hold_too() {
     assert!(used(&s) > 0.9, "{}", s["joint_torque_peaks"]);
     assert!(num(&s["total_time"]) > num(&free["total_time"]));
     assert_eq!(s["reconfigurations"].as_array().unwrap().len(), 1);
+}
+
+/// The text summary lists the violations of the JSON summary, the URDF efforts' included,
+/// and says how to keep the efforts: a UR5 with efforts of 5 and 1 N·m, whose qsm plan at
+/// 10 ms exceeds them without an acceleration limit.
+#[test]
+fn the_text_summary_lists_the_effort_violations_of_the_json_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = std::fs::read_to_string(data("ur5_on_satellite.urdf")).unwrap();
+    let weak = dir.path().join("weak.urdf");
+    let text =
+        urdf.replace("effort=\"150.0\"", "effort=\"5\"").replace("effort=\"28.0\"", "effort=\"1\"");
+    std::fs::write(&weak, text).unwrap();
+    let f = scenario(dir.path(), "weak", "");
+    let text = std::fs::read_to_string(&f)
+        .unwrap()
+        .replace(&data("ur5_on_satellite.urdf"), weak.to_str().unwrap());
+    std::fs::write(&f, text).unwrap();
+    let s = plan(&f, &dir.path().join("json"));
+    let v = s["limit_violations"].as_array().unwrap();
+    assert!(v.iter().any(|v| v["limit"] == "joint_torque"), "{v:?}");
+    let out = ffsr(&["plan", "--scenario", &f, "--out", dir.path().join("text").to_str().unwrap()]);
+    assert!(out.status.success());
+    let printed = String::from_utf8(out.stdout).unwrap();
+    assert!(printed.contains(&format!("declared limits not kept: {}", v.len())), "{printed}");
+    for v in v {
+        assert!(printed.contains(v["text"].as_str().unwrap()), "{printed}");
+    }
+    assert!(printed.contains("joint_accel_deg_s2"), "{printed}");
 }
