@@ -474,10 +474,12 @@ fn planned(
     start: &State,
     target: &State,
 ) -> Result<Reconfiguration, Error> {
-    let timed = |rec: &Reconfiguration| Some(time_law(robot, options, rec).ok()??.duration());
+    let timed = |rec: &Reconfiguration, intervals: usize| {
+        time_law_on(robot, options, rec, intervals).ok()?
+    };
     let limits = &options.limits;
     let timing = (limits.smooth() || limits.base_rate.is_some())
-        .then_some(Timing { joint_accel: limits.joint_accel, duration: &timed });
+        .then_some(Timing { joint_accel: limits.joint_accel, law: &timed });
     plan_reconfiguration_timed(robot, start, target, ro, timing)
 }
 
@@ -489,13 +491,23 @@ pub(super) fn time_law(
     options: &PlanOptions,
     rec: &Reconfiguration,
 ) -> Result<Option<TimeLaw>, Error> {
+    time_law_on(robot, options, rec, TIME_LAW_INTERVALS)
+}
+
+/// [`time_law`] on `intervals` uniform intervals of `s`.
+fn time_law_on(
+    robot: &Robot,
+    options: &PlanOptions,
+    rec: &Reconfiguration,
+    intervals: usize,
+) -> Result<Option<TimeLaw>, Error> {
     let limits = &options.limits;
     if !(limits.smooth() || limits.base_rate.is_some()) {
         return Ok(None);
     }
     let ends = if limits.smooth() { Boundary::Rest } else { Boundary::Free };
     let bounds = limits.time_law_bounds(options.max_joint_rate);
-    rec.time_optimal(robot, &bounds, TIME_LAW_INTERVALS, ends, ends).map(Some)
+    rec.time_optimal(robot, &bounds, intervals, ends, ends).map(Some)
 }
 
 /// The robot and the plan's options a reconfiguration is made for.

@@ -23,18 +23,26 @@
 //! terms), with at least [`MIN_ACCEL_TIME_HARMONICS`] harmonics; and the energy solution and the
 //! point each exponent's descent ends at are all timed on the plan's own law (rest to rest,
 //! every declared limit), the shortest kept.
+//!
+//! That surrogate ignores the joint acceleration `θ' s̈` of the changing path speed (`θ̈ = θ' s̈ +
+//! θ'' ṡ²`), which the rest-to-rest law spends most of its time in, so with a [`Timing`] the
+//! reshaping ends with a descent of the law's own duration from the shortest of those points
+//! ([`law_descent`]: quasi-Newton on the constraint surface, the gradient by forward
+//! differences of the law on a coarser grid), within what is left of the work budget, kept
+//! when the plan's law times it shorter.
 
 use super::solver::{constraint, solve_intervals};
+use super::timing::TIME_LAW_INTERVALS;
 use super::{ReconfigOptions, Reconfiguration, TimeScaling};
 use crate::model::Robot;
+use crate::timelaw::TimeLaw;
 use std::f64::consts::PI;
 
 /// Fewest sine harmonics per joint of a reshaped path (more allow a closer approach to the
 /// bang-bang motion; the cost of each constraint evaluation grows with them).
 pub const MIN_TIME_HARMONICS: usize = 8;
-/// … under an acceleration limit (the rounded reversals of the joints need finer shapes: on
-/// the paper path's preparatory loop 12 harmonics time 4.815 s on the limited law, 8 take
-/// 4.869 s, 16 take 4.820 s).
+/// … under an acceleration limit (the rounded reversals of the joints need finer shapes; each
+/// harmonic adds `n` coordinates to the forward differences of [`law_descent`]).
 pub const MIN_ACCEL_TIME_HARMONICS: usize = 12;
 /// Exponents of the smoothed maximum, in order (continuation from smooth to nearly the max).
 const P_SCHEDULE: [f64; 5] = [8.0, 16.0, 32.0, 64.0, 128.0];
@@ -46,6 +54,21 @@ const STEPS_PER_P: usize = 200;
 const SETTLED: f64 = 1e-6;
 /// Newton restorations of the constraint per trial point.
 const RESTORE_ITERATIONS: usize = 8;
+/// Most quasi-Newton steps of the descent on the law's own duration ([`law_descent`]).
+const LAW_STEPS: usize = 100;
+/// Backtracks of its line search per step.
+const LAW_BACKTRACKS: usize = 12;
+/// Its first step's length in the energy's metric (as the surrogate's line search starts).
+const LAW_FIRST_STEP: f64 = 1e-2;
+/// Forward-difference step of its gradient, rad.
+const LAW_DIFFERENCE_STEP: f64 = 1e-6;
+/// Grid intervals of the law it descends (an eighth of [`TIME_LAW_INTERVALS`], at an eighth
+/// of the cost; the point it reaches is judged on the plan's own law).
+const SEARCH_LAW_INTERVALS: usize = TIME_LAW_INTERVALS / 8;
+/// The work ([`ReconfigOptions::min_time_work`], quadrature subintervals) one law evaluation
+/// on [`SEARCH_LAW_INTERVALS`] counts for: its cost in constraint subintervals (≈ 0.75 ms
+/// against ≈ 3.6 µs for a subinterval of a three-joint, 12-harmonic path).
+const LAW_EVALUATION_WORK: usize = 192;
 /// Constraint residual a trial point must reach to be accepted, rad (then polished to the
 /// solver's tolerance).
 const TRIAL_RESIDUAL: f64 = 1e-10;
@@ -59,9 +82,10 @@ type Eval<'a> = dyn FnMut(&[f64], &mut [f64]) -> Option<f64> + 'a;
 pub struct Timing<'a> {
     /// The joint-acceleration limit of the law, rad/s²: the descent's objective weighs it.
     pub joint_accel: Option<f64>,
-    /// The duration of a path on the law, s (`None` when it cannot be timed): the measure by
-    /// which the reshaping chooses among the energy solution and the points of its descent.
-    pub duration: &'a dyn Fn(&Reconfiguration) -> Option<f64>,
+    /// The law of a path on a grid of the given number of intervals (`None` when it cannot be
+    /// timed): its duration is the measure by which the reshaping chooses among the energy
+    /// solution and the points of its descent, and the objective of the final descent.
+    pub law: &'a dyn Fn(&Reconfiguration, usize) -> Option<TimeLaw>,
 }
 
 /// The path's samples: `rates[j][k − 1] = kπ cos(kπ s_j)` (`θ'` per coefficient) and, with an
@@ -167,6 +191,218 @@ fn smoothed_duration(
     total
 }
 
+/// Newton on `g` along `∇g` (the least-norm correction), from `x`: the residual reached when
+/// it is within `tol`.
+fn restore(x: &mut [f64], eval: &mut Eval, tol: f64) -> Option<f64> {
+    let mut gg = vec![0.0; x.len()];
+    let mut r = eval(x, &mut gg)?;
+    for _ in 0..RESTORE_ITERATIONS {
+        if !r.is_finite() {
+            return None;
+        }
+        if r.abs() <= tol {
+            return Some(r);
+        }
+        let norm2: f64 = gg.iter().map(|g| g * g).sum();
+        if norm2 == 0.0 {
+            return None;
+        }
+        x.iter_mut().zip(&gg).for_each(|(xi, gi)| *xi -= r * gi / norm2);
+        r = eval(x, &mut gg)?;
+    }
+    (r.abs() <= tol).then_some(r)
+}
+
+/// The projected descent of the smoothed duration on the constraint surface.
+struct Descent<'a> {
+    delta: &'a [f64],
+    harmonics: usize,
+    /// `W⁻¹ = diag((kπ)⁻²)`, per coefficient.
+    inv_w: Vec<f64>,
+    /// The line search's current step (kept from one exponent to the next).
+    step: f64,
+}
+
+impl Descent<'_> {
+    /// Descends from `a` for each exponent of `schedule` in turn; pushes the point reached at
+    /// the end of each exponent but the first onto `snapshots` (and always the last point).
+    /// `false` when the work budget ran out (`exhausted`).
+    fn run(
+        &mut self,
+        table: &Table,
+        schedule: &[f64],
+        a: &mut Vec<f64>,
+        eval: &mut Eval,
+        exhausted: &dyn Fn() -> bool,
+        snapshots: &mut Vec<Vec<f64>>,
+    ) -> bool {
+        let (k, m) = (self.harmonics, a.len());
+        let mut gt = vec![0.0; m];
+        let mut gg = vec![0.0; m];
+        let mut scratch = vec![0.0; m];
+        let mut alive = true;
+        'schedule: for (e, &p) in schedule.iter().enumerate() {
+            if e > 0 {
+                snapshots.push(a.clone());
+            }
+            let mut t = smoothed_duration(self.delta, a, k, table, p, &mut gt);
+            for _ in 0..STEPS_PER_P {
+                if eval(a, &mut gg).is_none() {
+                    alive = false;
+                    break 'schedule;
+                }
+                // The steepest descent in the energy's metric `W = diag((kπ)²)` (the harmonics
+                // weighted as in `∫|θ'|² ds`, so the high ones do not take over the step)
+                // projected on the constraint's tangent: `d = −W⁻¹(∇T − λ∇g)`, `∇g·d = 0`.
+                let inv_w = &self.inv_w;
+                let norm2: f64 = gg.iter().zip(inv_w).map(|(g, w)| g * g * w).sum();
+                if norm2.is_nan() || norm2 <= 0.0 {
+                    break 'schedule;
+                }
+                let along: f64 =
+                    gt.iter().zip(&gg).zip(inv_w).map(|((x, y), w)| x * y * w).sum::<f64>() / norm2;
+                let d: Vec<f64> =
+                    gt.iter().zip(&gg).zip(inv_w).map(|((x, y), w)| -(x - along * y) * w).collect();
+                let slope: f64 = d.iter().zip(&gt).map(|(x, y)| -x * y).sum();
+                if slope.sqrt() < 1e-9 {
+                    break;
+                }
+                let mut accepted = false;
+                for _ in 0..20 {
+                    let mut trial: Vec<f64> =
+                        a.iter().zip(&d).map(|(x, y)| x + self.step * y).collect();
+                    if restore(&mut trial, eval, TRIAL_RESIDUAL).is_some() {
+                        let tt = smoothed_duration(self.delta, &trial, k, table, p, &mut scratch);
+                        if tt < t - 1e-4 * self.step * slope {
+                            let gain = t - tt;
+                            *a = trial;
+                            t = tt;
+                            std::mem::swap(&mut gt, &mut scratch);
+                            if gain < SETTLED * t {
+                                // Settled at this exponent (the next one sharpens the max).
+                                break;
+                            }
+                            accepted = true;
+                            self.step *= 2.0;
+                            break;
+                        }
+                    } else if exhausted() {
+                        alive = false;
+                        break 'schedule;
+                    }
+                    self.step *= 0.5;
+                }
+                if !accepted {
+                    break;
+                }
+            }
+        }
+        snapshots.push(a.clone());
+        alive
+    }
+}
+
+/// Quasi-Newton (BFGS) descent of the law's duration `T(a)` (`law`, `None` past the work
+/// budget) on the constraint surface, from `x` (on it): the gradient by forward differences
+/// (step [`LAW_DIFFERENCE_STEP`]), the direction `d = −H(∇T − λ∇g)` with `λ` such that
+/// `∇g·d = 0` (`H` the inverse-Hessian estimate, started at `γ W⁻¹` with `γ` from the first
+/// step), a backtracking (Armijo) line search whose trial points are restored to the
+/// constraint by Newton along `∇g`, and the BFGS update on the projected gradients (skipped
+/// when `sᵀy ≤ 0`). The duration of a rest-to-rest law is only piecewise smooth in `a` (the
+/// active limits switch along `s`), which quasi-Newton steps cross far better than steepest
+/// descent. Returns the last accepted point.
+fn law_descent(
+    mut x: Vec<f64>,
+    law: &dyn Fn(&[f64]) -> Option<f64>,
+    eval: &mut Eval,
+    inv_w: &[f64],
+) -> Vec<f64> {
+    let m = x.len();
+    let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
+    let hv = |h: &[f64], v: &[f64]| -> Vec<f64> {
+        (0..m).map(|r| dot(&h[r * m..(r + 1) * m], v)).collect()
+    };
+    // `(∇T, ∇g)` at `x` of duration `t`.
+    let gradients = |x: &[f64], t: f64, eval: &mut Eval| -> Option<(Vec<f64>, Vec<f64>)> {
+        let mut gt = vec![0.0; m];
+        let mut y = x.to_vec();
+        for j in 0..m {
+            y[j] = x[j] + LAW_DIFFERENCE_STEP;
+            gt[j] = (law(&y)? - t) / LAW_DIFFERENCE_STEP;
+            y[j] = x[j];
+        }
+        let mut gg = vec![0.0; m];
+        eval(x, &mut gg)?;
+        Some((gt, gg))
+    };
+    // The projected gradient `∇T − λ∇g` and the direction `−H(∇T − λ∇g)`.
+    let project = |h: &[f64], gt: &[f64], gg: &[f64]| -> (Vec<f64>, Vec<f64>) {
+        let (hg, hn) = (hv(h, gt), hv(h, gg));
+        let lambda = dot(gg, &hg) / dot(gg, &hn);
+        let pg = gt.iter().zip(gg).map(|(g, n)| g - lambda * n).collect();
+        let d = hg.iter().zip(&hn).map(|(a, b)| lambda * b - a).collect();
+        (pg, d)
+    };
+    let Some(mut t) = law(&x) else { return x };
+    let Some((mut gt, mut gg)) = gradients(&x, t, eval) else { return x };
+    let mut h = vec![0.0; m * m];
+    for j in 0..m {
+        h[j * m + j] = LAW_FIRST_STEP * inv_w[j];
+    }
+    let mut scaled = false;
+    for _ in 0..LAW_STEPS {
+        let (pg, d) = project(&h, &gt, &gg);
+        let slope = -dot(&d, &pg);
+        if !(slope.is_finite() && slope > 0.0) {
+            break;
+        }
+        let mut step = 1.0;
+        let mut accepted = None;
+        for _ in 0..LAW_BACKTRACKS {
+            let mut trial: Vec<f64> = x.iter().zip(&d).map(|(x, y)| x + step * y).collect();
+            if restore(&mut trial, eval, TRIAL_RESIDUAL).is_some() {
+                match law(&trial) {
+                    Some(tt) if tt < t - 1e-4 * step * slope => {
+                        accepted = Some((trial, tt));
+                        break;
+                    }
+                    Some(_) => {}
+                    None => return x,
+                }
+            }
+            step *= 0.5;
+        }
+        let Some((xn, tn)) = accepted else { break };
+        let Some((gtn, ggn)) = gradients(&xn, tn, eval) else { return xn };
+        let (pgn, _) = project(&h, &gtn, &ggn);
+        let s: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();
+        let y: Vec<f64> = pgn.iter().zip(&pg).map(|(a, b)| a - b).collect();
+        let sy = dot(&s, &y);
+        if sy > 1e-12 * dot(&s, &s).sqrt() * dot(&y, &y).sqrt() {
+            if !scaled {
+                // γ = sᵀy / yᵀW⁻¹y: the first step's curvature sets the scale of H.
+                let gamma = sy / y.iter().zip(inv_w).map(|(v, w)| v * v * w).sum::<f64>();
+                h.iter_mut().for_each(|v| *v = 0.0);
+                for j in 0..m {
+                    h[j * m + j] = gamma * inv_w[j];
+                }
+                scaled = true;
+            }
+            // H ← (I − ρ s yᵀ) H (I − ρ y sᵀ) + ρ s sᵀ, ρ = 1/sᵀy.
+            let hy = hv(&h, &y);
+            let (rho, yhy) = (1.0 / sy, dot(&y, &hy));
+            for r in 0..m {
+                for c in 0..m {
+                    h[r * m + c] +=
+                        (rho * rho * yhy + rho) * s[r] * s[c] - rho * (hy[r] * s[c] + s[r] * hy[c]);
+                }
+            }
+        }
+        (x, t, gt, gg) = (xn, tn, gtn, ggn);
+    }
+    x
+}
+
 impl Reconfiguration {
     /// Reshapes the solved path for least rate-limited duration (module docs); keeps it as it
     /// is when the reshaped one is not shorter or does not meet the tolerance. `wanted`: the
@@ -200,93 +436,17 @@ impl Reconfiguration {
             (work.get() <= budget)
                 .then(|| constraint(robot, &start, &delta, a, k, intervals, grad) - wanted)
         };
+        let exhausted = || work.get() > budget;
         let table = Table::new(k, accel.map(|alpha| self.max_joint_rate.powi(2) / alpha));
-        // Newton on g along ∇g (the least-norm correction), from `x`; the residual reached.
-        let restore = |x: &mut Vec<f64>, eval: &mut Eval, tol: f64| -> Option<f64> {
-            let mut gg = vec![0.0; m];
-            let mut r = eval(x, &mut gg)?;
-            for _ in 0..RESTORE_ITERATIONS {
-                if !r.is_finite() {
-                    return None;
-                }
-                if r.abs() <= tol {
-                    return Some(r);
-                }
-                let norm2: f64 = gg.iter().map(|g| g * g).sum();
-                if norm2 == 0.0 {
-                    return None;
-                }
-                x.iter_mut().zip(&gg).for_each(|(xi, gi)| *xi -= r * gi / norm2);
-                r = eval(x, &mut gg)?;
-            }
-            (r.abs() <= tol).then_some(r)
+        let mut descent = Descent {
+            delta: &delta,
+            harmonics: k,
+            inv_w: (0..m).map(|j| ((j / n + 1) as f64 * PI).powi(-2)).collect(),
+            step: 1e-2,
         };
-        let inv_w: Vec<f64> = (0..m).map(|j| ((j / n + 1) as f64 * PI).powi(-2)).collect();
-        let mut gt = vec![0.0; m];
-        let mut gg = vec![0.0; m];
-        let mut scratch = vec![0.0; m];
-        let mut step = 1e-2;
-        // The point reached at the end of each exponent's descent (the candidates of `timing`).
+        // The points reached at the end of each exponent's descent (the candidates of `timing`).
         let mut snapshots: Vec<Vec<f64>> = Vec::new();
-        'schedule: for &p in &P_SCHEDULE {
-            if timing.is_some() && p != P_SCHEDULE[0] {
-                snapshots.push(a.clone());
-            }
-            let mut t = smoothed_duration(&delta, &a, k, &table, p, &mut gt);
-            for _ in 0..STEPS_PER_P {
-                if eval(&a, &mut gg).is_none() {
-                    break 'schedule;
-                }
-                // The steepest descent in the energy's metric `W = diag((kπ)²)` (the harmonics
-                // weighted as in `∫|θ'|² ds`, so the high ones do not take over the step) projected
-                // on the constraint's tangent: `d = −W⁻¹(∇T − λ∇g)`, `∇g·d = 0`.
-                let norm2: f64 = gg.iter().zip(&inv_w).map(|(g, w)| g * g * w).sum();
-                if norm2.is_nan() || norm2 <= 0.0 {
-                    break 'schedule;
-                }
-                let along: f64 =
-                    gt.iter().zip(&gg).zip(&inv_w).map(|((x, y), w)| x * y * w).sum::<f64>()
-                        / norm2;
-                let d: Vec<f64> = gt
-                    .iter()
-                    .zip(&gg)
-                    .zip(&inv_w)
-                    .map(|((x, y), w)| -(x - along * y) * w)
-                    .collect();
-                let slope: f64 = d.iter().zip(&gt).map(|(x, y)| -x * y).sum();
-                if slope.sqrt() < 1e-9 {
-                    break;
-                }
-                let mut accepted = false;
-                for _ in 0..20 {
-                    let mut trial: Vec<f64> = a.iter().zip(&d).map(|(x, y)| x + step * y).collect();
-                    if restore(&mut trial, &mut eval, TRIAL_RESIDUAL).is_some() {
-                        let tt = smoothed_duration(&delta, &trial, k, &table, p, &mut scratch);
-                        if tt < t - 1e-4 * step * slope {
-                            let gain = t - tt;
-                            a = trial;
-                            t = tt;
-                            if gain < SETTLED * t {
-                                // Settled at this exponent (the next one sharpens the max).
-                                std::mem::swap(&mut gt, &mut scratch);
-                                break;
-                            }
-                            std::mem::swap(&mut gt, &mut scratch);
-                            accepted = true;
-                            step *= 2.0;
-                            break;
-                        }
-                    } else if work.get() > budget {
-                        break 'schedule;
-                    }
-                    step *= 0.5;
-                }
-                if !accepted {
-                    break;
-                }
-            }
-        }
-        snapshots.push(a);
+        let alive = descent.run(&table, &P_SCHEDULE, &mut a, &mut eval, &exhausted, &mut snapshots);
         let Some(timing) = timing else {
             let last = snapshots.pop().expect("the descent's end");
             if let Some(shaped) = self.polished(robot, wanted, opts, last)
@@ -296,14 +456,39 @@ impl Reconfiguration {
             }
             return;
         };
-        let mut best = (timing.duration)(self).unwrap_or(f64::INFINITY);
+        let timed = |r: &Reconfiguration| {
+            (timing.law)(r, TIME_LAW_INTERVALS).map(|law| law.duration()).filter(|d| d.is_finite())
+        };
+        // The energy solution and the descent's points, each polished and timed on the law.
+        let mut best = timed(self).unwrap_or(f64::INFINITY);
         for a in snapshots {
             let Some(shaped) = self.polished(robot, wanted, opts, a) else { continue };
-            let Some(d) = (timing.duration)(&shaped) else { continue };
+            let Some(d) = timed(&shaped) else { continue };
             if d < best {
                 best = d;
                 *self = shaped;
             }
+        }
+        if !alive {
+            return;
+        }
+        // Then the law's own duration, from the best of them.
+        let base = self.clone();
+        let law_of = |c: &[f64]| -> Option<f64> {
+            work.set(work.get() + LAW_EVALUATION_WORK);
+            if work.get() > budget {
+                return None;
+            }
+            let r = Reconfiguration { coeffs: c.to_vec(), harmonics: k, ..base.clone() };
+            (timing.law)(&r, SEARCH_LAW_INTERVALS).map(|l| l.duration()).filter(|d| d.is_finite())
+        };
+        let mut x = self.coeffs.clone();
+        x.resize(m, 0.0);
+        let x = law_descent(x, &law_of, &mut eval, &descent.inv_w);
+        if let Some(shaped) = self.polished(robot, wanted, opts, x)
+            && timed(&shaped).is_some_and(|d| d < best)
+        {
+            *self = shaped;
         }
     }
 
@@ -403,23 +588,25 @@ mod tests {
             joint_torque: None,
             base_rate: None,
         };
-        let law = |r: &Reconfiguration| {
-            r.time_optimal(&robot, &bounds, TIME_LAW_INTERVALS, Boundary::Rest, Boundary::Rest)
-                .ok()
-                .map(|l| l.duration())
+        let timed = |r: &Reconfiguration, intervals: usize| {
+            r.time_optimal(&robot, &bounds, intervals, Boundary::Rest, Boundary::Rest).ok()
         };
+        let law = |r: &Reconfiguration| timed(r, TIME_LAW_INTERVALS).map(|l| l.duration());
         let energy =
             plan_reconfiguration_timed(&robot, &k1, &m1, &ReconfigOptions::default(), None)
                 .unwrap();
         let opts = ReconfigOptions { min_time_work: WORK_BUDGET / 8, ..Default::default() };
         let rate_only = plan_reconfiguration_timed(&robot, &k1, &m1, &opts, None).unwrap();
-        let timing = Timing { joint_accel: bounds.joint_accel, duration: &law };
+        let timing = Timing { joint_accel: bounds.joint_accel, law: &timed };
         let timed = plan_reconfiguration_timed(&robot, &k1, &m1, &opts, Some(timing)).unwrap();
         let (te, tr, tt) = (law(&energy).unwrap(), law(&rate_only).unwrap(), law(&timed).unwrap());
         eprintln!(
             "K1→M1 at 100 °/s²: energy {te:.4} s, rate-only reshaping {tr:.4} s, timed {tt:.4} s"
         );
         assert!(tt < tr && tt < te, "{tt} vs {tr}, {te}");
+        // The descent of the law's own duration takes it below the surrogate's best point
+        // (3.410 s): 3.330 s.
+        assert!(tt <= 3.34, "{tt}");
         assert!(timed.harmonics() >= MIN_ACCEL_TIME_HARMONICS);
         assert!(timed.attitude_error() <= 1e-12);
         let end = robot.integrate_base_attitude(k1.base_attitude, &timed, 0.0, 1.0, 4000).unwrap();

@@ -116,14 +116,14 @@ fn lookahead_with_an_acceleration_limit_never_pauses() {
         assert!(kappa(&sc, r) >= 0.07);
     }
     assert!(ffsr::planner::limit_violations(&sc.robot, &plan, None).is_empty());
-    // The preparatory loop is reshaped for the limited law (its corners cost time there): 4.815
-    // s, and 0.126 s more on the slowed clock (the path's own ramps need joint accelerations
-    // above the limit at clock 1 from this start).
+    // The preparatory loop is reshaped for the limited law (its corners cost time there) and
+    // its duration on that law descended: 4.750 s, and 0.126 s more on the slowed clock (the
+    // path's own ramps need joint accelerations above the limit at clock 1 from this start).
     let prep = plan.preparatory().unwrap();
     let added = plan.total_time() - plan.path_time();
     eprintln!("lookahead at 100 °/s²: added {added:.3} s, preparatory {:.3} s", prep.duration);
-    assert!(prep.duration <= 4.82, "preparatory {} s", prep.duration);
-    assert!(added <= 4.945, "added {added} s");
+    assert!(prep.duration <= 4.76, "preparatory {} s", prep.duration);
+    assert!(added <= 4.885, "added {added} s");
 }
 
 /// The feasible ranges of the paper path, checked by plain RMRC at 1 ms from starts just
