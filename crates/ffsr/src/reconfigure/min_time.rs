@@ -604,8 +604,7 @@ mod tests {
             "K1→M1 at 100 °/s²: energy {te:.4} s, rate-only reshaping {tr:.4} s, timed {tt:.4} s"
         );
         assert!(tt < tr && tt < te, "{tt} vs {tr}, {te}");
-        // The descent of the law's own duration takes it below the surrogate's best point
-        // (3.410 s): 3.330 s.
+        // With the descent of the law's own duration: 3.330 s.
         assert!(tt <= 3.34, "{tt}");
         assert!(timed.harmonics() >= MIN_ACCEL_TIME_HARMONICS);
         assert!(timed.attitude_error() <= 1e-12);
