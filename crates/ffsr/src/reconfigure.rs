@@ -83,7 +83,9 @@ pub struct ReconfigOptions {
     /// scaling only) with at most this many quadrature subintervals (8 nodes each, as
     /// `work_budget`): the minimum-energy path is the start of a descent of
     /// `∫ max_i |θ_i'| ds / ω` on the constraint surface (`reconfigure/min_time.rs`), kept when
-    /// shorter. Default 0: no reshaping (the paper's minimum-energy path).
+    /// shorter; with a time law to judge it ([`plan_reconfiguration_timed`]) the rest of this
+    /// work goes to a descent of that law's own duration, each law evaluation counted as its
+    /// cost in subintervals. Default 0: no reshaping (the paper's minimum-energy path).
     pub min_time_work: usize,
 }
 

@@ -85,7 +85,8 @@ pub(super) fn min_time_work(method: &Method) -> usize {
 }
 
 /// [`min_time_work`] of lookahead: an eighth of a reconfiguration's solver budget
-/// ([`crate::reconfigure::WORK_BUDGET`], ≈ 0.15–0.3 s of one core).
+/// ([`crate::reconfigure::WORK_BUDGET`], ≈ 0.15–0.3 s of one core; ≈ 1 s when a declared
+/// acceleration limit's time law takes what the surrogate's descent leaves).
 pub const LOOKAHEAD_RESHAPE_WORK: usize = crate::reconfigure::WORK_BUDGET / 8;
 /// [`min_time_work`] of qsm's `nearest` and `lookahead` targets (≈ 20–40 ms of one core).
 pub const QSM_RESHAPE_WORK: usize = crate::reconfigure::WORK_BUDGET / 128;
