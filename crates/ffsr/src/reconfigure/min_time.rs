@@ -302,8 +302,8 @@ impl Descent<'_> {
     }
 }
 
-/// Quasi-Newton (BFGS) descent of the law's duration `T(a)` (`law`, `None` past the work
-/// budget) on the constraint surface, from `x` (on it): the gradient by forward differences
+/// Quasi-Newton (BFGS) descent of the law's duration `T(a)` (`law`; `None`, past the work
+/// budget or where the law fails, ends the descent) on the constraint surface, from `x` (on it): the gradient by forward differences
 /// (step [`LAW_DIFFERENCE_STEP`]), the direction `d = −H(∇T − λ∇g)` with `λ` such that
 /// `∇g·d = 0` (`H` the inverse-Hessian estimate, started at `γ W⁻¹` with `γ` from the first
 /// step), a backtracking (Armijo) line search whose trial points are restored to the
