@@ -85,7 +85,8 @@ pub(super) fn min_time_work(method: &Method) -> usize {
 }
 
 /// [`min_time_work`] of lookahead: an eighth of a reconfiguration's solver budget
-/// ([`crate::reconfigure::WORK_BUDGET`], ≈ 0.15–0.3 s of one core).
+/// ([`crate::reconfigure::WORK_BUDGET`], ≈ 0.15–0.3 s of one core; ≈ 1 s when a declared
+/// acceleration limit's time law takes what the surrogate's descent leaves).
 pub const LOOKAHEAD_RESHAPE_WORK: usize = crate::reconfigure::WORK_BUDGET / 8;
 /// [`min_time_work`] of qsm's `nearest` and `lookahead` targets (≈ 20–40 ms of one core).
 pub const QSM_RESHAPE_WORK: usize = crate::reconfigure::WORK_BUDGET / 128;
@@ -474,10 +475,12 @@ fn planned(
     start: &State,
     target: &State,
 ) -> Result<Reconfiguration, Error> {
-    let timed = |rec: &Reconfiguration| Some(time_law(robot, options, rec).ok()??.duration());
+    let timed = |rec: &Reconfiguration, intervals: usize| {
+        time_law_on(robot, options, rec, intervals).ok()?
+    };
     let limits = &options.limits;
     let timing =
-        limits.clocked().then_some(Timing { joint_accel: limits.joint_accel, duration: &timed });
+        limits.clocked().then_some(Timing { joint_accel: limits.joint_accel, law: &timed });
     plan_reconfiguration_timed(robot, start, target, ro, timing)
 }
 
@@ -489,13 +492,23 @@ pub(super) fn time_law(
     options: &PlanOptions,
     rec: &Reconfiguration,
 ) -> Result<Option<TimeLaw>, Error> {
+    time_law_on(robot, options, rec, TIME_LAW_INTERVALS)
+}
+
+/// [`time_law`] on `intervals` uniform intervals of `s`.
+fn time_law_on(
+    robot: &Robot,
+    options: &PlanOptions,
+    rec: &Reconfiguration,
+    intervals: usize,
+) -> Result<Option<TimeLaw>, Error> {
     let limits = &options.limits;
     if !limits.clocked() {
         return Ok(None);
     }
     let ends = if limits.smooth() { Boundary::Rest } else { Boundary::Free };
     let bounds = limits.time_law_bounds(options.max_joint_rate);
-    rec.time_optimal(robot, &bounds, TIME_LAW_INTERVALS, ends, ends).map(Some)
+    rec.time_optimal(robot, &bounds, intervals, ends, ends).map(Some)
 }
 
 /// The robot and the plan's options a reconfiguration is made for.
