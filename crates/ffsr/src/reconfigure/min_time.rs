@@ -42,7 +42,7 @@ use std::f64::consts::PI;
 /// bang-bang motion; the cost of each constraint evaluation grows with them).
 pub const MIN_TIME_HARMONICS: usize = 8;
 /// … under an acceleration limit (the rounded reversals of the joints need finer shapes; each
-/// harmonic adds `n` coordinates to the forward differences of [`law_descent`]).
+/// harmonic adds `n` coordinates to the forward differences of the law descent).
 pub const MIN_ACCEL_TIME_HARMONICS: usize = 12;
 /// Exponents of the smoothed maximum, in order (continuation from smooth to nearly the max).
 const P_SCHEDULE: [f64; 5] = [8.0, 16.0, 32.0, 64.0, 128.0];
