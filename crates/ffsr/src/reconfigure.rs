@@ -36,7 +36,8 @@ mod sampling;
 mod solver;
 mod timing;
 pub use bound::{
-    LATTICE_STEP_RANGE, MAX_LATTICE_CELLS, MinTime, MinTimeOptions, min_reconfiguration_time,
+    LATTICE_STEP_RANGE, LIFT_RANGES_RANGE, MAX_LATTICE_CELLS, MAX_LATTICE_RANGES, MAX_LATTICE_WORK,
+    MinTime, MinTimeOptions, min_reconfiguration_time,
 };
 pub use excursion::{
     BoundedOptions, BoundedReconfiguration, Excursion, ExcursionBound, Unmet, minimise_excursion,

@@ -156,50 +156,18 @@ pub fn feasible_attitudes(
     scenario: &Scenario,
     opts: &FeasibleOptions,
 ) -> Result<FeasibleAttitudes, Error> {
-    let Scenario { robot, initial, path, method, options, .. } = scenario;
-    // The screening is the three-link robot's (the fiber of a pose in closed form).
-    robot.require_three_links()?;
-    let leaves = validate(robot, crate::task::Task::Pose, initial, path, method, options)?;
-    let bad = |field: &str, message: String| {
-        Err(Error::InvalidParameter { field: field.into(), message })
-    };
-    let (s0, s1) = FEASIBLE_STEP_RANGE_DEG;
-    let deg = opts.step.to_degrees();
-    if !(deg.is_finite() && deg >= s0 * (1.0 - 1e-9) && deg <= s1 * (1.0 + 1e-9)) {
-        return bad("step", format!("must be in [{s0}, {s1}]°, got {}°", show_number(deg)));
-    }
-    let la = match method {
-        Method::Lookahead(_) => method.clone(),
-        _ => Method::paper("lookahead").expect("lookahead is a method"),
-    };
-    let Method::Lookahead(LookaheadOptions { screen_dt, .. }) = la else { unreachable!() };
-    let dt = opts.dt.unwrap_or(screen_dt.max(options.step));
-    let (d0, d1) = super::SCREEN_DT_RANGE_S;
-    if !(dt.is_finite() && (d0..=d1).contains(&dt)) {
-        return bad("dt", format!("must be in [{d0}, {d1}] s, got {}", show_number(dt)));
-    }
+    let Scenario { robot, initial, path, options, .. } = scenario;
+    let settings = ScreenSettings::of(scenario, opts, 0.0)?;
+    let (threshold, dt, workspace_end, la) =
+        (settings.threshold, settings.dt, settings.workspace_end, &settings.lookahead);
     if !(opts.tolerance.is_finite() && opts.tolerance > 0.0 && opts.tolerance <= opts.step) {
-        return bad(
-            "tolerance",
-            format!("must be in (0, step] rad, got {}", show_number(opts.tolerance)),
-        );
+        return Err(Error::InvalidParameter {
+            field: "tolerance".into(),
+            message: format!("must be in (0, step] rad, got {}", show_number(opts.tolerance)),
+        });
     }
     let duration = path.duration();
-    let samples_budget = 2.0 * (2.0 * PI / opts.step).ceil() + 2.0;
-    let work = samples_budget * (duration / dt).ceil();
-    if work > MAX_SCREEN_WORK {
-        return bad(
-            "step",
-            format!(
-                "with dt = {dt} s over the {duration} s path gives {work:.3e} integration steps; \
-                 at most {MAX_SCREEN_WORK:e} (the work budget): use a coarser step or dt"
-            ),
-        );
-    }
-    let threshold = method.threshold().unwrap_or(super::PAPER_KAPPA0);
     let core = Core { robot, path, gain: options.feedback_gain, law: Law::Rmrc };
-    // The screening ends at the first unreachable sample.
-    let workspace_end = leaves.as_ref().and_then(Stop::workspace_tau);
     let screen = Screen { core: &core, options, threshold, dt, workspace_end };
     let current_y =
         [initial.base_attitude, initial.joints[0], initial.joints[1], initial.joints[2]];
@@ -294,7 +262,7 @@ pub fn feasible_attitudes(
     let current = choice(current_y, false);
     let at = initial_record(robot, initial, path);
     let la_options = *options;
-    let targets = lookahead::preparatory_targets(&core, &la, &la_options, workspace_end, &at);
+    let targets = lookahead::preparatory_targets(&core, la, &la_options, workspace_end, &at);
     let chosen = match targets.first() {
         Some(y) => choice(*y, true),
         None => current.clone(),
@@ -311,6 +279,124 @@ pub fn feasible_attitudes(
         current,
         chosen,
     })
+}
+
+/// The screening's settings of a scenario (checked as [`feasible_attitudes`] documents), for
+/// a screening of the path from path time `tau0`.
+struct ScreenSettings {
+    /// `κ0`.
+    threshold: f64,
+    /// Integration step, s.
+    dt: f64,
+    /// Path time from which the desired path is outside the workspace.
+    workspace_end: Option<f64>,
+    /// The scenario's lookahead method, else the paper's.
+    lookahead: Method,
+}
+
+impl ScreenSettings {
+    fn of(scenario: &Scenario, opts: &FeasibleOptions, tau0: f64) -> Result<ScreenSettings, Error> {
+        let Scenario { robot, initial, path, method, options, .. } = scenario;
+        // The screening is the three-link robot's (the fiber of a pose in closed form).
+        robot.require_three_links()?;
+        let leaves = validate(robot, crate::task::Task::Pose, initial, path, method, options)?;
+        let bad = |field: &str, message: String| {
+            Err(Error::InvalidParameter { field: field.into(), message })
+        };
+        let (s0, s1) = FEASIBLE_STEP_RANGE_DEG;
+        let deg = opts.step.to_degrees();
+        if !(deg.is_finite() && deg >= s0 * (1.0 - 1e-9) && deg <= s1 * (1.0 + 1e-9)) {
+            return bad("step", format!("must be in [{s0}, {s1}]°, got {}°", show_number(deg)));
+        }
+        let la = match method {
+            Method::Lookahead(_) => method.clone(),
+            _ => Method::paper("lookahead").expect("lookahead is a method"),
+        };
+        let Method::Lookahead(LookaheadOptions { screen_dt, .. }) = la else { unreachable!() };
+        let dt = opts.dt.unwrap_or(screen_dt.max(options.step));
+        let (d0, d1) = super::SCREEN_DT_RANGE_S;
+        if !(dt.is_finite() && (d0..=d1).contains(&dt)) {
+            return bad("dt", format!("must be in [{d0}, {d1}] s, got {}", show_number(dt)));
+        }
+        let duration = path.duration() - tau0;
+        let samples_budget = 2.0 * (2.0 * PI / opts.step).ceil() + 2.0;
+        let work = samples_budget * (duration / dt).ceil();
+        if work > MAX_SCREEN_WORK {
+            return bad(
+                "step",
+                format!(
+                    "with dt = {dt} s over the {duration} s path gives {work:.3e} integration \
+                     steps; at most {MAX_SCREEN_WORK:e} (the work budget): use a coarser step or dt"
+                ),
+            );
+        }
+        Ok(ScreenSettings {
+            threshold: method.threshold().unwrap_or(super::PAPER_KAPPA0),
+            dt,
+            // The screening ends at the first unreachable sample.
+            workspace_end: leaves.as_ref().and_then(Stop::workspace_tau),
+            lookahead: la,
+        })
+    }
+}
+
+/// A configuration of a pose's fiber and the simulated tracking of the rest of the path from
+/// it ([`fiber_futures`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FiberFuture {
+    /// The configuration: `φ0` and `θ1, θ2` within π of the current state's, `θ3` closing its
+    /// end-effector attitude exactly (a reconfiguration target).
+    pub state: State,
+    /// Its simulated tracking from the path time of the screening to the end of the path
+    /// (`first_below` and `tracked_until` are path times).
+    pub sample: FeasibleSample,
+}
+
+/// The fiber of `state`'s end-effector pose screened from path time `tau` (a trigger of a
+/// plan of `scenario`: its state and `τ`): every configuration on the grid of base attitudes
+/// `opts.step` (both elbow branches, every reachable arc), with its simulated tracking of the
+/// rest of the path as [`feasible_attitudes`] simulates it from the path's start (the plan's
+/// tracking law at the screening step, the screening's stops). In grid order, positive branch
+/// first. The scenario and options are checked as for [`feasible_attitudes`] (`tolerance` is
+/// not used); `tau` must be in `[0, duration]` and `state` a state of the robot (errors name
+/// `tau`, `state`). Parallel over the grid; the result does not depend on the number of
+/// threads.
+pub fn fiber_futures(
+    scenario: &Scenario,
+    tau: f64,
+    state: &State,
+    opts: &FeasibleOptions,
+) -> Result<Vec<FiberFuture>, Error> {
+    let Scenario { robot, path, options, .. } = scenario;
+    let duration = path.duration();
+    if !(tau.is_finite() && (0.0..=duration).contains(&tau)) {
+        return Err(Error::InvalidParameter {
+            field: "tau".into(),
+            message: format!("must be in [0, {}] s, got {}", duration, show_number(tau)),
+        });
+    }
+    robot.check_state(state).map_err(|e| Error::InvalidArgument { what: format!("state: {e}") })?;
+    let settings = ScreenSettings::of(scenario, opts, tau)?;
+    let core = Core { robot, path, gain: options.feedback_gain, law: Law::Rmrc };
+    let screen = Screen {
+        core: &core,
+        options,
+        threshold: settings.threshold,
+        dt: settings.dt,
+        workspace_end: settings.workspace_end,
+    };
+    let current = [state.base_attitude, state.joints[0], state.joints[1], state.joints[2]];
+    let starts =
+        lookahead::screen_fiber(&screen, &robot.pose(state), tau, &current, opts.step, None)?;
+    let mut order: Vec<&Start> = starts.iter().collect();
+    order.sort_by_key(|s| (s.branch != Branch::Positive, s.arc, s.index));
+    Ok(order
+        .iter()
+        .map(|s| FiberFuture {
+            state: lookahead::state_of(&s.y),
+            sample: sample(s.branch, s.phi0, &s.reach, duration),
+        })
+        .collect())
 }
 
 fn sample(branch: Branch, phi0: f64, r: &Reach, duration: f64) -> FeasibleSample {

@@ -66,7 +66,7 @@ mod violations;
 pub use crate::numeric::damping_factors;
 pub use feasible::{
     FEASIBLE_STEP_RANGE_DEG, FeasibleAttitudes, FeasibleInterval, FeasibleOptions, FeasibleSample,
-    MAX_SCREEN_WORK, StartChoice, feasible_attitudes,
+    FiberFuture, MAX_SCREEN_WORK, StartChoice, feasible_attitudes, fiber_futures,
 };
 pub use limits::{
     BASE_RATE_LIMIT_RANGE_DEG_S, EXCURSION_DEG_RANGE, EXCURSION_M_RANGE,
