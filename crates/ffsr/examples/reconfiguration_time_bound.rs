@@ -155,7 +155,7 @@ fn report(
         (None, None) => String::new(),
     };
     let joints = if opts.wrap_joints { "joints mod 360°" } else { "joints literal" };
-    let lattice = format!("a {}° lattice ({joints}{bound})", opts.grid_step.to_degrees());
+    let lattice = format!("a {:.2}° lattice ({joints}{bound})", opts.grid_step.to_degrees());
     match min_reconfiguration_time(robot, start, &states, rate, opts)? {
         Some(best) => {
             let (t, k) = &targets[best.target];

@@ -23,14 +23,41 @@
 //! the holonomy between two nearby paths is the curl of `F` over the thin strip between
 //! them). It is not a certified bound; its change with `h` shows how far from converged it is.
 //! It answers what no single solver run can: whether a duration is out of reach for *every*
-//! joint path. On the
-//! paper path, lookahead's preparatory reconfiguration needs ≈ 3.9 s to any start whose future
-//! keeps `κ ≥ 0.07` (3.92 / 3.96 / 3.92 s on 4° / 3° / 2° lattices; the example
-//! `reconfiguration_time_bound`).
+//! joint path.
 //!
-//! Work: `(2·⌈T ω/h⌉ + 1)³` lattice cells of 56 bytes (checked against [`MAX_LATTICE_CELLS`])
-//! times 27 moves per step; parallel over lattice planes (rayon), the same numbers for any
-//! number of threads.
+//! **Excursion bound** ([`MinTimeOptions::excursion`]). With zero momentum and the CoM at rest
+//! every body turns with the base about the CoM: `r_e(φ0, θ) = R(φ0) p(θ)`, `p(θ) = r_e(0, θ)`,
+//! and `φ_e = φ0 + Σθ`. So at a joint node the base attitudes that keep the end-effector
+//! within `b_m` and `b_rad` of its start pose are the arcs
+//! `φ0 ∈ ∠r_e0 − ∠p ± acos((|p|² + |r_e0|² − b_m²) / (2|p||r_e0|)) + 2πk` intersected with
+//! `φ_e0 − Σθ ± b_rad`, and each node's range is clipped to them after every step (a range the
+//! clip would split in two is an error, not a guess). The bound is checked at the nodes only:
+//! between two nodes the joints move by at most `h` each and the end-effector follows the
+//! chord of its end points to second order in `h` (`(Σ_j L̂_j Δφ_j²)/8`, Δφ_j the change of
+//! body `j`'s attitude along the move), inside the convex set `|r − r_e0| ≤ b_m`,
+//! `|φ − φ_e0| ≤ b_rad` whenever both ends are, up to that `O(h²)` — the order of the
+//! lattice's other errors, so the refinement that shows convergence covers it too.
+//!
+//! **Wrapped joints** ([`MinTimeOptions::wrap_joints`]). Revolute joints without ranges: the
+//! lattice is the torus of `2π/h` cells a joint, for any horizon. Walks that reach one cell
+//! with different turns of the joints (lifts `θ + 2πk`) reach different base attitudes — the
+//! base turns with every turn of a joint, `∮F_i dθ_i` — so a cell keeps one range per lift
+//! (ranges that overlap are merged: their union is one interval, and it stays one as both
+//! grow), at most [`MinTimeOptions::lift_ranges`]; more is an error. On a short horizon (no
+//! walk can go round) the programme is the literal one.
+//!
+//! Figures (the example `reconfiguration_time_bound`, 50 °/s, on 4° / 3° / 2° lattices): on the
+//! paper path, lookahead's preparatory reconfiguration needs ≈ 3.9 s to any start whose future
+//! keeps `κ ≥ 0.07` (3.92 / 3.96 / 3.92 s); within the `paper-smooth` excursion bound (1 m,
+//! 10°) ≈ 15.2 s (15.68 / 15.42 / 15.24 s). On the heavy servicer of `docs/src/qsm.md`, from
+//! qsm's first trigger to any fiber configuration whose future keeps `κ ≥ 0.07`, joints
+//! wrapped: 21.44 s on the 4° lattice.
+//!
+//! Work: `(2·⌈T ω/h⌉ + 1)³` lattice cells of 24 + 24 + 24 bytes (two range buffers and the
+//! field; 16 more with a position bound), periodic `(2π/h)³` cells of `24·lift_ranges` bytes a
+//! buffer (checked against [`MAX_LATTICE_CELLS`], [`MAX_LATTICE_RANGES`] and, cells times
+//! steps, [`MAX_LATTICE_WORK`]) times 27 moves per step; parallel over lattice planes (rayon),
+//! the same numbers for any number of threads.
 
 use super::excursion::ExcursionBound;
 use crate::angle::wrap_pi;

@@ -7,7 +7,7 @@ use ffsr::Pose;
 use ffsr::ik::{Branch, position_ik};
 use ffsr::planner::{
     FeasibleOptions, LookaheadOptions, Method, Phase, Plan, QsmOptions, Scenario, Stop, StopClass,
-    TimescaleOptions, Trigger, feasible_attitudes,
+    TimescaleOptions, Trigger, feasible_attitudes, fiber_futures,
 };
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -186,6 +186,40 @@ fn feasible_attitudes_checks_its_inputs() {
     // The work budget: 0.01° at 0.1 ms.
     let e = err(FeasibleOptions { step: 0.01 * DEG, dt: Some(1e-4), ..Default::default() });
     assert!(e.contains("work budget"), "{e}");
+}
+
+/// The fiber screened from a trigger: from the path's start it is feasible_attitudes'
+/// screening sample for sample; from qsm's first trigger every configuration is on the
+/// trigger pose's fiber (direct kinematics) and its future starts at the trigger's path time.
+#[test]
+fn fiber_futures_screens_the_fiber_of_a_trigger() {
+    let sc = Scenario::paper("qsm").unwrap();
+    let o = FeasibleOptions { step: 2.0 * DEG, ..Default::default() };
+    let f = feasible_attitudes(&sc, &o).unwrap();
+    let at_start = fiber_futures(&sc, 0.0, &sc.initial, &o).unwrap();
+    assert_eq!(at_start.len(), f.samples.len());
+    for (a, b) in at_start.iter().zip(&f.samples) {
+        assert_eq!(&a.sample, b);
+    }
+    let plan = sc.run().unwrap();
+    let r = &plan.reconfigurations[0];
+    let futures = fiber_futures(&sc, r.tau, &r.start, &o).unwrap();
+    assert!(futures.len() > 100, "{}", futures.len());
+    let pose = sc.robot.pose(&r.start);
+    let mut completes = 0;
+    for f in &futures {
+        let p = sc.robot.pose(&f.state);
+        let miss = (p.x - pose.x).hypot(p.y - pose.y).max((p.attitude - pose.attitude).abs());
+        assert!(miss < 1e-9, "{:?}: {miss}", f.state);
+        assert!(f.sample.tracked_until >= r.tau);
+        assert!(f.sample.first_below.is_none_or(|t| t >= r.tau));
+        completes += f.sample.completes as usize;
+    }
+    assert!(completes > 0);
+    let err = |tau: f64| fiber_futures(&sc, tau, &r.start, &o).unwrap_err().to_string();
+    assert!(err(-1.0).contains("tau"));
+    assert!(err(f64::NAN).contains("tau"));
+    assert!(err(sc.path.duration() + 1.0).contains("tau"));
 }
 
 /// Time scaling keeps every rate at or below the limit with exact tracking, slows down
