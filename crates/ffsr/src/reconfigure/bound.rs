@@ -51,7 +51,7 @@
 //! keeps `κ ≥ 0.07` (3.92 / 3.96 / 3.92 s); within the `paper-smooth` excursion bound (1 m,
 //! 10°) ≈ 15.2 s (15.68 / 15.42 / 15.24 s). On the heavy servicer of `docs/src/qsm.md`, from
 //! qsm's first trigger to any fiber configuration whose future keeps `κ ≥ 0.07`, joints
-//! wrapped: 21.44 s on the 4° lattice.
+//! wrapped: ≈ 21.5 s (21.44 / 21.48 / 21.48 s).
 //!
 //! Work: `(2·⌈T ω/h⌉ + 1)³` lattice cells of 24 + 24 + 24 bytes (two range buffers and the
 //! field; 16 more with a position bound), periodic `(2π/h)³` cells of `24·lift_ranges` bytes a
