@@ -35,6 +35,7 @@ mod spatial_contract;
 mod spatial_dynamics;
 mod spatial_limits;
 mod spatial_qsm;
+mod spatial_sweep;
 mod study;
 mod study_family;
 mod study_shards;

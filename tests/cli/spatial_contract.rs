@@ -150,8 +150,11 @@ fn the_ur5_example_keeps_its_documented_behaviour() {
     let none = plan(&f, &dir.path().join("none"), &["--method", "none"]);
     assert_eq!(none["completed"], false);
     assert_eq!(none["stop_class"], "singular");
+    // The step from 4.903 s would jump over the singular surface (det J_g changes sign).
     let at = none["singular_at"].as_f64().unwrap();
-    assert!((at - 4.908).abs() < 5e-4, "{at}");
+    assert!((at - 4.903).abs() < 5e-4, "{at}");
+    assert!(none["stop_reason"].as_str().unwrap().contains("det J_g changed sign"));
+    assert!(none["max_tracking_error"]["position_m"].as_f64().unwrap() < 1e-9);
     let dls = plan(&f, &dir.path().join("dls"), &[]);
     assert_eq!(dls["completed"], true, "{}", dls["stop_reason"]);
     assert!(dls["stop_class"].is_null());

@@ -135,15 +135,14 @@ fn base_rate_chords(csv: &Csv) -> Vec<f64> {
 }
 
 #[test]
-fn a_base_rate_and_an_excursion_bound_are_reported_against_the_records() {
+fn a_base_rate_is_reported_against_the_records_and_an_excursion_bound_is_kept() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("tight");
-    let limits = "base_rate_deg_s = 3\nexcursion_m = 1e-6\nexcursion_deg = 1e-6";
-    let s = plan(&scenario(dir.path(), "tight", limits), &out);
+    let s = plan(&scenario(dir.path(), "tight", "base_rate_deg_s = 3"), &out);
     assert_eq!(s["completed"], true, "{}", s["stop_reason"]);
     let v = s["limit_violations"].as_array().unwrap();
     let kinds: Vec<&str> = v.iter().map(|e| e["limit"].as_str().unwrap()).collect();
-    assert_eq!(kinds, ["base_rate", "excursion_m", "excursion_deg"], "{v:?}");
+    assert_eq!(kinds, ["base_rate"], "{v:?}");
     // The loop is timed under the base-rate limit (tracking peaks at 3.9 °/s); tracking is not,
     // and its peak is the
     // reported worst (our own chords of the recorded quaternions).
@@ -161,11 +160,17 @@ fn a_base_rate_and_an_excursion_bound_are_reported_against_the_records() {
     let b = &v[0];
     assert_eq!(b["phase"], "track");
     assert!((num(&b["worst"]) - track).abs() <= 1e-6 * track, "{b} vs {track}");
-    // The excursion's worst is the reconfiguration's reported largest excursion.
-    let c = &s["reconfigurations"][0];
-    let m = &v[1];
-    assert_eq!(m["reconfiguration"], 1);
-    assert!((num(&m["worst"]) - num(&c["max_excursion"]["m"])).abs() <= 1e-9, "{m} {c}");
+    // No loop of this trigger keeps the tool within 1 µm of its pose: a `limit` stop at the
+    // trigger (the loop taken without the bound moves it by decimetres).
+    let taken = num(&s["reconfigurations"][0]["max_excursion"]["m"]);
+    assert!(taken > 0.05, "{taken}");
+    let limits = "base_rate_deg_s = 3\nexcursion_m = 1e-6\nexcursion_deg = 1e-6";
+    let bounded = plan(&scenario(dir.path(), "bounded", limits), &dir.path().join("bounded"));
+    assert_eq!(bounded["completed"], false);
+    assert_eq!(bounded["stop_class"], "limit", "{}", bounded["stop_reason"]);
+    let why = bounded["stop_reason"].as_str().unwrap();
+    assert!(why.contains("limits.excursion_m") && why.contains("smallest excursion"), "{why}");
+    assert!(bounded["reconfigurations"].as_array().unwrap().is_empty());
 }
 
 #[test]

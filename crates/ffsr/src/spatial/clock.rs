@@ -32,7 +32,9 @@
 use super::base_motion::rkmk4_turn;
 use super::kinematics::Core;
 use super::model::SpatialRobot;
-use super::tracking::{Tracking, TrackingMethod, TrackingRecord, TrackingScenario, frames};
+use super::tracking::{
+    Config, SpatialTracker, Tracking, TrackingMethod, TrackingRecord, TrackingScenario, frames,
+};
 use crate::error::Error;
 use crate::numeric::hermite::Cubic;
 use crate::planner::{Phase, Stop};
@@ -90,8 +92,10 @@ fn base_slope(robot: &SpatialRobot, core: &mut Core, p: &[Cubic], sigma: f64) ->
     p.iter().enumerate().fold(Vector3::zeros(), |w, (i, c)| w + core.bw(i) * c.slope(sigma))
 }
 
-/// The base orientation at `σ` of interval `i`: one RKMK4 step from the sample `i` along the
-/// interval's Hermite joint path.
+/// The base orientation at `σ` of interval `i`: RKMK4 from the sample `i` along the
+/// interval's Hermite joint path, in `m = ⌈max_j |θ_j(σ) − θ_j(0)| / ORIENTATION_SUBSTEP⌉`
+/// equal substeps (at most [`MAX_ORIENTATION_SUBSTEPS`]): RKMK4's error grows with the joint
+/// motion of a step, which near a singularity is large even over one grid interval.
 fn orientation(
     robot: &SpatialRobot,
     core: &mut Core,
@@ -100,9 +104,21 @@ fn orientation(
     sigma: f64,
 ) -> UnitQuaternion<f64> {
     let p = seg.cubics(i);
-    let w = [0.0, 0.5 * sigma, sigma].map(|s| base_slope(robot, core, &p, s));
-    seg.0[i].r0 * UnitQuaternion::from_scaled_axis(rkmk4_turn(w, sigma).0)
+    let moved = p.iter().fold(0.0, |m: f64, c| m.max((c.value(sigma) - c.value(0.0)).abs()));
+    let m = ((moved / ORIENTATION_SUBSTEP).ceil() as usize).clamp(1, MAX_ORIENTATION_SUBSTEPS);
+    let d = sigma / m as f64;
+    (0..m).fold(seg.0[i].r0, |r0, j| {
+        let a = j as f64 * d;
+        let w = [a, a + 0.5 * d, a + d].map(|s| base_slope(robot, core, &p, s));
+        r0 * UnitQuaternion::from_scaled_axis(rkmk4_turn(w, d).0)
+    })
 }
+
+/// Largest joint motion (rad) of one RKMK4 substep of [`orientation`].
+const ORIENTATION_SUBSTEP: f64 = 0.01;
+
+/// Substeps of [`orientation`] at most (a turn of joint motion at [`ORIENTATION_SUBSTEP`]).
+const MAX_ORIENTATION_SUBSTEPS: usize = 64;
 
 impl SpatialRobot {
     /// [`SpatialRobot::track`] with a declared acceleration limit: the geometric path
@@ -234,12 +250,28 @@ impl SpatialRobot {
             }
             _ => 0.0,
         };
+        let tracker = SpatialTracker::new(self, s);
         segment::visit_clocked(&seg, &law, h, true, |at: Clocked| {
             let r0 = match at.knot {
                 Some(k) => seg.0[k].r0,
                 None => orientation(self, &mut core, &seg, at.interval.0, at.interval.1),
             };
-            self.fill(at.y, &mut core).expect("joints of a record");
+            // Between samples the Hermite joints and the integrated base are off the path by
+            // the interpolation error (O(h⁴) in the joints' fourth derivative, large near a
+            // singularity): the exact methods take the tracked state there instead, one
+            // step of the law from the sample before, projected onto the path.
+            let (q, r0) = match (at.knot, s.method) {
+                (Some(_), _) | (None, TrackingMethod::Dls { .. }) => (at.y.to_vec(), r0),
+                (None, _) => {
+                    let k = &seg.0[at.interval.0];
+                    let from = Config { q: k.q.clone(), r0: k.r0 };
+                    match tracker.state_at(&from, k.tau, at.tau) {
+                        Some(c) => (c.q, c.r0),
+                        None => (at.y.to_vec(), r0),
+                    }
+                }
+            };
+            self.fill(&q, &mut core).expect("joints of a record");
             let (base, ee) = frames(self, &core, &r0);
             let desired = s.path.sample(at.tau).pose;
             let kappa = core.kappa();
@@ -247,7 +279,7 @@ impl SpatialRobot {
                 t: t0 + at.t,
                 tau: at.tau,
                 phase: Phase::Track,
-                joints: at.y.to_vec(),
+                joints: q,
                 rates: at.slope.iter().map(|v| v * at.speed).collect(),
                 base,
                 ee,

@@ -401,7 +401,7 @@ impl SpatialRobot {
             *col = c.column(i);
         }
         // κ from the columns just written rather than a second copy out of the core.
-        Ok(kappa_of_columns(cols))
+        Ok(det_of_columns(cols).abs())
     }
 
     /// [`SpatialRobot::base_twist_base_axes`] in the caller's workspace.
@@ -603,38 +603,45 @@ impl Core {
         [w[0], w[1], w[2], v[0], v[1], v[2]]
     }
 
-    /// κ of `J̃_g` (the world-axes rotation does not change it), see [`kappa_of_columns`].
+    /// κ of `J̃_g` (the world-axes rotation does not change it): `|`[`Core::det`]`|`.
     pub(crate) fn kappa(&self) -> f64 {
+        self.det().abs()
+    }
+
+    /// The signed `det J̃_g` for 6 joints (its sign is the sheet of the configuration: exact
+    /// tracking never changes it), κ otherwise; see [`det_of_columns`].
+    pub(crate) fn det(&self) -> f64 {
         let n = self.n;
         let cols: [[f64; 6]; MAX_JOINTS] =
             std::array::from_fn(|i| if i < n { self.column(i) } else { [0.0; 6] });
-        kappa_of_columns(&cols[..n])
+        det_of_columns(&cols[..n])
     }
 }
 
-/// κ of the 6×n matrix with columns `cols`: `|det|` by partial-pivot elimination for n = 6,
-/// else the square root of the Gram determinant by Cholesky (AVX2 copy as for `fill`).
-fn kappa_of_columns(cols: &[[f64; 6]]) -> f64 {
-    dispatch_avx2!(kappa_of_columns_avx2(cols), kappa_of_columns_with(Portable, cols))
+/// The 6×n matrix with columns `cols`: its signed `det` by partial-pivot elimination for
+/// n = 6 (κ is its magnitude), else κ, the square root of the Gram determinant by Cholesky
+/// (AVX2 copy as for `fill`).
+fn det_of_columns(cols: &[[f64; 6]]) -> f64 {
+    dispatch_avx2!(det_of_columns_avx2(cols), det_of_columns_with(Portable, cols))
 }
 
-/// [`kappa_of_columns_with`] compiled with AVX2 enabled, on AVX2 lanes.
+/// [`det_of_columns_with`] compiled with AVX2 enabled, on AVX2 lanes.
 ///
 /// # Safety
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn kappa_of_columns_avx2(cols: &[[f64; 6]]) -> f64 {
+unsafe fn det_of_columns_avx2(cols: &[[f64; 6]]) -> f64 {
     // SAFETY: the caller promises AVX2.
-    kappa_of_columns_with(unsafe { Avx2::new() }, cols)
+    det_of_columns_with(unsafe { Avx2::new() }, cols)
 }
 
 #[inline(always)]
-fn kappa_of_columns_with<B: Lanes>(b: B, cols: &[[f64; 6]]) -> f64 {
+fn det_of_columns_with<B: Lanes>(b: B, cols: &[[f64; 6]]) -> f64 {
     let n = cols.len();
     if let Ok(square) = <&[[f64; 6]; 6]>::try_from(cols) {
         // det J = det Jᵀ: eliminate the columns as rows.
-        return det6_lanes(b, square).abs();
+        return det6_lanes(b, square);
     }
     let mut gram = [[0.0; 6]; 6];
     let m = n.min(6);
@@ -897,8 +904,8 @@ mod tests {
                 assert_eq!(bits(&a), bits(&b));
                 let cols: Vec<[f64; 6]> = (0..a.n).map(|i| a.column(i)).collect();
                 // SAFETY: as above.
-                let fast = unsafe { kappa_of_columns_avx2(&cols) };
-                assert_eq!(fast.to_bits(), kappa_of_columns_with(Portable, &cols).to_bits());
+                let fast = unsafe { det_of_columns_avx2(&cols) };
+                assert_eq!(fast.to_bits(), det_of_columns_with(Portable, &cols).to_bits());
             }
         }
     }

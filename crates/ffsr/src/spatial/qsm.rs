@@ -450,11 +450,20 @@ impl SpatialRobot {
         let rate_limits = o.rate_trigger.then_some(limits);
         let mut screened = 0;
         let mut clear = 0;
-        let order: Vec<Candidate> = match o.target {
+        // The loops are solved in the ranked order; a candidate whose loop does not converge,
+        // leaves a joint range or (when declared) the excursion bound gives way to the next
+        // one, until `loops` loops are kept or `LOOP_ATTEMPTS_PER_LOOP × loops` are tried.
+        let mut tries = LoopTries::new(o.loops);
+        let cx = TryContext { robot: self, s, o, limits, at, h };
+        match o.target {
             Target::MaxKappa => {
                 cands.sort_by(|a, b| b.point.kappa.total_cmp(&a.point.kappa));
-                cands.truncate(o.loops);
-                cands
+                for c in cands {
+                    if tries.done() {
+                        break;
+                    }
+                    tries.attempt(&cx, c)?;
+                }
             }
             Target::Nearest | Target::Lookahead => {
                 for c in cands.iter_mut() {
@@ -471,83 +480,53 @@ impl SpatialRobot {
                         .total_cmp(&b.deficit)
                         .then(a.point.rotation.norm().total_cmp(&b.point.rotation.norm()))
                 });
-                let mut kept = Vec::new();
                 let mut rest = Vec::new();
-                for mut c in cands {
-                    if kept.len() < o.loops && screened < o.screened {
+                let mut ranked = cands.into_iter();
+                for mut c in ranked.by_ref() {
+                    if tries.done() {
+                        rest.push(c);
+                        break;
+                    }
+                    if screened < o.screened {
                         screened += 1;
                         let screen =
                             Screen { dt: o.screen_dt, floor: o.floor(), limits: rate_limits };
                         if self.screen_future(s, at.tau, &c.point.joints, &c.point.base, &screen)? {
                             c.clear = true;
                             clear += 1;
-                            kept.push(c);
+                            tries.attempt(&cx, c)?;
                             continue;
                         }
                     }
                     rest.push(c);
                 }
-                if kept.is_empty() {
-                    if o.target == Target::Lookahead {
-                        return Ok(Err(Stop::NoClearTarget {
-                            t: at.t,
-                            tau: at.tau,
-                            candidates: candidate_count,
-                            screened,
-                            floor: o.floor(),
-                        }));
+                rest.extend(ranked);
+                if clear == 0 && o.target == Target::Lookahead {
+                    return Ok(Err(Stop::NoClearTarget {
+                        t: at.t,
+                        tau: at.tau,
+                        candidates: candidate_count,
+                        screened,
+                        floor: o.floor(),
+                    }));
+                }
+                if tries.kept.is_empty() && o.target == Target::Nearest {
+                    // No clear future (or none reachable by a loop): the cheapest unscreened.
+                    tries.attempts = 0;
+                    for c in rest {
+                        if tries.done() {
+                            break;
+                        }
+                        tries.attempt(&cx, c)?;
                     }
-                    rest.truncate(o.loops);
-                    rest
-                } else {
-                    kept
                 }
-            }
-        };
-        // Solve the loops; the shortest one whose path keeps the ranges wins.
-        let mut best: Option<(SolvedLoop, Candidate, LoopLaw)> = None;
-        let mut failure = None;
-        for c in order {
-            let need = at.r0.inverse() * c.point.base;
-            let Some(l) = solve_loop(self, at.q, &c.point.joints, &need, limits, &o.solver) else {
-                failure = Some(Error::InvalidArgument {
-                    what: format!(
-                        "the loop to the target {:.3}° of base rotation did not converge",
-                        c.point.rotation.norm().to_degrees()
-                    ),
-                });
-                continue;
-            };
-            let (mut q, mut qp) = (vec![0.0; 6], vec![0.0; 6]);
-            let inside = (0..=RANGE_SAMPLES).all(|j| {
-                l.path.eval(j as f64 / RANGE_SAMPLES as f64, &mut q, &mut qp);
-                in_ranges(&q)
-            });
-            if !inside {
-                failure = Some(Error::InvalidArgument {
-                    what: "every solved loop leaves a joint range".into(),
-                });
-                continue;
-            }
-            let law = match LoopLaw::new(self, &l.path, limits, o.time_scaling, &s.declared) {
-                Ok(law) => law,
-                Err(e) => {
-                    failure = Some(e);
-                    continue;
-                }
-            };
-            if best.as_ref().is_none_or(|(_, _, b)| law.total() < b.total()) {
-                best = Some((l, c, law));
             }
         }
-        let Some(chosen) = best else {
-            return Ok(Err(Stop::Solver {
-                t: at.t,
-                tau: at.tau,
-                cause: failure.unwrap_or(Error::InvalidArgument { what: "no loop".into() }),
-            }));
+        let chosen = match tries.best() {
+            Ok(chosen) => chosen,
+            Err(cause) => return Ok(Err(cause.stop(at, &s.declared))),
         };
-        let (records, rec) = self.record_loop(s, limits, at, h, &chosen);
+        let (records, rec) = chosen;
         let rec = SpatialReconfiguration {
             fiber_points: fiber_count,
             candidates: candidate_count,
@@ -555,20 +534,6 @@ impl SpatialRobot {
             clear,
             ..rec
         };
-        if !(rec.closure_position <= CLOSURE_TOLERANCE
-            && rec.closure_orientation <= CLOSURE_TOLERANCE)
-        {
-            return Ok(Err(Stop::Solver {
-                t: at.t,
-                tau: at.tau,
-                cause: Error::InvalidArgument {
-                    what: format!(
-                        "the loop does not close: {:e} m, {:e} rad",
-                        rec.closure_position, rec.closure_orientation
-                    ),
-                },
-            }));
-        }
         Ok(Ok((records, rec)))
     }
 
@@ -599,13 +564,17 @@ impl SpatialRobot {
             } else {
                 law.state(&l.path, limits, j as f64 * h / stretch)
             };
-            r0 *= UnitQuaternion::from_scaled_axis(magnus6_step(
-                self,
-                &mut core,
-                &l.path,
-                s_prev,
-                sj - s_prev,
-            ));
+            // Magnus-6 in substeps of at most 1/RECORD_MAGNUS_STEPS of the loop parameter
+            // (a coarse plan step spans more of the loop than the constraint's quadrature
+            // step, and the closure must hold to 1e-9 whatever the step).
+            let m = ((sj - s_prev) * RECORD_MAGNUS_STEPS as f64).ceil().max(1.0) as usize;
+            let ds = (sj - s_prev) / m as f64;
+            for i in 0..m {
+                let s0 = s_prev + i as f64 * ds;
+                r0 *= UnitQuaternion::from_scaled_axis(magnus6_step(
+                    self, &mut core, &l.path, s0, ds,
+                ));
+            }
             s_prev = sj;
             if j == samples {
                 break;
@@ -673,6 +642,170 @@ impl SpatialRobot {
     }
 }
 
+/// Magnus steps per unit of the loop parameter at least when a loop is recorded
+/// ([`SpatialRobot::record_loop`]); twice the default quadrature of the constraint.
+const RECORD_MAGNUS_STEPS: usize = 256;
+
+/// Loops tried per loop kept at a trigger at most ([`LoopTries`]).
+pub const LOOP_ATTEMPTS_PER_LOOP: usize = 4;
+
+/// Why no loop was kept at a trigger, the most telling failure first.
+enum LoopFailure {
+    /// Loops converged and kept the ranges but each left the declared excursion bound;
+    /// the least excursion (m, rad).
+    Excursion((f64, f64)),
+    /// Loops converged but each left a joint range (the count and the last one's cause).
+    Ranges(usize, Error),
+    /// No loop converged, closed or could be timed (the last cause): a solver defect.
+    Solver(Error),
+}
+
+impl LoopFailure {
+    fn stop(self, at: &TriggerState<'_>, declared: &crate::planner::Limits) -> Stop {
+        let (t, tau) = (at.t, at.tau);
+        match self {
+            LoopFailure::Excursion((m, rad)) => Stop::Excursion {
+                t,
+                tau,
+                bound_m: declared.excursion_m,
+                bound_rad: declared.excursion_rad,
+                smallest: Some(crate::reconfigure::Excursion { position: m, attitude: rad }),
+            },
+            LoopFailure::Ranges(targets, cause) => Stop::JointRangePath { t, tau, targets, cause },
+            LoopFailure::Solver(cause) => Stop::Solver { t, tau, cause },
+        }
+    }
+}
+
+/// What every loop tried at a trigger shares.
+#[derive(Clone, Copy)]
+struct TryContext<'a> {
+    robot: &'a SpatialRobot,
+    s: &'a TrackingScenario,
+    o: &'a SpatialQsmOptions,
+    /// The joint-rate limits, rad/s.
+    limits: &'a [f64],
+    at: &'a TriggerState<'a>,
+    /// The plan's step, s.
+    h: f64,
+}
+
+/// The loops tried at a trigger: each candidate's loop is solved, checked against the joint
+/// ranges, timed, recorded at the plan's step and checked for closure (≤
+/// [`CLOSURE_TOLERANCE`]) and the declared excursion bound; the shortest kept one wins.
+struct LoopTries {
+    loops: usize,
+    attempts: usize,
+    /// The kept loops with their unrounded durations (s, the ranking).
+    kept: Vec<(f64, Vec<TrackingRecord>, SpatialReconfiguration)>,
+    /// Loops that converged, and of them those inside the ranges.
+    converged: usize,
+    inside: usize,
+    smallest_excursion: Option<(f64, f64)>,
+    last_range: Option<Error>,
+    last_solver: Option<Error>,
+}
+
+impl LoopTries {
+    fn new(loops: usize) -> LoopTries {
+        LoopTries {
+            loops,
+            attempts: 0,
+            kept: Vec::new(),
+            converged: 0,
+            inside: 0,
+            smallest_excursion: None,
+            last_range: None,
+            last_solver: None,
+        }
+    }
+
+    /// `loops` loops kept, or the attempts spent.
+    fn done(&self) -> bool {
+        self.kept.len() >= self.loops || self.attempts >= LOOP_ATTEMPTS_PER_LOOP * self.loops
+    }
+
+    fn attempt(&mut self, x: &TryContext<'_>, c: Candidate) -> Result<(), Error> {
+        let TryContext { robot, s, o, limits, at, h } = *x;
+        self.attempts += 1;
+        let need = at.r0.inverse() * c.point.base;
+        let Some(l) = solve_loop(robot, at.q, &c.point.joints, &need, limits, &o.solver) else {
+            self.last_solver = Some(Error::InvalidArgument {
+                what: format!(
+                    "the loop to the target {:.3}° of base rotation did not converge",
+                    c.point.rotation.norm().to_degrees()
+                ),
+            });
+            return Ok(());
+        };
+        self.converged += 1;
+        let (mut q, mut qp) = (vec![0.0; 6], vec![0.0; 6]);
+        let outside = (0..=RANGE_SAMPLES).find_map(|j| {
+            l.path.eval(j as f64 / RANGE_SAMPLES as f64, &mut q, &mut qp);
+            s.limits.iter().zip(&q).enumerate().find_map(|(i, (lim, v))| {
+                lim.range.filter(|(lo, hi)| !(lo..=hi).contains(&v)).map(|_| (i, *v))
+            })
+        });
+        if let Some((joint, angle)) = outside {
+            self.last_range = Some(Error::InvalidArgument {
+                what: format!(
+                    "its loop takes joint {} to {:.3}°, outside its URDF range",
+                    joint + 1,
+                    angle.to_degrees()
+                ),
+            });
+            return Ok(());
+        }
+        self.inside += 1;
+        let law = match LoopLaw::new(robot, &l.path, limits, o.time_scaling, &s.declared) {
+            Ok(law) => law,
+            Err(e) => {
+                self.last_solver = Some(e);
+                return Ok(());
+            }
+        };
+        let total = law.total();
+        let (records, rec) = robot.record_loop(s, limits, at, h, &(l, c, law));
+        if !(rec.closure_position <= CLOSURE_TOLERANCE
+            && rec.closure_orientation <= CLOSURE_TOLERANCE)
+        {
+            self.last_solver = Some(Error::InvalidArgument {
+                what: format!(
+                    "the loop does not close: {:e} m, {:e} rad",
+                    rec.closure_position, rec.closure_orientation
+                ),
+            });
+            return Ok(());
+        }
+        let (m, rad) = rec.max_excursion;
+        let over = s.declared.excursion_m.is_some_and(|b| m > b)
+            || s.declared.excursion_rad.is_some_and(|b| rad > b);
+        if over {
+            let e = self.smallest_excursion.get_or_insert((m, rad));
+            *e = (e.0.min(m), e.1.min(rad));
+            return Ok(());
+        }
+        self.kept.push((total, records, rec));
+        Ok(())
+    }
+
+    /// The shortest kept loop, or why there is none.
+    fn best(self) -> Result<(Vec<TrackingRecord>, SpatialReconfiguration), LoopFailure> {
+        let none = || Error::InvalidArgument { what: "no loop".into() };
+        let best = self.kept.into_iter().reduce(|a, b| if b.0 < a.0 { b } else { a });
+        match best {
+            Some((_, records, rec)) => Ok((records, rec)),
+            None => Err(match (self.smallest_excursion, self.inside, self.converged) {
+                (Some(e), _, _) => LoopFailure::Excursion(e),
+                (None, 0, n) if n > 0 => {
+                    LoopFailure::Ranges(n, self.last_range.unwrap_or_else(none))
+                }
+                _ => LoopFailure::Solver(self.last_solver.unwrap_or_else(none)),
+            }),
+        }
+    }
+}
+
 /// The screening's keeper ([`SpatialRobot::screen_future`]): the future is clear when the
 /// walk reaches the path's end with every state at `κ ≥ floor`, finite, within the rate
 /// limits (when given) and the tracking tolerance, and no step stopped.
@@ -710,10 +843,15 @@ impl<'t> Keeper<SpatialTracker<'t>> for Screening<'_, '_> {
     }
     fn moved(
         &mut self,
-        _: &mut AtOf<SpatialTracker<'t>>,
+        at: &mut AtOf<SpatialTracker<'t>>,
         step: &Step<SpatialTracker<'t>>,
     ) -> After {
-        if step.range_exit.is_some() { After::End } else { After::Accept }
+        // A step over the singular surface does not keep κ ≥ floor between its ends.
+        if step.range_exit.is_some() || at.e.unresolved(&step.e) {
+            After::End
+        } else {
+            After::Accept
+        }
     }
 }
 
@@ -743,7 +881,9 @@ impl Triggers for Reconfigures<'_, '_> {
         let (o, limits, n) = (self.o, self.limits, self.robot.dof());
         let (tau, t) = (at.tau, at.tau + log.offset);
         let e1 = &step.e;
-        let trigger = if e1.kappa.is_nan() || e1.kappa < o.threshold {
+        // A step over the singular surface or too coarse for the motion beside a singularity
+        // ([`Eval::unresolved`]): a κ trigger too.
+        let trigger = if e1.kappa.is_nan() || e1.kappa < o.threshold || at.e.unresolved(e1) {
             Trigger::Kappa
         } else if o.rate_trigger && (0..n).any(|i| e1.qd[i].is_nan() || e1.qd[i].abs() > limits[i])
         {

@@ -805,6 +805,12 @@ pub(super) struct Eval {
     pub(super) qd: [f64; MAX_JOINTS],
     pub(super) omega_base: Vector3<f64>,
     pub(super) kappa: f64,
+    /// The signed `det J̃_g` (6 joints; κ otherwise).
+    pub(super) det: f64,
+    /// For a stepped state of an exact method, the pose error of the step before its
+    /// projection onto the path (or after, if larger: the projection failed), m and rad —
+    /// the step's local error; 0 otherwise.
+    pub(super) step_error: f64,
     pub(super) damping: f64,
     pub(super) ee: Isometry3<f64>,
     pub(super) base: Isometry3<f64>,
@@ -818,6 +824,18 @@ impl Eval {
     }
     pub(super) fn max_rate(&self, n: usize) -> f64 {
         self.qd[..n].iter().fold(0.0, |a: f64, v| a.max(v.abs()))
+    }
+    /// Whether `det J̃_g` has the other sign at `next`: the step between the two states
+    /// crossed the singular surface, which exact tracking cannot (`det J_g` keeps its sign
+    /// along an exact motion, so the integration stepped over a singularity).
+    pub(super) fn crossed(&self, next: &Eval) -> bool {
+        self.det * next.det < 0.0
+    }
+    /// Whether the step to `next` is not resolved at its length: it crossed the singular
+    /// surface ([`Eval::crossed`]) or its local error exceeds [`STEP_TOLERANCE`] — the
+    /// joint motion within the step is too fast for the step (a singularity close by).
+    pub(super) fn unresolved(&self, next: &Eval) -> bool {
+        self.crossed(next) || next.step_error.is_nan() || next.step_error > STEP_TOLERANCE
     }
 }
 
@@ -899,9 +917,86 @@ pub(super) fn frames(
     (base, ee)
 }
 
+/// Pose error (m and rad) above which a tracking step of an exact method is projected back
+/// onto the path ([`SpatialTracker::project`]): a hundredth of the 1e-9 m and rad the exact
+/// methods promise, so a step RK4 resolves to 1e-13 as usual is left as it is.
+pub const PROJECTION_TOLERANCE: f64 = 1e-11;
+
+/// Largest local error (m and rad) of a tracking step of an exact method that counts as
+/// resolved ([`Eval::unresolved`]). RK4 leaves 1e-13 at the examples' 1 ms, 1e-8 at a coarse
+/// 10 ms on fast paths and up to 2e-6 beside a wrist singularity (κ ≈ 2e-5); a step that
+/// jumps past a singularity leaves 1e-3 and more, where the projection may land on another
+/// configuration of the pose.
+pub const STEP_TOLERANCE: f64 = 1e-5;
+
+/// Newton steps of one projection (each one squares the relative error; two suffice from the
+/// 1e-6 an RK4 step near a singularity leaves).
+const PROJECTION_ITERATIONS: usize = 4;
+
 /// Iterations the SVD may take before its rates count as not finite (it converges in a few
 /// dozen on any finite 6×n matrix; the bound keeps a degenerate input from spinning).
 const SVD_MAX_ITERATIONS: usize = 1000;
+
+/// The rates `q̇ = J_g⁺ V` of a filled core (its `κ = kappa`) at base orientation `r0` (`J_g`
+/// in world axes): an LU solve when square and undamped, else the SVD, damped by `λ² = damping`. A singular
+/// or non-finite `J_g` or command gives non-finite rates, which the callers report.
+fn solve_rates(
+    core: &Core,
+    r0: &UnitQuaternion<f64>,
+    n: usize,
+    (cmd, kappa, damping): (&Vector6<f64>, f64, f64),
+) -> [f64; MAX_JOINTS] {
+    // J_g in world axes.
+    let rot = r0.to_rotation_matrix().into_inner();
+    let entry = |r: usize, i: usize| {
+        let v = if r < 3 { rot * core.jw(i) } else { rot * core.jv(i) };
+        v[r % 3]
+    };
+    let mut qd = [0.0; MAX_JOINTS];
+    fn finite<'a>(v: impl IntoIterator<Item = &'a f64>) -> bool {
+        v.into_iter().all(|x| x.is_finite())
+    }
+    if !(finite(cmd.iter()) && kappa.is_finite()) {
+        // Nothing to solve: the caller reports the non-finite rates.
+        qd[..n].fill(f64::NAN);
+    } else if n == 6 && damping == 0.0 {
+        // Square and undamped: J_g⁺ = J_g⁻¹, an LU solve (no allocation); a singular or
+        // non-finite J_g gives non-finite rates, which the caller reports.
+        let j = nalgebra::Matrix6::from_fn(entry);
+        match j.lu().solve(cmd) {
+            Some(x) if finite(j.iter()) => qd[..6].copy_from_slice(x.as_slice()),
+            _ => qd[..6].fill(f64::INFINITY),
+        }
+    } else {
+        let j = DMatrix::from_fn(6, n, entry);
+        let svd = if finite(j.iter()) {
+            j.try_svd(true, true, f64::EPSILON, SVD_MAX_ITERATIONS)
+        } else {
+            None
+        };
+        match svd {
+            None => qd[..n].fill(f64::NAN),
+            Some(svd) => {
+                let (u, vt) = (svd.u.as_ref().expect("u"), svd.v_t.as_ref().expect("v_t"));
+                let ut_cmd = u.transpose() * DVector::from_column_slice(cmd.as_slice());
+                for (i, sigma) in svd.singular_values.iter().enumerate() {
+                    let gain = if damping > 0.0 {
+                        sigma / (sigma * sigma + damping)
+                    } else if *sigma > 0.0 {
+                        1.0 / sigma
+                    } else {
+                        f64::INFINITY
+                    };
+                    let c = gain * ut_cmd[i];
+                    for m in 0..n {
+                        qd[m] += c * vt[(i, m)];
+                    }
+                }
+            }
+        }
+    }
+    qd
+}
 
 /// A state of spatial tracking: the joints `q` (rad, m) and the base orientation `R0`.
 #[derive(Debug, Clone, PartialEq)]
@@ -946,7 +1041,8 @@ impl<'a> SpatialTracker<'a> {
         let core = &mut *self.core.borrow_mut();
         let n = robot.dof();
         robot.fill(q, core)?;
-        let kappa = core.kappa();
+        let det = core.det();
+        let kappa = det.abs();
         let (base, ee) = frames(robot, core, r0);
         let d = s.path.sample(tau);
         let e_r = (d.pose.rotation * ee.rotation.inverse()).scaled_axis();
@@ -966,65 +1062,82 @@ impl<'a> SpatialTracker<'a> {
             }
             _ => 0.0,
         };
-        // J_g in world axes.
-        let rot = r0.to_rotation_matrix().into_inner();
-        let entry = |r: usize, i: usize| {
-            let v = if r < 3 { rot * core.jw(i) } else { rot * core.jv(i) };
-            v[r % 3]
-        };
-        let mut qd = [0.0; MAX_JOINTS];
-        fn finite<'a>(v: impl IntoIterator<Item = &'a f64>) -> bool {
-            v.into_iter().all(|x| x.is_finite())
-        }
-        if !(finite(cmd.iter()) && kappa.is_finite()) {
-            // Nothing to solve: the caller reports the non-finite rates.
-            qd[..n].fill(f64::NAN);
-        } else if n == 6 && damping == 0.0 {
-            // Square and undamped: J_g⁺ = J_g⁻¹, an LU solve (no allocation); a singular or
-            // non-finite J_g gives non-finite rates, which the caller reports.
-            let j = nalgebra::Matrix6::from_fn(entry);
-            match j.lu().solve(&cmd) {
-                Some(x) if finite(j.iter()) => qd[..6].copy_from_slice(x.as_slice()),
-                _ => qd[..6].fill(f64::INFINITY),
-            }
-        } else {
-            let j = DMatrix::from_fn(6, n, entry);
-            let svd = if finite(j.iter()) {
-                j.try_svd(true, true, f64::EPSILON, SVD_MAX_ITERATIONS)
-            } else {
-                None
-            };
-            match svd {
-                None => qd[..n].fill(f64::NAN),
-                Some(svd) => {
-                    let (u, vt) = (svd.u.as_ref().expect("u"), svd.v_t.as_ref().expect("v_t"));
-                    let ut_cmd = u.transpose() * DVector::from_column_slice(cmd.as_slice());
-                    for (i, sigma) in svd.singular_values.iter().enumerate() {
-                        let gain = if damping > 0.0 {
-                            sigma / (sigma * sigma + damping)
-                        } else if *sigma > 0.0 {
-                            1.0 / sigma
-                        } else {
-                            f64::INFINITY
-                        };
-                        let c = gain * ut_cmd[i];
-                        for m in 0..n {
-                            qd[m] += c * vt[(i, m)];
-                        }
-                    }
-                }
-            }
-        }
+        let qd = solve_rates(core, r0, n, (&cmd, kappa, damping));
         let mut omega_base = Vector3::zeros();
         for i in 0..n {
             omega_base += core.bw(i) * qd[i];
         }
-        Ok(Eval { qd, omega_base, kappa, damping, ee, base, desired: d })
+        Ok(Eval { qd, omega_base, kappa, det, step_error: 0.0, damping, ee, base, desired: d })
     }
 
     /// The law at `c`, path time `tau`.
     pub(super) fn eval(&self, c: &Config, tau: f64) -> Result<Eval, Error> {
         self.eval_at(tau, &c.q, &c.r0)
+    }
+
+    /// The tracked state at path time `tau1 ∈ (tau0, tau0 + h]` from the state `c` at `tau0`:
+    /// one step of the law ([`SpatialTracker::step`], RK4 with RKMK4) projected onto the path
+    /// ([`SpatialTracker::project`]) — a state between two samples of a tracking as exact as
+    /// the samples themselves. `None` when the step is not finite.
+    pub(super) fn state_at(&self, c: &Config, tau0: f64, tau1: f64) -> Option<Config> {
+        let e = self.eval(c, tau0).ok()?;
+        let next = self.step(c, (tau0, tau1), &e, false).ok()?.ok()?;
+        let e = self.eval(&next, tau1).ok()?;
+        Some(self.project(next, e, tau1).ok()?.0)
+    }
+
+    /// Newton projection of the stepped state `c` onto the desired pose `d` of its path time,
+    /// for the exact methods (not `dls`, whose damping leaves the path on purpose): while the
+    /// pose error `ε = max(|p_d − p_e|, ∠(R_d, R_e))` exceeds [`PROJECTION_TOLERANCE`],
+    /// `Δq = J_g⁻¹ [e_R; e_p]` (world axes, `e_R = log(R_d R_eᵀ)`) with the base turning by
+    /// `Θ = B̃_ω Δq` (`R0 ← R0 exp([Θ]ₓ)`, body axes: the momentum constraint to first order,
+    /// the holonomy of a step of size `|Δq|` being `O(|Δq|²)`), at most
+    /// [`PROJECTION_ITERATIONS`] steps, each kept only when it lowers `ε`. RK4's truncation
+    /// error grows like `h⁴ |d⁵q/dt⁵|`, which near a singularity (where `q̇ ∝ 1/κ`) or on a
+    /// fast path reaches 1e-9 m before the feedback `K e` removes it; the projection keeps
+    /// every tracking record on the path to solver precision wherever `J_g` is invertible.
+    /// `e` is the evaluation at `c`; returns the projected state and its evaluation (`c` and
+    /// `e` themselves when the error is within the tolerance, the common case).
+    pub(super) fn project(&self, c: Config, e: Eval, tau: f64) -> Result<(Config, Eval), Error> {
+        let pose_error = |e: &Eval| {
+            let d = &e.desired.pose;
+            (d.translation.vector - e.ee.translation.vector)
+                .norm()
+                .max(d.rotation.angle_to(&e.ee.rotation))
+        };
+        let n = self.robot.dof();
+        let (mut c, mut e) = (c, e);
+        let mut err = pose_error(&e);
+        let err0 = err;
+        for _ in 0..PROJECTION_ITERATIONS {
+            if err.is_nan() || err <= PROJECTION_TOLERANCE {
+                break;
+            }
+            let (dq, turn) = {
+                let core = &mut *self.core.borrow_mut();
+                self.robot.fill(&c.q, core)?;
+                let d = &e.desired.pose;
+                let e_r = (d.rotation * e.ee.rotation.inverse()).scaled_axis();
+                let e_p = d.translation.vector - e.ee.translation.vector;
+                let v = Vector6::new(e_r.x, e_r.y, e_r.z, e_p.x, e_p.y, e_p.z);
+                let dq = solve_rates(core, &c.r0, n, (&v, core.kappa(), 0.0));
+                let turn = (0..n).fold(Vector3::zeros(), |a, i| a + core.bw(i) * dq[i]);
+                (dq, turn)
+            };
+            if !(dq[..n].iter().all(|v| v.is_finite()) && turn.iter().all(|v| v.is_finite())) {
+                break;
+            }
+            let q: Vec<f64> = c.q.iter().zip(&dq).map(|(a, b)| a + b).collect();
+            let next = Config { q, r0: c.r0 * UnitQuaternion::from_scaled_axis(turn) };
+            let en = self.eval(&next, tau)?;
+            let en_err = pose_error(&en);
+            if en_err.is_nan() || en_err >= err {
+                break;
+            }
+            (c, e, err) = (next, en, en_err);
+        }
+        e.step_error = err0.max(err);
+        Ok((c, e))
     }
 
     /// One RK4 step of the joints with RKMK4 on the base orientation (shared stages) from
@@ -1112,13 +1225,18 @@ impl Tracker for SpatialTracker<'_> {
             Ok(Err(StepFailed::Unresolved { change })) => return Advance::Unresolved { change },
             Ok(Ok(next)) => next,
         };
+        let evaluated = self.eval(&next, taus.1).and_then(|e| match self.s.method {
+            TrackingMethod::Dls { .. } => Ok((next, e)),
+            _ => self.project(next, e, taus.1),
+        });
+        let (next, e) = match evaluated {
+            Err(error) => return Advance::Fault(error),
+            Ok(pair) => pair,
+        };
         let range_exit = self.s.limits.iter().zip(&next.q).enumerate().find_map(|(i, (l, v))| {
             l.range.filter(|(lo, hi)| !(lo..=hi).contains(&v)).map(|r| (i, *v, r))
         });
-        match self.eval(&next, taus.1) {
-            Err(error) => Advance::Fault(error),
-            Ok(e) => Advance::Moved { desired: e.desired, next, e, range_exit },
-        }
+        Advance::Moved { desired: e.desired, next, e, range_exit }
     }
 }
 
@@ -1268,7 +1386,23 @@ impl<'t, H: Triggers> Keeper<SpatialTracker<'t>> for Discrete<'_, H> {
                 self.log.range_exit(self.robot, at, exit);
                 After::End
             }
-            None => self.triggers.moved(&mut self.log, at, step),
+            None => match self.s.method {
+                TrackingMethod::None { kappa_floor, blowup_rate } if at.e.unresolved(&step.e) => {
+                    // The step would jump over the singular surface or is not resolved:
+                    // `none` meets the singularity within it.
+                    self.log.out.stop = Some(Stop::Singular {
+                        t: at.tau + self.log.offset,
+                        kappa: step.e.kappa,
+                        kappa_floor,
+                        max_rate: step.e.max_rate(self.robot.dof()),
+                        blowup_rate,
+                        crossed: at.e.crossed(&step.e),
+                        within_step: !at.e.crossed(&step.e),
+                    });
+                    After::End
+                }
+                _ => self.triggers.moved(&mut self.log, at, step),
+            },
         }
     }
 }

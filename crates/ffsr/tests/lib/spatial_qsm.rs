@@ -376,3 +376,27 @@ fn every_work_sizing_option_is_checked_up_front() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn projected_steps_beside_a_wrist_singularity_keep_the_path_and_the_momentum() {
+    // The PUMA-like arm turning q5 from 12° to −12° at a coarse 5 ms: RK4 alone leaves up to
+    // 1e-6 rad beside the singularity (κ ≈ 2e-5); each step is projected onto the path.
+    let start = Setup {
+        urdf: include_str!("../../../../tests/data/puma560_on_satellite.urdf"),
+        ee: "tool",
+        joints_deg: [10.0, -40.0, 20.0, 30.0, 12.0, 10.0],
+        time: 10.0,
+        displacement: Vector3::new(0.0369359, -0.0145991, 0.0123166),
+        rotation_deg: Vector3::new(-7.49579, -22.427, -4.10424),
+    };
+    let (robot, s) =
+        start.scenario(TrackingMethod::None { kappa_floor: 1e-6, blowup_rate: 1e4 }, 0.005);
+    let plan = robot.track(&s).unwrap();
+    assert!(plan.completed(), "{:?}", plan.stop);
+    assert!(plan.min_kappa() < 1e-4, "{}", plan.min_kappa());
+    assert!(plan.max_error_position() <= 1e-9 && plan.max_error_orientation() <= 1e-9);
+    // The projection turns the base by the momentum map of its joint correction: the base
+    // re-integrated from the recorded joints alone agrees (to the check's own O(h²) error).
+    let err = reintegrated_base_error(&robot, &plan);
+    assert!(err < 1e-5, "re-integrated base orientation off by {err} rad");
+}
