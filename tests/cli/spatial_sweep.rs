@@ -13,17 +13,25 @@ use std::time::Duration;
 /// κ0 of the scenarios: 0.3 κ at the start pose.
 const THRESHOLD: f64 = 0.002521;
 
+/// κ0 of the heavy-base variant (0.3 κ at its start pose).
+const HEAVY_THRESHOLD: f64 = 0.005516;
+
 /// The PUMA scenario: the tool turned about the `q5` axis so that `q5` goes from 12° to −12°
 /// in 10 s (the displacement and rotation of the fixed-base arm between the two), at `step`,
 /// with `limits` as the `[limits]` table's lines and `urdf` the robot file.
 fn scenario(dir: &Path, urdf: &str, step: f64, limits: &str) -> String {
+    scenario_at(dir, urdf, step, limits, THRESHOLD)
+}
+
+/// [`scenario`] at κ0 = `threshold`.
+fn scenario_at(dir: &Path, urdf: &str, step: f64, limits: &str, threshold: f64) -> String {
     let text = format!(
         "robot = \"{urdf}\"\nee_frame = \"tool\"\nstep = {step}\nfeedback_gain = 10.0\n\
          max_joint_rate_deg_s = 50.0\n[limits]\n{limits}\n[initial]\n\
          joints_deg = [10, -40, 20, 30, 12, 10]\n[path]\n\
          waypoints = [{{ t = 10, displacement = [0.0369359, -0.0145991, 0.0123166], \
          rotation_deg = [-7.49579, -22.427, -4.10424] }}]\n\
-         [method]\nname = \"qsm\"\nthreshold = {THRESHOLD}\n"
+         [method]\nname = \"qsm\"\nthreshold = {threshold}\n"
     );
     let file = dir.join(format!("s{}.toml", std::fs::read_dir(dir).unwrap().count()));
     std::fs::write(&file, text).unwrap();
@@ -43,6 +51,11 @@ fn plan(f: &str, out: &Path, extra: &[&str]) -> Value {
 
 /// The contract of one run of `method` (`out` its folder, `s` its summary).
 fn check(method: &str, s: &Value, out: &Path) {
+    check_at(method, s, out, THRESHOLD)
+}
+
+/// [`check`] at κ0 = `threshold`.
+fn check_at(method: &str, s: &Value, out: &Path, threshold: f64) {
     let what = format!("{method}: {}", s["stop_reason"]);
     if s["completed"] != true {
         let class = s["stop_class"].as_str().unwrap_or("none");
@@ -64,7 +77,7 @@ fn check(method: &str, s: &Value, out: &Path) {
             (csv.num(r, "error_position_m"), csv.num(r, "error_orientation_deg").to_radians());
         assert!(p <= 1e-9 && o <= 1e-9, "{what}: t {}: {p} m, {o} rad", csv.num(r, "t"));
         if method != "none" {
-            assert!(csv.num(r, "kappa") >= THRESHOLD, "{what}: t {}", csv.num(r, "t"));
+            assert!(csv.num(r, "kappa") >= threshold, "{what}: t {}", csv.num(r, "t"));
         }
     }
     if method != "none" {
@@ -146,4 +159,25 @@ fn joint_ranges_every_loop_leaves_and_an_excursion_bound_every_loop_exceeds_are_
     check("qsm", &s, &out);
     assert_eq!(s["stop_class"], "limit", "{}", s["stop_reason"]);
     assert!(s["stop_reason"].as_str().unwrap().contains("limits.excursion_m"));
+}
+
+#[test]
+fn a_max_kappa_target_whose_loops_do_not_converge_gives_way_to_a_reachable_one() {
+    // The same arm on a 50 t base: the best-κ configurations of the trigger pose lie 20° and
+    // more of base rotation away, where no loop converges; the plan takes the reachable best
+    // (fewer degrees first) instead of stopping as a solver failure.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(data("puma560_on_satellite.urdf")).unwrap().replace(
+        "<mass value=\"80\"/>\n    <inertia ixx=\"8\" ixy=\"0\" ixz=\"0\" iyy=\"8.8\" iyz=\"0\" izz=\"7.2\"/>",
+        "<mass value=\"50000\"/>\n    <inertia ixx=\"5000\" ixy=\"0\" ixz=\"0\" iyy=\"5500\" iyz=\"0\" izz=\"4500\"/>",
+    );
+    assert!(text.contains("50000"));
+    let heavy = dir.path().join("heavy.urdf");
+    std::fs::write(&heavy, text).unwrap();
+    let f = scenario_at(dir.path(), heavy.to_str().unwrap(), 0.005, "", HEAVY_THRESHOLD);
+    let out = dir.path().join("max_kappa");
+    let s = plan(&f, &out, &["--method", "qsm", "--target", "max_kappa"]);
+    check_at("qsm", &s, &out, HEAVY_THRESHOLD);
+    assert_eq!(s["completed"], true, "{}", s["stop_reason"]);
+    assert_eq!(s["reconfigurations"].as_array().unwrap().len(), 1);
 }

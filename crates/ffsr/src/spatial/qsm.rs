@@ -458,11 +458,27 @@ impl SpatialRobot {
         match o.target {
             Target::MaxKappa => {
                 cands.sort_by(|a, b| b.point.kappa.total_cmp(&a.point.kappa));
-                for c in cands {
+                let mut ranked = cands.into_iter();
+                for c in ranked.by_ref() {
                     if tries.done() {
                         break;
                     }
                     tries.attempt(&cx, c)?;
+                }
+                if tries.kept.is_empty() {
+                    // The best κ lies at the sampled radius, where loops are longest and may not
+                    // converge: the rest by increasing base rotation, the reachable best first.
+                    let mut rest: Vec<Candidate> = ranked.collect();
+                    rest.sort_by(|a, b| {
+                        a.point.rotation.norm().total_cmp(&b.point.rotation.norm())
+                    });
+                    tries.attempts = 0;
+                    for c in rest {
+                        if tries.done() {
+                            break;
+                        }
+                        tries.attempt(&cx, c)?;
+                    }
                 }
             }
             Target::Nearest | Target::Lookahead => {
