@@ -662,7 +662,7 @@ impl SpatialRobot {
 /// ([`SpatialRobot::record_loop`]); twice the default quadrature of the constraint.
 const RECORD_MAGNUS_STEPS: usize = 256;
 
-/// Loops tried per loop kept at a trigger at most ([`LoopTries`]).
+/// Loops tried per loop kept at a trigger at most.
 pub const LOOP_ATTEMPTS_PER_LOOP: usize = 4;
 
 /// Why no loop was kept at a trigger, the most telling failure first.

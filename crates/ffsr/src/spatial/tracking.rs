@@ -931,12 +931,12 @@ pub(super) fn frames(
 }
 
 /// Pose error (m and rad) above which a tracking step of an exact method is projected back
-/// onto the path ([`SpatialTracker::project`]): a hundredth of the 1e-9 m and rad the exact
+/// onto the path (the tracker's Newton projection): a hundredth of the 1e-9 m and rad the exact
 /// methods promise, so a step RK4 resolves to 1e-13 as usual is left as it is.
 pub const PROJECTION_TOLERANCE: f64 = 1e-11;
 
 /// Largest local error (m and rad) of a tracking step of an exact method that counts as
-/// resolved ([`Eval::unresolved`]). RK4 leaves 1e-13 at the examples' 1 ms, 1e-8 at a coarse
+/// resolved (a step beyond it is unresolved). RK4 leaves 1e-13 at the examples' 1 ms, 1e-8 at a coarse
 /// 10 ms on fast paths and up to 2e-6 beside a wrist singularity (κ ≈ 2e-5); a step that
 /// jumps past a singularity leaves 1e-3 and more, where the projection may land on another
 /// configuration of the pose.
