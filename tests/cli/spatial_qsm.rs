@@ -135,6 +135,34 @@ fn the_target_option_applies_to_urdf_qsm_plans() {
     assert!(!dls.exists(), "no output for a refused plan");
 }
 
+/// `--method` between dls and qsm/lookahead carries the threshold κ0 over, both ways (the same
+/// quantity); nothing else of the other method's table applies.
+#[test]
+fn method_overrides_between_dls_and_qsm_keep_the_threshold() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(example("ur5_satellite.toml"))
+        .unwrap()
+        .replace("../tests/data/ur5_on_satellite.urdf", &data("ur5_on_satellite.urdf"))
+        .replace("step = 0.001", "step = 0.02");
+    let dls_file = dir.path().join("dls.toml");
+    std::fs::write(&dls_file, text.replace("threshold = 0.003", "threshold = 0.004")).unwrap();
+    let qsm_file = dir.path().join("qsm.toml");
+    let qsm_text = text
+        .replace("name = \"dls\"", "name = \"lookahead\"")
+        .replace("threshold = 0.003", "threshold = 0.005")
+        .replace("max_damping = 1e-3\n", "");
+    std::fs::write(&qsm_file, qsm_text).unwrap();
+    let q = plan(dls_file.to_str().unwrap(), "qsm", &dir.path().join("q"));
+    assert_eq!(q["settings"]["method"]["name"], "qsm");
+    assert_eq!(q["settings"]["method"]["threshold"], 0.004, "{}", q["settings"]);
+    let d = plan(qsm_file.to_str().unwrap(), "dls", &dir.path().join("d"));
+    assert_eq!(d["settings"]["method"]["name"], "dls");
+    assert_eq!(d["settings"]["method"]["threshold"], 0.005, "{}", d["settings"]);
+    // The dls table's own damping is not carried into qsm, nor qsm's into dls: dls takes its
+    // default damping.
+    assert_eq!(d["settings"]["method"]["max_damping"], 1e-4, "{}", d["settings"]);
+}
+
 #[test]
 fn plan_ur5_lookahead_reconfigures_at_the_start() {
     let dir = tempfile::tempdir().unwrap();

@@ -302,10 +302,11 @@ fn method(m: Option<MethodFile>, over: Option<MethodName>) -> Result<TrackingMet
     // The file's parameters apply when it names the same method; qsm and lookahead share
     // theirs.
     let shares = |a: &str, b: &str| a == b || (is_qsm(a) && is_qsm(b));
-    // `--method qsm|lookahead` over a file that names dls: its threshold κ0 is the same
-    // quantity and applies (nothing else of the dls table does).
+    // `--method qsm|lookahead` over a file that names dls, or `--method dls` over one that
+    // names qsm or lookahead: the threshold κ0 is the same quantity and applies (nothing else
+    // of the other method's table does).
     let m = match m {
-        Some(f) if is_qsm(&name) && f.name == "dls" => {
+        Some(f) if (is_qsm(&name) && f.name == "dls") || (name == "dls" && is_qsm(&f.name)) => {
             Some(MethodFile { name: name.clone(), threshold: f.threshold, ..MethodFile::default() })
         }
         other => other,
