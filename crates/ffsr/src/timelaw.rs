@@ -174,6 +174,25 @@ impl Problem {
         self.push(i, frac, pr, [0.0; 2], limit);
     }
 
+    /// Torque limits at the single point `s = s_i + frac·Δ_i` of interval `i`:
+    /// `|A_j u + B_j x(s)| ≤ τ_j (1 − POINTWISE_MARGIN)` for every joint `j` with a limit
+    /// `limits[j] = Some(τ_j)` (N·m or N), where `τ = A u + B x` is the inverse dynamics on the
+    /// path, `A = H* q'`, `B = H* q'' + c*(q, q')` ([`Self::second_order_at`]).
+    pub fn torques_at(
+        &mut self,
+        i: usize,
+        frac: f64,
+        a: &[f64],
+        b: &[f64],
+        limits: &[Option<f64>],
+    ) {
+        for (j, limit) in limits.iter().enumerate() {
+            if let Some(limit) = limit {
+                self.second_order_at(i, frac, [a[j], b[j]], limit * (1.0 - POINTWISE_MARGIN));
+            }
+        }
+    }
+
     /// `|α x + β y| + γ |y − x| + κ (x + y) ≤ limit` as four half-planes, with
     /// `u = (y − x)/(2Δ)`, `x(s) = x + frac (y − x)`.
     fn push(&mut self, i: usize, frac: f64, [p, r]: [f64; 2], [ku, kx]: [f64; 2], limit: f64) {

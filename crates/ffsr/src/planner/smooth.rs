@@ -401,7 +401,7 @@ fn time_law(
         accel: limits.joint_accel,
     });
     let mut problem = segment::clock_problem(&seg, &joints)?;
-    let torque = limits.joint_torque.map(|t| t.map(|v| v * (1.0 - POINTWISE_MARGIN)));
+    let torque = limits.joint_torque.map(|t| t.map(Some));
     let base = limits.base_rate.map(|v| v * (1.0 - POINTWISE_MARGIN));
     for i in 0..seg.len() - 1 {
         let h = seg.tau(i + 1) - seg.tau(i);
@@ -411,14 +411,12 @@ fn time_law(
         // One-sided curvatures: P'' of this interval at its ends and midpoint.
         let curv = |s: f64| [p[1].curvature(s), p[2].curvature(s), p[3].curvature(s)];
         let pts = [0.0, 0.5 * h, h];
-        if let Some(limit) = torque {
+        if let Some(limits) = &torque {
             for (frac, s) in [0.0, 0.5, 1.0].into_iter().zip(pts) {
                 let (q, d, dd) = (joints(s), slopes(s), curv(s));
                 let a = robot.torques_at(&q, &[0.0; 3], &d);
                 let b = robot.torques_at(&q, &d, &dd);
-                for j in 0..3 {
-                    problem.second_order_at(i, frac, [a[j], b[j]], limit[j]);
-                }
+                problem.torques_at(i, frac, &a, &b, limits);
             }
         }
         if let Some(limit) = base {

@@ -335,21 +335,20 @@ impl SpatialRobot {
         }
         let efforts = s.kept_efforts();
         if !efforts.is_empty() {
+            let n = self.dof();
+            let (mut q, mut d, mut dd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
             for i in 0..seg.len() - 1 {
                 let h = seg.tau(i + 1) - seg.tau(i);
                 let p = seg.cubics(i);
-                // One-sided curvatures: `P''` of this interval at its ends and midpoint.
+                // One-sided curvatures: `P''` of this interval at its ends and midpoint (the
+                // curvature jumps at a knot, so an end is not shared with the next interval).
                 for (frac, sig) in [(0.0, 0.0), (0.5, 0.5 * h), (1.0, h)] {
-                    let q: Vec<f64> = p.iter().map(|c| c.value(sig)).collect();
-                    let d: Vec<f64> = p.iter().map(|c| c.slope(sig)).collect();
-                    let dd: Vec<f64> = p.iter().map(|c| c.curvature(sig)).collect();
-                    let (a, b) = self.torque_rows(core, &q, &d, &dd)?;
-                    for (j, effort) in efforts.iter().enumerate() {
-                        if let Some(limit) = effort {
-                            let limit = limit * (1.0 - POINTWISE_MARGIN);
-                            problem.second_order_at(i, frac, [a[j], b[j]], limit);
-                        }
+                    for (c, cubic) in p.iter().enumerate() {
+                        (q[c], d[c], dd[c]) =
+                            (cubic.value(sig), cubic.slope(sig), cubic.curvature(sig));
                     }
+                    let (a, b) = self.torque_rows(core, &q, &d, &dd)?;
+                    problem.torques_at(i, frac, &a, &b, &efforts);
                 }
             }
         }

@@ -134,8 +134,10 @@ pub fn limited_time_law(
     let (q3, q4) = (path.derivative_bound(3), path.derivative_bound(4));
     let mut problem = Problem::new(grid, f64::INFINITY)?;
     let mut core = Core::ZERO;
-    let mut scratch = Core::ZERO;
-    let mut point = |s: f64| {
+    let torques = efforts.iter().any(Option::is_some);
+    // θ', θ'', |B̃_ω θ'| and the torque rows (A, B) at a point (the sine series is smooth:
+    // an end is shared by the two intervals it bounds).
+    let mut point = |s: f64| -> Result<_, Error> {
         let (mut q, mut d, mut dd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         path.eval(s, &mut q, &mut d);
         path.second_derivative(s, &mut dd);
@@ -144,13 +146,15 @@ pub fn limited_time_law(
         } else {
             0.0
         };
-        (d, dd, w)
+        let rows =
+            if torques { robot.torque_rows(&mut core, &q, &d, &dd)? } else { Default::default() };
+        Ok((d, dd, w, rows))
     };
-    let mut left = point(0.0);
+    let mut left = point(0.0)?;
     for i in 0..m {
         let s0 = problem.grid()[i];
         let s1 = problem.grid()[i + 1];
-        let right = point(s1);
+        let right = point(s1)?;
         for j in 0..n {
             let bound = left.0[j].abs().max(right.0[j].abs()) + e * q3[j];
             problem.first_order(i, bound, rates[j]);
@@ -164,22 +168,15 @@ pub fn limited_time_law(
                 );
             }
         }
-        if let Some(limit) = declared.base_rate {
-            let mid = point(0.5 * (s0 + s1));
-            let b = sampled_bound(left.2, mid.2, right.2);
-            problem.first_order(i, b, limit * (1.0 - POINTWISE_MARGIN));
-        }
-        if efforts.iter().any(Option::is_some) {
-            for (frac, s) in [(0.0, s0), (0.5, 0.5 * (s0 + s1)), (1.0, s1)] {
-                let (mut q, mut d, mut dd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-                path.eval(s, &mut q, &mut d);
-                path.second_derivative(s, &mut dd);
-                let (a, b) = robot.torque_rows(&mut scratch, &q, &d, &dd)?;
-                for (j, effort) in efforts.iter().enumerate() {
-                    if let Some(limit) = effort {
-                        let limit = limit * (1.0 - POINTWISE_MARGIN);
-                        problem.second_order_at(i, frac, [a[j], b[j]], limit);
-                    }
+        if declared.base_rate.is_some() || torques {
+            let mid = point(0.5 * (s0 + s1))?;
+            if let Some(limit) = declared.base_rate {
+                let b = sampled_bound(left.2, mid.2, right.2);
+                problem.first_order(i, b, limit * (1.0 - POINTWISE_MARGIN));
+            }
+            if torques {
+                for (frac, p) in [(0.0, &left), (0.5, &mid), (1.0, &right)] {
+                    problem.torques_at(i, frac, &p.3.0, &p.3.1, efforts);
                 }
             }
         }
